@@ -1,0 +1,198 @@
+"""`fuzzy-yaw`: the offline trainer's command line.
+
+Model space everywhere here: degrees, positive = target to the RIGHT of the
+camera axis (DESIGN.md section 1). Bad input ends in one line on stderr and
+exit status 2, with no output file written.
+"""
+
+import argparse
+import hashlib
+import importlib
+import json
+import sys
+
+import numpy as np
+
+from . import __version__
+from .atomic import atomic_write_text
+from .core import MamdaniYaw, SugenoYaw, compute_metrics, load_model, save_model
+from .core.features import box_features
+from .core.metrics import format_metrics
+from .core.rules import antecedent_text
+from .data.csv_io import read_samples_csv, write_rows_csv
+from .data.sources import add_source_arguments, load_samples
+from .errors import FuzzyYawError
+from .eval.protocol import split_indices
+
+CONVENTION = 'yaw in degrees, positive = target to the right of the camera axis'
+MODEL_KINDS = {'sugeno': SugenoYaw, 'mamdani': MamdaniYaw}
+
+# Modules that add their own subcommands: each has register(subparsers).
+# They must not import rclpy (or other heavy modules) at import time.
+EXTRA_COMMAND_MODULES = ()
+
+
+def _sha256(path):
+    h = hashlib.sha256()
+    with open(path, 'rb') as handle:
+        for chunk in iter(lambda: handle.read(1 << 20), b''):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+def cmd_fit(args):
+    samples = load_samples(args)
+    model = MODEL_KINDS[args.model]().fit(samples.X, samples.yaw_deg)
+    train = compute_metrics(samples.yaw_deg, model.predict(samples.X), samples.X[:, 0],
+                            model.train_cx_median_)
+    provenance = {
+        'source': samples.source,
+        'n_samples': len(samples),
+        'training_metrics': train,
+        'command': 'fuzzy-yaw fit ' + args.model,
+    }
+    provenance.update(getattr(samples, 'provenance', None) or {})
+    if args.csv:
+        provenance['source_sha256'] = _sha256(args.csv)
+    if model.kind == 'sugeno':
+        provenance['rank'] = model.rank_
+    save_model(model, args.out, provenance)
+    rank = f', regression rank {model.rank_}/108' if model.kind == 'sugeno' else ''
+    print(f'fitted {model.kind} on {len(samples)} samples{rank} -> {args.out}')
+    if model.kind == 'sugeno' and model.rank_ < 108:
+        print(f'note: the design is rank-deficient ({model.rank_}/108); lstsq gives the '
+              f'minimum-norm coefficients')
+    print('training fit: ' + format_metrics(train))
+
+
+def cmd_evaluate(args):
+    model = load_model(args.model)
+    samples = load_samples(args)
+    pred = model.predict(samples.X)
+    metrics = compute_metrics(samples.yaw_deg, pred, samples.X[:, 0], model.train_cx_median_)
+    if args.predictions:
+        if samples.rows is not None:
+            fields = list(samples.fieldnames) + ['yaw_pred_deg']
+            rows = [dict(r, yaw_pred_deg=repr(float(p))) for r, p in zip(samples.rows, pred)]
+        else:
+            rows = [dict(r, yaw_pred_deg=repr(float(p))) for r, p in zip(samples.to_rows(), pred)]
+            fields = list(rows[0].keys())
+        write_rows_csv(args.predictions, fields, rows)
+    if args.json:
+        atomic_write_text(args.json, json.dumps(metrics, indent=2) + '\n')
+    print(f'{model.kind} model {args.model} on {samples.source} ({CONVENTION})')
+    print(format_metrics(metrics))
+
+
+def cmd_split(args):
+    samples = read_samples_csv(args.csv, require_labels=False)
+    train_idx, test_idx = split_indices(len(samples), args.seed, args.train_frac)
+    for path, idx in ((args.train, train_idx), (args.test, test_idx)):
+        write_rows_csv(path, samples.fieldnames, [samples.rows[i] for i in idx])
+    print(f'{len(samples)} rows, seed {args.seed}: {len(train_idx)} train -> {args.train}, '
+          f'{len(test_idx)} test -> {args.test}')
+
+
+def _one_input(args):
+    feats = box_features(np.array([args.box]), args.image[0], args.image[1])
+    return feats[0, [0, 2, 3]]
+
+
+def cmd_predict(args):
+    model = load_model(args.model)
+    x = _one_input(args)
+    print(repr(float(model.predict_one(*map(float, x)))))
+
+
+def cmd_explain(args):
+    model = load_model(args.model)
+    print(f'{model.kind} model {args.model} ({CONVENTION})')
+    print('provenance: ' + json.dumps(model.provenance, sort_keys=True))
+    print('membership functions:')
+    for line in model.membership_text():
+        print('  ' + line)
+    print('rules:')
+    for line in model.rules_text():
+        print('  ' + line)
+    if args.box:
+        if not args.image:
+            raise FuzzyYawError('--box needs --image W H')
+        x = _one_input(args)
+        strengths = model.firing_strengths(x)
+        w = strengths[0] if isinstance(strengths, tuple) else strengths
+        print(f'input c_x={x[0]:.6g} area={x[1]:.6g} aspect_ratio={x[2]:.6g} -> '
+              f'yaw {model.predict_one(*map(float, x)):+.4f} deg')
+        print('firing strengths (non-zero):')
+        for i in np.argsort(-w):
+            if w[i] > 0:
+                print(f'  R{i + 1:02d} {w[i]:.6f}  {antecedent_text(i)}')
+
+
+def build_parser():
+    parser = argparse.ArgumentParser(
+        prog='fuzzy-yaw', description='Fit, evaluate and explain fuzzy yaw models '
+        f'(Mamdani and Takagi-Sugeno) from bounding boxes. Convention: {CONVENTION}.')
+    parser.add_argument('--version', action='version', version=f'fuzzy_yaw_ros {__version__}')
+    sub = parser.add_subparsers(dest='command', required=True, metavar='COMMAND')
+
+    p = sub.add_parser('fit', help='fit a model on all samples and write a model file')
+    add_source_arguments(p)
+    p.add_argument('--model', choices=sorted(MODEL_KINDS), required=True)
+    p.add_argument('--out', required=True, metavar='MODEL.json')
+    p.set_defaults(func=cmd_fit)
+
+    p = sub.add_parser('evaluate', help='metrics of a model file on labelled samples')
+    add_source_arguments(p)
+    p.add_argument('--model', required=True, metavar='MODEL.json')
+    p.add_argument('--predictions', metavar='PRED.csv',
+                   help='write the input rows with a yaw_pred_deg column')
+    p.add_argument('--json', metavar='METRICS.json', help='write the metrics as JSON')
+    p.set_defaults(func=cmd_evaluate)
+
+    p = sub.add_parser('split', help="the paper's seeded 70/30 split of a samples CSV")
+    p.add_argument('--csv', required=True, metavar='ALL.csv')
+    p.add_argument('--seed', type=int, required=True)
+    p.add_argument('--train-frac', type=float, default=0.7)
+    p.add_argument('--train', required=True, metavar='TRAIN.csv')
+    p.add_argument('--test', required=True, metavar='TEST.csv')
+    p.set_defaults(func=cmd_split)
+
+    p = sub.add_parser('predict', help='yaw (degrees, positive right) for one box')
+    p.add_argument('--model', required=True, metavar='MODEL.json')
+    p.add_argument('--box', nargs=4, type=float, required=True, metavar=('X1', 'Y1', 'X2', 'Y2'))
+    p.add_argument('--image', nargs=2, type=float, required=True, metavar=('W', 'H'))
+    p.set_defaults(func=cmd_predict)
+
+    p = sub.add_parser('explain', help='the rule base, memberships and coefficients in words')
+    p.add_argument('model', metavar='MODEL.json')
+    p.add_argument('--box', nargs=4, type=float, metavar=('X1', 'Y1', 'X2', 'Y2'),
+                   help='also show every rule\'s firing strength for this box')
+    p.add_argument('--image', nargs=2, type=float, metavar=('W', 'H'))
+    p.set_defaults(func=cmd_explain)
+
+    for name in EXTRA_COMMAND_MODULES:
+        importlib.import_module(name).register(sub)
+    return parser
+
+
+def main(argv=None):
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        args.func(args)
+    except FuzzyYawError as exc:
+        print(f'fuzzy-yaw {args.command}: error: {exc}', file=sys.stderr)
+        return 2
+    except OSError as exc:
+        name = getattr(exc, 'filename', None)
+        where = f'{name}: ' if name else ''
+        print(f'fuzzy-yaw {args.command}: error: {where}{exc.strerror or exc}', file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f'fuzzy-yaw {args.command}: interrupted', file=sys.stderr)
+        return 130
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

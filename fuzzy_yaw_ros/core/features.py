@@ -1,0 +1,106 @@
+"""Box -> features, exactly as the paper's section 3.3, vectorized over boxes.
+
+    c_x = ((x1 + x2) / 2) / W      c_y = ((y1 + y2) / 2) / H
+    area = (x2 - x1)(y2 - y1) / (W H)
+    aspect_ratio = (y2 - y1) / (x2 - x1)
+
+The models use (c_x, area, aspect_ratio); c_y is computed for completeness.
+"""
+
+import numpy as np
+
+from ..errors import InputError
+
+FEATURE_NAMES = ('c_x', 'c_y', 'area', 'aspect_ratio')
+MODEL_INPUTS = ('c_x', 'area', 'aspect_ratio')
+
+# Detectors report boxes a little outside the frame (sub-pixel corners,
+# unclipped regressions). Up to this fraction of the image size is accepted.
+OUTSIDE_TOLERANCE = 0.01
+
+
+def _first_bad(mask):
+    return int(np.flatnonzero(mask)[0])
+
+
+def box_features(boxes, width, height):
+    """Return an (N, 4) array (c_x, c_y, area, aspect_ratio) for (N, 4) boxes.
+
+    `boxes` holds (x1, y1, x2, y2) in pixels; `width`/`height` are scalars or
+    (N,) arrays in pixels. Raises InputError naming the first bad row (its
+    index is in `.row`) and what is wrong with it.
+    """
+    b = np.asarray(boxes, dtype=float)
+    if b.ndim == 1:
+        b = b.reshape(1, -1)
+    if b.ndim != 2 or b.shape[1] != 4:
+        raise InputError(f'boxes must have shape (N, 4), got {np.shape(boxes)}')
+    n = b.shape[0]
+    w_img = np.broadcast_to(np.asarray(width, dtype=float), (n,))
+    h_img = np.broadcast_to(np.asarray(height, dtype=float), (n,))
+    x1, y1, x2, y2 = b.T
+
+    checks = (
+        (~np.isfinite(b).all(axis=1), 'box coordinates are not finite', None),
+        (~(np.isfinite(w_img) & np.isfinite(h_img)), 'image size is not finite', None),
+        ((w_img <= 0) | (h_img <= 0), 'image size must be positive', None),
+        (x2 <= x1, 'degenerate box: x2 <= x1', 'x2'),
+        (y2 <= y1, 'degenerate box: y2 <= y1', 'y2'),
+    )
+    for mask, what, column in checks:
+        if mask.any():
+            row = _first_bad(mask)
+            raise _box_error(row, what, b[row], w_img[row], h_img[row], column)
+    tol_x = OUTSIDE_TOLERANCE * w_img
+    tol_y = OUTSIDE_TOLERANCE * h_img
+    outside = ((x1 < -tol_x) | (y1 < -tol_y) | (x2 > w_img + tol_x) | (y2 > h_img + tol_y))
+    if outside.any():
+        row = _first_bad(outside)
+        raise _box_error(row, f'box lies outside the image by more than '
+                         f'{OUTSIDE_TOLERANCE:.0%} of its size', b[row], w_img[row],
+                         h_img[row], None)
+
+    bw = x2 - x1
+    bh = y2 - y1
+    out = np.empty((n, 4))
+    out[:, 0] = (x1 + x2) / 2.0 / w_img
+    out[:, 1] = (y1 + y2) / 2.0 / h_img
+    out[:, 2] = bw * bh / (w_img * h_img)
+    out[:, 3] = bh / bw
+    return out
+
+
+def _box_error(row, what, box, width, height, column):
+    err = InputError(f'{what} (box x1={box[0]:g} y1={box[1]:g} x2={box[2]:g} y2={box[3]:g}, '
+                     f'image {width:g}x{height:g})')
+    err.row = row
+    err.column = column
+    return err
+
+
+def validate_features(X):
+    """Check an (N, 3) array of model inputs (c_x, area, aspect_ratio).
+
+    Returns it as a float array; raises InputError naming the first bad row
+    and column (in `.row` and `.column`).
+    """
+    X = np.asarray(X, dtype=float)
+    if X.ndim == 1 and X.shape[0] == 3:
+        X = X.reshape(1, 3)
+    if X.ndim != 2 or X.shape[1] != 3:
+        raise InputError(f'features must have shape (N, 3) (c_x, area, aspect_ratio), '
+                         f'got {np.shape(X)}')
+    for j, name in enumerate(MODEL_INPUTS):
+        col = X[:, j]
+        bad = ~np.isfinite(col)
+        what = 'is not finite'
+        if not bad.any() and name in ('area', 'aspect_ratio'):
+            bad = col <= 0
+            what = 'must be positive'
+        if bad.any():
+            row = _first_bad(bad)
+            err = InputError(f'{name} {what} (value {col[row]!r})')
+            err.row = row
+            err.column = name
+            raise err
+    return X

@@ -1,0 +1,217 @@
+"""Mamdani baseline (paper section 3.5).
+
+Train-only robust normalization (q05/q95, clip, divide by q95-q05+eps), the
+fixed shoulder-triangle-shoulder partition on [0, 1], min t-norm, the
+appendix's 27 consequents, clipping implication, max aggregation, five
+triangular output sets on the padded train label range, and the centroid as
+the plain sum  sum(theta*mu) / sum(mu)  over M = 1201 uniform points on
+[theta_min - 5 deg, theta_max + 5 deg].
+
+Fast exact centroid. At every grid point at most two output sets (neighbours)
+are non-zero, so with f_k = min(W_k, mu_k) (W_k = strongest rule of label k)
+
+    max_k f_k = sum_k f_k - sum_s min(W_s, W_s+1, mu_s, mu_s+1).
+
+Each term is a sum over grid points of min(c, v_j) for a fixed vector v and a
+scalar c, which sorted prefix sums answer with one binary search: nine
+searches per sample instead of 1201 evaluations of the aggregated set. This
+is the same sum regrouped (equal to the grid sum to about 1e-12 degrees).
+"""
+
+import bisect
+
+import numpy as np
+
+from ..errors import InputError
+from .features import MODEL_INPUTS, validate_features
+from .membership import EPS, three_terms, three_terms_one, triangle
+from .rules import MAMDANI_CONSEQUENTS, OUTPUT_LABELS, RULES, antecedent_text
+from .sugeno import _validate_labels
+
+GRID_POINTS = 1201
+GRID_MARGIN_DEG = 5.0
+PAD_FRACTION = 0.05
+N_RULES = 27
+_CONSEQUENT_INDEX = np.array([OUTPUT_LABELS.index(d) for d in MAMDANI_CONSEQUENTS])
+_CHUNK = 8192
+
+
+def output_sets(theta_min, theta_max):
+    """(5, 3) triangle parameters of SharpLeft..SharpRight (paper section 3.5)."""
+    pad = PAD_FRACTION * (theta_max - theta_min)
+    lo, hi = theta_min - pad, theta_max + pad
+    d = hi - lo
+    return np.array([
+        [lo, lo, lo + 0.25 * d],
+        [lo, lo + 0.25 * d, lo + 0.50 * d],
+        [lo + 0.25 * d, lo + 0.50 * d, lo + 0.75 * d],
+        [lo + 0.50 * d, lo + 0.75 * d, hi],
+        [lo + 0.75 * d, hi, hi],
+    ])
+
+
+def output_grid(theta_min, theta_max):
+    """The 1201-point defuzzification grid."""
+    return np.linspace(theta_min - GRID_MARGIN_DEG, theta_max + GRID_MARGIN_DEG, GRID_POINTS)
+
+
+class _Piece:
+    """sum_j min(c, v_j) and sum_j theta_j min(c, v_j) for any c >= 0, by bisection."""
+
+    def __init__(self, values, theta):
+        keep = values > 0
+        order = np.argsort(values[keep], kind='stable')
+        v = values[keep][order]
+        t = theta[keep][order]
+        self.sorted_values = v
+        self.sum_v = np.concatenate([[0.0], np.cumsum(v)])
+        self.sum_tv = np.concatenate([[0.0], np.cumsum(t * v)])
+        self.count_ge = len(v) - np.arange(len(v) + 1, dtype=float)
+        self.sum_t_ge = np.concatenate([np.cumsum(t[::-1])[::-1], [0.0]])
+        # Plain-Python copies for predict_one.
+        self.py = (v.tolist(), self.sum_v.tolist(), self.sum_tv.tolist(),
+                   self.count_ge.tolist(), self.sum_t_ge.tolist())
+
+    def sums(self, c):
+        k = np.searchsorted(self.sorted_values, c, side='left')
+        return (self.sum_v[k] + c * self.count_ge[k], self.sum_tv[k] + c * self.sum_t_ge[k])
+
+    def sums_one(self, c):
+        v, sv, stv, cnt, stg = self.py
+        k = bisect.bisect_left(v, c)
+        return sv[k] + c * cnt[k], stv[k] + c * stg[k]
+
+
+class MamdaniYaw:
+    """27-rule Mamdani yaw model, scikit-learn estimator shape.
+
+    Learned state: norm_ (3, 2) rows (q05, q95) per input, theta_min_,
+    theta_max_ (train label range, degrees), train_cx_median_, n_train_.
+    Everything else (output sets, grid, centroid tables) derives from these.
+    """
+
+    kind = 'mamdani'
+
+    def fit(self, X, y):
+        X = validate_features(X)
+        y = _validate_labels(y, len(X))
+        if len(X) < 2:
+            raise InputError(f'need at least 2 training rows, got {len(X)}')
+        self.norm_ = np.quantile(X, [0.05, 0.95], axis=0).T.copy()
+        self.theta_min_ = float(y.min())
+        self.theta_max_ = float(y.max())
+        self.train_cx_median_ = float(np.median(X[:, 0]))
+        self.n_train_ = int(len(X))
+        return self._prepare()
+
+    def _prepare(self):
+        if not self.theta_max_ > self.theta_min_:
+            raise InputError('training labels span no range (theta_max <= theta_min): '
+                             'the Mamdani output sets would be empty')
+        self.sets_ = output_sets(self.theta_min_, self.theta_max_)
+        self.grid_ = output_grid(self.theta_min_, self.theta_max_)
+        mu = np.stack([triangle(self.grid_, *abc) for abc in self.sets_])
+        for a in range(5):
+            for b in range(a + 2, 5):
+                assert not np.any(np.minimum(mu[a], mu[b]) > 0), 'non-neighbour sets overlap'
+        self._set_pieces = [_Piece(mu[k], self.grid_) for k in range(5)]
+        self._overlap_pieces = [_Piece(np.minimum(mu[s], mu[s + 1]), self.grid_)
+                                for s in range(4)]
+        self._mid = 0.5 * (self.grid_[0] + self.grid_[-1])
+        self._label_rules = [np.flatnonzero(_CONSEQUENT_INDEX == k) for k in range(5)]
+        self._norm_py = [(float(lo), float(hi)) for lo, hi in self.norm_]
+        return self
+
+    # -- inference -------------------------------------------------------
+    def normalize(self, X):
+        """Clip to the train q05..q95 box and map to [0, 1] (paper eq. for x_norm)."""
+        X = np.asarray(X, dtype=float)
+        lo, hi = self.norm_[:, 0], self.norm_[:, 1]
+        return (np.minimum(np.maximum(X, lo), hi) - lo) / (hi - lo + EPS)
+
+    def _rule_strengths(self, Xn):
+        mc, ma, mr = (three_terms(Xn[:, j], 0.0, 0.5, 1.0) for j in range(3))
+        w = np.minimum(np.minimum(mc[:, :, None, None], ma[:, None, :, None]),
+                       mr[:, None, None, :])
+        return w.reshape(len(Xn), N_RULES)
+
+    def _label_strengths(self, w):
+        return np.stack([w[:, idx].max(axis=1) for idx in self._label_rules], axis=1)
+
+    def _centroid(self, W):
+        num = np.zeros(len(W))
+        den = np.zeros(len(W))
+        for k, piece in enumerate(self._set_pieces):
+            s0, s1 = piece.sums(W[:, k])
+            den += s0
+            num += s1
+        for s, piece in enumerate(self._overlap_pieces):
+            s0, s1 = piece.sums(np.minimum(W[:, s], W[:, s + 1]))
+            den -= s0
+            num -= s1
+        ok = den > 0
+        return np.where(ok, num / np.where(ok, den, 1.0), self._mid)
+
+    def predict(self, X):
+        """Yaw in degrees (positive = target to the right) for (N, 3) inputs."""
+        X = validate_features(X)
+        out = np.empty(len(X))
+        for start in range(0, len(X), _CHUNK):
+            block = X[start:start + _CHUNK]
+            W = self._label_strengths(self._rule_strengths(self.normalize(block)))
+            out[start:start + _CHUNK] = self._centroid(W)
+        return out
+
+    def predict_one(self, c_x, area, aspect_ratio):
+        """One sample in plain Python: the live node's path."""
+        m = []
+        for x, (lo, hi) in zip((c_x, area, aspect_ratio), self._norm_py):
+            xn = (min(max(x, lo), hi) - lo) / (hi - lo + EPS)
+            m.append(three_terms_one(xn, 0.0, 0.5, 1.0))
+        mc, ma, mr = m
+        W = [0.0] * 5
+        for (ic, ia, ir), k in zip(RULES, _CONSEQUENT_INDEX.tolist()):
+            w = min(min(mc[ic], ma[ia]), mr[ir])
+            if w > W[k]:
+                W[k] = w
+        num = 0.0
+        den = 0.0
+        for k, piece in enumerate(self._set_pieces):
+            s0, s1 = piece.sums_one(W[k])
+            den += s0
+            num += s1
+        for s, piece in enumerate(self._overlap_pieces):
+            s0, s1 = piece.sums_one(min(W[s], W[s + 1]))
+            den -= s0
+            num -= s1
+        return num / den if den > 0 else self._mid
+
+    def aggregated_output(self, x):
+        """mu_out on the grid for one input, computed literally (for plots and checks)."""
+        w = self.firing_strengths(x)
+        mu = np.stack([triangle(self.grid_, *abc) for abc in self.sets_])
+        clipped = np.minimum(w[:, None], mu[_CONSEQUENT_INDEX])
+        return self.grid_.copy(), clipped.max(axis=0)
+
+    def firing_strengths(self, x):
+        """Strengths (min t-norm) of the 27 rules for one input."""
+        X = validate_features(np.asarray(x, dtype=float).reshape(1, 3))
+        return self._rule_strengths(self.normalize(X))[0]
+
+    def training_box(self):
+        """(3, 2) array of (q05, q95) per input: the range the model was fit on."""
+        return self.norm_.copy()
+
+    def rules_text(self):
+        return [f'R{i + 1:02d}: {antecedent_text(i)} THEN yaw is {MAMDANI_CONSEQUENTS[i]}'
+                for i in range(N_RULES)]
+
+    def membership_text(self):
+        lines = [f'{name}: normalized by q05={lo:.6g} q95={hi:.6g}, then terms on [0, 1]: '
+                 f'left shoulder 0..0.5, triangle 0-0.5-1, right shoulder 0.5..1'
+                 for name, (lo, hi) in zip(MODEL_INPUTS, self.norm_)]
+        for label, (a, b, c) in zip(OUTPUT_LABELS, self.sets_):
+            lines.append(f'yaw {label}: triangle({a:.6g}, {b:.6g}, {c:.6g}) deg')
+        lines.append(f'centroid grid: {GRID_POINTS} points on [{self.grid_[0]:.6g}, '
+                     f'{self.grid_[-1]:.6g}] deg')
+        return lines

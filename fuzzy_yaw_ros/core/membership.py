@@ -1,0 +1,63 @@
+"""Membership functions of the paper (sections 3.4 and 3.6), with its epsilon.
+
+Written piecewise exactly as the paper's case definitions, so that values at
+and between the breakpoints are the paper's to the last bit (a clip()-based
+shoulder would give (b-a)/(b-a+eps) instead of 1 at the breakpoint).
+"""
+
+import numpy as np
+
+EPS = 1e-9
+
+
+def triangle(x, a, b, c):
+    """max(0, min((x-a)/(b-a+eps), (c-x)/(c-b+eps)))."""
+    x = np.asarray(x, dtype=float)
+    return np.maximum(0.0, np.minimum((x - a) / (b - a + EPS), (c - x) / (c - b + EPS)))
+
+
+def left_shoulder(x, lo, mid):
+    """1 for x <= lo, (mid-x)/(mid-lo+eps) on (lo, mid), 0 for x >= mid."""
+    x = np.asarray(x, dtype=float)
+    return np.where(x <= lo, 1.0, np.where(x >= mid, 0.0, (mid - x) / (mid - lo + EPS)))
+
+
+def right_shoulder(x, mid, hi):
+    """0 for x <= mid, (x-mid)/(hi-mid+eps) on (mid, hi), 1 for x >= hi."""
+    x = np.asarray(x, dtype=float)
+    return np.where(x <= mid, 0.0, np.where(x >= hi, 1.0, (x - mid) / (hi - mid + EPS)))
+
+
+def three_terms(x, lo, mid, hi):
+    """The shoulder-triangle-shoulder partition: (N, 3) memberships of x.
+
+    Column order is (low, centre, high), e.g. (Left, Center, Right).
+    """
+    x = np.asarray(x, dtype=float)
+    out = np.empty(x.shape + (3,))
+    out[..., 0] = left_shoulder(x, lo, mid)
+    out[..., 1] = triangle(x, lo, mid, hi)
+    out[..., 2] = right_shoulder(x, mid, hi)
+    return out
+
+
+def three_terms_one(x, lo, mid, hi):
+    """three_terms for one float, in plain Python (the live node's fast path).
+
+    Same operations in the same order as the array version, so the values are
+    bit-identical.
+    """
+    if x <= lo:
+        left = 1.0
+    elif x >= mid:
+        left = 0.0
+    else:
+        left = (mid - x) / (mid - lo + EPS)
+    centre = max(0.0, min((x - lo) / (mid - lo + EPS), (hi - x) / (hi - mid + EPS)))
+    if x <= mid:
+        right = 0.0
+    elif x >= hi:
+        right = 1.0
+    else:
+        right = (x - mid) / (hi - mid + EPS)
+    return left, centre, right

@@ -1,0 +1,38 @@
+"""The shared 27-rule grid (paper appendix A) and its linguistic names.
+
+Rule order (DESIGN.md section 2): c_x term outermost, then area, then aspect
+ratio innermost, so rule 1 = (Left, Far, Wide) and rule 27 = (Right, Near,
+Tall). Rule i (0-based) has term indices (i // 9, (i // 3) % 3, i % 3).
+"""
+
+TERMS = {
+    'c_x': ('Left', 'Center', 'Right'),
+    'area': ('Far', 'Mid', 'Near'),
+    'aspect_ratio': ('Wide', 'Normal', 'Tall'),
+}
+
+OUTPUT_LABELS = ('SharpLeft', 'Left', 'Zero', 'Right', 'SharpRight')
+
+# (c_x, area, aspect_ratio) term indices of the 27 rules, in table order.
+RULES = tuple((i // 9, (i // 3) % 3, i % 3) for i in range(27))
+
+# The appendix's Mamdani consequents D_i, in the same order: the spec.
+MAMDANI_CONSEQUENTS = (
+    'Left', 'Left', 'SharpLeft', 'Left', 'Left', 'SharpLeft',
+    'SharpLeft', 'SharpLeft', 'SharpLeft',
+    'Zero', 'Zero', 'Zero', 'Zero', 'Zero', 'Zero', 'Zero', 'Zero', 'Zero',
+    'Right', 'Right', 'SharpRight', 'Right', 'Right', 'SharpRight',
+    'SharpRight', 'SharpRight', 'SharpRight',
+)
+
+
+def antecedent_names(rule_index):
+    """('Left', 'Far', 'Wide') for rule 0, and so on."""
+    ic, ia, ir = RULES[rule_index]
+    return TERMS['c_x'][ic], TERMS['area'][ia], TERMS['aspect_ratio'][ir]
+
+
+def antecedent_text(rule_index):
+    """'IF c_x is Left AND area is Far AND aspect_ratio is Wide'."""
+    c, a, r = antecedent_names(rule_index)
+    return f'IF c_x is {c} AND area is {a} AND aspect_ratio is {r}'

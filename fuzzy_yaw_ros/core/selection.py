@@ -1,0 +1,48 @@
+"""Which detection in a frame is the target: one rule for node and trainer.
+
+Candidates are (class_id, score, (x1, y1, x2, y2)). Filter by the configured
+class id (empty string accepts any class) and minimum score, then pick by
+policy: highest score (default), largest box area, or the box whose centre is
+nearest the previous target's. Ties go to the earliest candidate.
+"""
+
+POLICIES = ('highest_score', 'largest_area', 'nearest_previous')
+
+# Why a frame produced no target.
+NO_DETECTIONS = 'no_detections'
+WRONG_CLASS = 'wrong_class'
+LOW_SCORE = 'low_score'
+
+
+def select_target(candidates, class_id='ugv', min_score=0.0, policy='highest_score',
+                  previous_center=None):
+    """Return (index, None) of the chosen candidate or (None, reason).
+
+    `nearest_previous` without a previous centre falls back to highest score.
+    """
+    if policy not in POLICIES:
+        raise ValueError(f'unknown selection policy {policy!r}; expected one of {POLICIES}')
+    if not candidates:
+        return None, NO_DETECTIONS
+    of_class = [i for i, c in enumerate(candidates) if not class_id or c[0] == class_id]
+    if not of_class:
+        return None, WRONG_CLASS
+    eligible = [i for i in of_class if candidates[i][1] >= min_score]
+    if not eligible:
+        return None, LOW_SCORE
+    if policy == 'highest_score' or (policy == 'nearest_previous' and previous_center is None):
+        return max(eligible, key=lambda i: (candidates[i][1], -i)), None
+    if policy == 'largest_area':
+        return max(eligible, key=lambda i: (_area(candidates[i][2]), -i)), None
+    px, py = previous_center
+    return min(eligible, key=lambda i: (_dist2(candidates[i][2], px, py), i)), None
+
+
+def _area(box):
+    x1, y1, x2, y2 = box
+    return (x2 - x1) * (y2 - y1)
+
+
+def _dist2(box, px, py):
+    x1, y1, x2, y2 = box
+    return ((x1 + x2) / 2 - px) ** 2 + ((y1 + y2) / 2 - py) ** 2

@@ -1,0 +1,137 @@
+"""First-order Takagi-Sugeno model (paper section 3.6).
+
+Breakpoints: train q05/q50/q95 of each input on its original scale. Product
+t-norm, normalized weights w_i / (sum w + eps), rule consequents
+z_i = p_i c_x + q_i a + s_i r + t_i, the 108 coefficients by least squares
+(numpy.linalg.lstsq, SVD, minimum norm: the one reproducible answer when the
+design is rank-deficient, DESIGN.md section 2).
+"""
+
+import numpy as np
+
+from ..errors import InputError
+from .features import MODEL_INPUTS, validate_features
+from .membership import EPS, three_terms, three_terms_one
+from .rules import RULES, antecedent_text
+
+N_RULES = 27
+N_COEF = 4 * N_RULES
+_CHUNK = 4096  # rows per block in predict: keeps the (rows, 27) weights in cache
+
+
+class SugenoYaw:
+    """27-rule first-order TS yaw model, scikit-learn estimator shape.
+
+    Learned state: breakpoints_ (3, 3) rows (q05, q50, q95) per input,
+    coef_ (27, 4) rows (p, q, s, t), rank_ of the regression matrix,
+    singular_values_, train_cx_median_ (for side consistency), n_train_.
+    """
+
+    kind = 'sugeno'
+
+    def fit(self, X, y):
+        X = validate_features(X)
+        y = _validate_labels(y, len(X))
+        if len(X) < 2:
+            raise InputError(f'need at least 2 training rows, got {len(X)}')
+        self.breakpoints_ = np.quantile(X, [0.05, 0.50, 0.95], axis=0).T.copy()
+        wbar = self._normalized_weights(X)
+        phi = regression_matrix(X, wbar)
+        beta, _, rank, sv = np.linalg.lstsq(phi, y, rcond=None)
+        self.coef_ = beta.reshape(N_RULES, 4)
+        self.rank_ = int(rank)
+        self.singular_values_ = sv
+        self.train_cx_median_ = float(np.median(X[:, 0]))
+        self.n_train_ = int(len(X))
+        self._prepare()
+        return self
+
+    def _prepare(self):
+        """Derive the prediction caches from the learned state."""
+        self._b5 = np.hstack([self.coef_, np.ones((N_RULES, 1))])
+        self._bp = [tuple(float(v) for v in row) for row in self.breakpoints_]
+        self._coef_rows = [tuple(float(v) for v in row) for row in self.coef_]
+        return self
+
+    def _memberships(self, X):
+        return [three_terms(X[:, j], *self.breakpoints_[j]) for j in range(3)]
+
+    def _weights(self, X):
+        mc, ma, mr = self._memberships(X)
+        w = mc[:, :, None, None] * ma[:, None, :, None] * mr[:, None, None, :]
+        return w.reshape(len(X), N_RULES)
+
+    def _normalized_weights(self, X):
+        w = self._weights(X)
+        return w / (w.sum(axis=1, keepdims=True) + EPS)
+
+    def predict(self, X):
+        """Yaw in degrees (positive = target to the right) for (N, 3) inputs."""
+        X = validate_features(X)
+        out = np.empty(len(X))
+        for start in range(0, len(X), _CHUNK):
+            block = X[start:start + _CHUNK]
+            g = self._weights(block) @ self._b5
+            out[start:start + _CHUNK] = (
+                (block[:, 0] * g[:, 0] + block[:, 1] * g[:, 1] + block[:, 2] * g[:, 2]
+                 + g[:, 3]) / (g[:, 4] + EPS))
+        return out
+
+    def predict_one(self, c_x, area, aspect_ratio):
+        """One sample in plain Python: the live node's path (about 10 us)."""
+        mc = three_terms_one(c_x, *self._bp[0])
+        ma = three_terms_one(area, *self._bp[1])
+        mr = three_terms_one(aspect_ratio, *self._bp[2])
+        num = 0.0
+        den = 0.0
+        for (ic, ia, ir), (p, q, s, t) in zip(RULES, self._coef_rows):
+            w = mc[ic] * ma[ia] * mr[ir]
+            if w:
+                num += w * (p * c_x + q * area + s * aspect_ratio + t)
+                den += w
+        return num / (den + EPS)
+
+    def firing_strengths(self, x):
+        """(w, w_bar): raw and normalized strengths of the 27 rules for one input."""
+        X = validate_features(np.asarray(x, dtype=float).reshape(1, 3))
+        w = self._weights(X)[0]
+        return w, w / (w.sum() + EPS)
+
+    def training_box(self):
+        """(3, 2) array of (q05, q95) per input: the range the model was fit on."""
+        return self.breakpoints_[:, [0, 2]].copy()
+
+    def rules_text(self):
+        """The 27 rules in words and numbers."""
+        lines = []
+        for i, (p, q, s, t) in enumerate(self.coef_):
+            lines.append(f'R{i + 1:02d}: {antecedent_text(i)} THEN yaw = '
+                         f'{p:+.6g}*c_x {q:+.6g}*area {s:+.6g}*aspect_ratio {t:+.6g}')
+        return lines
+
+    def membership_text(self):
+        lines = []
+        for name, (lo, mid, hi) in zip(MODEL_INPUTS, self.breakpoints_):
+            lines.append(f'{name}: q05={lo:.6g} q50={mid:.6g} q95={hi:.6g} '
+                         f'(left shoulder to q50, triangle q05-q50-q95, right shoulder from q50)')
+        return lines
+
+
+def regression_matrix(X, wbar):
+    """The paper's (N, 108) design: per rule i the columns wbar_i*(c_x, a, r, 1)."""
+    xe = np.hstack([X, np.ones((len(X), 1))])
+    return (wbar[:, :, None] * xe[:, None, :]).reshape(len(X), N_COEF)
+
+
+def _validate_labels(y, n):
+    y = np.asarray(y, dtype=float).reshape(-1)
+    if len(y) != n:
+        raise InputError(f'{n} feature rows but {len(y)} labels')
+    bad = ~np.isfinite(y)
+    if bad.any():
+        row = int(np.flatnonzero(bad)[0])
+        err = InputError(f'yaw_deg is not finite (value {y[row]!r})')
+        err.row = row
+        err.column = 'yaw_deg'
+        raise err
+    return y

@@ -1,0 +1,184 @@
+"""The CSV sample contract (DESIGN.md section 4): one detection per row.
+
+Columns: stamp,x1,y1,x2,y2,image_width,image_height,c_x,c_y,area,aspect_ratio,yaw_deg.
+Readers accept the raw box columns (with image size) or the feature columns;
+when both are present the features must agree with the box. Every problem is
+reported with file, line and column; writes are atomic.
+"""
+
+import csv
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..atomic import atomic_open
+from ..core.features import MODEL_INPUTS, box_features
+from ..errors import DataFileError, InputError
+
+COLUMNS = ('stamp', 'x1', 'y1', 'x2', 'y2', 'image_width', 'image_height',
+           'c_x', 'c_y', 'area', 'aspect_ratio', 'yaw_deg')
+BOX_COLUMNS = ('x1', 'y1', 'x2', 'y2', 'image_width', 'image_height')
+LABEL = 'yaw_deg'
+_AGREE_TOL = 1e-6
+
+
+@dataclass
+class Samples:
+    """Detections with features (and labels when known), in file order.
+
+    features: (N, 4) c_x, c_y, area, aspect_ratio (c_y is NaN when unknown).
+    boxes: (N, 4) pixels or None; image_size: (N, 2) or None; stamp: (N,) s or None.
+    rows/fieldnames: the original CSV text, so outputs can repeat input rows.
+    """
+
+    features: np.ndarray
+    yaw_deg: np.ndarray = None
+    boxes: np.ndarray = None
+    image_size: np.ndarray = None
+    stamp: np.ndarray = None
+    source: str = ''
+    rows: list = field(default=None, repr=False)
+    fieldnames: list = None
+
+    def __len__(self):
+        return len(self.features)
+
+    @property
+    def X(self):
+        """(N, 3) model inputs c_x, area, aspect_ratio."""
+        return self.features[:, [0, 2, 3]]
+
+    def subset(self, idx):
+        def take(a):
+            return None if a is None else a[idx]
+        rows = None if self.rows is None else [self.rows[i] for i in idx]
+        return Samples(self.features[idx], take(self.yaw_deg), take(self.boxes),
+                       take(self.image_size), take(self.stamp), self.source, rows,
+                       self.fieldnames)
+
+    def to_rows(self):
+        """Full-contract rows (strings) for writing."""
+        n = len(self)
+        out = []
+        for i in range(n):
+            row = {'stamp': _fmt(self.stamp, i)}
+            for j, name in enumerate(('x1', 'y1', 'x2', 'y2')):
+                row[name] = '' if self.boxes is None else repr(float(self.boxes[i, j]))
+            for j, name in enumerate(('image_width', 'image_height')):
+                row[name] = '' if self.image_size is None else _num(self.image_size[i, j])
+            for j, name in enumerate(('c_x', 'c_y', 'area', 'aspect_ratio')):
+                v = self.features[i, j]
+                row[name] = '' if math.isnan(v) else repr(float(v))
+            row['yaw_deg'] = _fmt(self.yaw_deg, i)
+            out.append(row)
+        return out
+
+
+def _num(v):
+    v = float(v)
+    return str(int(v)) if v.is_integer() else repr(v)
+
+
+def _fmt(arr, i):
+    return '' if arr is None else repr(float(arr[i]))
+
+
+def read_samples_csv(path, require_labels=True):
+    """Read a samples CSV; raise DataFileError naming file, line and column."""
+    try:
+        with open(path, newline='', encoding='utf-8') as handle:
+            reader = csv.DictReader(handle)
+            fieldnames = reader.fieldnames
+            if not fieldnames:
+                raise DataFileError(f'{path}: empty file (no header line)')
+            rows = list(reader)
+    except OSError as exc:
+        raise DataFileError(f'{path}: cannot read: {exc.strerror or exc}') from None
+    except UnicodeDecodeError:
+        raise DataFileError(f'{path}: not a UTF-8 text CSV file') from None
+    except csv.Error as exc:
+        raise DataFileError(f'{path}: malformed CSV: {exc}') from None
+    names = [f.strip() for f in fieldnames]
+    has_box = all(c in names for c in BOX_COLUMNS)
+    has_feat = all(c in names for c in MODEL_INPUTS)
+    if not (has_box or has_feat):
+        missing = [c for c in BOX_COLUMNS if c not in names]
+        missing_f = [c for c in MODEL_INPUTS if c not in names]
+        raise DataFileError(f'{path}: missing column(s): need {",".join(BOX_COLUMNS)} '
+                            f'(missing {",".join(missing)}) or {",".join(MODEL_INPUTS)} '
+                            f'(missing {",".join(missing_f)})')
+    if require_labels and LABEL not in names:
+        raise DataFileError(f'{path}: missing column: {LABEL}')
+    if not rows:
+        raise DataFileError(f'{path}: no data rows')
+    rows = [{k.strip() if k else k: v for k, v in r.items()} for r in rows]
+
+    def column(name, optional=False):
+        values = np.empty(len(rows))
+        for i, r in enumerate(rows):
+            text = r.get(name)
+            if text is None or text.strip() == '':
+                if optional:
+                    values[i] = np.nan
+                    continue
+                raise DataFileError(f'{path}: line {i + 2}, column {name}: empty value')
+            try:
+                v = float(text)
+            except ValueError:
+                raise DataFileError(f'{path}: line {i + 2}, column {name}: not a number: '
+                                    f'{text.strip()[:40]!r}') from None
+            if not math.isfinite(v):
+                raise DataFileError(f'{path}: line {i + 2}, column {name}: '
+                                    f'non-finite value {text.strip()!r}')
+            values[i] = v
+        return values
+
+    boxes = image_size = None
+    if has_box:
+        boxes = np.column_stack([column(c) for c in ('x1', 'y1', 'x2', 'y2')])
+        image_size = np.column_stack([column('image_width'), column('image_height')])
+        try:
+            feats = box_features(boxes, image_size[:, 0], image_size[:, 1])
+        except InputError as exc:
+            col = f', column {exc.column}' if getattr(exc, 'column', None) else ''
+            raise DataFileError(f'{path}: line {exc.row + 2}{col}: {exc}') from None
+        if has_feat:
+            for j, name in ((0, 'c_x'), (2, 'area'), (3, 'aspect_ratio')):
+                given = column(name)
+                bad = np.abs(given - feats[:, j]) > _AGREE_TOL * np.maximum(1.0, np.abs(feats[:, j]))
+                if bad.any():
+                    i = int(np.flatnonzero(bad)[0])
+                    raise DataFileError(f'{path}: line {i + 2}, column {name}: {given[i]!r} does '
+                                        f'not match the box ({feats[i, j]!r})')
+    else:
+        feats = np.column_stack([column('c_x'), column('c_y', optional=True) if 'c_y' in names
+                                 else np.full(len(rows), np.nan),
+                                 column('area'), column('aspect_ratio')])
+        for j, name in ((2, 'area'), (3, 'aspect_ratio')):
+            bad = feats[:, j] <= 0
+            if bad.any():
+                i = int(np.flatnonzero(bad)[0])
+                raise DataFileError(f'{path}: line {i + 2}, column {name}: must be positive '
+                                    f'(degenerate box), got {feats[i, j]!r}')
+    yaw = column(LABEL) if LABEL in names and require_labels else (
+        column(LABEL, optional=True) if LABEL in names else None)
+    stamp = column('stamp', optional=True) if 'stamp' in names else None
+    return Samples(feats, yaw, boxes, image_size, stamp, str(path), rows, names)
+
+
+def write_samples_csv(path, samples):
+    """Write the full CSV contract atomically."""
+    with atomic_open(path, 'w', newline='') as handle:
+        writer = csv.DictWriter(handle, fieldnames=list(COLUMNS), lineterminator='\n')
+        writer.writeheader()
+        writer.writerows(samples.to_rows())
+
+
+def write_rows_csv(path, fieldnames, rows):
+    """Write rows (dicts of strings) atomically, e.g. input rows plus predictions."""
+    with atomic_open(path, 'w', newline='') as handle:
+        writer = csv.DictWriter(handle, fieldnames=list(fieldnames), lineterminator='\n',
+                                extrasaction='ignore')
+        writer.writeheader()
+        writer.writerows(rows)

@@ -1,0 +1,34 @@
+"""Message definitions the data layer brings when a bag stores none.
+
+The ROS 2 Jazzy standard types come from rosbags' own store; the vision_msgs
+4.x types (Detection2DArray and what it nests) from the .msg files shipped in
+fuzzy_yaw_ros/data/msg/ (the same text as the upstream package, so the type
+hashes agree with a real vision_msgs build).
+"""
+
+from functools import lru_cache
+from pathlib import Path
+
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+
+MSG_DIR = Path(__file__).with_name('msg')
+VISION_MSGS = ('Point2D', 'Pose2D', 'BoundingBox2D', 'ObjectHypothesis',
+               'ObjectHypothesisWithPose', 'Detection2D', 'Detection2DArray')
+DETECTION_ARRAY = 'vision_msgs/msg/Detection2DArray'
+
+
+def vision_msgs_definitions():
+    """{'vision_msgs/msg/Point2D': text, ...} from the shipped .msg files."""
+    return {f'vision_msgs/msg/{name}': (MSG_DIR / f'{name}.msg').read_text()
+            for name in VISION_MSGS}
+
+
+@lru_cache(maxsize=None)
+def default_typestore():
+    """Jazzy standard types plus vision_msgs 4.x (cached; do not mutate)."""
+    store = get_typestore(Stores.ROS2_JAZZY)
+    types = {}
+    for name, text in vision_msgs_definitions().items():
+        types.update(get_types_from_msg(text, name))
+    store.register(types)
+    return store

@@ -1,0 +1,21 @@
+"""The project's own error types: every user-facing failure is one of these.
+
+The CLI turns them into one line on stderr and exit status 2; the node counts
+or reports them. Messages always name the file, field, row or column at fault.
+"""
+
+
+class FuzzyYawError(ValueError):
+    """Base class: bad input that the user can fix."""
+
+
+class InputError(FuzzyYawError):
+    """Bad feature or box values (non-finite, degenerate, out of the image)."""
+
+
+class ModelFileError(FuzzyYawError):
+    """A model file that cannot be read or does not validate."""
+
+
+class DataFileError(FuzzyYawError):
+    """A CSV or recording that cannot be read or lacks what is needed."""

@@ -1,0 +1,1 @@
+"""Evaluation: the split protocol, baselines, benchmark tables and figures."""

@@ -1,0 +1,35 @@
+"""ament_python package setup: works under `colcon build` and under plain pip."""
+from glob import glob
+
+from setuptools import find_packages, setup
+
+PACKAGE = 'fuzzy_yaw_ros'
+
+setup(
+    name=PACKAGE,
+    version='0.1.0',
+    packages=find_packages(include=[PACKAGE, PACKAGE + '.*']),
+    # The vision_msgs definitions the bag reader brings for bags that lack them.
+    package_data={PACKAGE: ['data/msg/*.msg']},
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + PACKAGE]),
+        ('share/' + PACKAGE, ['package.xml']),
+        ('share/' + PACKAGE + '/params', glob('params/*')),
+    ],
+    install_requires=['setuptools', 'numpy'],
+    extras_require={
+        'eval': ['scikit-learn', 'matplotlib'],
+    },
+    zip_safe=True,
+    maintainer='fuzzy_yaw_ros maintainers',
+    maintainer_email='maintainers@fuzzy-yaw-ros.invalid',
+    description='Interpretable fuzzy yaw correction from bounding boxes (ROS 2 Jazzy).',
+    license='Apache-2.0',
+    tests_require=['pytest'],
+    entry_points={
+        'console_scripts': [
+            'fuzzy-yaw = fuzzy_yaw_ros.cli:main',
+            'yaw_node = fuzzy_yaw_ros.ros.yaw_node:main',
+        ],
+    },
+)

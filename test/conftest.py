@@ -1,0 +1,16 @@
+"""Test-wide settings. Network safety first: every rclpy process started by
+the tests (in-process or as a child) discovers peers on localhost only and
+uses a domain id of its own, so parallel runs never meet (DEVELOPERS.md)."""
+
+import os
+import sys
+from pathlib import Path
+
+os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+# A test-specific domain: .ci/run sets one; otherwise derive one from the pid
+# (ids 120-219 stay clear of the default 0 and of Fast DDS's port limit).
+os.environ.setdefault('ROS_DOMAIN_ID', str(120 + os.getpid() % 100))
+
+REPO = Path(__file__).resolve().parents[1]
+if str(REPO) not in sys.path:
+    sys.path.insert(0, str(REPO))
