@@ -111,17 +111,18 @@ class _Reader:
     def fail(self, path, what):
         raise ModelFileError(f"{self.source}: field '{path}': {what}")
 
-    def get(self, d, path, kind):
+    def get(self, d, path, kind, base=None):
+        """d[path] checked as `kind`; `base` is d's own path, for the messages."""
         obj = d
-        walked = []
+        walked = [base] if base else []
         for key in path.split('.'):
-            walked.append(key)
             if not isinstance(obj, dict):
-                self.fail('.'.join(walked[:-1]), 'expected an object')
+                self.fail('.'.join(walked), 'expected an object')
+            walked.append(key)
             if key not in obj:
                 self.fail('.'.join(walked), 'missing')
             obj = obj[key]
-        return self.check(obj, path, kind)
+        return self.check(obj, '.'.join(walked), kind)
 
     def check(self, value, path, kind):
         if kind == 'number':
@@ -194,9 +195,9 @@ def _check_rules(r, rules, base):
     for i, rule in enumerate(rules):
         path = f'{base}[{i}]'
         r.check(rule, path, 'dict')
-        if r.get(rule, 'rule', 'int') != i + 1:
+        if r.get(rule, 'rule', 'int', path) != i + 1:
             r.fail(f'{path}.rule', f'expected {i + 1} (rules are in table order)')
-        ante = r.get(rule, 'antecedent', 'dict')
+        ante = r.get(rule, 'antecedent', 'dict', path)
         if ante != dict(zip(MODEL_INPUTS, antecedent_names(i))):
             r.fail(f'{path}.antecedent', f'expected {dict(zip(MODEL_INPUTS, antecedent_names(i)))}')
     return rules
@@ -213,7 +214,8 @@ def _fill_sugeno(r, data, model):
     if not 0 <= rank <= 4 * N_RULES:
         r.fail('sugeno.rank', f'expected 0..{4 * N_RULES}, got {rank}')
     rules = _check_rules(r, r.get(data, 'sugeno.rules', 'list'), 'sugeno.rules')
-    coef = np.array([[r.get(rule, key, 'number') for key in 'pqst'] for rule in rules])
+    coef = np.array([[r.get(rule, key, 'number', f'sugeno.rules[{i}]') for key in 'pqst']
+                     for i, rule in enumerate(rules)])
     model.breakpoints_ = bp
     model.coef_ = coef
     model.rank_ = rank
@@ -245,7 +247,7 @@ def _fill_mamdani(r, data, model):
         r.fail('mamdani.grid.points', f'expected {GRID_POINTS}')
     rules = _check_rules(r, r.get(data, 'mamdani.rules', 'list'), 'mamdani.rules')
     for i, rule in enumerate(rules):
-        if r.get(rule, 'consequent', 'str') != MAMDANI_CONSEQUENTS[i]:
+        if r.get(rule, 'consequent', 'str', f'mamdani.rules[{i}]') != MAMDANI_CONSEQUENTS[i]:
             r.fail(f'mamdani.rules[{i}].consequent',
                    f'expected {MAMDANI_CONSEQUENTS[i]!r} (the appendix rule table)')
     model.norm_ = norm

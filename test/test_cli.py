@@ -1,0 +1,154 @@
+"""The fuzzy-yaw command line on CSV data: results, files and clear errors."""
+
+import csv
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from fuzzy_yaw_ros.cli import main
+from fuzzy_yaw_ros.core import box_features, compute_metrics, load_model
+from synthetic import write_csv
+
+
+@pytest.fixture
+def samples(tmp_path):
+    return write_csv(tmp_path / 'all.csv', n=700, seed=8)
+
+
+def run(capsys, *argv):
+    rc = main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    return rc, out, err
+
+
+def test_split_fit_evaluate_predict_explain(capsys, tmp_path, samples):
+    tr, te = tmp_path / 'train.csv', tmp_path / 'test.csv'
+    rc, out, _ = run(capsys, 'split', '--csv', samples, '--seed', 3, '--train', tr, '--test', te)
+    assert rc == 0 and '490 train' in out and '210 test' in out
+    with open(tr) as f:
+        assert sum(1 for _ in f) == 491
+    for kind in ('sugeno', 'mamdani'):
+        model_path = tmp_path / f'{kind}.json'
+        rc, out, _ = run(capsys, 'fit', '--csv', tr, '--model', kind, '--out', model_path)
+        assert rc == 0 and f'fitted {kind} on 490 samples' in out
+        model = load_model(model_path)
+        assert model.provenance['n_samples'] == 490 and model.provenance['source_sha256']
+
+        pred_csv, metrics_json = tmp_path / f'{kind}_pred.csv', tmp_path / f'{kind}_m.json'
+        rc, out, _ = run(capsys, 'evaluate', '--csv', te, '--model', model_path,
+                         '--predictions', pred_csv, '--json', metrics_json)
+        assert rc == 0 and 'MAE' in out
+        with open(te) as f:
+            rows_in = list(csv.DictReader(f))
+        with open(pred_csv) as f:
+            rows_out = list(csv.DictReader(f))
+        assert len(rows_out) == len(rows_in)
+        for a, b in zip(rows_in, rows_out):
+            assert {k: b[k] for k in a} == a          # input rows repeated, in order
+        pred = np.array([float(r['yaw_pred_deg']) for r in rows_out])
+        boxes = np.array([[float(r[k]) for k in ('x1', 'y1', 'x2', 'y2')] for r in rows_in])
+        X = box_features(boxes, 640, 480)[:, [0, 2, 3]]
+        assert np.array_equal(pred, model.predict(X))
+        metrics = json.loads(metrics_json.read_text())
+        assert set(metrics) == {'mae', 'rmse', 'maxae', 'acc_1', 'acc_3', 'acc_5',
+                                'side_consistency', 'n'}
+        y = np.array([float(r['yaw_deg']) for r in rows_in])
+        assert metrics == compute_metrics(y, pred, X[:, 0], model.train_cx_median_)
+
+        rc, out, _ = run(capsys, 'predict', '--model', model_path, '--box', 400, 200, 480, 260,
+                         '--image', 640, 480)
+        x = box_features([[400, 200, 480, 260]], 640, 480)[0, [0, 2, 3]]
+        assert rc == 0 and float(out) == model.predict_one(*map(float, x))
+
+    rc, out, _ = run(capsys, 'explain', tmp_path / 'mamdani.json', '--box', 10, 200, 60, 260,
+                     '--image', 640, 480)
+    assert rc == 0
+    assert 'IF c_x is Left AND area is Near AND aspect_ratio is Tall THEN yaw is SharpLeft' in out
+    assert 'firing strengths' in out and 'R01' in out
+    rc, out, _ = run(capsys, 'explain', tmp_path / 'sugeno.json')
+    assert rc == 0 and 'THEN yaw = ' in out and 'q05=' in out
+
+
+def test_sugeno_on_held_out_data_is_accurate(capsys, tmp_path, samples):
+    tr, te = tmp_path / 'tr.csv', tmp_path / 'te.csv'
+    run(capsys, 'split', '--csv', samples, '--seed', 0, '--train', tr, '--test', te)
+    run(capsys, 'fit', '--csv', tr, '--model', 'sugeno', '--out', tmp_path / 's.json')
+    run(capsys, 'evaluate', '--csv', te, '--model', tmp_path / 's.json', '--json', tmp_path / 'm.json')
+    m = json.loads((tmp_path / 'm.json').read_text())
+    assert m['mae'] < 1.0 and m['n'] == 210
+
+
+def _bad_csv(tmp_path, header, rows):
+    path = tmp_path / 'bad.csv'
+    path.write_text(header + '\n' + '\n'.join(rows) + '\n')
+    return path
+
+
+GOOD = '0,100,100,200,180,640,480,3.5'
+HEADER = 'stamp,x1,y1,x2,y2,image_width,image_height,yaw_deg'
+
+
+@pytest.mark.parametrize('header,rows,needle', [
+    ('stamp,x1,y1,x2,image_width,image_height,yaw_deg', ['0,1,2,3,640,480,1'], 'missing column'),
+    ('x1,y1,x2,y2,image_width,image_height', ['1,2,30,40,640,480'], 'missing column: yaw_deg'),
+    (HEADER, [GOOD, '0,100,nan,200,180,640,480,1'], 'line 3, column y1: non-finite'),
+    (HEADER, [GOOD, GOOD, '0,100,100,90,180,640,480,1'], 'line 4, column x2: degenerate box'),
+    (HEADER, [GOOD, '0,100,100,200,180,640,480,abc'], 'line 3, column yaw_deg: not a number'),
+    (HEADER, [GOOD, '0,100,100,200,180,640,480,'], 'line 3, column yaw_deg: empty'),
+    ('c_x,area,aspect_ratio,yaw_deg', ['0.5,0.0,1,1'], 'line 2, column area: must be positive'),
+    (HEADER, [], 'no data rows'),
+])
+def test_bad_csv_is_one_clear_line_and_no_output(capsys, tmp_path, header, rows, needle):
+    path = _bad_csv(tmp_path, header, rows)
+    out_model = tmp_path / 'model.json'
+    rc, out, err = run(capsys, 'fit', '--csv', path, '--model', 'sugeno', '--out', out_model)
+    assert rc == 2
+    assert needle in err and str(path) in err
+    assert err.count('\n') == 1
+    assert not out_model.exists()
+
+
+def test_bad_model_file_and_no_outputs(capsys, tmp_path, samples):
+    model = tmp_path / 'm.json'
+    model.write_text('{"format": "fuzzy_yaw_ros/model"')
+    pred, metrics = tmp_path / 'p.csv', tmp_path / 'm.json.out'
+    rc, _, err = run(capsys, 'evaluate', '--csv', samples, '--model', model,
+                     '--predictions', pred, '--json', metrics)
+    assert rc == 2 and 'not valid JSON' in err and str(model) in err and err.count('\n') == 1
+    assert not pred.exists() and not metrics.exists()
+    rc, _, err = run(capsys, 'predict', '--model', tmp_path / 'absent.json', '--box', 1, 2, 3, 4,
+                     '--image', 640, 480)
+    assert rc == 2 and 'cannot read model file' in err
+
+
+def test_degenerate_box_on_predict(capsys, tmp_path, samples):
+    run(capsys, 'fit', '--csv', samples, '--model', 'sugeno', '--out', tmp_path / 's.json')
+    rc, out, err = run(capsys, 'predict', '--model', tmp_path / 's.json', '--box', 50, 10, 40, 20,
+                       '--image', 640, 480)
+    assert rc == 2 and 'x2 <= x1' in err and out == ''
+
+
+def test_feature_only_csv_is_accepted(capsys, tmp_path):
+    path = tmp_path / 'feat.csv'
+    rng = np.random.default_rng(0)
+    with open(path, 'w') as f:
+        f.write('c_x,area,aspect_ratio,yaw_deg\n')
+        for _ in range(100):
+            cx = rng.uniform(0.1, 0.9)
+            f.write(f'{cx},{rng.uniform(0.01, 0.1)},{rng.uniform(0.5, 1.5)},{(cx - 0.5) * 50}\n')
+    rc, out, _ = run(capsys, 'fit', '--csv', path, '--model', 'mamdani', '--out', tmp_path / 'm.json')
+    assert rc == 0
+
+
+def test_console_script_and_help():
+    for args in (['--help'], ['fit', '--help'], ['evaluate', '--help'], ['split', '--help'],
+                 ['predict', '--help'], ['explain', '--help']):
+        res = subprocess.run([sys.executable, '-m', 'fuzzy_yaw_ros.cli', *args],
+                             capture_output=True, text=True, timeout=60)
+        assert res.returncode == 0 and 'usage: fuzzy-yaw' in res.stdout
+    assert 'positive = target to the right' in subprocess.run(
+        [sys.executable, '-m', 'fuzzy_yaw_ros.cli', '--help'], capture_output=True,
+        text=True, timeout=60).stdout

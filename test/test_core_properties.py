@@ -1,0 +1,80 @@
+"""Property tests of the core: finite outputs, bounded Mamdani, no leakage."""
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from fuzzy_yaw_ros.core import MamdaniYaw, SugenoYaw, box_features
+from fuzzy_yaw_ros.eval.protocol import n_train_for, split_indices
+from synthetic import synthetic_boxes
+
+_BOXES, _YAW = synthetic_boxes(1500, seed=21)
+_X = box_features(_BOXES, 640, 480)[:, [0, 2, 3]]
+SUGENO = SugenoYaw().fit(_X, _YAW)
+MAMDANI = MamdaniYaw().fit(_X, _YAW)
+
+
+@st.composite
+def valid_boxes(draw):
+    w = draw(st.integers(16, 4096))
+    h = draw(st.integers(16, 4096))
+    x1 = draw(st.floats(0, w - 1, allow_nan=False))
+    y1 = draw(st.floats(0, h - 1, allow_nan=False))
+    x2 = draw(st.floats(x1, w, allow_nan=False).filter(lambda v: v > x1))
+    y2 = draw(st.floats(y1, h, allow_nan=False).filter(lambda v: v > y1))
+    return (x1, y1, x2, y2), (w, h)
+
+
+@settings(max_examples=300, deadline=None)
+@given(valid_boxes())
+def test_every_valid_box_gives_a_finite_yaw_from_both_models(case):
+    box, (w, h) = case
+    f = box_features([box], w, h)
+    assert np.isfinite(f).all()
+    x = f[:, [0, 2, 3]]
+    for model in (SUGENO, MAMDANI):
+        batch = model.predict(x)[0]
+        one = model.predict_one(*map(float, x[0]))
+        assert np.isfinite(batch) and np.isfinite(one)
+        assert abs(batch - one) <= 1e-9 * max(1.0, abs(batch))
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.floats(-5, 5), st.floats(1e-9, 10), st.floats(1e-6, 1e3))
+def test_mamdani_output_stays_inside_its_output_range(c_x, area, ar):
+    yaw = MAMDANI.predict_one(c_x, area, ar)
+    lo = max(MAMDANI.grid_[0], MAMDANI.sets_[0, 0])
+    hi = min(MAMDANI.grid_[-1], MAMDANI.sets_[-1, 2])
+    assert lo <= yaw <= hi
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.floats(-50, 50), st.integers(10, 400))
+def test_fit_uses_training_rows_only(seed, shift, n):
+    train, test = split_indices(n, seed)
+    X, y = _X[:n].copy(), _YAW[:n].copy()
+    ref_s = SugenoYaw().fit(X[train], y[train])
+    ref_m = MamdaniYaw().fit(X[train], y[train])
+    X[test] = X[test] * 1.7 + 0.3       # perturb every test row
+    y[test] = y[test] + shift
+    s = SugenoYaw().fit(X[train], y[train])
+    m = MamdaniYaw().fit(X[train], y[train])
+    assert np.array_equal(s.coef_, ref_s.coef_) and np.array_equal(s.breakpoints_, ref_s.breakpoints_)
+    assert np.array_equal(m.norm_, ref_m.norm_) and m.theta_min_ == ref_m.theta_min_
+
+
+@given(st.integers(1, 100000), st.integers(0, 10**9))
+@settings(max_examples=60, deadline=None)
+def test_split_sizes_and_disjointness(n, seed):
+    train, test = split_indices(n, seed)
+    assert len(train) == (7 * n) // 10 == n_train_for(n)
+    assert len(test) == n - (7 * n) // 10
+    if n <= 2000:
+        assert sorted(np.concatenate([train, test]).tolist()) == list(range(n))
+
+
+def test_split_is_seeded_and_matches_the_documented_rule():
+    train, test = split_indices(6169, 3)
+    perm = np.random.default_rng(3).permutation(6169)
+    assert len(train) == 4318 and np.array_equal(train, perm[:4318])
+    assert np.array_equal(test, perm[4318:])
