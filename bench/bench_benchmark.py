@@ -1,0 +1,40 @@
+"""Wall time of `fuzzy-yaw benchmark` on a synthetic ~6,000-sample CSV (all seven models).
+
+Target (issue 5): under 2 minutes on the development machine. Run:
+    .venv/bin/python bench/bench_benchmark.py [N]
+"""
+
+import json
+import os
+import sys
+import tempfile
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, os.path.join(HERE, '..', 'test'))
+sys.path.insert(0, os.path.join(HERE, '..'))   # works without the editable install too
+
+from synthetic import write_csv  # noqa: E402
+
+from fuzzy_yaw_ros.cli import main  # noqa: E402
+
+
+def run(n=6000):
+    with tempfile.TemporaryDirectory() as tmp:
+        csv = write_csv(os.path.join(tmp, 'samples.csv'), n=n, seed=1)
+        out = os.path.join(tmp, 'bench')
+        t0 = time.perf_counter()
+        rc = main(['benchmark', '--csv', csv, '--out', out])
+        wall = time.perf_counter() - t0
+        if rc:
+            raise SystemExit(rc)
+        doc = json.load(open(os.path.join(out, 'results.json')))
+    print(f'\n{n} samples, 5 splits, 7 models: {wall:.1f} s wall in all '
+          f"(models {doc['protocol']['elapsed_s']['models']:.1f} s)")
+    for name, s in doc['summary'].items():
+        print(f"  {name:8s} fit {s['fit_s']['mean']:.3f} s/split  "
+              f"inference {s['infer_ms_per_sample']['mean'] * 1e3:.2f} us/sample")
+
+
+if __name__ == '__main__':
+    run(int(sys.argv[1]) if len(sys.argv) > 1 else 6000)

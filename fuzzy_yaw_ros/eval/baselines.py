@@ -1,0 +1,107 @@
+"""The paper's regression baselines (section 6.1) on the same three inputs.
+
+The paper names the regressors but gives no hyper-parameters, so these are
+ours, fixed and documented (docs/benchmark.md). Every stochastic one has
+random_state=0, so a split's numbers are reproducible. Inputs are the raw
+(c_x, area, aspect_ratio), exactly what the fuzzy models see; models whose
+fit depends on the input scale (ridge penalty, RBF kernel, MLP) standardize
+them first with a StandardScaler fitted inside the pipeline, i.e. on the
+train split only.
+
+scikit-learn is the optional `eval` extra: it is imported inside
+make_baseline, never at module import.
+"""
+
+import numpy as np
+
+# name -> (display label, main structure (paper Table "computational volume"),
+#          hyper-parameters in words).
+BASELINES = {
+    'linear': ('Linear Regression', 'Linear mapping',
+               'LinearRegression() (ordinary least squares, raw inputs)'),
+    'ridge': ('Ridge Regression', 'Regularized linear mapping',
+              'StandardScaler + Ridge(alpha=1.0)'),
+    'svr': ('SVR', 'RBF-kernel regression',
+            "StandardScaler + SVR(kernel='rbf', C=10.0, epsilon=0.05, gamma='scale', "
+            'cache_size=500)'),
+    'rf': ('Random Forest', 'Tree ensemble',
+           'RandomForestRegressor(n_estimators=100, min_samples_leaf=1, max_features=1.0, '
+           'n_jobs=1, random_state=0)'),
+    'mlp': ('Shallow MLP', 'One-hidden-layer neural regressor',
+            "StandardScaler + MLPRegressor(hidden_layer_sizes=(32,), activation='tanh', "
+            "solver='lbfgs', alpha=1e-4, max_iter=1000, random_state=0), "
+            'target standardized (TransformedTargetRegressor)'),
+}
+
+RANDOM_STATE = 0
+
+
+def make_baseline(name):
+    """A fresh, unfitted scikit-learn estimator for one of BASELINES."""
+    from sklearn.compose import TransformedTargetRegressor
+    from sklearn.ensemble import RandomForestRegressor
+    from sklearn.linear_model import LinearRegression, Ridge
+    from sklearn.neural_network import MLPRegressor
+    from sklearn.pipeline import make_pipeline
+    from sklearn.preprocessing import StandardScaler
+    from sklearn.svm import SVR
+
+    if name == 'linear':
+        return LinearRegression()
+    if name == 'ridge':
+        return make_pipeline(StandardScaler(), Ridge(alpha=1.0))
+    if name == 'svr':
+        return make_pipeline(StandardScaler(), SVR(kernel='rbf', C=10.0, epsilon=0.05,
+                                                   gamma='scale', cache_size=500))
+    if name == 'rf':
+        return RandomForestRegressor(n_estimators=100, min_samples_leaf=1, max_features=1.0,
+                                     n_jobs=1, random_state=RANDOM_STATE)
+    if name == 'mlp':
+        # lbfgs converges on a few thousand 3-D rows in well under a second and,
+        # unlike adam, needs no learning-rate schedule; the target is
+        # standardized because degrees are far from the network's unit scale.
+        mlp = MLPRegressor(hidden_layer_sizes=(32,), activation='tanh', solver='lbfgs',
+                           alpha=1e-4, max_iter=1000, random_state=RANDOM_STATE)
+        return TransformedTargetRegressor(regressor=make_pipeline(StandardScaler(), mlp),
+                                          transformer=StandardScaler())
+    raise KeyError(f'unknown baseline {name!r} (known: {", ".join(BASELINES)})')
+
+
+def fitted_state(estimator):
+    """Every learned array of a fitted estimator, as {dotted name: ndarray}.
+
+    Walks the public trailing-underscore attributes (scikit-learn's mark of
+    fitted state), nested estimators (pipelines, forests) and tree node
+    tables. Used by the leakage check: two fits with identical train rows
+    must give identical states whatever the test rows are.
+    """
+    out = {}
+    _walk(estimator, 'model', out, depth=0)
+    return out
+
+
+def _walk(obj, prefix, out, depth):
+    if depth > 6:
+        return
+    tree = getattr(obj, 'tree_', None)
+    if tree is not None and hasattr(tree, 'threshold'):
+        for field in ('children_left', 'children_right', 'feature', 'threshold', 'value'):
+            out[f'{prefix}.tree_.{field}'] = np.asarray(getattr(tree, field))
+    if hasattr(obj, 'steps'):  # Pipeline
+        for step_name, step in obj.steps:
+            _walk(step, f'{prefix}.{step_name}', out, depth + 1)
+    for key, value in sorted(vars(obj).items()):
+        if not key.endswith('_') or key.startswith('_') or key == 'tree_':
+            continue
+        name = f'{prefix}.{key}'
+        if isinstance(value, (list, tuple)) and value and hasattr(value[0], 'fit'):
+            for i, item in enumerate(value):
+                _walk(item, f'{name}[{i}]', out, depth + 1)
+        elif isinstance(value, (list, tuple)) and value and isinstance(value[0], np.ndarray):
+            for i, item in enumerate(value):
+                out[f'{name}[{i}]'] = item
+        elif hasattr(value, 'fit'):
+            _walk(value, name, out, depth + 1)
+        elif isinstance(value, (np.ndarray, int, float, np.generic)) and not isinstance(
+                value, bool):
+            out[name] = np.asarray(value)

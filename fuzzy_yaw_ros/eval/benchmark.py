@@ -1,0 +1,253 @@
+"""The paper's evaluation protocol (DESIGN.md section 2, paper sections 5-6).
+
+- Split k (k = 0 .. splits-1) is `split_indices(N, seed + k)`: shuffle with
+  numpy's seeded generator, the first floor(0.7 N) rows train, the rest test.
+  The seeds are recorded in the results.
+- Every model is a fresh estimator fitted on the train rows only; all
+  normalization, quantiles, output ranges and scalers live inside fit, so
+  nothing of the test rows can reach a fitted parameter.
+- Metrics: core.metrics.compute_metrics(y_test, pred, c_x_test, m_cx) with
+  m_cx the train split's median of c_x, the same number for every model.
+- Mean and std over splits with ddof=1 (sample std; see SUMMARY_DDOF).
+- Timing, identical for every model: fit = one time.perf_counter() interval
+  around fit(X_train, y_train); inference = the batch predict(X_test) over
+  the whole test split, repeated until at least `min_timing_s` seconds have
+  passed (at least 3 runs), the median run divided by the test size.
+  BLAS runs single-threaded during the whole protocol (threadpoolctl, which
+  scikit-learn brings): every model is timed on one core, and thread pools
+  fighting over a busy machine's cores do not distort the numbers.
+"""
+
+import time
+
+import numpy as np
+
+from ..core import MamdaniYaw, SugenoYaw, compute_metrics, validate_features
+from ..core.metrics import METRIC_KEYS
+from ..errors import InputError
+from .baselines import BASELINES, make_baseline
+from .protocol import n_train_for, split_indices
+
+FUZZY_MODELS = {
+    'mamdani': ('Mamdani', 'Fuzzy rules + centroid defuzzification', MamdaniYaw),
+    'sugeno': ('Takagi-Sugeno', 'Fuzzy rules + weighted consequent average', SugenoYaw),
+}
+MODEL_NAMES = ('mamdani', 'sugeno', 'linear', 'ridge', 'svr', 'rf', 'mlp')
+# The paper's "mean +- standard deviation" does not state ddof. Its Table 4
+# ridge fit time, 0.474 +- 1.028 s over five runs, has std/mean = 2.17, which
+# ddof=0 cannot reach with five non-negative values (its maximum is 2.0, one
+# outlier); ddof=1 allows up to 2.24. So: ddof=1.
+SUMMARY_DDOF = 1
+TRAIN_FRAC = 0.7
+MIN_SAMPLES = 10
+DEFAULT_MIN_TIMING_S = 0.2
+MIN_TIMING_RUNS = 3
+MAX_TIMING_RUNS = 1000
+TIMING_KEYS = ('fit_s', 'infer_ms_per_sample')
+BLAS_THREADS = 1
+
+
+def model_label(name):
+    return FUZZY_MODELS[name][0] if name in FUZZY_MODELS else BASELINES[name][0]
+
+
+def model_structure(name):
+    return FUZZY_MODELS[name][1] if name in FUZZY_MODELS else BASELINES[name][1]
+
+
+def make_model(name):
+    """A fresh unfitted model: ours from the core, the baselines from scikit-learn."""
+    if name in FUZZY_MODELS:
+        return FUZZY_MODELS[name][2]()
+    return make_baseline(name)
+
+
+def parse_models(text):
+    """'mamdani,sugeno' -> ('mamdani', 'sugeno') in the canonical order; InputError if unknown."""
+    names = [t.strip().lower() for t in text.split(',') if t.strip()]
+    if not names:
+        raise InputError('--models: empty list')
+    unknown = [n for n in names if n not in MODEL_NAMES]
+    if unknown:
+        raise InputError(f'--models: unknown model(s) {", ".join(unknown)} '
+                         f'(choose from {",".join(MODEL_NAMES)})')
+    return tuple(n for n in MODEL_NAMES if n in names)
+
+
+def split_seeds(seed, splits):
+    """The recorded seed of every split: split k uses seed + k."""
+    return [int(seed) + k for k in range(splits)]
+
+
+def time_inference(model, X, min_timing_s=DEFAULT_MIN_TIMING_S):
+    """(predictions, ms per sample, runs): repeated batch predict over X, median run."""
+    runs = []
+    pred = None
+    start_all = time.perf_counter()
+    while True:
+        t0 = time.perf_counter()
+        out = model.predict(X)
+        runs.append(time.perf_counter() - t0)
+        if pred is None:
+            pred = np.asarray(out, dtype=float).reshape(-1)
+        done = len(runs) >= MIN_TIMING_RUNS and time.perf_counter() - start_all >= min_timing_s
+        if done or len(runs) >= MAX_TIMING_RUNS:
+            break
+    return pred, float(np.median(runs)) / len(X) * 1e3, len(runs)
+
+
+def fit_split(X, y, train_idx, models):
+    """{name: fitted model} for one split, every model fitted on the train rows only.
+
+    Also returns the fit time of each (one perf_counter interval).
+    """
+    X_train, y_train = X[train_idx], y[train_idx]
+    fitted, fit_s = {}, {}
+    for name in models:
+        model = make_model(name)
+        t0 = time.perf_counter()
+        model.fit(X_train, y_train)
+        fit_s[name] = time.perf_counter() - t0
+        fitted[name] = model
+    return fitted, fit_s
+
+
+def run_benchmark(X, y, seed=0, splits=5, models=MODEL_NAMES,
+                  min_timing_s=DEFAULT_MIN_TIMING_S, progress=None):
+    """run_protocol with BLAS limited to one thread (when threadpoolctl is there)."""
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:
+        result, extras = run_protocol(X, y, seed, splits, models, min_timing_s, progress)
+        result['protocol']['blas_threads'] = 'library default'
+        return result, extras
+    with threadpool_limits(limits=BLAS_THREADS):
+        result, extras = run_protocol(X, y, seed, splits, models, min_timing_s, progress)
+    result['protocol']['blas_threads'] = BLAS_THREADS
+    return result, extras
+
+
+def run_protocol(X, y, seed=0, splits=5, models=MODEL_NAMES,
+                 min_timing_s=DEFAULT_MIN_TIMING_S, progress=None):
+    """Run the protocol; return a JSON-ready result dict plus in-memory extras.
+
+    X: (N, 3) c_x, area, aspect_ratio; y: (N,) yaw degrees (positive right).
+    progress(event, **info) is called after each model ('model') and each
+    split ('split'), for the terminal display.
+
+    Returns (result, extras): result holds every split's numbers, seeds and
+    the summary (mean/std over splits); extras holds the representative
+    split's indices, predictions and fitted models (for the figures).
+    """
+    X, y = _validated(X, y)
+    n = len(X)
+    if splits < 1:
+        raise InputError(f'--splits must be at least 1, got {splits}')
+    if n < MIN_SAMPLES:
+        raise InputError(f'need at least {MIN_SAMPLES} labelled samples for a 70/30 split, '
+                         f'got {n}')
+    models = tuple(models)
+    split_results, kept = [], []
+    for k, split_seed in enumerate(split_seeds(seed, splits)):
+        train_idx, test_idx = split_indices(n, split_seed, TRAIN_FRAC)
+        cx_median = float(np.median(X[train_idx, 0]))
+        X_test, y_test = X[test_idx], y[test_idx]
+        per_model, preds, fitted = {}, {}, {}
+        for name in models:
+            one, fit_s = fit_split(X, y, train_idx, (name,))
+            model = one[name]
+            pred, infer_ms, runs = time_inference(model, X_test, min_timing_s)
+            metrics = compute_metrics(y_test, pred, X_test[:, 0], cx_median)
+            per_model[name] = dict(metrics, fit_s=fit_s[name], infer_ms_per_sample=infer_ms,
+                                   infer_runs=runs)
+            if name == 'sugeno':
+                per_model[name]['rank'] = int(model.rank_)
+            preds[name] = pred
+            fitted[name] = model
+            if progress:
+                progress('model', split=k, model=name, metrics=per_model[name])
+        split_results.append({
+            'index': k, 'seed': split_seed, 'n_train': int(len(train_idx)),
+            'n_test': int(len(test_idx)), 'cx_median_train': cx_median, 'models': per_model,
+        })
+        kept.append({'train_idx': train_idx, 'test_idx': test_idx, 'pred': preds,
+                     'fitted': fitted})
+        if progress:
+            progress('split', split=k, result=split_results[-1])
+    rep = representative_split(split_results, models)
+    result = {
+        'protocol': {
+            'n_samples': n, 'splits': splits, 'seed': int(seed),
+            'split_seeds': split_seeds(seed, splits), 'train_frac': TRAIN_FRAC,
+            'n_train': n_train_for(n, TRAIN_FRAC), 'n_test': n - n_train_for(n, TRAIN_FRAC),
+            'split_rule': 'split k: numpy.random.default_rng(seed + k).permutation(N); '
+                          'first floor(0.7 N) train, rest test',
+            'summary_std_ddof': SUMMARY_DDOF,
+            'side_consistency_median': "train split's median of c_x, same for every model",
+            'timing': 'fit: one perf_counter interval around fit(X_train, y_train); '
+                      'inference: batch predict(X_test) repeated >= 3 times and >= '
+                      f'{min_timing_s:g} s, median run / n_test',
+            'min_timing_s': min_timing_s,
+            'representative_split': rep,
+        },
+        'models': {name: {'label': model_label(name), 'structure': model_structure(name),
+                          'hyperparameters': hyperparameters(name)} for name in models},
+        'splits': split_results,
+        'summary': summarize(split_results, models),
+    }
+    extras = dict(kept[rep], index=rep)
+    return result, extras
+
+
+def _validated(X, y):
+    """Check inputs once for every model (the baselines would not say which row)."""
+    try:
+        X = validate_features(X)
+    except InputError as exc:
+        raise InputError(f'sample {exc.row}: {exc}') from None
+    if y is None:
+        raise InputError('the samples carry no yaw_deg labels')
+    y = np.asarray(y, dtype=float).reshape(-1)
+    if len(y) != len(X):
+        raise InputError(f'{len(X)} feature rows but {len(y)} labels')
+    bad = ~np.isfinite(y)
+    if bad.any():
+        row = int(np.flatnonzero(bad)[0])
+        raise InputError(f'sample {row}: yaw_deg is not finite (value {float(y[row])!r})')
+    return X, y
+
+
+def hyperparameters(name):
+    if name == 'mamdani':
+        return ('27 rules (appendix), train q05/q95 normalization, min t-norm, '
+                'centroid over 1201 points')
+    if name == 'sugeno':
+        return ('27 rules, train q05/q50/q95 breakpoints, product t-norm, '
+                'numpy.linalg.lstsq consequents')
+    return BASELINES[name][2]
+
+
+def representative_split(split_results, models):
+    """The split whose MAE of the reference model is the median one.
+
+    Reference: Sugeno if run, else Mamdani, else the first model. With an
+    even number of splits: the closer of the two middle ones, lower index on
+    a tie. The paper shows 'a representative split' without saying which.
+    """
+    ref = 'sugeno' if 'sugeno' in models else ('mamdani' if 'mamdani' in models else models[0])
+    maes = np.array([s['models'][ref]['mae'] for s in split_results])
+    return int(np.argmin(np.abs(maes - np.median(maes))))
+
+
+def summarize(split_results, models):
+    """{model: {key: {'mean', 'std'}}} over splits; std is None for a single split."""
+    out = {}
+    for name in models:
+        entry = {}
+        for key in METRIC_KEYS[:-1] + TIMING_KEYS:
+            values = np.array([s['models'][name][key] for s in split_results], dtype=float)
+            std = float(np.std(values, ddof=SUMMARY_DDOF)) if len(values) > SUMMARY_DDOF \
+                else None
+            entry[key] = {'mean': float(np.mean(values)), 'std': std}
+        out[name] = entry
+    return out

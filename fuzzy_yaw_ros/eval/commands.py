@@ -1,0 +1,215 @@
+"""`fuzzy-yaw benchmark`: the paper's whole evaluation on any recording or CSV.
+
+Registered through cli.EXTRA_COMMAND_MODULES. scikit-learn and matplotlib
+(the `eval` extra) are imported only when the command runs.
+
+Outputs are built in a temporary directory next to DIR and renamed into
+place at the end, so DIR is either the previous complete report, the new
+complete report, or absent: never half a report.
+"""
+
+import hashlib
+import os
+import shutil
+import sys
+import tempfile
+import time
+
+from ..errors import FuzzyYawError, InputError
+
+DEFAULT_OUT = 'benchmark'
+EXTRA_HINT = "install the package's 'eval' extra (pip install .[eval])"
+
+
+def register(subparsers):
+    from ..data.sources import add_source_arguments
+    from .benchmark import DEFAULT_MIN_TIMING_S, MODEL_NAMES
+
+    p = subparsers.add_parser(
+        'benchmark', help="the paper's evaluation: 5 seeded 70/30 splits, fuzzy models and "
+        'baselines, tables, figures and a report',
+        description="Run the paper's protocol (split k uses seed SEED+k, 70/30, everything "
+        'fitted on the train split) for the Mamdani and Takagi-Sugeno models and the '
+        'scikit-learn baselines; write DIR/results.json, DIR/report.md and the figures.')
+    add_source_arguments(p)
+    p.add_argument('--splits', type=int, default=5, help='number of random splits (default 5)')
+    p.add_argument('--seed', type=int, default=0, help='seed of split 0; split k uses seed+k '
+                   '(default 0)')
+    p.add_argument('--models', default=','.join(MODEL_NAMES),
+                   help=f'comma-separated subset of {",".join(MODEL_NAMES)} (default: all)')
+    p.add_argument('--out', default=DEFAULT_OUT, metavar='DIR',
+                   help=f'output directory (default ./{DEFAULT_OUT}); an existing benchmark '
+                   'directory is replaced')
+    p.add_argument('--min-timing-seconds', type=float, default=DEFAULT_MIN_TIMING_S,
+                   metavar='S', help='repeat each batch inference for at least S seconds '
+                   f'(and 3 runs) before taking the median (default {DEFAULT_MIN_TIMING_S})')
+    p.set_defaults(func=cmd_benchmark)
+
+
+def _require_eval_extra(models):
+    from .baselines import BASELINES
+    needed = [('matplotlib', 'matplotlib')]
+    if any(m in BASELINES for m in models):
+        needed.insert(0, ('sklearn', 'scikit-learn'))
+    for module, name in needed:
+        try:
+            __import__(module)
+        except ImportError:
+            raise FuzzyYawError(f'{name} is not installed: the benchmark needs it; '
+                                f'{EXTRA_HINT}') from None
+
+
+def _check_out_dir(out):
+    """Refuse to replace anything that is not a previous benchmark output."""
+    if os.path.lexists(out):
+        if not os.path.isdir(out) or os.path.islink(out):
+            raise FuzzyYawError(f'--out {out}: exists and is not a directory')
+        entries = os.listdir(out)
+        if entries and 'results.json' not in entries:
+            raise FuzzyYawError(f'--out {out}: exists and is not a benchmark output '
+                                '(no results.json); refusing to replace it')
+    parent = os.path.dirname(os.path.abspath(out))
+    if not os.path.isdir(parent):
+        raise FuzzyYawError(f'--out {out}: parent directory {parent} does not exist')
+
+
+def _publish(tmp_dir, out):
+    """Move the finished tmp_dir to out, replacing an old report in two renames."""
+    old = None
+    if os.path.lexists(out):
+        old = tempfile.mkdtemp(prefix='.' + os.path.basename(os.path.abspath(out)) + '.old.',
+                               dir=os.path.dirname(os.path.abspath(out)))
+        os.rmdir(old)
+        os.rename(out, old)
+    try:
+        os.rename(tmp_dir, out)
+    except BaseException:
+        if old:
+            os.rename(old, out)
+        raise
+    if old:
+        shutil.rmtree(old, ignore_errors=True)
+
+
+def _make_readable(directory):
+    """mkstemp/mkdtemp create 0600/0700 entries; give the report the usual umask modes."""
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(directory, 0o777 & ~umask)
+    for name in os.listdir(directory):
+        os.chmod(os.path.join(directory, name), 0o666 & ~umask)
+
+
+def _sha256(path):
+    h = hashlib.sha256()
+    with open(path, 'rb') as handle:
+        for chunk in iter(lambda: handle.read(1 << 20), b''):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+class _Progress:
+    """tqdm over (split, model) steps on a TTY; otherwise one stderr line per split."""
+
+    def __init__(self, splits, models):
+        self.models = models
+        self.splits = splits
+        self.bar = None
+        self.t0 = time.perf_counter()
+        if sys.stderr.isatty():
+            from tqdm import tqdm
+            self.bar = tqdm(total=splits * len(models), unit='fit', file=sys.stderr,
+                            desc='benchmark', leave=False)
+
+    def __call__(self, event, **info):
+        from .benchmark import model_label
+        if event == 'model' and self.bar is not None:
+            self.bar.set_postfix_str(f"split {info['split'] + 1}/{self.splits} "
+                                     f"{model_label(info['model'])}")
+            self.bar.update(1)
+        elif event == 'split' and self.bar is None:
+            s = info['result']
+            parts = ', '.join(f"{m} {s['models'][m]['mae']:.3f}" for m in self.models)
+            print(f"split {s['index']} [{s['index'] + 1}/{self.splits}] (seed {s['seed']}, "
+                  f"{s['n_train']} train / {s['n_test']} test): MAE {parts} deg "
+                  f"[{time.perf_counter() - self.t0:.1f} s]", file=sys.stderr, flush=True)
+
+    def close(self):
+        if self.bar is not None:
+            self.bar.close()
+
+
+def cmd_benchmark(args):
+    from ..atomic import atomic_write_text
+    from ..data.sources import load_samples
+    from .benchmark import parse_models, run_benchmark
+
+    models = parse_models(args.models)
+    if args.splits < 1:
+        raise InputError(f'--splits must be at least 1, got {args.splits}')
+    if not args.min_timing_seconds >= 0:
+        raise InputError(f'--min-timing-seconds must be >= 0, got {args.min_timing_seconds}')
+    _require_eval_extra(models)
+    _check_out_dir(args.out)
+    samples = load_samples(args)
+
+    from . import figures as figs
+    from . import report
+
+    meta = {'source': samples.source, 'n_samples': len(samples)}
+    if args.csv:
+        meta['csv_sha256'] = _sha256(args.csv)
+    if args.bags:
+        meta['bags'] = list(args.bags)
+    meta.update(getattr(samples, 'provenance', None) or {})
+    meta['command'] = 'fuzzy-yaw benchmark ' + ' '.join(
+        (list(args.bags) if args.bags else ['--csv', args.csv]) +
+        ['--splits', str(args.splits), '--seed', str(args.seed), '--models', ','.join(models)])
+
+    t_start = time.perf_counter()
+    progress = _Progress(args.splits, models)
+    try:
+        result, extras = run_benchmark(samples.X, samples.yaw_deg, seed=args.seed,
+                                       splits=args.splits, models=models,
+                                       min_timing_s=args.min_timing_seconds, progress=progress)
+    finally:
+        progress.close()
+    t_models = time.perf_counter() - t_start
+
+    out = args.out
+    tmp_dir = tempfile.mkdtemp(prefix='.' + os.path.basename(os.path.abspath(out)) + '.tmp.',
+                               dir=os.path.dirname(os.path.abspath(out)))
+    try:
+        figures, table5 = figs.make_figures(tmp_dir, result, extras, samples)
+        _write_predictions(os.path.join(tmp_dir, 'predictions.csv'), samples, extras)
+        result['protocol']['elapsed_s'] = {'models': t_models,
+                                           'total': time.perf_counter() - t_start}
+        atomic_write_text(os.path.join(tmp_dir, 'report.md'),
+                          report.report_markdown(result, meta, table5, figures))
+        # results.json last: its presence marks a complete benchmark directory.
+        atomic_write_text(os.path.join(tmp_dir, 'results.json'),
+                          report.results_json(result, meta, table5, figures))
+        _make_readable(tmp_dir)
+        _publish(tmp_dir, out)
+    except BaseException:
+        shutil.rmtree(tmp_dir, ignore_errors=True)
+        raise
+    print(report.terminal_table(result))
+    print(f'representative split {result["protocol"]["representative_split"]}; '
+          f'{time.perf_counter() - t_start:.1f} s in all')
+    print(f'report: {os.path.join(out, "report.md")}  results: '
+          f'{os.path.join(out, "results.json")}')
+
+
+def _write_predictions(path, samples, extras):
+    """The representative split's test rows with every model's prediction."""
+    from ..data.csv_io import write_rows_csv
+    test = samples.subset(extras['test_idx'])
+    rows = test.to_rows()
+    names = list(extras['pred'])
+    for i, row in enumerate(rows):
+        row['dataset_row'] = str(int(extras['test_idx'][i]))
+        for name in names:
+            row[f'pred_{name}_deg'] = repr(float(extras['pred'][name][i]))
+    fields = ['dataset_row'] + [k for k in rows[0] if k != 'dataset_row']
+    write_rows_csv(path, fields, rows)
