@@ -77,7 +77,7 @@ def test_membership_values_at_breakpoints():
 
 def test_quantile_shoulders_by_hand():
     lo, mid, hi = 0.2, 0.5, 0.9
-    m = three_terms(np.array([0.1, 0.2, 0.35, 0.5, 0.7, 0.9, 1.0]), lo, mid, hi)
+    m = three_terms(np.array([0.1, 0.2, 0.35, 0.5, 0.7, 0.9, 1.0]), lo, mid, hi).T
     assert m[0].tolist() == [1.0, 0.0, 0.0]
     assert m[1].tolist() == [1.0, 0.0, 0.0]  # at q05: Left = 1, Center = 0/(...) = 0
     assert m[2].tolist() == [(0.5 - 0.35) / (0.3 + EPS),
@@ -91,7 +91,9 @@ def test_quantile_shoulders_by_hand():
 def test_scalar_memberships_are_bit_identical_to_arrays():
     xs = np.linspace(-0.5, 1.5, 401)
     arr = three_terms(xs, 0.1, 0.4, 0.8)
-    for x, row in zip(xs, arr):
+    assert np.array_equal(arr, np.stack([left_shoulder(xs, 0.1, 0.4), triangle(xs, 0.1, 0.4, 0.8),
+                                         right_shoulder(xs, 0.4, 0.8)]))
+    for x, row in zip(xs, arr.T):
         assert three_terms_one(float(x), 0.1, 0.4, 0.8) == tuple(row)
 
 

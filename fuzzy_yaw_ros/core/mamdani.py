@@ -129,24 +129,26 @@ class MamdaniYaw:
         lo, hi = self.norm_[:, 0], self.norm_[:, 1]
         return (np.minimum(np.maximum(X, lo), hi) - lo) / (hi - lo + EPS)
 
-    def _rule_strengths(self, Xn):
-        mc, ma, mr = (three_terms(Xn[:, j], 0.0, 0.5, 1.0) for j in range(3))
-        w = np.minimum(np.minimum(mc[:, :, None, None], ma[:, None, :, None]),
-                       mr[:, None, None, :])
-        return w.reshape(len(Xn), N_RULES)
+    def _rule_strengths(self, xt):
+        """(27, C) min-t-norm strengths for normalized inputs laid out as (3, C)."""
+        mc, ma, mr = (three_terms(xt[j], 0.0, 0.5, 1.0) for j in range(3))
+        w = np.minimum(np.minimum(mc[:, None, None, :], ma[None, :, None, :]),
+                       mr[None, None, :, :])
+        return w.reshape(N_RULES, xt.shape[1])
 
     def _label_strengths(self, w):
-        return np.stack([w[:, idx].max(axis=1) for idx in self._label_rules], axis=1)
+        """(5, C): each output label's strongest rule (rules sharing a consequent merge)."""
+        return np.stack([w[idx].max(axis=0) for idx in self._label_rules])
 
     def _centroid(self, W):
-        num = np.zeros(len(W))
-        den = np.zeros(len(W))
+        num = np.zeros(W.shape[1])
+        den = np.zeros(W.shape[1])
         for k, piece in enumerate(self._set_pieces):
-            s0, s1 = piece.sums(W[:, k])
+            s0, s1 = piece.sums(W[k])
             den += s0
             num += s1
         for s, piece in enumerate(self._overlap_pieces):
-            s0, s1 = piece.sums(np.minimum(W[:, s], W[:, s + 1]))
+            s0, s1 = piece.sums(np.minimum(W[s], W[s + 1]))
             den -= s0
             num -= s1
         ok = den > 0
@@ -157,9 +159,9 @@ class MamdaniYaw:
         X = validate_features(X)
         out = np.empty(len(X))
         for start in range(0, len(X), _CHUNK):
-            block = X[start:start + _CHUNK]
-            W = self._label_strengths(self._rule_strengths(self.normalize(block)))
-            out[start:start + _CHUNK] = self._centroid(W)
+            xt = self.normalize(X[start:start + _CHUNK]).T.copy()
+            out[start:start + _CHUNK] = self._centroid(
+                self._label_strengths(self._rule_strengths(xt)))
         return out
 
     def predict_one(self, c_x, area, aspect_ratio):
@@ -196,7 +198,7 @@ class MamdaniYaw:
     def firing_strengths(self, x):
         """Strengths (min t-norm) of the 27 rules for one input."""
         X = validate_features(np.asarray(x, dtype=float).reshape(1, 3))
-        return self._rule_strengths(self.normalize(X))[0]
+        return self._rule_strengths(self.normalize(X).T.copy())[:, 0]
 
     def training_box(self):
         """(3, 2) array of (q05, q95) per input: the range the model was fit on."""

@@ -29,15 +29,22 @@ def right_shoulder(x, mid, hi):
 
 
 def three_terms(x, lo, mid, hi):
-    """The shoulder-triangle-shoulder partition: (N, 3) memberships of x.
+    """The shoulder-triangle-shoulder partition: (3, ...) memberships of x.
 
-    Column order is (low, centre, high), e.g. (Left, Center, Right).
+    Terms come first, (low, centre, high), e.g. (Left, Center, Right), so that
+    the sample axis stays the fast one in the models' broadcasting. The
+    shoulders are computed as where(x <= lo, 1, max(slope, 0)), which is the
+    same number as left_shoulder()/right_shoulder() in fewer passes.
     """
     x = np.asarray(x, dtype=float)
-    out = np.empty(x.shape + (3,))
-    out[..., 0] = left_shoulder(x, lo, mid)
-    out[..., 1] = triangle(x, lo, mid, hi)
-    out[..., 2] = right_shoulder(x, mid, hi)
+    out = np.empty((3,) + x.shape)
+    left = (mid - x) / (mid - lo + EPS)
+    np.maximum(left, 0.0, out=left)
+    out[0] = np.where(x <= lo, 1.0, left)
+    out[1] = triangle(x, lo, mid, hi)
+    right = (x - mid) / (hi - mid + EPS)
+    np.maximum(right, 0.0, out=right)
+    out[2] = np.where(x >= hi, 1.0, right)
     return out
 
 

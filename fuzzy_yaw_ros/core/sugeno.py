@@ -16,7 +16,7 @@ from .rules import RULES, antecedent_text
 
 N_RULES = 27
 N_COEF = 4 * N_RULES
-_CHUNK = 4096  # rows per block in predict: keeps the (rows, 27) weights in cache
+_CHUNK = 4096  # samples per block in predict: keeps the (27, block) weights in cache
 
 
 class SugenoYaw:
@@ -48,33 +48,33 @@ class SugenoYaw:
 
     def _prepare(self):
         """Derive the prediction caches from the learned state."""
-        self._b5 = np.hstack([self.coef_, np.ones((N_RULES, 1))])
+        # Columns (p, q, s, t, 1): one matmul gives the four weighted sums and sum(w).
+        self._b5t = np.ascontiguousarray(np.hstack([self.coef_, np.ones((N_RULES, 1))]).T)
         self._bp = [tuple(float(v) for v in row) for row in self.breakpoints_]
         self._coef_rows = [tuple(float(v) for v in row) for row in self.coef_]
         return self
 
-    def _memberships(self, X):
-        return [three_terms(X[:, j], *self.breakpoints_[j]) for j in range(3)]
-
-    def _weights(self, X):
-        mc, ma, mr = self._memberships(X)
-        w = mc[:, :, None, None] * ma[:, None, :, None] * mr[:, None, None, :]
-        return w.reshape(len(X), N_RULES)
+    def _weights(self, xt):
+        """(27, C) product-t-norm strengths for inputs laid out as (3, C)."""
+        mc, ma, mr = (three_terms(xt[j], *self.breakpoints_[j]) for j in range(3))
+        w = (mc[:, None, None, :] * ma[None, :, None, :]) * mr[None, None, :, :]
+        return w.reshape(N_RULES, xt.shape[1])
 
     def _normalized_weights(self, X):
-        w = self._weights(X)
-        return w / (w.sum(axis=1, keepdims=True) + EPS)
+        """(N, 27) normalized weights w_i / (sum w + eps)."""
+        w = self._weights(np.ascontiguousarray(X.T))
+        return (w / (w.sum(axis=0) + EPS)).T
 
     def predict(self, X):
         """Yaw in degrees (positive = target to the right) for (N, 3) inputs."""
         X = validate_features(X)
         out = np.empty(len(X))
+        b5t = self._b5t
         for start in range(0, len(X), _CHUNK):
-            block = X[start:start + _CHUNK]
-            g = self._weights(block) @ self._b5
-            out[start:start + _CHUNK] = (
-                (block[:, 0] * g[:, 0] + block[:, 1] * g[:, 1] + block[:, 2] * g[:, 2]
-                 + g[:, 3]) / (g[:, 4] + EPS))
+            xt = X[start:start + _CHUNK].T.copy()      # samples on the fast axis
+            g = b5t @ self._weights(xt)
+            out[start:start + _CHUNK] = (xt[0] * g[0] + xt[1] * g[1] + xt[2] * g[2]
+                                         + g[3]) / (g[4] + EPS)
         return out
 
     def predict_one(self, c_x, area, aspect_ratio):
@@ -94,7 +94,7 @@ class SugenoYaw:
     def firing_strengths(self, x):
         """(w, w_bar): raw and normalized strengths of the 27 rules for one input."""
         X = validate_features(np.asarray(x, dtype=float).reshape(1, 3))
-        w = self._weights(X)[0]
+        w = self._weights(X.T.copy())[:, 0]
         return w, w / (w.sum() + EPS)
 
     def training_box(self):

@@ -102,7 +102,7 @@ def membership_functions(path, mamdani, sugeno, X_train):
             ax.set_zorder(twin.get_zorder() + 1)
             ax.patch.set_visible(False)
             for t, term in enumerate(TERMS[name]):
-                ax.plot(x, mu[:, t], lw=1.6, label=term)
+                ax.plot(x, mu[t], lw=1.6, label=term)
             for m in marks:
                 ax.axvline(m, color='black', lw=0.6, ls=':')
             ax.set_ylim(-0.03, 1.05)
