@@ -1,10 +1,12 @@
 """Property tests of the core: finite outputs, bounded Mamdani, no leakage."""
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from fuzzy_yaw_ros.core import MamdaniYaw, SugenoYaw, box_features
+from fuzzy_yaw_ros.errors import InputError
 from fuzzy_yaw_ros.eval.protocol import n_train_for, split_indices
 from synthetic import synthetic_boxes
 
@@ -20,8 +22,9 @@ def valid_boxes(draw):
     h = draw(st.integers(16, 4096))
     x1 = draw(st.floats(0, w - 1, allow_nan=False))
     y1 = draw(st.floats(0, h - 1, allow_nan=False))
-    x2 = draw(st.floats(x1, w, allow_nan=False).filter(lambda v: v > x1))
-    y2 = draw(st.floats(y1, h, allow_nan=False).filter(lambda v: v > y1))
+    # Boxes of at least a thousandth of a pixel: smaller ones are degenerate (below).
+    x2 = draw(st.floats(x1, w, allow_nan=False).filter(lambda v: v - x1 >= 1e-3))
+    y2 = draw(st.floats(y1, h, allow_nan=False).filter(lambda v: v - y1 >= 1e-3))
     return (x1, y1, x2, y2), (w, h)
 
 
@@ -37,6 +40,11 @@ def test_every_valid_box_gives_a_finite_yaw_from_both_models(case):
         one = model.predict_one(*map(float, x[0]))
         assert np.isfinite(batch) and np.isfinite(one)
         assert abs(batch - one) <= 1e-9 * max(1.0, abs(batch))
+
+
+def test_vanishing_boxes_are_rejected_not_infinite():
+    with pytest.raises(InputError, match='too small to give finite features'):
+        box_features([[0.0, 0.0, 2.2e-309, 1.0]], 16, 16)
 
 
 @settings(max_examples=300, deadline=None)

@@ -66,7 +66,14 @@ def box_features(boxes, width, height):
     out[:, 0] = (x1 + x2) / 2.0 / w_img
     out[:, 1] = (y1 + y2) / 2.0 / h_img
     out[:, 2] = bw * bh / (w_img * h_img)
-    out[:, 3] = bh / bw
+    with np.errstate(over='ignore', under='ignore'):
+        out[:, 3] = bh / bw
+    # A box of a few 1e-300 px gives an infinite aspect ratio or a zero area.
+    tiny = ~np.isfinite(out).all(axis=1) | (out[:, 2] <= 0)
+    if tiny.any():
+        row = _first_bad(tiny)
+        raise _box_error(row, 'degenerate box: too small to give finite features', b[row],
+                         w_img[row], h_img[row], None)
     return out
 
 
