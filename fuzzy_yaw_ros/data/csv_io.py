@@ -40,6 +40,7 @@ class Samples:
     source: str = ''
     rows: list = field(default=None, repr=False)
     fieldnames: list = None
+    provenance: dict = None  # where recordings-derived samples came from (bags, topics, counts)
 
     def __len__(self):
         return len(self.features)

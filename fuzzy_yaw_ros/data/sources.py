@@ -2,7 +2,11 @@
 
 Every subcommand that takes samples (fit, evaluate, extract, benchmark) uses
 these two functions, so the flags and their meaning are the same everywhere.
+Recording flags default to None so that `--config FILE` values apply unless a
+flag is given explicitly (defaults < config file < flags).
 """
+
+import sys
 
 from ..errors import DataFileError
 from .csv_io import read_samples_csv
@@ -14,6 +18,51 @@ def add_source_arguments(parser):
                         help='rosbag2 directories (sqlite3 or MCAP) or .mcap files')
     parser.add_argument('--csv', metavar='SAMPLES.csv',
                         help='a samples CSV (DESIGN.md section 4) instead of recordings')
+    g = parser.add_argument_group(
+        'recordings', 'how BAG recordings are read (defaults: DESIGN.md section 3); '
+        'the per-recording summary goes to stderr')
+    g.add_argument('--config', metavar='FILE.yaml',
+                   help='YAML file with any of these options (keys as the flags, with _ or -); '
+                   'flags given on the command line win')
+    g.add_argument('--detections-topic', metavar='TOPIC',
+                   help='vision_msgs/msg/Detection2DArray topic (default /detections)')
+    g.add_argument('--roi-topic', metavar='TOPIC',
+                   help='sensor_msgs/msg/RegionOfInterest topic, used when the detections '
+                   'topic is absent; no stamp, so the bag receive time is used '
+                   '(default /detections/roi)')
+    g.add_argument('--camera-info-topic', metavar='TOPIC',
+                   help='sensor_msgs/msg/CameraInfo topic for the image size '
+                   '(default /camera/camera_info)')
+    g.add_argument('--uav-pose-topic', metavar='TOPIC',
+                   help='UAV PoseStamped or TransformStamped topic (default /vicon/uav/uav)')
+    g.add_argument('--ugv-pose-topic', metavar='TOPIC',
+                   help='UGV PoseStamped or TransformStamped topic (default /vicon/ugv/ugv)')
+    g.add_argument('--image-size', nargs=2, type=float, metavar=('W', 'H'),
+                   help='image size in pixels; overrides CameraInfo')
+    g.add_argument('--class-id', metavar='ID',
+                   help="target class id (default 'ugv'; '' accepts any class)")
+    g.add_argument('--min-score', type=float, metavar='S',
+                   help='minimum detection score (default 0)')
+    g.add_argument('--max-gap', type=float, metavar='SECONDS',
+                   help='drop a detection when a pose sample bracketing its stamp is '
+                   'farther than this (default 0.05 s)')
+    g.add_argument('--label-mode', choices=('relative', 'paper'),
+                   help='relative (default): bearing in the camera frame; paper: the '
+                   "paper's world-frame atan2(dy, dx)")
+    g.add_argument('--camera-yaw-offset', dest='camera_yaw_offset_deg', type=float,
+                   metavar='DEG', help='camera mounting yaw on the UAV body, CCW-positive '
+                   '(default 0)')
+    g.add_argument('--salvage', action='store_true', default=None,
+                   help='use the readable part of damaged recordings and report the loss')
+
+
+def load_recordings(args, progress=None):
+    """(Samples, summary) from the BAG arguments; prints the summary on stderr."""
+    from .recording import config_from_args, extract_samples, format_summary
+    config = config_from_args(args)
+    samples, summary = extract_samples(args.bags, config, progress=progress)
+    print(format_summary(summary), file=sys.stderr)
+    return samples, summary
 
 
 def load_samples(args, require_labels=True):
@@ -23,5 +72,5 @@ def load_samples(args, require_labels=True):
     if args.csv:
         return read_samples_csv(args.csv, require_labels=require_labels)
     if args.bags:
-        raise DataFileError('reading recordings is not available in this build')
+        return load_recordings(args)[0]
     raise DataFileError('no input: give recordings (BAG ...) or --csv SAMPLES.csv')

@@ -1,0 +1,887 @@
+"""Opening rosbag2 recordings and reading raw messages from them.
+
+Reads rosbag2 directories (sqlite3 or MCAP storage, split across files, zstd
+FILE or MESSAGE compression) and single ``.mcap`` / ``.db3`` files, through
+``rosbags.rosbag2.Reader``. That lower-level reader never parses message
+definitions, so a topic whose stored definition rosbags cannot parse (e.g.
+the service-event schemas of rosbag2's own test bags) does not stop the
+topics we need: only the definitions of the requested topics are parsed, and
+when a bag stores none, or one that does not parse, the package's default
+typestore (ROS 2 Jazzy + vision_msgs 4.x, see typestore.py) is used.
+
+Public API (also used by the replay tool, fuzzy_yaw_ros/ros/replay.py):
+
+``iter_raw_messages(bag_paths, topics)``
+    yields ``(topic, msgtype, log_time_ns, rawdata)`` for the given topics of
+    all the given bags, merged in bag receive-time (log time) order. ``rawdata``
+    is the uncompressed CDR bytes exactly as recorded (publishable as-is).
+``deserializer_for(bag_paths, topics=None)``
+    returns ``deserialize(rawdata, msgtype) -> message object`` using the
+    definitions those bags store for those topics (else the default store).
+``open_bag(path)`` -> ``Bag``
+    the per-recording handle: ``.topics()`` (name, msgtype, count, stored
+    definition), ``.messages(topics)``, ``.typestore_for(topics)``.
+``scan_topics(path)``
+    per-topic counts and first/last log times by reading every record
+    (what ``fuzzy-yaw info`` prints).
+
+Fast decoders for the fixed-layout messages the trainer reads
+(``decode_pose_stamped``, ``decode_transform_stamped``,
+``decode_camera_info_size``, ``decode_region_of_interest``,
+``decode_detection2d_array``) unpack little-endian CDR with ``struct``;
+they are used only when the bag's definition of the type hashes the same as
+the default one (otherwise the generic rosbags deserializer is used).
+
+Every failure becomes a one-line ``DataFileError`` naming the recording.
+"""
+
+import heapq
+import sqlite3
+import struct
+from dataclasses import dataclass
+from pathlib import Path
+
+from rosbags.interfaces import MessageDefinitionFormat
+from rosbags.rosbag2 import Reader
+from rosbags.typesys import Stores, get_types_from_idl, get_types_from_msg, get_typestore
+
+from ..errors import DataFileError
+from .typestore import default_typestore
+
+POSE_STAMPED = 'geometry_msgs/msg/PoseStamped'
+TRANSFORM_STAMPED = 'geometry_msgs/msg/TransformStamped'
+CAMERA_INFO = 'sensor_msgs/msg/CameraInfo'
+ROI = 'sensor_msgs/msg/RegionOfInterest'
+DETECTION_ARRAY = 'vision_msgs/msg/Detection2DArray'
+
+@dataclass(frozen=True)
+class TopicInfo:
+    """One topic of a bag: name, type, message count, and how it is defined."""
+
+    name: str
+    msgtype: str
+    count: int
+    definition: str  # 'stored', 'none'
+
+    def describe(self):
+        return f'{self.name} ({self.msgtype}, {self.count} msgs)'
+
+
+class Bag:
+    """An open recording. Use as a context manager or call close().
+
+    salvage=True: when rosbags cannot open a damaged file (a truncated MCAP
+    has no footer, a truncated sqlite3 file is 'malformed'), read what can be
+    read record by record instead; `.salvaged` then says how.
+    """
+
+    def __init__(self, path, salvage=False):
+        self.path = Path(path)
+        self.name = str(path)
+        self.reader = None
+        self.salvaged = None
+        self._typestores = {}
+        if not self.path.exists():
+            raise DataFileError(f'{self.name}: no such recording (file or directory)')
+        if self.path.is_dir() and not (self.path / 'metadata.yaml').exists():
+            # A recording that was killed never wrote metadata.yaml.
+            files = sorted(self.path.glob('*.mcap')) + sorted(self.path.glob('*.db3'))
+            if len(files) == 1:
+                self.path = files[0]
+            else:
+                raise DataFileError(f'{self.name}: not a rosbag2 directory (no metadata.yaml'
+                                    f' and {len(files)} .mcap/.db3 files)')
+        try:
+            self.reader = Reader(self.path)
+            self.reader.open()
+        except Exception as exc:  # rosbags raises many kinds for damaged files
+            self.reader = None
+            problem = f'cannot open recording (corrupt or truncated?): {_one_line(exc)}'
+            if not salvage:
+                raise DataFileError(f'{self.name}: {problem}') from None
+            self.salvaged = _SalvageSource(self.path, self.name, problem)
+
+    def close(self):
+        if self.salvaged is not None:
+            self.salvaged.close()
+        if self.reader is not None:
+            try:
+                self.reader.close()
+            except Exception:  # pragma: no cover - closing a damaged file
+                pass
+            self.reader = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    @property
+    def storage(self):
+        """'mcap' or 'sqlite3'."""
+        if self.salvaged is not None:
+            return self.salvaged.storage
+        suffix = self.path.suffix if self.path.is_file() else ''
+        if suffix == '.mcap':
+            return 'mcap'
+        if suffix == '.db3':
+            return 'sqlite3'
+        kind = type(self.reader.storage.storages[0]).__name__ if getattr(
+            self.reader.storage, 'storages', None) else ''
+        return 'mcap' if 'Mcap' in kind else 'sqlite3'
+
+    @property
+    def compression(self):
+        if self.salvaged is not None:
+            return self.salvaged.compression
+        mode = self.reader.compression_mode
+        return f'{self.reader.compression_format} {mode}' if mode else 'none'
+
+    def topics(self):
+        """TopicInfo per topic, sorted by name (counts from the bag's own index)."""
+        if self.salvaged is not None:
+            return self.salvaged.topics()
+        out = {}
+        for con in self.reader.connections:
+            stored = con.msgdef.format != MessageDefinitionFormat.NONE and bool(con.msgdef.data)
+            prev = out.get(con.topic)
+            count = con.msgcount + (prev.count if prev else 0)
+            out[con.topic] = TopicInfo(con.topic, con.msgtype, count,
+                                       'stored' if stored or (prev and prev.definition ==
+                                                              'stored') else 'none')
+        return [out[k] for k in sorted(out)]
+
+    def topic(self, name):
+        """TopicInfo of `name` or None."""
+        return next((t for t in self.topics() if t.name == name), None)
+
+    def describe_topics(self):
+        """'/a (type, n msgs), /b (...)' or 'no topics'."""
+        topics = self.topics()
+        return ', '.join(t.describe() for t in topics) if topics else 'no topics at all'
+
+    def connections(self, topics):
+        if self.reader is None:
+            return []
+        return [c for c in self.reader.connections if c.topic in set(topics)]
+
+    def _fast_mcap_files(self):
+        """The MCAP storage files when they can be read sequentially in log-time order."""
+        storage = self.reader.storage
+        storages = getattr(storage, 'storages', None)
+        if storages is None:
+            storages = [storage]
+        paths = []
+        for st in storages:
+            chunks = getattr(st, 'chunks', None)
+            if type(st).__name__ != 'McapReader' or not chunks:
+                return None
+            ordered = sorted(chunks, key=lambda c: c.chunk_start_offset)
+            for a, b in zip(ordered, ordered[1:]):
+                if b.message_start_time < a.message_end_time:
+                    return None  # overlapping chunks: let rosbags merge them
+            paths.append(Path(st.path))
+        return paths
+
+    def messages(self, topics):
+        """(topic, msgtype, log_time_ns, rawdata) of those topics, in storage order.
+
+        Storage order is log-time order within each file of a rosbag2 bag and
+        files follow one another in time. Read errors become DataFileError.
+        """
+        if self.salvaged is not None:
+            yield from self.salvaged.messages(topics)
+            return
+        types = {c.topic: c.msgtype for c in self.connections(topics)}
+        for topic, t, raw in self.records(topics):
+            yield topic, types[topic], t, raw
+
+    def records(self, topics):
+        """(topic, log_time_ns, rawdata): messages() without the type, a little faster.
+
+        Uncompressed MCAP files whose chunks do not overlap in time are read
+        sequentially (scan_mcap); sqlite3 files with one ordered query each;
+        anything else through rosbags' own reader.
+        """
+        if self.salvaged is not None:
+            for topic, _, t, raw in self.salvaged.messages(topics):
+                yield topic, t, raw
+            return
+        cons = self.connections(topics)
+        if not cons:
+            return
+        try:
+            unzip = self.reader.compression_mode == 'message'
+            files = self._fast_mcap_files()
+            if files is not None:
+                for path in files:
+                    if unzip:
+                        for topic, t, raw in scan_mcap(path, topics):
+                            yield topic, t, _zstd_decompress(raw)
+                    else:
+                        yield from scan_mcap(path, topics)
+                return
+            sqlite = self._sqlite_storages()
+            if sqlite is not None:
+                for st in sqlite:
+                    yield from _sqlite_records(st, topics, unzip)
+                return
+            for con, t, raw in self.reader.messages(connections=cons):
+                yield con.topic, t, raw
+        except DataFileError:
+            raise
+        except Exception as exc:
+            raise BagReadError(f'{self.name}: corrupt or truncated recording: '
+                               f'{_one_line(exc)}') from None
+
+    def _sqlite_storages(self):
+        storage = self.reader.storage
+        storages = getattr(storage, 'storages', None)
+        if storages is None:
+            storages = [storage]
+        if all(type(st).__name__ == 'Sqlite3Reader' and getattr(st, 'dbconn', None)
+               for st in storages):
+            return storages
+        return None
+
+    def typestore_for(self, topics):
+        """A typestore that knows the types of `topics` as this bag defines them.
+
+        Only those topics' stored definitions are parsed; a definition that is
+        missing or does not parse falls back to the default store's type.
+        Returns (typestore, notes) where notes list the fallbacks.
+        """
+        key = tuple(sorted(topics))
+        if key in self._typestores:
+            return self._typestores[key]
+        default = default_typestore()
+        parsed, notes = {}, []
+        for con in self.connections(topics):
+            if con.msgdef.format == MessageDefinitionFormat.NONE or not con.msgdef.data:
+                continue
+            try:
+                parsed.update(_parse_definition(con.msgdef, con.msgtype))
+            except Exception as exc:
+                notes.append(f'{con.topic}: stored definition of {con.msgtype} does not parse '
+                             f'({_one_line(exc)[:80]}); using the default definition')
+        if parsed and any(default.fielddefs.get(k) != v for k, v in parsed.items()):
+            # The bag defines some type differently: its definitions win.
+            types = dict(default.fielddefs)
+            types.update(parsed)
+            store = get_typestore(Stores.EMPTY)
+            store.register(types)
+        else:  # no stored definitions, or the same as ours (the common case)
+            store = default
+        for con in self.connections(topics):
+            if con.msgtype not in store.fielddefs:
+                notes.append(f'{con.topic}: no definition of {con.msgtype} in the bag or '
+                             f'the default store')
+        self._typestores[key] = (store, notes)
+        return store, notes
+
+
+class BagReadError(DataFileError):
+    """Reading stopped part-way through a damaged recording."""
+
+
+def open_bag(path, salvage=False):
+    """Open one recording (rosbag2 directory, .mcap or .db3 file)."""
+    return Bag(path, salvage=salvage)
+
+
+def _sqlite_records(storage, topics, unzip):
+    """(topic, t, raw) from one rosbag2 sqlite3 file, ordered by receive time."""
+    con = storage.dbconn
+    ids = {tid: name for tid, name in con.execute('SELECT id, name FROM topics')
+           if name in set(topics)}
+    if not ids:
+        return
+    marks = ','.join('?' * len(ids))
+    cur = con.execute(f'SELECT topic_id, timestamp, data FROM messages WHERE topic_id IN '
+                      f'({marks}) ORDER BY timestamp', tuple(ids))
+    if unzip:
+        for tid, t, raw in cur:
+            yield ids[tid], t, _zstd_decompress(raw)
+    else:
+        for tid, t, raw in cur:
+            yield ids[tid], t, raw
+
+
+def _zstd_decompress(data):
+    from rosbags.rosbag2.storage_mcap import zstd
+    return zstd.decompress(data)
+
+
+# --------------------------------------------------------------------------
+# Sequential MCAP reading: fast for well-ordered files (rosbag2 writes chunks
+# in receive order), and the only way into a truncated file (no summary).
+
+_MCAP_MAGIC = b'\x89MCAP0\r\n'
+_REC = struct.Struct('<BQ')
+_MSG = struct.Struct('<BQHIQ')  # opcode, length, channel id, sequence, log time
+_U16 = struct.Struct('<H')
+
+
+def _mcap_str(buf, off):
+    (n,) = _U32.unpack_from(buf, off)
+    return bytes(buf[off + 4:off + 4 + n]).decode('utf-8'), off + 4 + n
+
+
+def scan_mcap(path, topics, on_schema=None, stop_on_error=False, errors=None):
+    """Yield (topic, log_time_ns, rawdata) of `topics` from one MCAP file, record by record.
+
+    Reads one record (at most one chunk) at a time, so memory stays bounded
+    by the chunk size. Messages of each chunk are yielded in log-time order.
+    `topics` is a collection of topic names (None = all). on_schema(topic,
+    msgtype, encoding, text) is called for each channel as it appears. With
+    stop_on_error the scan ends quietly at the first damaged record (a
+    damaged chunk is skipped) and appends the problem to `errors` (a list).
+    """
+    from rosbags.rosbag2.storage_mcap import decompress
+    channels = {}  # channel id -> topic (wanted ones only)
+    schemas = {}
+    want = None if topics is None else set(topics)
+    name = Path(path).name
+
+    def control(op, buf, body):
+        """Schema and channel records (inside or outside chunks)."""
+        if op == 0x03:
+            (sid,) = _U16.unpack_from(buf, body)
+            sname, off = _mcap_str(buf, body + 2)
+            enc, off = _mcap_str(buf, off)
+            (n,) = _U32.unpack_from(buf, off)
+            schemas[sid] = (sname, enc, bytes(buf[off + 4:off + 4 + n]).decode('utf-8'))
+        elif op == 0x04:
+            cid, sid = struct.unpack_from('<HH', buf, body)
+            topic, _ = _mcap_str(buf, body + 4)
+            sname, enc, text = schemas.get(sid, ('', '', ''))
+            if on_schema is not None:
+                on_schema(topic, sname, enc, text)
+            if want is None or topic in want:
+                channels[cid] = topic
+
+    def inner_records(buf):
+        """[(log, topic, raw)] of a decompressed chunk, and the damage if any."""
+        out = []
+        pos, end = 0, len(buf)
+        unpack_msg, unpack_rec = _MSG.unpack_from, _REC.unpack_from
+        while pos < end:
+            try:
+                op, length, ch, _, log = unpack_msg(buf, pos)
+            except struct.error:
+                if end - pos < 9:
+                    return out, f'record header cut off at byte {pos} of the chunk'
+                op, length = unpack_rec(buf, pos)
+            body = pos + 9
+            nxt = body + length
+            if nxt > end:
+                return out, f'record at byte {pos} of the chunk runs past its end'
+            if op == 0x05:
+                if ch in channels:
+                    out.append((log, channels[ch], buf[body + 22:nxt]))
+            elif op == 0x03 or op == 0x04:
+                control(op, buf, body)
+            pos = nxt
+        return out, None
+
+    def chunk(body, start):
+        """Messages of one chunk record (body possibly cut short by truncation)."""
+        _, _, size, crc = struct.unpack_from('<QQQI', body, 0)
+        comp, off = _mcap_str(body, 28)
+        (clen,) = struct.unpack_from('<Q', body, off)
+        data = body[off + 8:off + 8 + clen]
+        if len(data) == clen:
+            inner = decompress(data, comp, size, crc)
+        elif comp == '':
+            inner = data
+        elif comp == 'zstd':
+            from rosbags.rosbag2.storage_mcap import zstd
+            inner = zstd.ZstdDecompressor().decompress(data)
+        else:
+            raise _Cut(f'{comp} chunk at byte {start} cut off')
+        out, damage = inner_records(inner)
+        if len(out) > 1:
+            out.sort(key=_first)
+        return out, damage
+
+    with open(path, 'rb') as handle:
+        if handle.read(8) != _MCAP_MAGIC:
+            raise DataFileError(f'{path}: not an MCAP file (bad magic)')
+        pos = 8
+        while True:
+            try:
+                hdr = handle.read(9)
+                if len(hdr) < 9:
+                    if hdr or not stop_on_error:
+                        raise _Cut(f'file ends inside a record header at byte {pos}')
+                    break
+                op, length = _REC.unpack(hdr)
+                if op in (0x0F, 0x02):
+                    break  # data end / footer: the summary section follows
+                if op in (0x03, 0x04, 0x05, 0x06):
+                    body = handle.read(length)
+                    if len(body) < length and not (op == 0x06 and stop_on_error):
+                        raise _Cut(f'record at byte {pos} runs past the end of the file')
+                    if op == 0x06:
+                        try:
+                            out, damage = chunk(body, pos)
+                        except Exception as exc:
+                            if not stop_on_error or len(body) < length:
+                                raise
+                            out, damage = [], _one_line(exc)
+                        for log, topic, raw in out:
+                            yield topic, log, raw
+                        if damage and stop_on_error and len(body) == length:
+                            # The chunk's frame is intact: skip its damaged rest, go on.
+                            errors.append(f'{name}: chunk at byte {pos}: {damage}')
+                        elif damage:
+                            raise _Cut(damage)
+                        if len(body) < length:
+                            raise _Cut(f'file cut off inside the chunk at byte {pos}')
+                    elif op == 0x05:
+                        ch, _, log = struct.unpack_from('<HIQ', body, 0)
+                        if ch in channels:
+                            yield channels[ch], log, body[22:]
+                    else:
+                        control(op, body, 0)
+                else:
+                    handle.seek(length, 1)
+                pos += 9 + length
+            except _Cut as exc:
+                if not stop_on_error:
+                    raise BagReadError(f'{path}: corrupt or truncated recording: {exc}') from None
+                errors.append(f'{name}: {exc}')
+                break
+            except Exception as exc:
+                if not stop_on_error:
+                    raise
+                errors.append(f'{name}: {_one_line(exc)}')
+                break
+
+
+class _Cut(Exception):
+    """A record that does not fit in what is left of the file or chunk."""
+
+
+def _first(item):
+    return item[0]
+
+
+class _SalvageSource:
+    """What can still be read from a storage file rosbags refuses to open."""
+
+    def __init__(self, path, name, problem):
+        self.path, self.name, self.problem = path, name, problem
+        self.errors = []
+        self._tmp = None
+        files = [path] if path.is_file() else sorted(
+            list(path.glob('*.mcap')) + list(path.glob('*.db3')))
+        meta = {}
+        if path.is_dir():
+            meta = _read_metadata(path)
+            rel = meta.get('relative_file_paths') or []
+            if rel:
+                files = [path / Path(r).name for r in rel if (path / Path(r).name).exists()]
+        if not files:
+            raise DataFileError(f'{name}: {problem}; nothing to salvage (no storage files)')
+        self.files = files
+        self.storage = 'mcap' if files[0].suffix == '.mcap' else 'sqlite3'
+        mode = (meta.get('compression_mode') or '').lower()
+        self.unzip = mode == 'message'
+        self.compression = f'{meta.get("compression_format")} {mode}' if mode else 'none'
+        if mode == 'file':
+            raise DataFileError(f'{name}: {problem}; cannot salvage a FILE-compressed bag')
+        self._topics = {}  # name -> [msgtype, count]
+        if self.storage == 'mcap':
+            for f in files:
+                for topic, _, _ in scan_mcap(f, None, on_schema=self._schema,
+                                             stop_on_error=True, errors=[]):
+                    self._topics[topic][1] += 1
+        else:
+            self._open_sqlite()
+        for item in meta.get('topics_with_message_count') or []:
+            try:  # the count the bag was meant to have, so the loss can be reported
+                tm = item['topic_metadata']
+                self._topics.setdefault(tm['name'], [tm['type'], 0])[1] = int(item['message_count'])
+            except (KeyError, TypeError, ValueError):
+                pass
+
+    def _schema(self, topic, msgtype, encoding, text):
+        self._topics.setdefault(topic, [msgtype, 0])
+
+    def _open_sqlite(self):
+        import os
+        import tempfile
+        self._tmp = tempfile.TemporaryDirectory(prefix='fuzzy_yaw_salvage_')
+        self._dbs = []
+        for i, f in enumerate(self.files):
+            data = f.read_bytes()
+            if len(data) >= 100 and data[:16] == b'SQLite format 3\x00':
+                page = int.from_bytes(data[16:18], 'big') or 65536
+                pages = int.from_bytes(data[28:32], 'big')
+                # Pad a truncated file back to its page count: the lost pages
+                # read as empty and rows before them stay readable.
+                data = data + bytes(max(0, page * pages - len(data)))
+            copy = os.path.join(self._tmp.name, f'{i}.db3')
+            with open(copy, 'wb') as handle:
+                handle.write(data)
+            con = sqlite3.connect(f'file:{copy}?immutable=1', uri=True)
+            try:
+                rows = con.execute('SELECT id, name, type FROM topics').fetchall()
+            except sqlite3.Error as exc:
+                self.errors.append(f'{f.name}: topics table unreadable: {exc}')
+                con.close()
+                continue
+            ids = {}
+            for tid, topic, msgtype in rows:
+                self._topics.setdefault(topic, [msgtype, 0])
+                ids[tid] = topic
+            self._dbs.append((f.name, con, ids))
+
+    def topics(self):
+        return [TopicInfo(k, v[0], v[1], 'none') for k, v in sorted(self._topics.items())]
+
+    def messages(self, topics):
+        want = set(topics)
+        types = {k: v[0] for k, v in self._topics.items()}
+        if self.storage == 'mcap':
+            for f in self.files:
+                for topic, t, raw in scan_mcap(f, want, stop_on_error=True, errors=self.errors):
+                    yield topic, types[topic], t, _zstd_decompress(raw) if self.unzip else raw
+            return
+        for fname, con, ids in self._dbs:
+            wanted = [i for i, tname in ids.items() if tname in want]
+            if not wanted:
+                continue
+            marks = ','.join('?' * len(wanted))
+            cur = con.execute(f'SELECT topic_id, timestamp, data FROM messages WHERE topic_id '
+                              f'IN ({marks}) ORDER BY id', wanted)
+            try:
+                for tid, t, raw in cur:
+                    topic = ids[tid]
+                    yield topic, types[topic], t, _zstd_decompress(raw) if self.unzip else raw
+            except sqlite3.Error as exc:
+                self.errors.append(f'{fname}: {exc}')
+
+    def close(self):
+        for _, con, _ in getattr(self, '_dbs', []):
+            con.close()
+        if self._tmp is not None:
+            self._tmp.cleanup()
+            self._tmp = None
+
+
+def _read_metadata(path):
+    import yaml
+    try:
+        data = yaml.safe_load((path / 'metadata.yaml').read_text())
+        return data.get('rosbag2_bagfile_information', {}) or {}
+    except Exception:
+        return {}
+
+
+def _parse_definition(msgdef, msgtype):
+    if msgdef.format == MessageDefinitionFormat.MSG:
+        return get_types_from_msg(msgdef.data, msgtype)
+    sep = '=' * 80 + '\n'
+    types = {}
+    if msgdef.data.startswith(f'{sep}IDL: '):
+        for part in msgdef.data.split(sep)[1:]:
+            _, idl = part.split('\n', 1)
+            types.update(get_types_from_idl(idl))
+    else:
+        types.update(get_types_from_idl(msgdef.data))
+    return types
+
+
+def _one_line(exc):
+    text = ' '.join(str(exc).split())
+    return f'{type(exc).__name__}: {text}' if text else type(exc).__name__
+
+
+def same_layout(store, msgtype):
+    """True when `store` defines msgtype exactly as the default store does."""
+    default = default_typestore()
+    if store is default:
+        return True
+    try:
+        return store.hash_rihs01(msgtype) == default.hash_rihs01(msgtype)
+    except Exception:
+        return False
+
+
+def scan_topics(path, progress=None):
+    """Read every record: {topic: [count, first_ns, last_ns]} plus the Bag's TopicInfo.
+
+    Returns (bag_description dict, topic rows). Counts come from the records
+    themselves, not the metadata (rosbag2's metadata can be stale).
+    """
+    with open_bag(path) as bag:
+        infos = bag.topics()
+        stats = {t.name: [0, None, None] for t in infos}
+        total = sum(t.count for t in infos)
+        bar = progress(total=total, desc=f'scan {Path(path).name}', unit='msg') if progress \
+            else None
+        for topic, _, t, _ in bag.messages([t.name for t in infos]):
+            s = stats[topic]
+            s[0] += 1
+            s[1] = t if s[1] is None or t < s[1] else s[1]
+            s[2] = t if s[2] is None or t > s[2] else s[2]
+            if bar is not None:
+                bar.update(1)
+        if bar is not None:
+            bar.close()
+        desc = {'path': str(path), 'storage': bag.storage, 'compression': bag.compression,
+                'files': len(getattr(bag.reader.storage, 'storages', [None]) or [None])}
+        return desc, infos, stats
+
+
+def iter_raw_messages(bag_paths, topics):
+    """Yield (topic, msgtype, log_time_ns, rawdata) of `topics` from all bags in log-time order.
+
+    rawdata is uncompressed CDR (zstd message compression already undone).
+    Topics absent from a bag are simply not yielded from it.
+    """
+    bags = [open_bag(p) for p in bag_paths]
+    try:
+        streams = [((t, i, topic, msgtype, raw) for topic, msgtype, t, raw in b.messages(topics))
+                   for i, b in enumerate(bags)]
+        for t, _, topic, msgtype, raw in heapq.merge(*streams, key=lambda m: (m[0], m[1])):
+            yield topic, msgtype, t, raw
+    finally:
+        for b in bags:
+            b.close()
+
+
+def deserializer_for(bag_paths, topics=None):
+    """deserialize(rawdata, msgtype) -> message, with the definitions of these bags.
+
+    `topics` limits which stored definitions are parsed (default: all topics
+    whose definitions parse). Types the bags do not define come from the
+    default store (Jazzy + vision_msgs 4.x).
+    """
+    stores = []
+    for p in bag_paths:
+        with open_bag(p) as bag:
+            names = topics if topics is not None else [t.name for t in bag.topics()]
+            stores.append(bag.typestore_for(names)[0])
+    default = default_typestore()
+
+    def deserialize(rawdata, msgtype):
+        for store in stores + [default]:
+            if msgtype in store.fielddefs:
+                return store.deserialize_cdr(rawdata, msgtype)
+        raise DataFileError(f'no definition of {msgtype} in {", ".join(map(str, bag_paths))} '
+                            f'or the default store')
+
+    return deserialize
+
+
+# --------------------------------------------------------------------------
+# Fast decoders (little-endian CDR). Offsets are absolute in the buffer; CDR
+# alignment is relative to the end of the 4-byte encapsulation header.
+
+_U32 = struct.Struct('<I')
+_HDR = struct.Struct('<iII')
+_I32U32 = struct.Struct('<iI')
+_D7 = struct.Struct('<7d')
+_D2 = struct.Struct('<2d')
+_D = struct.Struct('<d')
+_BBOX = struct.Struct('<5d')  # center.position.x, .y, center.theta, size_x, size_y
+_ROI = struct.Struct('<4I')
+
+
+class DecodeError(ValueError):
+    """A message whose bytes do not fit its type."""
+
+
+def is_little_endian(raw):
+    return len(raw) >= 4 and raw[1] == 1
+
+
+def _align(off, n):
+    rel = off - 4
+    return off + (-rel) % n
+
+
+def _header(raw):
+    """(stamp_ns, offset after frame_id) of a message that starts with std_msgs/Header."""
+    sec, nsec = _I32U32.unpack_from(raw, 4)
+    (n,) = _U32.unpack_from(raw, 12)
+    end = 16 + n
+    if end > len(raw):
+        raise DecodeError('frame_id runs past the end of the message')
+    return sec * 1_000_000_000 + nsec, end
+
+
+def decode_pose_stamped(raw):
+    """(stamp_ns, x, y, z, qx, qy, qz, qw) of a geometry_msgs/PoseStamped.
+
+    Layout: 4-byte encapsulation, stamp sec int32 + nanosec uint32, frame_id
+    (uint32 length incl. NUL, bytes), pad to 8 (relative to byte 4), 7 doubles.
+    """
+    sec, nsec, n = _HDR.unpack_from(raw, 4)
+    off = 16 + n
+    if n > len(raw):
+        raise DecodeError('frame_id runs past the end of the message')
+    return (sec * 1_000_000_000 + nsec,) + _D7.unpack_from(raw, off + ((4 - off) & 7))
+
+
+def decode_transform_stamped(raw):
+    """(stamp_ns, x, y, z, qx, qy, qz, qw) of a geometry_msgs/TransformStamped."""
+    stamp, off = _header(raw)
+    off = _align(off, 4)
+    (n,) = _U32.unpack_from(raw, off)
+    return (stamp,) + _D7.unpack_from(raw, _align(off + 4 + n, 8))
+
+
+def decode_camera_info_size(raw):
+    """(stamp_ns, width, height) of a sensor_msgs/CameraInfo (height comes first)."""
+    stamp, off = _header(raw)
+    height, width = struct.unpack_from('<2I', raw, _align(off, 4))
+    return stamp, width, height
+
+
+def decode_region_of_interest(raw):
+    """(x_offset, y_offset, width, height) of a sensor_msgs/RegionOfInterest."""
+    x, y, h, w = _ROI.unpack_from(raw, 4)
+    return x, y, w, h
+
+
+def _string(raw, off):
+    off = _align(off, 4)
+    (n,) = _U32.unpack_from(raw, off)
+    end = off + 4 + n
+    if n == 0 or end > len(raw):
+        raise DecodeError('string length runs past the end of the message')
+    return raw[off + 4:end - 1].decode('utf-8', 'replace'), end
+
+
+def decode_detection2d_array(raw):
+    """(stamp_ns, candidates) of a vision_msgs 4.x Detection2DArray.
+
+    candidates: [(class_id, score, (x1, y1, x2, y2)), ...], one per hypothesis
+    (a detection without hypotheses gives one candidate with class '' and
+    score 0), boxes are bbox.center.position ± size/2.
+    """
+    stamp, off = _header(raw)
+    off = _align(off, 4)
+    (ndet,) = _U32.unpack_from(raw, off)
+    off += 4
+    if ndet > len(raw):
+        raise DecodeError(f'detections sequence length {ndet} exceeds the message')
+    cands = []
+    for _ in range(ndet):
+        _, off = _header_at(raw, off)
+        off = _align(off, 4)
+        (nres,) = _U32.unpack_from(raw, off)
+        off += 4
+        if nres > len(raw):
+            raise DecodeError(f'results sequence length {nres} exceeds the message')
+        hyps = []
+        for _ in range(nres):
+            cls, off = _string(raw, off)
+            off = _align(off, 8)
+            (score,) = _D.unpack_from(raw, off)
+            hyps.append((cls, score))
+            off += 8 + 7 * 8 + 36 * 8  # score, pose.pose, pose.covariance
+        off = _align(off, 8)
+        cx, cy, _, sx, sy = _BBOX.unpack_from(raw, off)
+        off += 40
+        _, off = _string(raw, off)  # id
+        box = (cx - sx / 2.0, cy - sy / 2.0, cx + sx / 2.0, cy + sy / 2.0)
+        if hyps:
+            cands.extend((cls, score, box) for cls, score in hyps)
+        else:
+            cands.append(('', 0.0, box))
+    return stamp, cands
+
+
+def _header_at(raw, off):
+    off = _align(off, 4)
+    sec, nsec = _I32U32.unpack_from(raw, off)
+    (n,) = _U32.unpack_from(raw, off + 8)
+    end = off + 12 + n
+    if end > len(raw):
+        raise DecodeError('frame_id runs past the end of the message')
+    return sec * 1_000_000_000 + nsec, end
+
+
+# Generic-path extractors: the same results from deserialized message objects,
+# for big-endian data or bags whose definitions differ from the default ones.
+
+def _stamp_ns(header):
+    return int(header.stamp.sec) * 1_000_000_000 + int(header.stamp.nanosec)
+
+
+def generic_pose(msg):
+    if hasattr(msg, 'transform'):
+        p, q = msg.transform.translation, msg.transform.rotation
+    else:
+        p, q = msg.pose.position, msg.pose.orientation
+    return (_stamp_ns(msg.header), p.x, p.y, p.z, q.x, q.y, q.z, q.w)
+
+
+def generic_camera_info_size(msg):
+    return _stamp_ns(msg.header), int(msg.width), int(msg.height)
+
+
+def generic_roi(msg):
+    return int(msg.x_offset), int(msg.y_offset), int(msg.width), int(msg.height)
+
+
+def generic_detection2d_array(msg):
+    cands = []
+    for det in msg.detections:
+        center = det.bbox.center
+        pos = getattr(center, 'position', center)  # vision_msgs 4.x vs 3.x
+        cx, cy = float(pos.x), float(pos.y)
+        sx, sy = float(det.bbox.size_x), float(det.bbox.size_y)
+        box = (cx - sx / 2.0, cy - sy / 2.0, cx + sx / 2.0, cy + sy / 2.0)
+        hyps = []
+        for res in det.results:
+            hyp = getattr(res, 'hypothesis', res)
+            cls = getattr(hyp, 'class_id', getattr(hyp, 'id', ''))
+            hyps.append((str(cls), float(hyp.score)))
+        cands.extend((c, s, box) for c, s in hyps) if hyps else cands.append(('', 0.0, box))
+    return _stamp_ns(msg.header), cands
+
+
+FAST_DECODERS = {
+    POSE_STAMPED: decode_pose_stamped,
+    TRANSFORM_STAMPED: decode_transform_stamped,
+    CAMERA_INFO: decode_camera_info_size,
+    ROI: decode_region_of_interest,
+    DETECTION_ARRAY: decode_detection2d_array,
+}
+GENERIC_EXTRACTORS = {
+    POSE_STAMPED: generic_pose,
+    TRANSFORM_STAMPED: generic_pose,
+    CAMERA_INFO: generic_camera_info_size,
+    ROI: generic_roi,
+    DETECTION_ARRAY: generic_detection2d_array,
+}
+
+
+def decoder_for(store, msgtype):
+    """decode(raw) for one of the supported types: fast when layouts agree.
+
+    The fast decoders read little-endian CDR; anything else (big-endian data,
+    a bag defining the type differently) goes through the generic path.
+    """
+    fast = FAST_DECODERS[msgtype]
+    extract = GENERIC_EXTRACTORS[msgtype]
+
+    def generic(raw):
+        return extract(store.deserialize_cdr(raw, msgtype))
+
+    if not same_layout(store, msgtype):
+        return generic
+
+    def decode(raw):
+        if raw[1] != 1:  # big-endian CDR: rare, take the generic path
+            return generic(raw)
+        return fast(raw)
+
+    return decode

@@ -1,0 +1,72 @@
+"""`fuzzy-yaw info BAG` and `fuzzy-yaw extract BAG ... --out SAMPLES.csv`."""
+
+import json
+import sys
+
+from ..errors import DataFileError
+from .sources import add_source_arguments
+
+
+def register(subparsers):
+    p = subparsers.add_parser('info', help="a recording's topics, types, counts and time range")
+    p.add_argument('bags', nargs='+', metavar='BAG',
+                   help='rosbag2 directories (sqlite3 or MCAP) or .mcap files')
+    p.set_defaults(func=cmd_info)
+
+    p = subparsers.add_parser(
+        'extract', help='labelled samples CSV from recordings (detections + motion capture)')
+    add_source_arguments(p)
+    p.add_argument('--out', required=True, metavar='SAMPLES.csv',
+                   help='output CSV (DESIGN.md section 4), written atomically')
+    p.add_argument('--summary-json', metavar='SUMMARY.json',
+                   help='also write the extraction summary (counts, stamps) as JSON')
+    p.set_defaults(func=cmd_extract)
+
+
+def _progress():
+    if not sys.stderr.isatty():
+        return None
+    from tqdm import tqdm
+    return lambda **kw: tqdm(file=sys.stderr, mininterval=0.5, **kw)
+
+
+def _sec(ns):
+    return '-' if ns is None else f'{ns / 1e9:.3f}'
+
+
+def cmd_info(args):
+    from .bag_reader import scan_topics
+    for i, path in enumerate(args.bags):
+        desc, infos, stats = scan_topics(path, progress=_progress())
+        if i:
+            print()
+        starts = [s[1] for s in stats.values() if s[1] is not None]
+        ends = [s[2] for s in stats.values() if s[2] is not None]
+        total = sum(s[0] for s in stats.values())
+        span = (f'{_sec(min(starts))}..{_sec(max(ends))} s ({(max(ends) - min(starts)) / 1e9:.3f}'
+                f' s)') if starts else 'empty'
+        print(f'{desc["path"]}: {desc["storage"]}, {desc["files"]} file(s), compression '
+              f'{desc["compression"]}, {len(infos)} topics, {total} messages, time {span}')
+        width = max([len(t.name) for t in infos] + [5])
+        twidth = max([len(t.msgtype) for t in infos] + [4])
+        print(f'  {"topic":<{width}}  {"type":<{twidth}}  {"count":>7}  '
+              f'{"first (s)":>20}  {"last (s)":>20}  definition')
+        for t in infos:
+            n, first, last = stats[t.name]
+            print(f'  {t.name:<{width}}  {t.msgtype:<{twidth}}  {n:>7}  {_sec(first):>20}  '
+                  f'{_sec(last):>20}  {t.definition}')
+
+
+def cmd_extract(args):
+    from ..atomic import atomic_write_text
+    from .csv_io import write_samples_csv
+    from .sources import load_recordings
+    if args.csv:
+        raise DataFileError('extract reads recordings (BAG ...), not --csv')
+    if not args.bags:
+        raise DataFileError('no input: give one or more recordings (BAG ...)')
+    samples, summary = load_recordings(args, progress=_progress())
+    write_samples_csv(args.out, samples)
+    if args.summary_json:
+        atomic_write_text(args.summary_json, json.dumps(summary, indent=2) + '\n')
+    print(f'{len(samples)} samples from {len(args.bags)} recording(s) -> {args.out}')

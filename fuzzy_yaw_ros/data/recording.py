@@ -1,0 +1,591 @@
+"""Recordings -> labelled samples: topics, target choice, sync, labels, summary.
+
+`extract_samples(bag_paths, config)` reads each bag in one streaming pass
+over the topics it needs (DESIGN.md section 3), in receive-time order:
+CameraInfo updates the current image size, each pose goes into a sliding
+window (sync.PoseTrack), and each detection frame yields at most one target
+(core.selection.select_target: class id, minimum score, highest score) that
+waits until both pose streams have passed its header stamp, then gets
+interpolated poses and a label (sync.yaw_label). Every frame that does not
+become a sample is counted with its reason; nothing is dropped silently.
+
+Each bag is its own recording: poses of one bag never label detections of
+another. Samples are returned sorted by detection stamp within each bag, bags
+in the order given.
+"""
+
+import heapq
+import math
+import sys
+from array import array
+from collections import Counter
+from dataclasses import asdict, dataclass, fields
+from pathlib import Path
+
+import numpy as np
+
+from ..core.features import OUTSIDE_TOLERANCE, box_features
+from ..core.selection import select_target
+from ..errors import DataFileError
+from .bag_reader import (CAMERA_INFO, DETECTION_ARRAY, POSE_STAMPED, ROI, TRANSFORM_STAMPED,
+                         BagReadError, decoder_for, open_bag)
+from .csv_io import Samples
+from .sync import LABEL_MODES, PoseTrack, yaw_label
+
+POSE_TYPES = (POSE_STAMPED, TRANSFORM_STAMPED)
+DETECTION_TYPES = (DETECTION_ARRAY, ROI)
+NS = 1_000_000_000
+
+# Drop reasons beyond those of selection and sync.
+NO_IMAGE_SIZE = 'no_image_size_yet'
+DEGENERATE_BOX = 'degenerate_box'
+OUTSIDE_IMAGE = 'box_outside_image'
+UNDECODABLE = 'undecodable_message'
+EMPTY_ROI = 'empty_roi'
+
+
+@dataclass
+class RecordingConfig:
+    """How to read a recording. Defaults follow DESIGN.md section 3."""
+
+    detections_topic: str = '/detections'
+    roi_topic: str = '/detections/roi'
+    camera_info_topic: str = '/camera/camera_info'
+    uav_pose_topic: str = '/vicon/uav/uav'
+    ugv_pose_topic: str = '/vicon/ugv/ugv'
+    image_size: tuple = None  # (W, H) px; overrides CameraInfo when given
+    class_id: str = 'ugv'  # '' accepts any class
+    min_score: float = 0.0
+    max_gap: float = 0.05  # s, between a detection stamp and each bracketing pose
+    label_mode: str = 'relative'
+    camera_yaw_offset_deg: float = 0.0
+    salvage: bool = False
+
+    def validate(self):
+        """Raise DataFileError for settings that cannot work."""
+        if self.label_mode not in LABEL_MODES:
+            raise DataFileError(f'label_mode must be one of {", ".join(LABEL_MODES)}, got '
+                                f'{self.label_mode!r}')
+        if not (isinstance(self.max_gap, (int, float)) and math.isfinite(self.max_gap)
+                and self.max_gap > 0):
+            raise DataFileError(f'max_gap must be a positive number of seconds, got '
+                                f'{self.max_gap!r}')
+        for name in ('min_score', 'camera_yaw_offset_deg'):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v)):
+                raise DataFileError(f'{name} must be a finite number, got {v!r}')
+        if self.image_size is not None:
+            try:
+                w, h = (float(v) for v in self.image_size)
+            except (TypeError, ValueError):
+                raise DataFileError(f'image_size must be two numbers W H, got '
+                                    f'{self.image_size!r}') from None
+            if not (w > 0 and h > 0 and math.isfinite(w) and math.isfinite(h)):
+                raise DataFileError(f'image_size must be positive, got {self.image_size!r}')
+            self.image_size = (w, h)
+        if self.uav_pose_topic == self.ugv_pose_topic:
+            raise DataFileError(f'uav_pose_topic and ugv_pose_topic are the same topic '
+                                f'{self.uav_pose_topic!r}')
+        return self
+
+
+_FIELDS = {f.name for f in fields(RecordingConfig)}
+# Config-file keys may also be spelled like the command-line flags.
+_ALIASES = {'camera_yaw_offset': 'camera_yaw_offset_deg'}
+
+
+def load_config_file(path):
+    """{field: value} from a YAML file (flat, or under a top-level 'recording' key)."""
+    import yaml
+    try:
+        with open(path, encoding='utf-8') as handle:
+            data = yaml.safe_load(handle)
+    except OSError as exc:
+        raise DataFileError(f'{path}: cannot read config: {exc.strerror or exc}') from None
+    except yaml.YAMLError as exc:
+        raise DataFileError(f'{path}: not valid YAML: {" ".join(str(exc).split())}') from None
+    if data is None:
+        return {}
+    if isinstance(data, dict) and set(data) == {'recording'}:
+        data = data['recording']
+    if not isinstance(data, dict):
+        raise DataFileError(f'{path}: the config must be a mapping of option: value')
+    out = {}
+    for key, value in data.items():
+        name = _ALIASES.get(str(key).replace('-', '_'), str(key).replace('-', '_'))
+        if name not in _FIELDS:
+            raise DataFileError(f'{path}: unknown option {key!r}; known: '
+                                f'{", ".join(sorted(_FIELDS))}')
+        out[name] = value
+    return out
+
+
+def config_from_args(args):
+    """RecordingConfig from defaults < --config FILE < explicit flags."""
+    values = {}
+    if getattr(args, 'config', None):
+        values.update(load_config_file(args.config))
+    for name in _FIELDS:
+        v = getattr(args, name, None)
+        if v is not None and not (name == 'salvage' and v is False):
+            values[name] = v
+    if 'image_size' in values and values['image_size'] is not None:
+        values['image_size'] = tuple(values['image_size'])
+    for name in ('min_score', 'max_gap', 'camera_yaw_offset_deg'):
+        if name in values and isinstance(values[name], str):
+            try:
+                values[name] = float(values[name])
+            except ValueError:
+                raise DataFileError(f'{name} must be a number, got {values[name]!r}') from None
+    for name in ('class_id',):
+        if name in values and values[name] is not None:
+            values[name] = str(values[name])
+    try:
+        config = RecordingConfig(**values)
+    except TypeError as exc:
+        raise DataFileError(f'bad recording option: {exc}') from None
+    return config.validate()
+
+
+def _auto_progress():
+    if not sys.stderr.isatty():
+        return None
+    from tqdm import tqdm
+    return lambda **kw: tqdm(file=sys.stderr, mininterval=0.5, **kw)
+
+
+def _fmt_stamp(ns):
+    return '-' if ns is None else f'{ns / NS:.3f}'
+
+
+class _Stream:
+    """First/last header stamps and receive times of one topic."""
+
+    __slots__ = ('topic', 'msgtype', 'n', 'first', 'last', 'first_log', 'last_log', 'track')
+
+    def __init__(self, topic, msgtype, track=None):
+        self.topic, self.msgtype, self.track = topic, msgtype, track
+        self.n = 0
+        self.first = self.last = self.first_log = self.last_log = None
+
+    def see(self, stamp, log):
+        self.n += 1
+        if self.first_log is None:
+            self.first_log = log
+        self.last_log = log
+        if stamp is not None:
+            if self.first is None or stamp < self.first:
+                self.first = stamp
+            if self.last is None or stamp > self.last:
+                self.last = stamp
+
+    def as_dict(self):
+        if self.track is not None:  # pose streams keep their stamps in the track
+            self.first, self.last = self.track.first, self.track.last_ever
+        return {'topic': self.topic, 'type': self.msgtype, 'messages': self.n,
+                'first_stamp': None if self.first is None else self.first / NS,
+                'last_stamp': None if self.last is None else self.last / NS,
+                'first_receive': None if self.first_log is None else self.first_log / NS,
+                'last_receive': None if self.last_log is None else self.last_log / NS}
+
+
+def _resolve_topics(bag, config):
+    """{role: (topic, msgtype)} for this bag or DataFileError listing what it has."""
+    topics = {t.name: t for t in bag.topics()}
+    roles, missing, wrong = {}, [], []
+    for name in (config.detections_topic, config.roi_topic):
+        if name and name in topics:
+            if topics[name].msgtype in DETECTION_TYPES:
+                roles['detections'] = (name, topics[name].msgtype)
+                break
+            wrong.append(f'{name} has type {topics[name].msgtype}, expected {DETECTION_ARRAY} '
+                         f'or {ROI}')
+    else:
+        if not wrong:
+            missing.append(f'{config.detections_topic} ({DETECTION_ARRAY}) or '
+                           f'{config.roi_topic} ({ROI})')
+    for role, name in (('uav', config.uav_pose_topic), ('ugv', config.ugv_pose_topic)):
+        if name not in topics:
+            missing.append(f'{name} ({POSE_STAMPED} or {TRANSFORM_STAMPED})')
+        elif topics[name].msgtype not in POSE_TYPES:
+            wrong.append(f'{name} has type {topics[name].msgtype}, expected {POSE_STAMPED} '
+                         f'or {TRANSFORM_STAMPED}')
+        else:
+            roles[role] = (name, topics[name].msgtype)
+    cam = config.camera_info_topic
+    if config.image_size is None:
+        if cam not in topics:
+            missing.append(f'{cam} ({CAMERA_INFO}) or --image-size W H')
+        elif topics[cam].msgtype != CAMERA_INFO:
+            wrong.append(f'{cam} has type {topics[cam].msgtype}, expected {CAMERA_INFO}')
+        else:
+            roles['camera_info'] = (cam, CAMERA_INFO)
+    problems = []
+    if missing:
+        problems.append('required topic missing: ' + '; '.join(missing))
+    if wrong:
+        problems.append('wrong topic type: ' + '; '.join(wrong))
+    if problems:
+        raise DataFileError(f'{bag.name}: {"; ".join(problems)}; the bag has: '
+                            f'{bag.describe_topics()}')
+    return roles
+
+
+def _extract_one(path, config, progress):
+    """Samples arrays and summary dict of one recording."""
+    with open_bag(path, salvage=config.salvage) as bag:
+        roles = _resolve_topics(bag, config)
+        topic_list = [t for t, _ in roles.values()]
+        store, notes = bag.typestore_for(topic_list)
+        decoders = {t: decoder_for(store, m) for t, m in roles.values()}
+        expected = sum(t.count for t in bag.topics() if t.name in topic_list)
+        result = _Extraction(path, config, roles, decoders)
+        bar = progress(total=expected or None, desc=Path(path).name, unit='msg') \
+            if progress else None
+        try:
+            result.run(bag.records(topic_list), bar)
+        except BagReadError as exc:
+            if not config.salvage:
+                raise DataFileError(f'{exc} (after {result.n_messages} messages; use --salvage '
+                                    f'to keep the readable part)') from None
+            result.read_error = str(exc)
+        finally:
+            if bar is not None:
+                bar.close()
+        if bag.salvaged is not None:
+            result.read_error = '; '.join([bag.salvaged.problem] + bag.salvaged.errors)
+        result.finish()
+        summary = result.summary(expected, notes, bag)
+    return result, summary
+
+
+class _Extraction:
+    """The streaming state of one recording."""
+
+    def __init__(self, path, config, roles, decoders):
+        self.path = str(path)
+        self.config = config
+        self.roles = roles
+        self.decoders = decoders
+        max_gap_ns = int(round(config.max_gap * NS))
+        self.tracks = {roles[r][0]: PoseTrack(roles[r][0], max_gap_ns) for r in ('uav', 'ugv')}
+        self.uav = self.tracks[roles['uav'][0]]
+        self.ugv = self.tracks[roles['ugv'][0]]
+        self.streams = {t: _Stream(t, m, self.tracks.get(t)) for t, m in roles.values()}
+        self.det_topic, self.det_type = roles['detections']
+        self.cam_topic = roles.get('camera_info', (None, None))[0]
+        self.dropped = Counter()
+        self.pose_dropped = Counter()
+        self.choices = Counter()
+        self.pending = []
+        self.seq = 0
+        self.n_messages = 0
+        self.n_frames = 0
+        self.read_error = None
+        self.image_size = config.image_size
+        self._cam_raw = None
+        self._cam_stamp = None
+        self.out_ns = array('q')
+        self.out_seq = array('q')
+        self.out = array('d')  # x1 y1 x2 y2 W H yaw per sample
+
+    def run(self, records, bar):
+        """Consume (topic, log_time_ns, rawdata) records in receive order."""
+        det_topic, cam_topic = self.det_topic, self.cam_topic
+        decoders, streams = self.decoders, self.streams
+        uav, ugv = self.uav, self.ugv
+        poses = {t: (track, decoders[t], streams[t]) for t, track in self.tracks.items()}
+        pending = self.pending
+        heappop = heapq.heappop
+        pushed = 0
+        tick = 0
+        n = 0
+        try:
+            for topic, t_log, raw in records:
+                n += 1
+                pose = poses.get(topic)
+                if pose is not None:
+                    track, decode, stream = pose
+                    try:
+                        v = decode(raw)
+                    except Exception as exc:
+                        self._undecodable(topic, exc)
+                        continue
+                    stream.n += 1
+                    stream.last_log = t_log
+                    if stream.first_log is None:
+                        stream.first_log = t_log
+                    stamps = track.stamps
+                    if len(stamps) > track.head and v[0] <= stamps[-1]:
+                        self._pose_problem(track, 'duplicate' if v[0] == stamps[-1]
+                                           else 'backwards', v[0])
+                        continue
+                    track.append(v)
+                    if pending:
+                        lu, lg = uav.last, ugv.last
+                        if lu is not None and lg is not None:
+                            ready = lu if lu < lg else lg
+                            while pending and pending[0][0] <= ready:
+                                self._resolve(heappop(pending))
+                    pushed += 1
+                    if pushed >= 1024:
+                        pushed = 0
+                        keep = pending[0][0] if pending else float('inf')
+                        uav.prune(keep)
+                        ugv.prune(keep)
+                        if bar is not None:
+                            bar.update(n - tick)
+                            tick = n
+                elif topic == det_topic:
+                    self._detection(raw, t_log)
+                elif topic == cam_topic:
+                    try:
+                        stamp, w, h = decoders[topic](raw)
+                    except Exception as exc:
+                        self._undecodable(topic, exc)
+                        continue
+                    if self.config.image_size is None:
+                        self.image_size = (w, h) if w > 0 and h > 0 else None
+                    streams[topic].see(stamp, t_log)
+        finally:
+            self.n_messages += n
+            if bar is not None:
+                bar.update(n - tick)
+
+    def _undecodable(self, topic, exc):
+        stream = self.streams[topic]
+        stream.n += 1
+        if not self.config.salvage:
+            raise DataFileError(f'{self.path}: topic {topic}: message {stream.n} cannot be '
+                                f'decoded as {stream.msgtype}: {type(exc).__name__}: {exc} '
+                                f'(use --salvage to skip it)')
+        self.dropped[f'{UNDECODABLE} on {topic}'] += 1
+
+    def _pose_problem(self, track, problem, stamp):
+        if problem == 'backwards' and not self.config.salvage:
+            raise DataFileError(
+                f'{self.path}: pose stream {track.topic} jumps backwards in time at message '
+                f'{self.streams[track.topic].n}: stamp {stamp / NS:.9f} s after '
+                f'{track.last / NS:.9f} s (use --salvage to drop such samples)')
+        self.pose_dropped[f'{track.topic} {problem}'] += 1
+
+    def _detection(self, raw, t_log):
+        self.n_frames += 1
+        stream = self.streams[self.det_topic]
+        try:
+            decoded = self.decoders[self.det_topic](raw)
+        except Exception as exc:
+            self._undecodable(self.det_topic, exc)
+            return
+        if self.det_type == ROI:
+            x, y, w, h = decoded
+            stamp = t_log  # RegionOfInterest has no header: bag receive time
+            stream.see(t_log, t_log)
+            if w == 0 or h == 0:
+                self.dropped[EMPTY_ROI] += 1
+                return
+            box = (float(x), float(y), float(x + w), float(y + h))
+        else:
+            stamp, cands = decoded
+            stream.see(stamp, t_log)
+            if len(cands) > 1:
+                self.choices['frames_with_several_candidates'] += 1
+            idx, reason = select_target(cands, self.config.class_id, self.config.min_score)
+            if idx is None:
+                self.dropped[reason] += 1
+                return
+            box = cands[idx][2]
+        size = self.image_size
+        if size is None:
+            self.dropped[NO_IMAGE_SIZE] += 1
+            return
+        self.seq += 1
+        item = (stamp, self.seq, box, size)
+        lu, lg = self.uav.last, self.ugv.last
+        if lu is not None and lg is not None and stamp <= lu and stamp <= lg:
+            self._resolve(item)
+        else:
+            heapq.heappush(self.pending, item)
+
+    def _resolve(self, item):
+        stamp, seq, box, size = item
+        a, reason = self.uav.interpolate(stamp)
+        if a is None:
+            self.dropped[reason] += 1
+            return
+        g, reason = self.ugv.interpolate(stamp, orientation=False)  # labels need its xy only
+        if g is None:
+            self.dropped[reason] += 1
+            return
+        theta = yaw_label(a[0], a[1], g[0], self.config.label_mode,
+                          self.config.camera_yaw_offset_deg)
+        self.out_ns.append(stamp)
+        self.out_seq.append(seq)
+        self.out.extend((box[0], box[1], box[2], box[3], size[0], size[1], theta))
+
+    def finish(self):
+        """Resolve what still waits (the streams have ended) and check the boxes."""
+        while self.pending:
+            self._resolve(heapq.heappop(self.pending))
+        rows = np.frombuffer(self.out, dtype=float).reshape(-1, 7) if len(self.out) else \
+            np.empty((0, 7))
+        stamp_ns = np.frombuffer(self.out_ns, dtype=np.int64) if len(self.out_ns) else \
+            np.empty(0, dtype=np.int64)
+        seq = np.frombuffer(self.out_seq, dtype=np.int64) if len(self.out_seq) else \
+            np.empty(0, dtype=np.int64)
+        order = np.lexsort((seq, stamp_ns))
+        rows, stamp_ns = rows[order], stamp_ns[order]
+        boxes, size = rows[:, :4], rows[:, 4:6]
+        x1, y1, x2, y2 = boxes.T
+        w, h = size.T
+        finite = np.isfinite(rows).all(axis=1)
+        degenerate = finite & ((x2 <= x1) | (y2 <= y1))
+        tx, ty = OUTSIDE_TOLERANCE * w, OUTSIDE_TOLERANCE * h
+        outside = finite & ~degenerate & ((x1 < -tx) | (y1 < -ty) | (x2 > w + tx) |
+                                          (y2 > h + ty))
+        for mask, reason in ((~finite, 'non_finite_box_or_label'), (degenerate, DEGENERATE_BOX),
+                             (outside, OUTSIDE_IMAGE)):
+            if mask.any():
+                self.dropped[reason] += int(mask.sum())
+        keep = finite & ~degenerate & ~outside
+        self.rows, self.stamp_ns = rows[keep], stamp_ns[keep]
+        self.features = box_features(self.rows[:, :4], self.rows[:, 4], self.rows[:, 5]) \
+            if len(self.rows) else np.empty((0, 4))
+
+    def summary(self, expected, notes, bag):
+        used = len(self.rows)
+        det = self.streams[self.det_topic]
+        s = {
+            'bag': self.path,
+            'storage': bag.storage,
+            'compression': bag.compression,
+            'topics': {role: topic for role, (topic, _) in self.roles.items()},
+            'types': {role: msgtype for role, (_, msgtype) in self.roles.items()},
+            'messages_read': self.n_messages,
+            'messages_expected': expected,
+            'detection_frames': self.n_frames,
+            'used': used,
+            'dropped': dict(sorted(self.dropped.items())),
+            'pose_samples_dropped': dict(sorted(self.pose_dropped.items())),
+            'choices': dict(self.choices),
+            'streams': [st.as_dict() for st in self.streams.values()],
+            'notes': list(notes),
+            'read_error': self.read_error,
+            'image_size_source': ('--image-size' if self.config.image_size is not None
+                                  else self.roles['camera_info'][0]),
+            'detection_stamps': ('bag receive time (RegionOfInterest has no header)'
+                                 if self.det_type == ROI else 'header.stamp'),
+        }
+        if not used:
+            s['no_samples_reason'] = self._why_none(det)
+        return s
+
+    def _why_none(self, det):
+        if det.n == 0:
+            return f'no messages on {self.det_topic}'
+        sync_only = set(self.dropped) <= {'before_poses', 'after_poses'}
+        if self.n_frames and self.dropped and sync_only and (self.uav.count and self.ugv.count):
+            return (f'no overlap between detections (stamps {_fmt_stamp(det.first)}..'
+                    f'{_fmt_stamp(det.last)} s) and poses ({self.uav.topic} '
+                    f'{_fmt_stamp(self.streams[self.uav.topic].first)}..'
+                    f'{_fmt_stamp(self.streams[self.uav.topic].last)} s, {self.ugv.topic} '
+                    f'{_fmt_stamp(self.streams[self.ugv.topic].first)}..'
+                    f'{_fmt_stamp(self.streams[self.ugv.topic].last)} s)')
+        for track in (self.uav, self.ugv):
+            if not track.count:
+                return f'no pose samples on {track.topic}'
+        counts = ', '.join(f'{k} {v}' for k, v in sorted(self.dropped.items()))
+        return f'no detection could be labelled ({det.n} frames: {counts or "none dropped"})'
+
+
+def extract_samples(bag_paths, config=None, progress=None):
+    """(Samples, summary) from recordings; DataFileError when nothing usable.
+
+    progress: None = a tqdm bar when stderr is a terminal, False = none, or a
+    factory called like tqdm(total=..., desc=..., unit=...).
+    Samples gain `.provenance` (bags, topics, settings, counts) and
+    `.stamp_ns` (int64 detection header stamps, for matching replayed outputs).
+    """
+    config = (config or RecordingConfig()).validate()
+    if not bag_paths:
+        raise DataFileError('no recordings given')
+    if progress is None:
+        progress = _auto_progress()
+    elif progress is False:
+        progress = None
+    parts, summaries = [], []
+    for path in bag_paths:
+        part, summary = _extract_one(path, config, progress)
+        if not len(part.rows):
+            raise DataFileError(f'{path}: {summary["no_samples_reason"]}')
+        parts.append(part)
+        summaries.append(summary)
+    def joined(name):  # one recording: no copy
+        arrays = [getattr(p, name) for p in parts]
+        return arrays[0] if len(arrays) == 1 else np.concatenate(arrays)
+
+    rows, feats, stamp_ns = joined('rows'), joined('features'), joined('stamp_ns')
+    samples = Samples(features=feats, yaw_deg=rows[:, 6], boxes=rows[:, :4],
+                      image_size=rows[:, 4:6], stamp=stamp_ns / NS,
+                      source=', '.join(map(str, bag_paths)))
+    summary = {'bags': summaries, 'used': int(len(samples)),
+               'detection_frames': sum(s['detection_frames'] for s in summaries),
+               'dropped': dict(sum((Counter(s['dropped']) for s in summaries), Counter())),
+               'config': _config_dict(config)}
+    samples.stamp_ns = stamp_ns
+    samples.provenance = {
+        'recordings': [str(p) for p in bag_paths],
+        'recording_config': _config_dict(config),
+        'label_convention': 'degrees, positive = target to the right of the camera axis',
+        'recording_counts': {s['bag']: {'detection_frames': s['detection_frames'],
+                                        'used': s['used'], 'dropped': s['dropped']}
+                             for s in summaries},
+    }
+    return samples, summary
+
+
+def _config_dict(config):
+    d = asdict(config)
+    if d['image_size'] is not None:
+        d['image_size'] = list(d['image_size'])
+    return d
+
+
+def format_summary(summary):
+    """Human-readable lines of an extract_samples summary."""
+    lines = []
+    for s in summary['bags']:
+        lines.append(f'{s["bag"]} ({s["storage"]}, compression {s["compression"]}): '
+                     f'{s["messages_read"]} messages read of {s["messages_expected"]} indexed')
+        for st in s['streams']:
+            lines.append(f'  {st["topic"]} [{st["type"]}]: {st["messages"]} msgs, stamps '
+                         f'{_sec(st["first_stamp"])}..{_sec(st["last_stamp"])} s, received '
+                         f'{_sec(st["first_receive"])}..{_sec(st["last_receive"])} s')
+        lines.append(f'  detections: {s["detection_frames"]} frames read, {s["used"]} used, '
+                     f'{sum(s["dropped"].values())} dropped'
+                     + (': ' + ', '.join(f'{k} {v}' for k, v in s['dropped'].items())
+                        if s['dropped'] else ''))
+        lines.append(f'  detection stamps: {s["detection_stamps"]}; image size from '
+                     f'{s["image_size_source"]}')
+        if s['choices']:
+            lines.append('  target choice: ' + ', '.join(f'{k} {v}' for k, v in
+                                                         s['choices'].items())
+                         + ' (class id, min score, then highest score)')
+        if s['pose_samples_dropped']:
+            lines.append('  pose samples dropped: ' + ', '.join(
+                f'{k} {v}' for k, v in s['pose_samples_dropped'].items()))
+        for note in s['notes']:
+            lines.append(f'  note: {note}')
+        if s['read_error']:
+            lost = s['messages_expected'] - s['messages_read']
+            lines.append(f'  salvage: reading stopped early ({s["read_error"]}); '
+                         f'{s["messages_read"]} messages used, about {max(lost, 0)} of the '
+                         f'indexed messages lost')
+    if len(summary['bags']) > 1:
+        lines.append(f'total: {summary["detection_frames"]} detection frames, '
+                     f'{summary["used"]} samples')
+    return '\n'.join(lines)
+
+
+def _sec(v):
+    return '-' if v is None else f'{v:.3f}'
