@@ -15,6 +15,8 @@ setup(
         ('share/ament_index/resource_index/packages', ['resource/' + PACKAGE]),
         ('share/' + PACKAGE, ['package.xml']),
         ('share/' + PACKAGE + '/params', glob('params/*')),
+        # ros2 run looks in lib/<package>/; pip puts console scripts in bin/ only.
+        ('lib/' + PACKAGE, ['scripts/yaw_node']),
     ],
     install_requires=['setuptools', 'numpy'],
     extras_require={

@@ -30,7 +30,7 @@ MODEL_KINDS = {'sugeno': SugenoYaw, 'mamdani': MamdaniYaw}
 # Modules that add their own subcommands: each has register(subparsers).
 # They must not import rclpy (or other heavy modules) at import time.
 EXTRA_COMMAND_MODULES = ('fuzzy_yaw_ros.eval.commands', 'fuzzy_yaw_ros.data.simulator',
-                         'fuzzy_yaw_ros.data.commands')
+                         'fuzzy_yaw_ros.data.commands', 'fuzzy_yaw_ros.ros.commands')
 
 
 def _sha256(path):

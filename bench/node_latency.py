@@ -1,0 +1,190 @@
+"""yaw_node end-to-end latency, sustained rate and memory over loopback DDS.
+
+The node runs in a child process (the real executable path:
+`python -m fuzzy_yaw_ros.ros.yaw_node`, RegionOfInterest input, reliable QoS);
+this process publishes boxes and receives the yaws.
+
+  1. latency at 30 Hz: publish -> yaw received, p50 / p99 / max;
+  2. sustained rate: steps of increasing input rate, each checked for loss
+     (every box must come back as a yaw); the highest loss-free step;
+  3. the node's RSS (VmRSS of the child) sampled once a second over the run.
+
+    .venv/bin/python bench/node_latency.py              # about 20 s + rate steps
+    .venv/bin/python bench/node_latency.py --long       # 10-minute 30 Hz run
+
+Network safety: forces ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and uses
+ROS_DOMAIN_ID from the environment (or 120 + pid % 100).
+"""
+
+import argparse
+import collections
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+os.environ.setdefault('ROS_DOMAIN_ID', str(120 + os.getpid() % 100))
+
+import numpy as np  # noqa: E402
+
+W, H = 640, 480
+
+
+def fit_bench_model(path):
+    """A Sugeno model on synthetic boxes (the shipped one if present is not required)."""
+    from fuzzy_yaw_ros.core import SugenoYaw, box_features, save_model
+    rng = np.random.default_rng(1)
+    cx, cy = rng.uniform(60, 580, 500), rng.uniform(120, 360, 500)
+    bw = rng.uniform(20, 120, 500)
+    bh = bw * rng.uniform(0.5, 1.5, 500)
+    X = box_features(np.column_stack([cx - bw / 2, cy - bh / 2, cx + bw / 2, cy + bh / 2]),
+                     W, H)[:, [0, 2, 3]]
+    save_model(SugenoYaw().fit(X, (X[:, 0] - 0.5) * 60), path, {'source': 'bench synthetic'})
+
+
+def rss_kib(pid):
+    with open(f'/proc/{pid}/status') as handle:
+        for line in handle:
+            if line.startswith('VmRSS:'):
+                return int(line.split()[1])
+    return -1
+
+
+class Bench:
+    def __init__(self, ctx):
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+        from sensor_msgs.msg import RegionOfInterest
+        from std_msgs.msg import Float64
+        qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+        self.node = rclpy.create_node('yaw_bench', context=ctx)
+        self.pub = self.node.create_publisher(RegionOfInterest, 'detections/roi', qos)
+        self.sub = self.node.create_subscription(Float64, 'yaw_correction', self._on_yaw, qos)
+        self.executor = SingleThreadedExecutor(context=ctx)
+        self.executor.add_node(self.node)
+        self.roi = RegionOfInterest(x_offset=300, y_offset=200, width=60, height=60)
+        self.sent = collections.deque()
+        self.latencies = []
+        self.received = 0
+
+    def _on_yaw(self, msg):
+        now = time.perf_counter_ns()
+        self.received += 1
+        if self.sent:
+            self.latencies.append(now - self.sent.popleft())
+
+    def publish(self):
+        self.sent.append(time.perf_counter_ns())
+        self.pub.publish(self.roi)
+
+    def spin_until(self, condition, timeout):
+        deadline = time.monotonic() + timeout
+        while not condition() and time.monotonic() < deadline:
+            self.executor.spin_once(timeout_sec=0.001)
+        return condition()
+
+    def drain(self, quiet=1.0):
+        last, t = -1, time.monotonic()
+        while time.monotonic() - t < quiet:
+            self.executor.spin_once(timeout_sec=0.01)
+            if self.received != last:
+                last, t = self.received, time.monotonic()
+
+
+def run_rate(bench, rate, seconds, rss, pid):
+    """Publish at `rate` Hz for `seconds`; return (published, received, achieved Hz)."""
+    bench.sent.clear()
+    bench.latencies.clear()
+    start_received = bench.received
+    period = 1.0 / rate
+    t0 = time.perf_counter()
+    n = 0
+    next_rss = time.monotonic() + 1.0
+    while True:
+        now = time.perf_counter()
+        if now - t0 >= seconds:
+            break
+        due = int((now - t0) / period) + 1
+        while n < due:
+            bench.publish()
+            n += 1
+        bench.executor.spin_once(timeout_sec=0 if rate > 200 else min(period / 4, 0.002))
+        if time.monotonic() >= next_rss:
+            rss.append(rss_kib(pid))
+            next_rss += 1.0
+    achieved = n / (time.perf_counter() - t0)
+    bench.drain()
+    return n, bench.received - start_received, achieved
+
+
+def pct(values, q):
+    return float(np.percentile(np.asarray(values) / 1e6, q))
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    parser.add_argument('--seconds', type=float, default=20.0, help='30 Hz phase length')
+    parser.add_argument('--long', action='store_true', help='30 Hz phase of 600 s')
+    parser.add_argument('--rates', type=float, nargs='+',
+                        default=[500, 1000, 2000, 3000, 4000, 6000])
+    parser.add_argument('--step-seconds', type=float, default=3.0)
+    parser.add_argument('--model', help='model file (default: a synthetic Sugeno fit)')
+    args = parser.parse_args(argv)
+    seconds = 600.0 if args.long else args.seconds
+
+    import rclpy
+    tmp = tempfile.TemporaryDirectory()
+    model = args.model or str(Path(tmp.name) / 'bench_sugeno.json')
+    if not args.model:
+        fit_bench_model(model)
+    cmd = [sys.executable, '-m', 'fuzzy_yaw_ros.ros.yaw_node', '--ros-args',
+           '-p', f'model_path:={model}', '-p', 'detection_type:=roi', '-p', 'input_qos:=reliable',
+           '-p', f'image_width:={W}', '-p', f'image_height:={H}', '--log-level', 'warn']
+    child = subprocess.Popen(cmd, env=dict(os.environ), start_new_session=True)
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, args=[])
+    try:
+        bench = Bench(ctx)
+        if not bench.spin_until(lambda: bench.pub.get_subscription_count() > 0
+                                and bench.sub.get_publisher_count() > 0, 30):
+            sys.exit('node did not match within 30 s')
+        # warm-up: until answers flow (the first messages after a match can be slow)
+        bench.spin_until(lambda: (bench.publish() or True) and bench.received > 5, 10)
+        bench.drain(0.5)
+        print(f'domain {os.environ["ROS_DOMAIN_ID"]}, node pid {child.pid}, model {model}')
+        rss = [rss_kib(child.pid)]
+        n, got, achieved = run_rate(bench, 30.0, seconds, rss, child.pid)
+        lat = list(bench.latencies)
+        print(f'30 Hz for {seconds:.0f} s: sent {n}, received {got}; latency publish->yaw '
+              f'p50 {pct(lat, 50):.3f} ms, p99 {pct(lat, 99):.3f} ms, max {pct(lat, 100):.3f} ms')
+        best = 0.0
+        for rate in args.rates:
+            n, got, achieved = run_rate(bench, rate, args.step_seconds, rss, child.pid)
+            lat = list(bench.latencies)
+            lossless = got == n
+            print(f'{rate:7.0f} Hz target: achieved {achieved:7.0f}/s, sent {n}, received {got}'
+                  f'{"" if lossless else " (LOSS)"}; latency p50 {pct(lat, 50):.3f} ms '
+                  f'p99 {pct(lat, 99):.3f} ms')
+            if lossless and achieved >= 0.95 * rate:
+                best = max(best, achieved)
+            else:
+                break
+        print(f'highest sustained input rate with no loss: {best:.0f} detections/s')
+        rss.append(rss_kib(child.pid))
+        print(f'node RSS: start {rss[0] / 1024:.1f} MiB, end {rss[-1] / 1024:.1f} MiB, '
+              f'max {max(rss) / 1024:.1f} MiB over {len(rss)} samples')
+    finally:
+        if child.poll() is None:
+            os.killpg(child.pid, signal.SIGINT)
+        child.wait(timeout=20)
+        ctx.try_shutdown()
+        tmp.cleanup()
+
+
+if __name__ == '__main__':
+    main()

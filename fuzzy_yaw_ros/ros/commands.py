@@ -1,0 +1,36 @@
+"""`fuzzy-yaw replay`: registered with the CLI; rclpy is imported only when it runs."""
+
+
+def register(subparsers):
+    p = subparsers.add_parser(
+        'replay', help='replay a recording through a live yaw_node over DDS and compare '
+        'with the offline model and the motion-capture labels')
+    p.add_argument('bags', nargs='+', metavar='BAG',
+                   help='rosbag2 directories (sqlite3 or MCAP) or .mcap files')
+    p.add_argument('--model', metavar='MODEL.json',
+                   help="model file for the node (default: the node's shipped params/sugeno.json)")
+    p.add_argument('--rate', type=float, default=0.0, metavar='X',
+                   help='publish at X times real time (default 0: as fast as the node '
+                   'keeps up, with flow control)')
+    p.add_argument('--detections-topic', default='/detections')
+    p.add_argument('--roi-topic', default='/detections/roi',
+                   help='topic of recorded RegionOfInterest boxes (used when the bag has '
+                   'no Detection2DArray)')
+    p.add_argument('--camera-info-topic', default='/camera/camera_info')
+    p.add_argument('--uav-pose-topic', default='/vicon/uav/uav')
+    p.add_argument('--ugv-pose-topic', default='/vicon/ugv/ugv')
+    p.add_argument('--image-size', nargs=2, type=int, metavar=('W', 'H'),
+                   help='image size when the recording has no CameraInfo')
+    p.add_argument('--roi', action='store_true',
+                   help='send the boxes as RegionOfInterest even if vision_msgs is importable')
+    p.add_argument('--in-process', action='store_true',
+                   help='run the node in this process on its own executor thread instead '
+                   'of as a child process')
+    p.add_argument('--yaws', metavar='OUT.csv',
+                   help='write every received yaw with its detection stamp and the offline value')
+    p.set_defaults(func=_run)
+
+
+def _run(args):
+    from .replay import run_replay
+    run_replay(args)

@@ -1,0 +1,428 @@
+"""`fuzzy-yaw replay BAG`: a recording through a live yaw_node over DDS.
+
+Starts yaw_node (a child process by default: the same executable users run),
+publishes the recording's detections and camera info in recording (log-time)
+order, records every yaw the node publishes, and compares them with
+  * the offline model (core batch predict on the same boxes): live-vs-offline
+    agreement, which must be ~1e-12 deg;
+  * the motion-capture labels (data.recording.extract_samples, matched by the
+    detection header stamp): the paper's metrics for the live outputs.
+
+Detection2DArray messages are published as recorded (their raw CDR bytes)
+when vision_msgs is importable; otherwise each frame's target box goes out
+as a RegionOfInterest (integer pixels: the offline reference then uses the
+same rounded box), and the output says so.
+
+Flow control in the as-fast-as-possible mode: reliable QoS (depth 100) and at
+most WINDOW messages in flight beyond the last answered one; the node's
+outputs come back in input order, so the k-th yaw belongs to the k-th frame
+that has a target. `--rate X` paces by the recorded log times instead.
+"""
+
+import csv
+import math
+import os
+import subprocess
+import sys
+import threading
+import time
+
+import numpy as np
+
+from ..atomic import atomic_open
+from ..core import box_features, compute_metrics, load_model
+from ..core.metrics import format_metrics
+from ..data.bag_reader import (CAMERA_INFO, DETECTION_ARRAY, ROI, decode_camera_info_size,
+                               decode_detection2d_array, decode_region_of_interest, open_bag)
+from ..errors import DataFileError, FuzzyYawError
+
+WINDOW = 40          # messages in flight beyond the last answered one (< the node's depth 100)
+STALL_S = 0.05       # a run of frames without targets: assume consumed after this long
+MATCH_TIMEOUT_S = 30.0
+DRAIN_TIMEOUT_S = 10.0
+NS = 1_000_000_000
+
+
+class ReplayError(FuzzyYawError):
+    """The replay could not run (node did not start or match, nothing to send)."""
+
+
+def _recorded_topics(bags, args):
+    """(detection topic, its type, camera info topic or None) present in all bags."""
+    found = {}
+    for path in bags:
+        with open_bag(path) as bag:
+            for t in bag.topics():
+                found.setdefault(t.name, t.msgtype)
+    det = None
+    for name in (args.detections_topic, args.roi_topic):
+        if found.get(name) in (DETECTION_ARRAY, ROI):
+            det = (name, found[name])
+            break
+    if det is None:
+        raise DataFileError(f'{", ".join(map(str, bags))}: no {args.detections_topic} '
+                            f'({DETECTION_ARRAY}) or {args.roi_topic} ({ROI}) topic')
+    cam = args.camera_info_topic if found.get(args.camera_info_topic) == CAMERA_INFO else None
+    if cam is None and not args.image_size:
+        raise DataFileError(f'{", ".join(map(str, bags))}: no {args.camera_info_topic} '
+                            f'({CAMERA_INFO}); give --image-size W H')
+    return det[0], det[1], cam
+
+
+def _vision_msgs_class():
+    try:
+        from vision_msgs.msg import Detection2DArray
+        return Detection2DArray
+    except ImportError:
+        return None
+
+
+def plan_messages(bags, det_topic, det_type, cam_topic, image_size, send_roi, settings):
+    """The messages to send and, per detection frame, what the node should answer.
+
+    Returns (messages, frames): messages are (log_ns, kind, payload) with kind
+    'info' (raw CameraInfo), 'det' (raw Detection2DArray) or 'roi' (box tuple);
+    frames are (stamp_ns, box, (W, H), message index) for every frame that has a
+    target, in order: the node answers exactly these, in this order.
+    """
+    from ..data.bag_reader import iter_raw_messages
+    from .yaw_node import decide_target
+    topics = [det_topic] + ([cam_topic] if cam_topic else [])
+    size = tuple(image_size) if image_size else None
+    messages, frames = [], []
+    for topic, msgtype, log_ns, raw in iter_raw_messages(bags, topics):
+        if msgtype == CAMERA_INFO:
+            _, w, h = decode_camera_info_size(raw)
+            if not image_size:
+                size = (w, h)
+            messages.append((log_ns, 'info', bytes(raw)))
+            continue
+        if msgtype == ROI:
+            x, y, w, h = decode_region_of_interest(raw)
+            stamp, cands = log_ns, [(settings['class_id'], 1.0, (x, y, x + w, y + h))]
+        else:
+            stamp, cands = decode_detection2d_array(raw)
+        if size is None:
+            messages.append((log_ns, 'roi' if send_roi else 'det',
+                             _roi_box(cands, settings) if send_roi else bytes(raw)))
+            continue
+        if send_roi:
+            box = _roi_box(cands, settings)
+            if box is None:
+                continue  # nothing to send as a RegionOfInterest for this frame
+            messages.append((log_ns, 'roi', box))
+            cands = [(settings['class_id'], 1.0, box)]
+        else:
+            messages.append((log_ns, 'det', bytes(raw)))
+        feats, _, _, box = decide_target(cands, size[0], size[1], settings['class_id'],
+                                         settings['min_score'], 'highest_score')
+        if feats is not None:
+            frames.append((stamp, box, size, len(messages) - 1))
+    return messages, frames
+
+
+def _roi_box(cands, settings):
+    from ..core.selection import select_target
+    idx, _ = select_target(cands, settings['class_id'], settings['min_score'])
+    if idx is None:
+        return None
+    x1, y1, x2, y2 = cands[idx][2]
+    if not all(map(math.isfinite, (x1, y1, x2, y2))):
+        return None
+    x, y = max(0, round(x1)), max(0, round(y1))
+    return (x, y, max(x, round(x2)), max(y, round(y2)))
+
+
+class _Peer:
+    """Publishers into the node and the recorder of its answers (one rclpy node)."""
+
+    def __init__(self, ctx, ns, det_cls, send_roi):
+        import rclpy
+        from diagnostic_msgs.msg import DiagnosticArray
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+        from sensor_msgs.msg import CameraInfo, RegionOfInterest
+        from std_msgs.msg import Float64
+        qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+        self.node = rclpy.create_node('fuzzy_yaw_replay', context=ctx)
+        self.yaws = []
+        self.diag = None
+        if send_roi:
+            self.det_pub = self.node.create_publisher(RegionOfInterest, f'{ns}/detections/roi',
+                                                      qos)
+        else:
+            self.det_pub = self.node.create_publisher(det_cls, f'{ns}/detections', qos)
+        self.info_pub = self.node.create_publisher(CameraInfo, f'{ns}/camera/camera_info', qos)
+        self.yaw_sub = self.node.create_subscription(Float64, f'{ns}/yaw_correction',
+                                                     lambda m: self.yaws.append(m.data), qos)
+        self.node.create_subscription(DiagnosticArray, '/diagnostics', self._on_diag, 10)
+        self.node_fqn = f'{ns}/yaw_node'
+
+    def _on_diag(self, msg):
+        for status in msg.status:
+            if status.hardware_id == self.node_fqn:
+                self.diag = {kv.key: kv.value for kv in status.values}
+
+
+def _spin_until(executor, condition, timeout):
+    deadline = time.monotonic() + timeout
+    while not condition():
+        left = deadline - time.monotonic()
+        if left <= 0:
+            return False
+        executor.spin_once(timeout_sec=min(0.01, left))
+    return True
+
+
+def _start_node(args, ns, model_path, size_params, send_roi, ctx):
+    params = {'model_path': str(model_path), 'detection_type': 'roi' if send_roi
+              else 'detection2d_array', 'input_qos': 'reliable', 'max_abs_yaw_deg': 0.0,
+              'smoothing': 'none', 'lost_target_behavior': 'silent', **size_params}
+    if args.in_process:
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.parameter import Parameter
+        from .yaw_node import YawNode
+        node = YawNode(context=ctx, namespace=ns,
+                       parameter_overrides=[Parameter(k, value=v) for k, v in params.items()])
+        executor = SingleThreadedExecutor(context=ctx)
+        executor.add_node(node)
+        thread = threading.Thread(target=_spin_quietly, args=(executor,), daemon=True)
+        thread.start()
+        return ('thread', node, executor, thread)
+    cmd = [sys.executable, '-m', 'fuzzy_yaw_ros.ros.yaw_node', '--ros-args', '-r',
+           f'__ns:={ns}', '--log-level', 'warn']
+    for k, v in params.items():
+        cmd += ['-p', f'{k}:={_param_text(v)}']
+    proc = subprocess.Popen(cmd, env=dict(os.environ), start_new_session=True,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    return ('process', proc)
+
+
+def _spin_quietly(executor):
+    try:
+        executor.spin()
+    except Exception:  # the context went down at the end of the replay
+        pass
+
+
+def _param_text(v):
+    if isinstance(v, str):
+        return v if v else "''"
+    return repr(v)
+
+
+def _stop_node(handle):
+    if handle[0] == 'thread':
+        _, node, executor, thread = handle
+        executor.shutdown(timeout_sec=1.0)
+        thread.join(timeout=2.0)
+        node.destroy_node()
+        return ''
+    import signal
+    proc = handle[1]
+    if proc.poll() is None:
+        os.killpg(proc.pid, signal.SIGINT)
+    try:
+        _, err = proc.communicate(timeout=10)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        _, err = proc.communicate()
+    return err or ''
+
+
+def run_replay(args):
+    """The `fuzzy-yaw replay` command (see the module docstring)."""
+    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')  # a local tool
+    import rclpy
+    from sensor_msgs.msg import RegionOfInterest
+    from .yaw_node import default_model_path, from_output
+
+    model_path = args.model or default_model_path()
+    model = load_model(model_path)  # fail here, with the CLI's one line, if it is bad
+    if args.rate < 0 or not math.isfinite(args.rate):
+        raise ReplayError(f'--rate must be >= 0, got {args.rate}')
+    det_topic, det_type, cam_topic = _recorded_topics(args.bags, args)
+    det_cls = _vision_msgs_class()
+    send_roi = args.roi or det_type == ROI or det_cls is None
+    settings = {'class_id': 'ugv', 'min_score': 0.0}
+    messages, frames = plan_messages(args.bags, det_topic, det_type, cam_topic, args.image_size,
+                                     send_roi, settings)
+    n_det = sum(1 for m in messages if m[1] != 'info')
+    if not n_det:
+        raise ReplayError('the recording has no detection frames to send')
+    if send_roi:
+        why = ('--roi given' if args.roi else 'the recording has RegionOfInterest boxes'
+               if det_type == ROI else 'vision_msgs is not importable in this environment')
+        print(f'note: sending each frame\'s target box as sensor_msgs/msg/RegionOfInterest '
+              f'(integer pixels) because {why}')
+    size_params = {}
+    if args.image_size:
+        size_params = {'image_width': int(args.image_size[0]),
+                       'image_height': int(args.image_size[1])}
+
+    ns = f'/fuzzy_yaw_replay_{os.getpid()}'
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, args=[])
+    handle = None
+    try:
+        from rclpy.executors import SingleThreadedExecutor
+        peer = _Peer(ctx, ns, det_cls, send_roi)
+        executor = SingleThreadedExecutor(context=ctx)
+        executor.add_node(peer.node)
+        handle = _start_node(args, ns, model_path, size_params, send_roi, ctx)
+        matched = _spin_until(executor, lambda: _node_exited(handle) or (
+                           peer.det_pub.get_subscription_count() > 0 and
+                           peer.info_pub.get_subscription_count() > 0 and
+                           peer.yaw_sub.get_publisher_count() > 0), MATCH_TIMEOUT_S)
+        if not matched or _node_exited(handle):
+            err = _stop_node(handle).strip().splitlines()
+            handle = None
+            raise ReplayError('yaw_node did not start or match within '
+                              f'{MATCH_TIMEOUT_S:.0f} s' + (f': {err[-1]}' if err else ''))
+        sent, t_first = _send_all(executor, peer, messages, frames, args.rate, RegionOfInterest)
+        elapsed = time.monotonic() - t_first  # first detection to last answer
+        _spin_until(executor, lambda: peer.diag is not None and
+                    int(peer.diag.get('messages_in', -1)) >= n_det, 3.0)
+    finally:
+        if handle is not None:
+            _stop_node(handle)
+        ctx.try_shutdown()
+
+    live_deg = np.array([from_output(v) for v in peer.yaws])
+    _report(args, model, model_path, messages, frames, live_deg, sent, elapsed, det_type,
+            send_roi, peer.diag, n_det, ns)
+
+
+def _node_exited(handle):
+    return handle[0] == 'process' and handle[1].poll() is not None
+
+
+def _send_all(executor, peer, messages, frames, rate, roi_cls):
+    """Publish everything; return the number of messages published."""
+    produces = [f[3] for f in frames]
+    start_wall = time.monotonic()
+    start_log = messages[0][0]
+    last_progress = time.monotonic()
+    answered_upto = -1
+    size_waited = False
+    t_first = None
+    for i, (log_ns, kind, payload) in enumerate(messages):
+        if rate > 0:
+            due = start_wall + (log_ns - start_log) / NS / rate
+            _spin_until(executor, lambda: time.monotonic() >= due, max(0.0, due - time.monotonic()))
+        else:
+            while True:
+                executor.spin_once(timeout_sec=0)
+                k = len(peer.yaws)
+                if k:
+                    answered_upto = max(answered_upto, produces[min(k, len(produces)) - 1])
+                if i - answered_upto <= WINDOW:
+                    break
+                if time.monotonic() - last_progress > STALL_S:
+                    answered_upto = i - 1  # a run of frames without target: consumed by now
+                    break
+                executor.spin_once(timeout_sec=0.001)
+            last_progress = time.monotonic()
+        if kind == 'info':
+            peer.info_pub.publish(payload)
+        elif kind == 'det':
+            t_first = t_first or time.monotonic()
+            peer.det_pub.publish(payload)
+        else:
+            t_first = t_first or time.monotonic()
+            x1, y1, x2, y2 = payload
+            peer.det_pub.publish(roi_cls(x_offset=x1, y_offset=y1, width=x2 - x1,
+                                         height=y2 - y1))
+        if kind == 'info' and not size_waited:
+            # Let the node learn the image size before the first detection goes out
+            # (two topics: DDS does not order them for us). Diagnostics come at 1 Hz.
+            size_waited = True
+            _spin_until(executor, lambda: peer.diag is not None and
+                                     peer.diag.get('image_size') != 'unknown', 3.0)
+    deadline_quiet = DRAIN_TIMEOUT_S
+    last_n, last_t = -1, time.monotonic()
+    while len(peer.yaws) < len(frames) and time.monotonic() - last_t < deadline_quiet:
+        executor.spin_once(timeout_sec=0.01)
+        if len(peer.yaws) != last_n:
+            last_n, last_t = len(peer.yaws), time.monotonic()
+    return len(messages), t_first or time.monotonic()
+
+
+def _report(args, model, model_path, messages, frames, live_deg, sent, elapsed, det_type,
+            send_roi, diag, n_det, ns):
+    n_info = len(messages) - n_det
+    kind = ('RegionOfInterest (target box)' if send_roi else
+            'Detection2DArray (raw, as recorded)')
+    print(f'replay of {", ".join(map(str, args.bags))} through yaw_node '
+          f'({"in-process" if args.in_process else "child process"}, namespace {ns}), '
+          f'{model.kind} model {model_path}')
+    print(f'messages in: {sent} published ({n_det} {kind}, {n_info} CameraInfo) in '
+          f'{elapsed:.2f} s ({n_det / max(elapsed, 1e-9):.0f} detections/s'
+          f'{", " + format(args.rate, "g") + "x real time" if args.rate else ", as fast as possible"})')
+    if diag:
+        print(f'node: received {diag.get("messages_in")}, accepted {diag.get("accepted")}, '
+              f'out of training range {diag.get("out_of_training_range")}, processing '
+              f'latency p50 {diag.get("latency_p50_us")} us p99 {diag.get("latency_p99_us")} us')
+    print(f'messages out: {len(live_deg)} yaw_correction (expected {len(frames)}: frames with '
+          f'a target)')
+    n = min(len(live_deg), len(frames))
+    if len(live_deg) != len(frames):
+        print(f'warning: {len(frames) - len(live_deg):+d} yaw messages missing; comparing '
+              f'the first {n} in order')
+    if n == 0:
+        raise ReplayError('the node published no yaw')
+    boxes = np.array([f[1] for f in frames[:n]], dtype=float)
+    sizes = np.array([f[2] for f in frames[:n]], dtype=float)
+    feats = box_features(boxes, sizes[:, 0], sizes[:, 1])
+    offline = model.predict(feats[:, [0, 2, 3]])
+    diff = np.abs(live_deg[:n] - offline)
+    print(f'live vs offline: max |difference| {diff.max():.3g} deg over {n} outputs '
+          f'(yaw_correction is radians, positive left; compared in model degrees, '
+          f'positive right)')
+    labelled = _labels(args, frames[:n], send_roi)
+    if labelled is not None:
+        idx, y_true = labelled
+        if len(idx):
+            m_live = compute_metrics(y_true, live_deg[idx], feats[idx, 0], model.train_cx_median_)
+            m_off = compute_metrics(y_true, offline[idx], feats[idx, 0], model.train_cx_median_)
+            print(f'metrics vs motion capture, live ({len(idx)} labelled outputs): '
+                  + format_metrics(m_live))
+            print('metrics vs motion capture, offline (same samples): ' + format_metrics(m_off))
+    if args.yaws:
+        _write_yaws(args.yaws, frames[:n], live_deg[:n], offline, labelled)
+
+
+def _labels(args, frames, send_roi):
+    """(output indices, labels) matched by detection stamp, or None without mocap."""
+    from ..data.recording import RecordingConfig, extract_samples
+    config = RecordingConfig(detections_topic=args.detections_topic, roi_topic=args.roi_topic,
+                             camera_info_topic=args.camera_info_topic,
+                             uav_pose_topic=args.uav_pose_topic,
+                             ugv_pose_topic=args.ugv_pose_topic,
+                             image_size=tuple(args.image_size) if args.image_size else None)
+    try:
+        samples, _ = extract_samples(args.bags, config, progress=False)
+    except DataFileError as exc:
+        print(f'note: no motion-capture metrics: {exc}')
+        return None
+    by_stamp = {int(s): i for i, s in enumerate(samples.stamp_ns)}
+    idx, y = [], []
+    for k, (stamp, _, _, _) in enumerate(frames):
+        j = by_stamp.get(int(stamp))
+        if j is not None:
+            idx.append(k)
+            y.append(samples.yaw_deg[j])
+    return np.array(idx, dtype=int), np.array(y, dtype=float)
+
+
+def _write_yaws(path, frames, live, offline, labelled):
+    labels = {}
+    if labelled is not None:
+        labels = dict(zip(labelled[0].tolist(), labelled[1].tolist()))
+    with atomic_open(path, 'w') as handle:
+        w = csv.writer(handle)
+        w.writerow(['stamp', 'x1', 'y1', 'x2', 'y2', 'yaw_live_deg', 'yaw_offline_deg',
+                    'yaw_deg'])
+        for k, (stamp, box, _, _) in enumerate(frames):
+            w.writerow([repr(stamp / NS)] + [repr(float(v)) for v in box]
+                       + [repr(float(live[k])), repr(float(offline[k])),
+                          repr(labels[k]) if k in labels else ''])

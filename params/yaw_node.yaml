@@ -1,0 +1,55 @@
+# yaw_node parameters, every one with its default.
+#   ros2 run fuzzy_yaw_ros yaw_node --ros-args --params-file params/yaw_node.yaml
+#
+# Output convention: yaw_correction (std_msgs/msg/Float64) is by default REP-103,
+# radians, positive = turn LEFT (CCW), i.e. -radians(theta) where theta is the
+# model's bearing in degrees, positive = target to the RIGHT (DESIGN.md section 1).
+#
+# Endpoints (relative names: namespaces and remapping apply) and their QoS:
+#   sub detections          vision_msgs/msg/Detection2DArray   sensor data QoS: best effort, keep last 5, volatile
+#   sub detections/roi      sensor_msgs/msg/RegionOfInterest   sensor data QoS (only with detection_type: roi)
+#   sub camera/camera_info  sensor_msgs/msg/CameraInfo         sensor data QoS
+#   pub yaw_correction      std_msgs/msg/Float64               reliable, keep last 10, volatile
+#   pub /diagnostics        diagnostic_msgs/msg/DiagnosticArray reliable, keep last 10, 1 Hz
+#   srv ~/reload_model      std_srvs/srv/Trigger               reload model_path from disk
+# With input_qos: reliable the three inputs are reliable, keep last 100 (benches, replay).
+# Read-only (set at startup only): detection_type, *_topic, input_qos.
+yaw_node:
+  ros__parameters:
+    # Model JSON file; '' = the shipped params/sugeno.json (ament share dir, then
+    # <sys.prefix>/share/fuzzy_yaw_ros/params, then the source checkout's params/).
+    # Setting it at run time loads and validates the new file; on failure the
+    # old model stays in service and the set is refused with the reason.
+    model_path: ''
+    # Input message type: detection2d_array (vision_msgs 4.x) or roi (sensor_msgs).
+    detection_type: detection2d_array
+    detections_topic: detections
+    roi_topic: detections/roi
+    camera_info_topic: camera/camera_info
+    yaw_topic: yaw_correction
+    # sensor_data (best effort) or reliable (keep last 100).
+    input_qos: sensor_data
+    # Image size in pixels; 0 = take it from CameraInfo. Both > 0 override CameraInfo.
+    image_width: 0
+    image_height: 0
+    # Target choice (core.selection): class id ('' = any class), minimum score,
+    # policy highest_score | largest_area | nearest_previous.
+    target_class_id: ugv
+    min_score: 0.0
+    selection: highest_score
+    # Seconds without an accepted detection before the target counts as lost.
+    target_timeout: 0.5
+    # silent: publish nothing when lost; zero: publish 0.0 at the loss and for
+    # every frame without a target while lost.
+    lost_target_behavior: silent
+    # Clamp |yaw| (model degrees) before conversion; 0 disables.
+    max_abs_yaw_deg: 90.0
+    # none | ema (new = alpha * raw + (1 - alpha) * previous).
+    smoothing: none
+    ema_alpha: 0.5
+    # Limit the change of the output between detections (deg/s, detection
+    # stamps; receive time for RegionOfInterest); 0 disables.
+    max_yaw_rate_deg_s: 0.0
+    # rad | deg, and positive_left (REP-103) | positive_right (model space).
+    output_units: rad
+    output_sign: positive_left

@@ -1,0 +1,211 @@
+"""Shared helpers for the ROS tests: small fitted models, a private rclpy
+context with an in-process executor, the vision_msgs stand-in, child-process
+environments. Import the fixtures you use into the test module.
+
+Network safety: test/conftest.py has set ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+and a test-specific ROS_DOMAIN_ID; child_env() passes them on.
+"""
+
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+HERE = Path(__file__).resolve().parent
+REPO = HERE.parent
+sys.path.insert(0, str(HERE / 'vision_msgs_compat'))
+import build as vision_msgs_build  # noqa: E402  (test/vision_msgs_compat/build.py)
+
+W, H = 640, 480
+
+
+def synthetic_training_set(n=400, seed=7):
+    """Boxes in a 640x480 image with a smooth yaw law (degrees, positive right)."""
+    rng = np.random.default_rng(seed)
+    cx = rng.uniform(60, 580, n)
+    cy = rng.uniform(120, 360, n)
+    bw = rng.uniform(20, 120, n)
+    bh = bw * rng.uniform(0.5, 1.5, n)
+    boxes = np.column_stack([cx - bw / 2, cy - bh / 2, cx + bw / 2, cy + bh / 2])
+    from fuzzy_yaw_ros.core import box_features
+    feats = box_features(boxes, W, H)
+    X = feats[:, [0, 2, 3]]
+    y = (X[:, 0] - 0.5) * 60.0 + 2.0 * (X[:, 2] - 1.0) + rng.normal(0, 0.5, n)
+    return X, y
+
+
+@pytest.fixture(scope='session')
+def model_files(tmp_path_factory):
+    """{'sugeno': path, 'mamdani': path, 'sugeno_b': path (a different fit)}."""
+    from fuzzy_yaw_ros.core import MamdaniYaw, SugenoYaw, save_model
+    out = tmp_path_factory.mktemp('models')
+    X, y = synthetic_training_set()
+    paths = {}
+    for name, model in (('sugeno', SugenoYaw()), ('mamdani', MamdaniYaw())):
+        paths[name] = out / f'{name}.json'
+        save_model(model.fit(X, y), paths[name], {'source': 'synthetic test set'})
+    paths['sugeno_b'] = out / 'sugeno_b.json'
+    save_model(SugenoYaw().fit(X, -y), paths['sugeno_b'], {'source': 'mirrored test set'})
+    return paths
+
+
+@pytest.fixture(scope='session')
+def vision_msgs_install():
+    """Build (or reuse the cached) vision_msgs stand-in and make it importable here.
+
+    A build failure fails the tests that need it; nothing is skipped.
+    """
+    install = vision_msgs_build.ensure_built()
+    vision_msgs_build.activate(install)
+    return install
+
+
+def child_env(extra=None, vision_msgs=None):
+    """Environment for a child rclpy process: domain and localhost discovery kept."""
+    env = dict(os.environ)
+    assert env['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'LOCALHOST'
+    assert env['ROS_DOMAIN_ID']
+    if vision_msgs is not None:
+        env.update(vision_msgs_build.runtime_env(vision_msgs, base=env))
+    env.update(extra or {})
+    return env
+
+
+class RosHarness:
+    """A private rclpy Context with one executor; nodes added here spin together."""
+
+    def __init__(self, args=None):
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        self.rclpy = rclpy
+        self.context = rclpy.Context()
+        rclpy.init(args=args, context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.nodes = []
+
+    def add(self, node):
+        self.nodes.append(node)
+        self.executor.add_node(node)
+        return node
+
+    def node(self, name='test_peer'):
+        return self.add(self.rclpy.create_node(name, context=self.context))
+
+    def spin_until(self, condition, timeout=5.0):
+        """Spin until condition() is true; return whether it became true in time."""
+        deadline = time.monotonic() + timeout
+        while not condition():
+            remaining = deadline - time.monotonic()
+            if remaining <= 0:
+                return False
+            self.executor.spin_once(timeout_sec=min(0.05, remaining))
+        return True
+
+    def spin_for_idle(self, seconds=0.1):
+        """Process whatever is pending for a short while (used before asserting 'nothing')."""
+        deadline = time.monotonic() + seconds
+        while time.monotonic() < deadline:
+            self.executor.spin_once(timeout_sec=0.01)
+
+    def close(self):
+        for node in self.nodes:
+            self.executor.remove_node(node)
+            node.destroy_node()
+        self.executor.shutdown()
+        self.context.try_shutdown()
+
+
+@pytest.fixture
+def ros():
+    harness = RosHarness()
+    yield harness
+    harness.close()
+
+
+def reliable_qos(depth=100):
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    return QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE)
+
+
+class YawProbe:
+    """Publishers into the node and a recorder of its yaw output, on one peer node."""
+
+    def __init__(self, ros, detection_cls=None, detections_topic='detections',
+                 roi_topic='detections/roi', info_topic='camera/camera_info',
+                 yaw_topic='yaw_correction'):
+        from sensor_msgs.msg import CameraInfo, RegionOfInterest
+        from std_msgs.msg import Float64
+        self.ros = ros
+        self.peer = ros.node()
+        self.yaws = []
+        qos = reliable_qos()
+        self.roi_pub = self.peer.create_publisher(RegionOfInterest, roi_topic, qos)
+        self.info_pub = self.peer.create_publisher(CameraInfo, info_topic, qos)
+        self.det_pub = (self.peer.create_publisher(detection_cls, detections_topic, qos)
+                        if detection_cls else None)
+        self.sub = self.peer.create_subscription(Float64, yaw_topic,
+                                                 lambda m: self.yaws.append(m.data), qos)
+
+    def wait_matched(self, pub):
+        assert self.ros.spin_until(lambda: pub.get_subscription_count() > 0
+                                   and self.sub.get_publisher_count() > 0)
+
+    def camera_info(self, width=W, height=H):
+        from sensor_msgs.msg import CameraInfo
+        self.info_pub.publish(CameraInfo(width=width, height=height))
+
+    def roi(self, x1, y1, x2, y2):
+        from sensor_msgs.msg import RegionOfInterest
+        self.roi_pub.publish(RegionOfInterest(x_offset=int(x1), y_offset=int(y1),
+                                              width=int(x2 - x1), height=int(y2 - y1)))
+
+    def expect(self, n, timeout=5.0):
+        """Spin until n yaws in total have arrived; return them."""
+        assert self.ros.spin_until(lambda: len(self.yaws) >= n, timeout), \
+            f'got {len(self.yaws)} yaw messages, expected {n}'
+        return list(self.yaws)
+
+
+    def publish_until_answered(self, publish, timeout=20.0, period=0.1):
+        """Across processes a best-effort subscriber may drop what arrives just after
+        the match: repeat the same message until one yaw comes back; return it."""
+        import time
+        deadline = time.monotonic() + timeout
+        while not self.yaws and time.monotonic() < deadline:
+            publish()
+            self.ros.spin_until(lambda: bool(self.yaws), timeout=period)
+        assert self.yaws, 'no yaw came back'
+        return self.yaws[0]
+
+
+def detection_array(boxes, classes=None, scores=None, stamp=(0, 0)):
+    """A vision_msgs Detection2DArray (the built stand-in) from (x1, y1, x2, y2) boxes."""
+    from vision_msgs.msg import Detection2D, Detection2DArray, ObjectHypothesisWithPose
+    msg = Detection2DArray()
+    msg.header.stamp.sec, msg.header.stamp.nanosec = stamp
+    for i, (x1, y1, x2, y2) in enumerate(boxes):
+        det = Detection2D()
+        det.bbox.center.position.x = (x1 + x2) / 2.0
+        det.bbox.center.position.y = (y1 + y2) / 2.0
+        det.bbox.size_x = float(x2 - x1)
+        det.bbox.size_y = float(y2 - y1)
+        hyp = ObjectHypothesisWithPose()
+        hyp.hypothesis.class_id = classes[i] if classes else 'ugv'
+        hyp.hypothesis.score = float(scores[i]) if scores else 0.9
+        det.results.append(hyp)
+        msg.detections.append(det)
+    return msg
+
+
+def offline_yaw_deg(model_path, box, width=W, height=H):
+    """The offline tools' prediction (batch path) for one box, model degrees."""
+    from fuzzy_yaw_ros.core import box_features, load_model
+    model = load_model(model_path)
+    return float(model.predict(box_features(np.array([box], float), width, height)[:, [0, 2, 3]])[0])
+
+
+def diag_values(node):
+    return {kv.key: kv.value for kv in node.diagnostics_status().values}

@@ -1,0 +1,63 @@
+"""`fuzzy-yaw replay` on a small simulated recording: live node vs offline model."""
+
+import re
+import subprocess
+import sys
+
+import pytest
+
+from fuzzy_yaw_ros import cli
+from ros_fixtures import child_env, vision_msgs_install  # noqa: F401
+
+
+@pytest.fixture(scope='module')
+def small_bag(tmp_path_factory):
+    """A 4 s simulated arena recording and a Sugeno model fitted on it."""
+    base = tmp_path_factory.mktemp('replay')
+    bag = base / 'sim'
+    assert cli.main(['simulate', '--out', str(bag), '--seconds', '4', '--seed', '3']) == 0
+    model = base / 'sugeno.json'
+    assert cli.main(['fit', str(bag), '--model', 'sugeno', '--out', str(model)]) == 0
+    return bag, model
+
+
+def _numbers(text):
+    out = re.search(r'messages out: (\d+) yaw_correction \(expected (\d+)', text)
+    diff = re.search(r'live vs offline: max \|difference\| (\S+) deg over (\d+)', text)
+    assert out and diff, text
+    return int(out[1]), int(out[2]), float(diff[1]), int(diff[2])
+
+
+def test_replay_child_node_with_recorded_detection_arrays(small_bag, vision_msgs_install, tmp_path):
+    bag, model = small_bag
+    yaws = tmp_path / 'yaws.csv'
+    proc = subprocess.run([sys.executable, '-m', 'fuzzy_yaw_ros.cli', 'replay', str(bag),
+                           '--model', str(model), '--yaws', str(yaws)],
+                          env=child_env(vision_msgs=vision_msgs_install), capture_output=True,
+                          text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    text = proc.stdout
+    assert 'Detection2DArray (raw, as recorded)' in text and 'RegionOfInterest' not in text
+    got, expected, diff, n = _numbers(text)
+    assert got == expected == n > 50
+    assert diff <= 1e-9
+    assert 'metrics vs motion capture, live' in text
+    rows = yaws.read_text().splitlines()
+    assert rows[0].startswith('stamp,') and len(rows) == n + 1
+
+
+def test_replay_in_process_as_region_of_interest(small_bag, capsys):
+    bag, model = small_bag
+    assert cli.main(['replay', str(bag), '--model', str(model), '--roi', '--in-process']) == 0
+    text = capsys.readouterr().out
+    assert 'sensor_msgs/msg/RegionOfInterest' in text and '--roi given' in text
+    got, expected, diff, n = _numbers(text)
+    assert got == expected == n > 50
+    assert diff <= 1e-9
+
+
+def test_replay_bad_model_is_one_line(small_bag, tmp_path, capsys):
+    bag, _ = small_bag
+    assert cli.main(['replay', str(bag), '--model', str(tmp_path / 'none.json')]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith('fuzzy-yaw replay: error:') and 'none.json' in err[0]

@@ -1,0 +1,357 @@
+"""yaw_node on real rclpy, in-process: a private Context and executor per test."""
+
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+from rclpy.parameter import Parameter
+
+from fuzzy_yaw_ros.ros import yaw_node as yn
+from ros_fixtures import (H, REPO, W, RosHarness, YawProbe, child_env, detection_array,  # noqa: F401
+                          diag_values, model_files, offline_yaw_deg, ros, vision_msgs_install)
+
+BOXES = [(100, 200, 160, 260), (300, 180, 380, 300), (500, 220, 560, 250), (290, 100, 350, 180)]
+
+
+def make_node(ros, model_path, detection_type='roi', **params):
+    overrides = [Parameter('model_path', value=str(model_path)),
+                 Parameter('detection_type', value=detection_type),
+                 Parameter('input_qos', value='reliable')]
+    overrides += [Parameter(k, value=v) for k, v in params.items()]
+    return ros.add(yn.YawNode(context=ros.context, parameter_overrides=overrides))
+
+
+def started(ros, model_path, detection_cls=None, camera_info=True, **params):
+    node = make_node(ros, model_path, 'detection2d_array' if detection_cls else 'roi', **params)
+    probe = YawProbe(ros, detection_cls)
+    probe.wait_matched(probe.det_pub or probe.roi_pub)
+    if camera_info:
+        assert ros.spin_until(lambda: probe.info_pub.get_subscription_count() > 0)
+        probe.camera_info()
+        assert ros.spin_until(lambda: node._image_size() is not None)
+    return node, probe
+
+
+# ---------------------------------------------------------------- model lookup
+
+def test_default_model_found_in_the_ament_share_dir(tmp_path, monkeypatch):
+    prefix = tmp_path / 'prefix'
+    marker = prefix / 'share/ament_index/resource_index/packages/fuzzy_yaw_ros'
+    marker.parent.mkdir(parents=True)
+    marker.write_text('')
+    params = prefix / 'share/fuzzy_yaw_ros/params'
+    params.mkdir(parents=True)
+    (params / 'sugeno.json').write_text('{}')
+    monkeypatch.setenv('AMENT_PREFIX_PATH', str(prefix))
+    assert yn.default_model_path() == params / 'sugeno.json'
+
+
+def test_default_model_falls_back_to_prefix_then_checkout(tmp_path, monkeypatch):
+    monkeypatch.setenv('AMENT_PREFIX_PATH', str(tmp_path))  # no fuzzy_yaw_ros there
+    dirs = yn.param_dirs()
+    assert dirs == [Path(sys.prefix) / 'share/fuzzy_yaw_ros/params', REPO / 'params']
+    found = yn.default_model_path('no-such-model.json')
+    assert found == dirs[0] / 'no-such-model.json'  # the first place, for the error message
+
+
+# ---------------------------------------------------------------- RegionOfInterest path
+
+def test_roi_yaw_equals_offline_prediction(ros, model_files):
+    node, probe = started(ros, model_files['sugeno'])
+    for box in BOXES:
+        probe.roi(*box)
+    yaws = probe.expect(len(BOXES))
+    for box, yaw in zip(BOXES, yaws):
+        expected = -math.radians(offline_yaw_deg(model_files['sugeno'], box))
+        assert yaw == pytest.approx(expected, abs=1e-9)
+    assert diag_values(node)['accepted'] == str(len(BOXES))
+
+
+def test_mamdani_model_and_model_space_output(ros, model_files):
+    node, probe = started(ros, model_files['mamdani'], output_units='deg',
+                          output_sign='positive_right')
+    probe.roi(*BOXES[0])
+    (yaw,) = probe.expect(1)
+    assert yaw == pytest.approx(offline_yaw_deg(model_files['mamdani'], BOXES[0]), abs=1e-9)
+    assert node.diagnostics_status().values[0].value == 'mamdani'
+
+
+def test_no_output_until_the_image_size_is_known(ros, model_files):
+    node, probe = started(ros, model_files['sugeno'], camera_info=False)
+    probe.roi(*BOXES[0])
+    probe.roi(*BOXES[1])
+    assert ros.spin_until(lambda: node._n_in == 2)
+    ros.spin_for_idle()
+    assert probe.yaws == []
+    d = diag_values(node)
+    assert d['no_output.no_image_size'] == '2' and d['image_size'] == 'unknown'
+    assert node.diagnostics_status().message == 'waiting for the image size'
+    assert ros.spin_until(lambda: probe.info_pub.get_subscription_count() > 0)
+    probe.camera_info()
+    assert ros.spin_until(lambda: node._image_size() == (W, H))
+    probe.roi(*BOXES[0])
+    assert len(probe.expect(1)) == 1
+
+
+def test_image_size_parameters_replace_camera_info(ros, model_files):
+    node, probe = started(ros, model_files['sugeno'], camera_info=False,
+                          image_width=1280, image_height=960)
+    probe.roi(*BOXES[1])
+    (yaw,) = probe.expect(1)
+    expected = -math.radians(offline_yaw_deg(model_files['sugeno'], BOXES[1], 1280, 960))
+    assert yaw == pytest.approx(expected, abs=1e-9)
+
+
+def test_roi_guards_reject_and_count(ros, model_files):
+    node, probe = started(ros, model_files['sugeno'])
+    probe.roi(10, 10, 10, 50)            # zero width
+    probe.roi(600, 400, 700, 470)        # beyond the right edge
+    probe.roi(*BOXES[0])
+    yaws = probe.expect(1)
+    ros.spin_for_idle()
+    assert len(yaws) == 1 and all(math.isfinite(v) for v in probe.yaws)
+    d = diag_values(node)
+    assert d['rejected_box.degenerate'] == '1'
+    assert d['rejected_box.outside_image'] == '1'
+    assert d['no_output.all_boxes_invalid'] == '2'
+    assert d['accepted'] == '1' and d['messages_in'] == '3'
+
+
+def test_features_outside_the_training_box_are_flagged_and_published(ros, model_files):
+    node, probe = started(ros, model_files['sugeno'])
+    probe.roi(0, 0, 600, 30)             # c_x inside, area and aspect ratio far outside
+    probe.roi(300, 200, 360, 260)        # well inside
+    yaws = probe.expect(2)
+    assert all(math.isfinite(v) for v in yaws)
+    d = diag_values(node)
+    assert d['out_of_training_range'] == '1'
+    assert d['out_of_training_range_fraction'] == '0.5000'
+
+
+def test_clamp_limits_the_output(ros, model_files):
+    node, probe = started(ros, model_files['sugeno'], max_abs_yaw_deg=1.0,
+                          output_units='deg', output_sign='positive_right')
+    probe.roi(*BOXES[0])                 # far left: about -20 deg unclamped
+    probe.roi(*BOXES[2])                 # far right
+    assert probe.expect(2) == [-1.0, 1.0]
+
+
+def test_ema_and_rate_limit(ros, model_files):
+    node, probe = started(ros, model_files['sugeno'], smoothing='ema', ema_alpha=0.25,
+                          output_units='deg', output_sign='positive_right')
+    probe.roi(*BOXES[0])
+    probe.roi(*BOXES[2])
+    first, second = probe.expect(2)
+    a = offline_yaw_deg(model_files['sugeno'], BOXES[0])
+    b = offline_yaw_deg(model_files['sugeno'], BOXES[2])
+    assert first == pytest.approx(a, abs=1e-9)
+    assert second == pytest.approx(0.25 * b + 0.75 * a, abs=1e-9)
+
+
+def test_lost_target_publishes_zero_when_asked(ros, model_files):
+    node, probe = started(ros, model_files['sugeno'], target_timeout=0.1,
+                          lost_target_behavior='zero')
+    probe.roi(*BOXES[1])
+    yaws = probe.expect(2, timeout=5.0)  # the yaw, then the 0.0 at the loss
+    assert yaws[1] == 0.0 and yaws[0] != 0.0
+    assert diag_values(node)['target_lost'] == 'true'
+    assert node.diagnostics_status().message == 'target lost'
+    probe.roi(600, 400, 700, 470)        # while lost, a frame without a target gives 0.0 too
+    assert probe.expect(3)[2] == 0.0
+    assert diag_values(node)['target_lost_events'] == '1'
+
+
+def test_lost_target_silent_by_default(ros, model_files):
+    node, probe = started(ros, model_files['sugeno'], target_timeout=0.05)
+    probe.roi(*BOXES[1])
+    probe.expect(1)
+    assert ros.spin_until(lambda: node._lost)
+    probe.roi(10, 10, 10, 50)
+    assert ros.spin_until(lambda: node._n_in == 2)
+    ros.spin_for_idle()
+    assert len(probe.yaws) == 1
+
+
+# ---------------------------------------------------------------- parameters and reload
+
+def test_parameter_changes_apply_and_bad_values_are_refused(ros, model_files):
+    node, probe = started(ros, model_files['sugeno'])
+    ok = node.set_parameters([Parameter('output_units', value='deg')])
+    assert ok[0].successful
+    probe.roi(*BOXES[0])
+    (yaw,) = probe.expect(1)
+    assert yaw == pytest.approx(-offline_yaw_deg(model_files['sugeno'], BOXES[0]), abs=1e-9)
+    refused = {
+        'selection': 'closest',                 # not a policy
+        'output_sign': 'up',
+        'min_score': 1.5,                       # outside [0, 1]
+        'ema_alpha': 0.0,                       # outside [0.01, 1]
+        'detection_type': 'detection2d_array',  # read-only
+        'yaw_topic': 'other',                   # read-only
+    }
+    for name, value in refused.items():
+        (res,) = node.set_parameters([Parameter(name, value=value)])
+        assert not res.successful, name
+        assert res.reason
+    assert node.get_parameter('selection').value == 'highest_score'
+
+
+def test_model_path_change_reloads_and_a_bad_file_keeps_the_old_model(ros, model_files, tmp_path):
+    node, probe = started(ros, model_files['sugeno'])
+    (res,) = node.set_parameters([Parameter('model_path', value=str(model_files['sugeno_b']))])
+    assert res.successful
+    probe.roi(*BOXES[0])
+    (yaw,) = probe.expect(1)
+    assert yaw == pytest.approx(-math.radians(offline_yaw_deg(model_files['sugeno_b'], BOXES[0])),
+                                abs=1e-9)
+    bad = tmp_path / 'bad.json'
+    bad.write_text('{"format": "fuzzy_yaw_ros/model"}')
+    (res,) = node.set_parameters([Parameter('model_path', value=str(bad))])
+    assert not res.successful and 'bad.json' in res.reason
+    assert node.get_parameter('model_path').value == str(model_files['sugeno_b'])
+    assert diag_values(node)['last_reload_error'] == res.reason
+    probe.roi(*BOXES[0])
+    assert probe.expect(2)[1] == yaw
+
+
+def test_reload_service_success_and_failure(ros, model_files, tmp_path):
+    from std_srvs.srv import Trigger
+    path = tmp_path / 'live.json'
+    path.write_bytes(model_files['sugeno'].read_bytes())
+    node, probe = started(ros, path)
+    client = probe.peer.create_client(Trigger, '/yaw_node/reload_model')
+    assert ros.spin_until(client.service_is_ready)
+
+    def call():
+        future = client.call_async(Trigger.Request())
+        assert ros.spin_until(future.done)
+        return future.result()
+
+    path.write_bytes(model_files['mamdani'].read_bytes())
+    res = call()
+    assert res.success and 'mamdani' in res.message
+    assert node._model.kind == 'mamdani'
+    path.write_text('not json')
+    res = call()
+    assert not res.success and 'live.json' in res.message and 'not valid JSON' in res.message
+    assert node._model.kind == 'mamdani'
+    assert node.diagnostics_status().message.startswith('model reload failed')
+    probe.roi(*BOXES[1])
+    (yaw,) = probe.expect(1)
+    assert yaw == pytest.approx(-math.radians(offline_yaw_deg(model_files['mamdani'], BOXES[1])),
+                                abs=1e-9)
+
+
+def test_params_file_documents_every_parameter_and_is_applied(model_files, tmp_path):
+    shipped = yaml.safe_load((REPO / 'params/yaw_node.yaml').read_text())
+    documented = shipped['yaw_node']['ros__parameters']
+    assert documented == {name: default for name, (default, _) in yn.PARAMETERS.items()}
+    override = tmp_path / 'override.yaml'
+    override.write_text(yaml.safe_dump({'yaw_node': {'ros__parameters': {
+        'model_path': str(model_files['mamdani']), 'detection_type': 'roi',
+        'output_units': 'deg', 'image_width': 640, 'image_height': 480}}}))
+    harness = RosHarness(args=['--ros-args', '--params-file', str(REPO / 'params/yaw_node.yaml'),
+                               '--params-file', str(override)])
+    try:
+        node = harness.add(yn.YawNode(context=harness.context))
+        assert node.get_parameter('output_units').value == 'deg'
+        assert node.get_parameter('selection').value == 'highest_score'
+        assert node._model.kind == 'mamdani'
+        assert node._image_size() == (640, 480)
+    finally:
+        harness.close()
+
+
+def test_bad_parameter_value_at_startup_is_a_startup_error(ros, model_files):
+    with pytest.raises(yn.StartupError, match="parameter 'smoothing'"):
+        make_node(ros, model_files['sugeno'], smoothing='kalman')
+    with pytest.raises(yn.StartupError, match='min_score'):
+        make_node(ros, model_files['sugeno'], min_score=2.0)
+
+
+@pytest.mark.parametrize('content', [None, '{"format": "something else"}'])
+def test_startup_with_a_bad_model_exits_with_one_line(tmp_path, content):
+    path = tmp_path / 'model.json'
+    if content is not None:
+        path.write_text(content)
+    proc = subprocess.run(
+        [sys.executable, '-m', 'fuzzy_yaw_ros.ros.yaw_node', '--ros-args',
+         '-p', f'model_path:={path}', '-p', 'detection_type:=roi'],
+        env=child_env(), capture_output=True, text=True, timeout=60)
+    assert proc.returncode != 0
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith('yaw_node: error: ') and 'model.json' in lines[0]
+    assert 'Traceback' not in proc.stderr + proc.stdout
+
+
+def test_diagnostics_are_published(ros, model_files):
+    from diagnostic_msgs.msg import DiagnosticArray
+    node, probe = started(ros, model_files['sugeno'])
+    got = []
+    probe.peer.create_subscription(DiagnosticArray, '/diagnostics', got.append, 10)
+    assert ros.spin_until(lambda: got, timeout=5.0)
+    keys = {kv.key for kv in got[0].status[0].values}
+    assert {'model_kind', 'model_path', 'model_provenance', 'input_rate_hz', 'accepted',
+            'out_of_training_range_fraction', 'latency_p50_us', 'latency_p99_us',
+            'target_lost'} <= keys
+
+
+# ---------------------------------------------------------------- Detection2DArray (default) path
+
+@pytest.fixture
+def det_cls(vision_msgs_install):
+    from vision_msgs.msg import Detection2DArray
+    return Detection2DArray
+
+
+def test_detection_array_yaw_equals_offline_prediction(ros, model_files, det_cls):
+    node, probe = started(ros, model_files['sugeno'], det_cls)
+    for box in BOXES:
+        probe.det_pub.publish(detection_array([box]))
+    for box, yaw in zip(BOXES, probe.expect(len(BOXES))):
+        assert yaw == pytest.approx(-math.radians(offline_yaw_deg(model_files['sugeno'], box)),
+                                    abs=1e-9)
+
+
+def test_several_detections_per_frame_follow_the_selection_policy(ros, model_files, det_cls):
+    node, probe = started(ros, model_files['sugeno'], det_cls, output_units='deg',
+                          output_sign='positive_right')
+    boxes = [BOXES[0], BOXES[1], BOXES[2]]
+    frame = detection_array(boxes, classes=['ugv', 'ugv', 'person'], scores=[0.6, 0.7, 0.99])
+    probe.det_pub.publish(frame)           # highest score of class ugv: box 1
+    assert ros.spin_until(lambda: len(probe.yaws) == 1)
+    node.set_parameters([Parameter('selection', value='largest_area')])
+    probe.det_pub.publish(detection_array([BOXES[0], BOXES[3]], scores=[0.9, 0.5]))  # box 3 larger
+    node_boxes = [BOXES[1], BOXES[3]]
+    yaws = probe.expect(2)
+    for box, yaw in zip(node_boxes, yaws):
+        assert yaw == pytest.approx(offline_yaw_deg(model_files['sugeno'], box), abs=1e-9)
+    node.set_parameters([Parameter('selection', value='nearest_previous')])
+    probe.det_pub.publish(detection_array([BOXES[2], (280, 110, 340, 190)], scores=[0.9, 0.1]))
+    yaw = probe.expect(3)[2]                # nearest to box 3's centre despite the lower score
+    assert yaw == pytest.approx(offline_yaw_deg(model_files['sugeno'], (280, 110, 340, 190)),
+                                abs=1e-9)
+
+
+def test_detection_frames_without_a_target_are_counted(ros, model_files, det_cls):
+    node, probe = started(ros, model_files['sugeno'], det_cls, min_score=0.5)
+    probe.det_pub.publish(detection_array([]))
+    probe.det_pub.publish(detection_array([BOXES[0]], classes=['person']))
+    probe.det_pub.publish(detection_array([BOXES[0]], scores=[0.2]))
+    probe.det_pub.publish(detection_array([(float('nan'), 1, 20, 20), (5, 5, 5.0, 30),
+                                           (float('inf'), 0, 10, 10)]))
+    probe.det_pub.publish(detection_array([(float('nan'), 1, 20, 20), BOXES[2]]))
+    yaws = probe.expect(1)
+    assert ros.spin_until(lambda: node._n_in == 5)
+    ros.spin_for_idle()
+    assert len(probe.yaws) == 1 and math.isfinite(yaws[0])
+    d = diag_values(node)
+    assert d['no_output.no_detections'] == '1'
+    assert d['no_output.wrong_class'] == '1'
+    assert d['no_output.low_score'] == '1'
+    assert d['no_output.all_boxes_invalid'] == '1'
+    assert d['rejected_box.non_finite'] == '3'
+    assert d['rejected_box.degenerate'] == '1'

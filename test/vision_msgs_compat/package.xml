@@ -1,0 +1,22 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <!-- Test-only stand-in for vision_msgs 4.x (not on PyPI): the same .msg text as
+       fuzzy_yaw_ros/data/msg, so type names and hashes match the real package. -->
+  <name>vision_msgs</name>
+  <version>4.1.1</version>
+  <description>vision_msgs 4.x-compatible interfaces (Detection2DArray and what it nests), built for fuzzy_yaw_ros's tests.</description>
+  <maintainer email="maintainers@fuzzy-yaw-ros.invalid">fuzzy_yaw_ros maintainers</maintainer>
+  <license>Apache-2.0</license>
+
+  <buildtool_depend>ament_cmake</buildtool_depend>
+  <buildtool_depend>rosidl_default_generators</buildtool_depend>
+  <depend>std_msgs</depend>
+  <depend>geometry_msgs</depend>
+  <exec_depend>rosidl_default_runtime</exec_depend>
+  <member_of_group>rosidl_interface_packages</member_of_group>
+
+  <export>
+    <build_type>ament_cmake</build_type>
+  </export>
+</package>
