@@ -16,6 +16,7 @@ def atomic_open(path, mode='w', encoding='utf-8', newline=None):
     fd, tmp = tempfile.mkstemp(prefix='.' + os.path.basename(path) + '.', suffix='.tmp',
                                dir=directory)
     try:
+        os.chmod(tmp, _final_mode(path))
         kwargs = {} if 'b' in mode else {'encoding': encoding, 'newline': newline}
         with os.fdopen(fd, mode, **kwargs) as handle:
             yield handle
@@ -28,6 +29,21 @@ def atomic_open(path, mode='w', encoding='utf-8', newline=None):
         except FileNotFoundError:
             pass
         raise
+
+
+def umask_mode(directory=False):
+    """The mode open()/mkdir() would give a new entry (mkstemp/mkdtemp give 0600/0700)."""
+    umask = os.umask(0)
+    os.umask(umask)
+    return (0o777 if directory else 0o666) & ~umask
+
+
+def _final_mode(path):
+    """The old file's mode, else what a plain open() would give."""
+    try:
+        return os.stat(path).st_mode & 0o7777
+    except FileNotFoundError:
+        return umask_mode()
 
 
 def atomic_write_text(path, text):

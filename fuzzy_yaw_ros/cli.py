@@ -6,7 +6,6 @@ exit status 2, with no output file written.
 """
 
 import argparse
-import hashlib
 import importlib
 import json
 import sys
@@ -20,6 +19,7 @@ from .core.features import box_features
 from .core.metrics import format_metrics
 from .core.rules import antecedent_text
 from .data.csv_io import read_samples_csv, write_rows_csv
+from .data.digest import sha256_of
 from .data.sources import add_source_arguments, load_samples
 from .errors import FuzzyYawError
 from .eval.protocol import split_indices
@@ -33,14 +33,6 @@ EXTRA_COMMAND_MODULES = ('fuzzy_yaw_ros.eval.commands', 'fuzzy_yaw_ros.data.simu
                          'fuzzy_yaw_ros.data.commands', 'fuzzy_yaw_ros.ros.commands')
 
 
-def _sha256(path):
-    h = hashlib.sha256()
-    with open(path, 'rb') as handle:
-        for chunk in iter(lambda: handle.read(1 << 20), b''):
-            h.update(chunk)
-    return h.hexdigest()
-
-
 def cmd_fit(args):
     samples = load_samples(args)
     model = MODEL_KINDS[args.model]().fit(samples.X, samples.yaw_deg)
@@ -50,11 +42,13 @@ def cmd_fit(args):
         'source': samples.source,
         'n_samples': len(samples),
         'training_metrics': train,
-        'command': 'fuzzy-yaw fit ' + args.model,
+        'command': ' '.join(['fuzzy-yaw fit'] + (['--csv', args.csv] if args.csv else args.bags)
+                            + ['--model', args.model]),
+        'fitted_on': 'all samples',
     }
     provenance.update(getattr(samples, 'provenance', None) or {})
     if args.csv:
-        provenance['source_sha256'] = _sha256(args.csv)
+        provenance['source_sha256'] = sha256_of(args.csv)
     if model.kind == 'sugeno':
         provenance['rank'] = model.rank_
     save_model(model, args.out, provenance)

@@ -30,6 +30,7 @@ from ..errors import DataFileError
 from .bag_reader import (CAMERA_INFO, DETECTION_ARRAY, POSE_STAMPED, ROI, TRANSFORM_STAMPED,
                          BagReadError, decoder_for, open_bag)
 from .csv_io import Samples
+from .digest import sha256_of
 from .sync import LABEL_MODES, PoseTrack, yaw_label
 
 POSE_TYPES = (POSE_STAMPED, TRANSFORM_STAMPED)
@@ -535,6 +536,7 @@ def extract_samples(bag_paths, config=None, progress=None):
     samples.stamp_ns = stamp_ns
     samples.provenance = {
         'recordings': [str(p) for p in bag_paths],
+        'recordings_sha256': {str(p): sha256_of(p) for p in bag_paths},
         'recording_config': _config_dict(config),
         'label_convention': 'degrees, positive = target to the right of the camera axis',
         'recording_counts': {s['bag']: {'detection_frames': s['detection_frames'],

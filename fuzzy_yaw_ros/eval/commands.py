@@ -8,13 +8,14 @@ place at the end, so DIR is either the previous complete report, the new
 complete report, or absent: never half a report.
 """
 
-import hashlib
 import os
 import shutil
 import sys
 import tempfile
 import time
 
+from ..atomic import umask_mode
+from ..data.digest import sha256_of
 from ..errors import FuzzyYawError, InputError
 
 DEFAULT_OUT = 'benchmark'
@@ -93,19 +94,9 @@ def _publish(tmp_dir, out):
 
 def _make_readable(directory):
     """mkstemp/mkdtemp create 0600/0700 entries; give the report the usual umask modes."""
-    umask = os.umask(0)
-    os.umask(umask)
-    os.chmod(directory, 0o777 & ~umask)
+    os.chmod(directory, umask_mode(directory=True))
     for name in os.listdir(directory):
-        os.chmod(os.path.join(directory, name), 0o666 & ~umask)
-
-
-def _sha256(path):
-    h = hashlib.sha256()
-    with open(path, 'rb') as handle:
-        for chunk in iter(lambda: handle.read(1 << 20), b''):
-            h.update(chunk)
-    return h.hexdigest()
+        os.chmod(os.path.join(directory, name), umask_mode())
 
 
 class _Progress:
@@ -158,7 +149,7 @@ def cmd_benchmark(args):
 
     meta = {'source': samples.source, 'n_samples': len(samples)}
     if args.csv:
-        meta['csv_sha256'] = _sha256(args.csv)
+        meta['csv_sha256'] = sha256_of(args.csv)
     if args.bags:
         meta['bags'] = list(args.bags)
     meta.update(getattr(samples, 'provenance', None) or {})

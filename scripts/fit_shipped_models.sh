@@ -1,0 +1,8 @@
+#!/usr/bin/env bash
+# Refit the shipped models from the shipped recording (test/test_shipped_models.py
+# checks that the committed files are what this produces).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+for kind in sugeno mamdani; do
+  .venv/bin/fuzzy-yaw fit bags/sample_arena --model "$kind" --out "params/$kind.json"
+done

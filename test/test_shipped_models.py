@@ -1,0 +1,33 @@
+"""The shipped models are current: refitting from the shipped recording gives them."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from fuzzy_yaw_ros.cli import main
+from fuzzy_yaw_ros.core import load_model
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+@pytest.mark.parametrize('kind', ['sugeno', 'mamdani'])
+def test_shipped_model_is_refit_from_the_sample_bag(kind, tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(REPO)      # provenance records the bag path relative to the repo
+    out = tmp_path / f'{kind}.json'
+    assert main(['fit', 'bags/sample_arena', '--model', kind, '--out', str(out)]) == 0
+    shipped = json.loads((REPO / 'params' / f'{kind}.json').read_text())
+    refit = json.loads(out.read_text())
+    assert refit == shipped, ('params/%s.json is stale: run scripts/fit_shipped_models.sh' % kind)
+    prov = shipped['provenance']
+    assert prov['recordings'] == ['bags/sample_arena'] and prov['n_samples'] > 6000
+    assert len(prov['recordings_sha256']['bags/sample_arena']) == 64
+
+
+def test_shipped_models_load_and_predict():
+    for kind in ('sugeno', 'mamdani'):
+        model = load_model(REPO / 'params' / f'{kind}.json')
+        assert model.kind == kind
+        right, left = model.predict(np.array([[0.8, 0.02, 0.6], [0.2, 0.02, 0.6]]))
+        assert right > 3 and left < -3          # a target right of centre turns right
