@@ -249,3 +249,15 @@ def test_metrics_by_hand():
     # sides from c_x: L, C, R, R; from yaw with delta 3: C, C, R, C (|-3| <= 3)
     assert m['side_consistency'] == 50.0
     assert m['n'] == 4
+
+
+@pytest.mark.parametrize('model', [SugenoYaw, MamdaniYaw])
+def test_fit_rejects_bad_training_sets(model):
+    X = np.tile([0.5, 0.01, 1.0], (4, 1)) + np.arange(4)[:, None] * 0.01
+    with pytest.raises(InputError, match='yaw_deg is not finite') as info:
+        model().fit(X, [1.0, 2.0, np.nan, 3.0])
+    assert info.value.row == 2
+    with pytest.raises(InputError, match='4 feature rows but 3 labels'):
+        model().fit(X, [1.0, 2.0, 3.0])
+    with pytest.raises(InputError, match='at least 2 training rows'):
+        model().fit(X[:1], [1.0])

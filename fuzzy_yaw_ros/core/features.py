@@ -111,3 +111,21 @@ def validate_features(X):
             err.column = name
             raise err
     return X
+
+
+def validate_training_set(X, y):
+    """(X, y) checked for fitting: valid features, one finite label per row, >= 2 rows."""
+    X = validate_features(X)
+    y = np.asarray(y, dtype=float).reshape(-1)
+    if len(y) != len(X):
+        raise InputError(f'{len(X)} feature rows but {len(y)} labels')
+    bad = ~np.isfinite(y)
+    if bad.any():
+        row = _first_bad(bad)
+        err = InputError(f'yaw_deg is not finite (value {y[row]!r})')
+        err.row = row
+        err.column = 'yaw_deg'
+        raise err
+    if len(X) < 2:
+        raise InputError(f'need at least 2 training rows, got {len(X)}')
+    return X, y

@@ -23,10 +23,9 @@ import bisect
 import numpy as np
 
 from ..errors import InputError
-from .features import MODEL_INPUTS, validate_features
+from .features import MODEL_INPUTS, validate_features, validate_training_set
 from .membership import EPS, three_terms, three_terms_one, triangle
 from .rules import MAMDANI_CONSEQUENTS, OUTPUT_LABELS, RULES, antecedent_text
-from .sugeno import _validate_labels
 
 GRID_POINTS = 1201
 GRID_MARGIN_DEG = 5.0
@@ -93,10 +92,7 @@ class MamdaniYaw:
     kind = 'mamdani'
 
     def fit(self, X, y):
-        X = validate_features(X)
-        y = _validate_labels(y, len(X))
-        if len(X) < 2:
-            raise InputError(f'need at least 2 training rows, got {len(X)}')
+        X, y = validate_training_set(X, y)
         self.norm_ = np.quantile(X, [0.05, 0.95], axis=0).T.copy()
         self.theta_min_ = float(y.min())
         self.theta_max_ = float(y.max())

@@ -9,8 +9,7 @@ design is rank-deficient, DESIGN.md section 2).
 
 import numpy as np
 
-from ..errors import InputError
-from .features import MODEL_INPUTS, validate_features
+from .features import MODEL_INPUTS, validate_features, validate_training_set
 from .membership import EPS, three_terms, three_terms_one
 from .rules import RULES, antecedent_text
 
@@ -30,10 +29,7 @@ class SugenoYaw:
     kind = 'sugeno'
 
     def fit(self, X, y):
-        X = validate_features(X)
-        y = _validate_labels(y, len(X))
-        if len(X) < 2:
-            raise InputError(f'need at least 2 training rows, got {len(X)}')
+        X, y = validate_training_set(X, y)
         self.breakpoints_ = np.quantile(X, [0.05, 0.50, 0.95], axis=0).T.copy()
         wbar = self._normalized_weights(X)
         phi = regression_matrix(X, wbar)
@@ -121,17 +117,3 @@ def regression_matrix(X, wbar):
     """The paper's (N, 108) design: per rule i the columns wbar_i*(c_x, a, r, 1)."""
     xe = np.hstack([X, np.ones((len(X), 1))])
     return (wbar[:, :, None] * xe[:, None, :]).reshape(len(X), N_COEF)
-
-
-def _validate_labels(y, n):
-    y = np.asarray(y, dtype=float).reshape(-1)
-    if len(y) != n:
-        raise InputError(f'{n} feature rows but {len(y)} labels')
-    bad = ~np.isfinite(y)
-    if bad.any():
-        row = int(np.flatnonzero(bad)[0])
-        err = InputError(f'yaw_deg is not finite (value {y[row]!r})')
-        err.row = row
-        err.column = 'yaw_deg'
-        raise err
-    return y
