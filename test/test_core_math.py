@@ -34,19 +34,19 @@ def test_features_vectorized_equals_row_by_row():
         assert np.array_equal(batch[i], box_features(b, 640, 480)[0])
 
 
-@pytest.mark.parametrize('box,size,needle,row', [
-    ([[1, 2, 3, np.nan]], (640, 480), 'not finite', 0),
-    ([[10, 10, 20, 20], [5, 2, 5, 4]], (640, 480), 'x2 <= x1', 1),
-    ([[10, 10, 20, 10]], (640, 480), 'y2 <= y1', 0),
-    ([[10, 10, 700, 20]], (640, 480), 'outside the image', 0),
-    ([[-20, 10, 30, 20]], (640, 480), 'outside the image', 0),
-    ([[10, 10, 20, 20]], (0, 480), 'image size must be positive', 0),
-    ([[10, 10, 20, 20]], (640, np.inf), 'image size is not finite', 0),
+@pytest.mark.parametrize('box,size,needle,row,reason', [
+    ([[1, 2, 3, np.nan]], (640, 480), 'not finite', 0, 'non_finite'),
+    ([[10, 10, 20, 20], [5, 2, 5, 4]], (640, 480), 'x2 <= x1', 1, 'degenerate'),
+    ([[10, 10, 20, 10]], (640, 480), 'y2 <= y1', 0, 'degenerate'),
+    ([[10, 10, 700, 20]], (640, 480), 'outside the image', 0, 'outside_image'),
+    ([[-20, 10, 30, 20]], (640, 480), 'outside the image', 0, 'outside_image'),
+    ([[10, 10, 20, 20]], (0, 480), 'image size must be positive', 0, 'bad_image_size'),
+    ([[10, 10, 20, 20]], (640, np.inf), 'image size is not finite', 0, 'bad_image_size'),
 ])
-def test_feature_validation_names_the_problem(box, size, needle, row):
+def test_feature_validation_names_the_problem(box, size, needle, row, reason):
     with pytest.raises(InputError, match=needle) as info:
         box_features(box, *size)
-    assert info.value.row == row
+    assert info.value.row == row and info.value.reason == reason
 
 
 def test_small_overhang_is_tolerated():

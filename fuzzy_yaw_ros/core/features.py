@@ -18,6 +18,12 @@ MODEL_INPUTS = ('c_x', 'area', 'aspect_ratio')
 # unclipped regressions). Up to this fraction of the image size is accepted.
 OUTSIDE_TOLERANCE = 0.01
 
+# Why a box was rejected (InputError.reason), for counters such as the node's.
+NON_FINITE = 'non_finite'
+DEGENERATE = 'degenerate'
+OUTSIDE_IMAGE = 'outside_image'
+BAD_IMAGE_SIZE = 'bad_image_size'
+
 
 def _first_bad(mask):
     return int(np.flatnonzero(mask)[0])
@@ -28,7 +34,7 @@ def box_features(boxes, width, height):
 
     `boxes` holds (x1, y1, x2, y2) in pixels; `width`/`height` are scalars or
     (N,) arrays in pixels. Raises InputError naming the first bad row (its
-    index is in `.row`) and what is wrong with it.
+    index is in `.row`, the reason code in `.reason`) and what is wrong with it.
     """
     b = np.asarray(boxes, dtype=float)
     if b.ndim == 1:
@@ -41,22 +47,23 @@ def box_features(boxes, width, height):
     x1, y1, x2, y2 = b.T
 
     checks = (
-        (~np.isfinite(b).all(axis=1), 'box coordinates are not finite', None),
-        (~(np.isfinite(w_img) & np.isfinite(h_img)), 'image size is not finite', None),
-        ((w_img <= 0) | (h_img <= 0), 'image size must be positive', None),
-        (x2 <= x1, 'degenerate box: x2 <= x1', 'x2'),
-        (y2 <= y1, 'degenerate box: y2 <= y1', 'y2'),
+        (~np.isfinite(b).all(axis=1), NON_FINITE, 'box coordinates are not finite', None),
+        (~(np.isfinite(w_img) & np.isfinite(h_img)), BAD_IMAGE_SIZE, 'image size is not finite',
+         None),
+        ((w_img <= 0) | (h_img <= 0), BAD_IMAGE_SIZE, 'image size must be positive', None),
+        (x2 <= x1, DEGENERATE, 'degenerate box: x2 <= x1', 'x2'),
+        (y2 <= y1, DEGENERATE, 'degenerate box: y2 <= y1', 'y2'),
     )
-    for mask, what, column in checks:
+    for mask, reason, what, column in checks:
         if mask.any():
             row = _first_bad(mask)
-            raise _box_error(row, what, b[row], w_img[row], h_img[row], column)
+            raise _box_error(row, reason, what, b[row], w_img[row], h_img[row], column)
     tol_x = OUTSIDE_TOLERANCE * w_img
     tol_y = OUTSIDE_TOLERANCE * h_img
     outside = ((x1 < -tol_x) | (y1 < -tol_y) | (x2 > w_img + tol_x) | (y2 > h_img + tol_y))
     if outside.any():
         row = _first_bad(outside)
-        raise _box_error(row, f'box lies outside the image by more than '
+        raise _box_error(row, OUTSIDE_IMAGE, f'box lies outside the image by more than '
                          f'{OUTSIDE_TOLERANCE:.0%} of its size', b[row], w_img[row],
                          h_img[row], None)
 
@@ -72,16 +79,17 @@ def box_features(boxes, width, height):
     tiny = ~np.isfinite(out).all(axis=1) | (out[:, 2] <= 0)
     if tiny.any():
         row = _first_bad(tiny)
-        raise _box_error(row, 'degenerate box: too small to give finite features', b[row],
-                         w_img[row], h_img[row], None)
+        raise _box_error(row, DEGENERATE, 'degenerate box: too small to give finite features',
+                         b[row], w_img[row], h_img[row], None)
     return out
 
 
-def _box_error(row, what, box, width, height, column):
+def _box_error(row, reason, what, box, width, height, column):
     err = InputError(f'{what} (box x1={box[0]:g} y1={box[1]:g} x2={box[2]:g} y2={box[3]:g}, '
                      f'image {width:g}x{height:g})')
     err.row = row
     err.column = column
+    err.reason = reason
     return err
 
 

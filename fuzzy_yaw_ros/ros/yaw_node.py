@@ -52,10 +52,7 @@ INPUT_QOS = ('sensor_data', 'reliable')
 RELIABLE_INPUT_DEPTH = 100
 LATENCY_WINDOW = 1000
 
-# Why a box was rejected by the guards (counted per box).
-NON_FINITE = 'non_finite'
-DEGENERATE = 'degenerate'
-OUTSIDE_IMAGE = 'outside_image'
+# Boxes rejected by the guards are counted per box under core.features' reason codes.
 # Why a frame gave no output besides core.selection's reasons (counted per frame).
 NO_IMAGE_SIZE = 'no_image_size'
 ALL_BOXES_INVALID = 'all_boxes_invalid'
@@ -122,16 +119,6 @@ def candidates_from_roi(msg, class_id):
     return [(class_id, 1.0, (x1, y1, x1 + msg.width, y1 + msg.height))]
 
 
-def guard_reason(err):
-    """Map core.features' InputError to a rejection reason."""
-    text = str(err)
-    if 'not finite' in text:
-        return NON_FINITE
-    if getattr(err, 'column', None) in ('x2', 'y2') or 'degenerate' in text:
-        return DEGENERATE
-    return OUTSIDE_IMAGE
-
-
 def decide_target(candidates, width, height, class_id, min_score, policy,
                   previous_center=None):
     """The node's per-frame decision, also used by replay for the expected outputs.
@@ -145,7 +132,7 @@ def decide_target(candidates, width, height, class_id, min_score, policy,
         try:
             f = box_features([cand[2]], width, height)[0]
         except InputError as err:
-            rejected.append(guard_reason(err))
+            rejected.append(err.reason)
             continue
         valid.append(cand)
         feats.append(f)
