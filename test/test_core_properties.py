@@ -6,6 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from fuzzy_yaw_ros.core import MamdaniYaw, SugenoYaw, box_features
+from fuzzy_yaw_ros.core.features import box_features_one
 from fuzzy_yaw_ros.errors import InputError
 from fuzzy_yaw_ros.eval.protocol import n_train_for, split_indices
 from synthetic import synthetic_boxes
@@ -86,3 +87,21 @@ def test_split_is_seeded_and_matches_the_documented_rule():
     perm = np.random.default_rng(3).permutation(6169)
     assert len(train) == 4318 and np.array_equal(train, perm[:4318])
     assert np.array_equal(test, perm[4318:])
+
+
+_ANY = st.floats(allow_nan=True, allow_infinity=True, width=64)
+_PIX = st.one_of(st.floats(-50, 5000), _ANY)
+
+
+@settings(max_examples=500, deadline=None)
+@given(_PIX, _PIX, _PIX, _PIX, st.one_of(st.integers(-5, 5000).map(float), _ANY),
+       st.one_of(st.integers(-5, 5000).map(float), _ANY))
+def test_scalar_box_features_equal_the_vectorized_ones(x1, y1, x2, y2, w, h):
+    try:
+        expected = tuple(box_features([[x1, y1, x2, y2]], w, h)[0])
+    except InputError as err:
+        with pytest.raises(InputError) as info:
+            box_features_one(x1, y1, x2, y2, w, h)
+        assert info.value.reason == err.reason and str(info.value) == str(err)
+        return
+    assert box_features_one(x1, y1, x2, y2, w, h) == expected

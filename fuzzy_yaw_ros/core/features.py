@@ -7,6 +7,8 @@
 The models use (c_x, area, aspect_ratio); c_y is computed for completeness.
 """
 
+import math
+
 import numpy as np
 
 from ..errors import InputError
@@ -82,6 +84,42 @@ def box_features(boxes, width, height):
         raise _box_error(row, DEGENERATE, 'degenerate box: too small to give finite features',
                          b[row], w_img[row], h_img[row], None)
     return out
+
+
+def box_features_one(x1, y1, x2, y2, width, height):
+    """box_features for one box in plain Python: (c_x, c_y, area, aspect_ratio).
+
+    The live node's path (a few us instead of ~50 us of numpy overhead). Same
+    checks in the same order and the same arithmetic, so the values and the
+    InputError reasons are identical to box_features'.
+    """
+    values = (x1, y1, x2, y2)
+    if not all(math.isfinite(v) for v in values):
+        reason, what, column = NON_FINITE, 'box coordinates are not finite', None
+    elif not (math.isfinite(width) and math.isfinite(height)):
+        reason, what, column = BAD_IMAGE_SIZE, 'image size is not finite', None
+    elif width <= 0 or height <= 0:
+        reason, what, column = BAD_IMAGE_SIZE, 'image size must be positive', None
+    elif x2 <= x1:
+        reason, what, column = DEGENERATE, 'degenerate box: x2 <= x1', 'x2'
+    elif y2 <= y1:
+        reason, what, column = DEGENERATE, 'degenerate box: y2 <= y1', 'y2'
+    elif (x1 < -(OUTSIDE_TOLERANCE * width) or y1 < -(OUTSIDE_TOLERANCE * height)
+          or x2 > width + OUTSIDE_TOLERANCE * width or y2 > height + OUTSIDE_TOLERANCE * height):
+        reason, what, column = OUTSIDE_IMAGE, (f'box lies outside the image by more than '
+                                              f'{OUTSIDE_TOLERANCE:.0%} of its size'), None
+    else:
+        bw = x2 - x1
+        bh = y2 - y1
+        area = bw * bh / (width * height)
+        try:
+            ar = bh / bw
+        except (OverflowError, ZeroDivisionError):
+            ar = math.inf
+        if math.isfinite(area) and math.isfinite(ar) and area > 0:
+            return (x1 + x2) / 2.0 / width, (y1 + y2) / 2.0 / height, area, ar
+        reason, what, column = DEGENERATE, 'degenerate box: too small to give finite features', None
+    raise _box_error(0, reason, what, values, width, height, column)
 
 
 def _box_error(row, reason, what, box, width, height, column):

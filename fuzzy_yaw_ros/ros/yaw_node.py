@@ -37,7 +37,8 @@ from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
 
 import fuzzy_yaw_ros
-from ..core import box_features, load_model
+from ..core import load_model
+from ..core.features import box_features_one
 from ..core.selection import POLICIES, select_target
 from ..errors import FuzzyYawError, InputError
 
@@ -130,7 +131,7 @@ def decide_target(candidates, width, height, class_id, min_score, policy,
     valid, feats, rejected = [], [], []
     for cand in candidates:
         try:
-            f = box_features([cand[2]], width, height)[0]
+            f = box_features_one(*cand[2], width, height)
         except InputError as err:
             rejected.append(err.reason)
             continue

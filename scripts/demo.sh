@@ -1,0 +1,16 @@
+#!/usr/bin/env bash
+# The main job on the shipped sample: set up, then replay bags/sample_arena
+# through the live yaw_node over loopback DDS with the shipped Sugeno model, and
+# print messages in/out, live-vs-offline agreement and the metrics against the
+# motion-capture labels. Extra arguments go to `fuzzy-yaw replay`.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/setup.sh
+# vision_msgs is not on PyPI: build the compatible interface (cached), so that
+# replay publishes the recorded Detection2DArray messages as they are.
+if [ ! -d /opt/ros/jazzy ]; then
+  .venv/bin/python test/vision_msgs_compat/build.py --env-file .cache/vision_msgs/env.sh >/dev/null
+  source .cache/vision_msgs/env.sh
+fi
+source scripts/ros_env.sh
+isolated .venv/bin/fuzzy-yaw replay bags/sample_arena --model params/sugeno.json "$@"
