@@ -18,6 +18,7 @@ ROS_DOMAIN_ID from the environment (or 120 + pid % 100).
 
 import argparse
 import collections
+import contextlib
 import os
 import signal
 import subprocess
@@ -61,7 +62,7 @@ class Bench:
         from rclpy.qos import QoSProfile, ReliabilityPolicy
         from sensor_msgs.msg import RegionOfInterest
         from std_msgs.msg import Float64
-        qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+        qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
         self.node = rclpy.create_node('yaw_bench', context=ctx)
         self.pub = self.node.create_publisher(RegionOfInterest, 'detections/roi', qos)
         self.sub = self.node.create_subscription(Float64, 'yaw_correction', self._on_yaw, qos)
@@ -134,6 +135,8 @@ def main(argv=None):
                         default=[500, 1000, 2000, 3000, 4000, 6000])
     parser.add_argument('--step-seconds', type=float, default=3.0)
     parser.add_argument('--model', help='model file (default: a synthetic Sugeno fit)')
+    parser.add_argument('--no-floor', action='store_true',
+                        help='skip the trivial echo node measured first as the floor')
     args = parser.parse_args(argv)
     seconds = 600.0 if args.long else args.seconds
 
@@ -142,48 +145,78 @@ def main(argv=None):
     model = args.model or str(Path(tmp.name) / 'bench_sugeno.json')
     if not args.model:
         fit_bench_model(model)
-    cmd = [sys.executable, '-m', 'fuzzy_yaw_ros.ros.yaw_node', '--ros-args',
-           '-p', f'model_path:={model}', '-p', 'detection_type:=roi', '-p', 'input_qos:=reliable',
-           '-p', f'image_width:={W}', '-p', f'image_height:={H}', '--log-level', 'warn']
-    child = subprocess.Popen(cmd, env=dict(os.environ), start_new_session=True)
+    node_cmd = [sys.executable, '-m', 'fuzzy_yaw_ros.ros.yaw_node', '--ros-args',
+                '-p', f'model_path:={model}', '-p', 'detection_type:=roi',
+                '-p', 'input_qos:=reliable', '-p', f'image_width:={W}',
+                '-p', f'image_height:={H}', '--log-level', 'warn']
     ctx = rclpy.Context()
     rclpy.init(context=ctx, args=[])
     try:
         bench = Bench(ctx)
-        if not bench.spin_until(lambda: bench.pub.get_subscription_count() > 0
-                                and bench.sub.get_publisher_count() > 0, 30):
-            sys.exit('node did not match within 30 s')
-        # warm-up: until answers flow (the first messages after a match can be slow)
-        bench.spin_until(lambda: (bench.publish() or True) and bench.received > 5, 10)
-        bench.drain(0.5)
-        print(f'domain {os.environ["ROS_DOMAIN_ID"]}, node pid {child.pid}, model {model}')
-        rss = [rss_kib(child.pid)]
-        n, got, achieved = run_rate(bench, 30.0, seconds, rss, child.pid)
-        lat = list(bench.latencies)
-        print(f'30 Hz for {seconds:.0f} s: sent {n}, received {got}; latency publish->yaw '
-              f'p50 {pct(lat, 50):.3f} ms, p99 {pct(lat, 99):.3f} ms, max {pct(lat, 100):.3f} ms')
-        best = 0.0
-        for rate in args.rates:
-            n, got, achieved = run_rate(bench, rate, args.step_seconds, rss, child.pid)
-            lat = list(bench.latencies)
-            lossless = got == n
-            print(f'{rate:7.0f} Hz target: achieved {achieved:7.0f}/s, sent {n}, received {got}'
-                  f'{"" if lossless else " (LOSS)"}; latency p50 {pct(lat, 50):.3f} ms '
-                  f'p99 {pct(lat, 99):.3f} ms')
-            if lossless and achieved >= 0.95 * rate:
-                best = max(best, achieved)
-            else:
-                break
-        print(f'highest sustained input rate with no loss: {best:.0f} detections/s')
-        rss.append(rss_kib(child.pid))
-        print(f'node RSS: start {rss[0] / 1024:.1f} MiB, end {rss[-1] / 1024:.1f} MiB, '
-              f'max {max(rss) / 1024:.1f} MiB over {len(rss)} samples')
+        if not args.no_floor:
+            echo = [sys.executable, str(Path(__file__).with_name('echo_node.py'))]
+            with started(echo) as floor_child:
+                connect(bench)
+                n, got, _ = run_rate(bench, 30.0, min(seconds, 20.0), [], floor_child.pid)
+                lat = list(bench.latencies)
+                print(f'floor (trivial rclpy echo node) at 30 Hz: sent {n}, received {got}; '
+                      f'p50 {pct(lat, 50):.3f} ms, p99 {pct(lat, 99):.3f} ms, '
+                      f'max {pct(lat, 100):.3f} ms')
+        with started(node_cmd) as child:
+            connect(bench)
+            report_node(bench, child, seconds, args)
+    finally:
+        ctx.try_shutdown()
+        tmp.cleanup()
+
+
+@contextlib.contextmanager
+def started(cmd):
+    """A child process in its own process group, stopped with SIGINT."""
+    child = subprocess.Popen(cmd, env=dict(os.environ), start_new_session=True)
+    try:
+        yield child
     finally:
         if child.poll() is None:
             os.killpg(child.pid, signal.SIGINT)
         child.wait(timeout=20)
-        ctx.try_shutdown()
-        tmp.cleanup()
+
+
+def connect(bench):
+    """Wait for the DDS match, then until answers flow."""
+    if not bench.spin_until(lambda: bench.pub.get_subscription_count() > 0
+                            and bench.sub.get_publisher_count() > 0, 30):
+        sys.exit('node did not match within 30 s')
+    # warm-up: until answers flow (the first messages after a match can be slow)
+    bench.received = 0
+    bench.spin_until(lambda: (bench.publish() or True) and bench.received > 5, 10)
+    bench.drain(0.5)
+
+
+def report_node(bench, child, seconds, args):
+    """yaw_node: 30 Hz latency, then rate steps until loss, and its RSS."""
+    print(f'domain {os.environ["ROS_DOMAIN_ID"]}, node pid {child.pid}, model {args.model or "synthetic"}')
+    rss = [rss_kib(child.pid)]
+    n, got, achieved = run_rate(bench, 30.0, seconds, rss, child.pid)
+    lat = list(bench.latencies)
+    print(f'30 Hz for {seconds:.0f} s: sent {n}, received {got}; latency publish->yaw '
+          f'p50 {pct(lat, 50):.3f} ms, p99 {pct(lat, 99):.3f} ms, max {pct(lat, 100):.3f} ms')
+    best = 0.0
+    for rate in args.rates:
+        n, got, achieved = run_rate(bench, rate, args.step_seconds, rss, child.pid)
+        lat = list(bench.latencies)
+        lossless = got == n
+        print(f'{rate:7.0f} Hz target: achieved {achieved:7.0f}/s, sent {n}, received {got}'
+              f'{"" if lossless else " (LOSS)"}; latency p50 {pct(lat, 50):.3f} ms '
+              f'p99 {pct(lat, 99):.3f} ms')
+        if lossless and achieved >= 0.95 * rate:
+            best = max(best, achieved)
+        else:
+            break
+    print(f'highest sustained input rate with no loss: {best:.0f} detections/s')
+    rss.append(rss_kib(child.pid))
+    print(f'node RSS: start {rss[0] / 1024:.1f} MiB, end {rss[-1] / 1024:.1f} MiB, '
+          f'max {max(rss) / 1024:.1f} MiB over {len(rss)} samples')
 
 
 if __name__ == '__main__':

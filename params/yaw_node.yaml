@@ -12,7 +12,7 @@
 #   pub yaw_correction      std_msgs/msg/Float64               reliable, keep last 10, volatile
 #   pub /diagnostics        diagnostic_msgs/msg/DiagnosticArray reliable, keep last 10, 1 Hz
 #   srv ~/reload_model      std_srvs/srv/Trigger               reload model_path from disk
-# With input_qos: reliable the three inputs are reliable, keep last 100 (benches, replay).
+# With input_qos: reliable the three inputs are reliable, keep last 1000 (benches, replay).
 # Read-only (set at startup only): detection_type, *_topic, input_qos.
 yaw_node:
   ros__parameters:
@@ -27,7 +27,7 @@ yaw_node:
     roi_topic: detections/roi
     camera_info_topic: camera/camera_info
     yaw_topic: yaw_correction
-    # sensor_data (best effort) or reliable (keep last 100).
+    # sensor_data (best effort) or reliable (keep last 1000).
     input_qos: sensor_data
     # Image size in pixels; 0 = take it from CameraInfo. Both > 0 override CameraInfo.
     image_width: 0

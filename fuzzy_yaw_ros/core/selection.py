@@ -24,18 +24,35 @@ def select_target(candidates, class_id='ugv', min_score=0.0, policy='highest_sco
         raise ValueError(f'unknown selection policy {policy!r}; expected one of {POLICIES}')
     if not candidates:
         return None, NO_DETECTIONS
+    if policy == 'highest_score' or (policy == 'nearest_previous' and previous_center is None):
+        return _highest_score(candidates, class_id, min_score)
     of_class = [i for i, c in enumerate(candidates) if not class_id or c[0] == class_id]
     if not of_class:
         return None, WRONG_CLASS
     eligible = [i for i in of_class if candidates[i][1] >= min_score]
     if not eligible:
         return None, LOW_SCORE
-    if policy == 'highest_score' or (policy == 'nearest_previous' and previous_center is None):
-        return max(eligible, key=lambda i: (candidates[i][1], -i)), None
     if policy == 'largest_area':
         return max(eligible, key=lambda i: (_area(candidates[i][2]), -i)), None
     px, py = previous_center
     return min(eligible, key=lambda i: (_dist2(candidates[i][2], px, py), i)), None
+
+
+def _highest_score(candidates, class_id, min_score):
+    """The default policy in one pass (the trainer calls it per frame): same result
+    as filtering by class, then score, then max by (score, -index)."""
+    best = best_score = None
+    any_of_class = False
+    for i, cand in enumerate(candidates):
+        if class_id and cand[0] != class_id:
+            continue
+        any_of_class = True
+        score = cand[1]
+        if score >= min_score and (best is None or score > best_score):
+            best, best_score = i, score
+    if best is not None:
+        return best, None
+    return None, (LOW_SCORE if any_of_class else WRONG_CLASS)
 
 
 def _area(box):

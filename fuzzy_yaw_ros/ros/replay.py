@@ -36,7 +36,7 @@ from ..data.bag_reader import (CAMERA_INFO, DETECTION_ARRAY, ROI, decode_camera_
                                decode_detection2d_array, decode_region_of_interest, open_bag)
 from ..errors import DataFileError, FuzzyYawError
 
-WINDOW = 40          # messages in flight beyond the last answered one (< the node's depth 100)
+WINDOW = 40  # messages in flight beyond the last answered one (< the node's reliable depth)
 STALL_S = 0.05       # a run of frames without targets: assume consumed after this long
 MATCH_TIMEOUT_S = 30.0
 DRAIN_TIMEOUT_S = 10.0

@@ -16,7 +16,7 @@ Endpoints and QoS (relative names, so namespaces and remapping work):
   pub yaw_correction      std_msgs/msg/Float64              reliable, volatile, depth 10
   pub /diagnostics        diagnostic_msgs/msg/DiagnosticArray reliable, depth 10, 1 Hz
   srv ~/reload_model      std_srvs/srv/Trigger
-`input_qos: reliable` makes the three inputs reliable, depth 100 (benches, replay).
+`input_qos: reliable` makes the three inputs reliable, depth 1000 (benches, replay).
 """
 
 import collections
@@ -50,7 +50,7 @@ SMOOTHING = ('none', 'ema')
 UNITS = ('rad', 'deg')
 SIGNS = ('positive_left', 'positive_right')
 INPUT_QOS = ('sensor_data', 'reliable')
-RELIABLE_INPUT_DEPTH = 100
+RELIABLE_INPUT_DEPTH = 1000  # absorbs a stall of ~1 s at 1 kHz without dropping
 LATENCY_WINDOW = 1000
 
 # Boxes rejected by the guards are counted per box under core.features' reason codes.
