@@ -5,13 +5,18 @@ rosbags' Writer in MCAP and sqlite3: PoseStamped x2 at 100 Hz, a
 Detection2DArray and a CameraInfo at 30 Hz, for --seconds (default 4000 s,
 1.04 million messages), plus a quarter-length copy to show that peak memory
 does not grow with the recording's length. Each measurement runs in its own
-subprocess (peak RSS from getrusage):
+subprocess, --repeat times, fast and plain interleaved (the best run is kept and
+the spread printed). Memory: peak RSS (getrusage) of the child; base = RSS after
+the imports; output = the buffers of the returned Samples arrays; working =
+peak - base - output, the memory the extraction needs beyond its result (this
+is what must not grow with the recording's length):
 
   fast   fuzzy_yaw_ros.data.recording.extract_samples (the `extract` command)
   plain  rosbags AnyReader + the generic deserializer on every message
          (deserialization only: no sync or labels, so it flatters plain)
 
-Usage: .venv/bin/python bench/extract.py [--seconds 4000] [--json OUT.json]
+Usage: .venv/bin/python bench/extract.py [--seconds 4000] [--repeat 3] [--storage mcap]
+       [--json OUT.json]
 """
 
 import argparse
@@ -118,12 +123,35 @@ from fuzzy_yaw_ros.data.recording import extract_samples
 from rosbags.highlevel import AnyReader
 from fuzzy_yaw_ros.data.typestore import default_typestore
 default_typestore()
+
+
+def rss_mb():
+    with open('/proc/self/statm') as handle:
+        return int(handle.read().split()[1]) * resource.getpagesize() / 2**20
+
+
+def owned_mb(arrays):
+    # Bytes of the buffers behind these arrays, each buffer once (views share).
+    seen, total = set(), 0
+    for a in arrays:
+        owner = a
+        while getattr(owner, 'base', None) is not None:
+            owner = owner.base
+        if id(owner) not in seen:
+            seen.add(id(owner))
+            total += memoryview(owner).nbytes
+    return total / 2**20
+
+
+base = rss_mb()  # imports done: what both modes start from
 t = time.perf_counter()  # imports excluded, for both
 if mode == 'fast':
     samples, summary = extract_samples([bag], progress=False)
     n_msgs = summary['bags'][0]['messages_read']
     n_det = summary['detection_frames']
     used = len(samples)
+    out = owned_mb([samples.features, samples.yaw_deg, samples.boxes, samples.image_size,
+                    samples.stamp, samples.stamp_ns])
 else:
     topics = {topics!r}
     n_msgs = n_det = 0
@@ -134,10 +162,12 @@ else:
             n_msgs += 1
             n_det += con.topic == '/detections'
     used = None
+    out = 0.0
 dt = time.perf_counter() - t
-rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 print(json.dumps(dict(mode=mode, seconds=dt, messages=n_msgs, detections=n_det, used=used,
-                      peak_rss_mb=rss)))
+                      peak_rss_mb=peak, base_rss_mb=base, output_mb=out,
+                      working_mb=peak - base - out)))
 '''
 
 
@@ -152,26 +182,52 @@ def measure(mode, bag):
     return r
 
 
+def best_of(runs):
+    # The fastest run (the machine may be shared), with the spread of all runs.
+    best = dict(min(runs, key=lambda r: r['seconds']))
+    rates = [r['msgs_per_s'] for r in runs]
+    best['runs'] = len(runs)
+    best['msgs_per_s_all'] = rates
+    best['spread_pct'] = 100 * (max(rates) - min(rates)) / max(rates)
+    return best
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--seconds', type=float, default=4000.0)
+    ap.add_argument('--repeat', type=int, default=3, help='runs per measurement (best is kept)')
+    ap.add_argument('--storage', choices=('mcap', 'sqlite3'), action='append',
+                    help='only this storage (repeatable; default both)')
     ap.add_argument('--json', metavar='OUT.json')
     args = ap.parse_args()
     results = []
-    for storage in ('mcap', 'sqlite3'):
-        big = bag_path(args.seconds, storage)
-        small = bag_path(args.seconds / 4, storage)
-        for mode, bag, label in (('fast', big, 'full'), ('plain', big, 'full'),
-                                 ('fast', small, 'quarter')):
-            r = measure(mode, bag)
-            r.update(storage=storage, bag=label)
-            results.append(r)
-            print(f'{storage:7s} {mode:5s} {label:7s} {r["messages"]:>8d} msgs '
-                  f'{r["seconds"]:6.2f} s  {r["msgs_per_s"]:>9.0f} msg/s  '
-                  f'{r["dets_per_s"]:>8.0f} det/s  peak RSS {r["peak_rss_mb"]:.0f} MB', flush=True)
-        fast = next(x for x in results if x['storage'] == storage and x['mode'] == 'fast')
-        plain = next(x for x in results if x['storage'] == storage and x['mode'] == 'plain')
-        print(f'{storage:7s} speed-up fast/plain: {fast["msgs_per_s"] / plain["msgs_per_s"]:.2f}x')
+    print(f'{"storage":7s} {"mode":5s} {"length":7s} {"messages":>8s} {"s":>6s} {"msg/s":>9s} '
+          f'{"det/s":>8s} {"spread":>6s}  {"peak":>5s} {"base":>5s} {"output":>6s} '
+          f'{"working":>7s}  (MB; working = peak - base - output)')
+    for storage in args.storage or ('mcap', 'sqlite3'):
+        bags = {'full': bag_path(args.seconds, storage),
+                'quarter': bag_path(args.seconds / 4, storage)}
+        for label in ('full', 'quarter'):
+            # Interleaved, so that both modes see the same machine load.
+            runs = {'fast': [], 'plain': []}
+            for _ in range(args.repeat):
+                for mode in ('fast', 'plain'):
+                    runs[mode].append(measure(mode, bags[label]))
+            for mode in ('fast', 'plain'):
+                r = best_of(runs[mode])
+                r.update(storage=storage, bag=label)
+                results.append(r)
+                print(f'{storage:7s} {mode:5s} {label:7s} {r["messages"]:>8d} '
+                      f'{r["seconds"]:6.2f} {r["msgs_per_s"]:>9.0f} {r["dets_per_s"]:>8.0f} '
+                      f'{r["spread_pct"]:5.1f}%  {r["peak_rss_mb"]:5.0f} {r["base_rss_mb"]:5.0f} '
+                      f'{r["output_mb"]:6.1f} {r["working_mb"]:7.1f}', flush=True)
+        pick = {(x['mode'], x['bag']): x for x in results if x['storage'] == storage}
+        fast_q, fast_f = pick['fast', 'quarter'], pick['fast', 'full']
+        print(f'{storage:7s} speed-up fast/plain (full length, best runs): '
+              f'{fast_f["msgs_per_s"] / pick["plain", "full"]["msgs_per_s"]:.2f}x; '
+              f'fast working memory quarter -> full: {fast_q["working_mb"]:.1f} -> '
+              f'{fast_f["working_mb"]:.1f} MB, output {fast_q["output_mb"]:.1f} -> '
+              f'{fast_f["output_mb"]:.1f} MB', flush=True)
     if args.json:
         Path(args.json).write_text(json.dumps(results, indent=2) + '\n')
 

@@ -198,15 +198,21 @@ class Bag:
             yield topic, types[topic], t, raw
 
     def records(self, topics):
-        """(topic, log_time_ns, rawdata): messages() without the type, a little faster.
+        """(topic, log_time_ns, rawdata): messages() without the type, a little faster."""
+        for batch in self.record_batches(topics):
+            yield from batch
+
+    def record_batches(self, topics):
+        """Lists of (topic, log_time_ns, rawdata), together in storage order: records()
+        in blocks (one MCAP chunk, a few thousand sqlite3 rows), for hot loops.
 
         Uncompressed MCAP files whose chunks do not overlap in time are read
         sequentially (scan_mcap); sqlite3 files with one ordered query each;
         anything else through rosbags' own reader.
         """
         if self.salvaged is not None:
-            for topic, _, t, raw in self.salvaged.messages(topics):
-                yield topic, t, raw
+            yield from _batched((topic, t, raw) for topic, _, t, raw in
+                                self.salvaged.messages(topics))
             return
         cons = self.connections(topics)
         if not cons:
@@ -216,19 +222,20 @@ class Bag:
             files = self._fast_mcap_files()
             if files is not None:
                 for path in files:
-                    if unzip:
-                        for topic, t, raw in scan_mcap(path, topics):
-                            yield topic, t, _zstd_decompress(raw)
-                    else:
-                        yield from scan_mcap(path, topics)
+                    for batch in _scan_mcap_batches(path, topics):
+                        if unzip:  # message by message: a bad one ends the batch there
+                            yield from _batched(((topic, t, _zstd_decompress(raw))
+                                                 for topic, t, raw in batch), len(batch))
+                        else:
+                            yield batch
                 return
             sqlite = self._sqlite_storages()
             if sqlite is not None:
                 for st in sqlite:
-                    yield from _sqlite_records(st, topics, unzip)
+                    yield from _sqlite_batches(st, topics, unzip)
                 return
-            for con, t, raw in self.reader.messages(connections=cons):
-                yield con.topic, t, raw
+            yield from _batched((con.topic, t, raw) for con, t, raw in
+                                self.reader.messages(connections=cons))
         except DataFileError:
             raise
         except Exception as exc:
@@ -290,8 +297,31 @@ def open_bag(path, salvage=False):
     return Bag(path, salvage=salvage)
 
 
-def _sqlite_records(storage, topics, unzip):
-    """(topic, t, raw) from one rosbag2 sqlite3 file, ordered by receive time."""
+def _batched(records, size=4096):
+    """Lists of up to `size` items of an iterator.
+
+    When the iterator fails, what it gave before is yielded first, then the
+    error raised: a salvage keeps every message read before the damage.
+    """
+    batch = []
+    append = batch.append
+    try:
+        for rec in records:
+            append(rec)
+            if len(batch) >= size:
+                yield batch
+                batch = []
+                append = batch.append
+    except Exception:
+        if batch:
+            yield batch
+        raise
+    if batch:
+        yield batch
+
+
+def _sqlite_batches(storage, topics, unzip):
+    """Lists of (topic, t, raw) from one rosbag2 sqlite3 file, ordered by receive time."""
     con = storage.dbconn
     ids = {tid: name for tid, name in con.execute('SELECT id, name FROM topics')
            if name in set(topics)}
@@ -300,12 +330,21 @@ def _sqlite_records(storage, topics, unzip):
     marks = ','.join('?' * len(ids))
     cur = con.execute(f'SELECT topic_id, timestamp, data FROM messages WHERE topic_id IN '
                       f'({marks}) ORDER BY timestamp', tuple(ids))
-    if unzip:
+    batch = []
+    append = batch.append
+    try:  # _batched written out: this is the hot path of sqlite3 reading
         for tid, t, raw in cur:
-            yield ids[tid], t, _zstd_decompress(raw)
-    else:
-        for tid, t, raw in cur:
-            yield ids[tid], t, raw
+            append((ids[tid], t, _zstd_decompress(raw) if unzip else raw))
+            if len(batch) >= 4096:
+                yield batch
+                batch = []
+                append = batch.append
+    except Exception:
+        if batch:  # what was read before the damage first, as _batched does
+            yield batch
+        raise
+    if batch:
+        yield batch
 
 
 def _zstd_decompress(data):
@@ -338,6 +377,12 @@ def scan_mcap(path, topics, on_schema=None, stop_on_error=False, errors=None):
     stop_on_error the scan ends quietly at the first damaged record (a
     damaged chunk is skipped) and appends the problem to `errors` (a list).
     """
+    for batch in _scan_mcap_batches(path, topics, on_schema, stop_on_error, errors):
+        yield from batch
+
+
+def _scan_mcap_batches(path, topics, on_schema=None, stop_on_error=False, errors=None):
+    """scan_mcap in lists: the messages of one chunk (or one loose message) each."""
     from rosbags.rosbag2.storage_mcap import decompress
     channels = {}  # channel id -> topic (wanted ones only)
     schemas = {}
@@ -362,7 +407,7 @@ def scan_mcap(path, topics, on_schema=None, stop_on_error=False, errors=None):
                 channels[cid] = topic
 
     def inner_records(buf):
-        """[(log, topic, raw)] of a decompressed chunk, and the damage if any."""
+        """[(topic, log, raw)] of a decompressed chunk, and the damage if any."""
         out = []
         pos, end = 0, len(buf)
         unpack_msg, unpack_rec = _MSG.unpack_from, _REC.unpack_from
@@ -379,7 +424,7 @@ def scan_mcap(path, topics, on_schema=None, stop_on_error=False, errors=None):
                 return out, f'record at byte {pos} of the chunk runs past its end'
             if op == 0x05:
                 if ch in channels:
-                    out.append((log, channels[ch], buf[body + 22:nxt]))
+                    out.append((channels[ch], log, buf[body + 22:nxt]))
             elif op == 0x03 or op == 0x04:
                 control(op, buf, body)
             pos = nxt
@@ -402,7 +447,7 @@ def scan_mcap(path, topics, on_schema=None, stop_on_error=False, errors=None):
             raise _Cut(f'{comp} chunk at byte {start} cut off')
         out, damage = inner_records(inner)
         if len(out) > 1:
-            out.sort(key=_first)
+            out.sort(key=_log_time)
         return out, damage
 
     with open(path, 'rb') as handle:
@@ -430,8 +475,8 @@ def scan_mcap(path, topics, on_schema=None, stop_on_error=False, errors=None):
                             if not stop_on_error or len(body) < length:
                                 raise
                             out, damage = [], _one_line(exc)
-                        for log, topic, raw in out:
-                            yield topic, log, raw
+                        if out:
+                            yield out
                         if damage and stop_on_error and len(body) == length:
                             # The chunk's frame is intact: skip its damaged rest, go on.
                             errors.append(f'{name}: chunk at byte {pos}: {damage}')
@@ -442,7 +487,7 @@ def scan_mcap(path, topics, on_schema=None, stop_on_error=False, errors=None):
                     elif op == 0x05:
                         ch, _, log = struct.unpack_from('<HIQ', body, 0)
                         if ch in channels:
-                            yield channels[ch], log, body[22:]
+                            yield [(channels[ch], log, body[22:])]
                     else:
                         control(op, body, 0)
                 else:
@@ -464,8 +509,8 @@ class _Cut(Exception):
     """A record that does not fit in what is left of the file or chunk."""
 
 
-def _first(item):
-    return item[0]
+def _log_time(item):
+    return item[1]
 
 
 class _SalvageSource:
@@ -736,6 +781,41 @@ def decode_transform_stamped(raw):
     return (stamp,) + _D7.unpack_from(raw, _align(off + 4 + n, 8))
 
 
+def pose_layout(msgtype, raw):
+    """(unpack_from, k, lengths) reading pose messages laid out like `raw`, or None.
+
+    For the trainer's hot loop: ``v = unpack_from(msg)`` gives (endianness,
+    sec, nsec, *string lengths, x, y, z, qx, qy, qz, qw); the message has this
+    layout, and the fields mean what decode_pose_stamped /
+    decode_transform_stamped would read, exactly when ``v[0] == 1 and
+    v[3:k] == lengths`` (otherwise use the decoder). None when raw is not
+    little-endian CDR of msgtype.
+    """
+    try:
+        if raw[1] != 1:
+            return None
+        (n,) = _U32.unpack_from(raw, 12)
+        off = 16 + n
+        if msgtype == POSE_STAMPED:
+            fmt, lengths = f'<xB2xiII{_align(off, 8) - 16}x7d', (n,)
+            if n > len(raw):
+                return None
+        elif msgtype == TRANSFORM_STAMPED:
+            if off > len(raw):
+                return None
+            at = _align(off, 4)
+            (n2,) = _U32.unpack_from(raw, at)
+            pad = _align(at + 4 + n2, 8) - (at + 4)
+            fmt, lengths = f'<xB2xiII{n + at - off}xI{pad}x7d', (n, n2)
+        else:
+            return None
+        unpack = struct.Struct(fmt).unpack_from
+        unpack(raw)
+    except (struct.error, IndexError):
+        return None
+    return unpack, 3 + len(lengths), lengths
+
+
 def decode_camera_info_size(raw):
     """(stamp_ns, width, height) of a sensor_msgs/CameraInfo (height comes first)."""
     stamp, off = _header(raw)
@@ -764,38 +844,125 @@ def decode_detection2d_array(raw):
     candidates: [(class_id, score, (x1, y1, x2, y2)), ...], one per hypothesis
     (a detection without hypotheses gives one candidate with class '' and
     score 0), boxes are bbox.center.position ± size/2.
+
+    Consecutive messages of a stream usually share one layout (same number of
+    detections and hypotheses, same string lengths), so the layout found by
+    walking a message is kept (by message length) as one struct that reads the
+    next message in a single call; it is used only when every length field it
+    covers matches, i.e. when the walk would have found the same offsets.
     """
+    layout = _DET_LAYOUTS.get(len(raw))
+    if layout is not None:
+        unpack, check, expected, dets = layout
+        try:
+            v = unpack(raw)
+        except struct.error:
+            v = None
+        if v is not None and check(v) == expected:
+            cands = []
+            for b, hyps in dets:
+                cx, cy, sx, sy = v[b], v[b + 1], v[b + 3], v[b + 4]
+                box = (cx - sx / 2.0, cy - sy / 2.0, cx + sx / 2.0, cy + sy / 2.0)
+                if hyps:
+                    for c, k in hyps:
+                        cands.append((v[c].decode('utf-8', 'replace'), v[k], box))
+                else:
+                    cands.append(('', 0.0, box))
+            return v[1] * 1_000_000_000 + v[2], cands
+    stamp, cands, layout = _walk_detection2d_array(raw)
+    if len(_DET_LAYOUTS) >= 64:
+        _DET_LAYOUTS.clear()
+    _DET_LAYOUTS[len(raw)] = layout
+    return stamp, cands
+
+
+_DET_LAYOUTS = {}  # message length -> layout of the last message of that length
+
+
+class _LayoutBuilder:
+    """A struct format over a message, built while walking it field by field."""
+
+    def __init__(self):
+        self.fmt = ['<']
+        self.pos = 0
+        self.n = 0  # fields so far
+        self.checks = []  # (field index, value the field must have)
+
+    def field(self, off, code, size, expect=None):
+        if off > self.pos:
+            self.fmt.append(f'{off - self.pos}x')
+        self.fmt.append(code)
+        self.pos = off + size
+        if expect is not None:
+            self.checks.append((self.n, expect))
+        self.n += 1
+        return self.n - 1
+
+    def build(self, end, dets):
+        """(unpack_from, check, expected, dets): the struct spans the message up to end."""
+        import operator
+        if end > self.pos:
+            self.fmt.append(f'{end - self.pos}x')
+        check = operator.itemgetter(*(i for i, _ in self.checks))  # >= 3 checks: a tuple
+        expected = tuple(v for _, v in self.checks)
+        return struct.Struct(''.join(self.fmt)).unpack_from, check, expected, dets
+
+
+def _walk_detection2d_array(raw):
+    """decode_detection2d_array the long way, and the layout of this message."""
+    lay = _LayoutBuilder()
+    lay.field(1, 'B', 1, expect=raw[1])  # CDR endianness
+    lay.field(4, 'i', 4)
+    lay.field(8, 'I', 4)
     stamp, off = _header(raw)
+    lay.field(12, 'I', 4, expect=off - 16)
+
+    def string(off):
+        off = _align(off, 4)
+        text, end = _string(raw, off)
+        lay.field(off, 'I', 4, expect=end - off - 4)
+        return text, end, off
+
     off = _align(off, 4)
     (ndet,) = _U32.unpack_from(raw, off)
+    lay.field(off, 'I', 4, expect=ndet)
     off += 4
     if ndet > len(raw):
         raise DecodeError(f'detections sequence length {ndet} exceeds the message')
-    cands = []
+    cands, dets = [], []
     for _ in range(ndet):
-        _, off = _header_at(raw, off)
-        off = _align(off, 4)
+        _, end = _header_at(raw, off)
+        at = _align(off, 4)
+        lay.field(at + 8, 'I', 4, expect=end - at - 12)
+        off = _align(end, 4)
         (nres,) = _U32.unpack_from(raw, off)
+        lay.field(off, 'I', 4, expect=nres)
         off += 4
         if nres > len(raw):
             raise DecodeError(f'results sequence length {nres} exceeds the message')
-        hyps = []
+        hyps, fields = [], []
         for _ in range(nres):
-            cls, off = _string(raw, off)
-            off = _align(off, 8)
+            cls, end, at = string(off)
+            c = lay.field(at + 4, f'{end - at - 5}s', end - at - 5)
+            off = _align(end, 8)
             (score,) = _D.unpack_from(raw, off)
+            k = lay.field(off, 'd', 8)
             hyps.append((cls, score))
+            fields.append((c, k))
             off += 8 + 7 * 8 + 36 * 8  # score, pose.pose, pose.covariance
         off = _align(off, 8)
         cx, cy, _, sx, sy = _BBOX.unpack_from(raw, off)
+        b = lay.field(off, '5d', 40)
+        lay.n += 4  # '5d' is five fields
         off += 40
-        _, off = _string(raw, off)  # id
+        _, off, _ = string(off)  # id
         box = (cx - sx / 2.0, cy - sy / 2.0, cx + sx / 2.0, cy + sy / 2.0)
         if hyps:
             cands.extend((cls, score, box) for cls, score in hyps)
         else:
             cands.append(('', 0.0, box))
-    return stamp, cands
+        dets.append((b, tuple(fields)))
+    return stamp, cands, lay.build(off, tuple(dets))
 
 
 def _header_at(raw, off):

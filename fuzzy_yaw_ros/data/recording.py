@@ -16,6 +16,7 @@ in the order given.
 
 import heapq
 import math
+import struct
 import sys
 from array import array
 from collections import Counter
@@ -26,9 +27,9 @@ import numpy as np
 
 from ..core.features import OUTSIDE_TOLERANCE, box_features
 from ..core.selection import select_target
-from ..errors import DataFileError
+from ..errors import DataFileError, InputError
 from .bag_reader import (CAMERA_INFO, DETECTION_ARRAY, POSE_STAMPED, ROI, TRANSFORM_STAMPED,
-                         BagReadError, decoder_for, open_bag)
+                         BagReadError, decoder_for, open_bag, pose_layout, same_layout)
 from .csv_io import Samples
 from .digest import sha256_of
 from .sync import LABEL_MODES, PoseTrack, yaw_label
@@ -43,6 +44,8 @@ DEGENERATE_BOX = 'degenerate_box'
 OUTSIDE_IMAGE = 'box_outside_image'
 UNDECODABLE = 'undecodable_message'
 EMPTY_ROI = 'empty_roi'
+
+_BLOCK = 16384  # samples per block when checking boxes and computing features
 
 
 @dataclass
@@ -240,11 +243,12 @@ def _extract_one(path, config, progress):
         store, notes = bag.typestore_for(topic_list)
         decoders = {t: decoder_for(store, m) for t, m in roles.values()}
         expected = sum(t.count for t in bag.topics() if t.name in topic_list)
-        result = _Extraction(path, config, roles, decoders)
+        result = _Extraction(path, config, roles, decoders,
+                             fast_layout={t: same_layout(store, m) for t, m in roles.values()})
         bar = progress(total=expected or None, desc=Path(path).name, unit='msg') \
             if progress else None
         try:
-            result.run(bag.records(topic_list), bar)
+            result.run(bag.record_batches(topic_list), bar)
         except BagReadError as exc:
             if not config.salvage:
                 raise DataFileError(f'{exc} (after {result.n_messages} messages; use --salvage '
@@ -263,17 +267,25 @@ def _extract_one(path, config, progress):
 class _Extraction:
     """The streaming state of one recording."""
 
-    def __init__(self, path, config, roles, decoders):
+    def __init__(self, path, config, roles, decoders, fast_layout=None):
         self.path = str(path)
         self.config = config
         self.roles = roles
         self.decoders = decoders
+        # topic -> the bag defines its type as the default store does, so its
+        # messages may be read with a fixed layout (bag_reader.pose_layout)
+        self.fast_layout = fast_layout or {}
         max_gap_ns = int(round(config.max_gap * NS))
         self.tracks = {roles[r][0]: PoseTrack(roles[r][0], max_gap_ns) for r in ('uav', 'ugv')}
         self.uav = self.tracks[roles['uav'][0]]
         self.ugv = self.tracks[roles['ugv'][0]]
         self.streams = {t: _Stream(t, m, self.tracks.get(t)) for t, m in roles.values()}
         self.det_topic, self.det_type = roles['detections']
+        self.det_stream = self.streams[self.det_topic]
+        self.det_decode = decoders[self.det_topic]
+        self.class_id, self.min_score = config.class_id, config.min_score
+        self.label_mode = config.label_mode
+        self.camera_yaw_offset_deg = config.camera_yaw_offset_deg
         self.cam_topic = roles.get('camera_info', (None, None))[0]
         self.dropped = Counter()
         self.pose_dropped = Counter()
@@ -287,56 +299,87 @@ class _Extraction:
         self._cam_raw = None
         self._cam_stamp = None
         self.out_ns = array('q')
-        self.out_seq = array('q')
         self.out = array('d')  # x1 y1 x2 y2 W H yaw per sample
 
-    def run(self, records, bar):
-        """Consume (topic, log_time_ns, rawdata) records in receive order."""
+    def run(self, batches, bar):
+        """Consume lists of (topic, log_time_ns, rawdata) records in receive order."""
+        # Per pose topic: [track, stream, unpack_from, k, lengths, stamps, stamps.append,
+        # values.append]; unpack_from, k, lengths are a fixed layout
+        # (bag_reader.pose_layout) learnt from the stream's own messages, which reads a
+        # pose in one call; messages that do not fit it take the decoder (_decode_pose).
+        # (PoseTrack deletes from the front of its lists in place: the bound methods
+        # stay valid.)
+        self._poses = {t: [track, self.streams[t], None, 0, None, track.stamps,
+                           track.stamps.append, track.values.append]
+                       for t, track in self.tracks.items()}
+        self._pushed = 0
+        n = 0  # messages of the batches done
+        try:
+            for batch in batches:
+                self._consume(batch)
+                n += len(batch)
+                if bar is not None:
+                    bar.update(len(batch))
+        finally:
+            # A batch cut short by an exception is not counted: such exceptions
+            # (DataFileError from the loop) end the extraction anyway.
+            self.n_messages += n
+
+    def _consume(self, batch):
+        """The per-message loop (hot: poses are read inline, in one struct call)."""
         det_topic, cam_topic = self.det_topic, self.cam_topic
-        decoders, streams = self.decoders, self.streams
+        decoders, streams, poses = self.decoders, self.streams, self._poses
         uav, ugv = self.uav, self.ugv
-        poses = {t: (track, decoders[t], streams[t]) for t, track in self.tracks.items()}
         pending = self.pending
         heappop = heapq.heappop
-        pushed = 0
-        tick = 0
-        n = 0
+        struct_error = struct.error
+        pushed = self._pushed
         try:
-            for topic, t_log, raw in records:
-                n += 1
+            for topic, t_log, raw in batch:
                 pose = poses.get(topic)
                 if pose is not None:
-                    track, decode, stream = pose
-                    try:
-                        v = decode(raw)
-                    except Exception as exc:
-                        self._undecodable(topic, exc)
-                        continue
+                    track, stream, unpack, k, lengths, stamps, add_stamp, add_value = pose
+                    v = None
+                    if unpack is not None:
+                        try:
+                            v = unpack(raw)
+                        except struct_error:
+                            pass
+                    if v is not None and v[0] == 1 and v[3:k] == lengths:
+                        stamp = v[1] * NS + v[2]
+                        value = v[k:]
+                    else:
+                        # The decoder; the first sample a track accepts always comes
+                        # this way (no layout is known before), so `first` is set here.
+                        decoded = self._decode_pose(topic, raw)
+                        if decoded is None:
+                            continue
+                        stamp, value = decoded
+                        if track.first is None:
+                            track.first = stamp
                     stream.n += 1
                     stream.last_log = t_log
                     if stream.first_log is None:
                         stream.first_log = t_log
-                    stamps = track.stamps
-                    if len(stamps) > track.head and v[0] <= stamps[-1]:
-                        self._pose_problem(track, 'duplicate' if v[0] == stamps[-1]
-                                           else 'backwards', v[0])
+                    if stamps and stamp <= stamps[-1]:
+                        self._pose_problem(track, 'duplicate' if stamp == stamps[-1]
+                                           else 'backwards', stamp)
                         continue
-                    track.append(v)
+                    add_stamp(stamp)
+                    add_value(value)
                     if pending:
                         lu, lg = uav.last, ugv.last
                         if lu is not None and lg is not None:
                             ready = lu if lu < lg else lg
                             while pending and pending[0][0] <= ready:
-                                self._resolve(heappop(pending))
+                                waited, _, box, size = heappop(pending)
+                                self._resolve(waited, box, size)
                     pushed += 1
                     if pushed >= 1024:
                         pushed = 0
                         keep = pending[0][0] if pending else float('inf')
                         uav.prune(keep)
                         ugv.prune(keep)
-                        if bar is not None:
-                            bar.update(n - tick)
-                            tick = n
                 elif topic == det_topic:
                     self._detection(raw, t_log)
                 elif topic == cam_topic:
@@ -349,9 +392,24 @@ class _Extraction:
                         self.image_size = (w, h) if w > 0 and h > 0 else None
                     streams[topic].see(stamp, t_log)
         finally:
-            self.n_messages += n
-            if bar is not None:
-                bar.update(n - tick)
+            self._pushed = pushed
+
+    def _decode_pose(self, topic, raw):
+        """(stamp, (x, y, z, qx, qy, qz, qw)) through the decoder, or None if undecodable.
+
+        Learns the message's fixed layout for the fast path when the bag
+        defines the type as the default store does.
+        """
+        try:
+            v = self.decoders[topic](raw)
+        except Exception as exc:
+            self._undecodable(topic, exc)
+            return None
+        if self.fast_layout.get(topic):
+            layout = pose_layout(self.streams[topic].msgtype, raw)
+            if layout is not None:
+                self._poses[topic][2:5] = layout
+        return v[0], v[1:]
 
     def _undecodable(self, topic, exc):
         stream = self.streams[topic]
@@ -372,9 +430,9 @@ class _Extraction:
 
     def _detection(self, raw, t_log):
         self.n_frames += 1
-        stream = self.streams[self.det_topic]
+        stream = self.det_stream
         try:
-            decoded = self.decoders[self.det_topic](raw)
+            decoded = self.det_decode(raw)
         except Exception as exc:
             self._undecodable(self.det_topic, exc)
             return
@@ -391,7 +449,7 @@ class _Extraction:
             stream.see(stamp, t_log)
             if len(cands) > 1:
                 self.choices['frames_with_several_candidates'] += 1
-            idx, reason = select_target(cands, self.config.class_id, self.config.min_score)
+            idx, reason = select_target(cands, self.class_id, self.min_score)
             if idx is None:
                 self.dropped[reason] += 1
                 return
@@ -401,57 +459,91 @@ class _Extraction:
             self.dropped[NO_IMAGE_SIZE] += 1
             return
         self.seq += 1
-        item = (stamp, self.seq, box, size)
-        lu, lg = self.uav.last, self.ugv.last
-        if lu is not None and lg is not None and stamp <= lu and stamp <= lg:
-            self._resolve(item)
+        uav, ugv = self.uav.stamps, self.ugv.stamps  # a track's last stamp is its list's
+        if uav and ugv and stamp <= uav[-1] and stamp <= ugv[-1]:
+            self._resolve(stamp, box, size)
         else:
-            heapq.heappush(self.pending, item)
+            # seq: arrival order, so equal stamps never compare boxes
+            heapq.heappush(self.pending, (stamp, self.seq, box, size))
 
-    def _resolve(self, item):
-        stamp, seq, box, size = item
+    def _resolve(self, stamp, box, size):
         a, reason = self.uav.interpolate(stamp)
         if a is None:
             self.dropped[reason] += 1
             return
-        g, reason = self.ugv.interpolate(stamp, orientation=False)  # labels need its xy only
+        g, reason = self.ugv.interpolate(stamp, False)  # labels need its xy only
         if g is None:
             self.dropped[reason] += 1
             return
-        theta = yaw_label(a[0], a[1], g[0], self.config.label_mode,
-                          self.config.camera_yaw_offset_deg)
+        theta = yaw_label(a[0], a[1], g[0], self.label_mode, self.camera_yaw_offset_deg)
         self.out_ns.append(stamp)
-        self.out_seq.append(seq)
         self.out.extend((box[0], box[1], box[2], box[3], size[0], size[1], theta))
 
     def finish(self):
-        """Resolve what still waits (the streams have ended) and check the boxes."""
+        """Resolve what still waits (the streams have ended) and check the boxes.
+
+        Memory: the samples are the buffers filled while reading, viewed as
+        arrays; sorting permutes them in place a column at a time, the box
+        checks and features go in blocks and dropped rows are compacted in
+        place, so beyond the samples only a block's worth is ever allocated.
+        """
         while self.pending:
-            self._resolve(heapq.heappop(self.pending))
-        rows = np.frombuffer(self.out, dtype=float).reshape(-1, 7) if len(self.out) else \
-            np.empty((0, 7))
-        stamp_ns = np.frombuffer(self.out_ns, dtype=np.int64) if len(self.out_ns) else \
+            stamp, _, box, size = heapq.heappop(self.pending)
+            self._resolve(stamp, box, size)
+        n = len(self.out_ns)
+        rows = np.frombuffer(self.out, dtype=float).reshape(-1, 7) if n else np.empty((0, 7))
+        stamp_ns = np.frombuffer(self.out_ns, dtype=np.int64) if n else \
             np.empty(0, dtype=np.int64)
-        seq = np.frombuffer(self.out_seq, dtype=np.int64) if len(self.out_seq) else \
-            np.empty(0, dtype=np.int64)
-        order = np.lexsort((seq, stamp_ns))
-        rows, stamp_ns = rows[order], stamp_ns[order]
-        boxes, size = rows[:, :4], rows[:, 4:6]
-        x1, y1, x2, y2 = boxes.T
-        w, h = size.T
+        self.out = self.out_ns = None  # (the views keep the buffers)
+        if n > 1 and not (stamp_ns[1:] >= stamp_ns[:-1]).all():
+            # Some detections waited for their poses. Frames with equal stamps are
+            # always labelled in arrival order (a waiting frame is labelled as soon
+            # as both pose streams pass its stamp, before any later frame of that
+            # stamp), so a stable sort by stamp gives the (stamp, arrival) order.
+            order = np.argsort(stamp_ns, kind='stable')
+            for c in range(rows.shape[1]):
+                rows[:, c] = rows[order, c]
+            stamp_ns[:] = stamp_ns[order]
+            del order
+        features = np.empty((n, 4))
+        kept = 0
+        counts = dict.fromkeys(('non_finite_box_or_label', DEGENERATE_BOX, OUTSIDE_IMAGE), 0)
+        for i in range(0, n, _BLOCK):
+            block = rows[i:i + _BLOCK]
+            keep = self._check_boxes(block, counts)
+            good = block if keep.all() else block[keep]
+            m = len(good)
+            if not m:
+                continue
+            try:
+                features[kept:kept + m] = box_features(good[:, :4], good[:, 4], good[:, 5])
+            except InputError:  # raise it naming the row as one call over all samples does
+                upto = np.concatenate([rows[:kept], good])
+                box_features(upto[:, :4], upto[:, 4], upto[:, 5])
+                raise
+            if kept != i or m < len(block):  # rows were dropped: compact in place
+                rows[kept:kept + m] = good
+                stamp_ns[kept:kept + m] = stamp_ns[i:i + _BLOCK][keep]
+            kept += m
+        for reason, count in counts.items():
+            if count:
+                self.dropped[reason] += count
+        self.rows, self.stamp_ns = rows[:kept], stamp_ns[:kept]
+        self.features = features[:kept] if kept else np.empty((0, 4))
+
+    @staticmethod
+    def _check_boxes(rows, counts):
+        """Mask of the rows to keep; counts the dropped ones by reason."""
+        x1, y1, x2, y2, w, h = rows[:, :6].T
         finite = np.isfinite(rows).all(axis=1)
         degenerate = finite & ((x2 <= x1) | (y2 <= y1))
         tx, ty = OUTSIDE_TOLERANCE * w, OUTSIDE_TOLERANCE * h
         outside = finite & ~degenerate & ((x1 < -tx) | (y1 < -ty) | (x2 > w + tx) |
                                           (y2 > h + ty))
-        for mask, reason in ((~finite, 'non_finite_box_or_label'), (degenerate, DEGENERATE_BOX),
-                             (outside, OUTSIDE_IMAGE)):
-            if mask.any():
-                self.dropped[reason] += int(mask.sum())
-        keep = finite & ~degenerate & ~outside
-        self.rows, self.stamp_ns = rows[keep], stamp_ns[keep]
-        self.features = box_features(self.rows[:, :4], self.rows[:, 4], self.rows[:, 5]) \
-            if len(self.rows) else np.empty((0, 4))
+        counts['non_finite_box_or_label'] += int((~finite).sum())
+        counts[DEGENERATE_BOX] += int(degenerate.sum())
+        counts[OUTSIDE_IMAGE] += int(outside.sum())
+        return finite & ~degenerate & ~outside
 
     def summary(self, expected, notes, bag):
         used = len(self.rows)

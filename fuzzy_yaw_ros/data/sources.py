@@ -18,6 +18,11 @@ def add_source_arguments(parser):
                         help='rosbag2 directories (sqlite3 or MCAP) or .mcap files')
     parser.add_argument('--csv', metavar='SAMPLES.csv',
                         help='a samples CSV (DESIGN.md section 4) instead of recordings')
+    add_recording_arguments(parser)
+
+
+def add_recording_arguments(parser):
+    """The options that say how recordings are read (topics, target, sync, labels)."""
     g = parser.add_argument_group(
         'recordings', 'how BAG recordings are read (defaults: DESIGN.md section 3); '
         'the per-recording summary goes to stderr')

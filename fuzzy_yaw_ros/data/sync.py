@@ -35,21 +35,28 @@ def yaw_of_quaternion(qx, qy, qz, qw):
 
 
 def slerp(q0, q1, f):
-    """Spherical linear interpolation between quaternions (x, y, z, w), f in [0, 1]."""
-    dot = sum(a * b for a, b in zip(q0, q1))
+    """Spherical linear interpolation between quaternions (x, y, z, w), f in [0, 1].
+
+    Written out per component (the trainer calls it per detection). The sums run
+    left to right, as sum() does on Python 3.11 (3.12's sum() compensates), so the
+    labels the shipped models were fitted on are reproduced to the bit.
+    """
+    ax, ay, az, aw = q0
+    bx, by, bz, bw = q1
+    dot = ax * bx + ay * by + az * bz + aw * bw
     if dot < 0.0:  # take the short way round
-        q1 = tuple(-c for c in q1)
+        bx, by, bz, bw = -bx, -by, -bz, -bw
         dot = -dot
     if not dot <= 0.9995:  # nearly parallel (or NaN): normalized lerp is exact enough
-        q = [a + f * (b - a) for a, b in zip(q0, q1)]
+        x, y, z, w = ax + f * (bx - ax), ay + f * (by - ay), az + f * (bz - az), aw + f * (bw - aw)
     else:
         omega = math.acos(min(1.0, dot))
         s = math.sin(omega)
         w0 = math.sin((1.0 - f) * omega) / s
         w1 = math.sin(f * omega) / s
-        q = [w0 * a + w1 * b for a, b in zip(q0, q1)]
-    n = math.sqrt(sum(c * c for c in q)) or 1.0
-    return tuple(c / n for c in q)
+        x, y, z, w = w0 * ax + w1 * bx, w0 * ay + w1 * by, w0 * az + w1 * bz, w0 * aw + w1 * bw
+    n = math.sqrt(x * x + y * y + z * z + w * w) or 1.0
+    return (x / n, y / n, z / n, w / n)
 
 
 def yaw_label(p_uav, q_uav, p_ugv, mode='relative', camera_yaw_offset_deg=0.0):
@@ -66,7 +73,11 @@ def yaw_label(p_uav, q_uav, p_ugv, mode='relative', camera_yaw_offset_deg=0.0):
 
 
 class PoseTrack:
-    """One pose stream: monotonic header stamps (ns) and (stamp, x, y, z, qx, qy, qz, qw)."""
+    """One pose stream: monotonic header stamps (ns) and their (x, y, z, qx, qy, qz, qw).
+
+    `stamps` and `values` are parallel lists; entries before `head` are
+    pruned (kept until a bulk delete, so pruning stays cheap).
+    """
 
     def __init__(self, topic, max_gap_ns, window_ns=30_000_000_000):
         self.topic = topic
@@ -76,7 +87,12 @@ class PoseTrack:
         self.values = []
         self.head = 0  # samples before head are pruned
         self.first = None  # first stamp ever accepted
-        self.count = 0
+        self.deleted = 0  # samples deleted from the front of the lists
+
+    @property
+    def count(self):
+        """Samples accepted so far."""
+        return self.deleted + len(self.stamps)
 
     @property
     def last(self):
@@ -91,16 +107,15 @@ class PoseTrack:
         last = self.last
         if last is not None and stamp <= last:
             return 'duplicate' if stamp == last else 'backwards'
-        self.append((stamp,) + tuple(value))
+        self.append(stamp, tuple(value))
         return None
 
-    def append(self, sample):
-        """Append (stamp, x, y, z, qx, qy, qz, qw) known to be newer than the last one."""
+    def append(self, stamp, value):
+        """Append stamp (ns) and (x, y, z, qx, qy, qz, qw) known to be newer than the last."""
         if self.first is None:
-            self.first = sample[0]
-        self.stamps.append(sample[0])
-        self.values.append(sample)
-        self.count += 1
+            self.first = stamp
+        self.stamps.append(stamp)
+        self.values.append(value)
 
     def prune(self, keep_from):
         """Forget samples older than keep_from (ns), except the one just before it."""
@@ -111,6 +126,7 @@ class PoseTrack:
             if self.head > 4096 and self.head * 2 > len(self.stamps):
                 del self.stamps[:self.head]
                 del self.values[:self.head]
+                self.deleted += self.head
                 self.head = 0
 
     def interpolate(self, t, orientation=True):
@@ -118,22 +134,27 @@ class PoseTrack:
 
         orientation=False skips the slerp (the orientation is then None).
         """
-        if self.first is None or t < self.first:
+        first = self.first
+        if first is None or t < first:
             return None, BEFORE_POSES
-        last = self.stamps[-1]
-        if t > last:
+        stamps = self.stamps
+        if t > stamps[-1]:
             return None, AFTER_POSES
-        if t < self.stamps[self.head]:
+        head = self.head
+        if t < stamps[head]:
             return None, STALE_STAMP
-        i = bisect_left(self.stamps, t, self.head)
-        if self.stamps[i] == t:
+        i = bisect_left(stamps, t, head)
+        t1 = stamps[i]
+        if t1 == t:
             v = self.values[i]
-            return (v[1:4], v[4:8]), None
-        t0, t1 = self.stamps[i - 1], self.stamps[i]
-        if t - t0 > self.max_gap_ns or t1 - t > self.max_gap_ns:
+            return (v[0:3], v[3:7]), None
+        t0 = stamps[i - 1]
+        gap = self.max_gap_ns
+        if t - t0 > gap or t1 - t > gap:
             return None, POSE_GAP
-        v0, v1 = self.values[i - 1], self.values[i]
+        values = self.values
+        v0, v1 = values[i - 1], values[i]
         f = (t - t0) / (t1 - t0)
-        pos = (v0[1] + f * (v1[1] - v0[1]), v0[2] + f * (v1[2] - v0[2]),
-               v0[3] + f * (v1[3] - v0[3]))
-        return (pos, slerp(v0[4:8], v1[4:8], f) if orientation else None), None
+        pos = (v0[0] + f * (v1[0] - v0[0]), v0[1] + f * (v1[1] - v0[1]),
+               v0[2] + f * (v1[2] - v0[2]))
+        return (pos, slerp(v0[3:7], v1[3:7], f) if orientation else None), None
