@@ -4,4 +4,4 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 source scripts/ros_env.sh
-isolated .venv/bin/python -m pytest -q "$@"
+isolated .venv/bin/python -u -m pytest "$@"

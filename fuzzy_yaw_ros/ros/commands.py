@@ -1,6 +1,9 @@
 """`fuzzy-yaw replay`: registered with the CLI; rclpy is imported only when it runs."""
 
 
+from ..data.sources import add_recording_arguments
+
+
 def register(subparsers):
     p = subparsers.add_parser(
         'replay', help='replay a recording through a live yaw_node over DDS and compare '
@@ -12,15 +15,7 @@ def register(subparsers):
     p.add_argument('--rate', type=float, default=0.0, metavar='X',
                    help='publish at X times real time (default 0: as fast as the node '
                    'keeps up, with flow control)')
-    p.add_argument('--detections-topic', default='/detections')
-    p.add_argument('--roi-topic', default='/detections/roi',
-                   help='topic of recorded RegionOfInterest boxes (used when the bag has '
-                   'no Detection2DArray)')
-    p.add_argument('--camera-info-topic', default='/camera/camera_info')
-    p.add_argument('--uav-pose-topic', default='/vicon/uav/uav')
-    p.add_argument('--ugv-pose-topic', default='/vicon/ugv/ugv')
-    p.add_argument('--image-size', nargs=2, type=int, metavar=('W', 'H'),
-                   help='image size when the recording has no CameraInfo')
+    add_recording_arguments(p)
     p.add_argument('--roi', action='store_true',
                    help='send the boxes as RegionOfInterest even if vision_msgs is importable')
     p.add_argument('--in-process', action='store_true',

@@ -32,6 +32,7 @@ import numpy as np
 from ..atomic import atomic_open
 from ..core import box_features, compute_metrics, load_model
 from ..core.metrics import format_metrics
+from ..data.recording import config_from_args
 from ..data.bag_reader import (CAMERA_INFO, DETECTION_ARRAY, ROI, decode_camera_info_size,
                                decode_detection2d_array, decode_region_of_interest, open_bag)
 from ..errors import DataFileError, FuzzyYawError
@@ -47,7 +48,7 @@ class ReplayError(FuzzyYawError):
     """The replay could not run (node did not start or match, nothing to send)."""
 
 
-def _recorded_topics(bags, args):
+def _recorded_topics(bags, config):
     """(detection topic, its type, camera info topic or None) present in all bags."""
     found = {}
     for path in bags:
@@ -55,16 +56,17 @@ def _recorded_topics(bags, args):
             for t in bag.topics():
                 found.setdefault(t.name, t.msgtype)
     det = None
-    for name in (args.detections_topic, args.roi_topic):
+    for name in (config.detections_topic, config.roi_topic):
         if found.get(name) in (DETECTION_ARRAY, ROI):
             det = (name, found[name])
             break
     if det is None:
-        raise DataFileError(f'{", ".join(map(str, bags))}: no {args.detections_topic} '
-                            f'({DETECTION_ARRAY}) or {args.roi_topic} ({ROI}) topic')
-    cam = args.camera_info_topic if found.get(args.camera_info_topic) == CAMERA_INFO else None
-    if cam is None and not args.image_size:
-        raise DataFileError(f'{", ".join(map(str, bags))}: no {args.camera_info_topic} '
+        raise DataFileError(f'{", ".join(map(str, bags))}: no {config.detections_topic} '
+                            f'({DETECTION_ARRAY}) or {config.roi_topic} ({ROI}) topic')
+    cam = (config.camera_info_topic if found.get(config.camera_info_topic) == CAMERA_INFO
+           else None)
+    if cam is None and not config.image_size:
+        raise DataFileError(f'{", ".join(map(str, bags))}: no {config.camera_info_topic} '
                             f'({CAMERA_INFO}); give --image-size W H')
     return det[0], det[1], cam
 
@@ -173,10 +175,10 @@ def _spin_until(executor, condition, timeout):
     return True
 
 
-def _start_node(args, ns, model_path, size_params, send_roi, ctx):
+def _start_node(args, ns, model_path, node_params, send_roi, ctx):
     params = {'model_path': str(model_path), 'detection_type': 'roi' if send_roi
               else 'detection2d_array', 'input_qos': 'reliable', 'max_abs_yaw_deg': 0.0,
-              'smoothing': 'none', 'lost_target_behavior': 'silent', **size_params}
+              'smoothing': 'none', 'lost_target_behavior': 'silent', **node_params}
     if args.in_process:
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.parameter import Parameter
@@ -240,12 +242,13 @@ def run_replay(args):
     model = load_model(model_path)  # fail here, with the CLI's one line, if it is bad
     if args.rate < 0 or not math.isfinite(args.rate):
         raise ReplayError(f'--rate must be >= 0, got {args.rate}')
-    det_topic, det_type, cam_topic = _recorded_topics(args.bags, args)
+    config = config_from_args(args)
+    det_topic, det_type, cam_topic = _recorded_topics(args.bags, config)
     det_cls = _vision_msgs_class()
     send_roi = args.roi or det_type == ROI or det_cls is None
-    settings = {'class_id': 'ugv', 'min_score': 0.0}
-    messages, frames = plan_messages(args.bags, det_topic, det_type, cam_topic, args.image_size,
-                                     send_roi, settings)
+    settings = {'class_id': config.class_id, 'min_score': config.min_score}
+    messages, frames = plan_messages(args.bags, det_topic, det_type, cam_topic,
+                                     config.image_size, send_roi, settings)
     n_det = sum(1 for m in messages if m[1] != 'info')
     if not n_det:
         raise ReplayError('the recording has no detection frames to send')
@@ -254,10 +257,10 @@ def run_replay(args):
                if det_type == ROI else 'vision_msgs is not importable in this environment')
         print(f'note: sending each frame\'s target box as sensor_msgs/msg/RegionOfInterest '
               f'(integer pixels) because {why}')
-    size_params = {}
-    if args.image_size:
-        size_params = {'image_width': int(args.image_size[0]),
-                       'image_height': int(args.image_size[1])}
+    node_params = {'target_class_id': config.class_id, 'min_score': config.min_score}
+    if config.image_size:
+        node_params.update(image_width=int(config.image_size[0]),
+                           image_height=int(config.image_size[1]))
 
     ns = f'/fuzzy_yaw_replay_{os.getpid()}'
     ctx = rclpy.Context()
@@ -268,7 +271,7 @@ def run_replay(args):
         peer = _Peer(ctx, ns, det_cls, send_roi)
         executor = SingleThreadedExecutor(context=ctx)
         executor.add_node(peer.node)
-        handle = _start_node(args, ns, model_path, size_params, send_roi, ctx)
+        handle = _start_node(args, ns, model_path, node_params, send_roi, ctx)
         matched = _spin_until(executor, lambda: _node_exited(handle) or (
                            peer.det_pub.get_subscription_count() > 0 and
                            peer.info_pub.get_subscription_count() > 0 and
@@ -288,7 +291,7 @@ def run_replay(args):
         ctx.try_shutdown()
 
     live_deg = np.array([from_output(v) for v in peer.yaws])
-    _report(args, model, model_path, messages, frames, live_deg, sent, elapsed, det_type,
+    _report(args, config, model, model_path, messages, frames, live_deg, sent, elapsed, det_type,
             send_roi, peer.diag, n_det, ns)
 
 
@@ -347,8 +350,8 @@ def _send_all(executor, peer, messages, frames, rate, roi_cls):
     return len(messages), t_first or time.monotonic()
 
 
-def _report(args, model, model_path, messages, frames, live_deg, sent, elapsed, det_type,
-            send_roi, diag, n_det, ns):
+def _report(args, config, model, model_path, messages, frames, live_deg, sent, elapsed,
+            det_type, send_roi, diag, n_det, ns):
     n_info = len(messages) - n_det
     kind = ('RegionOfInterest (target box)' if send_roi else
             'Detection2DArray (raw, as recorded)')
@@ -378,7 +381,7 @@ def _report(args, model, model_path, messages, frames, live_deg, sent, elapsed, 
     print(f'live vs offline: max |difference| {diff.max():.3g} deg over {n} outputs '
           f'(yaw_correction is radians, positive left; compared in model degrees, '
           f'positive right)')
-    labelled = _labels(args, frames[:n], send_roi)
+    labelled = _labels(args.bags, config, frames[:n])
     if labelled is not None:
         idx, y_true = labelled
         if len(idx):
@@ -391,16 +394,11 @@ def _report(args, model, model_path, messages, frames, live_deg, sent, elapsed, 
         _write_yaws(args.yaws, frames[:n], live_deg[:n], offline, labelled)
 
 
-def _labels(args, frames, send_roi):
+def _labels(bags, config, frames):
     """(output indices, labels) matched by detection stamp, or None without mocap."""
-    from ..data.recording import RecordingConfig, extract_samples
-    config = RecordingConfig(detections_topic=args.detections_topic, roi_topic=args.roi_topic,
-                             camera_info_topic=args.camera_info_topic,
-                             uav_pose_topic=args.uav_pose_topic,
-                             ugv_pose_topic=args.ugv_pose_topic,
-                             image_size=tuple(args.image_size) if args.image_size else None)
+    from ..data.recording import extract_samples
     try:
-        samples, _ = extract_samples(args.bags, config, progress=False)
+        samples, _ = extract_samples(bags, config, progress=False)
     except DataFileError as exc:
         print(f'note: no motion-capture metrics: {exc}')
         return None
