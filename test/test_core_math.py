@@ -261,3 +261,15 @@ def test_fit_rejects_bad_training_sets(model):
         model().fit(X, [1.0, 2.0, 3.0])
     with pytest.raises(InputError, match='at least 2 training rows'):
         model().fit(X[:1], [1.0])
+
+
+def test_regression_matrix_is_the_papers_stacking():
+    s = _hand_sugeno()
+    X = np.array([[0.35, 0.005, 0.4], [0.6, 0.07, 1.5], [0.9, 0.2, 3.0]])
+    phi = s.regression_matrix(X)
+    assert phi.shape == (3, 108)
+    for n, x in enumerate(X):
+        _, wbar = s.firing_strengths(x)
+        expected = np.concatenate([wbar[i] * np.array([x[0], x[1], x[2], 1.0])
+                                   for i in range(27)])
+        assert np.allclose(phi[n], expected, rtol=1e-15, atol=0)

@@ -31,8 +31,7 @@ class SugenoYaw:
     def fit(self, X, y):
         X, y = validate_training_set(X, y)
         self.breakpoints_ = np.quantile(X, [0.05, 0.50, 0.95], axis=0).T.copy()
-        wbar = self._normalized_weights(X)
-        phi = regression_matrix(X, wbar)
+        phi = self.regression_matrix(X)
         beta, _, rank, sv = np.linalg.lstsq(phi, y, rcond=None)
         self.coef_ = beta.reshape(N_RULES, 4)
         self.rank_ = int(rank)
@@ -56,10 +55,16 @@ class SugenoYaw:
         w = (mc[:, None, None, :] * ma[None, :, None, :]) * mr[None, None, :, :]
         return w.reshape(N_RULES, xt.shape[1])
 
-    def _normalized_weights(self, X):
-        """(N, 27) normalized weights w_i / (sum w + eps)."""
+    def regression_matrix(self, X):
+        """The paper's (N, 108) design: per rule i the columns wbar_i * (c_x, a, r, 1)."""
         w = self._weights(np.ascontiguousarray(X.T))
-        return (w / (w.sum(axis=0) + EPS)).T
+        w /= w.sum(axis=0) + EPS                      # normalized weights, (27, N)
+        phi = np.empty((len(X), N_RULES, 4))
+        wt = w.T
+        phi[:, :, 3] = wt
+        for j in range(3):
+            np.multiply(wt, X[:, j:j + 1], out=phi[:, :, j])
+        return phi.reshape(len(X), N_COEF)
 
     def predict(self, X):
         """Yaw in degrees (positive = target to the right) for (N, 3) inputs."""
@@ -112,8 +117,3 @@ class SugenoYaw:
                          f'(left shoulder to q50, triangle q05-q50-q95, right shoulder from q50)')
         return lines
 
-
-def regression_matrix(X, wbar):
-    """The paper's (N, 108) design: per rule i the columns wbar_i*(c_x, a, r, 1)."""
-    xe = np.hstack([X, np.ones((len(X), 1))])
-    return (wbar[:, :, None] * xe[:, None, :]).reshape(len(X), N_COEF)
