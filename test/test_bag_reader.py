@@ -2,6 +2,7 @@
 
 import json
 import shutil
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -300,3 +301,10 @@ def test_copy_of_bag_is_independent(tmp_path):
     a, _ = extract_samples([bag], progress=False)
     b, _ = extract_samples([tmp_path / 'copy'], progress=False)
     assert np.array_equal(a.yaw_deg, b.yaw_deg)
+
+
+def test_info_names_mcap_chunk_compression(capsys):
+    from fuzzy_yaw_ros.cli import main
+    sample = Path(__file__).resolve().parents[1] / 'bags' / 'sample_arena'
+    assert main(['info', str(sample)]) == 0
+    assert 'compression none (MCAP chunks: zstd)' in capsys.readouterr().out

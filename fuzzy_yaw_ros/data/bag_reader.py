@@ -136,7 +136,28 @@ class Bag:
         if self.salvaged is not None:
             return self.salvaged.compression
         mode = self.reader.compression_mode
-        return f'{self.reader.compression_format} {mode}' if mode else 'none'
+        if mode:
+            return f'{self.reader.compression_format} {mode}'
+        if self.storage == 'mcap':
+            chunks = self._mcap_chunk_compression()
+            if chunks:
+                return f'none (MCAP chunks: {chunks})'
+        return 'none'
+
+    def _mcap_chunk_compression(self):
+        """The chunk compression of the MCAP files ('zstd', 'lz4'), from their summaries."""
+        from mcap.reader import make_reader
+        files = [self.path] if self.path.is_file() else sorted(self.path.glob('*.mcap'))
+        kinds = set()
+        for file in files:
+            try:
+                with open(file, 'rb') as handle:
+                    summary = make_reader(handle).get_summary()
+            except Exception:  # a damaged summary: say nothing rather than guess
+                return ''
+            if summary is not None:
+                kinds.update(c.compression for c in summary.chunk_indexes if c.compression)
+        return ', '.join(sorted(kinds))
 
     def topics(self):
         """TopicInfo per topic, sorted by name (counts from the bag's own index)."""
