@@ -53,7 +53,8 @@ def add_recording_arguments(parser):
                    'farther than this (default 0.05 s)')
     g.add_argument('--label-mode', choices=('relative', 'paper'),
                    help='relative (default): bearing in the camera frame; paper: the '
-                   "paper's world-frame atan2(dy, dx)")
+                   "paper's literal world-frame atan2(dy, dx), positive-LEFT in a z-up "
+                   "REP-103 frame")
     g.add_argument('--camera-yaw-offset', dest='camera_yaw_offset_deg', type=float,
                    metavar='DEG', help='camera mounting yaw on the UAV body, CCW-positive '
                    '(default 0)')
