@@ -44,7 +44,7 @@ def test_every_valid_box_gives_a_finite_yaw_from_both_models(case):
 
 
 def test_vanishing_boxes_are_rejected_not_infinite():
-    with pytest.raises(InputError, match='too small to give finite features'):
+    with pytest.raises(InputError, match='features are not finite'):
         box_features([[0.0, 0.0, 2.2e-309, 1.0]], 16, 16)
 
 

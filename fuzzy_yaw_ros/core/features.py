@@ -69,19 +69,21 @@ def box_features(boxes, width, height):
                          f'{OUTSIDE_TOLERANCE:.0%} of its size', b[row], w_img[row],
                          h_img[row], None)
 
-    bw = x2 - x1
-    bh = y2 - y1
     out = np.empty((n, 4))
-    out[:, 0] = (x1 + x2) / 2.0 / w_img
-    out[:, 1] = (y1 + y2) / 2.0 / h_img
-    out[:, 2] = bw * bh / (w_img * h_img)
+    # Overflow (boxes of 1e300 px, or of 1e-300) is caught by the finite check below.
     with np.errstate(over='ignore', under='ignore'):
+        bw = x2 - x1
+        bh = y2 - y1
+        out[:, 0] = (x1 + x2) / 2.0 / w_img
+        out[:, 1] = (y1 + y2) / 2.0 / h_img
+        out[:, 2] = bw * bh / (w_img * h_img)
         out[:, 3] = bh / bw
-    # A box of a few 1e-300 px gives an infinite aspect ratio or a zero area.
+    # A box of a few 1e-300 px gives an infinite aspect ratio or a zero area, one of
+    # 1e300 px an infinite area.
     tiny = ~np.isfinite(out).all(axis=1) | (out[:, 2] <= 0)
     if tiny.any():
         row = _first_bad(tiny)
-        raise _box_error(row, DEGENERATE, 'degenerate box: too small to give finite features',
+        raise _box_error(row, DEGENERATE, 'degenerate box: its features are not finite (too small or too large)',
                          b[row], w_img[row], h_img[row], None)
     return out
 
@@ -118,7 +120,7 @@ def box_features_one(x1, y1, x2, y2, width, height):
             ar = math.inf
         if math.isfinite(area) and math.isfinite(ar) and area > 0:
             return (x1 + x2) / 2.0 / width, (y1 + y2) / 2.0 / height, area, ar
-        reason, what, column = DEGENERATE, 'degenerate box: too small to give finite features', None
+        reason, what, column = DEGENERATE, 'degenerate box: its features are not finite (too small or too large)', None
     raise _box_error(0, reason, what, values, width, height, column)
 
 
