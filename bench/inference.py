@@ -120,22 +120,20 @@ def main(argv=None):
     res['sugeno_one_us'] = per_call_loop(sugeno.predict_one, rows, 3) * 1e6
     res['mamdani_one_us'] = per_call_loop(mamdani.predict_one, rows_mamdani, 3) * 1e6
     # -- fit ----------------------------------------------------------------
-    SugenoYaw().fit(X_fit, y_fit)
-    fit_times = []
-    for _ in range(9):
-        t0 = time.perf_counter()
-        SugenoYaw().fit(X_fit, y_fit)
-        fit_times.append(time.perf_counter() - t0)
-    res['sugeno_fit_ms'] = statistics.median(fit_times) * 1e3
-    res['sugeno_fit_min_ms'] = min(fit_times) * 1e3
-    with threadpool_limits(1):
-        SugenoYaw().fit(X_fit, y_fit)
-        fit_times = []
-        for _ in range(9):
+    def fit_times(runs=9):
+        SugenoYaw().fit(X_fit, y_fit)  # warm-up
+        times = []
+        for _ in range(runs):
             t0 = time.perf_counter()
             SugenoYaw().fit(X_fit, y_fit)
-            fit_times.append(time.perf_counter() - t0)
-    res['sugeno_fit_1thread_ms'] = statistics.median(fit_times) * 1e3
+            times.append(time.perf_counter() - t0)
+        return times
+
+    times = fit_times()
+    res['sugeno_fit_ms'] = statistics.median(times) * 1e3
+    res['sugeno_fit_min_ms'] = min(times) * 1e3
+    with threadpool_limits(1):
+        res['sugeno_fit_1thread_ms'] = statistics.median(fit_times()) * 1e3
 
     # -- scikit-fuzzy (Mamdani) ---------------------------------------------
     X_sk = X[:n_sk_arr]
