@@ -41,6 +41,7 @@ class Samples:
     rows: list = field(default=None, repr=False)
     fieldnames: list = None
     provenance: dict = None  # where recordings-derived samples came from (bags, topics, counts)
+    stamp_ns: np.ndarray = None  # recordings: detection header stamps (int64 ns), for replay
 
     def __len__(self):
         return len(self.features)
@@ -56,7 +57,7 @@ class Samples:
         rows = None if self.rows is None else [self.rows[i] for i in idx]
         return Samples(self.features[idx], take(self.yaw_deg), take(self.boxes),
                        take(self.image_size), take(self.stamp), self.source, rows,
-                       self.fieldnames)
+                       self.fieldnames, self.provenance, take(self.stamp_ns))
 
     def to_rows(self):
         """Full-contract rows (strings) for writing."""
