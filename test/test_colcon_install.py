@@ -94,8 +94,10 @@ def test_pip_install_puts_an_executable_in_lib(tmp_path):
     venv_script = Path(sys.prefix) / 'bin' / 'fuzzy-yaw'
     had_script = venv_script.exists()
     # --ignore-installed: without it pip uninstalls the venv's own (editable) install first.
+    # --no-build-isolation: build with the venv's setuptools; the tests run without a network.
     proc = subprocess.run([sys.executable, '-m', 'pip', 'install', '--no-deps',
-                           '--ignore-installed', '--quiet', '--prefix', str(prefix), str(src)],
+                           '--ignore-installed', '--no-build-isolation', '--no-index', '--quiet',
+                           '--prefix', str(prefix), str(src)],
                           env=child_env(), capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert venv_script.exists() == had_script, 'pip touched the venv install'
