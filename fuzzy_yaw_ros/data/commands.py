@@ -1,7 +1,6 @@
 """`fuzzy-yaw info BAG` and `fuzzy-yaw extract BAG ... --out SAMPLES.csv`."""
 
 import json
-import sys
 
 from ..errors import DataFileError
 from .sources import add_source_arguments
@@ -23,27 +22,18 @@ def register(subparsers):
     p.set_defaults(func=cmd_extract)
 
 
-def _progress():
-    if not sys.stderr.isatty():
-        return None
-    from tqdm import tqdm
-    return lambda **kw: tqdm(file=sys.stderr, mininterval=0.5, **kw)
-
-
-def _sec(ns):
-    return '-' if ns is None else f'{ns / 1e9:.3f}'
-
-
 def cmd_info(args):
     from .bag_reader import scan_topics
+    from .recording import format_stamp_ns, terminal_progress
     for i, path in enumerate(args.bags):
-        desc, infos, stats = scan_topics(path, progress=_progress())
+        desc, infos, stats = scan_topics(path, progress=terminal_progress())
         if i:
             print()
         starts = [s[1] for s in stats.values() if s[1] is not None]
         ends = [s[2] for s in stats.values() if s[2] is not None]
         total = sum(s[0] for s in stats.values())
-        span = (f'{_sec(min(starts))}..{_sec(max(ends))} s ({(max(ends) - min(starts)) / 1e9:.3f}'
+        span = (f'{format_stamp_ns(min(starts))}..{format_stamp_ns(max(ends))} s '
+                f'({(max(ends) - min(starts)) / 1e9:.3f}'
                 f' s)') if starts else 'empty'
         print(f'{desc["path"]}: {desc["storage"]}, {desc["files"]} file(s), compression '
               f'{desc["compression"]}, {len(infos)} topics, {total} messages, time {span}')
@@ -53,19 +43,20 @@ def cmd_info(args):
               f'{"first (s)":>20}  {"last (s)":>20}  definition')
         for t in infos:
             n, first, last = stats[t.name]
-            print(f'  {t.name:<{width}}  {t.msgtype:<{twidth}}  {n:>7}  {_sec(first):>20}  '
-                  f'{_sec(last):>20}  {t.definition}')
+            print(f'  {t.name:<{width}}  {t.msgtype:<{twidth}}  {n:>7}  '
+                  f'{format_stamp_ns(first):>20}  {format_stamp_ns(last):>20}  {t.definition}')
 
 
 def cmd_extract(args):
     from ..atomic import atomic_write_text
     from .csv_io import write_samples_csv
+    from .recording import terminal_progress
     from .sources import load_recordings
     if args.csv:
         raise DataFileError('extract reads recordings (BAG ...), not --csv')
     if not args.bags:
         raise DataFileError('no input: give one or more recordings (BAG ...)')
-    samples, summary = load_recordings(args, progress=_progress())
+    samples, summary = load_recordings(args, progress=terminal_progress())
     write_samples_csv(args.out, samples)
     if args.summary_json:
         atomic_write_text(args.summary_json, json.dumps(summary, indent=2) + '\n')

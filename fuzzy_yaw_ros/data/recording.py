@@ -151,14 +151,16 @@ def config_from_args(args):
     return config.validate()
 
 
-def _auto_progress():
+def terminal_progress():
+    """A tqdm factory when stderr is a terminal, else None (quiet in pipes and CI)."""
     if not sys.stderr.isatty():
         return None
     from tqdm import tqdm
     return lambda **kw: tqdm(file=sys.stderr, mininterval=0.5, **kw)
 
 
-def _fmt_stamp(ns):
+def format_stamp_ns(ns):
+    """'1717243200.100' (seconds) for a stamp in ns, '-' when there is none."""
     return '-' if ns is None else f'{ns / NS:.3f}'
 
 
@@ -578,12 +580,12 @@ class _Extraction:
             return f'no messages on {self.det_topic}'
         sync_only = set(self.dropped) <= {'before_poses', 'after_poses'}
         if self.n_frames and self.dropped and sync_only and (self.uav.count and self.ugv.count):
-            return (f'no overlap between detections (stamps {_fmt_stamp(det.first)}..'
-                    f'{_fmt_stamp(det.last)} s) and poses ({self.uav.topic} '
-                    f'{_fmt_stamp(self.streams[self.uav.topic].first)}..'
-                    f'{_fmt_stamp(self.streams[self.uav.topic].last)} s, {self.ugv.topic} '
-                    f'{_fmt_stamp(self.streams[self.ugv.topic].first)}..'
-                    f'{_fmt_stamp(self.streams[self.ugv.topic].last)} s)')
+            return (f'no overlap between detections (stamps {format_stamp_ns(det.first)}..'
+                    f'{format_stamp_ns(det.last)} s) and poses ({self.uav.topic} '
+                    f'{format_stamp_ns(self.streams[self.uav.topic].first)}..'
+                    f'{format_stamp_ns(self.streams[self.uav.topic].last)} s, {self.ugv.topic} '
+                    f'{format_stamp_ns(self.streams[self.ugv.topic].first)}..'
+                    f'{format_stamp_ns(self.streams[self.ugv.topic].last)} s)')
         for track in (self.uav, self.ugv):
             if not track.count:
                 return f'no pose samples on {track.topic}'
@@ -603,7 +605,7 @@ def extract_samples(bag_paths, config=None, progress=None):
     if not bag_paths:
         raise DataFileError('no recordings given')
     if progress is None:
-        progress = _auto_progress()
+        progress = terminal_progress()
     elif progress is False:
         progress = None
     parts, summaries = [], []
@@ -653,8 +655,8 @@ def format_summary(summary):
                      f'{s["messages_read"]} messages read of {s["messages_expected"]} indexed')
         for st in s['streams']:
             lines.append(f'  {st["topic"]} [{st["type"]}]: {st["messages"]} msgs, stamps '
-                         f'{_sec(st["first_stamp"])}..{_sec(st["last_stamp"])} s, received '
-                         f'{_sec(st["first_receive"])}..{_sec(st["last_receive"])} s')
+                         f'{_fmt_seconds(st["first_stamp"])}..{_fmt_seconds(st["last_stamp"])} s, received '
+                         f'{_fmt_seconds(st["first_receive"])}..{_fmt_seconds(st["last_receive"])} s')
         lines.append(f'  detections: {s["detection_frames"]} frames read, {s["used"]} used, '
                      f'{sum(s["dropped"].values())} dropped'
                      + (': ' + ', '.join(f'{k} {v}' for k, v in s['dropped'].items())
@@ -681,5 +683,5 @@ def format_summary(summary):
     return '\n'.join(lines)
 
 
-def _sec(v):
+def _fmt_seconds(v):
     return '-' if v is None else f'{v:.3f}'
