@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
+from .sync import relative_bearing_deg
 
 POSE_RATE_HZ = 100.0
 FRAME_RATE_HZ = 30.0
@@ -169,10 +170,12 @@ def _wrap_pi(a):
 
 
 def true_bearing_deg(p_uav, yaw_uav, p_ugv, camera_yaw_offset_deg=0.0):
-    """Ground-truth bearing of the UGV, degrees, positive = right (DESIGN.md section 1)."""
+    """Ground-truth bearing of the UGV per frame, degrees, positive = right: the
+    trainer's own label formula (data.sync) applied to the noise-free state."""
     d = np.asarray(p_ugv, dtype=float) - np.asarray(p_uav, dtype=float)
-    rel = np.degrees(np.arctan2(d[..., 1], d[..., 0]) - yaw_uav) - camera_yaw_offset_deg
-    return -((rel + 180.0) % 360.0 - 180.0)
+    return np.array([relative_bearing_deg(dx, dy, psi, camera_yaw_offset_deg)
+                     for dx, dy, psi in zip(d[:, 0].tolist(), d[:, 1].tolist(),
+                                            np.asarray(yaw_uav, dtype=float).tolist())])
 
 
 # --- dynamics --------------------------------------------------------------------------

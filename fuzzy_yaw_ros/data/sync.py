@@ -68,8 +68,16 @@ def yaw_label(p_uav, q_uav, p_ugv, mode='relative', camera_yaw_offset_deg=0.0):
         return bearing
     if mode != 'relative':
         raise ValueError(f'unknown label mode {mode!r}; expected one of {LABEL_MODES}')
-    psi = yaw_of_quaternion(*q_uav)
-    return -wrap_to_180(bearing - math.degrees(psi) - camera_yaw_offset_deg)
+    return _relative(bearing, yaw_of_quaternion(*q_uav), camera_yaw_offset_deg)
+
+
+def relative_bearing_deg(dx, dy, psi, camera_yaw_offset_deg=0.0):
+    """DESIGN.md section 1 from a displacement and the UAV heading psi (radians, CCW)."""
+    return _relative(math.degrees(math.atan2(dy, dx)), psi, camera_yaw_offset_deg)
+
+
+def _relative(bearing_deg, psi, camera_yaw_offset_deg):
+    return -wrap_to_180(bearing_deg - math.degrees(psi) - camera_yaw_offset_deg)
 
 
 class PoseTrack:
