@@ -23,7 +23,6 @@ import os
 import signal
 import subprocess
 import sys
-import tempfile
 import time
 from pathlib import Path
 
@@ -33,18 +32,7 @@ os.environ.setdefault('ROS_DOMAIN_ID', str(120 + os.getpid() % 100))
 import numpy as np  # noqa: E402
 
 W, H = 640, 480
-
-
-def fit_bench_model(path):
-    """A Sugeno model on synthetic boxes (the shipped one if present is not required)."""
-    from fuzzy_yaw_ros.core import SugenoYaw, box_features, save_model
-    rng = np.random.default_rng(1)
-    cx, cy = rng.uniform(60, 580, 500), rng.uniform(120, 360, 500)
-    bw = rng.uniform(20, 120, 500)
-    bh = bw * rng.uniform(0.5, 1.5, 500)
-    X = box_features(np.column_stack([cx - bw / 2, cy - bh / 2, cx + bw / 2, cy + bh / 2]),
-                     W, H)[:, [0, 2, 3]]
-    save_model(SugenoYaw().fit(X, (X[:, 0] - 0.5) * 60), path, {'source': 'bench synthetic'})
+SHIPPED_MODEL = Path(__file__).resolve().parents[1] / 'params' / 'sugeno.json'
 
 
 def rss_kib(pid):
@@ -134,19 +122,16 @@ def main(argv=None):
     parser.add_argument('--rates', type=float, nargs='+',
                         default=[500, 1000, 2000, 3000, 4000, 6000])
     parser.add_argument('--step-seconds', type=float, default=3.0)
-    parser.add_argument('--model', help='model file (default: a synthetic Sugeno fit)')
+    parser.add_argument('--model', default=str(SHIPPED_MODEL),
+                        help='model file (default: the shipped params/sugeno.json)')
     parser.add_argument('--no-floor', action='store_true',
                         help='skip the trivial echo node measured first as the floor')
     args = parser.parse_args(argv)
     seconds = 600.0 if args.long else args.seconds
 
     import rclpy
-    tmp = tempfile.TemporaryDirectory()
-    model = args.model or str(Path(tmp.name) / 'bench_sugeno.json')
-    if not args.model:
-        fit_bench_model(model)
     node_cmd = [sys.executable, '-m', 'fuzzy_yaw_ros.ros.yaw_node', '--ros-args',
-                '-p', f'model_path:={model}', '-p', 'detection_type:=roi',
+                '-p', f'model_path:={args.model}', '-p', 'detection_type:=roi',
                 '-p', 'input_qos:=reliable', '-p', f'image_width:={W}',
                 '-p', f'image_height:={H}', '--log-level', 'warn']
     ctx = rclpy.Context()
@@ -167,7 +152,6 @@ def main(argv=None):
             report_node(bench, child, seconds, args)
     finally:
         ctx.try_shutdown()
-        tmp.cleanup()
 
 
 @contextlib.contextmanager
@@ -195,7 +179,7 @@ def connect(bench):
 
 def report_node(bench, child, seconds, args):
     """yaw_node: 30 Hz latency, then rate steps until loss, and its RSS."""
-    print(f'domain {os.environ["ROS_DOMAIN_ID"]}, node pid {child.pid}, model {args.model or "synthetic"}')
+    print(f'domain {os.environ["ROS_DOMAIN_ID"]}, node pid {child.pid}, model {args.model}')
     rss = [rss_kib(child.pid)]
     n, got, achieved = run_rate(bench, 30.0, seconds, rss, child.pid)
     lat = list(bench.latencies)
