@@ -762,10 +762,6 @@ class DecodeError(ValueError):
     """A message whose bytes do not fit its type."""
 
 
-def is_little_endian(raw):
-    return len(raw) >= 4 and raw[1] == 1
-
-
 def _align(off, n):
     rel = off - 4
     return off + (-rel) % n
