@@ -53,3 +53,10 @@ yaw_node:
     # rad | deg, and positive_left (REP-103) | positive_right (model space).
     output_units: rad
     output_sign: positive_left
+    # Detection stamps (0 = unset, no ordering): one older than the newest seen by
+    # at most this many seconds is out of order and dropped; further back is a
+    # clock jump of the source (accepted, smoothing/rate limit restart).
+    clock_jump_threshold: 1.0
+    # Drop detections whose stamp is older than this against the node clock
+    # (seconds; use_sim_time applies); 0 disables.
+    max_detection_age: 0.0

@@ -169,6 +169,18 @@ class YawProbe:
         return list(self.yaws)
 
 
+    def reload_model(self, node_name='yaw_node'):
+        """Call the node's ~/reload_model service; return the Trigger response."""
+        from std_srvs.srv import Trigger
+        client = getattr(self, '_reload_client', None)
+        if client is None:
+            client = self._reload_client = self.peer.create_client(
+                Trigger, f'/{node_name}/reload_model')
+            assert self.ros.spin_until(client.service_is_ready)
+        future = client.call_async(Trigger.Request())
+        assert self.ros.spin_until(future.done)
+        return future.result()
+
     def publish_until_answered(self, publish, timeout=20.0, period=0.1):
         """Across processes a best-effort subscriber may drop what arrives just after
         the match: repeat the same message until one yaw comes back; return it."""

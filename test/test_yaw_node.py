@@ -218,18 +218,10 @@ def test_model_path_change_reloads_and_a_bad_file_keeps_the_old_model(ros, model
 
 
 def test_reload_service_success_and_failure(ros, model_files, tmp_path):
-    from std_srvs.srv import Trigger
     path = tmp_path / 'live.json'
     path.write_bytes(model_files['sugeno'].read_bytes())
     node, probe = started(ros, path)
-    client = probe.peer.create_client(Trigger, '/yaw_node/reload_model')
-    assert ros.spin_until(client.service_is_ready)
-
-    def call():
-        future = client.call_async(Trigger.Request())
-        assert ros.spin_until(future.done)
-        return future.result()
-
+    call = probe.reload_model
     path.write_bytes(model_files['mamdani'].read_bytes())
     res = call()
     assert res.success and 'mamdani' in res.message

@@ -17,6 +17,21 @@ Endpoints and QoS (relative names, so namespaces and remapping work):
   pub /diagnostics        diagnostic_msgs/msg/DiagnosticArray reliable, depth 10, 1 Hz
   srv ~/reload_model      std_srvs/srv/Trigger
 `input_qos: reliable` makes the three inputs reliable, depth 1000 (benches, replay).
+
+Defined behaviour under faults (tested in test/test_node_faults.py, README "Reliability"):
+- detection stamps: 0 = unset (no ordering). A stamp older than the newest one seen by at
+  most `clock_jump_threshold` is an out-of-order frame: dropped (no_output.out_of_order).
+  A larger step back is the source's clock jumping: counted (stamp_jumps), accepted, and
+  smoothing / rate limit / nearest_previous restart from it. `max_detection_age` > 0 drops
+  frames older than that against the node clock (no_output.too_old).
+- the node clock (ROS time, sim time included) jumping is counted (clock_jumps); the target
+  timeout and the timers run on the steady clock, so no clock jump fakes or hides a loss.
+- CameraInfo: a new size applies from the next frame (image_size_changes); a zero size is
+  ignored and counted (camera_info_rejected), the last good size stays.
+- detection publishers leaving and coming back are logged (detection_publishers); with no
+  input the target is lost after `target_timeout`, and tracking resumes on the next frame.
+- a model reload that fails keeps the model in service and says so (log, service reply,
+  diagnostics last_reload_error); a valid file of the other kind switches cleanly.
 """
 
 import collections
@@ -29,6 +44,9 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 SetParametersResult)
+from rclpy.clock import Clock, ClockType, JumpThreshold
+from rclpy.duration import Duration
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
@@ -58,6 +76,12 @@ LATENCY_WINDOW = 1000
 NO_IMAGE_SIZE = 'no_image_size'
 ALL_BOXES_INVALID = 'all_boxes_invalid'
 NON_FINITE_OUTPUT = 'non_finite_output'
+OUT_OF_ORDER = 'out_of_order'
+TOO_OLD = 'too_old'
+# Frames that say nothing about the target now: no 0.0 for them in lost_target_behavior=zero.
+NOT_A_FRAME_NOW = (NO_IMAGE_SIZE, OUT_OF_ORDER, TOO_OLD)
+CLOCK_JUMP_S = 1.0  # node clock jumps at least this big (either way) are counted
+LOG_THROTTLE_S = 5.0  # repeated per-frame warnings: at most one per this many seconds
 
 
 class StartupError(FuzzyYawError):
@@ -224,6 +248,13 @@ PARAMETERS = {
     'output_sign': ('positive_left', dict(
         description='sign of yaw_correction: positive_left (REP-103, CCW) or positive_right '
         '(the model space)', choices=SIGNS)),
+    'clock_jump_threshold': (1.0, dict(
+        description='seconds: a detection stamp older than the newest one by more than this '
+        'is a clock jump of the source (accepted, filters restart); by less, an out-of-order '
+        'frame (dropped)', float_range=(0.001, 86400.0))),
+    'max_detection_age': (0.0, dict(
+        description='seconds: drop detections whose stamp is older than this against the '
+        'node clock (use_sim_time applies); 0 disables', float_range=(0.0, 3600.0))),
 }
 CHOICES = {'detection_type': DETECTION_TYPES, 'input_qos': INPUT_QOS, 'selection': POLICIES,
            'lost_target_behavior': LOST_BEHAVIORS, 'smoothing': SMOOTHING,
@@ -260,15 +291,17 @@ class YawNode(Node):
         self._previous_center = None
         self._smoothed = None
         self._last_output_stamp = None
-        self._last_accept_time = None
+        self._last_accept_time = None   # steady clock, seconds
+        self._newest_stamp_ns = None
         self._lost = True
 
         qos = qos_profile_sensor_data
         if self._p['input_qos'] == 'reliable':
             qos = QoSProfile(depth=RELIABLE_INPUT_DEPTH, reliability=ReliabilityPolicy.RELIABLE)
+        events = SubscriptionEventCallbacks(matched=self._on_publishers_changed)
         if self._p['detection_type'] == 'roi':
             self._sub = self.create_subscription(RegionOfInterest, self._p['roi_topic'],
-                                                 self._on_roi, qos)
+                                                 self._on_roi, qos, event_callbacks=events)
         else:
             try:
                 from vision_msgs.msg import Detection2DArray
@@ -277,15 +310,21 @@ class YawNode(Node):
                                    f'package ({exc}); install it or set detection_type:=roi'
                                    ) from None
             self._sub = self.create_subscription(Detection2DArray, self._p['detections_topic'],
-                                                 self._on_detections, qos)
+                                                 self._on_detections, qos,
+                                                 event_callbacks=events)
         self._info_sub = self.create_subscription(CameraInfo, self._p['camera_info_topic'],
                                                   self._on_camera_info, qos)
         self._pub = self.create_publisher(Float64, self._p['yaw_topic'], 10)
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self._srv = self.create_service(Trigger, '~/reload_model', self._on_reload)
         self.add_on_set_parameters_callback(self._on_set_parameters)
-        self._diag_timer = self.create_timer(1.0, self._publish_diagnostics)
-        self._lost_timer = self.create_timer(0.05, self._check_lost)
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._diag_timer = self.create_timer(1.0, self._publish_diagnostics, clock=steady)
+        self._lost_timer = self.create_timer(0.05, self._check_lost, clock=steady)
+        self._jump_handle = self.get_clock().create_jump_callback(
+            JumpThreshold(min_forward=Duration(seconds=CLOCK_JUMP_S),
+                          min_backward=Duration(seconds=-CLOCK_JUMP_S)),
+            post_callback=self._on_clock_jump)
         self.get_logger().info(
             f'{self._model.kind} model {self._model.path}; publishing '
             f'{self.resolve_topic_name(self._p["yaw_topic"])} in {self._convention()}')
@@ -359,7 +398,31 @@ class YawNode(Node):
 
     # -- inputs
     def _on_camera_info(self, msg):
-        self._width_info, self._height_info = int(msg.width), int(msg.height)
+        self._n_info += 1
+        width, height = int(msg.width), int(msg.height)
+        if width <= 0 or height <= 0:
+            self._n_info_rejected += 1
+            return
+        old = (self._width_info, self._height_info)
+        if old == (width, height):
+            return
+        if old[0] > 0:
+            self._n_size_changes += 1
+            self.get_logger().info(f'image size changed {old[0]}x{old[1]} -> {width}x{height}; '
+                                   f'it applies from the next detection')
+        self._width_info, self._height_info = width, height
+
+    def _on_publishers_changed(self, status):
+        if status.current_count_change < 0 and status.current_count == 0:
+            self.get_logger().warning('no detection publisher left; the target will count '
+                                      f'as lost after {self._p["target_timeout"]} s')
+        elif status.current_count_change > 0:
+            self.get_logger().info(f'detection publishers: {status.current_count}')
+
+    def _on_clock_jump(self, jump):
+        self._n_clock_jumps += 1
+        self.get_logger().warning(f'node clock jumped by {jump.delta.nanoseconds * 1e-9:+.3f} s'
+                                  ' (target timeout unaffected: it uses the steady clock)')
 
     def _image_size(self):
         w, h = self._p['image_width'], self._p['image_height']
@@ -371,16 +434,46 @@ class YawNode(Node):
 
     def _on_detections(self, msg):
         t0 = time.perf_counter()
-        stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
-        self._process(candidates_from_detections(msg), stamp, t0)
+        stamp_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        self._process(candidates_from_detections(msg), stamp_ns, t0)
 
     def _on_roi(self, msg):
         t0 = time.perf_counter()
-        self._process(candidates_from_roi(msg, self._p['target_class_id']), 0.0, t0)
+        self._process(candidates_from_roi(msg, self._p['target_class_id']), 0, t0)
 
-    def _process(self, candidates, stamp, t0):
+    def _stale(self, stamp_ns):
+        """OUT_OF_ORDER / TOO_OLD for a frame to drop, else None (see the module doc)."""
+        if stamp_ns == 0:
+            return None
+        newest = self._newest_stamp_ns
+        if newest is not None and stamp_ns < newest:
+            step_back = (newest - stamp_ns) * 1e-9
+            if step_back <= self._p['clock_jump_threshold']:
+                return OUT_OF_ORDER
+            self._n_stamp_jumps += 1
+            self._restart_filters()
+            self.get_logger().warning(f'detection stamps jumped back {step_back:.3f} s: '
+                                      'taken as a clock jump of the source; filters restart',
+                                      throttle_duration_sec=LOG_THROTTLE_S)
+        self._newest_stamp_ns = stamp_ns
+        max_age = self._p['max_detection_age']
+        if max_age > 0 and (self.get_clock().now().nanoseconds - stamp_ns) * 1e-9 > max_age:
+            return TOO_OLD
+        return None
+
+    def _restart_filters(self):
+        self._previous_center = None
+        self._smoothed = None
+        self._last_output_stamp = None
+
+    def _process(self, candidates, stamp_ns, t0):
         self._n_in += 1
         self._period_in += 1
+        stale = self._stale(stamp_ns)
+        if stale:
+            self._no_output(stale)
+            return
+        stamp = stamp_ns * 1e-9
         size = self._image_size()
         if size is None:
             self._no_output(NO_IMAGE_SIZE)
@@ -409,12 +502,15 @@ class YawNode(Node):
             self._n_out_of_range += 1
         theta = self._shape(theta, stamp)
         self._previous_center = ((box[0] + box[2]) / 2.0, (box[1] + box[3]) / 2.0)
-        self._last_accept_time = self.get_clock().now()
-        if self._lost:
-            self._lost = False
+        self._last_accept_time = time.monotonic()
+        self._lost = False
         self._n_accepted += 1
-        self._pub.publish(Float64(data=to_output(theta, p['output_units'], p['output_sign'])))
+        self._publish(to_output(theta, p['output_units'], p['output_sign']))
         self._latency.append(time.perf_counter() - t0)
+
+    def _publish(self, value):
+        self._n_published += 1
+        self._pub.publish(Float64(data=value))
 
     @property
     def _model_box(self):
@@ -443,13 +539,14 @@ class YawNode(Node):
 
     def _no_output(self, reason):
         self._frames_without_target[reason] += 1
-        if self._lost and self._p['lost_target_behavior'] == 'zero' and reason != NO_IMAGE_SIZE:
-            self._pub.publish(Float64(data=0.0))
+        if (self._lost and self._p['lost_target_behavior'] == 'zero'
+                and reason not in NOT_A_FRAME_NOW):
+            self._publish(0.0)
 
     def _check_lost(self):
         if self._lost or self._last_accept_time is None:
             return
-        age = (self.get_clock().now() - self._last_accept_time).nanoseconds * 1e-9
+        age = time.monotonic() - self._last_accept_time
         if age > self._p['target_timeout']:
             self._lost = True
             self._n_lost += 1
@@ -457,7 +554,7 @@ class YawNode(Node):
             self._smoothed = None
             self.get_logger().info(f'target lost (no accepted detection for {age:.2f} s)')
             if self._p['lost_target_behavior'] == 'zero':
-                self._pub.publish(Float64(data=0.0))
+                self._publish(0.0)
 
     # -- diagnostics
     def _reset_counters(self):
@@ -465,8 +562,14 @@ class YawNode(Node):
         self._period_in = 0
         self._period_start = time.monotonic()
         self._n_accepted = 0
+        self._n_published = 0
         self._n_out_of_range = 0
         self._n_lost = 0
+        self._n_info = 0
+        self._n_info_rejected = 0
+        self._n_size_changes = 0
+        self._n_stamp_jumps = 0
+        self._n_clock_jumps = 0
         self._rejected = collections.Counter()
         self._frames_without_target = collections.Counter()
         self._latency = collections.deque(maxlen=LATENCY_WINDOW)
@@ -494,6 +597,7 @@ class YawNode(Node):
             'input_rate_hz': f'{rate:.2f}',
             'messages_in': str(self._n_in),
             'accepted': str(self._n_accepted),
+            'published': str(self._n_published),
             'out_of_training_range': str(self._n_out_of_range),
             'out_of_training_range_fraction':
                 f'{self._n_out_of_range / self._n_accepted:.4f}' if self._n_accepted else '0',
@@ -503,6 +607,12 @@ class YawNode(Node):
             'target_lost': str(self._lost).lower(),
             'target_lost_events': str(self._n_lost),
             'last_reload_error': self._last_reload_error,
+            'camera_info_in': str(self._n_info),
+            'camera_info_rejected': str(self._n_info_rejected),
+            'image_size_changes': str(self._n_size_changes),
+            'stamp_jumps': str(self._n_stamp_jumps),
+            'clock_jumps': str(self._n_clock_jumps),
+            'detection_publishers': str(self._sub.get_publisher_count()),
         }
         for reason, n in sorted(self._rejected.items()):
             values[f'rejected_box.{reason}'] = str(n)

@@ -1,0 +1,257 @@
+"""A live fuzz of yaw_node: over 10,000 random Detection2DArray, RegionOfInterest and
+CameraInfo messages (NaN, inf, huge, negative, zero-size, unknown classes, scores
+outside [0, 1], stamps out of order, jumping back or garbage) published at three
+nodes on one executor.
+
+The nodes must stay up, publish only finite values inside the clamp, and account
+for every message: messages_in = sent = accepted + the no_output counters. Two
+nodes are also checked message by message against an oracle written from the
+documented rules with the batch feature path (core.features.box_features), so
+a frame that was answered, refused or miscounted is caught individually.
+"""
+
+import math
+import os
+import time
+
+import numpy as np
+import pytest
+from rclpy.parameter import Parameter
+
+from fuzzy_yaw_ros.core import box_features, load_model
+from fuzzy_yaw_ros.core.selection import select_target
+from fuzzy_yaw_ros.errors import InputError
+from fuzzy_yaw_ros.ros import yaw_node as yn
+from ros_fixtures import (diag_values, model_files, reliable_qos, ros,  # noqa: F401
+                          vision_msgs_install)
+
+N_DETECTION_ARRAYS = 7000
+N_ROIS = 3500
+BLOCK = 500                 # detection messages between two CameraInfo messages
+BATCH = 100                 # published before waiting for the nodes to catch up
+MAX_ABS_YAW_DEG = 60.0
+MIN_SCORE = 0.3
+JUMP_S = 1.0
+SPECIAL_FLOATS = [math.nan, math.inf, -math.inf, 1e308, -1e308, 5e-324, -0.0, 0.0, -1.0,
+                  1e-9, 3e4]
+SPECIAL_UINTS = [0, 1, 2**31, 2**32 - 1]
+CLASSES = ['ugv', 'ugv', 'ugv', 'person', '', 'UGV', 'ugv ', 'ü' * 40, 'x' * 2000]
+IMAGE_SIZES = [(640, 480), (1280, 960), (0, 480), (640, 0), (1, 1), (16, 16),
+               (2**32 - 1, 2**32 - 1), (320, 240)]
+
+
+class Fuzzer:
+    """Random messages plus what an independent reading of the rules expects of them."""
+
+    def __init__(self, seed):
+        self.rng = np.random.default_rng(seed)
+        self.t_ns = time.time_ns()
+
+    def real(self, lo, hi):
+        if self.rng.random() < 0.15:
+            return float(self.rng.choice(SPECIAL_FLOATS))
+        return float(self.rng.uniform(lo, hi))
+
+    def uint(self, hi):
+        if self.rng.random() < 0.1:
+            return int(self.rng.choice(SPECIAL_UINTS))
+        return int(self.rng.integers(0, hi))
+
+    def stamp(self):
+        """Mostly 30 Hz forward; sometimes unset, a little back, far back or garbage."""
+        u = self.rng.random()
+        if u < 0.03:
+            return 0, 0
+        if u < 0.06:
+            return divmod(self.t_ns - int(self.rng.uniform(0.01, 0.9) * 1e9), 10**9)
+        if u < 0.07:
+            self.t_ns -= int(self.rng.uniform(2.0, 5000.0) * 1e9)
+        elif u < 0.075:
+            return (int(self.rng.integers(-2**31, 2**31)), int(self.rng.integers(0, 2**32)))
+        self.t_ns += 33_000_000
+        return divmod(self.t_ns, 10**9)
+
+    def detection_array(self, msg_types):
+        Detection2DArray, Detection2D, ObjectHypothesisWithPose = msg_types
+        msg = Detection2DArray()
+        msg.header.stamp.sec, msg.header.stamp.nanosec = self.stamp()
+        candidates = []
+        for _ in range(int(self.rng.choice([0, 1, 1, 1, 2, 2, 3, 6]))):
+            det = Detection2D()
+            det.bbox.center.position.x = self.real(-50, 1300)
+            det.bbox.center.position.y = self.real(-50, 1000)
+            det.bbox.size_x = self.real(-5, 400)
+            det.bbox.size_y = self.real(-5, 400)
+            for _ in range(int(self.rng.choice([0, 1, 1, 1, 2]))):
+                hyp = ObjectHypothesisWithPose()
+                hyp.hypothesis.class_id = str(self.rng.choice(CLASSES))
+                hyp.hypothesis.score = self.real(0.0, 1.0)
+                det.results.append(hyp)
+            msg.detections.append(det)
+            b = det.bbox
+            box = (b.center.position.x - b.size_x / 2.0, b.center.position.y - b.size_y / 2.0,
+                   b.center.position.x + b.size_x / 2.0, b.center.position.y + b.size_y / 2.0)
+            candidates += ([(r.hypothesis.class_id, r.hypothesis.score, box) for r in det.results]
+                           or [('', 0.0, box)])
+        stamp_ns = msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
+        return msg, candidates, stamp_ns
+
+    def roi(self):
+        from sensor_msgs.msg import RegionOfInterest
+        msg = RegionOfInterest(x_offset=self.uint(1300), y_offset=self.uint(1000),
+                               width=self.uint(500), height=self.uint(500),
+                               do_rectify=bool(self.rng.random() < 0.5))
+        x1, y1 = float(msg.x_offset), float(msg.y_offset)
+        return msg, [('ugv', 1.0, (x1, y1, x1 + msg.width, y1 + msg.height))]
+
+
+def expected_outcome(model, candidates, size, target_class):
+    """('yaw', model degrees) or ('no_output', reason), plus per-box rejection reasons."""
+    valid, rejected = [], []
+    for cand in candidates:
+        try:
+            feats = box_features(np.array([cand[2]], float), *size)[0]
+        except InputError as err:
+            rejected.append(err.reason)
+            continue
+        valid.append((cand, feats))
+    if candidates and not valid:
+        return ('no_output', yn.ALL_BOXES_INVALID), rejected
+    index, reason = select_target([c for c, _ in valid], target_class, MIN_SCORE)
+    if index is None:
+        return ('no_output', reason), rejected
+    f = valid[index][1]
+    theta = float(model.predict(f[[0, 2, 3]].reshape(1, 3))[0])
+    if not math.isfinite(theta):
+        return ('no_output', yn.NON_FINITE_OUTPUT), rejected
+    return ('yaw', float(np.clip(theta, -MAX_ABS_YAW_DEG, MAX_ABS_YAW_DEG))), rejected
+
+
+class Expected:
+    """Running expectation for one node: outputs in order and its counters."""
+
+    def __init__(self):
+        self.yaws = []
+        self.no_output = {}
+        self.rejected = {}
+        self.newest = None
+
+    def stale(self, stamp_ns):
+        """The documented stamp rule, in the test's own words."""
+        if stamp_ns == 0:
+            return False
+        if self.newest is not None and stamp_ns < self.newest \
+                and (self.newest - stamp_ns) * 1e-9 <= JUMP_S:
+            return True
+        self.newest = stamp_ns
+        return False
+
+    def add(self, outcome, rejected):
+        for r in rejected:
+            self.rejected[r] = self.rejected.get(r, 0) + 1
+        kind, value = outcome
+        if kind == 'yaw':
+            self.yaws.append(-math.radians(value))
+        else:
+            self.no_output[value] = self.no_output.get(value, 0) + 1
+
+
+def start(ros, name, model_path, detection_type, **params):
+    overrides = [Parameter('model_path', value=str(model_path)),
+                 Parameter('detection_type', value=detection_type),
+                 Parameter('input_qos', value='reliable'),
+                 Parameter('max_abs_yaw_deg', value=MAX_ABS_YAW_DEG),
+                 Parameter('min_score', value=MIN_SCORE),
+                 Parameter('yaw_topic', value=f'{name}/yaw')]
+    overrides += [Parameter(k, value=v) for k, v in params.items()]
+    return ros.add(yn.YawNode(name, context=ros.context, parameter_overrides=overrides))
+
+
+def test_live_fuzz_of_the_node(ros, model_files, vision_msgs_install):
+    from sensor_msgs.msg import CameraInfo, RegionOfInterest
+    from std_msgs.msg import Float64
+    from vision_msgs.msg import Detection2D, Detection2DArray, ObjectHypothesisWithPose
+    seed = int(os.environ.get('FUZZ_SEED', np.random.SeedSequence().entropy % 2**32))
+    where = f'(FUZZ_SEED={seed})'
+    fuzz = Fuzzer(seed)
+    model = load_model(model_files['sugeno'])
+    exact_det = start(ros, 'fuzz_det', model_files['sugeno'], 'detection2d_array')
+    stateful_det = start(ros, 'fuzz_det_filters', model_files['mamdani'], 'detection2d_array',
+                         selection='nearest_previous', smoothing='ema', ema_alpha=0.3,
+                         max_yaw_rate_deg_s=200.0, lost_target_behavior='zero',
+                         target_timeout=0.05, target_class_id='')
+    exact_roi = start(ros, 'fuzz_roi', model_files['sugeno'], 'roi')
+    nodes = (exact_det, stateful_det, exact_roi)
+
+    peer = ros.node('fuzzer')
+    qos = reliable_qos(1000)
+    det_pub = peer.create_publisher(Detection2DArray, 'detections', qos)
+    roi_pub = peer.create_publisher(RegionOfInterest, 'detections/roi', qos)
+    info_pub = peer.create_publisher(CameraInfo, 'camera/camera_info', qos)
+    got = {node.get_name(): [] for node in nodes}
+    for node in nodes:
+        name = node.get_name()
+        peer.create_subscription(Float64, f'{name}/yaw', lambda m, n=name: got[n].append(m.data),
+                                 qos)
+    assert ros.spin_until(lambda: det_pub.get_subscription_count() == 2
+                          and roi_pub.get_subscription_count() == 1
+                          and info_pub.get_subscription_count() == 3)
+
+    expected = {'fuzz_det': Expected(), 'fuzz_roi': Expected()}
+    size, n_info, n_info_bad, sent_det, sent_roi = None, 0, 0, 0, 0
+    msg_types = (Detection2DArray, Detection2D, ObjectHypothesisWithPose)
+    for block in range(0, N_DETECTION_ARRAYS, BLOCK):
+        w, h = IMAGE_SIZES[0] if block == 0 else IMAGE_SIZES[fuzz.rng.integers(len(IMAGE_SIZES))]
+        info_pub.publish(CameraInfo(width=w, height=h))
+        n_info += 1
+        n_info_bad += not (w > 0 and h > 0)
+        size = (w, h) if w > 0 and h > 0 else size
+        assert ros.spin_until(lambda: all(node._n_info == n_info for node in nodes)), where
+        for start_i in range(0, BLOCK, BATCH):
+            for _ in range(BATCH):
+                msg, cands, stamp_ns = fuzz.detection_array(msg_types)
+                det_pub.publish(msg)
+                sent_det += 1
+                e = expected['fuzz_det']
+                if e.stale(stamp_ns):
+                    e.add(('no_output', yn.OUT_OF_ORDER), [])
+                else:
+                    e.add(*expected_outcome(model, cands, size, 'ugv'))
+                if fuzz.rng.random() < N_ROIS / N_DETECTION_ARRAYS:
+                    roi, cands = fuzz.roi()
+                    roi_pub.publish(roi)
+                    sent_roi += 1
+                    expected['fuzz_roi'].add(*expected_outcome(model, cands, size, 'ugv'))
+            assert ros.spin_until(lambda: exact_det._n_in == stateful_det._n_in == sent_det
+                                  and exact_roi._n_in == sent_roi, timeout=30.0), where
+    assert ros.spin_until(lambda: all(len(got[n.get_name()]) == n._n_published for n in nodes),
+                          timeout=10.0), where
+    ros.spin_for_idle(0.3)
+
+    total = sent_det + sent_roi + n_info
+    assert sent_det == N_DETECTION_ARRAYS and sent_roi > 3000 and total > 10_000, where
+    for node in nodes:
+        name, d = node.get_name(), diag_values(node)
+        values = got[name]
+        assert all(math.isfinite(v) and abs(v) <= math.radians(MAX_ABS_YAW_DEG) + 1e-12
+                   for v in values), (name, where)
+        assert len(values) == int(d['published']), (name, where)
+        no_output = {k.split('.', 1)[1]: int(v) for k, v in d.items()
+                     if k.startswith('no_output.')}
+        sent = sent_roi if name == 'fuzz_roi' else sent_det
+        assert int(d['messages_in']) == sent == int(d['accepted']) + sum(no_output.values()), \
+            (name, d, where)
+        assert d['camera_info_in'] == str(n_info) and \
+            d['camera_info_rejected'] == str(n_info_bad), (name, where)
+        if name in expected:
+            e = expected[name]
+            assert values == pytest.approx(e.yaws, abs=1e-9), (name, where)
+            assert no_output == e.no_output, (name, where)
+            rejected = {k.split('.', 1)[1]: int(v) for k, v in d.items()
+                        if k.startswith('rejected_box.')}
+            assert rejected == e.rejected, (name, where)
+    # Every outcome the rules define occurred, so none of them went untested.
+    assert set(expected['fuzz_det'].no_output) >= {
+        'no_detections', 'wrong_class', 'low_score', yn.ALL_BOXES_INVALID, yn.OUT_OF_ORDER}, where
+    assert set(expected['fuzz_det'].rejected) == {'non_finite', 'degenerate', 'outside_image'}
+    assert int(diag_values(exact_det)['stamp_jumps']) > 0, where
