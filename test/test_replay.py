@@ -61,3 +61,29 @@ def test_replay_bad_model_is_one_line(small_bag, tmp_path, capsys):
     assert cli.main(['replay', str(bag), '--model', str(tmp_path / 'none.json')]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith('fuzzy-yaw replay: error:') and 'none.json' in err[0]
+
+
+def test_replay_predicts_the_node_on_out_of_order_stamps_and_a_zero_camera_info(
+        small_bag, vision_msgs_install, tmp_path):
+    """A recording with one detection stamped before its predecessor and a CameraInfo of
+    size 0: the node drops the first and ignores the second, and replay expects exactly that."""
+    from bagkit import NS, T0, camera_info, detection_array, write_bag
+    _, model = small_bag
+    period = NS // 30
+    msgs = [('/camera/camera_info', T0, camera_info(T0))]
+    for i in range(1, 41):
+        stamp = T0 + (i - 1 if i == 12 else i) * period - (period // 2 if i == 12 else 0)
+        box = ('ugv', 0.9, 100.0 + 10 * i, 240.0, 80.0, 60.0)
+        msgs.append(('/detections', T0 + i * period + 1, detection_array(stamp, [box])))
+        if i == 20:
+            msgs.append(('/camera/camera_info', T0 + i * period + 2,
+                         camera_info(T0, width=0, height=0)))
+    bag = write_bag(tmp_path / 'faulty', msgs)
+    proc = subprocess.run([sys.executable, '-m', 'fuzzy_yaw_ros.cli', 'replay', str(bag),
+                           '--model', str(model)],
+                          env=child_env(vision_msgs=vision_msgs_install), capture_output=True,
+                          text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    got, expected, diff, n = _numbers(proc.stdout)
+    assert got == expected == n == 39
+    assert diff <= 1e-9

@@ -88,14 +88,15 @@ def plan_messages(bags, det_topic, det_type, cam_topic, image_size, send_roi, se
     target, in order: the node answers exactly these, in this order.
     """
     from ..data.bag_reader import iter_raw_messages
-    from .yaw_node import decide_target
+    from .yaw_node import OUT_OF_ORDER, PARAMETERS, StampOrder, decide_target
+    order, jump_threshold_s = StampOrder(), PARAMETERS['clock_jump_threshold'][0]
     topics = [det_topic] + ([cam_topic] if cam_topic else [])
     size = tuple(image_size) if image_size else None
     messages, frames = [], []
     for topic, msgtype, log_ns, raw in iter_raw_messages(bags, topics):
         if msgtype == CAMERA_INFO:
             _, w, h = decode_camera_info_size(raw)
-            if not image_size:
+            if not image_size and w > 0 and h > 0:  # the node ignores a zero size too
                 size = (w, h)
             messages.append((log_ns, 'info', bytes(raw)))
             continue
@@ -104,6 +105,9 @@ def plan_messages(bags, det_topic, det_type, cam_topic, image_size, send_roi, se
             stamp, cands = log_ns, [(settings['class_id'], 1.0, (x, y, x + w, y + h))]
         else:
             stamp, cands = decode_detection2d_array(raw)
+            if not send_roi and order.check(stamp, jump_threshold_s) == OUT_OF_ORDER:
+                messages.append((log_ns, 'det', bytes(raw)))
+                continue  # the node drops it unanswered (RegionOfInterest has no stamp)
         if size is None:
             messages.append((log_ns, 'roi' if send_roi else 'det',
                              _roi_box(cands, settings) if send_roi else bytes(raw)))

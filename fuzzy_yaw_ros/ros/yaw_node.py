@@ -169,6 +169,27 @@ def decide_target(candidates, width, height, class_id, min_score, policy,
     return feats[index], None, rejected, valid[index][2]
 
 
+STAMP_JUMP = 'stamp_jump'
+
+
+class StampOrder:
+    """The detection-stamp rule of the module doc, alone so replay predicts the node."""
+
+    def __init__(self):
+        self.newest_ns = None
+
+    def check(self, stamp_ns, jump_threshold_s):
+        """None (in order or unset), OUT_OF_ORDER (drop) or STAMP_JUMP (accept, restart)."""
+        if stamp_ns == 0:
+            return None
+        newest = self.newest_ns
+        if newest is not None and stamp_ns < newest \
+                and (newest - stamp_ns) * 1e-9 <= jump_threshold_s:
+            return OUT_OF_ORDER
+        self.newest_ns = stamp_ns
+        return STAMP_JUMP if newest is not None and stamp_ns < newest else None
+
+
 def to_output(theta_deg, units='rad', sign='positive_left'):
     """Model degrees positive-right -> the configured output convention."""
     value = -theta_deg if sign == 'positive_left' else theta_deg
@@ -292,7 +313,7 @@ class YawNode(Node):
         self._smoothed = None
         self._last_output_stamp = None
         self._last_accept_time = None   # steady clock, seconds
-        self._newest_stamp_ns = None
+        self._stamp_order = StampOrder()
         self._lost = True
 
         qos = qos_profile_sensor_data
@@ -443,21 +464,19 @@ class YawNode(Node):
 
     def _stale(self, stamp_ns):
         """OUT_OF_ORDER / TOO_OLD for a frame to drop, else None (see the module doc)."""
-        if stamp_ns == 0:
-            return None
-        newest = self._newest_stamp_ns
-        if newest is not None and stamp_ns < newest:
-            step_back = (newest - stamp_ns) * 1e-9
-            if step_back <= self._p['clock_jump_threshold']:
-                return OUT_OF_ORDER
+        order = self._stamp_order.check(stamp_ns, self._p['clock_jump_threshold'])
+        if order == OUT_OF_ORDER:
+            return OUT_OF_ORDER
+        if order == STAMP_JUMP:
             self._n_stamp_jumps += 1
             self._restart_filters()
-            self.get_logger().warning(f'detection stamps jumped back {step_back:.3f} s: '
-                                      'taken as a clock jump of the source; filters restart',
+            self.get_logger().warning('detection stamps jumped back more than '
+                                      f'{self._p["clock_jump_threshold"]} s: taken as a clock '
+                                      'jump of the source; filters restart',
                                       throttle_duration_sec=LOG_THROTTLE_S)
-        self._newest_stamp_ns = stamp_ns
         max_age = self._p['max_detection_age']
-        if max_age > 0 and (self.get_clock().now().nanoseconds - stamp_ns) * 1e-9 > max_age:
+        if stamp_ns and max_age > 0 and \
+                (self.get_clock().now().nanoseconds - stamp_ns) * 1e-9 > max_age:
             return TOO_OLD
         return None
 
