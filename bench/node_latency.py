@@ -130,10 +130,7 @@ def main(argv=None):
     seconds = 600.0 if args.long else args.seconds
 
     import rclpy
-    node_cmd = [sys.executable, '-m', 'fuzzy_yaw_ros.ros.yaw_node', '--ros-args',
-                '-p', f'model_path:={args.model}', '-p', 'detection_type:=roi',
-                '-p', 'input_qos:=reliable', '-p', f'image_width:={W}',
-                '-p', f'image_height:={H}', '--log-level', 'warn']
+    node_cmd = node_command(args.model)
     ctx = rclpy.Context()
     rclpy.init(context=ctx, args=[])
     try:
@@ -152,6 +149,14 @@ def main(argv=None):
             report_node(bench, child, seconds, args)
     finally:
         ctx.try_shutdown()
+
+
+def node_command(model):
+    """The real yaw_node executable: RegionOfInterest input, reliable QoS, a fixed image size."""
+    return [sys.executable, '-m', 'fuzzy_yaw_ros.ros.yaw_node', '--ros-args',
+            '-p', f'model_path:={model}', '-p', 'detection_type:=roi',
+            '-p', 'input_qos:=reliable', '-p', f'image_width:={W}',
+            '-p', f'image_height:={H}', '--log-level', 'warn']
 
 
 @contextlib.contextmanager

@@ -2,13 +2,17 @@
 
 Model space everywhere here: degrees, positive = target to the RIGHT of the
 camera axis (DESIGN.md section 1). Bad input ends in one line on stderr and
-exit status 2, with no output file written.
+exit status 2, with no output file written; so does an interruption (SIGINT:
+status 130, SIGTERM: 143). Output files are written atomically: the old file
+or a complete new one, never half of one.
 """
 
 import argparse
 import importlib
 import json
+import signal
 import sys
+import threading
 
 import numpy as np
 
@@ -170,22 +174,41 @@ def build_parser():
     return parser
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM as an exception, handled like Ctrl-C: `finally` blocks and
+    atomic_open's cleanup run, which Python's default SIGTERM death skips."""
+
+
+def _raise_terminated(signum, frame):
+    raise Terminated()
+
+
 def main(argv=None):
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    """Run one command; exit status 0, 2 on bad input, 128 + signal number
+    (130 SIGINT, 143 SIGTERM) when interrupted, with one line on stderr."""
+    in_main_thread = threading.current_thread() is threading.main_thread()
+    previous_sigterm = (signal.signal(signal.SIGTERM, _raise_terminated) if in_main_thread
+                        else None)  # only the main thread may install a handler
+    who = 'fuzzy-yaw'
     try:
+        args = build_parser().parse_args(argv)
+        who = f'fuzzy-yaw {args.command}'
         args.func(args)
     except FuzzyYawError as exc:
-        print(f'fuzzy-yaw {args.command}: error: {exc}', file=sys.stderr)
+        print(f'{who}: error: {exc}', file=sys.stderr)
         return 2
     except OSError as exc:
         name = getattr(exc, 'filename', None)
         where = f'{name}: ' if name else ''
-        print(f'fuzzy-yaw {args.command}: error: {where}{exc.strerror or exc}', file=sys.stderr)
+        print(f'{who}: error: {where}{exc.strerror or exc}', file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print(f'fuzzy-yaw {args.command}: interrupted', file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as exc:
+        signum = signal.SIGTERM if isinstance(exc, Terminated) else signal.SIGINT
+        print(f'{who}: interrupted ({signum.name})', file=sys.stderr)
+        return 128 + signum
+    finally:
+        if in_main_thread:
+            signal.signal(signal.SIGTERM, previous_sigterm)
     return 0
 
 

@@ -1,0 +1,221 @@
+"""A writer command killed at any moment never damages its output (issue 6).
+
+`fuzzy-yaw fit` (a model file) and `fuzzy-yaw extract` (a 1.2 MB CSV from the
+shipped bag) are killed with SIGKILL, SIGTERM or SIGINT at moments drawn
+uniformly over 0..1.2 x an unkilled run's duration, plus, for extract, a few
+kills sent the moment the write starts (inside the 0.1 s CSV write).
+After every kill the output is the previous file byte for byte or the
+complete new one (byte-identical to an unkilled run), and nothing else is
+left in the directory, except, after SIGKILL only, atomic_open's temporary
+file, which nothing can remove under SIGKILL. The exit status is 0 (the
+command finished first), 128 + N (handled in cli.main: one line on stderr, no
+traceback) or -N: the signal came before cli.main took over SIGTERM / while
+Python's start-up imports run, or after main returned; nothing is being
+written then.
+
+The draws come from a seed named in every assertion message;
+FUZZY_YAW_KILL_SEED=N repeats them.
+"""
+
+import collections
+import errno
+import os
+import random
+import signal
+import stat
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from fuzzy_yaw_ros.core import load_model
+from fuzzy_yaw_ros.data.csv_io import read_samples_csv
+
+BAG = Path(__file__).resolve().parents[1] / 'bags' / 'sample_arena'
+SEED = int(os.environ.get('FUZZY_YAW_KILL_SEED') or random.SystemRandom().randrange(2 ** 32))
+SIGNALS = (signal.SIGKILL, signal.SIGTERM, signal.SIGINT)
+FIT_KILLS = 32
+EXTRACT_KILLS = 18
+EXTRACT_KILLS_AT_WRITE_START = 6
+OLD_EXTRACT_ROWS = 3000
+
+
+def cli(*args):
+    return [sys.executable, '-m', 'fuzzy_yaw_ros.cli', *map(str, args)]
+
+
+def temp_files(out):
+    """atomic_open's temporary files for `out` (`.NAME.<random>.tmp`)."""
+    return sorted(p.name for p in out.parent.iterdir()
+                  if p.name.startswith(f'.{out.name}.') and p.name.endswith('.tmp'))
+
+
+def timed_run(cmd):
+    t0 = time.monotonic()
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    return time.monotonic() - t0
+
+
+def signature(path):
+    st = path.stat()
+    return st.st_ino, st.st_size, st.st_mtime_ns
+
+
+def kill_once(cmd, out, signum, delay=None):
+    """Run `cmd`, send `signum` after `delay` s (None: as soon as the write
+    starts, i.e. a temporary file appears or `out` changes). Returns (where
+    the kill landed, exit status, stderr)."""
+    before = signature(out)
+    t0 = time.monotonic()
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    if delay is None:
+        while proc.poll() is None and not temp_files(out) and signature(out) == before:
+            time.sleep(0.0005)
+    else:
+        time.sleep(max(0.0, t0 + delay - time.monotonic()))
+    if proc.poll() is not None:
+        landed = 'after exit (no signal sent)'
+    else:
+        landed = ('during the write' if temp_files(out) else
+                  'after the write' if signature(out) != before else 'before the write')
+        proc.send_signal(signum)
+    _, err = proc.communicate(timeout=60)
+    return landed, proc.returncode, err
+
+
+def check_outcome(what, out, signum, rc, err, old, new, others):
+    """The old bytes or the new ones, the right exit status, no stray file."""
+    assert rc in (0, -signum, 128 + signum), f'{what}: exit status {rc}\n{err}'
+    if rc == 128 + signum:     # handled in cli.main: one line, no traceback
+        assert 'Traceback' not in err and err.splitlines()[-1].endswith(
+            f': interrupted ({signum.name})'), f'{what}:\n{err}'
+    data = out.read_bytes()
+    intact = data in (old, new)
+    assert intact, f'{what}: {out.name} is neither the old nor the new file'
+    assert data == new or rc != 0, f'{what}: exit status 0 but the old file'
+    left = temp_files(out)
+    if signum == signal.SIGKILL:
+        assert len(left) <= 1, f'{what}: {left}'
+        for name in left:
+            (out.parent / name).unlink()
+    else:
+        assert left == [], f'{what}: {signum.name} left {left}'
+    names = sorted(p.name for p in out.parent.iterdir())
+    assert names == sorted([out.name, *others]), f'{what}: directory holds {names}'
+    return 'new' if data == new else 'old'
+
+
+def report(title, tally):
+    print(f'\n{title} (seed {SEED}):')
+    for (name, landed, rc, kept), n in sorted(tally.items()):
+        print(f'  {name:8} {landed:28} exit {rc:4} -> {kept} file: {n}')
+
+
+@pytest.fixture(scope='module')
+def extracted(tmp_path_factory):
+    """The shipped bag's samples CSV (reference bytes) and an unkilled run's duration."""
+    path = tmp_path_factory.mktemp('extract') / 'reference.csv'
+    seconds = timed_run(cli('extract', BAG, '--out', path))
+    return path.read_bytes(), seconds
+
+
+def test_killed_fit_leaves_old_or_complete_model(tmp_path, extracted):
+    samples_bytes, _ = extracted
+    data = tmp_path / 'data.csv'
+    data.write_bytes(samples_bytes)
+    X = read_samples_csv(data).X
+    out = tmp_path / 'model.json'
+    commands, reference, seconds = {}, {}, {}
+    for kind in ('sugeno', 'mamdani'):
+        commands[kind] = cli('fit', '--csv', data, '--model', kind, '--out', out)
+        seconds[kind] = min(timed_run(commands[kind]) for _ in range(2))  # a cold and a warm run
+        reference[kind] = out.read_bytes()
+        model = load_model(out)
+        assert model.kind == kind and np.all(np.isfinite(model.predict(X)))
+    assert reference['sugeno'] != reference['mamdani']
+    rng = random.Random(SEED)
+    tally = collections.Counter()
+    for i in range(FIT_KILLS):
+        kind, signum = rng.choice(sorted(commands)), rng.choice(SIGNALS)
+        delay = rng.uniform(0.0, 1.2 * seconds[kind])
+        other = 'mamdani' if kind == 'sugeno' else 'sugeno'
+        if out.read_bytes() == reference[kind]:      # so that old and new differ
+            out.write_bytes(reference[other])
+        landed, rc, err = kill_once(commands[kind], out, signum, delay)
+        what = (f'seed {SEED} (FUZZY_YAW_KILL_SEED), kill {i}: fit {kind}, {signum.name} '
+                f'after {delay:.3f} s, {landed}')
+        kept = check_outcome(what, out, signum, rc, err, reference[other], reference[kind],
+                             [data.name])
+        if kept == 'new':
+            model = load_model(out)
+            assert model.kind == kind and np.all(np.isfinite(model.predict(X))), what
+        tally[signum.name, landed, rc, kept] += 1
+    report('fit kills', tally)
+
+
+def test_killed_extract_leaves_old_or_complete_csv(tmp_path, extracted):
+    new, seconds = extracted
+    old = b''.join(new.splitlines(keepends=True)[:OLD_EXTRACT_ROWS + 1])  # a shorter extraction
+    out = tmp_path / 'samples.csv'
+    command = cli('extract', BAG, '--out', out)
+    rng = random.Random(SEED + 1)
+    plan = [(rng.choice(SIGNALS), rng.uniform(0.0, 1.2 * seconds)) for _ in range(EXTRACT_KILLS)]
+    plan += [(SIGNALS[i % len(SIGNALS)], None) for i in range(EXTRACT_KILLS_AT_WRITE_START)]
+    tally = collections.Counter()
+    for i, (signum, delay) in enumerate(plan):
+        out.write_bytes(old)
+        landed, rc, err = kill_once(command, out, signum, delay)
+        when = 'when the write started' if delay is None else f'after {delay:.3f} s'
+        what = (f'seed {SEED} (FUZZY_YAW_KILL_SEED), kill {i}: extract, {signum.name} {when}, '
+                f'{landed}')
+        kept = check_outcome(what, out, signum, rc, err, old, new, [])
+        tally[signum.name, landed, rc, kept] += 1
+    report('extract kills', tally)
+
+
+def test_sigint_and_sigterm_exit_with_one_line(tmp_path):
+    """130 / 143 and `fuzzy-yaw fit: interrupted (SIG...)`, no traceback, no file.
+
+    The CSV is a FIFO: the command blocks reading it (inside cli.main) until
+    the signal comes, so the signal surely lands inside the command."""
+    fifo, out = tmp_path / 'data.csv', tmp_path / 'model.json'
+    os.mkfifo(fifo)
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        proc = subprocess.Popen(cli('fit', '--csv', fifo, '--model', 'sugeno', '--out', out),
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        writer = None
+        while writer is None and proc.poll() is None:
+            try:   # succeeds once the command has opened the FIFO for reading
+                writer = os.open(fifo, os.O_WRONLY | os.O_NONBLOCK)
+            except OSError as exc:
+                assert exc.errno == errno.ENXIO, exc     # no reader yet
+                time.sleep(0.01)
+        try:
+            proc.send_signal(signum)
+            stdout, stderr = proc.communicate(timeout=60)
+        finally:
+            if writer is not None:
+                os.close(writer)
+        assert (proc.returncode, stdout, stderr) == (
+            128 + signum, '', f'fuzzy-yaw fit: interrupted ({signum.name})\n')
+        assert sorted(p.name for p in tmp_path.iterdir()) == ['data.csv']
+
+
+def test_atomic_open_fsyncs_the_file_then_the_directory_entry(tmp_path, monkeypatch):
+    """Durability after a power cut: the data before the rename, the directory
+    (the new entry) after it."""
+    import fuzzy_yaw_ros.atomic as atomic
+    out = tmp_path / 'model.json'
+    out.write_text('old')
+    synced = []
+
+    def recording_fsync(fd):
+        kind = 'directory' if stat.S_ISDIR(os.fstat(fd).st_mode) else 'file'
+        synced.append((kind, out.read_text()))
+    monkeypatch.setattr(atomic.os, 'fsync', recording_fsync)
+    atomic.atomic_write_text(out, 'new')
+    assert synced == [('file', 'old'), ('directory', 'new')]
