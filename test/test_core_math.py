@@ -254,9 +254,11 @@ def test_metrics_by_hand():
 @pytest.mark.parametrize('model', [SugenoYaw, MamdaniYaw])
 def test_fit_rejects_bad_training_sets(model):
     X = np.tile([0.5, 0.01, 1.0], (4, 1)) + np.arange(4)[:, None] * 0.01
-    with pytest.raises(InputError, match='yaw_deg is not finite') as info:
-        model().fit(X, [1.0, 2.0, np.nan, 3.0])
-    assert info.value.row == 2
+    for bad in (np.nan, np.inf, 180.5, -1e200):
+        with pytest.raises(InputError, match='yaw_deg must be a bearing in -180..180') as info:
+            model().fit(X, [1.0, 2.0, bad, 3.0])
+        assert info.value.row == 2
+    model().fit(X, [-180.0, 2.0, 180.0, 3.0])        # the ends are bearings
     with pytest.raises(InputError, match='4 feature rows but 3 labels'):
         model().fit(X, [1.0, 2.0, 3.0])
     with pytest.raises(InputError, match='at least 2 training rows'):

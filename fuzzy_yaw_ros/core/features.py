@@ -20,6 +20,15 @@ MODEL_INPUTS = ('c_x', 'area', 'aspect_ratio')
 # unclipped regressions). Up to this fraction of the image size is accepted.
 OUTSIDE_TOLERANCE = 0.01
 
+# A box a billion times taller than wide (or wider than tall) is a line, not a
+# detection; unbounded aspect ratios would also overflow the Sugeno consequents
+# (s * aspect_ratio) to an infinite yaw.
+MAX_ASPECT_RATIO = 1e9
+
+# Labels are bearings (DESIGN.md section 1); beyond this a label is not one, and far
+# beyond it the fits overflow.
+MAX_ABS_LABEL_DEG = 180.0
+
 # Why a box was rejected (InputError.reason), for counters such as the node's.
 NON_FINITE = 'non_finite'
 DEGENERATE = 'degenerate'
@@ -38,14 +47,22 @@ def box_features(boxes, width, height):
     (N,) arrays in pixels. Raises InputError naming the first bad row (its
     index is in `.row`, the reason code in `.reason`) and what is wrong with it.
     """
-    b = np.asarray(boxes, dtype=float)
+    try:
+        b = np.asarray(boxes, dtype=float)
+    except (TypeError, ValueError, OverflowError):  # ragged lists, words, 10**400
+        raise _not_numbers('boxes', (boxes,), NON_FINITE, None) from None
+    shape = b.shape
     if b.ndim == 1:
         b = b.reshape(1, -1)
     if b.ndim != 2 or b.shape[1] != 4:
-        raise InputError(f'boxes must have shape (N, 4), got {np.shape(boxes)}')
+        raise InputError(f'boxes must have shape (N, 4), got {shape}')
     n = b.shape[0]
-    w_img = np.broadcast_to(np.asarray(width, dtype=float), (n,))
-    h_img = np.broadcast_to(np.asarray(height, dtype=float), (n,))
+    try:
+        w_img = np.broadcast_to(np.asarray(width, dtype=float), (n,))
+        h_img = np.broadcast_to(np.asarray(height, dtype=float), (n,))
+    except (TypeError, ValueError, OverflowError):
+        raise _not_numbers('image width and height (one number, or one per box)',
+                           (width, height), BAD_IMAGE_SIZE, None) from None
     x1, y1, x2, y2 = b.T
 
     checks = (
@@ -62,7 +79,8 @@ def box_features(boxes, width, height):
             raise _box_error(row, reason, what, b[row], w_img[row], h_img[row], column)
     tol_x = OUTSIDE_TOLERANCE * w_img
     tol_y = OUTSIDE_TOLERANCE * h_img
-    outside = ((x1 < -tol_x) | (y1 < -tol_y) | (x2 > w_img + tol_x) | (y2 > h_img + tol_y))
+    with np.errstate(over='ignore'):  # an image of 1e308 px: its tolerance reaches inf
+        outside = ((x1 < -tol_x) | (y1 < -tol_y) | (x2 > w_img + tol_x) | (y2 > h_img + tol_y))
     if outside.any():
         row = _first_bad(outside)
         raise _box_error(row, OUTSIDE_IMAGE, f'box lies outside the image by more than '
@@ -70,8 +88,9 @@ def box_features(boxes, width, height):
                          h_img[row], None)
 
     out = np.empty((n, 4))
-    # Overflow (boxes of 1e300 px, or of 1e-300) is caught by the finite check below.
-    with np.errstate(over='ignore', under='ignore'):
+    # Overflow (boxes of 1e300 px, or of 1e-300; images whose W*H underflows to 0) is
+    # caught by the finite check below.
+    with np.errstate(over='ignore', under='ignore', divide='ignore', invalid='ignore'):
         bw = x2 - x1
         bh = y2 - y1
         out[:, 0] = (x1 + x2) / 2.0 / w_img
@@ -83,8 +102,12 @@ def box_features(boxes, width, height):
     tiny = ~np.isfinite(out).all(axis=1) | (out[:, 2] <= 0)
     if tiny.any():
         row = _first_bad(tiny)
-        raise _box_error(row, DEGENERATE, 'degenerate box: its features are not finite (too small or too large)',
-                         b[row], w_img[row], h_img[row], None)
+        raise _box_error(row, DEGENERATE, _TINY, b[row], w_img[row], h_img[row], None)
+    line = ~((out[:, 3] >= 1.0 / MAX_ASPECT_RATIO) & (out[:, 3] <= MAX_ASPECT_RATIO))
+    if line.any():
+        row = _first_bad(line)
+        raise _box_error(row, DEGENERATE, _line_text(out[row, 3]), b[row], w_img[row],
+                         h_img[row], None)
     return out
 
 
@@ -95,7 +118,15 @@ def box_features_one(x1, y1, x2, y2, width, height):
     checks in the same order and the same arithmetic, so the values and the
     InputError reasons are identical to box_features'.
     """
-    values = (x1, y1, x2, y2)
+    try:  # ints become the floats box_features computes with; None or a list raise
+        values = x1, y1, x2, y2 = float(x1), float(y1), float(x2), float(y2)
+    except (TypeError, ValueError, OverflowError):
+        raise _not_numbers('box coordinates', (x1, y1, x2, y2), NON_FINITE, 0) from None
+    try:
+        width, height = float(width), float(height)
+    except (TypeError, ValueError, OverflowError):
+        raise _not_numbers('image width and height', (width, height), BAD_IMAGE_SIZE,
+                           0) from None
     if not all(math.isfinite(v) for v in values):
         reason, what, column = NON_FINITE, 'box coordinates are not finite', None
     elif not (math.isfinite(width) and math.isfinite(height)):
@@ -113,15 +144,41 @@ def box_features_one(x1, y1, x2, y2, width, height):
     else:
         bw = x2 - x1
         bh = y2 - y1
-        area = bw * bh / (width * height)
-        try:
+        try:  # W*H underflows to 0 for an image of 1e-200 px
+            area = bw * bh / (width * height)
             ar = bh / bw
         except (OverflowError, ZeroDivisionError):
-            ar = math.inf
-        if math.isfinite(area) and math.isfinite(ar) and area > 0:
+            area = ar = math.inf
+        if not (math.isfinite(area) and math.isfinite(ar) and area > 0):
+            reason, what, column = DEGENERATE, _TINY, None
+        elif not 1.0 / MAX_ASPECT_RATIO <= ar <= MAX_ASPECT_RATIO:
+            reason, what, column = DEGENERATE, _line_text(ar), None
+        else:
             return (x1 + x2) / 2.0 / width, (y1 + y2) / 2.0 / height, area, ar
-        reason, what, column = DEGENERATE, 'degenerate box: its features are not finite (too small or too large)', None
     raise _box_error(0, reason, what, values, width, height, column)
+
+
+_TINY = 'degenerate box: its features are not finite (too small or too large)'
+
+
+def _line_text(ar):
+    return (f'degenerate box: aspect ratio {ar:g} is outside {1.0 / MAX_ASPECT_RATIO:g}..'
+            f'{MAX_ASPECT_RATIO:g} (a line, not a box)')
+
+
+def _not_numbers(what, values, reason, row):
+    err = InputError(f'{what} must be real numbers, got ' + ', '.join(map(_shown, values)))
+    err.row = row
+    err.column = None
+    err.reason = reason
+    return err
+
+
+def _shown(value):
+    try:
+        return f'{value!r:.40}'
+    except ValueError:  # holds an int of more than 4300 digits
+        return f'a {type(value).__name__} too long to show'
 
 
 def _box_error(row, reason, what, box, width, height, column):
@@ -167,10 +224,11 @@ def validate_training_set(X, y):
     y = np.asarray(y, dtype=float).reshape(-1)
     if len(y) != len(X):
         raise InputError(f'{len(X)} feature rows but {len(y)} labels')
-    bad = ~np.isfinite(y)
+    bad = ~(np.abs(y) <= MAX_ABS_LABEL_DEG)
     if bad.any():
         row = _first_bad(bad)
-        err = InputError(f'yaw_deg is not finite (value {y[row]!r})')
+        err = InputError(f'yaw_deg must be a bearing in -{MAX_ABS_LABEL_DEG:g}..'
+                         f'{MAX_ABS_LABEL_DEG:g} degrees (value {float(y[row])!r})')
         err.row = row
         err.column = 'yaw_deg'
         raise err

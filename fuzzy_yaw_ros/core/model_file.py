@@ -27,6 +27,10 @@ LABEL_CONVENTION = {
     'positive': 'right (clockwise seen from above)',
 }
 KINDS = {'sugeno': SugenoYaw, 'mamdani': MamdaniYaw}
+# No fit comes near this (the shipped models' largest number is about 200); a
+# coefficient near the float range makes ordinary inputs overflow to an infinite
+# yaw (s * aspect_ratio), one up to this cannot (aspect ratios stop at 1e9).
+MAX_MAGNITUDE = 1e200
 
 
 def model_to_dict(model, provenance=None):
@@ -90,7 +94,7 @@ def load_model(path):
     except UnicodeDecodeError:
         raise ModelFileError(f'{path}: not a text (UTF-8 JSON) model file') from None
     try:
-        data = json.loads(text, parse_constant=_reject_constant)
+        data = json.loads(text, parse_constant=_reject_constant, parse_float=_finite_float)
     except (ValueError, RecursionError) as exc:
         raise ModelFileError(f'{path}: not valid JSON: {exc}') from None
     model = model_from_dict(data, source=str(path))
@@ -100,6 +104,13 @@ def load_model(path):
 
 def _reject_constant(name):
     raise ValueError(f'non-finite number {name} is not allowed')
+
+
+def _finite_float(text):
+    value = float(text)
+    if not math.isfinite(value):  # 1e400: what json.loads would make infinite
+        raise ValueError(f'number {text[:40]} is out of the float range')
+    return value
 
 
 class _Reader:
@@ -127,8 +138,9 @@ class _Reader:
     def check(self, value, path, kind):
         if kind == 'number':
             if isinstance(value, bool) or not isinstance(value, (int, float)) \
-                    or not math.isfinite(value):
-                self.fail(path, f'expected a finite number, got {value!r:.60}')
+                    or not abs(value) <= MAX_MAGNITUDE:
+                self.fail(path, f'expected a finite number (magnitude <= {MAX_MAGNITUDE:g}), '
+                          f'got {value!r:.60}')
             return float(value)
         if kind == 'int':
             if isinstance(value, bool) or not isinstance(value, int):

@@ -341,6 +341,12 @@ def _batched(records, size=4096):
         yield batch
 
 
+# A damaged file can hold a cell of another type (sqlite3 is dynamically typed):
+# cast, a wrong value is then a message that does not decode or a stamp out of order.
+_SQLITE_COLUMNS = ("CAST(ifnull(topic_id, 0) AS INTEGER), CAST(ifnull(timestamp, 0) AS INTEGER), "
+                   "CAST(ifnull(data, X'') AS BLOB)")
+
+
 def _sqlite_batches(storage, topics, unzip):
     """Lists of (topic, t, raw) from one rosbag2 sqlite3 file, ordered by receive time."""
     con = storage.dbconn
@@ -349,8 +355,8 @@ def _sqlite_batches(storage, topics, unzip):
     if not ids:
         return
     marks = ','.join('?' * len(ids))
-    cur = con.execute(f'SELECT topic_id, timestamp, data FROM messages WHERE topic_id IN '
-                      f'({marks}) ORDER BY timestamp', tuple(ids))
+    cur = con.execute(f'SELECT {_SQLITE_COLUMNS} FROM messages WHERE topic_id IN ({marks}) '
+                      f'ORDER BY timestamp', tuple(ids))
     batch = []
     append = batch.append
     try:  # _batched written out: this is the hot path of sqlite3 reading
@@ -548,7 +554,8 @@ class _SalvageSource:
             meta = _read_metadata(path)
             rel = meta.get('relative_file_paths') or []
             if rel:
-                files = [path / Path(r).name for r in rel if (path / Path(r).name).exists()]
+                files = [path / Path(str(r)).name for r in rel
+                         if (path / Path(str(r)).name).is_file()]
         if not files:
             raise DataFileError(f'{name}: {problem}; nothing to salvage (no storage files)')
         self.files = files
@@ -583,26 +590,32 @@ class _SalvageSource:
         self._dbs = []
         for i, f in enumerate(self.files):
             data = f.read_bytes()
-            if len(data) >= 100 and data[:16] == b'SQLite format 3\x00':
-                page = int.from_bytes(data[16:18], 'big') or 65536
-                pages = int.from_bytes(data[28:32], 'big')
-                # Pad a truncated file back to its page count: the lost pages
-                # read as empty and rows before them stay readable.
-                data = data + bytes(max(0, page * pages - len(data)))
             copy = os.path.join(self._tmp.name, f'{i}.db3')
             with open(copy, 'wb') as handle:
                 handle.write(data)
+                if len(data) >= 100 and data[:16] == b'SQLite format 3\x00':
+                    page = int.from_bytes(data[16:18], 'big') or 65536
+                    pages = int.from_bytes(data[28:32], 'big')
+                    # Pad a truncated file back to its page count: the lost pages
+                    # read as empty and rows before them stay readable. (Sparsely:
+                    # a damaged header can claim terabytes; beyond the file system's
+                    # limit the file stays as it is.)
+                    try:
+                        handle.truncate(max(len(data), page * pages))
+                    except OSError:
+                        pass
             con = sqlite3.connect(f'file:{copy}?immutable=1', uri=True)
             try:
                 rows = con.execute('SELECT id, name, type FROM topics').fetchall()
-            except sqlite3.Error as exc:
+            except (sqlite3.Error, UnicodeDecodeError) as exc:  # damaged text cells
                 self.errors.append(f'{f.name}: topics table unreadable: {exc}')
                 con.close()
                 continue
             ids = {}
             for tid, topic, msgtype in rows:
-                self._topics.setdefault(topic, [msgtype, 0])
-                ids[tid] = topic
+                if isinstance(topic, str) and isinstance(msgtype, str):  # else a damaged row
+                    self._topics.setdefault(topic, [msgtype, 0])
+                    ids[tid] = topic
             self._dbs.append((f.name, con, ids))
 
     def topics(self):
@@ -614,21 +627,27 @@ class _SalvageSource:
         if self.storage == 'mcap':
             for f in self.files:
                 for topic, t, raw in scan_mcap(f, want, stop_on_error=True, errors=self.errors):
-                    yield topic, types[topic], t, _zstd_decompress(raw) if self.unzip else raw
+                    if self.unzip:
+                        try:
+                            raw = _zstd_decompress(raw)
+                        except Exception as exc:  # a damaged message ends the file there
+                            self.errors.append(f'{f.name}: {_one_line(exc)}')
+                            break
+                    yield topic, types[topic], t, raw
             return
         for fname, con, ids in self._dbs:
             wanted = [i for i, tname in ids.items() if tname in want]
             if not wanted:
                 continue
             marks = ','.join('?' * len(wanted))
-            cur = con.execute(f'SELECT topic_id, timestamp, data FROM messages WHERE topic_id '
-                              f'IN ({marks}) ORDER BY id', wanted)
             try:
+                cur = con.execute(f'SELECT {_SQLITE_COLUMNS} FROM messages WHERE topic_id IN '
+                                  f'({marks}) ORDER BY id', wanted)
                 for tid, t, raw in cur:
                     topic = ids[tid]
                     yield topic, types[topic], t, _zstd_decompress(raw) if self.unzip else raw
-            except sqlite3.Error as exc:
-                self.errors.append(f'{fname}: {exc}')
+            except Exception as exc:  # sqlite3 or zstd errors: the file is read up to there
+                self.errors.append(f'{fname}: {_one_line(exc)}')
 
     def close(self):
         for _, con, _ in getattr(self, '_dbs', []):
@@ -638,13 +657,22 @@ class _SalvageSource:
             self._tmp = None
 
 
+# The metadata.yaml fields a salvage uses, and their types.
+_SALVAGE_METADATA = {'relative_file_paths': list, 'compression_mode': str,
+                     'compression_format': str, 'topics_with_message_count': list}
+
+
 def _read_metadata(path):
+    """The fields of metadata.yaml a salvage uses; a missing or garbage one is left out."""
     import yaml
     try:
-        data = yaml.safe_load((path / 'metadata.yaml').read_text())
-        return data.get('rosbag2_bagfile_information', {}) or {}
+        info = yaml.safe_load((path / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
     except Exception:
         return {}
+    if not isinstance(info, dict):
+        return {}
+    return {key: info[key] for key, kind in _SALVAGE_METADATA.items()
+            if isinstance(info.get(key), kind)}
 
 
 def _parse_definition(msgdef, msgtype):

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..atomic import atomic_open
-from ..core.features import MODEL_INPUTS, box_features
+from ..core.features import MAX_ASPECT_RATIO, MODEL_INPUTS, OUTSIDE_TOLERANCE, box_features
 from ..errors import DataFileError, InputError
 
 COLUMNS = ('stamp', 'x1', 'y1', 'x2', 'y2', 'image_width', 'image_height',
@@ -83,18 +83,22 @@ def _num(v):
 
 
 def _fmt(arr, i):
-    return '' if arr is None else repr(float(arr[i]))
+    return '' if arr is None or math.isnan(arr[i]) else repr(float(arr[i]))
 
 
 def read_samples_csv(path, require_labels=True):
     """Read a samples CSV; raise DataFileError naming file, line and column."""
     try:
-        with open(path, newline='', encoding='utf-8') as handle:
+        # utf-8-sig: a byte-order mark (spreadsheets write one) is not part of the first name.
+        with open(path, newline='', encoding='utf-8-sig') as handle:
             reader = csv.DictReader(handle)
             fieldnames = reader.fieldnames
             if not fieldnames:
-                raise DataFileError(f'{path}: empty file (no header line)')
-            rows = list(reader)
+                raise DataFileError(f'{path}: no header line (empty file or empty first line)')
+            rows, lines = [], []  # lines: where each row ends (blank lines are skipped)
+            for row in reader:
+                rows.append(row)
+                lines.append(reader.line_num)
     except OSError as exc:
         raise DataFileError(f'{path}: cannot read: {exc.strerror or exc}') from None
     except UnicodeDecodeError:
@@ -102,6 +106,9 @@ def read_samples_csv(path, require_labels=True):
     except csv.Error as exc:
         raise DataFileError(f'{path}: malformed CSV: {exc}') from None
     names = [f.strip() for f in fieldnames]
+    twice = [c for c in COLUMNS if names.count(c) > 1]
+    if twice:
+        raise DataFileError(f'{path}: line 1: column(s) named twice: {",".join(twice)}')
     has_box = all(c in names for c in BOX_COLUMNS)
     has_feat = all(c in names for c in MODEL_INPUTS)
     if not (has_box or has_feat):
@@ -114,7 +121,13 @@ def read_samples_csv(path, require_labels=True):
         raise DataFileError(f'{path}: missing column: {LABEL}')
     if not rows:
         raise DataFileError(f'{path}: no data rows')
-    rows = [{k.strip() if k else k: v for k, v in r.items()} for r in rows]
+    for line, r in zip(lines, rows):
+        if None in r:  # more fields than names: shifted columns, or a decimal comma
+            raise DataFileError(f'{path}: line {line}: {len(fieldnames) + len(r[None])} fields, '
+                                f'the header has {len(fieldnames)}')
+    rows = [{k.strip(): v for k, v in r.items()} for r in rows]
+    if has_box and has_feat and not any((r[c] or '').strip() for r in rows for c in BOX_COLUMNS):
+        has_box = False  # written by write_samples_csv from samples known by features only
 
     def column(name, optional=False):
         values = np.empty(len(rows))
@@ -124,14 +137,14 @@ def read_samples_csv(path, require_labels=True):
                 if optional:
                     values[i] = np.nan
                     continue
-                raise DataFileError(f'{path}: line {i + 2}, column {name}: empty value')
+                raise DataFileError(f'{path}: line {lines[i]}, column {name}: empty value')
             try:
                 v = float(text)
             except ValueError:
-                raise DataFileError(f'{path}: line {i + 2}, column {name}: not a number: '
+                raise DataFileError(f'{path}: line {lines[i]}, column {name}: not a number: '
                                     f'{text.strip()[:40]!r}') from None
             if not math.isfinite(v):
-                raise DataFileError(f'{path}: line {i + 2}, column {name}: '
+                raise DataFileError(f'{path}: line {lines[i]}, column {name}: '
                                     f'non-finite value {text.strip()!r}')
             values[i] = v
         return values
@@ -144,15 +157,16 @@ def read_samples_csv(path, require_labels=True):
             feats = box_features(boxes, image_size[:, 0], image_size[:, 1])
         except InputError as exc:
             col = f', column {exc.column}' if getattr(exc, 'column', None) else ''
-            raise DataFileError(f'{path}: line {exc.row + 2}{col}: {exc}') from None
+            raise DataFileError(f'{path}: line {lines[exc.row]}{col}: {exc}') from None
         if has_feat:
             for j, name in ((0, 'c_x'), (2, 'area'), (3, 'aspect_ratio')):
                 given = column(name)
                 bad = np.abs(given - feats[:, j]) > _AGREE_TOL * np.maximum(1.0, np.abs(feats[:, j]))
                 if bad.any():
                     i = int(np.flatnonzero(bad)[0])
-                    raise DataFileError(f'{path}: line {i + 2}, column {name}: {given[i]!r} does '
-                                        f'not match the box ({feats[i, j]!r})')
+                    raise DataFileError(f'{path}: line {lines[i]}, column {name}: '
+                                        f'{float(given[i])!r} does not match the box '
+                                        f'({float(feats[i, j])!r})')
     else:
         feats = np.column_stack([column('c_x'), column('c_y', optional=True) if 'c_y' in names
                                  else np.full(len(rows), np.nan),
@@ -161,8 +175,19 @@ def read_samples_csv(path, require_labels=True):
             bad = feats[:, j] <= 0
             if bad.any():
                 i = int(np.flatnonzero(bad)[0])
-                raise DataFileError(f'{path}: line {i + 2}, column {name}: must be positive '
-                                    f'(degenerate box), got {feats[i, j]!r}')
+                raise DataFileError(f'{path}: line {lines[i]}, column {name}: must be positive '
+                                    f'(degenerate box), got {float(feats[i, j])!r}')
+        # What box_features can give: the models' outputs stay finite on these.
+        reach = 1 + 2 * OUTSIDE_TOLERANCE
+        for j, name, low, high in ((0, 'c_x', -OUTSIDE_TOLERANCE, 1 + OUTSIDE_TOLERANCE),
+                                   (2, 'area', 0.0, reach * reach),
+                                   (3, 'aspect_ratio', 1 / MAX_ASPECT_RATIO, MAX_ASPECT_RATIO)):
+            bad = (feats[:, j] < low) | (feats[:, j] > high)
+            if bad.any():
+                i = int(np.flatnonzero(bad)[0])
+                raise DataFileError(f'{path}: line {lines[i]}, column {name}: '
+                                    f'{float(feats[i, j])!r} is outside {low:g}..{high:g} '
+                                    f'(no box in the image gives it)')
     yaw = column(LABEL) if LABEL in names and require_labels else (
         column(LABEL, optional=True) if LABEL in names else None)
     stamp = column('stamp', optional=True) if 'stamp' in names else None

@@ -231,9 +231,9 @@ def _resolve_topics(bag, config):
         problems.append('required topic missing: ' + '; '.join(missing))
     if wrong:
         problems.append('wrong topic type: ' + '; '.join(wrong))
-    if problems:
-        raise DataFileError(f'{bag.name}: {"; ".join(problems)}; the bag has: '
-                            f'{bag.describe_topics()}')
+    if problems:  # (names and types from a damaged bag may hold line breaks)
+        text = f'{"; ".join(problems)}; the bag has: {bag.describe_topics()}'
+        raise DataFileError(f'{bag.name}: ' + text.replace('\r', '\\r').replace('\n', '\\n'))
     return roles
 
 
