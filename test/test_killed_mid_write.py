@@ -10,7 +10,8 @@ left in the directory, except, after SIGKILL only, atomic_open's temporary
 file, which nothing can remove under SIGKILL. The exit status is 0 (the
 command finished first), 128 + N (handled in cli.main: one line on stderr, no
 traceback) or -N: the signal came before cli.main took over SIGTERM / while
-Python's start-up imports run, or after main returned; nothing is being
+Python's start-up imports run (a SIGINT while CPython imports `site` is its
+own fatal error, status 1), or after main returned; nothing is being
 written then.
 
 The draws come from a seed named in every assertion message;
@@ -89,7 +90,10 @@ def kill_once(cmd, out, signum, delay=None):
 
 def check_outcome(what, out, signum, rc, err, old, new, others):
     """The old bytes or the new ones, the right exit status, no stray file."""
-    assert rc in (0, -signum, 128 + signum), f'{what}: exit status {rc}\n{err}'
+    # A SIGINT inside the interpreter's own start-up (importing site) is reported by
+    # CPython itself as a fatal error, status 1: long before anything is written.
+    in_startup = rc == 1 and signum == signal.SIGINT and 'Fatal Python error: init_' in err
+    assert rc in (0, -signum, 128 + signum) or in_startup, f'{what}: exit status {rc}\n{err}'
     if rc == 128 + signum:     # handled in cli.main: one line, no traceback
         assert 'Traceback' not in err and err.splitlines()[-1].endswith(
             f': interrupted ({signum.name})'), f'{what}:\n{err}'
