@@ -179,36 +179,54 @@ class Terminated(KeyboardInterrupt):
     atomic_open's cleanup run, which Python's default SIGTERM death skips."""
 
 
-def _raise_terminated(signum, frame):
-    raise Terminated()
+class _SigtermRaises:
+    """The SIGTERM handler while a command runs: raise Terminated. Once disarmed
+    (the command has ended; its one line is being printed) a SIGTERM is only
+    remembered, and handed to the previous handler when that is back."""
+
+    def __init__(self):
+        self.armed, self.pending = True, False
+
+    def __call__(self, signum, frame):
+        if self.armed:
+            raise Terminated()
+        self.pending = True
 
 
 def main(argv=None):
     """Run one command; exit status 0, 2 on bad input, 128 + signal number
     (130 SIGINT, 143 SIGTERM) when interrupted, with one line on stderr."""
+    sigterm = _SigtermRaises()
     in_main_thread = threading.current_thread() is threading.main_thread()
-    previous_sigterm = (signal.signal(signal.SIGTERM, _raise_terminated) if in_main_thread
+    previous_sigterm = (signal.signal(signal.SIGTERM, sigterm) if in_main_thread
                         else None)  # only the main thread may install a handler
     who = 'fuzzy-yaw'
     try:
         args = build_parser().parse_args(argv)
         who = f'fuzzy-yaw {args.command}'
         args.func(args)
+        sigterm.armed = False
     except FuzzyYawError as exc:
+        sigterm.armed = False
         print(f'{who}: error: {exc}', file=sys.stderr)
         return 2
     except OSError as exc:
+        sigterm.armed = False
         name = getattr(exc, 'filename', None)
         where = f'{name}: ' if name else ''
         print(f'{who}: error: {where}{exc.strerror or exc}', file=sys.stderr)
         return 2
     except KeyboardInterrupt as exc:
+        sigterm.armed = False
         signum = signal.SIGTERM if isinstance(exc, Terminated) else signal.SIGINT
         print(f'{who}: interrupted ({signum.name})', file=sys.stderr)
         return 128 + signum
     finally:
+        sigterm.armed = False
         if in_main_thread:
             signal.signal(signal.SIGTERM, previous_sigterm)
+            if sigterm.pending:
+                signal.raise_signal(signal.SIGTERM)
     return 0
 
 
