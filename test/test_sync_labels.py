@@ -7,8 +7,9 @@ import pytest
 
 import bagkit
 from fuzzy_yaw_ros.data.recording import RecordingConfig, extract_samples
-from fuzzy_yaw_ros.data.sync import (AFTER_POSES, BEFORE_POSES, POSE_GAP, PoseTrack, slerp,
-                                     wrap_to_180, yaw_label, yaw_of_quaternion)
+from fuzzy_yaw_ros.data.sync import (AFTER_POSES, BEFORE_POSES, INVALID_POSE, POSE_GAP,
+                                     PoseTrack, slerp, wrap_to_180, yaw_label,
+                                     yaw_of_quaternion)
 from fuzzy_yaw_ros.errors import DataFileError
 
 
@@ -127,3 +128,22 @@ def test_drops_counted_gap_and_outside(tmp_path):
     assert dropped[BEFORE_POSES] == 1, dropped
     assert dropped[POSE_GAP] >= 4
     assert summary['bags'][0]['detection_frames'] == len(samples) + sum(dropped.values())
+
+
+@pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
+def test_a_pose_without_a_unit_quaternion_labels_nothing(tmp_path, storage):
+    """An all-zero pose (an occluded VICON subject; what a salvaged, zero-padded
+    message decodes to) must not become a label: the fuzzing found a salvaged
+    sqlite3 bag labelling a frame 3.2 deg instead of 18.4 from one such pose."""
+    msgs = bagkit.scene(seconds=1.0)
+    zeroed = [i for i, m in enumerate(msgs) if m[0] == '/vicon/ugv/ugv'][50]
+    topic, t_log, pose = msgs[zeroed]
+    pose.pose.position.y = pose.pose.position.z = 0.0
+    pose.pose.orientation.x = pose.pose.orientation.y = pose.pose.orientation.z = 0.0
+    pose.pose.orientation.w = 0.0
+    good, _ = _extract(tmp_path / 'good', bagkit.scene(seconds=1.0), storage, image_size=(640, 480))
+    samples, summary = _extract(tmp_path, msgs, storage, image_size=(640, 480))
+    dropped = summary['bags'][0]['dropped']
+    assert dropped == {INVALID_POSE: 1}, dropped
+    assert len(samples) == len(good) - 1
+    assert np.allclose(samples.yaw_deg, good.yaw_deg[0], atol=1e-9)  # a static scene

@@ -3,7 +3,9 @@
 A `PoseTrack` holds a sliding window of one pose stream (header stamps, in
 ns). `interpolate(t)` gives position (linear) and orientation (slerp) at t
 from the two samples that bracket it, or the reason it cannot: before or
-after the stream, or a bracketing sample more than `max_gap` away. Poses are
+after the stream, a bracketing sample more than `max_gap` away, or one that is
+not a pose (its orientation is no unit quaternion: motion-capture drivers send
+zeros for an occluded subject, and a damaged recording zeros or garbage). Poses are
 kept only for a window behind the newest one, so memory does not grow with
 the recording's length.
 
@@ -22,6 +24,9 @@ BEFORE_POSES = 'before_poses'
 AFTER_POSES = 'after_poses'
 POSE_GAP = 'pose_gap'
 STALE_STAMP = 'stamp_older_than_pose_window'
+INVALID_POSE = 'invalid_pose'
+# |q|^2 of a real orientation: 1 up to the recorder's rounding (float32 is 1e-7).
+UNIT_QUATERNION_TOLERANCE = 0.01
 
 
 def wrap_to_180(deg):
@@ -78,6 +83,14 @@ def relative_bearing_deg(dx, dy, psi, camera_yaw_offset_deg=0.0):
 
 def _relative(bearing_deg, psi, camera_yaw_offset_deg):
     return -wrap_to_180(bearing_deg - math.degrees(psi) - camera_yaw_offset_deg)
+
+
+def is_pose(value):
+    """(x, y, z, qx, qy, qz, qw) with a finite position and a unit quaternion."""
+    x, y, z, qx, qy, qz, qw = value
+    norm2 = qx * qx + qy * qy + qz * qz + qw * qw
+    return (abs(norm2 - 1.0) <= UNIT_QUATERNION_TOLERANCE
+            and math.isfinite(x) and math.isfinite(y) and math.isfinite(z))
 
 
 class PoseTrack:
@@ -155,6 +168,8 @@ class PoseTrack:
         t1 = stamps[i]
         if t1 == t:
             v = self.values[i]
+            if not is_pose(v):
+                return None, INVALID_POSE
             return (v[0:3], v[3:7]), None
         t0 = stamps[i - 1]
         gap = self.max_gap_ns
@@ -162,6 +177,8 @@ class PoseTrack:
             return None, POSE_GAP
         values = self.values
         v0, v1 = values[i - 1], values[i]
+        if not (is_pose(v0) and is_pose(v1)):
+            return None, INVALID_POSE
         f = (t - t0) / (t1 - t0)
         pos = (v0[0] + f * (v1[0] - v0[0]), v0[1] + f * (v1[1] - v0[1]),
                v0[2] + f * (v1[2] - v0[2]))
