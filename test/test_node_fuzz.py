@@ -1,6 +1,6 @@
-"""A live fuzz of yaw_node: over 10,000 random Detection2DArray, RegionOfInterest and
+"""A live fuzz of yaw_node: over 11,000 random Detection2DArray, RegionOfInterest and
 CameraInfo messages (NaN, inf, huge, negative, zero-size, unknown classes, scores
-outside [0, 1], stamps out of order, jumping back or garbage) published at three
+outside [0, 1], stamps out of order, jumping back or garbage) published at four
 nodes on one executor.
 
 The nodes must stay up, publish only finite values inside the clamp, and account
@@ -96,6 +96,18 @@ class Fuzzer:
         stamp_ns = msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
         return msg, candidates, stamp_ns
 
+    def camera_info(self):
+        """Any CameraInfo: sizes from 0 to 2**32 - 1, NaN in the matrices, odd strings."""
+        from sensor_msgs.msg import CameraInfo
+        msg = CameraInfo(width=self.uint(2000), height=self.uint(2000),
+                         distortion_model=str(self.rng.choice(['plumb_bob', '', 'ü' * 300])),
+                         binning_x=self.uint(8), binning_y=self.uint(8))
+        msg.header.stamp.sec, msg.header.stamp.nanosec = self.stamp()
+        msg.d = [self.real(-1, 1) for _ in range(int(self.rng.integers(0, 9)))]
+        msg.k = [self.real(-1e3, 1e3) for _ in range(9)]
+        msg.p = [self.real(-1e3, 1e3) for _ in range(12)]
+        return msg
+
     def roi(self):
         from sensor_msgs.msg import RegionOfInterest
         msg = RegionOfInterest(x_offset=self.uint(1300), y_offset=self.uint(1000),
@@ -181,24 +193,30 @@ def test_live_fuzz_of_the_node(ros, model_files, vision_msgs_install):
                          max_yaw_rate_deg_s=200.0, lost_target_behavior='zero',
                          target_timeout=0.05, target_class_id='')
     exact_roi = start(ros, 'fuzz_roi', model_files['sugeno'], 'roi')
-    nodes = (exact_det, stateful_det, exact_roi)
+    # Its own CameraInfo stream: random ones, many, interleaved with the boxes.
+    cam_roi = start(ros, 'fuzz_cam', model_files['sugeno'], 'roi',
+                    camera_info_topic='fuzz_cam/camera_info')
+    nodes = (exact_det, stateful_det, exact_roi, cam_roi)
 
     peer = ros.node('fuzzer')
     qos = reliable_qos(1000)
     det_pub = peer.create_publisher(Detection2DArray, 'detections', qos)
     roi_pub = peer.create_publisher(RegionOfInterest, 'detections/roi', qos)
     info_pub = peer.create_publisher(CameraInfo, 'camera/camera_info', qos)
+    random_info_pub = peer.create_publisher(CameraInfo, 'fuzz_cam/camera_info', qos)
     got = {node.get_name(): [] for node in nodes}
     for node in nodes:
         name = node.get_name()
         peer.create_subscription(Float64, f'{name}/yaw', lambda m, n=name: got[n].append(m.data),
                                  qos)
     assert ros.spin_until(lambda: det_pub.get_subscription_count() == 2
-                          and roi_pub.get_subscription_count() == 1
-                          and info_pub.get_subscription_count() == 3)
+                          and roi_pub.get_subscription_count() == 2
+                          and info_pub.get_subscription_count() == 3
+                          and random_info_pub.get_subscription_count() == 1)
 
     expected = {'fuzz_det': Expected(), 'fuzz_roi': Expected()}
     size, n_info, n_info_bad, sent_det, sent_roi = None, 0, 0, 0, 0
+    n_random_info = n_random_info_bad = 0
     msg_types = (Detection2DArray, Detection2D, ObjectHypothesisWithPose)
     for block in range(0, N_DETECTION_ARRAYS, BLOCK):
         w, h = IMAGE_SIZES[0] if block == 0 else IMAGE_SIZES[fuzz.rng.integers(len(IMAGE_SIZES))]
@@ -206,7 +224,8 @@ def test_live_fuzz_of_the_node(ros, model_files, vision_msgs_install):
         n_info += 1
         n_info_bad += not (w > 0 and h > 0)
         size = (w, h) if w > 0 and h > 0 else size
-        assert ros.spin_until(lambda: all(node._n_info == n_info for node in nodes)), where
+        assert ros.spin_until(lambda: all(node._n_info == n_info for node in nodes
+                                          if node is not cam_roi)), where
         for start_i in range(0, BLOCK, BATCH):
             for _ in range(BATCH):
                 msg, cands, stamp_ns = fuzz.detection_array(msg_types)
@@ -222,14 +241,21 @@ def test_live_fuzz_of_the_node(ros, model_files, vision_msgs_install):
                     roi_pub.publish(roi)
                     sent_roi += 1
                     expected['fuzz_roi'].add(*expected_outcome(model, cands, size, 'ugv'))
+                if fuzz.rng.random() < 0.1:
+                    info = fuzz.camera_info()
+                    random_info_pub.publish(info)
+                    n_random_info += 1
+                    n_random_info_bad += not (info.width > 0 and info.height > 0)
             assert ros.spin_until(lambda: exact_det._n_in == stateful_det._n_in == sent_det
-                                  and exact_roi._n_in == sent_roi, timeout=30.0), where
+                                  and exact_roi._n_in == cam_roi._n_in == sent_roi
+                                  and cam_roi._n_info == n_random_info, timeout=30.0), where
     assert ros.spin_until(lambda: all(len(got[n.get_name()]) == n._n_published for n in nodes),
                           timeout=10.0), where
     ros.spin_for_idle(0.3)
 
-    total = sent_det + sent_roi + n_info
-    assert sent_det == N_DETECTION_ARRAYS and sent_roi > 3000 and total > 10_000, where
+    total = sent_det + sent_roi + n_info + n_random_info
+    assert sent_det == N_DETECTION_ARRAYS and sent_roi > 3000 and n_random_info > 500, where
+    assert total > 11_000, where
     for node in nodes:
         name, d = node.get_name(), diag_values(node)
         values = got[name]
@@ -238,11 +264,11 @@ def test_live_fuzz_of_the_node(ros, model_files, vision_msgs_install):
         assert len(values) == int(d['published']), (name, where)
         no_output = {k.split('.', 1)[1]: int(v) for k, v in d.items()
                      if k.startswith('no_output.')}
-        sent = sent_roi if name == 'fuzz_roi' else sent_det
+        sent = sent_roi if node.get_parameter('detection_type').value == 'roi' else sent_det
         assert int(d['messages_in']) == sent == int(d['accepted']) + sum(no_output.values()), \
             (name, d, where)
-        assert d['camera_info_in'] == str(n_info) and \
-            d['camera_info_rejected'] == str(n_info_bad), (name, where)
+        infos = (n_random_info, n_random_info_bad) if node is cam_roi else (n_info, n_info_bad)
+        assert (int(d['camera_info_in']), int(d['camera_info_rejected'])) == infos, (name, where)
         if name in expected:
             e = expected[name]
             assert values == pytest.approx(e.yaws, abs=1e-9), (name, where)
