@@ -133,7 +133,7 @@ def soak(bench, pid, rate, seconds, window_s, on_window):
     boundary = window_s
     while n < total:
         now = time.perf_counter() - t0
-        if now >= boundary:
+        if now >= boundary and boundary < seconds - 0.5 * window_s:  # the last: after the loop
             row, latencies = current.close(bench, pid, n, now)
             rows.append(row)
             all_latencies.append(latencies)

@@ -78,6 +78,7 @@ ALL_BOXES_INVALID = 'all_boxes_invalid'
 NON_FINITE_OUTPUT = 'non_finite_output'
 OUT_OF_ORDER = 'out_of_order'
 TOO_OLD = 'too_old'
+STAMP_JUMP = 'stamp_jump'  # not a drop: StampOrder's word for "accept, filters restart"
 # Frames that say nothing about the target now: no 0.0 for them in lost_target_behavior=zero.
 NOT_A_FRAME_NOW = (NO_IMAGE_SIZE, OUT_OF_ORDER, TOO_OLD)
 CLOCK_JUMP_S = 1.0  # node clock jumps at least this big (either way) are counted
@@ -167,9 +168,6 @@ def decide_target(candidates, width, height, class_id, min_score, policy,
     if index is None:
         return None, reason, rejected, None
     return feats[index], None, rejected, valid[index][2]
-
-
-STAMP_JUMP = 'stamp_jump'
 
 
 class StampOrder:
@@ -569,8 +567,7 @@ class YawNode(Node):
         if age > self._p['target_timeout']:
             self._lost = True
             self._n_lost += 1
-            self._previous_center = None
-            self._smoothed = None
+            self._restart_filters()
             self.get_logger().info(f'target lost (no accepted detection for {age:.2f} s)')
             if self._p['lost_target_behavior'] == 'zero':
                 self._publish(0.0)
