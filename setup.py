@@ -30,7 +30,7 @@ setup(
     tests_require=['pytest'],
     entry_points={
         'console_scripts': [
-            'fuzzy-yaw = fuzzy_yaw_ros.cli:main',
+            'fuzzy-yaw = fuzzy_yaw_ros.__main__:main',
             'yaw_node = fuzzy_yaw_ros.ros.yaw_node:main',
         ],
     },

@@ -193,15 +193,21 @@ class _SigtermRaises:
         self.pending = True
 
 
-def main(argv=None):
+def main(argv=None, release_signals=None):
     """Run one command; exit status 0, 2 on bad input, 128 + signal number
-    (130 SIGINT, 143 SIGTERM) when interrupted, with one line on stderr."""
+    (130 SIGINT, 143 SIGTERM) when interrupted, with one line on stderr.
+
+    release_signals: the signal mask to restore once the handlers are in place
+    (the executable holds SIGINT/SIGTERM while it imports; see __main__.py).
+    """
     sigterm = _SigtermRaises()
     in_main_thread = threading.current_thread() is threading.main_thread()
     previous_sigterm = (signal.signal(signal.SIGTERM, sigterm) if in_main_thread
                         else None)  # only the main thread may install a handler
     who = 'fuzzy-yaw'
     try:
+        if release_signals is not None:  # a signal held meanwhile is raised here
+            signal.pthread_sigmask(signal.SIG_SETMASK, release_signals)
         args = build_parser().parse_args(argv)
         who = f'fuzzy-yaw {args.command}'
         args.func(args)
@@ -230,5 +236,5 @@ def main(argv=None):
     return 0
 
 
-if __name__ == '__main__':
+if __name__ == '__main__':  # (the executable is __main__.py, which also holds signals)
     sys.exit(main())

@@ -9,10 +9,10 @@ complete new one (byte-identical to an unkilled run), and nothing else is
 left in the directory, except, after SIGKILL only, atomic_open's temporary
 file, which nothing can remove under SIGKILL. The exit status is 0 (the
 command finished first), 128 + N (handled in cli.main: one line on stderr, no
-traceback) or -N: the signal came before cli.main took over SIGTERM / while
-Python's start-up imports run (a SIGINT while CPython imports `site` is its
-own fatal error, status 1), or after main returned; nothing is being
-written then.
+traceback; the executable holds both signals while it imports) or -N: the
+signal came before the executable's first line ran or after main returned;
+a SIGINT inside CPython's own start-up is CPython's error, status 1. Nothing
+is being written then.
 
 The draws come from a seed named in every assertion message;
 FUZZY_YAW_KILL_SEED=N repeats them.
@@ -26,6 +26,7 @@ import signal
 import stat
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -42,10 +43,11 @@ FIT_KILLS = 32
 EXTRACT_KILLS = 18
 EXTRACT_KILLS_AT_WRITE_START = 6
 OLD_EXTRACT_ROWS = 3000
+CPYTHON_STARTUP_FAILURES = ('Fatal Python error: init_', 'Could not import runpy module')
 
 
 def cli(*args):
-    return [sys.executable, '-m', 'fuzzy_yaw_ros.cli', *map(str, args)]
+    return [str(Path(sys.executable).with_name('fuzzy-yaw')), *map(str, args)]  # the executable
 
 
 def temp_files(out):
@@ -90,9 +92,10 @@ def kill_once(cmd, out, signum, delay=None):
 
 def check_outcome(what, out, signum, rc, err, old, new, others):
     """The old bytes or the new ones, the right exit status, no stray file."""
-    # A SIGINT inside the interpreter's own start-up (importing site) is reported by
-    # CPython itself as a fatal error, status 1: long before anything is written.
-    in_startup = rc == 1 and signum == signal.SIGINT and 'Fatal Python error: init_' in err
+    # A SIGINT inside the interpreter's own start-up (importing site, or runpy) is
+    # reported by CPython itself, status 1: long before any of our code runs.
+    in_startup = rc == 1 and signum == signal.SIGINT and any(
+        text in err for text in CPYTHON_STARTUP_FAILURES)
     assert rc in (0, -signum, 128 + signum) or in_startup, f'{what}: exit status {rc}\n{err}'
     if rc == 128 + signum:     # handled in cli.main: one line, no traceback
         assert 'Traceback' not in err and err.splitlines()[-1].endswith(
@@ -223,3 +226,21 @@ def test_atomic_open_fsyncs_the_file_then_the_directory_entry(tmp_path, monkeypa
     monkeypatch.setattr(atomic.os, 'fsync', recording_fsync)
     atomic.atomic_write_text(out, 'new')
     assert synced == [('file', 'old'), ('directory', 'new')]
+
+
+@pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM])
+def test_a_signal_held_during_the_imports_ends_in_one_line(signum, capsys):
+    """The executable holds SIGINT/SIGTERM while it imports (__main__.py); one that
+    arrived meanwhile is raised where cli.main handles it: one line, 128 + N."""
+    from fuzzy_yaw_ros import cli
+    held = signal.pthread_sigmask(signal.SIG_BLOCK, {signum})
+    try:
+        # At this thread: one sent to the process may go to a thread that lets it through
+        # (the executable blocks before any thread exists, so all of them inherit the mask).
+        signal.pthread_kill(threading.get_ident(), signum)
+        assert signum in signal.sigpending()             # held, like one during the imports
+        status = cli.main(['split', '--help'], release_signals=held)
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, held)
+    assert status == 128 + signum
+    assert capsys.readouterr().err == f'fuzzy-yaw: interrupted ({signum.name})\n'
