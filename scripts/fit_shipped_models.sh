@@ -4,5 +4,5 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 for kind in sugeno mamdani; do
-  .venv/bin/fuzzy-yaw fit bags/sample_arena --model "$kind" --out "params/$kind.json"
+  .venv/bin/python -m fuzzy_yaw_ros fit bags/sample_arena --model "$kind" --out "params/$kind.json"
 done

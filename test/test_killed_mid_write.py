@@ -47,7 +47,7 @@ CPYTHON_STARTUP_FAILURES = ('Fatal Python error: init_', 'Could not import runpy
 
 
 def cli(*args):
-    return [str(Path(sys.executable).with_name('fuzzy-yaw')), *map(str, args)]  # the executable
+    return [sys.executable, '-m', 'fuzzy_yaw_ros', *map(str, args)]  # the executable's path
 
 
 def temp_files(out):
