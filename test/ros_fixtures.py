@@ -212,11 +212,16 @@ def detection_array(boxes, classes=None, scores=None, stamp=(0, 0)):
     return msg
 
 
-def offline_yaw_deg(model_path, box, width=W, height=H):
-    """The offline tools' prediction (batch path) for one box, model degrees."""
+def offline_yaws_deg(model_path, boxes, width=W, height=H):
+    """The offline tools' predictions (batch path) for (x1, y1, x2, y2) boxes, model degrees."""
     from fuzzy_yaw_ros.core import box_features, load_model
     model = load_model(model_path)
-    return float(model.predict(box_features(np.array([box], float), width, height)[:, [0, 2, 3]])[0])
+    return model.predict(box_features(np.asarray(boxes, float), width, height)[:, [0, 2, 3]])
+
+
+def offline_yaw_deg(model_path, box, width=W, height=H):
+    """offline_yaws_deg for one box."""
+    return float(offline_yaws_deg(model_path, [box], width, height)[0])
 
 
 def diag_values(node):

@@ -4,24 +4,18 @@ docstring defines (and the README's Reliability section documents)."""
 import math
 import time
 
-import numpy as np
 import pytest
 from rclpy.parameter import Parameter
 
-from fuzzy_yaw_ros.core import box_features, load_model
 from ros_fixtures import (H, W, detection_array, diag_values, model_files,  # noqa: F401
-                          offline_yaw_deg, reliable_qos, ros, vision_msgs_install)
+                          offline_yaw_deg, offline_yaws_deg, reliable_qos, ros,
+                          vision_msgs_install)
 from test_yaw_node import BOXES, started
 
 
 def deg_of(values):
     """Node output (default REP-103 radians, positive left) back to model degrees."""
     return [-math.degrees(v) for v in values]
-
-
-def offline_deg(model_path, boxes, width=W, height=H):
-    model = load_model(model_path)
-    return model.predict(box_features(np.asarray(boxes, float), width, height)[:, [0, 2, 3]])
 
 
 @pytest.fixture
@@ -86,7 +80,7 @@ def test_reloads_during_a_stream_lose_nothing_and_mix_no_models(ros, model_files
     live.write_bytes(model_files['sugeno'].read_bytes())
     node, probe = started(ros, live)
     boxes = [(40 + 5 * i, 200, 100 + 5 * i, 260) for i in range(100)]
-    expected = {kind: offline_deg(model_files[kind], boxes) for kind in ('sugeno', 'mamdani')}
+    expected = {kind: offline_yaws_deg(model_files[kind], boxes) for kind in ('sugeno', 'mamdani')}
     contents = [model_files['mamdani'].read_bytes(), b'{"format": ', b'',
                 model_files['sugeno'].read_bytes()]
     kinds_in_service = []
@@ -248,7 +242,7 @@ def test_a_10x_burst_with_reliable_input_loses_nothing(ros, model_files):
     node, probe = started(ros, model_files['sugeno'])
     send = burst_publisher(ros, depth=1000)
     boxes = BURST_BOXES * 5                           # 900 frames
-    expected = list(offline_deg(model_files['sugeno'], boxes))
+    expected = list(offline_yaws_deg(model_files['sugeno'], boxes))
     for box in boxes[:30]:                            # 1 s at 30 Hz
         send(box)
         ros.spin_until(lambda: False, timeout=1 / 30)
@@ -276,7 +270,7 @@ def test_a_burst_on_sensor_data_qos_keeps_the_newest_frames_in_order(ros, model_
     probe.peer.create_subscription(Float64, 'yaw_be', lambda m: got.append(m.data), 100)
     send = burst_publisher(ros, depth=1000)
     assert ros.spin_until(lambda: node_be._sub.get_publisher_count() > 0)
-    expected = list(offline_deg(model_files['sugeno'], BURST_BOXES))
+    expected = list(offline_yaws_deg(model_files['sugeno'], BURST_BOXES))
     for box in BURST_BOXES:
         send(box)
     assert ros.spin_until(lambda: got and deg_of(got)[-1] == pytest.approx(expected[-1],
