@@ -133,7 +133,7 @@ def centroid_rule_bound(model, x):
     operators on the same grid (skfuzzy_mamdani above). Both evaluate the same
     aggregated output at the 1201 grid points; they differ only in the centroid:
 
-    - ours: the plain sum  C = sum(theta_j mu_j) / sum(mu_j)  (DESIGN.md section 2);
+    - ours: the plain sum  C = sum(theta_j mu_j) / sum(mu_j)  (docs/conventions.md);
     - skfuzzy: the exact integral of the piecewise-linear function G through the
       grid points PLUS the points where each output set crosses its cut level
       (it inserts those), C_sk = I(theta G) / I(G).

@@ -1,7 +1,7 @@
 """`fuzzy-yaw`: the offline trainer's command line.
 
 Model space everywhere here: degrees, positive = target to the RIGHT of the
-camera axis (DESIGN.md section 1). Bad input ends in one line on stderr and
+camera axis (docs/conventions.md). Bad input ends in one line on stderr and
 exit status 2, with no output file written; so does an interruption (SIGINT:
 status 130, SIGTERM: 143). Output files are written atomically: the old file
 or a complete new one, never half of one.

@@ -3,7 +3,7 @@
 #
 # Output convention: yaw_correction (std_msgs/msg/Float64) is by default REP-103,
 # radians, positive = turn LEFT (CCW), i.e. -radians(theta) where theta is the
-# model's bearing in degrees, positive = target to the RIGHT (DESIGN.md section 1).
+# model's bearing in degrees, positive = target to the RIGHT (docs/conventions.md).
 #
 # Endpoints (relative names: namespaces and remapping apply) and their QoS:
 #   sub detections          vision_msgs/msg/Detection2DArray   sensor data QoS: best effort, keep last 5, volatile

@@ -1,4 +1,4 @@
-# Sourced by the scripts that start rclpy: network safety first (DEVELOPERS.md).
+# Sourced by the scripts that start rclpy: network safety first.
 # DDS discovers peers on localhost only, in a domain of our own.
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 export ROS_DOMAIN_ID=${FUZZY_YAW_DOMAIN_ID:-${ROS_DOMAIN_ID:-77}}

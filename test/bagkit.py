@@ -148,5 +148,5 @@ def scene(seconds=1.0, uav=(0.0, 0.0, 0.0), ugv=(3.0, -1.0), pose_hz=100, det_hz
 
 from pathlib import Path  # noqa: E402
 
-# rosbag2's own test bags (../shared/real-bags beside the clone).
-REAL_BAGS = Path(__file__).resolve().parents[2] / 'shared' / 'real-bags'
+# rosbag2's own test bags, carried in the repository (see real_bags/README.md).
+REAL_BAGS = Path(__file__).resolve().parent / 'real_bags'

@@ -1,6 +1,6 @@
 """Test-wide settings. Network safety first: every rclpy process started by
 the tests (in-process or as a child) discovers peers on localhost only and
-uses a domain id of its own, so parallel runs never meet (DEVELOPERS.md)."""
+uses a domain id of its own, so parallel runs never meet."""
 
 import os
 import sys

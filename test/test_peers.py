@@ -3,7 +3,7 @@
 Mamdani vs scikit-fuzzy (skfuzzy.control) built with the same sets, rules and
 operators on the same grid (bench/_peers.py). They evaluate the same
 aggregated output at the 1201 grid points and differ only in the centroid:
-ours is the plain sum (DESIGN.md section 2), skfuzzy's the exact integral of
+ours is the plain sum (docs/conventions.md), skfuzzy's the exact integral of
 the piecewise-linear function through the grid points plus the points where
 each set crosses its cut level. Tolerance, derived in
 bench/_peers.py:centroid_rule_bound: our plain sum is exactly the centroid of

@@ -1,18 +1,16 @@
-"""Bags written by the real rosbag2 (../shared/real-bags, see its README).
+"""Bags written by the real rosbag2 (test/real_bags, see its README).
 
 None carries detections or poses: `info` must list each one, and `extract`
 must end in one 'required topic missing' line that lists what the bag has,
 never a parser error about an unrelated topic.
 """
 
-from pathlib import Path
-
 import pytest
 
+from bagkit import REAL_BAGS
 from fuzzy_yaw_ros.cli import main
 from fuzzy_yaw_ros.data.bag_reader import deserializer_for, iter_raw_messages
 
-REAL_BAGS = Path(__file__).resolve().parents[2] / 'shared' / 'real-bags'
 
 # bag folder -> {topic: (type, message count)}
 EXPECTED = {

@@ -1,6 +1,6 @@
 """`fuzzy-yaw simulate`: rates, geometry and sign of the labels, timing, storages, determinism.
 
-The label checks use geometry written here from DESIGN.md section 1, on the
+The label checks use geometry written here from docs/conventions.md (angles and signs), on the
 poses read back from the bag, not the simulator's own helpers.
 """
 

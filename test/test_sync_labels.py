@@ -1,4 +1,4 @@
-"""Sync and label sign on hand-placed poses (DESIGN.md section 1)."""
+"""Sync and label sign on hand-placed poses (docs/conventions.md, angles and signs)."""
 
 import math
 

@@ -25,7 +25,7 @@ OUTSIDE_TOLERANCE = 0.01
 # (s * aspect_ratio) to an infinite yaw.
 MAX_ASPECT_RATIO = 1e9
 
-# Labels are bearings (DESIGN.md section 1); beyond this a label is not one, and far
+# Labels are bearings (docs/conventions.md); beyond this a label is not one, and far
 # beyond it the fits overflow.
 MAX_ABS_LABEL_DEG = 180.0
 

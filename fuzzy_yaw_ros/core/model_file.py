@@ -1,4 +1,4 @@
-"""Versioned JSON model files (DESIGN.md section 4): complete, validated, atomic.
+"""Versioned JSON model files (docs/conventions.md, model files): complete, validated, atomic.
 
 A file holds everything needed to predict plus the label convention and
 provenance. Floats are written with repr (shortest round-trip), so a

@@ -16,7 +16,7 @@ def register(subparsers):
         'extract', help='labelled samples CSV from recordings (detections + motion capture)')
     add_source_arguments(p)
     p.add_argument('--out', required=True, metavar='SAMPLES.csv',
-                   help='output CSV (DESIGN.md section 4), written atomically')
+                   help='output samples CSV (docs/conventions.md), written atomically')
     p.add_argument('--summary-json', metavar='SUMMARY.json',
                    help='also write the extraction summary (counts, stamps) as JSON')
     p.set_defaults(func=cmd_extract)

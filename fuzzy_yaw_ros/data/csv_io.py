@@ -1,4 +1,4 @@
-"""The CSV sample contract (DESIGN.md section 4): one detection per row.
+"""The CSV sample contract (docs/conventions.md): one detection per row.
 
 Columns: stamp,x1,y1,x2,y2,image_width,image_height,c_x,c_y,area,aspect_ratio,yaw_deg.
 Readers accept the raw box columns (with image size) or the feature columns;

@@ -1,7 +1,7 @@
 """Recordings -> labelled samples: topics, target choice, sync, labels, summary.
 
 `extract_samples(bag_paths, config)` reads each bag in one streaming pass
-over the topics it needs (DESIGN.md section 3), in receive-time order:
+over the topics it needs (docs/conventions.md, topics), in receive-time order:
 CameraInfo updates the current image size, each pose goes into a sliding
 window (sync.PoseTrack), and each detection frame yields at most one target
 (core.selection.select_target: class id, minimum score, highest score) that
@@ -50,7 +50,7 @@ _BLOCK = 16384  # samples per block when checking boxes and computing features
 
 @dataclass
 class RecordingConfig:
-    """How to read a recording. Defaults follow DESIGN.md section 3."""
+    """How to read a recording. Defaults are the topics of docs/conventions.md."""
 
     detections_topic: str = '/detections'
     roi_topic: str = '/detections/roi'

@@ -3,14 +3,14 @@
 A UAV hovers in a motion-capture arena (world frame z-up, REP-103: x forward,
 y left, z up, yaw CCW-positive) with a forward camera pitched down; a UGV
 cuboid drives smooth random paths in front of it. The bag holds what a real
-session records (DESIGN.md section 3): VICON poses at 100 Hz, detector output
+session records (docs/conventions.md): VICON poses at 100 Hz, detector output
 at 30 Hz (vision_msgs Detection2DArray, optionally RegionOfInterest) and
 CameraInfo, each with a capture stamp and a later bag receive time.
 
 Detections are the box around the 8 cuboid corners projected with OpenCV's
 pinhole model (the true, noise-free state at capture time), with pixel noise,
 misses and optional distractors; the pose topics carry the same truth plus
-millimetre noise. Labels computed from the poses (DESIGN.md section 1) are
+millimetre noise. Labels computed from the poses (docs/conventions.md) are
 therefore exact up to that noise. docs/simulator.md describes the physics.
 
 Determinism: one numpy SeedSequence per component (UAV, UGV, camera,

@@ -17,14 +17,14 @@ def add_source_arguments(parser):
     parser.add_argument('bags', nargs='*', metavar='BAG',
                         help='rosbag2 directories (sqlite3 or MCAP) or .mcap files')
     parser.add_argument('--csv', metavar='SAMPLES.csv',
-                        help='a samples CSV (DESIGN.md section 4) instead of recordings')
+                        help='a samples CSV (as extract writes) instead of recordings')
     add_recording_arguments(parser)
 
 
 def add_recording_arguments(parser):
     """The options that say how recordings are read (topics, target, sync, labels)."""
     g = parser.add_argument_group(
-        'recordings', 'how BAG recordings are read (defaults: DESIGN.md section 3); '
+        'recordings', 'how BAG recordings are read (defaults: the topics of docs/conventions.md); '
         'the per-recording summary goes to stderr')
     g.add_argument('--config', metavar='FILE.yaml',
                    help='YAML file with any of these options (keys as the flags, with _ or -); '

@@ -1,4 +1,4 @@
-"""Motion-capture sync and yaw labels (DESIGN.md section 1).
+"""Motion-capture sync and yaw labels (docs/conventions.md, angles and signs).
 
 A `PoseTrack` holds a sliding window of one pose stream (header stamps, in
 ns). `interpolate(t)` gives position (linear) and orientation (slerp) at t
@@ -65,7 +65,7 @@ def slerp(q0, q1, f):
 
 
 def yaw_label(p_uav, q_uav, p_ugv, mode='relative', camera_yaw_offset_deg=0.0):
-    """theta in degrees, positive = target right (DESIGN.md section 1)."""
+    """theta in degrees, positive = target right (docs/conventions.md)."""
     dx = p_ugv[0] - p_uav[0]
     dy = p_ugv[1] - p_uav[1]
     bearing = math.degrees(math.atan2(dy, dx))
@@ -77,7 +77,7 @@ def yaw_label(p_uav, q_uav, p_ugv, mode='relative', camera_yaw_offset_deg=0.0):
 
 
 def relative_bearing_deg(dx, dy, psi, camera_yaw_offset_deg=0.0):
-    """DESIGN.md section 1 from a displacement and the UAV heading psi (radians, CCW)."""
+    """Return the model-space label from a displacement and the UAV heading psi (radians, CCW)."""
     return _relative(math.degrees(math.atan2(dy, dx)), psi, camera_yaw_offset_deg)
 
 

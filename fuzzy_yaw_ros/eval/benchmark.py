@@ -1,4 +1,4 @@
-"""The paper's evaluation protocol (DESIGN.md section 2, paper sections 5-6).
+"""The paper's evaluation protocol (paper sections 5-6; docs/conventions.md).
 
 - Split k (k = 0 .. splits-1) is `split_indices(N, seed + k)`: shuffle with
   numpy's seeded generator, the first floor(0.7 N) rows train, the rest test.

@@ -1,4 +1,4 @@
-"""The paper's split rule (DESIGN.md section 2).
+"""The paper's split rule (docs/conventions.md, numerical choices).
 
 Shuffle indices with numpy's seeded default generator
 (`numpy.random.default_rng(seed).permutation(n)`); the first floor(0.7 N)

@@ -4,7 +4,7 @@ Per detection message: candidates -> box guards -> target selection
 (core.selection) -> features (core.features) -> model.predict_one (core) ->
 clamp / optional smoothing -> output convention -> `yaw_correction`.
 
-Output convention (DESIGN.md section 1): by default REP-103, radians,
+Output convention (docs/conventions.md): by default REP-103, radians,
 positive = turn LEFT, i.e. -radians(theta) where theta is the model's degrees
 positive-right. Parameters `output_units` (rad|deg) and `output_sign`
 (positive_left|positive_right) select the model space instead.

@@ -1,7 +1,8 @@
 """Build the test-only vision_msgs 4.x interface package with colcon, cached.
 
 vision_msgs is not on PyPI, so the tests build this stand-in from the PyPI
-ament/rosidl wheels (DESIGN.md section 7). The result lives in
+ament/rosidl wheels (the cmake files they ship name
+the wheel builder's Python include paths, rewritten here to the venv's). The result lives in
 <repo>/.cache/vision_msgs/<hash>/install, keyed by a hash of the package
 inputs, and is reused until an input changes.
 
