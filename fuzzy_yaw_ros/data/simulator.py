@@ -18,6 +18,7 @@ detector, distractors), a fixed start epoch and receive-time ordering make
 the same arguments give byte-identical bags.
 """
 
+import argparse
 import json
 import math
 import os
@@ -681,8 +682,8 @@ def write_truth_csv(sim, path):
 
 # --- command line --------------------------------------------------------------------
 
-def config_from_args(args):
-    """SimConfig from the parsed `simulate` arguments."""
+def scene_from_args(args):
+    """SimConfig keyword arguments of the scene options (add_scene_arguments)."""
     if args.focal_px is not None and args.hfov_deg is not None:
         raise InputError('give either --focal-px or --hfov-deg, not both')
     if args.focal_px is not None:
@@ -692,29 +693,36 @@ def config_from_args(args):
         if not 1.0 <= hfov < 179.0:
             raise InputError('--hfov-deg must be in [1, 179)')
         focal = args.image_size[0] / 2.0 / math.tan(math.radians(hfov) / 2.0)
+    values = [args.seconds, args.uav_heading_deg, args.camera_pitch_deg,
+              args.camera_yaw_offset_deg, focal, args.pixel_noise, args.miss_rate,
+              args.pose_noise_mm, args.camera_clock_offset_ms, args.false_positive_rate,
+              args.hover_jitter_mm, args.start_epoch, *args.uav_position, *args.ugv_size,
+              *args.range, *args.latency_ms, *args.distortion, *args.arena_size]
+    if not all(math.isfinite(v) for v in values):
+        raise InputError('numeric options must be finite')
+    return dict(
+        seconds=args.seconds, seed=args.seed, start_epoch=args.start_epoch,
+        arena_size=tuple(args.arena_size), uav_position=tuple(args.uav_position),
+        uav_heading_deg=args.uav_heading_deg, hover_jitter_mm=args.hover_jitter_mm,
+        camera_pitch_deg=args.camera_pitch_deg, camera_yaw_offset_deg=args.camera_yaw_offset_deg,
+        image_size=tuple(args.image_size), focal_px=focal, distortion=tuple(args.distortion),
+        ugv_size=tuple(args.ugv_size), range_m=tuple(args.range),
+        pose_noise_mm=args.pose_noise_mm, pixel_noise_px=args.pixel_noise,
+        miss_rate=args.miss_rate, latency_ms=tuple(args.latency_ms),
+        camera_clock_offset_ms=args.camera_clock_offset_ms, distractors=args.distractors,
+        false_positive_rate=args.false_positive_rate)
+
+
+def config_from_args(args):
+    """SimConfig from the parsed `simulate` arguments."""
+    scene = scene_from_args(args)
+    if not math.isfinite(args.uav_heading_drift_deg_s):
+        raise InputError('numeric options must be finite')
     topics = {'detections': args.detections_topic, 'roi': args.roi_topic,
               'camera_info': args.camera_info_topic, 'uav_pose': args.uav_pose_topic,
               'ugv_pose': args.ugv_pose_topic}
-    values = [args.seconds, args.uav_heading_deg, args.uav_heading_drift_deg_s,
-              args.camera_pitch_deg, args.camera_yaw_offset_deg, focal, args.pixel_noise,
-              args.miss_rate, args.pose_noise_mm, args.camera_clock_offset_ms,
-              args.false_positive_rate, args.hover_jitter_mm, args.start_epoch,
-              *args.uav_position, *args.ugv_size, *args.range, *args.latency_ms,
-              *args.distortion, *args.arena_size]
-    if not all(math.isfinite(v) for v in values):
-        raise InputError('numeric options must be finite')
     return SimConfig(
-        seconds=args.seconds, seed=args.seed, start_epoch=args.start_epoch,
-        arena_size=tuple(args.arena_size), uav_position=tuple(args.uav_position),
-        uav_heading_deg=args.uav_heading_deg,
-        uav_heading_drift_deg_s=args.uav_heading_drift_deg_s,
-        hover_jitter_mm=args.hover_jitter_mm, camera_pitch_deg=args.camera_pitch_deg,
-        camera_yaw_offset_deg=args.camera_yaw_offset_deg, image_size=tuple(args.image_size),
-        focal_px=focal, distortion=tuple(args.distortion), ugv_size=tuple(args.ugv_size),
-        range_m=tuple(args.range), pose_noise_mm=args.pose_noise_mm,
-        pixel_noise_px=args.pixel_noise, miss_rate=args.miss_rate,
-        latency_ms=tuple(args.latency_ms), camera_clock_offset_ms=args.camera_clock_offset_ms,
-        distractors=args.distractors, false_positive_rate=args.false_positive_rate,
+        **scene, uav_heading_drift_deg_s=args.uav_heading_drift_deg_s,
         pose_type=args.pose_type, empty_frames=not args.no_empty_frames,
         detection_array=not args.roi_only, roi=args.roi or args.roi_only,
         camera_info_every=args.camera_info_every, topics=topics).validate()
@@ -740,22 +748,13 @@ def cmd_simulate(args):
         print(f'  ground truth of {n_det} detections -> {args.truth_csv}')
 
 
-def register(subparsers):
-    """Add `fuzzy-yaw simulate`."""
-    d = SimConfig()
-    p = subparsers.add_parser(
-        'simulate', help='write a simulated arena recording (rosbag2: MCAP or sqlite3)',
-        description='Write a seeded, deterministic rosbag2 recording of a hovering UAV whose '
-        'pitched-down camera watches a UGV: VICON poses at 100 Hz, Detection2DArray at 30 Hz, '
-        'CameraInfo. World frame z-up (REP-103); bearings positive = target to the right.')
-    p.add_argument('--out', required=True, metavar='DIR', help='bag directory to create')
+def add_scene_arguments(p, d):
+    """The arena, camera, lens and detector options (defaults from SimConfig `d`).
+
+    Shared by `simulate` and `fly`, whose scene is the same; scene_from_args reads them.
+    """
     p.add_argument('--seconds', type=float, default=d.seconds, help='session length (s)')
     p.add_argument('--seed', type=int, default=d.seed)
-    p.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap')
-    p.add_argument('--compression', choices=('auto', 'none', 'storage', 'message', 'file'),
-                   default='auto', help='zstd: storage = MCAP chunks (auto for mcap), message '
-                   'or file (rosbag2 modes); auto = none for sqlite3')
-    p.add_argument('--force', action='store_true', help='replace a non-empty --out')
     p.add_argument('--start-epoch', type=float, default=d.start_epoch, metavar='SEC',
                    help='UNIX time of the session start (fixed so output is reproducible)')
     p.add_argument('--arena-size', type=float, nargs=2, default=d.arena_size, metavar=('X', 'Y'))
@@ -763,7 +762,6 @@ def register(subparsers):
                    metavar=('X', 'Y', 'Z'), help='hover set point in the world frame (m)')
     p.add_argument('--uav-heading-deg', type=float, default=d.uav_heading_deg,
                    help='UAV heading, CCW from world +x')
-    p.add_argument('--uav-heading-drift-deg-s', type=float, default=d.uav_heading_drift_deg_s)
     p.add_argument('--hover-jitter-mm', type=float, default=d.hover_jitter_mm)
     p.add_argument('--camera-pitch-deg', type=float, default=d.camera_pitch_deg,
                    help='camera pitched down by this angle')
@@ -789,10 +787,29 @@ def register(subparsers):
     p.add_argument('--camera-clock-offset-ms', type=float, default=d.camera_clock_offset_ms,
                    help='add a camera-vs-VICON clock offset to detection stamps (default 0: '
                    'labels exact)')
-    p.add_argument('--distractors', action='store_true',
+    p.add_argument('--distractors', action=argparse.BooleanOptionalAction,
+                   default=d.distractors,
                    help="a walking person (class 'person') sometimes in view")
     p.add_argument('--false-positive-rate', type=float, default=d.false_positive_rate,
                    help="per-frame probability of a low-score (< 0.35) 'ugv' false positive")
+
+
+def register(subparsers):
+    """Add `fuzzy-yaw simulate`."""
+    d = SimConfig()
+    p = subparsers.add_parser(
+        'simulate', help='write a simulated arena recording (rosbag2: MCAP or sqlite3)',
+        description='Write a seeded, deterministic rosbag2 recording of a hovering UAV whose '
+        'pitched-down camera watches a UGV: VICON poses at 100 Hz, Detection2DArray at 30 Hz, '
+        'CameraInfo. World frame z-up (REP-103); bearings positive = target to the right.')
+    p.add_argument('--out', required=True, metavar='DIR', help='bag directory to create')
+    p.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap')
+    p.add_argument('--compression', choices=('auto', 'none', 'storage', 'message', 'file'),
+                   default='auto', help='zstd: storage = MCAP chunks (auto for mcap), message '
+                   'or file (rosbag2 modes); auto = none for sqlite3')
+    p.add_argument('--force', action='store_true', help='replace a non-empty --out')
+    add_scene_arguments(p, d)
+    p.add_argument('--uav-heading-drift-deg-s', type=float, default=d.uav_heading_drift_deg_s)
     p.add_argument('--pose-type', choices=('pose', 'transform'), default=d.pose_type,
                    help='geometry_msgs PoseStamped or TransformStamped (vicon_bridge style)')
     p.add_argument('--no-empty-frames', action='store_true',
