@@ -19,3 +19,11 @@ class ModelFileError(FuzzyYawError):
 
 class DataFileError(FuzzyYawError):
     """A CSV or recording that cannot be read or lacks what is needed."""
+
+
+class NotFittedError(ValueError, AttributeError):
+    """A model used before fit() or load_model(): a programming error, not bad input.
+
+    An AttributeError too, so hasattr() and getattr(model, name, default) keep
+    answering "not there" for learned attributes of an unfitted model.
+    """

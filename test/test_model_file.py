@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from fuzzy_yaw_ros.core import MamdaniYaw, SugenoYaw, box_features, load_model, save_model
-from fuzzy_yaw_ros.errors import ModelFileError
+from fuzzy_yaw_ros.errors import ModelFileError, NotFittedError
 from synthetic import synthetic_boxes
 
 
@@ -130,3 +130,24 @@ def test_failed_save_leaves_the_old_file(data, tmp_path, monkeypatch):
         save_model(MamdaniYaw().fit(X, y), path)
     assert path.read_bytes() == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ['m.json']
+
+
+@pytest.mark.parametrize('cls', [SugenoYaw, MamdaniYaw])
+def test_an_unfitted_model_says_so(cls, tmp_path):
+    model = cls()
+    assert model.path is None and model.provenance == {}
+    assert not hasattr(model, 'coef_') and getattr(model, 'norm_', 'absent') == 'absent'
+    for use in (lambda: model.predict([[0.5, 0.01, 1.0]]),
+                lambda: model.predict_one(0.5, 0.01, 1.0),
+                model.training_box, model.membership_text,
+                lambda: save_model(model, tmp_path / 'unfitted.json')):
+        with pytest.raises(NotFittedError, match=f'this {cls.__name__} is not fitted .*fit'):
+            use()
+    assert not (tmp_path / 'unfitted.json').exists()
+
+
+def test_a_loaded_model_knows_its_file_and_provenance(model_path):
+    model, path = model_path
+    assert model.path is None and model.provenance == {}   # fitted in memory
+    loaded = load_model(path)
+    assert loaded.path == str(path) and loaded.provenance['seed'] == 4

@@ -23,14 +23,14 @@ import bisect
 import numpy as np
 
 from ..errors import InputError
+from .estimator import YawModel
 from .features import MODEL_INPUTS, validate_features, validate_training_set
 from .membership import EPS, three_terms, three_terms_one, triangle
-from .rules import MAMDANI_CONSEQUENTS, OUTPUT_LABELS, RULES, antecedent_text
+from .rules import MAMDANI_CONSEQUENTS, N_RULES, OUTPUT_LABELS, RULES, antecedent_text
 
 GRID_POINTS = 1201
 GRID_MARGIN_DEG = 5.0
 PAD_FRACTION = 0.05
-N_RULES = 27
 _CONSEQUENT_INDEX = np.array([OUTPUT_LABELS.index(d) for d in MAMDANI_CONSEQUENTS])
 _CHUNK = 8192
 
@@ -81,7 +81,7 @@ class _Piece:
         return sv[k] + c * cnt[k], stv[k] + c * stg[k]
 
 
-class MamdaniYaw:
+class MamdaniYaw(YawModel):
     """27-rule Mamdani yaw model, scikit-learn estimator shape.
 
     Learned state: norm_ (3, 2) rows (q05, q95) per input, theta_min_,

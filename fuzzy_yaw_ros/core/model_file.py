@@ -16,8 +16,8 @@ from ..errors import ModelFileError
 from .features import MODEL_INPUTS
 from .mamdani import GRID_POINTS, MamdaniYaw, output_grid, output_sets
 from .membership import EPS
-from .rules import MAMDANI_CONSEQUENTS, OUTPUT_LABELS, TERMS, antecedent_names
-from .sugeno import N_RULES, SugenoYaw
+from .rules import MAMDANI_CONSEQUENTS, N_RULES, OUTPUT_LABELS, TERMS, antecedent_names
+from .sugeno import SugenoYaw
 
 FORMAT = 'fuzzy_yaw_ros/model'
 VERSION = 1
@@ -69,7 +69,7 @@ def model_to_dict(model, provenance=None):
                       for i in range(N_RULES)],
         }
     prov = {'package_version': __version__}
-    prov.update(provenance or getattr(model, 'provenance', None) or {})
+    prov.update(provenance or model.provenance)
     d['provenance'] = prov
     return d
 

@@ -14,7 +14,8 @@ TERMS = {
 OUTPUT_LABELS = ('SharpLeft', 'Left', 'Zero', 'Right', 'SharpRight')
 
 # (c_x, area, aspect_ratio) term indices of the 27 rules, in table order.
-RULES = tuple((i // 9, (i // 3) % 3, i % 3) for i in range(27))
+N_RULES = 27
+RULES = tuple((i // 9, (i // 3) % 3, i % 3) for i in range(N_RULES))
 
 # The appendix's Mamdani consequents D_i, in the same order: the spec.
 MAMDANI_CONSEQUENTS = (

@@ -9,16 +9,16 @@ design is rank-deficient, docs/conventions.md, numerical choices).
 
 import numpy as np
 
+from .estimator import YawModel
 from .features import MODEL_INPUTS, validate_features, validate_training_set
 from .membership import EPS, three_terms, three_terms_one
-from .rules import RULES, antecedent_text
+from .rules import N_RULES, RULES, antecedent_text
 
-N_RULES = 27
 N_COEF = 4 * N_RULES
 _CHUNK = 4096  # samples per block in predict: keeps the (27, block) weights in cache
 
 
-class SugenoYaw:
+class SugenoYaw(YawModel):
     """27-rule first-order TS yaw model, scikit-learn estimator shape.
 
     Learned state: breakpoints_ (3, 3) rows (q05, q50, q95) per input,
@@ -43,9 +43,11 @@ class SugenoYaw:
 
     def _prepare(self):
         """Derive the prediction caches from the learned state."""
-        # Columns (p, q, s, t, 1): one matmul gives the four weighted sums and sum(w).
-        self._b5t = np.ascontiguousarray(np.hstack([self.coef_, np.ones((N_RULES, 1))]).T)
-        self._bp = [tuple(float(v) for v in row) for row in self.breakpoints_]
+        # Rows (p, q, s, t, 1) by rule: one matmul with the (27, C) strengths gives
+        # the four weighted sums of the consequents and sum(w).
+        self._sums_matrix = np.ascontiguousarray(
+            np.hstack([self.coef_, np.ones((N_RULES, 1))]).T)
+        self._breakpoints_py = [tuple(float(v) for v in row) for row in self.breakpoints_]
         self._coef_rows = [tuple(float(v) for v in row) for row in self.coef_]
         return self
 
@@ -70,19 +72,19 @@ class SugenoYaw:
         """Yaw in degrees (positive = target to the right) for (N, 3) inputs."""
         X = validate_features(X)
         out = np.empty(len(X))
-        b5t = self._b5t
+        sums_matrix = self._sums_matrix
         for start in range(0, len(X), _CHUNK):
             xt = X[start:start + _CHUNK].T.copy()      # samples on the fast axis
-            g = b5t @ self._weights(xt)
+            g = sums_matrix @ self._weights(xt)
             out[start:start + _CHUNK] = (xt[0] * g[0] + xt[1] * g[1] + xt[2] * g[2]
                                          + g[3]) / (g[4] + EPS)
         return out
 
     def predict_one(self, c_x, area, aspect_ratio):
         """One sample in plain Python: the live node's path (about 10 us)."""
-        mc = three_terms_one(c_x, *self._bp[0])
-        ma = three_terms_one(area, *self._bp[1])
-        mr = three_terms_one(aspect_ratio, *self._bp[2])
+        mc = three_terms_one(c_x, *self._breakpoints_py[0])
+        ma = three_terms_one(area, *self._breakpoints_py[1])
+        mr = three_terms_one(aspect_ratio, *self._breakpoints_py[2])
         num = 0.0
         den = 0.0
         for (ic, ia, ir), (p, q, s, t) in zip(RULES, self._coef_rows):

@@ -171,15 +171,15 @@ def cmd_benchmark(args):
     tmp_dir = tempfile.mkdtemp(prefix='.' + os.path.basename(os.path.abspath(out)) + '.tmp.',
                                dir=os.path.dirname(os.path.abspath(out)))
     try:
-        figures, table5 = figs.make_figures(tmp_dir, result, extras, samples)
+        figures, qualitative_rows = figs.make_figures(tmp_dir, result, extras, samples)
         _write_predictions(os.path.join(tmp_dir, 'predictions.csv'), samples, extras)
         result['protocol']['elapsed_s'] = {'models': t_models,
                                            'total': time.perf_counter() - t_start}
         atomic_write_text(os.path.join(tmp_dir, 'report.md'),
-                          report.report_markdown(result, meta, table5, figures))
+                          report.report_markdown(result, meta, qualitative_rows, figures))
         # results.json last: its presence marks a complete benchmark directory.
         atomic_write_text(os.path.join(tmp_dir, 'results.json'),
-                          report.results_json(result, meta, table5, figures))
+                          report.results_json(result, meta, qualitative_rows, figures))
         _make_readable(tmp_dir)
         _publish(tmp_dir, out)
     except BaseException:

@@ -235,10 +235,10 @@ def make_figures(out_dir, result, extras, samples):
         membership_functions(os.path.join(out_dir, names['memberships']),
                              fitted.get('mamdani'), fitted.get('sugeno'),
                              samples.X[train_idx])
-    table5 = None
+    qualitative_rows = None
     if 'mamdani' in fitted and 'sugeno' in fitted:
         names['qualitative'] = 'fig_qualitative.png'
-        table5 = qualitative_panel(os.path.join(out_dir, names['qualitative']),
-                                   samples.subset(test_idx), y_test, extras['pred']['mamdani'],
-                                   extras['pred']['sugeno'], pick_qualitative(y_test))
-    return names, table5
+        qualitative_rows = qualitative_panel(
+            os.path.join(out_dir, names['qualitative']), samples.subset(test_idx), y_test,
+            extras['pred']['mamdani'], extras['pred']['sugeno'], pick_qualitative(y_test))
+    return names, qualitative_rows

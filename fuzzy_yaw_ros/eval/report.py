@@ -108,7 +108,7 @@ def terminal_table(result):
     return '\n'.join(lines)
 
 
-def results_json(result, meta, table5, figures):
+def results_json(result, meta, qualitative_rows, figures):
     """The machine-readable record: every split, the seeds, the source, the version."""
     doc = {
         'format': 'fuzzy_yaw_ros.benchmark', 'format_version': 1,
@@ -116,7 +116,7 @@ def results_json(result, meta, table5, figures):
         'convention': 'yaw in degrees, positive = target to the right of the camera axis',
         'data': meta,
         **result,
-        'qualitative': table5,
+        'qualitative': qualitative_rows,
         'figures': figures,
         'paper': {'source': PAPER_SOURCE, 'accuracy': PAPER_ACCURACY, 'timing': PAPER_TIMING,
                   'qualitative': PAPER_QUALITATIVE, 'representative_split': PAPER_REPRESENTATIVE},
@@ -133,7 +133,7 @@ def _md_table(header, rows, text_columns=1):
     return '\n'.join(lines)
 
 
-def report_markdown(result, meta, table5, figures):
+def report_markdown(result, meta, qualitative_rows, figures):
     """DIR/report.md: protocol, tables beside the paper's, per-split numbers, figures."""
     p = result['protocol']
     models = list(result['summary'])
@@ -212,7 +212,7 @@ def report_markdown(result, meta, table5, figures):
         if 'memberships' in figures:
             out += ['### Fitted membership functions', '',
                     f"![membership functions]({figures['memberships']})", '']
-    if table5:
+    if qualitative_rows:
         out += ['### Qualitative examples (paper Figure 6 and Table 2)', '',
                 'Left / centre / right: the test detections whose true yaw is nearest the '
                 "10th percentile, 0° and the 90th percentile of the split's test labels. No "
@@ -224,7 +224,8 @@ def report_markdown(result, meta, table5, figures):
         rows = [[str(r['frame']), r['side'], f"{r['true_deg']:+.2f}", f"{r['mamdani_deg']:+.2f}",
                  f"{r['abs_err_mamdani']:.2f}", f"{r['sugeno_deg']:+.2f}",
                  f"{r['abs_err_sugeno']:.2f}", f"{pp['abs_err_mamdani']:.2f}",
-                 f"{pp['abs_err_sugeno']:.2f}"] for r, pp in zip(table5, PAPER_QUALITATIVE)]
+                 f"{pp['abs_err_sugeno']:.2f}"]
+                for r, pp in zip(qualitative_rows, PAPER_QUALITATIVE)]
         out += [_md_table(header, rows, text_columns=2), '',
                 "The paper's frames are its own recordings; only the layout matches.", '']
     out += ['---', f'Paper numbers: {PAPER_SOURCE}.', '']

@@ -1,0 +1,34 @@
+"""What both fuzzy yaw models share: scikit-learn's estimator contract.
+
+The constructor stores no learned state; fit(X, y) (or a model file) sets it,
+in trailing-underscore attributes, and returns the model. Asking an unfitted
+model for anything learned raises NotFittedError, which says what to do,
+instead of an AttributeError naming a private cache.
+"""
+
+from ..errors import NotFittedError
+
+
+class YawModel:
+    """Base class of SugenoYaw and MamdaniYaw (and models built on them).
+
+    `path` is the model file the model was loaded from (None when fitted in
+    memory); `provenance` is where it came from (the file's provenance, or
+    empty): save_model writes it unless given another.
+    """
+
+    kind = ''
+    path: str | None
+    provenance: dict
+
+    def __init__(self):
+        self.path = None
+        self.provenance = {}
+
+    def __getattr__(self, name):
+        # Python calls this only when ordinary lookup fails, so fitted models pay
+        # nothing for it on the prediction path.
+        if name.startswith('__'):
+            raise AttributeError(name)
+        raise NotFittedError(f'this {type(self).__name__} is not fitted (it has no {name}): '
+                             f'call fit(X, y) or load it with load_model(path) first')
