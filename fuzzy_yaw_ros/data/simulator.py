@@ -39,6 +39,7 @@ WORLD_FRAME = 'world'
 CAMERA_FRAME = 'camera_optical_frame'
 UGV_CLASS = 'ugv'
 DISTRACTOR_CLASS = 'person'
+PERSON_SIZE = (0.35, 0.5, 1.7)                  # m: the distractor cuboid
 # 2024-06-01T12:00:00Z: a fixed epoch so that the same seed gives the same bytes.
 DEFAULT_START_EPOCH = 1717243200.0
 CUSTOM_DATA_KEY = 'fuzzy_yaw_ros.simulator'
@@ -193,7 +194,7 @@ def _ou(rng, n, dim, sigma, tau, dt):
     return out
 
 
-def _uav_truth(cfg, rng, t):
+def uav_hover(cfg, rng, t):
     """Hover: set point + OU wander in position and attitude; heading (+ drift)."""
     dt = 1.0 / POSE_RATE_HZ
     n = len(t)
@@ -205,7 +206,7 @@ def _uav_truth(cfg, rng, t):
     return pos, np.column_stack([yaw, att[:, 1], att[:, 0]])     # yaw, pitch, roll (unwrapped)
 
 
-class _Walker:
+class Walker:
     """Unicycle that steers towards random waypoints: smooth speed and turn rate."""
 
     def __init__(self, rng, cfg, uav_xy, speed_range, range_m, fov_half_deg, out_fraction,
@@ -262,7 +263,7 @@ class _Walker:
         return out
 
 
-def _interp(t_query, t, values):
+def interp_columns(t_query, t, values):
     """Linear interpolation of each column of `values` (unwrapped angles included)."""
     values = np.asarray(values, dtype=float)
     return np.column_stack([np.interp(t_query, t, values[:, j]) for j in range(values.shape[1])])
@@ -297,7 +298,7 @@ def project_boxes(cfg, cam_pos, r_world_cam, obj_pos, obj_yaw, size):
     return raw, in_front
 
 
-def _visible_box(cfg, raw, in_front):
+def visible_box(cfg, raw, in_front):
     """Clip to the image; (clipped boxes, visible fraction of the unclipped box)."""
     w, h = cfg.image_size
     clipped = np.column_stack([np.clip(raw[:, 0], 0, w), np.clip(raw[:, 1], 0, h),
@@ -306,6 +307,25 @@ def _visible_box(cfg, raw, in_front):
     inside = (np.maximum(clipped[:, 2] - clipped[:, 0], 0)
               * np.maximum(clipped[:, 3] - clipped[:, 1], 0))
     return clipped, np.where(in_front, inside / full, 0.0)
+
+
+def detect(cfg, raw, in_front, noise, miss_draw):
+    """The detector on noise-free boxes `raw`: (boxes, visible fraction, seen).
+
+    Each edge gets `noise` (pixels); a box is seen when enough of it is in the
+    image, it is at least 3 px each way and its uniform `miss_draw` clears the
+    miss rate.
+    """
+    boxes, vis = visible_box(cfg, raw + noise, in_front)
+    seen = ((vis >= cfg.min_visible_fraction)
+            & (boxes[:, 2] - boxes[:, 0] >= 3.0) & (boxes[:, 3] - boxes[:, 1] >= 3.0)
+            & (miss_draw >= cfg.miss_rate))
+    return boxes, vis, seen
+
+
+def ugv_scores(vis, draw):
+    """Detector scores of the UGV: 0.6-0.99, higher when fully visible (`draw` ~ Beta(6, 2))."""
+    return 0.6 + 0.39 * draw * np.sqrt(np.clip(vis, 0, 1))
 
 
 @dataclass
@@ -338,32 +358,30 @@ def simulate(cfg):
                                                              for s in seeds)
     dt = 1.0 / POSE_RATE_HZ
     pose_t = np.arange(int(round(cfg.seconds * POSE_RATE_HZ)) + 1) * dt
-    uav_pos, uav_ypr = _uav_truth(cfg, rng_uav, pose_t)
+    uav_pos, uav_ypr = uav_hover(cfg, rng_uav, pose_t)
     camera_yaw = uav_ypr[:, 0] + math.radians(cfg.camera_yaw_offset_deg)
     hfov_half = cfg.hfov_deg / 2.0
     uav_xy = np.asarray(cfg.uav_position[:2])
-    ugv = _Walker(rng_ugv, cfg, uav_xy, cfg.ugv_speed_m_s, cfg.range_m, hfov_half,
-                  cfg.out_of_view_fraction, 0.15).run(pose_t, camera_yaw)
+    ugv = Walker(rng_ugv, cfg, uav_xy, cfg.ugv_speed_m_s, cfg.range_m, hfov_half,
+                 cfg.out_of_view_fraction, 0.15).run(pose_t, camera_yaw)
     ugv_pos = np.column_stack([ugv[:, :2], np.full(len(pose_t), cfg.ugv_size[2] / 2.0)])
     ugv_ypr = np.column_stack([ugv[:, 2], np.zeros((len(pose_t), 2))])
 
     # Camera frames: 30 Hz with ~0.3 ms capture jitter, inside the pose stream.
     n_frames = int(math.floor((cfg.seconds - 0.2) * FRAME_RATE_HZ))
     frame_t = 0.1 + np.arange(n_frames) / FRAME_RATE_HZ + rng_cam.normal(0, 3e-4, n_frames)
-    u_pos, u_ypr = _interp(frame_t, pose_t, uav_pos), _interp(frame_t, pose_t, uav_ypr)
-    g_pos, g_ypr = _interp(frame_t, pose_t, ugv_pos), _interp(frame_t, pose_t, ugv_ypr)
+    u_pos, u_ypr = (interp_columns(frame_t, pose_t, v) for v in (uav_pos, uav_ypr))
+    g_pos, g_ypr = (interp_columns(frame_t, pose_t, v) for v in (ugv_pos, ugv_ypr))
     r_wb = rot_zyx(u_ypr[:, 0], u_ypr[:, 1], u_ypr[:, 2])
     r_bc = body_to_optical(cfg.camera_pitch_deg, cfg.camera_yaw_offset_deg)
     r_wc = r_wb @ r_bc
     cam_pos = u_pos + r_wb @ np.asarray(cfg.camera_offset_m)
     raw, in_front = project_boxes(cfg, cam_pos, r_wc, g_pos, g_ypr[:, 0], cfg.ugv_size)
 
-    noisy = raw + rng_det.normal(0.0, cfg.pixel_noise_px, raw.shape)
-    boxes, vis = _visible_box(cfg, noisy, in_front)
-    detected = ((vis >= cfg.min_visible_fraction)
-                & (boxes[:, 2] - boxes[:, 0] >= 3.0) & (boxes[:, 3] - boxes[:, 1] >= 3.0)
-                & (rng_det.random(n_frames) >= cfg.miss_rate))
-    scores = 0.6 + 0.39 * rng_det.beta(6.0, 2.0, n_frames) * np.sqrt(np.clip(vis, 0, 1))
+    boxes, vis, detected = detect(cfg, raw, in_front,
+                                  rng_det.normal(0.0, cfg.pixel_noise_px, raw.shape),
+                                  rng_det.random(n_frames))
+    scores = ugv_scores(vis, rng_det.beta(6.0, 2.0, n_frames))
     ugv_box = np.where(detected[:, None], boxes, np.nan)
     detections = [[(UGV_CLASS, float(scores[k]), tuple(map(float, boxes[k])))] if detected[k]
                   else [] for k in range(n_frames)]
@@ -371,7 +389,7 @@ def simulate(cfg):
     if cfg.distractors:
         _add_person(cfg, rng_dis, pose_t, frame_t, camera_yaw, cam_pos, r_wc, detections)
     if cfg.false_positive_rate > 0:
-        _add_false_positives(cfg, rng_dis, detections)
+        add_false_positives(cfg, rng_dis, detections)
     for dets in detections:                      # detector output order is not by score
         if len(dets) > 1:
             order = rng_det.permutation(len(dets))
@@ -399,24 +417,32 @@ def simulate(cfg):
                       ugv_box, truth, vis)
 
 
+def person_walk(cfg, rng, pose_t, camera_yaw):
+    """(P, 3) x, y, heading of the walking distractor, who has no VICON markers."""
+    walker = Walker(rng, cfg, cfg.uav_position[:2], (0.3, 1.1), (1.5, 7.0),
+                    cfg.hfov_deg / 2.0, 0.5, 0.3)
+    return walker.run(pose_t, camera_yaw)
+
+
+def person_at(pose_t, path, t):
+    """Centre (N, 3) and heading (N,) of the person at times `t`."""
+    pos = np.column_stack([interp_columns(t, pose_t, path[:, :2]),
+                           np.full(len(t), PERSON_SIZE[2] / 2.0)])
+    return pos, np.interp(t, pose_t, path[:, 2])
+
+
 def _add_person(cfg, rng, pose_t, frame_t, camera_yaw, cam_pos, r_wc, detections):
-    """A walking person (class 'person'), sometimes in view; no VICON markers on it."""
-    walker = _Walker(rng, cfg, cfg.uav_position[:2], (0.3, 1.1), (1.5, 7.0),
-                     cfg.hfov_deg / 2.0, 0.5, 0.3)
-    path = walker.run(pose_t, camera_yaw)
-    size = (0.35, 0.5, 1.7)
-    pos = np.column_stack([_interp(frame_t, pose_t, path[:, :2]), np.full(len(frame_t), 0.85)])
-    yaw = np.interp(frame_t, pose_t, path[:, 2])
-    raw, in_front = project_boxes(cfg, cam_pos, r_wc, pos, yaw, size)
-    boxes, vis = _visible_box(cfg, raw + rng.normal(0, cfg.pixel_noise_px, raw.shape), in_front)
-    seen = ((vis >= cfg.min_visible_fraction) & (boxes[:, 2] - boxes[:, 0] >= 3.0)
-            & (boxes[:, 3] - boxes[:, 1] >= 3.0) & (rng.random(len(frame_t)) >= cfg.miss_rate))
+    """A walking person (class 'person'), sometimes in view."""
+    pos, yaw = person_at(pose_t, person_walk(cfg, rng, pose_t, camera_yaw), frame_t)
+    raw, in_front = project_boxes(cfg, cam_pos, r_wc, pos, yaw, PERSON_SIZE)
+    boxes, vis, seen = detect(cfg, raw, in_front, rng.normal(0, cfg.pixel_noise_px, raw.shape),
+                              rng.random(len(frame_t)))
     scores = rng.uniform(0.5, 0.95, len(frame_t))
     for k in np.flatnonzero(seen):
         detections[k].append((DISTRACTOR_CLASS, float(scores[k]), tuple(map(float, boxes[k]))))
 
 
-def _add_false_positives(cfg, rng, detections):
+def add_false_positives(cfg, rng, detections):
     """Low-score 'ugv' boxes at random places (what a min-score threshold is for)."""
     w, h = cfg.image_size
     hits = np.flatnonzero(rng.random(len(detections)) < cfg.false_positive_rate)
