@@ -1,5 +1,5 @@
-"""yaw_node under faults: each case's behaviour is the one yaw_node.py's module
-docstring defines (and the README's Reliability section documents)."""
+"""yaw_node under faults: each case's behaviour is the one the module docstrings of
+fuzzy_yaw_ros/live.py and ros/yaw_node.py define (and the README's Reliability section documents)."""
 
 import math
 import time
@@ -55,7 +55,7 @@ def test_model_file_deleted_garbled_or_swapped_while_running(ros, model_files, t
         res = reload()
         assert not res.success, name
         assert res.message.startswith(f'reload failed, keeping {live}'), (name, res.message)
-        assert node._model.kind == 'sugeno'
+        assert node.pipeline.model.kind == 'sugeno'
         d = diag_values(node)
         assert d['last_reload_error'] and d['model_kind'] == 'sugeno', name
         assert node.diagnostics_status().message == 'model reload failed (old model in service)'
@@ -87,7 +87,7 @@ def test_reloads_during_a_stream_lose_nothing_and_mix_no_models(ros, model_files
     for i, box in enumerate(boxes):
         probe.roi(*box)
         probe.expect(i + 1)
-        kinds_in_service.append(node._model.kind)
+        kinds_in_service.append(node.pipeline.model.kind)
         if i % 10 == 9:
             live.write_bytes(contents[(i // 10) % len(contents)])
             probe.reload_model()
@@ -107,14 +107,14 @@ def test_camera_info_size_change_applies_from_the_next_frame(ros, model_files):
     box = (700, 500, 760, 560)                      # outside 640x480, inside 1280x960
     probe.roi(*BOXES[1])
     probe.roi(*box)
-    assert ros.spin_until(lambda: node._n_in == 2)
+    assert ros.spin_until(lambda: node.pipeline.counters.messages_in == 2)
     probe.camera_info(1280, 960)
-    assert ros.spin_until(lambda: node._image_size() == (1280, 960))
+    assert ros.spin_until(lambda: node.pipeline.image_size() == (1280, 960))
     probe.roi(*BOXES[1])
     probe.roi(*box)
     probe.camera_info(0, 960)                       # invalid: ignored, the size stays
     probe.camera_info(1280, 0)
-    assert ros.spin_until(lambda: node._n_info == 4)
+    assert ros.spin_until(lambda: node.pipeline.counters.camera_info_in == 4)
     probe.roi(*box)
     yaws = probe.expect(4)
     assert yaws == pytest.approx([offline_yaw_deg(model_files['sugeno'], BOXES[1]),
@@ -148,7 +148,7 @@ def test_out_of_order_frames_are_dropped_and_a_big_step_back_is_a_clock_jump(
     ]
     for box, stamp in frames:
         probe.det_pub.publish(detection_array([box], stamp=stamp))
-    assert ros.spin_until(lambda: node._n_in == len(frames))
+    assert ros.spin_until(lambda: node.pipeline.counters.messages_in == len(frames))
     yaws = probe.expect(6)
     assert yaws == pytest.approx([a, a + 0.5, a + 0.5, b, b - 0.1, a], abs=1e-9)
     d = diag_values(node)
@@ -162,7 +162,7 @@ def test_max_detection_age_drops_frames_from_the_past(ros, model_files, det_cls)
     for age_s in (30.0, 5.0, 0.0):
         t = now_ns - int(age_s * 1e9)
         probe.det_pub.publish(detection_array([BOXES[1]], stamp=divmod(t, 1_000_000_000)))
-    assert ros.spin_until(lambda: node._n_in == 3)
+    assert ros.spin_until(lambda: node.pipeline.counters.messages_in == 3)
     ros.spin_for_idle()
     assert len(probe.yaws) == 1
     d = diag_values(node)
@@ -179,21 +179,21 @@ def test_node_clock_jumps_are_counted_and_do_not_move_the_target_timeout(ros, mo
     assert ros.spin_until(lambda: clock_pub.get_subscription_count() > 0)
 
     def set_sim_time(sec):
-        jumps = node._n_clock_jumps
+        jumps = node.pipeline.counters.clock_jumps
         clock_pub.publish(Clock(clock=Time(sec=sec)))
-        assert ros.spin_until(lambda: node._n_clock_jumps == jumps + 1), sec
+        assert ros.spin_until(lambda: node.pipeline.counters.clock_jumps == jumps + 1), sec
 
     set_sim_time(1000)
     probe.roi(*BOXES[1])
     probe.expect(1)
     set_sim_time(5000)                               # forward 4000 s
     set_sim_time(10)                                 # back 4990 s
-    assert not node._lost
+    assert not node.pipeline.lost
     assert node.get_clock().now().nanoseconds == 10 * 10**9
     probe.roi(*BOXES[1])                             # still answered after the jumps
     probe.expect(2)
     t0 = time.monotonic()
-    assert ros.spin_until(lambda: node._lost, timeout=5.0)
+    assert ros.spin_until(lambda: node.pipeline.lost, timeout=5.0)
     assert time.monotonic() - t0 >= 0.4              # lost by the steady clock, not earlier
     d = diag_values(node)
     assert d['clock_jumps'] == '3' and d['target_lost_events'] == '1'
@@ -209,7 +209,7 @@ def test_publisher_disappears_and_comes_back(ros, model_files):
     assert diag_values(node)['detection_publishers'] == '1'
     probe.peer.destroy_publisher(probe.roi_pub)
     assert ros.spin_until(lambda: diag_values(node)['detection_publishers'] == '0')
-    assert ros.spin_until(lambda: node._lost)
+    assert ros.spin_until(lambda: node.pipeline.lost)
     assert node.diagnostics_status().message == 'target lost'
     camera = ros.node('camera_restarted')
     pub = camera.create_publisher(RegionOfInterest, 'detections/roi', reliable_qos())
@@ -218,7 +218,7 @@ def test_publisher_disappears_and_comes_back(ros, model_files):
     (_, yaw) = probe.expect(2)
     assert deg_of([yaw])[0] == pytest.approx(offline_yaw_deg(model_files['sugeno'], BOXES[1]),
                                              abs=1e-9)
-    assert not node._lost and diag_values(node)['detection_publishers'] == '1'
+    assert not node.pipeline.lost and diag_values(node)['detection_publishers'] == '1'
     assert diag_values(node)['target_lost_events'] == '1'
 
 
@@ -281,4 +281,4 @@ def test_a_burst_on_sensor_data_qos_keeps_the_newest_frames_in_order(ros, model_
                 for v in deg_of(got)]
     assert all(abs(expected[i] - v) <= 1e-9 for i, v in zip(answered, deg_of(got)))
     assert answered == sorted(set(answered))          # in order, none twice
-    assert node_be._n_in == len(got) <= len(BURST_BOXES)
+    assert node_be.pipeline.counters.messages_in == len(got) <= len(BURST_BOXES)

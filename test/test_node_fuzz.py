@@ -18,6 +18,7 @@ import numpy as np
 import pytest
 from rclpy.parameter import Parameter
 
+from fuzzy_yaw_ros import live
 from fuzzy_yaw_ros.core import box_features, load_model
 from fuzzy_yaw_ros.core.selection import select_target
 from fuzzy_yaw_ros.errors import InputError
@@ -128,14 +129,14 @@ def expected_outcome(model, candidates, size, target_class):
             continue
         valid.append((cand, feats))
     if candidates and not valid:
-        return ('no_output', yn.ALL_BOXES_INVALID), rejected
+        return ('no_output', live.ALL_BOXES_INVALID), rejected
     index, reason = select_target([c for c, _ in valid], target_class, MIN_SCORE)
     if index is None:
         return ('no_output', reason), rejected
     f = valid[index][1]
     theta = float(model.predict(f[[0, 2, 3]].reshape(1, 3))[0])
     if not math.isfinite(theta):
-        return ('no_output', yn.NON_FINITE_OUTPUT), rejected
+        return ('no_output', live.NON_FINITE_OUTPUT), rejected
     return ('yaw', float(np.clip(theta, -MAX_ABS_YAW_DEG, MAX_ABS_YAW_DEG))), rejected
 
 
@@ -224,7 +225,7 @@ def test_live_fuzz_of_the_node(ros, model_files, vision_msgs_install):
         n_info += 1
         n_info_bad += not (w > 0 and h > 0)
         size = (w, h) if w > 0 and h > 0 else size
-        assert ros.spin_until(lambda: all(node._n_info == n_info for node in nodes
+        assert ros.spin_until(lambda: all(node.pipeline.counters.camera_info_in == n_info for node in nodes
                                           if node is not cam_roi)), where
         for start_i in range(0, BLOCK, BATCH):
             for _ in range(BATCH):
@@ -233,7 +234,7 @@ def test_live_fuzz_of_the_node(ros, model_files, vision_msgs_install):
                 sent_det += 1
                 e = expected['fuzz_det']
                 if e.stale(stamp_ns):
-                    e.add(('no_output', yn.OUT_OF_ORDER), [])
+                    e.add(('no_output', live.OUT_OF_ORDER), [])
                 else:
                     e.add(*expected_outcome(model, cands, size, 'ugv'))
                 if fuzz.rng.random() < N_ROIS / N_DETECTION_ARRAYS:
@@ -246,10 +247,10 @@ def test_live_fuzz_of_the_node(ros, model_files, vision_msgs_install):
                     random_info_pub.publish(info)
                     n_random_info += 1
                     n_random_info_bad += not (info.width > 0 and info.height > 0)
-            assert ros.spin_until(lambda: exact_det._n_in == stateful_det._n_in == sent_det
-                                  and exact_roi._n_in == cam_roi._n_in == sent_roi
-                                  and cam_roi._n_info == n_random_info, timeout=30.0), where
-    assert ros.spin_until(lambda: all(len(got[n.get_name()]) == n._n_published for n in nodes),
+            assert ros.spin_until(lambda: exact_det.pipeline.counters.messages_in == stateful_det.pipeline.counters.messages_in == sent_det
+                                  and exact_roi.pipeline.counters.messages_in == cam_roi.pipeline.counters.messages_in == sent_roi
+                                  and cam_roi.pipeline.counters.camera_info_in == n_random_info, timeout=30.0), where
+    assert ros.spin_until(lambda: all(len(got[n.get_name()]) == n.pipeline.counters.published for n in nodes),
                           timeout=10.0), where
     ros.spin_for_idle(0.3)
 
@@ -278,6 +279,6 @@ def test_live_fuzz_of_the_node(ros, model_files, vision_msgs_install):
             assert rejected == e.rejected, (name, where)
     # Every outcome the rules define occurred, so none of them went untested.
     assert set(expected['fuzz_det'].no_output) >= {
-        'no_detections', 'wrong_class', 'low_score', yn.ALL_BOXES_INVALID, yn.OUT_OF_ORDER}, where
+        'no_detections', 'wrong_class', 'low_score', live.ALL_BOXES_INVALID, live.OUT_OF_ORDER}, where
     assert set(expected['fuzz_det'].rejected) == {'non_finite', 'degenerate', 'outside_image'}
     assert int(diag_values(exact_det)['stamp_jumps']) > 0, where

@@ -9,6 +9,7 @@ import pytest
 import yaml
 from rclpy.parameter import Parameter
 
+from fuzzy_yaw_ros import live
 from fuzzy_yaw_ros.ros import yaw_node as yn
 from ros_fixtures import (H, REPO, W, RosHarness, YawProbe, child_env, detection_array,  # noqa: F401
                           diag_values, model_files, offline_yaw_deg, ros, vision_msgs_install)
@@ -31,7 +32,7 @@ def started(ros, model_path, detection_cls=None, camera_info=True, **params):
     if camera_info:
         assert ros.spin_until(lambda: probe.info_pub.get_subscription_count() > 0)
         probe.camera_info()
-        assert ros.spin_until(lambda: node._image_size() is not None)
+        assert ros.spin_until(lambda: node.pipeline.image_size() is not None)
     return node, probe
 
 
@@ -46,14 +47,14 @@ def test_default_model_found_in_the_ament_share_dir(tmp_path, monkeypatch):
     params.mkdir(parents=True)
     (params / 'sugeno.json').write_text('{}')
     monkeypatch.setenv('AMENT_PREFIX_PATH', str(prefix))
-    assert yn.default_model_path() == params / 'sugeno.json'
+    assert live.default_model_path() == params / 'sugeno.json'
 
 
 def test_default_model_falls_back_to_prefix_then_checkout(tmp_path, monkeypatch):
     monkeypatch.setenv('AMENT_PREFIX_PATH', str(tmp_path))  # no fuzzy_yaw_ros there
-    dirs = yn.param_dirs()
+    dirs = live.param_dirs()
     assert dirs == [Path(sys.prefix) / 'share/fuzzy_yaw_ros/params', REPO / 'params']
-    found = yn.default_model_path('no-such-model.json')
+    found = live.default_model_path('no-such-model.json')
     assert found == dirs[0] / 'no-such-model.json'  # the first place, for the error message
 
 
@@ -83,7 +84,7 @@ def test_no_output_until_the_image_size_is_known(ros, model_files):
     node, probe = started(ros, model_files['sugeno'], camera_info=False)
     probe.roi(*BOXES[0])
     probe.roi(*BOXES[1])
-    assert ros.spin_until(lambda: node._n_in == 2)
+    assert ros.spin_until(lambda: node.pipeline.counters.messages_in == 2)
     ros.spin_for_idle()
     assert probe.yaws == []
     d = diag_values(node)
@@ -91,7 +92,7 @@ def test_no_output_until_the_image_size_is_known(ros, model_files):
     assert node.diagnostics_status().message == 'waiting for the image size'
     assert ros.spin_until(lambda: probe.info_pub.get_subscription_count() > 0)
     probe.camera_info()
-    assert ros.spin_until(lambda: node._image_size() == (W, H))
+    assert ros.spin_until(lambda: node.pipeline.image_size() == (W, H))
     probe.roi(*BOXES[0])
     assert len(probe.expect(1)) == 1
 
@@ -168,9 +169,9 @@ def test_lost_target_silent_by_default(ros, model_files):
     node, probe = started(ros, model_files['sugeno'], target_timeout=0.05)
     probe.roi(*BOXES[1])
     probe.expect(1)
-    assert ros.spin_until(lambda: node._lost)
+    assert ros.spin_until(lambda: node.pipeline.lost)
     probe.roi(10, 10, 10, 50)
-    assert ros.spin_until(lambda: node._n_in == 2)
+    assert ros.spin_until(lambda: node.pipeline.counters.messages_in == 2)
     ros.spin_for_idle()
     assert len(probe.yaws) == 1
 
@@ -225,11 +226,11 @@ def test_reload_service_success_and_failure(ros, model_files, tmp_path):
     path.write_bytes(model_files['mamdani'].read_bytes())
     res = call()
     assert res.success and 'mamdani' in res.message
-    assert node._model.kind == 'mamdani'
+    assert node.pipeline.model.kind == 'mamdani'
     path.write_text('not json')
     res = call()
     assert not res.success and 'live.json' in res.message and 'not valid JSON' in res.message
-    assert node._model.kind == 'mamdani'
+    assert node.pipeline.model.kind == 'mamdani'
     assert node.diagnostics_status().message.startswith('model reload failed')
     probe.roi(*BOXES[1])
     (yaw,) = probe.expect(1)
@@ -240,7 +241,7 @@ def test_reload_service_success_and_failure(ros, model_files, tmp_path):
 def test_params_file_documents_every_parameter_and_is_applied(model_files, tmp_path):
     shipped = yaml.safe_load((REPO / 'params/yaw_node.yaml').read_text())
     documented = shipped['yaw_node']['ros__parameters']
-    assert documented == {name: default for name, (default, _) in yn.PARAMETERS.items()}
+    assert documented == {name: s.default for name, s in live.SETTINGS.items()}
     override = tmp_path / 'override.yaml'
     override.write_text(yaml.safe_dump({'yaw_node': {'ros__parameters': {
         'model_path': str(model_files['mamdani']), 'detection_type': 'roi',
@@ -251,8 +252,8 @@ def test_params_file_documents_every_parameter_and_is_applied(model_files, tmp_p
         node = harness.add(yn.YawNode(context=harness.context))
         assert node.get_parameter('output_units').value == 'deg'
         assert node.get_parameter('selection').value == 'highest_score'
-        assert node._model.kind == 'mamdani'
-        assert node._image_size() == (640, 480)
+        assert node.pipeline.model.kind == 'mamdani'
+        assert node.pipeline.image_size() == (640, 480)
     finally:
         harness.close()
 
@@ -337,7 +338,7 @@ def test_detection_frames_without_a_target_are_counted(ros, model_files, det_cls
                                            (float('inf'), 0, 10, 10)]))
     probe.det_pub.publish(detection_array([(float('nan'), 1, 20, 20), BOXES[2]]))
     yaws = probe.expect(1)
-    assert ros.spin_until(lambda: node._n_in == 5)
+    assert ros.spin_until(lambda: node.pipeline.counters.messages_in == 5)
     ros.spin_for_idle()
     assert len(probe.yaws) == 1 and math.isfinite(yaws[0])
     d = diag_values(node)

@@ -36,6 +36,8 @@ from ..data.recording import config_from_args
 from ..data.bag_reader import (CAMERA_INFO, DETECTION_ARRAY, ROI, decode_camera_info_size,
                                decode_detection2d_array, decode_region_of_interest, open_bag)
 from ..errors import DataFileError, FuzzyYawError
+from ..live import (LivePipeline, candidates_from_roi, default_model_path, default_settings,
+                    from_output)
 
 WINDOW = 40  # messages in flight beyond the last answered one (< the node's reliable depth)
 STALL_S = 0.05       # a run of frames without targets: assume consumed after this long
@@ -79,52 +81,58 @@ def _vision_msgs_class():
         return None
 
 
-def plan_messages(bags, det_topic, det_type, cam_topic, image_size, send_roi, settings):
+def plan_messages(bags, det_topic, det_type, cam_topic, image_size, send_roi, settings,
+                  model):
     """The messages to send and, per detection frame, what the node should answer.
 
     Returns (messages, frames): messages are (log_ns, kind, payload) with kind
     'info' (raw CameraInfo), 'det' (raw Detection2DArray) or 'roi' (box tuple);
     frames are (stamp_ns, box, (W, H), message index) for every frame that has a
-    target, in order: the node answers exactly these, in this order.
+    target, in order: the node answers exactly these, in this order. The answer
+    is predicted by the node's own live pipeline run with the node's settings.
     """
     from ..data.bag_reader import iter_raw_messages
-    from .yaw_node import OUT_OF_ORDER, PARAMETERS, StampOrder, decide_target
-    order, jump_threshold_s = StampOrder(), PARAMETERS['clock_jump_threshold'][0]
+    pipeline = LivePipeline(model, default_settings(**node_settings(settings, image_size,
+                                                                    send_roi)))
     topics = [det_topic] + ([cam_topic] if cam_topic else [])
-    size = tuple(image_size) if image_size else None
     messages, frames = [], []
     for topic, msgtype, log_ns, raw in iter_raw_messages(bags, topics):
         if msgtype == CAMERA_INFO:
             _, w, h = decode_camera_info_size(raw)
-            if not image_size and w > 0 and h > 0:  # the node ignores a zero size too
-                size = (w, h)
+            pipeline.camera_info(w, h)
             messages.append((log_ns, 'info', bytes(raw)))
             continue
         if msgtype == ROI:
-            x, y, w, h = decode_region_of_interest(raw)
-            stamp, cands = log_ns, [(settings['class_id'], 1.0, (x, y, x + w, y + h))]
+            stamp = log_ns
+            cands = candidates_from_roi(*decode_region_of_interest(raw), settings['class_id'])
         else:
             stamp, cands = decode_detection2d_array(raw)
-            if not send_roi and order.check(stamp, jump_threshold_s) == OUT_OF_ORDER:
-                messages.append((log_ns, 'det', bytes(raw)))
-                continue  # the node drops it unanswered (RegionOfInterest has no stamp)
-        if size is None:
-            messages.append((log_ns, 'roi' if send_roi else 'det',
-                             _roi_box(cands, settings) if send_roi else bytes(raw)))
-            continue
         if send_roi:
             box = _roi_box(cands, settings)
             if box is None:
                 continue  # nothing to send as a RegionOfInterest for this frame
             messages.append((log_ns, 'roi', box))
-            cands = [(settings['class_id'], 1.0, box)]
+            x1, y1, x2, y2 = box
+            result = pipeline.frame(candidates_from_roi(x1, y1, x2 - x1, y2 - y1,
+                                                        settings['class_id']), 0)
         else:
             messages.append((log_ns, 'det', bytes(raw)))
-        feats, _, _, box = decide_target(cands, size[0], size[1], settings['class_id'],
-                                         settings['min_score'], 'highest_score')
-        if feats is not None:
-            frames.append((stamp, box, size, len(messages) - 1))
+            result = pipeline.frame(cands, stamp)
+        if result.reason is None:
+            frames.append((stamp, result.decision.box, pipeline.image_size(),
+                           len(messages) - 1))
     return messages, frames
+
+
+def node_settings(settings, image_size, send_roi):
+    """The yaw_node parameters of a replay: no clamp, no smoothing, reliable inputs."""
+    params = {'detection_type': 'roi' if send_roi else 'detection2d_array',
+              'input_qos': 'reliable', 'max_abs_yaw_deg': 0.0, 'smoothing': 'none',
+              'lost_target_behavior': 'silent', 'target_class_id': settings['class_id'],
+              'min_score': settings['min_score']}
+    if image_size:
+        params.update(image_width=int(image_size[0]), image_height=int(image_size[1]))
+    return params
 
 
 def _roi_box(cands, settings):
@@ -179,10 +187,8 @@ def _spin_until(executor, condition, timeout):
     return True
 
 
-def _start_node(args, ns, model_path, node_params, send_roi, ctx):
-    params = {'model_path': str(model_path), 'detection_type': 'roi' if send_roi
-              else 'detection2d_array', 'input_qos': 'reliable', 'max_abs_yaw_deg': 0.0,
-              'smoothing': 'none', 'lost_target_behavior': 'silent', **node_params}
+def _start_node(args, ns, model_path, node_params, ctx):
+    params = {'model_path': str(model_path), **node_params}
     if args.in_process:
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.parameter import Parameter
@@ -240,7 +246,6 @@ def run_replay(args):
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')  # a local tool
     import rclpy
     from sensor_msgs.msg import RegionOfInterest
-    from .yaw_node import default_model_path, from_output
 
     model_path = args.model or default_model_path()
     model = load_model(model_path)  # fail here, with the CLI's one line, if it is bad
@@ -252,7 +257,7 @@ def run_replay(args):
     send_roi = args.roi or det_type == ROI or det_cls is None
     settings = {'class_id': config.class_id, 'min_score': config.min_score}
     messages, frames = plan_messages(args.bags, det_topic, det_type, cam_topic,
-                                     config.image_size, send_roi, settings)
+                                     config.image_size, send_roi, settings, model)
     n_det = sum(1 for m in messages if m[1] != 'info')
     if not n_det:
         raise ReplayError('the recording has no detection frames to send')
@@ -261,10 +266,7 @@ def run_replay(args):
                if det_type == ROI else 'vision_msgs is not importable in this environment')
         print(f'note: sending each frame\'s target box as sensor_msgs/msg/RegionOfInterest '
               f'(integer pixels) because {why}')
-    node_params = {'target_class_id': config.class_id, 'min_score': config.min_score}
-    if config.image_size:
-        node_params.update(image_width=int(config.image_size[0]),
-                           image_height=int(config.image_size[1]))
+    node_params = node_settings(settings, config.image_size, send_roi)
 
     ns = f'/fuzzy_yaw_replay_{os.getpid()}'
     ctx = rclpy.Context()
@@ -275,7 +277,7 @@ def run_replay(args):
         peer = _Peer(ctx, ns, det_cls, send_roi)
         executor = SingleThreadedExecutor(context=ctx)
         executor.add_node(peer.node)
-        handle = _start_node(args, ns, model_path, node_params, send_roi, ctx)
+        handle = _start_node(args, ns, model_path, node_params, ctx)
         matched = _spin_until(executor, lambda: _node_exited(handle) or (
                            peer.det_pub.get_subscription_count() > 0 and
                            peer.info_pub.get_subscription_count() > 0 and

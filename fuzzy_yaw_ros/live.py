@@ -1,0 +1,527 @@
+"""The live pipeline: one detection frame in, one yaw (or a counted reason) out.
+
+Everything `yaw_node` decides lives here, without rclpy, so that the node,
+`fuzzy-yaw replay` (which predicts what the node will answer) and the tests
+run the very same code:
+
+  candidates -> stamp order / age -> image size -> box guards and target choice
+  (core.features, core.selection) -> model.predict_one -> clamp, EMA, rate limit
+  -> output convention,  and the target-loss rule, with every counter the node
+  reports in its diagnostics.
+
+Output convention: by default REP-103, radians, positive = turn LEFT, i.e.
+-radians(theta) where theta is the model's degrees positive-right; `output_units`
+(rad|deg) and `output_sign` (positive_left|positive_right) select the model
+space instead.
+
+Stamp rules: 0 = unset (no ordering). A stamp older than the newest one seen by
+at most `clock_jump_threshold` is an out-of-order frame (dropped,
+no_output.out_of_order); a larger step back is the source's clock jumping
+(counted in stamp_jumps, accepted, smoothing / rate limit / nearest_previous
+restart). `max_detection_age` > 0 drops frames older than that against the
+node clock (no_output.too_old). The target timeout runs on a steady clock.
+
+The node's parameters are the pipeline's settings: SETTINGS is their one table
+(default, description, choices, range, read-only).
+"""
+
+import collections
+import math
+import sys
+import time
+from pathlib import Path
+from typing import NamedTuple, Optional, Tuple
+
+import fuzzy_yaw_ros
+from .core.features import box_features_one
+from .core.selection import POLICIES, select_target
+from .errors import InputError
+
+PACKAGE = 'fuzzy_yaw_ros'
+DEFAULT_MODEL = 'sugeno.json'
+RELIABLE_INPUT_DEPTH = 1000  # absorbs a stall of ~1 s at 1 kHz without dropping
+LATENCY_WINDOW = 1000
+
+# Boxes rejected by the guards are counted per box under core.features' reason codes.
+# Why a frame gave no output besides core.selection's reasons (counted per frame).
+NO_IMAGE_SIZE = 'no_image_size'
+ALL_BOXES_INVALID = 'all_boxes_invalid'
+NON_FINITE_OUTPUT = 'non_finite_output'
+OUT_OF_ORDER = 'out_of_order'
+TOO_OLD = 'too_old'
+STAMP_JUMP = 'stamp_jump'  # not a drop: StampOrder's word for "accept, filters restart"
+# Frames that say nothing about the target now: no 0.0 for them in lost_target_behavior=zero.
+NOT_A_FRAME_NOW = (NO_IMAGE_SIZE, OUT_OF_ORDER, TOO_OLD)
+
+
+# ----------------------------------------------------------------- records
+
+class Candidate(NamedTuple):
+    """One detection hypothesis: what core.selection chooses among."""
+
+    class_id: str
+    score: float
+    box: Tuple[float, float, float, float]  # x1, y1, x2, y2 in pixels
+
+
+class TargetDecision(NamedTuple):
+    """What one frame's candidates gave: the target's features, or why there is none."""
+
+    features: Optional[Tuple[float, float, float, float]]  # c_x, c_y, area, aspect_ratio
+    reason: Optional[str]       # why no target (None when there is one)
+    rejected: list              # the guard reason of every rejected candidate
+    box: Optional[Tuple[float, float, float, float]]       # the chosen box
+
+
+class FrameResult(NamedTuple):
+    """What the node does with one detection frame."""
+
+    value: Optional[float]   # publish this (output convention); None = publish nothing
+    reason: Optional[str]    # why there is no yaw for the frame (None when tracking)
+    stamp_jump: bool         # the source's clock jumped back: filters restarted
+    decision: Optional[TargetDecision]
+
+
+class Setting(NamedTuple):
+    """One node parameter: its default and what `ros2 param describe` shows."""
+
+    default: object
+    description: str
+    read_only: bool = False
+    choices: Tuple[str, ...] = ()
+    float_range: Optional[Tuple[float, float]] = None
+    int_range: Optional[Tuple[int, int]] = None
+
+
+DETECTION_TYPES = ('detection2d_array', 'roi')
+LOST_BEHAVIORS = ('silent', 'zero')
+SMOOTHING = ('none', 'ema')
+UNITS = ('rad', 'deg')
+SIGNS = ('positive_left', 'positive_right')
+INPUT_QOS = ('sensor_data', 'reliable')
+
+# Topic/type/QoS settings are read-only: the endpoints are created once.
+SETTINGS = {
+    'model_path': Setting('', 'model JSON file; empty = the shipped params/sugeno.json. '
+                          'Changing it reloads (the old model stays if the new one fails)'),
+    'detection_type': Setting('detection2d_array', 'input message type', read_only=True,
+                              choices=DETECTION_TYPES),
+    'detections_topic': Setting('detections', 'Detection2DArray topic (relative)',
+                                read_only=True),
+    'roi_topic': Setting('detections/roi', 'RegionOfInterest topic (relative)', read_only=True),
+    'camera_info_topic': Setting('camera/camera_info',
+                                 'CameraInfo topic for the image size (relative)',
+                                 read_only=True),
+    'yaw_topic': Setting('yaw_correction', 'output topic (relative)', read_only=True),
+    'input_qos': Setting('sensor_data', 'QoS of the inputs: sensor_data (best effort, depth 5) '
+                         f'or reliable (depth {RELIABLE_INPUT_DEPTH}, for benches and replay)',
+                         read_only=True, choices=INPUT_QOS),
+    'image_width': Setting(0, 'image width in px; 0 = from CameraInfo', int_range=(0, 100000)),
+    'image_height': Setting(0, 'image height in px; 0 = from CameraInfo',
+                            int_range=(0, 100000)),
+    'target_class_id': Setting('ugv', "target class id; '' accepts any class"),
+    'min_score': Setting(0.0, 'minimum detection score', float_range=(0.0, 1.0)),
+    'selection': Setting('highest_score', 'which detection is the target', choices=POLICIES),
+    'target_timeout': Setting(0.5, 'seconds without an accepted detection before the target '
+                              'counts as lost', float_range=(0.01, 60.0)),
+    'lost_target_behavior': Setting('silent', 'on target loss: silent (publish nothing) or zero '
+                                    '(publish 0.0 once at the loss and for each frame without '
+                                    'a target while lost)', choices=LOST_BEHAVIORS),
+    'max_abs_yaw_deg': Setting(90.0, 'clamp |yaw| to this many degrees (model space); '
+                               '0 disables', float_range=(0.0, 180.0)),
+    'smoothing': Setting('none', 'output smoothing', choices=SMOOTHING),
+    'ema_alpha': Setting(0.5, 'EMA weight of the new value (smoothing=ema)',
+                         float_range=(0.01, 1.0)),
+    'max_yaw_rate_deg_s': Setting(0.0, 'limit the output change rate (deg/s, detection '
+                                  'stamps); 0 disables', float_range=(0.0, 10000.0)),
+    'output_units': Setting('rad', 'units of yaw_correction', choices=UNITS),
+    'output_sign': Setting('positive_left', 'sign of yaw_correction: positive_left (REP-103, '
+                           'CCW) or positive_right (the model space)', choices=SIGNS),
+    'clock_jump_threshold': Setting(
+        1.0, 'seconds: a detection stamp older than the newest one by more than this is a '
+        'clock jump of the source (accepted, filters restart); by less, an out-of-order '
+        'frame (dropped)', float_range=(0.001, 86400.0)),
+    'max_detection_age': Setting(
+        0.0, 'seconds: drop detections whose stamp is older than this against the node '
+        'clock (use_sim_time applies); 0 disables', float_range=(0.0, 3600.0)),
+}
+
+
+def default_settings(**overrides):
+    """Every setting at its default, with `overrides` applied (checked)."""
+    settings = {name: s.default for name, s in SETTINGS.items()}
+    for name, value in overrides.items():
+        problem = check_setting(name, value)
+        if problem:
+            raise ValueError(f"setting '{name}': {problem}")
+        settings[name] = value
+    return settings
+
+
+def check_setting(name, value):
+    """Why `value` is not allowed for setting `name`, or None (choices; rclpy checks ranges)."""
+    if name not in SETTINGS:
+        return 'unknown setting'
+    choices = SETTINGS[name].choices
+    if choices and value not in choices:
+        return f'{value!r} is not one of {", ".join(choices)}'
+    return None
+
+
+# ----------------------------------------------------------------- pure helpers
+
+def param_dirs():
+    """Where the shipped params/ can be, in lookup order.
+
+    1. the ament index share dir (colcon install, or pip non-editable whose
+       data_files put it in <prefix>/share/fuzzy_yaw_ros), 2. sys.prefix/share
+       (pip without AMENT_PREFIX_PATH), 3. the source checkout (pip -e).
+    """
+    dirs = []
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        dirs.append(Path(get_package_share_directory(PACKAGE)) / 'params')
+    except (ImportError, LookupError, ValueError):
+        pass
+    dirs.append(Path(sys.prefix) / 'share' / PACKAGE / 'params')
+    dirs.append(Path(fuzzy_yaw_ros.__file__).resolve().parents[1] / 'params')
+    return dirs
+
+
+def default_model_path(name=DEFAULT_MODEL):
+    """Return the first existing params/<name>, else the first candidate (for the error)."""
+    dirs = param_dirs()
+    for d in dirs:
+        if (d / name).is_file():
+            return d / name
+    return dirs[0] / name
+
+
+def candidates_from_detections(msg):
+    """Candidates of a vision_msgs 4.x Detection2DArray message object.
+
+    One candidate per hypothesis, as the recording reader makes them, so node
+    and trainer choose the same target; a detection without results is one
+    candidate of class '' and score 0.
+    """
+    out = []
+    for det in msg.detections:
+        b = det.bbox
+        cx, cy = b.center.position.x, b.center.position.y
+        hw, hh = b.size_x / 2.0, b.size_y / 2.0
+        box = (cx - hw, cy - hh, cx + hw, cy + hh)
+        if det.results:
+            out.extend(Candidate(r.hypothesis.class_id, float(r.hypothesis.score), box)
+                       for r in det.results)
+        else:
+            out.append(Candidate('', 0.0, box))
+    return out
+
+
+def candidates_from_roi(x_offset, y_offset, width, height, class_id):
+    """One candidate from a RegionOfInterest: it carries no class, so it is the target's."""
+    x1, y1 = float(x_offset), float(y_offset)
+    return [Candidate(class_id, 1.0, (x1, y1, x1 + width, y1 + height))]
+
+
+def decide_target(candidates, width, height, class_id, min_score, policy,
+                  previous_center=None):
+    """Guard every candidate's box, then choose the target (core.selection)."""
+    valid, feats, rejected = [], [], []
+    for cand in candidates:
+        try:
+            f = box_features_one(*cand[2], width, height)
+        except InputError as err:
+            rejected.append(err.reason)
+            continue
+        valid.append(cand)
+        feats.append(f)
+    if candidates and not valid:
+        return TargetDecision(None, ALL_BOXES_INVALID, rejected, None)
+    index, reason = select_target(valid, class_id, min_score, policy, previous_center)
+    if index is None:
+        return TargetDecision(None, reason, rejected, None)
+    return TargetDecision(feats[index], None, rejected, valid[index][2])
+
+
+class StampOrder:
+    """The detection-stamp rule of the module doc."""
+
+    def __init__(self):
+        self.newest_ns = None
+
+    def check(self, stamp_ns, jump_threshold_s):
+        """Return None (in order or unset), OUT_OF_ORDER (drop) or STAMP_JUMP (accept)."""
+        if stamp_ns == 0:
+            return None
+        newest = self.newest_ns
+        if newest is not None and stamp_ns < newest \
+                and (newest - stamp_ns) * 1e-9 <= jump_threshold_s:
+            return OUT_OF_ORDER
+        self.newest_ns = stamp_ns
+        return STAMP_JUMP if newest is not None and stamp_ns < newest else None
+
+
+def to_output(theta_deg, units='rad', sign='positive_left'):
+    """Convert model degrees positive-right to the configured output convention."""
+    value = -theta_deg if sign == 'positive_left' else theta_deg
+    return math.radians(value) if units == 'rad' else value
+
+
+def from_output(value, units='rad', sign='positive_left'):
+    """Invert to_output: back to model degrees positive-right."""
+    deg = math.degrees(value) if units == 'rad' else value
+    return -deg if sign == 'positive_left' else deg
+
+
+def convention_text(units, sign):
+    """The output convention in words, as the node logs and reports it."""
+    words = 'radians' if units == 'rad' else 'degrees'
+    side = ('positive = turn left (REP-103)' if sign == 'positive_left'
+            else 'positive = target right (model space)')
+    return f'{words}, {side}'
+
+
+def _percentile(sorted_values, q):
+    if not sorted_values:
+        return float('nan')
+    k = min(len(sorted_values) - 1, max(0, int(math.ceil(q * len(sorted_values))) - 1))
+    return sorted_values[k]
+
+
+# ----------------------------------------------------------------- the pipeline
+
+class Counters:
+    """What the pipeline counted since it started (the node's diagnostics)."""
+
+    def __init__(self, monotonic):
+        self.messages_in = 0
+        self.period_in = 0
+        self.period_start = monotonic()
+        self.accepted = 0
+        self.published = 0
+        self.out_of_range = 0
+        self.lost_events = 0
+        self.camera_info_in = 0
+        self.camera_info_rejected = 0
+        self.image_size_changes = 0
+        self.stamp_jumps = 0
+        self.clock_jumps = 0
+        self.rejected = collections.Counter()
+        self.no_output = collections.Counter()
+        self.latency = collections.deque(maxlen=LATENCY_WINDOW)
+
+
+class LivePipeline:
+    """The node's per-frame logic and state; the node only moves messages.
+
+    `now_ns()` is the node clock (ROS time: max_detection_age, and the rate
+    limit for unstamped frames); `monotonic()` is the steady clock of the
+    target timeout. Both are injected so that replay and tests run it alone.
+    """
+
+    def __init__(self, model, settings=None, now_ns=time.time_ns, monotonic=time.monotonic):
+        self.model = model
+        self.settings = dict(settings) if settings is not None else default_settings()
+        self.now_ns = now_ns
+        self.monotonic = monotonic
+        self.counters = Counters(monotonic)
+        self.info_size = (0, 0)
+        self.lost = True
+        self.last_reload_error = ''
+        self._stamp_order = StampOrder()
+        self._last_accept_time = None   # steady clock, seconds
+        self._box_for = None
+        self._box_cache = None
+        self.restart_filters()
+
+    # -- configuration
+    def apply(self, settings):
+        """Use new (already checked) settings; a smoothing change restarts the filter."""
+        if settings['smoothing'] != self.settings['smoothing']:
+            self._smoothed = None
+        self.settings = dict(settings)
+
+    def use_model(self, model):
+        """Serve `model` from the next frame (smoothing restarts from it)."""
+        self.model = model
+        self.last_reload_error = ''
+        self._smoothed = None
+
+    def reload_failed(self, reason):
+        """Remember why a reload failed while the old model stays in service."""
+        self.last_reload_error = reason
+
+    def restart_filters(self):
+        """Forget the previous target and output: smoothing and rate limit start afresh."""
+        self._previous_center = None
+        self._smoothed = None
+        self._last_output_stamp = None
+
+    # -- inputs
+    def camera_info(self, width, height):
+        """Take a CameraInfo size; return the previous good size when it changed, else None."""
+        c = self.counters
+        c.camera_info_in += 1
+        width, height = int(width), int(height)
+        if width <= 0 or height <= 0:
+            c.camera_info_rejected += 1
+            return None
+        old = self.info_size
+        if old == (width, height):
+            return None
+        self.info_size = (width, height)
+        if old[0] > 0:
+            c.image_size_changes += 1
+            return old
+        return None
+
+    def image_size(self):
+        """Return (W, H) in force: the parameters if both > 0, else CameraInfo's, else None."""
+        s = self.settings
+        w, h = s['image_width'], s['image_height']
+        if w > 0 and h > 0:
+            return w, h
+        if self.info_size[0] > 0 and self.info_size[1] > 0:
+            return self.info_size
+        return None
+
+    def frame(self, candidates, stamp_ns):
+        """Process one detection frame (candidates and its header stamp in ns, 0 = unset)."""
+        c = self.counters
+        c.messages_in += 1
+        c.period_in += 1
+        s = self.settings
+        order = self._stamp_order.check(stamp_ns, s['clock_jump_threshold'])
+        if order == OUT_OF_ORDER:
+            return self._no_output(OUT_OF_ORDER, False)
+        jumped = order == STAMP_JUMP
+        if jumped:
+            c.stamp_jumps += 1
+            self.restart_filters()
+        max_age = s['max_detection_age']
+        if stamp_ns and max_age > 0 and (self.now_ns() - stamp_ns) * 1e-9 > max_age:
+            return self._no_output(TOO_OLD, jumped)
+        size = self.image_size()
+        if size is None:
+            return self._no_output(NO_IMAGE_SIZE, jumped)
+        decision = decide_target(candidates, size[0], size[1], s['target_class_id'],
+                                 s['min_score'], s['selection'], self._previous_center)
+        for r in decision.rejected:
+            c.rejected[r] += 1
+        if decision.features is None:
+            return self._no_output(decision.reason, jumped, decision)
+        c_x, _, area, ar = (float(v) for v in decision.features)
+        theta = self.model.predict_one(c_x, area, ar)
+        if not math.isfinite(theta):
+            return self._no_output(NON_FINITE_OUTPUT, jumped, decision)
+        if not all(lo <= v <= hi for v, (lo, hi) in zip((c_x, area, ar), self._model_box())):
+            c.out_of_range += 1
+        theta = self._shape(theta, stamp_ns * 1e-9)
+        box = decision.box
+        self._previous_center = ((box[0] + box[2]) / 2.0, (box[1] + box[3]) / 2.0)
+        self._last_accept_time = self.monotonic()
+        self.lost = False
+        c.accepted += 1
+        c.published += 1
+        value = to_output(theta, s['output_units'], s['output_sign'])
+        return FrameResult(value, None, jumped, decision)
+
+    def check_lost(self):
+        """Apply the target timeout; return (age_s, value or None) when the target just got lost."""
+        if self.lost or self._last_accept_time is None:
+            return None
+        age = self.monotonic() - self._last_accept_time
+        if age <= self.settings['target_timeout']:
+            return None
+        self.lost = True
+        self.counters.lost_events += 1
+        self.restart_filters()
+        if self.settings['lost_target_behavior'] == 'zero':
+            self.counters.published += 1
+            return age, 0.0
+        return age, None
+
+    # -- internals
+    def _no_output(self, reason, jumped, decision=None):
+        self.counters.no_output[reason] += 1
+        value = None
+        if (self.lost and self.settings['lost_target_behavior'] == 'zero'
+                and reason not in NOT_A_FRAME_NOW):
+            value = 0.0
+            self.counters.published += 1
+        return FrameResult(value, reason, jumped, decision)
+
+    def _model_box(self):
+        if self._box_for is not self.model:
+            self._box_for = self.model
+            self._box_cache = [tuple(map(float, row)) for row in self.model.training_box()]
+        return self._box_cache
+
+    def _shape(self, theta, stamp):
+        """Clamp, then optional EMA and rate limit (all in model degrees)."""
+        s = self.settings
+        limit = s['max_abs_yaw_deg']
+        if limit > 0:
+            theta = max(-limit, min(limit, theta))
+        if s['smoothing'] == 'ema' and self._smoothed is not None:
+            theta = s['ema_alpha'] * theta + (1.0 - s['ema_alpha']) * self._smoothed
+        rate = s['max_yaw_rate_deg_s']
+        if stamp <= 0.0:
+            stamp = self.now_ns() * 1e-9
+        if rate > 0 and self._smoothed is not None and self._last_output_stamp is not None:
+            step = rate * max(0.0, stamp - self._last_output_stamp)
+            theta = max(self._smoothed - step, min(self._smoothed + step, theta))
+        self._smoothed = theta
+        self._last_output_stamp = stamp
+        return theta
+
+    # -- reporting
+    def status(self, detection_publishers):
+        """Return (level 'ok' | 'warn', summary, {key: text}): the node's diagnostics."""
+        c = self.counters
+        now = self.monotonic()
+        rate = c.period_in / max(1e-9, now - c.period_start)
+        c.period_in, c.period_start = 0, now
+        lat = sorted(c.latency)
+        size = self.image_size()
+        level, summary = 'ok', 'tracking target'
+        if size is None:
+            level, summary = 'warn', 'waiting for the image size'
+        elif self.lost:
+            level, summary = 'warn', 'target lost'
+        if self.last_reload_error:
+            level, summary = 'warn', 'model reload failed (old model in service)'
+        s = self.settings
+        values = {
+            'model_kind': self.model.kind,
+            'model_path': str(self.model.path),
+            'model_provenance': str(self.model.provenance),
+            'output_convention': convention_text(s['output_units'], s['output_sign']),
+            'detection_type': s['detection_type'],
+            'image_size': '%dx%d' % size if size else 'unknown',
+            'input_rate_hz': f'{rate:.2f}',
+            'messages_in': str(c.messages_in),
+            'accepted': str(c.accepted),
+            'published': str(c.published),
+            'out_of_training_range': str(c.out_of_range),
+            'out_of_training_range_fraction':
+                f'{c.out_of_range / c.accepted:.4f}' if c.accepted else '0',
+            'latency_p50_us': f'{_percentile(lat, 0.5) * 1e6:.1f}',
+            'latency_p99_us': f'{_percentile(lat, 0.99) * 1e6:.1f}',
+            'latency_max_us': f'{(lat[-1] if lat else float("nan")) * 1e6:.1f}',
+            'target_lost': str(self.lost).lower(),
+            'target_lost_events': str(c.lost_events),
+            'last_reload_error': self.last_reload_error,
+            'camera_info_in': str(c.camera_info_in),
+            'camera_info_rejected': str(c.camera_info_rejected),
+            'image_size_changes': str(c.image_size_changes),
+            'stamp_jumps': str(c.stamp_jumps),
+            'clock_jumps': str(c.clock_jumps),
+            'detection_publishers': str(detection_publishers),
+        }
+        for reason, n in sorted(c.rejected.items()):
+            values[f'rejected_box.{reason}'] = str(n)
+        for reason, n in sorted(c.no_output.items()):
+            values[f'no_output.{reason}'] = str(n)
+        return level, summary, values

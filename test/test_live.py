@@ -1,0 +1,104 @@
+"""The live pipeline alone (no rclpy): the node's decisions with injected clocks."""
+
+import subprocess
+import sys
+
+import pytest
+
+from fuzzy_yaw_ros import live
+from ros_fixtures import H, REPO, W, model_files, offline_yaw_deg  # noqa: F401
+
+BOX = (300.0, 180.0, 380.0, 300.0)
+
+
+class FakeClocks:
+    """A node clock and a steady clock that move only when told."""
+
+    def __init__(self):
+        self.node_ns = 0
+        self.steady_s = 100.0
+
+    def now_ns(self):
+        return self.node_ns
+
+    def monotonic(self):
+        return self.steady_s
+
+
+def pipeline(model_path, clocks, **settings):
+    from fuzzy_yaw_ros.core import load_model
+    return live.LivePipeline(load_model(model_path),
+                             live.default_settings(image_width=W, image_height=H, **settings),
+                             now_ns=clocks.now_ns, monotonic=clocks.monotonic)
+
+
+def target(box=BOX, class_id='ugv'):
+    return [live.Candidate(class_id, 0.9, box)]
+
+
+def test_importing_the_pipeline_loads_no_rclpy():
+    code = ('import sys, fuzzy_yaw_ros.live; '
+            "print([m for m in ('rclpy', 'cv2') if m in sys.modules])")
+    out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
+                         check=True, cwd=REPO)
+    assert out.stdout.strip() == '[]'
+
+
+def test_a_frame_gives_the_offline_yaw_in_the_output_convention(model_files):
+    clocks = FakeClocks()
+    p = pipeline(model_files['sugeno'], clocks, max_abs_yaw_deg=0.0)
+    result = p.frame(target(), 5)
+    theta = offline_yaw_deg(model_files['sugeno'], BOX)
+    assert result.reason is None and result.decision.box == BOX
+    assert result.value == pytest.approx(live.to_output(theta), abs=1e-12)
+    assert live.from_output(result.value) == pytest.approx(theta, abs=1e-9)
+    assert (p.counters.accepted, p.counters.published, p.lost) == (1, 1, False)
+
+
+def test_target_loss_on_the_steady_clock_then_zero_for_frames_without_target(model_files):
+    clocks = FakeClocks()
+    p = pipeline(model_files['sugeno'], clocks, lost_target_behavior='zero', target_timeout=0.5)
+    assert p.check_lost() is None            # never tracked: nothing to lose
+    assert p.frame(target(), 0).reason is None
+    clocks.steady_s += 0.4
+    assert p.check_lost() is None
+    clocks.steady_s += 0.2
+    age, value = p.check_lost()
+    assert age == pytest.approx(0.6) and value == 0.0 and p.lost
+    assert p.check_lost() is None            # lost once, not at every tick
+    wrong = p.frame(target(class_id='person'), 0)
+    assert (wrong.value, wrong.reason) == (0.0, 'wrong_class')
+    p.settings['image_width'] = 0            # no size: says nothing about the target now
+    assert p.frame(target(), 0).value is None
+    assert p.counters.lost_events == 1 and p.counters.published == 3
+
+
+def test_rate_limit_of_unstamped_frames_runs_on_the_node_clock(model_files):
+    clocks = FakeClocks()
+    p = pipeline(model_files['sugeno'], clocks, output_units='deg', output_sign='positive_right',
+                 max_yaw_rate_deg_s=2.0, max_abs_yaw_deg=0.0)
+    left, right = (100.0, 200.0, 160.0, 260.0), (500.0, 220.0, 560.0, 250.0)
+    clocks.node_ns = 10_000_000_000
+    a = p.frame(target(left), 0).value
+    clocks.node_ns += 250_000_000
+    b = p.frame(target(right), 0).value
+    assert a == pytest.approx(offline_yaw_deg(model_files['sugeno'], left), abs=1e-9)
+    assert b == pytest.approx(a + 0.5, abs=1e-9)
+
+
+def test_stamp_order_drops_a_late_frame_and_restarts_after_a_jump(model_files):
+    clocks = FakeClocks()
+    p = pipeline(model_files['sugeno'], clocks, clock_jump_threshold=1.0)
+    assert p.frame(target(), 10_000_000_000).reason is None
+    late = p.frame(target(), 9_500_000_000)
+    assert late.reason == live.OUT_OF_ORDER and late.value is None and not late.stamp_jump
+    jump = p.frame(target(), 5_000_000_000)
+    assert jump.stamp_jump and jump.reason is None
+    assert p.counters.stamp_jumps == 1 and p.counters.no_output[live.OUT_OF_ORDER] == 1
+
+
+def test_settings_table_refuses_unknown_choices():
+    assert live.check_setting('smoothing', 'ema') is None
+    assert 'not one of none, ema' in live.check_setting('smoothing', 'kalman')
+    with pytest.raises(ValueError, match="setting 'output_units'"):
+        live.default_settings(output_units='grad')
