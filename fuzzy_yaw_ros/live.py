@@ -9,7 +9,7 @@ run the very same code:
   -> output convention,  and the target-loss rule, with every counter the node
   reports in its diagnostics.
 
-Output convention: by default REP-103, radians, positive = turn LEFT, i.e.
+Output convention (docs/conventions.md): by default REP-103, radians, positive = turn LEFT, i.e.
 -radians(theta) where theta is the model's degrees positive-right; `output_units`
 (rad|deg) and `output_sign` (positive_left|positive_right) select the model
 space instead.
@@ -27,12 +27,11 @@ The node's parameters are the pipeline's settings: SETTINGS is their one table
 
 import collections
 import math
+from pathlib import Path
 import sys
 import time
-from pathlib import Path
 from typing import NamedTuple, Optional, Tuple
 
-import fuzzy_yaw_ros
 from .core.features import box_features_one
 from .core.selection import POLICIES, select_target
 from .errors import InputError
@@ -184,7 +183,7 @@ def param_dirs():
     except (ImportError, LookupError, ValueError):
         pass
     dirs.append(Path(sys.prefix) / 'share' / PACKAGE / 'params')
-    dirs.append(Path(fuzzy_yaw_ros.__file__).resolve().parents[1] / 'params')
+    dirs.append(Path(__file__).resolve().parents[1] / 'params')
     return dirs
 
 
@@ -198,7 +197,7 @@ def default_model_path(name=DEFAULT_MODEL):
 
 
 def candidates_from_detections(msg):
-    """Candidates of a vision_msgs 4.x Detection2DArray message object.
+    """Make the candidates of a vision_msgs 4.x Detection2DArray message object.
 
     One candidate per hypothesis, as the recording reader makes them, so node
     and trainer choose the same target; a detection without results is one
@@ -275,7 +274,7 @@ def from_output(value, units='rad', sign='positive_left'):
 
 
 def convention_text(units, sign):
-    """The output convention in words, as the node logs and reports it."""
+    """Say the output convention in words, as the node logs and reports it."""
     words = 'radians' if units == 'rad' else 'degrees'
     side = ('positive = turn left (REP-103)' if sign == 'positive_left'
             else 'positive = target right (model space)')
@@ -387,7 +386,7 @@ class LivePipeline:
         return None
 
     def frame(self, candidates, stamp_ns):
-        """Process one detection frame (candidates and its header stamp in ns, 0 = unset)."""
+        """Process one detection frame: its candidates and header stamp (ns, 0 = unset)."""
         c = self.counters
         c.messages_in += 1
         c.period_in += 1
@@ -428,7 +427,7 @@ class LivePipeline:
         return FrameResult(value, None, jumped, decision)
 
     def check_lost(self):
-        """Apply the target timeout; return (age_s, value or None) when the target just got lost."""
+        """Apply the target timeout; (age_s, value or None) when the target just got lost."""
         if self.lost or self._last_accept_time is None:
             return None
         age = self.monotonic() - self._last_accept_time

@@ -3,10 +3,9 @@
 import subprocess
 import sys
 
-import pytest
-
 from fuzzy_yaw_ros import live
-from ros_fixtures import H, REPO, W, model_files, offline_yaw_deg  # noqa: F401
+import pytest
+from ros_fixtures import H, model_files, offline_yaw_deg, REPO, W  # noqa: F401
 
 BOX = (300.0, 180.0, 380.0, 300.0)
 

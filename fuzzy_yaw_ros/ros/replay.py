@@ -36,8 +36,8 @@ from ..data.recording import config_from_args
 from ..data.bag_reader import (CAMERA_INFO, DETECTION_ARRAY, ROI, decode_camera_info_size,
                                decode_detection2d_array, decode_region_of_interest, open_bag)
 from ..errors import DataFileError, FuzzyYawError
-from ..live import (LivePipeline, candidates_from_roi, default_model_path, default_settings,
-                    from_output)
+from ..live import (candidates_from_roi, default_model_path, default_settings, from_output,
+                    LivePipeline)
 
 WINDOW = 40  # messages in flight beyond the last answered one (< the node's reliable depth)
 STALL_S = 0.05       # a run of frames without targets: assume consumed after this long
@@ -125,7 +125,7 @@ def plan_messages(bags, det_topic, det_type, cam_topic, image_size, send_roi, se
 
 
 def node_settings(settings, image_size, send_roi):
-    """The yaw_node parameters of a replay: no clamp, no smoothing, reliable inputs."""
+    """Return the yaw_node parameters of a replay: no clamp, no smoothing, reliable inputs."""
     params = {'detection_type': 'roi' if send_roi else 'detection2d_array',
               'input_qos': 'reliable', 'max_abs_yaw_deg': 0.0, 'smoothing': 'none',
               'lost_target_behavior': 'silent', 'target_class_id': settings['class_id'],

@@ -7,7 +7,7 @@ results into messages, parameters and diagnostics.
 
 Endpoints and QoS (relative names, so namespaces and remapping work):
   sub detections          vision_msgs/msg/Detection2DArray  sensor data (best effort, depth 5)
-  sub detections/roi      sensor_msgs/msg/RegionOfInterest  sensor data (used if detection_type=roi)
+  sub detections/roi      sensor_msgs/msg/RegionOfInterest  sensor data (detection_type=roi)
   sub camera/camera_info  sensor_msgs/msg/CameraInfo        sensor data
   pub yaw_correction      std_msgs/msg/Float64              reliable, volatile, depth 10
   pub /diagnostics        diagnostic_msgs/msg/DiagnosticArray reliable, depth 10, 1 Hz
@@ -26,29 +26,29 @@ the stamp rules, target loss and output shaping are the pipeline's (see fuzzy_ya
   diagnostics last_reload_error); a valid file of the other kind switches cleanly.
 """
 
+from pathlib import Path
 import sys
 import time
-from pathlib import Path
 
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 SetParametersResult)
+import rclpy
 from rclpy.clock import Clock, ClockType, JumpThreshold
 from rclpy.duration import Duration
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from rclpy.qos import qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import CameraInfo, RegionOfInterest
 from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
 
 from ..core import load_model
 from ..errors import FuzzyYawError
-from ..live import (NO_IMAGE_SIZE, RELIABLE_INPUT_DEPTH, SETTINGS, LivePipeline,
-                    candidates_from_detections, candidates_from_roi, check_setting,
-                    convention_text, default_model_path)
+from ..live import (candidates_from_detections, candidates_from_roi, check_setting,
+                    convention_text, default_model_path, LivePipeline, NO_IMAGE_SIZE,
+                    RELIABLE_INPUT_DEPTH, SETTINGS)
 
 CLOCK_JUMP_S = 1.0  # node clock jumps at least this big (either way) are counted
 LOG_THROTTLE_S = 5.0  # repeated per-frame warnings: at most one per this many seconds
@@ -60,7 +60,7 @@ class StartupError(FuzzyYawError):
 
 
 def descriptor(setting):
-    """The ParameterDescriptor of one live.SETTINGS entry."""
+    """Describe one live.SETTINGS entry for rclpy (choices go into the text)."""
     description = setting.description
     if setting.choices:
         description += ' (one of: ' + ', '.join(setting.choices) + ')'
@@ -258,7 +258,7 @@ class YawNode(Node):
 
     # -- diagnostics
     def diagnostics_status(self):
-        """The node's DiagnosticStatus (also what tests inspect)."""
+        """Return the node's DiagnosticStatus (also what tests inspect)."""
         level, summary, values = self.pipeline.status(self._sub.get_publisher_count())
         return DiagnosticStatus(level=LEVELS[level], name=f'{self.get_name()}: fuzzy yaw',
                                 message=summary, hardware_id=self.get_fully_qualified_name(),
