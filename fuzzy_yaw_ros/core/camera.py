@@ -1,0 +1,288 @@
+"""Camera geometry: calibrated box -> scale-free, level-frame quantities.
+
+Conventions (docs/camera.md): the camera frame is the optical frame (x right,
+y down, z forward). K is [fx 0 cx; 0 fy cy; 0 0 1] in pixels, D follows the
+CameraInfo distortion model. The mounting pitch is a down-tilt in degrees
+(positive = looking down). A normalised ray (x, y, 1) of a camera pitched
+down by p has level-frame forward component cos p - y sin p, right component
+x and down component y cos p + sin p, so its horizontal bearing in model space
+(degrees, positive = right) is atan2(x, cos p - y sin p).
+
+The camera feature set maps the box through that rotation onto a virtual
+level camera with unit focal length (x' = x / f, y' = (y cos p + sin p) / f,
+f = cos p - y sin p): bearing = atan(x'_centre), area = w' h' (for an
+undistorted, level camera exactly w h / (fx fy)), aspect = h' / w'. None of
+them depends on the image size, the focal length, the lens distortion or the
+pitch, which is what lets a model fitted on one camera serve another.
+
+OpenCV is imported lazily, and only for a lens with distortion: the core stays
+numpy-only for pinhole cameras, and cv2 is called once per batch of boxes.
+"""
+
+from dataclasses import dataclass
+import math
+
+import numpy as np
+
+from .features import box_features, DEGENERATE
+from ..errors import InputError
+
+# CameraInfo distortion models we undistort, and how many coefficients each takes
+# (plumb_bob k1 k2 p1 p2 k3; rational_polynomial adds k4 k5 k6; equidistant k1..k4).
+DISTORTION_MODELS = {'plumb_bob': 5, 'rational_polynomial': 8, 'equidistant': 4}
+PLUMB_BOB_NAMES = ('k1', 'k2', 'p1', 'p2', 'k3')
+CAMERA_INPUTS = ('bearing', 'area', 'aspect_ratio')
+CAMERA_FEATURE_NAMES = ('bearing', 'elevation', 'area', 'aspect_ratio')
+MAX_PITCH_DEG = 85.0
+# Two cameras whose size or focal length differ by more than this are "different" for a
+# model fitted on image-normalised (paper) features.
+MISMATCH_TOLERANCE = 0.02
+# Iterative undistortion: OpenCV's default (5 iterations) leaves ~0.1 px on a strong
+# barrel lens; this converges to ~1e-9 of a normalised unit.
+_CRITERIA = (3, 100, 1e-12)   # cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS
+
+
+@dataclass(frozen=True)
+class CameraModel:
+    """A calibrated camera: image size, intrinsics, distortion and mounting pitch."""
+
+    width: float
+    height: float
+    fx: float
+    fy: float
+    cx: float
+    cy: float
+    d: tuple = ()
+    distortion_model: str = 'plumb_bob'
+    pitch_deg: float = 0.0
+
+    def __post_init__(self):
+        object.__setattr__(self, 'd', tuple(float(v) for v in self.d))
+        for name in ('width', 'height', 'fx', 'fy', 'cx', 'cy', 'pitch_deg'):
+            object.__setattr__(self, name, float(getattr(self, name)))
+        self.validate()
+
+    def validate(self):
+        """Raise InputError naming the first bad field."""
+        for name in ('width', 'height', 'fx', 'fy'):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise InputError(f'camera {name} must be a positive number, got {value!r}')
+        for name in ('cx', 'cy'):
+            if not math.isfinite(getattr(self, name)):
+                raise InputError(f'camera {name} must be finite, got {getattr(self, name)!r}')
+        if self.distortion_model not in DISTORTION_MODELS:
+            raise InputError(f'camera distortion_model {self.distortion_model!r} is not one of '
+                             f'{", ".join(DISTORTION_MODELS)}')
+        n = DISTORTION_MODELS[self.distortion_model]
+        if len(self.d) > n:
+            raise InputError(f'camera D has {len(self.d)} coefficients, '
+                             f'{self.distortion_model} takes at most {n}')
+        if not all(math.isfinite(v) for v in self.d):
+            raise InputError(f'camera D must be finite, got {list(self.d)}')
+        if not abs(self.pitch_deg) <= MAX_PITCH_DEG:
+            raise InputError(f'camera pitch must be within +-{MAX_PITCH_DEG:g} deg, '
+                             f'got {self.pitch_deg!r}')
+        return self
+
+    @property
+    def coefficients(self):
+        """D padded with zeros to the model's full length."""
+        n = DISTORTION_MODELS[self.distortion_model]
+        return self.d + (0.0,) * (n - len(self.d))
+
+    @property
+    def distorted(self):
+        """Whether any distortion coefficient is non-zero (then undistortion needs OpenCV)."""
+        return any(v != 0.0 for v in self.d)
+
+    @property
+    def K(self):
+        """The 3x3 camera matrix."""
+        return np.array([[self.fx, 0.0, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]])
+
+    def with_pitch(self, pitch_deg):
+        """The same camera mounted at another pitch."""
+        return CameraModel(self.width, self.height, self.fx, self.fy, self.cx, self.cy, self.d,
+                           self.distortion_model, pitch_deg)
+
+    def to_dict(self):
+        """JSON-ready record (model files, results)."""
+        return {'width': self.width, 'height': self.height, 'fx': self.fx, 'fy': self.fy,
+                'cx': self.cx, 'cy': self.cy, 'distortion_model': self.distortion_model,
+                'd': list(self.d), 'pitch_deg': self.pitch_deg}
+
+    @classmethod
+    def from_dict(cls, d):
+        """Inverse of to_dict; raise InputError on a bad record."""
+        try:
+            return cls(d['width'], d['height'], d['fx'], d['fy'], d['cx'], d['cy'],
+                       tuple(d.get('d', ())), d.get('distortion_model', 'plumb_bob'),
+                       d.get('pitch_deg', 0.0))
+        except (KeyError, TypeError, ValueError) as exc:
+            if isinstance(exc, InputError):
+                raise
+            raise InputError(f'camera record needs width, height, fx, fy, cx, cy: {exc}') \
+                from None
+
+    def describe(self):
+        """'640x480 fx=554.3 fy=554.3 plumb_bob D=[...] pitch 25 deg' (logs, warnings)."""
+        lens = f' {self.distortion_model} D={[float(f"{v:.4g}") for v in self.d]}' \
+            if self.distorted else ''
+        return (f'{self.width:g}x{self.height:g} fx={self.fx:.1f} fy={self.fy:.1f} '
+                f'cx={self.cx:.1f} cy={self.cy:.1f}{lens} pitch {self.pitch_deg:g} deg')
+
+    def differs_for_image_features(self, other, tolerance=MISMATCH_TOLERANCE):
+        """True when image-normalised features of `other` mean something else.
+
+        Size or focal length more than `tolerance` apart (relative), or a
+        different lens distortion.
+        """
+        def far(a, b):
+            return abs(a - b) > tolerance * max(abs(a), abs(b))
+        return (far(self.width, other.width) or far(self.height, other.height)
+                or far(self.fx, other.fx) or far(self.fy, other.fy)
+                or self.coefficients != other.coefficients
+                and (self.distorted or other.distorted))
+
+
+def camera_from_info(width, height, k, d=(), distortion_model='plumb_bob', pitch_deg=0.0):
+    """CameraModel from CameraInfo fields, or None when K says "uncalibrated".
+
+    `k` is the row-major 3x3 K; a K of zeros (or fx/fy <= 0) is uncalibrated.
+    An empty distortion model with no coefficients is a pinhole camera. Raises
+    InputError for a K with skew or a non-unit last row, or a bad D.
+    """
+    k = [float(v) for v in k]
+    if len(k) != 9:
+        raise InputError(f'camera K must have 9 entries, got {len(k)}')
+    if not all(math.isfinite(v) for v in k):
+        raise InputError('camera K has non-finite entries')
+    fx, fy = k[0], k[4]
+    if fx <= 0 or fy <= 0:
+        return None
+    if k[1] != 0.0 or k[3] != 0.0 or k[6] != 0.0 or k[7] != 0.0 or k[8] != 1.0:
+        raise InputError(f'camera K must be [fx 0 cx; 0 fy cy; 0 0 1], got {k}')
+    model = distortion_model or 'plumb_bob'
+    d = tuple(float(v) for v in d)
+    if model == 'plumb_bob' and len(d) == 8:  # some drivers send 8 with a plumb_bob label
+        if any(d[5:]):
+            raise InputError(f'plumb_bob takes 5 coefficients, got {list(d)}')
+        d = d[:5]
+    return CameraModel(width, height, fx, fy, k[2], k[5], d, model, pitch_deg)
+
+
+def undistort_points(points, camera):
+    """(N, 2) pixel points -> (N, 2) normalised, undistorted image coordinates.
+
+    A pinhole camera (all D zero) is two numpy lines; otherwise one OpenCV call
+    for the whole batch (undistortPoints for plumb_bob / rational_polynomial,
+    fisheye.undistortPoints for equidistant).
+    """
+    p = np.asarray(points, dtype=float).reshape(-1, 2)
+    if not camera.distorted:
+        return np.column_stack([(p[:, 0] - camera.cx) / camera.fx,
+                                (p[:, 1] - camera.cy) / camera.fy])
+    import cv2  # only lenses with distortion need OpenCV
+    src = np.ascontiguousarray(p.reshape(-1, 1, 2))
+    dist = np.asarray(camera.coefficients, dtype=float)
+    if camera.distortion_model == 'equidistant':
+        out = cv2.fisheye.undistortPoints(src, camera.K, dist, criteria=_CRITERIA)
+    else:
+        out = cv2.undistortPoints(src, camera.K, dist, criteria=_CRITERIA)
+    return out.reshape(-1, 2).astype(float)
+
+
+def distort_points(normalised, camera):
+    """(N, 2) normalised ideal coordinates -> (N, 2) pixels: undistort_points' inverse."""
+    import cv2
+    xy = np.asarray(normalised, dtype=float).reshape(-1, 2)
+    obj = np.ascontiguousarray(np.column_stack([xy, np.ones(len(xy))]).reshape(-1, 1, 3))
+    dist = np.asarray(camera.coefficients, dtype=float)
+    if camera.distortion_model == 'equidistant':
+        pix, _ = cv2.fisheye.projectPoints(obj, np.zeros((3, 1)), np.zeros((3, 1)), camera.K,
+                                           dist)
+    else:
+        pix, _ = cv2.projectPoints(obj, np.zeros(3), np.zeros(3), camera.K, dist)
+    return pix.reshape(-1, 2).astype(float)
+
+
+def level_coordinates(xy, pitch_deg):
+    """Normalised rays (N, 2) of a camera pitched down -> the virtual level camera's.
+
+    Returns (x', y', forward): x' = x / f, y' = (y cos p + sin p) / f with
+    f = cos p - y sin p the ray's level-frame forward component (<= 0 means the
+    ray points backwards or straight down: no bearing).
+    """
+    xy = np.asarray(xy, dtype=float).reshape(-1, 2)
+    c, s = math.cos(math.radians(pitch_deg)), math.sin(math.radians(pitch_deg))
+    forward = c - xy[:, 1] * s
+    with np.errstate(divide='ignore', invalid='ignore'):
+        return xy[:, 0] / forward, (xy[:, 1] * c + s) / forward, forward
+
+
+def pinhole_bearing_deg(boxes, camera):
+    """Calibrated pinhole bearing of each box centre, degrees, positive = right.
+
+    atan2(x, cos p - y sin p) of the undistorted box-centre ray: needs no
+    training, only the calibration and the mounting pitch.
+    """
+    return camera_features(boxes, camera)[:, 0]
+
+
+def pinhole_bearing_one(u, v, camera):
+    """Bearing (degrees, positive right) of one pixel; the plain-Python fast path."""
+    if camera.distorted:
+        x, y = undistort_points((u, v), camera)[0]
+    else:
+        x, y = (u - camera.cx) / camera.fx, (v - camera.cy) / camera.fy
+    p = math.radians(camera.pitch_deg)
+    return math.degrees(math.atan2(x, math.cos(p) - y * math.sin(p)))
+
+
+def camera_features(boxes, camera):
+    """(N, 4) camera features (bearing, elevation, area, aspect_ratio) of (N, 4) boxes.
+
+    Boxes are (x1, y1, x2, y2) pixels in the (distorted) image of `camera`.
+    Five points per box (the centre and the four edge midpoints) are undistorted
+    in one call and rotated onto the virtual level camera: bearing = atan of the
+    centre's x' (degrees, positive right), elevation = atan of its y' (degrees,
+    positive down), area = w' h' and aspect_ratio = h' / w' from the midpoints.
+    Raises InputError naming the first bad row, like box_features.
+    """
+    b = np.asarray(boxes, dtype=float)
+    if b.ndim == 1:
+        b = b.reshape(1, -1)
+    box_features(b, camera.width, camera.height)     # the same checks and messages
+    x1, y1, x2, y2 = b.T
+    xc, yc = (x1 + x2) / 2.0, (y1 + y2) / 2.0
+    pts = np.stack([np.column_stack(p) for p in
+                    ((xc, yc), (x1, yc), (x2, yc), (xc, y1), (xc, y2))], axis=1)
+    xl, yl, forward = level_coordinates(undistort_points(pts.reshape(-1, 2), camera),
+                                        camera.pitch_deg)
+    xl, yl, forward = (a.reshape(-1, 5) for a in (xl, yl, forward))
+    out = np.empty((len(b), 4))
+    with np.errstate(invalid='ignore', over='ignore'):
+        out[:, 0] = np.degrees(np.arctan(xl[:, 0]))
+        out[:, 1] = np.degrees(np.arctan(yl[:, 0]))
+        w = xl[:, 2] - xl[:, 1]
+        h = yl[:, 4] - yl[:, 3]
+        out[:, 2] = w * h
+        out[:, 3] = h / w
+    bad = ~((forward > 0).all(axis=1) & np.isfinite(out).all(axis=1) & (w > 0) & (h > 0))
+    if bad.any():
+        row = int(np.flatnonzero(bad)[0])
+        err = InputError(f'box x1={b[row, 0]:g} y1={b[row, 1]:g} x2={b[row, 2]:g} '
+                         f'y2={b[row, 3]:g} has no level-frame bearing with this camera '
+                         f'({camera.describe()}): the ray points at or behind the horizon '
+                         f'plane or the lens model folds it')
+        err.row = row
+        err.column = None
+        err.reason = DEGENERATE
+        raise err
+    return out
+
+
+def camera_inputs(features):
+    """The (N, 3) model inputs (bearing, area, aspect_ratio) of camera_features output."""
+    return np.asarray(features)[:, [0, 2, 3]]
