@@ -10,7 +10,22 @@ class FuzzyYawError(ValueError):
 
 
 class InputError(FuzzyYawError):
-    """Bad feature or box values (non-finite, degenerate, out of the image)."""
+    """Bad feature or box values (non-finite, degenerate, out of the image).
+
+    Fields, None when they do not apply: `row`, the 0-based index of the first
+    bad row; `column`, the name of the bad column; `reason`, a short code for
+    counters such as the node's (core.features.NON_FINITE and its siblings).
+    """
+
+    def __init__(self, message, row=None, column=None, reason=None):
+        super().__init__(message)
+        self.row = row
+        self.column = column
+        self.reason = reason
+
+
+class SettingsError(FuzzyYawError):
+    """Settings that cannot work (a simulator scene, say): the values, not the data."""
 
 
 class ModelFileError(FuzzyYawError):

@@ -5,7 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from fuzzy_yaw_ros.core import MamdaniYaw, SugenoYaw, box_features, compute_metrics
+from fuzzy_yaw_ros.core import (MamdaniYaw, SugenoYaw, box_features, compute_metrics,
+                                validate_features)
 from fuzzy_yaw_ros.core.mamdani import output_grid, output_sets
 from fuzzy_yaw_ros.core.membership import (EPS, left_shoulder, right_shoulder, three_terms,
                                            three_terms_one, triangle)
@@ -47,6 +48,15 @@ def test_feature_validation_names_the_problem(box, size, needle, row, reason):
     with pytest.raises(InputError, match=needle) as info:
         box_features(box, *size)
     assert info.value.row == row and info.value.reason == reason
+
+
+def test_input_errors_carry_their_fields():
+    with pytest.raises(InputError) as info:
+        validate_features([[0.5, 0.01, 1.0], [0.5, -0.01, 1.0]])
+    assert (info.value.row, info.value.column, info.value.reason) == (1, 'area', None)
+    with pytest.raises(InputError) as info:       # the input as a whole: no row, no column
+        validate_features([[0.5, 0.01]])
+    assert (info.value.row, info.value.column, info.value.reason) == (None, None, None)
 
 
 def test_small_overhang_is_tolerated():

@@ -113,7 +113,7 @@ def _outcome(fn, *args):
         value = fn(*args)
     except InputError as err:
         assert str(err) and '\n' not in str(err)
-        _note(f'{fn.__name__}: InputError {getattr(err, "reason", "(shape)")}')
+        _note(f'{fn.__name__}: InputError {err.reason or "(shape)"}')
         return 'error', err
     _note(f'{fn.__name__}: features')
     return 'ok', value

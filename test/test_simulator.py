@@ -14,6 +14,7 @@ from rosbags.highlevel import AnyReader
 
 from fuzzy_yaw_ros.cli import main
 from fuzzy_yaw_ros.data.simulator import SimConfig, simulate
+from fuzzy_yaw_ros.errors import InputError, SettingsError
 
 SECONDS = 12
 W, H = 640, 480
@@ -269,6 +270,12 @@ def test_bad_options_exit_2_and_write_nothing(tmp_path, capsys, extra, message):
     assert run(tmp_path / 'bag', *extra, seconds=2) == 2
     assert message in capsys.readouterr().err
     assert not (tmp_path / 'bag').exists()
+
+
+def test_bad_scene_settings_are_settings_errors_not_input_errors():
+    with pytest.raises(SettingsError, match='miss.rate') as info:
+        SimConfig(miss_rate=1.5).validate()
+    assert not isinstance(info.value, InputError)
 
 
 def test_ugv_range_misses_and_out_of_view_over_a_long_session():

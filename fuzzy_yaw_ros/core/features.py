@@ -167,11 +167,8 @@ def _line_text(ar):
 
 
 def _not_numbers(what, values, reason, row):
-    err = InputError(f'{what} must be real numbers, got ' + ', '.join(map(_shown, values)))
-    err.row = row
-    err.column = None
-    err.reason = reason
-    return err
+    return InputError(f'{what} must be real numbers, got ' + ', '.join(map(_shown, values)),
+                      row=row, reason=reason)
 
 
 def _shown(value):
@@ -182,12 +179,8 @@ def _shown(value):
 
 
 def _box_error(row, reason, what, box, width, height, column):
-    err = InputError(f'{what} (box x1={box[0]:g} y1={box[1]:g} x2={box[2]:g} y2={box[3]:g}, '
-                     f'image {width:g}x{height:g})')
-    err.row = row
-    err.column = column
-    err.reason = reason
-    return err
+    return InputError(f'{what} (box x1={box[0]:g} y1={box[1]:g} x2={box[2]:g} y2={box[3]:g}, '
+                      f'image {width:g}x{height:g})', row=row, column=column, reason=reason)
 
 
 def validate_features(X):
@@ -211,10 +204,7 @@ def validate_features(X):
             what = 'must be positive'
         if bad.any():
             row = _first_bad(bad)
-            err = InputError(f'{name} {what} (value {col[row]!r})')
-            err.row = row
-            err.column = name
-            raise err
+            raise InputError(f'{name} {what} (value {col[row]!r})', row=row, column=name)
     return X
 
 
@@ -227,11 +217,9 @@ def validate_training_set(X, y):
     bad = ~(np.abs(y) <= MAX_ABS_LABEL_DEG)
     if bad.any():
         row = _first_bad(bad)
-        err = InputError(f'yaw_deg must be a bearing in -{MAX_ABS_LABEL_DEG:g}..'
-                         f'{MAX_ABS_LABEL_DEG:g} degrees (value {float(y[row])!r})')
-        err.row = row
-        err.column = 'yaw_deg'
-        raise err
+        raise InputError(f'yaw_deg must be a bearing in -{MAX_ABS_LABEL_DEG:g}..'
+                         f'{MAX_ABS_LABEL_DEG:g} degrees (value {float(y[row])!r})',
+                         row=row, column='yaw_deg')
     if len(X) < 2:
         raise InputError(f'need at least 2 training rows, got {len(X)}')
     return X, y

@@ -156,7 +156,7 @@ def read_samples_csv(path, require_labels=True):
         try:
             feats = box_features(boxes, image_size[:, 0], image_size[:, 1])
         except InputError as exc:
-            col = f', column {exc.column}' if getattr(exc, 'column', None) else ''
+            col = f', column {exc.column}' if exc.column else ''
             raise DataFileError(f'{path}: line {lines[exc.row]}{col}: {exc}') from None
         if has_feat:
             for j, name in ((0, 'c_x'), (2, 'area'), (3, 'aspect_ratio')):

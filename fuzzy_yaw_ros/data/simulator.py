@@ -30,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import InputError
+from ..errors import SettingsError
 from .sync import relative_bearing_deg
 
 POSE_RATE_HZ = 100.0
@@ -89,7 +89,7 @@ class SimConfig:
         'ugv_pose': '/vicon/ugv/ugv'})
 
     def validate(self):
-        """Raise InputError naming the first bad setting."""
+        """Raise SettingsError naming the first bad setting."""
         w, h = self.image_size
         checks = (
             (self.seconds >= 1.0, '--seconds must be at least 1'),
@@ -113,7 +113,7 @@ class SimConfig:
         )
         for ok, message in checks:
             if not ok:
-                raise InputError(message)
+                raise SettingsError(message)
         return self
 
     @property
@@ -606,8 +606,8 @@ def _compression(storage, compression):
     if compression == 'auto':
         compression = 'storage' if storage == 'mcap' else 'none'
     if compression == 'storage' and storage != 'mcap':
-        raise InputError('--compression storage (zstd chunks) needs --storage mcap; '
-                         'use message or file for sqlite3')
+        raise SettingsError('--compression storage (zstd chunks) needs --storage mcap; '
+                            'use message or file for sqlite3')
     return compression, {'none': CompressionMode.NONE, 'storage': CompressionMode.STORAGE,
                          'message': CompressionMode.MESSAGE, 'file': CompressionMode.FILE}[
                              compression]
@@ -621,9 +621,10 @@ def write_bag(sim, out, storage='mcap', compression='auto', force=False, progres
 
     out = Path(out)
     if out.exists() and not out.is_dir():
-        raise InputError(f'{out}: exists and is not a directory')
+        raise SettingsError(f'{out}: exists and is not a directory')
     if out.is_dir() and any(out.iterdir()) and not force:
-        raise InputError(f'{out}: directory exists and is not empty (use --force to replace it)')
+        raise SettingsError(f'{out}: directory exists and is not empty '
+                            f'(use --force to replace it)')
     compression, mode = _compression(storage, compression)
     cfg = sim.config
     store = default_typestore()
@@ -711,13 +712,13 @@ def write_truth_csv(sim, path):
 def scene_from_args(args):
     """SimConfig keyword arguments of the scene options (add_scene_arguments)."""
     if args.focal_px is not None and args.hfov_deg is not None:
-        raise InputError('give either --focal-px or --hfov-deg, not both')
+        raise SettingsError('give either --focal-px or --hfov-deg, not both')
     if args.focal_px is not None:
         focal = args.focal_px
     else:
         hfov = 60.0 if args.hfov_deg is None else args.hfov_deg
         if not 1.0 <= hfov < 179.0:
-            raise InputError('--hfov-deg must be in [1, 179)')
+            raise SettingsError('--hfov-deg must be in [1, 179)')
         focal = args.image_size[0] / 2.0 / math.tan(math.radians(hfov) / 2.0)
     values = [args.seconds, args.uav_heading_deg, args.camera_pitch_deg,
               args.camera_yaw_offset_deg, focal, args.pixel_noise, args.miss_rate,
@@ -725,7 +726,7 @@ def scene_from_args(args):
               args.hover_jitter_mm, args.start_epoch, *args.uav_position, *args.ugv_size,
               *args.range, *args.latency_ms, *args.distortion, *args.arena_size]
     if not all(math.isfinite(v) for v in values):
-        raise InputError('numeric options must be finite')
+        raise SettingsError('numeric options must be finite')
     return dict(
         seconds=args.seconds, seed=args.seed, start_epoch=args.start_epoch,
         arena_size=tuple(args.arena_size), uav_position=tuple(args.uav_position),
@@ -743,7 +744,7 @@ def config_from_args(args):
     """SimConfig from the parsed `simulate` arguments."""
     scene = scene_from_args(args)
     if not math.isfinite(args.uav_heading_drift_deg_s):
-        raise InputError('numeric options must be finite')
+        raise SettingsError('numeric options must be finite')
     topics = {'detections': args.detections_topic, 'roi': args.roi_topic,
               'camera_info': args.camera_info_topic, 'uav_pose': args.uav_pose_topic,
               'ugv_pose': args.ugv_pose_topic}
