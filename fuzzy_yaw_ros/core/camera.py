@@ -272,14 +272,10 @@ def camera_features(boxes, camera):
     bad = ~((forward > 0).all(axis=1) & np.isfinite(out).all(axis=1) & (w > 0) & (h > 0))
     if bad.any():
         row = int(np.flatnonzero(bad)[0])
-        err = InputError(f'box x1={b[row, 0]:g} y1={b[row, 1]:g} x2={b[row, 2]:g} '
+        raise InputError(f'box x1={b[row, 0]:g} y1={b[row, 1]:g} x2={b[row, 2]:g} '
                          f'y2={b[row, 3]:g} has no level-frame bearing with this camera '
                          f'({camera.describe()}): the ray points at or behind the horizon '
-                         f'plane or the lens model folds it')
-        err.row = row
-        err.column = None
-        err.reason = DEGENERATE
-        raise err
+                         f'plane or the lens model folds it', row=row, reason=DEGENERATE)
     return out
 
 
