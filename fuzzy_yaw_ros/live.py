@@ -26,6 +26,7 @@ The node's parameters are the pipeline's settings: SETTINGS is their one table
 """
 
 import collections
+import functools
 import math
 from pathlib import Path
 import sys
@@ -91,6 +92,12 @@ class Setting(NamedTuple):
     float_range: Optional[Tuple[float, float]] = None
     int_range: Optional[Tuple[int, int]] = None
 
+
+# Per-frame constructors from one tuple: NamedTuple's own __new__ is a Python-level call
+# that costs about as much as the rest of a record's use on the node's path.
+_candidate = functools.partial(tuple.__new__, Candidate)
+_decision = functools.partial(tuple.__new__, TargetDecision)
+_result = functools.partial(tuple.__new__, FrameResult)
 
 DETECTION_TYPES = ('detection2d_array', 'roi')
 LOST_BEHAVIORS = ('silent', 'zero')
@@ -210,17 +217,17 @@ def candidates_from_detections(msg):
         hw, hh = b.size_x / 2.0, b.size_y / 2.0
         box = (cx - hw, cy - hh, cx + hw, cy + hh)
         if det.results:
-            out.extend(Candidate(r.hypothesis.class_id, float(r.hypothesis.score), box)
+            out.extend(_candidate((r.hypothesis.class_id, float(r.hypothesis.score), box))
                        for r in det.results)
         else:
-            out.append(Candidate('', 0.0, box))
+            out.append(_candidate(('', 0.0, box)))
     return out
 
 
 def candidates_from_roi(x_offset, y_offset, width, height, class_id):
     """One candidate from a RegionOfInterest: it carries no class, so it is the target's."""
     x1, y1 = float(x_offset), float(y_offset)
-    return [Candidate(class_id, 1.0, (x1, y1, x1 + width, y1 + height))]
+    return [_candidate((class_id, 1.0, (x1, y1, x1 + width, y1 + height)))]
 
 
 def decide_target(candidates, width, height, class_id, min_score, policy,
@@ -236,11 +243,11 @@ def decide_target(candidates, width, height, class_id, min_score, policy,
         valid.append(cand)
         feats.append(f)
     if candidates and not valid:
-        return TargetDecision(None, ALL_BOXES_INVALID, rejected, None)
+        return _decision((None, ALL_BOXES_INVALID, rejected, None))
     index, reason = select_target(valid, class_id, min_score, policy, previous_center)
     if index is None:
-        return TargetDecision(None, reason, rejected, None)
-    return TargetDecision(feats[index], None, rejected, valid[index][2])
+        return _decision((None, reason, rejected, None))
+    return _decision((feats[index], None, rejected, valid[index][2]))
 
 
 class StampOrder:
@@ -410,11 +417,13 @@ class LivePipeline:
             c.rejected[r] += 1
         if decision.features is None:
             return self._no_output(decision.reason, jumped, decision)
-        c_x, _, area, ar = (float(v) for v in decision.features)
+        f = decision.features
+        c_x, area, ar = float(f[0]), float(f[2]), float(f[3])
         theta = self.model.predict_one(c_x, area, ar)
         if not math.isfinite(theta):
             return self._no_output(NON_FINITE_OUTPUT, jumped, decision)
-        if not all(lo <= v <= hi for v, (lo, hi) in zip((c_x, area, ar), self._model_box())):
+        (c_lo, c_hi), (a_lo, a_hi), (r_lo, r_hi) = self._model_box()
+        if not (c_lo <= c_x <= c_hi and a_lo <= area <= a_hi and r_lo <= ar <= r_hi):
             c.out_of_range += 1
         theta = self._shape(theta, stamp_ns * 1e-9)
         box = decision.box
@@ -424,7 +433,7 @@ class LivePipeline:
         c.accepted += 1
         c.published += 1
         value = to_output(theta, s['output_units'], s['output_sign'])
-        return FrameResult(value, None, jumped, decision)
+        return _result((value, None, jumped, decision))
 
     def check_lost(self):
         """Apply the target timeout; (age_s, value or None) when the target just got lost."""
@@ -449,7 +458,7 @@ class LivePipeline:
                 and reason not in NOT_A_FRAME_NOW):
             value = 0.0
             self.counters.published += 1
-        return FrameResult(value, reason, jumped, decision)
+        return _result((value, reason, jumped, decision))
 
     def _model_box(self):
         if self._box_for is not self.model:

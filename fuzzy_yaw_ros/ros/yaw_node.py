@@ -230,22 +230,22 @@ class YawNode(Node):
                                           self.pipeline.settings['target_class_id']), 0, t0)
 
     def _process(self, candidates, stamp_ns, t0):
-        result = self.pipeline.frame(candidates, stamp_ns)
-        if result.stamp_jump:
+        value, reason, stamp_jump, _ = self.pipeline.frame(candidates, stamp_ns)
+        if value is not None:
+            self._pub.publish(Float64(data=value))
+            if reason is None:
+                self.pipeline.counters.latency.append(time.perf_counter() - t0)
+        if stamp_jump:
             self.get_logger().warning(
                 'detection stamps jumped back more than '
                 f'{self.pipeline.settings["clock_jump_threshold"]} s: taken as a clock jump of '
                 'the source; filters restart', throttle_duration_sec=LOG_THROTTLE_S)
-        if result.reason == NO_IMAGE_SIZE and not self._size_warned:
+        if reason == NO_IMAGE_SIZE and not self._size_warned:
             self._size_warned = True
             topic = self.resolve_topic_name(self.pipeline.settings['camera_info_topic'])
             self.get_logger().warning(
                 f'no image size yet: waiting for {topic} or parameters '
                 'image_width/image_height; publishing nothing until then')
-        if result.value is not None:
-            self._pub.publish(Float64(data=result.value))
-            if result.reason is None:
-                self.pipeline.counters.latency.append(time.perf_counter() - t0)
 
     def _check_lost(self):
         lost = self.pipeline.check_lost()
