@@ -18,8 +18,9 @@ import numpy as np
 
 from . import __version__
 from .atomic import atomic_write_text
-from .core import MamdaniYaw, SugenoYaw, compute_metrics, load_model, save_model
-from .core.features import box_features
+from .core import compute_metrics, load_model, save_model
+from .core.features import box_features, model_inputs
+from .core.kinds import MODEL_KINDS
 from .core.metrics import format_metrics
 from .core.rules import antecedent_text
 from .data.csv_io import read_samples_csv, write_rows_csv
@@ -29,7 +30,6 @@ from .errors import FuzzyYawError
 from .eval.protocol import split_indices
 
 CONVENTION = 'yaw in degrees, positive = target to the right of the camera axis'
-MODEL_KINDS = {'sugeno': SugenoYaw, 'mamdani': MamdaniYaw}
 
 # Modules that add their own subcommands: each has register(subparsers).
 # They must not import rclpy (or other heavy modules) at import time.
@@ -93,8 +93,7 @@ def cmd_split(args):
 
 
 def _one_input(args):
-    feats = box_features(np.array([args.box]), args.image[0], args.image[1])
-    return feats[0, [0, 2, 3]]
+    return model_inputs(box_features(np.array([args.box]), args.image[0], args.image[1]))[0]
 
 
 def cmd_predict(args):

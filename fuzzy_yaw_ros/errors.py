@@ -28,6 +28,14 @@ class SettingsError(FuzzyYawError):
     """Settings that cannot work (a simulator scene, say): the values, not the data."""
 
 
+class StartupError(FuzzyYawError):
+    """The node cannot start (model file, parameters, missing message package)."""
+
+
+class ReplayError(FuzzyYawError):
+    """The replay could not run (node did not start or match, nothing to send)."""
+
+
 class ModelFileError(FuzzyYawError):
     """A model file that cannot be read or does not validate."""
 

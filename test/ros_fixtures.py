@@ -30,9 +30,9 @@ def synthetic_training_set(n=400, seed=7):
     bw = rng.uniform(20, 120, n)
     bh = bw * rng.uniform(0.5, 1.5, n)
     boxes = np.column_stack([cx - bw / 2, cy - bh / 2, cx + bw / 2, cy + bh / 2])
-    from fuzzy_yaw_ros.core import box_features
+    from fuzzy_yaw_ros.core import box_features, model_inputs
     feats = box_features(boxes, W, H)
-    X = feats[:, [0, 2, 3]]
+    X = model_inputs(feats)
     y = (X[:, 0] - 0.5) * 60.0 + 2.0 * (X[:, 2] - 1.0) + rng.normal(0, 0.5, n)
     return X, y
 
@@ -214,9 +214,9 @@ def detection_array(boxes, classes=None, scores=None, stamp=(0, 0)):
 
 def offline_yaws_deg(model_path, boxes, width=W, height=H):
     """The offline tools' predictions (batch path) for (x1, y1, x2, y2) boxes, model degrees."""
-    from fuzzy_yaw_ros.core import box_features, load_model
+    from fuzzy_yaw_ros.core import box_features, load_model, model_inputs
     model = load_model(model_path)
-    return model.predict(box_features(np.asarray(boxes, float), width, height)[:, [0, 2, 3]])
+    return model.predict(model_inputs(box_features(np.asarray(boxes, float), width, height)))
 
 
 def offline_yaw_deg(model_path, box, width=W, height=H):

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from fuzzy_yaw_ros.cli import main
-from fuzzy_yaw_ros.core import box_features
+from fuzzy_yaw_ros.core import box_features, model_inputs
 from fuzzy_yaw_ros.core.metrics import METRIC_KEYS
 from fuzzy_yaw_ros.errors import FuzzyYawError
 from fuzzy_yaw_ros.eval import commands
@@ -26,7 +26,7 @@ FAST = ('mamdani', 'sugeno', 'linear', 'ridge')
 
 def dataset(n, seed=0):
     boxes, yaw = synthetic_boxes(n, seed)
-    return box_features(boxes, 640, 480)[:, [0, 2, 3]], yaw
+    return model_inputs(box_features(boxes, 640, 480)), yaw
 
 
 def states(extras):

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from fuzzy_yaw_ros.cli import main
-from fuzzy_yaw_ros.core import box_features, compute_metrics, load_model
+from fuzzy_yaw_ros.core import box_features, compute_metrics, load_model, model_inputs
 from synthetic import write_csv
 
 
@@ -50,7 +50,7 @@ def test_split_fit_evaluate_predict_explain(capsys, tmp_path, samples):
             assert {k: b[k] for k in a} == a          # input rows repeated, in order
         pred = np.array([float(r['yaw_pred_deg']) for r in rows_out])
         boxes = np.array([[float(r[k]) for k in ('x1', 'y1', 'x2', 'y2')] for r in rows_in])
-        X = box_features(boxes, 640, 480)[:, [0, 2, 3]]
+        X = model_inputs(box_features(boxes, 640, 480))
         assert np.array_equal(pred, model.predict(X))
         metrics = json.loads(metrics_json.read_text())
         assert set(metrics) == {'mae', 'rmse', 'maxae', 'acc_1', 'acc_3', 'acc_5',
@@ -60,7 +60,7 @@ def test_split_fit_evaluate_predict_explain(capsys, tmp_path, samples):
 
         rc, out, _ = run(capsys, 'predict', '--model', model_path, '--box', 400, 200, 480, 260,
                          '--image', 640, 480)
-        x = box_features([[400, 200, 480, 260]], 640, 480)[0, [0, 2, 3]]
+        x = model_inputs(box_features([[400, 200, 480, 260]], 640, 480))[0]
         assert rc == 0 and float(out) == model.predict_one(*map(float, x))
 
     rc, out, _ = run(capsys, 'explain', tmp_path / 'mamdani.json', '--box', 10, 200, 60, 260,

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from fuzzy_yaw_ros.core import (MamdaniYaw, SugenoYaw, box_features, compute_metrics,
-                                validate_features)
+                                model_inputs, validate_features)
 from fuzzy_yaw_ros.core.mamdani import output_grid, output_sets
 from fuzzy_yaw_ros.core.membership import (EPS, left_shoulder, right_shoulder, three_terms,
                                            three_terms_one, triangle)
@@ -48,6 +48,12 @@ def test_feature_validation_names_the_problem(box, size, needle, row, reason):
     with pytest.raises(InputError, match=needle) as info:
         box_features(box, *size)
     assert info.value.row == row and info.value.reason == reason
+
+
+def test_model_inputs_are_c_x_area_aspect_ratio_of_one_row_or_many():
+    f = box_features([[100, 50, 300, 250], [10, 10, 20, 40]], 640, 480)
+    assert model_inputs(f).tolist() == f[:, [0, 2, 3]].tolist()
+    assert model_inputs(f[1]).tolist() == [f[1, 0], f[1, 2], f[1, 3]]
 
 
 def test_input_errors_carry_their_fields():

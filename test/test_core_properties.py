@@ -5,14 +5,14 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from fuzzy_yaw_ros.core import MamdaniYaw, SugenoYaw, box_features
+from fuzzy_yaw_ros.core import MamdaniYaw, SugenoYaw, box_features, model_inputs
 from fuzzy_yaw_ros.core.features import box_features_one
 from fuzzy_yaw_ros.errors import InputError
 from fuzzy_yaw_ros.eval.protocol import n_train_for, split_indices
 from synthetic import synthetic_boxes
 
 _BOXES, _YAW = synthetic_boxes(1500, seed=21)
-_X = box_features(_BOXES, 640, 480)[:, [0, 2, 3]]
+_X = model_inputs(box_features(_BOXES, 640, 480))
 SUGENO = SugenoYaw().fit(_X, _YAW)
 MAMDANI = MamdaniYaw().fit(_X, _YAW)
 
@@ -35,7 +35,7 @@ def test_every_valid_box_gives_a_finite_yaw_from_both_models(case):
     box, (w, h) = case
     f = box_features([box], w, h)
     assert np.isfinite(f).all()
-    x = f[:, [0, 2, 3]]
+    x = model_inputs(f)
     for model in (SUGENO, MAMDANI):
         batch = model.predict(x)[0]
         one = model.predict_one(*map(float, x[0]))

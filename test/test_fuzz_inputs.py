@@ -24,7 +24,8 @@ from hypothesis import strategies as st
 from hypothesis.control import currently_in_test_context
 
 import bagkit
-from fuzzy_yaw_ros.core import MamdaniYaw, SugenoYaw, box_features, load_model, save_model
+from fuzzy_yaw_ros.core import (MamdaniYaw, SugenoYaw, box_features, load_model, model_inputs,
+                                save_model)
 from fuzzy_yaw_ros.core.features import box_features_one
 from fuzzy_yaw_ros.core.mamdani import output_grid, output_sets
 from fuzzy_yaw_ros.data.csv_io import (BOX_COLUMNS, COLUMNS, Samples, read_samples_csv,
@@ -34,7 +35,7 @@ from fuzzy_yaw_ros.errors import DataFileError, InputError, ModelFileError
 from synthetic import synthetic_boxes
 
 _BOXES, _YAW = synthetic_boxes(400, seed=6)
-_X = box_features(_BOXES, 640, 480)[:, [0, 2, 3]]
+_X = model_inputs(box_features(_BOXES, 640, 480))
 MODELS = (SugenoYaw().fit(_X, _YAW), MamdaniYaw().fit(_X, _YAW))
 # The file-based tests share module-scoped fixtures and rewrite their files in
 # one scratch directory per example, so the function-scoped check does not apply.
@@ -100,7 +101,7 @@ def _check_features(f):
 
 
 def _predict_finite(features):
-    x = np.asarray(features, dtype=float).reshape(-1, 4)[:, [0, 2, 3]]
+    x = model_inputs(np.asarray(features, dtype=float).reshape(-1, 4))
     for model in MODELS:
         assert np.isfinite(model.predict(x)).all()
         for row in x:
@@ -627,7 +628,7 @@ def _bag_outcome(bag, salvage):
         return None
     _note(f'salvage={salvage}: samples')
     assert len(samples)
-    for values in (samples.features[:, [0, 2, 3]], samples.yaw_deg, samples.boxes,
+    for values in (model_inputs(samples.features), samples.yaw_deg, samples.boxes,
                    samples.image_size, samples.stamp):
         assert np.isfinite(values).all()
     return samples, summary

@@ -5,7 +5,8 @@ import json
 import numpy as np
 import pytest
 
-from fuzzy_yaw_ros.core import MamdaniYaw, SugenoYaw, box_features, load_model, save_model
+from fuzzy_yaw_ros.core import (MamdaniYaw, SugenoYaw, box_features, load_model, model_inputs,
+                                save_model)
 from fuzzy_yaw_ros.errors import ModelFileError, NotFittedError
 from synthetic import synthetic_boxes
 
@@ -13,7 +14,7 @@ from synthetic import synthetic_boxes
 @pytest.fixture(scope='module')
 def data():
     boxes, yaw = synthetic_boxes(800, seed=4)
-    return box_features(boxes, 640, 480)[:, [0, 2, 3]], yaw
+    return model_inputs(box_features(boxes, 640, 480)), yaw
 
 
 @pytest.fixture(params=['sugeno', 'mamdani'])

@@ -19,7 +19,7 @@ import pytest
 from rclpy.parameter import Parameter
 
 from fuzzy_yaw_ros import live
-from fuzzy_yaw_ros.core import box_features, load_model
+from fuzzy_yaw_ros.core import box_features, load_model, model_inputs
 from fuzzy_yaw_ros.core.selection import select_target
 from fuzzy_yaw_ros.errors import InputError
 from fuzzy_yaw_ros.ros import yaw_node as yn
@@ -134,7 +134,7 @@ def expected_outcome(model, candidates, size, target_class):
     if index is None:
         return ('no_output', reason), rejected
     f = valid[index][1]
-    theta = float(model.predict(f[[0, 2, 3]].reshape(1, 3))[0])
+    theta = float(model.predict(model_inputs(f).reshape(1, 3))[0])
     if not math.isfinite(theta):
         return ('no_output', live.NON_FINITE_OUTPUT), rejected
     return ('yaw', float(np.clip(theta, -MAX_ABS_YAW_DEG, MAX_ABS_YAW_DEG))), rejected

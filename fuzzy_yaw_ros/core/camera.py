@@ -24,7 +24,7 @@ import math
 
 import numpy as np
 
-from .features import box_features, DEGENERATE
+from .features import box_features, DEGENERATE, model_inputs
 from ..errors import InputError
 
 # CameraInfo distortion models we undistort, and how many coefficients each takes
@@ -281,4 +281,4 @@ def camera_features(boxes, camera):
 
 def camera_inputs(features):
     """The (N, 3) model inputs (bearing, area, aspect_ratio) of camera_features output."""
-    return np.asarray(features)[:, [0, 2, 3]]
+    return model_inputs(features)

@@ -17,7 +17,10 @@ class YawModel:
     empty): save_model writes it unless given another.
     """
 
-    kind = ''
+    kind = ''            # the name in model files and on the command line
+    label = ''           # for people: report tables and figures
+    structure = ''       # how it computes, in a few words (the paper's Table 4 column)
+    hyperparameters = ''
     path: str | None
     provenance: dict
 

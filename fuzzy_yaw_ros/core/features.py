@@ -15,6 +15,8 @@ from ..errors import InputError
 
 FEATURE_NAMES = ('c_x', 'c_y', 'area', 'aspect_ratio')
 MODEL_INPUTS = ('c_x', 'area', 'aspect_ratio')
+# Where the model inputs sit in box_features' rows (c_y is left out).
+MODEL_COLUMNS = [FEATURE_NAMES.index(name) for name in MODEL_INPUTS]
 
 # Detectors report boxes a little outside the frame (sub-pixel corners,
 # unclipped regressions). Up to this fraction of the image size is accepted.
@@ -181,6 +183,11 @@ def _shown(value):
 def _box_error(row, reason, what, box, width, height, column):
     return InputError(f'{what} (box x1={box[0]:g} y1={box[1]:g} x2={box[2]:g} y2={box[3]:g}, '
                       f'image {width:g}x{height:g})', row=row, column=column, reason=reason)
+
+
+def model_inputs(features):
+    """Take the (..., 3) model inputs (c_x, area, aspect_ratio) of (..., 4) feature rows."""
+    return np.asarray(features)[..., MODEL_COLUMNS]
 
 
 def validate_features(X):

@@ -90,6 +90,10 @@ class MamdaniYaw(YawModel):
     """
 
     kind = 'mamdani'
+    label = 'Mamdani'
+    structure = 'Fuzzy rules + centroid defuzzification'
+    hyperparameters = ('27 rules (appendix), train q05/q95 normalization, min t-norm, '
+                       'centroid over 1201 points')
 
     def fit(self, X, y):
         X, y = validate_training_set(X, y)

@@ -14,10 +14,10 @@ from .. import __version__
 from ..atomic import atomic_write_text
 from ..errors import ModelFileError
 from .features import MODEL_INPUTS
-from .mamdani import GRID_POINTS, MamdaniYaw, output_grid, output_sets
+from .kinds import MODEL_KINDS
+from .mamdani import GRID_POINTS, output_grid, output_sets
 from .membership import EPS
 from .rules import MAMDANI_CONSEQUENTS, N_RULES, OUTPUT_LABELS, TERMS, antecedent_names
-from .sugeno import SugenoYaw
 
 FORMAT = 'fuzzy_yaw_ros/model'
 VERSION = 1
@@ -26,7 +26,6 @@ LABEL_CONVENTION = {
     'units': 'deg',
     'positive': 'right (clockwise seen from above)',
 }
-KINDS = {'sugeno': SugenoYaw, 'mamdani': MamdaniYaw}
 # No fit comes near this (the shipped models' largest number is about 200); a
 # coefficient near the float range makes ordinary inputs overflow to an infinite
 # yaw (s * aspect_ratio), one up to this cannot (aspect ratios stop at 1e9).
@@ -172,8 +171,8 @@ def model_from_dict(data, source='<model>'):
     if version != VERSION:
         r.fail('version', f'unsupported version {version} (this package reads {VERSION})')
     kind = r.get(data, 'kind', 'str')
-    if kind not in KINDS:
-        r.fail('kind', f"expected 'sugeno' or 'mamdani', got {kind!r}")
+    if kind not in MODEL_KINDS:
+        r.fail('kind', f"expected {' or '.join(map(repr, MODEL_KINDS))}, got {kind!r}")
     if r.get(data, 'inputs', 'list') != list(MODEL_INPUTS):
         r.fail('inputs', f'expected {list(MODEL_INPUTS)}')
     if r.get(data, 'epsilon', 'number') != EPS:
@@ -190,7 +189,7 @@ def model_from_dict(data, source='<model>'):
         r.fail('n_train', f'expected at least 2, got {n_train}')
     provenance = r.get(data, 'provenance', 'dict')
 
-    model = KINDS[kind]()
+    model = MODEL_KINDS[kind]()
     model.train_cx_median_ = median
     model.n_train_ = n_train
     if kind == 'sugeno':

@@ -27,6 +27,10 @@ class SugenoYaw(YawModel):
     """
 
     kind = 'sugeno'
+    label = 'Takagi-Sugeno'
+    structure = 'Fuzzy rules + weighted consequent average'
+    hyperparameters = ('27 rules, train q05/q50/q95 breakpoints, product t-norm, '
+                       'numpy.linalg.lstsq consequents')
 
     def fit(self, X, y):
         X, y = validate_training_set(X, y)

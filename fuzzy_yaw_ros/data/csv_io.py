@@ -13,7 +13,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..atomic import atomic_open
-from ..core.features import MAX_ASPECT_RATIO, MODEL_INPUTS, OUTSIDE_TOLERANCE, box_features
+from ..core.features import (MAX_ASPECT_RATIO, MODEL_INPUTS, OUTSIDE_TOLERANCE, box_features,
+                             model_inputs)
 from ..errors import DataFileError, InputError
 
 COLUMNS = ('stamp', 'x1', 'y1', 'x2', 'y2', 'image_width', 'image_height',
@@ -49,7 +50,7 @@ class Samples:
     @property
     def X(self):
         """(N, 3) model inputs c_x, area, aspect_ratio."""
-        return self.features[:, [0, 2, 3]]
+        return model_inputs(self.features)
 
     def subset(self, idx):
         def take(a):

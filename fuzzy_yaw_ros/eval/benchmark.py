@@ -22,16 +22,13 @@ import time
 
 import numpy as np
 
-from ..core import MamdaniYaw, SugenoYaw, compute_metrics, validate_features
+from ..core import compute_metrics, validate_features
+from ..core.kinds import MODEL_KINDS
 from ..core.metrics import METRIC_KEYS
 from ..errors import InputError
 from .baselines import BASELINES, make_baseline
 from .protocol import n_train_for, split_indices
 
-FUZZY_MODELS = {
-    'mamdani': ('Mamdani', 'Fuzzy rules + centroid defuzzification', MamdaniYaw),
-    'sugeno': ('Takagi-Sugeno', 'Fuzzy rules + weighted consequent average', SugenoYaw),
-}
 MODEL_NAMES = ('mamdani', 'sugeno', 'linear', 'ridge', 'svr', 'rf', 'mlp')
 # The paper's "mean +- standard deviation" does not state ddof. Its Table 4
 # ridge fit time, 0.474 +- 1.028 s over five runs, has std/mean = 2.17, which
@@ -48,17 +45,17 @@ BLAS_THREADS = 1
 
 
 def model_label(name):
-    return FUZZY_MODELS[name][0] if name in FUZZY_MODELS else BASELINES[name][0]
+    return MODEL_KINDS[name].label if name in MODEL_KINDS else BASELINES[name][0]
 
 
 def model_structure(name):
-    return FUZZY_MODELS[name][1] if name in FUZZY_MODELS else BASELINES[name][1]
+    return MODEL_KINDS[name].structure if name in MODEL_KINDS else BASELINES[name][1]
 
 
 def make_model(name):
     """A fresh unfitted model: ours from the core, the baselines from scikit-learn."""
-    if name in FUZZY_MODELS:
-        return FUZZY_MODELS[name][2]()
+    if name in MODEL_KINDS:
+        return MODEL_KINDS[name]()
     return make_baseline(name)
 
 
@@ -218,13 +215,7 @@ def _validated(X, y):
 
 
 def hyperparameters(name):
-    if name == 'mamdani':
-        return ('27 rules (appendix), train q05/q95 normalization, min t-norm, '
-                'centroid over 1201 points')
-    if name == 'sugeno':
-        return ('27 rules, train q05/q50/q95 breakpoints, product t-norm, '
-                'numpy.linalg.lstsq consequents')
-    return BASELINES[name][2]
+    return MODEL_KINDS[name].hyperparameters if name in MODEL_KINDS else BASELINES[name][2]
 
 
 def representative_split(split_results, models):

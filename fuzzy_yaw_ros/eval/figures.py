@@ -10,6 +10,7 @@ import os
 import numpy as np
 
 from ..core.features import MODEL_INPUTS
+from ..core.kinds import MODEL_KINDS
 from ..core.membership import three_terms, triangle
 from ..core.rules import OUTPUT_LABELS, TERMS
 
@@ -107,8 +108,7 @@ def membership_functions(path, mamdani, sugeno, X_train):
                 ax.axvline(m, color='black', lw=0.6, ls=':')
             ax.set_ylim(-0.03, 1.05)
             ax.set_xlabel(name)
-            ax.set_title(f"{'Mamdani' if model.kind == 'mamdani' else 'Takagi-Sugeno'}: {name}",
-                         fontsize=9)
+            ax.set_title(f'{model.label}: {name}', fontsize=9)
             ax.legend(fontsize=7, loc='center right')
         ax = axes[r, 3]
         if model.kind == 'mamdani':
@@ -221,7 +221,7 @@ def make_figures(out_dir, result, extras, samples):
     for name, pred in extras['pred'].items():
         if name not in ('mamdani', 'sugeno'):
             continue
-        label = 'Mamdani' if name == 'mamdani' else 'Takagi-Sugeno'
+        label = MODEL_KINDS[name].label
         metrics = split['models'][name]
         names[f'{name}_scatter'] = f'fig_{name}_scatter.png'
         scatter_pred_vs_true(os.path.join(out_dir, names[f'{name}_scatter']), y_test, pred,

@@ -31,11 +31,12 @@ import numpy as np
 
 from ..atomic import atomic_open
 from ..core import box_features, compute_metrics, load_model
+from ..core.features import model_inputs
 from ..core.metrics import format_metrics
 from ..data.recording import config_from_args
 from ..data.bag_reader import (CAMERA_INFO, DETECTION_ARRAY, ROI, decode_camera_info_size,
                                decode_detection2d_array, decode_region_of_interest, open_bag)
-from ..errors import DataFileError, FuzzyYawError
+from ..errors import DataFileError, ReplayError
 from ..live import (candidates_from_roi, default_model_path, default_settings, from_output,
                     LivePipeline)
 
@@ -44,10 +45,6 @@ STALL_S = 0.05       # a run of frames without targets: assume consumed after th
 MATCH_TIMEOUT_S = 30.0
 DRAIN_TIMEOUT_S = 10.0
 NS = 1_000_000_000
-
-
-class ReplayError(FuzzyYawError):
-    """The replay could not run (node did not start or match, nothing to send)."""
 
 
 def _recorded_topics(bags, config):
@@ -382,7 +379,7 @@ def _report(args, config, model, model_path, messages, frames, live_deg, sent, e
     boxes = np.array([f[1] for f in frames[:n]], dtype=float)
     sizes = np.array([f[2] for f in frames[:n]], dtype=float)
     feats = box_features(boxes, sizes[:, 0], sizes[:, 1])
-    offline = model.predict(feats[:, [0, 2, 3]])
+    offline = model.predict(model_inputs(feats))
     diff = np.abs(live_deg[:n] - offline)
     print(f'live vs offline: max |difference| {diff.max():.3g} deg over {n} outputs '
           f'(yaw_correction is radians, positive left; compared in model degrees, '

@@ -45,7 +45,7 @@ from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
 
 from ..core import load_model
-from ..errors import FuzzyYawError
+from ..errors import FuzzyYawError, StartupError
 from ..live import (candidates_from_detections, candidates_from_roi, check_setting,
                     convention_text, default_model_path, LivePipeline, NO_IMAGE_SIZE,
                     RELIABLE_INPUT_DEPTH, SETTINGS)
@@ -53,10 +53,6 @@ from ..live import (candidates_from_detections, candidates_from_roi, check_setti
 CLOCK_JUMP_S = 1.0  # node clock jumps at least this big (either way) are counted
 LOG_THROTTLE_S = 5.0  # repeated per-frame warnings: at most one per this many seconds
 LEVELS = {'ok': DiagnosticStatus.OK, 'warn': DiagnosticStatus.WARN}
-
-
-class StartupError(FuzzyYawError):
-    """The node cannot start (model file, parameters, missing message package)."""
 
 
 def descriptor(setting):
