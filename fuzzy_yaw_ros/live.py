@@ -187,7 +187,7 @@ def param_dirs():
     try:
         from ament_index_python.packages import get_package_share_directory
         dirs.append(Path(get_package_share_directory(PACKAGE)) / 'params')
-    except (ImportError, LookupError, ValueError):
+    except (ImportError, LookupError, ValueError, OSError):  # OSError: AMENT_PREFIX_PATH unset
         pass
     dirs.append(Path(sys.prefix) / 'share' / PACKAGE / 'params')
     dirs.append(Path(__file__).resolve().parents[1] / 'params')

@@ -7,7 +7,7 @@ import sys
 import pytest
 
 from fuzzy_yaw_ros import cli
-from ros_fixtures import child_env, vision_msgs_install  # noqa: F401
+from ros_fixtures import REPO, child_env, vision_msgs_install  # noqa: F401
 
 
 @pytest.fixture(scope='module')
@@ -87,3 +87,14 @@ def test_replay_predicts_the_node_on_out_of_order_stamps_and_a_zero_camera_info(
     got, expected, diff, n = _numbers(proc.stdout)
     assert got == expected == n == 39
     assert diff <= 1e-9
+
+
+def test_replay_without_model_uses_the_shipped_one_without_ament_prefix_path(
+        small_bag, monkeypatch, capsys):
+    bag, _ = small_bag
+    monkeypatch.delenv('AMENT_PREFIX_PATH', raising=False)
+    assert cli.main(['replay', str(bag), '--roi', '--in-process']) == 0
+    text = capsys.readouterr().out
+    assert 'sugeno model ' in text and str(REPO / 'params' / 'sugeno.json') in text
+    got, expected, _, n = _numbers(text)
+    assert got == expected == n > 50

@@ -1,8 +1,10 @@
 """yaw_node on real rclpy, in-process: a private Context and executor per test."""
 
 import math
+import signal
 import subprocess
 import sys
+import threading
 from pathlib import Path
 
 import pytest
@@ -348,3 +350,51 @@ def test_detection_frames_without_a_target_are_counted(ros, model_files, det_cls
     assert d['no_output.all_boxes_invalid'] == '1'
     assert d['rejected_box.non_finite'] == '3'
     assert d['rejected_box.degenerate'] == '1'
+
+
+# ---------------------------------------------------------------- a fresh pip venv
+
+def test_param_dirs_without_ament_prefix_path(monkeypatch):
+    """A pip venv without ROS's setup scripts has no AMENT_PREFIX_PATH at all."""
+    monkeypatch.delenv('AMENT_PREFIX_PATH', raising=False)
+    assert live.param_dirs() == [Path(sys.prefix) / 'share/fuzzy_yaw_ros/params', REPO / 'params']
+    assert live.default_model_path() == REPO / 'params' / 'sugeno.json'
+
+
+def run_node_until(args, env, needle, timeout=30.0, then=signal.SIGINT):
+    """Start yaw_node as a child, wait for `needle` in its output, send `then`; return
+    (exit status, whole output). `needle=None` sends the signal right away."""
+    proc = subprocess.Popen([sys.executable, '-m', 'fuzzy_yaw_ros.ros.yaw_node', *args],
+                            env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            text=True, start_new_session=True)
+    lines, seen = [], threading.Event()
+
+    def read():
+        for line in proc.stdout:
+            lines.append(line)
+            if needle is not None and needle in line:
+                seen.set()
+        seen.set()
+    reader = threading.Thread(target=read, daemon=True)
+    reader.start()
+    try:
+        if needle is not None:
+            seen.wait(timeout)
+        proc.send_signal(then)
+        proc.wait(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    reader.join(5)
+    return proc.returncode, ''.join(lines)
+
+
+def test_node_starts_with_its_default_model_without_ament_prefix_path():
+    env = child_env()
+    env.pop('AMENT_PREFIX_PATH', None)
+    model = REPO / 'params' / 'sugeno.json'
+    status, text = run_node_until(['--ros-args', '-p', 'detection_type:=roi'], env,
+                                  f'sugeno model {model}')
+    assert f'sugeno model {model}' in text, text
+    assert 'Traceback' not in text and status == 0, text
