@@ -1,11 +1,17 @@
 """Atomic file writes: a reader sees the old file or the new one, never half of one."""
 
+from contextlib import contextmanager
+import contextvars
 import errno
 import os
 import secrets
-from contextlib import contextmanager
+import signal
+
+from .errors import FuzzyYawError
 
 _CREATE_FLAGS = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, 'O_CLOEXEC', 0)
+# The (temporary, final) names of the files written inside all_or_none(), if any.
+_PENDING = contextvars.ContextVar('fuzzy_yaw_atomic_pending', default=None)
 
 
 @contextmanager
@@ -23,14 +29,23 @@ def atomic_open(path, mode='w', encoding='utf-8', newline=None):
     # The name is fixed before the file exists, so that the cleanup knows it
     # even when an exception lands just after os.open created the file.
     tmp = os.path.join(directory, f'.{name}.{secrets.token_hex(8)}.tmp')
+    pending = _PENDING.get()
     try:
-        fd = os.open(tmp, _CREATE_FLAGS, 0o600)
+        try:
+            fd = os.open(tmp, _CREATE_FLAGS, 0o600)
+        except OSError as exc:  # name the file the user asked for, not our temporary one
+            if exc.filename != tmp or isinstance(exc, FileExistsError):
+                raise
+            raise OSError(exc.errno, exc.strerror, path) from None
         os.fchmod(fd, _final_mode(path))
         kwargs = {} if 'b' in mode else {'encoding': encoding, 'newline': newline}
         with os.fdopen(fd, mode, **kwargs) as handle:
             yield handle
             handle.flush()
             os.fsync(handle.fileno())
+        if pending is not None:  # all_or_none() renames it with the others
+            pending.append((tmp, path))
+            return
         os.replace(tmp, path)
         _fsync_directory(directory)
     except BaseException as exc:
@@ -41,6 +56,102 @@ def atomic_open(path, mode='w', encoding='utf-8', newline=None):
             except FileNotFoundError:
                 pass
         raise
+
+
+@contextmanager
+def all_or_none():
+    """Write every output of a command, or none of them.
+
+    Files written with atomic_open inside the block stay complete and fsynced
+    under their temporary names until the block ends without an exception;
+    then they are renamed into place together, with SIGINT and SIGTERM held
+    so that an interruption cannot fall between two renames. An exception in
+    the block removes all of them and leaves every output untouched.
+    """
+    pending = []
+    token = _PENDING.set(pending)
+    try:
+        yield
+    except BaseException:
+        _unlink_all(tmp for tmp, _ in pending)
+        raise
+    finally:
+        _PENDING.reset(token)
+    held = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
+    try:
+        for i, (tmp, path) in enumerate(pending):
+            try:
+                os.replace(tmp, path)
+            except BaseException:
+                _unlink_all(t for t, _ in pending[i:])
+                raise
+        for directory in sorted({os.path.dirname(os.path.abspath(p)) for _, p in pending}):
+            _fsync_directory(directory)
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, held)
+
+
+def _unlink_all(paths):
+    for tmp in paths:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+
+
+def _label(name):
+    return 'BAG' if name == 'bags' else '--' + name.replace('_', '-')
+
+
+def _paths(value):
+    if value is None:
+        return []
+    return [os.fspath(v) for v in value] if isinstance(value, (list, tuple)) else [value]
+
+
+def _same(a, b):
+    if os.path.realpath(a) == os.path.realpath(b):
+        return True
+    try:
+        return os.path.samefile(a, b)  # hard links
+    except OSError:
+        return False
+
+
+def _inside(inner, outer):
+    return os.path.realpath(inner).startswith(os.path.realpath(outer).rstrip(os.sep) + os.sep)
+
+
+def check_outputs(outputs, inputs, directories=()):
+    """Refuse, before any input is read, outputs that cannot work.
+
+    outputs and inputs map an argument name (`out`, `csv`, `bags`) to a path,
+    a list of paths or None; names in `directories` are directory outputs.
+    An output must not be an input, lie inside an input directory or contain
+    an input, nor be the same file as another output, and a file output needs
+    an existing parent directory and must not be a directory itself. Raises
+    FuzzyYawError with one line naming the arguments.
+    """
+    seen = []
+    for name, value in outputs.items():
+        for out in _paths(value):
+            parent = os.path.dirname(os.path.abspath(out))
+            if not os.path.isdir(parent):
+                raise FuzzyYawError(f'{_label(name)} {out}: directory {parent} does not exist')
+            if name not in directories and os.path.isdir(out):
+                raise FuzzyYawError(f'{_label(name)} {out}: is a directory')
+            for in_name, in_value in inputs.items():
+                for src in _paths(in_value):
+                    if _same(out, src) or _inside(out, src) or _inside(src, out):
+                        how = ('is' if _same(out, src) else 'is inside' if _inside(out, src)
+                               else 'contains')
+                        raise FuzzyYawError(f'{_label(name)} {out} {how} the input '
+                                            f'{_label(in_name)} {src}; refusing to overwrite it')
+            for other_name, other in seen:
+                if _same(out, other):
+                    raise FuzzyYawError(f'{_label(other_name)} and {_label(name)} are the same '
+                                        f'file {out}; give each output its own path')
+            seen.append((name, out))
 
 
 def _fsync_directory(directory):

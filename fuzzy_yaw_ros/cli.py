@@ -10,14 +10,15 @@ or a complete new one, never half of one.
 import argparse
 import importlib
 import json
+import os
 import signal
 import sys
 import threading
 
 import numpy as np
 
-from . import __version__
-from .atomic import atomic_write_text
+from . import __version__, argtypes
+from .atomic import all_or_none, atomic_write_text, check_outputs
 from .core import compute_metrics, load_model, save_model
 from .core.features import box_features, model_inputs
 from .core.kinds import MODEL_KINDS
@@ -25,7 +26,7 @@ from .core.metrics import format_metrics
 from .core.rules import antecedent_text
 from .data.csv_io import read_samples_csv, write_rows_csv
 from .data.digest import sha256_of
-from .data.sources import add_source_arguments, load_samples
+from .data.sources import SAMPLE_INPUTS, add_source_arguments, load_samples
 from .errors import FuzzyYawError
 from .eval.protocol import split_indices
 
@@ -69,16 +70,18 @@ def cmd_evaluate(args):
     samples = load_samples(args)
     pred = model.predict(samples.X)
     metrics = compute_metrics(samples.yaw_deg, pred, samples.X[:, 0], model.train_cx_median_)
-    if args.predictions:
-        if samples.rows is not None:
-            fields = list(samples.fieldnames) + ['yaw_pred_deg']
-            rows = [dict(r, yaw_pred_deg=repr(float(p))) for r, p in zip(samples.rows, pred)]
-        else:
-            rows = [dict(r, yaw_pred_deg=repr(float(p))) for r, p in zip(samples.to_rows(), pred)]
-            fields = list(rows[0].keys())
-        write_rows_csv(args.predictions, fields, rows)
-    if args.json:
-        atomic_write_text(args.json, json.dumps(metrics, indent=2) + '\n')
+    with all_or_none():
+        if args.predictions:
+            if samples.rows is not None:
+                fields = list(samples.fieldnames) + ['yaw_pred_deg']
+                rows = [dict(r, yaw_pred_deg=repr(float(p))) for r, p in zip(samples.rows, pred)]
+            else:
+                rows = [dict(r, yaw_pred_deg=repr(float(p)))
+                        for r, p in zip(samples.to_rows(), pred)]
+                fields = list(rows[0].keys())
+            write_rows_csv(args.predictions, fields, rows)
+        if args.json:
+            atomic_write_text(args.json, json.dumps(metrics, indent=2) + '\n')
     print(f'{model.kind} model {args.model} on {samples.source} ({CONVENTION})')
     print(format_metrics(metrics))
 
@@ -86,8 +89,9 @@ def cmd_evaluate(args):
 def cmd_split(args):
     samples = read_samples_csv(args.csv, require_labels=False)
     train_idx, test_idx = split_indices(len(samples), args.seed, args.train_frac)
-    for path, idx in ((args.train, train_idx), (args.test, test_idx)):
-        write_rows_csv(path, samples.fieldnames, [samples.rows[i] for i in idx])
+    with all_or_none():
+        for path, idx in ((args.train, train_idx), (args.test, test_idx)):
+            write_rows_csv(path, samples.fieldnames, [samples.rows[i] for i in idx])
     print(f'{len(samples)} rows, seed {args.seed}: {len(train_idx)} train -> {args.train}, '
           f'{len(test_idx)} test -> {args.test}')
 
@@ -126,8 +130,23 @@ def cmd_explain(args):
                 print(f'  R{i + 1:02d} {w[i]:.6f}  {antecedent_text(i)}')
 
 
+def _check_paths(args):
+    """Check the paths named by argtypes.paths() before the command reads anything."""
+    names = getattr(args, 'output_args', ())
+    if names:
+        check_outputs({n: getattr(args, n, None) for n in names},
+                      {n: getattr(args, n, None) for n in args.input_args}, args.output_dirs)
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """Usage errors in one line (`fuzzy-yaw split: error: ...`), exit status 2."""
+
+    def error(self, message):
+        self.exit(2, f'{self.prog}: error: {message} (see {self.prog} --help)\n')
+
+
 def build_parser():
-    parser = argparse.ArgumentParser(
+    parser = OneLineParser(
         prog='fuzzy-yaw', description='Fit, evaluate and explain fuzzy yaw models '
         f'(Mamdani and Takagi-Sugeno) from bounding boxes. Convention: {CONVENTION}.')
     parser.add_argument('--version', action='version', version=f'fuzzy_yaw_ros {__version__}')
@@ -137,7 +156,7 @@ def build_parser():
     add_source_arguments(p)
     p.add_argument('--model', choices=sorted(MODEL_KINDS), required=True)
     p.add_argument('--out', required=True, metavar='MODEL.json')
-    p.set_defaults(func=cmd_fit)
+    p.set_defaults(func=cmd_fit, **argtypes.paths(inputs=SAMPLE_INPUTS, outputs=('out',)))
 
     p = sub.add_parser('evaluate', help='metrics of a model file on labelled samples')
     add_source_arguments(p)
@@ -145,27 +164,32 @@ def build_parser():
     p.add_argument('--predictions', metavar='PRED.csv',
                    help='write the input rows with a yaw_pred_deg column')
     p.add_argument('--json', metavar='METRICS.json', help='write the metrics as JSON')
-    p.set_defaults(func=cmd_evaluate)
+    p.set_defaults(func=cmd_evaluate,
+                   **argtypes.paths(inputs=SAMPLE_INPUTS + ('model',),
+                                   outputs=('predictions', 'json')))
 
     p = sub.add_parser('split', help="the paper's seeded 70/30 split of a samples CSV")
     p.add_argument('--csv', required=True, metavar='ALL.csv')
-    p.add_argument('--seed', type=int, required=True)
-    p.add_argument('--train-frac', type=float, default=0.7)
+    p.add_argument('--seed', type=argtypes.seed, required=True)
+    p.add_argument('--train-frac', type=argtypes.open_fraction, default=0.7,
+                   help='fraction of the rows for train, strictly between 0 and 1 (default 0.7)')
     p.add_argument('--train', required=True, metavar='TRAIN.csv')
     p.add_argument('--test', required=True, metavar='TEST.csv')
-    p.set_defaults(func=cmd_split)
+    p.set_defaults(func=cmd_split, **argtypes.paths(inputs=('csv',), outputs=('train', 'test')))
 
     p = sub.add_parser('predict', help='yaw (degrees, positive right) for one box')
     p.add_argument('--model', required=True, metavar='MODEL.json')
-    p.add_argument('--box', nargs=4, type=float, required=True, metavar=('X1', 'Y1', 'X2', 'Y2'))
-    p.add_argument('--image', nargs=2, type=float, required=True, metavar=('W', 'H'))
+    p.add_argument('--box', nargs=4, type=argtypes.finite, required=True,
+                   metavar=('X1', 'Y1', 'X2', 'Y2'))
+    p.add_argument('--image', nargs=2, type=argtypes.positive, required=True, metavar=('W', 'H'))
     p.set_defaults(func=cmd_predict)
 
     p = sub.add_parser('explain', help='the rule base, memberships and coefficients in words')
     p.add_argument('model', metavar='MODEL.json')
-    p.add_argument('--box', nargs=4, type=float, metavar=('X1', 'Y1', 'X2', 'Y2'),
+    p.add_argument('--box', nargs=4, type=argtypes.finite, metavar=('X1', 'Y1', 'X2', 'Y2'),
                    help='also show every rule\'s firing strength for this box')
-    p.add_argument('--image', nargs=2, type=float, metavar=('W', 'H'))
+    p.add_argument('--image', nargs=2, type=argtypes.positive, metavar=('W', 'H'),
+                   help='the image size, with --box')
     p.set_defaults(func=cmd_explain)
 
     for name in EXTRA_COMMAND_MODULES:
@@ -209,12 +233,24 @@ def main(argv=None, release_signals=None):
             signal.pthread_sigmask(signal.SIG_SETMASK, release_signals)
         args = build_parser().parse_args(argv)
         who = f'fuzzy-yaw {args.command}'
+        _check_paths(args)
         args.func(args)
+        sys.stdout.flush()  # a closed pipe shows here, not at exit
         sigterm.armed = False
     except FuzzyYawError as exc:
         sigterm.armed = False
         print(f'{who}: error: {exc}', file=sys.stderr)
         return 2
+    except BrokenPipeError as exc:
+        sigterm.armed = False
+        if exc.filename is not None:  # a FIFO given as an output file: a real error
+            print(f'{who}: error: {exc.filename}: {exc.strerror}', file=sys.stderr)
+            return 2
+        # The reader has gone (`fuzzy-yaw info BAG | head -1`): nothing more to say.
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())  # the exit's own flush must not fail again
+        os.close(devnull)
+        return 128 + signal.SIGPIPE
     except OSError as exc:
         sigterm.armed = False
         name = getattr(exc, 'filename', None)

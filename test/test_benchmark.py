@@ -245,5 +245,7 @@ def test_bad_input_and_foreign_out_dir_exit_2_and_touch_nothing(tmp_path, capsys
 
     assert main(['benchmark', '--csv', str(csv), '--models', 'lasso', '--out', str(out)]) == 2
     assert 'unknown model(s) lasso' in capsys.readouterr().err
-    assert main(['benchmark', '--csv', str(csv), '--splits', '0', '--out', str(out)]) == 2
+    with pytest.raises(SystemExit) as info:  # refused by the parser, before anything is read
+        main(['benchmark', '--csv', str(csv), '--splits', '0', '--out', str(out)])
+    assert info.value.code == 2 and '--splits' in capsys.readouterr().err
     assert not out.exists()

@@ -152,3 +152,129 @@ def test_console_script_and_help():
     assert 'positive = target to the right' in subprocess.run(
         [sys.executable, '-m', 'fuzzy_yaw_ros.cli', '--help'], capture_output=True,
         text=True, timeout=60).stdout
+
+
+# ---------------------------------------------------------------- paths and options
+
+@pytest.fixture
+def bag(tmp_path):
+    out = tmp_path / 'sim'
+    assert main(['simulate', '--out', str(out), '--seconds', '2', '--seed', '4']) == 0
+    return out
+
+
+@pytest.mark.parametrize('argv, needle', [
+    (['split', '--csv', '{all}', '--seed', '0', '--train', '{all}', '--test', '{d}/t.csv'],
+     '--train {all} is the input --csv'),
+    (['split', '--csv', '{all}', '--seed', '0', '--train', '{d}/a.csv', '--test', '{d}/a.csv'],
+     '--train and --test are the same file'),
+    (['fit', '--csv', '{all}', '--model', 'sugeno', '--out', '{all}'],
+     '--out {all} is the input --csv'),
+    (['evaluate', '--csv', '{all}', '--model', '{d}/m.json', '--predictions', '{d}/m.json'],
+     '--predictions {d}/m.json is the input --model'),
+    (['evaluate', '--csv', '{all}', '--model', '{d}/m.json', '--predictions', '{d}/p.csv',
+      '--json', '{d}/p.csv'], '--predictions and --json are the same file'),
+    (['benchmark', '--csv', '{all}', '--out', '{d}'], 'contains the input --csv'),
+])
+def test_an_output_never_overwrites_an_input_or_another_output(capsys, tmp_path, samples, argv,
+                                                              needle):
+    assert main(['fit', '--csv', str(samples), '--model', 'sugeno',
+                 '--out', str(tmp_path / 'm.json')]) == 0
+    before = {p: p.read_bytes() for p in tmp_path.iterdir()}
+    fill = {'all': samples, 'd': tmp_path}
+    rc, out, err = run(capsys, *[a.format(**fill) for a in argv])
+    assert rc == 2 and err.count('\n') == 1 and needle.format(**fill) in err, err
+    assert {p: p.read_bytes() for p in tmp_path.iterdir()} == before  # nothing new, nothing lost
+
+
+def test_an_output_inside_an_input_recording_is_refused(capsys, bag):
+    meta = bag / 'metadata.yaml'
+    before = meta.read_bytes()
+    rc, _, err = run(capsys, 'extract', bag, '--out', meta)
+    assert rc == 2 and f'is inside the input BAG {bag}' in err
+    assert meta.read_bytes() == before
+
+
+def test_a_missing_output_directory_is_reported_before_reading(capsys, tmp_path, bag,
+                                                               monkeypatch):
+    from fuzzy_yaw_ros.data import sources
+    read = []
+    monkeypatch.setattr(sources, 'load_recordings', lambda *a, **k: read.append(a))
+    out = tmp_path / 'no_such_dir' / 's.csv'
+    rc, _, err = run(capsys, 'extract', bag, '--out', out)
+    assert rc == 2 and err.count('\n') == 1 and not read
+    assert f'--out {out}: directory {out.parent} does not exist' in err
+    assert '.tmp' not in err
+
+
+def test_atomic_write_names_the_final_path_not_its_temporary_file(tmp_path):
+    from fuzzy_yaw_ros.atomic import atomic_write_text
+    target = tmp_path / 'absent' / 'x.txt'
+    with pytest.raises(FileNotFoundError) as info:
+        atomic_write_text(target, 'x')
+    assert info.value.filename == str(target)
+
+
+def test_evaluate_writes_both_outputs_or_none(capsys, tmp_path, samples, monkeypatch):
+    import errno
+    from fuzzy_yaw_ros import cli
+    model, pred, metrics = tmp_path / 'm.json', tmp_path / 'p.csv', tmp_path / 'm.out.json'
+    assert main(['fit', '--csv', str(samples), '--model', 'sugeno', '--out', str(model)]) == 0
+
+    def disk_full(path, text):
+        raise OSError(errno.ENOSPC, 'No space left on device', str(path))
+    monkeypatch.setattr(cli, 'atomic_write_text', disk_full)  # --json fails after --predictions
+    rc, _, err = run(capsys, 'evaluate', '--csv', samples, '--model', model,
+                     '--predictions', pred, '--json', metrics)
+    assert rc == 2 and 'No space left on device' in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ['all.csv', 'm.json']  # no temp file
+    monkeypatch.undo()
+    rc, _, _ = run(capsys, 'evaluate', '--csv', samples, '--model', model,
+                   '--predictions', pred, '--json', metrics)
+    assert rc == 0 and pred.exists() and metrics.exists()
+
+
+@pytest.mark.parametrize('argv, needle', [
+    (['split', '--csv', 'a.csv', '--seed', '0', '--train-frac', '1.5', '--train', 'b', '--test',
+      'c'], 'argument --train-frac: must be strictly between 0 and 1, got 1.5'),
+    (['split', '--csv', 'a.csv', '--seed', '-1', '--train', 'b', '--test', 'c'],
+     'argument --seed: must be an integer >= 0'),
+    (['predict', '--model', 'm', '--box', '1', '2', '3', 'nan', '--image', '640', '480'],
+     'argument --box: must be a finite number'),
+    (['predict', '--model', 'm', '--box', '1', '2', '3', '4', '--image', '0', '480'],
+     'argument --image: must be > 0'),
+    (['extract', 'bag', '--out', 'x.csv', '--max-gap', '-0.1'], 'argument --max-gap: must be > 0'),
+    (['extract', 'bag', '--out', 'x.csv', '--min-score', '2'], 'argument --min-score: must be in'),
+    (['extract', 'bag', '--out', 'x.csv', '--image-size', '640', 'inf'], 'argument --image-size'),
+    (['benchmark', '--csv', 'a.csv', '--splits', '0'], 'argument --splits: must be an integer'),
+    (['benchmark', '--csv', 'a.csv', '--min-timing-seconds', '-1'], '--min-timing-seconds'),
+    (['replay', 'bag', '--rate', '-2'], 'argument --rate: must be >= 0'),
+    (['simulate', '--out', 'x', '--seed', '-5'], 'argument --seed: must be an integer >= 0'),
+])
+def test_numeric_options_are_checked_by_the_parser(capsys, argv, needle):
+    with pytest.raises(SystemExit) as info:
+        main(argv)
+    err = capsys.readouterr().err
+    assert info.value.code == 2 and err.count('\n') == 1 and needle in err, err
+    assert err.startswith(f'fuzzy-yaw {argv[0]}: error: ')
+
+
+def test_extract_lists_only_the_options_it_takes(capsys):
+    for command, has_csv in (('extract', False), ('fit', True), ('evaluate', True)):
+        with pytest.raises(SystemExit):
+            main([command, '--help'])
+        assert ('--csv' in capsys.readouterr().out) == has_csv, command
+    with pytest.raises(SystemExit) as info:
+        main(['extract', '--csv', 's.csv', '--out', 'x.csv'])
+    assert info.value.code == 2 and capsys.readouterr().err.count('\n') == 1
+
+
+def test_a_closed_pipe_ends_quietly():
+    """`fuzzy-yaw info BAG | head -1`: the reader goes away before the output is written."""
+    from bagkit import REAL_BAGS
+    proc = subprocess.Popen([sys.executable, '-m', 'fuzzy_yaw_ros', 'info',
+                             str(REAL_BAGS / 'mcap_cdr_test')], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    proc.stdout.close()
+    err = proc.stderr.read()
+    assert proc.wait(timeout=60) == 141 and err == '', err  # 128 + SIGPIPE, like head's writers

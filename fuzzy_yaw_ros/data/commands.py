@@ -2,8 +2,8 @@
 
 import json
 
-from ..errors import DataFileError
-from .sources import add_source_arguments
+from ..argtypes import paths
+from .sources import SAMPLE_INPUTS, add_source_arguments
 
 
 def register(subparsers):
@@ -14,12 +14,12 @@ def register(subparsers):
 
     p = subparsers.add_parser(
         'extract', help='labelled samples CSV from recordings (detections + motion capture)')
-    add_source_arguments(p)
+    add_source_arguments(p, csv=False)
     p.add_argument('--out', required=True, metavar='SAMPLES.csv',
                    help='output samples CSV (docs/conventions.md), written atomically')
     p.add_argument('--summary-json', metavar='SUMMARY.json',
                    help='also write the extraction summary (counts, stamps) as JSON')
-    p.set_defaults(func=cmd_extract)
+    p.set_defaults(func=cmd_extract, **paths(inputs=SAMPLE_INPUTS, outputs=('out', 'summary_json')))
 
 
 def cmd_info(args):
@@ -52,12 +52,10 @@ def cmd_extract(args):
     from .csv_io import write_samples_csv
     from .recording import terminal_progress
     from .sources import load_recordings
-    if args.csv:
-        raise DataFileError('extract reads recordings (BAG ...), not --csv')
-    if not args.bags:
-        raise DataFileError('no input: give one or more recordings (BAG ...)')
+    from ..atomic import all_or_none
     samples, summary = load_recordings(args, progress=terminal_progress())
-    write_samples_csv(args.out, samples)
-    if args.summary_json:
-        atomic_write_text(args.summary_json, json.dumps(summary, indent=2) + '\n')
+    with all_or_none():
+        write_samples_csv(args.out, samples)
+        if args.summary_json:
+            atomic_write_text(args.summary_json, json.dumps(summary, indent=2) + '\n')
     print(f'{len(samples)} samples from {len(args.bags)} recording(s) -> {args.out}')

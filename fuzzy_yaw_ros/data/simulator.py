@@ -30,6 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import argtypes
 from ..errors import SettingsError
 from .sync import relative_bearing_deg
 
@@ -781,7 +782,7 @@ def add_scene_arguments(p, d):
     Shared by `simulate` and `fly`, whose scene is the same; scene_from_args reads them.
     """
     p.add_argument('--seconds', type=float, default=d.seconds, help='session length (s)')
-    p.add_argument('--seed', type=int, default=d.seed)
+    p.add_argument('--seed', type=argtypes.seed, default=d.seed)
     p.add_argument('--start-epoch', type=float, default=d.start_epoch, metavar='SEC',
                    help='UNIX time of the session start (fixed so output is reproducible)')
     p.add_argument('--arena-size', type=float, nargs=2, default=d.arena_size, metavar=('X', 'Y'))

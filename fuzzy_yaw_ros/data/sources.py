@@ -8,16 +8,22 @@ flag is given explicitly (defaults < config file < flags).
 
 import sys
 
+from .. import argtypes
 from ..errors import DataFileError
 from .csv_io import read_samples_csv
 
 
-def add_source_arguments(parser):
-    """Positional BAG arguments or --csv, plus the recording options."""
-    parser.add_argument('bags', nargs='*', metavar='BAG',
+# The arguments that name sample inputs (add_source_arguments adds them).
+SAMPLE_INPUTS = ('bags', 'csv', 'config')
+
+
+def add_source_arguments(parser, csv=True):
+    """Positional BAG arguments or (with `csv`) --csv, plus the recording options."""
+    parser.add_argument('bags', nargs='*' if csv else '+', metavar='BAG',
                         help='rosbag2 directories (sqlite3 or MCAP) or .mcap files')
-    parser.add_argument('--csv', metavar='SAMPLES.csv',
-                        help='a samples CSV (as extract writes) instead of recordings')
+    if csv:
+        parser.add_argument('--csv', metavar='SAMPLES.csv',
+                            help='a samples CSV (as extract writes) instead of recordings')
     add_recording_arguments(parser)
 
 
@@ -42,20 +48,20 @@ def add_recording_arguments(parser):
                    help='UAV PoseStamped or TransformStamped topic (default /vicon/uav/uav)')
     g.add_argument('--ugv-pose-topic', metavar='TOPIC',
                    help='UGV PoseStamped or TransformStamped topic (default /vicon/ugv/ugv)')
-    g.add_argument('--image-size', nargs=2, type=float, metavar=('W', 'H'),
+    g.add_argument('--image-size', nargs=2, type=argtypes.positive, metavar=('W', 'H'),
                    help='image size in pixels; overrides CameraInfo')
     g.add_argument('--class-id', metavar='ID',
                    help="target class id (default 'ugv'; '' accepts any class)")
-    g.add_argument('--min-score', type=float, metavar='S',
+    g.add_argument('--min-score', type=argtypes.unit_interval, metavar='S',
                    help='minimum detection score (default 0)')
-    g.add_argument('--max-gap', type=float, metavar='SECONDS',
+    g.add_argument('--max-gap', type=argtypes.positive, metavar='SECONDS',
                    help='drop a detection when a pose sample bracketing its stamp is '
                    'farther than this (default 0.05 s)')
     g.add_argument('--label-mode', choices=('relative', 'paper'),
                    help='relative (default): bearing in the camera frame; paper: the '
                    "paper's literal world-frame atan2(dy, dx), positive-LEFT in a z-up "
                    "REP-103 frame")
-    g.add_argument('--camera-yaw-offset', dest='camera_yaw_offset_deg', type=float,
+    g.add_argument('--camera-yaw-offset', dest='camera_yaw_offset_deg', type=argtypes.finite,
                    metavar='DEG', help='camera mounting yaw on the UAV body, CCW-positive '
                    '(default 0)')
     g.add_argument('--salvage', action='store_true', default=None,

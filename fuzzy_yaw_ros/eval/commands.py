@@ -14,16 +14,17 @@ import sys
 import tempfile
 import time
 
+from .. import argtypes
 from ..atomic import umask_mode
 from ..data.digest import sha256_of
-from ..errors import FuzzyYawError, InputError
+from ..errors import FuzzyYawError
 
 DEFAULT_OUT = 'benchmark'
 EXTRA_HINT = "install the package's 'eval' extra (pip install .[eval])"
 
 
 def register(subparsers):
-    from ..data.sources import add_source_arguments
+    from ..data.sources import SAMPLE_INPUTS, add_source_arguments
     from .benchmark import DEFAULT_MIN_TIMING_S, MODEL_NAMES
 
     p = subparsers.add_parser(
@@ -33,18 +34,19 @@ def register(subparsers):
         'fitted on the train split) for the Mamdani and Takagi-Sugeno models and the '
         'scikit-learn baselines; write DIR/results.json, DIR/report.md and the figures.')
     add_source_arguments(p)
-    p.add_argument('--splits', type=int, default=5, help='number of random splits (default 5)')
-    p.add_argument('--seed', type=int, default=0, help='seed of split 0; split k uses seed+k '
+    p.add_argument('--splits', type=argtypes.count, default=5, help='number of random splits (default 5)')
+    p.add_argument('--seed', type=argtypes.seed, default=0, help='seed of split 0; split k uses seed+k '
                    '(default 0)')
     p.add_argument('--models', default=','.join(MODEL_NAMES),
                    help=f'comma-separated subset of {",".join(MODEL_NAMES)} (default: all)')
     p.add_argument('--out', default=DEFAULT_OUT, metavar='DIR',
                    help=f'output directory (default ./{DEFAULT_OUT}); an existing benchmark '
                    'directory is replaced')
-    p.add_argument('--min-timing-seconds', type=float, default=DEFAULT_MIN_TIMING_S,
+    p.add_argument('--min-timing-seconds', type=argtypes.non_negative, default=DEFAULT_MIN_TIMING_S,
                    metavar='S', help='repeat each batch inference for at least S seconds '
                    f'(and 3 runs) before taking the median (default {DEFAULT_MIN_TIMING_S})')
-    p.set_defaults(func=cmd_benchmark)
+    p.set_defaults(func=cmd_benchmark, **argtypes.paths(inputs=SAMPLE_INPUTS, outputs=('out',),
+                                                        directories=('out',)))
 
 
 def _require_eval_extra(models):
@@ -136,10 +138,6 @@ def cmd_benchmark(args):
     from .benchmark import parse_models, run_benchmark
 
     models = parse_models(args.models)
-    if args.splits < 1:
-        raise InputError(f'--splits must be at least 1, got {args.splits}')
-    if not args.min_timing_seconds >= 0:
-        raise InputError(f'--min-timing-seconds must be >= 0, got {args.min_timing_seconds}')
     _require_eval_extra(models)
     _check_out_dir(args.out)
     samples = load_samples(args)

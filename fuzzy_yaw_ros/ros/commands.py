@@ -1,6 +1,6 @@
 """`fuzzy-yaw replay`: registered with the CLI; rclpy is imported only when it runs."""
 
-
+from .. import argtypes
 from ..data.sources import add_recording_arguments
 
 
@@ -12,7 +12,7 @@ def register(subparsers):
                    help='rosbag2 directories (sqlite3 or MCAP) or .mcap files')
     p.add_argument('--model', metavar='MODEL.json',
                    help="model file for the node (default: the node's shipped params/sugeno.json)")
-    p.add_argument('--rate', type=float, default=0.0, metavar='X',
+    p.add_argument('--rate', type=argtypes.non_negative, default=0.0, metavar='X',
                    help='publish at X times real time (default 0: as fast as the node '
                    'keeps up, with flow control)')
     add_recording_arguments(p)
@@ -23,7 +23,8 @@ def register(subparsers):
                    'of as a child process')
     p.add_argument('--yaws', metavar='OUT.csv',
                    help='write every received yaw with its detection stamp and the offline value')
-    p.set_defaults(func=_run)
+    p.set_defaults(func=_run, **argtypes.paths(inputs=('bags', 'model', 'config'),
+                                               outputs=('yaws',)))
 
 
 def _run(args):

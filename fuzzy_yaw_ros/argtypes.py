@@ -1,0 +1,80 @@
+"""Command-line argument helpers: a bad number or path is refused before any input is read.
+
+The number types are argparse `type=`s: each returns the parsed value or
+raises ArgumentTypeError, which the parser turns into one line and exit
+status 2. paths() names a command's input and output arguments, which
+cli.main checks with atomic.check_outputs.
+"""
+
+import argparse
+import math
+
+
+def _number(text, kind=float):
+    try:
+        value = kind(text)
+    except (TypeError, ValueError, OverflowError):
+        raise argparse.ArgumentTypeError(
+            f'expected {"an integer" if kind is int else "a number"}, got {text!r}') from None
+    if kind is float and not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f'must be a finite number, got {text!r}')
+    return value
+
+
+def finite(text):
+    """Return any finite float."""
+    return _number(text)
+
+
+def positive(text):
+    """Return a finite float > 0."""
+    value = _number(text)
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f'must be > 0, got {text}')
+    return value
+
+
+def non_negative(text):
+    """Return a finite float >= 0."""
+    value = _number(text)
+    if not value >= 0:
+        raise argparse.ArgumentTypeError(f'must be >= 0, got {text}')
+    return value
+
+
+def unit_interval(text):
+    """Return a float in [0, 1] (scores)."""
+    value = _number(text)
+    if not 0 <= value <= 1:
+        raise argparse.ArgumentTypeError(f'must be in [0, 1], got {text}')
+    return value
+
+
+def open_fraction(text):
+    """Return a float strictly between 0 and 1 (a split's train fraction)."""
+    value = _number(text)
+    if not 0 < value < 1:
+        raise argparse.ArgumentTypeError(f'must be strictly between 0 and 1, got {text}')
+    return value
+
+
+def seed(text):
+    """Return an integer >= 0 (numpy's generators take no negative seeds)."""
+    value = _number(text, int)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f'must be an integer >= 0, got {text}')
+    return value
+
+
+def count(text):
+    """Return an integer >= 1."""
+    value = _number(text, int)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f'must be an integer >= 1, got {text}')
+    return value
+
+
+def paths(inputs, outputs, directories=()):
+    """Return set_defaults() keywords naming a command's input and output arguments."""
+    return {'input_args': tuple(inputs), 'output_args': tuple(outputs),
+            'output_dirs': tuple(directories)}
