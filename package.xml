@@ -7,7 +7,10 @@
   <maintainer email="maintainers@fuzzy-yaw-ros.invalid">fuzzy_yaw_ros maintainers</maintainer>
   <license>Apache-2.0</license>
 
+  <!-- The node (fuzzy_yaw_ros/ros, fuzzy_yaw_ros/live.py, fuzzy_yaw_ros/core). -->
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>lifecycle_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
@@ -16,10 +19,20 @@
   <exec_depend>vision_msgs</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
-  <exec_depend>python3-opencv</exec_depend>
+  <!-- launch/yaw_node.launch.py -->
+  <exec_depend>launch</exec_depend>
+  <exec_depend>launch_ros</exec_depend>
+  <!-- The trainer (fuzzy-yaw extract/fit/replay): recordings, progress, YAML metadata.
+       mcap-ros2-support is the rosdistro key that brings the mcap reader. -->
+  <exec_depend>python3-rosbags-pip</exec_depend>
+  <exec_depend>mcap-ros2-support</exec_depend>
+  <exec_depend>python3-tqdm</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <!-- OpenCV is not a run dependency: the node never imports it. The simulator's images,
+       the figures and undistortion of lenses with distortion import it when used. -->
 
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-opencv</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -15,7 +15,10 @@ setup(
         ('share/ament_index/resource_index/packages', ['resource/' + PACKAGE]),
         ('share/' + PACKAGE, ['package.xml']),
         ('share/' + PACKAGE + '/params', glob('params/*')),
-        # ros2 run looks in lib/<package>/; pip puts console scripts in bin/ only.
+        ('share/' + PACKAGE + '/launch', glob('launch/*.launch.py')),
+        # ros2 run looks in lib/<package>/; pip puts console scripts in bin/ only. Not
+        # redundant: colcon's install_scripts writes the same file, but a pip install
+        # (test_pip_install_puts_an_executable_in_lib) has only this one.
         ('lib/' + PACKAGE, ['scripts/yaw_node']),
     ],
     install_requires=['setuptools', 'numpy'],

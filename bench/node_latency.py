@@ -13,7 +13,7 @@ this process publishes boxes and receives the yaws.
     .venv/bin/python bench/node_latency.py --long       # 10-minute 30 Hz run
 
 Network safety: forces ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and uses
-ROS_DOMAIN_ID from the environment (or 120 + pid % 100).
+ROS_DOMAIN_ID from the environment (or 1 + pid % 101: ROS 2's safe range is 0-101).
 """
 
 import argparse
@@ -27,7 +27,7 @@ import time
 from pathlib import Path
 
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-os.environ.setdefault('ROS_DOMAIN_ID', str(120 + os.getpid() % 100))
+os.environ.setdefault('ROS_DOMAIN_ID', str(1 + os.getpid() % 101))
 
 import numpy as np  # noqa: E402
 

@@ -21,7 +21,7 @@ on the last line. --json PATH also writes that JSON; --figure PATH (default
 docs/img/fig_soak.png) the 3-panel figure (rates, latency, RSS vs time).
 
 Network safety: forces ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and uses
-ROS_DOMAIN_ID from the environment (or 120 + pid % 100).
+ROS_DOMAIN_ID from the environment (or 1 + pid % 101: ROS 2's safe range is 0-101).
 """
 
 import argparse
@@ -33,7 +33,7 @@ import time
 from pathlib import Path
 
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-os.environ.setdefault('ROS_DOMAIN_ID', str(120 + os.getpid() % 100))
+os.environ.setdefault('ROS_DOMAIN_ID', str(1 + os.getpid() % 101))
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))

@@ -27,6 +27,7 @@ The node's parameters are the pipeline's settings: SETTINGS is their one table
 
 import collections
 import functools
+import json
 import math
 from pathlib import Path
 import sys
@@ -87,7 +88,7 @@ class Setting(NamedTuple):
 
     default: object
     description: str
-    read_only: bool = False
+    startup_only: bool = False  # endpoints are made once: a set to another value is refused
     choices: Tuple[str, ...] = ()
     float_range: Optional[Tuple[float, float]] = None
     int_range: Optional[Tuple[int, int]] = None
@@ -106,22 +107,20 @@ UNITS = ('rad', 'deg')
 SIGNS = ('positive_left', 'positive_right')
 INPUT_QOS = ('sensor_data', 'reliable')
 
-# Topic/type/QoS settings are read-only: the endpoints are created once.
+# Topic names are not settings: remap them (`-r detections:=/camera/boxes`). The type, QoS
+# and stamped-output settings shape the endpoints, which are made once: they are set at
+# startup, and a later set to the same value succeeds (so `ros2 param load` of a dump works).
 SETTINGS = {
     'model_path': Setting('', 'model JSON file; empty = the shipped params/sugeno.json. '
                           'Changing it reloads (the old model stays if the new one fails)'),
-    'detection_type': Setting('detection2d_array', 'input message type', read_only=True,
+    'detection_type': Setting('detection2d_array', 'input message type', startup_only=True,
                               choices=DETECTION_TYPES),
-    'detections_topic': Setting('detections', 'Detection2DArray topic (relative)',
-                                read_only=True),
-    'roi_topic': Setting('detections/roi', 'RegionOfInterest topic (relative)', read_only=True),
-    'camera_info_topic': Setting('camera/camera_info',
-                                 'CameraInfo topic for the image size (relative)',
-                                 read_only=True),
-    'yaw_topic': Setting('yaw_correction', 'output topic (relative)', read_only=True),
     'input_qos': Setting('sensor_data', 'QoS of the inputs: sensor_data (best effort, depth 5) '
                          f'or reliable (depth {RELIABLE_INPUT_DEPTH}, for benches and replay)',
-                         read_only=True, choices=INPUT_QOS),
+                         startup_only=True, choices=INPUT_QOS),
+    'publish_stamped': Setting(True, 'also publish yaw_correction_stamped '
+                               '(geometry_msgs/Vector3Stamped: the yaw about z with the '
+                               "detection's header)", startup_only=True),
     'image_width': Setting(0, 'image width in px; 0 = from CameraInfo', int_range=(0, 100000)),
     'image_height': Setting(0, 'image height in px; 0 = from CameraInfo',
                             int_range=(0, 100000)),
@@ -504,7 +503,8 @@ class LivePipeline:
         values = {
             'model_kind': self.model.kind,
             'model_path': str(self.model.path),
-            'model_provenance': str(self.model.provenance),
+            'model_provenance': json.dumps(self.model.provenance, separators=(',', ':'),
+                                           sort_keys=True, default=str),
             'output_convention': convention_text(s['output_units'], s['output_sign']),
             'detection_type': s['detection_type'],
             'image_size': '%dx%d' % size if size else 'unknown',

@@ -1,20 +1,25 @@
-# yaw_node parameters, every one with its default.
-#   ros2 run fuzzy_yaw_ros yaw_node --ros-args --params-file params/yaw_node.yaml
+# yaw_node parameters, every one with its default. Keyed /** so that they apply to the
+# node under any name and namespace (one UAV per namespace):
+#   ros2 run fuzzy_yaw_ros yaw_node --ros-args -r __ns:=/uav1 --params-file params/yaw_node.yaml
 #
 # Output convention: yaw_correction (std_msgs/msg/Float64) is by default REP-103,
 # radians, positive = turn LEFT (CCW), i.e. -radians(theta) where theta is the
 # model's bearing in degrees, positive = target to the RIGHT (docs/conventions.md).
 #
-# Endpoints (relative names: namespaces and remapping apply) and their QoS:
+# Endpoints (relative names: remap them, e.g. -r detections:=/camera/boxes; namespaces
+# apply) and their QoS:
 #   sub detections          vision_msgs/msg/Detection2DArray   sensor data QoS: best effort, keep last 5, volatile
 #   sub detections/roi      sensor_msgs/msg/RegionOfInterest   sensor data QoS (only with detection_type: roi)
 #   sub camera/camera_info  sensor_msgs/msg/CameraInfo         sensor data QoS
 #   pub yaw_correction      std_msgs/msg/Float64               reliable, keep last 10, volatile
+#   pub yaw_correction_stamped geometry_msgs/msg/Vector3Stamped  same value in vector.z, with the
+#                           detection's header (publish_stamped); same QoS
 #   pub /diagnostics        diagnostic_msgs/msg/DiagnosticArray reliable, keep last 10, 1 Hz
 #   srv ~/reload_model      std_srvs/srv/Trigger               reload model_path from disk
 # With input_qos: reliable the three inputs are reliable, keep last 1000 (benches, replay).
-# Read-only (set at startup only): detection_type, *_topic, input_qos.
-yaw_node:
+# Set at startup only (a later set to the same value succeeds, to another is refused):
+# detection_type, input_qos, publish_stamped.
+/**:
   ros__parameters:
     # Model JSON file; '' = the shipped params/sugeno.json (ament share dir, then
     # <sys.prefix>/share/fuzzy_yaw_ros/params, then the source checkout's params/).
@@ -23,12 +28,12 @@ yaw_node:
     model_path: ''
     # Input message type: detection2d_array (vision_msgs 4.x) or roi (sensor_msgs).
     detection_type: detection2d_array
-    detections_topic: detections
-    roi_topic: detections/roi
-    camera_info_topic: camera/camera_info
-    yaw_topic: yaw_correction
     # sensor_data (best effort) or reliable (keep last 1000).
     input_qos: sensor_data
+    # Also publish yaw_correction_stamped (geometry_msgs/msg/Vector3Stamped): the yaw
+    # about z (vector.z, same value and convention as yaw_correction) with the
+    # detection's header, so consumers can synchronise and reject stale values.
+    publish_stamped: true
     # Image size in pixels; 0 = take it from CameraInfo. Both > 0 override CameraInfo.
     image_width: 0
     image_height: 0

@@ -8,8 +8,8 @@ from pathlib import Path
 
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 # A test-specific domain: .ci/run sets one; otherwise derive one from the pid
-# (ids 120-219 stay clear of the default 0 and of Fast DDS's port limit).
-os.environ.setdefault('ROS_DOMAIN_ID', str(120 + os.getpid() % 100))
+# (ids 1-101: clear of the default 0, inside the range ROS 2 documents as safe).
+os.environ.setdefault('ROS_DOMAIN_ID', str(1 + os.getpid() % 101))
 
 REPO = Path(__file__).resolve().parents[1]
 if str(REPO) not in sys.path:

@@ -67,7 +67,7 @@ def child_env(extra=None, vision_msgs=None):
     """Environment for a child rclpy process: domain and localhost discovery kept."""
     env = dict(os.environ)
     assert env['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'LOCALHOST'
-    assert env['ROS_DOMAIN_ID']
+    assert 0 <= int(env['ROS_DOMAIN_ID']) <= 101  # ROS 2's portable domain id range
     if vision_msgs is not None:
         env.update(vision_msgs_build.runtime_env(vision_msgs, base=env))
     env.update(extra or {})

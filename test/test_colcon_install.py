@@ -43,6 +43,7 @@ def test_colcon_install_layout(colcon_install):
     assert (pkg / 'share/ament_index/resource_index/packages/fuzzy_yaw_ros').is_file()
     assert (pkg / 'share/fuzzy_yaw_ros/package.xml').is_file()
     assert (pkg / 'share/fuzzy_yaw_ros/params/yaw_node.yaml').is_file()
+    assert (pkg / 'share/fuzzy_yaw_ros/launch/yaw_node.launch.py').is_file()
     assert (pkg / PYSITE / 'fuzzy_yaw_ros/ros/yaw_node.py').is_file()
 
 
@@ -84,7 +85,7 @@ def test_pip_install_puts_an_executable_in_lib(tmp_path):
     src = tmp_path / 'src'
     src.mkdir()
     for name in ('setup.py', 'setup.cfg', 'package.xml', 'resource', 'fuzzy_yaw_ros', 'params',
-                 'scripts'):
+                 'scripts', 'launch'):
         path = REPO / name
         if path.is_dir():
             shutil.copytree(path, src / name, ignore=shutil.ignore_patterns('__pycache__'))
@@ -105,6 +106,7 @@ def test_pip_install_puts_an_executable_in_lib(tmp_path):
     assert exe.is_file() and os.access(exe, os.X_OK)
     assert (prefix / 'share/ament_index/resource_index/packages/fuzzy_yaw_ros').is_file()
     assert (prefix / 'share/fuzzy_yaw_ros/params/yaw_node.yaml').is_file()
+    assert (prefix / 'share/fuzzy_yaw_ros/launch/yaw_node.launch.py').is_file()
     env = child_env({'PYTHONPATH': str(prefix / PYSITE),
                      'PATH': os.pathsep.join([str(VENV_BIN), os.environ.get('PATH', '')])})
     run = subprocess.run([str(exe), '--ros-args', '-p', f'model_path:={tmp_path}/none.json'],

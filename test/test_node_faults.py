@@ -264,7 +264,7 @@ def test_a_burst_on_sensor_data_qos_keeps_the_newest_frames_in_order(ros, model_
     node_be = ros.add(yn.YawNode('yaw_node_be', context=ros.context, parameter_overrides=[
         Parameter('model_path', value=str(model_files['sugeno'])),
         Parameter('detection_type', value='roi'), Parameter('image_width', value=W),
-        Parameter('image_height', value=H), Parameter('yaw_topic', value='yaw_be')]))
+        Parameter('image_height', value=H)], cli_args=['--ros-args', '-r', 'yaw_correction:=yaw_be']))
     from std_msgs.msg import Float64
     got = []
     probe.peer.create_subscription(Float64, 'yaw_be', lambda m: got.append(m.data), 100)

@@ -174,10 +174,10 @@ def start(ros, name, model_path, detection_type, **params):
                  Parameter('detection_type', value=detection_type),
                  Parameter('input_qos', value='reliable'),
                  Parameter('max_abs_yaw_deg', value=MAX_ABS_YAW_DEG),
-                 Parameter('min_score', value=MIN_SCORE),
-                 Parameter('yaw_topic', value=f'{name}/yaw')]
+                 Parameter('min_score', value=MIN_SCORE)]
     overrides += [Parameter(k, value=v) for k, v in params.items()]
-    return ros.add(yn.YawNode(name, context=ros.context, parameter_overrides=overrides))
+    return ros.add(yn.YawNode(name, context=ros.context, parameter_overrides=overrides,
+                              cli_args=['--ros-args', '-r', f'yaw_correction:={name}/yaw']))
 
 
 def test_live_fuzz_of_the_node(ros, model_files, vision_msgs_install):

@@ -192,14 +192,36 @@ def test_parameter_changes_apply_and_bad_values_are_refused(ros, model_files):
         'output_sign': 'up',
         'min_score': 1.5,                       # outside [0, 1]
         'ema_alpha': 0.0,                       # outside [0.01, 1]
-        'detection_type': 'detection2d_array',  # read-only
-        'yaw_topic': 'other',                   # read-only
+        'detection_type': 'detection2d_array',  # set at startup only (it is roi)
+        'input_qos': 'sensor_data',             # set at startup only (it is reliable)
+        'publish_stamped': False,               # set at startup only
     }
     for name, value in refused.items():
         (res,) = node.set_parameters([Parameter(name, value=value)])
         assert not res.successful, name
         assert res.reason
     assert node.get_parameter('selection').value == 'highest_score'
+    assert 'restart the node' in node.set_parameters(
+        [Parameter('detection_type', value='detection2d_array')])[0].reason
+
+
+def test_a_parameter_dump_loads_back_without_failures(ros, model_files):
+    """`ros2 param dump` then `ros2 param load`: every parameter set to its current value."""
+    from rcl_interfaces.srv import SetParameters
+    node, probe = started(ros, model_files['sugeno'], selection='largest_area')
+    # rclpy's own read-only start_type_description_service aside, nothing is read-only.
+    names = [n for n in node._parameters if n != 'start_type_description_service']
+    assert not any(node.describe_parameter(n).read_only for n in names)
+    client = probe.peer.create_client(SetParameters, '/yaw_node/set_parameters')
+    assert ros.spin_until(client.service_is_ready)
+    request = SetParameters.Request(
+        parameters=[node.get_parameter(name).to_parameter_msg() for name in names])
+    future = client.call_async(request)
+    assert ros.spin_until(future.done)
+    results = future.result().results
+    assert len(results) == len(names) > len(live.SETTINGS)
+    assert [name for name, r in zip(names, results) if not r.successful] == []
+    assert node.get_parameter('selection').value == 'largest_area'
 
 
 def test_model_path_change_reloads_and_a_bad_file_keeps_the_old_model(ros, model_files, tmp_path):
@@ -215,7 +237,9 @@ def test_model_path_change_reloads_and_a_bad_file_keeps_the_old_model(ros, model
     (res,) = node.set_parameters([Parameter('model_path', value=str(bad))])
     assert not res.successful and 'bad.json' in res.reason
     assert node.get_parameter('model_path').value == str(model_files['sugeno_b'])
-    assert diag_values(node)['last_reload_error'] == res.reason
+    # Refused: the parameter and the model in service agree, so no warning stands.
+    assert diag_values(node)['last_reload_error'] == ''
+    assert node.diagnostics_status().message != 'model reload failed (old model in service)'
     probe.roi(*BOXES[0])
     assert probe.expect(2)[1] == yaw
 
@@ -242,7 +266,7 @@ def test_reload_service_success_and_failure(ros, model_files, tmp_path):
 
 def test_params_file_documents_every_parameter_and_is_applied(model_files, tmp_path):
     shipped = yaml.safe_load((REPO / 'params/yaw_node.yaml').read_text())
-    documented = shipped['yaw_node']['ros__parameters']
+    documented = shipped['/**']['ros__parameters']
     assert documented == {name: s.default for name, s in live.SETTINGS.items()}
     override = tmp_path / 'override.yaml'
     override.write_text(yaml.safe_dump({'yaw_node': {'ros__parameters': {
@@ -256,6 +280,25 @@ def test_params_file_documents_every_parameter_and_is_applied(model_files, tmp_p
         assert node.get_parameter('selection').value == 'highest_score'
         assert node.pipeline.model.kind == 'mamdani'
         assert node.pipeline.image_size() == (640, 480)
+    finally:
+        harness.close()
+
+
+def test_the_shipped_params_file_applies_to_a_namespaced_node(model_files, tmp_path):
+    """One UAV per namespace: the shipped file's /** key matches /uav1/yaw_node."""
+    text = (REPO / 'params/yaw_node.yaml').read_text()
+    assert text.count('\n    min_score: 0.0\n') == 1 and text.count("model_path: ''") == 1
+    params = tmp_path / 'uav1.yaml'
+    params.write_text(text.replace('min_score: 0.0', 'min_score: 0.25').replace(
+        "model_path: ''", f"model_path: '{model_files['mamdani']}'"))
+    harness = RosHarness(args=['--ros-args', '-r', '__ns:=/uav1', '--params-file', str(params),
+                               '-p', 'detection_type:=roi'])
+    try:
+        node = harness.add(yn.YawNode(context=harness.context))
+        assert node.get_fully_qualified_name() == '/uav1/yaw_node'
+        assert node.get_parameter('min_score').value == 0.25
+        assert node.pipeline.model.kind == 'mamdani'
+        assert node.diagnostics_status().name == '/uav1/yaw_node: fuzzy yaw'
     finally:
         harness.close()
 
@@ -398,3 +441,57 @@ def test_node_starts_with_its_default_model_without_ament_prefix_path():
                                   f'sugeno model {model}')
     assert f'sugeno model {model}' in text, text
     assert 'Traceback' not in text and status == 0, text
+
+
+# ---------------------------------------------------------------- the stamped twin
+
+def test_stamped_twin_carries_the_detection_header_and_the_same_value(ros, model_files, det_cls):
+    from geometry_msgs.msg import Vector3Stamped
+    node, probe = started(ros, model_files['sugeno'], det_cls)
+    stamped = []
+    sub = probe.peer.create_subscription(Vector3Stamped, 'yaw_correction_stamped',
+                                         stamped.append, 10)
+    assert ros.spin_until(lambda: sub.get_publisher_count() > 0)
+    frame = detection_array([BOXES[1]], stamp=(1234, 5678))
+    frame.header.frame_id = 'uav1/camera_optical'
+    probe.det_pub.publish(frame)
+    (yaw,) = probe.expect(1)
+    assert ros.spin_until(lambda: stamped)
+    (msg,) = stamped
+    assert (msg.header.stamp.sec, msg.header.stamp.nanosec) == (1234, 5678)
+    assert msg.header.frame_id == 'uav1/camera_optical'
+    assert (msg.vector.x, msg.vector.y, msg.vector.z) == (0.0, 0.0, yaw)
+
+
+def test_stamped_twin_of_a_region_of_interest_and_switching_it_off(ros, model_files):
+    from geometry_msgs.msg import Vector3Stamped
+    from sensor_msgs.msg import CameraInfo
+    node, probe = started(ros, model_files['sugeno'], camera_info=False)
+    off = ros.add(yn.YawNode('yaw_node_off', context=ros.context, parameter_overrides=[
+        Parameter('model_path', value=str(model_files['sugeno'])),
+        Parameter('detection_type', value='roi'), Parameter('publish_stamped', value=False)]))
+    assert off.count_publishers('/yaw_correction') == 2  # both nodes publish yaw_correction
+    stamped = []
+    sub = probe.peer.create_subscription(Vector3Stamped, 'yaw_correction_stamped',
+                                         stamped.append, 10)
+    assert ros.spin_until(lambda: probe.info_pub.get_subscription_count() == 2)
+    info = CameraInfo(width=W, height=H)
+    info.header.frame_id = 'camera'
+    probe.info_pub.publish(info)
+    assert ros.spin_until(lambda: node.pipeline.image_size() == (W, H))
+    assert sub.get_publisher_count() == 1                # only the node with publish_stamped
+    before = node.get_clock().now().nanoseconds
+    probe.roi(*BOXES[0])
+    assert ros.spin_until(lambda: stamped and len(probe.yaws) == 2)
+    (msg,) = stamped
+    assert msg.header.frame_id == 'camera' and msg.vector.z in probe.yaws
+    assert msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec >= before
+
+
+def test_diagnostics_carry_provenance_as_compact_json(ros, model_files):
+    import json
+    node, probe = started(ros, model_files['sugeno'])
+    text = diag_values(node)['model_provenance']
+    assert ' ' not in text.replace('synthetic test set', '')
+    assert json.loads(text) == json.loads(json.dumps(node.pipeline.model.provenance))
+    assert json.loads(text)['source'] == 'synthetic test set'

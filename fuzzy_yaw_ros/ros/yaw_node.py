@@ -5,14 +5,18 @@ The node is wiring: it turns messages into calls of the live pipeline
 target-loss rule, the output convention and every counter live) and its
 results into messages, parameters and diagnostics.
 
-Endpoints and QoS (relative names, so namespaces and remapping work):
+Endpoints and QoS (relative names: remap them, namespaces apply):
   sub detections          vision_msgs/msg/Detection2DArray  sensor data (best effort, depth 5)
   sub detections/roi      sensor_msgs/msg/RegionOfInterest  sensor data (detection_type=roi)
   sub camera/camera_info  sensor_msgs/msg/CameraInfo        sensor data
   pub yaw_correction      std_msgs/msg/Float64              reliable, volatile, depth 10
+  pub yaw_correction_stamped  geometry_msgs/msg/Vector3Stamped  the same value as vector.z
+                          with the detection's header (publish_stamped, on by default)
   pub /diagnostics        diagnostic_msgs/msg/DiagnosticArray reliable, depth 10, 1 Hz
   srv ~/reload_model      std_srvs/srv/Trigger
 `input_qos: reliable` makes the three inputs reliable, depth 1000 (benches, replay).
+A RegionOfInterest has no header: its stamped twin carries the node clock's time of
+arrival and the frame_id of the last CameraInfo.
 
 Defined behaviour under faults (tested in test/test_node_faults.py, README "Reliability"):
 the stamp rules, target loss and output shaping are the pipeline's (see fuzzy_yaw_ros.live).
@@ -31,6 +35,7 @@ import sys
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import Vector3, Vector3Stamped
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 SetParametersResult)
 import rclpy
@@ -41,7 +46,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import CameraInfo, RegionOfInterest
-from std_msgs.msg import Float64
+from std_msgs.msg import Float64, Header
 from std_srvs.srv import Trigger
 
 from ..core import load_model
@@ -53,6 +58,11 @@ from ..live import (candidates_from_detections, candidates_from_roi, check_setti
 CLOCK_JUMP_S = 1.0  # node clock jumps at least this big (either way) are counted
 LOG_THROTTLE_S = 5.0  # repeated per-frame warnings: at most one per this many seconds
 LEVELS = {'ok': DiagnosticStatus.OK, 'warn': DiagnosticStatus.WARN}
+DETECTIONS_TOPIC = 'detections'
+ROI_TOPIC = 'detections/roi'
+CAMERA_INFO_TOPIC = 'camera/camera_info'
+YAW_TOPIC = 'yaw_correction'
+YAW_STAMPED_TOPIC = 'yaw_correction_stamped'
 
 
 def descriptor(setting):
@@ -60,7 +70,9 @@ def descriptor(setting):
     description = setting.description
     if setting.choices:
         description += ' (one of: ' + ', '.join(setting.choices) + ')'
-    d = ParameterDescriptor(description=description, read_only=setting.read_only)
+    if setting.startup_only:
+        description += '; set at startup only'
+    d = ParameterDescriptor(description=description)
     if setting.float_range:
         lo, hi = setting.float_range
         d.floating_point_range = [FloatingPointRange(from_value=float(lo), to_value=float(hi),
@@ -106,13 +118,14 @@ class YawNode(Node):
                                      now_ns=lambda: clock.now().nanoseconds)
         self._pending_model = None
         self._size_warned = False
+        self._frame_id = ''  # of the last CameraInfo: the stamped twin of a RegionOfInterest
 
         qos = qos_profile_sensor_data
         if settings['input_qos'] == 'reliable':
             qos = QoSProfile(depth=RELIABLE_INPUT_DEPTH, reliability=ReliabilityPolicy.RELIABLE)
         events = SubscriptionEventCallbacks(matched=self._on_publishers_changed)
         if settings['detection_type'] == 'roi':
-            self._sub = self.create_subscription(RegionOfInterest, settings['roi_topic'],
+            self._sub = self.create_subscription(RegionOfInterest, ROI_TOPIC,
                                                  self._on_roi, qos, event_callbacks=events)
         else:
             try:
@@ -121,12 +134,14 @@ class YawNode(Node):
                 raise StartupError(f'detection_type detection2d_array needs the vision_msgs '
                                    f'package ({exc}); install it or set detection_type:=roi'
                                    ) from None
-            self._sub = self.create_subscription(Detection2DArray, settings['detections_topic'],
+            self._sub = self.create_subscription(Detection2DArray, DETECTIONS_TOPIC,
                                                  self._on_detections, qos,
                                                  event_callbacks=events)
-        self._info_sub = self.create_subscription(CameraInfo, settings['camera_info_topic'],
+        self._info_sub = self.create_subscription(CameraInfo, CAMERA_INFO_TOPIC,
                                                   self._on_camera_info, qos)
-        self._pub = self.create_publisher(Float64, settings['yaw_topic'], 10)
+        self._pub = self.create_publisher(Float64, YAW_TOPIC, 10)
+        self._stamped_pub = (self.create_publisher(Vector3Stamped, YAW_STAMPED_TOPIC, 10)
+                             if settings['publish_stamped'] else None)
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self._srv = self.create_service(Trigger, '~/reload_model', self._on_reload)
         self.add_on_set_parameters_callback(self._validate_parameters)
@@ -141,7 +156,7 @@ class YawNode(Node):
         model = self.pipeline.model
         self.get_logger().info(
             f'{model.kind} model {model.path}; publishing '
-            f'{self.resolve_topic_name(settings["yaw_topic"])} in {self._convention()}')
+            f'{self.resolve_topic_name(YAW_TOPIC)} in {self._convention()}')
 
     def _convention(self):
         s = self.pipeline.settings
@@ -154,13 +169,17 @@ class YawNode(Node):
             if p.name not in SETTINGS:
                 continue
             problem = check_setting(p.name, p.value)
+            current = self.pipeline.settings[p.name]
+            if not problem and SETTINGS[p.name].startup_only and p.value != current:
+                problem = f'set at startup only (it is {current!r}); restart the node to change it'
             if problem:
                 return SetParametersResult(successful=False, reason=f'{p.name}: {problem}')
-            if p.name == 'model_path' and p.value != self.pipeline.settings['model_path']:
+            if p.name == 'model_path' and p.value != current:
                 try:
                     self._pending_model = load_node_model(p.value)
-                except StartupError as exc:
-                    self._reload_failed(str(exc))
+                except StartupError as exc:  # refused: parameter and model stay as they are
+                    self.get_logger().error(f'model_path refused, keeping '
+                                            f'{self.pipeline.model.path}: {exc}')
                     return SetParametersResult(successful=False, reason=str(exc))
         return SetParametersResult(successful=True)
 
@@ -196,6 +215,7 @@ class YawNode(Node):
 
     # -- inputs
     def _on_camera_info(self, msg):
+        self._frame_id = msg.header.frame_id
         old = self.pipeline.camera_info(msg.width, msg.height)
         if old is not None:
             w, h = self.pipeline.info_size
@@ -218,17 +238,25 @@ class YawNode(Node):
     def _on_detections(self, msg):
         t0 = time.perf_counter()
         stamp_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-        self._process(candidates_from_detections(msg), stamp_ns, t0)
+        self._process(candidates_from_detections(msg), stamp_ns, msg.header, t0)
 
     def _on_roi(self, msg):
         t0 = time.perf_counter()
         self._process(candidates_from_roi(msg.x_offset, msg.y_offset, msg.width, msg.height,
-                                          self.pipeline.settings['target_class_id']), 0, t0)
+                                          self.pipeline.settings['target_class_id']), 0, None,
+                      t0)
 
-    def _process(self, candidates, stamp_ns, t0):
+    def _publish(self, value, header):
+        self._pub.publish(Float64(data=value))
+        if self._stamped_pub is not None:
+            if header is None:
+                header = Header(stamp=self.get_clock().now().to_msg(), frame_id=self._frame_id)
+            self._stamped_pub.publish(Vector3Stamped(header=header, vector=Vector3(z=value)))
+
+    def _process(self, candidates, stamp_ns, header, t0):
         value, reason, stamp_jump, _ = self.pipeline.frame(candidates, stamp_ns)
         if value is not None:
-            self._pub.publish(Float64(data=value))
+            self._publish(value, header)
             if reason is None:
                 self.pipeline.counters.latency.append(time.perf_counter() - t0)
         if stamp_jump:
@@ -238,7 +266,7 @@ class YawNode(Node):
                 'the source; filters restart', throttle_duration_sec=LOG_THROTTLE_S)
         if reason == NO_IMAGE_SIZE and not self._size_warned:
             self._size_warned = True
-            topic = self.resolve_topic_name(self.pipeline.settings['camera_info_topic'])
+            topic = self.resolve_topic_name(CAMERA_INFO_TOPIC)
             self.get_logger().warning(
                 f'no image size yet: waiting for {topic} or parameters '
                 'image_width/image_height; publishing nothing until then')
@@ -250,14 +278,15 @@ class YawNode(Node):
         age, value = lost
         self.get_logger().info(f'target lost (no accepted detection for {age:.2f} s)')
         if value is not None:
-            self._pub.publish(Float64(data=value))
+            self._publish(value, None)
 
     # -- diagnostics
     def diagnostics_status(self):
         """Return the node's DiagnosticStatus (also what tests inspect)."""
         level, summary, values = self.pipeline.status(self._sub.get_publisher_count())
-        return DiagnosticStatus(level=LEVELS[level], name=f'{self.get_name()}: fuzzy yaw',
-                                message=summary, hardware_id=self.get_fully_qualified_name(),
+        fqn = self.get_fully_qualified_name()  # two UAVs' nodes must not share a status name
+        return DiagnosticStatus(level=LEVELS[level], name=f'{fqn}: fuzzy yaw',
+                                message=summary, hardware_id=fqn,
                                 values=[KeyValue(key=k, value=v) for k, v in values.items()])
 
     def _publish_diagnostics(self):
