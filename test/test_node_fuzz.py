@@ -169,7 +169,7 @@ class Expected:
             self.no_output[value] = self.no_output.get(value, 0) + 1
 
 
-def start(ros, name, model_path, detection_type, **params):
+def start(ros, name, model_path, detection_type, remaps=(), **params):
     overrides = [Parameter('model_path', value=str(model_path)),
                  Parameter('detection_type', value=detection_type),
                  Parameter('input_qos', value='reliable'),
@@ -177,7 +177,8 @@ def start(ros, name, model_path, detection_type, **params):
                  Parameter('min_score', value=MIN_SCORE)]
     overrides += [Parameter(k, value=v) for k, v in params.items()]
     return ros.add(yn.YawNode(name, context=ros.context, parameter_overrides=overrides,
-                              cli_args=['--ros-args', '-r', f'yaw_correction:={name}/yaw']))
+                              cli_args=['--ros-args', '-r', f'yaw_correction:={name}/yaw']
+                              + [a for remap in remaps for a in ('-r', remap)]))
 
 
 def test_live_fuzz_of_the_node(ros, model_files, vision_msgs_install):
@@ -196,7 +197,7 @@ def test_live_fuzz_of_the_node(ros, model_files, vision_msgs_install):
     exact_roi = start(ros, 'fuzz_roi', model_files['sugeno'], 'roi')
     # Its own CameraInfo stream: random ones, many, interleaved with the boxes.
     cam_roi = start(ros, 'fuzz_cam', model_files['sugeno'], 'roi',
-                    camera_info_topic='fuzz_cam/camera_info')
+                    remaps=['camera/camera_info:=fuzz_cam/camera_info'])
     nodes = (exact_det, stateful_det, exact_roi, cam_roi)
 
     peer = ros.node('fuzzer')
