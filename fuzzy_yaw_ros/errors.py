@@ -50,3 +50,11 @@ class NotFittedError(ValueError, AttributeError):
     An AttributeError too, so hasattr() and getattr(model, name, default) keep
     answering "not there" for learned attributes of an unfitted model.
     """
+
+
+class BagReadError(DataFileError):
+    """Reading stopped part-way through a damaged recording."""
+
+
+class DecodeError(ValueError):
+    """A message whose bytes do not fit its type."""

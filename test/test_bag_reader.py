@@ -11,9 +11,8 @@ from rosbags.rosbag2.enums import StoragePlugin
 
 import bagkit
 from fuzzy_yaw_ros.cli import main
-from fuzzy_yaw_ros.data import bag_reader
-from fuzzy_yaw_ros.data.bag_reader import (FAST_DECODERS, GENERIC_EXTRACTORS, deserializer_for,
-                                           iter_raw_messages)
+from fuzzy_yaw_ros.data.bag import (decoder_for, deserializer_for, fast_decoder,
+                                    GENERIC_EXTRACTORS, iter_raw_messages)
 from fuzzy_yaw_ros.data.csv_io import read_samples_csv
 from fuzzy_yaw_ros.data.recording import RecordingConfig, extract_samples
 from fuzzy_yaw_ros.data.typestore import default_typestore
@@ -42,13 +41,13 @@ def test_fast_decoders_match_generic_deserializer(msg):
     raw = bytes(bagkit.serialize(msg))
     generic = GENERIC_EXTRACTORS[msg.__msgtype__](
         default_typestore().deserialize_cdr(raw, msg.__msgtype__))
-    assert FAST_DECODERS[msg.__msgtype__](raw) == generic
+    assert fast_decoder(msg.__msgtype__)(raw) == generic
 
 
 def test_truncated_message_is_a_decode_error():
     raw = bytes(bagkit.serialize(bagkit.detection_array(9, [('ugv', 0.5, 1, 2, 3, 4)])))
     with pytest.raises(Exception):
-        FAST_DECODERS[bagkit.DETECTIONS](raw[:60])
+        fast_decoder(bagkit.DETECTIONS)(raw[:60])
 
 
 @pytest.mark.parametrize('storage,compression', [('mcap', None), ('sqlite3', None),
@@ -291,7 +290,7 @@ def test_big_endian_takes_generic_path():
     msg = bagkit.pose_stamped(5, 1.0, 2.0, 3.0, 0.3)
     store = default_typestore()
     raw = bytes(store.serialize_cdr(msg, msg.__msgtype__, little_endian=False))
-    decode = bag_reader.decoder_for(store, msg.__msgtype__)
+    decode = decoder_for(store, msg.__msgtype__)
     assert decode(raw) == GENERIC_EXTRACTORS[msg.__msgtype__](msg)
 
 

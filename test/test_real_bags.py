@@ -9,7 +9,7 @@ import pytest
 
 from bagkit import REAL_BAGS
 from fuzzy_yaw_ros.cli import main
-from fuzzy_yaw_ros.data.bag_reader import deserializer_for, iter_raw_messages
+from fuzzy_yaw_ros.data.bag import deserializer_for, iter_raw_messages
 
 
 # bag folder -> {topic: (type, message count)}

@@ -23,7 +23,7 @@ def register(subparsers):
 
 
 def cmd_info(args):
-    from .bag_reader import scan_topics
+    from .bag import scan_topics
     from .recording import format_stamp_ns, terminal_progress
     for i, path in enumerate(args.bags):
         desc, infos, stats = scan_topics(path, progress=terminal_progress())

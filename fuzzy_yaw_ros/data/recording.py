@@ -14,25 +14,25 @@ another. Samples are returned sorted by detection stamp within each bag, bags
 in the order given.
 """
 
-import heapq
-import math
-import struct
-import sys
 from array import array
 from collections import Counter
 from dataclasses import asdict, dataclass, fields
+import heapq
+import math
 from pathlib import Path
+import struct
+import sys
 
 import numpy as np
 
-from ..core.features import OUTSIDE_TOLERANCE, box_features
-from ..core.selection import select_target
-from ..errors import DataFileError, InputError
-from .bag_reader import (CAMERA_INFO, DETECTION_ARRAY, POSE_STAMPED, ROI, TRANSFORM_STAMPED,
-                         BagReadError, decoder_for, open_bag, pose_layout, same_layout)
+from .bag import (CAMERA_INFO, decoder_for, DETECTION_ARRAY, open_bag, pose_layout, POSE_STAMPED,
+                  ROI, same_layout, TRANSFORM_STAMPED)
 from .csv_io import Samples
 from .digest import sha256_of
 from .sync import LABEL_MODES, PoseTrack, yaw_label
+from ..core.features import box_features, OUTSIDE_TOLERANCE
+from ..core.selection import select_target
+from ..errors import BagReadError, DataFileError, InputError
 
 POSE_TYPES = (POSE_STAMPED, TRANSFORM_STAMPED)
 DETECTION_TYPES = (DETECTION_ARRAY, ROI)
@@ -275,7 +275,7 @@ class _Extraction:
         self.roles = roles
         self.decoders = decoders
         # topic -> the bag defines its type as the default store does, so its
-        # messages may be read with a fixed layout (bag_reader.pose_layout)
+        # messages may be read with a fixed layout (bag.pose_layout)
         self.fast_layout = fast_layout or {}
         max_gap_ns = int(round(config.max_gap * NS))
         self.tracks = {roles[r][0]: PoseTrack(roles[r][0], max_gap_ns) for r in ('uav', 'ugv')}
@@ -307,7 +307,7 @@ class _Extraction:
         """Consume lists of (topic, log_time_ns, rawdata) records in receive order."""
         # Per pose topic: [track, stream, unpack_from, k, lengths, stamps, stamps.append,
         # values.append]; unpack_from, k, lengths are a fixed layout
-        # (bag_reader.pose_layout) learnt from the stream's own messages, which reads a
+        # (bag.pose_layout) learnt from the stream's own messages, which reads a
         # pose in one call; messages that do not fit it take the decoder (_decode_pose).
         # (PoseTrack deletes from the front of its lists in place: the bound methods
         # stay valid.)
@@ -335,6 +335,7 @@ class _Extraction:
         pending = self.pending
         heappop = heapq.heappop
         struct_error = struct.error
+        size_from_camera_info = self.config.image_size is None
         pushed = self._pushed
         try:
             for topic, t_log, raw in batch:
@@ -386,13 +387,14 @@ class _Extraction:
                     self._detection(raw, t_log)
                 elif topic == cam_topic:
                     try:
-                        stamp, w, h = decoders[topic](raw)
+                        info = decoders[topic](raw)
                     except Exception as exc:
                         self._undecodable(topic, exc)
                         continue
-                    if self.config.image_size is None:
+                    if size_from_camera_info:
+                        w, h = info.width, info.height
                         self.image_size = (w, h) if w > 0 and h > 0 else None
-                    streams[topic].see(stamp, t_log)
+                    streams[topic].see(info.stamp_ns, t_log)
         finally:
             self._pushed = pushed
 

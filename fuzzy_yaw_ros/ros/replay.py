@@ -33,9 +33,10 @@ from ..atomic import atomic_open
 from ..core import box_features, compute_metrics, load_model
 from ..core.features import model_inputs
 from ..core.metrics import format_metrics
+from ..data.bag import (CAMERA_INFO, decode_camera_info, decode_region_of_interest,
+                        Detection2DArrayDecoder, DETECTION_ARRAY, iter_raw_messages, open_bag,
+                        ROI)
 from ..data.recording import config_from_args
-from ..data.bag_reader import (CAMERA_INFO, DETECTION_ARRAY, ROI, decode_camera_info_size,
-                               decode_detection2d_array, decode_region_of_interest, open_bag)
 from ..errors import DataFileError, ReplayError
 from ..live import (candidates_from_roi, default_model_path, default_settings, from_output,
                     LivePipeline)
@@ -88,22 +89,22 @@ def plan_messages(bags, det_topic, det_type, cam_topic, image_size, send_roi, se
     target, in order: the node answers exactly these, in this order. The answer
     is predicted by the node's own live pipeline run with the node's settings.
     """
-    from ..data.bag_reader import iter_raw_messages
     pipeline = LivePipeline(model, default_settings(**node_settings(settings, image_size,
                                                                     send_roi)))
     topics = [det_topic] + ([cam_topic] if cam_topic else [])
     messages, frames = [], []
+    decode_detections = Detection2DArrayDecoder().decode
     for topic, msgtype, log_ns, raw in iter_raw_messages(bags, topics):
         if msgtype == CAMERA_INFO:
-            _, w, h = decode_camera_info_size(raw)
-            pipeline.camera_info(w, h)
+            info = decode_camera_info(raw)
+            pipeline.camera_info(info.width, info.height)
             messages.append((log_ns, 'info', bytes(raw)))
             continue
         if msgtype == ROI:
             stamp = log_ns
             cands = candidates_from_roi(*decode_region_of_interest(raw), settings['class_id'])
         else:
-            stamp, cands = decode_detection2d_array(raw)
+            stamp, cands = decode_detections(raw)
         if send_roi:
             box = _roi_box(cands, settings)
             if box is None:

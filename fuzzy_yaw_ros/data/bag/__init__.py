@@ -1,0 +1,32 @@
+"""Reading rosbag2 recordings: raw messages, their topics, and fast decoders.
+
+The package along its seams:
+
+``reader``           the facade: ``open_bag(path)`` -> ``Bag`` (``.topics()``,
+                     ``.messages(topics)``, ``.record_batches(topics)``,
+                     ``.typestore_for(topics)``), ``iter_raw_messages``,
+                     ``deserializer_for``, ``scan_topics`` (what ``info`` prints)
+``mcap_scan``        the sequential MCAP scanner (record opcodes: ``Opcode``)
+``sqlite_scan``      one ordered query over a sqlite3 storage file
+``salvage``          what can still be read from a file rosbags refuses to open
+``decoders``         the little-endian CDR fast decoders and ``decoder_for``
+``extractors``       the same results from rosbags-deserialized messages
+``records``          the typed records returned (``TopicInfo``, ``CameraInfoFields``)
+``rosbags_adapter``  every reach into rosbags beyond its documented reader API
+"""
+
+from .decoders import (decode_camera_info, decode_pose_stamped, decode_region_of_interest,
+                       decode_transform_stamped, decoder_for, Detection2DArrayDecoder,
+                       fast_decoder, pose_layout, same_layout)
+from .extractors import GENERIC_EXTRACTORS
+from .msgtypes import CAMERA_INFO, DETECTION_ARRAY, POSE_STAMPED, ROI, TRANSFORM_STAMPED
+from .reader import Bag, deserializer_for, iter_raw_messages, open_bag, scan_topics
+from .records import CameraInfoFields, TopicInfo
+
+__all__ = [
+    'Bag', 'CAMERA_INFO', 'CameraInfoFields', 'DETECTION_ARRAY', 'Detection2DArrayDecoder',
+    'GENERIC_EXTRACTORS', 'POSE_STAMPED', 'ROI', 'TRANSFORM_STAMPED', 'TopicInfo',
+    'decode_camera_info', 'decode_pose_stamped', 'decode_region_of_interest',
+    'decode_transform_stamped', 'decoder_for', 'deserializer_for', 'fast_decoder',
+    'iter_raw_messages', 'open_bag', 'pose_layout', 'same_layout', 'scan_topics',
+]

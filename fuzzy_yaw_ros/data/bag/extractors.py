@@ -1,0 +1,58 @@
+"""Generic-path extractors: what the fast decoders give, from deserialized messages.
+
+Used for big-endian data and for bags whose definitions of a type differ from
+the default typestore's (so the fast decoders' fixed layouts do not apply).
+"""
+
+from .msgtypes import CAMERA_INFO, DETECTION_ARRAY, POSE_STAMPED, ROI, TRANSFORM_STAMPED
+from .records import CameraInfoFields
+
+
+def _stamp_ns(header):
+    return int(header.stamp.sec) * 1_000_000_000 + int(header.stamp.nanosec)
+
+
+def generic_pose(msg):
+    """(stamp_ns, x, y, z, qx, qy, qz, qw) of a PoseStamped or TransformStamped."""
+    if hasattr(msg, 'transform'):
+        p, q = msg.transform.translation, msg.transform.rotation
+    else:
+        p, q = msg.pose.position, msg.pose.orientation
+    return (_stamp_ns(msg.header), p.x, p.y, p.z, q.x, q.y, q.z, q.w)
+
+
+def generic_camera_info(msg):
+    """Return the CameraInfoFields of a deserialized CameraInfo."""
+    return CameraInfoFields(_stamp_ns(msg.header), int(msg.width), int(msg.height))
+
+
+def generic_roi(msg):
+    """(x_offset, y_offset, width, height) of a RegionOfInterest."""
+    return int(msg.x_offset), int(msg.y_offset), int(msg.width), int(msg.height)
+
+
+def generic_detection2d_array(msg):
+    """(stamp_ns, candidates) of a Detection2DArray, vision_msgs 4.x or 3.x."""
+    cands = []
+    for det in msg.detections:
+        center = det.bbox.center
+        pos = getattr(center, 'position', center)  # vision_msgs 4.x vs 3.x
+        cx, cy = float(pos.x), float(pos.y)
+        sx, sy = float(det.bbox.size_x), float(det.bbox.size_y)
+        box = (cx - sx / 2.0, cy - sy / 2.0, cx + sx / 2.0, cy + sy / 2.0)
+        hyps = []
+        for res in det.results:
+            hyp = getattr(res, 'hypothesis', res)
+            cls = getattr(hyp, 'class_id', getattr(hyp, 'id', ''))
+            hyps.append((str(cls), float(hyp.score)))
+        cands.extend((c, s, box) for c, s in hyps) if hyps else cands.append(('', 0.0, box))
+    return _stamp_ns(msg.header), cands
+
+
+GENERIC_EXTRACTORS = {
+    POSE_STAMPED: generic_pose,
+    TRANSFORM_STAMPED: generic_pose,
+    CAMERA_INFO: generic_camera_info,
+    ROI: generic_roi,
+    DETECTION_ARRAY: generic_detection2d_array,
+}

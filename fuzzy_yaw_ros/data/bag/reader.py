@@ -1,0 +1,346 @@
+"""The reader facade: open a recording, list its topics, stream its raw messages.
+
+Reads rosbag2 directories (sqlite3 or MCAP storage, split across files, zstd
+FILE or MESSAGE compression) and single ``.mcap`` / ``.db3`` files through
+rosbags' lower-level reader (rosbags_adapter.py). That reader never parses
+message definitions, so a topic whose stored definition rosbags cannot parse
+(e.g. the service-event schemas of rosbag2's own test bags) does not stop the
+topics we need: only the definitions of the requested topics are parsed, and
+when a bag stores none, or one that does not parse, the package's default
+typestore (ROS 2 Jazzy + vision_msgs 4.x, see typestore.py) is used.
+
+Every failure becomes a one-line ``DataFileError`` naming the recording.
+"""
+
+import heapq
+from pathlib import Path
+
+from rosbags.typesys import get_typestore, Stores
+
+from . import rosbags_adapter as rosbags
+from .mcap_scan import scan_mcap_batches
+from .records import TopicInfo
+from .salvage import SalvageSource
+from .sqlite_scan import BATCH, sqlite_batches
+from .text import one_line
+from ..typestore import default_typestore
+from ...errors import BagReadError, DataFileError
+
+
+class Bag:
+    """An open recording. Use as a context manager or call close().
+
+    salvage=True: when rosbags cannot open a damaged file (a truncated MCAP
+    has no footer, a truncated sqlite3 file is 'malformed'), read what can be
+    read record by record instead; `.salvaged` then says how.
+    """
+
+    def __init__(self, path, salvage=False):
+        self.path = Path(path)
+        self.name = str(path)
+        self.reader = None
+        self.salvaged = None
+        self._typestores = {}
+        if not self.path.exists():
+            raise DataFileError(f'{self.name}: no such recording (file or directory)')
+        if self.path.is_dir() and not (self.path / 'metadata.yaml').exists():
+            # A recording that was killed never wrote metadata.yaml.
+            files = sorted(self.path.glob('*.mcap')) + sorted(self.path.glob('*.db3'))
+            if len(files) == 1:
+                self.path = files[0]
+            else:
+                raise DataFileError(f'{self.name}: not a rosbag2 directory (no metadata.yaml'
+                                    f' and {len(files)} .mcap/.db3 files)')
+        try:
+            self.reader = rosbags.open_reader(self.path)
+        except Exception as exc:  # rosbags raises many kinds for damaged files
+            self.reader = None
+            problem = f'cannot open recording (corrupt or truncated?): {one_line(exc)}'
+            if not salvage:
+                raise DataFileError(f'{self.name}: {problem}') from None
+            self.salvaged = SalvageSource(self.path, self.name, problem)
+
+    def close(self):
+        """Release the files (idempotent)."""
+        if self.salvaged is not None:
+            self.salvaged.close()
+        if self.reader is not None:
+            try:
+                self.reader.close()
+            except Exception:  # pragma: no cover - closing a damaged file
+                pass
+            self.reader = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    @property
+    def storage(self):
+        """'mcap' or 'sqlite3'."""
+        if self.salvaged is not None:
+            return self.salvaged.storage
+        suffix = self.path.suffix if self.path.is_file() else ''
+        if suffix == '.mcap':
+            return 'mcap'
+        if suffix == '.db3':
+            return 'sqlite3'
+        return rosbags.storage_kind(self.reader)
+
+    @property
+    def file_count(self):
+        """Number of storage files of the recording."""
+        if self.salvaged is not None:
+            return len(self.salvaged.files)
+        return rosbags.file_count(self.reader)
+
+    @property
+    def compression(self):
+        """Name the compression: 'none', '<format> <mode>' or 'none (MCAP chunks: zstd)'."""
+        if self.salvaged is not None:
+            return self.salvaged.compression
+        mode = self.reader.compression_mode
+        if mode:
+            return f'{self.reader.compression_format} {mode}'
+        if self.storage == 'mcap':
+            chunks = self._mcap_chunk_compression()
+            if chunks:
+                return f'none (MCAP chunks: {chunks})'
+        return 'none'
+
+    def _mcap_chunk_compression(self):
+        """Name the chunk compression of the MCAP files ('zstd', 'lz4') from their summaries."""
+        from mcap.reader import make_reader
+        files = [self.path] if self.path.is_file() else sorted(self.path.glob('*.mcap'))
+        kinds = set()
+        for file in files:
+            try:
+                with open(file, 'rb') as handle:
+                    summary = make_reader(handle).get_summary()
+            except Exception:  # a damaged summary: say nothing rather than guess
+                return ''
+            if summary is not None:
+                kinds.update(c.compression for c in summary.chunk_indexes if c.compression)
+        return ', '.join(sorted(kinds))
+
+    def topics(self):
+        """List a TopicInfo per topic, sorted by name (counts from the bag's own index)."""
+        if self.salvaged is not None:
+            return self.salvaged.topics()
+        out = {}
+        for con in self.reader.connections:
+            stored = rosbags.definition_is_stored(con)
+            prev = out.get(con.topic)
+            count = con.msgcount + (prev.count if prev else 0)
+            out[con.topic] = TopicInfo(con.topic, con.msgtype, count,
+                                       'stored' if stored or (prev and prev.definition ==
+                                                              'stored') else 'none')
+        return [out[k] for k in sorted(out)]
+
+    def topic(self, name):
+        """Return the TopicInfo of `name`, or None."""
+        return next((t for t in self.topics() if t.name == name), None)
+
+    def describe_topics(self):
+        """Describe the topics: '/a (type, n msgs), /b (...)' or 'no topics at all'."""
+        topics = self.topics()
+        return ', '.join(t.describe() for t in topics) if topics else 'no topics at all'
+
+    def connections(self, topics):
+        """Return the rosbags connections of those topics (none for a salvaged recording)."""
+        if self.reader is None:
+            return []
+        return [c for c in self.reader.connections if c.topic in set(topics)]
+
+    def messages(self, topics):
+        """Yield (topic, msgtype, log_time_ns, rawdata) of those topics in storage order.
+
+        Storage order is log-time order within each file of a rosbag2 bag and
+        files follow one another in time. Read errors become DataFileError.
+        """
+        if self.salvaged is not None:
+            yield from self.salvaged.messages(topics)
+            return
+        types = {c.topic: c.msgtype for c in self.connections(topics)}
+        for topic, t, raw in self.records(topics):
+            yield topic, types[topic], t, raw
+
+    def records(self, topics):
+        """Yield (topic, log_time_ns, rawdata): messages() without the type, a little faster."""
+        for batch in self.record_batches(topics):
+            yield from batch
+
+    def record_batches(self, topics):
+        """Yield lists of (topic, log_time_ns, rawdata) in storage order, for hot loops.
+
+        These are records() in blocks (one MCAP chunk, a few thousand sqlite3 rows).
+
+        Uncompressed MCAP files whose chunks do not overlap in time are read
+        sequentially (mcap_scan); sqlite3 files with one ordered query each;
+        anything else through rosbags' own reader.
+        """
+        if self.salvaged is not None:
+            yield from batched((topic, t, raw) for topic, _, t, raw in
+                               self.salvaged.messages(topics))
+            return
+        cons = self.connections(topics)
+        if not cons:
+            return
+        try:
+            unzip = rosbags.zstd_decompress if self.reader.compression_mode == 'message' \
+                else None
+            files = rosbags.sequential_mcap_files(self.reader)
+            if files is not None:
+                for path in files:
+                    for batch in scan_mcap_batches(path, topics):
+                        if unzip:  # message by message: a bad one ends the batch there
+                            yield from batched(((topic, t, unzip(raw))
+                                                for topic, t, raw in batch), len(batch))
+                        else:
+                            yield batch
+                return
+            sqlite = rosbags.sqlite_connections(self.reader)
+            if sqlite is not None:
+                for con in sqlite:
+                    yield from sqlite_batches(con, topics, unzip)
+                return
+            yield from batched((con.topic, t, raw) for con, t, raw in
+                               self.reader.messages(connections=cons))
+        except DataFileError:
+            raise
+        except Exception as exc:
+            raise BagReadError(f'{self.name}: corrupt or truncated recording: '
+                               f'{one_line(exc)}') from None
+
+    def typestore_for(self, topics):
+        """Return a typestore that knows the types of `topics` as this bag defines them.
+
+        Only those topics' stored definitions are parsed; a definition that is
+        missing or does not parse falls back to the default store's type.
+        Returns (typestore, notes) where notes list the fallbacks.
+        """
+        key = tuple(sorted(topics))
+        if key in self._typestores:
+            return self._typestores[key]
+        default = default_typestore()
+        parsed, notes = {}, []
+        for con in self.connections(topics):
+            if not rosbags.definition_is_stored(con):
+                continue
+            try:
+                parsed.update(rosbags.parse_definition(con.msgdef, con.msgtype))
+            except Exception as exc:
+                notes.append(f'{con.topic}: stored definition of {con.msgtype} does not parse '
+                             f'({one_line(exc)[:80]}); using the default definition')
+        if parsed and any(default.fielddefs.get(k) != v for k, v in parsed.items()):
+            # The bag defines some type differently: its definitions win.
+            types = dict(default.fielddefs)
+            types.update(parsed)
+            store = get_typestore(Stores.EMPTY)
+            store.register(types)
+        else:  # no stored definitions, or the same as ours (the common case)
+            store = default
+        for con in self.connections(topics):
+            if con.msgtype not in store.fielddefs:
+                notes.append(f'{con.topic}: no definition of {con.msgtype} in the bag or '
+                             f'the default store')
+        self._typestores[key] = (store, notes)
+        return store, notes
+
+
+def open_bag(path, salvage=False):
+    """Open one recording (rosbag2 directory, .mcap or .db3 file)."""
+    return Bag(path, salvage=salvage)
+
+
+def batched(records, size=BATCH):
+    """Yield lists of up to `size` items of an iterator.
+
+    When the iterator fails, what it gave before is yielded first, then the
+    error raised: a salvage keeps every message read before the damage.
+    """
+    batch = []
+    append = batch.append
+    try:
+        for rec in records:
+            append(rec)
+            if len(batch) >= size:
+                yield batch
+                batch = []
+                append = batch.append
+    except Exception:
+        if batch:
+            yield batch
+        raise
+    if batch:
+        yield batch
+
+
+def scan_topics(path, progress=None):
+    """Read every record: per-topic counts and first/last log times (what `info` prints).
+
+    Returns (bag description dict, TopicInfo list, {topic: [count, first_ns,
+    last_ns]}). Counts come from the records themselves, not the metadata
+    (rosbag2's metadata can be stale).
+    """
+    with open_bag(path) as bag:
+        infos = bag.topics()
+        stats = {t.name: [0, None, None] for t in infos}
+        total = sum(t.count for t in infos)
+        bar = progress(total=total, desc=f'scan {Path(path).name}', unit='msg') if progress \
+            else None
+        for topic, _, t, _ in bag.messages([t.name for t in infos]):
+            s = stats[topic]
+            s[0] += 1
+            s[1] = t if s[1] is None or t < s[1] else s[1]
+            s[2] = t if s[2] is None or t > s[2] else s[2]
+            if bar is not None:
+                bar.update(1)
+        if bar is not None:
+            bar.close()
+        desc = {'path': str(path), 'storage': bag.storage, 'compression': bag.compression,
+                'files': bag.file_count}
+        return desc, infos, stats
+
+
+def iter_raw_messages(bag_paths, topics):
+    """Yield (topic, msgtype, log_time_ns, rawdata) of `topics` from all bags in log-time order.
+
+    rawdata is uncompressed CDR (zstd message compression already undone).
+    Topics absent from a bag are simply not yielded from it.
+    """
+    bags = [open_bag(p) for p in bag_paths]
+    try:
+        streams = [((t, i, topic, msgtype, raw) for topic, msgtype, t, raw in b.messages(topics))
+                   for i, b in enumerate(bags)]
+        for t, _, topic, msgtype, raw in heapq.merge(*streams, key=lambda m: (m[0], m[1])):
+            yield topic, msgtype, t, raw
+    finally:
+        for b in bags:
+            b.close()
+
+
+def deserializer_for(bag_paths, topics=None):
+    """Return deserialize(rawdata, msgtype) -> message, with the definitions of these bags.
+
+    `topics` limits which stored definitions are parsed (default: all topics
+    whose definitions parse). Types the bags do not define come from the
+    default store (Jazzy + vision_msgs 4.x).
+    """
+    stores = []
+    for p in bag_paths:
+        with open_bag(p) as bag:
+            names = topics if topics is not None else [t.name for t in bag.topics()]
+            stores.append(bag.typestore_for(names)[0])
+    default = default_typestore()
+
+    def deserialize(rawdata, msgtype):
+        for store in stores + [default]:
+            if msgtype in store.fielddefs:
+                return store.deserialize_cdr(rawdata, msgtype)
+        raise DataFileError(f'no definition of {msgtype} in {", ".join(map(str, bag_paths))} '
+                            f'or the default store')
+
+    return deserialize

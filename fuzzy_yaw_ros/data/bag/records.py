@@ -1,0 +1,31 @@
+"""Typed records the reader returns (NamedTuples: they unpack like the tuples they replace)."""
+
+from dataclasses import dataclass
+from typing import NamedTuple
+
+
+class CameraInfoFields(NamedTuple):
+    """The fields of a sensor_msgs/CameraInfo the package uses.
+
+    Both the fast decoder (decoders.decode_camera_info) and the generic
+    extractor (extractors.generic_camera_info) return this record: a new field
+    is added here and in those two functions.
+    """
+
+    stamp_ns: int
+    width: int
+    height: int
+
+
+@dataclass(frozen=True)
+class TopicInfo:
+    """One topic of a bag: name, type, message count, and how it is defined."""
+
+    name: str
+    msgtype: str
+    count: int
+    definition: str  # 'stored', 'none'
+
+    def describe(self):
+        """'name (type, n msgs)'."""
+        return f'{self.name} ({self.msgtype}, {self.count} msgs)'

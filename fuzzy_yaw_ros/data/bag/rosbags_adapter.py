@@ -1,0 +1,105 @@
+"""The one place that reaches into rosbags beyond its documented reader API.
+
+rosbags' ``Reader`` hides which storage plugin it opened, the MCAP chunk
+index and the sqlite3 connection; the fast paths of this package need all
+three. Everything that depends on those internals (``storages``, ``chunks``,
+``dbconn``, the plugin classes, the chunk decompressors, message definition
+parsing) lives here, so a rosbags upgrade is checked in one module.
+"""
+
+from pathlib import Path
+
+from rosbags.interfaces import MessageDefinitionFormat
+from rosbags.rosbag2 import Reader
+from rosbags.rosbag2.storage_mcap import decompress, McapReader, zstd
+from rosbags.rosbag2.storage_sqlite3 import Sqlite3Reader
+from rosbags.typesys import get_types_from_idl, get_types_from_msg
+
+
+def open_reader(path):
+    """Open a rosbags Reader on a rosbag2 directory or one .mcap/.db3 file."""
+    reader = Reader(path)
+    reader.open()
+    return reader
+
+
+def storage_files(reader):
+    """List the per-file storage readers of an opened Reader (one for a single file)."""
+    storage = reader.storage
+    storages = getattr(storage, 'storages', None)
+    return [storage] if storages is None else list(storages)
+
+
+def storage_kind(reader):
+    """Name the plugin of the reader's first storage file: 'mcap' or 'sqlite3'."""
+    files = storage_files(reader)
+    return 'mcap' if files and isinstance(files[0], McapReader) else 'sqlite3'
+
+
+def file_count(reader):
+    """Count the storage files (at least 1)."""
+    return len(storage_files(reader)) or 1
+
+
+def sequential_mcap_files(reader):
+    """List the MCAP files when they can be read sequentially in log-time order, else None.
+
+    That is when every file is MCAP with a chunk index whose chunks, in file
+    order, do not overlap in time (rosbag2 writes them so); otherwise rosbags
+    must merge the chunks itself.
+    """
+    paths = []
+    for st in storage_files(reader):
+        chunks = getattr(st, 'chunks', None)
+        if not isinstance(st, McapReader) or not chunks:
+            return None
+        ordered = sorted(chunks, key=lambda c: c.chunk_start_offset)
+        for a, b in zip(ordered, ordered[1:]):
+            if b.message_start_time < a.message_end_time:
+                return None  # overlapping chunks: let rosbags merge them
+        paths.append(Path(st.path))
+    return paths
+
+
+def sqlite_connections(reader):
+    """List the connection of each sqlite3 storage file, or None unless all are sqlite3."""
+    files = storage_files(reader)
+    if all(isinstance(st, Sqlite3Reader) and getattr(st, 'dbconn', None) for st in files):
+        return [st.dbconn for st in files]
+    return None
+
+
+def zstd_decompress(data):
+    """Decompress one whole zstd frame (a MESSAGE-compressed message)."""
+    return zstd.decompress(data)
+
+
+def zstd_decompress_partial(data):
+    """Decompress what is there of a zstd stream cut off part-way."""
+    return zstd.ZstdDecompressor().decompress(data)
+
+
+def decompress_chunk(data, compression, size, crc):
+    """Decompress an MCAP chunk, checking its declared size and its CRC when not 0."""
+    return decompress(data, compression, size, crc)
+
+
+def definition_is_stored(connection):
+    """Tell whether the bag stores a message definition for this connection."""
+    return connection.msgdef.format != MessageDefinitionFormat.NONE and bool(
+        connection.msgdef.data)
+
+
+def parse_definition(msgdef, msgtype):
+    """Parse a stored .msg or IDL definition into {type name: field definitions}."""
+    if msgdef.format == MessageDefinitionFormat.MSG:
+        return get_types_from_msg(msgdef.data, msgtype)
+    sep = '=' * 80 + '\n'
+    types = {}
+    if msgdef.data.startswith(f'{sep}IDL: '):
+        for part in msgdef.data.split(sep)[1:]:
+            _, idl = part.split('\n', 1)
+            types.update(get_types_from_idl(idl))
+    else:
+        types.update(get_types_from_idl(msgdef.data))
+    return types
