@@ -62,14 +62,14 @@ def _require_eval_extra(models):
                                 f'{EXTRA_HINT}') from None
 
 
-def _check_out_dir(out):
-    """Refuse to replace anything that is not a previous benchmark output."""
+def _check_out_dir(out, kind='benchmark'):
+    """Refuse to replace anything that is not a previous `kind` output (with results.json)."""
     if os.path.lexists(out):
         if not os.path.isdir(out) or os.path.islink(out):
             raise FuzzyYawError(f'--out {out}: exists and is not a directory')
         entries = os.listdir(out)
         if entries and 'results.json' not in entries:
-            raise FuzzyYawError(f'--out {out}: exists and is not a benchmark output '
+            raise FuzzyYawError(f'--out {out}: exists and is not a {kind} output '
                                 '(no results.json); refusing to replace it')
     parent = os.path.dirname(os.path.abspath(out))
     if not os.path.isdir(parent):

@@ -1,0 +1,370 @@
+"""`fuzzy-yaw fly`: closed-loop flights of every controller, seeds, report and figures.
+
+Registered through cli.EXTRA_COMMAND_MODULES; matplotlib and tqdm are imported
+only when the command runs, rclpy only with --live (fuzzy_yaw_ros.ros.flight_live).
+The simulation is eval.flight; this module parses the options, flies every
+(seed, controller) pair and writes DIR/results.json, DIR/report.md and the
+figures, built in a temporary sibling directory and renamed into place.
+"""
+
+import json
+import math
+import os
+import shutil
+import sys
+import tempfile
+import time
+
+from ..errors import InputError
+
+DEFAULT_CONTROLLERS = ('oracle', 'pinhole', 'none')
+# The node settings a flight may change (--node-param); topics and QoS do not apply.
+FLIGHT_NODE_SETTINGS = ('target_class_id', 'min_score', 'selection', 'target_timeout',
+                        'lost_target_behavior', 'max_abs_yaw_deg', 'smoothing', 'ema_alpha',
+                        'max_yaw_rate_deg_s', 'output_units', 'output_sign',
+                        'clock_jump_threshold', 'max_detection_age')
+
+
+def scene_defaults():
+    """The flight's scene: the simulator's, for 120 s, with a distractor and false positives,
+    and the UGV kept beyond 1.6 m (nearer, it leaves through the bottom of the image, which
+    no yaw controller can prevent)."""
+    from ..data.simulator import SimConfig
+    return SimConfig(seconds=120.0, distractors=True, false_positive_rate=0.02,
+                     range_m=(1.6, 6.0))
+
+
+def register(subparsers):
+    """Add `fuzzy-yaw fly`."""
+    from ..data.simulator import add_scene_arguments
+    from .flight import FlightConfig, SCENARIOS
+    d = FlightConfig()
+    p = subparsers.add_parser(
+        'fly', help='closed-loop flights: does the yaw correction keep the UGV in view?',
+        description="Fly the simulated arena in closed loop: the node's yaw correction "
+        'turns the UAV (psi_dot = clamp(gain * correction, +-max rate), first-order yaw '
+        "response), with the detector's latency, misses, distractor and false positives. "
+        'Every controller flies the same seeded scenario. Writes DIR/results.json, '
+        'DIR/report.md and figures. Bearings in degrees, positive = UGV right of the camera '
+        'axis.')
+    p.add_argument('--out', required=True, metavar='DIR',
+                   help='output directory (an existing fly output is replaced)')
+    p.add_argument('--model', action='append', default=[], metavar='M.json',
+                   help='a model file to fly (repeat for several); default: the shipped '
+                   'params/sugeno.json when no --model is given')
+    p.add_argument('--controllers', default=','.join(DEFAULT_CONTROLLERS),
+                   help='comma-separated built-in controllers: oracle (the motion-capture '
+                   'bearing: the limit), pinhole (calibrated bearing, no training), none (no '
+                   f'yaw control); "" for none of them (default {",".join(DEFAULT_CONTROLLERS)})')
+    p.add_argument('--seeds', type=int, default=1, metavar='N',
+                   help='fly seeds SEED .. SEED+N-1 (default 1)')
+    add_scene_arguments(p, scene_defaults())
+    g = p.add_argument_group('closed loop')
+    g.add_argument('--scenario', choices=SCENARIOS, default=d.scenario,
+                   help="UGV motion: arena (the simulator's random waypoints), crossing (fast "
+                   'across the line of sight), stop_reverse, close_pass, or mixed (all of '
+                   f'them; default {d.scenario})')
+    g.add_argument('--gain', type=float, default=d.gain, metavar='K',
+                   help=f'yaw-rate command per radian of correction, 1/s (default {d.gain:g})')
+    g.add_argument('--max-yaw-rate-deg-s', type=float, default=d.max_yaw_rate_deg_s,
+                   help=f'command clamp (default {d.max_yaw_rate_deg_s:g})')
+    g.add_argument('--yaw-tau-s', type=float, default=d.yaw_tau_s,
+                   help=f'time constant of the yaw-rate response (default {d.yaw_tau_s:g})')
+    g.add_argument('--node-delay-ms', type=float, default=d.node_delay_ms,
+                   help='detection arrival to correction at the autopilot: processing and '
+                   f'transport (default {d.node_delay_ms:g})')
+    g.add_argument('--spread-deg', type=float, default=d.spread_deg,
+                   help='UGV goals within +-this of the initial heading '
+                   f'(default {d.spread_deg:g})')
+    g.add_argument('--crossing-speed', type=float, nargs=2, default=d.crossing_speed_m_s,
+                   metavar=('MIN', 'MAX'), help='m/s of the fast crossings (default '
+                   f'{d.crossing_speed_m_s[0]:g} {d.crossing_speed_m_s[1]:g})')
+    g.add_argument('--crossing-distance', type=float, nargs=2, default=d.crossing_distance_m,
+                   metavar=('MIN', 'MAX'), help='distance of the crossings from the UAV, m '
+                   f'(default {d.crossing_distance_m[0]:g} {d.crossing_distance_m[1]:g})')
+    g.add_argument('--pass-distance', type=float, nargs=2, default=d.pass_distance_m,
+                   metavar=('MIN', 'MAX'), help='closest approach of a close pass, m (default '
+                   f'{d.pass_distance_m[0]:g} {d.pass_distance_m[1]:g})')
+    g.add_argument('--keep-out-m', type=float, default=d.keep_out_m,
+                   help='the scripted UGV stops rather than come nearer the point below the '
+                   'UAV (nearer, it leaves through the bottom of the image whatever the yaw; '
+                   f'default {d.keep_out_m:g})')
+    g.add_argument('--standoff-m', type=float, default=d.standoff_m,
+                   help='also translate (on motion capture) to keep this distance from the '
+                   'UGV; 0 = hover in place (default)')
+    g.add_argument('--standoff-gain', type=float, default=d.standoff_gain,
+                   help=f'speed command per metre of distance error, 1/s (default '
+                   f'{d.standoff_gain:g})')
+    g.add_argument('--max-speed-m-s', type=float, default=d.max_speed_m_s,
+                   help=f'stand-off speed clamp (default {d.max_speed_m_s:g})')
+    g.add_argument('--speed-tau-s', type=float, default=d.speed_tau_s,
+                   help=f'time constant of the speed response (default {d.speed_tau_s:g})')
+    n = p.add_argument_group("node (the same settings as yaw_node's parameters)")
+    n.add_argument('--lost-target-behavior', choices=('silent', 'zero'), default='silent',
+                   help='silent: the node says nothing and the last command holds; zero: the '
+                   'node publishes 0.0 and the turn stops (default silent)')
+    n.add_argument('--node-param', action='append', default=[], metavar='NAME=VALUE',
+                   help='any other node setting: ' + ', '.join(FLIGHT_NODE_SETTINGS))
+    o = p.add_argument_group('live node and recording')
+    o.add_argument('--live', action='store_true',
+                   help='also fly each model with the real yaw_node process over loopback '
+                   'DDS, in real time, and compare with the in-process flight')
+    o.add_argument('--record', metavar='BAG',
+                   help='write one flight as a rosbag2 recording (poses, detections, '
+                   'CameraInfo) that extract/evaluate/benchmark read')
+    o.add_argument('--record-controller', metavar='NAME',
+                   help="which controller's flight --record writes (default: the first; seed "
+                   'SEED)')
+    p.set_defaults(func=cmd_fly)
+
+
+def node_settings(args):
+    """The node's settings for the flight (live.SETTINGS names), checked."""
+    from ..live import check_setting, default_settings, SETTINGS
+    overrides = {'lost_target_behavior': args.lost_target_behavior}
+    for item in args.node_param:
+        name, sep, text = item.partition('=')
+        if not sep:
+            raise InputError(f'--node-param {item!r}: expected NAME=VALUE')
+        if name not in FLIGHT_NODE_SETTINGS:
+            raise InputError(f'--node-param {name}: not a node setting a flight uses (one of '
+                             f'{", ".join(FLIGHT_NODE_SETTINGS)})')
+        setting = SETTINGS[name]
+        try:
+            value = type(setting.default)(text)
+        except ValueError:
+            raise InputError(f'--node-param {name}: {text!r} is not a '
+                             f'{type(setting.default).__name__}') from None
+        problem = check_setting(name, value)
+        bounds = setting.float_range or setting.int_range
+        if problem is None and bounds and not bounds[0] <= value <= bounds[1]:
+            problem = f'{value!r} is outside [{bounds[0]}, {bounds[1]}]'
+        if problem:
+            raise InputError(f'--node-param {name}: {problem}')
+        overrides[name] = value
+    return default_settings(**overrides)
+
+
+def flight_from_args(args):
+    """FlightConfig from the parsed options."""
+    from .flight import FlightConfig
+    return FlightConfig(
+        scenario=args.scenario, gain=args.gain, max_yaw_rate_deg_s=args.max_yaw_rate_deg_s,
+        yaw_tau_s=args.yaw_tau_s, node_delay_ms=args.node_delay_ms,
+        spread_deg=args.spread_deg, crossing_speed_m_s=tuple(args.crossing_speed),
+        crossing_distance_m=tuple(args.crossing_distance),
+        pass_distance_m=tuple(args.pass_distance), keep_out_m=args.keep_out_m,
+        standoff_m=args.standoff_m,
+        standoff_gain=args.standoff_gain, max_speed_m_s=args.max_speed_m_s,
+        speed_tau_s=args.speed_tau_s).validate()
+
+
+class _Progress:
+    """A tqdm bar over simulated seconds of every flight, on a terminal only."""
+
+    def __init__(self, total_s, enabled):
+        self.bar = None
+        self.done = 0.0
+        if enabled:
+            from tqdm import tqdm
+            self.bar = tqdm(total=round(total_s), unit='sim s', file=sys.stderr,
+                            desc='fly', leave=False)
+
+    def flight(self, label):
+        """Start a flight; return the callback fly() reports its time to."""
+        if self.bar is None:
+            return None
+        self.bar.set_postfix_str(label)
+        base = self.done
+
+        def report(t):
+            self.bar.n = round(base + t)
+            self.bar.refresh()
+        return report
+
+    def finished(self, seconds):
+        self.done += seconds
+
+    def close(self):
+        if self.bar is not None:
+            self.bar.close()
+
+
+def cmd_fly(args):
+    from ..core import load_model
+    from ..data.simulator import scene_from_args, SimConfig
+    from .flight import (controllers_from, fly, flight_metrics, in_process_node,
+                         make_scenario)
+
+    if args.seeds < 1:
+        raise InputError(f'--seeds must be at least 1, got {args.seeds}')
+    sim = SimConfig(**scene_from_args(args)).validate()
+    fc = flight_from_args(args)
+    settings = node_settings(args)
+    builtin = [c.strip() for c in args.controllers.split(',') if c.strip()]
+    model_paths = list(args.model)
+    if not model_paths:
+        from ..live import default_model_path
+        model_paths = [str(default_model_path())]
+    controllers = controllers_from(model_paths, builtin)
+    models = {c.name: load_model(c.model_path) for c in controllers if c.kind == 'model'}
+    record = _record_plan(args, controllers)
+    if args.live and not models:
+        raise InputError('--live flies the model files in the real node: give --model')
+    from .commands import _check_out_dir
+    _check_out_dir(args.out, 'fly')
+
+    seeds = [args.seed + i for i in range(args.seeds)]
+    live_runs = len(models) if args.live else 0
+    progress = _Progress(sim.seconds * (len(seeds) * len(controllers) + live_runs),
+                         sys.stderr.isatty())
+    t_start = time.perf_counter()
+    flights = {c.name: [] for c in controllers}
+    live = {}
+    recorded = None
+    try:
+        for seed in seeds:
+            scn = make_scenario(SimConfig(**dict(_fields(sim), seed=seed)), fc)
+            for c in controllers:
+                t0 = time.perf_counter()
+                node = in_process_node(c, models.get(c.name), scn, settings)
+                f = fly(scn, node, progress.flight(f'seed {seed} {c.name}'))
+                f.elapsed_s = time.perf_counter() - t0
+                progress.finished(sim.seconds)
+                flights[c.name].append(f)
+                if record and record[1] == c.name and seed == seeds[0]:
+                    recorded = (scn, f)
+            if args.live and seed == seeds[0]:
+                from ..ros.flight_live import fly_live
+                for c in controllers:
+                    if c.kind == 'model':
+                        f = fly_live(scn, c, settings, progress.flight(f'live {c.name}'))
+                        progress.finished(sim.seconds)
+                        live[c.name] = f
+    finally:
+        progress.close()
+    t_fly = time.perf_counter() - t_start
+
+    result = {
+        'tool': 'fuzzy-yaw fly',
+        'convention': 'bearings in degrees, positive = UGV to the right of the camera axis; '
+                      'yaw rates in deg/s',
+        'seeds': seeds,
+        'config': _config(sim, fc, settings, controllers),
+        'controllers': {name: flight_metrics(fs) for name, fs in flights.items()},
+        'per_seed': {name: [dict(flight_metrics(f), seed=s) for f, s in zip(fs, seeds)]
+                     for name, fs in flights.items()},
+        'targets': _targets(flights, controllers),
+        'elapsed_s': {'flights': t_fly,
+                      'per_flight': [round(f.elapsed_s, 3) for fs in flights.values()
+                                     for f in fs]},
+    }
+    if live:
+        result['live'] = {name: _agreement(flights[name][0], f) for name, f in live.items()}
+    _write_outputs(args, result, flights, live, recorded)
+
+
+def _fields(cfg):
+    from dataclasses import fields
+    return {f.name: getattr(cfg, f.name) for f in fields(cfg)}
+
+
+def _record_plan(args, controllers):
+    """(bag path, controller name) or None; refuse a bad choice before flying."""
+    if not args.record:
+        if args.record_controller:
+            raise InputError('--record-controller needs --record BAG')
+        return None
+    names = [c.name for c in controllers]
+    name = args.record_controller or names[0]
+    if name not in names:
+        raise InputError(f'--record-controller {name}: not one of the flown controllers '
+                         f'({", ".join(names)})')
+    out = args.record
+    if os.path.exists(out) and (not os.path.isdir(out) or os.listdir(out)):
+        raise InputError(f'--record {out}: exists (give a new bag directory)')
+    return out, name
+
+
+def _config(sim, fc, settings, controllers):
+    from .flight import config_record
+    record = config_record(sim, fc, settings)
+    record['controllers'] = [{'name': c.name, 'kind': c.kind, 'model': c.model_path or None}
+                             for c in controllers]
+    return record
+
+
+def _targets(flights, controllers):
+    """Each model against the oracle: in-view ratio and bearing-RMS ratio."""
+    from .flight import flight_metrics
+    if 'oracle' not in flights:
+        return {}
+    oracle = flight_metrics(flights['oracle'])
+    out = {}
+    for c in controllers:
+        if c.name == 'oracle':
+            continue
+        m = flight_metrics(flights[c.name])
+        ratio = (m['in_view_fraction'] / oracle['in_view_fraction']
+                 if oracle['in_view_fraction'] else None)
+        rms = (m['bearing_rms_deg'] / oracle['bearing_rms_deg']
+               if m['bearing_rms_deg'] is not None and oracle['bearing_rms_deg'] else None)
+        out[c.name] = {'in_view_vs_oracle': ratio, 'bearing_rms_vs_oracle': rms}
+    return out
+
+
+def _agreement(in_process, live):
+    """How a live flight compares with the in-process one of the same scenario."""
+    from .flight import flight_metrics
+    a, b = in_process.in_view, live.in_view
+    return {'metrics': flight_metrics(live),
+            'in_view_frames': int(b.sum()), 'in_process_in_view_frames': int(a.sum()),
+            'in_view_difference_fraction': abs(int(a.sum()) - int(b.sum())) / len(a),
+            'frames_classified_differently': int((a != b).sum()),
+            'outputs': len(live.outputs), 'in_process_outputs': len(in_process.outputs),
+            'node_counters': live.node_counters}
+
+
+def _write_outputs(args, result, flights, live, recorded):
+    from ..atomic import atomic_write_text
+    from . import flight_report
+    from .commands import _make_readable, _publish
+
+    out = args.out
+    tmp_dir = tempfile.mkdtemp(prefix='.' + os.path.basename(os.path.abspath(out)) + '.tmp.',
+                               dir=os.path.dirname(os.path.abspath(out)))
+    try:
+        figures = flight_report.make_figures(tmp_dir, result, flights)
+        result['figures'] = figures
+        if recorded is not None:
+            from .flight import write_flight_bag
+            scn, f = recorded
+            counts = write_flight_bag(scn, f, args.record)
+            result['record'] = {'bag': args.record, 'controller': f.controller,
+                                'seed': scn.sim.seed, 'messages': counts}
+        atomic_write_text(os.path.join(tmp_dir, 'report.md'),
+                          flight_report.report_markdown(result))
+        atomic_write_text(os.path.join(tmp_dir, 'results.json'),
+                          json.dumps(_finite(result), indent=2, sort_keys=False) + '\n')
+        _make_readable(tmp_dir)
+        _publish(tmp_dir, out)
+    except BaseException:
+        shutil.rmtree(tmp_dir, ignore_errors=True)
+        raise
+    print(flight_report.terminal_table(result))
+    print(f'{len(result["seeds"])} seed(s) x {len(flights)} controller(s) in '
+          f'{result["elapsed_s"]["flights"]:.1f} s; report: {os.path.join(out, "report.md")}')
+    if 'record' in result:
+        print(f'recorded {result["record"]["controller"]} (seed {result["record"]["seed"]}) '
+              f'-> {args.record}')
+
+
+def _finite(value):
+    """NaN and infinities as null: results.json stays strict JSON."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: _finite(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_finite(v) for v in value]
+    return value

@@ -1,0 +1,185 @@
+"""`fuzzy-yaw fly --live`: the closed loop with the real yaw_node process.
+
+The same flight as eval.flight, in real time, but the node at the other end
+is yaw_node started as a child process (as `fuzzy-yaw replay` starts it, on
+a namespace of its own, reliable input QoS) and reached over loopback DDS:
+the flight publishes each frame's Detection2DArray and CameraInfo when it
+arrives at the node, and every yaw_correction the node publishes becomes the
+yaw-rate command at the moment it comes back. The target timeout runs on the
+node's own steady clock.
+"""
+
+import math
+import os
+import time
+from types import SimpleNamespace
+
+from ..errors import FuzzyYawError
+
+MATCH_TIMEOUT_S = 30.0
+# The settings the flight gives the node (the rest stay at the node's defaults).
+FORWARDED = ('target_class_id', 'min_score', 'selection', 'target_timeout',
+             'lost_target_behavior', 'max_abs_yaw_deg', 'smoothing', 'ema_alpha',
+             'max_yaw_rate_deg_s', 'output_units', 'output_sign', 'clock_jump_threshold',
+             'max_detection_age')
+
+
+class LiveFlightError(FuzzyYawError):
+    """The live flight could not run (no vision_msgs, the node did not start or match)."""
+
+
+class LiveNode:
+    """The node link of eval.flight.fly for a yaw_node child process, paced in real time."""
+
+    def __init__(self, name, model_path, settings, start_epoch, ctx, det_cls):
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+        from sensor_msgs.msg import CameraInfo
+        from std_msgs.msg import Float64
+        from .replay import _start_node
+        self.name, self.settings = name, dict(settings)
+        self._det_cls, self._info_cls = det_cls, CameraInfo
+        self._epoch_ns = int(round(start_epoch * 1e9))
+        self.ns = f'/fuzzy_yaw_fly_{os.getpid()}_{name}'
+        qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+        self.node = rclpy.create_node('fuzzy_yaw_fly', context=ctx)
+        self.det_pub = self.node.create_publisher(det_cls, f'{self.ns}/detections', qos)
+        self.info_pub = self.node.create_publisher(CameraInfo, f'{self.ns}/camera/camera_info',
+                                                   qos)
+        self._received = []
+        self.yaw_sub = self.node.create_subscription(
+            Float64, f'{self.ns}/yaw_correction',
+            lambda m: self._received.append((time.monotonic(), m.data)), qos)
+        self.executor = SingleThreadedExecutor(context=ctx)
+        self.executor.add_node(self.node)
+        params = {k: self.settings[k] for k in FORWARDED}
+        params.update(detection_type='detection2d_array', input_qos='reliable')
+        self.handle = _start_node(SimpleNamespace(in_process=False), self.ns, model_path,
+                                  params, ctx)
+        self.t0 = None
+        self.n_sent = 0
+
+    def start(self, size, stamp_ns):
+        """Wait for the node; give it the image size; start the flight clock."""
+        from .replay import _node_exited, _spin_until
+        ok = _spin_until(self.executor, lambda: _node_exited(self.handle) or (
+            self.det_pub.get_subscription_count() > 0
+            and self.info_pub.get_subscription_count() > 0
+            and self.yaw_sub.get_publisher_count() > 0), MATCH_TIMEOUT_S)
+        if not ok or _node_exited(self.handle):
+            err = self.stop().strip().splitlines()
+            raise LiveFlightError(f'yaw_node did not start or match within '
+                                  f'{MATCH_TIMEOUT_S:.0f} s' + (f': {err[-1]}' if err else ''))
+        # Two topics are not ordered for us: the first frame must find the size known.
+        self.info_pub.publish(self._info(size, stamp_ns))
+        self._spin_for(0.3)
+        self.t0 = time.monotonic()
+
+    def _spin_for(self, seconds):
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            self.executor.spin_once(timeout_sec=min(0.01, end - time.monotonic()))
+
+    def _wait(self, t):
+        """Spin until the wall clock reaches flight time t."""
+        due = self.t0 + t
+        while True:
+            left = due - time.monotonic()
+            if left <= 0:
+                self.executor.spin_once(timeout_sec=0)
+                return
+            self.executor.spin_once(timeout_sec=min(left, 0.005))
+
+    def _info(self, size, stamp_ns):
+        msg = self._info_cls(width=int(size[0]), height=int(size[1]))
+        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
+        msg.header.frame_id = 'camera_optical_frame'
+        return msg
+
+    def captured(self, k, bearing_deg):
+        """The live node knows nothing of the truth."""
+
+    def camera_info(self, t, size):
+        """Publish a CameraInfo when it is due."""
+        self._wait(t)
+        self.info_pub.publish(self._info(size, self._epoch_ns + int(round(t * 1e9))))
+
+    def detections(self, t, k, dets, stamp_ns):
+        """Publish frame k's Detection2DArray when it is due."""
+        self._wait(t)
+        self.det_pub.publish(detection_array(self._det_cls, dets, stamp_ns))
+        self.n_sent += 1
+
+    def answers(self, t):
+        """The node's yaw corrections received by flight time t, as (arrival time, value)."""
+        self._wait(t)
+        out = [(w - self.t0, v) for w, v in self._received]
+        self._received.clear()
+        return out
+
+    def yaw_left_rad(self, value):
+        """A published value as a turn in radians, positive = left (CCW)."""
+        from ..live import from_output
+        s = self.settings
+        return -math.radians(from_output(value, s['output_units'], s['output_sign']))
+
+    def counters(self):
+        """What this side saw (the node's own counters stay in its diagnostics)."""
+        return {'detections_sent': self.n_sent}
+
+    def stop(self):
+        """Stop the node and this peer; return the node's stderr."""
+        from .replay import _stop_node
+        err = _stop_node(self.handle) if self.handle is not None else ''
+        self.handle = None
+        self.executor.remove_node(self.node)
+        self.node.destroy_node()
+        return err
+
+
+def detection_array(cls, dets, stamp_ns):
+    """A vision_msgs Detection2DArray of (class_id, score, (x1, y1, x2, y2)) detections."""
+    from vision_msgs.msg import Detection2D, ObjectHypothesisWithPose
+    msg = cls()
+    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
+    msg.header.frame_id = 'camera_optical_frame'
+    for class_id, score, (x1, y1, x2, y2) in dets:
+        det = Detection2D()
+        det.header = msg.header
+        det.bbox.center.position.x = (x1 + x2) / 2.0
+        det.bbox.center.position.y = (y1 + y2) / 2.0
+        det.bbox.size_x = x2 - x1
+        det.bbox.size_y = y2 - y1
+        hyp = ObjectHypothesisWithPose()
+        hyp.hypothesis.class_id = class_id
+        hyp.hypothesis.score = float(score)
+        det.results.append(hyp)
+        msg.detections.append(det)
+    return msg
+
+
+def fly_live(scn, controller, settings, progress=None):
+    """Fly `scn` with `controller`'s model in a yaw_node child process; return the Flight."""
+    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')  # a local tool
+    import rclpy
+    from ..eval.flight import fly
+    from .replay import _vision_msgs_class
+    det_cls = _vision_msgs_class()
+    if det_cls is None:
+        raise LiveFlightError('--live publishes vision_msgs/msg/Detection2DArray: the '
+                              'vision_msgs package is not importable here')
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, args=[])
+    link = None
+    try:
+        link = LiveNode(controller.name, controller.model_path, settings,
+                        scn.sim.start_epoch, ctx, det_cls)
+        link.start(scn.sim.image_size, int(round(scn.sim.start_epoch * 1e9)))
+        flight = fly(scn, link, progress)
+    finally:
+        if link is not None:
+            link.stop()
+        ctx.try_shutdown()
+    flight.controller = f'{controller.name} (live)'
+    return flight
