@@ -38,7 +38,7 @@ from ..data.simulator import (add_false_positives, body_to_optical, detect, DIST
                               person_walk, POSE_RATE_HZ, project_boxes, rot_zyx, SimConfig,
                               uav_hover, UGV_CLASS, ugv_scores, visible_box, Walker)
 from ..data.sync import relative_bearing_deg
-from ..errors import InputError
+from ..errors import SettingsError
 
 SCENARIOS = ('mixed', 'arena', 'crossing', 'stop_reverse', 'close_pass')
 # Leg kinds of the scripted scenarios, and their weights in `mixed`.
@@ -71,7 +71,7 @@ class FlightConfig:
     speed_tau_s: float = 0.4
 
     def validate(self):
-        """Raise InputError naming the first bad setting."""
+        """Raise SettingsError naming the first bad setting."""
         checks = (
             (self.scenario in SCENARIOS, f'--scenario must be one of {", ".join(SCENARIOS)}'),
             (self.gain > 0, '--gain must be positive'),
@@ -96,10 +96,10 @@ class FlightConfig:
                   self.keep_out_m, self.standoff_m, self.standoff_gain, self.max_speed_m_s,
                   self.speed_tau_s)
         if not all(math.isfinite(v) for v in values):
-            raise InputError('numeric options must be finite')
+            raise SettingsError('numeric options must be finite')
         for ok, message in checks:
             if not ok:
-                raise InputError(message)
+                raise SettingsError(message)
         return self
 
 
@@ -699,14 +699,14 @@ def controllers_from(model_paths, builtin):
         out.append(Controller(name, 'model', str(path)))
     for name in builtin:
         if name not in BUILTIN_CONTROLLERS:
-            raise InputError(f'--controllers: unknown controller {name!r} (one of '
-                             f'{", ".join(BUILTIN_CONTROLLERS)})')
+            raise SettingsError(f'--controllers: unknown controller {name!r} (one of '
+                                f'{", ".join(BUILTIN_CONTROLLERS)})')
         if name in names:
-            raise InputError(f'--controllers: {name} given twice')
+            raise SettingsError(f'--controllers: {name} given twice')
         names.add(name)
         out.append(Controller(name, name))
     if not out:
-        raise InputError('nothing to fly: give --model and/or --controllers')
+        raise SettingsError('nothing to fly: give --model and/or --controllers')
     return out
 
 

@@ -15,7 +15,7 @@ import sys
 import tempfile
 import time
 
-from ..errors import InputError
+from ..errors import SettingsError
 
 DEFAULT_CONTROLLERS = ('oracle', 'pinhole', 'none')
 # The node settings a flight may change (--node-param); topics and QoS do not apply.
@@ -125,22 +125,22 @@ def node_settings(args):
     for item in args.node_param:
         name, sep, text = item.partition('=')
         if not sep:
-            raise InputError(f'--node-param {item!r}: expected NAME=VALUE')
+            raise SettingsError(f'--node-param {item!r}: expected NAME=VALUE')
         if name not in FLIGHT_NODE_SETTINGS:
-            raise InputError(f'--node-param {name}: not a node setting a flight uses (one of '
-                             f'{", ".join(FLIGHT_NODE_SETTINGS)})')
+            raise SettingsError(f'--node-param {name}: not a node setting a flight uses (one of '
+                                f'{", ".join(FLIGHT_NODE_SETTINGS)})')
         setting = SETTINGS[name]
         try:
             value = type(setting.default)(text)
         except ValueError:
-            raise InputError(f'--node-param {name}: {text!r} is not a '
-                             f'{type(setting.default).__name__}') from None
+            raise SettingsError(f'--node-param {name}: {text!r} is not a '
+                                f'{type(setting.default).__name__}') from None
         problem = check_setting(name, value)
         bounds = setting.float_range or setting.int_range
         if problem is None and bounds and not bounds[0] <= value <= bounds[1]:
             problem = f'{value!r} is outside [{bounds[0]}, {bounds[1]}]'
         if problem:
-            raise InputError(f'--node-param {name}: {problem}')
+            raise SettingsError(f'--node-param {name}: {problem}')
         overrides[name] = value
     return default_settings(**overrides)
 
@@ -197,7 +197,7 @@ def cmd_fly(args):
                          make_scenario)
 
     if args.seeds < 1:
-        raise InputError(f'--seeds must be at least 1, got {args.seeds}')
+        raise SettingsError(f'--seeds must be at least 1, got {args.seeds}')
     sim = SimConfig(**scene_from_args(args)).validate()
     fc = flight_from_args(args)
     settings = node_settings(args)
@@ -210,7 +210,7 @@ def cmd_fly(args):
     models = {c.name: load_model(c.model_path) for c in controllers if c.kind == 'model'}
     record = _record_plan(args, controllers)
     if args.live and not models:
-        raise InputError('--live flies the model files in the real node: give --model')
+        raise SettingsError('--live flies the model files in the real node: give --model')
     from .commands import _check_out_dir
     _check_out_dir(args.out, 'fly')
 
@@ -273,16 +273,16 @@ def _record_plan(args, controllers):
     """(bag path, controller name) or None; refuse a bad choice before flying."""
     if not args.record:
         if args.record_controller:
-            raise InputError('--record-controller needs --record BAG')
+            raise SettingsError('--record-controller needs --record BAG')
         return None
     names = [c.name for c in controllers]
     name = args.record_controller or names[0]
     if name not in names:
-        raise InputError(f'--record-controller {name}: not one of the flown controllers '
-                         f'({", ".join(names)})')
+        raise SettingsError(f'--record-controller {name}: not one of the flown controllers '
+                            f'({", ".join(names)})')
     out = args.record
     if os.path.exists(out) and (not os.path.isdir(out) or os.listdir(out)):
-        raise InputError(f'--record {out}: exists (give a new bag directory)')
+        raise SettingsError(f'--record {out}: exists (give a new bag directory)')
     return out, name
 
 
