@@ -20,10 +20,15 @@ import numpy as np
 from . import __version__, argtypes
 from .atomic import all_or_none, atomic_write_text, check_outputs
 from .core import compute_metrics, load_model, save_model
-from .core.features import box_features, model_inputs
+from .core.camera import camera_features, CAMERA_INPUTS, CameraModel
+from .core.camera_sugeno import CameraSugenoYaw
+from .core.features import box_features, model_inputs, MODEL_INPUTS
 from .core.kinds import MODEL_KINDS
 from .core.metrics import format_metrics
 from .core.rules import antecedent_text
+from .data.cameras import (distinct_cameras_text, FEATURE_SETS, is_camera_model, mismatch_text,
+                           model_cameras, own_camera, predict_samples, sample_cameras,
+                           samples_camera_features, warn_if_foreign_camera)
 from .data.csv_io import read_samples_csv, write_rows_csv
 from .data.digest import sha256_of
 from .data.sources import SAMPLE_INPUTS, add_source_arguments, load_samples
@@ -39,28 +44,48 @@ EXTRA_COMMAND_MODULES = ('fuzzy_yaw_ros.eval.commands', 'fuzzy_yaw_ros.eval.fly'
                          'fuzzy_yaw_ros.data.commands', 'fuzzy_yaw_ros.ros.commands')
 
 
+def _fit_model(kind, features, samples):
+    """Fit `kind` on the `features` set of the samples (cameras recorded on the model)."""
+    cams = sample_cameras(samples)
+    if features == 'camera':
+        if kind != 'sugeno':
+            raise FuzzyYawError('--features camera has a sugeno model only (--model sugeno)')
+        model = CameraSugenoYaw().fit(samples_camera_features(samples), samples.yaw_deg)
+    else:
+        if len(cams) > 1:
+            print(f'warning: fitting paper (image-normalised) features on {len(cams)} '
+                  f'cameras: {distinct_cameras_text(cams)}; their features do not mean the '
+                  f'same; consider --features camera', file=sys.stderr)
+        model = MODEL_KINDS[kind]().fit(samples.X, samples.yaw_deg)
+    model.cameras_ = cams
+    return model
+
+
 def cmd_fit(args):
     samples = load_samples(args)
-    model = MODEL_KINDS[args.model]().fit(samples.X, samples.yaw_deg)
-    train = compute_metrics(samples.yaw_deg, model.predict(samples.X), samples.X[:, 0],
-                            model.train_cx_median_)
+    model = _fit_model(args.model, args.features, samples)
+    pred, side = predict_samples(model, samples)
+    train = compute_metrics(samples.yaw_deg, pred, side, model.train_cx_median_)
     provenance = {
         'source': samples.source,
         'n_samples': len(samples),
         'training_metrics': train,
         'command': ' '.join(['fuzzy-yaw fit'] + (['--csv', args.csv] if args.csv else args.bags)
-                            + ['--model', args.model]),
+                            + ['--model', args.model]
+                            + (['--features', args.features] if args.features != 'paper'
+                               else [])),
         'fitted_on': 'all samples',
     }
     provenance.update(getattr(samples, 'provenance', None) or {})
     if args.csv:
         provenance['source_sha256'] = sha256_of(args.csv)
     if model.kind == 'sugeno':
-        provenance['rank'] = model.rank_
+        provenance['rank'] = model.rank_ if args.features == 'paper' else model.interior_.rank_
     save_model(model, args.out, provenance)
-    rank = f', regression rank {model.rank_}/108' if model.kind == 'sugeno' else ''
-    print(f'fitted {model.kind} on {len(samples)} samples{rank} -> {args.out}')
-    if model.kind == 'sugeno' and model.rank_ < 108:
+    rank = f', regression rank {provenance["rank"]}/108' if model.kind == 'sugeno' else ''
+    features = ' (camera features)' if args.features == 'camera' else ''
+    print(f'fitted {model.kind}{features} on {len(samples)} samples{rank} -> {args.out}')
+    if args.features == 'paper' and model.kind == 'sugeno' and model.rank_ < 108:
         print(f'note: the design is rank-deficient ({model.rank_}/108); lstsq gives the '
               f'minimum-norm coefficients')
     print('training fit: ' + format_metrics(train))
@@ -69,8 +94,9 @@ def cmd_fit(args):
 def cmd_evaluate(args):
     model = load_model(args.model)
     samples = load_samples(args)
-    pred = model.predict(samples.X)
-    metrics = compute_metrics(samples.yaw_deg, pred, samples.X[:, 0], model.train_cx_median_)
+    warn_if_foreign_camera(model, samples, sys.stderr)
+    pred, side = predict_samples(model, samples)
+    metrics = compute_metrics(samples.yaw_deg, pred, side, model.train_cx_median_)
     with all_or_none():
         if args.predictions:
             if samples.rows is not None:
@@ -97,14 +123,39 @@ def cmd_split(args):
           f'{len(test_idx)} test -> {args.test}')
 
 
-def _one_input(args):
-    return model_inputs(box_features(np.array([args.box]), args.image[0], args.image[1]))[0]
+def _one_camera(args):
+    """The CameraModel of --camera/--distortion/--camera-pitch, or None."""
+    if args.camera is None:
+        if args.distortion is not None or args.camera_pitch is not None:
+            raise FuzzyYawError('--distortion and --camera-pitch need --camera FX FY CX CY')
+        return None
+    fx, fy, cx, cy = args.camera
+    return CameraModel(args.image[0], args.image[1], fx, fy, cx, cy,
+                       tuple(args.distortion or ()), 'plumb_bob', args.camera_pitch or 0.0)
+
+
+def _one_input(args, model):
+    """(inputs for predict_one, shown names) of --box for this model."""
+    camera = _one_camera(args)
+    if is_camera_model(model):
+        if camera is None:
+            raise FuzzyYawError('a camera-feature model needs the intrinsics: --camera FX FY '
+                                'CX CY (and --distortion, --camera-pitch if any)')
+        f = camera_features(np.array([args.box]), camera)[0]
+        return ((float(f[0]), float(f[2]), float(f[3]), float(f[4]),
+                 own_camera(model, camera)), CAMERA_INPUTS)
+    if camera is not None:
+        text = mismatch_text(model_cameras(model), [camera])
+        if text:
+            print(text, file=sys.stderr)
+    x = model_inputs(box_features(np.array([args.box]), args.image[0], args.image[1]))[0]
+    return tuple(float(v) for v in x), MODEL_INPUTS
 
 
 def cmd_predict(args):
     model = load_model(args.model)
-    x = _one_input(args)
-    print(repr(float(model.predict_one(*map(float, x)))))
+    x, _ = _one_input(args, model)
+    print(repr(float(model.predict_one(*x))))
 
 
 def cmd_explain(args):
@@ -120,15 +171,27 @@ def cmd_explain(args):
     if args.box:
         if not args.image:
             raise FuzzyYawError('--box needs --image W H')
-        x = _one_input(args)
-        strengths = model.firing_strengths(x)
+        x, names = _one_input(args, model)
+        strengths = model.firing_strengths(x[:3])
         w = strengths[0] if isinstance(strengths, tuple) else strengths
-        print(f'input c_x={x[0]:.6g} area={x[1]:.6g} aspect_ratio={x[2]:.6g} -> '
-              f'yaw {model.predict_one(*map(float, x)):+.4f} deg')
+        shown = ' '.join(f'{n}={v:.6g}' for n, v in zip(names, x))
+        print(f'input {shown} -> yaw {model.predict_one(*x):+.4f} deg')
         print('firing strengths (non-zero):')
         for i in np.argsort(-w):
             if w[i] > 0:
-                print(f'  R{i + 1:02d} {w[i]:.6f}  {antecedent_text(i)}')
+                text = antecedent_text(i).replace('c_x', names[0], 1)
+                print(f'  R{i + 1:02d} {w[i]:.6f}  {text}')
+
+
+def _add_camera_arguments(p):
+    p.add_argument('--camera', nargs=4, type=argtypes.finite, metavar=('FX', 'FY', 'CX', 'CY'),
+                   help='camera intrinsics in pixels (camera-feature models need them; a '
+                   'paper model warns when they differ from its training camera)')
+    p.add_argument('--distortion', nargs=5, type=argtypes.finite, metavar=('K1', 'K2', 'P1', 'P2', 'K3'),
+                   help='plumb_bob distortion (default none)')
+    p.add_argument('--camera-pitch', type=argtypes.finite, metavar='DEG',
+                   help='camera mounting down-tilt, degrees, positive = looking down '
+                   '(default 0)')
 
 
 def _check_paths(args):
@@ -156,6 +219,13 @@ def build_parser():
     p = sub.add_parser('fit', help='fit a model on all samples and write a model file')
     add_source_arguments(p)
     p.add_argument('--model', choices=sorted(MODEL_KINDS), required=True)
+    p.add_argument('--features', choices=FEATURE_SETS, default='paper',
+                   help="paper (default): the paper's image-normalised c_x, area, "
+                   'aspect_ratio, bit-exact; camera: the undistorted, pitch-corrected pinhole '
+                   'bearing plus a 27-rule TS residual on focal-free area and aspect ratio '
+                   '(needs the intrinsics; sugeno only; transfers to other calibrated '
+                   'cameras). Paper features on data from more than one camera: a warning '
+                   'naming the cameras, the fit goes on')
     p.add_argument('--out', required=True, metavar='MODEL.json')
     p.set_defaults(func=cmd_fit, **argtypes.paths(inputs=SAMPLE_INPUTS, outputs=('out',)))
 
@@ -183,6 +253,7 @@ def build_parser():
     p.add_argument('--box', nargs=4, type=argtypes.finite, required=True,
                    metavar=('X1', 'Y1', 'X2', 'Y2'))
     p.add_argument('--image', nargs=2, type=argtypes.positive, required=True, metavar=('W', 'H'))
+    _add_camera_arguments(p)
     p.set_defaults(func=cmd_predict)
 
     p = sub.add_parser('explain', help='the rule base, memberships and coefficients in words')
@@ -191,6 +262,7 @@ def build_parser():
                    help='also show every rule\'s firing strength for this box')
     p.add_argument('--image', nargs=2, type=argtypes.positive, metavar=('W', 'H'),
                    help='the image size, with --box')
+    _add_camera_arguments(p)
     p.set_defaults(func=cmd_explain)
 
     for name in EXTRA_COMMAND_MODULES:

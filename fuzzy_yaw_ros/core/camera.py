@@ -32,7 +32,10 @@ from ..errors import InputError
 DISTORTION_MODELS = {'plumb_bob': 5, 'rational_polynomial': 8, 'equidistant': 4}
 PLUMB_BOB_NAMES = ('k1', 'k2', 'p1', 'p2', 'k3')
 CAMERA_INPUTS = ('bearing', 'area', 'aspect_ratio')
-CAMERA_FEATURE_NAMES = ('bearing', 'elevation', 'area', 'aspect_ratio')
+CAMERA_FEATURE_NAMES = ('bearing', 'elevation', 'area', 'aspect_ratio', 'at_border')
+# A box this close to an image edge (fraction of the size) is probably cut by the border:
+# its centre is not the target's, in a way that depends on where that camera's edges are.
+BORDER_FRACTION = 0.005
 MAX_PITCH_DEG = 85.0
 # Two cameras whose size or focal length differ by more than this are "different" for a
 # model fitted on image-normalised (paper) features.
@@ -241,14 +244,15 @@ def pinhole_bearing_one(u, v, camera):
 
 
 def camera_features(boxes, camera):
-    """(N, 4) camera features (bearing, elevation, area, aspect_ratio) of (N, 4) boxes.
+    """(N, 5) camera features (bearing, elevation, area, aspect_ratio, at_border).
 
     Boxes are (x1, y1, x2, y2) pixels in the (distorted) image of `camera`.
     Five points per box (the centre and the four edge midpoints) are undistorted
     in one call and rotated onto the virtual level camera: bearing = atan of the
     centre's x' (degrees, positive right), elevation = atan of its y' (degrees,
-    positive down), area = w' h' and aspect_ratio = h' / w' from the midpoints.
-    Raises InputError naming the first bad row, like box_features.
+    positive down), area = w' h' and aspect_ratio = h' / w' from the midpoints;
+    at_border is 1.0 for a box within BORDER_FRACTION of an image edge. Raises
+    InputError naming the first bad row, like box_features.
     """
     b = np.asarray(boxes, dtype=float)
     if b.ndim == 1:
@@ -261,7 +265,7 @@ def camera_features(boxes, camera):
     xl, yl, forward = level_coordinates(undistort_points(pts.reshape(-1, 2), camera),
                                         camera.pitch_deg)
     xl, yl, forward = (a.reshape(-1, 5) for a in (xl, yl, forward))
-    out = np.empty((len(b), 4))
+    out = np.empty((len(b), 5))
     with np.errstate(invalid='ignore', over='ignore'):
         out[:, 0] = np.degrees(np.arctan(xl[:, 0]))
         out[:, 1] = np.degrees(np.arctan(yl[:, 0]))
@@ -269,6 +273,9 @@ def camera_features(boxes, camera):
         h = yl[:, 4] - yl[:, 3]
         out[:, 2] = w * h
         out[:, 3] = h / w
+    mx, my = BORDER_FRACTION * camera.width, BORDER_FRACTION * camera.height
+    out[:, 4] = ((x1 <= mx) | (y1 <= my) | (x2 >= camera.width - mx)
+                 | (y2 >= camera.height - my))
     bad = ~((forward > 0).all(axis=1) & np.isfinite(out).all(axis=1) & (w > 0) & (h > 0))
     if bad.any():
         row = int(np.flatnonzero(bad)[0])

@@ -10,14 +10,17 @@ import math
 
 import numpy as np
 
-from .. import __version__
-from ..atomic import atomic_write_text
-from ..errors import ModelFileError
+from .camera import CAMERA_INPUTS, CameraModel
+from .camera_sugeno import CameraSugenoYaw, FEATURE_SET as CAMERA_SET, set_clamp_range
 from .features import MODEL_INPUTS
 from .kinds import MODEL_KINDS
 from .mamdani import GRID_POINTS, output_grid, output_sets
 from .membership import EPS
 from .rules import MAMDANI_CONSEQUENTS, N_RULES, OUTPUT_LABELS, TERMS, antecedent_names
+from .sugeno import SugenoYaw
+from .. import __version__
+from ..atomic import atomic_write_text
+from ..errors import FuzzyYawError, ModelFileError
 
 FORMAT = 'fuzzy_yaw_ros/model'
 VERSION = 1
@@ -34,18 +37,24 @@ MAX_MAGNITUDE = 1e200
 
 def model_to_dict(model, provenance=None):
     """The JSON-ready dict of a fitted model."""
+    camera_set = getattr(model, 'feature_set', 'paper') == CAMERA_SET
     d = {
         'format': FORMAT,
         'version': VERSION,
         'kind': model.kind,
-        'inputs': list(MODEL_INPUTS),
+        'feature_set': CAMERA_SET if camera_set else 'paper',
+        'inputs': list(CAMERA_INPUTS if camera_set else MODEL_INPUTS),
         'epsilon': EPS,
         'label_convention': dict(LABEL_CONVENTION),
         'terms': {k: list(v) for k, v in TERMS.items()},
         'train_cx_median': float(model.train_cx_median_),
         'n_train': int(model.n_train_),
+        'cameras': [dict(cam.to_dict(), n_samples=int(n))
+                    for cam, n in getattr(model, 'cameras_', ())],
     }
-    if model.kind == 'sugeno':
+    if camera_set:
+        d['camera_sugeno'] = {name: _residual_dict(part) for name, part in model.parts()}
+    elif model.kind == 'sugeno':
         d['sugeno'] = {
             'breakpoints': {name: dict(zip(('q05', 'q50', 'q95'), map(float, row)))
                             for name, row in zip(MODEL_INPUTS, model.breakpoints_)},
@@ -73,8 +82,22 @@ def model_to_dict(model, provenance=None):
     return d
 
 
-def _rule_head(i):
-    return {'rule': i + 1, 'antecedent': dict(zip(MODEL_INPUTS, antecedent_names(i)))}
+def _rule_head(i, inputs=MODEL_INPUTS):
+    return {'rule': i + 1, 'antecedent': dict(zip(inputs, antecedent_names(i)))}
+
+
+def _residual_dict(part):
+    """One residual TS of a camera model: breakpoints, clamp range, rules."""
+    return {
+        'breakpoints': {name: dict(zip(('q05', 'q50', 'q95'), map(float, row)))
+                        for name, row in zip(CAMERA_INPUTS, part.breakpoints_)},
+        'clamp': {name: [float(lo), float(hi)] for name, (lo, hi) in
+                  zip(CAMERA_INPUTS, part.range_)},
+        'rank': int(part.rank_),
+        'n_train': int(part.n_train_),
+        'rules': [dict(_rule_head(i, CAMERA_INPUTS),
+                       **dict(zip('pqst', map(float, part.coef_[i])))) for i in range(N_RULES)],
+    }
 
 
 def save_model(model, path, provenance=None):
@@ -173,8 +196,15 @@ def model_from_dict(data, source='<model>'):
     kind = r.get(data, 'kind', 'str')
     if kind not in MODEL_KINDS:
         r.fail('kind', f"expected {' or '.join(map(repr, MODEL_KINDS))}, got {kind!r}")
-    if r.get(data, 'inputs', 'list') != list(MODEL_INPUTS):
-        r.fail('inputs', f'expected {list(MODEL_INPUTS)}')
+    feature_set = r.get(data, 'feature_set', 'str') if 'feature_set' in data else 'paper'
+    if feature_set not in ('paper', CAMERA_SET):
+        r.fail('feature_set', f"expected 'paper' or {CAMERA_SET!r}, got {feature_set!r}")
+    camera_set = feature_set == CAMERA_SET
+    if camera_set and kind != 'sugeno':
+        r.fail('kind', f'the {CAMERA_SET} feature set has a sugeno model only, got {kind!r}')
+    inputs = CAMERA_INPUTS if camera_set else MODEL_INPUTS
+    if r.get(data, 'inputs', 'list') != list(inputs):
+        r.fail('inputs', f'expected {list(inputs)}')
     if r.get(data, 'epsilon', 'number') != EPS:
         r.fail('epsilon', f'expected {EPS}')
     if r.get(data, 'terms', 'dict') != {k: list(v) for k, v in TERMS.items()}:
@@ -189,10 +219,14 @@ def model_from_dict(data, source='<model>'):
         r.fail('n_train', f'expected at least 2, got {n_train}')
     provenance = r.get(data, 'provenance', 'dict')
 
-    model = MODEL_KINDS[kind]()
+    cameras = _read_cameras(r, data)
+    model = CameraSugenoYaw() if camera_set else MODEL_KINDS[kind]()
     model.train_cx_median_ = median
     model.n_train_ = n_train
-    if kind == 'sugeno':
+    model.cameras_ = cameras
+    if camera_set:
+        _fill_camera_sugeno(r, data, model)
+    elif kind == 'sugeno':
         _fill_sugeno(r, data, model)
     else:
         _fill_mamdani(r, data, model)
@@ -200,7 +234,26 @@ def model_from_dict(data, source='<model>'):
     return model
 
 
-def _check_rules(r, rules, base):
+def _read_cameras(r, data):
+    """[(CameraModel, n_samples)] from the optional 'cameras' list."""
+    out = []
+    for i, rec in enumerate(r.get(data, 'cameras', 'list') if 'cameras' in data else []):
+        path = f'cameras[{i}]'
+        r.check(rec, path, 'dict')
+        for key in ('width', 'height', 'fx', 'fy', 'cx', 'cy', 'pitch_deg'):
+            r.get(rec, key, 'number', path)
+        for j, v in enumerate(r.get(rec, 'd', 'list', path)):
+            r.check(v, f'{path}.d[{j}]', 'number')
+        r.get(rec, 'distortion_model', 'str', path)
+        n = r.get(rec, 'n_samples', 'int', path)
+        try:
+            out.append((CameraModel.from_dict(rec), n))
+        except FuzzyYawError as exc:
+            r.fail(path, str(exc))
+    return out
+
+
+def _check_rules(r, rules, base, inputs=MODEL_INPUTS):
     if len(rules) != N_RULES:
         r.fail(base, f'expected {N_RULES} rules, got {len(rules)}')
     for i, rule in enumerate(rules):
@@ -209,28 +262,60 @@ def _check_rules(r, rules, base):
         if r.get(rule, 'rule', 'int', path) != i + 1:
             r.fail(f'{path}.rule', f'expected {i + 1} (rules are in table order)')
         ante = r.get(rule, 'antecedent', 'dict', path)
-        if ante != dict(zip(MODEL_INPUTS, antecedent_names(i))):
-            r.fail(f'{path}.antecedent', f'expected {dict(zip(MODEL_INPUTS, antecedent_names(i)))}')
+        if ante != dict(zip(inputs, antecedent_names(i))):
+            r.fail(f'{path}.antecedent', f'expected {dict(zip(inputs, antecedent_names(i)))}')
     return rules
 
 
-def _fill_sugeno(r, data, model):
+def _read_sugeno_block(r, data, base, inputs):
+    """(breakpoints (3, 3), rank, coef (27, 4)) of a Sugeno block at `base`."""
     bp = np.empty((3, 3))
-    for j, name in enumerate(MODEL_INPUTS):
+    for j, name in enumerate(inputs):
         for k, q in enumerate(('q05', 'q50', 'q95')):
-            bp[j, k] = r.get(data, f'sugeno.breakpoints.{name}.{q}', 'number')
+            bp[j, k] = r.get(data, f'{base}.breakpoints.{name}.{q}', 'number')
         if not bp[j, 0] <= bp[j, 1] <= bp[j, 2]:
-            r.fail(f'sugeno.breakpoints.{name}', 'expected q05 <= q50 <= q95')
-    rank = r.get(data, 'sugeno.rank', 'int')
+            r.fail(f'{base}.breakpoints.{name}', 'expected q05 <= q50 <= q95')
+    rank = r.get(data, f'{base}.rank', 'int')
     if not 0 <= rank <= 4 * N_RULES:
-        r.fail('sugeno.rank', f'expected 0..{4 * N_RULES}, got {rank}')
-    rules = _check_rules(r, r.get(data, 'sugeno.rules', 'list'), 'sugeno.rules')
-    coef = np.array([[r.get(rule, key, 'number', f'sugeno.rules[{i}]') for key in 'pqst']
+        r.fail(f'{base}.rank', f'expected 0..{4 * N_RULES}, got {rank}')
+    rules = _check_rules(r, r.get(data, f'{base}.rules', 'list'), f'{base}.rules', inputs)
+    coef = np.array([[r.get(rule, key, 'number', f'{base}.rules[{i}]') for key in 'pqst']
                      for i, rule in enumerate(rules)])
-    model.breakpoints_ = bp
-    model.coef_ = coef
-    model.rank_ = rank
+    return bp, rank, coef
+
+
+def _fill_sugeno(r, data, model):
+    model.breakpoints_, model.rank_, model.coef_ = _read_sugeno_block(r, data, 'sugeno',
+                                                                      MODEL_INPUTS)
     model._prepare()
+
+
+def _fill_camera_sugeno(r, data, model):
+    parts = r.get(data, 'camera_sugeno', 'dict')
+    for name in parts:
+        if name not in ('interior', 'border'):
+            r.fail(f'camera_sugeno.{name}', "expected only 'interior' and 'border'")
+    model.interior_ = _read_residual(r, data, 'camera_sugeno.interior')
+    model.border_ = (_read_residual(r, data, 'camera_sugeno.border') if 'border' in parts
+                     else None)
+    model.n_border_ = model.border_.n_train_ if model.border_ is not None else 0
+
+
+def _read_residual(r, data, base):
+    part = SugenoYaw()
+    part.breakpoints_, part.rank_, part.coef_ = _read_sugeno_block(r, data, base, CAMERA_INPUTS)
+    clamp = np.empty((3, 2))
+    for j, name in enumerate(CAMERA_INPUTS):
+        pair = r.get(data, f'{base}.clamp.{name}', 'list')
+        if len(pair) != 2:
+            r.fail(f'{base}.clamp.{name}', 'expected [min, max]')
+        clamp[j] = [r.check(v, f'{base}.clamp.{name}', 'number') for v in pair]
+        if not clamp[j, 0] <= clamp[j, 1]:
+            r.fail(f'{base}.clamp.{name}', 'expected min <= max')
+    part.n_train_ = r.get(data, f'{base}.n_train', 'int')
+    part.train_cx_median_ = float(part.breakpoints_[0, 1])
+    part._prepare()
+    return set_clamp_range(part, clamp)
 
 
 def _fill_mamdani(r, data, model):

@@ -1,6 +1,8 @@
 """The CSV sample contract (docs/conventions.md): one detection per row.
 
-Columns: stamp,x1,y1,x2,y2,image_width,image_height,c_x,c_y,area,aspect_ratio,yaw_deg.
+Columns: stamp,x1,y1,x2,y2,image_width,image_height,c_x,c_y,area,aspect_ratio,yaw_deg,
+then optionally the camera columns fx,fy,cx,cy,k1,k2,p1,p2,k3,camera_pitch_deg
+(data/cameras.py).
 Readers accept the raw box columns (with image size) or the feature columns;
 when both are present the features must agree with the box. Every problem is
 reported with file, line and column; writes are atomic.
@@ -13,6 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..atomic import atomic_open
+from .cameras import CAMERA_COLUMNS, camera_row_fields, read_camera_columns
 from ..core.features import (MAX_ASPECT_RATIO, MODEL_INPUTS, OUTSIDE_TOLERANCE, box_features,
                              model_inputs)
 from ..errors import DataFileError, InputError
@@ -43,6 +46,8 @@ class Samples:
     fieldnames: list = None
     provenance: dict = None  # where recordings-derived samples came from (bags, topics, counts)
     stamp_ns: np.ndarray = None  # recordings: detection header stamps (int64 ns), for replay
+    cameras: list = None  # distinct CameraModels (data/cameras.py), or None when unknown
+    camera_index: np.ndarray = None  # (N,) index into cameras per row, -1 = unknown
 
     def __len__(self):
         return len(self.features)
@@ -58,7 +63,8 @@ class Samples:
         rows = None if self.rows is None else [self.rows[i] for i in idx]
         return Samples(self.features[idx], take(self.yaw_deg), take(self.boxes),
                        take(self.image_size), take(self.stamp), self.source, rows,
-                       self.fieldnames, self.provenance, take(self.stamp_ns))
+                       self.fieldnames, self.provenance, take(self.stamp_ns), self.cameras,
+                       take(self.camera_index))
 
     def to_rows(self):
         """Full-contract rows (strings) for writing."""
@@ -74,6 +80,9 @@ class Samples:
                 v = self.features[i, j]
                 row[name] = '' if math.isnan(v) else repr(float(v))
             row['yaw_deg'] = _fmt(self.yaw_deg, i)
+            if self.cameras is not None:
+                k = self.camera_index[i]
+                row.update(camera_row_fields(self.cameras[k] if k >= 0 else None))
             out.append(row)
         return out
 
@@ -107,7 +116,7 @@ def read_samples_csv(path, require_labels=True):
     except csv.Error as exc:
         raise DataFileError(f'{path}: malformed CSV: {exc}') from None
     names = [f.strip() for f in fieldnames]
-    twice = [c for c in COLUMNS if names.count(c) > 1]
+    twice = [c for c in COLUMNS + CAMERA_COLUMNS if names.count(c) > 1]
     if twice:
         raise DataFileError(f'{path}: line 1: column(s) named twice: {",".join(twice)}')
     has_box = all(c in names for c in BOX_COLUMNS)
@@ -192,13 +201,16 @@ def read_samples_csv(path, require_labels=True):
     yaw = column(LABEL) if LABEL in names and require_labels else (
         column(LABEL, optional=True) if LABEL in names else None)
     stamp = column('stamp', optional=True) if 'stamp' in names else None
-    return Samples(feats, yaw, boxes, image_size, stamp, str(path), rows, names)
+    cameras, camera_index = read_camera_columns(path, names, lines, image_size, column)
+    return Samples(feats, yaw, boxes, image_size, stamp, str(path), rows, names,
+                   cameras=cameras, camera_index=camera_index)
 
 
 def write_samples_csv(path, samples):
-    """Write the full CSV contract atomically."""
+    """Write the full CSV contract atomically (with the camera columns when known)."""
+    names = list(COLUMNS) + (list(CAMERA_COLUMNS) if samples.cameras is not None else [])
     with atomic_open(path, 'w', newline='') as handle:
-        writer = csv.DictWriter(handle, fieldnames=list(COLUMNS), lineterminator='\n')
+        writer = csv.DictWriter(handle, fieldnames=names, lineterminator='\n')
         writer.writeheader()
         writer.writerows(samples.to_rows())
 

@@ -118,6 +118,14 @@ class SimConfig:
         return self
 
     @property
+    def camera(self):
+        """The calibrated camera (core.camera.CameraModel) the CameraInfo describes."""
+        from ..core.camera import CameraModel
+        w, h = self.image_size
+        return CameraModel(w, h, self.focal_px, self.focal_px, w / 2.0, h / 2.0,
+                           tuple(self.distortion), 'plumb_bob', self.camera_pitch_deg)
+
+    @property
     def camera_matrix(self):
         w, h = self.image_size
         return np.array([[self.focal_px, 0.0, w / 2.0],

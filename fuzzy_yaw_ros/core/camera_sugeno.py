@@ -1,0 +1,187 @@
+"""The camera Takagi-Sugeno model: the pinhole bearing plus a 27-rule residual.
+
+yaw = bearing + r(bearing, area, aspect_ratio), on the camera feature set
+(core/camera.py: level-frame, undistorted, focal-free). r is the paper's
+27-rule first-order TS structure (same grid, same quantile breakpoints, same
+product t-norm) fitted on the residual yaw - bearing, so the model knows the
+geometry and learns only what the pinhole ray misses (the camera's offset from
+the body's centre, the box centre versus the target's centre). Three choices
+make it transfer to cameras it was not fitted on:
+
+- ridge least squares on standardized consequents (penalty RIDGE * N): a rule
+  the training data hardly fires stays near "no correction" instead of taking
+  the noise's slope;
+- inputs clamped to the training range: outside it the correction is the one
+  at the edge of the range, never an extrapolated line;
+- boxes cut by the image border get a second residual TS (stacked on the
+  first) that is used only on the training camera(s); on any other camera a
+  border box gets the pinhole bearing alone, because where a camera's borders
+  cut the target is a property of that camera.
+"""
+
+import numpy as np
+
+from .camera import BORDER_FRACTION, CAMERA_INPUTS
+from .estimator import YawModel
+from .features import validate_training_set
+from .rules import antecedent_names, N_RULES
+from .sugeno import SugenoYaw
+
+RIDGE = 3e-4
+RIDGE_BORDER = 1e-3
+MIN_BORDER_SAMPLES = 30
+FEATURE_SET = 'camera'
+
+
+def fit_residual_sugeno(X, residual, ridge):
+    """A SugenoYaw on X fitted to `residual` by ridge least squares.
+
+    The 108 columns are standardized (each input centred on its q50 and
+    scaled by (q95 - q05) / 2) before the penalty, then mapped back, so the
+    returned coefficients are the usual (p, q, s, t) on the raw inputs.
+    """
+    X, residual = validate_training_set(X, residual)
+    model = SugenoYaw()
+    model.breakpoints_ = np.quantile(X, [0.05, 0.50, 0.95], axis=0).T.copy()
+    centre = model.breakpoints_[:, 1]
+    scale = np.maximum((model.breakpoints_[:, 2] - model.breakpoints_[:, 0]) / 2.0, 1e-12)
+    phi = model.regression_matrix(X).reshape(len(X), N_RULES, 4)
+    z = phi.copy()
+    z[:, :, :3] = (phi[:, :, :3] - centre * phi[:, :, 3:]) / scale
+    z = z.reshape(len(X), 4 * N_RULES)
+    n_coef = z.shape[1]
+    design = np.vstack([z, np.sqrt(ridge * len(X)) * np.eye(n_coef)])
+    target = np.concatenate([residual, np.zeros(n_coef)])
+    beta, _, rank, sv = np.linalg.lstsq(design, target, rcond=None)
+    beta = beta.reshape(N_RULES, 4)
+    coef = np.empty_like(beta)
+    coef[:, :3] = beta[:, :3] / scale
+    coef[:, 3] = beta[:, 3] - (beta[:, :3] * centre / scale).sum(axis=1)
+    model.coef_ = coef
+    model.rank_ = int(np.linalg.matrix_rank(z))
+    model.singular_values_ = sv
+    model.train_cx_median_ = float(np.median(X[:, 0]))
+    model.n_train_ = int(len(X))
+    model._prepare()
+    set_clamp_range(model, np.column_stack([X.min(axis=0), X.max(axis=0)]))
+    return model
+
+
+def set_clamp_range(model, range_):
+    """Give a residual SugenoYaw its (3, 2) clamp box (min, max per input)."""
+    model.range_ = np.asarray(range_, dtype=float).reshape(3, 2)
+    model._range_py = [tuple(float(v) for v in row) for row in model.range_]
+    return model
+
+
+class CameraSugenoYaw(YawModel):
+    """Pinhole bearing + 27-rule TS residual, on camera features.
+
+    fit(F, y) and predict(F) take camera_features() rows (bearing, elevation,
+    area, aspect_ratio, at_border). Learned state: interior_ (the residual
+    SugenoYaw of the boxes clear of the border; its range_ is the clamp box), border_ (the stacked
+    residual of boxes at the image border, or None with too few of them),
+    train_cx_median_ (the median bearing, for side consistency), n_train_.
+    """
+
+    kind = 'sugeno'
+    feature_set = FEATURE_SET
+
+    def fit(self, F, y):
+        F = np.asarray(F, dtype=float)
+        X = F[:, [0, 2, 3]]
+        X, y = validate_training_set(X, y)
+        border = F[:, 4] > 0
+        inner = ~border if (~border).sum() >= 2 else np.ones(len(X), bool)
+        self.interior_ = fit_residual_sugeno(X[inner], y[inner] - X[inner, 0], RIDGE)
+        self.border_ = None
+        if border.sum() >= MIN_BORDER_SAMPLES:
+            Xb = X[border]
+            rest = y[border] - Xb[:, 0] - self.interior_.predict(self._clamp(Xb, self.interior_))
+            self.border_ = fit_residual_sugeno(Xb, rest, RIDGE_BORDER)
+        self.train_cx_median_ = float(np.median(X[:, 0]))
+        self.n_train_ = int(len(X))
+        self.n_border_ = int(border.sum())
+        return self
+
+    @staticmethod
+    def _clamp(X, part):
+        return np.clip(X, part.range_[:, 0], part.range_[:, 1])
+
+    def residual(self, F, own_camera=True):
+        """The learned correction (degrees) added to each row's pinhole bearing."""
+        F = np.asarray(F, dtype=float).reshape(-1, 5)
+        X = F[:, [0, 2, 3]]
+        r = self.interior_.predict(self._clamp(X, self.interior_))
+        border = F[:, 4] > 0
+        if border.any():
+            if own_camera and self.border_ is not None:
+                r[border] += self.border_.predict(self._clamp(X[border], self.border_))
+            elif not own_camera:
+                r[border] = 0.0
+        return r
+
+    def predict(self, F, own_camera=True):
+        """Yaw (degrees, positive right) for camera-feature rows.
+
+        own_camera: whether the rows come from a camera the model was fitted on
+        (only then is the border correction used).
+        """
+        F = np.asarray(F, dtype=float).reshape(-1, 5)
+        return F[:, 0] + self.residual(F, own_camera)
+
+    def predict_one(self, bearing, area, aspect_ratio, at_border=0.0, own_camera=True):
+        """One box in plain Python: the live node's path."""
+        lo_hi = self.interior_._range_py
+        x = [min(max(v, lo), hi) for v, (lo, hi) in zip((bearing, area, aspect_ratio), lo_hi)]
+        r = self.interior_.predict_one(*x)
+        if at_border:
+            if not own_camera:
+                return bearing
+            if self.border_ is not None:
+                x = [min(max(v, lo), hi) for v, (lo, hi) in
+                     zip((bearing, area, aspect_ratio), self.border_._range_py)]
+                r += self.border_.predict_one(*x)
+        return bearing + r
+
+    def training_box(self):
+        """(3, 2) array of (q05, q95) per input: the range the model was fit on."""
+        return self.interior_.training_box()
+
+    def parts(self):
+        """(name, SugenoYaw) of the residual models, for files and explain."""
+        out = [('interior', self.interior_)]
+        if self.border_ is not None:
+            out.append(('border', self.border_))
+        return out
+
+    def rules_text(self):
+        """The 27 rules of each residual part in words and numbers."""
+        lines = ['yaw = bearing + residual; residual rules (inputs clamped to the training '
+                 'range):']
+        for name, part in self.parts():
+            if name == 'border':
+                lines.append(f'boxes within {BORDER_FRACTION:.1%} of the image border, on the '
+                             f'training camera(s) only, add:')
+            for i, (p, q, s, t) in enumerate(part.coef_):
+                c, a, r = antecedent_names(i)
+                lines.append(f'{name[0].upper()}{i + 1:02d}: IF bearing is {c} AND area is {a} '
+                             f'AND aspect_ratio is {r} THEN residual = {p:+.6g}*bearing '
+                             f'{q:+.6g}*area {s:+.6g}*aspect_ratio {t:+.6g}')
+        return lines
+
+    def membership_text(self):
+        """The breakpoints and clamp range of each residual part."""
+        lines = []
+        for name, part in self.parts():
+            rows = zip(CAMERA_INPUTS, part.breakpoints_, part.range_)
+            for input_name, (lo, mid, hi), (a, b) in rows:
+                lines.append(f'{name} {input_name}: q05={lo:.6g} q50={mid:.6g} q95={hi:.6g} '
+                             f'(clamped to {a:.6g}..{b:.6g})')
+        return lines
+
+    def firing_strengths(self, x):
+        """(w, w_bar) of the interior part's 27 rules for one (bearing, area, aspect)."""
+        x = np.clip(np.asarray(x, dtype=float).reshape(1, 3), self.interior_.range_[:, 0],
+                    self.interior_.range_[:, 1])
+        return self.interior_.firing_strengths(x)

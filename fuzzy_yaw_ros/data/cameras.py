@@ -1,0 +1,182 @@
+"""Which camera saw each sample: CSV camera columns, grouping, counts, warnings.
+
+CSV columns (optional, additive): fx, fy, cx, cy (pixels; all four or none),
+k1, k2, p1, p2, k3 (plumb_bob; zero when absent), camera_pitch_deg (mounting
+down-tilt, degrees, positive = looking down; zero when absent). A row whose
+four intrinsics are empty has no known camera. Samples hold the distinct
+cameras once (`cameras`) and one index per row (`camera_index`, -1 = unknown).
+"""
+
+import numpy as np
+
+from ..core.camera import camera_features, CameraModel, PLUMB_BOB_NAMES
+from ..errors import DataFileError, InputError
+
+INTRINSIC_COLUMNS = ('fx', 'fy', 'cx', 'cy')
+PITCH_COLUMN = 'camera_pitch_deg'
+CAMERA_COLUMNS = INTRINSIC_COLUMNS + PLUMB_BOB_NAMES + (PITCH_COLUMN,)
+FEATURE_SETS = ('paper', 'camera')
+
+
+def read_camera_columns(path, names, lines, image_size, column):
+    """(cameras, camera_index) from a CSV's optional camera columns, or (None, None).
+
+    `column(name, optional=True)` is the CSV reader's parser (NaN when empty).
+    """
+    if not any(c in names for c in CAMERA_COLUMNS):
+        return None, None
+    missing = [c for c in INTRINSIC_COLUMNS if c not in names]
+    if missing:
+        raise DataFileError(f'{path}: line 1: camera columns need all of fx,fy,cx,cy '
+                            f'(missing {",".join(missing)})')
+    if image_size is None:
+        raise DataFileError(f'{path}: line 1: camera columns need the image_width and '
+                            f'image_height columns')
+    values = np.column_stack([column(c, optional=True) if c in names
+                              else np.zeros(len(lines)) for c in CAMERA_COLUMNS])
+    known = ~np.isnan(values[:, :4])
+    partial = known.any(axis=1) & ~known.all(axis=1)
+    if partial.any():
+        i = int(np.flatnonzero(partial)[0])
+        name = INTRINSIC_COLUMNS[int(np.flatnonzero(~known[i])[0])]
+        raise DataFileError(f'{path}: line {lines[i]}, column {name}: empty value '
+                            f'(fx,fy,cx,cy: all four or none)')
+    values[:, 4:] = np.nan_to_num(values[:, 4:], nan=0.0)
+    cameras, index, seen = [], np.full(len(lines), -1, dtype=int), {}
+    for i in np.flatnonzero(known.all(axis=1)):
+        key = (float(image_size[i, 0]), float(image_size[i, 1]), *map(float, values[i]))
+        if key not in seen:
+            w, h, fx, fy, cx, cy, *rest = key
+            try:
+                cameras.append(CameraModel(w, h, fx, fy, cx, cy, tuple(rest[:5]), 'plumb_bob',
+                                           rest[5]))
+            except InputError as exc:
+                raise DataFileError(f'{path}: line {lines[i]}: {exc}') from None
+            seen[key] = len(cameras) - 1
+        index[i] = seen[key]
+    return cameras, index
+
+
+def camera_row_fields(camera):
+    """The CSV camera columns of one camera (strings); empty for None."""
+    if camera is None:
+        return {c: '' for c in CAMERA_COLUMNS}
+    d = (camera.coefficients + (0.0,) * 5)[:5] if camera.distortion_model == 'plumb_bob' \
+        else None
+    if d is None:
+        raise InputError(f'the CSV camera columns hold plumb_bob coefficients only; this '
+                         f'camera is {camera.distortion_model}')
+    values = (camera.fx, camera.fy, camera.cx, camera.cy, *d, camera.pitch_deg)
+    return {c: repr(float(v)) for c, v in zip(CAMERA_COLUMNS, values)}
+
+
+def sample_cameras(samples):
+    """[(CameraModel, count)] of the rows with a known camera, in first-seen order."""
+    if samples.cameras is None:
+        return []
+    counts = np.bincount(samples.camera_index[samples.camera_index >= 0],
+                         minlength=len(samples.cameras))
+    return [(cam, int(n)) for cam, n in zip(samples.cameras, counts) if n]
+
+
+def cameras_record(samples):
+    """The model file's record of the training cameras: [{camera..., n_samples}]."""
+    return [dict(cam.to_dict(), n_samples=n) for cam, n in sample_cameras(samples)]
+
+
+def require_cameras(samples, what='--features camera'):
+    """Raise DataFileError unless every row has a camera and a box."""
+    source = samples.source or 'the samples'
+    if samples.cameras is None or not len(samples.cameras):
+        raise DataFileError(f'{source}: {what} needs the camera intrinsics (CSV columns '
+                            f'fx,fy,cx,cy or a calibrated CameraInfo in the recording); '
+                            f'none were found')
+    missing = samples.camera_index < 0
+    if missing.any():
+        raise DataFileError(f'{source}: row {int(np.flatnonzero(missing)[0]) + 1}: {what} '
+                            f'needs the camera intrinsics, this row has none '
+                            f'({int(missing.sum())} of {len(samples)} rows lack them)')
+    if samples.boxes is None:
+        raise DataFileError(f'{source}: {what} needs the box columns x1,y1,x2,y2')
+
+
+def samples_camera_features(samples):
+    """(N, 5) camera features of the samples: one undistortion batch per camera."""
+    require_cameras(samples)
+    out = np.empty((len(samples), 5))
+    for k, cam in enumerate(samples.cameras):
+        rows = np.flatnonzero(samples.camera_index == k)
+        if len(rows):
+            try:
+                out[rows] = camera_features(samples.boxes[rows], cam)
+            except InputError as exc:
+                raise DataFileError(f'{samples.source}: row {int(rows[exc.row]) + 1}: '
+                                    f'{exc}') from None
+    return out
+
+
+def distinct_cameras_text(cameras):
+    """'640x480 fx=... (1200 samples); 1280x720 ... (900 samples)'."""
+    return '; '.join(f'{cam.describe()} ({n} samples)' for cam, n in cameras)
+
+
+def mismatch_text(model_cameras, cameras):
+    """A one-line warning when image-normalised features meet another camera, or None.
+
+    `model_cameras`: CameraModels a paper-feature model was fitted on;
+    `cameras`: the cameras of the data it is applied to.
+    """
+    if not model_cameras:
+        return None
+    foreign = [c for c in cameras
+               if all(m.differs_for_image_features(c) for m in model_cameras)]
+    if not foreign:
+        return None
+    return (f'warning: this paper-feature model was fitted on '
+            f'{"; ".join(m.describe() for m in model_cameras)}, the data come from '
+            f'{"; ".join(c.describe() for c in foreign)}: image-normalised features do not '
+            f'transfer between cameras (fit a --features camera model instead)')
+
+
+def model_cameras(model):
+    """The CameraModels a model was fitted on (from its file), possibly empty."""
+    return [cam for cam, _ in getattr(model, 'cameras_', ())]
+
+
+def is_camera_model(model):
+    """Whether the model takes the camera feature set."""
+    return getattr(model, 'feature_set', 'paper') == 'camera'
+
+
+def own_camera(model, camera):
+    """Whether `camera` is one the model was fitted on (within the 2 % tolerance)."""
+    return any(not m.differs_for_image_features(camera) for m in model_cameras(model))
+
+
+def predict_samples(model, samples):
+    """(yaw_pred, side_input) of any model on samples.
+
+    side_input is what side consistency compares with the train median: c_x
+    for paper models, the pinhole bearing for camera models. Camera models get
+    one feature batch per camera and the border correction only on their own
+    training cameras.
+    """
+    if not is_camera_model(model):
+        return model.predict(samples.X), samples.X[:, 0]
+    F = samples_camera_features(samples)
+    pred = np.empty(len(samples))
+    for k, cam in enumerate(samples.cameras):
+        rows = samples.camera_index == k
+        if rows.any():
+            pred[rows] = model.predict(F[rows], own_camera=own_camera(model, cam))
+    return pred, F[:, 0]
+
+
+def warn_if_foreign_camera(model, samples, stream):
+    """Print the paper-model camera mismatch warning (one line) when it applies."""
+    if is_camera_model(model):
+        return None
+    text = mismatch_text(model_cameras(model), [c for c, _ in sample_cameras(samples)])
+    if text:
+        print(text, file=stream)
+    return text

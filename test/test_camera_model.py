@@ -1,0 +1,217 @@
+"""The camera feature set and its Sugeno model on simulated sessions of different cameras."""
+
+import json
+
+import numpy as np
+import pytest
+
+from fuzzy_yaw_ros import cli
+from fuzzy_yaw_ros.core import load_model, SugenoYaw
+from fuzzy_yaw_ros.core.camera import camera_features
+from fuzzy_yaw_ros.core.camera_sugeno import CameraSugenoYaw
+from fuzzy_yaw_ros.core.features import box_features
+from fuzzy_yaw_ros.data.cameras import CAMERA_COLUMNS, camera_row_fields
+from fuzzy_yaw_ros.data.csv_io import COLUMNS, read_samples_csv, write_rows_csv
+from fuzzy_yaw_ros.data.simulator import SimConfig, simulate
+from fuzzy_yaw_ros.eval.protocol import split_indices
+
+# Three quite different cameras: size, focal length, distortion and pitch.
+CAMERAS = {
+    'vga60': dict(image_size=(640, 480), focal_px=320.0 / np.tan(np.radians(30.0)),
+                  camera_pitch_deg=25.0, seed=11),
+    'hd75': dict(image_size=(1280, 720), focal_px=640.0 / np.tan(np.radians(37.5)),
+                 camera_pitch_deg=15.0, seed=12),
+    'wide100': dict(image_size=(640, 480), focal_px=320.0 / np.tan(np.radians(50.0)),
+                    camera_pitch_deg=32.0, distortion=(-0.25, 0.06, 0.0005, -0.0005, 0.0),
+                    seed=13),
+}
+
+
+def _session(name, seconds=90.0):
+    cfg = SimConfig(seconds=seconds, **CAMERAS[name])
+    sim = simulate(cfg)
+    ok = np.isfinite(sim.ugv_box[:, 0])
+    return cfg.camera, sim.ugv_box[ok], sim.truth_bearing_deg[ok]
+
+
+@pytest.fixture(scope='module')
+def sessions():
+    return {name: _session(name) for name in CAMERAS}
+
+
+def _mae(a, b):
+    return float(np.mean(np.abs(np.asarray(a) - b)))
+
+
+def test_camera_model_transfers_where_paper_features_do_not(sessions):
+    for train in CAMERAS:
+        cam, boxes, y = sessions[train]
+        model = CameraSugenoYaw().fit(camera_features(boxes, cam), y)
+        paper = SugenoYaw().fit(box_features(boxes, cam.width, cam.height)[:, [0, 2, 3]], y)
+        for test in CAMERAS:
+            if test == train:
+                continue
+            tcam, tboxes, ty = sessions[test]
+            f = camera_features(tboxes, tcam)
+            pinhole = _mae(f[:, 0], ty)
+            got = _mae(model.predict(f, own_camera=False), ty)
+            assert got < pinhole, (train, test, got, pinhole)
+            assert got < 0.6, (train, test, got)
+            x = box_features(tboxes, tcam.width, tcam.height)[:, [0, 2, 3]]
+            wrong = _mae(paper.predict(x), ty)
+            assert wrong > 2 * got, (train, test, wrong, got)
+
+
+def test_in_camera_accuracy_is_close_to_the_paper_model(sessions):
+    for name in CAMERAS:
+        cam, boxes, y = sessions[name]
+        tr, te = split_indices(len(y), 0, 0.7)
+        f = camera_features(boxes, cam)
+        x = box_features(boxes, cam.width, cam.height)[:, [0, 2, 3]]
+        ours = _mae(CameraSugenoYaw().fit(f[tr], y[tr]).predict(f[te]), y[te])
+        paper = _mae(SugenoYaw().fit(x[tr], y[tr]).predict(x[te]), y[te])
+        assert ours <= 1.15 * paper, (name, ours, paper)
+
+
+def test_one_box_path_and_the_residual_clamp(sessions):
+    cam, boxes, y = sessions['wide100']
+    f = camera_features(boxes, cam)
+    model = CameraSugenoYaw().fit(f, y)
+    assert model.border_ is not None and model.n_border_ >= 30
+    for own in (True, False):
+        batch = model.predict(f[:300], own_camera=own)
+        one = [model.predict_one(r[0], r[2], r[3], r[4], own) for r in f[:300]]
+        np.testing.assert_allclose(one, batch, rtol=0, atol=1e-12)
+    # On a foreign camera a border box gets the pinhole bearing alone.
+    border = f[:, 4] > 0
+    np.testing.assert_array_equal(model.predict(f[border], own_camera=False), f[border, 0])
+    # Far outside the training range the correction is the one at its edge.
+    lo, hi = model.interior_.range_[0]
+    far = np.array([[hi + 40.0, 0.0, 0.02, 1.0, 0.0], [hi + 80.0, 0.0, 0.02, 1.0, 0.0]])
+    r = model.residual(far)
+    assert r[0] == r[1] and abs(r[0]) < 5.0
+
+
+def _camera_csv(path, sessions, names, with_cameras=True):
+    rows = []
+    for name in names:
+        cam, boxes, y = sessions[name]
+        for b, label in zip(boxes[:400], y[:400]):
+            row = {'x1': repr(float(b[0])), 'y1': repr(float(b[1])), 'x2': repr(float(b[2])),
+                   'y2': repr(float(b[3])), 'image_width': str(int(cam.width)),
+                   'image_height': str(int(cam.height)), 'yaw_deg': repr(float(label))}
+            if with_cameras:
+                row.update(camera_row_fields(cam))
+            rows.append(row)
+    names_out = ['x1', 'y1', 'x2', 'y2', 'image_width', 'image_height', 'yaw_deg']
+    write_rows_csv(path, names_out + (list(CAMERA_COLUMNS) if with_cameras else []), rows)
+    return path
+
+
+def test_csv_camera_columns_round_trip_and_old_csvs_still_read(tmp_path, sessions):
+    path = _camera_csv(tmp_path / 'two.csv', sessions, ['vga60', 'wide100'])
+    s = read_samples_csv(path)
+    assert [c for c in s.cameras] == [sessions['vga60'][0], sessions['wide100'][0]]
+    assert list(np.bincount(s.camera_index)) == [400, 400]
+    old = _camera_csv(tmp_path / 'old.csv', sessions, ['vga60'], with_cameras=False)
+    assert read_samples_csv(old).cameras is None
+    bad = tmp_path / 'bad.csv'
+    bad.write_text('x1,y1,x2,y2,image_width,image_height,yaw_deg,fx,fy\n'
+                   '1,2,30,40,640,480,1.0,500,500\n')
+    with pytest.raises(Exception, match='fx,fy,cx,cy'):
+        read_samples_csv(bad)
+    from fuzzy_yaw_ros.data.csv_io import write_samples_csv
+    again = tmp_path / 'again.csv'
+    write_samples_csv(again, s)
+    text = again.read_text().splitlines()[0].split(',')
+    assert text == list(COLUMNS) + list(CAMERA_COLUMNS)
+    assert read_samples_csv(again).cameras == s.cameras
+
+
+def test_fit_features_camera_cli(tmp_path, sessions, capsys):
+    path = _camera_csv(tmp_path / 'one.csv', sessions, ['vga60'])
+    out = tmp_path / 'cam.json'
+    assert cli.main(['fit', '--csv', str(path), '--model', 'sugeno', '--features', 'camera',
+                     '--out', str(out)]) == 0
+    data = json.loads(out.read_text())
+    assert data['feature_set'] == 'camera'
+    assert data['inputs'] == ['bearing', 'area', 'aspect_ratio']
+    assert data['cameras'][0]['n_samples'] == 400
+    assert data['cameras'][0]['fx'] == pytest.approx(sessions['vga60'][0].fx)
+    model = load_model(out)
+    cam, boxes, y = sessions['vga60']
+    f = camera_features(boxes[:50], cam)
+    np.testing.assert_array_equal(model.predict(f), CameraSugenoYaw().fit(
+        camera_features(boxes[:400], cam), y[:400]).predict(f))
+    capsys.readouterr()
+    assert cli.main(['explain', str(out)]) == 0
+    text = capsys.readouterr().out
+    assert text.count('IF bearing is') >= 27 and 'THEN residual =' in text
+    # Evaluate on another camera: a camera model needs no warning.
+    other = _camera_csv(tmp_path / 'other.csv', sessions, ['hd75'])
+    assert cli.main(['evaluate', '--csv', str(other), '--model', str(out)]) == 0
+    assert 'warning' not in capsys.readouterr().err
+
+
+def test_fit_features_camera_without_intrinsics_is_one_clear_error(tmp_path, sessions,
+                                                                   capsys):
+    path = _camera_csv(tmp_path / 'old.csv', sessions, ['vga60'], with_cameras=False)
+    out = tmp_path / 'cam.json'
+    assert cli.main(['fit', '--csv', str(path), '--model', 'sugeno', '--features', 'camera',
+                     '--out', str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and 'needs the camera intrinsics' in err[0] and 'fx,fy,cx,cy' in err[0]
+    assert not out.exists()
+
+
+def test_mixed_camera_paper_fit_warns_and_foreign_evaluation_warns(tmp_path, sessions,
+                                                                   capsys):
+    mixed = _camera_csv(tmp_path / 'mixed.csv', sessions, ['vga60', 'hd75'])
+    out = tmp_path / 'paper.json'
+    assert cli.main(['fit', '--csv', str(mixed), '--model', 'sugeno', '--out', str(out)]) == 0
+    err = capsys.readouterr().err
+    assert 'warning: fitting paper' in err and '2 cameras' in err and '1280x720' in err
+    assert [c['n_samples'] for c in json.loads(out.read_text())['cameras']] == [400, 400]
+    one = _camera_csv(tmp_path / 'one.csv', sessions, ['vga60'])
+    assert cli.main(['fit', '--csv', str(one), '--model', 'sugeno', '--out', str(out)]) == 0
+    wide = _camera_csv(tmp_path / 'wide.csv', sessions, ['wide100'])
+    capsys.readouterr()
+    assert cli.main(['evaluate', '--csv', str(wide), '--model', str(out)]) == 0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith('warning: this paper-feature model')
+    assert cli.main(['evaluate', '--csv', str(one), '--model', str(out)]) == 0
+    assert capsys.readouterr().err == ''
+    cam = sessions['wide100'][0]
+    assert cli.main(['predict', '--model', str(out), '--box', '100', '100', '160', '150',
+                     '--image', '640', '480', '--camera', str(cam.fx), str(cam.fy),
+                     str(cam.cx), str(cam.cy)]) == 0
+    assert 'warning: this paper-feature model' in capsys.readouterr().err
+
+
+def test_camera_model_file_round_trip_and_validation(tmp_path, sessions):
+    from fuzzy_yaw_ros.core import model_to_dict, save_model
+    from fuzzy_yaw_ros.core.model_file import model_from_dict
+    from fuzzy_yaw_ros.errors import ModelFileError
+
+    cam, boxes, y = sessions['wide100']
+    f = camera_features(boxes, cam)
+    model = CameraSugenoYaw().fit(f, y)
+    model.cameras_ = [(cam, len(y))]
+    save_model(model, tmp_path / 'm.json')
+    back = load_model(tmp_path / 'm.json')
+    for own in (True, False):
+        np.testing.assert_array_equal(back.predict(f, own_camera=own),
+                                      model.predict(f, own_camera=own))
+    assert back.cameras_ == [(cam, len(y))]
+    d = model_to_dict(model)
+    del d['camera_sugeno']['interior']['clamp']['area']
+    with pytest.raises(ModelFileError, match='camera_sugeno.interior.clamp.area'):
+        model_from_dict(d)
+    d = model_to_dict(model)
+    d['cameras'][0]['fx'] = -1.0
+    with pytest.raises(ModelFileError, match=r'cameras\[0\]'):
+        model_from_dict(d)
+    d = model_to_dict(model)
+    d['kind'] = 'mamdani'
+    with pytest.raises(ModelFileError, match='sugeno model only'):
+        model_from_dict(d)
