@@ -187,7 +187,8 @@ def _add_camera_arguments(p):
     p.add_argument('--camera', nargs=4, type=argtypes.finite, metavar=('FX', 'FY', 'CX', 'CY'),
                    help='camera intrinsics in pixels (camera-feature models need them; a '
                    'paper model warns when they differ from its training camera)')
-    p.add_argument('--distortion', nargs=5, type=argtypes.finite, metavar=('K1', 'K2', 'P1', 'P2', 'K3'),
+    p.add_argument('--distortion', nargs=5, type=argtypes.finite,
+                   metavar=('K1', 'K2', 'P1', 'P2', 'K3'),
                    help='plumb_bob distortion (default none)')
     p.add_argument('--camera-pitch', type=argtypes.finite, metavar='DEG',
                    help='camera mounting down-tilt, degrees, positive = looking down '
