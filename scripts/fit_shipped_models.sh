@@ -4,5 +4,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 for kind in sugeno mamdani; do
-  .venv/bin/python -m fuzzy_yaw_ros fit bags/sample_arena --model "$kind" --out "params/$kind.json"
+  .venv/bin/python -m fuzzy_yaw_ros fit bags/sample_arena --camera-pitch 25 --model "$kind" \
+    --out "params/$kind.json"
 done
+.venv/bin/python -m fuzzy_yaw_ros fit bags/sample_arena --camera-pitch 25 --model sugeno \
+  --features camera --out params/sugeno_camera.json

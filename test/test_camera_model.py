@@ -215,3 +215,34 @@ def test_camera_model_file_round_trip_and_validation(tmp_path, sessions):
     d['kind'] = 'mamdani'
     with pytest.raises(ModelFileError, match='sugeno model only'):
         model_from_dict(d)
+
+
+def test_extract_writes_the_camera_info_intrinsics_and_pitch(tmp_path, capsys):
+    from fuzzy_yaw_ros.data.bag import decode_camera_info, open_bag
+    from fuzzy_yaw_ros.data.bag.extractors import generic_camera_info
+    from fuzzy_yaw_ros.data.typestore import default_typestore
+
+    bag = tmp_path / 'wide'
+    assert cli.main(['simulate', '--out', str(bag), '--seconds', '4', '--seed', '5',
+                     '--hfov-deg', '95', '--camera-pitch-deg', '30',
+                     '--distortion', '-0.2', '0.04', '0.001', '0', '0']) == 0
+    # The fast CameraInfo decoder reads what the generic path reads, K and D included.
+    with open_bag(bag) as b:
+        raw = next(iter(b.messages(['/camera/camera_info'])))[-1]
+    fast = decode_camera_info(raw)
+    assert fast == generic_camera_info(default_typestore().deserialize_cdr(
+        raw, 'sensor_msgs/msg/CameraInfo'))
+    assert fast.d == (-0.2, 0.04, 0.001, 0.0, 0.0) and fast.k[0] > 0
+    out = tmp_path / 'wide.csv'
+    assert cli.main(['extract', str(bag), '--camera-pitch', '30', '--out', str(out)]) == 0
+    s = read_samples_csv(out)
+    cam, = s.cameras
+    assert (cam.width, cam.height, cam.pitch_deg, cam.d) == (640, 480, 30.0, fast.d)
+    assert cam.fx == pytest.approx(320.0 / np.tan(np.radians(47.5)))
+    assert (s.camera_index == 0).all()
+    # The same recording read with --image-size (no CameraInfo): no intrinsics, one error.
+    capsys.readouterr()
+    assert cli.main(['fit', str(bag), '--image-size', '640', '480', '--model', 'sugeno',
+                     '--features', 'camera', '--out', str(tmp_path / 'm.json')]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert 'needs the camera intrinsics' in err[-1] and not (tmp_path / 'm.json').exists()

@@ -12,14 +12,22 @@ from fuzzy_yaw_ros.core import load_model
 REPO = Path(__file__).resolve().parents[1]
 
 
-@pytest.mark.parametrize('kind', ['sugeno', 'mamdani'])
-def test_shipped_model_is_refit_from_the_sample_bag(kind, tmp_path, monkeypatch, capsys):
+@pytest.mark.parametrize('name, kind, extra', [('sugeno', 'sugeno', []),
+                                               ('mamdani', 'mamdani', []),
+                                               ('sugeno_camera', 'sugeno',
+                                                ['--features', 'camera'])])
+def test_shipped_model_is_refit_from_the_sample_bag(name, kind, extra, tmp_path, monkeypatch,
+                                                    capsys):
     monkeypatch.chdir(REPO)      # provenance records the bag path relative to the repo
-    out = tmp_path / f'{kind}.json'
-    assert main(['fit', 'bags/sample_arena', '--model', kind, '--out', str(out)]) == 0
-    shipped = json.loads((REPO / 'params' / f'{kind}.json').read_text())
+    out = tmp_path / f'{name}.json'
+    assert main(['fit', 'bags/sample_arena', '--camera-pitch', '25', '--model', kind, *extra,
+                 '--out', str(out)]) == 0
+    shipped = json.loads((REPO / 'params' / f'{name}.json').read_text())
     refit = json.loads(out.read_text())
-    assert refit == shipped, ('params/%s.json is stale: run scripts/fit_shipped_models.sh' % kind)
+    assert refit == shipped, ('params/%s.json is stale: run scripts/fit_shipped_models.sh' % name)
+    camera, = shipped['cameras']          # the sample's one camera, as its CameraInfo says
+    assert (camera['width'], camera['height'], camera['pitch_deg']) == (640, 480, 25.0)
+    assert camera['n_samples'] == shipped['n_train']
     prov = shipped['provenance']
     assert prov['recordings'] == ['bags/sample_arena'] and prov['n_samples'] > 6000
     assert len(prov['recordings_sha256']['bags/sample_arena']) == 64

@@ -30,6 +30,7 @@ from .bag import (CAMERA_INFO, decoder_for, DETECTION_ARRAY, open_bag, pose_layo
 from .csv_io import Samples
 from .digest import sha256_of
 from .sync import LABEL_MODES, PoseTrack, yaw_label
+from ..core.camera import camera_from_info, MAX_PITCH_DEG
 from ..core.features import box_features, OUTSIDE_TOLERANCE
 from ..core.selection import select_target
 from ..errors import BagReadError, DataFileError, InputError
@@ -63,6 +64,7 @@ class RecordingConfig:
     max_gap: float = 0.05  # s, between a detection stamp and each bracketing pose
     label_mode: str = 'relative'
     camera_yaw_offset_deg: float = 0.0
+    camera_pitch_deg: float = 0.0  # mounting down-tilt recorded with each CameraInfo camera
     salvage: bool = False
 
     def validate(self):
@@ -74,10 +76,13 @@ class RecordingConfig:
                 and self.max_gap > 0):
             raise DataFileError(f'max_gap must be a positive number of seconds, got '
                                 f'{self.max_gap!r}')
-        for name in ('min_score', 'camera_yaw_offset_deg'):
+        for name in ('min_score', 'camera_yaw_offset_deg', 'camera_pitch_deg'):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v)):
                 raise DataFileError(f'{name} must be a finite number, got {v!r}')
+        if not abs(self.camera_pitch_deg) <= MAX_PITCH_DEG:
+            raise DataFileError(f'camera_pitch_deg must be within +-{MAX_PITCH_DEG:g}, got '
+                                f'{self.camera_pitch_deg!r}')
         if self.image_size is not None:
             try:
                 w, h = (float(v) for v in self.image_size)
@@ -95,7 +100,7 @@ class RecordingConfig:
 
 _FIELDS = {f.name for f in fields(RecordingConfig)}
 # Config-file keys may also be spelled like the command-line flags.
-_ALIASES = {'camera_yaw_offset': 'camera_yaw_offset_deg'}
+_ALIASES = {'camera_yaw_offset': 'camera_yaw_offset_deg', 'camera_pitch': 'camera_pitch_deg'}
 
 
 def load_config_file(path):
@@ -135,7 +140,7 @@ def config_from_args(args):
             values[name] = v
     if 'image_size' in values and values['image_size'] is not None:
         values['image_size'] = tuple(values['image_size'])
-    for name in ('min_score', 'max_gap', 'camera_yaw_offset_deg'):
+    for name in ('min_score', 'max_gap', 'camera_yaw_offset_deg', 'camera_pitch_deg'):
         if name in values and isinstance(values[name], str):
             try:
                 values[name] = float(values[name])
@@ -300,8 +305,12 @@ class _Extraction:
         self.image_size = config.image_size
         self._cam_raw = None
         self._cam_stamp = None
+        self.cameras = []          # distinct calibrated cameras of the CameraInfo stream
+        self._camera_keys = {}     # CameraInfo fields -> index into cameras (-1: uncalibrated)
+        self.camera_idx = -1
+        self.uncalibrated_infos = 0
         self.out_ns = array('q')
-        self.out = array('d')  # x1 y1 x2 y2 W H yaw per sample
+        self.out = array('d')  # x1 y1 x2 y2 W H yaw camera-index per sample
 
     def run(self, batches, bar):
         """Consume lists of (topic, log_time_ns, rawdata) records in receive order."""
@@ -394,9 +403,29 @@ class _Extraction:
                     if size_from_camera_info:
                         w, h = info.width, info.height
                         self.image_size = (w, h) if w > 0 and h > 0 else None
+                    key = info[1:]
+                    idx = self._camera_keys.get(key)
+                    if idx is None:
+                        idx = self._new_camera(info)
+                    self.camera_idx = idx
                     streams[topic].see(info.stamp_ns, t_log)
         finally:
             self._pushed = pushed
+
+    def _new_camera(self, info):
+        """Index of the camera a CameraInfo describes (-1 when uncalibrated or unusable)."""
+        idx = -1
+        try:
+            cam = camera_from_info(info.width, info.height, info.k, info.d,
+                                   info.distortion_model, self.config.camera_pitch_deg)
+        except InputError:
+            cam = None
+        if cam is not None:
+            if cam not in self.cameras:
+                self.cameras.append(cam)
+            idx = self.cameras.index(cam)
+        self._camera_keys[info[1:]] = idx
+        return idx
 
     def _decode_pose(self, topic, raw):
         """(stamp, (x, y, z, qx, qy, qz, qw)) through the decoder, or None if undecodable.
@@ -462,6 +491,7 @@ class _Extraction:
         if size is None:
             self.dropped[NO_IMAGE_SIZE] += 1
             return
+        size = (size[0], size[1], self.camera_idx)
         self.seq += 1
         uav, ugv = self.uav.stamps, self.ugv.stamps  # a track's last stamp is its list's
         if uav and ugv and stamp <= uav[-1] and stamp <= ugv[-1]:
@@ -481,7 +511,7 @@ class _Extraction:
             return
         theta = yaw_label(a[0], a[1], g[0], self.label_mode, self.camera_yaw_offset_deg)
         self.out_ns.append(stamp)
-        self.out.extend((box[0], box[1], box[2], box[3], size[0], size[1], theta))
+        self.out.extend((box[0], box[1], box[2], box[3], size[0], size[1], theta, size[2]))
 
     def finish(self):
         """Resolve what still waits (the streams have ended) and check the boxes.
@@ -495,7 +525,7 @@ class _Extraction:
             stamp, _, box, size = heapq.heappop(self.pending)
             self._resolve(stamp, box, size)
         n = len(self.out_ns)
-        rows = np.frombuffer(self.out, dtype=float).reshape(-1, 7) if n else np.empty((0, 7))
+        rows = np.frombuffer(self.out, dtype=float).reshape(-1, 8) if n else np.empty((0, 8))
         stamp_ns = np.frombuffer(self.out_ns, dtype=np.int64) if n else \
             np.empty(0, dtype=np.int64)
         self.out = self.out_ns = None  # (the views keep the buffers)
@@ -622,9 +652,11 @@ def extract_samples(bag_paths, config=None, progress=None):
         return arrays[0] if len(arrays) == 1 else np.concatenate(arrays)
 
     rows, feats, stamp_ns = joined('rows'), joined('features'), joined('stamp_ns')
+    cameras, camera_index = _joined_cameras(parts)
     samples = Samples(features=feats, yaw_deg=rows[:, 6], boxes=rows[:, :4],
                       image_size=rows[:, 4:6], stamp=stamp_ns / NS,
-                      source=', '.join(map(str, bag_paths)))
+                      source=', '.join(map(str, bag_paths)), cameras=cameras,
+                      camera_index=camera_index)
     summary = {'bags': summaries, 'used': int(len(samples)),
                'detection_frames': sum(s['detection_frames'] for s in summaries),
                'dropped': dict(sum((Counter(s['dropped']) for s in summaries), Counter())),
@@ -640,6 +672,22 @@ def extract_samples(bag_paths, config=None, progress=None):
                              for s in summaries},
     }
     return samples, summary
+
+
+def _joined_cameras(parts):
+    """(cameras, camera_index) over recordings: equal cameras share one index."""
+    cameras, index = [], []
+    for part in parts:
+        local = part.rows[:, 7].astype(int)
+        remap = np.full(len(part.cameras) + 1, -1, dtype=int)
+        for k, cam in enumerate(part.cameras):
+            if cam not in cameras:
+                cameras.append(cam)
+            remap[k] = cameras.index(cam)
+        index.append(remap[local])        # local -1 picks the trailing -1
+    if not cameras:
+        return None, None
+    return cameras, np.concatenate(index)
 
 
 def _config_dict(config):

@@ -26,6 +26,7 @@ _D = struct.Struct('<d')
 _BBOX = struct.Struct('<5d')  # center.position.x, .y, center.theta, size_x, size_y
 _ROI = struct.Struct('<4I')
 _HEIGHT_WIDTH = struct.Struct('<2I')
+_K9 = struct.Struct('<9d')
 # CameraInfoFields(...) without the NamedTuple's Python-level __new__ (one per message).
 _new_camera_info = tuple.__new__
 
@@ -121,15 +122,24 @@ def pose_layout(msgtype, raw):
 
 
 def decode_camera_info(raw):
-    """CameraInfoFields(stamp_ns, width, height) of a sensor_msgs/CameraInfo.
+    """CameraInfoFields(stamp_ns, width, height, distortion_model, d, k) of a CameraInfo.
 
     Layout after the header: height, width (uint32 each, height first), then
-    distortion_model (string), d (float64 sequence), k (9 float64), r, p,
-    binning, roi; fields read beyond width go after the two sizes here.
+    distortion_model (string), d (uint32 count, float64s aligned to 8), k (9
+    float64), r, p, binning, roi.
     """
     stamp, off = _header(raw)
-    height, width = _HEIGHT_WIDTH.unpack_from(raw, _align(off, 4))
-    return _new_camera_info(CameraInfoFields, (stamp, width, height))
+    off = _align(off, 4)
+    height, width = _HEIGHT_WIDTH.unpack_from(raw, off)
+    model, off = _string(raw, off + 8) if _U32.unpack_from(raw, off + 8)[0] else ('', off + 12)
+    off = _align(off, 4)
+    (n,) = _U32.unpack_from(raw, off)
+    off = _align(off + 4, 8)
+    if n > 64 or off + 8 * (n + 9) > len(raw):
+        raise DecodeError(f'CameraInfo d has {n} coefficients or runs past the end')
+    d = struct.unpack_from(f'<{n}d', raw, off)
+    k = _K9.unpack_from(raw, _align(off + 8 * n, 8))
+    return _new_camera_info(CameraInfoFields, (stamp, width, height, model, d, k))
 
 
 def decode_region_of_interest(raw):

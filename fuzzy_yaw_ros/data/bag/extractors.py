@@ -23,7 +23,9 @@ def generic_pose(msg):
 
 def generic_camera_info(msg):
     """Return the CameraInfoFields of a deserialized CameraInfo."""
-    return CameraInfoFields(_stamp_ns(msg.header), int(msg.width), int(msg.height))
+    return CameraInfoFields(_stamp_ns(msg.header), int(msg.width), int(msg.height),
+                            str(msg.distortion_model), tuple(float(v) for v in msg.d),
+                            tuple(float(v) for v in msg.k))
 
 
 def generic_roi(msg):

@@ -15,6 +15,9 @@ class CameraInfoFields(NamedTuple):
     stamp_ns: int
     width: int
     height: int
+    distortion_model: str = ''
+    d: tuple = ()
+    k: tuple = (0.0,) * 9   # row-major 3x3; all zeros = uncalibrated
 
 
 @dataclass(frozen=True)
