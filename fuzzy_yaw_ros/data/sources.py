@@ -66,8 +66,8 @@ def add_recording_arguments(parser):
                    '(default 0)')
     g.add_argument('--camera-pitch', dest='camera_pitch_deg', type=argtypes.finite,
                    metavar='DEG', help='camera mounting down-tilt, degrees, positive = '
-                   'looking down (default 0); recorded with the intrinsics of each CameraInfo camera '
-                   '(the camera feature set uses it; extract writes it to camera_pitch_deg)')
+                   'looking down (default 0); recorded with the intrinsics of each CameraInfo '
+                   'camera (the camera feature set uses it; extract writes it to camera_pitch_deg)')
     g.add_argument('--salvage', action='store_true', default=None,
                    help='use the readable part of damaged recordings and report the loss')
 
