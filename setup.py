@@ -19,7 +19,7 @@ setup(
         # ros2 run looks in lib/<package>/; pip puts console scripts in bin/ only. Not
         # redundant: colcon's install_scripts writes the same file, but a pip install
         # (test_pip_install_puts_an_executable_in_lib) has only this one.
-        ('lib/' + PACKAGE, ['scripts/yaw_node']),
+        ('lib/' + PACKAGE, ['scripts/yaw_node', 'scripts/yaw_lifecycle_node']),
     ],
     install_requires=['setuptools', 'numpy'],
     extras_require={
@@ -35,6 +35,7 @@ setup(
         'console_scripts': [
             'fuzzy-yaw = fuzzy_yaw_ros.__main__:main',
             'yaw_node = fuzzy_yaw_ros.ros.yaw_node:main',
+            'yaw_lifecycle_node = fuzzy_yaw_ros.ros.yaw_lifecycle_node:main',
         ],
     },
 )

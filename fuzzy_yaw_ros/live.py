@@ -100,7 +100,7 @@ _candidate = functools.partial(tuple.__new__, Candidate)
 _decision = functools.partial(tuple.__new__, TargetDecision)
 _result = functools.partial(tuple.__new__, FrameResult)
 
-DETECTION_TYPES = ('detection2d_array', 'roi')
+DETECTION_TYPES = ('detection2d_array', 'roi', 'yolo')
 LOST_BEHAVIORS = ('silent', 'zero')
 SMOOTHING = ('none', 'ema')
 UNITS = ('rad', 'deg')
@@ -113,7 +113,9 @@ INPUT_QOS = ('sensor_data', 'reliable')
 SETTINGS = {
     'model_path': Setting('', 'model JSON file; empty = the shipped params/sugeno.json. '
                           'Changing it reloads (the old model stays if the new one fails)'),
-    'detection_type': Setting('detection2d_array', 'input message type', startup_only=True,
+    'detection_type': Setting('detection2d_array', 'input message type: vision_msgs '
+                              'Detection2DArray, sensor_msgs RegionOfInterest or yolo_ros '
+                              'yolo_msgs DetectionArray', startup_only=True,
                               choices=DETECTION_TYPES),
     'input_qos': Setting('sensor_data', 'QoS of the inputs: sensor_data (best effort, depth 5) '
                          f'or reliable (depth {RELIABLE_INPUT_DEPTH}, for benches and replay)',
@@ -220,6 +222,22 @@ def candidates_from_detections(msg):
                        for r in det.results)
         else:
             out.append(_candidate(('', 0.0, box)))
+    return out
+
+
+def candidates_from_yolo(msg):
+    """Make the candidates of a yolo_ros yolo_msgs DetectionArray message object.
+
+    One candidate per detection; its class_name is the class id that
+    target_class_id is matched against (yolo's class_id is a model index).
+    """
+    out = []
+    for det in msg.detections:
+        b = det.bbox
+        cx, cy = b.center.position.x, b.center.position.y
+        hw, hh = b.size.x / 2.0, b.size.y / 2.0
+        out.append(_candidate((det.class_name, float(det.score),
+                               (cx - hw, cy - hh, cx + hw, cy + hh))))
     return out
 
 

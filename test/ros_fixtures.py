@@ -63,6 +63,14 @@ def vision_msgs_install():
     return install
 
 
+@pytest.fixture(scope='session')
+def yolo_msgs_install():
+    """Build (or reuse) the yolo_msgs stand-in (test/yolo_msgs_compat) and make it importable."""
+    install = vision_msgs_build.ensure_built(source=vision_msgs_build.YOLO_MSGS)
+    vision_msgs_build.activate(install, 'yolo_msgs')
+    return install
+
+
 def child_env(extra=None, vision_msgs=None):
     """Environment for a child rclpy process: domain and localhost discovery kept."""
     env = dict(os.environ)

@@ -38,8 +38,9 @@ def colcon_install(tmp_path_factory):
 
 def test_colcon_install_layout(colcon_install):
     pkg = colcon_install
-    exe = pkg / 'lib/fuzzy_yaw_ros/yaw_node'
-    assert exe.is_file() and os.access(exe, os.X_OK)
+    for name in ('yaw_node', 'yaw_lifecycle_node'):
+        exe = pkg / 'lib/fuzzy_yaw_ros' / name
+        assert exe.is_file() and os.access(exe, os.X_OK), name
     assert (pkg / 'share/ament_index/resource_index/packages/fuzzy_yaw_ros').is_file()
     assert (pkg / 'share/fuzzy_yaw_ros/package.xml').is_file()
     assert (pkg / 'share/fuzzy_yaw_ros/params/yaw_node.yaml').is_file()

@@ -7,6 +7,7 @@ results into messages, parameters and diagnostics.
 
 Endpoints and QoS (relative names: remap them, namespaces apply):
   sub detections          vision_msgs/msg/Detection2DArray  sensor data (best effort, depth 5)
+                          or yolo_msgs/msg/DetectionArray (detection_type=yolo, yolo_ros)
   sub detections/roi      sensor_msgs/msg/RegionOfInterest  sensor data (detection_type=roi)
   sub camera/camera_info  sensor_msgs/msg/CameraInfo        sensor data
   pub yaw_correction      std_msgs/msg/Float64              reliable, volatile, depth 10
@@ -30,6 +31,7 @@ the stamp rules, target loss and output shaping are the pipeline's (see fuzzy_ya
   diagnostics last_reload_error); a valid file of the other kind switches cleanly.
 """
 
+import importlib
 from pathlib import Path
 import sys
 import time
@@ -45,15 +47,15 @@ from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
-from sensor_msgs.msg import CameraInfo, RegionOfInterest
+from sensor_msgs.msg import CameraInfo
 from std_msgs.msg import Float64, Header
 from std_srvs.srv import Trigger
 
 from ..core import load_model
 from ..errors import FuzzyYawError, StartupError
-from ..live import (candidates_from_detections, candidates_from_roi, check_setting,
-                    convention_text, default_model_path, LivePipeline, NO_IMAGE_SIZE,
-                    RELIABLE_INPUT_DEPTH, SETTINGS)
+from ..live import (candidates_from_detections, candidates_from_roi, candidates_from_yolo,
+                    check_setting, convention_text, default_model_path, LivePipeline,
+                    NO_IMAGE_SIZE, RELIABLE_INPUT_DEPTH, SETTINGS)
 
 CLOCK_JUMP_S = 1.0  # node clock jumps at least this big (either way) are counted
 LOG_THROTTLE_S = 5.0  # repeated per-frame warnings: at most one per this many seconds
@@ -91,64 +93,67 @@ def load_node_model(path):
         raise StartupError(str(exc)) from None
 
 
-class YawNode(Node):
-    """The live node. Construct with rclpy kwargs (context, parameter_overrides, ...)."""
+# detection_type -> (message package, message class, topic, candidates of one message);
+# a RegionOfInterest has no header and no class: its candidates need the target class id.
+INPUTS = {
+    'detection2d_array': ('vision_msgs', 'Detection2DArray', DETECTIONS_TOPIC,
+                          candidates_from_detections),
+    'yolo': ('yolo_msgs', 'DetectionArray', DETECTIONS_TOPIC, candidates_from_yolo),
+    'roi': ('sensor_msgs', 'RegionOfInterest', ROI_TOPIC, None),
+}
 
-    def __init__(self, node_name='yaw_node', **kwargs):
-        super().__init__(node_name, **kwargs)
-        try:
-            self._setup()
-        except BaseException:
-            self.destroy_node()
-            raise
 
-    def _setup(self):
+class YawWiring:
+    """Messages in and out of the live pipeline: what the plain and the lifecycle node share.
+
+    declare (parameters) -> configure (model, pipeline, publishers, service,
+    diagnostics) -> activate (subscriptions, target-loss timer) and back.
+    """
+
+    pipeline = None  # until configured
+    _sub = None      # until activated
+
+    def _declare(self):
         try:
             for name, setting in SETTINGS.items():
                 self.declare_parameter(name, setting.default, descriptor(setting))
         except Exception as exc:  # bad override type or range: rclpy's own exception types
             raise StartupError(f'parameter: {exc}') from None
+        self._pending_model = None
+        self.add_on_set_parameters_callback(self._validate_parameters)
+        self.add_post_set_parameters_callback(self._apply_parameters)
+
+    def _publisher(self, msg_type, topic):
+        return self.create_publisher(msg_type, topic, 10)
+
+    def _configure(self):
         settings = {name: self.get_parameter(name).value for name in SETTINGS}
         for name, value in settings.items():
             problem = check_setting(name, value)
             if problem:
                 raise StartupError(f"parameter '{name}': {problem}")
+        package, class_name, self._input_topic, self._candidates = \
+            INPUTS[settings['detection_type']]
+        try:
+            self._input_class = getattr(importlib.import_module(f'{package}.msg'), class_name)
+        except ImportError as exc:
+            raise StartupError(f"detection_type {settings['detection_type']} needs the "
+                               f'{package} package ({exc}); install it or set '
+                               'detection_type:=roi') from None
+        self._input_type = f'{package}/msg/{class_name}'
         clock = self.get_clock()
         self.pipeline = LivePipeline(load_node_model(settings['model_path']), settings,
                                      now_ns=lambda: clock.now().nanoseconds)
-        self._pending_model = None
         self._size_warned = False
+        self._other_types = set()  # other message types seen on the input topic (warned once)
         self._frame_id = ''  # of the last CameraInfo: the stamped twin of a RegionOfInterest
-
-        qos = qos_profile_sensor_data
-        if settings['input_qos'] == 'reliable':
-            qos = QoSProfile(depth=RELIABLE_INPUT_DEPTH, reliability=ReliabilityPolicy.RELIABLE)
-        events = SubscriptionEventCallbacks(matched=self._on_publishers_changed)
-        if settings['detection_type'] == 'roi':
-            self._sub = self.create_subscription(RegionOfInterest, ROI_TOPIC,
-                                                 self._on_roi, qos, event_callbacks=events)
-        else:
-            try:
-                from vision_msgs.msg import Detection2DArray
-            except ImportError as exc:
-                raise StartupError(f'detection_type detection2d_array needs the vision_msgs '
-                                   f'package ({exc}); install it or set detection_type:=roi'
-                                   ) from None
-            self._sub = self.create_subscription(Detection2DArray, DETECTIONS_TOPIC,
-                                                 self._on_detections, qos,
-                                                 event_callbacks=events)
-        self._info_sub = self.create_subscription(CameraInfo, CAMERA_INFO_TOPIC,
-                                                  self._on_camera_info, qos)
-        self._pub = self.create_publisher(Float64, YAW_TOPIC, 10)
-        self._stamped_pub = (self.create_publisher(Vector3Stamped, YAW_STAMPED_TOPIC, 10)
+        self._pub = self._publisher(Float64, YAW_TOPIC)
+        self._stamped_pub = (self._publisher(Vector3Stamped, YAW_STAMPED_TOPIC)
                              if settings['publish_stamped'] else None)
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self._srv = self.create_service(Trigger, '~/reload_model', self._on_reload)
-        self.add_on_set_parameters_callback(self._validate_parameters)
-        self.add_post_set_parameters_callback(self._apply_parameters)
-        steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self._diag_timer = self.create_timer(1.0, self._publish_diagnostics, clock=steady)
-        self._lost_timer = self.create_timer(0.05, self._check_lost, clock=steady)
+        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._diag_timer = self.create_timer(1.0, self._publish_diagnostics, clock=self._steady)
         self._jump_handle = clock.create_jump_callback(
             JumpThreshold(min_forward=Duration(seconds=CLOCK_JUMP_S),
                           min_backward=Duration(seconds=-CLOCK_JUMP_S)),
@@ -157,6 +162,37 @@ class YawNode(Node):
         self.get_logger().info(
             f'{model.kind} model {model.path}; publishing '
             f'{self.resolve_topic_name(YAW_TOPIC)} in {self._convention()}')
+
+    def _activate(self):
+        settings = self.pipeline.settings
+        qos = qos_profile_sensor_data
+        if settings['input_qos'] == 'reliable':
+            qos = QoSProfile(depth=RELIABLE_INPUT_DEPTH, reliability=ReliabilityPolicy.RELIABLE)
+        events = SubscriptionEventCallbacks(matched=self._on_publishers_changed)
+        callback = self._on_roi if self._candidates is None else self._on_detections
+        self._sub = self.create_subscription(self._input_class, self._input_topic, callback,
+                                             qos, event_callbacks=events)
+        self._info_sub = self.create_subscription(CameraInfo, CAMERA_INFO_TOPIC,
+                                                  self._on_camera_info, qos)
+        self._lost_timer = self.create_timer(0.05, self._check_lost, clock=self._steady)
+
+    def _deactivate(self):
+        if self._sub is not None:
+            for entity in (self._sub, self._info_sub):
+                self.destroy_subscription(entity)
+            self.destroy_timer(self._lost_timer)
+            self._sub = None
+
+    def _cleanup(self):
+        self._deactivate()
+        if self.pipeline is not None:
+            for pub in (self._pub, self._stamped_pub, self._diag_pub):
+                if pub is not None:
+                    self.destroy_publisher(pub)
+            self.destroy_service(self._srv)
+            self.destroy_timer(self._diag_timer)
+            self._jump_handle.unregister()
+            self.pipeline = None
 
     def _convention(self):
         s = self.pipeline.settings
@@ -169,6 +205,10 @@ class YawNode(Node):
             if p.name not in SETTINGS:
                 continue
             problem = check_setting(p.name, p.value)
+            if self.pipeline is None:  # not configured yet: configure reads every setting
+                if problem:
+                    return SetParametersResult(successful=False, reason=f'{p.name}: {problem}')
+                continue
             current = self.pipeline.settings[p.name]
             if not problem and SETTINGS[p.name].startup_only and p.value != current:
                 problem = f'set at startup only (it is {current!r}); restart the node to change it'
@@ -184,6 +224,8 @@ class YawNode(Node):
         return SetParametersResult(successful=True)
 
     def _apply_parameters(self, params):
+        if self.pipeline is None:
+            return
         settings = dict(self.pipeline.settings)
         settings.update((p.name, p.value) for p in params if p.name in SETTINGS)
         if self._pending_model is not None:
@@ -238,7 +280,7 @@ class YawNode(Node):
     def _on_detections(self, msg):
         t0 = time.perf_counter()
         stamp_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-        self._process(candidates_from_detections(msg), stamp_ns, msg.header, t0)
+        self._process(self._candidates(msg), stamp_ns, msg.header, t0)
 
     def _on_roi(self, msg):
         t0 = time.perf_counter()
@@ -281,18 +323,54 @@ class YawNode(Node):
             self._publish(value, None)
 
     # -- diagnostics
+    def _check_input_types(self):
+        """Warn once per type when a publisher on our input topic sends another type."""
+        if self._sub is None:
+            return
+        topic = self._sub.topic_name
+        for info in self.get_publishers_info_by_topic(topic):
+            found = info.topic_type
+            if found != self._input_type and found not in self._other_types:
+                self._other_types.add(found)
+                hint = [t for t, (p, c, _, _) in INPUTS.items() if f'{p}/msg/{c}' == found]
+                self.get_logger().warning(
+                    f'{topic} has a publisher of {found}, but this node takes '
+                    f'{self._input_type} (detection_type '
+                    f"{self.pipeline.settings['detection_type']}): its messages never arrive"
+                    + (f'; set detection_type:={hint[0]}' if hint else ''))
+
     def diagnostics_status(self):
         """Return the node's DiagnosticStatus (also what tests inspect)."""
-        level, summary, values = self.pipeline.status(self._sub.get_publisher_count())
+        publishers = self._sub.get_publisher_count() if self._sub is not None else 0
+        level, summary, values = self.pipeline.status(publishers)
+        values['input_type'] = self._input_type
+        values['other_input_types'] = ','.join(sorted(self._other_types))
+        if self._sub is None:
+            level, summary = 'ok', 'inactive (lifecycle)'
         fqn = self.get_fully_qualified_name()  # two UAVs' nodes must not share a status name
         return DiagnosticStatus(level=LEVELS[level], name=f'{fqn}: fuzzy yaw',
                                 message=summary, hardware_id=fqn,
                                 values=[KeyValue(key=k, value=v) for k, v in values.items()])
 
     def _publish_diagnostics(self):
+        self._check_input_types()
         msg = DiagnosticArray(status=[self.diagnostics_status()])
         msg.header.stamp = self.get_clock().now().to_msg()
         self._diag_pub.publish(msg)
+
+
+class YawNode(YawWiring, Node):
+    """The live node. Construct with rclpy kwargs (context, parameter_overrides, ...)."""
+
+    def __init__(self, node_name='yaw_node', **kwargs):
+        super().__init__(node_name, **kwargs)
+        try:
+            self._declare()
+            self._configure()
+            self._activate()
+        except BaseException:
+            self.destroy_node()
+            raise
 
 
 def main(args=None):

@@ -1,14 +1,14 @@
-"""Build the test-only vision_msgs 4.x interface package with colcon, cached.
+"""Build a test-only interface package with colcon, cached: vision_msgs 4.x by default.
 
-vision_msgs is not on PyPI, so the tests build this stand-in from the PyPI
-ament/rosidl wheels (the cmake files they ship name
-the wheel builder's Python include paths, rewritten here to the venv's). The result lives in
-<repo>/.cache/vision_msgs/<hash>/install, keyed by a hash of the package
-inputs, and is reused until an input changes.
+vision_msgs (and yolo_msgs, test/yolo_msgs_compat) are not on PyPI, so the
+tests build stand-ins from the PyPI ament/rosidl wheels (the cmake files they
+ship name the wheel builder's Python include paths, rewritten here to the
+venv's). The result lives in <repo>/.cache/<package>/<hash>/install, keyed by a
+hash of the package inputs, and is reused until an input changes.
 
 Usage (CI runs this before pytest; the test fixtures call ensure_built()):
 
-    .venv/bin/python test/vision_msgs_compat/build.py [--env-file FILE]
+    .venv/bin/python test/vision_msgs_compat/build.py [--env-file FILE] [--source DIR]
 
 prints `export NAME=VALUE` lines (or writes them to FILE) that put the
 install on PYTHONPATH, AMENT_PREFIX_PATH and LD_LIBRARY_PATH.
@@ -32,7 +32,7 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parents[1]
-CACHE = REPO / '.cache' / 'vision_msgs'
+YOLO_MSGS = REPO / 'test' / 'yolo_msgs_compat'
 INPUTS = ('package.xml', 'CMakeLists.txt')
 DONE_MARKER = '.complete'
 WHEEL_PYTHON_INCLUDE = '/opt/python/cp311-cp311/include/python3.11'
@@ -43,10 +43,20 @@ class BuildError(RuntimeError):
     """colcon could not build the package (the log is in the message)."""
 
 
-def input_hash():
+def package_name(source=HERE):
+    """The <name> in the interface package's package.xml."""
+    import xml.etree.ElementTree as ET
+    return ET.parse(source / 'package.xml').getroot().findtext('name')
+
+
+def cache_dir(source=HERE):
+    return REPO / '.cache' / package_name(source)
+
+
+def input_hash(source=HERE):
     """Hash of everything that changes the build: msg files, CMake, package.xml."""
     h = hashlib.sha256()
-    files = [HERE / name for name in INPUTS] + sorted((HERE / 'msg').glob('*.msg'))
+    files = [source / name for name in INPUTS] + sorted((source / 'msg').glob('*.msg'))
     for path in files:
         h.update(path.name.encode() + b'\0' + path.read_bytes() + b'\0')
     h.update(sys.version.encode())
@@ -79,27 +89,28 @@ def fix_wheel_cmake_paths(prefix=sys.prefix):
     return changed
 
 
-def install_dir():
-    return CACHE / input_hash() / 'install'
+def install_dir(source=HERE):
+    return cache_dir(source) / input_hash(source) / 'install'
 
 
-def ensure_built(verbose=False):
+def ensure_built(verbose=False, source=HERE):
     """Return the install dir, building it first if the cache lacks it."""
-    target = install_dir()
+    target = install_dir(source)
     if (target / DONE_MARKER).exists():
         return target
-    CACHE.mkdir(parents=True, exist_ok=True)
-    with open(CACHE / '.lock', 'w') as lock:
+    cache = cache_dir(source)
+    cache.mkdir(parents=True, exist_ok=True)
+    with open(cache / '.lock', 'w') as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)  # one builder at a time; others wait and reuse
         if (target / DONE_MARKER).exists():
             return target
         fix_wheel_cmake_paths()
-        _build(target, verbose)
+        _build(target, verbose, source)
     return target
 
 
-def _build(target, verbose):
-    work = Path(tempfile.mkdtemp(prefix='build-', dir=CACHE))
+def _build(target, verbose, source):
+    work = Path(tempfile.mkdtemp(prefix='build-', dir=cache_dir(source)))
     env = dict(os.environ)
     prefix = sys.prefix
     for var in ('AMENT_PREFIX_PATH', 'CMAKE_PREFIX_PATH'):
@@ -108,7 +119,7 @@ def _build(target, verbose):
     env['PYTHON_EXECUTABLE'] = sys.executable
     colcon = Path(sys.executable).with_name('colcon')
     cmd = [str(colcon), 'build', '--merge-install',
-           '--base-paths', str(HERE),
+           '--base-paths', str(source),
            '--build-base', str(work / 'build'),
            '--install-base', str(work / 'install'),
            '--event-handlers', 'console_direct-' if not verbose else 'console_direct+',
@@ -119,8 +130,8 @@ def _build(target, verbose):
     if proc.returncode != 0:
         log = proc.stdout[-6000:]
         shutil.rmtree(work, ignore_errors=True)
-        raise BuildError(f'colcon build of {HERE} failed (exit {proc.returncode}):\n{log}')
-    (work / 'install' / DONE_MARKER).write_text(input_hash() + '\n')
+        raise BuildError(f'colcon build of {source} failed (exit {proc.returncode}):\n{log}')
+    (work / 'install' / DONE_MARKER).write_text(input_hash(source) + '\n')
     if target.parent.exists():
         shutil.rmtree(target.parent)
     target.parent.mkdir(parents=True)
@@ -145,7 +156,7 @@ def runtime_env(install, base=None):
     }
 
 
-def activate(install):
+def activate(install, package='vision_msgs'):
     """Make the built package usable in this already-running process.
 
     Python finds it through sys.path; rosidl's typesupport lookup reads
@@ -161,7 +172,7 @@ def activate(install):
         sys.path.insert(0, site)
     for name in ('generator_c', 'typesupport_c', 'typesupport_cpp', 'typesupport_fastrtps_c',
                  'typesupport_introspection_c', 'generator_py'):
-        ctypes.CDLL(str(install / 'lib' / f'libvision_msgs__rosidl_{name}.so'),
+        ctypes.CDLL(str(install / 'lib' / f'lib{package}__rosidl_{name}.so'),
                     mode=ctypes.RTLD_GLOBAL)
 
 
@@ -169,11 +180,13 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     parser.add_argument('--env-file', help='write the export lines to this file')
     parser.add_argument('--verbose', action='store_true', help='show the colcon output')
+    parser.add_argument('--source', type=Path, default=HERE,
+                        help='interface package directory (default: the vision_msgs one)')
     args = parser.parse_args(argv)
     try:
-        install = ensure_built(args.verbose)
+        install = ensure_built(args.verbose, args.source.resolve())
     except BuildError as exc:
-        print(f'vision_msgs_compat: error: {exc}', file=sys.stderr)
+        print(f'{args.source.name}: error: {exc}', file=sys.stderr)
         return 1
     env = runtime_env(install, base={})
     lines = ''.join(f'export {k}="{v}${{{k}:+:${k}}}"\n' for k, v in env.items())
@@ -181,7 +194,7 @@ def main(argv=None):
         Path(args.env_file).write_text(lines)
     else:
         sys.stdout.write(lines)
-    print(f'vision_msgs_compat: {install}', file=sys.stderr)
+    print(f'{args.source.name}: {install}', file=sys.stderr)
     return 0
 
 

@@ -1,0 +1,92 @@
+"""`yaw_lifecycle_node`: yaw_node as a managed (lifecycle) node.
+
+The same node, parameters, endpoints and pipeline as `yaw_node` (the default of
+`ros2 run`), driven by lifecycle transitions as perception nodes such as yolo_ros are:
+  configure   check the parameters, load and validate the model, create the
+              publishers (lifecycle ones for the yaw), ~/reload_model and diagnostics
+  activate    subscribe to the detections and CameraInfo; output flows
+  deactivate  unsubscribe: no yaw is published (diagnostics go on, 'inactive')
+  cleanup     back to unconfigured: publishers, service and model released
+A failed configure (bad model file, missing message package) logs the one-line reason
+and stays unconfigured; fix the parameter and configure again.
+
+    ros2 run fuzzy_yaw_ros yaw_lifecycle_node
+    ros2 lifecycle set /yaw_node configure && ros2 lifecycle set /yaw_node activate
+"""
+
+import sys
+
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
+
+from .yaw_node import YawWiring
+from ..errors import StartupError
+
+
+class YawLifecycleNode(YawWiring, LifecycleNode):
+    """The managed node. Construct with rclpy kwargs (context, parameter_overrides, ...)."""
+
+    def __init__(self, node_name='yaw_node', **kwargs):
+        super().__init__(node_name, **kwargs)
+        try:
+            self._declare()
+        except BaseException:
+            self.destroy_node()
+            raise
+
+    def _publisher(self, msg_type, topic):
+        return self.create_lifecycle_publisher(msg_type, topic, 10)
+
+    def on_configure(self, state):
+        """Load the model and create the publishers; stay unconfigured if that fails."""
+        try:
+            self._configure()
+        except StartupError as exc:
+            self.get_logger().error(f'configure failed: {exc}')
+            self._cleanup()
+            return TransitionCallbackReturn.FAILURE
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_activate(self, state):
+        """Subscribe; the lifecycle publishers are activated by the base class."""
+        self._activate()
+        return super().on_activate(state)
+
+    def on_deactivate(self, state):
+        """Unsubscribe: no more output until the next activate."""
+        self._deactivate()
+        return super().on_deactivate(state)
+
+    def on_cleanup(self, state):
+        """Release the model, publishers, service and diagnostics."""
+        self._cleanup()
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_shutdown(self, state):
+        """Release everything on the way out."""
+        self._cleanup()
+        return TransitionCallbackReturn.SUCCESS
+
+
+def main(args=None):
+    """Run yaw_lifecycle_node until Ctrl-C (it starts unconfigured)."""
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = YawLifecycleNode()
+        rclpy.spin(node)
+    except StartupError as exc:
+        print(f'yaw_lifecycle_node: error: {exc}', file=sys.stderr)
+        return 1
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,27 @@
+cmake_minimum_required(VERSION 3.8)
+project(yolo_msgs)
+
+# Test-only yolo_msgs stand-in: DetectionArray and the types it nests.
+find_package(ament_cmake REQUIRED)
+find_package(rosidl_default_generators REQUIRED)
+find_package(std_msgs REQUIRED)
+find_package(geometry_msgs REQUIRED)
+
+rosidl_generate_interfaces(${PROJECT_NAME}
+  "msg/Point2D.msg"
+  "msg/Vector2.msg"
+  "msg/Pose2D.msg"
+  "msg/BoundingBox2D.msg"
+  "msg/BoundingBox3D.msg"
+  "msg/Mask.msg"
+  "msg/KeyPoint2D.msg"
+  "msg/KeyPoint2DArray.msg"
+  "msg/KeyPoint3D.msg"
+  "msg/KeyPoint3DArray.msg"
+  "msg/Detection.msg"
+  "msg/DetectionArray.msg"
+  DEPENDENCIES std_msgs geometry_msgs
+)
+
+ament_export_dependencies(rosidl_default_runtime)
+ament_package()

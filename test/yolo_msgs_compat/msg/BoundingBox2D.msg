@@ -1,0 +1,3 @@
+# centre and size in pixels
+Pose2D center
+Vector2 size
