@@ -132,6 +132,7 @@ class YawWiring:
             problem = check_setting(name, value)
             if problem:
                 raise StartupError(f"parameter '{name}': {problem}")
+        model = load_node_model(settings['model_path'])
         package, class_name, self._input_topic, self._candidates = \
             INPUTS[settings['detection_type']]
         try:
@@ -142,8 +143,7 @@ class YawWiring:
                                'detection_type:=roi') from None
         self._input_type = f'{package}/msg/{class_name}'
         clock = self.get_clock()
-        self.pipeline = LivePipeline(load_node_model(settings['model_path']), settings,
-                                     now_ns=lambda: clock.now().nanoseconds)
+        self.pipeline = LivePipeline(model, settings, now_ns=lambda: clock.now().nanoseconds)
         self._size_warned = False
         self._other_types = set()  # other message types seen on the input topic (warned once)
         self._frame_id = ''  # of the last CameraInfo: the stamped twin of a RegionOfInterest
