@@ -33,9 +33,9 @@ setup(
     tests_require=['pytest'],
     entry_points={
         'console_scripts': [
-            'fuzzy-yaw = fuzzy_yaw_ros.__main__:main',
-            'yaw_node = fuzzy_yaw_ros.ros.yaw_node:main',
-            'yaw_lifecycle_node = fuzzy_yaw_ros.ros.yaw_lifecycle_node:main',
+            'fuzzy-yaw = fuzzy_yaw_ros.entry:fuzzy_yaw',
+            'yaw_node = fuzzy_yaw_ros.entry:yaw_node',
+            'yaw_lifecycle_node = fuzzy_yaw_ros.entry:yaw_lifecycle_node',
         ],
     },
 )

@@ -295,7 +295,7 @@ def main(argv=None, release_signals=None):
     (130 SIGINT, 143 SIGTERM) when interrupted, with one line on stderr.
 
     release_signals: the signal mask to restore once the handlers are in place
-    (the executable holds SIGINT/SIGTERM while it imports; see __main__.py).
+    (the executable holds SIGINT/SIGTERM while it imports; see entry.py).
     """
     sigterm = _SigtermRaises()
     in_main_thread = threading.current_thread() is threading.main_thread()
@@ -345,5 +345,5 @@ def main(argv=None, release_signals=None):
     return 0
 
 
-if __name__ == '__main__':  # (the executable is __main__.py, which also holds signals)
+if __name__ == '__main__':  # (the executables go through entry.py, which also holds signals)
     sys.exit(main())

@@ -230,7 +230,7 @@ def test_atomic_open_fsyncs_the_file_then_the_directory_entry(tmp_path, monkeypa
 
 @pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM])
 def test_a_signal_held_during_the_imports_ends_in_one_line(signum, capsys):
-    """The executable holds SIGINT/SIGTERM while it imports (__main__.py); one that
+    """The executable holds SIGINT/SIGTERM while it imports (entry.py); one that
     arrived meanwhile is raised where cli.main handles it: one line, 128 + N."""
     from fuzzy_yaw_ros import cli
     held = signal.pthread_sigmask(signal.SIG_BLOCK, {signum})

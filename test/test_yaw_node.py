@@ -404,25 +404,28 @@ def test_param_dirs_without_ament_prefix_path(monkeypatch):
     assert live.default_model_path() == REPO / 'params' / 'sugeno.json'
 
 
-def run_node_until(args, env, needle, timeout=30.0, then=signal.SIGINT):
+# The node's executable, as setup.py's entry point and scripts/yaw_node run it.
+NODE_EXECUTABLE = [sys.executable, '-c',
+                   'import sys; from fuzzy_yaw_ros.entry import yaw_node; sys.exit(yaw_node())']
+
+
+def run_node_until(args, env, needle, timeout=30.0, then=signal.SIGINT, cmd=NODE_EXECUTABLE):
     """Start yaw_node as a child, wait for `needle` in its output, send `then`; return
-    (exit status, whole output). `needle=None` sends the signal right away."""
-    proc = subprocess.Popen([sys.executable, '-m', 'fuzzy_yaw_ros.ros.yaw_node', *args],
-                            env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                            text=True, start_new_session=True)
+    (exit status, whole output)."""
+    proc = subprocess.Popen([*cmd, *args], env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True, start_new_session=True)
     lines, seen = [], threading.Event()
 
     def read():
         for line in proc.stdout:
             lines.append(line)
-            if needle is not None and needle in line:
+            if needle in line:
                 seen.set()
         seen.set()
     reader = threading.Thread(target=read, daemon=True)
     reader.start()
     try:
-        if needle is not None:
-            seen.wait(timeout)
+        seen.wait(timeout)
         proc.send_signal(then)
         proc.wait(timeout=30)
     finally:
@@ -495,3 +498,16 @@ def test_diagnostics_carry_provenance_as_compact_json(ros, model_files):
     assert ' ' not in text.replace('synthetic test set', '')
     assert json.loads(text) == json.loads(json.dumps(node.pipeline.model.provenance))
     assert json.loads(text)['source'] == 'synthetic test set'
+
+
+@pytest.mark.parametrize('needle', ['| rclpy', '| fuzzy_yaw_ros.live', 'model /'])
+def test_ctrl_c_while_starting_is_no_traceback(needle):
+    """Ctrl-C inside rclpy's import, inside ours, and just after the model is loaded (while
+    rclpy makes its executor): the node ends quietly. `-X importtime` reports each import
+    as it completes, which tells the test where the start-up has got to."""
+    env = child_env()
+    status, text = run_node_until(['--ros-args', '-p', 'detection_type:=roi'], env, needle,
+                                  cmd=[sys.executable, '-X', 'importtime', *NODE_EXECUTABLE[1:]])
+    assert needle in text, text
+    assert 'Traceback' not in text and 'KeyboardInterrupt' not in text, text
+    assert status == 0, text

@@ -16,11 +16,9 @@ and stays unconfigured; fix the parameter and configure again.
 
 import sys
 
-import rclpy
-from rclpy.executors import ExternalShutdownException
 from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
 
-from .yaw_node import YawWiring
+from .yaw_node import spin, YawWiring
 from ..errors import StartupError
 
 
@@ -69,23 +67,9 @@ class YawLifecycleNode(YawWiring, LifecycleNode):
         return TransitionCallbackReturn.SUCCESS
 
 
-def main(args=None):
+def main(args=None, release_signals=None):
     """Run yaw_lifecycle_node until Ctrl-C (it starts unconfigured)."""
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = YawLifecycleNode()
-        rclpy.spin(node)
-    except StartupError as exc:
-        print(f'yaw_lifecycle_node: error: {exc}', file=sys.stderr)
-        return 1
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return spin(YawLifecycleNode, 'yaw_lifecycle_node', args, release_signals)
 
 
 if __name__ == '__main__':

@@ -33,6 +33,7 @@ the stamp rules, target loss and output shaping are the pipeline's (see fuzzy_ya
 
 import importlib
 from pathlib import Path
+import signal
 import sys
 import time
 
@@ -44,7 +45,7 @@ import rclpy
 from rclpy.clock import Clock, ClockType, JumpThreshold
 from rclpy.duration import Duration
 from rclpy.event_handler import SubscriptionEventCallbacks
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import CameraInfo
@@ -373,15 +374,25 @@ class YawNode(YawWiring, Node):
             raise
 
 
-def main(args=None):
-    """Run yaw_node until Ctrl-C; 1 with a one-line error if it cannot start."""
+def spin(make_node, who, args=None, release_signals=None):
+    """Run the node `make_node()` makes until Ctrl-C; 1 with a one-line error if it cannot start.
+
+    release_signals: the signal mask to restore once the node and its executor
+    exist (the executables hold SIGINT/SIGTERM while they import and start, see
+    entry.py: rclpy's handler shutting the context down under a half-made
+    executor would end in a traceback).
+    """
     rclpy.init(args=args)
     node = None
     try:
-        node = YawNode()
-        rclpy.spin(node)
+        executor = SingleThreadedExecutor()
+        node = make_node()
+        executor.add_node(node)
+        if release_signals is not None:  # a signal held meanwhile is delivered here
+            signal.pthread_sigmask(signal.SIG_SETMASK, release_signals)
+        executor.spin()
     except StartupError as exc:
-        print(f'yaw_node: error: {exc}', file=sys.stderr)
+        print(f'{who}: error: {exc}', file=sys.stderr)
         return 1
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
@@ -390,6 +401,11 @@ def main(args=None):
             node.destroy_node()
         rclpy.try_shutdown()
     return 0
+
+
+def main(args=None, release_signals=None):
+    """Run yaw_node until Ctrl-C; 1 with a one-line error if it cannot start."""
+    return spin(YawNode, 'yaw_node', args, release_signals)
 
 
 if __name__ == '__main__':

@@ -1,0 +1,36 @@
+"""The executables `fuzzy-yaw`, `yaw_node` and `yaw_lifecycle_node`: signals held while they import.
+
+A Ctrl-C (or SIGTERM) during the first half second would land inside numpy's
+or rclpy's import and end in a traceback from there (numpy even turns it into
+an ImportError). So SIGINT and SIGTERM are blocked before the heavy imports
+and the mask is handed to the command, which restores it once its own
+handling is in place: a signal that came meanwhile is delivered there. This
+module imports nothing heavy itself.
+"""
+
+import importlib
+import signal
+
+HELD = frozenset({signal.SIGINT, signal.SIGTERM})
+
+
+def run_held(module, function='main'):
+    """Import `module` with SIGINT/SIGTERM held, then call its `function(release_signals=mask)`."""
+    held = signal.pthread_sigmask(signal.SIG_BLOCK, HELD)
+    target = getattr(importlib.import_module(module), function)
+    return target(release_signals=held)
+
+
+def fuzzy_yaw():
+    """Run the `fuzzy-yaw` command line."""
+    return run_held('fuzzy_yaw_ros.cli')
+
+
+def yaw_node():
+    """Run the live node (`ros2 run fuzzy_yaw_ros yaw_node`, or `yaw_node` in the venv)."""
+    return run_held('fuzzy_yaw_ros.ros.yaw_node')
+
+
+def yaw_lifecycle_node():
+    """Run the managed (lifecycle) node."""
+    return run_held('fuzzy_yaw_ros.ros.yaw_lifecycle_node')
