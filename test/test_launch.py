@@ -41,7 +41,7 @@ def test_declared_arguments_remaps_and_node_without_importing_launch():
     kwargs = {k.arg: k.value for k in call.keywords}
     assert {k: kwargs[k].value for k in ('package', 'executable', 'name')} == {
         'package': 'fuzzy_yaw_ros', 'executable': 'yaw_node', 'name': 'yaw_node'}
-    assert "'yaw_node = fuzzy_yaw_ros.ros.yaw_node:main'" in (REPO / 'setup.py').read_text()
+    assert "'yaw_node = fuzzy_yaw_ros.entry:yaw_node'" in (REPO / 'setup.py').read_text()
     assert {'namespace', 'parameters', 'remappings'} <= set(kwargs)
     assert "glob('launch/*.launch.py')" in (REPO / 'setup.py').read_text()  # installed
 
