@@ -1,4 +1,4 @@
-"""The executables `fuzzy-yaw`, `yaw_node` and `yaw_lifecycle_node`: signals held while they import.
+"""The executables fuzzy-yaw, yaw_node and yaw_lifecycle_node: signals held while they import.
 
 A Ctrl-C (or SIGTERM) during the first half second would land inside numpy's
 or rclpy's import and end in a traceback from there (numpy even turns it into
