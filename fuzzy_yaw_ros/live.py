@@ -34,8 +34,11 @@ import sys
 import time
 from typing import NamedTuple, Optional, Tuple
 
+from .core.camera import camera_features_one, camera_from_info, MAX_PITCH_DEG
 from .core.features import box_features_one
 from .core.selection import POLICIES, select_target
+from .data.cameras import (describe_size, is_camera_model, mismatch_text, model_cameras,
+                           own_camera, size_mismatch_text)
 from .errors import InputError
 
 PACKAGE = 'fuzzy_yaw_ros'
@@ -46,13 +49,15 @@ LATENCY_WINDOW = 1000
 # Boxes rejected by the guards are counted per box under core.features' reason codes.
 # Why a frame gave no output besides core.selection's reasons (counted per frame).
 NO_IMAGE_SIZE = 'no_image_size'
+NO_INTRINSICS = 'no_intrinsics'   # a camera-feature model without a calibrated CameraInfo
+PITCH_FROM_MODEL = 90.0  # camera_pitch_deg: use the model file's training pitch
 ALL_BOXES_INVALID = 'all_boxes_invalid'
 NON_FINITE_OUTPUT = 'non_finite_output'
 OUT_OF_ORDER = 'out_of_order'
 TOO_OLD = 'too_old'
 STAMP_JUMP = 'stamp_jump'  # not a drop: StampOrder's word for "accept, filters restart"
 # Frames that say nothing about the target now: no 0.0 for them in lost_target_behavior=zero.
-NOT_A_FRAME_NOW = (NO_IMAGE_SIZE, OUT_OF_ORDER, TOO_OLD)
+NOT_A_FRAME_NOW = (NO_IMAGE_SIZE, NO_INTRINSICS, OUT_OF_ORDER, TOO_OLD)
 
 
 # ----------------------------------------------------------------- records
@@ -123,6 +128,11 @@ SETTINGS = {
     'publish_stamped': Setting(True, 'also publish yaw_correction_stamped '
                                '(geometry_msgs/Vector3Stamped: the yaw about z with the '
                                "detection's header)", startup_only=True),
+    'camera_pitch_deg': Setting(PITCH_FROM_MODEL, 'camera mounting down-tilt in degrees, '
+                                'positive = looking down (-85..85), for camera-feature models '
+                                '(which take K and D from CameraInfo); '
+                                f"{PITCH_FROM_MODEL:g} = the model file's training pitch",
+                                float_range=(-PITCH_FROM_MODEL, PITCH_FROM_MODEL)),
     'image_width': Setting(0, 'image width in px; 0 = from CameraInfo', int_range=(0, 100000)),
     'image_height': Setting(0, 'image height in px; 0 = from CameraInfo',
                             int_range=(0, 100000)),
@@ -169,6 +179,10 @@ def check_setting(name, value):
     """Why `value` is not allowed for setting `name`, or None (choices; rclpy checks ranges)."""
     if name not in SETTINGS:
         return 'unknown setting'
+    if name == 'camera_pitch_deg' and not (value == PITCH_FROM_MODEL
+                                           or abs(value) <= MAX_PITCH_DEG):
+        return (f'{value!r} is neither within +-{MAX_PITCH_DEG:g} degrees nor '
+                f"{PITCH_FROM_MODEL:g} (the model file's pitch)")
     choices = SETTINGS[name].choices
     if choices and value not in choices:
         return f'{value!r} is not one of {", ".join(choices)}'
@@ -305,6 +319,13 @@ def convention_text(units, sign):
     return f'{words}, {side}'
 
 
+@functools.lru_cache(maxsize=1)
+def _have_opencv():
+    """Whether OpenCV is installed (only lenses with distortion need it)."""
+    import importlib.util
+    return importlib.util.find_spec('cv2') is not None
+
+
 def _percentile(sorted_values, q):
     if not sorted_values:
         return float('nan')
@@ -327,6 +348,7 @@ class Counters:
         self.lost_events = 0
         self.camera_info_in = 0
         self.camera_info_rejected = 0
+        self.camera_mismatch = 0    # CameraInfo messages of a camera a paper model was not fit on
         self.image_size_changes = 0
         self.stamp_jumps = 0
         self.clock_jumps = 0
@@ -356,6 +378,13 @@ class LivePipeline:
         self._last_accept_time = None   # steady clock, seconds
         self._box_for = None
         self._box_cache = None
+        self._info_key = None
+        self.info_camera = None     # the calibrated CameraInfo camera (no pitch), or None
+        self.camera = None          # info_camera at the pitch in force
+        self.mismatch = None        # paper model on a camera it was not fitted on: why
+        self._notice = None         # a one-shot line for the node's log
+        self._noticed = set()
+        self._refresh_camera()
         self.restart_filters()
 
     # -- configuration
@@ -363,13 +392,17 @@ class LivePipeline:
         """Use new (already checked) settings; a smoothing change restarts the filter."""
         if settings['smoothing'] != self.settings['smoothing']:
             self._smoothed = None
+        pitch_changed = settings['camera_pitch_deg'] != self.settings['camera_pitch_deg']
         self.settings = dict(settings)
+        if pitch_changed:
+            self._refresh_camera()
 
     def use_model(self, model):
         """Serve `model` from the next frame (smoothing restarts from it)."""
         self.model = model
         self.last_reload_error = ''
         self._smoothed = None
+        self._refresh_camera()
 
     def reload_failed(self, reason):
         """Remember why a reload failed while the old model stays in service."""
@@ -382,22 +415,74 @@ class LivePipeline:
         self._last_output_stamp = None
 
     # -- inputs
-    def camera_info(self, width, height):
-        """Take a CameraInfo size; return the previous good size when it changed, else None."""
+    def camera_info(self, width, height, k=None, d=(), distortion_model=''):
+        """Take a CameraInfo (size, and K/D when given); return the previous good size
+        when it changed, else None. A new camera is checked against the model's."""
         c = self.counters
         c.camera_info_in += 1
         width, height = int(width), int(height)
         if width <= 0 or height <= 0:
             c.camera_info_rejected += 1
             return None
+        if k is not None:
+            key = (width, height, tuple(k), tuple(d), distortion_model)
+            if key != self._info_key:
+                self._info_key = key
+                try:
+                    self.info_camera = camera_from_info(width, height, key[2], key[3],
+                                                        distortion_model)
+                except InputError:
+                    self.info_camera = None      # a K or D we cannot use: uncalibrated
+                self._refresh_camera()
         old = self.info_size
+        self.info_size = (width, height)
+        if k is None and old != (width, height):
+            self._refresh_camera()
+        if self.mismatch:
+            c.camera_mismatch += 1
         if old == (width, height):
             return None
-        self.info_size = (width, height)
         if old[0] > 0:
             c.image_size_changes += 1
             return old
         return None
+
+    def take_notice(self):
+        """The one-shot log line about the camera (a mismatch), or None."""
+        text, self._notice = self._notice, None
+        return text
+
+    def pitch_in_force(self):
+        """(pitch_deg, where it comes from): the parameter, else the model's training pitch."""
+        p = self.settings['camera_pitch_deg']
+        if p != PITCH_FROM_MODEL:
+            return float(p), 'parameter camera_pitch_deg'
+        cams = model_cameras(self.model)
+        if cams:
+            return cams[0].pitch_deg, "the model file's training camera"
+        return 0.0, 'default (the model file records no camera)'
+
+    def _refresh_camera(self):
+        """Recompute the camera in force and the paper-model mismatch."""
+        self._camera_mode = is_camera_model(self.model)
+        cam = self.info_camera
+        self.camera = cam.with_pitch(self.pitch_in_force()[0]) if cam is not None else None
+        self.camera_problem = ''
+        if self._camera_mode and cam is not None and cam.distorted and not _have_opencv():
+            self.camera_problem = ('the lens has distortion and undistortion needs OpenCV '
+                                   '(python3-opencv), which is not installed')
+            self.camera = None
+        self._own = self._camera_mode and cam is not None and own_camera(self.model, cam)
+        mismatch = None
+        if not self._camera_mode and model_cameras(self.model):
+            if cam is not None:
+                mismatch = mismatch_text(model_cameras(self.model), [cam])
+            elif self.info_size[0] > 0:
+                mismatch = size_mismatch_text(model_cameras(self.model), self.info_size)
+        self.mismatch = mismatch
+        if mismatch and mismatch not in self._noticed:
+            self._noticed.add(mismatch)
+            self._notice = mismatch
 
     def image_size(self):
         """Return (W, H) in force: the parameters if both > 0, else CameraInfo's, else None."""
@@ -428,6 +513,9 @@ class LivePipeline:
         size = self.image_size()
         if size is None:
             return self._no_output(NO_IMAGE_SIZE, jumped)
+        camera_mode = self._camera_mode
+        if camera_mode and self.camera is None:
+            return self._no_output(NO_INTRINSICS, jumped)
         decision = decide_target(candidates, size[0], size[1], s['target_class_id'],
                                  s['min_score'], s['selection'], self._previous_center)
         for r in decision.rejected:
@@ -435,8 +523,17 @@ class LivePipeline:
         if decision.features is None:
             return self._no_output(decision.reason, jumped, decision)
         f = decision.features
-        c_x, area, ar = float(f[0]), float(f[2]), float(f[3])
-        theta = self.model.predict_one(c_x, area, ar)
+        if camera_mode:
+            try:
+                f = camera_features_one(*decision.box, self.camera)
+            except InputError as err:
+                c.rejected[err.reason] += 1
+                return self._no_output(ALL_BOXES_INVALID, jumped, decision)
+            c_x, area, ar = f[0], f[2], f[3]
+            theta = self.model.predict_one(c_x, area, ar, f[4], self._own)
+        else:
+            c_x, area, ar = float(f[0]), float(f[2]), float(f[3])
+            theta = self.model.predict_one(c_x, area, ar)
         if not math.isfinite(theta):
             return self._no_output(NON_FINITE_OUTPUT, jumped, decision)
         (c_lo, c_hi), (a_lo, a_hi), (r_lo, r_hi) = self._model_box()
@@ -513,13 +610,25 @@ class LivePipeline:
         level, summary = 'ok', 'tracking target'
         if size is None:
             level, summary = 'warn', 'waiting for the image size'
+        elif self._camera_mode and self.camera is None:
+            level, summary = 'warn', (self.camera_problem or 'waiting for a calibrated '
+                                      'CameraInfo (K) for the camera model')
         elif self.lost:
             level, summary = 'warn', 'target lost'
+        if self.mismatch:
+            level, summary = 'warn', self.mismatch
         if self.last_reload_error:
             level, summary = 'warn', 'model reload failed (old model in service)'
         s = self.settings
+        pitch, pitch_source = self.pitch_in_force()
         values = {
             'model_kind': self.model.kind,
+            'feature_set': 'camera' if self._camera_mode else 'paper',
+            'model_cameras': '; '.join(m.describe() for m in model_cameras(self.model)) or 'none',
+            'camera': (self.camera.describe() if self.camera is not None else
+                       describe_size(self.info_size) + ' (no calibrated K)'),
+            'camera_pitch_deg': f'{pitch:g} ({pitch_source})',
+            'camera_mismatch': str(c.camera_mismatch),
             'model_path': str(self.model.path),
             'model_provenance': json.dumps(self.model.provenance, separators=(',', ':'),
                                            sort_keys=True, default=str),

@@ -34,6 +34,10 @@
     # about z (vector.z, same value and convention as yaw_correction) with the
     # detection's header, so consumers can synchronise and reject stale values.
     publish_stamped: true
+    # Camera mounting down-tilt in degrees (positive = looking down, -85..85) for
+    # camera-feature models, which take K and D from CameraInfo (no calibrated K: no
+    # output, no_output.no_intrinsics); 90 = the model file's training pitch.
+    camera_pitch_deg: 90.0
     # Image size in pixels; 0 = take it from CameraInfo. Both > 0 override CameraInfo.
     image_width: 0
     image_height: 0

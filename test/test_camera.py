@@ -129,3 +129,20 @@ def test_core_stays_numpy_only_for_pinhole_cameras():
     out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
                          check=True)
     assert out.stdout.strip() == 'False'
+
+
+@pytest.mark.parametrize('camera', (PINHOLE.with_pitch(25.0),) + LENSES,
+                         ids=lambda c: c.distortion_model + str(c.distorted))
+def test_one_box_path_equals_the_batch(camera):
+    from fuzzy_yaw_ros.core.camera import camera_features_one
+    camera = camera.with_pitch(min(camera.pitch_deg, 25.0))   # rays above the horizon
+    rng = np.random.default_rng(1)
+    x1 = rng.uniform(0, camera.width * 0.8, 50)
+    y1 = rng.uniform(camera.height * 0.2, camera.height * 0.5, 50)
+    boxes = np.column_stack([x1, y1, x1 + rng.uniform(3, camera.width * 0.2, 50),
+                             y1 + rng.uniform(3, camera.height * 0.15, 50)])
+    boxes[0, 0] = 0.0    # one at the border
+    batch = camera_features(boxes, camera)
+    one = np.array([camera_features_one(*map(float, b), camera) for b in boxes])
+    np.testing.assert_allclose(one, batch, rtol=1e-12, atol=1e-12)
+    assert one[0, 4] == 1.0

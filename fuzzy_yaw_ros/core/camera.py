@@ -289,3 +289,38 @@ def camera_features(boxes, camera):
 def camera_inputs(features):
     """The (N, 3) model inputs (bearing, area, aspect_ratio) of camera_features output."""
     return model_inputs(features)
+
+
+def camera_features_one(x1, y1, x2, y2, camera):
+    """camera_features of one box as a tuple of floats: the live node's path.
+
+    Plain Python for a pinhole camera (a few us); one five-point OpenCV call
+    for a lens with distortion. Same arithmetic as camera_features; the box
+    must already have passed the box guards (box_features_one).
+    """
+    xc, yc = (x1 + x2) / 2.0, (y1 + y2) / 2.0
+    pts = ((xc, yc), (x1, yc), (x2, yc), (xc, y1), (xc, y2))
+    if camera.distorted:
+        xy = [tuple(p) for p in undistort_points(pts, camera).tolist()]
+    else:
+        fx, fy, cx, cy = camera.fx, camera.fy, camera.cx, camera.cy
+        xy = [((u - cx) / fx, (v - cy) / fy) for u, v in pts]
+    p = math.radians(camera.pitch_deg)
+    c, s = math.cos(p), math.sin(p)
+    level = []
+    for x, y in xy:
+        forward = c - y * s
+        if not forward > 0:
+            raise InputError(f'box x1={x1:g} y1={y1:g} x2={x2:g} y2={y2:g} has no level-frame '
+                             f'bearing with this camera ({camera.describe()})', row=0,
+                             reason=DEGENERATE)
+        level.append((x / forward, (y * c + s) / forward))
+    w = level[2][0] - level[1][0]
+    h = level[4][1] - level[3][1]
+    if not (w > 0 and h > 0):
+        raise InputError(f'box x1={x1:g} y1={y1:g} x2={x2:g} y2={y2:g}: the lens model folds '
+                         f'it ({camera.describe()})', row=0, reason=DEGENERATE)
+    mx, my = BORDER_FRACTION * camera.width, BORDER_FRACTION * camera.height
+    border = (x1 <= mx or y1 <= my or x2 >= camera.width - mx or y2 >= camera.height - my)
+    return (math.degrees(math.atan(level[0][0])), math.degrees(math.atan(level[0][1])),
+            w * h, h / w, 1.0 if border else 0.0)

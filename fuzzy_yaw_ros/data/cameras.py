@@ -9,7 +9,7 @@ cameras once (`cameras`) and one index per row (`camera_index`, -1 = unknown).
 
 import numpy as np
 
-from ..core.camera import camera_features, CameraModel, PLUMB_BOB_NAMES
+from ..core.camera import camera_features, CameraModel, MISMATCH_TOLERANCE, PLUMB_BOB_NAMES
 from ..errors import DataFileError, InputError
 
 INTRINSIC_COLUMNS = ('fx', 'fy', 'cx', 'cy')
@@ -180,3 +180,20 @@ def warn_if_foreign_camera(model, samples, stream):
     if text:
         print(text, file=stream)
     return text
+
+
+def describe_size(size):
+    """'640x480' (or 'unknown')."""
+    return '%gx%g' % tuple(size) if size and size[0] > 0 else 'unknown'
+
+
+def size_mismatch_text(model_cameras, size):
+    """The mismatch line for an uncalibrated camera, judged on its image size alone."""
+    def far(a, b):
+        return abs(a - b) > MISMATCH_TOLERANCE * max(a, b)
+    if all(far(m.width, size[0]) or far(m.height, size[1]) for m in model_cameras):
+        return (f'warning: this paper-feature model was fitted on '
+                f'{"; ".join(m.describe() for m in model_cameras)}, the camera is '
+                f'{describe_size(size)} (uncalibrated): image-normalised features do not '
+                f'transfer between cameras')
+    return None

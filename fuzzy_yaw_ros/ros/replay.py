@@ -97,7 +97,8 @@ def plan_messages(bags, det_topic, det_type, cam_topic, image_size, send_roi, se
     for topic, msgtype, log_ns, raw in iter_raw_messages(bags, topics):
         if msgtype == CAMERA_INFO:
             info = decode_camera_info(raw)
-            pipeline.camera_info(info.width, info.height)
+            pipeline.camera_info(info.width, info.height, info.k, info.d,
+                                 info.distortion_model)
             messages.append((log_ns, 'info', bytes(raw)))
             continue
         if msgtype == ROI:

@@ -56,8 +56,15 @@ from ..core import load_model
 from ..errors import FuzzyYawError, StartupError
 from ..live import (candidates_from_detections, candidates_from_roi, candidates_from_yolo,
                     check_setting, convention_text, default_model_path, LivePipeline,
-                    NO_IMAGE_SIZE, RELIABLE_INPUT_DEPTH, SETTINGS)
+                    NO_IMAGE_SIZE, NO_INTRINSICS, RELIABLE_INPUT_DEPTH, SETTINGS)
 
+# What the node says once when frames wait for the camera topic.
+WAITING_FOR_CAMERA = {
+    NO_IMAGE_SIZE: 'no image size yet: waiting for {topic} or parameters '
+                   'image_width/image_height; publishing nothing until then',
+    NO_INTRINSICS: 'the camera-feature model needs a calibrated {topic} (K, D): none yet, '
+                   'publishing nothing until then (no_output.no_intrinsics)',
+}
 CLOCK_JUMP_S = 1.0  # node clock jumps at least this big (either way) are counted
 LOG_THROTTLE_S = 5.0  # repeated per-frame warnings: at most one per this many seconds
 LEVELS = {'ok': DiagnosticStatus.OK, 'warn': DiagnosticStatus.WARN}
@@ -145,7 +152,7 @@ class YawWiring:
         self._input_type = f'{package}/msg/{class_name}'
         clock = self.get_clock()
         self.pipeline = LivePipeline(model, settings, now_ns=lambda: clock.now().nanoseconds)
-        self._size_warned = False
+        self._warned = set()   # of WAITING_FOR_CAMERA's reasons
         self._other_types = set()  # other message types seen on the input topic (warned once)
         self._frame_id = ''  # of the last CameraInfo: the stamped twin of a RegionOfInterest
         self._pub = self._publisher(Float64, YAW_TOPIC)
@@ -259,11 +266,15 @@ class YawWiring:
     # -- inputs
     def _on_camera_info(self, msg):
         self._frame_id = msg.header.frame_id
-        old = self.pipeline.camera_info(msg.width, msg.height)
+        old = self.pipeline.camera_info(msg.width, msg.height, msg.k, msg.d,
+                                        msg.distortion_model)
         if old is not None:
             w, h = self.pipeline.info_size
             self.get_logger().info(f'image size changed {old[0]}x{old[1]} -> {w}x{h}; '
                                    f'it applies from the next detection')
+        notice = self.pipeline.take_notice()
+        if notice:
+            self.get_logger().warning(notice)
 
     def _on_publishers_changed(self, status):
         if status.current_count_change < 0 and status.current_count == 0:
@@ -307,12 +318,10 @@ class YawWiring:
                 'detection stamps jumped back more than '
                 f'{self.pipeline.settings["clock_jump_threshold"]} s: taken as a clock jump of '
                 'the source; filters restart', throttle_duration_sec=LOG_THROTTLE_S)
-        if reason == NO_IMAGE_SIZE and not self._size_warned:
-            self._size_warned = True
+        if reason in WAITING_FOR_CAMERA and reason not in self._warned:
+            self._warned.add(reason)    # said once
             topic = self.resolve_topic_name(CAMERA_INFO_TOPIC)
-            self.get_logger().warning(
-                f'no image size yet: waiting for {topic} or parameters '
-                'image_width/image_height; publishing nothing until then')
+            self.get_logger().warning(WAITING_FOR_CAMERA[reason].format(topic=topic))
 
     def _check_lost(self):
         lost = self.pipeline.check_lost()
