@@ -7,7 +7,8 @@ import sys
 import pytest
 
 from fuzzy_yaw_ros import cli
-from ros_fixtures import REPO, child_env, vision_msgs_install  # noqa: F401
+from ros_fixtures import (child_env, model_files, REPO, vision_msgs_install,  # noqa: F401
+                          yolo_msgs_install)
 
 
 @pytest.fixture(scope='module')
@@ -98,3 +99,59 @@ def test_replay_without_model_uses_the_shipped_one_without_ament_prefix_path(
     assert 'sugeno model ' in text and str(REPO / 'params' / 'sugeno.json') in text
     got, expected, _, n = _numbers(text)
     assert got == expected == n > 50
+
+
+def yolo_bag(path, frames=40):
+    """An MCAP recording of yolo_ros output: yolo_msgs DetectionArray (its definition stored
+    in the bag, from test/yolo_msgs_compat) and CameraInfo, one ugv and one person a frame."""
+    from bagkit import camera_info, header, NS, quat_yaw, T0
+    from rosbags.rosbag2 import Writer
+    from rosbags.rosbag2.enums import StoragePlugin
+    from rosbags.typesys import get_typestore, get_types_from_msg, Stores
+    store = get_typestore(Stores.ROS2_JAZZY)
+    for msg in sorted((REPO / 'test/yolo_msgs_compat/msg').glob('*.msg')):
+        store.register(get_types_from_msg(msg.read_text(), f'yolo_msgs/msg/{msg.stem}'))
+    T = store.types
+    point = T['geometry_msgs/msg/Point'](x=0.0, y=0.0, z=0.0)
+
+    def detection(name, score, cx, cy, sx, sy):
+        empty3d = T['yolo_msgs/msg/KeyPoint3DArray'](data=[], frame_id='')
+        return T['yolo_msgs/msg/Detection'](
+            class_id=0, class_name=name, score=score, id='',
+            bbox=T['yolo_msgs/msg/BoundingBox2D'](
+                center=T['yolo_msgs/msg/Pose2D'](
+                    position=T['yolo_msgs/msg/Point2D'](x=cx, y=cy), theta=0.0),
+                size=T['yolo_msgs/msg/Vector2'](x=sx, y=sy)),
+            bbox3d=T['yolo_msgs/msg/BoundingBox3D'](
+                center=T['geometry_msgs/msg/Pose'](position=point, orientation=quat_yaw(0.0)),
+                size=T['geometry_msgs/msg/Vector3'](x=0.0, y=0.0, z=0.0), frame_id=''),
+            mask=T['yolo_msgs/msg/Mask'](height=0, width=0, data=[]),
+            keypoints=T['yolo_msgs/msg/KeyPoint2DArray'](data=[]), keypoints3d=empty3d)
+
+    period = NS // 30
+    with Writer(path, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
+        info = writer.add_connection('/camera/camera_info', 'sensor_msgs/msg/CameraInfo',
+                                     typestore=store)
+        dets = writer.add_connection('/detections', 'yolo_msgs/msg/DetectionArray',
+                                     typestore=store)
+        writer.write(info, T0, store.serialize_cdr(camera_info(T0), 'sensor_msgs/msg/CameraInfo'))
+        for i in range(1, frames + 1):
+            msg = T['yolo_msgs/msg/DetectionArray'](
+                header=header(T0 + i * period, 'camera'),
+                detections=[detection('person', 0.95, 500.0, 200.0, 40.0, 90.0),
+                            detection('ugv', 0.8, 120.0 + 9 * i, 260.0, 70.0, 50.0)])
+            writer.write(dets, T0 + i * period + 1,
+                         store.serialize_cdr(msg, 'yolo_msgs/msg/DetectionArray'))
+    return path
+
+
+def test_replay_of_a_yolo_ros_recording_runs_the_node_in_yolo_mode(
+        model_files, yolo_msgs_install, tmp_path, capsys):
+    bag = yolo_bag(tmp_path / 'yolo')
+    assert cli.main(['replay', str(bag), '--model', str(model_files['sugeno']),
+                     '--in-process']) == 0
+    text = capsys.readouterr().out
+    assert '40 DetectionArray (raw, as recorded)' in text and 'note: sending' not in text
+    got, expected, diff, n = _numbers(text)
+    assert got == expected == n == 40      # the ugv of every frame, never the person
+    assert diff <= 1e-9

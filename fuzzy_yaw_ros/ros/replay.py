@@ -8,8 +8,10 @@ order, records every yaw the node publishes, and compares them with
   * the motion-capture labels (data.recording.extract_samples, matched by the
     detection header stamp): the paper's metrics for the live outputs.
 
-Detection2DArray messages are published as recorded (their raw CDR bytes)
-when vision_msgs is importable; otherwise each frame's target box goes out
+Detection2DArray messages (and yolo_ros's yolo_msgs DetectionArray, decoded
+with the bag's stored definition; the node then runs detection_type yolo) are
+published as recorded (their raw CDR bytes) when their message package is
+importable; otherwise each frame's target box goes out
 as a RegionOfInterest (integer pixels: the offline reference then uses the
 same rounded box), and the output says so.
 
@@ -34,12 +36,12 @@ from ..core import box_features, compute_metrics, load_model
 from ..core.features import model_inputs
 from ..core.metrics import format_metrics
 from ..data.bag import (CAMERA_INFO, decode_camera_info, decode_region_of_interest,
-                        Detection2DArrayDecoder, DETECTION_ARRAY, iter_raw_messages, open_bag,
-                        ROI)
+                        deserializer_for, Detection2DArrayDecoder, DETECTION_ARRAY,
+                        iter_raw_messages, open_bag, ROI, YOLO_ARRAY)
 from ..data.recording import config_from_args
 from ..errors import DataFileError, ReplayError
-from ..live import (candidates_from_roi, default_model_path, default_settings, from_output,
-                    LivePipeline)
+from ..live import (candidates_from_roi, candidates_from_yolo, default_model_path,
+                    default_settings, from_output, LivePipeline)
 
 WINDOW = 40  # messages in flight beyond the last answered one (< the node's reliable depth)
 STALL_S = 0.05       # a run of frames without targets: assume consumed after this long
@@ -49,7 +51,7 @@ NS = 1_000_000_000
 
 
 def _recorded_topics(bags, config):
-    """(detection topic, its type, camera info topic or None) present in all bags."""
+    """Find (detection topic, its type, camera info topic or None) present in all bags."""
     found = {}
     for path in bags:
         with open_bag(path) as bag:
@@ -57,12 +59,13 @@ def _recorded_topics(bags, config):
                 found.setdefault(t.name, t.msgtype)
     det = None
     for name in (config.detections_topic, config.roi_topic):
-        if found.get(name) in (DETECTION_ARRAY, ROI):
+        if found.get(name) in DETECTION_CLASSES:
             det = (name, found[name])
             break
     if det is None:
         raise DataFileError(f'{", ".join(map(str, bags))}: no {config.detections_topic} '
-                            f'({DETECTION_ARRAY}) or {config.roi_topic} ({ROI}) topic')
+                            f'({DETECTION_ARRAY} or {YOLO_ARRAY}) or {config.roi_topic} '
+                            f'({ROI}) topic')
     cam = (config.camera_info_topic if found.get(config.camera_info_topic) == CAMERA_INFO
            else None)
     if cam is None and not config.image_size:
@@ -71,17 +74,25 @@ def _recorded_topics(bags, config):
     return det[0], det[1], cam
 
 
-def _vision_msgs_class():
+# Recorded detection type -> (the node's detection_type, message package, class).
+DETECTION_CLASSES = {DETECTION_ARRAY: ('detection2d_array', 'vision_msgs', 'Detection2DArray'),
+                     YOLO_ARRAY: ('yolo', 'yolo_msgs', 'DetectionArray'),
+                     ROI: ('roi', 'sensor_msgs', 'RegionOfInterest')}
+
+
+def _message_class(det_type):
+    """Import the rclpy class that republishes recorded `det_type` messages (None if absent)."""
+    import importlib
+    _, package, name = DETECTION_CLASSES[det_type]
     try:
-        from vision_msgs.msg import Detection2DArray
-        return Detection2DArray
+        return getattr(importlib.import_module(f'{package}.msg'), name)
     except ImportError:
         return None
 
 
 def plan_messages(bags, det_topic, det_type, cam_topic, image_size, send_roi, settings,
                   model):
-    """The messages to send and, per detection frame, what the node should answer.
+    """Plan the messages to send and, per detection frame, what the node should answer.
 
     Returns (messages, frames): messages are (log_ns, kind, payload) with kind
     'info' (raw CameraInfo), 'det' (raw Detection2DArray) or 'roi' (box tuple);
@@ -90,10 +101,18 @@ def plan_messages(bags, det_topic, det_type, cam_topic, image_size, send_roi, se
     is predicted by the node's own live pipeline run with the node's settings.
     """
     pipeline = LivePipeline(model, default_settings(**node_settings(settings, image_size,
-                                                                    send_roi)))
+                                                                    send_roi, det_type)))
     topics = [det_topic] + ([cam_topic] if cam_topic else [])
     messages, frames = [], []
-    decode_detections = Detection2DArrayDecoder().decode
+    if det_type == YOLO_ARRAY:  # no fixed layout: the bag's own definition decodes it
+        deserialize = deserializer_for(bags, [det_topic])
+
+        def decode_detections(raw):
+            msg = deserialize(raw, YOLO_ARRAY)
+            stamp = msg.header.stamp
+            return stamp.sec * NS + stamp.nanosec, candidates_from_yolo(msg)
+    else:
+        decode_detections = Detection2DArrayDecoder().decode
     for topic, msgtype, log_ns, raw in iter_raw_messages(bags, topics):
         if msgtype == CAMERA_INFO:
             info = decode_camera_info(raw)
@@ -123,9 +142,9 @@ def plan_messages(bags, det_topic, det_type, cam_topic, image_size, send_roi, se
     return messages, frames
 
 
-def node_settings(settings, image_size, send_roi):
+def node_settings(settings, image_size, send_roi, det_type=DETECTION_ARRAY):
     """Return the yaw_node parameters of a replay: no clamp, no smoothing, reliable inputs."""
-    params = {'detection_type': 'roi' if send_roi else 'detection2d_array',
+    params = {'detection_type': 'roi' if send_roi else DETECTION_CLASSES[det_type][0],
               'input_qos': 'reliable', 'max_abs_yaw_deg': 0.0, 'smoothing': 'none',
               'lost_target_behavior': 'silent', 'target_class_id': settings['class_id'],
               'min_score': settings['min_score']}
@@ -241,7 +260,7 @@ def _stop_node(handle):
 
 
 def run_replay(args):
-    """The `fuzzy-yaw replay` command (see the module docstring)."""
+    """Run the `fuzzy-yaw replay` command (see the module docstring)."""
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')  # a local tool
     import rclpy
     from sensor_msgs.msg import RegionOfInterest
@@ -252,7 +271,7 @@ def run_replay(args):
         raise ReplayError(f'--rate must be >= 0, got {args.rate}')
     config = config_from_args(args)
     det_topic, det_type, cam_topic = _recorded_topics(args.bags, config)
-    det_cls = _vision_msgs_class()
+    det_cls = _message_class(det_type)
     send_roi = args.roi or det_type == ROI or det_cls is None
     settings = {'class_id': config.class_id, 'min_score': config.min_score}
     messages, frames = plan_messages(args.bags, det_topic, det_type, cam_topic,
@@ -262,10 +281,11 @@ def run_replay(args):
         raise ReplayError('the recording has no detection frames to send')
     if send_roi:
         why = ('--roi given' if args.roi else 'the recording has RegionOfInterest boxes'
-               if det_type == ROI else 'vision_msgs is not importable in this environment')
-        print(f'note: sending each frame\'s target box as sensor_msgs/msg/RegionOfInterest '
+               if det_type == ROI else
+               f'{DETECTION_CLASSES[det_type][1]} is not importable in this environment')
+        print(f"note: sending each frame's target box as sensor_msgs/msg/RegionOfInterest "
               f'(integer pixels) because {why}')
-    node_params = node_settings(settings, config.image_size, send_roi)
+    node_params = node_settings(settings, config.image_size, send_roi, det_type)
 
     ns = f'/fuzzy_yaw_replay_{os.getpid()}'
     ctx = rclpy.Context()
@@ -316,7 +336,8 @@ def _send_all(executor, peer, messages, frames, rate, roi_cls):
     for i, (log_ns, kind, payload) in enumerate(messages):
         if rate > 0:
             due = start_wall + (log_ns - start_log) / NS / rate
-            _spin_until(executor, lambda: time.monotonic() >= due, max(0.0, due - time.monotonic()))
+            _spin_until(executor, lambda: time.monotonic() >= due,
+                        max(0.0, due - time.monotonic()))
         else:
             while True:
                 executor.spin_once(timeout_sec=0)
@@ -344,8 +365,8 @@ def _send_all(executor, peer, messages, frames, rate, roi_cls):
             # Let the node learn the image size before the first detection goes out
             # (two topics: DDS does not order them for us). Diagnostics come at 1 Hz.
             size_waited = True
-            _spin_until(executor, lambda: peer.diag is not None and
-                                     peer.diag.get('image_size') != 'unknown', 3.0)
+            _spin_until(executor, lambda: peer.diag is not None
+                        and peer.diag.get('image_size') != 'unknown', 3.0)
     deadline_quiet = DRAIN_TIMEOUT_S
     last_n, last_t = -1, time.monotonic()
     while len(peer.yaws) < len(frames) and time.monotonic() - last_t < deadline_quiet:
@@ -359,13 +380,13 @@ def _report(args, config, model, model_path, messages, frames, live_deg, sent, e
             det_type, send_roi, diag, n_det, ns):
     n_info = len(messages) - n_det
     kind = ('RegionOfInterest (target box)' if send_roi else
-            'Detection2DArray (raw, as recorded)')
+            f'{DETECTION_CLASSES[det_type][2]} (raw, as recorded)')
     print(f'replay of {", ".join(map(str, args.bags))} through yaw_node '
           f'({"in-process" if args.in_process else "child process"}, namespace {ns}), '
           f'{model.kind} model {model_path}')
     print(f'messages in: {sent} published ({n_det} {kind}, {n_info} CameraInfo) in '
           f'{elapsed:.2f} s ({n_det / max(elapsed, 1e-9):.0f} detections/s'
-          f'{", " + format(args.rate, "g") + "x real time" if args.rate else ", as fast as possible"})')
+          + (f', {args.rate:g}x real time)' if args.rate else ', as fast as possible)'))
     if diag:
         print(f'node: received {diag.get("messages_in")}, accepted {diag.get("accepted")}, '
               f'out of training range {diag.get("out_of_training_range")}, processing '
