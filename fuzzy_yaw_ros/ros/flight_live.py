@@ -164,8 +164,9 @@ def fly_live(scn, controller, settings, progress=None):
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')  # a local tool
     import rclpy
     from ..eval.flight import fly
-    from .replay import _vision_msgs_class
-    det_cls = _vision_msgs_class()
+    from ..data.bag import DETECTION_ARRAY
+    from .replay import _message_class
+    det_cls = _message_class(DETECTION_ARRAY)
     if det_cls is None:
         raise LiveFlightError('--live publishes vision_msgs/msg/Detection2DArray: the '
                               'vision_msgs package is not importable here')
