@@ -1,10 +1,11 @@
-"""Atomic file writes: a reader sees the old file or the new one, never half of one."""
+"""Atomic writes: a reader sees the old file (or directory) or the new one, never half of one."""
 
 from contextlib import contextmanager
 import contextvars
 import errno
 import os
 import secrets
+import shutil
 import signal
 
 from .errors import FuzzyYawError
@@ -184,6 +185,30 @@ def _final_mode(path):
         return os.stat(path).st_mode & 0o7777
     except FileNotFoundError:
         return umask_mode()
+
+
+def replace_directory(new, out):
+    """Move the finished directory `new` to `out` (same file system) in two renames.
+
+    An existing `out` is renamed aside first and removed only once `new` is in
+    its place; if that second rename fails, the old `out` is put back. Callers
+    decide beforehand whether `out` may be replaced.
+    """
+    new, out = os.fspath(new), os.fspath(out)
+    parent, name = os.path.split(os.path.abspath(out))
+    old = None
+    if os.path.lexists(out):
+        old = os.path.join(parent, f'.{name}.{secrets.token_hex(8)}.old')
+        os.rename(out, old)
+    try:
+        os.rename(new, out)
+    except BaseException:
+        if old:
+            os.rename(old, out)
+        raise
+    _fsync_directory(parent)
+    if old:
+        shutil.rmtree(old, ignore_errors=True)
 
 
 def atomic_write_text(path, text):

@@ -228,6 +228,31 @@ def test_atomic_open_fsyncs_the_file_then_the_directory_entry(tmp_path, monkeypa
     assert synced == [('file', 'old'), ('directory', 'new')]
 
 
+def test_replace_directory_swaps_whole_directories_and_puts_the_old_back_on_failure(
+        tmp_path, monkeypatch):
+    import fuzzy_yaw_ros.atomic as atomic
+    out, new = tmp_path / 'report', tmp_path / '.report.tmp'
+    out.mkdir()
+    (out / 'old.txt').write_text('old')
+    new.mkdir()
+    (new / 'new.txt').write_text('new')
+    real_rename = os.rename
+
+    def failing_second_rename(src, dst):
+        if os.fspath(src) == os.fspath(new):
+            raise OSError(28, 'No space left on device')
+        real_rename(src, dst)
+    monkeypatch.setattr(atomic.os, 'rename', failing_second_rename)
+    with pytest.raises(OSError):
+        atomic.replace_directory(new, out)
+    assert [p.name for p in out.iterdir()] == ['old.txt']          # the old one is back
+    assert sorted(p.name for p in tmp_path.iterdir()) == ['.report.tmp', 'report']
+    monkeypatch.setattr(atomic.os, 'rename', real_rename)
+    atomic.replace_directory(new, out)
+    assert [p.name for p in out.iterdir()] == ['new.txt']
+    assert [p.name for p in tmp_path.iterdir()] == ['report']      # nothing old left
+
+
 @pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM])
 def test_a_signal_held_during_the_imports_ends_in_one_line(signum, capsys):
     """The executable holds SIGINT/SIGTERM while it imports (entry.py); one that

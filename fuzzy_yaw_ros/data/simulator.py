@@ -21,7 +21,6 @@ the same arguments give byte-identical bags.
 import argparse
 import json
 import math
-import os
 import shutil
 import sys
 import tempfile
@@ -31,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import argtypes
+from ..atomic import replace_directory
 from ..errors import SettingsError
 from .sync import relative_bearing_deg
 
@@ -670,20 +670,10 @@ def write_bag(sim, out, storage='mcap', compression='auto', force=False, progres
                 writer.write(connections[key], recv_ns,
                              store.serialize_cdr(_message(sim, build, key, i), types[key]))
                 counts[cfg.topics[key]] = counts.get(cfg.topics[key], 0) + 1
-        _replace_dir(bag, out)
+        replace_directory(bag, out)
     finally:
         shutil.rmtree(staging, ignore_errors=True)
     return counts
-
-
-def _replace_dir(new, out):
-    """Move the finished bag `new` to `out`; an existing `out` goes only once `new` is there."""
-    if out.is_dir() and any(out.iterdir()):
-        old = new.parent / (new.name + '.old')
-        os.replace(out, old)
-        os.replace(new, out)
-    else:
-        os.replace(new, out)
 
 
 def config_record(cfg):

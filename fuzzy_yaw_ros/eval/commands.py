@@ -15,7 +15,7 @@ import tempfile
 import time
 
 from .. import argtypes
-from ..atomic import umask_mode
+from ..atomic import replace_directory, umask_mode
 from ..data.digest import sha256_of
 from ..errors import FuzzyYawError
 
@@ -74,24 +74,6 @@ def _check_out_dir(out, kind='benchmark'):
     parent = os.path.dirname(os.path.abspath(out))
     if not os.path.isdir(parent):
         raise FuzzyYawError(f'--out {out}: parent directory {parent} does not exist')
-
-
-def _publish(tmp_dir, out):
-    """Move the finished tmp_dir to out, replacing an old report in two renames."""
-    old = None
-    if os.path.lexists(out):
-        old = tempfile.mkdtemp(prefix='.' + os.path.basename(os.path.abspath(out)) + '.old.',
-                               dir=os.path.dirname(os.path.abspath(out)))
-        os.rmdir(old)
-        os.rename(out, old)
-    try:
-        os.rename(tmp_dir, out)
-    except BaseException:
-        if old:
-            os.rename(old, out)
-        raise
-    if old:
-        shutil.rmtree(old, ignore_errors=True)
 
 
 def _make_readable(directory):
@@ -179,7 +161,7 @@ def cmd_benchmark(args):
         atomic_write_text(os.path.join(tmp_dir, 'results.json'),
                           report.results_json(result, meta, qualitative_rows, figures))
         _make_readable(tmp_dir)
-        _publish(tmp_dir, out)
+        replace_directory(tmp_dir, out)
     except BaseException:
         shutil.rmtree(tmp_dir, ignore_errors=True)
         raise
