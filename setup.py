@@ -10,7 +10,8 @@ setup(
     version='0.1.0',
     packages=find_packages(include=[PACKAGE, PACKAGE + '.*']),
     # The vision_msgs definitions the bag reader brings for bags that lack them.
-    package_data={PACKAGE: ['data/msg/*.msg']},
+    # py.typed: the package's annotations are for type checkers of code that uses it.
+    package_data={PACKAGE: ['data/msg/*.msg', 'py.typed']},
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + PACKAGE]),
         ('share/' + PACKAGE, ['package.xml']),

@@ -76,7 +76,7 @@ def cmd_fit(args):
                                else [])),
         'fitted_on': 'all samples',
     }
-    provenance.update(getattr(samples, 'provenance', None) or {})
+    provenance.update(samples.provenance or {})
     if args.csv:
         provenance['source_sha256'] = sha256_of(args.csv)
     if model.kind == 'sugeno':

@@ -10,6 +10,7 @@ The models use (c_x, area, aspect_ratio); c_y is computed for completeness.
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..errors import InputError
 
@@ -42,7 +43,7 @@ def _first_bad(mask):
     return int(np.flatnonzero(mask)[0])
 
 
-def box_features(boxes, width, height):
+def box_features(boxes: ArrayLike, width: ArrayLike, height: ArrayLike) -> np.ndarray:
     """Return an (N, 4) array (c_x, c_y, area, aspect_ratio) for (N, 4) boxes.
 
     `boxes` holds (x1, y1, x2, y2) in pixels; `width`/`height` are scalars or
@@ -113,7 +114,8 @@ def box_features(boxes, width, height):
     return out
 
 
-def box_features_one(x1, y1, x2, y2, width, height):
+def box_features_one(x1: float, y1: float, x2: float, y2: float, width: float,
+                     height: float) -> tuple[float, float, float, float]:
     """box_features for one box in plain Python: (c_x, c_y, area, aspect_ratio).
 
     The live node's path (a few us instead of ~50 us of numpy overhead). Same
@@ -185,12 +187,12 @@ def _box_error(row, reason, what, box, width, height, column):
                       f'image {width:g}x{height:g})', row=row, column=column, reason=reason)
 
 
-def model_inputs(features):
+def model_inputs(features: ArrayLike) -> np.ndarray:
     """Take the (..., 3) model inputs (c_x, area, aspect_ratio) of (..., 4) feature rows."""
     return np.asarray(features)[..., MODEL_COLUMNS]
 
 
-def validate_features(X):
+def validate_features(X: ArrayLike) -> np.ndarray:
     """Check an (N, 3) array of model inputs (c_x, area, aspect_ratio).
 
     Returns it as a float array; raises InputError naming the first bad row
@@ -215,7 +217,7 @@ def validate_features(X):
     return X
 
 
-def validate_training_set(X, y):
+def validate_training_set(X: ArrayLike, y: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     """(X, y) checked for fitting: valid features, one finite label per row, >= 2 rows."""
     X = validate_features(X)
     y = np.asarray(y, dtype=float).reshape(-1)

@@ -20,7 +20,10 @@ is the same sum regrouped (equal to the grid sum to about 1e-12 degrees).
 
 import bisect
 
+from typing import Self
+
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..errors import InputError
 from .estimator import YawModel
@@ -35,7 +38,7 @@ _CONSEQUENT_INDEX = np.array([OUTPUT_LABELS.index(d) for d in MAMDANI_CONSEQUENT
 _CHUNK = 8192
 
 
-def output_sets(theta_min, theta_max):
+def output_sets(theta_min: float, theta_max: float) -> np.ndarray:
     """(5, 3) triangle parameters of SharpLeft..SharpRight (paper section 3.5)."""
     pad = PAD_FRACTION * (theta_max - theta_min)
     lo, hi = theta_min - pad, theta_max + pad
@@ -49,7 +52,7 @@ def output_sets(theta_min, theta_max):
     ])
 
 
-def output_grid(theta_min, theta_max):
+def output_grid(theta_min: float, theta_max: float) -> np.ndarray:
     """The 1201-point defuzzification grid."""
     return np.linspace(theta_min - GRID_MARGIN_DEG, theta_max + GRID_MARGIN_DEG, GRID_POINTS)
 
@@ -95,7 +98,7 @@ class MamdaniYaw(YawModel):
     hyperparameters = ('27 rules (appendix), train q05/q95 normalization, min t-norm, '
                        'centroid over 1201 points')
 
-    def fit(self, X, y):
+    def fit(self, X: ArrayLike, y: ArrayLike) -> Self:
         X, y = validate_training_set(X, y)
         self.norm_ = np.quantile(X, [0.05, 0.95], axis=0).T.copy()
         self.theta_min_ = float(y.min())
@@ -123,7 +126,7 @@ class MamdaniYaw(YawModel):
         return self
 
     # -- inference -------------------------------------------------------
-    def normalize(self, X):
+    def normalize(self, X: ArrayLike) -> np.ndarray:
         """Clip to the train q05..q95 box and map to [0, 1] (paper eq. for x_norm)."""
         X = np.asarray(X, dtype=float)
         lo, hi = self.norm_[:, 0], self.norm_[:, 1]
@@ -154,7 +157,7 @@ class MamdaniYaw(YawModel):
         ok = den > 0
         return np.where(ok, num / np.where(ok, den, 1.0), self._mid)
 
-    def predict(self, X):
+    def predict(self, X: ArrayLike) -> np.ndarray:
         """Yaw in degrees (positive = target to the right) for (N, 3) inputs."""
         X = validate_features(X)
         out = np.empty(len(X))
@@ -164,7 +167,7 @@ class MamdaniYaw(YawModel):
                 self._label_strengths(self._rule_strengths(xt)))
         return out
 
-    def predict_one(self, c_x, area, aspect_ratio):
+    def predict_one(self, c_x: float, area: float, aspect_ratio: float) -> float:
         """One sample in plain Python: the live node's path."""
         m = []
         for x, (lo, hi) in zip((c_x, area, aspect_ratio), self._norm_py):
@@ -188,27 +191,27 @@ class MamdaniYaw(YawModel):
             num -= s1
         return num / den if den > 0 else self._mid
 
-    def aggregated_output(self, x):
+    def aggregated_output(self, x: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         """mu_out on the grid for one input, computed literally (for plots and checks)."""
         w = self.firing_strengths(x)
         mu = np.stack([triangle(self.grid_, *abc) for abc in self.sets_])
         clipped = np.minimum(w[:, None], mu[_CONSEQUENT_INDEX])
         return self.grid_.copy(), clipped.max(axis=0)
 
-    def firing_strengths(self, x):
+    def firing_strengths(self, x: ArrayLike) -> np.ndarray:
         """Strengths (min t-norm) of the 27 rules for one input."""
         X = validate_features(np.asarray(x, dtype=float).reshape(1, 3))
         return self._rule_strengths(self.normalize(X).T.copy())[:, 0]
 
-    def training_box(self):
+    def training_box(self) -> np.ndarray:
         """(3, 2) array of (q05, q95) per input: the range the model was fit on."""
         return self.norm_.copy()
 
-    def rules_text(self):
+    def rules_text(self) -> list[str]:
         return [f'R{i + 1:02d}: {antecedent_text(i)} THEN yaw is {MAMDANI_CONSEQUENTS[i]}'
                 for i in range(N_RULES)]
 
-    def membership_text(self):
+    def membership_text(self) -> list[str]:
         lines = [f'{name}: normalized by q05={lo:.6g} q95={hi:.6g}, then terms on [0, 1]: '
                  f'left shoulder 0..0.5, triangle 0-0.5-1, right shoulder 0.5..1'
                  for name, (lo, hi) in zip(MODEL_INPUTS, self.norm_)]

@@ -6,29 +6,30 @@ shoulder would give (b-a)/(b-a+eps) instead of 1 at the breakpoint).
 """
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 EPS = 1e-9
 
 
-def triangle(x, a, b, c):
+def triangle(x: ArrayLike, a: float, b: float, c: float) -> np.ndarray:
     """max(0, min((x-a)/(b-a+eps), (c-x)/(c-b+eps)))."""
     x = np.asarray(x, dtype=float)
     return np.maximum(0.0, np.minimum((x - a) / (b - a + EPS), (c - x) / (c - b + EPS)))
 
 
-def left_shoulder(x, lo, mid):
+def left_shoulder(x: ArrayLike, lo: float, mid: float) -> np.ndarray:
     """1 for x <= lo, (mid-x)/(mid-lo+eps) on (lo, mid), 0 for x >= mid."""
     x = np.asarray(x, dtype=float)
     return np.where(x <= lo, 1.0, np.where(x >= mid, 0.0, (mid - x) / (mid - lo + EPS)))
 
 
-def right_shoulder(x, mid, hi):
+def right_shoulder(x: ArrayLike, mid: float, hi: float) -> np.ndarray:
     """0 for x <= mid, (x-mid)/(hi-mid+eps) on (mid, hi), 1 for x >= hi."""
     x = np.asarray(x, dtype=float)
     return np.where(x <= mid, 0.0, np.where(x >= hi, 1.0, (x - mid) / (hi - mid + EPS)))
 
 
-def three_terms(x, lo, mid, hi):
+def three_terms(x: ArrayLike, lo: float, mid: float, hi: float) -> np.ndarray:
     """The shoulder-triangle-shoulder partition: (3, ...) memberships of x.
 
     Terms come first, (low, centre, high), e.g. (Left, Center, Right), so that
@@ -48,7 +49,8 @@ def three_terms(x, lo, mid, hi):
     return out
 
 
-def three_terms_one(x, lo, mid, hi):
+def three_terms_one(x: float, lo: float, mid: float,
+                    hi: float) -> tuple[float, float, float]:
     """three_terms for one float, in plain Python (the live node's fast path).
 
     Same operations in the same order as the array version, so the values are

@@ -1,24 +1,28 @@
 """Evaluation metrics of the paper (section 3.7). Degrees and percent."""
 
+from collections.abc import Mapping
+
 import numpy as np
+from numpy.typing import ArrayLike
 
 METRIC_KEYS = ('mae', 'rmse', 'maxae', 'acc_1', 'acc_3', 'acc_5', 'side_consistency', 'n')
 SIDE_DEADBAND_DEG = 3.0
 
 
-def side_labels_cx(c_x, cx_median):
+def side_labels_cx(c_x: ArrayLike, cx_median: float) -> np.ndarray:
     """-1 (Left) if c_x < median, +1 (Right) if c_x > median, 0 otherwise."""
     c_x = np.asarray(c_x, dtype=float)
     return np.sign(c_x - cx_median).astype(int)
 
 
-def side_labels_yaw(yaw_deg, delta=SIDE_DEADBAND_DEG):
+def side_labels_yaw(yaw_deg: ArrayLike, delta: float = SIDE_DEADBAND_DEG) -> np.ndarray:
     """-1 if yaw < -delta, +1 if yaw > delta, 0 if |yaw| <= delta."""
     yaw = np.asarray(yaw_deg, dtype=float)
     return np.where(yaw < -delta, -1, np.where(yaw > delta, 1, 0))
 
 
-def compute_metrics(y_true, y_pred, c_x, cx_median, delta=SIDE_DEADBAND_DEG):
+def compute_metrics(y_true: ArrayLike, y_pred: ArrayLike, c_x: ArrayLike, cx_median: float,
+                    delta: float = SIDE_DEADBAND_DEG) -> dict[str, float]:
     """MAE, RMSE, MAXAE, Acc within +-1/3/5 deg (|e| <= tau), side consistency, n.
 
     `cx_median` must be the train split's median of c_x (the paper's m_cx).
@@ -42,7 +46,7 @@ def compute_metrics(y_true, y_pred, c_x, cx_median, delta=SIDE_DEADBAND_DEG):
     }
 
 
-def format_metrics(m):
+def format_metrics(m: Mapping[str, float]) -> str:
     """One human line: 'MAE 0.140 deg  RMSE ...'."""
     return (f"n={m['n']}  MAE {m['mae']:.3f} deg  RMSE {m['rmse']:.3f} deg  "
             f"MAXAE {m['maxae']:.3f} deg  Acc+-1 {m['acc_1']:.2f}%  Acc+-3 {m['acc_3']:.2f}%  "

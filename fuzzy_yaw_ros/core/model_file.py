@@ -7,11 +7,13 @@ save/load round trip predicts bit-identically. No pickle anywhere.
 
 import json
 import math
+import os
 
 import numpy as np
 
 from .camera import CAMERA_INPUTS, CameraModel
 from .camera_sugeno import CameraSugenoYaw, FEATURE_SET as CAMERA_SET, set_clamp_range
+from .estimator import YawModel
 from .features import MODEL_INPUTS
 from .kinds import MODEL_KINDS
 from .mamdani import GRID_POINTS, output_grid, output_sets
@@ -35,7 +37,7 @@ LABEL_CONVENTION = {
 MAX_MAGNITUDE = 1e200
 
 
-def model_to_dict(model, provenance=None):
+def model_to_dict(model: YawModel, provenance: dict | None = None) -> dict:
     """The JSON-ready dict of a fitted model."""
     camera_set = getattr(model, 'feature_set', 'paper') == CAMERA_SET
     d = {
@@ -100,13 +102,13 @@ def _residual_dict(part):
     }
 
 
-def save_model(model, path, provenance=None):
+def save_model(model: YawModel, path: str | os.PathLike, provenance: dict | None = None) -> None:
     """Write the model file atomically (the old file stays intact on failure)."""
     text = json.dumps(model_to_dict(model, provenance), indent=2, allow_nan=False) + '\n'
     atomic_write_text(path, text)
 
 
-def load_model(path):
+def load_model(path: str | os.PathLike) -> YawModel:
     """Read and validate a model file; raise ModelFileError naming the bad field."""
     try:
         with open(path, 'r', encoding='utf-8') as handle:
@@ -183,7 +185,7 @@ class _Reader:
         raise AssertionError(kind)
 
 
-def model_from_dict(data, source='<model>'):
+def model_from_dict(data: object, source: str = '<model>') -> YawModel:
     """Validate a model dict and build the fitted model."""
     r = _Reader(source)
     r.check(data, '(top level)', 'dict')

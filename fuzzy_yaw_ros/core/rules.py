@@ -27,13 +27,13 @@ MAMDANI_CONSEQUENTS = (
 )
 
 
-def antecedent_names(rule_index):
+def antecedent_names(rule_index: int) -> tuple[str, str, str]:
     """('Left', 'Far', 'Wide') for rule 0, and so on."""
     ic, ia, ir = RULES[rule_index]
     return TERMS['c_x'][ic], TERMS['area'][ia], TERMS['aspect_ratio'][ir]
 
 
-def antecedent_text(rule_index):
+def antecedent_text(rule_index: int) -> str:
     """'IF c_x is Left AND area is Far AND aspect_ratio is Wide'."""
     c, a, r = antecedent_names(rule_index)
     return f'IF c_x is {c} AND area is {a} AND aspect_ratio is {r}'

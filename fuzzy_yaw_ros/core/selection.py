@@ -6,7 +6,12 @@ policy: highest score (default), largest box area, or the box whose centre is
 nearest the previous target's. Ties go to the earliest candidate.
 """
 
+from collections.abc import Sequence
+
 POLICIES = ('highest_score', 'largest_area', 'nearest_previous')
+
+# (class_id, score, (x1, y1, x2, y2) in pixels); a NamedTuple of that shape fits too.
+Candidate = tuple[str, float, tuple[float, float, float, float]]
 
 # Why a frame produced no target.
 NO_DETECTIONS = 'no_detections'
@@ -14,8 +19,10 @@ WRONG_CLASS = 'wrong_class'
 LOW_SCORE = 'low_score'
 
 
-def select_target(candidates, class_id='ugv', min_score=0.0, policy='highest_score',
-                  previous_center=None):
+def select_target(candidates: Sequence[Candidate], class_id: str = 'ugv',
+                  min_score: float = 0.0, policy: str = 'highest_score',
+                  previous_center: tuple[float, float] | None = None,
+                  ) -> tuple[int, None] | tuple[None, str]:
     """Return (index, None) of the chosen candidate or (None, reason).
 
     `nearest_previous` without a previous centre falls back to highest score.
@@ -34,6 +41,7 @@ def select_target(candidates, class_id='ugv', min_score=0.0, policy='highest_sco
         return None, LOW_SCORE
     if policy == 'largest_area':
         return max(eligible, key=lambda i: (_area(candidates[i][2]), -i)), None
+    assert previous_center is not None    # (the policy fell back above otherwise)
     px, py = previous_center
     return min(eligible, key=lambda i: (_dist2(candidates[i][2], px, py), i)), None
 

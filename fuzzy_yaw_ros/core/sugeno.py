@@ -7,7 +7,10 @@ z_i = p_i c_x + q_i a + s_i r + t_i, the 108 coefficients by least squares
 design is rank-deficient, docs/conventions.md, numerical choices).
 """
 
+from typing import Self
+
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .estimator import YawModel
 from .features import MODEL_INPUTS, validate_features, validate_training_set
@@ -32,7 +35,7 @@ class SugenoYaw(YawModel):
     hyperparameters = ('27 rules, train q05/q50/q95 breakpoints, product t-norm, '
                        'numpy.linalg.lstsq consequents')
 
-    def fit(self, X, y):
+    def fit(self, X: ArrayLike, y: ArrayLike) -> Self:
         X, y = validate_training_set(X, y)
         self.breakpoints_ = np.quantile(X, [0.05, 0.50, 0.95], axis=0).T.copy()
         phi = self.regression_matrix(X)
@@ -61,7 +64,7 @@ class SugenoYaw(YawModel):
         w = (mc[:, None, None, :] * ma[None, :, None, :]) * mr[None, None, :, :]
         return w.reshape(N_RULES, xt.shape[1])
 
-    def regression_matrix(self, X):
+    def regression_matrix(self, X: np.ndarray) -> np.ndarray:
         """The paper's (N, 108) design: per rule i the columns wbar_i * (c_x, a, r, 1)."""
         w = self._weights(np.ascontiguousarray(X.T))
         w /= w.sum(axis=0) + EPS                      # normalized weights, (27, N)
@@ -72,7 +75,7 @@ class SugenoYaw(YawModel):
             np.multiply(wt, X[:, j:j + 1], out=phi[:, :, j])
         return phi.reshape(len(X), N_COEF)
 
-    def predict(self, X):
+    def predict(self, X: ArrayLike) -> np.ndarray:
         """Yaw in degrees (positive = target to the right) for (N, 3) inputs."""
         X = validate_features(X)
         out = np.empty(len(X))
@@ -84,7 +87,7 @@ class SugenoYaw(YawModel):
                                          + g[3]) / (g[4] + EPS)
         return out
 
-    def predict_one(self, c_x, area, aspect_ratio):
+    def predict_one(self, c_x: float, area: float, aspect_ratio: float) -> float:
         """One sample in plain Python: the live node's path (about 10 us)."""
         mc = three_terms_one(c_x, *self._breakpoints_py[0])
         ma = three_terms_one(area, *self._breakpoints_py[1])
@@ -98,17 +101,17 @@ class SugenoYaw(YawModel):
                 den += w
         return num / (den + EPS)
 
-    def firing_strengths(self, x):
+    def firing_strengths(self, x: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         """(w, w_bar): raw and normalized strengths of the 27 rules for one input."""
         X = validate_features(np.asarray(x, dtype=float).reshape(1, 3))
         w = self._weights(X.T.copy())[:, 0]
         return w, w / (w.sum() + EPS)
 
-    def training_box(self):
+    def training_box(self) -> np.ndarray:
         """(3, 2) array of (q05, q95) per input: the range the model was fit on."""
         return self.breakpoints_[:, [0, 2]].copy()
 
-    def rules_text(self):
+    def rules_text(self) -> list[str]:
         """The 27 rules in words and numbers."""
         lines = []
         for i, (p, q, s, t) in enumerate(self.coef_):
@@ -116,7 +119,7 @@ class SugenoYaw(YawModel):
                          f'{p:+.6g}*c_x {q:+.6g}*area {s:+.6g}*aspect_ratio {t:+.6g}')
         return lines
 
-    def membership_text(self):
+    def membership_text(self) -> list[str]:
         lines = []
         for name, (lo, mid, hi) in zip(MODEL_INPUTS, self.breakpoints_):
             lines.append(f'{name}: q05={lo:.6g} q50={mid:.6g} q95={hi:.6g} '

@@ -8,9 +8,11 @@ when both are present the features must agree with the box. Every problem is
 reported with file, line and column; writes are atomic.
 """
 
+from collections.abc import Iterable, Mapping, Sequence
 import csv
-import math
 from dataclasses import dataclass, field
+import math
+import os
 
 import numpy as np
 
@@ -37,27 +39,29 @@ class Samples:
     """
 
     features: np.ndarray
-    yaw_deg: np.ndarray = None
-    boxes: np.ndarray = None
-    image_size: np.ndarray = None
-    stamp: np.ndarray = None
+    yaw_deg: np.ndarray | None = None
+    boxes: np.ndarray | None = None
+    image_size: np.ndarray | None = None
+    stamp: np.ndarray | None = None
     source: str = ''
-    rows: list = field(default=None, repr=False)
-    fieldnames: list = None
-    provenance: dict = None  # where recordings-derived samples came from (bags, topics, counts)
-    stamp_ns: np.ndarray = None  # recordings: detection header stamps (int64 ns), for replay
-    cameras: list = None  # distinct CameraModels (data/cameras.py), or None when unknown
-    camera_index: np.ndarray = None  # (N,) index into cameras per row, -1 = unknown
+    rows: list[dict[str, str]] | None = field(default=None, repr=False)
+    fieldnames: list[str] | None = None
+    # where recordings-derived samples came from (bags, topics, counts)
+    provenance: dict | None = None
+    stamp_ns: np.ndarray | None = None  # recordings: detection header stamps (int64 ns)
+    cameras: list | None = None  # distinct CameraModels (data/cameras.py), or None when unknown
+    camera_index: np.ndarray | None = None  # (N,) index into cameras per row, -1 = unknown
 
-    def __len__(self):
+    def __len__(self) -> int:
         return len(self.features)
 
     @property
-    def X(self):
+    def X(self) -> np.ndarray:
         """(N, 3) model inputs c_x, area, aspect_ratio."""
         return model_inputs(self.features)
 
-    def subset(self, idx):
+    def subset(self, idx: Sequence[int] | np.ndarray) -> 'Samples':
+        """Take the samples at the indices `idx` (a split), every field alike."""
         def take(a):
             return None if a is None else a[idx]
         rows = None if self.rows is None else [self.rows[i] for i in idx]
@@ -66,7 +70,7 @@ class Samples:
                        self.fieldnames, self.provenance, take(self.stamp_ns), self.cameras,
                        take(self.camera_index))
 
-    def to_rows(self):
+    def to_rows(self) -> list[dict[str, str]]:
         """Full-contract rows (strings) for writing."""
         n = len(self)
         out = []
@@ -96,7 +100,7 @@ def _fmt(arr, i):
     return '' if arr is None or math.isnan(arr[i]) else repr(float(arr[i]))
 
 
-def read_samples_csv(path, require_labels=True):
+def read_samples_csv(path: str | os.PathLike, require_labels: bool = True) -> Samples:
     """Read a samples CSV; raise DataFileError naming file, line and column."""
     try:
         # utf-8-sig: a byte-order mark (spreadsheets write one) is not part of the first name.
@@ -206,7 +210,7 @@ def read_samples_csv(path, require_labels=True):
                    cameras=cameras, camera_index=camera_index)
 
 
-def write_samples_csv(path, samples):
+def write_samples_csv(path: str | os.PathLike, samples: Samples) -> None:
     """Write the full CSV contract atomically (with the camera columns when known)."""
     names = list(COLUMNS) + (list(CAMERA_COLUMNS) if samples.cameras is not None else [])
     with atomic_open(path, 'w', newline='') as handle:
@@ -215,7 +219,8 @@ def write_samples_csv(path, samples):
         writer.writerows(samples.to_rows())
 
 
-def write_rows_csv(path, fieldnames, rows):
+def write_rows_csv(path: str | os.PathLike, fieldnames: Iterable[str],
+                   rows: Iterable[Mapping[str, str]]) -> None:
     """Write rows (dicts of strings) atomically, e.g. input rows plus predictions."""
     with atomic_open(path, 'w', newline='') as handle:
         writer = csv.DictWriter(handle, fieldnames=list(fieldnames), lineterminator='\n',

@@ -1,10 +1,11 @@
 """Content fingerprints for provenance: which data a model was fitted on."""
 
 import hashlib
+import os
 from pathlib import Path
 
 
-def sha256_of(path):
+def sha256_of(path: str | os.PathLike) -> str:
     """sha256 of a file, or of a directory's files (sorted names and contents)."""
     path = Path(path)
     if path.is_dir():

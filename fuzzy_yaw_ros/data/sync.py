@@ -14,10 +14,12 @@ Labels, model space (degrees, positive = target to the RIGHT):
     paper:    theta = degrees(atan2(dy, dx))   (the paper's literal world bearing)
 """
 
-import math
 from bisect import bisect_left
+from collections.abc import Sequence
+import math
 
 LABEL_MODES = ('relative', 'paper')
+Quaternion = tuple[float, float, float, float]   # (x, y, z, w)
 
 # Why a detection got no label.
 BEFORE_POSES = 'before_poses'
@@ -29,17 +31,17 @@ INVALID_POSE = 'invalid_pose'
 UNIT_QUATERNION_TOLERANCE = 0.01
 
 
-def wrap_to_180(deg):
+def wrap_to_180(deg: float) -> float:
     """Wrap degrees into [-180, 180)."""
     return (deg + 180.0) % 360.0 - 180.0
 
 
-def yaw_of_quaternion(qx, qy, qz, qw):
+def yaw_of_quaternion(qx: float, qy: float, qz: float, qw: float) -> float:
     """Rotation about world z (radians, CCW-positive) of an orientation quaternion."""
     return math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
 
 
-def slerp(q0, q1, f):
+def slerp(q0: Sequence[float], q1: Sequence[float], f: float) -> Quaternion:
     """Spherical linear interpolation between quaternions (x, y, z, w), f in [0, 1].
 
     Written out per component (the trainer calls it per detection). The sums run
@@ -64,7 +66,8 @@ def slerp(q0, q1, f):
     return (x / n, y / n, z / n, w / n)
 
 
-def yaw_label(p_uav, q_uav, p_ugv, mode='relative', camera_yaw_offset_deg=0.0):
+def yaw_label(p_uav: Sequence[float], q_uav: Sequence[float], p_ugv: Sequence[float],
+              mode: str = 'relative', camera_yaw_offset_deg: float = 0.0) -> float:
     """theta in degrees, positive = target right (docs/conventions.md)."""
     dx = p_ugv[0] - p_uav[0]
     dy = p_ugv[1] - p_uav[1]
@@ -76,7 +79,8 @@ def yaw_label(p_uav, q_uav, p_ugv, mode='relative', camera_yaw_offset_deg=0.0):
     return _relative(bearing, yaw_of_quaternion(*q_uav), camera_yaw_offset_deg)
 
 
-def relative_bearing_deg(dx, dy, psi, camera_yaw_offset_deg=0.0):
+def relative_bearing_deg(dx: float, dy: float, psi: float,
+                         camera_yaw_offset_deg: float = 0.0) -> float:
     """Return the model-space label from a displacement and the UAV heading psi (radians, CCW)."""
     return _relative(math.degrees(math.atan2(dy, dx)), psi, camera_yaw_offset_deg)
 
@@ -85,7 +89,7 @@ def _relative(bearing_deg, psi, camera_yaw_offset_deg):
     return -wrap_to_180(bearing_deg - math.degrees(psi) - camera_yaw_offset_deg)
 
 
-def is_pose(value):
+def is_pose(value: Sequence[float]) -> bool:
     """(x, y, z, qx, qy, qz, qw) with a finite position and a unit quaternion."""
     x, y, z, qx, qy, qz, qw = value
     norm2 = qx * qx + qy * qy + qz * qz + qw * qw
@@ -100,30 +104,30 @@ class PoseTrack:
     pruned (kept until a bulk delete, so pruning stays cheap).
     """
 
-    def __init__(self, topic, max_gap_ns, window_ns=30_000_000_000):
+    def __init__(self, topic: str, max_gap_ns: int, window_ns: int = 30_000_000_000):
         self.topic = topic
         self.max_gap_ns = max_gap_ns
         self.window_ns = window_ns
-        self.stamps = []
-        self.values = []
+        self.stamps: list[int] = []
+        self.values: list[tuple[float, ...]] = []
         self.head = 0  # samples before head are pruned
-        self.first = None  # first stamp ever accepted
+        self.first: int | None = None  # first stamp ever accepted
         self.deleted = 0  # samples deleted from the front of the lists
 
     @property
-    def count(self):
+    def count(self) -> int:
         """Samples accepted so far."""
         return self.deleted + len(self.stamps)
 
     @property
-    def last(self):
+    def last(self) -> int | None:
         return self.stamps[-1] if len(self.stamps) > self.head else None
 
     @property
-    def last_ever(self):
+    def last_ever(self) -> int | None:
         return self.stamps[-1] if self.stamps else None
 
-    def push(self, stamp, value):
+    def push(self, stamp: int, value: Sequence[float]) -> str | None:
         """Append a sample; return None, 'backwards' or 'duplicate' (not appended)."""
         last = self.last
         if last is not None and stamp <= last:
@@ -131,14 +135,14 @@ class PoseTrack:
         self.append(stamp, tuple(value))
         return None
 
-    def append(self, stamp, value):
+    def append(self, stamp: int, value: tuple[float, ...]) -> None:
         """Append stamp (ns) and (x, y, z, qx, qy, qz, qw) known to be newer than the last."""
         if self.first is None:
             self.first = stamp
         self.stamps.append(stamp)
         self.values.append(value)
 
-    def prune(self, keep_from):
+    def prune(self, keep_from: int) -> None:
         """Forget samples older than keep_from (ns), except the one just before it."""
         keep_from = min(keep_from, self.stamps[-1] - self.window_ns) if self.stamps else keep_from
         i = bisect_left(self.stamps, keep_from, self.head) - 1
@@ -150,7 +154,7 @@ class PoseTrack:
                 self.deleted += self.head
                 self.head = 0
 
-    def interpolate(self, t, orientation=True):
+    def interpolate(self, t: int, orientation: bool = True) -> tuple:
         """((x, y, z), (qx, qy, qz, qw)) at t (ns) or (None, reason).
 
         orientation=False skips the slerp (the orientation is then None).

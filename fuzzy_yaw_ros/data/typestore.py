@@ -17,7 +17,7 @@ VISION_MSGS = ('Point2D', 'Pose2D', 'BoundingBox2D', 'ObjectHypothesis',
 DETECTION_ARRAY = 'vision_msgs/msg/Detection2DArray'
 
 
-def vision_msgs_definitions():
+def vision_msgs_definitions() -> dict[str, str]:
     """{'vision_msgs/msg/Point2D': text, ...} from the shipped .msg files."""
     return {f'vision_msgs/msg/{name}': (MSG_DIR / f'{name}.msg').read_text()
             for name in VISION_MSGS}

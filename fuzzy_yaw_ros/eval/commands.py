@@ -132,7 +132,7 @@ def cmd_benchmark(args):
         meta['csv_sha256'] = sha256_of(args.csv)
     if args.bags:
         meta['bags'] = list(args.bags)
-    meta.update(getattr(samples, 'provenance', None) or {})
+    meta.update(samples.provenance or {})
     meta['command'] = 'fuzzy-yaw benchmark ' + ' '.join(
         (list(args.bags) if args.bags else ['--csv', args.csv]) +
         ['--splits', str(args.splits), '--seed', str(args.seed), '--models', ','.join(models)])
