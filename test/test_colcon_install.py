@@ -46,6 +46,7 @@ def test_colcon_install_layout(colcon_install):
     assert (pkg / 'share/fuzzy_yaw_ros/params/yaw_node.yaml').is_file()
     assert (pkg / 'share/fuzzy_yaw_ros/launch/yaw_node.launch.py').is_file()
     assert (pkg / PYSITE / 'fuzzy_yaw_ros/ros/yaw_node.py').is_file()
+    assert (pkg / PYSITE / 'fuzzy_yaw_ros/py.typed').is_file()    # for users' type checkers
 
 
 def test_installed_node_answers_over_dds(colcon_install, model_files, vision_msgs_install):

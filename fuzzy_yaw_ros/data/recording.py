@@ -58,7 +58,7 @@ class RecordingConfig:
     camera_info_topic: str = '/camera/camera_info'
     uav_pose_topic: str = '/vicon/uav/uav'
     ugv_pose_topic: str = '/vicon/ugv/ugv'
-    image_size: tuple = None  # (W, H) px; overrides CameraInfo when given
+    image_size: tuple | None = None  # (W, H) px; overrides CameraInfo when given
     class_id: str = 'ugv'  # '' accepts any class
     min_score: float = 0.0
     max_gap: float = 0.05  # s, between a detection stamp and each bracketing pose
