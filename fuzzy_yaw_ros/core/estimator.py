@@ -23,6 +23,10 @@ class YawModel:
     hyperparameters = ''
     path: str | None
     provenance: dict
+    # Learned state every kind has (declared only: an unfitted model has none of it).
+    train_cx_median_: float   # train median of c_x, for side consistency
+    n_train_: int
+    cameras_: list            # training data's cameras, when known (model files list them)
 
     def __init__(self):
         self.path = None

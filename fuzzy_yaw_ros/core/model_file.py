@@ -8,6 +8,7 @@ save/load round trip predicts bit-identically. No pickle anywhere.
 import json
 import math
 import os
+from typing import Any
 
 import numpy as np
 
@@ -185,7 +186,7 @@ class _Reader:
         raise AssertionError(kind)
 
 
-def model_from_dict(data: object, source: str = '<model>') -> YawModel:
+def model_from_dict(data: Any, source: str = '<model>') -> YawModel:
     """Validate a model dict and build the fitted model."""
     r = _Reader(source)
     r.check(data, '(top level)', 'dict')
@@ -222,7 +223,7 @@ def model_from_dict(data: object, source: str = '<model>') -> YawModel:
     provenance = r.get(data, 'provenance', 'dict')
 
     cameras = _read_cameras(r, data)
-    model = CameraSugenoYaw() if camera_set else MODEL_KINDS[kind]()
+    model: YawModel = CameraSugenoYaw() if camera_set else MODEL_KINDS[kind]()
     model.train_cx_median_ = median
     model.n_train_ = n_train
     model.cameras_ = cameras

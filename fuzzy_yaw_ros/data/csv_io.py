@@ -74,6 +74,7 @@ class Samples:
         """Full-contract rows (strings) for writing."""
         n = len(self)
         out = []
+        camera_index = self.camera_index
         for i in range(n):
             row = {'stamp': _fmt(self.stamp, i)}
             for j, name in enumerate(('x1', 'y1', 'x2', 'y2')):
@@ -85,7 +86,8 @@ class Samples:
                 row[name] = '' if math.isnan(v) else repr(float(v))
             row['yaw_deg'] = _fmt(self.yaw_deg, i)
             if self.cameras is not None:
-                k = self.camera_index[i]
+                assert camera_index is not None  # (set together with cameras)
+                k = camera_index[i]
                 row.update(camera_row_fields(self.cameras[k] if k >= 0 else None))
             out.append(row)
         return out
