@@ -326,9 +326,9 @@ def _agreement(in_process, live):
 
 
 def _write_outputs(args, result, flights, live, recorded):
-    from ..atomic import atomic_write_text
+    from ..atomic import atomic_write_text, replace_directory
     from . import flight_report
-    from .commands import _make_readable, _publish
+    from .commands import _make_readable
 
     out = args.out
     tmp_dir = tempfile.mkdtemp(prefix='.' + os.path.basename(os.path.abspath(out)) + '.tmp.',
@@ -347,7 +347,7 @@ def _write_outputs(args, result, flights, live, recorded):
         atomic_write_text(os.path.join(tmp_dir, 'results.json'),
                           json.dumps(_finite(result), indent=2, sort_keys=False) + '\n')
         _make_readable(tmp_dir)
-        _publish(tmp_dir, out)
+        replace_directory(tmp_dir, out)
     except BaseException:
         shutil.rmtree(tmp_dir, ignore_errors=True)
         raise
