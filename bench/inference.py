@@ -28,11 +28,12 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'test'))   # peers, synthetic
 
-from bench._peers import (centroid_rule_bound, simpful_predict_one, simpful_sugeno,  # noqa: E402
-                          simpful_tolerance, skfuzzy_mamdani, skfuzzy_predict,
-                          skfuzzy_predict_one, synthetic_samples)
 from fuzzy_yaw_ros.core import MamdaniYaw, SugenoYaw  # noqa: E402
+from peers import (centroid_rule_bound, simpful_predict_one, simpful_sugeno,  # noqa: E402
+                   simpful_tolerance, skfuzzy_mamdani, skfuzzy_predict, skfuzzy_predict_one)
+from synthetic import synthetic_samples  # noqa: E402
 
 N_FIT = 4318          # the paper's sample count
 N_BATCH = 10 ** 6

@@ -3,8 +3,10 @@ the tests (in-process or as a child) discovers peers on localhost only and
 uses a domain id of its own, so parallel runs never meet."""
 
 import os
-import sys
 from pathlib import Path
+import sys
+
+import pytest
 
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 # A test-specific domain: .ci/run sets one; otherwise derive one from the pid
@@ -14,3 +16,56 @@ os.environ.setdefault('ROS_DOMAIN_ID', str(1 + os.getpid() % 101))
 REPO = Path(__file__).resolve().parents[1]
 if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
+
+
+@pytest.fixture(scope='module')
+def scratch(tmp_path_factory):
+    """One directory for a module's scratch files (hypothesis reruns a test many times)."""
+    return tmp_path_factory.mktemp('scratch')
+
+
+# -- ROS tests (helpers in ros_fixtures.py) --------------------------------------------------
+@pytest.fixture(scope='session')
+def model_files(tmp_path_factory):
+    """{'sugeno': path, 'mamdani': path, 'sugeno_b': path (a different fit)}."""
+    from fuzzy_yaw_ros.core import MamdaniYaw, SugenoYaw, save_model
+    from synthetic import synthetic_training_set
+    out = tmp_path_factory.mktemp('models')
+    X, y = synthetic_training_set()
+    paths = {}
+    for name, model in (('sugeno', SugenoYaw()), ('mamdani', MamdaniYaw())):
+        paths[name] = out / f'{name}.json'
+        save_model(model.fit(X, y), paths[name], {'source': 'synthetic test set'})
+    paths['sugeno_b'] = out / 'sugeno_b.json'
+    save_model(SugenoYaw().fit(X, -y), paths['sugeno_b'], {'source': 'mirrored test set'})
+    return paths
+
+
+@pytest.fixture(scope='session')
+def vision_msgs_install():
+    """Build (or reuse the cached) vision_msgs stand-in and make it importable here.
+
+    A build failure fails the tests that need it; nothing is skipped.
+    """
+    from ros_fixtures import vision_msgs_build
+    install = vision_msgs_build.ensure_built()
+    vision_msgs_build.activate(install)
+    return install
+
+
+@pytest.fixture(scope='session')
+def yolo_msgs_install():
+    """Build (or reuse) the yolo_msgs stand-in (test/yolo_msgs_compat) and make it importable."""
+    from ros_fixtures import vision_msgs_build
+    install = vision_msgs_build.ensure_built(source=vision_msgs_build.YOLO_MSGS)
+    vision_msgs_build.activate(install, 'yolo_msgs')
+    return install
+
+
+@pytest.fixture
+def ros():
+    """A private rclpy context and executor (ros_fixtures.RosHarness), closed afterwards."""
+    from ros_fixtures import RosHarness
+    harness = RosHarness()
+    yield harness
+    harness.close()

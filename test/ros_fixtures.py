@@ -1,6 +1,7 @@
 """Shared helpers for the ROS tests: small fitted models, a private rclpy
 context with an in-process executor, the vision_msgs stand-in, child-process
-environments. Import the fixtures you use into the test module.
+environments. The fixtures built on them (model_files, vision_msgs_install, ros)
+are in conftest.py.
 
 Network safety: test/conftest.py has set ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 and a test-specific ROS_DOMAIN_ID; child_env() passes them on.
@@ -12,7 +13,6 @@ import time
 from pathlib import Path
 
 import numpy as np
-import pytest
 
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parent
@@ -20,55 +20,6 @@ sys.path.insert(0, str(HERE / 'vision_msgs_compat'))
 import build as vision_msgs_build  # noqa: E402  (test/vision_msgs_compat/build.py)
 
 W, H = 640, 480
-
-
-def synthetic_training_set(n=400, seed=7):
-    """Boxes in a 640x480 image with a smooth yaw law (degrees, positive right)."""
-    rng = np.random.default_rng(seed)
-    cx = rng.uniform(60, 580, n)
-    cy = rng.uniform(120, 360, n)
-    bw = rng.uniform(20, 120, n)
-    bh = bw * rng.uniform(0.5, 1.5, n)
-    boxes = np.column_stack([cx - bw / 2, cy - bh / 2, cx + bw / 2, cy + bh / 2])
-    from fuzzy_yaw_ros.core import box_features, model_inputs
-    feats = box_features(boxes, W, H)
-    X = model_inputs(feats)
-    y = (X[:, 0] - 0.5) * 60.0 + 2.0 * (X[:, 2] - 1.0) + rng.normal(0, 0.5, n)
-    return X, y
-
-
-@pytest.fixture(scope='session')
-def model_files(tmp_path_factory):
-    """{'sugeno': path, 'mamdani': path, 'sugeno_b': path (a different fit)}."""
-    from fuzzy_yaw_ros.core import MamdaniYaw, SugenoYaw, save_model
-    out = tmp_path_factory.mktemp('models')
-    X, y = synthetic_training_set()
-    paths = {}
-    for name, model in (('sugeno', SugenoYaw()), ('mamdani', MamdaniYaw())):
-        paths[name] = out / f'{name}.json'
-        save_model(model.fit(X, y), paths[name], {'source': 'synthetic test set'})
-    paths['sugeno_b'] = out / 'sugeno_b.json'
-    save_model(SugenoYaw().fit(X, -y), paths['sugeno_b'], {'source': 'mirrored test set'})
-    return paths
-
-
-@pytest.fixture(scope='session')
-def vision_msgs_install():
-    """Build (or reuse the cached) vision_msgs stand-in and make it importable here.
-
-    A build failure fails the tests that need it; nothing is skipped.
-    """
-    install = vision_msgs_build.ensure_built()
-    vision_msgs_build.activate(install)
-    return install
-
-
-@pytest.fixture(scope='session')
-def yolo_msgs_install():
-    """Build (or reuse) the yolo_msgs stand-in (test/yolo_msgs_compat) and make it importable."""
-    install = vision_msgs_build.ensure_built(source=vision_msgs_build.YOLO_MSGS)
-    vision_msgs_build.activate(install, 'yolo_msgs')
-    return install
 
 
 def child_env(extra=None, vision_msgs=None):
@@ -124,13 +75,6 @@ class RosHarness:
             node.destroy_node()
         self.executor.shutdown()
         self.context.try_shutdown()
-
-
-@pytest.fixture
-def ros():
-    harness = RosHarness()
-    yield harness
-    harness.close()
 
 
 def reliable_qos(depth=100):

@@ -1,6 +1,14 @@
-"""Small synthetic data for tests: boxes of a target seen by a pinhole camera."""
+"""Synthetic data for the tests and benches, in one place.
+
+synthetic_boxes: boxes of a target seen by a pinhole camera, with bearing labels;
+synthetic_inputs: the same as model inputs; synthetic_samples: model inputs drawn
+directly (the differential tests and the inference bench); synthetic_training_set:
+boxes with a smooth yaw law (the ROS tests' models); write_csv: a samples CSV.
+"""
 
 import numpy as np
+
+from fuzzy_yaw_ros.core import box_features, model_inputs
 
 
 def synthetic_boxes(n, seed=0, width=640, height=480):
@@ -19,6 +27,41 @@ def synthetic_boxes(n, seed=0, width=640, height=480):
     y2 = np.clip(v + h / 2, y1 + 1, height)
     yaw = bearing + rng.normal(0, 0.1, n)
     return np.c_[x1, y1, x2, y2], yaw
+
+
+def synthetic_inputs(n, seed=0, width=640, height=480):
+    """(X (n, 3) model inputs, yaw_deg (n,)) of synthetic_boxes."""
+    boxes, yaw = synthetic_boxes(n, seed, width, height)
+    return model_inputs(box_features(boxes, width, height)), yaw
+
+
+def synthetic_samples(n, seed=0):
+    """Realistic-looking features and bearing labels (degrees, positive right).
+
+    c_x uniform 0.05..0.95, area log-uniform 0.001..0.1, aspect ratio
+    0.4..2.0; label = (c_x - 0.5) * FOV plus a small smooth dependence on
+    area and aspect ratio (lens/box effects) plus 1 deg Gaussian noise.
+    """
+    rng = np.random.default_rng(seed)
+    c_x = rng.uniform(0.05, 0.95, n)
+    area = 10.0 ** rng.uniform(-3.0, -1.0, n)
+    ar = rng.uniform(0.4, 2.0, n)
+    y = ((c_x - 0.5) * 70.0 * (1.0 + 0.05 * (ar - 1.2))
+         + 0.5 * np.log10(area) + 1.0 + rng.normal(0.0, 1.0, n))
+    return np.column_stack([c_x, area, ar]), y
+
+
+def synthetic_training_set(n=400, seed=7):
+    """(X, yaw_deg): model inputs of boxes in a 640x480 image under a smooth yaw law."""
+    rng = np.random.default_rng(seed)
+    cx = rng.uniform(60, 580, n)
+    cy = rng.uniform(120, 360, n)
+    bw = rng.uniform(20, 120, n)
+    bh = bw * rng.uniform(0.5, 1.5, n)
+    boxes = np.column_stack([cx - bw / 2, cy - bh / 2, cx + bw / 2, cy + bh / 2])
+    X = model_inputs(box_features(boxes, 640, 480))
+    y = (X[:, 0] - 0.5) * 60.0 + 2.0 * (X[:, 2] - 1.0) + rng.normal(0, 0.5, n)
+    return X, y
 
 
 def write_csv(path, n=600, seed=0, width=640, height=480):

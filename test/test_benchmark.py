@@ -11,7 +11,6 @@ import numpy as np
 import pytest
 
 from fuzzy_yaw_ros.cli import main
-from fuzzy_yaw_ros.core import box_features, model_inputs
 from fuzzy_yaw_ros.core.metrics import METRIC_KEYS
 from fuzzy_yaw_ros.errors import FuzzyYawError
 from fuzzy_yaw_ros.eval import commands
@@ -19,14 +18,9 @@ from fuzzy_yaw_ros.eval.baselines import fitted_state
 from fuzzy_yaw_ros.eval.benchmark import (MODEL_NAMES, parse_models, run_benchmark,
                                           summarize)
 from fuzzy_yaw_ros.eval.protocol import split_indices
-from synthetic import synthetic_boxes, write_csv
+from synthetic import synthetic_inputs, write_csv
 
 FAST = ('mamdani', 'sugeno', 'linear', 'ridge')
-
-
-def dataset(n, seed=0):
-    boxes, yaw = synthetic_boxes(n, seed)
-    return model_inputs(box_features(boxes, 640, 480)), yaw
 
 
 def states(extras):
@@ -40,7 +34,7 @@ def same_state(a, b):
 def test_protocol_cannot_leak_test_rows_into_any_fitted_parameter():
     """Perturb every test row (features and labels): no fitted parameter of any
     of the seven models moves. Perturb the train labels: every model moves."""
-    X, y = dataset(200, seed=3)
+    X, y = synthetic_inputs(200, seed=3)
     seed = 11
     train_idx, test_idx = split_indices(len(X), seed)
     base = states(run_benchmark(X, y, seed=seed, splits=1, min_timing_s=0)[1])
@@ -66,7 +60,7 @@ def test_protocol_cannot_leak_test_rows_into_any_fitted_parameter():
 
 @pytest.mark.parametrize('n', [10, 11, 301])
 def test_split_sizes_and_recorded_seeds(n):
-    X, y = dataset(n, seed=1)
+    X, y = synthetic_inputs(n, seed=1)
     result, extras = run_benchmark(X, y, seed=7, splits=3, models=('sugeno',), min_timing_s=0)
     k = math.floor(0.7 * n + 1e-9)
     assert result['protocol']['split_seeds'] == [7, 8, 9]
@@ -82,7 +76,7 @@ def test_split_sizes_and_recorded_seeds(n):
 
 
 def test_same_seed_reproduces_every_metric_and_another_seed_does_not():
-    X, y = dataset(250, seed=2)
+    X, y = synthetic_inputs(250, seed=2)
     models = ('mamdani', 'sugeno', 'rf', 'mlp', 'svr')
 
     def metrics(seed):
@@ -103,7 +97,7 @@ def test_same_seed_reproduces_every_metric_and_another_seed_does_not():
 
 
 def test_one_split_has_no_std():
-    X, y = dataset(60)
+    X, y = synthetic_inputs(60)
     result, _ = run_benchmark(X, y, splits=1, models=('linear',), min_timing_s=0)
     assert summarize(result['splits'], ('linear',))['linear']['mae']['std'] is None
 
@@ -193,7 +187,7 @@ def test_full_benchmark_all_seven_models_writes_report_and_figures(tmp_path, cap
 
 
 def test_features_only_csv_and_replacing_a_previous_report(tmp_path):
-    X, y = dataset(120, seed=5)
+    X, y = synthetic_inputs(120, seed=5)
     csv = tmp_path / 'feats.csv'
     csv.write_text('c_x,area,aspect_ratio,yaw_deg\n' + ''.join(
         f'{float(a)!r},{float(b)!r},{float(c)!r},{float(t)!r}\n'

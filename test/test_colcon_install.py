@@ -15,8 +15,7 @@ from pathlib import Path
 
 import pytest
 
-from ros_fixtures import (REPO, RosHarness, YawProbe, child_env, detection_array,  # noqa: F401
-                          model_files, offline_yaw_deg, vision_msgs_install)
+from ros_fixtures import child_env, detection_array, offline_yaw_deg, REPO, RosHarness, YawProbe
 
 PYSITE = f'lib/python{sys.version_info.major}.{sys.version_info.minor}/site-packages'
 VENV_BIN = Path(sys.executable).parent

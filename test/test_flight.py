@@ -14,7 +14,6 @@ from fuzzy_yaw_ros.eval.flight import (controllers_from, fly, flight_metrics, Fl
                                        in_process_node, make_scenario, write_flight_bag)
 from fuzzy_yaw_ros.eval.fly import scene_defaults
 from fuzzy_yaw_ros.live import default_model_path, default_settings
-from ros_fixtures import vision_msgs_install  # noqa: F401
 
 SUGENO = str(default_model_path())
 

@@ -10,8 +10,7 @@ from fuzzy_yaw_ros.ros.yaw_lifecycle_node import YawLifecycleNode
 import pytest
 from rclpy.lifecycle import TransitionCallbackReturn
 from rclpy.parameter import Parameter
-from ros_fixtures import (diag_values, H, model_files, offline_yaw_deg, ros,  # noqa: F401
-                          W, YawProbe)
+from ros_fixtures import diag_values, H, offline_yaw_deg, W, YawProbe
 
 BOX = (300, 180, 380, 300)
 SUCCESS, FAILURE = TransitionCallbackReturn.SUCCESS, TransitionCallbackReturn.FAILURE

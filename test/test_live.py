@@ -5,7 +5,7 @@ import sys
 
 from fuzzy_yaw_ros import live
 import pytest
-from ros_fixtures import H, model_files, offline_yaw_deg, REPO, W  # noqa: F401
+from ros_fixtures import H, offline_yaw_deg, REPO, W
 
 BOX = (300.0, 180.0, 380.0, 300.0)
 

@@ -5,16 +5,14 @@ import json
 import numpy as np
 import pytest
 
-from fuzzy_yaw_ros.core import (MamdaniYaw, SugenoYaw, box_features, load_model, model_inputs,
-                                save_model)
+from fuzzy_yaw_ros.core import load_model, MamdaniYaw, save_model, SugenoYaw
 from fuzzy_yaw_ros.errors import ModelFileError, NotFittedError
-from synthetic import synthetic_boxes
+from synthetic import synthetic_inputs
 
 
 @pytest.fixture(scope='module')
 def data():
-    boxes, yaw = synthetic_boxes(800, seed=4)
-    return model_inputs(box_features(boxes, 640, 480)), yaw
+    return synthetic_inputs(800, seed=4)
 
 
 @pytest.fixture(params=['sugeno', 'mamdani'])

@@ -7,9 +7,8 @@ import time
 import pytest
 from rclpy.parameter import Parameter
 
-from ros_fixtures import (H, W, detection_array, diag_values, model_files,  # noqa: F401
-                          offline_yaw_deg, offline_yaws_deg, reliable_qos, ros,
-                          vision_msgs_install)
+from ros_fixtures import (detection_array, diag_values, H, offline_yaw_deg, offline_yaws_deg,
+                          reliable_qos, W)
 from test_yaw_node import BOXES, started
 
 

@@ -23,8 +23,7 @@ from fuzzy_yaw_ros.core import box_features, load_model, model_inputs
 from fuzzy_yaw_ros.core.selection import select_target
 from fuzzy_yaw_ros.errors import InputError
 from fuzzy_yaw_ros.ros import yaw_node as yn
-from ros_fixtures import (diag_values, model_files, reliable_qos, ros,  # noqa: F401
-                          vision_msgs_install)
+from ros_fixtures import diag_values, reliable_qos
 
 N_DETECTION_ARRAYS = 7000
 N_ROIS = 3500

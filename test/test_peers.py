@@ -1,12 +1,12 @@
 """Differential tests against the libraries users would pick instead.
 
 Mamdani vs scikit-fuzzy (skfuzzy.control) built with the same sets, rules and
-operators on the same grid (bench/_peers.py). They evaluate the same
+operators on the same grid (test/peers.py). They evaluate the same
 aggregated output at the 1201 grid points and differ only in the centroid:
 ours is the plain sum (docs/conventions.md), skfuzzy's the exact integral of
 the piecewise-linear function through the grid points plus the points where
 each set crosses its cut level. Tolerance, derived in
-bench/_peers.py:centroid_rule_bound: our plain sum is exactly the centroid of
+test/peers.py:centroid_rule_bound: our plain sum is exactly the centroid of
 the interpolant through the grid points (trapezoid errors telescope when the
 grid ends are 0), so the whole difference is I((theta - C) beta) / I(G) with
 beta the deviation skfuzzy's inserted points make inside their cells, bounded
@@ -16,17 +16,18 @@ differences use about half of that bound (its Lipschitz step is a factor 2).
 
 Sugeno vs simpful (first-order TS, same breakpoints and coefficients): simpful
 normalizes by sum(w) with no eps, so the outputs differ by |y| eps / sum(w)
-plus rounding (bench/_peers.py:simpful_tolerance).
+plus rounding (test/peers.py:simpful_tolerance).
 """
 
 import numpy as np
 import pytest
 import skfuzzy  # test-only dependencies, pinned in constraints.txt
 
-from bench import _peers
-from bench._peers import (centroid_rule_bound, simpful_predict_one, simpful_sugeno,
-                          simpful_tolerance, skfuzzy_mamdani, skfuzzy_predict, synthetic_samples)
 from fuzzy_yaw_ros.core import MamdaniYaw, SugenoYaw
+import peers
+from peers import (centroid_rule_bound, simpful_predict_one, simpful_sugeno, simpful_tolerance,
+                   skfuzzy_mamdani, skfuzzy_predict)
+from synthetic import synthetic_samples
 
 pytestmark = pytest.mark.filterwarnings(
     'ignore:Passing more than 2 positional arguments:DeprecationWarning')  # inside skfuzzy
@@ -96,10 +97,10 @@ def test_mamdani_matches_scikit_fuzzy_within_the_centroid_rule_bound(mamdani, da
 def test_a_wrong_consequent_is_caught(mamdani, data, monkeypatch):
     """Negative control: skfuzzy with rule 1's consequent changed leaves the bound."""
     _, _, Xt = data
-    swapped = list(_peers.MAMDANI_CONSEQUENTS)
+    swapped = list(peers.MAMDANI_CONSEQUENTS)
     assert swapped[0] == 'Left'  # rule 1 (Left, Far, Wide) in the appendix
     swapped[0] = 'SharpLeft'
-    monkeypatch.setattr(_peers, 'MAMDANI_CONSEQUENTS', tuple(swapped))
+    monkeypatch.setattr(peers, 'MAMDANI_CONSEQUENTS', tuple(swapped))
     theirs = skfuzzy_predict(skfuzzy_mamdani(mamdani), mamdani.normalize(Xt))
     bounds = np.array([centroid_rule_bound(mamdani, x) for x in Xt])
     assert np.any(np.abs(theirs - mamdani.predict(Xt)) > bounds)

@@ -7,8 +7,7 @@ import sys
 import pytest
 
 from fuzzy_yaw_ros import cli
-from ros_fixtures import (child_env, model_files, REPO, vision_msgs_install,  # noqa: F401
-                          yolo_msgs_install)
+from ros_fixtures import child_env, REPO
 
 
 @pytest.fixture(scope='module')

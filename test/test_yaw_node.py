@@ -13,8 +13,8 @@ from rclpy.parameter import Parameter
 
 from fuzzy_yaw_ros import live
 from fuzzy_yaw_ros.ros import yaw_node as yn
-from ros_fixtures import (H, REPO, W, RosHarness, YawProbe, child_env, detection_array,  # noqa: F401
-                          diag_values, model_files, offline_yaw_deg, ros, vision_msgs_install)
+from ros_fixtures import (child_env, detection_array, diag_values, H, offline_yaw_deg, REPO,
+                          RosHarness, W, YawProbe)
 
 BOXES = [(100, 200, 160, 260), (300, 180, 380, 300), (500, 220, 560, 250), (290, 100, 350, 180)]
 

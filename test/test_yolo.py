@@ -9,9 +9,8 @@ from fuzzy_yaw_ros import live
 from fuzzy_yaw_ros.ros import yaw_node as yn
 import pytest
 from rclpy.parameter import Parameter
-from ros_fixtures import (detection_array, diag_values, H, model_files,  # noqa: F401
-                          offline_yaw_deg, reliable_qos, ros, RosHarness, vision_msgs_install,
-                          W, yolo_msgs_install)
+from ros_fixtures import (detection_array, diag_values, H, offline_yaw_deg, reliable_qos,
+                          RosHarness, W)
 
 UGV_BOX = (300.0, 180.0, 380.0, 300.0)
 PERSON_BOX = (100.0, 200.0, 160.0, 260.0)

@@ -1,5 +1,5 @@
-"""Our two models rebuilt in the libraries users would pick instead, plus the
-synthetic data the benchmark and the differential tests share.
+"""Our two models rebuilt in the libraries users would pick instead (the
+differential tests, test/test_peers.py, and bench/inference.py use them).
 
 - scikit-fuzzy (skfuzzy.control) for the Mamdani model: same normalized [0, 1]
   antecedent partition (our own membership functions sampled on a fine
@@ -26,26 +26,9 @@ from fuzzy_yaw_ros.core.rules import MAMDANI_CONSEQUENTS, OUTPUT_LABELS, RULES, 
 INPUTS = ('c_x', 'area', 'aspect_ratio')
 # 0, 0.5 and 1 are exact nodes of this universe (step 1/2000).
 ANTECEDENT_UNIVERSE_POINTS = 2001
-FOV_DEG = 70.0
 CONSEQUENT = np.array([OUTPUT_LABELS.index(d) for d in MAMDANI_CONSEQUENTS])
 INPUT_CUT_ERROR = 2.1e-9  # 1 - 0.5 / (0.5 + eps), rounded up
 FLOAT_SLACK_DEG = 1e-9
-
-
-def synthetic_samples(n, seed=0):
-    """Realistic-looking features and bearing labels (degrees, positive right).
-
-    c_x uniform 0.05..0.95, area log-uniform 0.001..0.1, aspect ratio
-    0.4..2.0; label = (c_x - 0.5) * FOV plus a small smooth dependence on
-    area and aspect ratio (lens/box effects) plus 1 deg Gaussian noise.
-    """
-    rng = np.random.default_rng(seed)
-    c_x = rng.uniform(0.05, 0.95, n)
-    area = 10.0 ** rng.uniform(-3.0, -1.0, n)
-    ar = rng.uniform(0.4, 2.0, n)
-    y = ((c_x - 0.5) * FOV_DEG * (1.0 + 0.05 * (ar - 1.2))
-         + 0.5 * np.log10(area) + 1.0 + rng.normal(0.0, 1.0, n))
-    return np.column_stack([c_x, area, ar]), y
 
 
 def skfuzzy_mamdani(model):

@@ -1,0 +1,62 @@
+"""What the fuzz tests of the input surfaces (test_fuzz_*.py) share.
+
+Hypothesis settings and byte strategies, outcome notes, and two small fitted
+models whose predictions must stay finite for every accepted input.
+"""
+
+import math
+
+from hypothesis import event, HealthCheck
+from hypothesis import strategies as st
+from hypothesis.control import currently_in_test_context
+import numpy as np
+
+from fuzzy_yaw_ros.core import box_features, MamdaniYaw, model_inputs, SugenoYaw
+from synthetic import synthetic_boxes
+
+BOXES, YAW = synthetic_boxes(400, seed=6)
+_X = model_inputs(box_features(BOXES, 640, 480))
+MODELS = (SugenoYaw().fit(_X, YAW), MamdaniYaw().fit(_X, YAW))
+# The file-based tests share module-scoped fixtures and rewrite their files in
+# one scratch directory per example, so the function-scoped check does not apply.
+FIXTURES_OK = dict(deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+
+
+class Quiet(dict):
+    """A fixture value that failure reports show by its keys (the values are long)."""
+
+    def __repr__(self):
+        return '<' + ', '.join(self) + '>'
+
+
+def note(outcome):
+    """Count an outcome in the --hypothesis-show-statistics report (inside @given only)."""
+    if currently_in_test_context():
+        event(outcome)
+
+
+def offsets(n):
+    """Positions in n bytes, spread over all of them (integers alone favour small ones)."""
+    return st.one_of(st.integers(0, n - 1),
+                     st.floats(0, 1, exclude_max=True).map(lambda f: int(f * n)))
+
+
+@st.composite
+def byte_mutation(draw, data):
+    """Bytes of a file cut at a random offset, or with random bytes overwritten."""
+    if draw(st.booleans(), label='truncate'):
+        return data[:draw(offsets(len(data)), label='cut at')]
+    out = bytearray(data)
+    for _ in range(draw(st.integers(1, 8), label='changes')):
+        at = draw(offsets(len(out)), label='at')
+        out[at:at + 1] = draw(st.binary(min_size=0, max_size=3), label='bytes')
+    return bytes(out)
+
+
+def predict_finite(features):
+    """Both models give finite yaws, vectorized and one by one, for (N, 4) feature rows."""
+    x = model_inputs(np.asarray(features, dtype=float).reshape(-1, 4))
+    for model in MODELS:
+        assert np.isfinite(model.predict(x)).all()
+        for row in x:
+            assert math.isfinite(model.predict_one(*map(float, row)))
