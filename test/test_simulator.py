@@ -13,7 +13,7 @@ import pytest
 from rosbags.highlevel import AnyReader
 
 from fuzzy_yaw_ros.cli import main
-from fuzzy_yaw_ros.data.simulator import SimConfig, simulate
+from fuzzy_yaw_ros.data.simulator import SimConfig, simulate, write_bag
 from fuzzy_yaw_ros.errors import InputError, SettingsError
 
 SECONDS = 12
@@ -262,14 +262,33 @@ def test_refuses_to_overwrite_unless_forced(tmp_path, capsys):
 
 @pytest.mark.parametrize('extra, message', [
     (('--focal-px', 500, '--hfov-deg', 60), 'not both'),
-    (('--miss-rate', 1.5), '--miss-rate'),
-    (('--range', 4, 2), '--range'),
+    (('--miss-rate', 1.5), 'miss_rate must be in [0, 1)'),
+    (('--range', 4, 2), 'range_m needs 0.3 <= min < max'),
     (('--storage', 'sqlite3', '--compression', 'storage'), 'needs --storage mcap'),
 ])
 def test_bad_options_exit_2_and_write_nothing(tmp_path, capsys, extra, message):
     assert run(tmp_path / 'bag', *extra, seconds=2) == 2
     assert message in capsys.readouterr().err
     assert not (tmp_path / 'bag').exists()
+
+
+def test_write_bag_reports_progress_to_the_bar_factory_it_is_given(tmp_path):
+    bars = []
+
+    class Bar:
+        def __init__(self, **kw):
+            self.kw, self.n, self.closed = kw, 0, False
+            bars.append(self)
+
+        def update(self, n):
+            self.n += n
+
+        def close(self):
+            self.closed = True
+
+    counts = write_bag(simulate(SimConfig(seconds=2)), tmp_path / 'bag', progress=Bar)
+    assert len(bars) == 1 and bars[0].closed
+    assert bars[0].n == bars[0].kw['total'] == sum(counts.values())
 
 
 def test_bad_scene_settings_are_settings_errors_not_input_errors():

@@ -21,6 +21,7 @@ class YawModel:
     label = ''           # for people: report tables and figures
     structure = ''       # how it computes, in a few words (the paper's Table 4 column)
     hyperparameters = ''
+    feature_set = 'paper'  # the inputs it takes: 'paper' (c_x, area, aspect_ratio) or 'camera'
     path: str | None
     provenance: dict
     # Learned state every kind has (declared only: an unfitted model has none of it).

@@ -80,15 +80,10 @@ def box_features(boxes: ArrayLike, width: ArrayLike, height: ArrayLike) -> np.nd
         if mask.any():
             row = _first_bad(mask)
             raise _box_error(row, reason, what, b[row], w_img[row], h_img[row], column)
-    tol_x = OUTSIDE_TOLERANCE * w_img
-    tol_y = OUTSIDE_TOLERANCE * h_img
-    with np.errstate(over='ignore'):  # an image of 1e308 px: its tolerance reaches inf
-        outside = ((x1 < -tol_x) | (y1 < -tol_y) | (x2 > w_img + tol_x) | (y2 > h_img + tol_y))
+    outside = outside_image(x1, y1, x2, y2, w_img, h_img)
     if outside.any():
         row = _first_bad(outside)
-        raise _box_error(row, OUTSIDE_IMAGE, f'box lies outside the image by more than '
-                         f'{OUTSIDE_TOLERANCE:.0%} of its size', b[row], w_img[row],
-                         h_img[row], None)
+        raise _box_error(row, OUTSIDE_IMAGE, _OUTSIDE, b[row], w_img[row], h_img[row], None)
 
     out = np.empty((n, 4))
     # Overflow (boxes of 1e300 px, or of 1e-300; images whose W*H underflows to 0) is
@@ -143,8 +138,7 @@ def box_features_one(x1: float, y1: float, x2: float, y2: float, width: float,
         reason, what, column = DEGENERATE, 'degenerate box: y2 <= y1', 'y2'
     elif (x1 < -(OUTSIDE_TOLERANCE * width) or y1 < -(OUTSIDE_TOLERANCE * height)
           or x2 > width + OUTSIDE_TOLERANCE * width or y2 > height + OUTSIDE_TOLERANCE * height):
-        reason, what, column = OUTSIDE_IMAGE, (f'box lies outside the image by more than '
-                                              f'{OUTSIDE_TOLERANCE:.0%} of its size'), None
+        reason, what, column = OUTSIDE_IMAGE, _OUTSIDE, None
     else:
         bw = x2 - x1
         bh = y2 - y1
@@ -163,6 +157,21 @@ def box_features_one(x1: float, y1: float, x2: float, y2: float, width: float,
 
 
 _TINY = 'degenerate box: its features are not finite (too small or too large)'
+_OUTSIDE = f'box lies outside the image by more than {OUTSIDE_TOLERANCE:.0%} of its size'
+
+
+def outside_image(x1: np.ndarray, y1: np.ndarray, x2: np.ndarray, y2: np.ndarray,
+                  width: np.ndarray, height: np.ndarray) -> np.ndarray:
+    """Mask of the boxes that overhang the image by more than OUTSIDE_TOLERANCE of its size.
+
+    The rule's one statement for arrays: box_features raises on the first such
+    box, the recording reader drops and counts them (box_features_one writes
+    the same arithmetic out for one box).
+    """
+    tol_x = OUTSIDE_TOLERANCE * width
+    tol_y = OUTSIDE_TOLERANCE * height
+    with np.errstate(over='ignore'):  # an image of 1e308 px: its tolerance reaches inf
+        return (x1 < -tol_x) | (y1 < -tol_y) | (x2 > width + tol_x) | (y2 > height + tol_y)
 
 
 def _line_text(ar):

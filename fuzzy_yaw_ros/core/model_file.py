@@ -40,7 +40,7 @@ MAX_MAGNITUDE = 1e200
 
 def model_to_dict(model: YawModel, provenance: dict | None = None) -> dict:
     """The JSON-ready dict of a fitted model."""
-    camera_set = getattr(model, 'feature_set', 'paper') == CAMERA_SET
+    camera_set = model.feature_set == CAMERA_SET
     d = {
         'format': FORMAT,
         'version': VERSION,

@@ -24,7 +24,8 @@ def register(subparsers):
 
 def cmd_info(args):
     from .bag import scan_topics
-    from .recording import format_stamp_ns, terminal_progress
+    from ..progress import terminal_progress
+    from .recording import format_stamp_ns
     for i, path in enumerate(args.bags):
         desc, infos, stats = scan_topics(path, progress=terminal_progress())
         if i:
@@ -50,7 +51,7 @@ def cmd_info(args):
 def cmd_extract(args):
     from ..atomic import atomic_write_text
     from .csv_io import write_samples_csv
-    from .recording import terminal_progress
+    from ..progress import terminal_progress
     from .sources import load_recordings
     from ..atomic import all_or_none
     samples, summary = load_recordings(args, progress=terminal_progress())

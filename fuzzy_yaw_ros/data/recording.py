@@ -21,7 +21,6 @@ import heapq
 import math
 from pathlib import Path
 import struct
-import sys
 
 import numpy as np
 
@@ -31,9 +30,10 @@ from .csv_io import Samples
 from .digest import sha256_of
 from .sync import LABEL_MODES, PoseTrack, yaw_label
 from ..core.camera import camera_from_info, MAX_PITCH_DEG
-from ..core.features import box_features, OUTSIDE_TOLERANCE
+from ..core.features import box_features, outside_image
 from ..core.selection import select_target
 from ..errors import BagReadError, DataFileError, InputError
+from ..progress import terminal_progress
 
 POSE_TYPES = (POSE_STAMPED, TRANSFORM_STAMPED)
 DETECTION_TYPES = (DETECTION_ARRAY, ROI)
@@ -98,7 +98,7 @@ class RecordingConfig:
         return self
 
 
-_FIELDS = {f.name for f in fields(RecordingConfig)}
+CONFIG_FIELDS = frozenset(f.name for f in fields(RecordingConfig))
 # Config-file keys may also be spelled like the command-line flags.
 _ALIASES = {'camera_yaw_offset': 'camera_yaw_offset_deg', 'camera_pitch': 'camera_pitch_deg'}
 
@@ -122,22 +122,19 @@ def load_config_file(path):
     out = {}
     for key, value in data.items():
         name = _ALIASES.get(str(key).replace('-', '_'), str(key).replace('-', '_'))
-        if name not in _FIELDS:
+        if name not in CONFIG_FIELDS:
             raise DataFileError(f'{path}: unknown option {key!r}; known: '
-                                f'{", ".join(sorted(_FIELDS))}')
+                                f'{", ".join(sorted(CONFIG_FIELDS))}')
         out[name] = value
     return out
 
 
-def config_from_args(args):
-    """RecordingConfig from defaults < --config FILE < explicit flags."""
-    values = {}
-    if getattr(args, 'config', None):
-        values.update(load_config_file(args.config))
-    for name in _FIELDS:
-        v = getattr(args, name, None)
-        if v is not None and not (name == 'salvage' and v is False):
-            values[name] = v
+def recording_config(values):
+    """RecordingConfig from {option: value} (a config file's and the flags', merged), checked.
+
+    Values may come as a YAML file spells them (numbers as strings, lists).
+    """
+    values = dict(values)
     if 'image_size' in values and values['image_size'] is not None:
         values['image_size'] = tuple(values['image_size'])
     for name in ('min_score', 'max_gap', 'camera_yaw_offset_deg', 'camera_pitch_deg'):
@@ -154,14 +151,6 @@ def config_from_args(args):
     except TypeError as exc:
         raise DataFileError(f'bad recording option: {exc}') from None
     return config.validate()
-
-
-def terminal_progress():
-    """A tqdm factory when stderr is a terminal, else None (quiet in pipes and CI)."""
-    if not sys.stderr.isatty():
-        return None
-    from tqdm import tqdm
-    return lambda **kw: tqdm(file=sys.stderr, mininterval=0.5, **kw)
 
 
 def format_stamp_ns(ns):
@@ -571,9 +560,7 @@ class _Extraction:
         x1, y1, x2, y2, w, h = rows[:, :6].T
         finite = np.isfinite(rows).all(axis=1)
         degenerate = finite & ((x2 <= x1) | (y2 <= y1))
-        tx, ty = OUTSIDE_TOLERANCE * w, OUTSIDE_TOLERANCE * h
-        outside = finite & ~degenerate & ((x1 < -tx) | (y1 < -ty) | (x2 > w + tx) |
-                                          (y2 > h + ty))
+        outside = finite & ~degenerate & outside_image(x1, y1, x2, y2, w, h)
         counts['non_finite_box_or_label'] += int((~finite).sum())
         counts[DEGENERATE_BOX] += int(degenerate.sum())
         counts[OUTSIDE_IMAGE] += int(outside.sum())

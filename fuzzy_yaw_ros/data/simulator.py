@@ -22,7 +22,6 @@ import argparse
 import json
 import math
 import shutil
-import sys
 import tempfile
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -32,6 +31,7 @@ import numpy as np
 from .. import argtypes
 from ..atomic import replace_directory
 from ..errors import SettingsError
+from ..progress import terminal_progress
 from .sync import relative_bearing_deg
 
 POSE_RATE_HZ = 100.0
@@ -93,24 +93,24 @@ class SimConfig:
         """Raise SettingsError naming the first bad setting."""
         w, h = self.image_size
         checks = (
-            (self.seconds >= 1.0, '--seconds must be at least 1'),
-            (self.start_epoch >= 1.0, '--start-epoch must be a positive UNIX time'),
-            (w >= 16 and h >= 16, '--image-size must be at least 16 x 16 pixels'),
-            (self.focal_px > 0, '--focal-px / --hfov-deg must give a positive focal length'),
-            (0.0 <= self.camera_pitch_deg < 80.0, '--camera-pitch-deg must be in [0, 80)'),
-            (0.3 <= self.range_m[0] < self.range_m[1], '--range needs 0.3 <= MIN < MAX'),
-            (all(s > 0 for s in self.ugv_size), '--ugv-size must be positive'),
-            (0.0 <= self.miss_rate < 1.0, '--miss-rate must be in [0, 1)'),
-            (0.0 <= self.false_positive_rate < 1.0, '--false-positive-rate must be in [0, 1)'),
+            (self.seconds >= 1.0, 'seconds must be at least 1'),
+            (self.start_epoch >= 1.0, 'start_epoch must be a positive UNIX time'),
+            (w >= 16 and h >= 16, 'image_size must be at least 16 x 16 pixels'),
+            (self.focal_px > 0, 'focal_px must be a positive focal length'),
+            (0.0 <= self.camera_pitch_deg < 80.0, 'camera_pitch_deg must be in [0, 80)'),
+            (0.3 <= self.range_m[0] < self.range_m[1], 'range_m needs 0.3 <= min < max'),
+            (all(s > 0 for s in self.ugv_size), 'ugv_size must be positive'),
+            (0.0 <= self.miss_rate < 1.0, 'miss_rate must be in [0, 1)'),
+            (0.0 <= self.false_positive_rate < 1.0, 'false_positive_rate must be in [0, 1)'),
             (self.pixel_noise_px >= 0 and self.pose_noise_mm >= 0 and self.hover_jitter_mm >= 0,
              'noise levels must be non-negative'),
-            (0.0 <= self.latency_ms[0] <= self.latency_ms[1], '--latency-ms needs 0 <= MIN <= MAX'),
+            (0.0 <= self.latency_ms[0] <= self.latency_ms[1], 'latency_ms needs 0 <= min <= max'),
             (self.uav_position[2] > self.ugv_size[2], 'the UAV must hover above the UGV'),
             (all(abs(p) < a / 2.0 - 0.5 for p, a in zip(self.uav_position, self.arena_size)),
-             '--uav-position must lie inside --arena-size (0.5 m from the walls)'),
-            (self.camera_info_every >= 0, '--camera-info-every must be >= 0'),
-            (self.detection_array or self.roi, '--roi-only needs --roi output'),
-            (self.pose_type in ('pose', 'transform'), '--pose-type must be pose or transform'),
+             'uav_position must lie inside arena_size (0.5 m from the walls)'),
+            (self.camera_info_every >= 0, 'camera_info_every must be >= 0'),
+            (self.detection_array or self.roi, 'detection_array and roi are both off'),
+            (self.pose_type in ('pose', 'transform'), 'pose_type must be pose or transform'),
         )
         for ok, message in checks:
             if not ok:
@@ -622,8 +622,11 @@ def _compression(storage, compression):
                              compression]
 
 
-def write_bag(sim, out, storage='mcap', compression='auto', force=False, progress=False):
-    """Write `sim` as a rosbag2 directory at `out`, atomically; returns {topic: count}."""
+def write_bag(sim, out, storage='mcap', compression='auto', force=False, progress=None):
+    """Write `sim` as a rosbag2 directory at `out`, atomically; returns {topic: count}.
+
+    progress: a bar factory (fuzzy_yaw_ros.progress) or None.
+    """
     from rosbags.rosbag2 import CompressionFormat, StoragePlugin, Writer
 
     from .typestore import default_typestore
@@ -661,15 +664,16 @@ def write_bag(sim, out, storage='mcap', compression='auto', force=False, progres
                 if code in present:
                     connections[key] = writer.add_connection(cfg.topics[key], types[key],
                                                              typestore=store)
-            from tqdm import tqdm
-
-            for recv_ns, code, i in tqdm(zip(recv.tolist(), kind.tolist(), index.tolist()),
-                                         total=len(recv), desc='writing', unit='msg',
-                                         disable=not progress):
+            bar = progress(total=len(recv), desc='writing', unit='msg') if progress else None
+            for recv_ns, code, i in zip(recv.tolist(), kind.tolist(), index.tolist()):
                 key = TOPIC_KEYS[code]
                 writer.write(connections[key], recv_ns,
                              store.serialize_cdr(_message(sim, build, key, i), types[key]))
                 counts[cfg.topics[key]] = counts.get(cfg.topics[key], 0) + 1
+                if bar is not None:
+                    bar.update(1)
+            if bar is not None:
+                bar.close()
         replace_directory(bag, out)
     finally:
         shutil.rmtree(staging, ignore_errors=True)
@@ -758,7 +762,7 @@ def cmd_simulate(args):
     cfg = config_from_args(args)
     sim = simulate(cfg)
     counts = write_bag(sim, args.out, args.storage, args.compression, args.force,
-                       progress=sys.stderr.isatty())
+                       progress=terminal_progress())
     n_det = int(np.isfinite(sim.ugv_box[:, 0]).sum())
     print(f'simulated {cfg.seconds:g} s (seed {cfg.seed}) -> {args.out} ({args.storage})')
     for topic, count in counts.items():

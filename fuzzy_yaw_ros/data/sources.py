@@ -72,9 +72,22 @@ def add_recording_arguments(parser):
                    help='use the readable part of damaged recordings and report the loss')
 
 
+def config_from_args(args):
+    """RecordingConfig from defaults < --config FILE < explicit flags."""
+    from .recording import CONFIG_FIELDS, load_config_file, recording_config
+    values = {}
+    if getattr(args, 'config', None):
+        values.update(load_config_file(args.config))
+    for name in CONFIG_FIELDS:
+        v = getattr(args, name, None)
+        if v is not None and not (name == 'salvage' and v is False):
+            values[name] = v
+    return recording_config(values)
+
+
 def load_recordings(args, progress=None):
     """(Samples, summary) from the BAG arguments; prints the summary on stderr."""
-    from .recording import config_from_args, extract_samples, format_summary
+    from .recording import extract_samples, format_summary
     config = config_from_args(args)
     samples, summary = extract_samples(args.bags, config, progress=progress)
     print(format_summary(summary), file=sys.stderr)

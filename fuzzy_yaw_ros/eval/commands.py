@@ -18,6 +18,7 @@ from .. import argtypes
 from ..atomic import replace_directory, umask_mode
 from ..data.digest import sha256_of
 from ..errors import FuzzyYawError
+from ..progress import terminal_progress
 
 DEFAULT_OUT = 'benchmark'
 EXTRA_HINT = "install the package's 'eval' extra (pip install .[eval])"
@@ -91,10 +92,9 @@ class _Progress:
         self.splits = splits
         self.bar = None
         self.t0 = time.perf_counter()
-        if sys.stderr.isatty():
-            from tqdm import tqdm
-            self.bar = tqdm(total=splits * len(models), unit='fit', file=sys.stderr,
-                            desc='benchmark', leave=False)
+        bar = terminal_progress()
+        if bar is not None:
+            self.bar = bar(total=splits * len(models), unit='fit', desc='benchmark', leave=False)
 
     def __call__(self, event, **info):
         from .benchmark import model_label

@@ -38,7 +38,7 @@ from ..core.metrics import format_metrics
 from ..data.bag import (CAMERA_INFO, decode_camera_info, decode_region_of_interest,
                         deserializer_for, Detection2DArrayDecoder, DETECTION_ARRAY,
                         iter_raw_messages, open_bag, ROI, YOLO_ARRAY)
-from ..data.recording import config_from_args
+from ..data.sources import config_from_args
 from ..errors import DataFileError, ReplayError
 from ..live import (candidates_from_roi, candidates_from_yolo, default_model_path,
                     default_settings, from_output, LivePipeline)
