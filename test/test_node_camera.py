@@ -11,7 +11,7 @@ from fuzzy_yaw_ros.core import load_model, save_model
 from fuzzy_yaw_ros.core.camera import camera_features, CameraModel
 from fuzzy_yaw_ros.core.camera_sugeno import CameraSugenoYaw
 from fuzzy_yaw_ros.ros import yaw_node as yn
-from ros_fixtures import diag_values, model_files, ros, YawProbe  # noqa: F401
+from ros_fixtures import diag_values, YawProbe
 
 REPO_CAMERA = CameraModel(640, 480, 400.0, 400.0, 320.0, 240.0, (-0.2, 0.04, 0.0, 0.0, 0.0),
                           'plumb_bob', 20.0)
