@@ -145,7 +145,7 @@ def model_cameras(model):
 
 def is_camera_model(model):
     """Whether the model takes the camera feature set."""
-    return model.feature_set == 'camera'
+    return getattr(model, 'feature_set', 'paper') == 'camera'   # (any model-like object)
 
 
 def own_camera(model, camera):
