@@ -246,3 +246,22 @@ def test_extract_writes_the_camera_info_intrinsics_and_pitch(tmp_path, capsys):
                      '--features', 'camera', '--out', str(tmp_path / 'm.json')]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert 'needs the camera intrinsics' in err[-1] and not (tmp_path / 'm.json').exists()
+
+
+def test_transfer_command_writes_matrices_report_and_figure(tmp_path, sessions, capsys):
+    a = _camera_csv(tmp_path / 'vga60.csv', sessions, ['vga60'])
+    b = _camera_csv(tmp_path / 'wide100.csv', sessions, ['wide100'])
+    out = tmp_path / 'transfer'
+    assert cli.main(['transfer', str(a), str(b), '--out', str(out)]) == 0
+    results = json.loads((out / 'results.json').read_text())
+    assert [s['name'] for s in results['sessions']] == ['vga60.csv', 'wide100.csv']
+    mae = results['mae_deg']
+    assert set(mae) == {'sugeno', 'camera', 'pinhole'}
+    for i, j in ((0, 1), (1, 0)):
+        assert mae['camera'][i][j] < mae['pinhole'][i][j] < mae['sugeno'][i][j]
+    assert results['summary']['camera']['pairs_not_below_pinhole'] == []
+    assert '| vga60.csv |' in (out / 'report.md').read_text()
+    assert (out / 'transfer.png').read_bytes()[:4] == b'\x89PNG'
+    old = _camera_csv(tmp_path / 'old.csv', sessions, ['hd75'], with_cameras=False)
+    assert cli.main(['transfer', str(a), str(old), '--out', str(tmp_path / 'x')]) == 2
+    assert 'needs the camera intrinsics' in capsys.readouterr().err

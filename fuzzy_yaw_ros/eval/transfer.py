@@ -1,0 +1,217 @@
+"""`fuzzy-yaw transfer`: fit on one camera's session, evaluate on every other one.
+
+For every model and every ordered pair (train, test) of the inputs: the MAE
+(degrees) of the model fitted on all of `train` and evaluated on all of
+`test`; on the diagonal, the in-camera MAE of the paper's protocol (70/30
+split, seed 0, fitted on the train rows only). Models: the paper's Sugeno on
+the paper features, the camera Sugeno (camera features) and the calibrated
+pinhole bearing (no training: the same number in every row of a column).
+Writes DIR/results.json, DIR/report.md and DIR/transfer.png (one heat map per
+model), all or none.
+"""
+
+import dataclasses
+import json
+import os
+import sys
+
+import numpy as np
+
+from ..atomic import all_or_none, atomic_open, atomic_write_text
+from ..core.camera_sugeno import CameraSugenoYaw
+from ..core.sugeno import SugenoYaw
+from ..data.cameras import predict_samples, sample_cameras, samples_camera_features
+from ..errors import InputError
+from .protocol import split_indices
+
+MODELS = ('sugeno', 'camera', 'pinhole')
+LABELS = {'sugeno': 'Sugeno, paper features', 'camera': 'Sugeno, camera features',
+          'pinhole': 'pinhole bearing (no training)'}
+
+
+def _fit(name, samples):
+    """A model fitted on samples (None for the pinhole bearing), cameras recorded."""
+    if name == 'pinhole':
+        return None
+    if name == 'camera':
+        model = CameraSugenoYaw().fit(samples_camera_features(samples), samples.yaw_deg)
+    else:
+        model = SugenoYaw().fit(samples.X, samples.yaw_deg)
+    model.cameras_ = sample_cameras(samples)
+    return model
+
+
+def _mae(name, model, samples):
+    if name == 'pinhole':
+        pred = samples_camera_features(samples)[:, 0]
+    else:
+        pred = predict_samples(model, samples)[0]
+    return float(np.mean(np.abs(pred - samples.yaw_deg)))
+
+
+def run_transfer(sessions, models=MODELS, seed=0):
+    """{model: [[MAE train i -> test j]]} and per-session info for named Samples.
+
+    `sessions`: list of (name, Samples), each with known cameras.
+    """
+    for _, s in sessions:
+        samples_camera_features(s)      # every session needs its intrinsics
+    n = len(sessions)
+    matrix = {m: [[None] * n for _ in range(n)] for m in models}
+    for i, (_, train) in enumerate(sessions):
+        fitted = {m: _fit(m, train) for m in models}
+        tr, te = split_indices(len(train), seed, 0.7)
+        own = {m: _fit(m, train.subset(tr)) for m in models}
+        for j, (_, test) in enumerate(sessions):
+            for m in models:
+                matrix[m][i][j] = (_mae(m, own[m], train.subset(te)) if i == j
+                                   else _mae(m, fitted[m], test))
+    info = [{'name': name, 'n_samples': len(s),
+             'cameras': [dict(c.to_dict(), n_samples=k) for c, k in sample_cameras(s)]}
+            for name, s in sessions]
+    return {'models': list(models), 'labels': {m: LABELS[m] for m in models},
+            'sessions': info, 'mae_deg': matrix, 'split_seed': seed,
+            'summary': summarize(matrix)}
+
+
+def summarize(matrix):
+    """Off-diagonal mean/worst per model, in-camera mean, and pairs not below the pinhole."""
+    out = {}
+    pin = matrix.get('pinhole')
+    for m, rows in matrix.items():
+        n = len(rows)
+        off = [rows[i][j] for i in range(n) for j in range(n) if i != j]
+        entry = {'off_diagonal_mean': float(np.mean(off)) if off else None,
+                 'off_diagonal_worst': float(np.max(off)) if off else None,
+                 'in_camera_mean': float(np.mean([rows[i][i] for i in range(n)]))}
+        if pin is not None and m != 'pinhole':
+            entry['pairs_not_below_pinhole'] = [
+                [i, j] for i in range(n) for j in range(n)
+                if i != j and not rows[i][j] < pin[i][j]]
+        out[m] = entry
+    return out
+
+
+def report_text(results):
+    """The markdown report: one MAE matrix per model and the summary."""
+    names = [s['name'] for s in results['sessions']]
+    lines = ['# Camera transfer', '',
+             'MAE in degrees. Row: the session a model was fitted on; column: the session it '
+             'is evaluated on. Diagonal: in-camera, the 70/30 split (seed '
+             f'{results["split_seed"]}), fitted on the train rows only.', '', '## Sessions', '']
+    for s in results['sessions']:
+        cams = '; '.join(_camera_text(c) for c in s['cameras'])
+        lines.append(f'- **{s["name"]}**: {s["n_samples"]} samples, {cams}')
+    for m in results['models']:
+        rows = results['mae_deg'][m]
+        lines += ['', f'## {results["labels"][m]}', '',
+                  '| train \\ test | ' + ' | '.join(names) + ' |',
+                  '|---|' + '---|' * len(names)]
+        for name, row in zip(names, rows):
+            lines.append(f'| {name} | ' + ' | '.join(f'{v:.3f}' for v in row) + ' |')
+        s = results['summary'][m]
+        extra = ''
+        if 'pairs_not_below_pinhole' in s:
+            extra = (f'; pairs not below the pinhole bearing: '
+                     f'{len(s["pairs_not_below_pinhole"])}')
+        if s['off_diagonal_mean'] is not None:
+            lines += ['', f'Off-diagonal mean {s["off_diagonal_mean"]:.3f}, worst '
+                      f'{s["off_diagonal_worst"]:.3f}; in-camera mean '
+                      f'{s["in_camera_mean"]:.3f}{extra}.']
+    return '\n'.join(lines) + '\n'
+
+
+def _camera_text(c):
+    lens = f', D={c["d"]}' if any(c['d']) else ''
+    return (f'{c["width"]:g}x{c["height"]:g} fx={c["fx"]:.1f}{lens}, pitch {c["pitch_deg"]:g} '
+            f'deg')
+
+
+def heatmap_figure(results, path):
+    """One heat map per model (log colour scale, shared across models)."""
+    import matplotlib
+    matplotlib.use('Agg')
+    from matplotlib.colors import LogNorm
+    import matplotlib.pyplot as plt
+
+    names = [s['name'] for s in results['sessions']]
+    models = results['models']
+    values = np.array([results['mae_deg'][m] for m in models], dtype=float)
+    norm = LogNorm(vmin=max(values.min(), 1e-3), vmax=values.max())
+    fig, axes = plt.subplots(1, len(models), figsize=(4.2 * len(models), 4.0),
+                             squeeze=False)
+    for ax, m, v in zip(axes[0], models, values):
+        im = ax.imshow(v, cmap='viridis', norm=norm)
+        ax.set_title(results['labels'][m], fontsize=10)
+        ax.set_xticks(range(len(names)), names, rotation=45, ha='right', fontsize=8)
+        ax.set_yticks(range(len(names)), names, fontsize=8)
+        ax.set_xlabel('test session')
+        ax.set_ylabel('train session')
+        for i in range(len(names)):
+            for j in range(len(names)):
+                ax.text(j, i, f'{v[i, j]:.2f}', ha='center', va='center', fontsize=7,
+                        color='white' if v[i, j] < np.sqrt(norm.vmin * norm.vmax) else 'black')
+    fig.colorbar(im, ax=axes[0].tolist(), label='MAE (deg)', shrink=0.8)
+    with atomic_open(path, 'wb') as handle:
+        fig.savefig(handle, format='png', dpi=110, bbox_inches='tight')
+    plt.close(fig)
+
+
+def _load(args, path, pitch):
+    from ..data.csv_io import read_samples_csv
+    from ..data.recording import config_from_args, extract_samples, format_summary
+    if str(path).endswith('.csv'):
+        return read_samples_csv(path)
+    config = config_from_args(args)
+    if pitch is not None:
+        config = dataclasses.replace(config, camera_pitch_deg=pitch)
+    samples, summary = extract_samples([path], config, progress=False)
+    print(format_summary(summary), file=sys.stderr)
+    return samples
+
+
+def cmd_transfer(args):
+    pitches = args.camera_pitches or []
+    if len(pitches) not in (0, 1, len(args.inputs)):
+        raise InputError(f'--camera-pitches: give one value or one per input '
+                         f'({len(args.inputs)}), got {len(pitches)}')
+    if len(args.inputs) < 2:
+        raise InputError('transfer needs at least two sessions (recordings or CSVs)')
+    per = pitches * len(args.inputs) if len(pitches) == 1 else pitches or [None] * len(
+        args.inputs)
+    sessions = []
+    for path, pitch in zip(args.inputs, per):
+        name = os.path.basename(os.path.normpath(str(path)))
+        sessions.append((name, _load(args, path, pitch)))
+    results = run_transfer(sessions)
+    os.makedirs(args.out, exist_ok=True)
+    with all_or_none():
+        atomic_write_text(os.path.join(args.out, 'results.json'),
+                          json.dumps(results, indent=2) + '\n')
+        atomic_write_text(os.path.join(args.out, 'report.md'), report_text(results))
+        heatmap_figure(results, os.path.join(args.out, 'transfer.png'))
+    for m in results['models']:
+        s = results['summary'][m]
+        print(f'{results["labels"][m]}: off-diagonal MAE mean {s["off_diagonal_mean"]:.3f} '
+              f'worst {s["off_diagonal_worst"]:.3f} deg; in-camera mean '
+              f'{s["in_camera_mean"]:.3f} deg')
+    print(f'-> {args.out}/results.json, report.md, transfer.png')
+
+
+def register(subparsers):
+    """Add `fuzzy-yaw transfer`."""
+    from ..data.sources import add_recording_arguments
+    p = subparsers.add_parser(
+        'transfer', help='fit on each camera session, evaluate on every other one',
+        description='Fit the paper-feature Sugeno, the camera-feature Sugeno and the pinhole '
+        'bearing on each session (recording or samples CSV with camera columns) and evaluate '
+        'on every other; the diagonal is the in-camera 70/30 split. Writes DIR/results.json, '
+        'DIR/report.md and DIR/transfer.png. MAE in degrees (positive = target right).')
+    p.add_argument('inputs', nargs='+', metavar='REC_OR_CSV',
+                   help='rosbag2 recordings or samples CSVs (.csv) with camera columns')
+    p.add_argument('--out', required=True, metavar='DIR', help='output directory')
+    p.add_argument('--camera-pitches', nargs='+', type=float, metavar='DEG',
+                   help='mounting pitch of the recordings (one for all, or one per input); '
+                   'CSVs carry theirs in camera_pitch_deg')
+    add_recording_arguments(p)
+    p.set_defaults(func=cmd_transfer)
