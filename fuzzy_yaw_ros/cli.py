@@ -40,7 +40,7 @@ CONVENTION = 'yaw in degrees, positive = target to the right of the camera axis'
 # Modules that add their own subcommands: each has register(subparsers).
 # They must not import rclpy (or other heavy modules) at import time.
 EXTRA_COMMAND_MODULES = ('fuzzy_yaw_ros.eval.commands', 'fuzzy_yaw_ros.eval.fly',
-                         'fuzzy_yaw_ros.eval.transfer', 'fuzzy_yaw_ros.data.simulator',
+                         'fuzzy_yaw_ros.eval.transfer',
                          'fuzzy_yaw_ros.data.commands', 'fuzzy_yaw_ros.ros.commands')
 
 

@@ -1,4 +1,7 @@
-"""`fuzzy-yaw simulate`: a seeded indoor-arena recording written as a real rosbag2 bag.
+"""The arena simulator: a seeded indoor-arena recording written as a real rosbag2 bag.
+
+Library code: it takes a SimConfig; `fuzzy-yaw simulate` (data/commands.py) builds
+one from its flags.
 
 A UAV hovers in a motion-capture arena (world frame z-up, REP-103: x forward,
 y left, z up, yaw CCW-positive) with a forward camera pitched down; a UGV
@@ -15,10 +18,9 @@ therefore exact up to that noise. docs/simulator.md describes the physics.
 
 Determinism: one numpy SeedSequence per component (UAV, UGV, camera,
 detector, distractors), a fixed start epoch and receive-time ordering make
-the same arguments give byte-identical bags.
+the same settings give byte-identical bags.
 """
 
-import argparse
 import json
 import math
 import shutil
@@ -28,10 +30,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import argtypes
 from ..atomic import replace_directory
 from ..errors import SettingsError
-from ..progress import terminal_progress
 from .sync import relative_bearing_deg
 
 POSE_RATE_HZ = 100.0
@@ -708,153 +708,3 @@ def write_truth_csv(sim, path):
     write_rows_csv(path, ['stamp', 'x1', 'y1', 'x2', 'y2', 'image_width', 'image_height',
                           'yaw_deg', 'visible_fraction'], rows)
     return len(rows)
-
-
-# --- command line --------------------------------------------------------------------
-
-def scene_from_args(args):
-    """SimConfig keyword arguments of the scene options (add_scene_arguments)."""
-    if args.focal_px is not None and args.hfov_deg is not None:
-        raise SettingsError('give either --focal-px or --hfov-deg, not both')
-    if args.focal_px is not None:
-        focal = args.focal_px
-    else:
-        hfov = 60.0 if args.hfov_deg is None else args.hfov_deg
-        if not 1.0 <= hfov < 179.0:
-            raise SettingsError('--hfov-deg must be in [1, 179)')
-        focal = args.image_size[0] / 2.0 / math.tan(math.radians(hfov) / 2.0)
-    values = [args.seconds, args.uav_heading_deg, args.camera_pitch_deg,
-              args.camera_yaw_offset_deg, focal, args.pixel_noise, args.miss_rate,
-              args.pose_noise_mm, args.camera_clock_offset_ms, args.false_positive_rate,
-              args.hover_jitter_mm, args.start_epoch, *args.uav_position, *args.ugv_size,
-              *args.range, *args.latency_ms, *args.distortion, *args.arena_size]
-    if not all(math.isfinite(v) for v in values):
-        raise SettingsError('numeric options must be finite')
-    return dict(
-        seconds=args.seconds, seed=args.seed, start_epoch=args.start_epoch,
-        arena_size=tuple(args.arena_size), uav_position=tuple(args.uav_position),
-        uav_heading_deg=args.uav_heading_deg, hover_jitter_mm=args.hover_jitter_mm,
-        camera_pitch_deg=args.camera_pitch_deg, camera_yaw_offset_deg=args.camera_yaw_offset_deg,
-        image_size=tuple(args.image_size), focal_px=focal, distortion=tuple(args.distortion),
-        ugv_size=tuple(args.ugv_size), range_m=tuple(args.range),
-        pose_noise_mm=args.pose_noise_mm, pixel_noise_px=args.pixel_noise,
-        miss_rate=args.miss_rate, latency_ms=tuple(args.latency_ms),
-        camera_clock_offset_ms=args.camera_clock_offset_ms, distractors=args.distractors,
-        false_positive_rate=args.false_positive_rate)
-
-
-def config_from_args(args):
-    """SimConfig from the parsed `simulate` arguments."""
-    scene = scene_from_args(args)
-    if not math.isfinite(args.uav_heading_drift_deg_s):
-        raise SettingsError('numeric options must be finite')
-    topics = {'detections': args.detections_topic, 'roi': args.roi_topic,
-              'camera_info': args.camera_info_topic, 'uav_pose': args.uav_pose_topic,
-              'ugv_pose': args.ugv_pose_topic}
-    return SimConfig(
-        **scene, uav_heading_drift_deg_s=args.uav_heading_drift_deg_s,
-        pose_type=args.pose_type, empty_frames=not args.no_empty_frames,
-        detection_array=not args.roi_only, roi=args.roi or args.roi_only,
-        camera_info_every=args.camera_info_every, topics=topics).validate()
-
-
-def cmd_simulate(args):
-    cfg = config_from_args(args)
-    sim = simulate(cfg)
-    counts = write_bag(sim, args.out, args.storage, args.compression, args.force,
-                       progress=terminal_progress())
-    n_det = int(np.isfinite(sim.ugv_box[:, 0]).sum())
-    print(f'simulated {cfg.seconds:g} s (seed {cfg.seed}) -> {args.out} ({args.storage})')
-    for topic, count in counts.items():
-        print(f'  {topic}: {count} messages')
-    print(f'  {len(sim.frame_t)} camera frames, {n_det} with a UGV detection '
-          f'({len(sim.frame_t) - n_det} out of view, clipped or missed)')
-    if n_det:
-        b = sim.truth_bearing_deg[np.isfinite(sim.ugv_box[:, 0])]
-        print(f'  true bearing of detections: {b.min():+.1f} .. {b.max():+.1f} deg '
-              f'(positive = right), camera yaw offset {cfg.camera_yaw_offset_deg:g} deg')
-    if args.truth_csv:
-        write_truth_csv(sim, args.truth_csv)
-        print(f'  ground truth of {n_det} detections -> {args.truth_csv}')
-
-
-def add_scene_arguments(p, d):
-    """The arena, camera, lens and detector options (defaults from SimConfig `d`).
-
-    Shared by `simulate` and `fly`, whose scene is the same; scene_from_args reads them.
-    """
-    p.add_argument('--seconds', type=float, default=d.seconds, help='session length (s)')
-    p.add_argument('--seed', type=argtypes.seed, default=d.seed)
-    p.add_argument('--start-epoch', type=float, default=d.start_epoch, metavar='SEC',
-                   help='UNIX time of the session start (fixed so output is reproducible)')
-    p.add_argument('--arena-size', type=float, nargs=2, default=d.arena_size, metavar=('X', 'Y'))
-    p.add_argument('--uav-position', type=float, nargs=3, default=d.uav_position,
-                   metavar=('X', 'Y', 'Z'), help='hover set point in the world frame (m)')
-    p.add_argument('--uav-heading-deg', type=float, default=d.uav_heading_deg,
-                   help='UAV heading, CCW from world +x')
-    p.add_argument('--hover-jitter-mm', type=float, default=d.hover_jitter_mm)
-    p.add_argument('--camera-pitch-deg', type=float, default=d.camera_pitch_deg,
-                   help='camera pitched down by this angle')
-    p.add_argument('--camera-yaw-offset-deg', type=float, default=d.camera_yaw_offset_deg,
-                   help='camera mounting yaw on the body, CCW-positive (pass the same value '
-                   'to extract as --camera-yaw-offset)')
-    p.add_argument('--image-size', type=int, nargs=2, default=d.image_size, metavar=('W', 'H'))
-    p.add_argument('--focal-px', type=float, default=None, help='focal length (pixels)')
-    p.add_argument('--hfov-deg', type=float, default=None,
-                   help='horizontal field of view (default 60)')
-    p.add_argument('--distortion', type=float, nargs=5, default=d.distortion,
-                   metavar=('K1', 'K2', 'P1', 'P2', 'K3'), help='plumb_bob coefficients')
-    p.add_argument('--ugv-size', type=float, nargs=3, default=d.ugv_size,
-                   metavar=('L', 'W', 'H'), help='UGV cuboid (m)')
-    p.add_argument('--range', type=float, nargs=2, default=d.range_m, metavar=('MIN', 'MAX'),
-                   help='UGV waypoint distance from the UAV (m)')
-    p.add_argument('--pixel-noise', type=float, default=d.pixel_noise_px,
-                   help='std of each box edge (px)')
-    p.add_argument('--miss-rate', type=float, default=d.miss_rate)
-    p.add_argument('--pose-noise-mm', type=float, default=d.pose_noise_mm)
-    p.add_argument('--latency-ms', type=float, nargs=2, default=d.latency_ms,
-                   metavar=('MIN', 'MAX'), help='detector latency: capture -> bag receive')
-    p.add_argument('--camera-clock-offset-ms', type=float, default=d.camera_clock_offset_ms,
-                   help='add a camera-vs-VICON clock offset to detection stamps (default 0: '
-                   'labels exact)')
-    p.add_argument('--distractors', action=argparse.BooleanOptionalAction,
-                   default=d.distractors,
-                   help="a walking person (class 'person') sometimes in view")
-    p.add_argument('--false-positive-rate', type=float, default=d.false_positive_rate,
-                   help="per-frame probability of a low-score (< 0.35) 'ugv' false positive")
-
-
-def register(subparsers):
-    """Add `fuzzy-yaw simulate`."""
-    d = SimConfig()
-    p = subparsers.add_parser(
-        'simulate', help='write a simulated arena recording (rosbag2: MCAP or sqlite3)',
-        description='Write a seeded, deterministic rosbag2 recording of a hovering UAV whose '
-        'pitched-down camera watches a UGV: VICON poses at 100 Hz, Detection2DArray at 30 Hz, '
-        'CameraInfo. World frame z-up (REP-103); bearings positive = target to the right.')
-    p.add_argument('--out', required=True, metavar='DIR', help='bag directory to create')
-    p.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap')
-    p.add_argument('--compression', choices=('auto', 'none', 'storage', 'message', 'file'),
-                   default='auto', help='zstd: storage = MCAP chunks (auto for mcap), message '
-                   'or file (rosbag2 modes); auto = none for sqlite3')
-    p.add_argument('--force', action='store_true', help='replace a non-empty --out')
-    add_scene_arguments(p, d)
-    p.add_argument('--uav-heading-drift-deg-s', type=float, default=d.uav_heading_drift_deg_s)
-    p.add_argument('--pose-type', choices=('pose', 'transform'), default=d.pose_type,
-                   help='geometry_msgs PoseStamped or TransformStamped (vicon_bridge style)')
-    p.add_argument('--no-empty-frames', action='store_true',
-                   help='skip Detection2DArray messages of frames without detections')
-    p.add_argument('--roi', action='store_true',
-                   help='also write the UGV box as sensor_msgs/RegionOfInterest')
-    p.add_argument('--roi-only', action='store_true',
-                   help='write RegionOfInterest instead of Detection2DArray')
-    p.add_argument('--camera-info-every', type=int, default=d.camera_info_every, metavar='N',
-                   help='CameraInfo with every N-th frame (0 = none)')
-    p.add_argument('--detections-topic', default=d.topics['detections'])
-    p.add_argument('--roi-topic', default=d.topics['roi'])
-    p.add_argument('--camera-info-topic', default=d.topics['camera_info'])
-    p.add_argument('--uav-pose-topic', default=d.topics['uav_pose'])
-    p.add_argument('--ugv-pose-topic', default=d.topics['ugv_pose'])
-    p.add_argument('--truth-csv', metavar='FILE',
-                   help='also write each UGV detection with its noise-free bearing')
-    p.set_defaults(func=cmd_simulate)

@@ -36,7 +36,7 @@ def scene_defaults():
 
 def register(subparsers):
     """Add `fuzzy-yaw fly`."""
-    from ..data.simulator import add_scene_arguments
+    from ..data.commands import add_scene_arguments
     from .flight import FlightConfig, SCENARIOS
     d = FlightConfig()
     p = subparsers.add_parser(
@@ -192,7 +192,8 @@ class _Progress:
 
 def cmd_fly(args):
     from ..core import load_model
-    from ..data.simulator import scene_from_args, SimConfig
+    from ..data.commands import scene_from_args
+    from ..data.simulator import SimConfig
     from .flight import (controllers_from, fly, flight_metrics, in_process_node,
                          make_scenario)
 
