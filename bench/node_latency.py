@@ -11,6 +11,13 @@ this process publishes boxes and receives the yaws.
 
     .venv/bin/python bench/node_latency.py              # about 20 s + rate steps
     .venv/bin/python bench/node_latency.py --long       # 10-minute 30 Hz run
+    .venv/bin/python bench/node_latency.py --camera     # the camera model (CameraInfo K/D)
+    .venv/bin/python bench/node_latency.py --pipeline   # per-message cost, paper vs camera
+
+--camera serves params/sugeno_camera.json and publishes a calibrated CameraInfo (the
+sample's camera, --distortion for a lens). --pipeline times the node's per-message work
+(live.LivePipeline.frame, in this process, no DDS) for the paper model and the camera model
+on a pinhole and on a distorted lens.
 
 Network safety: forces ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and uses
 ROS_DOMAIN_ID from the environment (or 1 + pid % 101: ROS 2's safe range is 0-101).
@@ -33,6 +40,9 @@ import numpy as np  # noqa: E402
 
 W, H = 640, 480
 SHIPPED_MODEL = Path(__file__).resolve().parents[1] / 'params' / 'sugeno.json'
+CAMERA_MODEL = SHIPPED_MODEL.with_name('sugeno_camera.json')
+SAMPLE_K = (554.2562584220408, 0.0, 320.0, 0.0, 554.2562584220408, 240.0, 0.0, 0.0, 1.0)
+LENS_D = (-0.25, 0.06, 0.0005, -0.0005, 0.0)
 
 
 def rss_kib(pid):
@@ -52,7 +62,9 @@ class Bench:
         from std_msgs.msg import Float64
         qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
         self.node = rclpy.create_node('yaw_bench', context=ctx)
+        from sensor_msgs.msg import CameraInfo
         self.pub = self.node.create_publisher(RegionOfInterest, 'detections/roi', qos)
+        self.info_pub = self.node.create_publisher(CameraInfo, 'camera/camera_info', qos)
         self.sub = self.node.create_subscription(Float64, 'yaw_correction', self._on_yaw, qos)
         self.executor = SingleThreadedExecutor(context=ctx)
         self.executor.add_node(self.node)
@@ -126,8 +138,18 @@ def main(argv=None):
                         help='model file (default: the shipped params/sugeno.json)')
     parser.add_argument('--no-floor', action='store_true',
                         help='skip the trivial echo node measured first as the floor')
+    parser.add_argument('--camera', action='store_true',
+                        help='serve the camera model and publish a calibrated CameraInfo')
+    parser.add_argument('--distortion', action='store_true',
+                        help=f'with --camera: the CameraInfo has lens distortion D={LENS_D}')
+    parser.add_argument('--pipeline', action='store_true',
+                        help='only the in-process per-message cost, paper vs camera mode')
     args = parser.parse_args(argv)
     seconds = 600.0 if args.long else args.seconds
+    if args.pipeline:
+        return pipeline_costs()
+    if args.camera and args.model == str(SHIPPED_MODEL):
+        args.model = str(CAMERA_MODEL)
 
     import rclpy
     node_cmd = node_command(args.model)
@@ -145,10 +167,51 @@ def main(argv=None):
                       f'p50 {pct(lat, 50):.3f} ms, p99 {pct(lat, 99):.3f} ms, '
                       f'max {pct(lat, 100):.3f} ms')
         with started(node_cmd) as child:
+            if args.camera:
+                send_camera_info(bench, LENS_D if args.distortion else (0.0,) * 5)
             connect(bench)
             report_node(bench, child, seconds, args)
     finally:
         ctx.try_shutdown()
+
+
+def send_camera_info(bench, d):
+    """Publish the calibrated CameraInfo the camera model needs (once matched)."""
+    from sensor_msgs.msg import CameraInfo
+    if not bench.spin_until(lambda: bench.info_pub.get_subscription_count() > 0, 30):
+        sys.exit('node did not match the CameraInfo within 30 s')
+    bench.info_pub.publish(CameraInfo(width=W, height=H, k=list(SAMPLE_K), d=list(d),
+                                      distortion_model='plumb_bob'))
+
+
+def pipeline_costs(frames=20000, repeats=5):
+    """Per-message cost of LivePipeline.frame: paper model vs camera model (us)."""
+    from fuzzy_yaw_ros.core import load_model
+    from fuzzy_yaw_ros.live import candidates_from_roi, default_settings, LivePipeline
+    rng = np.random.default_rng(0)
+    x = rng.uniform(20, 560, frames)
+    y = rng.uniform(150, 380, frames)
+    cands = [candidates_from_roi(int(a), int(b), 60, 45, 'ugv') for a, b in zip(x, y)]
+    cases = (('paper', SHIPPED_MODEL, None), ('camera, pinhole', CAMERA_MODEL, (0.0,) * 5),
+             ('camera, distorted lens', CAMERA_MODEL, LENS_D))
+    results = {}
+    for name, path, d in cases:
+        pipe = LivePipeline(load_model(path), default_settings(), now_ns=lambda: 0)
+        pipe.camera_info(W, H, SAMPLE_K if d is not None else None, d or (), 'plumb_bob')
+        runs = []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            for i, c in enumerate(cands):
+                pipe.frame(c, 1_000_000_000 + i * 33_000_000)
+            runs.append((time.perf_counter() - t0) / frames * 1e6)
+        assert pipe.counters.published == frames * repeats, pipe.counters.no_output
+        results[name] = float(np.median(runs))
+        print(f'{name:24s} {results[name]:7.2f} us per message (median of {repeats} x '
+              f'{frames} frames)')
+    base = results['paper']
+    for name in list(results)[1:]:
+        print(f'{name}: {results[name] / base:.2f}x the paper mode')
+    return results
 
 
 def node_command(model):

@@ -64,6 +64,9 @@ class CameraModel:
         for name in ('width', 'height', 'fx', 'fy', 'cx', 'cy', 'pitch_deg'):
             object.__setattr__(self, name, float(getattr(self, name)))
         self.validate()
+        # What OpenCV takes, made once: the node undistorts every box with them.
+        object.__setattr__(self, '_cv_k', self.K)
+        object.__setattr__(self, '_cv_d', np.asarray(self.coefficients, dtype=float))
 
     def validate(self):
         """Raise InputError naming the first bad field."""
@@ -188,12 +191,11 @@ def undistort_points(points, camera):
                                 (p[:, 1] - camera.cy) / camera.fy])
     import cv2  # only lenses with distortion need OpenCV
     src = np.ascontiguousarray(p.reshape(-1, 1, 2))
-    dist = np.asarray(camera.coefficients, dtype=float)
     if camera.distortion_model == 'equidistant':
-        out = cv2.fisheye.undistortPoints(src, camera.K, dist, criteria=_CRITERIA)
+        out = cv2.fisheye.undistortPoints(src, camera._cv_k, camera._cv_d, criteria=_CRITERIA)
     else:
-        out = cv2.undistortPoints(src, camera.K, dist, criteria=_CRITERIA)
-    return out.reshape(-1, 2).astype(float)
+        out = cv2.undistortPoints(src, camera._cv_k, camera._cv_d, criteria=_CRITERIA)
+    return out.reshape(-1, 2).astype(float, copy=False)
 
 
 def distort_points(normalised, camera):
@@ -301,7 +303,7 @@ def camera_features_one(x1, y1, x2, y2, camera):
     xc, yc = (x1 + x2) / 2.0, (y1 + y2) / 2.0
     pts = ((xc, yc), (x1, yc), (x2, yc), (xc, y1), (xc, y2))
     if camera.distorted:
-        xy = [tuple(p) for p in undistort_points(pts, camera).tolist()]
+        xy = undistort_points(pts, camera).tolist()
     else:
         fx, fy, cx, cy = camera.fx, camera.fy, camera.cx, camera.cy
         xy = [((u - cx) / fx, (v - cy) / fy) for u, v in pts]
