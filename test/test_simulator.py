@@ -264,7 +264,7 @@ def test_refuses_to_overwrite_unless_forced(tmp_path, capsys):
     (('--focal-px', 500, '--hfov-deg', 60), 'not both'),
     (('--miss-rate', 1.5), 'miss_rate must be in [0, 1)'),
     (('--range', 4, 2), 'range_m needs 0.3 <= min < max'),
-    (('--storage', 'sqlite3', '--compression', 'storage'), 'needs --storage mcap'),
+    (('--storage', 'sqlite3', '--compression', 'storage'), "needs storage 'mcap'"),
 ])
 def test_bad_options_exit_2_and_write_nothing(tmp_path, capsys, extra, message):
     assert run(tmp_path / 'bag', *extra, seconds=2) == 2

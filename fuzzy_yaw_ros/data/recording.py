@@ -15,12 +15,15 @@ in the order given.
 """
 
 from array import array
+from collections.abc import Callable, Iterable, Mapping
 from collections import Counter
 from dataclasses import asdict, dataclass, fields
 import heapq
 import math
+import os
 from pathlib import Path
 import struct
+from typing import Any, Literal
 
 import numpy as np
 
@@ -103,7 +106,7 @@ CONFIG_FIELDS = frozenset(f.name for f in fields(RecordingConfig))
 _ALIASES = {'camera_yaw_offset': 'camera_yaw_offset_deg', 'camera_pitch': 'camera_pitch_deg'}
 
 
-def load_config_file(path):
+def load_config_file(path: str | os.PathLike) -> dict:
     """{field: value} from a YAML file (flat, or under a top-level 'recording' key)."""
     import yaml
     try:
@@ -129,7 +132,7 @@ def load_config_file(path):
     return out
 
 
-def recording_config(values):
+def recording_config(values: Mapping[str, Any]) -> RecordingConfig:
     """RecordingConfig from {option: value} (a config file's and the flags', merged), checked.
 
     Values may come as a YAML file spells them (numbers as strings, lists).
@@ -153,7 +156,7 @@ def recording_config(values):
     return config.validate()
 
 
-def format_stamp_ns(ns):
+def format_stamp_ns(ns: int | None) -> str:
     """'1717243200.100' (seconds) for a stamp in ns, '-' when there is none."""
     return '-' if ns is None else f'{ns / NS:.3f}'
 
@@ -612,7 +615,9 @@ class _Extraction:
         return f'no detection could be labelled ({det.n} frames: {counts or "none dropped"})'
 
 
-def extract_samples(bag_paths, config=None, progress=None):
+def extract_samples(bag_paths: Iterable[str | os.PathLike], config: RecordingConfig | None = None,
+                    progress: Callable[..., Any] | Literal[False] | None = None,
+                    ) -> tuple[Samples, dict]:
     """(Samples, summary) from recordings; DataFileError when nothing usable.
 
     progress: None = a tqdm bar when stderr is a terminal, False = none, or a
@@ -684,7 +689,7 @@ def _config_dict(config):
     return d
 
 
-def format_summary(summary):
+def format_summary(summary: dict) -> str:
     """Human-readable lines of an extract_samples summary."""
     lines = []
     for s in summary['bags']:

@@ -21,12 +21,15 @@ detector, distractors), a fixed start epoch and receive-time ordering make
 the same settings give byte-identical bags.
 """
 
+from collections.abc import Callable
 import json
 import math
+import os
 import shutil
 import tempfile
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -359,7 +362,7 @@ class Simulation:
     visible_fraction: np.ndarray  # (F,)
 
 
-def simulate(cfg):
+def simulate(cfg: SimConfig) -> 'Simulation':
     """Run the session in memory (no I/O)."""
     cfg.validate()
     seeds = np.random.SeedSequence(cfg.seed).spawn(6)
@@ -615,14 +618,16 @@ def _compression(storage, compression):
     if compression == 'auto':
         compression = 'storage' if storage == 'mcap' else 'none'
     if compression == 'storage' and storage != 'mcap':
-        raise SettingsError('--compression storage (zstd chunks) needs --storage mcap; '
-                            'use message or file for sqlite3')
+        raise SettingsError("compression 'storage' (zstd chunks) needs storage 'mcap'; "
+                            "use 'message' or 'file' for sqlite3")
     return compression, {'none': CompressionMode.NONE, 'storage': CompressionMode.STORAGE,
                          'message': CompressionMode.MESSAGE, 'file': CompressionMode.FILE}[
                              compression]
 
 
-def write_bag(sim, out, storage='mcap', compression='auto', force=False, progress=None):
+def write_bag(sim: 'Simulation', out: str | os.PathLike, storage: str = 'mcap',
+              compression: str = 'auto', force: bool = False,
+              progress: Callable[..., Any] | None = None) -> dict[str, int]:
     """Write `sim` as a rosbag2 directory at `out`, atomically; returns {topic: count}.
 
     progress: a bar factory (fuzzy_yaw_ros.progress) or None.
@@ -635,8 +640,7 @@ def write_bag(sim, out, storage='mcap', compression='auto', force=False, progres
     if out.exists() and not out.is_dir():
         raise SettingsError(f'{out}: exists and is not a directory')
     if out.is_dir() and any(out.iterdir()) and not force:
-        raise SettingsError(f'{out}: directory exists and is not empty '
-                            f'(use --force to replace it)')
+        raise SettingsError(f'{out}: directory exists and is not empty (force replaces it)')
     compression, mode = _compression(storage, compression)
     cfg = sim.config
     store = default_typestore()
@@ -656,7 +660,7 @@ def write_bag(sim, out, storage='mcap', compression='auto', force=False, progres
         if compression != 'none':
             writer.set_compression(mode, CompressionFormat.ZSTD)
         writer.set_custom_data(CUSTOM_DATA_KEY, json.dumps(config_record(cfg), sort_keys=True))
-        counts = {}
+        counts: dict[str, int] = {}
         with writer:
             connections = {}
             present = set(kind.tolist())
@@ -680,7 +684,7 @@ def write_bag(sim, out, storage='mcap', compression='auto', force=False, progres
     return counts
 
 
-def config_record(cfg):
+def config_record(cfg: SimConfig) -> dict:
     """JSON-ready settings, with what a user needs to label the bag spelled out."""
     record = asdict(cfg)
     record['hfov_deg'] = cfg.hfov_deg
@@ -692,7 +696,7 @@ def config_record(cfg):
     return record
 
 
-def write_truth_csv(sim, path):
+def write_truth_csv(sim: 'Simulation', path: str | os.PathLike) -> int:
     """Per published UGV detection: the box and the bearing from the noise-free state."""
     from .csv_io import write_rows_csv
 
