@@ -299,7 +299,7 @@ def test_salvage_of_a_message_that_does_not_decompress(bags, scratch):
     bag = _refused_sqlite_bag(bags, scratch, 'sqlite3+zstd',
                               "UPDATE messages SET data = X'28b52ffd00' WHERE id = 100")
     samples, summary = _bag_outcome(bag, salvage=True)
-    assert 'ZstdError' in summary['bags'][0]['read_error']
+    assert 'compressed message' in summary['bags'][0]['read_error']
 
 
 def test_topic_type_with_a_line_break_stays_on_one_line(bags, scratch):
@@ -323,4 +323,4 @@ def test_salvage_of_a_cut_mcap_chunk_with_a_message_that_does_not_decompress(bag
     data[frames[120] + 4:frames[120] + 12] = b'\xff' * 8  # the 121st message
     mcap.write_bytes(bytes(data[:frames[150]]))  # a cut inside the (only) chunk
     samples, summary = _bag_outcome(bag, salvage=True)
-    assert 'ZstdError' in summary['bags'][0]['read_error']
+    assert 'compressed message' in summary['bags'][0]['read_error']

@@ -32,6 +32,17 @@ MAX_ASPECT_RATIO = 1e9
 # beyond it the fits overflow.
 MAX_ABS_LABEL_DEG = 180.0
 
+# Image sizes beyond this many pixels a side are no camera's (CameraInfo's uint32
+# width 4294967295 is a garbage or uninitialised field): extract, the CSV reader
+# and the node reject them like a size of 0.
+MAX_IMAGE_SIDE = 65535
+
+
+def valid_image_size(width, height):
+    """Tell whether (width, height) in pixels is usable: 0 < each side <= MAX_IMAGE_SIDE."""
+    return 0 < width <= MAX_IMAGE_SIDE and 0 < height <= MAX_IMAGE_SIDE
+
+
 # Why a box was rejected (InputError.reason), for counters such as the node's.
 NON_FINITE = 'non_finite'
 DEGENERATE = 'degenerate'
@@ -73,6 +84,8 @@ def box_features(boxes: ArrayLike, width: ArrayLike, height: ArrayLike) -> np.nd
         (~(np.isfinite(w_img) & np.isfinite(h_img)), BAD_IMAGE_SIZE, 'image size is not finite',
          None),
         ((w_img <= 0) | (h_img <= 0), BAD_IMAGE_SIZE, 'image size must be positive', None),
+        (w_img > MAX_IMAGE_SIDE, BAD_IMAGE_SIZE, _TOO_LARGE, 'image_width'),
+        (h_img > MAX_IMAGE_SIDE, BAD_IMAGE_SIZE, _TOO_LARGE, 'image_height'),
         (x2 <= x1, DEGENERATE, 'degenerate box: x2 <= x1', 'x2'),
         (y2 <= y1, DEGENERATE, 'degenerate box: y2 <= y1', 'y2'),
     )
@@ -132,6 +145,10 @@ def box_features_one(x1: float, y1: float, x2: float, y2: float, width: float,
         reason, what, column = BAD_IMAGE_SIZE, 'image size is not finite', None
     elif width <= 0 or height <= 0:
         reason, what, column = BAD_IMAGE_SIZE, 'image size must be positive', None
+    elif width > MAX_IMAGE_SIDE:
+        reason, what, column = BAD_IMAGE_SIZE, _TOO_LARGE, 'image_width'
+    elif height > MAX_IMAGE_SIDE:
+        reason, what, column = BAD_IMAGE_SIZE, _TOO_LARGE, 'image_height'
     elif x2 <= x1:
         reason, what, column = DEGENERATE, 'degenerate box: x2 <= x1', 'x2'
     elif y2 <= y1:
@@ -156,6 +173,7 @@ def box_features_one(x1: float, y1: float, x2: float, y2: float, width: float,
     raise _box_error(0, reason, what, values, width, height, column)
 
 
+_TOO_LARGE = f'image size exceeds {MAX_IMAGE_SIDE} px a side'
 _TINY = 'degenerate box: its features are not finite (too small or too large)'
 _OUTSIDE = f'box lies outside the image by more than {OUTSIDE_TOLERANCE:.0%} of its size'
 

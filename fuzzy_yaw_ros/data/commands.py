@@ -15,7 +15,8 @@ from ..argtypes import paths
 from ..errors import SettingsError
 from ..progress import terminal_progress
 from .simulator import SimConfig, simulate, write_bag, write_truth_csv
-from .sources import SAMPLE_INPUTS, add_source_arguments
+from .sources import (add_read_limit_argument, add_source_arguments, max_message_bytes,
+                      SAMPLE_INPUTS)
 
 
 def register(subparsers):
@@ -24,6 +25,7 @@ def register(subparsers):
     p = subparsers.add_parser('info', help="a recording's topics, types, counts and time range")
     p.add_argument('bags', nargs='+', metavar='BAG',
                    help='rosbag2 directories (sqlite3 or MCAP) or .mcap files')
+    add_read_limit_argument(p)
     p.set_defaults(func=cmd_info)
 
     p = subparsers.add_parser(
@@ -40,7 +42,8 @@ def cmd_info(args):
     from .bag import scan_topics
     from .recording import format_stamp_ns
     for i, path in enumerate(args.bags):
-        desc, infos, stats = scan_topics(path, progress=terminal_progress())
+        desc, infos, stats = scan_topics(path, progress=terminal_progress(),
+                                         max_message_bytes=max_message_bytes(args))
         if i:
             print()
         starts = [s[1] for s in stats.values() if s[1] is not None]
@@ -59,6 +62,12 @@ def cmd_info(args):
             n, first, last = stats[t.name]
             print(f'  {t.name:<{width}}  {t.msgtype:<{twidth}}  {n:>7}  '
                   f'{format_stamp_ns(first):>20}  {format_stamp_ns(last):>20}  {t.definition}')
+        declared = sum(t.count for t in infos)
+        for note in desc['notes']:
+            print(f'  note: {note}')
+        if total < declared:
+            print(f'  not read: {declared - total} of the {declared} messages the recording '
+                  f'declares')
 
 
 def cmd_extract(args):

@@ -29,11 +29,13 @@ import numpy as np
 
 from .bag import (CAMERA_INFO, decoder_for, DETECTION_ARRAY, open_bag, pose_layout, POSE_STAMPED,
                   ROI, same_layout, TRANSFORM_STAMPED)
+from .bag.text import one_line
 from .csv_io import Samples
 from .digest import sha256_of
+from .limits import DEFAULT_MAX_MESSAGE_BYTES
 from .sync import LABEL_MODES, PoseTrack, yaw_label
 from ..core.camera import camera_from_info, MAX_PITCH_DEG
-from ..core.features import box_features, outside_image
+from ..core.features import box_features, MAX_IMAGE_SIDE, outside_image, valid_image_size
 from ..core.selection import select_target
 from ..errors import BagReadError, DataFileError, InputError
 from ..progress import terminal_progress
@@ -94,6 +96,9 @@ class RecordingConfig:
                                     f'{self.image_size!r}') from None
             if not (w > 0 and h > 0 and math.isfinite(w) and math.isfinite(h)):
                 raise DataFileError(f'image_size must be positive, got {self.image_size!r}')
+            if not valid_image_size(w, h):
+                raise DataFileError(f'image_size must be at most {MAX_IMAGE_SIDE} px a side, '
+                                    f'got {self.image_size!r}')
             self.image_size = (w, h)
         if self.uav_pose_topic == self.ugv_pose_topic:
             raise DataFileError(f'uav_pose_topic and ugv_pose_topic are the same topic '
@@ -234,9 +239,9 @@ def _resolve_topics(bag, config):
     return roles
 
 
-def _extract_one(path, config, progress):
+def _extract_one(path, config, progress, max_message_bytes):
     """Samples arrays and summary dict of one recording."""
-    with open_bag(path, salvage=config.salvage) as bag:
+    with open_bag(path, salvage=config.salvage, max_message_bytes=max_message_bytes) as bag:
         roles = _resolve_topics(bag, config)
         topic_list = [t for t, _ in roles.values()]
         store, notes = bag.typestore_for(topic_list)
@@ -259,7 +264,7 @@ def _extract_one(path, config, progress):
         if bag.salvaged is not None:
             result.read_error = '; '.join([bag.salvaged.problem] + bag.salvaged.errors)
         result.finish()
-        summary = result.summary(expected, notes, bag)
+        summary = result.summary(expected, notes + bag.notes, bag)
     return result, summary
 
 
@@ -295,6 +300,7 @@ class _Extraction:
         self.n_frames = 0
         self.read_error = None
         self.image_size = config.image_size
+        self.camera_info_rejected = 0  # sizes of 0 or beyond MAX_IMAGE_SIDE
         self._cam_raw = None
         self._cam_stamp = None
         self.cameras = []          # distinct calibrated cameras of the CameraInfo stream
@@ -394,7 +400,11 @@ class _Extraction:
                         continue
                     if size_from_camera_info:
                         w, h = info.width, info.height
-                        self.image_size = (w, h) if w > 0 and h > 0 else None
+                        if valid_image_size(w, h):
+                            self.image_size = (w, h)
+                        else:  # detections wait for a usable size (no_image_size_yet)
+                            self.image_size = None
+                            self.camera_info_rejected += 1
                     key = info[1:]
                     idx = self._camera_keys.get(key)
                     if idx is None:
@@ -441,7 +451,7 @@ class _Extraction:
         stream.n += 1
         if not self.config.salvage:
             raise DataFileError(f'{self.path}: topic {topic}: message {stream.n} cannot be '
-                                f'decoded as {stream.msgtype}: {type(exc).__name__}: {exc} '
+                                f'decoded as {stream.msgtype}: {one_line(exc)} '
                                 f'(use --salvage to skip it)')
         self.dropped[f'{UNDECODABLE} on {topic}'] += 1
 
@@ -593,6 +603,8 @@ class _Extraction:
             'detection_stamps': ('bag receive time (RegionOfInterest has no header)'
                                  if self.det_type == ROI else 'header.stamp'),
         }
+        if self.camera_info_rejected:
+            s['camera_info_rejected'] = self.camera_info_rejected
         if not used:
             s['no_samples_reason'] = self._why_none(det)
         return s
@@ -617,11 +629,13 @@ class _Extraction:
 
 def extract_samples(bag_paths: Iterable[str | os.PathLike], config: RecordingConfig | None = None,
                     progress: Callable[..., Any] | Literal[False] | None = None,
+                    max_message_bytes: int = DEFAULT_MAX_MESSAGE_BYTES,
                     ) -> tuple[Samples, dict]:
     """(Samples, summary) from recordings; DataFileError when nothing usable.
 
     progress: None = a tqdm bar when stderr is a terminal, False = none, or a
-    factory called like tqdm(total=..., desc=..., unit=...).
+    factory called like tqdm(total=..., desc=..., unit=...). max_message_bytes:
+    how far a compressed message may inflate (data.limits).
     Samples gain `.provenance` (bags, topics, settings, counts) and
     `.stamp_ns` (int64 detection header stamps, for matching replayed outputs).
     """
@@ -634,7 +648,7 @@ def extract_samples(bag_paths: Iterable[str | os.PathLike], config: RecordingCon
         progress = None
     parts, summaries = [], []
     for path in bag_paths:
-        part, summary = _extract_one(path, config, progress)
+        part, summary = _extract_one(path, config, progress, max_message_bytes)
         if not len(part.rows):
             raise DataFileError(f'{path}: {summary["no_samples_reason"]}')
         parts.append(part)
@@ -712,10 +726,16 @@ def format_summary(summary: dict) -> str:
         if s['pose_samples_dropped']:
             lines.append('  pose samples dropped: ' + ', '.join(
                 f'{k} {v}' for k, v in s['pose_samples_dropped'].items()))
+        if s.get('camera_info_rejected'):
+            lines.append(f'  camera info: {s["camera_info_rejected"]} messages with an image '
+                         f'size of 0 or beyond {MAX_IMAGE_SIDE} px a side ignored')
         for note in s['notes']:
             lines.append(f'  note: {note}')
+        lost = s['messages_expected'] - s['messages_read']
+        if lost > 0 and not s['read_error']:
+            lines.append(f'  not read: {lost} of the {s["messages_expected"]} indexed messages '
+                         f'of these topics')
         if s['read_error']:
-            lost = s['messages_expected'] - s['messages_read']
             lines.append(f'  salvage: reading stopped early ({s["read_error"]}); '
                          f'{s["messages_read"]} messages used, about {max(lost, 0)} of the '
                          f'indexed messages lost')

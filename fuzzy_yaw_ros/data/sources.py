@@ -11,6 +11,7 @@ import sys
 from .. import argtypes
 from ..errors import DataFileError
 from .csv_io import read_samples_csv
+from .limits import DEFAULT_MAX_MESSAGE_MIB, MIB
 
 
 # The arguments that name sample inputs (add_source_arguments adds them).
@@ -70,6 +71,21 @@ def add_recording_arguments(parser):
                    'camera (the camera feature set uses it; extract writes it to camera_pitch_deg)')
     g.add_argument('--salvage', action='store_true', default=None,
                    help='use the readable part of damaged recordings and report the loss')
+    add_read_limit_argument(g)
+
+
+def add_read_limit_argument(parser):
+    """Add --max-message-mib: how far a compressed message (or MCAP chunk) may inflate."""
+    parser.add_argument('--max-message-mib', type=argtypes.positive, metavar='MIB',
+                        default=DEFAULT_MAX_MESSAGE_MIB,
+                        help='the most a compressed message may inflate to, in MiB; an MCAP '
+                        'chunk may hold twice that and never more than it declares '
+                        f'(default {DEFAULT_MAX_MESSAGE_MIB})')
+
+
+def max_message_bytes(args):
+    """Return the --max-message-mib of parsed arguments in bytes."""
+    return int(getattr(args, 'max_message_mib', DEFAULT_MAX_MESSAGE_MIB) * MIB)
 
 
 def config_from_args(args):
@@ -89,7 +105,8 @@ def load_recordings(args, progress=None):
     """(Samples, summary) from the BAG arguments; prints the summary on stderr."""
     from .recording import extract_samples, format_summary
     config = config_from_args(args)
-    samples, summary = extract_samples(args.bags, config, progress=progress)
+    samples, summary = extract_samples(args.bags, config, progress=progress,
+                                       max_message_bytes=max_message_bytes(args))
     print(format_summary(summary), file=sys.stderr)
     return samples, summary
 

@@ -316,7 +316,11 @@ def decoder_for(store, msgtype):
     fast = fast_decoder(msgtype)
 
     def decode(raw):
-        if raw[1] != 1:  # big-endian CDR: rare, take the generic path
+        try:
+            little_endian = raw[1] == 1
+        except IndexError:
+            raise DecodeError(f'{len(raw)}-byte message, shorter than a CDR header') from None
+        if not little_endian:  # big-endian CDR: rare, take the generic path
             return generic(raw)
         return fast(raw)
 

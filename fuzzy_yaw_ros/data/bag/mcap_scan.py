@@ -8,8 +8,9 @@ import enum
 from pathlib import Path
 import struct
 
-from .rosbags_adapter import decompress_chunk, zstd_decompress_partial
+from .inflate import check_chunk, chunk_limit, inflate, inflate_partial, InflateError
 from .text import one_line
+from ..limits import DEFAULT_MAX_MESSAGE_BYTES
 from ...errors import BagReadError, DataFileError
 
 MCAP_MAGIC = b'\x89MCAP0\r\n'
@@ -52,7 +53,8 @@ def _log_time(item):
     return item[1]
 
 
-def scan_mcap(path, topics, on_schema=None, stop_on_error=False, errors=None):
+def scan_mcap(path, topics, on_schema=None, stop_on_error=False, errors=None,
+              max_message_bytes=DEFAULT_MAX_MESSAGE_BYTES):
     """Yield (topic, log_time_ns, rawdata) of `topics` from one MCAP file, record by record.
 
     Reads one record (at most one chunk) at a time, so memory stays bounded
@@ -61,13 +63,18 @@ def scan_mcap(path, topics, on_schema=None, stop_on_error=False, errors=None):
     msgtype, encoding, text) is called for each channel as it appears. With
     stop_on_error the scan ends quietly at the first damaged record (a
     damaged chunk is skipped) and appends the problem to `errors` (a list).
+    A chunk may declare at most inflate.chunk_limit(max_message_bytes) bytes
+    and never inflates beyond what it declares.
     """
-    for batch in scan_mcap_batches(path, topics, on_schema, stop_on_error, errors):
+    for batch in scan_mcap_batches(path, topics, on_schema, stop_on_error, errors,
+                                   max_message_bytes):
         yield from batch
 
 
-def scan_mcap_batches(path, topics, on_schema=None, stop_on_error=False, errors=None):
-    """scan_mcap in lists: the messages of one chunk (or one loose message) each."""
+def scan_mcap_batches(path, topics, on_schema=None, stop_on_error=False, errors=None,
+                      max_message_bytes=DEFAULT_MAX_MESSAGE_BYTES):
+    """Yield scan_mcap's messages in lists: those of one chunk (or one loose message) each."""
+    max_chunk = chunk_limit(max_message_bytes)
     channels = {}  # channel id -> topic (wanted ones only)
     schemas = {}
     want = None if topics is None else set(topics)
@@ -121,18 +128,23 @@ def scan_mcap_batches(path, topics, on_schema=None, stop_on_error=False, errors=
         comp, off = _mcap_str(body, 28)
         (clen,) = struct.unpack_from('<Q', body, off)
         data = body[off + 8:off + 8 + clen]
-        if len(data) == clen:
-            inner = decompress_chunk(data, comp, size, crc)
-        elif comp == '':
-            inner = data
-        elif comp == 'zstd':
-            inner = zstd_decompress_partial(data)
-        else:
-            raise _Cut(f'{comp} chunk at byte {start} cut off')
+        if size > max_chunk:
+            raise _Cut(f'chunk at byte {start} declares {size:,} bytes uncompressed, more than '
+                       f'the {max_chunk:,} accepted (twice --max-message-mib)')
+        try:
+            if len(data) == clen:
+                inner = inflate(data, comp, size)
+                check_chunk(inner, size, crc)
+            elif comp == '':
+                inner = data
+            else:
+                inner = inflate_partial(data, comp, size)
+        except InflateError as exc:
+            raise _Cut(f'chunk at byte {start}: {exc}') from None
         out, damage = inner_records(inner)
         if len(out) > 1:
             out.sort(key=_log_time)
-        return out, damage
+        return out, damage and f'chunk at byte {start}: {damage}'
 
     with open(path, 'rb') as handle:
         if handle.read(8) != MCAP_MAGIC:
@@ -155,15 +167,20 @@ def scan_mcap_batches(path, topics, on_schema=None, stop_on_error=False, errors=
                     if op == _CHUNK:
                         try:
                             out, damage = chunk(body, pos)
-                        except Exception as exc:
+                        except _Cut as exc:
                             if not stop_on_error or len(body) < length:
                                 raise
-                            out, damage = [], one_line(exc)
+                            out, damage = [], str(exc)
+                        except Exception as exc:  # a damaged chunk header
+                            if not stop_on_error or len(body) < length:
+                                raise _Cut(f'chunk at byte {pos}: {one_line(exc)}') from None
+                            out, damage = [], f'chunk at byte {pos}: {one_line(exc)}'
+
                         if out:
                             yield out
                         if damage and stop_on_error and len(body) == length:
                             # The chunk's frame is intact: skip its damaged rest, go on.
-                            errors.append(f'{name}: chunk at byte {pos}: {damage}')
+                            errors.append(f'{name}: {damage}')
                         elif damage:
                             raise _Cut(damage)
                         if len(body) < length:
@@ -179,7 +196,8 @@ def scan_mcap_batches(path, topics, on_schema=None, stop_on_error=False, errors=
                 pos += 9 + length
             except _Cut as exc:
                 if not stop_on_error:
-                    raise BagReadError(f'{path}: corrupt or truncated recording: {exc}') from None
+                    raise BagReadError(f'{path}: damaged recording (corrupt or truncated): '
+                                       f'{exc}') from None
                 errors.append(f'{name}: {exc}')
                 break
             except Exception as exc:

@@ -14,15 +14,19 @@ Every failure becomes a one-line ``DataFileError`` naming the recording.
 
 import heapq
 from pathlib import Path
+import sqlite3
 
 from rosbags.typesys import get_typestore, Stores
+import yaml
 
-from . import rosbags_adapter as rosbags
+from . import diagnose, rosbags_adapter as rosbags, sqlite_scan
+from .inflate import InflateError, MessageInflater
 from .mcap_scan import scan_mcap_batches
 from .records import TopicInfo
 from .salvage import SalvageSource
 from .sqlite_scan import BATCH, sqlite_batches
 from .text import one_line
+from ..limits import DEFAULT_MAX_MESSAGE_BYTES
 from ..typestore import default_typestore
 from ...errors import BagReadError, DataFileError
 
@@ -33,16 +37,21 @@ class Bag:
     salvage=True: when rosbags cannot open a damaged file (a truncated MCAP
     has no footer, a truncated sqlite3 file is 'malformed'), read what can be
     read record by record instead; `.salvaged` then says how.
+    max_message_bytes: the most a compressed message may inflate to (an MCAP
+    chunk: twice that, and never beyond the size it declares).
     """
 
-    def __init__(self, path, salvage=False):
+    def __init__(self, path, salvage=False, max_message_bytes=DEFAULT_MAX_MESSAGE_BYTES):
         self.path = Path(path)
         self.name = str(path)
         self.reader = None
         self.salvaged = None
+        self.max_message_bytes = max_message_bytes
+        self.notes = []  # what the reader did that the user should know
         self._typestores = {}
-        if not self.path.exists():
-            raise DataFileError(f'{self.name}: no such recording (file or directory)')
+        problem = diagnose.path_problem(self.path)
+        if problem:
+            raise DataFileError(f'{self.name}: {problem}')
         if self.path.is_dir() and not (self.path / 'metadata.yaml').exists():
             # A recording that was killed never wrote metadata.yaml.
             files = sorted(self.path.glob('*.mcap')) + sorted(self.path.glob('*.db3'))
@@ -51,14 +60,69 @@ class Bag:
             else:
                 raise DataFileError(f'{self.name}: not a rosbag2 directory (no metadata.yaml'
                                     f' and {len(files)} .mcap/.db3 files)')
-        try:
-            self.reader = rosbags.open_reader(self.path)
-        except Exception as exc:  # rosbags raises many kinds for damaged files
-            self.reader = None
-            problem = f'cannot open recording (corrupt or truncated?): {one_line(exc)}'
+        problem = self._before_open()
+        self._wal_copy = None
+        if problem is None:
+            problem = self._read_write_ahead_log()
+        if problem is None:
+            try:
+                self.reader = rosbags.open_reader(self.path)
+            except Exception as exc:  # rosbags raises many kinds for damaged files
+                self.reader = None
+                problem = diagnose.open_problem(exc)
+        if problem is not None:
             if not salvage:
                 raise DataFileError(f'{self.name}: {problem}') from None
-            self.salvaged = SalvageSource(self.path, self.name, problem)
+            self.salvaged = SalvageSource(self.path, self.name, problem, max_message_bytes)
+
+    def _read_write_ahead_log(self):
+        """Fold sqlite3 write-ahead logs (*.db3-wal) into a private copy, and read that.
+
+        rosbags opens databases immutable, which ignores the WAL: a bag of
+        rosbag2's 'resilient' preset copied before a checkpoint has its
+        messages there. The user's files are never written.
+        """
+        files = [self.path] if self.path.is_file() else sorted(self.path.glob('*.db3'))
+        logs = [f for f in files if (wal := f.with_name(f.name + '-wal')).is_file()
+                and wal.stat().st_size > 0]
+        if not logs:
+            return None
+        try:
+            self._wal_copy = sqlite_scan.checkpointed_copy(self.path, logs)
+        except (OSError, sqlite3.Error) as exc:
+            return diagnose.damaged(f'the write-ahead log of {logs[0].name} cannot be read: '
+                                    f'{one_line(exc)}')
+        self.notes.append('read the sqlite3 write-ahead log of ' + ', '.join(
+            f.name for f in logs) + ' (on a private copy)')
+        self.path = Path(self._wal_copy.name) / self.path.name
+        return None
+
+    def _before_open(self):
+        """Find what is wrong with metadata.yaml (a salvage may read past it), or None.
+
+        Raises DataFileError, salvage or not, for what no salvage can read:
+        every file that would be opened must be a regular file (a FIFO would
+        block open() forever) and a storage file must have a known format.
+        """
+        if self.path.is_file():
+            problem = diagnose.storage_file_problem(self.path)
+            if problem:
+                raise DataFileError(f'{self.name}: {problem}')
+            return None
+        meta = self.path / 'metadata.yaml'
+        for file in [meta] + sorted(self.path.iterdir()):
+            if file == meta or file.suffix in ('.mcap', '.db3', '.zstd') or \
+                    file.name.endswith('-wal'):
+                problem = diagnose.path_problem(file)
+                if problem:
+                    raise DataFileError(f'{self.name}: {file.name}: {problem}')
+        try:
+            with open(meta, 'rb') as handle:
+                info = yaml.safe_load(handle)
+        except Exception as exc:
+            return diagnose.damaged(f'metadata.yaml does not parse: {one_line(exc)}')
+        info = info.get('rosbag2_bagfile_information') if isinstance(info, dict) else None
+        return diagnose.metadata_problem(info)
 
     def close(self):
         """Release the files (idempotent)."""
@@ -70,6 +134,9 @@ class Bag:
             except Exception:  # pragma: no cover - closing a damaged file
                 pass
             self.reader = None
+        if getattr(self, '_wal_copy', None) is not None:
+            self._wal_copy.cleanup()
+            self._wal_copy = None
 
     def __enter__(self):
         return self
@@ -189,15 +256,15 @@ class Bag:
         if not cons:
             return
         try:
-            unzip = rosbags.zstd_decompress if self.reader.compression_mode == 'message' \
-                else None
+            unzip = MessageInflater(self.max_message_bytes) \
+                if self.reader.compression_mode == 'message' else None
             files = rosbags.sequential_mcap_files(self.reader)
             if files is not None:
                 for path in files:
-                    for batch in scan_mcap_batches(path, topics):
+                    for batch in scan_mcap_batches(path, topics,
+                                                   max_message_bytes=self.max_message_bytes):
                         if unzip:  # message by message: a bad one ends the batch there
-                            yield from batched(((topic, t, unzip(raw))
-                                                for topic, t, raw in batch), len(batch))
+                            yield from batched(_inflated(batch, unzip), len(batch))
                         else:
                             yield batch
                 return
@@ -206,13 +273,12 @@ class Bag:
                 for con in sqlite:
                     yield from sqlite_batches(con, topics, unzip)
                 return
-            yield from batched((con.topic, t, raw) for con, t, raw in
-                               self.reader.messages(connections=cons))
+            records = rosbags.raw_messages(self.reader, cons)
+            yield from batched(_inflated(records, unzip) if unzip else records)
         except DataFileError:
             raise
         except Exception as exc:
-            raise BagReadError(f'{self.name}: corrupt or truncated recording: '
-                               f'{one_line(exc)}') from None
+            raise BagReadError(f'{self.name}: {diagnose.damaged(one_line(exc))}') from None
 
     def typestore_for(self, topics):
         """Return a typestore that knows the types of `topics` as this bag defines them.
@@ -250,9 +316,19 @@ class Bag:
         return store, notes
 
 
-def open_bag(path, salvage=False):
+def open_bag(path, salvage=False, max_message_bytes=DEFAULT_MAX_MESSAGE_BYTES):
     """Open one recording (rosbag2 directory, .mcap or .db3 file)."""
-    return Bag(path, salvage=salvage)
+    return Bag(path, salvage=salvage, max_message_bytes=max_message_bytes)
+
+
+def _inflated(records, unzip):
+    """Yield (topic, t, raw) with each MESSAGE-compressed raw inflated; errors name the message."""
+    for topic, t, raw in records:
+        try:
+            raw = unzip(raw)
+        except InflateError as exc:
+            raise InflateError(f'message on {topic} at receive time {t} ns: {exc}') from None
+        yield topic, t, raw
 
 
 def batched(records, size=BATCH):
@@ -278,14 +354,14 @@ def batched(records, size=BATCH):
         yield batch
 
 
-def scan_topics(path, progress=None):
+def scan_topics(path, progress=None, max_message_bytes=DEFAULT_MAX_MESSAGE_BYTES):
     """Read every record: per-topic counts and first/last log times (what `info` prints).
 
     Returns (bag description dict, TopicInfo list, {topic: [count, first_ns,
     last_ns]}). Counts come from the records themselves, not the metadata
     (rosbag2's metadata can be stale).
     """
-    with open_bag(path) as bag:
+    with open_bag(path, max_message_bytes=max_message_bytes) as bag:
         infos = bag.topics()
         stats = {t.name: [0, None, None] for t in infos}
         total = sum(t.count for t in infos)
@@ -301,7 +377,7 @@ def scan_topics(path, progress=None):
         if bar is not None:
             bar.close()
         desc = {'path': str(path), 'storage': bag.storage, 'compression': bag.compression,
-                'files': bag.file_count}
+                'files': bag.file_count, 'notes': list(bag.notes)}
         return desc, infos, stats
 
 

@@ -11,9 +11,31 @@ from pathlib import Path
 
 from rosbags.interfaces import MessageDefinitionFormat
 from rosbags.rosbag2 import Reader
-from rosbags.rosbag2.storage_mcap import decompress, McapReader, zstd
+from rosbags.rosbag2 import storage_mcap
+from rosbags.rosbag2.storage_mcap import McapReader
 from rosbags.rosbag2.storage_sqlite3 import Sqlite3Reader
 from rosbags.typesys import get_types_from_idl, get_types_from_msg
+
+from .inflate import chunk_limit, inflate
+from ..limits import DEFAULT_MAX_MESSAGE_BYTES
+
+# rosbags decompresses MCAP chunks itself when it opens a file without a
+# summary and when it merges overlapping chunks; its decompressors inflate
+# without a limit. Make them stop at the chunk's declared size (and at the
+# default chunk limit), as this package's own scanner does.
+ROSBAGS_CHUNK_LIMIT = chunk_limit(DEFAULT_MAX_MESSAGE_BYTES)
+
+
+def _declared_size(compression):
+    def decompress(data, size):
+        if size > ROSBAGS_CHUNK_LIMIT:
+            raise ValueError(f'chunk declares {size:,} bytes uncompressed, more than the '
+                             f'{ROSBAGS_CHUNK_LIMIT:,} accepted')
+        return inflate(data, compression, size)
+    return decompress
+
+
+storage_mcap.DECOMPRESSORS.update(zstd=_declared_size('zstd'), lz4=_declared_size('lz4'))
 
 
 def open_reader(path):
@@ -69,19 +91,18 @@ def sqlite_connections(reader):
     return None
 
 
-def zstd_decompress(data):
-    """Decompress one whole zstd frame (a MESSAGE-compressed message)."""
-    return zstd.decompress(data)
+def raw_messages(reader, connections):
+    """Yield (topic, log_time_ns, rawdata) through rosbags, still MESSAGE-compressed.
 
-
-def zstd_decompress_partial(data):
-    """Decompress what is there of a zstd stream cut off part-way."""
-    return zstd.ZstdDecompressor().decompress(data)
-
-
-def decompress_chunk(data, compression, size, crc):
-    """Decompress an MCAP chunk, checking its declared size and its CRC when not 0."""
-    return decompress(data, compression, size, crc)
+    Per storage file, so that rosbags' own unlimited zstd never runs on a
+    message: the caller decompresses with its limit.
+    """
+    topics = {c.topic for c in connections}
+    for st in storage_files(reader):
+        cons = [c for c in st.connections if c.topic in topics]
+        if cons:
+            for con, t, raw in st.messages(cons):
+                yield con.topic, t, raw
 
 
 def definition_is_stored(connection):

@@ -12,19 +12,22 @@ from pathlib import Path
 import sqlite3
 import tempfile
 
+from .inflate import MessageInflater
 from .mcap_scan import scan_mcap
 from .records import TopicInfo
-from .rosbags_adapter import zstd_decompress
 from .sqlite_scan import SQLITE_COLUMNS
 from .text import one_line
+from ..limits import DEFAULT_MAX_MESSAGE_BYTES
 from ...errors import DataFileError
 
 
 class SalvageSource:
     """The readable part of one damaged recording (directory or storage file)."""
 
-    def __init__(self, path, name, problem):
+    def __init__(self, path, name, problem, max_message_bytes=DEFAULT_MAX_MESSAGE_BYTES):
         self.path, self.name, self.problem = path, name, problem
+        self.max_message_bytes = max_message_bytes
+        self._inflate = MessageInflater(max_message_bytes)
         self.errors = []
         self._tmp = None
         self._dbs = []
@@ -49,8 +52,8 @@ class SalvageSource:
         self._topics = {}  # name -> [msgtype, count]
         if self.storage == 'mcap':
             for f in files:
-                for topic, _, _ in scan_mcap(f, None, on_schema=self._schema,
-                                             stop_on_error=True, errors=[]):
+                for topic, _, _ in scan_mcap(f, None, on_schema=self._schema, stop_on_error=True,
+                                             errors=[], max_message_bytes=max_message_bytes):
                     self._topics[topic][1] += 1
         else:
             self._open_sqlite()
@@ -107,10 +110,11 @@ class SalvageSource:
         types = {k: v[0] for k, v in self._topics.items()}
         if self.storage == 'mcap':
             for f in self.files:
-                for topic, t, raw in scan_mcap(f, want, stop_on_error=True, errors=self.errors):
+                for topic, t, raw in scan_mcap(f, want, stop_on_error=True, errors=self.errors,
+                                               max_message_bytes=self.max_message_bytes):
                     if self.unzip:
                         try:
-                            raw = zstd_decompress(raw)
+                            raw = self._inflate(raw)
                         except Exception as exc:  # a damaged message ends the file there
                             self.errors.append(f'{f.name}: {one_line(exc)}')
                             break
@@ -126,7 +130,7 @@ class SalvageSource:
                                   f'({marks}) ORDER BY id', wanted)
                 for tid, t, raw in cur:
                     topic = ids[tid]
-                    yield topic, types[topic], t, zstd_decompress(raw) if self.unzip else raw
+                    yield topic, types[topic], t, self._inflate(raw) if self.unzip else raw
             except Exception as exc:  # sqlite3 or zstd errors: the file is read up to there
                 self.errors.append(f'{fname}: {one_line(exc)}')
 

@@ -1,5 +1,12 @@
 """Reading the messages table of rosbag2 sqlite3 files with one ordered query."""
 
+from pathlib import Path
+import shutil
+import sqlite3
+import tempfile
+
+from .inflate import InflateError
+
 # A damaged file can hold a cell of another type (sqlite3 is dynamically typed):
 # cast, a wrong value is then a message that does not decode or a stamp out of order.
 SQLITE_COLUMNS = ('CAST(ifnull(topic_id, 0) AS INTEGER), CAST(ifnull(timestamp, 0) AS INTEGER), '
@@ -11,7 +18,7 @@ BATCH = 4096  # records per list
 def sqlite_batches(con, topics, unzip):
     """Yield lists of (topic, t, raw) of one rosbag2 sqlite3 file in receive-time order.
 
-    unzip: a zstd function applied to each message (MESSAGE compression), or None.
+    unzip: inflate.MessageInflater for MESSAGE compression, or None.
     """
     ids = {tid: name for tid, name in con.execute('SELECT id, name FROM topics')
            if name in set(topics)}
@@ -29,9 +36,45 @@ def sqlite_batches(con, topics, unzip):
                 yield batch
                 batch = []
                 append = batch.append
-    except Exception:
+    except InflateError as exc:
         if batch:  # what was read before the damage first, as reader.batched does
+            yield batch
+        raise InflateError(f'message on {ids[tid]} at receive time {t} ns: {exc}') from None
+    except Exception:
+        if batch:
             yield batch
         raise
     if batch:
         yield batch
+
+
+def checkpointed_copy(path, databases):
+    """Copy `path` (a bag directory or one .db3) to a TemporaryDirectory, WALs folded in.
+
+    Copies the recording's files and the databases' -wal files, then lets
+    sqlite3 checkpoint each log into its database copy.
+    """
+    tmp = tempfile.TemporaryDirectory(prefix='fuzzy_yaw_wal_')
+    try:
+        if path.is_dir():
+            dest = Path(tmp.name) / path.name
+            dest.mkdir()
+            for f in path.iterdir():
+                if f.is_file() and not f.name.endswith('-shm'):
+                    shutil.copyfile(f, dest / f.name)
+            copies = [dest / db.name for db in databases]
+        else:
+            shutil.copyfile(path, Path(tmp.name) / path.name)
+            shutil.copyfile(path.with_name(path.name + '-wal'),
+                            Path(tmp.name) / (path.name + '-wal'))
+            copies = [Path(tmp.name) / path.name]
+        for db in copies:
+            con = sqlite3.connect(db)
+            try:
+                con.execute('PRAGMA wal_checkpoint(TRUNCATE)')
+            finally:
+                con.close()
+    except BaseException:
+        tmp.cleanup()
+        raise
+    return tmp

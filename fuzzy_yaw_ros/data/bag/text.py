@@ -2,6 +2,5 @@
 
 
 def one_line(exc):
-    """'Kind: text' of an exception on one line (its text may span lines)."""
-    text = ' '.join(str(exc).split())
-    return f'{type(exc).__name__}: {text}' if text else type(exc).__name__
+    """Return an exception's text on one line (no class name: users read it)."""
+    return ' '.join(str(exc).split()) or 'unreadable data'

@@ -1,0 +1,104 @@
+"""Decompression with a ceiling: never more bytes than the file declares or a stated limit.
+
+A few hundred bytes of zstd or lz4 can inflate to gigabytes. Every
+decompression in this package goes through these functions, which stop as
+soon as the output would pass its limit (the chunk's declared
+uncompressed_size, or the per-message limit) instead of allocating it.
+"""
+
+from zlib import crc32
+
+from lz4.frame import LZ4FrameDecompressor
+
+try:  # Python >= 3.14
+    from compression import zstd
+except ImportError:  # rosbags' dependency before that
+    from backports import zstd
+
+from ..limits import MIB
+
+ZSTD_MAGIC = b'\x28\xb5\x2f\xfd'
+
+
+class InflateError(ValueError):
+    """Compressed data that is damaged or inflates beyond its limit."""
+
+
+def chunk_limit(max_message_bytes):
+    """Return the largest MCAP chunk (uncompressed) accepted: twice the message limit.
+
+    rosbag2 closes a chunk once it passes its chunk size (768 KiB by default),
+    so a chunk holds at most that plus one message.
+    """
+    return 2 * max_message_bytes
+
+
+_DECOMPRESSORS = {'zstd': zstd.ZstdDecompressor, 'lz4': LZ4FrameDecompressor}
+
+
+def _frames(make, data, limit):
+    """Decompress the concatenated frames of `data`, at most `limit` bytes in all."""
+    parts, total = [], 0
+    while True:
+        d = make()
+        out = d.decompress(data, max_length=limit - total + 1)
+        total += len(out)
+        parts.append(out)
+        if total > limit:
+            raise InflateError(f'inflates to more than {limit:,} bytes')
+        if not d.eof:
+            raise InflateError(f'compressed data cut off after {total:,} bytes')
+        data = d.unused_data
+        if not data:
+            return parts[0] if len(parts) == 1 else b''.join(parts)
+
+
+def check_chunk(inner, size, crc):
+    """Raise InflateError unless an MCAP chunk's records have the declared size and CRC."""
+    if len(inner) != size:
+        raise InflateError(f'holds {len(inner):,} bytes, not the {size:,} it declares')
+    if crc and crc32(inner) != crc:
+        raise InflateError('checksum mismatch (CRC32 of its records)')
+
+
+def inflate(data, compression, limit):
+    """Decompress zstd or lz4 `data` ('' = stored as is) to at most `limit` bytes."""
+    if compression == '':
+        return data
+    make = _DECOMPRESSORS.get(compression)
+    if make is None:
+        raise InflateError(f'unsupported compression {compression!r} (supported: zstd, lz4)')
+    try:
+        return _frames(make, data, limit)
+    except InflateError:
+        raise
+    except Exception as exc:  # the libraries' own errors for damaged data
+        raise InflateError(f'damaged {compression} data ({" ".join(str(exc).split())})') from None
+
+
+def inflate_partial(data, compression, limit):
+    """Inflate what there is of a zstd stream cut off part-way, to at most `limit` bytes."""
+    if compression != 'zstd':
+        raise InflateError(f'a cut-off {compression} stream cannot be read')
+    try:
+        out = zstd.ZstdDecompressor().decompress(data, max_length=limit + 1)
+    except zstd.ZstdError as exc:
+        raise InflateError(f'damaged zstd data ({exc})') from None
+    if len(out) > limit:
+        raise InflateError(f'inflates to more than {limit:,} bytes')
+    return out
+
+
+class MessageInflater:
+    """Undoes rosbag2's MESSAGE compression (one zstd frame per message), capped per message."""
+
+    def __init__(self, max_message_bytes):
+        self.limit = max_message_bytes
+
+    def __call__(self, raw):
+        """Return the message's CDR bytes; InflateError when damaged or too big."""
+        try:
+            return inflate(raw, 'zstd', self.limit)
+        except InflateError as exc:
+            limit = f' (--max-message-mib {self.limit / MIB:g})' if 'more than' in str(exc) else ''
+            raise InflateError(f'compressed message: {exc}{limit}') from None

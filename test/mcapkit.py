@@ -1,0 +1,58 @@
+"""Hand-made MCAP files, record by record, for inputs no writer produces (bombs, foreign profiles).
+
+Only what the tests need: a header, schemas, channels, messages (loose or in
+one chunk whose compression, declared size and CRC the test chooses), a data
+end and a footer without a summary.
+"""
+
+import struct
+from zlib import crc32
+
+MAGIC = b'\x89MCAP0\r\n'
+
+
+def _str(s):
+    b = s.encode()
+    return struct.pack('<I', len(b)) + b
+
+
+def _bytes(b):
+    return struct.pack('<I', len(b)) + b
+
+
+def record(op, body):
+    return struct.pack('<BQ', op, len(body)) + body
+
+
+def header(profile='ros2'):
+    return record(0x01, _str(profile) + _str('mcapkit'))
+
+
+def schema(sid, name, encoding='ros2msg', data=b''):
+    return record(0x03, struct.pack('<H', sid) + _str(name) + _str(encoding) + _bytes(data))
+
+
+def channel(cid, sid, topic, message_encoding='cdr'):
+    return record(0x04, struct.pack('<HH', cid, sid) + _str(topic) + _str(message_encoding)
+                  + struct.pack('<I', 0))
+
+
+def message(cid, log_ns, data, seq=0):
+    return record(0x05, struct.pack('<HIQQ', cid, seq, log_ns, log_ns) + data)
+
+
+def chunk(records, compression='', compressed=None, declared=None, crc=None, start=0, end=0):
+    """Build a chunk of `records`; `compressed` replaces the stored bytes, `declared` the size."""
+    stored = records if compressed is None else compressed
+    size = len(records) if declared is None else declared
+    crc = crc32(records) if crc is None else crc
+    body = (struct.pack('<QQQI', start, end, size, crc) + _str(compression)
+            + struct.pack('<Q', len(stored)) + stored)
+    return record(0x06, body)
+
+
+def finish(data_records):
+    """Build a whole file: magic, the records, data end, an empty-summary footer, magic."""
+    data_end = record(0x0F, struct.pack('<I', 0))
+    footer = record(0x02, struct.pack('<QQI', 0, 0, 0))
+    return MAGIC + data_records + data_end + footer + MAGIC
