@@ -15,7 +15,7 @@ import pytest
 
 from fuzzing import note, predict_finite
 from fuzzy_yaw_ros.core import box_features
-from fuzzy_yaw_ros.core.features import box_features_one
+from fuzzy_yaw_ros.core.features import box_features_one, MAX_IMAGE_SIDE
 from fuzzy_yaw_ros.errors import InputError
 
 
@@ -142,8 +142,9 @@ def test_extreme_box_sizes_give_finite_yaws_or_an_input_error(case):
         assert one == tuple(vec[0])
         _check_features(vec)
         predict_finite(vec)
-    else:
-        assert one.reason == vec.reason == 'degenerate'
+    else:  # images beyond MAX_IMAGE_SIDE px a side are no camera's
+        expected = 'bad_image_size' if max(w, h) > MAX_IMAGE_SIDE else 'degenerate'
+        assert one.reason == vec.reason == expected
 
 
 # Regressions: the smallest inputs of the bugs the tests above found.
@@ -160,11 +161,13 @@ def test_image_whose_area_underflows_is_a_degenerate_box():
     assert one.value.reason == vec.value.reason == 'degenerate'
 
 
-def test_image_of_the_largest_float_size_warns_of_no_overflow():
+def test_image_of_the_largest_float_size_is_refused_without_overflow():
     with warnings.catch_warnings():
         warnings.simplefilter('error')
-        f = box_features([[0.0, 0.0, 1.0, 1.0]], 1.7976931348623157e308, 1.0)
-    assert np.isfinite(f).all()
+        with pytest.raises(InputError, match='exceeds 65535 px a side') as err:
+            box_features([[0.0, 0.0, 1.0, 1.0]], 1.7976931348623157e308, 1.0)
+    assert err.value.reason == 'bad_image_size' and err.value.column == 'image_width'
+    assert np.isfinite(box_features([[0.0, 0.0, 1.0, 1.0]], 65535.0, 1.0)).all()
 
 
 @pytest.mark.parametrize('call', [
@@ -183,8 +186,9 @@ def test_values_that_are_not_numbers_are_input_errors(call):
 
 
 @pytest.mark.parametrize('box,size', [
-    ((0.0, 0.0, 1.0, 1e307), (1.0, 1e307)),      # aspect ratio 1e307: Sugeno said inf
-    ((0.0, 0.0, 1e10, 5e-324), (1e10, 1e-300)),  # aspect ratio 0.0 (underflow) was accepted
+    ((0.0, 0.0, 1e-5, 65535.0), (65535.0, 65535.0)),  # aspect ratio 6.6e9 (Sugeno: inf)
+    ((0.0, 0.0, 60000.0, 1e-5), (60000.0, 60000.0)),  # aspect ratio 1.7e-10
+    ((0.0, 0.0, 1e4, 5e-324), (1e4, 1e-300)),         # aspect ratio 0.0 (underflow)
 ])
 def test_boxes_that_are_lines_are_degenerate(box, size):
     with pytest.raises(InputError, match='a line, not a box') as one:
@@ -195,4 +199,7 @@ def test_boxes_that_are_lines_are_degenerate(box, size):
 
 
 def test_the_tallest_accepted_box_gives_finite_yaws():
-    predict_finite(box_features([[0.0, 0.0, 1.0, 1e9]], 1.0, 1e9))
+    side = float(MAX_IMAGE_SIDE)  # aspect ratio 1e9 (within an ulp) in the largest image
+    feats = box_features([[0.0, 0.0, side / 1e9 * (1 + 1e-15), side]], side, side)
+    assert feats[0, 3] > 0.999999e9
+    predict_finite(feats)
