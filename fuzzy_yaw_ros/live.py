@@ -35,7 +35,7 @@ import time
 from typing import NamedTuple, Optional, Tuple
 
 from .core.camera import camera_features_one, camera_from_info, MAX_PITCH_DEG
-from .core.features import box_features_one
+from .core.features import box_features_one, valid_image_size
 from .core.selection import POLICIES, select_target
 from .data.cameras import (describe_size, is_camera_model, mismatch_text, model_cameras,
                            own_camera, size_mismatch_text)
@@ -421,7 +421,7 @@ class LivePipeline:
         c = self.counters
         c.camera_info_in += 1
         width, height = int(width), int(height)
-        if width <= 0 or height <= 0:
+        if not valid_image_size(width, height):  # 0, or beyond MAX_IMAGE_SIDE
             c.camera_info_rejected += 1
             return None
         if k is not None:

@@ -5,6 +5,7 @@ import sys
 
 from fuzzy_yaw_ros import live
 import pytest
+from fuzzy_yaw_ros.core import load_model
 from ros_fixtures import H, offline_yaw_deg, REPO, W
 
 BOX = (300.0, 180.0, 380.0, 300.0)
@@ -101,3 +102,15 @@ def test_settings_table_refuses_unknown_choices():
     assert 'not one of none, ema' in live.check_setting('smoothing', 'kalman')
     with pytest.raises(ValueError, match="setting 'output_units'"):
         live.default_settings(output_units='grad')
+
+
+def test_camera_info_of_absurd_size_is_rejected(model_files):
+    """width = height = 2**32 - 1 is no camera: counted as rejected, the size stays unknown."""
+    clocks = FakeClocks()
+    p = live.LivePipeline(load_model(model_files['sugeno']), live.default_settings(),
+                          now_ns=clocks.now_ns, monotonic=clocks.monotonic)
+    p.camera_info(4294967295, 4294967295)
+    p.camera_info(65536, 480)
+    assert p.counters.camera_info_rejected == 2 and p.image_size() is None
+    p.camera_info(65535, 480)
+    assert p.counters.camera_info_rejected == 2 and p.image_size() == (65535, 480)

@@ -20,6 +20,7 @@ from rclpy.parameter import Parameter
 
 from fuzzy_yaw_ros import live
 from fuzzy_yaw_ros.core import box_features, load_model, model_inputs
+from fuzzy_yaw_ros.core.features import valid_image_size
 from fuzzy_yaw_ros.core.selection import select_target
 from fuzzy_yaw_ros.errors import InputError
 from fuzzy_yaw_ros.ros import yaw_node as yn
@@ -223,8 +224,8 @@ def test_live_fuzz_of_the_node(ros, model_files, vision_msgs_install):
         w, h = IMAGE_SIZES[0] if block == 0 else IMAGE_SIZES[fuzz.rng.integers(len(IMAGE_SIZES))]
         info_pub.publish(CameraInfo(width=w, height=h))
         n_info += 1
-        n_info_bad += not (w > 0 and h > 0)
-        size = (w, h) if w > 0 and h > 0 else size
+        n_info_bad += not valid_image_size(w, h)
+        size = (w, h) if valid_image_size(w, h) else size
         assert ros.spin_until(lambda: all(node.pipeline.counters.camera_info_in == n_info for node in nodes
                                           if node is not cam_roi)), where
         for start_i in range(0, BLOCK, BATCH):
@@ -246,7 +247,7 @@ def test_live_fuzz_of_the_node(ros, model_files, vision_msgs_install):
                     info = fuzz.camera_info()
                     random_info_pub.publish(info)
                     n_random_info += 1
-                    n_random_info_bad += not (info.width > 0 and info.height > 0)
+                    n_random_info_bad += not valid_image_size(info.width, info.height)
             assert ros.spin_until(lambda: exact_det.pipeline.counters.messages_in == stateful_det.pipeline.counters.messages_in == sent_det
                                   and exact_roi.pipeline.counters.messages_in == cam_roi.pipeline.counters.messages_in == sent_roi
                                   and cam_roi.pipeline.counters.camera_info_in == n_random_info, timeout=30.0), where
