@@ -28,6 +28,8 @@
   <exec_depend>mcap-ros2-support</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <!-- lz4 (a rosbags dependency too): MCAP chunks inflated with a size limit. -->
+  <exec_depend>python3-lz4</exec_depend>
   <!-- OpenCV is not a run dependency: the node never imports it. The simulator's images,
        the figures and undistortion of lenses with distortion import it when used. -->
 

@@ -9,7 +9,8 @@ PACKAGE = REPO / 'fuzzy_yaw_ros'
 # Imported Python distributions -> their rosdistro rosdep keys. mcap has no key of its
 # own: mcap-ros2-support is the key that brings it.
 PIP_KEYS = {'numpy': 'python3-numpy', 'rosbags': 'python3-rosbags-pip',
-            'mcap': 'mcap-ros2-support', 'tqdm': 'python3-tqdm', 'yaml': 'python3-yaml'}
+            'mcap': 'mcap-ros2-support', 'tqdm': 'python3-tqdm', 'yaml': 'python3-yaml',
+            'lz4': 'python3-lz4'}
 # Optional, imported only when used and said so: the eval extra, OpenCV (simulator images,
 # figures, lens undistortion), yolo_msgs (detection_type yolo; not in rosdistro).
 OPTIONAL = {'sklearn', 'matplotlib', 'threadpoolctl', 'cv2', 'yolo_msgs'}

@@ -5,3 +5,12 @@ MIB = 1 << 20
 # MCAP chunk may hold twice that, and never more than it declares.
 DEFAULT_MAX_MESSAGE_MIB = 64
 DEFAULT_MAX_MESSAGE_BYTES = DEFAULT_MAX_MESSAGE_MIB * MIB
+
+
+def chunk_limit(max_message_bytes):
+    """Return the largest MCAP chunk (uncompressed) accepted: twice the message limit.
+
+    rosbag2 closes a chunk once it passes its chunk size (768 KiB by default),
+    so a chunk holds at most that plus one message.
+    """
+    return 2 * max_message_bytes

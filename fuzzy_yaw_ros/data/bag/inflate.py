@@ -10,11 +10,7 @@ from zlib import crc32
 
 from lz4.frame import LZ4FrameDecompressor
 
-try:  # Python >= 3.14
-    from compression import zstd
-except ImportError:  # rosbags' dependency before that
-    from backports import zstd
-
+from .rosbags_adapter import zstd
 from ..limits import MIB
 
 ZSTD_MAGIC = b'\x28\xb5\x2f\xfd'
@@ -22,15 +18,6 @@ ZSTD_MAGIC = b'\x28\xb5\x2f\xfd'
 
 class InflateError(ValueError):
     """Compressed data that is damaged or inflates beyond its limit."""
-
-
-def chunk_limit(max_message_bytes):
-    """Return the largest MCAP chunk (uncompressed) accepted: twice the message limit.
-
-    rosbag2 closes a chunk once it passes its chunk size (768 KiB by default),
-    so a chunk holds at most that plus one message.
-    """
-    return 2 * max_message_bytes
 
 
 _DECOMPRESSORS = {'zstd': zstd.ZstdDecompressor, 'lz4': LZ4FrameDecompressor}

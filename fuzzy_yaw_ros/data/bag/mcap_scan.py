@@ -8,9 +8,9 @@ import enum
 from pathlib import Path
 import struct
 
-from .inflate import check_chunk, chunk_limit, inflate, inflate_partial, InflateError
+from .inflate import check_chunk, inflate, inflate_partial, InflateError
 from .text import one_line
-from ..limits import DEFAULT_MAX_MESSAGE_BYTES
+from ..limits import chunk_limit, DEFAULT_MAX_MESSAGE_BYTES
 from ...errors import BagReadError, DataFileError
 
 MCAP_MAGIC = b'\x89MCAP0\r\n'
@@ -63,7 +63,7 @@ def scan_mcap(path, topics, on_schema=None, stop_on_error=False, errors=None,
     msgtype, encoding, text) is called for each channel as it appears. With
     stop_on_error the scan ends quietly at the first damaged record (a
     damaged chunk is skipped) and appends the problem to `errors` (a list).
-    A chunk may declare at most inflate.chunk_limit(max_message_bytes) bytes
+    A chunk may declare at most limits.chunk_limit(max_message_bytes) bytes
     and never inflates beyond what it declares.
     """
     for batch in scan_mcap_batches(path, topics, on_schema, stop_on_error, errors,

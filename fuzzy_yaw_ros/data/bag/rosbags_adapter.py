@@ -13,11 +13,12 @@ from rosbags.interfaces import MessageDefinitionFormat
 from rosbags.rosbag2 import Reader
 from rosbags.rosbag2 import storage_mcap
 from rosbags.rosbag2.storage_mcap import McapReader
+# The zstd module rosbags itself uses (compression.zstd or its backport, by Python version).
+from rosbags.rosbag2.storage_mcap import zstd  # noqa: F401 (inflate.py uses it)
 from rosbags.rosbag2.storage_sqlite3 import Sqlite3Reader
 from rosbags.typesys import get_types_from_idl, get_types_from_msg
 
-from .inflate import chunk_limit, inflate
-from ..limits import DEFAULT_MAX_MESSAGE_BYTES
+from ..limits import chunk_limit, DEFAULT_MAX_MESSAGE_BYTES
 
 # rosbags decompresses MCAP chunks itself when it opens a file without a
 # summary and when it merges overlapping chunks; its decompressors inflate
@@ -28,6 +29,7 @@ ROSBAGS_CHUNK_LIMIT = chunk_limit(DEFAULT_MAX_MESSAGE_BYTES)
 
 def _declared_size(compression):
     def decompress(data, size):
+        from .inflate import inflate  # (inflate.py imports this module)
         if size > ROSBAGS_CHUNK_LIMIT:
             raise ValueError(f'chunk declares {size:,} bytes uncompressed, more than the '
                              f'{ROSBAGS_CHUNK_LIMIT:,} accepted')
