@@ -87,7 +87,8 @@ def test_oracle_answers_the_motion_capture_bearing_and_pinhole_comes_close(cross
     oracle = _outputs_by_frame(f['oracle'], scn)
     assert len(oracle) > 300
     for k, value in oracle.items():
-        assert value == pytest.approx(f['oracle'].bearing_deg[k], abs=1e-9)
+        if np.isfinite(f['oracle'].ugv_box[k, 0]):      # the node chose the UGV's box
+            assert value == pytest.approx(f['oracle'].bearing_deg[k], abs=1e-9)
     pinhole = _outputs_by_frame(f['pinhole'], scn)
     err = [abs(v - f['pinhole'].bearing_deg[k]) for k, v in pinhole.items()]
     assert len(err) > 300 and np.median(err) < 0.5 and max(err) < 4.0
@@ -186,6 +187,8 @@ def test_fly_command_writes_results_report_and_figures(tmp_path, capsys):
     (['--node-param', 'selection=closest'], 'selection'),
     (['--node-param', 'yaw_topic=x'], 'yaw_topic'),
     (['--crossing-speed', '2', '1'], '--crossing-speed'),
+    (['--mix', 'waypoint=1,orbit=2'], '--mix'),
+    (['--mix', 'waypoint'], '--mix'),
     (['--record-controller', 'oracle'], '--record'),
     (['--hfov-deg', 'nan'], '--hfov-deg'),
     (['--yaw-tau-s', 'inf'], 'finite'),

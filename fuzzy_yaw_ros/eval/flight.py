@@ -44,9 +44,8 @@ SCENARIOS = ('mixed', 'arena', 'crossing', 'stop_reverse', 'close_pass')
 # Leg kinds of the scripted scenarios, and their weights in `mixed`.
 MIXED_LEGS = (('waypoint', 0.35), ('crossing', 0.25), ('stop_reverse', 0.2),
               ('close_pass', 0.2))
+LEG_KINDS = tuple(k for k, _ in MIXED_LEGS)
 LOST_CHECK_S = 0.05        # the node's target-timeout timer period
-TURN_RATE_RAD_S = 1.5      # the UGV turns in place this fast between straight legs
-UGV_ACCEL_M_S2 = 2.0
 WALL_MARGIN_M = 0.4        # the UGV stays this far inside the arena walls
 UAV_WALL_MARGIN_M = 0.5
 
@@ -65,6 +64,9 @@ class FlightConfig:
     crossing_distance_m: tuple = (1.6, 3.0)  # the crossings' distance from the UAV
     pass_distance_m: tuple = (1.4, 2.0)  # closest approach of a close pass
     keep_out_m: float = 1.35            # the UGV stops rather than come nearer the UAV
+    ugv_accel_m_s2: float = 2.0         # scripted legs: |acceleration|
+    ugv_turn_rate_deg_s: float = 90.0   # scripted legs: turn in place between legs
+    mix: tuple = MIXED_LEGS             # leg kinds and weights of `mixed`
     standoff_m: float = 0.0             # 0 = hover in place
     standoff_gain: float = 0.8          # 1/s: speed command per metre of distance error
     max_speed_m_s: float = 1.0
@@ -86,6 +88,12 @@ class FlightConfig:
             (0 < self.pass_distance_m[0] <= self.pass_distance_m[1],
              '--pass-distance needs 0 < MIN <= MAX'),
             (self.keep_out_m >= 0, '--keep-out-m must be >= 0'),
+            (self.ugv_accel_m_s2 > 0 and self.ugv_turn_rate_deg_s > 0,
+             '--ugv-accel and --ugv-turn-rate-deg-s must be positive'),
+            (all(k in LEG_KINDS and w >= 0 for k, w in self.mix)
+             and sum(w for _, w in self.mix) > 0,
+             f'--mix needs KIND=WEIGHT items of {", ".join(LEG_KINDS)}, weights >= 0, '
+             'not all zero'),
             (self.standoff_m >= 0, '--standoff-m must be >= 0'),
             (self.standoff_gain > 0 and self.max_speed_m_s > 0 and self.speed_tau_s > 0,
              '--standoff-gain, --max-speed-m-s and --speed-tau-s must be positive'),
@@ -93,8 +101,9 @@ class FlightConfig:
         values = (self.gain, self.max_yaw_rate_deg_s, self.yaw_tau_s, self.node_delay_ms,
                   self.spread_deg, *self.crossing_speed_m_s, *self.crossing_distance_m,
                   *self.pass_distance_m,
-                  self.keep_out_m, self.standoff_m, self.standoff_gain, self.max_speed_m_s,
-                  self.speed_tau_s)
+                  self.keep_out_m, self.ugv_accel_m_s2, self.ugv_turn_rate_deg_s,
+                  *(w for _, w in self.mix), self.standoff_m, self.standoff_gain,
+                  self.max_speed_m_s, self.speed_tau_s)
         if not all(math.isfinite(v) for v in values):
             raise SettingsError('numeric options must be finite')
         for ok, message in checks:
@@ -216,10 +225,9 @@ class _LegPath:
         self.home = np.asarray(sim.uav_position[:2], dtype=float)
         half = np.asarray(sim.arena_size, dtype=float) / 2.0 - WALL_MARGIN_M
         self.lo, self.hi = -half, half
-        kinds = ([k for k, _ in MIXED_LEGS] if flight.scenario == 'mixed'
-                 else [flight.scenario])
-        weights = np.array([w for k, w in MIXED_LEGS if k in kinds])
-        self.kinds, self.weights = kinds, weights / weights.sum()
+        mix = flight.mix if flight.scenario == 'mixed' else ((flight.scenario, 1.0),)
+        weights = np.array([w for _, w in mix], dtype=float)
+        self.kinds, self.weights = [k for k, _ in mix], weights / weights.sum()
 
     def _clip(self, p):
         return np.clip(p, self.lo, self.hi)
@@ -316,10 +324,12 @@ class _LegPath:
             return p, phi, 0.0, s['left'] <= 0.0
         if s['kind'] == 'turn':
             err = _wrap(s['heading'] - phi)
-            step = max(-TURN_RATE_RAD_S * dt, min(TURN_RATE_RAD_S * dt, err))
+            limit = math.radians(self.flight.ugv_turn_rate_deg_s) * dt
+            step = max(-limit, min(limit, err))
             return p, phi + step, 0.0, abs(err - step) < 1e-9
-        speed = min(s['speed'], math.sqrt(2.0 * UGV_ACCEL_M_S2 * max(s['left'], 0.0)))
-        v = min(speed, v + UGV_ACCEL_M_S2 * dt)
+        accel = self.flight.ugv_accel_m_s2
+        speed = min(s['speed'], math.sqrt(2.0 * accel * max(s['left'], 0.0)))
+        v = min(speed, v + accel * dt)
         step = min(v * dt, s['left'])
         new = self._clip(p + s['sign'] * step * np.array([math.cos(phi), math.sin(phi)]))
         near = math.hypot(*(new - self.home))
@@ -475,7 +485,7 @@ def fly(scn, node=None, progress=None):
             if box is not None:
                 ugv_box[i] = box
             if node is not None:
-                node.captured(i, bearing[i])
+                node.captured(i, bearing[i], box)
         elif kind == INFO:
             node.camera_info(t, sim.image_size)
         else:
@@ -536,50 +546,101 @@ class _ModelStandIn:
         return [(-math.inf, math.inf)] * 3
 
 
-class OracleModel(_ModelStandIn):
-    """The node with a perfect model: answers the frame's motion-capture bearing.
+class _ChosenBox(_ModelStandIn):
+    """A stand-in that needs the chosen box itself, not only its paper features.
 
-    The flight tells it the bearing of the frame it is about to process; the
-    node's target choice, timing, clamp and shaping stay as they are.
+    The pipeline hands a model only (c_x, area, aspect_ratio); the flight gives
+    the stand-in the frame's boxes and it finds the one with those features.
     """
-
-    kind = 'oracle'
-    path = 'motion capture'
-
-    def __init__(self):
-        self.bearing_deg = float('nan')
-
-    def predict_one(self, c_x, area, aspect_ratio):
-        """Return the bearing of the current frame, whatever the box says."""
-        return self.bearing_deg
-
-
-class PinholeModel(_ModelStandIn):
-    """The node with the calibrated pinhole bearing instead of a model (no training).
-
-    The pipeline hands a model only (c_x, area, aspect_ratio); the bearing
-    needs the box centre's row too, so the flight gives this model the frame's
-    boxes and it finds the one whose features the pipeline passed.
-    """
-
-    kind = 'pinhole'
-    path = 'calibrated pinhole bearing'
 
     def __init__(self, camera):
         self.camera = camera
         self.boxes = []
 
-    def predict_one(self, c_x, area, aspect_ratio):
-        """Return the pinhole bearing of the chosen box's centre (NaN if it is not found)."""
-        from ..core.camera import pinhole_bearing_one
+    def _chosen(self, c_x, area, aspect_ratio):
         from ..core.features import box_features_one
         w, h = self.camera.width, self.camera.height
         for box in self.boxes:
             f = box_features_one(*box, w, h)
             if float(f[0]) == c_x and float(f[2]) == area and float(f[3]) == aspect_ratio:
-                return pinhole_bearing_one((box[0] + box[2]) / 2.0, (box[1] + box[3]) / 2.0,
-                                           self.camera)
+                return box
+        return None
+
+
+def _pinhole_bearing(box, camera):
+    from ..core.camera import pinhole_bearing_one
+    if box is None:
         return float('nan')
+    return pinhole_bearing_one((box[0] + box[2]) / 2.0, (box[1] + box[3]) / 2.0, camera)
+
+
+class OracleModel(_ChosenBox):
+    """The node with a perfect bearing estimator: the limit of any model.
+
+    For the UGV's own box it answers the motion-capture bearing of the frame;
+    for a box the node took for the target that is not the UGV (a false
+    positive) it answers where that box is (its pinhole bearing), as a
+    perfect estimator on that box would. Target choice, timing, clamp and
+    shaping stay the node's.
+    """
+
+    kind = 'oracle'
+    path = 'motion capture'
+
+    def __init__(self, camera):
+        super().__init__(camera)
+        self.bearing_deg = float('nan')
+        self.ugv_box = None
+
+    def predict_one(self, c_x, area, aspect_ratio):
+        """Return the frame's true bearing if the chosen box is the UGV's."""
+        box = self._chosen(c_x, area, aspect_ratio)
+        if box is not None and box == self.ugv_box:
+            return self.bearing_deg
+        return _pinhole_bearing(box, self.camera)
+
+
+class PinholeModel(_ChosenBox):
+    """The node with the calibrated pinhole bearing instead of a model (no training)."""
+
+    kind = 'pinhole'
+    path = 'calibrated pinhole bearing'
+
+    def predict_one(self, c_x, area, aspect_ratio):
+        """Return the pinhole bearing of the chosen box's centre (NaN if it is not found)."""
+        return _pinhole_bearing(self._chosen(c_x, area, aspect_ratio), self.camera)
+
+
+class CameraFeatureModel(_ChosenBox):
+    """A camera-feature model (fit --features camera) on the flight's calibrated camera.
+
+    The node's pipeline has no camera mode yet: this computes the chosen box's
+    camera features (core.camera) and asks the model, with its border rule
+    for cameras it was not fitted on.
+    """
+
+    kind = 'camera'
+
+    def __init__(self, model, camera):
+        from ..data.cameras import own_camera
+        super().__init__(camera)
+        self.model, self.path = model, model.path
+        self.provenance = model.provenance
+        self.own_camera = own_camera(model, camera)
+
+    def predict_one(self, c_x, area, aspect_ratio):
+        """Return the model's yaw for the chosen box (NaN if it has no level-frame bearing)."""
+        from ..core.camera import camera_features
+        from ..errors import InputError
+        box = self._chosen(c_x, area, aspect_ratio)
+        if box is None:
+            return float('nan')
+        try:
+            b, _, a, r, border = camera_features([box], self.camera)[0]
+        except InputError:
+            return float('nan')
+        return self.model.predict_one(float(b), float(a), float(r), float(border),
+                                      self.own_camera)
 
 
 def scene_camera(sim):
@@ -630,10 +691,11 @@ class InProcessNode:
             self._next_check += LOST_CHECK_S
         self._t = t
 
-    def captured(self, k, bearing_deg):
-        """Note frame k's true bearing (only the oracle uses it)."""
+    def captured(self, k, bearing_deg, ugv_box):
+        """Note frame k's true bearing and UGV box (only the oracle uses them)."""
         if isinstance(self.model, OracleModel):
-            self._bearing[k] = bearing_deg
+            self._bearing[k] = (bearing_deg,
+                                None if ugv_box is None else through_message(ugv_box))
 
     def camera_info(self, t, size):
         """A CameraInfo (only its size matters to the node) arrives at time t."""
@@ -644,9 +706,9 @@ class InProcessNode:
         """Frame k's detections arrive at time t."""
         self._until(t)
         if isinstance(self.model, OracleModel):
-            self.model.bearing_deg = self._bearing.pop(k)
+            self.model.bearing_deg, self.model.ugv_box = self._bearing.pop(k)
         cands = [self._candidate(c, s, through_message(b)) for c, s, b in dets]
-        if isinstance(self.model, PinholeModel):
+        if isinstance(self.model, _ChosenBox):
             self.model.boxes = [c.box for c in cands]
         result = self.pipeline.frame(cands, stamp_ns)
         if result.value is not None:
@@ -715,9 +777,13 @@ def in_process_node(controller, model, scn, settings):
     if controller.kind == 'none':
         return None
     if controller.kind == 'oracle':
-        model = OracleModel()
+        model = OracleModel(scene_camera(scn.sim))
     elif controller.kind == 'pinhole':
         model = PinholeModel(scene_camera(scn.sim))
+    else:
+        from ..data.cameras import is_camera_model
+        if is_camera_model(model):
+            model = CameraFeatureModel(model, scene_camera(scn.sim))
     return InProcessNode(controller.name, model, settings, scn.flight.node_delay_ms / 1e3,
                          scn.sim.start_epoch)
 

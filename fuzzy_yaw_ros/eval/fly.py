@@ -89,6 +89,14 @@ def register(subparsers):
                    help='the scripted UGV stops rather than come nearer the point below the '
                    'UAV (nearer, it leaves through the bottom of the image whatever the yaw; '
                    f'default {d.keep_out_m:g})')
+    g.add_argument('--ugv-accel', type=float, default=d.ugv_accel_m_s2, metavar='M_S2',
+                   help=f'scripted UGV: |acceleration| (default {d.ugv_accel_m_s2:g})')
+    g.add_argument('--ugv-turn-rate-deg-s', type=float, default=d.ugv_turn_rate_deg_s,
+                   help='scripted UGV: turn rate in place between legs (default '
+                   f'{d.ugv_turn_rate_deg_s:g})')
+    g.add_argument('--mix', default=','.join(f'{k}={w:g}' for k, w in d.mix),
+                   metavar='KIND=W,...', help='leg kinds and weights of the mixed scenario '
+                   '(default %(default)s)')
     g.add_argument('--standoff-m', type=float, default=d.standoff_m,
                    help='also translate (on motion capture) to keep this distance from the '
                    'UGV; 0 = hover in place (default)')
@@ -154,6 +162,8 @@ def flight_from_args(args):
         spread_deg=args.spread_deg, crossing_speed_m_s=tuple(args.crossing_speed),
         crossing_distance_m=tuple(args.crossing_distance),
         pass_distance_m=tuple(args.pass_distance), keep_out_m=args.keep_out_m,
+        ugv_accel_m_s2=args.ugv_accel, ugv_turn_rate_deg_s=args.ugv_turn_rate_deg_s,
+        mix=_mix(args.mix),
         standoff_m=args.standoff_m,
         standoff_gain=args.standoff_gain, max_speed_m_s=args.max_speed_m_s,
         speed_tau_s=args.speed_tau_s).validate()
@@ -263,6 +273,20 @@ def cmd_fly(args):
     if live:
         result['live'] = {name: _agreement(flights[name][0], f) for name, f in live.items()}
     _write_outputs(args, result, flights, live, recorded)
+
+
+def _mix(text):
+    """'waypoint=0.35,crossing=0.25' -> (('waypoint', 0.35), ('crossing', 0.25))."""
+    out = []
+    for item in text.split(','):
+        kind, sep, weight = item.strip().partition('=')
+        try:
+            out.append((kind, float(weight)))
+        except ValueError:
+            raise SettingsError(f'--mix {item!r}: expected KIND=WEIGHT') from None
+        if not sep:
+            raise SettingsError(f'--mix {item!r}: expected KIND=WEIGHT')
+    return tuple(out)
 
 
 def _fields(cfg):

@@ -97,7 +97,7 @@ class LiveNode:
         msg.header.frame_id = 'camera_optical_frame'
         return msg
 
-    def captured(self, k, bearing_deg):
+    def captured(self, k, bearing_deg, ugv_box):
         """The live node knows nothing of the truth."""
 
     def camera_info(self, t, size):
