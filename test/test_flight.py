@@ -226,3 +226,48 @@ def test_live_node_flies_like_the_in_process_pipeline(tmp_path, vision_msgs_inst
     assert live['metrics']['yaw_rate_rms_deg_s'] == pytest.approx(
         res['controllers']['sugeno']['yaw_rate_rms_deg_s'], rel=0.05)
     assert 'Live node against in-process' in (out / 'report.md').read_text()
+
+
+@pytest.fixture(scope='module')
+def camera_model(tmp_path_factory):
+    """A camera-feature Sugeno fitted on the shipped sample (its camera: 640x480, 60 deg,
+    pitch 25 deg, as the simulator made it)."""
+    base = tmp_path_factory.mktemp('camera_model')
+    bag = str(REPO / 'bags' / 'sample_arena')
+    samples = base / 'sample.csv'
+    assert cli.main(['extract', bag, '--out', str(samples)]) == 0
+    with open(samples) as f:
+        rows = list(csv.DictReader(f))
+    sim = SimConfig()
+    k = sim.camera_matrix
+    extra = {'fx': k[0, 0], 'fy': k[1, 1], 'cx': k[0, 2], 'cy': k[1, 2],
+             'camera_pitch_deg': sim.camera_pitch_deg}
+    fields = list(rows[0]) + [c for c in extra if c not in rows[0]]
+    with open(samples, 'w', newline='') as f:
+        w = csv.DictWriter(f, fields)
+        w.writeheader()
+        for r in rows:
+            w.writerow({**{c: repr(float(v)) for c, v in extra.items()}, **r})
+    path = base / 'camera_sugeno.json'
+    assert cli.main(['fit', '--csv', str(samples), '--model', 'sugeno', '--features', 'camera',
+                     '--out', str(path)]) == 0
+    return str(path)
+
+
+def test_camera_model_keeps_tracking_on_another_lens_where_the_paper_model_errs(camera_model):
+    """A wide, barrel-distorted 1280x720 lens: the camera-feature model's corrections stay
+    right; the paper model's image-normalised features now mean other bearings."""
+    lens = {'image_size': (1280, 720), 'focal_px': 640.0,
+            'distortion': (-0.25, 0.06, 0.0, 0.0, 0.0)}
+    scn = scenario(20.0, seed=1, scene=lens, scenario='crossing')
+    f = flights(scn, [SUGENO, camera_model, 'oracle'])
+    m = {name: flight_metrics(fl) for name, fl in f.items()}
+    cam, paper, oracle = m['camera_sugeno'], m['sugeno'], m['oracle']
+    assert cam['in_view_fraction'] >= 0.97
+    assert cam['correction_error_deg'] < 0.5 < 2.0 < paper['correction_error_deg']
+    assert cam['bearing_rms_deg'] <= 1.1 * oracle['bearing_rms_deg']
+    assert paper['bearing_rms_deg'] > 1.3 * oracle['bearing_rms_deg']
+    # On the training camera both are right.
+    home = flights(scenario(20.0, seed=1, scenario='crossing'), [SUGENO, camera_model])
+    for fl in home.values():
+        assert flight_metrics(fl)['correction_error_deg'] < 0.5

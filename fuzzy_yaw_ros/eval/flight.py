@@ -385,6 +385,7 @@ class Flight:
     outputs: list             # [(t, value)] yaw corrections as they reached the autopilot
     node_counters: dict
     ugv_xy: np.ndarray        # (P, 2) the UGV's path
+    estimate_deg: np.ndarray  # (F,) the node's answer to each frame (model degrees), or NaN
     elapsed_s: float = 0.0    # wall time of the flight
 
 
@@ -495,7 +496,9 @@ def fly(scn, node=None, progress=None):
             take(node.answers(t))
     return Flight(node.name if node is not None else 'none', scn.pose_t, uav_pos, uav_ypr,
                   rates, scn.frame_t, bearing, in_view, detections, ugv_box, vis_all, outputs,
-                  node.counters() if node is not None else {}, scn.ugv[:, :2])
+                  node.counters() if node is not None else {}, scn.ugv[:, :2],
+                  node.estimates(n_frames) if node is not None
+                  else np.full(n_frames, np.nan))
 
 
 def _standoff_velocity(fc, pos, ugv, velocity, dt):
@@ -678,6 +681,7 @@ class InProcessNode:
         self._next_check = LOST_CHECK_S
         self._pending = []
         self._bearing = {}
+        self._estimates = {}
 
     def _now_ns(self):
         return self._epoch_ns + int(round(self._t * 1e9))
@@ -713,6 +717,8 @@ class InProcessNode:
         result = self.pipeline.frame(cands, stamp_ns)
         if result.value is not None:
             self._pending.append((t + self.delay_s, result.value))
+            if result.reason is None:          # a yaw for this frame, not a lost-target 0
+                self._estimates[k] = -math.degrees(self.yaw_left_rad(result.value))
 
     def answers(self, t):
         """The yaw corrections published up to time t, as (arrival time, value)."""
@@ -724,6 +730,13 @@ class InProcessNode:
         """A published value as a turn in radians, positive = left (CCW)."""
         s = self.settings
         return -math.radians(self._from_output(value, s['output_units'], s['output_sign']))
+
+    def estimates(self, n_frames):
+        """(n_frames,) the yaw (model degrees) the node answered per frame, NaN if none."""
+        out = np.full(n_frames, np.nan)
+        for k, v in self._estimates.items():
+            out[k] = v
+        return out
 
     def counters(self):
         """What the node counted (its diagnostics' numbers)."""
@@ -791,7 +804,8 @@ def in_process_node(controller, model, scn, settings):
 # --- metrics --------------------------------------------------------------------------
 
 METRICS = ('in_view_fraction', 'bearing_abs_mean_deg', 'bearing_rms_deg', 'bearing_p95_deg',
-           'losses', 'reacquire_median_s', 'yaw_rate_rms_deg_s', 'n_frames')
+           'losses', 'reacquire_median_s', 'yaw_rate_rms_deg_s', 'n_frames',
+           'correction_error_deg')
 
 
 def out_of_view_runs(flight):
@@ -821,6 +835,8 @@ def flight_metrics(flights):
         durations += d
     rates = np.degrees(np.concatenate([f.yaw_rate for f in flights]))
     a = np.abs(bearing)
+    err = np.concatenate([np.abs(f.estimate_deg - f.bearing_deg)[
+        np.isfinite(f.estimate_deg) & np.isfinite(f.ugv_box[:, 0])] for f in flights])
     return {
         'in_view_fraction': in_view / n_frames if n_frames else 0.0,
         'bearing_abs_mean_deg': float(a.mean()) if len(a) else None,
@@ -830,6 +846,7 @@ def flight_metrics(flights):
         'reacquire_median_s': float(np.median(durations)) if durations else None,
         'yaw_rate_rms_deg_s': float(np.sqrt(np.mean(rates * rates))),
         'n_frames': n_frames,
+        'correction_error_deg': float(err.mean()) if len(err) else None,
     }
 
 

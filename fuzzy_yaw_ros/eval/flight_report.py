@@ -18,7 +18,8 @@ COLUMNS = (('in view', 'in_view_fraction', '{:.1%}'),
            ('losses', 'losses', '{:d}'),
            ('reacquire median s', 'reacquire_median_s', '{:.2f}'),
            ('yaw rate RMS deg/s', 'yaw_rate_rms_deg_s', '{:.1f}'),
-           ('frames', 'n_frames', '{:d}'))
+           ('frames', 'n_frames', '{:d}'),
+           ('correction error', 'correction_error_deg', '{:.2f}'))
 
 
 def _cell(fmt, value):
@@ -69,7 +70,9 @@ def report_markdown(result):
              f"{scene['min_visible_fraction']:.0%} inside the image, >= 3 px; random misses "
              'do not count). Bearings: |true bearing| of the UGV from the camera axis over the '
              'frames in view (degrees). Losses: in view -> out of view; reacquire: how long '
-             "until it was back. Yaw rate RMS: the UAV's actual yaw rate (control effort).",
+             "until it was back. Yaw rate RMS: the UAV's actual yaw rate (control effort). "
+             'Correction error: mean |node answer - true bearing| over the frames in which the '
+             "node answered for the UGV's own box (in-process flights only).",
              '', _md_table(['controller'] + [c[0] for c in COLUMNS],
                            _rows(result['controllers'])), '']
     if result.get('targets'):

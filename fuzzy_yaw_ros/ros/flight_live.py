@@ -124,6 +124,11 @@ class LiveNode:
         s = self.settings
         return -math.radians(from_output(value, s['output_units'], s['output_sign']))
 
+    def estimates(self, n_frames):
+        """Unknown here: the answers come back without their frame."""
+        import numpy as np
+        return np.full(n_frames, np.nan)
+
     def counters(self):
         """What this side saw (the node's own counters stay in its diagnostics)."""
         return {'detections_sent': self.n_sent}
