@@ -229,29 +229,9 @@ def test_live_node_flies_like_the_in_process_pipeline(tmp_path, vision_msgs_inst
 
 
 @pytest.fixture(scope='module')
-def camera_model(tmp_path_factory):
-    """A camera-feature Sugeno fitted on the shipped sample (its camera: 640x480, 60 deg,
-    pitch 25 deg, as the simulator made it)."""
-    base = tmp_path_factory.mktemp('camera_model')
-    bag = str(REPO / 'bags' / 'sample_arena')
-    samples = base / 'sample.csv'
-    assert cli.main(['extract', bag, '--out', str(samples)]) == 0
-    with open(samples) as f:
-        rows = list(csv.DictReader(f))
-    sim = SimConfig()
-    k = sim.camera_matrix
-    extra = {'fx': k[0, 0], 'fy': k[1, 1], 'cx': k[0, 2], 'cy': k[1, 2],
-             'camera_pitch_deg': sim.camera_pitch_deg}
-    fields = list(rows[0]) + [c for c in extra if c not in rows[0]]
-    with open(samples, 'w', newline='') as f:
-        w = csv.DictWriter(f, fields)
-        w.writeheader()
-        for r in rows:
-            w.writerow({**{c: repr(float(v)) for c, v in extra.items()}, **r})
-    path = base / 'camera_sugeno.json'
-    assert cli.main(['fit', '--csv', str(samples), '--model', 'sugeno', '--features', 'camera',
-                     '--out', str(path)]) == 0
-    return str(path)
+def camera_model():
+    """The shipped camera-feature Sugeno, fitted on the sample (640x480, 60 deg, pitch 25)."""
+    return str(default_model_path('sugeno_camera.json'))
 
 
 def test_camera_model_keeps_tracking_on_another_lens_where_the_paper_model_errs(camera_model):
@@ -262,7 +242,7 @@ def test_camera_model_keeps_tracking_on_another_lens_where_the_paper_model_errs(
     scn = scenario(20.0, seed=1, scene=lens, scenario='crossing')
     f = flights(scn, [SUGENO, camera_model, 'oracle'])
     m = {name: flight_metrics(fl) for name, fl in f.items()}
-    cam, paper, oracle = m['camera_sugeno'], m['sugeno'], m['oracle']
+    cam, paper, oracle = m['sugeno_camera'], m['sugeno'], m['oracle']
     assert cam['in_view_fraction'] >= 0.97
     assert cam['correction_error_deg'] < 0.5 < 2.0 < paper['correction_error_deg']
     assert cam['bearing_rms_deg'] <= 1.1 * oracle['bearing_rms_deg']
