@@ -216,15 +216,17 @@ def test_live_node_flies_like_the_in_process_pipeline(tmp_path, vision_msgs_inst
     """The model in a real yaw_node child process over loopback DDS, in real time: the same
     frames in view within 1 %, every frame answered."""
     out = tmp_path / 'live'
-    assert cli.main(['fly', '--out', str(out), '--seconds', '10', '--seed', '1',
+    camera = str(default_model_path('sugeno_camera.json'))
+    assert cli.main(['fly', '--out', str(out), '--seconds', '8', '--seed', '1',
                      '--scenario', 'crossing', '--controllers', '', '--model', SUGENO,
-                     '--live']) == 0
+                     '--model', camera, '--live']) == 0
     res = json.loads((out / 'results.json').read_text())
-    live = res['live']['sugeno']
-    assert live['outputs'] == live['in_process_outputs'] > 250
-    assert live['in_view_difference_fraction'] <= 0.01
-    assert live['metrics']['yaw_rate_rms_deg_s'] == pytest.approx(
-        res['controllers']['sugeno']['yaw_rate_rms_deg_s'], rel=0.05)
+    for name in ('sugeno', 'sugeno_camera'):      # a paper and a camera-feature model
+        live = res['live'][name]
+        assert live['outputs'] == live['in_process_outputs'] > 200, name
+        assert live['in_view_difference_fraction'] <= 0.01, name
+        assert live['metrics']['yaw_rate_rms_deg_s'] == pytest.approx(
+            res['controllers'][name]['yaw_rate_rms_deg_s'], rel=0.05), name
     assert 'Live node against in-process' in (out / 'report.md').read_text()
 
 

@@ -398,6 +398,7 @@ def fly(scn, node=None, progress=None):
     """
     sim, fc = scn.sim, scn.flight
     r_bc = body_to_optical(sim.camera_pitch_deg, sim.camera_yaw_offset_deg)
+    camera = scene_camera(sim)
     home = np.asarray(sim.uav_position, dtype=float)
     hover_pos, hover_ypr = scn.hover
     yaw = _Yaw(math.radians(sim.uav_heading_deg), fc.yaw_tau_s)
@@ -488,7 +489,7 @@ def fly(scn, node=None, progress=None):
             if node is not None:
                 node.captured(i, bearing[i], box)
         elif kind == INFO:
-            node.camera_info(t, sim.image_size)
+            node.camera_info(t, camera)
         else:
             stamp_ns = stamp0 + int(round((scn.frame_t[i] + clock_offset) * 1e9))
             node.detections(t, i, detections[i], stamp_ns)
@@ -603,47 +604,21 @@ class OracleModel(_ChosenBox):
         return _pinhole_bearing(box, self.camera)
 
 
-class PinholeModel(_ChosenBox):
-    """The node with the calibrated pinhole bearing instead of a model (no training)."""
+class PinholeModel(_ModelStandIn):
+    """The calibrated pinhole bearing instead of a model (no training).
+
+    A camera-feature stand-in: the node's camera mode computes the chosen
+    box's level-frame bearing from CameraInfo's K and D and the mounting
+    pitch, and this answers it unchanged.
+    """
 
     kind = 'pinhole'
     path = 'calibrated pinhole bearing'
+    feature_set = 'camera'
 
-    def predict_one(self, c_x, area, aspect_ratio):
-        """Return the pinhole bearing of the chosen box's centre (NaN if it is not found)."""
-        return _pinhole_bearing(self._chosen(c_x, area, aspect_ratio), self.camera)
-
-
-class CameraFeatureModel(_ChosenBox):
-    """A camera-feature model (fit --features camera) on the flight's calibrated camera.
-
-    The node's pipeline has no camera mode yet: this computes the chosen box's
-    camera features (core.camera) and asks the model, with its border rule
-    for cameras it was not fitted on.
-    """
-
-    kind = 'camera'
-
-    def __init__(self, model, camera):
-        from ..data.cameras import own_camera
-        super().__init__(camera)
-        self.model, self.path = model, model.path
-        self.provenance = model.provenance
-        self.own_camera = own_camera(model, camera)
-
-    def predict_one(self, c_x, area, aspect_ratio):
-        """Return the model's yaw for the chosen box (NaN if it has no level-frame bearing)."""
-        from ..core.camera import camera_features
-        from ..errors import InputError
-        box = self._chosen(c_x, area, aspect_ratio)
-        if box is None:
-            return float('nan')
-        try:
-            b, _, a, r, border = camera_features([box], self.camera)[0]
-        except InputError:
-            return float('nan')
-        return self.model.predict_one(float(b), float(a), float(r), float(border),
-                                      self.own_camera)
+    def predict_one(self, bearing, area, aspect_ratio, at_border=0.0, own_camera=True):
+        """Return the pinhole bearing itself."""
+        return bearing
 
 
 def scene_camera(sim):
@@ -701,10 +676,11 @@ class InProcessNode:
             self._bearing[k] = (bearing_deg,
                                 None if ugv_box is None else through_message(ugv_box))
 
-    def camera_info(self, t, size):
-        """A CameraInfo (only its size matters to the node) arrives at time t."""
+    def camera_info(self, t, camera):
+        """The CameraInfo of `camera` (a core.camera CameraModel) arrives at time t."""
         self._until(t)
-        self.pipeline.camera_info(*size)
+        self.pipeline.camera_info(camera.width, camera.height, camera.K.ravel().tolist(),
+                                  camera.d, camera.distortion_model)
 
     def detections(self, t, k, dets, stamp_ns):
         """Frame k's detections arrive at time t."""
@@ -712,7 +688,7 @@ class InProcessNode:
         if isinstance(self.model, OracleModel):
             self.model.bearing_deg, self.model.ugv_box = self._bearing.pop(k)
         cands = [self._candidate(c, s, through_message(b)) for c, s, b in dets]
-        if isinstance(self.model, _ChosenBox):
+        if isinstance(self.model, OracleModel):
             self.model.boxes = [c.box for c in cands]
         result = self.pipeline.frame(cands, stamp_ns)
         if result.value is not None:
@@ -786,19 +762,28 @@ def controllers_from(model_paths, builtin):
 
 
 def in_process_node(controller, model, scn, settings):
-    """The InProcessNode of a controller, or None for `none`."""
+    """The InProcessNode of a controller, or None for `none`.
+
+    `settings` are the node's; camera_pitch_deg left at "from the model file"
+    becomes the flight's mounting pitch (the node is told where its camera is).
+    """
     if controller.kind == 'none':
         return None
     if controller.kind == 'oracle':
         model = OracleModel(scene_camera(scn.sim))
     elif controller.kind == 'pinhole':
-        model = PinholeModel(scene_camera(scn.sim))
-    else:
-        from ..data.cameras import is_camera_model
-        if is_camera_model(model):
-            model = CameraFeatureModel(model, scene_camera(scn.sim))
-    return InProcessNode(controller.name, model, settings, scn.flight.node_delay_ms / 1e3,
-                         scn.sim.start_epoch)
+        model = PinholeModel()
+    return InProcessNode(controller.name, model, node_settings_for(scn.sim, settings),
+                         scn.flight.node_delay_ms / 1e3, scn.sim.start_epoch)
+
+
+def node_settings_for(sim, settings):
+    """The node's settings with the flight's camera pitch unless one was given."""
+    from ..live import PITCH_FROM_MODEL
+    settings = dict(settings)
+    if settings.get('camera_pitch_deg', PITCH_FROM_MODEL) == PITCH_FROM_MODEL:
+        settings['camera_pitch_deg'] = float(sim.camera_pitch_deg)
+    return settings
 
 
 # --- metrics --------------------------------------------------------------------------

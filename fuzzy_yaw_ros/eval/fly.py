@@ -22,7 +22,7 @@ DEFAULT_CONTROLLERS = ('oracle', 'pinhole', 'none')
 FLIGHT_NODE_SETTINGS = ('target_class_id', 'min_score', 'selection', 'target_timeout',
                         'lost_target_behavior', 'max_abs_yaw_deg', 'smoothing', 'ema_alpha',
                         'max_yaw_rate_deg_s', 'output_units', 'output_sign',
-                        'clock_jump_threshold', 'max_detection_age')
+                        'clock_jump_threshold', 'max_detection_age', 'camera_pitch_deg')
 
 
 def scene_defaults():

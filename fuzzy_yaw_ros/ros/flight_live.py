@@ -17,11 +17,6 @@ from types import SimpleNamespace
 from ..errors import FuzzyYawError
 
 MATCH_TIMEOUT_S = 30.0
-# The settings the flight gives the node (the rest stay at the node's defaults).
-FORWARDED = ('target_class_id', 'min_score', 'selection', 'target_timeout',
-             'lost_target_behavior', 'max_abs_yaw_deg', 'smoothing', 'ema_alpha',
-             'max_yaw_rate_deg_s', 'output_units', 'output_sign', 'clock_jump_threshold',
-             'max_detection_age')
 
 
 class LiveFlightError(FuzzyYawError):
@@ -53,15 +48,16 @@ class LiveNode:
             lambda m: self._received.append((time.monotonic(), m.data)), qos)
         self.executor = SingleThreadedExecutor(context=ctx)
         self.executor.add_node(self.node)
-        params = {k: self.settings[k] for k in FORWARDED}
+        from ..eval.fly import FLIGHT_NODE_SETTINGS
+        params = {k: self.settings[k] for k in FLIGHT_NODE_SETTINGS}
         params.update(detection_type='detection2d_array', input_qos='reliable')
         self.handle = _start_node(SimpleNamespace(in_process=False), self.ns, model_path,
                                   params, ctx)
         self.t0 = None
         self.n_sent = 0
 
-    def start(self, size, stamp_ns):
-        """Wait for the node; give it the image size; start the flight clock."""
+    def start(self, camera, stamp_ns):
+        """Wait for the node; give it the camera; start the flight clock."""
         from .replay import _node_exited, _spin_until
         ok = _spin_until(self.executor, lambda: _node_exited(self.handle) or (
             self.det_pub.get_subscription_count() > 0
@@ -72,7 +68,7 @@ class LiveNode:
             raise LiveFlightError(f'yaw_node did not start or match within '
                                   f'{MATCH_TIMEOUT_S:.0f} s' + (f': {err[-1]}' if err else ''))
         # Two topics are not ordered for us: the first frame must find the size known.
-        self.info_pub.publish(self._info(size, stamp_ns))
+        self.info_pub.publish(self._info(camera, stamp_ns))
         self._spin_for(0.3)
         self.t0 = time.monotonic()
 
@@ -91,8 +87,14 @@ class LiveNode:
                 return
             self.executor.spin_once(timeout_sec=min(left, 0.005))
 
-    def _info(self, size, stamp_ns):
-        msg = self._info_cls(width=int(size[0]), height=int(size[1]))
+    def _info(self, camera, stamp_ns):
+        """The CameraInfo of a core.camera CameraModel (K, D, P = [K | 0], R = I)."""
+        import numpy as np
+        k = camera.K
+        msg = self._info_cls(width=int(camera.width), height=int(camera.height),
+                             distortion_model=camera.distortion_model, d=list(camera.d),
+                             k=k.ravel().tolist(), r=np.eye(3).ravel().tolist(),
+                             p=np.hstack([k, np.zeros((3, 1))]).ravel().tolist())
         msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
         msg.header.frame_id = 'camera_optical_frame'
         return msg
@@ -100,10 +102,10 @@ class LiveNode:
     def captured(self, k, bearing_deg, ugv_box):
         """The live node knows nothing of the truth."""
 
-    def camera_info(self, t, size):
-        """Publish a CameraInfo when it is due."""
+    def camera_info(self, t, camera):
+        """Publish the CameraInfo when it is due."""
         self._wait(t)
-        self.info_pub.publish(self._info(size, self._epoch_ns + int(round(t * 1e9))))
+        self.info_pub.publish(self._info(camera, self._epoch_ns + int(round(t * 1e9))))
 
     def detections(self, t, k, dets, stamp_ns):
         """Publish frame k's Detection2DArray when it is due."""
@@ -168,8 +170,8 @@ def fly_live(scn, controller, settings, progress=None):
     """Fly `scn` with `controller`'s model in a yaw_node child process; return the Flight."""
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')  # a local tool
     import rclpy
-    from ..eval.flight import fly
     from ..data.bag import DETECTION_ARRAY
+    from ..eval.flight import fly, node_settings_for, scene_camera
     from .replay import _message_class
     det_cls = _message_class(DETECTION_ARRAY)
     if det_cls is None:
@@ -179,9 +181,9 @@ def fly_live(scn, controller, settings, progress=None):
     rclpy.init(context=ctx, args=[])
     link = None
     try:
-        link = LiveNode(controller.name, controller.model_path, settings,
-                        scn.sim.start_epoch, ctx, det_cls)
-        link.start(scn.sim.image_size, int(round(scn.sim.start_epoch * 1e9)))
+        link = LiveNode(controller.name, controller.model_path,
+                        node_settings_for(scn.sim, settings), scn.sim.start_epoch, ctx, det_cls)
+        link.start(scene_camera(scn.sim), int(round(scn.sim.start_epoch * 1e9)))
         flight = fly(scn, link, progress)
     finally:
         if link is not None:
