@@ -69,7 +69,7 @@ class LiveNode:
                                   f'{MATCH_TIMEOUT_S:.0f} s' + (f': {err[-1]}' if err else ''))
         # Two topics are not ordered for us: the first frame must find the size known.
         self.info_pub.publish(self._info(camera, stamp_ns))
-        self._spin_for(0.3)
+        self._spin_for(1.0)
         self.t0 = time.monotonic()
 
     def _spin_for(self, seconds):
@@ -118,6 +118,19 @@ class LiveNode:
         self._wait(t)
         out = [(w - self.t0, v) for w, v in self._received]
         self._received.clear()
+        return out
+
+    def drain(self, quiet_s=0.5, limit_s=5.0):
+        """Answers still on their way when the flight ended (too late to steer it)."""
+        end = time.monotonic() + limit_s
+        last = time.monotonic()
+        out = []
+        while time.monotonic() < end and time.monotonic() - last < quiet_s:
+            self.executor.spin_once(timeout_sec=0.01)
+            if self._received:
+                out += [(w - self.t0, v) for w, v in self._received]
+                self._received.clear()
+                last = time.monotonic()
         return out
 
     def yaw_left_rad(self, value):
@@ -185,6 +198,7 @@ def fly_live(scn, controller, settings, progress=None):
                         node_settings_for(scn.sim, settings), scn.sim.start_epoch, ctx, det_cls)
         link.start(scene_camera(scn.sim), int(round(scn.sim.start_epoch * 1e9)))
         flight = fly(scn, link, progress)
+        flight.outputs.extend(link.drain())
     finally:
         if link is not None:
             link.stop()
