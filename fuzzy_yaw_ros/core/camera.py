@@ -41,8 +41,8 @@ MAX_PITCH_DEG = 85.0
 # model fitted on image-normalised (paper) features.
 MISMATCH_TOLERANCE = 0.02
 # Iterative undistortion: OpenCV's default (5 iterations) leaves ~0.1 px on a strong
-# barrel lens; this converges to ~1e-9 of a normalised unit.
-_CRITERIA = (3, 100, 1e-12)   # cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS
+# barrel lens; this stops once the point re-distorts to within 1e-8 px of the input.
+_CRITERIA = (3, 100, 1e-8)   # cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS
 
 
 @dataclass(frozen=True)
@@ -302,7 +302,11 @@ def camera_features_one(x1, y1, x2, y2, camera):
     """
     xc, yc = (x1 + x2) / 2.0, (y1 + y2) / 2.0
     pts = ((xc, yc), (x1, yc), (x2, yc), (xc, y1), (xc, y2))
-    if camera.distorted:
+    if camera.distorted and camera.distortion_model != 'equidistant':
+        import cv2
+        xy = cv2.undistortPoints(np.array(pts).reshape(5, 1, 2), camera._cv_k, camera._cv_d,
+                                 criteria=_CRITERIA).reshape(5, 2).tolist()
+    elif camera.distorted:
         xy = undistort_points(pts, camera).tolist()
     else:
         fx, fy, cx, cy = camera.fx, camera.fy, camera.cx, camera.cy
