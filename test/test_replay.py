@@ -154,3 +154,14 @@ def test_replay_of_a_yolo_ros_recording_runs_the_node_in_yolo_mode(
     got, expected, diff, n = _numbers(text)
     assert got == expected == n == 40      # the ugv of every frame, never the person
     assert diff <= 1e-9
+
+
+def test_replay_of_another_camera_warns_once_for_a_paper_model(small_bag, tmp_path, capsys):
+    _, model = small_bag                   # fitted on the simulator's default 60 deg lens
+    wide = tmp_path / 'wide'
+    assert cli.main(['simulate', '--out', str(wide), '--seconds', '3', '--seed', '4',
+                     '--hfov-deg', '100', '--distortion', '-0.2', '0.04', '0', '0', '0']) == 0
+    capsys.readouterr()
+    assert cli.main(['replay', str(wide), '--model', str(model), '--roi', '--in-process']) == 0
+    err = capsys.readouterr().err
+    assert err.count('warning: this paper-feature model') == 1 and 'D=[-0.2, 0.04' in err

@@ -118,6 +118,9 @@ def plan_messages(bags, det_topic, det_type, cam_topic, image_size, send_roi, se
             info = decode_camera_info(raw)
             pipeline.camera_info(info.width, info.height, info.k, info.d,
                                  info.distortion_model)
+            notice = pipeline.take_notice()   # a paper model on another camera: one line
+            if notice:
+                print(notice, file=sys.stderr)
             messages.append((log_ns, 'info', bytes(raw)))
             continue
         if msgtype == ROI:
