@@ -288,3 +288,33 @@ def test_empty_message_names_topic_and_message(tmp_path, capsys):
     bag = bagkit.write_bag(tmp_path / 'empty_msg', msgs)
     _refused(['extract', bag, '--out', tmp_path / 'x.csv'], capsys, 'topic /detections',
              'shorter than a CDR header')
+
+
+# ---- 8. sqlite3 rows the counts would leave out silently ----
+
+def test_sqlite_rows_of_unknown_topics_and_text_timestamps_are_counted(tmp_path, capsys):
+    bag = _scene_bag(tmp_path, storage='sqlite3')
+    with sqlite3.connect(_storage_file(bag)) as con:
+        con.execute('UPDATE messages SET topic_id = 99 WHERE id <= 3')
+        con.execute("UPDATE messages SET timestamp = 'noon' WHERE id IN (10, 11)")
+    con.close()
+    rc, out, err = _run(['info', bag], capsys)
+    assert rc == 0, err
+    assert '3 rows of the messages table have a topic_id of no known topic' in out
+    assert '2 rows have a timestamp that is not an integer' in out
+    assert 'not read: 3 of the' in out
+
+
+# ---- 7. bare MESSAGE-compressed storage files ----
+
+@pytest.mark.parametrize('storage', ['sqlite3', 'mcap'])
+def test_bare_message_compressed_storage_file(tmp_path, capsys, storage):
+    """A storage file without its metadata.yaml: the zstd magic says MESSAGE compression."""
+    bag = _scene_bag(tmp_path, storage=storage, compression='message')
+    bare = _storage_file(bag)
+    rc, out, err = _run(['info', bare], capsys)
+    assert rc == 0, err
+    assert 'compression zstd message' in out and 'not read' not in out, out
+    samples, summary = extract_samples([bare], progress=False)
+    assert len(samples) == 29
+    assert summary['bags'][0]['compression'].startswith('zstd message')

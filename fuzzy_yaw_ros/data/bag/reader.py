@@ -20,7 +20,7 @@ from rosbags.typesys import get_typestore, Stores
 import yaml
 
 from . import diagnose, rosbags_adapter as rosbags, sqlite_scan
-from .inflate import InflateError, MessageInflater
+from .inflate import InflateError, MessageInflater, ZSTD_MAGIC
 from .mcap_scan import scan_mcap_batches
 from .records import TopicInfo
 from .salvage import SalvageSource
@@ -48,6 +48,7 @@ class Bag:
         self.salvaged = None
         self.max_message_bytes = max_message_bytes
         self.notes = []  # what the reader did that the user should know
+        self.message_compression = False  # each message a zstd frame (rosbag2 MESSAGE mode)
         self._typestores = {}
         problem = diagnose.path_problem(self.path)
         if problem:
@@ -67,6 +68,8 @@ class Bag:
         if problem is None:
             try:
                 self.reader = rosbags.open_reader(self.path)
+                self.message_compression = self.reader.compression_mode == 'message' or \
+                    self._sniff_message_compression()
             except Exception as exc:  # rosbags raises many kinds for damaged files
                 self.reader = None
                 problem = diagnose.open_problem(exc)
@@ -74,6 +77,29 @@ class Bag:
             if not salvage:
                 raise DataFileError(f'{self.name}: {problem}') from None
             self.salvaged = SalvageSource(self.path, self.name, problem, max_message_bytes)
+
+    def _sniff_message_compression(self):
+        """Tell whether a bare storage file (no metadata.yaml) holds zstd-compressed messages.
+
+        rosbag2 MESSAGE compression is said only in metadata.yaml; without it
+        the first message tells: CDR starts 00 01 00 00 or 00 00, zstd 28 b5 2f fd.
+        """
+        if not self.path.is_file():
+            return False
+        first = None
+        sqlite = rosbags.sqlite_connections(self.reader)
+        if sqlite:
+            row = sqlite[0].execute('SELECT data FROM messages LIMIT 1').fetchone()
+            first = row[0] if row else None
+        else:
+            for batch in scan_mcap_batches(self.path, None, stop_on_error=True, errors=[]):
+                first = batch[0][2]
+                break
+        if first is None or not bytes(first[:4]) == ZSTD_MAGIC:
+            return False
+        self.notes.append('messages are zstd-compressed (MESSAGE mode) though no '
+                          'metadata.yaml says so: decompressed')
+        return True
 
     def _read_write_ahead_log(self):
         """Fold sqlite3 write-ahead logs (*.db3-wal) into a private copy, and read that.
@@ -171,6 +197,8 @@ class Bag:
         mode = self.reader.compression_mode
         if mode:
             return f'{self.reader.compression_format} {mode}'
+        if self.message_compression:
+            return 'zstd message (found in the messages: no metadata.yaml)'
         if self.storage == 'mcap':
             chunks = self._mcap_chunk_compression()
             if chunks:
@@ -257,7 +285,7 @@ class Bag:
             return
         try:
             unzip = MessageInflater(self.max_message_bytes) \
-                if self.reader.compression_mode == 'message' else None
+                if self.message_compression else None
             files = rosbags.sequential_mcap_files(self.reader)
             if files is not None:
                 for path in files:
@@ -376,8 +404,11 @@ def scan_topics(path, progress=None, max_message_bytes=DEFAULT_MAX_MESSAGE_BYTES
                 bar.update(1)
         if bar is not None:
             bar.close()
+        notes = list(bag.notes)
+        for con in rosbags.sqlite_connections(bag.reader) or []:
+            notes += sqlite_scan.quirks(con)
         desc = {'path': str(path), 'storage': bag.storage, 'compression': bag.compression,
-                'files': bag.file_count, 'notes': list(bag.notes)}
+                'files': bag.file_count, 'notes': notes}
         return desc, infos, stats
 
 

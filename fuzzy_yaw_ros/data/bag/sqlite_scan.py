@@ -78,3 +78,21 @@ def checkpointed_copy(path, databases):
         tmp.cleanup()
         raise
     return tmp
+
+
+def quirks(con):
+    """Describe rows the counts leave out or misplace: unknown topic ids, text timestamps.
+
+    One pass over the messages table (for `info`, which reads every row anyway).
+    """
+    unknown, untimed = con.execute(
+        'SELECT count(*) FILTER (WHERE topic_id NOT IN (SELECT id FROM topics)), '
+        "count(*) FILTER (WHERE typeof(timestamp) != 'integer') FROM messages").fetchone()
+    notes = []
+    if unknown:
+        notes.append(f'{unknown} rows of the messages table have a topic_id of no known '
+                     f'topic: not counted')
+    if untimed:
+        notes.append(f'{untimed} rows have a timestamp that is not an integer: read as its '
+                     f'number (0 for text), so the time range may start at 0')
+    return notes

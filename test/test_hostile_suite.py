@@ -1,0 +1,26 @@
+"""The seeded hostile-recording suite (hostile_inputs.py) meets its targets.
+
+No traceback, every run under 10 s, peak RSS under 512 MB for inputs under
+1 MB, and exit 0 only when every declared message was read or the loss was
+reported in numbers.
+"""
+
+import json
+from pathlib import Path
+import subprocess
+import sys
+
+import pytest
+
+HERE = Path(__file__).resolve().parent
+
+
+@pytest.mark.parametrize('seed', [12, 2026])
+def test_hostile_recordings_meet_the_targets(tmp_path, seed):
+    child = subprocess.run([sys.executable, str(HERE / 'hostile_inputs.py'), str(tmp_path),
+                            str(seed), '30'], capture_output=True, text=True, timeout=600,
+                           cwd=HERE.parent)
+    assert child.returncode == 0, child.stderr[-3000:]
+    result = json.loads(child.stdout.strip().splitlines()[-1])
+    assert result['runs'] == 3 * (4 + 30)
+    assert result['problems'] == [], '\n'.join(result['problems'])
