@@ -265,3 +265,22 @@ def test_transfer_command_writes_matrices_report_and_figure(tmp_path, sessions, 
     old = _camera_csv(tmp_path / 'old.csv', sessions, ['hd75'], with_cameras=False)
     assert cli.main(['transfer', str(a), str(old), '--out', str(tmp_path / 'x')]) == 2
     assert 'needs the camera intrinsics' in capsys.readouterr().err
+
+
+def test_benchmark_pinhole_baseline_needs_intrinsics(tmp_path, sessions, capsys):
+    path = _camera_csv(tmp_path / 'one.csv', sessions, ['wide100'])
+    out = tmp_path / 'bench'
+    assert cli.main(['benchmark', '--csv', str(path), '--models', 'sugeno,pinhole',
+                     '--splits', '1', '--min-timing-seconds', '0', '--out', str(out)]) == 0
+    result = json.loads((out / 'results.json').read_text())
+    cam, boxes, y = sessions['wide100']
+    _, te = split_indices(400, 0, 0.7)
+    bearing = camera_features(boxes[:400], cam)[:, 0]
+    got = result['splits'][0]['models']['pinhole']['mae']
+    assert got == pytest.approx(_mae(bearing[te], y[:400][te]), abs=1e-12)
+    assert 'Pinhole bearing' in (out / 'report.md').read_text()
+    old = _camera_csv(tmp_path / 'old.csv', sessions, ['wide100'], with_cameras=False)
+    capsys.readouterr()
+    assert cli.main(['benchmark', '--csv', str(old), '--models', 'pinhole', '--splits', '1',
+                     '--out', str(tmp_path / 'b2')]) == 2
+    assert 'needs the camera intrinsics' in capsys.readouterr().err

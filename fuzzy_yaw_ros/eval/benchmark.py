@@ -30,6 +30,12 @@ from .baselines import BASELINES, make_baseline
 from .protocol import n_train_for, split_indices
 
 MODEL_NAMES = ('mamdani', 'sugeno', 'linear', 'ridge', 'svr', 'rf', 'mlp')
+# Opt-in (--models ...,pinhole): needs the camera intrinsics of every sample.
+PINHOLE = 'pinhole'
+OPTIONAL_MODELS = (PINHOLE,)
+PINHOLE_INFO = ('Pinhole bearing', 'Calibrated geometry, no training',
+                'atan2(x, cos(pitch) - y sin(pitch)) of the undistorted box centre '
+                '(core/camera.py)')
 # The paper's "mean +- standard deviation" does not state ddof. Its Table 4
 # ridge fit time, 0.474 +- 1.028 s over five runs, has std/mean = 2.17, which
 # ddof=0 cannot reach with five non-negative values (its maximum is 2.0, one
@@ -44,18 +50,45 @@ TIMING_KEYS = ('fit_s', 'infer_ms_per_sample')
 BLAS_THREADS = 1
 
 
+def _baseline_info(name):
+    return PINHOLE_INFO if name == PINHOLE else BASELINES[name]
+
+
 def model_label(name):
-    return MODEL_KINDS[name].label if name in MODEL_KINDS else BASELINES[name][0]
+    return MODEL_KINDS[name].label if name in MODEL_KINDS else _baseline_info(name)[0]
 
 
 def model_structure(name):
-    return MODEL_KINDS[name].structure if name in MODEL_KINDS else BASELINES[name][1]
+    return MODEL_KINDS[name].structure if name in MODEL_KINDS else _baseline_info(name)[1]
 
 
-def make_model(name):
+class PinholeBearing:
+    """The calibrated pinhole bearing as a benchmark model: nothing to fit.
+
+    Built with the bearing of every sample; predict(X) answers for the rows
+    it was told are being predicted (`rows`), so the protocol can treat it as
+    any other model.
+    """
+
+    def __init__(self, bearing):
+        self.bearing = np.asarray(bearing, dtype=float)
+        self.rows = None
+
+    def fit(self, X, y):
+        """Learn nothing: the bearing comes from the calibration."""
+        return self
+
+    def predict(self, X):
+        """The bearing of the rows in `rows` (degrees, positive right)."""
+        return self.bearing[self.rows].copy()
+
+
+def make_model(name, bearing=None):
     """A fresh unfitted model: ours from the core, the baselines from scikit-learn."""
     if name in MODEL_KINDS:
         return MODEL_KINDS[name]()
+    if name == PINHOLE:
+        return PinholeBearing(bearing)
     return make_baseline(name)
 
 
@@ -64,11 +97,12 @@ def parse_models(text):
     names = [t.strip().lower() for t in text.split(',') if t.strip()]
     if not names:
         raise InputError('--models: empty list')
-    unknown = [n for n in names if n not in MODEL_NAMES]
+    known = MODEL_NAMES + OPTIONAL_MODELS
+    unknown = [n for n in names if n not in known]
     if unknown:
         raise InputError(f'--models: unknown model(s) {", ".join(unknown)} '
-                         f'(choose from {",".join(MODEL_NAMES)})')
-    return tuple(n for n in MODEL_NAMES if n in names)
+                         f'(choose from {",".join(known)})')
+    return tuple(n for n in known if n in names)
 
 
 def split_seeds(seed, splits):
@@ -93,7 +127,7 @@ def time_inference(model, X, min_timing_s=DEFAULT_MIN_TIMING_S):
     return pred, float(np.median(runs)) / len(X) * 1e3, len(runs)
 
 
-def fit_split(X, y, train_idx, models):
+def fit_split(X, y, train_idx, models, bearing=None):
     """{name: fitted model} for one split, every model fitted on the train rows only.
 
     Also returns the fit time of each (one perf_counter interval).
@@ -101,7 +135,7 @@ def fit_split(X, y, train_idx, models):
     X_train, y_train = X[train_idx], y[train_idx]
     fitted, fit_s = {}, {}
     for name in models:
-        model = make_model(name)
+        model = make_model(name, bearing)
         t0 = time.perf_counter()
         model.fit(X_train, y_train)
         fit_s[name] = time.perf_counter() - t0
@@ -110,22 +144,24 @@ def fit_split(X, y, train_idx, models):
 
 
 def run_benchmark(X, y, seed=0, splits=5, models=MODEL_NAMES,
-                  min_timing_s=DEFAULT_MIN_TIMING_S, progress=None):
+                  min_timing_s=DEFAULT_MIN_TIMING_S, progress=None, bearing=None):
     """run_protocol with BLAS limited to one thread (when threadpoolctl is there)."""
     try:
         from threadpoolctl import threadpool_limits
     except ImportError:
-        result, extras = run_protocol(X, y, seed, splits, models, min_timing_s, progress)
+        result, extras = run_protocol(X, y, seed, splits, models, min_timing_s, progress,
+                                      bearing)
         result['protocol']['blas_threads'] = 'library default'
         return result, extras
     with threadpool_limits(limits=BLAS_THREADS):
-        result, extras = run_protocol(X, y, seed, splits, models, min_timing_s, progress)
+        result, extras = run_protocol(X, y, seed, splits, models, min_timing_s, progress,
+                                      bearing)
     result['protocol']['blas_threads'] = BLAS_THREADS
     return result, extras
 
 
 def run_protocol(X, y, seed=0, splits=5, models=MODEL_NAMES,
-                 min_timing_s=DEFAULT_MIN_TIMING_S, progress=None):
+                 min_timing_s=DEFAULT_MIN_TIMING_S, progress=None, bearing=None):
     """Run the protocol; return a JSON-ready result dict plus in-memory extras.
 
     X: (N, 3) c_x, area, aspect_ratio; y: (N,) yaw degrees (positive right).
@@ -138,6 +174,9 @@ def run_protocol(X, y, seed=0, splits=5, models=MODEL_NAMES,
     """
     X, y = _validated(X, y)
     n = len(X)
+    if PINHOLE in models and (bearing is None or len(bearing) != n):
+        raise InputError('--models pinhole needs the camera intrinsics of every sample '
+                         '(CSV columns fx,fy,cx,cy or a calibrated CameraInfo)')
     if splits < 1:
         raise InputError(f'--splits must be at least 1, got {splits}')
     if n < MIN_SAMPLES:
@@ -151,8 +190,10 @@ def run_protocol(X, y, seed=0, splits=5, models=MODEL_NAMES,
         X_test, y_test = X[test_idx], y[test_idx]
         per_model, preds, fitted = {}, {}, {}
         for name in models:
-            one, fit_s = fit_split(X, y, train_idx, (name,))
+            one, fit_s = fit_split(X, y, train_idx, (name,), bearing)
             model = one[name]
+            if name == PINHOLE:
+                model.rows = test_idx
             pred, infer_ms, runs = time_inference(model, X_test, min_timing_s)
             metrics = compute_metrics(y_test, pred, X_test[:, 0], cx_median)
             per_model[name] = dict(metrics, fit_s=fit_s[name], infer_ms_per_sample=infer_ms,
@@ -215,7 +256,7 @@ def _validated(X, y):
 
 
 def hyperparameters(name):
-    return MODEL_KINDS[name].hyperparameters if name in MODEL_KINDS else BASELINES[name][2]
+    return MODEL_KINDS[name].hyperparameters if name in MODEL_KINDS else _baseline_info(name)[2]
 
 
 def representative_split(split_results, models):

@@ -39,7 +39,9 @@ def register(subparsers):
     p.add_argument('--seed', type=argtypes.seed, default=0, help='seed of split 0; split k uses seed+k '
                    '(default 0)')
     p.add_argument('--models', default=','.join(MODEL_NAMES),
-                   help=f'comma-separated subset of {",".join(MODEL_NAMES)} (default: all)')
+                   help=f'comma-separated subset of {",".join(MODEL_NAMES)} (default: all), '
+                   'plus pinhole: the calibrated pinhole bearing, no training (needs the '
+                   'camera intrinsics)')
     p.add_argument('--out', default=DEFAULT_OUT, metavar='DIR',
                    help=f'output directory (default ./{DEFAULT_OUT}); an existing benchmark '
                    'directory is replaced')
@@ -114,6 +116,16 @@ class _Progress:
             self.bar.close()
 
 
+def _pinhole_bearing(samples, models):
+    """The calibrated pinhole bearing of every sample when --models has pinhole."""
+    from ..data.cameras import require_cameras, samples_camera_features
+    from .benchmark import PINHOLE
+    if PINHOLE not in models:
+        return None
+    require_cameras(samples, '--models pinhole')
+    return samples_camera_features(samples)[:, 0]
+
+
 def cmd_benchmark(args):
     from ..atomic import atomic_write_text
     from ..data.sources import load_samples
@@ -142,7 +154,8 @@ def cmd_benchmark(args):
     try:
         result, extras = run_benchmark(samples.X, samples.yaw_deg, seed=args.seed,
                                        splits=args.splits, models=models,
-                                       min_timing_s=args.min_timing_seconds, progress=progress)
+                                       min_timing_s=args.min_timing_seconds, progress=progress,
+                                       bearing=_pinhole_bearing(samples, models))
     finally:
         progress.close()
     t_models = time.perf_counter() - t_start

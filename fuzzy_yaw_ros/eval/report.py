@@ -159,8 +159,8 @@ def report_markdown(result, meta, qualitative_rows, figures):
     for m in models:
         rows.append([f'**{model_label(m)}**', 'this run'] +
                     [_pm(summary[m][k], d) for k, _, d in ACCURACY_COLUMNS])
-        paper = PAPER_ACCURACY[m]
-        rows.append(['', 'paper'] + [_pm(paper[k], d) for k, _, d in ACCURACY_COLUMNS])
+        paper = PAPER_ACCURACY.get(m, {})       # the paper has no pinhole baseline
+        rows.append(['', 'paper'] + [_pm(paper.get(k), d) for k, _, d in ACCURACY_COLUMNS])
     out += [_md_table(header, rows, text_columns=2), '']
 
     out += ['## Computational cost (paper Table 4)', '',
@@ -171,8 +171,9 @@ def report_markdown(result, meta, qualitative_rows, figures):
     header = ['Model', 'Main structure', 'Fit (s) this run', 'Fit (s) paper',
               'Inference/sample (ms) this run', 'Inference/sample (ms) paper']
     rows = [[model_label(m), model_structure(m), _pm(summary[m]['fit_s'], 3),
-             _pm(PAPER_TIMING[m]['fit_s'], 3), _pm(summary[m]['infer_ms_per_sample'], 6),
-             _pm(PAPER_TIMING[m]['infer_ms_per_sample'], 6)] for m in models]
+             _pm(PAPER_TIMING.get(m, {}).get('fit_s'), 3),
+             _pm(summary[m]['infer_ms_per_sample'], 6),
+             _pm(PAPER_TIMING.get(m, {}).get('infer_ms_per_sample'), 6)] for m in models]
     out += [_md_table(header, rows, text_columns=2), '']
 
     out += ['## Every split', '', 'MAE (deg) per split; the representative split '
