@@ -10,6 +10,7 @@ import re
 import shutil
 import signal
 import sqlite3
+import struct
 
 import bagkit
 from fuzzy_yaw_ros.cli import main
@@ -318,3 +319,39 @@ def test_bare_message_compressed_storage_file(tmp_path, capsys, storage):
     samples, summary = extract_samples([bare], progress=False)
     assert len(samples) == 29
     assert summary['bags'][0]['compression'].startswith('zstd message')
+
+
+# ---- 9. our own bags carry CRCs ----
+
+def _chunks(data):
+    """[(offset of the chunk's stored bytes, their length, its CRC)] of an MCAP file."""
+    out, pos = [], 8
+    while pos + 9 <= len(data):
+        op, length = struct.unpack_from('<BQ', data, pos)
+        if op == 0x06:
+            crc = struct.unpack_from('<I', data, pos + 9 + 24)[0]
+            (n,) = struct.unpack_from('<I', data, pos + 9 + 28)
+            (clen,) = struct.unpack_from('<Q', data, pos + 9 + 32 + n)
+            out.append((pos + 9 + 40 + n, clen, crc))
+        if op == 0x0F:
+            break
+        pos += 9 + length
+    return out
+
+
+def test_simulated_bags_carry_chunk_crcs_and_a_flipped_byte_is_found(tmp_path, capsys):
+    bag = tmp_path / 'sim'
+    rc, _, err = _run(['simulate', '--out', bag, '--seconds', '20', '--seed', '3'], capsys)
+    assert rc == 0, err
+    mcap = _storage_file(bag)
+    data = bytearray(mcap.read_bytes())
+    chunks = _chunks(data)
+    assert chunks and all(crc != 0 for _, _, crc in chunks)
+    from mcap.reader import make_reader  # an independent reader checks them too
+    with open(mcap, 'rb') as handle:
+        assert sum(1 for _ in make_reader(handle, validate_crcs=True).iter_messages()) > 100
+    start, length, _ = chunks[len(chunks) // 2]
+    data[start + length // 2] ^= 0x10
+    mcap.write_bytes(bytes(data))
+    line = _refused(['extract', bag, '--out', tmp_path / 'x.csv'], capsys, 'chunk at byte')
+    assert 'checksum mismatch' in line or 'damaged zstd data' in line, line

@@ -678,6 +678,10 @@ def write_bag(sim: 'Simulation', out: str | os.PathLike, storage: str = 'mcap',
                     bar.update(1)
             if bar is not None:
                 bar.close()
+        if storage == 'mcap':  # rosbags writes CRCs of 0: a flipped byte would go unseen
+            from .bag.mcap_crc import add_crcs
+            for f in bag.glob('*.mcap'):
+                add_crcs(f)
         replace_directory(bag, out)
     finally:
         shutil.rmtree(staging, ignore_errors=True)
