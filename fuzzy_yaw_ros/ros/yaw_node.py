@@ -38,7 +38,7 @@ import sys
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import Vector3, Vector3Stamped
+from geometry_msgs.msg import Vector3Stamped
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 SetParametersResult)
 import rclpy
@@ -158,6 +158,10 @@ class YawWiring:
         self._pub = self._publisher(Float64, YAW_TOPIC)
         self._stamped_pub = (self._publisher(Vector3Stamped, YAW_STAMPED_TOPIC)
                              if settings['publish_stamped'] else None)
+        # One message object per output, refilled per frame: publish() serializes at once,
+        # and building messages costs as much as the rest of the callback.
+        self._yaw_msg, self._stamped_msg = Float64(), Vector3Stamped()
+        self._roi_header = Header()
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self._srv = self.create_service(Trigger, '~/reload_model', self._on_reload)
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
@@ -301,11 +305,18 @@ class YawWiring:
                       t0)
 
     def _publish(self, value, header):
-        self._pub.publish(Float64(data=value))
+        msg = self._yaw_msg
+        msg.data = value
+        self._pub.publish(msg)
         if self._stamped_pub is not None:
             if header is None:
-                header = Header(stamp=self.get_clock().now().to_msg(), frame_id=self._frame_id)
-            self._stamped_pub.publish(Vector3Stamped(header=header, vector=Vector3(z=value)))
+                header = self._roi_header
+                header.stamp = self.get_clock().now().to_msg()
+                header.frame_id = self._frame_id
+            stamped = self._stamped_msg
+            stamped.header = header
+            stamped.vector.z = value
+            self._stamped_pub.publish(stamped)
 
     def _process(self, candidates, stamp_ns, header, t0):
         value, reason, stamp_jump, _ = self.pipeline.frame(candidates, stamp_ns)
