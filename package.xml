@@ -33,6 +33,9 @@
   <!-- OpenCV is not a run dependency: the node never imports it. The simulator's images,
        the figures and undistortion of lenses with distortion import it when used. -->
 
+  <test_depend>ament_copyright</test_depend>
+  <test_depend>ament_flake8</test_depend>
+  <test_depend>ament_pep257</test_depend>
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-opencv</test_depend>
 
