@@ -1,4 +1,19 @@
-"""Wall time of `fuzzy-yaw benchmark` on a synthetic ~6,000-sample CSV (all seven models).
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Wall time of `fuzzy-yaw benchmark` on a synthetic ~6,000-sample CSV (all seven models).
 
 Target (issue 5): under 2 minutes on the development machine. Run:
     .venv/bin/python bench/bench_benchmark.py [N]
@@ -14,9 +29,8 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(HERE, '..', 'test'))
 sys.path.insert(0, os.path.join(HERE, '..'))   # works without the editable install too
 
-from synthetic import write_csv  # noqa: E402
-
 from fuzzy_yaw_ros.cli import main  # noqa: E402
+from synthetic import write_csv  # noqa: E402
 
 
 def run(n=6000):

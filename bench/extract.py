@@ -1,4 +1,19 @@
-"""Throughput and peak memory of `extract` on a >= 10^6-message recording.
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Throughput and peak memory of `extract` on a >= 10^6-message recording.
 
 Writes (once, cached in /tmp/fuzzy_yaw_bench/) a synthetic session with
 rosbags' Writer in MCAP and sqlite3: PoseStamped x2 at 100 Hz, a
@@ -23,11 +38,11 @@ import argparse
 import json
 import math
 import os
+from pathlib import Path
 import struct
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 CACHE = Path('/tmp/fuzzy_yaw_bench')
@@ -39,10 +54,9 @@ T0 = 1_700_000_000 * NS
 def generate(path, seconds, storage):
     """Write the synthetic session (poses patched into a serialized template)."""
     sys.path.insert(0, str(ROOT))
+    from fuzzy_yaw_ros.data.typestore import default_typestore
     from rosbags.rosbag2 import Writer
     from rosbags.rosbag2.enums import StoragePlugin
-
-    from fuzzy_yaw_ros.data.typestore import default_typestore
     sys.path.insert(0, str(ROOT / 'test'))
     import bagkit
 
@@ -115,7 +129,7 @@ def bag_path(seconds, storage):
     return path
 
 
-CHILD = r'''
+CHILD = r"""
 import json, resource, sys, time
 sys.path.insert(0, {root!r})
 mode, bag = sys.argv[1], sys.argv[2]
@@ -168,7 +182,7 @@ peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 print(json.dumps(dict(mode=mode, seconds=dt, messages=n_msgs, detections=n_det, used=used,
                       peak_rss_mb=peak, base_rss_mb=base, output_mb=out,
                       working_mb=peak - base - out)))
-'''
+"""
 
 
 def measure(mode, bag):
@@ -193,7 +207,7 @@ def best_of(runs):
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
     ap.add_argument('--seconds', type=float, default=4000.0)
     ap.add_argument('--repeat', type=int, default=3, help='runs per measurement (best is kept)')
     ap.add_argument('--storage', choices=('mcap', 'sqlite3'), action='append',

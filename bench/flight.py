@@ -1,4 +1,19 @@
-"""Speed of `fuzzy-yaw fly` in-process: one 120 s flight per controller, wall time each.
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Speed of `fuzzy-yaw fly` in-process: one 120 s flight per controller, wall time each.
 
     .venv/bin/python bench/flight.py [--seconds 120] [--seed 0] [--repeats 3]
 
@@ -11,18 +26,18 @@ one core; the time is the median over --repeats flights of the same seed
 import argparse
 from dataclasses import fields
 import json
+from pathlib import Path
 import platform
 import statistics
 import sys
 import time
-from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from fuzzy_yaw_ros.core import load_model  # noqa: E402
 from fuzzy_yaw_ros.data.simulator import SimConfig  # noqa: E402
-from fuzzy_yaw_ros.eval.flight import (controllers_from, fly, flight_metrics,  # noqa: E402
-                                       FlightConfig, in_process_node, make_scenario)
+from fuzzy_yaw_ros.eval.flight import (controllers_from, flight_metrics,  # noqa: E402
+                                       FlightConfig, fly, in_process_node, make_scenario)
 from fuzzy_yaw_ros.eval.fly import scene_defaults  # noqa: E402
 from fuzzy_yaw_ros.live import default_model_path, default_settings  # noqa: E402
 

@@ -1,4 +1,19 @@
-"""Open-loop accuracy under ego-motion: a recorded flight read back by `extract`.
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Open-loop accuracy under ego-motion: a recorded flight read back by `extract`.
 
     .venv/bin/python bench/flight_accuracy.py [--seconds 120] [--seeds 3] [--offsets 0 20]
 
@@ -14,11 +29,9 @@ rate. The last line of stdout is one JSON object.
 import argparse
 from dataclasses import fields
 import json
+from pathlib import Path
 import sys
 import tempfile
-from pathlib import Path
-
-import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
@@ -26,10 +39,11 @@ from fuzzy_yaw_ros import cli  # noqa: E402
 from fuzzy_yaw_ros.core import load_model  # noqa: E402
 from fuzzy_yaw_ros.data.csv_io import read_samples_csv  # noqa: E402
 from fuzzy_yaw_ros.data.simulator import SimConfig  # noqa: E402
-from fuzzy_yaw_ros.eval.flight import (controllers_from, fly, FlightConfig,  # noqa: E402
+from fuzzy_yaw_ros.eval.flight import (controllers_from, FlightConfig, fly,  # noqa: E402
                                        in_process_node, make_scenario, write_flight_bag)
 from fuzzy_yaw_ros.eval.fly import scene_defaults  # noqa: E402
 from fuzzy_yaw_ros.live import default_model_path, default_settings  # noqa: E402
+import numpy as np  # noqa: E402
 
 BINS = (0.0, 5.0, 15.0, 30.0, 60.0, 1e9)   # |yaw rate|, deg/s
 
@@ -76,7 +90,7 @@ def main():
                              'mae_deg': float(err[sel].mean()) if sel.any() else None,
                              'p95_deg': float(np.percentile(err[sel], 95)) if sel.any() else None})
             out['by_offset'][f'{offset:g}'] = {'n': len(err), 'mae_deg': float(err.mean()),
-                                                'bins': rows}
+                                               'bins': rows}
             print(f'camera clock offset {offset:g} ms: {len(err)} samples, MAE '
                   f'{err.mean():.3f} deg; by |yaw rate|:')
             for r, hi in zip(rows, BINS[1:]):

@@ -1,6 +1,23 @@
-"""Inference and fit speed of our two models against a numpy linear floor and
-the peers users would pick instead (scikit-fuzzy for Mamdani, simpful for
-Sugeno), side by side in one run on this machine, with same-output checks.
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Inference and fit speed of our two models, a numpy linear floor and their peers.
+
+The peers are the libraries users would pick instead (scikit-fuzzy for Mamdani,
+simpful for Sugeno), side by side in one run on this machine, with same-output
+checks.
 
     .venv/bin/python bench/inference.py [--quick]
 
@@ -18,19 +35,18 @@ fit in milliseconds, ratios = peer time / our time).
 import argparse
 import json
 import os
+from pathlib import Path
 import platform
 import statistics
 import sys
 import time
 import warnings
-from pathlib import Path
-
-import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'test'))   # peers, synthetic
 
 from fuzzy_yaw_ros.core import MamdaniYaw, SugenoYaw  # noqa: E402
+import numpy as np  # noqa: E402
 from peers import (centroid_rule_bound, simpful_predict_one, simpful_sugeno,  # noqa: E402
                    simpful_tolerance, skfuzzy_mamdani, skfuzzy_predict, skfuzzy_predict_one)
 from synthetic import synthetic_samples  # noqa: E402
@@ -85,6 +101,7 @@ def main(argv=None):
     args = ap.parse_args(argv)
     warnings.filterwarnings('ignore', category=DeprecationWarning)  # skfuzzy's np.maximum use
     from importlib.metadata import version
+
     from threadpoolctl import threadpool_limits
     scale = 10 if args.quick else 1
     n_batch, n_one = N_BATCH // scale, N_ONE // scale
@@ -121,6 +138,7 @@ def main(argv=None):
     res['sugeno_one_us'] = per_call_loop(sugeno.predict_one, rows, 3) * 1e6
     res['mamdani_one_us'] = per_call_loop(mamdani.predict_one, rows_mamdani, 3) * 1e6
     # -- fit ----------------------------------------------------------------
+
     def fit_times(runs=9):
         SugenoYaw().fit(X_fit, y_fit)  # warm-up
         times = []
@@ -156,7 +174,8 @@ def main(argv=None):
     res['skfuzzy_max_abs_diff_deg'] = float(diff_m.max())
     res['skfuzzy_max_bound_deg'] = float(bounds.max())
     res['skfuzzy_within_bound'] = bool(np.all(diff_m <= bounds))
-    res['skfuzzy_one_vs_array_max_diff_deg'] = float(np.abs(np.array(sk_one) - sk_out[:n_sk_one]).max())
+    res['skfuzzy_one_vs_array_max_diff_deg'] = float(
+        np.abs(np.array(sk_one) - sk_out[:n_sk_one]).max())
 
     # -- simpful (Sugeno) -----------------------------------------------------
     fs = simpful_sugeno(sugeno)
@@ -222,7 +241,8 @@ def main(argv=None):
           f'tolerance |y| eps / sum(w) + rounding (max {res["simpful_max_tol_deg"]:.3g} deg) '
           f'{"held" if res["simpful_within_tol"] else "VIOLATED"}')
     res['OPENBLAS_CORETYPE'] = env['OPENBLAS_CORETYPE']
-    print(json.dumps({k: (float(f'{v:.6g}') if isinstance(v, float) else v) for k, v in res.items()}))
+    print(json.dumps({k: (float(f'{v:.6g}') if isinstance(v, float) else v)
+                      for k, v in res.items()}))
 
 
 if __name__ == '__main__':

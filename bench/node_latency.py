@@ -1,4 +1,19 @@
-"""yaw_node end-to-end latency, sustained rate and memory over loopback DDS.
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+yaw_node end-to-end latency, sustained rate and memory over loopback DDS.
 
 The node runs in a child process (the real executable path:
 `python -m fuzzy_yaw_ros.ros.yaw_node`, RegionOfInterest input, reliable QoS);
@@ -27,11 +42,11 @@ import argparse
 import collections
 import contextlib
 import os
+from pathlib import Path
 import signal
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 os.environ.setdefault('ROS_DOMAIN_ID', str(1 + os.getpid() % 101))
@@ -215,7 +230,11 @@ def pipeline_costs(frames=20000, repeats=5):
 
 
 def node_command(model):
-    """The real yaw_node executable: RegionOfInterest input, reliable QoS, a fixed image size."""
+    """
+    Return the real yaw_node executable.
+
+    RegionOfInterest input, reliable QoS, a fixed image size.
+    """
     return [sys.executable, '-m', 'fuzzy_yaw_ros.ros.yaw_node', '--ros-args',
             '-p', f'model_path:={model}', '-p', 'detection_type:=roi',
             '-p', 'input_qos:=reliable', '-p', f'image_width:={W}',
@@ -224,7 +243,7 @@ def node_command(model):
 
 @contextlib.contextmanager
 def started(cmd):
-    """A child process in its own process group, stopped with SIGINT."""
+    """Return a child process in its own process group, stopped with SIGINT."""
     child = subprocess.Popen(cmd, env=dict(os.environ), start_new_session=True)
     try:
         yield child

@@ -1,4 +1,19 @@
-"""yaw_node soak: a steady input rate for minutes, measured window by window.
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+r"""
+yaw_node soak: a steady input rate for minutes, measured window by window.
 
 The node runs as a child process exactly as bench/node_latency.py starts it
 (`python -m fuzzy_yaw_ros.ros.yaw_node`, RegionOfInterest input, reliable
@@ -27,10 +42,10 @@ ROS_DOMAIN_ID from the environment (or 1 + pid % 101: ROS 2's safe range is 0-10
 import argparse
 import json
 import os
+from pathlib import Path
 import statistics
 import sys
 import time
-from pathlib import Path
 
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 os.environ.setdefault('ROS_DOMAIN_ID', str(1 + os.getpid() % 101))
@@ -38,11 +53,10 @@ os.environ.setdefault('ROS_DOMAIN_ID', str(1 + os.getpid() % 101))
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
-import numpy as np  # noqa: E402
-
-from bench.node_latency import (SHIPPED_MODEL, Bench, connect, node_command,  # noqa: E402
-                                rss_kib, started)
+from bench.node_latency import (Bench, connect, node_command, rss_kib, SHIPPED_MODEL,  # noqa: E402
+                                started)
 from fuzzy_yaw_ros.atomic import atomic_open, atomic_write_text  # noqa: E402
+import numpy as np  # noqa: E402
 
 CLOCK_TICKS = os.sysconf('SC_CLK_TCK')
 DIAG_WAIT_S = 5.0       # the node publishes diagnostics at 1 Hz
@@ -50,7 +64,7 @@ DRAIN_QUIET_S = 2.0     # no answer for this long ends the final drain
 
 
 def cpu_seconds(pid):
-    """utime + stime of a process, seconds (fields 14 and 15 of /proc/<pid>/stat)."""
+    """Return utime + stime of a process, seconds (fields 14 and 15 of /proc/<pid>/stat)."""
     with open(f'/proc/{pid}/stat') as handle:
         fields = handle.read().rsplit(')', 1)[1].split()
     return (int(fields[11]) + int(fields[12])) / CLOCK_TICKS
@@ -79,7 +93,7 @@ class Diagnostics:
 
 
 def node_counters(values):
-    """The node's cumulative counters: inputs, accepted and every kind of drop."""
+    """Return the node's cumulative counters: inputs, accepted and every kind of drop."""
     keys = ('messages_in', 'accepted')
     counters = {k: int(values[k]) for k in keys if k in values}
     counters.update({k: int(v) for k, v in values.items()
@@ -102,7 +116,7 @@ class Window:
         self.max_lag = 0.0
 
     def close(self, bench, pid, sent, end):
-        """This window's row; resets the bench's latency list."""
+        """Return this window's row; resets the bench's latency list."""
         latencies, bench.latencies = np.asarray(bench.latencies, dtype=np.int64), []
         seconds = end - self.start
         row = {
@@ -121,8 +135,11 @@ class Window:
 
 
 def soak(bench, pid, rate, seconds, window_s, on_window):
-    """Publish at `rate` for `seconds`; (sent, a row per window, answers received in
-    the final drain, every latency in ns)."""
+    """
+    Publish at `rate` for `seconds`.
+
+    (sent, a row per window, answers received in the final drain, every latency in ns).
+    """
     bench.sent.clear()
     bench.latencies = []
     rows, all_latencies = [], []
@@ -289,8 +306,9 @@ def main(argv=None):
                   f'{args.model}: {args.rate:g}/s for {args.minutes:g} min, '
                   f'{args.window:g} s windows')
             print(HEADER, flush=True)
-            sent, rows, drained, latencies = soak(bench, child.pid, args.rate, args.minutes * 60.0,
-                                         args.window, lambda r: print(format_row(r), flush=True))
+            sent, rows, drained, latencies = soak(
+                bench, child.pid, args.rate, args.minutes * 60.0, args.window,
+                lambda r: print(format_row(r), flush=True))
             node_after = diagnostics.fresh(bench)
     finally:
         ctx.try_shutdown()

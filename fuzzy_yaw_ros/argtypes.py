@@ -1,4 +1,19 @@
-"""Command-line argument helpers: a bad number or path is refused before any input is read.
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Command-line argument helpers: a bad number or path is refused before any input is read.
 
 The number types are argparse `type=`s: each returns the parsed value or
 raises ArgumentTypeError, which the parser turns into one line and exit

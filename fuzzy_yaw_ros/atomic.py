@@ -1,3 +1,17 @@
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Atomic writes: a reader sees the old file (or directory) or the new one, never half of one."""
 
 from contextlib import contextmanager
@@ -17,8 +31,11 @@ _PENDING = contextvars.ContextVar('fuzzy_yaw_atomic_pending', default=None)
 
 @contextmanager
 def atomic_open(path, mode='w', encoding='utf-8', newline=None):
-    """Open a temporary file next to `path`; on clean exit fsync it, rename it
-    over `path` and fsync the directory (so the new entry survives a power cut).
+    """
+    Open a temporary file next to `path`.
+
+    On clean exit fsync it, rename it over `path` and fsync the directory (so the new entry
+    survives a power cut).
 
     On any exception, including the one a signal handler raises (`fuzzy-yaw`
     turns SIGINT and SIGTERM into exceptions), the temporary file is removed
@@ -61,7 +78,8 @@ def atomic_open(path, mode='w', encoding='utf-8', newline=None):
 
 @contextmanager
 def all_or_none():
-    """Write every output of a command, or none of them.
+    """
+    Write every output of a command, or none of them.
 
     Files written with atomic_open inside the block stay complete and fsynced
     under their temporary names until the block ends without an exception;
@@ -124,7 +142,8 @@ def _inside(inner, outer):
 
 
 def check_outputs(outputs, inputs, directories=()):
-    """Refuse, before any input is read, outputs that cannot work.
+    """
+    Refuse, before any input is read, outputs that cannot work.
 
     outputs and inputs map an argument name (`out`, `csv`, `bags`) to a path,
     a list of paths or None; names in `directories` are directory outputs.
@@ -173,14 +192,14 @@ def _fsync_directory(directory):
 
 
 def umask_mode(directory=False):
-    """The mode open()/mkdir() would give a new entry (mkstemp/mkdtemp give 0600/0700)."""
+    """Return the mode open()/mkdir() would give a new entry (mkstemp/mkdtemp give 0600/0700)."""
     umask = os.umask(0)
     os.umask(umask)
     return (0o777 if directory else 0o666) & ~umask
 
 
 def _final_mode(path):
-    """The old file's mode, else what a plain open() would give."""
+    """Return the old file's mode, else what a plain open() would give."""
     try:
         return os.stat(path).st_mode & 0o7777
     except FileNotFoundError:
@@ -188,7 +207,8 @@ def _final_mode(path):
 
 
 def replace_directory(new, out):
-    """Move the finished directory `new` to `out` (same file system) in two renames.
+    """
+    Move the finished directory `new` to `out` (same file system) in two renames.
 
     An existing `out` is renamed aside first and removed only once `new` is in
     its place; if that second rename fails, the old `out` is put back. Callers

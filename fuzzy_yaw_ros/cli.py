@@ -1,4 +1,19 @@
-"""`fuzzy-yaw`: the offline trainer's command line.
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+`fuzzy-yaw`: the offline trainer's command line.
 
 Model space everywhere here: degrees, positive = target to the RIGHT of the
 camera axis (docs/conventions.md). Bad input ends in one line on stderr and
@@ -22,7 +37,7 @@ from .atomic import all_or_none, atomic_write_text, check_outputs
 from .core import compute_metrics, load_model, save_model
 from .core.camera import camera_features, CAMERA_INPUTS, CameraModel
 from .core.camera_sugeno import CameraSugenoYaw
-from .core.features import box_features, model_inputs, MODEL_INPUTS
+from .core.features import box_features, MODEL_INPUTS, model_inputs
 from .core.kinds import MODEL_KINDS
 from .core.metrics import format_metrics
 from .core.rules import antecedent_text
@@ -31,7 +46,7 @@ from .data.cameras import (distinct_cameras_text, FEATURE_SETS, is_camera_model,
                            samples_camera_features, warn_if_foreign_camera)
 from .data.csv_io import read_samples_csv, write_rows_csv
 from .data.digest import sha256_of
-from .data.sources import SAMPLE_INPUTS, add_source_arguments, load_samples
+from .data.sources import add_source_arguments, load_samples, SAMPLE_INPUTS
 from .errors import FuzzyYawError
 from .eval.protocol import split_indices
 
@@ -124,7 +139,7 @@ def cmd_split(args):
 
 
 def _one_camera(args):
-    """The CameraModel of --camera/--distortion/--camera-pitch, or None."""
+    """Return the CameraModel of --camera/--distortion/--camera-pitch, or None."""
     if args.camera is None:
         if args.distortion is not None or args.camera_pitch is not None:
             raise FuzzyYawError('--distortion and --camera-pitch need --camera FX FY CX CY')
@@ -135,7 +150,7 @@ def _one_camera(args):
 
 
 def _one_input(args, model):
-    """(inputs for predict_one, shown names) of --box for this model."""
+    """Return (inputs for predict_one, shown names) of --box for this model."""
     camera = _one_camera(args)
     if is_camera_model(model):
         if camera is None:
@@ -238,7 +253,7 @@ def build_parser():
     p.add_argument('--json', metavar='METRICS.json', help='write the metrics as JSON')
     p.set_defaults(func=cmd_evaluate,
                    **argtypes.paths(inputs=SAMPLE_INPUTS + ('model',),
-                                   outputs=('predictions', 'json')))
+                                    outputs=('predictions', 'json')))
 
     p = sub.add_parser('split', help="the paper's seeded 70/30 split of a samples CSV")
     p.add_argument('--csv', required=True, metavar='ALL.csv')
@@ -260,7 +275,7 @@ def build_parser():
     p = sub.add_parser('explain', help='the rule base, memberships and coefficients in words')
     p.add_argument('model', metavar='MODEL.json')
     p.add_argument('--box', nargs=4, type=argtypes.finite, metavar=('X1', 'Y1', 'X2', 'Y2'),
-                   help='also show every rule\'s firing strength for this box')
+                   help="also show every rule's firing strength for this box")
     p.add_argument('--image', nargs=2, type=argtypes.positive, metavar=('W', 'H'),
                    help='the image size, with --box')
     _add_camera_arguments(p)
@@ -272,14 +287,20 @@ def build_parser():
 
 
 class Terminated(KeyboardInterrupt):
-    """SIGTERM as an exception, handled like Ctrl-C: `finally` blocks and
-    atomic_open's cleanup run, which Python's default SIGTERM death skips."""
+    """
+    SIGTERM as an exception, handled like Ctrl-C.
+
+    `finally` blocks and atomic_open's cleanup run, which Python's default SIGTERM death skips.
+    """
 
 
 class _SigtermRaises:
-    """The SIGTERM handler while a command runs: raise Terminated. Once disarmed
-    (the command has ended; its one line is being printed) a SIGTERM is only
-    remembered, and handed to the previous handler when that is back."""
+    """
+    The SIGTERM handler while a command runs: raise Terminated.
+
+    Once disarmed (the command has ended; its one line is being printed) a SIGTERM is only
+    remembered, and handed to the previous handler when that is back.
+    """
 
     def __init__(self):
         self.armed, self.pending = True, False
@@ -291,8 +312,11 @@ class _SigtermRaises:
 
 
 def main(argv=None, release_signals=None):
-    """Run one command; exit status 0, 2 on bad input, 128 + signal number
-    (130 SIGINT, 143 SIGTERM) when interrupted, with one line on stderr.
+    """
+    Run one command.
+
+    Exit status 0, 2 on bad input, 128 + signal number (130 SIGINT, 143 SIGTERM) when interrupted,
+    with one line on stderr.
 
     release_signals: the signal mask to restore once the handlers are in place
     (the executable holds SIGINT/SIGTERM while it imports; see entry.py).

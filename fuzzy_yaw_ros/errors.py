@@ -1,4 +1,19 @@
-"""The project's own error types: every user-facing failure is one of these.
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The project's own error types: every user-facing failure is one of these.
 
 The CLI turns them into one line on stderr and exit status 2; the node counts
 or reports them. Messages always name the file, field, row or column at fault.
@@ -10,7 +25,8 @@ class FuzzyYawError(ValueError):
 
 
 class InputError(FuzzyYawError):
-    """Bad feature or box values (non-finite, degenerate, out of the image).
+    """
+    Bad feature or box values (non-finite, degenerate, out of the image).
 
     Fields, None when they do not apply: `row`, the 0-based index of the first
     bad row; `column`, the name of the bad column; `reason`, a short code for
@@ -45,7 +61,8 @@ class DataFileError(FuzzyYawError):
 
 
 class NotFittedError(ValueError, AttributeError):
-    """A model used before fit() or load_model(): a programming error, not bad input.
+    """
+    A model used before fit() or load_model(): a programming error, not bad input.
 
     An AttributeError too, so hasattr() and getattr(model, name, default) keep
     answering "not there" for learned attributes of an unfitted model.

@@ -1,4 +1,19 @@
-"""The live pipeline: one detection frame in, one yaw (or a counted reason) out.
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The live pipeline: one detection frame in, one yaw (or a counted reason) out.
 
 Everything `yaw_node` decides lives here, without rclpy, so that the node,
 `fuzzy-yaw replay` (which predicts what the node will answer) and the tests
@@ -192,7 +207,8 @@ def check_setting(name, value):
 # ----------------------------------------------------------------- pure helpers
 
 def param_dirs():
-    """Where the shipped params/ can be, in lookup order.
+    """
+    Where the shipped params/ can be, in lookup order.
 
     1. the ament index share dir (colcon install, or pip non-editable whose
        data_files put it in <prefix>/share/fuzzy_yaw_ros), 2. sys.prefix/share
@@ -219,7 +235,8 @@ def default_model_path(name=DEFAULT_MODEL):
 
 
 def candidates_from_detections(msg):
-    """Make the candidates of a vision_msgs 4.x Detection2DArray message object.
+    """
+    Make the candidates of a vision_msgs 4.x Detection2DArray message object.
 
     One candidate per hypothesis, as the recording reader makes them, so node
     and trainer choose the same target; a detection without results is one
@@ -240,7 +257,8 @@ def candidates_from_detections(msg):
 
 
 def candidates_from_yolo(msg):
-    """Make the candidates of a yolo_ros yolo_msgs DetectionArray message object.
+    """
+    Make the candidates of a yolo_ros yolo_msgs DetectionArray message object.
 
     One candidate per detection; its class_name is the class id that
     target_class_id is matched against (yolo's class_id is a model index).
@@ -358,7 +376,8 @@ class Counters:
 
 
 class LivePipeline:
-    """The node's per-frame logic and state; the node only moves messages.
+    """
+    The node's per-frame logic and state; the node only moves messages.
 
     `now_ns()` is the node clock (ROS time: max_detection_age, and the rate
     limit for unstamped frames); `monotonic()` is the steady clock of the
@@ -416,8 +435,12 @@ class LivePipeline:
 
     # -- inputs
     def camera_info(self, width, height, k=None, d=(), distortion_model=''):
-        """Take a CameraInfo (size, and K/D when given); return the previous good size
-        when it changed, else None. A new camera is checked against the model's."""
+        """
+        Take a CameraInfo (size, and K/D when given).
+
+        Return the previous good size when it changed, else None. A new camera is checked against
+        the model's.
+        """
         c = self.counters
         c.camera_info_in += 1
         width, height = int(width), int(height)
@@ -448,7 +471,7 @@ class LivePipeline:
         return None
 
     def take_notice(self):
-        """The one-shot log line about the camera (a mismatch), or None."""
+        """Return the one-shot log line about the camera (a mismatch), or None."""
         text, self._notice = self._notice, None
         return text
 

@@ -1,4 +1,19 @@
-"""Progress reporting: one convention for every long-running command.
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Progress reporting: one convention for every long-running command.
 
 Library functions take `progress`, a factory called like tqdm(total=..., desc=...,
 unit=...) that returns a bar with update(n) and close(), or None for silence.
@@ -9,7 +24,7 @@ import sys
 
 
 def terminal_progress():
-    """A tqdm factory when stderr is a terminal, else None (quiet in pipes and CI)."""
+    """Return a tqdm factory when stderr is a terminal, else None (quiet in pipes and CI)."""
     if not sys.stderr.isatty():
         return None
     from tqdm import tqdm

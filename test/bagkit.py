@@ -1,4 +1,19 @@
-"""Hand-made rosbag2 recordings for tests, written with rosbags' Writer.
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Hand-made rosbag2 recordings for tests, written with rosbags' Writer.
 
 Messages are built from the package's default typestore (Jazzy + vision_msgs
 4.x) so tests can place poses and boxes exactly where they want them.
@@ -6,10 +21,9 @@ Messages are built from the package's default typestore (Jazzy + vision_msgs
 
 import math
 
+from fuzzy_yaw_ros.data.typestore import default_typestore
 from rosbags.rosbag2 import Writer
 from rosbags.rosbag2.enums import CompressionFormat, CompressionMode, StoragePlugin
-
-from fuzzy_yaw_ros.data.typestore import default_typestore
 
 POSE = 'geometry_msgs/msg/PoseStamped'
 TRANSFORM = 'geometry_msgs/msg/TransformStamped'
@@ -94,7 +108,8 @@ def serialize(msg):
 
 
 def write_bag(path, messages, storage='mcap', compression=None, types=None):
-    """Write [(topic, log_time_ns, msg), ...] (or (topic, log_ns, raw_bytes, msgtype)).
+    """
+    Write [(topic, log_time_ns, msg), ...] (or (topic, log_ns, raw_bytes, msgtype)).
 
     storage: 'mcap' or 'sqlite3'; compression: None, 'file' or 'message' (zstd).
     """
@@ -111,8 +126,8 @@ def write_bag(path, messages, storage='mcap', compression=None, types=None):
             msgtype = item[3] if len(item) > 3 else msg.__msgtype__
             if topic not in cons:
                 cons[topic] = writer.add_connection(topic, msgtype, typestore=store)
-            data = msg if isinstance(msg, (bytes, bytearray)) else store.serialize_cdr(msg,
-                                                                                    msgtype)
+            data = (msg if isinstance(msg, (bytes, bytearray))
+                    else store.serialize_cdr(msg, msgtype))
             writer.write(cons[topic], log_ns, data)
     return path
 
@@ -121,7 +136,8 @@ def scene(seconds=1.0, uav=(0.0, 0.0, 0.0), ugv=(3.0, -1.0), pose_hz=100, det_hz
           boxes=(('ugv', 0.9, 400.0, 240.0, 80.0, 60.0),), pose_kind='pose',
           latency_ns=20_000_000, uav_topic='/vicon/uav/uav', ugv_topic='/vicon/ugv/ugv',
           camera=True, ugv_velocity=(0.0, 0.0)):
-    """Messages of a static (or constant-velocity UGV) scene.
+    """
+    Messages of a static (or constant-velocity UGV) scene.
 
     uav: (x, y, yaw_rad); ugv: (x, y) at t=0. Detections carry their capture
     stamp; the bag receive time is the stamp plus latency_ns.
@@ -146,7 +162,7 @@ def scene(seconds=1.0, uav=(0.0, 0.0, 0.0), ugv=(3.0, -1.0), pose_hz=100, det_hz
     return msgs
 
 
-from pathlib import Path  # noqa: E402
+from pathlib import Path  # noqa: E402, I100
 
 # rosbag2's own test bags, carried in the repository (see real_bags/README.md).
 REAL_BAGS = Path(__file__).resolve().parent / 'real_bags'

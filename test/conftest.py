@@ -1,6 +1,23 @@
-"""Test-wide settings. Network safety first: every rclpy process started by
-the tests (in-process or as a child) discovers peers on localhost only and
-uses a domain id of its own, so parallel runs never meet."""
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Test-wide settings.
+
+Network safety first: every rclpy process started by the tests (in-process or as a child) discovers
+peers on localhost only and uses a domain id of its own, so parallel runs never meet.
+"""
 
 import os
 from pathlib import Path
@@ -28,7 +45,7 @@ def scratch(tmp_path_factory):
 @pytest.fixture(scope='session')
 def model_files(tmp_path_factory):
     """{'sugeno': path, 'mamdani': path, 'sugeno_b': path (a different fit)}."""
-    from fuzzy_yaw_ros.core import MamdaniYaw, SugenoYaw, save_model
+    from fuzzy_yaw_ros.core import MamdaniYaw, save_model, SugenoYaw
     from synthetic import synthetic_training_set
     out = tmp_path_factory.mktemp('models')
     X, y = synthetic_training_set()
@@ -43,7 +60,8 @@ def model_files(tmp_path_factory):
 
 @pytest.fixture(scope='session')
 def vision_msgs_install():
-    """Build (or reuse the cached) vision_msgs stand-in and make it importable here.
+    """
+    Build (or reuse the cached) vision_msgs stand-in and make it importable here.
 
     A build failure fails the tests that need it; nothing is skipped.
     """
@@ -64,7 +82,7 @@ def yolo_msgs_install():
 
 @pytest.fixture
 def ros():
-    """A private rclpy context and executor (ros_fixtures.RosHarness), closed afterwards."""
+    """Return a private rclpy context and executor (ros_fixtures.RosHarness), closed afterwards."""
     from ros_fixtures import RosHarness
     harness = RosHarness()
     yield harness

@@ -1,4 +1,19 @@
-"""What the fuzz tests of the input surfaces (test_fuzz_*.py) share.
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+What the fuzz tests of the input surfaces (test_fuzz_*.py) share.
 
 Hypothesis settings and byte strategies, outcome notes, and two small fitted
 models whose predictions must stay finite for every accepted input.
@@ -6,12 +21,10 @@ models whose predictions must stay finite for every accepted input.
 
 import math
 
-from hypothesis import event, HealthCheck
-from hypothesis import strategies as st
+from fuzzy_yaw_ros.core import box_features, MamdaniYaw, model_inputs, SugenoYaw
+from hypothesis import event, HealthCheck, strategies as st
 from hypothesis.control import currently_in_test_context
 import numpy as np
-
-from fuzzy_yaw_ros.core import box_features, MamdaniYaw, model_inputs, SugenoYaw
 from synthetic import synthetic_boxes
 
 BOXES, YAW = synthetic_boxes(400, seed=6)
@@ -19,7 +32,7 @@ _X = model_inputs(box_features(BOXES, 640, 480))
 MODELS = (SugenoYaw().fit(_X, YAW), MamdaniYaw().fit(_X, YAW))
 # The file-based tests share module-scoped fixtures and rewrite their files in
 # one scratch directory per example, so the function-scoped check does not apply.
-FIXTURES_OK = dict(deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+FIXTURES_OK = {'deadline': None, 'suppress_health_check': [HealthCheck.function_scoped_fixture]}
 
 
 class Quiet(dict):

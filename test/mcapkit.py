@@ -1,4 +1,19 @@
-"""Hand-made MCAP files, record by record, for inputs no writer produces (bombs, foreign profiles).
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Hand-made MCAP files, record by record, for inputs no writer produces (bombs, foreign profiles).
 
 Only what the tests need: a header, schemas, channels, messages (loose or in
 one chunk whose compression, declared size and CRC the test chooses), a data

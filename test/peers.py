@@ -1,5 +1,21 @@
-"""Our two models rebuilt in the libraries users would pick instead (the
-differential tests, test/test_peers.py, and bench/inference.py use them).
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Our two models rebuilt in the libraries users would pick instead (the differential tests.
+
+Test/test_peers.py, and bench/inference.py use them).
 
 - scikit-fuzzy (skfuzzy.control) for the Mamdani model: same normalized [0, 1]
   antecedent partition (our own membership functions sampled on a fine
@@ -18,10 +34,9 @@ Peers are test/bench dependencies only: imported inside the functions.
 import contextlib
 import io
 
-import numpy as np
-
 from fuzzy_yaw_ros.core.membership import EPS, three_terms, triangle
 from fuzzy_yaw_ros.core.rules import MAMDANI_CONSEQUENTS, OUTPUT_LABELS, RULES, TERMS
+import numpy as np
 
 INPUTS = ('c_x', 'area', 'aspect_ratio')
 # 0, 0.5 and 1 are exact nodes of this universe (step 1/2000).
@@ -32,8 +47,11 @@ FLOAT_SLACK_DEG = 1e-9
 
 
 def skfuzzy_mamdani(model):
-    """A skfuzzy ControlSystemSimulation equal to `model` (a fitted MamdaniYaw)
-    up to the centroid rule. Inputs are the model's normalized features."""
+    """
+    Build a skfuzzy ControlSystemSimulation equal to `model` up to the centroid rule.
+
+    `model` is a fitted MamdaniYaw; the inputs are the model's normalized features.
+    """
     from skfuzzy import control as ctrl
 
     universe = np.linspace(0.0, 1.0, ANTECEDENT_UNIVERSE_POINTS)
@@ -56,7 +74,7 @@ def skfuzzy_mamdani(model):
 
 
 def skfuzzy_predict(sim, Xn):
-    """skfuzzy's array mode (its fastest documented one) on normalized inputs."""
+    """Return skfuzzy's array mode (its fastest documented one) on normalized inputs."""
     Xn = np.asarray(Xn, dtype=float)
     for j, name in enumerate(INPUTS):
         sim.input[name] = Xn[:, j].copy()
@@ -65,7 +83,7 @@ def skfuzzy_predict(sim, Xn):
 
 
 def skfuzzy_predict_one(sim, xn):
-    """skfuzzy one sample at a time (scalars in, float out)."""
+    """Return skfuzzy one sample at a time (scalars in, float out)."""
     for name, v in zip(INPUTS, xn):
         sim.input[name] = float(v)
     sim.compute()
@@ -73,8 +91,11 @@ def skfuzzy_predict_one(sim, xn):
 
 
 def simpful_sugeno(model):
-    """A simpful FuzzySystem equal to `model` (a fitted SugenoYaw) except for
-    the epsilon of the weight normalization (and in the memberships)."""
+    """
+    Build a simpful FuzzySystem equal to `model` (a fitted SugenoYaw).
+
+    All but the epsilon of the weight normalization (and in the memberships).
+    """
     import simpful as sf
 
     with contextlib.redirect_stdout(io.StringIO()):  # simpful prints its model type
@@ -103,14 +124,15 @@ def _build_simpful(sf, model):
 
 
 def simpful_predict_one(fs, x):
-    """simpful's only mode: one sample per Sugeno_inference call."""
+    """Return simpful's only mode: one sample per Sugeno_inference call."""
     for name, v in zip(INPUTS, x):
         fs.set_variable(name, float(v), verbose=False)
     return float(fs.Sugeno_inference(['yaw'])['yaw'])
 
 
 def centroid_rule_bound(model, x):
-    """Upper bound of |skfuzzy centroid - our centroid| (deg) for one input.
+    """
+    Upper bound of |skfuzzy centroid - our centroid| (deg) for one input.
 
     Mamdani vs scikit-fuzzy (skfuzzy.control), built with the same sets, rules and
     operators on the same grid (skfuzzy_mamdani above). Both evaluate the same
@@ -179,7 +201,8 @@ def centroid_rule_bound(model, x):
 
 
 def simpful_tolerance(model, x, ours):
-    """Largest |simpful - ours| (deg) the missing eps and rounding explain.
+    """
+    Largest |simpful - ours| (deg) the missing eps and rounding explain.
 
     Sugeno vs simpful: same breakpoints (point-based sets, no eps), product AND,
     the same 27 fitted linear consequents. simpful normalizes by sum(w) where we

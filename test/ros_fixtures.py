@@ -1,23 +1,39 @@
-"""Shared helpers for the ROS tests: small fitted models, a private rclpy
-context with an in-process executor, the vision_msgs stand-in, child-process
-environments. The fixtures built on them (model_files, vision_msgs_install, ros)
-are in conftest.py.
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Shared helpers for the ROS tests.
+
+Small fitted models, a private rclpy context with an in-process executor, the vision_msgs stand-in,
+child-process environments. The fixtures built on them (model_files, vision_msgs_install, ros) are
+in conftest.py.
 
 Network safety: test/conftest.py has set ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 and a test-specific ROS_DOMAIN_ID; child_env() passes them on.
 """
 
 import os
+from pathlib import Path
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parent
 sys.path.insert(0, str(HERE / 'vision_msgs_compat'))
-import build as vision_msgs_build  # noqa: E402  (test/vision_msgs_compat/build.py)
+import build as vision_msgs_build  # noqa: E402, I100  (test/vision_msgs_compat/build.py)
 
 W, H = 640, 480
 
@@ -120,7 +136,6 @@ class YawProbe:
             f'got {len(self.yaws)} yaw messages, expected {n}'
         return list(self.yaws)
 
-
     def reload_model(self, node_name='yaw_node'):
         """Call the node's ~/reload_model service; return the Trigger response."""
         from std_srvs.srv import Trigger
@@ -134,8 +149,11 @@ class YawProbe:
         return future.result()
 
     def publish_until_answered(self, publish, timeout=20.0, period=0.1):
-        """Across processes a best-effort subscriber may drop what arrives just after
-        the match: repeat the same message until one yaw comes back; return it."""
+        """
+        Across processes a best-effort subscriber may drop what arrives just after the match.
+
+        Repeat the same message until one yaw comes back; return it.
+        """
         import time
         deadline = time.monotonic() + timeout
         while not self.yaws and time.monotonic() < deadline:
@@ -146,7 +164,7 @@ class YawProbe:
 
 
 def detection_array(boxes, classes=None, scores=None, stamp=(0, 0)):
-    """A vision_msgs Detection2DArray (the built stand-in) from (x1, y1, x2, y2) boxes."""
+    """Return a vision_msgs Detection2DArray (the built stand-in) from (x1, y1, x2, y2) boxes."""
     from vision_msgs.msg import Detection2D, Detection2DArray, ObjectHypothesisWithPose
     msg = Detection2DArray()
     msg.header.stamp.sec, msg.header.stamp.nanosec = stamp
@@ -165,7 +183,11 @@ def detection_array(boxes, classes=None, scores=None, stamp=(0, 0)):
 
 
 def offline_yaws_deg(model_path, boxes, width=W, height=H):
-    """The offline tools' predictions (batch path) for (x1, y1, x2, y2) boxes, model degrees."""
+    """
+    Return the offline tools' predictions (batch path) for (x1, y1, x2, y2) boxes.
+
+    Model degrees.
+    """
     from fuzzy_yaw_ros.core import box_features, load_model, model_inputs
     model = load_model(model_path)
     return model.predict(model_inputs(box_features(np.asarray(boxes, float), width, height)))

@@ -1,4 +1,19 @@
-"""Synthetic data for the tests and benches, in one place.
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Synthetic data for the tests and benches, in one place.
 
 synthetic_boxes: boxes of a target seen by a pinhole camera, with bearing labels;
 synthetic_inputs: the same as model inputs; synthetic_samples: model inputs drawn
@@ -6,9 +21,8 @@ directly (the differential tests and the inference bench); synthetic_training_se
 boxes with a smooth yaw law (the ROS tests' models); write_csv: a samples CSV.
 """
 
-import numpy as np
-
 from fuzzy_yaw_ros.core import box_features, model_inputs
+import numpy as np
 
 
 def synthetic_boxes(n, seed=0, width=640, height=480):
@@ -36,7 +50,8 @@ def synthetic_inputs(n, seed=0, width=640, height=480):
 
 
 def synthetic_samples(n, seed=0):
-    """Realistic-looking features and bearing labels (degrees, positive right).
+    """
+    Realistic-looking features and bearing labels (degrees, positive right).
 
     c_x uniform 0.05..0.95, area log-uniform 0.001..0.1, aspect ratio
     0.4..2.0; label = (c_x - 0.5) * FOV plus a small smooth dependence on
@@ -69,6 +84,6 @@ def write_csv(path, n=600, seed=0, width=640, height=480):
     with open(path, 'w') as f:
         f.write('stamp,x1,y1,x2,y2,image_width,image_height,yaw_deg\n')
         for i, (b, t) in enumerate(zip(boxes, yaw)):
-            f.write(f'{i / 30:.6f},{float(b[0])!r},{float(b[1])!r},{float(b[2])!r},{float(b[3])!r},'
-                    f'{width},{height},{float(t)!r}\n')
+            x1, y1, x2, y2 = (float(v) for v in b[:4])
+            f.write(f'{i / 30:.6f},{x1!r},{y1!r},{x2!r},{y2!r},{width},{height},{float(t)!r}\n')
     return path

@@ -1,22 +1,35 @@
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Reading recordings: storages, compression, decoders, the CLI, bad recordings."""
 
 import json
-import shutil
 from pathlib import Path
-
-import numpy as np
-import pytest
-from rosbags.rosbag2 import Writer
-from rosbags.rosbag2.enums import StoragePlugin
+import shutil
 
 import bagkit
 from fuzzy_yaw_ros.cli import main
 from fuzzy_yaw_ros.data.bag import (decoder_for, deserializer_for, fast_decoder,
                                     GENERIC_EXTRACTORS, iter_raw_messages)
 from fuzzy_yaw_ros.data.csv_io import read_samples_csv
-from fuzzy_yaw_ros.data.recording import RecordingConfig, extract_samples
+from fuzzy_yaw_ros.data.recording import extract_samples, RecordingConfig
 from fuzzy_yaw_ros.data.typestore import default_typestore
 from fuzzy_yaw_ros.errors import DataFileError
+import numpy as np
+import pytest
+from rosbags.rosbag2 import Writer
+from rosbags.rosbag2.enums import StoragePlugin
 
 
 def _bag(tmp_path, name='bag', storage='mcap', seconds=1.0, compression=None, **scene):
@@ -277,7 +290,8 @@ def test_poses_jumping_backwards(tmp_path, capsys):
 
 def test_undecodable_detection_and_salvage(tmp_path, capsys):
     msgs = bagkit.scene(seconds=1.0)
-    msgs.append(('/detections', bagkit.T0 + 500_000_001, b'\x00\x01\x00\x00\x05', bagkit.DETECTIONS))
+    msgs.append(('/detections', bagkit.T0 + 500_000_001, b'\x00\x01\x00\x00\x05',
+                 bagkit.DETECTIONS))
     msgs.sort(key=lambda m: m[1])
     bag = bagkit.write_bag(tmp_path / 'undec', msgs)
     _bad([bag], capsys, tmp_path, 'cannot be decoded')

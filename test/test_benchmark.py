@@ -1,5 +1,23 @@
-"""`fuzzy-yaw benchmark`: the protocol cannot leak, splits and seeds are the
-paper's, results reproduce, and the report and figures are really written."""
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+`fuzzy-yaw benchmark`.
+
+The protocol cannot leak, splits and seeds are the paper's, results reproduce, and the report and
+figures are really written.
+"""
 
 import json
 import math
@@ -7,17 +25,15 @@ import os
 import subprocess
 import sys
 
-import numpy as np
-import pytest
-
 from fuzzy_yaw_ros.cli import main
 from fuzzy_yaw_ros.core.metrics import METRIC_KEYS
 from fuzzy_yaw_ros.errors import FuzzyYawError
 from fuzzy_yaw_ros.eval import commands
 from fuzzy_yaw_ros.eval.baselines import fitted_state
-from fuzzy_yaw_ros.eval.benchmark import (MODEL_NAMES, parse_models, run_benchmark,
-                                          summarize)
+from fuzzy_yaw_ros.eval.benchmark import MODEL_NAMES, parse_models, run_benchmark, summarize
 from fuzzy_yaw_ros.eval.protocol import split_indices
+import numpy as np
+import pytest
 from synthetic import synthetic_inputs, write_csv
 
 FAST = ('mamdani', 'sugeno', 'linear', 'ridge')
@@ -32,8 +48,12 @@ def same_state(a, b):
 
 
 def test_protocol_cannot_leak_test_rows_into_any_fitted_parameter():
-    """Perturb every test row (features and labels): no fitted parameter of any
-    of the seven models moves. Perturb the train labels: every model moves."""
+    """
+    Perturb every test row (features and labels).
+
+    No fitted parameter of any of the seven models moves. Perturb the train labels: every model
+    moves.
+    """
     X, y = synthetic_inputs(200, seed=3)
     seed = 11
     train_idx, test_idx = split_indices(len(X), seed)

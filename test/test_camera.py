@@ -1,16 +1,29 @@
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Camera geometry: hand-computed bearings, lens round trips, scale-free features."""
 
 import math
 import subprocess
 import sys
 
+from fuzzy_yaw_ros.core.camera import (camera_features, camera_from_info, CameraModel,
+                                       distort_points, level_coordinates, pinhole_bearing_deg,
+                                       pinhole_bearing_one, undistort_points)
+from fuzzy_yaw_ros.errors import InputError
 import numpy as np
 import pytest
-
-from fuzzy_yaw_ros.core.camera import (
-    camera_features, camera_from_info, CameraModel, distort_points, level_coordinates,
-    pinhole_bearing_deg, pinhole_bearing_one, undistort_points)
-from fuzzy_yaw_ros.errors import InputError
 
 PINHOLE = CameraModel(640, 480, 500.0, 500.0, 320.0, 240.0)
 LENSES = (

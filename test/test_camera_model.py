@@ -1,9 +1,20 @@
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The camera feature set and its Sugeno model on simulated sessions of different cameras."""
 
 import json
-
-import numpy as np
-import pytest
 
 from fuzzy_yaw_ros import cli
 from fuzzy_yaw_ros.core import load_model, SugenoYaw
@@ -14,16 +25,18 @@ from fuzzy_yaw_ros.data.cameras import CAMERA_COLUMNS, camera_row_fields
 from fuzzy_yaw_ros.data.csv_io import COLUMNS, read_samples_csv, write_rows_csv
 from fuzzy_yaw_ros.data.simulator import SimConfig, simulate
 from fuzzy_yaw_ros.eval.protocol import split_indices
+import numpy as np
+import pytest
 
 # Three quite different cameras: size, focal length, distortion and pitch.
 CAMERAS = {
-    'vga60': dict(image_size=(640, 480), focal_px=320.0 / np.tan(np.radians(30.0)),
-                  camera_pitch_deg=25.0, seed=11),
-    'hd75': dict(image_size=(1280, 720), focal_px=640.0 / np.tan(np.radians(37.5)),
-                 camera_pitch_deg=15.0, seed=12),
-    'wide100': dict(image_size=(640, 480), focal_px=320.0 / np.tan(np.radians(50.0)),
-                    camera_pitch_deg=32.0, distortion=(-0.25, 0.06, 0.0005, -0.0005, 0.0),
-                    seed=13),
+    'vga60': {'image_size': (640, 480), 'focal_px': 320.0 / np.tan(np.radians(30.0)),
+              'camera_pitch_deg': 25.0, 'seed': 11},
+    'hd75': {'image_size': (1280, 720), 'focal_px': 640.0 / np.tan(np.radians(37.5)),
+             'camera_pitch_deg': 15.0, 'seed': 12},
+    'wide100': {'image_size': (640, 480), 'focal_px': 320.0 / np.tan(np.radians(50.0)),
+                'camera_pitch_deg': 32.0, 'distortion': (-0.25, 0.06, 0.0005, -0.0005, 0.0),
+                'seed': 13},
 }
 
 
@@ -111,7 +124,7 @@ def _camera_csv(path, sessions, names, with_cameras=True):
 def test_csv_camera_columns_round_trip_and_old_csvs_still_read(tmp_path, sessions):
     path = _camera_csv(tmp_path / 'two.csv', sessions, ['vga60', 'wide100'])
     s = read_samples_csv(path)
-    assert [c for c in s.cameras] == [sessions['vga60'][0], sessions['wide100'][0]]
+    assert list(s.cameras) == [sessions['vga60'][0], sessions['wide100'][0]]
     assert list(np.bincount(s.camera_index)) == [400, 400]
     old = _camera_csv(tmp_path / 'old.csv', sessions, ['vga60'], with_cameras=False)
     assert read_samples_csv(old).cameras is None

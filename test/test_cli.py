@@ -1,3 +1,17 @@
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The fuzzy-yaw command line on CSV data: results, files and clear errors."""
 
 import csv
@@ -5,11 +19,10 @@ import json
 import subprocess
 import sys
 
-import numpy as np
-import pytest
-
 from fuzzy_yaw_ros.cli import main
 from fuzzy_yaw_ros.core import box_features, compute_metrics, load_model, model_inputs
+import numpy as np
+import pytest
 from synthetic import write_csv
 
 
@@ -76,7 +89,8 @@ def test_sugeno_on_held_out_data_is_accurate(capsys, tmp_path, samples):
     tr, te = tmp_path / 'tr.csv', tmp_path / 'te.csv'
     run(capsys, 'split', '--csv', samples, '--seed', 0, '--train', tr, '--test', te)
     run(capsys, 'fit', '--csv', tr, '--model', 'sugeno', '--out', tmp_path / 's.json')
-    run(capsys, 'evaluate', '--csv', te, '--model', tmp_path / 's.json', '--json', tmp_path / 'm.json')
+    run(capsys, 'evaluate', '--csv', te, '--model', tmp_path / 's.json', '--json',
+        tmp_path / 'm.json')
     m = json.loads((tmp_path / 'm.json').read_text())
     assert m['mae'] < 1.0 and m['n'] == 210
 
@@ -139,7 +153,8 @@ def test_feature_only_csv_is_accepted(capsys, tmp_path):
         for _ in range(100):
             cx = rng.uniform(0.1, 0.9)
             f.write(f'{cx},{rng.uniform(0.01, 0.1)},{rng.uniform(0.5, 1.5)},{(cx - 0.5) * 50}\n')
-    rc, out, _ = run(capsys, 'fit', '--csv', path, '--model', 'mamdani', '--out', tmp_path / 'm.json')
+    rc, out, _ = run(capsys, 'fit', '--csv', path, '--model', 'mamdani', '--out',
+                     tmp_path / 'm.json')
     assert rc == 0
 
 
@@ -177,7 +192,7 @@ def bag(tmp_path):
     (['benchmark', '--csv', '{all}', '--out', '{d}'], 'contains the input --csv'),
 ])
 def test_an_output_never_overwrites_an_input_or_another_output(capsys, tmp_path, samples, argv,
-                                                              needle):
+                                                               needle):
     assert main(['fit', '--csv', str(samples), '--model', 'sugeno',
                  '--out', str(tmp_path / 'm.json')]) == 0
     before = {p: p.read_bytes() for p in tmp_path.iterdir()}
@@ -217,6 +232,7 @@ def test_atomic_write_names_the_final_path_not_its_temporary_file(tmp_path):
 
 def test_evaluate_writes_both_outputs_or_none(capsys, tmp_path, samples, monkeypatch):
     import errno
+
     from fuzzy_yaw_ros import cli
     model, pred, metrics = tmp_path / 'm.json', tmp_path / 'p.csv', tmp_path / 'm.out.json'
     assert main(['fit', '--csv', str(samples), '--model', 'sugeno', '--out', str(model)]) == 0

@@ -1,4 +1,19 @@
-"""The install layouts `ros2 run` relies on: colcon build, and pip install.
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The install layouts `ros2 run` relies on: colcon build, and pip install.
 
 colcon builds this package into a temp dir; the installed yaw_node is started
 as a child process (own process group, stopped with SIGINT) and must answer a
@@ -7,14 +22,13 @@ Detection2DArray with a yaw. Cross-process DDS: wait for the match, never sleep.
 
 import math
 import os
+from pathlib import Path
 import shutil
 import signal
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
-
 from ros_fixtures import child_env, detection_array, offline_yaw_deg, REPO, RosHarness, YawProbe
 
 PYSITE = f'lib/python{sys.version_info.major}.{sys.version_info.minor}/site-packages'

@@ -1,17 +1,30 @@
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Hand-computed cases for every equation of the paper's section 3."""
 
 import math
 
-import numpy as np
-import pytest
-
-from fuzzy_yaw_ros.core import (MamdaniYaw, SugenoYaw, box_features, compute_metrics,
-                                model_inputs, validate_features)
+from fuzzy_yaw_ros.core import (box_features, compute_metrics, MamdaniYaw, model_inputs, SugenoYaw,
+                                validate_features)
 from fuzzy_yaw_ros.core.mamdani import output_grid, output_sets
 from fuzzy_yaw_ros.core.membership import (EPS, left_shoulder, right_shoulder, three_terms,
                                            three_terms_one, triangle)
-from fuzzy_yaw_ros.core.rules import MAMDANI_CONSEQUENTS, RULES, antecedent_names
+from fuzzy_yaw_ros.core.rules import antecedent_names, MAMDANI_CONSEQUENTS, RULES
 from fuzzy_yaw_ros.errors import InputError
+import numpy as np
+import pytest
 
 
 # -- features (section 3.3) ---------------------------------------------------

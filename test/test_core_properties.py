@@ -1,14 +1,26 @@
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Property tests of the core: finite outputs, bounded Mamdani, no leakage."""
 
-import numpy as np
-import pytest
-from hypothesis import given, settings
-from hypothesis import strategies as st
-
-from fuzzy_yaw_ros.core import MamdaniYaw, SugenoYaw, box_features, model_inputs
+from fuzzy_yaw_ros.core import box_features, MamdaniYaw, model_inputs, SugenoYaw
 from fuzzy_yaw_ros.core.features import box_features_one
 from fuzzy_yaw_ros.errors import InputError
 from fuzzy_yaw_ros.eval.protocol import n_train_for, split_indices
+from hypothesis import given, settings, strategies as st
+import numpy as np
+import pytest
 from synthetic import synthetic_boxes
 
 _BOXES, _YAW = synthetic_boxes(1500, seed=21)
@@ -68,7 +80,8 @@ def test_fit_uses_training_rows_only(seed, shift, n):
     y[test] = y[test] + shift
     s = SugenoYaw().fit(X[train], y[train])
     m = MamdaniYaw().fit(X[train], y[train])
-    assert np.array_equal(s.coef_, ref_s.coef_) and np.array_equal(s.breakpoints_, ref_s.breakpoints_)
+    assert np.array_equal(s.coef_, ref_s.coef_)
+    assert np.array_equal(s.breakpoints_, ref_s.breakpoints_)
     assert np.array_equal(m.norm_, ref_m.norm_) and m.theta_min_ == ref_m.theta_min_
 
 

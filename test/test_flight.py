@@ -1,19 +1,32 @@
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """`fuzzy-yaw fly`: the closed loop, its controllers, outputs, recording and failure modes."""
 
 import csv
 import json
 import math
 
-import numpy as np
-import pytest
-
 from fuzzy_yaw_ros import cli
 from fuzzy_yaw_ros.core import load_model
 from fuzzy_yaw_ros.data.simulator import SimConfig
-from fuzzy_yaw_ros.eval.flight import (controllers_from, fly, flight_metrics, FlightConfig,
+from fuzzy_yaw_ros.eval.flight import (controllers_from, flight_metrics, FlightConfig, fly,
                                        in_process_node, make_scenario, write_flight_bag)
 from fuzzy_yaw_ros.eval.fly import scene_defaults
 from fuzzy_yaw_ros.live import default_model_path, default_settings
+import numpy as np
+import pytest
 
 SUGENO = str(default_model_path())
 
@@ -95,8 +108,12 @@ def test_oracle_answers_the_motion_capture_bearing_and_pinhole_comes_close(cross
 
 
 def test_lost_target_zero_stops_the_turn_silent_holds_it():
-    """Too slow to follow the crossings: the target is lost; `zero` stops turning, `silent`
-    keeps the last command. (No false positives: the node would take one for the target.)"""
+    """
+    Too slow to follow the crossings: the target is lost.
+
+    `zero` stops turning, `silent` keeps the last command. (No false positives: the node would take
+    one for the target.)
+    """
     scn = scenario(20.0, seed=1, scene={'false_positive_rate': 0.0}, scenario='crossing',
                    max_yaw_rate_deg_s=10.0)
     runs = {b: flights(scn, ['oracle'], default_settings(lost_target_behavior=b))['oracle']
@@ -213,8 +230,11 @@ def test_fly_refuses_to_replace_a_directory_that_is_not_its_output(tmp_path, cap
 
 
 def test_live_node_flies_like_the_in_process_pipeline(tmp_path, vision_msgs_install):
-    """The model in a real yaw_node child process over loopback DDS, in real time: the same
-    frames in view within 1 %, every frame answered."""
+    """
+    The model in a real yaw_node child process over loopback DDS, in real time.
+
+    The same frames in view within 1 %, every frame answered.
+    """
     out = tmp_path / 'live'
     camera = str(default_model_path('sugeno_camera.json'))
     assert cli.main(['fly', '--out', str(out), '--seconds', '8', '--seed', '1',
@@ -232,13 +252,20 @@ def test_live_node_flies_like_the_in_process_pipeline(tmp_path, vision_msgs_inst
 
 @pytest.fixture(scope='module')
 def camera_model():
-    """The shipped camera-feature Sugeno, fitted on the sample (640x480, 60 deg, pitch 25)."""
+    """
+    Return the shipped camera-feature Sugeno, fitted on the sample (640x480, 60 deg.
+
+    Pitch 25).
+    """
     return str(default_model_path('sugeno_camera.json'))
 
 
 def test_camera_model_keeps_tracking_on_another_lens_where_the_paper_model_errs(camera_model):
-    """A wide, barrel-distorted 1280x720 lens: the camera-feature model's corrections stay
-    right; the paper model's image-normalised features now mean other bearings."""
+    """
+    A wide, barrel-distorted 1280x720 lens: the camera-feature model's corrections stay right.
+
+    The paper model's image-normalised features now mean other bearings.
+    """
     lens = {'image_size': (1280, 720), 'focal_px': 640.0,
             'distortion': (-0.25, 0.06, 0.0, 0.0, 0.0)}
     scn = scenario(20.0, seed=1, scene=lens, scenario='crossing')

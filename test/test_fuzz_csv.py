@@ -1,4 +1,19 @@
-"""Fuzzed samples CSV files: mutated cells, headers, ragged rows and damaged bytes.
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Fuzzed samples CSV files: mutated cells, headers, ragged rows and damaged bytes.
 
 Every file reads correctly or fails with a DataFileError naming the file, the
 line and, where there is one, the column.
@@ -9,17 +24,14 @@ import io
 import math
 import re
 
-from hypothesis import given, settings
-from hypothesis import strategies as st
-import numpy as np
-import pytest
-
 from fuzzing import BOXES, byte_mutation, FIXTURES_OK, note, offsets, predict_finite, Quiet, YAW
 from fuzzy_yaw_ros.core import box_features
 from fuzzy_yaw_ros.data.csv_io import (BOX_COLUMNS, COLUMNS, read_samples_csv, Samples,
                                        write_samples_csv)
 from fuzzy_yaw_ros.errors import DataFileError
-
+from hypothesis import given, settings, strategies as st
+import numpy as np
+import pytest
 
 _CSV_ROWS = 8
 
@@ -39,7 +51,8 @@ def valid_csv(tmp_path_factory):
 
 
 def _csv_text(header, rows, blank_before=()):
-    """CSV text; a blank line before each row index in blank_before (readers skip them).
+    """
+    CSV text; a blank line before each row index in blank_before (readers skip them).
 
     Lines end in CRLF, so the writer quotes every cell holding a CR or LF.
     """
@@ -58,7 +71,11 @@ def _breaks(cells):
 
 
 def _csv_outcome(path, require_labels=True):
-    """The samples read, or the DataFileError message (which names the file, on one line)."""
+    """
+    Return return the samples read, or the DataFileError message (which names the file.
+
+    On one line).
+    """
     try:
         samples = read_samples_csv(path, require_labels=require_labels)
     except DataFileError as err:
@@ -172,7 +189,7 @@ def _write(path, text):
 
 
 def _reference(valid_csv, scratch):
-    """The samples of the unchanged CSV."""
+    """Return the samples of the unchanged CSV."""
     text = _csv_text(valid_csv['header'], valid_csv['rows'])
     return read_samples_csv(_write(scratch / 'reference.csv', text))
 
@@ -230,7 +247,7 @@ _CSV_ROW = '0.5,10,10,20,30,640,480,1.5\n'
 
 
 def test_csv_byte_order_mark_is_not_part_of_the_first_column(scratch):
-    """The stamp column was named '\\ufeffstamp' and silently lost."""
+    r"""The stamp column was named '\ufeffstamp' and silently lost."""
     _, samples = _reads(scratch, '\ufeff' + _CSV_HEAD + _CSV_ROW)
     assert samples.stamp.tolist() == [0.5]
 

@@ -1,4 +1,19 @@
-"""Fuzzed boxes: box -> features, scalar and vectorized.
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Fuzzed boxes: box -> features, scalar and vectorized.
 
 Any values of any type and shape end in finite features (and finite yaws from
 both models) or in an InputError on one line; the scalar path and the vectorized
@@ -8,16 +23,13 @@ one agree on both.
 import math
 import warnings
 
-from hypothesis import given, settings
-from hypothesis import strategies as st
-import numpy as np
-import pytest
-
 from fuzzing import note, predict_finite
 from fuzzy_yaw_ros.core import box_features
 from fuzzy_yaw_ros.core.features import box_features_one, MAX_IMAGE_SIDE
 from fuzzy_yaw_ros.errors import InputError
-
+from hypothesis import given, settings, strategies as st
+import numpy as np
+import pytest
 
 _ANY_FLOAT = st.floats(allow_nan=True, allow_infinity=True, allow_subnormal=True)
 _EDGE_FLOATS = st.sampled_from([0.0, -0.0, 1.0, -1.0, 5e-324, -5e-324, 2.2e-308, 1e-300,
@@ -31,7 +43,7 @@ _ANY_VALUE = st.one_of(_NUMBER, _NOT_A_NUMBER)
 
 
 def _check_features(f):
-    """Accepted features are finite with a positive area and aspect ratio."""
+    """Return accept features are finite with a positive area and aspect ratio."""
     f = np.asarray(f, dtype=float)
     assert np.isfinite(f).all()
     assert (f[..., 2] > 0).all() and (f[..., 3] > 0).all()
@@ -51,8 +63,12 @@ def _outcome(fn, *args):
 
 @st.composite
 def _numeric_boxes(draw):
-    """(box, width, height): a box inside its image, some of the six values then replaced
-    by arbitrary numbers (all six now and then)."""
+    """
+    (box, width, height).
+
+    A box inside its image, some of the six values then replaced by arbitrary numbers (all six now
+    and then).
+    """
     w = draw(st.one_of(st.integers(1, 5000), st.floats(1e-3, 1e6)), label='width')
     h = draw(st.one_of(st.integers(1, 5000), st.floats(1e-3, 1e6)), label='height')
     x1, x2 = sorted(draw(st.floats(0, 1), label='x') * w for _ in range(2))
@@ -102,8 +118,8 @@ _IMAGE_SIZE = st.one_of(_ANY_VALUE, st.lists(_NUMBER, max_size=4),
 
 
 @settings(max_examples=600, deadline=None)
-@given(st.one_of(_nested(_ANY_VALUE), st.lists(st.lists(_NUMBER, min_size=4, max_size=4),
-                                                 max_size=6),
+@given(st.one_of(_nested(_ANY_VALUE),
+                 st.lists(st.lists(_NUMBER, min_size=4, max_size=4), max_size=6),
                  st.sampled_from([np.empty((0, 4)), np.empty(0), np.empty((2, 0)),
                                   np.zeros((1, 1, 4))])),
        _IMAGE_SIZE, _IMAGE_SIZE)

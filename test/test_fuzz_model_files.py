@@ -1,4 +1,19 @@
-"""Fuzzed model files: mutated documents, damaged bytes, numbers of any size.
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Fuzzed model files: mutated documents, damaged bytes, numbers of any size.
 
 A file loads into a model that predicts finite yaws, or fails with a
 ModelFileError naming the file and the field.
@@ -8,15 +23,13 @@ import copy
 import json
 import math
 
-from hypothesis import given, settings
-from hypothesis import strategies as st
-import numpy as np
-import pytest
-
 from fuzzing import byte_mutation, FIXTURES_OK, MODELS, note, Quiet
 from fuzzy_yaw_ros.core import load_model, save_model
 from fuzzy_yaw_ros.core.mamdani import output_grid, output_sets
 from fuzzy_yaw_ros.errors import ModelFileError
+from hypothesis import given, settings, strategies as st
+import numpy as np
+import pytest
 
 
 def _saved(model, scratch):
@@ -31,7 +44,11 @@ _TYPICAL = np.array(np.meshgrid(np.linspace(0, 1, 6), np.geomspace(1e-4, 0.5, 5)
 
 
 def _load_outcome(path):
-    """The loaded model, or None after a ModelFileError that names the file on one line."""
+    """
+    Return return the loaded model.
+
+    Or None after a ModelFileError that names the file on one line.
+    """
     try:
         model = load_model(path)
     except ModelFileError as err:
@@ -75,7 +92,7 @@ _JSON_VALUE = st.one_of(
 
 @st.composite
 def _document_mutation(draw, doc):
-    """(a changed copy of doc, what was done) for the structural mutations."""
+    """Return return (a changed copy of doc, what was done) for the structural mutations."""
     doc = copy.deepcopy(doc)
     paths = list(_paths(doc))
     op = draw(st.sampled_from(['delete', 'extra', 'replace', 'replace', 'resize', 'header']))
@@ -86,8 +103,8 @@ def _document_mutation(draw, doc):
                                   _JSON_VALUE))
         return doc, op
     if op == 'extra':
-        node = _node(doc, draw(st.sampled_from([()] + [p for p, v in paths
-                                                         if isinstance(v, dict)])))
+        dicts = [p for p, v in paths if isinstance(v, dict)]
+        node = _node(doc, draw(st.sampled_from([()] + dicts)))
         node[draw(st.text(max_size=6))] = draw(_JSON_VALUE)
         return doc, op
     if op == 'resize':
@@ -146,7 +163,11 @@ def test_damaged_model_bytes_load_cleanly_or_fail_naming_the_file(model_document
 
 
 def _with_label_range(doc, theta_min, theta_max):
-    """A Mamdani document's label range, with the output sets and grid that follow from it."""
+    """
+    Return return a Mamdani document's label range.
+
+    With the output sets and grid that follow from it.
+    """
     with np.errstate(all='ignore'):
         sets, grid = output_sets(theta_min, theta_max), output_grid(theta_min, theta_max)
     m = doc['mamdani']
@@ -207,7 +228,7 @@ def test_model_numbers_near_the_float_range_are_refused(model_documents, scratch
 
 
 def test_model_number_beyond_the_float_range_is_refused(model_documents, scratch):
-    """json reads 1e400 as inf: it loaded, and saving the model again raised ValueError."""
+    """Check json reads 1e400 as inf: it loaded, and saving the model again raised ValueError."""
     path = scratch / 'overflow.json'
     doc = _model_doc(model_documents, 'sugeno', lambda d: d['provenance'].update(x=1.5))
     text = json.dumps(doc)

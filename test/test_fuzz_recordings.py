@@ -1,4 +1,19 @@
-"""Fuzzed recordings: cut or overwritten files, garbage messages and metadata, no bag.
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Fuzzed recordings: cut or overwritten files, garbage messages and metadata, no bag.
 
 With and without --salvage.
 Extraction gives finite samples that the original recording also gives, or a
@@ -10,17 +25,14 @@ import re
 import shutil
 import sqlite3
 
-from hypothesis import given, settings
-from hypothesis import strategies as st
-import numpy as np
-import pytest
-
 import bagkit
 from fuzzing import FIXTURES_OK, note, offsets, Quiet
 from fuzzy_yaw_ros.core import model_inputs
 from fuzzy_yaw_ros.data.sources import add_source_arguments, load_recordings
 from fuzzy_yaw_ros.errors import DataFileError
-
+from hypothesis import given, settings, strategies as st
+import numpy as np
+import pytest
 
 # name: (storage, compression) of the recordings fuzzed (zstd compresses each message)
 _STORAGES = {'mcap': ('mcap', None), 'sqlite3': ('sqlite3', None),
@@ -45,7 +57,7 @@ def _storage_file(bag):
 
 
 def _extract(bag, salvage):
-    """(samples, summary) as `fuzzy-yaw extract BAG [--salvage]` reads them."""
+    """Return return (samples, summary) as `fuzzy-yaw extract BAG [--salvage]` reads them."""
     parser = argparse.ArgumentParser()
     add_source_arguments(parser)
     args = parser.parse_args([str(bag)] + (['--salvage'] if salvage else []))
@@ -53,7 +65,11 @@ def _extract(bag, salvage):
 
 
 def _bag_outcome(bag, salvage):
-    """(samples, summary), or None after a DataFileError that names the recording on one line."""
+    """
+    Return return (samples, summary).
+
+    Or None after a DataFileError that names the recording on one line.
+    """
     try:
         samples, summary = _extract(bag, salvage)
     except DataFileError as err:
@@ -69,13 +85,13 @@ def _bag_outcome(bag, salvage):
 
 
 def _rows(samples):
-    """{detection stamp: (c_x, area, aspect_ratio, yaw)}."""
+    """Return {detection stamp: (c_x, area, aspect_ratio, yaw)}."""
     return {int(t): tuple(x) + (y,) for t, x, y in zip(samples.stamp_ns, samples.X,
                                                        samples.yaw_deg)}
 
 
 def _copy_bag(bag, scratch, name):
-    """An empty copy of the bag directory (metadata.yaml only) at scratch/name."""
+    """Return an empty copy of the bag directory (metadata.yaml only) at scratch/name."""
     target = scratch / name
     shutil.rmtree(target, ignore_errors=True)
     target.mkdir()
@@ -85,7 +101,7 @@ def _copy_bag(bag, scratch, name):
 
 @st.composite
 def _overwritten(draw, data):
-    """data with random byte ranges overwritten (its length kept)."""
+    """Return data with random byte ranges overwritten (its length kept)."""
     out = bytearray(data)
     for _ in range(draw(st.integers(1, 3), label='ranges')):
         at = draw(offsets(len(out)), label='at')
@@ -215,7 +231,11 @@ def test_directories_that_hold_no_bag(scratch, names, content, salvage):
 # Regressions: the smallest inputs of the bugs the tests above found.
 
 def _salvage_bag(bags, scratch, kind='mcap'):
-    """A copy of a fuzzed bag whose storage file is cut in half, so only a salvage reads it."""
+    """
+    Return a copy of a fuzzed bag whose storage file is cut in half.
+
+    So only a salvage reads it.
+    """
     original, raw, _ = bags[kind]
     bag = _copy_bag(original, scratch, 'regression')
     (bag / _storage_file(original).name).write_bytes(raw[:len(raw) // 2])
@@ -223,8 +243,12 @@ def _salvage_bag(bags, scratch, kind='mcap'):
 
 
 def _refused_sqlite_bag(bags, scratch, kind, sql):
-    """A copy of a sqlite3 bag changed by `sql`, whose metadata.yaml rosbags refuses
-    (version 99), so that only a salvage reads its storage file."""
+    """
+    Return a copy of a sqlite3 bag changed by `sql`.
+
+    Whose metadata.yaml rosbags refuses (version 99), so that only a salvage reads its storage
+    file.
+    """
     bag, db = _salvage_bag(bags, scratch, kind)
     db.write_bytes(bags[kind][1])
     with sqlite3.connect(db) as con:
@@ -261,7 +285,7 @@ def test_salvage_of_a_sqlite_file_claiming_terabytes(bags, scratch):
 
 @pytest.mark.parametrize('sql', [
     "UPDATE messages SET data = 'text' WHERE id = 5",   # TypeError in the pose fast path
-    "UPDATE messages SET data = 7 WHERE id = 5",        # TypeError
+    'UPDATE messages SET data = 7 WHERE id = 5',        # TypeError
     "UPDATE messages SET timestamp = 'x' WHERE id = 5",  # TypeError in the summary
 ])
 @pytest.mark.parametrize('salvage', [False, True])

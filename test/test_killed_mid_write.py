@@ -1,4 +1,19 @@
-"""A writer command killed at any moment never damages its output (issue 6).
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+A writer command killed at any moment never damages its output (issue 6).
 
 `fuzzy-yaw fit` (a model file) and `fuzzy-yaw extract` (a 1.2 MB CSV from the
 shipped bag) are killed with SIGKILL, SIGTERM or SIGINT at moments drawn
@@ -21,6 +36,7 @@ FUZZY_YAW_KILL_SEED=N repeats them.
 import collections
 import errno
 import os
+from pathlib import Path
 import random
 import signal
 import stat
@@ -28,13 +44,11 @@ import subprocess
 import sys
 import threading
 import time
-from pathlib import Path
-
-import numpy as np
-import pytest
 
 from fuzzy_yaw_ros.core import load_model
 from fuzzy_yaw_ros.data.csv_io import read_samples_csv
+import numpy as np
+import pytest
 
 BAG = Path(__file__).resolve().parents[1] / 'bags' / 'sample_arena'
 SEED = int(os.environ.get('FUZZY_YAW_KILL_SEED') or random.SystemRandom().randrange(2 ** 32))
@@ -69,9 +83,12 @@ def signature(path):
 
 
 def kill_once(cmd, out, signum, delay=None):
-    """Run `cmd`, send `signum` after `delay` s (None: as soon as the write
-    starts, i.e. a temporary file appears or `out` changes). Returns (where
-    the kill landed, exit status, stderr)."""
+    """
+    Run `cmd`, send `signum` after `delay` s (None: as soon as the write starts, i.e.
+
+    A temporary file appears or `out` changes). Returns (where the kill landed, exit status,
+    stderr).
+    """
     before = signature(out)
     t0 = time.monotonic()
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
@@ -91,7 +108,7 @@ def kill_once(cmd, out, signum, delay=None):
 
 
 def check_outcome(what, out, signum, rc, err, old, new, others):
-    """The old bytes or the new ones, the right exit status, no stray file."""
+    """Return the old bytes or the new ones, the right exit status, no stray file."""
     # A SIGINT inside the interpreter's own start-up (importing site, or runpy) is
     # reported by CPython itself, status 1: long before any of our code runs.
     in_startup = rc == 1 and signum == signal.SIGINT and any(
@@ -124,7 +141,7 @@ def report(title, tally):
 
 @pytest.fixture(scope='module')
 def extracted(tmp_path_factory):
-    """The shipped bag's samples CSV (reference bytes) and an unkilled run's duration."""
+    """Return the shipped bag's samples CSV (reference bytes) and an unkilled run's duration."""
     path = tmp_path_factory.mktemp('extract') / 'reference.csv'
     seconds = timed_run(cli('extract', BAG, '--out', path))
     return path.read_bytes(), seconds
@@ -185,10 +202,12 @@ def test_killed_extract_leaves_old_or_complete_csv(tmp_path, extracted):
 
 
 def test_sigint_and_sigterm_exit_with_one_line(tmp_path):
-    """130 / 143 and `fuzzy-yaw fit: interrupted (SIG...)`, no traceback, no file.
+    """
+    130 / 143 and `fuzzy-yaw fit: interrupted (SIG...)`, no traceback, no file.
 
     The CSV is a FIFO: the command blocks reading it (inside cli.main) until
-    the signal comes, so the signal surely lands inside the command."""
+    the signal comes, so the signal surely lands inside the command.
+    """
     fifo, out = tmp_path / 'data.csv', tmp_path / 'model.json'
     os.mkfifo(fifo)
     for signum in (signal.SIGINT, signal.SIGTERM):
@@ -213,8 +232,11 @@ def test_sigint_and_sigterm_exit_with_one_line(tmp_path):
 
 
 def test_atomic_open_fsyncs_the_file_then_the_directory_entry(tmp_path, monkeypatch):
-    """Durability after a power cut: the data before the rename, the directory
-    (the new entry) after it."""
+    """
+    Durability after a power cut.
+
+    The data before the rename, the directory (the new entry) after it.
+    """
     import fuzzy_yaw_ros.atomic as atomic
     out = tmp_path / 'model.json'
     out.write_text('old')
@@ -255,8 +277,11 @@ def test_replace_directory_swaps_whole_directories_and_puts_the_old_back_on_fail
 
 @pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM])
 def test_a_signal_held_during_the_imports_ends_in_one_line(signum, capsys):
-    """The executable holds SIGINT/SIGTERM while it imports (entry.py); one that
-    arrived meanwhile is raised where cli.main handles it: one line, 128 + N."""
+    """
+    The executable holds SIGINT/SIGTERM while it imports (entry.py).
+
+    One that arrived meanwhile is raised where cli.main handles it: one line, 128 + N.
+    """
     from fuzzy_yaw_ros import cli
     held = signal.pthread_sigmask(signal.SIG_BLOCK, {signum})
     try:

@@ -1,11 +1,25 @@
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The live pipeline alone (no rclpy): the node's decisions with injected clocks."""
 
 import subprocess
 import sys
 
 from fuzzy_yaw_ros import live
-import pytest
 from fuzzy_yaw_ros.core import load_model
+import pytest
 from ros_fixtures import H, offline_yaw_deg, REPO, W
 
 BOX = (300.0, 180.0, 380.0, 300.0)
@@ -105,7 +119,11 @@ def test_settings_table_refuses_unknown_choices():
 
 
 def test_camera_info_of_absurd_size_is_rejected(model_files):
-    """width = height = 2**32 - 1 is no camera: counted as rejected, the size stays unknown."""
+    """
+    Check check width = height = 2**32 - 1 is no camera.
+
+    Counted as rejected, the size stays unknown.
+    """
     clocks = FakeClocks()
     p = live.LivePipeline(load_model(model_files['sugeno']), live.default_settings(),
                           now_ns=clocks.now_ns, monotonic=clocks.monotonic)

@@ -1,16 +1,33 @@
-"""yaw_node's camera mode, live on an in-process executor: K/D from CameraInfo,
-no_output.no_intrinsics, camera_pitch_deg, and a paper model's camera mismatch WARN."""
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+yaw_node's camera mode, live on an in-process executor.
+
+K/D from CameraInfo, no_output.no_intrinsics, camera_pitch_deg, and a paper model's camera mismatch
+WARN.
+"""
 
 import math
-
-import numpy as np
-import pytest
-from rclpy.parameter import Parameter
 
 from fuzzy_yaw_ros.core import load_model, save_model
 from fuzzy_yaw_ros.core.camera import camera_features, CameraModel
 from fuzzy_yaw_ros.core.camera_sugeno import CameraSugenoYaw
 from fuzzy_yaw_ros.ros import yaw_node as yn
+import numpy as np
+import pytest
+from rclpy.parameter import Parameter
 from ros_fixtures import diag_values, YawProbe
 
 REPO_CAMERA = CameraModel(640, 480, 400.0, 400.0, 320.0, 240.0, (-0.2, 0.04, 0.0, 0.0, 0.0),
@@ -20,7 +37,7 @@ BOXES = [(100, 200, 160, 260), (300, 180, 380, 300), (500, 220, 560, 250)]
 
 @pytest.fixture(scope='module')
 def camera_model_file(tmp_path_factory):
-    """A camera-feature model fitted on boxes of REPO_CAMERA with a smooth bearing law."""
+    """Return a camera-feature model fitted on boxes of REPO_CAMERA with a smooth bearing law."""
     rng = np.random.default_rng(2)
     cx, cy = rng.uniform(40, 600, 600), rng.uniform(120, 400, 600)
     bw = rng.uniform(20, 90, 600)

@@ -1,12 +1,29 @@
-"""yaw_node under faults: each case's behaviour is the one the module docstrings of
-fuzzy_yaw_ros/live.py and ros/yaw_node.py define (and the README's Reliability section documents)."""
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+yaw_node under faults.
+
+Each case's behaviour is the one the module docstrings of fuzzy_yaw_ros/live.py and ros/yaw_node.py
+define (and the README's Reliability section documents).
+"""
 
 import math
 import time
 
 import pytest
 from rclpy.parameter import Parameter
-
 from ros_fixtures import (detection_array, diag_values, H, offline_yaw_deg, offline_yaws_deg,
                           reliable_qos, W)
 from test_yaw_node import BOXES, started
@@ -26,8 +43,12 @@ def det_cls(vision_msgs_install):
 # ---------------------------------------------------------------- the model file
 
 def test_model_file_deleted_garbled_or_swapped_while_running(ros, model_files, tmp_path):
-    """Replacing the file changes nothing until a reload; a failed reload keeps the
-    model in service and says which; a valid file of the other kind switches."""
+    """
+    Replacing the file changes nothing until a reload.
+
+    A failed reload keeps the model in service and says which; a valid file of the other kind
+    switches.
+    """
     live = tmp_path / 'live.json'
     live.write_bytes(model_files['sugeno'].read_bytes())
     node, probe = started(ros, live)
@@ -73,8 +94,12 @@ def test_model_file_deleted_garbled_or_swapped_while_running(ros, model_files, t
 
 
 def test_reloads_during_a_stream_lose_nothing_and_mix_no_models(ros, model_files, tmp_path):
-    """Every frame of a stream interleaved with good and bad reloads is answered by
-    exactly one of the two models: the one in service when the frame arrived."""
+    """
+    Check that every frame of a stream with good and bad reloads gets one model's answer.
+
+    Exactly one of the two models answers each frame: the one in service when the frame
+    arrived.
+    """
     live = tmp_path / 'live.json'
     live.write_bytes(model_files['sugeno'].read_bytes())
     node, probe = started(ros, live)
@@ -169,8 +194,11 @@ def test_max_detection_age_drops_frames_from_the_past(ros, model_files, det_cls)
 
 
 def test_node_clock_jumps_are_counted_and_do_not_move_the_target_timeout(ros, model_files):
-    """Sim time jumping 1000 s forward must not declare a loss, and sim time stopping
-    must not prevent one: the timeout runs on the steady clock."""
+    """
+    Sim time jumping 1000 s forward must not declare a loss.
+
+    And sim time stopping must not prevent one: the timeout runs on the steady clock.
+    """
     from builtin_interfaces.msg import Time
     from rosgraph_msgs.msg import Clock
     node, probe = started(ros, model_files['sugeno'], use_sim_time=True, target_timeout=0.5)
@@ -256,14 +284,18 @@ def test_a_10x_burst_with_reliable_input_loses_nothing(ros, model_files):
 
 
 def test_a_burst_on_sensor_data_qos_keeps_the_newest_frames_in_order(ros, model_files):
-    """Best effort, depth 5: frames the node cannot take are dropped by the
-    middleware, oldest first; what it answers is in order and the newest is answered."""
+    """
+    Best effort, depth 5: frames the node cannot take are dropped by the middleware, oldest first.
+
+    What it answers is in order and the newest is answered.
+    """
     from fuzzy_yaw_ros.ros import yaw_node as yn
     node, probe = started(ros, model_files['sugeno'])
     node_be = ros.add(yn.YawNode('yaw_node_be', context=ros.context, parameter_overrides=[
         Parameter('model_path', value=str(model_files['sugeno'])),
         Parameter('detection_type', value='roi'), Parameter('image_width', value=W),
-        Parameter('image_height', value=H)], cli_args=['--ros-args', '-r', 'yaw_correction:=yaw_be']))
+        Parameter('image_height', value=H)],
+        cli_args=['--ros-args', '-r', 'yaw_correction:=yaw_be']))
     from std_msgs.msg import Float64
     got = []
     probe.peer.create_subscription(Float64, 'yaw_be', lambda m: got.append(m.data), 100)
@@ -273,7 +305,7 @@ def test_a_burst_on_sensor_data_qos_keeps_the_newest_frames_in_order(ros, model_
     for box in BURST_BOXES:
         send(box)
     assert ros.spin_until(lambda: got and deg_of(got)[-1] == pytest.approx(expected[-1],
-                                                                          abs=1e-9),
+                                                                           abs=1e-9),
                           timeout=10.0)
     ros.spin_for_idle()
     answered = [min(range(len(expected)), key=lambda i: abs(expected[i] - v))

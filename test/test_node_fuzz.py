@@ -1,7 +1,23 @@
-"""A live fuzz of yaw_node: over 11,000 random Detection2DArray, RegionOfInterest and
-CameraInfo messages (NaN, inf, huge, negative, zero-size, unknown classes, scores
-outside [0, 1], stamps out of order, jumping back or garbage) published at four
-nodes on one executor.
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+A live fuzz of yaw_node.
+
+Over 11,000 random Detection2DArray, RegionOfInterest and CameraInfo messages (NaN, inf, huge,
+negative, zero-size, unknown classes, scores outside [0, 1], stamps out of order, jumping back or
+garbage) published at four nodes on one executor.
 
 The nodes must stay up, publish only finite values inside the clamp, and account
 for every message: messages_in = sent = accepted + the no_output counters. Two
@@ -14,16 +30,15 @@ import math
 import os
 import time
 
-import numpy as np
-import pytest
-from rclpy.parameter import Parameter
-
 from fuzzy_yaw_ros import live
 from fuzzy_yaw_ros.core import box_features, load_model, model_inputs
 from fuzzy_yaw_ros.core.features import valid_image_size
 from fuzzy_yaw_ros.core.selection import select_target
 from fuzzy_yaw_ros.errors import InputError
 from fuzzy_yaw_ros.ros import yaw_node as yn
+import numpy as np
+import pytest
+from rclpy.parameter import Parameter
 from ros_fixtures import diag_values, reliable_qos
 
 N_DETECTION_ARRAYS = 7000
@@ -150,7 +165,7 @@ class Expected:
         self.newest = None
 
     def stale(self, stamp_ns):
-        """The documented stamp rule, in the test's own words."""
+        """Return the documented stamp rule, in the test's own words."""
         if stamp_ns == 0:
             return False
         if self.newest is not None and stamp_ns < self.newest \
@@ -226,8 +241,8 @@ def test_live_fuzz_of_the_node(ros, model_files, vision_msgs_install):
         n_info += 1
         n_info_bad += not valid_image_size(w, h)
         size = (w, h) if valid_image_size(w, h) else size
-        assert ros.spin_until(lambda: all(node.pipeline.counters.camera_info_in == n_info for node in nodes
-                                          if node is not cam_roi)), where
+        assert ros.spin_until(lambda: all(node.pipeline.counters.camera_info_in == n_info
+                                          for node in nodes if node is not cam_roi)), where
         for start_i in range(0, BLOCK, BATCH):
             for _ in range(BATCH):
                 msg, cands, stamp_ns = fuzz.detection_array(msg_types)
@@ -248,10 +263,14 @@ def test_live_fuzz_of_the_node(ros, model_files, vision_msgs_install):
                     random_info_pub.publish(info)
                     n_random_info += 1
                     n_random_info_bad += not valid_image_size(info.width, info.height)
-            assert ros.spin_until(lambda: exact_det.pipeline.counters.messages_in == stateful_det.pipeline.counters.messages_in == sent_det
-                                  and exact_roi.pipeline.counters.messages_in == cam_roi.pipeline.counters.messages_in == sent_roi
-                                  and cam_roi.pipeline.counters.camera_info_in == n_random_info, timeout=30.0), where
-    assert ros.spin_until(lambda: all(len(got[n.get_name()]) == n.pipeline.counters.published for n in nodes),
+
+            def received():
+                return ([n.pipeline.counters.messages_in for n in nodes]
+                        == [sent_det, sent_det, sent_roi, sent_roi]
+                        and cam_roi.pipeline.counters.camera_info_in == n_random_info)
+            assert ros.spin_until(received, timeout=30.0), where
+    assert ros.spin_until(lambda: all(len(got[n.get_name()]) == n.pipeline.counters.published
+                                      for n in nodes),
                           timeout=10.0), where
     ros.spin_for_idle(0.3)
 
@@ -280,6 +299,7 @@ def test_live_fuzz_of_the_node(ros, model_files, vision_msgs_install):
             assert rejected == e.rejected, (name, where)
     # Every outcome the rules define occurred, so none of them went untested.
     assert set(expected['fuzz_det'].no_output) >= {
-        'no_detections', 'wrong_class', 'low_score', live.ALL_BOXES_INVALID, live.OUT_OF_ORDER}, where
+        'no_detections', 'wrong_class', 'low_score', live.ALL_BOXES_INVALID,
+        live.OUT_OF_ORDER}, where
     assert set(expected['fuzz_det'].rejected) == {'non_finite', 'degenerate', 'outside_image'}
     assert int(diag_values(exact_det)['stamp_jumps']) > 0, where

@@ -1,4 +1,19 @@
-"""Differential tests against the libraries users would pick instead.
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Differential tests against the libraries users would pick instead.
 
 Mamdani vs scikit-fuzzy (skfuzzy.control) built with the same sets, rules and
 operators on the same grid (test/peers.py). They evaluate the same
@@ -19,14 +34,13 @@ normalizes by sum(w) with no eps, so the outputs differ by |y| eps / sum(w)
 plus rounding (test/peers.py:simpful_tolerance).
 """
 
-import numpy as np
-import pytest
-import skfuzzy  # test-only dependencies, pinned in constraints.txt
-
 from fuzzy_yaw_ros.core import MamdaniYaw, SugenoYaw
+import numpy as np
 import peers
 from peers import (centroid_rule_bound, simpful_predict_one, simpful_sugeno, simpful_tolerance,
                    skfuzzy_mamdani, skfuzzy_predict)
+import pytest
+import skfuzzy  # test-only dependencies, pinned in constraints.txt
 from synthetic import synthetic_samples
 
 pytestmark = pytest.mark.filterwarnings(

@@ -1,16 +1,28 @@
-"""Bags written by the real rosbag2 (test/real_bags, see its README).
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Bags written by the real rosbag2 (test/real_bags, see its README).
 
 None carries detections or poses: `info` must list each one, and `extract`
 must end in one 'required topic missing' line that lists what the bag has,
 never a parser error about an unrelated topic.
 """
 
-import pytest
-
 from bagkit import REAL_BAGS
 from fuzzy_yaw_ros.cli import main
 from fuzzy_yaw_ros.data.bag import deserializer_for, iter_raw_messages
-
 
 # bag folder -> {topic: (type, message count)}
 EXPECTED = {
@@ -25,8 +37,9 @@ EXPECTED = {
         '/test_topic1': ('test_msgs/msg/Strings', 1),
         '/test_topic2': ('test_msgs/msg/Strings', 1)},
     'sqlite3_multiple_files': {'/topic': ('std_msgs/msg/String', 52)},
-    'sqlite3_zstd_file_compression': {'/parameter_events': ('rcl_interfaces/msg/ParameterEvent', 0),
-                                      '/rosout': ('rcl_interfaces/msg/Log', 0)},
+    'sqlite3_zstd_file_compression': {
+        '/parameter_events': ('rcl_interfaces/msg/ParameterEvent', 0),
+        '/rosout': ('rcl_interfaces/msg/Log', 0)},
     'sqlite3_zstd_message_compression': {
         '/parameter_events': ('rcl_interfaces/msg/ParameterEvent', 0),
         '/rosout': ('rcl_interfaces/msg/Log', 758),

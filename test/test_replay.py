@@ -1,18 +1,31 @@
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """`fuzzy-yaw replay` on a small simulated recording: live node vs offline model."""
 
 import re
 import subprocess
 import sys
 
-import pytest
-
 from fuzzy_yaw_ros import cli
+import pytest
 from ros_fixtures import child_env, REPO
 
 
 @pytest.fixture(scope='module')
 def small_bag(tmp_path_factory):
-    """A 4 s simulated arena recording and a Sugeno model fitted on it."""
+    """Return return a 4 s simulated arena recording and a Sugeno model fitted on it."""
     base = tmp_path_factory.mktemp('replay')
     bag = base / 'sim'
     assert cli.main(['simulate', '--out', str(bag), '--seconds', '4', '--seed', '3']) == 0
@@ -28,7 +41,8 @@ def _numbers(text):
     return int(out[1]), int(out[2]), float(diff[1]), int(diff[2])
 
 
-def test_replay_child_node_with_recorded_detection_arrays(small_bag, vision_msgs_install, tmp_path):
+def test_replay_child_node_with_recorded_detection_arrays(small_bag, vision_msgs_install,
+                                                          tmp_path):
     bag, model = small_bag
     yaws = tmp_path / 'yaws.csv'
     proc = subprocess.run([sys.executable, '-m', 'fuzzy_yaw_ros.cli', 'replay', str(bag),
@@ -60,14 +74,18 @@ def test_replay_bad_model_is_one_line(small_bag, tmp_path, capsys):
     bag, _ = small_bag
     assert cli.main(['replay', str(bag), '--model', str(tmp_path / 'none.json')]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and err[0].startswith('fuzzy-yaw replay: error:') and 'none.json' in err[0]
+    assert len(err) == 1 and err[0].startswith('fuzzy-yaw replay: error:')
+    assert 'none.json' in err[0]
 
 
 def test_replay_predicts_the_node_on_out_of_order_stamps_and_a_zero_camera_info(
         small_bag, vision_msgs_install, tmp_path):
-    """A recording with one detection stamped before its predecessor and a CameraInfo of
-    size 0: the node drops the first and ignores the second, and replay expects exactly that."""
-    from bagkit import NS, T0, camera_info, detection_array, write_bag
+    """
+    A recording with one detection stamped before its predecessor and a CameraInfo of size 0.
+
+    The node drops the first and ignores the second, and replay expects exactly that.
+    """
+    from bagkit import camera_info, detection_array, NS, T0, write_bag
     _, model = small_bag
     period = NS // 30
     msgs = [('/camera/camera_info', T0, camera_info(T0))]
@@ -101,12 +119,16 @@ def test_replay_without_model_uses_the_shipped_one_without_ament_prefix_path(
 
 
 def yolo_bag(path, frames=40):
-    """An MCAP recording of yolo_ros output: yolo_msgs DetectionArray (its definition stored
-    in the bag, from test/yolo_msgs_compat) and CameraInfo, one ugv and one person a frame."""
+    """
+    Return an MCAP recording of yolo_ros output.
+
+    Yolo_msgs DetectionArray (its definition stored in the bag, from test/yolo_msgs_compat) and
+    CameraInfo, one ugv and one person a frame.
+    """
     from bagkit import camera_info, header, NS, quat_yaw, T0
     from rosbags.rosbag2 import Writer
     from rosbags.rosbag2.enums import StoragePlugin
-    from rosbags.typesys import get_typestore, get_types_from_msg, Stores
+    from rosbags.typesys import get_types_from_msg, get_typestore, Stores
     store = get_typestore(Stores.ROS2_JAZZY)
     for msg in sorted((REPO / 'test/yolo_msgs_compat/msg').glob('*.msg')):
         store.register(get_types_from_msg(msg.read_text(), f'yolo_msgs/msg/{msg.stem}'))

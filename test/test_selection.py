@@ -1,9 +1,21 @@
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Target choice shared by the node and the trainer."""
 
+from fuzzy_yaw_ros.core.selection import LOW_SCORE, NO_DETECTIONS, select_target, WRONG_CLASS
 import pytest
-
-from fuzzy_yaw_ros.core.selection import (LOW_SCORE, NO_DETECTIONS, WRONG_CLASS,
-                                          select_target)
 
 FRAME = [
     ('person', 0.99, (0, 0, 50, 100)),

@@ -1,4 +1,19 @@
-"""`fuzzy-yaw simulate`: rates, geometry and sign of the labels, timing, storages, determinism.
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+`fuzzy-yaw simulate`: rates, geometry and sign of the labels, timing, storages, determinism.
 
 The label checks use geometry written here from docs/conventions.md (angles and signs), on the
 poses read back from the bag, not the simulator's own helpers.
@@ -8,13 +23,12 @@ import csv
 import math
 from pathlib import Path
 
-import numpy as np
-import pytest
-from rosbags.highlevel import AnyReader
-
 from fuzzy_yaw_ros.cli import main
 from fuzzy_yaw_ros.data.simulator import SimConfig, simulate, write_bag
 from fuzzy_yaw_ros.errors import InputError, SettingsError
+import numpy as np
+import pytest
+from rosbags.highlevel import AnyReader
 
 SECONDS = 12
 W, H = 640, 480

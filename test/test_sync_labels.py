@@ -1,16 +1,28 @@
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Sync and label sign on hand-placed poses (docs/conventions.md, angles and signs)."""
 
 import math
 
+import bagkit
+from fuzzy_yaw_ros.data.recording import extract_samples, RecordingConfig
+from fuzzy_yaw_ros.data.sync import (AFTER_POSES, BEFORE_POSES, INVALID_POSE, POSE_GAP, PoseTrack,
+                                     slerp, wrap_to_180, yaw_label, yaw_of_quaternion)
+from fuzzy_yaw_ros.errors import DataFileError
 import numpy as np
 import pytest
-
-import bagkit
-from fuzzy_yaw_ros.data.recording import RecordingConfig, extract_samples
-from fuzzy_yaw_ros.data.sync import (AFTER_POSES, BEFORE_POSES, INVALID_POSE, POSE_GAP,
-                                     PoseTrack, slerp, wrap_to_180, yaw_label,
-                                     yaw_of_quaternion)
-from fuzzy_yaw_ros.errors import DataFileError
 
 
 def _extract(tmp_path, msgs, storage='mcap', **cfg):
@@ -132,16 +144,20 @@ def test_drops_counted_gap_and_outside(tmp_path):
 
 @pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
 def test_a_pose_without_a_unit_quaternion_labels_nothing(tmp_path, storage):
-    """An all-zero pose (an occluded VICON subject; what a salvaged, zero-padded
-    message decodes to) must not become a label: the fuzzing found a salvaged
-    sqlite3 bag labelling a frame 3.2 deg instead of 18.4 from one such pose."""
+    """
+    An all-zero pose (an occluded VICON subject.
+
+    What a salvaged, zero-padded message decodes to) must not become a label: the fuzzing found a
+    salvaged sqlite3 bag labelling a frame 3.2 deg instead of 18.4 from one such pose.
+    """
     msgs = bagkit.scene(seconds=1.0)
     zeroed = [i for i, m in enumerate(msgs) if m[0] == '/vicon/ugv/ugv'][50]
     topic, t_log, pose = msgs[zeroed]
     pose.pose.position.y = pose.pose.position.z = 0.0
     pose.pose.orientation.x = pose.pose.orientation.y = pose.pose.orientation.z = 0.0
     pose.pose.orientation.w = 0.0
-    good, _ = _extract(tmp_path / 'good', bagkit.scene(seconds=1.0), storage, image_size=(640, 480))
+    good, _ = _extract(tmp_path / 'good', bagkit.scene(seconds=1.0), storage,
+                       image_size=(640, 480))
     samples, summary = _extract(tmp_path, msgs, storage, image_size=(640, 480))
     dropped = summary['bags'][0]['dropped']
     assert dropped == {INVALID_POSE: 1}, dropped

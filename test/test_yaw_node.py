@@ -1,20 +1,33 @@
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """yaw_node on real rclpy, in-process: a private Context and executor per test."""
 
 import math
+from pathlib import Path
 import signal
 import subprocess
 import sys
 import threading
-from pathlib import Path
-
-import pytest
-import yaml
-from rclpy.parameter import Parameter
 
 from fuzzy_yaw_ros import live
 from fuzzy_yaw_ros.ros import yaw_node as yn
+import pytest
+from rclpy.parameter import Parameter
 from ros_fixtures import (child_env, detection_array, diag_values, H, offline_yaw_deg, REPO,
                           RosHarness, W, YawProbe)
+import yaml
 
 BOXES = [(100, 200, 160, 260), (300, 180, 380, 300), (500, 220, 560, 250), (290, 100, 350, 180)]
 
@@ -321,7 +334,8 @@ def test_startup_with_a_bad_model_exits_with_one_line(tmp_path, content):
         env=child_env(), capture_output=True, text=True, timeout=60)
     assert proc.returncode != 0
     lines = proc.stderr.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith('yaw_node: error: ') and 'model.json' in lines[0]
+    assert len(lines) == 1 and lines[0].startswith('yaw_node: error: ')
+    assert 'model.json' in lines[0]
     assert 'Traceback' not in proc.stderr + proc.stdout
 
 
@@ -410,8 +424,11 @@ NODE_EXECUTABLE = [sys.executable, '-c',
 
 
 def run_node_until(args, env, needle, timeout=30.0, then=signal.SIGINT, cmd=NODE_EXECUTABLE):
-    """Start yaw_node as a child, wait for `needle` in its output, send `then`; return
-    (exit status, whole output)."""
+    """
+    Start yaw_node as a child, wait for `needle` in its output, send `then`.
+
+    Return (exit status, whole output).
+    """
     proc = subprocess.Popen([*cmd, *args], env=env, stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True, start_new_session=True)
     lines, seen = [], threading.Event()
@@ -502,9 +519,13 @@ def test_diagnostics_carry_provenance_as_compact_json(ros, model_files):
 
 @pytest.mark.parametrize('needle', ['| rclpy', '| fuzzy_yaw_ros.live', 'model /'])
 def test_ctrl_c_while_starting_is_no_traceback(needle):
-    """Ctrl-C inside rclpy's import, inside ours, and just after the model is loaded (while
-    rclpy makes its executor): the node ends quietly. `-X importtime` reports each import
-    as it completes, which tells the test where the start-up has got to."""
+    """
+    Ctrl-C inside rclpy's import, inside ours.
+
+    And just after the model is loaded (while rclpy makes its executor): the node ends quietly. `-X
+    importtime` reports each import as it completes, which tells the test where the start-up has
+    got to.
+    """
     env = child_env()
     status, text = run_node_until(['--ros-args', '-p', 'detection_type:=roi'], env, needle,
                                   cmd=[sys.executable, '-X', 'importtime', *NODE_EXECUTABLE[1:]])

@@ -1,4 +1,19 @@
-"""Camera geometry: calibrated box -> scale-free, level-frame quantities.
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Camera geometry: calibrated box -> scale-free, level-frame quantities.
 
 Conventions (docs/camera.md): the camera frame is the optical frame (x right,
 y down, z forward). K is [fx 0 cx; 0 fy cy; 0 0 1] in pixels, D follows the
@@ -104,11 +119,11 @@ class CameraModel:
 
     @property
     def K(self):
-        """The 3x3 camera matrix."""
+        """Return the 3x3 camera matrix."""
         return np.array([[self.fx, 0.0, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]])
 
     def with_pitch(self, pitch_deg):
-        """The same camera mounted at another pitch."""
+        """Return the same camera mounted at another pitch."""
         return CameraModel(self.width, self.height, self.fx, self.fy, self.cx, self.cy, self.d,
                            self.distortion_model, pitch_deg)
 
@@ -139,7 +154,8 @@ class CameraModel:
                 f'cx={self.cx:.1f} cy={self.cy:.1f}{lens} pitch {self.pitch_deg:g} deg')
 
     def differs_for_image_features(self, other, tolerance=MISMATCH_TOLERANCE):
-        """True when image-normalised features of `other` mean something else.
+        """
+        Return True when image-normalised features of `other` mean something else.
 
         Size or focal length more than `tolerance` apart (relative), or a
         different lens distortion.
@@ -153,7 +169,8 @@ class CameraModel:
 
 
 def camera_from_info(width, height, k, d=(), distortion_model='plumb_bob', pitch_deg=0.0):
-    """CameraModel from CameraInfo fields, or None when K says "uncalibrated".
+    """
+    Return CameraModel from CameraInfo fields, or None when K says "uncalibrated".
 
     `k` is the row-major 3x3 K; a K of zeros (or fx/fy <= 0) is uncalibrated.
     An empty distortion model with no coefficients is a pinhole camera. Raises
@@ -179,7 +196,8 @@ def camera_from_info(width, height, k, d=(), distortion_model='plumb_bob', pitch
 
 
 def undistort_points(points, camera):
-    """(N, 2) pixel points -> (N, 2) normalised, undistorted image coordinates.
+    """
+    (N, 2) pixel points -> (N, 2) normalised, undistorted image coordinates.
 
     A pinhole camera (all D zero) is two numpy lines; otherwise one OpenCV call
     for the whole batch (undistortPoints for plumb_bob / rational_polynomial,
@@ -213,7 +231,8 @@ def distort_points(normalised, camera):
 
 
 def level_coordinates(xy, pitch_deg):
-    """Normalised rays (N, 2) of a camera pitched down -> the virtual level camera's.
+    """
+    Normalised rays (N, 2) of a camera pitched down -> the virtual level camera's.
 
     Returns (x', y', forward): x' = x / f, y' = (y cos p + sin p) / f with
     f = cos p - y sin p the ray's level-frame forward component (<= 0 means the
@@ -227,7 +246,8 @@ def level_coordinates(xy, pitch_deg):
 
 
 def pinhole_bearing_deg(boxes, camera):
-    """Calibrated pinhole bearing of each box centre, degrees, positive = right.
+    """
+    Calibrated pinhole bearing of each box centre, degrees, positive = right.
 
     atan2(x, cos p - y sin p) of the undistorted box-centre ray: needs no
     training, only the calibration and the mounting pitch.
@@ -246,7 +266,8 @@ def pinhole_bearing_one(u, v, camera):
 
 
 def camera_features(boxes, camera):
-    """(N, 5) camera features (bearing, elevation, area, aspect_ratio, at_border).
+    """
+    (N, 5) camera features (bearing, elevation, area, aspect_ratio, at_border).
 
     Boxes are (x1, y1, x2, y2) pixels in the (distorted) image of `camera`.
     Five points per box (the centre and the four edge midpoints) are undistorted
@@ -289,12 +310,13 @@ def camera_features(boxes, camera):
 
 
 def camera_inputs(features):
-    """The (N, 3) model inputs (bearing, area, aspect_ratio) of camera_features output."""
+    """Return the (N, 3) model inputs (bearing, area, aspect_ratio) of camera_features output."""
     return model_inputs(features)
 
 
 def camera_features_one(x1, y1, x2, y2, camera):
-    """camera_features of one box as a tuple of floats: the live node's path.
+    """
+    camera_features of one box as a tuple of floats: the live node's path.
 
     Plain Python for a pinhole camera (a few us); one five-point OpenCV call
     for a lens with distortion. Same arithmetic as camera_features; the box

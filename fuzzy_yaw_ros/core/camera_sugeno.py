@@ -1,4 +1,19 @@
-"""The camera Takagi-Sugeno model: the pinhole bearing plus a 27-rule residual.
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The camera Takagi-Sugeno model: the pinhole bearing plus a 27-rule residual.
 
 yaw = bearing + r(bearing, area, aspect_ratio), on the camera feature set
 (core/camera.py: level-frame, undistorted, focal-free). r is the paper's
@@ -34,7 +49,8 @@ FEATURE_SET = 'camera'
 
 
 def fit_residual_sugeno(X, residual, ridge):
-    """A SugenoYaw on X fitted to `residual` by ridge least squares.
+    """
+    Return a SugenoYaw on X fitted to `residual` by ridge least squares.
 
     The 108 columns are standardized (each input centred on its q50 and
     scaled by (q95 - q05) / 2) before the penalty, then mapped back, so the
@@ -75,7 +91,8 @@ def set_clamp_range(model, range_):
 
 
 class CameraSugenoYaw(YawModel):
-    """Pinhole bearing + 27-rule TS residual, on camera features.
+    """
+    Pinhole bearing + 27-rule TS residual, on camera features.
 
     fit(F, y) and predict(F) take camera_features() rows (bearing, elevation,
     area, aspect_ratio, at_border). Learned state: interior_ (the residual
@@ -109,7 +126,7 @@ class CameraSugenoYaw(YawModel):
         return np.clip(X, part.range_[:, 0], part.range_[:, 1])
 
     def residual(self, F, own_camera=True):
-        """The learned correction (degrees) added to each row's pinhole bearing."""
+        """Return the learned correction (degrees) added to each row's pinhole bearing."""
         F = np.asarray(F, dtype=float).reshape(-1, 5)
         X = F[:, [0, 2, 3]]
         r = self.interior_.predict(self._clamp(X, self.interior_))
@@ -122,7 +139,8 @@ class CameraSugenoYaw(YawModel):
         return r
 
     def predict(self, F, own_camera=True):
-        """Yaw (degrees, positive right) for camera-feature rows.
+        """
+        Yaw (degrees, positive right) for camera-feature rows.
 
         own_camera: whether the rows come from a camera the model was fitted on
         (only then is the border correction used).
@@ -156,7 +174,7 @@ class CameraSugenoYaw(YawModel):
         return out
 
     def rules_text(self):
-        """The 27 rules of each residual part in words and numbers."""
+        """Return the 27 rules of each residual part in words and numbers."""
         lines = ['yaw = bearing + residual; residual rules (inputs clamped to the training '
                  'range):']
         for name, part in self.parts():
@@ -171,7 +189,7 @@ class CameraSugenoYaw(YawModel):
         return lines
 
     def membership_text(self):
-        """The breakpoints and clamp range of each residual part."""
+        """Return the breakpoints and clamp range of each residual part."""
         lines = []
         for name, part in self.parts():
             rows = zip(CAMERA_INPUTS, part.breakpoints_, part.range_)

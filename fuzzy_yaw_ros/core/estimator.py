@@ -1,4 +1,19 @@
-"""What both fuzzy yaw models share: scikit-learn's estimator contract.
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+What both fuzzy yaw models share: scikit-learn's estimator contract.
 
 The constructor stores no learned state; fit(X, y) (or a model file) sets it,
 in trailing-underscore attributes, and returns the model. Asking an unfitted
@@ -10,7 +25,8 @@ from ..errors import NotFittedError
 
 
 class YawModel:
-    """Base class of SugenoYaw and MamdaniYaw (and models built on them).
+    """
+    Base class of SugenoYaw and MamdaniYaw (and models built on them).
 
     `path` is the model file the model was loaded from (None when fitted in
     memory); `provenance` is where it came from (the file's provenance, or

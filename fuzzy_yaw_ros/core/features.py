@@ -1,4 +1,19 @@
-"""Box -> features, exactly as the paper's section 3.3, vectorized over boxes.
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Box -> features, exactly as the paper's section 3.3, vectorized over boxes.
 
     c_x = ((x1 + x2) / 2) / W      c_y = ((y1 + y2) / 2) / H
     area = (x2 - x1)(y2 - y1) / (W H)
@@ -55,7 +70,8 @@ def _first_bad(mask):
 
 
 def box_features(boxes: ArrayLike, width: ArrayLike, height: ArrayLike) -> np.ndarray:
-    """Return an (N, 4) array (c_x, c_y, area, aspect_ratio) for (N, 4) boxes.
+    """
+    Return an (N, 4) array (c_x, c_y, area, aspect_ratio) for (N, 4) boxes.
 
     `boxes` holds (x1, y1, x2, y2) in pixels; `width`/`height` are scalars or
     (N,) arrays in pixels. Raises InputError naming the first bad row (its
@@ -124,7 +140,8 @@ def box_features(boxes: ArrayLike, width: ArrayLike, height: ArrayLike) -> np.nd
 
 def box_features_one(x1: float, y1: float, x2: float, y2: float, width: float,
                      height: float) -> tuple[float, float, float, float]:
-    """box_features for one box in plain Python: (c_x, c_y, area, aspect_ratio).
+    """
+    box_features for one box in plain Python: (c_x, c_y, area, aspect_ratio).
 
     The live node's path (a few us instead of ~50 us of numpy overhead). Same
     checks in the same order and the same arithmetic, so the values and the
@@ -180,7 +197,8 @@ _OUTSIDE = f'box lies outside the image by more than {OUTSIDE_TOLERANCE:.0%} of 
 
 def outside_image(x1: np.ndarray, y1: np.ndarray, x2: np.ndarray, y2: np.ndarray,
                   width: np.ndarray, height: np.ndarray) -> np.ndarray:
-    """Mask of the boxes that overhang the image by more than OUTSIDE_TOLERANCE of its size.
+    """
+    Mask of the boxes that overhang the image by more than OUTSIDE_TOLERANCE of its size.
 
     The rule's one statement for arrays: box_features raises on the first such
     box, the recording reader drops and counts them (box_features_one writes
@@ -220,7 +238,8 @@ def model_inputs(features: ArrayLike) -> np.ndarray:
 
 
 def validate_features(X: ArrayLike) -> np.ndarray:
-    """Check an (N, 3) array of model inputs (c_x, area, aspect_ratio).
+    """
+    Check an (N, 3) array of model inputs (c_x, area, aspect_ratio).
 
     Returns it as a float array; raises InputError naming the first bad row
     and column (in `.row` and `.column`).

@@ -1,4 +1,19 @@
-"""Mamdani baseline (paper section 3.5).
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Mamdani baseline (paper section 3.5).
 
 Train-only robust normalization (q05/q95, clip, divide by q95-q05+eps), the
 fixed shoulder-triangle-shoulder partition on [0, 1], min t-norm, the
@@ -19,17 +34,16 @@ is the same sum regrouped (equal to the grid sum to about 1e-12 degrees).
 """
 
 import bisect
-
 from typing import Self
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..errors import InputError
 from .estimator import YawModel
 from .features import MODEL_INPUTS, validate_features, validate_training_set
 from .membership import EPS, three_terms, three_terms_one, triangle
-from .rules import MAMDANI_CONSEQUENTS, N_RULES, OUTPUT_LABELS, RULES, antecedent_text
+from .rules import antecedent_text, MAMDANI_CONSEQUENTS, N_RULES, OUTPUT_LABELS, RULES
+from ..errors import InputError
 
 GRID_POINTS = 1201
 GRID_MARGIN_DEG = 5.0
@@ -53,7 +67,7 @@ def output_sets(theta_min: float, theta_max: float) -> np.ndarray:
 
 
 def output_grid(theta_min: float, theta_max: float) -> np.ndarray:
-    """The 1201-point defuzzification grid."""
+    """Return the 1201-point defuzzification grid."""
     return np.linspace(theta_min - GRID_MARGIN_DEG, theta_max + GRID_MARGIN_DEG, GRID_POINTS)
 
 
@@ -85,7 +99,8 @@ class _Piece:
 
 
 class MamdaniYaw(YawModel):
-    """27-rule Mamdani yaw model, scikit-learn estimator shape.
+    """
+    27-rule Mamdani yaw model, scikit-learn estimator shape.
 
     Learned state: norm_ (3, 2) rows (q05, q95) per input, theta_min_,
     theta_max_ (train label range, degrees), train_cx_median_, n_train_.

@@ -1,4 +1,19 @@
-"""Membership functions of the paper (sections 3.4 and 3.6), with its epsilon.
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Membership functions of the paper (sections 3.4 and 3.6), with its epsilon.
 
 Written piecewise exactly as the paper's case definitions, so that values at
 and between the breakpoints are the paper's to the last bit (a clip()-based
@@ -30,7 +45,8 @@ def right_shoulder(x: ArrayLike, mid: float, hi: float) -> np.ndarray:
 
 
 def three_terms(x: ArrayLike, lo: float, mid: float, hi: float) -> np.ndarray:
-    """The shoulder-triangle-shoulder partition: (3, ...) memberships of x.
+    """
+    Return the shoulder-triangle-shoulder partition: (3, ...) memberships of x.
 
     Terms come first, (low, centre, high), e.g. (Left, Center, Right), so that
     the sample axis stays the fast one in the models' broadcasting. The
@@ -51,7 +67,8 @@ def three_terms(x: ArrayLike, lo: float, mid: float, hi: float) -> np.ndarray:
 
 def three_terms_one(x: float, lo: float, mid: float,
                     hi: float) -> tuple[float, float, float]:
-    """three_terms for one float, in plain Python (the live node's fast path).
+    """
+    three_terms for one float, in plain Python (the live node's fast path).
 
     Same operations in the same order as the array version, so the values are
     bit-identical.

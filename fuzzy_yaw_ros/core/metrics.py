@@ -1,3 +1,17 @@
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Evaluation metrics of the paper (section 3.7). Degrees and percent."""
 
 from collections.abc import Mapping
@@ -23,7 +37,8 @@ def side_labels_yaw(yaw_deg: ArrayLike, delta: float = SIDE_DEADBAND_DEG) -> np.
 
 def compute_metrics(y_true: ArrayLike, y_pred: ArrayLike, c_x: ArrayLike, cx_median: float,
                     delta: float = SIDE_DEADBAND_DEG) -> dict[str, float]:
-    """MAE, RMSE, MAXAE, Acc within +-1/3/5 deg (|e| <= tau), side consistency, n.
+    """
+    MAE, RMSE, MAXAE, Acc within +-1/3/5 deg (|e| <= tau), side consistency, n.
 
     `cx_median` must be the train split's median of c_x (the paper's m_cx).
     """

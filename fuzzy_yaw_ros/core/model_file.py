@@ -1,4 +1,19 @@
-"""Versioned JSON model files (docs/conventions.md, model files): complete, validated, atomic.
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Versioned JSON model files (docs/conventions.md, model files): complete, validated, atomic.
 
 A file holds everything needed to predict plus the label convention and
 provenance. Floats are written with repr (shortest round-trip), so a
@@ -19,7 +34,7 @@ from .features import MODEL_INPUTS
 from .kinds import MODEL_KINDS
 from .mamdani import GRID_POINTS, output_grid, output_sets
 from .membership import EPS
-from .rules import MAMDANI_CONSEQUENTS, N_RULES, OUTPUT_LABELS, TERMS, antecedent_names
+from .rules import antecedent_names, MAMDANI_CONSEQUENTS, N_RULES, OUTPUT_LABELS, TERMS
 from .sugeno import SugenoYaw
 from .. import __version__
 from ..atomic import atomic_write_text
@@ -39,7 +54,7 @@ MAX_MAGNITUDE = 1e200
 
 
 def model_to_dict(model: YawModel, provenance: dict | None = None) -> dict:
-    """The JSON-ready dict of a fitted model."""
+    """Return the JSON-ready dict of a fitted model."""
     camera_set = model.feature_set == CAMERA_SET
     d = {
         'format': FORMAT,

@@ -1,4 +1,19 @@
-"""The shared 27-rule grid (paper appendix A) and its linguistic names.
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The shared 27-rule grid (paper appendix A) and its linguistic names.
 
 Rule order (docs/conventions.md): c_x term outermost, then area, then aspect
 ratio innermost, so rule 1 = (Left, Far, Wide) and rule 27 = (Right, Near,

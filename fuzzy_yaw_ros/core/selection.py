@@ -1,4 +1,19 @@
-"""Which detection in a frame is the target: one rule for node and trainer.
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Which detection in a frame is the target: one rule for node and trainer.
 
 Candidates are (class_id, score, (x1, y1, x2, y2)). Filter by the configured
 class id (empty string accepts any class) and minimum score, then pick by
@@ -23,7 +38,8 @@ def select_target(candidates: Sequence[Candidate], class_id: str = 'ugv',
                   min_score: float = 0.0, policy: str = 'highest_score',
                   previous_center: tuple[float, float] | None = None,
                   ) -> tuple[int, None] | tuple[None, str]:
-    """Return (index, None) of the chosen candidate or (None, reason).
+    """
+    Return (index, None) of the chosen candidate or (None, reason).
 
     `nearest_previous` without a previous centre falls back to highest score.
     """
@@ -47,8 +63,11 @@ def select_target(candidates: Sequence[Candidate], class_id: str = 'ugv',
 
 
 def _highest_score(candidates, class_id, min_score):
-    """The default policy in one pass (the trainer calls it per frame): same result
-    as filtering by class, then score, then max by (score, -index)."""
+    """
+    Return the default policy in one pass (the trainer calls it per frame).
+
+    Same result as filtering by class, then score, then max by (score, -index).
+    """
     best = best_score = None
     any_of_class = False
     for i, cand in enumerate(candidates):

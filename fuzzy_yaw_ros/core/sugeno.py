@@ -1,4 +1,19 @@
-"""First-order Takagi-Sugeno model (paper section 3.6).
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+First-order Takagi-Sugeno model (paper section 3.6).
 
 Breakpoints: train q05/q50/q95 of each input on its original scale. Product
 t-norm, normalized weights w_i / (sum w + eps), rule consequents
@@ -15,14 +30,15 @@ from numpy.typing import ArrayLike
 from .estimator import YawModel
 from .features import MODEL_INPUTS, validate_features, validate_training_set
 from .membership import EPS, three_terms, three_terms_one
-from .rules import N_RULES, RULES, antecedent_text
+from .rules import antecedent_text, N_RULES, RULES
 
 N_COEF = 4 * N_RULES
 _CHUNK = 4096  # samples per block in predict: keeps the (27, block) weights in cache
 
 
 class SugenoYaw(YawModel):
-    """27-rule first-order TS yaw model, scikit-learn estimator shape.
+    """
+    27-rule first-order TS yaw model, scikit-learn estimator shape.
 
     Learned state: breakpoints_ (3, 3) rows (q05, q50, q95) per input,
     coef_ (27, 4) rows (p, q, s, t), rank_ of the regression matrix,
@@ -65,7 +81,7 @@ class SugenoYaw(YawModel):
         return w.reshape(N_RULES, xt.shape[1])
 
     def regression_matrix(self, X: np.ndarray) -> np.ndarray:
-        """The paper's (N, 108) design: per rule i the columns wbar_i * (c_x, a, r, 1)."""
+        """Return the paper's (N, 108) design: per rule i the columns wbar_i * (c_x, a, r, 1)."""
         w = self._weights(np.ascontiguousarray(X.T))
         w /= w.sum(axis=0) + EPS                      # normalized weights, (27, N)
         phi = np.empty((len(X), N_RULES, 4))
@@ -112,7 +128,7 @@ class SugenoYaw(YawModel):
         return self.breakpoints_[:, [0, 2]].copy()
 
     def rules_text(self) -> list[str]:
-        """The 27 rules in words and numbers."""
+        """Return the 27 rules in words and numbers."""
         lines = []
         for i, (p, q, s, t) in enumerate(self.coef_):
             lines.append(f'R{i + 1:02d}: {antecedent_text(i)} THEN yaw = '
@@ -125,4 +141,3 @@ class SugenoYaw(YawModel):
             lines.append(f'{name}: q05={lo:.6g} q50={mid:.6g} q95={hi:.6g} '
                          f'(left shoulder to q50, triangle q05-q50-q95, right shoulder from q50)')
         return lines
-

@@ -1,4 +1,19 @@
-"""Which camera saw each sample: CSV camera columns, grouping, counts, warnings.
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Which camera saw each sample: CSV camera columns, grouping, counts, warnings.
 
 CSV columns (optional, additive): fx, fy, cx, cy (pixels; all four or none),
 k1, k2, p1, p2, k3 (plumb_bob; zero when absent), camera_pitch_deg (mounting
@@ -19,7 +34,8 @@ FEATURE_SETS = ('paper', 'camera')
 
 
 def read_camera_columns(path, names, lines, image_size, column):
-    """(cameras, camera_index) from a CSV's optional camera columns, or (None, None).
+    """
+    (cameras, camera_index) from a CSV's optional camera columns, or (None, None).
 
     `column(name, optional=True)` is the CSV reader's parser (NaN when empty).
     """
@@ -58,9 +74,9 @@ def read_camera_columns(path, names, lines, image_size, column):
 
 
 def camera_row_fields(camera):
-    """The CSV camera columns of one camera (strings); empty for None."""
+    """Return the CSV camera columns of one camera (strings); empty for None."""
     if camera is None:
-        return {c: '' for c in CAMERA_COLUMNS}
+        return dict.fromkeys(CAMERA_COLUMNS, '')
     d = (camera.coefficients + (0.0,) * 5)[:5] if camera.distortion_model == 'plumb_bob' \
         else None
     if d is None:
@@ -80,7 +96,7 @@ def sample_cameras(samples):
 
 
 def cameras_record(samples):
-    """The model file's record of the training cameras: [{camera..., n_samples}]."""
+    """Return the model file's record of the training cameras: [{camera..., n_samples}]."""
     return [dict(cam.to_dict(), n_samples=n) for cam, n in sample_cameras(samples)]
 
 
@@ -121,7 +137,8 @@ def distinct_cameras_text(cameras):
 
 
 def mismatch_text(model_cameras, cameras):
-    """A one-line warning when image-normalised features meet another camera, or None.
+    """
+    Return a one-line warning when image-normalised features meet another camera, or None.
 
     `model_cameras`: CameraModels a paper-feature model was fitted on;
     `cameras`: the cameras of the data it is applied to.
@@ -139,7 +156,7 @@ def mismatch_text(model_cameras, cameras):
 
 
 def model_cameras(model):
-    """The CameraModels a model was fitted on (from its file), possibly empty."""
+    """Return the CameraModels a model was fitted on (from its file), possibly empty."""
     return [cam for cam, _ in getattr(model, 'cameras_', ())]
 
 
@@ -154,7 +171,8 @@ def own_camera(model, camera):
 
 
 def predict_samples(model, samples):
-    """(yaw_pred, side_input) of any model on samples.
+    """
+    (yaw_pred, side_input) of any model on samples.
 
     side_input is what side consistency compares with the train median: c_x
     for paper models, the pinhole bearing for camera models. Camera models get
@@ -188,7 +206,7 @@ def describe_size(size):
 
 
 def size_mismatch_text(model_cameras, size):
-    """The mismatch line for an uncalibrated camera, judged on its image size alone."""
+    """Return the mismatch line for an uncalibrated camera, judged on its image size alone."""
     def far(a, b):
         return abs(a - b) > MISMATCH_TOLERANCE * max(a, b)
     if all(far(m.width, size[0]) or far(m.height, size[1]) for m in model_cameras):

@@ -1,4 +1,19 @@
-"""`fuzzy-yaw simulate`, `fuzzy-yaw info BAG` and `fuzzy-yaw extract BAG ... --out SAMPLES.csv`.
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+`fuzzy-yaw simulate`, `fuzzy-yaw info BAG` and `fuzzy-yaw extract BAG ... --out SAMPLES.csv`.
 
 The command line of the data layer: flags in, typed settings (SimConfig,
 RecordingConfig) out, then the library (simulator, recording) does the work.
@@ -10,13 +25,13 @@ import math
 
 import numpy as np
 
+from .simulator import SimConfig, simulate, write_bag, write_truth_csv
+from .sources import (add_read_limit_argument, add_source_arguments, max_message_bytes,
+                      SAMPLE_INPUTS)
 from .. import argtypes
 from ..argtypes import paths
 from ..errors import SettingsError
 from ..progress import terminal_progress
-from .simulator import SimConfig, simulate, write_bag, write_truth_csv
-from .sources import (add_read_limit_argument, add_source_arguments, max_message_bytes,
-                      SAMPLE_INPUTS)
 
 
 def register(subparsers):
@@ -35,7 +50,8 @@ def register(subparsers):
                    help='output samples CSV (docs/conventions.md), written atomically')
     p.add_argument('--summary-json', metavar='SUMMARY.json',
                    help='also write the extraction summary (counts, stamps) as JSON')
-    p.set_defaults(func=cmd_extract, **paths(inputs=SAMPLE_INPUTS, outputs=('out', 'summary_json')))
+    p.set_defaults(func=cmd_extract,
+                   **paths(inputs=SAMPLE_INPUTS, outputs=('out', 'summary_json')))
 
 
 def cmd_info(args):
@@ -71,10 +87,9 @@ def cmd_info(args):
 
 
 def cmd_extract(args):
-    from ..atomic import atomic_write_text
     from .csv_io import write_samples_csv
     from .sources import load_recordings
-    from ..atomic import all_or_none
+    from ..atomic import all_or_none, atomic_write_text
     samples, summary = load_recordings(args, progress=terminal_progress())
     with all_or_none():
         write_samples_csv(args.out, samples)
@@ -86,7 +101,7 @@ def cmd_extract(args):
 # --- simulate ------------------------------------------------------------------------
 
 def scene_from_args(args):
-    """SimConfig keyword arguments of the scene options (add_scene_arguments)."""
+    """Return SimConfig keyword arguments of the scene options (add_scene_arguments)."""
     if args.focal_px is not None and args.hfov_deg is not None:
         raise SettingsError('give either --focal-px or --hfov-deg, not both')
     if args.focal_px is not None:
@@ -103,21 +118,23 @@ def scene_from_args(args):
               *args.range, *args.latency_ms, *args.distortion, *args.arena_size]
     if not all(math.isfinite(v) for v in values):
         raise SettingsError('numeric options must be finite')
-    return dict(
-        seconds=args.seconds, seed=args.seed, start_epoch=args.start_epoch,
-        arena_size=tuple(args.arena_size), uav_position=tuple(args.uav_position),
-        uav_heading_deg=args.uav_heading_deg, hover_jitter_mm=args.hover_jitter_mm,
-        camera_pitch_deg=args.camera_pitch_deg, camera_yaw_offset_deg=args.camera_yaw_offset_deg,
-        image_size=tuple(args.image_size), focal_px=focal, distortion=tuple(args.distortion),
-        ugv_size=tuple(args.ugv_size), range_m=tuple(args.range),
-        pose_noise_mm=args.pose_noise_mm, pixel_noise_px=args.pixel_noise,
-        miss_rate=args.miss_rate, latency_ms=tuple(args.latency_ms),
-        camera_clock_offset_ms=args.camera_clock_offset_ms, distractors=args.distractors,
-        false_positive_rate=args.false_positive_rate)
+    return {
+        'seconds': args.seconds, 'seed': args.seed, 'start_epoch': args.start_epoch,
+        'arena_size': tuple(args.arena_size), 'uav_position': tuple(args.uav_position),
+        'uav_heading_deg': args.uav_heading_deg, 'hover_jitter_mm': args.hover_jitter_mm,
+        'camera_pitch_deg': args.camera_pitch_deg,
+        'camera_yaw_offset_deg': args.camera_yaw_offset_deg,
+        'image_size': tuple(args.image_size), 'focal_px': focal,
+        'distortion': tuple(args.distortion),
+        'ugv_size': tuple(args.ugv_size), 'range_m': tuple(args.range),
+        'pose_noise_mm': args.pose_noise_mm, 'pixel_noise_px': args.pixel_noise,
+        'miss_rate': args.miss_rate, 'latency_ms': tuple(args.latency_ms),
+        'camera_clock_offset_ms': args.camera_clock_offset_ms, 'distractors': args.distractors,
+        'false_positive_rate': args.false_positive_rate}
 
 
 def config_from_args(args):
-    """SimConfig from the parsed `simulate` arguments."""
+    """Return SimConfig from the parsed `simulate` arguments."""
     scene = scene_from_args(args)
     if not math.isfinite(args.uav_heading_drift_deg_s):
         raise SettingsError('numeric options must be finite')
@@ -152,7 +169,8 @@ def cmd_simulate(args):
 
 
 def add_scene_arguments(p, d):
-    """The arena, camera, lens and detector options (defaults from SimConfig `d`).
+    """
+    Return the arena, camera, lens and detector options (defaults from SimConfig `d`).
 
     Shared by `simulate` and `fly`, whose scene is the same; scene_from_args reads them.
     """

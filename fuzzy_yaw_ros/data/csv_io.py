@@ -1,4 +1,19 @@
-"""The CSV sample contract (docs/conventions.md): one detection per row.
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The CSV sample contract (docs/conventions.md): one detection per row.
 
 Columns: stamp,x1,y1,x2,y2,image_width,image_height,c_x,c_y,area,aspect_ratio,yaw_deg,
 then optionally the camera columns fx,fy,cx,cy,k1,k2,p1,p2,k3,camera_pitch_deg
@@ -16,10 +31,10 @@ import os
 
 import numpy as np
 
-from ..atomic import atomic_open
 from .cameras import CAMERA_COLUMNS, camera_row_fields, read_camera_columns
-from ..core.features import (MAX_ASPECT_RATIO, MODEL_INPUTS, OUTSIDE_TOLERANCE, box_features,
-                             model_inputs)
+from ..atomic import atomic_open
+from ..core.features import (box_features, MAX_ASPECT_RATIO, MODEL_INPUTS, model_inputs,
+                             OUTSIDE_TOLERANCE)
 from ..errors import DataFileError, InputError
 
 COLUMNS = ('stamp', 'x1', 'y1', 'x2', 'y2', 'image_width', 'image_height',
@@ -31,7 +46,8 @@ _AGREE_TOL = 1e-6
 
 @dataclass
 class Samples:
-    """Detections with features (and labels when known), in file order.
+    """
+    Detections with features (and labels when known), in file order.
 
     features: (N, 4) c_x, c_y, area, aspect_ratio (c_y is NaN when unknown).
     boxes: (N, 4) pixels or None; image_size: (N, 2) or None; stamp: (N,) s or None.
@@ -177,7 +193,8 @@ def read_samples_csv(path: str | os.PathLike, require_labels: bool = True) -> Sa
         if has_feat:
             for j, name in ((0, 'c_x'), (2, 'area'), (3, 'aspect_ratio')):
                 given = column(name)
-                bad = np.abs(given - feats[:, j]) > _AGREE_TOL * np.maximum(1.0, np.abs(feats[:, j]))
+                tol = _AGREE_TOL * np.maximum(1.0, np.abs(feats[:, j]))
+                bad = np.abs(given - feats[:, j]) > tol
                 if bad.any():
                     i = int(np.flatnonzero(bad)[0])
                     raise DataFileError(f'{path}: line {lines[i]}, column {name}: '

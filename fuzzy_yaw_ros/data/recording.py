@@ -1,4 +1,19 @@
-"""Recordings -> labelled samples: topics, target choice, sync, labels, summary.
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Recordings -> labelled samples: topics, target choice, sync, labels, summary.
 
 `extract_samples(bag_paths, config)` reads each bag in one streaming pass
 over the topics it needs (docs/conventions.md, topics), in receive-time order:
@@ -15,8 +30,8 @@ in the order given.
 """
 
 from array import array
-from collections.abc import Callable, Iterable, Mapping
 from collections import Counter
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import asdict, dataclass, fields
 import heapq
 import math
@@ -138,7 +153,8 @@ def load_config_file(path: str | os.PathLike) -> dict:
 
 
 def recording_config(values: Mapping[str, Any]) -> RecordingConfig:
-    """RecordingConfig from {option: value} (a config file's and the flags', merged), checked.
+    """
+    Return RecordingConfig from {option: value} (a config file's and the flags', merged), checked.
 
     Values may come as a YAML file spells them (numbers as strings, lists).
     """
@@ -240,7 +256,7 @@ def _resolve_topics(bag, config):
 
 
 def _extract_one(path, config, progress, max_message_bytes):
-    """Samples arrays and summary dict of one recording."""
+    """Return samples arrays and summary dict of one recording."""
     with open_bag(path, salvage=config.salvage, max_message_bytes=max_message_bytes) as bag:
         roles = _resolve_topics(bag, config)
         topic_list = [t for t, _ in roles.values()]
@@ -335,7 +351,7 @@ class _Extraction:
             self.n_messages += n
 
     def _consume(self, batch):
-        """The per-message loop (hot: poses are read inline, in one struct call)."""
+        """Return the per-message loop (hot: poses are read inline, in one struct call)."""
         det_topic, cam_topic = self.det_topic, self.cam_topic
         decoders, streams, poses = self.decoders, self.streams, self._poses
         uav, ugv = self.uav, self.ugv
@@ -430,7 +446,8 @@ class _Extraction:
         return idx
 
     def _decode_pose(self, topic, raw):
-        """(stamp, (x, y, z, qx, qy, qz, qw)) through the decoder, or None if undecodable.
+        """
+        (stamp, (x, y, z, qx, qy, qz, qw)) through the decoder, or None if undecodable.
 
         Learns the message's fixed layout for the fast path when the bag
         defines the type as the default store does.
@@ -516,7 +533,8 @@ class _Extraction:
         self.out.extend((box[0], box[1], box[2], box[3], size[0], size[1], theta, size[2]))
 
     def finish(self):
-        """Resolve what still waits (the streams have ended) and check the boxes.
+        """
+        Resolve what still waits (the streams have ended) and check the boxes.
 
         Memory: the samples are the buffers filled while reading, viewed as
         arrays; sorting permutes them in place a column at a time, the box
@@ -631,7 +649,8 @@ def extract_samples(bag_paths: Iterable[str | os.PathLike], config: RecordingCon
                     progress: Callable[..., Any] | Literal[False] | None = None,
                     max_message_bytes: int = DEFAULT_MAX_MESSAGE_BYTES,
                     ) -> tuple[Samples, dict]:
-    """(Samples, summary) from recordings; DataFileError when nothing usable.
+    """
+    Return (Samples, summary) from recordings; DataFileError when nothing usable.
 
     progress: None = a tqdm bar when stderr is a terminal, False = none, or a
     factory called like tqdm(total=..., desc=..., unit=...). max_message_bytes:
@@ -653,6 +672,7 @@ def extract_samples(bag_paths: Iterable[str | os.PathLike], config: RecordingCon
             raise DataFileError(f'{path}: {summary["no_samples_reason"]}')
         parts.append(part)
         summaries.append(summary)
+
     def joined(name):  # one recording: no copy
         arrays = [getattr(p, name) for p in parts]
         return arrays[0] if len(arrays) == 1 else np.concatenate(arrays)
@@ -711,8 +731,10 @@ def format_summary(summary: dict) -> str:
                      f'{s["messages_read"]} messages read of {s["messages_expected"]} indexed')
         for st in s['streams']:
             lines.append(f'  {st["topic"]} [{st["type"]}]: {st["messages"]} msgs, stamps '
-                         f'{_fmt_seconds(st["first_stamp"])}..{_fmt_seconds(st["last_stamp"])} s, received '
-                         f'{_fmt_seconds(st["first_receive"])}..{_fmt_seconds(st["last_receive"])} s')
+                         f'{_fmt_seconds(st["first_stamp"])}..'
+                         f'{_fmt_seconds(st["last_stamp"])} s, received '
+                         f'{_fmt_seconds(st["first_receive"])}..'
+                         f'{_fmt_seconds(st["last_receive"])} s')
         lines.append(f'  detections: {s["detection_frames"]} frames read, {s["used"]} used, '
                      f'{sum(s["dropped"].values())} dropped'
                      + (': ' + ', '.join(f'{k} {v}' for k, v in s['dropped'].items())

@@ -1,4 +1,19 @@
-"""The arena simulator: a seeded indoor-arena recording written as a real rosbag2 bag.
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The arena simulator: a seeded indoor-arena recording written as a real rosbag2 bag.
 
 Library code: it takes a SimConfig; `fuzzy-yaw simulate` (data/commands.py) builds
 one from its flags.
@@ -22,20 +37,20 @@ the same settings give byte-identical bags.
 """
 
 from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
 import json
 import math
 import os
+from pathlib import Path
 import shutil
 import tempfile
-from dataclasses import asdict, dataclass, field
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from .sync import relative_bearing_deg
 from ..atomic import replace_directory
 from ..errors import SettingsError
-from .sync import relative_bearing_deg
 
 POSE_RATE_HZ = 100.0
 FRAME_RATE_HZ = 30.0
@@ -122,7 +137,7 @@ class SimConfig:
 
     @property
     def camera(self):
-        """The calibrated camera (core.camera.CameraModel) the CameraInfo describes."""
+        """Return the calibrated core.camera.CameraModel that the CameraInfo describes."""
         from ..core.camera import CameraModel
         w, h = self.image_size
         return CameraModel(w, h, self.focal_px, self.focal_px, w / 2.0, h / 2.0,
@@ -184,8 +199,11 @@ def _wrap_pi(a):
 
 
 def true_bearing_deg(p_uav, yaw_uav, p_ugv, camera_yaw_offset_deg=0.0):
-    """Ground-truth bearing of the UGV per frame, degrees, positive = right: the
-    trainer's own label formula (data.sync) applied to the noise-free state."""
+    """
+    Ground-truth bearing of the UGV per frame, degrees, positive = right.
+
+    The trainer's own label formula (data.sync) applied to the noise-free state.
+    """
     d = np.asarray(p_ugv, dtype=float) - np.asarray(p_uav, dtype=float)
     return np.array([relative_bearing_deg(dx, dy, psi, camera_yaw_offset_deg)
                      for dx, dy, psi in zip(d[:, 0].tolist(), d[:, 1].tolist(),
@@ -211,7 +229,7 @@ def uav_hover(cfg, rng, t):
     dt = 1.0 / POSE_RATE_HZ
     n = len(t)
     pos = np.asarray(cfg.uav_position, dtype=float) + _ou(rng, n, 3, cfg.hover_jitter_mm / 1e3,
-                                                           0.8, dt)
+                                                          0.8, dt)
     att = _ou(rng, n, 3, math.radians(cfg.attitude_jitter_deg), 0.5, dt)
     yaw = (math.radians(cfg.uav_heading_deg) + math.radians(cfg.uav_heading_drift_deg_s) * t
            + att[:, 2] * 0.5)
@@ -231,7 +249,7 @@ class Walker:
         self.lo, self.hi = -half, half
 
     def waypoint(self, camera_yaw):
-        """A point at a random range and bearing (mostly inside the camera's FOV)."""
+        """Return a point at a random range and bearing (mostly inside the camera's FOV)."""
         r = self.rng.uniform(*self.range_m)
         if self.rng.random() < self.out_fraction:
             b = self.rng.uniform(self.fov_half + 8.0, self.fov_half + 30.0)
@@ -288,7 +306,8 @@ def _cuboid_corners(size):
 
 
 def project_boxes(cfg, cam_pos, r_world_cam, obj_pos, obj_yaw, size):
-    """Project cuboids with OpenCV; returns (raw (N,4) x1 y1 x2 y2, in_front (N,)).
+    """
+    Project cuboids with OpenCV; returns (raw (N,4) x1 y1 x2 y2, in_front (N,)).
 
     The corners are moved into the camera's optical frame with numpy (the
     per-frame extrinsics) and projected in one cv2.projectPoints call with the
@@ -322,7 +341,8 @@ def visible_box(cfg, raw, in_front):
 
 
 def detect(cfg, raw, in_front, noise, miss_draw):
-    """The detector on noise-free boxes `raw`: (boxes, visible fraction, seen).
+    """
+    Return the detector on noise-free boxes `raw`: (boxes, visible fraction, seen).
 
     Each edge gets `noise` (pixels); a box is seen when enough of it is in the
     image, it is at least 3 px each way and its uniform `miss_draw` clears the
@@ -444,7 +464,7 @@ def person_at(pose_t, path, t):
 
 
 def _add_person(cfg, rng, pose_t, frame_t, camera_yaw, cam_pos, r_wc, detections):
-    """A walking person (class 'person'), sometimes in view."""
+    """Return a walking person (class 'person'), sometimes in view."""
     pos, yaw = person_at(pose_t, person_walk(cfg, rng, pose_t, camera_yaw), frame_t)
     raw, in_front = project_boxes(cfg, cam_pos, r_wc, pos, yaw, PERSON_SIZE)
     boxes, vis, seen = detect(cfg, raw, in_front, rng.normal(0, cfg.pixel_noise_px, raw.shape),
@@ -547,7 +567,7 @@ class _Messages:
             d=np.asarray(cfg.distortion, dtype=float), k=k.ravel(), r=np.eye(3).ravel(),
             p=p.ravel(), binning_x=0, binning_y=0,
             roi=self.t['sensor_msgs/msg/RegionOfInterest'](x_offset=0, y_offset=0, height=0,
-                                                         width=0, do_rectify=False))
+                                                           width=0, do_rectify=False))
 
 
 TOPIC_KEYS = ('uav_pose', 'ugv_pose', 'camera_info', 'detections', 'roi')
@@ -558,7 +578,8 @@ def _epoch_ns_array(seconds, epoch):
 
 
 def _events(sim):
-    """(receive ns, topic index into TOPIC_KEYS, item index) arrays, in receive order.
+    """
+    (receive ns, topic index into TOPIC_KEYS, item index) arrays, in receive order.
 
     Kept as integer arrays (messages are built while writing) so that long
     sessions need little memory.
@@ -591,7 +612,7 @@ def _events(sim):
 
 
 def _message(sim, build, key, i):
-    """The message of `key` number `i` (a pose sample or a camera frame)."""
+    """Return the message of `key` number `i` (a pose sample or a camera frame)."""
     e0 = sim.config.start_epoch
     if key in ('uav_pose', 'ugv_pose'):
         pos, ypr = sim.uav_meas if key == 'uav_pose' else sim.ugv_meas
@@ -628,7 +649,8 @@ def _compression(storage, compression):
 def write_bag(sim: 'Simulation', out: str | os.PathLike, storage: str = 'mcap',
               compression: str = 'auto', force: bool = False,
               progress: Callable[..., Any] | None = None) -> dict[str, int]:
-    """Write `sim` as a rosbag2 directory at `out`, atomically; returns {topic: count}.
+    """
+    Write `sim` as a rosbag2 directory at `out`, atomically; returns {topic: count}.
 
     progress: a bar factory (fuzzy_yaw_ros.progress) or None.
     """

@@ -1,4 +1,19 @@
-"""Where the trainer's samples come from: `--csv FILE` or recordings (bags).
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Where the trainer's samples come from: `--csv FILE` or recordings (bags).
 
 Every subcommand that takes samples (fit, evaluate, extract, benchmark) uses
 these two functions, so the flags and their meaning are the same everywhere.
@@ -8,11 +23,10 @@ flag is given explicitly (defaults < config file < flags).
 
 import sys
 
-from .. import argtypes
-from ..errors import DataFileError
 from .csv_io import read_samples_csv
 from .limits import DEFAULT_MAX_MESSAGE_MIB, MIB
-
+from .. import argtypes
+from ..errors import DataFileError
 
 # The arguments that name sample inputs (add_source_arguments adds them).
 SAMPLE_INPUTS = ('bags', 'csv', 'config')
@@ -29,7 +43,7 @@ def add_source_arguments(parser, csv=True):
 
 
 def add_recording_arguments(parser):
-    """The options that say how recordings are read (topics, target, sync, labels)."""
+    """Return the options that say how recordings are read (topics, target, sync, labels)."""
     g = parser.add_argument_group(
         'recordings', 'how BAG recordings are read (defaults: the topics of docs/conventions.md); '
         'the per-recording summary goes to stderr')
@@ -61,14 +75,15 @@ def add_recording_arguments(parser):
     g.add_argument('--label-mode', choices=('relative', 'paper'),
                    help='relative (default): bearing in the camera frame; paper: the '
                    "paper's literal world-frame atan2(dy, dx), positive-LEFT in a z-up "
-                   "REP-103 frame")
+                   'REP-103 frame')
     g.add_argument('--camera-yaw-offset', dest='camera_yaw_offset_deg', type=argtypes.finite,
                    metavar='DEG', help='camera mounting yaw on the UAV body, CCW-positive '
                    '(default 0)')
     g.add_argument('--camera-pitch', dest='camera_pitch_deg', type=argtypes.finite,
                    metavar='DEG', help='camera mounting down-tilt, degrees, positive = '
                    'looking down (default 0); recorded with the intrinsics of each CameraInfo '
-                   'camera (the camera feature set uses it; extract writes it to camera_pitch_deg)')
+                   'camera (the camera feature set uses it; extract writes it to '
+                   'camera_pitch_deg)')
     g.add_argument('--salvage', action='store_true', default=None,
                    help='use the readable part of damaged recordings and report the loss')
     add_read_limit_argument(g)
@@ -89,7 +104,7 @@ def max_message_bytes(args):
 
 
 def config_from_args(args):
-    """RecordingConfig from defaults < --config FILE < explicit flags."""
+    """Return RecordingConfig from defaults < --config FILE < explicit flags."""
     from .recording import CONFIG_FIELDS, load_config_file, recording_config
     values = {}
     if getattr(args, 'config', None):
@@ -102,7 +117,7 @@ def config_from_args(args):
 
 
 def load_recordings(args, progress=None):
-    """(Samples, summary) from the BAG arguments; prints the summary on stderr."""
+    """Return (Samples, summary) from the BAG arguments; prints the summary on stderr."""
     from .recording import extract_samples, format_summary
     config = config_from_args(args)
     samples, summary = extract_samples(args.bags, config, progress=progress,
@@ -112,7 +127,7 @@ def load_recordings(args, progress=None):
 
 
 def load_samples(args, require_labels=True):
-    """Samples from the arguments added by add_source_arguments."""
+    """Return samples from the arguments added by add_source_arguments."""
     if args.csv and args.bags:
         raise DataFileError('give either recordings (BAG ...) or --csv, not both')
     if args.csv:

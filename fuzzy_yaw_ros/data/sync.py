@@ -1,4 +1,19 @@
-"""Motion-capture sync and yaw labels (docs/conventions.md, angles and signs).
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Motion-capture sync and yaw labels (docs/conventions.md, angles and signs).
 
 A `PoseTrack` holds a sliding window of one pose stream (header stamps, in
 ns). `interpolate(t)` gives position (linear) and orientation (slerp) at t
@@ -42,7 +57,8 @@ def yaw_of_quaternion(qx: float, qy: float, qz: float, qw: float) -> float:
 
 
 def slerp(q0: Sequence[float], q1: Sequence[float], f: float) -> Quaternion:
-    """Spherical linear interpolation between quaternions (x, y, z, w), f in [0, 1].
+    """
+    Spherical linear interpolation between quaternions (x, y, z, w), f in [0, 1].
 
     Written out per component (the trainer calls it per detection). The sums run
     left to right, as sum() does on Python 3.11 (3.12's sum() compensates), so the
@@ -68,7 +84,7 @@ def slerp(q0: Sequence[float], q1: Sequence[float], f: float) -> Quaternion:
 
 def yaw_label(p_uav: Sequence[float], q_uav: Sequence[float], p_ugv: Sequence[float],
               mode: str = 'relative', camera_yaw_offset_deg: float = 0.0) -> float:
-    """theta in degrees, positive = target right (docs/conventions.md)."""
+    """Return theta in degrees, positive = target right (docs/conventions.md)."""
     dx = p_ugv[0] - p_uav[0]
     dy = p_ugv[1] - p_uav[1]
     bearing = math.degrees(math.atan2(dy, dx))
@@ -98,7 +114,8 @@ def is_pose(value: Sequence[float]) -> bool:
 
 
 class PoseTrack:
-    """One pose stream: monotonic header stamps (ns) and their (x, y, z, qx, qy, qz, qw).
+    """
+    One pose stream: monotonic header stamps (ns) and their (x, y, z, qx, qy, qz, qw).
 
     `stamps` and `values` are parallel lists; entries before `head` are
     pruned (kept until a bulk delete, so pruning stays cheap).
@@ -116,7 +133,7 @@ class PoseTrack:
 
     @property
     def count(self) -> int:
-        """Samples accepted so far."""
+        """Return samples accepted so far."""
         return self.deleted + len(self.stamps)
 
     @property
@@ -155,7 +172,8 @@ class PoseTrack:
                 self.head = 0
 
     def interpolate(self, t: int, orientation: bool = True) -> tuple:
-        """((x, y, z), (qx, qy, qz, qw)) at t (ns) or (None, reason).
+        """
+        ((x, y, z), (qx, qy, qz, qw)) at t (ns) or (None, reason).
 
         orientation=False skips the slerp (the orientation is then None).
         """

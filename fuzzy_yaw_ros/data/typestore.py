@@ -1,4 +1,19 @@
-"""Message definitions the data layer brings when a bag stores none.
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Message definitions the data layer brings when a bag stores none.
 
 The ROS 2 Jazzy standard types come from rosbags' own store; the vision_msgs
 4.x types (Detection2DArray and what it nests) from the .msg files shipped in
@@ -9,7 +24,7 @@ hashes agree with a real vision_msgs build).
 from functools import lru_cache
 from pathlib import Path
 
-from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+from rosbags.typesys import get_types_from_msg, get_typestore, Stores
 
 MSG_DIR = Path(__file__).with_name('msg')
 VISION_MSGS = ('Point2D', 'Pose2D', 'BoundingBox2D', 'ObjectHypothesis',

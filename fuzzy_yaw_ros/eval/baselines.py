@@ -1,4 +1,19 @@
-"""The paper's regression baselines (section 6.1) on the same three inputs.
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The paper's regression baselines (section 6.1) on the same three inputs.
 
 The paper names the regressors but gives no hyper-parameters, so these are
 ours, fixed and documented (docs/benchmark.md). Every stochastic one has
@@ -37,7 +52,7 @@ RANDOM_STATE = 0
 
 
 def make_baseline(name):
-    """A fresh, unfitted scikit-learn estimator for one of BASELINES."""
+    """Return a fresh, unfitted scikit-learn estimator for one of BASELINES."""
     from sklearn.compose import TransformedTargetRegressor
     from sklearn.ensemble import RandomForestRegressor
     from sklearn.linear_model import LinearRegression, Ridge
@@ -68,7 +83,8 @@ def make_baseline(name):
 
 
 def fitted_state(estimator):
-    """Every learned array of a fitted estimator, as {dotted name: ndarray}.
+    """
+    Every learned array of a fitted estimator, as {dotted name: ndarray}.
 
     Walks the public trailing-underscore attributes (scikit-learn's mark of
     fitted state), nested estimators (pipelines, forests) and tree node

@@ -1,4 +1,19 @@
-"""The paper's evaluation protocol (paper sections 5-6; docs/conventions.md).
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The paper's evaluation protocol (paper sections 5-6; docs/conventions.md).
 
 - Split k (k = 0 .. splits-1) is `split_indices(N, seed + k)`: shuffle with
   numpy's seeded generator, the first floor(0.7 N) rows train, the rest test.
@@ -22,12 +37,12 @@ import time
 
 import numpy as np
 
+from .baselines import BASELINES, make_baseline
+from .protocol import n_train_for, split_indices
 from ..core import compute_metrics, validate_features
 from ..core.kinds import MODEL_KINDS
 from ..core.metrics import METRIC_KEYS
 from ..errors import InputError
-from .baselines import BASELINES, make_baseline
-from .protocol import n_train_for, split_indices
 
 MODEL_NAMES = ('mamdani', 'sugeno', 'linear', 'ridge', 'svr', 'rf', 'mlp')
 # Opt-in (--models ...,pinhole): needs the camera intrinsics of every sample.
@@ -63,7 +78,8 @@ def model_structure(name):
 
 
 class PinholeBearing:
-    """The calibrated pinhole bearing as a benchmark model: nothing to fit.
+    """
+    The calibrated pinhole bearing as a benchmark model: nothing to fit.
 
     Built with the bearing of every sample; predict(X) answers for the rows
     it was told are being predicted (`rows`), so the protocol can treat it as
@@ -79,12 +95,12 @@ class PinholeBearing:
         return self
 
     def predict(self, X):
-        """The bearing of the rows in `rows` (degrees, positive right)."""
+        """Return the bearing of the rows in `rows` (degrees, positive right)."""
         return self.bearing[self.rows].copy()
 
 
 def make_model(name, bearing=None):
-    """A fresh unfitted model: ours from the core, the baselines from scikit-learn."""
+    """Return a fresh unfitted model: ours from the core, the baselines from scikit-learn."""
     if name in MODEL_KINDS:
         return MODEL_KINDS[name]()
     if name == PINHOLE:
@@ -106,7 +122,7 @@ def parse_models(text):
 
 
 def split_seeds(seed, splits):
-    """The recorded seed of every split: split k uses seed + k."""
+    """Return the recorded seed of every split: split k uses seed + k."""
     return [int(seed) + k for k in range(splits)]
 
 
@@ -128,7 +144,8 @@ def time_inference(model, X, min_timing_s=DEFAULT_MIN_TIMING_S):
 
 
 def fit_split(X, y, train_idx, models, bearing=None):
-    """{name: fitted model} for one split, every model fitted on the train rows only.
+    """
+    {name: fitted model} for one split, every model fitted on the train rows only.
 
     Also returns the fit time of each (one perf_counter interval).
     """
@@ -162,7 +179,8 @@ def run_benchmark(X, y, seed=0, splits=5, models=MODEL_NAMES,
 
 def run_protocol(X, y, seed=0, splits=5, models=MODEL_NAMES,
                  min_timing_s=DEFAULT_MIN_TIMING_S, progress=None, bearing=None):
-    """Run the protocol; return a JSON-ready result dict plus in-memory extras.
+    """
+    Run the protocol; return a JSON-ready result dict plus in-memory extras.
 
     X: (N, 3) c_x, area, aspect_ratio; y: (N,) yaw degrees (positive right).
     progress(event, **info) is called after each model ('model') and each
@@ -260,7 +278,8 @@ def hyperparameters(name):
 
 
 def representative_split(split_results, models):
-    """The split whose MAE of the reference model is the median one.
+    """
+    Return the split whose MAE of the reference model is the median one.
 
     Reference: Sugeno if run, else Mamdani, else the first model. With an
     even number of splits: the closer of the two middle ones, lower index on

@@ -1,4 +1,19 @@
-"""`fuzzy-yaw benchmark`: the paper's whole evaluation on any recording or CSV.
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+`fuzzy-yaw benchmark`: the paper's whole evaluation on any recording or CSV.
 
 Registered through cli.EXTRA_COMMAND_MODULES. scikit-learn and matplotlib
 (the `eval` extra) are imported only when the command runs.
@@ -25,8 +40,8 @@ EXTRA_HINT = "install the package's 'eval' extra (pip install .[eval])"
 
 
 def register(subparsers):
-    from ..data.sources import SAMPLE_INPUTS, add_source_arguments
     from .benchmark import DEFAULT_MIN_TIMING_S, MODEL_NAMES
+    from ..data.sources import add_source_arguments, SAMPLE_INPUTS
 
     p = subparsers.add_parser(
         'benchmark', help="the paper's evaluation: 5 seeded 70/30 splits, fuzzy models and "
@@ -35,9 +50,10 @@ def register(subparsers):
         'fitted on the train split) for the Mamdani and Takagi-Sugeno models and the '
         'scikit-learn baselines; write DIR/results.json, DIR/report.md and the figures.')
     add_source_arguments(p)
-    p.add_argument('--splits', type=argtypes.count, default=5, help='number of random splits (default 5)')
-    p.add_argument('--seed', type=argtypes.seed, default=0, help='seed of split 0; split k uses seed+k '
-                   '(default 0)')
+    p.add_argument('--splits', type=argtypes.count, default=5,
+                   help='number of random splits (default 5)')
+    p.add_argument('--seed', type=argtypes.seed, default=0,
+                   help='seed of split 0; split k uses seed+k (default 0)')
     p.add_argument('--models', default=','.join(MODEL_NAMES),
                    help=f'comma-separated subset of {",".join(MODEL_NAMES)} (default: all), '
                    'plus pinhole: the calibrated pinhole bearing, no training (needs the '
@@ -45,8 +61,9 @@ def register(subparsers):
     p.add_argument('--out', default=DEFAULT_OUT, metavar='DIR',
                    help=f'output directory (default ./{DEFAULT_OUT}); an existing benchmark '
                    'directory is replaced')
-    p.add_argument('--min-timing-seconds', type=argtypes.non_negative, default=DEFAULT_MIN_TIMING_S,
-                   metavar='S', help='repeat each batch inference for at least S seconds '
+    p.add_argument('--min-timing-seconds', type=argtypes.non_negative,
+                   default=DEFAULT_MIN_TIMING_S, metavar='S',
+                   help='repeat each batch inference for at least S seconds '
                    f'(and 3 runs) before taking the median (default {DEFAULT_MIN_TIMING_S})')
     p.set_defaults(func=cmd_benchmark, **argtypes.paths(inputs=SAMPLE_INPUTS, outputs=('out',),
                                                         directories=('out',)))
@@ -109,7 +126,7 @@ class _Progress:
             parts = ', '.join(f"{m} {s['models'][m]['mae']:.3f}" for m in self.models)
             print(f"split {s['index']} [{s['index'] + 1}/{self.splits}] (seed {s['seed']}, "
                   f"{s['n_train']} train / {s['n_test']} test): MAE {parts} deg "
-                  f"[{time.perf_counter() - self.t0:.1f} s]", file=sys.stderr, flush=True)
+                  f'[{time.perf_counter() - self.t0:.1f} s]', file=sys.stderr, flush=True)
 
     def close(self):
         if self.bar is not None:
@@ -117,9 +134,9 @@ class _Progress:
 
 
 def _pinhole_bearing(samples, models):
-    """The calibrated pinhole bearing of every sample when --models has pinhole."""
-    from ..data.cameras import require_cameras, samples_camera_features
+    """Return the calibrated pinhole bearing of every sample when --models has pinhole."""
     from .benchmark import PINHOLE
+    from ..data.cameras import require_cameras, samples_camera_features
     if PINHOLE not in models:
         return None
     require_cameras(samples, '--models pinhole')
@@ -127,17 +144,16 @@ def _pinhole_bearing(samples, models):
 
 
 def cmd_benchmark(args):
+    from .benchmark import parse_models, run_benchmark
     from ..atomic import atomic_write_text
     from ..data.sources import load_samples
-    from .benchmark import parse_models, run_benchmark
 
     models = parse_models(args.models)
     _require_eval_extra(models)
     _check_out_dir(args.out)
     samples = load_samples(args)
 
-    from . import figures as figs
-    from . import report
+    from . import figures as figs, report
 
     meta = {'source': samples.source, 'n_samples': len(samples)}
     if args.csv:
@@ -186,7 +202,7 @@ def cmd_benchmark(args):
 
 
 def _write_predictions(path, samples, extras):
-    """The representative split's test rows with every model's prediction."""
+    """Return the representative split's test rows with every model's prediction."""
     from ..data.csv_io import write_rows_csv
     test = samples.subset(extras['test_idx'])
     rows = test.to_rows()

@@ -1,4 +1,19 @@
-"""The paper's figures (2-6) for a benchmark run, as PNG files.
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The paper's figures (2-6) for a benchmark run, as PNG files.
 
 matplotlib with the Agg backend (no display needed) and OpenCV for the
 qualitative panel. Both are imported inside the functions: this module is
@@ -27,7 +42,7 @@ def _pyplot():
 
 
 def scatter_pred_vs_true(path, y_true, y_pred, label, metrics):
-    """Figs 2/4: prediction vs truth, identity line, +-1 deg and +-3 deg bands, colour = |error|."""
+    """Draw Figs 2/4: prediction vs truth, identity line, +-1/+-3 deg bands, colour = |error|."""
     plt = _pyplot()
     err = np.abs(y_pred - y_true)
     lo = float(min(y_true.min(), y_pred.min())) - 1.0
@@ -77,8 +92,11 @@ def error_histogram(path, y_true, y_pred, label, metrics):
 
 
 def membership_functions(path, mamdani, sugeno, X_train):
-    """The fitted input partitions of both models on the raw feature scale, and
-    the Mamdani output sets. Either model may be None (not run)."""
+    """
+    Return the fitted input partitions of both models on the raw feature scale.
+
+    And the Mamdani output sets. Either model may be None (not run).
+    """
     plt = _pyplot()
     rows = [m for m in (mamdani, sugeno) if m is not None]
     fig, axes = plt.subplots(len(rows), 4, figsize=(14, 3.2 * len(rows)), dpi=DPI,
@@ -132,7 +150,8 @@ def membership_functions(path, mamdani, sugeno, X_train):
 
 
 def pick_qualitative(y_test):
-    """Indices (into the test split) of a left, a centre and a right case.
+    """
+    Return indices (into the test split) of a left, a centre and a right case.
 
     Left / right: the test labels nearest the 10th / 90th percentile; centre:
     the label nearest 0 deg. The paper does not say how it chose its frames.
@@ -143,8 +162,12 @@ def pick_qualitative(y_test):
 
 
 def box_in_frame(samples, i):
-    """(box x1,y1,x2,y2, (W, H)) for drawing: the recorded box, or one rebuilt
-    from (c_x, c_y, area, aspect_ratio) on a nominal frame for features-only data."""
+    """
+    (box x1,y1,x2,y2, (W, H)) for drawing.
+
+    The recorded box, or one rebuilt from (c_x, c_y, area, aspect_ratio) on a nominal frame for
+    features-only data.
+    """
     if samples.boxes is not None and samples.image_size is not None:
         return samples.boxes[i].astype(float), tuple(float(v) for v in samples.image_size[i])
     W, H = FALLBACK_IMAGE_SIZE
@@ -157,9 +180,13 @@ def box_in_frame(samples, i):
 
 
 def qualitative_panel(path, test_samples, y_test, pred_mamdani, pred_sugeno, picks):
-    """Fig 6: three test detections, each drawn in its image frame (grey canvas,
-    no images are recorded) with true, Mamdani and Sugeno yaw written on it and
-    in a header above it. Returns the rows of the paper's Table 2 layout."""
+    """
+    Fig 6.
+
+    Three test detections, each drawn in its image frame (grey canvas, no images are recorded) with
+    true, Mamdani and Sugeno yaw written on it and in a header above it. Returns the rows of the
+    paper's Table 2 layout.
+    """
     import cv2
 
     tiles, rows = [], []
@@ -211,8 +238,11 @@ def qualitative_panel(path, test_samples, y_test, pred_mamdani, pred_sugeno, pic
 
 
 def make_figures(out_dir, result, extras, samples):
-    """All figures for the representative split into out_dir; returns
-    ({figure key: file name}, qualitative rows (paper Table 2) or None)."""
+    """
+    All figures for the representative split into out_dir.
+
+    Returns ({figure key: file name}, qualitative rows (paper Table 2) or None).
+    """
     names = {}
     test_idx, train_idx = extras['test_idx'], extras['train_idx']
     y = samples.yaw_deg

@@ -1,4 +1,19 @@
-"""Closed-loop flight: does the yaw correction keep a moving UGV in view?
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Closed-loop flight: whether the yaw correction keeps a moving UGV in view.
 
 The arena, camera, detector and hover of `fuzzy-yaw simulate` (data.simulator),
 but the UAV turns: every yaw correction the node publishes becomes a yaw-rate
@@ -34,9 +49,9 @@ import math
 import numpy as np
 
 from ..data.simulator import (add_false_positives, body_to_optical, detect, DISTRACTOR_CLASS,
-                              FRAME_RATE_HZ, person_at, PERSON_SIZE,
-                              person_walk, POSE_RATE_HZ, project_boxes, rot_zyx, SimConfig,
-                              uav_hover, UGV_CLASS, ugv_scores, visible_box, Walker)
+                              FRAME_RATE_HZ, person_at, PERSON_SIZE, person_walk, POSE_RATE_HZ,
+                              project_boxes, rot_zyx, SimConfig, uav_hover, UGV_CLASS, ugv_scores,
+                              visible_box, Walker)
 from ..data.sync import relative_bearing_deg
 from ..errors import SettingsError
 
@@ -134,7 +149,7 @@ class Scenario:
 
     @property
     def reference_yaw(self):
-        """The camera's heading at the start (radians, CCW): the scenario's 'forward'."""
+        """Return the camera's heading at the start (radians, CCW): the scenario's 'forward'."""
         return math.radians(self.sim.uav_heading_deg + self.sim.camera_yaw_offset_deg)
 
 
@@ -203,7 +218,7 @@ class _StartInView(Walker):
 
 
 def _arena_path(rng, sim, flight, pose_t, ref):
-    """The simulator's random-waypoint UGV, its goals spread about the start heading."""
+    """Return the simulator's random-waypoint UGV, its goals spread about the start heading."""
     walker = _StartInView(rng, sim, sim.uav_position[:2], sim.ugv_speed_m_s, sim.range_m,
                           flight.spread_deg, sim.out_of_view_fraction, 0.15)
     return walker.run(pose_t, np.full(len(pose_t), ref))
@@ -214,11 +229,14 @@ def _wrap(a):
 
 
 class _LegPath:
-    """A differential-drive UGV on straight legs: turn in place, drive (forward or back)
-    with a trapezoidal speed profile, pause. The leg kinds make the hard cases:
-    fast crossings of the line of sight, stop-and-reverse, close passes. It stops
-    rather than come within keep_out_m of the point below the UAV: nearer, it
-    leaves through the bottom of the image, which no yaw controller prevents."""
+    """
+    A differential-drive UGV on straight legs.
+
+    Turn in place, drive (forward or back) with a trapezoidal speed profile, pause. The leg kinds
+    make the hard cases: fast crossings of the line of sight, stop-and-reverse, close passes. It
+    stops rather than come within keep_out_m of the point below the UAV: nearer, it leaves through
+    the bottom of the image, which no yaw controller prevents.
+    """
 
     def __init__(self, rng, sim, flight, ref):
         self.rng, self.sim, self.flight, self.ref = rng, sim, flight, ref
@@ -244,7 +262,7 @@ class _LegPath:
         return d / n if n > 1e-6 else np.array([math.cos(self.ref), math.sin(self.ref)])
 
     def _leg(self, p):
-        """The moves of the next leg from position p: [(kind, *args)]."""
+        """Return the moves of the next leg from position p: [(kind, *args)]."""
         rng = self.rng
         kind = self.kinds[int(rng.choice(len(self.kinds), p=self.weights))]
         speed = self.sim.ugv_speed_m_s
@@ -303,7 +321,7 @@ class _LegPath:
 
     @staticmethod
     def _states(move, p):
-        """A move as states: a goal is a turn in place, then a straight drive."""
+        """Return a move as states: a goal is a turn in place, then a straight drive."""
         kind = move[0]
         if kind == 'pause':
             return [{'kind': 'pause', 'left': move[1]}]
@@ -390,7 +408,8 @@ class Flight:
 
 
 def fly(scn, node=None, progress=None):
-    """Fly `scn` with `node` (None = no yaw control); return a Flight.
+    """
+    Fly `scn` with `node` (None = no yaw control); return a Flight.
 
     `node` is a link to the node (InProcessNode or the live one): it is told
     every CameraInfo and detection frame at its arrival time and answers with
@@ -515,7 +534,11 @@ def _standoff_velocity(fc, pos, ugv, velocity, dt):
 
 
 def _frame_detections(scn, k, raw, front, cam_pos, r_wc, t):
-    """The detector's output of frame k: (candidates in output order, visible fraction, box)."""
+    """
+    Return the detector's output of frame k.
+
+    (candidates in output order, visible fraction, box).
+    """
     sim, d = scn.sim, scn.draws
     boxes, vis, seen = detect(sim, raw, front, d['noise'][k:k + 1], d['miss'][k:k + 1])
     dets, box = [], None
@@ -551,7 +574,8 @@ class _ModelStandIn:
 
 
 class _ChosenBox(_ModelStandIn):
-    """A stand-in that needs the chosen box itself, not only its paper features.
+    """
+    A stand-in that needs the chosen box itself, not only its paper features.
 
     The pipeline hands a model only (c_x, area, aspect_ratio); the flight gives
     the stand-in the frame's boxes and it finds the one with those features.
@@ -579,7 +603,8 @@ def _pinhole_bearing(box, camera):
 
 
 class OracleModel(_ChosenBox):
-    """The node with a perfect bearing estimator: the limit of any model.
+    """
+    The node with a perfect bearing estimator: the limit of any model.
 
     For the UGV's own box it answers the motion-capture bearing of the frame;
     for a box the node took for the target that is not the UGV (a false
@@ -605,7 +630,8 @@ class OracleModel(_ChosenBox):
 
 
 class PinholeModel(_ModelStandIn):
-    """The calibrated pinhole bearing instead of a model (no training).
+    """
+    The calibrated pinhole bearing instead of a model (no training).
 
     A camera-feature stand-in: the node's camera mode computes the chosen
     box's level-frame bearing from CameraInfo's K and D and the mounting
@@ -622,7 +648,7 @@ class PinholeModel(_ModelStandIn):
 
 
 def scene_camera(sim):
-    """The simulated camera as the camera geometry module describes it."""
+    """Return the simulated camera as the camera geometry module describes it."""
     from ..core.camera import CameraModel
     k = sim.camera_matrix
     return CameraModel(sim.image_size[0], sim.image_size[1], k[0, 0], k[1, 1], k[0, 2],
@@ -630,14 +656,15 @@ def scene_camera(sim):
 
 
 def through_message(box):
-    """The box as the node reads it back from a Detection2D (centre and size)."""
+    """Return the box as the node reads it back from a Detection2D (centre and size)."""
     x1, y1, x2, y2 = box
     cx, cy, hw, hh = (x1 + x2) / 2.0, (y1 + y2) / 2.0, (x2 - x1) / 2.0, (y2 - y1) / 2.0
     return (cx - hw, cy - hh, cx + hw, cy + hh)
 
 
 class InProcessNode:
-    """The node's own pipeline (fuzzy_yaw_ros.live) run on the flight's clock.
+    """
+    The node's own pipeline (fuzzy_yaw_ros.live) run on the flight's clock.
 
     Detection frames and CameraInfo go in at their arrival times; the target
     timeout is checked every LOST_CHECK_S as the node's timer does; each
@@ -645,7 +672,7 @@ class InProcessNode:
     """
 
     def __init__(self, name, model, settings, delay_s, start_epoch):
-        from ..live import Candidate, LivePipeline, from_output
+        from ..live import Candidate, from_output, LivePipeline
         self.name, self.model, self.delay_s = name, model, delay_s
         self._candidate, self._from_output = Candidate, from_output
         self._t = 0.0
@@ -677,7 +704,7 @@ class InProcessNode:
                                 None if ugv_box is None else through_message(ugv_box))
 
     def camera_info(self, t, camera):
-        """The CameraInfo of `camera` (a core.camera CameraModel) arrives at time t."""
+        """Return the CameraInfo of `camera` (a core.camera CameraModel) arrives at time t."""
         self._until(t)
         self.pipeline.camera_info(camera.width, camera.height, camera.K.ravel().tolist(),
                                   camera.d, camera.distortion_model)
@@ -697,13 +724,13 @@ class InProcessNode:
                 self._estimates[k] = -math.degrees(self.yaw_left_rad(result.value))
 
     def answers(self, t):
-        """The yaw corrections published up to time t, as (arrival time, value)."""
+        """Return the yaw corrections published up to time t, as (arrival time, value)."""
         self._until(t)
         out, self._pending = self._pending, []
         return out
 
     def yaw_left_rad(self, value):
-        """A published value as a turn in radians, positive = left (CCW)."""
+        """Return a published value as a turn in radians, positive = left (CCW)."""
         s = self.settings
         return -math.radians(self._from_output(value, s['output_units'], s['output_sign']))
 
@@ -715,7 +742,7 @@ class InProcessNode:
         return out
 
     def counters(self):
-        """What the node counted (its diagnostics' numbers)."""
+        """Return what the node counted (its diagnostics' numbers)."""
         c = self.pipeline.counters
         return {'messages_in': c.messages_in, 'accepted': c.accepted,
                 'published': c.published, 'lost_events': c.lost_events,
@@ -738,7 +765,7 @@ class Controller:
 
 
 def controllers_from(model_paths, builtin):
-    """Controllers of the --model files (named by file stem) and the built-in names."""
+    """Return controllers of the --model files (named by file stem) and the built-in names."""
     out, names = [], set()
     for path in model_paths:
         from pathlib import Path
@@ -762,7 +789,8 @@ def controllers_from(model_paths, builtin):
 
 
 def in_process_node(controller, model, scn, settings):
-    """The InProcessNode of a controller, or None for `none`.
+    """
+    Return the InProcessNode of a controller, or None for `none`.
 
     `settings` are the node's; camera_pitch_deg left at "from the model file"
     becomes the flight's mounting pitch (the node is told where its camera is).
@@ -778,7 +806,7 @@ def in_process_node(controller, model, scn, settings):
 
 
 def node_settings_for(sim, settings):
-    """The node's settings with the flight's camera pitch unless one was given."""
+    """Return the node's settings with the flight's camera pitch unless one was given."""
     from ..live import PITCH_FROM_MODEL
     settings = dict(settings)
     if settings.get('camera_pitch_deg', PITCH_FROM_MODEL) == PITCH_FROM_MODEL:
@@ -808,7 +836,7 @@ def out_of_view_runs(flight):
 
 
 def flight_metrics(flights):
-    """The METRICS of one flight or of several pooled (same controller, several seeds)."""
+    """Return the METRICS of one flight or of several pooled (same controller, several seeds)."""
     flights = [flights] if isinstance(flights, Flight) else list(flights)
     bearing = np.concatenate([f.bearing_deg[f.in_view] for f in flights])
     n_frames = sum(len(f.in_view) for f in flights)
@@ -836,13 +864,14 @@ def flight_metrics(flights):
 
 
 def config_record(sim, flight, settings):
-    """The full configuration as JSON-ready dicts."""
+    """Return the full configuration as JSON-ready dicts."""
     from ..data.simulator import config_record as scene_record
     return {'scene': scene_record(sim), 'flight': asdict(flight), 'node': dict(settings)}
 
 
 def write_flight_bag(scn, flight, out):
-    """Write one flight as a rosbag2 recording (the simulator's writer); {topic: count}.
+    """
+    Write one flight as a rosbag2 recording (the simulator's writer); {topic: count}.
 
     The poses are the flight's true ones plus the scenario's motion-capture
     noise, the detections and CameraInfo those the node got, so `extract`

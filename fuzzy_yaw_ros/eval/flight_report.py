@@ -1,4 +1,19 @@
-"""`fuzzy-yaw fly` output: the terminal table, DIR/report.md and the figures.
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+`fuzzy-yaw fly` output: the terminal table, DIR/report.md and the figures.
 
 matplotlib (Agg) is imported inside the figure functions, as for the benchmark.
 """
@@ -34,7 +49,7 @@ def _rows(metrics_by_name):
 
 
 def terminal_table(result):
-    """The per-controller table, fixed width, for the terminal."""
+    """Return the per-controller table, fixed width, for the terminal."""
     header = ['controller'] + [c[0] for c in COLUMNS]
     rows = _rows(result['controllers'])
     if result.get('live'):
@@ -124,7 +139,7 @@ def make_figures(out_dir, result, flights):
 
 
 def top_view(path, flight, result):
-    """The UGV's path (grey where out of view), the UAV with heading arrows every 2 s."""
+    """Return the UGV's path (grey where out of view), the UAV with heading arrows every 2 s."""
     plt = _pyplot()
     ugv = flight.ugv_xy
     fig, ax = plt.subplots(figsize=(6.4, 6.0), dpi=DPI)
@@ -155,7 +170,7 @@ def top_view(path, flight, result):
 
 
 def bearing_over_time(path, flights, hfov_deg):
-    """True bearing of the UGV per controller (seed 0); grey where out of view."""
+    """Return True bearing of the UGV per controller (seed 0); grey where out of view."""
     plt = _pyplot()
     fig, axes = plt.subplots(len(flights), 1, figsize=(7.5, 1.6 + 1.4 * len(flights)),
                              dpi=DPI, sharex=True, squeeze=False)

@@ -1,4 +1,19 @@
-"""`fuzzy-yaw fly`: closed-loop flights of every controller, seeds, report and figures.
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+`fuzzy-yaw fly`: closed-loop flights of every controller, seeds, report and figures.
 
 Registered through cli.EXTRA_COMMAND_MODULES; matplotlib and tqdm are imported
 only when the command runs, rclpy only with --live (fuzzy_yaw_ros.ros.flight_live).
@@ -26,9 +41,12 @@ FLIGHT_NODE_SETTINGS = ('target_class_id', 'min_score', 'selection', 'target_tim
 
 
 def scene_defaults():
-    """The flight's scene: the simulator's, for 120 s, with a distractor and false positives,
-    and the UGV kept beyond 1.6 m (nearer, it leaves through the bottom of the image, which
-    no yaw controller can prevent)."""
+    """
+    Return the flight's scene.
+
+    The simulator's, for 120 s, with a distractor and false positives, and the UGV kept beyond 1.6
+    m (nearer, it leaves through the bottom of the image, which no yaw controller can prevent).
+    """
     from ..data.simulator import SimConfig
     return SimConfig(seconds=120.0, distractors=True, false_positive_rate=0.02,
                      range_m=(1.6, 6.0))
@@ -36,8 +54,8 @@ def scene_defaults():
 
 def register(subparsers):
     """Add `fuzzy-yaw fly`."""
-    from ..data.commands import add_scene_arguments
     from .flight import FlightConfig, SCENARIOS
+    from ..data.commands import add_scene_arguments
     d = FlightConfig()
     p = subparsers.add_parser(
         'fly', help='closed-loop flights: does the yaw correction keep the UGV in view?',
@@ -127,7 +145,7 @@ def register(subparsers):
 
 
 def node_settings(args):
-    """The node's settings for the flight (live.SETTINGS names), checked."""
+    """Return the node's settings for the flight (live.SETTINGS names), checked."""
     from ..live import check_setting, default_settings, SETTINGS
     overrides = {'lost_target_behavior': args.lost_target_behavior}
     for item in args.node_param:
@@ -154,7 +172,7 @@ def node_settings(args):
 
 
 def flight_from_args(args):
-    """FlightConfig from the parsed options."""
+    """Return FlightConfig from the parsed options."""
     from .flight import FlightConfig
     return FlightConfig(
         scenario=args.scenario, gain=args.gain, max_yaw_rate_deg_s=args.max_yaw_rate_deg_s,
@@ -201,11 +219,10 @@ class _Progress:
 
 
 def cmd_fly(args):
+    from .flight import controllers_from, flight_metrics, fly, in_process_node, make_scenario
     from ..core import load_model
     from ..data.commands import scene_from_args
     from ..data.simulator import SimConfig
-    from .flight import (controllers_from, fly, flight_metrics, in_process_node,
-                         make_scenario)
 
     if args.seeds < 1:
         raise SettingsError(f'--seeds must be at least 1, got {args.seeds}')
@@ -351,9 +368,9 @@ def _agreement(in_process, live):
 
 
 def _write_outputs(args, result, flights, live, recorded):
-    from ..atomic import atomic_write_text, replace_directory
-    from . import flight_report
     from .commands import _make_readable
+    from . import flight_report
+    from ..atomic import atomic_write_text, replace_directory
 
     out = args.out
     tmp_dir = tempfile.mkdtemp(prefix='.' + os.path.basename(os.path.abspath(out)) + '.tmp.',
@@ -385,7 +402,7 @@ def _write_outputs(args, result, flights, live, recorded):
 
 
 def _finite(value):
-    """NaN and infinities as null: results.json stays strict JSON."""
+    """Return NaN and infinities as null: results.json stays strict JSON."""
     if isinstance(value, float):
         return value if math.isfinite(value) else None
     if isinstance(value, dict):

@@ -1,4 +1,19 @@
-"""The paper's split rule (docs/conventions.md, numerical choices).
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The paper's split rule (docs/conventions.md, numerical choices).
 
 Shuffle indices with numpy's seeded default generator
 (`numpy.random.default_rng(seed).permutation(n)`); the first floor(0.7 N)
@@ -6,8 +21,8 @@ are train, the rest test. The floor is taken exactly on the decimal value of
 the fraction (0.7 * 10 is 7, not 6.999...).
 """
 
-import math
 from fractions import Fraction
+import math
 
 import numpy as np
 

@@ -1,4 +1,19 @@
-"""Benchmark output: the terminal table, DIR/results.json and DIR/report.md.
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Benchmark output: the terminal table, DIR/results.json and DIR/report.md.
 
 The report puts this run's numbers next to the paper's published ones
 (constants below, copied from the paper's tables). The paper's numbers come
@@ -9,8 +24,8 @@ run: the comparison shows the shape of the result, not a reproduction.
 import json
 import math
 
-from .. import __version__
 from .benchmark import model_label, model_structure
+from .. import __version__
 
 PAPER_SOURCE = ('Ahmari et al., "Interpretable Fuzzy Inference for UAV Target Tracking Using '
                 'Bounding-Box Geometry" (the paper this package implements), sections 5-6 and '
@@ -74,7 +89,8 @@ ACCURACY_COLUMNS = (('mae', 'MAE (deg)', 3), ('rmse', 'RMSE (deg)', 3),
                     ('maxae', 'MAXAE (deg)', 3), ('acc_1', 'Acc±1° (%)', 2),
                     ('acc_3', 'Acc±3° (%)', 2), ('acc_5', 'Acc±5° (%)', 2),
                     ('side_consistency', 'SC (%)', 2))
-TIMING_COLUMNS = (('fit_s', 'Fit time (s)', 3), ('infer_ms_per_sample', 'Inference/sample (ms)', 6))
+TIMING_COLUMNS = (('fit_s', 'Fit time (s)', 3),
+                  ('infer_ms_per_sample', 'Inference/sample (ms)', 6))
 
 
 def _pm(entry, digits):
@@ -109,7 +125,7 @@ def terminal_table(result):
 
 
 def results_json(result, meta, qualitative_rows, figures):
-    """The machine-readable record: every split, the seeds, the source, the version."""
+    """Return the machine-readable record: every split, the seeds, the source, the version."""
     doc = {
         'format': 'fuzzy_yaw_ros.benchmark', 'format_version': 1,
         'package_version': __version__,
@@ -141,7 +157,7 @@ def report_markdown(result, meta, qualitative_rows, figures):
     rep = p['representative_split']
     out = ['# fuzzy-yaw benchmark report', '',
            f"Data: `{meta['source']}` — {p['n_samples']} labelled detections. "
-           f"Package fuzzy_yaw_ros {__version__}.", '',
+           f'Package fuzzy_yaw_ros {__version__}.', '',
            f"Protocol: {p['splits']} randomized 70/30 split(s); split k uses seed "
            f"`{p['seed']} + k` (seeds {', '.join(map(str, p['split_seeds']))}), "
            f"{p['n_train']} train / {p['n_test']} test rows each. Every normalization, "

@@ -1,4 +1,19 @@
-"""`fuzzy-yaw transfer`: fit on one camera's session, evaluate on every other one.
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+`fuzzy-yaw transfer`: fit on one camera's session, evaluate on every other one.
 
 For every model and every ordered pair (train, test) of the inputs: the MAE
 (degrees) of the model fitted on all of `train` and evaluated on all of
@@ -17,12 +32,12 @@ import sys
 
 import numpy as np
 
+from .protocol import split_indices
 from ..atomic import all_or_none, atomic_open, atomic_write_text
 from ..core.camera_sugeno import CameraSugenoYaw
 from ..core.sugeno import SugenoYaw
 from ..data.cameras import predict_samples, sample_cameras, samples_camera_features
 from ..errors import InputError
-from .protocol import split_indices
 
 MODELS = ('sugeno', 'camera', 'pinhole')
 LABELS = {'sugeno': 'Sugeno, paper features', 'camera': 'Sugeno, camera features',
@@ -30,7 +45,7 @@ LABELS = {'sugeno': 'Sugeno, paper features', 'camera': 'Sugeno, camera features
 
 
 def _fit(name, samples):
-    """A model fitted on samples (None for the pinhole bearing), cameras recorded."""
+    """Return a model fitted on samples (None for the pinhole bearing), cameras recorded."""
     if name == 'pinhole':
         return None
     if name == 'camera':
@@ -50,7 +65,8 @@ def _mae(name, model, samples):
 
 
 def run_transfer(sessions, models=MODELS, seed=0):
-    """{model: [[MAE train i -> test j]]} and per-session info for named Samples.
+    """
+    {model: [[MAE train i -> test j]]} and per-session info for named Samples.
 
     `sessions`: list of (name, Samples), each with known cameras.
     """
@@ -93,7 +109,7 @@ def summarize(matrix):
 
 
 def report_text(results):
-    """The markdown report: one MAE matrix per model and the summary."""
+    """Return the markdown report: one MAE matrix per model and the summary."""
     names = [s['name'] for s in results['sessions']]
     lines = ['# Camera transfer', '',
              'MAE in degrees. Row: the session a model was fitted on; column: the session it '

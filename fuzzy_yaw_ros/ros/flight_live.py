@@ -1,4 +1,19 @@
-"""`fuzzy-yaw fly --live`: the closed loop with the real yaw_node process.
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+`fuzzy-yaw fly --live`: the closed loop with the real yaw_node process.
 
 The same flight as eval.flight, in real time, but the node at the other end
 is yaw_node started as a child process (as `fuzzy-yaw replay` starts it, on
@@ -32,6 +47,7 @@ class LiveNode:
         from rclpy.qos import QoSProfile, ReliabilityPolicy
         from sensor_msgs.msg import CameraInfo
         from std_msgs.msg import Float64
+
         from .replay import _start_node
         self.name, self.settings = name, dict(settings)
         self._det_cls, self._info_cls = det_cls, CameraInfo
@@ -88,7 +104,7 @@ class LiveNode:
             self.executor.spin_once(timeout_sec=min(left, 0.005))
 
     def _info(self, camera, stamp_ns):
-        """The CameraInfo of a core.camera CameraModel (K, D, P = [K | 0], R = I)."""
+        """Return the CameraInfo of a core.camera CameraModel (K, D, P = [K | 0], R = I)."""
         import numpy as np
         k = camera.K
         msg = self._info_cls(width=int(camera.width), height=int(camera.height),
@@ -100,7 +116,7 @@ class LiveNode:
         return msg
 
     def captured(self, k, bearing_deg, ugv_box):
-        """The live node knows nothing of the truth."""
+        """Return the live node knows nothing of the truth."""
 
     def camera_info(self, t, camera):
         """Publish the CameraInfo when it is due."""
@@ -114,7 +130,11 @@ class LiveNode:
         self.n_sent += 1
 
     def answers(self, t):
-        """The node's yaw corrections received by flight time t, as (arrival time, value)."""
+        """
+        Return the node's yaw corrections received by flight time t, as (arrival time.
+
+        Value).
+        """
         self._wait(t)
         out = [(w - self.t0, v) for w, v in self._received]
         self._received.clear()
@@ -134,7 +154,7 @@ class LiveNode:
         return out
 
     def yaw_left_rad(self, value):
-        """A published value as a turn in radians, positive = left (CCW)."""
+        """Return a published value as a turn in radians, positive = left (CCW)."""
         from ..live import from_output
         s = self.settings
         return -math.radians(from_output(value, s['output_units'], s['output_sign']))
@@ -145,7 +165,7 @@ class LiveNode:
         return np.full(n_frames, np.nan)
 
     def counters(self):
-        """What this side saw (the node's own counters stay in its diagnostics)."""
+        """Return what this side saw (the node's own counters stay in its diagnostics)."""
         return {'detections_sent': self.n_sent}
 
     def stop(self):
@@ -159,7 +179,7 @@ class LiveNode:
 
 
 def detection_array(cls, dets, stamp_ns):
-    """A vision_msgs Detection2DArray of (class_id, score, (x1, y1, x2, y2)) detections."""
+    """Return a vision_msgs Detection2DArray of (class_id, score, (x1, y1, x2, y2)) detections."""
     from vision_msgs.msg import Detection2D, ObjectHypothesisWithPose
     msg = cls()
     msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
@@ -183,9 +203,10 @@ def fly_live(scn, controller, settings, progress=None):
     """Fly `scn` with `controller`'s model in a yaw_node child process; return the Flight."""
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')  # a local tool
     import rclpy
+
+    from .replay import _message_class
     from ..data.bag import DETECTION_ARRAY
     from ..eval.flight import fly, node_settings_for, scene_camera
-    from .replay import _message_class
     det_cls = _message_class(DETECTION_ARRAY)
     if det_cls is None:
         raise LiveFlightError('--live publishes vision_msgs/msg/Detection2DArray: the '

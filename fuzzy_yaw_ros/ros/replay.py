@@ -1,4 +1,19 @@
-"""`fuzzy-yaw replay BAG`: a recording through a live yaw_node over DDS.
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+`fuzzy-yaw replay BAG`: a recording through a live yaw_node over DDS.
 
 Starts yaw_node (a child process by default: the same executable users run),
 publishes the recording's detections and camera info in recording (log-time)
@@ -92,7 +107,8 @@ def _message_class(det_type):
 
 def plan_messages(bags, det_topic, det_type, cam_topic, image_size, send_roi, settings,
                   model):
-    """Plan the messages to send and, per detection frame, what the node should answer.
+    """
+    Plan the messages to send and, per detection frame, what the node should answer.
 
     Returns (messages, frames): messages are (log_ns, kind, payload) with kind
     'info' (raw CameraInfo), 'det' (raw Detection2DArray) or 'roi' (box tuple);
@@ -172,8 +188,8 @@ class _Peer:
     """Publishers into the node and the recorder of its answers (one rclpy node)."""
 
     def __init__(self, ctx, ns, det_cls, send_roi):
-        import rclpy
         from diagnostic_msgs.msg import DiagnosticArray
+        import rclpy
         from rclpy.qos import QoSProfile, ReliabilityPolicy
         from sensor_msgs.msg import CameraInfo, RegionOfInterest
         from std_msgs.msg import Float64
@@ -213,6 +229,7 @@ def _start_node(args, ns, model_path, node_params, ctx):
     if args.in_process:
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.parameter import Parameter
+
         from .yaw_node import YawNode
         node = YawNode(context=ctx, namespace=ns,
                        parameter_overrides=[Parameter(k, value=v) for k, v in params.items()])

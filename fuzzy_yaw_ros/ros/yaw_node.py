@@ -1,4 +1,19 @@
-"""`yaw_node`: bounding boxes in, yaw correction out, with the offline core.
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+`yaw_node`: bounding boxes in, yaw correction out, with the offline core.
 
 The node is wiring: it turns messages into calls of the live pipeline
 (fuzzy_yaw_ros.live, where target choice, stamp order, output shaping, the
@@ -112,7 +127,8 @@ INPUTS = {
 
 
 class YawWiring:
-    """Messages in and out of the live pipeline: what the plain and the lifecycle node share.
+    """
+    Messages in and out of the live pipeline: what the plain and the lifecycle node share.
 
     declare (parameters) -> configure (model, pipeline, publishers, service,
     diagnostics) -> activate (subscriptions, target-loss timer) and back.
@@ -395,7 +411,8 @@ class YawNode(YawWiring, Node):
 
 
 def spin(make_node, who, args=None, release_signals=None):
-    """Run the node `make_node()` makes until Ctrl-C; 1 with a one-line error if it cannot start.
+    """
+    Run the node `make_node()` makes until Ctrl-C; 1 with a one-line error if it cannot start.
 
     release_signals: the signal mask to restore once the node and its executor
     exist (the executables hold SIGINT/SIGTERM while they import and start, see

@@ -1,4 +1,19 @@
-"""Build a test-only interface package with colcon, cached: vision_msgs 4.x by default.
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Build a test-only interface package with colcon, cached: vision_msgs 4.x by default.
 
 vision_msgs (and yolo_msgs, test/yolo_msgs_compat) are not on PyPI, so the
 tests build stand-ins from the PyPI ament/rosidl wheels (the cmake files they
@@ -23,12 +38,12 @@ import argparse
 import fcntl
 import hashlib
 import os
+from pathlib import Path
 import shutil
 import subprocess
 import sys
 import sysconfig
 import tempfile
-from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parents[1]
@@ -44,7 +59,7 @@ class BuildError(RuntimeError):
 
 
 def package_name(source=HERE):
-    """The <name> in the interface package's package.xml."""
+    """Return return the <name> in the interface package's package.xml."""
     import xml.etree.ElementTree as ET
     return ET.parse(source / 'package.xml').getroot().findtext('name')
 
@@ -157,7 +172,8 @@ def runtime_env(install, base=None):
 
 
 def activate(install, package='vision_msgs'):
-    """Make the built package usable in this already-running process.
+    """
+    Make the built package usable in this already-running process.
 
     Python finds it through sys.path; rosidl's typesupport lookup reads
     LD_LIBRARY_PATH at call time; the C libraries the Python extension links

@@ -1,4 +1,19 @@
-"""Fast decoders of the fixed-layout messages the trainer reads (little-endian CDR).
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Fast decoders of the fixed-layout messages the trainer reads (little-endian CDR).
 
 Each unpacks the bytes with ``struct`` and gives what the generic path
 (extractors.py, on rosbags-deserialized messages) gives. ``decoder_for``
@@ -66,7 +81,8 @@ def _string(raw, off):
 
 
 def decode_pose_stamped(raw):
-    """(stamp_ns, x, y, z, qx, qy, qz, qw) of a geometry_msgs/PoseStamped.
+    """
+    (stamp_ns, x, y, z, qx, qy, qz, qw) of a geometry_msgs/PoseStamped.
 
     Layout: 4-byte encapsulation, stamp sec int32 + nanosec uint32, frame_id
     (uint32 length incl. NUL, bytes), pad to 8 (relative to byte 4), 7 doubles.
@@ -87,7 +103,8 @@ def decode_transform_stamped(raw):
 
 
 def pose_layout(msgtype, raw):
-    """(unpack_from, k, lengths) reading pose messages laid out like `raw`, or None.
+    """
+    (unpack_from, k, lengths) reading pose messages laid out like `raw`, or None.
 
     For the trainer's hot loop: ``v = unpack_from(msg)`` gives (endianness,
     sec, nsec, *string lengths, x, y, z, qx, qy, qz, qw); the message has this
@@ -122,7 +139,8 @@ def pose_layout(msgtype, raw):
 
 
 def decode_camera_info(raw):
-    """CameraInfoFields(stamp_ns, width, height, distortion_model, d, k) of a CameraInfo.
+    """
+    CameraInfoFields(stamp_ns, width, height, distortion_model, d, k) of a CameraInfo.
 
     Layout after the header: height, width (uint32 each, height first), then
     distortion_model (string), d (uint32 count, float64s aligned to 8), k (9
@@ -177,7 +195,8 @@ class _LayoutBuilder:
 
 
 class Detection2DArrayDecoder:
-    """Decodes vision_msgs 4.x Detection2DArray messages, remembering their layouts.
+    """
+    Decodes vision_msgs 4.x Detection2DArray messages, remembering their layouts.
 
     Consecutive messages of a stream usually share one layout (same number of
     detections and hypotheses, same string lengths), so the layout found by
@@ -193,7 +212,8 @@ class Detection2DArrayDecoder:
         self._layouts = {}  # message length -> layout of the last message of that length
 
     def decode(self, raw):
-        """Decode one message into (stamp_ns, candidates).
+        """
+        Decode one message into (stamp_ns, candidates).
 
         candidates: [(class_id, score, (x1, y1, x2, y2)), ...], one per
         hypothesis (a detection without hypotheses gives one candidate with
@@ -301,7 +321,8 @@ def same_layout(store, msgtype):
 
 
 def decoder_for(store, msgtype):
-    """Return decode(raw) for one of the supported types: fast when layouts agree.
+    """
+    Return decode(raw) for one of the supported types: fast when layouts agree.
 
     The fast decoders read little-endian CDR; anything else (big-endian data,
     a bag defining the type differently) goes through the generic path.

@@ -1,4 +1,19 @@
-"""Say what is wrong with a path that does not open as a recording, before and after trying.
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Say what is wrong with a path that does not open as a recording, before and after trying.
 
 Three kinds of answer, each one line: *not a recording* (a FIFO, a device, a
 symlink loop, a file of another format), *unsupported* (a valid recording of a

@@ -1,4 +1,19 @@
-"""Sequential MCAP reading, record by record.
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Sequential MCAP reading, record by record.
 
 Fast for well-ordered files (rosbag2 writes chunks in receive order), and the
 only way into a truncated file (it has no summary section to index from).
@@ -55,7 +70,8 @@ def _log_time(item):
 
 def scan_mcap(path, topics, on_schema=None, stop_on_error=False, errors=None,
               max_message_bytes=DEFAULT_MAX_MESSAGE_BYTES):
-    """Yield (topic, log_time_ns, rawdata) of `topics` from one MCAP file, record by record.
+    """
+    Yield (topic, log_time_ns, rawdata) of `topics` from one MCAP file, record by record.
 
     Reads one record (at most one chunk) at a time, so memory stays bounded
     by the chunk size. Messages of each chunk are yielded in log-time order.

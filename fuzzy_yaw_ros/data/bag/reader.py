@@ -1,4 +1,19 @@
-"""The reader facade: open a recording, list its topics, stream its raw messages.
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The reader facade: open a recording, list its topics, stream its raw messages.
 
 Reads rosbag2 directories (sqlite3 or MCAP storage, split across files, zstd
 FILE or MESSAGE compression) and single ``.mcap`` / ``.db3`` files through
@@ -32,7 +47,8 @@ from ...errors import BagReadError, DataFileError
 
 
 class Bag:
-    """An open recording. Use as a context manager or call close().
+    """
+    An open recording. Use as a context manager or call close().
 
     salvage=True: when rosbags cannot open a damaged file (a truncated MCAP
     has no footer, a truncated sqlite3 file is 'malformed'), read what can be
@@ -79,7 +95,8 @@ class Bag:
             self.salvaged = SalvageSource(self.path, self.name, problem, max_message_bytes)
 
     def _sniff_message_compression(self):
-        """Tell whether a bare storage file (no metadata.yaml) holds zstd-compressed messages.
+        """
+        Tell whether a bare storage file (no metadata.yaml) holds zstd-compressed messages.
 
         rosbag2 MESSAGE compression is said only in metadata.yaml; without it
         the first message tells: CDR starts 00 01 00 00 or 00 00, zstd 28 b5 2f fd.
@@ -102,7 +119,8 @@ class Bag:
         return True
 
     def _read_write_ahead_log(self):
-        """Fold sqlite3 write-ahead logs (*.db3-wal) into a private copy, and read that.
+        """
+        Fold sqlite3 write-ahead logs (*.db3-wal) into a private copy, and read that.
 
         rosbags opens databases immutable, which ignores the WAL: a bag of
         rosbag2's 'resilient' preset copied before a checkpoint has its
@@ -124,7 +142,8 @@ class Bag:
         return None
 
     def _before_open(self):
-        """Find what is wrong with metadata.yaml (a salvage may read past it), or None.
+        """
+        Find what is wrong with metadata.yaml (a salvage may read past it), or None.
 
         Raises DataFileError, salvage or not, for what no salvage can read:
         every file that would be opened must be a regular file (a FIFO would
@@ -184,7 +203,7 @@ class Bag:
 
     @property
     def file_count(self):
-        """Number of storage files of the recording."""
+        """Return number of storage files of the recording."""
         if self.salvaged is not None:
             return len(self.salvaged.files)
         return rosbags.file_count(self.reader)
@@ -250,7 +269,8 @@ class Bag:
         return [c for c in self.reader.connections if c.topic in set(topics)]
 
     def messages(self, topics):
-        """Yield (topic, msgtype, log_time_ns, rawdata) of those topics in storage order.
+        """
+        Yield (topic, msgtype, log_time_ns, rawdata) of those topics in storage order.
 
         Storage order is log-time order within each file of a rosbag2 bag and
         files follow one another in time. Read errors become DataFileError.
@@ -268,7 +288,8 @@ class Bag:
             yield from batch
 
     def record_batches(self, topics):
-        """Yield lists of (topic, log_time_ns, rawdata) in storage order, for hot loops.
+        """
+        Yield lists of (topic, log_time_ns, rawdata) in storage order, for hot loops.
 
         These are records() in blocks (one MCAP chunk, a few thousand sqlite3 rows).
 
@@ -309,7 +330,8 @@ class Bag:
             raise BagReadError(f'{self.name}: {diagnose.damaged(one_line(exc))}') from None
 
     def typestore_for(self, topics):
-        """Return a typestore that knows the types of `topics` as this bag defines them.
+        """
+        Return a typestore that knows the types of `topics` as this bag defines them.
 
         Only those topics' stored definitions are parsed; a definition that is
         missing or does not parse falls back to the default store's type.
@@ -360,7 +382,8 @@ def _inflated(records, unzip):
 
 
 def batched(records, size=BATCH):
-    """Yield lists of up to `size` items of an iterator.
+    """
+    Yield lists of up to `size` items of an iterator.
 
     When the iterator fails, what it gave before is yielded first, then the
     error raised: a salvage keeps every message read before the damage.
@@ -383,7 +406,8 @@ def batched(records, size=BATCH):
 
 
 def scan_topics(path, progress=None, max_message_bytes=DEFAULT_MAX_MESSAGE_BYTES):
-    """Read every record: per-topic counts and first/last log times (what `info` prints).
+    """
+    Read every record: per-topic counts and first/last log times (what `info` prints).
 
     Returns (bag description dict, TopicInfo list, {topic: [count, first_ns,
     last_ns]}). Counts come from the records themselves, not the metadata
@@ -413,7 +437,8 @@ def scan_topics(path, progress=None, max_message_bytes=DEFAULT_MAX_MESSAGE_BYTES
 
 
 def iter_raw_messages(bag_paths, topics):
-    """Yield (topic, msgtype, log_time_ns, rawdata) of `topics` from all bags in log-time order.
+    """
+    Yield (topic, msgtype, log_time_ns, rawdata) of `topics` from all bags in log-time order.
 
     rawdata is uncompressed CDR (zstd message compression already undone).
     Topics absent from a bag are simply not yielded from it.
@@ -430,7 +455,8 @@ def iter_raw_messages(bag_paths, topics):
 
 
 def deserializer_for(bag_paths, topics=None):
-    """Return deserialize(rawdata, msgtype) -> message, with the definitions of these bags.
+    """
+    Return deserialize(rawdata, msgtype) -> message, with the definitions of these bags.
 
     `topics` limits which stored definitions are parsed (default: all topics
     whose definitions parse). Types the bags do not define come from the

@@ -1,4 +1,19 @@
-"""The one place that reaches into rosbags beyond its documented reader API.
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The one place that reaches into rosbags beyond its documented reader API.
 
 rosbags' ``Reader`` hides which storage plugin it opened, the MCAP chunk
 index and the sqlite3 connection; the fast paths of this package need all
@@ -10,8 +25,7 @@ parsing) lives here, so a rosbags upgrade is checked in one module.
 from pathlib import Path
 
 from rosbags.interfaces import MessageDefinitionFormat
-from rosbags.rosbag2 import Reader
-from rosbags.rosbag2 import storage_mcap
+from rosbags.rosbag2 import Reader, storage_mcap
 from rosbags.rosbag2.storage_mcap import McapReader
 # The zstd module rosbags itself uses (compression.zstd or its backport, by Python version).
 from rosbags.rosbag2.storage_mcap import zstd  # noqa: F401 (inflate.py uses it)
@@ -66,7 +80,8 @@ def file_count(reader):
 
 
 def sequential_mcap_files(reader):
-    """List the MCAP files when they can be read sequentially in log-time order, else None.
+    """
+    List the MCAP files when they can be read sequentially in log-time order, else None.
 
     That is when every file is MCAP with a chunk index whose chunks, in file
     order, do not overlap in time (rosbag2 writes them so); otherwise rosbags
@@ -94,7 +109,8 @@ def sqlite_connections(reader):
 
 
 def raw_messages(reader, connections):
-    """Yield (topic, log_time_ns, rawdata) through rosbags, still MESSAGE-compressed.
+    """
+    Yield (topic, log_time_ns, rawdata) through rosbags, still MESSAGE-compressed.
 
     Per storage file, so that rosbags' own unlimited zstd never runs on a
     message: the caller decompresses with its limit.

@@ -1,3 +1,17 @@
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Reading the messages table of rosbag2 sqlite3 files with one ordered query."""
 
 from pathlib import Path
@@ -16,7 +30,8 @@ BATCH = 4096  # records per list
 
 
 def sqlite_batches(con, topics, unzip):
-    """Yield lists of (topic, t, raw) of one rosbag2 sqlite3 file in receive-time order.
+    """
+    Yield lists of (topic, t, raw) of one rosbag2 sqlite3 file in receive-time order.
 
     unzip: inflate.MessageInflater for MESSAGE compression, or None.
     """
@@ -49,7 +64,8 @@ def sqlite_batches(con, topics, unzip):
 
 
 def checkpointed_copy(path, databases):
-    """Copy `path` (a bag directory or one .db3) to a TemporaryDirectory, WALs folded in.
+    """
+    Copy `path` (a bag directory or one .db3) to a TemporaryDirectory, WALs folded in.
 
     Copies the recording's files and the databases' -wal files, then lets
     sqlite3 checkpoint each log into its database copy.
@@ -81,7 +97,8 @@ def checkpointed_copy(path, databases):
 
 
 def quirks(con):
-    """Describe rows the counts leave out or misplace: unknown topic ids, text timestamps.
+    """
+    Describe rows the counts leave out or misplace: unknown topic ids, text timestamps.
 
     One pass over the messages table (for `info`, which reads every row anyway).
     """
