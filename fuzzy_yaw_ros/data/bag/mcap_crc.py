@@ -1,4 +1,19 @@
-"""Fill in the CRC32 fields an MCAP writer left 0, so that a flipped byte is found, not read.
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Fill in the CRC32 fields an MCAP writer left 0, so that a flipped byte is found, not read.
 
 rosbags' MCAP writer writes every chunk's uncompressed_crc and the data
 section's data_section_crc as 0 ("not computed"); readers then cannot tell a
