@@ -370,3 +370,31 @@ def test_simulated_bags_carry_chunk_crcs_and_a_flipped_byte_is_found(tmp_path, c
     mcap.write_bytes(bytes(data))
     line = _refused(['extract', bag, '--out', tmp_path / 'x.csv'], capsys, 'chunk at byte')
     assert 'checksum mismatch' in line or 'damaged zstd data' in line, line
+
+
+# ---- 4. a valid MCAP whose profile is not ros2 ----
+
+def test_mcap_with_an_empty_profile_is_read(tmp_path, capsys):
+    """The spec allows profile ''; cdr channels with ros2msg schemas extract as usual."""
+    msgs = bagkit.scene(seconds=1.0)
+    ids = {}
+    records = mcapkit.header(profile='')
+    for topic, _, msg in msgs:
+        if topic not in ids:
+            ids[topic] = len(ids) + 1
+            records += mcapkit.schema(ids[topic], msg.__msgtype__)
+            records += mcapkit.channel(ids[topic], ids[topic], topic)
+    records += mcapkit.schema(99, 'Telemetry', 'jsonschema', b'{}')
+    records += mcapkit.channel(99, 99, '/telemetry', 'json')
+    records += mcapkit.message(99, bagkit.T0, b'{"battery": 0.9}')
+    for topic, t, msg in msgs:
+        records += mcapkit.message(ids[topic], t, bytes(bagkit.serialize(msg)))
+    mcap = tmp_path / 'foreign.mcap'
+    mcap.write_bytes(mcapkit.finish(records))
+    rc, out, err = _run(['info', mcap], capsys)
+    assert rc == 0, err
+    assert 'json/jsonschema' in out and 'cdr/ros2msg' in out and 'profile is not ros2' in out
+    assert f'{len(msgs) + 1} messages' in out, out
+    ref, _ = extract_samples([_scene_bag(tmp_path, 'ref')], progress=False)
+    samples, summary = extract_samples([mcap], progress=False)
+    assert len(samples) == len(ref) == 29 and not summary['bags'][0]['read_error']

@@ -277,8 +277,9 @@ def _extract_one(path, config, progress, max_message_bytes):
         finally:
             if bar is not None:
                 bar.close()
-        if bag.salvaged is not None:
-            result.read_error = '; '.join([bag.salvaged.problem] + bag.salvaged.errors)
+        if bag.salvaged is not None and (bag.salvaged.problem or bag.salvaged.errors):
+            result.read_error = '; '.join([bag.salvaged.problem or 'read error']
+                                          + bag.salvaged.errors)
         result.finish()
         summary = result.summary(expected, notes + bag.notes, bag)
     return result, summary

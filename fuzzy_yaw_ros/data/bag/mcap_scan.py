@@ -76,7 +76,8 @@ def scan_mcap(path, topics, on_schema=None, stop_on_error=False, errors=None,
     Reads one record (at most one chunk) at a time, so memory stays bounded
     by the chunk size. Messages of each chunk are yielded in log-time order.
     `topics` is a collection of topic names (None = all). on_schema(topic,
-    msgtype, encoding, text) is called for each channel as it appears. With
+    msgtype, schema encoding, text, message encoding) is called for each
+    channel as it appears. With
     stop_on_error the scan ends quietly at the first damaged record (a
     damaged chunk is skipped) and appends the problem to `errors` (a list).
     A chunk may declare at most limits.chunk_limit(max_message_bytes) bytes
@@ -106,10 +107,10 @@ def scan_mcap_batches(path, topics, on_schema=None, stop_on_error=False, errors=
             schemas[sid] = (sname, enc, bytes(buf[off + 4:off + 4 + n]).decode('utf-8'))
         elif op == _CHANNEL:
             cid, sid = struct.unpack_from('<HH', buf, body)
-            topic, _ = _mcap_str(buf, body + 4)
+            topic, off = _mcap_str(buf, body + 4)
             sname, enc, text = schemas.get(sid, ('', '', ''))
             if on_schema is not None:
-                on_schema(topic, sname, enc, text)
+                on_schema(topic, sname, enc, text, _mcap_str(buf, off)[0])
             if want is None or topic in want:
                 channels[cid] = topic
 

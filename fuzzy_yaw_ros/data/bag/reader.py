@@ -89,6 +89,13 @@ class Bag:
             except Exception as exc:  # rosbags raises many kinds for damaged files
                 self.reader = None
                 problem = diagnose.open_problem(exc)
+        if problem is not None and 'Profile is not ros2' in problem and self.path.is_file():
+            # A valid MCAP of another (or no) profile: rosbags reads only 'ros2'; the
+            # sequential scanner reads any, and cdr channels with ros2msg schemas extract.
+            self.salvaged = SalvageSource(self.path, self.name, None, max_message_bytes)
+            self.notes.append('MCAP profile is not ros2: read with the sequential MCAP '
+                              'scanner; only cdr channels can be extracted')
+            return
         if problem is not None:
             if not salvage:
                 raise DataFileError(f'{self.name}: {problem}') from None
@@ -429,7 +436,7 @@ def scan_topics(path, progress=None, max_message_bytes=DEFAULT_MAX_MESSAGE_BYTES
         if bar is not None:
             bar.close()
         notes = list(bag.notes)
-        for con in rosbags.sqlite_connections(bag.reader) or []:
+        for con in (rosbags.sqlite_connections(bag.reader) or []) if bag.reader else []:
             notes += sqlite_scan.quirks(con)
         desc = {'path': str(path), 'storage': bag.storage, 'compression': bag.compression,
                 'files': bag.file_count, 'notes': notes}

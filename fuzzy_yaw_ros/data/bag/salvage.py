@@ -65,6 +65,7 @@ class SalvageSource:
         if mode == 'file':
             raise DataFileError(f'{name}: {problem}; cannot salvage a FILE-compressed bag')
         self._topics = {}  # name -> [msgtype, count]
+        self._encodings = {}  # name -> 'message encoding/schema encoding' (MCAP)
         if self.storage == 'mcap':
             for f in files:
                 for topic, _, _ in scan_mcap(f, None, on_schema=self._schema, stop_on_error=True,
@@ -80,8 +81,9 @@ class SalvageSource:
             except (KeyError, TypeError, ValueError):
                 pass
 
-    def _schema(self, topic, msgtype, encoding, text):
+    def _schema(self, topic, msgtype, encoding, text, message_encoding):
         self._topics.setdefault(topic, [msgtype, 0])
+        self._encodings[topic] = f'{message_encoding or "?"}/{encoding or "no schema"}'
 
     def _open_sqlite(self):
         self._tmp = tempfile.TemporaryDirectory(prefix='fuzzy_yaw_salvage_')
@@ -117,7 +119,8 @@ class SalvageSource:
 
     def topics(self):
         """List a TopicInfo per topic by name; counts from metadata.yaml when it has them."""
-        return [TopicInfo(k, v[0], v[1], 'none') for k, v in sorted(self._topics.items())]
+        return [TopicInfo(k, v[0], v[1], self._encodings.get(k, 'none'))
+                for k, v in sorted(self._topics.items())]
 
     def messages(self, topics):
         """Yield (topic, msgtype, log_time_ns, rawdata) of those topics up to the damage."""
