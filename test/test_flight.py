@@ -280,3 +280,19 @@ def test_camera_model_keeps_tracking_on_another_lens_where_the_paper_model_errs(
     home = flights(scenario(20.0, seed=1, scenario='crossing'), [SUGENO, camera_model])
     for fl in home.values():
         assert flight_metrics(fl)['correction_error_deg'] < 0.5
+
+
+def test_fly_record_writes_a_recording_that_evaluate_reads(tmp_path, capsys):
+    bag, out = tmp_path / 'bag', tmp_path / 'fly'
+    assert cli.main(['fly', '--out', str(out), '--seconds', '5', '--controllers', 'oracle,none',
+                     '--record', str(bag), '--record-controller', 'oracle']) == 0
+    res = json.loads((out / 'results.json').read_text())
+    assert res['record']['controller'] == 'oracle'
+    assert res['record']['messages']['/detections'] == res['controllers']['oracle']['n_frames']
+    capsys.readouterr()
+    assert cli.main(['evaluate', str(bag), '--model', SUGENO]) == 0
+    assert 'MAE' in capsys.readouterr().out
+    # A second flight does not overwrite the recording.
+    assert cli.main(['fly', '--out', str(tmp_path / 'again'), '--seconds', '2', '--record',
+                     str(bag)]) == 2
+    assert 'exists' in capsys.readouterr().err
