@@ -34,7 +34,7 @@ import numpy as np
 
 from . import __version__, argtypes
 from .atomic import all_or_none, atomic_write_text, check_outputs
-from .core import compute_metrics, load_model, save_model
+from .core import compute_metrics, conventions, load_model, save_model
 from .core.camera import camera_features, CAMERA_INPUTS, CameraModel
 from .core.camera_sugeno import CameraSugenoYaw
 from .core.features import box_features, MODEL_INPUTS, model_inputs
@@ -50,7 +50,7 @@ from .data.sources import add_source_arguments, load_samples, SAMPLE_INPUTS
 from .errors import FuzzyYawError
 from .eval.protocol import split_indices
 
-CONVENTION = 'yaw in degrees, positive = target to the right of the camera axis'
+CONVENTION = conventions.SUMMARY[conventions.RELATIVE]
 
 # Modules that add their own subcommands: each has register(subparsers).
 # They must not import rclpy (or other heavy modules) at import time.
@@ -79,8 +79,10 @@ def _fit_model(kind, features, samples):
 def cmd_fit(args):
     samples = load_samples(args)
     model = _fit_model(args.model, args.features, samples)
+    model.label_mode = samples.label_mode
     pred, side = predict_samples(model, samples)
-    train = compute_metrics(samples.yaw_deg, pred, side, model.train_cx_median_)
+    train = compute_metrics(samples.yaw_deg, pred, side, model.train_cx_median_,
+                            to_right=conventions.TO_RIGHT[model.label_mode])
     provenance = {
         'source': samples.source,
         'n_samples': len(samples),
@@ -100,18 +102,41 @@ def cmd_fit(args):
     rank = f', regression rank {provenance["rank"]}/108' if model.kind == 'sugeno' else ''
     features = ' (camera features)' if args.features == 'camera' else ''
     print(f'fitted {model.kind}{features} on {len(samples)} samples{rank} -> {args.out}')
+    if model.label_mode != conventions.RELATIVE:
+        print(f'note: {model.label_mode} labels, so the model predicts '
+              f'{conventions.SUMMARY[model.label_mode]}; its file says so')
     if args.features == 'paper' and model.kind == 'sugeno' and model.rank_ < 108:
         print(f'note: the design is rank-deficient ({model.rank_}/108); lstsq gives the '
               f'minimum-norm coefficients')
     print('training fit: ' + format_metrics(train))
 
 
+def _check_label_mode(args, model):
+    """Refuse, before reading, labels of another convention than the model's unless
+    --label-mode asks for them explicitly."""
+    if getattr(args, 'label_mode', None):
+        return
+    labels = conventions.RELATIVE  # a CSV's, unless --label-mode says otherwise
+    if args.bags:
+        from .data.recording import config_from_args
+        labels = config_from_args(args).label_mode  # a --config file may set it
+    if labels != model.label_mode:
+        source = args.csv or ', '.join(args.bags)
+        raise FuzzyYawError(
+            f'{args.model} was fitted on {model.label_mode} labels '
+            f'({conventions.TEXT[model.label_mode]}), {source} has {labels} labels '
+            f'({conventions.TEXT[labels]}); give --label-mode {model.label_mode} to label the '
+            'data as the model was')
+
+
 def cmd_evaluate(args):
     model = load_model(args.model)
+    _check_label_mode(args, model)
     samples = load_samples(args)
     warn_if_foreign_camera(model, samples, sys.stderr)
     pred, side = predict_samples(model, samples)
-    metrics = compute_metrics(samples.yaw_deg, pred, side, model.train_cx_median_)
+    metrics = compute_metrics(samples.yaw_deg, pred, side, model.train_cx_median_,
+                              to_right=conventions.TO_RIGHT[model.label_mode])
     with all_or_none():
         if args.predictions:
             if samples.rows is not None:
@@ -124,7 +149,11 @@ def cmd_evaluate(args):
             write_rows_csv(args.predictions, fields, rows)
         if args.json:
             atomic_write_text(args.json, json.dumps(metrics, indent=2) + '\n')
-    print(f'{model.kind} model {args.model} on {samples.source} ({CONVENTION})')
+    print(f'{model.kind} model {args.model} on {samples.source} '
+          f'({conventions.SUMMARY[model.label_mode]})')
+    if samples.label_mode != model.label_mode:
+        print(f'note: {samples.label_mode} labels against a {model.label_mode} model, as asked '
+              f'with --label-mode')
     print(format_metrics(metrics))
 
 
@@ -170,12 +199,15 @@ def _one_input(args, model):
 def cmd_predict(args):
     model = load_model(args.model)
     x, _ = _one_input(args, model)
+    if model.label_mode != conventions.RELATIVE:  # stdout stays one number
+        print(f'note: {conventions.SUMMARY[model.label_mode]} ({model.label_mode} label mode)',
+              file=sys.stderr)
     print(repr(float(model.predict_one(*x))))
 
 
 def cmd_explain(args):
     model = load_model(args.model)
-    print(f'{model.kind} model {args.model} ({CONVENTION})')
+    print(f'{model.kind} model {args.model} ({conventions.SUMMARY[model.label_mode]})')
     print('provenance: ' + json.dumps(model.provenance, sort_keys=True))
     print('membership functions:')
     for line in model.membership_text():
@@ -264,7 +296,8 @@ def build_parser():
     p.add_argument('--test', required=True, metavar='TEST.csv')
     p.set_defaults(func=cmd_split, **argtypes.paths(inputs=('csv',), outputs=('train', 'test')))
 
-    p = sub.add_parser('predict', help='yaw (degrees, positive right) for one box')
+    p = sub.add_parser('predict', help='yaw for one box (degrees, positive right; positive '
+                       'left for a model fitted with --label-mode paper)')
     p.add_argument('--model', required=True, metavar='MODEL.json')
     p.add_argument('--box', nargs=4, type=argtypes.finite, required=True,
                    metavar=('X1', 'Y1', 'X2', 'Y2'))

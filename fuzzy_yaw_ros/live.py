@@ -25,7 +25,8 @@ run the very same code:
   reports in its diagnostics.
 
 Output convention (docs/conventions.md): by default REP-103, radians, positive = turn LEFT, i.e.
--radians(theta) where theta is the model's degrees positive-right; `output_units`
+-radians(theta) where theta is the model's degrees positive-right (a model fitted
+on the paper's positive-left labels is turned around first); `output_units`
 (rad|deg) and `output_sign` (positive_left|positive_right) select the model
 space instead.
 
@@ -50,6 +51,7 @@ import time
 from typing import NamedTuple, Optional, Tuple
 
 from .core.camera import camera_features_one, camera_from_info, MAX_PITCH_DEG
+from .core.conventions import TO_RIGHT
 from .core.features import box_features_one, valid_image_size
 from .core.selection import POLICIES, select_target
 from .data.cameras import (describe_size, is_camera_model, mismatch_text, model_cameras,
@@ -557,6 +559,8 @@ class LivePipeline:
         else:
             c_x, area, ar = float(f[0]), float(f[2]), float(f[3])
             theta = self.model.predict_one(c_x, area, ar)
+        # A model fitted on the paper's labels predicts positive-left: turn it to model space.
+        theta *= TO_RIGHT[self.model.label_mode]
         if not math.isfinite(theta):
             return self._no_output(NON_FINITE_OUTPUT, jumped, decision)
         (c_lo, c_hi), (a_lo, a_hi), (r_lo, r_hi) = self._model_box()

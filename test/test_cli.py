@@ -279,7 +279,7 @@ def test_extract_lists_only_the_options_it_takes(capsys):
     for command, has_csv in (('extract', False), ('fit', True), ('evaluate', True)):
         with pytest.raises(SystemExit):
             main([command, '--help'])
-        assert ('--csv' in capsys.readouterr().out) == has_csv, command
+        assert ('--csv SAMPLES.csv' in capsys.readouterr().out) == has_csv, command
     with pytest.raises(SystemExit) as info:
         main(['extract', '--csv', 's.csv', '--out', 'x.csv'])
     assert info.value.code == 2 and capsys.readouterr().err.count('\n') == 1
@@ -294,3 +294,53 @@ def test_a_closed_pipe_ends_quietly():
     proc.stdout.close()
     err = proc.stderr.read()
     assert proc.wait(timeout=60) == 141 and err == '', err  # 128 + SIGPIPE, like head's writers
+
+
+# ---------------------------------------------------------------- the paper's label mode
+
+def test_a_paper_label_model_states_its_sign_and_evaluate_holds_to_it(capsys, tmp_path, bag):
+    """--label-mode paper labels are positive-LEFT: the model file, evaluate, predict and
+    explain say so, and evaluate refuses labels of the other convention unless told."""
+    paper, relative = tmp_path / 'paper.json', tmp_path / 'relative.json'
+    rc, out, _ = run(capsys, 'fit', bag, '--model', 'sugeno', '--label-mode', 'paper',
+                     '--out', paper)
+    assert rc == 0 and 'positive = LEFT' in out
+    assert json.loads(paper.read_text())['label_convention']['positive'].startswith('left')
+    assert load_model(paper).label_mode == 'paper'
+    assert run(capsys, 'fit', bag, '--model', 'sugeno', '--out', relative)[0] == 0
+    assert load_model(relative).label_mode == 'relative'
+
+    rc, out, err = run(capsys, 'evaluate', bag, '--model', paper)
+    assert rc == 2 and err.count('\n') == 1, err
+    assert 'fitted on paper labels' in err and '--label-mode paper' in err
+    metrics = {}
+    for name, model, extra in (('paper', paper, ['--label-mode', 'paper']),
+                               ('relative', relative, [])):
+        path = tmp_path / f'{name}.metrics.json'
+        rc, out, err = run(capsys, 'evaluate', bag, '--model', model, '--json', path, *extra)
+        assert rc == 0, err
+        assert ('positive = LEFT' in out.splitlines()[0]) == (name == 'paper')
+        metrics[name] = json.loads(path.read_text())
+    # The same geometry in the two conventions: equally good fits, the same sides.
+    assert metrics['paper']['mae'] < 1.0
+    assert abs(metrics['paper']['side_consistency']
+               - metrics['relative']['side_consistency']) < 5.0
+
+    box = ['--box', 500, 200, 560, 240, '--image', 640, 480]  # right of the image centre
+    rc, out, err = run(capsys, 'predict', '--model', relative, *box)
+    assert rc == 0 and float(out) > 1 and err == ''
+    rc, out, err = run(capsys, 'predict', '--model', paper, *box)
+    assert rc == 0 and float(out) < -1 and 'positive = LEFT' in err
+    rc, out, _ = run(capsys, 'explain', paper)
+    assert rc == 0 and 'positive = LEFT' in out.splitlines()[0]
+
+
+def test_a_model_file_with_an_unknown_label_convention_is_refused(tmp_path, samples):
+    from fuzzy_yaw_ros.core.model_file import ModelFileError
+    path = tmp_path / 'm.json'
+    assert main(['fit', '--csv', str(samples), '--model', 'mamdani', '--out', str(path)]) == 0
+    data = json.loads(path.read_text())
+    data['label_convention']['positive'] = 'up'
+    path.write_text(json.dumps(data))
+    with pytest.raises(ModelFileError, match='label_convention.positive'):
+        load_model(path)

@@ -132,3 +132,25 @@ def test_camera_info_of_absurd_size_is_rejected(model_files):
     assert p.counters.camera_info_rejected == 2 and p.image_size() is None
     p.camera_info(65535, 480)
     assert p.counters.camera_info_rejected == 2 and p.image_size() == (65535, 480)
+
+
+def test_a_model_fitted_on_paper_labels_is_turned_around_before_the_output(model_files,
+                                                                            tmp_path):
+    """A paper-label model predicts positive-LEFT (its file says so); the node's output
+    convention must still be met, so its yaw is that of the same geometry in model space."""
+    from fuzzy_yaw_ros.core import load_model, save_model, SugenoYaw
+    from ros_fixtures import synthetic_training_set
+    X, y = synthetic_training_set()
+    paper = SugenoYaw().fit(X, -y)  # the same scenes, labelled positive-left
+    paper.label_mode = 'paper'
+    path = tmp_path / 'paper.json'
+    save_model(paper, path, {'source': 'synthetic test set, paper labels'})
+    assert load_model(path).label_mode == 'paper'
+    box = (500.0, 180.0, 580.0, 300.0)  # right of the centre: a right turn, negative in REP-103
+    values = {}
+    for name, model_path in (('relative', model_files['sugeno']), ('paper', path)):
+        result = pipeline(model_path, FakeClocks(), max_abs_yaw_deg=0.0).frame(target(box), 5)
+        assert result.reason is None
+        values[name] = result.value
+    assert values['relative'] < 0
+    assert values['paper'] == pytest.approx(values['relative'], abs=1e-9)

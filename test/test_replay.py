@@ -187,3 +187,20 @@ def test_replay_of_another_camera_warns_once_for_a_paper_model(small_bag, tmp_pa
     assert cli.main(['replay', str(wide), '--model', str(model), '--roi', '--in-process']) == 0
     err = capsys.readouterr().err
     assert err.count('warning: this paper-feature model') == 1 and 'D=[-0.2, 0.04' in err
+
+
+def test_replay_of_a_paper_label_model_honours_its_sign(small_bag, tmp_path, capsys):
+    """The node turns a positive-left model around, replay compares it with the offline model
+    and with labels made as the model's were: all in model space, all agreeing."""
+    bag, _ = small_bag
+    paper = tmp_path / 'paper.json'
+    assert cli.main(['fit', str(bag), '--model', 'sugeno', '--label-mode', 'paper',
+                     '--out', str(paper)]) == 0
+    capsys.readouterr()
+    assert cli.main(['replay', str(bag), '--model', str(paper), '--roi', '--in-process']) == 0
+    text = capsys.readouterr().out
+    got, expected, diff, n = _numbers(text)
+    assert got == expected == n > 50 and diff <= 1e-9
+    mae = re.search(r'metrics vs motion capture, live \(\d+ labelled outputs\): n=\d+\s+MAE (\S+)',
+                    text)
+    assert mae and float(mae[1]) < 1.0, text  # the wrong sign would be tens of degrees off

@@ -22,6 +22,7 @@ instead of an AttributeError naming a private cache.
 """
 
 from ..errors import NotFittedError
+from .conventions import RELATIVE
 
 
 class YawModel:
@@ -30,7 +31,9 @@ class YawModel:
 
     `path` is the model file the model was loaded from (None when fitted in
     memory); `provenance` is where it came from (the file's provenance, or
-    empty): save_model writes it unless given another.
+    empty): save_model writes it unless given another. `label_mode` is the
+    convention of the labels it was fitted on, so of its predictions
+    (core.conventions: 'relative' = positive right, 'paper' = positive left).
     """
 
     kind = ''            # the name in model files and on the command line
@@ -44,10 +47,12 @@ class YawModel:
     train_cx_median_: float   # train median of c_x, for side consistency
     n_train_: int
     cameras_: list            # training data's cameras, when known (model files list them)
+    label_mode: str           # the labels' convention, so the predictions' (core.conventions)
 
     def __init__(self):
         self.path = None
         self.provenance = {}
+        self.label_mode = RELATIVE
 
     def __getattr__(self, name):
         # Python calls this only when ordinary lookup fails, so fitted models pay

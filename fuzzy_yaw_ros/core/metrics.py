@@ -36,11 +36,13 @@ def side_labels_yaw(yaw_deg: ArrayLike, delta: float = SIDE_DEADBAND_DEG) -> np.
 
 
 def compute_metrics(y_true: ArrayLike, y_pred: ArrayLike, c_x: ArrayLike, cx_median: float,
-                    delta: float = SIDE_DEADBAND_DEG) -> dict[str, float]:
+                    delta: float = SIDE_DEADBAND_DEG, to_right: float = 1.0) -> dict[str, float]:
     """
     MAE, RMSE, MAXAE, Acc within +-1/3/5 deg (|e| <= tau), side consistency, n.
 
     `cx_median` must be the train split's median of c_x (the paper's m_cx).
+    `to_right` is -1 for positive-left yaws (the paper's label mode), so that
+    side consistency still pairs the right half of the image with a right turn.
     """
     y_true = np.asarray(y_true, dtype=float)
     y_pred = np.asarray(y_pred, dtype=float)
@@ -48,7 +50,7 @@ def compute_metrics(y_true: ArrayLike, y_pred: ArrayLike, c_x: ArrayLike, cx_med
         raise ValueError(f'need two equal, non-empty 1-D arrays, got {y_true.shape} '
                          f'and {y_pred.shape}')
     abs_err = np.abs(y_pred - y_true)
-    agree = side_labels_cx(c_x, cx_median) == side_labels_yaw(y_pred, delta)
+    agree = side_labels_cx(c_x, cx_median) == side_labels_yaw(to_right * y_pred, delta)
     return {
         'mae': float(abs_err.mean()),
         'rmse': float(np.sqrt(np.mean(abs_err ** 2))),

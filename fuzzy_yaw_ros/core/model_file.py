@@ -29,6 +29,7 @@ import numpy as np
 
 from .camera import CAMERA_INPUTS, CameraModel
 from .camera_sugeno import CameraSugenoYaw, FEATURE_SET as CAMERA_SET, set_clamp_range
+from .conventions import FILE_CONVENTION, mode_of_file_convention
 from .estimator import YawModel
 from .features import MODEL_INPUTS
 from .kinds import MODEL_KINDS
@@ -42,11 +43,6 @@ from ..errors import FuzzyYawError, ModelFileError
 
 FORMAT = 'fuzzy_yaw_ros/model'
 VERSION = 1
-LABEL_CONVENTION = {
-    'quantity': 'bearing of the UGV from the camera forward axis, horizontal plane',
-    'units': 'deg',
-    'positive': 'right (clockwise seen from above)',
-}
 # No fit comes near this (the shipped models' largest number is about 200); a
 # coefficient near the float range makes ordinary inputs overflow to an infinite
 # yaw (s * aspect_ratio), one up to this cannot (aspect ratios stop at 1e9).
@@ -63,7 +59,7 @@ def model_to_dict(model: YawModel, provenance: dict | None = None) -> dict:
         'feature_set': CAMERA_SET if camera_set else 'paper',
         'inputs': list(CAMERA_INPUTS if camera_set else MODEL_INPUTS),
         'epsilon': EPS,
-        'label_convention': dict(LABEL_CONVENTION),
+        'label_convention': dict(FILE_CONVENTION[model.label_mode]),
         'terms': {k: list(v) for k, v in TERMS.items()},
         'train_cx_median': float(model.train_cx_median_),
         'n_train': int(model.n_train_),
@@ -228,9 +224,14 @@ def model_from_dict(data: Any, source: str = '<model>') -> YawModel:
     if r.get(data, 'terms', 'dict') != {k: list(v) for k, v in TERMS.items()}:
         r.fail('terms', 'linguistic terms differ from the 27-rule grid of the paper')
     conv = r.get(data, 'label_convention', 'dict')
-    for key, value in LABEL_CONVENTION.items():
-        if conv.get(key) != value:
-            r.fail(f'label_convention.{key}', f'expected {value!r}, got {conv.get(key)!r}')
+    label_mode = mode_of_file_convention(conv)
+    if label_mode is None:
+        expected = FILE_CONVENTION['relative']
+        for key, value in expected.items():  # name the first field that is neither
+            if all(conv.get(key) != c.get(key) for c in FILE_CONVENTION.values()):
+                r.fail(f'label_convention.{key}', f'expected {value!r}, got {conv.get(key)!r}')
+        r.fail('label_convention', 'expected one of the conventions '
+               f'{", ".join(FILE_CONVENTION)} exactly, got {conv!r}')
     median = r.get(data, 'train_cx_median', 'number')
     n_train = r.get(data, 'n_train', 'int')
     if n_train < 2:
@@ -249,6 +250,7 @@ def model_from_dict(data: Any, source: str = '<model>') -> YawModel:
     else:
         _fill_mamdani(r, data, model)
     model.provenance = provenance
+    model.label_mode = label_mode
     return model
 
 

@@ -67,6 +67,7 @@ class Samples:
     stamp_ns: np.ndarray | None = None  # recordings: detection header stamps (int64 ns)
     cameras: list | None = None  # distinct CameraModels (data/cameras.py), or None when unknown
     camera_index: np.ndarray | None = None  # (N,) index into cameras per row, -1 = unknown
+    label_mode: str = 'relative'  # the labels' convention (core.conventions)
 
     def __len__(self) -> int:
         return len(self.features)
@@ -84,7 +85,7 @@ class Samples:
         return Samples(self.features[idx], take(self.yaw_deg), take(self.boxes),
                        take(self.image_size), take(self.stamp), self.source, rows,
                        self.fieldnames, self.provenance, take(self.stamp_ns), self.cameras,
-                       take(self.camera_index))
+                       take(self.camera_index), self.label_mode)
 
     def to_rows(self) -> list[dict[str, str]]:
         """Full-contract rows (strings) for writing."""

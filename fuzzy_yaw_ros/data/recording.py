@@ -49,6 +49,7 @@ from .csv_io import Samples
 from .digest import sha256_of
 from .limits import DEFAULT_MAX_MESSAGE_BYTES
 from .sync import LABEL_MODES, PoseTrack, yaw_label
+from ..core import conventions
 from ..core.camera import camera_from_info, MAX_PITCH_DEG
 from ..core.features import box_features, MAX_IMAGE_SIDE, outside_image, valid_image_size
 from ..core.selection import select_target
@@ -689,11 +690,12 @@ def extract_samples(bag_paths: Iterable[str | os.PathLike], config: RecordingCon
                'dropped': dict(sum((Counter(s['dropped']) for s in summaries), Counter())),
                'config': _config_dict(config)}
     samples.stamp_ns = stamp_ns
+    samples.label_mode = config.label_mode
     samples.provenance = {
         'recordings': [str(p) for p in bag_paths],
         'recordings_sha256': {str(p): sha256_of(p) for p in bag_paths},
         'recording_config': _config_dict(config),
-        'label_convention': 'degrees, positive = target to the right of the camera axis',
+        'label_convention': conventions.TEXT[config.label_mode],
         'recording_counts': {s['bag']: {'detection_frames': s['detection_frames'],
                                         'used': s['used'], 'dropped': s['dropped']}
                              for s in summaries},

@@ -73,9 +73,9 @@ def add_recording_arguments(parser):
                    help='drop a detection when a pose sample bracketing its stamp is '
                    'farther than this (default 0.05 s)')
     g.add_argument('--label-mode', choices=('relative', 'paper'),
-                   help='relative (default): bearing in the camera frame; paper: the '
-                   "paper's literal world-frame atan2(dy, dx), positive-LEFT in a z-up "
-                   'REP-103 frame')
+                   help='relative (default): bearing in the camera frame, positive right; '
+                   "paper: the paper's literal world-frame atan2(dy, dx), positive LEFT in a "
+                   'z-up REP-103 frame. For a samples CSV: the convention of its yaw_deg labels')
     g.add_argument('--camera-yaw-offset', dest='camera_yaw_offset_deg', type=argtypes.finite,
                    metavar='DEG', help='camera mounting yaw on the UAV body, CCW-positive '
                    '(default 0)')
@@ -131,7 +131,10 @@ def load_samples(args, require_labels=True):
     if args.csv and args.bags:
         raise DataFileError('give either recordings (BAG ...) or --csv, not both')
     if args.csv:
-        return read_samples_csv(args.csv, require_labels=require_labels)
+        samples = read_samples_csv(args.csv, require_labels=require_labels)
+        if getattr(args, 'label_mode', None):  # a CSV does not say; the user does
+            samples.label_mode = args.label_mode
+        return samples
     if args.bags:
         return load_recordings(args)[0]
     raise DataFileError('no input: give recordings (BAG ...) or --csv SAMPLES.csv')

@@ -26,14 +26,15 @@ the recording's length.
 
 Labels, model space (degrees, positive = target to the RIGHT):
     relative: theta = -wrap_to_180(degrees(atan2(dy, dx) - psi) - camera_yaw_offset_deg)
-    paper:    theta = degrees(atan2(dy, dx))   (the paper's literal world bearing)
+    paper:    theta = degrees(atan2(dy, dx))   (the paper's literal world bearing: positive LEFT)
 """
 
 from bisect import bisect_left
 from collections.abc import Sequence
 import math
 
-LABEL_MODES = ('relative', 'paper')
+from ..core.conventions import LABEL_MODES
+
 Quaternion = tuple[float, float, float, float]   # (x, y, z, w)
 
 # Why a detection got no label.

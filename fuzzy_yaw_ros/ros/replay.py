@@ -49,6 +49,7 @@ import numpy as np
 from ..atomic import atomic_open
 from ..core import box_features, compute_metrics, load_model
 from ..core.features import model_inputs
+from ..core.conventions import TO_RIGHT
 from ..core.metrics import format_metrics
 from ..data.bag import (CAMERA_INFO, decode_camera_info, decode_region_of_interest,
                         deserializer_for, Detection2DArrayDecoder, DETECTION_ARRAY,
@@ -290,6 +291,8 @@ def run_replay(args):
     if args.rate < 0 or not math.isfinite(args.rate):
         raise ReplayError(f'--rate must be >= 0, got {args.rate}')
     config = config_from_args(args)
+    if not getattr(args, 'label_mode', None):  # label the recording as the model's labels were
+        config.label_mode = model.label_mode
     det_topic, det_type, cam_topic = _recorded_topics(args.bags, config)
     det_cls = _message_class(det_type)
     send_roi = args.roi or det_type == ROI or det_cls is None
@@ -422,7 +425,7 @@ def _report(args, config, model, model_path, messages, frames, live_deg, sent, e
     boxes = np.array([f[1] for f in frames[:n]], dtype=float)
     sizes = np.array([f[2] for f in frames[:n]], dtype=float)
     feats = box_features(boxes, sizes[:, 0], sizes[:, 1])
-    offline = model.predict(model_inputs(feats))
+    offline = model.predict(model_inputs(feats)) * TO_RIGHT[model.label_mode]  # model space
     diff = np.abs(live_deg[:n] - offline)
     print(f'live vs offline: max |difference| {diff.max():.3g} deg over {n} outputs '
           f'(yaw_correction is radians, positive left; compared in model degrees, '
@@ -455,7 +458,7 @@ def _labels(bags, config, frames):
         if j is not None:
             idx.append(k)
             y.append(samples.yaw_deg[j])
-    return np.array(idx, dtype=int), np.array(y, dtype=float)
+    return np.array(idx, dtype=int), np.array(y, dtype=float) * TO_RIGHT[samples.label_mode]
 
 
 def _write_yaws(path, frames, live, offline, labelled):
