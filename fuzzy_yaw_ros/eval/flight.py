@@ -566,6 +566,7 @@ class _ModelStandIn:
     """What the node's pipeline asks of a model besides predict_one."""
 
     provenance = {}
+    label_mode = 'relative'  # its bearings are in model space (core.conventions)
 
     @staticmethod
     def training_box():
