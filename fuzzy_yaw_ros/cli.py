@@ -360,9 +360,10 @@ def main(argv=None, release_signals=None):
                         else None)  # only the main thread may install a handler
     who = 'fuzzy-yaw'
     try:
+        parser = build_parser()  # imports the command modules: signals still held
         if release_signals is not None:  # a signal held meanwhile is raised here
             signal.pthread_sigmask(signal.SIG_SETMASK, release_signals)
-        args = build_parser().parse_args(argv)
+        args = parser.parse_args(argv)
         who = f'fuzzy-yaw {args.command}'
         _check_paths(args)
         args.func(args)
