@@ -118,7 +118,7 @@ def _check_label_mode(args, model):
         return
     labels = conventions.RELATIVE  # a CSV's, unless --label-mode says otherwise
     if args.bags:
-        from .data.recording import config_from_args
+        from .data.sources import config_from_args
         labels = config_from_args(args).label_mode  # a --config file may set it
     if labels != model.label_mode:
         source = args.csv or ', '.join(args.bags)

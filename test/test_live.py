@@ -139,7 +139,7 @@ def test_a_model_fitted_on_paper_labels_is_turned_around_before_the_output(model
     """A paper-label model predicts positive-LEFT (its file says so); the node's output
     convention must still be met, so its yaw is that of the same geometry in model space."""
     from fuzzy_yaw_ros.core import load_model, save_model, SugenoYaw
-    from ros_fixtures import synthetic_training_set
+    from synthetic import synthetic_training_set
     X, y = synthetic_training_set()
     paper = SugenoYaw().fit(X, -y)  # the same scenes, labelled positive-left
     paper.label_mode = 'paper'

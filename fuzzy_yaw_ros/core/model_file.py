@@ -23,7 +23,7 @@ save/load round trip predicts bit-identically. No pickle anywhere.
 import json
 import math
 import os
-from typing import Any
+from typing import Any, NoReturn
 
 import numpy as np
 
@@ -155,7 +155,7 @@ class _Reader:
     def __init__(self, source):
         self.source = source
 
-    def fail(self, path, what):
+    def fail(self, path, what) -> NoReturn:
         raise ModelFileError(f"{self.source}: field '{path}': {what}")
 
     def get(self, d, path, kind, base=None):
