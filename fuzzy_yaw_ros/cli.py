@@ -112,8 +112,7 @@ def cmd_fit(args):
 
 
 def _check_label_mode(args, model):
-    """Refuse, before reading, labels of another convention than the model's unless
-    --label-mode asks for them explicitly."""
+    """Refuse labels of another convention than the model's, unless --label-mode asks."""
     if getattr(args, 'label_mode', None):
         return
     labels = conventions.RELATIVE  # a CSV's, unless --label-mode says otherwise

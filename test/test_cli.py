@@ -299,8 +299,12 @@ def test_a_closed_pipe_ends_quietly():
 # ---------------------------------------------------------------- the paper's label mode
 
 def test_a_paper_label_model_states_its_sign_and_evaluate_holds_to_it(capsys, tmp_path, bag):
-    """--label-mode paper labels are positive-LEFT: the model file, evaluate, predict and
-    explain say so, and evaluate refuses labels of the other convention unless told."""
+    """
+    Check that --label-mode paper labels (positive-LEFT) are said and honoured.
+
+    The model file, evaluate, predict and explain say so, and evaluate refuses
+    labels of the other convention unless told.
+    """
     paper, relative = tmp_path / 'paper.json', tmp_path / 'relative.json'
     rc, out, _ = run(capsys, 'fit', bag, '--model', 'sugeno', '--label-mode', 'paper',
                      '--out', paper)

@@ -134,10 +134,14 @@ def test_camera_info_of_absurd_size_is_rejected(model_files):
     assert p.counters.camera_info_rejected == 2 and p.image_size() == (65535, 480)
 
 
-def test_a_model_fitted_on_paper_labels_is_turned_around_before_the_output(model_files,
-                                                                            tmp_path):
-    """A paper-label model predicts positive-LEFT (its file says so); the node's output
-    convention must still be met, so its yaw is that of the same geometry in model space."""
+def test_a_model_fitted_on_paper_labels_is_turned_around_before_the_output(
+        model_files, tmp_path):
+    """
+    Check that a paper-label model (positive-LEFT, its file says so) is turned around.
+
+    The node's output convention must still be met, so its yaw is that of the
+    same geometry in model space.
+    """
     from fuzzy_yaw_ros.core import load_model, save_model, SugenoYaw
     from synthetic import synthetic_training_set
     X, y = synthetic_training_set()

@@ -190,8 +190,12 @@ def test_replay_of_another_camera_warns_once_for_a_paper_model(small_bag, tmp_pa
 
 
 def test_replay_of_a_paper_label_model_honours_its_sign(small_bag, tmp_path, capsys):
-    """The node turns a positive-left model around, replay compares it with the offline model
-    and with labels made as the model's were: all in model space, all agreeing."""
+    """
+    Check that replay and the node honour a positive-left model.
+
+    The node turns it around, replay compares it with the offline model and with
+    labels made as the model's were: all in model space, all agreeing.
+    """
     bag, _ = small_bag
     paper = tmp_path / 'paper.json'
     assert cli.main(['fit', str(bag), '--model', 'sugeno', '--label-mode', 'paper',

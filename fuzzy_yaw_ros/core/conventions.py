@@ -1,4 +1,19 @@
-"""The label conventions a model can be fitted in (docs/conventions.md, angles and signs).
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The label conventions a model can be fitted in (docs/conventions.md, angles and signs).
 
 `relative` is model space: the bearing from the camera's forward axis,
 positive = target to the RIGHT. `paper` is the paper's literal world-frame
@@ -21,7 +36,7 @@ FILE_CONVENTION = {
     },
     PAPER: {
         'quantity': 'world-frame bearing of the UGV from the UAV, atan2(dy, dx), horizontal '
-                    'plane (the paper\'s label mode)',
+                    "plane (the paper's label mode)",
         'units': 'deg',
         'positive': 'left (counter-clockwise seen from above, z-up world)',
     },

@@ -21,8 +21,8 @@ model for anything learned raises NotFittedError, which says what to do,
 instead of an AttributeError naming a private cache.
 """
 
-from ..errors import NotFittedError
 from .conventions import RELATIVE
+from ..errors import NotFittedError
 
 
 class YawModel:

@@ -48,8 +48,8 @@ import numpy as np
 
 from ..atomic import atomic_open
 from ..core import box_features, compute_metrics, load_model
-from ..core.features import model_inputs
 from ..core.conventions import TO_RIGHT
+from ..core.features import model_inputs
 from ..core.metrics import format_metrics
 from ..data.bag import (CAMERA_INFO, decode_camera_info, decode_region_of_interest,
                         deserializer_for, Detection2DArrayDecoder, DETECTION_ARRAY,
