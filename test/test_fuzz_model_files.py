@@ -44,11 +44,7 @@ _TYPICAL = np.array(np.meshgrid(np.linspace(0, 1, 6), np.geomspace(1e-4, 0.5, 5)
 
 
 def _load_outcome(path):
-    """
-    Return return the loaded model.
-
-    Or None after a ModelFileError that names the file on one line.
-    """
+    """Return the loaded model, or None after a one-line ModelFileError naming the file."""
     try:
         model = load_model(path)
     except ModelFileError as err:
@@ -92,7 +88,7 @@ _JSON_VALUE = st.one_of(
 
 @st.composite
 def _document_mutation(draw, doc):
-    """Return return (a changed copy of doc, what was done) for the structural mutations."""
+    """Return (a changed copy of doc, what was done) for the structural mutations."""
     doc = copy.deepcopy(doc)
     paths = list(_paths(doc))
     op = draw(st.sampled_from(['delete', 'extra', 'replace', 'replace', 'resize', 'header']))
@@ -105,7 +101,8 @@ def _document_mutation(draw, doc):
     if op == 'extra':
         dicts = [p for p, v in paths if isinstance(v, dict)]
         node = _node(doc, draw(st.sampled_from([()] + dicts)))
-        node[draw(st.text(max_size=6))] = draw(_JSON_VALUE)
+        # A new key: an existing one drawn here would be a replacement, not an extra.
+        node[draw(st.text(max_size=6).filter(lambda key: key not in node))] = draw(_JSON_VALUE)
         return doc, op
     if op == 'resize':
         node = _node(doc, draw(st.sampled_from([p for p, v in paths if isinstance(v, list)])))
@@ -164,7 +161,7 @@ def test_damaged_model_bytes_load_cleanly_or_fail_naming_the_file(model_document
 
 def _with_label_range(doc, theta_min, theta_max):
     """
-    Return return a Mamdani document's label range.
+    Return a Mamdani document's label range.
 
     With the output sets and grid that follow from it.
     """
