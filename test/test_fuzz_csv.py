@@ -72,9 +72,9 @@ def _breaks(cells):
 
 def _csv_outcome(path, require_labels=True):
     """
-    Return return the samples read, or the DataFileError message (which names the file.
+    Return the samples read, or the DataFileError message.
 
-    On one line).
+    The message names the file on one line.
     """
     try:
         samples = read_samples_csv(path, require_labels=require_labels)

@@ -57,7 +57,7 @@ def _storage_file(bag):
 
 
 def _extract(bag, salvage):
-    """Return return (samples, summary) as `fuzzy-yaw extract BAG [--salvage]` reads them."""
+    """Return (samples, summary) as `fuzzy-yaw extract BAG [--salvage]` reads them."""
     parser = argparse.ArgumentParser()
     add_source_arguments(parser)
     args = parser.parse_args([str(bag)] + (['--salvage'] if salvage else []))
@@ -66,7 +66,7 @@ def _extract(bag, salvage):
 
 def _bag_outcome(bag, salvage):
     """
-    Return return (samples, summary).
+    Return (samples, summary).
 
     Or None after a DataFileError that names the recording on one line.
     """
@@ -234,7 +234,7 @@ def _salvage_bag(bags, scratch, kind='mcap'):
     """
     Return a copy of a fuzzed bag whose storage file is cut in half.
 
-    So only a salvage reads it.
+    Only a salvage reads it.
     """
     original, raw, _ = bags[kind]
     bag = _copy_bag(original, scratch, 'regression')

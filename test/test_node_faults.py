@@ -197,7 +197,7 @@ def test_node_clock_jumps_are_counted_and_do_not_move_the_target_timeout(ros, mo
     """
     Sim time jumping 1000 s forward must not declare a loss.
 
-    And sim time stopping must not prevent one: the timeout runs on the steady clock.
+    Nor may sim time stopping prevent one: the timeout runs on the steady clock.
     """
     from builtin_interfaces.msg import Time
     from rosgraph_msgs.msg import Clock

@@ -25,7 +25,7 @@ from ros_fixtures import child_env, REPO
 
 @pytest.fixture(scope='module')
 def small_bag(tmp_path_factory):
-    """Return return a 4 s simulated arena recording and a Sugeno model fitted on it."""
+    """Return a 4 s simulated arena recording and a Sugeno model fitted on it."""
     base = tmp_path_factory.mktemp('replay')
     bag = base / 'sim'
     assert cli.main(['simulate', '--out', str(bag), '--seconds', '4', '--seed', '3']) == 0

@@ -520,9 +520,9 @@ def test_diagnostics_carry_provenance_as_compact_json(ros, model_files):
 @pytest.mark.parametrize('needle', ['| rclpy', '| fuzzy_yaw_ros.live', 'model /'])
 def test_ctrl_c_while_starting_is_no_traceback(needle):
     """
-    Ctrl-C inside rclpy's import, inside ours.
+    Ctrl-C inside rclpy's import, inside ours, or just after the model is loaded.
 
-    And just after the model is loaded (while rclpy makes its executor): the node ends quietly. `-X
+    In each case (the last while rclpy makes its executor) the node ends quietly. `-X
     importtime` reports each import as it completes, which tells the test where the start-up has
     got to.
     """

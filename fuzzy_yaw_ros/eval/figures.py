@@ -93,9 +93,9 @@ def error_histogram(path, y_true, y_pred, label, metrics):
 
 def membership_functions(path, mamdani, sugeno, X_train):
     """
-    Return the fitted input partitions of both models on the raw feature scale.
+    Return both models' fitted input partitions (raw feature scale) and Mamdani output sets.
 
-    And the Mamdani output sets. Either model may be None (not run).
+    Either model may be None (not run).
     """
     plt = _pyplot()
     rows = [m for m in (mamdani, sugeno) if m is not None]

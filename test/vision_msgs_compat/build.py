@@ -59,7 +59,7 @@ class BuildError(RuntimeError):
 
 
 def package_name(source=HERE):
-    """Return return the <name> in the interface package's package.xml."""
+    """Return the <name> in the interface package's package.xml."""
     import xml.etree.ElementTree as ET
     return ET.parse(source / 'package.xml').getroot().findtext('name')
 
