@@ -25,8 +25,17 @@ else
   reqs+=(requirements/ros.txt requirements/ros-build.txt)
 fi
 stamp="$VENV/.fuzzy_yaw_setup"
+# The editable install puts the executables in lib/fuzzy_yaw_ros/, where `ros2 run` looks;
+# links in bin/ put them on PATH too, once the venv is activated.
+link_executables() {
+  for exe in "$VENV"/lib/fuzzy_yaw_ros/*; do
+    [ -x "$exe" ] && ln -sfn "../lib/fuzzy_yaw_ros/$(basename "$exe")" "$VENV/bin/$(basename "$exe")"
+  done
+  return 0
+}
 want=$(cat "${reqs[@]}" constraints.txt setup.py | sha256sum | cut -d' ' -f1)
 if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$want" ] && [ -x "$VENV/bin/python" ]; then
+  link_executables
   exit 0
 fi
 [ -x "$VENV/bin/python" ] || "$PY" -m venv "${venv_flags[@]}" "$VENV"
@@ -40,5 +49,6 @@ else
 fi
 "$VENV/bin/python" -m pip install -q --disable-pip-version-check -c "$cons" "${args[@]}"
 "$VENV/bin/python" -m pip install -q --disable-pip-version-check --no-deps -e .
+link_executables
 echo "$want" > "$stamp"
 echo "setup: $VENV ready"
