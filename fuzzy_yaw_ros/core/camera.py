@@ -82,6 +82,7 @@ class CameraModel:
         # What OpenCV takes, made once: the node undistorts every box with them.
         object.__setattr__(self, '_cv_k', self.K)
         object.__setattr__(self, '_cv_d', np.asarray(self.coefficients, dtype=float))
+        object.__setattr__(self, '_distorted', any(v != 0.0 for v in self.d))
 
     def validate(self):
         """Raise InputError naming the first bad field."""
@@ -115,7 +116,7 @@ class CameraModel:
     @property
     def distorted(self):
         """Whether any distortion coefficient is non-zero (then undistortion needs OpenCV)."""
-        return any(v != 0.0 for v in self.d)
+        return self._distorted   # made once: the node asks for every box
 
     @property
     def K(self):
@@ -207,13 +208,16 @@ def undistort_points(points, camera):
     if not camera.distorted:
         return np.column_stack([(p[:, 0] - camera.cx) / camera.fx,
                                 (p[:, 1] - camera.cy) / camera.fy])
+    return _cv_undistort(np.ascontiguousarray(p.reshape(-1, 1, 2)),
+                         camera).reshape(-1, 2).astype(float, copy=False)
+
+
+def _cv_undistort(src, camera):
+    """OpenCV undistortion of (N, 1, 2) float64 pixels: the one home of the call and criterion."""
     import cv2  # only lenses with distortion need OpenCV
-    src = np.ascontiguousarray(p.reshape(-1, 1, 2))
     if camera.distortion_model == 'equidistant':
-        out = cv2.fisheye.undistortPoints(src, camera._cv_k, camera._cv_d, criteria=_CRITERIA)
-    else:
-        out = cv2.undistortPoints(src, camera._cv_k, camera._cv_d, criteria=_CRITERIA)
-    return out.reshape(-1, 2).astype(float, copy=False)
+        return cv2.fisheye.undistortPoints(src, camera._cv_k, camera._cv_d, criteria=_CRITERIA)
+    return cv2.undistortPoints(src, camera._cv_k, camera._cv_d, criteria=_CRITERIA)
 
 
 def distort_points(normalised, camera):
@@ -323,16 +327,15 @@ def camera_features_one(x1, y1, x2, y2, camera):
     must already have passed the box guards (box_features_one).
     """
     xc, yc = (x1 + x2) / 2.0, (y1 + y2) / 2.0
-    pts = ((xc, yc), (x1, yc), (x2, yc), (xc, y1), (xc, y2))
-    if camera.distorted and camera.distortion_model != 'equidistant':
-        import cv2
-        xy = cv2.undistortPoints(np.array(pts).reshape(5, 1, 2), camera._cv_k, camera._cv_d,
-                                 criteria=_CRITERIA).reshape(5, 2).tolist()
-    elif camera.distorted:
-        xy = undistort_points(pts, camera).tolist()
+    if camera._distorted:
+        # One flat array straight from the ten coordinates (no tuple-of-pairs parse).
+        flat = _cv_undistort(np.array((xc, yc, x1, yc, x2, yc, xc, y1, xc, y2)).reshape(5, 1, 2),
+                             camera).ravel().tolist()
+        xy = zip(flat[0::2], flat[1::2])
     else:
         fx, fy, cx, cy = camera.fx, camera.fy, camera.cx, camera.cy
-        xy = [((u - cx) / fx, (v - cy) / fy) for u, v in pts]
+        xy = [((u - cx) / fx, (v - cy) / fy)
+              for u, v in ((xc, yc), (x1, yc), (x2, yc), (xc, y1), (xc, y2))]
     p = math.radians(camera.pitch_deg)
     c, s = math.cos(p), math.sin(p)
     level = []
