@@ -213,7 +213,7 @@ def undistort_points(points, camera):
 
 
 def _cv_undistort(src, camera):
-    """OpenCV undistortion of (N, 1, 2) float64 pixels: the one home of the call and criterion."""
+    """Undistort (N, 1, 2) float64 pixels with OpenCV: the one home of the call and criterion."""
     import cv2  # only lenses with distortion need OpenCV
     if camera.distortion_model == 'equidistant':
         return cv2.fisheye.undistortPoints(src, camera._cv_k, camera._cv_d, criteria=_CRITERIA)
