@@ -21,6 +21,7 @@ import os
 import secrets
 import shutil
 import signal
+import tempfile
 
 from .errors import FuzzyYawError
 
@@ -235,3 +236,26 @@ def atomic_write_text(path, text):
     """Write `text` to `path` atomically."""
     with atomic_open(path, 'w') as handle:
         handle.write(text)
+
+
+@contextmanager
+def staged_directory(out):
+    """
+    Yield a hidden directory beside `out`; on success it replaces `out` whole.
+
+    Entries get the usual umask modes (mkstemp/mkdtemp make them 0600/0700). On
+    any exception, a signal included, the staging directory is removed and `out`
+    is left as it was.
+    """
+    out = os.path.abspath(os.fspath(out))
+    staging = tempfile.mkdtemp(prefix='.' + os.path.basename(out) + '.tmp.',
+                               dir=os.path.dirname(out))
+    try:
+        yield staging
+        os.chmod(staging, umask_mode(directory=True))
+        for name in os.listdir(staging):
+            os.chmod(os.path.join(staging, name), umask_mode())
+        replace_directory(staging, out)
+    except BaseException:
+        shutil.rmtree(staging, ignore_errors=True)
+        raise

@@ -24,13 +24,11 @@ complete report, or absent: never half a report.
 """
 
 import os
-import shutil
 import sys
-import tempfile
 import time
 
 from .. import argtypes
-from ..atomic import replace_directory, umask_mode
+from ..atomic import staged_directory
 from ..data.digest import sha256_of
 from ..errors import FuzzyYawError
 from ..progress import terminal_progress
@@ -94,13 +92,6 @@ def _check_out_dir(out, kind='benchmark'):
     parent = os.path.dirname(os.path.abspath(out))
     if not os.path.isdir(parent):
         raise FuzzyYawError(f'--out {out}: parent directory {parent} does not exist')
-
-
-def _make_readable(directory):
-    """mkstemp/mkdtemp create 0600/0700 entries; give the report the usual umask modes."""
-    os.chmod(directory, umask_mode(directory=True))
-    for name in os.listdir(directory):
-        os.chmod(os.path.join(directory, name), umask_mode())
 
 
 class _Progress:
@@ -177,9 +168,7 @@ def cmd_benchmark(args):
     t_models = time.perf_counter() - t_start
 
     out = args.out
-    tmp_dir = tempfile.mkdtemp(prefix='.' + os.path.basename(os.path.abspath(out)) + '.tmp.',
-                               dir=os.path.dirname(os.path.abspath(out)))
-    try:
+    with staged_directory(out) as tmp_dir:
         figures, qualitative_rows = figs.make_figures(tmp_dir, result, extras, samples)
         _write_predictions(os.path.join(tmp_dir, 'predictions.csv'), samples, extras)
         result['protocol']['elapsed_s'] = {'models': t_models,
@@ -189,11 +178,6 @@ def cmd_benchmark(args):
         # results.json last: its presence marks a complete benchmark directory.
         atomic_write_text(os.path.join(tmp_dir, 'results.json'),
                           report.results_json(result, meta, qualitative_rows, figures))
-        _make_readable(tmp_dir)
-        replace_directory(tmp_dir, out)
-    except BaseException:
-        shutil.rmtree(tmp_dir, ignore_errors=True)
-        raise
     print(report.terminal_table(result))
     print(f'representative split {result["protocol"]["representative_split"]}; '
           f'{time.perf_counter() - t_start:.1f} s in all')

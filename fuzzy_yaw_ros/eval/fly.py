@@ -25,9 +25,7 @@ figures, built in a temporary sibling directory and renamed into place.
 import json
 import math
 import os
-import shutil
 import sys
-import tempfile
 import time
 
 from ..errors import SettingsError
@@ -368,14 +366,11 @@ def _agreement(in_process, live):
 
 
 def _write_outputs(args, result, flights, live, recorded):
-    from .commands import _make_readable
     from . import flight_report
-    from ..atomic import atomic_write_text, replace_directory
+    from ..atomic import atomic_write_text, staged_directory
 
     out = args.out
-    tmp_dir = tempfile.mkdtemp(prefix='.' + os.path.basename(os.path.abspath(out)) + '.tmp.',
-                               dir=os.path.dirname(os.path.abspath(out)))
-    try:
+    with staged_directory(out) as tmp_dir:
         figures = flight_report.make_figures(tmp_dir, result, flights)
         result['figures'] = figures
         if recorded is not None:
@@ -388,11 +383,6 @@ def _write_outputs(args, result, flights, live, recorded):
                           flight_report.report_markdown(result))
         atomic_write_text(os.path.join(tmp_dir, 'results.json'),
                           json.dumps(_finite(result), indent=2, sort_keys=False) + '\n')
-        _make_readable(tmp_dir)
-        replace_directory(tmp_dir, out)
-    except BaseException:
-        shutil.rmtree(tmp_dir, ignore_errors=True)
-        raise
     print(flight_report.terminal_table(result))
     print(f'{len(result["seeds"])} seed(s) x {len(flights)} controller(s) in '
           f'{result["elapsed_s"]["flights"]:.1f} s; report: {os.path.join(out, "report.md")}')
