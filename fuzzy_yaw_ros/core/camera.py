@@ -83,6 +83,13 @@ class CameraModel:
         object.__setattr__(self, '_cv_k', self.K)
         object.__setattr__(self, '_cv_d', np.asarray(self.coefficients, dtype=float))
         object.__setattr__(self, '_distorted', any(v != 0.0 for v in self.d))
+        # The level-frame rotation and the border margins, for the one-box path.
+        p = math.radians(self.pitch_deg)
+        object.__setattr__(self, '_cos_sin', (math.cos(p), math.sin(p)))
+        object.__setattr__(self, '_border', (BORDER_FRACTION * self.width,
+                                             BORDER_FRACTION * self.height,
+                                             self.width - BORDER_FRACTION * self.width,
+                                             self.height - BORDER_FRACTION * self.height))
 
     def validate(self):
         """Raise InputError naming the first bad field."""
@@ -323,35 +330,33 @@ def camera_features_one(x1, y1, x2, y2, camera):
     camera_features of one box as a tuple of floats: the live node's path.
 
     Plain Python for a pinhole camera (a few us); one five-point OpenCV call
-    for a lens with distortion. Same arithmetic as camera_features; the box
-    must already have passed the box guards (box_features_one).
+    for a lens with distortion. Same arithmetic as camera_features, unrolled
+    over the five points (this runs for every message); the box must already
+    have passed the box guards (box_features_one).
     """
     xc, yc = (x1 + x2) / 2.0, (y1 + y2) / 2.0
     if camera._distorted:
-        # One flat array straight from the ten coordinates (no tuple-of-pairs parse).
-        flat = _cv_undistort(np.array((xc, yc, x1, yc, x2, yc, xc, y1, xc, y2)).reshape(5, 1, 2),
-                             camera).ravel().tolist()
-        xy = zip(flat[0::2], flat[1::2])
+        # One flat array straight from the ten coordinates, read back as ten floats.
+        x0, y0, xl, yl, xr, yr, _, yt, _, yb = _cv_undistort(
+            np.array((xc, yc, x1, yc, x2, yc, xc, y1, xc, y2)).reshape(5, 1, 2),
+            camera).ravel().tolist()
     else:
         fx, fy, cx, cy = camera.fx, camera.fy, camera.cx, camera.cy
-        xy = [((u - cx) / fx, (v - cy) / fy)
-              for u, v in ((xc, yc), (x1, yc), (x2, yc), (xc, y1), (xc, y2))]
-    p = math.radians(camera.pitch_deg)
-    c, s = math.cos(p), math.sin(p)
-    level = []
-    for x, y in xy:
-        forward = c - y * s
-        if not forward > 0:
-            raise InputError(f'box x1={x1:g} y1={y1:g} x2={x2:g} y2={y2:g} has no level-frame '
-                             f'bearing with this camera ({camera.describe()})', row=0,
-                             reason=DEGENERATE)
-        level.append((x / forward, (y * c + s) / forward))
-    w = level[2][0] - level[1][0]
-    h = level[4][1] - level[3][1]
+        x0, y0 = (xc - cx) / fx, (yc - cy) / fy
+        xl, xr, yl, yr = (x1 - cx) / fx, (x2 - cx) / fx, y0, y0
+        yt, yb = (y1 - cy) / fy, (y2 - cy) / fy
+    c, s = camera._cos_sin
+    f0, fl, fr, ft, fb = c - y0 * s, c - yl * s, c - yr * s, c - yt * s, c - yb * s
+    if not (f0 > 0 and fl > 0 and fr > 0 and ft > 0 and fb > 0):
+        raise InputError(f'box x1={x1:g} y1={y1:g} x2={x2:g} y2={y2:g} has no level-frame '
+                         f'bearing with this camera ({camera.describe()})', row=0,
+                         reason=DEGENERATE)
+    w = xr / fr - xl / fl
+    h = (yb * c + s) / fb - (yt * c + s) / ft
     if not (w > 0 and h > 0):
         raise InputError(f'box x1={x1:g} y1={y1:g} x2={x2:g} y2={y2:g}: the lens model folds '
                          f'it ({camera.describe()})', row=0, reason=DEGENERATE)
-    mx, my = BORDER_FRACTION * camera.width, BORDER_FRACTION * camera.height
-    border = (x1 <= mx or y1 <= my or x2 >= camera.width - mx or y2 >= camera.height - my)
-    return (math.degrees(math.atan(level[0][0])), math.degrees(math.atan(level[0][1])),
+    left, top, right, bottom = camera._border
+    border = x1 <= left or y1 <= top or x2 >= right or y2 >= bottom
+    return (math.degrees(math.atan(x0 / f0)), math.degrees(math.atan((y0 * c + s) / f0)),
             w * h, h / w, 1.0 if border else 0.0)

@@ -149,17 +149,18 @@ class CameraSugenoYaw(YawModel):
         return F[:, 0] + self.residual(F, own_camera)
 
     def predict_one(self, bearing, area, aspect_ratio, at_border=0.0, own_camera=True):
-        """One box in plain Python: the live node's path."""
-        lo_hi = self.interior_._range_py
-        x = [min(max(v, lo), hi) for v, (lo, hi) in zip((bearing, area, aspect_ratio), lo_hi)]
-        r = self.interior_.predict_one(*x)
+        """One box in plain Python: the live node's path (clamps unrolled: every message)."""
+        (b_lo, b_hi), (a_lo, a_hi), (r_lo, r_hi) = self.interior_._range_py
+        r = self.interior_.predict_one(min(max(bearing, b_lo), b_hi), min(max(area, a_lo), a_hi),
+                                       min(max(aspect_ratio, r_lo), r_hi))
         if at_border:
             if not own_camera:
                 return bearing
             if self.border_ is not None:
-                x = [min(max(v, lo), hi) for v, (lo, hi) in
-                     zip((bearing, area, aspect_ratio), self.border_._range_py)]
-                r += self.border_.predict_one(*x)
+                (b_lo, b_hi), (a_lo, a_hi), (r_lo, r_hi) = self.border_._range_py
+                r += self.border_.predict_one(min(max(bearing, b_lo), b_hi),
+                                              min(max(area, a_lo), a_hi),
+                                              min(max(aspect_ratio, r_lo), r_hi))
         return bearing + r
 
     def training_box(self):
