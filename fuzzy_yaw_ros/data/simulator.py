@@ -626,13 +626,6 @@ def _message(sim, build, key, i):
     return build.camera_info(stamp)
 
 
-MSG_TYPES = {
-    'detections': 'vision_msgs/msg/Detection2DArray',
-    'roi': 'sensor_msgs/msg/RegionOfInterest',
-    'camera_info': 'sensor_msgs/msg/CameraInfo',
-}
-
-
 def _compression(storage, compression):
     from rosbags.rosbag2 import CompressionMode
 
@@ -656,6 +649,8 @@ def write_bag(sim: 'Simulation', out: str | os.PathLike, storage: str = 'mcap',
     """
     from rosbags.rosbag2 import CompressionFormat, StoragePlugin, Writer
 
+    from .bag.msgtypes import (CAMERA_INFO, DETECTION_ARRAY, POSE_STAMPED, ROI,
+                               TRANSFORM_STAMPED)
     from .typestore import default_typestore
 
     out = Path(out)
@@ -667,9 +662,9 @@ def write_bag(sim: 'Simulation', out: str | os.PathLike, storage: str = 'mcap',
     cfg = sim.config
     store = default_typestore()
     build = _Messages(store, cfg)
-    pose_type = ('geometry_msgs/msg/TransformStamped' if cfg.pose_type == 'transform'
-                 else 'geometry_msgs/msg/PoseStamped')
-    types = dict(MSG_TYPES, uav_pose=pose_type, ugv_pose=pose_type)
+    pose_type = TRANSFORM_STAMPED if cfg.pose_type == 'transform' else POSE_STAMPED
+    types = {'detections': DETECTION_ARRAY, 'roi': ROI, 'camera_info': CAMERA_INFO,
+             'uav_pose': pose_type, 'ugv_pose': pose_type}
     recv, kind, index = _events(sim)
 
     parent = out.absolute().parent

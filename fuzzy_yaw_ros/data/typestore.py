@@ -29,7 +29,6 @@ from rosbags.typesys import get_types_from_msg, get_typestore, Stores
 MSG_DIR = Path(__file__).with_name('msg')
 VISION_MSGS = ('Point2D', 'Pose2D', 'BoundingBox2D', 'ObjectHypothesis',
                'ObjectHypothesisWithPose', 'Detection2D', 'Detection2DArray')
-DETECTION_ARRAY = 'vision_msgs/msg/Detection2DArray'
 
 
 def vision_msgs_definitions() -> dict[str, str]:

@@ -53,7 +53,7 @@ from ..core.features import model_inputs
 from ..core.metrics import format_metrics
 from ..data.bag import (CAMERA_INFO, decode_camera_info, decode_region_of_interest,
                         deserializer_for, Detection2DArrayDecoder, DETECTION_ARRAY,
-                        iter_raw_messages, open_bag, ROI, YOLO_ARRAY)
+                        iter_raw_messages, open_bag, package_and_name, ROI, YOLO_ARRAY)
 from ..data.sources import config_from_args
 from ..errors import DataFileError, ReplayError
 from ..live import (candidates_from_roi, candidates_from_yolo, default_model_path,
@@ -75,7 +75,7 @@ def _recorded_topics(bags, config):
                 found.setdefault(t.name, t.msgtype)
     det = None
     for name in (config.detections_topic, config.roi_topic):
-        if found.get(name) in DETECTION_CLASSES:
+        if found.get(name) in NODE_DETECTION_TYPE:
             det = (name, found[name])
             break
     if det is None:
@@ -90,16 +90,14 @@ def _recorded_topics(bags, config):
     return det[0], det[1], cam
 
 
-# Recorded detection type -> (the node's detection_type, message package, class).
-DETECTION_CLASSES = {DETECTION_ARRAY: ('detection2d_array', 'vision_msgs', 'Detection2DArray'),
-                     YOLO_ARRAY: ('yolo', 'yolo_msgs', 'DetectionArray'),
-                     ROI: ('roi', 'sensor_msgs', 'RegionOfInterest')}
+# Recorded detection type (data.bag.msgtypes) -> the node's detection_type.
+NODE_DETECTION_TYPE = {DETECTION_ARRAY: 'detection2d_array', YOLO_ARRAY: 'yolo', ROI: 'roi'}
 
 
 def _message_class(det_type):
     """Import the rclpy class that republishes recorded `det_type` messages (None if absent)."""
     import importlib
-    _, package, name = DETECTION_CLASSES[det_type]
+    package, name = package_and_name(det_type)
     try:
         return getattr(importlib.import_module(f'{package}.msg'), name)
     except ImportError:
@@ -164,7 +162,7 @@ def plan_messages(bags, det_topic, det_type, cam_topic, image_size, send_roi, se
 
 def node_settings(settings, image_size, send_roi, det_type=DETECTION_ARRAY):
     """Return the yaw_node parameters of a replay: no clamp, no smoothing, reliable inputs."""
-    params = {'detection_type': 'roi' if send_roi else DETECTION_CLASSES[det_type][0],
+    params = {'detection_type': 'roi' if send_roi else NODE_DETECTION_TYPE[det_type],
               'input_qos': 'reliable', 'max_abs_yaw_deg': 0.0, 'smoothing': 'none',
               'lost_target_behavior': 'silent', 'target_class_id': settings['class_id'],
               'min_score': settings['min_score']}
@@ -305,7 +303,7 @@ def run_replay(args):
     if send_roi:
         why = ('--roi given' if args.roi else 'the recording has RegionOfInterest boxes'
                if det_type == ROI else
-               f'{DETECTION_CLASSES[det_type][1]} is not importable in this environment')
+               f'{package_and_name(det_type)[0]} is not importable in this environment')
         print(f"note: sending each frame's target box as sensor_msgs/msg/RegionOfInterest "
               f'(integer pixels) because {why}')
     node_params = node_settings(settings, config.image_size, send_roi, det_type)
@@ -403,7 +401,7 @@ def _report(args, config, model, model_path, messages, frames, live_deg, sent, e
             det_type, send_roi, diag, n_det, ns):
     n_info = len(messages) - n_det
     kind = ('RegionOfInterest (target box)' if send_roi else
-            f'{DETECTION_CLASSES[det_type][2]} (raw, as recorded)')
+            f'{package_and_name(det_type)[1]} (raw, as recorded)')
     print(f'replay of {", ".join(map(str, args.bags))} through yaw_node '
           f'({"in-process" if args.in_process else "child process"}, namespace {ns}), '
           f'{model.kind} model {model_path}')

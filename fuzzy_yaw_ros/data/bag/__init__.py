@@ -34,8 +34,8 @@ from .decoders import (decode_camera_info, decode_pose_stamped, decode_region_of
                        decode_transform_stamped, decoder_for, Detection2DArrayDecoder,
                        fast_decoder, pose_layout, same_layout)
 from .extractors import GENERIC_EXTRACTORS
-from .msgtypes import (CAMERA_INFO, DETECTION_ARRAY, POSE_STAMPED, ROI, TRANSFORM_STAMPED,
-                       YOLO_ARRAY)
+from .msgtypes import (CAMERA_INFO, DETECTION_ARRAY, package_and_name, POSE_STAMPED, ROI,
+                       TRANSFORM_STAMPED, YOLO_ARRAY)
 from .reader import Bag, deserializer_for, iter_raw_messages, open_bag, scan_topics
 from .records import CameraInfoFields, TopicInfo
 
@@ -44,5 +44,6 @@ __all__ = [
     'GENERIC_EXTRACTORS', 'POSE_STAMPED', 'ROI', 'TRANSFORM_STAMPED', 'TopicInfo',
     'decode_camera_info', 'decode_pose_stamped', 'decode_region_of_interest',
     'decode_transform_stamped', 'decoder_for', 'deserializer_for', 'fast_decoder',
-    'iter_raw_messages', 'open_bag', 'pose_layout', 'same_layout', 'scan_topics', 'YOLO_ARRAY',
+    'iter_raw_messages', 'open_bag', 'package_and_name', 'pose_layout', 'same_layout',
+    'scan_topics', 'YOLO_ARRAY',
 ]

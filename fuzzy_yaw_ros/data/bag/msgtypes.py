@@ -20,3 +20,9 @@ CAMERA_INFO = 'sensor_msgs/msg/CameraInfo'
 ROI = 'sensor_msgs/msg/RegionOfInterest'
 DETECTION_ARRAY = 'vision_msgs/msg/Detection2DArray'
 YOLO_ARRAY = 'yolo_msgs/msg/DetectionArray'  # yolo_ros; decoded from the bag's definition
+
+
+def package_and_name(msgtype):
+    """Split 'vision_msgs/msg/Detection2DArray' into ('vision_msgs', 'Detection2DArray')."""
+    package, _, name = msgtype.split('/')
+    return package, name
