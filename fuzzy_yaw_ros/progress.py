@@ -18,6 +18,8 @@ Progress reporting: one convention for every long-running command.
 Library functions take `progress`, a factory called like tqdm(total=..., desc=...,
 unit=...) that returns a bar with update(n) and close(), or None for silence.
 Commands pass terminal_progress(): a bar on a terminal, nothing in pipes and CI.
+Commands whose steps are not messages (benchmark's fits, fly's simulated seconds)
+use StepBar, which names the running step beside the bar.
 """
 
 import sys
@@ -29,3 +31,53 @@ def terminal_progress():
         return None
     from tqdm import tqdm
     return lambda **kw: tqdm(file=sys.stderr, mininterval=0.5, **kw)
+
+
+class StepBar:
+    """
+    A terminal bar over steps that are not messages, each named as it starts.
+
+    For commands that count fits (benchmark) or simulated seconds (fly) and show
+    what is running beside the bar. Silent when stderr is not a terminal:
+    `shown` is then False, so that a command can print its own lines instead.
+    progress: None = terminal_progress(), False = silent, or a bar factory.
+    """
+
+    def __init__(self, total, desc, unit, progress=None):
+        factory = terminal_progress() if progress is None else progress
+        self._bar = factory(total=total, desc=desc, unit=unit, leave=False) if factory else None
+        self._done = 0
+
+    @property
+    def shown(self):
+        """Tell whether a bar is drawn."""
+        return self._bar is not None
+
+    def step(self, label, n=1):
+        """Count `n` steps done, the last of them named `label`."""
+        if self._bar is not None:
+            self._bar.set_postfix_str(label)
+            self._bar.update(n)
+
+    def segment(self, label, length):
+        """
+        Start the next `length` units of the total, named `label`.
+
+        Returns report(position within the segment), which moves the bar, or
+        None when silent (so a hot loop can skip reporting).
+        """
+        if self._bar is None:
+            return None
+        self._bar.set_postfix_str(label)
+        base = self._done
+        self._done += length
+
+        def report(position):
+            self._bar.n = round(base + position)
+            self._bar.refresh()
+        return report
+
+    def close(self):
+        """Close the bar (it leaves no line behind)."""
+        if self._bar is not None:
+            self._bar.close()

@@ -31,7 +31,7 @@ from .. import argtypes
 from ..atomic import staged_directory
 from ..data.digest import sha256_of
 from ..errors import FuzzyYawError
-from ..progress import terminal_progress
+from ..progress import StepBar
 
 DEFAULT_OUT = 'benchmark'
 EXTRA_HINT = "install the package's 'eval' extra (pip install .[eval])"
@@ -94,34 +94,21 @@ def _check_out_dir(out, kind='benchmark'):
         raise FuzzyYawError(f'--out {out}: parent directory {parent} does not exist')
 
 
-class _Progress:
-    """tqdm over (split, model) steps on a TTY; otherwise one stderr line per split."""
+def _benchmark_progress(bar, splits, models):
+    """Return run_benchmark's progress callback: the bar on a TTY, else a stderr line per split."""
+    t0 = time.perf_counter()
 
-    def __init__(self, splits, models):
-        self.models = models
-        self.splits = splits
-        self.bar = None
-        self.t0 = time.perf_counter()
-        bar = terminal_progress()
-        if bar is not None:
-            self.bar = bar(total=splits * len(models), unit='fit', desc='benchmark', leave=False)
-
-    def __call__(self, event, **info):
+    def report(event, **info):
         from .benchmark import model_label
-        if event == 'model' and self.bar is not None:
-            self.bar.set_postfix_str(f"split {info['split'] + 1}/{self.splits} "
-                                     f"{model_label(info['model'])}")
-            self.bar.update(1)
-        elif event == 'split' and self.bar is None:
+        if event == 'model' and bar.shown:
+            bar.step(f"split {info['split'] + 1}/{splits} {model_label(info['model'])}")
+        elif event == 'split' and not bar.shown:
             s = info['result']
-            parts = ', '.join(f"{m} {s['models'][m]['mae']:.3f}" for m in self.models)
-            print(f"split {s['index']} [{s['index'] + 1}/{self.splits}] (seed {s['seed']}, "
+            parts = ', '.join(f"{m} {s['models'][m]['mae']:.3f}" for m in models)
+            print(f"split {s['index']} [{s['index'] + 1}/{splits}] (seed {s['seed']}, "
                   f"{s['n_train']} train / {s['n_test']} test): MAE {parts} deg "
-                  f'[{time.perf_counter() - self.t0:.1f} s]', file=sys.stderr, flush=True)
-
-    def close(self):
-        if self.bar is not None:
-            self.bar.close()
+                  f'[{time.perf_counter() - t0:.1f} s]', file=sys.stderr, flush=True)
+    return report
 
 
 def _pinhole_bearing(samples, models):
@@ -157,14 +144,15 @@ def cmd_benchmark(args):
         ['--splits', str(args.splits), '--seed', str(args.seed), '--models', ','.join(models)])
 
     t_start = time.perf_counter()
-    progress = _Progress(args.splits, models)
+    bar = StepBar(args.splits * len(models), desc='benchmark', unit='fit')
     try:
         result, extras = run_benchmark(samples.X, samples.yaw_deg, seed=args.seed,
                                        splits=args.splits, models=models,
-                                       min_timing_s=args.min_timing_seconds, progress=progress,
+                                       min_timing_s=args.min_timing_seconds,
+                                       progress=_benchmark_progress(bar, args.splits, models),
                                        bearing=_pinhole_bearing(samples, models))
     finally:
-        progress.close()
+        bar.close()
     t_models = time.perf_counter() - t_start
 
     out = args.out

@@ -25,10 +25,10 @@ figures, built in a temporary sibling directory and renamed into place.
 import json
 import math
 import os
-import sys
 import time
 
 from ..errors import SettingsError
+from ..progress import StepBar
 
 DEFAULT_CONTROLLERS = ('oracle', 'pinhole', 'none')
 # The node settings a flight may change (--node-param); topics and QoS do not apply.
@@ -185,37 +185,6 @@ def flight_from_args(args):
         speed_tau_s=args.speed_tau_s).validate()
 
 
-class _Progress:
-    """A tqdm bar over simulated seconds of every flight, on a terminal only."""
-
-    def __init__(self, total_s, enabled):
-        self.bar = None
-        self.done = 0.0
-        if enabled:
-            from tqdm import tqdm
-            self.bar = tqdm(total=round(total_s), unit='sim s', file=sys.stderr,
-                            desc='fly', leave=False)
-
-    def flight(self, label):
-        """Start a flight; return the callback fly() reports its time to."""
-        if self.bar is None:
-            return None
-        self.bar.set_postfix_str(label)
-        base = self.done
-
-        def report(t):
-            self.bar.n = round(base + t)
-            self.bar.refresh()
-        return report
-
-    def finished(self, seconds):
-        self.done += seconds
-
-    def close(self):
-        if self.bar is not None:
-            self.bar.close()
-
-
 def cmd_fly(args):
     from .flight import controllers_from, flight_metrics, fly, in_process_node, make_scenario
     from ..core import load_model
@@ -242,8 +211,8 @@ def cmd_fly(args):
 
     seeds = [args.seed + i for i in range(args.seeds)]
     live_runs = len(models) if args.live else 0
-    progress = _Progress(sim.seconds * (len(seeds) * len(controllers) + live_runs),
-                         sys.stderr.isatty())
+    progress = StepBar(round(sim.seconds * (len(seeds) * len(controllers) + live_runs)),
+                       desc='fly', unit='sim s')
     t_start = time.perf_counter()
     flights = {c.name: [] for c in controllers}
     live = {}
@@ -254,9 +223,8 @@ def cmd_fly(args):
             for c in controllers:
                 t0 = time.perf_counter()
                 node = in_process_node(c, models.get(c.name), scn, settings)
-                f = fly(scn, node, progress.flight(f'seed {seed} {c.name}'))
+                f = fly(scn, node, progress.segment(f'seed {seed} {c.name}', sim.seconds))
                 f.elapsed_s = time.perf_counter() - t0
-                progress.finished(sim.seconds)
                 flights[c.name].append(f)
                 if record and record[1] == c.name and seed == seeds[0]:
                     recorded = (scn, f)
@@ -264,8 +232,8 @@ def cmd_fly(args):
                 from ..ros.flight_live import fly_live
                 for c in controllers:
                     if c.kind == 'model':
-                        f = fly_live(scn, c, settings, progress.flight(f'live {c.name}'))
-                        progress.finished(sim.seconds)
+                        f = fly_live(scn, c, settings,
+                                     progress.segment(f'live {c.name}', sim.seconds))
                         live[c.name] = f
     finally:
         progress.close()
