@@ -64,9 +64,35 @@ def test_replay_in_process_as_region_of_interest(small_bag, capsys):
     bag, model = small_bag
     assert cli.main(['replay', str(bag), '--model', str(model), '--roi', '--in-process']) == 0
     text = capsys.readouterr().out
-    assert 'sensor_msgs/msg/RegionOfInterest' in text and '--roi given' in text
+    assert text.splitlines()[0] == (
+        "note: sending each frame's target box as sensor_msgs/msg/RegionOfInterest "
+        '(integer pixels) because --roi was given')
     got, expected, diff, n = _numbers(text)
     assert got == expected == n > 50
+    assert diff <= 1e-9
+
+
+def test_replay_without_vision_msgs_says_so_first_and_how_to_get_it(small_bag):
+    """The pip venv has no vision_msgs: the first line says what goes out instead, and why."""
+    bag, model = small_bag
+    code = ("import sys; sys.modules['vision_msgs'] = sys.modules['vision_msgs.msg'] = None; "
+            'from fuzzy_yaw_ros import cli; sys.exit(cli.main(sys.argv[1:]))')
+    proc = subprocess.run([sys.executable, '-u', '-c', code, 'replay', str(bag),
+                           '--model', str(model), '--in-process'],
+                          env=child_env(), stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                          text=True, timeout=120)
+    assert proc.returncode == 0, proc.stdout
+    lines = proc.stdout.splitlines()
+    assert lines[0].startswith('note: vision_msgs is not importable here, so replay sends each '
+                               "frame's target box as sensor_msgs/msg/RegionOfInterest"), lines
+    for words in ('instead of the recorded vision_msgs/msg/Detection2DArray',
+                  'to send Detection2DArray:', 'ros-jazzy-vision-msgs', 'ROS apt repository',
+                  'build vision_msgs in a colcon workspace', 'source its setup.bash',
+                  'not on the Python package index'):
+        assert words in lines[0]
+    assert sum('RegionOfInterest' in line for line in lines if line.startswith('note:')) == 1
+    got, expected, diff, n = _numbers(proc.stdout)
+    assert 'RegionOfInterest (target box)' in proc.stdout and got == expected == n > 50
     assert diff <= 1e-9
 
 

@@ -94,6 +94,31 @@ def _recorded_topics(bags, config):
 NODE_DETECTION_TYPE = {DETECTION_ARRAY: 'detection2d_array', YOLO_ARRAY: 'yolo', ROI: 'roi'}
 
 
+# How to make a recorded detection type's message package importable (none is on the
+# Python package index).
+HOW_TO_GET = {
+    'vision_msgs': "install ROS 2 Jazzy's ros-jazzy-vision-msgs from the ROS apt repository "
+                   '(or build vision_msgs in a colcon workspace) and source its setup.bash '
+                   'before running replay; vision_msgs is not on the Python package index',
+    'yolo_msgs': "build yolo_ros's yolo_msgs in a colcon workspace and source its "
+                 'install/setup.bash before running replay',
+}
+
+
+def roi_notice(det_type, roi_given):
+    """Return the line that says why replay sends RegionOfInterest boxes, and what instead."""
+    if roi_given:
+        return ("note: sending each frame's target box as sensor_msgs/msg/RegionOfInterest "
+                '(integer pixels) because --roi was given')
+    if det_type == ROI:
+        return ('note: the recording has sensor_msgs/msg/RegionOfInterest boxes: sending '
+                "each frame's target box as recorded (integer pixels)")
+    package, name = package_and_name(det_type)
+    return (f"note: {package} is not importable here, so replay sends each frame's target "
+            f'box as sensor_msgs/msg/RegionOfInterest (integer pixels) instead of the recorded '
+            f'{package}/msg/{name}; to send {name}: {HOW_TO_GET[package]}')
+
+
 def _message_class(det_type):
     """Import the rclpy class that republishes recorded `det_type` messages (None if absent)."""
     import importlib
@@ -294,18 +319,14 @@ def run_replay(args):
     det_topic, det_type, cam_topic = _recorded_topics(args.bags, config)
     det_cls = _message_class(det_type)
     send_roi = args.roi or det_type == ROI or det_cls is None
+    if send_roi:  # the first line of the output: what the node gets is not what was recorded
+        print(roi_notice(det_type, args.roi), flush=True)
     settings = {'class_id': config.class_id, 'min_score': config.min_score}
     messages, frames = plan_messages(args.bags, det_topic, det_type, cam_topic,
                                      config.image_size, send_roi, settings, model)
     n_det = sum(1 for m in messages if m[1] != 'info')
     if not n_det:
         raise ReplayError('the recording has no detection frames to send')
-    if send_roi:
-        why = ('--roi given' if args.roi else 'the recording has RegionOfInterest boxes'
-               if det_type == ROI else
-               f'{package_and_name(det_type)[0]} is not importable in this environment')
-        print(f"note: sending each frame's target box as sensor_msgs/msg/RegionOfInterest "
-              f'(integer pixels) because {why}')
     node_params = node_settings(settings, config.image_size, send_roi, det_type)
 
     ns = f'/fuzzy_yaw_replay_{os.getpid()}'
