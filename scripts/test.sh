@@ -4,4 +4,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 source scripts/ros_env.sh
+# setup.sh installed every optional test library: a test that would skip for want of
+# one fails instead (test/optional.py), so this run, and CI's, never passes by skipping.
+export FUZZY_YAW_ALL_TESTS=1
 isolated .venv/bin/python -u -m pytest "$@"

@@ -22,17 +22,20 @@ models whose predictions must stay finite for every accepted input.
 import math
 
 from fuzzy_yaw_ros.core import box_features, MamdaniYaw, model_inputs, SugenoYaw
-from hypothesis import event, HealthCheck, strategies as st
-from hypothesis.control import currently_in_test_context
 import numpy as np
+from optional import need
 from synthetic import synthetic_boxes
+
+hypothesis = need('hypothesis')
+st = hypothesis.strategies
 
 BOXES, YAW = synthetic_boxes(400, seed=6)
 _X = model_inputs(box_features(BOXES, 640, 480))
 MODELS = (SugenoYaw().fit(_X, YAW), MamdaniYaw().fit(_X, YAW))
 # The file-based tests share module-scoped fixtures and rewrite their files in
 # one scratch directory per example, so the function-scoped check does not apply.
-FIXTURES_OK = {'deadline': None, 'suppress_health_check': [HealthCheck.function_scoped_fixture]}
+FIXTURES_OK = {'deadline': None,
+               'suppress_health_check': [hypothesis.HealthCheck.function_scoped_fixture]}
 
 
 class Quiet(dict):
@@ -44,8 +47,8 @@ class Quiet(dict):
 
 def note(outcome):
     """Count an outcome in the --hypothesis-show-statistics report (inside @given only)."""
-    if currently_in_test_context():
-        event(outcome)
+    if hypothesis.control.currently_in_test_context():
+        hypothesis.event(outcome)
 
 
 def offsets(n):

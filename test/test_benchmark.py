@@ -33,6 +33,7 @@ from fuzzy_yaw_ros.eval.baselines import fitted_state
 from fuzzy_yaw_ros.eval.benchmark import MODEL_NAMES, parse_models, run_benchmark, summarize
 from fuzzy_yaw_ros.eval.protocol import split_indices
 import numpy as np
+from optional import need
 import pytest
 from synthetic import synthetic_inputs, write_csv
 
@@ -54,6 +55,7 @@ def test_protocol_cannot_leak_test_rows_into_any_fitted_parameter():
     No fitted parameter of any of the seven models moves. Perturb the train labels: every model
     moves.
     """
+    need('sklearn')
     X, y = synthetic_inputs(200, seed=3)
     seed = 11
     train_idx, test_idx = split_indices(len(X), seed)
@@ -96,6 +98,7 @@ def test_split_sizes_and_recorded_seeds(n):
 
 
 def test_same_seed_reproduces_every_metric_and_another_seed_does_not():
+    need('sklearn')
     X, y = synthetic_inputs(250, seed=2)
     models = ('mamdani', 'sugeno', 'rf', 'mlp', 'svr')
 
@@ -117,6 +120,7 @@ def test_same_seed_reproduces_every_metric_and_another_seed_does_not():
 
 
 def test_one_split_has_no_std():
+    need('sklearn')
     X, y = synthetic_inputs(60)
     result, _ = run_benchmark(X, y, splits=1, models=('linear',), min_timing_s=0)
     assert summarize(result['splits'], ('linear',))['linear']['mae']['std'] is None
@@ -129,6 +133,7 @@ def test_models_option_is_validated_and_ordered():
 
 
 def test_missing_scikit_learn_names_the_eval_extra(monkeypatch):
+    need('matplotlib')
     import builtins
     real_import = builtins.__import__
 
@@ -164,6 +169,8 @@ def _png_is_real(path, min_w=400, min_h=250):
 
 
 def test_full_benchmark_all_seven_models_writes_report_and_figures(tmp_path, capsys):
+    need('sklearn')
+    need('matplotlib')
     csv = write_csv(tmp_path / 'samples.csv', n=240, seed=4)
     out = tmp_path / 'bench'
     rc = main(['benchmark', '--csv', str(csv), '--splits', '2', '--seed', '3',
@@ -207,6 +214,7 @@ def test_full_benchmark_all_seven_models_writes_report_and_figures(tmp_path, cap
 
 
 def test_features_only_csv_and_replacing_a_previous_report(tmp_path):
+    need('matplotlib')
     X, y = synthetic_inputs(120, seed=5)
     csv = tmp_path / 'feats.csv'
     csv.write_text('c_x,area,aspect_ratio,yaw_deg\n' + ''.join(
@@ -227,6 +235,7 @@ def test_features_only_csv_and_replacing_a_previous_report(tmp_path):
 
 
 def test_failure_leaves_no_half_report(tmp_path, monkeypatch, capsys):
+    need('matplotlib')
     csv = write_csv(tmp_path / 'samples.csv', n=80)
     out = tmp_path / 'bench'
     from fuzzy_yaw_ros.eval import figures
@@ -242,6 +251,8 @@ def test_failure_leaves_no_half_report(tmp_path, monkeypatch, capsys):
 
 
 def test_bad_input_and_foreign_out_dir_exit_2_and_touch_nothing(tmp_path, capsys):
+    need('sklearn')
+    need('matplotlib')
     bad = tmp_path / 'bad.csv'
     bad.write_text('c_x,area,aspect_ratio,yaw_deg\n0.5,0.01,1.0,2.0\n0.4,nan,1.0,1.0\n')
     out = tmp_path / 'bench'

@@ -26,6 +26,7 @@ from fuzzy_yaw_ros.data.csv_io import COLUMNS, read_samples_csv, write_rows_csv
 from fuzzy_yaw_ros.data.simulator import SimConfig, simulate
 from fuzzy_yaw_ros.eval.protocol import split_indices
 import numpy as np
+from optional import need
 import pytest
 
 # Three quite different cameras: size, focal length, distortion and pitch.
@@ -262,6 +263,7 @@ def test_extract_writes_the_camera_info_intrinsics_and_pitch(tmp_path, capsys):
 
 
 def test_transfer_command_writes_matrices_report_and_figure(tmp_path, sessions, capsys):
+    need('matplotlib')
     a = _camera_csv(tmp_path / 'vga60.csv', sessions, ['vga60'])
     b = _camera_csv(tmp_path / 'wide100.csv', sessions, ['wide100'])
     out = tmp_path / 'transfer'
@@ -281,6 +283,7 @@ def test_transfer_command_writes_matrices_report_and_figure(tmp_path, sessions, 
 
 
 def test_benchmark_pinhole_baseline_needs_intrinsics(tmp_path, sessions, capsys):
+    need('matplotlib')
     path = _camera_csv(tmp_path / 'one.csv', sessions, ['wide100'])
     out = tmp_path / 'bench'
     assert cli.main(['benchmark', '--csv', str(path), '--models', 'sugeno,pinhole',

@@ -18,10 +18,13 @@ from fuzzy_yaw_ros.core import box_features, MamdaniYaw, model_inputs, SugenoYaw
 from fuzzy_yaw_ros.core.features import box_features_one
 from fuzzy_yaw_ros.errors import InputError
 from fuzzy_yaw_ros.eval.protocol import n_train_for, split_indices
-from hypothesis import given, settings, strategies as st
 import numpy as np
+from optional import need
 import pytest
 from synthetic import synthetic_boxes
+
+hypothesis = need('hypothesis')
+given, settings, st = hypothesis.given, hypothesis.settings, hypothesis.strategies
 
 _BOXES, _YAW = synthetic_boxes(1500, seed=21)
 _X = model_inputs(box_features(_BOXES, 640, 480))

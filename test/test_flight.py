@@ -26,6 +26,7 @@ from fuzzy_yaw_ros.eval.flight import (controllers_from, flight_metrics, FlightC
 from fuzzy_yaw_ros.eval.fly import scene_defaults
 from fuzzy_yaw_ros.live import default_model_path, default_settings
 import numpy as np
+from optional import need
 import pytest
 
 SUGENO = str(default_model_path())
@@ -167,6 +168,7 @@ def test_recorded_flight_reads_back_with_the_flight_labels(tmp_path):
 
 
 def test_fly_command_writes_results_report_and_figures(tmp_path, capsys):
+    need('matplotlib')
     out = tmp_path / 'fly'
     args = ['fly', '--out', str(out), '--seconds', '6', '--seeds', '2', '--seed', '7',
             '--controllers', 'oracle,none', '--model', SUGENO]
@@ -235,6 +237,7 @@ def test_live_node_flies_like_the_in_process_pipeline(tmp_path, vision_msgs_inst
 
     The same frames in view within 1 %, every frame answered.
     """
+    need('matplotlib')
     out = tmp_path / 'live'
     camera = str(default_model_path('sugeno_camera.json'))
     assert cli.main(['fly', '--out', str(out), '--seconds', '8', '--seed', '1',
@@ -283,6 +286,7 @@ def test_camera_model_keeps_tracking_on_another_lens_where_the_paper_model_errs(
 
 
 def test_fly_record_writes_a_recording_that_evaluate_reads(tmp_path, capsys):
+    need('matplotlib')
     bag, out = tmp_path / 'bag', tmp_path / 'fly'
     assert cli.main(['fly', '--out', str(out), '--seconds', '5', '--controllers', 'oracle,none',
                      '--record', str(bag), '--record-controller', 'oracle']) == 0

@@ -29,9 +29,12 @@ from fuzzy_yaw_ros.core import box_features
 from fuzzy_yaw_ros.data.csv_io import (BOX_COLUMNS, COLUMNS, read_samples_csv, Samples,
                                        write_samples_csv)
 from fuzzy_yaw_ros.errors import DataFileError
-from hypothesis import given, settings, strategies as st
 import numpy as np
+from optional import need
 import pytest
+
+hypothesis = need('hypothesis')
+given, settings, st = hypothesis.given, hypothesis.settings, hypothesis.strategies
 
 _CSV_ROWS = 8
 

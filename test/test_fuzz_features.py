@@ -27,9 +27,12 @@ from fuzzing import note, predict_finite
 from fuzzy_yaw_ros.core import box_features
 from fuzzy_yaw_ros.core.features import box_features_one, MAX_IMAGE_SIDE
 from fuzzy_yaw_ros.errors import InputError
-from hypothesis import given, settings, strategies as st
 import numpy as np
+from optional import need
 import pytest
+
+hypothesis = need('hypothesis')
+given, settings, st = hypothesis.given, hypothesis.settings, hypothesis.strategies
 
 _ANY_FLOAT = st.floats(allow_nan=True, allow_infinity=True, allow_subnormal=True)
 _EDGE_FLOATS = st.sampled_from([0.0, -0.0, 1.0, -1.0, 5e-324, -5e-324, 2.2e-308, 1e-300,

@@ -27,9 +27,12 @@ from fuzzing import byte_mutation, FIXTURES_OK, MODELS, note, Quiet
 from fuzzy_yaw_ros.core import load_model, save_model
 from fuzzy_yaw_ros.core.mamdani import output_grid, output_sets
 from fuzzy_yaw_ros.errors import ModelFileError
-from hypothesis import given, settings, strategies as st
 import numpy as np
+from optional import need
 import pytest
+
+hypothesis = need('hypothesis')
+given, settings, st = hypothesis.given, hypothesis.settings, hypothesis.strategies
 
 
 def _saved(model, scratch):

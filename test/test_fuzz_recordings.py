@@ -30,9 +30,12 @@ from fuzzing import FIXTURES_OK, note, offsets, Quiet
 from fuzzy_yaw_ros.core import model_inputs
 from fuzzy_yaw_ros.data.sources import add_source_arguments, load_recordings
 from fuzzy_yaw_ros.errors import DataFileError
-from hypothesis import given, settings, strategies as st
 import numpy as np
+from optional import need
 import pytest
+
+hypothesis = need('hypothesis')
+given, settings, st = hypothesis.given, hypothesis.settings, hypothesis.strategies
 
 # name: (storage, compression) of the recordings fuzzed (zstd compresses each message)
 _STORAGES = {'mcap': ('mcap', None), 'sqlite3': ('sqlite3', None),

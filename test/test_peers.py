@@ -36,11 +36,11 @@ plus rounding (test/peers.py:simpful_tolerance).
 
 from fuzzy_yaw_ros.core import MamdaniYaw, SugenoYaw
 import numpy as np
+from optional import need
 import peers
 from peers import (centroid_rule_bound, simpful_predict_one, simpful_sugeno, simpful_tolerance,
                    skfuzzy_mamdani, skfuzzy_predict)
 import pytest
-import skfuzzy  # test-only dependencies, pinned in constraints.txt
 from synthetic import synthetic_samples
 
 pytestmark = pytest.mark.filterwarnings(
@@ -85,6 +85,7 @@ def test_literal_aggregated_centroid_equals_predict(mamdani, data):
 
 def test_plain_sum_is_the_exact_centroid_of_the_grid_interpolant(mamdani, data):
     """Step 1 of the tolerance argument, checked with skfuzzy's own integral."""
+    skfuzzy = need('skfuzzy')
     _, _, Xt = data
     for x in Xt[:60]:
         grid, mu = mamdani.aggregated_output(x)
@@ -94,6 +95,7 @@ def test_plain_sum_is_the_exact_centroid_of_the_grid_interpolant(mamdani, data):
 
 
 def test_mamdani_matches_scikit_fuzzy_within_the_centroid_rule_bound(mamdani, data):
+    need('skfuzzy')
     _, _, Xt = data
     theirs = skfuzzy_predict(skfuzzy_mamdani(mamdani), mamdani.normalize(Xt))
     ours = mamdani.predict(Xt)
@@ -110,6 +112,7 @@ def test_mamdani_matches_scikit_fuzzy_within_the_centroid_rule_bound(mamdani, da
 
 def test_a_wrong_consequent_is_caught(mamdani, data, monkeypatch):
     """Negative control: skfuzzy with rule 1's consequent changed leaves the bound."""
+    need('skfuzzy')
     _, _, Xt = data
     swapped = list(peers.MAMDANI_CONSEQUENTS)
     assert swapped[0] == 'Left'  # rule 1 (Left, Far, Wide) in the appendix
@@ -121,6 +124,7 @@ def test_a_wrong_consequent_is_caught(mamdani, data, monkeypatch):
 
 
 def test_sugeno_matches_simpful(data):
+    need('simpful')
     X, y, Xt = data
     model = SugenoYaw().fit(X, y)
     fs = simpful_sugeno(model)

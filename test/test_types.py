@@ -18,10 +18,13 @@ from pathlib import Path
 import subprocess
 import sys
 
+from optional import need
+
 REPO = Path(__file__).resolve().parents[1]
 
 
 def test_core_and_data_pass_the_type_checker():
+    need('mypy')
     proc = subprocess.run([sys.executable, '-m', 'mypy', '--config-file', 'setup.cfg'],
                           cwd=REPO, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stdout + proc.stderr
