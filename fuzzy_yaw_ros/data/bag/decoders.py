@@ -140,13 +140,14 @@ def pose_layout(msgtype, raw):
 
 def decode_camera_info(raw):
     """
-    CameraInfoFields(stamp_ns, width, height, distortion_model, d, k) of a CameraInfo.
+    CameraInfoFields(stamp_ns, width, height, distortion_model, d, k, frame_id) of a CameraInfo.
 
     Layout after the header: height, width (uint32 each, height first), then
     distortion_model (string), d (uint32 count, float64s aligned to 8), k (9
     float64), r, p, binning, roi.
     """
     stamp, off = _header(raw)
+    frame_id = raw[16:off - 1].decode('utf-8', 'replace') if off > 16 else ''
     off = _align(off, 4)
     height, width = _HEIGHT_WIDTH.unpack_from(raw, off)
     model, off = _string(raw, off + 8) if _U32.unpack_from(raw, off + 8)[0] else ('', off + 12)
@@ -157,7 +158,7 @@ def decode_camera_info(raw):
         raise DecodeError(f'CameraInfo d has {n} coefficients or runs past the end')
     d = struct.unpack_from(f'<{n}d', raw, off)
     k = _K9.unpack_from(raw, _align(off + 8 * n, 8))
-    return _new_camera_info(CameraInfoFields, (stamp, width, height, model, d, k))
+    return _new_camera_info(CameraInfoFields, (stamp, width, height, model, d, k, frame_id))
 
 
 def decode_region_of_interest(raw):
@@ -325,14 +326,15 @@ def decoder_for(store, msgtype):
     Return decode(raw) for one of the supported types: fast when layouts agree.
 
     The fast decoders read little-endian CDR; anything else (big-endian data,
-    a bag defining the type differently) goes through the generic path.
+    a bag defining the type differently, a type without a fast decoder such as
+    TFMessage) goes through the generic path.
     """
     extract = GENERIC_EXTRACTORS[msgtype]
 
     def generic(raw):
         return extract(store.deserialize_cdr(raw, msgtype))
 
-    if not same_layout(store, msgtype):
+    if msgtype not in FAST_TYPES or not same_layout(store, msgtype):
         return generic
     fast = fast_decoder(msgtype)
 

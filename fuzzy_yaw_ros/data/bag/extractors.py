@@ -19,8 +19,9 @@ Used for big-endian data and for bags whose definitions of a type differ from
 the default typestore's (so the fast decoders' fixed layouts do not apply).
 """
 
-from .msgtypes import CAMERA_INFO, DETECTION_ARRAY, POSE_STAMPED, ROI, TRANSFORM_STAMPED
-from .records import CameraInfoFields
+from .msgtypes import (CAMERA_INFO, DETECTION_ARRAY, POSE_STAMPED, ROI, TF_MESSAGE,
+                       TRANSFORM_STAMPED)
+from .records import CameraInfoFields, StaticTransform
 
 
 def _stamp_ns(header):
@@ -40,7 +41,7 @@ def generic_camera_info(msg):
     """Return the CameraInfoFields of a deserialized CameraInfo."""
     return CameraInfoFields(_stamp_ns(msg.header), int(msg.width), int(msg.height),
                             str(msg.distortion_model), tuple(float(v) for v in msg.d),
-                            tuple(float(v) for v in msg.k))
+                            tuple(float(v) for v in msg.k), str(msg.header.frame_id))
 
 
 def generic_roi(msg):
@@ -66,10 +67,22 @@ def generic_detection2d_array(msg):
     return _stamp_ns(msg.header), cands
 
 
+def generic_tf_message(msg):
+    """Return the StaticTransforms of a deserialized tf2_msgs/TFMessage, in message order."""
+    out = []
+    for tf in msg.transforms:
+        p, q = tf.transform.translation, tf.transform.rotation
+        out.append(StaticTransform(str(tf.header.frame_id), str(tf.child_frame_id),
+                                   (float(p.x), float(p.y), float(p.z)),
+                                   (float(q.x), float(q.y), float(q.z), float(q.w))))
+    return tuple(out)
+
+
 GENERIC_EXTRACTORS = {
     POSE_STAMPED: generic_pose,
     TRANSFORM_STAMPED: generic_pose,
     CAMERA_INFO: generic_camera_info,
     ROI: generic_roi,
     DETECTION_ARRAY: generic_detection2d_array,
+    TF_MESSAGE: generic_tf_message,  # rare (latched, a few per bag): no fast decoder
 }

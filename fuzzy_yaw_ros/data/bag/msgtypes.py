@@ -20,6 +20,7 @@ CAMERA_INFO = 'sensor_msgs/msg/CameraInfo'
 ROI = 'sensor_msgs/msg/RegionOfInterest'
 DETECTION_ARRAY = 'vision_msgs/msg/Detection2DArray'
 YOLO_ARRAY = 'yolo_msgs/msg/DetectionArray'  # yolo_ros; decoded from the bag's definition
+TF_MESSAGE = 'tf2_msgs/msg/TFMessage'  # /tf_static: the camera mount (data/mount.py)
 
 
 def package_and_name(msgtype):

@@ -33,6 +33,16 @@ class CameraInfoFields(NamedTuple):
     distortion_model: str = ''
     d: tuple = ()
     k: tuple = (0.0,) * 9   # row-major 3x3; all zeros = uncalibrated
+    frame_id: str = ''      # the optical frame, as /tf_static names it
+
+
+class StaticTransform(NamedTuple):
+    """One geometry_msgs/TransformStamped of a /tf_static TFMessage: child -> parent."""
+
+    parent: str
+    child: str
+    translation: tuple  # (x, y, z) m, of the child's origin in the parent frame
+    rotation: tuple     # (x, y, z, w): child axes expressed in the parent frame
 
 
 @dataclass(frozen=True)
