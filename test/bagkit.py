@@ -21,6 +21,7 @@ Messages are built from the package's default typestore (Jazzy + vision_msgs
 
 import math
 
+from fuzzy_yaw_ros.data.simulator import latched_qos  # noqa: F401 (for the tests)
 from fuzzy_yaw_ros.data.typestore import default_typestore
 from rosbags.rosbag2 import Writer
 from rosbags.rosbag2.enums import CompressionFormat, CompressionMode, StoragePlugin
@@ -30,6 +31,7 @@ TRANSFORM = 'geometry_msgs/msg/TransformStamped'
 CAMERA_INFO = 'sensor_msgs/msg/CameraInfo'
 ROI = 'sensor_msgs/msg/RegionOfInterest'
 DETECTIONS = 'vision_msgs/msg/Detection2DArray'
+TF = 'tf2_msgs/msg/TFMessage'
 NS = 1_000_000_000
 T0 = 1_700_000_000 * NS  # an epoch-like start stamp
 
@@ -65,13 +67,27 @@ def transform_stamped(ns, x, y, z=1.0, yaw_rad=0.0, child='body'):
     return T[TRANSFORM](header=header(ns), child_frame_id=child, transform=tf)
 
 
-def camera_info(ns, width=640, height=480):
+def camera_info(ns, width=640, height=480, frame='camera', k=None):
+    """Return a CameraInfo; k: (fx, fy, cx, cy) for a calibrated one (default: K of zeros)."""
     import numpy as np
     T = _t()
-    return T[CAMERA_INFO](header=header(ns, 'camera'), height=height, width=width,
-                          distortion_model='plumb_bob', d=np.zeros(5), k=np.zeros(9),
+    K = np.zeros(9) if k is None else np.array([k[0], 0, k[2], 0, k[1], k[3], 0, 0, 1.0])
+    return T[CAMERA_INFO](header=header(ns, frame), height=height, width=width,
+                          distortion_model='plumb_bob', d=np.zeros(5), k=K,
                           r=np.zeros(9), p=np.zeros(12), binning_x=0, binning_y=0,
                           roi=roi(0, 0, 0, 0))
+
+
+def tf_message(ns, transforms):
+    """Return a TFMessage of [(parent, child, (x, y, z), (qx, qy, qz, qw)), ...]."""
+    T = _t()
+    out = []
+    for parent, child, xyz, q in transforms:
+        tf = T['geometry_msgs/msg/Transform'](
+            translation=T['geometry_msgs/msg/Vector3'](x=xyz[0], y=xyz[1], z=xyz[2]),
+            rotation=T['geometry_msgs/msg/Quaternion'](x=q[0], y=q[1], z=q[2], w=q[3]))
+        out.append(T[TRANSFORM](header=header(ns, parent), child_frame_id=child, transform=tf))
+    return T[TF](transforms=out)
 
 
 def roi(x, y, w, h):
@@ -107,11 +123,12 @@ def serialize(msg):
     return default_typestore().serialize_cdr(msg, msg.__msgtype__)
 
 
-def write_bag(path, messages, storage='mcap', compression=None, types=None):
+def write_bag(path, messages, storage='mcap', compression=None, types=None, qos=None):
     """
     Write [(topic, log_time_ns, msg), ...] (or (topic, log_ns, raw_bytes, msgtype)).
 
-    storage: 'mcap' or 'sqlite3'; compression: None, 'file' or 'message' (zstd).
+    storage: 'mcap' or 'sqlite3'; compression: None, 'file' or 'message' (zstd);
+    qos: {topic: [Qos, ...]} offered profiles (default none recorded).
     """
     plugin = StoragePlugin.MCAP if storage == 'mcap' else StoragePlugin.SQLITE3
     store = default_typestore()
@@ -125,7 +142,9 @@ def write_bag(path, messages, storage='mcap', compression=None, types=None):
             topic, log_ns, msg = item[:3]
             msgtype = item[3] if len(item) > 3 else msg.__msgtype__
             if topic not in cons:
-                cons[topic] = writer.add_connection(topic, msgtype, typestore=store)
+                cons[topic] = writer.add_connection(
+                    topic, msgtype, typestore=store,
+                    offered_qos_profiles=(qos or {}).get(topic, ()))
             data = (msg if isinstance(msg, (bytes, bytearray))
                     else store.serialize_cdr(msg, msgtype))
             writer.write(cons[topic], log_ns, data)

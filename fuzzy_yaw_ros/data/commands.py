@@ -152,7 +152,7 @@ def cmd_simulate(args):
     cfg = config_from_args(args)
     sim = simulate(cfg)
     counts = write_bag(sim, args.out, args.storage, args.compression, args.force,
-                       progress=terminal_progress())
+                       progress=terminal_progress(), tf_static=args.tf_static)
     n_det = int(np.isfinite(sim.ugv_box[:, 0]).sum())
     print(f'simulated {cfg.seconds:g} s (seed {cfg.seed}) -> {args.out} ({args.storage})')
     for topic, count in counts.items():
@@ -246,6 +246,11 @@ def _register_simulate(subparsers):
     p.add_argument('--camera-info-topic', default=d.topics['camera_info'])
     p.add_argument('--uav-pose-topic', default=d.topics['uav_pose'])
     p.add_argument('--ugv-pose-topic', default=d.topics['ugv_pose'])
+    p.add_argument('--tf-static', nargs='?', const='/tf_static', metavar='TOPIC',
+                   help='also record the camera mount (base_link <- camera_link <- '
+                   'camera_optical_frame, pitch and yaw offset as set) as a latched '
+                   'tf2_msgs/TFMessage on TOPIC (default /tf_static), from which extract '
+                   'takes the pitch')
     p.add_argument('--truth-csv', metavar='FILE',
                    help='also write each UGV detection with its noise-free bearing')
     p.set_defaults(func=cmd_simulate)

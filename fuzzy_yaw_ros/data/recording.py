@@ -17,7 +17,8 @@ Recordings -> labelled samples: topics, target choice, sync, labels, summary.
 
 `extract_samples(bag_paths, config)` reads each bag in one streaming pass
 over the topics it needs (docs/conventions.md, topics), in receive-time order:
-CameraInfo updates the current image size, each pose goes into a sliding
+CameraInfo updates the current image size and camera, /tf_static gives the
+camera mount when --camera-pitch is not given (data/mount.py), each pose goes into a sliding
 window (sync.PoseTrack), and each detection frame yields at most one target
 (core.selection.select_target: class id, minimum score, highest score) that
 waits until both pose streams have passed its header stamp, then gets
@@ -32,7 +33,7 @@ in the order given.
 from array import array
 from collections import Counter
 from collections.abc import Callable, Iterable, Mapping
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass, fields, replace
 import heapq
 import math
 import os
@@ -43,11 +44,12 @@ from typing import Any, Literal
 import numpy as np
 
 from .bag import (CAMERA_INFO, decoder_for, DETECTION_ARRAY, open_bag, pose_layout, POSE_STAMPED,
-                  ROI, same_layout, TRANSFORM_STAMPED)
+                  ROI, same_layout, TF_MESSAGE, TRANSFORM_STAMPED)
 from .bag.text import one_line
 from .csv_io import Samples
 from .digest import sha256_of
 from .limits import DEFAULT_MAX_MESSAGE_BYTES
+from .mount import camera_mount, frame_name, MOUNT_NOTE_DEG
 from .sync import LABEL_MODES, PoseTrack, yaw_label
 from ..core import conventions
 from ..core.camera import camera_from_info, MAX_PITCH_DEG
@@ -79,13 +81,16 @@ class RecordingConfig:
     camera_info_topic: str = '/camera/camera_info'
     uav_pose_topic: str = '/vicon/uav/uav'
     ugv_pose_topic: str = '/vicon/ugv/ugv'
+    tf_static_topic: str = '/tf_static'  # the camera mount (tf2_msgs/TFMessage), optional
     image_size: tuple | None = None  # (W, H) px; overrides CameraInfo when given
     class_id: str = 'ugv'  # '' accepts any class
     min_score: float = 0.0
     max_gap: float = 0.05  # s, between a detection stamp and each bracketing pose
     label_mode: str = 'relative'
     camera_yaw_offset_deg: float = 0.0
-    camera_pitch_deg: float = 0.0  # mounting down-tilt recorded with each CameraInfo camera
+    # Mounting down-tilt recorded with each CameraInfo camera; None: the recording's
+    # /tf_static camera mount, or 0 when the recording has no /tf_static.
+    camera_pitch_deg: float | None = None
     salvage: bool = False
 
     def validate(self):
@@ -99,9 +104,11 @@ class RecordingConfig:
                                 f'{self.max_gap!r}')
         for name in ('min_score', 'camera_yaw_offset_deg', 'camera_pitch_deg'):
             v = getattr(self, name)
+            if v is None and name == 'camera_pitch_deg':
+                continue
             if not (isinstance(v, (int, float)) and math.isfinite(v)):
                 raise DataFileError(f'{name} must be a finite number, got {v!r}')
-        if not abs(self.camera_pitch_deg) <= MAX_PITCH_DEG:
+        if self.camera_pitch_deg is not None and not abs(self.camera_pitch_deg) <= MAX_PITCH_DEG:
             raise DataFileError(f'camera_pitch_deg must be within +-{MAX_PITCH_DEG:g}, got '
                                 f'{self.camera_pitch_deg!r}')
         if self.image_size is not None:
@@ -245,6 +252,13 @@ def _resolve_topics(bag, config):
             wrong.append(f'{cam} has type {topics[cam].msgtype}, expected {CAMERA_INFO}')
         else:
             roles['camera_info'] = (cam, CAMERA_INFO)
+    tf = config.tf_static_topic
+    if 'camera_info' in roles and tf and tf in topics:  # optional: the camera mount
+        if topics[tf].msgtype == TF_MESSAGE:
+            roles['tf_static'] = (tf, TF_MESSAGE)
+        elif config.camera_pitch_deg is None:
+            wrong.append(f'{tf} has type {topics[tf].msgtype}, expected {TF_MESSAGE} '
+                         f'(or give --camera-pitch DEG)')
     problems = []
     if missing:
         problems.append('required topic missing: ' + '; '.join(missing))
@@ -282,7 +296,8 @@ def _extract_one(path, config, progress, max_message_bytes):
             result.read_error = '; '.join([bag.salvaged.problem or 'read error']
                                           + bag.salvaged.errors)
         result.finish()
-        summary = result.summary(expected, notes + bag.notes, bag)
+        result.mount_pitch()
+        summary = result.summary(expected, notes + bag.notes + result.mount_notes, bag)
     return result, summary
 
 
@@ -322,7 +337,12 @@ class _Extraction:
         self._cam_raw = None
         self._cam_stamp = None
         self.cameras = []          # distinct calibrated cameras of the CameraInfo stream
+        self.camera_frames = []    # the optical frame of each (when /tf_static is read)
         self._camera_keys = {}     # CameraInfo fields -> index into cameras (-1: uncalibrated)
+        self.tf_topic = roles.get('tf_static', (None, None))[0]
+        self.static_transforms = {}   # child frame -> its latest /tf_static transform
+        self.mounts = []              # CameraMount of each camera frame, when resolved
+        self.mount_notes = []
         self.camera_idx = -1
         self.uncalibrated_infos = 0
         self.out_ns = array('q')
@@ -429,23 +449,101 @@ class _Extraction:
                         idx = self._new_camera(info)
                     self.camera_idx = idx
                     streams[topic].see(info.stamp_ns, t_log)
+                elif topic == self.tf_topic:
+                    self._tf_static(raw, t_log)
         finally:
             self._pushed = pushed
 
     def _new_camera(self, info):
-        """Index of the camera a CameraInfo describes (-1 when uncalibrated or unusable)."""
+        """
+        Index of the camera a CameraInfo describes (-1 when uncalibrated or unusable).
+
+        Without --camera-pitch the pitch is 0 until mount_pitch() sets each
+        camera's from /tf_static: cameras are then told apart by frame too.
+        """
         idx = -1
         try:
             cam = camera_from_info(info.width, info.height, info.k, info.d,
-                                   info.distortion_model, self.config.camera_pitch_deg)
+                                   info.distortion_model, self.config.camera_pitch_deg or 0.0)
         except InputError:
             cam = None
         if cam is not None:
-            if cam not in self.cameras:
+            frame = frame_name(info.frame_id) if self.tf_topic else ''
+            for idx, known in enumerate(zip(self.cameras, self.camera_frames)):
+                if known == (cam, frame):
+                    break
+            else:
                 self.cameras.append(cam)
-            idx = self.cameras.index(cam)
+                self.camera_frames.append(frame)
+                idx = len(self.cameras) - 1
         self._camera_keys[info[1:]] = idx
         return idx
+
+    def _tf_static(self, raw, t_log):
+        """Keep each child frame's latest static transform (tf2 replaces, never merges)."""
+        try:
+            transforms = self.decoders[self.tf_topic](raw)
+        except Exception as exc:
+            self._undecodable(self.tf_topic, exc)
+            return
+        for tf in transforms:
+            self.static_transforms[frame_name(tf.child)] = tf
+        self.streams[self.tf_topic].see(None, t_log)
+
+    def mount_pitch(self):
+        """
+        Set each camera's pitch from its /tf_static mount, unless --camera-pitch gave it.
+
+        Runs once the whole recording is read (/tf_static may come after the
+        first CameraInfo). A given pitch that the mount contradicts gets a note.
+        """
+        if self.tf_topic is None or not self.cameras:
+            return
+        given = self.config.camera_pitch_deg
+        mounts = {}
+        for i, (cam, frame) in enumerate(zip(self.cameras, self.camera_frames)):
+            if frame not in mounts:
+                try:
+                    mounts[frame] = camera_mount(self.static_transforms, frame, self.tf_topic)
+                except DataFileError as exc:
+                    if given is not None:
+                        continue     # the given pitch stands; the mount is not needed
+                    raise DataFileError(f'{self.path}: {exc}') from None
+            mount = mounts[frame]
+            if given is not None:
+                continue
+            try:
+                self.cameras[i] = replace(cam, pitch_deg=mount.pitch_deg)
+            except InputError as exc:
+                raise DataFileError(f'{self.path}: {self.tf_topic}: camera frame {frame!r} '
+                                    f'({mount.describe()}): {exc}') from None
+        self.mounts = list(mounts.values())
+        for m in self.mounts:
+            where = f'{self.tf_topic}: camera frame {m.frame!r}'
+            if given is not None and abs(m.pitch_deg - given) > 1e-6:
+                self.mount_notes.append(f'{where} is pitched {m.pitch_deg:.6g} deg; '
+                                        f'--camera-pitch {given:g} wins')
+            if abs(m.roll_deg) > MOUNT_NOTE_DEG:
+                self.mount_notes.append(f'{where} is rolled {m.roll_deg:+.2f} deg about its '
+                                        f'optical axis; the camera features assume 0')
+            yaw_off = m.yaw_deg - self.camera_yaw_offset_deg
+            if abs((yaw_off + 180.0) % 360.0 - 180.0) > MOUNT_NOTE_DEG:
+                self.mount_notes.append(f'{where} is yawed {m.yaw_deg:+.2f} deg (CCW) on '
+                                        f'{m.chain[0]!r}; labels use --camera-yaw-offset '
+                                        f'{self.camera_yaw_offset_deg:g}')
+
+    def pitch_summary(self):
+        """Return {'source', 'deg', 'mounts'}: where the cameras' pitch came from."""
+        given = self.config.camera_pitch_deg
+        if given is not None:
+            source, deg = '--camera-pitch', given
+        elif self.tf_topic is not None and self.mounts:
+            source = self.tf_topic
+            pitches = sorted({m.pitch_deg for m in self.mounts})
+            deg = pitches[0] if len(pitches) == 1 else pitches
+        else:
+            source, deg = 'default (no --camera-pitch, no /tf_static camera mount)', 0.0
+        return {'source': source, 'deg': deg, 'mounts': [m.as_dict() for m in self.mounts]}
 
     def _decode_pose(self, topic, raw):
         """
@@ -622,6 +720,8 @@ class _Extraction:
                                   else self.roles['camera_info'][0]),
             'detection_stamps': ('bag receive time (RegionOfInterest has no header)'
                                  if self.det_type == ROI else 'header.stamp'),
+            'camera_pitch': self.pitch_summary(),
+            'calibrated_cameras': len(self.cameras),
         }
         if self.camera_info_rejected:
             s['camera_info_rejected'] = self.camera_info_rejected
@@ -744,6 +844,8 @@ def format_summary(summary: dict) -> str:
                         if s['dropped'] else ''))
         lines.append(f'  detection stamps: {s["detection_stamps"]}; image size from '
                      f'{s["image_size_source"]}')
+        if s.get('calibrated_cameras'):
+            lines.append('  camera pitch: ' + _pitch_text(s['camera_pitch']))
         if s['choices']:
             lines.append('  target choice: ' + ', '.join(f'{k} {v}' for k, v in
                                                          s['choices'].items())
@@ -768,6 +870,16 @@ def format_summary(summary: dict) -> str:
         lines.append(f'total: {summary["detection_frames"]} detection frames, '
                      f'{summary["used"]} samples')
     return '\n'.join(lines)
+
+
+def _pitch_text(pitch):
+    """'25 deg from /tf_static (base_link <- camera_optical_frame)' and the like."""
+    if pitch['source'] == '--camera-pitch':
+        return f'{pitch["deg"]:g} deg from --camera-pitch'
+    if not pitch['mounts']:
+        return f'{pitch["deg"]:g} deg, {pitch["source"]}'
+    return '; '.join(f'{m["pitch_deg"]:.6g} deg from {pitch["source"]} '
+                     f'({" <- ".join(m["chain"])})' for m in pitch['mounts'])
 
 
 def _fmt_seconds(v):

@@ -23,7 +23,8 @@ y left, z up, yaw CCW-positive) with a forward camera pitched down; a UGV
 cuboid drives smooth random paths in front of it. The bag holds what a real
 session records (docs/conventions.md): VICON poses at 100 Hz, detector output
 at 30 Hz (vision_msgs Detection2DArray, optionally RegionOfInterest) and
-CameraInfo, each with a capture stamp and a later bag receive time.
+CameraInfo, each with a capture stamp and a later bag receive time; on request
+(write_bag's tf_static) also the camera mount as a latched /tf_static.
 
 Detections are the box around the 8 cuboid corners projected with OpenCV's
 pinhole model (the true, noise-free state at capture time), with pixel noise,
@@ -56,6 +57,11 @@ POSE_RATE_HZ = 100.0
 FRAME_RATE_HZ = 30.0
 WORLD_FRAME = 'world'
 CAMERA_FRAME = 'camera_optical_frame'
+BODY_FRAME = 'base_link'             # the UAV body, root of the /tf_static camera mount
+CAMERA_LINK_FRAME = 'camera_link'    # the camera body: x forward, y left, z up
+# camera_link -> optical frame (x right, y down, z forward): the REP-103 '_optical'
+# rotation, rpy (-90, 0, -90) deg, as (x, y, z, w).
+OPTICAL_QUATERNION = (-0.5, 0.5, -0.5, 0.5)
 UGV_CLASS = 'ugv'
 DISTRACTOR_CLASS = 'person'
 PERSON_SIZE = (0.35, 0.5, 1.7)                  # m: the distractor cuboid
@@ -557,6 +563,23 @@ class _Messages:
             x_offset=xo, y_offset=yo, width=int(math.ceil(x2)) - xo,
             height=int(math.ceil(y2)) - yo, do_rectify=False)
 
+    def tf_static(self, ns):
+        """Return the camera mount: base_link <- camera_link <- camera_optical_frame."""
+        t, cfg = self.t, self.cfg
+
+        def link(parent, child, xyz, q):
+            return t['geometry_msgs/msg/TransformStamped'](
+                header=self.header(ns, parent), child_frame_id=child,
+                transform=t['geometry_msgs/msg/Transform'](
+                    translation=t['geometry_msgs/msg/Vector3'](x=xyz[0], y=xyz[1], z=xyz[2]),
+                    rotation=t['geometry_msgs/msg/Quaternion'](x=q[0], y=q[1], z=q[2], w=q[3])))
+
+        mount = quat_zyx(math.radians(cfg.camera_yaw_offset_deg),
+                         math.radians(cfg.camera_pitch_deg), 0.0)
+        return t['tf2_msgs/msg/TFMessage'](transforms=[
+            link(BODY_FRAME, CAMERA_LINK_FRAME, cfg.camera_offset_m, mount),
+            link(CAMERA_LINK_FRAME, CAMERA_FRAME, (0.0, 0.0, 0.0), OPTICAL_QUATERNION)])
+
     def camera_info(self, ns):
         cfg = self.cfg
         k = cfg.camera_matrix
@@ -641,11 +664,14 @@ def _compression(storage, compression):
 
 def write_bag(sim: 'Simulation', out: str | os.PathLike, storage: str = 'mcap',
               compression: str = 'auto', force: bool = False,
-              progress: Callable[..., Any] | None = None) -> dict[str, int]:
+              progress: Callable[..., Any] | None = None,
+              tf_static: str | None = None) -> dict[str, int]:
     """
     Write `sim` as a rosbag2 directory at `out`, atomically; returns {topic: count}.
 
-    progress: a bar factory (fuzzy_yaw_ros.progress) or None.
+    progress: a bar factory (fuzzy_yaw_ros.progress) or None. tf_static: a topic
+    on which to record the camera mount first (one TFMessage, transient-local
+    as tf2's static broadcaster offers it); None writes none.
     """
     from rosbags.rosbag2 import CompressionFormat, StoragePlugin, Writer
 
@@ -685,6 +711,13 @@ def write_bag(sim: 'Simulation', out: str | os.PathLike, storage: str = 'mcap',
                 if code in present:
                     connections[key] = writer.add_connection(cfg.topics[key], types[key],
                                                              typestore=store)
+            if tf_static:
+                con = writer.add_connection(tf_static, 'tf2_msgs/msg/TFMessage',
+                                            typestore=store, offered_qos_profiles=[latched_qos()])
+                start = _epoch_ns(cfg.start_epoch)
+                writer.write(con, min([start] + recv[:1].tolist()), store.serialize_cdr(
+                    build.tf_static(start), 'tf2_msgs/msg/TFMessage'))
+                counts[tf_static] = 1
             bar = progress(total=len(recv), desc='writing', unit='msg') if progress else None
             for recv_ns, code, i in zip(recv.tolist(), kind.tolist(), index.tolist()):
                 key = TOPIC_KEYS[code]
@@ -703,6 +736,15 @@ def write_bag(sim: 'Simulation', out: str | os.PathLike, storage: str = 'mcap',
     finally:
         shutil.rmtree(staging, ignore_errors=True)
     return counts
+
+
+def latched_qos():
+    """Return the QoS of tf2's static broadcaster: reliable, transient local, depth 1."""
+    from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness,
+                                    QosReliability, QosTime)
+    never = QosTime(sec=0, nsec=0)
+    return Qos(QosHistory.KEEP_LAST, 1, QosReliability.RELIABLE, QosDurability.TRANSIENT_LOCAL,
+               never, never, QosLiveliness.AUTOMATIC, never, False)
 
 
 def config_record(cfg: SimConfig) -> dict:

@@ -63,6 +63,10 @@ def add_recording_arguments(parser):
                    help='UAV PoseStamped or TransformStamped topic (default /vicon/uav/uav)')
     g.add_argument('--ugv-pose-topic', metavar='TOPIC',
                    help='UGV PoseStamped or TransformStamped topic (default /vicon/ugv/ugv)')
+    g.add_argument('--tf-static-topic', metavar='TOPIC',
+                   help='tf2_msgs/msg/TFMessage topic whose static transforms give the camera '
+                   'mount: the pitch of the CameraInfo header.frame_id when --camera-pitch is '
+                   'not given (default /tf_static)')
     g.add_argument('--image-size', nargs=2, type=argtypes.positive, metavar=('W', 'H'),
                    help='image size in pixels; overrides CameraInfo')
     g.add_argument('--class-id', metavar='ID',
@@ -81,9 +85,10 @@ def add_recording_arguments(parser):
                    '(default 0)')
     g.add_argument('--camera-pitch', dest='camera_pitch_deg', type=argtypes.finite,
                    metavar='DEG', help='camera mounting down-tilt, degrees, positive = '
-                   'looking down (default 0); recorded with the intrinsics of each CameraInfo '
-                   'camera (the camera feature set uses it; extract writes it to '
-                   'camera_pitch_deg)')
+                   'looking down; recorded with the intrinsics of each CameraInfo camera (the '
+                   'camera feature set uses it; extract writes it to camera_pitch_deg). '
+                   "Default: the mount the recording's /tf_static gives the CameraInfo "
+                   'frame, or 0 when it has no /tf_static; given, it wins')
     g.add_argument('--salvage', action='store_true', default=None,
                    help='use the readable part of damaged recordings and report the loss')
     add_read_limit_argument(g)
