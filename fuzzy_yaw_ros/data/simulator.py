@@ -519,15 +519,20 @@ class _Messages:
             stamp=self.t['builtin_interfaces/msg/Time'](sec=ns // 10**9, nanosec=ns % 10**9),
             frame_id=frame_id)
 
+    def transform(self, ns, parent, child, xyz, q):
+        """Return a TransformStamped: child's pose in parent, q = (x, y, z, w)."""
+        t = self.t
+        return t['geometry_msgs/msg/TransformStamped'](
+            header=self.header(ns, parent), child_frame_id=child,
+            transform=t['geometry_msgs/msg/Transform'](
+                translation=t['geometry_msgs/msg/Vector3'](x=xyz[0], y=xyz[1], z=xyz[2]),
+                rotation=t['geometry_msgs/msg/Quaternion'](x=q[0], y=q[1], z=q[2], w=q[3])))
+
     def pose(self, ns, pos, ypr, child):
         q = quat_zyx(*ypr)
         t = self.t
         if self.cfg.pose_type == 'transform':
-            return t['geometry_msgs/msg/TransformStamped'](
-                header=self.header(ns, WORLD_FRAME), child_frame_id=child,
-                transform=t['geometry_msgs/msg/Transform'](
-                    translation=t['geometry_msgs/msg/Vector3'](x=pos[0], y=pos[1], z=pos[2]),
-                    rotation=t['geometry_msgs/msg/Quaternion'](x=q[0], y=q[1], z=q[2], w=q[3])))
+            return self.transform(ns, WORLD_FRAME, child, pos, q)
         return t['geometry_msgs/msg/PoseStamped'](
             header=self.header(ns, WORLD_FRAME),
             pose=t['geometry_msgs/msg/Pose'](
@@ -565,20 +570,14 @@ class _Messages:
 
     def tf_static(self, ns):
         """Return the camera mount: base_link <- camera_link <- camera_optical_frame."""
-        t, cfg = self.t, self.cfg
-
-        def link(parent, child, xyz, q):
-            return t['geometry_msgs/msg/TransformStamped'](
-                header=self.header(ns, parent), child_frame_id=child,
-                transform=t['geometry_msgs/msg/Transform'](
-                    translation=t['geometry_msgs/msg/Vector3'](x=xyz[0], y=xyz[1], z=xyz[2]),
-                    rotation=t['geometry_msgs/msg/Quaternion'](x=q[0], y=q[1], z=q[2], w=q[3])))
-
+        from .bag.msgtypes import TF_MESSAGE
+        cfg = self.cfg
         mount = quat_zyx(math.radians(cfg.camera_yaw_offset_deg),
                          math.radians(cfg.camera_pitch_deg), 0.0)
-        return t['tf2_msgs/msg/TFMessage'](transforms=[
-            link(BODY_FRAME, CAMERA_LINK_FRAME, cfg.camera_offset_m, mount),
-            link(CAMERA_LINK_FRAME, CAMERA_FRAME, (0.0, 0.0, 0.0), OPTICAL_QUATERNION)])
+        return self.t[TF_MESSAGE](transforms=[
+            self.transform(ns, BODY_FRAME, CAMERA_LINK_FRAME, cfg.camera_offset_m, mount),
+            self.transform(ns, CAMERA_LINK_FRAME, CAMERA_FRAME, (0.0, 0.0, 0.0),
+                           OPTICAL_QUATERNION)])
 
     def camera_info(self, ns):
         cfg = self.cfg
@@ -675,7 +674,7 @@ def write_bag(sim: 'Simulation', out: str | os.PathLike, storage: str = 'mcap',
     """
     from rosbags.rosbag2 import CompressionFormat, StoragePlugin, Writer
 
-    from .bag.msgtypes import (CAMERA_INFO, DETECTION_ARRAY, POSE_STAMPED, ROI,
+    from .bag.msgtypes import (CAMERA_INFO, DETECTION_ARRAY, POSE_STAMPED, ROI, TF_MESSAGE,
                                TRANSFORM_STAMPED)
     from .typestore import default_typestore
 
@@ -712,11 +711,11 @@ def write_bag(sim: 'Simulation', out: str | os.PathLike, storage: str = 'mcap',
                     connections[key] = writer.add_connection(cfg.topics[key], types[key],
                                                              typestore=store)
             if tf_static:
-                con = writer.add_connection(tf_static, 'tf2_msgs/msg/TFMessage',
+                con = writer.add_connection(tf_static, TF_MESSAGE,
                                             typestore=store, offered_qos_profiles=[latched_qos()])
                 start = _epoch_ns(cfg.start_epoch)
                 writer.write(con, min([start] + recv[:1].tolist()), store.serialize_cdr(
-                    build.tf_static(start), 'tf2_msgs/msg/TFMessage'))
+                    build.tf_static(start), TF_MESSAGE))
                 counts[tf_static] = 1
             bar = progress(total=len(recv), desc='writing', unit='msg') if progress else None
             for recv_ns, code, i in zip(recv.tolist(), kind.tolist(), index.tolist()):
