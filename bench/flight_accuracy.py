@@ -42,7 +42,7 @@ from fuzzy_yaw_ros.data.simulator import SimConfig  # noqa: E402
 from fuzzy_yaw_ros.eval.flight import (controllers_from, FlightConfig, fly,  # noqa: E402
                                        in_process_node, make_scenario, write_flight_bag)
 from fuzzy_yaw_ros.eval.fly import scene_defaults  # noqa: E402
-from fuzzy_yaw_ros.live import default_model_path, default_settings  # noqa: E402
+from fuzzy_yaw_ros.live import default_model_path, default_settings, PAPER_MODEL  # noqa: E402
 import numpy as np  # noqa: E402
 
 BINS = (0.0, 5.0, 15.0, 30.0, 60.0, 1e9)   # |yaw rate|, deg/s
@@ -51,7 +51,7 @@ BINS = (0.0, 5.0, 15.0, 30.0, 60.0, 1e9)   # |yaw rate|, deg/s
 def errors_by_rate(offset_ms, seconds, seeds, model, tmp):
     base = scene_defaults()
     errs, rates = [], []
-    c = controllers_from([str(default_model_path())], [])[0]
+    c = controllers_from([str(default_model_path(PAPER_MODEL))], [])[0]
     for seed in seeds:
         sim = SimConfig(**dict({f.name: getattr(base, f.name) for f in fields(base)},
                                seconds=seconds, seed=seed, camera_clock_offset_ms=offset_ms))
@@ -77,7 +77,7 @@ def main():
     ap.add_argument('--offsets', type=float, nargs='+', default=[0.0, 20.0],
                     help='camera clock offsets to try, ms')
     args = ap.parse_args()
-    model = load_model(default_model_path())
+    model = load_model(default_model_path(PAPER_MODEL))
     out = {'seconds': args.seconds, 'seeds': args.seeds, 'bins_deg_s': list(BINS[:-1]),
            'by_offset': {}}
     with tempfile.TemporaryDirectory() as tmp:

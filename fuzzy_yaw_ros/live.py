@@ -59,7 +59,10 @@ from .data.cameras import (describe_size, is_camera_model, mismatch_text, model_
 from .errors import InputError
 
 PACKAGE = 'fuzzy_yaw_ros'
-DEFAULT_MODEL = 'sugeno.json'
+# The node's default: the camera-feature Sugeno model (needs a calibrated CameraInfo, works
+# on any calibrated camera); the paper-exact image-normalised model is one parameter away.
+DEFAULT_MODEL = 'sugeno_camera.json'
+PAPER_MODEL = 'sugeno.json'
 RELIABLE_INPUT_DEPTH = 1000  # absorbs a stall of ~1 s at 1 kHz without dropping
 LATENCY_WINDOW = 1000
 
@@ -133,7 +136,9 @@ INPUT_QOS = ('sensor_data', 'reliable')
 # and stamped-output settings shape the endpoints, which are made once: they are set at
 # startup, and a later set to the same value succeeds (so `ros2 param load` of a dump works).
 SETTINGS = {
-    'model_path': Setting('', 'model JSON file; empty = the shipped params/sugeno.json. '
+    'model_path': Setting('', 'model JSON file; empty = the shipped params/sugeno_camera.json '
+                          '(needs a calibrated camera_info; the paper-exact params/sugeno.json '
+                          'needs only the image size). '
                           'Changing it reloads (the old model stays if the new one fails)'),
     'detection_type': Setting('detection2d_array', 'input message type: vision_msgs '
                               'Detection2DArray, sensor_msgs RegionOfInterest or yolo_ros '
@@ -476,6 +481,10 @@ class LivePipeline:
         """Return the one-shot log line about the camera (a mismatch), or None."""
         text, self._notice = self._notice, None
         return text
+
+    def feature_camera(self):
+        """(camera in force or None, whether the model was fitted on it): frame()'s camera."""
+        return self.camera, self._own
 
     def pitch_in_force(self):
         """(pitch_deg, where it comes from): the parameter, else the model's training pitch."""

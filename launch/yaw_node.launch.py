@@ -36,7 +36,7 @@ ARGUMENTS = [
     ('params_file', PathJoinSubstitution([FindPackageShare('fuzzy_yaw_ros'), 'params',
                                           'yaw_node.yaml']),
      'parameters file (default: the shipped params/yaw_node.yaml)'),
-    ('model_path', '', "model JSON file; '' = the shipped params/sugeno.json"),
+    ('model_path', '', "model JSON file; '' = the shipped params/sugeno_camera.json"),
     ('detection_type', 'detection2d_array', 'input type: detection2d_array, roi or yolo'),
     ('detections_topic', 'detections', 'Detection2DArray (or yolo DetectionArray) input'),
     ('roi_topic', 'detections/roi', 'RegionOfInterest input (detection_type roi)'),

@@ -21,8 +21,10 @@
 # detection_type, input_qos, publish_stamped.
 /**:
   ros__parameters:
-    # Model JSON file; '' = the shipped params/sugeno.json (ament share dir, then
-    # <sys.prefix>/share/fuzzy_yaw_ros/params, then the source checkout's params/).
+    # Model JSON file; '' = the shipped params/sugeno_camera.json, the camera-feature
+    # model (needs a calibrated camera_info; any calibrated camera), found in the ament
+    # share dir, then <sys.prefix>/share/fuzzy_yaw_ros/params, then the source checkout's
+    # params/. The paper-exact params/sugeno.json needs only the image size.
     # Setting it at run time loads and validates the new file; on failure the
     # old model stays in service and the set is refused with the reason.
     model_path: ''

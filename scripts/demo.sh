@@ -13,4 +13,4 @@ if [ ! -d /opt/ros/jazzy ]; then
   source .cache/vision_msgs/env.sh
 fi
 source scripts/ros_env.sh
-isolated .venv/bin/python -m fuzzy_yaw_ros replay bags/sample_arena --model params/sugeno.json "$@"
+isolated .venv/bin/python -m fuzzy_yaw_ros replay bags/sample_arena "$@"

@@ -24,12 +24,12 @@ from fuzzy_yaw_ros.data.simulator import SimConfig
 from fuzzy_yaw_ros.eval.flight import (controllers_from, flight_metrics, FlightConfig, fly,
                                        in_process_node, make_scenario, write_flight_bag)
 from fuzzy_yaw_ros.eval.fly import scene_defaults
-from fuzzy_yaw_ros.live import default_model_path, default_settings
+from fuzzy_yaw_ros.live import default_model_path, default_settings, PAPER_MODEL
 import numpy as np
 from optional import need
 import pytest
 
-SUGENO = str(default_model_path())
+SUGENO = str(default_model_path(PAPER_MODEL))
 
 
 def scenario(seconds=15.0, seed=0, scene=None, **flight):

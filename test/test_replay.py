@@ -139,7 +139,7 @@ def test_replay_without_model_uses_the_shipped_one_without_ament_prefix_path(
     monkeypatch.delenv('AMENT_PREFIX_PATH', raising=False)
     assert cli.main(['replay', str(bag), '--roi', '--in-process']) == 0
     text = capsys.readouterr().out
-    assert 'sugeno model ' in text and str(REPO / 'params' / 'sugeno.json') in text
+    assert 'sugeno model ' in text and str(REPO / 'params' / 'sugeno_camera.json') in text
     got, expected, _, n = _numbers(text)
     assert got == expected == n > 50
 

@@ -60,9 +60,9 @@ def test_default_model_found_in_the_ament_share_dir(tmp_path, monkeypatch):
     marker.write_text('')
     params = prefix / 'share/fuzzy_yaw_ros/params'
     params.mkdir(parents=True)
-    (params / 'sugeno.json').write_text('{}')
+    (params / 'sugeno_camera.json').write_text('{}')
     monkeypatch.setenv('AMENT_PREFIX_PATH', str(prefix))
-    assert live.default_model_path() == params / 'sugeno.json'
+    assert live.default_model_path() == params / 'sugeno_camera.json'
 
 
 def test_default_model_falls_back_to_prefix_then_checkout(tmp_path, monkeypatch):
@@ -415,7 +415,7 @@ def test_param_dirs_without_ament_prefix_path(monkeypatch):
     """A pip venv without ROS's setup scripts has no AMENT_PREFIX_PATH at all."""
     monkeypatch.delenv('AMENT_PREFIX_PATH', raising=False)
     assert live.param_dirs() == [Path(sys.prefix) / 'share/fuzzy_yaw_ros/params', REPO / 'params']
-    assert live.default_model_path() == REPO / 'params' / 'sugeno.json'
+    assert live.default_model_path() == REPO / 'params' / 'sugeno_camera.json'
 
 
 # The node's executable, as setup.py's entry point and scripts/yaw_node run it.
@@ -456,7 +456,7 @@ def run_node_until(args, env, needle, timeout=30.0, then=signal.SIGINT, cmd=NODE
 def test_node_starts_with_its_default_model_without_ament_prefix_path():
     env = child_env()
     env.pop('AMENT_PREFIX_PATH', None)
-    model = REPO / 'params' / 'sugeno.json'
+    model = REPO / 'params' / 'sugeno_camera.json'
     status, text = run_node_until(['--ros-args', '-p', 'detection_type:=roi'], env,
                                   f'sugeno model {model}')
     assert f'sugeno model {model}' in text, text

@@ -66,8 +66,8 @@ def register(subparsers):
     p.add_argument('--out', required=True, metavar='DIR',
                    help='output directory (an existing fly output is replaced)')
     p.add_argument('--model', action='append', default=[], metavar='M.json',
-                   help='a model file to fly (repeat for several); default: the shipped '
-                   'params/sugeno.json when no --model is given')
+                   help="a model file to fly (repeat for several); default: the node's "
+                   'default, the shipped params/sugeno_camera.json')
     p.add_argument('--controllers', default=','.join(DEFAULT_CONTROLLERS),
                    help='comma-separated built-in controllers: oracle (the motion-capture '
                    'bearing: the limit), pinhole (calibrated bearing, no training), none (no '

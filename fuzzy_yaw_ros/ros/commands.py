@@ -25,7 +25,8 @@ def register(subparsers):
     p.add_argument('bags', nargs='+', metavar='BAG',
                    help='rosbag2 directories (sqlite3 or MCAP) or .mcap files')
     p.add_argument('--model', metavar='MODEL.json',
-                   help="model file for the node (default: the node's shipped params/sugeno.json)")
+                   help="model file for the node (default: the node's own, "
+                   'params/sugeno_camera.json)')
     p.add_argument('--rate', type=argtypes.non_negative, default=0.0, metavar='X',
                    help='publish at X times real time (default 0: as fast as the node '
                    'keeps up, with flow control)')

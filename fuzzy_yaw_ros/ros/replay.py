@@ -43,17 +43,20 @@ import subprocess
 import sys
 import threading
 import time
+from typing import NamedTuple, Optional
 
 import numpy as np
 
 from ..atomic import atomic_open
 from ..core import box_features, compute_metrics, load_model
+from ..core.camera import camera_features, CameraModel
 from ..core.conventions import TO_RIGHT
 from ..core.features import model_inputs
 from ..core.metrics import format_metrics
 from ..data.bag import (CAMERA_INFO, decode_camera_info, decode_region_of_interest,
                         deserializer_for, Detection2DArrayDecoder, DETECTION_ARRAY,
                         iter_raw_messages, open_bag, package_and_name, ROI, YOLO_ARRAY)
+from ..data.cameras import is_camera_model
 from ..data.sources import config_from_args
 from ..errors import DataFileError, ReplayError
 from ..live import (candidates_from_roi, candidates_from_yolo, default_model_path,
@@ -64,6 +67,17 @@ STALL_S = 0.05       # a run of frames without targets: assume consumed after th
 MATCH_TIMEOUT_S = 30.0
 DRAIN_TIMEOUT_S = 10.0
 NS = 1_000_000_000
+
+
+class PlannedFrame(NamedTuple):
+    """A detection frame the node must answer, and what the offline reference needs."""
+
+    stamp_ns: int
+    box: tuple                  # the target box the node chose, (x1, y1, x2, y2) pixels
+    image_size: tuple           # (W, H) in force
+    message_index: int          # its message in the plan
+    camera: Optional[CameraModel]   # the calibrated camera in force (pitch applied), if any
+    own_camera: bool            # whether the model was fitted on that camera
 
 
 def _recorded_topics(bags, config):
@@ -136,9 +150,9 @@ def plan_messages(bags, det_topic, det_type, cam_topic, image_size, send_roi, se
 
     Returns (messages, frames): messages are (log_ns, kind, payload) with kind
     'info' (raw CameraInfo), 'det' (raw Detection2DArray) or 'roi' (box tuple);
-    frames are (stamp_ns, box, (W, H), message index) for every frame that has a
-    target, in order: the node answers exactly these, in this order. The answer
-    is predicted by the node's own live pipeline run with the node's settings.
+    frames are a PlannedFrame for every frame that has a target, in order: the
+    node answers exactly these, in this order. The answer is predicted by the
+    node's own live pipeline run with the node's settings.
     """
     pipeline = LivePipeline(model, default_settings(**node_settings(settings, image_size,
                                                                     send_roi, det_type)))
@@ -180,8 +194,8 @@ def plan_messages(bags, det_topic, det_type, cam_topic, image_size, send_roi, se
             messages.append((log_ns, 'det', bytes(raw)))
             result = pipeline.frame(cands, stamp)
         if result.reason is None:
-            frames.append((stamp, result.decision.box, pipeline.image_size(),
-                           len(messages) - 1))
+            frames.append(PlannedFrame(stamp, result.decision.box, pipeline.image_size(),
+                                       len(messages) - 1, *pipeline.feature_camera()))
     return messages, frames
 
 
@@ -368,7 +382,7 @@ def _node_exited(handle):
 
 def _send_all(executor, peer, messages, frames, rate, roi_cls):
     """Publish everything; return the number of messages published."""
-    produces = [f[3] for f in frames]
+    produces = [f.message_index for f in frames]
     start_wall = time.monotonic()
     start_log = messages[0][0]
     last_progress = time.monotonic()
@@ -441,10 +455,7 @@ def _report(args, config, model, model_path, messages, frames, live_deg, sent, e
               f'the first {n} in order')
     if n == 0:
         raise ReplayError('the node published no yaw')
-    boxes = np.array([f[1] for f in frames[:n]], dtype=float)
-    sizes = np.array([f[2] for f in frames[:n]], dtype=float)
-    feats = box_features(boxes, sizes[:, 0], sizes[:, 1])
-    offline = model.predict(model_inputs(feats)) * TO_RIGHT[model.label_mode]  # model space
+    offline, side = offline_predictions(model, frames[:n])
     diff = np.abs(live_deg[:n] - offline)
     print(f'live vs offline: max |difference| {diff.max():.3g} deg over {n} outputs '
           f'(yaw_correction is radians, positive left; compared in model degrees, '
@@ -453,13 +464,35 @@ def _report(args, config, model, model_path, messages, frames, live_deg, sent, e
     if labelled is not None:
         idx, y_true = labelled
         if len(idx):
-            m_live = compute_metrics(y_true, live_deg[idx], feats[idx, 0], model.train_cx_median_)
-            m_off = compute_metrics(y_true, offline[idx], feats[idx, 0], model.train_cx_median_)
+            m_live = compute_metrics(y_true, live_deg[idx], side[idx], model.train_cx_median_)
+            m_off = compute_metrics(y_true, offline[idx], side[idx], model.train_cx_median_)
             print(f'metrics vs motion capture, live ({len(idx)} labelled outputs): '
                   + format_metrics(m_live))
             print('metrics vs motion capture, offline (same samples): ' + format_metrics(m_off))
     if args.yaws:
         _write_yaws(args.yaws, frames[:n], live_deg[:n], offline, labelled)
+
+
+def offline_predictions(model, frames):
+    """
+    (yaw in model degrees, side input) of the core batch path on the planned frames.
+
+    Paper models take the image-normalised features; camera models one
+    camera_features batch per camera in force, as the node saw them.
+    """
+    boxes = np.array([f.box for f in frames], dtype=float)
+    if not is_camera_model(model):
+        sizes = np.array([f.image_size for f in frames], dtype=float)
+        feats = box_features(boxes, sizes[:, 0], sizes[:, 1])
+        side, pred = feats[:, 0], model.predict(model_inputs(feats))
+    else:
+        side, pred = np.empty(len(frames)), np.empty(len(frames))
+        for cam in {f.camera for f in frames}:   # one batch per distinct camera
+            rows = np.array([f.camera == cam for f in frames])
+            own = frames[int(np.flatnonzero(rows)[0])].own_camera
+            F = camera_features(boxes[rows], cam)
+            side[rows], pred[rows] = F[:, 0], model.predict(F, own_camera=own)
+    return pred * TO_RIGHT[model.label_mode], side
 
 
 def _labels(bags, config, frames):
@@ -472,8 +505,8 @@ def _labels(bags, config, frames):
         return None
     by_stamp = {int(s): i for i, s in enumerate(samples.stamp_ns)}
     idx, y = [], []
-    for k, (stamp, _, _, _) in enumerate(frames):
-        j = by_stamp.get(int(stamp))
+    for k, frame in enumerate(frames):
+        j = by_stamp.get(int(frame.stamp_ns))
         if j is not None:
             idx.append(k)
             y.append(samples.yaw_deg[j])
@@ -488,7 +521,7 @@ def _write_yaws(path, frames, live, offline, labelled):
         w = csv.writer(handle)
         w.writerow(['stamp', 'x1', 'y1', 'x2', 'y2', 'yaw_live_deg', 'yaw_offline_deg',
                     'yaw_deg'])
-        for k, (stamp, box, _, _) in enumerate(frames):
-            w.writerow([repr(stamp / NS)] + [repr(float(v)) for v in box]
+        for k, frame in enumerate(frames):
+            w.writerow([repr(frame.stamp_ns / NS)] + [repr(float(v)) for v in frame.box]
                        + [repr(float(live[k])), repr(float(offline[k])),
                           repr(labels[k]) if k in labels else ''])

@@ -78,7 +78,8 @@ WAITING_FOR_CAMERA = {
     NO_IMAGE_SIZE: 'no image size yet: waiting for {topic} or parameters '
                    'image_width/image_height; publishing nothing until then',
     NO_INTRINSICS: 'the camera-feature model needs a calibrated {topic} (K, D): none yet, '
-                   'publishing nothing until then (no_output.no_intrinsics)',
+                   'publishing nothing until then (no_output.no_intrinsics); without a '
+                   'calibration, set model_path to the shipped sugeno.json (image size only)',
 }
 CLOCK_JUMP_S = 1.0  # node clock jumps at least this big (either way) are counted
 LOG_THROTTLE_S = 5.0  # repeated per-frame warnings: at most one per this many seconds
