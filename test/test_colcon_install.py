@@ -28,8 +28,9 @@ import signal
 import subprocess
 import sys
 
+import numpy as np
 import pytest
-from ros_fixtures import child_env, detection_array, offline_yaw_deg, REPO, RosHarness, YawProbe
+from ros_fixtures import child_env, detection_array, REPO, RosHarness, YawProbe
 
 PYSITE = f'lib/python{sys.version_info.major}.{sys.version_info.minor}/site-packages'
 VENV_BIN = Path(sys.executable).parent
@@ -62,31 +63,43 @@ def test_colcon_install_layout(colcon_install):
     assert (pkg / PYSITE / 'fuzzy_yaw_ros/py.typed').is_file()    # for users' type checkers
 
 
-def test_installed_node_answers_over_dds(colcon_install, model_files, vision_msgs_install):
-    """ros2 run's executable, default model found through the ament index share dir."""
+def test_installed_node_answers_over_dds(colcon_install, vision_msgs_install):
+    """ros2 run's executable, default (camera) model found through the ament index share dir."""
+    from fuzzy_yaw_ros.core import load_model
+    from fuzzy_yaw_ros.core.camera import camera_features
+    from fuzzy_yaw_ros.data.cameras import model_cameras
     pkg = colcon_install
-    shipped = pkg / 'share/fuzzy_yaw_ros/params/sugeno.json'
-    if not shipped.exists():  # before the lead ships a fitted model, install a test one
-        shutil.copy(model_files['sugeno'], shipped)
+    shipped = pkg / 'share/fuzzy_yaw_ros/params/sugeno_camera.json'
+    model = load_model(shipped)
+    camera = model_cameras(model)[0]          # its training camera: calibrated, pitch in force
     env = child_env({
         'PYTHONPATH': os.pathsep.join([str(pkg / PYSITE), os.environ.get('PYTHONPATH', '')]),
         'PATH': os.pathsep.join([str(VENV_BIN), os.environ.get('PATH', '')]),
     }, vision_msgs=vision_msgs_install)
     env['AMENT_PREFIX_PATH'] = os.pathsep.join([str(pkg), env['AMENT_PREFIX_PATH']])
+    from sensor_msgs.msg import CameraInfo
     from vision_msgs.msg import Detection2DArray
+    info = CameraInfo(width=int(camera.width), height=int(camera.height),
+                      distortion_model=camera.distortion_model, d=list(camera.coefficients),
+                      k=[camera.fx, 0.0, camera.cx, 0.0, camera.fy, camera.cy, 0.0, 0.0, 1.0])
     ros = RosHarness()
-    child = subprocess.Popen([str(pkg / 'lib/fuzzy_yaw_ros/yaw_node'), '--ros-args',
-                              '-p', 'image_width:=640', '-p', 'image_height:=480'],
+    child = subprocess.Popen([str(pkg / 'lib/fuzzy_yaw_ros/yaw_node')],
                              env=env, start_new_session=True, stdout=subprocess.PIPE,
                              stderr=subprocess.STDOUT, text=True)
     try:
         probe = YawProbe(ros, Detection2DArray)
         matched = ros.spin_until(lambda: probe.det_pub.get_subscription_count() > 0
+                                 and probe.info_pub.get_subscription_count() > 0
                                  and probe.sub.get_publisher_count() > 0, timeout=30)
         assert matched, 'the installed yaw_node never matched our endpoints'
         box = (300, 200, 360, 260)
-        yaw = probe.publish_until_answered(lambda: probe.det_pub.publish(detection_array([box])))
-        assert yaw == pytest.approx(-math.radians(offline_yaw_deg(shipped, box)), abs=1e-9)
+
+        def publish():
+            probe.info_pub.publish(info)
+            probe.det_pub.publish(detection_array([box]))
+        yaw = probe.publish_until_answered(publish)
+        expected = model.predict(camera_features(np.array([box], float), camera))[0]
+        assert yaw == pytest.approx(-math.radians(expected), abs=1e-9)
     finally:
         ros.close()
         if child.poll() is None:

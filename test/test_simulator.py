@@ -198,6 +198,18 @@ def test_stamps_and_receive_times(default_bag):
     assert recv == sorted(recv)
 
 
+def test_lens_options_have_the_short_names_extract_and_predict_use(tmp_path):
+    def boxes(name, *extra):
+        assert run(tmp_path / name, *extra, seconds=1) == 0
+        msgs, _ = read_bag(tmp_path / name)
+        return ([list(m.k) for _, m in msgs['/camera/camera_info']],
+                [(d.bbox.center.position.x, d.bbox.center.position.y, d.bbox.size_y)
+                 for _, m in msgs['/detections'] for d in m.detections])
+    short = boxes('a', '--hfov', 90, '--camera-pitch', 30)
+    assert short == boxes('b', '--hfov-deg', 90, '--camera-pitch-deg', 30)
+    assert short[1] and short != boxes('c', '--hfov', 60, '--camera-pitch', 10)
+
+
 def test_camera_info_is_consistent_with_the_intrinsics(tmp_path):
     assert run(tmp_path / 'bag', '--seconds', 2, '--image-size', 800, 600, '--hfov-deg', 90,
                seconds=2) == 0

@@ -184,15 +184,16 @@ def add_scene_arguments(p, d):
     p.add_argument('--uav-heading-deg', type=float, default=d.uav_heading_deg,
                    help='UAV heading, CCW from world +x')
     p.add_argument('--hover-jitter-mm', type=float, default=d.hover_jitter_mm)
-    p.add_argument('--camera-pitch-deg', type=float, default=d.camera_pitch_deg,
-                   help='camera pitched down by this angle')
+    p.add_argument('--camera-pitch-deg', '--camera-pitch', type=float,
+                   default=d.camera_pitch_deg, metavar='DEG',
+                   help='camera pitched down by this angle (degrees)')
     p.add_argument('--camera-yaw-offset-deg', type=float, default=d.camera_yaw_offset_deg,
                    help='camera mounting yaw on the body, CCW-positive (pass the same value '
                    'to extract as --camera-yaw-offset)')
     p.add_argument('--image-size', type=int, nargs=2, default=d.image_size, metavar=('W', 'H'))
     p.add_argument('--focal-px', type=float, default=None, help='focal length (pixels)')
-    p.add_argument('--hfov-deg', type=float, default=None,
-                   help='horizontal field of view (default 60)')
+    p.add_argument('--hfov-deg', '--hfov', type=float, default=None, metavar='DEG',
+                   help='horizontal field of view (degrees, default 60)')
     p.add_argument('--distortion', type=float, nargs=5, default=d.distortion,
                    metavar=('K1', 'K2', 'P1', 'P2', 'K3'), help='plumb_bob coefficients')
     p.add_argument('--ugv-size', type=float, nargs=3, default=d.ugv_size,
