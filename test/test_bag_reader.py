@@ -90,12 +90,13 @@ def test_iter_raw_messages_and_deserializer(tmp_path):
     a = _bag(tmp_path, 'a', seconds=0.3)
     b = _bag(tmp_path, 'b', storage='sqlite3', seconds=0.3)
     msgs = list(iter_raw_messages([a, b], ['/detections', '/vicon/uav/uav']))
-    times = [m[2] for m in msgs]
+    times = [m.log_time_ns for m in msgs]
     assert times == sorted(times)
-    assert {m[0] for m in msgs} == {'/detections', '/vicon/uav/uav'}
+    assert {m.topic for m in msgs} == {'/detections', '/vicon/uav/uav'}
+    assert {m.msgtype for m in msgs} == {bagkit.DETECTIONS, bagkit.POSE}
     deserialize = deserializer_for([a, b])
-    topic, msgtype, _, raw = next(m for m in msgs if m[0] == '/detections')
-    msg = deserialize(raw, msgtype)
+    det = next(m for m in msgs if m.topic == '/detections')
+    msg = deserialize(det.rawdata, det.msgtype)
     assert msg.detections[0].results[0].hypothesis.class_id == 'ugv'
 
 

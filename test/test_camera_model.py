@@ -242,7 +242,7 @@ def test_extract_writes_the_camera_info_intrinsics_and_pitch(tmp_path, capsys):
                      '--distortion', '-0.2', '0.04', '0.001', '0', '0']) == 0
     # The fast CameraInfo decoder reads what the generic path reads, K and D included.
     with open_bag(bag) as b:
-        raw = next(iter(b.messages(['/camera/camera_info'])))[-1]
+        raw = next(iter(b.messages(['/camera/camera_info']))).rawdata
     fast = decode_camera_info(raw)
     assert fast == generic_camera_info(default_typestore().deserialize_cdr(
         raw, 'sensor_msgs/msg/CameraInfo'))

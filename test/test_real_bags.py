@@ -80,8 +80,8 @@ def test_mcap_topics_and_service_events(capsys, tmp_path):
     # The topics we ask for are read despite the unparseable service-event schemas.
     bag = REAL_BAGS / 'mcap_topics_and_service_events'
     msgs = list(iter_raw_messages([bag], ['/test_topic1', '/test_topic2']))
-    assert [m[0] for m in msgs] == ['/test_topic1', '/test_topic2']
-    msg = deserializer_for([bag], ['/test_topic1'])(msgs[0][3], msgs[0][1])
+    assert [m.topic for m in msgs] == ['/test_topic1', '/test_topic2']
+    msg = deserializer_for([bag], ['/test_topic1'])(msgs[0].rawdata, msgs[0].msgtype)
     assert isinstance(msg.string_value, str)
 
 
@@ -90,8 +90,8 @@ def test_sqlite3_multiple_files(capsys, tmp_path):
     # Split across three files, no stored definitions: the default store decodes them.
     bag = REAL_BAGS / 'sqlite3_multiple_files'
     msgs = list(iter_raw_messages([bag], ['/topic']))
-    assert len(msgs) == 52 and [m[2] for m in msgs] == sorted(m[2] for m in msgs)
-    assert isinstance(deserializer_for([bag])(msgs[0][3], msgs[0][1]).data, str)
+    assert len(msgs) == 52 and [m.log_time_ns for m in msgs] == sorted(m.log_time_ns for m in msgs)
+    assert isinstance(deserializer_for([bag])(msgs[0].rawdata, msgs[0].msgtype).data, str)
 
 
 def test_sqlite3_zstd_file_compression(capsys, tmp_path):
@@ -103,7 +103,7 @@ def test_sqlite3_zstd_message_compression(capsys, tmp_path):
     bag = REAL_BAGS / 'sqlite3_zstd_message_compression'
     msgs = list(iter_raw_messages([bag], ['/topic']))
     assert len(msgs) == 369
-    assert isinstance(deserializer_for([bag])(msgs[0][3], msgs[0][1]).data, str)
+    assert isinstance(deserializer_for([bag])(msgs[0].rawdata, msgs[0].msgtype).data, str)
 
 
 def test_every_real_bag_has_a_test():

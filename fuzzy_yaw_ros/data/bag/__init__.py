@@ -26,8 +26,8 @@ The package along its seams:
 ``salvage``          what can still be read from a file rosbags refuses to open
 ``decoders``         the little-endian CDR fast decoders and ``decoder_for``
 ``extractors``       the same results from rosbags-deserialized messages
-``records``          the typed records returned (``TopicInfo``, ``CameraInfoFields``,
-                     ``StaticTransform``)
+``records``          the typed records returned (``RawMessage``, ``TopicInfo``,
+                     ``CameraInfoFields``, ``StaticTransform``)
 ``rosbags_adapter``  every reach into rosbags beyond its documented reader API
 """
 
@@ -38,11 +38,11 @@ from .extractors import GENERIC_EXTRACTORS
 from .msgtypes import (CAMERA_INFO, DETECTION_ARRAY, package_and_name, POSE_STAMPED, ROI,
                        TF_MESSAGE, TRANSFORM_STAMPED, YOLO_ARRAY)
 from .reader import Bag, deserializer_for, iter_raw_messages, open_bag, scan_topics
-from .records import CameraInfoFields, StaticTransform, TopicInfo
+from .records import CameraInfoFields, RawMessage, StaticTransform, TopicInfo
 
 __all__ = [
     'Bag', 'CAMERA_INFO', 'CameraInfoFields', 'DETECTION_ARRAY', 'Detection2DArrayDecoder',
-    'GENERIC_EXTRACTORS', 'POSE_STAMPED', 'ROI', 'StaticTransform', 'TF_MESSAGE',
+    'GENERIC_EXTRACTORS', 'POSE_STAMPED', 'RawMessage', 'ROI', 'StaticTransform', 'TF_MESSAGE',
     'TRANSFORM_STAMPED', 'TopicInfo',
     'decode_camera_info', 'decode_pose_stamped', 'decode_region_of_interest',
     'decode_transform_stamped', 'decoder_for', 'deserializer_for', 'fast_decoder',

@@ -37,7 +37,7 @@ import yaml
 from . import diagnose, rosbags_adapter as rosbags, sqlite_scan
 from .inflate import InflateError, MessageInflater, ZSTD_MAGIC
 from .mcap_scan import scan_mcap_batches
-from .records import TopicInfo
+from .records import RawMessage, TopicInfo
 from .salvage import SalvageSource
 from .sqlite_scan import BATCH, sqlite_batches
 from .text import one_line
@@ -277,7 +277,7 @@ class Bag:
 
     def messages(self, topics):
         """
-        Yield (topic, msgtype, log_time_ns, rawdata) of those topics in storage order.
+        Yield a RawMessage per message of those topics, in storage order.
 
         Storage order is log-time order within each file of a rosbag2 bag and
         files follow one another in time. Read errors become DataFileError.
@@ -287,7 +287,7 @@ class Bag:
             return
         types = {c.topic: c.msgtype for c in self.connections(topics)}
         for topic, t, raw in self.records(topics):
-            yield topic, types[topic], t, raw
+            yield RawMessage(topic, types[topic], t, raw)
 
     def records(self, topics):
         """Yield (topic, log_time_ns, rawdata): messages() without the type, a little faster."""
@@ -305,7 +305,7 @@ class Bag:
         anything else through rosbags' own reader.
         """
         if self.salvaged is not None:
-            yield from batched((topic, t, raw) for topic, _, t, raw in
+            yield from batched((m.topic, m.log_time_ns, m.rawdata) for m in
                                self.salvaged.messages(topics))
             return
         cons = self.connections(topics)
@@ -426,7 +426,7 @@ def scan_topics(path, progress=None, max_message_bytes=DEFAULT_MAX_MESSAGE_BYTES
         total = sum(t.count for t in infos)
         bar = progress(total=total, desc=f'scan {Path(path).name}', unit='msg') if progress \
             else None
-        for topic, _, t, _ in bag.messages([t.name for t in infos]):
+        for topic, t, _ in bag.records([t.name for t in infos]):
             s = stats[topic]
             s[0] += 1
             s[1] = t if s[1] is None or t < s[1] else s[1]
@@ -445,17 +445,17 @@ def scan_topics(path, progress=None, max_message_bytes=DEFAULT_MAX_MESSAGE_BYTES
 
 def iter_raw_messages(bag_paths, topics):
     """
-    Yield (topic, msgtype, log_time_ns, rawdata) of `topics` from all bags in log-time order.
+    Yield a RawMessage per message of `topics` from all bags, in log-time order.
 
-    rawdata is uncompressed CDR (zstd message compression already undone).
-    Topics absent from a bag are simply not yielded from it.
+    Equal log times keep the order of the bags given. Topics absent from a bag
+    are simply not yielded from it.
     """
     bags = [open_bag(p) for p in bag_paths]
     try:
-        streams = [((t, i, topic, msgtype, raw) for topic, msgtype, t, raw in b.messages(topics))
+        streams = [((m.log_time_ns, i, m) for m in b.messages(topics))
                    for i, b in enumerate(bags)]
-        for t, _, topic, msgtype, raw in heapq.merge(*streams, key=lambda m: (m[0], m[1])):
-            yield topic, msgtype, t, raw
+        for _, _, message in heapq.merge(*streams, key=lambda e: (e[0], e[1])):
+            yield message
     finally:
         for b in bags:
             b.close()

@@ -18,6 +18,21 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 
+class RawMessage(NamedTuple):
+    """
+    One recorded message, still serialized: what Bag.messages and iter_raw_messages yield.
+
+    Record batches (Bag.record_batches, the extraction's hot path) hold plain
+    (topic, log_time_ns, rawdata) tuples instead: the same fields without the
+    type, built without a constructor call per message.
+    """
+
+    topic: str
+    msgtype: str
+    log_time_ns: int  # when the recorder received it (the bag's log time)
+    rawdata: bytes  # CDR, zstd message compression undone (bytes or memoryview)
+
+
 class CameraInfoFields(NamedTuple):
     """
     The fields of a sensor_msgs/CameraInfo the package uses.

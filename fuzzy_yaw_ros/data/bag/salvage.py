@@ -29,7 +29,7 @@ import tempfile
 
 from .inflate import MessageInflater
 from .mcap_scan import scan_mcap
-from .records import TopicInfo
+from .records import RawMessage, TopicInfo
 from .sqlite_scan import SQLITE_COLUMNS
 from .text import one_line
 from ..limits import DEFAULT_MAX_MESSAGE_BYTES
@@ -123,7 +123,7 @@ class SalvageSource:
                 for k, v in sorted(self._topics.items())]
 
     def messages(self, topics):
-        """Yield (topic, msgtype, log_time_ns, rawdata) of those topics up to the damage."""
+        """Yield a RawMessage per message of those topics, up to the damage."""
         want = set(topics)
         types = {k: v[0] for k, v in self._topics.items()}
         if self.storage == 'mcap':
@@ -136,7 +136,7 @@ class SalvageSource:
                         except Exception as exc:  # a damaged message ends the file there
                             self.errors.append(f'{f.name}: {one_line(exc)}')
                             break
-                    yield topic, types[topic], t, raw
+                    yield RawMessage(topic, types[topic], t, raw)
             return
         for fname, con, ids in self._dbs:
             wanted = [i for i, tname in ids.items() if tname in want]
@@ -148,7 +148,8 @@ class SalvageSource:
                                   f'({marks}) ORDER BY id', wanted)
                 for tid, t, raw in cur:
                     topic = ids[tid]
-                    yield topic, types[topic], t, self._inflate(raw) if self.unzip else raw
+                    yield RawMessage(topic, types[topic], t,
+                                     self._inflate(raw) if self.unzip else raw)
             except Exception as exc:  # sqlite3 or zstd errors: the file is read up to there
                 self.errors.append(f'{fname}: {one_line(exc)}')
 
