@@ -39,7 +39,7 @@ import math
 import os
 from pathlib import Path
 import struct
-from typing import Any, Literal
+from typing import Any, Literal, NamedTuple
 
 import numpy as np
 
@@ -70,6 +70,9 @@ UNDECODABLE = 'undecodable_message'
 EMPTY_ROI = 'empty_roi'
 
 _BLOCK = 16384  # samples per block when checking boxes and computing features
+# The columns of a sample row: the doubles _Extraction._resolve appends per labelled frame.
+_BOX, _WIDTH, _HEIGHT, _SIZE, _YAW, _CAMERA = slice(0, 4), 4, 5, slice(4, 6), 6, 7
+_ROW = 8
 
 
 @dataclass
@@ -221,6 +224,29 @@ class _Stream:
                 'last_receive': None if self.last_log is None else self.last_log / NS}
 
 
+class _PoseTopic(NamedTuple):
+    """
+    What the per-message loop needs of one pose topic, unpacked in one step.
+
+    The loop holds it as a plain tuple in this field order (see _Extraction.run).
+
+    unpack, k, lengths: a fixed layout (bag.pose_layout) learnt from the
+    stream's own messages, which reads a pose in one call; until it is learnt
+    (unpack None), and for messages that do not fit it, the decoder reads
+    (_Extraction._decode_pose). PoseTrack deletes from the front of its lists
+    in place, so the bound appends stay valid.
+    """
+
+    track: PoseTrack
+    stream: _Stream
+    unpack: Callable[[bytes], tuple] | None  # -> (endianness, sec, nsec, *lengths, pose)
+    k: int                                   # where the pose values start in that tuple
+    lengths: tuple | None                    # the string lengths the layout holds for
+    stamps: list                             # track.stamps
+    add_stamp: Callable[[int], None]         # track.stamps.append
+    add_value: Callable[[tuple], None]       # track.values.append
+
+
 def _resolve_topics(bag, config):
     """{role: (topic, msgtype)} for this bag or DataFileError listing what it has."""
     topics = {t.name: t for t in bag.topics()}
@@ -346,18 +372,14 @@ class _Extraction:
         self.camera_idx = -1
         self.uncalibrated_infos = 0
         self.out_ns = array('q')
-        self.out = array('d')  # x1 y1 x2 y2 W H yaw camera-index per sample
+        self.out = array('d')  # x1 y1 x2 y2 W H yaw camera-index per sample (_ROW)
 
     def run(self, batches, bar):
         """Consume lists of (topic, log_time_ns, rawdata) records in receive order."""
-        # Per pose topic: [track, stream, unpack_from, k, lengths, stamps, stamps.append,
-        # values.append]; unpack_from, k, lengths are a fixed layout
-        # (bag.pose_layout) learnt from the stream's own messages, which reads a
-        # pose in one call; messages that do not fit it take the decoder (_decode_pose).
-        # (PoseTrack deletes from the front of its lists in place: the bound methods
-        # stay valid.)
-        self._poses = {t: [track, self.streams[t], None, 0, None, track.stamps,
-                           track.stamps.append, track.values.append]
+        # Plain tuples in _PoseTopic's field order: unpacking a tuple subclass takes
+        # CPython's slow path (about 30 ns more per pose message).
+        self._poses = {t: tuple(_PoseTopic(track, self.streams[t], None, 0, None, track.stamps,
+                                           track.stamps.append, track.values.append))
                        for t, track in self.tracks.items()}
         self._pushed = 0
         n = 0  # messages of the batches done
@@ -559,8 +581,10 @@ class _Extraction:
             return None
         if self.fast_layout.get(topic):
             layout = pose_layout(self.streams[topic].msgtype, raw)
-            if layout is not None:
-                self._poses[topic][2:5] = layout
+            if layout is not None:  # the loop takes it from the next message on
+                unpack, k, lengths = layout
+                pose = _PoseTopic._make(self._poses[topic])
+                self._poses[topic] = tuple(pose._replace(unpack=unpack, k=k, lengths=lengths))
         return v[0], v[1:]
 
     def _undecodable(self, topic, exc):
@@ -645,7 +669,8 @@ class _Extraction:
             stamp, _, box, size = heapq.heappop(self.pending)
             self._resolve(stamp, box, size)
         n = len(self.out_ns)
-        rows = np.frombuffer(self.out, dtype=float).reshape(-1, 8) if n else np.empty((0, 8))
+        rows = np.frombuffer(self.out, dtype=float).reshape(-1, _ROW) if n else \
+            np.empty((0, _ROW))
         stamp_ns = np.frombuffer(self.out_ns, dtype=np.int64) if n else \
             np.empty(0, dtype=np.int64)
         self.out = self.out_ns = None  # (the views keep the buffers)
@@ -670,10 +695,11 @@ class _Extraction:
             if not m:
                 continue
             try:
-                features[kept:kept + m] = box_features(good[:, :4], good[:, 4], good[:, 5])
+                features[kept:kept + m] = box_features(good[:, _BOX], good[:, _WIDTH],
+                                                       good[:, _HEIGHT])
             except InputError:  # raise it naming the row as one call over all samples does
                 upto = np.concatenate([rows[:kept], good])
-                box_features(upto[:, :4], upto[:, 4], upto[:, 5])
+                box_features(upto[:, _BOX], upto[:, _WIDTH], upto[:, _HEIGHT])
                 raise
             if kept != i or m < len(block):  # rows were dropped: compact in place
                 rows[kept:kept + m] = good
@@ -688,7 +714,8 @@ class _Extraction:
     @staticmethod
     def _check_boxes(rows, counts):
         """Mask of the rows to keep; counts the dropped ones by reason."""
-        x1, y1, x2, y2, w, h = rows[:, :6].T
+        x1, y1, x2, y2 = rows[:, _BOX].T
+        w, h = rows[:, _SIZE].T
         finite = np.isfinite(rows).all(axis=1)
         degenerate = finite & ((x2 <= x1) | (y2 <= y1))
         outside = finite & ~degenerate & outside_image(x1, y1, x2, y2, w, h)
@@ -781,8 +808,8 @@ def extract_samples(bag_paths: Iterable[str | os.PathLike], config: RecordingCon
 
     rows, feats, stamp_ns = joined('rows'), joined('features'), joined('stamp_ns')
     cameras, camera_index = _joined_cameras(parts)
-    samples = Samples(features=feats, yaw_deg=rows[:, 6], boxes=rows[:, :4],
-                      image_size=rows[:, 4:6], stamp=stamp_ns / NS,
+    samples = Samples(features=feats, yaw_deg=rows[:, _YAW], boxes=rows[:, _BOX],
+                      image_size=rows[:, _SIZE], stamp=stamp_ns / NS,
                       source=', '.join(map(str, bag_paths)), cameras=cameras,
                       camera_index=camera_index)
     summary = {'bags': summaries, 'used': int(len(samples)),
@@ -807,7 +834,7 @@ def _joined_cameras(parts):
     """(cameras, camera_index) over recordings: equal cameras share one index."""
     cameras, index = [], []
     for part in parts:
-        local = part.rows[:, 7].astype(int)
+        local = part.rows[:, _CAMERA].astype(int)
         remap = np.full(len(part.cameras) + 1, -1, dtype=int)
         for k, cam in enumerate(part.cameras):
             if cam not in cameras:
