@@ -229,8 +229,8 @@ def _loss_unreported(what, argv, path, stdout, stderr, summary):
         if 'not read:' in stdout:
             return []
         from fuzzy_yaw_ros.data.bag import scan_topics
-        _, infos, stats = scan_topics(path)
-        declared, read = sum(t.count for t in infos), sum(s[0] for s in stats.values())
+        scan = scan_topics(path)
+        declared, read = scan.messages_declared, scan.messages_read
         return [] if read >= declared else [f'{what}: {read} of {declared} read, not said']
     doc = json.loads(Path(summary).read_text())
     out = []

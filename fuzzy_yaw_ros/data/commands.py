@@ -58,28 +58,30 @@ def cmd_info(args):
     from .bag import scan_topics
     from .recording import format_stamp_ns
     for i, path in enumerate(args.bags):
-        desc, infos, stats = scan_topics(path, progress=terminal_progress(),
-                                         max_message_bytes=max_message_bytes(args))
+        scan = scan_topics(path, progress=terminal_progress(),
+                           max_message_bytes=max_message_bytes(args))
         if i:
             print()
-        starts = [s[1] for s in stats.values() if s[1] is not None]
-        ends = [s[2] for s in stats.values() if s[2] is not None]
-        total = sum(s[0] for s in stats.values())
+        starts = [s.first_ns for s in scan.stats.values() if s.first_ns is not None]
+        ends = [s.last_ns for s in scan.stats.values() if s.last_ns is not None]
+        total = scan.messages_read
         span = (f'{format_stamp_ns(min(starts))}..{format_stamp_ns(max(ends))} s '
                 f'({(max(ends) - min(starts)) / 1e9:.3f}'
                 f' s)') if starts else 'empty'
-        print(f'{desc["path"]}: {desc["storage"]}, {desc["files"]} file(s), compression '
-              f'{desc["compression"]}, {len(infos)} topics, {total} messages, time {span}')
+        infos = scan.topics
+        print(f'{scan.path}: {scan.storage}, {scan.files} file(s), compression '
+              f'{scan.compression}, {len(infos)} topics, {total} messages, time {span}')
         width = max([len(t.name) for t in infos] + [5])
         twidth = max([len(t.msgtype) for t in infos] + [4])
         print(f'  {"topic":<{width}}  {"type":<{twidth}}  {"count":>7}  '
               f'{"first (s)":>20}  {"last (s)":>20}  definition')
         for t in infos:
-            n, first, last = stats[t.name]
-            print(f'  {t.name:<{width}}  {t.msgtype:<{twidth}}  {n:>7}  '
-                  f'{format_stamp_ns(first):>20}  {format_stamp_ns(last):>20}  {t.definition}')
-        declared = sum(t.count for t in infos)
-        for note in desc['notes']:
+            s = scan.stats[t.name]
+            print(f'  {t.name:<{width}}  {t.msgtype:<{twidth}}  {s.messages:>7}  '
+                  f'{format_stamp_ns(s.first_ns):>20}  {format_stamp_ns(s.last_ns):>20}  '
+                  f'{t.definition}')
+        declared = scan.messages_declared
+        for note in scan.notes:
             print(f'  note: {note}')
         if total < declared:
             print(f'  not read: {declared - total} of the {declared} messages the recording '

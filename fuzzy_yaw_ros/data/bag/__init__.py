@@ -27,7 +27,7 @@ The package along its seams:
 ``decoders``         the little-endian CDR fast decoders and ``decoder_for``
 ``extractors``       the same results from rosbags-deserialized messages
 ``records``          the typed records returned (``RawMessage``, ``TopicInfo``,
-                     ``CameraInfoFields``, ``StaticTransform``)
+                     ``CameraInfoFields``, ``StaticTransform``, ``BagScan``, ``TopicScan``)
 ``rosbags_adapter``  every reach into rosbags beyond its documented reader API
 """
 
@@ -38,12 +38,13 @@ from .extractors import GENERIC_EXTRACTORS
 from .msgtypes import (CAMERA_INFO, DETECTION_ARRAY, package_and_name, POSE_STAMPED, ROI,
                        TF_MESSAGE, TRANSFORM_STAMPED, YOLO_ARRAY)
 from .reader import Bag, deserializer_for, iter_raw_messages, open_bag, scan_topics
-from .records import CameraInfoFields, RawMessage, StaticTransform, TopicInfo
+from .records import (BagScan, CameraInfoFields, RawMessage, StaticTransform, TopicInfo,
+                      TopicScan)
 
 __all__ = [
-    'Bag', 'CAMERA_INFO', 'CameraInfoFields', 'DETECTION_ARRAY', 'Detection2DArrayDecoder',
-    'GENERIC_EXTRACTORS', 'POSE_STAMPED', 'RawMessage', 'ROI', 'StaticTransform', 'TF_MESSAGE',
-    'TRANSFORM_STAMPED', 'TopicInfo',
+    'Bag', 'BagScan', 'CAMERA_INFO', 'CameraInfoFields', 'DETECTION_ARRAY',
+    'Detection2DArrayDecoder', 'GENERIC_EXTRACTORS', 'POSE_STAMPED', 'RawMessage', 'ROI',
+    'StaticTransform', 'TF_MESSAGE', 'TRANSFORM_STAMPED', 'TopicInfo', 'TopicScan',
     'decode_camera_info', 'decode_pose_stamped', 'decode_region_of_interest',
     'decode_transform_stamped', 'decoder_for', 'deserializer_for', 'fast_decoder',
     'iter_raw_messages', 'open_bag', 'package_and_name', 'pose_layout', 'same_layout',

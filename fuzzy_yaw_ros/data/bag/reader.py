@@ -37,7 +37,7 @@ import yaml
 from . import diagnose, rosbags_adapter as rosbags, sqlite_scan
 from .inflate import InflateError, MessageInflater, ZSTD_MAGIC
 from .mcap_scan import scan_mcap_batches
-from .records import RawMessage, TopicInfo
+from .records import BagScan, RawMessage, TopicInfo, TopicScan
 from .salvage import SalvageSource
 from .sqlite_scan import BATCH, sqlite_batches
 from .text import one_line
@@ -416,9 +416,8 @@ def scan_topics(path, progress=None, max_message_bytes=DEFAULT_MAX_MESSAGE_BYTES
     """
     Read every record: per-topic counts and first/last log times (what `info` prints).
 
-    Returns (bag description dict, TopicInfo list, {topic: [count, first_ns,
-    last_ns]}). Counts come from the records themselves, not the metadata
-    (rosbag2's metadata can be stale).
+    Returns a BagScan. Its stats count the records themselves, not the
+    metadata (rosbag2's metadata can be stale).
     """
     with open_bag(path, max_message_bytes=max_message_bytes) as bag:
         infos = bag.topics()
@@ -438,9 +437,8 @@ def scan_topics(path, progress=None, max_message_bytes=DEFAULT_MAX_MESSAGE_BYTES
         notes = list(bag.notes)
         for con in (rosbags.sqlite_connections(bag.reader) or []) if bag.reader else []:
             notes += sqlite_scan.quirks(con)
-        desc = {'path': str(path), 'storage': bag.storage, 'compression': bag.compression,
-                'files': bag.file_count, 'notes': notes}
-        return desc, infos, stats
+        return BagScan(str(path), bag.storage, bag.compression, bag.file_count, notes, infos,
+                       {name: TopicScan(*s) for name, s in stats.items()})
 
 
 def iter_raw_messages(bag_paths, topics):

@@ -72,3 +72,34 @@ class TopicInfo:
     def describe(self):
         """'name (type, n msgs)'."""
         return f'{self.name} ({self.msgtype}, {self.count} msgs)'
+
+
+class TopicScan(NamedTuple):
+    """What reading every record of one topic found (scan_topics)."""
+
+    messages: int
+    first_ns: int | None  # earliest receive (log) time; None when no message was read
+    last_ns: int | None
+
+
+@dataclass(frozen=True)
+class BagScan:
+    """A recording as `info` describes it: the bag, its topics, and what its records hold."""
+
+    path: str
+    storage: str       # 'mcap' or 'sqlite3'
+    compression: str   # as Bag.compression names it
+    files: int         # storage files
+    notes: list        # what the reader did or found that the user should know
+    topics: list       # TopicInfo per topic, by name (counts: the bag's own index)
+    stats: dict        # topic name -> TopicScan (counts: the records read)
+
+    @property
+    def messages_read(self):
+        """Return how many records were read over all topics."""
+        return sum(s.messages for s in self.stats.values())
+
+    @property
+    def messages_declared(self):
+        """Return how many messages the recording's index declares."""
+        return sum(t.count for t in self.topics)
