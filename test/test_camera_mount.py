@@ -110,6 +110,11 @@ def test_the_last_transform_of_a_frame_wins_and_the_topic_is_configurable(tmp_pa
     code, out, _ = _extract(bag, tmp_path, '--tf-static-topic', '/uav/tf_static')
     assert code == 0
     assert read_samples_csv(out).cameras[0].pitch_deg == pytest.approx(-8.25, abs=1e-9)
+    config = tmp_path / 'rec.yaml'     # a config file names it as the flag does
+    config.write_text('tf-static-topic: /uav/tf_static\n')
+    code, out, _ = _extract(bag, tmp_path, '--config', str(config))
+    assert code == 0
+    assert read_samples_csv(out).cameras[0].pitch_deg == pytest.approx(-8.25, abs=1e-9)
 
 
 def test_an_explicit_camera_pitch_wins_and_says_the_mount_differs(tmp_path, capsys):
@@ -142,6 +147,18 @@ def test_a_camera_frame_missing_from_tf_static_is_one_clear_error(tmp_path, caps
     assert "camera frame 'front_camera_optical' (CameraInfo header.frame_id) is not in " \
         "/tf_static (its 2 child frames: 'cam_optical', 'camera_link')" in err[0]
     assert err[0].endswith('give --camera-pitch DEG') and str(bag) in err[0]
+
+
+def test_a_mount_beyond_the_pitch_limit_is_one_clear_error(tmp_path, capsys):
+    chain = [('base_link', 'camera_link', (0, 0, 0), _mount(89.0)),   # looking straight down
+             ('camera_link', 'cam_optical', (0, 0, 0), OPTICAL)]
+    bag = _bag(tmp_path / 'b', chain)
+    capsys.readouterr()
+    code, out, _ = _extract(bag, tmp_path)
+    assert code == 2 and not out.exists()
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "/tf_static: camera frame 'cam_optical' (base_link <- " \
+        'camera_link <- cam_optical): camera pitch must be within +-85 deg' in err[0], err
 
 
 def test_a_cycle_in_the_chain_is_one_clear_error(tmp_path, capsys):
