@@ -18,11 +18,11 @@ Recordings -> labelled samples: topics, target choice, sync, labels, summary.
 `extract_samples(bag_paths, config)` reads each bag in one streaming pass
 over the topics it needs (docs/conventions.md, topics), in receive-time order:
 CameraInfo updates the current image size and camera, /tf_static gives the
-camera mount when --camera-pitch is not given (data/mount.py), each pose goes into a sliding
-window (sync.PoseTrack), and each detection frame yields at most one target
-(core.selection.select_target: class id, minimum score, highest score) that
-waits until both pose streams have passed its header stamp, then gets
-interpolated poses and a label (sync.yaw_label). Every frame that does not
+camera mount (data/mount.py: the pitch when --camera-pitch is not given), each
+pose goes into a sliding window (sync.PoseTrack), and each detection frame
+yields at most one target (core.selection.select_target: class id, minimum
+score, highest score) that waits until both pose streams have passed its
+header stamp, then gets interpolated poses and a label (sync.yaw_label). Every frame that does not
 become a sample is counted with its reason; nothing is dropped silently.
 
 Each bag is its own recording: poses of one bag never label detections of
