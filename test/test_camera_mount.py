@@ -135,43 +135,41 @@ def test_an_explicit_camera_pitch_wins_and_says_the_mount_differs(tmp_path, caps
     assert code == 0 and read_samples_csv(out).cameras[0].pitch_deg == 12.5
 
 
-def test_a_camera_frame_missing_from_tf_static_is_one_clear_error(tmp_path, capsys):
-    chain = [('base_link', 'camera_link', (0, 0, 0), _mount(17.3)),
-             ('camera_link', 'cam_optical', (0, 0, 0), OPTICAL)]
-    bag = _bag(tmp_path / 'b', chain, frame='front_camera_optical')
+def _one_error(tmp_path, capsys, chain, **bag_options):
+    """Extract a bag of `chain` that must fail: return (the one stderr line, the bag)."""
+    bag = _bag(tmp_path / 'b', chain, **bag_options)
     capsys.readouterr()
     code, out, summary = _extract(bag, tmp_path)
     assert code == 2 and not out.exists() and not summary.exists()
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1, err
+    return err[0], bag
+
+
+def test_a_camera_frame_missing_from_tf_static_is_one_clear_error(tmp_path, capsys):
+    chain = [('base_link', 'camera_link', (0, 0, 0), _mount(17.3)),
+             ('camera_link', 'cam_optical', (0, 0, 0), OPTICAL)]
+    err, bag = _one_error(tmp_path, capsys, chain, frame='front_camera_optical')
     assert "camera frame 'front_camera_optical' (CameraInfo header.frame_id) is not in " \
-        "/tf_static (its 2 child frames: 'cam_optical', 'camera_link')" in err[0]
-    assert err[0].endswith('give --camera-pitch DEG') and str(bag) in err[0]
+        "/tf_static (its 2 child frames: 'cam_optical', 'camera_link')" in err
+    assert err.endswith('give --camera-pitch DEG') and str(bag) in err
 
 
 def test_a_mount_beyond_the_pitch_limit_is_one_clear_error(tmp_path, capsys):
     chain = [('base_link', 'camera_link', (0, 0, 0), _mount(89.0)),   # looking straight down
              ('camera_link', 'cam_optical', (0, 0, 0), OPTICAL)]
-    bag = _bag(tmp_path / 'b', chain)
-    capsys.readouterr()
-    code, out, _ = _extract(bag, tmp_path)
-    assert code == 2 and not out.exists()
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "/tf_static: camera frame 'cam_optical' (base_link <- " \
-        'camera_link <- cam_optical): camera pitch must be within +-85 deg' in err[0], err
+    err, _ = _one_error(tmp_path, capsys, chain)
+    assert "/tf_static: camera frame 'cam_optical' (base_link <- camera_link <- " \
+        'cam_optical): camera pitch must be within +-85 deg' in err
 
 
 def test_a_cycle_in_the_chain_is_one_clear_error(tmp_path, capsys):
     chain = [('camera_link', 'cam_optical', (0, 0, 0), OPTICAL),
              ('mount', 'camera_link', (0, 0, 0), _mount(5.0)),
              ('camera_link', 'mount', (0, 0, 0), _mount(0.0))]
-    bag = _bag(tmp_path / 'b', chain)
-    capsys.readouterr()
-    code, out, _ = _extract(bag, tmp_path)
-    assert code == 2 and not out.exists()
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "the chain of camera frame 'cam_optical' has a cycle: " \
-        'camera_link <- mount <- camera_link' in err[0], err
+    err, _ = _one_error(tmp_path, capsys, chain)
+    assert "the chain of camera frame 'cam_optical' has a cycle: " \
+        'camera_link <- mount <- camera_link' in err
 
 
 def test_camera_mount_geometry_and_its_checks():
