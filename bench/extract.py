@@ -161,8 +161,8 @@ base = rss_mb()  # imports done: what both modes start from
 t = time.perf_counter()  # imports excluded, for both
 if mode == 'fast':
     samples, summary = extract_samples([bag], progress=False)
-    n_msgs = summary['bags'][0]['messages_read']
-    n_det = summary['detection_frames']
+    n_msgs = summary.bags[0].messages_read
+    n_det = summary.detection_frames
     used = len(samples)
     out = owned_mb([samples.features, samples.yaw_deg, samples.boxes, samples.image_size,
                     samples.stamp, samples.stamp_ns])

@@ -171,7 +171,7 @@ def test_messages_only_in_the_write_ahead_log_are_read(tmp_path, capsys):
     ref, _ = extract_samples([_scene_bag(tmp_path, 'ref', storage='sqlite3')], progress=False)
     samples, summary = extract_samples([bag], progress=False)
     assert len(samples) == len(ref) == 29
-    assert any('write-ahead log' in note for note in summary['bags'][0]['notes'])
+    assert any('write-ahead log' in note for note in summary.bags[0].notes)
     assert {f.name: f.read_bytes() for f in bag.iterdir()} == before  # never written
 
 
@@ -235,7 +235,7 @@ def test_camera_info_rejections_are_counted(tmp_path):
                  bagkit.camera_info(bagkit.T0 + 500_000_000, 70000, 480)))
     msgs.sort(key=lambda m: m[1])
     samples, summary = extract_samples([bagkit.write_bag(tmp_path / 'b', msgs)], progress=False)
-    assert summary['bags'][0]['camera_info_rejected'] == 1
+    assert summary.bags[0].camera_info_rejected == 1
     assert 0 < len(samples) < 29  # frames after the bad size wait for a good one
 
 
@@ -333,7 +333,7 @@ def test_bare_message_compressed_storage_file(tmp_path, capsys, storage):
     assert 'compression zstd message' in out and 'not read' not in out, out
     samples, summary = extract_samples([bare], progress=False)
     assert len(samples) == 29
-    assert summary['bags'][0]['compression'].startswith('zstd message')
+    assert summary.bags[0].compression.startswith('zstd message')
 
 
 # ---- 9. our own bags carry CRCs ----
@@ -397,4 +397,4 @@ def test_mcap_with_an_empty_profile_is_read(tmp_path, capsys):
     assert f'{len(msgs) + 1} messages' in out, out
     ref, _ = extract_samples([_scene_bag(tmp_path, 'ref')], progress=False)
     samples, summary = extract_samples([mcap], progress=False)
-    assert len(samples) == len(ref) == 29 and not summary['bags'][0]['read_error']
+    assert len(samples) == len(ref) == 29 and not summary.bags[0].read_error

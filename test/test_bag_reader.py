@@ -73,7 +73,7 @@ def test_round_trip_storages_and_compression(tmp_path, storage, compression):
     assert len(samples) == 29
     assert np.array_equal(samples.features, ref.features)
     assert np.array_equal(samples.yaw_deg, ref.yaw_deg)
-    assert summary['bags'][0]['storage'] == storage
+    assert summary.bags[0].storage == storage
 
 
 def test_single_mcap_file_and_split_bag(tmp_path):
@@ -83,7 +83,7 @@ def test_single_mcap_file_and_split_bag(tmp_path):
     # Two recordings are two sessions: concatenated, each synced on its own poses.
     both, summary = extract_samples([bag, _bag(tmp_path, 'b2', storage='sqlite3')],
                                     progress=False)
-    assert len(both) == 58 and len(summary['bags']) == 2
+    assert len(both) == 58 and len(summary.bags) == 2
 
 
 def test_iter_raw_messages_and_deserializer(tmp_path):
@@ -119,8 +119,8 @@ def test_roi_detections_use_receive_time(tmp_path):
     samples, summary = extract_samples([bag], progress=False)
     assert len(samples) == 29
     assert np.allclose(samples.boxes[0], [360, 210, 440, 270])
-    assert 'receive time' in summary['bags'][0]['detection_stamps']
-    assert summary['bags'][0]['dropped'] == {'empty_roi': 1}
+    assert 'receive time' in summary.bags[0].detection_stamps
+    assert summary.bags[0].dropped == {'empty_roi': 1}
 
 
 def test_custom_topic_names_and_image_size(tmp_path):
@@ -176,7 +176,22 @@ def test_cli_extract_writes_contract_csv_and_summary(tmp_path, capsys):
     samples = read_samples_csv(out)
     assert len(samples) == 29
     assert '29 used' in err and '/vicon/uav/uav' in err
-    assert json.loads((tmp_path / 's.json').read_text())['used'] == 29
+    doc = json.loads((tmp_path / 's.json').read_text())
+    assert doc['used'] == 29
+    # The layout is a contract (scripts read it): keys in this order, the typed summary's values.
+    assert list(doc) == ['bags', 'used', 'detection_frames', 'dropped', 'config']
+    bag_doc, = doc['bags']
+    assert list(bag_doc) == [
+        'bag', 'storage', 'compression', 'topics', 'types', 'messages_read',
+        'messages_expected', 'detection_frames', 'used', 'dropped', 'pose_samples_dropped',
+        'choices', 'streams', 'notes', 'read_error', 'image_size_source', 'detection_stamps',
+        'camera_pitch', 'calibrated_cameras']
+    assert list(bag_doc['streams'][0]) == ['topic', 'type', 'messages', 'first_stamp',
+                                           'last_stamp', 'first_receive', 'last_receive']
+    _, summary = extract_samples([bag], progress=False)
+    assert json.loads(json.dumps(summary.as_dict())) == doc
+    assert bag_doc['messages_read'] == summary.bags[0].messages_read > 0
+    assert [s['type'] for s in bag_doc['streams']] == [s.msgtype for s in summary.bags[0].streams]
 
 
 def test_cli_config_file_and_flags(tmp_path, capsys):
@@ -249,7 +264,7 @@ def test_corrupt_bytes_in_mcap(tmp_path, capsys):
     f.write_bytes(bytes(data))
     _bad([bag], capsys, tmp_path, 'corrupt or truncated')
     samples, summary = extract_samples([bag], RecordingConfig(salvage=True), progress=False)
-    assert 100 < len(samples) < 599 and summary['bags'][0]['read_error']
+    assert 100 < len(samples) < 599 and summary.bags[0].read_error
 
 
 def test_not_a_bag(tmp_path, capsys):
@@ -286,7 +301,7 @@ def test_poses_jumping_backwards(tmp_path, capsys):
     _bad([bag], capsys, tmp_path, 'jumps backwards in time')
     samples, summary = extract_samples([bag], RecordingConfig(salvage=True), progress=False)
     assert len(samples) == 29
-    assert summary['bags'][0]['pose_samples_dropped'] == {'/vicon/uav/uav backwards': 1}
+    assert summary.bags[0].pose_samples_dropped == {'/vicon/uav/uav backwards': 1}
 
 
 def test_undecodable_detection_and_salvage(tmp_path, capsys):
@@ -298,7 +313,7 @@ def test_undecodable_detection_and_salvage(tmp_path, capsys):
     _bad([bag], capsys, tmp_path, 'cannot be decoded')
     samples, summary = extract_samples([bag], RecordingConfig(salvage=True), progress=False)
     assert len(samples) == 29
-    assert summary['bags'][0]['dropped'] == {'undecodable_message on /detections': 1}
+    assert summary.bags[0].dropped == {'undecodable_message on /detections': 1}
 
 
 def test_big_endian_takes_generic_path():

@@ -140,7 +140,7 @@ def test_truncated_storage_files_and_salvage(bags, scratch, data):
     if salvaged is not None:
         kept, everything = _rows(salvaged[0]), _rows(reference)
         assert all(everything.get(t) == row for t, row in kept.items())
-        assert strict is not None or salvaged[1]['bags'][0]['read_error']
+        assert strict is not None or salvaged[1].bags[0].read_error
 
 
 @settings(max_examples=100, **FIXTURES_OK)
@@ -273,7 +273,7 @@ def test_salvage_reads_past_garbage_metadata(bags, scratch, meta):
     bag, _ = _salvage_bag(bags, scratch)
     (bag / 'metadata.yaml').write_text(meta)
     samples, summary = _bag_outcome(bag, salvage=True)
-    assert summary['bags'][0]['read_error']
+    assert summary.bags[0].read_error
 
 
 def test_salvage_of_a_sqlite_file_claiming_terabytes(bags, scratch):
@@ -326,7 +326,7 @@ def test_salvage_of_a_message_that_does_not_decompress(bags, scratch):
     bag = _refused_sqlite_bag(bags, scratch, 'sqlite3+zstd',
                               "UPDATE messages SET data = X'28b52ffd00' WHERE id = 100")
     samples, summary = _bag_outcome(bag, salvage=True)
-    assert 'compressed message' in summary['bags'][0]['read_error']
+    assert 'compressed message' in summary.bags[0].read_error
 
 
 def test_topic_type_with_a_line_break_stays_on_one_line(bags, scratch):
@@ -350,4 +350,4 @@ def test_salvage_of_a_cut_mcap_chunk_with_a_message_that_does_not_decompress(bag
     data[frames[120] + 4:frames[120] + 12] = b'\xff' * 8  # the 121st message
     mcap.write_bytes(bytes(data[:frames[150]]))  # a cut inside the (only) chunk
     samples, summary = _bag_outcome(bag, salvage=True)
-    assert 'compressed message' in summary['bags'][0]['read_error']
+    assert 'compressed message' in summary.bags[0].read_error

@@ -344,7 +344,7 @@ def test_reader_extracts_the_simulated_labels(default_bag):
     samples, summary = extract_samples([root / 'bag'], progress=False)
     with open(root / 'truth.csv', newline='') as handle:
         rows = list(csv.DictReader(handle))
-    assert len(samples) == len(rows) == summary['used']
+    assert len(samples) == len(rows) == summary.used
     truth = np.array([float(r['yaw_deg']) for r in rows])
     assert np.allclose(samples.boxes, [[float(r[k]) for k in ('x1', 'y1', 'x2', 'y2')]
                                        for r in rows])

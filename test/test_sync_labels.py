@@ -89,14 +89,14 @@ def test_bag_labels_right_positive_heading_and_offset(tmp_path, pose_kind):
     msgs = bagkit.scene(seconds=1.0, uav=(0.0, 0.0, psi), ugv=ugv, pose_kind=pose_kind)
     samples, summary = _extract(tmp_path, msgs)
     expected = math.degrees(math.atan2(1, 4))
-    assert len(samples) == 29 and summary['used'] == 29
+    assert len(samples) == 29 and summary.used == 29
     assert np.allclose(samples.yaw_deg, expected)
     samples, _ = _extract(tmp_path / 'b', msgs, camera_yaw_offset_deg=-5.0)
     assert np.allclose(samples.yaw_deg, expected - 5.0)
     samples, _ = _extract(tmp_path / 'c', msgs, label_mode='paper')
     assert np.allclose(samples.yaw_deg, math.degrees(math.atan2(ugv[1], ugv[0])))
     if pose_kind == 'transform':
-        assert summary['bags'][0]['types']['uav'] == bagkit.TRANSFORM
+        assert summary.bags[0].types['uav'] == bagkit.TRANSFORM
 
 
 def test_sync_at_header_stamp_not_receive_time(tmp_path):
@@ -116,7 +116,7 @@ def test_multi_detection_frame_picks_class_then_score(tmp_path):
              (None, 0.0, 300.0, 240.0, 10.0, 10.0)]
     samples, summary = _extract(tmp_path, bagkit.scene(seconds=0.5, boxes=boxes))
     assert np.allclose(samples.boxes[0], [460.0, 210.0, 540.0, 270.0])
-    assert summary['bags'][0]['choices']['frames_with_several_candidates'] == len(samples)
+    assert summary.bags[0].choices['frames_with_several_candidates'] == len(samples)
     samples, _ = _extract(tmp_path / 'b', bagkit.scene(seconds=0.5, boxes=boxes), class_id='')
     assert np.allclose(samples.boxes[0], [80.0, 200.0, 120.0, 280.0])  # any class: the person
     # No ugv reaches 0.95: every frame is dropped as low_score -> nothing usable.
@@ -136,10 +136,10 @@ def test_drops_counted_gap_and_outside(tmp_path):
                                         [('ugv', 0.9, 400.0, 240.0, 80.0, 60.0)])))
     msgs.sort(key=lambda m: m[1])
     samples, summary = _extract(tmp_path, msgs, max_gap=0.05, image_size=(640, 480))
-    dropped = summary['bags'][0]['dropped']
+    dropped = summary.bags[0].dropped
     assert dropped[BEFORE_POSES] == 1, dropped
     assert dropped[POSE_GAP] >= 4
-    assert summary['bags'][0]['detection_frames'] == len(samples) + sum(dropped.values())
+    assert summary.bags[0].detection_frames == len(samples) + sum(dropped.values())
 
 
 @pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
@@ -159,7 +159,7 @@ def test_a_pose_without_a_unit_quaternion_labels_nothing(tmp_path, storage):
     good, _ = _extract(tmp_path / 'good', bagkit.scene(seconds=1.0), storage,
                        image_size=(640, 480))
     samples, summary = _extract(tmp_path, msgs, storage, image_size=(640, 480))
-    dropped = summary['bags'][0]['dropped']
+    dropped = summary.bags[0].dropped
     assert dropped == {INVALID_POSE: 1}, dropped
     assert len(samples) == len(good) - 1
     assert np.allclose(samples.yaw_deg, good.yaw_deg[0], atol=1e-9)  # a static scene

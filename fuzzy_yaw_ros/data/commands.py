@@ -96,7 +96,7 @@ def cmd_extract(args):
     with all_or_none():
         write_samples_csv(args.out, samples)
         if args.summary_json:
-            atomic_write_text(args.summary_json, json.dumps(summary, indent=2) + '\n')
+            atomic_write_text(args.summary_json, json.dumps(summary.as_dict(), indent=2) + '\n')
     print(f'{len(samples)} samples from {len(args.bags)} recording(s) -> {args.out}')
 
 

@@ -50,6 +50,7 @@ from .csv_io import Samples
 from .digest import sha256_of
 from .limits import DEFAULT_MAX_MESSAGE_BYTES
 from .mount import camera_mount, frame_name, MOUNT_NOTE_DEG
+from .summary import CameraPitch, ExtractionSummary, RecordingSummary, StreamSummary
 from .sync import LABEL_MODES, PoseTrack, yaw_label
 from ..core import conventions
 from ..core.camera import camera_from_info, MAX_PITCH_DEG
@@ -214,14 +215,16 @@ class _Stream:
             if self.last is None or stamp > self.last:
                 self.last = stamp
 
-    def as_dict(self):
+    def summary(self):
         if self.track is not None:  # pose streams keep their stamps in the track
             self.first, self.last = self.track.first, self.track.last_ever
-        return {'topic': self.topic, 'type': self.msgtype, 'messages': self.n,
-                'first_stamp': None if self.first is None else self.first / NS,
-                'last_stamp': None if self.last is None else self.last / NS,
-                'first_receive': None if self.first_log is None else self.first_log / NS,
-                'last_receive': None if self.last_log is None else self.last_log / NS}
+        return StreamSummary(self.topic, self.msgtype, self.n, _seconds(self.first),
+                             _seconds(self.last), _seconds(self.first_log),
+                             _seconds(self.last_log))
+
+
+def _seconds(ns):
+    return None if ns is None else ns / NS
 
 
 class _PoseTopic(NamedTuple):
@@ -555,7 +558,7 @@ class _Extraction:
                                         f'{self.camera_yaw_offset_deg:g}')
 
     def pitch_summary(self):
-        """Return {'source', 'deg', 'mounts'}: where the cameras' pitch came from."""
+        """Return CameraPitch: where the cameras' pitch came from."""
         given = self.config.camera_pitch_deg
         if given is not None:
             source, deg = '--camera-pitch', given
@@ -565,7 +568,7 @@ class _Extraction:
             deg = pitches[0] if len(pitches) == 1 else pitches
         else:
             source, deg = 'default (no --camera-pitch, no /tf_static camera mount)', 0.0
-        return {'source': source, 'deg': deg, 'mounts': [m.as_dict() for m in self.mounts]}
+        return CameraPitch(source, deg, list(self.mounts))
 
     def _decode_pose(self, topic, raw):
         """
@@ -726,35 +729,25 @@ class _Extraction:
 
     def summary(self, expected, notes, bag):
         used = len(self.rows)
-        det = self.streams[self.det_topic]
-        s = {
-            'bag': self.path,
-            'storage': bag.storage,
-            'compression': bag.compression,
-            'topics': {role: topic for role, (topic, _) in self.roles.items()},
-            'types': {role: msgtype for role, (_, msgtype) in self.roles.items()},
-            'messages_read': self.n_messages,
-            'messages_expected': expected,
-            'detection_frames': self.n_frames,
-            'used': used,
-            'dropped': dict(sorted(self.dropped.items())),
-            'pose_samples_dropped': dict(sorted(self.pose_dropped.items())),
-            'choices': dict(self.choices),
-            'streams': [st.as_dict() for st in self.streams.values()],
-            'notes': list(notes),
-            'read_error': self.read_error,
-            'image_size_source': ('--image-size' if self.config.image_size is not None
-                                  else self.roles['camera_info'][0]),
-            'detection_stamps': ('bag receive time (RegionOfInterest has no header)'
-                                 if self.det_type == ROI else 'header.stamp'),
-            'camera_pitch': self.pitch_summary(),
-            'calibrated_cameras': len(self.cameras),
-        }
-        if self.camera_info_rejected:
-            s['camera_info_rejected'] = self.camera_info_rejected
-        if not used:
-            s['no_samples_reason'] = self._why_none(det)
-        return s
+        streams = [st.summary() for st in self.streams.values()]  # (before _why_none)
+        return RecordingSummary(
+            bag=self.path, storage=bag.storage, compression=bag.compression,
+            topics={role: topic for role, (topic, _) in self.roles.items()},
+            types={role: msgtype for role, (_, msgtype) in self.roles.items()},
+            messages_read=self.n_messages, messages_expected=expected,
+            detection_frames=self.n_frames, used=used,
+            dropped=dict(sorted(self.dropped.items())),
+            pose_samples_dropped=dict(sorted(self.pose_dropped.items())),
+            choices=dict(self.choices), streams=streams, notes=list(notes),
+            read_error=self.read_error,
+            image_size_source=('--image-size' if self.config.image_size is not None
+                               else self.roles['camera_info'][0]),
+            detection_stamps=('bag receive time (RegionOfInterest has no header)'
+                              if self.det_type == ROI else 'header.stamp'),
+            camera_pitch=self.pitch_summary(), calibrated_cameras=len(self.cameras),
+            camera_info_rejected=self.camera_info_rejected,
+            no_samples_reason=None if used else self._why_none(
+                self.streams[self.det_topic]))
 
     def _why_none(self, det):
         if det.n == 0:
@@ -777,9 +770,9 @@ class _Extraction:
 def extract_samples(bag_paths: Iterable[str | os.PathLike], config: RecordingConfig | None = None,
                     progress: Callable[..., Any] | Literal[False] | None = None,
                     max_message_bytes: int = DEFAULT_MAX_MESSAGE_BYTES,
-                    ) -> tuple[Samples, dict]:
+                    ) -> tuple[Samples, ExtractionSummary]:
     """
-    Return (Samples, summary) from recordings; DataFileError when nothing usable.
+    Return (Samples, ExtractionSummary) from recordings; DataFileError when nothing usable.
 
     progress: None = a tqdm bar when stderr is a terminal, False = none, or a
     factory called like tqdm(total=..., desc=..., unit=...). max_message_bytes:
@@ -798,7 +791,7 @@ def extract_samples(bag_paths: Iterable[str | os.PathLike], config: RecordingCon
     for path in bag_paths:
         part, summary = _extract_one(path, config, progress, max_message_bytes)
         if not len(part.rows):
-            raise DataFileError(f'{path}: {summary["no_samples_reason"]}')
+            raise DataFileError(f'{path}: {summary.no_samples_reason}')
         parts.append(part)
         summaries.append(summary)
 
@@ -812,10 +805,11 @@ def extract_samples(bag_paths: Iterable[str | os.PathLike], config: RecordingCon
                       image_size=rows[:, _SIZE], stamp=stamp_ns / NS,
                       source=', '.join(map(str, bag_paths)), cameras=cameras,
                       camera_index=camera_index)
-    summary = {'bags': summaries, 'used': int(len(samples)),
-               'detection_frames': sum(s['detection_frames'] for s in summaries),
-               'dropped': dict(sum((Counter(s['dropped']) for s in summaries), Counter())),
-               'config': _config_dict(config)}
+    summary = ExtractionSummary(
+        bags=summaries, used=int(len(samples)),
+        detection_frames=sum(s.detection_frames for s in summaries),
+        dropped=dict(sum((Counter(s.dropped) for s in summaries), Counter())),
+        config=_config_dict(config))
     samples.stamp_ns = stamp_ns
     samples.label_mode = config.label_mode
     samples.provenance = {
@@ -823,8 +817,8 @@ def extract_samples(bag_paths: Iterable[str | os.PathLike], config: RecordingCon
         'recordings_sha256': {str(p): sha256_of(p) for p in bag_paths},
         'recording_config': _config_dict(config),
         'label_convention': conventions.TEXT[config.label_mode],
-        'recording_counts': {s['bag']: {'detection_frames': s['detection_frames'],
-                                        'used': s['used'], 'dropped': s['dropped']}
+        'recording_counts': {s.bag: {'detection_frames': s.detection_frames,
+                                     'used': s.used, 'dropped': s.dropped}
                              for s in summaries},
     }
     return samples, summary
@@ -851,63 +845,3 @@ def _config_dict(config):
     if d['image_size'] is not None:
         d['image_size'] = list(d['image_size'])
     return d
-
-
-def format_summary(summary: dict) -> str:
-    """Human-readable lines of an extract_samples summary."""
-    lines = []
-    for s in summary['bags']:
-        lines.append(f'{s["bag"]} ({s["storage"]}, compression {s["compression"]}): '
-                     f'{s["messages_read"]} messages read of {s["messages_expected"]} indexed')
-        for st in s['streams']:
-            lines.append(f'  {st["topic"]} [{st["type"]}]: {st["messages"]} msgs, stamps '
-                         f'{_fmt_seconds(st["first_stamp"])}..'
-                         f'{_fmt_seconds(st["last_stamp"])} s, received '
-                         f'{_fmt_seconds(st["first_receive"])}..'
-                         f'{_fmt_seconds(st["last_receive"])} s')
-        lines.append(f'  detections: {s["detection_frames"]} frames read, {s["used"]} used, '
-                     f'{sum(s["dropped"].values())} dropped'
-                     + (': ' + ', '.join(f'{k} {v}' for k, v in s['dropped'].items())
-                        if s['dropped'] else ''))
-        lines.append(f'  detection stamps: {s["detection_stamps"]}; image size from '
-                     f'{s["image_size_source"]}')
-        if s.get('calibrated_cameras'):
-            lines.append('  camera pitch: ' + _pitch_text(s['camera_pitch']))
-        if s['choices']:
-            lines.append('  target choice: ' + ', '.join(f'{k} {v}' for k, v in
-                                                         s['choices'].items())
-                         + ' (class id, min score, then highest score)')
-        if s['pose_samples_dropped']:
-            lines.append('  pose samples dropped: ' + ', '.join(
-                f'{k} {v}' for k, v in s['pose_samples_dropped'].items()))
-        if s.get('camera_info_rejected'):
-            lines.append(f'  camera info: {s["camera_info_rejected"]} messages with an image '
-                         f'size of 0 or beyond {MAX_IMAGE_SIDE} px a side ignored')
-        for note in s['notes']:
-            lines.append(f'  note: {note}')
-        lost = s['messages_expected'] - s['messages_read']
-        if lost > 0 and not s['read_error']:
-            lines.append(f'  not read: {lost} of the {s["messages_expected"]} indexed messages '
-                         f'of these topics')
-        if s['read_error']:
-            lines.append(f'  salvage: reading stopped early ({s["read_error"]}); '
-                         f'{s["messages_read"]} messages used, about {max(lost, 0)} of the '
-                         f'indexed messages lost')
-    if len(summary['bags']) > 1:
-        lines.append(f'total: {summary["detection_frames"]} detection frames, '
-                     f'{summary["used"]} samples')
-    return '\n'.join(lines)
-
-
-def _pitch_text(pitch):
-    """'25 deg from /tf_static (base_link <- camera_optical_frame)' and the like."""
-    if pitch['source'] == '--camera-pitch':
-        return f'{pitch["deg"]:g} deg from --camera-pitch'
-    if not pitch['mounts']:
-        return f'{pitch["deg"]:g} deg, {pitch["source"]}'
-    return '; '.join(f'{m["pitch_deg"]:.6g} deg from {pitch["source"]} '
-                     f'({" <- ".join(m["chain"])})' for m in pitch['mounts'])
-
-
-def _fmt_seconds(v):
-    return '-' if v is None else f'{v:.3f}'

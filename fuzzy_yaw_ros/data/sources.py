@@ -123,7 +123,8 @@ def config_from_args(args):
 
 def load_recordings(args, progress=None):
     """Return (Samples, summary) from the BAG arguments; prints the summary on stderr."""
-    from .recording import extract_samples, format_summary
+    from .recording import extract_samples
+    from .summary import format_summary
     config = config_from_args(args)
     samples, summary = extract_samples(args.bags, config, progress=progress,
                                        max_message_bytes=max_message_bytes(args))

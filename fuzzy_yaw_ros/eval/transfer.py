@@ -175,7 +175,8 @@ def heatmap_figure(results, path):
 
 def _load(args, path, pitch):
     from ..data.csv_io import read_samples_csv
-    from ..data.recording import extract_samples, format_summary
+    from ..data.recording import extract_samples
+    from ..data.summary import format_summary
     from ..data.sources import config_from_args
     if str(path).endswith('.csv'):
         return read_samples_csv(path)
