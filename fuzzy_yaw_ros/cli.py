@@ -41,6 +41,8 @@ from .core.features import box_features, MODEL_INPUTS, model_inputs
 from .core.kinds import MODEL_KINDS
 from .core.metrics import format_metrics
 from .core.rules import antecedent_text
+from .core.training_range import (outside_inputs_text, outside_one, outside_rows, outside_text,
+                                  train_fraction_text)
 from .data.cameras import (distinct_cameras_text, FEATURE_SETS, is_camera_model, mismatch_text,
                            model_cameras, own_camera, predict_samples, sample_cameras,
                            samples_camera_features, warn_if_foreign_camera)
@@ -154,6 +156,14 @@ def cmd_evaluate(args):
         print(f'note: {samples.label_mode} labels against a {model.label_mode} model, as asked '
               f'with --label-mode')
     print(format_metrics(metrics))
+    print(_outside_line(model, samples))
+
+
+def _outside_line(model, samples):
+    """Return how many samples lie outside the model's training range, and what is normal."""
+    X = samples_camera_features(samples) if is_camera_model(model) else samples.X
+    out = outside_rows(model, X)
+    return outside_text(int(out.sum()), len(out), model.train_out_of_range_fraction_)
 
 
 def cmd_split(args):
@@ -197,10 +207,14 @@ def _one_input(args, model):
 
 def cmd_predict(args):
     model = load_model(args.model)
-    x, _ = _one_input(args, model)
+    x, names = _one_input(args, model)
     if model.label_mode != conventions.RELATIVE:  # stdout stays one number
         print(f'note: {conventions.SUMMARY[model.label_mode]} ({model.label_mode} label mode)',
               file=sys.stderr)
+    box = model.training_box()
+    if outside_one(x[0], x[1], x[2], box):  # x[:3]: the inputs the box bounds
+        print(f'note: outside the training range: {outside_inputs_text(x[:3], box, names)}; '
+              f'{train_fraction_text(model.train_out_of_range_fraction_)}', file=sys.stderr)
     print(repr(float(model.predict_one(*x))))
 
 

@@ -54,6 +54,7 @@ from .core.camera import camera_features_one, camera_from_info, MAX_PITCH_DEG
 from .core.conventions import TO_RIGHT
 from .core.features import box_features_one, valid_image_size
 from .core.selection import POLICIES, select_target
+from .core.training_range import outside_one
 from .data.cameras import (describe_size, is_camera_model, mismatch_text, model_cameras,
                            own_camera, size_mismatch_text)
 from .errors import InputError
@@ -351,6 +352,11 @@ def _have_opencv():
     return importlib.util.find_spec('cv2') is not None
 
 
+def _fraction_text(fraction):
+    """Return a diagnostics fraction with four decimals, or 'unknown'."""
+    return 'unknown' if fraction is None else f'{fraction:.4f}'
+
+
 def _percentile(sorted_values, q):
     if not sorted_values:
         return float('nan')
@@ -572,8 +578,7 @@ class LivePipeline:
         theta *= TO_RIGHT[self.model.label_mode]
         if not math.isfinite(theta):
             return self._no_output(NON_FINITE_OUTPUT, jumped, decision)
-        (c_lo, c_hi), (a_lo, a_hi), (r_lo, r_hi) = self._model_box()
-        if not (c_lo <= c_x <= c_hi and a_lo <= area <= a_hi and r_lo <= ar <= r_hi):
+        if outside_one(c_x, area, ar, self._model_box()):
             c.out_of_range += 1
         theta = self._shape(theta, stamp_ns * 1e-9)
         box = decision.box
@@ -678,6 +683,9 @@ class LivePipeline:
             'out_of_training_range': str(c.out_of_range),
             'out_of_training_range_fraction':
                 f'{c.out_of_range / c.accepted:.4f}' if c.accepted else '0',
+            # What is normal: the training set's own share outside the same box.
+            'out_of_training_range_fraction_train': _fraction_text(
+                getattr(self.model, 'train_out_of_range_fraction_', None)),
             'latency_p50_us': f'{_percentile(lat, 0.5) * 1e6:.1f}',
             'latency_p99_us': f'{_percentile(lat, 0.99) * 1e6:.1f}',
             'latency_max_us': f'{(lat[-1] if lat else float("nan")) * 1e6:.1f}',

@@ -332,7 +332,7 @@ def test_a_paper_label_model_states_its_sign_and_evaluate_holds_to_it(capsys, tm
 
     box = ['--box', 500, 200, 560, 240, '--image', 640, 480]  # right of the image centre
     rc, out, err = run(capsys, 'predict', '--model', relative, *box)
-    assert rc == 0 and float(out) > 1 and err == ''
+    assert rc == 0 and float(out) > 1 and 'label mode' not in err   # (err: outside the range)
     rc, out, err = run(capsys, 'predict', '--model', paper, *box)
     assert rc == 0 and float(out) < -1 and 'positive = LEFT' in err
     rc, out, _ = run(capsys, 'explain', paper)

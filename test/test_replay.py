@@ -19,6 +19,7 @@ import subprocess
 import sys
 
 from fuzzy_yaw_ros import cli
+from fuzzy_yaw_ros.core import load_model
 import pytest
 from ros_fixtures import child_env, REPO
 
@@ -67,6 +68,13 @@ def test_replay_in_process_as_region_of_interest(small_bag, capsys):
     assert text.splitlines()[0] == (
         "note: sending each frame's target box as sensor_msgs/msg/RegionOfInterest "
         '(integer pixels) because --roi was given')
+    # The node's out-of-range share beside the training set's own (what is normal).
+    share = re.search(r'out of training range (\d+) \((\d+\.\d)% of accepted; the training '
+                      r'set itself: (\d+\.\d)%\)', text)
+    accepted = re.search(r'accepted (\d+),', text)
+    assert share and accepted, text
+    assert share[2] == f'{int(share[1]) / int(accepted[1]):.1%}'[:-1]
+    assert share[3] == f'{load_model(model).train_out_of_range_fraction_:.1%}'[:-1]
     got, expected, diff, n = _numbers(text)
     assert got == expected == n > 50
     assert diff <= 1e-9

@@ -22,6 +22,7 @@ import sys
 import threading
 
 from fuzzy_yaw_ros import live
+from fuzzy_yaw_ros.core import load_model
 from fuzzy_yaw_ros.ros import yaw_node as yn
 import pytest
 from rclpy.parameter import Parameter
@@ -145,6 +146,9 @@ def test_features_outside_the_training_box_are_flagged_and_published(ros, model_
     d = diag_values(node)
     assert d['out_of_training_range'] == '1'
     assert d['out_of_training_range_fraction'] == '0.5000'
+    # Beside it, what is normal: the training set's own share outside the same box.
+    fraction = load_model(model_files['sugeno']).train_out_of_range_fraction_
+    assert d['out_of_training_range_fraction_train'] == f'{fraction:.4f}' != '0.0000'
 
 
 def test_clamp_limits_the_output(ros, model_files):
@@ -347,7 +351,8 @@ def test_diagnostics_are_published(ros, model_files):
     assert ros.spin_until(lambda: got, timeout=5.0)
     keys = {kv.key for kv in got[0].status[0].values}
     assert {'model_kind', 'model_path', 'model_provenance', 'input_rate_hz', 'accepted',
-            'out_of_training_range_fraction', 'latency_p50_us', 'latency_p99_us',
+            'out_of_training_range_fraction', 'out_of_training_range_fraction_train',
+            'latency_p50_us', 'latency_p99_us',
             'target_lost'} <= keys
 
 

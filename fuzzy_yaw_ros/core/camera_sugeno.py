@@ -41,6 +41,7 @@ from .estimator import YawModel
 from .features import validate_training_set
 from .rules import antecedent_names, N_RULES
 from .sugeno import SugenoYaw
+from .training_range import outside_fraction
 
 RIDGE = 3e-4
 RIDGE_BORDER = 1e-3
@@ -103,6 +104,7 @@ class CameraSugenoYaw(YawModel):
 
     kind = 'sugeno'
     feature_set = FEATURE_SET
+    box_columns = (0, 2, 3)   # bearing, area, aspect_ratio of the camera_features() rows
 
     def fit(self, F, y):
         F = np.asarray(F, dtype=float)
@@ -119,6 +121,7 @@ class CameraSugenoYaw(YawModel):
         self.train_cx_median_ = float(np.median(X[:, 0]))
         self.n_train_ = int(len(X))
         self.n_border_ = int(border.sum())
+        self.train_out_of_range_fraction_ = outside_fraction(self, F)
         return self
 
     @staticmethod

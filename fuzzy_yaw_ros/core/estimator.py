@@ -41,6 +41,7 @@ class YawModel:
     structure = ''       # how it computes, in a few words (the paper's Table 4 column)
     hyperparameters = ''
     feature_set = 'paper'  # the inputs it takes: 'paper' (c_x, area, aspect_ratio) or 'camera'
+    box_columns: tuple[int, ...] = (0, 1, 2)  # the input columns training_box() bounds
     path: str | None
     provenance: dict
     # Learned state every kind has (declared only: an unfitted model has none of it).
@@ -48,6 +49,9 @@ class YawModel:
     n_train_: int
     cameras_: list            # training data's cameras, when known (model files list them)
     label_mode: str           # the labels' convention, so the predictions' (core.conventions)
+    # Share of the training rows outside training_box() (core.training_range); None when
+    # loaded from a file written before fit recorded it.
+    train_out_of_range_fraction_: float | None
 
     def __init__(self):
         self.path = None

@@ -43,6 +43,7 @@ from .estimator import YawModel
 from .features import MODEL_INPUTS, validate_features, validate_training_set
 from .membership import EPS, three_terms, three_terms_one, triangle
 from .rules import antecedent_text, MAMDANI_CONSEQUENTS, N_RULES, OUTPUT_LABELS, RULES
+from .training_range import outside_fraction
 from ..errors import InputError
 
 GRID_POINTS = 1201
@@ -120,6 +121,7 @@ class MamdaniYaw(YawModel):
         self.theta_max_ = float(y.max())
         self.train_cx_median_ = float(np.median(X[:, 0]))
         self.n_train_ = int(len(X))
+        self.train_out_of_range_fraction_ = outside_fraction(self, X)
         return self._prepare()
 
     def _prepare(self):

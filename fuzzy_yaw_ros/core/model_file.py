@@ -47,6 +47,9 @@ VERSION = 1
 # coefficient near the float range makes ordinary inputs overflow to an infinite
 # yaw (s * aspect_ratio), one up to this cannot (aspect ratios stop at 1e9).
 MAX_MAGNITUDE = 1e200
+# The share of the training rows outside the training box (core.training_range), recorded at
+# fit time; optional, so files written before it load (the fraction is then unknown).
+TRAIN_FRACTION = 'train_out_of_range_fraction'
 
 
 def model_to_dict(model: YawModel, provenance: dict | None = None) -> dict:
@@ -63,6 +66,7 @@ def model_to_dict(model: YawModel, provenance: dict | None = None) -> dict:
         'terms': {k: list(v) for k, v in TERMS.items()},
         'train_cx_median': float(model.train_cx_median_),
         'n_train': int(model.n_train_),
+        **_train_fraction_dict(model),
         'cameras': [dict(cam.to_dict(), n_samples=int(n))
                     for cam, n in getattr(model, 'cameras_', ())],
     }
@@ -94,6 +98,12 @@ def model_to_dict(model: YawModel, provenance: dict | None = None) -> dict:
     prov.update(provenance or model.provenance)
     d['provenance'] = prov
     return d
+
+
+def _train_fraction_dict(model):
+    """Return the training set's own out-of-range fraction entry ({} when it is unknown)."""
+    fraction = getattr(model, 'train_out_of_range_fraction_', None)
+    return {} if fraction is None else {TRAIN_FRACTION: float(fraction)}
 
 
 def _rule_head(i, inputs=MODEL_INPUTS):
@@ -236,12 +246,16 @@ def model_from_dict(data: Any, source: str = '<model>') -> YawModel:
     n_train = r.get(data, 'n_train', 'int')
     if n_train < 2:
         r.fail('n_train', f'expected at least 2, got {n_train}')
+    fraction = r.get(data, TRAIN_FRACTION, 'number') if TRAIN_FRACTION in data else None
+    if fraction is not None and not 0.0 <= fraction <= 1.0:
+        r.fail(TRAIN_FRACTION, f'expected a fraction in [0, 1], got {fraction!r}')
     provenance = r.get(data, 'provenance', 'dict')
 
     cameras = _read_cameras(r, data)
     model: YawModel = CameraSugenoYaw() if camera_set else MODEL_KINDS[kind]()
     model.train_cx_median_ = median
     model.n_train_ = n_train
+    model.train_out_of_range_fraction_ = fraction
     model.cameras_ = cameras
     if camera_set:
         _fill_camera_sugeno(r, data, model)

@@ -31,6 +31,7 @@ from .estimator import YawModel
 from .features import MODEL_INPUTS, validate_features, validate_training_set
 from .membership import EPS, three_terms, three_terms_one
 from .rules import antecedent_text, N_RULES, RULES
+from .training_range import outside_fraction
 
 N_COEF = 4 * N_RULES
 _CHUNK = 4096  # samples per block in predict: keeps the (27, block) weights in cache
@@ -62,6 +63,7 @@ class SugenoYaw(YawModel):
         self.train_cx_median_ = float(np.median(X[:, 0]))
         self.n_train_ = int(len(X))
         self._prepare()
+        self.train_out_of_range_fraction_ = outside_fraction(self, X)
         return self
 
     def _prepare(self):

@@ -445,8 +445,11 @@ def _report(args, config, model, model_path, messages, frames, live_deg, sent, e
           + (f', {args.rate:g}x real time)' if args.rate else ', as fast as possible)'))
     if diag:
         print(f'node: received {diag.get("messages_in")}, accepted {diag.get("accepted")}, '
-              f'out of training range {diag.get("out_of_training_range")}, processing '
-              f'latency p50 {diag.get("latency_p50_us")} us p99 {diag.get("latency_p99_us")} us')
+              f'out of training range {diag.get("out_of_training_range")} '
+              f'({_percent(diag.get("out_of_training_range_fraction"))} of accepted; the '
+              f'training set itself: {_percent(diag.get("out_of_training_range_fraction_train"))}'
+              f'), processing latency p50 {diag.get("latency_p50_us")} us p99 '
+              f'{diag.get("latency_p99_us")} us')
     print(f'messages out: {len(live_deg)} yaw_correction (expected {len(frames)}: frames with '
           f'a target)')
     n = min(len(live_deg), len(frames))
@@ -493,6 +496,14 @@ def offline_predictions(model, frames):
             F = camera_features(boxes[rows], cam)
             side[rows], pred[rows] = F[:, 0], model.predict(F, own_camera=own)
     return pred * TO_RIGHT[model.label_mode], side
+
+
+def _percent(fraction_text):
+    """Return a diagnostics fraction ('0.2590') as a percentage; other text as it is."""
+    try:
+        return f'{float(fraction_text):.1%}'
+    except (TypeError, ValueError):
+        return fraction_text or 'unknown'
 
 
 def _labels(bags, config, frames):
