@@ -265,6 +265,7 @@ def test_evaluate_writes_both_outputs_or_none(capsys, tmp_path, samples, monkeyp
     (['benchmark', '--csv', 'a.csv', '--splits', '0'], 'argument --splits: must be an integer'),
     (['benchmark', '--csv', 'a.csv', '--min-timing-seconds', '-1'], '--min-timing-seconds'),
     (['replay', 'bag', '--rate', '-2'], 'argument --rate: must be >= 0'),
+    (['replay', 'bag', '--rate', 'nan'], 'argument --rate: must be a finite number'),
     (['simulate', '--out', 'x', '--seed', '-5'], 'argument --seed: must be an integer >= 0'),
 ])
 def test_numeric_options_are_checked_by_the_parser(capsys, argv, needle):

@@ -15,6 +15,7 @@
 """`fuzzy-yaw replay` on a small simulated recording: live node vs offline model."""
 
 import re
+import shutil
 import subprocess
 import sys
 
@@ -102,6 +103,51 @@ def test_replay_without_vision_msgs_says_so_first_and_how_to_get_it(small_bag):
     got, expected, diff, n = _numbers(proc.stdout)
     assert 'RegionOfInterest (target box)' in proc.stdout and got == expected == n > 50
     assert diff <= 1e-9
+
+
+def test_replay_salvage_sends_the_readable_part_of_a_truncated_recording(small_bag, tmp_path,
+                                                                         capsys):
+    """--salvage means what it means for extract: the frames before the damage go out."""
+    bag, model = small_bag
+    cut = tmp_path / 'cut'
+    shutil.copytree(bag, cut)
+    (storage,) = cut.glob('*.mcap')
+    storage.write_bytes(storage.read_bytes()[:int(storage.stat().st_size * 0.6)])
+    args = ['--model', str(model), '--roi', '--in-process']
+    assert cli.main(['replay', str(cut), *args]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and 'damaged recording (corrupt or truncated)' in err[0], err
+    assert cli.main(['replay', str(bag), *args]) == 0
+    whole = _numbers(capsys.readouterr().out)[3]
+    assert cli.main(['replay', str(cut), *args, '--salvage']) == 0
+    out = capsys.readouterr().out
+    lines = out.splitlines()
+    assert lines[1].startswith(f'note: --salvage: {cut}: damaged recording'), lines[:3]
+    got, expected, diff, n = _numbers(out)
+    assert got == expected == n and 10 < n < whole and diff <= 1e-9
+    assert f'metrics vs motion capture, live ({n} labelled outputs)' in out
+
+
+def test_replay_skips_an_undecodable_detection_only_with_salvage(model_files, tmp_path, capsys):
+    import bagkit
+    msgs = bagkit.scene(seconds=1.0)
+    msgs.append(('/detections', bagkit.T0 + 500_000_001, b'\x00\x01\x00\x00\x05',
+                 bagkit.DETECTIONS))
+    msgs.sort(key=lambda m: m[1])
+    bag = bagkit.write_bag(tmp_path / 'undecodable', msgs)
+    args = ['replay', str(bag), '--model', str(model_files['sugeno']), '--roi', '--in-process']
+    assert cli.main(args) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith('fuzzy-yaw replay: error: /detections: the '
+                                               'message at log time 1700000000500000001 ns '
+                                               'cannot be decoded'), err
+    assert err[0].endswith('(use --salvage to skip it)')
+    assert cli.main(args + ['--salvage']) == 0
+    out = capsys.readouterr().out
+    assert ('note: --salvage: 1 message(s) on /detections could not be decoded and were not '
+            'sent') in out.splitlines()
+    got, expected, _, n = _numbers(out)
+    assert got == expected == n == 29          # the scene's 29 frames, the bad one not sent
 
 
 def test_replay_bad_model_is_one_line(small_bag, tmp_path, capsys):

@@ -321,9 +321,7 @@ def _extract_one(path, config, progress, max_message_bytes):
         finally:
             if bar is not None:
                 bar.close()
-        if bag.salvaged is not None and (bag.salvaged.problem or bag.salvaged.errors):
-            result.read_error = '; '.join([bag.salvaged.problem or 'read error']
-                                          + bag.salvaged.errors)
+        result.read_error = bag.salvage_loss() or result.read_error
         result.finish()
         result.mount_pitch()
         summary = result.summary(expected, notes + bag.notes + result.mount_notes, bag)

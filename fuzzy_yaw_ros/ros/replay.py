@@ -36,6 +36,7 @@ outputs come back in input order, so the k-th yaw belongs to the k-th frame
 that has a target. `--rate X` paces by the recorded log times instead.
 """
 
+import collections
 import csv
 import math
 import os
@@ -56,9 +57,11 @@ from ..core.metrics import format_metrics
 from ..data.bag import (CAMERA_INFO, decode_camera_info, decode_region_of_interest,
                         deserializer_for, Detection2DArrayDecoder, DETECTION_ARRAY,
                         iter_raw_messages, open_bag, package_and_name, ROI, YOLO_ARRAY)
+from ..data.bag.text import one_line
 from ..data.cameras import is_camera_model
-from ..data.sources import config_from_args
-from ..errors import DataFileError, ReplayError
+from ..data.limits import DEFAULT_MAX_MESSAGE_BYTES
+from ..data.sources import config_from_args, max_message_bytes
+from ..errors import BagReadError, DataFileError, ReplayError
 from ..live import (candidates_from_roi, candidates_from_yolo, default_model_path,
                     default_settings, from_output, LivePipeline)
 
@@ -80,11 +83,11 @@ class PlannedFrame(NamedTuple):
     own_camera: bool            # whether the model was fitted on that camera
 
 
-def _recorded_topics(bags, config):
+def _recorded_topics(bags, config, max_bytes=DEFAULT_MAX_MESSAGE_BYTES):
     """Find (detection topic, its type, camera info topic or None) present in all bags."""
     found = {}
     for path in bags:
-        with open_bag(path) as bag:
+        with open_bag(path, salvage=config.salvage, max_message_bytes=max_bytes) as bag:
             for t in bag.topics():
                 found.setdefault(t.name, t.msgtype)
     det = None
@@ -144,7 +147,7 @@ def _message_class(det_type):
 
 
 def plan_messages(bags, det_topic, det_type, cam_topic, image_size, send_roi, settings,
-                  model):
+                  model, salvage=False, max_bytes=DEFAULT_MAX_MESSAGE_BYTES, losses=None):
     """
     Plan the messages to send and, per detection frame, what the node should answer.
 
@@ -153,13 +156,17 @@ def plan_messages(bags, det_topic, det_type, cam_topic, image_size, send_roi, se
     frames are a PlannedFrame for every frame that has a target, in order: the
     node answers exactly these, in this order. The answer is predicted by the
     node's own live pipeline run with the node's settings.
+
+    salvage: as extract --salvage, damaged recordings are read up to the damage
+    and messages that cannot be decoded are not sent; each loss is appended to
+    `losses` as one line. Without it, either is a one-line error.
     """
     pipeline = LivePipeline(model, default_settings(**node_settings(settings, image_size,
                                                                     send_roi, det_type)))
     topics = [det_topic] + ([cam_topic] if cam_topic else [])
     messages, frames = [], []
     if det_type == YOLO_ARRAY:  # no fixed layout: the bag's own definition decodes it
-        deserialize = deserializer_for(bags, [det_topic])
+        deserialize = deserializer_for(bags, [det_topic], salvage, max_bytes)
 
         def decode_detections(raw):
             msg = deserialize(raw, YOLO_ARRAY)
@@ -167,9 +174,22 @@ def plan_messages(bags, det_topic, det_type, cam_topic, image_size, send_roi, se
             return stamp.sec * NS + stamp.nanosec, candidates_from_yolo(msg)
     else:
         decode_detections = Detection2DArrayDecoder().decode
-    for topic, msgtype, log_ns, raw in iter_raw_messages(bags, topics):
+    undecodable = collections.Counter()
+    for topic, msgtype, log_ns, raw in _read(bags, topics, salvage, max_bytes, losses):
+        try:
+            decoded = decode_camera_info(raw) if msgtype == CAMERA_INFO else \
+                (log_ns, candidates_from_roi(*decode_region_of_interest(raw),
+                                             settings['class_id'])) if msgtype == ROI else \
+                decode_detections(raw)
+        except Exception as exc:  # the decoders raise struct.error, DecodeError and more
+            if not salvage:
+                raise DataFileError(f'{topic}: the message at log time {log_ns} ns cannot be '
+                                    f'decoded as {msgtype}: {one_line(exc)} (use --salvage '
+                                    'to skip it)') from None
+            undecodable[topic] += 1
+            continue
         if msgtype == CAMERA_INFO:
-            info = decode_camera_info(raw)
+            info = decoded
             pipeline.camera_info(info.width, info.height, info.k, info.d,
                                  info.distortion_model)
             notice = pipeline.take_notice()   # a paper model on another camera: one line
@@ -177,11 +197,7 @@ def plan_messages(bags, det_topic, det_type, cam_topic, image_size, send_roi, se
                 print(notice, file=sys.stderr)
             messages.append((log_ns, 'info', bytes(raw)))
             continue
-        if msgtype == ROI:
-            stamp = log_ns
-            cands = candidates_from_roi(*decode_region_of_interest(raw), settings['class_id'])
-        else:
-            stamp, cands = decode_detections(raw)
+        stamp, cands = decoded
         if send_roi:
             box = _roi_box(cands, settings)
             if box is None:
@@ -196,7 +212,18 @@ def plan_messages(bags, det_topic, det_type, cam_topic, image_size, send_roi, se
         if result.reason is None:
             frames.append(PlannedFrame(stamp, result.decision.box, pipeline.image_size(),
                                        len(messages) - 1, *pipeline.feature_camera()))
+    if losses is not None:
+        losses += [f'{n} message(s) on {topic} could not be decoded and were not sent'
+                   for topic, n in sorted(undecodable.items())]
     return messages, frames
+
+
+def _read(bags, topics, salvage, max_bytes, losses):
+    """Yield the recorded messages; a read error without salvage names --salvage."""
+    try:
+        yield from iter_raw_messages(bags, topics, salvage, max_bytes, losses)
+    except BagReadError as exc:
+        raise DataFileError(f'{exc} (use --salvage to replay the readable part)') from None
 
 
 def node_settings(settings, image_size, send_roi, det_type=DETECTION_ARRAY):
@@ -325,19 +352,22 @@ def run_replay(args):
 
     model_path = args.model or default_model_path()
     model = load_model(model_path)  # fail here, with the CLI's one line, if it is bad
-    if args.rate < 0 or not math.isfinite(args.rate):
-        raise ReplayError(f'--rate must be >= 0, got {args.rate}')
-    config = config_from_args(args)
+    config = config_from_args(args)   # (the parser has checked --rate: finite, >= 0)
     if not getattr(args, 'label_mode', None):  # label the recording as the model's labels were
         config.label_mode = model.label_mode
-    det_topic, det_type, cam_topic = _recorded_topics(args.bags, config)
+    max_bytes = max_message_bytes(args)
+    det_topic, det_type, cam_topic = _recorded_topics(args.bags, config, max_bytes)
     det_cls = _message_class(det_type)
     send_roi = args.roi or det_type == ROI or det_cls is None
     if send_roi:  # the first line of the output: what the node gets is not what was recorded
         print(roi_notice(det_type, args.roi), flush=True)
     settings = {'class_id': config.class_id, 'min_score': config.min_score}
+    losses = []
     messages, frames = plan_messages(args.bags, det_topic, det_type, cam_topic,
-                                     config.image_size, send_roi, settings, model)
+                                     config.image_size, send_roi, settings, model,
+                                     config.salvage, max_bytes, losses)
+    for loss in losses:   # what --salvage left out: the replay is of the rest
+        print(f'note: --salvage: {loss}')
     n_det = sum(1 for m in messages if m[1] != 'info')
     if not n_det:
         raise ReplayError('the recording has no detection frames to send')
@@ -463,7 +493,7 @@ def _report(args, config, model, model_path, messages, frames, live_deg, sent, e
     print(f'live vs offline: max |difference| {diff.max():.3g} deg over {n} outputs '
           f'(yaw_correction is radians, positive left; compared in model degrees, '
           f'positive right)')
-    labelled = _labels(args.bags, config, frames[:n])
+    labelled = _labels(args.bags, config, frames[:n], max_message_bytes(args))
     if labelled is not None:
         idx, y_true = labelled
         if len(idx):
@@ -506,11 +536,12 @@ def _percent(fraction_text):
         return fraction_text or 'unknown'
 
 
-def _labels(bags, config, frames):
+def _labels(bags, config, frames, max_bytes=DEFAULT_MAX_MESSAGE_BYTES):
     """(output indices, labels) matched by detection stamp, or None without mocap."""
     from ..data.recording import extract_samples
     try:
-        samples, _ = extract_samples(bags, config, progress=False)
+        samples, _ = extract_samples(bags, config, progress=False,
+                                     max_message_bytes=max_bytes)
     except DataFileError as exc:
         print(f'note: no motion-capture metrics: {exc}')
         return None

@@ -176,6 +176,13 @@ class Bag:
         info = info.get('rosbag2_bagfile_information') if isinstance(info, dict) else None
         return diagnose.metadata_problem(info)
 
+    def salvage_loss(self):
+        """Return what a salvage could not read (one line), or None when it lost nothing."""
+        s = self.salvaged
+        if s is None or not (s.problem or s.errors):
+            return None
+        return '; '.join([s.problem or 'read error'] + s.errors)
+
     def close(self):
         """Release the files (idempotent)."""
         if self.salvaged is not None:
@@ -441,16 +448,22 @@ def scan_topics(path, progress=None, max_message_bytes=DEFAULT_MAX_MESSAGE_BYTES
                        {name: TopicScan(*s) for name, s in stats.items()})
 
 
-def iter_raw_messages(bag_paths, topics):
+def iter_raw_messages(bag_paths, topics, salvage=False,
+                      max_message_bytes=DEFAULT_MAX_MESSAGE_BYTES, losses=None):
     """
     Yield a RawMessage per message of `topics` from all bags, in log-time order.
 
     Equal log times keep the order of the bags given. Topics absent from a bag
-    are simply not yielded from it.
+    are simply not yielded from it. salvage=True reads damaged recordings as
+    `extract --salvage` does: a read error ends that recording's messages
+    (those read before it are kept), and what was lost, per recording, is
+    appended to the list `losses` as one line.
     """
-    bags = [open_bag(p) for p in bag_paths]
+    bags = []
     try:
-        streams = [((m.log_time_ns, i, m) for m in b.messages(topics))
+        for p in bag_paths:
+            bags.append(open_bag(p, salvage=salvage, max_message_bytes=max_message_bytes))
+        streams = [((m.log_time_ns, i, m) for m in _readable(b, topics, salvage, losses))
                    for i, b in enumerate(bags)]
         for _, _, message in heapq.merge(*streams, key=lambda e: (e[0], e[1])):
             yield message
@@ -459,17 +472,33 @@ def iter_raw_messages(bag_paths, topics):
             b.close()
 
 
-def deserializer_for(bag_paths, topics=None):
+def _readable(bag, topics, salvage, losses):
+    """Yield bag.messages(topics); in a salvage, stop at a read error and note the loss."""
+    try:
+        yield from bag.messages(topics)
+    except BagReadError as exc:
+        if not salvage:
+            raise
+        if losses is not None:
+            losses.append(str(exc))
+        return
+    loss = bag.salvage_loss()
+    if loss and losses is not None:
+        losses.append(f'{bag.name}: {loss}')
+
+
+def deserializer_for(bag_paths, topics=None, salvage=False,
+                     max_message_bytes=DEFAULT_MAX_MESSAGE_BYTES):
     """
     Return deserialize(rawdata, msgtype) -> message, with the definitions of these bags.
 
     `topics` limits which stored definitions are parsed (default: all topics
     whose definitions parse). Types the bags do not define come from the
-    default store (Jazzy + vision_msgs 4.x).
+    default store (Jazzy + vision_msgs 4.x). salvage, max_message_bytes: as open_bag.
     """
     stores = []
     for p in bag_paths:
-        with open_bag(p) as bag:
+        with open_bag(p, salvage=salvage, max_message_bytes=max_message_bytes) as bag:
             names = topics if topics is not None else [t.name for t in bag.topics()]
             stores.append(bag.typestore_for(names)[0])
     default = default_typestore()
