@@ -48,6 +48,9 @@ DISTORTION_MODELS = {'plumb_bob': 5, 'rational_polynomial': 8, 'equidistant': 4}
 PLUMB_BOB_NAMES = ('k1', 'k2', 'p1', 'p2', 'k3')
 CAMERA_INPUTS = ('bearing', 'area', 'aspect_ratio')
 CAMERA_FEATURE_NAMES = ('bearing', 'elevation', 'area', 'aspect_ratio', 'at_border')
+# Where the model inputs and the border flag sit in camera_features' rows.
+CAMERA_COLUMNS = [CAMERA_FEATURE_NAMES.index(name) for name in CAMERA_INPUTS]
+AT_BORDER = CAMERA_FEATURE_NAMES.index('at_border')
 # A box this close to an image edge (fraction of the size) is probably cut by the border:
 # its centre is not the target's, in a way that depends on where that camera's edges are.
 BORDER_FRACTION = 0.005

@@ -36,7 +36,7 @@ make it transfer to cameras it was not fitted on:
 
 import numpy as np
 
-from .camera import BORDER_FRACTION, CAMERA_INPUTS
+from .camera import AT_BORDER, BORDER_FRACTION, CAMERA_COLUMNS, CAMERA_INPUTS
 from .estimator import YawModel
 from .features import validate_training_set
 from .rules import antecedent_names, N_RULES
@@ -108,9 +108,9 @@ class CameraSugenoYaw(YawModel):
 
     def fit(self, F, y):
         F = np.asarray(F, dtype=float)
-        X = F[:, [0, 2, 3]]
+        X = F[:, CAMERA_COLUMNS]
         X, y = validate_training_set(X, y)
-        border = F[:, 4] > 0
+        border = F[:, AT_BORDER] > 0
         inner = ~border if (~border).sum() >= 2 else np.ones(len(X), bool)
         self.interior_ = fit_residual_sugeno(X[inner], y[inner] - X[inner, 0], RIDGE)
         self.border_ = None
@@ -131,9 +131,9 @@ class CameraSugenoYaw(YawModel):
     def residual(self, F, own_camera=True):
         """Return the learned correction (degrees) added to each row's pinhole bearing."""
         F = np.asarray(F, dtype=float).reshape(-1, 5)
-        X = F[:, [0, 2, 3]]
+        X = F[:, CAMERA_COLUMNS]
         r = self.interior_.predict(self._clamp(X, self.interior_))
-        border = F[:, 4] > 0
+        border = F[:, AT_BORDER] > 0
         if border.any():
             if own_camera and self.border_ is not None:
                 r[border] += self.border_.predict(self._clamp(X[border], self.border_))
