@@ -58,6 +58,7 @@ from .core.training_range import outside_one
 from .data.cameras import (describe_size, is_camera_model, mismatch_text, model_cameras,
                            own_camera, size_mismatch_text)
 from .errors import InputError
+from .msgtypes import DETECTION_ARRAY, ROI, YOLO_ARRAY
 
 PACKAGE = 'fuzzy_yaw_ros'
 # The node's default: the camera-feature Sugeno model (needs a calibrated CameraInfo, works
@@ -126,7 +127,9 @@ _candidate = functools.partial(tuple.__new__, Candidate)
 _decision = functools.partial(tuple.__new__, TargetDecision)
 _result = functools.partial(tuple.__new__, FrameResult)
 
-DETECTION_TYPES = ('detection2d_array', 'roi', 'yolo')
+# detection_type -> the message type the node subscribes to.
+DETECTION_MSGTYPES = {'detection2d_array': DETECTION_ARRAY, 'roi': ROI, 'yolo': YOLO_ARRAY}
+DETECTION_TYPES = tuple(DETECTION_MSGTYPES)
 LOST_BEHAVIORS = ('silent', 'zero')
 SMOOTHING = ('none', 'ema')
 UNITS = ('rad', 'deg')

@@ -570,7 +570,7 @@ class _Messages:
 
     def tf_static(self, ns):
         """Return the camera mount: base_link <- camera_link <- camera_optical_frame."""
-        from .bag.msgtypes import TF_MESSAGE
+        from ..msgtypes import TF_MESSAGE
         cfg = self.cfg
         mount = quat_zyx(math.radians(cfg.camera_yaw_offset_deg),
                          math.radians(cfg.camera_pitch_deg), 0.0)
@@ -674,9 +674,9 @@ def write_bag(sim: 'Simulation', out: str | os.PathLike, storage: str = 'mcap',
     """
     from rosbags.rosbag2 import CompressionFormat, StoragePlugin, Writer
 
-    from .bag.msgtypes import (CAMERA_INFO, DETECTION_ARRAY, POSE_STAMPED, ROI, TF_MESSAGE,
-                               TRANSFORM_STAMPED)
     from .typestore import default_typestore
+    from ..msgtypes import (CAMERA_INFO, DETECTION_ARRAY, POSE_STAMPED, ROI, TF_MESSAGE,
+                            TRANSFORM_STAMPED)
 
     out = Path(out)
     if out.exists() and not out.is_dir():

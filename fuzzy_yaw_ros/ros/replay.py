@@ -63,7 +63,7 @@ from ..data.limits import DEFAULT_MAX_MESSAGE_BYTES
 from ..data.sources import config_from_args, max_message_bytes
 from ..errors import BagReadError, DataFileError, ReplayError
 from ..live import (candidates_from_roi, candidates_from_yolo, default_model_path,
-                    default_settings, from_output, LivePipeline)
+                    default_settings, DETECTION_MSGTYPES, from_output, LivePipeline)
 
 WINDOW = 40  # messages in flight beyond the last answered one (< the node's reliable depth)
 STALL_S = 0.05       # a run of frames without targets: assume consumed after this long
@@ -107,8 +107,8 @@ def _recorded_topics(bags, config, max_bytes=DEFAULT_MAX_MESSAGE_BYTES):
     return det[0], det[1], cam
 
 
-# Recorded detection type (data.bag.msgtypes) -> the node's detection_type.
-NODE_DETECTION_TYPE = {DETECTION_ARRAY: 'detection2d_array', YOLO_ARRAY: 'yolo', ROI: 'roi'}
+# Recorded detection type -> the node's detection_type.
+NODE_DETECTION_TYPE = {msgtype: kind for kind, msgtype in DETECTION_MSGTYPES.items()}
 
 
 # How to make a recorded detection type's message package importable (none is on the

@@ -70,8 +70,9 @@ from std_srvs.srv import Trigger
 from ..core import load_model
 from ..errors import FuzzyYawError, StartupError
 from ..live import (candidates_from_detections, candidates_from_roi, candidates_from_yolo,
-                    check_setting, convention_text, default_model_path, LivePipeline,
-                    NO_IMAGE_SIZE, NO_INTRINSICS, RELIABLE_INPUT_DEPTH, SETTINGS)
+                    check_setting, convention_text, default_model_path, DETECTION_MSGTYPES,
+                    LivePipeline, NO_IMAGE_SIZE, NO_INTRINSICS, RELIABLE_INPUT_DEPTH, SETTINGS)
+from ..msgtypes import package_and_name
 
 # What the node says once when frames wait for the camera topic.
 WAITING_FOR_CAMERA = {
@@ -117,13 +118,12 @@ def load_node_model(path):
         raise StartupError(str(exc)) from None
 
 
-# detection_type -> (message package, message class, topic, candidates of one message);
-# a RegionOfInterest has no header and no class: its candidates need the target class id.
+# detection_type -> (topic, candidates of one message); its message type: DETECTION_MSGTYPES.
+# A RegionOfInterest has no header and no class: its candidates need the target class id.
 INPUTS = {
-    'detection2d_array': ('vision_msgs', 'Detection2DArray', DETECTIONS_TOPIC,
-                          candidates_from_detections),
-    'yolo': ('yolo_msgs', 'DetectionArray', DETECTIONS_TOPIC, candidates_from_yolo),
-    'roi': ('sensor_msgs', 'RegionOfInterest', ROI_TOPIC, None),
+    'detection2d_array': (DETECTIONS_TOPIC, candidates_from_detections),
+    'yolo': (DETECTIONS_TOPIC, candidates_from_yolo),
+    'roi': (ROI_TOPIC, None),
 }
 
 
@@ -158,15 +158,15 @@ class YawWiring:
             if problem:
                 raise StartupError(f"parameter '{name}': {problem}")
         model = load_node_model(settings['model_path'])
-        package, class_name, self._input_topic, self._candidates = \
-            INPUTS[settings['detection_type']]
+        self._input_topic, self._candidates = INPUTS[settings['detection_type']]
+        self._input_type = DETECTION_MSGTYPES[settings['detection_type']]
+        package, class_name = package_and_name(self._input_type)
         try:
             self._input_class = getattr(importlib.import_module(f'{package}.msg'), class_name)
         except ImportError as exc:
             raise StartupError(f"detection_type {settings['detection_type']} needs the "
                                f'{package} package ({exc}); install it or set '
                                'detection_type:=roi') from None
-        self._input_type = f'{package}/msg/{class_name}'
         clock = self.get_clock()
         self.pipeline = LivePipeline(model, settings, now_ns=lambda: clock.now().nanoseconds)
         self._warned = set()   # of WAITING_FOR_CAMERA's reasons
@@ -370,7 +370,7 @@ class YawWiring:
             found = info.topic_type
             if found != self._input_type and found not in self._other_types:
                 self._other_types.add(found)
-                hint = [t for t, (p, c, _, _) in INPUTS.items() if f'{p}/msg/{c}' == found]
+                hint = [t for t, msgtype in DETECTION_MSGTYPES.items() if msgtype == found]
                 self.get_logger().warning(
                     f'{topic} has a publisher of {found}, but this node takes '
                     f'{self._input_type} (detection_type '

@@ -15,6 +15,8 @@
 """
 Reading rosbag2 recordings: raw messages, their topics, and fast decoders.
 
+The message type names (CAMERA_INFO, ...) are re-exported from fuzzy_yaw_ros.msgtypes.
+
 The package along its seams:
 
 ``reader``           the facade: ``open_bag(path)`` -> ``Bag`` (``.topics()``,
@@ -35,11 +37,11 @@ from .decoders import (decode_camera_info, decode_pose_stamped, decode_region_of
                        decode_transform_stamped, decoder_for, Detection2DArrayDecoder,
                        fast_decoder, pose_layout, same_layout)
 from .extractors import GENERIC_EXTRACTORS
-from .msgtypes import (CAMERA_INFO, DETECTION_ARRAY, package_and_name, POSE_STAMPED, ROI,
-                       TF_MESSAGE, TRANSFORM_STAMPED, YOLO_ARRAY)
 from .reader import Bag, deserializer_for, iter_raw_messages, open_bag, scan_topics
 from .records import (BagScan, CameraInfoFields, RawMessage, StaticTransform, TopicInfo,
                       TopicScan)
+from ...msgtypes import (CAMERA_INFO, DETECTION_ARRAY, package_and_name, POSE_STAMPED, ROI,
+                         TF_MESSAGE, TRANSFORM_STAMPED, YOLO_ARRAY)
 
 __all__ = [
     'Bag', 'BagScan', 'CAMERA_INFO', 'CameraInfoFields', 'DETECTION_ARRAY',

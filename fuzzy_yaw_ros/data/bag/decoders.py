@@ -28,10 +28,10 @@ import operator
 import struct
 
 from .extractors import GENERIC_EXTRACTORS
-from .msgtypes import CAMERA_INFO, DETECTION_ARRAY, POSE_STAMPED, ROI, TRANSFORM_STAMPED
 from .records import CameraInfoFields
 from ..typestore import default_typestore
 from ...errors import DecodeError
+from ...msgtypes import CAMERA_INFO, DETECTION_ARRAY, POSE_STAMPED, ROI, TRANSFORM_STAMPED
 
 _U32 = struct.Struct('<I')
 _HDR = struct.Struct('<iII')

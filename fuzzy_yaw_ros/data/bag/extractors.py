@@ -19,9 +19,9 @@ Used for big-endian data and for bags whose definitions of a type differ from
 the default typestore's (so the fast decoders' fixed layouts do not apply).
 """
 
-from .msgtypes import (CAMERA_INFO, DETECTION_ARRAY, POSE_STAMPED, ROI, TF_MESSAGE,
-                       TRANSFORM_STAMPED)
 from .records import CameraInfoFields, StaticTransform
+from ...msgtypes import (CAMERA_INFO, DETECTION_ARRAY, POSE_STAMPED, ROI, TF_MESSAGE,
+                         TRANSFORM_STAMPED)
 
 
 def _stamp_ns(header):

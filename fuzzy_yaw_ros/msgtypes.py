@@ -12,7 +12,13 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Names of the message types the reader decodes (ROS 2 Jazzy, vision_msgs 4.x, yolo_msgs)."""
+"""
+Names of the ROS message types the package reads, writes and subscribes to.
+
+ROS 2 Jazzy, vision_msgs 4.x and yolo_ros's yolo_msgs. One home for the bag
+reader, the simulator, replay and the node; it imports nothing, so the node
+can use it without loading the bag reader.
+"""
 
 POSE_STAMPED = 'geometry_msgs/msg/PoseStamped'
 TRANSFORM_STAMPED = 'geometry_msgs/msg/TransformStamped'
