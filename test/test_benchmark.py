@@ -144,8 +144,28 @@ def test_missing_scikit_learn_names_the_eval_extra(monkeypatch):
 
     monkeypatch.setattr(builtins, '__import__', no_sklearn)
     with pytest.raises(FuzzyYawError, match=r'scikit-learn.*pip install \.\[eval\]'):
-        commands._require_eval_extra(('sugeno', 'svr'))
-    commands._require_eval_extra(('mamdani', 'sugeno'))  # ours alone need no sklearn
+        commands.require_eval_extra('the benchmark', ('sugeno', 'svr'))
+    commands.require_eval_extra('the benchmark', ('mamdani', 'sugeno'))  # ours need no sklearn
+
+
+@pytest.mark.parametrize('command', [
+    ['fly', '--seconds', '1', '--out', 'OUT'],
+    ['transfer', 'A.csv', 'B.csv', '--out', 'OUT'],
+    ['benchmark', 'A.csv', '--models', 'mamdani,sugeno', '--out', 'OUT'],
+])
+def test_commands_with_figures_say_one_line_without_matplotlib(command, tmp_path):
+    """Run the CLI with matplotlib hidden: one line naming it, non-zero exit, nothing written."""
+    code = ('import sys; sys.modules["matplotlib"] = None; from fuzzy_yaw_ros import cli; '
+            'sys.exit(cli.main(sys.argv[1:]))')
+    out = tmp_path / 'out'
+    argv = [str(out) if a == 'OUT' else str(tmp_path / a) if a.endswith('.csv') else a
+            for a in command]
+    proc = subprocess.run([sys.executable, '-c', code, *argv], capture_output=True, text=True,
+                          timeout=120, cwd=tmp_path)
+    assert proc.returncode != 0, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and 'matplotlib is not installed' in lines[0], proc.stderr
+    assert 'pip install .[eval]' in lines[0] and not out.exists()
 
 
 def test_cli_import_does_not_load_sklearn_or_matplotlib():

@@ -67,7 +67,8 @@ def register(subparsers):
                                                         directories=('out',)))
 
 
-def _require_eval_extra(models):
+def require_eval_extra(command, models=()):
+    """One line before any work when a figure or baseline library is missing (not a traceback)."""
     from .baselines import BASELINES
     needed = [('matplotlib', 'matplotlib')]
     if any(m in BASELINES for m in models):
@@ -76,7 +77,7 @@ def _require_eval_extra(models):
         try:
             __import__(module)
         except ImportError:
-            raise FuzzyYawError(f'{name} is not installed: the benchmark needs it; '
+            raise FuzzyYawError(f'{name} is not installed: {command} needs it; '
                                 f'{EXTRA_HINT}') from None
 
 
@@ -127,7 +128,7 @@ def cmd_benchmark(args):
     from ..data.sources import load_samples
 
     models = parse_models(args.models)
-    _require_eval_extra(models)
+    require_eval_extra('the benchmark', models)
     _check_out_dir(args.out)
     samples = load_samples(args)
 

@@ -191,8 +191,10 @@ def cmd_fly(args):
     from ..data.commands import scene_from_args
     from ..data.simulator import SimConfig
 
+    from .commands import require_eval_extra
     if args.seeds < 1:
         raise SettingsError(f'--seeds must be at least 1, got {args.seeds}')
+    require_eval_extra('fly (its figures)')
     sim = SimConfig(**scene_from_args(args)).validate()
     fc = flight_from_args(args)
     settings = node_settings(args)

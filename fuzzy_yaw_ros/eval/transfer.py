@@ -189,6 +189,8 @@ def _load(args, path, pitch):
 
 
 def cmd_transfer(args):
+    from .commands import require_eval_extra
+    require_eval_extra('transfer (its heat map)')
     pitches = args.camera_pitches or []
     if len(pitches) not in (0, 1, len(args.inputs)):
         raise InputError(f'--camera-pitches: give one value or one per input '
