@@ -12,14 +12,32 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-from ament_flake8.main import main_with_errors
+"""
+ament_flake8 on the whole package, run in a child process.
+
+flake8 checks files in a forked multiprocessing pool; forking a process that
+already runs DDS threads (the rclpy tests before this one) can hang the pool,
+so the check runs in a fresh interpreter whose only job it is.
+"""
+
+from pathlib import Path
+import subprocess
+import sys
+
 import pytest
+
+CHECK = ('import sys\n'
+         'from ament_flake8.main import main_with_errors\n'
+         'rc, errors = main_with_errors(argv=[])\n'
+         'print("ERRORS:", len(errors), *errors, sep="\\n")\n'
+         'sys.exit(rc)\n')
 
 
 @pytest.mark.flake8
 @pytest.mark.linter
 def test_flake8():
-    rc, errors = main_with_errors(argv=[])
-    assert rc == 0, \
-        'Found %d code style errors / warnings:\n' % len(errors) + \
-        '\n'.join(errors)
+    proc = subprocess.run([sys.executable, '-c', CHECK], cwd=Path(__file__).resolve().parents[1],
+                          capture_output=True, text=True, timeout=900)
+    assert proc.returncode == 0, \
+        'Found code style errors / warnings:\n' + proc.stdout.partition('ERRORS:')[2] + \
+        proc.stderr[-2000:]
