@@ -72,6 +72,14 @@ DRAIN_TIMEOUT_S = 10.0
 NS = 1_000_000_000
 
 
+class PlannedMessage(NamedTuple):
+    """One message to publish, at its recording (log) time."""
+
+    log_ns: int
+    kind: str       # 'info' (raw CameraInfo), 'det' (raw detections as recorded), 'roi'
+    payload: object  # the raw CDR bytes, or the (x1, y1, x2, y2) box of a RegionOfInterest
+
+
 class PlannedFrame(NamedTuple):
     """A detection frame the node must answer, and what the offline reference needs."""
 
@@ -151,8 +159,7 @@ def plan_messages(bags, det_topic, det_type, cam_topic, image_size, send_roi, se
     """
     Plan the messages to send and, per detection frame, what the node should answer.
 
-    Returns (messages, frames): messages are (log_ns, kind, payload) with kind
-    'info' (raw CameraInfo), 'det' (raw Detection2DArray) or 'roi' (box tuple);
+    Returns (messages, frames): messages are PlannedMessages in recording order;
     frames are a PlannedFrame for every frame that has a target, in order: the
     node answers exactly these, in this order. The answer is predicted by the
     node's own live pipeline run with the node's settings.
@@ -195,19 +202,19 @@ def plan_messages(bags, det_topic, det_type, cam_topic, image_size, send_roi, se
             notice = pipeline.take_notice()   # a paper model on another camera: one line
             if notice:
                 print(notice, file=sys.stderr)
-            messages.append((log_ns, 'info', bytes(raw)))
+            messages.append(PlannedMessage(log_ns, 'info', bytes(raw)))
             continue
         stamp, cands = decoded
         if send_roi:
             box = _roi_box(cands, settings)
             if box is None:
                 continue  # nothing to send as a RegionOfInterest for this frame
-            messages.append((log_ns, 'roi', box))
+            messages.append(PlannedMessage(log_ns, 'roi', box))
             x1, y1, x2, y2 = box
             result = pipeline.frame(candidates_from_roi(x1, y1, x2 - x1, y2 - y1,
                                                         settings['class_id']), 0)
         else:
-            messages.append((log_ns, 'det', bytes(raw)))
+            messages.append(PlannedMessage(log_ns, 'det', bytes(raw)))
             result = pipeline.frame(cands, stamp)
         if result.reason is None:
             frames.append(PlannedFrame(stamp, result.decision.box, pipeline.image_size(),
@@ -368,7 +375,7 @@ def run_replay(args):
                                      config.salvage, max_bytes, losses)
     for loss in losses:   # what --salvage left out: the replay is of the rest
         print(f'note: --salvage: {loss}')
-    n_det = sum(1 for m in messages if m[1] != 'info')
+    n_det = sum(1 for m in messages if m.kind != 'info')
     if not n_det:
         raise ReplayError('the recording has no detection frames to send')
     node_params = node_settings(settings, config.image_size, send_roi, det_type)
@@ -414,7 +421,7 @@ def _send_all(executor, peer, messages, frames, rate, roi_cls):
     """Publish everything; return the number of messages published."""
     produces = [f.message_index for f in frames]
     start_wall = time.monotonic()
-    start_log = messages[0][0]
+    start_log = messages[0].log_ns
     last_progress = time.monotonic()
     answered_upto = -1
     size_waited = False
