@@ -45,7 +45,7 @@ from .core.training_range import (outside_inputs_text, outside_one, outside_rows
                                   train_fraction_text)
 from .data.cameras import (distinct_cameras_text, FEATURE_SETS, is_camera_model, mismatch_text,
                            model_cameras, own_camera, predict_samples, sample_cameras,
-                           samples_camera_features, warn_if_foreign_camera)
+                           samples_camera_features, training_pitch, warn_if_foreign_camera)
 from .data.csv_io import read_samples_csv, write_rows_csv
 from .data.digest import sha256_of
 from .data.sources import add_source_arguments, load_samples, SAMPLE_INPUTS
@@ -176,20 +176,30 @@ def cmd_split(args):
           f'{len(test_idx)} test -> {args.test}')
 
 
-def _one_camera(args):
-    """Return the CameraModel of --camera/--distortion/--camera-pitch, or None."""
+def _one_camera(args, model):
+    """
+    Return the CameraModel of --camera/--distortion/--camera-pitch, or None.
+
+    Without --camera-pitch a camera model gets its training pitch, as the
+    node does with camera_pitch_deg at its default; stderr says which.
+    """
     if args.camera is None:
         if args.distortion is not None or args.camera_pitch is not None:
             raise FuzzyYawError('--distortion and --camera-pitch need --camera FX FY CX CY')
         return None
+    pitch, source = args.camera_pitch, '--camera-pitch'
+    if pitch is None:
+        pitch, source = training_pitch(model) if is_camera_model(model) else (0.0, 'default')
+    if is_camera_model(model):
+        print(f'note: camera pitch {pitch:g} deg ({source})', file=sys.stderr)
     fx, fy, cx, cy = args.camera
     return CameraModel(args.image[0], args.image[1], fx, fy, cx, cy,
-                       tuple(args.distortion or ()), 'plumb_bob', args.camera_pitch or 0.0)
+                       tuple(args.distortion or ()), 'plumb_bob', pitch)
 
 
 def _one_input(args, model):
     """Return (inputs for predict_one, shown names) of --box for this model."""
-    camera = _one_camera(args)
+    camera = _one_camera(args, model)
     if is_camera_model(model):
         if camera is None:
             raise FuzzyYawError('a camera-feature model needs the intrinsics: --camera FX FY '
@@ -252,7 +262,8 @@ def _add_camera_arguments(p):
                    help='plumb_bob distortion (default none)')
     p.add_argument('--camera-pitch', type=argtypes.finite, metavar='DEG',
                    help='camera mounting down-tilt, degrees, positive = looking down '
-                   '(default 0)')
+                   "(default: a camera-feature model's training pitch, as the node uses; "
+                   '0 for a paper model)')
 
 
 def _check_paths(args):

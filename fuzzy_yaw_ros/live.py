@@ -56,7 +56,7 @@ from .core.features import box_features_one, valid_image_size
 from .core.selection import POLICIES, select_target
 from .core.training_range import outside_one
 from .data.cameras import (describe_size, is_camera_model, mismatch_text, model_cameras,
-                           own_camera, size_mismatch_text)
+                           own_camera, size_mismatch_text, training_pitch)
 from .errors import InputError
 from .msgtypes import DETECTION_ARRAY, ROI, YOLO_ARRAY
 
@@ -500,10 +500,7 @@ class LivePipeline:
         p = self.settings['camera_pitch_deg']
         if p != PITCH_FROM_MODEL:
             return float(p), 'parameter camera_pitch_deg'
-        cams = model_cameras(self.model)
-        if cams:
-            return cams[0].pitch_deg, "the model file's training camera"
-        return 0.0, 'default (the model file records no camera)'
+        return training_pitch(self.model)
 
     def _refresh_camera(self):
         """Recompute the camera in force and the paper-model mismatch."""

@@ -300,3 +300,32 @@ def test_benchmark_pinhole_baseline_needs_intrinsics(tmp_path, sessions, capsys)
     assert cli.main(['benchmark', '--csv', str(old), '--models', 'pinhole', '--splits', '1',
                      '--out', str(tmp_path / 'b2')]) == 2
     assert 'needs the camera intrinsics' in capsys.readouterr().err
+
+
+@pytest.fixture
+def vga_camera_model(tmp_path, sessions, capsys):
+    """Fit a camera model on the vga60 session (pitch 25 deg)."""
+    out = tmp_path / 'cam.json'
+    assert cli.main(['fit', '--csv', str(_camera_csv(tmp_path / 'one.csv', sessions, ['vga60'])),
+                     '--model', 'sugeno', '--features', 'camera', '--out', str(out)]) == 0
+    capsys.readouterr()
+    return out
+
+
+def test_predict_defaults_to_the_camera_models_training_pitch_as_the_node_does(
+        vga_camera_model, sessions, capsys):
+    cam = sessions['vga60'][0]
+    argv = ['predict', '--model', str(vga_camera_model), '--box', '100', '100', '160', '150',
+            '--image', '640', '480', '--camera', str(cam.fx), str(cam.fy), str(cam.cx),
+            str(cam.cy)]
+    answers = {}
+    for extra in ([], ['--camera-pitch', '25'], ['--camera-pitch', '0']):
+        assert cli.main(argv + extra) == 0
+        out, err = capsys.readouterr()
+        answers[tuple(extra)] = float(out)
+        assert 'camera pitch' in err
+    assert answers[()] == answers[('--camera-pitch', '25')]
+    assert answers[()] != answers[('--camera-pitch', '0')]
+    assert cli.main(argv) == 0
+    assert "camera pitch 25 deg (the model file's training camera)" in capsys.readouterr().err
+

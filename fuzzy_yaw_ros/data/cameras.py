@@ -165,6 +165,14 @@ def is_camera_model(model):
     return getattr(model, 'feature_set', 'paper') == 'camera'   # (any model-like object)
 
 
+def training_pitch(model):
+    """(pitch_deg, where it comes from) of a model file: its training camera's mount, else 0."""
+    cams = model_cameras(model)
+    if cams:
+        return cams[0].pitch_deg, "the model file's training camera"
+    return 0.0, 'default (the model file records no camera)'
+
+
 def own_camera(model, camera):
     """Whether `camera` is one the model was fitted on (within the 2 % tolerance)."""
     return any(not m.differs_for_image_features(camera) for m in model_cameras(model))
