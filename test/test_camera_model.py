@@ -329,3 +329,17 @@ def test_predict_defaults_to_the_camera_models_training_pitch_as_the_node_does(
     assert cli.main(argv) == 0
     assert "camera pitch 25 deg (the model file's training camera)" in capsys.readouterr().err
 
+
+def test_evaluate_warns_when_level_data_meet_a_tilted_camera_model(
+        vga_camera_model, tmp_path, sessions, capsys):
+    tilted = _camera_csv(tmp_path / 'tilted.csv', sessions, ['vga60'])
+    assert cli.main(['evaluate', '--csv', str(tilted), '--model', str(vga_camera_model)]) == 0
+    assert 'warning' not in capsys.readouterr().err
+    level = tmp_path / 'level.csv'
+    level.write_text(tilted.read_text().replace(',25.0\n', ',0.0\n'))
+    assert read_samples_csv(level).cameras[0].pitch_deg == 0.0
+    assert cli.main(['evaluate', '--csv', str(level), '--model', str(vga_camera_model)]) == 0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["warning: the data's camera pitch is 0 deg (none recorded? give "
+                   '--camera-pitch DEG for a tilted camera); this camera model was fitted at '
+                   '25 deg']

@@ -173,6 +173,20 @@ def training_pitch(model):
     return 0.0, 'default (the model file records no camera)'
 
 
+def unrecorded_pitch_text(model, cameras):
+    """
+    Return a one-line warning when a tilted camera model meets data at pitch 0, or None.
+
+    Pitch 0 on every camera is what data without a recorded mount get, so a
+    camera model fitted at another pitch would silently be evaluated level.
+    """
+    fitted = training_pitch(model)[0]
+    if not cameras or fitted == 0.0 or any(c.pitch_deg != 0.0 for c in cameras):
+        return None
+    return (f"warning: the data's camera pitch is 0 deg (none recorded? give --camera-pitch "
+            f'DEG for a tilted camera); this camera model was fitted at {fitted:g} deg')
+
+
 def own_camera(model, camera):
     """Whether `camera` is one the model was fitted on (within the 2 % tolerance)."""
     return any(not m.differs_for_image_features(camera) for m in model_cameras(model))
@@ -199,10 +213,12 @@ def predict_samples(model, samples):
 
 
 def warn_if_foreign_camera(model, samples, stream):
-    """Print the paper-model camera mismatch warning (one line) when it applies."""
+    """Print the one-line warning when the model meets another camera (or mount), if any."""
+    cameras = [c for c, _ in sample_cameras(samples)]
     if is_camera_model(model):
-        return None
-    text = mismatch_text(model_cameras(model), [c for c, _ in sample_cameras(samples)])
+        text = unrecorded_pitch_text(model, cameras)
+    else:
+        text = mismatch_text(model_cameras(model), cameras)
     if text:
         print(text, file=stream)
     return text
