@@ -33,3 +33,15 @@ def package_and_name(msgtype):
     """Split 'vision_msgs/msg/Detection2DArray' into ('vision_msgs', 'Detection2DArray')."""
     package, _, name = msgtype.split('/')
     return package, name
+
+
+# How to make a message package importable (none is on the Python package index).
+HOW_TO_GET = {
+    'vision_msgs': "install ROS 2 Jazzy's ros-jazzy-vision-msgs from the ROS apt repository "
+                   '(or build vision_msgs in a colcon workspace) and source its setup.bash '
+                   "first; in this repository's pip venv, `source .cache/vision_msgs/env.sh` "
+                   '(the test-only build that scripts/test.sh and scripts/demo.sh make); '
+                   'vision_msgs is not on the Python package index',
+    'yolo_msgs': "build yolo_ros's yolo_msgs in a colcon workspace and source its "
+                 'install/setup.bash first',
+}

@@ -17,6 +17,7 @@
 import csv
 import json
 import math
+import sys
 
 from fuzzy_yaw_ros import cli
 from fuzzy_yaw_ros.core import load_model
@@ -300,3 +301,14 @@ def test_fly_record_writes_a_recording_that_evaluate_reads(tmp_path, capsys):
     assert cli.main(['fly', '--out', str(tmp_path / 'again'), '--seconds', '2', '--record',
                      str(bag)]) == 2
     assert 'exists' in capsys.readouterr().err
+
+
+def test_live_flight_without_vision_msgs_says_how_to_get_it(monkeypatch):
+    from fuzzy_yaw_ros.ros.flight_live import fly_live, LiveFlightError
+    monkeypatch.setitem(sys.modules, 'vision_msgs.msg', None)  # as in a bare pip venv
+    with pytest.raises(LiveFlightError) as exc:
+        fly_live(None, None, None)
+    text = str(exc.value)
+    for words in ('vision_msgs package is not importable here', 'ros-jazzy-vision-msgs',
+                  'colcon workspace', 'source .cache/vision_msgs/env.sh'):
+        assert words in text

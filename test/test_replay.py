@@ -97,7 +97,7 @@ def test_replay_without_vision_msgs_says_so_first_and_how_to_get_it(small_bag):
     for words in ('instead of the recorded vision_msgs/msg/Detection2DArray',
                   'to send Detection2DArray:', 'ros-jazzy-vision-msgs', 'ROS apt repository',
                   'build vision_msgs in a colcon workspace', 'source its setup.bash',
-                  'not on the Python package index'):
+                  'not on the Python package index', 'source .cache/vision_msgs/env.sh'):
         assert words in lines[0]
     assert sum('RegionOfInterest' in line for line in lines if line.startswith('note:')) == 1
     got, expected, diff, n = _numbers(proc.stdout)

@@ -537,3 +537,14 @@ def test_ctrl_c_while_starting_is_no_traceback(needle):
     assert needle in text, text
     assert 'Traceback' not in text and 'KeyboardInterrupt' not in text, text
     assert status == 0, text
+
+
+def test_detection2d_array_without_vision_msgs_says_how_to_get_it(ros, model_files,
+                                                                  monkeypatch):
+    monkeypatch.setitem(sys.modules, 'vision_msgs.msg', None)  # as in a bare pip venv
+    with pytest.raises(yn.StartupError) as exc:
+        make_node(ros, model_files['sugeno'], detection_type='detection2d_array')
+    text = str(exc.value)
+    for words in ('needs the vision_msgs package', 'ros-jazzy-vision-msgs', 'colcon workspace',
+                  'source .cache/vision_msgs/env.sh', 'detection_type:=roi'):
+        assert words in text

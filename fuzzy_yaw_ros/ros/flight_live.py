@@ -30,6 +30,7 @@ import time
 from types import SimpleNamespace
 
 from ..errors import FuzzyYawError
+from ..msgtypes import HOW_TO_GET
 
 MATCH_TIMEOUT_S = 30.0
 
@@ -210,7 +211,8 @@ def fly_live(scn, controller, settings, progress=None):
     det_cls = _message_class(DETECTION_ARRAY)
     if det_cls is None:
         raise LiveFlightError('--live publishes vision_msgs/msg/Detection2DArray: the '
-                              'vision_msgs package is not importable here')
+                              'vision_msgs package is not importable here; to get it: '
+                              + HOW_TO_GET['vision_msgs'])
     ctx = rclpy.Context()
     rclpy.init(context=ctx, args=[])
     link = None

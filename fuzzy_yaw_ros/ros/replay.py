@@ -64,6 +64,7 @@ from ..data.sources import config_from_args, max_message_bytes
 from ..errors import BagReadError, DataFileError, ReplayError
 from ..live import (candidates_from_roi, candidates_from_yolo, default_model_path,
                     default_settings, DETECTION_MSGTYPES, from_output, LivePipeline)
+from ..msgtypes import HOW_TO_GET
 
 WINDOW = 40  # messages in flight beyond the last answered one (< the node's reliable depth)
 STALL_S = 0.05       # a run of frames without targets: assume consumed after this long
@@ -117,17 +118,6 @@ def _recorded_topics(bags, config, max_bytes=DEFAULT_MAX_MESSAGE_BYTES):
 
 # Recorded detection type -> the node's detection_type.
 NODE_DETECTION_TYPE = {msgtype: kind for kind, msgtype in DETECTION_MSGTYPES.items()}
-
-
-# How to make a recorded detection type's message package importable (none is on the
-# Python package index).
-HOW_TO_GET = {
-    'vision_msgs': "install ROS 2 Jazzy's ros-jazzy-vision-msgs from the ROS apt repository "
-                   '(or build vision_msgs in a colcon workspace) and source its setup.bash '
-                   'before running replay; vision_msgs is not on the Python package index',
-    'yolo_msgs': "build yolo_ros's yolo_msgs in a colcon workspace and source its "
-                 'install/setup.bash before running replay',
-}
 
 
 def roi_notice(det_type, roi_given):

@@ -72,7 +72,7 @@ from ..errors import FuzzyYawError, StartupError
 from ..live import (candidates_from_detections, candidates_from_roi, candidates_from_yolo,
                     check_setting, convention_text, default_model_path, DETECTION_MSGTYPES,
                     LivePipeline, NO_IMAGE_SIZE, NO_INTRINSICS, RELIABLE_INPUT_DEPTH, SETTINGS)
-from ..msgtypes import package_and_name
+from ..msgtypes import HOW_TO_GET, package_and_name
 
 # What the node says once when frames wait for the camera topic.
 WAITING_FOR_CAMERA = {
@@ -165,8 +165,8 @@ class YawWiring:
             self._input_class = getattr(importlib.import_module(f'{package}.msg'), class_name)
         except ImportError as exc:
             raise StartupError(f"detection_type {settings['detection_type']} needs the "
-                               f'{package} package ({exc}); install it or set '
-                               'detection_type:=roi') from None
+                               f'{package} package ({exc}): {HOW_TO_GET[package]}; '
+                               'or set detection_type:=roi') from None
         clock = self.get_clock()
         self.pipeline = LivePipeline(model, settings, now_ns=lambda: clock.now().nanoseconds)
         self._warned = set()   # of WAITING_FOR_CAMERA's reasons
