@@ -19,6 +19,7 @@ Target (issue 5): under 2 minutes on the development machine. Run:
     .venv/bin/python bench/bench_benchmark.py [N]
 """
 
+import argparse
 import json
 import os
 import sys
@@ -51,4 +52,7 @@ def run(n=6000):
 
 
 if __name__ == '__main__':
-    run(int(sys.argv[1]) if len(sys.argv) > 1 else 6000)
+    ap = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
+    ap.add_argument('n', nargs='?', type=int, default=6000,
+                    help='synthetic samples (default 6000)')
+    run(ap.parse_args().n)

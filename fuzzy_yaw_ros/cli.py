@@ -67,7 +67,8 @@ def _fit_model(kind, features, samples):
     if features == 'camera':
         if kind != 'sugeno':
             raise FuzzyYawError('--features camera has a sugeno model only (--model sugeno)')
-        model = CameraSugenoYaw().fit(samples_camera_features(samples), samples.yaw_deg)
+        model = CameraSugenoYaw().fit(samples_camera_features(samples, '--features camera'),
+                                      samples.yaw_deg)
     else:
         if len(cams) > 1:
             print(f'warning: fitting paper (image-normalised) features on {len(cams)} '

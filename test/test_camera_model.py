@@ -343,3 +343,12 @@ def test_evaluate_warns_when_level_data_meet_a_tilted_camera_model(
     assert err == ["warning: the data's camera pitch is 0 deg (none recorded? give "
                    '--camera-pitch DEG for a tilted camera); this camera model was fitted at '
                    '25 deg']
+
+
+def test_evaluate_of_a_camera_model_without_intrinsics_names_the_model(
+        vga_camera_model, tmp_path, sessions, capsys):
+    old = _camera_csv(tmp_path / 'old.csv', sessions, ['vga60'], with_cameras=False)
+    assert cli.main(['evaluate', '--csv', str(old), '--model', str(vga_camera_model)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and 'this camera-feature model needs the camera intrinsics' in err[0]
+    assert '--features' not in err[0]

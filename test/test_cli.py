@@ -16,6 +16,7 @@
 
 import csv
 import json
+from pathlib import Path
 import subprocess
 import sys
 
@@ -349,3 +350,21 @@ def test_a_model_file_with_an_unknown_label_convention_is_refused(tmp_path, samp
     path.write_text(json.dumps(data))
     with pytest.raises(ModelFileError, match='label_convention.positive'):
         load_model(path)
+
+
+def test_bench_benchmark_help_is_a_usage_not_a_traceback():
+    proc = subprocess.run([sys.executable, 'bench/bench_benchmark.py', '--help'],
+                          cwd=Path(__file__).resolve().parents[1], capture_output=True,
+                          text=True, timeout=60)
+    assert proc.returncode == 0 and proc.stdout.startswith('usage:'), proc.stderr
+
+
+def test_fly_help_names_the_mix_kinds_apart_from_the_scenarios(capsys):
+    from fuzzy_yaw_ros.eval.flight import LEG_KINDS, SCENARIOS
+    with pytest.raises(SystemExit):
+        main(['fly', '--help'])
+    text = ' '.join(capsys.readouterr().out.split())
+    mix = text[text.index('--mix KIND=W,...'):]
+    assert all(kind in mix for kind in LEG_KINDS)
+    assert 'waypoint' not in SCENARIOS and 'not the arena scenario' in mix
+    assert 'mixed (all of them' not in text

@@ -276,7 +276,7 @@ def test_refuses_to_overwrite_unless_forced(tmp_path, capsys):
     out.mkdir()
     (out / 'keep.txt').write_text('mine')
     assert run(out, seconds=2) == 2
-    assert 'not empty' in capsys.readouterr().err
+    assert 'not empty (--force replaces it)' in capsys.readouterr().err
     assert [p.name for p in out.iterdir()] == ['keep.txt']
     assert run(out, '--force', seconds=2) == 0
     assert sorted(p.name for p in out.iterdir()) == ['bag.mcap', 'metadata.yaml']

@@ -116,9 +116,9 @@ def require_cameras(samples, what='--features camera'):
         raise DataFileError(f'{source}: {what} needs the box columns x1,y1,x2,y2')
 
 
-def samples_camera_features(samples):
+def samples_camera_features(samples, what='this camera-feature model'):
     """(N, 5) camera features of the samples: one undistortion batch per camera."""
-    require_cameras(samples)
+    require_cameras(samples, what)
     out = np.empty((len(samples), 5))
     for k, cam in enumerate(samples.cameras):
         rows = np.flatnonzero(samples.camera_index == k)

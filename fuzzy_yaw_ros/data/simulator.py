@@ -682,7 +682,7 @@ def write_bag(sim: 'Simulation', out: str | os.PathLike, storage: str = 'mcap',
     if out.exists() and not out.is_dir():
         raise SettingsError(f'{out}: exists and is not a directory')
     if out.is_dir() and any(out.iterdir()) and not force:
-        raise SettingsError(f'{out}: directory exists and is not empty (force replaces it)')
+        raise SettingsError(f'{out}: directory exists and is not empty (--force replaces it)')
     compression, mode = _compression(storage, compression)
     cfg = sim.config
     store = default_typestore()

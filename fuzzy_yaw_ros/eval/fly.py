@@ -78,8 +78,8 @@ def register(subparsers):
     g = p.add_argument_group('closed loop')
     g.add_argument('--scenario', choices=SCENARIOS, default=d.scenario,
                    help="UGV motion: arena (the simulator's random waypoints), crossing (fast "
-                   'across the line of sight), stop_reverse, close_pass, or mixed (all of '
-                   f'them; default {d.scenario})')
+                   'across the line of sight), stop_reverse, close_pass, or mixed (legs of '
+                   f'the --mix kinds; default {d.scenario})')
     g.add_argument('--gain', type=float, default=d.gain, metavar='K',
                    help=f'yaw-rate command per radian of correction, 1/s (default {d.gain:g})')
     g.add_argument('--max-yaw-rate-deg-s', type=float, default=d.max_yaw_rate_deg_s,
@@ -111,8 +111,9 @@ def register(subparsers):
                    help='scripted UGV: turn rate in place between legs (default '
                    f'{d.ugv_turn_rate_deg_s:g})')
     g.add_argument('--mix', default=','.join(f'{k}={w:g}' for k, w in d.mix),
-                   metavar='KIND=W,...', help='leg kinds and weights of the mixed scenario '
-                   '(default %(default)s)')
+                   metavar='KIND=W,...', help='leg kinds and weights of the mixed scenario: '
+                   'waypoint (a scripted leg to a random goal; not the arena scenario), '
+                   'crossing, stop_reverse, close_pass (default %(default)s)')
     g.add_argument('--standoff-m', type=float, default=d.standoff_m,
                    help='also translate (on motion capture) to keep this distance from the '
                    'UGV; 0 = hover in place (default)')

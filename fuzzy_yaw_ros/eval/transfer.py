@@ -71,7 +71,7 @@ def run_transfer(sessions, models=MODELS, seed=0):
     `sessions`: list of (name, Samples), each with known cameras.
     """
     for _, s in sessions:
-        samples_camera_features(s)      # every session needs its intrinsics
+        samples_camera_features(s, 'transfer')  # every session needs its intrinsics
     n = len(sessions)
     matrix = {m: [[None] * n for _ in range(n)] for m in models}
     for i, (_, train) in enumerate(sessions):
