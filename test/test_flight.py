@@ -21,6 +21,7 @@ import sys
 
 from fuzzy_yaw_ros import cli
 from fuzzy_yaw_ros.core import load_model
+from fuzzy_yaw_ros.data.csv_io import read_samples_csv
 from fuzzy_yaw_ros.data.simulator import SimConfig
 from fuzzy_yaw_ros.eval.flight import (controllers_from, flight_metrics, FlightConfig, fly,
                                        in_process_node, make_scenario, write_flight_bag)
@@ -290,11 +291,18 @@ def test_fly_record_writes_a_recording_that_evaluate_reads(tmp_path, capsys):
     need('matplotlib')
     bag, out = tmp_path / 'bag', tmp_path / 'fly'
     assert cli.main(['fly', '--out', str(out), '--seconds', '5', '--controllers', 'oracle,none',
-                     '--record', str(bag), '--record-controller', 'oracle']) == 0
+                     '--record', str(bag), '--record-controller', 'oracle',
+                     '--camera-pitch-deg', '21']) == 0
     res = json.loads((out / 'results.json').read_text())
     assert res['record']['controller'] == 'oracle'
     assert res['record']['messages']['/detections'] == res['controllers']['oracle']['n_frames']
+    assert res['record']['messages']['/tf_static'] == 1
     capsys.readouterr()
+    # extract finds the flight's camera mount on /tf_static.
+    assert cli.main(['extract', str(bag), '--out', str(tmp_path / 'flight.csv')]) == 0
+    assert 'camera pitch: 21 deg from /tf_static' in capsys.readouterr().err
+    cam, = read_samples_csv(tmp_path / 'flight.csv').cameras
+    assert cam.pitch_deg == pytest.approx(21.0, abs=1e-9)
     assert cli.main(['evaluate', str(bag), '--model', SUGENO]) == 0
     assert 'MAE' in capsys.readouterr().out
     # A second flight does not overwrite the recording.

@@ -876,7 +876,8 @@ def write_flight_bag(scn, flight, out):
 
     The poses are the flight's true ones plus the scenario's motion-capture
     noise, the detections and CameraInfo those the node got, so `extract`
-    labels each frame with (up to that noise) the bearing the flight knows.
+    labels each frame with (up to that noise) the bearing the flight knows, and
+    the camera mount goes on /tf_static, so `extract` finds the pitch.
     """
     from ..data.simulator import Simulation, write_bag
     sim = scn.sim
@@ -890,4 +891,4 @@ def write_flight_bag(scn, flight, out):
         scn.pose_recv[0], scn.pose_recv[1], scn.frame_t,
         scn.frame_t + sim.camera_clock_offset_ms / 1e3, scn.frame_recv, scn.info_recv,
         flight.detections, flight.ugv_box, flight.bearing_deg, flight.visible_fraction)
-    return write_bag(record, out)
+    return write_bag(record, out, tf_static='/tf_static')  # the mount, as simulate --tf-static
