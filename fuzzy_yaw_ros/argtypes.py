@@ -23,6 +23,7 @@ cli.main checks with atomic.check_outputs.
 
 import argparse
 import math
+import shlex
 
 
 def _number(text, kind=float):
@@ -93,3 +94,22 @@ def paths(inputs, outputs, directories=()):
     """Return set_defaults() keywords naming a command's input and output arguments."""
     return {'input_args': tuple(inputs), 'output_args': tuple(outputs),
             'output_dirs': tuple(directories)}
+
+
+def recorded_command(args, drop=('--out',)):
+    """
+    Return the command line as given ('fuzzy-yaw fit ...'), for provenance.
+
+    Every option that shaped the result is kept (an option rebuilt by hand gets
+    forgotten); where the result was written (`drop`) is not part of it.
+    """
+    words, skip = [], False
+    for word in args.command_line:
+        if skip:
+            skip = False
+            continue
+        if word.split('=', 1)[0] in drop:
+            skip = '=' not in word
+            continue
+        words.append(word)
+    return shlex.join(['fuzzy-yaw', *words])

@@ -90,10 +90,7 @@ def cmd_fit(args):
         'source': samples.source,
         'n_samples': len(samples),
         'training_metrics': train,
-        'command': ' '.join(['fuzzy-yaw fit'] + (['--csv', args.csv] if args.csv else args.bags)
-                            + ['--model', args.model]
-                            + (['--features', args.features] if args.features != 'paper'
-                               else [])),
+        'command': argtypes.recorded_command(args),
         'fitted_on': 'all samples',
     }
     provenance.update(samples.provenance or {})
@@ -389,6 +386,7 @@ def main(argv=None, release_signals=None):
         if release_signals is not None:  # a signal held meanwhile is raised here
             signal.pthread_sigmask(signal.SIG_SETMASK, release_signals)
         args = parser.parse_args(argv)
+        args.command_line = tuple(sys.argv[1:] if argv is None else argv)  # for provenance
         who = f'fuzzy-yaw {args.command}'
         _check_paths(args)
         args.func(args)

@@ -38,6 +38,16 @@ def run(capsys, *argv):
     return rc, out, err
 
 
+def test_provenance_records_the_command_but_not_where_it_wrote(capsys, tmp_path, samples):
+    for out_option in (['--out', str(tmp_path / 'a b.json')], [f'--out={tmp_path}/c.json']):
+        rc, _, _ = run(capsys, 'fit', '--csv', samples, '--model', 'sugeno', *out_option,
+                       '--label-mode', 'relative')
+        assert rc == 0
+        path = out_option[-1].split('=', 1)[-1]
+        assert load_model(path).provenance['command'] == (
+            f'fuzzy-yaw fit --csv {samples} --model sugeno --label-mode relative')
+
+
 def test_split_fit_evaluate_predict_explain(capsys, tmp_path, samples):
     tr, te = tmp_path / 'train.csv', tmp_path / 'test.csv'
     rc, out, _ = run(capsys, 'split', '--csv', samples, '--seed', 3, '--train', tr, '--test', te)

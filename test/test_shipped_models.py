@@ -33,8 +33,7 @@ def test_shipped_model_is_refit_from_the_sample_bag(name, kind, extra, tmp_path,
                                                     capsys):
     monkeypatch.chdir(REPO)      # provenance records the bag path relative to the repo
     out = tmp_path / f'{name}.json'
-    assert main(['fit', 'bags/sample_arena', '--camera-pitch', '25', '--model', kind, *extra,
-                 '--out', str(out)]) == 0
+    assert main(['fit', 'bags/sample_arena', '--model', kind, *extra, '--out', str(out)]) == 0
     shipped = json.loads((REPO / 'params' / f'{name}.json').read_text())
     refit = json.loads(out.read_text())
     assert refit == shipped, ('params/%s.json is stale: run scripts/fit_shipped_models.sh' % name)
@@ -44,6 +43,9 @@ def test_shipped_model_is_refit_from_the_sample_bag(name, kind, extra, tmp_path,
     prov = shipped['provenance']
     assert prov['recordings'] == ['bags/sample_arena'] and prov['n_samples'] > 6000
     assert len(prov['recordings_sha256']['bags/sample_arena']) == 64
+    # the command that made it, whole, reproduces it: the pitch comes from the bag's /tf_static
+    assert prov['command'] == ' '.join(['fuzzy-yaw', 'fit', 'bags/sample_arena', '--model', kind,
+                                        *extra])
 
 
 def test_shipped_models_load_and_predict():

@@ -19,20 +19,20 @@ rosbag2_bagfile_information:
       "/vicon/ugv/ugv"}, "uav_heading_deg": 0.0, "uav_heading_drift_deg_s": 0.0, "uav_position":
       [0.0, 0.0, 1.35], "ugv_size": [0.45, 0.35, 0.25], "ugv_speed_m_s": [0.15, 0.9]}'
   duration:
-    nanoseconds: 229999775472
+    nanoseconds: 230003712885
   files:
   - duration:
-      nanoseconds: 229999775472
-    message_count: 59790
+      nanoseconds: 230003712885
+    message_count: 59791
     path: sample_arena.mcap
     starting_time:
-      nanoseconds_since_epoch: 1717243200003937413
-  message_count: 59790
+      nanoseconds_since_epoch: 1717243200000000000
+  message_count: 59791
   relative_file_paths:
   - sample_arena.mcap
   ros_distro: rosbags
   starting_time:
-    nanoseconds_since_epoch: 1717243200003937413
+    nanoseconds_since_epoch: 1717243200000000000
   storage_identifier: mcap
   topics_with_message_count:
   - message_count: 23001
@@ -67,4 +67,27 @@ rosbag2_bagfile_information:
       type: vision_msgs/msg/Detection2DArray
       type_description_hash: 
         RIHS01_214274120007f4a683866481336b70310268cfa107aebe9d594a6acf75bda968
+  - message_count: 1
+    topic_metadata:
+      name: /tf_static
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 0
+          sec: 0
+        depth: 1
+        durability: transient_local
+        history: keep_last
+        lifespan:
+          nsec: 0
+          sec: 0
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 0
+          sec: 0
+        reliability: reliable
+      serialization_format: cdr
+      type: tf2_msgs/msg/TFMessage
+      type_description_hash: 
+        RIHS01_e369d0f05a23ae52508854b66f6aa0437f3449d652e8cbf22d5abe85d020f087
   version: 9

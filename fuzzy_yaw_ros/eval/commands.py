@@ -140,9 +140,7 @@ def cmd_benchmark(args):
     if args.bags:
         meta['bags'] = list(args.bags)
     meta.update(samples.provenance or {})
-    meta['command'] = 'fuzzy-yaw benchmark ' + ' '.join(
-        (list(args.bags) if args.bags else ['--csv', args.csv]) +
-        ['--splits', str(args.splits), '--seed', str(args.seed), '--models', ','.join(models)])
+    meta['command'] = argtypes.recorded_command(args)
 
     t_start = time.perf_counter()
     bar = StepBar(args.splits * len(models), desc='benchmark', unit='fit')
