@@ -45,7 +45,8 @@ from .core.training_range import (outside_inputs_text, outside_one, outside_rows
                                   train_fraction_text)
 from .data.cameras import (distinct_cameras_text, FEATURE_SETS, is_camera_model, mismatch_text,
                            model_cameras, own_camera, predict_samples, sample_cameras,
-                           samples_camera_features, training_pitch, warn_if_foreign_camera)
+                           sample_inputs, samples_camera_features, training_pitch,
+                           warn_if_foreign_camera)
 from .data.csv_io import read_samples_csv, write_rows_csv
 from .data.digest import sha256_of
 from .data.sources import add_source_arguments, load_samples, SAMPLE_INPUTS
@@ -133,7 +134,8 @@ def cmd_evaluate(args):
     _check_label_mode(args, model)
     samples = load_samples(args)
     warn_if_foreign_camera(model, samples, sys.stderr)
-    pred, side = predict_samples(model, samples)
+    inputs = sample_inputs(model, samples)
+    pred, side = predict_samples(model, samples, inputs)
     metrics = compute_metrics(samples.yaw_deg, pred, side, model.train_cx_median_,
                               to_right=conventions.TO_RIGHT[model.label_mode])
     with all_or_none():
@@ -154,13 +156,12 @@ def cmd_evaluate(args):
         print(f'note: {samples.label_mode} labels against a {model.label_mode} model, as asked '
               f'with --label-mode')
     print(format_metrics(metrics))
-    print(_outside_line(model, samples))
+    print(_outside_line(model, inputs))
 
 
-def _outside_line(model, samples):
-    """Return how many samples lie outside the model's training range, and what is normal."""
-    X = samples_camera_features(samples) if is_camera_model(model) else samples.X
-    out = outside_rows(model, X)
+def _outside_line(model, inputs):
+    """Return how many input rows lie outside the model's training range, and what is normal."""
+    out = outside_rows(model, inputs)
     return outside_text(int(out.sum()), len(out), model.train_out_of_range_fraction_)
 
 

@@ -192,18 +192,24 @@ def own_camera(model, camera):
     return any(not m.differs_for_image_features(camera) for m in model_cameras(model))
 
 
-def predict_samples(model, samples):
+def sample_inputs(model, samples):
+    """Return the rows `model` takes: the paper features, or the camera features."""
+    return samples_camera_features(samples) if is_camera_model(model) else samples.X
+
+
+def predict_samples(model, samples, inputs=None):
     """
     (yaw_pred, side_input) of any model on samples.
 
     side_input is what side consistency compares with the train median: c_x
     for paper models, the pinhole bearing for camera models. Camera models get
     one feature batch per camera and the border correction only on their own
-    training cameras.
+    training cameras. `inputs`: sample_inputs(model, samples), when the caller
+    already has them (the undistortion is not done twice).
     """
     if not is_camera_model(model):
         return model.predict(samples.X), samples.X[:, 0]
-    F = samples_camera_features(samples)
+    F = sample_inputs(model, samples) if inputs is None else inputs
     pred = np.empty(len(samples))
     for k, cam in enumerate(samples.cameras):
         rows = samples.camera_index == k
