@@ -171,13 +171,20 @@ def plan_messages(bags, det_topic, det_type, cam_topic, image_size, send_roi, se
             return stamp.sec * NS + stamp.nanosec, candidates_from_yolo(msg)
     else:
         decode_detections = Detection2DArrayDecoder().decode
+
+    def decode(msgtype, log_ns, raw):
+        """Decode one message: CameraInfo fields, or (stamp_ns, candidates) of detections."""
+        if msgtype == CAMERA_INFO:
+            return decode_camera_info(raw)
+        if msgtype == ROI:   # no header: the log time stands in for the stamp
+            return log_ns, candidates_from_roi(*decode_region_of_interest(raw),
+                                               settings['class_id'])
+        return decode_detections(raw)
+
     undecodable = collections.Counter()
     for topic, msgtype, log_ns, raw in _read(bags, topics, salvage, max_bytes, losses):
         try:
-            decoded = decode_camera_info(raw) if msgtype == CAMERA_INFO else \
-                (log_ns, candidates_from_roi(*decode_region_of_interest(raw),
-                                             settings['class_id'])) if msgtype == ROI else \
-                decode_detections(raw)
+            decoded = decode(msgtype, log_ns, raw)
         except Exception as exc:  # the decoders raise struct.error, DecodeError and more
             if not salvage:
                 raise DataFileError(f'{topic}: the message at log time {log_ns} ns cannot be '
