@@ -685,7 +685,7 @@ class LivePipeline:
                 f'{c.out_of_range / c.accepted:.4f}' if c.accepted else '0',
             # What is normal: the training set's own share outside the same box.
             'out_of_training_range_fraction_train': _fraction_text(
-                getattr(self.model, 'train_out_of_range_fraction_', None)),
+                self.model.train_out_of_range_fraction_),
             'latency_p50_us': f'{_percentile(lat, 0.5) * 1e6:.1f}',
             'latency_p99_us': f'{_percentile(lat, 0.99) * 1e6:.1f}',
             'latency_max_us': f'{(lat[-1] if lat else float("nan")) * 1e6:.1f}',

@@ -567,6 +567,7 @@ class _ModelStandIn:
 
     provenance = {}
     label_mode = 'relative'  # its bearings are in model space (core.conventions)
+    train_out_of_range_fraction_ = None   # no training set: its own share is unknown
 
     @staticmethod
     def training_box():
