@@ -39,7 +39,7 @@ import math
 
 import numpy as np
 
-from .features import box_features, DEGENERATE, model_inputs
+from .features import box_features, DEGENERATE
 from ..errors import InputError
 
 # CameraInfo distortion models we undistort, and how many coefficients each takes
@@ -49,7 +49,7 @@ PLUMB_BOB_NAMES = ('k1', 'k2', 'p1', 'p2', 'k3')
 CAMERA_INPUTS = ('bearing', 'area', 'aspect_ratio')
 CAMERA_FEATURE_NAMES = ('bearing', 'elevation', 'area', 'aspect_ratio', 'at_border')
 # Where the model inputs and the border flag sit in camera_features' rows.
-CAMERA_COLUMNS = [CAMERA_FEATURE_NAMES.index(name) for name in CAMERA_INPUTS]
+CAMERA_INPUT_COLUMNS = [CAMERA_FEATURE_NAMES.index(name) for name in CAMERA_INPUTS]
 AT_BORDER = CAMERA_FEATURE_NAMES.index('at_border')
 # A box this close to an image edge (fraction of the size) is probably cut by the border:
 # its centre is not the target's, in a way that depends on where that camera's edges are.
@@ -321,11 +321,6 @@ def camera_features(boxes, camera):
                          f'({camera.describe()}): the ray points at or behind the horizon '
                          f'plane or the lens model folds it', row=row, reason=DEGENERATE)
     return out
-
-
-def camera_inputs(features):
-    """Return the (N, 3) model inputs (bearing, area, aspect_ratio) of camera_features output."""
-    return model_inputs(features)
 
 
 def camera_features_one(x1, y1, x2, y2, camera):

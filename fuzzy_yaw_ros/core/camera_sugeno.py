@@ -36,7 +36,7 @@ make it transfer to cameras it was not fitted on:
 
 import numpy as np
 
-from .camera import AT_BORDER, BORDER_FRACTION, CAMERA_COLUMNS, CAMERA_INPUTS
+from .camera import AT_BORDER, BORDER_FRACTION, CAMERA_INPUT_COLUMNS, CAMERA_INPUTS
 from .estimator import YawModel
 from .features import validate_training_set
 from .rules import antecedent_names, N_RULES
@@ -104,11 +104,11 @@ class CameraSugenoYaw(YawModel):
 
     kind = 'sugeno'
     feature_set = FEATURE_SET
-    box_columns = (0, 2, 3)   # bearing, area, aspect_ratio of the camera_features() rows
+    box_columns = tuple(CAMERA_INPUT_COLUMNS)   # the inputs' columns in camera_features() rows
 
     def fit(self, F, y):
         F = np.asarray(F, dtype=float)
-        X = F[:, CAMERA_COLUMNS]
+        X = F[:, CAMERA_INPUT_COLUMNS]
         X, y = validate_training_set(X, y)
         border = F[:, AT_BORDER] > 0
         inner = ~border if (~border).sum() >= 2 else np.ones(len(X), bool)
@@ -131,7 +131,7 @@ class CameraSugenoYaw(YawModel):
     def residual(self, F, own_camera=True):
         """Return the learned correction (degrees) added to each row's pinhole bearing."""
         F = np.asarray(F, dtype=float).reshape(-1, 5)
-        X = F[:, CAMERA_COLUMNS]
+        X = F[:, CAMERA_INPUT_COLUMNS]
         r = self.interior_.predict(self._clamp(X, self.interior_))
         border = F[:, AT_BORDER] > 0
         if border.any():
