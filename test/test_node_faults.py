@@ -15,7 +15,7 @@
 """
 yaw_node under faults.
 
-Each case's behaviour is the one the module docstrings of fuzzy_yaw_ros/live.py and ros/yaw_node.py
+Each case's behaviour is the one the module docstrings of fuzzy_yaw_ros/live/ and ros/yaw_node.py
 define (and the README's Reliability section documents).
 """
 

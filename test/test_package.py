@@ -62,7 +62,7 @@ def test_every_import_has_its_run_dependency():
 
 
 def test_the_node_does_not_import_opencv_and_does_not_depend_on_it():
-    node_files = list((PACKAGE / 'ros').glob('*.py')) + [PACKAGE / 'live.py']
+    node_files = list((PACKAGE / 'ros').glob('*.py')) + list((PACKAGE / 'live').glob('*.py'))
     assert 'cv2' not in imported_top_level(node_files)
     assert 'python3-opencv' not in depends('exec_depend')
     assert {'launch', 'launch_ros'} <= depends('exec_depend')  # the installed launch file

@@ -22,11 +22,18 @@ nearest the previous target's. Ties go to the earliest candidate.
 """
 
 from collections.abc import Sequence
+from typing import NamedTuple
 
 POLICIES = ('highest_score', 'largest_area', 'nearest_previous')
 
-# (class_id, score, (x1, y1, x2, y2) in pixels); a NamedTuple of that shape fits too.
-Candidate = tuple[str, float, tuple[float, float, float, float]]
+
+class Candidate(NamedTuple):
+    """One detection hypothesis: what select_target chooses among (a plain tuple fits too)."""
+
+    class_id: str
+    score: float
+    box: tuple[float, float, float, float]  # x1, y1, x2, y2 in pixels
+
 
 # Why a frame produced no target.
 NO_DETECTIONS = 'no_detections'

@@ -1,0 +1,50 @@
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The live pipeline the node, replay and fly share (no rclpy), one module per seam.
+
+  settings     the node's parameters (SETTINGS: the one table) and the shipped params/
+  candidates   detection messages -> candidates -> the frame's target (box guards, selection)
+  stamps       the detection-stamp rule (order, clock jumps)
+  output       the output convention (REP-103 radians by default)
+  diagnostics  the counters and the node's diagnostics
+  pipeline     LivePipeline: one frame in, one yaw (or a counted reason) out
+
+The public names of every part are importable from here.
+"""
+
+from .candidates import (ALL_BOXES_INVALID, candidates_from_detections, candidates_from_roi,
+                         candidates_from_yolo, decide_target, TargetDecision)
+from .diagnostics import Counters, LATENCY_WINDOW
+from .output import convention_text, from_output, to_output
+from .pipeline import (FrameResult, LivePipeline, NO_IMAGE_SIZE, NO_INTRINSICS,
+                       NON_FINITE_OUTPUT, NOT_A_FRAME_NOW)
+from .settings import (check_setting, DEFAULT_MODEL, default_model_path, default_settings,
+                       DETECTION_MSGTYPES, DETECTION_TYPES, INPUT_QOS, LOST_BEHAVIORS, PACKAGE,
+                       PAPER_MODEL, param_dirs, PITCH_FROM_MODEL, RELIABLE_INPUT_DEPTH, Setting,
+                       SETTINGS, SIGNS, SMOOTHING, UNITS)
+from .stamps import OUT_OF_ORDER, STAMP_JUMP, StampOrder, TOO_OLD
+from ..core.selection import Candidate
+
+__all__ = [
+    'ALL_BOXES_INVALID', 'Candidate', 'candidates_from_detections', 'candidates_from_roi',
+    'candidates_from_yolo', 'check_setting', 'convention_text', 'Counters', 'decide_target',
+    'DEFAULT_MODEL', 'default_model_path', 'default_settings', 'DETECTION_MSGTYPES',
+    'DETECTION_TYPES', 'FrameResult', 'from_output', 'INPUT_QOS', 'LATENCY_WINDOW',
+    'LivePipeline', 'LOST_BEHAVIORS', 'NO_IMAGE_SIZE', 'NO_INTRINSICS', 'NON_FINITE_OUTPUT',
+    'NOT_A_FRAME_NOW', 'OUT_OF_ORDER', 'PACKAGE', 'PAPER_MODEL', 'param_dirs',
+    'PITCH_FROM_MODEL', 'RELIABLE_INPUT_DEPTH', 'Setting', 'SETTINGS', 'SIGNS', 'SMOOTHING',
+    'STAMP_JUMP', 'StampOrder', 'TargetDecision', 'to_output', 'TOO_OLD', 'UNITS',
+]

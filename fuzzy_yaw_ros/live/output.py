@@ -1,0 +1,43 @@
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The output convention of yaw_correction.
+
+By default (docs/conventions.md) REP-103, radians, positive = turn LEFT,
+i.e. -radians(theta) where theta is the model's degrees positive-right; `output_units`
+(rad|deg) and `output_sign` (positive_left|positive_right) select the model space instead.
+"""
+
+import math
+
+
+def to_output(theta_deg, units='rad', sign='positive_left'):
+    """Convert model degrees positive-right to the configured output convention."""
+    value = -theta_deg if sign == 'positive_left' else theta_deg
+    return math.radians(value) if units == 'rad' else value
+
+
+def from_output(value, units='rad', sign='positive_left'):
+    """Invert to_output: back to model degrees positive-right."""
+    deg = math.degrees(value) if units == 'rad' else value
+    return -deg if sign == 'positive_left' else deg
+
+
+def convention_text(units, sign):
+    """Say the output convention in words, as the node logs and reports it."""
+    words = 'radians' if units == 'rad' else 'degrees'
+    side = ('positive = turn left (REP-103)' if sign == 'positive_left'
+            else 'positive = target right (model space)')
+    return f'{words}, {side}'

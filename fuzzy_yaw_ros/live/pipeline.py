@@ -1,0 +1,327 @@
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The live pipeline: one detection frame in, one yaw (or a counted reason) out.
+
+Everything `yaw_node` decides lives here, without rclpy, so that the node,
+`fuzzy-yaw replay` (which predicts what the node will answer) and the tests
+run the very same code:
+
+  candidates -> stamp order / age -> image size -> box guards and target choice
+  (live.candidates: core.features, core.selection) -> model.predict_one -> clamp, EMA,
+  rate limit -> output convention (live.output),  and the target-loss rule, with every
+  counter the node reports in its diagnostics (live.diagnostics). Stamp rules: live.stamps.
+  The target timeout runs on a steady clock.
+"""
+
+import functools
+import math
+import time
+from typing import NamedTuple, Optional
+
+from .candidates import ALL_BOXES_INVALID, decide_target, TargetDecision
+from .diagnostics import Counters, pipeline_status
+from .output import to_output
+from .settings import default_settings, PITCH_FROM_MODEL
+from .stamps import OUT_OF_ORDER, STAMP_JUMP, StampOrder, TOO_OLD
+from ..core.camera import camera_features_one, camera_from_info
+from ..core.conventions import TO_RIGHT
+from ..core.features import valid_image_size
+from ..core.training_range import outside_one
+from ..data.cameras import (is_camera_model, mismatch_text, model_cameras, own_camera,
+                            size_mismatch_text, training_pitch)
+from ..errors import InputError
+
+# Why a frame gave no output besides core.selection's and live.candidates' reasons
+# (counted per frame); boxes rejected by the guards are counted per box under
+# core.features' reason codes.
+NO_IMAGE_SIZE = 'no_image_size'
+NO_INTRINSICS = 'no_intrinsics'   # a camera-feature model without a calibrated CameraInfo
+NON_FINITE_OUTPUT = 'non_finite_output'
+# Frames that say nothing about the target now: no 0.0 for them in lost_target_behavior=zero.
+NOT_A_FRAME_NOW = (NO_IMAGE_SIZE, NO_INTRINSICS, OUT_OF_ORDER, TOO_OLD)
+
+
+class FrameResult(NamedTuple):
+    """What the node does with one detection frame."""
+
+    value: Optional[float]   # publish this (output convention); None = publish nothing
+    reason: Optional[str]    # why there is no yaw for the frame (None when tracking)
+    stamp_jump: bool         # the source's clock jumped back: filters restarted
+    decision: Optional[TargetDecision]
+
+
+_result = functools.partial(tuple.__new__, FrameResult)
+
+
+class LivePipeline:
+    """
+    The node's per-frame logic and state; the node only moves messages.
+
+    `now_ns()` is the node clock (ROS time: max_detection_age, and the rate
+    limit for unstamped frames); `monotonic()` is the steady clock of the
+    target timeout. Both are injected so that replay and tests run it alone.
+    """
+
+    def __init__(self, model, settings=None, now_ns=time.time_ns, monotonic=time.monotonic):
+        self.model = model
+        self.settings = dict(settings) if settings is not None else default_settings()
+        self.now_ns = now_ns
+        self.monotonic = monotonic
+        self.counters = Counters(monotonic)
+        self.info_size = (0, 0)
+        self.lost = True
+        self.last_reload_error = ''
+        self._stamp_order = StampOrder()
+        self._last_accept_time = None   # steady clock, seconds
+        self._box_for = None
+        self._box_cache = None
+        self._info_key = None
+        self.info_camera = None     # the calibrated CameraInfo camera (no pitch), or None
+        self.camera = None          # info_camera at the pitch in force
+        self.mismatch = None        # paper model on a camera it was not fitted on: why
+        self._notice = None         # a one-shot line for the node's log
+        self._noticed = set()
+        self._refresh_camera()
+        self.restart_filters()
+
+    # -- configuration
+    def apply(self, settings):
+        """Use new (already checked) settings; a smoothing change restarts the filter."""
+        if settings['smoothing'] != self.settings['smoothing']:
+            self._smoothed = None
+        pitch_changed = settings['camera_pitch_deg'] != self.settings['camera_pitch_deg']
+        self.settings = dict(settings)
+        if pitch_changed:
+            self._refresh_camera()
+
+    def use_model(self, model):
+        """Serve `model` from the next frame (smoothing restarts from it)."""
+        self.model = model
+        self.last_reload_error = ''
+        self._smoothed = None
+        self._refresh_camera()
+
+    def reload_failed(self, reason):
+        """Remember why a reload failed while the old model stays in service."""
+        self.last_reload_error = reason
+
+    def restart_filters(self):
+        """Forget the previous target and output: smoothing and rate limit start afresh."""
+        self._previous_center = None
+        self._smoothed = None
+        self._last_output_stamp = None
+
+    # -- inputs
+    def camera_info(self, width, height, k=None, d=(), distortion_model=''):
+        """
+        Take a CameraInfo (size, and K/D when given).
+
+        Return the previous good size when it changed, else None. A new camera is checked against
+        the model's.
+        """
+        c = self.counters
+        c.camera_info_in += 1
+        width, height = int(width), int(height)
+        if not valid_image_size(width, height):  # 0, or beyond MAX_IMAGE_SIDE
+            c.camera_info_rejected += 1
+            return None
+        if k is not None:
+            key = (width, height, tuple(k), tuple(d), distortion_model)
+            if key != self._info_key:
+                self._info_key = key
+                try:
+                    self.info_camera = camera_from_info(width, height, key[2], key[3],
+                                                        distortion_model)
+                except InputError:
+                    self.info_camera = None      # a K or D we cannot use: uncalibrated
+                self._refresh_camera()
+        old = self.info_size
+        self.info_size = (width, height)
+        if k is None and old != (width, height):
+            self._refresh_camera()
+        if self.mismatch:
+            c.camera_mismatch += 1
+        if old == (width, height):
+            return None
+        if old[0] > 0:
+            c.image_size_changes += 1
+            return old
+        return None
+
+    def take_notice(self):
+        """Return the one-shot log line about the camera (a mismatch), or None."""
+        text, self._notice = self._notice, None
+        return text
+
+    def feature_camera(self):
+        """(camera in force or None, whether the model was fitted on it): frame()'s camera."""
+        return self.camera, self._own
+
+    def pitch_in_force(self):
+        """(pitch_deg, where it comes from): the parameter, else the model's training pitch."""
+        p = self.settings['camera_pitch_deg']
+        if p != PITCH_FROM_MODEL:
+            return float(p), 'parameter camera_pitch_deg'
+        return training_pitch(self.model)
+
+    def _refresh_camera(self):
+        """Recompute the camera in force and the paper-model mismatch."""
+        self.camera_mode = is_camera_model(self.model)
+        cam = self.info_camera
+        self.camera = cam.with_pitch(self.pitch_in_force()[0]) if cam is not None else None
+        self.camera_problem = ''
+        if self.camera_mode and cam is not None and cam.distorted and not _have_opencv():
+            self.camera_problem = ('the lens has distortion and undistortion needs OpenCV '
+                                   '(python3-opencv), which is not installed')
+            self.camera = None
+        self._own = self.camera_mode and cam is not None and own_camera(self.model, cam)
+        mismatch = None
+        if not self.camera_mode and model_cameras(self.model):
+            if cam is not None:
+                mismatch = mismatch_text(model_cameras(self.model), [cam])
+            elif self.info_size[0] > 0:
+                mismatch = size_mismatch_text(model_cameras(self.model), self.info_size)
+        self.mismatch = mismatch
+        if mismatch and mismatch not in self._noticed:
+            self._noticed.add(mismatch)
+            self._notice = mismatch
+
+    def image_size(self):
+        """Return (W, H) in force: the parameters if both > 0, else CameraInfo's, else None."""
+        s = self.settings
+        w, h = s['image_width'], s['image_height']
+        if w > 0 and h > 0:
+            return w, h
+        if self.info_size[0] > 0 and self.info_size[1] > 0:
+            return self.info_size
+        return None
+
+    def frame(self, candidates, stamp_ns):
+        """Process one detection frame: its candidates and header stamp (ns, 0 = unset)."""
+        c = self.counters
+        c.messages_in += 1
+        c.period_in += 1
+        s = self.settings
+        order = self._stamp_order.check(stamp_ns, s['clock_jump_threshold'])
+        if order == OUT_OF_ORDER:
+            return self._no_output(OUT_OF_ORDER, False)
+        jumped = order == STAMP_JUMP
+        if jumped:
+            c.stamp_jumps += 1
+            self.restart_filters()
+        max_age = s['max_detection_age']
+        if stamp_ns and max_age > 0 and (self.now_ns() - stamp_ns) * 1e-9 > max_age:
+            return self._no_output(TOO_OLD, jumped)
+        size = self.image_size()
+        if size is None:
+            return self._no_output(NO_IMAGE_SIZE, jumped)
+        camera_mode = self.camera_mode
+        if camera_mode and self.camera is None:
+            return self._no_output(NO_INTRINSICS, jumped)
+        decision = decide_target(candidates, size[0], size[1], s['target_class_id'],
+                                 s['min_score'], s['selection'], self._previous_center)
+        for r in decision.rejected:
+            c.rejected[r] += 1
+        if decision.features is None:
+            return self._no_output(decision.reason, jumped, decision)
+        f = decision.features
+        if camera_mode:
+            try:
+                f = camera_features_one(*decision.box, self.camera)
+            except InputError as err:
+                c.rejected[err.reason] += 1
+                return self._no_output(ALL_BOXES_INVALID, jumped, decision)
+            c_x, area, ar = f[0], f[2], f[3]
+            theta = self.model.predict_one(c_x, area, ar, f[4], self._own)
+        else:
+            c_x, area, ar = float(f[0]), float(f[2]), float(f[3])
+            theta = self.model.predict_one(c_x, area, ar)
+        # A model fitted on the paper's labels predicts positive-left: turn it to model space.
+        theta *= TO_RIGHT[self.model.label_mode]
+        if not math.isfinite(theta):
+            return self._no_output(NON_FINITE_OUTPUT, jumped, decision)
+        if outside_one(c_x, area, ar, self._model_box()):
+            c.out_of_range += 1
+        theta = self._shape(theta, stamp_ns * 1e-9)
+        box = decision.box
+        self._previous_center = ((box[0] + box[2]) / 2.0, (box[1] + box[3]) / 2.0)
+        self._last_accept_time = self.monotonic()
+        self.lost = False
+        c.accepted += 1
+        c.published += 1
+        value = to_output(theta, s['output_units'], s['output_sign'])
+        return _result((value, None, jumped, decision))
+
+    def check_lost(self):
+        """Apply the target timeout; (age_s, value or None) when the target just got lost."""
+        if self.lost or self._last_accept_time is None:
+            return None
+        age = self.monotonic() - self._last_accept_time
+        if age <= self.settings['target_timeout']:
+            return None
+        self.lost = True
+        self.counters.lost_events += 1
+        self.restart_filters()
+        if self.settings['lost_target_behavior'] == 'zero':
+            self.counters.published += 1
+            return age, 0.0
+        return age, None
+
+    # -- internals
+    def _no_output(self, reason, jumped, decision=None):
+        self.counters.no_output[reason] += 1
+        value = None
+        if (self.lost and self.settings['lost_target_behavior'] == 'zero'
+                and reason not in NOT_A_FRAME_NOW):
+            value = 0.0
+            self.counters.published += 1
+        return _result((value, reason, jumped, decision))
+
+    def _model_box(self):
+        if self._box_for is not self.model:
+            self._box_for = self.model
+            self._box_cache = [tuple(map(float, row)) for row in self.model.training_box()]
+        return self._box_cache
+
+    def _shape(self, theta, stamp):
+        """Clamp, then optional EMA and rate limit (all in model degrees)."""
+        s = self.settings
+        limit = s['max_abs_yaw_deg']
+        if limit > 0:
+            theta = max(-limit, min(limit, theta))
+        if s['smoothing'] == 'ema' and self._smoothed is not None:
+            theta = s['ema_alpha'] * theta + (1.0 - s['ema_alpha']) * self._smoothed
+        rate = s['max_yaw_rate_deg_s']
+        if stamp <= 0.0:
+            stamp = self.now_ns() * 1e-9
+        if rate > 0 and self._smoothed is not None and self._last_output_stamp is not None:
+            step = rate * max(0.0, stamp - self._last_output_stamp)
+            theta = max(self._smoothed - step, min(self._smoothed + step, theta))
+        self._smoothed = theta
+        self._last_output_stamp = stamp
+        return theta
+
+    # -- reporting
+    def status(self, detection_publishers):
+        """Return (level 'ok' | 'warn', summary, {key: text}): the node's diagnostics."""
+        return pipeline_status(self, detection_publishers)
+
+
+@functools.lru_cache(maxsize=1)
+def _have_opencv():
+    """Whether OpenCV is installed (only lenses with distortion need it)."""
+    import importlib.util
+    return importlib.util.find_spec('cv2') is not None

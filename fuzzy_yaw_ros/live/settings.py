@@ -1,0 +1,162 @@
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The node's parameters, and where the shipped params/ are found.
+
+SETTINGS is their one table (default, description, choices, range, read-only).
+"""
+
+from pathlib import Path
+import sys
+from typing import NamedTuple, Optional, Tuple
+
+from ..core.camera import MAX_PITCH_DEG
+from ..core.selection import POLICIES
+from ..msgtypes import DETECTION_ARRAY, ROI, YOLO_ARRAY
+
+PACKAGE = 'fuzzy_yaw_ros'
+# The node's default: the camera-feature Sugeno model (needs a calibrated CameraInfo, works
+# on any calibrated camera); the paper-exact image-normalised model is one parameter away.
+DEFAULT_MODEL = 'sugeno_camera.json'
+PAPER_MODEL = 'sugeno.json'
+RELIABLE_INPUT_DEPTH = 1000  # absorbs a stall of ~1 s at 1 kHz without dropping
+PITCH_FROM_MODEL = 90.0  # camera_pitch_deg: use the model file's training pitch
+
+
+class Setting(NamedTuple):
+    """One node parameter: its default and what `ros2 param describe` shows."""
+
+    default: object
+    description: str
+    startup_only: bool = False  # endpoints are made once: a set to another value is refused
+    choices: Tuple[str, ...] = ()
+    float_range: Optional[Tuple[float, float]] = None
+    int_range: Optional[Tuple[int, int]] = None
+
+
+# detection_type -> the message type the node subscribes to.
+DETECTION_MSGTYPES = {'detection2d_array': DETECTION_ARRAY, 'roi': ROI, 'yolo': YOLO_ARRAY}
+DETECTION_TYPES = tuple(DETECTION_MSGTYPES)
+LOST_BEHAVIORS = ('silent', 'zero')
+SMOOTHING = ('none', 'ema')
+UNITS = ('rad', 'deg')
+SIGNS = ('positive_left', 'positive_right')
+INPUT_QOS = ('sensor_data', 'reliable')
+
+# Topic names are not settings: remap them (`-r detections:=/camera/boxes`). The type, QoS
+# and stamped-output settings shape the endpoints, which are made once: they are set at
+# startup, and a later set to the same value succeeds (so `ros2 param load` of a dump works).
+SETTINGS = {
+    'model_path': Setting('', 'model JSON file; empty = the shipped params/sugeno_camera.json '
+                          '(needs a calibrated camera_info; the paper-exact params/sugeno.json '
+                          'needs only the image size). '
+                          'Changing it reloads (the old model stays if the new one fails)'),
+    'detection_type': Setting('detection2d_array', 'input message type: vision_msgs '
+                              'Detection2DArray, sensor_msgs RegionOfInterest or yolo_ros '
+                              'yolo_msgs DetectionArray', startup_only=True,
+                              choices=DETECTION_TYPES),
+    'input_qos': Setting('sensor_data', 'QoS of the inputs: sensor_data (best effort, depth 5) '
+                         f'or reliable (depth {RELIABLE_INPUT_DEPTH}, for benches and replay)',
+                         startup_only=True, choices=INPUT_QOS),
+    'publish_stamped': Setting(True, 'also publish yaw_correction_stamped '
+                               '(geometry_msgs/Vector3Stamped: the yaw about z with the '
+                               "detection's header)", startup_only=True),
+    'camera_pitch_deg': Setting(PITCH_FROM_MODEL, 'camera mounting down-tilt in degrees, '
+                                'positive = looking down (-85..85), for camera-feature models '
+                                '(which take K and D from CameraInfo); '
+                                f"{PITCH_FROM_MODEL:g} = the model file's training pitch",
+                                float_range=(-PITCH_FROM_MODEL, PITCH_FROM_MODEL)),
+    'image_width': Setting(0, 'image width in px; 0 = from CameraInfo', int_range=(0, 100000)),
+    'image_height': Setting(0, 'image height in px; 0 = from CameraInfo',
+                            int_range=(0, 100000)),
+    'target_class_id': Setting('ugv', "target class id; '' accepts any class"),
+    'min_score': Setting(0.0, 'minimum detection score', float_range=(0.0, 1.0)),
+    'selection': Setting('highest_score', 'which detection is the target', choices=POLICIES),
+    'target_timeout': Setting(0.5, 'seconds without an accepted detection before the target '
+                              'counts as lost', float_range=(0.01, 60.0)),
+    'lost_target_behavior': Setting('silent', 'on target loss: silent (publish nothing) or zero '
+                                    '(publish 0.0 once at the loss and for each frame without '
+                                    'a target while lost)', choices=LOST_BEHAVIORS),
+    'max_abs_yaw_deg': Setting(90.0, 'clamp |yaw| to this many degrees (model space); '
+                               '0 disables', float_range=(0.0, 180.0)),
+    'smoothing': Setting('none', 'output smoothing', choices=SMOOTHING),
+    'ema_alpha': Setting(0.5, 'EMA weight of the new value (smoothing=ema)',
+                         float_range=(0.01, 1.0)),
+    'max_yaw_rate_deg_s': Setting(0.0, 'limit the output change rate (deg/s, detection '
+                                  'stamps); 0 disables', float_range=(0.0, 10000.0)),
+    'output_units': Setting('rad', 'units of yaw_correction', choices=UNITS),
+    'output_sign': Setting('positive_left', 'sign of yaw_correction: positive_left (REP-103, '
+                           'CCW) or positive_right (the model space)', choices=SIGNS),
+    'clock_jump_threshold': Setting(
+        1.0, 'seconds: a detection stamp older than the newest one by more than this is a '
+        'clock jump of the source (accepted, filters restart); by less, an out-of-order '
+        'frame (dropped)', float_range=(0.001, 86400.0)),
+    'max_detection_age': Setting(
+        0.0, 'seconds: drop detections whose stamp is older than this against the node '
+        'clock (use_sim_time applies); 0 disables', float_range=(0.0, 3600.0)),
+}
+
+
+def default_settings(**overrides):
+    """Every setting at its default, with `overrides` applied (checked)."""
+    settings = {name: s.default for name, s in SETTINGS.items()}
+    for name, value in overrides.items():
+        problem = check_setting(name, value)
+        if problem:
+            raise ValueError(f"setting '{name}': {problem}")
+        settings[name] = value
+    return settings
+
+
+def check_setting(name, value):
+    """Why `value` is not allowed for setting `name`, or None (choices; rclpy checks ranges)."""
+    if name not in SETTINGS:
+        return 'unknown setting'
+    if name == 'camera_pitch_deg' and not (value == PITCH_FROM_MODEL
+                                           or abs(value) <= MAX_PITCH_DEG):
+        return (f'{value!r} is neither within +-{MAX_PITCH_DEG:g} degrees nor '
+                f"{PITCH_FROM_MODEL:g} (the model file's pitch)")
+    choices = SETTINGS[name].choices
+    if choices and value not in choices:
+        return f'{value!r} is not one of {", ".join(choices)}'
+    return None
+
+
+def param_dirs():
+    """
+    Where the shipped params/ can be, in lookup order.
+
+    1. the ament index share dir (colcon install, or pip non-editable whose
+       data_files put it in <prefix>/share/fuzzy_yaw_ros), 2. sys.prefix/share
+       (pip without AMENT_PREFIX_PATH), 3. the source checkout (pip -e).
+    """
+    dirs = []
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        dirs.append(Path(get_package_share_directory(PACKAGE)) / 'params')
+    except (ImportError, LookupError, ValueError, OSError):  # OSError: AMENT_PREFIX_PATH unset
+        pass
+    dirs.append(Path(sys.prefix) / 'share' / PACKAGE / 'params')
+    dirs.append(Path(__file__).resolve().parents[2] / 'params')
+    return dirs
+
+
+def default_model_path(name=DEFAULT_MODEL):
+    """Return the first existing params/<name>, else the first candidate (for the error)."""
+    dirs = param_dirs()
+    for d in dirs:
+        if (d / name).is_file():
+            return d / name
+    return dirs[0] / name
