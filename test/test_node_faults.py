@@ -22,6 +22,7 @@ define (and the README's Reliability section documents).
 import math
 import time
 
+from diagnostic_msgs.msg import DiagnosticStatus
 import pytest
 from rclpy.parameter import Parameter
 from ros_fixtures import (detection_array, diag_values, H, offline_yaw_deg, offline_yaws_deg,
@@ -313,3 +314,62 @@ def test_a_burst_on_sensor_data_qos_keeps_the_newest_frames_in_order(ros, model_
     assert all(abs(expected[i] - v) <= 1e-9 for i, v in zip(answered, deg_of(got)))
     assert answered == sorted(set(answered))          # in order, none twice
     assert node_be.pipeline.counters.messages_in == len(got) <= len(BURST_BOXES)
+
+
+# ---------------------------------------------------------------- callbacks that fail
+
+def test_an_exception_in_any_callback_is_counted_logged_once_per_cause_and_the_node_lives(
+        ros, model_files):
+    """A frame or CameraInfo that raises does not end the spin: counted, one line per cause."""
+    node, probe = started(ros, model_files['sugeno'], output_units='deg',
+                          output_sign='positive_right')
+    logged = []
+    node._guard.log = logged.append
+    frame = node.pipeline.frame
+
+    def broken_frame(*args):
+        raise RuntimeError('frame fault')
+
+    def broken_camera_info(*args):
+        raise ValueError('camera fault')
+
+    node.pipeline.frame = broken_frame
+    for box in BOXES[:3]:
+        probe.roi(*box)
+    assert ros.spin_until(lambda: node._guard.failures == 3)  # spin_once did not raise
+    camera_info = node.pipeline.camera_info
+    node.pipeline.camera_info = broken_camera_info
+    probe.camera_info()
+    probe.camera_info()
+    assert ros.spin_until(lambda: node._guard.failures == 5)
+    assert len(logged) == 2, logged                  # once per cause, not once per message
+    assert logged[0].startswith('callback on_roi: RuntimeError at test_node_faults.py:')
+    assert 'frame fault' in logged[0] and 'camera fault' in logged[1]
+    d = diag_values(node)
+    assert d['callback_errors'] == '5'
+    assert 'on_roi: RuntimeError' in d['callback_error_causes'] and ' x3' in \
+        d['callback_error_causes']
+    assert node.diagnostics_status().level == DiagnosticStatus.WARN
+    node.pipeline.frame, node.pipeline.camera_info = frame, camera_info
+    probe.roi(*BOXES[1])                             # the node lives and answers again
+    (yaw,) = probe.expect(1)
+    assert yaw == pytest.approx(offline_yaw_deg(model_files['sugeno'], BOXES[1]), abs=1e-9)
+
+
+def test_a_failing_timer_service_or_parameter_callback_is_answered_not_fatal(ros, model_files):
+    node, probe = started(ros, model_files['sugeno'])
+    node._guard.log = lambda text: None
+
+    def broken(*args):
+        raise KeyError('boom')
+
+    node.pipeline.check_lost = broken                # the 20 Hz target-loss timer
+    assert ros.spin_until(lambda: node._guard.failures >= 2)
+    node.pipeline.use_model = broken                 # reload service: a reply, not a crash
+    res = probe.reload_model()
+    assert not res.success and 'boom' in res.message
+    node.pipeline.apply = broken                     # post-set callback
+    node.set_parameters([Parameter('min_score', value=0.5)])
+    causes = diag_values(node)['callback_error_causes']
+    for name in ('check_lost: KeyError', 'on_reload: KeyError', 'apply_parameters: KeyError'):
+        assert name in causes, causes

@@ -522,7 +522,7 @@ def test_diagnostics_carry_provenance_as_compact_json(ros, model_files):
     assert json.loads(text)['source'] == 'synthetic test set'
 
 
-@pytest.mark.parametrize('needle', ['| rclpy', '| fuzzy_yaw_ros.live', 'model /'])
+@pytest.mark.parametrize('needle', ['| rclpy', ' fuzzy_yaw_ros.live', 'model /'])
 def test_ctrl_c_while_starting_is_no_traceback(needle):
     """
     Ctrl-C inside rclpy's import, inside ours, or just after the model is loaded.

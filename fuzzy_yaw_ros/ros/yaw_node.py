@@ -44,44 +44,34 @@ the stamp rules, target loss and output shaping are the pipeline's (see fuzzy_ya
   input the target is lost after `target_timeout`, and tracking resumes on the next frame.
 - a model reload that fails keeps the model in service and says so (log, service reply,
   diagnostics last_reload_error); a valid file of the other kind switches cleanly.
+- every callback (inputs, timers, service, parameters) is guarded: an exception is counted
+  (diagnostics callback_errors, per cause in callback_error_causes), logged once per cause,
+  and the node goes on with the next message (node_support.CallbackGuard).
 """
 
 import importlib
-from pathlib import Path
-import signal
 import sys
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Vector3Stamped
-from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
-                                SetParametersResult)
-import rclpy
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType, JumpThreshold
 from rclpy.duration import Duration
 from rclpy.event_handler import SubscriptionEventCallbacks
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import CameraInfo
 from std_msgs.msg import Float64, Header
 from std_srvs.srv import Trigger
 
-from ..core import load_model
-from ..errors import FuzzyYawError, StartupError
+from .node_support import CallbackGuard, descriptor, load_node_model, spin, WAITING_FOR_CAMERA
+from ..errors import StartupError
 from ..live import (candidates_from_detections, candidates_from_roi, candidates_from_yolo,
-                    check_setting, convention_text, default_model_path, DETECTION_MSGTYPES,
-                    LivePipeline, NO_IMAGE_SIZE, NO_INTRINSICS, RELIABLE_INPUT_DEPTH, SETTINGS)
+                    check_setting, convention_text, DETECTION_MSGTYPES, LivePipeline,
+                    RELIABLE_INPUT_DEPTH, SETTINGS)
 from ..msgtypes import HOW_TO_GET, package_and_name
 
-# What the node says once when frames wait for the camera topic.
-WAITING_FOR_CAMERA = {
-    NO_IMAGE_SIZE: 'no image size yet: waiting for {topic} or parameters '
-                   'image_width/image_height; publishing nothing until then',
-    NO_INTRINSICS: 'the camera-feature model needs a calibrated {topic} (K, D): none yet, '
-                   'publishing nothing until then (no_output.no_intrinsics); without a '
-                   'calibration, set model_path to the shipped sugeno.json (image size only)',
-}
 CLOCK_JUMP_S = 1.0  # node clock jumps at least this big (either way) are counted
 LOG_THROTTLE_S = 5.0  # repeated per-frame warnings: at most one per this many seconds
 LEVELS = {'ok': DiagnosticStatus.OK, 'warn': DiagnosticStatus.WARN}
@@ -90,32 +80,6 @@ ROI_TOPIC = 'detections/roi'
 CAMERA_INFO_TOPIC = 'camera/camera_info'
 YAW_TOPIC = 'yaw_correction'
 YAW_STAMPED_TOPIC = 'yaw_correction_stamped'
-
-
-def descriptor(setting):
-    """Describe one live.SETTINGS entry for rclpy (choices go into the text)."""
-    description = setting.description
-    if setting.choices:
-        description += ' (one of: ' + ', '.join(setting.choices) + ')'
-    if setting.startup_only:
-        description += '; set at startup only'
-    d = ParameterDescriptor(description=description)
-    if setting.float_range:
-        lo, hi = setting.float_range
-        d.floating_point_range = [FloatingPointRange(from_value=float(lo), to_value=float(hi),
-                                                     step=0.0)]
-    if setting.int_range:
-        lo, hi = setting.int_range
-        d.integer_range = [IntegerRange(from_value=lo, to_value=hi, step=1)]
-    return d
-
-
-def load_node_model(path):
-    """Load the model file `path` ('' = the shipped one), or raise StartupError."""
-    try:
-        return load_model(Path(path) if path else default_model_path())
-    except FuzzyYawError as exc:
-        raise StartupError(str(exc)) from None
 
 
 # detection_type -> (topic, candidates of one message); its message type: DETECTION_MSGTYPES.
@@ -145,8 +109,11 @@ class YawWiring:
         except Exception as exc:  # bad override type or range: rclpy's own exception types
             raise StartupError(f'parameter: {exc}') from None
         self._pending_model = None
-        self.add_on_set_parameters_callback(self._validate_parameters)
-        self.add_post_set_parameters_callback(self._apply_parameters)
+        self._guard = guard = CallbackGuard(lambda text: self.get_logger().error(text))
+        self.add_on_set_parameters_callback(guard(
+            self._validate_parameters,
+            lambda exc, _: SetParametersResult(successful=False, reason=f'refused: {exc!r}')))
+        self.add_post_set_parameters_callback(guard(self._apply_parameters))
 
     def _publisher(self, msg_type, topic):
         return self.create_publisher(msg_type, topic, 10)
@@ -180,13 +147,16 @@ class YawWiring:
         self._yaw_msg, self._stamped_msg = Float64(), Vector3Stamped()
         self._roi_header = Header()
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        self._srv = self.create_service(Trigger, '~/reload_model', self._on_reload)
+        guard = self._guard
+        self._srv = self.create_service(Trigger, '~/reload_model',
+                                        guard(self._on_reload, self._reload_crashed))
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self._diag_timer = self.create_timer(1.0, self._publish_diagnostics, clock=self._steady)
+        self._diag_timer = self.create_timer(1.0, guard(self._publish_diagnostics),
+                                             clock=self._steady)
         self._jump_handle = clock.create_jump_callback(
             JumpThreshold(min_forward=Duration(seconds=CLOCK_JUMP_S),
                           min_backward=Duration(seconds=-CLOCK_JUMP_S)),
-            post_callback=self._on_clock_jump)
+            post_callback=guard(self._on_clock_jump))
         model = self.pipeline.model
         self.get_logger().info(
             f'{model.kind} model {model.path}; publishing '
@@ -197,13 +167,14 @@ class YawWiring:
         qos = qos_profile_sensor_data
         if settings['input_qos'] == 'reliable':
             qos = QoSProfile(depth=RELIABLE_INPUT_DEPTH, reliability=ReliabilityPolicy.RELIABLE)
-        events = SubscriptionEventCallbacks(matched=self._on_publishers_changed)
+        guard = self._guard
+        events = SubscriptionEventCallbacks(matched=guard(self._on_publishers_changed))
         callback = self._on_roi if self._candidates is None else self._on_detections
-        self._sub = self.create_subscription(self._input_class, self._input_topic, callback,
-                                             qos, event_callbacks=events)
+        self._sub = self.create_subscription(self._input_class, self._input_topic,
+                                             guard(callback), qos, event_callbacks=events)
         self._info_sub = self.create_subscription(CameraInfo, CAMERA_INFO_TOPIC,
-                                                  self._on_camera_info, qos)
-        self._lost_timer = self.create_timer(0.05, self._check_lost, clock=self._steady)
+                                                  guard(self._on_camera_info), qos)
+        self._lost_timer = self.create_timer(0.05, guard(self._check_lost), clock=self._steady)
 
     def _deactivate(self):
         if self._sub is not None:
@@ -282,6 +253,11 @@ class YawWiring:
         self._use_model(model)
         response.success = True
         response.message = f'loaded {model.kind} model {model.path}'
+        return response
+
+    def _reload_crashed(self, exc, request, response):
+        response.success = False
+        response.message = f'reload failed: {exc!r}'
         return response
 
     # -- inputs
@@ -383,6 +359,9 @@ class YawWiring:
         level, summary, values = self.pipeline.status(publishers)
         values['input_type'] = self._input_type
         values['other_input_types'] = ','.join(sorted(self._other_types))
+        values.update(self._guard.values())
+        if self._guard.failures and level == 'ok':
+            level, summary = 'warn', 'callbacks failed (callback_error_causes)'
         if self._sub is None:
             level, summary = 'ok', 'inactive (lifecycle)'
         fqn = self.get_fully_qualified_name()  # two UAVs' nodes must not share a status name
@@ -409,36 +388,6 @@ class YawNode(YawWiring, Node):
         except BaseException:
             self.destroy_node()
             raise
-
-
-def spin(make_node, who, args=None, release_signals=None):
-    """
-    Run the node `make_node()` makes until Ctrl-C; 1 with a one-line error if it cannot start.
-
-    release_signals: the signal mask to restore once the node and its executor
-    exist (the executables hold SIGINT/SIGTERM while they import and start, see
-    entry.py: rclpy's handler shutting the context down under a half-made
-    executor would end in a traceback).
-    """
-    rclpy.init(args=args)
-    node = None
-    try:
-        executor = SingleThreadedExecutor()
-        node = make_node()
-        executor.add_node(node)
-        if release_signals is not None:  # a signal held meanwhile is delivered here
-            signal.pthread_sigmask(signal.SIG_SETMASK, release_signals)
-        executor.spin()
-    except StartupError as exc:
-        print(f'{who}: error: {exc}', file=sys.stderr)
-        return 1
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
 
 
 def main(args=None, release_signals=None):
