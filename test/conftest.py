@@ -21,6 +21,7 @@ peers on localhost only and uses a domain id of its own, so parallel runs never 
 
 import os
 from pathlib import Path
+import signal
 import sys
 
 import pytest
@@ -29,6 +30,12 @@ os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 # A test-specific domain: .ci/run sets one; otherwise derive one from the pid
 # (ids 1-101: clear of the default 0, inside the range ROS 2 documents as safe).
 os.environ.setdefault('ROS_DOMAIN_ID', str(1 + os.getpid() % 101))
+
+# A suite started in the background by a script (`bash scripts/test.sh &`) inherits SIGINT as
+# ignored, and so would every command the tests start: the interrupt tests (Ctrl-C must give one
+# line and exit 130) need the default disposition, which Python then turns into KeyboardInterrupt.
+if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 REPO = Path(__file__).resolve().parents[1]
 if str(REPO) not in sys.path:
