@@ -40,6 +40,8 @@ def register(subparsers):
     p = subparsers.add_parser('info', help="a recording's topics, types, counts and time range")
     p.add_argument('bags', nargs='+', metavar='BAG',
                    help='rosbag2 directories (sqlite3 or MCAP) or .mcap files')
+    p.add_argument('--salvage', action='store_true',
+                   help='read a damaged recording up to the damage and say what was lost')
     add_read_limit_argument(p)
     p.set_defaults(func=cmd_info)
 
@@ -56,10 +58,11 @@ def register(subparsers):
 
 def cmd_info(args):
     from .bag import scan_topics
+    from .bag.text import lost_text
     from .recording import format_stamp_ns
     for i, path in enumerate(args.bags):
         scan = scan_topics(path, progress=terminal_progress(),
-                           max_message_bytes=max_message_bytes(args))
+                           max_message_bytes=max_message_bytes(args), salvage=args.salvage)
         if i:
             print()
         starts = [s.first_ns for s in scan.stats.values() if s.first_ns is not None]
@@ -83,7 +86,10 @@ def cmd_info(args):
         declared = scan.messages_declared
         for note in scan.notes:
             print(f'  note: {note}')
-        if total < declared:
+        if scan.loss:
+            print(f'  salvage: reading stopped early ({scan.loss}); {total} messages read, '
+                  f'{lost_text(total, declared, scan.counts_indexed)}')
+        elif total < declared:
             print(f'  not read: {declared - total} of the {declared} messages the recording '
                   f'declares')
 

@@ -23,6 +23,7 @@ are data, not fields.
 
 from dataclasses import dataclass, field
 
+from .bag.text import lost_text
 from ..core.features import MAX_IMAGE_SIDE
 
 
@@ -93,6 +94,7 @@ class RecordingSummary:
     calibrated_cameras: int
     camera_info_rejected: int = 0  # CameraInfo sizes of 0 or beyond MAX_IMAGE_SIDE
     no_samples_reason: str | None = None  # set when nothing was used
+    messages_indexed: bool = True  # messages_expected comes from an index (else: from the reading)
 
     def as_dict(self):
         """Return the JSON layout (the last two keys only when they say something)."""
@@ -169,8 +171,8 @@ def format_summary(summary: ExtractionSummary) -> str:
                          f'of these topics')
         if s.read_error:
             lines.append(f'  salvage: reading stopped early ({s.read_error}); '
-                         f'{s.messages_read} messages used, about {max(lost, 0)} of the '
-                         f'indexed messages lost')
+                         f'{s.messages_read} messages used, '
+                         f'{lost_text(s.messages_read, s.messages_expected, s.messages_indexed)}')
     if len(summary.bags) > 1:
         lines.append(f'total: {summary.detection_frames} detection frames, '
                      f'{summary.used} samples')

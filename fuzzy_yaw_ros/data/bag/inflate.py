@@ -25,7 +25,7 @@ from zlib import crc32
 
 from lz4.frame import LZ4FrameDecompressor
 
-from .rosbags_adapter import zstd
+from .rosbags_adapter import limit_chunk_decompressors, zstd
 from ..limits import MIB
 
 ZSTD_MAGIC = b'\x28\xb5\x2f\xfd'
@@ -38,12 +38,27 @@ class InflateError(ValueError):
 _DECOMPRESSORS = {'zstd': zstd.ZstdDecompressor, 'lz4': LZ4FrameDecompressor}
 
 
+def _declared(data):
+    """Return the size a zstd frame declares it inflates to, or None when it does not say."""
+    try:
+        return zstd.get_frame_info(data[:18]).decompressed_size
+    except zstd.ZstdError:
+        return None  # not a frame start: the decompressor says what is wrong
+
+
 def _frames(make, data, limit):
     """Decompress the concatenated frames of `data`, at most `limit` bytes in all."""
     parts, total = [], 0
     while True:
         d = make()
-        out = d.decompress(data, max_length=limit - total + 1)
+        size = _declared(data) if make is zstd.ZstdDecompressor else None
+        if size is not None and size <= limit - total:
+            # The frame says how big it is, within the limit (libzstd refuses a frame that
+            # inflates beyond what it declares): no max_length, whose output buffer
+            # handling costs up to 10x on incompressible data (camera images).
+            out = d.decompress(data)
+        else:
+            out = d.decompress(data, max_length=limit - total + 1)
         total += len(out)
         parts.append(out)
         if total > limit:
@@ -89,6 +104,9 @@ def inflate_partial(data, compression, limit):
     if len(out) > limit:
         raise InflateError(f'inflates to more than {limit:,} bytes')
     return out
+
+
+limit_chunk_decompressors(inflate)  # rosbags' own chunk reading stops at the declared size
 
 
 class MessageInflater:

@@ -68,6 +68,86 @@ def _log_time(item):
     return item[1]
 
 
+def verify_crc(crc, size, wanted):
+    """
+    Tell whether a chunk's CRC is checked: when it has one and it is mostly wanted bytes.
+
+    The CRC covers the whole chunk. In a chunk of boxes and poses (every bag
+    without a camera stream) the wanted messages are nearly all of it and the
+    CRC is checked. In a chunk that is mostly camera images, hashing it would
+    cost more than the whole extraction; its wanted messages are then checked
+    by their record framing and their decoders only (docs/performance.md).
+    """
+    return bool(crc) and 2 * wanted >= size
+
+
+def chunk_records(buf, channels, control):
+    """
+    Return ([(topic, log, raw)] of the wanted channels in a decompressed chunk, damage or None).
+
+    channels: {channel id: topic} of the wanted channels (more may be added by
+    control, called as control(opcode, buf, body offset) on schema and channel
+    records). Unwanted messages are skipped by their record length, never decoded.
+    """
+    out = []
+    pos, end = 0, len(buf)
+    unpack_msg, unpack_rec = _MSG.unpack_from, _REC.unpack_from
+    message, schema, channel = _MESSAGE, _SCHEMA, _CHANNEL  # locals: read per message
+    while pos < end:
+        try:
+            op, length, ch, _, log = unpack_msg(buf, pos)
+        except struct.error:
+            if end - pos < 9:
+                return out, f'record header cut off at byte {pos} of the chunk'
+            op, length = unpack_rec(buf, pos)
+        body = pos + 9
+        nxt = body + length
+        if nxt > end:
+            return out, f'record at byte {pos} of the chunk runs past its end'
+        if op == message:
+            if ch in channels:
+                out.append((channels[ch], log, buf[body + 22:nxt]))
+        elif op == schema or op == channel:
+            control(op, buf, body)
+        pos = nxt
+    return out, None
+
+
+def read_chunk(body, start, channels, control, max_chunk):
+    """
+    Return (messages of one chunk record's body in log-time order, damage or None).
+
+    The body may be cut short by truncation. Raises _Cut for a chunk that
+    cannot be read at all (too big, damaged compression, wrong CRC).
+    """
+    _, _, size, crc = struct.unpack_from('<QQQI', body, 0)
+    comp, off = _mcap_str(body, 28)
+    (clen,) = struct.unpack_from('<Q', body, off)
+    data = body[off + 8:off + 8 + clen]
+    if size > max_chunk:
+        raise _Cut(f'chunk at byte {start} declares {size:,} bytes uncompressed, more than '
+                   f'the {max_chunk:,} accepted (twice --max-message-mib)')
+    try:
+        if len(data) == clen:
+            inner = inflate(data, comp, size)
+            check_chunk(inner, size, 0)
+        elif comp == '':
+            inner = data
+        else:
+            inner = inflate_partial(data, comp, size)
+    except InflateError as exc:
+        raise _Cut(f'chunk at byte {start}: {exc}') from None
+    out, damage = chunk_records(inner, channels, control)
+    if len(data) == clen and verify_crc(crc, size, sum(len(m[2]) for m in out)):
+        try:
+            check_chunk(inner, size, crc)
+        except InflateError as exc:
+            raise _Cut(f'chunk at byte {start}: {exc}') from None
+    if len(out) > 1:
+        out.sort(key=_log_time)
+    return out, damage and f'chunk at byte {start}: {damage}'
+
+
 def scan_mcap(path, topics, on_schema=None, stop_on_error=False, errors=None,
               max_message_bytes=DEFAULT_MAX_MESSAGE_BYTES):
     """
@@ -114,55 +194,6 @@ def scan_mcap_batches(path, topics, on_schema=None, stop_on_error=False, errors=
             if want is None or topic in want:
                 channels[cid] = topic
 
-    def inner_records(buf):
-        """[(topic, log, raw)] of a decompressed chunk, and the damage if any."""
-        out = []
-        pos, end = 0, len(buf)
-        unpack_msg, unpack_rec = _MSG.unpack_from, _REC.unpack_from
-        message, schema, channel = _MESSAGE, _SCHEMA, _CHANNEL  # locals: read per message
-        while pos < end:
-            try:
-                op, length, ch, _, log = unpack_msg(buf, pos)
-            except struct.error:
-                if end - pos < 9:
-                    return out, f'record header cut off at byte {pos} of the chunk'
-                op, length = unpack_rec(buf, pos)
-            body = pos + 9
-            nxt = body + length
-            if nxt > end:
-                return out, f'record at byte {pos} of the chunk runs past its end'
-            if op == message:
-                if ch in channels:
-                    out.append((channels[ch], log, buf[body + 22:nxt]))
-            elif op == schema or op == channel:
-                control(op, buf, body)
-            pos = nxt
-        return out, None
-
-    def chunk(body, start):
-        """Messages of one chunk record (body possibly cut short by truncation)."""
-        _, _, size, crc = struct.unpack_from('<QQQI', body, 0)
-        comp, off = _mcap_str(body, 28)
-        (clen,) = struct.unpack_from('<Q', body, off)
-        data = body[off + 8:off + 8 + clen]
-        if size > max_chunk:
-            raise _Cut(f'chunk at byte {start} declares {size:,} bytes uncompressed, more than '
-                       f'the {max_chunk:,} accepted (twice --max-message-mib)')
-        try:
-            if len(data) == clen:
-                inner = inflate(data, comp, size)
-                check_chunk(inner, size, crc)
-            elif comp == '':
-                inner = data
-            else:
-                inner = inflate_partial(data, comp, size)
-        except InflateError as exc:
-            raise _Cut(f'chunk at byte {start}: {exc}') from None
-        out, damage = inner_records(inner)
-        if len(out) > 1:
-            out.sort(key=_log_time)
-        return out, damage and f'chunk at byte {start}: {damage}'
-
     with open(path, 'rb') as handle:
         if handle.read(8) != MCAP_MAGIC:
             raise DataFileError(f'{path}: not an MCAP file (bad magic)')
@@ -183,7 +214,7 @@ def scan_mcap_batches(path, topics, on_schema=None, stop_on_error=False, errors=
                         raise _Cut(f'record at byte {pos} runs past the end of the file')
                     if op == _CHUNK:
                         try:
-                            out, damage = chunk(body, pos)
+                            out, damage = read_chunk(body, pos, channels, control, max_chunk)
                         except _Cut as exc:
                             if not stop_on_error or len(body) < length:
                                 raise
@@ -222,3 +253,46 @@ def scan_mcap_batches(path, topics, on_schema=None, stop_on_error=False, errors=
                     raise
                 errors.append(f'{name}: {one_line(exc)}')
                 break
+
+
+def scan_mcap_indexed(path, channels, chunks, max_message_bytes=DEFAULT_MAX_MESSAGE_BYTES):
+    """
+    Yield lists of (topic, log_time_ns, rawdata) of one MCAP file through its chunk index.
+
+    channels: {channel id: topic} of the wanted channels (from the summary);
+    chunks: [(chunk record offset, record length, ids of the channels with
+    messages in it, or None when the file has no message index)] in file
+    order. A chunk with no wanted channel is never read; in the others only
+    the wanted messages are sliced out. Damage is a BagReadError naming the chunk.
+    """
+    max_chunk = chunk_limit(max_message_bytes)
+    wanted = channels.keys()
+    with open(path, 'rb') as handle:
+        for start, length, ids in chunks:
+            if ids is not None and wanted.isdisjoint(ids):
+                continue
+            try:
+                handle.seek(start)
+                hdr = handle.read(9)
+                if len(hdr) < 9 or hdr[0] != _CHUNK or _REC.unpack(hdr)[1] != length - 9:
+                    raise _Cut(f'the chunk index points at byte {start}, where no chunk of '
+                               f'{length - 9:,} bytes starts')
+                body = handle.read(length - 9)
+                if len(body) < length - 9:
+                    raise _Cut(f'chunk at byte {start} runs past the end of the file')
+                out, damage = read_chunk(body, start, channels, _no_control, max_chunk)
+                if damage:  # what was read before the damage first, as the scanner does
+                    yield out
+                    raise _Cut(damage)
+            except _Cut as exc:
+                raise BagReadError(f'{path}: damaged recording (corrupt or truncated): '
+                                   f'{exc}') from None
+            except (struct.error, UnicodeDecodeError) as exc:  # a damaged chunk header
+                raise BagReadError(f'{path}: damaged recording (corrupt or truncated): chunk '
+                                   f'at byte {start}: {one_line(exc)}') from None
+            if out:
+                yield out
+
+
+def _no_control(op, buf, body):
+    """Ignore schema and channel records inside chunks (the summary has them all)."""

@@ -35,15 +35,19 @@ from rosbags.typesys import get_typestore, Stores
 import yaml
 
 from . import diagnose, rosbags_adapter as rosbags, sqlite_scan
-from .inflate import InflateError, MessageInflater, ZSTD_MAGIC
-from .mcap_scan import scan_mcap_batches
-from .records import BagScan, RawMessage, TopicInfo, TopicScan
+from .mcap_storage import McapStorage
+from .records import BagScan, RawMessage, TopicScan
 from .salvage import SalvageSource
-from .sqlite_scan import BATCH, sqlite_batches
+from .sqlite_storage import Sqlite3Storage
 from .text import one_line
+from ..digest import RecordingFingerprint
 from ..limits import DEFAULT_MAX_MESSAGE_BYTES
 from ..typestore import default_typestore
 from ...errors import BagReadError, DataFileError
+
+
+# One backend per storage format (storage.Storage), by the kind rosbags opened.
+STORAGES = {'mcap': McapStorage, 'sqlite3': Sqlite3Storage}
 
 
 class Bag:
@@ -52,7 +56,8 @@ class Bag:
 
     salvage=True: when rosbags cannot open a damaged file (a truncated MCAP
     has no footer, a truncated sqlite3 file is 'malformed'), read what can be
-    read record by record instead; `.salvaged` then says how.
+    read record by record instead (the backend is then salvage.SalvageSource;
+    `.salvaged` says so).
     max_message_bytes: the most a compressed message may inflate to (an MCAP
     chunk: twice that, and never beyond the size it declares).
     """
@@ -60,15 +65,16 @@ class Bag:
     def __init__(self, path, salvage=False, max_message_bytes=DEFAULT_MAX_MESSAGE_BYTES):
         self.path = Path(path)
         self.name = str(path)
-        self.reader = None
-        self.salvaged = None
+        self.backend = None
         self.max_message_bytes = max_message_bytes
         self.notes = []  # what the reader did that the user should know
-        self.message_compression = False  # each message a zstd frame (rosbag2 MESSAGE mode)
         self._typestores = {}
+        self._wal_copy = None
         problem = diagnose.path_problem(self.path)
         if problem:
             raise DataFileError(f'{self.name}: {problem}')
+        # Of what record_batches hands out (data/digest.py), as it is read.
+        self.fingerprint = RecordingFingerprint(self.path)
         if self.path.is_dir() and not (self.path / 'metadata.yaml').exists():
             # A recording that was killed never wrote metadata.yaml.
             files = sorted(self.path.glob('*.mcap')) + sorted(self.path.glob('*.db3'))
@@ -78,52 +84,38 @@ class Bag:
                 raise DataFileError(f'{self.name}: not a rosbag2 directory (no metadata.yaml'
                                     f' and {len(files)} .mcap/.db3 files)')
         problem = self._before_open()
-        self._wal_copy = None
         if problem is None:
             problem = self._read_write_ahead_log()
         if problem is None:
-            try:
-                self.reader = rosbags.open_reader(self.path)
-                self.message_compression = self.reader.compression_mode == 'message' or \
-                    self._sniff_message_compression()
-            except Exception as exc:  # rosbags raises many kinds for damaged files
-                self.reader = None
-                problem = diagnose.open_problem(exc)
+            problem = self._open_backend()
         if problem is not None and 'Profile is not ros2' in problem and self.path.is_file():
             # A valid MCAP of another (or no) profile: rosbags reads only 'ros2'; the
             # sequential scanner reads any, and cdr channels with ros2msg schemas extract.
-            self.salvaged = SalvageSource(self.path, self.name, None, max_message_bytes)
+            self.backend = SalvageSource(self.path, self.name, None, max_message_bytes)
             self.notes.append('MCAP profile is not ros2: read with the sequential MCAP '
                               'scanner; only cdr channels can be extracted')
             return
         if problem is not None:
             if not salvage:
                 raise DataFileError(f'{self.name}: {problem}') from None
-            self.salvaged = SalvageSource(self.path, self.name, problem, max_message_bytes)
+            self.backend = SalvageSource(self.path, self.name, problem, max_message_bytes)
 
-    def _sniff_message_compression(self):
-        """
-        Tell whether a bare storage file (no metadata.yaml) holds zstd-compressed messages.
-
-        rosbag2 MESSAGE compression is said only in metadata.yaml; without it
-        the first message tells: CDR starts 00 01 00 00 or 00 00, zstd 28 b5 2f fd.
-        """
-        if not self.path.is_file():
-            return False
-        first = None
-        sqlite = rosbags.sqlite_connections(self.reader)
-        if sqlite:
-            row = sqlite[0].execute('SELECT data FROM messages LIMIT 1').fetchone()
-            first = row[0] if row else None
-        else:
-            for batch in scan_mcap_batches(self.path, None, stop_on_error=True, errors=[]):
-                first = batch[0][2]
-                break
-        if first is None or not bytes(first[:4]) == ZSTD_MAGIC:
-            return False
-        self.notes.append('messages are zstd-compressed (MESSAGE mode) though no '
-                          'metadata.yaml says so: decompressed')
-        return True
+    def _open_backend(self):
+        """Open the storage through rosbags and its backend; return the problem, or None."""
+        reader = None
+        try:
+            reader = rosbags.open_reader(self.path)
+            kind = rosbags.storage_kind(reader)
+            self.backend = STORAGES[kind](self.path, reader, self.max_message_bytes, self.notes)
+        except Exception as exc:  # rosbags raises many kinds for damaged files
+            if reader is not None:
+                try:
+                    reader.close()
+                except Exception:  # pragma: no cover - closing a damaged file
+                    pass
+            self.backend = None
+            return diagnose.open_problem(exc)
+        return None
 
     def _read_write_ahead_log(self):
         """
@@ -176,24 +168,25 @@ class Bag:
         info = info.get('rosbag2_bagfile_information') if isinstance(info, dict) else None
         return diagnose.metadata_problem(info)
 
+    @property
+    def salvaged(self):
+        """Tell whether the recording is read past damage (or past rosbags), record by record."""
+        return self.backend is not None and self.backend.salvaged
+
+    @property
+    def counts_indexed(self):
+        """Tell whether topic counts come from an index (else only from what could be read)."""
+        return self.backend.indexed
+
     def salvage_loss(self):
         """Return what a salvage could not read (one line), or None when it lost nothing."""
-        s = self.salvaged
-        if s is None or not (s.problem or s.errors):
-            return None
-        return '; '.join([s.problem or 'read error'] + s.errors)
+        return self.backend.loss()
 
     def close(self):
         """Release the files (idempotent)."""
-        if self.salvaged is not None:
-            self.salvaged.close()
-        if self.reader is not None:
-            try:
-                self.reader.close()
-            except Exception:  # pragma: no cover - closing a damaged file
-                pass
-            self.reader = None
-        if getattr(self, '_wal_copy', None) is not None:
+        if self.backend is not None:
+            self.backend.close()
+        if self._wal_copy is not None:
             self._wal_copy.cleanup()
             self._wal_copy = None
 
@@ -206,66 +199,21 @@ class Bag:
     @property
     def storage(self):
         """'mcap' or 'sqlite3'."""
-        if self.salvaged is not None:
-            return self.salvaged.storage
-        suffix = self.path.suffix if self.path.is_file() else ''
-        if suffix == '.mcap':
-            return 'mcap'
-        if suffix == '.db3':
-            return 'sqlite3'
-        return rosbags.storage_kind(self.reader)
+        return self.backend.kind
 
     @property
     def file_count(self):
         """Return number of storage files of the recording."""
-        if self.salvaged is not None:
-            return len(self.salvaged.files)
-        return rosbags.file_count(self.reader)
+        return self.backend.file_count
 
     @property
     def compression(self):
         """Name the compression: 'none', '<format> <mode>' or 'none (MCAP chunks: zstd)'."""
-        if self.salvaged is not None:
-            return self.salvaged.compression
-        mode = self.reader.compression_mode
-        if mode:
-            return f'{self.reader.compression_format} {mode}'
-        if self.message_compression:
-            return 'zstd message (found in the messages: no metadata.yaml)'
-        if self.storage == 'mcap':
-            chunks = self._mcap_chunk_compression()
-            if chunks:
-                return f'none (MCAP chunks: {chunks})'
-        return 'none'
-
-    def _mcap_chunk_compression(self):
-        """Name the chunk compression of the MCAP files ('zstd', 'lz4') from their summaries."""
-        from mcap.reader import make_reader
-        files = [self.path] if self.path.is_file() else sorted(self.path.glob('*.mcap'))
-        kinds = set()
-        for file in files:
-            try:
-                with open(file, 'rb') as handle:
-                    summary = make_reader(handle).get_summary()
-            except Exception:  # a damaged summary: say nothing rather than guess
-                return ''
-            if summary is not None:
-                kinds.update(c.compression for c in summary.chunk_indexes if c.compression)
-        return ', '.join(sorted(kinds))
+        return self.backend.compression
 
     def topics(self):
         """List a TopicInfo per topic, sorted by name (counts from the bag's own index)."""
-        if self.salvaged is not None:
-            return self.salvaged.topics()
-        out = {}
-        for con in self.reader.connections:
-            stored = rosbags.definition_is_stored(con)
-            prev = out.get(con.topic)
-            count = con.msgcount + (prev.count if prev else 0)
-            out[con.topic] = TopicInfo(con.topic, con.msgtype, count,
-                                       'stored' if stored or (prev and prev.definition ==
-                                                              'stored') else 'none')
-        return [out[k] for k in sorted(out)]
+        return self.backend.topics()
 
     def topic(self, name):
         """Return the TopicInfo of `name`, or None."""
@@ -278,9 +226,7 @@ class Bag:
 
     def connections(self, topics):
         """Return the rosbags connections of those topics (none for a salvaged recording)."""
-        if self.reader is None:
-            return []
-        return [c for c in self.reader.connections if c.topic in set(topics)]
+        return self.backend.connections(topics)
 
     def messages(self, topics):
         """
@@ -289,10 +235,7 @@ class Bag:
         Storage order is log-time order within each file of a rosbag2 bag and
         files follow one another in time. Read errors become DataFileError.
         """
-        if self.salvaged is not None:
-            yield from self.salvaged.messages(topics)
-            return
-        types = {c.topic: c.msgtype for c in self.connections(topics)}
+        types = {t.name: t.msgtype for t in self.topics()}
         for topic, t, raw in self.records(topics):
             yield RawMessage(topic, types[topic], t, raw)
 
@@ -305,39 +248,16 @@ class Bag:
         """
         Yield lists of (topic, log_time_ns, rawdata) in storage order, for hot loops.
 
-        These are records() in blocks (one MCAP chunk, a few thousand sqlite3 rows).
-
-        Uncompressed MCAP files whose chunks do not overlap in time are read
-        sequentially (mcap_scan); sqlite3 files with one ordered query each;
-        anything else through rosbags' own reader.
+        These are records() in blocks (one MCAP chunk, a few thousand sqlite3
+        rows), from the storage's backend: only what `topics` need is read.
         """
-        if self.salvaged is not None:
-            yield from batched((m.topic, m.log_time_ns, m.rawdata) for m in
-                               self.salvaged.messages(topics))
+        if not self.backend.salvaged and not self.connections(topics):
             return
-        cons = self.connections(topics)
-        if not cons:
-            return
+        update = self.fingerprint.update
         try:
-            unzip = MessageInflater(self.max_message_bytes) \
-                if self.message_compression else None
-            files = rosbags.sequential_mcap_files(self.reader)
-            if files is not None:
-                for path in files:
-                    for batch in scan_mcap_batches(path, topics,
-                                                   max_message_bytes=self.max_message_bytes):
-                        if unzip:  # message by message: a bad one ends the batch there
-                            yield from batched(_inflated(batch, unzip), len(batch))
-                        else:
-                            yield batch
-                return
-            sqlite = rosbags.sqlite_connections(self.reader)
-            if sqlite is not None:
-                for con in sqlite:
-                    yield from sqlite_batches(con, topics, unzip)
-                return
-            records = rosbags.raw_messages(self.reader, cons)
-            yield from batched(_inflated(records, unzip) if unzip else records)
+            for batch in self.backend.record_batches(topics):
+                update(batch)
+                yield batch
         except DataFileError:
             raise
         except Exception as exc:
@@ -385,67 +305,42 @@ def open_bag(path, salvage=False, max_message_bytes=DEFAULT_MAX_MESSAGE_BYTES):
     return Bag(path, salvage=salvage, max_message_bytes=max_message_bytes)
 
 
-def _inflated(records, unzip):
-    """Yield (topic, t, raw) with each MESSAGE-compressed raw inflated; errors name the message."""
-    for topic, t, raw in records:
-        try:
-            raw = unzip(raw)
-        except InflateError as exc:
-            raise InflateError(f'message on {topic} at receive time {t} ns: {exc}') from None
-        yield topic, t, raw
-
-
-def batched(records, size=BATCH):
-    """
-    Yield lists of up to `size` items of an iterator.
-
-    When the iterator fails, what it gave before is yielded first, then the
-    error raised: a salvage keeps every message read before the damage.
-    """
-    batch = []
-    append = batch.append
-    try:
-        for rec in records:
-            append(rec)
-            if len(batch) >= size:
-                yield batch
-                batch = []
-                append = batch.append
-    except Exception:
-        if batch:
-            yield batch
-        raise
-    if batch:
-        yield batch
-
-
-def scan_topics(path, progress=None, max_message_bytes=DEFAULT_MAX_MESSAGE_BYTES):
+def scan_topics(path, progress=None, max_message_bytes=DEFAULT_MAX_MESSAGE_BYTES,
+                salvage=False):
     """
     Read every record: per-topic counts and first/last log times (what `info` prints).
 
     Returns a BagScan. Its stats count the records themselves, not the
-    metadata (rosbag2's metadata can be stale).
+    metadata (rosbag2's metadata can be stale). salvage=True: as extract
+    --salvage, a damaged recording is read up to the damage and the BagScan
+    says what was lost.
     """
-    with open_bag(path, max_message_bytes=max_message_bytes) as bag:
+    with open_bag(path, salvage=salvage, max_message_bytes=max_message_bytes) as bag:
         infos = bag.topics()
         stats = {t.name: [0, None, None] for t in infos}
         total = sum(t.count for t in infos)
         bar = progress(total=total, desc=f'scan {Path(path).name}', unit='msg') if progress \
             else None
-        for topic, t, _ in bag.records([t.name for t in infos]):
-            s = stats[topic]
-            s[0] += 1
-            s[1] = t if s[1] is None or t < s[1] else s[1]
-            s[2] = t if s[2] is None or t > s[2] else s[2]
+        loss = None
+        try:
+            for topic, t, _ in bag.records([t.name for t in infos]):
+                s = stats[topic]
+                s[0] += 1
+                s[1] = t if s[1] is None or t < s[1] else s[1]
+                s[2] = t if s[2] is None or t > s[2] else s[2]
+                if bar is not None:
+                    bar.update(1)
+        except BagReadError as exc:
+            if not salvage:
+                raise
+            loss = str(exc)
+        finally:
             if bar is not None:
-                bar.update(1)
-        if bar is not None:
-            bar.close()
-        notes = list(bag.notes)
-        for con in (rosbags.sqlite_connections(bag.reader) or []) if bag.reader else []:
-            notes += sqlite_scan.quirks(con)
+                bar.close()
+        notes = list(bag.notes) + bag.backend.quirks()
         return BagScan(str(path), bag.storage, bag.compression, bag.file_count, notes, infos,
-                       {name: TopicScan(*s) for name, s in stats.items()})
+                       {name: TopicScan(*s) for name, s in stats.items()},
+                       loss=bag.salvage_loss() or loss, counts_indexed=bag.counts_indexed)
 
 
 def iter_raw_messages(bag_paths, topics, salvage=False,

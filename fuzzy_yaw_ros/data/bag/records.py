@@ -93,6 +93,8 @@ class BagScan:
     notes: list        # what the reader did or found that the user should know
     topics: list       # TopicInfo per topic, by name (counts: the bag's own index)
     stats: dict        # topic name -> TopicScan (counts: the records read)
+    loss: str | None = None    # what a salvage could not read, else None
+    counts_indexed: bool = True  # topics' counts come from an index, not from the reading
 
     @property
     def messages_read(self):

@@ -36,22 +36,23 @@ from ..limits import chunk_limit, DEFAULT_MAX_MESSAGE_BYTES
 
 # rosbags decompresses MCAP chunks itself when it opens a file without a
 # summary and when it merges overlapping chunks; its decompressors inflate
-# without a limit. Make them stop at the chunk's declared size (and at the
-# default chunk limit), as this package's own scanner does.
+# without a limit. inflate.py (which this module does not import) makes them
+# stop at the chunk's declared size and at the default chunk limit, as this
+# package's own scanner does.
 ROSBAGS_CHUNK_LIMIT = chunk_limit(DEFAULT_MAX_MESSAGE_BYTES)
 
 
-def _declared_size(compression):
-    def decompress(data, size):
-        from .inflate import inflate  # (inflate.py imports this module)
-        if size > ROSBAGS_CHUNK_LIMIT:
-            raise ValueError(f'chunk declares {size:,} bytes uncompressed, more than the '
-                             f'{ROSBAGS_CHUNK_LIMIT:,} accepted')
-        return inflate(data, compression, size)
-    return decompress
+def limit_chunk_decompressors(inflate):
+    """Make rosbags inflate chunks with inflate(data, compression, limit) to their size."""
+    def declared_size(compression):
+        def decompress(data, size):
+            if size > ROSBAGS_CHUNK_LIMIT:
+                raise ValueError(f'chunk declares {size:,} bytes uncompressed, more than the '
+                                 f'{ROSBAGS_CHUNK_LIMIT:,} accepted')
+            return inflate(data, compression, size)
+        return decompress
 
-
-storage_mcap.DECOMPRESSORS.update(zstd=_declared_size('zstd'), lz4=_declared_size('lz4'))
+    storage_mcap.DECOMPRESSORS.update(zstd=declared_size('zstd'), lz4=declared_size('lz4'))
 
 
 def open_reader(path):
@@ -79,15 +80,16 @@ def file_count(reader):
     return len(storage_files(reader)) or 1
 
 
-def sequential_mcap_files(reader):
+def mcap_chunk_indexes(reader):
     """
-    List the MCAP files when they can be read sequentially in log-time order, else None.
+    Return, per MCAP file, (path, {channel id: topic}, chunks) for reading by index, else None.
 
-    That is when every file is MCAP with a chunk index whose chunks, in file
-    order, do not overlap in time (rosbag2 writes them so); otherwise rosbags
-    must merge the chunks itself.
+    chunks: [(chunk record offset, record length, channel ids with messages
+    in the chunk or None)] in file order. None unless every file is MCAP
+    with a chunk index whose chunks, in file order, do not overlap in time
+    (rosbag2 writes them so); otherwise rosbags must merge the chunks itself.
     """
-    paths = []
+    files = []
     for st in storage_files(reader):
         chunks = getattr(st, 'chunks', None)
         if not isinstance(st, McapReader) or not chunks:
@@ -96,8 +98,11 @@ def sequential_mcap_files(reader):
         for a, b in zip(ordered, ordered[1:]):
             if b.message_start_time < a.message_end_time:
                 return None  # overlapping chunks: let rosbags merge them
-        paths.append(Path(st.path))
-    return paths
+        topics = {cid: ch.topic for cid, ch in st.channels.items()}
+        files.append((Path(st.path), topics,
+                      [(c.chunk_start_offset, c.chunk_length,
+                        set(c.message_index_offsets) or None) for c in ordered]))
+    return files
 
 
 def sqlite_connections(reader):

@@ -31,13 +31,20 @@ from .inflate import MessageInflater
 from .mcap_scan import scan_mcap
 from .records import RawMessage, TopicInfo
 from .sqlite_scan import SQLITE_COLUMNS
+from .storage import batched
 from .text import one_line
 from ..limits import DEFAULT_MAX_MESSAGE_BYTES
 from ...errors import DataFileError
 
 
 class SalvageSource:
-    """The readable part of one damaged recording (directory or storage file)."""
+    """
+    The readable part of one damaged recording (directory or storage file).
+
+    A storage.Storage backend of either format, read record by record.
+    """
+
+    salvaged = True
 
     def __init__(self, path, name, problem, max_message_bytes=DEFAULT_MAX_MESSAGE_BYTES):
         self.path, self.name, self.problem = path, name, problem
@@ -58,7 +65,8 @@ class SalvageSource:
         if not files:
             raise DataFileError(f'{name}: {problem}; nothing to salvage (no storage files)')
         self.files = files
-        self.storage = 'mcap' if files[0].suffix == '.mcap' else 'sqlite3'
+        self.kind = 'mcap' if files[0].suffix == '.mcap' else 'sqlite3'
+        self.notes = []
         mode = (meta.get('compression_mode') or '').lower()
         self.unzip = mode == 'message'
         self.compression = f'{meta.get("compression_format")} {mode}' if mode else 'none'
@@ -66,20 +74,45 @@ class SalvageSource:
             raise DataFileError(f'{name}: {problem}; cannot salvage a FILE-compressed bag')
         self._topics = {}  # name -> [msgtype, count]
         self._encodings = {}  # name -> 'message encoding/schema encoding' (MCAP)
-        if self.storage == 'mcap':
+        if self.kind == 'mcap':
             for f in files:
                 for topic, _, _ in scan_mcap(f, None, on_schema=self._schema, stop_on_error=True,
                                              errors=[], max_message_bytes=max_message_bytes):
                     self._topics[topic][1] += 1
         else:
             self._open_sqlite()
+        self.indexed = False  # counts: what the scan read, unless metadata.yaml has them
         for item in meta.get('topics_with_message_count') or []:
             try:  # the count the bag was meant to have, so the loss can be reported
                 tm = item['topic_metadata']
                 count = int(item['message_count'])
                 self._topics.setdefault(tm['name'], [tm['type'], 0])[1] = count
+                self.indexed = True
             except (KeyError, TypeError, ValueError):
                 pass
+
+    @property
+    def file_count(self):
+        """Return the number of storage files."""
+        return len(self.files)
+
+    def connections(self, topics):
+        """Return no rosbags connections: a salvage reads past rosbags."""
+        return []
+
+    def record_batches(self, topics):
+        """Yield messages() as (topic, log_time_ns, rawdata) lists."""
+        yield from batched((m.topic, m.log_time_ns, m.rawdata) for m in self.messages(topics))
+
+    def loss(self):
+        """Return what the salvage could not read (one line), or None when it lost nothing."""
+        if not (self.problem or self.errors):
+            return None
+        return '; '.join([self.problem or 'read error'] + self.errors)
+
+    def quirks(self):
+        """Return no quirks: the salvage counted what it read."""
+        return []
 
     def _schema(self, topic, msgtype, encoding, text, message_encoding):
         self._topics.setdefault(topic, [msgtype, 0])
@@ -126,7 +159,7 @@ class SalvageSource:
         """Yield a RawMessage per message of those topics, up to the damage."""
         want = set(topics)
         types = {k: v[0] for k, v in self._topics.items()}
-        if self.storage == 'mcap':
+        if self.kind == 'mcap':
             for f in self.files:
                 for topic, t, raw in scan_mcap(f, want, stop_on_error=True, errors=self.errors,
                                                max_message_bytes=self.max_message_bytes):

@@ -44,7 +44,7 @@ def sqlite_batches(con, topics, unzip):
                       f'ORDER BY timestamp', tuple(ids))
     batch = []
     append = batch.append
-    try:  # reader.batched written out: this is the hot path of sqlite3 reading
+    try:  # storage.batched written out: this is the hot path of sqlite3 reading
         for tid, t, raw in cur:
             append((ids[tid], t, unzip(raw) if unzip else raw))
             if len(batch) >= BATCH:
@@ -52,7 +52,7 @@ def sqlite_batches(con, topics, unzip):
                 batch = []
                 append = batch.append
     except InflateError as exc:
-        if batch:  # what was read before the damage first, as reader.batched does
+        if batch:  # what was read before the damage first, as storage.batched does
             yield batch
         raise InflateError(f'message on {ids[tid]} at receive time {t} ns: {exc}') from None
     except Exception:

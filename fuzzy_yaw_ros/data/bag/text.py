@@ -18,3 +18,15 @@
 def one_line(exc):
     """Return an exception's text on one line (no class name: users read it)."""
     return ' '.join(str(exc).split()) or 'unreadable data'
+
+
+def lost_text(read, expected, indexed):
+    """
+    Say how many messages a salvage lost: 'about N of the M indexed messages lost'.
+
+    indexed: whether `expected` comes from an index that survived (metadata.yaml,
+    the MCAP summary); a truncated bare file has none, then the loss is unknown.
+    """
+    if not indexed:
+        return 'how many were lost is unknown (no index survived to count them)'
+    return f'about {max(expected - read, 0)} of the {expected} indexed messages lost'

@@ -1,0 +1,161 @@
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The storage backends: only what is needed is read (MCAP chunk index, sqlite3 query)."""
+
+import struct
+
+import bagkit
+from fuzzy_yaw_ros.data.bag import open_bag
+from fuzzy_yaw_ros.data.bag.mcap_scan import verify_crc
+from fuzzy_yaw_ros.data.bag.reader import STORAGES
+from fuzzy_yaw_ros.data.bag.storage import Storage
+from fuzzy_yaw_ros.data.recording import extract_samples
+import numpy as np
+import pytest
+
+IMAGE = 'sensor_msgs/msg/CompressedImage'
+
+
+def _image(ns, size):
+    """Serialize a CompressedImage of `size` bytes of data by hand (CDR, little endian)."""
+    frame = b'camera\x00'
+    head = struct.pack('<iII', ns // 10**9, ns % 10**9, len(frame)) + frame
+    head += b'\x00' * (-len(head) % 4)
+    fmt = b'jpeg\x00'
+    body = struct.pack('<I', len(fmt)) + fmt
+    body += b'\x00' * (-(len(head) + len(body)) % 4)
+    return b'\x00\x01\x00\x00' + head + body + struct.pack('<I', size) + bytes(size)
+
+
+def _image_bag(path, storage='mcap'):
+    """Write a 2 s scene, then 3 MiB of images and nothing else: chunks of images only."""
+    msgs = bagkit.scene(seconds=2.0)
+    t_end = max(m[1] for m in msgs)
+    for i in range(24):
+        t = t_end + 10**6 * (i + 1)
+        msgs.append(('/camera/image/compressed', t, _image(t, 128 * 1024), IMAGE))
+    return bagkit.write_bag(path, msgs, storage=storage)
+
+
+def _chunks(mcap):
+    """[(offset, record length, topics)] of an MCAP file's chunks, from its own index."""
+    from mcap.reader import make_reader
+    with open(mcap, 'rb') as handle:
+        summary = make_reader(handle).get_summary()
+    names = {cid: ch.topic for cid, ch in summary.channels.items()}
+    return [(c.chunk_start_offset, c.chunk_length,
+             {names[k] for k in c.message_index_offsets}) for c in summary.chunk_indexes]
+
+
+def test_every_backend_is_a_storage():
+    for backend in STORAGES.values():
+        for name in ('topics', 'connections', 'record_batches', 'loss', 'quirks', 'close'):
+            assert callable(getattr(backend, name)), (backend, name)
+    assert {'topics', 'record_batches', 'loss'} <= set(dir(Storage))
+
+
+def test_mcap_chunks_without_a_wanted_topic_are_never_read(tmp_path):
+    bag = _image_bag(tmp_path / 'img')
+    mcap = next(bag.glob('*.mcap'))
+    before, _ = extract_samples([bag], progress=False)
+    images_only = [(o, n) for o, n, topics in _chunks(mcap)
+                   if topics == {'/camera/image/compressed'}]
+    assert images_only, 'the burst must fill chunks of its own'
+    data = bytearray(mcap.read_bytes())
+    for offset, length in images_only:  # wreck them, record framing included
+        data[offset + 60:offset + length] = b'\xff' * (length - 60)
+    mcap.write_bytes(bytes(data))
+    after, _ = extract_samples([bag], progress=False)
+    assert np.array_equal(before.features, after.features)
+    assert np.array_equal(before.yaw_deg, after.yaw_deg)
+    with open_bag(bag) as b:  # reading the images themselves meets the damage
+        with pytest.raises(Exception, match='damaged recording'):
+            for _ in b.record_batches(['/camera/image/compressed']):
+                pass
+
+
+@pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
+def test_unwanted_messages_are_not_read(tmp_path, storage, monkeypatch):
+    """The backends hand out only the wanted topics' messages, in storage order."""
+    bag = _image_bag(tmp_path / 'img', storage=storage)
+    with open_bag(bag) as b:
+        got = [m for batch in b.record_batches(['/detections', '/vicon/uav/uav'])
+               for m in batch]
+    assert {m[0] for m in got} == {'/detections', '/vicon/uav/uav'}
+    assert [m[1] for m in got] == sorted(m[1] for m in got)
+    assert len(got) == 59 + 201
+
+
+def test_crc_is_checked_where_the_wanted_messages_are_most_of_the_chunk():
+    assert verify_crc(0x1234, 1000, 500) and verify_crc(0x1234, 1000, 1000)
+    assert not verify_crc(0x1234, 1000, 499)  # mostly images: hashing them costs more
+    assert not verify_crc(0, 1000, 1000)  # no CRC written
+
+
+def _truncated(tmp_path):
+    bag = bagkit.write_bag(tmp_path / 'cut', bagkit.scene(seconds=20.0))
+    mcap = next(bag.glob('*.mcap'))
+    mcap.write_bytes(mcap.read_bytes()[:int(mcap.stat().st_size * 0.6)])
+    return bag, mcap
+
+
+def test_salvage_loss_of_a_truncated_bare_mcap_is_unknown_not_zero(tmp_path, capsys):
+    """A bare truncated MCAP has no index left: its loss cannot be 'about 0'."""
+    from fuzzy_yaw_ros.cli import main
+    bag, mcap = _truncated(tmp_path)
+    assert main(['info', str(mcap)]) != 0
+    capsys.readouterr()
+    assert main(['info', str(mcap), '--salvage']) == 0
+    out = capsys.readouterr().out
+    assert 'salvage: reading stopped early' in out and 'lost is unknown' in out, out
+    assert main(['info', str(bag), '--salvage']) == 0  # metadata.yaml still counts them
+    out = capsys.readouterr().out
+    assert 'indexed messages lost' in out and 'about 0 ' not in out, out
+
+
+def _fingerprint(bag, topics=('/detections', '/vicon/uav/uav', '/vicon/ugv/ugv')):
+    with open_bag(bag) as b:
+        for _ in b.record_batches(list(topics)):
+            pass
+        return b.fingerprint.hexdigest()
+
+
+def test_fingerprint_changes_with_every_byte_a_sample_can_depend_on(tmp_path):
+    bag = _image_bag(tmp_path / 'img')
+    mcap = next(bag.glob('*.mcap'))
+    first = _fingerprint(bag)
+    assert first == _fingerprint(bag) and len(first) == 64
+    data = bytearray(mcap.read_bytes())
+    at = data.index(b'\x04\x00\x00\x00ugv\x00') + 4  # a detection's class id (CDR)
+    data[at + 2] ^= 0x01
+    mcap.write_bytes(bytes(data))
+    assert _fingerprint(bag) != first
+    mcap.write_bytes(bytes(data[:at + 2]) + b'v' + bytes(data[at + 3:]))
+    assert _fingerprint(bag) == first
+    (bag / 'metadata.yaml').write_text((bag / 'metadata.yaml').read_text() + '\n')
+    assert _fingerprint(bag) != first
+
+
+def test_fingerprint_leaves_out_the_bytes_of_topics_not_read(tmp_path):
+    bag = _image_bag(tmp_path / 'img')
+    mcap = next(bag.glob('*.mcap'))
+    first = _fingerprint(bag)
+    offset, length = next((o, n) for o, n, topics in _chunks(mcap)
+                          if topics == {'/camera/image/compressed'})
+    data = bytearray(mcap.read_bytes())
+    data[offset + length - 100] ^= 0xff  # inside an image
+    mcap.write_bytes(bytes(data))
+    assert _fingerprint(bag) == first
+    assert _fingerprint(bag, ['/camera/image/compressed']) != first
