@@ -20,6 +20,8 @@ reader, the simulator, replay and the node; it imports nothing, so the node
 can use it without loading the bag reader.
 """
 
+import math
+
 POSE_STAMPED = 'geometry_msgs/msg/PoseStamped'
 TRANSFORM_STAMPED = 'geometry_msgs/msg/TransformStamped'
 CAMERA_INFO = 'sensor_msgs/msg/CameraInfo'
@@ -27,6 +29,20 @@ ROI = 'sensor_msgs/msg/RegionOfInterest'
 DETECTION_ARRAY = 'vision_msgs/msg/Detection2DArray'
 YOLO_ARRAY = 'yolo_msgs/msg/DetectionArray'  # yolo_ros; decoded from the bag's definition
 TF_MESSAGE = 'tf2_msgs/msg/TFMessage'  # /tf_static: the camera mount (data/mount.py)
+# yaw_node's yaw_correction_stamped: the yaw as a rotation about z of the header's frame
+# (stamped_frame_id, z up), with the detection's capture stamp (docs/conventions.md).
+YAW_STAMPED = 'geometry_msgs/msg/QuaternionStamped'
+
+
+def yaw_quaternion(yaw_rad):
+    """Return (z, w) of the rotation by `yaw_rad` about z (x = y = 0): YAW_STAMPED's value."""
+    half = 0.5 * yaw_rad
+    return math.sin(half), math.cos(half)
+
+
+def quaternion_yaw(z, w):
+    """Return the yaw (radians, positive = CCW about z) of a yaw-only quaternion (z, w)."""
+    return 2.0 * math.atan2(z, w)
 
 
 def package_and_name(msgtype):

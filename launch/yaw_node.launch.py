@@ -42,7 +42,7 @@ ARGUMENTS = [
     ('roi_topic', 'detections/roi', 'RegionOfInterest input (detection_type roi)'),
     ('camera_info_topic', 'camera/camera_info', 'CameraInfo input (the image size)'),
     ('yaw_topic', 'yaw_correction', 'std_msgs/Float64 output'),
-    ('yaw_stamped_topic', 'yaw_correction_stamped', 'geometry_msgs/Vector3Stamped output'),
+    ('yaw_stamped_topic', 'yaw_correction_stamped', 'geometry_msgs/QuaternionStamped output'),
 ]
 REMAPS = [('detections', 'detections_topic'), ('detections/roi', 'roi_topic'),
           ('camera/camera_info', 'camera_info_topic'), ('yaw_correction', 'yaw_topic'),

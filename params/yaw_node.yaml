@@ -12,8 +12,9 @@
 #   sub detections/roi      sensor_msgs/msg/RegionOfInterest   sensor data QoS (only with detection_type: roi)
 #   sub camera/camera_info  sensor_msgs/msg/CameraInfo         sensor data QoS
 #   pub yaw_correction      std_msgs/msg/Float64               reliable, keep last 10, volatile
-#   pub yaw_correction_stamped geometry_msgs/msg/Vector3Stamped  same value in vector.z, with the
-#                           detection's header (publish_stamped); same QoS
+#   pub yaw_correction_stamped geometry_msgs/msg/QuaternionStamped  the yaw as a rotation
+#                           about z of stamped_frame_id (REP-103 radians), stamped with the
+#                           detection's capture stamp (publish_stamped); same QoS
 #   pub /diagnostics        diagnostic_msgs/msg/DiagnosticArray reliable, keep last 10, 1 Hz
 #   srv ~/reload_model      std_srvs/srv/Trigger               reload model_path from disk
 # With input_qos: reliable the three inputs are reliable, keep last 1000 (benches, replay).
@@ -32,10 +33,13 @@
     detection_type: detection2d_array
     # sensor_data (best effort) or reliable (keep last 1000).
     input_qos: sensor_data
-    # Also publish yaw_correction_stamped (geometry_msgs/msg/Vector3Stamped): the yaw
-    # about z (vector.z, same value and convention as yaw_correction) with the
-    # detection's header, so consumers can synchronise and reject stale values.
+    # Also publish yaw_correction_stamped (geometry_msgs/msg/QuaternionStamped): the yaw
+    # as a rotation about z of stamped_frame_id (always REP-103: yaw = 2 atan2(z, w)),
+    # stamped with the detection's capture stamp, so consumers can synchronise, reject
+    # stale values and tf2-transform it into odom/map (the heading to turn to).
     publish_stamped: true
+    # The frame that rotation lives in: z up, x the direction the camera looks (levelled).
+    stamped_frame_id: base_link
     # Camera mounting down-tilt in degrees (positive = looking down, -85..85) for
     # camera-feature models, which take K and D from CameraInfo (no calibrated K: no
     # output, no_output.no_intrinsics); 90 = the model file's training pitch.

@@ -470,13 +470,37 @@ def test_node_starts_with_its_default_model_without_ament_prefix_path():
 
 # ---------------------------------------------------------------- the stamped twin
 
-def test_stamped_twin_carries_the_detection_header_and_the_same_value(ros, model_files, det_cls):
-    from geometry_msgs.msg import Vector3Stamped
-    node, probe = started(ros, model_files['sugeno'], det_cls)
+def _quat_mul(a, b):
+    """Hamilton product of (x, y, z, w) quaternions: what tf2 does to a QuaternionStamped."""
+    ax, ay, az, aw = a
+    bx, by, bz, bw = b
+    return (aw * bx + ax * bw + ay * bz - az * by, aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw, aw * bw - ax * bx - ay * by - az * bz)
+
+
+def _subscribe_stamped(ros, probe):
+    from geometry_msgs.msg import QuaternionStamped
     stamped = []
-    sub = probe.peer.create_subscription(Vector3Stamped, 'yaw_correction_stamped',
+    sub = probe.peer.create_subscription(QuaternionStamped, 'yaw_correction_stamped',
                                          stamped.append, 10)
     assert ros.spin_until(lambda: sub.get_publisher_count() > 0)
+    return stamped, sub
+
+
+def test_stamped_twin_is_a_yaw_about_z_of_the_body_frame_with_the_capture_stamp(
+        ros, model_files, det_cls):
+    """
+    The stamp is the detection's; the frame is one whose z is up (stamped_frame_id).
+
+    tf2's transform of a QuaternionStamped (q_out = q_frame * q_in) into odom gives the
+    heading to turn to: the body's yaw plus the correction. The old Vector3Stamped, whose
+    vector.z sat in the camera's optical frame (z forward), gave a roll there instead.
+    """
+    from fuzzy_yaw_ros.msgtypes import quaternion_yaw, YAW_STAMPED
+    node, probe = started(ros, model_files['sugeno'], det_cls)
+    stamped, sub = _subscribe_stamped(ros, probe)
+    assert [i.topic_type for i in node.get_publishers_info_by_topic(
+        '/yaw_correction_stamped')] == [YAW_STAMPED]
     frame = detection_array([BOXES[1]], stamp=(1234, 5678))
     frame.header.frame_id = 'uav1/camera_optical'
     probe.det_pub.publish(frame)
@@ -484,32 +508,49 @@ def test_stamped_twin_carries_the_detection_header_and_the_same_value(ros, model
     assert ros.spin_until(lambda: stamped)
     (msg,) = stamped
     assert (msg.header.stamp.sec, msg.header.stamp.nanosec) == (1234, 5678)
-    assert msg.header.frame_id == 'uav1/camera_optical'
-    assert (msg.vector.x, msg.vector.y, msg.vector.z) == (0.0, 0.0, yaw)
+    assert msg.header.frame_id == 'base_link'
+    q = msg.quaternion
+    assert (q.x, q.y) == (0.0, 0.0) and q.z ** 2 + q.w ** 2 == pytest.approx(1.0, abs=1e-15)
+    assert quaternion_yaw(q.z, q.w) == pytest.approx(yaw, abs=1e-15)
+    body_yaw = 2.0                                   # the body's heading in odom
+    body = (0.0, 0.0, math.sin(body_yaw / 2), math.cos(body_yaw / 2))
+    x, y, z, w = _quat_mul(body, (q.x, q.y, q.z, q.w))
+    assert (x, y) == (0.0, 0.0)
+    assert quaternion_yaw(z, w) == pytest.approx(body_yaw + yaw, abs=1e-12)
+
+
+def test_stamped_twin_is_rep103_whatever_the_output_convention(ros, model_files, det_cls):
+    node, probe = started(ros, model_files['sugeno'], det_cls, output_units='deg',
+                          output_sign='positive_right', stamped_frame_id='uav1/base_link')
+    stamped, _ = _subscribe_stamped(ros, probe)
+    probe.det_pub.publish(detection_array([BOXES[0]], stamp=(5, 6)))
+    (deg_right,) = probe.expect(1)
+    assert ros.spin_until(lambda: stamped)
+    from fuzzy_yaw_ros.msgtypes import quaternion_yaw
+    q = stamped[0].quaternion
+    assert quaternion_yaw(q.z, q.w) == pytest.approx(-math.radians(deg_right), abs=1e-12)
+    assert stamped[0].header.frame_id == 'uav1/base_link'
 
 
 def test_stamped_twin_of_a_region_of_interest_and_switching_it_off(ros, model_files):
-    from geometry_msgs.msg import Vector3Stamped
-    from sensor_msgs.msg import CameraInfo
+    from fuzzy_yaw_ros.msgtypes import quaternion_yaw
     node, probe = started(ros, model_files['sugeno'], camera_info=False)
     off = ros.add(yn.YawNode('yaw_node_off', context=ros.context, parameter_overrides=[
         Parameter('model_path', value=str(model_files['sugeno'])),
         Parameter('detection_type', value='roi'), Parameter('publish_stamped', value=False)]))
     assert off.count_publishers('/yaw_correction') == 2  # both nodes publish yaw_correction
-    stamped = []
-    sub = probe.peer.create_subscription(Vector3Stamped, 'yaw_correction_stamped',
-                                         stamped.append, 10)
+    stamped, sub = _subscribe_stamped(ros, probe)
     assert ros.spin_until(lambda: probe.info_pub.get_subscription_count() == 2)
-    info = CameraInfo(width=W, height=H)
-    info.header.frame_id = 'camera'
-    probe.info_pub.publish(info)
+    probe.camera_info()
     assert ros.spin_until(lambda: node.pipeline.image_size() == (W, H))
     assert sub.get_publisher_count() == 1                # only the node with publish_stamped
     before = node.get_clock().now().nanoseconds
     probe.roi(*BOXES[0])
     assert ros.spin_until(lambda: stamped and len(probe.yaws) == 2)
     (msg,) = stamped
-    assert msg.header.frame_id == 'camera' and msg.vector.z in probe.yaws
+    assert msg.header.frame_id == 'base_link'
+    q = msg.quaternion
+    assert quaternion_yaw(q.z, q.w) == pytest.approx(probe.yaws[0], abs=1e-15)
     assert msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec >= before
 
 

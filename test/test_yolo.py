@@ -65,7 +65,7 @@ def test_candidates_of_a_yolo_array_use_class_name_and_the_centre_size_box(yolo_
 
 def test_yolo_detection_array_yaw_equals_offline_prediction(ros, model_files,
                                                             yolo_msgs_install):
-    from geometry_msgs.msg import Vector3Stamped
+    from geometry_msgs.msg import QuaternionStamped
     from std_msgs.msg import Float64
     from yolo_msgs.msg import DetectionArray
     node = yolo_node(ros, model_files['sugeno'])
@@ -74,7 +74,7 @@ def test_yolo_detection_array_yaw_equals_offline_prediction(ros, model_files,
     yaws, stamped = [], []
     sub = peer.create_subscription(Float64, 'yaw_correction', lambda m: yaws.append(m.data),
                                    reliable_qos())
-    peer.create_subscription(Vector3Stamped, 'yaw_correction_stamped', stamped.append, 10)
+    peer.create_subscription(QuaternionStamped, 'yaw_correction_stamped', stamped.append, 10)
     assert ros.spin_until(lambda: pub.get_subscription_count() and sub.get_publisher_count())
     # the person scores higher, but target_class_id 'ugv' is matched against class_name
     pub.publish(yolo_array([('person', 0.9, PERSON_BOX), ('ugv', 0.6, UGV_BOX)],
@@ -83,7 +83,7 @@ def test_yolo_detection_array_yaw_equals_offline_prediction(ros, model_files,
     assert ros.spin_until(lambda: node.pipeline.counters.messages_in == 2 and stamped)
     assert yaws == pytest.approx([-math.radians(offline_yaw_deg(model_files['sugeno'],
                                                                 UGV_BOX))], abs=1e-9)
-    assert (stamped[0].header.stamp.sec, stamped[0].header.frame_id) == (42, 'camera')
+    assert (stamped[0].header.stamp.sec, stamped[0].header.stamp.nanosec) == (42, 7)
     d = diag_values(node)
     assert d['input_type'] == 'yolo_msgs/msg/DetectionArray'
     assert d['no_output.wrong_class'] == '1' and d['accepted'] == '1'

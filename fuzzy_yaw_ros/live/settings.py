@@ -71,8 +71,13 @@ SETTINGS = {
                          f'or reliable (depth {RELIABLE_INPUT_DEPTH}, for benches and replay)',
                          startup_only=True, choices=INPUT_QOS),
     'publish_stamped': Setting(True, 'also publish yaw_correction_stamped '
-                               '(geometry_msgs/Vector3Stamped: the yaw about z with the '
-                               "detection's header)", startup_only=True),
+                               '(geometry_msgs/QuaternionStamped: the yaw as a rotation about z '
+                               "of stamped_frame_id, REP-103, with the detection's capture "
+                               'stamp)', startup_only=True),
+    'stamped_frame_id': Setting('base_link', 'frame_id of yaw_correction_stamped: the frame '
+                                'whose z is up and whose x is the direction the camera looks '
+                                '(levelled), so that a tf2 transform of the quaternion gives '
+                                'the heading to turn to'),
     'camera_pitch_deg': Setting(PITCH_FROM_MODEL, 'camera mounting down-tilt in degrees, '
                                 'positive = looking down (-85..85), for camera-feature models '
                                 '(which take K and D from CameraInfo); '

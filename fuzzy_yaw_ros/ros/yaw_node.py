@@ -26,13 +26,14 @@ Endpoints and QoS (relative names: remap them, namespaces apply):
   sub detections/roi      sensor_msgs/msg/RegionOfInterest  sensor data (detection_type=roi)
   sub camera/camera_info  sensor_msgs/msg/CameraInfo        sensor data
   pub yaw_correction      std_msgs/msg/Float64              reliable, volatile, depth 10
-  pub yaw_correction_stamped  geometry_msgs/msg/Vector3Stamped  the same value as vector.z
-                          with the detection's header (publish_stamped, on by default)
+  pub yaw_correction_stamped  geometry_msgs/msg/QuaternionStamped (msgtypes.YAW_STAMPED)
+                          the yaw as a rotation about z of stamped_frame_id (REP-103, radians,
+                          whatever output_units/output_sign), stamped with the detection's
+                          capture stamp (publish_stamped, on by default)
   pub /diagnostics        diagnostic_msgs/msg/DiagnosticArray reliable, depth 10, 1 Hz
   srv ~/reload_model      std_srvs/srv/Trigger
 `input_qos: reliable` makes the three inputs reliable, depth 1000 (benches, replay).
-A RegionOfInterest has no header: its stamped twin carries the node clock's time of
-arrival and the frame_id of the last CameraInfo.
+A RegionOfInterest has no header: its stamped twin carries the node clock's time of arrival.
 
 Defined behaviour under faults (tested in test/test_node_faults.py, README "Reliability"):
 the stamp rules, target loss and output shaping are the pipeline's (see fuzzy_yaw_ros.live).
@@ -50,11 +51,12 @@ the stamp rules, target loss and output shaping are the pipeline's (see fuzzy_ya
 """
 
 import importlib
+import math
 import sys
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import Vector3Stamped
+from geometry_msgs.msg import QuaternionStamped
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType, JumpThreshold
 from rclpy.duration import Duration
@@ -62,7 +64,7 @@ from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import CameraInfo
-from std_msgs.msg import Float64, Header
+from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
 
 from .node_support import CallbackGuard, descriptor, load_node_model, spin, WAITING_FOR_CAMERA
@@ -70,7 +72,7 @@ from ..errors import StartupError
 from ..live import (candidates_from_detections, candidates_from_roi, candidates_from_yolo,
                     check_setting, convention_text, DETECTION_MSGTYPES, LivePipeline,
                     RELIABLE_INPUT_DEPTH, SETTINGS)
-from ..msgtypes import HOW_TO_GET, package_and_name
+from ..msgtypes import HOW_TO_GET, package_and_name, yaw_quaternion
 
 CLOCK_JUMP_S = 1.0  # node clock jumps at least this big (either way) are counted
 LOG_THROTTLE_S = 5.0  # repeated per-frame warnings: at most one per this many seconds
@@ -138,14 +140,12 @@ class YawWiring:
         self.pipeline = LivePipeline(model, settings, now_ns=lambda: clock.now().nanoseconds)
         self._warned = set()   # of WAITING_FOR_CAMERA's reasons
         self._other_types = set()  # other message types seen on the input topic (warned once)
-        self._frame_id = ''  # of the last CameraInfo: the stamped twin of a RegionOfInterest
         self._pub = self._publisher(Float64, YAW_TOPIC)
-        self._stamped_pub = (self._publisher(Vector3Stamped, YAW_STAMPED_TOPIC)
+        self._stamped_pub = (self._publisher(QuaternionStamped, YAW_STAMPED_TOPIC)
                              if settings['publish_stamped'] else None)
         # One message object per output, refilled per frame: publish() serializes at once,
         # and building messages costs as much as the rest of the callback.
-        self._yaw_msg, self._stamped_msg = Float64(), Vector3Stamped()
-        self._roi_header = Header()
+        self._yaw_msg, self._stamped_msg = Float64(), QuaternionStamped()
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         guard = self._guard
         self._srv = self.create_service(Trigger, '~/reload_model',
@@ -262,7 +262,6 @@ class YawWiring:
 
     # -- inputs
     def _on_camera_info(self, msg):
-        self._frame_id = msg.header.frame_id
         old = self.pipeline.camera_info(msg.width, msg.height, msg.k, msg.d,
                                         msg.distortion_model)
         if old is not None:
@@ -302,13 +301,13 @@ class YawWiring:
         msg.data = value
         self._pub.publish(msg)
         if self._stamped_pub is not None:
-            if header is None:
-                header = self._roi_header
-                header.stamp = self.get_clock().now().to_msg()
-                header.frame_id = self._frame_id
-            stamped = self._stamped_msg
-            stamped.header = header
-            stamped.vector.z = value
+            stamped, s = self._stamped_msg, self.pipeline.settings
+            stamped.header.stamp = (header.stamp if header is not None
+                                    else self.get_clock().now().to_msg())
+            stamped.header.frame_id = s['stamped_frame_id']
+            yaw = math.radians(value) if s['output_units'] == 'deg' else value
+            q = stamped.quaternion
+            q.z, q.w = yaw_quaternion(-yaw if s['output_sign'] == 'positive_right' else yaw)
             self._stamped_pub.publish(stamped)
 
     def _process(self, candidates, stamp_ns, header, t0):
