@@ -57,7 +57,7 @@ CONVENTION = conventions.SUMMARY[conventions.RELATIVE]
 
 # Modules that add their own subcommands: each has register(subparsers).
 # They must not import rclpy (or other heavy modules) at import time.
-EXTRA_COMMAND_MODULES = ('fuzzy_yaw_ros.eval.commands', 'fuzzy_yaw_ros.eval.fly',
+EXTRA_COMMAND_MODULES = ('fuzzy_yaw_ros.eval.commands', 'fuzzy_yaw_ros.ros.fly_command',
                          'fuzzy_yaw_ros.eval.transfer',
                          'fuzzy_yaw_ros.data.commands', 'fuzzy_yaw_ros.ros.commands')
 

@@ -44,6 +44,10 @@ class SettingsError(FuzzyYawError):
     """Settings that cannot work (a simulator scene, say): the values, not the data."""
 
 
+class LiveFlightError(FuzzyYawError):
+    """The live flight could not run (no vision_msgs, the node did not start or match)."""
+
+
 class StartupError(FuzzyYawError):
     """The node cannot start (model file, parameters, missing message package)."""
 

@@ -15,27 +15,25 @@
 """
 `fuzzy-yaw fly`: closed-loop flights of every controller, seeds, report and figures.
 
-Registered through cli.EXTRA_COMMAND_MODULES; matplotlib and tqdm are imported
-only when the command runs, rclpy only with --live (fuzzy_yaw_ros.ros.flight_live).
+Registered by ros.fly_command (which flies --live: eval never imports ros/);
+matplotlib and tqdm are imported only when the command runs.
 The simulation is eval.flight; this module parses the options, flies every
 (seed, controller) pair and writes DIR/results.json, DIR/report.md and the
 figures, built in a temporary sibling directory and renamed into place.
 """
 
+import functools
 import json
 import math
 import os
 import time
 
 from ..errors import SettingsError
+from ..live import (check_setting, default_model_path, default_settings, FLIGHT_NODE_SETTINGS,
+                    SETTINGS)
 from ..progress import StepBar
 
 DEFAULT_CONTROLLERS = ('oracle', 'pinhole', 'none')
-# The node settings a flight may change (--node-param); topics and QoS do not apply.
-FLIGHT_NODE_SETTINGS = ('target_class_id', 'min_score', 'selection', 'target_timeout',
-                        'lost_target_behavior', 'max_abs_yaw_deg', 'smoothing', 'ema_alpha',
-                        'max_yaw_rate_deg_s', 'output_units', 'output_sign',
-                        'clock_jump_threshold', 'max_detection_age', 'camera_pitch_deg')
 
 
 def scene_defaults():
@@ -50,11 +48,14 @@ def scene_defaults():
                      range_m=(1.6, 6.0))
 
 
-def register(subparsers):
-    """Add `fuzzy-yaw fly`."""
-    from .flight import FlightConfig, SCENARIOS
+def register(subparsers, live_flyer=None):
+    """
+    Add `fuzzy-yaw fly`.
+
+    `live_flyer(scn, controller, settings, progress)` flies --live (ros.flight_live's fly_live,
+    handed in by ros.fly_command); without it --live is refused.
+    """
     from ..data.commands import add_scene_arguments
-    d = FlightConfig()
     p = subparsers.add_parser(
         'fly', help='closed-loop flights: does the yaw correction keep the UGV in view?',
         description="Fly the simulated arena in closed loop: the node's yaw correction "
@@ -75,7 +76,16 @@ def register(subparsers):
     p.add_argument('--seeds', type=int, default=1, metavar='N',
                    help='fly seeds SEED .. SEED+N-1 (default 1)')
     add_scene_arguments(p, scene_defaults())
-    g = p.add_argument_group('closed loop')
+    _add_loop_arguments(p.add_argument_group('closed loop'))
+    n = p.add_argument_group("node (the same settings as yaw_node's parameters)")
+    _add_node_and_output_arguments(p, n)
+    p.set_defaults(func=functools.partial(cmd_fly, live_flyer=live_flyer))
+
+
+def _add_loop_arguments(g):
+    """Add the closed loop's options (FlightConfig's fields)."""
+    from .flight_scene import FlightConfig, SCENARIOS
+    d = FlightConfig()
     g.add_argument('--scenario', choices=SCENARIOS, default=d.scenario,
                    help="UGV motion: arena (the simulator's random waypoints), crossing (fast "
                    'across the line of sight), stop_reverse, close_pass, or mixed (legs of '
@@ -124,7 +134,10 @@ def register(subparsers):
                    help=f'stand-off speed clamp (default {d.max_speed_m_s:g})')
     g.add_argument('--speed-tau-s', type=float, default=d.speed_tau_s,
                    help=f'time constant of the speed response (default {d.speed_tau_s:g})')
-    n = p.add_argument_group("node (the same settings as yaw_node's parameters)")
+
+
+def _add_node_and_output_arguments(p, n):
+    """Add the node settings, --live and --record."""
     n.add_argument('--lost-target-behavior', choices=('silent', 'zero'), default='silent',
                    help='silent: the node says nothing and the last command holds; zero: the '
                    'node publishes 0.0 and the turn stops (default silent)')
@@ -140,12 +153,10 @@ def register(subparsers):
     o.add_argument('--record-controller', metavar='NAME',
                    help="which controller's flight --record writes (default: the first; seed "
                    'SEED)')
-    p.set_defaults(func=cmd_fly)
 
 
 def node_settings(args):
     """Return the node's settings for the flight (live.SETTINGS names), checked."""
-    from ..live import check_setting, default_settings, SETTINGS
     overrides = {'lost_target_behavior': args.lost_target_behavior}
     for item in args.node_param:
         name, sep, text = item.partition('=')
@@ -186,7 +197,8 @@ def flight_from_args(args):
         speed_tau_s=args.speed_tau_s).validate()
 
 
-def cmd_fly(args):
+def cmd_fly(args, live_flyer=None):
+    """Run `fuzzy-yaw fly`; `live_flyer` flies --live (see register)."""
     from .flight import controllers_from, flight_metrics, fly, in_process_node, make_scenario
     from ..core import load_model
     from ..data.commands import scene_from_args
@@ -202,13 +214,14 @@ def cmd_fly(args):
     builtin = [c.strip() for c in args.controllers.split(',') if c.strip()]
     model_paths = list(args.model)
     if not model_paths:
-        from ..live import default_model_path
         model_paths = [str(default_model_path())]
     controllers = controllers_from(model_paths, builtin)
     models = {c.name: load_model(c.model_path) for c in controllers if c.kind == 'model'}
     record = _record_plan(args, controllers)
     if args.live and not models:
         raise SettingsError('--live flies the model files in the real node: give --model')
+    if args.live and live_flyer is None:
+        raise SettingsError('--live needs the ROS layer (fuzzy-yaw fly through the CLI)')
     from .commands import _check_out_dir
     _check_out_dir(args.out, 'fly')
 
@@ -232,11 +245,10 @@ def cmd_fly(args):
                 if record and record[1] == c.name and seed == seeds[0]:
                     recorded = (scn, f)
             if args.live and seed == seeds[0]:
-                from ..ros.flight_live import fly_live
                 for c in controllers:
                     if c.kind == 'model':
-                        f = fly_live(scn, c, settings,
-                                     progress.segment(f'live {c.name}', sim.seconds))
+                        f = live_flyer(scn, c, settings,
+                                       progress.segment(f'live {c.name}', sim.seconds))
                         live[c.name] = f
     finally:
         progress.close()

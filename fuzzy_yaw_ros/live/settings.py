@@ -165,3 +165,10 @@ def default_model_path(name=DEFAULT_MODEL):
         if (d / name).is_file():
             return d / name
     return dirs[0] / name
+
+
+# The node settings a flight may change (fly --node-param); topics and QoS do not apply.
+FLIGHT_NODE_SETTINGS = ('target_class_id', 'min_score', 'selection', 'target_timeout',
+                        'lost_target_behavior', 'max_abs_yaw_deg', 'smoothing', 'ema_alpha',
+                        'max_yaw_rate_deg_s', 'output_units', 'output_sign',
+                        'clock_jump_threshold', 'max_detection_age', 'camera_pitch_deg')

@@ -29,14 +29,12 @@ import os
 import time
 from types import SimpleNamespace
 
-from ..errors import FuzzyYawError
+from ..errors import LiveFlightError  # noqa: F401 (raised here; importable from here)
+from ..eval.flight import fly, node_settings_for, scene_camera
+from ..live import FLIGHT_NODE_SETTINGS, from_output
 from ..msgtypes import HOW_TO_GET
 
 MATCH_TIMEOUT_S = 30.0
-
-
-class LiveFlightError(FuzzyYawError):
-    """The live flight could not run (no vision_msgs, the node did not start or match)."""
 
 
 class LiveNode:
@@ -65,7 +63,6 @@ class LiveNode:
             lambda m: self._received.append((time.monotonic(), m.data)), qos)
         self.executor = SingleThreadedExecutor(context=ctx)
         self.executor.add_node(self.node)
-        from ..eval.fly import FLIGHT_NODE_SETTINGS
         params = {k: self.settings[k] for k in FLIGHT_NODE_SETTINGS}
         params.update(detection_type='detection2d_array', input_qos='reliable')
         self.handle = _start_node(SimpleNamespace(in_process=False), self.ns, model_path,
@@ -156,7 +153,6 @@ class LiveNode:
 
     def yaw_left_rad(self, value):
         """Return a published value as a turn in radians, positive = left (CCW)."""
-        from ..live import from_output
         s = self.settings
         return -math.radians(from_output(value, s['output_units'], s['output_sign']))
 
@@ -207,7 +203,6 @@ def fly_live(scn, controller, settings, progress=None):
 
     from .replay import _message_class
     from ..data.bag import DETECTION_ARRAY
-    from ..eval.flight import fly, node_settings_for, scene_camera
     det_cls = _message_class(DETECTION_ARRAY)
     if det_cls is None:
         raise LiveFlightError('--live publishes vision_msgs/msg/Detection2DArray: the '

@@ -1,0 +1,278 @@
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The controllers of a flight: the node's own pipeline in this process, and its stand-ins.
+
+Controllers: a model file (through the node's own pipeline, fuzzy_yaw_ros.live,
+exactly as the node runs it), `oracle` (the same pipeline with the model
+replaced by the motion-capture bearing of the frame), `pinhole` (the calibrated
+pinhole bearing of the box centre, no training) and `none` (no yaw control).
+"""
+
+from dataclasses import dataclass
+import math
+from pathlib import Path
+
+import numpy as np
+
+from .flight_scene import scene_camera
+from ..core.camera import pinhole_bearing_one
+from ..core.features import box_features_one
+from ..core.selection import Candidate
+from ..errors import SettingsError
+from ..live import from_output, LivePipeline, PITCH_FROM_MODEL
+
+LOST_CHECK_S = 0.05        # the node's target-timeout timer period
+
+
+class _ModelStandIn:
+    """What the node's pipeline asks of a model besides predict_one."""
+
+    provenance = {}
+    label_mode = 'relative'  # its bearings are in model space (core.conventions)
+    train_out_of_range_fraction_ = None   # no training set: its own share is unknown
+
+    @staticmethod
+    def training_box():
+        """No training range: nothing counts as out of it."""
+        return [(-math.inf, math.inf)] * 3
+
+
+class _ChosenBox(_ModelStandIn):
+    """
+    A stand-in that needs the chosen box itself, not only its paper features.
+
+    The pipeline hands a model only (c_x, area, aspect_ratio); the flight gives
+    the stand-in the frame's boxes and it finds the one with those features.
+    """
+
+    def __init__(self, camera):
+        self.camera = camera
+        self.boxes = []
+
+    def _chosen(self, c_x, area, aspect_ratio):
+        w, h = self.camera.width, self.camera.height
+        for box in self.boxes:
+            f = box_features_one(*box, w, h)
+            if float(f[0]) == c_x and float(f[2]) == area and float(f[3]) == aspect_ratio:
+                return box
+        return None
+
+
+def _pinhole_bearing(box, camera):
+    if box is None:
+        return float('nan')
+    return pinhole_bearing_one((box[0] + box[2]) / 2.0, (box[1] + box[3]) / 2.0, camera)
+
+
+class OracleModel(_ChosenBox):
+    """
+    The node with a perfect bearing estimator at capture time.
+
+    For the UGV's own box it answers the motion-capture bearing of the frame;
+    for a box the node took for the target that is not the UGV (a false
+    positive) it answers where that box is (its pinhole bearing), as a
+    perfect estimator on that box would. Target choice, timing, clamp and
+    shaping stay the node's.
+    """
+
+    kind = 'oracle'
+    path = 'motion capture'
+
+    def __init__(self, camera):
+        super().__init__(camera)
+        self.bearing_deg = float('nan')
+        self.ugv_box = None
+
+    def predict_one(self, c_x, area, aspect_ratio):
+        """Return the frame's true bearing if the chosen box is the UGV's."""
+        box = self._chosen(c_x, area, aspect_ratio)
+        if box is not None and box == self.ugv_box:
+            return self.bearing_deg
+        return _pinhole_bearing(box, self.camera)
+
+
+class PinholeModel(_ModelStandIn):
+    """
+    The calibrated pinhole bearing instead of a model (no training).
+
+    A camera-feature stand-in: the node's camera mode computes the chosen
+    box's level-frame bearing from CameraInfo's K and D and the mounting
+    pitch, and this answers it unchanged.
+    """
+
+    kind = 'pinhole'
+    path = 'calibrated pinhole bearing'
+    feature_set = 'camera'
+
+    def predict_one(self, bearing, area, aspect_ratio, at_border=0.0, own_camera=True):
+        """Return the pinhole bearing itself."""
+        return bearing
+
+
+def through_message(box):
+    """Return the box as the node reads it back from a Detection2D (centre and size)."""
+    x1, y1, x2, y2 = box
+    cx, cy, hw, hh = (x1 + x2) / 2.0, (y1 + y2) / 2.0, (x2 - x1) / 2.0, (y2 - y1) / 2.0
+    return (cx - hw, cy - hh, cx + hw, cy + hh)
+
+
+class InProcessNode:
+    """
+    The node's own pipeline (fuzzy_yaw_ros.live) run on the flight's clock.
+
+    Detection frames and CameraInfo go in at their arrival times; the target
+    timeout is checked every LOST_CHECK_S as the node's timer does; each
+    published value reaches the autopilot `delay_s` later.
+    """
+
+    def __init__(self, name, model, settings, delay_s, start_epoch):
+        self.name, self.model, self.delay_s = name, model, delay_s
+        self._candidate, self._from_output = Candidate, from_output
+        self._t = 0.0
+        self._epoch_ns = int(round(start_epoch * 1e9))
+        self.pipeline = LivePipeline(model, settings, now_ns=self._now_ns,
+                                     monotonic=lambda: self._t)
+        self.settings = self.pipeline.settings
+        self._next_check = LOST_CHECK_S
+        self._pending = []
+        self._bearing = {}
+        self._estimates = {}
+
+    def _now_ns(self):
+        return self._epoch_ns + int(round(self._t * 1e9))
+
+    def _until(self, t):
+        while self._next_check <= t:
+            self._t = self._next_check
+            lost = self.pipeline.check_lost()
+            if lost is not None and lost[1] is not None:
+                self._pending.append((self._t + self.delay_s, lost[1]))
+            self._next_check += LOST_CHECK_S
+        self._t = t
+
+    def captured(self, k, bearing_deg, ugv_box):
+        """Note frame k's true bearing and UGV box (only the oracle uses them)."""
+        if isinstance(self.model, OracleModel):
+            self._bearing[k] = (bearing_deg,
+                                None if ugv_box is None else through_message(ugv_box))
+
+    def camera_info(self, t, camera):
+        """Return the CameraInfo of `camera` (a core.camera CameraModel) arrives at time t."""
+        self._until(t)
+        self.pipeline.camera_info(camera.width, camera.height, camera.K.ravel().tolist(),
+                                  camera.d, camera.distortion_model)
+
+    def detections(self, t, k, dets, stamp_ns):
+        """Frame k's detections arrive at time t."""
+        self._until(t)
+        if isinstance(self.model, OracleModel):
+            self.model.bearing_deg, self.model.ugv_box = self._bearing.pop(k)
+        cands = [self._candidate(c, s, through_message(b)) for c, s, b in dets]
+        if isinstance(self.model, OracleModel):
+            self.model.boxes = [c.box for c in cands]
+        result = self.pipeline.frame(cands, stamp_ns)
+        if result.value is not None:
+            self._pending.append((t + self.delay_s, result.value))
+            if result.reason is None:          # a yaw for this frame, not a lost-target 0
+                self._estimates[k] = -math.degrees(self.yaw_left_rad(result.value))
+
+    def answers(self, t):
+        """Return the yaw corrections published up to time t, as (arrival time, value)."""
+        self._until(t)
+        out, self._pending = self._pending, []
+        return out
+
+    def yaw_left_rad(self, value):
+        """Return a published value as a turn in radians, positive = left (CCW)."""
+        s = self.settings
+        return -math.radians(self._from_output(value, s['output_units'], s['output_sign']))
+
+    def estimates(self, n_frames):
+        """(n_frames,) the yaw (model degrees) the node answered per frame, NaN if none."""
+        out = np.full(n_frames, np.nan)
+        for k, v in self._estimates.items():
+            out[k] = v
+        return out
+
+    def counters(self):
+        """Return what the node counted (its diagnostics' numbers)."""
+        c = self.pipeline.counters
+        return {'messages_in': c.messages_in, 'accepted': c.accepted,
+                'published': c.published, 'lost_events': c.lost_events,
+                'out_of_training_range': c.out_of_range,
+                'no_output': dict(sorted(c.no_output.items()))}
+
+
+# --- controllers ----------------------------------------------------------------------
+
+BUILTIN_CONTROLLERS = ('oracle', 'pinhole', 'none')
+
+
+@dataclass(frozen=True)
+class Controller:
+    """A named way to turn: a model file, or one of BUILTIN_CONTROLLERS."""
+
+    name: str
+    kind: str                 # 'model' or a BUILTIN_CONTROLLERS name
+    model_path: str = ''
+
+
+def controllers_from(model_paths, builtin):
+    """Return controllers of the --model files (named by file stem) and the built-in names."""
+    out, names = [], set()
+    for path in model_paths:
+        stem = Path(path).stem or 'model'
+        name, n = stem, 2
+        while name in names or name in BUILTIN_CONTROLLERS:
+            name, n = f'{stem}_{n}', n + 1
+        names.add(name)
+        out.append(Controller(name, 'model', str(path)))
+    for name in builtin:
+        if name not in BUILTIN_CONTROLLERS:
+            raise SettingsError(f'--controllers: unknown controller {name!r} (one of '
+                                f'{", ".join(BUILTIN_CONTROLLERS)})')
+        if name in names:
+            raise SettingsError(f'--controllers: {name} given twice')
+        names.add(name)
+        out.append(Controller(name, name))
+    if not out:
+        raise SettingsError('nothing to fly: give --model and/or --controllers')
+    return out
+
+
+def in_process_node(controller, model, scn, settings):
+    """
+    Return the InProcessNode of a controller, or None for `none`.
+
+    `settings` are the node's; camera_pitch_deg left at "from the model file"
+    becomes the flight's mounting pitch (the node is told where its camera is).
+    """
+    if controller.kind == 'none':
+        return None
+    if controller.kind == 'oracle':
+        model = OracleModel(scene_camera(scn.sim))
+    elif controller.kind == 'pinhole':
+        model = PinholeModel()
+    return InProcessNode(controller.name, model, node_settings_for(scn.sim, settings),
+                         scn.flight.node_delay_ms / 1e3, scn.sim.start_epoch)
+
+
+def node_settings_for(sim, settings):
+    """Return the node's settings with the flight's camera pitch unless one was given."""
+    settings = dict(settings)
+    if settings.get('camera_pitch_deg', PITCH_FROM_MODEL) == PITCH_FROM_MODEL:
+        settings['camera_pitch_deg'] = float(sim.camera_pitch_deg)
+    return settings
