@@ -214,8 +214,7 @@ def _rotate(transforms, frame, v):
 def test_simulated_mount_round_trip(tmp_path, capsys):
     bag = tmp_path / 'sim'
     assert cli.main(['simulate', '--out', str(bag), '--seconds', '2', '--seed', '3',
-                     '--camera-pitch-deg', '31.7', '--camera-yaw-offset-deg', '5',
-                     '--tf-static']) == 0
+                     '--camera-pitch-deg', '31.7', '--camera-yaw-offset-deg', '5']) == 0
     code, out, summary = _extract(bag, tmp_path, '--camera-yaw-offset', '5')
     assert code == 0
     s = read_samples_csv(out)

@@ -100,7 +100,9 @@ def test_topics_types_and_counts_match_rates(default_bag):
                      '/vicon/ugv/ugv': 'geometry_msgs/msg/PoseStamped',
                      '/camera/camera_info': 'sensor_msgs/msg/CameraInfo',
                      '/detections': 'vision_msgs/msg/Detection2DArray',
-                     '/detections/roi': 'sensor_msgs/msg/RegionOfInterest'}
+                     '/detections/roi': 'sensor_msgs/msg/RegionOfInterest',
+                     '/tf_static': 'tf2_msgs/msg/TFMessage'}    # the mount: on by default
+    assert len(msgs['/tf_static']) == 1
     for topic in POSE_TOPICS:                       # 100 Hz, both ends included
         assert len(msgs[topic]) == 100 * SECONDS + 1
     frames = len(msgs['/detections'])               # 30 Hz over the pose stream minus margins
@@ -110,6 +112,16 @@ def test_topics_types_and_counts_match_rates(default_bag):
                    for _, a in msgs['/detections'])
     assert len(msgs['/detections/roi']) == with_ugv
     assert 0.5 * frames < with_ugv <= frames
+
+
+def test_no_tf_static_leaves_the_mount_out_and_every_other_message_alone(tmp_path):
+    assert run(tmp_path / 'with', '--seed', 2, seconds=2) == 0
+    assert run(tmp_path / 'without', '--seed', 2, '--no-tf-static', seconds=2) == 0
+    with_mount, _ = read_bag(tmp_path / 'with')
+    without, types = read_bag(tmp_path / 'without')
+    assert '/tf_static' not in types and len(with_mount.pop('/tf_static')) == 1
+    assert {k: [t for t, _ in v] for k, v in with_mount.items()} == \
+        {k: [t for t, _ in v] for k, v in without.items()}
 
 
 def test_boxes_inside_image_scores_and_classes(default_bag):
@@ -268,7 +280,7 @@ def test_mcap_stores_ros2msg_schemas(default_bag):
 def test_roi_only_bag_has_no_vision_msgs(tmp_path):
     assert run(tmp_path / 'bag', '--roi-only', '--camera-info-every', 0, seconds=3) == 0
     _, types = read_bag(tmp_path / 'bag')
-    assert set(types) == {'/vicon/uav/uav', '/vicon/ugv/ugv', '/detections/roi'}
+    assert set(types) == {'/vicon/uav/uav', '/vicon/ugv/ugv', '/detections/roi', '/tf_static'}
 
 
 def test_refuses_to_overwrite_unless_forced(tmp_path, capsys):

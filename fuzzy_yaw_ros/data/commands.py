@@ -255,11 +255,14 @@ def _register_simulate(subparsers):
     p.add_argument('--camera-info-topic', default=d.topics['camera_info'])
     p.add_argument('--uav-pose-topic', default=d.topics['uav_pose'])
     p.add_argument('--ugv-pose-topic', default=d.topics['ugv_pose'])
-    p.add_argument('--tf-static', nargs='?', const='/tf_static', metavar='TOPIC',
-                   help='also record the camera mount (base_link <- camera_link <- '
+    p.add_argument('--tf-static', nargs='?', const='/tf_static', default='/tf_static',
+                   metavar='TOPIC',
+                   help='record the camera mount (base_link <- camera_link <- '
                    'camera_optical_frame, pitch and yaw offset as set) as a latched '
-                   'tf2_msgs/TFMessage on TOPIC (default /tf_static), from which extract '
+                   'tf2_msgs/TFMessage on TOPIC (default: on, /tf_static), from which extract '
                    'takes the pitch')
+    p.add_argument('--no-tf-static', dest='tf_static', action='store_const', const=None,
+                   help='record no camera mount (a bag without /tf_static)')
     p.add_argument('--truth-csv', metavar='FILE',
                    help='also write each UGV detection with its noise-free bearing')
     p.set_defaults(func=cmd_simulate)
