@@ -20,6 +20,11 @@ k1, k2, p1, p2, k3 (plumb_bob; zero when absent), camera_pitch_deg (mounting
 down-tilt, degrees, positive = looking down; zero when absent). A row whose
 four intrinsics are empty has no known camera. Samples hold the distinct
 cameras once (`cameras`) and one index per row (`camera_index`, -1 = unknown).
+
+Other lenses add distortion_model (plumb_bob when empty or absent), k4, k5, k6:
+rational_polynomial uses k1 k2 p1 p2 k3 k4 k5 k6, equidistant k1 k2 k3 k4 (p1, p2
+zero). These columns are written only when some camera is not plumb_bob, so a
+plumb_bob CSV is what it always was.
 """
 
 import numpy as np
@@ -30,14 +35,41 @@ from ..errors import DataFileError, InputError
 INTRINSIC_COLUMNS = ('fx', 'fy', 'cx', 'cy')
 PITCH_COLUMN = 'camera_pitch_deg'
 CAMERA_COLUMNS = INTRINSIC_COLUMNS + PLUMB_BOB_NAMES + (PITCH_COLUMN,)
+LENS_COLUMN = 'distortion_model'
+LENS_COLUMNS = (LENS_COLUMN, 'k4', 'k5', 'k6')
+# Which CSV columns hold each lens model's D, in CameraInfo order.
+LENS_D_COLUMNS = {'plumb_bob': PLUMB_BOB_NAMES,
+                  'rational_polynomial': PLUMB_BOB_NAMES + ('k4', 'k5', 'k6'),
+                  'equidistant': ('k1', 'k2', 'k3', 'k4')}
 FEATURE_SETS = ('paper', 'camera')
 
 
-def read_camera_columns(path, names, lines, image_size, column):
+def camera_columns(cameras):
+    """The CSV camera columns for `cameras`: the lens columns only when one needs them."""
+    other = any(c.distortion_model != 'plumb_bob' for c in cameras or ())
+    return CAMERA_COLUMNS + (LENS_COLUMNS if other else ())
+
+
+def _lens_models(path, names, lines, rows):
+    """Per row, the distortion_model column's lens (plumb_bob when empty or absent)."""
+    if LENS_COLUMN not in names or rows is None:
+        return ['plumb_bob'] * len(lines)
+    out = []
+    for line, row in zip(lines, rows):
+        lens = (row.get(LENS_COLUMN) or '').strip() or 'plumb_bob'
+        if lens not in LENS_D_COLUMNS:
+            raise DataFileError(f'{path}: line {line}, column {LENS_COLUMN}: {lens[:40]!r} is '
+                                f'not one of {", ".join(LENS_D_COLUMNS)}')
+        out.append(lens)
+    return out
+
+
+def read_camera_columns(path, names, lines, image_size, column, rows=None):
     """
     (cameras, camera_index) from a CSV's optional camera columns, or (None, None).
 
-    `column(name, optional=True)` is the CSV reader's parser (NaN when empty).
+    `column(name, optional=True)` is the CSV reader's parser (NaN when empty);
+    `rows`: the CSV's rows (dicts of text), for the distortion_model column.
     """
     if not any(c in names for c in CAMERA_COLUMNS):
         return None, None
@@ -48,8 +80,10 @@ def read_camera_columns(path, names, lines, image_size, column):
     if image_size is None:
         raise DataFileError(f'{path}: line 1: camera columns need the image_width and '
                             f'image_height columns')
+    every = CAMERA_COLUMNS + LENS_COLUMNS[1:]
     values = np.column_stack([column(c, optional=True) if c in names
-                              else np.zeros(len(lines)) for c in CAMERA_COLUMNS])
+                              else np.zeros(len(lines)) for c in every])
+    lenses = _lens_models(path, names, lines, rows)
     known = ~np.isnan(values[:, :4])
     partial = known.any(axis=1) & ~known.all(axis=1)
     if partial.any():
@@ -59,13 +93,17 @@ def read_camera_columns(path, names, lines, image_size, column):
                             f'(fx,fy,cx,cy: all four or none)')
     values[:, 4:] = np.nan_to_num(values[:, 4:], nan=0.0)
     cameras, index, seen = [], np.full(len(lines), -1, dtype=int), {}
+    where = {c: j for j, c in enumerate(every)}
     for i in np.flatnonzero(known.all(axis=1)):
-        key = (float(image_size[i, 0]), float(image_size[i, 1]), *map(float, values[i]))
+        key = (float(image_size[i, 0]), float(image_size[i, 1]), lenses[i],
+               *map(float, values[i]))
         if key not in seen:
-            w, h, fx, fy, cx, cy, *rest = key
+            w, h, lens = key[:3]
+            fx, fy, cx, cy = values[i, :4]
+            d = tuple(float(values[i, where[c]]) for c in LENS_D_COLUMNS[lens])
             try:
-                cameras.append(CameraModel(w, h, fx, fy, cx, cy, tuple(rest[:5]), 'plumb_bob',
-                                           rest[5]))
+                cameras.append(CameraModel(w, h, fx, fy, cx, cy, d, lens,
+                                           values[i, where[PITCH_COLUMN]]))
             except InputError as exc:
                 raise DataFileError(f'{path}: line {lines[i]}: {exc}') from None
             seen[key] = len(cameras) - 1
@@ -74,16 +112,21 @@ def read_camera_columns(path, names, lines, image_size, column):
 
 
 def camera_row_fields(camera):
-    """Return the CSV camera columns of one camera (strings); empty for None."""
+    """
+    Return the CSV camera columns of one camera (strings); empty for None.
+
+    The lens columns (LENS_COLUMNS) are included; a writer that does not list
+    them (every camera plumb_bob: camera_columns) leaves them out.
+    """
     if camera is None:
-        return dict.fromkeys(CAMERA_COLUMNS, '')
-    d = (camera.coefficients + (0.0,) * 5)[:5] if camera.distortion_model == 'plumb_bob' \
-        else None
-    if d is None:
-        raise InputError(f'the CSV camera columns hold plumb_bob coefficients only; this '
-                         f'camera is {camera.distortion_model}')
-    values = (camera.fx, camera.fy, camera.cx, camera.cy, *d, camera.pitch_deg)
-    return {c: repr(float(v)) for c, v in zip(CAMERA_COLUMNS, values)}
+        return dict.fromkeys(CAMERA_COLUMNS + LENS_COLUMNS, '')
+    row = dict.fromkeys(PLUMB_BOB_NAMES + LENS_COLUMNS[1:], 0.0)
+    row.update(zip(LENS_D_COLUMNS[camera.distortion_model], camera.coefficients))
+    row.update(fx=camera.fx, fy=camera.fy, cx=camera.cx, cy=camera.cy)
+    row[PITCH_COLUMN] = camera.pitch_deg
+    out = {c: repr(float(row[c])) for c in CAMERA_COLUMNS + LENS_COLUMNS[1:]}
+    out[LENS_COLUMN] = camera.distortion_model
+    return out
 
 
 def sample_cameras(samples):

@@ -25,7 +25,7 @@ import math
 
 import numpy as np
 
-from .simulator import SimConfig, simulate, write_bag, write_truth_csv
+from .simulator import LENS_MODELS, SimConfig, simulate, write_bag, write_truth_csv
 from .sources import (add_read_limit_argument, add_source_arguments, max_message_bytes,
                       SAMPLE_INPUTS)
 from .. import argtypes
@@ -108,22 +108,34 @@ def cmd_extract(args):
 
 # --- simulate ------------------------------------------------------------------------
 
+LENS_COEFFICIENTS = {'plumb_bob': 'K1 K2 P1 P2 K3',
+                     'rational_polynomial': 'K1 K2 P1 P2 K3 K4 K5 K6',
+                     'equidistant': 'K1 K2 K3 K4'}
+
 def scene_from_args(args):
     """Return SimConfig keyword arguments of the scene options (add_scene_arguments)."""
     if args.focal_px is not None and args.hfov_deg is not None:
         raise SettingsError('give either --focal-px or --hfov-deg, not both')
+    lens = args.lens
+    distortion = (0.0,) * LENS_MODELS[lens] if args.distortion is None else tuple(args.distortion)
+    if len(distortion) != LENS_MODELS[lens]:
+        raise SettingsError(f'--distortion: {lens} takes {LENS_MODELS[lens]} coefficients '
+                            f'({LENS_COEFFICIENTS[lens]}), got {len(distortion)}')
     if args.focal_px is not None:
         focal = args.focal_px
     else:
         hfov = 60.0 if args.hfov_deg is None else args.hfov_deg
-        if not 1.0 <= hfov < 179.0:
-            raise SettingsError('--hfov-deg must be in [1, 179)')
-        focal = args.image_size[0] / 2.0 / math.tan(math.radians(hfov) / 2.0)
+        top = 230.0 if lens == 'equidistant' else 179.0
+        if not 1.0 <= hfov < top:
+            raise SettingsError(f'--hfov-deg must be in [1, {top:g}) for {lens}')
+        half = math.radians(hfov) / 2.0      # equidistant: r = f theta; else r = f tan theta
+        focal = args.image_size[0] / 2.0 / (half if lens == 'equidistant' else math.tan(half))
     values = [args.seconds, args.uav_heading_deg, args.camera_pitch_deg,
               args.camera_yaw_offset_deg, focal, args.pixel_noise, args.miss_rate,
               args.pose_noise_mm, args.camera_clock_offset_ms, args.false_positive_rate,
               args.hover_jitter_mm, args.start_epoch, *args.uav_position, *args.ugv_size,
-              *args.range, *args.latency_ms, *args.distortion, *args.arena_size]
+              *args.range, *args.latency_ms, *distortion, *args.arena_size,
+              *args.camera_offset, args.attitude_wander_deg]
     if not all(math.isfinite(v) for v in values):
         raise SettingsError('numeric options must be finite')
     return {
@@ -133,7 +145,9 @@ def scene_from_args(args):
         'camera_pitch_deg': args.camera_pitch_deg,
         'camera_yaw_offset_deg': args.camera_yaw_offset_deg,
         'image_size': tuple(args.image_size), 'focal_px': focal,
-        'distortion': tuple(args.distortion),
+        'distortion': distortion, 'distortion_model': lens,
+        'camera_offset_m': tuple(args.camera_offset),
+        'attitude_jitter_deg': args.attitude_wander_deg,
         'ugv_size': tuple(args.ugv_size), 'range_m': tuple(args.range),
         'pose_noise_mm': args.pose_noise_mm, 'pixel_noise_px': args.pixel_noise,
         'miss_rate': args.miss_rate, 'latency_ms': tuple(args.latency_ms),
@@ -202,8 +216,20 @@ def add_scene_arguments(p, d):
     p.add_argument('--focal-px', type=float, default=None, help='focal length (pixels)')
     p.add_argument('--hfov-deg', '--hfov', type=float, default=None, metavar='DEG',
                    help='horizontal field of view (degrees, default 60)')
-    p.add_argument('--distortion', type=float, nargs=5, default=d.distortion,
-                   metavar=('K1', 'K2', 'P1', 'P2', 'K3'), help='plumb_bob coefficients')
+    p.add_argument('--lens', choices=tuple(LENS_MODELS), default=d.distortion_model,
+                   help='lens (CameraInfo distortion model): plumb_bob (default), '
+                   'rational_polynomial, or equidistant (fisheye, r = f theta: --hfov-deg up '
+                   'to 230)')
+    p.add_argument('--distortion', type=float, nargs='+', default=None, metavar='D',
+                   help='the lens coefficients in CameraInfo order: plumb_bob K1 K2 P1 P2 K3, '
+                   'rational_polynomial K1 K2 P1 P2 K3 K4 K5 K6, equidistant K1 K2 K3 K4 '
+                   '(default all zero)')
+    p.add_argument('--camera-offset', type=float, nargs=3, default=d.camera_offset_m,
+                   metavar=('X', 'Y', 'Z'),
+                   help='camera centre in the UAV body frame (FLU, m; default 0.08 0 -0.04)')
+    p.add_argument('--attitude-wander-deg', type=float, default=d.attitude_jitter_deg,
+                   metavar='DEG', help='std of the airframe roll and pitch wander (degrees, '
+                   'default 0.4; heading wanders half as much)')
     p.add_argument('--ugv-size', type=float, nargs=3, default=d.ugv_size,
                    metavar=('L', 'W', 'H'), help='UGV cuboid (m)')
     p.add_argument('--range', type=float, nargs=2, default=d.range_m, metavar=('MIN', 'MAX'),

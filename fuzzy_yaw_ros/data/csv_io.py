@@ -31,7 +31,8 @@ import os
 
 import numpy as np
 
-from .cameras import CAMERA_COLUMNS, camera_row_fields, read_camera_columns
+from .cameras import (CAMERA_COLUMNS, camera_columns, camera_row_fields, LENS_COLUMNS,
+                      read_camera_columns)
 from ..atomic import atomic_open
 from ..core.features import (box_features, MAX_ASPECT_RATIO, MODEL_INPUTS, model_inputs,
                              OUTSIDE_TOLERANCE)
@@ -139,7 +140,7 @@ def read_samples_csv(path: str | os.PathLike, require_labels: bool = True) -> Sa
     except csv.Error as exc:
         raise DataFileError(f'{path}: malformed CSV: {exc}') from None
     names = [f.strip() for f in fieldnames]
-    twice = [c for c in COLUMNS + CAMERA_COLUMNS if names.count(c) > 1]
+    twice = [c for c in COLUMNS + CAMERA_COLUMNS + LENS_COLUMNS if names.count(c) > 1]
     if twice:
         raise DataFileError(f'{path}: line 1: column(s) named twice: {",".join(twice)}')
     has_box = all(c in names for c in BOX_COLUMNS)
@@ -225,16 +226,18 @@ def read_samples_csv(path: str | os.PathLike, require_labels: bool = True) -> Sa
     yaw = column(LABEL) if LABEL in names and require_labels else (
         column(LABEL, optional=True) if LABEL in names else None)
     stamp = column('stamp', optional=True) if 'stamp' in names else None
-    cameras, camera_index = read_camera_columns(path, names, lines, image_size, column)
+    cameras, camera_index = read_camera_columns(path, names, lines, image_size, column, rows)
     return Samples(feats, yaw, boxes, image_size, stamp, str(path), rows, names,
                    cameras=cameras, camera_index=camera_index)
 
 
 def write_samples_csv(path: str | os.PathLike, samples: Samples) -> None:
     """Write the full CSV contract atomically (with the camera columns when known)."""
-    names = list(COLUMNS) + (list(CAMERA_COLUMNS) if samples.cameras is not None else [])
+    names = list(COLUMNS) + (list(camera_columns(samples.cameras))
+                             if samples.cameras is not None else [])
     with atomic_open(path, 'w', newline='') as handle:
-        writer = csv.DictWriter(handle, fieldnames=names, lineterminator='\n')
+        writer = csv.DictWriter(handle, fieldnames=names, lineterminator='\n',
+                                extrasaction='ignore')
         writer.writeheader()
         writer.writerows(samples.to_rows())
 

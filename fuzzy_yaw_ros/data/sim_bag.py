@@ -45,6 +45,8 @@ CAMERA_LINK_FRAME = 'camera_link'    # the camera body: x forward, y left, z up
 # rotation, rpy (-90, 0, -90) deg, as (x, y, z, w).
 OPTICAL_QUATERNION = (-0.5, 0.5, -0.5, 0.5)
 CUSTOM_DATA_KEY = 'fuzzy_yaw_ros.simulator'
+# Settings added after the shipped sample was made: in custom_data only when not the default.
+RECORDED_WHEN_SET = {'distortion_model': 'plumb_bob'}
 
 
 def _epoch_ns(epoch):
@@ -139,7 +141,7 @@ class _Messages:
         p = np.hstack([k, np.zeros((3, 1))])
         return self.t['sensor_msgs/msg/CameraInfo'](
             header=self.header(ns, CAMERA_FRAME), height=int(cfg.image_size[1]),
-            width=int(cfg.image_size[0]), distortion_model='plumb_bob',
+            width=int(cfg.image_size[0]), distortion_model=cfg.distortion_model,
             d=np.asarray(cfg.distortion, dtype=float), k=k.ravel(), r=np.eye(3).ravel(),
             p=p.ravel(), binning_x=0, binning_y=0,
             roi=self.t['sensor_msgs/msg/RegionOfInterest'](x_offset=0, y_offset=0, height=0,
@@ -305,6 +307,9 @@ def latched_qos():
 def config_record(cfg: Any) -> dict:
     """JSON-ready settings, with what a user needs to label the bag spelled out."""
     record = asdict(cfg)
+    for name, default in RECORDED_WHEN_SET.items():   # older bags stay the same bytes
+        if record[name] == default:
+            del record[name]
     record['hfov_deg'] = cfg.hfov_deg
     record['label_hint'] = (f'relative labels: --camera-yaw-offset {cfg.camera_yaw_offset_deg:g}'
                             f' (camera mounting yaw, CCW-positive)')

@@ -190,7 +190,7 @@ def project_boxes(cfg, cam_pos, r_world_cam, obj_pos, obj_yaw, size):
 
     The corners are moved into the camera's optical frame with numpy (the
     per-frame extrinsics) and projected in one cv2.projectPoints call with the
-    intrinsics and distortion.
+    intrinsics and distortion (cv2.fisheye.projectPoints for an equidistant lens).
     """
     import cv2
 
@@ -200,8 +200,13 @@ def project_boxes(cfg, cam_pos, r_world_cam, obj_pos, obj_yaw, size):
     cam = np.einsum('nji,nkj->nki', r_world_cam, world - cam_pos[:, None, :])
     in_front = cam[..., 2].min(axis=1) > 0.1
     safe = np.where(in_front[:, None, None], cam, np.array([0.0, 0.0, 1.0]))
-    pix, _ = cv2.projectPoints(safe.reshape(-1, 1, 3), np.zeros(3), np.zeros(3),
-                               cfg.camera_matrix, np.asarray(cfg.distortion, dtype=float))
+    dist = np.asarray(cfg.distortion, dtype=float)
+    if cfg.distortion_model == 'equidistant':
+        pix, _ = cv2.fisheye.projectPoints(safe.reshape(-1, 1, 3), np.zeros((3, 1)),
+                                           np.zeros((3, 1)), cfg.camera_matrix, dist)
+    else:   # plumb_bob (5) or rational_polynomial (8): OpenCV's own coefficient order
+        pix, _ = cv2.projectPoints(safe.reshape(-1, 1, 3), np.zeros(3), np.zeros(3),
+                                   cfg.camera_matrix, dist)
     pix = pix.reshape(len(obj_pos), 8, 2)
     raw = np.column_stack([pix[..., 0].min(1), pix[..., 1].min(1),
                            pix[..., 0].max(1), pix[..., 1].max(1)])

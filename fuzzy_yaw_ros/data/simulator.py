@@ -56,12 +56,16 @@ from ..errors import SettingsError
 # What the simulator's users import from here (the scene and the writer live beside it).
 __all__ = ['BODY_FRAME', 'body_to_optical', 'CAMERA_FRAME', 'CAMERA_LINK_FRAME',
            'config_record', 'CUSTOM_DATA_KEY', 'DEFAULT_START_EPOCH', 'detect',
-           'DISTRACTOR_CLASS', 'FRAME_RATE_HZ', 'interp_columns', 'latched_qos',
+           'DISTRACTOR_CLASS', 'FRAME_RATE_HZ', 'interp_columns', 'latched_qos', 'LENS_MODELS',
            'OPTICAL_QUATERNION', 'person_at', 'PERSON_SIZE', 'person_walk', 'POSE_RATE_HZ',
            'project_boxes', 'quat_zyx', 'rot_zyx', 'SimConfig', 'simulate', 'Simulation',
            'true_bearing_deg', 'uav_hover', 'UGV_CLASS', 'ugv_scores', 'visible_box', 'Walker',
            'WORLD_FRAME', 'write_bag', 'write_truth_csv', 'add_false_positives']
 
+# The lenses the simulator projects through, and how many coefficients each takes (ROS
+# CameraInfo order: plumb_bob k1 k2 p1 p2 k3; rational_polynomial k1 k2 p1 p2 k3 k4 k5 k6;
+# equidistant, OpenCV's fisheye, k1 k2 k3 k4).
+LENS_MODELS = {'plumb_bob': 5, 'rational_polynomial': 8, 'equidistant': 4}
 # 2024-06-01T12:00:00Z: a fixed epoch so that the same seed gives the same bytes.
 DEFAULT_START_EPOCH = 1717243200.0
 
@@ -84,7 +88,8 @@ class SimConfig:
     camera_offset_m: tuple = (0.08, 0.0, -0.04)       # camera centre in the body frame
     image_size: tuple = (640, 480)
     focal_px: float = 320.0 / math.tan(math.radians(30.0))   # 60 deg horizontal FOV
-    distortion: tuple = (0.0, 0.0, 0.0, 0.0, 0.0)     # plumb_bob k1 k2 p1 p2 k3
+    distortion: tuple = (0.0, 0.0, 0.0, 0.0, 0.0)     # D of distortion_model (plumb_bob: 5)
+    distortion_model: str = 'plumb_bob'               # or rational_polynomial (8), equidistant (4)
     ugv_size: tuple = (0.45, 0.35, 0.25)              # length, width, height (m)
     range_m: tuple = (1.0, 6.0)                       # UGV waypoint range from the UAV
     out_of_view_fraction: float = 0.10                # waypoints placed outside the FOV
@@ -131,6 +136,14 @@ class SimConfig:
             (self.camera_info_every >= 0, 'camera_info_every must be >= 0'),
             (self.detection_array or self.roi, 'detection_array and roi are both off'),
             (self.pose_type in ('pose', 'transform'), 'pose_type must be pose or transform'),
+            (self.distortion_model in LENS_MODELS,
+             f'distortion_model must be one of {", ".join(LENS_MODELS)}'),
+            (len(self.distortion) == LENS_MODELS.get(self.distortion_model, -1),
+             f'distortion needs {LENS_MODELS.get(self.distortion_model)} coefficients for '
+             f'{self.distortion_model}, got {len(self.distortion)}'),
+            (0.0 <= self.attitude_jitter_deg <= 15.0, 'attitude_jitter_deg must be in [0, 15]'),
+            (all(math.isfinite(v) and abs(v) <= 2.0 for v in self.camera_offset_m),
+             'camera_offset_m must be within 2 m of the body origin on each axis'),
         )
         for ok, message in checks:
             if not ok:
@@ -143,7 +156,7 @@ class SimConfig:
         from ..core.camera import CameraModel
         w, h = self.image_size
         return CameraModel(w, h, self.focal_px, self.focal_px, w / 2.0, h / 2.0,
-                           tuple(self.distortion), 'plumb_bob', self.camera_pitch_deg)
+                           tuple(self.distortion), self.distortion_model, self.camera_pitch_deg)
 
     @property
     def camera_matrix(self):
@@ -154,7 +167,10 @@ class SimConfig:
 
     @property
     def hfov_deg(self):
-        return math.degrees(2.0 * math.atan(self.image_size[0] / 2.0 / self.focal_px))
+        """Horizontal field of view of the undistorted lens (equidistant: r = f theta)."""
+        half = self.image_size[0] / 2.0 / self.focal_px
+        return math.degrees(2.0 * (half if self.distortion_model == 'equidistant'
+                                   else math.atan(half)))
 
 
 @dataclass

@@ -330,7 +330,4 @@ class _LegPath:
 
 def scene_camera(sim):
     """Return the simulated camera as the camera geometry module describes it."""
-    from ..core.camera import CameraModel
-    k = sim.camera_matrix
-    return CameraModel(sim.image_size[0], sim.image_size[1], k[0, 0], k[1, 1], k[0, 2],
-                       k[1, 2], sim.distortion, 'plumb_bob', sim.camera_pitch_deg)
+    return sim.camera   # (its lens model too: plumb_bob, rational_polynomial, equidistant)
