@@ -43,9 +43,10 @@ from .core.metrics import format_metrics
 from .core.rules import antecedent_text
 from .core.training_range import (outside_inputs_text, outside_one, outside_rows, outside_text,
                                   train_fraction_text)
-from .data.cameras import (distinct_cameras_text, FEATURE_SETS, is_camera_model, mismatch_text,
-                           model_cameras, own_camera, predict_samples, sample_cameras,
-                           sample_inputs, samples_camera_features, training_pitch,
+from .data.cameras import (distinct_cameras_text, dropped_rays_text, FEATURE_SETS,
+                           is_camera_model, mismatch_text, model_cameras, own_camera,
+                           predict_samples, sample_cameras, sample_inputs,
+                           samples_camera_features, training_pitch, usable_camera_samples,
                            warn_if_foreign_camera)
 from .data.csv_io import read_samples_csv, write_rows_csv
 from .data.digest import sha256_of
@@ -62,14 +63,15 @@ EXTRA_COMMAND_MODULES = ('fuzzy_yaw_ros.eval.commands', 'fuzzy_yaw_ros.ros.fly_c
                          'fuzzy_yaw_ros.data.commands', 'fuzzy_yaw_ros.ros.commands')
 
 
-def _fit_model(kind, features, samples):
+def _fit_model(kind, features, samples, camera_inputs=None):
     """Fit `kind` on the `features` set of the samples (cameras recorded on the model)."""
     cams = sample_cameras(samples)
     if features == 'camera':
         if kind != 'sugeno':
             raise FuzzyYawError('--features camera has a sugeno model only (--model sugeno)')
-        model = CameraSugenoYaw().fit(samples_camera_features(samples, '--features camera'),
-                                      samples.yaw_deg)
+        if camera_inputs is None:
+            camera_inputs = samples_camera_features(samples, '--features camera')
+        model = CameraSugenoYaw().fit(camera_inputs, samples.yaw_deg)
     else:
         if len(cams) > 1:
             print(f'warning: fitting paper (image-normalised) features on {len(cams)} '
@@ -80,11 +82,23 @@ def _fit_model(kind, features, samples):
     return model
 
 
+def _camera_samples(samples, what):
+    """usable_camera_samples, with the dropped boxes said on stderr: (samples, inputs, counts)."""
+    n = len(samples)
+    samples, inputs, dropped = usable_camera_samples(samples, what)
+    if dropped:
+        print(f'note: {dropped_rays_text(dropped, n)}', file=sys.stderr)
+    return samples, inputs, dropped
+
+
 def cmd_fit(args):
     samples = load_samples(args)
-    model = _fit_model(args.model, args.features, samples)
+    inputs = dropped = None
+    if args.features == 'camera' and args.model == 'sugeno':
+        samples, inputs, dropped = _camera_samples(samples, '--features camera')
+    model = _fit_model(args.model, args.features, samples, inputs)
     model.label_mode = samples.label_mode
-    pred, side = predict_samples(model, samples)
+    pred, side = predict_samples(model, samples, inputs)
     train = compute_metrics(samples.yaw_deg, pred, side, model.train_cx_median_,
                             to_right=conventions.TO_RIGHT[model.label_mode])
     provenance = {
@@ -94,6 +108,8 @@ def cmd_fit(args):
         'command': argtypes.recorded_command(args),
         'fitted_on': 'all samples',
     }
+    if dropped:
+        provenance['dropped_no_bearing'] = dropped
     provenance.update(samples.provenance or {})
     if args.csv:
         provenance['source_sha256'] = sha256_of(args.csv)
@@ -134,10 +150,16 @@ def cmd_evaluate(args):
     _check_label_mode(args, model)
     samples = load_samples(args)
     warn_if_foreign_camera(model, samples, sys.stderr)
-    inputs = sample_inputs(model, samples)
+    dropped = None
+    if is_camera_model(model):
+        samples, inputs, dropped = _camera_samples(samples, 'this camera-feature model')
+    else:
+        inputs = sample_inputs(model, samples)
     pred, side = predict_samples(model, samples, inputs)
     metrics = compute_metrics(samples.yaw_deg, pred, side, model.train_cx_median_,
                               to_right=conventions.TO_RIGHT[model.label_mode])
+    if dropped is not None:
+        metrics['dropped_no_bearing'] = dropped
     with all_or_none():
         if args.predictions:
             if samples.rows is not None:

@@ -13,8 +13,9 @@
 # limitations under the License.
 
 """
-`fuzzy-yaw simulate` lenses and platforms: fisheye and rational-polynomial lenses, the camera
-lever arm, the attitude wander; and that extract carries the lens through the CSV.
+`fuzzy-yaw simulate` lenses and platforms, and the lens carried by extract into the CSV.
+
+Fisheye and rational-polynomial lenses, the camera lever arm, the attitude wander.
 
 The lens checks read the boxes back from the recording and undistort them with the lens the
 CameraInfo declares: the box centre then points at the target (a wrong lens model would not).

@@ -39,7 +39,7 @@ import math
 
 import numpy as np
 
-from .features import box_features, DEGENERATE
+from .features import box_features
 from ..errors import InputError
 
 # CameraInfo distortion models we undistort, and how many coefficients each takes
@@ -55,6 +55,16 @@ AT_BORDER = CAMERA_FEATURE_NAMES.index('at_border')
 # its centre is not the target's, in a way that depends on where that camera's edges are.
 BORDER_FRACTION = 0.005
 MAX_PITCH_DEG = 85.0
+# Why a box has no level-frame bearing (counted per reason; docs/camera.md#rays-without-a-bearing).
+BEYOND_NADIR = 'beyond_nadir'       # a ray at or past straight down (up: zenith) once levelled
+BEHIND_CAMERA = 'behind_camera'     # the lens model maps the pixel to no ray, or one behind it
+LENS_FOLD = 'lens_fold'             # the undistorted box edges cross: the lens model folds it
+RAY_REASONS = (BEYOND_NADIR, BEHIND_CAMERA, LENS_FOLD)
+RAY_TEXT = {BEYOND_NADIR: 'a ray points at or beyond straight down (nadir; straight up for a '
+                          'camera pitched up) once levelled, so it has no horizontal bearing',
+            BEHIND_CAMERA: 'the lens model maps a point of the box to a ray behind the camera '
+                           '(or to none)',
+            LENS_FOLD: 'the lens model folds the box (its undistorted edges cross)'}
 # Two cameras whose size or focal length differ by more than this are "different" for a
 # model fitted on image-normalised (paper) features.
 MISMATCH_TOLERANCE = 0.02
@@ -289,7 +299,36 @@ def camera_features(boxes, camera):
     centre's x' (degrees, positive right), elevation = atan of its y' (degrees,
     positive down), area = w' h' and aspect_ratio = h' / w' from the midpoints;
     at_border is 1.0 for a box within BORDER_FRACTION of an image edge. Raises
-    InputError naming the first bad row, like box_features.
+    InputError naming the first bad row, like box_features; a box without a
+    level-frame bearing raises with its RAY_REASONS reason
+    (camera_features_checked drops and counts those instead).
+    """
+    out, reasons = camera_features_checked(boxes, camera)
+    bad = np.flatnonzero(reasons != '')
+    if len(bad):
+        raise ray_error(np.asarray(boxes, dtype=float).reshape(-1, 4)[bad[0]], camera,
+                        reasons[bad[0]], int(bad[0]))
+    return out
+
+
+def ray_error(box, camera, reason, row=0):
+    """Return the InputError of a box without a level-frame bearing (reason: RAY_REASONS)."""
+    x1, y1, x2, y2 = (float(v) for v in box)
+    return InputError(f'box x1={x1:g} y1={y1:g} x2={x2:g} y2={y2:g} has no level-frame '
+                      f'bearing with this camera ({camera.describe()}): {RAY_TEXT[reason]}',
+                      row=row, reason=reason)
+
+
+def camera_features_checked(boxes, camera):
+    """
+    (features (N, 5), reasons (N,)): camera_features without raising for rays.
+
+    A row without a level-frame bearing is NaN and its reason is one of
+    RAY_REASONS ('' for a good row): behind_camera when the lens model maps one
+    of its five points to no ray or to one pointing away from the pixel's side
+    of the image (a fisheye beyond 90 deg), beyond_nadir when a levelled ray
+    points at or past straight down, lens_fold when the undistorted edges
+    cross. Bad boxes (box_features' guards) still raise InputError.
     """
     b = np.asarray(boxes, dtype=float)
     if b.ndim == 1:
@@ -298,12 +337,12 @@ def camera_features(boxes, camera):
     x1, y1, x2, y2 = b.T
     xc, yc = (x1 + x2) / 2.0, (y1 + y2) / 2.0
     pts = np.stack([np.column_stack(p) for p in
-                    ((xc, yc), (x1, yc), (x2, yc), (xc, y1), (xc, y2))], axis=1)
-    xl, yl, forward = level_coordinates(undistort_points(pts.reshape(-1, 2), camera),
-                                        camera.pitch_deg)
+                    ((xc, yc), (x1, yc), (x2, yc), (xc, y1), (xc, y2))], axis=1).reshape(-1, 2)
+    rays = undistort_points(pts, camera)
+    xl, yl, forward = level_coordinates(rays, camera.pitch_deg)
     xl, yl, forward = (a.reshape(-1, 5) for a in (xl, yl, forward))
     out = np.empty((len(b), 5))
-    with np.errstate(invalid='ignore', over='ignore'):
+    with np.errstate(invalid='ignore', over='ignore', divide='ignore'):
         out[:, 0] = np.degrees(np.arctan(xl[:, 0]))
         out[:, 1] = np.degrees(np.arctan(yl[:, 0]))
         w = xl[:, 2] - xl[:, 1]
@@ -313,14 +352,22 @@ def camera_features(boxes, camera):
     mx, my = BORDER_FRACTION * camera.width, BORDER_FRACTION * camera.height
     out[:, 4] = ((x1 <= mx) | (y1 <= my) | (x2 >= camera.width - mx)
                  | (y2 >= camera.height - my))
-    bad = ~((forward > 0).all(axis=1) & np.isfinite(out).all(axis=1) & (w > 0) & (h > 0))
-    if bad.any():
-        row = int(np.flatnonzero(bad)[0])
-        raise InputError(f'box x1={b[row, 0]:g} y1={b[row, 1]:g} x2={b[row, 2]:g} '
-                         f'y2={b[row, 3]:g} has no level-frame bearing with this camera '
-                         f'({camera.describe()}): the ray points at or behind the horizon '
-                         f'plane or the lens model folds it', row=row, reason=DEGENERATE)
-    return out
+    reasons = np.full(len(b), '', dtype=object)
+    fold = ~(np.isfinite(out).all(axis=1) & (w > 0) & (h > 0))
+    reasons[fold] = LENS_FOLD
+    reasons[~(forward > 0).all(axis=1)] = BEYOND_NADIR
+    reasons[_behind(pts, rays, camera).reshape(-1, 5).any(axis=1)] = BEHIND_CAMERA
+    out[reasons != ''] = np.nan
+    return out, reasons
+
+
+def _behind(pixels, rays, camera):
+    """(N,) whether the undistorted ray of each pixel is missing or on the other side."""
+    if not camera.distorted:
+        return np.zeros(len(pixels), bool)
+    side = np.column_stack([(pixels[:, 0] - camera.cx) / camera.fx,
+                            (pixels[:, 1] - camera.cy) / camera.fy])
+    return ~np.isfinite(rays).all(axis=1) | ((side * rays).sum(axis=1) < 0)
 
 
 def camera_features_one(x1, y1, x2, y2, camera):
@@ -335,9 +382,16 @@ def camera_features_one(x1, y1, x2, y2, camera):
     xc, yc = (x1 + x2) / 2.0, (y1 + y2) / 2.0
     if camera._distorted:
         # One flat array straight from the ten coordinates, read back as ten floats.
-        x0, y0, xl, yl, xr, yr, _, yt, _, yb = _cv_undistort(
+        x0, y0, xl, yl, xr, yr, xt, yt, xb, yb = _cv_undistort(
             np.array((xc, yc, x1, yc, x2, yc, xc, y1, xc, y2)).reshape(5, 1, 2),
             camera).ravel().tolist()
+        fx, fy, cx, cy = camera.fx, camera.fy, camera.cx, camera.cy
+        u0, ul, ur, v0, vt, vb = ((xc - cx) / fx, (x1 - cx) / fx, (x2 - cx) / fx,
+                                  (yc - cy) / fy, (y1 - cy) / fy, (y2 - cy) / fy)
+        # camera_features_checked's behind_camera: each ray on its pixel's side (NaN fails).
+        if not (u0 * x0 + v0 * y0 >= 0 and ul * xl + v0 * yl >= 0 and ur * xr + v0 * yr >= 0
+                and u0 * xt + vt * yt >= 0 and u0 * xb + vb * yb >= 0):
+            raise ray_error((x1, y1, x2, y2), camera, BEHIND_CAMERA)
     else:
         fx, fy, cx, cy = camera.fx, camera.fy, camera.cx, camera.cy
         x0, y0 = (xc - cx) / fx, (yc - cy) / fy
@@ -346,14 +400,11 @@ def camera_features_one(x1, y1, x2, y2, camera):
     c, s = camera._cos_sin
     f0, fl, fr, ft, fb = c - y0 * s, c - yl * s, c - yr * s, c - yt * s, c - yb * s
     if not (f0 > 0 and fl > 0 and fr > 0 and ft > 0 and fb > 0):
-        raise InputError(f'box x1={x1:g} y1={y1:g} x2={x2:g} y2={y2:g} has no level-frame '
-                         f'bearing with this camera ({camera.describe()})', row=0,
-                         reason=DEGENERATE)
+        raise ray_error((x1, y1, x2, y2), camera, BEYOND_NADIR)
     w = xr / fr - xl / fl
     h = (yb * c + s) / fb - (yt * c + s) / ft
     if not (w > 0 and h > 0):
-        raise InputError(f'box x1={x1:g} y1={y1:g} x2={x2:g} y2={y2:g}: the lens model folds '
-                         f'it ({camera.describe()})', row=0, reason=DEGENERATE)
+        raise ray_error((x1, y1, x2, y2), camera, LENS_FOLD)
     left, top, right, bottom = camera._border
     border = x1 <= left or y1 <= top or x2 >= right or y2 >= bottom
     return (math.degrees(math.atan(x0 / f0)), math.degrees(math.atan((y0 * c + s) / f0)),

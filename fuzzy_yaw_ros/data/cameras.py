@@ -29,7 +29,8 @@ plumb_bob CSV is what it always was.
 
 import numpy as np
 
-from ..core.camera import camera_features, CameraModel, MISMATCH_TOLERANCE, PLUMB_BOB_NAMES
+from ..core.camera import (camera_features, camera_features_checked, CameraModel,
+                           MISMATCH_TOLERANCE, PLUMB_BOB_NAMES, RAY_REASONS)
 from ..errors import DataFileError, InputError
 
 INTRINSIC_COLUMNS = ('fx', 'fy', 'cx', 'cy')
@@ -45,13 +46,13 @@ FEATURE_SETS = ('paper', 'camera')
 
 
 def camera_columns(cameras):
-    """The CSV camera columns for `cameras`: the lens columns only when one needs them."""
+    """Return the CSV camera columns for `cameras` (the lens columns only when needed)."""
     other = any(c.distortion_model != 'plumb_bob' for c in cameras or ())
     return CAMERA_COLUMNS + (LENS_COLUMNS if other else ())
 
 
 def _lens_models(path, names, lines, rows):
-    """Per row, the distortion_model column's lens (plumb_bob when empty or absent)."""
+    """Return each row's lens from the distortion_model column (plumb_bob when empty)."""
     if LENS_COLUMN not in names or rows is None:
         return ['plumb_bob'] * len(lines)
     out = []
@@ -172,6 +173,45 @@ def samples_camera_features(samples, what='this camera-feature model'):
                 raise DataFileError(f'{samples.source}: row {int(rows[exc.row]) + 1}: '
                                     f'{exc}') from None
     return out
+
+
+def usable_camera_samples(samples, what='this camera-feature model'):
+    """
+    Return (samples, camera features, {reason: dropped}) without the boxes lacking a bearing.
+
+    A box whose ray is beyond nadir or behind the camera (core.camera
+    RAY_REASONS) cannot be a camera-feature sample; it is dropped and counted,
+    not an error for the whole run. Raises DataFileError only when none is left.
+    """
+    require_cameras(samples, what)
+    F = np.empty((len(samples), 5))
+    reasons = np.full(len(samples), '', dtype=object)
+    for k, cam in enumerate(samples.cameras):
+        rows = np.flatnonzero(samples.camera_index == k)
+        if len(rows):
+            try:
+                F[rows], reasons[rows] = camera_features_checked(samples.boxes[rows], cam)
+            except InputError as exc:
+                raise DataFileError(f'{samples.source}: row {int(rows[exc.row]) + 1}: '
+                                    f'{exc}') from None
+    bad = reasons != ''
+    counts = {r: int((reasons == r).sum()) for r in RAY_REASONS if (reasons == r).any()}
+    if not bad.any():
+        return samples, F, counts
+    if bad.all():
+        raise DataFileError(f'{samples.source}: no box has a level-frame bearing with its '
+                            f'camera ({dropped_rays_text(counts, len(samples))})')
+    keep = np.flatnonzero(~bad)
+    return samples.subset(keep), F[keep], counts
+
+
+def dropped_rays_text(counts, total):
+    """Return 'dropped 26 of 2064 boxes without a level-frame bearing: ...', or None."""
+    if not counts:
+        return None
+    parts = ', '.join(f'{reason} {n}' for reason, n in counts.items())
+    return (f'dropped {sum(counts.values())} of {total} boxes without a level-frame bearing: '
+            f'{parts} (docs/camera.md#rays-without-a-bearing)')
 
 
 def distinct_cameras_text(cameras):

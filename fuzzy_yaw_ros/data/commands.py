@@ -112,6 +112,7 @@ LENS_COEFFICIENTS = {'plumb_bob': 'K1 K2 P1 P2 K3',
                      'rational_polynomial': 'K1 K2 P1 P2 K3 K4 K5 K6',
                      'equidistant': 'K1 K2 K3 K4'}
 
+
 def scene_from_args(args):
     """Return SimConfig keyword arguments of the scene options (add_scene_arguments)."""
     if args.focal_px is not None and args.hfov_deg is not None:

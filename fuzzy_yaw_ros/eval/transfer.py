@@ -36,7 +36,8 @@ from .protocol import split_indices
 from ..atomic import all_or_none, atomic_open, atomic_write_text
 from ..core.camera_sugeno import CameraSugenoYaw
 from ..core.sugeno import SugenoYaw
-from ..data.cameras import predict_samples, sample_cameras, samples_camera_features
+from ..data.cameras import (predict_samples, sample_cameras, samples_camera_features,
+                            usable_camera_samples)
 from ..errors import InputError
 
 MODELS = ('sugeno', 'camera', 'pinhole')
@@ -70,8 +71,11 @@ def run_transfer(sessions, models=MODELS, seed=0):
 
     `sessions`: list of (name, Samples), each with known cameras.
     """
-    for _, s in sessions:
-        samples_camera_features(s, 'transfer')  # every session needs its intrinsics
+    # Every session needs its intrinsics; boxes without a level-frame bearing (beyond nadir,
+    # behind the camera) are dropped for every model alike and counted per session.
+    usable = [(name, usable_camera_samples(s, 'transfer')) for name, s in sessions]
+    dropped = [counts for _, (_, _, counts) in usable]
+    sessions = [(name, s) for name, (s, _, _) in usable]
     n = len(sessions)
     matrix = {m: [[None] * n for _ in range(n)] for m in models}
     for i, (_, train) in enumerate(sessions):
@@ -82,9 +86,9 @@ def run_transfer(sessions, models=MODELS, seed=0):
             for m in models:
                 matrix[m][i][j] = (_mae(m, own[m], train.subset(te)) if i == j
                                    else _mae(m, fitted[m], test))
-    info = [{'name': name, 'n_samples': len(s),
+    info = [{'name': name, 'n_samples': len(s), 'dropped_no_bearing': lost,
              'cameras': [dict(c.to_dict(), n_samples=k) for c, k in sample_cameras(s)]}
-            for name, s in sessions]
+            for (name, s), lost in zip(sessions, dropped)]
     return {'models': list(models), 'labels': {m: LABELS[m] for m in models},
             'sessions': info, 'mae_deg': matrix, 'split_seed': seed,
             'summary': summarize(matrix)}
@@ -117,7 +121,10 @@ def report_text(results):
              f'{results["split_seed"]}), fitted on the train rows only.', '', '## Sessions', '']
     for s in results['sessions']:
         cams = '; '.join(_camera_text(c) for c in s['cameras'])
-        lines.append(f'- **{s["name"]}**: {s["n_samples"]} samples, {cams}')
+        lost = s.get('dropped_no_bearing')
+        gone = (f' ({sum(lost.values())} boxes without a level-frame bearing dropped: '
+                f'{", ".join(f"{k} {v}" for k, v in lost.items())})' if lost else '')
+        lines.append(f'- **{s["name"]}**: {s["n_samples"]} samples, {cams}{gone}')
     for m in results['models']:
         rows = results['mae_deg'][m]
         lines += ['', f'## {results["labels"][m]}', '',
