@@ -27,12 +27,14 @@ this process publishes boxes and receives the yaws.
     .venv/bin/python bench/node_latency.py              # about 20 s + rate steps
     .venv/bin/python bench/node_latency.py --long       # 10-minute 30 Hz run
     .venv/bin/python bench/node_latency.py --camera     # the camera model (CameraInfo K/D)
-    .venv/bin/python bench/node_latency.py --pipeline   # per-message cost, paper vs camera
+    .venv/bin/python bench/node_latency.py --pipeline   # per-message cost, paper vs camera,
+                                                        # prediction off vs on
 
 --camera serves params/sugeno_camera.json and publishes a calibrated CameraInfo (the
 sample's camera, --distortion for a lens). --pipeline times the node's per-message work
 (live.LivePipeline.frame, in this process, no DDS) for the paper model and the camera model
-on a pinhole and on a distorted lens.
+on a pinhole and on a distorted lens, each with `prediction` off and on (on: one gyro sample
+per frame fed too, the frame answered 40 ms after its capture stamp).
 
 Network safety: forces ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and uses
 ROS_DOMAIN_ID from the environment (or 1 + pid % 101: ROS 2's safe range is 0-101).
@@ -200,9 +202,9 @@ def send_camera_info(bench, d):
 
 
 def pipeline_costs(frames=20000, repeats=5):
-    """Per-message cost of LivePipeline.frame: paper model vs camera model (us)."""
+    """Per-message cost of LivePipeline.frame: paper vs camera model, prediction off/on (us)."""
     from fuzzy_yaw_ros.core import load_model
-    from fuzzy_yaw_ros.live import candidates_from_roi, default_settings, LivePipeline
+    from fuzzy_yaw_ros.live import candidates_from_roi
     rng = np.random.default_rng(0)
     x = rng.uniform(20, 560, frames)
     y = rng.uniform(150, 380, frames)
@@ -211,22 +213,40 @@ def pipeline_costs(frames=20000, repeats=5):
              ('camera, distorted lens', CAMERA_MODEL, LENS_D))
     results = {}
     for name, path, d in cases:
-        pipe = LivePipeline(load_model(path), default_settings(), now_ns=lambda: 0)
-        pipe.camera_info(W, H, SAMPLE_K if d is not None else None, d or (), 'plumb_bob')
-        runs = []
-        for _ in range(repeats):
-            t0 = time.perf_counter()
-            for i, c in enumerate(cands):
-                pipe.frame(c, 1_000_000_000 + i * 33_000_000)
-            runs.append((time.perf_counter() - t0) / frames * 1e6)
-        assert pipe.counters.published == frames * repeats, pipe.counters.no_output
-        results[name] = float(np.median(runs))
-        print(f'{name:24s} {results[name]:7.2f} us per message (median of {repeats} x '
-              f'{frames} frames)')
+        for prediction in (False, True):
+            key = name + (', prediction' if prediction else '')
+            results[key] = _frame_cost(load_model(path), d, cands, repeats, prediction)
+            print(f'{key:36s} {results[key]:7.2f} us per message (median of {repeats} x '
+                  f'{frames} frames)')
     base = results['paper']
     for name in list(results)[1:]:
         print(f'{name}: {results[name] / base:.2f}x the paper mode')
+    for name, _, _ in cases:
+        print(f'{name}: prediction on {results[name + ", prediction"] / results[name]:.2f}x '
+              'off (target <= 1.5x)')
     return results
+
+
+def _frame_cost(model, d, cands, repeats, prediction):
+    """Median per-frame time (us) of LivePipeline.frame over `repeats` passes."""
+    from fuzzy_yaw_ros.live import default_settings, LivePipeline
+    clock = [0]
+    pipe = LivePipeline(model, default_settings(prediction=prediction),
+                        now_ns=lambda: clock[0] + 40_000_000)
+    pipe.camera_info(W, H, SAMPLE_K if d is not None else None, d or (), 'plumb_bob')
+    gyro = pipe.predictor.gyro if prediction else None
+    runs = []
+    for r in range(repeats):
+        t0 = time.perf_counter()
+        for i, c in enumerate(cands):
+            stamp = (1 + r * 1000) * 1_000_000_000 + i * 33_000_000
+            clock[0] = stamp
+            if gyro is not None:
+                gyro('imu', stamp + 30_000_000, 0.3)
+            pipe.frame(c, stamp)
+        runs.append((time.perf_counter() - t0) / len(cands) * 1e6)
+    assert pipe.counters.published == len(cands) * repeats, pipe.counters.no_output
+    return float(np.median(runs))
 
 
 def node_command(model):

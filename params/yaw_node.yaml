@@ -75,3 +75,23 @@
     # Drop detections whose stamp is older than this against the node clock
     # (seconds; use_sim_time applies); 0 disables.
     max_detection_age: 0.0
+    # Prediction (docs/prediction.md): publish the bearing predicted for the publish
+    # time (a constant-velocity tracker on the detections, the UAV's yaw between capture
+    # and now from the gyro of `imu` sensor_msgs/Imu or `odom` nav_msgs/Odometry), and
+    # yaw_rate_command (geometry_msgs/TwistStamped, twist.angular.z rad/s, REP-103).
+    # The stamped outputs then carry the publish time; yaw_correction_capture_stamp
+    # (sensor_msgs/TimeReference) maps it to the detection's capture stamp. Startup only.
+    prediction: false
+    # Predict this much beyond the publish time (the autopilot's latency), seconds.
+    prediction_lead_s: 0.0
+    # Never extrapolate further than this past the capture stamp (seconds; counted).
+    prediction_max_horizon_s: 0.3
+    # Tracker: the bearing's acceleration (deg/s^2) and one frame's error (deg).
+    prediction_accel_deg_s2: 60.0
+    prediction_meas_deg: 0.5
+    # yaw_rate_command = clamp(-radians(gain * bearing + feedforward * bearing_rate)).
+    yaw_rate_gain: 4.0
+    yaw_rate_feedforward: 1.0
+    max_yaw_rate_command_deg_s: 90.0
+    # On target loss: zero (one 0 command: stop turning) or silent (nothing).
+    yaw_rate_lost_behavior: zero

@@ -173,7 +173,7 @@ def test_fly_command_writes_results_report_and_figures(tmp_path, capsys):
     need('matplotlib')
     out = tmp_path / 'fly'
     args = ['fly', '--out', str(out), '--seconds', '6', '--seeds', '2', '--seed', '7',
-            '--controllers', 'oracle,none', '--model', SUGENO]
+            '--controllers', 'oracle,none', '--model', SUGENO, '--gains', '2.5']
     assert cli.main(args) == 0
     text = capsys.readouterr().out
     assert 'sugeno' in text and 'oracle' in text
@@ -244,12 +244,16 @@ def test_live_node_flies_like_the_in_process_pipeline(tmp_path, vision_msgs_inst
     camera = str(default_model_path('sugeno_camera.json'))
     assert cli.main(['fly', '--out', str(out), '--seconds', '8', '--seed', '1',
                      '--scenario', 'crossing', '--controllers', '', '--model', SUGENO,
-                     '--model', camera, '--live']) == 0
+                     '--model', camera, '--live', '--gains', '2.5']) == 0
     res = json.loads((out / 'results.json').read_text())
     for name in ('sugeno', 'sugeno_camera'):      # a paper and a camera-feature model
         live = res['live'][name]
         assert live['outputs'] == live['in_process_outputs'] > 200, name
         assert live['in_view_difference_fraction'] <= 0.01, name
+        counters = live['node_counters']     # matched by stamp, nothing lost
+        assert counters['outputs_lost'] == {'count': 0, 'frames': []}, name
+        assert counters['outputs_unmatched'] == 0 and counters['node_published'] > 200, name
+        assert live['metrics']['correction_error_deg'] < 0.5, name
         assert live['metrics']['yaw_rate_rms_deg_s'] == pytest.approx(
             res['controllers'][name]['yaw_rate_rms_deg_s'], rel=0.05), name
     assert 'Live node against in-process' in (out / 'report.md').read_text()
@@ -291,7 +295,7 @@ def test_fly_record_writes_a_recording_that_evaluate_reads(tmp_path, capsys):
     need('matplotlib')
     bag, out = tmp_path / 'bag', tmp_path / 'fly'
     assert cli.main(['fly', '--out', str(out), '--seconds', '5', '--controllers', 'oracle,none',
-                     '--record', str(bag), '--record-controller', 'oracle',
+                     '--record', str(bag), '--record-controller', 'oracle', '--gains', '2.5',
                      '--camera-pitch-deg', '21']) == 0
     res = json.loads((out / 'results.json').read_text())
     assert res['record']['controller'] == 'oracle'

@@ -29,7 +29,7 @@ PIP_KEYS = {'numpy': 'python3-numpy', 'rosbags': 'python3-rosbags-pip',
 # figures, lens undistortion), yolo_msgs (detection_type yolo; not in rosdistro).
 OPTIONAL = {'sklearn', 'matplotlib', 'threadpoolctl', 'cv2', 'yolo_msgs'}
 ROS_PACKAGES = {'rclpy', 'rcl_interfaces', 'lifecycle_msgs', 'std_msgs', 'sensor_msgs',
-                'geometry_msgs', 'diagnostic_msgs', 'std_srvs', 'vision_msgs',
+                'geometry_msgs', 'nav_msgs', 'diagnostic_msgs', 'std_srvs', 'vision_msgs',
                 'builtin_interfaces', 'ament_index_python'}
 
 

@@ -106,8 +106,10 @@ def fly(scn, node=None, progress=None):
     Fly `scn` with `node` (None = no yaw control); return a Flight.
 
     `node` is a link to the node (InProcessNode or the live one): it is told
-    every CameraInfo and detection frame at its arrival time and answers with
-    (time, value) yaw corrections in the node's output convention.
+    every CameraInfo and detection frame at its arrival time and the UAV's yaw rate at
+    every pose sample (its gyro), and answers with (time, value, command): yaw corrections
+    in the node's output convention and, from a node that commands (prediction, oracle_ff),
+    the yaw-rate command itself.
     """
     return _Loop(scn, node, progress).run()
 
@@ -133,7 +135,8 @@ class _Loop:
         self.vis_all, self.ugv_box = np.zeros(n_frames), np.full((n_frames, 4), np.nan)
         self.detections = [None] * n_frames
         self.outputs = []
-        self.commands = []               # heap of (time, seq, value)
+        self.commands = []               # heap of (time, seq, value, command)
+        self._seq = 0
         self.now = 0.0
         self.stamp0 = int(round(sim.start_epoch * 1e9))
         self.clock_offset = sim.camera_clock_offset_ms / 1e3
@@ -172,10 +175,13 @@ class _Loop:
         """Every correction that reached the autopilot by time t sets the yaw-rate command."""
         fc, commands = self.scn.flight, self.commands
         while commands and commands[0][0] <= t:
-            t_cmd, _, value = heapq.heappop(commands)
+            t_cmd, _, value, command = heapq.heappop(commands)
             self.advance(t_cmd)
-            self.yaw.command = max(-self.max_rate, min(self.max_rate,
-                                                       fc.gain * self.node.yaw_left_rad(value)))
+            if command is None:
+                if value is None:
+                    continue
+                command = fc.gain * self.node.yaw_left_rad(value)
+            self.yaw.command = max(-self.max_rate, min(self.max_rate, command))
 
     def advance(self, t):
         """Integrate the yaw (and the stand-off translation) up to time t."""
@@ -190,9 +196,11 @@ class _Loop:
 
     def take(self, answers):
         """Queue the node's answers for the autopilot."""
-        for t_out, value in answers:
-            heapq.heappush(self.commands, (t_out, len(self.outputs), value))
-            self.outputs.append((t_out, value))
+        for t_out, value, command in answers:
+            self._seq += 1
+            heapq.heappush(self.commands, (t_out, self._seq, value, command))
+            if value is not None:
+                self.outputs.append((t_out, value))
 
     def _bracket(self, t):
         j = min(max(int(t * POSE_RATE_HZ), 0), len(self.scn.pose_t) - 2)
@@ -223,6 +231,8 @@ class _Loop:
         if self.scn.flight.standoff_m > 0:
             self.velocity[:] = _standoff_velocity(self.scn.flight, pos, self.scn.ugv[i],
                                                   self.velocity, 1.0 / POSE_RATE_HZ)
+        if self.node is not None:
+            self.node.gyro(t, self.stamp0 + int(round(t * 1e9)), self.yaw.rate)
         if self.progress is not None and i % 100 == 0:
             self.progress(t)
 
@@ -245,7 +255,14 @@ class _Loop:
         if box is not None:
             self.ugv_box[i] = box
         if self.node is not None:
-            self.node.captured(i, self.bearing[i], box)
+            self.node.captured(i, self.bearing[i], box, self._bearing_rate(t, pos))
+
+    def _bearing_rate(self, t, pos, h=0.005):
+        """Return the UGV's true bearing rate in the yaw-stabilised frame (deg/s, + = right)."""
+        a = [self.ugv_at(s)[0] for s in (t - h, t + h)]
+        az = [math.atan2(g[1] - pos[1], g[0] - pos[0]) for g in a]
+        d = (az[1] - az[0] + math.pi) % (2.0 * math.pi) - math.pi
+        return -math.degrees(d / (2.0 * h))
 
     def info(self, t, i):
         """Hand the node a CameraInfo."""
@@ -324,6 +341,7 @@ def flight_metrics(flights):
         losses += n
         durations += d
     rates = np.degrees(np.concatenate([f.yaw_rate for f in flights]))
+    every = np.abs(np.concatenate([f.bearing_deg for f in flights]))   # in view or not
     a = np.abs(bearing)
     err = np.concatenate([np.abs(f.estimate_deg - f.bearing_deg)[
         np.isfinite(f.estimate_deg) & np.isfinite(f.ugv_box[:, 0])] for f in flights])
@@ -337,6 +355,10 @@ def flight_metrics(flights):
         'yaw_rate_rms_deg_s': float(np.sqrt(np.mean(rates * rates))),
         'n_frames': n_frames,
         'correction_error_deg': float(err.mean()) if len(err) else None,
+        # Centring over every frame, a frame out of view counting with its true bearing.
+        'bearing_rms_all_deg': float(np.sqrt(np.mean(every * every))) if len(every) else None,
+        'within_2deg_fraction': float(np.mean(every <= 2.0)) if len(every) else 0.0,
+        'within_5deg_fraction': float(np.mean(every <= 5.0)) if len(every) else 0.0,
     }
 
 

@@ -16,9 +16,14 @@
 The controllers of a flight: the node's own pipeline in this process, and its stand-ins.
 
 Controllers: a model file (through the node's own pipeline, fuzzy_yaw_ros.live,
-exactly as the node runs it), `oracle` (the same pipeline with the model
-replaced by the motion-capture bearing of the frame), `pinhole` (the calibrated
-pinhole bearing of the box centre, no training) and `none` (no yaw control).
+exactly as the node runs it, prediction included when the node settings turn it on),
+and the references: `oracle` (the same pipeline with the model replaced by the
+motion-capture bearing of the frame at capture), `oracle_ff` (the oracle's bearing and the
+target's true bearing rate, through the node's yaw-rate command law: the reference for
+predictive controllers), `noisy:SIGMA` (the oracle plus N(0, SIGMA deg) per frame: a
+discrimination probe), `ibvs` ((c_x - 0.5) * hfov: no model, no calibration, the floor a
+model must beat), `pinhole` (the calibrated pinhole bearing of the box centre, no
+training) and `none` (no yaw control).
 """
 
 from dataclasses import dataclass
@@ -32,7 +37,7 @@ from ..core.camera import pinhole_bearing_one
 from ..core.features import box_features_one
 from ..core.selection import Candidate
 from ..errors import SettingsError
-from ..live import from_output, LivePipeline, PITCH_FROM_MODEL
+from ..live import command_law, from_output, LivePipeline, PITCH_FROM_MODEL
 
 LOST_CHECK_S = 0.05        # the node's target-timeout timer period
 
@@ -104,6 +109,42 @@ class OracleModel(_ChosenBox):
         return _pinhole_bearing(box, self.camera)
 
 
+class NoisyOracle(OracleModel):
+    """The oracle plus N(0, sigma deg) on every answer (its own seeded draws)."""
+
+    kind = 'noisy'
+
+    def __init__(self, camera, sigma_deg, seed):
+        super().__init__(camera)
+        self.sigma_deg = sigma_deg
+        self.rng = np.random.default_rng([seed, 7919])   # the same draws at every gain
+        self.path = f'motion capture + N(0, {sigma_deg:g} deg)'
+
+    def predict_one(self, c_x, area, aspect_ratio):
+        """Return the oracle's answer plus the frame's noise."""
+        noise = self.rng.normal(0.0, self.sigma_deg)
+        return super().predict_one(c_x, area, aspect_ratio) + noise
+
+
+class IbvsModel(_ModelStandIn):
+    """
+    The image-based law (c_x - 0.5) * hfov: no model, no calibration.
+
+    The floor a fitted model must beat: the normalised box centre scaled by the horizontal
+    field of view, blind to the lens, the pitch and the box's shape.
+    """
+
+    kind = 'ibvs'
+    path = '(c_x - 0.5) * hfov'
+
+    def __init__(self, hfov_deg):
+        self.hfov_deg = hfov_deg
+
+    def predict_one(self, c_x, area, aspect_ratio):
+        """Return the image-based bearing."""
+        return (c_x - 0.5) * self.hfov_deg
+
+
 class PinholeModel(_ModelStandIn):
     """
     The calibrated pinhole bearing instead of a model (no training).
@@ -138,8 +179,9 @@ class InProcessNode:
     published value reaches the autopilot `delay_s` later.
     """
 
-    def __init__(self, name, model, settings, delay_s, start_epoch):
+    def __init__(self, name, model, settings, delay_s, start_epoch, feedforward=False):
         self.name, self.model, self.delay_s = name, model, delay_s
+        self.feedforward = feedforward     # oracle_ff: the law on the true bearing rate
         self._candidate, self._from_output = Candidate, from_output
         self._t = 0.0
         self._epoch_ns = int(round(start_epoch * 1e9))
@@ -158,16 +200,25 @@ class InProcessNode:
         while self._next_check <= t:
             self._t = self._next_check
             lost = self.pipeline.check_lost()
-            if lost is not None and lost[1] is not None:
-                self._pending.append((self._t + self.delay_s, lost[1]))
+            out = self.pipeline.last_output if lost is not None else None
+            command = out.command if out is not None else None
+            if lost is not None and (lost[1] is not None or command is not None):
+                self._pending.append((self._t + self.delay_s, lost[1], command))
             self._next_check += LOST_CHECK_S
         self._t = t
 
-    def captured(self, k, bearing_deg, ugv_box):
-        """Note frame k's true bearing and UGV box (only the oracle uses them)."""
+    def captured(self, k, bearing_deg, ugv_box, rate_deg_s=0.0):
+        """Note frame k's true bearing, UGV box and bearing rate (only oracles use them)."""
         if isinstance(self.model, OracleModel):
             self._bearing[k] = (bearing_deg,
-                                None if ugv_box is None else through_message(ugv_box))
+                                None if ugv_box is None else through_message(ugv_box),
+                                rate_deg_s)
+
+    def gyro(self, t, stamp_ns, rate):
+        """Hand the node the UAV's yaw rate (rad/s, positive = left) at t: its imu input."""
+        if self.pipeline.predictor is not None:
+            self._until(t)
+            self.pipeline.predictor.gyro('imu', stamp_ns, rate)
 
     def camera_info(self, t, camera):
         """Return the CameraInfo of `camera` (a core.camera CameraModel) arrives at time t."""
@@ -178,19 +229,30 @@ class InProcessNode:
     def detections(self, t, k, dets, stamp_ns):
         """Frame k's detections arrive at time t."""
         self._until(t)
+        rate = 0.0
         if isinstance(self.model, OracleModel):
-            self.model.bearing_deg, self.model.ugv_box = self._bearing.pop(k)
+            self.model.bearing_deg, self.model.ugv_box, rate = self._bearing.pop(k)
         cands = [self._candidate(c, s, through_message(b)) for c, s, b in dets]
         if isinstance(self.model, OracleModel):
             self.model.boxes = [c.box for c in cands]
         result = self.pipeline.frame(cands, stamp_ns)
+        out = self.pipeline.last_output
+        command = out.command if out is not None else None
         if result.value is not None:
-            self._pending.append((t + self.delay_s, result.value))
             if result.reason is None:          # a yaw for this frame, not a lost-target 0
-                self._estimates[k] = -math.degrees(self.yaw_left_rad(result.value))
+                theta = -math.degrees(self.yaw_left_rad(result.value))
+                self._estimates[k] = theta
+                if self.feedforward:
+                    command = command_law(theta, rate, self.settings)
+            self._pending.append((t + self.delay_s, result.value, command))
 
     def answers(self, t):
-        """Return the yaw corrections published up to time t, as (arrival time, value)."""
+        """
+        Return what the node published up to time t: (arrival time, value, command).
+
+        value: the yaw correction or None; command: the yaw-rate command (rad/s, positive =
+        left) or None (the autopilot then applies its gain to the correction).
+        """
         self._until(t)
         out, self._pending = self._pending, []
         return out
@@ -218,7 +280,8 @@ class InProcessNode:
 
 # --- controllers ----------------------------------------------------------------------
 
-BUILTIN_CONTROLLERS = ('oracle', 'pinhole', 'none')
+BUILTIN_CONTROLLERS = ('oracle', 'oracle_ff', 'ibvs', 'pinhole', 'none')
+NOISY = 'noisy'            # noisy:SIGMA
 
 
 @dataclass(frozen=True)
@@ -226,8 +289,9 @@ class Controller:
     """A named way to turn: a model file, or one of BUILTIN_CONTROLLERS."""
 
     name: str
-    kind: str                 # 'model' or a BUILTIN_CONTROLLERS name
+    kind: str                 # 'model', a BUILTIN_CONTROLLERS name or NOISY
     model_path: str = ''
+    sigma_deg: float = 0.0    # noisy:SIGMA
 
 
 def controllers_from(model_paths, builtin):
@@ -241,16 +305,29 @@ def controllers_from(model_paths, builtin):
         names.add(name)
         out.append(Controller(name, 'model', str(path)))
     for name in builtin:
-        if name not in BUILTIN_CONTROLLERS:
-            raise SettingsError(f'--controllers: unknown controller {name!r} (one of '
-                                f'{", ".join(BUILTIN_CONTROLLERS)})')
         if name in names:
             raise SettingsError(f'--controllers: {name} given twice')
         names.add(name)
-        out.append(Controller(name, name))
+        out.append(_builtin(name))
     if not out:
         raise SettingsError('nothing to fly: give --model and/or --controllers')
     return out
+
+
+def _builtin(name):
+    kind, sep, sigma = name.partition(':')
+    if kind == NOISY and sep:
+        try:
+            value = float(sigma)
+        except ValueError:
+            value = -1.0
+        if not (math.isfinite(value) and value > 0):
+            raise SettingsError(f'--controllers {name}: noisy:SIGMA needs SIGMA > 0 (degrees)')
+        return Controller(name, NOISY, sigma_deg=value)
+    if name not in BUILTIN_CONTROLLERS or sep:
+        raise SettingsError(f'--controllers: unknown controller {name!r} (one of '
+                            f'{", ".join(BUILTIN_CONTROLLERS)}, noisy:SIGMA)')
+    return Controller(name, name)
 
 
 def in_process_node(controller, model, scn, settings):
@@ -260,19 +337,36 @@ def in_process_node(controller, model, scn, settings):
     `settings` are the node's; camera_pitch_deg left at "from the model file"
     becomes the flight's mounting pitch (the node is told where its camera is).
     """
-    if controller.kind == 'none':
+    kind = controller.kind
+    if kind == 'none':
         return None
-    if controller.kind == 'oracle':
-        model = OracleModel(scene_camera(scn.sim))
-    elif controller.kind == 'pinhole':
+    camera = scene_camera(scn.sim)
+    if kind in ('oracle', 'oracle_ff'):
+        model = OracleModel(camera)
+    elif kind == NOISY:
+        model = NoisyOracle(camera, controller.sigma_deg, scn.sim.seed)
+    elif kind == 'ibvs':
+        model = IbvsModel(math.degrees(2.0 * math.atan(camera.width / (2.0 * camera.K[0, 0]))))
+    elif kind == 'pinhole':
         model = PinholeModel()
-    return InProcessNode(controller.name, model, node_settings_for(scn.sim, settings),
-                         scn.flight.node_delay_ms / 1e3, scn.sim.start_epoch)
+    settings = node_settings_for(scn.sim, settings, scn.flight)
+    if kind != 'model':
+        settings['prediction'] = False     # the references answer at capture time
+    return InProcessNode(controller.name, model, settings, scn.flight.node_delay_ms / 1e3,
+                         scn.sim.start_epoch, feedforward=kind == 'oracle_ff')
 
 
-def node_settings_for(sim, settings):
-    """Return the node's settings with the flight's camera pitch unless one was given."""
+def node_settings_for(sim, settings, flight=None):
+    """
+    Return the node's settings for a flight.
+
+    The flight's camera pitch unless one was given; with `flight`, the yaw-rate command law
+    takes the flight's gain and clamp (the autopilot's P gain when the node commands).
+    """
     settings = dict(settings)
     if settings.get('camera_pitch_deg', PITCH_FROM_MODEL) == PITCH_FROM_MODEL:
         settings['camera_pitch_deg'] = float(sim.camera_pitch_deg)
+    if flight is not None:
+        settings['yaw_rate_gain'] = float(flight.gain)
+        settings['max_yaw_rate_command_deg_s'] = float(flight.max_yaw_rate_deg_s)
     return settings

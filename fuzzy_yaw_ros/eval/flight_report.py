@@ -24,9 +24,13 @@ import os
 import numpy as np
 
 from .figures import _pyplot, DPI
-from .report import _md_table
+from .report import _md_table as _plain_md_table
 
-COLUMNS = (('in view', 'in_view_fraction', '{:.1%}'),
+COLUMNS = (('gain', 'best_gain', '{:g}'),
+           ('in view', 'in_view_fraction', '{:.1%}'),
+           ('RMS all', 'bearing_rms_all_deg', '{:.2f}'),
+           ('within 2 deg', 'within_2deg_fraction', '{:.1%}'),
+           ('within 5 deg', 'within_5deg_fraction', '{:.1%}'),
            ('|bearing| mean', 'bearing_abs_mean_deg', '{:.2f}'),
            ('RMS', 'bearing_rms_deg', '{:.2f}'),
            ('p95', 'bearing_p95_deg', '{:.2f}'),
@@ -37,6 +41,13 @@ COLUMNS = (('in view', 'in_view_fraction', '{:.1%}'),
            ('correction error', 'correction_error_deg', '{:.2f}'))
 
 
+def _md_table(header, rows):
+    """Return a markdown table whose cells may hold '|' (escaped: the columns stay put)."""
+    def esc(cells):
+        return [str(c).replace('|', '\\|') for c in cells]
+    return _plain_md_table(esc(header), [esc(r) for r in rows])
+
+
 def _cell(fmt, value):
     if value is None or (isinstance(value, float) and not math.isfinite(value)):
         return '-'
@@ -44,7 +55,7 @@ def _cell(fmt, value):
 
 
 def _rows(metrics_by_name):
-    return [[name] + [_cell(fmt, m[key]) for _, key, fmt in COLUMNS]
+    return [[name] + [_cell(fmt, m.get(key)) for _, key, fmt in COLUMNS]
             for name, m in metrics_by_name.items()]
 
 
@@ -70,8 +81,11 @@ def report_markdown(result):
     lines = ['# Closed-loop flight (`fuzzy-yaw fly`)', '',
              f"Scenario `{fl['scenario']}`, {scene['seconds']:g} s per flight, "
              f"seed{'s' if len(seeds) > 1 else ''} {_seed_text(seeds)}; every controller "
-             'flies the same scenario per seed. Yaw-rate command '
-             f"clamp({fl['gain']:g} * correction, +-{fl['max_yaw_rate_deg_s']:g} deg/s), "
+             'flies the same scenario per seed, at every gain K of the sweep '
+             f"{', '.join(f'{g:g}' for g in result['gains'])} (the table: each at its best "
+             'K, the lowest RMS all). Yaw-rate command '
+             f"clamp(K * correction, +-{fl['max_yaw_rate_deg_s']:g} deg/s) (a node with "
+             'prediction, and oracle_ff, command the rate themselves with the same K), '
              f"first-order yaw response tau = {fl['yaw_tau_s']:g} s, detector latency "
              f"{scene['latency_ms'][0]:g}-{scene['latency_ms'][1]:g} ms, node-to-autopilot "
              f"delay {fl['node_delay_ms']:g} ms, miss rate {scene['miss_rate']:g}, "
@@ -81,7 +95,8 @@ def report_markdown(result):
              + (f", stand-off {fl['standoff_m']:g} m" if fl['standoff_m'] else '')
              + f". Camera {scene['image_size'][0]}x{scene['image_size'][1]}, "
              f"HFOV {scene['hfov_deg']:.1f} deg, pitch {scene['camera_pitch_deg']:g} deg.", '',
-             'In view: the noise-free UGV box is detectable (in front, >= '
+             'RMS all, within 2/5 deg: the true bearing over every frame, in view or not '
+             '(centring). In view: the noise-free UGV box is detectable (in front, >= '
              f"{scene['min_visible_fraction']:.0%} inside the image, >= 3 px; random misses "
              'do not count). Bearings: |true bearing| of the UGV from the camera axis over the '
              'frames in view (degrees). Losses: in view -> out of view; reacquire: how long '
@@ -90,6 +105,7 @@ def report_markdown(result):
              "node answered for the UGV's own box (in-process flights only).",
              '', _md_table(['controller'] + [c[0] for c in COLUMNS],
                            _rows(result['controllers'])), '']
+    lines += _sweep_sections(result)
     if result.get('targets'):
         lines += ['## Against the oracle', '',
                   _md_table(['controller', 'in view / oracle', 'bearing RMS / oracle'],
@@ -120,6 +136,32 @@ def report_markdown(result):
     return '\n'.join(lines) + '\n'
 
 
+def _sweep_sections(result):
+    """Return the report's gain sweep, fixed gain and paired comparisons with the oracle."""
+    gains = [f'{g:g}' for g in result['gains']]
+    lines = ['## Gain sweep (RMS all, deg)', '',
+             _md_table(['controller'] + [f'K={g}' for g in gains],
+                       [[n] + [_cell('{:.2f}', s[g]) for g in gains]
+                        for n, s in result['gain_sweep'].items()]), '',
+             f"## At the fixed gain K={result['config']['flight']['gain']:g}", '',
+             _md_table(['controller'] + [c[0] for c in COLUMNS[1:]],
+                       [r[:1] + r[2:] for r in _rows(result['fixed_gain'])]), '']
+    if result.get('paired_vs_oracle'):
+        rows = []
+        for n, p in result['paired_vs_oracle'].items():
+            ci = p['ci95'] or [None, None]
+            rci = p['ratio_ci95'] or [None, None]
+            rows.append([n, _cell('{:+.2f}', p['mean']), _cell('{:+.2f}', ci[0]),
+                         _cell('{:+.2f}', ci[1]), _cell('{:.2f}', p['ratio']),
+                         _cell('{:.2f}', rci[0]), _cell('{:.2f}', rci[1])])
+        lines += ['## Paired per seed against the oracle (each at its best gain)', '',
+                  "RMS all minus the oracle's, and their ratio, per seed: mean and 95 % "
+                  'confidence interval (Student t over the seeds).', '',
+                  _md_table(['controller', 'difference', 'CI low', 'CI high', 'ratio',
+                             'CI low', 'CI high'], rows), '']
+    return lines
+
+
 def _seed_text(seeds):
     return (f'{seeds[0]}..{seeds[-1]}' if len(seeds) > 2 else
             ', '.join(str(s) for s in seeds))
@@ -139,12 +181,21 @@ def make_figures(out_dir, result, flights):
 
 
 def top_view(path, flight, result):
-    """Return the UGV's path (grey where out of view), the UAV with heading arrows every 2 s."""
+    """Write the top view (top_view_figure) to path; return path."""
     plt = _pyplot()
+    fig = top_view_figure(plt, flight, result)
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
+
+def top_view_figure(plt, flight, result):
+    """Return the UGV's path (red where out of view), the UAV with heading arrows every 2 s."""
     ugv = flight.ugv_xy
     fig, ax = plt.subplots(figsize=(6.4, 6.0), dpi=DPI)
     t = flight.pose_t
-    sc = ax.scatter(ugv[:, 0], ugv[:, 1], c=t, cmap='viridis', s=2, linewidths=0)
+    sc = ax.scatter(ugv[:, 0], ugv[:, 1], c=t, cmap='viridis', s=2, linewidths=0,
+                    label='UGV path (colour: time)')
     out = ~np.interp(t, flight.frame_t, flight.in_view.astype(float)).astype(bool)
     ax.scatter(ugv[out, 0], ugv[out, 1], color='red', s=3, linewidths=0,
                label='UGV out of view')
@@ -164,9 +215,7 @@ def top_view(path, flight, result):
     ax.legend(loc='upper right', fontsize=8)
     ax.grid(alpha=0.3)
     fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
-    return path
+    return fig
 
 
 def bearing_over_time(path, flights, hfov_deg):

@@ -28,12 +28,13 @@ import math
 import os
 import time
 
-from ..errors import SettingsError
+from ..errors import LiveFlightError, SettingsError
 from ..live import (check_setting, default_model_path, default_settings, FLIGHT_NODE_SETTINGS,
                     SETTINGS)
 from ..progress import StepBar
 
-DEFAULT_CONTROLLERS = ('oracle', 'pinhole', 'none')
+DEFAULT_CONTROLLERS = ('oracle', 'oracle_ff', 'ibvs', 'noisy:2', 'pinhole', 'none')
+DEFAULT_GAINS = '2.5,4,6,8,12,16'
 
 
 def scene_defaults():
@@ -70,9 +71,16 @@ def register(subparsers, live_flyer=None):
                    help="a model file to fly (repeat for several); default: the node's "
                    'default, the shipped params/sugeno_camera.json')
     p.add_argument('--controllers', default=','.join(DEFAULT_CONTROLLERS),
-                   help='comma-separated built-in controllers: oracle (the motion-capture '
-                   'bearing: the limit), pinhole (calibrated bearing, no training), none (no '
-                   f'yaw control); "" for none of them (default {",".join(DEFAULT_CONTROLLERS)})')
+                   help='comma-separated reference controllers: oracle (the motion-capture '
+                   'bearing at capture), oracle_ff (that and the true bearing rate through '
+                   "the node's yaw-rate command law: the reference for prediction), ibvs "
+                   '((c_x - 0.5) * hfov, no model), noisy:SIGMA (oracle + N(0, SIGMA deg) per '
+                   'frame), pinhole (calibrated bearing, no training), none (no yaw control); '
+                   f'"" for none of them (default {",".join(DEFAULT_CONTROLLERS)})')
+    p.add_argument('--gains', default=DEFAULT_GAINS, metavar='K,...',
+                   help='the gain sweep: every controller flies every gain and is reported at '
+                   'its best (lowest bearing_rms_all_deg), and at --gain (default '
+                   f'{DEFAULT_GAINS})')
     p.add_argument('--seeds', type=int, default=1, metavar='N',
                    help='fly seeds SEED .. SEED+N-1 (default 1)')
     add_scene_arguments(p, scene_defaults())
@@ -91,7 +99,8 @@ def _add_loop_arguments(g):
                    'across the line of sight), stop_reverse, close_pass, or mixed (legs of '
                    f'the --mix kinds; default {d.scenario})')
     g.add_argument('--gain', type=float, default=d.gain, metavar='K',
-                   help=f'yaw-rate command per radian of correction, 1/s (default {d.gain:g})')
+                   help='yaw-rate command per radian of correction, 1/s: the fixed gain '
+                   f'(results.json fixed_gain; --live and --record fly it; default {d.gain:g})')
     g.add_argument('--max-yaw-rate-deg-s', type=float, default=d.max_yaw_rate_deg_s,
                    help=f'command clamp (default {d.max_yaw_rate_deg_s:g})')
     g.add_argument('--yaw-tau-s', type=float, default=d.yaw_tau_s,
@@ -167,7 +176,7 @@ def node_settings(args):
                                 f'{", ".join(FLIGHT_NODE_SETTINGS)})')
         setting = SETTINGS[name]
         try:
-            value = type(setting.default)(text)
+            value = _setting_value(setting.default, text)
         except ValueError:
             raise SettingsError(f'--node-param {name}: {text!r} is not a '
                                 f'{type(setting.default).__name__}') from None
@@ -179,6 +188,15 @@ def node_settings(args):
             raise SettingsError(f'--node-param {name}: {problem}')
         overrides[name] = value
     return default_settings(**overrides)
+
+
+def _setting_value(default, text):
+    """Parse `text` as the type of `default` (a bool: true/false, as ROS parameters)."""
+    if isinstance(default, bool):
+        if text.strip().lower() not in ('true', 'false'):
+            raise ValueError(text)
+        return text.strip().lower() == 'true'
+    return type(default)(text)
 
 
 def flight_from_args(args):
@@ -199,78 +217,132 @@ def flight_from_args(args):
 
 def cmd_fly(args, live_flyer=None):
     """Run `fuzzy-yaw fly`; `live_flyer` flies --live (see register)."""
-    from .flight import controllers_from, flight_metrics, fly, in_process_node, make_scenario
-    from ..core import load_model
-    from ..data.commands import scene_from_args
-    from ..data.simulator import SimConfig
-
-    from .commands import require_eval_extra
+    from .commands import _check_out_dir, require_eval_extra
     if args.seeds < 1:
         raise SettingsError(f'--seeds must be at least 1, got {args.seeds}')
     require_eval_extra('fly (its figures)')
+    plan = _plan(args)
+    if args.live and live_flyer is None:
+        raise SettingsError('--live needs the ROS layer (fuzzy-yaw fly through the CLI)')
+    _check_out_dir(args.out, 'fly')
+    flights, live, recorded, t_fly = _fly_all(args, plan, live_flyer)
+    result = _result(plan, flights, live, t_fly)
+    _write_outputs(args, result, plan['at_best'], live, recorded)
+    _check_live_outputs(result)
+
+
+def _check_live_outputs(result):
+    """Raise LiveFlightError when a live node's outputs were lost (written results say so)."""
+    lost = []
+    for name, v in result.get('live', {}).items():
+        entry = v['node_counters'].get('outputs_lost') or {}
+        if entry.get('count'):
+            frames = ', '.join(str(k) for k in entry['frames'])
+            lost.append(f"{name}: {entry['count']} of the node's outputs never arrived "
+                        f'(frames without an answer: {frames or "-"})')
+    if lost:
+        raise LiveFlightError('fly --live lost outputs: ' + '; '.join(lost))
+
+
+def _plan(args):
+    """Everything to fly, checked before any flight: scene, loop, node, controllers, gains."""
+    from .flight import controllers_from
+    from ..core import load_model
+    from ..data.commands import scene_from_args
+    from ..data.simulator import SimConfig
     sim = SimConfig(**scene_from_args(args)).validate()
     fc = flight_from_args(args)
     settings = node_settings(args)
     builtin = [c.strip() for c in args.controllers.split(',') if c.strip()]
-    model_paths = list(args.model)
-    if not model_paths:
-        model_paths = [str(default_model_path())]
+    model_paths = list(args.model) or [str(default_model_path())]
     controllers = controllers_from(model_paths, builtin)
     models = {c.name: load_model(c.model_path) for c in controllers if c.kind == 'model'}
-    record = _record_plan(args, controllers)
     if args.live and not models:
         raise SettingsError('--live flies the model files in the real node: give --model')
-    if args.live and live_flyer is None:
-        raise SettingsError('--live needs the ROS layer (fuzzy-yaw fly through the CLI)')
-    from .commands import _check_out_dir
-    _check_out_dir(args.out, 'fly')
+    gains = _gains(args.gains)
+    return {'sim': sim, 'fc': fc, 'settings': settings, 'controllers': controllers,
+            'models': models, 'record': _record_plan(args, controllers),
+            'sweep': gains, 'gains': sorted(set(gains) | {fc.gain}),
+            'seeds': [args.seed + i for i in range(args.seeds)]}
 
-    seeds = [args.seed + i for i in range(args.seeds)]
-    live_runs = len(models) if args.live else 0
-    progress = StepBar(round(sim.seconds * (len(seeds) * len(controllers) + live_runs)),
-                       desc='fly', unit='sim s')
+
+def _fly_all(args, plan, live_flyer):
+    """Fly every (seed, controller, gain); --live and --record at the fixed --gain."""
+    from dataclasses import replace
+    from .flight import fly, in_process_node, make_scenario
+    from ..data.simulator import SimConfig
+    sim, fc, settings, seeds = plan['sim'], plan['fc'], plan['settings'], plan['seeds']
+    controllers, record = plan['controllers'], plan['record']
+    live_runs = len(plan['models']) if args.live else 0
+    progress = StepBar(round(sim.seconds * (len(seeds) * len(controllers) * len(plan['gains'])
+                                            + live_runs)), desc='fly', unit='sim s')
     t_start = time.perf_counter()
-    flights = {c.name: [] for c in controllers}
-    live = {}
-    recorded = None
+    flights = {(c.name, g): [] for c in controllers for g in plan['gains']}
+    live, recorded = {}, None
     try:
         for seed in seeds:
-            scn = make_scenario(SimConfig(**dict(_fields(sim), seed=seed)), fc)
+            base = make_scenario(SimConfig(**dict(_fields(sim), seed=seed)), fc)
             for c in controllers:
-                t0 = time.perf_counter()
-                node = in_process_node(c, models.get(c.name), scn, settings)
-                f = fly(scn, node, progress.segment(f'seed {seed} {c.name}', sim.seconds))
-                f.elapsed_s = time.perf_counter() - t0
-                flights[c.name].append(f)
-                if record and record[1] == c.name and seed == seeds[0]:
-                    recorded = (scn, f)
+                for g in plan['gains']:
+                    scn = replace(base, flight=replace(fc, gain=g))
+                    t0 = time.perf_counter()
+                    node = in_process_node(c, plan['models'].get(c.name), scn, settings)
+                    f = fly(scn, node, progress.segment(f'seed {seed} {c.name} gain {g:g}',
+                                                        sim.seconds))
+                    f.elapsed_s = time.perf_counter() - t0
+                    flights[(c.name, g)].append(f)
+                    if record and record[1] == c.name and seed == seeds[0] and g == fc.gain:
+                        recorded = (scn, f)
             if args.live and seed == seeds[0]:
                 for c in controllers:
                     if c.kind == 'model':
-                        f = live_flyer(scn, c, settings,
-                                       progress.segment(f'live {c.name}', sim.seconds))
-                        live[c.name] = f
+                        live[c.name] = live_flyer(base, c, settings, progress.segment(
+                            f'live {c.name}', sim.seconds))
     finally:
         progress.close()
-    t_fly = time.perf_counter() - t_start
+    return flights, live, recorded, time.perf_counter() - t_start
 
+
+def _result(plan, flights, live, t_fly):
+    """Return results.json's content."""
+    from .flight_stats import sweep_results
+    names = [c.name for c in plan['controllers']]
+    sweep, at_best = sweep_results(flights, names, plan['sweep'], plan['fc'].gain,
+                                   plan['seeds'])
+    plan['at_best'] = at_best
     result = {
         'tool': 'fuzzy-yaw fly',
         'convention': 'bearings in degrees, positive = UGV to the right of the camera axis; '
                       'yaw rates in deg/s',
-        'seeds': seeds,
-        'config': _config(sim, fc, settings, controllers),
-        'controllers': {name: flight_metrics(fs) for name, fs in flights.items()},
-        'per_seed': {name: [dict(flight_metrics(f), seed=s) for f, s in zip(fs, seeds)]
-                     for name, fs in flights.items()},
-        'targets': _targets(flights, controllers),
+        'seeds': plan['seeds'],
+        'config': _config(plan['sim'], plan['fc'], plan['settings'], plan['controllers']),
+        'gains': plan['sweep'],
+        **sweep,
+        'targets': _targets(at_best, plan['controllers']),
         'elapsed_s': {'flights': t_fly,
                       'per_flight': [round(f.elapsed_s, 3) for fs in flights.values()
                                      for f in fs]},
     }
     if live:
-        result['live'] = {name: _agreement(flights[name][0], f) for name, f in live.items()}
-    _write_outputs(args, result, flights, live, recorded)
+        gain = plan['fc'].gain
+        result['live'] = {name: _agreement(flights[(name, gain)][0], f)
+                          for name, f in live.items()}
+    return result
+
+
+def _gains(text):
+    """'2.5,4,8' -> (2.5, 4.0, 8.0), each positive and finite."""
+    out = []
+    for item in text.split(','):
+        try:
+            g = float(item)
+        except ValueError:
+            g = -1.0
+        if not (math.isfinite(g) and g > 0):
+            raise SettingsError(f'--gains {item.strip()!r}: expected positive numbers, '
+                                'comma-separated')
+        out.append(g)
+    return tuple(dict.fromkeys(out))
 
 
 def _mix(text):
@@ -318,7 +390,7 @@ def _config(sim, fc, settings, controllers):
 
 
 def _targets(flights, controllers):
-    """Each model against the oracle: in-view ratio and bearing-RMS ratio."""
+    """Each controller (at its best gain) against the oracle: in-view and bearing-RMS ratios."""
     from .flight import flight_metrics
     if 'oracle' not in flights:
         return {}

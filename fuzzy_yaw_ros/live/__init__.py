@@ -31,6 +31,7 @@ from .diagnostics import Counters, LATENCY_WINDOW
 from .output import convention_text, from_output, to_output
 from .pipeline import (FrameResult, LivePipeline, NO_IMAGE_SIZE, NO_INTRINSICS,
                        NON_FINITE_OUTPUT, NOT_A_FRAME_NOW)
+from .prediction import command_law, GYRO_SOURCES, PredictedOutput, Predictor
 from .settings import (check_setting, DEFAULT_MODEL, default_model_path, default_settings,
                        DETECTION_MSGTYPES, DETECTION_TYPES, FLIGHT_NODE_SETTINGS, INPUT_QOS,
                        LOST_BEHAVIORS, PACKAGE, PAPER_MODEL, param_dirs, PITCH_FROM_MODEL,
@@ -40,11 +41,12 @@ from ..core.selection import Candidate
 
 __all__ = [
     'ALL_BOXES_INVALID', 'Candidate', 'candidates_from_detections', 'candidates_from_roi',
-    'candidates_from_yolo', 'check_setting', 'convention_text', 'Counters', 'decide_target',
-    'DEFAULT_MODEL', 'default_model_path', 'default_settings', 'DETECTION_MSGTYPES',
-    'DETECTION_TYPES', 'FLIGHT_NODE_SETTINGS', 'FrameResult', 'from_output', 'INPUT_QOS',
-    'LATENCY_WINDOW', 'LivePipeline', 'LOST_BEHAVIORS', 'NO_IMAGE_SIZE', 'NO_INTRINSICS',
-    'NON_FINITE_OUTPUT', 'NOT_A_FRAME_NOW', 'OUT_OF_ORDER', 'PACKAGE', 'PAPER_MODEL',
-    'param_dirs', 'PITCH_FROM_MODEL', 'RELIABLE_INPUT_DEPTH', 'Setting', 'SETTINGS', 'SIGNS',
+    'candidates_from_yolo', 'check_setting', 'command_law', 'convention_text', 'Counters',
+    'decide_target', 'DEFAULT_MODEL', 'default_model_path', 'default_settings',
+    'DETECTION_MSGTYPES', 'DETECTION_TYPES', 'FLIGHT_NODE_SETTINGS', 'FrameResult',
+    'from_output', 'GYRO_SOURCES', 'INPUT_QOS', 'LATENCY_WINDOW', 'LivePipeline',
+    'LOST_BEHAVIORS', 'NO_IMAGE_SIZE', 'NO_INTRINSICS', 'NON_FINITE_OUTPUT', 'NOT_A_FRAME_NOW',
+    'OUT_OF_ORDER', 'PACKAGE', 'PAPER_MODEL', 'param_dirs', 'PITCH_FROM_MODEL',
+    'PredictedOutput', 'Predictor', 'RELIABLE_INPUT_DEPTH', 'Setting', 'SETTINGS', 'SIGNS',
     'SMOOTHING', 'STAMP_JUMP', 'StampOrder', 'TargetDecision', 'to_output', 'TOO_OLD', 'UNITS',
 ]

@@ -94,6 +94,8 @@ def pipeline_status(pipeline, detection_publishers):
         'clock_jumps': str(c.clock_jumps),
         'detection_publishers': str(detection_publishers),
     }
+    values.update(pipeline.predictor.status(pipeline.now_ns()) if pipeline.predictor is not None
+                  else {'prediction': 'off'})
     for reason, n in sorted(c.rejected.items()):
         values[f'rejected_box.{reason}'] = str(n)
     for reason, n in sorted(c.no_output.items()):

@@ -34,6 +34,7 @@ from typing import NamedTuple, Optional
 from .candidates import ALL_BOXES_INVALID, decide_target, TargetDecision
 from .diagnostics import Counters, pipeline_status
 from .output import to_output
+from .prediction import PredictedOutput, Predictor
 from .settings import default_settings, PITCH_FROM_MODEL
 from .stamps import OUT_OF_ORDER, STAMP_JUMP, StampOrder, TOO_OLD
 from ..core.camera import camera_features_one, camera_from_info
@@ -95,6 +96,11 @@ class LivePipeline:
         self._notice = None         # a one-shot line for the node's log
         self._noticed = set()
         self._refresh_camera()
+        # Prediction (live.prediction) is set at startup; last_output is what the frame's
+        # published value was predicted from (None with prediction off).
+        self.predictor = Predictor(self.settings) if self.settings['prediction'] else None
+        self.last_output = None
+        self._stamp_ns = 0
         self.restart_filters()
 
     # -- configuration
@@ -106,6 +112,8 @@ class LivePipeline:
         self.settings = dict(settings)
         if pitch_changed:
             self._refresh_camera()
+        if self.predictor is not None:
+            self.predictor.apply(self.settings)
 
     def use_model(self, model):
         """Serve `model` from the next frame (smoothing restarts from it)."""
@@ -123,6 +131,8 @@ class LivePipeline:
         self._previous_center = None
         self._smoothed = None
         self._last_output_stamp = None
+        if self.predictor is not None:
+            self.predictor.restart()
 
     # -- inputs
     def camera_info(self, width, height, k=None, d=(), distortion_model=''):
@@ -215,6 +225,8 @@ class LivePipeline:
         c.messages_in += 1
         c.period_in += 1
         s = self.settings
+        if self.predictor is not None:
+            self.last_output, self._stamp_ns = None, stamp_ns
         order = self._stamp_order.check(stamp_ns, s['clock_jump_threshold'])
         if order == OUT_OF_ORDER:
             return self._no_output(OUT_OF_ORDER, False)
@@ -237,25 +249,21 @@ class LivePipeline:
             c.rejected[r] += 1
         if decision.features is None:
             return self._no_output(decision.reason, jumped, decision)
-        f = decision.features
-        if camera_mode:
-            try:
-                f = camera_features_one(*decision.box, self.camera)
-            except InputError as err:
-                c.rejected[err.reason] += 1
-                return self._no_output(ALL_BOXES_INVALID, jumped, decision)
-            c_x, area, ar = f[0], f[2], f[3]
-            theta = self.model.predict_one(c_x, area, ar, f[4], self._own)
-        else:
-            c_x, area, ar = float(f[0]), float(f[2]), float(f[3])
-            theta = self.model.predict_one(c_x, area, ar)
-        # A model fitted on the paper's labels predicts positive-left: turn it to model space.
-        theta *= TO_RIGHT[self.model.label_mode]
+        try:
+            theta, c_x, area, ar = self._model_bearing(decision, camera_mode)
+        except InputError as err:
+            c.rejected[err.reason] += 1
+            return self._no_output(ALL_BOXES_INVALID, jumped, decision)
         if not math.isfinite(theta):
             return self._no_output(NON_FINITE_OUTPUT, jumped, decision)
         if outside_one(c_x, area, ar, self._model_box()):
             c.out_of_range += 1
-        theta = self._shape(theta, stamp_ns * 1e-9)
+        if self.predictor is None:
+            theta = self._shape(theta, stamp_ns * 1e-9)
+        else:
+            now_ns = self.now_ns()
+            theta = self._shape(self.predictor.bearing(theta, stamp_ns, now_ns), now_ns * 1e-9)
+            self.last_output = self.predictor.output(theta, stamp_ns, now_ns)
         box = decision.box
         self._previous_center = ((box[0] + box[2]) / 2.0, (box[1] + box[3]) / 2.0)
         self._last_accept_time = self.monotonic()
@@ -275,6 +283,8 @@ class LivePipeline:
         self.lost = True
         self.counters.lost_events += 1
         self.restart_filters()
+        if self.predictor is not None:
+            self.last_output = self.predictor.lost_output(self.now_ns())
         if self.settings['lost_target_behavior'] == 'zero':
             self.counters.published += 1
             return age, 0.0
@@ -288,7 +298,23 @@ class LivePipeline:
                 and reason not in NOT_A_FRAME_NOW):
             value = 0.0
             self.counters.published += 1
+            if self.predictor is not None:
+                self.last_output = PredictedOutput(self.now_ns(), self._stamp_ns, None,
+                                                   math.nan, math.nan)
         return _result((value, reason, jumped, decision))
+
+    def _model_bearing(self, decision, camera_mode):
+        """(theta model degrees positive-right, c_x, area, aspect ratio) of the chosen box."""
+        f = decision.features
+        if camera_mode:
+            f = camera_features_one(*decision.box, self.camera)   # InputError: a bad box
+            c_x, area, ar = f[0], f[2], f[3]
+            theta = self.model.predict_one(c_x, area, ar, f[4], self._own)
+        else:
+            c_x, area, ar = float(f[0]), float(f[2]), float(f[3])
+            theta = self.model.predict_one(c_x, area, ar)
+        # A model fitted on the paper's labels predicts positive-left: turn it to model space.
+        return theta * TO_RIGHT[self.model.label_mode], c_x, area, ar
 
     def _model_box(self):
         if self._box_for is not self.model:

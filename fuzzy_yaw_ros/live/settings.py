@@ -111,6 +111,30 @@ SETTINGS = {
     'max_detection_age': Setting(
         0.0, 'seconds: drop detections whose stamp is older than this against the node '
         'clock (use_sim_time applies); 0 disables', float_range=(0.0, 3600.0)),
+    # Prediction (live.prediction, docs/prediction.md): off = the capture-time bearing.
+    'prediction': Setting(False, 'publish the bearing predicted for the publish time '
+                          '(a tracker on the detections and the gyro of imu/odom) instead of '
+                          'the one at capture; stamped outputs then carry the publish time and '
+                          'yaw_correction_capture_stamp the capture stamp; also publishes '
+                          'yaw_rate_command', startup_only=True),
+    'prediction_lead_s': Setting(0.0, 'predict this many seconds beyond the publish time '
+                                 "(the autopilot's own latency)", float_range=(0.0, 0.5)),
+    'prediction_max_horizon_s': Setting(0.3, 'never extrapolate further than this many '
+                                        'seconds past the capture stamp (counted)',
+                                        float_range=(0.0, 2.0)),
+    'prediction_accel_deg_s2': Setting(60.0, "tracker: the target bearing's acceleration "
+                                       '(deg/s^2, process noise)', float_range=(0.1, 10000.0)),
+    'prediction_meas_deg': Setting(0.5, "tracker: one frame's bearing error (deg, 1 sigma)",
+                                   float_range=(0.01, 45.0)),
+    'yaw_rate_gain': Setting(4.0, 'yaw_rate_command: 1/s per radian of predicted bearing',
+                             float_range=(0.0, 100.0)),
+    'yaw_rate_feedforward': Setting(1.0, "yaw_rate_command: weight of the target's bearing "
+                                    'rate (1 = follow it fully)', float_range=(0.0, 2.0)),
+    'max_yaw_rate_command_deg_s': Setting(90.0, 'yaw_rate_command clamp (deg/s)',
+                                          float_range=(1.0, 10000.0)),
+    'yaw_rate_lost_behavior': Setting('zero', 'yaw_rate_command on target loss: zero (one 0 '
+                                      'command: stop turning) or silent (nothing: the '
+                                      'autopilot holds the last)', choices=LOST_BEHAVIORS),
 }
 
 
@@ -171,4 +195,7 @@ def default_model_path(name=DEFAULT_MODEL):
 FLIGHT_NODE_SETTINGS = ('target_class_id', 'min_score', 'selection', 'target_timeout',
                         'lost_target_behavior', 'max_abs_yaw_deg', 'smoothing', 'ema_alpha',
                         'max_yaw_rate_deg_s', 'output_units', 'output_sign',
-                        'clock_jump_threshold', 'max_detection_age', 'camera_pitch_deg')
+                        'clock_jump_threshold', 'max_detection_age', 'camera_pitch_deg',
+                        'prediction', 'prediction_lead_s', 'prediction_max_horizon_s',
+                        'prediction_accel_deg_s2', 'prediction_meas_deg', 'yaw_rate_feedforward',
+                        'max_yaw_rate_command_deg_s', 'yaw_rate_lost_behavior')

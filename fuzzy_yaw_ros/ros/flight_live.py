@@ -19,9 +19,16 @@ The same flight as eval.flight, in real time, but the node at the other end
 is yaw_node started as a child process (as `fuzzy-yaw replay` starts it, on
 a namespace of its own, reliable input QoS) and reached over loopback DDS:
 the flight publishes each frame's Detection2DArray and CameraInfo when it
-arrives at the node, and every yaw_correction the node publishes becomes the
-yaw-rate command at the moment it comes back. The target timeout runs on the
-node's own steady clock.
+arrives at the node (and, with prediction, the UAV's gyro on `imu` at every pose
+sample), and every yaw correction the node publishes (`yaw_correction_stamped`; with
+prediction its `yaw_rate_command`) becomes the yaw-rate command at the moment it comes
+back. The target timeout runs on the node's own steady clock.
+
+Outputs are matched to frames by stamp, never by order: the stamped correction's
+header.stamp is the frame's capture stamp, or with prediction the publish time that
+`yaw_correction_capture_stamp` maps to the capture stamp. At the end the node's own count of
+published corrections (its diagnostics) is compared with what arrived: a lost output is
+named (its frame) and counted, and fly exits non-zero.
 """
 
 import math
@@ -31,10 +38,14 @@ from types import SimpleNamespace
 
 from ..errors import LiveFlightError  # noqa: F401 (raised here; importable from here)
 from ..eval.flight import fly, node_settings_for, scene_camera
-from ..live import FLIGHT_NODE_SETTINGS, from_output
-from ..msgtypes import HOW_TO_GET
+from ..live import FLIGHT_NODE_SETTINGS, from_output, to_output
+from ..msgtypes import HOW_TO_GET, quaternion_yaw
 
 MATCH_TIMEOUT_S = 30.0
+# The node's diagnostics a live flight keeps (its counters and, with prediction, the tracker's).
+DIAGNOSTICS_KEPT = ('messages_in', 'accepted', 'published', 'prediction', 'gyro_source',
+                    'gyro_age_s', 'tracker_innovation_rms_deg', 'tracker_restarts',
+                    'prediction_horizon_s', 'prediction_horizon_clamped')
 
 
 class LiveNode:
@@ -44,8 +55,9 @@ class LiveNode:
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.qos import QoSProfile, ReliabilityPolicy
-        from sensor_msgs.msg import CameraInfo
-        from std_msgs.msg import Float64
+        from diagnostic_msgs.msg import DiagnosticArray
+        from geometry_msgs.msg import QuaternionStamped, TwistStamped
+        from sensor_msgs.msg import CameraInfo, Imu, TimeReference
 
         from .replay import _start_node
         self.name, self.settings = name, dict(settings)
@@ -57,17 +69,36 @@ class LiveNode:
         self.det_pub = self.node.create_publisher(det_cls, f'{self.ns}/detections', qos)
         self.info_pub = self.node.create_publisher(CameraInfo, f'{self.ns}/camera/camera_info',
                                                    qos)
-        self._received = []
+        self.prediction = bool(self.settings.get('prediction'))
+        self._received, self._refs, self._commands = [], {}, {}
+        self.stamp_to_frame, self.frame_values, self.unmatched = {}, {}, 0
+        self.node_published = None
+        self.node_diagnostics = {}
+        self.n_received = 0
         self.yaw_sub = self.node.create_subscription(
-            Float64, f'{self.ns}/yaw_correction',
-            lambda m: self._received.append((time.monotonic(), m.data)), qos)
+            QuaternionStamped, f'{self.ns}/yaw_correction_stamped', self._on_stamped, qos)
+        self._other_subs = [self.node.create_subscription(
+            DiagnosticArray, '/diagnostics', self._on_diagnostics, qos)]
+        if self.prediction:
+            self._imu_cls = Imu
+            self.imu_pub = self.node.create_publisher(Imu, f'{self.ns}/imu', qos)
+            self._other_subs += [
+                self.node.create_subscription(
+                    TimeReference, f'{self.ns}/yaw_correction_capture_stamp',
+                    lambda m: self._refs.__setitem__(_ns(m.header.stamp), _ns(m.time_ref)), qos),
+                self.node.create_subscription(
+                    TwistStamped, f'{self.ns}/yaw_rate_command',
+                    lambda m: self._commands.__setitem__(_ns(m.header.stamp),
+                                                         m.twist.angular.z), qos)]
         self.executor = SingleThreadedExecutor(context=ctx)
         self.executor.add_node(self.node)
         params = {k: self.settings[k] for k in FLIGHT_NODE_SETTINGS}
-        params.update(detection_type='detection2d_array', input_qos='reliable')
+        params.update(detection_type='detection2d_array', input_qos='reliable',
+                      publish_stamped=True)
         self.handle = _start_node(SimpleNamespace(in_process=False), self.ns, model_path,
                                   params, ctx)
         self.t0 = None
+        self._shift_ns = 0
         self.n_sent = 0
 
     def start(self, camera, stamp_ns):
@@ -85,6 +116,9 @@ class LiveNode:
         self.info_pub.publish(self._info(camera, stamp_ns))
         self._spin_for(1.0)
         self.t0 = time.monotonic()
+        # The node's clock is the wall clock: the flight's stamps (from its start epoch) move
+        # to the wall time of their flight time, so that capture, gyro and now agree.
+        self._shift_ns = time.time_ns() - self._epoch_ns
 
     def _spin_for(self, seconds):
         end = time.monotonic() + seconds
@@ -113,7 +147,7 @@ class LiveNode:
         msg.header.frame_id = 'camera_optical_frame'
         return msg
 
-    def captured(self, k, bearing_deg, ugv_box):
+    def captured(self, k, bearing_deg, ugv_box, rate_deg_s=0.0):
         """Return the live node knows nothing of the truth."""
 
     def camera_info(self, t, camera):
@@ -121,21 +155,63 @@ class LiveNode:
         self._wait(t)
         self.info_pub.publish(self._info(camera, self._epoch_ns + int(round(t * 1e9))))
 
+    def gyro(self, t, stamp_ns, rate):
+        """Publish the UAV's yaw rate as sensor_msgs/Imu angular_velocity.z (prediction on)."""
+        if not self.prediction:
+            return
+        self._wait(t)
+        msg = self._imu_cls()
+        stamp_ns += self._shift_ns
+        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
+        msg.header.frame_id = 'base_link'
+        msg.angular_velocity.z = float(rate)
+        self.imu_pub.publish(msg)
+
     def detections(self, t, k, dets, stamp_ns):
         """Publish frame k's Detection2DArray when it is due."""
         self._wait(t)
+        stamp_ns += self._shift_ns
         self.det_pub.publish(detection_array(self._det_cls, dets, stamp_ns))
+        self.stamp_to_frame[stamp_ns] = k
         self.n_sent += 1
 
-    def answers(self, t):
-        """
-        Return the node's yaw corrections received by flight time t, as (arrival time.
+    def _on_stamped(self, msg):
+        # msgtypes.YAW_STAMPED (QuaternionStamped): REP-103 radians whatever the output
+        # convention; back to the convention of yaw_correction.
+        s = self.settings
+        yaw_left = quaternion_yaw(msg.quaternion.z, msg.quaternion.w)
+        value = to_output(-math.degrees(yaw_left), s['output_units'], s['output_sign'])
+        self._received.append((time.monotonic(), _ns(msg.header.stamp), value))
 
-        Value).
-        """
+    def _on_diagnostics(self, msg):
+        for status in msg.status:
+            if status.name.startswith(self.ns + '/'):
+                values = {kv.key: kv.value for kv in status.values}
+                self.node_diagnostics = {k: values[k] for k in DIAGNOSTICS_KEPT if k in values}
+                self.node_published = int(values['published'])
+
+    def answers(self, t):
+        """Return the outputs received by flight time t: (arrival time, value, command)."""
         self._wait(t)
-        out = [(w - self.t0, v) for w, v in self._received]
-        self._received.clear()
+        return self._take()
+
+    def _take(self):
+        out = []
+        keep = []
+        for w, stamp, value in self._received:
+            self.n_received += 1
+            capture = self._refs.pop(stamp, None) if self.prediction else stamp
+            if self.prediction and capture is None and time.monotonic() - w < 0.5:
+                keep.append((w, stamp, value))      # its capture stamp is still on the way
+                self.n_received -= 1
+                continue
+            k = self.stamp_to_frame.get(capture)
+            if k is None:
+                self.unmatched += 1                 # a lost-target 0 or a stamp we never sent
+            else:
+                self.frame_values[k] = value
+            out.append((w - self.t0, value, self._commands.pop(stamp, None)))
+        self._received = keep
         return out
 
     def drain(self, quiet_s=0.5, limit_s=5.0):
@@ -146,10 +222,17 @@ class LiveNode:
         while time.monotonic() < end and time.monotonic() - last < quiet_s:
             self.executor.spin_once(timeout_sec=0.01)
             if self._received:
-                out += [(w - self.t0, v) for w, v in self._received]
-                self._received.clear()
+                out += self._take()
                 last = time.monotonic()
-        return out
+        return [(t, v) for t, v, _ in out if v is not None]
+
+    def node_count(self, timeout_s=3.0):
+        """Wait for a diagnostics message after the flight; return the node's `published`."""
+        self.node_published = None
+        end = time.monotonic() + timeout_s
+        while self.node_published is None and time.monotonic() < end:
+            self.executor.spin_once(timeout_sec=0.05)
+        return self.node_published
 
     def yaw_left_rad(self, value):
         """Return a published value as a turn in radians, positive = left (CCW)."""
@@ -157,13 +240,18 @@ class LiveNode:
         return -math.radians(from_output(value, s['output_units'], s['output_sign']))
 
     def estimates(self, n_frames):
-        """Unknown here: the answers come back without their frame."""
+        """(n_frames,) the node's answer per frame (model degrees), matched by stamp."""
         import numpy as np
-        return np.full(n_frames, np.nan)
+        out = np.full(n_frames, np.nan)
+        for k, value in self.frame_values.items():
+            out[k] = -math.degrees(self.yaw_left_rad(value))
+        return out
 
     def counters(self):
-        """Return what this side saw (the node's own counters stay in its diagnostics)."""
-        return {'detections_sent': self.n_sent}
+        """Return what this side saw and the node's own count of published corrections."""
+        return {'detections_sent': self.n_sent, 'outputs_received': self.n_received,
+                'outputs_unmatched': self.unmatched, 'node_published': self.node_published,
+                'node_diagnostics': self.node_diagnostics}
 
     def stop(self):
         """Stop the node and this peer; return the node's stderr."""
@@ -173,6 +261,28 @@ class LiveNode:
         self.executor.remove_node(self.node)
         self.node.destroy_node()
         return err
+
+
+def lost_outputs(link):
+    """
+    Return {'count', 'frames'}: corrections the node published that never arrived.
+
+    count: the node's own `published` (diagnostics) minus the corrections received (None when
+    no diagnostics came); frames: the frames (index) whose answer is missing, up to 20 named,
+    the frames with a UGV candidate sent and no answer.
+    """
+    if link.node_published is None:
+        return {'count': None, 'frames': []}
+    count = max(0, link.node_published - link.n_received)
+    frames = []
+    if count:
+        answered = set(link.frame_values)
+        frames = sorted(k for k in link.stamp_to_frame.values() if k not in answered)[:20]
+    return {'count': count, 'frames': frames}
+
+
+def _ns(stamp):
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
 
 
 def detection_array(cls, dets, stamp_ns):
@@ -217,6 +327,10 @@ def fly_live(scn, controller, settings, progress=None):
         link.start(scene_camera(scn.sim), int(round(scn.sim.start_epoch * 1e9)))
         flight = fly(scn, link, progress)
         flight.outputs.extend(link.drain())
+        link.node_count()
+        flight.node_counters = link.counters()
+        flight.node_counters['outputs_lost'] = lost_outputs(link)
+        flight.estimate_deg = link.estimates(len(scn.frame_t))
     finally:
         if link is not None:
             link.stop()

@@ -33,11 +33,12 @@ import sys
 
 from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
 
+from .prediction_io import PredictionWiring
 from .yaw_node import spin, YawWiring
 from ..errors import StartupError
 
 
-class YawLifecycleNode(YawWiring, LifecycleNode):
+class YawLifecycleNode(PredictionWiring, YawWiring, LifecycleNode):
     """The managed node. Construct with rclpy kwargs (context, parameter_overrides, ...)."""
 
     def __init__(self, node_name='yaw_node', **kwargs):

@@ -68,6 +68,7 @@ from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
 
 from .node_support import CallbackGuard, descriptor, load_node_model, spin, WAITING_FOR_CAMERA
+from .prediction_io import PredictionWiring
 from ..errors import StartupError
 from ..live import (candidates_from_detections, candidates_from_roi, candidates_from_yolo,
                     check_setting, convention_text, DETECTION_MSGTYPES, LivePipeline,
@@ -375,7 +376,7 @@ class YawWiring:
         self._diag_pub.publish(msg)
 
 
-class YawNode(YawWiring, Node):
+class YawNode(PredictionWiring, YawWiring, Node):
     """The live node. Construct with rclpy kwargs (context, parameter_overrides, ...)."""
 
     def __init__(self, node_name='yaw_node', **kwargs):

@@ -1,0 +1,197 @@
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Predictive bearing tracking: where the target is at the publish time, not at capture.
+
+The UAV's own rotation and the target's motion are told apart in a yaw-stabilised
+frame. YawHistory integrates the gyro's yaw rate (rad/s, positive = turn left,
+REP-103) into the UAV's yaw psi(t) (an arbitrary origin), so a bearing theta measured
+at capture time t_c (degrees, positive = target right, the model space) becomes the
+target's azimuth  a = theta - degrees(psi(t_c))  in that frame (positive = clockwise):
+constant for a static target whatever the UAV does (a turn left by d makes the target
+appear d further right). BearingTracker runs a constant-velocity Kalman filter on
+a (state [a, a_dot], white-acceleration process noise) and answers, for any time t,
+the bearing  theta(t) = a(t) + degrees(psi(t))  with its variance, and a_dot, the
+target's bearing rate in the stabilised frame (what a yaw-rate command feeds forward).
+
+Without a gyro psi is 0: the filter tracks the bearing in the camera frame, from the
+detections alone. Plain float arithmetic: this runs per detection frame.
+"""
+
+from bisect import bisect_right
+import functools
+import math
+from typing import NamedTuple, Optional
+
+
+class Prediction(NamedTuple):
+    """The tracker's answer for one time."""
+
+    bearing_deg: float        # positive = target right of the camera axis
+    rate_deg_s: float         # d(azimuth)/dt in the yaw-stabilised frame, positive = rightward
+    variance_deg2: float      # of bearing_deg
+    horizon_s: float          # how far the answer is extrapolated beyond the last frame
+
+
+# Built from one tuple: NamedTuple's own __new__ is a Python-level call (this runs per frame).
+_prediction = functools.partial(tuple.__new__, Prediction)
+
+
+class YawHistory:
+    """The UAV's yaw integrated from gyro samples (trapezoids), over a sliding window."""
+
+    def __init__(self, window_s: float = 2.0) -> None:
+        self.window_s = window_s
+        self._t: list = []       # sample times, s (increasing)
+        self._psi: list = []     # yaw at each sample, rad
+        self._rate: list = []    # rate at each sample, rad/s
+        self.samples = 0
+
+    def __len__(self) -> int:
+        return len(self._t)
+
+    def clear(self) -> None:
+        """Forget every sample (a clock jump of the gyro's source)."""
+        self._t, self._psi, self._rate = [], [], []
+
+    @property
+    def last_time(self) -> Optional[float]:
+        """Return the newest sample's time, or None."""
+        return self._t[-1] if self._t else None
+
+    @property
+    def last_rate(self) -> float:
+        """Return the newest yaw rate (rad/s), 0 without samples."""
+        return self._rate[-1] if self._rate else 0.0
+
+    def add(self, t: float, rate: float) -> bool:
+        """Add a sample (s, rad/s); False (ignored) when not newer than the last one."""
+        if not (math.isfinite(t) and math.isfinite(rate)):
+            return False
+        if self._t:
+            t_last = self._t[-1]
+            if t <= t_last:
+                return False
+            psi = self._psi[-1] + 0.5 * (self._rate[-1] + rate) * (t - t_last)
+        else:
+            psi = 0.0
+        self._t.append(t)
+        self._psi.append(psi)
+        self._rate.append(rate)
+        self.samples += 1
+        if len(self._t) > 64 and self._t[32] < t - self.window_s:
+            # Drop the samples older than the window, a batch at a time (lists, for bisect).
+            k = bisect_right(self._t, t - self.window_s) - 1
+            del self._t[:k], self._psi[:k], self._rate[:k]
+        return True
+
+    def psi(self, t: float) -> float:
+        """Return the yaw (rad) at time t; beyond the samples the end rates hold."""
+        n = len(self._t)
+        if n == 0:
+            return 0.0
+        ts = self._t
+        if t >= ts[-1]:
+            return self._psi[-1] + self._rate[-1] * (t - ts[-1])
+        if t <= ts[0]:
+            return self._psi[0] + self._rate[0] * (t - ts[0])
+        j = bisect_right(ts, t) - 1
+        h = ts[j + 1] - ts[j]
+        f = (t - ts[j]) / h
+        r0, r1 = self._rate[j], self._rate[j + 1]
+        # The rate is linear between samples: integrate it exactly up to t.
+        return self._psi[j] + (t - ts[j]) * (r0 + 0.5 * f * (r1 - r0))
+
+
+class BearingTracker:
+    """
+    A constant-velocity Kalman filter on the target's azimuth in the yaw-stabilised frame.
+
+    `accel_deg_s2`: the spectral density's square root of the azimuth's acceleration
+    (how fast the bearing rate may change); `meas_deg`: one frame's bearing error (1 sigma);
+    `init_rate_deg_s`: the prior spread of the rate at (re)start; a frame more than
+    `gate_sigma` innovation sigmas off, or more than `max_gap_s` after the last, restarts
+    the filter (another target, or the target back after a loss).
+    """
+
+    def __init__(self, accel_deg_s2: float = 60.0, meas_deg: float = 0.5,
+                 init_rate_deg_s: float = 30.0, gate_sigma: float = 6.0,
+                 max_gap_s: float = 0.5) -> None:
+        self.q = accel_deg_s2 ** 2
+        self.r = meas_deg ** 2
+        self.init_rate_var = init_rate_deg_s ** 2
+        self.gate_sigma = gate_sigma
+        self.max_gap_s = max_gap_s
+        self.restart()
+        self.restarts = 0
+        self._innov2_sum = 0.0
+        self._innov_n = 0
+
+    def restart(self) -> None:
+        """Forget the target (the next frame starts the filter afresh)."""
+        self.t: Optional[float] = None
+        self.a = self.a_dot = 0.0
+        self.p00 = self.p01 = self.p11 = 0.0
+
+    @property
+    def started(self) -> bool:
+        """Whether the filter holds a target."""
+        return self.t is not None
+
+    def innovation_rms_deg(self) -> float:
+        """Return the RMS of the innovations since the last call (NaN without any); resets."""
+        n, s = self._innov_n, self._innov2_sum
+        self._innov_n, self._innov2_sum = 0, 0.0
+        return math.sqrt(s / n) if n else float('nan')
+
+    def _propagated(self, dt: float) -> tuple:
+        """Return (a, a_dot, p00, p01, p11) propagated by dt seconds."""
+        q = self.q
+        p00 = self.p00 + dt * (2.0 * self.p01 + dt * self.p11) + q * dt ** 3 / 3.0
+        p01 = self.p01 + dt * self.p11 + q * dt * dt / 2.0
+        p11 = self.p11 + q * dt
+        return self.a + self.a_dot * dt, self.a_dot, p00, p01, p11
+
+    def update(self, t: float, azimuth_deg: float) -> float:
+        """Take one frame's azimuth (deg) captured at t (s); return the innovation (deg)."""
+        if self.t is not None and (t - self.t > self.max_gap_s or t < self.t):
+            self.restart()
+            self.restarts += 1
+        if self.t is None:
+            self.t, self.a, self.a_dot = t, azimuth_deg, 0.0
+            self.p00, self.p01, self.p11 = self.r, 0.0, self.init_rate_var
+            return 0.0
+        a, a_dot, p00, p01, p11 = self._propagated(t - self.t)
+        nu = azimuth_deg - a
+        s = p00 + self.r
+        if nu * nu > self.gate_sigma ** 2 * s:
+            self.restart()
+            self.restarts += 1
+            return self.update(t, azimuth_deg)
+        k0, k1 = p00 / s, p01 / s
+        self.a, self.a_dot = a + k0 * nu, a_dot + k1 * nu
+        self.p00, self.p01, self.p11 = (1.0 - k0) * p00, (1.0 - k0) * p01, p11 - k1 * p01
+        self.t = t
+        self._innov2_sum += nu * nu
+        self._innov_n += 1
+        return nu
+
+    def predict(self, t: float, psi_deg: float = 0.0) -> Prediction:
+        """Return the bearing at time t, the camera's yaw then being psi_deg (the gyro's)."""
+        if self.t is None:
+            raise ValueError('the tracker holds no target: update it first')
+        dt = t - self.t
+        a, a_dot, p00, _, _ = self._propagated(max(0.0, dt))
+        return _prediction((a + psi_deg, a_dot, p00, dt))

@@ -1,0 +1,113 @@
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The flight benchmark's operating point and statistics (results.json's sweep keys).
+
+Every controller is flown at every gain of the sweep on the same seeds; its operating point
+is the gain with the lowest pooled `bearing_rms_all_deg` (ties: the lower gain).
+Comparisons are paired per seed (the same scenario): the mean per-seed difference (or ratio)
+with a two-sided 95 % Student-t confidence interval.
+"""
+
+import math
+
+import numpy as np
+
+from .flight import flight_metrics
+
+SWEEP_METRIC = 'bearing_rms_all_deg'
+# Two-sided 95 % Student-t quantiles by degrees of freedom (1..30); beyond, a Cornish-Fisher
+# expansion about the normal's 1.96 (within 1e-4).
+_T975 = (12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179,
+         2.160, 2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064,
+         2.060, 2.056, 2.052, 2.048, 2.045, 2.042)
+
+
+def t975(dof):
+    """Return the 97.5 % quantile of Student's t with `dof` degrees of freedom."""
+    if dof <= len(_T975):
+        return _T975[dof - 1]
+    z = 1.959964
+    return z + (z ** 3 + z) / (4 * dof) + (5 * z ** 5 + 16 * z ** 3 + 3 * z) / (96 * dof ** 2)
+
+
+def mean_ci95(values):
+    """Return {'mean', 'ci95': [low, high], 'n'} of per-seed values (CI None for one seed)."""
+    v = np.asarray(values, dtype=float)
+    v = v[np.isfinite(v)]
+    n = len(v)
+    if n == 0:
+        return {'mean': None, 'ci95': None, 'n': 0}
+    mean = float(v.mean())
+    if n < 2:
+        return {'mean': mean, 'ci95': None, 'n': n}
+    half = t975(n - 1) * float(v.std(ddof=1)) / math.sqrt(n)
+    return {'mean': mean, 'ci95': [mean - half, mean + half], 'n': n}
+
+
+def best_gains(flights, names, gains):
+    """Return {name: the sweep gain with the lowest pooled SWEEP_METRIC}."""
+    out = {}
+    for name in names:
+        scores = [(flight_metrics(flights[(name, g)])[SWEEP_METRIC], g) for g in gains]
+        scores = [(s, g) for s, g in scores if s is not None]
+        out[name] = min(scores)[1] if scores else gains[0]
+    return out
+
+
+def per_seed(flights, metric=SWEEP_METRIC):
+    """Return the metric of every seed's flight, in seed order."""
+    return [flight_metrics(f)[metric] for f in flights]
+
+
+def paired(a, b):
+    """Return the paired comparison of flights a and b (same seeds): differences and ratios."""
+    ma, mb = np.array(per_seed(a), dtype=float), np.array(per_seed(b), dtype=float)
+    out = mean_ci95(ma - mb)
+    with np.errstate(divide='ignore', invalid='ignore'):
+        ratio = mean_ci95(ma / mb)
+    out['ratio'], out['ratio_ci95'] = ratio['mean'], ratio['ci95']
+    pooled_a, pooled_b = flight_metrics(a)[SWEEP_METRIC], flight_metrics(b)[SWEEP_METRIC]
+    out['pooled_ratio'] = pooled_a / pooled_b if pooled_a is not None and pooled_b else None
+    return out
+
+
+def sweep_results(flights, names, gains, fixed_gain, seeds):
+    """
+    Return results.json's sweep keys.
+
+    controllers (metrics at each one's best gain, `best_gain` inside), fixed_gain (the same
+    at `fixed_gain`), gain_sweep (per-gain SWEEP_METRIC), paired_vs_oracle (each controller
+    at its best gain against the oracle at its own) and paired (every ordered pair, the
+    ratio of SWEEP_METRIC with its CI: what the discrimination targets read).
+    """
+    best = best_gains(flights, names, gains)
+    at_best = {n: flights[(n, best[n])] for n in names}
+    result = {
+        'controllers': {n: dict(flight_metrics(at_best[n]), best_gain=best[n]) for n in names},
+        'fixed_gain': {n: dict(flight_metrics(flights[(n, fixed_gain)]), gain=fixed_gain)
+                       for n in names},
+        'gain_sweep': {n: {f'{g:g}': flight_metrics(flights[(n, g)])[SWEEP_METRIC]
+                           for g in gains} for n in names},
+        'per_seed': {n: [dict(flight_metrics(f), seed=s) for f, s in zip(at_best[n], seeds)]
+                     for n in names},
+    }
+    if 'oracle' in names:
+        result['paired_vs_oracle'] = {n: paired(at_best[n], at_best['oracle'])
+                                      for n in names if n != 'oracle'}
+    steered = [n for n in names if n != 'none']
+    result['paired'] = {a: {b: paired(at_best[a], at_best[b]) for b in steered if b != a}
+                        for a in steered}
+    return result, at_best

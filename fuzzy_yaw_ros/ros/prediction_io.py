@@ -1,0 +1,160 @@
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The ROS side of `prediction` (live.prediction): made only when the parameter is true.
+
+Endpoints (relative names, remappable):
+  sub imu                           sensor_msgs/msg/Imu          angular_velocity.z (FLU, rad/s)
+  sub odom                          nav_msgs/msg/Odometry        twist.twist.angular.z (FLU)
+  pub yaw_rate_command              geometry_msgs/msg/TwistStamped  twist.angular.z rad/s,
+                                    positive = turn left (REP-103); header.stamp = publish time
+  pub yaw_correction_capture_stamp  sensor_msgs/msg/TimeReference  per published correction:
+                                    header.stamp = its publish time (the stamp of
+                                    yaw_correction_stamped), time_ref = the detection's capture
+                                    stamp it was predicted from, source 'detections'
+With prediction the stamped outputs carry the publish time; a consumer that needs the
+frame a value came from joins yaw_correction_capture_stamp on header.stamp.
+
+PredictionWiring is the node's side of it: a mixin placed before yaw_node's YawWiring, it
+adds these endpoints around the node's own life cycle (configure, activate, deactivate,
+cleanup) and its two output paths (a frame's correction, the target loss).
+"""
+
+from geometry_msgs.msg import TwistStamped
+from nav_msgs.msg import Odometry
+from rclpy.qos import qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import Imu, TimeReference
+from std_msgs.msg import Header
+
+from ..live import RELIABLE_INPUT_DEPTH
+
+IMU_TOPIC = 'imu'
+ODOM_TOPIC = 'odom'
+COMMAND_TOPIC = 'yaw_rate_command'
+CAPTURE_STAMP_TOPIC = 'yaw_correction_capture_stamp'
+COMMAND_FRAME = 'base_link'
+
+
+def _ns(stamp):
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
+
+
+def _set(stamp, ns):
+    stamp.sec, stamp.nanosec = divmod(ns, 1_000_000_000)
+
+
+class PredictionIO:
+    """Gyro inputs, the yaw-rate command and the capture stamps of one yaw node."""
+
+    def __init__(self, node, pipeline, guard):
+        self.node, self.pipeline, self.guard = node, pipeline, guard
+        self._cmd_pub = node.create_publisher(TwistStamped, COMMAND_TOPIC, 10)
+        self._ref_pub = node.create_publisher(TimeReference, CAPTURE_STAMP_TOPIC, 10)
+        self._cmd, self._ref, self._header = TwistStamped(), TimeReference(), Header()
+        self._cmd.header.frame_id = COMMAND_FRAME
+        self._ref.source = 'detections'
+        self._subs = []
+
+    def activate(self, qos=qos_profile_sensor_data):
+        """Subscribe to the gyro sources."""
+        node, guard, p = self.node, self.guard, self.pipeline.predictor
+        self._subs = [
+            node.create_subscription(Imu, IMU_TOPIC, guard(
+                lambda m: p.gyro('imu', _ns(m.header.stamp), m.angular_velocity.z)), qos),
+            node.create_subscription(Odometry, ODOM_TOPIC, guard(
+                lambda m: p.gyro('odom', _ns(m.header.stamp), m.twist.twist.angular.z)), qos),
+        ]
+
+    def deactivate(self):
+        """Unsubscribe from the gyro sources."""
+        for sub in self._subs:
+            self.node.destroy_subscription(sub)
+        self._subs = []
+
+    def destroy(self):
+        """Destroy every endpoint."""
+        self.deactivate()
+        for pub in (self._cmd_pub, self._ref_pub):
+            self.node.destroy_publisher(pub)
+
+    def published(self):
+        """
+        Return the header of a correction about to be published: stamp = the publish time.
+
+        Publishes its capture stamp and, when there is one, the yaw-rate command.
+        """
+        out = self.pipeline.last_output
+        h = self._header
+        stamp_ns = out.stamp_ns if out is not None else self.pipeline.now_ns()
+        _set(h.stamp, stamp_ns)
+        ref = self._ref
+        ref.header.stamp = h.stamp
+        _set(ref.time_ref, out.capture_stamp_ns if out is not None else 0)
+        self._ref_pub.publish(ref)
+        self.command()
+        return h
+
+    def command(self):
+        """Publish the yaw-rate command of the last output, if it has one."""
+        out = self.pipeline.last_output
+        if out is None or out.command is None:
+            return
+        cmd = self._cmd
+        _set(cmd.header.stamp, out.stamp_ns)
+        cmd.twist.angular.z = out.command
+        self._cmd_pub.publish(cmd)
+
+
+class PredictionWiring:
+    """Prediction's endpoints around yaw_node's wiring (a mixin before YawWiring)."""
+
+    _prediction = None   # PredictionIO, with the parameter prediction true
+
+    def _configure(self):
+        super()._configure()
+        if self.pipeline.settings['prediction']:
+            self._prediction = PredictionIO(self, self.pipeline, self._guard)
+
+    def _activate(self):
+        super()._activate()
+        if self._prediction is not None:
+            qos = qos_profile_sensor_data
+            if self.pipeline.settings['input_qos'] == 'reliable':
+                qos = QoSProfile(depth=RELIABLE_INPUT_DEPTH,
+                                 reliability=ReliabilityPolicy.RELIABLE)
+            self._prediction.activate(qos)
+
+    def _deactivate(self):
+        if self._prediction is not None:
+            self._prediction.deactivate()
+        super()._deactivate()
+
+    def _cleanup(self):
+        super()._cleanup()
+        if self._prediction is not None:
+            self._prediction.destroy()
+            self._prediction = None
+
+    def _publish(self, value, header):
+        if self._prediction is not None:   # stamped with the publish time, capture stamp aside
+            header = self._prediction.published()
+        super()._publish(value, header)
+
+    def _check_lost(self):
+        was_lost = self.pipeline.lost
+        super()._check_lost()
+        if (self._prediction is not None and self.pipeline.lost and not was_lost
+                and self.pipeline.settings['lost_target_behavior'] != 'zero'):
+            self._prediction.command()     # no correction published: the command alone

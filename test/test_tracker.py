@@ -1,0 +1,108 @@
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""core.tracker on synthetic motion: constant rate, a step in rate, the UAV's own turn."""
+
+import math
+
+from fuzzy_yaw_ros.core.tracker import BearingTracker, YawHistory
+import numpy as np
+import pytest
+
+FPS = 30.0
+LATENCY_S = 0.05
+
+
+def _run(azimuth, uav_rate_deg_s=0.0, seconds=3.0, noise_deg=0.3, seed=0):
+    """
+    Track a target at world azimuth azimuth(t) (deg, clockwise) from a UAV yawing left.
+
+    Return rows (t, predicted bearing at t + latency, true bearing then, bearing measured at
+    capture, rate estimate, variance).
+    """
+    rng = np.random.default_rng(seed)
+    gyro, tracker = YawHistory(), BearingTracker()
+    w = math.radians(uav_rate_deg_s)
+    out = []
+    for k in range(int(seconds * FPS)):
+        t = k / FPS
+        for j in range(4):                      # 120 Hz gyro up to the publish time
+            gyro.add(t + j / 120.0, w)
+        theta = azimuth(t) + uav_rate_deg_s * t + rng.normal(0.0, noise_deg)
+        tracker.update(t, theta - math.degrees(gyro.psi(t)))
+        t_pub = t + LATENCY_S
+        p = tracker.predict(t_pub, math.degrees(gyro.psi(t_pub)))
+        out.append((t, p.bearing_deg, azimuth(t_pub) + uav_rate_deg_s * t_pub, theta,
+                    p.rate_deg_s, p.variance_deg2))
+    return np.array(out)
+
+
+def test_constant_rate_target_is_predicted_to_the_publish_time():
+    r = _run(lambda t: 5.0 + 40.0 * t)
+    late = r[r[:, 0] > 1.0]
+    predicted = np.abs(late[:, 1] - late[:, 2]).mean()
+    at_capture = np.abs(late[:, 3] - late[:, 2]).mean()      # what the node says today
+    assert at_capture > 1.8                                  # 40 deg/s x 50 ms = 2 deg lag
+    assert predicted < 0.5 and predicted < at_capture / 4
+    assert np.abs(late[:, 4] - 40.0).mean() < 4.0             # the bearing rate
+    assert (late[:, 5] > 0).all() and np.isfinite(late[:, 5]).all()
+
+
+def test_step_in_rate_is_followed_within_half_a_second():
+    r = _run(lambda t: 40.0 * max(0.0, t - 1.0))
+    before = r[(r[:, 0] > 0.5) & (r[:, 0] < 1.0)]
+    after = r[r[:, 0] > 1.5]
+    assert np.abs(before[:, 4]).mean() < 4.0
+    assert np.abs(after[:, 4] - 40.0).mean() < 5.0
+    assert np.abs(after[:, 1] - after[:, 2]).mean() < 0.5
+
+
+def test_the_uavs_own_turn_leads_instead_of_lagging():
+    """
+    Keep a static target while the UAV turns left at 60 deg/s.
+
+    The target drifts right in the image; the prediction is where it is at the publish time,
+    its azimuth rate ~0.
+    """
+    r = _run(lambda t: -10.0, uav_rate_deg_s=60.0)
+    late = r[r[:, 0] > 0.3]
+    err_pred = late[:, 1] - late[:, 2]
+    err_capture = late[:, 3] - late[:, 2]
+    assert err_capture.mean() < -2.5                 # capture value lags by 60 x 0.05 deg
+    assert abs(err_pred.mean()) < 0.15
+    assert np.abs(late[:, 4]).mean() < 5.0           # the target itself does not move
+
+
+def test_yaw_history_integrates_a_linear_rate_exactly():
+    g = YawHistory()
+    for k in range(101):
+        t = k / 100.0
+        g.add(t, 2.0 * t)                         # psi = t^2
+    for t in (0.0, 0.123, 0.5, 0.999):
+        assert g.psi(t) == pytest.approx(t * t, abs=1e-12)
+    assert g.psi(1.1) == pytest.approx(1.0 + 2.0 * 0.1)    # the last rate holds beyond
+    assert not g.add(0.5, 1.0) and not g.add(2.0, float('nan'))
+
+
+def test_a_jump_beyond_the_gate_or_a_long_gap_restarts_the_filter():
+    tr = BearingTracker()
+    for k in range(30):
+        tr.update(k / FPS, 1.0)
+    assert tr.restarts == 0
+    tr.update(1.0, 25.0)                            # another target: 24 deg off
+    assert tr.restarts == 1 and tr.predict(1.0).bearing_deg == pytest.approx(25.0)
+    tr.update(2.0, 25.0)                            # a second later: the target came back
+    assert tr.restarts == 2
+    with pytest.raises(ValueError):
+        BearingTracker().predict(0.0)
