@@ -8,3 +8,5 @@ source scripts/ros_env.sh
 # one fails instead (test/optional.py), so this run, and CI's, never passes by skipping.
 export FUZZY_YAW_ALL_TESTS=1
 isolated .venv/bin/python -u -m pytest "$@"
+# The Ubuntu 24.04 target (numpy 1.26, OpenCV 4.6): the camera and pipeline tests again.
+bash scripts/test_noble.sh "$@"

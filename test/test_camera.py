@@ -150,11 +150,14 @@ def test_one_box_path_equals_the_batch(camera):
     from fuzzy_yaw_ros.core.camera import camera_features_one
     camera = camera.with_pitch(min(camera.pitch_deg, 25.0))   # rays above the horizon
     rng = np.random.default_rng(1)
-    x1 = rng.uniform(0, camera.width * 0.8, 50)
+    # Inside the part of the image where the lens models invert: at the side edges of the
+    # strongest one (LENSES[0]) the radial factor turns, and OpenCV 4.6 and 5.x answer there
+    # differently (neither is an inverse; docs/camera.md).
+    x1 = rng.uniform(camera.width * 0.15, camera.width * 0.65, 50)
     y1 = rng.uniform(camera.height * 0.2, camera.height * 0.5, 50)
     boxes = np.column_stack([x1, y1, x1 + rng.uniform(3, camera.width * 0.2, 50),
                              y1 + rng.uniform(3, camera.height * 0.15, 50)])
-    boxes[0, 0] = 0.0    # one at the border
+    boxes[0] = (camera.width * 0.45, 0.0, camera.width * 0.55, camera.height * 0.1)  # border
     batch = camera_features(boxes, camera)
     one = np.array([camera_features_one(*map(float, b), camera) for b in boxes])
     np.testing.assert_allclose(one, batch, rtol=1e-12, atol=1e-12)

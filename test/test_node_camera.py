@@ -20,6 +20,7 @@ WARN.
 """
 
 import math
+import sys
 
 from fuzzy_yaw_ros.core import load_model, save_model
 from fuzzy_yaw_ros.core.camera import camera_features, CameraModel
@@ -138,3 +139,21 @@ def test_paper_model_on_another_camera_warns_counts_and_still_publishes(
     probe.roi(*BOXES[0])
     (yaw,) = probe.expect(1)                      # a warning, not a refusal
     assert math.isfinite(yaw)
+
+
+def test_a_distorted_camera_without_opencv_gives_the_same_output(ros, camera_model_file,
+                                                                 monkeypatch):
+    """No OpenCV installed: core.undistort does it, and the yaws are OpenCV's (1e-9)."""
+    expected = [_expected(camera_model_file, box, REPO_CAMERA) for box in BOXES]  # with cv2
+    from fuzzy_yaw_ros.core import camera as cam_mod
+    monkeypatch.setitem(sys.modules, 'cv2', None)      # `import cv2` fails, as without it
+    monkeypatch.setattr(cam_mod, '_cv2', None)         # looked for again: not found
+    node, probe = _node(ros, camera_model_file)
+    _info(probe, REPO_CAMERA)
+    assert ros.spin_until(lambda: node.pipeline.camera is not None)
+    for box in BOXES:
+        probe.roi(*box)
+    yaws = probe.expect(3)
+    assert cam_mod.opencv() is None
+    assert yaws == pytest.approx(expected, abs=1e-9)
+    assert diag_values(node)['callback_errors'] == '0'

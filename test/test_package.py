@@ -21,13 +21,18 @@ import xml.etree.ElementTree as ET
 REPO = Path(__file__).resolve().parents[1]
 PACKAGE = REPO / 'fuzzy_yaw_ros'
 # Imported Python distributions -> their rosdistro rosdep keys. mcap has no key of its
-# own: mcap-ros2-support is the key that brings it.
+# own: mcap-ros2-support is the key that brings it; lz4 has none at all: rosbags (and mcap)
+# depend on it, so the rosbags key brings it.
 PIP_KEYS = {'numpy': 'python3-numpy', 'rosbags': 'python3-rosbags-pip',
             'mcap': 'mcap-ros2-support', 'tqdm': 'python3-tqdm', 'yaml': 'python3-yaml',
-            'lz4': 'python3-lz4'}
-# Optional, imported only when used and said so: the eval extra, OpenCV (simulator images,
-# figures, lens undistortion), yolo_msgs (detection_type yolo; not in rosdistro).
-OPTIONAL = {'sklearn', 'matplotlib', 'threadpoolctl', 'cv2', 'yolo_msgs'}
+            'lz4': 'python3-rosbags-pip', 'cv2': 'python3-opencv'}
+# Optional, imported only when used and said so: the eval extra (declared as test depends),
+# yolo_msgs (detection_type yolo; not in rosdistro).
+OPTIONAL = {'sklearn', 'matplotlib', 'threadpoolctl', 'yolo_msgs'}
+# Every rosdep key rosdistro has for Ubuntu 24.04 + Jazzy (test/make_rosdep_snapshot.py).
+SNAPSHOT = REPO / 'test' / 'rosdep_snapshot.txt'
+DEPEND_KINDS = ('depend', 'build_depend', 'buildtool_depend', 'build_export_depend',
+                'exec_depend', 'test_depend', 'doc_depend')
 ROS_PACKAGES = {'rclpy', 'rcl_interfaces', 'lifecycle_msgs', 'std_msgs', 'sensor_msgs',
                 'geometry_msgs', 'nav_msgs', 'diagnostic_msgs', 'std_srvs', 'vision_msgs',
                 'builtin_interfaces', 'ament_index_python'}
@@ -61,8 +66,25 @@ def test_every_import_has_its_run_dependency():
     assert third_party - OPTIONAL <= set(PIP_KEYS) | ROS_PACKAGES, 'an import nobody mapped'
 
 
-def test_the_node_does_not_import_opencv_and_does_not_depend_on_it():
+def snapshot_keys():
+    """Return {rosdep key: what it installs on noble} of the rosdistro snapshot."""
+    lines = SNAPSHOT.read_text().splitlines()
+    return dict(line.split(' ', 1) for line in lines if line and not line.startswith('#'))
+
+
+def test_every_rosdep_key_resolves_in_the_rosdistro_snapshot():
+    """What `rosdep install --from-paths src --ignore-src -y` needs: every key has a rule."""
+    keys = set().union(*(depends(kind) for kind in DEPEND_KINDS))
+    known = snapshot_keys()
+    assert len(known) > 4000 and 'rclpy' in known            # a real snapshot, not a list
+    assert sorted(k for k in keys if k not in known) == []
+    assert set(PIP_KEYS.values()) <= set(known)
+
+
+def test_opencv_is_a_run_dependency_that_only_the_core_imports():
+    """Undistortion uses OpenCV when installed (core.camera); the node never imports it."""
     node_files = list((PACKAGE / 'ros').glob('*.py')) + list((PACKAGE / 'live').glob('*.py'))
     assert 'cv2' not in imported_top_level(node_files)
-    assert 'python3-opencv' not in depends('exec_depend')
+    assert 'python3-opencv' in depends('exec_depend')
+    assert {'python3-sklearn', 'python3-matplotlib'} <= depends('test_depend')
     assert {'launch', 'launch_ros'} <= depends('exec_depend')  # the installed launch file

@@ -37,7 +37,7 @@ OUTSIDE = [
     re.compile(re.escape('DEVELOPERS' + '.md')),
 ]
 # Generated or installed trees that are not part of the repository.
-NOT_OURS = {'.git', '.venv', '.cache', 'build', 'install', 'log', '__pycache__',
+NOT_OURS = {'.git', '.venv', '.venv-noble', '.cache', 'build', 'install', 'log', '__pycache__',
             '.pytest_cache', '.hypothesis'}
 LINK = re.compile(r'!?\[[^\]]*\]\(([^)\s]+)\)')
 

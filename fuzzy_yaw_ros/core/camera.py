@@ -30,8 +30,11 @@ undistorted, level camera exactly w h / (fx fy)), aspect = h' / w'. None of
 them depends on the image size, the focal length, the lens distortion or the
 pitch, which is what lets a model fitted on one camera serve another.
 
-OpenCV is imported lazily, and only for a lens with distortion: the core stays
-numpy-only for pinhole cameras, and cv2 is called once per batch of boxes.
+A lens with distortion is undistorted by OpenCV when it is installed (imported
+lazily: one C call per batch of boxes, the cheap path per message; the calls work on
+OpenCV 4.6, Ubuntu 24.04's, and on 5.x) and otherwise by core.undistort, the same
+iterations in numpy (bit-identical to OpenCV on the lens model's valid region). So
+the core needs nothing but numpy, and a camera with distortion works without OpenCV.
 """
 
 from dataclasses import dataclass
@@ -39,6 +42,7 @@ import math
 
 import numpy as np
 
+from . import undistort
 from .features import box_features
 from ..errors import InputError
 
@@ -70,7 +74,9 @@ RAY_TEXT = {BEYOND_NADIR: 'a ray points at or beyond straight down (nadir; strai
 MISMATCH_TOLERANCE = 0.02
 # Iterative undistortion: OpenCV's default (5 iterations) leaves ~0.1 px on a strong
 # barrel lens; this stops once the point re-distorts to within 1e-8 px of the input.
-_CRITERIA = (3, 100, 1e-8)   # cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS
+_CRITERIA = (3, undistort.MAX_COUNT, undistort.EPS)   # TERM_CRITERIA_COUNT | _EPS
+_cv2 = None   # the OpenCV module once looked for; False: not installed (numpy undistorts)
+_cv2_iter = False   # OpenCV 4.x: the criterion goes to undistortPointsIter
 
 
 @dataclass(frozen=True)
@@ -135,7 +141,7 @@ class CameraModel:
 
     @property
     def distorted(self):
-        """Whether any distortion coefficient is non-zero (then undistortion needs OpenCV)."""
+        """Whether any distortion coefficient is non-zero (then the box is undistorted)."""
         return self._distorted   # made once: the node asks for every box
 
     @property
@@ -221,37 +227,55 @@ def undistort_points(points, camera):
     (N, 2) pixel points -> (N, 2) normalised, undistorted image coordinates.
 
     A pinhole camera (all D zero) is two numpy lines; otherwise one OpenCV call
-    for the whole batch (undistortPoints for plumb_bob / rational_polynomial,
-    fisheye.undistortPoints for equidistant).
+    for the whole batch, or core.undistort without OpenCV.
     """
     p = np.asarray(points, dtype=float).reshape(-1, 2)
     if not camera.distorted:
         return np.column_stack([(p[:, 0] - camera.cx) / camera.fx,
                                 (p[:, 1] - camera.cy) / camera.fy])
-    return _cv_undistort(np.ascontiguousarray(p.reshape(-1, 1, 2)),
-                         camera).reshape(-1, 2).astype(float, copy=False)
+    return _undistort(np.ascontiguousarray(p.reshape(-1, 1, 2)),
+                      camera).reshape(-1, 2).astype(float, copy=False)
 
 
-def _cv_undistort(src, camera):
-    """Undistort (N, 1, 2) float64 pixels with OpenCV: the one home of the call and criterion."""
-    import cv2  # only lenses with distortion need OpenCV
+def opencv():
+    """Return the cv2 module, or None when OpenCV is not installed (looked for once)."""
+    global _cv2, _cv2_iter
+    if _cv2 is None:
+        try:
+            import cv2
+        except ImportError:
+            _cv2 = False
+        else:
+            _cv2, _cv2_iter = cv2, hasattr(cv2, 'undistortPointsIter')
+    return _cv2 or None
+
+
+def _undistort(src, camera):
+    """
+    Undistort (N, 1, 2) float64 pixels: the one home of the call and the criterion.
+
+    OpenCV 4.x takes the criterion in undistortPointsIter (4.6's undistortPoints refuses
+    it), 5.x in undistortPoints (undistortPointsIter is gone); fisheye takes it in both.
+    """
+    cv2 = _cv2 or (opencv() if _cv2 is None else None)   # this runs for every box
+    if cv2 is None:
+        x, y = undistort.undistort_pixels(src[:, 0, 0], src[:, 0, 1], camera.fx, camera.fy,
+                                          camera.cx, camera.cy, camera.d,
+                                          camera.distortion_model)
+        return np.column_stack([x, y])
     if camera.distortion_model == 'equidistant':
         return cv2.fisheye.undistortPoints(src, camera._cv_k, camera._cv_d, criteria=_CRITERIA)
+    if _cv2_iter:
+        return cv2.undistortPointsIter(src, camera._cv_k, camera._cv_d, None, None, _CRITERIA)
     return cv2.undistortPoints(src, camera._cv_k, camera._cv_d, criteria=_CRITERIA)
 
 
 def distort_points(normalised, camera):
     """(N, 2) normalised ideal coordinates -> (N, 2) pixels: undistort_points' inverse."""
-    import cv2
     xy = np.asarray(normalised, dtype=float).reshape(-1, 2)
-    obj = np.ascontiguousarray(np.column_stack([xy, np.ones(len(xy))]).reshape(-1, 1, 3))
-    dist = np.asarray(camera.coefficients, dtype=float)
-    if camera.distortion_model == 'equidistant':
-        pix, _ = cv2.fisheye.projectPoints(obj, np.zeros((3, 1)), np.zeros((3, 1)), camera.K,
-                                           dist)
-    else:
-        pix, _ = cv2.projectPoints(obj, np.zeros(3), np.zeros(3), camera.K, dist)
-    return pix.reshape(-1, 2).astype(float)
+    u, v = undistort.distort_normalised(xy[:, 0], xy[:, 1], camera.fx, camera.fy, camera.cx,
+                                        camera.cy, camera.d, camera.distortion_model)
+    return np.column_stack([u, v])
 
 
 def level_coordinates(xy, pitch_deg):
@@ -375,14 +399,15 @@ def camera_features_one(x1, y1, x2, y2, camera):
     camera_features of one box as a tuple of floats: the live node's path.
 
     Plain Python for a pinhole camera (a few us); one five-point OpenCV call
-    for a lens with distortion. Same arithmetic as camera_features, unrolled
-    over the five points (this runs for every message); the box must already
-    have passed the box guards (box_features_one).
+    for a lens with distortion (core.undistort without OpenCV, about 50 times
+    that). Same arithmetic as camera_features, unrolled over the five points
+    (this runs for every message); the box must already have passed the box
+    guards (box_features_one).
     """
     xc, yc = (x1 + x2) / 2.0, (y1 + y2) / 2.0
     if camera._distorted:
         # One flat array straight from the ten coordinates, read back as ten floats.
-        x0, y0, xl, yl, xr, yr, xt, yt, xb, yb = _cv_undistort(
+        x0, y0, xl, yl, xr, yr, xt, yt, xb, yb = _undistort(
             np.array((xc, yc, x1, yc, x2, yc, xc, y1, xc, y2)).reshape(5, 1, 2),
             camera).ravel().tolist()
         fx, fy, cx, cy = camera.fx, camera.fy, camera.cx, camera.cy

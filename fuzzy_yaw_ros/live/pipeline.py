@@ -193,10 +193,6 @@ class LivePipeline:
         cam = self.info_camera
         self.camera = cam.with_pitch(self.pitch_in_force()[0]) if cam is not None else None
         self.camera_problem = ''
-        if self.camera_mode and cam is not None and cam.distorted and not _have_opencv():
-            self.camera_problem = ('the lens has distortion and undistortion needs OpenCV '
-                                   '(python3-opencv), which is not installed')
-            self.camera = None
         self._own = self.camera_mode and cam is not None and own_camera(self.model, cam)
         mismatch = None
         if not self.camera_mode and model_cameras(self.model):
@@ -344,10 +340,3 @@ class LivePipeline:
     def status(self, detection_publishers):
         """Return (level 'ok' | 'warn', summary, {key: text}): the node's diagnostics."""
         return pipeline_status(self, detection_publishers)
-
-
-@functools.lru_cache(maxsize=1)
-def _have_opencv():
-    """Whether OpenCV is installed (only lenses with distortion need it)."""
-    import importlib.util
-    return importlib.util.find_spec('cv2') is not None
