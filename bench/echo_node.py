@@ -17,7 +17,11 @@ A trivial rclpy node that answers every RegionOfInterest with a Float64.
 
 bench/node_latency.py measures it first: the latency floor of Python rclpy
 and loopback DDS on this machine, against which yaw_node's own cost shows.
+--executor drain|single: the executor yaw_node would use (ros/executors.py),
+so the floor of each is measured (bench/soak.py --echo).
 """
+
+import argparse
 
 import rclpy
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -26,14 +30,20 @@ from std_msgs.msg import Float64
 
 
 def main():
+    parser = argparse.ArgumentParser(description='trivial RegionOfInterest -> Float64 echo')
+    parser.add_argument('--executor', choices=('drain', 'single'), default='single')
+    args = parser.parse_args()
     rclpy.init()
     node = rclpy.create_node('echo_floor')
     qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
     pub = node.create_publisher(Float64, 'yaw_correction', qos)
     node.create_subscription(RegionOfInterest, 'detections/roi',
                              lambda _msg: pub.publish(Float64(data=0.0)), qos)
+    from fuzzy_yaw_ros.ros.executors import EXECUTORS
+    executor = EXECUTORS[args.executor]()
+    executor.add_node(node)
     try:
-        rclpy.spin(node)
+        executor.spin()
     except KeyboardInterrupt:
         pass
     finally:

@@ -249,16 +249,18 @@ def _frame_cost(model, d, cands, repeats, prediction):
     return float(np.median(runs))
 
 
-def node_command(model):
+def node_command(model, executor=None):
     """
     Return the real yaw_node executable.
 
-    RegionOfInterest input, reliable QoS, a fixed image size.
+    RegionOfInterest input, reliable QoS, a fixed image size; executor: the
+    node's `executor` parameter (None: its default).
     """
+    extra = ['-p', f'executor:={executor}'] if executor else []
     return [sys.executable, '-m', 'fuzzy_yaw_ros.ros.yaw_node', '--ros-args',
             '-p', f'model_path:={model}', '-p', 'detection_type:=roi',
             '-p', 'input_qos:=reliable', '-p', f'image_width:={W}',
-            '-p', f'image_height:={H}', '--log-level', 'warn']
+            '-p', f'image_height:={H}', *extra, '--log-level', 'warn']
 
 
 @contextlib.contextmanager

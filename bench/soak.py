@@ -56,6 +56,7 @@ sys.path.insert(0, str(REPO))
 from bench.node_latency import (Bench, connect, node_command, rss_kib, SHIPPED_MODEL,  # noqa: E402
                                 started)
 from fuzzy_yaw_ros.atomic import atomic_open, atomic_write_text  # noqa: E402
+from fuzzy_yaw_ros.live.settings import EXECUTOR_CHOICES  # noqa: E402
 import numpy as np  # noqa: E402
 
 CLOCK_TICKS = os.sysconf('SC_CLK_TCK')
@@ -281,6 +282,26 @@ def write_figure(path, rows, result):
     plt.close(fig)
 
 
+def soak_echo(args):
+    """Soak the trivial echo node as the node is soaked; return its summary."""
+    import rclpy
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, args=[])
+    cmd = [sys.executable, str(REPO / 'bench' / 'echo_node.py'),
+           '--executor', args.executor or EXECUTOR_CHOICES[0]]
+    try:
+        bench = Bench(ctx)
+        with started(cmd) as child:
+            connect(bench)
+            rss_start = rss_kib(child.pid)
+            sent, rows, drained, latencies = soak(bench, child.pid, args.rate,
+                                                  args.minutes * 60.0, args.window,
+                                                  lambda r: None)
+    finally:
+        ctx.try_shutdown()
+    return summarize(sent, rows, drained, latencies, rss_start, None, None)
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     parser.add_argument('--rate', type=float, default=1000.0, help='detections per second')
@@ -290,7 +311,13 @@ def main(argv=None):
                         help='model file (default: the shipped params/sugeno.json)')
     parser.add_argument('--json', metavar='PATH', help='also write the run as JSON')
     parser.add_argument('--figure', metavar='PATH', default=str(REPO / 'docs/img/fig_soak.png'))
+    parser.add_argument('--executor', choices=('drain', 'single'),
+                        help="the node's executor parameter (default: the node's default)")
+    parser.add_argument('--echo', action='store_true',
+                        help='first soak the trivial echo node (bench/echo_node.py) on the '
+                        'same executor, the floor, reported beside the node')
     args = parser.parse_args(argv)
+    echo = soak_echo(args) if args.echo else None
 
     import rclpy
     ctx = rclpy.Context()
@@ -298,7 +325,7 @@ def main(argv=None):
     try:
         bench = Bench(ctx)
         diagnostics = Diagnostics(bench)
-        with started(node_command(args.model)) as child:
+        with started(node_command(args.model, args.executor)) as child:
             connect(bench)
             node_before = diagnostics.fresh(bench)
             rss_start = rss_kib(child.pid)
@@ -316,8 +343,13 @@ def main(argv=None):
                         node_before and node_counters(node_before),
                         node_after and node_counters(node_after))
     print_summary(summary, args.rate, args.minutes)
+    if echo is not None:
+        print(f'echo node (the floor, same run, executor {args.executor or "default"}): '
+              f'lost {echo["lost"]}, CPU {echo["node_cpu_pct_mean"]:.1f} % of a core, '
+              f'p50 {echo["latency_p50_ms"]:.3f} ms, p99 {echo["latency_p99_ms"]:.3f} ms')
     result = {'rate': args.rate, 'minutes': args.minutes, 'window_s': args.window,
               'model': args.model, 'domain_id': os.environ['ROS_DOMAIN_ID'],
+              'executor': args.executor or 'default', 'echo_summary': echo,
               'summary': summary, 'windows': rows}
     if args.figure:
         write_figure(args.figure, rows, result)

@@ -137,7 +137,7 @@ def _check_label_mode(args, model):
         from .data.sources import config_from_args
         labels = config_from_args(args).label_mode  # a --config file may set it
     if labels != model.label_mode:
-        source = args.csv or ', '.join(args.bags)
+        source = ', '.join(args.csv or args.bags)
         raise FuzzyYawError(
             f'{args.model} was fitted on {model.label_mode} labels '
             f'({conventions.TEXT[model.label_mode]}), {source} has {labels} labels '

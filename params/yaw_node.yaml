@@ -19,7 +19,7 @@
 #   srv ~/reload_model      std_srvs/srv/Trigger               reload model_path from disk
 # With input_qos: reliable the three inputs are reliable, keep last 1000 (benches, replay).
 # Set at startup only (a later set to the same value succeeds, to another is refused):
-# detection_type, input_qos, publish_stamped.
+# detection_type, input_qos, publish_stamped, executor.
 /**:
   ros__parameters:
     # Model JSON file; '' = the shipped params/sugeno_camera.json, the camera-feature
@@ -95,3 +95,7 @@
     max_yaw_rate_command_deg_s: 90.0
     # On target loss: zero (one 0 command: stop turning) or silent (nothing).
     yaw_rate_lost_behavior: zero
+    # How the node waits for its inputs (startup only): drain = one wait set, every
+    # ready message taken per wake-up (the lighter one, docs/performance.md); single =
+    # rclpy's stock SingleThreadedExecutor.
+    executor: drain

@@ -159,3 +159,51 @@ def test_fingerprint_leaves_out_the_bytes_of_topics_not_read(tmp_path):
     mcap.write_bytes(bytes(data))
     assert _fingerprint(bag) == first
     assert _fingerprint(bag, ['/camera/image/compressed']) != first
+
+
+def test_a_chunk_is_inflated_only_up_to_its_last_wanted_message(monkeypatch):
+    """The camera frame that closes a chunk is never inflated (nor its CRC checked)."""
+    import mcapkit
+    from fuzzy_yaw_ros.data.bag import inflate, mcap_scan
+    from rosbags.rosbag2.storage_mcap import zstd
+    wanted = mcapkit.message(1, 10, b'box') + mcapkit.message(1, 20, b'pose')
+    records = wanted + mcapkit.message(2, 30, bytes(range(256)) * 4000)
+    body = mcapkit.chunk(records, 'zstd', zstd.compress(records))[9:]
+    asked = []
+    take = inflate.Prefix.take
+    monkeypatch.setattr(inflate.Prefix, 'take', lambda self, n: asked.append(n) or take(self, n))
+    out, damage = mcap_scan.read_chunk(body, 0, {1: '/a'}, None, 1 << 30,
+                                       last=len(wanted) - 9 - 22 - 4)
+    assert damage is None and [(t, log, bytes(raw)) for t, log, raw in out] == \
+        [('/a', 10, b'box'), ('/a', 20, b'pose')]
+    assert max(asked) == len(wanted)  # not one byte of the frame
+    whole, _ = mcap_scan.read_chunk(body, 0, {1: '/a'}, None, 1 << 30)  # no index: all of it
+    assert [bytes(m[2]) for m in whole] == [b'box', b'pose']
+
+
+def test_zstd_chunks_extract_as_uncompressed_ones(tmp_path):
+    from rosbags.rosbag2 import Writer
+    from rosbags.rosbag2.enums import CompressionFormat, CompressionMode, StoragePlugin
+    from fuzzy_yaw_ros.data.typestore import default_typestore
+    msgs = bagkit.scene(seconds=2.0)
+    t_end = max(m[1] for m in msgs)
+    msgs += [('/camera/image/compressed', t_end - 10**7 * i, _image(t_end, 300_000), IMAGE)
+             for i in range(1, 40)]
+    msgs.sort(key=lambda m: m[1])
+    plain = bagkit.write_bag(tmp_path / 'plain', msgs)
+    store = default_typestore()
+    writer = Writer(tmp_path / 'zstd', version=9, storage_plugin=StoragePlugin.MCAP)
+    writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
+    with writer:
+        cons = {}
+        for topic, t, msg, *kind in msgs:
+            msgtype = kind[0] if kind else msg.__msgtype__
+            if topic not in cons:
+                cons[topic] = writer.add_connection(topic, msgtype, typestore=store)
+            writer.write(cons[topic], t, msg if isinstance(msg, bytes) else
+                         store.serialize_cdr(msg, msgtype))
+    with open_bag(tmp_path / 'zstd') as b:
+        assert b.compression == 'none (MCAP chunks: zstd)'
+    a, _ = extract_samples([plain], progress=False)
+    b, _ = extract_samples([tmp_path / 'zstd'], progress=False)
+    assert np.array_equal(a.features, b.features) and np.array_equal(a.yaw_deg, b.yaw_deg)

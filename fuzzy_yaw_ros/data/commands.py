@@ -22,6 +22,8 @@ RecordingConfig) out, then the library (simulator, recording) does the work.
 import argparse
 import json
 import math
+from pathlib import Path
+import sys
 
 import numpy as np
 
@@ -48,12 +50,18 @@ def register(subparsers):
     p = subparsers.add_parser(
         'extract', help='labelled samples CSV from recordings (detections + motion capture)')
     add_source_arguments(p, csv=False)
-    p.add_argument('--out', required=True, metavar='SAMPLES.csv',
-                   help='output samples CSV (docs/conventions.md), written atomically')
+    out = p.add_mutually_exclusive_group(required=True)
+    out.add_argument('--out', metavar='SAMPLES.csv',
+                     help='output samples CSV (docs/conventions.md), written atomically')
+    out.add_argument('--out-dir', metavar='DIR',
+                     help='one samples CSV per recording instead, DIR/<recording name>.csv '
+                     '(DIR is created; fit --csv reads several): how a cluster job array '
+                     'extracts an archive (docs/performance.md)')
     p.add_argument('--summary-json', metavar='SUMMARY.json',
                    help='also write the extraction summary (counts, stamps) as JSON')
     p.set_defaults(func=cmd_extract,
-                   **paths(inputs=SAMPLE_INPUTS, outputs=('out', 'summary_json')))
+                   **paths(inputs=SAMPLE_INPUTS, outputs=('out', 'out_dir', 'summary_json'),
+                           directories=('out_dir',)))
 
 
 def cmd_info(args):
@@ -98,12 +106,37 @@ def cmd_extract(args):
     from .csv_io import write_samples_csv
     from .sources import load_recordings
     from ..atomic import all_or_none, atomic_write_text
+    if args.out_dir:
+        return _extract_each(args)
     samples, summary = load_recordings(args, progress=terminal_progress())
     with all_or_none():
         write_samples_csv(args.out, samples)
         if args.summary_json:
             atomic_write_text(args.summary_json, json.dumps(summary.as_dict(), indent=2) + '\n')
     print(f'{len(samples)} samples from {len(args.bags)} recording(s) -> {args.out}')
+
+
+def _extract_each(args):
+    """Write one CSV per recording (extract --out-dir), the recordings in -j workers."""
+    from .csv_io import write_samples_csv
+    from .jobs import csv_names, extract_each, join_summaries
+    from .sources import config_from_args
+    from .summary import format_summary
+    from ..atomic import all_or_none, atomic_write_text
+    names = csv_names(args.bags)
+    parts = extract_each(args.bags, config_from_args(args), max_message_bytes(args), args.jobs,
+                         terminal_progress())
+    summary = join_summaries([s for _, s in parts])
+    print(format_summary(summary), file=sys.stderr)
+    out = Path(args.out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    with all_or_none():
+        for name, (samples, _) in zip(names, parts):
+            write_samples_csv(out / name, samples)
+        if args.summary_json:
+            atomic_write_text(args.summary_json, json.dumps(summary.as_dict(), indent=2) + '\n')
+    print(f'{summary.used} samples from {len(args.bags)} recording(s) -> {out}/ '
+          f'({", ".join(names)})')
 
 
 # --- simulate ------------------------------------------------------------------------

@@ -15,13 +15,27 @@
 """Content fingerprints for provenance: which data a model was fitted on."""
 
 from array import array
+from collections.abc import Sequence
 import hashlib
 import os
 from pathlib import Path
 
 
-def sha256_of(path: str | os.PathLike) -> str:
-    """sha256 of a file, or of a directory's files (sorted names and contents)."""
+def sha256_of(path: str | os.PathLike | Sequence[str | os.PathLike]) -> str:
+    """
+    sha256 of a file, or of a directory's files (sorted names and contents).
+
+    Several paths (fit --csv A.csv B.csv): one path is that file's sha256; more,
+    the sha256 of their names and sha256s in the order given.
+    """
+    if isinstance(path, (list, tuple)):
+        if len(path) == 1:
+            return sha256_of(path[0])
+        h = hashlib.sha256()
+        for p in path:
+            h.update(str(p).encode() + b'\0' + bytes.fromhex(sha256_of(p)))
+        return h.hexdigest()
+    assert isinstance(path, (str, os.PathLike))
     path = Path(path)
     if path.is_dir():
         h = hashlib.sha256()

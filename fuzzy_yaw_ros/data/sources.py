@@ -23,10 +23,10 @@ flag is given explicitly (defaults < config file < flags).
 
 import sys
 
-from .csv_io import read_samples_csv
 from .limits import DEFAULT_MAX_MESSAGE_MIB, MIB
 from .. import argtypes
 from ..errors import DataFileError
+from ..parallel import default_jobs
 
 # The arguments that name sample inputs (add_source_arguments adds them).
 SAMPLE_INPUTS = ('bags', 'csv', 'config')
@@ -37,8 +37,10 @@ def add_source_arguments(parser, csv=True):
     parser.add_argument('bags', nargs='*' if csv else '+', metavar='BAG',
                         help='rosbag2 directories (sqlite3 or MCAP) or .mcap files')
     if csv:
-        parser.add_argument('--csv', metavar='SAMPLES.csv',
-                            help='a samples CSV (as extract writes) instead of recordings')
+        parser.add_argument('--csv', metavar='SAMPLES.csv', nargs='+',
+                            help='samples CSVs (as extract writes) instead of recordings; '
+                            'several are read as one, one after the other (extract --out-dir '
+                            'writes one per recording)')
     add_recording_arguments(parser)
 
 
@@ -92,6 +94,15 @@ def add_recording_arguments(parser):
     g.add_argument('--salvage', action='store_true', default=None,
                    help='use the readable part of damaged recordings and report the loss')
     add_read_limit_argument(g)
+    add_jobs_argument(g)
+
+
+def add_jobs_argument(parser):
+    """Add -j/--jobs: how many recordings (or tasks) run at once, in worker processes."""
+    parser.add_argument('-j', '--jobs', type=argtypes.count, metavar='N',
+                        help="worker processes: recordings (and the benchmark's fits) at "
+                        'once; the output is the same for every N (default: the cores, '
+                        f'{default_jobs()} here)')
 
 
 def add_read_limit_argument(parser):
@@ -123,11 +134,11 @@ def config_from_args(args):
 
 def load_recordings(args, progress=None):
     """Return (Samples, summary) from the BAG arguments; prints the summary on stderr."""
-    from .recording import extract_samples
+    from .jobs import extract_recordings
     from .summary import format_summary
     config = config_from_args(args)
-    samples, summary = extract_samples(args.bags, config, progress=progress,
-                                       max_message_bytes=max_message_bytes(args))
+    samples, summary = extract_recordings(args.bags, config, max_message_bytes(args),
+                                          getattr(args, 'jobs', None), progress)
     print(format_summary(summary), file=sys.stderr)
     return samples, summary
 
@@ -137,7 +148,8 @@ def load_samples(args, require_labels=True):
     if args.csv and args.bags:
         raise DataFileError('give either recordings (BAG ...) or --csv, not both')
     if args.csv:
-        samples = read_samples_csv(args.csv, require_labels=require_labels)
+        from .jobs import read_sample_files
+        samples = read_sample_files(args.csv, require_labels=require_labels)
         if getattr(args, 'label_mode', None):  # a CSV does not say; the user does
             samples.label_mode = args.label_mode
         return samples

@@ -33,6 +33,7 @@ The paper's evaluation protocol (paper sections 5-6; docs/conventions.md).
   fighting over a busy machine's cores do not distort the numbers.
 """
 
+import contextlib
 import time
 
 import numpy as np
@@ -43,6 +44,7 @@ from ..core import compute_metrics, validate_features
 from ..core.kinds import MODEL_KINDS
 from ..core.metrics import METRIC_KEYS
 from ..errors import InputError
+from ..parallel import iter_tasks
 
 MODEL_NAMES = ('mamdani', 'sugeno', 'linear', 'ridge', 'svr', 'rf', 'mlp')
 # Opt-in (--models ...,pinhole): needs the camera intrinsics of every sample.
@@ -160,25 +162,55 @@ def fit_split(X, y, train_idx, models, bearing=None):
     return fitted, fit_s
 
 
-def run_benchmark(X, y, seed=0, splits=5, models=MODEL_NAMES,
-                  min_timing_s=DEFAULT_MIN_TIMING_S, progress=None, bearing=None):
-    """run_protocol with BLAS limited to one thread (when threadpoolctl is there)."""
+def _blas_limit():
+    """Return a context limiting BLAS to BLAS_THREADS (None without threadpoolctl)."""
     try:
         from threadpoolctl import threadpool_limits
     except ImportError:
+        return None
+    return threadpool_limits(limits=BLAS_THREADS)
+
+
+def run_benchmark(X, y, seed=0, splits=5, models=MODEL_NAMES,
+                  min_timing_s=DEFAULT_MIN_TIMING_S, progress=None, bearing=None, jobs=1):
+    """run_protocol with BLAS limited to one thread (when threadpoolctl is there)."""
+    limit = _blas_limit()
+    if limit is None:
         result, extras = run_protocol(X, y, seed, splits, models, min_timing_s, progress,
-                                      bearing)
+                                      bearing, jobs)
         result['protocol']['blas_threads'] = 'library default'
         return result, extras
-    with threadpool_limits(limits=BLAS_THREADS):
+    with limit:
         result, extras = run_protocol(X, y, seed, splits, models, min_timing_s, progress,
-                                      bearing)
+                                      bearing, jobs)
     result['protocol']['blas_threads'] = BLAS_THREADS
     return result, extras
 
 
+def run_one(X, y, train_idx, test_idx, name, bearing, min_timing_s):
+    """
+    Fit one model on one split's train rows, time and score it on its test rows.
+
+    Returns (metrics and timings, test predictions, the fitted model): one task
+    of run_protocol, in a worker process with -j N (BLAS limited there too).
+    """
+    limit = _blas_limit()
+    with limit if limit is not None else contextlib.nullcontext():
+        one, fit_s = fit_split(X, y, train_idx, (name,), bearing)
+        model = one[name]
+        if name == PINHOLE:
+            model.rows = test_idx
+        X_test = X[test_idx]
+        pred, infer_ms, runs = time_inference(model, X_test, min_timing_s)
+    metrics = compute_metrics(y[test_idx], pred, X_test[:, 0], float(np.median(X[train_idx, 0])))
+    out = dict(metrics, fit_s=fit_s[name], infer_ms_per_sample=infer_ms, infer_runs=runs)
+    if name == 'sugeno':
+        out['rank'] = int(model.rank_)
+    return out, pred, model
+
+
 def run_protocol(X, y, seed=0, splits=5, models=MODEL_NAMES,
-                 min_timing_s=DEFAULT_MIN_TIMING_S, progress=None, bearing=None):
+                 min_timing_s=DEFAULT_MIN_TIMING_S, progress=None, bearing=None, jobs=1):
     """
     Run the protocol; return a JSON-ready result dict plus in-memory extras.
 
@@ -189,6 +221,9 @@ def run_protocol(X, y, seed=0, splits=5, models=MODEL_NAMES,
     Returns (result, extras): result holds every split's numbers, seeds and
     the summary (mean/std over splits); extras holds the representative
     split's indices, predictions and fitted models (for the figures).
+    jobs: worker processes for the (split, model) fits (parallel.run_tasks);
+    every number but the timings is the same for any jobs. Timings taken
+    while other fits run are slower: time with jobs=1.
     """
     X, y = _validated(X, y)
     n = len(X)
@@ -202,24 +237,15 @@ def run_protocol(X, y, seed=0, splits=5, models=MODEL_NAMES,
                          f'got {n}')
     models = tuple(models)
     split_results, kept = [], []
+    idx = [split_indices(n, s, TRAIN_FRAC) for s in split_seeds(seed, splits)]
+    tasks = [(X, y, tr, te, name, bearing, min_timing_s) for tr, te in idx for name in models]
+    done = iter_tasks(run_one, tasks, jobs)  # in order, as they finish
     for k, split_seed in enumerate(split_seeds(seed, splits)):
-        train_idx, test_idx = split_indices(n, split_seed, TRAIN_FRAC)
+        train_idx, test_idx = idx[k]
         cx_median = float(np.median(X[train_idx, 0]))
-        X_test, y_test = X[test_idx], y[test_idx]
         per_model, preds, fitted = {}, {}, {}
         for name in models:
-            one, fit_s = fit_split(X, y, train_idx, (name,), bearing)
-            model = one[name]
-            if name == PINHOLE:
-                model.rows = test_idx
-            pred, infer_ms, runs = time_inference(model, X_test, min_timing_s)
-            metrics = compute_metrics(y_test, pred, X_test[:, 0], cx_median)
-            per_model[name] = dict(metrics, fit_s=fit_s[name], infer_ms_per_sample=infer_ms,
-                                   infer_runs=runs)
-            if name == 'sugeno':
-                per_model[name]['rank'] = int(model.rank_)
-            preds[name] = pred
-            fitted[name] = model
+            per_model[name], preds[name], fitted[name] = next(done)
             if progress:
                 progress('model', split=k, model=name, metrics=per_model[name])
         split_results.append({

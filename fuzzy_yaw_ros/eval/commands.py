@@ -149,7 +149,8 @@ def cmd_benchmark(args):
                                        splits=args.splits, models=models,
                                        min_timing_s=args.min_timing_seconds,
                                        progress=_benchmark_progress(bar, args.splits, models),
-                                       bearing=_pinhole_bearing(samples, models))
+                                       bearing=_pinhole_bearing(samples, models),
+                                       jobs=args.jobs)
     finally:
         bar.close()
     t_models = time.perf_counter() - t_start

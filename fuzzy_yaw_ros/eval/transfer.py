@@ -39,6 +39,7 @@ from ..core.sugeno import SugenoYaw
 from ..data.cameras import (predict_samples, sample_cameras, samples_camera_features,
                             usable_camera_samples)
 from ..errors import InputError
+from ..parallel import run_tasks
 
 MODELS = ('sugeno', 'camera', 'pinhole')
 LABELS = {'sugeno': 'Sugeno, paper features', 'camera': 'Sugeno, camera features',
@@ -180,19 +181,26 @@ def heatmap_figure(results, path):
     plt.close(fig)
 
 
-def _load(args, path, pitch):
+def _load(args, inputs, pitches):
+    """Return the Samples of each input: CSVs read, recordings extracted in -j workers."""
     from ..data.csv_io import read_samples_csv
-    from ..data.recording import extract_samples
+    from ..data.jobs import extract_one
+    from ..data.sources import config_from_args, max_message_bytes
     from ..data.summary import format_summary
-    from ..data.sources import config_from_args
-    if str(path).endswith('.csv'):
-        return read_samples_csv(path)
     config = config_from_args(args)
-    if pitch is not None:
-        config = dataclasses.replace(config, camera_pitch_deg=pitch)
-    samples, summary = extract_samples([path], config, progress=False)
-    print(format_summary(summary), file=sys.stderr)
-    return samples
+    tasks = [(path, config if pitch is None else
+              dataclasses.replace(config, camera_pitch_deg=pitch), max_message_bytes(args))
+             for path, pitch in zip(inputs, pitches) if not str(path).endswith('.csv')]
+    extracted = iter(run_tasks(extract_one, tasks, args.jobs))
+    out = []
+    for path in inputs:
+        if str(path).endswith('.csv'):
+            out.append(read_samples_csv(path))
+            continue
+        samples, summary = next(extracted)
+        print(format_summary(summary), file=sys.stderr)
+        out.append(samples)
+    return out
 
 
 def cmd_transfer(args):
@@ -206,10 +214,8 @@ def cmd_transfer(args):
         raise InputError('transfer needs at least two sessions (recordings or CSVs)')
     per = pitches * len(args.inputs) if len(pitches) == 1 else pitches or [None] * len(
         args.inputs)
-    sessions = []
-    for path, pitch in zip(args.inputs, per):
-        name = os.path.basename(os.path.normpath(str(path)))
-        sessions.append((name, _load(args, path, pitch)))
+    names = [os.path.basename(os.path.normpath(str(path))) for path in args.inputs]
+    sessions = list(zip(names, _load(args, args.inputs, per)))
     results = run_transfer(sessions)
     os.makedirs(args.out, exist_ok=True)
     with all_or_none():

@@ -54,6 +54,7 @@ SMOOTHING = ('none', 'ema')
 UNITS = ('rad', 'deg')
 SIGNS = ('positive_left', 'positive_right')
 INPUT_QOS = ('sensor_data', 'reliable')
+EXECUTOR_CHOICES = ('drain', 'single')  # ros/executors.py, the default first
 
 # Topic names are not settings: remap them (`-r detections:=/camera/boxes`). The type, QoS
 # and stamped-output settings shape the endpoints, which are made once: they are set at
@@ -135,6 +136,10 @@ SETTINGS = {
     'yaw_rate_lost_behavior': Setting('zero', 'yaw_rate_command on target loss: zero (one 0 '
                                       'command: stop turning) or silent (nothing: the '
                                       'autopilot holds the last)', choices=LOST_BEHAVIORS),
+    'executor': Setting(
+        'drain', 'how the node waits for its inputs: drain (one wait set, every ready message '
+        'taken per wake-up: the lighter one) or single (rclpy SingleThreadedExecutor)',
+        startup_only=True, choices=EXECUTOR_CHOICES),
 }
 
 

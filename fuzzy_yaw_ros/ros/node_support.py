@@ -28,8 +28,9 @@ import traceback
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException
 
+from .executors import make_executor
 from ..core import load_model
 from ..errors import FuzzyYawError, StartupError
 from ..live import default_model_path, NO_IMAGE_SIZE, NO_INTRINSICS
@@ -136,8 +137,8 @@ def spin(make_node, who, args=None, release_signals=None):
     rclpy.init(args=args)
     node = None
     try:
-        executor = SingleThreadedExecutor()
         node = make_node()
+        executor = make_executor(node)  # the node's `executor` parameter (ros/executors.py)
         executor.add_node(node)
         if release_signals is not None:  # a signal held meanwhile is delivered here
             signal.pthread_sigmask(signal.SIG_SETMASK, release_signals)

@@ -26,6 +26,7 @@ from zlib import crc32
 from lz4.frame import LZ4FrameDecompressor
 
 from .rosbags_adapter import limit_chunk_decompressors, zstd
+from .text import one_line
 from ..limits import MIB
 
 ZSTD_MAGIC = b'\x28\xb5\x2f\xfd'
@@ -107,6 +108,30 @@ def inflate_partial(data, compression, limit):
 
 
 limit_chunk_decompressors(inflate)  # rosbags' own chunk reading stops at the declared size
+
+
+class Prefix:
+    """The first bytes of a compressed stream, as far as they are asked for (take(n))."""
+
+    def __init__(self, data, compression):
+        self.done = b''
+        if compression == '':
+            self.done, self._d = data, None
+        elif compression in _DECOMPRESSORS:
+            self._d, self._data = _DECOMPRESSORS[compression](), data
+        else:
+            raise InflateError(f'unsupported compression {compression!r} (supported: zstd, lz4)')
+
+    def take(self, n):
+        """Return the first n bytes (fewer when the stream ends first)."""
+        if self._d is not None and len(self.done) < n:
+            try:
+                more = self._d.decompress(self._data, max_length=n - len(self.done))
+            except Exception as exc:  # the libraries' own errors for damaged data
+                raise InflateError(f'damaged data ({one_line(exc)})') from None
+            self._data = b''
+            self.done = self.done + more if self.done else more
+        return self.done[:n]
 
 
 class MessageInflater:

@@ -23,7 +23,7 @@ import enum
 from pathlib import Path
 import struct
 
-from .inflate import check_chunk, inflate, inflate_partial, InflateError
+from .inflate import check_chunk, inflate, inflate_partial, InflateError, Prefix
 from .text import one_line
 from ..limits import chunk_limit, DEFAULT_MAX_MESSAGE_BYTES
 from ...errors import BagReadError, DataFileError
@@ -40,12 +40,14 @@ class Opcode(enum.IntEnum):
     CHANNEL = 0x04
     MESSAGE = 0x05
     CHUNK = 0x06
+    MESSAGE_INDEX = 0x07
     DATA_END = 0x0F
 
 
 # Plain ints for the hot loops (an IntEnum member compares slower than an int).
 _SCHEMA, _CHANNEL, _MESSAGE, _CHUNK = (int(Opcode.SCHEMA), int(Opcode.CHANNEL),
                                        int(Opcode.MESSAGE), int(Opcode.CHUNK))
+_MESSAGE_INDEX = int(Opcode.MESSAGE_INDEX)
 _SUMMARY_STARTS = (int(Opcode.DATA_END), int(Opcode.FOOTER))
 _READ_BODY = (_SCHEMA, _CHANNEL, _MESSAGE, _CHUNK)
 
@@ -113,20 +115,30 @@ def chunk_records(buf, channels, control):
     return out, None
 
 
-def read_chunk(body, start, channels, control, max_chunk):
+def read_chunk(body, start, channels, control, max_chunk, last=None):
     """
     Return (messages of one chunk record's body in log-time order, damage or None).
 
     The body may be cut short by truncation. Raises _Cut for a chunk that
     cannot be read at all (too big, damaged compression, wrong CRC).
+    last: where the last wanted message starts in the uncompressed chunk (its
+    message index says), or None; when more than a quarter of the chunk
+    follows it, the chunk is inflated only up to that message's end (a camera
+    image that closes the chunk is never inflated) and its CRC, which covers
+    the whole chunk, cannot be checked.
     """
     _, _, size, crc = struct.unpack_from('<QQQI', body, 0)
     comp, off = _mcap_str(body, 28)
     (clen,) = struct.unpack_from('<Q', body, off)
-    data = body[off + 8:off + 8 + clen]
+    # A compressed chunk's data is only inflated: a view, not a copy of it.
+    data = (memoryview(body) if comp else body)[off + 8:off + 8 + clen]
     if size > max_chunk:
         raise _Cut(f'chunk at byte {start} declares {size:,} bytes uncompressed, more than '
                    f'the {max_chunk:,} accepted (twice --max-message-mib)')
+    if last is not None and len(data) == clen and 4 * (last + 9) < 3 * size:
+        out = _prefix_records(data, comp, last, size, start, channels)
+        if out is not None:
+            return out, None
     try:
         if len(data) == clen:
             inner = inflate(data, comp, size)
@@ -146,6 +158,50 @@ def read_chunk(body, start, channels, control, max_chunk):
     if len(out) > 1:
         out.sort(key=_log_time)
     return out, damage and f'chunk at byte {start}: {damage}'
+
+
+def _prefix_records(data, comp, last, size, start, channels):
+    """Return the wanted messages of a chunk inflated up to its last wanted one, or None."""
+    try:
+        prefix = Prefix(data, comp)
+        head = prefix.take(last + 9)
+        if len(head) < last + 9:
+            return None
+        op, length = _REC.unpack_from(head, last)
+        end = last + 9 + length
+        if op != _MESSAGE or end > size:
+            return None  # the index does not match the chunk: read it whole
+        inner = prefix.take(end)
+    except InflateError as exc:
+        raise _Cut(f'chunk at byte {start}: {exc}') from None
+    out, damage = chunk_records(inner, channels, _no_control)
+    if damage or len(inner) < end:
+        return None
+    if len(out) > 1:
+        out.sort(key=_log_time)
+    return out
+
+
+def last_wanted(handle, indexes):
+    """
+    Return where the last wanted message starts in its chunk, from the message indexes.
+
+    indexes: file offsets of the wanted channels' message index records.
+    None when an index does not read as one (the chunk is then read whole).
+    """
+    last = -1
+    for offset in indexes:
+        handle.seek(offset)
+        hdr = handle.read(15)
+        if len(hdr) < 15 or hdr[0] != _MESSAGE_INDEX:
+            return None
+        (n,) = _U32.unpack_from(hdr, 11)
+        entries = handle.read(n)
+        if len(entries) < n or n % 16:
+            return None
+        if n:
+            last = max(last, max(o for _, o in struct.iter_unpack('<QQ', entries)))
+    return last if last >= 0 else None
 
 
 def scan_mcap(path, topics, on_schema=None, stop_on_error=False, errors=None,
@@ -260,17 +316,21 @@ def scan_mcap_indexed(path, channels, chunks, max_message_bytes=DEFAULT_MAX_MESS
     Yield lists of (topic, log_time_ns, rawdata) of one MCAP file through its chunk index.
 
     channels: {channel id: topic} of the wanted channels (from the summary);
-    chunks: [(chunk record offset, record length, ids of the channels with
-    messages in it, or None when the file has no message index)] in file
+    chunks: [(chunk record offset, record length, {channel id: file offset of
+    its message index}, or None when the file has no message index)] in file
     order. A chunk with no wanted channel is never read; in the others only
-    the wanted messages are sliced out. Damage is a BagReadError naming the chunk.
+    the wanted messages are sliced out, and a chunk is inflated only as far as
+    its last wanted message (read_chunk). Damage is a BagReadError naming the chunk.
     """
     max_chunk = chunk_limit(max_message_bytes)
-    wanted = channels.keys()
     with open(path, 'rb') as handle:
-        for start, length, ids in chunks:
-            if ids is not None and wanted.isdisjoint(ids):
-                continue
+        for start, length, indexes in chunks:
+            last = None
+            if indexes is not None:
+                mine = [off for cid, off in indexes.items() if cid in channels]
+                if not mine:
+                    continue
+                last = last_wanted(handle, mine)
             try:
                 handle.seek(start)
                 hdr = handle.read(9)
@@ -280,7 +340,7 @@ def scan_mcap_indexed(path, channels, chunks, max_message_bytes=DEFAULT_MAX_MESS
                 body = handle.read(length - 9)
                 if len(body) < length - 9:
                     raise _Cut(f'chunk at byte {start} runs past the end of the file')
-                out, damage = read_chunk(body, start, channels, _no_control, max_chunk)
+                out, damage = read_chunk(body, start, channels, _no_control, max_chunk, last)
                 if damage:  # what was read before the damage first, as the scanner does
                     yield out
                     raise _Cut(damage)

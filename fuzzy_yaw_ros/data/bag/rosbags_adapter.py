@@ -84,8 +84,8 @@ def mcap_chunk_indexes(reader):
     """
     Return, per MCAP file, (path, {channel id: topic}, chunks) for reading by index, else None.
 
-    chunks: [(chunk record offset, record length, channel ids with messages
-    in the chunk or None)] in file order. None unless every file is MCAP
+    chunks: [(chunk record offset, record length, {channel id: file offset
+    of its message index} or None)] in file order. None unless every file is MCAP
     with a chunk index whose chunks, in file order, do not overlap in time
     (rosbag2 writes them so); otherwise rosbags must merge the chunks itself.
     """
@@ -101,7 +101,7 @@ def mcap_chunk_indexes(reader):
         topics = {cid: ch.topic for cid, ch in st.channels.items()}
         files.append((Path(st.path), topics,
                       [(c.chunk_start_offset, c.chunk_length,
-                        set(c.message_index_offsets) or None) for c in ordered]))
+                        dict(c.message_index_offsets) or None) for c in ordered]))
     return files
 
 

@@ -1,0 +1,169 @@
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Many recordings or sample files as one: `extract -j N` and `--csv A.csv B.csv`.
+
+Each recording is its own extraction (its poses never label another's
+detections), so recordings can be extracted in worker processes (parallel.py)
+and joined afterwards: join_samples gives exactly the samples, summary and
+provenance one extract_samples call over all of them gives.
+"""
+
+from collections import Counter
+from collections.abc import Sequence
+import os
+from pathlib import Path
+
+import numpy as np
+
+from .csv_io import read_samples_csv, Samples
+from .summary import ExtractionSummary
+from ..errors import DataFileError
+from ..parallel import run_tasks
+
+
+def extract_one(path: str | os.PathLike, config, max_message_bytes: int):
+    """Return extract_samples of one recording, without a progress bar (a worker's task)."""
+    from .recording import extract_samples
+    return extract_samples([path], config, progress=False, max_message_bytes=max_message_bytes)
+
+
+def extract_recordings(paths: Sequence, config, max_message_bytes: int, jobs: int | None,
+                       progress=None) -> tuple[Samples, ExtractionSummary]:
+    """
+    Return extract_samples(paths, ...), the recordings read in up to `jobs` processes.
+
+    jobs 1 (or one recording): extract_samples itself, with its progress bars.
+    """
+    from .recording import extract_samples
+    if jobs == 1 or len(paths) < 2:
+        return extract_samples(paths, config, progress=progress,
+                               max_message_bytes=max_message_bytes)
+    parts = extract_each(paths, config, max_message_bytes, jobs)
+    return join_samples([s for s, _ in parts]), join_summaries([m for _, m in parts])
+
+
+def extract_each(paths: Sequence, config, max_message_bytes: int, jobs: int | None,
+                 progress=None) -> list:
+    """Return [extract_samples([path]) for each path], in up to `jobs` processes."""
+    if jobs == 1 or len(paths) < 2:
+        from .recording import extract_samples
+        return [extract_samples([p], config, progress=progress,
+                                max_message_bytes=max_message_bytes) for p in paths]
+    return run_tasks(extract_one, [(p, config, max_message_bytes) for p in paths], jobs)
+
+
+def csv_names(paths: Sequence) -> list[str]:
+    """
+    Name each recording's CSV in an --out-dir: its directory or file name, '.csv' for the suffix.
+
+    Two recordings of one name (day1/s and day2/s) are refused: name them apart.
+    """
+    names: list[str] = []
+    seen: dict[str, str] = {}
+    for p in paths:
+        path = Path(p)
+        stem = path.name if path.is_dir() else path.stem
+        name = f'{stem or "recording"}.csv'
+        if name in seen:
+            raise DataFileError(f'--out-dir: {seen[name]} and {p} would both be written to '
+                                f'{name}; give recordings of distinct names (or run them '
+                                f'one --out-dir each)')
+        seen[name] = str(p)
+        names.append(name)
+    return names
+
+
+def join_summaries(summaries: Sequence[ExtractionSummary]) -> ExtractionSummary:
+    """Return the summary of one extraction over the recordings of all of `summaries`."""
+    bags = [b for s in summaries for b in s.bags]
+    return ExtractionSummary(
+        bags=bags, used=sum(s.used for s in summaries),
+        detection_frames=sum(b.detection_frames for b in bags),
+        dropped=dict(sum((Counter(b.dropped) for b in bags), Counter())),
+        config=summaries[0].config)
+
+
+def join_samples(parts: Sequence[Samples]) -> Samples:
+    """
+    Return the samples of `parts` one after the other, as one Samples.
+
+    Equal cameras share one index (the first part's order first), as one
+    extraction over several recordings numbers them; provenance lists and
+    dicts are joined in order. One part is returned as it is.
+    """
+    if len(parts) == 1:
+        return parts[0]
+    modes = {p.label_mode for p in parts}
+    if len(modes) > 1:
+        raise DataFileError('the sample files have labels of different conventions: '
+                            + ', '.join(sorted(modes)))
+
+    def joined(name):
+        arrays = [getattr(p, name) for p in parts]
+        return None if any(a is None for a in arrays) else np.concatenate(arrays)
+
+    cameras, camera_index = _joined_cameras(parts)
+    samples = Samples(features=joined('features'), yaw_deg=joined('yaw_deg'),
+                      boxes=joined('boxes'), image_size=joined('image_size'),
+                      stamp=joined('stamp'), source=', '.join(p.source for p in parts),
+                      cameras=cameras, camera_index=camera_index,
+                      label_mode=parts[0].label_mode)
+    samples.stamp_ns = joined('stamp_ns')
+    rows = [p.rows for p in parts]
+    if all(r is not None for r in rows) and \
+            all(p.fieldnames == parts[0].fieldnames for p in parts):
+        samples.rows = [r for part_rows in rows if part_rows is not None for r in part_rows]
+        samples.fieldnames = parts[0].fieldnames
+    samples.provenance = _joined_provenance([p.provenance for p in parts])
+    return samples
+
+
+def _joined_cameras(parts):
+    """(cameras, camera_index) over parts: equal cameras share one index."""
+    cameras, index = [], []
+    for part in parts:
+        local = part.camera_index if part.cameras is not None else np.full(len(part), -1)
+        remap = np.full(len(part.cameras or ()) + 1, -1, dtype=int)
+        for k, cam in enumerate(part.cameras or ()):
+            if cam not in cameras:
+                cameras.append(cam)
+            remap[k] = cameras.index(cam)
+        index.append(remap[np.asarray(local, dtype=int)])  # local -1 picks the trailing -1
+    if not cameras:
+        return None, None
+    return cameras, np.concatenate(index)
+
+
+def _joined_provenance(provenances):
+    """Join lists and merge dicts in order; any other value: the first part's."""
+    if any(p is None for p in provenances):
+        return None
+    out = {}
+    for prov in provenances:
+        for key, value in prov.items():
+            if key not in out:
+                out[key] = list(value) if isinstance(value, list) else \
+                    dict(value) if isinstance(value, dict) else value
+            elif isinstance(value, list):
+                out[key] += value
+            elif isinstance(value, dict):
+                out[key].update(value)
+    return out
+
+
+def read_sample_files(paths: Sequence, require_labels: bool = True) -> Samples:
+    """Read one or several samples CSVs as one Samples (the rows one file after the other)."""
+    return join_samples([read_samples_csv(p, require_labels=require_labels) for p in paths])

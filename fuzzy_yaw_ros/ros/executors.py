@@ -1,0 +1,137 @@
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+A lighter executor for the node: one wait set, every ready message taken per wake-up.
+
+rclpy's SingleThreadedExecutor rebuilds its wait set and wraps each message
+in a task and a coroutine; at 1 kHz that is most of a node's CPU.
+DrainExecutor waits on the nodes' subscriptions only and, per wake-up, takes
+every message each ready subscription holds and calls its callback directly.
+Timers, services, guard conditions and QoS events stay with a stock
+SingleThreadedExecutor, run without blocking whenever a timer is due (the
+wait never outlasts the next timer). The node's `executor` parameter picks
+it or rclpy's stock executor (EXECUTORS; docs/performance.md).
+"""
+
+import contextlib
+
+
+from rclpy.exceptions import InvalidHandle
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.guard_condition import GuardCondition
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+from rclpy.subscription import Subscription
+
+from ..live.settings import EXECUTOR_CHOICES
+
+MAX_WAIT_NS = 100_000_000  # ns: how long a wait may last with no timer due (Ctrl-C checks)
+
+
+class DrainExecutor:
+    """Subscriptions drained per wake-up; everything else to a stock executor."""
+
+    def __init__(self, context=None):
+        self._stock = SingleThreadedExecutor(context=context)
+        self._context = self._stock.context
+        self._nodes = []
+        # In every wait: never an empty wait set, and shutdown() wakes the wait.
+        self._wake = GuardCondition(None, None, context=self._context)
+
+    @property
+    def context(self):
+        """Return the rclpy context the executor runs in."""
+        return self._context
+
+    def add_node(self, node):
+        """Serve `node` (its subscriptions here, the rest through the stock executor)."""
+        self._stock.add_node(node)
+        self._nodes.append(node)
+        return True
+
+    def remove_node(self, node):
+        """Stop serving `node`."""
+        self._stock.remove_node(node)
+        self._nodes.remove(node)
+
+    def shutdown(self, timeout_sec=None):
+        """Wake a wait in progress and stop the stock executor (idempotent)."""
+        with contextlib.suppress(InvalidHandle):
+            self._wake.trigger()
+        return self._stock.shutdown(timeout_sec)
+
+    def spin(self):
+        """Serve the nodes until the context is shut down (Ctrl-C), then shut down."""
+        try:
+            while self._context.ok():
+                self.spin_once()
+        finally:
+            # Now, while the context's handles live: the stock executor's own
+            # finalizer would otherwise destroy its guard condition after them.
+            self.shutdown(timeout_sec=0)
+
+    def _timeout_ns(self):
+        """Return how long the next wait may last: until the next timer is due."""
+        due = [t.time_until_next_call() for n in self._nodes for t in n.timers
+               if not t.is_canceled()]
+        due = [d for d in due if d is not None]
+        return max(0, min(due + [MAX_WAIT_NS]))
+
+    def spin_once(self, timeout_sec=None):
+        """Wait once; take and handle every ready message; run timers that are due."""
+        subs = [s for n in self._nodes for s in n.subscriptions]
+        timeout = self._timeout_ns() if timeout_sec is None else int(timeout_sec * 1e9)
+        with contextlib.ExitStack() as stack:
+            for s in subs:
+                stack.enter_context(s.handle)
+            stack.enter_context(self._wake.handle)
+            stack.enter_context(self._context.handle)
+            wait_set = _rclpy.WaitSet(len(subs), 1, 0, 0, 0, 0, self._context.handle)
+            wait_set.clear_entities()
+            for s in subs:
+                wait_set.add_subscription(s.handle)
+            wait_set.add_guard_condition(self._wake.handle)
+            wait_set.wait(timeout)
+            if not self._context.ok():
+                raise ExternalShutdownException()
+            ready = wait_set.get_ready_entities('subscription')
+        for s in subs:
+            if s.handle.pointer in ready:
+                _drain(s)
+        if self._timeout_ns() == 0 or not ready:
+            self._stock.spin_once(timeout_sec=0)
+
+
+def _drain(sub):
+    """Take every message `sub` holds and hand each to its callback."""
+    with_info = sub._callback_type is Subscription.CallbackType.WithMessageInfo
+    while True:
+        with sub.handle:
+            taken = sub.handle.take_message(sub.msg_type, sub.raw)
+        if taken is None:
+            return
+        if with_info:
+            sub.callback(*taken)
+        else:
+            sub.callback(taken[0])
+
+
+# The choices of the node's `executor` parameter (live.SETTINGS), lightest first.
+EXECUTORS = {'drain': DrainExecutor, 'single': SingleThreadedExecutor}
+
+
+def make_executor(node):
+    """Return the executor `node`'s `executor` parameter names (the default without one)."""
+    name = node.get_parameter('executor').value if node.has_parameter('executor') else None
+    return EXECUTORS[name or EXECUTOR_CHOICES[0]](context=node.context)

@@ -1,0 +1,41 @@
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""bench/extract.py leaves nothing behind: its recordings live in a private temporary dir."""
+
+import json
+import os
+from pathlib import Path
+import subprocess
+import sys
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_extract_bench_generates_into_a_private_temporary_dir_and_removes_it(tmp_path):
+    scratch = tmp_path / 'tmp'
+    scratch.mkdir()
+    out = tmp_path / 'r.json'
+    env = dict(os.environ, TMPDIR=str(scratch))
+    proc = subprocess.run(
+        [sys.executable, str(ROOT / 'bench' / 'extract.py'), '--part', 'images', '--storage',
+         'sqlite3', '--image-seconds', '2', '--raw-seconds', '0.5', '--repeat', '1',
+         '--json', str(out)], env=env, capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert 'generated session_2s_sqlite3_compressed' in proc.stderr
+    assert list(scratch.iterdir()) == []  # every recording and the directory gone
+    results = json.loads(out.read_text())
+    assert {r['recording'] for r in results} == {'no images', 'compressed 60 KB',
+                                                 'raw rgb8, 3 files'}
+    assert all(r['samples'] > 0 for r in results)

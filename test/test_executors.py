@@ -1,0 +1,122 @@
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The node's executors: drain takes every ready message per wake-up; stock stays selectable."""
+
+import signal
+import subprocess
+import sys
+import time
+
+from fuzzy_yaw_ros import live
+from fuzzy_yaw_ros.ros.executors import DrainExecutor, EXECUTORS, make_executor
+import pytest
+from ros_fixtures import child_env, REPO
+
+
+@pytest.fixture
+def context():
+    import rclpy
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx)
+    yield ctx
+    ctx.try_shutdown()
+
+
+def _queued(context, n, executor_cls):
+    """Publish n messages to a node's reliable subscription; return (executor, node, got)."""
+    import rclpy
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from std_msgs.msg import Float64
+    node = rclpy.create_node('drain_probe', context=context)
+    qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+    got = []
+    node.create_subscription(Float64, 'probe', lambda m: got.append(m.data), qos)
+    pub = node.create_publisher(Float64, 'probe', qos)
+    executor = executor_cls(context=context)
+    executor.add_node(node)
+    deadline = time.monotonic() + 10
+    while pub.get_subscription_count() < 1 and time.monotonic() < deadline:
+        time.sleep(0.01)
+    for k in range(n):
+        pub.publish(Float64(data=float(k)))
+    time.sleep(0.5)  # all delivered to the subscription's queue
+    return executor, node, got
+
+
+@pytest.mark.parametrize('name', sorted(EXECUTORS))
+def test_every_executor_delivers_every_message_in_order(context, name):
+    executor, node, got = _queued(context, 20, EXECUTORS[name])
+    deadline = time.monotonic() + 10
+    while len(got) < 20 and time.monotonic() < deadline:
+        executor.spin_once(timeout_sec=0.1)
+    assert got == [float(k) for k in range(20)]
+    executor.remove_node(node)
+    node.destroy_node()
+
+
+def test_drain_takes_every_ready_message_in_one_wake_up(context):
+    executor, node, got = _queued(context, 20, DrainExecutor)
+    executor.spin_once(timeout_sec=1.0)
+    assert got == [float(k) for k in range(20)]  # the stock executor takes one per spin_once
+    node.destroy_node()
+
+
+def test_drain_runs_the_timers_on_time(context):
+    import rclpy
+    node = rclpy.create_node('drain_timer', context=context)
+    ticks = []
+    node.create_timer(0.02, lambda: ticks.append(time.monotonic()))
+    executor = DrainExecutor(context=context)
+    executor.add_node(node)
+    end = time.monotonic() + 0.5
+    while time.monotonic() < end:
+        executor.spin_once()
+    assert len(ticks) >= 10  # 25 due; a loaded machine may delay some
+    node.destroy_node()
+
+
+def test_the_executor_is_a_node_parameter_and_the_stock_one_is_selectable(context):
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.parameter import Parameter
+    assert tuple(EXECUTORS) == live.SETTINGS['executor'].choices
+    assert live.SETTINGS['executor'].default == 'drain'
+    node = rclpy.create_node('pick', context=context)
+    assert isinstance(make_executor(node), DrainExecutor)
+    node.declare_parameter('executor', 'single')
+    assert isinstance(make_executor(node), SingleThreadedExecutor)
+    node.set_parameters([Parameter('executor', value='drain')])
+    assert isinstance(make_executor(node), DrainExecutor)
+    node.destroy_node()
+
+
+@pytest.mark.parametrize('name', sorted(EXECUTORS))
+def test_yaw_node_on_each_executor_stops_on_sigint(name, tmp_path):
+    cmd = [sys.executable, '-m', 'fuzzy_yaw_ros.ros.yaw_node', '--ros-args',
+           '-p', f'model_path:={REPO / "params" / "sugeno.json"}', '-p', 'detection_type:=roi',
+           '-p', 'image_width:=640', '-p', 'image_height:=480', '-p', f'executor:={name}']
+    child = subprocess.Popen(cmd, env=child_env(), stdout=subprocess.PIPE,
+                             stderr=subprocess.STDOUT, text=True)
+    try:
+        time.sleep(4.0)  # started and spinning
+        assert child.poll() is None, child.communicate()[0]
+        child.send_signal(signal.SIGINT)
+        out, _ = child.communicate(timeout=20)
+    finally:
+        if child.poll() is None:
+            child.kill()
+            child.communicate()
+    assert child.returncode == 0, out
+    assert 'Traceback' not in out, out

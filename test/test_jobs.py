@@ -1,0 +1,132 @@
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""-j N: recordings in worker processes give what -j 1 gives; --out-dir; several CSVs."""
+
+import json
+
+import bagkit
+from fuzzy_yaw_ros.cli import main
+from fuzzy_yaw_ros.errors import DataFileError
+from fuzzy_yaw_ros.parallel import run_tasks
+import numpy as np
+import pytest
+
+
+def _square(x):
+    return x * x
+
+
+def _fails_on_two(x):
+    if x == 2:
+        raise DataFileError(f'task {x} failed')
+    return x
+
+
+def test_run_tasks_keeps_the_order_and_raises_the_first_failure():
+    assert run_tasks(_square, [(k,) for k in range(5)], jobs=2) == [0, 1, 4, 9, 16]
+    assert run_tasks(_square, [(3,)], jobs=2) == [9]  # one task: no worker process
+    with pytest.raises(DataFileError, match='task 2 failed'):
+        run_tasks(_fails_on_two, [(k,) for k in range(4)], jobs=2)
+
+
+@pytest.fixture(scope='module')
+def three_bags(tmp_path_factory):
+    root = tmp_path_factory.mktemp('jobs')
+    return [bagkit.write_bag(root / 'a', bagkit.scene(seconds=2.0)),
+            bagkit.write_bag(root / 'b', bagkit.scene(seconds=2.0, ugv=(4.0, 1.0)),
+                             storage='sqlite3'),
+            bagkit.write_bag(root / 'c', bagkit.scene(seconds=2.0, uav=(0.5, 0.2, 0.3)))]
+
+
+def _run(argv, capsys):
+    rc = main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    assert rc == 0, err
+    return out, err
+
+
+def test_extract_with_workers_writes_what_one_process_writes(three_bags, tmp_path, capsys):
+    outputs = {}
+    for jobs in (1, 2):
+        csv, summary = tmp_path / f'j{jobs}.csv', tmp_path / f'j{jobs}.json'
+        _, err = _run(['extract', *three_bags, '--out', csv, '--summary-json', summary,
+                       '-j', jobs], capsys)
+        outputs[jobs] = (csv.read_bytes(), summary.read_bytes(), err)
+    assert outputs[1] == outputs[2]
+    assert json.loads(outputs[1][1])['used'] == 3 * 59
+
+
+def test_out_dir_writes_one_csv_per_recording_and_fit_reads_them(three_bags, tmp_path, capsys):
+    _run(['extract', *three_bags, '--out', tmp_path / 'all.csv', '-j', 1], capsys)
+    _run(['extract', *three_bags, '--out-dir', tmp_path / 'each', '-j', 2], capsys)
+    files = sorted((tmp_path / 'each').iterdir())
+    assert [f.name for f in files] == ['a.csv', 'b.csv', 'c.csv']
+    header, *rows = (tmp_path / 'all.csv').read_text().splitlines()
+    each = [f.read_text().splitlines() for f in files]
+    assert all(e[0] == header for e in each)
+    assert [r for e in each for r in e[1:]] == rows
+    models = {}
+    for name, csv in (('one', [tmp_path / 'all.csv']), ('several', files)):
+        _run(['fit', '--model', 'sugeno', '--csv', *csv, '--out', tmp_path / f'{name}.json'],
+             capsys)
+        models[name] = json.loads((tmp_path / f'{name}.json').read_text())
+        models[name].pop('provenance')
+    assert models['one'] == models['several']
+
+
+def test_out_dir_refuses_two_recordings_of_one_name(three_bags, tmp_path, capsys):
+    other = bagkit.write_bag(tmp_path / 'x' / 'a', bagkit.scene(seconds=1.0))
+    assert main(['extract', str(three_bags[0]), str(other), '--out-dir',
+                 str(tmp_path / 'out')]) != 0
+    err = capsys.readouterr().err
+    assert 'would both be written to a.csv' in err, err
+    assert not (tmp_path / 'out').exists()
+
+
+def test_benchmark_with_workers_gives_every_number_but_the_timings_of_one_process():
+    from fuzzy_yaw_ros.eval.benchmark import run_benchmark, TIMING_KEYS
+    from synthetic import synthetic_inputs
+    X, y = synthetic_inputs(300, seed=4)
+    models = ('mamdani', 'sugeno', 'linear')
+
+    def untimed(result):
+        for split in result['splits']:
+            for m in split['models'].values():
+                for key in TIMING_KEYS + ('infer_runs',):
+                    m.pop(key)
+        return result['splits'], {m: {k: v for k, v in s.items() if k not in TIMING_KEYS}
+                                  for m, s in result['summary'].items()}
+
+    one, extras_one = run_benchmark(X, y, seed=3, splits=3, models=models, min_timing_s=0,
+                                    jobs=1)
+    two, extras_two = run_benchmark(X, y, seed=3, splits=3, models=models, min_timing_s=0,
+                                    jobs=2)
+    assert untimed(one) == untimed(two)
+    for m in models:
+        assert np.array_equal(extras_one['pred'][m], extras_two['pred'][m])
+
+
+def test_transfer_takes_jobs_and_writes_the_same_results(tmp_path, capsys):
+    from optional import need
+    need('matplotlib')
+    from test_camera_model import _camera_csv, _session, CAMERAS
+    sessions = {name: _session(name) for name in CAMERAS}
+    inputs = [_camera_csv(tmp_path / f'{n}.csv', sessions, [n]) for n in list(CAMERAS)[:2]]
+    results = {}
+    for jobs in (1, 2):
+        out = tmp_path / f'j{jobs}'
+        _run(['transfer', *inputs, '--out', out, '-j', jobs], capsys)
+        results[jobs] = (out / 'results.json').read_bytes()
+    assert results[1] == results[2]
