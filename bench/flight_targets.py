@@ -1,0 +1,118 @@
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The flight benchmark's targets (docs/flight.md "Targets"), measured with `fuzzy-yaw fly`.
+
+    .venv/bin/python bench/flight_targets.py [--seeds 10] [--seconds 20] [--gains 8,16,24]
+
+Runs `fly` three times on the same seeds: the references and the shipped models (prediction
+off), the shipped camera model with prediction, and both again at --max-yaw-rate-deg-s 45;
+then prints every target's paired per-seed ratio of bearing_rms_all_deg (each controller at
+its own best gain of the sweep) with its 95 % CI, the in-view fractions and the effort.
+The last line of stdout is one JSON object.
+"""
+
+import argparse
+import json
+from pathlib import Path
+import sys
+import tempfile
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from fuzzy_yaw_ros import cli  # noqa: E402
+from fuzzy_yaw_ros.eval.flight_stats import mean_ci95  # noqa: E402
+import numpy as np  # noqa: E402
+
+PARAMS = Path(__file__).resolve().parents[1] / 'params'
+METRIC = 'bearing_rms_all_deg'
+
+
+def run(out, common, *extra):
+    """Fly; return results.json."""
+    if cli.main(['fly', '--out', str(out)] + common + list(extra)) != 0:
+        sys.exit(f'fly failed: {extra}')
+    return json.loads((out / 'results.json').read_text())
+
+
+def ratio(a, b, metric=METRIC):
+    """Paired per-seed ratio a / b of two per_seed lists: mean and 95 % CI."""
+    x = np.array([r[metric] for r in a], dtype=float)
+    y = np.array([r[metric] for r in b], dtype=float)
+    return mean_ci95(x / y)
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    parser.add_argument('--seeds', type=int, default=10)
+    parser.add_argument('--seed', type=int, default=0)
+    parser.add_argument('--seconds', type=float, default=20.0)
+    parser.add_argument('--gains', default='8,16,24')
+    args = parser.parse_args(argv)
+    first = args.gains.split(',')[0]
+    common = ['--seeds', str(args.seeds), '--seed', str(args.seed), '--seconds',
+              str(args.seconds), '--gains', args.gains, '--gain', first]
+    camera = str(PARAMS / 'sugeno_camera.json')
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        ref = run(tmp / 'ref', common, '--controllers', 'oracle,oracle_ff,ibvs,noisy:2',
+                  '--model', str(PARAMS / 'sugeno.json'), '--model',
+                  str(PARAMS / 'mamdani.json'), '--model', camera)
+        pred = run(tmp / 'pred', common, '--controllers', '', '--model', camera,
+                   '--node-param', 'prediction=true')
+        slow = run(tmp / 'slow', common, '--controllers', 'oracle', '--model', camera,
+                   '--node-param', 'prediction=true', '--max-yaw-rate-deg-s', '45')
+    ps, pp, sl = ref['per_seed'], pred['per_seed']['sugeno_camera'], slow['per_seed']
+    out = {
+        'seeds': ref['seeds'], 'seconds': args.seconds, 'gains': ref['gains'],
+        'best_gain': {**{n: m['best_gain'] for n, m in ref['controllers'].items()},
+                      'sugeno_camera+prediction': pred['controllers']['sugeno_camera'][
+                          'best_gain']},
+        'rms_all': {**{n: m[METRIC] for n, m in ref['controllers'].items()},
+                    'sugeno_camera+prediction': pred['controllers']['sugeno_camera'][METRIC]},
+        'discrimination': {
+            'noisy:2 / oracle (>= 1.3)': ratio(ps['noisy:2'], ps['oracle']),
+            'ibvs / sugeno_camera (>= 1.15)': ratio(ps['ibvs'], ps['sugeno_camera']),
+            'mamdani / sugeno (>= 1.3)': ratio(ps['mamdani'], ps['sugeno']),
+        },
+        'prediction': {
+            'sugeno_camera+prediction / oracle (<= 0.6)': ratio(pp, ps['oracle']),
+            'sugeno_camera+prediction / oracle_ff (<= 1.25)': ratio(pp, ps['oracle_ff']),
+            'effort: yaw rate RMS / oracle (<= 1.3)': ratio(pp, ps['oracle'],
+                                                            'yaw_rate_rms_deg_s'),
+            'in view (default scenario)': {
+                'sugeno_camera+prediction': pred['controllers']['sugeno_camera'][
+                    'in_view_fraction'],
+                'oracle': ref['controllers']['oracle']['in_view_fraction']},
+            'in view (--max-yaw-rate-deg-s 45)': {
+                'sugeno_camera+prediction': slow['controllers']['sugeno_camera'][
+                    'in_view_fraction'],
+                'oracle': slow['controllers']['oracle']['in_view_fraction']},
+            'rms_all ratio at --max-yaw-rate-deg-s 45': ratio(sl['sugeno_camera'],
+                                                              sl['oracle']),
+        },
+    }
+    for section in ('discrimination', 'prediction'):
+        for name, v in out[section].items():
+            if 'ci95' in v:
+                ci = v['ci95'] or [float('nan')] * 2
+                print(f'{name:48s} {v["mean"]:.3f}  95 % CI [{ci[0]:.3f}, {ci[1]:.3f}]')
+            else:
+                print(f'{name:48s} ' + ', '.join(f'{k} {x:.2%}' for k, x in v.items()))
+    print(json.dumps(out))
+
+
+if __name__ == '__main__':
+    main()
