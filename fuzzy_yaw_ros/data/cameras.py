@@ -139,11 +139,6 @@ def sample_cameras(samples):
     return [(cam, int(n)) for cam, n in zip(samples.cameras, counts) if n]
 
 
-def cameras_record(samples):
-    """Return the model file's record of the training cameras: [{camera..., n_samples}]."""
-    return [dict(cam.to_dict(), n_samples=n) for cam, n in sample_cameras(samples)]
-
-
 def require_cameras(samples, what='--features camera'):
     """Raise DataFileError unless every row has a camera and a box."""
     source = samples.source or 'the samples'

@@ -361,8 +361,6 @@ class _Extraction:
         self.read_error = None
         self.image_size = config.image_size
         self.camera_info_rejected = 0  # sizes of 0 or beyond MAX_IMAGE_SIDE
-        self._cam_raw = None
-        self._cam_stamp = None
         self.cameras = []          # distinct calibrated cameras of the CameraInfo stream
         self.camera_frames = []    # the optical frame of each (when /tf_static is read)
         self._camera_keys = {}     # CameraInfo fields -> index into cameras (-1: uncalibrated)
@@ -371,7 +369,6 @@ class _Extraction:
         self.mounts = []              # CameraMount of each camera frame, when resolved
         self.mount_notes = []
         self.camera_idx = -1
-        self.uncalibrated_infos = 0
         self.out_ns = array('q')
         self.out = array('d')  # x1 y1 x2 y2 W H yaw camera-index per sample (_ROW)
 
