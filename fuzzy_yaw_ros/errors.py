@@ -13,15 +13,17 @@
 # limitations under the License.
 
 """
-The project's own error types: every user-facing failure is one of these.
+The project's own error types: every error the package raises is one of these.
 
-The CLI turns them into one line on stderr and exit status 2; the node counts
-or reports them. Messages always name the file, field, row or column at fault.
+They all derive from FuzzyYawError. The CLI turns one into one line on stderr
+and exit status 2; the node counts or reports them. Messages always name the
+file, field, row or column at fault. test/test_errors.py fails on an error
+class defined in any other module.
 """
 
 
 class FuzzyYawError(ValueError):
-    """Base class: bad input that the user can fix."""
+    """Base class of the package's errors: mostly bad input that the user can fix."""
 
 
 class InputError(FuzzyYawError):
@@ -64,7 +66,7 @@ class DataFileError(FuzzyYawError):
     """A CSV or recording that cannot be read or lacks what is needed."""
 
 
-class NotFittedError(ValueError, AttributeError):
+class NotFittedError(FuzzyYawError, AttributeError):
     """
     A model used before fit() or load_model(): a programming error, not bad input.
 
@@ -77,5 +79,9 @@ class BagReadError(DataFileError):
     """Reading stopped part-way through a damaged recording."""
 
 
-class DecodeError(ValueError):
+class DecodeError(FuzzyYawError):
     """A message whose bytes do not fit its type."""
+
+
+class InflateError(FuzzyYawError):
+    """Compressed data that is damaged or inflates beyond its limit."""

@@ -17,6 +17,7 @@
 import json
 
 from fuzzy_yaw_ros.core import load_model, MamdaniYaw, save_model, SugenoYaw
+from fuzzy_yaw_ros.core.camera_sugeno import CameraSugenoYaw
 from fuzzy_yaw_ros.errors import ModelFileError, NotFittedError
 import numpy as np
 import pytest
@@ -156,6 +157,31 @@ def test_an_unfitted_model_says_so(cls, tmp_path):
         with pytest.raises(NotFittedError, match=f'this {cls.__name__} is not fitted .*fit'):
             use()
     assert not (tmp_path / 'unfitted.json').exists()
+
+
+@pytest.mark.parametrize('cls', [SugenoYaw, MamdaniYaw, CameraSugenoYaw])
+def test_a_typo_is_an_attribute_error_not_not_fitted(cls, data):
+    model = cls()
+    assert not model.is_fitted
+    with pytest.raises(NotFittedError):
+        model.check_fitted()
+    with pytest.raises(NotFittedError, match='not fitted'):
+        model.train_cx_median_
+    for typo in ('predcit', 'coeff_', 'n_trian_'):
+        with pytest.raises(AttributeError, match=f"object has no attribute '{typo}'") as info:
+            getattr(model, typo)
+        assert not isinstance(info.value, NotFittedError)
+    X, y = data
+    if cls is CameraSugenoYaw:  # (bearing, elevation, area, aspect_ratio, at_border) rows
+        zero = np.zeros(len(X))
+        X = np.column_stack([X[:, 0], zero, X[:, 1], X[:, 2], zero])
+    model.fit(X, y)
+    assert model.is_fitted
+    model.check_fitted()
+    for name in ('predcit', 'coeff_', '_no_cache', 'train_cx_median'):
+        with pytest.raises(AttributeError) as info:
+            getattr(model, name)
+        assert not isinstance(info.value, NotFittedError)
 
 
 def test_a_loaded_model_knows_its_file_and_provenance(model_path):

@@ -105,6 +105,9 @@ class CameraSugenoYaw(YawModel):
     kind = 'sugeno'
     feature_set = FEATURE_SET
     box_columns = tuple(CAMERA_INPUT_COLUMNS)   # the inputs' columns in camera_features() rows
+    interior_: SugenoYaw
+    border_: SugenoYaw | None
+    n_border_: int
 
     def fit(self, F, y):
         F = np.asarray(F, dtype=float)

@@ -17,8 +17,10 @@ What both fuzzy yaw models share: scikit-learn's estimator contract.
 
 The constructor stores no learned state; fit(X, y) (or a model file) sets it,
 in trailing-underscore attributes, and returns the model. Asking an unfitted
-model for anything learned raises NotFittedError, which says what to do,
-instead of an AttributeError naming a private cache.
+model for anything learned (the trailing-underscore attributes each class
+declares, and the private caches derived from them) raises NotFittedError,
+which says what to do; any other missing name, and any missing name of a
+fitted model, is a plain AttributeError. `is_fitted` is the explicit check.
 """
 
 from .conventions import RELATIVE
@@ -58,10 +60,37 @@ class YawModel:
         self.provenance = {}
         self.label_mode = RELATIVE
 
-    def __getattr__(self, name):
+    @property
+    def is_fitted(self) -> bool:
+        """Whether fit() or load_model() has set the learned state (every kind sets n_train_)."""
+        return 'n_train_' in self.__dict__
+
+    def check_fitted(self) -> None:
+        """Raise NotFittedError unless the model is fitted."""
+        if not self.is_fitted:
+            raise NotFittedError(self._not_fitted('n_train_'))
+
+    def _not_fitted(self, name: str) -> str:
+        return (f'this {type(self).__name__} is not fitted (it has no {name}): '
+                f'call fit(X, y) or load it with load_model(path) first')
+
+    def __getattr__(self, name: str):
         # Python calls this only when ordinary lookup fails, so fitted models pay
         # nothing for it on the prediction path.
-        if name.startswith('__'):
-            raise AttributeError(name)
-        raise NotFittedError(f'this {type(self).__name__} is not fitted (it has no {name}): '
-                             f'call fit(X, y) or load it with load_model(path) first')
+        if not name.startswith('__') and not self.is_fitted and (
+                name.startswith('_') or name in learned_names(type(self))):
+            raise NotFittedError(self._not_fitted(name))
+        raise AttributeError(f'{type(self).__name__!r} object has no attribute {name!r}')
+
+
+def learned_names(cls: type) -> frozenset[str]:
+    """Return the learned-state attributes a model class declares (annotated, ending in _)."""
+    names = _LEARNED.get(cls)
+    if names is None:
+        names = frozenset(n for c in cls.__mro__ for n in vars(c).get('__annotations__', {})
+                          if n.endswith('_') and not n.startswith('_'))
+        _LEARNED[cls] = names
+    return names
+
+
+_LEARNED: dict[type, frozenset[str]] = {}

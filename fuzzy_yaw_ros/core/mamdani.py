@@ -113,6 +113,11 @@ class MamdaniYaw(YawModel):
     structure = 'Fuzzy rules + centroid defuzzification'
     hyperparameters = ('27 rules (appendix), train q05/q95 normalization, min t-norm, '
                        'centroid over 1201 points')
+    norm_: np.ndarray
+    theta_min_: float
+    theta_max_: float
+    grid_: np.ndarray   # derived: the output universe
+    sets_: np.ndarray   # derived: the output sets on grid_
 
     def fit(self, X: ArrayLike, y: ArrayLike) -> Self:
         X, y = validate_training_set(X, y)

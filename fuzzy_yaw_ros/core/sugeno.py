@@ -51,6 +51,11 @@ class SugenoYaw(YawModel):
     structure = 'Fuzzy rules + weighted consequent average'
     hyperparameters = ('27 rules, train q05/q50/q95 breakpoints, product t-norm, '
                        'numpy.linalg.lstsq consequents')
+    breakpoints_: np.ndarray
+    coef_: np.ndarray
+    rank_: int
+    singular_values_: np.ndarray
+    range_: np.ndarray  # the clamp box, of the residual parts of a CameraSugenoYaw only
 
     def fit(self, X: ArrayLike, y: ArrayLike) -> Self:
         X, y = validate_training_set(X, y)

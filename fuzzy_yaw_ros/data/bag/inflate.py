@@ -28,13 +28,9 @@ from lz4.frame import LZ4FrameDecompressor
 from .rosbags_adapter import limit_chunk_decompressors, zstd
 from .text import one_line
 from ..limits import MIB
+from ...errors import InflateError
 
 ZSTD_MAGIC = b'\x28\xb5\x2f\xfd'
-
-
-class InflateError(ValueError):
-    """Compressed data that is damaged or inflates beyond its limit."""
-
 
 _DECOMPRESSORS = {'zstd': zstd.ZstdDecompressor, 'lz4': LZ4FrameDecompressor}
 
