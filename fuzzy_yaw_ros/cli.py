@@ -36,14 +36,13 @@ from . import __version__, argtypes
 from .atomic import all_or_none, atomic_write_text, check_outputs
 from .core import compute_metrics, conventions, load_model, save_model
 from .core.camera import camera_features, CAMERA_INPUTS, CameraModel
-from .core.camera_sugeno import CameraSugenoYaw
 from .core.features import box_features, MODEL_INPUTS, model_inputs
-from .core.kinds import MODEL_KINDS
+from .core.kinds import FEATURE_SETS, kinds_of, model_class, MODEL_KINDS
 from .core.metrics import format_metrics
 from .core.rules import antecedent_text
 from .core.training_range import (outside_inputs_text, outside_one, outside_rows, outside_text,
                                   train_fraction_text)
-from .data.cameras import (distinct_cameras_text, dropped_rays_text, FEATURE_SETS,
+from .data.cameras import (distinct_cameras_text, dropped_rays_text,
                            is_camera_model, mismatch_text, model_cameras, own_camera,
                            predict_samples, sample_cameras, sample_inputs,
                            samples_camera_features, training_pitch, usable_camera_samples,
@@ -65,19 +64,23 @@ EXTRA_COMMAND_MODULES = ('fuzzy_yaw_ros.eval.commands', 'fuzzy_yaw_ros.ros.fly_c
 
 def _fit_model(kind, features, samples, camera_inputs=None):
     """Fit `kind` on the `features` set of the samples (cameras recorded on the model)."""
+    cls = model_class(kind, features)
+    if cls is None:
+        kinds = kinds_of(features)
+        raise FuzzyYawError(f'--features {features} has a {" or ".join(kinds)} model only '
+                            f'(--model {" or ".join(kinds)})')
     cams = sample_cameras(samples)
     if features == 'camera':
-        if kind != 'sugeno':
-            raise FuzzyYawError('--features camera has a sugeno model only (--model sugeno)')
         if camera_inputs is None:
             camera_inputs = samples_camera_features(samples, '--features camera')
-        model = CameraSugenoYaw().fit(camera_inputs, samples.yaw_deg)
+        inputs = camera_inputs
     else:
         if len(cams) > 1:
             print(f'warning: fitting paper (image-normalised) features on {len(cams)} '
                   f'cameras: {distinct_cameras_text(cams)}; their features do not mean the '
                   f'same; consider --features camera', file=sys.stderr)
-        model = MODEL_KINDS[kind]().fit(samples.X, samples.yaw_deg)
+        inputs = samples.X
+    model = cls().fit(inputs, samples.yaw_deg)
     model.cameras_ = cams
     return model
 
@@ -113,17 +116,18 @@ def cmd_fit(args):
     provenance.update(samples.provenance or {})
     if args.csv:
         provenance['source_sha256'] = sha256_of(args.csv)
-    if model.kind == 'sugeno':
-        provenance['rank'] = model.rank_ if args.features == 'paper' else model.interior_.rank_
+    rank = model.regression_rank()
+    if rank is not None:
+        provenance['rank'] = rank
     save_model(model, args.out, provenance)
-    rank = f', regression rank {provenance["rank"]}/108' if model.kind == 'sugeno' else ''
+    rank_text = '' if rank is None else f', regression rank {rank}/108'
     features = ' (camera features)' if args.features == 'camera' else ''
-    print(f'fitted {model.kind}{features} on {len(samples)} samples{rank} -> {args.out}')
+    print(f'fitted {model.kind}{features} on {len(samples)} samples{rank_text} -> {args.out}')
     if model.label_mode != conventions.RELATIVE:
         print(f'note: {model.label_mode} labels, so the model predicts '
               f'{conventions.SUMMARY[model.label_mode]}; its file says so')
-    if args.features == 'paper' and model.kind == 'sugeno' and model.rank_ < 108:
-        print(f'note: the design is rank-deficient ({model.rank_}/108); lstsq gives the '
+    if args.features == 'paper' and rank is not None and rank < 108:
+        print(f'note: the design is rank-deficient ({rank}/108); lstsq gives the '
               f'minimum-norm coefficients')
     print('training fit: ' + format_metrics(train))
 

@@ -40,7 +40,7 @@ from .camera import AT_BORDER, BORDER_FRACTION, CAMERA_INPUT_COLUMNS, CAMERA_INP
 from .estimator import YawModel
 from .features import validate_training_set
 from .rules import antecedent_names, N_RULES
-from .sugeno import SugenoYaw
+from .sugeno import breakpoints_dict, read_sugeno_block, rules_dict, SugenoYaw
 from .training_range import outside_fraction
 
 RIDGE = 3e-4
@@ -105,6 +105,8 @@ class CameraSugenoYaw(YawModel):
     kind = 'sugeno'
     feature_set = FEATURE_SET
     box_columns = tuple(CAMERA_INPUT_COLUMNS)   # the inputs' columns in camera_features() rows
+    inputs = CAMERA_INPUTS
+    file_block = 'camera_sugeno'
     interior_: SugenoYaw
     border_: SugenoYaw | None
     n_border_: int
@@ -180,6 +182,25 @@ class CameraSugenoYaw(YawModel):
             out.append(('border', self.border_))
         return out
 
+    def regression_rank(self) -> int | None:
+        """Return the rank of the interior residual's ridge design."""
+        return self.interior_.rank_
+
+    def block_to_dict(self) -> dict:
+        """Return the model file's 'camera_sugeno' block: each residual part."""
+        return {name: _residual_dict(part) for name, part in self.parts()}
+
+    def read_block(self, r, data) -> None:
+        """Set the learned state from the model file's 'camera_sugeno' block (r: FieldReader)."""
+        parts = r.get(data, 'camera_sugeno', 'dict')
+        for name in parts:
+            if name not in ('interior', 'border'):
+                r.fail(f'camera_sugeno.{name}', "expected only 'interior' and 'border'")
+        self.interior_ = _read_residual(r, data, 'camera_sugeno.interior')
+        self.border_ = (_read_residual(r, data, 'camera_sugeno.border') if 'border' in parts
+                        else None)
+        self.n_border_ = self.border_.n_train_ if self.border_ is not None else 0
+
     def rules_text(self):
         """Return the 27 rules of each residual part in words and numbers."""
         lines = ['yaw = bearing + residual; residual rules (inputs clamped to the training '
@@ -210,3 +231,32 @@ class CameraSugenoYaw(YawModel):
         x = np.clip(np.asarray(x, dtype=float).reshape(1, 3), self.interior_.range_[:, 0],
                     self.interior_.range_[:, 1])
         return self.interior_.firing_strengths(x)
+
+
+def _residual_dict(part):
+    """One residual TS of a camera model: breakpoints, clamp range, rules."""
+    return {
+        'breakpoints': breakpoints_dict(part.breakpoints_, CAMERA_INPUTS),
+        'clamp': {name: [float(lo), float(hi)] for name, (lo, hi) in
+                  zip(CAMERA_INPUTS, part.range_)},
+        'rank': int(part.rank_),
+        'n_train': int(part.n_train_),
+        'rules': rules_dict(part.coef_, CAMERA_INPUTS),
+    }
+
+
+def _read_residual(r, data, base):
+    part = SugenoYaw()
+    part.breakpoints_, part.rank_, part.coef_ = read_sugeno_block(r, data, base, CAMERA_INPUTS)
+    clamp = np.empty((3, 2))
+    for j, name in enumerate(CAMERA_INPUTS):
+        pair = r.get(data, f'{base}.clamp.{name}', 'list')
+        if len(pair) != 2:
+            r.fail(f'{base}.clamp.{name}', 'expected [min, max]')
+        clamp[j] = [r.check(v, f'{base}.clamp.{name}', 'number') for v in pair]
+        if not clamp[j, 0] <= clamp[j, 1]:
+            r.fail(f'{base}.clamp.{name}', 'expected min <= max')
+    part.n_train_ = r.get(data, f'{base}.n_train', 'int')
+    part.train_cx_median_ = float(part.breakpoints_[0, 1])
+    part._prepare()
+    return set_clamp_range(part, clamp)

@@ -24,6 +24,7 @@ fitted model, is a plain AttributeError. `is_fitted` is the explicit check.
 """
 
 from .conventions import RELATIVE
+from .features import MODEL_INPUTS
 from ..errors import NotFittedError
 
 
@@ -44,6 +45,8 @@ class YawModel:
     hyperparameters = ''
     feature_set = 'paper'  # the inputs it takes: 'paper' (c_x, area, aspect_ratio) or 'camera'
     box_columns: tuple[int, ...] = (0, 1, 2)  # the input columns training_box() bounds
+    inputs: tuple[str, ...] = MODEL_INPUTS  # the names of its inputs, as model files list them
+    file_block = ''      # the model file's block holding this kind's learned state
     path: str | None
     provenance: dict
     # Learned state every kind has (declared only: an unfitted model has none of it).
@@ -59,6 +62,18 @@ class YawModel:
         self.path = None
         self.provenance = {}
         self.label_mode = RELATIVE
+
+    def block_to_dict(self) -> dict:
+        """Return this kind's block of the model file (model_file.model_to_dict)."""
+        raise NotImplementedError
+
+    def read_block(self, r, data) -> None:
+        """Set this kind's learned state from its block of a model file (r: FieldReader)."""
+        raise NotImplementedError
+
+    def regression_rank(self) -> int | None:
+        """Return the rank of a least-squares fit, None for a kind without one."""
+        return None
 
     @property
     def is_fitted(self) -> bool:

@@ -13,12 +13,31 @@
 # limitations under the License.
 
 """
-The model kinds by name: the one registry that `fit`, model files and the benchmark use.
+The model kinds: the one registry that `fit`, model files and the benchmark use.
 
-A new kind is a YawModel subclass with its own `kind`, added here.
+A kind is a YawModel subclass with its `kind` (the name in files and on the
+command line), its `feature_set` ('paper' or 'camera'), its `inputs`, its
+model-file block (`file_block`, `block_to_dict`, `read_block`), `fit`,
+`predict` and `predict_one`. A new kind is its module plus one entry here.
 """
 
+from .camera_sugeno import CameraSugenoYaw
+from .estimator import YawModel
 from .mamdani import MamdaniYaw
 from .sugeno import SugenoYaw
 
-MODEL_KINDS = {cls.kind: cls for cls in (SugenoYaw, MamdaniYaw)}
+MODEL_CLASSES: tuple[type[YawModel], ...] = (SugenoYaw, MamdaniYaw, CameraSugenoYaw)
+# --model NAME: the kinds, each on the paper features (CameraSugenoYaw is 'sugeno' on 'camera').
+MODEL_KINDS = {cls.kind: cls for cls in MODEL_CLASSES if cls.feature_set == 'paper'}
+FEATURE_SETS = tuple(dict.fromkeys(cls.feature_set for cls in MODEL_CLASSES))
+_BY_KIND_AND_FEATURES = {(cls.kind, cls.feature_set): cls for cls in MODEL_CLASSES}
+
+
+def model_class(kind: str, feature_set: str = 'paper') -> type[YawModel] | None:
+    """Return the class of `kind` on `feature_set`, None when there is no such pair."""
+    return _BY_KIND_AND_FEATURES.get((kind, feature_set))
+
+
+def kinds_of(feature_set: str) -> list[str]:
+    """Return the kinds that take `feature_set`, in registry order."""
+    return [cls.kind for cls in MODEL_CLASSES if cls.feature_set == feature_set]

@@ -41,6 +41,7 @@ from numpy.typing import ArrayLike
 
 from .estimator import YawModel
 from .features import MODEL_INPUTS, validate_features, validate_training_set
+from .file_fields import check_rules, rule_head
 from .membership import EPS, three_terms, three_terms_one, triangle
 from .rules import antecedent_text, MAMDANI_CONSEQUENTS, N_RULES, OUTPUT_LABELS, RULES
 from .training_range import outside_fraction
@@ -118,6 +119,7 @@ class MamdaniYaw(YawModel):
     theta_max_: float
     grid_: np.ndarray   # derived: the output universe
     sets_: np.ndarray   # derived: the output sets on grid_
+    file_block = 'mamdani'
 
     def fit(self, X: ArrayLike, y: ArrayLike) -> Self:
         X, y = validate_training_set(X, y)
@@ -128,6 +130,56 @@ class MamdaniYaw(YawModel):
         self.n_train_ = int(len(X))
         self.train_out_of_range_fraction_ = outside_fraction(self, X)
         return self._prepare()
+
+    def block_to_dict(self) -> dict:
+        """Return the model file's 'mamdani' block: normalization, output range and sets, rules."""
+        sets = output_sets(self.theta_min_, self.theta_max_)
+        grid = output_grid(self.theta_min_, self.theta_max_)
+        return {
+            'normalization': {name: {'q05': float(lo), 'q95': float(hi)}
+                              for name, (lo, hi) in zip(MODEL_INPUTS, self.norm_)},
+            'theta_min': float(self.theta_min_),
+            'theta_max': float(self.theta_max_),
+            'output_sets': {label: [float(v) for v in abc]
+                            for label, abc in zip(OUTPUT_LABELS, sets)},
+            'grid': {'lo': float(grid[0]), 'hi': float(grid[-1]), 'points': GRID_POINTS},
+            'rules': [dict(rule_head(i), consequent=MAMDANI_CONSEQUENTS[i])
+                      for i in range(N_RULES)],
+        }
+
+    def read_block(self, r, data) -> None:
+        """Set the learned state from the model file's 'mamdani' block (r: FieldReader)."""
+        norm = np.empty((3, 2))
+        for j, name in enumerate(MODEL_INPUTS):
+            for k, q in enumerate(('q05', 'q95')):
+                norm[j, k] = r.get(data, f'mamdani.normalization.{name}.{q}', 'number')
+            if not norm[j, 0] <= norm[j, 1]:
+                r.fail(f'mamdani.normalization.{name}', 'expected q05 <= q95')
+        tmin = r.get(data, 'mamdani.theta_min', 'number')
+        tmax = r.get(data, 'mamdani.theta_max', 'number')
+        if not tmax > tmin:
+            r.fail('mamdani.theta_max', 'expected theta_max > theta_min')
+        for label, abc in zip(OUTPUT_LABELS, output_sets(tmin, tmax)):
+            path = f'mamdani.output_sets.{label}'
+            got = r.get(data, path, 'list')
+            if len(got) != 3 or any(r.check(v, path, 'number') != e for v, e in zip(got, abc)):
+                r.fail(path, f'expected {[float(v) for v in abc]} (derived from theta_min/max)')
+        grid = output_grid(tmin, tmax)
+        for key, expected in (('lo', grid[0]), ('hi', grid[-1])):
+            if r.get(data, f'mamdani.grid.{key}', 'number') != expected:
+                r.fail(f'mamdani.grid.{key}',
+                       f'expected {float(expected)!r} (theta range +- 5 deg)')
+        if r.get(data, 'mamdani.grid.points', 'int') != GRID_POINTS:
+            r.fail('mamdani.grid.points', f'expected {GRID_POINTS}')
+        rules = check_rules(r, r.get(data, 'mamdani.rules', 'list'), 'mamdani.rules')
+        for i, rule in enumerate(rules):
+            if r.get(rule, 'consequent', 'str', f'mamdani.rules[{i}]') != MAMDANI_CONSEQUENTS[i]:
+                r.fail(f'mamdani.rules[{i}].consequent',
+                       f'expected {MAMDANI_CONSEQUENTS[i]!r} (the appendix rule table)')
+        self.norm_ = norm
+        self.theta_min_ = tmin
+        self.theta_max_ = tmax
+        self._prepare()
 
     def _prepare(self):
         if not self.theta_max_ > self.theta_min_:

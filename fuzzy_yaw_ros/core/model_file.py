@@ -23,44 +23,37 @@ save/load round trip predicts bit-identically. No pickle anywhere.
 import json
 import math
 import os
-from typing import Any, NoReturn
+from typing import Any
 
-import numpy as np
-
-from .camera import CAMERA_INPUTS, CameraModel
-from .camera_sugeno import CameraSugenoYaw, FEATURE_SET as CAMERA_SET, set_clamp_range
+from .camera import CameraModel
 from .conventions import FILE_CONVENTION, mode_of_file_convention
 from .estimator import YawModel
-from .features import MODEL_INPUTS
-from .kinds import MODEL_KINDS
-from .mamdani import GRID_POINTS, output_grid, output_sets
+from .file_fields import FieldReader, MAX_MAGNITUDE
+from .kinds import FEATURE_SETS, kinds_of, model_class, MODEL_KINDS
 from .membership import EPS
-from .rules import antecedent_names, MAMDANI_CONSEQUENTS, N_RULES, OUTPUT_LABELS, TERMS
-from .sugeno import SugenoYaw
+from .rules import TERMS
 from .. import __version__
 from ..atomic import atomic_write_text
 from ..errors import FuzzyYawError, ModelFileError
 
 FORMAT = 'fuzzy_yaw_ros/model'
 VERSION = 1
-# No fit comes near this (the shipped models' largest number is about 200); a
-# coefficient near the float range makes ordinary inputs overflow to an infinite
-# yaw (s * aspect_ratio), one up to this cannot (aspect ratios stop at 1e9).
-MAX_MAGNITUDE = 1e200
+__all__ = ['FORMAT', 'load_model', 'MAX_MAGNITUDE', 'model_from_dict', 'model_to_dict',
+           'save_model', 'VERSION']
 # The share of the training rows outside the training box (core.training_range), recorded at
 # fit time; optional, so files written before it load (the fraction is then unknown).
 TRAIN_FRACTION = 'train_out_of_range_fraction'
 
 
 def model_to_dict(model: YawModel, provenance: dict | None = None) -> dict:
-    """Return the JSON-ready dict of a fitted model."""
-    camera_set = model.feature_set == CAMERA_SET
+    """Return the JSON-ready dict of a fitted model (its kind writes its own block)."""
+    model.check_fitted()
     d = {
         'format': FORMAT,
         'version': VERSION,
         'kind': model.kind,
-        'feature_set': CAMERA_SET if camera_set else 'paper',
-        'inputs': list(CAMERA_INPUTS if camera_set else MODEL_INPUTS),
+        'feature_set': model.feature_set,
+        'inputs': list(model.inputs),
         'epsilon': EPS,
         'label_convention': dict(FILE_CONVENTION[model.label_mode]),
         'terms': {k: list(v) for k, v in TERMS.items()},
@@ -69,31 +62,8 @@ def model_to_dict(model: YawModel, provenance: dict | None = None) -> dict:
         **_train_fraction_dict(model),
         'cameras': [dict(cam.to_dict(), n_samples=int(n))
                     for cam, n in getattr(model, 'cameras_', ())],
+        model.file_block: model.block_to_dict(),
     }
-    if camera_set:
-        d['camera_sugeno'] = {name: _residual_dict(part) for name, part in model.parts()}
-    elif model.kind == 'sugeno':
-        d['sugeno'] = {
-            'breakpoints': {name: dict(zip(('q05', 'q50', 'q95'), map(float, row)))
-                            for name, row in zip(MODEL_INPUTS, model.breakpoints_)},
-            'rank': int(model.rank_),
-            'rules': [dict(_rule_head(i), **dict(zip('pqst', map(float, model.coef_[i]))))
-                      for i in range(N_RULES)],
-        }
-    else:
-        sets = output_sets(model.theta_min_, model.theta_max_)
-        grid = output_grid(model.theta_min_, model.theta_max_)
-        d['mamdani'] = {
-            'normalization': {name: {'q05': float(lo), 'q95': float(hi)}
-                              for name, (lo, hi) in zip(MODEL_INPUTS, model.norm_)},
-            'theta_min': float(model.theta_min_),
-            'theta_max': float(model.theta_max_),
-            'output_sets': {label: [float(v) for v in abc]
-                            for label, abc in zip(OUTPUT_LABELS, sets)},
-            'grid': {'lo': float(grid[0]), 'hi': float(grid[-1]), 'points': GRID_POINTS},
-            'rules': [dict(_rule_head(i), consequent=MAMDANI_CONSEQUENTS[i])
-                      for i in range(N_RULES)],
-        }
     prov = {'package_version': __version__}
     prov.update(provenance or model.provenance)
     d['provenance'] = prov
@@ -104,24 +74,6 @@ def _train_fraction_dict(model):
     """Return the training set's own out-of-range fraction entry ({} when it is unknown)."""
     fraction = getattr(model, 'train_out_of_range_fraction_', None)
     return {} if fraction is None else {TRAIN_FRACTION: float(fraction)}
-
-
-def _rule_head(i, inputs=MODEL_INPUTS):
-    return {'rule': i + 1, 'antecedent': dict(zip(inputs, antecedent_names(i)))}
-
-
-def _residual_dict(part):
-    """One residual TS of a camera model: breakpoints, clamp range, rules."""
-    return {
-        'breakpoints': {name: dict(zip(('q05', 'q50', 'q95'), map(float, row)))
-                        for name, row in zip(CAMERA_INPUTS, part.breakpoints_)},
-        'clamp': {name: [float(lo), float(hi)] for name, (lo, hi) in
-                  zip(CAMERA_INPUTS, part.range_)},
-        'rank': int(part.rank_),
-        'n_train': int(part.n_train_),
-        'rules': [dict(_rule_head(i, CAMERA_INPUTS),
-                       **dict(zip('pqst', map(float, part.coef_[i])))) for i in range(N_RULES)],
-    }
 
 
 def save_model(model: YawModel, path: str | os.PathLike, provenance: dict | None = None) -> None:
@@ -159,57 +111,9 @@ def _finite_float(text):
     return value
 
 
-class _Reader:
-    """Typed access to nested fields with errors that name the field path."""
-
-    def __init__(self, source):
-        self.source = source
-
-    def fail(self, path, what) -> NoReturn:
-        raise ModelFileError(f"{self.source}: field '{path}': {what}")
-
-    def get(self, d, path, kind, base=None):
-        """d[path] checked as `kind`; `base` is d's own path, for the messages."""
-        obj = d
-        walked = [base] if base else []
-        for key in path.split('.'):
-            if not isinstance(obj, dict):
-                self.fail('.'.join(walked), 'expected an object')
-            walked.append(key)
-            if key not in obj:
-                self.fail('.'.join(walked), 'missing')
-            obj = obj[key]
-        return self.check(obj, '.'.join(walked), kind)
-
-    def check(self, value, path, kind):
-        if kind == 'number':
-            if isinstance(value, bool) or not isinstance(value, (int, float)) \
-                    or not abs(value) <= MAX_MAGNITUDE:
-                self.fail(path, f'expected a finite number (magnitude <= {MAX_MAGNITUDE:g}), '
-                          f'got {value!r:.60}')
-            return float(value)
-        if kind == 'int':
-            if isinstance(value, bool) or not isinstance(value, int):
-                self.fail(path, f'expected an integer, got {value!r:.60}')
-            return value
-        if kind == 'str':
-            if not isinstance(value, str):
-                self.fail(path, f'expected a string, got {value!r:.60}')
-            return value
-        if kind == 'dict':
-            if not isinstance(value, dict):
-                self.fail(path, f'expected an object, got {type(value).__name__}')
-            return value
-        if kind == 'list':
-            if not isinstance(value, list):
-                self.fail(path, f'expected a list, got {type(value).__name__}')
-            return value
-        raise AssertionError(kind)
-
-
 def model_from_dict(data: Any, source: str = '<model>') -> YawModel:
     """Validate a model dict and build the fitted model."""
-    r = _Reader(source)
+    r = FieldReader(source)
     r.check(data, '(top level)', 'dict')
     fmt = r.get(data, 'format', 'str')
     if fmt != FORMAT:
@@ -221,14 +125,15 @@ def model_from_dict(data: Any, source: str = '<model>') -> YawModel:
     if kind not in MODEL_KINDS:
         r.fail('kind', f"expected {' or '.join(map(repr, MODEL_KINDS))}, got {kind!r}")
     feature_set = r.get(data, 'feature_set', 'str') if 'feature_set' in data else 'paper'
-    if feature_set not in ('paper', CAMERA_SET):
-        r.fail('feature_set', f"expected 'paper' or {CAMERA_SET!r}, got {feature_set!r}")
-    camera_set = feature_set == CAMERA_SET
-    if camera_set and kind != 'sugeno':
-        r.fail('kind', f'the {CAMERA_SET} feature set has a sugeno model only, got {kind!r}')
-    inputs = CAMERA_INPUTS if camera_set else MODEL_INPUTS
-    if r.get(data, 'inputs', 'list') != list(inputs):
-        r.fail('inputs', f'expected {list(inputs)}')
+    if feature_set not in FEATURE_SETS:
+        r.fail('feature_set', f"expected {' or '.join(map(repr, FEATURE_SETS))}, got "
+               f'{feature_set!r}')
+    cls = model_class(kind, feature_set)
+    if cls is None:
+        r.fail('kind', f'the {feature_set} feature set has a {" or ".join(kinds_of(feature_set))} '
+               f'model only, got {kind!r}')
+    if r.get(data, 'inputs', 'list') != list(cls.inputs):
+        r.fail('inputs', f'expected {list(cls.inputs)}')
     if r.get(data, 'epsilon', 'number') != EPS:
         r.fail('epsilon', f'expected {EPS}')
     if r.get(data, 'terms', 'dict') != {k: list(v) for k, v in TERMS.items()}:
@@ -252,17 +157,12 @@ def model_from_dict(data: Any, source: str = '<model>') -> YawModel:
     provenance = r.get(data, 'provenance', 'dict')
 
     cameras = _read_cameras(r, data)
-    model: YawModel = CameraSugenoYaw() if camera_set else MODEL_KINDS[kind]()
+    model = cls()
     model.train_cx_median_ = median
     model.n_train_ = n_train
     model.train_out_of_range_fraction_ = fraction
     model.cameras_ = cameras
-    if camera_set:
-        _fill_camera_sugeno(r, data, model)
-    elif kind == 'sugeno':
-        _fill_sugeno(r, data, model)
-    else:
-        _fill_mamdani(r, data, model)
+    model.read_block(r, data)
     model.provenance = provenance
     model.label_mode = label_mode
     return model
@@ -285,102 +185,3 @@ def _read_cameras(r, data):
         except FuzzyYawError as exc:
             r.fail(path, str(exc))
     return out
-
-
-def _check_rules(r, rules, base, inputs=MODEL_INPUTS):
-    if len(rules) != N_RULES:
-        r.fail(base, f'expected {N_RULES} rules, got {len(rules)}')
-    for i, rule in enumerate(rules):
-        path = f'{base}[{i}]'
-        r.check(rule, path, 'dict')
-        if r.get(rule, 'rule', 'int', path) != i + 1:
-            r.fail(f'{path}.rule', f'expected {i + 1} (rules are in table order)')
-        ante = r.get(rule, 'antecedent', 'dict', path)
-        if ante != dict(zip(inputs, antecedent_names(i))):
-            r.fail(f'{path}.antecedent', f'expected {dict(zip(inputs, antecedent_names(i)))}')
-    return rules
-
-
-def _read_sugeno_block(r, data, base, inputs):
-    """(breakpoints (3, 3), rank, coef (27, 4)) of a Sugeno block at `base`."""
-    bp = np.empty((3, 3))
-    for j, name in enumerate(inputs):
-        for k, q in enumerate(('q05', 'q50', 'q95')):
-            bp[j, k] = r.get(data, f'{base}.breakpoints.{name}.{q}', 'number')
-        if not bp[j, 0] <= bp[j, 1] <= bp[j, 2]:
-            r.fail(f'{base}.breakpoints.{name}', 'expected q05 <= q50 <= q95')
-    rank = r.get(data, f'{base}.rank', 'int')
-    if not 0 <= rank <= 4 * N_RULES:
-        r.fail(f'{base}.rank', f'expected 0..{4 * N_RULES}, got {rank}')
-    rules = _check_rules(r, r.get(data, f'{base}.rules', 'list'), f'{base}.rules', inputs)
-    coef = np.array([[r.get(rule, key, 'number', f'{base}.rules[{i}]') for key in 'pqst']
-                     for i, rule in enumerate(rules)])
-    return bp, rank, coef
-
-
-def _fill_sugeno(r, data, model):
-    model.breakpoints_, model.rank_, model.coef_ = _read_sugeno_block(r, data, 'sugeno',
-                                                                      MODEL_INPUTS)
-    model._prepare()
-
-
-def _fill_camera_sugeno(r, data, model):
-    parts = r.get(data, 'camera_sugeno', 'dict')
-    for name in parts:
-        if name not in ('interior', 'border'):
-            r.fail(f'camera_sugeno.{name}', "expected only 'interior' and 'border'")
-    model.interior_ = _read_residual(r, data, 'camera_sugeno.interior')
-    model.border_ = (_read_residual(r, data, 'camera_sugeno.border') if 'border' in parts
-                     else None)
-    model.n_border_ = model.border_.n_train_ if model.border_ is not None else 0
-
-
-def _read_residual(r, data, base):
-    part = SugenoYaw()
-    part.breakpoints_, part.rank_, part.coef_ = _read_sugeno_block(r, data, base, CAMERA_INPUTS)
-    clamp = np.empty((3, 2))
-    for j, name in enumerate(CAMERA_INPUTS):
-        pair = r.get(data, f'{base}.clamp.{name}', 'list')
-        if len(pair) != 2:
-            r.fail(f'{base}.clamp.{name}', 'expected [min, max]')
-        clamp[j] = [r.check(v, f'{base}.clamp.{name}', 'number') for v in pair]
-        if not clamp[j, 0] <= clamp[j, 1]:
-            r.fail(f'{base}.clamp.{name}', 'expected min <= max')
-    part.n_train_ = r.get(data, f'{base}.n_train', 'int')
-    part.train_cx_median_ = float(part.breakpoints_[0, 1])
-    part._prepare()
-    return set_clamp_range(part, clamp)
-
-
-def _fill_mamdani(r, data, model):
-    norm = np.empty((3, 2))
-    for j, name in enumerate(MODEL_INPUTS):
-        for k, q in enumerate(('q05', 'q95')):
-            norm[j, k] = r.get(data, f'mamdani.normalization.{name}.{q}', 'number')
-        if not norm[j, 0] <= norm[j, 1]:
-            r.fail(f'mamdani.normalization.{name}', 'expected q05 <= q95')
-    tmin = r.get(data, 'mamdani.theta_min', 'number')
-    tmax = r.get(data, 'mamdani.theta_max', 'number')
-    if not tmax > tmin:
-        r.fail('mamdani.theta_max', 'expected theta_max > theta_min')
-    sets = output_sets(tmin, tmax)
-    for label, abc in zip(OUTPUT_LABELS, sets):
-        path = f'mamdani.output_sets.{label}'
-        got = r.get(data, path, 'list')
-        if len(got) != 3 or any(r.check(v, path, 'number') != e for v, e in zip(got, abc)):
-            r.fail(path, f'expected {[float(v) for v in abc]} (derived from theta_min/max)')
-    grid = output_grid(tmin, tmax)
-    for key, expected in (('lo', grid[0]), ('hi', grid[-1])):
-        if r.get(data, f'mamdani.grid.{key}', 'number') != expected:
-            r.fail(f'mamdani.grid.{key}', f'expected {float(expected)!r} (theta range +- 5 deg)')
-    if r.get(data, 'mamdani.grid.points', 'int') != GRID_POINTS:
-        r.fail('mamdani.grid.points', f'expected {GRID_POINTS}')
-    rules = _check_rules(r, r.get(data, 'mamdani.rules', 'list'), 'mamdani.rules')
-    for i, rule in enumerate(rules):
-        if r.get(rule, 'consequent', 'str', f'mamdani.rules[{i}]') != MAMDANI_CONSEQUENTS[i]:
-            r.fail(f'mamdani.rules[{i}].consequent',
-                   f'expected {MAMDANI_CONSEQUENTS[i]!r} (the appendix rule table)')
-    model.norm_ = norm
-    model.theta_min_ = tmin
-    model.theta_max_ = tmax
-    model._prepare()

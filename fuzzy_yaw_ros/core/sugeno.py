@@ -29,6 +29,7 @@ from numpy.typing import ArrayLike
 
 from .estimator import YawModel
 from .features import MODEL_INPUTS, validate_features, validate_training_set
+from .file_fields import check_rules, rule_head
 from .membership import EPS, three_terms, three_terms_one
 from .rules import antecedent_text, N_RULES, RULES
 from .training_range import outside_fraction
@@ -56,6 +57,7 @@ class SugenoYaw(YawModel):
     rank_: int
     singular_values_: np.ndarray
     range_: np.ndarray  # the clamp box, of the residual parts of a CameraSugenoYaw only
+    file_block = 'sugeno'
 
     def fit(self, X: ArrayLike, y: ArrayLike) -> Self:
         X, y = validate_training_set(X, y)
@@ -70,6 +72,21 @@ class SugenoYaw(YawModel):
         self._prepare()
         self.train_out_of_range_fraction_ = outside_fraction(self, X)
         return self
+
+    def regression_rank(self) -> int | None:
+        """Return the rank of the least-squares design (108 when full)."""
+        return self.rank_
+
+    def block_to_dict(self) -> dict:
+        """Return the model file's 'sugeno' block: breakpoints, rank, rules."""
+        return {'breakpoints': breakpoints_dict(self.breakpoints_, MODEL_INPUTS),
+                'rank': int(self.rank_), 'rules': rules_dict(self.coef_, MODEL_INPUTS)}
+
+    def read_block(self, r, data) -> None:
+        """Set the learned state from the model file's 'sugeno' block (r: FieldReader)."""
+        self.breakpoints_, self.rank_, self.coef_ = read_sugeno_block(r, data, 'sugeno',
+                                                                      MODEL_INPUTS)
+        self._prepare()
 
     def _prepare(self):
         """Derive the prediction caches from the learned state."""
@@ -148,3 +165,32 @@ class SugenoYaw(YawModel):
             lines.append(f'{name}: q05={lo:.6g} q50={mid:.6g} q95={hi:.6g} '
                          f'(left shoulder to q50, triangle q05-q50-q95, right shoulder from q50)')
         return lines
+
+
+def breakpoints_dict(breakpoints, inputs):
+    """Return {input: {q05, q50, q95}} of (3, 3) breakpoints, as model files hold them."""
+    return {name: dict(zip(('q05', 'q50', 'q95'), map(float, row)))
+            for name, row in zip(inputs, breakpoints)}
+
+
+def rules_dict(coef, inputs):
+    """Return the 27 rules with their consequents (p, q, s, t), as model files hold them."""
+    return [dict(rule_head(i, inputs), **dict(zip('pqst', map(float, coef[i]))))
+            for i in range(N_RULES)]
+
+
+def read_sugeno_block(r, data, base, inputs):
+    """(breakpoints (3, 3), rank, coef (27, 4)) of a Sugeno block at `base`."""
+    bp = np.empty((3, 3))
+    for j, name in enumerate(inputs):
+        for k, q in enumerate(('q05', 'q50', 'q95')):
+            bp[j, k] = r.get(data, f'{base}.breakpoints.{name}.{q}', 'number')
+        if not bp[j, 0] <= bp[j, 1] <= bp[j, 2]:
+            r.fail(f'{base}.breakpoints.{name}', 'expected q05 <= q50 <= q95')
+    rank = r.get(data, f'{base}.rank', 'int')
+    if not 0 <= rank <= 4 * N_RULES:
+        r.fail(f'{base}.rank', f'expected 0..{4 * N_RULES}, got {rank}')
+    rules = check_rules(r, r.get(data, f'{base}.rules', 'list'), f'{base}.rules', inputs)
+    coef = np.array([[r.get(rule, key, 'number', f'{base}.rules[{i}]') for key in 'pqst']
+                     for i, rule in enumerate(rules)])
+    return bp, rank, coef

@@ -42,7 +42,6 @@ LENS_COLUMNS = (LENS_COLUMN, 'k4', 'k5', 'k6')
 LENS_D_COLUMNS = {'plumb_bob': PLUMB_BOB_NAMES,
                   'rational_polynomial': PLUMB_BOB_NAMES + ('k4', 'k5', 'k6'),
                   'equidistant': ('k1', 'k2', 'k3', 'k4')}
-FEATURE_SETS = ('paper', 'camera')
 
 
 def camera_columns(cameras):
