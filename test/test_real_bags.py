@@ -60,7 +60,8 @@ def _check(name, capsys, tmp_path):
     assert len(err) == 1, err
     line = err[0]
     assert line.startswith(f'fuzzy-yaw extract: error: {bag}: required topic missing: '
-                           '/detections (vision_msgs/msg/Detection2DArray)')
+                           '/detections (vision_msgs/msg/Detection2DArray or '
+                           'yolo_msgs/msg/DetectionArray)')
     assert 'parse' not in line.lower()
     for topic, (msgtype, count) in EXPECTED[name].items():
         assert f'{topic} ({msgtype}, {count} msgs)' in line

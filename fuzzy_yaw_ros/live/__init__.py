@@ -25,8 +25,7 @@ The live pipeline the node, replay and fly share (no rclpy), one module per seam
 The public names of every part are importable from here.
 """
 
-from .candidates import (ALL_BOXES_INVALID, candidates_from_detections, candidates_from_roi,
-                         candidates_from_yolo, decide_target, TargetDecision)
+from .candidates import ALL_BOXES_INVALID, decide_target, TargetDecision
 from .diagnostics import Counters, LATENCY_WINDOW
 from .output import convention_text, from_output, to_output
 from .pipeline import (FrameResult, LivePipeline, NO_IMAGE_SIZE, NO_INTRINSICS,
@@ -38,6 +37,8 @@ from .settings import (check_setting, DEFAULT_MODEL, default_model_path, default
                        RELIABLE_INPUT_DEPTH, Setting, SETTINGS, SIGNS, SMOOTHING, UNITS)
 from .stamps import OUT_OF_ORDER, STAMP_JUMP, StampOrder, TOO_OLD
 from ..core.selection import Candidate
+from ..detection_types import (candidates_from_detections, candidates_from_roi,
+                               candidates_from_yolo)
 
 __all__ = [
     'ALL_BOXES_INVALID', 'Candidate', 'candidates_from_detections', 'candidates_from_roi',

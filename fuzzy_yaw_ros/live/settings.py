@@ -24,7 +24,7 @@ from typing import NamedTuple, Optional, Tuple
 
 from ..core.camera import MAX_PITCH_DEG
 from ..core.selection import POLICIES
-from ..msgtypes import DETECTION_ARRAY, ROI, YOLO_ARRAY
+from ..detection_types import DETECTION_MSGTYPES, REGISTRY
 
 PACKAGE = 'fuzzy_yaw_ros'
 # The node's default: the camera-feature Sugeno model (needs a calibrated CameraInfo, works
@@ -46,9 +46,8 @@ class Setting(NamedTuple):
     int_range: Optional[Tuple[int, int]] = None
 
 
-# detection_type -> the message type the node subscribes to.
-DETECTION_MSGTYPES = {'detection2d_array': DETECTION_ARRAY, 'roi': ROI, 'yolo': YOLO_ARRAY}
-DETECTION_TYPES = tuple(DETECTION_MSGTYPES)
+DETECTION_TYPES = tuple(DETECTION_MSGTYPES)  # the detection_type choices (detection_types.py)
+_TYPE_TEXTS = [t.description for t in REGISTRY.values()]
 LOST_BEHAVIORS = ('silent', 'zero')
 SMOOTHING = ('none', 'ema')
 UNITS = ('rad', 'deg')
@@ -64,10 +63,9 @@ SETTINGS = {
                           '(needs a calibrated camera_info; the paper-exact params/sugeno.json '
                           'needs only the image size). '
                           'Changing it reloads (the old model stays if the new one fails)'),
-    'detection_type': Setting('detection2d_array', 'input message type: vision_msgs '
-                              'Detection2DArray, sensor_msgs RegionOfInterest or yolo_ros '
-                              'yolo_msgs DetectionArray', startup_only=True,
-                              choices=DETECTION_TYPES),
+    'detection_type': Setting('detection2d_array', 'input message type: '
+                              f'{", ".join(_TYPE_TEXTS[:-1])} or {_TYPE_TEXTS[-1]}',
+                              startup_only=True, choices=DETECTION_TYPES),
     'input_qos': Setting('sensor_data', 'QoS of the inputs: sensor_data (best effort, depth 5) '
                          f'or reliable (depth {RELIABLE_INPUT_DEPTH}, for benches and replay)',
                          startup_only=True, choices=INPUT_QOS),

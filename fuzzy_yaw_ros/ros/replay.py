@@ -55,16 +55,17 @@ from ..core.conventions import TO_RIGHT
 from ..core.features import model_inputs
 from ..core.metrics import format_metrics
 from ..data.bag import (CAMERA_INFO, decode_camera_info, decode_region_of_interest,
-                        deserializer_for, Detection2DArrayDecoder, DETECTION_ARRAY,
-                        iter_raw_messages, open_bag, package_and_name, ROI, YOLO_ARRAY)
+                        deserializer_for, fast_decoder, iter_raw_messages, open_bag,
+                        package_and_name, ROI)
+from ..data.bag.decoders import FAST_TYPES
 from ..data.bag.text import one_line
 from ..data.cameras import is_camera_model
 from ..data.limits import DEFAULT_MAX_MESSAGE_BYTES
 from ..data.sources import config_from_args, max_message_bytes
+from ..detection_types import BY_MSGTYPE, candidates_from_roi, detection_stamp_ns, msgtypes_text
 from ..errors import BagReadError, DataFileError, ReplayError
-from ..live import (candidates_from_roi, candidates_from_yolo, default_model_path,
-                    default_settings, DETECTION_MSGTYPES, from_output, LivePipeline)
-from ..msgtypes import HOW_TO_GET
+from ..live import default_model_path, default_settings, from_output, LivePipeline
+from ..msgtypes import DETECTION_ARRAY, HOW_TO_GET
 
 WINDOW = 40  # messages in flight beyond the last answered one (< the node's reliable depth)
 STALL_S = 0.05       # a run of frames without targets: assume consumed after this long
@@ -106,8 +107,8 @@ def _recorded_topics(bags, config, max_bytes=DEFAULT_MAX_MESSAGE_BYTES):
             break
     if det is None:
         raise DataFileError(f'{", ".join(map(str, bags))}: no {config.detections_topic} '
-                            f'({DETECTION_ARRAY} or {YOLO_ARRAY}) or {config.roi_topic} '
-                            f'({ROI}) topic')
+                            f'({msgtypes_text(True)}) or {config.roi_topic} '
+                            f'({msgtypes_text(False)}) topic')
     cam = (config.camera_info_topic if found.get(config.camera_info_topic) == CAMERA_INFO
            else None)
     if cam is None and not config.image_size:
@@ -117,7 +118,7 @@ def _recorded_topics(bags, config, max_bytes=DEFAULT_MAX_MESSAGE_BYTES):
 
 
 # Recorded detection type -> the node's detection_type.
-NODE_DETECTION_TYPE = {msgtype: kind for kind, msgtype in DETECTION_MSGTYPES.items()}
+NODE_DETECTION_TYPE = {msgtype: t.name for msgtype, t in BY_MSGTYPE.items()}
 
 
 def roi_notice(det_type, roi_given):
@@ -162,15 +163,15 @@ def plan_messages(bags, det_topic, det_type, cam_topic, image_size, send_roi, se
                                                                     send_roi, det_type)))
     topics = [det_topic] + ([cam_topic] if cam_topic else [])
     messages, frames = [], []
-    if det_type == YOLO_ARRAY:  # no fixed layout: the bag's own definition decodes it
+    if det_type in FAST_TYPES:  # a fixed layout: the fast CDR decoder
+        decode_detections = fast_decoder(det_type)
+    else:  # the bag's own definition decodes it, the registry's conversion reads it
         deserialize = deserializer_for(bags, [det_topic], salvage, max_bytes)
+        to_candidates = BY_MSGTYPE[det_type].candidates
 
         def decode_detections(raw):
-            msg = deserialize(raw, YOLO_ARRAY)
-            stamp = msg.header.stamp
-            return stamp.sec * NS + stamp.nanosec, candidates_from_yolo(msg)
-    else:
-        decode_detections = Detection2DArrayDecoder().decode
+            msg = deserialize(raw, det_type)
+            return detection_stamp_ns(msg), to_candidates(msg)
 
     def decode(msgtype, log_ns, raw):
         """Decode one message: CameraInfo fields, or (stamp_ns, candidates) of detections."""

@@ -69,29 +69,24 @@ from std_srvs.srv import Trigger
 
 from .node_support import CallbackGuard, descriptor, load_node_model, spin, WAITING_FOR_CAMERA
 from .prediction_io import PredictionWiring
+from ..detection_types import (candidates_from_roi, DETECTIONS_TOPIC,  # noqa: F401 (endpoints)
+                               REGISTRY, ROI_TOPIC)
 from ..errors import StartupError
-from ..live import (candidates_from_detections, candidates_from_roi, candidates_from_yolo,
-                    check_setting, convention_text, DETECTION_MSGTYPES, LivePipeline,
+from ..live import (check_setting, convention_text, DETECTION_MSGTYPES, LivePipeline,
                     RELIABLE_INPUT_DEPTH, SETTINGS)
 from ..msgtypes import HOW_TO_GET, package_and_name, yaw_quaternion
 
 CLOCK_JUMP_S = 1.0  # node clock jumps at least this big (either way) are counted
 LOG_THROTTLE_S = 5.0  # repeated per-frame warnings: at most one per this many seconds
 LEVELS = {'ok': DiagnosticStatus.OK, 'warn': DiagnosticStatus.WARN}
-DETECTIONS_TOPIC = 'detections'
-ROI_TOPIC = 'detections/roi'
 CAMERA_INFO_TOPIC = 'camera/camera_info'
 YAW_TOPIC = 'yaw_correction'
 YAW_STAMPED_TOPIC = 'yaw_correction_stamped'
 
 
-# detection_type -> (topic, candidates of one message); its message type: DETECTION_MSGTYPES.
+# detection_type -> (topic, candidates of one message), from the registry (detection_types).
 # A RegionOfInterest has no header and no class: its candidates need the target class id.
-INPUTS = {
-    'detection2d_array': (DETECTIONS_TOPIC, candidates_from_detections),
-    'yolo': (DETECTIONS_TOPIC, candidates_from_yolo),
-    'roi': (ROI_TOPIC, None),
-}
+INPUTS = {name: (t.topic, t.candidates) for name, t in REGISTRY.items()}
 
 
 class YawWiring:

@@ -20,6 +20,7 @@ the default typestore's (so the fast decoders' fixed layouts do not apply).
 """
 
 from .records import CameraInfoFields, StaticTransform
+from ...detection_types import BY_MSGTYPE
 from ...msgtypes import (CAMERA_INFO, DETECTION_ARRAY, POSE_STAMPED, ROI, TF_MESSAGE,
                          TRANSFORM_STAMPED)
 
@@ -78,6 +79,12 @@ def generic_tf_message(msg):
     return tuple(out)
 
 
+def _stamped_candidates(convert):
+    def extract(msg):
+        return _stamp_ns(msg.header), convert(msg)
+    return extract
+
+
 GENERIC_EXTRACTORS = {
     POSE_STAMPED: generic_pose,
     TRANSFORM_STAMPED: generic_pose,
@@ -86,3 +93,7 @@ GENERIC_EXTRACTORS = {
     DETECTION_ARRAY: generic_detection2d_array,
     TF_MESSAGE: generic_tf_message,  # rare (latched, a few per bag): no fast decoder
 }
+# The other detection types of the registry: (header stamp, candidates) by their conversion.
+GENERIC_EXTRACTORS.update({t.msgtype: _stamped_candidates(t.candidates)
+                           for t in BY_MSGTYPE.values()
+                           if t.candidates is not None and t.msgtype not in GENERIC_EXTRACTORS})

@@ -22,11 +22,12 @@ import struct
 from .camera_state import CameraState
 from .rows import checked_rows
 from .streams import format_stamp_ns, NS, PoseTopic, Stream
-from ..bag import pose_layout, ROI
+from ..bag import pose_layout
 from ..bag.text import one_line
 from ..summary import RecordingSummary
 from ..sync import PoseTrack, yaw_label
 from ...core.selection import select_target
+from ...detection_types import BY_MSGTYPE
 from ...errors import DataFileError
 
 # Drop reasons beyond those of selection, sync and the box checks (rows.py).
@@ -52,6 +53,7 @@ class Extraction:
         self.ugv = self.tracks[roles['ugv'][0]]
         self.streams = {t: Stream(t, m, self.tracks.get(t)) for t, m in roles.values()}
         self.det_topic, self.det_type = roles['detections']
+        self.det_has_header = BY_MSGTYPE[self.det_type].has_header
         self.det_stream = self.streams[self.det_topic]
         self.det_decode = decoders[self.det_topic]
         self.class_id, self.min_score = config.class_id, config.min_score
@@ -218,7 +220,7 @@ class Extraction:
         except Exception as exc:
             self._undecodable(self.det_topic, exc)
             return
-        if self.det_type == ROI:
+        if not self.det_has_header:  # RegionOfInterest
             x, y, w, h = decoded
             stamp = t_log  # RegionOfInterest has no header: bag receive time
             stream.see(t_log, t_log)
@@ -287,8 +289,8 @@ class Extraction:
             read_error=self.read_error,
             image_size_source=('--image-size' if self.config.image_size is not None
                                else self.roles['camera_info'][0]),
-            detection_stamps=('bag receive time (RegionOfInterest has no header)'
-                              if self.det_type == ROI else 'header.stamp'),
+            detection_stamps=('header.stamp' if self.det_has_header else
+                              f'bag receive time ({self.det_type.split("/")[-1]} has no header)'),
             camera_pitch=self.cams.pitch_summary(), calibrated_cameras=len(self.cams.cameras),
             camera_info_rejected=self.cams.camera_info_rejected,
             no_samples_reason=None if used else self._why_none(

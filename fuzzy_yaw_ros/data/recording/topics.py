@@ -14,12 +14,12 @@
 
 """Which topic of a recording plays which role (detections, poses, CameraInfo, /tf_static)."""
 
-from ..bag import (CAMERA_INFO, DETECTION_ARRAY, POSE_STAMPED, ROI, TF_MESSAGE,
-                   TRANSFORM_STAMPED)
+from ..bag import CAMERA_INFO, POSE_STAMPED, TF_MESSAGE, TRANSFORM_STAMPED
+from ...detection_types import BY_MSGTYPE, msgtypes_text
 from ...errors import DataFileError
 
 POSE_TYPES = (POSE_STAMPED, TRANSFORM_STAMPED)
-DETECTION_TYPES = (DETECTION_ARRAY, ROI)
+DETECTION_TYPES = tuple(BY_MSGTYPE)  # every type of the registry (detection_types.py)
 
 
 def resolve_topics(bag, config):
@@ -31,12 +31,12 @@ def resolve_topics(bag, config):
             if topics[name].msgtype in DETECTION_TYPES:
                 roles['detections'] = (name, topics[name].msgtype)
                 break
-            wrong.append(f'{name} has type {topics[name].msgtype}, expected {DETECTION_ARRAY} '
-                         f'or {ROI}')
+            wrong.append(f'{name} has type {topics[name].msgtype}, expected '
+                         f'{" or ".join(DETECTION_TYPES)}')
     else:
         if not wrong:
-            missing.append(f'{config.detections_topic} ({DETECTION_ARRAY}) or '
-                           f'{config.roi_topic} ({ROI})')
+            missing.append(f'{config.detections_topic} ({msgtypes_text(True)}) or '
+                           f'{config.roi_topic} ({msgtypes_text(False)})')
     for role, name in (('uav', config.uav_pose_topic), ('ugv', config.ugv_pose_topic)):
         if name not in topics:
             missing.append(f'{name} ({POSE_STAMPED} or {TRANSFORM_STAMPED})')
