@@ -20,20 +20,8 @@ The node is wiring: it turns messages into calls of the live pipeline
 target-loss rule, the output convention and every counter live) and its
 results into messages, parameters and diagnostics.
 
-Endpoints and QoS (relative names: remap them, namespaces apply):
-  sub detections          vision_msgs/msg/Detection2DArray  sensor data (best effort, depth 5)
-                          or yolo_msgs/msg/DetectionArray (detection_type=yolo, yolo_ros)
-  sub detections/roi      sensor_msgs/msg/RegionOfInterest  sensor data (detection_type=roi)
-  sub camera/camera_info  sensor_msgs/msg/CameraInfo        sensor data
-  pub yaw_correction      std_msgs/msg/Float64              reliable, volatile, depth 10
-  pub yaw_correction_stamped  geometry_msgs/msg/QuaternionStamped (msgtypes.YAW_STAMPED)
-                          the yaw as a rotation about z of stamped_frame_id (REP-103, radians,
-                          whatever output_units/output_sign), stamped with the detection's
-                          capture stamp (publish_stamped, on by default)
-  pub /diagnostics        diagnostic_msgs/msg/DiagnosticArray reliable, depth 10, 1 Hz
-  srv ~/reload_model      std_srvs/srv/Trigger
-`input_qos: reliable` makes the three inputs reliable, depth 1000 (benches, replay).
-A RegionOfInterest has no header: its stamped twin carries the node clock's time of arrival.
+Endpoints, QoS and parameters: docs/node.md, generated from node_interface.py (the
+endpoints), detection_types.py (the inputs) and live/settings.py (the parameters).
 
 Defined behaviour under faults (tested in test/test_node_faults.py, README "Reliability"):
 the stamp rules, target loss and output shaping are the pipeline's (see fuzzy_yaw_ros.live).
@@ -75,13 +63,11 @@ from ..errors import StartupError
 from ..live import (check_setting, convention_text, DETECTION_MSGTYPES, LivePipeline,
                     RELIABLE_INPUT_DEPTH, SETTINGS)
 from ..msgtypes import HOW_TO_GET, package_and_name, yaw_quaternion
+from ..node_interface import CAMERA_INFO_TOPIC, YAW_STAMPED_TOPIC, YAW_TOPIC
 
 CLOCK_JUMP_S = 1.0  # node clock jumps at least this big (either way) are counted
 LOG_THROTTLE_S = 5.0  # repeated per-frame warnings: at most one per this many seconds
 LEVELS = {'ok': DiagnosticStatus.OK, 'warn': DiagnosticStatus.WARN}
-CAMERA_INFO_TOPIC = 'camera/camera_info'
-YAW_TOPIC = 'yaw_correction'
-YAW_STAMPED_TOPIC = 'yaw_correction_stamped'
 
 
 # detection_type -> (topic, candidates of one message), from the registry (detection_types).

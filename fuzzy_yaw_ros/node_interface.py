@@ -1,0 +1,188 @@
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The node's interface as data: its endpoints and parameters, and the texts made from them.
+
+params/yaw_node.yaml and the endpoint and parameter tables of docs/node.md are generated
+from this and the settings table (live/settings.py); test/test_node_interface.py fails
+when they drift. After changing a setting or an endpoint, regenerate them:
+
+    python -m fuzzy_yaw_ros.node_interface --write
+"""
+
+from pathlib import Path
+import sys
+import textwrap
+from typing import NamedTuple
+
+import yaml
+
+from .detection_types import REGISTRY
+from .live.settings import RELIABLE_INPUT_DEPTH, SETTINGS
+from .msgtypes import CAMERA_INFO, YAW_STAMPED
+
+CAMERA_INFO_TOPIC = 'camera/camera_info'
+YAW_TOPIC = 'yaw_correction'
+YAW_STAMPED_TOPIC = 'yaw_correction_stamped'
+SENSOR_QOS = 'sensor data: best effort, keep last 5, volatile'
+OUTPUT_QOS = 'reliable, keep last 10, volatile'
+REPO = Path(__file__).resolve().parents[1]
+PARAMS_FILE = REPO / 'params' / 'yaw_node.yaml'
+DOC_FILE = REPO / 'docs' / 'node.md'
+
+
+class Endpoint(NamedTuple):
+    """One topic or service of the node."""
+
+    direction: str   # sub, pub or srv
+    name: str        # relative names can be remapped; namespaces apply
+    msgtype: str
+    qos: str
+    what: str
+
+
+def endpoints() -> list[Endpoint]:
+    """Return the node's endpoints: the detection inputs come from the registry."""
+    inputs: dict[str, list] = {}
+    for t in REGISTRY.values():
+        inputs.setdefault(t.topic, []).append(t)
+    rows = [Endpoint('sub', topic, ' or '.join(t.msgtype for t in types), SENSOR_QOS,
+                     'detections, detection_type ' + ' | '.join(t.name for t in types))
+            for topic, types in inputs.items()]
+    return rows + [
+        Endpoint('sub', CAMERA_INFO_TOPIC, CAMERA_INFO, SENSOR_QOS,
+                 'image size and intrinsics (or image_width/image_height)'),
+        Endpoint('pub', YAW_TOPIC, 'std_msgs/msg/Float64', OUTPUT_QOS,
+                 'the yaw correction (output_units, output_sign)'),
+        Endpoint('pub', YAW_STAMPED_TOPIC, YAW_STAMPED, OUTPUT_QOS,
+                 'the yaw as a rotation about z of stamped_frame_id (REP-103, radians), '
+                 "stamped with the detection's capture stamp (publish_stamped)"),
+        Endpoint('pub', '/diagnostics', 'diagnostic_msgs/msg/DiagnosticArray',
+                 'reliable, keep last 10', 'one status at 1 Hz'),
+        Endpoint('srv', '~/reload_model', 'std_srvs/srv/Trigger', '',
+                 'reload model_path from disk'),
+    ]
+
+
+def _sentence(text):
+    return text[0].upper() + text[1:] + ('' if text.endswith('.') else '.')
+
+
+def _startup_only():
+    return [name for name, s in SETTINGS.items() if s.startup_only]
+
+
+def params_yaml() -> str:
+    """Return the text of params/yaw_node.yaml: every parameter with its default."""
+    lines = [
+        '# yaw_node parameters, every one with its default. Generated from the settings table',
+        '# (fuzzy_yaw_ros/live/settings.py): python -m fuzzy_yaw_ros.node_interface --write.',
+        '# Keyed /** so that they apply to the node under any name and namespace (one UAV per',
+        '# namespace):',
+        '#   ros2 run fuzzy_yaw_ros yaw_node --ros-args -r __ns:=/uav1 --params-file '
+        'params/yaw_node.yaml',
+        '#',
+        '# Output convention: yaw_correction (std_msgs/msg/Float64) is by default REP-103,',
+        '# radians, positive = turn LEFT (CCW), i.e. -radians(theta) where theta is the',
+        "# model's bearing in degrees, positive = target to the RIGHT (docs/conventions.md).",
+        '#',
+        '# Endpoints (relative names: remap them, e.g. -r detections:=/camera/boxes;',
+        '# namespaces apply), docs/node.md:',
+    ]
+    for e in endpoints():
+        lines.append(f'#   {e.direction} {e.name}: {e.msgtype}' + (f'; {e.qos}' if e.qos else ''))
+    lines += [
+        f'# With input_qos: reliable the inputs are reliable, keep last {RELIABLE_INPUT_DEPTH}.',
+        '# Set at startup only (a later set to the same value succeeds, to another is refused):',
+        f'# {", ".join(_startup_only())}.',
+        '/**:',
+        '  ros__parameters:',
+    ]
+    for name, s in SETTINGS.items():
+        lines += textwrap.wrap(_sentence(s.description), 88, initial_indent='    # ',
+                               subsequent_indent='    # ')
+        value = yaml.safe_dump({name: s.default}, default_flow_style=False).strip()
+        lines.append(f'    {value}')
+    return '\n'.join(lines) + '\n'
+
+
+def _cell(text):
+    return str(text).replace('|', '\\|')
+
+
+def endpoints_markdown() -> str:
+    """Return the endpoint table of docs/node.md."""
+    rows = ['| | name | type | QoS | what |', '|---|---|---|---|---|']
+    rows += [f'| {e.direction} | `{e.name}` | `{e.msgtype}` | {e.qos or "—"} | {_cell(e.what)} |'
+             for e in endpoints()]
+    return '\n'.join(rows) + '\n'
+
+
+def _allowed(s):
+    if s.choices:
+        return ' \\| '.join(f'`{c}`' for c in s.choices)
+    bounds = s.float_range or s.int_range
+    return f'{bounds[0]:g} .. {bounds[1]:g}' if bounds else '—'
+
+
+def parameters_markdown() -> str:
+    """Return the parameter table of docs/node.md."""
+    rows = ['| parameter | default | allowed | startup only | what it does |',
+            '|---|---|---|---|---|']
+    for name, s in SETTINGS.items():
+        default = yaml.safe_dump(s.default, default_flow_style=True).strip()
+        default = default.removesuffix('\n...').removesuffix('...').strip()
+        rows.append(f'| `{name}` | `{default}` | {_allowed(s)} | '
+                    f'{"yes" if s.startup_only else ""} | {_cell(_sentence(s.description))} |')
+    return '\n'.join(rows) + '\n'
+
+
+BEGIN = '<!-- generated: {} (python -m fuzzy_yaw_ros.node_interface --write) -->\n'
+END = '<!-- end of generated {} -->\n'
+TABLES = {'endpoints': endpoints_markdown, 'parameters': parameters_markdown}
+
+
+def with_tables(text: str) -> str:
+    """Return the markdown `text` with each generated table between its markers made anew."""
+    for key, make in TABLES.items():
+        begin, end = BEGIN.format(key), END.format(key)
+        head, found, rest = text.partition(begin)
+        if not found:
+            raise ValueError(f'no {begin.strip()} marker')
+        _, found, tail = rest.partition(end)
+        if not found:
+            raise ValueError(f'no {end.strip()} marker')
+        text = head + begin + make() + end + tail
+    return text
+
+
+def main(argv=None) -> int:
+    """Check (no arguments) or rewrite (--write) the generated files; 1 when one is stale."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv not in ([], ['--write']):
+        print('usage: python -m fuzzy_yaw_ros.node_interface [--write]', file=sys.stderr)
+        return 2
+    write = argv == ['--write']
+    wanted = {PARAMS_FILE: params_yaml(), DOC_FILE: with_tables(DOC_FILE.read_text())}
+    stale = [path for path, text in wanted.items() if path.read_text() != text]
+    for path in stale:
+        if write:
+            path.write_text(wanted[path])
+        print(f'{path.relative_to(REPO)}: {"rewritten" if write else "out of date"}')
+    return 1 if stale and not write else 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
