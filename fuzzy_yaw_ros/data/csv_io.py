@@ -122,6 +122,32 @@ def _fmt(arr, i):
 
 def read_samples_csv(path: str | os.PathLike, require_labels: bool = True) -> Samples:
     """Read a samples CSV; raise DataFileError naming file, line and column."""
+    fieldnames, rows, lines = _read_rows(path)
+    names = [f.strip() for f in fieldnames]
+    has_box, has_feat = _check_header(path, names, require_labels, rows)
+    for line, r in zip(lines, rows):
+        if None in r:  # more fields than names: shifted columns, or a decimal comma
+            raise DataFileError(f'{path}: line {line}: {len(fieldnames) + len(r[None])} fields, '
+                                f'the header has {len(fieldnames)}')
+    rows = [{k.strip(): v for k, v in r.items()} for r in rows]
+    if has_box and has_feat and not any((r[c] or '').strip() for r in rows for c in BOX_COLUMNS):
+        has_box = False  # written by write_samples_csv from samples known by features only
+    column = _column_reader(path, rows, lines)
+    boxes = image_size = None
+    if has_box:
+        boxes, image_size, feats = _box_features(path, lines, column, has_feat)
+    else:
+        feats = _given_features(path, names, lines, column, len(rows))
+    yaw = column(LABEL) if LABEL in names and require_labels else (
+        column(LABEL, optional=True) if LABEL in names else None)
+    stamp = column('stamp', optional=True) if 'stamp' in names else None
+    cameras, camera_index = read_camera_columns(path, names, lines, image_size, column, rows)
+    return Samples(feats, yaw, boxes, image_size, stamp, str(path), rows, names,
+                   cameras=cameras, camera_index=camera_index)
+
+
+def _read_rows(path):
+    """(fieldnames, rows, the line each row ends on) of a CSV file; blank lines are skipped."""
     try:
         # utf-8-sig: a byte-order mark (spreadsheets write one) is not part of the first name.
         with open(path, newline='', encoding='utf-8-sig') as handle:
@@ -129,7 +155,7 @@ def read_samples_csv(path: str | os.PathLike, require_labels: bool = True) -> Sa
             fieldnames = reader.fieldnames
             if not fieldnames:
                 raise DataFileError(f'{path}: no header line (empty file or empty first line)')
-            rows, lines = [], []  # lines: where each row ends (blank lines are skipped)
+            rows, lines = [], []
             for row in reader:
                 rows.append(row)
                 lines.append(reader.line_num)
@@ -139,7 +165,11 @@ def read_samples_csv(path: str | os.PathLike, require_labels: bool = True) -> Sa
         raise DataFileError(f'{path}: not a UTF-8 text CSV file') from None
     except csv.Error as exc:
         raise DataFileError(f'{path}: malformed CSV: {exc}') from None
-    names = [f.strip() for f in fieldnames]
+    return fieldnames, rows, lines
+
+
+def _check_header(path, names, require_labels, rows):
+    """(has the box columns, has the feature columns), or DataFileError naming what lacks."""
     twice = [c for c in COLUMNS + CAMERA_COLUMNS + LENS_COLUMNS if names.count(c) > 1]
     if twice:
         raise DataFileError(f'{path}: line 1: column(s) named twice: {",".join(twice)}')
@@ -155,14 +185,11 @@ def read_samples_csv(path: str | os.PathLike, require_labels: bool = True) -> Sa
         raise DataFileError(f'{path}: missing column: {LABEL}')
     if not rows:
         raise DataFileError(f'{path}: no data rows')
-    for line, r in zip(lines, rows):
-        if None in r:  # more fields than names: shifted columns, or a decimal comma
-            raise DataFileError(f'{path}: line {line}: {len(fieldnames) + len(r[None])} fields, '
-                                f'the header has {len(fieldnames)}')
-    rows = [{k.strip(): v for k, v in r.items()} for r in rows]
-    if has_box and has_feat and not any((r[c] or '').strip() for r in rows for c in BOX_COLUMNS):
-        has_box = False  # written by write_samples_csv from samples known by features only
+    return has_box, has_feat
 
+
+def _column_reader(path, rows, lines):
+    """Return column(name, optional=False): one column's finite numbers (NaN: empty, optional)."""
     def column(name, optional=False):
         values = np.empty(len(rows))
         for i, r in enumerate(rows):
@@ -182,53 +209,54 @@ def read_samples_csv(path: str | os.PathLike, require_labels: bool = True) -> Sa
                                     f'non-finite value {text.strip()!r}')
             values[i] = v
         return values
+    return column
 
-    boxes = image_size = None
-    if has_box:
-        boxes = np.column_stack([column(c) for c in ('x1', 'y1', 'x2', 'y2')])
-        image_size = np.column_stack([column('image_width'), column('image_height')])
-        try:
-            feats = box_features(boxes, image_size[:, 0], image_size[:, 1])
-        except InputError as exc:
-            col = f', column {exc.column}' if exc.column else ''
-            raise DataFileError(f'{path}: line {lines[exc.row]}{col}: {exc}') from None
-        if has_feat:
-            for j, name in ((0, 'c_x'), (2, 'area'), (3, 'aspect_ratio')):
-                given = column(name)
-                tol = _AGREE_TOL * np.maximum(1.0, np.abs(feats[:, j]))
-                bad = np.abs(given - feats[:, j]) > tol
-                if bad.any():
-                    i = int(np.flatnonzero(bad)[0])
-                    raise DataFileError(f'{path}: line {lines[i]}, column {name}: '
-                                        f'{float(given[i])!r} does not match the box '
-                                        f'({float(feats[i, j])!r})')
-    else:
-        feats = np.column_stack([column('c_x'), column('c_y', optional=True) if 'c_y' in names
-                                 else np.full(len(rows), np.nan),
-                                 column('area'), column('aspect_ratio')])
-        for j, name in ((2, 'area'), (3, 'aspect_ratio')):
-            bad = feats[:, j] <= 0
-            if bad.any():
-                i = int(np.flatnonzero(bad)[0])
-                raise DataFileError(f'{path}: line {lines[i]}, column {name}: must be positive '
-                                    f'(degenerate box), got {float(feats[i, j])!r}')
-        # What box_features can give: the models' outputs stay finite on these.
-        reach = 1 + 2 * OUTSIDE_TOLERANCE
-        for j, name, low, high in ((0, 'c_x', -OUTSIDE_TOLERANCE, 1 + OUTSIDE_TOLERANCE),
-                                   (2, 'area', 0.0, reach * reach),
-                                   (3, 'aspect_ratio', 1 / MAX_ASPECT_RATIO, MAX_ASPECT_RATIO)):
-            bad = (feats[:, j] < low) | (feats[:, j] > high)
+
+def _box_features(path, lines, column, has_feat):
+    """(boxes, image_size, features) from the box columns; given features must agree."""
+    boxes = np.column_stack([column(c) for c in ('x1', 'y1', 'x2', 'y2')])
+    image_size = np.column_stack([column('image_width'), column('image_height')])
+    try:
+        feats = box_features(boxes, image_size[:, 0], image_size[:, 1])
+    except InputError as exc:
+        col = f', column {exc.column}' if exc.column else ''
+        raise DataFileError(f'{path}: line {lines[exc.row]}{col}: {exc}') from None
+    if has_feat:
+        for j, name in ((0, 'c_x'), (2, 'area'), (3, 'aspect_ratio')):
+            given = column(name)
+            tol = _AGREE_TOL * np.maximum(1.0, np.abs(feats[:, j]))
+            bad = np.abs(given - feats[:, j]) > tol
             if bad.any():
                 i = int(np.flatnonzero(bad)[0])
                 raise DataFileError(f'{path}: line {lines[i]}, column {name}: '
-                                    f'{float(feats[i, j])!r} is outside {low:g}..{high:g} '
-                                    f'(no box in the image gives it)')
-    yaw = column(LABEL) if LABEL in names and require_labels else (
-        column(LABEL, optional=True) if LABEL in names else None)
-    stamp = column('stamp', optional=True) if 'stamp' in names else None
-    cameras, camera_index = read_camera_columns(path, names, lines, image_size, column, rows)
-    return Samples(feats, yaw, boxes, image_size, stamp, str(path), rows, names,
-                   cameras=cameras, camera_index=camera_index)
+                                    f'{float(given[i])!r} does not match the box '
+                                    f'({float(feats[i, j])!r})')
+    return boxes, image_size, feats
+
+
+def _given_features(path, names, lines, column, n):
+    """Return the features of a CSV without boxes, checked to be what some box can give."""
+    feats = np.column_stack([column('c_x'), column('c_y', optional=True) if 'c_y' in names
+                             else np.full(n, np.nan),
+                             column('area'), column('aspect_ratio')])
+    for j, name in ((2, 'area'), (3, 'aspect_ratio')):
+        bad = feats[:, j] <= 0
+        if bad.any():
+            i = int(np.flatnonzero(bad)[0])
+            raise DataFileError(f'{path}: line {lines[i]}, column {name}: must be positive '
+                                f'(degenerate box), got {float(feats[i, j])!r}')
+    # What box_features can give: the models' outputs stay finite on these.
+    reach = 1 + 2 * OUTSIDE_TOLERANCE
+    for j, name, low, high in ((0, 'c_x', -OUTSIDE_TOLERANCE, 1 + OUTSIDE_TOLERANCE),
+                               (2, 'area', 0.0, reach * reach),
+                               (3, 'aspect_ratio', 1 / MAX_ASPECT_RATIO, MAX_ASPECT_RATIO)):
+        bad = (feats[:, j] < low) | (feats[:, j] > high)
+        if bad.any():
+            i = int(np.flatnonzero(bad)[0])
+            raise DataFileError(f'{path}: line {lines[i]}, column {name}: '
+                                f'{float(feats[i, j])!r} is outside {low:g}..{high:g} '
+                                f'(no box in the image gives it)')
+    return feats
 
 
 def write_samples_csv(path: str | os.PathLike, samples: Samples) -> None:

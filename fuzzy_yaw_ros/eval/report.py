@@ -151,25 +151,37 @@ def _md_table(header, rows, text_columns=1):
 
 def report_markdown(result, meta, qualitative_rows, figures):
     """DIR/report.md: protocol, tables beside the paper's, per-split numbers, figures."""
-    p = result['protocol']
     models = list(result['summary'])
-    summary = result['summary']
-    rep = p['representative_split']
-    out = ['# fuzzy-yaw benchmark report', '',
-           f"Data: `{meta['source']}` — {p['n_samples']} labelled detections. "
-           f'Package fuzzy_yaw_ros {__version__}.', '',
-           f"Protocol: {p['splits']} randomized 70/30 split(s); split k uses seed "
-           f"`{p['seed']} + k` (seeds {', '.join(map(str, p['split_seeds']))}), "
-           f"{p['n_train']} train / {p['n_test']} test rows each. Every normalization, "
-           'membership and scaler parameter is fitted on the train split only; side '
-           "consistency uses the train split's median of c_x for every model. Values are "
-           f"mean ± std over splits (std with ddof={p['summary_std_ddof']}).", '',
-           '> **The data differ.** The "paper" rows are the numbers published in the paper, '
-           'measured on its own VICON-labelled dataset (N = 6169) and hardware. The "this run" '
-           'rows are measured here on the data named above. Only the pattern is comparable, '
-           'not the values.', '']
+    out = (_intro_section(result, meta) + _accuracy_section(result, models)
+           + _cost_section(result, models) + _splits_section(result, models)
+           + _hyper_section(result, models) + _figures_section(result, figures))
+    if qualitative_rows:
+        out += _qualitative_section(qualitative_rows, figures)
+    out += ['---', f'Paper numbers: {PAPER_SOURCE}.', '']
+    return '\n'.join(out)
 
-    out += ['## Accuracy (paper Tables 1 and 3)', '']
+
+def _intro_section(result, meta):
+    """Return the title, the data and the protocol lines."""
+    p = result['protocol']
+    return ['# fuzzy-yaw benchmark report', '',
+            f"Data: `{meta['source']}` — {p['n_samples']} labelled detections. "
+            f'Package fuzzy_yaw_ros {__version__}.', '',
+            f"Protocol: {p['splits']} randomized 70/30 split(s); split k uses seed "
+            f"`{p['seed']} + k` (seeds {', '.join(map(str, p['split_seeds']))}), "
+            f"{p['n_train']} train / {p['n_test']} test rows each. Every normalization, "
+            'membership and scaler parameter is fitted on the train split only; side '
+            "consistency uses the train split's median of c_x for every model. Values are "
+            f"mean ± std over splits (std with ddof={p['summary_std_ddof']}).", '',
+            '> **The data differ.** The "paper" rows are the numbers published in the paper, '
+            'measured on its own VICON-labelled dataset (N = 6169) and hardware. The "this run" '
+            'rows are measured here on the data named above. Only the pattern is comparable, '
+            'not the values.', '']
+
+
+def _accuracy_section(result, models):
+    """Return the accuracy table, each model beside the paper's numbers."""
+    summary = result['summary']
     header = ['Model', 'Numbers'] + [c[1] for c in ACCURACY_COLUMNS]
     rows = []
     for m in models:
@@ -177,23 +189,32 @@ def report_markdown(result, meta, qualitative_rows, figures):
                     [_pm(summary[m][k], d) for k, _, d in ACCURACY_COLUMNS])
         paper = PAPER_ACCURACY.get(m, {})       # the paper has no pinhole baseline
         rows.append(['', 'paper'] + [_pm(paper.get(k), d) for k, _, d in ACCURACY_COLUMNS])
-    out += [_md_table(header, rows, text_columns=2), '']
+    return ['## Accuracy (paper Tables 1 and 3)', '', _md_table(header, rows, text_columns=2),
+            '']
 
-    out += ['## Computational cost (paper Table 4)', '',
-            'Fit: one wall-clock interval around `fit(X_train, y_train)`. Inference: the '
-            'whole test split predicted in one batch call, repeated (at least 3 times and '
-            f"{p['min_timing_s']:g} s), median run divided by the test size. Same timer and "
-            'procedure for every model. Timings depend on the machine and on its load.', '']
+
+def _cost_section(result, models):
+    """Return the fit and inference timing table beside the paper's."""
+    p, summary = result['protocol'], result['summary']
+    out = ['## Computational cost (paper Table 4)', '',
+           'Fit: one wall-clock interval around `fit(X_train, y_train)`. Inference: the '
+           'whole test split predicted in one batch call, repeated (at least 3 times and '
+           f"{p['min_timing_s']:g} s), median run divided by the test size. Same timer and "
+           'procedure for every model. Timings depend on the machine and on its load.', '']
     header = ['Model', 'Main structure', 'Fit (s) this run', 'Fit (s) paper',
               'Inference/sample (ms) this run', 'Inference/sample (ms) paper']
     rows = [[model_label(m), model_structure(m), _pm(summary[m]['fit_s'], 3),
              _pm(PAPER_TIMING.get(m, {}).get('fit_s'), 3),
              _pm(summary[m]['infer_ms_per_sample'], 6),
              _pm(PAPER_TIMING.get(m, {}).get('infer_ms_per_sample'), 6)] for m in models]
-    out += [_md_table(header, rows, text_columns=2), '']
+    return out + [_md_table(header, rows, text_columns=2), '']
 
-    out += ['## Every split', '', 'MAE (deg) per split; the representative split '
-            f'(used for the figures) is split {rep} (seed {result["splits"][rep]["seed"]}).', '']
+
+def _splits_section(result, models):
+    """Return the MAE of every split, and the Sugeno ranks."""
+    rep = result['protocol']['representative_split']
+    out = ['## Every split', '', 'MAE (deg) per split; the representative split '
+           f'(used for the figures) is split {rep} (seed {result["splits"][rep]["seed"]}).', '']
     header = ['Model'] + [f"split {s['index']} (seed {s['seed']})" for s in result['splits']]
     rows = [[model_label(m)] + [f"{s['models'][m]['mae']:.4f}" for s in result['splits']]
             for m in models]
@@ -202,48 +223,58 @@ def report_markdown(result, meta, qualitative_rows, figures):
         ranks = [s['models']['sugeno']['rank'] for s in result['splits']]
         out += [f'Takagi–Sugeno least-squares rank per split: {", ".join(map(str, ranks))} '
                 '(of 108; below 108 the minimum-norm solution is used).', '']
+    return out
 
-    out += ['## Hyper-parameters', '',
-            'The paper gives none for the baselines; these are fixed (docs/benchmark.md).', '']
-    out += [_md_table(['Model', 'Setting'],
+
+def _hyper_section(result, models):
+    """Return the hyper-parameter table."""
+    return ['## Hyper-parameters', '',
+            'The paper gives none for the baselines; these are fixed (docs/benchmark.md).', '',
+            _md_table(['Model', 'Setting'],
                       [[model_label(m), result['models'][m]['hyperparameters']]
                        for m in models], text_columns=2), '']
 
-    if figures:
-        out += ['## Figures (representative split)', '']
-        split = result['splits'][rep]
-        for m, fig_no in (('mamdani', '2 and 3'), ('sugeno', '4 and 5')):
-            if f'{m}_scatter' not in figures:
-                continue
-            this = split['models'][m]
-            paper = PAPER_REPRESENTATIVE[m]
-            out += [f'### {model_label(m)} (paper Figures {fig_no})', '',
-                    f"This split: MAE {this['mae']:.3f}, RMSE {this['rmse']:.3f}, MAXAE "
-                    f"{this['maxae']:.3f} deg, Acc±1 {this['acc_1']:.1f}%, Acc±3 "
-                    f"{this['acc_3']:.1f}%, Acc±5 {this['acc_5']:.1f}%. Paper's "
-                    f"representative split: MAE {paper['mae']:.3f}, RMSE {paper['rmse']:.3f}, "
-                    f"MAXAE {paper['maxae']:.3f} deg, Acc±1 {paper['acc_1']:.1f}%, Acc±3 "
-                    f"{paper['acc_3']:.1f}%, Acc±5 {paper['acc_5']:.1f}%.", '',
-                    f"![{model_label(m)} predicted vs true]({figures[f'{m}_scatter']}) "
-                    f"![{model_label(m)} error histogram]({figures[f'{m}_errors']})", '']
-        if 'memberships' in figures:
-            out += ['### Fitted membership functions', '',
-                    f"![membership functions]({figures['memberships']})", '']
-    if qualitative_rows:
-        out += ['### Qualitative examples (paper Figure 6 and Table 2)', '',
-                'Left / centre / right: the test detections whose true yaw is nearest the '
-                "10th percentile, 0° and the 90th percentile of the split's test labels. No "
-                'images are recorded, so each box is drawn on a grey canvas of its image size.',
-                '', f"![qualitative examples]({figures['qualitative']})", '']
-        header = ['Frame', 'Side', 'True (deg)', 'Mamdani (deg)', 'Abs. error Mamdani',
-                  'Sugeno (deg)', 'Abs. error Sugeno', 'Abs. error Mamdani (paper)',
-                  'Abs. error Sugeno (paper)']
-        rows = [[str(r['frame']), r['side'], f"{r['true_deg']:+.2f}", f"{r['mamdani_deg']:+.2f}",
-                 f"{r['abs_err_mamdani']:.2f}", f"{r['sugeno_deg']:+.2f}",
-                 f"{r['abs_err_sugeno']:.2f}", f"{pp['abs_err_mamdani']:.2f}",
-                 f"{pp['abs_err_sugeno']:.2f}"]
-                for r, pp in zip(qualitative_rows, PAPER_QUALITATIVE)]
-        out += [_md_table(header, rows, text_columns=2), '',
-                "The paper's frames are its own recordings; only the layout matches.", '']
-    out += ['---', f'Paper numbers: {PAPER_SOURCE}.', '']
-    return '\n'.join(out)
+
+def _figures_section(result, figures):
+    """Return the figures of the representative split, with its numbers and the paper's."""
+    if not figures:
+        return []
+    out = ['## Figures (representative split)', '']
+    split = result['splits'][result['protocol']['representative_split']]
+    for m, fig_no in (('mamdani', '2 and 3'), ('sugeno', '4 and 5')):
+        if f'{m}_scatter' not in figures:
+            continue
+        this = split['models'][m]
+        paper = PAPER_REPRESENTATIVE[m]
+        out += [f'### {model_label(m)} (paper Figures {fig_no})', '',
+                f"This split: MAE {this['mae']:.3f}, RMSE {this['rmse']:.3f}, MAXAE "
+                f"{this['maxae']:.3f} deg, Acc±1 {this['acc_1']:.1f}%, Acc±3 "
+                f"{this['acc_3']:.1f}%, Acc±5 {this['acc_5']:.1f}%. Paper's "
+                f"representative split: MAE {paper['mae']:.3f}, RMSE {paper['rmse']:.3f}, "
+                f"MAXAE {paper['maxae']:.3f} deg, Acc±1 {paper['acc_1']:.1f}%, Acc±3 "
+                f"{paper['acc_3']:.1f}%, Acc±5 {paper['acc_5']:.1f}%.", '',
+                f"![{model_label(m)} predicted vs true]({figures[f'{m}_scatter']}) "
+                f"![{model_label(m)} error histogram]({figures[f'{m}_errors']})", '']
+    if 'memberships' in figures:
+        out += ['### Fitted membership functions', '',
+                f"![membership functions]({figures['memberships']})", '']
+    return out
+
+
+def _qualitative_section(qualitative_rows, figures):
+    """Return the qualitative examples beside the paper's Table 2."""
+    out = ['### Qualitative examples (paper Figure 6 and Table 2)', '',
+           'Left / centre / right: the test detections whose true yaw is nearest the '
+           "10th percentile, 0° and the 90th percentile of the split's test labels. No "
+           'images are recorded, so each box is drawn on a grey canvas of its image size.',
+           '', f"![qualitative examples]({figures['qualitative']})", '']
+    header = ['Frame', 'Side', 'True (deg)', 'Mamdani (deg)', 'Abs. error Mamdani',
+              'Sugeno (deg)', 'Abs. error Sugeno', 'Abs. error Mamdani (paper)',
+              'Abs. error Sugeno (paper)']
+    rows = [[str(r['frame']), r['side'], f"{r['true_deg']:+.2f}", f"{r['mamdani_deg']:+.2f}",
+             f"{r['abs_err_mamdani']:.2f}", f"{r['sugeno_deg']:+.2f}",
+             f"{r['abs_err_sugeno']:.2f}", f"{pp['abs_err_mamdani']:.2f}",
+             f"{pp['abs_err_sugeno']:.2f}"]
+            for r, pp in zip(qualitative_rows, PAPER_QUALITATIVE)]
+    return out + [_md_table(header, rows, text_columns=2), '',
+                  "The paper's frames are its own recordings; only the layout matches.", '']
