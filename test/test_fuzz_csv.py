@@ -26,6 +26,7 @@ import re
 
 from fuzzing import BOXES, byte_mutation, FIXTURES_OK, note, offsets, predict_finite, Quiet, YAW
 from fuzzy_yaw_ros.core import box_features
+from fuzzy_yaw_ros.data.cameras import CAMERA_COLUMNS
 from fuzzy_yaw_ros.data.csv_io import (BOX_COLUMNS, COLUMNS, read_samples_csv, Samples,
                                        write_samples_csv)
 from fuzzy_yaw_ros.errors import DataFileError
@@ -163,7 +164,7 @@ def test_header_mutations(valid_csv, scratch, data):
             r.append(data.draw(st.sampled_from([r[j], '1.0', ''])))
     elif op == 'extra':
         name = data.draw(st.text(st.characters(blacklist_categories=['Cs']), max_size=8).filter(
-            lambda n: n.strip() not in COLUMNS), label='extra name')
+            lambda n: n.strip() not in COLUMNS + CAMERA_COLUMNS), label='extra name')
         header.insert(j, name)
         for r in rows:
             r.insert(j, data.draw(_BAD_CELLS))
