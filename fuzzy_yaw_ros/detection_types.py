@@ -51,7 +51,7 @@ def candidates_from_detections(msg) -> list[Candidate]:
     and trainer choose the same target; a detection without results is one
     candidate of class '' and score 0.
     """
-    out = []
+    out: list[Candidate] = []
     for det in msg.detections:
         b = det.bbox
         cx, cy = b.center.position.x, b.center.position.y

@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The annotations of core and data hold: mypy checks them (setup.cfg, [mypy])."""
+"""The annotations of the package hold: mypy checks it all (setup.cfg, [mypy])."""
 
 from pathlib import Path
 import subprocess
@@ -23,7 +23,7 @@ from optional import need
 REPO = Path(__file__).resolve().parents[1]
 
 
-def test_core_and_data_pass_the_type_checker():
+def test_the_package_passes_the_type_checker():
     need('mypy')
     proc = subprocess.run([sys.executable, '-m', 'mypy', '--config-file', 'setup.cfg'],
                           cwd=REPO, capture_output=True, text=True, timeout=300)

@@ -45,7 +45,7 @@ LOST_CHECK_S = 0.05        # the node's target-timeout timer period
 class _ModelStandIn:
     """What the node's pipeline asks of a model besides predict_one."""
 
-    provenance = {}
+    provenance: dict = {}
     label_mode = 'relative'  # its bearings are in model space (core.conventions)
     train_out_of_range_fraction_ = None   # no training set: its own share is unknown
 
