@@ -23,7 +23,7 @@ results into messages, parameters and diagnostics.
 Endpoints, QoS and parameters: docs/node.md, generated from node_interface.py (the
 endpoints), detection_types.py (the inputs) and live/settings.py (the parameters).
 
-Defined behaviour under faults (tested in test/test_node_faults.py, README "Reliability"):
+Defined behaviour under faults (tested in test/test_node_faults.py, docs/node.md):
 the stamp rules, target loss and output shaping are the pipeline's (see fuzzy_yaw_ros.live).
 - the node clock (ROS time, sim time included) jumping is counted (clock_jumps); the target
   timeout and the timers run on the steady clock, so no clock jump fakes or hides a loss.
