@@ -189,8 +189,8 @@ def scene_from_args(args):
         'false_positive_rate': args.false_positive_rate}
 
 
-def config_from_args(args):
-    """Return SimConfig from the parsed `simulate` arguments."""
+def sim_config_from_args(args):
+    """Return SimConfig from the `simulate` arguments (a recording's: sources.config_from_args)."""
     scene = scene_from_args(args)
     if not math.isfinite(args.uav_heading_drift_deg_s):
         raise SettingsError('numeric options must be finite')
@@ -205,7 +205,7 @@ def config_from_args(args):
 
 
 def cmd_simulate(args):
-    cfg = config_from_args(args)
+    cfg = sim_config_from_args(args)
     sim = simulate(cfg)
     counts = write_bag(sim, args.out, args.storage, args.compression, args.force,
                        progress=terminal_progress(), tf_static=args.tf_static)
