@@ -23,7 +23,6 @@ or a complete new one, never half of one.
 """
 
 import argparse
-import importlib
 import json
 import os
 import signal
@@ -42,6 +41,7 @@ from .core.metrics import format_metrics
 from .core.rules import antecedent_text
 from .core.training_range import (outside_inputs_text, outside_one, outside_rows, outside_text,
                                   train_fraction_text)
+from .data import commands as data_commands
 from .data.cameras import (distinct_cameras_text, dropped_rays_text,
                            is_camera_model, mismatch_text, model_cameras, own_camera,
                            predict_samples, sample_cameras, sample_inputs,
@@ -51,15 +51,15 @@ from .data.csv_io import read_samples_csv, write_rows_csv
 from .data.digest import sha256_of
 from .data.sources import add_source_arguments, load_samples, SAMPLE_INPUTS
 from .errors import FuzzyYawError
+from .eval import commands as eval_commands, transfer
 from .eval.protocol import split_indices
+from .ros import commands as ros_commands, fly_command
 
 CONVENTION = conventions.SUMMARY[conventions.RELATIVE]
 
 # Modules that add their own subcommands: each has register(subparsers).
 # They must not import rclpy (or other heavy modules) at import time.
-EXTRA_COMMAND_MODULES = ('fuzzy_yaw_ros.eval.commands', 'fuzzy_yaw_ros.ros.fly_command',
-                         'fuzzy_yaw_ros.eval.transfer',
-                         'fuzzy_yaw_ros.data.commands', 'fuzzy_yaw_ros.ros.commands')
+EXTRA_COMMAND_MODULES = (eval_commands, fly_command, transfer, data_commands, ros_commands)
 
 
 def _fit_model(kind, features, samples, camera_inputs=None):
@@ -363,8 +363,8 @@ def build_parser():
     _add_camera_arguments(p)
     p.set_defaults(func=cmd_explain)
 
-    for name in EXTRA_COMMAND_MODULES:
-        importlib.import_module(name).register(sub)
+    for module in EXTRA_COMMAND_MODULES:
+        module.register(sub)
     return parser
 
 
