@@ -36,6 +36,11 @@ from .msgtypes import CAMERA_INFO, YAW_STAMPED
 CAMERA_INFO_TOPIC = 'camera/camera_info'
 YAW_TOPIC = 'yaw_correction'
 YAW_STAMPED_TOPIC = 'yaw_correction_stamped'
+# With prediction: true (ros/prediction_io.py uses these names).
+IMU_TOPIC = 'imu'
+ODOM_TOPIC = 'odom'
+COMMAND_TOPIC = 'yaw_rate_command'
+CAPTURE_STAMP_TOPIC = 'yaw_correction_capture_stamp'
 SENSOR_QOS = 'sensor data: best effort, keep last 5, volatile'
 OUTPUT_QOS = 'reliable, keep last 10, volatile'
 REPO = Path(__file__).resolve().parents[1]
@@ -69,6 +74,15 @@ def endpoints() -> list[Endpoint]:
         Endpoint('pub', YAW_STAMPED_TOPIC, YAW_STAMPED, OUTPUT_QOS,
                  'the yaw as a rotation about z of stamped_frame_id (REP-103, radians), '
                  "stamped with the detection's capture stamp (publish_stamped)"),
+        Endpoint('sub', IMU_TOPIC, 'sensor_msgs/msg/Imu', SENSOR_QOS,
+                 'the gyro (angular_velocity.z) for prediction (prediction)'),
+        Endpoint('sub', ODOM_TOPIC, 'nav_msgs/msg/Odometry', SENSOR_QOS,
+                 'or the gyro from odometry (twist.twist.angular.z) (prediction)'),
+        Endpoint('pub', COMMAND_TOPIC, 'geometry_msgs/msg/TwistStamped', 'reliable, keep last 10',
+                 'the yaw-rate command, twist.angular.z rad/s, REP-103 (prediction)'),
+        Endpoint('pub', CAPTURE_STAMP_TOPIC, 'sensor_msgs/msg/TimeReference',
+                 'reliable, keep last 10', "the detection's capture stamp of each output "
+                 '(prediction)'),
         Endpoint('pub', '/diagnostics', 'diagnostic_msgs/msg/DiagnosticArray',
                  'reliable, keep last 10', 'one status at 1 Hz'),
         Endpoint('srv', '~/reload_model', 'std_srvs/srv/Trigger', '',

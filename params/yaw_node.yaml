@@ -15,11 +15,15 @@
 #   sub camera/camera_info: sensor_msgs/msg/CameraInfo; sensor data: best effort, keep last 5, volatile
 #   pub yaw_correction: std_msgs/msg/Float64; reliable, keep last 10, volatile
 #   pub yaw_correction_stamped: geometry_msgs/msg/QuaternionStamped; reliable, keep last 10, volatile
+#   sub imu: sensor_msgs/msg/Imu; sensor data: best effort, keep last 5, volatile
+#   sub odom: nav_msgs/msg/Odometry; sensor data: best effort, keep last 5, volatile
+#   pub yaw_rate_command: geometry_msgs/msg/TwistStamped; reliable, keep last 10
+#   pub yaw_correction_capture_stamp: sensor_msgs/msg/TimeReference; reliable, keep last 10
 #   pub /diagnostics: diagnostic_msgs/msg/DiagnosticArray; reliable, keep last 10
 #   srv ~/reload_model: std_srvs/srv/Trigger
 # With input_qos: reliable the inputs are reliable, keep last 1000.
 # Set at startup only (a later set to the same value succeeds, to another is refused):
-# detection_type, input_qos, publish_stamped, executor.
+# detection_type, input_qos, publish_stamped, prediction.
 /**:
   ros__parameters:
     # Model JSON file; empty = the shipped params/sugeno_camera.json (needs a calibrated
@@ -79,27 +83,25 @@
     # Seconds: drop detections whose stamp is older than this against the node clock
     # (use_sim_time applies); 0 disables.
     max_detection_age: 0.0
-    # Prediction (docs/prediction.md): publish the bearing predicted for the publish
-    # time (a constant-velocity tracker on the detections, the UAV's yaw between capture
-    # and now from the gyro of `imu` sensor_msgs/Imu or `odom` nav_msgs/Odometry), and
-    # yaw_rate_command (geometry_msgs/TwistStamped, twist.angular.z rad/s, REP-103).
-    # The stamped outputs then carry the publish time; yaw_correction_capture_stamp
-    # (sensor_msgs/TimeReference) maps it to the detection's capture stamp. Startup only.
+    # Publish the bearing predicted for the publish time (a tracker on the detections
+    # and the gyro of imu/odom) instead of the one at capture; stamped outputs then
+    # carry the publish time and yaw_correction_capture_stamp the capture stamp; also
+    # publishes yaw_rate_command.
     prediction: false
-    # Predict this much beyond the publish time (the autopilot's latency), seconds.
+    # Predict this many seconds beyond the publish time (the autopilot's own latency).
     prediction_lead_s: 0.0
-    # Never extrapolate further than this past the capture stamp (seconds; counted).
+    # Never extrapolate further than this many seconds past the capture stamp (counted).
     prediction_max_horizon_s: 0.3
-    # Tracker: the bearing's acceleration (deg/s^2) and one frame's error (deg).
+    # Tracker: the target bearing's acceleration (deg/s^2, process noise).
     prediction_accel_deg_s2: 60.0
+    # Tracker: one frame's bearing error (deg, 1 sigma).
     prediction_meas_deg: 0.5
-    # yaw_rate_command = clamp(-radians(gain * bearing + feedforward * bearing_rate)).
+    # Yaw_rate_command: 1/s per radian of predicted bearing.
     yaw_rate_gain: 4.0
+    # Yaw_rate_command: weight of the target's bearing rate (1 = follow it fully).
     yaw_rate_feedforward: 1.0
+    # Yaw_rate_command clamp (deg/s).
     max_yaw_rate_command_deg_s: 90.0
-    # On target loss: zero (one 0 command: stop turning) or silent (nothing).
+    # Yaw_rate_command on target loss: zero (one 0 command: stop turning) or silent
+    # (nothing: the autopilot holds the last).
     yaw_rate_lost_behavior: zero
-    # How the node waits for its inputs (startup only): drain = one wait set, every
-    # ready message taken per wake-up (the lighter one, docs/performance.md); single =
-    # rclpy's stock SingleThreadedExecutor.
-    executor: drain

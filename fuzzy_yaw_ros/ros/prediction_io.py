@@ -39,11 +39,8 @@ from sensor_msgs.msg import Imu, TimeReference
 from std_msgs.msg import Header
 
 from ..live import RELIABLE_INPUT_DEPTH
+from ..node_interface import CAPTURE_STAMP_TOPIC, COMMAND_TOPIC, IMU_TOPIC, ODOM_TOPIC
 
-IMU_TOPIC = 'imu'
-ODOM_TOPIC = 'odom'
-COMMAND_TOPIC = 'yaw_rate_command'
-CAPTURE_STAMP_TOPIC = 'yaw_correction_capture_stamp'
 COMMAND_FRAME = 'base_link'
 
 
