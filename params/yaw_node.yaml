@@ -23,7 +23,7 @@
 #   srv ~/reload_model: std_srvs/srv/Trigger
 # With input_qos: reliable the inputs are reliable, keep last 1000.
 # Set at startup only (a later set to the same value succeeds, to another is refused):
-# detection_type, input_qos, publish_stamped, prediction.
+# detection_type, input_qos, publish_stamped, prediction, executor.
 /**:
   ros__parameters:
     # Model JSON file; empty = the shipped params/sugeno_camera.json (needs a calibrated
@@ -105,3 +105,6 @@
     # Yaw_rate_command on target loss: zero (one 0 command: stop turning) or silent
     # (nothing: the autopilot holds the last).
     yaw_rate_lost_behavior: zero
+    # How the node waits for its inputs: drain (one wait set, every ready message taken
+    # per wake-up: the lighter one) or single (rclpy SingleThreadedExecutor).
+    executor: drain
