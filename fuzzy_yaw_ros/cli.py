@@ -48,6 +48,7 @@ from .data.cameras import (distinct_cameras_text, dropped_rays_text,
                            samples_camera_features, training_pitch, usable_camera_samples,
                            warn_if_foreign_camera)
 from .data.csv_io import read_samples_csv, write_rows_csv
+from .data.uncertainty import fit_interval, interval_metrics, interval_text
 from .data.digest import sha256_of
 from .data.sources import add_source_arguments, load_samples, SAMPLE_INPUTS
 from .errors import FuzzyYawError
@@ -56,6 +57,7 @@ from .eval.protocol import split_indices
 from .ros import commands as ros_commands, fly_command
 
 CONVENTION = conventions.SUMMARY[conventions.RELATIVE]
+MIN_CALIBRATION = 50     # samples: fewer and fit calibrates no interval
 
 # Modules that add their own subcommands: each has register(subparsers).
 # They must not import rclpy (or other heavy modules) at import time.
@@ -63,7 +65,11 @@ EXTRA_COMMAND_MODULES = (eval_commands, fly_command, transfer, data_commands, ro
 
 
 def _fit_model(kind, features, samples, camera_inputs=None):
-    """Fit `kind` on the `features` set of the samples (cameras recorded on the model)."""
+    """
+    Fit `kind` on the `features` set of the samples (cameras recorded on the model).
+
+    The model gets its 90 % interval (core.uncertainty) from out-of-fold residuals.
+    """
     cls = model_class(kind, features)
     if cls is None:
         kinds = kinds_of(features)
@@ -81,6 +87,8 @@ def _fit_model(kind, features, samples, camera_inputs=None):
                   f'same; consider --features camera', file=sys.stderr)
         inputs = samples.X
     model = cls().fit(inputs, samples.yaw_deg)
+    if len(samples) >= MIN_CALIBRATION:
+        model.interval_ = fit_interval(cls, model, inputs, samples.yaw_deg)
     model.cameras_ = cams
     return model
 
@@ -162,6 +170,7 @@ def cmd_evaluate(args):
     pred, side = predict_samples(model, samples, inputs)
     metrics = compute_metrics(samples.yaw_deg, pred, side, model.train_cx_median_,
                               to_right=conventions.TO_RIGHT[model.label_mode])
+    metrics.update(interval_metrics(model, inputs, samples.yaw_deg, pred))
     if dropped is not None:
         metrics['dropped_no_bearing'] = dropped
     with all_or_none():
@@ -182,6 +191,9 @@ def cmd_evaluate(args):
         print(f'note: {samples.label_mode} labels against a {model.label_mode} model, as asked '
               f'with --label-mode')
     print(format_metrics(metrics))
+    if 'interval_coverage_90' in metrics:
+        print(f"90% intervals: coverage {metrics['interval_coverage_90']:.3f}, mean width "
+              f"{metrics['interval_width_90_deg']:.3f} deg")
     print(_outside_line(model, inputs))
 
 
@@ -250,7 +262,11 @@ def cmd_predict(args):
     if outside_one(x[0], x[1], x[2], box):  # x[:3]: the inputs the box bounds
         print(f'note: outside the training range: {outside_inputs_text(x[:3], box, names)}; '
               f'{train_fraction_text(model.train_out_of_range_fraction_)}', file=sys.stderr)
-    print(repr(float(model.predict_one(*x))))
+    pred = float(model.predict_one(*x))
+    text = interval_text(model, x[:3], pred)     # stderr: stdout stays one number
+    if text:
+        print(f'note: {text}', file=sys.stderr)
+    print(repr(pred))
 
 
 def cmd_explain(args):

@@ -23,6 +23,8 @@ which says what to do; any other missing name, and any missing name of a
 fitted model, is a plain AttributeError. `is_fitted` is the explicit check.
 """
 
+from typing import Any
+
 from .conventions import RELATIVE
 from .features import MODEL_INPUTS
 from ..errors import NotFittedError
@@ -57,6 +59,9 @@ class YawModel:
     # Share of the training rows outside training_box() (core.training_range); None when
     # loaded from a file written before fit recorded it.
     train_out_of_range_fraction_: float | None
+    # The 90 % interval of its predictions (core.uncertainty.ConformalInterval): set by the
+    # fit command and model files that carry one; absent otherwise (getattr(..., None)).
+    interval_: Any
 
     def __init__(self):
         self.path = None

@@ -25,13 +25,16 @@ import math
 import os
 from typing import Any
 
+import numpy as np
+
 from .camera import CameraModel
 from .conventions import FILE_CONVENTION, mode_of_file_convention
 from .estimator import YawModel
 from .file_fields import FieldReader, MAX_MAGNITUDE
 from .kinds import FEATURE_SETS, kinds_of, model_class, MODEL_KINDS
 from .membership import EPS
-from .rules import TERMS
+from .rules import N_RULES, TERMS
+from .uncertainty import ConformalInterval
 from .. import __version__
 from ..atomic import atomic_write_text
 from ..errors import FuzzyYawError, ModelFileError
@@ -43,6 +46,8 @@ __all__ = ['FORMAT', 'load_model', 'MAX_MAGNITUDE', 'model_from_dict', 'model_to
 # The share of the training rows outside the training box (core.training_range), recorded at
 # fit time; optional, so files written before it load (the fraction is then unknown).
 TRAIN_FRACTION = 'train_out_of_range_fraction'
+# The 90 % interval (core.uncertainty); optional: files without it load, with no interval.
+UNCERTAINTY = 'uncertainty'
 
 
 def model_to_dict(model: YawModel, provenance: dict | None = None) -> dict:
@@ -64,6 +69,9 @@ def model_to_dict(model: YawModel, provenance: dict | None = None) -> dict:
                     for cam, n in getattr(model, 'cameras_', ())],
         model.file_block: model.block_to_dict(),
     }
+    interval = getattr(model, 'interval_', None)
+    if interval is not None:
+        d[UNCERTAINTY] = interval.to_dict()
     prov = {'package_version': __version__}
     prov.update(provenance or model.provenance)
     d['provenance'] = prov
@@ -163,9 +171,32 @@ def model_from_dict(data: Any, source: str = '<model>') -> YawModel:
     model.train_out_of_range_fraction_ = fraction
     model.cameras_ = cameras
     model.read_block(r, data)
+    if UNCERTAINTY in data:
+        model.interval_ = _read_uncertainty(r, r.get(data, UNCERTAINTY, 'dict'))
     model.provenance = provenance
     model.label_mode = label_mode
     return model
+
+
+def _read_uncertainty(r, d):
+    """Return the ConformalInterval of the 'uncertainty' record, every number checked."""
+    base = UNCERTAINTY
+
+    def numbers(key, shape):
+        rows = r.get(d, key, 'list', base)
+        flat = rows if len(shape) == 1 else [v for row in rows
+                                             for v in r.check(row, f'{base}.{key}', 'list')]
+        if len(flat) != int(np.prod(shape)) or len(rows) != shape[0]:
+            r.fail(f'{base}.{key}', f'expected {"x".join(map(str, shape))} numbers')
+        return [r.check(v, f'{base}.{key}', 'number') for v in flat]
+
+    quantile = r.get(d, 'quantile', 'number', base)
+    n = r.get(d, 'n_calibration', 'int', base)
+    scale = numbers('rule_scale', (N_RULES,))
+    if quantile < 0 or n < 1 or min(scale) < 0:
+        r.fail(base, 'expected a non-negative quantile and rule_scale, n_calibration >= 1')
+    return ConformalInterval(numbers('breakpoints', (3, 3)), scale, numbers('range', (3, 2)),
+                             quantile, n)
 
 
 def _read_cameras(r, data):

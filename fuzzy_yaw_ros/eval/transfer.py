@@ -36,8 +36,9 @@ from .protocol import split_indices
 from ..atomic import all_or_none, atomic_open, atomic_write_text
 from ..core.camera_sugeno import CameraSugenoYaw
 from ..core.sugeno import SugenoYaw
-from ..data.cameras import (predict_samples, sample_cameras, samples_camera_features,
-                            usable_camera_samples)
+from ..data.cameras import (predict_samples, sample_cameras, sample_inputs,
+                            samples_camera_features, usable_camera_samples)
+from ..data.uncertainty import fit_interval, interval_metrics
 from ..errors import InputError
 from ..parallel import run_tasks
 
@@ -47,23 +48,29 @@ LABELS = {'sugeno': 'Sugeno, paper features', 'camera': 'Sugeno, camera features
 
 
 def _fit(name, samples):
-    """Return a model fitted on samples (None for the pinhole bearing), cameras recorded."""
+    """Return a model fitted on samples (None for the pinhole bearing), interval calibrated."""
     if name == 'pinhole':
         return None
     if name == 'camera':
-        model = CameraSugenoYaw().fit(samples_camera_features(samples), samples.yaw_deg)
+        make, inputs = CameraSugenoYaw, samples_camera_features(samples)
     else:
-        model = SugenoYaw().fit(samples.X, samples.yaw_deg)
+        make, inputs = SugenoYaw, samples.X
+    model = make().fit(inputs, samples.yaw_deg)
+    model.interval_ = fit_interval(make, model, inputs, samples.yaw_deg)
     model.cameras_ = sample_cameras(samples)
     return model
 
 
-def _mae(name, model, samples):
+def _scores(name, model, samples):
+    """Return (MAE, 90 % interval coverage, mean interval width) of a model on samples."""
     if name == 'pinhole':
         pred = samples_camera_features(samples)[:, 0]
-    else:
-        pred = predict_samples(model, samples)[0]
-    return float(np.mean(np.abs(pred - samples.yaw_deg)))
+        return float(np.mean(np.abs(pred - samples.yaw_deg))), None, None
+    inputs = sample_inputs(model, samples)
+    pred = predict_samples(model, samples, inputs)[0]
+    m = interval_metrics(model, inputs, samples.yaw_deg, pred)
+    return (float(np.mean(np.abs(pred - samples.yaw_deg))), m['interval_coverage_90'],
+            m['interval_width_90_deg'])
 
 
 def run_transfer(sessions, models=MODELS, seed=0):
@@ -78,25 +85,34 @@ def run_transfer(sessions, models=MODELS, seed=0):
     dropped = [counts for _, (_, _, counts) in usable]
     sessions = [(name, s) for name, (s, _, _) in usable]
     n = len(sessions)
-    matrix = {m: [[None] * n for _ in range(n)] for m in models}
+    matrix, cover, width = ({m: [[None] * n for _ in range(n)] for m in models}
+                            for _ in range(3))
     for i, (_, train) in enumerate(sessions):
         fitted = {m: _fit(m, train) for m in models}
         tr, te = split_indices(len(train), seed, 0.7)
         own = {m: _fit(m, train.subset(tr)) for m in models}
         for j, (_, test) in enumerate(sessions):
             for m in models:
-                matrix[m][i][j] = (_mae(m, own[m], train.subset(te)) if i == j
-                                   else _mae(m, fitted[m], test))
+                matrix[m][i][j], cover[m][i][j], width[m][i][j] = (
+                    _scores(m, own[m], train.subset(te)) if i == j
+                    else _scores(m, fitted[m], test))
+    trained = [m for m in models if m != 'pinhole']
+    cover, width = ({m: v[m] for m in trained} for v in (cover, width))
     info = [{'name': name, 'n_samples': len(s), 'dropped_no_bearing': lost,
              'cameras': [dict(c.to_dict(), n_samples=k) for c, k in sample_cameras(s)]}
             for (name, s), lost in zip(sessions, dropped)]
     return {'models': list(models), 'labels': {m: LABELS[m] for m in models},
             'sessions': info, 'mae_deg': matrix, 'split_seed': seed,
-            'summary': summarize(matrix)}
+            'interval_coverage_90': cover, 'interval_width_90_deg': width,
+            'summary': summarize(matrix, cover, width)}
 
 
-def summarize(matrix):
-    """Off-diagonal mean/worst per model, in-camera mean, and pairs not below the pinhole."""
+def summarize(matrix, cover=None, width=None):
+    """
+    Off-diagonal mean/worst per model, in-camera mean, and pairs not below the pinhole.
+
+    With the interval matrices: the off-diagonal coverage range and mean width / MAE.
+    """
     out = {}
     pin = matrix.get('pinhole')
     for m, rows in matrix.items():
@@ -109,6 +125,12 @@ def summarize(matrix):
             entry['pairs_not_below_pinhole'] = [
                 [i, j] for i in range(n) for j in range(n)
                 if i != j and not rows[i][j] < pin[i][j]]
+        if cover is not None and m in cover and off:
+            c = [cover[m][i][j] for i in range(n) for j in range(n) if i != j]
+            w = [width[m][i][j] / rows[i][j] for i in range(n) for j in range(n) if i != j]
+            entry.update(coverage_off_diagonal_min=float(np.min(c)),
+                         coverage_off_diagonal_max=float(np.max(c)),
+                         width_over_mae_off_diagonal_mean=float(np.mean(w)))
         out[m] = entry
     return out
 
@@ -142,6 +164,11 @@ def report_text(results):
             lines += ['', f'Off-diagonal mean {s["off_diagonal_mean"]:.3f}, worst '
                       f'{s["off_diagonal_worst"]:.3f}; in-camera mean '
                       f'{s["in_camera_mean"]:.3f}{extra}.']
+        if 'coverage_off_diagonal_min' in s:
+            lines += ['', f'90 % interval coverage off the diagonal '
+                      f'{s["coverage_off_diagonal_min"]:.3f} .. '
+                      f'{s["coverage_off_diagonal_max"]:.3f}; mean width / MAE '
+                      f'{s["width_over_mae_off_diagonal_mean"]:.2f}.']
     return '\n'.join(lines) + '\n'
 
 

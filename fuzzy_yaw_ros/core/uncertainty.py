@@ -1,0 +1,171 @@
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+An interval for every prediction: conformal, scaled by the rules that fire and the range.
+
+Method (docs/camera.md#how-sure-a-prediction-is): the residuals of the training samples are
+taken out of fold (K folds, each predicted by a model fitted without it), so they are the
+errors of a model on data it has not seen. Each sample's difficulty is
+
+    sigma(x) = (sum_k wbar_k(x) s_k) * (1 + INFLATION * d(x))
+
+where wbar_k are the normalized firing strengths of the 27-rule grid on the model's three
+inputs (breakpoints q05/q50/q95 of the training inputs, product t-norm, as in the models),
+s_k the firing-weighted mean absolute out-of-fold residual of rule k, and d(x) how far x lies
+outside the training range (per input, in units of that input's training span, summed). The
+conformal quantile q of |residual| / sigma over the calibration samples (rank
+ceil((n + 1) * 0.9)) makes [pred - q sigma, pred + q sigma] a 90 % interval; the standard
+deviation reported beside it is q sigma / 1.645 (the normal one with the same 90 % width).
+
+numpy only; the plain-Python one-box path (half_width_one) is the node's.
+"""
+
+import math
+
+import numpy as np
+
+from .membership import EPS, three_terms, three_terms_one
+from .rules import N_RULES, RULES
+
+NOMINAL = 0.90
+Z90 = 1.6448536269514722           # the normal quantile of 0.95: 90 % two-sided
+INFLATION = 1.0                     # width growth per training span outside the range
+FOLDS = 5
+FOLD_SEED = 0
+SCALE_FLOOR = 0.25                  # s_k >= this share of the overall mean |residual|
+METHOD = (f'cross-conformal ({FOLDS} folds), scaled by rule firing and the distance from the '
+          f'training range')
+
+
+class ConformalInterval:
+    """
+    The learned interval of a model: breakpoints_ (3, 3), rule_scale_ (27,), range_ (3, 2),
+    quantile_ (of |r| / sigma), n_calibration_.
+    """
+
+    def __init__(self, breakpoints, rule_scale, range_, quantile, n_calibration):
+        self.breakpoints_ = np.asarray(breakpoints, dtype=float).reshape(3, 3)
+        self.rule_scale_ = np.asarray(rule_scale, dtype=float).reshape(N_RULES)
+        self.range_ = np.asarray(range_, dtype=float).reshape(3, 2)
+        self.quantile_ = float(quantile)
+        self.n_calibration_ = int(n_calibration)
+        self._bp = [tuple(float(v) for v in row) for row in self.breakpoints_]
+        self._scale = [float(v) for v in self.rule_scale_]
+        self._range = [(float(lo), float(hi), float(max(hi - lo, 1e-12)))
+                       for lo, hi in self.range_]
+
+    def sigma(self, X3):
+        """Return the difficulty sigma(x) of (N, 3) input rows (degrees, before q)."""
+        X3 = np.asarray(X3, dtype=float).reshape(-1, 3)
+        wbar = rule_activations(X3, self.breakpoints_)
+        span = np.maximum(self.range_[:, 1] - self.range_[:, 0], 1e-12)
+        out = np.maximum(self.range_[:, 0] - X3, 0) + np.maximum(X3 - self.range_[:, 1], 0)
+        d = (out / span).sum(axis=1)
+        return (wbar @ self.rule_scale_) * (1.0 + INFLATION * d)
+
+    def half_width(self, X3):
+        """Return the 90 % half-width (degrees) of each row's interval."""
+        return self.quantile_ * self.sigma(X3)
+
+    def half_width_one(self, a, b, c):
+        """half_width of one row in plain Python (the node's path, every message)."""
+        m = [three_terms_one(v, *bp) for v, bp in zip((a, b, c), self._bp)]
+        num = den = 0.0
+        for (i, j, k), s in zip(RULES, self._scale):
+            w = m[0][i] * m[1][j] * m[2][k]
+            num += w * s
+            den += w
+        d = 0.0
+        for v, (lo, hi, span) in zip((a, b, c), self._range):
+            if v < lo:
+                d += (lo - v) / span
+            elif v > hi:
+                d += (v - hi) / span
+        return self.quantile_ * num / (den + EPS) * (1.0 + INFLATION * d)
+
+    def to_dict(self):
+        """Return the model file's 'uncertainty' record."""
+        return {'method': METHOD, 'nominal': NOMINAL, 'quantile': self.quantile_,
+                'n_calibration': self.n_calibration_,
+                'breakpoints': [[float(v) for v in row] for row in self.breakpoints_],
+                'rule_scale': [float(v) for v in self.rule_scale_],
+                'range': [[float(v) for v in row] for row in self.range_],
+                'inflation': INFLATION}
+
+
+def std_from_half_width(half_width):
+    """Return the standard deviation whose normal 90 % interval has this half-width."""
+    return half_width / Z90
+
+
+def rule_activations(X3, breakpoints):
+    """(N, 27) normalized firing strengths of the 27-rule grid (product t-norm)."""
+    X3 = np.asarray(X3, dtype=float).reshape(-1, 3)
+    m = [three_terms(X3[:, j], *breakpoints[j]) for j in range(3)]
+    w = np.stack([m[0][i] * m[1][j] * m[2][k] for i, j, k in RULES], axis=1)
+    return w / (w.sum(axis=1, keepdims=True) + EPS)
+
+
+def fold_indices(n, folds=FOLDS, seed=FOLD_SEED):
+    """Return `folds` disjoint index arrays covering range(n) (a seeded permutation)."""
+    order = np.random.default_rng(seed).permutation(n)
+    return [np.sort(order[k::folds]) for k in range(folds)]
+
+
+def out_of_fold_predictions(fit_predict, n, folds=FOLDS, seed=FOLD_SEED):
+    """
+    Return (n,) predictions, each from a model fitted without its fold.
+
+    `fit_predict(train_idx, test_idx)` fits on the rows train_idx and returns
+    the predictions of the rows test_idx.
+    """
+    pred = np.empty(n)
+    for test in fold_indices(n, folds, seed):
+        train = np.setdiff1d(np.arange(n), test, assume_unique=True)
+        pred[test] = fit_predict(train, test)
+    return pred
+
+
+def calibrate(X3, residual, train_range=None):
+    """
+    Return the ConformalInterval of held-out `residual`s at (N, 3) inputs `X3`.
+
+    train_range: (3, 2) min/max of the training inputs (default: X3's own).
+    """
+    X3 = np.asarray(X3, dtype=float).reshape(-1, 3)
+    r = np.abs(np.asarray(residual, dtype=float).reshape(-1))
+    if len(r) != len(X3) or len(r) < 10 or not np.isfinite(r).all():
+        raise ValueError(f'calibration needs at least 10 finite residuals, got {len(r)}')
+    breakpoints = np.quantile(X3, [0.05, 0.50, 0.95], axis=0).T
+    range_ = (np.column_stack([X3.min(axis=0), X3.max(axis=0)]) if train_range is None
+              else np.asarray(train_range, dtype=float))
+    wbar = rule_activations(X3, breakpoints)
+    floor = SCALE_FLOOR * max(float(r.mean()), 1e-6)
+    mass = wbar.sum(axis=0)
+    scale = np.where(mass > 1e-9, (wbar * r[:, None]).sum(axis=0) / np.maximum(mass, 1e-12),
+                     r.mean())
+    scale = np.maximum(scale, floor)
+    interval = ConformalInterval(breakpoints, scale, range_, 1.0, len(r))
+    scores = np.sort(r / interval.sigma(X3))
+    rank = min(len(r), math.ceil((len(r) + 1) * NOMINAL))
+    interval.quantile_ = float(scores[rank - 1])
+    return interval
+
+
+def coverage(y_true, y_pred, half_width):
+    """Return (share of |y - pred| <= half_width, mean full width): the --json entries."""
+    err = np.abs(np.asarray(y_pred, dtype=float) - np.asarray(y_true, dtype=float))
+    hw = np.asarray(half_width, dtype=float)
+    return float(np.mean(err <= hw)), float(np.mean(2.0 * hw))

@@ -1,0 +1,87 @@
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Intervals of any model on samples: calibrated at fit time, reported by evaluate and predict.
+
+core/uncertainty.py holds the method; this module says which rows a model takes (the paper
+features or the camera features) and fits the fold models.
+"""
+
+import numpy as np
+
+from ..core.uncertainty import (calibrate, coverage, out_of_fold_predictions,
+                                std_from_half_width)
+
+
+def interval_inputs(model, inputs):
+    """Return the (N, 3) rows the interval reads: the model's three box inputs."""
+    return np.asarray(inputs, dtype=float)[:, list(model.box_columns)]
+
+
+def fit_interval(make_model, model, inputs, y):
+    """
+    Return the ConformalInterval of `model` (fitted on all `inputs`, `y`).
+
+    make_model() gives an unfitted model of the same kind; the out-of-fold
+    residuals come from such models fitted on four fifths of the rows each.
+    """
+    inputs = np.asarray(inputs, dtype=float)
+    y = np.asarray(y, dtype=float)
+
+    def fit_predict(train, test):
+        return make_model().fit(inputs[train], y[train]).predict(inputs[test])
+
+    pred = out_of_fold_predictions(fit_predict, len(y))
+    X3 = interval_inputs(model, inputs)
+    return calibrate(X3, y - pred, _train_range(model, X3))
+
+
+def _train_range(model, X3):
+    """The range the model knows: a camera model's clamp box, else the inputs' min/max."""
+    part = getattr(model, 'interior_', None)
+    if part is not None:
+        return part.range_
+    return np.column_stack([X3.min(axis=0), X3.max(axis=0)])
+
+
+def half_widths(model, inputs):
+    """Return each row's 90 % half-width (degrees), or None for a model without an interval."""
+    interval = getattr(model, 'interval_', None)
+    if interval is None:
+        return None
+    return interval.half_width(interval_inputs(model, inputs))
+
+
+def interval_metrics(model, inputs, y_true, y_pred):
+    """Return evaluate's interval_coverage_90 / interval_width_90_deg entries ({} without)."""
+    hw = half_widths(model, inputs)
+    if hw is None:
+        return {}
+    cov, width = coverage(y_true, y_pred, hw)
+    return {'interval_coverage_90': cov, 'interval_width_90_deg': width}
+
+
+def interval_text(model, x3, pred):
+    """
+    Return predict's line: '90% interval +a .. +b deg (std s deg)', or None without one.
+
+    x3: the three box inputs of the one box (c_x or bearing, area, aspect_ratio).
+    """
+    interval = getattr(model, 'interval_', None)
+    if interval is None:
+        return None
+    hw = interval.half_width_one(*(float(v) for v in x3))
+    return (f'90% interval {pred - hw:+.3f} .. {pred + hw:+.3f} deg '
+            f'(std {std_from_half_width(hw):.3f} deg)')
