@@ -32,6 +32,8 @@ from pathlib import Path
 import sys
 import tempfile
 
+import numpy as np
+
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from fuzzy_yaw_ros.data.recording import extract_samples  # noqa: E402
@@ -77,12 +79,31 @@ def sessions(seconds, seed=1):
     }
 
 
+def platform_of(sim, samples):
+    """
+    Return the samples' platform columns as extract records them: motion capture at the stamp.
+
+    Roll and pitch of the measured UAV orientation (interpolated at the detection stamp),
+    its measured height, and the mount's translation.
+    """
+    t = (samples.stamp - sim.config.start_epoch) if samples.stamp is not None else None
+    pos, ypr = sim.uav_meas
+    pitch = np.degrees(np.interp(t, sim.pose_t, ypr[:, 1]))
+    roll = np.degrees(np.interp(t, sim.pose_t, ypr[:, 2]))
+    z = np.interp(t, sim.pose_t, pos[:, 2])
+    n = len(samples)
+    off = np.tile(np.asarray(sim.config.camera_offset_m, dtype=float), (n, 1))
+    return np.column_stack([roll, pitch, off, z])
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split('\n')[1])
     ap.add_argument('--seconds', type=float, default=40.0)
     ap.add_argument('--work', default=None, help='keep the bags here (default: a temp dir)')
     ap.add_argument('--json', default=None, help='write run_transfer results here')
     ap.add_argument('--only', nargs='+', help='a subset of the session names')
+    ap.add_argument('--no-platform', action='store_true',
+                    help='leave out the platform columns (attitude, lever arm, height)')
     args = ap.parse_args()
     work = Path(args.work or tempfile.mkdtemp(prefix='camera_transfer.'))
     data = []
@@ -93,6 +114,8 @@ def main():
         if not bag.exists():
             write_bag(simulate(cfg), bag, tf_static='/tf_static')
         samples, _ = extract_samples([bag], progress=False)
+        if not args.no_platform:
+            samples.platform = platform_of(simulate(cfg), samples)
         data.append((name, samples))
         print(f'{name}: {len(samples)} samples', file=sys.stderr)
     res = run_transfer(data, models=('sugeno', 'camera', 'pinhole'))

@@ -44,7 +44,7 @@ from .core.training_range import (outside_inputs_text, outside_one, outside_rows
 from .data import commands as data_commands
 from .data.cameras import (distinct_cameras_text, dropped_rays_text,
                            is_camera_model, mismatch_text, model_cameras, own_camera,
-                           predict_samples, sample_cameras, sample_inputs,
+                           platforms_record, predict_samples, sample_cameras, sample_inputs,
                            samples_camera_features, training_pitch, usable_camera_samples,
                            warn_if_foreign_camera)
 from .data.csv_io import read_samples_csv, write_rows_csv
@@ -121,6 +121,9 @@ def cmd_fit(args):
     }
     if dropped:
         provenance['dropped_no_bearing'] = dropped
+    platforms = platforms_record(samples)
+    if platforms is not None and args.features == 'camera':
+        provenance['platforms'] = platforms
     provenance.update(samples.provenance or {})
     if args.csv:
         provenance['source_sha256'] = sha256_of(args.csv)

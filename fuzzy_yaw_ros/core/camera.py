@@ -44,6 +44,7 @@ import numpy as np
 
 from . import undistort
 from .features import box_features
+from .platform import lever_arm_bearing_deg, level_rays
 from ..errors import InputError
 
 # CameraInfo distortion models we undistort, and how many coefficients each takes
@@ -313,7 +314,7 @@ def pinhole_bearing_one(u, v, camera):
     return math.degrees(math.atan2(x, math.cos(p) - y * math.sin(p)))
 
 
-def camera_features(boxes, camera):
+def camera_features(boxes, camera, platform=None):
     """
     (N, 5) camera features (bearing, elevation, area, aspect_ratio, at_border).
 
@@ -327,7 +328,7 @@ def camera_features(boxes, camera):
     level-frame bearing raises with its RAY_REASONS reason
     (camera_features_checked drops and counts those instead).
     """
-    out, reasons = camera_features_checked(boxes, camera)
+    out, reasons = camera_features_checked(boxes, camera, platform)
     bad = np.flatnonzero(reasons != '')
     if len(bad):
         raise ray_error(np.asarray(boxes, dtype=float).reshape(-1, 4)[bad[0]], camera,
@@ -343,9 +344,13 @@ def ray_error(box, camera, reason, row=0):
                       row=row, reason=reason)
 
 
-def camera_features_checked(boxes, camera):
+def camera_features_checked(boxes, camera, platform=None):
     """
     (features (N, 5), reasons (N,)): camera_features without raising for rays.
+
+    platform: (N, 6) per-row airframe attitude, camera offset and height
+    (core.platform; NaN = unknown) or None: then the rays are levelled with the
+    airframe's roll and pitch too, and the bearing is taken from the body origin.
 
     A row without a level-frame bearing is NaN and its reason is one of
     RAY_REASONS ('' for a good row): behind_camera when the lens model maps one
@@ -363,11 +368,18 @@ def camera_features_checked(boxes, camera):
     pts = np.stack([np.column_stack(p) for p in
                     ((xc, yc), (x1, yc), (x2, yc), (xc, y1), (xc, y2))], axis=1).reshape(-1, 2)
     rays = undistort_points(pts, camera)
-    xl, yl, forward = level_coordinates(rays, camera.pitch_deg)
-    xl, yl, forward = (a.reshape(-1, 5) for a in (xl, yl, forward))
+    if platform is None:
+        xl, yl, forward = level_coordinates(rays, camera.pitch_deg)
+        xl, yl, forward = (a.reshape(-1, 5) for a in (xl, yl, forward))
+    else:
+        forward, right, down = (a.reshape(-1, 5) for a in
+                                level_rays(rays, camera.pitch_deg, platform, 5))
+        with np.errstate(invalid='ignore', divide='ignore'):
+            xl, yl = right / forward, down / forward
     out = np.empty((len(b), 5))
     with np.errstate(invalid='ignore', over='ignore', divide='ignore'):
-        out[:, 0] = np.degrees(np.arctan(xl[:, 0]))
+        out[:, 0] = (np.degrees(np.arctan(xl[:, 0])) if platform is None else
+                     lever_arm_bearing_deg(forward[:, 0], right[:, 0], down[:, 0], platform))
         out[:, 1] = np.degrees(np.arctan(yl[:, 0]))
         w = xl[:, 2] - xl[:, 1]
         h = yl[:, 4] - yl[:, 3]

@@ -24,7 +24,8 @@ errors of a model on data it has not seen. Each sample's difficulty is
 where wbar_k are the normalized firing strengths of the 27-rule grid on the model's three
 inputs (breakpoints q05/q50/q95 of the training inputs, product t-norm, as in the models),
 s_k the firing-weighted mean absolute out-of-fold residual of rule k, and d(x) how far x lies
-outside the training range (per input, in units of that input's training span, summed). The
+outside the training range (per input, in units of that input's training span, summed, at
+most MAX_SPANS: a camera model clamps its inputs, so its error does not grow without end). The
 conformal quantile q of |residual| / sigma over the calibration samples (rank
 ceil((n + 1) * 0.9)) makes [pred - q sigma, pred + q sigma] a 90 % interval; the standard
 deviation reported beside it is q sigma / 1.645 (the normal one with the same 90 % width).
@@ -42,6 +43,7 @@ from .rules import N_RULES, RULES
 NOMINAL = 0.90
 Z90 = 1.6448536269514722           # the normal quantile of 0.95: 90 % two-sided
 INFLATION = 1.0                     # width growth per training span outside the range
+MAX_SPANS = 1.0                     # ... up to this many spans (at most doubling the width)
 FOLDS = 5
 FOLD_SEED = 0
 SCALE_FLOOR = 0.25                  # s_k >= this share of the overall mean |residual|
@@ -72,7 +74,7 @@ class ConformalInterval:
         wbar = rule_activations(X3, self.breakpoints_)
         span = np.maximum(self.range_[:, 1] - self.range_[:, 0], 1e-12)
         out = np.maximum(self.range_[:, 0] - X3, 0) + np.maximum(X3 - self.range_[:, 1], 0)
-        d = (out / span).sum(axis=1)
+        d = np.minimum((out / span).sum(axis=1), MAX_SPANS)
         return (wbar @ self.rule_scale_) * (1.0 + INFLATION * d)
 
     def half_width(self, X3):
@@ -93,7 +95,7 @@ class ConformalInterval:
                 d += (lo - v) / span
             elif v > hi:
                 d += (v - hi) / span
-        return self.quantile_ * num / (den + EPS) * (1.0 + INFLATION * d)
+        return self.quantile_ * num / (den + EPS) * (1.0 + INFLATION * min(d, MAX_SPANS))
 
     def to_dict(self):
         """Return the model file's 'uncertainty' record."""

@@ -138,6 +138,33 @@ def sample_cameras(samples):
     return [(cam, int(n)) for cam, n in zip(samples.cameras, counts) if n]
 
 
+def platforms_record(samples):
+    """
+    Return the model file's record of the training platforms, or None without any.
+
+    Per camera: how many rows know their attitude, the attitude's spread, the
+    mount offset and the height range (core.platform columns).
+    """
+    platform = getattr(samples, 'platform', None)
+    if platform is None or samples.cameras is None:
+        return None
+    out = []
+    for k, cam in enumerate(samples.cameras):
+        p = platform[samples.camera_index == k]
+        if not len(p):
+            continue
+
+        def stat(j, fn):
+            v = p[:, j][np.isfinite(p[:, j])]
+            return float(fn(v)) if len(v) else None
+        out.append({'camera': cam.describe(), 'n_samples': int(len(p)),
+                    'with_attitude': int(np.isfinite(p[:, :2]).all(axis=1).sum()),
+                    'roll_std_deg': stat(0, np.std), 'pitch_std_deg': stat(1, np.std),
+                    'camera_offset_m': [stat(j, np.median) for j in (2, 3, 4)],
+                    'uav_z_m': [stat(5, np.min), stat(5, np.median), stat(5, np.max)]})
+    return out
+
+
 def require_cameras(samples, what='--features camera'):
     """Raise DataFileError unless every row has a camera and a box."""
     source = samples.source or 'the samples'
@@ -162,11 +189,18 @@ def samples_camera_features(samples, what='this camera-feature model'):
         rows = np.flatnonzero(samples.camera_index == k)
         if len(rows):
             try:
-                out[rows] = camera_features(samples.boxes[rows], cam)
+                out[rows] = camera_features(samples.boxes[rows], cam,
+                                            _platform_rows(samples, rows))
             except InputError as exc:
                 raise DataFileError(f'{samples.source}: row {int(rows[exc.row]) + 1}: '
                                     f'{exc}') from None
     return out
+
+
+def _platform_rows(samples, rows):
+    """Return the platform rows (core.platform) of `rows`, or None when none is known."""
+    platform = getattr(samples, 'platform', None)
+    return None if platform is None else platform[rows]
 
 
 def usable_camera_samples(samples, what='this camera-feature model'):
@@ -184,7 +218,8 @@ def usable_camera_samples(samples, what='this camera-feature model'):
         rows = np.flatnonzero(samples.camera_index == k)
         if len(rows):
             try:
-                F[rows], reasons[rows] = camera_features_checked(samples.boxes[rows], cam)
+                F[rows], reasons[rows] = camera_features_checked(
+                    samples.boxes[rows], cam, _platform_rows(samples, rows))
             except InputError as exc:
                 raise DataFileError(f'{samples.source}: row {int(rows[exc.row]) + 1}: '
                                     f'{exc}') from None

@@ -17,7 +17,8 @@ The CSV sample contract (docs/conventions.md): one detection per row.
 
 Columns: stamp,x1,y1,x2,y2,image_width,image_height,c_x,c_y,area,aspect_ratio,yaw_deg,
 then optionally the camera columns fx,fy,cx,cy,k1,k2,p1,p2,k3,camera_pitch_deg
-(data/cameras.py).
+(data/cameras.py) and the platform columns uav_roll_deg,uav_pitch_deg,camera_x_m,
+camera_y_m,camera_z_m,uav_z_m (core/platform.py; empty = unknown).
 Readers accept the raw box columns (with image size) or the feature columns;
 when both are present the features must agree with the box. Every problem is
 reported with file, line and column; writes are atomic.
@@ -36,6 +37,7 @@ from .cameras import (CAMERA_COLUMNS, camera_columns, camera_row_fields, LENS_CO
 from ..atomic import atomic_open
 from ..core.features import (box_features, MAX_ASPECT_RATIO, MODEL_INPUTS, model_inputs,
                              OUTSIDE_TOLERANCE)
+from ..core.platform import PLATFORM_COLUMNS
 from ..errors import DataFileError, InputError
 
 COLUMNS = ('stamp', 'x1', 'y1', 'x2', 'y2', 'image_width', 'image_height',
@@ -69,6 +71,9 @@ class Samples:
     cameras: list | None = None  # distinct CameraModels (data/cameras.py), or None when unknown
     camera_index: np.ndarray | None = None  # (N,) index into cameras per row, -1 = unknown
     label_mode: str = 'relative'  # the labels' convention (core.conventions)
+    # (N, 6) airframe attitude, camera offset and height per row (core.platform.PLATFORM_COLUMNS,
+    # NaN = unknown), or None when the source has none of them
+    platform: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.features)
@@ -86,7 +91,7 @@ class Samples:
         return Samples(self.features[idx], take(self.yaw_deg), take(self.boxes),
                        take(self.image_size), take(self.stamp), self.source, rows,
                        self.fieldnames, self.provenance, take(self.stamp_ns), self.cameras,
-                       take(self.camera_index), self.label_mode)
+                       take(self.camera_index), self.label_mode, take(self.platform))
 
     def to_rows(self) -> list[dict[str, str]]:
         """Full-contract rows (strings) for writing."""
@@ -107,6 +112,9 @@ class Samples:
                 assert camera_index is not None  # (set together with cameras)
                 k = camera_index[i]
                 row.update(camera_row_fields(self.cameras[k] if k >= 0 else None))
+            if self.platform is not None:
+                for j, name in enumerate(PLATFORM_COLUMNS):
+                    row[name] = _fmt(self.platform[:, j], i)
             out.append(row)
         return out
 
@@ -142,8 +150,11 @@ def read_samples_csv(path: str | os.PathLike, require_labels: bool = True) -> Sa
         column(LABEL, optional=True) if LABEL in names else None)
     stamp = column('stamp', optional=True) if 'stamp' in names else None
     cameras, camera_index = read_camera_columns(path, names, lines, image_size, column, rows)
+    platform = (np.column_stack([column(c, optional=True) if c in names
+                                 else np.full(len(rows), np.nan) for c in PLATFORM_COLUMNS])
+                if any(c in names for c in PLATFORM_COLUMNS) else None)
     return Samples(feats, yaw, boxes, image_size, stamp, str(path), rows, names,
-                   cameras=cameras, camera_index=camera_index)
+                   cameras=cameras, camera_index=camera_index, platform=platform)
 
 
 def _read_rows(path):
@@ -170,7 +181,8 @@ def _read_rows(path):
 
 def _check_header(path, names, require_labels, rows):
     """(has the box columns, has the feature columns), or DataFileError naming what lacks."""
-    twice = [c for c in COLUMNS + CAMERA_COLUMNS + LENS_COLUMNS if names.count(c) > 1]
+    twice = [c for c in COLUMNS + CAMERA_COLUMNS + LENS_COLUMNS + PLATFORM_COLUMNS
+             if names.count(c) > 1]
     if twice:
         raise DataFileError(f'{path}: line 1: column(s) named twice: {",".join(twice)}')
     has_box = all(c in names for c in BOX_COLUMNS)
@@ -263,6 +275,7 @@ def write_samples_csv(path: str | os.PathLike, samples: Samples) -> None:
     """Write the full CSV contract atomically (with the camera columns when known)."""
     names = list(COLUMNS) + (list(camera_columns(samples.cameras))
                              if samples.cameras is not None else [])
+    names += list(PLATFORM_COLUMNS) if samples.platform is not None else []
     with atomic_open(path, 'w', newline='') as handle:
         writer = csv.DictWriter(handle, fieldnames=names, lineterminator='\n',
                                 extrasaction='ignore')

@@ -1,0 +1,112 @@
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The platform in the camera features: airframe attitude, camera lever arm and height.
+
+Per detection, six optional numbers (the CSV's platform columns, NaN = unknown):
+uav_roll_deg, uav_pitch_deg (the airframe's attitude, Z-Y-X Euler angles of its
+orientation: R = Rz(yaw) Ry(pitch) Rx(roll), body FLU), camera_x_m, camera_y_m,
+camera_z_m (the camera's centre in the body frame, the mount's translation) and
+uav_z_m (the body origin's height above the floor).
+
+level_rays turns normalised camera rays into the heading-level frame (x forward
+along the UAV heading, y left, z up): the mount pitch, then the airframe's roll and
+pitch. An unknown attitude is level (0), which is exactly the pitch-only levelling
+of core.camera. lever_arm_bearing_deg then gives the bearing of the box centre from
+the body origin (the labels' reference) instead of from the camera: the centre ray
+meets the plane at TARGET_CENTRE_HEIGHT_M above the floor, and the camera's offset
+is added. Without the height or the offset (or for a ray at or above the horizon)
+the bearing stays the camera's.
+"""
+
+import math
+
+import numpy as np
+
+PLATFORM_COLUMNS = ('uav_roll_deg', 'uav_pitch_deg', 'camera_x_m', 'camera_y_m', 'camera_z_m',
+                    'uav_z_m')
+ROLL, PITCH, CAM_X, CAM_Y, CAM_Z, UAV_Z = range(6)
+# Where the centre ray of a box meets its target: a ground vehicle's centre, about 0.1 m
+# up (the sample's UGV: 0.125 m). Used only for the range of the lever-arm correction.
+TARGET_CENTRE_HEIGHT_M = 0.125
+MIN_DOWN = 1e-3          # a centre ray flatter than this meets the plane too far away
+
+
+def unknown_platform(n):
+    """Return (n, 6) NaN: no platform known (today's CSVs)."""
+    return np.full((n, len(PLATFORM_COLUMNS)), np.nan)
+
+
+def airframe_rotation(roll_deg, pitch_deg):
+    """(N, 3, 3) R = Ry(pitch) Rx(roll): body -> heading-level frame (NaN angles are 0)."""
+    r = np.radians(np.nan_to_num(np.asarray(roll_deg, dtype=float), nan=0.0))
+    p = np.radians(np.nan_to_num(np.asarray(pitch_deg, dtype=float), nan=0.0))
+    cr, sr, cp, sp = np.cos(r), np.sin(r), np.cos(p), np.sin(p)
+    out = np.zeros(r.shape + (3, 3))
+    out[..., 0, 0] = cp
+    out[..., 0, 1] = sp * sr
+    out[..., 0, 2] = sp * cr
+    out[..., 1, 1] = cr
+    out[..., 1, 2] = -sr
+    out[..., 2, 0] = -sp
+    out[..., 2, 1] = cp * sr
+    out[..., 2, 2] = cp * cr
+    return out
+
+
+def level_rays(xy, mount_pitch_deg, platform=None, points_per_row=1):
+    """
+    Return (forward, right, down) components (N,) of normalised optical rays `xy` (N, 2).
+
+    The heading-level frame: mount pitch (down positive), then the airframe's
+    roll and pitch of each row of `platform` ((M, 6), M = N / points_per_row).
+    """
+    xy = np.asarray(xy, dtype=float).reshape(-1, 2)
+    c, s = math.cos(math.radians(mount_pitch_deg)), math.sin(math.radians(mount_pitch_deg))
+    # optical (x right, y down, z forward) -> camera FLU (1, -x, -y), then Ry(mount pitch)
+    fwd = c - xy[:, 1] * s
+    left = -xy[:, 0]
+    up = -(s + xy[:, 1] * c)
+    if platform is None:
+        return fwd, -left, -up
+    p = np.asarray(platform, dtype=float).reshape(-1, len(PLATFORM_COLUMNS))
+    rot = np.repeat(airframe_rotation(p[:, ROLL], p[:, PITCH]), points_per_row, axis=0)
+    v = np.einsum('nij,nj->ni', rot, np.column_stack([fwd, left, up]))
+    return v[:, 0], -v[:, 1], -v[:, 2]
+
+
+def lever_arm_bearing_deg(forward, right, down, platform):
+    """
+    Return the bearing (degrees, positive right) of each centre ray from the body origin.
+
+    forward/right/down: the heading-level centre rays (N,); platform (N, 6). Rows
+    without the height or the offset, or whose ray does not point down, keep the
+    camera's own bearing atan2(right, forward).
+    """
+    own = np.degrees(np.arctan2(right, forward))
+    p = np.asarray(platform, dtype=float).reshape(-1, len(PLATFORM_COLUMNS))
+    offset = p[:, [CAM_X, CAM_Y, CAM_Z]]
+    known = np.isfinite(offset).all(axis=1) & np.isfinite(p[:, UAV_Z]) & (down > MIN_DOWN)
+    if not known.any():
+        return own
+    rot = airframe_rotation(p[:, ROLL], p[:, PITCH])
+    arm = np.einsum('nij,nj->ni', rot, np.nan_to_num(offset))       # FLU, heading-level
+    height = p[:, UAV_Z] + arm[:, 2] - TARGET_CENTRE_HEIGHT_M
+    with np.errstate(invalid='ignore', divide='ignore'):
+        t = np.where(known, height / down, 0.0)
+    ahead = arm[:, 0] + t * forward
+    to_right = -arm[:, 1] + t * right
+    ok = known & (t > 0)
+    return np.where(ok, np.degrees(np.arctan2(to_right, ahead)), own)
