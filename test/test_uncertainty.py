@@ -123,3 +123,30 @@ def test_a_bad_uncertainty_record_names_its_field(tmp_path, field, value, messag
     path.write_text(json.dumps(data))
     with pytest.raises(ModelFileError, match=message.replace('(', r'\(')):
         load_model(path)
+
+
+def test_the_live_pipeline_reports_the_std_and_the_share_of_wide_intervals(monkeypatch):
+    from fuzzy_yaw_ros import live
+    import fuzzy_yaw_ros.live.pipeline as pipeline_module
+    from fuzzy_yaw_ros.core.uncertainty import std_from_half_width
+
+    model = load_model(REPO / 'params' / 'sugeno.json')
+    p = live.LivePipeline(model, live.default_settings(image_width=640, image_height=480,
+                                                       output_units='deg'))
+    box = (300.0, 180.0, 380.0, 300.0)
+    assert p.frame([live.Candidate('ugv', 0.9, box)], 1).reason is None
+    cx, area, ar = (340 / 640), (80 * 120) / (640 * 480), 120 / 80
+    half = model.interval_.half_width_one(cx, area, ar)
+    assert p.last_std == pytest.approx(std_from_half_width(half))
+    assert 2 * half < 1.1            # (1.05 deg): not wide at a 1.1 deg threshold
+    monkeypatch.setattr(pipeline_module, 'WIDE_INTERVAL_DEG', 1.1)
+    low = (100.0, 400.0, 300.0, 470.0)           # near the camera, low in the image: wider
+    assert p.frame([live.Candidate('ugv', 0.9, low)], 2).reason is None
+    values = p.status(0)[2]
+    assert values['wide_interval_frames'] == '1' and values['wide_interval_fraction'] == '0.5000'
+    assert float(values['yaw_std']) == pytest.approx(p.last_std, rel=1e-5)
+    old = SugenoYaw().fit(*_noisy(200, 9))        # no interval: said, not guessed
+    q = live.LivePipeline(old, live.default_settings(image_width=640, image_height=480))
+    q.frame([live.Candidate('ugv', 0.9, box)], 1)
+    assert q.last_std is None
+    assert 'unknown' in q.status(0)[2]['yaw_std']

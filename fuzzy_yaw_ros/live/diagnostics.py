@@ -24,6 +24,11 @@ from ..data.cameras import describe_size, model_cameras
 LATENCY_WINDOW = 1000
 
 
+# A frame whose 90 % interval is wider than this (degrees, full width) counts as wide
+# (wide_interval_fraction).
+WIDE_INTERVAL_DEG = 2.0
+
+
 class Counters:
     """What the pipeline counted since it started (the node's diagnostics)."""
 
@@ -34,6 +39,7 @@ class Counters:
         self.accepted = 0
         self.published = 0
         self.out_of_range = 0
+        self.wide_interval = 0      # accepted frames with a 90 % interval over WIDE_INTERVAL_DEG
         self.lost_events = 0
         self.camera_info_in = 0
         self.camera_info_rejected = 0
@@ -81,6 +87,7 @@ def pipeline_status(pipeline, detection_publishers):
         # What is normal: the training set's own share outside the same box.
         'out_of_training_range_fraction_train': _fraction_text(
             pipeline.model.train_out_of_range_fraction_),
+        **_interval_values(pipeline, c),
         'latency_p50_us': f'{_percentile(lat, 0.5) * 1e6:.1f}',
         'latency_p99_us': f'{_percentile(lat, 0.99) * 1e6:.1f}',
         'latency_max_us': f'{(lat[-1] if lat else float("nan")) * 1e6:.1f}',
@@ -101,6 +108,17 @@ def pipeline_status(pipeline, detection_publishers):
     for reason, n in sorted(c.no_output.items()):
         values[f'no_output.{reason}'] = str(n)
     return level, summary, values
+
+
+def _interval_values(pipeline, c):
+    """The interval entries: the last yaw's std and the share of wide frames (or unknown)."""
+    if pipeline._interval is None:
+        return {'yaw_std': 'unknown (the model file has no interval)'}
+    return {'yaw_std': 'none yet' if pipeline.last_std is None else f'{pipeline.last_std:.6g}',
+            'wide_interval_frames': str(c.wide_interval),
+            'wide_interval_fraction': f'{c.wide_interval / c.accepted:.4f}' if c.accepted
+            else '0',
+            'wide_interval_threshold_deg': f'{WIDE_INTERVAL_DEG:g} (full 90% width)'}
 
 
 def _level_summary(pipeline, size):

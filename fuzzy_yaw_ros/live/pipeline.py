@@ -32,7 +32,7 @@ import time
 from typing import NamedTuple, Optional
 
 from .candidates import ALL_BOXES_INVALID, decide_target, TargetDecision
-from .diagnostics import Counters, pipeline_status
+from .diagnostics import Counters, pipeline_status, WIDE_INTERVAL_DEG
 from .output import to_output
 from .prediction import PredictedOutput, Predictor
 from .settings import default_settings, PITCH_FROM_MODEL
@@ -41,6 +41,7 @@ from ..core.camera import camera_features_one, camera_from_info
 from ..core.conventions import TO_RIGHT
 from ..core.features import valid_image_size
 from ..core.training_range import outside_one
+from ..core.uncertainty import std_from_half_width
 from ..data.cameras import (is_camera_model, mismatch_text, model_cameras, own_camera,
                             size_mismatch_text, training_pitch)
 from ..errors import InputError
@@ -89,6 +90,7 @@ class LivePipeline:
         self._last_accept_time = None   # steady clock, seconds
         self._box_for = None
         self._box_cache = None
+        self.last_std = None        # std of the last published yaw (output units), or None
         self._info_key = None
         self.info_camera = None     # the calibrated CameraInfo camera (no pitch), or None
         self.camera = None          # info_camera at the pitch in force
@@ -254,6 +256,11 @@ class LivePipeline:
             return self._no_output(NON_FINITE_OUTPUT, jumped, decision)
         if outside_one(c_x, area, ar, self._model_box()):
             c.out_of_range += 1
+        interval = self._interval
+        if interval is not None:     # the model's 90 % interval (core.uncertainty)
+            half = interval.half_width_one(c_x, area, ar)
+            c.wide_interval += 2.0 * half > WIDE_INTERVAL_DEG
+            self.last_std = abs(to_output(std_from_half_width(half), s['output_units']))
         if self.predictor is None:
             theta = self._shape(theta, stamp_ns * 1e-9)
         else:
@@ -316,7 +323,14 @@ class LivePipeline:
         if self._box_for is not self.model:
             self._box_for = self.model
             self._box_cache = [tuple(map(float, row)) for row in self.model.training_box()]
+            self._interval_cache = getattr(self.model, 'interval_', None)
         return self._box_cache
+
+    @property
+    def _interval(self):
+        """The model's ConformalInterval or None (looked up once per model: every frame)."""
+        self._model_box()
+        return self._interval_cache
 
     def _shape(self, theta, stamp):
         """Clamp, then optional EMA and rate limit (all in model degrees)."""
