@@ -32,13 +32,12 @@ from pathlib import Path
 import sys
 import tempfile
 
-import numpy as np
-
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from fuzzy_yaw_ros.data.recording import extract_samples  # noqa: E402
 from fuzzy_yaw_ros.data.simulator import SimConfig, simulate, write_bag  # noqa: E402
 from fuzzy_yaw_ros.eval.transfer import run_transfer  # noqa: E402
+import numpy as np  # noqa: E402
 
 UGV = (0.45, 0.35, 0.25)
 

@@ -48,9 +48,9 @@ from .data.cameras import (distinct_cameras_text, dropped_rays_text,
                            samples_camera_features, training_pitch, usable_camera_samples,
                            warn_if_foreign_camera)
 from .data.csv_io import read_samples_csv, write_rows_csv
-from .data.uncertainty import fit_interval, interval_metrics, interval_text
 from .data.digest import sha256_of
 from .data.sources import add_source_arguments, load_samples, SAMPLE_INPUTS
+from .data.uncertainty import fit_interval, interval_metrics, interval_text
 from .errors import FuzzyYawError
 from .eval import commands as eval_commands, transfer
 from .eval.protocol import split_indices

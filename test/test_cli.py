@@ -78,9 +78,12 @@ def test_split_fit_evaluate_predict_explain(capsys, tmp_path, samples):
         assert np.array_equal(pred, model.predict(X))
         metrics = json.loads(metrics_json.read_text())
         assert set(metrics) == {'mae', 'rmse', 'maxae', 'acc_1', 'acc_3', 'acc_5',
-                                'side_consistency', 'n'}
+                                'side_consistency', 'n', 'interval_coverage_90',
+                                'interval_width_90_deg'}
         y = np.array([float(r['yaw_deg']) for r in rows_in])
+        interval = {k: metrics.pop(k) for k in ('interval_coverage_90', 'interval_width_90_deg')}
         assert metrics == compute_metrics(y, pred, X[:, 0], model.train_cx_median_)
+        assert 0.0 < interval['interval_width_90_deg'] and 0.5 < interval['interval_coverage_90']
 
         rc, out, _ = run(capsys, 'predict', '--model', model_path, '--box', 400, 200, 480, 260,
                          '--image', 640, 480)

@@ -20,8 +20,8 @@ wander and a 0.25 m lever arm the attitude-aware bearing stays on the label, the
 one does not. CSVs carry the six platform columns; older CSVs still read.
 """
 
+from fuzzy_yaw_ros.core.airframe import PLATFORM_COLUMNS, unknown_platform
 from fuzzy_yaw_ros.core.camera import camera_features
-from fuzzy_yaw_ros.core.platform import PLATFORM_COLUMNS, unknown_platform
 from fuzzy_yaw_ros.data.csv_io import read_samples_csv, write_samples_csv
 from fuzzy_yaw_ros.data.simulator import SimConfig, simulate
 import numpy as np

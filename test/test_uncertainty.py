@@ -33,7 +33,7 @@ REPO = Path(__file__).resolve().parents[1]
 
 
 def _noisy(n, seed):
-    """Inputs (c_x, area, aspect) and labels whose noise is 5x larger on the right half."""
+    """Return inputs (c_x, area, aspect) and labels, noise 5x larger on the right half."""
     rng = np.random.default_rng(seed)
     X = np.column_stack([rng.uniform(0.12, 0.88, n), rng.uniform(0.002, 0.02, n),
                          rng.uniform(0.4, 1.2, n)])

@@ -43,8 +43,8 @@ import math
 import numpy as np
 
 from . import undistort
+from .airframe import level_rays, lever_arm_bearing_deg
 from .features import box_features
-from .platform import lever_arm_bearing_deg, level_rays
 from ..errors import InputError
 
 # CameraInfo distortion models we undistort, and how many coefficients each takes
@@ -349,7 +349,7 @@ def camera_features_checked(boxes, camera, platform=None):
     (features (N, 5), reasons (N,)): camera_features without raising for rays.
 
     platform: (N, 6) per-row airframe attitude, camera offset and height
-    (core.platform; NaN = unknown) or None: then the rays are levelled with the
+    (core.airframe; NaN = unknown) or None: then the rays are levelled with the
     airframe's roll and pitch too, and the bearing is taken from the body origin.
 
     A row without a level-frame bearing is NaN and its reason is one of

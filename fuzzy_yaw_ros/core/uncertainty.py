@@ -53,8 +53,10 @@ METHOD = (f'cross-conformal ({FOLDS} folds), scaled by rule firing and the dista
 
 class ConformalInterval:
     """
-    The learned interval of a model: breakpoints_ (3, 3), rule_scale_ (27,), range_ (3, 2),
-    quantile_ (of |r| / sigma), n_calibration_.
+    The learned interval of a model.
+
+    breakpoints_ (3, 3), rule_scale_ (27,), range_ (3, 2), quantile_ (of |r| / sigma),
+    n_calibration_.
     """
 
     def __init__(self, breakpoints, rule_scale, range_, quantile, n_calibration):
@@ -69,7 +71,7 @@ class ConformalInterval:
                        for lo, hi in self.range_]
 
     def sigma(self, X3):
-        """Return the difficulty sigma(x) of (N, 3) input rows (degrees, before q)."""
+        """Return the difficulty of (N, 3) input rows (degrees, before the quantile)."""
         X3 = np.asarray(X3, dtype=float).reshape(-1, 3)
         wbar = rule_activations(X3, self.breakpoints_)
         span = np.maximum(self.range_[:, 1] - self.range_[:, 0], 1e-12)
@@ -82,7 +84,7 @@ class ConformalInterval:
         return self.quantile_ * self.sigma(X3)
 
     def half_width_one(self, a, b, c):
-        """half_width of one row in plain Python (the node's path, every message)."""
+        """Return the half-width of one row in plain Python (the node's path, every message)."""
         m = [three_terms_one(v, *bp) for v, bp in zip((a, b, c), self._bp)]
         num = den = 0.0
         for (i, j, k), s in zip(RULES, self._scale):

@@ -143,7 +143,7 @@ def platforms_record(samples):
     Return the model file's record of the training platforms, or None without any.
 
     Per camera: how many rows know their attitude, the attitude's spread, the
-    mount offset and the height range (core.platform columns).
+    mount offset and the height range (core.airframe columns).
     """
     platform = getattr(samples, 'platform', None)
     if platform is None or samples.cameras is None:
@@ -198,7 +198,7 @@ def samples_camera_features(samples, what='this camera-feature model'):
 
 
 def _platform_rows(samples, rows):
-    """Return the platform rows (core.platform) of `rows`, or None when none is known."""
+    """Return the platform rows (core.airframe) of `rows`, or None when none is known."""
     platform = getattr(samples, 'platform', None)
     return None if platform is None else platform[rows]
 

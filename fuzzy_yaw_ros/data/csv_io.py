@@ -18,7 +18,7 @@ The CSV sample contract (docs/conventions.md): one detection per row.
 Columns: stamp,x1,y1,x2,y2,image_width,image_height,c_x,c_y,area,aspect_ratio,yaw_deg,
 then optionally the camera columns fx,fy,cx,cy,k1,k2,p1,p2,k3,camera_pitch_deg
 (data/cameras.py) and the platform columns uav_roll_deg,uav_pitch_deg,camera_x_m,
-camera_y_m,camera_z_m,uav_z_m (core/platform.py; empty = unknown).
+camera_y_m,camera_z_m,uav_z_m (core/airframe.py; empty = unknown).
 Readers accept the raw box columns (with image size) or the feature columns;
 when both are present the features must agree with the box. Every problem is
 reported with file, line and column; writes are atomic.
@@ -35,9 +35,9 @@ import numpy as np
 from .cameras import (CAMERA_COLUMNS, camera_columns, camera_row_fields, LENS_COLUMNS,
                       read_camera_columns)
 from ..atomic import atomic_open
+from ..core.airframe import PLATFORM_COLUMNS
 from ..core.features import (box_features, MAX_ASPECT_RATIO, MODEL_INPUTS, model_inputs,
                              OUTSIDE_TOLERANCE)
-from ..core.platform import PLATFORM_COLUMNS
 from ..errors import DataFileError, InputError
 
 COLUMNS = ('stamp', 'x1', 'y1', 'x2', 'y2', 'image_width', 'image_height',
@@ -71,7 +71,7 @@ class Samples:
     cameras: list | None = None  # distinct CameraModels (data/cameras.py), or None when unknown
     camera_index: np.ndarray | None = None  # (N,) index into cameras per row, -1 = unknown
     label_mode: str = 'relative'  # the labels' convention (core.conventions)
-    # (N, 6) airframe attitude, camera offset and height per row (core.platform.PLATFORM_COLUMNS,
+    # (N, 6) airframe attitude, camera offset and height per row (core.airframe.PLATFORM_COLUMNS,
     # NaN = unknown), or None when the source has none of them
     platform: np.ndarray | None = None
 

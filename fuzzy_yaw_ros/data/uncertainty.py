@@ -49,7 +49,7 @@ def fit_interval(make_model, model, inputs, y):
 
 
 def _train_range(model, X3):
-    """The range the model knows: a camera model's clamp box, else the inputs' min/max."""
+    """Return the range the model knows: a camera model's clamp box, else min/max."""
     part = getattr(model, 'interior_', None)
     if part is not None:
         return part.range_

@@ -111,7 +111,7 @@ def pipeline_status(pipeline, detection_publishers):
 
 
 def _interval_values(pipeline, c):
-    """The interval entries: the last yaw's std and the share of wide frames (or unknown)."""
+    """Return the interval entries: the last yaw's std and the share of wide frames."""
     if pipeline._interval is None:
         return {'yaw_std': 'unknown (the model file has no interval)'}
     return {'yaw_std': 'none yet' if pipeline.last_std is None else f'{pipeline.last_std:.6g}',

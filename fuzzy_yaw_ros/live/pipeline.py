@@ -328,7 +328,7 @@ class LivePipeline:
 
     @property
     def _interval(self):
-        """The model's ConformalInterval or None (looked up once per model: every frame)."""
+        """Return the model's ConformalInterval or None (looked up once per model)."""
         self._model_box()
         return self._interval_cache
 
