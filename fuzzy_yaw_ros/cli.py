@@ -52,7 +52,7 @@ from .data.digest import sha256_of
 from .data.sources import add_source_arguments, load_samples, SAMPLE_INPUTS
 from .data.uncertainty import fit_interval, interval_metrics, interval_text
 from .errors import FuzzyYawError
-from .eval import commands as eval_commands, transfer
+from .eval import calibration, commands as eval_commands, transfer
 from .eval.protocol import split_indices
 from .ros import commands as ros_commands, fly_command
 
@@ -61,7 +61,8 @@ MIN_CALIBRATION = 50     # samples: fewer and fit calibrates no interval
 
 # Modules that add their own subcommands: each has register(subparsers).
 # They must not import rclpy (or other heavy modules) at import time.
-EXTRA_COMMAND_MODULES = (eval_commands, fly_command, transfer, data_commands, ros_commands)
+EXTRA_COMMAND_MODULES = (eval_commands, fly_command, transfer, calibration, data_commands,
+                         ros_commands)
 
 
 def _fit_model(kind, features, samples, camera_inputs=None):
