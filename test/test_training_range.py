@@ -177,14 +177,17 @@ def test_predict_says_which_input_is_outside_and_nothing_inside(capsys):
     assert 0.2 < fraction < 0.3     # q05..q95 of three inputs: about a quarter is normal
     assert cli.main(['predict', '--model', str(shipped), '--box', '300', '200', '360', '260',
                      '--image', '640', '480']) == 0
-    assert capsys.readouterr().err == ''
+    err = capsys.readouterr().err                      # only the interval (docs/camera.md)
+    assert err.startswith('note: 90% interval ') and len(err.splitlines()) == 1
     assert cli.main(['predict', '--model', str(shipped), '--box', '0', '0', '600', '30',
                      '--image', '640', '480']) == 0
     out, err = capsys.readouterr()
     assert len(out.splitlines()) == 1                 # stdout stays one number
-    assert err == ('note: outside the training range: aspect_ratio 0.05 not in [0.593346, '
-                   '1.06355]; the training set itself has '
-                   f'{fraction:.1%} outside (its box is q05..q95 per input)\n')
+    outside, interval = err.splitlines()
+    assert outside == ('note: outside the training range: aspect_ratio 0.05 not in [0.593346, '
+                       '1.06355]; the training set itself has '
+                       f'{fraction:.1%} outside (its box is q05..q95 per input)')
+    assert interval.startswith('note: 90% interval ')
 
 
 def test_shipped_models_record_their_training_fraction():
