@@ -32,6 +32,7 @@ TF_MESSAGE = 'tf2_msgs/msg/TFMessage'  # /tf_static: the camera mount (data/moun
 # yaw_node's yaw_correction_stamped: the yaw as a rotation about z of the header's frame
 # (stamped_frame_id, z up), with the detection's capture stamp (docs/conventions.md).
 YAW_STAMPED = 'geometry_msgs/msg/QuaternionStamped'
+OUTPUT_DEPTH = 10  # the history of the node's reliable outputs: replay keeps fewer in flight
 
 
 def yaw_quaternion(yaw_rad):
@@ -49,6 +50,16 @@ def package_and_name(msgtype):
     """Split 'vision_msgs/msg/Detection2DArray' into ('vision_msgs', 'Detection2DArray')."""
     package, _, name = msgtype.split('/')
     return package, name
+
+
+def message_class(msgtype):
+    """Import the rclpy class of `msgtype` ('pkg/msg/Name'); None if its package is absent."""
+    import importlib
+    package, name = package_and_name(msgtype)
+    try:
+        return getattr(importlib.import_module(f'{package}.msg'), name)
+    except ImportError:
+        return None
 
 
 # How to make a message package importable (none is on the Python package index).

@@ -37,7 +37,7 @@ def small_bag(tmp_path_factory):
 
 
 def _numbers(text):
-    out = re.search(r'messages out: (\d+) yaw_correction \(expected (\d+)', text)
+    out = re.search(r'messages out: (\d+) yaw_correction_stamped \(expected (\d+)', text)
     diff = re.search(r'live vs offline: max \|difference\| (\S+) deg over (\d+)', text)
     assert out and diff, text
     return int(out[1]), int(out[2]), float(diff[1]), int(diff[2])
@@ -288,3 +288,101 @@ def test_replay_of_a_paper_label_model_honours_its_sign(small_bag, tmp_path, cap
     mae = re.search(r'metrics vs motion capture, live \(\d+ labelled outputs\): n=\d+\s+MAE (\S+)',
                     text)
     assert mae and float(mae[1]) < 1.0, text  # the wrong sign would be tens of degrees off
+
+
+def test_outputs_are_matched_to_frames_by_stamp_not_by_order():
+    from fuzzy_yaw_ros.ros.replay_io import OutputMatcher
+    m = OutputMatcher([10, 20, 20, 30, 40])
+    assert m.add(30, 3.0) == 3 and m.add(10, 1.0) == 0   # out of order: still its own frame
+    assert m.add(20, 2.0) == 1 and m.add(20, 2.5) == 2   # equal stamps: in sending order
+    assert m.add(20, 9.0) is None and m.add(99, 9.0) is None
+    assert m.values == {3: 3.0, 0: 1.0, 1: 2.0, 2: 2.5}
+    assert m.missing() == [4] and m.unexpected == [20, 99]
+
+
+def test_region_of_interest_outputs_are_matched_by_time_of_arrival():
+    from fuzzy_yaw_ros.ros.replay_io import ArrivalMatcher
+    m = ArrivalMatcher(3)
+    for k, t in ((0, 100), (None, 200), (1, 300), (2, 400)):
+        m.sent(k, t)
+    assert m.add(50, 0.0) is None               # before anything was sent
+    assert m.add(150, 1.0) == 0 and m.add(160, 1.0) is None   # one answer per frame
+    assert m.add(250, 2.0) is None              # after a message that expects no answer
+    assert m.add(450, 3.0) == 2
+    assert m.missing() == [1] and m.unexpected == [50, 160, 250]
+
+
+def test_stamped_output_value_is_read_from_the_node_type():
+    from fuzzy_yaw_ros.msgtypes import yaw_quaternion
+    from fuzzy_yaw_ros.ros import replay_io
+    cls, value = replay_io.stamped_output()
+    msg = cls()
+    for yaw in (-0.25, 0.0, 1e-9, 3.0):
+        msg.quaternion.z, msg.quaternion.w = yaw_quaternion(yaw)
+        assert value(msg) == pytest.approx(yaw, abs=1e-15)
+
+
+def _faulty_node(monkeypatch, hold=5, drop=9):
+    """Make the in-process node send frame `hold`'s output after the next one, drop `drop`'s."""
+    from fuzzy_yaw_ros.ros import yaw_node
+    publish = yaw_node.YawWiring._publish
+    state = {'n': 0, 'held': None}
+
+    def faulty(self, value, header):
+        n = state['n']
+        state['n'] += 1
+        if n == hold:
+            state['held'] = (value, None if header is None else _copy_header(header))
+            return
+        if n != drop:
+            publish(self, value, header)
+        if state['held'] is not None:
+            publish(self, *state['held'])
+            state['held'] = None
+    monkeypatch.setattr(yaw_node.YawWiring, '_publish', faulty)
+    monkeypatch.setattr('fuzzy_yaw_ros.ros.replay.LOST_S', 0.3)
+    monkeypatch.setattr('fuzzy_yaw_ros.ros.replay.DRAIN_TIMEOUT_S', 0.5)
+
+
+def _copy_header(header):
+    from std_msgs.msg import Header
+    return Header(stamp=header.stamp, frame_id=header.frame_id)
+
+
+def test_replay_names_a_lost_output_and_fails_and_matches_the_rest_by_stamp(
+        small_bag, vision_msgs_install, tmp_path, capsys, monkeypatch):
+    """An output late by one frame is still its own frame's; a lost one is named, exit 2."""
+    bag, model = small_bag
+    _faulty_node(monkeypatch)
+    yaws = tmp_path / 'yaws.csv'
+    code = cli.main(['replay', str(bag), '--model', str(model), '--in-process',
+                     '--yaws', str(yaws)])
+    out, err = capsys.readouterr()
+    assert code == 2, out + err
+    assert 'Detection2DArray (raw, as recorded)' in out
+    got, expected, diff, n = _numbers(out)
+    assert got == n == expected - 1 and diff <= 1e-9   # the late one matched its own frame
+    lost = [line for line in out.splitlines() if 'never arrived' in line]
+    rows = yaws.read_text().splitlines()[1:]
+    missing = [r for r in rows if r.split(',')[5] == '']
+    assert len(rows) == expected and len(missing) == 1
+    assert lost == [f'warning: 1 of {expected} expected yaw outputs never arrived: the frames '
+                    f'stamped {float(missing[0].split(",")[0]):.9f} s; compared and measured: '
+                    'the matched frames only']
+    assert f'metrics vs motion capture, live ({n} labelled outputs)' in out
+    assert err.strip().splitlines() == [
+        f'fuzzy-yaw replay: error: 1 of {expected} yaw outputs lost; the numbers above are of the '
+        f'{n} matched frames']
+
+
+def test_replay_of_region_of_interest_names_a_lost_output(small_bag, capsys, monkeypatch):
+    bag, model = small_bag
+    _faulty_node(monkeypatch, hold=None)   # (the node stamps these when it publishes)
+    code = cli.main(['replay', str(bag), '--model', str(model), '--roi', '--in-process'])
+    out, err = capsys.readouterr()
+    assert code == 2, out + err
+    got, expected, diff, n = _numbers(out)
+    assert got == n == expected - 1 and diff <= 1e-9
+    assert 'matched to them by time of arrival' in out
+    assert f'1 of {expected} expected yaw outputs never arrived' in out
+    assert err.count('\n') == 1 and f'1 of {expected} yaw outputs lost' in err

@@ -34,12 +34,12 @@ named (its frame) and counted, and fly exits non-zero.
 import math
 import os
 import time
-from types import SimpleNamespace
 
+from .replay_io import node_exited, spin_until, start_node, stop_node
 from ..errors import LiveFlightError  # noqa: F401 (raised here; importable from here)
 from ..eval.flight import fly, node_settings_for, scene_camera
 from ..live import FLIGHT_NODE_SETTINGS, from_output, to_output
-from ..msgtypes import HOW_TO_GET, quaternion_yaw
+from ..msgtypes import HOW_TO_GET, message_class, quaternion_yaw
 
 MATCH_TIMEOUT_S = 30.0
 # The node's diagnostics a live flight keeps (its counters and, with prediction, the tracker's).
@@ -59,7 +59,6 @@ class LiveNode:
         from geometry_msgs.msg import QuaternionStamped, TwistStamped
         from sensor_msgs.msg import CameraInfo, Imu, TimeReference
 
-        from .replay import _start_node
         self.name, self.settings = name, dict(settings)
         self._det_cls, self._info_cls = det_cls, CameraInfo
         self._epoch_ns = int(round(start_epoch * 1e9))
@@ -95,20 +94,18 @@ class LiveNode:
         params = {k: self.settings[k] for k in FLIGHT_NODE_SETTINGS}
         params.update(detection_type='detection2d_array', input_qos='reliable',
                       publish_stamped=True)
-        self.handle = _start_node(SimpleNamespace(in_process=False), self.ns, model_path,
-                                  params, ctx)
+        self.handle = start_node(self.ns, model_path, params, ctx)
         self.t0 = None
         self._shift_ns = 0
         self.n_sent = 0
 
     def start(self, camera, stamp_ns):
         """Wait for the node; give it the camera; start the flight clock."""
-        from .replay import _node_exited, _spin_until
-        ok = _spin_until(self.executor, lambda: _node_exited(self.handle) or (
+        ok = spin_until(self.executor, lambda: node_exited(self.handle) or (
             self.det_pub.get_subscription_count() > 0
             and self.info_pub.get_subscription_count() > 0
             and self.yaw_sub.get_publisher_count() > 0), MATCH_TIMEOUT_S)
-        if not ok or _node_exited(self.handle):
+        if not ok or node_exited(self.handle):
             err = self.stop().strip().splitlines()
             raise LiveFlightError(f'yaw_node did not start or match within '
                                   f'{MATCH_TIMEOUT_S:.0f} s' + (f': {err[-1]}' if err else ''))
@@ -255,8 +252,7 @@ class LiveNode:
 
     def stop(self):
         """Stop the node and this peer; return the node's stderr."""
-        from .replay import _stop_node
-        err = _stop_node(self.handle) if self.handle is not None else ''
+        err = stop_node(self.handle) if self.handle is not None else ''
         self.handle = None
         self.executor.remove_node(self.node)
         self.node.destroy_node()
@@ -311,9 +307,8 @@ def fly_live(scn, controller, settings, progress=None):
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')  # a local tool
     import rclpy
 
-    from .replay import _message_class
     from ..data.bag import DETECTION_ARRAY
-    det_cls = _message_class(DETECTION_ARRAY)
+    det_cls = message_class(DETECTION_ARRAY)
     if det_cls is None:
         raise LiveFlightError('--live publishes vision_msgs/msg/Detection2DArray: the '
                               'vision_msgs package is not importable here; to get it: '

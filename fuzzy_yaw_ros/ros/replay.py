@@ -30,24 +30,28 @@ importable; otherwise each frame's target box goes out
 as a RegionOfInterest (integer pixels: the offline reference then uses the
 same rounded box), and the output says so.
 
-Flow control in the as-fast-as-possible mode: reliable QoS (depth 100) and at
-most WINDOW messages in flight beyond the last answered one; the node's
-outputs come back in input order, so the k-th yaw belongs to the k-th frame
-that has a target. `--rate X` paces by the recorded log times instead.
+Every answer is matched to its frame by the header stamp of the node's
+stamped output (the detection's capture stamp; a RegionOfInterest, which has
+none, by its time of arrival, one frame in flight), never by order. Flow
+control: reliable QoS, at most OUTPUT_WINDOW answers in flight (fewer than
+the node's output history, so none can be overwritten before it arrives) and
+INPUT_WINDOW messages; `--rate X` also paces by the recorded log times. An
+answer still missing is named and counted, the comparison and the metrics use
+the matched frames only, and the run then fails with one line saying how many.
 """
 
 import collections
 import csv
 import math
 import os
-import subprocess
 import sys
-import threading
 import time
 from typing import NamedTuple, Optional
 
 import numpy as np
 
+from .replay_io import (ArrivalMatcher, node_exited, NS, OutputMatcher, spin_until, stamp_ns,
+                        stamped_output, start_node, stop_node)
 from ..atomic import atomic_open
 from ..core import box_features, compute_metrics, load_model
 from ..core.camera import camera_features, CameraModel
@@ -65,13 +69,15 @@ from ..data.sources import config_from_args, max_message_bytes
 from ..detection_types import BY_MSGTYPE, candidates_from_roi, detection_stamp_ns, msgtypes_text
 from ..errors import BagReadError, DataFileError, ReplayError
 from ..live import default_model_path, default_settings, from_output, LivePipeline
-from ..msgtypes import DETECTION_ARRAY, HOW_TO_GET
+from ..msgtypes import DETECTION_ARRAY, HOW_TO_GET, message_class, OUTPUT_DEPTH
+from ..node_interface import YAW_STAMPED_TOPIC
 
-WINDOW = 40  # messages in flight beyond the last answered one (< the node's reliable depth)
-STALL_S = 0.05       # a run of frames without targets: assume consumed after this long
+OUTPUT_WINDOW = 8     # answers in flight: below the node's output depth (OUTPUT_DEPTH)
+INPUT_WINDOW = 200    # messages in flight beyond the newest answered one (< RELIABLE_INPUT_DEPTH)
+STALL_S = 0.05        # a run of frames without targets: assume consumed after this long
+LOST_S = 2.0          # no answer for this long: stop waiting for the oldest frame in flight
 MATCH_TIMEOUT_S = 30.0
 DRAIN_TIMEOUT_S = 10.0
-NS = 1_000_000_000
 
 
 class PlannedMessage(NamedTuple):
@@ -133,16 +139,6 @@ def roi_notice(det_type, roi_given):
     return (f"note: {package} is not importable here, so replay sends each frame's target "
             f'box as sensor_msgs/msg/RegionOfInterest (integer pixels) instead of the recorded '
             f'{package}/msg/{name}; to send {name}: {HOW_TO_GET[package]}')
-
-
-def _message_class(det_type):
-    """Import the rclpy class that republishes recorded `det_type` messages (None if absent)."""
-    import importlib
-    package, name = package_and_name(det_type)
-    try:
-        return getattr(importlib.import_module(f'{package}.msg'), name)
-    except ImportError:
-        return None
 
 
 def plan_messages(bags, det_topic, det_type, cam_topic, image_size, send_roi, settings,
@@ -234,9 +230,9 @@ def _read(bags, topics, salvage, max_bytes, losses):
 def node_settings(settings, image_size, send_roi, det_type=DETECTION_ARRAY):
     """Return the yaw_node parameters of a replay: no clamp, no smoothing, reliable inputs."""
     params = {'detection_type': 'roi' if send_roi else NODE_DETECTION_TYPE[det_type],
-              'input_qos': 'reliable', 'max_abs_yaw_deg': 0.0, 'smoothing': 'none',
-              'lost_target_behavior': 'silent', 'target_class_id': settings['class_id'],
-              'min_score': settings['min_score']}
+              'input_qos': 'reliable', 'publish_stamped': True, 'max_abs_yaw_deg': 0.0,
+              'smoothing': 'none', 'lost_target_behavior': 'silent',
+              'target_class_id': settings['class_id'], 'min_score': settings['min_score']}
     if image_size:
         params.update(image_width=int(image_size[0]), image_height=int(image_size[1]))
     return params
@@ -255,17 +251,22 @@ def _roi_box(cands, settings):
 
 
 class _Peer:
-    """Publishers into the node and the recorder of its answers (one rclpy node)."""
+    """Publishers into the node, its stamped answers matched to frames, and flow control."""
 
-    def __init__(self, ctx, ns, det_cls, send_roi):
+    def __init__(self, ctx, ns, det_cls, send_roi, frames):
         from diagnostic_msgs.msg import DiagnosticArray
         import rclpy
         from rclpy.qos import QoSProfile, ReliabilityPolicy
         from sensor_msgs.msg import CameraInfo, RegionOfInterest
-        from std_msgs.msg import Float64
-        qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+        qos = QoSProfile(depth=max(100, OUTPUT_DEPTH), reliability=ReliabilityPolicy.RELIABLE)
         self.node = rclpy.create_node('fuzzy_yaw_replay', context=ctx)
-        self.yaws = []
+        self.frames, self.send_roi = frames, send_roi
+        self.matcher = (ArrivalMatcher(len(frames)) if send_roi
+                        else OutputMatcher([f.stamp_ns for f in frames]))
+        self.n_out = 0
+        self.in_flight = collections.OrderedDict()   # frame index -> its stamp
+        self.answered_upto = -1   # message index of the newest answered frame
+        self.last_answer = time.monotonic()
         self.diag = None
         if send_roi:
             self.det_pub = self.node.create_publisher(RegionOfInterest, f'{ns}/detections/roi',
@@ -273,80 +274,93 @@ class _Peer:
         else:
             self.det_pub = self.node.create_publisher(det_cls, f'{ns}/detections', qos)
         self.info_pub = self.node.create_publisher(CameraInfo, f'{ns}/camera/camera_info', qos)
-        self.yaw_sub = self.node.create_subscription(Float64, f'{ns}/yaw_correction',
-                                                     lambda m: self.yaws.append(m.data), qos)
+        out_cls, self._value = stamped_output()
+        self.yaw_sub = self.node.create_subscription(out_cls, f'{ns}/{YAW_STAMPED_TOPIC}',
+                                                     self._on_yaw, qos)
         self.node.create_subscription(DiagnosticArray, '/diagnostics', self._on_diag, 10)
         self.node_fqn = f'{ns}/yaw_node'
+
+    def _on_yaw(self, msg):
+        self.n_out += 1
+        k = self.matcher.add(stamp_ns(msg.header), self._value(msg))
+        if k is not None:
+            self.in_flight.pop(k, None)
+            self.answered_upto = max(self.answered_upto, self.frames[k].message_index)
+            self.last_answer = time.monotonic()
 
     def _on_diag(self, msg):
         for status in msg.status:
             if status.hardware_id == self.node_fqn:
                 self.diag = {kv.key: kv.value for kv in status.values}
 
+    def wait_for_room(self, executor, i, k, kind):
+        """
+        Spin until message i (answering frame k, or None) may go out.
 
-def _spin_until(executor, condition, timeout):
-    deadline = time.monotonic() + timeout
-    while not condition():
-        left = deadline - time.monotonic()
-        if left <= 0:
-            return False
-        executor.spin_once(timeout_sec=min(0.01, left))
-    return True
-
-
-def _start_node(args, ns, model_path, node_params, ctx):
-    params = {'model_path': str(model_path), **node_params}
-    if args.in_process:
-        from rclpy.executors import SingleThreadedExecutor
-        from rclpy.parameter import Parameter
-
-        from .yaw_node import YawNode
-        node = YawNode(context=ctx, namespace=ns,
-                       parameter_overrides=[Parameter(k, value=v) for k, v in params.items()])
-        executor = SingleThreadedExecutor(context=ctx)
-        executor.add_node(node)
-        thread = threading.Thread(target=_spin_quietly, args=(executor,), daemon=True)
-        thread.start()
-        return ('thread', node, executor, thread)
-    cmd = [sys.executable, '-m', 'fuzzy_yaw_ros.ros.yaw_node', '--ros-args', '-r',
-           f'__ns:={ns}', '--log-level', 'warn']
-    for k, v in params.items():
-        cmd += ['-p', f'{k}:={_param_text(v)}']
-    proc = subprocess.Popen(cmd, env=dict(os.environ), start_new_session=True,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-    return ('process', proc)
+        At most OUTPUT_WINDOW answers in flight (one for RegionOfInterest: their
+        answers are matched by time of arrival), never two frames of one stamp,
+        and at most INPUT_WINDOW messages beyond the newest answered one.
+        """
+        window = 1 if self.send_roi else OUTPUT_WINDOW
+        gated = k is not None or (self.send_roi and kind == 'roi')
+        stamp = self.frames[k].stamp_ns if k is not None else None
+        last_progress = time.monotonic()
+        while True:
+            executor.spin_once(timeout_sec=0)
+            full = gated and (len(self.in_flight) >= window or stamp in self.in_flight.values())
+            if not full and i - self.answered_upto <= INPUT_WINDOW:
+                return
+            now = time.monotonic()
+            if not self.in_flight and now - last_progress > STALL_S:
+                self.answered_upto = i - 1  # a run of frames without target: consumed by now
+            elif self.in_flight and now - max(self.last_answer, last_progress) > LOST_S:
+                self.in_flight.popitem(last=False)   # lost: named as missing at the end
+                last_progress = now
+            executor.spin_once(timeout_sec=0.001)
 
 
-def _spin_quietly(executor):
-    try:
-        executor.spin()
-    except Exception:  # the context went down at the end of the replay
-        pass
-
-
-def _param_text(v):
-    if isinstance(v, str):
-        return v if v else "''"
-    return repr(v)
-
-
-def _stop_node(handle):
-    if handle[0] == 'thread':
-        _, node, executor, thread = handle
-        executor.shutdown(timeout_sec=1.0)
-        thread.join(timeout=2.0)
-        node.destroy_node()
-        return ''
-    import signal
-    proc = handle[1]
-    if proc.poll() is None:
-        os.killpg(proc.pid, signal.SIGINT)
-    try:
-        _, err = proc.communicate(timeout=10)
-    except subprocess.TimeoutExpired:
-        os.killpg(proc.pid, signal.SIGKILL)
-        _, err = proc.communicate()
-    return err or ''
+def _send_all(executor, peer, messages, frames, rate, roi_cls):
+    """Publish everything, then wait for the answers; return (published, first-send time)."""
+    frame_of_message = {f.message_index: k for k, f in enumerate(frames)}
+    start_wall = time.monotonic()
+    start_log = messages[0].log_ns
+    size_waited = False
+    t_first = None
+    for i, (log_ns, kind, payload) in enumerate(messages):
+        if rate > 0:
+            due = start_wall + (log_ns - start_log) / NS / rate
+            spin_until(executor, lambda: time.monotonic() >= due,
+                       max(0.0, due - time.monotonic()))
+        k = frame_of_message.get(i)
+        peer.wait_for_room(executor, i, k, kind)
+        if kind == 'info':
+            peer.info_pub.publish(payload)
+        elif kind == 'det':
+            t_first = t_first or time.monotonic()
+            peer.det_pub.publish(payload)
+        else:
+            t_first = t_first or time.monotonic()
+            x1, y1, x2, y2 = payload
+            peer.matcher.sent(k, time.time_ns())
+            peer.det_pub.publish(roi_cls(x_offset=x1, y_offset=y1, width=x2 - x1,
+                                         height=y2 - y1))
+        if k is not None:
+            if not peer.in_flight:
+                peer.last_answer = time.monotonic()  # LOST_S counts from the first in flight
+            peer.in_flight[k] = frames[k].stamp_ns
+        if kind == 'info' and not size_waited:
+            # Let the node learn the image size before the first detection goes out
+            # (two topics: DDS does not order them for us). Diagnostics come at 1 Hz.
+            size_waited = True
+            spin_until(executor, lambda: peer.diag is not None
+                       and peer.diag.get('image_size') != 'unknown', 3.0)
+    last_n, last_t = -1, time.monotonic()
+    while (len(peer.matcher.values) < len(frames)
+           and time.monotonic() - last_t < DRAIN_TIMEOUT_S):
+        executor.spin_once(timeout_sec=0.01)
+        if peer.n_out != last_n:
+            last_n, last_t = peer.n_out, time.monotonic()
+    return len(messages), t_first or time.monotonic()
 
 
 def run_replay(args):
@@ -362,7 +376,7 @@ def run_replay(args):
         config.label_mode = model.label_mode
     max_bytes = max_message_bytes(args)
     det_topic, det_type, cam_topic = _recorded_topics(args.bags, config, max_bytes)
-    det_cls = _message_class(det_type)
+    det_cls = message_class(det_type)
     send_roi = args.roi or det_type == ROI or det_cls is None
     if send_roi:  # the first line of the output: what the node gets is not what was recorded
         print(roi_notice(det_type, args.roi), flush=True)
@@ -384,91 +398,33 @@ def run_replay(args):
     handle = None
     try:
         from rclpy.executors import SingleThreadedExecutor
-        peer = _Peer(ctx, ns, det_cls, send_roi)
+        peer = _Peer(ctx, ns, det_cls, send_roi, frames)
         executor = SingleThreadedExecutor(context=ctx)
         executor.add_node(peer.node)
-        handle = _start_node(args, ns, model_path, node_params, ctx)
-        matched = _spin_until(executor, lambda: _node_exited(handle) or (
+        handle = start_node(ns, model_path, node_params, ctx, args.in_process)
+        matched = spin_until(executor, lambda: node_exited(handle) or (
                            peer.det_pub.get_subscription_count() > 0 and
                            peer.info_pub.get_subscription_count() > 0 and
                            peer.yaw_sub.get_publisher_count() > 0), MATCH_TIMEOUT_S)
-        if not matched or _node_exited(handle):
-            err = _stop_node(handle).strip().splitlines()
+        if not matched or node_exited(handle):
+            err = stop_node(handle).strip().splitlines()
             handle = None
             raise ReplayError('yaw_node did not start or match within '
                               f'{MATCH_TIMEOUT_S:.0f} s' + (f': {err[-1]}' if err else ''))
         sent, t_first = _send_all(executor, peer, messages, frames, args.rate, RegionOfInterest)
         elapsed = time.monotonic() - t_first  # first detection to last answer
-        _spin_until(executor, lambda: peer.diag is not None and
-                    int(peer.diag.get('messages_in', -1)) >= n_det, 3.0)
+        spin_until(executor, lambda: peer.diag is not None and
+                   int(peer.diag.get('messages_in', -1)) >= n_det, 3.0)
     finally:
         if handle is not None:
-            _stop_node(handle)
+            stop_node(handle)
         ctx.try_shutdown()
-
-    live_deg = np.array([from_output(v) for v in peer.yaws])
-    _report(args, config, model, model_path, messages, frames, live_deg, sent, elapsed, det_type,
-            send_roi, peer.diag, n_det, ns)
+    _report(args, config, model, model_path, messages, frames, peer, sent, elapsed, det_type,
+            send_roi, n_det, ns)
 
 
-def _node_exited(handle):
-    return handle[0] == 'process' and handle[1].poll() is not None
-
-
-def _send_all(executor, peer, messages, frames, rate, roi_cls):
-    """Publish everything; return the number of messages published."""
-    produces = [f.message_index for f in frames]
-    start_wall = time.monotonic()
-    start_log = messages[0].log_ns
-    last_progress = time.monotonic()
-    answered_upto = -1
-    size_waited = False
-    t_first = None
-    for i, (log_ns, kind, payload) in enumerate(messages):
-        if rate > 0:
-            due = start_wall + (log_ns - start_log) / NS / rate
-            _spin_until(executor, lambda: time.monotonic() >= due,
-                        max(0.0, due - time.monotonic()))
-        else:
-            while True:
-                executor.spin_once(timeout_sec=0)
-                k = len(peer.yaws)
-                if k:
-                    answered_upto = max(answered_upto, produces[min(k, len(produces)) - 1])
-                if i - answered_upto <= WINDOW:
-                    break
-                if time.monotonic() - last_progress > STALL_S:
-                    answered_upto = i - 1  # a run of frames without target: consumed by now
-                    break
-                executor.spin_once(timeout_sec=0.001)
-            last_progress = time.monotonic()
-        if kind == 'info':
-            peer.info_pub.publish(payload)
-        elif kind == 'det':
-            t_first = t_first or time.monotonic()
-            peer.det_pub.publish(payload)
-        else:
-            t_first = t_first or time.monotonic()
-            x1, y1, x2, y2 = payload
-            peer.det_pub.publish(roi_cls(x_offset=x1, y_offset=y1, width=x2 - x1,
-                                         height=y2 - y1))
-        if kind == 'info' and not size_waited:
-            # Let the node learn the image size before the first detection goes out
-            # (two topics: DDS does not order them for us). Diagnostics come at 1 Hz.
-            size_waited = True
-            _spin_until(executor, lambda: peer.diag is not None
-                        and peer.diag.get('image_size') != 'unknown', 3.0)
-    deadline_quiet = DRAIN_TIMEOUT_S
-    last_n, last_t = -1, time.monotonic()
-    while len(peer.yaws) < len(frames) and time.monotonic() - last_t < deadline_quiet:
-        executor.spin_once(timeout_sec=0.01)
-        if len(peer.yaws) != last_n:
-            last_n, last_t = len(peer.yaws), time.monotonic()
-    return len(messages), t_first or time.monotonic()
-
-
-def _report(args, config, model, model_path, messages, frames, live_deg, sent, elapsed,
-            det_type, send_roi, diag, n_det, ns):
+def _report(args, config, model, model_path, messages, frames, peer, sent, elapsed,
+            det_type, send_roi, n_det, ns):
     n_info = len(messages) - n_det
     kind = ('RegionOfInterest (target box)' if send_roi else
             f'{package_and_name(det_type)[1]} (raw, as recorded)')
@@ -478,6 +434,7 @@ def _report(args, config, model, model_path, messages, frames, live_deg, sent, e
     print(f'messages in: {sent} published ({n_det} {kind}, {n_info} CameraInfo) in '
           f'{elapsed:.2f} s ({n_det / max(elapsed, 1e-9):.0f} detections/s'
           + (f', {args.rate:g}x real time)' if args.rate else ', as fast as possible)'))
+    diag = peer.diag
     if diag:
         print(f'node: received {diag.get("messages_in")}, accepted {diag.get("accepted")}, '
               f'out of training range {diag.get("out_of_training_range")} '
@@ -485,30 +442,80 @@ def _report(args, config, model, model_path, messages, frames, live_deg, sent, e
               f'training set itself: {_percent(diag.get("out_of_training_range_fraction_train"))}'
               f'), processing latency p50 {diag.get("latency_p50_us")} us p99 '
               f'{diag.get("latency_p99_us")} us')
-    print(f'messages out: {len(live_deg)} yaw_correction (expected {len(frames)}: frames with '
-          f'a target)')
-    n = min(len(live_deg), len(frames))
-    if len(live_deg) != len(frames):
-        print(f'warning: {len(frames) - len(live_deg):+d} yaw messages missing; comparing '
-              f'the first {n} in order')
-    if n == 0:
-        raise ReplayError('the node published no yaw')
-    offline, side = offline_predictions(model, frames[:n])
-    diff = np.abs(live_deg[:n] - offline)
-    print(f'live vs offline: max |difference| {diff.max():.3g} deg over {n} outputs '
-          f'(yaw_correction is radians, positive left; compared in model degrees, '
-          f'positive right)')
-    labelled = _labels(args.bags, config, frames[:n], max_message_bytes(args))
+    matcher = peer.matcher
+    print(f'messages out: {peer.n_out} {YAW_STAMPED_TOPIC} (expected {len(frames)}: frames '
+          'with a target; matched to them by '
+          + ('time of arrival)' if send_roi else 'detection header stamp)'))
+    missing = matcher.missing()
+    lost = _loss_lines(frames, missing, matcher.unexpected)
+    for line in lost:
+        print(f'warning: {line}')
+    matched = np.array(sorted(matcher.values), dtype=int)
+    if not len(matched):
+        raise ReplayError('the node published no yaw for the planned frames')
+    offline, side = offline_predictions(model, frames)
+    live = np.full(len(frames), np.nan)
+    live[matched] = _unwrapped([from_output(matcher.values[k]) for k in matched],
+                               offline[matched])
+    diff = np.abs(live[matched] - offline[matched])
+    print(f'live vs offline: max |difference| {diff.max():.3g} deg over {len(matched)} '
+          f'outputs ({YAW_STAMPED_TOPIC} is radians, positive left; compared in model '
+          'degrees, positive right)')
+    labelled = _labels(args.bags, config, frames, max_message_bytes(args))
     if labelled is not None:
-        idx, y_true = labelled
-        if len(idx):
-            m_live = compute_metrics(y_true, live_deg[idx], side[idx], model.train_cx_median_)
-            m_off = compute_metrics(y_true, offline[idx], side[idx], model.train_cx_median_)
-            print(f'metrics vs motion capture, live ({len(idx)} labelled outputs): '
-                  + format_metrics(m_live))
-            print('metrics vs motion capture, offline (same samples): ' + format_metrics(m_off))
+        _print_metrics(model, labelled, live, offline, side)
     if args.yaws:
-        _write_yaws(args.yaws, frames[:n], live_deg[:n], offline, labelled)
+        _write_yaws(args.yaws, frames, live, offline, labelled)
+    if lost:
+        raise ReplayError(f'{len(missing)} of {len(frames)} yaw outputs lost'
+                          + (f' and {len(matcher.unexpected)} unexpected'
+                             if matcher.unexpected else '')
+                          + f'; the numbers above are of the {len(matched)} matched frames')
+
+
+def _unwrapped(live, offline):
+    """
+    Return the live yaws (deg) in the turn of the offline ones.
+
+    The stamped output is a rotation (a quaternion): it carries a yaw beyond
+    +-180 deg (an unclamped model far outside its training range) modulo 360.
+    """
+    live = np.asarray(live, dtype=float)
+    turns = np.round((np.asarray(offline) - live) / 360.0)
+    if turns.any():
+        print(f'note: {int(np.count_nonzero(turns))} outputs beyond +-180 deg: the stamped '
+              'rotation carries them modulo 360 deg, and so they are compared')
+    return live + 360.0 * turns
+
+
+def _loss_lines(frames, missing, unexpected, show=5):
+    """Return the lines naming the frames without an answer and the answers without a frame."""
+    def stamps(values):
+        text = ', '.join(f'{v / NS:.9f}' for v in values[:show])
+        return text + (f' and {len(values) - show} more' if len(values) > show else '')
+    lines = []
+    if missing:
+        lines.append(f'{len(missing)} of {len(frames)} expected yaw outputs never arrived: '
+                     'the frames stamped ' + stamps([frames[k].stamp_ns for k in missing])
+                     + ' s; compared and measured: the matched frames only')
+    if unexpected:
+        lines.append(f'{len(unexpected)} yaw outputs answer no planned frame (stamped '
+                     + stamps(unexpected) + ' s)')
+    return lines
+
+
+def _print_metrics(model, labelled, live, offline, side):
+    """Print the paper's metrics of the live and offline yaws on the matched labelled frames."""
+    idx, y_true = labelled
+    keep = np.isfinite(live[idx])   # labelled frames whose output arrived
+    idx, y_true = idx[keep], y_true[keep]
+    if not len(idx):
+        return
+    m_live = compute_metrics(y_true, live[idx], side[idx], model.train_cx_median_)
+    m_off = compute_metrics(y_true, offline[idx], side[idx], model.train_cx_median_)
+    print(f'metrics vs motion capture, live ({len(idx)} labelled outputs): '
+          + format_metrics(m_live))
+    print('metrics vs motion capture, offline (same samples): ' + format_metrics(m_off))
 
 
 def offline_predictions(model, frames):
@@ -570,5 +577,6 @@ def _write_yaws(path, frames, live, offline, labelled):
                     'yaw_deg'])
         for k, frame in enumerate(frames):
             w.writerow([repr(frame.stamp_ns / NS)] + [repr(float(v)) for v in frame.box]
-                       + [repr(float(live[k])), repr(float(offline[k])),
+                       + [repr(float(live[k])) if np.isfinite(live[k]) else '',
+                          repr(float(offline[k])),
                           repr(labels[k]) if k in labels else ''])

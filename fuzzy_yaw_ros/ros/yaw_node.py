@@ -44,7 +44,6 @@ import sys
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import QuaternionStamped
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType, JumpThreshold
 from rclpy.duration import Duration
@@ -62,12 +61,14 @@ from ..detection_types import (candidates_from_roi, DETECTIONS_TOPIC,  # noqa: F
 from ..errors import StartupError
 from ..live import (check_setting, convention_text, DETECTION_MSGTYPES, LivePipeline,
                     RELIABLE_INPUT_DEPTH, SETTINGS)
-from ..msgtypes import HOW_TO_GET, package_and_name, yaw_quaternion
+from ..msgtypes import HOW_TO_GET, message_class, package_and_name, yaw_quaternion
+from ..msgtypes import OUTPUT_DEPTH, YAW_STAMPED
 from ..node_interface import CAMERA_INFO_TOPIC, YAW_STAMPED_TOPIC, YAW_TOPIC
 
 CLOCK_JUMP_S = 1.0  # node clock jumps at least this big (either way) are counted
 LOG_THROTTLE_S = 5.0  # repeated per-frame warnings: at most one per this many seconds
 LEVELS = {'ok': DiagnosticStatus.OK, 'warn': DiagnosticStatus.WARN}
+YawStamped = message_class(YAW_STAMPED)  # the one type constant: replay reads the same
 
 
 # detection_type -> (topic, candidates of one message), from the registry (detection_types).
@@ -100,7 +101,7 @@ class YawWiring:
         self.add_post_set_parameters_callback(guard(self._apply_parameters))
 
     def _publisher(self, msg_type, topic):
-        return self.create_publisher(msg_type, topic, 10)
+        return self.create_publisher(msg_type, topic, OUTPUT_DEPTH)
 
     def _configure(self):
         settings = {name: self.get_parameter(name).value for name in SETTINGS}
@@ -123,11 +124,11 @@ class YawWiring:
         self._warned = set()   # of WAITING_FOR_CAMERA's reasons
         self._other_types = set()  # other message types seen on the input topic (warned once)
         self._pub = self._publisher(Float64, YAW_TOPIC)
-        self._stamped_pub = (self._publisher(QuaternionStamped, YAW_STAMPED_TOPIC)
+        self._stamped_pub = (self._publisher(YawStamped, YAW_STAMPED_TOPIC)
                              if settings['publish_stamped'] else None)
         # One message object per output, refilled per frame: publish() serializes at once,
         # and building messages costs as much as the rest of the callback.
-        self._yaw_msg, self._stamped_msg = Float64(), QuaternionStamped()
+        self._yaw_msg, self._stamped_msg = Float64(), YawStamped()
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         guard = self._guard
         self._srv = self.create_service(Trigger, '~/reload_model',

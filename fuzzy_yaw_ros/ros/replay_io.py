@@ -1,0 +1,189 @@
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+What replay and `fly --live` share: the node under test and its answers.
+
+A yaw_node as a child process (or a thread), spinning until a condition holds,
+and the matching of the node's stamped outputs to the frames that caused them:
+by the output's header stamp (the detection's capture stamp), never by order,
+so an output lost on the way is named, not silently shifted onto the next frame.
+"""
+
+import bisect
+import collections
+import os
+import subprocess
+import sys
+import threading
+import time
+
+from ..msgtypes import message_class, quaternion_yaw, YAW_STAMPED
+
+NS = 1_000_000_000
+
+
+def stamp_ns(header):
+    """Return a std_msgs Header's stamp in integer nanoseconds."""
+    return header.stamp.sec * NS + header.stamp.nanosec
+
+
+# The yaw (radians, REP-103: positive left) of the node's stamped type (msgtypes.YAW_STAMPED).
+STAMPED_VALUE = {
+    'geometry_msgs/msg/QuaternionStamped': lambda m: quaternion_yaw(m.quaternion.z,
+                                                                    m.quaternion.w),
+}
+
+
+def stamped_output():
+    """Return (class, yaw of a message) of the node's stamped output."""
+    return message_class(YAW_STAMPED), STAMPED_VALUE[YAW_STAMPED]
+
+
+class OutputMatcher:
+    """
+    The node's stamped outputs matched to the planned frames by header stamp.
+
+    `keys` are the frames' detection stamps (ns), in sending order; equal
+    stamps are matched in order (the sender keeps at most one of them in
+    flight). `add` files an output; `missing()` names the frames that got none;
+    `unexpected` holds the stamps of outputs that belong to no planned frame.
+    """
+
+    def __init__(self, keys):
+        self._waiting = collections.defaultdict(collections.deque)
+        for k, key in enumerate(keys):
+            self._waiting[key].append(k)
+        self.n_frames = len(keys)
+        self.values = {}      # frame index -> published value
+        self.unexpected = []  # output stamps without a frame
+
+    def frame_of(self, stamp, value):
+        """Return the frame index an output with this stamp answers (None: no frame)."""
+        queue = self._waiting.get(stamp)
+        return queue.popleft() if queue else None
+
+    def add(self, stamp, value):
+        """File one output; return its frame index, or None if it answers no planned frame."""
+        k = self.frame_of(stamp, value)
+        if k is None:
+            self.unexpected.append(stamp)
+        else:
+            self.values[k] = value
+        return k
+
+    def missing(self):
+        """Return the indices of the frames without an output, in order."""
+        return [k for k in range(self.n_frames) if k not in self.values]
+
+
+class ArrivalMatcher(OutputMatcher):
+    """
+    Outputs of RegionOfInterest frames, which carry no header of their own.
+
+    The node stamps their twin with its clock at arrival, so an output belongs
+    to the last RegionOfInterest published at or before its stamp; exact when
+    the sender waits for each answer before the next frame (one in flight).
+    `sent(k, t_ns)` records when frame k (None: a message that expects no
+    answer) went out, on the system clock the node stamps with.
+    """
+
+    def __init__(self, n_frames):
+        super().__init__([])
+        self.n_frames = n_frames
+        self._times, self._frames = [], []
+
+    def sent(self, k, t_ns):
+        """Record that frame k (or an unanswered message, None) was published at t_ns."""
+        self._times.append(t_ns)
+        self._frames.append(k)
+
+    def frame_of(self, stamp, value):
+        """Return the frame sent last at or before `stamp`, unless it is answered already."""
+        i = bisect.bisect_right(self._times, stamp) - 1
+        k = self._frames[i] if i >= 0 else None
+        return None if k is None or k in self.values else k
+
+
+def spin_until(executor, condition, timeout):
+    """Spin `executor` until condition() holds (True) or `timeout` seconds pass (False)."""
+    deadline = time.monotonic() + timeout
+    while not condition():
+        left = deadline - time.monotonic()
+        if left <= 0:
+            return False
+        executor.spin_once(timeout_sec=min(0.01, left))
+    return True
+
+
+def start_node(ns, model_path, node_params, ctx, in_process=False):
+    """Start yaw_node in namespace `ns`: a child process, or a thread in `ctx`; a handle."""
+    params = {'model_path': str(model_path), **node_params}
+    if in_process:
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.parameter import Parameter
+
+        from .yaw_node import YawNode
+        node = YawNode(context=ctx, namespace=ns,
+                       parameter_overrides=[Parameter(k, value=v) for k, v in params.items()])
+        executor = SingleThreadedExecutor(context=ctx)
+        executor.add_node(node)
+        thread = threading.Thread(target=_spin_quietly, args=(executor,), daemon=True)
+        thread.start()
+        return ('thread', node, executor, thread)
+    cmd = [sys.executable, '-m', 'fuzzy_yaw_ros.ros.yaw_node', '--ros-args', '-r',
+           f'__ns:={ns}', '--log-level', 'warn']
+    for k, v in params.items():
+        cmd += ['-p', f'{k}:={_param_text(v)}']
+    proc = subprocess.Popen(cmd, env=dict(os.environ), start_new_session=True,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    return ('process', proc)
+
+
+def _spin_quietly(executor):
+    try:
+        executor.spin()
+    except Exception:  # the context went down at the end of the replay
+        pass
+
+
+def _param_text(v):
+    if isinstance(v, str):
+        return v if v else "''"
+    return repr(v)
+
+
+def node_exited(handle):
+    """Return whether a child-process node has exited."""
+    return handle[0] == 'process' and handle[1].poll() is not None
+
+
+def stop_node(handle):
+    """Stop the node of start_node; return a child process's stderr ('' for a thread)."""
+    if handle[0] == 'thread':
+        _, node, executor, thread = handle
+        executor.shutdown(timeout_sec=1.0)
+        thread.join(timeout=2.0)
+        node.destroy_node()
+        return ''
+    import signal
+    proc = handle[1]
+    if proc.poll() is None:
+        os.killpg(proc.pid, signal.SIGINT)
+    try:
+        _, err = proc.communicate(timeout=10)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        _, err = proc.communicate()
+    return err or ''
