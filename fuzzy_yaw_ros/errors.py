@@ -58,6 +58,10 @@ class ReplayError(FuzzyYawError):
     """The replay could not run (node did not start or match, nothing to send)."""
 
 
+class OutputDirError(FuzzyYawError):
+    """An --out directory a command may not replace (another command or a user made it)."""
+
+
 class ModelFileError(FuzzyYawError):
     """A model file that cannot be read or does not validate."""
 

@@ -15,6 +15,7 @@
 """The camera feature set and its Sugeno model on simulated sessions of different cameras."""
 
 import json
+import os
 
 from fuzzy_yaw_ros import cli
 from fuzzy_yaw_ros.core import load_model, SugenoYaw
@@ -280,6 +281,26 @@ def test_transfer_command_writes_matrices_report_and_figure(tmp_path, sessions, 
     old = _camera_csv(tmp_path / 'old.csv', sessions, ['hd75'], with_cameras=False)
     assert cli.main(['transfer', str(a), str(old), '--out', str(tmp_path / 'x')]) == 2
     assert 'needs the camera intrinsics' in capsys.readouterr().err
+
+
+def test_transfer_names_sessions_apart_and_owns_its_output(tmp_path, sessions, capsys):
+    """day1/s.csv and day2/s.csv are two sessions; a rerun replaces its own output whole."""
+    need('matplotlib')
+    from fuzzy_yaw_ros.outdir import owner
+    for day, cam in (('day1', 'vga60'), ('day2', 'wide100')):
+        (tmp_path / day).mkdir()
+        _camera_csv(tmp_path / day / 's.csv', sessions, [cam])
+    out = tmp_path / 'transfer'
+    args = ['transfer', str(tmp_path / 'day1' / 's.csv'), str(tmp_path / 'day2' / 's.csv'),
+            '--out', str(out)]
+    assert cli.main(args) == 0
+    results = json.loads((out / 'results.json').read_text())
+    assert [s['name'] for s in results['sessions']] == ['day1/s.csv', 'day2/s.csv']
+    assert '| day2/s.csv |' in (out / 'report.md').read_text()
+    assert owner(out) == 'transfer'
+    (out / 'stale.txt').write_text('older run')
+    assert cli.main(args) == 0 and not (out / 'stale.txt').exists()
+    assert sorted(os.listdir(tmp_path)) == ['day1', 'day2', 'transfer']
 
 
 def test_benchmark_pinhole_baseline_needs_intrinsics(tmp_path, sessions, capsys):

@@ -31,6 +31,7 @@ from .. import argtypes
 from ..atomic import staged_directory
 from ..data.digest import sha256_of
 from ..errors import FuzzyYawError
+from ..outdir import add_force_argument, check_out_dir, write_marker
 from ..progress import StepBar
 
 DEFAULT_OUT = 'benchmark'
@@ -57,8 +58,9 @@ def register(subparsers):
                    'plus pinhole: the calibrated pinhole bearing, no training (needs the '
                    'camera intrinsics)')
     p.add_argument('--out', default=DEFAULT_OUT, metavar='DIR',
-                   help=f'output directory (default ./{DEFAULT_OUT}); an existing benchmark '
-                   'directory is replaced')
+                   help=f'output directory (default ./{DEFAULT_OUT}); one an earlier '
+                   'benchmark wrote is replaced, any other is refused (see --force)')
+    add_force_argument(p)
     p.add_argument('--min-timing-seconds', type=argtypes.non_negative,
                    default=DEFAULT_MIN_TIMING_S, metavar='S',
                    help='repeat each batch inference for at least S seconds '
@@ -79,20 +81,6 @@ def require_eval_extra(command, models=()):
         except ImportError:
             raise FuzzyYawError(f'{name} is not installed: {command} needs it; '
                                 f'{EXTRA_HINT}') from None
-
-
-def _check_out_dir(out, kind='benchmark'):
-    """Refuse to replace anything that is not a previous `kind` output (with results.json)."""
-    if os.path.lexists(out):
-        if not os.path.isdir(out) or os.path.islink(out):
-            raise FuzzyYawError(f'--out {out}: exists and is not a directory')
-        entries = os.listdir(out)
-        if entries and 'results.json' not in entries:
-            raise FuzzyYawError(f'--out {out}: exists and is not a {kind} output '
-                                '(no results.json); refusing to replace it')
-    parent = os.path.dirname(os.path.abspath(out))
-    if not os.path.isdir(parent):
-        raise FuzzyYawError(f'--out {out}: parent directory {parent} does not exist')
 
 
 def _benchmark_progress(bar, splits, models):
@@ -129,7 +117,7 @@ def cmd_benchmark(args):
 
     models = parse_models(args.models)
     require_eval_extra('the benchmark', models)
-    _check_out_dir(args.out)
+    check_out_dir(args.out, 'benchmark', args.force)
     samples = load_samples(args)
 
     from . import figures as figs, report
@@ -157,6 +145,7 @@ def cmd_benchmark(args):
 
     out = args.out
     with staged_directory(out) as tmp_dir:
+        write_marker(tmp_dir, 'benchmark')
         figures, qualitative_rows = figs.make_figures(tmp_dir, result, extras, samples)
         _write_predictions(os.path.join(tmp_dir, 'predictions.csv'), samples, extras)
         result['protocol']['elapsed_s'] = {'models': t_models,

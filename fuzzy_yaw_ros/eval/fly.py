@@ -31,6 +31,7 @@ import time
 from ..errors import LiveFlightError, SettingsError
 from ..live import (check_setting, default_model_path, default_settings, FLIGHT_NODE_SETTINGS,
                     SETTINGS)
+from ..outdir import add_force_argument, check_out_dir, write_marker
 from ..progress import StepBar
 
 DEFAULT_CONTROLLERS = ('oracle', 'oracle_ff', 'ibvs', 'noisy:2', 'pinhole', 'none')
@@ -66,7 +67,9 @@ def register(subparsers, live_flyer=None):
         'DIR/report.md and figures. Bearings in degrees, positive = UGV right of the camera '
         'axis.')
     p.add_argument('--out', required=True, metavar='DIR',
-                   help='output directory (an existing fly output is replaced)')
+                   help='output directory (one an earlier fly wrote is replaced, any other '
+                   'is refused: see --force)')
+    add_force_argument(p)
     p.add_argument('--model', action='append', default=[], metavar='M.json',
                    help="a model file to fly (repeat for several); default: the node's "
                    'default, the shipped params/sugeno_camera.json')
@@ -217,14 +220,14 @@ def flight_from_args(args):
 
 def cmd_fly(args, live_flyer=None):
     """Run `fuzzy-yaw fly`; `live_flyer` flies --live (see register)."""
-    from .commands import _check_out_dir, require_eval_extra
+    from .commands import require_eval_extra
     if args.seeds < 1:
         raise SettingsError(f'--seeds must be at least 1, got {args.seeds}')
     require_eval_extra('fly (its figures)')
     plan = _plan(args)
     if args.live and live_flyer is None:
         raise SettingsError('--live needs the ROS layer (fuzzy-yaw fly through the CLI)')
-    _check_out_dir(args.out, 'fly')
+    check_out_dir(args.out, 'fly', args.force)
     flights, live, recorded, t_fly = _fly_all(args, plan, live_flyer)
     result = _result(plan, flights, live, t_fly)
     _write_outputs(args, result, plan['at_best'], live, recorded)
@@ -426,6 +429,7 @@ def _write_outputs(args, result, flights, live, recorded):
 
     out = args.out
     with staged_directory(out) as tmp_dir:
+        write_marker(tmp_dir, 'fly')
         figures = flight_report.make_figures(tmp_dir, result, flights)
         result['figures'] = figures
         if recorded is not None:

@@ -33,13 +33,14 @@ import sys
 import numpy as np
 
 from .protocol import split_indices
-from ..atomic import all_or_none, atomic_open, atomic_write_text
+from ..atomic import atomic_open, atomic_write_text, staged_directory
 from ..core.camera_sugeno import CameraSugenoYaw
 from ..core.sugeno import SugenoYaw
 from ..data.cameras import (predict_samples, sample_cameras, sample_inputs,
                             samples_camera_features, usable_camera_samples)
 from ..data.uncertainty import fit_interval, interval_metrics
 from ..errors import InputError
+from ..outdir import add_force_argument, check_out_dir, write_marker
 from ..parallel import run_tasks
 
 MODELS = ('sugeno', 'camera', 'pinhole')
@@ -178,8 +179,13 @@ def _camera_text(c):
             f'deg')
 
 
-def heatmap_figure(results, path):
-    """One heat map per model (log colour scale, shared across models)."""
+def heatmap(results):
+    """
+    Return the figure: one heat map per model (log colour scale, shared across models).
+
+    The panels share the train-session axis: its names and label sit left of the
+    first panel only, so no label runs into the numbers of the panel before it.
+    """
     import matplotlib
     matplotlib.use('Agg')
     from matplotlib.colors import LogNorm
@@ -190,19 +196,26 @@ def heatmap_figure(results, path):
     values = np.array([results['mae_deg'][m] for m in models], dtype=float)
     norm = LogNorm(vmin=max(values.min(), 1e-3), vmax=values.max())
     fig, axes = plt.subplots(1, len(models), figsize=(4.2 * len(models), 4.0),
-                             squeeze=False)
+                             squeeze=False, sharey=True, layout='constrained')
     for ax, m, v in zip(axes[0], models, values):
         im = ax.imshow(v, cmap='viridis', norm=norm)
         ax.set_title(results['labels'][m], fontsize=10)
         ax.set_xticks(range(len(names)), names, rotation=45, ha='right', fontsize=8)
-        ax.set_yticks(range(len(names)), names, fontsize=8)
         ax.set_xlabel('test session')
-        ax.set_ylabel('train session')
         for i in range(len(names)):
             for j in range(len(names)):
                 ax.text(j, i, f'{v[i, j]:.2f}', ha='center', va='center', fontsize=7,
                         color='white' if v[i, j] < np.sqrt(norm.vmin * norm.vmax) else 'black')
+    axes[0][0].set_yticks(range(len(names)), names, fontsize=8)
+    axes[0][0].set_ylabel('train session')
     fig.colorbar(im, ax=axes[0].tolist(), label='MAE (deg)', shrink=0.8)
+    return fig
+
+
+def heatmap_figure(results, path):
+    """Write heatmap(results) as a PNG, atomically."""
+    import matplotlib.pyplot as plt
+    fig = heatmap(results)
     with atomic_open(path, 'wb') as handle:
         fig.savefig(handle, format='png', dpi=110, bbox_inches='tight')
     plt.close(fig)
@@ -230,8 +243,27 @@ def _load(args, inputs, pitches):
     return out
 
 
+def session_names(paths):
+    """
+    Name each input by its last path component, with as many parent folders as tell apart.
+
+    `day1/s.csv` and `day2/s.csv` become those two names, not `s.csv` twice.
+    """
+    parts = [os.path.normpath(os.path.abspath(str(p))).split(os.sep) for p in paths]
+    depth = [1] * len(parts)
+    while True:
+        names = ['/'.join(q[-d:]) for q, d in zip(parts, depth)]
+        clash = {n for n in names if names.count(n) > 1}
+        grow = [i for i, n in enumerate(names) if n in clash and depth[i] < len(parts[i])]
+        if not grow:
+            return names
+        for i in grow:
+            depth[i] += 1
+
+
 def cmd_transfer(args):
     from .commands import require_eval_extra
+    check_out_dir(args.out, 'transfer', args.force)   # before any work
     require_eval_extra('transfer (its heat map)')
     pitches = args.camera_pitches or []
     if len(pitches) not in (0, 1, len(args.inputs)):
@@ -241,15 +273,14 @@ def cmd_transfer(args):
         raise InputError('transfer needs at least two sessions (recordings or CSVs)')
     per = pitches * len(args.inputs) if len(pitches) == 1 else pitches or [None] * len(
         args.inputs)
-    names = [os.path.basename(os.path.normpath(str(path))) for path in args.inputs]
-    sessions = list(zip(names, _load(args, args.inputs, per)))
+    sessions = list(zip(session_names(args.inputs), _load(args, args.inputs, per)))
     results = run_transfer(sessions)
-    os.makedirs(args.out, exist_ok=True)
-    with all_or_none():
-        atomic_write_text(os.path.join(args.out, 'results.json'),
+    with staged_directory(args.out) as tmp_dir:   # all or none
+        write_marker(tmp_dir, 'transfer')
+        atomic_write_text(os.path.join(tmp_dir, 'results.json'),
                           json.dumps(results, indent=2) + '\n')
-        atomic_write_text(os.path.join(args.out, 'report.md'), report_text(results))
-        heatmap_figure(results, os.path.join(args.out, 'transfer.png'))
+        atomic_write_text(os.path.join(tmp_dir, 'report.md'), report_text(results))
+        heatmap_figure(results, os.path.join(tmp_dir, 'transfer.png'))
     for m in results['models']:
         s = results['summary'][m]
         print(f'{results["labels"][m]}: off-diagonal MAE mean {s["off_diagonal_mean"]:.3f} '
@@ -269,7 +300,10 @@ def register(subparsers):
         'DIR/report.md and DIR/transfer.png. MAE in degrees (positive = target right).')
     p.add_argument('inputs', nargs='+', metavar='REC_OR_CSV',
                    help='rosbag2 recordings or samples CSVs (.csv) with camera columns')
-    p.add_argument('--out', required=True, metavar='DIR', help='output directory')
+    p.add_argument('--out', required=True, metavar='DIR',
+                   help='output directory (one an earlier transfer wrote is replaced, any other '
+                   'is refused: see --force)')
+    add_force_argument(p)
     p.add_argument('--camera-pitches', nargs='+', type=float, metavar='DEG',
                    help='mounting pitch of the recordings (one for all, or one per input); '
                    'CSVs carry theirs in camera_pitch_deg')

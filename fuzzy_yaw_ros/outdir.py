@@ -1,0 +1,80 @@
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Who owns an output directory: one rule for every command that writes one.
+
+A command writes MARKER (its name and the package version) into the folder it
+makes, and replaces an existing --out only if it is empty or carries its own
+marker; a folder another command or a user made is refused before any work,
+unless --force.
+"""
+
+import json
+import os
+
+from . import __version__
+from .errors import OutputDirError
+
+MARKER = '.fuzzy-yaw-output.json'
+
+
+def marker_text(command):
+    """Return the marker file's content for `command` (e.g. 'benchmark')."""
+    return json.dumps({'command': command, 'fuzzy_yaw_ros': __version__}) + '\n'
+
+
+def write_marker(directory, command):
+    """Write the marker of `command` into `directory` (a staging directory, say)."""
+    from .atomic import atomic_write_text
+    atomic_write_text(os.path.join(directory, MARKER), marker_text(command))
+
+
+def owner(directory):
+    """Return the command whose marker `directory` carries (None: no readable marker)."""
+    try:
+        with open(os.path.join(directory, MARKER), encoding='utf-8') as handle:
+            found = json.load(handle)
+    except (OSError, ValueError):
+        return None
+    command = found.get('command') if isinstance(found, dict) else None
+    return command if isinstance(command, str) else None
+
+
+def check_out_dir(out, command, force=False):
+    """
+    Refuse an --out `command` may not replace: call it before any work.
+
+    Allowed: a path that does not exist (its parent does), an empty directory,
+    a directory with the marker of `command`, and, with force, any directory.
+    """
+    if os.path.lexists(out):
+        if not os.path.isdir(out) or os.path.islink(out):
+            raise OutputDirError(f'--out {out}: exists and is not a directory')
+        if os.listdir(out) and not force:
+            made_by = owner(out)
+            if made_by != command:
+                who = (f'a `fuzzy-yaw {made_by}` output' if made_by else
+                       f"no {MARKER}: a user's or another tool's directory")
+                raise OutputDirError(f'--out {out}: not a {command} output ({who}); '
+                                     'refusing to replace it (--force replaces it)')
+    parent = os.path.dirname(os.path.abspath(out))
+    if not os.path.isdir(parent):
+        raise OutputDirError(f'--out {out}: parent directory {parent} does not exist')
+
+
+def add_force_argument(parser):
+    """Add --force, the one way past check_out_dir's refusal."""
+    parser.add_argument('--force', action='store_true',
+                        help='replace --out even if another command or a user made it')
