@@ -28,7 +28,7 @@ REPO = Path(__file__).resolve().parents[1]
 PACKAGE = REPO / 'fuzzy_yaw_ros'
 # Being split by its owner as this lands; the test fails on any other.
 KNOWN_LONG_MODULES: set[str] = set()
-KNOWN_LONG_FUNCTIONS = {'data/bag/mcap_scan.py scan_mcap_batches'}
+KNOWN_LONG_FUNCTIONS: set[str] = set()
 ANNOTATED_AT_LEAST = 0.20
 
 

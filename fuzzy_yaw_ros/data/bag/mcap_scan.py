@@ -224,6 +224,20 @@ def scan_mcap(path, topics, on_schema=None, stop_on_error=False, errors=None,
         yield from batch
 
 
+def _chunk_record(body, length, pos, channels, control, max_chunk, stop_on_error):
+    """Return a chunk record's wanted messages and its damage ('' when intact); _Cut if fatal."""
+    try:
+        return read_chunk(body, pos, channels, control, max_chunk)
+    except _Cut as exc:
+        if not stop_on_error or len(body) < length:
+            raise
+        return [], str(exc)
+    except Exception as exc:  # a damaged chunk header
+        if not stop_on_error or len(body) < length:
+            raise _Cut(f'chunk at byte {pos}: {one_line(exc)}') from None
+        return [], f'chunk at byte {pos}: {one_line(exc)}'
+
+
 def scan_mcap_batches(path, topics, on_schema=None, stop_on_error=False, errors=None,
                       max_message_bytes=DEFAULT_MAX_MESSAGE_BYTES):
     """Yield scan_mcap's messages in lists: those of one chunk (or one loose message) each."""
@@ -269,17 +283,8 @@ def scan_mcap_batches(path, topics, on_schema=None, stop_on_error=False, errors=
                     if len(body) < length and not (op == _CHUNK and stop_on_error):
                         raise _Cut(f'record at byte {pos} runs past the end of the file')
                     if op == _CHUNK:
-                        try:
-                            out, damage = read_chunk(body, pos, channels, control, max_chunk)
-                        except _Cut as exc:
-                            if not stop_on_error or len(body) < length:
-                                raise
-                            out, damage = [], str(exc)
-                        except Exception as exc:  # a damaged chunk header
-                            if not stop_on_error or len(body) < length:
-                                raise _Cut(f'chunk at byte {pos}: {one_line(exc)}') from None
-                            out, damage = [], f'chunk at byte {pos}: {one_line(exc)}'
-
+                        out, damage = _chunk_record(body, length, pos, channels, control,
+                                                    max_chunk, stop_on_error)
                         if out:
                             yield out
                         if damage and stop_on_error and len(body) == length:
