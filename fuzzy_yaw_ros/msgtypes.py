@@ -35,18 +35,18 @@ YAW_STAMPED = 'geometry_msgs/msg/QuaternionStamped'
 OUTPUT_DEPTH = 10  # the history of the node's reliable outputs: replay keeps fewer in flight
 
 
-def yaw_quaternion(yaw_rad):
+def yaw_quaternion(yaw_rad: float) -> tuple[float, float]:
     """Return (z, w) of the rotation by `yaw_rad` about z (x = y = 0): YAW_STAMPED's value."""
     half = 0.5 * yaw_rad
     return math.sin(half), math.cos(half)
 
 
-def quaternion_yaw(z, w):
+def quaternion_yaw(z: float, w: float) -> float:
     """Return the yaw (radians, positive = CCW about z) of a yaw-only quaternion (z, w)."""
     return 2.0 * math.atan2(z, w)
 
 
-def package_and_name(msgtype):
+def package_and_name(msgtype: str) -> tuple[str, str]:
     """Split 'vision_msgs/msg/Detection2DArray' into ('vision_msgs', 'Detection2DArray')."""
     package, _, name = msgtype.split('/')
     return package, name

@@ -21,6 +21,7 @@ marker; a folder another command or a user made is refused before any work,
 unless --force.
 """
 
+import argparse
 import json
 import os
 
@@ -30,18 +31,18 @@ from .errors import OutputDirError
 MARKER = '.fuzzy-yaw-output.json'
 
 
-def marker_text(command):
+def marker_text(command: str) -> str:
     """Return the marker file's content for `command` (e.g. 'benchmark')."""
     return json.dumps({'command': command, 'fuzzy_yaw_ros': __version__}) + '\n'
 
 
-def write_marker(directory, command):
+def write_marker(directory: str | os.PathLike[str], command: str) -> None:
     """Write the marker of `command` into `directory` (a staging directory, say)."""
     from .atomic import atomic_write_text
     atomic_write_text(os.path.join(directory, MARKER), marker_text(command))
 
 
-def owner(directory):
+def owner(directory: str | os.PathLike[str]) -> str | None:
     """Return the command whose marker `directory` carries (None: no readable marker)."""
     try:
         with open(os.path.join(directory, MARKER), encoding='utf-8') as handle:
@@ -52,7 +53,7 @@ def owner(directory):
     return command if isinstance(command, str) else None
 
 
-def check_out_dir(out, command, force=False):
+def check_out_dir(out: str | os.PathLike[str], command: str, force: bool = False) -> None:
     """
     Refuse an --out `command` may not replace: call it before any work.
 
@@ -74,7 +75,7 @@ def check_out_dir(out, command, force=False):
         raise OutputDirError(f'--out {out}: parent directory {parent} does not exist')
 
 
-def add_force_argument(parser):
+def add_force_argument(parser: argparse.ArgumentParser) -> None:
     """Add --force, the one way past check_out_dir's refusal."""
     parser.add_argument('--force', action='store_true',
                         help='replace --out even if another command or a user made it')
