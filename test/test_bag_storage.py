@@ -148,6 +148,21 @@ def test_fingerprint_changes_with_every_byte_a_sample_can_depend_on(tmp_path):
     assert _fingerprint(bag) != first
 
 
+def test_model_provenance_is_the_fingerprint_taken_while_extracting(tmp_path, monkeypatch):
+    """extract_samples names each recording by its reading's fingerprint, with no second read."""
+    import fuzzy_yaw_ros.data.digest as digest
+
+    def no_second_read(path):
+        raise AssertionError(f'{path} hashed again')
+    monkeypatch.setattr(digest, 'sha256_of', no_second_read)
+    bag = _image_bag(tmp_path / 'img')
+    samples, _ = extract_samples([bag], progress=False)
+    fingerprint = samples.provenance['recordings_fingerprint'][str(bag)]
+    assert fingerprint == _fingerprint(bag, ['/detections', '/vicon/uav/uav', '/vicon/ugv/ugv',
+                                             '/camera/camera_info', '/tf_static'])
+    assert 'recordings_sha256' not in samples.provenance
+
+
 def test_fingerprint_leaves_out_the_bytes_of_topics_not_read(tmp_path):
     bag = _image_bag(tmp_path / 'img')
     mcap = next(bag.glob('*.mcap'))

@@ -42,7 +42,7 @@ def test_shipped_model_is_refit_from_the_sample_bag(name, kind, extra, tmp_path,
     assert camera['n_samples'] == shipped['n_train']
     prov = shipped['provenance']
     assert prov['recordings'] == ['bags/sample_arena'] and prov['n_samples'] > 6000
-    assert len(prov['recordings_sha256']['bags/sample_arena']) == 64
+    assert len(prov['recordings_fingerprint']['bags/sample_arena']) == 64
     # the command that made it, whole, reproduces it: the pitch comes from the bag's /tf_static
     assert prov['command'] == ' '.join(['fuzzy-yaw', 'fit', 'bags/sample_arena', '--model', kind,
                                         *extra])

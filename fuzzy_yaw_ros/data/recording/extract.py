@@ -29,7 +29,6 @@ from .streams import NS
 from .topics import resolve_topics
 from ..bag import decoder_for, open_bag, same_layout
 from ..csv_io import Samples
-from ..digest import sha256_of
 from ..limits import DEFAULT_MAX_MESSAGE_BYTES
 from ..summary import ExtractionSummary
 from ...core import conventions
@@ -38,7 +37,7 @@ from ...progress import terminal_progress
 
 
 def _extract_one(path, config, progress, max_message_bytes):
-    """Return samples arrays and summary dict of one recording."""
+    """Return the extraction of one recording, its summary and its fingerprint (data.digest)."""
     with open_bag(path, salvage=config.salvage, max_message_bytes=max_message_bytes) as bag:
         roles = resolve_topics(bag, config)
         topic_list = [t for t, _ in roles.values()]
@@ -63,7 +62,8 @@ def _extract_one(path, config, progress, max_message_bytes):
         result.finish()
         result.cams.mount_pitch()
         summary = result.summary(expected, notes + bag.notes + result.cams.mount_notes, bag)
-    return result, summary
+        fingerprint = bag.fingerprint.hexdigest()
+    return result, summary, fingerprint
 
 
 def extract_samples(bag_paths: Iterable[str | os.PathLike], config: RecordingConfig | None = None,
@@ -86,9 +86,10 @@ def extract_samples(bag_paths: Iterable[str | os.PathLike], config: RecordingCon
         progress = terminal_progress()
     elif progress is False:
         progress = None
-    parts, summaries = [], []
+    parts, summaries, fingerprints = [], [], {}
     for path in bag_paths:
-        part, summary = _extract_one(path, config, progress, max_message_bytes)
+        part, summary, fingerprints[str(path)] = _extract_one(path, config, progress,
+                                                              max_message_bytes)
         if not len(part.rows):
             raise DataFileError(f'{path}: {summary.no_samples_reason}')
         parts.append(part)
@@ -113,7 +114,8 @@ def extract_samples(bag_paths: Iterable[str | os.PathLike], config: RecordingCon
     samples.label_mode = config.label_mode
     samples.provenance = {
         'recordings': [str(p) for p in bag_paths],
-        'recordings_sha256': {str(p): sha256_of(p) for p in bag_paths},
+        # Of the bytes read (data.digest.RecordingFingerprint): no second pass over the files.
+        'recordings_fingerprint': fingerprints,
         'recording_config': config_dict(config),
         'label_convention': conventions.TEXT[config.label_mode],
         'recording_counts': {s.bag: {'detection_frames': s.detection_frames,
