@@ -26,6 +26,6 @@ export LD_LIBRARY_PATH="$libs${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}"
 "$NOBLE/bin/python" -c 'import cv2, numpy; assert (numpy.__version__, cv2.__version__) == ("1.26.4", "4.6.0")'
 source scripts/ros_env.sh
 export FUZZY_YAW_ALL_TESTS=1
-isolated "$NOBLE/bin/python" -u -m pytest "$@" test/test_undistort.py test/test_camera.py \
-  test/test_camera_model.py test/test_camera_mount.py test/test_node_camera.py \
-  test/test_rays.py test/test_core_math.py test/test_live.py
+isolated "$NOBLE/bin/python" -u -m pytest "$@" test/core/test_undistort.py test/core/test_camera.py \
+  test/core/test_camera_model.py test/data/test_camera_mount.py test/ros/test_node_camera.py \
+  test/core/test_rays.py test/core/test_core_math.py test/live/test_live.py

@@ -40,6 +40,13 @@ if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
 REPO = Path(__file__).resolve().parents[1]
 if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
+# The tests mirror the package (test/core, test/data, ...; the cross-cutting fuzz, hostile and
+# fault suites in test/robustness); the helpers stay in test/. A test module may reuse another's
+# data (test_jobs the camera sessions of test_camera_model): every test folder is importable.
+HERE = Path(__file__).resolve().parent
+for _folder in sorted(p for p in HERE.iterdir() if p.is_dir() and any(p.glob('test_*.py'))):
+    if str(_folder) not in sys.path:
+        sys.path.append(str(_folder))
 
 
 @pytest.fixture(scope='module')

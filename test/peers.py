@@ -23,7 +23,7 @@ Test/test_peers.py, and bench/inference.py use them).
   interpolation reproduces them exactly), the same 27 rules and consequents,
   min t-norm (skfuzzy's default fmin), clipping, max aggregation (default
   fmax), consequent universe = our 1201-point grid with our five output sets
-  sampled on it. Only the defuzzification differs (see test/test_peers.py).
+  sampled on it. Only the defuzzification differs (see test/core/test_peers.py).
 - simpful for the Sugeno model: first-order TS with product AND, the same
   q05/q50/q95 breakpoints as point-based sets and the fitted coefficients.
   simpful normalizes by sum(w) with no epsilon.

@@ -84,7 +84,7 @@ def _module_level_imports(tree):
 def test_no_test_file_imports_an_optional_library_but_through_need():
     """A module-level import would fail the collection of a plain workspace instead of skipping."""
     bad = []
-    for path in sorted(TEST.glob('*.py')):
+    for path in sorted(TEST.rglob('*.py')):
         names = set(_module_level_imports(ast.parse(path.read_text())))
         bad += [f'{path.name}: {n}' for n in sorted(names & set(LIBRARIES))]
     assert bad == []
@@ -111,9 +111,9 @@ def _pytest_without(libraries, tmp_path, *args):
 
 
 def test_a_workspace_without_them_collects_every_module_and_skips_what_needs_them(tmp_path):
-    proc = _pytest_without(LIBRARIES, tmp_path, 'test/test_core_properties.py',
-                           'test/test_fuzz_features.py', 'test/test_peers.py',
-                           'test/test_types.py', 'test/test_benchmark.py')
+    proc = _pytest_without(LIBRARIES, tmp_path, 'test/core/test_core_properties.py',
+                           'test/robustness/test_fuzz_features.py', 'test/core/test_peers.py',
+                           'test/test_types.py', 'test/eval/test_benchmark.py')
     out = proc.stdout
     assert proc.returncode == 0, out[-3000:]
     summary = out.strip().splitlines()[-1]
@@ -135,7 +135,7 @@ def test_a_workspace_without_them_collects_the_whole_suite(tmp_path):
 
 def test_the_table_names_only_libraries_the_tests_use():
     used = set()
-    for path in TEST.glob('*.py'):
+    for path in TEST.rglob('*.py'):
         if path.name != 'test_optional.py':
             used |= set(re.findall(r"need\('(\w+)'\)", path.read_text()))
     assert used == set(LIBRARIES)

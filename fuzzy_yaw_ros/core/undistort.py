@@ -29,7 +29,7 @@ the same in 4.6 and 5.x), step for step and with the same stopping rule:
   stopped when the step is below `eps`; a point that does not converge or whose
   theta changes sign is NaN here (OpenCV writes -1e6, -1e6: a finite point that
   is no ray), which the camera features reject as no bearing.
-Measured against OpenCV 4.6.0 and 5.1.0 (test/test_undistort.py, docs/camera.md): on
+Measured against OpenCV 4.6.0 and 5.1.0 (test/core/test_undistort.py, docs/camera.md): on
 the lens model's valid region (where OpenCV's answer re-distorts to the input)
 plumb_bob and rational_polynomial are bit-identical to both, equidistant within
 1e-12 px. Where a strong lens model folds (image corners whose radial factor

@@ -34,7 +34,7 @@ import numpy as np
 import pytest
 from synthetic import synthetic_boxes, synthetic_inputs, write_csv
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 
 
 @pytest.fixture(scope='module')

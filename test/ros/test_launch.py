@@ -22,7 +22,7 @@ from fuzzy_yaw_ros import live
 from fuzzy_yaw_ros.ros import yaw_node as yn
 import pytest
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 LAUNCH = REPO / 'launch' / 'yaw_node.launch.py'
 EXPECTED_ARGUMENTS = ['namespace', 'params_file', 'model_path', 'detection_type',
                       'detections_topic', 'roi_topic', 'camera_info_topic', 'yaw_topic',

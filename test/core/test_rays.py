@@ -36,7 +36,7 @@ from fuzzy_yaw_ros.eval.transfer import run_transfer
 import numpy as np
 import pytest
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 # A 1280x800, 120 deg barrel lens pitched down 40 deg: the bottom rows look past nadir.
 F120 = 640 / math.tan(math.radians(60))
 STEEP = CameraModel(1280, 800, F120, F120, 640, 400, (-0.1, 0.01, 0, 0, 0), 'plumb_bob', 40)

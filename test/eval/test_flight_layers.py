@@ -23,7 +23,7 @@ from fuzzy_yaw_ros.eval import fly
 from fuzzy_yaw_ros.live import default_model_path, PAPER_MODEL
 import pytest
 
-PACKAGE = Path(__file__).resolve().parents[1] / 'fuzzy_yaw_ros'
+PACKAGE = Path(__file__).resolve().parents[2] / 'fuzzy_yaw_ros'
 
 
 def _imported_modules(path):

@@ -50,7 +50,7 @@ from fuzzy_yaw_ros.data.csv_io import read_samples_csv
 import numpy as np
 import pytest
 
-BAG = Path(__file__).resolve().parents[1] / 'bags' / 'sample_arena'
+BAG = Path(__file__).resolve().parents[2] / 'bags' / 'sample_arena'
 SEED = int(os.environ.get('FUZZY_YAW_KILL_SEED') or random.SystemRandom().randrange(2 ** 32))
 SIGNALS = (signal.SIGKILL, signal.SIGTERM, signal.SIGINT)
 FIT_KILLS = 32

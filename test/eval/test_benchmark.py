@@ -22,6 +22,7 @@ figures are really written.
 import json
 import math
 import os
+from pathlib import Path
 import subprocess
 import sys
 
@@ -36,6 +37,8 @@ import numpy as np
 from optional import need
 import pytest
 from synthetic import synthetic_inputs, write_csv
+
+REPO = Path(__file__).resolve().parents[2]
 
 FAST = ('mamdani', 'sugeno', 'linear', 'ridge')
 
@@ -173,7 +176,7 @@ def test_cli_import_does_not_load_sklearn_or_matplotlib():
             "print(sorted(m for m in ('sklearn', 'matplotlib', 'cv2', 'rclpy') "
             'if m in sys.modules))')
     out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
-                         check=True, cwd=os.path.dirname(os.path.dirname(__file__)))
+                         check=True, cwd=REPO)
     assert out.stdout.strip() == '[]'
 
 

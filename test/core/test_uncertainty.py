@@ -29,7 +29,7 @@ from fuzzy_yaw_ros.errors import ModelFileError
 import numpy as np
 import pytest
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 
 
 def _noisy(n, seed):

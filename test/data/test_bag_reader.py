@@ -334,6 +334,6 @@ def test_copy_of_bag_is_independent(tmp_path):
 
 def test_info_names_mcap_chunk_compression(capsys):
     from fuzzy_yaw_ros.cli import main
-    sample = Path(__file__).resolve().parents[1] / 'bags' / 'sample_arena'
+    sample = Path(__file__).resolve().parents[2] / 'bags' / 'sample_arena'
     assert main(['info', str(sample)]) == 0
     assert 'compression none (MCAP chunks: zstd)' in capsys.readouterr().out

@@ -27,7 +27,7 @@ import sys
 
 import pytest
 
-HERE = Path(__file__).resolve().parent
+HERE = Path(__file__).resolve().parents[1]   # test/
 
 
 @pytest.mark.parametrize('seed', [12, 2026])
