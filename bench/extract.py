@@ -286,7 +286,9 @@ mode, bag = sys.argv[1], sys.argv[2]
 from fuzzy_yaw_ros.data.recording import extract_samples
 from rosbags.highlevel import AnyReader
 from fuzzy_yaw_ros.data.typestore import default_typestore
+from fuzzy_yaw_ros.allocator import keep_chunk_buffers
 default_typestore()
+keep_chunk_buffers()  # as the fuzzy-yaw process does (entry.py)
 
 
 def rss_mb():

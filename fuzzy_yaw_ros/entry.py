@@ -26,6 +26,8 @@ module imports nothing heavy itself.
 import importlib
 import signal
 
+from .allocator import keep_chunk_buffers
+
 HELD = frozenset({signal.SIGINT, signal.SIGTERM})
 
 
@@ -37,7 +39,8 @@ def run_held(module, function='main'):
 
 
 def fuzzy_yaw():
-    """Run the `fuzzy-yaw` command line."""
+    """Run the `fuzzy-yaw` command line (recordings are read with chunk buffers kept)."""
+    keep_chunk_buffers()
     return run_held('fuzzy_yaw_ros.cli')
 
 

@@ -28,6 +28,8 @@ import os
 import signal
 from typing import Any
 
+from .allocator import keep_chunk_buffers
+
 
 def default_jobs() -> int:
     """Return the cores this process may run on."""
@@ -72,6 +74,7 @@ def iter_tasks(fn: Callable[..., Any], tasks: Iterable[Sequence[Any]],
 
 def _worker_start():
     """In a worker: Ctrl-C is the parent's to handle; SIGTERM (the parent's stop) is not held."""
+    keep_chunk_buffers()  # as the fuzzy-yaw process itself (entry.py)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
 

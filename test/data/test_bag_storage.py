@@ -15,6 +15,8 @@
 """The storage backends: only what is needed is read (MCAP chunk index, sqlite3 query)."""
 
 import struct
+import subprocess
+import sys
 
 import bagkit
 from fuzzy_yaw_ros.data.bag import open_bag
@@ -222,3 +224,29 @@ def test_zstd_chunks_extract_as_uncompressed_ones(tmp_path):
     a, _ = extract_samples([plain], progress=False)
     b, _ = extract_samples([tmp_path / 'zstd'], progress=False)
     assert np.array_equal(a.features, b.features) and np.array_equal(a.yaw_deg, b.yaw_deg)
+
+
+_CHURN = '''
+import resource, sys
+from fuzzy_yaw_ros.allocator import keep_chunk_buffers
+if sys.argv[1] == "kept":
+    assert keep_chunk_buffers()
+before = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+for i in range(300):  # a chunk read and its inflated records, freed, chunk after chunk
+    chunk = bytes(768 * 1024)
+    records = bytearray(chunk)
+    del chunk, records
+print(resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before)
+'''
+
+
+@pytest.mark.skipif(not sys.platform.startswith('linux'), reason='glibc mallopt: Linux only')
+def test_chunk_buffers_are_kept_not_faulted_in_again_chunk_after_chunk():
+    """The fuzzy-yaw process keeps freed chunk buffers: no page faults per chunk (entry.py)."""
+    def faults(mode):
+        out = subprocess.run([sys.executable, '-c', _CHURN, mode], capture_output=True,
+                             text=True, check=True)
+        return int(out.stdout)
+    default, kept = faults('default'), faults('kept')
+    assert default > 300 * 100, default   # ~190 faults a chunk: each buffer mapped anew
+    assert kept < default / 20, (kept, default)
