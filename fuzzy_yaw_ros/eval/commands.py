@@ -101,13 +101,21 @@ def _benchmark_progress(bar, splits, models):
 
 
 def _pinhole_bearing(samples, models):
-    """Return the calibrated pinhole bearing of every sample when --models has pinhole."""
+    """
+    Return (samples, pinhole bearings, dropped counts); (samples, None, None) without pinhole.
+
+    Boxes whose ray has no level-frame bearing (beyond nadir, behind the camera)
+    are left out of the whole benchmark, every model alike, and counted on stderr.
+    """
     from .benchmark import PINHOLE
-    from ..data.cameras import require_cameras, samples_camera_features
+    from ..data.cameras import dropped_rays_text, usable_camera_samples
     if PINHOLE not in models:
-        return None
-    require_cameras(samples, '--models pinhole')
-    return samples_camera_features(samples)[:, 0]
+        return samples, None, None
+    n = len(samples)
+    samples, features, dropped = usable_camera_samples(samples, '--models pinhole')
+    if dropped:
+        print(f'note: {dropped_rays_text(dropped, n)}', file=sys.stderr)
+    return samples, features[:, 0], dropped
 
 
 def cmd_benchmark(args):
@@ -118,7 +126,7 @@ def cmd_benchmark(args):
     models = parse_models(args.models)
     require_eval_extra('the benchmark', models)
     check_out_dir(args.out, 'benchmark', args.force)
-    samples = load_samples(args)
+    samples, bearing, dropped = _pinhole_bearing(load_samples(args), models)
 
     from . import figures as figs, report
 
@@ -129,6 +137,8 @@ def cmd_benchmark(args):
         meta['bags'] = list(args.bags)
     meta.update(samples.provenance or {})
     meta['command'] = argtypes.recorded_command(args)
+    if dropped:
+        meta['dropped_no_bearing'] = dropped
 
     t_start = time.perf_counter()
     bar = StepBar(args.splits * len(models), desc='benchmark', unit='fit')
@@ -137,7 +147,7 @@ def cmd_benchmark(args):
                                        splits=args.splits, models=models,
                                        min_timing_s=args.min_timing_seconds,
                                        progress=_benchmark_progress(bar, args.splits, models),
-                                       bearing=_pinhole_bearing(samples, models),
+                                       bearing=bearing,
                                        jobs=args.jobs)
     finally:
         bar.close()

@@ -141,3 +141,15 @@ def test_the_live_pipeline_counts_rays_past_nadir_and_keeps_going():
     assert p.counters.rejected[BEYOND_NADIR] == 1
     ok = p.frame([live.Candidate('ugv', 0.9, (600.0, 300.0, 700.0, 400.0))], 2)
     assert ok.reason is None and math.isfinite(ok.value)
+
+
+def test_benchmark_with_the_pinhole_drops_and_counts_instead_of_aborting(tmp_path, capsys):
+    csv_path = _steep_csv(tmp_path / 'steep.csv')
+    out = tmp_path / 'bench'
+    assert main(['benchmark', '--csv', str(csv_path), '--models', 'sugeno,pinhole',
+                 '--splits', '1', '--out', str(out)]) == 0
+    assert 'dropped 7 of 300 boxes without a level-frame bearing: beyond_nadir 7' in \
+        capsys.readouterr().err
+    results = json.loads((out / 'results.json').read_text())
+    assert results['data']['dropped_no_bearing'] == {BEYOND_NADIR: 7}
+    assert results['data']['n_samples'] == 293
