@@ -113,3 +113,22 @@ def recorded_command(args, drop=('--out',)):
             continue
         words.append(word)
     return shlex.join(['fuzzy-yaw', *words])
+
+
+def _shown(value):
+    return format(value, '.12g') if isinstance(value, float) else str(value)
+
+
+def name_defaults(parser):
+    """Say each option's default in its --help text, unless the text does already."""
+    for action in parser._actions:
+        default = action.default
+        if (not action.option_strings or action.nargs == 0 or 'default' in (action.help or '')
+                or action.help == argparse.SUPPRESS
+                or default is None or default is False or default == argparse.SUPPRESS
+                or (isinstance(default, (tuple, list)) and not default)):
+            continue
+        shown = ' '.join(map(_shown, default)) if isinstance(default, (tuple, list)) \
+            else _shown(default)
+        text = f'(default: {shown})'.replace('%', '%%')
+        action.help = f'{action.help} {text}' if action.help else text

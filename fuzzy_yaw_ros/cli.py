@@ -45,8 +45,8 @@ from .data import commands as data_commands
 from .data.cameras import (distinct_cameras_text, dropped_rays_text,
                            is_camera_model, mismatch_text, model_cameras, own_camera,
                            platforms_record, predict_samples, sample_cameras, sample_inputs,
-                           samples_camera_features, training_pitch, usable_camera_samples,
-                           warn_if_foreign_camera)
+                           samples_camera_features, size_mismatch_text, training_pitch,
+                           usable_camera_samples, warn_if_foreign_camera)
 from .data.csv_io import read_samples_csv, write_rows_csv
 from .data.digest import sha256_of
 from .data.sources import add_source_arguments, load_samples, SAMPLE_INPUTS
@@ -108,6 +108,8 @@ def cmd_fit(args):
     inputs = dropped = None
     if args.features == 'camera' and args.model == 'sugeno':
         samples, inputs, dropped = _camera_samples(samples, '--features camera')
+    if args.features == 'camera':
+        _warn_level_camera(args, samples)
     model = _fit_model(args.model, args.features, samples, inputs)
     model.label_mode = samples.label_mode
     pred, side = predict_samples(model, samples, inputs)
@@ -142,6 +144,19 @@ def cmd_fit(args):
         print(f'note: the design is rank-deficient ({rank}/108); lstsq gives the '
               f'minimum-norm coefficients')
     print('training fit: ' + format_metrics(train))
+
+
+def _warn_level_camera(args, samples):
+    """Warn, as evaluate does, when a camera model is fitted at pitch 0 that nobody gave."""
+    from .data.sources import config_from_args
+    cameras = [c for c, _ in sample_cameras(samples)] if samples.cameras else []
+    if not cameras or any(c.pitch_deg != 0.0 for c in cameras) or (
+            config_from_args(args).camera_pitch_deg is not None):   # given, if only 0
+        return
+    print("warning: the data's camera pitch is 0 deg and no --camera-pitch was given, so this "
+          'camera model is fitted for a level camera; if the camera was tilted and its mount '
+          'not recorded (/tf_static, a CSV camera_pitch_deg), give --camera-pitch DEG '
+          '(simulate pitches it 25 deg by default)', file=sys.stderr)
 
 
 def _check_label_mode(args, model):
@@ -248,10 +263,11 @@ def _one_input(args, model):
         f = camera_features(np.array([args.box]), camera)[0]
         return ((float(f[0]), float(f[2]), float(f[3]), float(f[4]),
                  own_camera(model, camera)), CAMERA_INPUTS)
-    if camera is not None:
-        text = mismatch_text(model_cameras(model), [camera])
-        if text:
-            print(text, file=sys.stderr)
+    cams = model_cameras(model)   # another camera: judged on the intrinsics, else the size
+    text = (mismatch_text(cams, [camera]) if camera is not None else
+            size_mismatch_text(cams, args.image) if cams else None)
+    if text:
+        print(text, file=sys.stderr)
     x = model_inputs(box_features(np.array([args.box]), args.image[0], args.image[1]))[0]
     return tuple(float(v) for v in x), MODEL_INPUTS
 
@@ -275,6 +291,11 @@ def cmd_predict(args):
 
 def cmd_explain(args):
     model = load_model(args.model)
+    box_lines = []
+    if args.box:   # the box first: a bad --box is one line, with nothing printed before it
+        if not args.image:
+            raise FuzzyYawError('--box needs --image W H')
+        box_lines = _explain_box(model, *_one_input(args, model))
     print(f'{model.kind} model {args.model} ({conventions.SUMMARY[model.label_mode]})')
     print('provenance: ' + json.dumps(model.provenance, sort_keys=True))
     print('membership functions:')
@@ -283,19 +304,30 @@ def cmd_explain(args):
     print('rules:')
     for line in model.rules_text():
         print('  ' + line)
-    if args.box:
-        if not args.image:
-            raise FuzzyYawError('--box needs --image W H')
-        x, names = _one_input(args, model)
+    for line in box_lines:
+        print(line)
+
+
+def _explain_box(model, x, names):
+    """Return the lines of one box: inputs, yaw, and the rules that fire, named as listed."""
+    shown = ' '.join(f'{n}={v:.6g}' for n, v in zip(names, x))
+    lines = [f'input {shown} -> yaw {model.predict_one(*x):+.4f} deg']
+    if is_camera_model(model):   # the parts predict_one adds, with rules_text's I01 / B01
+        groups = [(f' of the {name} rules', name[0].upper(), model.part_strengths(part, x[:3])[0])
+                  for name, part in model.parts_used(x[3], x[4])]
+        if not groups:
+            lines.append('a border box of another camera: the pinhole bearing alone, no rule '
+                         'is used')
+    else:
         strengths = model.firing_strengths(x[:3])
-        w = strengths[0] if isinstance(strengths, tuple) else strengths
-        shown = ' '.join(f'{n}={v:.6g}' for n, v in zip(names, x))
-        print(f'input {shown} -> yaw {model.predict_one(*x):+.4f} deg')
-        print('firing strengths (non-zero):')
+        groups = [('', 'R', strengths[0] if isinstance(strengths, tuple) else strengths)]
+    for part, prefix, w in groups:
+        lines.append(f'firing strengths{part} (non-zero):')
         for i in np.argsort(-w):
             if w[i] > 0:
                 text = antecedent_text(i).replace('c_x', names[0], 1)
-                print(f'  R{i + 1:02d} {w[i]:.6f}  {text}')
+                lines.append(f'  {prefix}{i + 1:02d} {w[i]:.6f}  {text}')
+    return lines
 
 
 def _add_camera_arguments(p):
@@ -385,6 +417,8 @@ def build_parser():
 
     for module in EXTRA_COMMAND_MODULES:
         module.register(sub)
+    for command in sub.choices.values():   # every --help names the defaults
+        argtypes.name_defaults(command)
     return parser
 
 

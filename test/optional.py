@@ -19,7 +19,8 @@ A plain ROS workspace (`colcon test`) has pytest, numpy and OpenCV but not the
 benchmark's or the property tests' libraries: there those tests skip, and the
 skip says how to get them. scripts/test.sh (and so CI, .ci/run) installs every
 one of them and sets FUZZY_YAW_ALL_TESTS=1: there a missing library is an error,
-so CI never passes by skipping.
+so CI never passes by skipping one of them. (ROS 2's launch_ros is not on the package
+index: its one test, in test_launch.py, skips in the pip venv and runs on a ROS machine.)
 """
 
 import importlib

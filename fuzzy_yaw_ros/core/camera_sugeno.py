@@ -226,11 +226,22 @@ class CameraSugenoYaw(YawModel):
                              f'(clamped to {a:.6g}..{b:.6g})')
         return lines
 
+    def parts_used(self, at_border: bool, own_camera: bool = True) -> list:
+        """(name, SugenoYaw) of the residual parts predict_one adds for such a box."""
+        if at_border and not own_camera:
+            return []   # a border box of another camera: the pinhole bearing alone
+        return [(name, part) for name, part in self.parts() if name == 'interior' or at_border]
+
+    @staticmethod
+    def part_strengths(part: SugenoYaw, x) -> tuple:
+        """(w, w_bar) of one part's 27 rules for one (bearing, area, aspect), clamped as used."""
+        x = np.clip(np.asarray(x, dtype=float).reshape(1, 3), part.range_[:, 0],
+                    part.range_[:, 1])
+        return part.firing_strengths(x)
+
     def firing_strengths(self, x):
         """(w, w_bar) of the interior part's 27 rules for one (bearing, area, aspect)."""
-        x = np.clip(np.asarray(x, dtype=float).reshape(1, 3), self.interior_.range_[:, 0],
-                    self.interior_.range_[:, 1])
-        return self.interior_.firing_strengths(x)
+        return self.part_strengths(self.interior_, x)
 
 
 def _residual_dict(part):

@@ -128,6 +128,16 @@ def _fmt(arr, i):
     return '' if arr is None or math.isnan(arr[i]) else repr(float(arr[i]))
 
 
+def _header_text(fieldnames):
+    """Say what the header line held, and which separator it seems to use if not commas."""
+    line = ','.join(fieldnames)
+    text = f'the header read: {line[:120]!r}'
+    for sep, name in ((';', 'semicolon'), ('\t', 'tab')):
+        if len(fieldnames) == 1 and sep in line:
+            return text + f' ({name}-separated? the samples CSV is comma-separated)'
+    return text
+
+
 def read_samples_csv(path: str | os.PathLike, require_labels: bool = True) -> Samples:
     """Read a samples CSV; raise DataFileError naming file, line and column."""
     fieldnames, rows, lines = _read_rows(path)
@@ -192,7 +202,7 @@ def _check_header(path, names, require_labels, rows):
         missing_f = [c for c in MODEL_INPUTS if c not in names]
         raise DataFileError(f'{path}: missing column(s): need {",".join(BOX_COLUMNS)} '
                             f'(missing {",".join(missing)}) or {",".join(MODEL_INPUTS)} '
-                            f'(missing {",".join(missing_f)})')
+                            f'(missing {",".join(missing_f)}); {_header_text(names)}')
     if require_labels and LABEL not in names:
         raise DataFileError(f'{path}: missing column: {LABEL}')
     if not rows:
@@ -228,6 +238,10 @@ def _box_features(path, lines, column, has_feat):
     """(boxes, image_size, features) from the box columns; given features must agree."""
     boxes = np.column_stack([column(c) for c in ('x1', 'y1', 'x2', 'y2')])
     image_size = np.column_stack([column('image_width'), column('image_height')])
+    if (np.abs(boxes) <= 1.0).all() and (image_size > 2).all():
+        raise DataFileError(f'{path}: every box lies within 0..1 (x1, y1, x2, y2): '
+                            'normalised coordinates? the columns are pixels: multiply '
+                            'by image_width and image_height')
     try:
         feats = box_features(boxes, image_size[:, 0], image_size[:, 1])
     except InputError as exc:

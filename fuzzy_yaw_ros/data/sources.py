@@ -108,23 +108,38 @@ def add_jobs_argument(parser):
 def add_read_limit_argument(parser):
     """Add --max-message-mib: how far a compressed message (or MCAP chunk) may inflate."""
     parser.add_argument('--max-message-mib', type=argtypes.positive, metavar='MIB',
-                        default=DEFAULT_MAX_MESSAGE_MIB,
                         help='the most a compressed message may inflate to, in MiB; an MCAP '
                         'chunk may hold twice that and never more than it declares '
                         f'(default {DEFAULT_MAX_MESSAGE_MIB})')
 
 
+READ_LIMIT_KEY = 'max_message_mib'   # a --config key too, though not a RecordingConfig field
+
+
 def max_message_bytes(args):
-    """Return the --max-message-mib of parsed arguments in bytes."""
-    return int(getattr(args, 'max_message_mib', DEFAULT_MAX_MESSAGE_MIB) * MIB)
+    """Return --max-message-mib (else the --config file's, else the default) in bytes."""
+    mib = getattr(args, 'max_message_mib', None)
+    if mib is None and getattr(args, 'config', None):
+        mib = _config_file(args).get(READ_LIMIT_KEY)
+        if mib is not None and (isinstance(mib, bool) or not isinstance(mib, (int, float))
+                                or not 0 < mib < float('inf')):
+            raise DataFileError(f'{args.config}: {READ_LIMIT_KEY} must be a positive number '
+                                f'of MiB, got {mib!r}')
+    return int((DEFAULT_MAX_MESSAGE_MIB if mib is None else mib) * MIB)
+
+
+def _config_file(args):
+    from .recording import load_config_file
+    return load_config_file(args.config, extra=(READ_LIMIT_KEY,))
 
 
 def config_from_args(args):
     """Return RecordingConfig from defaults < --config FILE < explicit flags."""
-    from .recording import CONFIG_FIELDS, load_config_file, recording_config
+    from .recording import CONFIG_FIELDS, recording_config
     values = {}
     if getattr(args, 'config', None):
-        values.update(load_config_file(args.config))
+        values.update(_config_file(args))
+        values.pop(READ_LIMIT_KEY, None)   # max_message_bytes reads it
     for name in CONFIG_FIELDS:
         v = getattr(args, name, None)
         if v is not None and not (name == 'salvage' and v is False):

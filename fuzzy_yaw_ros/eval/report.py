@@ -89,8 +89,17 @@ ACCURACY_COLUMNS = (('mae', 'MAE (deg)', 3), ('rmse', 'RMSE (deg)', 3),
                     ('maxae', 'MAXAE (deg)', 3), ('acc_1', 'Acc±1° (%)', 2),
                     ('acc_3', 'Acc±3° (%)', 2), ('acc_5', 'Acc±5° (%)', 2),
                     ('side_consistency', 'SC (%)', 2))
-TIMING_COLUMNS = (('fit_s', 'Fit time (s)', 3),
-                  ('infer_ms_per_sample', 'Inference/sample (ms)', 6))
+# (key, header, digits, scale): inference is stored in ms (the paper's unit), shown in µs.
+TIMING_COLUMNS = (('fit_s', 'Fit time (s)', 3, 1.0),
+                  ('infer_ms_per_sample', 'Inference/sample (µs)', 3, 1000.0))
+
+
+def _scaled(entry, factor):
+    """Return a {'mean', 'std'} or (mean, std) entry times `factor` (None stays None)."""
+    if entry is None or factor == 1.0:
+        return entry
+    mean, std = (entry['mean'], entry['std']) if isinstance(entry, dict) else entry
+    return (mean * factor, None if std is None else std * factor)
 
 
 def _pm(entry, digits):
@@ -106,11 +115,11 @@ def _pm(entry, digits):
 def terminal_table(result):
     """Plain-text table of the summary, one row per model."""
     models = list(result['summary'])
-    cols = ACCURACY_COLUMNS + TIMING_COLUMNS
+    cols = [c + (1.0,) for c in ACCURACY_COLUMNS] + list(TIMING_COLUMNS)
     header = ['Model'] + [c[1] for c in cols]
-    body = [[model_label(m)] + [_pm(result['summary'][m][key], d).replace('±', '+-')
-                                for key, _, d in cols] for m in models]
-    header = [h.replace('±', '+-').replace('°', '') for h in header]
+    body = [[model_label(m)] + [_pm(_scaled(result['summary'][m][key], f), d).replace('±', '+-')
+                                for key, _, d, f in cols] for m in models]
+    header = [h.replace('±', '+-').replace('°', '').replace('µ', 'u') for h in header]
     widths = [max(len(r[i]) for r in [header] + body) for i in range(len(header))]
     fmt = lambda r: '  '.join(v.ljust(w) if i == 0 else v.rjust(w)  # noqa: E731
                               for i, (v, w) in enumerate(zip(r, widths)))
@@ -202,11 +211,12 @@ def _cost_section(result, models):
            f"{p['min_timing_s']:g} s), median run divided by the test size. Same timer and "
            'procedure for every model. Timings depend on the machine and on its load.', '']
     header = ['Model', 'Main structure', 'Fit (s) this run', 'Fit (s) paper',
-              'Inference/sample (ms) this run', 'Inference/sample (ms) paper']
+              'Inference/sample (µs) this run', 'Inference/sample (µs) paper']
     rows = [[model_label(m), model_structure(m), _pm(summary[m]['fit_s'], 3),
              _pm(PAPER_TIMING.get(m, {}).get('fit_s'), 3),
-             _pm(summary[m]['infer_ms_per_sample'], 6),
-             _pm(PAPER_TIMING.get(m, {}).get('infer_ms_per_sample'), 6)] for m in models]
+             _pm(_scaled(summary[m]['infer_ms_per_sample'], 1000.0), 3),
+             _pm(_scaled(PAPER_TIMING.get(m, {}).get('infer_ms_per_sample'), 1000.0), 3)]
+            for m in models]
     return out + [_md_table(header, rows, text_columns=2), '']
 
 

@@ -86,10 +86,15 @@ class RecordingConfig:
 CONFIG_FIELDS = frozenset(f.name for f in fields(RecordingConfig))
 # Config-file keys may also be spelled like the command-line flags.
 _ALIASES = {'camera_yaw_offset': 'camera_yaw_offset_deg', 'camera_pitch': 'camera_pitch_deg'}
+_KEYS = {field: key for key, field in _ALIASES.items()}   # the spelling the docs use
 
 
-def load_config_file(path: str | os.PathLike) -> dict:
-    """{field: value} from a YAML file (flat, or under a top-level 'recording' key)."""
+def load_config_file(path: str | os.PathLike, extra: tuple = ()) -> dict:
+    """
+    Return {field: value} from a YAML file (flat, or under a top-level 'recording' key).
+
+    `extra`: keys of options beyond RecordingConfig's fields (max_message_mib).
+    """
     import yaml
     try:
         with open(path, encoding='utf-8') as handle:
@@ -107,9 +112,9 @@ def load_config_file(path: str | os.PathLike) -> dict:
     out = {}
     for key, value in data.items():
         name = _ALIASES.get(str(key).replace('-', '_'), str(key).replace('-', '_'))
-        if name not in CONFIG_FIELDS:
-            raise DataFileError(f'{path}: unknown option {key!r}; known: '
-                                f'{", ".join(sorted(CONFIG_FIELDS))}')
+        if name not in CONFIG_FIELDS and name not in extra:
+            known = sorted({_KEYS.get(f, f) for f in CONFIG_FIELDS} | set(extra))
+            raise DataFileError(f'{path}: unknown option {key!r}; known: {", ".join(known)}')
         out[name] = value
     return out
 
