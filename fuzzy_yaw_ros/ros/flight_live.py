@@ -33,6 +33,7 @@ named (its frame) and counted, and fly exits non-zero.
 
 import math
 import os
+import sys
 import time
 
 from .replay_io import node_exited, spin_until, start_node, stop_node
@@ -42,6 +43,9 @@ from ..live import FLIGHT_NODE_SETTINGS, from_output, to_output
 from ..msgtypes import HOW_TO_GET, message_class, quaternion_yaw
 
 MATCH_TIMEOUT_S = 30.0
+# An event published later than this behind its flight time: the flight fell behind real time
+# (a starved machine), so what the live node saw was not the scenario's timing.
+LATE_EVENT_S = 0.05
 # The node's diagnostics a live flight keeps (its counters and, with prediction, the tracker's).
 DIAGNOSTICS_KEPT = ('messages_in', 'accepted', 'published', 'prediction', 'gyro_source',
                     'gyro_age_s', 'tracker_innovation_rms_deg', 'tracker_restarts',
@@ -98,6 +102,7 @@ class LiveNode:
         self.t0 = None
         self._shift_ns = 0
         self.n_sent = 0
+        self.pacing = Pacing()
 
     def start(self, camera, stamp_ns):
         """Wait for the node; give it the camera; start the flight clock."""
@@ -122,9 +127,11 @@ class LiveNode:
         while time.monotonic() < end:
             self.executor.spin_once(timeout_sec=min(0.01, end - time.monotonic()))
 
-    def _wait(self, t):
-        """Spin until the wall clock reaches flight time t."""
+    def _wait(self, t, paced=True):
+        """Spin until the wall clock reaches flight time t (paced: count how late it is)."""
         due = self.t0 + t
+        if paced:
+            self.pacing.add(time.monotonic() - due)
         while True:
             left = due - time.monotonic()
             if left <= 0:
@@ -189,7 +196,7 @@ class LiveNode:
 
     def answers(self, t):
         """Return the outputs received by flight time t: (arrival time, value, command)."""
-        self._wait(t)
+        self._wait(t, paced=False)
         return self._take()
 
     def _take(self):
@@ -248,7 +255,7 @@ class LiveNode:
         """Return what this side saw and the node's own count of published corrections."""
         return {'detections_sent': self.n_sent, 'outputs_received': self.n_received,
                 'outputs_unmatched': self.unmatched, 'node_published': self.node_published,
-                'node_diagnostics': self.node_diagnostics}
+                'node_diagnostics': self.node_diagnostics, 'pacing': self.pacing.record()}
 
     def stop(self):
         """Stop the node and this peer; return the node's stderr."""
@@ -257,6 +264,24 @@ class LiveNode:
         self.executor.remove_node(self.node)
         self.node.destroy_node()
         return err
+
+
+class Pacing:
+    """How late the flight's events went out behind their flight time (wall clock)."""
+
+    def __init__(self, late_s: float = LATE_EVENT_S) -> None:
+        self.late_s, self.n, self.n_late, self.max_late_s = late_s, 0, 0, 0.0
+
+    def add(self, lateness_s: float) -> None:
+        """Count one event `lateness_s` behind its due time (<= 0: on time)."""
+        self.n += 1
+        self.max_late_s = max(self.max_late_s, lateness_s)
+        self.n_late += lateness_s > self.late_s
+
+    def record(self) -> dict:
+        """Return {'events', 'late_events', 'late_threshold_s', 'max_late_s', 'real_time'}."""
+        return {'events': self.n, 'late_events': self.n_late, 'late_threshold_s': self.late_s,
+                'max_late_s': round(self.max_late_s, 4), 'real_time': self.n_late == 0}
 
 
 def lost_outputs(link):
@@ -325,6 +350,14 @@ def fly_live(scn, controller, settings, progress=None):
         link.node_count()
         flight.node_counters = link.counters()
         flight.node_counters['outputs_lost'] = lost_outputs(link)
+        pacing = flight.node_counters['pacing']
+        if not pacing['real_time']:
+            late_ms = pacing['late_threshold_s'] * 1e3
+            sys.stderr.write(
+                f'fly --live: {controller.name}: the flight fell behind real time '
+                f"({pacing['late_events']} of {pacing['events']} events more than "
+                f"{late_ms:.0f} ms late, up to {pacing['max_late_s']:.3f} s): the machine "
+                'is loaded, the live numbers carry that delay\n')
         flight.estimate_deg = link.estimates(len(scn.frame_t))
     finally:
         if link is not None:

@@ -14,9 +14,11 @@
 
 """The flight benchmark: reference controllers, the gain sweep, paired statistics, prediction."""
 
+import contextlib
 from dataclasses import fields
 import json
 import math
+import os
 import re
 from types import SimpleNamespace
 
@@ -201,20 +203,73 @@ def test_lost_live_outputs_are_named_counted_and_fail_the_run():
         'outputs_lost': lost_outputs(link)}}}})
 
 
+def test_pacing_counts_the_events_the_flight_sent_late():
+    from fuzzy_yaw_ros.ros.flight_live import Pacing
+    pacing = Pacing(late_s=0.05)
+    for lateness in (-0.2, 0.0, 0.049, 0.01):
+        pacing.add(lateness)
+    assert pacing.record() == {'events': 4, 'late_events': 0, 'late_threshold_s': 0.05,
+                               'max_late_s': 0.049, 'real_time': True}
+    pacing.add(0.3)
+    assert pacing.record()['late_events'] == 1 and pacing.record()['real_time'] is False
+    assert pacing.record()['max_late_s'] == 0.3
+
+
+@contextlib.contextmanager
+def _ahead_of_other_load(nice=-10):
+    """
+    Run this thread (and what it starts: DDS threads, the node's process) at a raised priority.
+
+    A live flight is a real-time process; on a machine loaded by other suites it is starved and
+    falls behind its own clock. Raising the priority needs the privilege; without it the flight
+    runs as it is and the pacing check below says when the run was starved.
+    """
+    old = os.getpriority(os.PRIO_PROCESS, 0)
+    try:
+        os.setpriority(os.PRIO_PROCESS, 0, min(old, nice))
+    except OSError:
+        pass
+    try:
+        yield
+    finally:
+        try:
+            os.setpriority(os.PRIO_PROCESS, 0, old)
+        except OSError:
+            pass
+
+
+def _live_flight_in_real_time(tmp_path, argv, attempts=3):
+    """
+    Fly `argv` --live until a flight keeps real time; return its results.
+
+    A flight whose own events went out late (its pacing record) did not fly the scenario's
+    timing, so it says nothing about the node: it is flown again, at most `attempts` times.
+    """
+    pacing = None
+    for attempt in range(attempts):
+        out = tmp_path / f'live{attempt}'
+        with _ahead_of_other_load():
+            assert cli.main(['fly', '--out', str(out), '--live'] + argv) == 0
+        res = json.loads((out / 'results.json').read_text())
+        pacing = [v['node_counters']['pacing'] for v in res['live'].values()]
+        if all(p['real_time'] for p in pacing):
+            return res
+    pytest.fail(f'the live flight fell behind real time in {attempts} attempts: {pacing}')
+
+
 def test_live_node_with_prediction_flies_like_in_process(tmp_path, vision_msgs_install):
     """--live with prediction: the node gets the UAV's gyro, outputs are matched by stamp."""
     need('matplotlib')
-    out = tmp_path / 'live'
-    assert cli.main(['fly', '--out', str(out), '--seconds', '8', '--seed', '1',
-                     '--scenario', 'crossing', '--controllers', '', '--model', CAMERA,
-                     '--live', '--gains', '8', '--gain', '8',
-                     '--node-param', 'prediction=true']) == 0
-    res = json.loads((out / 'results.json').read_text())
+    res = _live_flight_in_real_time(tmp_path, [
+        '--seconds', '8', '--seed', '1', '--scenario', 'crossing', '--controllers', '',
+        '--model', CAMERA, '--gains', '8', '--gain', '8', '--node-param', 'prediction=true'])
     live = res['live']['sugeno_camera']
     assert live['in_view_difference_fraction'] <= 0.01
     counters = live['node_counters']
     assert counters['outputs_lost'] == {'count': 0, 'frames': []}
     assert counters['outputs_unmatched'] == 0 and counters['node_published'] > 200
+    # Every frame, CameraInfo and gyro sample (100 Hz) went out paced.
+    assert counters['pacing']['events'] >= 2 * 234 + 790
     # Real time adds the transport's latency the in-process flight does not have.
     assert live['metrics']['bearing_rms_all_deg'] < 2.0 * res['controllers'][
         'sugeno_camera']['bearing_rms_all_deg']
