@@ -28,7 +28,7 @@ after a final drain. The node's own counters (diagnostics on /diagnostics:
 messages_in, accepted, no_output.*, rejected_box.*) are read before and
 after, to show the drops inside the node.
 
-    source scripts/ros_env.sh && FUZZY_YAW_DOMAIN_ID=142 \\
+    FUZZY_YAW_DOMAIN_ID=42 source scripts/ros_env.sh && \\
         isolated .venv/bin/python bench/soak.py [--rate 1000] [--minutes 10] [--window 10]
 
 stdout: a table per window, a summary, and the whole run as one JSON object
