@@ -226,7 +226,7 @@ def test_zstd_chunks_extract_as_uncompressed_ones(tmp_path):
     assert np.array_equal(a.features, b.features) and np.array_equal(a.yaw_deg, b.yaw_deg)
 
 
-_CHURN = '''
+_CHURN = """
 import resource, sys
 from fuzzy_yaw_ros.allocator import keep_chunk_buffers
 if sys.argv[1] == "kept":
@@ -237,7 +237,7 @@ for i in range(300):  # a chunk read and its inflated records, freed, chunk afte
     records = bytearray(chunk)
     del chunk, records
 print(resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before)
-'''
+"""
 
 
 @pytest.mark.skipif(not sys.platform.startswith('linux'), reason='glibc mallopt: Linux only')
