@@ -53,29 +53,34 @@ def owner(directory: str | os.PathLike[str]) -> str | None:
     return command if isinstance(command, str) else None
 
 
-def check_out_dir(out: str | os.PathLike[str], command: str, force: bool = False) -> None:
+def check_out_dir(out: str | os.PathLike[str], command: str, force: bool = False,
+                  option: str = '--out', verb: str = 'replace') -> None:
     """
     Refuse an --out `command` may not replace: call it before any work.
 
     Allowed: a path that does not exist (its parent does), an empty directory,
     a directory with the marker of `command`, and, with force, any directory.
+    `option` and `verb` only word the message (extract --out-dir adds to its folder).
     """
     if os.path.lexists(out):
         if not os.path.isdir(out) or os.path.islink(out):
-            raise OutputDirError(f'--out {out}: exists and is not a directory')
+            raise OutputDirError(f'{option} {out}: exists and is not a directory')
         if os.listdir(out) and not force:
             made_by = owner(out)
             if made_by != command:
                 who = (f'a `fuzzy-yaw {made_by}` output' if made_by else
                        f"no {MARKER}: a user's or another tool's directory")
-                raise OutputDirError(f'--out {out}: not a {command} output ({who}); '
-                                     'refusing to replace it (--force replaces it)')
+                article = 'an' if command[0] in 'aeiou' else 'a'
+                does = verb.replace(' ', 's ', 1) if ' ' in verb else verb + 's'
+                raise OutputDirError(f'{option} {out}: not {article} {command} output '
+                                     f'({who}); refusing to {verb} it (--force {does} it)')
     parent = os.path.dirname(os.path.abspath(out))
     if not os.path.isdir(parent):
-        raise OutputDirError(f'--out {out}: parent directory {parent} does not exist')
+        raise OutputDirError(f'{option} {out}: parent directory {parent} does not exist')
 
 
-def add_force_argument(parser: argparse.ArgumentParser) -> None:
+def add_force_argument(parser: argparse.ArgumentParser, option: str = '--out',
+                       verb: str = 'replace') -> None:
     """Add --force, the one way past check_out_dir's refusal."""
     parser.add_argument('--force', action='store_true',
-                        help='replace --out even if another command or a user made it')
+                        help=f'{verb} {option} even if another command or a user made it')

@@ -71,8 +71,9 @@ def test_extract_with_workers_writes_what_one_process_writes(three_bags, tmp_pat
 def test_out_dir_writes_one_csv_per_recording_and_fit_reads_them(three_bags, tmp_path, capsys):
     _run(['extract', *three_bags, '--out', tmp_path / 'all.csv', '-j', 1], capsys)
     _run(['extract', *three_bags, '--out-dir', tmp_path / 'each', '-j', 2], capsys)
-    files = sorted((tmp_path / 'each').iterdir())
+    files = sorted((tmp_path / 'each').glob('*.csv'))
     assert [f.name for f in files] == ['a.csv', 'b.csv', 'c.csv']
+    assert len(list((tmp_path / 'each').iterdir())) == 4   # and the extract marker
     header, *rows = (tmp_path / 'all.csv').read_text().splitlines()
     each = [f.read_text().splitlines() for f in files]
     assert all(e[0] == header for e in each)

@@ -106,3 +106,36 @@ def test_transfer_refuses_a_recording_folder_before_reading_anything(
     assert main(['transfer', 'x.csv', 'y.csv', '--out', str(bag)]) == 2
     assert "not a transfer output (no .fuzzy-yaw-output.json: a user's" in capsys.readouterr().err
     assert os.listdir(bag) == ['metadata.yaml']
+
+
+def test_extract_out_dir_follows_the_rule_and_adds_to_its_own_folder(
+        tmp_path, capsys, monkeypatch):
+    import bagkit
+    from fuzzy_yaw_ros.data import jobs
+    a = bagkit.write_bag(tmp_path / 'a', bagkit.scene(seconds=2.0))
+    b = bagkit.write_bag(tmp_path / 'b', bagkit.scene(seconds=2.0, ugv=(4.0, 1.0)))
+    mine = tmp_path / 'mine'
+    mine.mkdir()
+    (mine / 'notes.txt').write_text('keep me')
+    real = jobs.extract_each
+    monkeypatch.setattr(jobs, 'extract_each', lambda *a, **k: pytest.fail('read before the check'))
+    assert main(['extract', str(a), '--out-dir', str(mine)]) == 2
+    assert capsys.readouterr().err.strip() == (
+        f'fuzzy-yaw extract: error: --out-dir {mine}: not an extract output (no '
+        ".fuzzy-yaw-output.json: a user's or another tool's directory); refusing to write "
+        'into it (--force writes into it)')
+    assert os.listdir(mine) == ['notes.txt']
+    (tmp_path / 'bench').mkdir()
+    (tmp_path / 'bench' / MARKER).write_text(json.dumps({'command': 'benchmark'}))
+    assert main(['extract', str(a), '--out-dir', str(tmp_path / 'bench')]) == 2
+    assert 'not an extract output (a `fuzzy-yaw benchmark` output)' in capsys.readouterr().err
+    assert os.listdir(tmp_path / 'bench') == [MARKER]
+
+    monkeypatch.setattr(jobs, 'extract_each', real)
+    each = tmp_path / 'each'   # one recording per run, as a job array's tasks do
+    assert main(['extract', str(a), '--out-dir', str(each)]) == 0
+    assert owner(each) == 'extract'
+    assert main(['extract', str(b), '--out-dir', str(each)]) == 0
+    assert sorted(os.listdir(each)) == sorted([MARKER, 'a.csv', 'b.csv'])
+    assert main(['extract', str(a), '--out-dir', str(mine), '--force']) == 0
+    assert sorted(os.listdir(mine)) == sorted([MARKER, 'a.csv', 'notes.txt'])

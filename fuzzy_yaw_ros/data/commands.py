@@ -33,6 +33,7 @@ from .sources import (add_read_limit_argument, add_source_arguments, max_message
 from .. import argtypes
 from ..argtypes import paths
 from ..errors import SettingsError
+from ..outdir import add_force_argument, check_out_dir, write_marker
 from ..progress import terminal_progress
 
 
@@ -55,10 +56,12 @@ def register(subparsers):
                      help='output samples CSV (docs/conventions.md), written atomically')
     out.add_argument('--out-dir', metavar='DIR',
                      help='one samples CSV per recording instead, DIR/<recording name>.csv '
-                     '(DIR is created; fit --csv reads several): how a cluster job array '
-                     'extracts an archive (docs/performance.md)')
+                     '(DIR is created and marked as an extract output; a folder another '
+                     'command or a user made needs --force; fit --csv reads several): how '
+                     'a cluster job array extracts an archive (docs/performance.md)')
     p.add_argument('--summary-json', metavar='SUMMARY.json',
                    help='also write the extraction summary (counts, stamps) as JSON')
+    add_force_argument(p, '--out-dir', 'write into')
     p.set_defaults(func=cmd_extract,
                    **paths(inputs=SAMPLE_INPUTS, outputs=('out', 'out_dir', 'summary_json'),
                            directories=('out_dir',)))
@@ -123,6 +126,7 @@ def _extract_each(args):
     from .sources import config_from_args
     from .summary import format_summary
     from ..atomic import all_or_none, atomic_write_text
+    check_out_dir(args.out_dir, 'extract', args.force, '--out-dir', 'write into')
     names = csv_names(args.bags)
     parts = extract_each(args.bags, config_from_args(args), max_message_bytes(args), args.jobs,
                          terminal_progress())
@@ -131,6 +135,7 @@ def _extract_each(args):
     out = Path(args.out_dir)
     out.mkdir(parents=True, exist_ok=True)
     with all_or_none():
+        write_marker(out, 'extract')   # first: a job array's other tasks see whose it is
         for name, (samples, _) in zip(names, parts):
             write_samples_csv(out / name, samples)
         if args.summary_json:

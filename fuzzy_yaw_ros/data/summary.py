@@ -97,7 +97,7 @@ class RecordingSummary:
     messages_indexed: bool = True  # messages_expected comes from an index (else: from the reading)
 
     def as_dict(self):
-        """Return the JSON layout (the last two keys only when they say something)."""
+        """Return the JSON layout (the last three keys only when they say something)."""
         d = {'bag': self.bag, 'storage': self.storage, 'compression': self.compression,
              'topics': dict(self.topics), 'types': dict(self.types),
              'messages_read': self.messages_read, 'messages_expected': self.messages_expected,
@@ -114,6 +114,8 @@ class RecordingSummary:
             d['camera_info_rejected'] = self.camera_info_rejected
         if self.no_samples_reason is not None:
             d['no_samples_reason'] = self.no_samples_reason
+        if not self.messages_indexed:   # messages_expected is then what could be read
+            d['messages_indexed'] = False
         return d
 
 
@@ -138,8 +140,10 @@ def format_summary(summary: ExtractionSummary) -> str:
     """Human-readable lines of an extract_samples summary."""
     lines = []
     for s in summary.bags:
+        of = (f'of {s.messages_expected} indexed' if s.messages_indexed else
+              '(no index survived to say how many there were)')
         lines.append(f'{s.bag} ({s.storage}, compression {s.compression}): '
-                     f'{s.messages_read} messages read of {s.messages_expected} indexed')
+                     f'{s.messages_read} messages read {of}')
         for st in s.streams:
             lines.append(f'  {st.topic} [{st.msgtype}]: {st.messages} msgs, stamps '
                          f'{_fmt_seconds(st.first_stamp)}..{_fmt_seconds(st.last_stamp)} s, '
@@ -166,7 +170,7 @@ def format_summary(summary: ExtractionSummary) -> str:
         for note in s.notes:
             lines.append(f'  note: {note}')
         lost = s.messages_expected - s.messages_read
-        if lost > 0 and not s.read_error:
+        if lost > 0 and not s.read_error and s.messages_indexed:
             lines.append(f'  not read: {lost} of the {s.messages_expected} indexed messages '
                          f'of these topics')
         if s.read_error:

@@ -14,6 +14,7 @@
 
 """The storage backends: only what is needed is read (MCAP chunk index, sqlite3 query)."""
 
+import json
 import struct
 import subprocess
 import sys
@@ -229,7 +230,7 @@ def test_zstd_chunks_extract_as_uncompressed_ones(tmp_path):
 _CHURN = """
 import resource, sys
 from fuzzy_yaw_ros.allocator import keep_chunk_buffers
-if sys.argv[1] == "kept":
+if sys.argv[1] == 'kept':
     assert keep_chunk_buffers()
 before = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
 for i in range(300):  # a chunk read and its inflated records, freed, chunk after chunk
@@ -250,3 +251,24 @@ def test_chunk_buffers_are_kept_not_faulted_in_again_chunk_after_chunk():
     default, kept = faults('default'), faults('kept')
     assert default > 300 * 100, default   # ~190 faults a chunk: each buffer mapped anew
     assert kept < default / 20, (kept, default)
+
+
+def test_extract_salvage_of_a_truncated_mcap_reports_the_loss_it_can_know(tmp_path, capsys):
+    """Bare: no index survived, so the loss is unknown; in its bag folder metadata.yaml counts."""
+    from fuzzy_yaw_ros.cli import main
+    bag, mcap = _truncated(tmp_path)
+    summary = tmp_path / 'bare.json'
+    assert main(['extract', str(mcap), '--salvage', '--out', str(tmp_path / 'bare.csv'),
+                 '--summary-json', str(summary)]) == 0
+    err = capsys.readouterr().err
+    assert 'salvage: reading stopped early' in err and 'lost is unknown' in err, err
+    assert 'about 0 ' not in err and 'indexed' not in err, err
+    assert json.loads(summary.read_text())['bags'][0]['messages_indexed'] is False
+    summary = tmp_path / 'dir.json'
+    assert main(['extract', str(bag), '--salvage', '--out', str(tmp_path / 'dir.csv'),
+                 '--summary-json', str(summary)]) == 0
+    err = capsys.readouterr().err
+    s = json.loads(summary.read_text())['bags'][0]
+    assert 'messages_indexed' not in s and s['messages_expected'] > s['messages_read'] > 0
+    lost = s['messages_expected'] - s['messages_read']
+    assert f'about {lost} of the {s["messages_expected"]} indexed messages lost' in err, err

@@ -282,6 +282,7 @@ class Extraction:
             topics={role: topic for role, (topic, _) in self.roles.items()},
             types={role: msgtype for role, (_, msgtype) in self.roles.items()},
             messages_read=self.n_messages, messages_expected=expected,
+            messages_indexed=bag.counts_indexed,
             detection_frames=self.n_frames, used=used,
             dropped=dict(sorted(self.dropped.items())),
             pose_samples_dropped=dict(sorted(self.pose_dropped.items())),
