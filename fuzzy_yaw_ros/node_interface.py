@@ -119,7 +119,7 @@ def params_yaml() -> str:
         lines.append(f'#   {e.direction} {e.name}: {e.msgtype}' + (f'; {e.qos}' if e.qos else ''))
     lines += [
         f'# With input_qos: reliable the inputs are reliable, keep last {RELIABLE_INPUT_DEPTH}.',
-        '# Set at startup only (a later set to the same value succeeds, to another is refused):',
+        '# Set at startup only (read-only after: give them here, or as launch arguments):',
         f'# {", ".join(_startup_only())}.',
         '/**:',
         '  ros__parameters:',

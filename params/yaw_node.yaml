@@ -22,7 +22,7 @@
 #   pub /diagnostics: diagnostic_msgs/msg/DiagnosticArray; reliable, keep last 10
 #   srv ~/reload_model: std_srvs/srv/Trigger
 # With input_qos: reliable the inputs are reliable, keep last 1000.
-# Set at startup only (a later set to the same value succeeds, to another is refused):
+# Set at startup only (read-only after: give them here, or as launch arguments):
 # detection_type, input_qos, publish_stamped, prediction, executor.
 /**:
   ros__parameters:
@@ -52,8 +52,10 @@
     image_width: 0
     # Image height in px; 0 = from CameraInfo.
     image_height: 0
-    # Target class id; '' accepts any class.
-    target_class_id: ugv
+    # Target class ids, comma-separated (a detector's class_id, yolo's class_name); ''
+    # accepts any class. The default takes this package's 'ugv' and a COCO detector's
+    # 'car' and 'truck'.
+    target_class_id: ugv,car,truck
     # Minimum detection score.
     min_score: 0.0
     # Which detection is the target.

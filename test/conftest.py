@@ -49,6 +49,16 @@ for _folder in sorted(p for p in HERE.iterdir() if p.is_dir() and any(p.glob('te
         sys.path.append(str(_folder))
 
 
+def pytest_configure(config):
+    """Put the caches beside pytest's own: the build directory under colcon test."""
+    from workspace import cache_root, use_cache_root
+    try:
+        cache_dir = config.getini('cache_dir')
+    except ValueError:            # -p no:cacheprovider: pytest's default place
+        cache_dir = '.pytest_cache'
+    use_cache_root(cache_root(config.rootpath, cache_dir))
+
+
 @pytest.fixture(scope='module')
 def scratch(tmp_path_factory):
     """One directory for a module's scratch files (hypothesis reruns a test many times)."""
@@ -77,8 +87,12 @@ def vision_msgs_install():
     """
     Build (or reuse the cached) vision_msgs stand-in and make it importable here.
 
-    A build failure fails the tests that need it; nothing is skipped.
+    A build failure fails the tests that need it; nothing is skipped. A machine with the
+    real vision_msgs (ROS 2 Jazzy's ros-jazzy-vision-msgs) uses it: None, nothing built.
     """
+    from workspace import real_message_package
+    if real_message_package('vision_msgs'):
+        return None
     from ros_fixtures import vision_msgs_build
     install = vision_msgs_build.ensure_built()
     vision_msgs_build.activate(install)
@@ -88,6 +102,9 @@ def vision_msgs_install():
 @pytest.fixture(scope='session')
 def yolo_msgs_install():
     """Build (or reuse) the yolo_msgs stand-in (test/yolo_msgs_compat) and make it importable."""
+    from workspace import real_message_package
+    if real_message_package('yolo_msgs'):
+        return None
     from ros_fixtures import vision_msgs_build
     install = vision_msgs_build.ensure_built(source=vision_msgs_build.YOLO_MSGS)
     vision_msgs_build.activate(install, 'yolo_msgs')

@@ -15,10 +15,11 @@
 """
 ament_copyright's check, as `ros2 pkg create` generates it.
 
-ament_copyright is not on the package index (ament_flake8 and ament_pep257 are),
-so without it the same rule is checked here: every Python and CMake source file
-starts with a copyright line and the Apache-2.0 notice that package.xml and
-LICENSE declare.
+Where ament_copyright is installed (a ROS machine: colcon test) it runs. It is not on the
+package index, so elsewhere its rule runs here with its own apache2 templates
+(test/ament_copyright_templates): every source file's header, LICENSE and CONTRIBUTING.md
+must contain the template's text, sections in order, whitespace aside; a missing
+CONTRIBUTING.md or a LICENSE of another wording fails, as `colcon test` did.
 """
 
 from pathlib import Path
@@ -33,9 +34,8 @@ except ImportError:
     main = None
 
 REPO = Path(__file__).resolve().parents[1]
+TEMPLATES = Path(__file__).resolve().parent / 'ament_copyright_templates'
 COPYRIGHT = re.compile(r'^# Copyright (\d{4})(-\d{4})? \S.*$', re.M)
-NOTICE = ('# Licensed under the Apache License, Version 2.0 (the "License");\n'
-          '# you may not use this file except in compliance with the License.\n')
 
 
 def sources():
@@ -47,6 +47,34 @@ def sources():
             yield path
 
 
+def matches(template_name, content):
+    """ament_copyright's identify_license: the template's sections appear in order."""
+    def flat(text):
+        return ' '.join(text.split())
+    text, last = flat(content), -1
+    for section in re.split(r'\{copyright_holder\}|\{copyright\}',
+                            flat((TEMPLATES / template_name).read_text())):
+        index = text.find(section.strip())
+        if index == -1 or index <= last:
+            return False
+        last = index
+    return True
+
+
+def comment_block(path):
+    """Return a file's first comment block, '# ' taken off (what ament_copyright reads)."""
+    lines = []
+    for line in path.read_text().splitlines():
+        if line.startswith('#!') or line.startswith('# -*-'):
+            continue
+        if not line.startswith('#'):
+            if lines:
+                break
+            continue
+        lines.append(line[2:] if line.startswith('# ') else line[1:])
+    return '\n'.join(lines)
+
+
 @pytest.mark.copyright
 @pytest.mark.linter
 def test_copyright():
@@ -54,9 +82,25 @@ def test_copyright():
         rc = main(argv=['.', 'test'])
         assert rc == 0, 'Found errors'
         return
-    missing = [str(p.relative_to(REPO)) for p in sources()
-               if not (COPYRIGHT.search(p.read_text()[:400]) and NOTICE in p.read_text()[:1200])]
-    assert missing == []
-    assert 'Apache License' in (REPO / 'LICENSE').read_text()
+    bad = [str(p.relative_to(REPO)) for p in sources()
+           if not (COPYRIGHT.search(p.read_text()[:400])
+                   and matches('apache2_header.txt', comment_block(p)))]
+    assert bad == []
+    assert matches('apache2_license.txt', (REPO / 'LICENSE').read_text()), \
+        'LICENSE is not the Apache-2.0 text ament_copyright knows'
+    assert (REPO / 'CONTRIBUTING.md').is_file(), 'ament_copyright: CONTRIBUTING.md: file not found'
+    assert matches('apache2_contributing.txt', (REPO / 'CONTRIBUTING.md').read_text())
     license_tag = ET.parse(REPO / 'package.xml').getroot().findtext('license')
     assert license_tag == 'Apache-2.0'
+
+
+def test_the_rule_fails_what_ament_copyright_fails(tmp_path):
+    """The https LICENSE wording and a header without the notice are not apache2 to it."""
+    license_text = (REPO / 'LICENSE').read_text()
+    assert not matches('apache2_license.txt', license_text.replace(
+        'http://www.apache.org/licenses/\n', 'http://www.apache.org/licenses/LICENSE-2.0\n', 1))
+    source = tmp_path / 'x.py'
+    source.write_text('# Copyright 2026 someone\n# All rights reserved.\n')
+    assert not matches('apache2_header.txt', comment_block(source))
+    source.write_text((REPO / 'setup.py').read_text())
+    assert matches('apache2_header.txt', comment_block(source))

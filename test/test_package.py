@@ -88,3 +88,16 @@ def test_opencv_is_a_run_dependency_that_only_the_core_imports():
     assert 'python3-opencv' in depends('exec_depend')
     assert {'python3-sklearn', 'python3-matplotlib'} <= depends('test_depend')
     assert {'launch', 'launch_ros'} <= depends('exec_depend')  # the installed launch file
+
+
+def test_release_metadata_author_changelog_and_the_trainer_under_ros2_run():
+    root = ET.parse(REPO / 'package.xml').getroot()
+    assert root.findtext('author').strip()
+    version = root.findtext('version')
+    changelog = (REPO / 'CHANGELOG.rst').read_text()
+    assert 'Changelog for package fuzzy_yaw_ros' in changelog
+    assert f'\n{version} (' in changelog                  # catkin_generate_changelog's format
+    # console scripts go to lib/fuzzy_yaw_ros (setup.cfg), so `ros2 run` finds fuzzy-yaw too
+    assert 'install_scripts=$base/lib/fuzzy_yaw_ros' in (REPO / 'setup.cfg').read_text()
+    assert "'fuzzy-yaw = fuzzy_yaw_ros.entry:fuzzy_yaw'" in (REPO / 'setup.py').read_text()
+    assert 'ros2 run fuzzy_yaw_ros fuzzy-yaw' in (REPO / 'README.md').read_text()

@@ -22,6 +22,7 @@ nearest the previous target's. Ties go to the earliest candidate.
 """
 
 from collections.abc import Sequence
+import functools
 from typing import NamedTuple
 
 POLICIES = ('highest_score', 'largest_area', 'nearest_previous')
@@ -41,6 +42,12 @@ WRONG_CLASS = 'wrong_class'
 LOW_SCORE = 'low_score'
 
 
+@functools.lru_cache(maxsize=16)
+def class_ids(class_id: str) -> frozenset:
+    """Return the classes 'ugv,car,truck' names (comma-separated; '' = any class: empty)."""
+    return frozenset(part.strip() for part in class_id.split(',') if part.strip())
+
+
 def select_target(candidates: Sequence[Candidate], class_id: str = 'ugv',
                   min_score: float = 0.0, policy: str = 'highest_score',
                   previous_center: tuple[float, float] | None = None,
@@ -48,6 +55,7 @@ def select_target(candidates: Sequence[Candidate], class_id: str = 'ugv',
     """
     Return (index, None) of the chosen candidate or (None, reason).
 
+    `class_id` is one class id or several, comma-separated ('' = any class).
     `nearest_previous` without a previous centre falls back to highest score.
     """
     if policy not in POLICIES:
@@ -56,7 +64,8 @@ def select_target(candidates: Sequence[Candidate], class_id: str = 'ugv',
         return None, NO_DETECTIONS
     if policy == 'highest_score' or (policy == 'nearest_previous' and previous_center is None):
         return _highest_score(candidates, class_id, min_score)
-    of_class = [i for i, c in enumerate(candidates) if not class_id or c[0] == class_id]
+    wanted = class_ids(class_id)
+    of_class = [i for i, c in enumerate(candidates) if not wanted or c[0] in wanted]
     if not of_class:
         return None, WRONG_CLASS
     eligible = [i for i in of_class if candidates[i][1] >= min_score]
@@ -77,8 +86,9 @@ def _highest_score(candidates, class_id, min_score):
     """
     best = best_score = None
     any_of_class = False
+    wanted = class_ids(class_id)
     for i, cand in enumerate(candidates):
-        if class_id and cand[0] != class_id:
+        if wanted and cand[0] not in wanted:
             continue
         any_of_class = True
         score = cand[1]

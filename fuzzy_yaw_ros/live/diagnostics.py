@@ -48,6 +48,7 @@ class Counters:
         self.stamp_jumps = 0
         self.clock_jumps = 0
         self.rejected = collections.Counter()
+        self.clipped = 0            # boxes partly outside the image, clipped to it
         self.no_output = collections.Counter()
         self.latency = collections.deque(maxlen=LATENCY_WINDOW)
 
@@ -105,6 +106,7 @@ def pipeline_status(pipeline, detection_publishers):
                   else {'prediction': 'off'})
     for reason, n in sorted(c.rejected.items()):
         values[f'rejected_box.{reason}'] = str(n)
+    values['clipped_boxes'] = str(c.clipped)
     for reason, n in sorted(c.no_output.items()):
         values[f'no_output.{reason}'] = str(n)
     return level, summary, values

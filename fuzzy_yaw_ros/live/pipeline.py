@@ -245,6 +245,7 @@ class LivePipeline:
                                  s['min_score'], s['selection'], self._previous_center)
         for r in decision.rejected:
             c.rejected[r] += 1
+        c.clipped += decision.clipped
         if decision.features is None:
             return self._no_output(decision.reason, jumped, decision)
         try:

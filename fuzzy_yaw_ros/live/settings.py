@@ -57,7 +57,7 @@ EXECUTOR_CHOICES = ('drain', 'single')  # ros/executors.py, the default first
 
 # Topic names are not settings: remap them (`-r detections:=/camera/boxes`). The type, QoS
 # and stamped-output settings shape the endpoints, which are made once: they are set at
-# startup, and a later set to the same value succeeds (so `ros2 param load` of a dump works).
+# startup and read-only after (`ros2 param describe` says so; a params file sets them).
 SETTINGS = {
     'model_path': Setting('', 'model JSON file; empty = the shipped params/sugeno_camera.json '
                           '(needs a calibrated camera_info; the paper-exact params/sugeno.json '
@@ -85,7 +85,10 @@ SETTINGS = {
     'image_width': Setting(0, 'image width in px; 0 = from CameraInfo', int_range=(0, 100000)),
     'image_height': Setting(0, 'image height in px; 0 = from CameraInfo',
                             int_range=(0, 100000)),
-    'target_class_id': Setting('ugv', "target class id; '' accepts any class"),
+    'target_class_id': Setting('ugv,car,truck', 'target class ids, comma-separated (a '
+                               "detector's class_id, yolo's class_name); '' accepts any class. "
+                               "The default takes this package's 'ugv' and a COCO detector's "
+                               "'car' and 'truck'"),
     'min_score': Setting(0.0, 'minimum detection score', float_range=(0.0, 1.0)),
     'selection': Setting('highest_score', 'which detection is the target', choices=POLICIES),
     'target_timeout': Setting(0.5, 'seconds without an accepted detection before the target '

@@ -33,7 +33,7 @@ from rclpy.executors import ExternalShutdownException
 from .executors import make_executor
 from ..core import load_model
 from ..errors import FuzzyYawError, StartupError
-from ..live import default_model_path, NO_IMAGE_SIZE, NO_INTRINSICS
+from ..live import default_model_path, DETECTION_MSGTYPES, NO_IMAGE_SIZE, NO_INTRINSICS
 
 # What the node says once when frames wait for the camera topic.
 WAITING_FOR_CAMERA = {
@@ -45,14 +45,29 @@ WAITING_FOR_CAMERA = {
 }
 
 
+def other_type_text(topic, found, input_type, detection_type):
+    """Say that a publisher on the input topic sends a type the node does not take."""
+    hint = [t for t, msgtype in DETECTION_MSGTYPES.items() if msgtype == found]
+    return (f'{topic} has a publisher of {found}, but this node takes {input_type} '
+            f'(detection_type {detection_type}): its messages never arrive'
+            + (f'; set detection_type:={hint[0]}' if hint else ''))
+
+
+def wrong_class_text(class_id, target_class_id):
+    """Say that detections of `class_id` give no output (said once per class)."""
+    return (f'detections of class {class_id!r} are not the target (target_class_id '
+            f'{target_class_id!r}) and give no output (no_output.wrong_class); to follow them, '
+            f"add it: target_class_id:='{target_class_id},{class_id}'")
+
+
 def descriptor(setting):
     """Describe one live.SETTINGS entry for rclpy (choices go into the text)."""
     description = setting.description
     if setting.choices:
         description += ' (one of: ' + ', '.join(setting.choices) + ')'
     if setting.startup_only:
-        description += '; set at startup only'
-    d = ParameterDescriptor(description=description)
+        description += '; set at startup only (read-only)'
+    d = ParameterDescriptor(description=description, read_only=setting.startup_only)
     if setting.float_range:
         lo, hi = setting.float_range
         d.floating_point_range = [FloatingPointRange(from_value=float(lo), to_value=float(hi),

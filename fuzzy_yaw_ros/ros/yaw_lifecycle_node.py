@@ -23,7 +23,9 @@ The same node, parameters, endpoints and pipeline as `yaw_node` (the default of
   deactivate  unsubscribe: no yaw is published (diagnostics go on, 'inactive')
   cleanup     back to unconfigured: publishers, service and model released
 A failed configure (bad model file, missing message package) logs the one-line reason
-and stays unconfigured; fix the parameter and configure again.
+and stays unconfigured; fix the parameter and configure again. The parameter `autostart`
+(read-only, default false; launch/yaw_lifecycle_node.launch.py sets it true) configures and
+activates the node as it starts, as a lifecycle manager would.
 
     ros2 run fuzzy_yaw_ros yaw_lifecycle_node
     ros2 lifecycle set /yaw_node configure && ros2 lifecycle set /yaw_node activate
@@ -31,6 +33,7 @@ and stays unconfigured; fix the parameter and configure again.
 
 import sys
 
+from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
 
 from .prediction_io import PredictionWiring
@@ -45,9 +48,14 @@ class YawLifecycleNode(PredictionWiring, YawWiring, LifecycleNode):
         super().__init__(node_name, **kwargs)
         try:
             self._declare()
+            autostart = self.declare_parameter('autostart', False, ParameterDescriptor(
+                description='configure and activate at start (as a lifecycle manager would)',
+                read_only=True)).value
         except BaseException:
             self.destroy_node()
             raise
+        if autostart and self.trigger_configure() == TransitionCallbackReturn.SUCCESS:
+            self.trigger_activate()
 
     def _publisher(self, msg_type, topic):
         return self.create_lifecycle_publisher(msg_type, topic, 10)

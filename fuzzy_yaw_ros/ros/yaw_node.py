@@ -54,13 +54,15 @@ from sensor_msgs.msg import CameraInfo
 from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
 
-from .node_support import CallbackGuard, descriptor, load_node_model, spin, WAITING_FOR_CAMERA
+from .node_support import (CallbackGuard, descriptor, load_node_model, other_type_text, spin,
+                           WAITING_FOR_CAMERA, wrong_class_text)
 from .prediction_io import PredictionWiring
+from ..core.selection import WRONG_CLASS
 from ..detection_types import (candidates_from_roi, DETECTIONS_TOPIC,  # noqa: F401 (endpoints)
                                REGISTRY, ROI_TOPIC)
 from ..errors import StartupError
 from ..live import (check_setting, convention_text, DETECTION_MSGTYPES, LivePipeline,
-                    RELIABLE_INPUT_DEPTH, SETTINGS)
+                    NO_INTRINSICS, RELIABLE_INPUT_DEPTH, SETTINGS)
 from ..msgtypes import HOW_TO_GET, message_class, package_and_name, yaw_quaternion
 from ..msgtypes import OUTPUT_DEPTH, YAW_STAMPED
 from ..node_interface import CAMERA_INFO_TOPIC, YAW_STAMPED_TOPIC, YAW_TOPIC
@@ -121,7 +123,7 @@ class YawWiring:
                                'or set detection_type:=roi') from None
         clock = self.get_clock()
         self.pipeline = LivePipeline(model, settings, now_ns=lambda: clock.now().nanoseconds)
-        self._warned = set()   # of WAITING_FOR_CAMERA's reasons
+        self._warned = set()   # of WAITING_FOR_CAMERA's reasons, and of other classes seen
         self._other_types = set()  # other message types seen on the input topic (warned once)
         self._pub = self._publisher(Float64, YAW_TOPIC)
         self._stamped_pub = (self._publisher(YawStamped, YAW_STAMPED_TOPIC)
@@ -257,7 +259,7 @@ class YawWiring:
 
     def _on_publishers_changed(self, status):
         if status.current_count_change < 0 and status.current_count == 0:
-            self.get_logger().warning(
+            self.get_logger().info(  # publishers come and go (a restart, a bag's end)
                 'no detection publisher left; the target will count as lost after '
                 f'{self.pipeline.settings["target_timeout"]} s')
         elif status.current_count_change > 0:
@@ -275,9 +277,9 @@ class YawWiring:
 
     def _on_roi(self, msg):
         t0 = time.perf_counter()
+        target = self.pipeline.settings['target_class_id'].partition(',')[0].strip()
         self._process(candidates_from_roi(msg.x_offset, msg.y_offset, msg.width, msg.height,
-                                          self.pipeline.settings['target_class_id']), 0, None,
-                      t0)
+                                          target), 0, None, t0)
 
     def _publish(self, value, header):
         msg = self._yaw_msg
@@ -304,10 +306,21 @@ class YawWiring:
                 'detection stamps jumped back more than '
                 f'{self.pipeline.settings["clock_jump_threshold"]} s: taken as a clock jump of '
                 'the source; filters restart', throttle_duration_sec=LOG_THROTTLE_S)
-        if reason in WAITING_FOR_CAMERA and reason not in self._warned:
-            self._warned.add(reason)    # said once
-            topic = self.resolve_topic_name(CAMERA_INFO_TOPIC)
-            self.get_logger().warning(WAITING_FOR_CAMERA[reason].format(topic=topic))
+        if reason == WRONG_CLASS:
+            self._warn_classes(candidates)
+        elif reason in WAITING_FOR_CAMERA and reason not in self._warned:
+            self._warned.add(reason)    # said once; a camera model needs K, not only a size
+            text = WAITING_FOR_CAMERA[NO_INTRINSICS if self.pipeline.camera_mode else reason]
+            self.get_logger().warning(text.format(topic=self.resolve_topic_name(
+                CAMERA_INFO_TOPIC)))
+
+    def _warn_classes(self, candidates):
+        """Say once per class that detections of it are not the target (no output for them)."""
+        for c in candidates:
+            if c[0] not in self._warned:
+                self._warned.add(c[0])
+                self.get_logger().warning(wrong_class_text(
+                    c[0], self.pipeline.settings['target_class_id']))
 
     def _check_lost(self):
         lost = self.pipeline.check_lost()
@@ -328,12 +341,8 @@ class YawWiring:
             found = info.topic_type
             if found != self._input_type and found not in self._other_types:
                 self._other_types.add(found)
-                hint = [t for t, msgtype in DETECTION_MSGTYPES.items() if msgtype == found]
-                self.get_logger().warning(
-                    f'{topic} has a publisher of {found}, but this node takes '
-                    f'{self._input_type} (detection_type '
-                    f"{self.pipeline.settings['detection_type']}): its messages never arrive"
-                    + (f'; set detection_type:={hint[0]}' if hint else ''))
+                self.get_logger().warning(other_type_text(
+                    topic, found, self._input_type, self.pipeline.settings['detection_type']))
 
     def diagnostics_status(self):
         """Return the node's DiagnosticStatus (also what tests inspect)."""

@@ -32,9 +32,10 @@ import time
 
 from fuzzy_yaw_ros import live
 from fuzzy_yaw_ros.core import box_features, load_model, model_inputs
-from fuzzy_yaw_ros.core.features import valid_image_size
+from fuzzy_yaw_ros.core.features import OUTSIDE_TOLERANCE, valid_image_size
 from fuzzy_yaw_ros.core.selection import select_target
 from fuzzy_yaw_ros.errors import InputError
+from fuzzy_yaw_ros.live.candidates import clip_box
 from fuzzy_yaw_ros.ros import yaw_node as yn
 import numpy as np
 import pytest
@@ -136,7 +137,13 @@ class Fuzzer:
 def expected_outcome(model, candidates, size, target_class):
     """('yaw', model degrees) or ('no_output', reason), plus per-box rejection reasons."""
     valid, rejected = [], []
+    w, h = size
+    tol_x, tol_y = OUTSIDE_TOLERANCE * w, OUTSIDE_TOLERANCE * h
     for cand in candidates:
+        x1, y1, x2, y2 = cand[2]
+        if (x1 < -tol_x or y1 < -tol_y or x2 > w + tol_x or y2 > h + tol_y) \
+                and clip_box(cand[2], w, h) is not None:      # partly outside: clipped
+            cand = (cand[0], cand[1], clip_box(cand[2], w, h))
         try:
             feats = box_features(np.array([cand[2]], float), *size)[0]
         except InputError as err:

@@ -218,17 +218,26 @@ def test_parameter_changes_apply_and_bad_values_are_refused(ros, model_files):
         assert not res.successful, name
         assert res.reason
     assert node.get_parameter('selection').value == 'highest_score'
-    assert 'restart the node' in node.set_parameters(
+    assert 'read-only' in node.set_parameters(
         [Parameter('detection_type', value='detection2d_array')])[0].reason
 
 
+def test_startup_only_parameters_are_read_only(ros, model_files):
+    """What `ros2 param describe` shows: the endpoint-shaping settings are read-only."""
+    node, _ = started(ros, model_files['sugeno'])
+    for name, setting in live.SETTINGS.items():
+        descriptor = node.describe_parameter(name)
+        assert descriptor.read_only == setting.startup_only, name
+    assert {n for n, s in live.SETTINGS.items() if s.startup_only} >= {
+        'detection_type', 'input_qos', 'publish_stamped', 'executor'}
+
+
 def test_a_parameter_dump_loads_back_without_failures(ros, model_files):
-    """`ros2 param dump` then `ros2 param load`: every parameter set to its current value."""
+    """`ros2 param dump` then `ros2 param load`: every writable parameter set to its value."""
     from rcl_interfaces.srv import SetParameters
     node, probe = started(ros, model_files['sugeno'], selection='largest_area')
-    # rclpy's own read-only start_type_description_service aside, nothing is read-only.
-    names = [n for n in node._parameters if n != 'start_type_description_service']
-    assert not any(node.describe_parameter(n).read_only for n in names)
+    # ros2 param load refuses read-only parameters (a dump serves them as a params file).
+    names = [n for n in node._parameters if not node.describe_parameter(n).read_only]
     client = probe.peer.create_client(SetParameters, '/yaw_node/set_parameters')
     assert ros.spin_until(client.service_is_ready)
     request = SetParameters.Request(
@@ -236,7 +245,8 @@ def test_a_parameter_dump_loads_back_without_failures(ros, model_files):
     future = client.call_async(request)
     assert ros.spin_until(future.done)
     results = future.result().results
-    assert len(results) == len(names) > len(live.SETTINGS)
+    startup_only = sum(s.startup_only for s in live.SETTINGS.values())
+    assert len(results) == len(names) > len(live.SETTINGS) - startup_only
     assert [name for name, r in zip(names, results) if not r.successful] == []
     assert node.get_parameter('selection').value == 'largest_area'
 
@@ -589,3 +599,80 @@ def test_detection2d_array_without_vision_msgs_says_how_to_get_it(ros, model_fil
     for words in ('needs the vision_msgs package', 'ros-jazzy-vision-msgs', 'colcon workspace',
                   'source .cache/vision_msgs/env.sh', 'detection_type:=roi'):
         assert words in text
+
+
+class _Logger:
+    """Stands in for the node's logger: records (level, text)."""
+
+    def __init__(self):
+        self.lines = []
+
+    def __getattr__(self, level):
+        return lambda text, **kwargs: self.lines.append((level, text))
+
+
+def test_a_camera_model_without_camera_info_asks_for_k_not_an_image_size(ros, model_files):
+    node, probe = started(ros, REPO / 'params/sugeno_camera.json', camera_info=False)
+    logger = _Logger()
+    node.get_logger = lambda: logger
+    probe.roi(*BOXES[0])
+    assert ros.spin_until(lambda: node.pipeline.counters.messages_in == 1)
+    (text,) = [t for level, t in logger.lines if level == 'warning']
+    assert 'calibrated' in text and '(K, D)' in text and 'image_width' not in text
+
+
+def test_a_detection_publisher_leaving_is_info_not_a_warning(ros, model_files):
+    from types import SimpleNamespace
+    node, _ = started(ros, model_files['sugeno'])
+    logger = _Logger()
+    node.get_logger = lambda: logger
+    node._on_publishers_changed(SimpleNamespace(current_count_change=-1, current_count=0))
+    assert [level for level, _ in logger.lines] == ['info']
+    assert 'no detection publisher left' in logger.lines[0][1]
+
+
+def test_a_coco_detectors_car_is_a_target_by_default_and_other_classes_are_said_once(
+        ros, model_files, det_cls):
+    """target_class_id defaults to ugv,car,truck; frames of only other classes warn per class."""
+    node, probe = started(ros, model_files['sugeno'], det_cls)
+    logger = _Logger()
+    node.get_logger = lambda: logger
+    probe.det_pub.publish(detection_array([BOXES[1]], classes=['car']))
+    (yaw,) = probe.expect(1)
+    assert yaw == pytest.approx(-math.radians(offline_yaw_deg(model_files['sugeno'], BOXES[1])),
+                                abs=1e-9)
+    for _ in range(3):
+        probe.det_pub.publish(detection_array([BOXES[0]], classes=['person']))
+    assert ros.spin_until(lambda: node.pipeline.counters.messages_in == 4)
+    warned = [t for level, t in logger.lines if level == 'warning']
+    assert len(warned) == 1 and "class 'person' are not the target" in warned[0]
+    assert "target_class_id:='ugv,car,truck,person'" in warned[0]
+    assert diag_values(node)['no_output.wrong_class'] == '3'
+
+
+def test_several_target_classes_and_any_class():
+    from fuzzy_yaw_ros.core.selection import select_target
+    cands = [('person', 0.9, (0, 0, 1, 1)), ('truck', 0.5, (0, 0, 2, 2)),
+             ('car', 0.7, (0, 0, 3, 3))]
+    assert select_target(cands, 'ugv,car,truck') == (2, None)
+    assert select_target(cands, 'truck , ugv', policy='largest_area') == (1, None)
+    assert select_target(cands, '') == (0, None)
+    assert select_target(cands, 'ugv') == (None, 'wrong_class')
+
+
+def test_a_box_partly_outside_the_image_is_clipped_and_counted_one_mostly_outside_dropped(
+        ros, model_files):
+    """At the image edge, where a turn is most needed, output goes on (clipped_boxes)."""
+    from fuzzy_yaw_ros.live.candidates import clip_box
+    assert clip_box((600, 100, 680, 160), W, H) == (600, 100, W, 160)     # half inside
+    assert clip_box((620, 100, 700, 160), W, H) is None                 # a quarter inside
+    assert clip_box((-30, -10, 70, 90), W, H) == (0, 0, 70, 90)
+    node, probe = started(ros, model_files['sugeno'])
+    probe.roi(580, 200, 660, 260)        # 20 of 80 px beyond the right edge: clipped
+    probe.roi(620, 200, 700, 260)        # 60 of 80 px beyond: dropped
+    (yaw,) = probe.expect(1)
+    assert yaw == pytest.approx(-math.radians(offline_yaw_deg(model_files['sugeno'],
+                                                              (580, 200, W, 260))), abs=1e-9)
+    assert ros.spin_until(lambda: node.pipeline.counters.messages_in == 2)
+    d = diag_values(node)
+    assert d['clipped_boxes'] == '1' and d['rejected_box.outside_image'] == '1'

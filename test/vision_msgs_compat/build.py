@@ -65,7 +65,8 @@ def package_name(source=HERE):
 
 
 def cache_dir(source=HERE):
-    return REPO / '.cache' / package_name(source)
+    """<repo>/.cache/<package>, or under FUZZY_YAW_CACHE_DIR (colcon test: the build dir)."""
+    return Path(os.environ.get('FUZZY_YAW_CACHE_DIR', REPO / '.cache')) / package_name(source)
 
 
 def input_hash(source=HERE):
