@@ -237,7 +237,7 @@ def _one_camera(args, model):
     Return the CameraModel of --camera/--distortion/--camera-pitch, or None.
 
     Without --camera-pitch a camera model gets its training pitch, as the
-    node does with camera_pitch_deg at its default; stderr says which.
+    node does without a /tf_static mount (camera_mount auto); stderr says which.
     """
     if args.camera is None:
         if args.distortion is not None or args.camera_pitch is not None:

@@ -30,8 +30,9 @@ from typing import NamedTuple
 import yaml
 
 from .detection_types import REGISTRY
+from .live.mount import TF_STATIC_TOPIC
 from .live.settings import RELIABLE_INPUT_DEPTH, SETTINGS
-from .msgtypes import CAMERA_INFO, YAW_STAMPED
+from .msgtypes import CAMERA_INFO, TF_MESSAGE, YAW_STAMPED
 
 CAMERA_INFO_TOPIC = 'camera/camera_info'
 YAW_TOPIC = 'yaw_correction'
@@ -69,6 +70,9 @@ def endpoints() -> list[Endpoint]:
     return rows + [
         Endpoint('sub', CAMERA_INFO_TOPIC, CAMERA_INFO, SENSOR_QOS,
                  'image size and intrinsics (or image_width/image_height)'),
+        Endpoint('sub', TF_STATIC_TOPIC, TF_MESSAGE, 'reliable, transient local, keep last 100',
+                 "the camera mount: the chain of CameraInfo's frame_id (camera_mount auto; "
+                 'read when tf2_msgs is installed)'),
         Endpoint('pub', YAW_TOPIC, 'std_msgs/msg/Float64', OUTPUT_QOS,
                  'the yaw correction (output_units, output_sign)'),
         Endpoint('pub', YAW_STAMPED_TOPIC, YAW_STAMPED, OUTPUT_QOS,

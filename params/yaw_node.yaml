@@ -13,6 +13,7 @@
 #   sub detections: vision_msgs/msg/Detection2DArray or yolo_msgs/msg/DetectionArray; sensor data: best effort, keep last 5, volatile
 #   sub detections/roi: sensor_msgs/msg/RegionOfInterest; sensor data: best effort, keep last 5, volatile
 #   sub camera/camera_info: sensor_msgs/msg/CameraInfo; sensor data: best effort, keep last 5, volatile
+#   sub /tf_static: tf2_msgs/msg/TFMessage; reliable, transient local, keep last 100
 #   pub yaw_correction: std_msgs/msg/Float64; reliable, keep last 10, volatile
 #   pub yaw_correction_stamped: geometry_msgs/msg/QuaternionStamped; reliable, keep last 10, volatile
 #   sub imu: sensor_msgs/msg/Imu; sensor data: best effort, keep last 5, volatile
@@ -44,10 +45,14 @@
     # direction the camera looks (levelled), so that a tf2 transform of the quaternion
     # gives the heading to turn to.
     stamped_frame_id: base_link
-    # Camera mounting down-tilt in degrees, positive = looking down (-85..85), for
-    # camera-feature models (which take K and D from CameraInfo); 90 = the model file's
+    # Where a camera-feature model's mounting pitch comes from: auto = the /tf_static
+    # mount of CameraInfo's frame_id when published, else the model file's training
+    # pitch (warned once); parameter = camera_pitch_deg; model = the model file's
     # training pitch.
-    camera_pitch_deg: 90.0
+    camera_mount: auto
+    # Camera mounting down-tilt in degrees, positive = looking down, used with
+    # camera_mount parameter.
+    camera_pitch_deg: 0.0
     # Image width in px; 0 = from CameraInfo.
     image_width: 0
     # Image height in px; 0 = from CameraInfo.

@@ -99,16 +99,27 @@ def vision_msgs_install():
     return install
 
 
+def _stand_in(package, source_attr):
+    """The real `package` when the machine has it (None), else its test-only build, activated."""
+    from workspace import real_message_package
+    if real_message_package(package):
+        return None
+    from ros_fixtures import vision_msgs_build
+    install = vision_msgs_build.ensure_built(source=getattr(vision_msgs_build, source_attr))
+    vision_msgs_build.activate(install, package)
+    return install
+
+
 @pytest.fixture(scope='session')
 def yolo_msgs_install():
     """Build (or reuse) the yolo_msgs stand-in (test/yolo_msgs_compat) and make it importable."""
-    from workspace import real_message_package
-    if real_message_package('yolo_msgs'):
-        return None
-    from ros_fixtures import vision_msgs_build
-    install = vision_msgs_build.ensure_built(source=vision_msgs_build.YOLO_MSGS)
-    vision_msgs_build.activate(install, 'yolo_msgs')
-    return install
+    return _stand_in('yolo_msgs', 'YOLO_MSGS')
+
+
+@pytest.fixture(scope='session')
+def tf2_msgs_install():
+    """Build (or reuse) the tf2_msgs stand-in (test/tf2_msgs_compat) and make it importable."""
+    return _stand_in('tf2_msgs', 'TF2_MSGS')
 
 
 @pytest.fixture

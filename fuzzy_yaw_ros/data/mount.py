@@ -30,21 +30,31 @@ With the optical axis (+z of the optical frame) expressed in the root as
     roll  = rotation of the image about that axis, positive = the image's right side
             lower; the camera features assume 0
 
-Only rotations matter: translations (the camera's offset on the body) are not used.
+The pitch needs only the rotations; mount_offset composes the translations too (the
+camera's offset on the body, which the live node reports).
 """
 
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 import math
+from typing import NamedTuple
 
 import numpy as np
 
-from .bag.records import StaticTransform
 from .sync import UNIT_QUATERNION_TOLERANCE
 from ..errors import DataFileError
 
 # A mount rolled or yawed by more than this (degrees) is worth a note in the summary.
 MOUNT_NOTE_DEG = 1.0
+
+
+class StaticTransform(NamedTuple):
+    """One geometry_msgs/TransformStamped of a /tf_static TFMessage: child -> parent."""
+
+    parent: str
+    child: str
+    translation: tuple  # (x, y, z) m, of the child's origin in the parent frame
+    rotation: tuple     # (x, y, z, w): child axes expressed in the parent frame
 
 
 @dataclass(frozen=True)
@@ -91,15 +101,15 @@ def _rotation(tf, topic):
 
 
 def camera_mount(transforms: Mapping[str, StaticTransform], frame: str,
-                 topic: str = '/tf_static') -> CameraMount:
+                 topic: str = '/tf_static',
+                 hint: str = '; give --camera-pitch DEG') -> CameraMount:
     """
     Return the CameraMount of optical frame `frame` from {child: transform}.
 
-    DataFileError (one line, naming the frame) when the frame is empty or not a
-    child in the transforms, when its chain has a cycle, or a rotation is not a
-    unit quaternion.
+    DataFileError (one line, naming the frame, ending in `hint`) when the frame is
+    empty or not a child in the transforms, when its chain has a cycle, or a
+    rotation is not a unit quaternion.
     """
-    hint = '; give --camera-pitch DEG'
     frame = frame_name(frame)
     if not frame:
         raise DataFileError(f'the CameraInfo header.frame_id is empty, so {topic} cannot give '
@@ -124,3 +134,13 @@ def camera_mount(transforms: Mapping[str, StaticTransform], frame: str,
                        pitch_deg=math.degrees(math.atan2(-zz, math.hypot(zx, zy))),
                        roll_deg=math.degrees(math.atan2(-xz, -yz)),
                        yaw_deg=math.degrees(math.atan2(zy, zx)))
+
+
+def mount_offset(transforms: Mapping[str, StaticTransform], mount: CameraMount,
+                 topic: str = '/tf_static') -> tuple:
+    """(x, y, z) m: the optical frame's origin in the root frame of `mount`'s chain."""
+    point = np.zeros(3)
+    for child in reversed(mount.chain[1:]):     # the optical frame first, up to the root
+        tf = transforms[child]
+        point = _rotation(tf, topic) @ point + np.asarray(tf.translation, dtype=float)
+    return tuple(float(v) for v in point)

@@ -37,7 +37,7 @@ from ..core.camera import pinhole_bearing_one
 from ..core.features import box_features_one
 from ..core.selection import Candidate
 from ..errors import SettingsError
-from ..live import command_law, from_output, LivePipeline, PITCH_FROM_MODEL
+from ..live import command_law, from_output, LivePipeline
 
 LOST_CHECK_S = 0.05        # the node's target-timeout timer period
 
@@ -334,8 +334,9 @@ def in_process_node(controller, model, scn, settings):
     """
     Return the InProcessNode of a controller, or None for `none`.
 
-    `settings` are the node's; camera_pitch_deg left at "from the model file"
-    becomes the flight's mounting pitch (the node is told where its camera is).
+    `settings` are the node's; unless camera_mount is parameter, the node gets the
+    flight's mounting pitch as camera_pitch_deg (it is told where its camera is, as
+    /tf_static would).
     """
     kind = controller.kind
     if kind == 'none':
@@ -364,7 +365,8 @@ def node_settings_for(sim, settings, flight=None):
     takes the flight's gain and clamp (the autopilot's P gain when the node commands).
     """
     settings = dict(settings)
-    if settings.get('camera_pitch_deg', PITCH_FROM_MODEL) == PITCH_FROM_MODEL:
+    if settings.get('camera_mount') != 'parameter':
+        settings['camera_mount'] = 'parameter'
         settings['camera_pitch_deg'] = float(sim.camera_pitch_deg)
     if flight is not None:
         settings['yaw_rate_gain'] = float(flight.gain)

@@ -27,13 +27,14 @@ The public names of every part are importable from here.
 
 from .candidates import ALL_BOXES_INVALID, decide_target, TargetDecision
 from .diagnostics import Counters, LATENCY_WINDOW
+from .mount import MountState, TF_STATIC_TOPIC
 from .output import convention_text, from_output, to_output
 from .pipeline import (FrameResult, LivePipeline, NO_IMAGE_SIZE, NO_INTRINSICS,
                        NON_FINITE_OUTPUT, NOT_A_FRAME_NOW)
 from .prediction import command_law, GYRO_SOURCES, PredictedOutput, Predictor
 from .settings import (check_setting, DEFAULT_MODEL, default_model_path, default_settings,
                        DETECTION_MSGTYPES, DETECTION_TYPES, FLIGHT_NODE_SETTINGS, INPUT_QOS,
-                       LOST_BEHAVIORS, PACKAGE, PAPER_MODEL, param_dirs, PITCH_FROM_MODEL,
+                       LOST_BEHAVIORS, MOUNT_CHOICES, PACKAGE, PAPER_MODEL, param_dirs,
                        RELIABLE_INPUT_DEPTH, Setting, SETTINGS, SIGNS, SMOOTHING, UNITS)
 from .stamps import OUT_OF_ORDER, STAMP_JUMP, StampOrder, TOO_OLD
 from ..core.selection import Candidate
@@ -46,8 +47,9 @@ __all__ = [
     'decide_target', 'DEFAULT_MODEL', 'default_model_path', 'default_settings',
     'DETECTION_MSGTYPES', 'DETECTION_TYPES', 'FLIGHT_NODE_SETTINGS', 'FrameResult',
     'from_output', 'GYRO_SOURCES', 'INPUT_QOS', 'LATENCY_WINDOW', 'LivePipeline',
-    'LOST_BEHAVIORS', 'NO_IMAGE_SIZE', 'NO_INTRINSICS', 'NON_FINITE_OUTPUT', 'NOT_A_FRAME_NOW',
-    'OUT_OF_ORDER', 'PACKAGE', 'PAPER_MODEL', 'param_dirs', 'PITCH_FROM_MODEL',
-    'PredictedOutput', 'Predictor', 'RELIABLE_INPUT_DEPTH', 'Setting', 'SETTINGS', 'SIGNS',
-    'SMOOTHING', 'STAMP_JUMP', 'StampOrder', 'TargetDecision', 'to_output', 'TOO_OLD', 'UNITS',
+    'LOST_BEHAVIORS', 'MOUNT_CHOICES', 'MountState', 'NO_IMAGE_SIZE', 'NO_INTRINSICS',
+    'NON_FINITE_OUTPUT', 'NOT_A_FRAME_NOW', 'OUT_OF_ORDER', 'PACKAGE', 'PAPER_MODEL',
+    'param_dirs', 'PredictedOutput', 'Predictor', 'RELIABLE_INPUT_DEPTH', 'Setting', 'SETTINGS',
+    'SIGNS', 'SMOOTHING', 'STAMP_JUMP', 'StampOrder', 'TargetDecision', 'TF_STATIC_TOPIC',
+    'to_output', 'TOO_OLD', 'UNITS',
 ]

@@ -71,6 +71,9 @@ def pipeline_status(pipeline, detection_publishers):
         'camera': (pipeline.camera.describe() if pipeline.camera is not None else
                    describe_size(pipeline.info_size) + ' (no calibrated K)'),
         'camera_pitch_deg': f'{pitch:g} ({pitch_source})',
+        'camera_mount': f"{s['camera_mount']}; {pipeline.mounts.describe()}",
+        'tf_static_in': str(pipeline.mounts.messages),
+        'tf_static_rejected': str(pipeline.mounts.rejected),
         'camera_mismatch': str(c.camera_mismatch),
         'model_path': str(pipeline.model.path),
         'model_provenance': json.dumps(pipeline.model.provenance, separators=(',', ':'),

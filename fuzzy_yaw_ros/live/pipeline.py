@@ -33,9 +33,10 @@ from typing import NamedTuple, Optional
 
 from .candidates import ALL_BOXES_INVALID, decide_target, TargetDecision
 from .diagnostics import Counters, pipeline_status, WIDE_INTERVAL_DEG
+from .mount import MOUNT_DISAGREES_DEG, MountState, TF_STATIC_TOPIC
 from .output import to_output
 from .prediction import PredictedOutput, Predictor
-from .settings import default_settings, PITCH_FROM_MODEL
+from .settings import default_settings
 from .stamps import OUT_OF_ORDER, STAMP_JUMP, StampOrder, TOO_OLD
 from ..core.camera import camera_features_one, camera_from_info
 from ..core.conventions import TO_RIGHT
@@ -97,6 +98,8 @@ class LivePipeline:
         self.mismatch = None        # paper model on a camera it was not fitted on: why
         self._notice = None         # a one-shot line for the node's log
         self._noticed = set()
+        self.mounts = MountState()  # /tf_static's camera mount (live.mount)
+        self._mount_warned = set()
         self._refresh_camera()
         # Prediction (live.prediction) is set at startup; last_output is what the frame's
         # published value was predicted from (None with prediction off).
@@ -110,7 +113,8 @@ class LivePipeline:
         """Use new (already checked) settings; a smoothing change restarts the filter."""
         if settings['smoothing'] != self.settings['smoothing']:
             self._smoothed = None
-        pitch_changed = settings['camera_pitch_deg'] != self.settings['camera_pitch_deg']
+        pitch_changed = any(settings[k] != self.settings[k]
+                            for k in ('camera_mount', 'camera_pitch_deg'))
         self.settings = dict(settings)
         if pitch_changed:
             self._refresh_camera()
@@ -137,15 +141,17 @@ class LivePipeline:
             self.predictor.restart()
 
     # -- inputs
-    def camera_info(self, width, height, k=None, d=(), distortion_model=''):
+    def camera_info(self, width, height, k=None, d=(), distortion_model='', frame_id=''):
         """
-        Take a CameraInfo (size, and K/D when given).
+        Take a CameraInfo (size, K/D when given, header.frame_id: the camera's TF frame).
 
         Return the previous good size when it changed, else None. A new camera is checked against
         the model's.
         """
         c = self.counters
         c.camera_info_in += 1
+        if frame_id != self.mounts.frame and self.mounts.set_frame(frame_id):
+            self._refresh_camera()
         width, height = int(width), int(height)
         if not valid_image_size(width, height):  # 0, or beyond MAX_IMAGE_SIDE
             c.camera_info_rejected += 1
@@ -182,12 +188,48 @@ class LivePipeline:
         """(camera in force or None, whether the model was fitted on it): frame()'s camera."""
         return self.camera, self._own
 
+    def tf_static(self, transforms):
+        """Take one /tf_static message's transforms (data.mount.StaticTransform)."""
+        if self.mounts.add(transforms):
+            self._refresh_camera()
+
     def pitch_in_force(self):
-        """(pitch_deg, where it comes from): the parameter, else the model's training pitch."""
-        p = self.settings['camera_pitch_deg']
-        if p != PITCH_FROM_MODEL:
-            return float(p), 'parameter camera_pitch_deg'
+        """(pitch_deg, where it comes from), as the setting camera_mount says (live.mount)."""
+        mode = self.settings['camera_mount']
+        if mode == 'parameter':
+            return float(self.settings['camera_pitch_deg']), 'parameter camera_pitch_deg'
+        mount = self.mounts.mount
+        if mode == 'auto' and mount is not None:
+            return mount.pitch_deg, f'{TF_STATIC_TOPIC} {mount.describe()}'
         return training_pitch(self.model)
+
+    def mount_warning(self):
+        """
+        Return a warning about the camera pitch in force, once per cause, or None.
+
+        A camera model on the model file's pitch because /tf_static has no mount of
+        the camera frame (camera_mount auto), or on a pitch that /tf_static's mount
+        contradicts (camera_mount parameter or model).
+        """
+        if not (self.camera_mode and self.info_camera is not None and self.counters.messages_in):
+            return None
+        pitch, source = self.pitch_in_force()
+        mode, mount = self.settings['camera_mount'], self.mounts.mount
+        key = (mode, mount is None)
+        if key in self._mount_warned:
+            return None
+        if mode == 'auto' and mount is None:
+            text = (f'camera pitch: running on a default, {pitch:g} deg ({source}): no camera '
+                    f'mount on {TF_STATIC_TOPIC} ({self.mounts.problem}); publish it, or set '
+                    'camera_mount:=parameter and camera_pitch_deg')
+        elif (mode != 'auto' and mount is not None
+              and abs(mount.pitch_deg - pitch) > MOUNT_DISAGREES_DEG):
+            text = (f'camera pitch {pitch:g} deg ({source}), but {TF_STATIC_TOPIC} says '
+                    f'{mount.pitch_deg:.2f} deg ({mount.describe()}); camera_mount:=auto uses it')
+        else:
+            return None
+        self._mount_warned.add(key)
+        return text
 
     def _refresh_camera(self):
         """Recompute the camera in force and the paper-model mismatch."""

@@ -32,7 +32,8 @@ PACKAGE = 'fuzzy_yaw_ros'
 DEFAULT_MODEL = 'sugeno_camera.json'
 PAPER_MODEL = 'sugeno.json'
 RELIABLE_INPUT_DEPTH = 1000  # absorbs a stall of ~1 s at 1 kHz without dropping
-PITCH_FROM_MODEL = 90.0  # camera_pitch_deg: use the model file's training pitch
+# camera_mount: where the camera features' mounting pitch comes from (live/mount.py)
+MOUNT_CHOICES = ('auto', 'parameter', 'model')
 
 
 class Setting(NamedTuple):
@@ -77,11 +78,14 @@ SETTINGS = {
                                 'whose z is up and whose x is the direction the camera looks '
                                 '(levelled), so that a tf2 transform of the quaternion gives '
                                 'the heading to turn to'),
-    'camera_pitch_deg': Setting(PITCH_FROM_MODEL, 'camera mounting down-tilt in degrees, '
-                                'positive = looking down (-85..85), for camera-feature models '
-                                '(which take K and D from CameraInfo); '
-                                f"{PITCH_FROM_MODEL:g} = the model file's training pitch",
-                                float_range=(-PITCH_FROM_MODEL, PITCH_FROM_MODEL)),
+    'camera_mount': Setting('auto', "where a camera-feature model's mounting pitch comes "
+                            "from: auto = the /tf_static mount of CameraInfo's frame_id "
+                            "when published, else the model file's training pitch (warned "
+                            "once); parameter = camera_pitch_deg; model = the model file's "
+                            'training pitch', choices=MOUNT_CHOICES),
+    'camera_pitch_deg': Setting(0.0, 'camera mounting down-tilt in degrees, positive = '
+                                'looking down, used with camera_mount parameter',
+                                float_range=(-MAX_PITCH_DEG, MAX_PITCH_DEG)),
     'image_width': Setting(0, 'image width in px; 0 = from CameraInfo', int_range=(0, 100000)),
     'image_height': Setting(0, 'image height in px; 0 = from CameraInfo',
                             int_range=(0, 100000)),
@@ -156,13 +160,12 @@ def default_settings(**overrides):
 
 
 def check_setting(name, value):
-    """Why `value` is not allowed for setting `name`, or None (choices; rclpy checks ranges)."""
+    """Why `value` is not allowed for setting `name`, or None: its choices and range."""
     if name not in SETTINGS:
         return 'unknown setting'
-    if name == 'camera_pitch_deg' and not (value == PITCH_FROM_MODEL
-                                           or abs(value) <= MAX_PITCH_DEG):
-        return (f'{value!r} is neither within +-{MAX_PITCH_DEG:g} degrees nor '
-                f"{PITCH_FROM_MODEL:g} (the model file's pitch)")
+    lo_hi = SETTINGS[name].float_range or SETTINGS[name].int_range
+    if lo_hi and isinstance(value, (int, float)) and not lo_hi[0] <= value <= lo_hi[1]:
+        return f'{value!r} is not within {lo_hi[0]:g} .. {lo_hi[1]:g}'   # NaN is not either
     choices = SETTINGS[name].choices
     if choices and value not in choices:
         return f'{value!r} is not one of {", ".join(choices)}'
@@ -201,7 +204,8 @@ def default_model_path(name=DEFAULT_MODEL):
 FLIGHT_NODE_SETTINGS = ('target_class_id', 'min_score', 'selection', 'target_timeout',
                         'lost_target_behavior', 'max_abs_yaw_deg', 'smoothing', 'ema_alpha',
                         'max_yaw_rate_deg_s', 'output_units', 'output_sign',
-                        'clock_jump_threshold', 'max_detection_age', 'camera_pitch_deg',
-                        'prediction', 'prediction_lead_s', 'prediction_max_horizon_s',
+                        'clock_jump_threshold', 'max_detection_age', 'camera_mount',
+                        'camera_pitch_deg', 'prediction', 'prediction_lead_s',
+                        'prediction_max_horizon_s',
                         'prediction_accel_deg_s2', 'prediction_meas_deg', 'yaw_rate_feedforward',
                         'max_yaw_rate_command_deg_s', 'yaw_rate_lost_behavior')

@@ -36,12 +36,13 @@ import sys
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
 
+from .mount_io import MountWiring
 from .prediction_io import PredictionWiring
 from .yaw_node import spin, YawWiring
 from ..errors import StartupError
 
 
-class YawLifecycleNode(PredictionWiring, YawWiring, LifecycleNode):
+class YawLifecycleNode(MountWiring, PredictionWiring, YawWiring, LifecycleNode):
     """The managed node. Construct with rclpy kwargs (context, parameter_overrides, ...)."""
 
     def __init__(self, node_name='yaw_node', **kwargs):

@@ -54,6 +54,7 @@ from sensor_msgs.msg import CameraInfo
 from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
 
+from .mount_io import MountWiring
 from .node_support import (CallbackGuard, descriptor, load_node_model, other_type_text, spin,
                            WAITING_FOR_CAMERA, wrong_class_text)
 from .prediction_io import PredictionWiring
@@ -248,7 +249,7 @@ class YawWiring:
     # -- inputs
     def _on_camera_info(self, msg):
         old = self.pipeline.camera_info(msg.width, msg.height, msg.k, msg.d,
-                                        msg.distortion_model)
+                                        msg.distortion_model, msg.header.frame_id)
         if old is not None:
             w, h = self.pipeline.info_size
             self.get_logger().info(f'image size changed {old[0]}x{old[1]} -> {w}x{h}; '
@@ -367,7 +368,7 @@ class YawWiring:
         self._diag_pub.publish(msg)
 
 
-class YawNode(PredictionWiring, YawWiring, Node):
+class YawNode(MountWiring, PredictionWiring, YawWiring, Node):
     """The live node. Construct with rclpy kwargs (context, parameter_overrides, ...)."""
 
     def __init__(self, node_name='yaw_node', **kwargs):

@@ -15,8 +15,8 @@
 """
 yaw_node's camera mode, live on an in-process executor.
 
-K/D from CameraInfo, no_output.no_intrinsics, camera_pitch_deg, and a paper model's camera mismatch
-WARN.
+K/D from CameraInfo, no_output.no_intrinsics, camera_pitch_deg (the mount from /tf_static:
+test_node_mount.py), and a paper model's camera mismatch WARN.
 """
 
 import math
@@ -104,8 +104,8 @@ def test_camera_mode_takes_k_and_d_from_camera_info(ros, camera_model_file):
     assert 'D=[-0.2, 0.04' in diag['camera']
 
 
-def test_camera_pitch_parameter_overrides_the_model_pitch(ros, camera_model_file):
-    node, probe = _node(ros, camera_model_file, camera_pitch_deg=35.0)
+def test_camera_mount_parameter_overrides_the_model_pitch(ros, camera_model_file):
+    node, probe = _node(ros, camera_model_file, camera_mount='parameter', camera_pitch_deg=35.0)
     _info(probe, REPO_CAMERA)
     assert ros.spin_until(lambda: node.pipeline.camera is not None)
     probe.roi(*BOXES[1])

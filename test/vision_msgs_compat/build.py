@@ -15,10 +15,10 @@
 """
 Build a test-only interface package with colcon, cached: vision_msgs 4.x by default.
 
-vision_msgs (and yolo_msgs, test/yolo_msgs_compat) are not on PyPI, so the
-tests build stand-ins from the PyPI ament/rosidl wheels (the cmake files they
-ship name the wheel builder's Python include paths, rewritten here to the
-venv's). The result lives in <repo>/.cache/<package>/<hash>/install, keyed by a
+vision_msgs (and yolo_msgs, test/yolo_msgs_compat, and tf2_msgs, test/tf2_msgs_compat)
+are not on PyPI, so the tests build stand-ins from the PyPI ament/rosidl wheels (the
+cmake files they ship name the wheel builder's Python include paths, rewritten here to
+the venv's). The result lives in <repo>/.cache/<package>/<hash>/install, keyed by a
 hash of the package inputs, and is reused until an input changes.
 
 Usage (CI runs this before pytest; the test fixtures call ensure_built()):
@@ -48,6 +48,7 @@ import tempfile
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parents[1]
 YOLO_MSGS = REPO / 'test' / 'yolo_msgs_compat'
+TF2_MSGS = REPO / 'test' / 'tf2_msgs_compat'
 INPUTS = ('package.xml', 'CMakeLists.txt')
 DONE_MARKER = '.complete'
 WHEEL_PYTHON_INCLUDE = '/opt/python/cp311-cp311/include/python3.11'

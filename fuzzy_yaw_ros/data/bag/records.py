@@ -17,6 +17,8 @@
 from dataclasses import dataclass
 from typing import NamedTuple
 
+from ..mount import StaticTransform  # noqa: F401 (defined beside the mount that reads it)
+
 
 class RawMessage(NamedTuple):
     """
@@ -49,15 +51,6 @@ class CameraInfoFields(NamedTuple):
     d: tuple = ()
     k: tuple = (0.0,) * 9   # row-major 3x3; all zeros = uncalibrated
     frame_id: str = ''      # the optical frame, as /tf_static names it
-
-
-class StaticTransform(NamedTuple):
-    """One geometry_msgs/TransformStamped of a /tf_static TFMessage: child -> parent."""
-
-    parent: str
-    child: str
-    translation: tuple  # (x, y, z) m, of the child's origin in the parent frame
-    rotation: tuple     # (x, y, z, w): child axes expressed in the parent frame
 
 
 @dataclass(frozen=True)

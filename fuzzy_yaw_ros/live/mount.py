@@ -1,0 +1,112 @@
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The camera mount the live node is told: /tf_static's chain of the camera frame.
+
+The node hands every /tf_static message's transforms (tf2_msgs/TFMessage, as
+data.mount.StaticTransform) and CameraInfo's header.frame_id to a
+MountState; it keeps the latest transform of each child frame (tf2's rule for
+static transforms) and resolves the camera frame's chain to its root frame, the
+body (data.mount: pitch, roll, yaw of the optical axis, and the optical frame's
+origin in the body). A transform with a non-finite translation or a rotation that
+is not a unit quaternion is rejected and counted; it never replaces a good one, and a
+chain that would end at a rejected link gives no mount.
+
+Which pitch the camera features use is the setting camera_mount (live.settings):
+auto = this mount when there is one, else the model file's training pitch;
+parameter = camera_pitch_deg; model = the model file's training pitch.
+"""
+
+import math
+from typing import Iterable, Optional
+
+from .settings import MOUNT_CHOICES  # noqa: F401 (camera_mount's choices)
+from ..data.mount import camera_mount, CameraMount, frame_name, mount_offset, StaticTransform
+from ..data.sync import UNIT_QUATERNION_TOLERANCE
+from ..errors import DataFileError
+
+TF_STATIC_TOPIC = '/tf_static'
+# A /tf_static mount that differs from the pitch in force by more than this is warned about.
+MOUNT_DISAGREES_DEG = 1.0
+_HINT = ''  # camera_mount's text: the node says what it uses instead
+
+
+def valid_transform(t: StaticTransform) -> bool:
+    """Whether a transform has a finite translation and a unit rotation quaternion."""
+    n2 = sum(v * v for v in t.rotation)
+    return (all(math.isfinite(v) for v in t.translation) and math.isfinite(n2)
+            and abs(n2 - 1.0) <= UNIT_QUATERNION_TOLERANCE)
+
+
+class MountState:
+    """The static transforms received so far and the camera frame's mount in them."""
+
+    def __init__(self) -> None:
+        self.transforms: dict = {}
+        self.frame = ''
+        self.mount: Optional[CameraMount] = None
+        self.offset: Optional[tuple] = None     # optical origin in the body (m)
+        self.problem = f'no {TF_STATIC_TOPIC} received'
+        self.messages = 0
+        self.rejected = 0
+        self._bad: dict = {}    # child frame -> parent of its last rejected transform
+
+    def add(self, transforms: Iterable[StaticTransform]) -> bool:
+        """Take one /tf_static message; return whether the camera's mount changed."""
+        self.messages += 1
+        for t in transforms:
+            child = frame_name(t.child)
+            if valid_transform(t):
+                self.transforms[child] = t
+                self._bad.pop(child, None)
+            else:
+                self.rejected += 1
+                self._bad[child] = t.parent
+        return self._resolve()
+
+    def set_frame(self, frame: str) -> bool:
+        """Take CameraInfo's header.frame_id; return whether the camera's mount changed."""
+        if frame == self.frame:
+            return False
+        self.frame = frame
+        return self._resolve()
+
+    def _resolve(self) -> bool:
+        before = self.mount
+        if not self.transforms:
+            return False
+        try:
+            self.mount = camera_mount(self.transforms, self.frame, TF_STATIC_TOPIC, _HINT)
+            self.offset = mount_offset(self.transforms, self.mount, TF_STATIC_TOPIC)
+            self.problem = ''
+            root = self.mount.chain[0]
+            if root in self._bad:      # the chain would end early at a rejected link
+                self.mount, self.offset = None, None
+                self.problem = (f'{TF_STATIC_TOPIC}: transform {self._bad[root]!r} -> {root!r} '
+                                'rejected (non-finite, or not a unit rotation), so the chain of '
+                                f'camera frame {self.frame!r} is broken')
+        except DataFileError as exc:
+            self.mount, self.offset, self.problem = None, None, str(exc)
+        return self.mount != before
+
+    def describe(self) -> str:
+        """One line for the diagnostics: the chain and its angles, or why there is none."""
+        m = self.mount
+        if m is None:
+            return self.problem
+        x, y, z = self.offset or (math.nan,) * 3
+        return (f'{TF_STATIC_TOPIC} {m.describe()}: pitch {m.pitch_deg:.2f} roll '
+                f'{m.roll_deg:.2f} yaw {m.yaw_deg:.2f} deg, offset ({x:.3f}, {y:.3f}, '
+                f'{z:.3f}) m')

@@ -1,0 +1,93 @@
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The ROS side of the camera mount (live.mount): /tf_static, read when tf2_msgs imports.
+
+Endpoint:
+  sub /tf_static  tf2_msgs/msg/TFMessage  reliable, transient local, keep last 100 (the QoS
+                  of tf2's static listener: a mount latched before the node started arrives)
+The camera frame is CameraInfo's header.frame_id; its chain to the root frame gives the
+pitch (camera_mount auto). Without tf2_msgs the node says so once at startup and the
+pitch comes from the parameters (camera_mount) and the model file.
+
+MountWiring is the node's side of it: a mixin placed before yaw_node's YawWiring; it
+subscribes at configure (the mount is static, so also while a managed node is inactive)
+and warns once per cause when a camera model runs on a default or contradicted pitch
+(checked at the 1 Hz diagnostics tick, so a mount arriving just after the first frames
+is not warned about).
+"""
+
+import importlib
+
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from ..data.mount import StaticTransform
+from ..live import TF_STATIC_TOPIC
+
+TF_STATIC_QOS = QoSProfile(depth=100, history=HistoryPolicy.KEEP_LAST,
+                           reliability=ReliabilityPolicy.RELIABLE,
+                           durability=DurabilityPolicy.TRANSIENT_LOCAL)
+NO_TF2_MSGS = f'tf2_msgs is not installed: {TF_STATIC_TOPIC} is not read'
+
+
+def tf_message_class():
+    """Return tf2_msgs.msg.TFMessage, or None when tf2_msgs does not import."""
+    try:
+        return importlib.import_module('tf2_msgs.msg').TFMessage
+    except (ImportError, AttributeError):
+        return None
+
+
+def static_transforms(msg) -> list:
+    """Return the StaticTransform records of one tf2_msgs/TFMessage."""
+    out = []
+    for t in msg.transforms:
+        tr, r = t.transform.translation, t.transform.rotation
+        out.append(StaticTransform(t.header.frame_id, t.child_frame_id, (tr.x, tr.y, tr.z),
+                                   (r.x, r.y, r.z, r.w)))
+    return out
+
+
+class MountWiring:
+    """/tf_static around yaw_node's wiring (a mixin before YawWiring)."""
+
+    _tf_sub = None
+
+    def _configure(self):
+        super()._configure()
+        tf_message = tf_message_class()
+        if tf_message is None:
+            self.pipeline.mounts.problem = NO_TF2_MSGS
+            self.get_logger().info(f'{NO_TF2_MSGS}; the camera pitch comes from camera_mount '
+                                   f"({self.pipeline.settings['camera_mount']})")
+            return
+        self._tf_sub = self.create_subscription(
+            tf_message, TF_STATIC_TOPIC, self._guard(self._on_tf_static), TF_STATIC_QOS)
+
+    def _cleanup(self):
+        if self._tf_sub is not None:
+            self.destroy_subscription(self._tf_sub)
+            self._tf_sub = None
+        super()._cleanup()
+
+    def _on_tf_static(self, msg):
+        if self.pipeline is not None:
+            self.pipeline.tf_static(static_transforms(msg))
+
+    def _publish_diagnostics(self):
+        super()._publish_diagnostics()
+        text = self.pipeline.mount_warning() if self.pipeline is not None else None
+        if text:
+            self.get_logger().warning(text)

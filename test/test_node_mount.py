@@ -1,0 +1,249 @@
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The node's camera mount: /tf_static (tf2_msgs/TFMessage, transient local), camera_mount.
+
+Live on an in-process executor with the test-only tf2_msgs build (test/tf2_msgs_compat);
+live.mount's MountState and the settings' ranges without ROS.
+"""
+
+import math
+
+from fuzzy_yaw_ros.data.mount import StaticTransform
+from fuzzy_yaw_ros.live import check_setting, MountState, SETTINGS
+from fuzzy_yaw_ros.ros import mount_io
+import pytest
+from rclpy.parameter import Parameter
+from ros_fixtures import diag_values
+from test_node_camera import _expected, _info, _node, BOXES, camera_model_file, REPO_CAMERA
+
+assert camera_model_file  # the module fixture, used by name below
+
+OPTICAL = (-0.5, 0.5, -0.5, 0.5)   # camera_link (FLU) -> optical (x right, y down, z fwd)
+
+
+def _pitched(pitch_deg):
+    """Return the quaternion of a rotation by pitch_deg about y (FLU: positive = nose down)."""
+    h = math.radians(pitch_deg) / 2.0
+    return (0.0, math.sin(h), 0.0, math.cos(h))
+
+
+def mount_transforms(pitch_deg, optical='camera_optical', offset=(0.08, 0.0, -0.05)):
+    """base_link <- camera_link (pitched, at `offset`) <- `optical`."""
+    return [StaticTransform('base_link', 'camera_link', offset, _pitched(pitch_deg)),
+            StaticTransform('camera_link', optical, (0.0, 0.0, 0.0), OPTICAL)]
+
+
+def _tf_message(transforms):
+    from geometry_msgs.msg import TransformStamped
+    from tf2_msgs.msg import TFMessage
+    msg = TFMessage()
+    for t in transforms:
+        ts = TransformStamped()
+        ts.header.frame_id, ts.child_frame_id = t.parent, t.child
+        tr, r = ts.transform.translation, ts.transform.rotation
+        tr.x, tr.y, tr.z = t.translation
+        r.x, r.y, r.z, r.w = t.rotation
+        msg.transforms.append(ts)
+    return msg
+
+
+def _latch(ros, transforms):
+    """Publish a /tf_static message as tf2's static broadcaster does (transient local)."""
+    from tf2_msgs.msg import TFMessage
+    pub = ros.node('static_broadcaster').create_publisher(
+        TFMessage, '/tf_static', mount_io.TF_STATIC_QOS)
+    pub.publish(_tf_message(transforms))
+    return pub
+
+
+def _info_in(probe, frame, camera=REPO_CAMERA):
+    from sensor_msgs.msg import CameraInfo
+    msg = CameraInfo(width=int(camera.width), height=int(camera.height))
+    msg.header.frame_id = frame
+    msg.k = [float(v) for v in (camera.fx, 0.0, camera.cx, 0.0, camera.fy, camera.cy, 0, 0, 1)]
+    msg.d = [float(v) for v in camera.d]
+    msg.distortion_model = camera.distortion_model
+    probe.info_pub.publish(msg)
+
+
+class _Logger:
+    def __init__(self):
+        self.lines = []
+
+    def __getattr__(self, level):
+        return lambda text, **kwargs: self.lines.append((level, text))
+
+
+# -- MountState and the settings, without ROS
+
+def test_mount_state_resolves_the_camera_frame_and_its_offset():
+    state = MountState()
+    assert state.set_frame('camera_optical') is False       # nothing received yet
+    assert state.add(mount_transforms(35.0)) is True
+    assert state.mount.pitch_deg == pytest.approx(35.0, abs=1e-9)
+    assert state.mount.chain == ('base_link', 'camera_link', 'camera_optical')
+    assert state.offset == pytest.approx((0.08, 0.0, -0.05), abs=1e-12)
+    assert state.add(mount_transforms(35.0)) is False        # the same again: no change
+    assert state.set_frame('other_optical') is True and state.mount is None
+    assert "'other_optical'" in state.problem
+
+
+def test_a_bad_transform_is_counted_and_never_replaces_a_good_one():
+    state = MountState()
+    state.set_frame('camera_optical')
+    state.add(mount_transforms(30.0))
+    bad = [StaticTransform('base_link', 'camera_link', (0.0, 0.0, 0.0), (0.0, 0.5, 0.0, 0.5)),
+           StaticTransform('base_link', 'camera_link', (math.nan, 0.0, 0.0), _pitched(10.0))]
+    assert state.add(bad) is False
+    assert state.rejected == 2 and state.mount.pitch_deg == pytest.approx(30.0)
+
+
+def test_every_declared_range_is_the_accepted_range():
+    """check_setting accepts each range's ends and refuses beyond them (90 is not special)."""
+    for name, s in SETTINGS.items():
+        bounds = s.float_range or s.int_range
+        if not bounds:
+            continue
+        lo, hi = bounds
+        step = 0.5 if s.float_range else 1
+        assert check_setting(name, lo) is None and check_setting(name, hi) is None, name
+        assert check_setting(name, hi + step) is not None, name
+        assert check_setting(name, lo - step) is not None, name
+    assert SETTINGS['camera_pitch_deg'].float_range == (-85.0, 85.0)
+    assert check_setting('camera_pitch_deg', 90.0) is not None
+
+
+# -- the node
+
+def test_the_node_takes_the_pitch_from_a_latched_tf_static(ros, camera_model_file,
+                                                           tf2_msgs_install):
+    """Published before the node starts, as a static broadcaster does: the mount arrives."""
+    _latch(ros, mount_transforms(35.0))
+    node, probe = _node(ros, camera_model_file)
+    _info_in(probe, 'camera_optical')
+    assert ros.spin_until(lambda: node.pipeline.camera is not None
+                          and node.pipeline.mounts.mount is not None)
+    probe.roi(*BOXES[1])
+    (yaw,) = probe.expect(1)
+    assert yaw == pytest.approx(_expected(camera_model_file, BOXES[1],
+                                          REPO_CAMERA.with_pitch(35.0)), abs=1e-9)
+    diag = diag_values(node)
+    assert diag['camera_pitch_deg'].startswith(
+        '35 (/tf_static base_link <- camera_link <- camera_optical')
+    assert diag['camera_mount'].startswith('auto; /tf_static base_link <- camera_link')
+    assert 'offset (0.080, 0.000, -0.050) m' in diag['camera_mount']
+    assert diag['tf_static_in'] == '1' and diag['tf_static_rejected'] == '0'
+
+
+def test_without_a_mount_the_default_pitch_is_warned_once(ros, camera_model_file,
+                                                          tf2_msgs_install):
+    node, probe = _node(ros, camera_model_file)
+    logger = _Logger()
+    node.get_logger = lambda: logger
+    _info_in(probe, 'camera_optical')
+    assert ros.spin_until(lambda: node.pipeline.camera is not None)
+    probe.roi(*BOXES[0])
+    (yaw,) = probe.expect(1)
+    assert yaw == pytest.approx(_expected(camera_model_file, BOXES[0], REPO_CAMERA), abs=1e-9)
+    for _ in range(3):
+        node._publish_diagnostics()
+    warnings = [t for level, t in logger.lines if level == 'warning']
+    assert len(warnings) == 1
+    assert warnings[0].startswith('camera pitch: running on a default, 20 deg')
+    assert 'camera_mount:=parameter' in warnings[0]
+    assert diag_values(node)['camera_pitch_deg'].startswith("20 (the model file's")
+
+
+def test_camera_mount_parameter_uses_camera_pitch_deg_and_warns_when_tf_disagrees(
+        ros, camera_model_file, tf2_msgs_install):
+    _latch(ros, mount_transforms(35.0))
+    node, probe = _node(ros, camera_model_file, camera_mount='parameter', camera_pitch_deg=10.0)
+    logger = _Logger()
+    node.get_logger = lambda: logger
+    _info_in(probe, 'camera_optical')
+    assert ros.spin_until(lambda: node.pipeline.mounts.mount is not None
+                          and node.pipeline.camera is not None)
+    probe.roi(*BOXES[2])
+    (yaw,) = probe.expect(1)
+    assert yaw == pytest.approx(_expected(camera_model_file, BOXES[2],
+                                          REPO_CAMERA.with_pitch(10.0)), abs=1e-9)
+    node._publish_diagnostics()
+    (text,) = [t for level, t in logger.lines if level == 'warning']
+    assert 'camera pitch 10 deg (parameter camera_pitch_deg)' in text and '35.00' in text
+    # switching to auto at run time takes the published mount from the next frame
+    assert node.set_parameters([Parameter('camera_mount', value='auto')])[0].successful
+    probe.roi(*BOXES[2])
+    (_, yaw) = probe.expect(2)
+    assert yaw == pytest.approx(_expected(camera_model_file, BOXES[2],
+                                          REPO_CAMERA.with_pitch(35.0)), abs=1e-9)
+
+
+def test_the_node_refuses_a_pitch_outside_its_declared_range(ros, camera_model_file):
+    node, _ = _node(ros, camera_model_file, camera_mount='parameter')
+    desc = node.describe_parameter('camera_pitch_deg')
+    (rng,) = desc.floating_point_range
+    assert (rng.from_value, rng.to_value) == (-85.0, 85.0)
+    for ok in (-85.0, 85.0, 0.0):
+        assert node.set_parameters([Parameter('camera_pitch_deg', value=ok)])[0].successful
+    for bad in (90.0, -90.0, 85.5):
+        assert not node.set_parameters([Parameter('camera_pitch_deg', value=bad)])[0].successful
+    assert node.pipeline.settings['camera_pitch_deg'] == 0.0
+
+
+def test_a_bad_tf_static_message_is_counted_and_the_node_goes_on(ros, camera_model_file,
+                                                                 tf2_msgs_install):
+    node, probe = _node(ros, camera_model_file)
+    bad = [StaticTransform('base_link', 'camera_link', (0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 0.0)),
+           StaticTransform('camera_link', 'camera_optical', (0.0, 0.0, 0.0), OPTICAL)]
+    _latch(ros, bad)
+    _info_in(probe, 'camera_optical')
+    assert ros.spin_until(lambda: node.pipeline.mounts.rejected == 1)
+    probe.roi(*BOXES[0])
+    (yaw,) = probe.expect(1)                # the model file's pitch: the chain is broken
+    assert yaw == pytest.approx(_expected(camera_model_file, BOXES[0], REPO_CAMERA), abs=1e-9)
+    diag = diag_values(node)
+    assert diag['callback_errors'] == '0' and diag['tf_static_rejected'] == '1'
+    assert "'base_link' -> 'camera_link' rejected" in diag['camera_mount']
+
+
+def test_without_tf2_msgs_the_node_says_so_and_uses_the_parameters(ros, camera_model_file,
+                                                                   monkeypatch):
+    monkeypatch.setattr(mount_io, 'tf_message_class', lambda: None)
+    node, probe = _node(ros, camera_model_file)
+    assert node._tf_sub is None
+    assert 'tf2_msgs is not installed' in diag_values(node)['camera_mount']
+    _info(probe, REPO_CAMERA)
+    assert ros.spin_until(lambda: node.pipeline.camera is not None)
+    probe.roi(*BOXES[0])
+    (yaw,) = probe.expect(1)
+    assert math.isfinite(yaw)
+
+
+def test_the_lifecycle_node_reads_tf_static_from_configure_to_cleanup(
+        ros, camera_model_file, tf2_msgs_install):
+    from fuzzy_yaw_ros.ros.yaw_lifecycle_node import YawLifecycleNode
+    assert issubclass(YawLifecycleNode, mount_io.MountWiring)
+    from rclpy.lifecycle import TransitionCallbackReturn
+    _latch(ros, mount_transforms(35.0))
+    node = ros.add(YawLifecycleNode(context=ros.context, parameter_overrides=[
+        Parameter('model_path', value=str(camera_model_file)),
+        Parameter('detection_type', value='roi')]))
+    assert node._tf_sub is None
+    assert node.trigger_configure() == TransitionCallbackReturn.SUCCESS
+    assert ros.spin_until(lambda: node.pipeline.mounts.messages == 1)
+    assert node.pipeline.mounts.transforms.keys() == {'camera_link', 'camera_optical'}
+    assert node.trigger_cleanup() == TransitionCallbackReturn.SUCCESS
+    assert node._tf_sub is None
