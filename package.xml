@@ -4,9 +4,9 @@
   <name>fuzzy_yaw_ros</name>
   <version>0.1.0</version>
   <description>Interpretable fuzzy (Mamdani and Takagi-Sugeno) yaw correction from bounding-box geometry for UAV-follows-UGV, with an offline trainer for rosbag2/MCAP recordings.</description>
-  <maintainer email="maintainers@fuzzy-yaw-ros.invalid">fuzzy_yaw_ros maintainers</maintainer>
+  <maintainer email="maintainers@users.noreply.fuzzyyawros.example">Fuzzyyawros maintainers</maintainer>
   <license>Apache-2.0</license>
-  <author>fuzzy_yaw_ros contributors</author>
+  <author email="maintainers@users.noreply.fuzzyyawros.example">Fuzzyyawros maintainers</author>
 
   <!-- The node (fuzzy_yaw_ros/ros, fuzzy_yaw_ros/live.py, fuzzy_yaw_ros/core). -->
   <exec_depend>rclpy</exec_depend>

@@ -93,6 +93,15 @@ def test_opencv_is_a_run_dependency_that_only_the_core_imports():
 def test_release_metadata_author_changelog_and_the_trainer_under_ros2_run():
     root = ET.parse(REPO / 'package.xml').getroot()
     assert root.findtext('author').strip()
+    # one maintainer identity, the same in package.xml, setup.py and CONTRIBUTING.md, and not
+    # the .invalid placeholder (bloom and the ROS buildfarm mail the maintainer)
+    maintainer = root.find('maintainer')
+    name, email = maintainer.text.strip(), maintainer.get('email')
+    assert not email.endswith('.invalid') and '@' in email
+    setup_py = (REPO / 'setup.py').read_text()
+    assert f"maintainer='{name}'" in setup_py and f"maintainer_email='{email}'" in setup_py
+    assert f'{name} <{email}>' in (REPO / 'CONTRIBUTING.md').read_text()
+    assert root.find('author').get('email') == email
     version = root.findtext('version')
     changelog = (REPO / 'CHANGELOG.rst').read_text()
     assert 'Changelog for package fuzzy_yaw_ros' in changelog

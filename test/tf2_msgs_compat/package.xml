@@ -6,7 +6,7 @@
   <name>tf2_msgs</name>
   <version>0.0.0</version>
   <description>tf2_msgs-compatible interfaces (TFMessage), built for fuzzy_yaw_ros's tests.</description>
-  <maintainer email="maintainers@fuzzy-yaw-ros.invalid">fuzzy_yaw_ros maintainers</maintainer>
+  <maintainer email="maintainers@users.noreply.fuzzyyawros.example">Fuzzyyawros maintainers</maintainer>
   <license>Apache-2.0</license>
 
   <buildtool_depend>ament_cmake</buildtool_depend>
