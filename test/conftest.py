@@ -100,7 +100,7 @@ def vision_msgs_install():
 
 
 def _stand_in(package, source_attr):
-    """The real `package` when the machine has it (None), else its test-only build, activated."""
+    """Return None when the machine has the real `package`, else its test-only build, activated."""
     from workspace import real_message_package
     if real_message_package(package):
         return None
