@@ -79,9 +79,11 @@ def endpoints() -> list[Endpoint]:
                  'the yaw as a rotation about z of stamped_frame_id (REP-103, radians), '
                  "stamped with the detection's capture stamp (publish_stamped)"),
         Endpoint('sub', IMU_TOPIC, 'sensor_msgs/msg/Imu', SENSOR_QOS,
-                 'the gyro (angular_velocity.z) for prediction (prediction)'),
+                 'the gyro (angular_velocity.z) for prediction (prediction); the attitude '
+                 '(orientation, attitude_source imu)'),
         Endpoint('sub', ODOM_TOPIC, 'nav_msgs/msg/Odometry', SENSOR_QOS,
-                 'or the gyro from odometry (twist.twist.angular.z) (prediction)'),
+                 'or the gyro from odometry (twist.twist.angular.z) (prediction); the attitude '
+                 '(pose.pose.orientation, attitude_source odom)'),
         Endpoint('pub', COMMAND_TOPIC, 'geometry_msgs/msg/TwistStamped', 'reliable, keep last 10',
                  'the yaw-rate command, twist.angular.z rad/s, REP-103 (prediction)'),
         Endpoint('pub', CAPTURE_STAMP_TOPIC, 'sensor_msgs/msg/TimeReference',

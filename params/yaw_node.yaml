@@ -24,7 +24,7 @@
 #   srv ~/reload_model: std_srvs/srv/Trigger
 # With input_qos: reliable the inputs are reliable, keep last 1000.
 # Set at startup only (read-only after: give them here, or as launch arguments):
-# detection_type, input_qos, publish_stamped, prediction, executor.
+# detection_type, input_qos, publish_stamped, attitude_source, prediction, executor.
 /**:
   ros__parameters:
     # Model JSON file; empty = the shipped params/sugeno_camera.json (needs a calibrated
@@ -53,6 +53,12 @@
     # Camera mounting down-tilt in degrees, positive = looking down, used with
     # camera_mount parameter.
     camera_pitch_deg: 0.0
+    # The airframe's roll and pitch for camera-feature models: none (level), imu
+    # (sensor_msgs/Imu orientation) or odom (nav_msgs/Odometry pose orientation).
+    attitude_source: none
+    # Seconds: an attitude further than this from the detection's stamp is not used (the
+    # frame is levelled with the mount pitch only, counted attitude_stale).
+    attitude_max_age: 0.1
     # Image width in px; 0 = from CameraInfo.
     image_width: 0
     # Image height in px; 0 = from CameraInfo.

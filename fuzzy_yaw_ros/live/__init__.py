@@ -27,7 +27,7 @@ The public names of every part are importable from here.
 
 from .candidates import ALL_BOXES_INVALID, decide_target, TargetDecision
 from .diagnostics import Counters, LATENCY_WINDOW
-from .mount import MountState, TF_STATIC_TOPIC
+from .mount import AttitudeState, MountState, roll_pitch_deg, TF_STATIC_TOPIC
 from .output import convention_text, from_output, to_output
 from .pipeline import (FrameResult, LivePipeline, NO_IMAGE_SIZE, NO_INTRINSICS,
                        NON_FINITE_OUTPUT, NOT_A_FRAME_NOW)
@@ -42,14 +42,14 @@ from ..detection_types import (candidates_from_detections, candidates_from_roi,
                                candidates_from_yolo)
 
 __all__ = [
-    'ALL_BOXES_INVALID', 'Candidate', 'candidates_from_detections', 'candidates_from_roi',
-    'candidates_from_yolo', 'check_setting', 'command_law', 'convention_text', 'Counters',
-    'decide_target', 'DEFAULT_MODEL', 'default_model_path', 'default_settings',
-    'DETECTION_MSGTYPES', 'DETECTION_TYPES', 'FLIGHT_NODE_SETTINGS', 'FrameResult',
-    'from_output', 'GYRO_SOURCES', 'INPUT_QOS', 'LATENCY_WINDOW', 'LivePipeline',
-    'LOST_BEHAVIORS', 'MOUNT_CHOICES', 'MountState', 'NO_IMAGE_SIZE', 'NO_INTRINSICS',
-    'NON_FINITE_OUTPUT', 'NOT_A_FRAME_NOW', 'OUT_OF_ORDER', 'PACKAGE', 'PAPER_MODEL',
-    'param_dirs', 'PredictedOutput', 'Predictor', 'RELIABLE_INPUT_DEPTH', 'Setting', 'SETTINGS',
-    'SIGNS', 'SMOOTHING', 'STAMP_JUMP', 'StampOrder', 'TargetDecision', 'TF_STATIC_TOPIC',
-    'to_output', 'TOO_OLD', 'UNITS',
+    'ALL_BOXES_INVALID', 'AttitudeState', 'Candidate', 'candidates_from_detections',
+    'candidates_from_roi', 'candidates_from_yolo', 'check_setting', 'command_law',
+    'convention_text', 'Counters', 'decide_target', 'DEFAULT_MODEL', 'default_model_path',
+    'default_settings', 'DETECTION_MSGTYPES', 'DETECTION_TYPES', 'FLIGHT_NODE_SETTINGS',
+    'FrameResult', 'from_output', 'GYRO_SOURCES', 'INPUT_QOS', 'LATENCY_WINDOW',
+    'LivePipeline', 'LOST_BEHAVIORS', 'MOUNT_CHOICES', 'MountState', 'NO_IMAGE_SIZE',
+    'NO_INTRINSICS', 'NON_FINITE_OUTPUT', 'NOT_A_FRAME_NOW', 'OUT_OF_ORDER', 'PACKAGE',
+    'PAPER_MODEL', 'param_dirs', 'PredictedOutput', 'Predictor', 'RELIABLE_INPUT_DEPTH',
+    'roll_pitch_deg', 'Setting', 'SETTINGS', 'SIGNS', 'SMOOTHING', 'STAMP_JUMP', 'StampOrder',
+    'TargetDecision', 'TF_STATIC_TOPIC', 'to_output', 'TOO_OLD', 'UNITS',
 ]

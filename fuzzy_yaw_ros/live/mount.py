@@ -13,7 +13,10 @@
 # limitations under the License.
 
 """
-The camera mount the live node is told: /tf_static's chain of the camera frame.
+The camera mount and the airframe's attitude the live node is told.
+
+The mount is /tf_static's chain of the camera frame; the attitude, the imu or odom
+orientation.
 
 The node hands every /tf_static message's transforms (tf2_msgs/TFMessage, as
 data.mount.StaticTransform) and CameraInfo's header.frame_id to a
@@ -27,12 +30,19 @@ chain that would end at a rejected link gives no mount.
 Which pitch the camera features use is the setting camera_mount (live.settings):
 auto = this mount when there is one, else the model file's training pitch;
 parameter = camera_pitch_deg; model = the model file's training pitch.
+
+AttitudeState keeps the latest orientation of the setting attitude_source (imu or odom)
+as roll and pitch (Z-Y-X Euler angles, body FLU, as core.airframe's uav_roll_deg and
+uav_pitch_deg); a frame uses it when its stamp is within attitude_max_age of the
+detection's (else the frame is levelled with the mount pitch only, counted stale). An
+orientation that is not a unit quaternion, or an Imu whose orientation_covariance[0] is
+-1 (no orientation), is rejected and counted.
 """
 
 import math
 from typing import Iterable, Optional
 
-from .settings import MOUNT_CHOICES  # noqa: F401 (camera_mount's choices)
+from .settings import ATTITUDE_SOURCES, MOUNT_CHOICES  # noqa: F401 (the settings' choices)
 from ..data.mount import camera_mount, CameraMount, frame_name, mount_offset, StaticTransform
 from ..data.sync import UNIT_QUATERNION_TOLERANCE
 from ..errors import DataFileError
@@ -110,3 +120,55 @@ class MountState:
         return (f'{TF_STATIC_TOPIC} {m.describe()}: pitch {m.pitch_deg:.2f} roll '
                 f'{m.roll_deg:.2f} yaw {m.yaw_deg:.2f} deg, offset ({x:.3f}, {y:.3f}, '
                 f'{z:.3f}) m')
+
+
+def roll_pitch_deg(x: float, y: float, z: float, w: float) -> tuple:
+    """(roll, pitch) degrees: Z-Y-X Euler angles of an orientation (positive pitch = nose down)."""
+    roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+    pitch = math.asin(max(-1.0, min(1.0, 2.0 * (w * y - z * x))))
+    return math.degrees(roll), math.degrees(pitch)
+
+
+class AttitudeState:
+    """The airframe's latest roll and pitch from one source (imu or odom)."""
+
+    def __init__(self, source: str) -> None:
+        self.source = source
+        self.stamp_ns = 0
+        self.roll_pitch: Optional[tuple] = None
+        self.received = 0
+        self.rejected = 0
+        self.used = 0
+        self.stale = 0
+
+    def take(self, stamp_ns: int, x: float, y: float, z: float, w: float) -> bool:
+        """Take one orientation (header stamp ns, quaternion); False if it was rejected."""
+        self.received += 1
+        n2 = x * x + y * y + z * z + w * w
+        if not (math.isfinite(n2) and abs(n2 - 1.0) <= UNIT_QUATERNION_TOLERANCE):
+            self.rejected += 1
+            return False
+        self.stamp_ns, self.roll_pitch = stamp_ns, roll_pitch_deg(x, y, z, w)
+        return True
+
+    def reject(self) -> None:
+        """Count a message that carries no orientation."""
+        self.received += 1
+        self.rejected += 1
+
+    def at(self, stamp_ns: int, max_age_s: float) -> Optional[tuple]:
+        """Return (roll, pitch) for a frame stamped `stamp_ns`, or None (counted) when stale."""
+        if self.roll_pitch is None or abs(stamp_ns - self.stamp_ns) * 1e-9 > max_age_s:
+            self.stale += 1
+            return None
+        self.used += 1
+        return self.roll_pitch
+
+    def describe(self) -> str:
+        """One line for the diagnostics."""
+        if self.source == 'none':
+            return 'none (level airframe)'
+        if self.roll_pitch is None:
+            return f'{self.source}: none received'
+        roll, pitch = self.roll_pitch
+        return f'{self.source}: roll {roll:.2f} pitch {pitch:.2f} deg'

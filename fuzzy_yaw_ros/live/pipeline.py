@@ -31,14 +31,17 @@ import math
 import time
 from typing import NamedTuple, Optional
 
+import numpy as np
+
 from .candidates import ALL_BOXES_INVALID, decide_target, TargetDecision
 from .diagnostics import Counters, pipeline_status, WIDE_INTERVAL_DEG
-from .mount import MOUNT_DISAGREES_DEG, MountState, TF_STATIC_TOPIC
+from .mount import AttitudeState, MOUNT_DISAGREES_DEG, MountState, TF_STATIC_TOPIC
 from .output import to_output
 from .prediction import PredictedOutput, Predictor
 from .settings import default_settings
 from .stamps import OUT_OF_ORDER, STAMP_JUMP, StampOrder, TOO_OLD
-from ..core.camera import camera_features_one, camera_from_info
+from ..core.camera import (camera_features_checked, camera_features_one, camera_from_info,
+                           ray_error)
 from ..core.conventions import TO_RIGHT
 from ..core.features import valid_image_size
 from ..core.training_range import outside_one
@@ -100,6 +103,7 @@ class LivePipeline:
         self._noticed = set()
         self.mounts = MountState()  # /tf_static's camera mount (live.mount)
         self._mount_warned = set()
+        self.attitude = AttitudeState(self.settings['attitude_source'])
         self._refresh_camera()
         # Prediction (live.prediction) is set at startup; last_output is what the frame's
         # published value was predicted from (None with prediction off).
@@ -291,7 +295,7 @@ class LivePipeline:
         if decision.features is None:
             return self._no_output(decision.reason, jumped, decision)
         try:
-            theta, c_x, area, ar = self._model_bearing(decision, camera_mode)
+            theta, c_x, area, ar = self._model_bearing(decision, camera_mode, stamp_ns)
         except InputError as err:
             c.rejected[err.reason] += 1
             return self._no_output(ALL_BOXES_INVALID, jumped, decision)
@@ -349,11 +353,11 @@ class LivePipeline:
                                                    math.nan, math.nan)
         return _result((value, reason, jumped, decision))
 
-    def _model_bearing(self, decision, camera_mode):
+    def _model_bearing(self, decision, camera_mode, stamp_ns):
         """(theta model degrees positive-right, c_x, area, aspect ratio) of the chosen box."""
         f = decision.features
         if camera_mode:
-            f = camera_features_one(*decision.box, self.camera)   # InputError: a bad box
+            f = self._camera_features(decision.box, stamp_ns)   # InputError: a bad box
             c_x, area, ar = f[0], f[2], f[3]
             theta = self.model.predict_one(c_x, area, ar, f[4], self._own)
         else:
@@ -361,6 +365,19 @@ class LivePipeline:
             theta = self.model.predict_one(c_x, area, ar)
         # A model fitted on the paper's labels predicts positive-left: turn it to model space.
         return theta * TO_RIGHT[self.model.label_mode], c_x, area, ar
+
+    def _camera_features(self, box, stamp_ns):
+        """Return the chosen box's camera features, levelled with the attitude when known."""
+        if self.attitude.source == 'none':
+            return camera_features_one(*box, self.camera)
+        att = self.attitude.at(stamp_ns or self.now_ns(), self.settings['attitude_max_age'])
+        if att is None:
+            return camera_features_one(*box, self.camera)
+        platform = np.array([[att[0], att[1], np.nan, np.nan, np.nan, np.nan]])
+        f, reasons = camera_features_checked(np.array([box], dtype=float), self.camera, platform)
+        if reasons[0]:
+            raise ray_error(box, self.camera, reasons[0])
+        return tuple(float(v) for v in f[0])
 
     def _model_box(self):
         if self._box_for is not self.model:

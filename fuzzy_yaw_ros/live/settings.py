@@ -34,6 +34,7 @@ PAPER_MODEL = 'sugeno.json'
 RELIABLE_INPUT_DEPTH = 1000  # absorbs a stall of ~1 s at 1 kHz without dropping
 # camera_mount: where the camera features' mounting pitch comes from (live/mount.py)
 MOUNT_CHOICES = ('auto', 'parameter', 'model')
+ATTITUDE_SOURCES = ('none', 'imu', 'odom')  # attitude_source (live/mount.py)
 
 
 class Setting(NamedTuple):
@@ -86,6 +87,14 @@ SETTINGS = {
     'camera_pitch_deg': Setting(0.0, 'camera mounting down-tilt in degrees, positive = '
                                 'looking down, used with camera_mount parameter',
                                 float_range=(-MAX_PITCH_DEG, MAX_PITCH_DEG)),
+    'attitude_source': Setting('none', "the airframe's roll and pitch for camera-feature models: "
+                               'none (level), imu (sensor_msgs/Imu orientation) or odom '
+                               '(nav_msgs/Odometry pose orientation)', startup_only=True,
+                               choices=ATTITUDE_SOURCES),
+    'attitude_max_age': Setting(0.1, 'seconds: an attitude further than this from the '
+                                "detection's stamp is not used (the frame is levelled with the "
+                                'mount pitch only, counted attitude_stale)',
+                                float_range=(0.001, 10.0)),
     'image_width': Setting(0, 'image width in px; 0 = from CameraInfo', int_range=(0, 100000)),
     'image_height': Setting(0, 'image height in px; 0 = from CameraInfo',
                             int_range=(0, 100000)),
@@ -205,7 +214,7 @@ FLIGHT_NODE_SETTINGS = ('target_class_id', 'min_score', 'selection', 'target_tim
                         'lost_target_behavior', 'max_abs_yaw_deg', 'smoothing', 'ema_alpha',
                         'max_yaw_rate_deg_s', 'output_units', 'output_sign',
                         'clock_jump_threshold', 'max_detection_age', 'camera_mount',
-                        'camera_pitch_deg', 'prediction', 'prediction_lead_s',
+                        'camera_pitch_deg', 'attitude_max_age', 'prediction', 'prediction_lead_s',
                         'prediction_max_horizon_s',
                         'prediction_accel_deg_s2', 'prediction_meas_deg', 'yaw_rate_feedforward',
                         'max_yaw_rate_command_deg_s', 'yaw_rate_lost_behavior')

@@ -13,11 +13,14 @@
 # limitations under the License.
 
 """
-The ROS side of the camera mount (live.mount): /tf_static, read when tf2_msgs imports.
+The ROS side of the camera mount and the attitude (live.mount).
 
-Endpoint:
+Endpoints:
   sub /tf_static  tf2_msgs/msg/TFMessage  reliable, transient local, keep last 100 (the QoS
-                  of tf2's static listener: a mount latched before the node started arrives)
+                  of tf2's static listener: a mount latched before the node started arrives);
+                  read when tf2_msgs imports
+  sub imu         sensor_msgs/msg/Imu  orientation (attitude_source imu)
+  sub odom        nav_msgs/msg/Odometry  pose.pose.orientation (attitude_source odom)
 The camera frame is CameraInfo's header.frame_id; its chain to the root frame gives the
 pitch (camera_mount auto). Without tf2_msgs the node says so once at startup and the
 pitch comes from the parameters (camera_mount) and the model file.
@@ -31,10 +34,14 @@ is not warned about).
 
 import importlib
 
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from nav_msgs.msg import Odometry
+from rclpy.qos import (DurabilityPolicy, HistoryPolicy, qos_profile_sensor_data, QoSProfile,
+                       ReliabilityPolicy)
+from sensor_msgs.msg import Imu
 
 from ..data.mount import StaticTransform
-from ..live import TF_STATIC_TOPIC
+from ..live import RELIABLE_INPUT_DEPTH, TF_STATIC_TOPIC
+from ..node_interface import IMU_TOPIC, ODOM_TOPIC
 
 TF_STATIC_QOS = QoSProfile(depth=100, history=HistoryPolicy.KEEP_LAST,
                            reliability=ReliabilityPolicy.RELIABLE,
@@ -64,6 +71,7 @@ class MountWiring:
     """/tf_static around yaw_node's wiring (a mixin before YawWiring)."""
 
     _tf_sub = None
+    _attitude_sub = None
 
     def _configure(self):
         super()._configure()
@@ -81,6 +89,38 @@ class MountWiring:
             self.destroy_subscription(self._tf_sub)
             self._tf_sub = None
         super()._cleanup()
+
+    def _activate(self):
+        super()._activate()
+        source = self.pipeline.settings['attitude_source']
+        if source == 'none':
+            return
+        qos = qos_profile_sensor_data
+        if self.pipeline.settings['input_qos'] == 'reliable':
+            qos = QoSProfile(depth=RELIABLE_INPUT_DEPTH, reliability=ReliabilityPolicy.RELIABLE)
+        msg_type, topic, callback = ((Imu, IMU_TOPIC, self._on_imu) if source == 'imu'
+                                     else (Odometry, ODOM_TOPIC, self._on_odom))
+        self._attitude_sub = self.create_subscription(msg_type, topic, self._guard(callback),
+                                                      qos)
+
+    def _deactivate(self):
+        if self._attitude_sub is not None:
+            self.destroy_subscription(self._attitude_sub)
+            self._attitude_sub = None
+        super()._deactivate()
+
+    def _on_imu(self, msg):
+        if msg.orientation_covariance[0] == -1.0:     # REP-145: no orientation estimate
+            self.pipeline.attitude.reject()
+            return
+        self._attitude(msg.header.stamp, msg.orientation)
+
+    def _on_odom(self, msg):
+        self._attitude(msg.header.stamp, msg.pose.pose.orientation)
+
+    def _attitude(self, stamp, q):
+        self.pipeline.attitude.take(stamp.sec * 1_000_000_000 + stamp.nanosec, q.x, q.y, q.z,
+                                    q.w)
 
     def _on_tf_static(self, msg):
         if self.pipeline is not None:

@@ -135,7 +135,8 @@ def test_transfer_drops_per_session_and_reports_it(tmp_path):
 def test_the_live_pipeline_counts_rays_past_nadir_and_keeps_going():
     model = load_model(REPO / 'params' / 'sugeno_camera.json')
     p = live.LivePipeline(model, live.default_settings(image_width=1280, image_height=800,
-                                                       camera_pitch_deg=40.0))
+                                                       camera_pitch_deg=40.0,
+                                                       camera_mount='parameter'))
     p.camera_info(1280, 800, STEEP.K.ravel().tolist(), STEEP.d, 'plumb_bob')
     assert p.frame([live.Candidate('ugv', 0.9, NADIR_BOX)], 1).value is None
     assert p.counters.rejected[BEYOND_NADIR] == 1

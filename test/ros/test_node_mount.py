@@ -13,7 +13,10 @@
 # limitations under the License.
 
 """
-The node's camera mount: /tf_static (tf2_msgs/TFMessage, transient local), camera_mount.
+The node's camera mount and the airframe's attitude.
+
+The mount: /tf_static (tf2_msgs/TFMessage, transient local), camera_mount; the attitude:
+imu / odom orientation, attitude_source.
 
 Live on an in-process executor with the test-only tf2_msgs build (test/tf2_msgs_compat);
 live.mount's MountState and the settings' ranges without ROS.
@@ -21,9 +24,13 @@ live.mount's MountState and the settings' ranges without ROS.
 
 import math
 
+from fuzzy_yaw_ros.core import load_model
+from fuzzy_yaw_ros.core.camera import camera_features
 from fuzzy_yaw_ros.data.mount import StaticTransform
-from fuzzy_yaw_ros.live import check_setting, MountState, SETTINGS
+from fuzzy_yaw_ros.live import (check_setting, default_settings, LivePipeline, MountState,
+                                roll_pitch_deg, SETTINGS)
 from fuzzy_yaw_ros.ros import mount_io
+import numpy as np
 import pytest
 from rclpy.parameter import Parameter
 from ros_fixtures import diag_values
@@ -247,3 +254,75 @@ def test_the_lifecycle_node_reads_tf_static_from_configure_to_cleanup(
     assert node.pipeline.mounts.transforms.keys() == {'camera_link', 'camera_optical'}
     assert node.trigger_cleanup() == TransitionCallbackReturn.SUCCESS
     assert node._tf_sub is None
+
+
+# -- the attitude (imu / odom orientation)
+
+def _quat(yaw_deg, pitch_deg, roll_deg):
+    from fuzzy_yaw_ros.data.sim_scene import quat_zyx
+    return tuple(float(v) for v in quat_zyx(*np.radians([yaw_deg, pitch_deg, roll_deg])))
+
+
+def _expected_with_attitude(model_path, box, camera, roll_deg, pitch_deg):
+    model = load_model(model_path)
+    platform = np.array([[roll_deg, pitch_deg, np.nan, np.nan, np.nan, np.nan]])
+    f = camera_features(np.array([box], float), camera, platform)
+    return -math.radians(float(model.predict(f, own_camera=True)[0]))
+
+
+def test_roll_pitch_of_an_orientation_are_its_zyx_euler_angles():
+    for yaw, pitch, roll in ((0, 5, 0), (40, -7, 3), (-120, 12.5, -8)):
+        assert roll_pitch_deg(*_quat(yaw, pitch, roll)) == pytest.approx((roll, pitch), abs=1e-9)
+
+
+def test_the_pipeline_levels_with_a_fresh_attitude_and_counts_a_stale_one(camera_model_file):
+    model = load_model(camera_model_file)
+    pipe = LivePipeline(model, default_settings(attitude_source='imu', attitude_max_age=0.05),
+                        now_ns=lambda: 0)
+    cam = REPO_CAMERA
+    pipe.camera_info(cam.width, cam.height,
+                     [cam.fx, 0, cam.cx, 0, cam.fy, cam.cy, 0, 0, 1], cam.d, 'plumb_bob')
+    t = 10_000_000_000
+    assert pipe.attitude.take(t, *_quat(30.0, 5.0, -3.0))
+    box = BOXES[1]
+    fresh = pipe.frame([('ugv', 1.0, box)], t + 40_000_000).value
+    assert fresh == pytest.approx(_expected_with_attitude(camera_model_file, box, cam, -3.0,
+                                                          5.0), abs=1e-9)
+    assert fresh != pytest.approx(_expected(camera_model_file, box, cam), abs=1e-4)
+    stale = pipe.frame([('ugv', 1.0, box)], t + 60_000_000).value    # 60 ms > 50 ms
+    assert stale == pytest.approx(_expected(camera_model_file, box, cam), abs=1e-9)
+    assert (pipe.attitude.used, pipe.attitude.stale) == (1, 1)
+    assert not pipe.attitude.take(t, 0.0, 0.0, 0.0, 0.5)              # not a unit quaternion
+    assert pipe.attitude.rejected == 1
+    values = pipe.status(0)[2]
+    assert values['attitude'] == 'imu: roll -3.00 pitch 5.00 deg'
+    assert (values['attitude_used'], values['attitude_stale']) == ('1', '1')
+
+
+@pytest.mark.parametrize('source', ['imu', 'odom'])
+def test_the_node_takes_the_attitude_from_imu_or_odom(ros, camera_model_file, source):
+    from nav_msgs.msg import Odometry
+    from sensor_msgs.msg import Imu
+    from ros_fixtures import reliable_qos
+    node, probe = _node(ros, camera_model_file, attitude_source=source, attitude_max_age=10.0)
+    msg_type = Imu if source == 'imu' else Odometry
+    pub = probe.peer.create_publisher(msg_type, source, reliable_qos())
+    assert ros.spin_until(lambda: pub.get_subscription_count() > 0)
+    _info(probe, REPO_CAMERA)
+    assert ros.spin_until(lambda: node.pipeline.camera is not None)
+    if source == 'imu':
+        none = Imu()
+        none.orientation_covariance[0] = -1.0                     # REP-145: no orientation
+        pub.publish(none)
+        assert ros.spin_until(lambda: node.pipeline.attitude.rejected == 1)
+    msg = msg_type()
+    msg.header.stamp = node.get_clock().now().to_msg()
+    q = msg.orientation if source == 'imu' else msg.pose.pose.orientation
+    q.x, q.y, q.z, q.w = _quat(10.0, 6.0, 2.0)
+    pub.publish(msg)
+    assert ros.spin_until(lambda: node.pipeline.attitude.roll_pitch is not None)
+    probe.roi(*BOXES[0])
+    (yaw,) = probe.expect(1)
+    assert yaw == pytest.approx(_expected_with_attitude(camera_model_file, BOXES[0],
+                                                        REPO_CAMERA, 2.0, 6.0), abs=1e-9)
+    assert diag_values(node)['attitude'] == f'{source}: roll 2.00 pitch 6.00 deg'
