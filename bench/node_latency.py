@@ -202,7 +202,13 @@ def send_camera_info(bench, d):
 
 
 def pipeline_costs(frames=20000, repeats=5):
-    """Per-message cost of LivePipeline.frame: paper vs camera model, prediction off/on (us)."""
+    """
+    Per-message cost of LivePipeline.frame: paper vs camera model, prediction off/on (us).
+
+    Two measures of each: the median wall time per message over `repeats` passes, and the
+    thread's CPU time per message, the least over the passes (what the work itself costs:
+    on a shared machine the wall time also counts the time other processes held the core).
+    """
     from fuzzy_yaw_ros.core import load_model
     from fuzzy_yaw_ros.live import candidates_from_roi
     rng = np.random.default_rng(0)
@@ -211,42 +217,47 @@ def pipeline_costs(frames=20000, repeats=5):
     cands = [candidates_from_roi(int(a), int(b), 60, 45, 'ugv') for a, b in zip(x, y)]
     cases = (('paper', SHIPPED_MODEL, None), ('camera, pinhole', CAMERA_MODEL, (0.0,) * 5),
              ('camera, distorted lens', CAMERA_MODEL, LENS_D))
-    results = {}
+    results, cpu = {}, {}
+    print(f'load average {os.getloadavg()[0]:.2f} at the start')
     for name, path, d in cases:
         for prediction in (False, True):
             key = name + (', prediction' if prediction else '')
-            results[key] = _frame_cost(load_model(path), d, cands, repeats, prediction)
-            print(f'{key:36s} {results[key]:7.2f} us per message (median of {repeats} x '
-                  f'{frames} frames)')
+            results[key], cpu[key] = _frame_cost(load_model(path), d, cands, repeats,
+                                                 prediction)
+            print(f'{key:36s} {results[key]:7.2f} us per message wall (median of {repeats} x '
+                  f'{frames} frames), {cpu[key]:6.2f} us CPU (least)')
     base = results['paper']
     for name in list(results)[1:]:
         print(f'{name}: {results[name] / base:.2f}x the paper mode')
     for name, _, _ in cases:
-        print(f'{name}: prediction on {results[name + ", prediction"] / results[name]:.2f}x '
-              'off (target <= 1.5x)')
+        on = name + ', prediction'
+        print(f'{name}: prediction on {results[on] / results[name]:.2f}x off wall, '
+              f'{cpu[on] / cpu[name]:.2f}x CPU (target <= 1.5x)')
+    print(f'load average {os.getloadavg()[0]:.2f} at the end')
     return results
 
 
 def _frame_cost(model, d, cands, repeats, prediction):
-    """Median per-frame time (us) of LivePipeline.frame over `repeats` passes."""
+    """(median wall us, least thread-CPU us) per frame of LivePipeline.frame over the passes."""
     from fuzzy_yaw_ros.live import default_settings, LivePipeline
     clock = [0]
     pipe = LivePipeline(model, default_settings(prediction=prediction),
                         now_ns=lambda: clock[0] + 40_000_000)
     pipe.camera_info(W, H, SAMPLE_K if d is not None else None, d or (), 'plumb_bob')
     gyro = pipe.predictor.gyro if prediction else None
-    runs = []
+    runs, cpu = [], []
     for r in range(repeats):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.thread_time()
         for i, c in enumerate(cands):
             stamp = (1 + r * 1000) * 1_000_000_000 + i * 33_000_000
             clock[0] = stamp
             if gyro is not None:
                 gyro('imu', stamp + 30_000_000, 0.3)
             pipe.frame(c, stamp)
+        cpu.append((time.thread_time() - c0) / len(cands) * 1e6)
         runs.append((time.perf_counter() - t0) / len(cands) * 1e6)
     assert pipe.counters.published == len(cands) * repeats, pipe.counters.no_output
-    return float(np.median(runs))
+    return float(np.median(runs)), min(cpu)
 
 
 def node_command(model, executor=None):

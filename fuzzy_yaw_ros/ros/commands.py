@@ -36,6 +36,9 @@ def register(subparsers):
     p.add_argument('--in-process', action='store_true',
                    help='run the node in this process on its own executor thread instead '
                    'of as a child process')
+    p.add_argument('--prediction', action='store_true',
+                   help='run the node with prediction on; its outputs then carry the publish '
+                   'time and are matched to frames through yaw_correction_capture_stamp')
     p.add_argument('--yaws', metavar='OUT.csv',
                    help='write every received yaw with its detection stamp and the offline value')
     p.set_defaults(func=_run, **argtypes.paths(inputs=('bags', 'model', 'config'),

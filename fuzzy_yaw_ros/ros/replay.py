@@ -35,7 +35,9 @@ stamped output (the detection's capture stamp; a RegionOfInterest, which has
 none, by its time of arrival, one frame in flight), never by order. Flow
 control: reliable QoS, at most OUTPUT_WINDOW answers in flight (fewer than
 the node's output history, so none can be overwritten before it arrives) and
-INPUT_WINDOW messages; `--rate X` also paces by the recorded log times. An
+INPUT_WINDOW messages; `--rate X` also paces by the recorded log times. With
+--prediction the outputs carry the publish time, joined to frames through the
+node's yaw_correction_capture_stamp (replay_io.CaptureStampJoin). An
 answer still missing is named and counted, the comparison and the metrics use
 the matched frames only, and the run then fails with one line saying how many.
 """
@@ -50,8 +52,8 @@ from typing import NamedTuple, Optional
 
 import numpy as np
 
-from .replay_io import (ArrivalMatcher, node_exited, NS, OutputMatcher, spin_until, stamp_ns,
-                        stamped_output, start_node, stop_node)
+from .replay_io import (ArrivalMatcher, CaptureStampJoin, node_exited, NS, OutputMatcher,
+                        spin_until, stamp_ns, stamped_output, start_node, stop_node)
 from ..atomic import atomic_open
 from ..core import box_features, compute_metrics, load_model
 from ..core.camera import camera_features, CameraModel
@@ -70,7 +72,7 @@ from ..detection_types import BY_MSGTYPE, candidates_from_roi, detection_stamp_n
 from ..errors import BagReadError, DataFileError, ReplayError
 from ..live import default_model_path, default_settings, from_output, LivePipeline
 from ..msgtypes import DETECTION_ARRAY, HOW_TO_GET, message_class, OUTPUT_DEPTH
-from ..node_interface import YAW_STAMPED_TOPIC
+from ..node_interface import CAPTURE_STAMP_TOPIC, YAW_STAMPED_TOPIC
 
 OUTPUT_WINDOW = 8     # answers in flight: below the node's output depth (OUTPUT_DEPTH)
 INPUT_WINDOW = 200    # messages in flight beyond the newest answered one (< RELIABLE_INPUT_DEPTH)
@@ -253,7 +255,7 @@ def _roi_box(cands, settings):
 class _Peer:
     """Publishers into the node, its stamped answers matched to frames, and flow control."""
 
-    def __init__(self, ctx, ns, det_cls, send_roi, frames):
+    def __init__(self, ctx, ns, det_cls, send_roi, frames, prediction=False):
         from diagnostic_msgs.msg import DiagnosticArray
         import rclpy
         from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -279,10 +281,18 @@ class _Peer:
                                                      self._on_yaw, qos)
         self.node.create_subscription(DiagnosticArray, '/diagnostics', self._on_diag, 10)
         self.node_fqn = f'{ns}/yaw_node'
+        # With prediction the outputs carry the publish time: joined to frames by capture stamp.
+        self.join = CaptureStampJoin(self.matcher) if prediction else None
+        if self.join is not None:
+            self.join.subscribe(self.node, ns, qos, self._answered)
 
     def _on_yaw(self, msg):
         self.n_out += 1
-        k = self.matcher.add(stamp_ns(msg.header), self._value(msg))
+        stamp, value = stamp_ns(msg.header), self._value(msg)
+        self._answered(self.join.output(stamp, value) if self.join is not None
+                       else self.matcher.add(stamp, value))
+
+    def _answered(self, k):
         if k is not None:
             self.in_flight.pop(k, None)
             self.answered_upto = max(self.answered_upto, self.frames[k].message_index)
@@ -391,6 +401,7 @@ def run_replay(args):
     if not n_det:
         raise ReplayError('the recording has no detection frames to send')
     node_params = node_settings(settings, config.image_size, send_roi, det_type)
+    prediction = node_params['prediction'] = bool(getattr(args, 'prediction', False))
 
     ns = f'/fuzzy_yaw_replay_{os.getpid()}'
     ctx = rclpy.Context()
@@ -398,14 +409,15 @@ def run_replay(args):
     handle = None
     try:
         from rclpy.executors import SingleThreadedExecutor
-        peer = _Peer(ctx, ns, det_cls, send_roi, frames)
+        peer = _Peer(ctx, ns, det_cls, send_roi, frames, prediction)
         executor = SingleThreadedExecutor(context=ctx)
         executor.add_node(peer.node)
         handle = start_node(ns, model_path, node_params, ctx, args.in_process)
         matched = spin_until(executor, lambda: node_exited(handle) or (
                            peer.det_pub.get_subscription_count() > 0 and
                            peer.info_pub.get_subscription_count() > 0 and
-                           peer.yaw_sub.get_publisher_count() > 0), MATCH_TIMEOUT_S)
+                           peer.yaw_sub.get_publisher_count() > 0 and
+                           (peer.join is None or peer.join.matched())), MATCH_TIMEOUT_S)
         if not matched or node_exited(handle):
             err = stop_node(handle).strip().splitlines()
             handle = None
@@ -443,9 +455,12 @@ def _report(args, config, model, model_path, messages, frames, peer, sent, elaps
               f'), processing latency p50 {diag.get("latency_p50_us")} us p99 '
               f'{diag.get("latency_p99_us")} us')
     matcher = peer.matcher
+    if peer.join is not None:
+        peer.join.finish()
     print(f'messages out: {peer.n_out} {YAW_STAMPED_TOPIC} (expected {len(frames)}: frames '
           'with a target; matched to them by '
-          + ('time of arrival)' if send_roi else 'detection header stamp)'))
+          + ('time of arrival' if send_roi else 'detection header stamp')
+          + (f', joined through {CAPTURE_STAMP_TOPIC})' if peer.join is not None else ')'))
     missing = matcher.missing()
     lost = _loss_lines(frames, missing, matcher.unexpected)
     for line in lost:
@@ -461,6 +476,9 @@ def _report(args, config, model, model_path, messages, frames, peer, sent, elaps
     print(f'live vs offline: max |difference| {diff.max():.3g} deg over {len(matched)} '
           f'outputs ({YAW_STAMPED_TOPIC} is radians, positive left; compared in model '
           'degrees, positive right)')
+    if peer.join is not None:
+        print('note: --prediction: live values are for their publish time (no gyro in a replay: '
+              'from the detections alone), offline ones for the capture time')
     labelled = _labels(args.bags, config, frames, max_message_bytes(args))
     if labelled is not None:
         _print_metrics(model, labelled, live, offline, side)

@@ -28,8 +28,10 @@ import subprocess
 import sys
 import threading
 import time
+from typing import Optional
 
 from ..msgtypes import message_class, quaternion_yaw, YAW_STAMPED
+from ..node_interface import CAPTURE_STAMP_TOPIC
 
 NS = 1_000_000_000
 
@@ -114,6 +116,59 @@ class ArrivalMatcher(OutputMatcher):
         i = bisect.bisect_right(self._times, stamp) - 1
         k = self._frames[i] if i >= 0 else None
         return None if k is None or k in self.values else k
+
+
+class CaptureStampJoin:
+    """
+    The outputs of a predicting node (`prediction`) matched to frames by capture stamp.
+
+    With prediction the stamped output carries the node's publish time; beside each
+    the node publishes a TimeReference on yaw_correction_capture_stamp (header.stamp =
+    that publish time, time_ref = the capture stamp of the detection it came from).
+    The two topics arrive in either order: whichever comes first waits for the other,
+    then `matcher` files the value under the capture stamp.
+    """
+
+    def __init__(self, matcher: OutputMatcher) -> None:
+        self.matcher = matcher
+        self._captures: dict = {}   # publish stamp -> capture stamp (reference first)
+        self._values: dict = {}     # publish stamp -> value (output first)
+
+    def output(self, stamp: int, value: float) -> Optional[int]:
+        """File an output stamped `stamp` (publish time); its frame index once joined."""
+        capture = self._captures.pop(stamp, None)
+        if capture is None:
+            self._values[stamp] = value
+            return None
+        return self.matcher.add(capture, value)
+
+    def reference(self, stamp: int, capture: int) -> Optional[int]:
+        """File a TimeReference (publish stamp, capture stamp); a frame index once joined."""
+        if stamp not in self._values:
+            self._captures[stamp] = capture
+            return None
+        return self.matcher.add(capture, self._values.pop(stamp))
+
+    def subscribe(self, node, ns: str, qos, answered) -> None:
+        """Subscribe `node` to ns's capture stamps; `answered(k)` gets each joined frame."""
+        from sensor_msgs.msg import TimeReference
+        self.sub = node.create_subscription(
+            TimeReference, f'{ns}/{CAPTURE_STAMP_TOPIC}', lambda m: answered(
+                self.reference(stamp_ns(m.header), time_ns(m.time_ref))), qos)
+
+    def matched(self) -> bool:
+        """Return whether the node's capture-stamp publisher has matched the subscription."""
+        return self.sub.get_publisher_count() > 0
+
+    def finish(self) -> None:
+        """Outputs whose capture stamp never came answer no frame (matcher.unexpected)."""
+        self.matcher.unexpected.extend(sorted(self._values))
+        self._values.clear()
+
+
+def time_ns(t) -> int:
+    """Return a builtin_interfaces Time in integer nanoseconds."""
+    return t.sec * NS + t.nanosec
 
 
 def spin_until(executor, condition, timeout):

@@ -290,6 +290,34 @@ def test_replay_of_a_paper_label_model_honours_its_sign(small_bag, tmp_path, cap
     assert mae and float(mae[1]) < 1.0, text  # the wrong sign would be tens of degrees off
 
 
+def test_replay_with_prediction_joins_the_outputs_to_frames_by_capture_stamp(
+        small_bag, vision_msgs_install, capsys):
+    # The predicting node stamps its outputs with the publish time: only the join through
+    # yaw_correction_capture_stamp finds their frames (by header stamp alone: none matches).
+    bag, model = small_bag
+    assert cli.main(['replay', str(bag), '--model', str(model), '--in-process',
+                     '--prediction']) == 0
+    text = capsys.readouterr().out
+    assert 'joined through yaw_correction_capture_stamp)' in text
+    assert 'note: --prediction: live values are for their publish time' in text
+    got, expected, diff, n = _numbers(text)
+    assert got == expected == n > 50
+    assert diff > 1e-6                      # predicted for the publish time, not the capture
+
+
+def test_capture_stamp_join_takes_either_topic_first():
+    from fuzzy_yaw_ros.ros.replay_io import CaptureStampJoin, OutputMatcher
+    m = OutputMatcher([10, 20, 30])
+    join = CaptureStampJoin(m)
+    assert join.output(1010, 1.0) is None and join.reference(1010, 10) == 0   # output first
+    assert join.reference(1020, 20) is None and join.output(1020, 2.0) == 1   # reference first
+    assert join.reference(1099, 99) is None and join.output(1099, 9.0) is None  # no such frame
+    assert join.output(1030, 3.0) is None                # its capture stamp never comes
+    join.finish()
+    assert m.values == {0: 1.0, 1: 2.0} and m.missing() == [2]
+    assert m.unexpected == [99, 1030]
+
+
 def test_outputs_are_matched_to_frames_by_stamp_not_by_order():
     from fuzzy_yaw_ros.ros.replay_io import OutputMatcher
     m = OutputMatcher([10, 20, 20, 30, 40])
