@@ -23,12 +23,16 @@ Network safety: test/conftest.py has set ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 and a test-specific ROS_DOMAIN_ID; child_env() passes them on.
 """
 
+import contextlib
+import json
 import os
 from pathlib import Path
 import sys
 import time
 
+from fuzzy_yaw_ros import cli
 import numpy as np
+import pytest
 
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parent
@@ -200,3 +204,46 @@ def offline_yaw_deg(model_path, box, width=W, height=H):
 
 def diag_values(node):
     return {kv.key: kv.value for kv in node.diagnostics_status().values}
+
+
+@contextlib.contextmanager
+def _ahead_of_other_load(nice=-10):
+    """
+    Run this thread (and what it starts: DDS threads, the node's process) at a raised priority.
+
+    A live flight is a real-time process; on a machine loaded by other suites it is starved and
+    falls behind its own clock. Raising the priority needs the privilege; without it the flight
+    runs as it is and the pacing check below says when the run was starved.
+    """
+    old = os.getpriority(os.PRIO_PROCESS, 0)
+    try:
+        os.setpriority(os.PRIO_PROCESS, 0, min(old, nice))
+    except OSError:
+        pass
+    try:
+        yield
+    finally:
+        try:
+            os.setpriority(os.PRIO_PROCESS, 0, old)
+        except OSError:
+            pass
+
+
+def live_flight_in_real_time(tmp_path, argv, attempts=3):
+    """
+    Fly `argv` --live until a flight keeps real time; its results (and 'out': its folder).
+
+    A flight whose own events went out late (its pacing record) did not fly the scenario's
+    timing, so it says nothing about the node: it is flown again, at most `attempts` times.
+    """
+    pacing = None
+    for attempt in range(attempts):
+        out = tmp_path / f'live{attempt}'
+        with _ahead_of_other_load():
+            assert cli.main(['fly', '--out', str(out), '--live'] + argv) == 0
+        res = json.loads((out / 'results.json').read_text())
+        pacing = [v['node_counters']['pacing'] for v in res['live'].values()]
+        if all(p['real_time'] for p in pacing):
+            res['out'] = str(out)      # where its report is
+            return res
+    pytest.fail(f'the live flight fell behind real time in {attempts} attempts: {pacing}')

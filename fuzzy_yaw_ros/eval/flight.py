@@ -43,6 +43,7 @@ import numpy as np
 from .flight_node import (BUILTIN_CONTROLLERS, Controller, controllers_from,  # noqa: F401
                           in_process_node, InProcessNode, node_settings_for, OracleModel,
                           PinholeModel, through_message)
+from .flight_realism import tilt_angles
 from .flight_scene import (FlightConfig, LEG_KINDS, make_scenario, MIXED_LEGS,  # noqa: F401
                            Scenario, SCENARIOS, scene_camera)
 from ..data.simulator import (body_to_optical, detect, DISTRACTOR_CLASS, person_at,
@@ -127,6 +128,7 @@ class _Loop:
         self.max_rate = math.radians(fc.max_yaw_rate_deg_s)
         self.offset = np.zeros(3)        # stand-off translation from the hover set point
         self.velocity = np.zeros(3)
+        self.tilt = (0.0, 0.0)           # (pitch, roll) rad of the stand-off's acceleration
         self.half = np.asarray(sim.arena_size, dtype=float) / 2.0 - UAV_WALL_MARGIN_M
         n_pose, n_frames = len(scn.pose_t), len(scn.frame_t)
         self.uav_pos, self.uav_ypr = np.empty((n_pose, 3)), np.empty((n_pose, 3))
@@ -213,7 +215,7 @@ class _Loop:
         wander = hover_pos[j] + (hover_pos[j + 1] - hover_pos[j]) * f
         att = hover_ypr[j] + (hover_ypr[j + 1] - hover_ypr[j]) * f
         return (self.home + self.offset + wander,
-                np.array([self.yaw.psi + att[0], att[1], att[2]]))
+                np.array([self.yaw.psi + att[0], att[1] + self.tilt[0], att[2] + self.tilt[1]]))
 
     def ugv_at(self, t):
         """Return the UGV's (centre, heading) at time t."""
@@ -225,12 +227,17 @@ class _Loop:
     def pose(self, t, i):
         """Record the UAV at a 100 Hz pose sample; steer the stand-off."""
         hover_pos, hover_ypr = self.scn.hover
+        fc = self.scn.flight
         pos = self.home + self.offset + hover_pos[i]
-        ypr = np.array([self.yaw.psi + hover_ypr[i, 0], hover_ypr[i, 1], hover_ypr[i, 2]])
+        if fc.standoff_m > 0:
+            dt = 1.0 / POSE_RATE_HZ
+            old = self.velocity.copy()
+            self.velocity[:] = _standoff_velocity(fc, pos, self.scn.ugv[i], self.velocity, dt)
+            if fc.tilt > 0:   # the airframe tilts to accelerate (eval.flight_realism)
+                self.tilt = tilt_angles((self.velocity - old) / dt, self.yaw.psi, fc.tilt)
+        ypr = np.array([self.yaw.psi + hover_ypr[i, 0], hover_ypr[i, 1] + self.tilt[0],
+                        hover_ypr[i, 2] + self.tilt[1]])
         self.uav_pos[i], self.uav_ypr[i], self.rates[i] = pos, ypr, self.yaw.rate
-        if self.scn.flight.standoff_m > 0:
-            self.velocity[:] = _standoff_velocity(self.scn.flight, pos, self.scn.ugv[i],
-                                                  self.velocity, 1.0 / POSE_RATE_HZ)
         if self.node is not None:
             self.node.gyro(t, self.stamp0 + int(round(t * 1e9)), self.yaw.rate)
         if self.progress is not None and i % 100 == 0:

@@ -28,6 +28,7 @@ import math
 
 import numpy as np
 
+from .flight_realism import apply_realism, N_STREAMS as N_REALISM_STREAMS, realism_problems
 from ..data.simulator import (add_false_positives, FRAME_RATE_HZ, person_walk, POSE_RATE_HZ,
                               SimConfig, uav_hover, Walker)
 from ..errors import SettingsError
@@ -57,10 +58,17 @@ class FlightConfig:
     ugv_accel_m_s2: float = 2.0         # scripted legs: |acceleration|
     ugv_turn_rate_deg_s: float = 90.0   # scripted legs: turn in place between legs
     mix: tuple = MIXED_LEGS             # leg kinds and weights of `mixed`
-    standoff_m: float = 0.0             # 0 = hover in place
+    standoff_m: float = 2.5             # translate to keep this distance; 0 = hover
     standoff_gain: float = 0.8          # 1/s: speed command per metre of distance error
     max_speed_m_s: float = 1.0
     speed_tau_s: float = 0.4
+    # The realism options (eval.flight_realism; 0 = off).
+    tilt: float = 1.0                   # airframe tilt while translating (x atan(a/g))
+    box_bias_px: float = 2.0            # time-correlated box error, per edge (1 sigma)
+    box_bias_tau_s: float = 1.0
+    competing_fp_rate: float = 0.02     # per frame: a UGV-class box scored like the UGV
+    occlusion_rate_hz: float = 0.1      # occlusion bursts (UGV missed throughout)
+    occlusion_s: float = 0.5
 
     def validate(self):
         """Raise SettingsError naming the first bad setting."""
@@ -87,6 +95,7 @@ class FlightConfig:
             (self.standoff_m >= 0, '--standoff-m must be >= 0'),
             (self.standoff_gain > 0 and self.max_speed_m_s > 0 and self.speed_tau_s > 0,
              '--standoff-gain, --max-speed-m-s and --speed-tau-s must be positive'),
+            *realism_problems(self),
         )
         values = (self.gain, self.max_yaw_rate_deg_s, self.yaw_tau_s, self.node_delay_ms,
                   self.spread_deg, *self.crossing_speed_m_s, *self.crossing_distance_m,
@@ -127,8 +136,9 @@ def make_scenario(sim, flight):
     """Draw one seed's scenario (no I/O)."""
     sim.validate()
     flight.validate()
-    rngs = [np.random.default_rng(s) for s in np.random.SeedSequence(sim.seed).spawn(8)]
-    rng_uav, rng_ugv, rng_cam, rng_det, rng_dis, rng_meas, rng_fp, rng_order = rngs
+    rngs = [np.random.default_rng(s)
+            for s in np.random.SeedSequence(sim.seed).spawn(8 + N_REALISM_STREAMS)]
+    rng_uav, rng_ugv, rng_cam, rng_det, rng_dis, rng_meas, rng_fp, rng_order = rngs[:8]
     dt = 1.0 / POSE_RATE_HZ
     pose_t = np.arange(int(round(sim.seconds * POSE_RATE_HZ)) + 1) * dt
     level = replace(sim, uav_heading_deg=0.0, uav_heading_drift_deg_s=0.0)
@@ -155,6 +165,7 @@ def make_scenario(sim, flight):
     false_positives = [[] for _ in range(n_frames)]
     if sim.false_positive_rate > 0:
         add_false_positives(sim, rng_fp, false_positives)
+    apply_realism(flight, sim, rngs[8:], frame_t, draws, false_positives)
 
     lo, hi = (x / 1e3 for x in sim.latency_ms)
     frame_recv = frame_t + lo + (hi - lo) * rng_meas.beta(2.0, 5.0, n_frames)

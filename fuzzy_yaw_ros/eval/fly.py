@@ -28,6 +28,7 @@ import math
 import os
 import time
 
+from .flight_realism import add_realism_arguments, realism_from_args
 from ..errors import LiveFlightError, SettingsError
 from ..live import (check_setting, default_model_path, default_settings, FLIGHT_NODE_SETTINGS,
                     SETTINGS)
@@ -88,6 +89,8 @@ def register(subparsers, live_flyer=None):
                    help='fly seeds SEED .. SEED+N-1 (default 1)')
     add_scene_arguments(p, scene_defaults())
     _add_loop_arguments(p.add_argument_group('closed loop'))
+    add_realism_arguments(p.add_argument_group(
+        'realism (eval.flight_realism; each on by default, 0 turns it off)'))
     n = p.add_argument_group("node (the same settings as yaw_node's parameters)")
     _add_node_and_output_arguments(p, n)
     p.set_defaults(func=functools.partial(cmd_fly, live_flyer=live_flyer))
@@ -138,7 +141,8 @@ def _add_loop_arguments(g):
                    'crossing, stop_reverse, close_pass (default %(default)s)')
     g.add_argument('--standoff-m', type=float, default=d.standoff_m,
                    help='also translate (on motion capture) to keep this distance from the '
-                   'UGV; 0 = hover in place (default)')
+                   f'UGV, tilting to accelerate (--tilt); 0 = hover in place (default '
+                   f'{d.standoff_m:g})')
     g.add_argument('--standoff-gain', type=float, default=d.standoff_gain,
                    help=f'speed command per metre of distance error, 1/s (default '
                    f'{d.standoff_gain:g})')
@@ -215,7 +219,7 @@ def flight_from_args(args):
         mix=_mix(args.mix),
         standoff_m=args.standoff_m,
         standoff_gain=args.standoff_gain, max_speed_m_s=args.max_speed_m_s,
-        speed_tau_s=args.speed_tau_s).validate()
+        speed_tau_s=args.speed_tau_s, **realism_from_args(args)).validate()
 
 
 def cmd_fly(args, live_flyer=None):

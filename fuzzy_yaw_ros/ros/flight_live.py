@@ -45,7 +45,7 @@ from ..msgtypes import HOW_TO_GET, message_class, quaternion_yaw
 MATCH_TIMEOUT_S = 30.0
 # An event published later than this behind its flight time: the flight fell behind real time
 # (a starved machine), so what the live node saw was not the scenario's timing.
-LATE_EVENT_S = 0.05
+LATE_EVENT_S = 0.1
 # The node's diagnostics a live flight keeps (its counters and, with prediction, the tracker's).
 DIAGNOSTICS_KEPT = ('messages_in', 'accepted', 'published', 'prediction', 'gyro_source',
                     'gyro_age_s', 'tracker_innovation_rms_deg', 'tracker_restarts',

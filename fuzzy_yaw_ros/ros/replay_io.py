@@ -161,13 +161,13 @@ class CaptureStampJoin:
         return self.sub.get_publisher_count() > 0
 
     def finish(self) -> None:
-        """Outputs whose capture stamp never came answer no frame (matcher.unexpected)."""
+        """File the outputs whose capture stamp never came as answering no frame (unexpected)."""
         self.matcher.unexpected.extend(sorted(self._values))
         self._values.clear()
 
 
 def time_ns(t) -> int:
-    """Return a builtin_interfaces Time in integer nanoseconds."""
+    """Return a builtin_interfaces Time as integer nanoseconds."""
     return t.sec * NS + t.nanosec
 
 

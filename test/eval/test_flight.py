@@ -17,6 +17,7 @@
 import csv
 import json
 import math
+from pathlib import Path
 import sys
 
 from fuzzy_yaw_ros import cli
@@ -30,14 +31,23 @@ from fuzzy_yaw_ros.live import default_model_path, default_settings, PAPER_MODEL
 import numpy as np
 from optional import need
 import pytest
+from ros_fixtures import live_flight_in_real_time
 
 SUGENO = str(default_model_path(PAPER_MODEL))
+
+
+# The loop's mechanics are tested on the plain scene: hover, no realism options (those have
+# their own tests in test_flight_realism.py); a test turns one on by naming it.
+PLAIN = {'standoff_m': 0.0, 'tilt': 0.0, 'box_bias_px': 0.0, 'competing_fp_rate': 0.0,
+         'occlusion_rate_hz': 0.0}
+PLAIN_ARGS = ['--standoff-m', '0', '--tilt', '0', '--box-bias-px', '0',
+              '--competing-fp-rate', '0', '--occlusion-rate-hz', '0']
 
 
 def scenario(seconds=15.0, seed=0, scene=None, **flight):
     sim = SimConfig(**dict(_fields(scene_defaults()), seconds=seconds, seed=seed,
                            **(scene or {})))
-    return make_scenario(sim, FlightConfig(**flight))
+    return make_scenario(sim, FlightConfig(**dict(PLAIN, **flight)))
 
 
 def _fields(cfg):
@@ -240,12 +250,10 @@ def test_live_node_flies_like_the_in_process_pipeline(tmp_path, vision_msgs_inst
     The same frames in view within 1 %, every frame answered.
     """
     need('matplotlib')
-    out = tmp_path / 'live'
     camera = str(default_model_path('sugeno_camera.json'))
-    assert cli.main(['fly', '--out', str(out), '--seconds', '8', '--seed', '1',
-                     '--scenario', 'crossing', '--controllers', '', '--model', SUGENO,
-                     '--model', camera, '--live', '--gains', '2.5']) == 0
-    res = json.loads((out / 'results.json').read_text())
+    res = live_flight_in_real_time(tmp_path, [
+        '--seconds', '8', '--seed', '1', '--scenario', 'crossing', '--controllers', '',
+        '--model', SUGENO, '--model', camera, '--gains', '2.5'] + PLAIN_ARGS)
     for name in ('sugeno', 'sugeno_camera'):      # a paper and a camera-feature model
         live = res['live'][name]
         assert live['outputs'] == live['in_process_outputs'] > 200, name
@@ -256,7 +264,7 @@ def test_live_node_flies_like_the_in_process_pipeline(tmp_path, vision_msgs_inst
         assert live['metrics']['correction_error_deg'] < 0.5, name
         assert live['metrics']['yaw_rate_rms_deg_s'] == pytest.approx(
             res['controllers'][name]['yaw_rate_rms_deg_s'], rel=0.05), name
-    assert 'Live node against in-process' in (out / 'report.md').read_text()
+    assert 'Live node against in-process' in (Path(res['out']) / 'report.md').read_text()
 
 
 @pytest.fixture(scope='module')

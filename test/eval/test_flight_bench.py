@@ -14,11 +14,9 @@
 
 """The flight benchmark: reference controllers, the gain sweep, paired statistics, prediction."""
 
-import contextlib
 from dataclasses import fields
 import json
 import math
-import os
 import re
 from types import SimpleNamespace
 
@@ -34,8 +32,15 @@ from fuzzy_yaw_ros.live import default_model_path, default_settings, PAPER_MODEL
 import numpy as np
 from optional import need
 import pytest
+from ros_fixtures import live_flight_in_real_time
 
 SUGENO = str(default_model_path(PAPER_MODEL))
+# The benchmark's mechanics on the plain scene: hover, no realism options
+# (test_flight_realism.py tests those).
+PLAIN = {'standoff_m': 0.0, 'tilt': 0.0, 'box_bias_px': 0.0, 'competing_fp_rate': 0.0,
+         'occlusion_rate_hz': 0.0}
+PLAIN_ARGS = ['--standoff-m', '0', '--tilt', '0', '--box-bias-px', '0',
+              '--competing-fp-rate', '0', '--occlusion-rate-hz', '0']
 CAMERA = str(default_model_path('sugeno_camera.json'))
 
 
@@ -43,7 +48,7 @@ def scenario(seconds=8.0, seed=1, **flight):
     base = scene_defaults()
     sim = SimConfig(**dict({f.name: getattr(base, f.name) for f in fields(base)},
                            seconds=seconds, seed=seed))
-    return make_scenario(sim, FlightConfig(**flight))
+    return make_scenario(sim, FlightConfig(**dict(PLAIN, **flight)))
 
 
 def fly_all(scn, names, settings=None):
@@ -119,7 +124,7 @@ def test_fly_results_carry_the_sweep_best_gains_and_paired_intervals(tmp_path, c
     out = tmp_path / 'fly'
     assert cli.main(['fly', '--out', str(out), '--seconds', '5', '--seeds', '3', '--seed', '4',
                      '--gains', '2.5,8', '--gain', '4', '--controllers', 'oracle,noisy:2,none',
-                     '--model', SUGENO, '--node-param', 'prediction=true']) == 0
+                     '--model', SUGENO, '--node-param', 'prediction=true'] + PLAIN_ARGS) == 0
     res = json.loads((out / 'results.json').read_text())
     assert res['seeds'] == [4, 5, 6] and res['gains'] == [2.5, 8.0]
     names = ['sugeno', 'oracle', 'noisy:2', 'none']
@@ -215,54 +220,13 @@ def test_pacing_counts_the_events_the_flight_sent_late():
     assert pacing.record()['max_late_s'] == 0.3
 
 
-@contextlib.contextmanager
-def _ahead_of_other_load(nice=-10):
-    """
-    Run this thread (and what it starts: DDS threads, the node's process) at a raised priority.
-
-    A live flight is a real-time process; on a machine loaded by other suites it is starved and
-    falls behind its own clock. Raising the priority needs the privilege; without it the flight
-    runs as it is and the pacing check below says when the run was starved.
-    """
-    old = os.getpriority(os.PRIO_PROCESS, 0)
-    try:
-        os.setpriority(os.PRIO_PROCESS, 0, min(old, nice))
-    except OSError:
-        pass
-    try:
-        yield
-    finally:
-        try:
-            os.setpriority(os.PRIO_PROCESS, 0, old)
-        except OSError:
-            pass
-
-
-def _live_flight_in_real_time(tmp_path, argv, attempts=3):
-    """
-    Fly `argv` --live until a flight keeps real time; return its results.
-
-    A flight whose own events went out late (its pacing record) did not fly the scenario's
-    timing, so it says nothing about the node: it is flown again, at most `attempts` times.
-    """
-    pacing = None
-    for attempt in range(attempts):
-        out = tmp_path / f'live{attempt}'
-        with _ahead_of_other_load():
-            assert cli.main(['fly', '--out', str(out), '--live'] + argv) == 0
-        res = json.loads((out / 'results.json').read_text())
-        pacing = [v['node_counters']['pacing'] for v in res['live'].values()]
-        if all(p['real_time'] for p in pacing):
-            return res
-    pytest.fail(f'the live flight fell behind real time in {attempts} attempts: {pacing}')
-
-
 def test_live_node_with_prediction_flies_like_in_process(tmp_path, vision_msgs_install):
     """--live with prediction: the node gets the UAV's gyro, outputs are matched by stamp."""
     need('matplotlib')
-    res = _live_flight_in_real_time(tmp_path, [
+    res = live_flight_in_real_time(tmp_path, [
         '--seconds', '8', '--seed', '1', '--scenario', 'crossing', '--controllers', '',
-        '--model', CAMERA, '--gains', '8', '--gain', '8', '--node-param', 'prediction=true'])
+        '--model', CAMERA, '--gains', '8', '--gain', '8', '--node-param', 'prediction=true']
+        + PLAIN_ARGS)
     live = res['live']['sugeno_camera']
     assert live['in_view_difference_fraction'] <= 0.01
     counters = live['node_counters']
