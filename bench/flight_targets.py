@@ -16,11 +16,15 @@
 The flight benchmark's targets (docs/flight.md "Targets"), measured with `fuzzy-yaw fly`.
 
     .venv/bin/python bench/flight_targets.py [--seeds 10] [--seconds 20] [--gains 8,16,24]
+        [--scenario mixed] [--fly-args '--occlusion-rate-hz 0 ...']
 
 Runs `fly` three times on the same seeds: the references and the shipped models (prediction
 off), the shipped camera model with prediction, and both again at --max-yaw-rate-deg-s 45;
 then prints every target's paired per-seed ratio of bearing_rms_all_deg (each controller at
-its own best gain of the sweep) with its 95 % CI, the in-view fractions and the effort.
+its own best gain of the sweep) with its 95 % CI, the in-view fractions and the effort, and
+the open-loop error at the publish time (publish_error_fast_deg: mean |answer - true bearing
+at the publish time| over the answers published while the UAV turned faster than 60 deg/s),
+the camera model with prediction against without.
 The last line of stdout is one JSON object.
 """
 
@@ -60,10 +64,13 @@ def main(argv=None):
     parser.add_argument('--seed', type=int, default=0)
     parser.add_argument('--seconds', type=float, default=20.0)
     parser.add_argument('--gains', default='8,16,24')
+    parser.add_argument('--scenario', default='mixed')
+    parser.add_argument('--fly-args', default='', help='more fly options (one string)')
     args = parser.parse_args(argv)
     first = args.gains.split(',')[0]
     common = ['--seeds', str(args.seeds), '--seed', str(args.seed), '--seconds',
-              str(args.seconds), '--gains', args.gains, '--gain', first]
+              str(args.seconds), '--gains', args.gains, '--gain', first,
+              '--scenario', args.scenario] + args.fly_args.split()
     camera = str(PARAMS / 'sugeno_camera.json')
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
@@ -77,6 +84,7 @@ def main(argv=None):
     ps, pp, sl = ref['per_seed'], pred['per_seed']['sugeno_camera'], slow['per_seed']
     out = {
         'seeds': ref['seeds'], 'seconds': args.seconds, 'gains': ref['gains'],
+        'scenario': args.scenario, 'fly_args': args.fly_args,
         'best_gain': {**{n: m['best_gain'] for n, m in ref['controllers'].items()},
                       'sugeno_camera+prediction': pred['controllers']['sugeno_camera'][
                           'best_gain']},
@@ -104,6 +112,18 @@ def main(argv=None):
                                                               sl['oracle']),
         },
     }
+    cam_on, cam_off = pred['controllers']['sugeno_camera'], ref['controllers']['sugeno_camera']
+    out['open_loop'] = {
+        'publish error, |yaw rate| > 60 deg/s, prediction on (<= 0.5)': cam_on.get(
+            'publish_error_fast_deg'),
+        'publish error, |yaw rate| > 60 deg/s, prediction off': cam_off.get(
+            'publish_error_fast_deg'),
+        'answers published at |yaw rate| > 60 deg/s (on, off)': [
+            cam_on.get('fast_turn_answers'), cam_off.get('fast_turn_answers')],
+        'publish error, every answer (on, off)': [cam_on.get('publish_error_deg'),
+                                                  cam_off.get('publish_error_deg')]}
+    for name, v in out['open_loop'].items():
+        print(f'{name:60s} {v}')
     for section in ('discrimination', 'prediction'):
         for name, v in out[section].items():
             if 'ci95' in v:

@@ -37,6 +37,7 @@ the real yaw_node process at the other end of a loopback DDS link.
 from dataclasses import asdict, dataclass
 import heapq
 import math
+from typing import Optional
 
 import numpy as np
 
@@ -100,6 +101,9 @@ class Flight:
     ugv_xy: np.ndarray        # (P, 2) the UGV's path
     estimate_deg: np.ndarray  # (F,) the node's answer to each frame (model degrees), or NaN
     elapsed_s: float = 0.0    # wall time of the flight
+    # (N, 5) per frame answer: publish time, frame, value, true bearing and the UAV's yaw
+    # rate (deg/s) at the publish time; None when the node does not tell (live)
+    publish: np.ndarray = None
 
 
 def fly(scn, node=None, progress=None):
@@ -171,7 +175,25 @@ class _Loop:
                       self.detections, self.ugv_box, self.vis_all, self.outputs,
                       node.counters() if node is not None else {}, scn.ugv[:, :2],
                       node.estimates(n_frames) if node is not None
-                      else np.full(n_frames, np.nan))
+                      else np.full(n_frames, np.nan),
+                      publish=self.publish_truth(getattr(node, 'published', None)))
+
+    def publish_truth(self, published: Optional[list]) -> Optional[np.ndarray]:
+        """(N, 5) the answers with the true bearing and yaw rate at their publish time."""
+        if published is None:
+            return None
+        out = np.full((len(published), 5), np.nan)
+        if not len(published):
+            return out
+        out[:, :3] = np.asarray(published, dtype=float)
+        t, pose_t = out[:, 0], self.scn.pose_t
+        x, y = (np.interp(t, pose_t, self.uav_pos[:, j]) for j in (0, 1))
+        yaw = np.interp(t, pose_t, self.uav_ypr[:, 0])
+        gx, gy = (np.interp(t, pose_t, self.scn.ugv[:, j]) for j in (0, 1))
+        offset = self.scn.sim.camera_yaw_offset_deg
+        out[:, 3] = [relative_bearing_deg(a, b, c, offset) for a, b, c in zip(gx - x, gy - y, yaw)]
+        out[:, 4] = np.degrees(np.interp(t, pose_t, self.rates))
+        return out
 
     def apply_commands(self, t):
         """Every correction that reached the autopilot by time t sets the yaw-rate command."""
@@ -348,6 +370,7 @@ def flight_metrics(flights):
         losses += n
         durations += d
     rates = np.degrees(np.concatenate([f.yaw_rate for f in flights]))
+    publish = _publish_errors(flights)
     every = np.abs(np.concatenate([f.bearing_deg for f in flights]))   # in view or not
     a = np.abs(bearing)
     err = np.concatenate([np.abs(f.estimate_deg - f.bearing_deg)[
@@ -366,7 +389,30 @@ def flight_metrics(flights):
         'bearing_rms_all_deg': float(np.sqrt(np.mean(every * every))) if len(every) else None,
         'within_2deg_fraction': float(np.mean(every <= 2.0)) if len(every) else 0.0,
         'within_5deg_fraction': float(np.mean(every <= 5.0)) if len(every) else 0.0,
+        **publish,
     }
+
+
+FAST_TURN_DEG_S = 60.0
+
+
+def _publish_errors(flights):
+    """
+    Open-loop error at the publish time: mean |answer - true bearing then| (deg).
+
+    Over the answers to frames with a detected UGV: all of them, and those published while the
+    UAV turned faster than FAST_TURN_DEG_S. Empty when a flight does not tell (live).
+    """
+    if any(f.publish is None for f in flights):
+        return {}
+    rows = [f.publish[np.isfinite(f.ugv_box[f.publish[:, 1].astype(int), 0])]
+            for f in flights if len(f.publish)]
+    rows = np.concatenate(rows) if rows else np.empty((0, 5))
+    err = np.abs(rows[:, 2] - rows[:, 3])
+    fast = np.abs(rows[:, 4]) > FAST_TURN_DEG_S
+    return {'publish_error_deg': float(err.mean()) if len(err) else None,
+            'publish_error_fast_deg': float(err[fast].mean()) if fast.any() else None,
+            'fast_turn_answers': int(fast.sum())}
 
 
 def config_record(sim, flight, settings):

@@ -192,6 +192,7 @@ class InProcessNode:
         self._pending = []
         self._bearing = {}
         self._estimates = {}
+        self.published = []     # (publish time, frame, value in model degrees): frame answers
 
     def _now_ns(self):
         return self._epoch_ns + int(round(self._t * 1e9))
@@ -242,6 +243,7 @@ class InProcessNode:
             if result.reason is None:          # a yaw for this frame, not a lost-target 0
                 theta = -math.degrees(self.yaw_left_rad(result.value))
                 self._estimates[k] = theta
+                self.published.append((t, k, theta))
                 if self.feedforward:
                     command = command_law(theta, rate, self.settings)
             self._pending.append((t + self.delay_s, result.value, command))

@@ -14,7 +14,7 @@
 
 """The flight benchmark: reference controllers, the gain sweep, paired statistics, prediction."""
 
-from dataclasses import fields
+from dataclasses import fields, replace
 import json
 import math
 import re
@@ -117,6 +117,23 @@ def test_prediction_in_the_loop_centres_better_and_uses_the_gyro():
     a, b = flight_metrics(off[0]), flight_metrics(on[0])
     assert b['bearing_rms_all_deg'] < 0.75 * a['bearing_rms_all_deg']
     assert b['in_view_fraction'] >= a['in_view_fraction']
+
+
+def test_open_loop_error_at_the_publish_time_is_what_prediction_removes():
+    scn = scenario(seconds=20.0, scenario='crossing', gain=24.0)
+    off = fly_all(scn, [CAMERA])['sugeno_camera'][0]
+    on = fly_all(scn, [CAMERA], default_settings(prediction=True))['sugeno_camera'][0]
+    for f in (off, on):
+        t, k = f.publish[:, 0], f.publish[:, 1].astype(int)
+        assert len(f.publish) > 300 and np.all(t > f.frame_t[k])     # after the capture
+        # The truth at the publish time is the flight's bearing carried on by its motion.
+        assert np.abs(f.publish[:, 3] - f.bearing_deg[k]).mean() > 0.05
+    a, b = flight_metrics(off), flight_metrics(on)
+    assert b['publish_error_deg'] < 0.6 * a['publish_error_deg']
+    assert a['fast_turn_answers'] > 10 and b['fast_turn_answers'] > 10
+    assert b['publish_error_fast_deg'] < 0.75 * a['publish_error_fast_deg']
+    # A flight that cannot tell (the live node) reports none.
+    assert 'publish_error_deg' not in flight_metrics(replace(off, publish=None))
 
 
 def test_fly_results_carry_the_sweep_best_gains_and_paired_intervals(tmp_path, capsys):
