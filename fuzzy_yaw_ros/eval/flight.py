@@ -103,7 +103,7 @@ class Flight:
     elapsed_s: float = 0.0    # wall time of the flight
     # (N, 5) per frame answer: publish time, frame, value, true bearing and the UAV's yaw
     # rate (deg/s) at the publish time; None when the node does not tell (live)
-    publish: np.ndarray = None
+    publish: Optional[np.ndarray] = None
 
 
 def fly(scn, node=None, progress=None):
