@@ -39,6 +39,7 @@ the core needs nothing but numpy, and a camera with distortion works without Ope
 
 from dataclasses import dataclass
 import math
+from typing import Any
 
 import numpy as np
 
@@ -406,6 +407,35 @@ def _behind(pixels, rays, camera):
     return ~np.isfinite(rays).all(axis=1) | ((side * rays).sum(axis=1) < 0)
 
 
+def rays_one(x1: float, y1: float, x2: float, y2: float, camera: Any) -> tuple:
+    """
+    Return the normalised undistorted rays of one box's five points as ten floats.
+
+    `camera` is a CameraModel (Any: its cached private fields are set in __post_init__).
+
+    (x0, y0, xl, yl, xr, yr, xt, yt, xb, yb): the centre and the midpoints of the
+    left, right, top and bottom edges (camera_features_one's points). A lens
+    with distortion: one five-point OpenCV call (core.undistort without OpenCV);
+    a ray on the wrong side of its pixel raises BEHIND_CAMERA.
+    """
+    xc, yc = (x1 + x2) / 2.0, (y1 + y2) / 2.0
+    fx, fy, cx, cy = camera.fx, camera.fy, camera.cx, camera.cy
+    if camera._distorted:
+        # One flat array straight from the ten coordinates, read back as ten floats.
+        rays = _undistort(np.array((xc, yc, x1, yc, x2, yc, xc, y1, xc, y2)).reshape(5, 1, 2),
+                          camera).ravel().tolist()
+        x0, y0, xl, yl, xr, yr, xt, yt, xb, yb = rays
+        u0, ul, ur, v0, vt, vb = ((xc - cx) / fx, (x1 - cx) / fx, (x2 - cx) / fx,
+                                  (yc - cy) / fy, (y1 - cy) / fy, (y2 - cy) / fy)
+        # camera_features_checked's behind_camera: each ray on its pixel's side (NaN fails).
+        if not (u0 * x0 + v0 * y0 >= 0 and ul * xl + v0 * yl >= 0 and ur * xr + v0 * yr >= 0
+                and u0 * xt + vt * yt >= 0 and u0 * xb + vb * yb >= 0):
+            raise ray_error((x1, y1, x2, y2), camera, BEHIND_CAMERA)
+        return rays
+    x0, y0 = (xc - cx) / fx, (yc - cy) / fy
+    return x0, y0, (x1 - cx) / fx, y0, (x2 - cx) / fx, y0, x0, (y1 - cy) / fy, x0, (y2 - cy) / fy
+
+
 def camera_features_one(x1, y1, x2, y2, camera):
     """
     camera_features of one box as a tuple of floats: the live node's path.
@@ -416,24 +446,7 @@ def camera_features_one(x1, y1, x2, y2, camera):
     (this runs for every message); the box must already have passed the box
     guards (box_features_one).
     """
-    xc, yc = (x1 + x2) / 2.0, (y1 + y2) / 2.0
-    if camera._distorted:
-        # One flat array straight from the ten coordinates, read back as ten floats.
-        x0, y0, xl, yl, xr, yr, xt, yt, xb, yb = _undistort(
-            np.array((xc, yc, x1, yc, x2, yc, xc, y1, xc, y2)).reshape(5, 1, 2),
-            camera).ravel().tolist()
-        fx, fy, cx, cy = camera.fx, camera.fy, camera.cx, camera.cy
-        u0, ul, ur, v0, vt, vb = ((xc - cx) / fx, (x1 - cx) / fx, (x2 - cx) / fx,
-                                  (yc - cy) / fy, (y1 - cy) / fy, (y2 - cy) / fy)
-        # camera_features_checked's behind_camera: each ray on its pixel's side (NaN fails).
-        if not (u0 * x0 + v0 * y0 >= 0 and ul * xl + v0 * yl >= 0 and ur * xr + v0 * yr >= 0
-                and u0 * xt + vt * yt >= 0 and u0 * xb + vb * yb >= 0):
-            raise ray_error((x1, y1, x2, y2), camera, BEHIND_CAMERA)
-    else:
-        fx, fy, cx, cy = camera.fx, camera.fy, camera.cx, camera.cy
-        x0, y0 = (xc - cx) / fx, (yc - cy) / fy
-        xl, xr, yl, yr = (x1 - cx) / fx, (x2 - cx) / fx, y0, y0
-        yt, yb = (y1 - cy) / fy, (y2 - cy) / fy
+    x0, y0, xl, yl, xr, yr, _, yt, _, yb = rays_one(x1, y1, x2, y2, camera)
     c, s = camera._cos_sin
     f0, fl, fr, ft, fb = c - y0 * s, c - yl * s, c - yr * s, c - yt * s, c - yb * s
     if not (f0 > 0 and fl > 0 and fr > 0 and ft > 0 and fb > 0):
@@ -446,3 +459,39 @@ def camera_features_one(x1, y1, x2, y2, camera):
     border = x1 <= left or y1 <= top or x2 >= right or y2 >= bottom
     return (math.degrees(math.atan(x0 / f0)), math.degrees(math.atan((y0 * c + s) / f0)),
             w * h, h / w, 1.0 if border else 0.0)
+
+
+def _at_border(x1, y1, x2, y2, camera):
+    left, top, right, bottom = camera._border
+    return 1.0 if x1 <= left or y1 <= top or x2 >= right or y2 >= bottom else 0.0
+
+
+def attitude_features_one(x1: float, y1: float, x2: float, y2: float, camera: Any,
+                          roll_deg: float, pitch_deg: float) -> tuple:
+    """
+    camera_features_one with the airframe's roll and pitch (degrees): one box.
+
+    The five rays are levelled as core.airframe.level_rays does (the mount
+    pitch, then R = Ry(pitch) Rx(roll)), so this equals camera_features_checked
+    with a platform row of that attitude and no offset or height (the bearing
+    is the camera's own).
+    """
+    rays = rays_one(x1, y1, x2, y2, camera)
+    c, s = camera._cos_sin
+    r, p = math.radians(roll_deg), math.radians(pitch_deg)
+    cr, sr, cp, sp = math.cos(r), math.sin(r), math.cos(p), math.sin(p)
+    fwd, right, down = [], [], []
+    for i in range(0, 10, 2):
+        x, y = rays[i], rays[i + 1]
+        f, left, up = c - y * s, -x, -(s + y * c)
+        fwd.append(cp * f + sp * sr * left + sp * cr * up)
+        right.append(-(cr * left - sr * up))
+        down.append(-(-sp * f + cp * sr * left + cp * cr * up))
+    if not all(f > 0 for f in fwd):
+        raise ray_error((x1, y1, x2, y2), camera, BEYOND_NADIR)
+    w = right[2] / fwd[2] - right[1] / fwd[1]
+    h = down[4] / fwd[4] - down[3] / fwd[3]
+    if not (w > 0 and h > 0):
+        raise ray_error((x1, y1, x2, y2), camera, LENS_FOLD)
+    return (math.degrees(math.atan2(right[0], fwd[0])), math.degrees(math.atan(down[0] / fwd[0])),
+            w * h, h / w, _at_border(x1, y1, x2, y2, camera))

@@ -31,8 +31,6 @@ import math
 import time
 from typing import NamedTuple, Optional
 
-import numpy as np
-
 from .candidates import ALL_BOXES_INVALID, decide_target, TargetDecision
 from .diagnostics import Counters, pipeline_status, WIDE_INTERVAL_DEG
 from .mount import AttitudeState, MOUNT_DISAGREES_DEG, MountState, TF_STATIC_TOPIC
@@ -40,8 +38,7 @@ from .output import to_output
 from .prediction import PredictedOutput, Predictor
 from .settings import default_settings
 from .stamps import OUT_OF_ORDER, STAMP_JUMP, StampOrder, TOO_OLD
-from ..core.camera import (camera_features_checked, camera_features_one, camera_from_info,
-                           ray_error)
+from ..core.camera import attitude_features_one, camera_features_one, camera_from_info
 from ..core.conventions import TO_RIGHT
 from ..core.features import valid_image_size
 from ..core.training_range import outside_one
@@ -192,12 +189,12 @@ class LivePipeline:
         """(camera in force or None, whether the model was fitted on it): frame()'s camera."""
         return self.camera, self._own
 
-    def tf_static(self, transforms):
+    def tf_static(self, transforms: list) -> None:
         """Take one /tf_static message's transforms (data.mount.StaticTransform)."""
         if self.mounts.add(transforms):
             self._refresh_camera()
 
-    def pitch_in_force(self):
+    def pitch_in_force(self) -> tuple:
         """(pitch_deg, where it comes from), as the setting camera_mount says (live.mount)."""
         mode = self.settings['camera_mount']
         if mode == 'parameter':
@@ -207,7 +204,7 @@ class LivePipeline:
             return mount.pitch_deg, f'{TF_STATIC_TOPIC} {mount.describe()}'
         return training_pitch(self.model)
 
-    def mount_warning(self):
+    def mount_warning(self) -> Optional[str]:
         """
         Return a warning about the camera pitch in force, once per cause, or None.
 
@@ -373,11 +370,7 @@ class LivePipeline:
         att = self.attitude.at(stamp_ns or self.now_ns(), self.settings['attitude_max_age'])
         if att is None:
             return camera_features_one(*box, self.camera)
-        platform = np.array([[att[0], att[1], np.nan, np.nan, np.nan, np.nan]])
-        f, reasons = camera_features_checked(np.array([box], dtype=float), self.camera, platform)
-        if reasons[0]:
-            raise ray_error(box, self.camera, reasons[0])
-        return tuple(float(v) for v in f[0])
+        return attitude_features_one(*box, self.camera, *att)
 
     def _model_box(self):
         if self._box_for is not self.model:

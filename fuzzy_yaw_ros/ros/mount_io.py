@@ -33,6 +33,7 @@ is not warned about).
 """
 
 import importlib
+from typing import Any, Optional
 
 from nav_msgs.msg import Odometry
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, qos_profile_sensor_data, QoSProfile,
@@ -49,7 +50,7 @@ TF_STATIC_QOS = QoSProfile(depth=100, history=HistoryPolicy.KEEP_LAST,
 NO_TF2_MSGS = f'tf2_msgs is not installed: {TF_STATIC_TOPIC} is not read'
 
 
-def tf_message_class():
+def tf_message_class() -> Optional[type]:
     """Return tf2_msgs.msg.TFMessage, or None when tf2_msgs does not import."""
     try:
         return importlib.import_module('tf2_msgs.msg').TFMessage
@@ -57,7 +58,7 @@ def tf_message_class():
         return None
 
 
-def static_transforms(msg) -> list:
+def static_transforms(msg: Any) -> list:
     """Return the StaticTransform records of one tf2_msgs/TFMessage."""
     out = []
     for t in msg.transforms:
