@@ -28,4 +28,5 @@ source scripts/ros_env.sh
 export FUZZY_YAW_ALL_TESTS=1
 isolated "$NOBLE/bin/python" -u -m pytest "$@" test/core/test_undistort.py test/core/test_camera.py \
   test/core/test_camera_model.py test/data/test_camera_mount.py test/ros/test_node_camera.py \
-  test/core/test_rays.py test/core/test_core_math.py test/live/test_live.py
+  test/core/test_rays.py test/core/test_core_math.py test/live/test_live.py \
+  test/core/test_attitude_features.py
