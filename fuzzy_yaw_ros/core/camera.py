@@ -476,22 +476,23 @@ def attitude_features_one(x1: float, y1: float, x2: float, y2: float, camera: An
     with a platform row of that attitude and no offset or height (the bearing
     is the camera's own).
     """
-    rays = rays_one(x1, y1, x2, y2, camera)
+    x0, y0, xl, yl, xr, yr, xt, yt, xb, yb = rays_one(x1, y1, x2, y2, camera)
     c, s = camera._cos_sin
     r, p = math.radians(roll_deg), math.radians(pitch_deg)
     cr, sr, cp, sp = math.cos(r), math.sin(r), math.cos(p), math.sin(p)
-    fwd, right, down = [], [], []
-    for i in range(0, 10, 2):
-        x, y = rays[i], rays[i + 1]
-        f, left, up = c - y * s, -x, -(s + y * c)
-        fwd.append(cp * f + sp * sr * left + sp * cr * up)
-        right.append(-(cr * left - sr * up))
-        down.append(-(-sp * f + cp * sr * left + cp * cr * up))
-    if not all(f > 0 for f in fwd):
+    # A ray (x, y, 1) in FLU is (1, -x, -y); Ry(mount) then Ry(pitch) Rx(roll) make each of
+    # forward, right and down an affine function of (x, y):
+    f0_, fx_, fy_ = cp * c - sp * cr * s, -sp * sr, -(cp * s + sp * cr * c)
+    r0_, rx_, ry_ = -sr * s, cr, -sr * c
+    d0_, dx_, dy_ = sp * c + cp * cr * s, cp * sr, cp * cr * c - sp * s
+    f0, fl, fr = f0_ + fx_ * x0 + fy_ * y0, f0_ + fx_ * xl + fy_ * yl, f0_ + fx_ * xr + fy_ * yr
+    ft, fb = f0_ + fx_ * xt + fy_ * yt, f0_ + fx_ * xb + fy_ * yb
+    if not (f0 > 0 and fl > 0 and fr > 0 and ft > 0 and fb > 0):
         raise ray_error((x1, y1, x2, y2), camera, BEYOND_NADIR)
-    w = right[2] / fwd[2] - right[1] / fwd[1]
-    h = down[4] / fwd[4] - down[3] / fwd[3]
+    w = (r0_ + rx_ * xr + ry_ * yr) / fr - (r0_ + rx_ * xl + ry_ * yl) / fl
+    h = (d0_ + dx_ * xb + dy_ * yb) / fb - (d0_ + dx_ * xt + dy_ * yt) / ft
     if not (w > 0 and h > 0):
         raise ray_error((x1, y1, x2, y2), camera, LENS_FOLD)
-    return (math.degrees(math.atan2(right[0], fwd[0])), math.degrees(math.atan(down[0] / fwd[0])),
-            w * h, h / w, _at_border(x1, y1, x2, y2, camera))
+    return (math.degrees(math.atan2(r0_ + rx_ * x0 + ry_ * y0, f0)),
+            math.degrees(math.atan((d0_ + dx_ * x0 + dy_ * y0) / f0)), w * h, h / w,
+            _at_border(x1, y1, x2, y2, camera))
