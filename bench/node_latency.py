@@ -203,7 +203,7 @@ def send_camera_info(bench, d):
 
 def pipeline_costs(frames=20000, repeats=5):
     """
-    Per-message cost of LivePipeline.frame: paper vs camera model, prediction off/on (us).
+    Per-message cost of LivePipeline.frame: paper vs camera model, prediction, attitude (us).
 
     Two measures of each: the median wall time per message over `repeats` passes, and the
     thread's CPU time per message, the least over the passes (what the work itself costs:
@@ -233,15 +233,22 @@ def pipeline_costs(frames=20000, repeats=5):
         on = name + ', prediction'
         print(f'{name}: prediction on {results[on] / results[name]:.2f}x off wall, '
               f'{cpu[on] / cpu[name]:.2f}x CPU (target <= 1.5x)')
+    key = 'camera, distorted lens, attitude'       # attitude_source imu: roll and pitch
+    results[key], cpu[key] = _frame_cost(load_model(CAMERA_MODEL), LENS_D, cands, repeats,
+                                         False, True)
+    print(f'{key:36s} {results[key]:7.2f} us per message wall, {cpu[key]:6.2f} us CPU: '
+          f'{results[key] / base:.2f}x the paper mode wall, {cpu[key] / cpu["paper"]:.2f}x CPU '
+          '(target <= 2x)')
     print(f'load average {os.getloadavg()[0]:.2f} at the end')
     return results
 
 
-def _frame_cost(model, d, cands, repeats, prediction):
+def _frame_cost(model, d, cands, repeats, prediction, attitude=False):
     """(median wall us, least thread-CPU us) per frame of LivePipeline.frame over the passes."""
     from fuzzy_yaw_ros.live import default_settings, LivePipeline
     clock = [0]
-    pipe = LivePipeline(model, default_settings(prediction=prediction),
+    pipe = LivePipeline(model, default_settings(prediction=prediction,
+                                                attitude_source='imu' if attitude else 'none'),
                         now_ns=lambda: clock[0] + 40_000_000)
     pipe.camera_info(W, H, SAMPLE_K if d is not None else None, d or (), 'plumb_bob')
     gyro = pipe.predictor.gyro if prediction else None
@@ -253,10 +260,13 @@ def _frame_cost(model, d, cands, repeats, prediction):
             clock[0] = stamp
             if gyro is not None:
                 gyro('imu', stamp + 30_000_000, 0.3)
+            if attitude:    # roll 2 deg, pitch 4 deg, an Imu orientation per frame
+                pipe.attitude.take(stamp, 0.017442, 0.034894, -0.000609, 0.999239)
             pipe.frame(c, stamp)
         cpu.append((time.thread_time() - c0) / len(cands) * 1e6)
         runs.append((time.perf_counter() - t0) / len(cands) * 1e6)
     assert pipe.counters.published == len(cands) * repeats, pipe.counters.no_output
+    assert pipe.attitude.used == (len(cands) * repeats if attitude else 0)
     return float(np.median(runs)), min(cpu)
 
 
