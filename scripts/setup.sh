@@ -29,7 +29,7 @@ fi
 reqs=(requirements/base.txt requirements/eval.txt requirements/test.txt)
 venv_flags=()
 if [ -d "$ROS_PREFIX" ]; then
-  echo "setup: ROS 2 Jazzy found in $ROS_PREFIX: using it, its Python $py_want, numpy and OpenCV"
+  echo "setup: ROS 2 Jazzy found in $ROS_PREFIX: using it, its Python $py_want, numpy and OpenCV" >&2
   venv_flags+=(--system-site-packages)
   mkdir -p "$VENV"
   grep -vE '^(numpy|opencv-python-headless)\b' requirements/base.txt > "$VENV/base-noros.txt"

@@ -41,6 +41,8 @@ def test_apt_jazzy_on_ubuntu_24_04_gets_its_python_3_12_numpy_and_opencv(tmp_pat
     out = dry_run(tmp_path, prefix, fake_pythons=['python3.12'])
     assert out.returncode == 0, out.stderr
     assert 'with python3.12 (--system-site-packages)' in out.stdout
+    # On stderr: scripts/demo.sh's stdout is the demo output the README shows, and no more.
+    assert 'ROS 2 Jazzy found' in out.stderr and 'ROS 2 Jazzy found' not in out.stdout
     pins = (tmp_path / 'venv/constraints-noros.txt').read_text()
     assert 'numpy==' not in pins and 'opencv-python-headless==' not in pins
     installs = out.stdout.partition('pip install')[2]
