@@ -24,11 +24,15 @@ Offsets are absolute in the buffer; CDR alignment is relative to the end of
 the 4-byte encapsulation header.
 """
 
+from collections.abc import Callable
 import operator
 import struct
+from typing import Any
+
+from rosbags.typesys.store import Typestore
 
 from .extractors import GENERIC_EXTRACTORS
-from .records import CameraInfoFields
+from .records import CameraInfoFields, Hypothesis, StampedPose
 from ..typestore import default_typestore
 from ...errors import DecodeError
 from ...msgtypes import CAMERA_INFO, DETECTION_ARRAY, POSE_STAMPED, ROI, TRANSFORM_STAMPED
@@ -80,7 +84,7 @@ def _string(raw, off):
     return raw[off + 4:end - 1].decode('utf-8', 'replace'), end
 
 
-def decode_pose_stamped(raw):
+def decode_pose_stamped(raw: bytes) -> StampedPose:
     """
     (stamp_ns, x, y, z, qx, qy, qz, qw) of a geometry_msgs/PoseStamped.
 
@@ -94,7 +98,7 @@ def decode_pose_stamped(raw):
     return (sec * 1_000_000_000 + nsec,) + _POSE7.unpack_from(raw, off + ((4 - off) & 7))
 
 
-def decode_transform_stamped(raw):
+def decode_transform_stamped(raw: bytes) -> StampedPose:
     """(stamp_ns, x, y, z, qx, qy, qz, qw) of a geometry_msgs/TransformStamped."""
     stamp, off = _header(raw)
     off = _align(off, 4)
@@ -102,7 +106,8 @@ def decode_transform_stamped(raw):
     return (stamp,) + _POSE7.unpack_from(raw, _align(off + 4 + n, 8))
 
 
-def pose_layout(msgtype, raw):
+def pose_layout(msgtype: str, raw: bytes
+                ) -> tuple[Callable[[bytes], tuple[Any, ...]], int, tuple[int, ...]] | None:
     """
     (unpack_from, k, lengths) reading pose messages laid out like `raw`, or None.
 
@@ -118,6 +123,7 @@ def pose_layout(msgtype, raw):
             return None
         (n,) = _U32.unpack_from(raw, 12)
         off = 16 + n
+        lengths: tuple[int, ...]
         if msgtype == POSE_STAMPED:
             fmt, lengths = f'<xB2xiII{_align(off, 8) - 16}x7d', (n,)
             if n > len(raw):
@@ -138,7 +144,7 @@ def pose_layout(msgtype, raw):
     return unpack, 3 + len(lengths), lengths
 
 
-def decode_camera_info(raw):
+def decode_camera_info(raw: bytes) -> CameraInfoFields:
     """
     CameraInfoFields(stamp_ns, width, height, distortion_model, d, k, frame_id) of a CameraInfo.
 
@@ -161,7 +167,7 @@ def decode_camera_info(raw):
     return _new_camera_info(CameraInfoFields, (stamp, width, height, model, d, k, frame_id))
 
 
-def decode_region_of_interest(raw):
+def decode_region_of_interest(raw: bytes) -> tuple[int, int, int, int]:
     """(x_offset, y_offset, width, height) of a sensor_msgs/RegionOfInterest."""
     x, y, h, w = _ROI.unpack_from(raw, 4)
     return x, y, w, h
@@ -212,7 +218,7 @@ class Detection2DArrayDecoder:
     def __init__(self):
         self._layouts = {}  # message length -> layout of the last message of that length
 
-    def decode(self, raw):
+    def decode(self, raw: bytes) -> tuple[int, list[Hypothesis]]:
         """
         Decode one message into (stamp_ns, candidates).
 
@@ -299,7 +305,7 @@ def _walk_detection2d_array(raw):
     return stamp, cands, lay.build(off, tuple(dets))
 
 
-def fast_decoder(msgtype):
+def fast_decoder(msgtype: str) -> Callable[[bytes], Any]:
     """Return a new fast decoder, decode(raw), of a supported type (little-endian CDR)."""
     if msgtype == DETECTION_ARRAY:
         return Detection2DArrayDecoder().decode
@@ -310,7 +316,7 @@ def fast_decoder(msgtype):
 FAST_TYPES = (POSE_STAMPED, TRANSFORM_STAMPED, CAMERA_INFO, ROI, DETECTION_ARRAY)
 
 
-def same_layout(store, msgtype):
+def same_layout(store: Typestore, msgtype: str) -> bool:
     """Tell whether `store` defines msgtype exactly as the default store does."""
     default = default_typestore()
     if store is default:
@@ -321,7 +327,7 @@ def same_layout(store, msgtype):
         return False
 
 
-def decoder_for(store, msgtype):
+def decoder_for(store: Typestore, msgtype: str) -> Callable[[bytes], Any]:
     """
     Return decode(raw) for one of the supported types: fast when layouts agree.
 
@@ -331,14 +337,14 @@ def decoder_for(store, msgtype):
     """
     extract = GENERIC_EXTRACTORS[msgtype]
 
-    def generic(raw):
+    def generic(raw: bytes) -> Any:
         return extract(store.deserialize_cdr(raw, msgtype))
 
     if msgtype not in FAST_TYPES or not same_layout(store, msgtype):
         return generic
     fast = fast_decoder(msgtype)
 
-    def decode(raw):
+    def decode(raw: bytes) -> Any:
         try:
             little_endian = raw[1] == 1
         except IndexError:

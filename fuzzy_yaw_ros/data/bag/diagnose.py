@@ -26,6 +26,7 @@ import errno
 import os
 import re
 import stat
+from typing import Any, TypeGuard
 
 from .inflate import ZSTD_MAGIC
 from .mcap_scan import MCAP_MAGIC
@@ -37,22 +38,22 @@ ROS1_MAGIC = b'#ROSBAG V'
 MAX_METADATA_VERSION = 9
 
 
-def not_a_recording(what):
+def not_a_recording(what: str) -> str:
     """Word the problem of a path that is no recording at all."""
     return f'not a recording: {what}'
 
 
-def unsupported(what):
+def unsupported(what: str) -> str:
     """Word the problem of a valid input this reader does not read."""
     return f'unsupported recording: {what}; supported: {SUPPORTED}'
 
 
-def damaged(where):
+def damaged(where: str) -> str:
     """Word the problem of a recording damaged at `where`."""
     return f'damaged recording (corrupt or truncated): {where}'
 
 
-def path_problem(path):
+def path_problem(path: str | os.PathLike[str]) -> str | None:
     """None when `path` is a regular file or a directory, else why not (a one-line text)."""
     try:
         mode = os.stat(path).st_mode
@@ -69,7 +70,7 @@ def path_problem(path):
     return not_a_recording(f'{kind}, not a regular file or directory')
 
 
-def storage_file_problem(path):
+def storage_file_problem(path: str | os.PathLike[str]) -> str | None:
     """None when a single storage file looks readable by format, else the one-line reason."""
     problem = path_problem(path)
     if problem:
@@ -99,7 +100,7 @@ _UNSUPPORTED_TEXT = re.compile(r'not supported|unsupported|Unrecognized storage 
                                re.IGNORECASE)
 
 
-def open_problem(exc):
+def open_problem(exc: BaseException) -> str:
     """Classify an exception rosbags raised while opening: unsupported or damaged."""
     text = ' '.join(str(exc).split())
     if _UNSUPPORTED_TEXT.search(text):
@@ -107,11 +108,11 @@ def open_problem(exc):
     return damaged(one_line(exc))
 
 
-def _number(value):
+def _number(value: object) -> TypeGuard[int]:
     return isinstance(value, int) and not isinstance(value, bool)
 
 
-def metadata_problem(info):
+def metadata_problem(info: Any) -> str | None:
     """None when a rosbag2 metadata.yaml mapping has what the reader needs, else why not."""
     if not isinstance(info, dict):
         return damaged('metadata.yaml has no rosbag2_bagfile_information mapping')

@@ -19,7 +19,10 @@ Used for big-endian data and for bags whose definitions of a type differ from
 the default typestore's (so the fast decoders' fixed layouts do not apply).
 """
 
-from .records import CameraInfoFields, StaticTransform
+from collections.abc import Callable
+from typing import Any
+
+from .records import CameraInfoFields, Hypothesis, StampedPose, StaticTransform
 from ...detection_types import BY_MSGTYPE
 from ...msgtypes import (CAMERA_INFO, DETECTION_ARRAY, POSE_STAMPED, ROI, TF_MESSAGE,
                          TRANSFORM_STAMPED)
@@ -29,7 +32,7 @@ def _stamp_ns(header):
     return int(header.stamp.sec) * 1_000_000_000 + int(header.stamp.nanosec)
 
 
-def generic_pose(msg):
+def generic_pose(msg: Any) -> StampedPose:
     """(stamp_ns, x, y, z, qx, qy, qz, qw) of a PoseStamped or TransformStamped."""
     if hasattr(msg, 'transform'):
         p, q = msg.transform.translation, msg.transform.rotation
@@ -38,21 +41,21 @@ def generic_pose(msg):
     return (_stamp_ns(msg.header), p.x, p.y, p.z, q.x, q.y, q.z, q.w)
 
 
-def generic_camera_info(msg):
+def generic_camera_info(msg: Any) -> CameraInfoFields:
     """Return the CameraInfoFields of a deserialized CameraInfo."""
     return CameraInfoFields(_stamp_ns(msg.header), int(msg.width), int(msg.height),
                             str(msg.distortion_model), tuple(float(v) for v in msg.d),
                             tuple(float(v) for v in msg.k), str(msg.header.frame_id))
 
 
-def generic_roi(msg):
+def generic_roi(msg: Any) -> tuple[int, int, int, int]:
     """(x_offset, y_offset, width, height) of a RegionOfInterest."""
     return int(msg.x_offset), int(msg.y_offset), int(msg.width), int(msg.height)
 
 
-def generic_detection2d_array(msg):
+def generic_detection2d_array(msg: Any) -> tuple[int, list[Hypothesis]]:
     """(stamp_ns, candidates) of a Detection2DArray, vision_msgs 4.x or 3.x."""
-    cands = []
+    cands: list[Hypothesis] = []
     for det in msg.detections:
         center = det.bbox.center
         pos = getattr(center, 'position', center)  # vision_msgs 4.x vs 3.x
@@ -68,7 +71,7 @@ def generic_detection2d_array(msg):
     return _stamp_ns(msg.header), cands
 
 
-def generic_tf_message(msg):
+def generic_tf_message(msg: Any) -> tuple[StaticTransform, ...]:
     """Return the StaticTransforms of a deserialized tf2_msgs/TFMessage, in message order."""
     out = []
     for tf in msg.transforms:
@@ -85,7 +88,7 @@ def _stamped_candidates(convert):
     return extract
 
 
-GENERIC_EXTRACTORS = {
+GENERIC_EXTRACTORS: dict[str, Callable[[Any], Any]] = {
     POSE_STAMPED: generic_pose,
     TRANSFORM_STAMPED: generic_pose,
     CAMERA_INFO: generic_camera_info,

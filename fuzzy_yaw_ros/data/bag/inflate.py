@@ -67,7 +67,7 @@ def _frames(make, data, limit):
             return parts[0] if len(parts) == 1 else b''.join(parts)
 
 
-def check_chunk(inner, size, crc):
+def check_chunk(inner: bytes | memoryview, size: int, crc: int) -> None:
     """Raise InflateError unless an MCAP chunk's records have the declared size and CRC."""
     if len(inner) != size:
         raise InflateError(f'holds {len(inner):,} bytes, not the {size:,} it declares')
@@ -75,10 +75,10 @@ def check_chunk(inner, size, crc):
         raise InflateError('checksum mismatch (CRC32 of its records)')
 
 
-def inflate(data, compression, limit):
+def inflate(data: bytes | memoryview, compression: str, limit: int) -> bytes:
     """Decompress zstd or lz4 `data` ('' = stored as is) to at most `limit` bytes."""
     if compression == '':
-        return data
+        return bytes(data)  # stored data is bytes already: bytes() returns the same object
     make = _DECOMPRESSORS.get(compression)
     if make is None:
         raise InflateError(f'unsupported compression {compression!r} (supported: zstd, lz4)')
@@ -90,7 +90,7 @@ def inflate(data, compression, limit):
         raise InflateError(f'damaged {compression} data ({" ".join(str(exc).split())})') from None
 
 
-def inflate_partial(data, compression, limit):
+def inflate_partial(data: bytes | memoryview, compression: str, limit: int) -> bytes:
     """Inflate what there is of a zstd stream cut off part-way, to at most `limit` bytes."""
     if compression != 'zstd':
         raise InflateError(f'a cut-off {compression} stream cannot be read')
@@ -109,16 +109,16 @@ limit_chunk_decompressors(inflate)  # rosbags' own chunk reading stops at the de
 class Prefix:
     """The first bytes of a compressed stream, as far as they are asked for (take(n))."""
 
-    def __init__(self, data, compression):
+    def __init__(self, data: bytes | memoryview, compression: str) -> None:
         self.done = b''
         if compression == '':
-            self.done, self._d = data, None
+            self.done, self._d = bytes(data), None  # stored: bytes already, not copied
         elif compression in _DECOMPRESSORS:
             self._d, self._data = _DECOMPRESSORS[compression](), data
         else:
             raise InflateError(f'unsupported compression {compression!r} (supported: zstd, lz4)')
 
-    def take(self, n):
+    def take(self, n: int) -> bytes:
         """Return the first n bytes (fewer when the stream ends first)."""
         if self._d is not None and len(self.done) < n:
             try:
@@ -133,10 +133,10 @@ class Prefix:
 class MessageInflater:
     """Undoes rosbag2's MESSAGE compression (one zstd frame per message), capped per message."""
 
-    def __init__(self, max_message_bytes):
+    def __init__(self, max_message_bytes: int) -> None:
         self.limit = max_message_bytes
 
-    def __call__(self, raw):
+    def __call__(self, raw: bytes) -> bytes:
         """Return the message's CDR bytes; InflateError when damaged or too big."""
         try:
             return inflate(raw, 'zstd', self.limit)

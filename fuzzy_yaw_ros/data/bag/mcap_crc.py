@@ -21,6 +21,7 @@ damaged chunk from a good one. add_crcs() computes them in place (the file
 keeps its size and layout) in one streaming pass.
 """
 
+import os
 import struct
 from zlib import crc32
 
@@ -31,7 +32,7 @@ from ...errors import DataFileError
 _CHUNK_HEAD = struct.Struct('<QQQI')  # start, end, uncompressed size, uncompressed crc
 
 
-def add_crcs(path):
+def add_crcs(path: str | os.PathLike[str]) -> int:
     """Write the missing chunk and data-section CRCs of the MCAP file at `path`; count them."""
     written = 0
     with open(path, 'r+b') as handle:

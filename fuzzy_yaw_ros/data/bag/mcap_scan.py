@@ -19,16 +19,24 @@ Fast for well-ordered files (rosbag2 writes chunks in receive order), and the
 only way into a truncated file (it has no summary section to index from).
 """
 
+from collections.abc import Callable, Collection, Iterable, Iterator
 import enum
+import os
 from pathlib import Path
 import struct
+from typing import BinaryIO
 
 from .inflate import check_chunk, inflate, inflate_partial, InflateError, Prefix
+from .records import ChunkIndex, Record
 from .text import one_line
 from ..limits import chunk_limit, DEFAULT_MAX_MESSAGE_BYTES
 from ...errors import BagReadError, DataFileError
 
 MCAP_MAGIC = b'\x89MCAP0\r\n'
+# control(opcode, buf, body offset): takes in a schema or channel record
+Control = Callable[[int, bytes, int], None]
+# on_schema(topic, msgtype, schema encoding, text, message encoding)
+OnSchema = Callable[[str, str, str, str, str], object]
 
 
 class Opcode(enum.IntEnum):
@@ -70,7 +78,7 @@ def _log_time(item):
     return item[1]
 
 
-def verify_crc(crc, size, wanted):
+def verify_crc(crc: int, size: int, wanted: int) -> bool:
     """
     Tell whether a chunk's CRC is checked: when it has one and it is mostly wanted bytes.
 
@@ -83,7 +91,8 @@ def verify_crc(crc, size, wanted):
     return bool(crc) and 2 * wanted >= size
 
 
-def chunk_records(buf, channels, control):
+def chunk_records(buf: bytes, channels: dict[int, str],
+                  control: Control) -> tuple[list[Record], str | None]:
     """
     Return ([(topic, log, raw)] of the wanted channels in a decompressed chunk, damage or None).
 
@@ -91,7 +100,7 @@ def chunk_records(buf, channels, control):
     control, called as control(opcode, buf, body offset) on schema and channel
     records). Unwanted messages are skipped by their record length, never decoded.
     """
-    out = []
+    out: list[Record] = []
     pos, end = 0, len(buf)
     unpack_msg, unpack_rec = _MSG.unpack_from, _REC.unpack_from
     message, schema, channel = _MESSAGE, _SCHEMA, _CHANNEL  # locals: read per message
@@ -115,7 +124,8 @@ def chunk_records(buf, channels, control):
     return out, None
 
 
-def read_chunk(body, start, channels, control, max_chunk, last=None):
+def read_chunk(body: bytes, start: int, channels: dict[int, str], control: Control,
+               max_chunk: int, last: int | None = None) -> tuple[list[Record], str | None]:
     """
     Return (messages of one chunk record's body in log-time order, damage or None).
 
@@ -144,7 +154,7 @@ def read_chunk(body, start, channels, control, max_chunk, last=None):
             inner = inflate(data, comp, size)
             check_chunk(inner, size, 0)
         elif comp == '':
-            inner = data
+            inner = bytes(data)  # stored: data is a slice of body, bytes() returns it
         else:
             inner = inflate_partial(data, comp, size)
     except InflateError as exc:
@@ -182,7 +192,7 @@ def _prefix_records(data, comp, last, size, start, channels):
     return out
 
 
-def last_wanted(handle, indexes):
+def last_wanted(handle: BinaryIO, indexes: Iterable[int]) -> int | None:
     """
     Return where the last wanted message starts in its chunk, from the message indexes.
 
@@ -204,8 +214,10 @@ def last_wanted(handle, indexes):
     return last if last >= 0 else None
 
 
-def scan_mcap(path, topics, on_schema=None, stop_on_error=False, errors=None,
-              max_message_bytes=DEFAULT_MAX_MESSAGE_BYTES):
+def scan_mcap(path: str | os.PathLike[str], topics: Collection[str] | None,
+              on_schema: OnSchema | None = None, stop_on_error: bool = False,
+              errors: list[str] | None = None,
+              max_message_bytes: int = DEFAULT_MAX_MESSAGE_BYTES) -> Iterator[Record]:
     """
     Yield (topic, log_time_ns, rawdata) of `topics` from one MCAP file, record by record.
 
@@ -238,14 +250,18 @@ def _chunk_record(body, length, pos, channels, control, max_chunk, stop_on_error
         return [], f'chunk at byte {pos}: {one_line(exc)}'
 
 
-def scan_mcap_batches(path, topics, on_schema=None, stop_on_error=False, errors=None,
-                      max_message_bytes=DEFAULT_MAX_MESSAGE_BYTES):
+def scan_mcap_batches(path: str | os.PathLike[str], topics: Collection[str] | None,
+                      on_schema: OnSchema | None = None, stop_on_error: bool = False,
+                      errors: list[str] | None = None,
+                      max_message_bytes: int = DEFAULT_MAX_MESSAGE_BYTES
+                      ) -> Iterator[list[Record]]:
     """Yield scan_mcap's messages in lists: those of one chunk (or one loose message) each."""
     max_chunk = chunk_limit(max_message_bytes)
     channels = {}  # channel id -> topic (wanted ones only)
     schemas = {}
     want = None if topics is None else set(topics)
     name = Path(path).name
+    errors = [] if errors is None else errors  # the problems stop_on_error appends
 
     def control(op, buf, body):
         """Take in a schema or channel record (inside or outside chunks)."""
@@ -316,7 +332,10 @@ def scan_mcap_batches(path, topics, on_schema=None, stop_on_error=False, errors=
                 break
 
 
-def scan_mcap_indexed(path, channels, chunks, max_message_bytes=DEFAULT_MAX_MESSAGE_BYTES):
+def scan_mcap_indexed(path: str | os.PathLike[str], channels: dict[int, str],
+                      chunks: ChunkIndex,
+                      max_message_bytes: int = DEFAULT_MAX_MESSAGE_BYTES
+                      ) -> Iterator[list[Record]]:
     """
     Yield lists of (topic, log_time_ns, rawdata) of one MCAP file through its chunk index.
 

@@ -14,8 +14,11 @@
 
 """MCAP storage: read through the chunk index, only the chunks that hold a wanted channel."""
 
+from collections.abc import Collection, Iterator
+
 from . import rosbags_adapter as rosbags
 from .mcap_scan import scan_mcap_batches, scan_mcap_indexed
+from .records import Record
 from .storage import batched, inflated, RosbagsStorage
 
 
@@ -24,14 +27,14 @@ class McapStorage(RosbagsStorage):
 
     kind = 'mcap'
 
-    def first_message(self):
+    def first_message(self) -> bytes | None:
         """Return the first message's bytes, or None."""
         for batch in scan_mcap_batches(self.path, None, stop_on_error=True, errors=[]):
             return batch[0][2]
         return None
 
     @property
-    def compression(self):
+    def compression(self) -> str:
         """Name the compression; chunk compression too: 'none (MCAP chunks: zstd)'."""
         name = super().compression
         if name == 'none':
@@ -55,7 +58,7 @@ class McapStorage(RosbagsStorage):
                 kinds.update(c.compression for c in summary.chunk_indexes if c.compression)
         return ', '.join(sorted(kinds))
 
-    def record_batches(self, topics):
+    def record_batches(self, topics: Collection[str]) -> Iterator[list[Record]]:
         """
         Yield the records of `topics`, file after file, a chunk at a time.
 

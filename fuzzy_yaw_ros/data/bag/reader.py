@@ -27,18 +27,24 @@ typestore (ROS 2 Jazzy + vision_msgs 4.x, see typestore.py) is used.
 Every failure becomes a one-line ``DataFileError`` naming the recording.
 """
 
+from collections.abc import Callable, Collection, Iterable, Iterator
 import heapq
+import os
 from pathlib import Path
 import sqlite3
+from typing import Protocol
 
+from rosbags.interfaces import Connection
 from rosbags.typesys import get_typestore, Stores
+from rosbags.typesys.store import Typestore
 import yaml
 
 from . import diagnose, rosbags_adapter as rosbags, sqlite_scan
 from .mcap_storage import McapStorage
-from .records import BagScan, RawMessage, TopicScan
+from .records import BagScan, RawMessage, Record, TopicInfo, TopicScan
 from .salvage import SalvageSource
 from .sqlite_storage import Sqlite3Storage
+from .storage import Storage
 from .text import one_line
 from ..digest import RecordingFingerprint
 from ..limits import DEFAULT_MAX_MESSAGE_BYTES
@@ -48,6 +54,16 @@ from ...errors import BagReadError, DataFileError
 
 # One backend per storage format (storage.Storage), by the kind rosbags opened.
 STORAGES = {'mcap': McapStorage, 'sqlite3': Sqlite3Storage}
+
+
+class ProgressBar(Protocol):
+    """What scan_topics uses of a progress bar (tqdm's, progress.py's)."""
+
+    def update(self, n: int = 1) -> object:
+        """Advance by n."""
+
+    def close(self) -> object:
+        """End the bar."""
 
 
 class Bag:
@@ -61,6 +77,12 @@ class Bag:
     max_message_bytes: the most a compressed message may inflate to (an MCAP
     chunk: twice that, and never beyond the size it declares).
     """
+
+    path: Path
+    name: str
+    backend: Storage  # __init__ sets it or raises (None only between its open attempts)
+    max_message_bytes: int
+    notes: list[str]
 
     def __init__(self, path, salvage=False, max_message_bytes=DEFAULT_MAX_MESSAGE_BYTES):
         self.path = Path(path)
@@ -169,20 +191,20 @@ class Bag:
         return diagnose.metadata_problem(info)
 
     @property
-    def salvaged(self):
+    def salvaged(self) -> bool:
         """Tell whether the recording is read past damage (or past rosbags), record by record."""
         return self.backend is not None and self.backend.salvaged
 
     @property
-    def counts_indexed(self):
+    def counts_indexed(self) -> bool:
         """Tell whether topic counts come from an index (else only from what could be read)."""
         return self.backend.indexed
 
-    def salvage_loss(self):
+    def salvage_loss(self) -> str | None:
         """Return what a salvage could not read (one line), or None when it lost nothing."""
         return self.backend.loss()
 
-    def close(self):
+    def close(self) -> None:
         """Release the files (idempotent)."""
         if self.backend is not None:
             self.backend.close()
@@ -197,38 +219,38 @@ class Bag:
         self.close()
 
     @property
-    def storage(self):
+    def storage(self) -> str:
         """'mcap' or 'sqlite3'."""
         return self.backend.kind
 
     @property
-    def file_count(self):
+    def file_count(self) -> int:
         """Return number of storage files of the recording."""
         return self.backend.file_count
 
     @property
-    def compression(self):
+    def compression(self) -> str:
         """Name the compression: 'none', '<format> <mode>' or 'none (MCAP chunks: zstd)'."""
         return self.backend.compression
 
-    def topics(self):
+    def topics(self) -> list[TopicInfo]:
         """List a TopicInfo per topic, sorted by name (counts from the bag's own index)."""
         return self.backend.topics()
 
-    def topic(self, name):
+    def topic(self, name: str) -> TopicInfo | None:
         """Return the TopicInfo of `name`, or None."""
         return next((t for t in self.topics() if t.name == name), None)
 
-    def describe_topics(self):
+    def describe_topics(self) -> str:
         """Describe the topics: '/a (type, n msgs), /b (...)' or 'no topics at all'."""
         topics = self.topics()
         return ', '.join(t.describe() for t in topics) if topics else 'no topics at all'
 
-    def connections(self, topics):
+    def connections(self, topics: Collection[str]) -> list[Connection]:
         """Return the rosbags connections of those topics (none for a salvaged recording)."""
         return self.backend.connections(topics)
 
-    def messages(self, topics):
+    def messages(self, topics: Collection[str]) -> Iterator[RawMessage]:
         """
         Yield a RawMessage per message of those topics, in storage order.
 
@@ -239,12 +261,12 @@ class Bag:
         for topic, t, raw in self.records(topics):
             yield RawMessage(topic, types[topic], t, raw)
 
-    def records(self, topics):
+    def records(self, topics: Collection[str]) -> Iterator[Record]:
         """Yield (topic, log_time_ns, rawdata): messages() without the type, a little faster."""
         for batch in self.record_batches(topics):
             yield from batch
 
-    def record_batches(self, topics):
+    def record_batches(self, topics: Collection[str]) -> Iterator[list[Record]]:
         """
         Yield lists of (topic, log_time_ns, rawdata) in storage order, for hot loops.
 
@@ -263,7 +285,7 @@ class Bag:
         except Exception as exc:
             raise BagReadError(f'{self.name}: {diagnose.damaged(one_line(exc))}') from None
 
-    def typestore_for(self, topics):
+    def typestore_for(self, topics: Collection[str]) -> tuple[Typestore, list[str]]:
         """
         Return a typestore that knows the types of `topics` as this bag defines them.
 
@@ -275,7 +297,8 @@ class Bag:
         if key in self._typestores:
             return self._typestores[key]
         default = default_typestore()
-        parsed, notes = {}, []
+        parsed: dict = {}
+        notes: list[str] = []
         for con in self.connections(topics):
             if not rosbags.definition_is_stored(con):
                 continue
@@ -300,13 +323,16 @@ class Bag:
         return store, notes
 
 
-def open_bag(path, salvage=False, max_message_bytes=DEFAULT_MAX_MESSAGE_BYTES):
+def open_bag(path: str | os.PathLike[str], salvage: bool = False,
+             max_message_bytes: int = DEFAULT_MAX_MESSAGE_BYTES) -> Bag:
     """Open one recording (rosbag2 directory, .mcap or .db3 file)."""
     return Bag(path, salvage=salvage, max_message_bytes=max_message_bytes)
 
 
-def scan_topics(path, progress=None, max_message_bytes=DEFAULT_MAX_MESSAGE_BYTES,
-                salvage=False):
+def scan_topics(path: str | os.PathLike[str],
+                progress: Callable[..., ProgressBar] | None = None,
+                max_message_bytes: int = DEFAULT_MAX_MESSAGE_BYTES,
+                salvage: bool = False) -> BagScan:
     """
     Read every record: per-topic counts and first/last log times (what `info` prints).
 
@@ -317,7 +343,7 @@ def scan_topics(path, progress=None, max_message_bytes=DEFAULT_MAX_MESSAGE_BYTES
     """
     with open_bag(path, salvage=salvage, max_message_bytes=max_message_bytes) as bag:
         infos = bag.topics()
-        stats = {t.name: [0, None, None] for t in infos}
+        stats: dict[str, list] = {t.name: [0, None, None] for t in infos}
         total = sum(t.count for t in infos)
         bar = progress(total=total, desc=f'scan {Path(path).name}', unit='msg') if progress \
             else None
@@ -343,8 +369,9 @@ def scan_topics(path, progress=None, max_message_bytes=DEFAULT_MAX_MESSAGE_BYTES
                        loss=bag.salvage_loss() or loss, counts_indexed=bag.counts_indexed)
 
 
-def iter_raw_messages(bag_paths, topics, salvage=False,
-                      max_message_bytes=DEFAULT_MAX_MESSAGE_BYTES, losses=None):
+def iter_raw_messages(bag_paths: Iterable[str | os.PathLike[str]], topics: Collection[str],
+                      salvage: bool = False, max_message_bytes: int = DEFAULT_MAX_MESSAGE_BYTES,
+                      losses: list[str] | None = None) -> Iterator[RawMessage]:
     """
     Yield a RawMessage per message of `topics` from all bags, in log-time order.
 
@@ -382,8 +409,10 @@ def _readable(bag, topics, salvage, losses):
         losses.append(f'{bag.name}: {loss}')
 
 
-def deserializer_for(bag_paths, topics=None, salvage=False,
-                     max_message_bytes=DEFAULT_MAX_MESSAGE_BYTES):
+def deserializer_for(bag_paths: Iterable[str | os.PathLike[str]],
+                     topics: Collection[str] | None = None, salvage: bool = False,
+                     max_message_bytes: int = DEFAULT_MAX_MESSAGE_BYTES
+                     ) -> Callable[[bytes, str], object]:
     """
     Return deserialize(rawdata, msgtype) -> message, with the definitions of these bags.
 
@@ -398,7 +427,7 @@ def deserializer_for(bag_paths, topics=None, salvage=False,
             stores.append(bag.typestore_for(names)[0])
     default = default_typestore()
 
-    def deserialize(rawdata, msgtype):
+    def deserialize(rawdata: bytes, msgtype: str) -> object:
         for store in stores + [default]:
             if msgtype in store.fielddefs:
                 return store.deserialize_cdr(rawdata, msgtype)

@@ -19,6 +19,16 @@ from typing import NamedTuple
 
 from ..mount import StaticTransform  # noqa: F401 (defined beside the mount that reads it)
 
+Record = tuple[str, int, bytes]  # (topic, log_time_ns, rawdata): what record batches hold
+Box = tuple[float, float, float, float]  # x1, y1, x2, y2 in pixels
+# (class_id, score, box): a core.selection.Candidate as the bag decoders build it (a plain tuple)
+Hypothesis = tuple[str, float, Box]
+# (stamp_ns, x, y, z, qx, qy, qz, qw) of a PoseStamped or TransformStamped
+StampedPose = tuple[int, float, float, float, float, float, float, float]
+# The chunk index of one MCAP file: [(chunk record offset, record length, {channel id: file
+# offset of its message index} or None)]
+ChunkIndex = list[tuple[int, int, dict[int, int] | None]]
+
 
 class RawMessage(NamedTuple):
     """
@@ -62,7 +72,7 @@ class TopicInfo:
     count: int
     definition: str  # 'stored', 'none'
 
-    def describe(self):
+    def describe(self) -> str:
         """'name (type, n msgs)'."""
         return f'{self.name} ({self.msgtype}, {self.count} msgs)'
 
@@ -90,11 +100,11 @@ class BagScan:
     counts_indexed: bool = True  # topics' counts come from an index, not from the reading
 
     @property
-    def messages_read(self):
+    def messages_read(self) -> int:
         """Return how many records were read over all topics."""
         return sum(s.messages for s in self.stats.values())
 
     @property
-    def messages_declared(self):
+    def messages_declared(self) -> int:
         """Return how many messages the recording's index declares."""
         return sum(t.count for t in self.topics)

@@ -22,9 +22,12 @@ three. Everything that depends on those internals (``storages``, ``chunks``,
 parsing) lives here, so a rosbags upgrade is checked in one module.
 """
 
+from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
+import sqlite3
+from typing import TYPE_CHECKING
 
-from rosbags.interfaces import MessageDefinitionFormat
+from rosbags.interfaces import Connection, MessageDefinition, MessageDefinitionFormat
 from rosbags.rosbag2 import Reader, storage_mcap
 from rosbags.rosbag2.storage_mcap import McapReader
 # The zstd module rosbags itself uses (compression.zstd or its backport, by Python version).
@@ -32,7 +35,11 @@ from rosbags.rosbag2.storage_mcap import zstd  # noqa: F401 (inflate.py uses it)
 from rosbags.rosbag2.storage_sqlite3 import Sqlite3Reader
 from rosbags.typesys import get_types_from_idl, get_types_from_msg
 
+from .records import ChunkIndex
 from ..limits import chunk_limit, DEFAULT_MAX_MESSAGE_BYTES
+
+if TYPE_CHECKING:
+    from rosbags.interfaces.typing import Typesdict
 
 # rosbags decompresses MCAP chunks itself when it opens a file without a
 # summary and when it merges overlapping chunks; its decompressors inflate
@@ -42,10 +49,10 @@ from ..limits import chunk_limit, DEFAULT_MAX_MESSAGE_BYTES
 ROSBAGS_CHUNK_LIMIT = chunk_limit(DEFAULT_MAX_MESSAGE_BYTES)
 
 
-def limit_chunk_decompressors(inflate):
+def limit_chunk_decompressors(inflate: Callable[[bytes, str, int], bytes]) -> None:
     """Make rosbags inflate chunks with inflate(data, compression, limit) to their size."""
-    def declared_size(compression):
-        def decompress(data, size):
+    def declared_size(compression: str) -> Callable[[bytes, int], bytes]:
+        def decompress(data: bytes, size: int) -> bytes:
             if size > ROSBAGS_CHUNK_LIMIT:
                 raise ValueError(f'chunk declares {size:,} bytes uncompressed, more than the '
                                  f'{ROSBAGS_CHUNK_LIMIT:,} accepted')
@@ -55,32 +62,33 @@ def limit_chunk_decompressors(inflate):
     storage_mcap.DECOMPRESSORS.update(zstd=declared_size('zstd'), lz4=declared_size('lz4'))
 
 
-def open_reader(path):
+def open_reader(path: Path) -> Reader:
     """Open a rosbags Reader on a rosbag2 directory or one .mcap/.db3 file."""
     reader = Reader(path)
     reader.open()
     return reader
 
 
-def storage_files(reader):
+def storage_files(reader: Reader) -> list:
     """List the per-file storage readers of an opened Reader (one for a single file)."""
     storage = reader.storage
     storages = getattr(storage, 'storages', None)
     return [storage] if storages is None else list(storages)
 
 
-def storage_kind(reader):
+def storage_kind(reader: Reader) -> str:
     """Name the plugin of the reader's first storage file: 'mcap' or 'sqlite3'."""
     files = storage_files(reader)
     return 'mcap' if files and isinstance(files[0], McapReader) else 'sqlite3'
 
 
-def file_count(reader):
+def file_count(reader: Reader) -> int:
     """Count the storage files (at least 1)."""
     return len(storage_files(reader)) or 1
 
 
-def mcap_chunk_indexes(reader):
+def mcap_chunk_indexes(reader: Reader
+                       ) -> list[tuple[Path, dict[int, str], ChunkIndex]] | None:
     """
     Return, per MCAP file, (path, {channel id: topic}, chunks) for reading by index, else None.
 
@@ -99,13 +107,14 @@ def mcap_chunk_indexes(reader):
             if b.message_start_time < a.message_end_time:
                 return None  # overlapping chunks: let rosbags merge them
         topics = {cid: ch.topic for cid, ch in st.channels.items()}
-        files.append((Path(st.path), topics,
+        # rosbags types st.path as its RPath protocol (no __fspath__); it is a pathlib.Path.
+        files.append((Path(st.path), topics,  # type: ignore[arg-type]
                       [(c.chunk_start_offset, c.chunk_length,
                         dict(c.message_index_offsets) or None) for c in ordered]))
     return files
 
 
-def sqlite_connections(reader):
+def sqlite_connections(reader: Reader) -> list[sqlite3.Connection] | None:
     """List the connection of each sqlite3 storage file, or None unless all are sqlite3."""
     files = storage_files(reader)
     if all(isinstance(st, Sqlite3Reader) and getattr(st, 'dbconn', None) for st in files):
@@ -113,7 +122,8 @@ def sqlite_connections(reader):
     return None
 
 
-def raw_messages(reader, connections):
+def raw_messages(reader: Reader,
+                 connections: Iterable[Connection]) -> Iterator[tuple[str, int, bytes]]:
     """
     Yield (topic, log_time_ns, rawdata) through rosbags, still MESSAGE-compressed.
 
@@ -128,18 +138,18 @@ def raw_messages(reader, connections):
                 yield con.topic, t, raw
 
 
-def definition_is_stored(connection):
+def definition_is_stored(connection: Connection) -> bool:
     """Tell whether the bag stores a message definition for this connection."""
     return connection.msgdef.format != MessageDefinitionFormat.NONE and bool(
         connection.msgdef.data)
 
 
-def parse_definition(msgdef, msgtype):
+def parse_definition(msgdef: MessageDefinition, msgtype: str) -> 'Typesdict':
     """Parse a stored .msg or IDL definition into {type name: field definitions}."""
     if msgdef.format == MessageDefinitionFormat.MSG:
         return get_types_from_msg(msgdef.data, msgtype)
     sep = '=' * 80 + '\n'
-    types = {}
+    types: Typesdict = {}
     if msgdef.data.startswith(f'{sep}IDL: '):
         for part in msgdef.data.split(sep)[1:]:
             _, idl = part.split('\n', 1)

@@ -22,14 +22,18 @@ gives the message counts the bag was meant to have, so the loss can be
 reported.
 """
 
+from collections.abc import Collection, Iterator
 import os
 from pathlib import Path
 import sqlite3
 import tempfile
+from typing import Any
+
+from rosbags.interfaces import Connection
 
 from .inflate import MessageInflater
 from .mcap_scan import scan_mcap
-from .records import RawMessage, TopicInfo
+from .records import RawMessage, Record, TopicInfo
 from .sqlite_scan import SQLITE_COLUMNS
 from .storage import batched
 from .text import one_line
@@ -92,25 +96,25 @@ class SalvageSource:
                 pass
 
     @property
-    def file_count(self):
+    def file_count(self) -> int:
         """Return the number of storage files."""
         return len(self.files)
 
-    def connections(self, topics):
+    def connections(self, topics: Collection[str]) -> list[Connection]:
         """Return no rosbags connections: a salvage reads past rosbags."""
         return []
 
-    def record_batches(self, topics):
+    def record_batches(self, topics: Collection[str]) -> Iterator[list[Record]]:
         """Yield messages() as (topic, log_time_ns, rawdata) lists."""
         yield from batched((m.topic, m.log_time_ns, m.rawdata) for m in self.messages(topics))
 
-    def loss(self):
+    def loss(self) -> str | None:
         """Return what the salvage could not read (one line), or None when it lost nothing."""
         if not (self.problem or self.errors):
             return None
         return '; '.join([self.problem or 'read error'] + self.errors)
 
-    def quirks(self):
+    def quirks(self) -> list[str]:
         """Return no quirks: the salvage counted what it read."""
         return []
 
@@ -150,12 +154,12 @@ class SalvageSource:
                     ids[tid] = topic
             self._dbs.append((f.name, con, ids))
 
-    def topics(self):
+    def topics(self) -> list[TopicInfo]:
         """List a TopicInfo per topic by name; counts from metadata.yaml when it has them."""
         return [TopicInfo(k, v[0], v[1], self._encodings.get(k, 'none'))
                 for k, v in sorted(self._topics.items())]
 
-    def messages(self, topics):
+    def messages(self, topics: Collection[str]) -> Iterator[RawMessage]:
         """Yield a RawMessage per message of those topics, up to the damage."""
         want = set(topics)
         types = {k: v[0] for k, v in self._topics.items()}
@@ -186,7 +190,7 @@ class SalvageSource:
             except Exception as exc:  # sqlite3 or zstd errors: the file is read up to there
                 self.errors.append(f'{fname}: {one_line(exc)}')
 
-    def close(self):
+    def close(self) -> None:
         """Close the database copies and remove them."""
         for _, con, _ in self._dbs:
             con.close()
@@ -201,7 +205,7 @@ _SALVAGE_METADATA = {'relative_file_paths': list, 'compression_mode': str,
                      'compression_format': str, 'topics_with_message_count': list}
 
 
-def read_metadata(path):
+def read_metadata(path: Path) -> dict[str, Any]:
     """Read the metadata.yaml fields a salvage uses; a missing or garbage one is left out."""
     import yaml
     try:

@@ -14,12 +14,14 @@
 
 """Reading the messages table of rosbag2 sqlite3 files with one ordered query."""
 
+from collections.abc import Callable, Collection, Iterator
 from pathlib import Path
 import shutil
 import sqlite3
 import tempfile
 
 from .inflate import InflateError
+from .records import Record
 
 # A damaged file can hold a cell of another type (sqlite3 is dynamically typed):
 # cast, a wrong value is then a message that does not decode or a stamp out of order.
@@ -29,7 +31,8 @@ SQLITE_COLUMNS = ('CAST(ifnull(topic_id, 0) AS INTEGER), CAST(ifnull(timestamp, 
 BATCH = 4096  # records per list
 
 
-def sqlite_batches(con, topics, unzip):
+def sqlite_batches(con: sqlite3.Connection, topics: Collection[str],
+                   unzip: Callable[[bytes], bytes] | None) -> Iterator[list[Record]]:
     """
     Yield lists of (topic, t, raw) of one rosbag2 sqlite3 file in receive-time order.
 
@@ -42,7 +45,7 @@ def sqlite_batches(con, topics, unzip):
     marks = ','.join('?' * len(ids))
     cur = con.execute(f'SELECT {SQLITE_COLUMNS} FROM messages WHERE topic_id IN ({marks}) '
                       f'ORDER BY timestamp', tuple(ids))
-    batch = []
+    batch: list[Record] = []
     append = batch.append
     try:  # storage.batched written out: this is the hot path of sqlite3 reading
         for tid, t, raw in cur:
@@ -63,7 +66,8 @@ def sqlite_batches(con, topics, unzip):
         yield batch
 
 
-def checkpointed_copy(path, databases):
+def checkpointed_copy(path: Path,
+                      databases: list[Path]) -> tempfile.TemporaryDirectory[str]:
     """
     Copy `path` (a bag directory or one .db3) to a TemporaryDirectory, WALs folded in.
 
@@ -96,7 +100,7 @@ def checkpointed_copy(path, databases):
     return tmp
 
 
-def quirks(con):
+def quirks(con: sqlite3.Connection) -> list[str]:
     """
     Describe rows the counts leave out or misplace: unknown topic ids, text timestamps.
 
@@ -105,7 +109,7 @@ def quirks(con):
     unknown, untimed = con.execute(
         'SELECT count(*) FILTER (WHERE topic_id NOT IN (SELECT id FROM topics)), '
         "count(*) FILTER (WHERE typeof(timestamp) != 'integer') FROM messages").fetchone()
-    notes = []
+    notes: list[str] = []
     if unknown:
         notes.append(f'{unknown} rows of the messages table have a topic_id of no known '
                      f'topic: not counted')

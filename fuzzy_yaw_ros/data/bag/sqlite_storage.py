@@ -14,7 +14,10 @@
 
 """sqlite3 storage: one ``WHERE topic_id IN (...) ORDER BY timestamp`` query per file."""
 
+from collections.abc import Collection, Iterator
+
 from . import rosbags_adapter as rosbags, sqlite_scan
+from .records import Record
 from .storage import RosbagsStorage
 
 
@@ -23,13 +26,13 @@ class Sqlite3Storage(RosbagsStorage):
 
     kind = 'sqlite3'
 
-    def first_message(self):
+    def first_message(self) -> bytes | None:
         """Return the first message's bytes, or None."""
-        con = (rosbags.sqlite_connections(self.reader) or [None])[0]
-        row = con.execute('SELECT data FROM messages LIMIT 1').fetchone() if con else None
+        cons = rosbags.sqlite_connections(self.reader)
+        row = cons[0].execute('SELECT data FROM messages LIMIT 1').fetchone() if cons else None
         return row[0] if row else None
 
-    def record_batches(self, topics):
+    def record_batches(self, topics: Collection[str]) -> Iterator[list[Record]]:
         """Yield the records of `topics`, file after file; rows of other topics are never read."""
         sqlite = rosbags.sqlite_connections(self.reader)
         if sqlite is None:
@@ -39,9 +42,9 @@ class Sqlite3Storage(RosbagsStorage):
         for con in sqlite:
             yield from sqlite_scan.sqlite_batches(con, topics, unzip)
 
-    def quirks(self):
+    def quirks(self) -> list[str]:
         """Describe rows of unknown topics or with text timestamps (one pass per file)."""
-        notes = []
+        notes: list[str] = []
         for con in rosbags.sqlite_connections(self.reader) or []:
             notes += sqlite_scan.quirks(con)
         return notes

@@ -21,16 +21,20 @@ rosbags share ``RosbagsStorage``: topics, definitions and counts come from
 rosbags' reader, the messages from the backend's own fast path.
 """
 
-from collections.abc import Iterator
+from collections.abc import Callable, Collection, Iterable, Iterator
+import os
 from pathlib import Path
-from typing import Protocol
+from typing import Any, Protocol, TypeVar
+
+from rosbags.interfaces import Connection
+from rosbags.rosbag2 import Reader
 
 from . import rosbags_adapter as rosbags
 from .inflate import InflateError, MessageInflater, ZSTD_MAGIC
-from .records import TopicInfo
+from .records import Record, TopicInfo
 from .sqlite_scan import BATCH
 
-Record = tuple[str, int, bytes]  # (topic, log_time_ns, rawdata)
+T = TypeVar('T')
 
 
 class Storage(Protocol):
@@ -39,17 +43,17 @@ class Storage(Protocol):
     kind: str          # 'mcap' or 'sqlite3'
     salvaged: bool     # read past damage (salvage.py), record by record
     indexed: bool      # topic counts come from an index (else: what could be read)
-    notes: list        # what the backend did that the user should know
+    notes: list[str]   # what the backend did that the user should know
     file_count: int
     compression: str   # as `info` names it
 
     def topics(self) -> list[TopicInfo]:
         """List a TopicInfo per topic, sorted by name."""
 
-    def connections(self, topics) -> list:
+    def connections(self, topics: Collection[str]) -> list[Connection]:
         """Return the stored definitions of those topics (rosbags connections), or []."""
 
-    def record_batches(self, topics) -> Iterator[list[Record]]:
+    def record_batches(self, topics: Collection[str]) -> Iterator[list[Record]]:
         """Yield lists of (topic, log_time_ns, rawdata) of those topics in storage order."""
 
     def loss(self) -> str | None:
@@ -69,15 +73,16 @@ class RosbagsStorage:
     salvaged = False
     indexed = True
 
-    def __init__(self, path, reader, max_message_bytes, notes):
+    def __init__(self, path: str | os.PathLike[str], reader: Reader, max_message_bytes: int,
+                 notes: list[str]) -> None:
         self.path = Path(path)
-        self.reader = reader
+        self.reader: Any = reader  # the rosbags Reader; None once closed
         self.max_message_bytes = max_message_bytes
         self.notes = notes
         self.message_compression = reader.compression_mode == 'message' or \
             self._sniff_message_compression()
 
-    def first_message(self):
+    def first_message(self) -> bytes | None:
         """Return the first stored message's bytes (to sniff MESSAGE compression), or None."""
         return None
 
@@ -98,12 +103,12 @@ class RosbagsStorage:
         return True
 
     @property
-    def file_count(self):
+    def file_count(self) -> int:
         """Return the number of storage files."""
         return rosbags.file_count(self.reader)
 
     @property
-    def compression(self):
+    def compression(self) -> str:
         """Name the compression: 'none' or '<format> <mode>'."""
         mode = self.reader.compression_mode
         if mode:
@@ -112,9 +117,9 @@ class RosbagsStorage:
             return 'zstd message (found in the messages: no metadata.yaml)'
         return 'none'
 
-    def topics(self):
+    def topics(self) -> list[TopicInfo]:
         """List a TopicInfo per topic, sorted by name (counts from the bag's own index)."""
-        out = {}
+        out: dict[str, TopicInfo] = {}
         for con in self.reader.connections:
             stored = rosbags.definition_is_stored(con)
             prev = out.get(con.topic)
@@ -124,29 +129,29 @@ class RosbagsStorage:
                                                               'stored') else 'none')
         return [out[k] for k in sorted(out)]
 
-    def connections(self, topics):
+    def connections(self, topics: Collection[str]) -> list[Connection]:
         """Return the rosbags connections of those topics."""
         return [c for c in self.reader.connections if c.topic in set(topics)]
 
-    def inflater(self):
+    def inflater(self) -> MessageInflater | None:
         """Return the MESSAGE-compression inflater, or None."""
         return MessageInflater(self.max_message_bytes) if self.message_compression else None
 
-    def record_batches(self, topics):
+    def record_batches(self, topics: Collection[str]) -> Iterator[list[Record]]:
         """Yield the records through rosbags' own reader (the general path)."""
         unzip = self.inflater()
         records = rosbags.raw_messages(self.reader, self.connections(topics))
         yield from batched(inflated(records, unzip) if unzip else records)
 
-    def loss(self):
+    def loss(self) -> str | None:
         """Return None: an intact storage loses nothing."""
         return None
 
-    def quirks(self):
+    def quirks(self) -> list[str]:
         """Return nothing: only sqlite3 has row quirks to tell."""
         return []
 
-    def close(self):
+    def close(self) -> None:
         """Close rosbags' reader (idempotent)."""
         if self.reader is not None:
             try:
@@ -156,7 +161,7 @@ class RosbagsStorage:
             self.reader = None
 
 
-def inflated(records, unzip):
+def inflated(records: Iterable[Record], unzip: Callable[[bytes], bytes]) -> Iterator[Record]:
     """Yield (topic, t, raw) with each MESSAGE-compressed raw inflated; errors name the message."""
     for topic, t, raw in records:
         try:
@@ -166,14 +171,14 @@ def inflated(records, unzip):
         yield topic, t, raw
 
 
-def batched(records, size=BATCH):
+def batched(records: Iterable[T], size: int = BATCH) -> Iterator[list[T]]:
     """
     Yield lists of up to `size` items of an iterator.
 
     When the iterator fails, what it gave before is yielded first, then the
     error raised: a salvage keeps every message read before the damage.
     """
-    batch = []
+    batch: list[T] = []
     append = batch.append
     try:
         for rec in records:

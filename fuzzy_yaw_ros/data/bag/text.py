@@ -15,12 +15,12 @@
 """One-line descriptions of the problems met while reading."""
 
 
-def one_line(exc):
+def one_line(exc: BaseException | str) -> str:
     """Return an exception's text on one line (no class name: users read it)."""
     return ' '.join(str(exc).split()) or 'unreadable data'
 
 
-def lost_text(read, expected, indexed):
+def lost_text(read: int, expected: int, indexed: bool) -> str:
     """
     Say how many messages a salvage lost: 'about N of the M indexed messages lost'.
 
