@@ -27,6 +27,9 @@ zero). These columns are written only when some camera is not plumb_bob, so a
 plumb_bob CSV is what it always was.
 """
 
+from collections.abc import Callable, Iterable, Sequence
+from typing import Any, Protocol, TextIO
+
 import numpy as np
 
 from ..core.camera import (camera_features, camera_features_checked, CameraModel,
@@ -44,7 +47,35 @@ LENS_D_COLUMNS = {'plumb_bob': PLUMB_BOB_NAMES,
                   'equidistant': ('k1', 'k2', 'k3', 'k4')}
 
 
-def camera_columns(cameras):
+class CameraSamples(Protocol):
+    """What these functions read of csv_io.Samples (a Protocol: csv_io imports this module)."""
+
+    source: str
+
+    def __len__(self) -> int:
+        """Return the number of rows."""
+
+    @property
+    def cameras(self) -> list[CameraModel] | None:
+        """Return the distinct cameras, or None when unknown."""
+
+    @property
+    def camera_index(self) -> np.ndarray | None:
+        """Return the (N,) index into cameras per row (-1 = unknown)."""
+
+    @property
+    def boxes(self) -> np.ndarray | None:
+        """Return the (N, 4) boxes in pixels, or None."""
+
+    @property
+    def X(self) -> np.ndarray:
+        """Return the (N, 3) paper model inputs."""
+
+    def subset(self, idx: np.ndarray) -> Any:
+        """Take the samples at the indices `idx`."""
+
+
+def camera_columns(cameras: Iterable[CameraModel] | None) -> tuple[str, ...]:
     """Return the CSV camera columns for `cameras` (the lens columns only when needed)."""
     other = any(c.distortion_model != 'plumb_bob' for c in cameras or ())
     return CAMERA_COLUMNS + (LENS_COLUMNS if other else ())
@@ -64,7 +95,10 @@ def _lens_models(path, names, lines, rows):
     return out
 
 
-def read_camera_columns(path, names, lines, image_size, column, rows=None):
+def read_camera_columns(path: object, names: Sequence[str], lines: Sequence[int],
+                        image_size: np.ndarray | None, column: Callable[..., np.ndarray],
+                        rows: Sequence[dict[str, str]] | None = None
+                        ) -> tuple[list[CameraModel], np.ndarray] | tuple[None, None]:
     """
     (cameras, camera_index) from a CSV's optional camera columns, or (None, None).
 
@@ -94,7 +128,7 @@ def read_camera_columns(path, names, lines, image_size, column, rows=None):
     values[:, 4:] = np.nan_to_num(values[:, 4:], nan=0.0)
     cameras, index, seen = [], np.full(len(lines), -1, dtype=int), {}
     where = {c: j for j, c in enumerate(every)}
-    for i in np.flatnonzero(known.all(axis=1)):
+    for i in np.flatnonzero(known.all(axis=1)).tolist():
         key = (float(image_size[i, 0]), float(image_size[i, 1]), lenses[i],
                *map(float, values[i]))
         if key not in seen:
@@ -111,7 +145,7 @@ def read_camera_columns(path, names, lines, image_size, column, rows=None):
     return cameras, index
 
 
-def camera_row_fields(camera):
+def camera_row_fields(camera: CameraModel | None) -> dict[str, str]:
     """
     Return the CSV camera columns of one camera (strings); empty for None.
 
@@ -129,16 +163,17 @@ def camera_row_fields(camera):
     return out
 
 
-def sample_cameras(samples):
+def sample_cameras(samples: CameraSamples) -> list[tuple[CameraModel, int]]:
     """[(CameraModel, count)] of the rows with a known camera, in first-seen order."""
     if samples.cameras is None:
         return []
+    assert samples.camera_index is not None  # csv_io.Samples: cameras come with their index
     counts = np.bincount(samples.camera_index[samples.camera_index >= 0],
                          minlength=len(samples.cameras))
     return [(cam, int(n)) for cam, n in zip(samples.cameras, counts) if n]
 
 
-def platforms_record(samples):
+def platforms_record(samples: CameraSamples) -> list[dict[str, Any]] | None:
     """
     Return the model file's record of the training platforms, or None without any.
 
@@ -165,13 +200,14 @@ def platforms_record(samples):
     return out
 
 
-def require_cameras(samples, what='--features camera'):
+def require_cameras(samples: CameraSamples, what: str = '--features camera') -> None:
     """Raise DataFileError unless every row has a camera and a box."""
     source = samples.source or 'the samples'
     if samples.cameras is None or not len(samples.cameras):
         raise DataFileError(f'{source}: {what} needs the camera intrinsics (CSV columns '
                             f'fx,fy,cx,cy or a calibrated CameraInfo in the recording); '
                             f'none were found')
+    assert samples.camera_index is not None  # csv_io.Samples: cameras come with their index
     missing = samples.camera_index < 0
     if missing.any():
         raise DataFileError(f'{source}: row {int(np.flatnonzero(missing)[0]) + 1}: {what} '
@@ -181,9 +217,12 @@ def require_cameras(samples, what='--features camera'):
         raise DataFileError(f'{source}: {what} needs the box columns x1,y1,x2,y2')
 
 
-def samples_camera_features(samples, what='this camera-feature model'):
+def samples_camera_features(samples: CameraSamples,
+                            what: str = 'this camera-feature model') -> np.ndarray:
     """(N, 5) camera features of the samples: one undistortion batch per camera."""
     require_cameras(samples, what)
+    assert samples.cameras is not None and samples.camera_index is not None \
+        and samples.boxes is not None  # require_cameras raised otherwise
     out = np.empty((len(samples), 5))
     for k, cam in enumerate(samples.cameras):
         rows = np.flatnonzero(samples.camera_index == k)
@@ -203,7 +242,8 @@ def _platform_rows(samples, rows):
     return None if platform is None else platform[rows]
 
 
-def usable_camera_samples(samples, what='this camera-feature model'):
+def usable_camera_samples(samples: CameraSamples, what: str = 'this camera-feature model'
+                          ) -> tuple[Any, np.ndarray, dict[str, int]]:
     """
     Return (samples, camera features, {reason: dropped}) without the boxes lacking a bearing.
 
@@ -212,6 +252,8 @@ def usable_camera_samples(samples, what='this camera-feature model'):
     not an error for the whole run. Raises DataFileError only when none is left.
     """
     require_cameras(samples, what)
+    assert samples.cameras is not None and samples.camera_index is not None \
+        and samples.boxes is not None  # require_cameras raised otherwise
     F = np.empty((len(samples), 5))
     reasons = np.full(len(samples), '', dtype=object)
     for k, cam in enumerate(samples.cameras):
@@ -234,7 +276,7 @@ def usable_camera_samples(samples, what='this camera-feature model'):
     return samples.subset(keep), F[keep], counts
 
 
-def dropped_rays_text(counts, total):
+def dropped_rays_text(counts: dict[str, int], total: int) -> str | None:
     """Return 'dropped 26 of 2064 boxes without a level-frame bearing: ...', or None."""
     if not counts:
         return None
@@ -243,12 +285,13 @@ def dropped_rays_text(counts, total):
             f'{parts} (docs/camera.md#rays-without-a-bearing)')
 
 
-def distinct_cameras_text(cameras):
+def distinct_cameras_text(cameras: Iterable[tuple[CameraModel, int]]) -> str:
     """'640x480 fx=... (1200 samples); 1280x720 ... (900 samples)'."""
     return '; '.join(f'{cam.describe()} ({n} samples)' for cam, n in cameras)
 
 
-def mismatch_text(model_cameras, cameras):
+def mismatch_text(model_cameras: Sequence[CameraModel],
+                  cameras: Iterable[CameraModel]) -> str | None:
     """
     Return a one-line warning when image-normalised features meet another camera, or None.
 
@@ -267,17 +310,17 @@ def mismatch_text(model_cameras, cameras):
             f'transfer between cameras (fit a --features camera model instead)')
 
 
-def model_cameras(model):
+def model_cameras(model: object) -> list[CameraModel]:
     """Return the CameraModels a model was fitted on (from its file), possibly empty."""
     return [cam for cam, _ in getattr(model, 'cameras_', ())]
 
 
-def is_camera_model(model):
+def is_camera_model(model: object) -> bool:
     """Whether the model takes the camera feature set."""
     return getattr(model, 'feature_set', 'paper') == 'camera'   # (any model-like object)
 
 
-def training_pitch(model):
+def training_pitch(model: object) -> tuple[float, str]:
     """(pitch_deg, where it comes from) of a model file: its training camera's mount, else 0."""
     cams = model_cameras(model)
     if cams:
@@ -285,7 +328,7 @@ def training_pitch(model):
     return 0.0, 'default (the model file records no camera)'
 
 
-def unrecorded_pitch_text(model, cameras):
+def unrecorded_pitch_text(model: object, cameras: Sequence[CameraModel]) -> str | None:
     """
     Return a one-line warning when a tilted camera model meets data at pitch 0, or None.
 
@@ -299,17 +342,18 @@ def unrecorded_pitch_text(model, cameras):
             f'DEG for a tilted camera); this camera model was fitted at {fitted:g} deg')
 
 
-def own_camera(model, camera):
+def own_camera(model: object, camera: CameraModel) -> bool:
     """Whether `camera` is one the model was fitted on (within the 2 % tolerance)."""
     return any(not m.differs_for_image_features(camera) for m in model_cameras(model))
 
 
-def sample_inputs(model, samples):
+def sample_inputs(model: object, samples: CameraSamples) -> np.ndarray:
     """Return the rows `model` takes: the paper features, or the camera features."""
     return samples_camera_features(samples) if is_camera_model(model) else samples.X
 
 
-def predict_samples(model, samples, inputs=None):
+def predict_samples(model: Any, samples: CameraSamples,
+                    inputs: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """
     (yaw_pred, side_input) of any model on samples.
 
@@ -322,6 +366,8 @@ def predict_samples(model, samples, inputs=None):
     if not is_camera_model(model):
         return model.predict(samples.X), samples.X[:, 0]
     F = sample_inputs(model, samples) if inputs is None else inputs
+    # A camera model's inputs needed the cameras (samples_camera_features requires them).
+    assert samples.cameras is not None and samples.camera_index is not None
     pred = np.empty(len(samples))
     for k, cam in enumerate(samples.cameras):
         rows = samples.camera_index == k
@@ -330,7 +376,7 @@ def predict_samples(model, samples, inputs=None):
     return pred, F[:, 0]
 
 
-def warn_if_foreign_camera(model, samples, stream):
+def warn_if_foreign_camera(model: object, samples: CameraSamples, stream: TextIO) -> str | None:
     """Print the one-line warning when the model meets another camera (or mount), if any."""
     cameras = [c for c, _ in sample_cameras(samples)]
     if is_camera_model(model):
@@ -342,14 +388,15 @@ def warn_if_foreign_camera(model, samples, stream):
     return text
 
 
-def describe_size(size):
+def describe_size(size: Sequence[float] | np.ndarray | None) -> str:
     """'640x480' (or 'unknown')."""
     return '%gx%g' % tuple(size) if size and size[0] > 0 else 'unknown'
 
 
-def size_mismatch_text(model_cameras, size):
+def size_mismatch_text(model_cameras: Sequence[CameraModel],
+                       size: Sequence[float] | np.ndarray) -> str | None:
     """Return the mismatch line for an uncalibrated camera, judged on its image size alone."""
-    def far(a, b):
+    def far(a: float, b: float) -> bool:
         return abs(a - b) > MISMATCH_TOLERANCE * max(a, b)
     if all(far(m.width, size[0]) or far(m.height, size[1]) for m in model_cameras):
         return (f'warning: this paper-feature model was fitted on '

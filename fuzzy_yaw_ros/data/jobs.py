@@ -22,9 +22,10 @@ provenance one extract_samples call over all of them gives.
 """
 
 from collections import Counter
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 import os
 from pathlib import Path
+from typing import Any, Literal, TYPE_CHECKING
 
 import numpy as np
 
@@ -33,15 +34,23 @@ from .summary import ExtractionSummary
 from ..errors import DataFileError
 from ..parallel import run_tasks
 
+if TYPE_CHECKING:
+    from .recording import RecordingConfig
 
-def extract_one(path: str | os.PathLike, config, max_message_bytes: int):
+# extract_samples' progress: a progress-bar factory, False for none, None for the default
+Progress = Callable[..., Any] | Literal[False] | None
+
+
+def extract_one(path: str | os.PathLike, config: 'RecordingConfig | None',
+                max_message_bytes: int) -> tuple[Samples, ExtractionSummary]:
     """Return extract_samples of one recording, without a progress bar (a worker's task)."""
     from .recording import extract_samples
     return extract_samples([path], config, progress=False, max_message_bytes=max_message_bytes)
 
 
-def extract_recordings(paths: Sequence, config, max_message_bytes: int, jobs: int | None,
-                       progress=None) -> tuple[Samples, ExtractionSummary]:
+def extract_recordings(paths: Sequence, config: 'RecordingConfig | None',
+                       max_message_bytes: int, jobs: int | None,
+                       progress: Progress = None) -> tuple[Samples, ExtractionSummary]:
     """
     Return extract_samples(paths, ...), the recordings read in up to `jobs` processes.
 
@@ -55,8 +64,9 @@ def extract_recordings(paths: Sequence, config, max_message_bytes: int, jobs: in
     return join_samples([s for s, _ in parts]), join_summaries([m for _, m in parts])
 
 
-def extract_each(paths: Sequence, config, max_message_bytes: int, jobs: int | None,
-                 progress=None) -> list:
+def extract_each(paths: Sequence, config: 'RecordingConfig | None', max_message_bytes: int,
+                 jobs: int | None,
+                 progress: Progress = None) -> list[tuple[Samples, ExtractionSummary]]:
     """Return [extract_samples([path]) for each path], in up to `jobs` processes."""
     if jobs == 1 or len(paths) < 2:
         from .recording import extract_samples

@@ -21,7 +21,7 @@ DEFAULT_MAX_MESSAGE_MIB = 64
 DEFAULT_MAX_MESSAGE_BYTES = DEFAULT_MAX_MESSAGE_MIB * MIB
 
 
-def chunk_limit(max_message_bytes):
+def chunk_limit(max_message_bytes: int) -> int:
     """
     Return the largest MCAP chunk (uncompressed) accepted: twice the message limit.
 

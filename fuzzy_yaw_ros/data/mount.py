@@ -37,7 +37,7 @@ camera's offset on the body, which the live node reports).
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 import math
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -67,17 +67,17 @@ class CameraMount:
     roll_deg: float
     yaw_deg: float
 
-    def describe(self):
+    def describe(self) -> str:
         """Return 'root <- ... <- frame'."""
         return ' <- '.join(self.chain)
 
-    def as_dict(self):
+    def as_dict(self) -> dict[str, Any]:
         """Return the JSON-ready record of the extraction summary."""
         return {'frame': self.frame, 'chain': list(self.chain), 'pitch_deg': self.pitch_deg,
                 'roll_deg': self.roll_deg, 'yaw_deg': self.yaw_deg}
 
 
-def frame_name(frame):
+def frame_name(frame: str) -> str:
     """Drop a leading '/' (tf2 does: '/base_link' and 'base_link' are one frame)."""
     return frame[1:] if frame.startswith('/') else frame
 

@@ -29,13 +29,16 @@ import os
 from pathlib import Path
 import shutil
 import tempfile
-from typing import Any
+from typing import Any, TYPE_CHECKING
 
 import numpy as np
 
 from .sim_scene import quat_zyx
 from ..atomic import replace_directory
 from ..errors import SettingsError
+
+if TYPE_CHECKING:
+    from rosbags.interfaces import Qos
 
 WORLD_FRAME = 'world'
 CAMERA_FRAME = 'camera_optical_frame'
@@ -295,7 +298,7 @@ def write_bag(sim: Any, out: str | os.PathLike, storage: str = 'mcap',
     return counts
 
 
-def latched_qos():
+def latched_qos() -> 'Qos':
     """Return the QoS of tf2's static broadcaster: reliable, transient local, depth 1."""
     from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness,
                                     QosReliability, QosTime)

@@ -22,10 +22,17 @@ these pieces and data/sim_bag.py writes it. Every function takes the scene setti
 """
 
 import math
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .sync import relative_bearing_deg
+
+# The scene settings: a simulator.SimConfig (Any here: simulator imports this module).
+SceneConfig = Any
+# Per frame: the detections, (class_id, score, (x1, y1, x2, y2)).
+FrameDetections = list[list[tuple[str, float, tuple[float, ...]]]]
 
 POSE_RATE_HZ = 100.0
 FRAME_RATE_HZ = 30.0
@@ -36,7 +43,7 @@ PERSON_SIZE = (0.35, 0.5, 1.7)                  # m: the distractor cuboid
 
 # --- rotations -------------------------------------------------------------------------
 
-def rot_zyx(yaw, pitch, roll):
+def rot_zyx(yaw: ArrayLike, pitch: ArrayLike, roll: ArrayLike) -> np.ndarray:
     """(N, 3, 3) rotation matrices R = Rz(yaw) Ry(pitch) Rx(roll), angles in radians."""
     yaw, pitch, roll = (np.atleast_1d(np.asarray(a, dtype=float)) for a in (yaw, pitch, roll))
     cy, sy, cp, sp, cr, sr = (np.cos(yaw), np.sin(yaw), np.cos(pitch), np.sin(pitch),
@@ -54,7 +61,7 @@ def rot_zyx(yaw, pitch, roll):
     return r
 
 
-def quat_zyx(yaw, pitch, roll):
+def quat_zyx(yaw: ArrayLike, pitch: ArrayLike, roll: ArrayLike) -> np.ndarray:
     """(N, 4) quaternions (x, y, z, w) of rot_zyx(yaw, pitch, roll)."""
     hy, hp, hr = (np.asarray(a, dtype=float) / 2.0 for a in (yaw, pitch, roll))
     cy, sy, cp, sp, cr, sr = np.cos(hy), np.sin(hy), np.cos(hp), np.sin(hp), np.cos(hr), np.sin(hr)
@@ -64,7 +71,7 @@ def quat_zyx(yaw, pitch, roll):
                      cr * cp * cy + sr * sp * sy], axis=-1)
 
 
-def body_to_optical(pitch_deg, yaw_offset_deg):
+def body_to_optical(pitch_deg: float, yaw_offset_deg: float) -> np.ndarray:
     """Camera optical axes (x right, y down, z forward) expressed in the UAV body frame."""
     optical_in_level_camera = np.array([[0.0, 0.0, 1.0],     # optical x = -body y
                                         [-1.0, 0.0, 0.0],    # optical y = -body z
@@ -77,7 +84,8 @@ def _wrap_pi(a):
     return (np.asarray(a) + np.pi) % (2.0 * np.pi) - np.pi
 
 
-def true_bearing_deg(p_uav, yaw_uav, p_ugv, camera_yaw_offset_deg=0.0):
+def true_bearing_deg(p_uav: ArrayLike, yaw_uav: ArrayLike, p_ugv: ArrayLike,
+                     camera_yaw_offset_deg: float = 0.0) -> np.ndarray:
     """
     Ground-truth bearing of the UGV per frame, degrees, positive = right.
 
@@ -103,7 +111,8 @@ def _ou(rng, n, dim, sigma, tau, dt):
     return out
 
 
-def uav_hover(cfg, rng, t):
+def uav_hover(cfg: SceneConfig, rng: np.random.Generator,
+              t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Hover: set point + OU wander in position and attitude; heading (+ drift)."""
     dt = 1.0 / POSE_RATE_HZ
     n = len(t)
@@ -127,7 +136,7 @@ class Walker:
         half = np.asarray(cfg.arena_size, dtype=float) / 2.0 - 0.4
         self.lo, self.hi = -half, half
 
-    def waypoint(self, camera_yaw):
+    def waypoint(self, camera_yaw: float) -> np.ndarray:
         """Return a point at a random range and bearing (mostly inside the camera's FOV)."""
         r = self.rng.uniform(*self.range_m)
         if self.rng.random() < self.out_fraction:
@@ -139,7 +148,8 @@ class Walker:
         p = self.uav_xy + r * np.array([math.cos(world), math.sin(world)])
         return np.clip(p, self.lo, self.hi)
 
-    def run(self, t, camera_yaw):
+    def run(self, t: np.ndarray, camera_yaw: np.ndarray) -> np.ndarray:
+        """Walk the times `t`: (N, 3) x, y, heading (camera_yaw: the camera's, per time)."""
         dt = 1.0 / POSE_RATE_HZ
         n = len(t)
         rng = self.rng
@@ -172,7 +182,7 @@ class Walker:
         return out
 
 
-def interp_columns(t_query, t, values):
+def interp_columns(t_query: np.ndarray, t: np.ndarray, values: ArrayLike) -> np.ndarray:
     """Linear interpolation of each column of `values` (unwrapped angles included)."""
     values = np.asarray(values, dtype=float)
     return np.column_stack([np.interp(t_query, t, values[:, j]) for j in range(values.shape[1])])
@@ -184,7 +194,9 @@ def _cuboid_corners(size):
     return np.column_stack([sx.ravel() * length, sy.ravel() * width, sz.ravel() * height])
 
 
-def project_boxes(cfg, cam_pos, r_world_cam, obj_pos, obj_yaw, size):
+def project_boxes(cfg: SceneConfig, cam_pos: np.ndarray, r_world_cam: np.ndarray,
+                  obj_pos: np.ndarray, obj_yaw: np.ndarray,
+                  size: tuple[float, float, float]) -> tuple[np.ndarray, np.ndarray]:
     """
     Project cuboids with OpenCV; returns (raw (N,4) x1 y1 x2 y2, in_front (N,)).
 
@@ -213,7 +225,8 @@ def project_boxes(cfg, cam_pos, r_world_cam, obj_pos, obj_yaw, size):
     return raw, in_front
 
 
-def visible_box(cfg, raw, in_front):
+def visible_box(cfg: SceneConfig, raw: np.ndarray,
+                in_front: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Clip to the image; (clipped boxes, visible fraction of the unclipped box)."""
     w, h = cfg.image_size
     clipped = np.column_stack([np.clip(raw[:, 0], 0, w), np.clip(raw[:, 1], 0, h),
@@ -224,7 +237,8 @@ def visible_box(cfg, raw, in_front):
     return clipped, np.where(in_front, inside / full, 0.0)
 
 
-def detect(cfg, raw, in_front, noise, miss_draw):
+def detect(cfg: SceneConfig, raw: np.ndarray, in_front: np.ndarray, noise: np.ndarray,
+           miss_draw: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """
     Return the detector on noise-free boxes `raw`: (boxes, visible fraction, seen).
 
@@ -239,19 +253,21 @@ def detect(cfg, raw, in_front, noise, miss_draw):
     return boxes, vis, seen
 
 
-def ugv_scores(vis, draw):
+def ugv_scores(vis: np.ndarray, draw: np.ndarray) -> np.ndarray:
     """Detector scores of the UGV: 0.6-0.99, higher when fully visible (`draw` ~ Beta(6, 2))."""
     return 0.6 + 0.39 * draw * np.sqrt(np.clip(vis, 0, 1))
 
 
-def person_walk(cfg, rng, pose_t, camera_yaw):
+def person_walk(cfg: SceneConfig, rng: np.random.Generator, pose_t: np.ndarray,
+                camera_yaw: np.ndarray) -> np.ndarray:
     """(P, 3) x, y, heading of the walking distractor, who has no VICON markers."""
     walker = Walker(rng, cfg, cfg.uav_position[:2], (0.3, 1.1), (1.5, 7.0),
                     cfg.hfov_deg / 2.0, 0.5, 0.3)
     return walker.run(pose_t, camera_yaw)
 
 
-def person_at(pose_t, path, t):
+def person_at(pose_t: np.ndarray, path: np.ndarray,
+              t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Centre (N, 3) and heading (N,) of the person at times `t`."""
     pos = np.column_stack([interp_columns(t, pose_t, path[:, :2]),
                            np.full(len(t), PERSON_SIZE[2] / 2.0)])
@@ -269,7 +285,8 @@ def _add_person(cfg, rng, pose_t, frame_t, camera_yaw, cam_pos, r_wc, detections
         detections[k].append((DISTRACTOR_CLASS, float(scores[k]), tuple(map(float, boxes[k]))))
 
 
-def add_false_positives(cfg, rng, detections):
+def add_false_positives(cfg: SceneConfig, rng: np.random.Generator,
+                        detections: FrameDetections) -> None:
     """Low-score 'ugv' boxes at random places (what a min-score threshold is for)."""
     w, h = cfg.image_size
     hits = np.flatnonzero(rng.random(len(detections)) < cfg.false_positive_rate)

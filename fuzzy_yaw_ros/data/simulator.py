@@ -41,6 +41,7 @@ the same settings give byte-identical bags.
 
 from dataclasses import dataclass, field
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -52,6 +53,9 @@ from .sim_scene import (_add_person, add_false_positives, body_to_optical, detec
                         person_walk, POSE_RATE_HZ, project_boxes, quat_zyx, rot_zyx,
                         true_bearing_deg, uav_hover, UGV_CLASS, ugv_scores, visible_box, Walker)
 from ..errors import SettingsError
+
+if TYPE_CHECKING:
+    from ..core.camera import CameraModel
 
 # What the simulator's users import from here (the scene and the writer live beside it).
 __all__ = ['BODY_FRAME', 'body_to_optical', 'CAMERA_FRAME', 'CAMERA_LINK_FRAME',
@@ -114,7 +118,7 @@ class SimConfig:
         'camera_info': '/camera/camera_info', 'uav_pose': '/vicon/uav/uav',
         'ugv_pose': '/vicon/ugv/ugv'})
 
-    def validate(self):
+    def validate(self) -> 'SimConfig':
         """Raise SettingsError naming the first bad setting."""
         w, h = self.image_size
         checks = (
@@ -151,7 +155,7 @@ class SimConfig:
         return self
 
     @property
-    def camera(self):
+    def camera(self) -> 'CameraModel':
         """Return the calibrated core.camera.CameraModel that the CameraInfo describes."""
         from ..core.camera import CameraModel
         w, h = self.image_size
@@ -159,14 +163,15 @@ class SimConfig:
                            tuple(self.distortion), self.distortion_model, self.camera_pitch_deg)
 
     @property
-    def camera_matrix(self):
+    def camera_matrix(self) -> np.ndarray:
+        """Return the 3x3 intrinsic matrix K (principal point at the image centre)."""
         w, h = self.image_size
         return np.array([[self.focal_px, 0.0, w / 2.0],
                          [0.0, self.focal_px, h / 2.0],
                          [0.0, 0.0, 1.0]])
 
     @property
-    def hfov_deg(self):
+    def hfov_deg(self) -> float:
         """Horizontal field of view of the undistorted lens (equidistant: r = f theta)."""
         half = self.image_size[0] / 2.0 / self.focal_px
         return math.degrees(2.0 * (half if self.distortion_model == 'equidistant'

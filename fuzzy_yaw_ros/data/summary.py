@@ -22,6 +22,7 @@ are data, not fields.
 """
 
 from dataclasses import dataclass, field
+from typing import Any
 
 from .bag.text import lost_text
 from ..core.features import MAX_IMAGE_SIDE
@@ -39,7 +40,7 @@ class StreamSummary:
     first_receive: float | None
     last_receive: float | None
 
-    def as_dict(self):
+    def as_dict(self) -> dict[str, Any]:
         """Return the JSON layout ('type' for msgtype)."""
         return {'topic': self.topic, 'type': self.msgtype, 'messages': self.messages,
                 'first_stamp': self.first_stamp, 'last_stamp': self.last_stamp,
@@ -54,12 +55,12 @@ class CameraPitch:
     deg: float | list   # one pitch, or the distinct pitches of several mounts
     mounts: list = field(default_factory=list)  # data.mount.CameraMount of each camera frame
 
-    def as_dict(self):
+    def as_dict(self) -> dict[str, Any]:
         """Return the JSON layout."""
         return {'source': self.source, 'deg': self.deg,
                 'mounts': [m.as_dict() for m in self.mounts]}
 
-    def text(self):
+    def text(self) -> str:
         """Say it in words: '25 deg from /tf_static (base_link <- camera_optical_frame)'."""
         if self.source == '--camera-pitch':
             return f'{self.deg:g} deg from --camera-pitch'
@@ -96,9 +97,10 @@ class RecordingSummary:
     no_samples_reason: str | None = None  # set when nothing was used
     messages_indexed: bool = True  # messages_expected comes from an index (else: from the reading)
 
-    def as_dict(self):
+    def as_dict(self) -> dict[str, Any]:
         """Return the JSON layout (the last three keys only when they say something)."""
-        d = {'bag': self.bag, 'storage': self.storage, 'compression': self.compression,
+        d: dict[str, Any] = {
+             'bag': self.bag, 'storage': self.storage, 'compression': self.compression,
              'topics': dict(self.topics), 'types': dict(self.types),
              'messages_read': self.messages_read, 'messages_expected': self.messages_expected,
              'detection_frames': self.detection_frames, 'used': self.used,
@@ -129,7 +131,7 @@ class ExtractionSummary:
     dropped: dict           # reason -> detection frames, over all recordings
     config: dict            # the RecordingConfig, JSON-ready
 
-    def as_dict(self):
+    def as_dict(self) -> dict[str, Any]:
         """Return the layout `extract --summary-json` writes."""
         return {'bags': [b.as_dict() for b in self.bags], 'used': self.used,
                 'detection_frames': self.detection_frames, 'dropped': dict(self.dropped),

@@ -25,6 +25,7 @@ from functools import lru_cache
 from pathlib import Path
 
 from rosbags.typesys import get_types_from_msg, get_typestore, Stores
+from rosbags.typesys.store import Typestore
 
 MSG_DIR = Path(__file__).with_name('msg')
 VISION_MSGS = ('Point2D', 'Pose2D', 'BoundingBox2D', 'ObjectHypothesis',
@@ -38,10 +39,10 @@ def vision_msgs_definitions() -> dict[str, str]:
 
 
 @lru_cache(maxsize=None)
-def default_typestore():
+def default_typestore() -> Typestore:
     """Jazzy standard types plus vision_msgs 4.x (cached; do not mutate)."""
     store = get_typestore(Stores.ROS2_JAZZY)
-    types = {}
+    types: dict = {}
     for name, text in vision_msgs_definitions().items():
         types.update(get_types_from_msg(text, name))
     store.register(types)

@@ -19,18 +19,23 @@ core/uncertainty.py holds the method; this module says which rows a model takes 
 features or the camera features) and fits the fold models.
 """
 
+from collections.abc import Callable, Sequence
+from typing import Any
+
 import numpy as np
+from numpy.typing import ArrayLike
 
-from ..core.uncertainty import (calibrate, coverage, out_of_fold_predictions,
-                                std_from_half_width)
+from ..core.uncertainty import (calibrate, ConformalInterval, coverage,
+                                out_of_fold_predictions, std_from_half_width)
 
 
-def interval_inputs(model, inputs):
+def interval_inputs(model: Any, inputs: ArrayLike) -> np.ndarray:
     """Return the (N, 3) rows the interval reads: the model's three box inputs."""
     return np.asarray(inputs, dtype=float)[:, list(model.box_columns)]
 
 
-def fit_interval(make_model, model, inputs, y):
+def fit_interval(make_model: Callable[[], Any], model: Any, inputs: ArrayLike,
+                 y: ArrayLike) -> ConformalInterval:
     """
     Return the ConformalInterval of `model` (fitted on all `inputs`, `y`).
 
@@ -56,7 +61,7 @@ def _train_range(model, X3):
     return np.column_stack([X3.min(axis=0), X3.max(axis=0)])
 
 
-def half_widths(model, inputs):
+def half_widths(model: Any, inputs: ArrayLike) -> np.ndarray | None:
     """Return each row's 90 % half-width (degrees), or None for a model without an interval."""
     interval = getattr(model, 'interval_', None)
     if interval is None:
@@ -64,7 +69,8 @@ def half_widths(model, inputs):
     return interval.half_width(interval_inputs(model, inputs))
 
 
-def interval_metrics(model, inputs, y_true, y_pred):
+def interval_metrics(model: Any, inputs: ArrayLike, y_true: ArrayLike,
+                     y_pred: ArrayLike) -> dict[str, float]:
     """Return evaluate's interval_coverage_90 / interval_width_90_deg entries ({} without)."""
     hw = half_widths(model, inputs)
     if hw is None:
@@ -73,7 +79,7 @@ def interval_metrics(model, inputs, y_true, y_pred):
     return {'interval_coverage_90': cov, 'interval_width_90_deg': width}
 
 
-def interval_text(model, x3, pred):
+def interval_text(model: Any, x3: Sequence[float] | np.ndarray, pred: float) -> str | None:
     """
     Return predict's line: '90% interval +a .. +b deg (std s deg)', or None without one.
 

@@ -14,8 +14,10 @@
 
 """The cameras of one recording: size and intrinsics from CameraInfo, mounts from /tf_static."""
 
+from collections.abc import Iterable
 from dataclasses import replace
 
+from ..bag.records import CameraInfoFields, StaticTransform
 from ..mount import camera_mount, frame_name, MOUNT_NOTE_DEG
 from ..summary import CameraPitch
 from ...core.camera import camera_from_info
@@ -47,7 +49,7 @@ class CameraState:
         self.mount_notes = []
         self.camera_idx = -1
 
-    def camera_info(self, info):
+    def camera_info(self, info: CameraInfoFields) -> None:
         """Take a decoded CameraInfo: the image size and the current camera."""
         if self.size_from_camera_info:
             w, h = info.width, info.height
@@ -61,7 +63,7 @@ class CameraState:
             idx = self._new_camera(info)
         self.camera_idx = idx
 
-    def static_transforms_seen(self, transforms):
+    def static_transforms_seen(self, transforms: Iterable[StaticTransform]) -> None:
         """Keep each child frame's latest static transform (tf2 replaces, never merges)."""
         for tf in transforms:
             self.static_transforms[frame_name(tf.child)] = tf
@@ -91,7 +93,7 @@ class CameraState:
         self._camera_keys[info[1:]] = idx
         return idx
 
-    def mount_pitch(self):
+    def mount_pitch(self) -> None:
         """
         Set each camera's pitch from its /tf_static mount, unless --camera-pitch gave it.
 
@@ -133,7 +135,7 @@ class CameraState:
                                         f'{m.chain[0]!r}; labels use --camera-yaw-offset '
                                         f'{self.camera_yaw_offset_deg:g}')
 
-    def pitch_summary(self):
+    def pitch_summary(self) -> CameraPitch:
         """Return CameraPitch: where the cameras' pitch came from."""
         given = self.config.camera_pitch_deg
         if given is not None:

@@ -47,7 +47,7 @@ class RecordingConfig:
     camera_pitch_deg: float | None = None
     salvage: bool = False
 
-    def validate(self):
+    def validate(self) -> 'RecordingConfig':
         """Raise DataFileError for settings that cannot work."""
         if self.label_mode not in LABEL_MODES:
             raise DataFileError(f'label_mode must be one of {", ".join(LABEL_MODES)}, got '

@@ -16,13 +16,16 @@
 
 from array import array
 from collections import Counter
+from collections.abc import Iterable
 import heapq
 import struct
 
 from .camera_state import CameraState
 from .rows import checked_rows
 from .streams import format_stamp_ns, NS, PoseTopic, Stream
-from ..bag import pose_layout
+from ..bag import Bag, pose_layout
+from ..bag.reader import ProgressBar
+from ..bag.records import Record
 from ..bag.text import one_line
 from ..summary import RecordingSummary
 from ..sync import PoseTrack, yaw_label
@@ -73,7 +76,7 @@ class Extraction:
         self.out_ns = array('q')
         self.out = array('d')  # x1 y1 x2 y2 W H yaw camera-index per sample (rows.ROW)
 
-    def run(self, batches, bar):
+    def run(self, batches: Iterable[list[Record]], bar: ProgressBar | None) -> None:
         """Consume lists of (topic, log_time_ns, rawdata) records in receive order."""
         # Plain tuples in PoseTopic's field order: unpacking a tuple subclass takes
         # CPython's slow path (about 30 ns more per pose message).
@@ -265,7 +268,7 @@ class Extraction:
         self.out_ns.append(stamp)
         self.out.extend((box[0], box[1], box[2], box[3], size[0], size[1], theta, size[2]))
 
-    def finish(self):
+    def finish(self) -> None:
         """Resolve what still waits (the streams have ended), then check and sort the rows."""
         while self.pending:
             stamp, _, box, size = heapq.heappop(self.pending)
@@ -274,7 +277,8 @@ class Extraction:
         self.out = self.out_ns = None
         self.rows, self.stamp_ns, self.features = checked_rows(out, out_ns, self.dropped)
 
-    def summary(self, expected, notes, bag):
+    def summary(self, expected: int, notes: Iterable[str], bag: Bag) -> RecordingSummary:
+        """Return the RecordingSummary of what was read (after finish())."""
         used = len(self.rows)
         streams = [st.summary() for st in self.streams.values()]  # (before _why_none)
         return RecordingSummary(

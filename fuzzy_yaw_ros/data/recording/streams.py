@@ -38,7 +38,8 @@ class Stream:
         self.n = 0
         self.first = self.last = self.first_log = self.last_log = None
 
-    def see(self, stamp, log):
+    def see(self, stamp: int | None, log: int) -> None:
+        """Count one message: its header stamp (None without a header) and receive time."""
         self.n += 1
         if self.first_log is None:
             self.first_log = log
@@ -49,7 +50,8 @@ class Stream:
             if self.last is None or stamp > self.last:
                 self.last = stamp
 
-    def summary(self):
+    def summary(self) -> StreamSummary:
+        """Return what the stream saw (a pose stream's stamps: its track's)."""
         if self.track is not None:  # pose streams keep their stamps in the track
             self.first, self.last = self.track.first, self.track.last_ever
         return StreamSummary(self.topic, self.msgtype, self.n, _seconds(self.first),

@@ -14,7 +14,8 @@
 
 """Which topic of a recording plays which role (detections, poses, CameraInfo, /tf_static)."""
 
-from ..bag import CAMERA_INFO, POSE_STAMPED, TF_MESSAGE, TRANSFORM_STAMPED
+from .config import RecordingConfig
+from ..bag import Bag, CAMERA_INFO, POSE_STAMPED, TF_MESSAGE, TRANSFORM_STAMPED
 from ...detection_types import BY_MSGTYPE, msgtypes_text
 from ...errors import DataFileError
 
@@ -22,10 +23,12 @@ POSE_TYPES = (POSE_STAMPED, TRANSFORM_STAMPED)
 DETECTION_TYPES = tuple(BY_MSGTYPE)  # every type of the registry (detection_types.py)
 
 
-def resolve_topics(bag, config):
+def resolve_topics(bag: Bag, config: RecordingConfig) -> dict[str, tuple[str, str]]:
     """{role: (topic, msgtype)} for this bag or DataFileError listing what it has."""
     topics = {t.name: t for t in bag.topics()}
-    roles, missing, wrong = {}, [], []
+    roles: dict[str, tuple[str, str]] = {}
+    missing: list[str] = []
+    wrong: list[str] = []
     for name in (config.detections_topic, config.roi_topic):
         if name and name in topics:
             if topics[name].msgtype in DETECTION_TYPES:
