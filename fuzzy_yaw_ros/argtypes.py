@@ -24,6 +24,7 @@ cli.main checks with atomic.check_outputs.
 import argparse
 import math
 import shlex
+from typing import Any, Iterable
 
 
 def _number(text, kind=float):
@@ -37,12 +38,12 @@ def _number(text, kind=float):
     return value
 
 
-def finite(text):
+def finite(text: str) -> float:
     """Return any finite float."""
     return _number(text)
 
 
-def positive(text):
+def positive(text: str) -> float:
     """Return a finite float > 0."""
     value = _number(text)
     if not value > 0:
@@ -50,7 +51,7 @@ def positive(text):
     return value
 
 
-def non_negative(text):
+def non_negative(text: str) -> float:
     """Return a finite float >= 0."""
     value = _number(text)
     if not value >= 0:
@@ -58,7 +59,7 @@ def non_negative(text):
     return value
 
 
-def unit_interval(text):
+def unit_interval(text: str) -> float:
     """Return a float in [0, 1] (scores)."""
     value = _number(text)
     if not 0 <= value <= 1:
@@ -66,7 +67,7 @@ def unit_interval(text):
     return value
 
 
-def open_fraction(text):
+def open_fraction(text: str) -> float:
     """Return a float strictly between 0 and 1 (a split's train fraction)."""
     value = _number(text)
     if not 0 < value < 1:
@@ -74,7 +75,7 @@ def open_fraction(text):
     return value
 
 
-def seed(text):
+def seed(text: str) -> int:
     """Return an integer >= 0 (numpy's generators take no negative seeds)."""
     value = _number(text, int)
     if value < 0:
@@ -82,7 +83,7 @@ def seed(text):
     return value
 
 
-def count(text):
+def count(text: str) -> int:
     """Return an integer >= 1."""
     value = _number(text, int)
     if value < 1:
@@ -90,20 +91,22 @@ def count(text):
     return value
 
 
-def paths(inputs, outputs, directories=()):
+def paths(inputs: Iterable[str], outputs: Iterable[str],
+          directories: Iterable[str] = ()) -> dict[str, tuple[str, ...]]:
     """Return set_defaults() keywords naming a command's input and output arguments."""
     return {'input_args': tuple(inputs), 'output_args': tuple(outputs),
             'output_dirs': tuple(directories)}
 
 
-def recorded_command(args, drop=('--out',)):
+def recorded_command(args: argparse.Namespace, drop: Iterable[str] = ('--out',)) -> str:
     """
     Return the command line as given ('fuzzy-yaw fit ...'), for provenance.
 
     Every option that shaped the result is kept (an option rebuilt by hand gets
     forgotten); where the result was written (`drop`) is not part of it.
     """
-    words, skip = [], False
+    words: list[str] = []
+    skip = False
     for word in args.command_line:
         if skip:
             skip = False

@@ -22,16 +22,19 @@ import secrets
 import shutil
 import signal
 import tempfile
+from typing import Any, Collection, IO, Iterator, Mapping
 
 from .errors import FuzzyYawError
 
 _CREATE_FLAGS = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, 'O_CLOEXEC', 0)
 # The (temporary, final) names of the files written inside all_or_none(), if any.
-_PENDING = contextvars.ContextVar('fuzzy_yaw_atomic_pending', default=None)
+_PENDING: contextvars.ContextVar[list[tuple[str, str]] | None] = contextvars.ContextVar(
+    'fuzzy_yaw_atomic_pending', default=None)
 
 
 @contextmanager
-def atomic_open(path, mode='w', encoding='utf-8', newline=None):
+def atomic_open(path: str | os.PathLike, mode: str = 'w', encoding: str = 'utf-8',
+                newline: str | None = None) -> Iterator[IO[Any]]:
     """
     Open a temporary file next to `path`.
 
@@ -57,7 +60,8 @@ def atomic_open(path, mode='w', encoding='utf-8', newline=None):
                 raise
             raise OSError(exc.errno, exc.strerror, path) from None
         os.fchmod(fd, _final_mode(path))
-        kwargs = {} if 'b' in mode else {'encoding': encoding, 'newline': newline}
+        kwargs: dict[str, Any] = {} if 'b' in mode else {'encoding': encoding,
+                                                         'newline': newline}
         with os.fdopen(fd, mode, **kwargs) as handle:
             yield handle
             handle.flush()
@@ -78,7 +82,7 @@ def atomic_open(path, mode='w', encoding='utf-8', newline=None):
 
 
 @contextmanager
-def all_or_none():
+def all_or_none() -> Iterator[None]:
     """
     Write every output of a command, or none of them.
 
@@ -88,7 +92,7 @@ def all_or_none():
     so that an interruption cannot fall between two renames. An exception in
     the block removes all of them and leaves every output untouched.
     """
-    pending = []
+    pending: list[tuple[str, str]] = []
     token = _PENDING.set(pending)
     try:
         yield
@@ -142,7 +146,8 @@ def _inside(inner, outer):
     return os.path.realpath(inner).startswith(os.path.realpath(outer).rstrip(os.sep) + os.sep)
 
 
-def check_outputs(outputs, inputs, directories=()):
+def check_outputs(outputs: Mapping[str, Any], inputs: Mapping[str, Any],
+                  directories: Collection[str] = ()) -> None:
     """
     Refuse, before any input is read, outputs that cannot work.
 
@@ -153,7 +158,7 @@ def check_outputs(outputs, inputs, directories=()):
     an existing parent directory and must not be a directory itself. Raises
     FuzzyYawError with one line naming the arguments.
     """
-    seen = []
+    seen: list[tuple[str, str]] = []
     for name, value in outputs.items():
         for out in _paths(value):
             parent = os.path.dirname(os.path.abspath(out))
@@ -192,7 +197,7 @@ def _fsync_directory(directory):
         os.close(fd)
 
 
-def umask_mode(directory=False):
+def umask_mode(directory: bool = False) -> int:
     """Return the mode open()/mkdir() would give a new entry (mkstemp/mkdtemp give 0600/0700)."""
     umask = os.umask(0)
     os.umask(umask)
@@ -207,7 +212,7 @@ def _final_mode(path):
         return umask_mode()
 
 
-def replace_directory(new, out):
+def replace_directory(new: str | os.PathLike, out: str | os.PathLike) -> None:
     """
     Move the finished directory `new` to `out` (same file system) in two renames.
 
@@ -232,14 +237,14 @@ def replace_directory(new, out):
         shutil.rmtree(old, ignore_errors=True)
 
 
-def atomic_write_text(path, text):
+def atomic_write_text(path: str | os.PathLike, text: str) -> None:
     """Write `text` to `path` atomically."""
     with atomic_open(path, 'w') as handle:
         handle.write(text)
 
 
 @contextmanager
-def staged_directory(out):
+def staged_directory(out: str | os.PathLike) -> Iterator[str]:
     """
     Yield a hidden directory beside `out`; on success it replaces `out` whole.
 

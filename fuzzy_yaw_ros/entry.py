@@ -25,30 +25,31 @@ module imports nothing heavy itself.
 
 import importlib
 import signal
+from typing import Any
 
 from .allocator import keep_chunk_buffers
 
 HELD = frozenset({signal.SIGINT, signal.SIGTERM})
 
 
-def run_held(module, function='main'):
+def run_held(module: str, function: str = 'main') -> Any:
     """Import `module` with SIGINT/SIGTERM held, then call its `function(release_signals=mask)`."""
     held = signal.pthread_sigmask(signal.SIG_BLOCK, HELD)
     target = getattr(importlib.import_module(module), function)
     return target(release_signals=held)
 
 
-def fuzzy_yaw():
+def fuzzy_yaw() -> Any:
     """Run the `fuzzy-yaw` command line (recordings are read with chunk buffers kept)."""
     keep_chunk_buffers()
     return run_held('fuzzy_yaw_ros.cli')
 
 
-def yaw_node():
+def yaw_node() -> Any:
     """Run the live node (`ros2 run fuzzy_yaw_ros yaw_node`, or `yaw_node` in the venv)."""
     return run_held('fuzzy_yaw_ros.ros.yaw_node')
 
 
-def yaw_lifecycle_node():
+def yaw_lifecycle_node() -> Any:
     """Run the managed (lifecycle) node."""
     return run_held('fuzzy_yaw_ros.ros.yaw_lifecycle_node')

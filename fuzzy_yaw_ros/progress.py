@@ -23,9 +23,10 @@ use StepBar, which names the running step beside the bar.
 """
 
 import sys
+from typing import Any, Callable
 
 
-def terminal_progress():
+def terminal_progress() -> Callable[..., Any] | None:
     """Return a tqdm factory when stderr is a terminal, else None (quiet in pipes and CI)."""
     if not sys.stderr.isatty():
         return None
@@ -49,17 +50,17 @@ class StepBar:
         self._done = 0
 
     @property
-    def shown(self):
+    def shown(self) -> bool:
         """Tell whether a bar is drawn."""
         return self._bar is not None
 
-    def step(self, label, n=1):
+    def step(self, label: str, n: int = 1) -> None:
         """Count `n` steps done, the last of them named `label`."""
         if self._bar is not None:
             self._bar.set_postfix_str(label)
             self._bar.update(n)
 
-    def segment(self, label, length):
+    def segment(self, label: str, length: float) -> Callable[[float], None] | None:
         """
         Start the next `length` units of the total, named `label`.
 
@@ -72,12 +73,12 @@ class StepBar:
         base = self._done
         self._done += length
 
-        def report(position):
+        def report(position: float) -> None:
             self._bar.n = round(base + position)
             self._bar.refresh()
         return report
 
-    def close(self):
+    def close(self) -> None:
         """Close the bar (it leaves no line behind)."""
         if self._bar is not None:
             self._bar.close()

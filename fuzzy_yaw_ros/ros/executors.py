@@ -26,12 +26,14 @@ it or rclpy's stock executor (EXECUTORS; docs/performance.md).
 """
 
 import contextlib
-
+from typing import Any, cast, ContextManager
 
 from rclpy.exceptions import InvalidHandle
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.context import Context
 from rclpy.guard_condition import GuardCondition
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+from rclpy.node import Node
 from rclpy.subscription import Subscription
 
 from ..live.settings import EXECUTOR_CHOICES
@@ -42,36 +44,36 @@ MAX_WAIT_NS = 100_000_000  # ns: how long a wait may last with no timer due (Ctr
 class DrainExecutor:
     """Subscriptions drained per wake-up; everything else to a stock executor."""
 
-    def __init__(self, context=None):
+    def __init__(self, context: Context | None = None) -> None:
         self._stock = SingleThreadedExecutor(context=context)
         self._context = self._stock.context
-        self._nodes = []
+        self._nodes: list[Node] = []
         # In every wait: never an empty wait set, and shutdown() wakes the wait.
         self._wake = GuardCondition(None, None, context=self._context)
 
     @property
-    def context(self):
+    def context(self) -> Context:
         """Return the rclpy context the executor runs in."""
         return self._context
 
-    def add_node(self, node):
+    def add_node(self, node: Node) -> bool:
         """Serve `node` (its subscriptions here, the rest through the stock executor)."""
         self._stock.add_node(node)
         self._nodes.append(node)
         return True
 
-    def remove_node(self, node):
+    def remove_node(self, node: Node) -> None:
         """Stop serving `node`."""
         self._stock.remove_node(node)
         self._nodes.remove(node)
 
-    def shutdown(self, timeout_sec=None):
+    def shutdown(self, timeout_sec: float | None = None) -> bool:
         """Wake a wait in progress and stop the stock executor (idempotent)."""
         with contextlib.suppress(InvalidHandle):
             self._wake.trigger()
         return self._stock.shutdown(timeout_sec)
 
-    def spin(self):
+    def spin(self) -> None:
         """Serve the nodes until the context is shut down (Ctrl-C), then shut down."""
         try:
             while self._context.ok():
@@ -88,7 +90,7 @@ class DrainExecutor:
         due = [d for d in due if d is not None]
         return max(0, min(due + [MAX_WAIT_NS]))
 
-    def spin_once(self, timeout_sec=None):
+    def spin_once(self, timeout_sec: float | None = None) -> None:
         """Wait once; take and handle every ready message; run timers that are due."""
         subs = [s for n in self._nodes for s in n.subscriptions]
         timeout = self._timeout_ns() if timeout_sec is None else int(timeout_sec * 1e9)
@@ -96,7 +98,7 @@ class DrainExecutor:
             for s in subs:
                 stack.enter_context(s.handle)
             stack.enter_context(self._wake.handle)
-            stack.enter_context(self._context.handle)
+            stack.enter_context(cast(ContextManager[Any], self._context.handle))
             wait_set = _rclpy.WaitSet(len(subs), 1, 0, 0, 0, 0, self._context.handle)
             wait_set.clear_entities()
             for s in subs:
@@ -131,7 +133,7 @@ def _drain(sub):
 EXECUTORS = {'drain': DrainExecutor, 'single': SingleThreadedExecutor}
 
 
-def make_executor(node):
+def make_executor(node: Node) -> Any:
     """Return the executor `node`'s `executor` parameter names (the default without one)."""
     name = node.get_parameter('executor').value if node.has_parameter('executor') else None
     return EXECUTORS[name or EXECUTOR_CHOICES[0]](context=node.context)

@@ -64,7 +64,7 @@ class PredictionIO:
         self._ref.source = 'detections'
         self._subs = []
 
-    def activate(self, qos=qos_profile_sensor_data):
+    def activate(self, qos: QoSProfile = qos_profile_sensor_data) -> None:
         """Subscribe to the gyro sources."""
         node, guard, p = self.node, self.guard, self.pipeline.predictor
         self._subs = [
@@ -74,19 +74,19 @@ class PredictionIO:
                 lambda m: p.gyro('odom', _ns(m.header.stamp), m.twist.twist.angular.z)), qos),
         ]
 
-    def deactivate(self):
+    def deactivate(self) -> None:
         """Unsubscribe from the gyro sources."""
         for sub in self._subs:
             self.node.destroy_subscription(sub)
         self._subs = []
 
-    def destroy(self):
+    def destroy(self) -> None:
         """Destroy every endpoint."""
         self.deactivate()
         for pub in (self._cmd_pub, self._ref_pub):
             self.node.destroy_publisher(pub)
 
-    def published(self):
+    def published(self) -> Header:
         """
         Return the header of a correction about to be published: stamp = the publish time.
 
@@ -103,7 +103,7 @@ class PredictionIO:
         self.command()
         return h
 
-    def command(self):
+    def command(self) -> None:
         """Publish the yaw-rate command of the last output, if it has one."""
         out = self.pipeline.last_output
         if out is None or out.command is None:

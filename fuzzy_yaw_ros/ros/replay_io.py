@@ -28,7 +28,7 @@ import subprocess
 import sys
 import threading
 import time
-from typing import Optional
+from typing import Any, Callable, Optional, Sequence
 
 from ..msgtypes import message_class, quaternion_yaw, YAW_STAMPED
 from ..node_interface import CAPTURE_STAMP_TOPIC
@@ -36,7 +36,7 @@ from ..node_interface import CAPTURE_STAMP_TOPIC
 NS = 1_000_000_000
 
 
-def stamp_ns(header):
+def stamp_ns(header: Any) -> int:
     """Return a std_msgs Header's stamp in integer nanoseconds."""
     return header.stamp.sec * NS + header.stamp.nanosec
 
@@ -48,7 +48,7 @@ STAMPED_VALUE = {
 }
 
 
-def stamped_output():
+def stamped_output() -> tuple[type, Callable[[Any], float]]:
     """Return (class, yaw of a message) of the node's stamped output."""
     return message_class(YAW_STAMPED), STAMPED_VALUE[YAW_STAMPED]
 
@@ -63,20 +63,21 @@ class OutputMatcher:
     `unexpected` holds the stamps of outputs that belong to no planned frame.
     """
 
-    def __init__(self, keys):
-        self._waiting = collections.defaultdict(collections.deque)
+    def __init__(self, keys: Sequence[int]) -> None:
+        self._waiting: collections.defaultdict[int, collections.deque[int]] = \
+            collections.defaultdict(collections.deque)
         for k, key in enumerate(keys):
             self._waiting[key].append(k)
         self.n_frames = len(keys)
-        self.values = {}      # frame index -> published value
-        self.unexpected = []  # output stamps without a frame
+        self.values: dict[int, float] = {}      # frame index -> published value
+        self.unexpected: list[int] = []  # output stamps without a frame
 
-    def frame_of(self, stamp, value):
+    def frame_of(self, stamp: int, value: float) -> int | None:
         """Return the frame index an output with this stamp answers (None: no frame)."""
         queue = self._waiting.get(stamp)
         return queue.popleft() if queue else None
 
-    def add(self, stamp, value):
+    def add(self, stamp: int, value: float) -> int | None:
         """File one output; return its frame index, or None if it answers no planned frame."""
         k = self.frame_of(stamp, value)
         if k is None:
@@ -85,7 +86,7 @@ class OutputMatcher:
             self.values[k] = value
         return k
 
-    def missing(self):
+    def missing(self) -> list[int]:
         """Return the indices of the frames without an output, in order."""
         return [k for k in range(self.n_frames) if k not in self.values]
 
@@ -101,17 +102,18 @@ class ArrivalMatcher(OutputMatcher):
     answer) went out, on the system clock the node stamps with.
     """
 
-    def __init__(self, n_frames):
+    def __init__(self, n_frames: int) -> None:
         super().__init__([])
         self.n_frames = n_frames
-        self._times, self._frames = [], []
+        self._times: list[int] = []
+        self._frames: list[int | None] = []
 
-    def sent(self, k, t_ns):
+    def sent(self, k: int | None, t_ns: int) -> None:
         """Record that frame k (or an unanswered message, None) was published at t_ns."""
         self._times.append(t_ns)
         self._frames.append(k)
 
-    def frame_of(self, stamp, value):
+    def frame_of(self, stamp: int, value: float) -> int | None:
         """Return the frame sent last at or before `stamp`, unless it is answered already."""
         i = bisect.bisect_right(self._times, stamp) - 1
         k = self._frames[i] if i >= 0 else None
@@ -171,7 +173,7 @@ def time_ns(t) -> int:
     return t.sec * NS + t.nanosec
 
 
-def spin_until(executor, condition, timeout):
+def spin_until(executor: Any, condition: Callable[[], bool], timeout: float) -> bool:
     """Spin `executor` until condition() holds (True) or `timeout` seconds pass (False)."""
     deadline = time.monotonic() + timeout
     while not condition():
@@ -182,7 +184,8 @@ def spin_until(executor, condition, timeout):
     return True
 
 
-def start_node(ns, model_path, node_params, ctx, in_process=False):
+def start_node(ns: str, model_path: Any, node_params: dict[str, Any], ctx: Any,
+               in_process: bool = False) -> tuple[Any, ...]:
     """Start yaw_node in namespace `ns`: a child process, or a thread in `ctx`; a handle."""
     params = {'model_path': str(model_path), **node_params}
     if in_process:
@@ -219,12 +222,12 @@ def _param_text(v):
     return repr(v)
 
 
-def node_exited(handle):
+def node_exited(handle: tuple[Any, ...]) -> bool:
     """Return whether a child-process node has exited."""
     return handle[0] == 'process' and handle[1].poll() is not None
 
 
-def stop_node(handle):
+def stop_node(handle: tuple[Any, ...]) -> str:
     """Stop the node of start_node; return a child process's stderr ('' for a thread)."""
     if handle[0] == 'thread':
         _, node, executor, thread = handle
