@@ -25,7 +25,7 @@ from .storage import batched, inflated, RosbagsStorage
 class McapStorage(RosbagsStorage):
     """MCAP files rosbags opened (split bags: one file after the other)."""
 
-    kind = 'mcap'
+    storage_id = 'mcap'
 
     def first_message(self) -> bytes | None:
         """Return the first message's bytes, or None."""

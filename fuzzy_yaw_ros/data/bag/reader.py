@@ -52,7 +52,7 @@ from ..typestore import default_typestore
 from ...errors import BagReadError, DataFileError
 
 
-# One backend per storage format (storage.Storage), by the kind rosbags opened.
+# One backend per storage format (storage.Storage), by the storage_id rosbags opened.
 STORAGES = {'mcap': McapStorage, 'sqlite3': Sqlite3Storage}
 
 
@@ -127,8 +127,8 @@ class Bag:
         reader = None
         try:
             reader = rosbags.open_reader(self.path)
-            kind = rosbags.storage_kind(reader)
-            self.backend = STORAGES[kind](self.path, reader, self.max_message_bytes, self.notes)
+            storage_id = rosbags.storage_id(reader)
+            self.backend = STORAGES[storage_id](self.path, reader, self.max_message_bytes, self.notes)
         except Exception as exc:  # rosbags raises many kinds for damaged files
             if reader is not None:
                 try:
@@ -221,7 +221,7 @@ class Bag:
     @property
     def storage(self) -> str:
         """'mcap' or 'sqlite3'."""
-        return self.backend.kind
+        return self.backend.storage_id
 
     @property
     def file_count(self) -> int:

@@ -69,7 +69,7 @@ class SalvageSource:
         if not files:
             raise DataFileError(f'{name}: {problem}; nothing to salvage (no storage files)')
         self.files = files
-        self.kind = 'mcap' if files[0].suffix == '.mcap' else 'sqlite3'
+        self.storage_id = 'mcap' if files[0].suffix == '.mcap' else 'sqlite3'
         self.notes = []
         mode = (meta.get('compression_mode') or '').lower()
         self.unzip = mode == 'message'
@@ -78,7 +78,7 @@ class SalvageSource:
             raise DataFileError(f'{name}: {problem}; cannot salvage a FILE-compressed bag')
         self._topics = {}  # name -> [msgtype, count]
         self._encodings = {}  # name -> 'message encoding/schema encoding' (MCAP)
-        if self.kind == 'mcap':
+        if self.storage_id == 'mcap':
             for f in files:
                 for topic, _, _ in scan_mcap(f, None, on_schema=self._schema, stop_on_error=True,
                                              errors=[], max_message_bytes=max_message_bytes):
@@ -163,7 +163,7 @@ class SalvageSource:
         """Yield a RawMessage per message of those topics, up to the damage."""
         want = set(topics)
         types = {k: v[0] for k, v in self._topics.items()}
-        if self.kind == 'mcap':
+        if self.storage_id == 'mcap':
             for f in self.files:
                 for topic, t, raw in scan_mcap(f, want, stop_on_error=True, errors=self.errors,
                                                max_message_bytes=self.max_message_bytes):

@@ -24,7 +24,7 @@ from .storage import RosbagsStorage
 class Sqlite3Storage(RosbagsStorage):
     """sqlite3 files rosbags opened (split bags: one file after the other)."""
 
-    kind = 'sqlite3'
+    storage_id = 'sqlite3'
 
     def first_message(self) -> bytes | None:
         """Return the first message's bytes, or None."""

@@ -40,7 +40,7 @@ T = TypeVar('T')
 class Storage(Protocol):
     """One recording's storage files, as the reader (reader.Bag) uses them."""
 
-    kind: str          # 'mcap' or 'sqlite3'
+    storage_id: str    # 'mcap' or 'sqlite3' (rosbag2's storage_identifier)
     salvaged: bool     # read past damage (salvage.py), record by record
     indexed: bool      # topic counts come from an index (else: what could be read)
     notes: list[str]   # what the backend did that the user should know
@@ -69,7 +69,7 @@ class Storage(Protocol):
 class RosbagsStorage:
     """A storage rosbags opened: its index gives topics, counts and definitions."""
 
-    kind = 'mcap'
+    storage_id = 'mcap'
     salvaged = False
     indexed = True
 
