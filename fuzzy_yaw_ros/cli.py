@@ -28,6 +28,7 @@ import os
 import signal
 import sys
 import threading
+from typing import Any, Sequence
 
 import numpy as np
 
@@ -103,7 +104,7 @@ def _camera_samples(samples, what):
     return samples, inputs, dropped
 
 
-def cmd_fit(args):
+def cmd_fit(args: Any) -> None:
     samples = load_samples(args)
     inputs = dropped = None
     if args.features == 'camera' and args.model == 'sugeno':
@@ -176,7 +177,7 @@ def _check_label_mode(args, model):
             'data as the model was')
 
 
-def cmd_evaluate(args):
+def cmd_evaluate(args: Any) -> None:
     model = load_model(args.model)
     _check_label_mode(args, model)
     samples = load_samples(args)
@@ -272,7 +273,7 @@ def _one_input(args, model):
     return tuple(float(v) for v in x), MODEL_INPUTS
 
 
-def cmd_predict(args):
+def cmd_predict(args: Any) -> None:
     model = load_model(args.model)
     x, names = _one_input(args, model)
     if model.label_mode != conventions.RELATIVE:  # stdout stays one number
@@ -289,7 +290,7 @@ def cmd_predict(args):
     print(repr(pred))
 
 
-def cmd_explain(args):
+def cmd_explain(args: Any) -> None:
     model = load_model(args.model)
     box_lines = []
     if args.box:   # the box first: a bad --box is one line, with nothing printed before it
@@ -354,11 +355,11 @@ def _check_paths(args):
 class OneLineParser(argparse.ArgumentParser):
     """Usage errors in one line (`fuzzy-yaw split: error: ...`), exit status 2."""
 
-    def error(self, message):
+    def error(self, message: str) -> Any:
         self.exit(2, f'{self.prog}: error: {message} (see {self.prog} --help)\n')
 
 
-def build_parser():
+def build_parser() -> OneLineParser:
     parser = OneLineParser(
         prog='fuzzy-yaw', description='Fit, evaluate and explain fuzzy yaw models '
         f'(Mamdani and Takagi-Sugeno) from bounding boxes. Convention: {CONVENTION}.')
@@ -447,7 +448,7 @@ class _SigtermRaises:
         self.pending = True
 
 
-def main(argv=None, release_signals=None):
+def main(argv: Sequence[str] | None = None, release_signals: Any = None) -> int:
     """
     Run one command.
 

@@ -30,7 +30,7 @@ conversion) here, and optionally a fast decoder in data/bag/decoders.py.
 """
 
 import functools
-from typing import Callable, NamedTuple
+from typing import Any, Callable, NamedTuple
 
 from .core.selection import Candidate
 from .msgtypes import DETECTION_ARRAY, ROI, YOLO_ARRAY
@@ -43,7 +43,7 @@ ROI_TOPIC = 'detections/roi'
 _candidate = functools.partial(tuple.__new__, Candidate)
 
 
-def candidates_from_detections(msg) -> list[Candidate]:
+def candidates_from_detections(msg: Any) -> list[Candidate]:
     """
     Make the candidates of a vision_msgs 4.x Detection2DArray message object.
 
@@ -65,7 +65,7 @@ def candidates_from_detections(msg) -> list[Candidate]:
     return out
 
 
-def candidates_from_yolo(msg) -> list[Candidate]:
+def candidates_from_yolo(msg: Any) -> list[Candidate]:
     """
     Make the candidates of a yolo_ros yolo_msgs DetectionArray message object.
 

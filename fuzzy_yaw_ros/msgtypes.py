@@ -21,6 +21,7 @@ can use it without loading the bag reader.
 """
 
 import math
+from typing import Any
 
 POSE_STAMPED = 'geometry_msgs/msg/PoseStamped'
 TRANSFORM_STAMPED = 'geometry_msgs/msg/TransformStamped'
@@ -52,7 +53,7 @@ def package_and_name(msgtype: str) -> tuple[str, str]:
     return package, name
 
 
-def message_class(msgtype):
+def message_class(msgtype: str) -> Any:
     """Import the rclpy class of `msgtype` ('pkg/msg/Name'); None if its package is absent."""
     import importlib
     package, name = package_and_name(msgtype)

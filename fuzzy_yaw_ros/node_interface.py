@@ -25,7 +25,7 @@ when they drift. After changing a setting or an endpoint, regenerate them:
 from pathlib import Path
 import sys
 import textwrap
-from typing import NamedTuple
+from typing import Any, NamedTuple, Sequence
 
 import yaml
 
@@ -188,7 +188,7 @@ def with_tables(text: str) -> str:
     return text
 
 
-def main(argv=None) -> int:
+def main(argv: Sequence[Any] | None = None) -> int:
     """Check (no arguments) or rewrite (--write) the generated files; 1 when one is stale."""
     argv = sys.argv[1:] if argv is None else list(argv)
     if argv not in ([], ['--write']):

@@ -44,12 +44,12 @@ TARGET_CENTRE_HEIGHT_M = 0.125
 MIN_DOWN = 1e-3          # a centre ray flatter than this meets the plane too far away
 
 
-def unknown_platform(n):
+def unknown_platform(n: int) -> np.ndarray:
     """Return (n, 6) NaN: no platform known (today's CSVs)."""
     return np.full((n, len(PLATFORM_COLUMNS)), np.nan)
 
 
-def airframe_rotation(roll_deg, pitch_deg):
+def airframe_rotation(roll_deg: np.ndarray, pitch_deg: np.ndarray) -> np.ndarray:
     """(N, 3, 3) R = Ry(pitch) Rx(roll): body -> heading-level frame (NaN angles are 0)."""
     r = np.radians(np.nan_to_num(np.asarray(roll_deg, dtype=float), nan=0.0))
     p = np.radians(np.nan_to_num(np.asarray(pitch_deg, dtype=float), nan=0.0))
@@ -66,7 +66,8 @@ def airframe_rotation(roll_deg, pitch_deg):
     return out
 
 
-def level_rays(xy, mount_pitch_deg, platform=None, points_per_row=1):
+def level_rays(xy: np.ndarray, mount_pitch_deg: float, platform: np.ndarray | None = None,
+               points_per_row: int = 1) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """
     Return (forward, right, down) components (N,) of normalised optical rays `xy` (N, 2).
 
@@ -87,7 +88,8 @@ def level_rays(xy, mount_pitch_deg, platform=None, points_per_row=1):
     return v[:, 0], -v[:, 1], -v[:, 2]
 
 
-def lever_arm_bearing_deg(forward, right, down, platform):
+def lever_arm_bearing_deg(forward: np.ndarray, right: np.ndarray, down: np.ndarray,
+                          platform: np.ndarray) -> np.ndarray:
     """
     Return the bearing (degrees, positive right) of each centre ray from the body origin.
 

@@ -24,6 +24,7 @@ names what looks wrong. numpy only (OpenCV for a lens with distortion, as core.c
 
 from dataclasses import replace
 import math
+from typing import Any
 
 import numpy as np
 
@@ -95,7 +96,8 @@ def fit_calibration(boxes, labels, camera, platform=None):
     return out
 
 
-def check_calibration(fit, given):
+def check_calibration(fit: dict[str, Any],
+                      given: dict[str, float]) -> list[tuple[str, float, float, float, str]]:
     """
     Return [(name, given, best, std error, verdict)]: verdict 'ok' or what looks wrong.
 

@@ -34,6 +34,8 @@ make it transfer to cameras it was not fitted on:
   cut the target is a property of that camera.
 """
 
+from typing import Any
+
 import numpy as np
 
 from .camera import AT_BORDER, BORDER_FRACTION, CAMERA_INPUT_COLUMNS, CAMERA_INPUTS
@@ -84,7 +86,7 @@ def fit_residual_sugeno(X, residual, ridge):
     return model
 
 
-def set_clamp_range(model, range_):
+def set_clamp_range(model: Any, range_: Any) -> SugenoYaw:
     """Give a residual SugenoYaw its (3, 2) clamp box (min, max per input)."""
     model.range_ = np.asarray(range_, dtype=float).reshape(3, 2)
     model._range_py = [tuple(float(v) for v in row) for row in model.range_]
@@ -111,7 +113,7 @@ class CameraSugenoYaw(YawModel):
     border_: SugenoYaw | None
     n_border_: int
 
-    def fit(self, F, y):
+    def fit(self, F: np.ndarray, y: np.ndarray) -> 'CameraSugenoYaw':
         F = np.asarray(F, dtype=float)
         X = F[:, CAMERA_INPUT_COLUMNS]
         X, y = validate_training_set(X, y)
@@ -133,7 +135,7 @@ class CameraSugenoYaw(YawModel):
     def _clamp(X, part):
         return np.clip(X, part.range_[:, 0], part.range_[:, 1])
 
-    def residual(self, F, own_camera=True):
+    def residual(self, F: np.ndarray, own_camera: bool = True) -> np.ndarray:
         """Return the learned correction (degrees) added to each row's pinhole bearing."""
         F = np.asarray(F, dtype=float).reshape(-1, 5)
         X = F[:, CAMERA_INPUT_COLUMNS]
@@ -146,7 +148,7 @@ class CameraSugenoYaw(YawModel):
                 r[border] = 0.0
         return r
 
-    def predict(self, F, own_camera=True):
+    def predict(self, F: np.ndarray, own_camera: bool = True) -> np.ndarray:
         """
         Yaw (degrees, positive right) for camera-feature rows.
 
@@ -156,7 +158,8 @@ class CameraSugenoYaw(YawModel):
         F = np.asarray(F, dtype=float).reshape(-1, 5)
         return F[:, 0] + self.residual(F, own_camera)
 
-    def predict_one(self, bearing, area, aspect_ratio, at_border=0.0, own_camera=True):
+    def predict_one(self, bearing: float, area: float, aspect_ratio: float, at_border: float = 0.0,
+                    own_camera: bool = True) -> float:
         """One box in plain Python: the live node's path (clamps unrolled: every message)."""
         (b_lo, b_hi), (a_lo, a_hi), (r_lo, r_hi) = self.interior_._range_py
         r = self.interior_.predict_one(min(max(bearing, b_lo), b_hi), min(max(area, a_lo), a_hi),
@@ -171,11 +174,11 @@ class CameraSugenoYaw(YawModel):
                                               min(max(aspect_ratio, r_lo), r_hi))
         return bearing + r
 
-    def training_box(self):
+    def training_box(self) -> np.ndarray:
         """(3, 2) array of (q05, q95) per input: the range the model was fit on."""
         return self.interior_.training_box()
 
-    def parts(self):
+    def parts(self) -> list[tuple[str, SugenoYaw]]:
         """(name, SugenoYaw) of the residual models, for files and explain."""
         out = [('interior', self.interior_)]
         if self.border_ is not None:
@@ -190,7 +193,7 @@ class CameraSugenoYaw(YawModel):
         """Return the model file's 'camera_sugeno' block: each residual part."""
         return {name: _residual_dict(part) for name, part in self.parts()}
 
-    def read_block(self, r, data) -> None:
+    def read_block(self, r: Any, data: dict[str, Any]) -> None:
         """Set the learned state from the model file's 'camera_sugeno' block (r: FieldReader)."""
         parts = r.get(data, 'camera_sugeno', 'dict')
         for name in parts:
@@ -201,7 +204,7 @@ class CameraSugenoYaw(YawModel):
                         else None)
         self.n_border_ = self.border_.n_train_ if self.border_ is not None else 0
 
-    def rules_text(self):
+    def rules_text(self) -> list[str]:
         """Return the 27 rules of each residual part in words and numbers."""
         lines = ['yaw = bearing + residual; residual rules (inputs clamped to the training '
                  'range):']
@@ -216,7 +219,7 @@ class CameraSugenoYaw(YawModel):
                              f'{q:+.6g}*area {s:+.6g}*aspect_ratio {t:+.6g}')
         return lines
 
-    def membership_text(self):
+    def membership_text(self) -> list[str]:
         """Return the breakpoints and clamp range of each residual part."""
         lines = []
         for name, part in self.parts():

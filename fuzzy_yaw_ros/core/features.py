@@ -53,7 +53,7 @@ MAX_ABS_LABEL_DEG = 180.0
 MAX_IMAGE_SIDE = 65535
 
 
-def valid_image_size(width, height):
+def valid_image_size(width: float, height: float) -> bool:
     """Tell whether (width, height) in pixels is usable: 0 < each side <= MAX_IMAGE_SIDE."""
     return 0 < width <= MAX_IMAGE_SIDE and 0 < height <= MAX_IMAGE_SIDE
 

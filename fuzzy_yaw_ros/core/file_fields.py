@@ -14,7 +14,7 @@
 
 """Typed, path-naming access to the fields of a model file, and the rule-table checks."""
 
-from typing import NoReturn
+from typing import Any, NoReturn, Sequence
 
 from .features import MODEL_INPUTS
 from .rules import antecedent_names, N_RULES
@@ -32,11 +32,11 @@ class FieldReader:
     def __init__(self, source):
         self.source = source
 
-    def fail(self, path, what) -> NoReturn:
+    def fail(self, path: str, what: str) -> NoReturn:
         """Raise ModelFileError naming the file and the field path."""
         raise ModelFileError(f"{self.source}: field '{path}': {what}")
 
-    def get(self, d, path, kind, base=None):
+    def get(self, d: dict[str, Any], path: str, kind: str, base: str | None = None) -> Any:
         """d[path] checked as `kind`; `base` is d's own path, for the messages."""
         obj = d
         walked = [base] if base else []
@@ -49,7 +49,7 @@ class FieldReader:
             obj = obj[key]
         return self.check(obj, '.'.join(walked), kind)
 
-    def check(self, value, path, kind):
+    def check(self, value: Any, path: str, kind: str) -> Any:
         """Return `value` checked as `kind` ('number', 'int', 'str', 'dict', 'list')."""
         if kind == 'number':
             if isinstance(value, bool) or not isinstance(value, (int, float)) \
@@ -76,12 +76,13 @@ class FieldReader:
         raise AssertionError(kind)
 
 
-def rule_head(i, inputs=MODEL_INPUTS):
+def rule_head(i: int, inputs: tuple[str, str, str] = MODEL_INPUTS) -> dict[str, Any]:
     """Return the number and antecedent of rule i, as a model file lists them."""
     return {'rule': i + 1, 'antecedent': dict(zip(inputs, antecedent_names(i)))}
 
 
-def check_rules(r, rules, base, inputs=MODEL_INPUTS):
+def check_rules(r: FieldReader, rules: Sequence[dict[str, Any]], base: str,
+                inputs: tuple[str, str, str] = MODEL_INPUTS) -> Any:
     """Return the 27 rules of a file's list at `base`, checked for table order and antecedents."""
     if len(rules) != N_RULES:
         r.fail(base, f'expected {N_RULES} rules, got {len(rules)}')

@@ -34,7 +34,7 @@ is the same sum regrouped (equal to the grid sum to about 1e-12 degrees).
 """
 
 import bisect
-from typing import Self
+from typing import Any, Self
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -147,7 +147,7 @@ class MamdaniYaw(YawModel):
                       for i in range(N_RULES)],
         }
 
-    def read_block(self, r, data) -> None:
+    def read_block(self, r: Any, data: dict[str, Any]) -> None:
         """Set the learned state from the model file's 'mamdani' block (r: FieldReader)."""
         norm = np.empty((3, 2))
         for j, name in enumerate(MODEL_INPUTS):

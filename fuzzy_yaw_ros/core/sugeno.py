@@ -22,7 +22,7 @@ z_i = p_i c_x + q_i a + s_i r + t_i, the 108 coefficients by least squares
 design is rank-deficient, docs/conventions.md, numerical choices).
 """
 
-from typing import Self
+from typing import Any, Self
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -82,7 +82,7 @@ class SugenoYaw(YawModel):
         return {'breakpoints': breakpoints_dict(self.breakpoints_, MODEL_INPUTS),
                 'rank': int(self.rank_), 'rules': rules_dict(self.coef_, MODEL_INPUTS)}
 
-    def read_block(self, r, data) -> None:
+    def read_block(self, r: Any, data: dict[str, Any]) -> None:
         """Set the learned state from the model file's 'sugeno' block (r: FieldReader)."""
         self.breakpoints_, self.rank_, self.coef_ = read_sugeno_block(r, data, 'sugeno',
                                                                       MODEL_INPUTS)
@@ -167,19 +167,21 @@ class SugenoYaw(YawModel):
         return lines
 
 
-def breakpoints_dict(breakpoints, inputs):
+def breakpoints_dict(breakpoints: np.ndarray,
+                     inputs: tuple[str, str, str]) -> dict[str, dict[str, float]]:
     """Return {input: {q05, q50, q95}} of (3, 3) breakpoints, as model files hold them."""
     return {name: dict(zip(('q05', 'q50', 'q95'), map(float, row)))
             for name, row in zip(inputs, breakpoints)}
 
 
-def rules_dict(coef, inputs):
+def rules_dict(coef: np.ndarray, inputs: tuple[str, str, str]) -> list[dict[str, Any]]:
     """Return the 27 rules with their consequents (p, q, s, t), as model files hold them."""
     return [dict(rule_head(i, inputs), **dict(zip('pqst', map(float, coef[i]))))
             for i in range(N_RULES)]
 
 
-def read_sugeno_block(r, data, base, inputs):
+def read_sugeno_block(r: Any, data: dict[str, Any], base: str,
+                      inputs: tuple[str, str, str]) -> tuple[np.ndarray, int, np.ndarray]:
     """(breakpoints (3, 3), rank, coef (27, 4)) of a Sugeno block at `base`."""
     bp = np.empty((3, 3))
     for j, name in enumerate(inputs):

@@ -34,6 +34,7 @@ numpy only; the plain-Python one-box path (half_width_one) is the node's.
 """
 
 import math
+from typing import Any, Callable
 
 import numpy as np
 
@@ -70,7 +71,7 @@ class ConformalInterval:
         self._range = [(float(lo), float(hi), float(max(hi - lo, 1e-12)))
                        for lo, hi in self.range_]
 
-    def sigma(self, X3):
+    def sigma(self, X3: np.ndarray) -> np.ndarray:
         """Return the difficulty of (N, 3) input rows (degrees, before the quantile)."""
         X3 = np.asarray(X3, dtype=float).reshape(-1, 3)
         wbar = rule_activations(X3, self.breakpoints_)
@@ -79,11 +80,11 @@ class ConformalInterval:
         d = np.minimum((out / span).sum(axis=1), MAX_SPANS)
         return (wbar @ self.rule_scale_) * (1.0 + INFLATION * d)
 
-    def half_width(self, X3):
+    def half_width(self, X3: np.ndarray) -> np.ndarray:
         """Return the 90 % half-width (degrees) of each row's interval."""
         return self.quantile_ * self.sigma(X3)
 
-    def half_width_one(self, a, b, c):
+    def half_width_one(self, a: float, b: float, c: float) -> float:
         """Return the half-width of one row in plain Python (the node's path, every message)."""
         m = [three_terms_one(v, *bp) for v, bp in zip((a, b, c), self._bp)]
         num = den = 0.0
@@ -99,7 +100,7 @@ class ConformalInterval:
                 d += (v - hi) / span
         return self.quantile_ * num / (den + EPS) * (1.0 + INFLATION * min(d, MAX_SPANS))
 
-    def to_dict(self):
+    def to_dict(self) -> dict[str, Any]:
         """Return the model file's 'uncertainty' record."""
         return {'method': METHOD, 'nominal': NOMINAL, 'quantile': self.quantile_,
                 'n_calibration': self.n_calibration_,
@@ -109,12 +110,12 @@ class ConformalInterval:
                 'inflation': INFLATION}
 
 
-def std_from_half_width(half_width):
+def std_from_half_width(half_width: float) -> float:
     """Return the standard deviation whose normal 90 % interval has this half-width."""
     return half_width / Z90
 
 
-def rule_activations(X3, breakpoints):
+def rule_activations(X3: np.ndarray, breakpoints: np.ndarray) -> np.ndarray:
     """(N, 27) normalized firing strengths of the 27-rule grid (product t-norm)."""
     X3 = np.asarray(X3, dtype=float).reshape(-1, 3)
     m = [three_terms(X3[:, j], *breakpoints[j]) for j in range(3)]
@@ -122,13 +123,14 @@ def rule_activations(X3, breakpoints):
     return w / (w.sum(axis=1, keepdims=True) + EPS)
 
 
-def fold_indices(n, folds=FOLDS, seed=FOLD_SEED):
+def fold_indices(n: int, folds: int = FOLDS, seed: int = FOLD_SEED) -> list[np.ndarray]:
     """Return `folds` disjoint index arrays covering range(n) (a seeded permutation)."""
     order = np.random.default_rng(seed).permutation(n)
     return [np.sort(order[k::folds]) for k in range(folds)]
 
 
-def out_of_fold_predictions(fit_predict, n, folds=FOLDS, seed=FOLD_SEED):
+def out_of_fold_predictions(fit_predict: Callable[..., Any], n: int, folds: int = FOLDS,
+                            seed: int = FOLD_SEED) -> np.ndarray:
     """
     Return (n,) predictions, each from a model fitted without its fold.
 
@@ -142,7 +144,8 @@ def out_of_fold_predictions(fit_predict, n, folds=FOLDS, seed=FOLD_SEED):
     return pred
 
 
-def calibrate(X3, residual, train_range=None):
+def calibrate(X3: np.ndarray, residual: np.ndarray,
+              train_range: np.ndarray | None = None) -> ConformalInterval:
     """
     Return the ConformalInterval of held-out `residual`s at (N, 3) inputs `X3`.
 
@@ -168,7 +171,8 @@ def calibrate(X3, residual, train_range=None):
     return interval
 
 
-def coverage(y_true, y_pred, half_width):
+def coverage(y_true: np.ndarray, y_pred: np.ndarray,
+             half_width: np.ndarray) -> tuple[float, float]:
     """Return (share of |y - pred| <= half_width, mean full width): the --json entries."""
     err = np.abs(np.asarray(y_pred, dtype=float) - np.asarray(y_true, dtype=float))
     hw = np.asarray(half_width, dtype=float)

@@ -50,7 +50,9 @@ def _coefficients(d, n):
     return d + (0.0,) * (n - len(d))
 
 
-def undistort_pixels(u, v, fx, fy, cx, cy, d, model, max_count=MAX_COUNT, eps=EPS):
+def undistort_pixels(u: np.ndarray, v: np.ndarray, fx: float, fy: float, cx: float, cy: float,
+                     d: tuple[float, ...], model: str, max_count: int = MAX_COUNT,
+                     eps: float = EPS) -> tuple[np.ndarray, np.ndarray]:
     """Pixels (u, v) (equal-length 1-d arrays) -> normalised undistorted (x, y) arrays."""
     u = np.asarray(u, dtype=float).ravel()
     v = np.asarray(v, dtype=float).ravel()
@@ -124,7 +126,8 @@ def _undistort_equidistant(u, v, fx, fy, cx, cy, k, max_count, eps):
     return px * scale, py * scale
 
 
-def distort_normalised(x, y, fx, fy, cx, cy, d, model):
+def distort_normalised(x: np.ndarray, y: np.ndarray, fx: float, fy: float, cx: float, cy: float,
+                       d: tuple[float, ...], model: str) -> tuple[np.ndarray, np.ndarray]:
     """Normalised ideal (x, y) arrays -> pixel (u, v) arrays: OpenCV's projectPoints at z = 1."""
     x = np.asarray(x, dtype=float).ravel()
     y = np.asarray(y, dtype=float).ravel()

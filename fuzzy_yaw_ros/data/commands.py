@@ -24,6 +24,7 @@ import json
 import math
 from pathlib import Path
 import sys
+from typing import Any
 
 import numpy as np
 
@@ -37,7 +38,7 @@ from ..outdir import add_force_argument, check_out_dir, write_marker
 from ..progress import terminal_progress
 
 
-def register(subparsers):
+def register(subparsers: Any) -> None:
     """Add `fuzzy-yaw simulate`, `info` and `extract`."""
     _register_simulate(subparsers)
     p = subparsers.add_parser('info', help="a recording's topics, types, counts and time range")
@@ -67,7 +68,7 @@ def register(subparsers):
                            directories=('out_dir',)))
 
 
-def cmd_info(args):
+def cmd_info(args: Any) -> None:
     from .bag import scan_topics
     from .bag.text import lost_text
     from .recording import format_stamp_ns
@@ -105,7 +106,7 @@ def cmd_info(args):
                   f'declares')
 
 
-def cmd_extract(args):
+def cmd_extract(args: Any) -> None:
     from .csv_io import write_samples_csv
     from .sources import load_recordings
     from ..atomic import all_or_none, atomic_write_text
@@ -151,7 +152,7 @@ LENS_COEFFICIENTS = {'plumb_bob': 'K1 K2 P1 P2 K3',
                      'equidistant': 'K1 K2 K3 K4'}
 
 
-def scene_from_args(args):
+def scene_from_args(args: Any) -> dict[str, Any]:
     """Return SimConfig keyword arguments of the scene options (add_scene_arguments)."""
     if args.focal_px is not None and args.hfov_deg is not None:
         raise SettingsError('give either --focal-px or --hfov-deg, not both')
@@ -194,7 +195,7 @@ def scene_from_args(args):
         'false_positive_rate': args.false_positive_rate}
 
 
-def sim_config_from_args(args):
+def sim_config_from_args(args: Any) -> SimConfig:
     """Return SimConfig from the `simulate` arguments (a recording's: sources.config_from_args)."""
     scene = scene_from_args(args)
     if not math.isfinite(args.uav_heading_drift_deg_s):
@@ -209,7 +210,7 @@ def sim_config_from_args(args):
         camera_info_every=args.camera_info_every, topics=topics).validate()
 
 
-def cmd_simulate(args):
+def cmd_simulate(args: Any) -> None:
     cfg = sim_config_from_args(args)
     sim = simulate(cfg)
     counts = write_bag(sim, args.out, args.storage, args.compression, args.force,
@@ -229,7 +230,7 @@ def cmd_simulate(args):
         print(f'  ground truth of {n_det} detections -> {args.truth_csv}')
 
 
-def add_scene_arguments(p, d):
+def add_scene_arguments(p: Any, d: SimConfig) -> None:
     """
     Return the arena, camera, lens and detector options (defaults from SimConfig `d`).
 

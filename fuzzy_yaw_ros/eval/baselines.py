@@ -27,6 +27,8 @@ scikit-learn is the optional `eval` extra: it is imported inside
 make_baseline, never at module import.
 """
 
+from typing import Any
+
 import numpy as np
 
 # name -> (display label, main structure (paper Table "computational volume"),
@@ -51,7 +53,7 @@ BASELINES = {
 RANDOM_STATE = 0
 
 
-def make_baseline(name):
+def make_baseline(name: str) -> Any:
     """Return a fresh, unfitted scikit-learn estimator for one of BASELINES."""
     from sklearn.compose import TransformedTargetRegressor
     from sklearn.ensemble import RandomForestRegressor

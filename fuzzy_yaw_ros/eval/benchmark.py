@@ -35,6 +35,7 @@ The paper's evaluation protocol (paper sections 5-6; docs/conventions.md).
 
 import contextlib
 import time
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
@@ -71,11 +72,11 @@ def _baseline_info(name):
     return PINHOLE_INFO if name == PINHOLE else BASELINES[name]
 
 
-def model_label(name):
+def model_label(name: str) -> str:
     return MODEL_KINDS[name].label if name in MODEL_KINDS else _baseline_info(name)[0]
 
 
-def model_structure(name):
+def model_structure(name: str) -> str:
     return MODEL_KINDS[name].structure if name in MODEL_KINDS else _baseline_info(name)[1]
 
 
@@ -101,7 +102,7 @@ class PinholeBearing:
         return self.bearing[self.rows].copy()
 
 
-def make_model(name, bearing=None):
+def make_model(name: str, bearing: Any = None) -> Any:
     """Return a fresh unfitted model: ours from the core, the baselines from scikit-learn."""
     if name in MODEL_KINDS:
         return MODEL_KINDS[name]()
@@ -110,7 +111,7 @@ def make_model(name, bearing=None):
     return make_baseline(name)
 
 
-def parse_models(text):
+def parse_models(text: str) -> tuple[str, ...]:
     """'mamdani,sugeno' -> ('mamdani', 'sugeno') in the canonical order; InputError if unknown."""
     names = [t.strip().lower() for t in text.split(',') if t.strip()]
     if not names:
@@ -123,12 +124,13 @@ def parse_models(text):
     return tuple(n for n in known if n in names)
 
 
-def split_seeds(seed, splits):
+def split_seeds(seed: int, splits: int) -> list[int]:
     """Return the recorded seed of every split: split k uses seed + k."""
     return [int(seed) + k for k in range(splits)]
 
 
-def time_inference(model, X, min_timing_s=DEFAULT_MIN_TIMING_S):
+def time_inference(model: Any, X: np.ndarray,
+                   min_timing_s: float = DEFAULT_MIN_TIMING_S) -> tuple[np.ndarray, float, int]:
     """(predictions, ms per sample, runs): repeated batch predict over X, median run."""
     runs = []
     pred = None
@@ -145,7 +147,8 @@ def time_inference(model, X, min_timing_s=DEFAULT_MIN_TIMING_S):
     return pred, float(np.median(runs)) / len(X) * 1e3, len(runs)
 
 
-def fit_split(X, y, train_idx, models, bearing=None):
+def fit_split(X: np.ndarray, y: np.ndarray, train_idx: np.ndarray, models: tuple[str],
+              bearing: Any = None) -> tuple[dict[str, Any], dict[str, float]]:
     """
     {name: fitted model} for one split, every model fitted on the train rows only.
 
@@ -171,8 +174,11 @@ def _blas_limit():
     return threadpool_limits(limits=BLAS_THREADS)
 
 
-def run_benchmark(X, y, seed=0, splits=5, models=MODEL_NAMES,
-                  min_timing_s=DEFAULT_MIN_TIMING_S, progress=None, bearing=None, jobs=1):
+def run_benchmark(X: np.ndarray, y: np.ndarray, seed: int = 0, splits: int = 5,
+                  models: tuple[str, ...] = MODEL_NAMES,
+                  min_timing_s: float = DEFAULT_MIN_TIMING_S,
+                  progress: Callable[..., Any] | None = None, bearing: np.ndarray | None = None,
+                  jobs: int | None = 1) -> tuple[dict[str, Any], dict[str, Any]]:
     """run_protocol with BLAS limited to one thread (when threadpoolctl is there)."""
     limit = _blas_limit()
     if limit is None:
@@ -187,7 +193,8 @@ def run_benchmark(X, y, seed=0, splits=5, models=MODEL_NAMES,
     return result, extras
 
 
-def run_one(X, y, train_idx, test_idx, name, bearing, min_timing_s):
+def run_one(X: np.ndarray, y: np.ndarray, train_idx: np.ndarray, test_idx: np.ndarray, name: str,
+            bearing: Any, min_timing_s: float) -> tuple[dict[str, float], np.ndarray, Any]:
     """
     Fit one model on one split's train rows, time and score it on its test rows.
 
@@ -209,8 +216,11 @@ def run_one(X, y, train_idx, test_idx, name, bearing, min_timing_s):
     return out, pred, model
 
 
-def run_protocol(X, y, seed=0, splits=5, models=MODEL_NAMES,
-                 min_timing_s=DEFAULT_MIN_TIMING_S, progress=None, bearing=None, jobs=1):
+def run_protocol(X: np.ndarray, y: np.ndarray, seed: int = 0, splits: int = 5,
+                 models: tuple[str, ...] = MODEL_NAMES,
+                 min_timing_s: float = DEFAULT_MIN_TIMING_S,
+                 progress: Callable[..., Any] | None = None, bearing: np.ndarray | None = None,
+                 jobs: int | None = 1) -> tuple[dict[str, Any], dict[str, Any]]:
     """
     Run the protocol; return a JSON-ready result dict plus in-memory extras.
 
@@ -299,11 +309,12 @@ def _validated(X, y):
     return X, y
 
 
-def hyperparameters(name):
+def hyperparameters(name: str) -> str:
     return MODEL_KINDS[name].hyperparameters if name in MODEL_KINDS else _baseline_info(name)[2]
 
 
-def representative_split(split_results, models):
+def representative_split(split_results: Sequence[dict[str, Any]],
+                         models: tuple[str, ...]) -> int:
     """
     Return the split whose MAE of the reference model is the median one.
 
@@ -316,7 +327,8 @@ def representative_split(split_results, models):
     return int(np.argmin(np.abs(maes - np.median(maes))))
 
 
-def summarize(split_results, models):
+def summarize(split_results: Any,
+              models: Any) -> dict[str, Any]:
     """{model: {key: {'mean', 'std'}}} over splits; std is None for a single split."""
     out = {}
     for name in models:

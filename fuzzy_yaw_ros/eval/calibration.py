@@ -21,6 +21,7 @@ bearing (core/calibration.py), per camera, and names the values that look wrong.
 """
 
 import json
+from typing import Any, Sequence
 
 import numpy as np
 
@@ -30,7 +31,7 @@ from ..errors import DataFileError
 GIVEN_YAW_OFFSET = 0.0   # labels are relative to the camera axis: the offset is in them
 
 
-def check_samples(samples):
+def check_samples(samples: Any) -> list[dict[str, Any]]:
     """Return one report per camera: {'camera', 'n', 'fit', 'rows'}."""
     from ..core.calibration import check_calibration, fit_calibration
     from ..data.cameras import require_cameras
@@ -55,7 +56,7 @@ def check_samples(samples):
     return out
 
 
-def report_lines(reports):
+def report_lines(reports: Sequence[dict[str, Any]]) -> list[str]:
     """Return the human report."""
     lines = []
     for rep in reports:
@@ -72,7 +73,7 @@ def report_lines(reports):
     return lines
 
 
-def cmd_calibration_check(args):
+def cmd_calibration_check(args: Any) -> None:
     from ..data.sources import load_samples
     samples = load_samples(args)
     reports = check_samples(samples)
@@ -86,7 +87,7 @@ def cmd_calibration_check(args):
                          for row in r['rows']]} for r in reports], indent=2) + '\n')
 
 
-def register(subparsers):
+def register(subparsers: Any) -> None:
     """Add `fuzzy-yaw calibration-check`."""
     from ..data.sources import add_source_arguments
     p = subparsers.add_parser(

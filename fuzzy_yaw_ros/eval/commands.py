@@ -26,6 +26,7 @@ complete report, or absent: never half a report.
 import os
 import sys
 import time
+from typing import Any
 
 from .. import argtypes
 from ..atomic import staged_directory
@@ -38,7 +39,7 @@ DEFAULT_OUT = 'benchmark'
 EXTRA_HINT = "install the package's 'eval' extra (pip install .[eval])"
 
 
-def register(subparsers):
+def register(subparsers: Any) -> None:
     from .benchmark import DEFAULT_MIN_TIMING_S, MODEL_NAMES
     from ..data.sources import add_source_arguments, SAMPLE_INPUTS
 
@@ -69,7 +70,8 @@ def register(subparsers):
                                                         directories=('out',)))
 
 
-def require_eval_extra(command, models=()):
+def require_eval_extra(command: str,
+                       models: tuple[Any, ...] = ()) -> None:
     """One line before any work when a figure or baseline library is missing (not a traceback)."""
     from .baselines import BASELINES
     needed = [('matplotlib', 'matplotlib')]
@@ -118,7 +120,7 @@ def _pinhole_bearing(samples, models):
     return samples, features[:, 0], dropped
 
 
-def cmd_benchmark(args):
+def cmd_benchmark(args: Any) -> None:
     from .benchmark import parse_models, run_benchmark
     from ..atomic import atomic_write_text
     from ..data.sources import load_samples

@@ -21,6 +21,7 @@ imported by the CLI only when `benchmark` runs.
 """
 
 import os
+from typing import Any, Sequence
 
 import numpy as np
 
@@ -41,7 +42,8 @@ def _pyplot():
     return plt
 
 
-def scatter_pred_vs_true(path, y_true, y_pred, label, metrics):
+def scatter_pred_vs_true(path: str, y_true: np.ndarray, y_pred: np.ndarray, label: str,
+                         metrics: dict[str, float]) -> None:
     """Draw Figs 2/4: prediction vs truth, identity line, +-1/+-3 deg bands, colour = |error|."""
     plt = _pyplot()
     err = np.abs(y_pred - y_true)
@@ -70,7 +72,8 @@ def scatter_pred_vs_true(path, y_true, y_pred, label, metrics):
     plt.close(fig)
 
 
-def error_histogram(path, y_true, y_pred, label, metrics):
+def error_histogram(path: str, y_true: np.ndarray, y_pred: np.ndarray, label: str,
+                    metrics: dict[str, float]) -> None:
     """Figs 3/5: histogram of signed errors, zero line and +-MAE lines."""
     plt = _pyplot()
     e = y_pred - y_true
@@ -91,7 +94,7 @@ def error_histogram(path, y_true, y_pred, label, metrics):
     plt.close(fig)
 
 
-def membership_functions(path, mamdani, sugeno, X_train):
+def membership_functions(path: str, mamdani: Any, sugeno: Any, X_train: np.ndarray) -> None:
     """
     Return both models' fitted input partitions (raw feature scale) and Mamdani output sets.
 
@@ -149,7 +152,7 @@ def membership_functions(path, mamdani, sugeno, X_train):
     plt.close(fig)
 
 
-def pick_qualitative(y_test):
+def pick_qualitative(y_test: np.ndarray) -> list[int]:
     """
     Return indices (into the test split) of a left, a centre and a right case.
 
@@ -161,7 +164,7 @@ def pick_qualitative(y_test):
     return [int(np.argmin(np.abs(y_test - t))) for t in targets]
 
 
-def box_in_frame(samples, i):
+def box_in_frame(samples: Any, i: int) -> Any:
     """
     (box x1,y1,x2,y2, (W, H)) for drawing.
 
@@ -179,7 +182,8 @@ def box_in_frame(samples, i):
     return np.array([xc - w / 2, yc - h / 2, xc + w / 2, yc + h / 2]), (float(W), float(H))
 
 
-def qualitative_panel(path, test_samples, y_test, pred_mamdani, pred_sugeno, picks):
+def qualitative_panel(path: str, test_samples: Any, y_test: np.ndarray, pred_mamdani: np.ndarray,
+                      pred_sugeno: np.ndarray, picks: Sequence[int]) -> list[dict[str, Any]]:
     """
     Fig 6.
 
@@ -237,7 +241,8 @@ def qualitative_panel(path, test_samples, y_test, pred_mamdani, pred_sugeno, pic
     return rows
 
 
-def make_figures(out_dir, result, extras, samples):
+def make_figures(out_dir: str, result: dict[str, Any], extras: dict[str, Any],
+                 samples: Any) -> Any:
     """
     All figures for the representative split into out_dir.
 

@@ -29,6 +29,7 @@ training) and `none` (no yaw control).
 from dataclasses import dataclass
 import math
 from pathlib import Path
+from typing import Sequence
 
 import numpy as np
 
@@ -296,7 +297,7 @@ class Controller:
     sigma_deg: float = 0.0    # noisy:SIGMA
 
 
-def controllers_from(model_paths, builtin):
+def controllers_from(model_paths: Sequence[str], builtin: Sequence[str]) -> list[Controller]:
     """Return controllers of the --model files (named by file stem) and the built-in names."""
     out, names = [], set()
     for path in model_paths:

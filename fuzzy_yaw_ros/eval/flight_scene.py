@@ -70,7 +70,7 @@ class FlightConfig:
     occlusion_rate_hz: float = 0.1      # occlusion bursts (UGV missed throughout)
     occlusion_s: float = 0.5
 
-    def validate(self):
+    def validate(self) -> 'FlightConfig':
         """Raise SettingsError naming the first bad setting."""
         checks = (
             (self.scenario in SCENARIOS, f'--scenario must be one of {", ".join(SCENARIOS)}'),

@@ -27,6 +27,7 @@ import json
 import math
 import os
 import time
+from typing import Any, Callable
 
 from .flight_realism import add_realism_arguments, realism_from_args
 from ..errors import LiveFlightError, SettingsError
@@ -39,7 +40,7 @@ DEFAULT_CONTROLLERS = ('oracle', 'oracle_ff', 'ibvs', 'noisy:2', 'pinhole', 'non
 DEFAULT_GAINS = '2.5,4,6,8,12,16'
 
 
-def scene_defaults():
+def scene_defaults() -> Any:
     """
     Return the flight's scene.
 
@@ -51,7 +52,7 @@ def scene_defaults():
                      range_m=(1.6, 6.0))
 
 
-def register(subparsers, live_flyer=None):
+def register(subparsers: Any, live_flyer: Callable[..., Any] | None = None) -> None:
     """
     Add `fuzzy-yaw fly`.
 
@@ -171,7 +172,7 @@ def _add_node_and_output_arguments(p, n):
                    'SEED)')
 
 
-def node_settings(args):
+def node_settings(args: Any) -> dict[str, Any]:
     """Return the node's settings for the flight (live.SETTINGS names), checked."""
     overrides = {'lost_target_behavior': args.lost_target_behavior}
     for item in args.node_param:
@@ -206,7 +207,7 @@ def _setting_value(default, text):
     return type(default)(text)
 
 
-def flight_from_args(args):
+def flight_from_args(args: Any) -> Any:
     """Return FlightConfig from the parsed options."""
     from .flight import FlightConfig
     return FlightConfig(
@@ -222,7 +223,7 @@ def flight_from_args(args):
         speed_tau_s=args.speed_tau_s, **realism_from_args(args)).validate()
 
 
-def cmd_fly(args, live_flyer=None):
+def cmd_fly(args: Any, live_flyer: Callable[..., Any] | None = None) -> Any:
     """Run `fuzzy-yaw fly`; `live_flyer` flies --live (see register)."""
     from .commands import require_eval_extra
     if args.seeds < 1:

@@ -27,14 +27,14 @@ import math
 import numpy as np
 
 
-def n_train_for(n, train_frac=0.7):
+def n_train_for(n: int, train_frac: float = 0.7) -> int:
     """floor(train_frac * n), exact for decimal fractions."""
     if not 0.0 < train_frac < 1.0:
         raise ValueError(f'train fraction must be in (0, 1), got {train_frac}')
     return math.floor(Fraction(str(train_frac)) * n)
 
 
-def split_indices(n, seed, train_frac=0.7):
+def split_indices(n: int, seed: int, train_frac: float = 0.7) -> tuple[np.ndarray, np.ndarray]:
     """(train_idx, test_idx): disjoint, covering range(n), sizes floor(0.7n), n - floor(0.7n)."""
     perm = np.random.default_rng(seed).permutation(n)
     k = n_train_for(n, train_frac)

@@ -23,6 +23,7 @@ run: the comparison shows the shape of the result, not a reproduction.
 
 import json
 import math
+from typing import Any, Sequence
 
 from .benchmark import model_label, model_structure
 from .. import __version__
@@ -112,7 +113,7 @@ def _pm(entry, digits):
     return f'{mean:.{digits}f} ± {std:.{digits}f}'
 
 
-def terminal_table(result):
+def terminal_table(result: dict[str, Any]) -> str:
     """Plain-text table of the summary, one row per model."""
     models = list(result['summary'])
     cols = [c + (1.0,) for c in ACCURACY_COLUMNS] + list(TIMING_COLUMNS)
@@ -133,7 +134,9 @@ def terminal_table(result):
     return '\n'.join(lines)
 
 
-def results_json(result, meta, qualitative_rows, figures):
+def results_json(result: dict[str, Any], meta: dict[str, Any],
+                 qualitative_rows: Sequence[dict[str, Any]] | None,
+                 figures: dict[str, str]) -> str:
     """Return the machine-readable record: every split, the seeds, the source, the version."""
     doc = {
         'format': 'fuzzy_yaw_ros.benchmark', 'format_version': 1,
@@ -158,7 +161,9 @@ def _md_table(header, rows, text_columns=1):
     return '\n'.join(lines)
 
 
-def report_markdown(result, meta, qualitative_rows, figures):
+def report_markdown(result: dict[str, Any], meta: dict[str, Any],
+                    qualitative_rows: Sequence[dict[str, Any]] | None,
+                    figures: dict[str, str]) -> str:
     """DIR/report.md: protocol, tables beside the paper's, per-split numbers, figures."""
     models = list(result['summary'])
     out = (_intro_section(result, meta) + _accuracy_section(result, models)

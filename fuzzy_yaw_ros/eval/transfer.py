@@ -29,6 +29,7 @@ import dataclasses
 import json
 import os
 import sys
+from typing import Any, Sequence
 
 import numpy as np
 
@@ -74,7 +75,9 @@ def _scores(name, model, samples):
             m['interval_width_90_deg'])
 
 
-def run_transfer(sessions, models=MODELS, seed=0):
+def run_transfer(sessions: Sequence[tuple[str, Any]],
+                 models: tuple[str, ...] = MODELS,
+                 seed: int = 0) -> dict[str, Any]:
     """
     {model: [[MAE train i -> test j]]} and per-session info for named Samples.
 
@@ -136,7 +139,7 @@ def summarize(matrix, cover=None, width=None):
     return out
 
 
-def report_text(results):
+def report_text(results: dict[str, Any]) -> str:
     """Return the markdown report: one MAE matrix per model and the summary."""
     names = [s['name'] for s in results['sessions']]
     lines = ['# Camera transfer', '',
@@ -212,7 +215,7 @@ def heatmap(results):
     return fig
 
 
-def heatmap_figure(results, path):
+def heatmap_figure(results: dict[str, Any], path: str) -> None:
     """Write heatmap(results) as a PNG, atomically."""
     import matplotlib.pyplot as plt
     fig = heatmap(results)
@@ -243,7 +246,7 @@ def _load(args, inputs, pitches):
     return out
 
 
-def session_names(paths):
+def session_names(paths: Sequence[str]) -> list[str]:
     """
     Name each input by its last path component, with as many parent folders as tell apart.
 
@@ -261,7 +264,7 @@ def session_names(paths):
             depth[i] += 1
 
 
-def cmd_transfer(args):
+def cmd_transfer(args: Any) -> None:
     from .commands import require_eval_extra
     check_out_dir(args.out, 'transfer', args.force)   # before any work
     require_eval_extra('transfer (its heat map)')
@@ -289,7 +292,7 @@ def cmd_transfer(args):
     print(f'-> {args.out}/results.json, report.md, transfer.png')
 
 
-def register(subparsers):
+def register(subparsers: Any) -> None:
     """Add `fuzzy-yaw transfer`."""
     from ..data.sources import add_recording_arguments
     p = subparsers.add_parser(

@@ -17,6 +17,7 @@
 import collections
 import json
 import math
+from typing import Any
 
 from .output import convention_text
 from ..data.cameras import describe_size, model_cameras
@@ -53,7 +54,7 @@ class Counters:
         self.latency = collections.deque(maxlen=LATENCY_WINDOW)
 
 
-def pipeline_status(pipeline, detection_publishers):
+def pipeline_status(pipeline: Any, detection_publishers: int) -> tuple[str, str, dict[str, str]]:
     """Return (level 'ok' | 'warn', summary, {key: text}): the node's diagnostics."""
     c = pipeline.counters
     now = pipeline.monotonic()

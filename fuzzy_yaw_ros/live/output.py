@@ -23,19 +23,19 @@ i.e. -radians(theta) where theta is the model's degrees positive-right; `output_
 import math
 
 
-def to_output(theta_deg, units='rad', sign='positive_left'):
+def to_output(theta_deg: float, units: str = 'rad', sign: str = 'positive_left') -> float:
     """Convert model degrees positive-right to the configured output convention."""
     value = -theta_deg if sign == 'positive_left' else theta_deg
     return math.radians(value) if units == 'rad' else value
 
 
-def from_output(value, units='rad', sign='positive_left'):
+def from_output(value: float, units: str = 'rad', sign: str = 'positive_left') -> float:
     """Invert to_output: back to model degrees positive-right."""
     deg = math.degrees(value) if units == 'rad' else value
     return -deg if sign == 'positive_left' else deg
 
 
-def convention_text(units, sign):
+def convention_text(units: str, sign: str) -> str:
     """Say the output convention in words, as the node logs and reports it."""
     words = 'radians' if units == 'rad' else 'degrees'
     side = ('positive = turn left (REP-103)' if sign == 'positive_left'

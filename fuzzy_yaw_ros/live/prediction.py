@@ -32,7 +32,7 @@ constant), so its rate then includes the UAV's own turn.
 
 import functools
 import math
-from typing import NamedTuple, Optional
+from typing import Any, NamedTuple, Optional
 
 from ..core.tracker import BearingTracker, YawHistory
 
@@ -41,7 +41,7 @@ GYRO_SOURCES = ('imu', 'odom')
 GYRO_STALE_S = 0.5
 
 
-def command_law(theta_deg, rate_deg_s, settings):
+def command_law(theta_deg: float, rate_deg_s: float, settings: dict[str, Any]) -> float:
     """
     Return the yaw-rate command (rad/s, positive = turn left) of the module doc.
 
@@ -81,7 +81,7 @@ class Predictor:
         self.horizon_clamped = 0
         self.last_horizon_s = float('nan')
 
-    def apply(self, settings):
+    def apply(self, settings: dict[str, Any]) -> None:
         """Take the prediction settings (the tracker's noise levels restart it)."""
         self.settings = settings
         tr = self.tracker
@@ -91,11 +91,11 @@ class Predictor:
             tr.restart()
         tr.max_gap_s = settings['target_timeout']
 
-    def restart(self):
+    def restart(self) -> None:
         """Forget the target (filters restart: a stamp jump, a lost target)."""
         self.tracker.restart()
 
-    def gyro(self, source, stamp_ns, rate):
+    def gyro(self, source: str, stamp_ns: int, rate: float) -> bool:
         """Take one gyro sample (source 'imu' or 'odom'); False when not used."""
         if not math.isfinite(rate) or stamp_ns <= 0:
             self.gyro_rejected += 1
@@ -120,7 +120,7 @@ class Predictor:
         last = self.yaw.last_time
         return last is None or t - last > GYRO_STALE_S
 
-    def bearing(self, theta, stamp_ns, now_ns):
+    def bearing(self, theta: float, stamp_ns: int, now_ns: int) -> float:
         """Track theta (deg) captured at stamp_ns; return (bearing at publish time, t_pub s)."""
         s = self.settings
         t_now = now_ns * 1e-9
@@ -143,19 +143,19 @@ class Predictor:
         self._last = p
         return p[0]
 
-    def output(self, theta_out, stamp_ns, now_ns):
+    def output(self, theta_out: float, stamp_ns: int, now_ns: int) -> PredictedOutput:
         """Return the PredictedOutput of a published bearing theta_out (model degrees)."""
         p = self._last
         return _output((now_ns, stamp_ns, command_law(theta_out, p[1], self.settings), p[1],
                         p[2]))
 
-    def lost_output(self, now_ns):
+    def lost_output(self, now_ns: int) -> PredictedOutput | None:
         """Return the PredictedOutput at a target loss (a zero command, or None)."""
         if self.settings['yaw_rate_lost_behavior'] != 'zero':
             return None
         return _output((now_ns, 0, 0.0, 0.0, math.nan))
 
-    def status(self, now_ns):
+    def status(self, now_ns: int) -> Any:
         """Return the diagnostics' prediction entries."""
         t = now_ns * 1e-9
         last = self.yaw.last_time

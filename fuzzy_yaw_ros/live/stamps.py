@@ -33,7 +33,7 @@ class StampOrder:
     def __init__(self):
         self.newest_ns = None
 
-    def check(self, stamp_ns, jump_threshold_s):
+    def check(self, stamp_ns: int, jump_threshold_s: float) -> str | None:
         """Return None (in order or unset), OUT_OF_ORDER (drop) or STAMP_JUMP (accept)."""
         if stamp_ns == 0:
             return None

@@ -14,11 +14,13 @@
 
 """`fuzzy-yaw replay`: registered with the CLI; rclpy is imported only when it runs."""
 
+from typing import Any
+
 from .. import argtypes
 from ..data.sources import add_recording_arguments
 
 
-def register(subparsers):
+def register(subparsers: Any) -> None:
     p = subparsers.add_parser(
         'replay', help='replay a recording through a live yaw_node over DDS and compare '
         'with the offline model and the motion-capture labels')

@@ -28,9 +28,9 @@ it or rclpy's stock executor (EXECUTORS; docs/performance.md).
 import contextlib
 from typing import Any, cast, ContextManager
 
+from rclpy.context import Context
 from rclpy.exceptions import InvalidHandle
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
-from rclpy.context import Context
 from rclpy.guard_condition import GuardCondition
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node

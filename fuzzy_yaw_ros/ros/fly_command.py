@@ -14,10 +14,12 @@
 
 """`fuzzy-yaw fly`: eval.fly's command, registered here so that --live can fly the real node."""
 
+from typing import Any
+
 from ..eval import fly
 
 
-def register(subparsers):
+def register(subparsers: Any) -> None:
     """Add `fuzzy-yaw fly`, its --live flown by ros.flight_live."""
     fly.register(subparsers, live_flyer=_fly_live)
 
