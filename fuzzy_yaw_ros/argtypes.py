@@ -24,7 +24,7 @@ cli.main checks with atomic.check_outputs.
 import argparse
 import math
 import shlex
-from typing import Any, Iterable
+from typing import Iterable
 
 
 def _number(text, kind=float):

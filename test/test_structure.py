@@ -17,8 +17,8 @@ The structure targets, measured on the source: module and function sizes, annota
 
 No package module over 600 lines, ros/yaw_node.py at most 400, no function over 80 lines,
 README.md at most 200 lines. The share of annotated public functions is measured here too
-(annotation_share): the target is 90 %; the floor below is where the package stands, so
-that it only goes up.
+(annotation_share): at least 90 % (mypy checks the bodies of the annotated ones,
+test_types.py).
 """
 
 import ast
@@ -29,7 +29,7 @@ PACKAGE = REPO / 'fuzzy_yaw_ros'
 # Being split by its owner as this lands; the test fails on any other.
 KNOWN_LONG_MODULES: set[str] = set()
 KNOWN_LONG_FUNCTIONS: set[str] = set()
-ANNOTATED_AT_LEAST = 0.20
+ANNOTATED_AT_LEAST = 0.90
 
 
 def _modules():

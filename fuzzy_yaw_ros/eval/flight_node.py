@@ -29,7 +29,7 @@ training) and `none` (no yaw control).
 from dataclasses import dataclass
 import math
 from pathlib import Path
-from typing import Sequence
+from typing import Any, Sequence
 
 import numpy as np
 
@@ -102,7 +102,7 @@ class OracleModel(_ChosenBox):
         self.bearing_deg = float('nan')
         self.ugv_box = None
 
-    def predict_one(self, c_x, area, aspect_ratio):
+    def predict_one(self, c_x: float, area: float, aspect_ratio: float) -> float:
         """Return the frame's true bearing if the chosen box is the UGV's."""
         box = self._chosen(c_x, area, aspect_ratio)
         if box is not None and box == self.ugv_box:
@@ -159,12 +159,13 @@ class PinholeModel(_ModelStandIn):
     path = 'calibrated pinhole bearing'
     feature_set = 'camera'
 
-    def predict_one(self, bearing, area, aspect_ratio, at_border=0.0, own_camera=True):
+    def predict_one(self, bearing: float, area: float, aspect_ratio: float, at_border: float = 0.0,
+                    own_camera: bool = True) -> float:
         """Return the pinhole bearing itself."""
         return bearing
 
 
-def through_message(box):
+def through_message(box: tuple[float, ...]) -> tuple[float, ...]:
     """Return the box as the node reads it back from a Detection2D (centre and size)."""
     x1, y1, x2, y2 = box
     cx, cy, hw, hh = (x1 + x2) / 2.0, (y1 + y2) / 2.0, (x2 - x1) / 2.0, (y2 - y1) / 2.0
@@ -209,26 +210,29 @@ class InProcessNode:
             self._next_check += LOST_CHECK_S
         self._t = t
 
-    def captured(self, k, bearing_deg, ugv_box, rate_deg_s=0.0):
+    def captured(self, k: int, bearing_deg: float, ugv_box: tuple[float, ...] | None,
+                 rate_deg_s: float = 0.0) -> None:
         """Note frame k's true bearing, UGV box and bearing rate (only oracles use them)."""
         if isinstance(self.model, OracleModel):
             self._bearing[k] = (bearing_deg,
                                 None if ugv_box is None else through_message(ugv_box),
                                 rate_deg_s)
 
-    def gyro(self, t, stamp_ns, rate):
+    def gyro(self, t: float, stamp_ns: int, rate: float) -> None:
         """Hand the node the UAV's yaw rate (rad/s, positive = left) at t: its imu input."""
         if self.pipeline.predictor is not None:
             self._until(t)
             self.pipeline.predictor.gyro('imu', stamp_ns, rate)
 
-    def camera_info(self, t, camera):
+    def camera_info(self, t: float, camera: Any) -> None:
         """Return the CameraInfo of `camera` (a core.camera CameraModel) arrives at time t."""
         self._until(t)
         self.pipeline.camera_info(camera.width, camera.height, camera.K.ravel().tolist(),
                                   camera.d, camera.distortion_model)
 
-    def detections(self, t, k, dets, stamp_ns):
+    def detections(self, t: float, k: int,
+                   dets: Sequence[Any],
+                   stamp_ns: int) -> None:
         """Frame k's detections arrive at time t."""
         self._until(t)
         rate = 0.0
@@ -249,7 +253,7 @@ class InProcessNode:
                     command = command_law(theta, rate, self.settings)
             self._pending.append((t + self.delay_s, result.value, command))
 
-    def answers(self, t):
+    def answers(self, t: float) -> list[Any]:
         """
         Return what the node published up to time t: (arrival time, value, command).
 
@@ -260,19 +264,19 @@ class InProcessNode:
         out, self._pending = self._pending, []
         return out
 
-    def yaw_left_rad(self, value):
+    def yaw_left_rad(self, value: float) -> float:
         """Return a published value as a turn in radians, positive = left (CCW)."""
         s = self.settings
         return -math.radians(self._from_output(value, s['output_units'], s['output_sign']))
 
-    def estimates(self, n_frames):
+    def estimates(self, n_frames: int) -> np.ndarray:
         """(n_frames,) the yaw (model degrees) the node answered per frame, NaN if none."""
         out = np.full(n_frames, np.nan)
         for k, v in self._estimates.items():
             out[k] = v
         return out
 
-    def counters(self):
+    def counters(self) -> dict[str, Any]:
         """Return what the node counted (its diagnostics' numbers)."""
         c = self.pipeline.counters
         return {'messages_in': c.messages_in, 'accepted': c.accepted,
@@ -333,7 +337,8 @@ def _builtin(name):
     return Controller(name, name)
 
 
-def in_process_node(controller, model, scn, settings):
+def in_process_node(controller: Controller, model: Any, scn: Any,
+                    settings: dict[str, Any]) -> InProcessNode | None:
     """
     Return the InProcessNode of a controller, or None for `none`.
 
@@ -360,7 +365,7 @@ def in_process_node(controller, model, scn, settings):
                          scn.sim.start_epoch, feedforward=kind == 'oracle_ff')
 
 
-def node_settings_for(sim, settings, flight=None):
+def node_settings_for(sim: Any, settings: Any, flight: Any = None) -> dict[str, Any]:
     """
     Return the node's settings for a flight.
 

@@ -20,6 +20,7 @@ matplotlib (Agg) is imported inside the figure functions, as for the benchmark.
 
 import math
 import os
+from typing import Any
 
 import numpy as np
 
@@ -59,7 +60,7 @@ def _rows(metrics_by_name):
             for name, m in metrics_by_name.items()]
 
 
-def terminal_table(result):
+def terminal_table(result: dict[str, Any]) -> str:
     """Return the per-controller table, fixed width, for the terminal."""
     header = ['controller'] + [c[0] for c in COLUMNS]
     rows = _rows(result['controllers'])
@@ -73,7 +74,7 @@ def terminal_table(result):
     return '\n'.join(lines)
 
 
-def report_markdown(result):
+def report_markdown(result: dict[str, Any]) -> str:
     """DIR/report.md: what was flown, the table, the targets, live agreement, figures."""
     cfg = result['config']
     fl, scene, node = cfg['flight'], cfg['scene'], cfg['node']
@@ -167,7 +168,7 @@ def _seed_text(seeds):
             ', '.join(str(s) for s in seeds))
 
 
-def make_figures(out_dir, result, flights):
+def make_figures(out_dir: str, result: dict[str, Any], flights: dict[str, list[Any]]) -> list[str]:
     """Write the figures; return their file names."""
     names = []
     steered = [n for n in flights if n != 'none'] or list(flights)
@@ -180,7 +181,7 @@ def make_figures(out_dir, result, flights):
     return [os.path.basename(n) for n in names]
 
 
-def top_view(path, flight, result):
+def top_view(path: str, flight: Any, result: dict[str, Any]) -> str:
     """Write the top view (top_view_figure) to path; return path."""
     plt = _pyplot()
     fig = top_view_figure(plt, flight, result)
@@ -189,7 +190,7 @@ def top_view(path, flight, result):
     return path
 
 
-def top_view_figure(plt, flight, result):
+def top_view_figure(plt: Any, flight: Any, result: dict[str, Any]) -> Any:
     """Return the UGV's path (red where out of view), the UAV with heading arrows every 2 s."""
     ugv = flight.ugv_xy
     fig, ax = plt.subplots(figsize=(6.4, 6.0), dpi=DPI)
@@ -218,7 +219,7 @@ def top_view_figure(plt, flight, result):
     return fig
 
 
-def bearing_over_time(path, flights, hfov_deg):
+def bearing_over_time(path: str, flights: dict[str, Any], hfov_deg: float) -> str:
     """Return True bearing of the UGV per controller (seed 0); grey where out of view."""
     plt = _pyplot()
     fig, axes = plt.subplots(len(flights), 1, figsize=(7.5, 1.6 + 1.4 * len(flights)),
@@ -242,7 +243,7 @@ def bearing_over_time(path, flights, hfov_deg):
     return path
 
 
-def in_view_across_seeds(path, result):
+def in_view_across_seeds(path: str, result: dict[str, Any]) -> str:
     """In-view fraction of every seed per controller (dots) and the pooled value (bar)."""
     plt = _pyplot()
     names = list(result['per_seed'])

@@ -25,6 +25,7 @@ close passes, or a mix of them).
 
 from dataclasses import dataclass, replace
 import math
+from typing import Any
 
 import numpy as np
 
@@ -339,6 +340,6 @@ class _LegPath:
         return new, phi, v, s['left'] <= 1e-4 or stuck
 
 
-def scene_camera(sim):
+def scene_camera(sim: SimConfig) -> Any:
     """Return the simulated camera as the camera geometry module describes it."""
     return sim.camera   # (its lens model too: plumb_bob, rational_polynomial, equidistant)

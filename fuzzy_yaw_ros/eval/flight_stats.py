@@ -22,6 +22,7 @@ with a two-sided 95 % Student-t confidence interval.
 """
 
 import math
+from typing import Any, Sequence
 
 import numpy as np
 
@@ -35,7 +36,7 @@ _T975 = (12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 
          2.060, 2.056, 2.052, 2.048, 2.045, 2.042)
 
 
-def t975(dof):
+def t975(dof: int) -> float:
     """Return the 97.5 % quantile of Student's t with `dof` degrees of freedom."""
     if dof <= len(_T975):
         return _T975[dof - 1]
@@ -43,7 +44,7 @@ def t975(dof):
     return z + (z ** 3 + z) / (4 * dof) + (5 * z ** 5 + 16 * z ** 3 + 3 * z) / (96 * dof ** 2)
 
 
-def mean_ci95(values):
+def mean_ci95(values: np.ndarray) -> dict[str, Any]:
     """Return {'mean', 'ci95': [low, high], 'n'} of per-seed values (CI None for one seed)."""
     v = np.asarray(values, dtype=float)
     v = v[np.isfinite(v)]
@@ -57,7 +58,8 @@ def mean_ci95(values):
     return {'mean': mean, 'ci95': [mean - half, mean + half], 'n': n}
 
 
-def best_gains(flights, names, gains):
+def best_gains(flights: dict[tuple[str, float], list[Any]], names: Sequence[str],
+               gains: tuple[float]) -> dict[str, float]:
     """Return {name: the sweep gain with the lowest pooled SWEEP_METRIC}."""
     out = {}
     for name in names:
@@ -67,12 +69,12 @@ def best_gains(flights, names, gains):
     return out
 
 
-def per_seed(flights, metric=SWEEP_METRIC):
+def per_seed(flights: Sequence[Any], metric: str = SWEEP_METRIC) -> list[float]:
     """Return the metric of every seed's flight, in seed order."""
     return [flight_metrics(f)[metric] for f in flights]
 
 
-def paired(a, b):
+def paired(a: Sequence[Any], b: Sequence[Any]) -> dict[str, Any]:
     """Return the paired comparison of flights a and b (same seeds): differences and ratios."""
     ma, mb = np.array(per_seed(a), dtype=float), np.array(per_seed(b), dtype=float)
     out = mean_ci95(ma - mb)
@@ -84,7 +86,9 @@ def paired(a, b):
     return out
 
 
-def sweep_results(flights, names, gains, fixed_gain, seeds):
+def sweep_results(flights: dict[tuple[str, float], list[Any]], names: Sequence[str],
+                  gains: tuple[float], fixed_gain: float,
+                  seeds: Sequence[int]) -> tuple[dict[str, Any], dict[str, list[Any]]]:
     """
     Return results.json's sweep keys.
 

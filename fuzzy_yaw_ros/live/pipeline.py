@@ -110,7 +110,7 @@ class LivePipeline:
         self.restart_filters()
 
     # -- configuration
-    def apply(self, settings):
+    def apply(self, settings: dict[str, Any]) -> None:
         """Use new (already checked) settings; a smoothing change restarts the filter."""
         if settings['smoothing'] != self.settings['smoothing']:
             self._smoothed = None
@@ -122,14 +122,14 @@ class LivePipeline:
         if self.predictor is not None:
             self.predictor.apply(self.settings)
 
-    def use_model(self, model):
+    def use_model(self, model: Any) -> None:
         """Serve `model` from the next frame (smoothing restarts from it)."""
         self.model = model
         self.last_reload_error = ''
         self._smoothed = None
         self._refresh_camera()
 
-    def reload_failed(self, reason):
+    def reload_failed(self, reason: str) -> None:
         """Remember why a reload failed while the old model stays in service."""
         self.last_reload_error = reason
 
@@ -180,12 +180,12 @@ class LivePipeline:
             return old
         return None
 
-    def take_notice(self):
+    def take_notice(self) -> str | None:
         """Return the one-shot log line about the camera (a mismatch), or None."""
         text, self._notice = self._notice, None
         return text
 
-    def feature_camera(self):
+    def feature_camera(self) -> tuple[Any, ...]:
         """(camera in force or None, whether the model was fitted on it): frame()'s camera."""
         return self.camera, self._own
 

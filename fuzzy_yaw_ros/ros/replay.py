@@ -48,7 +48,7 @@ import math
 import os
 import sys
 import time
-from typing import NamedTuple, Optional
+from typing import Any, NamedTuple, Optional
 
 import numpy as np
 
@@ -129,7 +129,7 @@ def _recorded_topics(bags, config, max_bytes=DEFAULT_MAX_MESSAGE_BYTES):
 NODE_DETECTION_TYPE = {msgtype: t.name for msgtype, t in BY_MSGTYPE.items()}
 
 
-def roi_notice(det_type, roi_given):
+def roi_notice(det_type: str, roi_given: bool) -> str:
     """Return the line that says why replay sends RegionOfInterest boxes, and what instead."""
     if roi_given:
         return ("note: sending each frame's target box as sensor_msgs/msg/RegionOfInterest "
@@ -229,7 +229,8 @@ def _read(bags, topics, salvage, max_bytes, losses):
         raise DataFileError(f'{exc} (use --salvage to replay the readable part)') from None
 
 
-def node_settings(settings, image_size, send_roi, det_type=DETECTION_ARRAY):
+def node_settings(settings: dict[str, Any], image_size: Any, send_roi: bool,
+                  det_type: str = DETECTION_ARRAY) -> dict[str, Any]:
     """Return the yaw_node parameters of a replay: no clamp, no smoothing, reliable inputs."""
     params = {'detection_type': 'roi' if send_roi else NODE_DETECTION_TYPE[det_type],
               'input_qos': 'reliable', 'publish_stamped': True, 'max_abs_yaw_deg': 0.0,
@@ -536,7 +537,7 @@ def _print_metrics(model, labelled, live, offline, side):
     print('metrics vs motion capture, offline (same samples): ' + format_metrics(m_off))
 
 
-def offline_predictions(model, frames):
+def offline_predictions(model: Any, frames: Any) -> tuple[np.ndarray, np.ndarray]:
     """
     (yaw in model degrees, side input) of the core batch path on the planned frames.
 
