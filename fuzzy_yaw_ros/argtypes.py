@@ -24,7 +24,7 @@ cli.main checks with atomic.check_outputs.
 import argparse
 import math
 import shlex
-from typing import Iterable
+from typing import Any, Iterable
 
 
 def _number(text, kind=float):
@@ -122,7 +122,7 @@ def _shown(value):
     return format(value, '.12g') if isinstance(value, float) else str(value)
 
 
-def name_defaults(parser):
+def name_defaults(parser: Any) -> None:
     """Say each option's default in its --help text, unless the text does already."""
     for action in parser._actions:
         default = action.default

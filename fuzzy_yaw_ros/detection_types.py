@@ -82,7 +82,8 @@ def candidates_from_yolo(msg: Any) -> list[Candidate]:
     return out
 
 
-def candidates_from_roi(x_offset, y_offset, width, height, class_id) -> list[Candidate]:
+def candidates_from_roi(x_offset: int, y_offset: int, width: int, height: int,
+                        class_id: str) -> list[Candidate]:
     """One candidate from a RegionOfInterest: it carries no class, so it is the target's."""
     x1, y1 = float(x_offset), float(y_offset)
     return [_candidate((class_id, 1.0, (x1, y1, x1 + width, y1 + height)))]
@@ -111,7 +112,7 @@ BY_MSGTYPE = {t.msgtype: t for t in REGISTRY.values()}
 DETECTION_MSGTYPES = {name: t.msgtype for name, t in REGISTRY.items()}
 
 
-def detection_stamp_ns(msg) -> int:
+def detection_stamp_ns(msg: Any) -> int:
     """Return the header stamp (ns) of a detection message object that has a header."""
     stamp = msg.header.stamp
     return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)

@@ -236,13 +236,13 @@ class CameraSugenoYaw(YawModel):
         return [(name, part) for name, part in self.parts() if name == 'interior' or at_border]
 
     @staticmethod
-    def part_strengths(part: SugenoYaw, x) -> tuple:
+    def part_strengths(part: SugenoYaw, x: Any) -> tuple:
         """(w, w_bar) of one part's 27 rules for one (bearing, area, aspect), clamped as used."""
         x = np.clip(np.asarray(x, dtype=float).reshape(1, 3), part.range_[:, 0],
                     part.range_[:, 1])
         return part.firing_strengths(x)
 
-    def firing_strengths(self, x):
+    def firing_strengths(self, x: Any) -> Any:
         """(w, w_bar) of the interior part's 27 rules for one (bearing, area, aspect)."""
         return self.part_strengths(self.interior_, x)
 

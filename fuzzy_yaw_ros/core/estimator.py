@@ -72,7 +72,7 @@ class YawModel:
         """Return this kind's block of the model file (model_file.model_to_dict)."""
         raise NotImplementedError
 
-    def read_block(self, r, data) -> None:
+    def read_block(self, r: Any, data: Any) -> None:
         """Set this kind's learned state from its block of a model file (r: FieldReader)."""
         raise NotImplementedError
 

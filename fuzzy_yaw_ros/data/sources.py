@@ -22,6 +22,7 @@ flag is given explicitly (defaults < config file < flags).
 """
 
 import sys
+from typing import Any
 
 from .limits import DEFAULT_MAX_MESSAGE_MIB, MIB
 from .. import argtypes
@@ -32,7 +33,7 @@ from ..parallel import default_jobs
 SAMPLE_INPUTS = ('bags', 'csv', 'config')
 
 
-def add_source_arguments(parser, csv=True):
+def add_source_arguments(parser: Any, csv: bool = True) -> None:
     """Positional BAG arguments or (with `csv`) --csv, plus the recording options."""
     parser.add_argument('bags', nargs='*' if csv else '+', metavar='BAG',
                         help='rosbag2 directories (sqlite3 or MCAP) or .mcap files')
@@ -44,7 +45,7 @@ def add_source_arguments(parser, csv=True):
     add_recording_arguments(parser)
 
 
-def add_recording_arguments(parser):
+def add_recording_arguments(parser: Any) -> None:
     """Return the options that say how recordings are read (topics, target, sync, labels)."""
     g = parser.add_argument_group(
         'recordings', 'how BAG recordings are read (defaults: the topics of docs/conventions.md); '
@@ -97,7 +98,7 @@ def add_recording_arguments(parser):
     add_jobs_argument(g)
 
 
-def add_jobs_argument(parser):
+def add_jobs_argument(parser: Any) -> None:
     """Add -j/--jobs: how many recordings (or tasks) run at once, in worker processes."""
     parser.add_argument('-j', '--jobs', type=argtypes.count, metavar='N',
                         help="worker processes: recordings (and the benchmark's fits) at "
@@ -105,7 +106,7 @@ def add_jobs_argument(parser):
                         f'{default_jobs()} here)')
 
 
-def add_read_limit_argument(parser):
+def add_read_limit_argument(parser: Any) -> None:
     """Add --max-message-mib: how far a compressed message (or MCAP chunk) may inflate."""
     parser.add_argument('--max-message-mib', type=argtypes.positive, metavar='MIB',
                         help='the most a compressed message may inflate to, in MiB; an MCAP '
@@ -116,7 +117,7 @@ def add_read_limit_argument(parser):
 READ_LIMIT_KEY = 'max_message_mib'   # a --config key too, though not a RecordingConfig field
 
 
-def max_message_bytes(args):
+def max_message_bytes(args: Any) -> int:
     """Return --max-message-mib (else the --config file's, else the default) in bytes."""
     mib = getattr(args, 'max_message_mib', None)
     if mib is None and getattr(args, 'config', None):
@@ -133,7 +134,7 @@ def _config_file(args):
     return load_config_file(args.config, extra=(READ_LIMIT_KEY,))
 
 
-def config_from_args(args):
+def config_from_args(args: Any) -> Any:
     """Return RecordingConfig from defaults < --config FILE < explicit flags."""
     from .recording import CONFIG_FIELDS, recording_config
     values = {}
@@ -147,7 +148,7 @@ def config_from_args(args):
     return recording_config(values)
 
 
-def load_recordings(args, progress=None):
+def load_recordings(args: Any, progress: Any = None) -> tuple[Any, Any]:
     """Return (Samples, summary) from the BAG arguments; prints the summary on stderr."""
     from .jobs import extract_recordings
     from .summary import format_summary
@@ -158,7 +159,7 @@ def load_recordings(args, progress=None):
     return samples, summary
 
 
-def load_samples(args, require_labels=True):
+def load_samples(args: Any, require_labels: bool = True) -> Any:
     """Return samples from the arguments added by add_source_arguments."""
     if args.csv and args.bags:
         raise DataFileError('give either recordings (BAG ...) or --csv, not both')

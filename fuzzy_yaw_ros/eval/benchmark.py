@@ -93,11 +93,11 @@ class PinholeBearing:
         self.bearing = np.asarray(bearing, dtype=float)
         self.rows = None
 
-    def fit(self, X, y):
+    def fit(self, X: Any, y: Any) -> Any:
         """Learn nothing: the bearing comes from the calibration."""
         return self
 
-    def predict(self, X):
+    def predict(self, X: Any) -> Any:
         """Return the bearing of the rows in `rows` (degrees, positive right)."""
         return self.bearing[self.rows].copy()
 

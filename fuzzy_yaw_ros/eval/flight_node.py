@@ -121,7 +121,7 @@ class NoisyOracle(OracleModel):
         self.rng = np.random.default_rng([seed, 7919])   # the same draws at every gain
         self.path = f'motion capture + N(0, {sigma_deg:g} deg)'
 
-    def predict_one(self, c_x, area, aspect_ratio):
+    def predict_one(self, c_x: Any, area: Any, aspect_ratio: Any) -> Any:
         """Return the oracle's answer plus the frame's noise."""
         noise = self.rng.normal(0.0, self.sigma_deg)
         return super().predict_one(c_x, area, aspect_ratio) + noise
@@ -141,7 +141,7 @@ class IbvsModel(_ModelStandIn):
     def __init__(self, hfov_deg):
         self.hfov_deg = hfov_deg
 
-    def predict_one(self, c_x, area, aspect_ratio):
+    def predict_one(self, c_x: Any, area: Any, aspect_ratio: Any) -> Any:
         """Return the image-based bearing."""
         return (c_x - 0.5) * self.hfov_deg
 

@@ -20,7 +20,7 @@ guarded (core.features' reason codes) before the target is chosen (core.selectio
 """
 
 import functools
-from typing import NamedTuple, Optional, Tuple
+from typing import Any, NamedTuple, Optional, Tuple
 
 from ..core.features import box_features_one, OUTSIDE_TOLERANCE
 from ..core.selection import Candidate, select_target
@@ -74,7 +74,7 @@ def decide_target(candidates, width, height, class_id, min_score, policy,
     return _decision((feats[index], None, rejected, valid[index][2], clipped))
 
 
-def clip_box(box, width, height):
+def clip_box(box: Any, width: Any, height: Any) -> Any:
     """Return `box` clipped to the image, or None when less than half of it is inside."""
     x1, y1, x2, y2 = box
     cx1, cy1, cx2, cy2 = max(x1, 0.0), max(y1, 0.0), min(x2, float(width)), min(y2, float(height))

@@ -20,7 +20,7 @@ SETTINGS is their one table (default, description, choices, range, read-only).
 
 from pathlib import Path
 import sys
-from typing import NamedTuple, Optional, Tuple
+from typing import Any, NamedTuple, Optional, Tuple
 
 from ..core.camera import MAX_PITCH_DEG
 from ..core.selection import POLICIES
@@ -157,7 +157,7 @@ SETTINGS = {
 }
 
 
-def default_settings(**overrides):
+def default_settings(**overrides) -> dict[str, Any]:
     """Every setting at its default, with `overrides` applied (checked)."""
     settings = {name: s.default for name, s in SETTINGS.items()}
     for name, value in overrides.items():
@@ -168,7 +168,7 @@ def default_settings(**overrides):
     return settings
 
 
-def check_setting(name, value):
+def check_setting(name: str, value: float | str) -> str | None:
     """Why `value` is not allowed for setting `name`, or None: its choices and range."""
     if name not in SETTINGS:
         return 'unknown setting'
@@ -181,7 +181,7 @@ def check_setting(name, value):
     return None
 
 
-def param_dirs():
+def param_dirs() -> list[Path]:
     """
     Where the shipped params/ can be, in lookup order.
 
@@ -200,7 +200,7 @@ def param_dirs():
     return dirs
 
 
-def default_model_path(name=DEFAULT_MODEL):
+def default_model_path(name: str = DEFAULT_MODEL) -> Path:
     """Return the first existing params/<name>, else the first candidate (for the error)."""
     dirs = param_dirs()
     for d in dirs:

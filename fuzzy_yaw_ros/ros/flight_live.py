@@ -35,6 +35,7 @@ import math
 import os
 import sys
 import time
+from typing import Any, Sequence
 
 from .replay_io import node_exited, spin_until, start_node, stop_node
 from ..errors import LiveFlightError  # noqa: F401 (raised here; importable from here)
@@ -104,7 +105,7 @@ class LiveNode:
         self.n_sent = 0
         self.pacing = Pacing()
 
-    def start(self, camera, stamp_ns):
+    def start(self, camera: Any, stamp_ns: int) -> None:
         """Wait for the node; give it the camera; start the flight clock."""
         ok = spin_until(self.executor, lambda: node_exited(self.handle) or (
             self.det_pub.get_subscription_count() > 0
@@ -151,15 +152,16 @@ class LiveNode:
         msg.header.frame_id = 'camera_optical_frame'
         return msg
 
-    def captured(self, k, bearing_deg, ugv_box, rate_deg_s=0.0):
+    def captured(self, k: int, bearing_deg: float, ugv_box: tuple[float, ...] | None,
+                 rate_deg_s: float = 0.0) -> None:
         """Return the live node knows nothing of the truth."""
 
-    def camera_info(self, t, camera):
+    def camera_info(self, t: float, camera: Any) -> None:
         """Publish the CameraInfo when it is due."""
         self._wait(t)
         self.info_pub.publish(self._info(camera, self._epoch_ns + int(round(t * 1e9))))
 
-    def gyro(self, t, stamp_ns, rate):
+    def gyro(self, t: float, stamp_ns: int, rate: float) -> None:
         """Publish the UAV's yaw rate as sensor_msgs/Imu angular_velocity.z (prediction on)."""
         if not self.prediction:
             return
@@ -171,7 +173,9 @@ class LiveNode:
         msg.angular_velocity.z = float(rate)
         self.imu_pub.publish(msg)
 
-    def detections(self, t, k, dets, stamp_ns):
+    def detections(self, t: float, k: int,
+                   dets: Sequence[Any],
+                   stamp_ns: int) -> None:
         """Publish frame k's Detection2DArray when it is due."""
         self._wait(t)
         stamp_ns += self._shift_ns
@@ -194,7 +198,7 @@ class LiveNode:
                 self.node_diagnostics = {k: values[k] for k in DIAGNOSTICS_KEPT if k in values}
                 self.node_published = int(values['published'])
 
-    def answers(self, t):
+    def answers(self, t: float) -> list[Any]:
         """Return the outputs received by flight time t: (arrival time, value, command)."""
         self._wait(t, paced=False)
         return self._take()
@@ -218,7 +222,7 @@ class LiveNode:
         self._received = keep
         return out
 
-    def drain(self, quiet_s=0.5, limit_s=5.0):
+    def drain(self, quiet_s: float = 0.5, limit_s: float = 5.0) -> list[Any]:
         """Answers still on their way when the flight ended (too late to steer it)."""
         end = time.monotonic() + limit_s
         last = time.monotonic()
@@ -230,7 +234,7 @@ class LiveNode:
                 last = time.monotonic()
         return [(t, v) for t, v, _ in out if v is not None]
 
-    def node_count(self, timeout_s=3.0):
+    def node_count(self, timeout_s: float = 3.0) -> Any:
         """Wait for a diagnostics message after the flight; return the node's `published`."""
         self.node_published = None
         end = time.monotonic() + timeout_s
@@ -238,12 +242,12 @@ class LiveNode:
             self.executor.spin_once(timeout_sec=0.05)
         return self.node_published
 
-    def yaw_left_rad(self, value):
+    def yaw_left_rad(self, value: float) -> float:
         """Return a published value as a turn in radians, positive = left (CCW)."""
         s = self.settings
         return -math.radians(from_output(value, s['output_units'], s['output_sign']))
 
-    def estimates(self, n_frames):
+    def estimates(self, n_frames: int) -> Any:
         """(n_frames,) the node's answer per frame (model degrees), matched by stamp."""
         import numpy as np
         out = np.full(n_frames, np.nan)
@@ -251,13 +255,13 @@ class LiveNode:
             out[k] = -math.degrees(self.yaw_left_rad(value))
         return out
 
-    def counters(self):
+    def counters(self) -> dict[str, Any]:
         """Return what this side saw and the node's own count of published corrections."""
         return {'detections_sent': self.n_sent, 'outputs_received': self.n_received,
                 'outputs_unmatched': self.unmatched, 'node_published': self.node_published,
                 'node_diagnostics': self.node_diagnostics, 'pacing': self.pacing.record()}
 
-    def stop(self):
+    def stop(self) -> str:
         """Stop the node and this peer; return the node's stderr."""
         err = stop_node(self.handle) if self.handle is not None else ''
         self.handle = None
@@ -284,7 +288,7 @@ class Pacing:
                 'max_late_s': round(self.max_late_s, 4), 'real_time': self.n_late == 0}
 
 
-def lost_outputs(link):
+def lost_outputs(link: LiveNode) -> dict[str, Any]:
     """
     Return {'count', 'frames'}: corrections the node published that never arrived.
 
@@ -306,7 +310,9 @@ def _ns(stamp):
     return stamp.sec * 1_000_000_000 + stamp.nanosec
 
 
-def detection_array(cls, dets, stamp_ns):
+def detection_array(cls: type[Any],
+                    dets: Sequence[Any],
+                    stamp_ns: int) -> Any:
     """Return a vision_msgs Detection2DArray of (class_id, score, (x1, y1, x2, y2)) detections."""
     from vision_msgs.msg import Detection2D, ObjectHypothesisWithPose
     msg = cls()
@@ -327,7 +333,8 @@ def detection_array(cls, dets, stamp_ns):
     return msg
 
 
-def fly_live(scn, controller, settings, progress=None):
+def fly_live(scn: Any, controller: Any, settings: dict[str, Any] | None,
+             progress: Any = None) -> Any:
     """Fly `scn` with `controller`'s model in a yaw_node child process; return the Flight."""
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')  # a local tool
     import rclpy

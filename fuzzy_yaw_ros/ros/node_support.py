@@ -25,6 +25,7 @@ from pathlib import Path
 import signal
 import sys
 import traceback
+from typing import Any
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 import rclpy
@@ -45,7 +46,7 @@ WAITING_FOR_CAMERA = {
 }
 
 
-def other_type_text(topic, found, input_type, detection_type):
+def other_type_text(topic: Any, found: Any, input_type: Any, detection_type: Any) -> Any:
     """Say that a publisher on the input topic sends a type the node does not take."""
     hint = [t for t, msgtype in DETECTION_MSGTYPES.items() if msgtype == found]
     return (f'{topic} has a publisher of {found}, but this node takes {input_type} '
@@ -53,14 +54,14 @@ def other_type_text(topic, found, input_type, detection_type):
             + (f'; set detection_type:={hint[0]}' if hint else ''))
 
 
-def wrong_class_text(class_id, target_class_id):
+def wrong_class_text(class_id: Any, target_class_id: Any) -> str:
     """Say that detections of `class_id` give no output (said once per class)."""
     return (f'detections of class {class_id!r} are not the target (target_class_id '
             f'{target_class_id!r}) and give no output (no_output.wrong_class); to follow them, '
             f"add it: target_class_id:='{target_class_id},{class_id}'")
 
 
-def descriptor(setting):
+def descriptor(setting: Any) -> ParameterDescriptor:
     """Describe one live.SETTINGS entry for rclpy (choices go into the text)."""
     description = setting.description
     if setting.choices:
@@ -78,7 +79,7 @@ def descriptor(setting):
     return d
 
 
-def load_node_model(path):
+def load_node_model(path: str) -> Any:
     """Load the model file `path` ('' = the shipped one), or raise StartupError."""
     try:
         return load_model(Path(path) if path else default_model_path())
@@ -86,7 +87,7 @@ def load_node_model(path):
         raise StartupError(str(exc)) from None
 
 
-def cause_of(name, exc):
+def cause_of(name: Any, exc: Any) -> str:
     """Return where an exception came from, without its message: 'name: Type at file.py:12'."""
     frames = traceback.extract_tb(exc.__traceback__)
     where = f' at {Path(frames[-1].filename).name}:{frames[-1].lineno}' if frames else ''
@@ -108,11 +109,11 @@ class CallbackGuard:
         self.causes = collections.Counter()
 
     @property
-    def failures(self):
+    def failures(self) -> int:
         """How many callback runs failed, every cause together."""
         return sum(self.causes.values())
 
-    def failed(self, name, exc):
+    def failed(self, name: Any, exc: Any) -> None:
         """Count one failure of callback `name`; log it if its cause is new."""
         cause = cause_of(name, exc)
         self.causes[cause] += 1
@@ -133,14 +134,14 @@ class CallbackGuard:
                 return fallback(exc, *args) if fallback is not None else None
         return guarded
 
-    def values(self):
+    def values(self) -> dict[str, str]:
         """Diagnostics entries: the total and the failures of each cause."""
         return {'callback_errors': str(self.failures),
                 'callback_error_causes': '; '.join(f'{cause} x{n}' for cause, n
                                                    in sorted(self.causes.items()))}
 
 
-def spin(make_node, who, args=None, release_signals=None):
+def spin(make_node: Any, who: Any, args: Any = None, release_signals: Any = None) -> Any:
     """
     Run the node `make_node()` makes until Ctrl-C; 1 with a one-line error if it cannot start.
 

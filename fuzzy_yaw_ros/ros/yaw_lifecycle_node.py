@@ -32,6 +32,7 @@ activates the node as it starts, as a lifecycle manager would.
 """
 
 import sys
+from typing import Any
 
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
@@ -61,7 +62,7 @@ class YawLifecycleNode(MountWiring, PredictionWiring, YawWiring, LifecycleNode):
     def _publisher(self, msg_type, topic):
         return self.create_lifecycle_publisher(msg_type, topic, 10)
 
-    def on_configure(self, state):
+    def on_configure(self, state: Any) -> Any:
         """Load the model and create the publishers; stay unconfigured if that fails."""
         try:
             self._configure()
@@ -71,28 +72,28 @@ class YawLifecycleNode(MountWiring, PredictionWiring, YawWiring, LifecycleNode):
             return TransitionCallbackReturn.FAILURE
         return TransitionCallbackReturn.SUCCESS
 
-    def on_activate(self, state):
+    def on_activate(self, state: Any) -> Any:
         """Subscribe; the lifecycle publishers are activated by the base class."""
         self._activate()
         return super().on_activate(state)
 
-    def on_deactivate(self, state):
+    def on_deactivate(self, state: Any) -> Any:
         """Unsubscribe: no more output until the next activate."""
         self._deactivate()
         return super().on_deactivate(state)
 
-    def on_cleanup(self, state):
+    def on_cleanup(self, state: Any) -> Any:
         """Release the model, publishers, service and diagnostics."""
         self._cleanup()
         return TransitionCallbackReturn.SUCCESS
 
-    def on_shutdown(self, state):
+    def on_shutdown(self, state: Any) -> Any:
         """Release everything on the way out."""
         self._cleanup()
         return TransitionCallbackReturn.SUCCESS
 
 
-def main(args=None, release_signals=None):
+def main(args: Any = None, release_signals: Any = None) -> Any:
     """Run yaw_lifecycle_node until Ctrl-C (it starts unconfigured)."""
     return spin(YawLifecycleNode, 'yaw_lifecycle_node', args, release_signals)
 

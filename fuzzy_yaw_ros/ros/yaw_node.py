@@ -42,6 +42,7 @@ import importlib
 import math
 import sys
 import time
+from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import SetParametersResult
@@ -382,7 +383,7 @@ class YawNode(MountWiring, PredictionWiring, YawWiring, Node):
             raise
 
 
-def main(args=None, release_signals=None):
+def main(args: Any = None, release_signals: Any = None) -> Any:
     """Run yaw_node until Ctrl-C; 1 with a one-line error if it cannot start."""
     return spin(YawNode, 'yaw_node', args, release_signals)
 
