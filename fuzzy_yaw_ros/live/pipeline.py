@@ -29,7 +29,7 @@ run the very same code:
 import functools
 import math
 import time
-from typing import NamedTuple, Optional
+from typing import Any, NamedTuple, Optional
 
 from .candidates import ALL_BOXES_INVALID, decide_target, TargetDecision
 from .diagnostics import Counters, pipeline_status, WIDE_INTERVAL_DEG

@@ -157,7 +157,7 @@ SETTINGS = {
 }
 
 
-def default_settings(**overrides) -> dict[str, Any]:
+def default_settings(**overrides: Any) -> dict[str, Any]:
     """Every setting at its default, with `overrides` applied (checked)."""
     settings = {name: s.default for name, s in SETTINGS.items()}
     for name, value in overrides.items():

@@ -229,8 +229,7 @@ def _read(bags, topics, salvage, max_bytes, losses):
         raise DataFileError(f'{exc} (use --salvage to replay the readable part)') from None
 
 
-def node_settings(settings: dict[str, Any], image_size: Any, send_roi: bool,
-                  det_type: str = DETECTION_ARRAY) -> dict[str, Any]:
+def node_settings(settings, image_size, send_roi, det_type=DETECTION_ARRAY):
     """Return the yaw_node parameters of a replay: no clamp, no smoothing, reliable inputs."""
     params = {'detection_type': 'roi' if send_roi else NODE_DETECTION_TYPE[det_type],
               'input_qos': 'reliable', 'publish_stamped': True, 'max_abs_yaw_deg': 0.0,

@@ -151,7 +151,8 @@ class CaptureStampJoin:
             return None
         return self.matcher.add(capture, self._values.pop(stamp))
 
-    def subscribe(self, node, ns: str, qos, answered) -> None:
+    def subscribe(self, node: Any, ns: str, qos: Any,
+                  answered: Callable[[Optional[int]], Any]) -> None:
         """Subscribe `node` to ns's capture stamps; `answered(k)` gets each joined frame."""
         from sensor_msgs.msg import TimeReference
         self.sub = node.create_subscription(
@@ -168,7 +169,7 @@ class CaptureStampJoin:
         self._values.clear()
 
 
-def time_ns(t) -> int:
+def time_ns(t: Any) -> int:
     """Return a builtin_interfaces Time as integer nanoseconds."""
     return t.sec * NS + t.nanosec
 
