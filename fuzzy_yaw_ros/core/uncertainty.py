@@ -37,6 +37,7 @@ import math
 from typing import Any, Callable
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .membership import EPS, three_terms, three_terms_one
 from .rules import N_RULES, RULES
@@ -171,8 +172,8 @@ def calibrate(X3: np.ndarray, residual: np.ndarray,
     return interval
 
 
-def coverage(y_true: np.ndarray, y_pred: np.ndarray,
-             half_width: np.ndarray) -> tuple[float, float]:
+def coverage(y_true: ArrayLike, y_pred: ArrayLike,
+             half_width: ArrayLike) -> tuple[float, float]:
     """Return (share of |y - pred| <= half_width, mean full width): the --json entries."""
     err = np.abs(np.asarray(y_pred, dtype=float) - np.asarray(y_true, dtype=float))
     hw = np.asarray(half_width, dtype=float)

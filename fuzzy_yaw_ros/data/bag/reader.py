@@ -128,7 +128,8 @@ class Bag:
         try:
             reader = rosbags.open_reader(self.path)
             storage_id = rosbags.storage_id(reader)
-            self.backend = STORAGES[storage_id](self.path, reader, self.max_message_bytes, self.notes)
+            self.backend = STORAGES[storage_id](self.path, reader, self.max_message_bytes,
+                                                self.notes)
         except Exception as exc:  # rosbags raises many kinds for damaged files
             if reader is not None:
                 try:

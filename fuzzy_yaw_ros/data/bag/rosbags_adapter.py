@@ -76,7 +76,7 @@ def storage_files(reader: Reader) -> list:
     return [storage] if storages is None else list(storages)
 
 
-def storage_kind(reader: Reader) -> str:
+def storage_id(reader: Reader) -> str:
     """Name the plugin of the reader's first storage file: 'mcap' or 'sqlite3'."""
     files = storage_files(reader)
     return 'mcap' if files and isinstance(files[0], McapReader) else 'sqlite3'
