@@ -18,7 +18,8 @@ Throughput and peak memory of `extract`: many small messages, image-heavy record
 Every recording is generated into a private temporary directory, removed at
 the end (--work-dir DIR keeps them there instead, and reuses them). Each
 measurement runs in its own subprocess, --repeat times, interleaved (medians
-are kept and the spread printed). Memory: peak RSS (getrusage) of the child;
+are kept and the spread printed). Memory: peak RSS of the child (VmHWM: getrusage's
+ru_maxrss would carry this bench's own RSS across the child's exec);
 base = RSS after the imports; output = the buffers of the returned Samples
 arrays; working = peak - base - output (what must not grow with the recording).
 
@@ -296,6 +297,14 @@ def rss_mb():
         return int(handle.read().split()[1]) * resource.getpagesize() / 2**20
 
 
+def peak_rss_mb():
+    # This process's own peak (VmHWM): getrusage's ru_maxrss also counts the parent's RSS,
+    # which the kernel carries across a vfork + exec, as subprocess starts this child.
+    with open('/proc/self/status') as handle:
+        line = next(x for x in handle if x.startswith('VmHWM:'))
+    return int(line.split()[1]) / 1024
+
+
 def owned_mb(arrays):
     # Bytes of the buffers behind these arrays, each buffer once (views share).
     seen, total = set(), 0
@@ -330,7 +339,7 @@ else:
     used = None
     out = 0.0
 dt = time.perf_counter() - t
-peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+peak = peak_rss_mb()
 print(json.dumps(dict(mode=mode, seconds=dt, messages=n_msgs, detections=n_det, used=used,
                       peak_rss_mb=peak, base_rss_mb=base, output_mb=out,
                       working_mb=peak - base - out)))

@@ -39,3 +39,19 @@ def test_extract_bench_generates_into_a_private_temporary_dir_and_removes_it(tmp
     assert {r['recording'] for r in results} == {'no images', 'compressed 60 KB',
                                                  'raw rgb8, 3 files'}
     assert all(r['samples'] > 0 for r in results)
+
+
+def test_extract_bench_memory_is_the_childs_own_not_the_bench_processs(tmp_path):
+    # The bench process may hold hundreds of MB (it generates the recordings); a child's
+    # working memory must not include them (getrusage's ru_maxrss survives vfork + exec).
+    import importlib.util
+    spec = importlib.util.spec_from_file_location('bench_extract', ROOT / 'bench' / 'extract.py')
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    bag = bench.bag_path(tmp_path, 2, 'mcap')
+    held = bytearray(300 << 20)  # zero pages are not resident until written
+    held[::4096] = b'\x01' * len(held[::4096])
+    r = bench.measure('fast', bag)
+    del held
+    assert r['used'] > 0
+    assert r['peak_rss_mb'] < 250 and r['working_mb'] < 100, r
