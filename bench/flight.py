@@ -38,7 +38,7 @@ from fuzzy_yaw_ros.core import load_model  # noqa: E402
 from fuzzy_yaw_ros.data.simulator import SimConfig  # noqa: E402
 from fuzzy_yaw_ros.eval.flight import (controllers_from, flight_metrics,  # noqa: E402
                                        FlightConfig, fly, in_process_node, make_scenario)
-from fuzzy_yaw_ros.eval.fly import scene_defaults  # noqa: E402
+from fuzzy_yaw_ros.eval.flight_scene import scene_defaults  # noqa: E402
 from fuzzy_yaw_ros.live import default_model_path, default_settings  # noqa: E402
 
 

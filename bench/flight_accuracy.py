@@ -41,7 +41,7 @@ from fuzzy_yaw_ros.data.csv_io import read_samples_csv  # noqa: E402
 from fuzzy_yaw_ros.data.simulator import SimConfig  # noqa: E402
 from fuzzy_yaw_ros.eval.flight import (controllers_from, FlightConfig, fly,  # noqa: E402
                                        in_process_node, make_scenario, write_flight_bag)
-from fuzzy_yaw_ros.eval.fly import scene_defaults  # noqa: E402
+from fuzzy_yaw_ros.eval.flight_scene import scene_defaults  # noqa: E402
 from fuzzy_yaw_ros.live import default_model_path, default_settings, PAPER_MODEL  # noqa: E402
 import numpy as np  # noqa: E402
 

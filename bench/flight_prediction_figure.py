@@ -69,7 +69,7 @@ def closed_loop():
     from fuzzy_yaw_ros.data.simulator import SimConfig
     from fuzzy_yaw_ros.eval.flight import (controllers_from, FlightConfig, fly,
                                            in_process_node, make_scenario)
-    from fuzzy_yaw_ros.eval.fly import scene_defaults
+    from fuzzy_yaw_ros.eval.flight_scene import scene_defaults
     base = scene_defaults()
     sim = SimConfig(**dict({f.name: getattr(base, f.name) for f in fields(base)},
                            seconds=20.0, seed=1))

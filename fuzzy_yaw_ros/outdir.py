@@ -21,7 +21,6 @@ marker; a folder another command or a user made is refused before any work,
 unless --force.
 """
 
-import argparse
 import json
 import os
 
@@ -76,11 +75,4 @@ def check_out_dir(out: str | os.PathLike[str], command: str, force: bool = False
                                      f'({who}); refusing to {verb} it (--force {does} it)')
     parent = os.path.dirname(os.path.abspath(out))
     if not os.path.isdir(parent):
-        raise OutputDirError(f'{option} {out}: parent directory {parent} does not exist')
-
-
-def add_force_argument(parser: argparse.ArgumentParser, option: str = '--out',
-                       verb: str = 'replace') -> None:
-    """Add --force, the one way past check_out_dir's refusal."""
-    parser.add_argument('--force', action='store_true',
-                        help=f'{verb} {option} even if another command or a user made it')
+        raise OutputDirError(f'--out {out}: parent directory {parent} does not exist')

@@ -247,7 +247,7 @@ def test_atomic_write_names_the_final_path_not_its_temporary_file(tmp_path):
 def test_evaluate_writes_both_outputs_or_none(capsys, tmp_path, samples, monkeypatch):
     import errno
 
-    from fuzzy_yaw_ros import cli
+    from fuzzy_yaw_ros.cli import app as cli
     model, pred, metrics = tmp_path / 'm.json', tmp_path / 'p.csv', tmp_path / 'm.out.json'
     assert main(['fit', '--csv', str(samples), '--model', 'sugeno', '--out', str(model)]) == 0
 

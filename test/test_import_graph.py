@@ -119,3 +119,33 @@ def test_the_check_finds_a_cycle(tmp_path):
     graph = import_graph(pkg)
     assert graph['pkg.c'] == {'pkg.a'} and graph['pkg.a'] == {'pkg.sub.b'}
     assert cycles(graph) == [('pkg.a', 'pkg.sub.b')]
+
+
+def argparse_users(root):
+    """Return the modules of the package at `root` that import argparse (anywhere in them)."""
+    users = set()
+    for path in root.rglob('*.py'):
+        for node in ast.walk(ast.parse(path.read_text(encoding='utf-8'))):
+            names = ([a.name for a in node.names] if isinstance(node, ast.Import) else
+                     [node.module or ''] if isinstance(node, ast.ImportFrom) else [])
+            if any(n.split('.')[0] == 'argparse' for n in names):
+                users.add(_module_name(root, path))
+    return users
+
+
+def test_only_the_cli_parses_arguments_and_no_library_imports_the_cli():
+    outside = {m for m in argparse_users(PACKAGE) if _layer(m) != 'cli'}
+    assert outside == set()
+    graph = import_graph(PACKAGE)
+    upward = {f'{a} -> {b}' for a in graph if _layer(a) not in ('cli', 'entry', '__main__')
+              for b in graph[a] if _layer(b) == 'cli'}
+    assert upward == set()
+
+
+def test_the_check_finds_argparse(tmp_path):
+    pkg = tmp_path / 'pkg'
+    (pkg / 'cli').mkdir(parents=True)
+    (pkg / '__init__.py').write_text('')
+    (pkg / 'cli' / '__init__.py').write_text('import argparse\n')
+    (pkg / 'lib.py').write_text('def f():\n    from argparse import Namespace\n')
+    assert argparse_users(pkg) == {'pkg.cli', 'pkg.lib'}

@@ -15,7 +15,7 @@
 """
 The arena simulator: a seeded indoor-arena recording written as a real rosbag2 bag.
 
-Library code: it takes a SimConfig; `fuzzy-yaw simulate` (data/commands.py) builds
+Library code: it takes a SimConfig; `fuzzy-yaw simulate` (cli/data.py) builds
 one from its flags. This module holds the settings and runs a session; the scene
 pieces (rotations, dynamics, projection, detector) are in data/sim_scene.py, the
 rosbag2 writer in data/sim_bag.py, and everything is importable from here.

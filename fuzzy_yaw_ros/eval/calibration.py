@@ -85,17 +85,3 @@ def cmd_calibration_check(args: Any) -> None:
             [{'camera': r['camera'], 'n': r['n'], 'fit': r['fit'],
               'checks': [dict(zip(('name', 'given', 'best', 'std_error', 'verdict'), row))
                          for row in r['rows']]} for r in reports], indent=2) + '\n')
-
-
-def register(subparsers: Any) -> None:
-    """Add `fuzzy-yaw calibration-check`."""
-    from ..data.sources import add_source_arguments
-    p = subparsers.add_parser(
-        'calibration-check', help='which of the camera calibration values look wrong?',
-        description='From labelled samples (a recording with motion capture, or a samples CSV '
-        'with camera columns), fit the camera pitch, the yaw offset and the focal scale that '
-        'best explain the labels with the pinhole bearing, and name the given values that '
-        'look wrong (docs/camera.md#calibration-check).')
-    add_source_arguments(p)
-    p.add_argument('--json', metavar='OUT.json', help='also write the fits and checks')
-    p.set_defaults(func=cmd_calibration_check)

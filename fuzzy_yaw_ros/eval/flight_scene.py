@@ -42,6 +42,17 @@ LEG_KINDS = tuple(k for k, _ in MIXED_LEGS)
 WALL_MARGIN_M = 0.4        # the UGV stays this far inside the arena walls
 
 
+def scene_defaults():
+    """
+    Return the flight's scene.
+
+    The simulator's, for 120 s, with a distractor and false positives, and the UGV kept beyond 1.6
+    m (nearer, it leaves through the bottom of the image, which no yaw controller can prevent).
+    """
+    return SimConfig(seconds=120.0, distractors=True, false_positive_rate=0.02,
+                     range_m=(1.6, 6.0))
+
+
 @dataclass(frozen=True)
 class FlightConfig:
     """The closed loop's constants (every one a `fly` option)."""

@@ -41,7 +41,7 @@ from ..data.cameras import (predict_samples, sample_cameras, sample_inputs,
                             samples_camera_features, usable_camera_samples)
 from ..data.uncertainty import fit_interval, interval_metrics
 from ..errors import InputError
-from ..outdir import add_force_argument, check_out_dir, write_marker
+from ..outdir import check_out_dir, write_marker
 from ..parallel import run_tasks
 
 MODELS = ('sugeno', 'camera', 'pinhole')
@@ -265,7 +265,7 @@ def session_names(paths: Sequence[str]) -> list[str]:
 
 
 def cmd_transfer(args: Any) -> None:
-    from .commands import require_eval_extra
+    from .extras import require_eval_extra
     check_out_dir(args.out, 'transfer', args.force)   # before any work
     require_eval_extra('transfer (its heat map)')
     pitches = args.camera_pitches or []
@@ -290,25 +290,3 @@ def cmd_transfer(args: Any) -> None:
               f'worst {s["off_diagonal_worst"]:.3f} deg; in-camera mean '
               f'{s["in_camera_mean"]:.3f} deg')
     print(f'-> {args.out}/results.json, report.md, transfer.png')
-
-
-def register(subparsers: Any) -> None:
-    """Add `fuzzy-yaw transfer`."""
-    from ..data.sources import add_recording_arguments
-    p = subparsers.add_parser(
-        'transfer', help='fit on each camera session, evaluate on every other one',
-        description='Fit the paper-feature Sugeno, the camera-feature Sugeno and the pinhole '
-        'bearing on each session (recording or samples CSV with camera columns) and evaluate '
-        'on every other; the diagonal is the in-camera 70/30 split. Writes DIR/results.json, '
-        'DIR/report.md and DIR/transfer.png. MAE in degrees (positive = target right).')
-    p.add_argument('inputs', nargs='+', metavar='REC_OR_CSV',
-                   help='rosbag2 recordings or samples CSVs (.csv) with camera columns')
-    p.add_argument('--out', required=True, metavar='DIR',
-                   help='output directory (one an earlier transfer wrote is replaced, any other '
-                   'is refused: see --force)')
-    add_force_argument(p)
-    p.add_argument('--camera-pitches', nargs='+', type=float, metavar='DEG',
-                   help='mounting pitch of the recordings (one for all, or one per input); '
-                   'CSVs carry theirs in camera_pitch_deg')
-    add_recording_arguments(p)
-    p.set_defaults(func=cmd_transfer)

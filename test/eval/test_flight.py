@@ -26,7 +26,7 @@ from fuzzy_yaw_ros.data.csv_io import read_samples_csv
 from fuzzy_yaw_ros.data.simulator import SimConfig
 from fuzzy_yaw_ros.eval.flight import (controllers_from, flight_metrics, FlightConfig, fly,
                                        in_process_node, make_scenario, write_flight_bag)
-from fuzzy_yaw_ros.eval.fly import scene_defaults
+from fuzzy_yaw_ros.eval.flight_scene import scene_defaults
 from fuzzy_yaw_ros.live import default_model_path, default_settings, PAPER_MODEL
 import numpy as np
 from optional import need

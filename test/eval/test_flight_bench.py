@@ -21,13 +21,14 @@ import re
 from types import SimpleNamespace
 
 from fuzzy_yaw_ros import cli
+from fuzzy_yaw_ros.cli.fly import _check_live_outputs
 from fuzzy_yaw_ros.core import load_model
 from fuzzy_yaw_ros.data.simulator import SimConfig
 from fuzzy_yaw_ros.errors import LiveFlightError
 from fuzzy_yaw_ros.eval import flight_report, flight_stats
 from fuzzy_yaw_ros.eval.flight import (controllers_from, flight_metrics, FlightConfig, fly,
                                        in_process_node, make_scenario)
-from fuzzy_yaw_ros.eval.fly import _check_live_outputs, scene_defaults
+from fuzzy_yaw_ros.eval.flight_scene import scene_defaults
 from fuzzy_yaw_ros.live import default_model_path, default_settings, PAPER_MODEL
 import numpy as np
 from optional import need

@@ -12,14 +12,14 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The flight's layers: eval/ never imports ros/ (ros/ owns `fly --live`)."""
+"""The flight's layers: eval/ never imports ros/ (the CLI hands `fly` its --live flight)."""
 
 import ast
 from pathlib import Path
 
 from fuzzy_yaw_ros import cli
+from fuzzy_yaw_ros.cli import fly
 from fuzzy_yaw_ros.errors import SettingsError
-from fuzzy_yaw_ros.eval import fly
 from fuzzy_yaw_ros.live import default_model_path, PAPER_MODEL
 import pytest
 

@@ -27,8 +27,9 @@ import sqlite3
 
 import bagkit
 from fuzzing import FIXTURES_OK, note, offsets, Quiet
+from fuzzy_yaw_ros.cli.options import add_source_arguments
 from fuzzy_yaw_ros.core import model_inputs
-from fuzzy_yaw_ros.data.sources import add_source_arguments, load_recordings
+from fuzzy_yaw_ros.data.sources import load_recordings
 from fuzzy_yaw_ros.errors import DataFileError
 import numpy as np
 from optional import need

@@ -12,11 +12,11 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""`fuzzy-yaw fly`: eval.fly's command, registered here so that --live can fly the real node."""
+"""`fuzzy-yaw fly`: cli/fly.py's command, registered with --live flying the real node."""
 
 from typing import Any
 
-from ..eval import fly
+from . import fly
 
 
 def register(subparsers: Any) -> None:
@@ -26,5 +26,5 @@ def register(subparsers: Any) -> None:
 
 def _fly_live(scn, controller, settings, progress):
     """Fly one controller with the yaw_node process (rclpy is imported only here)."""
-    from .flight_live import fly_live
+    from ..ros.flight_live import fly_live
     return fly_live(scn, controller, settings, progress)

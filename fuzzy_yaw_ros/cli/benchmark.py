@@ -15,7 +15,7 @@
 """
 `fuzzy-yaw benchmark`: the paper's whole evaluation on any recording or CSV.
 
-Registered through cli.EXTRA_COMMAND_MODULES. scikit-learn and matplotlib
+Registered through cli.app.EXTRA_COMMAND_MODULES. scikit-learn and matplotlib
 (the `eval` extra) are imported only when the command runs.
 
 Outputs are built in a temporary directory next to DIR and renamed into
@@ -28,20 +28,21 @@ import sys
 import time
 from typing import Any
 
-from .. import argtypes
+from . import argtypes
+from .argtypes import add_force_argument
+from .options import add_source_arguments
 from ..atomic import staged_directory
 from ..data.digest import sha256_of
-from ..errors import FuzzyYawError
-from ..outdir import add_force_argument, check_out_dir, write_marker
+from ..eval.extras import require_eval_extra
+from ..outdir import check_out_dir, write_marker
 from ..progress import StepBar
 
 DEFAULT_OUT = 'benchmark'
-EXTRA_HINT = "install the package's 'eval' extra (pip install .[eval])"
 
 
 def register(subparsers: Any) -> None:
-    from .benchmark import DEFAULT_MIN_TIMING_S, MODEL_NAMES
-    from ..data.sources import add_source_arguments, SAMPLE_INPUTS
+    from ..eval.benchmark import DEFAULT_MIN_TIMING_S, MODEL_NAMES
+    from ..data.sources import SAMPLE_INPUTS
 
     p = subparsers.add_parser(
         'benchmark', help="the paper's evaluation: 5 seeded 70/30 splits, fuzzy models and "
@@ -70,27 +71,12 @@ def register(subparsers: Any) -> None:
                                                         directories=('out',)))
 
 
-def require_eval_extra(command: str,
-                       models: tuple[Any, ...] = ()) -> None:
-    """One line before any work when a figure or baseline library is missing (not a traceback)."""
-    from .baselines import BASELINES
-    needed = [('matplotlib', 'matplotlib')]
-    if any(m in BASELINES for m in models):
-        needed.insert(0, ('sklearn', 'scikit-learn'))
-    for module, name in needed:
-        try:
-            __import__(module)
-        except ImportError:
-            raise FuzzyYawError(f'{name} is not installed: {command} needs it; '
-                                f'{EXTRA_HINT}') from None
-
-
 def _benchmark_progress(bar, splits, models):
     """Return run_benchmark's progress callback: the bar on a TTY, else a stderr line per split."""
     t0 = time.perf_counter()
 
     def report(event, **info):
-        from .benchmark import model_label
+        from ..eval.benchmark import model_label
         if event == 'model' and bar.shown:
             bar.step(f"split {info['split'] + 1}/{splits} {model_label(info['model'])}")
         elif event == 'split' and not bar.shown:
@@ -109,7 +95,7 @@ def _pinhole_bearing(samples, models):
     Boxes whose ray has no level-frame bearing (beyond nadir, behind the camera)
     are left out of the whole benchmark, every model alike, and counted on stderr.
     """
-    from .benchmark import PINHOLE
+    from ..eval.benchmark import PINHOLE
     from ..data.cameras import dropped_rays_text, usable_camera_samples
     if PINHOLE not in models:
         return samples, None, None
@@ -121,7 +107,7 @@ def _pinhole_bearing(samples, models):
 
 
 def cmd_benchmark(args: Any) -> None:
-    from .benchmark import parse_models, run_benchmark
+    from ..eval.benchmark import parse_models, run_benchmark
     from ..atomic import atomic_write_text
     from ..data.sources import load_samples
 
@@ -130,7 +116,7 @@ def cmd_benchmark(args: Any) -> None:
     check_out_dir(args.out, 'benchmark', args.force)
     samples, bearing, dropped = _pinhole_bearing(load_samples(args), models)
 
-    from . import figures as figs, report
+    from ..eval import figures as figs, report
 
     meta = {'source': samples.source, 'n_samples': len(samples)}
     if args.csv:

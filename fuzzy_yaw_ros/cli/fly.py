@@ -15,7 +15,7 @@
 """
 `fuzzy-yaw fly`: closed-loop flights of every controller, seeds, report and figures.
 
-Registered by ros.fly_command (which flies --live: eval never imports ros/);
+Registered by cli/fly_live.py, which hands it the --live flight (ros.flight_live);
 matplotlib and tqdm are imported only when the command runs.
 The simulation is eval.flight; this module parses the options, flies every
 (seed, controller) pair and writes DIR/results.json, DIR/report.md and the
@@ -29,27 +29,17 @@ import os
 import time
 from typing import Any, Callable
 
-from .flight_realism import add_realism_arguments, realism_from_args
+from .argtypes import add_force_argument
 from ..errors import LiveFlightError, SettingsError
+from ..eval.flight_realism import add_realism_arguments, realism_from_args
+from ..eval.flight_scene import scene_defaults
 from ..live import (check_setting, default_model_path, default_settings, FLIGHT_NODE_SETTINGS,
                     SETTINGS)
-from ..outdir import add_force_argument, check_out_dir, write_marker
+from ..outdir import check_out_dir, write_marker
 from ..progress import StepBar
 
 DEFAULT_CONTROLLERS = ('oracle', 'oracle_ff', 'ibvs', 'noisy:2', 'pinhole', 'none')
 DEFAULT_GAINS = '2.5,4,6,8,12,16'
-
-
-def scene_defaults() -> Any:
-    """
-    Return the flight's scene.
-
-    The simulator's, for 120 s, with a distractor and false positives, and the UGV kept beyond 1.6
-    m (nearer, it leaves through the bottom of the image, which no yaw controller can prevent).
-    """
-    from ..data.simulator import SimConfig
-    return SimConfig(seconds=120.0, distractors=True, false_positive_rate=0.02,
-                     range_m=(1.6, 6.0))
 
 
 def register(subparsers: Any, live_flyer: Callable[..., Any] | None = None) -> None:
@@ -57,9 +47,9 @@ def register(subparsers: Any, live_flyer: Callable[..., Any] | None = None) -> N
     Add `fuzzy-yaw fly`.
 
     `live_flyer(scn, controller, settings, progress)` flies --live (ros.flight_live's fly_live,
-    handed in by ros.fly_command); without it --live is refused.
+    handed in by cli/fly_live.py); without it --live is refused.
     """
-    from ..data.commands import add_scene_arguments
+    from .data import add_scene_arguments
     p = subparsers.add_parser(
         'fly', help='closed-loop flights: does the yaw correction keep the UGV in view?',
         description="Fly the simulated arena in closed loop: the node's yaw correction "
@@ -99,7 +89,7 @@ def register(subparsers: Any, live_flyer: Callable[..., Any] | None = None) -> N
 
 def _add_loop_arguments(g):
     """Add the closed loop's options (FlightConfig's fields)."""
-    from .flight_scene import FlightConfig, SCENARIOS
+    from ..eval.flight_scene import FlightConfig, SCENARIOS
     d = FlightConfig()
     g.add_argument('--scenario', choices=SCENARIOS, default=d.scenario,
                    help="UGV motion: arena (the simulator's random waypoints), crossing (fast "
@@ -209,7 +199,7 @@ def _setting_value(default, text):
 
 def flight_from_args(args: Any) -> Any:
     """Return FlightConfig from the parsed options."""
-    from .flight import FlightConfig
+    from ..eval.flight import FlightConfig
     return FlightConfig(
         scenario=args.scenario, gain=args.gain, max_yaw_rate_deg_s=args.max_yaw_rate_deg_s,
         yaw_tau_s=args.yaw_tau_s, node_delay_ms=args.node_delay_ms,
@@ -225,7 +215,7 @@ def flight_from_args(args: Any) -> Any:
 
 def cmd_fly(args: Any, live_flyer: Callable[..., Any] | None = None) -> Any:
     """Run `fuzzy-yaw fly`; `live_flyer` flies --live (see register)."""
-    from .commands import require_eval_extra
+    from ..eval.extras import require_eval_extra
     if args.seeds < 1:
         raise SettingsError(f'--seeds must be at least 1, got {args.seeds}')
     require_eval_extra('fly (its figures)')
@@ -254,9 +244,9 @@ def _check_live_outputs(result):
 
 def _plan(args):
     """Everything to fly, checked before any flight: scene, loop, node, controllers, gains."""
-    from .flight import controllers_from
+    from ..eval.flight import controllers_from
     from ..core import load_model
-    from ..data.commands import scene_from_args
+    from .data import scene_from_args
     from ..data.simulator import SimConfig
     sim = SimConfig(**scene_from_args(args)).validate()
     fc = flight_from_args(args)
@@ -277,7 +267,7 @@ def _plan(args):
 def _fly_all(args, plan, live_flyer):
     """Fly every (seed, controller, gain); --live and --record at the fixed --gain."""
     from dataclasses import replace
-    from .flight import fly, in_process_node, make_scenario
+    from ..eval.flight import fly, in_process_node, make_scenario
     from ..data.simulator import SimConfig
     sim, fc, settings, seeds = plan['sim'], plan['fc'], plan['settings'], plan['seeds']
     controllers, record = plan['controllers'], plan['record']
@@ -313,7 +303,7 @@ def _fly_all(args, plan, live_flyer):
 
 def _result(plan, flights, live, t_fly):
     """Return results.json's content."""
-    from .flight_stats import sweep_results
+    from ..eval.flight_stats import sweep_results
     names = [c.name for c in plan['controllers']]
     sweep, at_best = sweep_results(flights, names, plan['sweep'], plan['fc'].gain,
                                    plan['seeds'])
@@ -390,7 +380,7 @@ def _record_plan(args, controllers):
 
 
 def _config(sim, fc, settings, controllers):
-    from .flight import config_record
+    from ..eval.flight import config_record
     record = config_record(sim, fc, settings)
     record['controllers'] = [{'name': c.name, 'kind': c.kind, 'model': c.model_path or None}
                              for c in controllers]
@@ -399,7 +389,7 @@ def _config(sim, fc, settings, controllers):
 
 def _targets(flights, controllers):
     """Each controller (at its best gain) against the oracle: in-view and bearing-RMS ratios."""
-    from .flight import flight_metrics
+    from ..eval.flight import flight_metrics
     if 'oracle' not in flights:
         return {}
     oracle = flight_metrics(flights['oracle'])
@@ -418,7 +408,7 @@ def _targets(flights, controllers):
 
 def _agreement(in_process, live):
     """How a live flight compares with the in-process one of the same scenario."""
-    from .flight import flight_metrics
+    from ..eval.flight import flight_metrics
     a, b = in_process.in_view, live.in_view
     return {'metrics': flight_metrics(live),
             'in_view_frames': int(b.sum()), 'in_process_in_view_frames': int(a.sum()),
@@ -429,7 +419,7 @@ def _agreement(in_process, live):
 
 
 def _write_outputs(args, result, flights, live, recorded):
-    from . import flight_report
+    from ..eval import flight_report
     from ..atomic import atomic_write_text, staged_directory
 
     out = args.out
@@ -438,7 +428,7 @@ def _write_outputs(args, result, flights, live, recorded):
         figures = flight_report.make_figures(tmp_dir, result, flights)
         result['figures'] = figures
         if recorded is not None:
-            from .flight import write_flight_bag
+            from ..eval.flight import write_flight_bag
             scn, f = recorded
             counts = write_flight_bag(scn, f, args.record)
             result['record'] = {'bag': args.record, 'controller': f.controller,

@@ -18,7 +18,7 @@ Command-line argument helpers: a bad number or path is refused before any input 
 The number types are argparse `type=`s: each returns the parsed value or
 raises ArgumentTypeError, which the parser turns into one line and exit
 status 2. paths() names a command's input and output arguments, which
-cli.main checks with atomic.check_outputs.
+cli.app.main checks with atomic.check_outputs.
 """
 
 import argparse
@@ -135,3 +135,10 @@ def name_defaults(parser: Any) -> None:
             else _shown(default)
         text = f'(default: {shown})'.replace('%', '%%')
         action.help = f'{action.help} {text}' if action.help else text
+
+
+def add_force_argument(parser: argparse.ArgumentParser, option: str = '--out',
+                       verb: str = 'replace') -> None:
+    """Add --force, the one way past outdir.check_out_dir's refusal."""
+    parser.add_argument('--force', action='store_true',
+                        help=f'{verb} {option} even if another command or a user made it')

@@ -16,8 +16,8 @@
 
 from typing import Any
 
-from .. import argtypes
-from ..data.sources import add_recording_arguments
+from . import argtypes
+from .options import add_recording_arguments
 
 
 def register(subparsers: Any) -> None:
@@ -48,5 +48,5 @@ def register(subparsers: Any) -> None:
 
 
 def _run(args):
-    from .replay import run_replay
+    from ..ros.replay import run_replay
     run_replay(args)

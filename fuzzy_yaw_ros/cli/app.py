@@ -32,38 +32,36 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from . import __version__, argtypes
-from .atomic import all_or_none, atomic_write_text, check_outputs
-from .core import compute_metrics, conventions, load_model, save_model
-from .core.camera import camera_features, CAMERA_INPUTS, CameraModel
-from .core.features import box_features, MODEL_INPUTS, model_inputs
-from .core.kinds import FEATURE_SETS, kinds_of, model_class, MODEL_KINDS
-from .core.metrics import format_metrics
-from .core.rules import antecedent_text
-from .core.training_range import (outside_inputs_text, outside_one, outside_rows, outside_text,
-                                  train_fraction_text)
-from .data import commands as data_commands
-from .data.cameras import (distinct_cameras_text, dropped_rays_text,
-                           is_camera_model, mismatch_text, model_cameras, own_camera,
-                           platforms_record, predict_samples, sample_cameras, sample_inputs,
-                           samples_camera_features, size_mismatch_text, training_pitch,
-                           usable_camera_samples, warn_if_foreign_camera)
-from .data.csv_io import read_samples_csv, write_rows_csv
-from .data.digest import sha256_of
-from .data.sources import add_source_arguments, load_samples, SAMPLE_INPUTS
-from .data.uncertainty import fit_interval, interval_metrics, interval_text
-from .errors import FuzzyYawError
-from .eval import calibration, commands as eval_commands, transfer
-from .eval.protocol import split_indices
-from .ros import commands as ros_commands, fly_command
+from . import argtypes, benchmark, calibration, data as data_commands, fly_live, replay, transfer
+from .options import add_source_arguments
+from .. import __version__
+from ..atomic import all_or_none, atomic_write_text, check_outputs
+from ..core import compute_metrics, conventions, load_model, save_model
+from ..core.camera import camera_features, CAMERA_INPUTS, CameraModel
+from ..core.features import box_features, MODEL_INPUTS, model_inputs
+from ..core.kinds import FEATURE_SETS, kinds_of, model_class, MODEL_KINDS
+from ..core.metrics import format_metrics
+from ..core.rules import antecedent_text
+from ..core.training_range import (outside_inputs_text, outside_one, outside_rows, outside_text,
+                                   train_fraction_text)
+from ..data.cameras import (distinct_cameras_text, dropped_rays_text,
+                            is_camera_model, mismatch_text, model_cameras, own_camera,
+                            platforms_record, predict_samples, sample_cameras, sample_inputs,
+                            samples_camera_features, size_mismatch_text, training_pitch,
+                            usable_camera_samples, warn_if_foreign_camera)
+from ..data.csv_io import read_samples_csv, write_rows_csv
+from ..data.digest import sha256_of
+from ..data.sources import load_samples, SAMPLE_INPUTS
+from ..data.uncertainty import fit_interval, interval_metrics, interval_text
+from ..errors import FuzzyYawError
+from ..eval.protocol import split_indices
 
 CONVENTION = conventions.SUMMARY[conventions.RELATIVE]
 MIN_CALIBRATION = 50     # samples: fewer and fit calibrates no interval
 
 # Modules that add their own subcommands: each has register(subparsers).
 # They must not import rclpy (or other heavy modules) at import time.
-EXTRA_COMMAND_MODULES = (eval_commands, fly_command, transfer, calibration, data_commands,
-                         ros_commands)
+EXTRA_COMMAND_MODULES = (benchmark, fly_live, transfer, calibration, data_commands, replay)
 
 
 def _fit_model(kind, features, samples, camera_inputs=None):
@@ -149,7 +147,7 @@ def cmd_fit(args: Any) -> None:
 
 def _warn_level_camera(args, samples):
     """Warn, as evaluate does, when a camera model is fitted at pitch 0 that nobody gave."""
-    from .data.sources import config_from_args
+    from ..data.sources import config_from_args
     cameras = [c for c, _ in sample_cameras(samples)] if samples.cameras else []
     if not cameras or any(c.pitch_deg != 0.0 for c in cameras) or (
             config_from_args(args).camera_pitch_deg is not None):   # given, if only 0
@@ -166,7 +164,7 @@ def _check_label_mode(args, model):
         return
     labels = conventions.RELATIVE  # a CSV's, unless --label-mode says otherwise
     if args.bags:
-        from .data.sources import config_from_args
+        from ..data.sources import config_from_args
         labels = config_from_args(args).label_mode  # a --config file may set it
     if labels != model.label_mode:
         source = ', '.join(args.csv or args.bags)

@@ -28,13 +28,13 @@ from typing import Any
 
 import numpy as np
 
-from .simulator import LENS_MODELS, SimConfig, simulate, write_bag, write_truth_csv
-from .sources import (add_read_limit_argument, add_source_arguments, max_message_bytes,
-                      SAMPLE_INPUTS)
-from .. import argtypes
-from ..argtypes import paths
+from . import argtypes
+from .argtypes import add_force_argument, paths
+from .options import add_read_limit_argument, add_source_arguments
+from ..data.simulator import LENS_MODELS, SimConfig, simulate, write_bag, write_truth_csv
+from ..data.sources import max_message_bytes, SAMPLE_INPUTS
 from ..errors import SettingsError
-from ..outdir import add_force_argument, check_out_dir, write_marker
+from ..outdir import check_out_dir, write_marker
 from ..progress import terminal_progress
 
 
@@ -69,9 +69,9 @@ def register(subparsers: Any) -> None:
 
 
 def cmd_info(args: Any) -> None:
-    from .bag import scan_topics
-    from .bag.text import lost_text
-    from .recording import format_stamp_ns
+    from ..data.bag import scan_topics
+    from ..data.bag.text import lost_text
+    from ..data.recording import format_stamp_ns
     for i, path in enumerate(args.bags):
         scan = scan_topics(path, progress=terminal_progress(),
                            max_message_bytes=max_message_bytes(args), salvage=args.salvage)
@@ -107,8 +107,8 @@ def cmd_info(args: Any) -> None:
 
 
 def cmd_extract(args: Any) -> None:
-    from .csv_io import write_samples_csv
-    from .sources import load_recordings
+    from ..data.csv_io import write_samples_csv
+    from ..data.sources import load_recordings
     from ..atomic import all_or_none, atomic_write_text
     if args.out_dir:
         return _extract_each(args)
@@ -122,10 +122,10 @@ def cmd_extract(args: Any) -> None:
 
 def _extract_each(args):
     """Write one CSV per recording (extract --out-dir), the recordings in -j workers."""
-    from .csv_io import write_samples_csv
-    from .jobs import csv_names, extract_each, join_summaries
-    from .sources import config_from_args
-    from .summary import format_summary
+    from ..data.csv_io import write_samples_csv
+    from ..data.jobs import csv_names, extract_each, join_summaries
+    from ..data.sources import config_from_args
+    from ..data.summary import format_summary
     from ..atomic import all_or_none, atomic_write_text
     check_out_dir(args.out_dir, 'extract', args.force, '--out-dir', 'write into')
     names = csv_names(args.bags)
