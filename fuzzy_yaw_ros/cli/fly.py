@@ -31,7 +31,7 @@ from typing import Any, Callable
 
 from .argtypes import add_force_argument
 from ..errors import LiveFlightError, SettingsError
-from ..eval.flight_realism import add_realism_arguments, realism_from_args
+from ..eval.flight_realism import OPTIONS as REALISM_OPTIONS, realism_from_args
 from ..eval.flight_scene import scene_defaults
 from ..live import (check_setting, default_model_path, default_settings, FLIGHT_NODE_SETTINGS,
                     SETTINGS)
@@ -80,7 +80,7 @@ def register(subparsers: Any, live_flyer: Callable[..., Any] | None = None) -> N
                    help='fly seeds SEED .. SEED+N-1 (default 1)')
     add_scene_arguments(p, scene_defaults())
     _add_loop_arguments(p.add_argument_group('closed loop'))
-    add_realism_arguments(p.add_argument_group(
+    _add_realism_arguments(p.add_argument_group(
         'realism (eval.flight_realism; each on by default, 0 turns it off)'))
     n = p.add_argument_group("node (the same settings as yaw_node's parameters)")
     _add_node_and_output_arguments(p, n)
@@ -141,6 +141,13 @@ def _add_loop_arguments(g):
                    help=f'stand-off speed clamp (default {d.max_speed_m_s:g})')
     g.add_argument('--speed-tau-s', type=float, default=d.speed_tau_s,
                    help=f'time constant of the speed response (default {d.speed_tau_s:g})')
+
+
+def _add_realism_arguments(group):
+    """Add the realism options to an argparse group (defaults: FlightConfig's)."""
+    for _, option, default, text in REALISM_OPTIONS:
+        group.add_argument(option, type=float, default=default,
+                           help=f'{text} (default {default:g})')
 
 
 def _add_node_and_output_arguments(p, n):

@@ -15,13 +15,15 @@
 
 """The optional libraries of the `eval` extra: one line before any work when one is missing."""
 
+from typing import Any
+
 from .baselines import BASELINES
 from ..errors import FuzzyYawError
 
 EXTRA_HINT = "install the package's 'eval' extra (pip install .[eval])"
 
 
-def require_eval_extra(command, models=()):
+def require_eval_extra(command: str, models: tuple[Any, ...] = ()) -> None:
     """One line before any work when a figure or baseline library is missing (not a traceback)."""
     needed = [('matplotlib', 'matplotlib')]
     if any(m in BASELINES for m in models):

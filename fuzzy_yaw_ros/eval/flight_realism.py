@@ -61,13 +61,6 @@ OPTIONS = (
 N_STREAMS = 3     # seed streams the options draw from (after the scenario's own)
 
 
-def add_realism_arguments(group) -> None:
-    """Add the realism options to an argparse group (defaults: FlightConfig's)."""
-    for _, option, default, text in OPTIONS:
-        group.add_argument(option, type=float, default=default,
-                           help=f'{text} (default {default:g})')
-
-
 def realism_from_args(args) -> dict:
     """Return the realism fields of FlightConfig from parsed `fly` options."""
     return {field: getattr(args, option[2:].replace('-', '_')) for field, option, _, _

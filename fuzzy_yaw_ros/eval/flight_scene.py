@@ -42,7 +42,7 @@ LEG_KINDS = tuple(k for k, _ in MIXED_LEGS)
 WALL_MARGIN_M = 0.4        # the UGV stays this far inside the arena walls
 
 
-def scene_defaults():
+def scene_defaults() -> SimConfig:
     """
     Return the flight's scene.
 

@@ -29,7 +29,7 @@ import sys
 from fuzzy_yaw_ros.cli import main
 from fuzzy_yaw_ros.core.metrics import METRIC_KEYS
 from fuzzy_yaw_ros.errors import FuzzyYawError
-from fuzzy_yaw_ros.eval import commands
+from fuzzy_yaw_ros.eval import extras
 from fuzzy_yaw_ros.eval.baselines import fitted_state
 from fuzzy_yaw_ros.eval.benchmark import MODEL_NAMES, parse_models, run_benchmark, summarize
 from fuzzy_yaw_ros.eval.protocol import split_indices
@@ -147,8 +147,8 @@ def test_missing_scikit_learn_names_the_eval_extra(monkeypatch):
 
     monkeypatch.setattr(builtins, '__import__', no_sklearn)
     with pytest.raises(FuzzyYawError, match=r'scikit-learn.*pip install \.\[eval\]'):
-        commands.require_eval_extra('the benchmark', ('sugeno', 'svr'))
-    commands.require_eval_extra('the benchmark', ('mamdani', 'sugeno'))  # ours need no sklearn
+        extras.require_eval_extra('the benchmark', ('sugeno', 'svr'))
+    extras.require_eval_extra('the benchmark', ('mamdani', 'sugeno'))  # ours need no sklearn
 
 
 @pytest.mark.parametrize('command', [

@@ -22,7 +22,7 @@ from fuzzy_yaw_ros.data.simulator import SimConfig, UGV_CLASS
 from fuzzy_yaw_ros.eval.flight import (controllers_from, FlightConfig, fly, in_process_node,
                                        make_scenario)
 from fuzzy_yaw_ros.eval.flight_realism import GRAVITY_M_S2, OPTIONS, tilt_angles
-from fuzzy_yaw_ros.eval.fly import scene_defaults
+from fuzzy_yaw_ros.eval.flight_scene import scene_defaults
 from fuzzy_yaw_ros.live import default_settings
 import numpy as np
 import pytest
