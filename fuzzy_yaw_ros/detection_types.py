@@ -15,18 +15,8 @@
 """
 The detection message types: one registry for the node, replay and the recording reader.
 
-An entry maps the node's detection_type to its ROS message type, the node's
-input topic, and `candidates(msg)`: the conversion of one message object into
-core.selection Candidates. The same conversion serves an rclpy message (the
-node) and a message deserialized from a bag (replay, extract: rosbags
-messages have the same fields). RegionOfInterest carries no class and no
-header: its candidates need the target class id (candidates_from_roi) and its
-stamp is the receive time. A type whose fixed CDR layout the bag reader knows
-has a fast decoder in data/bag/decoders.py (FAST_DECODERS); any other type is
-deserialized with the bag's stored definition.
-
-A new detection message type: its name in msgtypes.py, its entry (and
-conversion) here, and optionally a fast decoder in data/bag/decoders.py.
+An entry maps the node's detection_type to its message type, input topic and candidates(msg)
+(for rclpy and bag messages alike). Adding one: docs/architecture.md, detection message types.
 """
 
 import functools

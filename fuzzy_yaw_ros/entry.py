@@ -15,12 +15,8 @@
 """
 The executables fuzzy-yaw, yaw_node and yaw_lifecycle_node: signals held while they import.
 
-A Ctrl-C (or SIGTERM) during the first half second would land inside numpy's
-or rclpy's import and end in a traceback from there (numpy even turns it into
-an ImportError). So SIGINT and SIGTERM are blocked before the heavy imports
-and the mask is handed to the command, which restores it once its own
-handling is in place: a signal that came meanwhile is delivered there. This
-module imports nothing heavy itself.
+SIGINT and SIGTERM stay blocked through the heavy imports; the command unblocks them once its
+own handling is in place (docs/architecture.md, conventions). Imports nothing heavy itself.
 """
 
 import importlib

@@ -13,12 +13,9 @@
 # limitations under the License.
 
 """
-The project's own error types: every error the package raises is one of these.
+The project's own error types, all under FuzzyYawError (docs/architecture.md, errors).
 
-They all derive from FuzzyYawError. The CLI turns one into one line on stderr
-and exit status 2; the node counts or reports them. Messages always name the
-file, field, row or column at fault. test/test_errors.py fails on an error
-class defined in any other module.
+Messages name the file, field, row or column at fault; the CLI prints one line and exits 2.
 """
 
 

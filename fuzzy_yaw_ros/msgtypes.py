@@ -15,9 +15,7 @@
 """
 Names of the ROS message types the package reads, writes and subscribes to.
 
-ROS 2 Jazzy, vision_msgs 4.x and yolo_ros's yolo_msgs. One home for the bag
-reader, the simulator, replay and the node; it imports nothing, so the node
-can use it without loading the bag reader.
+ROS 2 Jazzy, vision_msgs 4.x, yolo_msgs. Imports nothing: the node needs no bag reader for it.
 """
 
 import math

@@ -15,11 +15,8 @@
 """
 The node's interface as data: its endpoints and parameters, and the texts made from them.
 
-params/yaw_node.yaml and the endpoint and parameter tables of docs/node.md are generated
-from this and the settings table (live/settings.py); test/test_node_interface.py fails
-when they drift. After changing a setting or an endpoint, regenerate them:
-
-    python -m fuzzy_yaw_ros.node_interface --write
+Generates params/yaw_node.yaml and docs/node.md's tables (with live/settings.py; a test fails
+on drift). Regenerate: python -m fuzzy_yaw_ros.node_interface --write
 """
 
 from pathlib import Path

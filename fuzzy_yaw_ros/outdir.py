@@ -15,10 +15,8 @@
 """
 Who owns an output directory: one rule for every command that writes one.
 
-A command writes MARKER (its name and the package version) into the folder it
-makes, and replaces an existing --out only if it is empty or carries its own
-marker; a folder another command or a user made is refused before any work,
-unless --force.
+A command marks the folder it makes (MARKER) and replaces an --out only when it is empty or
+carries its own marker, unless --force (docs/reliability.md, output directories).
 """
 
 import json

@@ -15,10 +15,8 @@
 """
 -j N: independent tasks (one recording, one benchmark split) in worker processes.
 
-Results come back in the order the tasks were given, so every output is what
--j 1 gives. Workers are started with 'spawn' (no fork of a process that may
-hold DDS or BLAS threads) and ignore Ctrl-C: the parent stops them. Across
-machines, run one command per recording from a job array (docs/performance.md).
+Results come back in task order, so every output is what -j 1 gives; workers are spawned and
+ignore Ctrl-C (docs/performance.md, many recordings).
 """
 
 from collections.abc import Callable, Iterable, Iterator, Sequence

@@ -15,11 +15,8 @@
 """
 Progress reporting: one convention for every long-running command.
 
-Library functions take `progress`, a factory called like tqdm(total=..., desc=...,
-unit=...) that returns a bar with update(n) and close(), or None for silence.
-Commands pass terminal_progress(): a bar on a terminal, nothing in pipes and CI.
-Commands whose steps are not messages (benchmark's fits, fly's simulated seconds)
-use StepBar, which names the running step beside the bar.
+Library functions take `progress`, a tqdm-like factory (total=, desc=, unit=) or None for
+silence; commands pass terminal_progress() (a bar on a terminal only) or use StepBar.
 """
 
 import sys

@@ -16,7 +16,8 @@
 The structure targets, measured on the source: module and function sizes, annotations.
 
 No package module over 600 lines, ros/yaw_node.py at most 400, no function over 80 lines,
-README.md at most 200 lines. The share of annotated public functions is measured here too
+README.md at most 200 lines, module docstrings at most 12 lines each and 500 in all (the
+reasoning lives in docs/). The share of annotated public functions is measured here too
 (annotation_share): at least 90 % (mypy checks the bodies of the annotated ones,
 test_types.py).
 """
@@ -30,6 +31,20 @@ PACKAGE = REPO / 'fuzzy_yaw_ros'
 KNOWN_LONG_MODULES: set[str] = set()
 KNOWN_LONG_FUNCTIONS: set[str] = set()
 ANNOTATED_AT_LEAST = 0.90
+# A module docstring says what a reader needs to use or change the module: a summary line and
+# a few more. The modules listed are being trimmed by their owners as this lands, and the
+# ceiling on the total comes down with them to MODULE_DOCSTRINGS_TARGET.
+MODULE_DOCSTRING_AT_MOST = 12
+MODULE_DOCSTRINGS_TARGET = 500
+MODULE_DOCSTRINGS_AT_MOST = 975
+KNOWN_LONG_DOCSTRINGS = {
+    'core/airframe.py', 'core/camera.py', 'core/camera_sugeno.py', 'core/tracker.py',
+    'core/uncertainty.py', 'data/bag/__init__.py', 'data/bag/reader.py', 'data/cameras.py',
+    'data/mount.py', 'data/recording/__init__.py', 'data/simulator.py', 'data/sync.py',
+    'eval/baselines.py', 'eval/benchmark.py', 'eval/flight.py', 'eval/flight_node.py',
+    'eval/flight_realism.py', 'live/mount.py', 'live/pipeline.py', 'live/prediction.py',
+    'ros/flight_live.py', 'ros/mount_io.py', 'ros/replay.py', 'ros/yaw_node.py',
+}
 
 
 def _modules():
@@ -49,6 +64,18 @@ def function_lengths():
                 start = min([node.lineno] + [d.lineno for d in node.decorator_list])
                 key = f'{_name(path)} {node.name}'
                 out[key] = max(out.get(key, 0), node.end_lineno - start + 1)
+    return out
+
+
+def module_docstring_lines(root=PACKAGE):
+    """Return {module: source lines of its docstring} (0 for a module without one)."""
+    out = {}
+    for path in sorted(root.rglob('*.py')):
+        body = ast.parse(path.read_text(encoding='utf-8')).body
+        first = body[0] if body else None
+        doc = isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant) \
+            and isinstance(first.value.value, str)
+        out[path.relative_to(root).as_posix()] = first.end_lineno - first.lineno + 1 if doc else 0
     return out
 
 
@@ -104,3 +131,16 @@ def test_the_annotated_share_does_not_fall(tmp_path):
                                    'class C:\n    def h(self, y: str) -> None:\n        pass\n\n'
                                    '    def _private(self):\n        pass\n')
     assert annotation_share(tmp_path) == (2, 3)
+
+
+def test_module_docstrings_are_short(tmp_path):
+    lines = module_docstring_lines()
+    long = {m for m, n in lines.items() if n > MODULE_DOCSTRING_AT_MOST}
+    assert long <= KNOWN_LONG_DOCSTRINGS, sorted(long - KNOWN_LONG_DOCSTRINGS)
+    total = sum(lines.values())
+    assert total <= MODULE_DOCSTRINGS_AT_MOST, f'{total} lines of module docstrings'
+    assert KNOWN_LONG_DOCSTRINGS or MODULE_DOCSTRINGS_AT_MOST <= MODULE_DOCSTRINGS_TARGET
+    (tmp_path / 'long.py').write_text('"""\nSummary.\n\n' + 'More.\n' * 10 + '"""\n')
+    (tmp_path / 'one.py').write_text('"""Summary."""\nimport os\n')
+    (tmp_path / 'none.py').write_text('import os\n')
+    assert module_docstring_lines(tmp_path) == {'long.py': 14, 'none.py': 0, 'one.py': 1}

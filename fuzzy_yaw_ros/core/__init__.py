@@ -12,12 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""
-The algorithm core.
-
-Features, membership functions, rules, both fuzzy models, metrics and model files. numpy only: no
-rclpy, no rosbags, no file formats beyond JSON.
-"""
+"""The algorithm core (numpy only): features, memberships, rules, models, metrics, model files."""
 
 from .features import box_features, FEATURE_NAMES, MODEL_INPUTS, model_inputs, validate_features
 from .kinds import MODEL_KINDS

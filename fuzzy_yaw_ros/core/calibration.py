@@ -15,11 +15,8 @@
 """
 Which calibration explains the labels: pitch, yaw offset and focal scale from motion capture.
 
-The pinhole bearing of a box centre depends on the camera's focal length, its pitch and
-(as a constant) the mounting yaw. Given labelled boxes, fit_calibration finds the three
-values that best explain the labels with that bearing (robust Gauss-Newton, Huber weights of
-HUBER_DEG), with standard errors; check_calibration compares them with the given ones and
-names what looks wrong. numpy only (OpenCV for a lens with distortion, as core.camera).
+fit_calibration fits the three to the labels with the pinhole bearing (robust Gauss-Newton,
+standard errors); check_calibration names the given values that look wrong (docs/camera.md).
 """
 
 from dataclasses import replace

@@ -15,11 +15,8 @@
 """
 The label conventions a model can be fitted in (docs/conventions.md, angles and signs).
 
-`relative` is model space: the bearing from the camera's forward axis,
-positive = target to the RIGHT. `paper` is the paper's literal world-frame
-atan2(dy, dx), which grows to the LEFT in a z-up world. A model predicts in
-the convention of its labels; its file says which, and everything that
-turns a prediction into a sign (evaluate, the node's output) asks here.
+`relative` (model space): positive = target to the RIGHT; `paper`: the paper's world-frame
+atan2(dy, dx), positive LEFT. Whatever turns a prediction into a sign asks here.
 """
 
 RELATIVE = 'relative'

@@ -15,12 +15,9 @@
 """
 What both fuzzy yaw models share: scikit-learn's estimator contract.
 
-The constructor stores no learned state; fit(X, y) (or a model file) sets it,
-in trailing-underscore attributes, and returns the model. Asking an unfitted
-model for anything learned (the trailing-underscore attributes each class
-declares, and the private caches derived from them) raises NotFittedError,
-which says what to do; any other missing name, and any missing name of a
-fitted model, is a plain AttributeError. `is_fitted` is the explicit check.
+fit(X, y) or a model file sets the learned, trailing-underscore attributes; reading one of an
+unfitted model raises NotFittedError, any other missing name is an AttributeError.
+`is_fitted` is the explicit check.
 """
 
 from typing import Any

@@ -15,11 +15,7 @@
 """
 Box -> features, exactly as the paper's section 3.3, vectorized over boxes.
 
-    c_x = ((x1 + x2) / 2) / W      c_y = ((y1 + y2) / 2) / H
-    area = (x2 - x1)(y2 - y1) / (W H)
-    aspect_ratio = (y2 - y1) / (x2 - x1)
-
-The models use (c_x, area, aspect_ratio); c_y is computed for completeness.
+The formulas: docs/conventions.md, the samples CSV. The models use (c_x, area, aspect_ratio).
 """
 
 import math

@@ -15,10 +15,7 @@
 """
 The model kinds: the one registry that `fit`, model files and the benchmark use.
 
-A kind is a YawModel subclass with its `kind` (the name in files and on the
-command line), its `feature_set` ('paper' or 'camera'), its `inputs`, its
-model-file block (`file_block`, `block_to_dict`, `read_block`), `fit`,
-`predict` and `predict_one`. A new kind is its module plus one entry here.
+A new kind is its YawModel subclass plus one entry here (docs/architecture.md, model kinds).
 """
 
 from .camera_sugeno import CameraSugenoYaw

@@ -15,22 +15,9 @@
 """
 Mamdani baseline (paper section 3.5).
 
-Train-only robust normalization (q05/q95, clip, divide by q95-q05+eps), the
-fixed shoulder-triangle-shoulder partition on [0, 1], min t-norm, the
-appendix's 27 consequents, clipping implication, max aggregation, five
-triangular output sets on the padded train label range, and the centroid as
-the plain sum  sum(theta*mu) / sum(mu)  over M = 1201 uniform points on
-[theta_min - 5 deg, theta_max + 5 deg].
-
-Fast exact centroid. At every grid point at most two output sets (neighbours)
-are non-zero, so with f_k = min(W_k, mu_k) (W_k = strongest rule of label k)
-
-    max_k f_k = sum_k f_k - sum_s min(W_s, W_s+1, mu_s, mu_s+1).
-
-Each term is a sum over grid points of min(c, v_j) for a fixed vector v and a
-scalar c, which sorted prefix sums answer with one binary search: nine
-searches per sample instead of 1201 evaluations of the aggregated set. This
-is the same sum regrouped (equal to the grid sum to about 1e-12 degrees).
+Train-only robust normalization, the fixed partition on [0, 1], min t-norm, the appendix's 27
+consequents, clipping implication, max aggregation, and the centroid over 1201 grid points,
+computed exactly by sorted prefix sums (docs/conventions.md, numerical choices).
 """
 
 import bisect

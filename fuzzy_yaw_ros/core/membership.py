@@ -15,9 +15,7 @@
 """
 Membership functions of the paper (sections 3.4 and 3.6), with its epsilon.
 
-Written piecewise exactly as the paper's case definitions, so that values at
-and between the breakpoints are the paper's to the last bit (a clip()-based
-shoulder would give (b-a)/(b-a+eps) instead of 1 at the breakpoint).
+Piecewise as the paper's cases, so values at the breakpoints are the paper's to the last bit.
 """
 
 import numpy as np

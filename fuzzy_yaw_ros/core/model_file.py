@@ -15,9 +15,7 @@
 """
 Versioned JSON model files (docs/conventions.md, model files): complete, validated, atomic.
 
-A file holds everything needed to predict plus the label convention and
-provenance. Floats are written with repr (shortest round-trip), so a
-save/load round trip predicts bit-identically. No pickle anywhere.
+Floats are written with repr, so a save/load round trip predicts bit-identically. No pickle.
 """
 
 import json

@@ -15,9 +15,7 @@
 """
 The shared 27-rule grid (paper appendix A) and its linguistic names.
 
-Rule order (docs/conventions.md): c_x term outermost, then area, then aspect
-ratio innermost, so rule 1 = (Left, Far, Wide) and rule 27 = (Right, Near,
-Tall). Rule i (0-based) has term indices (i // 9, (i // 3) % 3, i % 3).
+Rule i (0-based) has term indices (i // 9, (i // 3) % 3, i % 3) for (c_x, area, aspect ratio).
 """
 
 TERMS = {

@@ -15,10 +15,8 @@
 """
 Which detection in a frame is the target: one rule for node and trainer.
 
-Candidates are (class_id, score, (x1, y1, x2, y2)). Filter by the configured
-class id (empty string accepts any class) and minimum score, then pick by
-policy: highest score (default), largest box area, or the box whose centre is
-nearest the previous target's. Ties go to the earliest candidate.
+Candidates (class_id, score, (x1, y1, x2, y2)) are filtered by class id ('' = any) and score,
+then picked by policy; ties go to the earliest candidate.
 """
 
 from collections.abc import Sequence

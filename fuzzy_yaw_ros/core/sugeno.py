@@ -15,11 +15,8 @@
 """
 First-order Takagi-Sugeno model (paper section 3.6).
 
-Breakpoints: train q05/q50/q95 of each input on its original scale. Product
-t-norm, normalized weights w_i / (sum w + eps), rule consequents
-z_i = p_i c_x + q_i a + s_i r + t_i, the 108 coefficients by least squares
-(numpy.linalg.lstsq, SVD, minimum norm: the one reproducible answer when the
-design is rank-deficient, docs/conventions.md, numerical choices).
+Breakpoints at the train q05/q50/q95 of each input, product t-norm, normalized weights; the 108
+consequent coefficients by minimum-norm least squares (docs/conventions.md).
 """
 
 from typing import Any, Self

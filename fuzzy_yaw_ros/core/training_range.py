@@ -13,17 +13,10 @@
 # limitations under the License.
 
 """
-Inputs outside a model's training range: the one definition, and what is normal.
+Inputs outside a model's training range: the one definition.
 
-A model's training box is q05..q95 of each of its three box inputs
-(training_box(): c_x, area, aspect_ratio; bearing, area, aspect_ratio for a
-camera model). A row is outside when any of the three lies outside its
-interval. The node counts such frames (diagnostics out_of_training_range),
-evaluate and predict report them, and fit records the training set's own
-fraction in the model file (train_out_of_range_fraction): with a q05..q95 box
-about a quarter of the training rows lie outside (25.8 % on the shipped
-Sugeno model), so a live fraction near it is normal and one far above it means
-inputs unlike the training data.
+The training box is q05..q95 of each of a model's three inputs (training_box()); a row is
+outside when any input is. Used by the node, evaluate, predict and fit (docs/conventions.md).
 """
 
 from typing import Any, Sequence

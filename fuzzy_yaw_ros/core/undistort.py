@@ -15,25 +15,10 @@
 """
 Lens undistortion and distortion in numpy: OpenCV's iterations, without OpenCV.
 
-core.camera undistorts with OpenCV when it is installed (one C call per batch,
-the cheaper path per message) and with these functions when it is not, so that
-a calibrated camera with distortion works on a machine without OpenCV.
-
-The iterations are OpenCV's (calib3d undistortPoints and fisheye::undistortPoints,
-the same in 4.6 and 5.x), step for step and with the same stopping rule:
-- plumb_bob / rational_polynomial: the fixed-point iteration
-  x <- (x0 - tangential(x)) * icdist(x), stopped when the point re-distorts to
-  within `eps` pixels of the input or after `max_count` steps; a radial factor
-  below 0 (the lens model folds) gives the distorted coordinates back, as OpenCV does;
-- equidistant: Newton's method on theta_d = theta (1 + k1 theta^2 + ... + k4 theta^8),
-  stopped when the step is below `eps`; a point that does not converge or whose
-  theta changes sign is NaN here (OpenCV writes -1e6, -1e6: a finite point that
-  is no ray), which the camera features reject as no bearing.
-Measured against OpenCV 4.6.0 and 5.1.0 (test/core/test_undistort.py, docs/camera.md): on
-the lens model's valid region (where OpenCV's answer re-distorts to the input)
-plumb_bob and rational_polynomial are bit-identical to both, equidistant within
-1e-12 px. Where a strong lens model folds (image corners whose radial factor
-turns), 4.6 and 5.1 give different non-inverses; this module gives 4.6's.
+core.camera uses these when OpenCV is not installed. plumb_bob and rational_polynomial: the
+fixed-point iteration of undistortPoints; equidistant: the Newton iteration of
+fisheye::undistortPoints (NaN where it fails). Stopping rules, agreement with OpenCV 4.6 and
+5.x: docs/camera.md, undistortion.
 """
 
 import numpy as np

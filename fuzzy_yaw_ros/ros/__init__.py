@@ -12,8 +12,4 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""
-ROS 2 side: the live `yaw_node` and `fuzzy-yaw replay`.
-
-The only modules that import rclpy (and only when they run, never at package import).
-"""
+"""ROS 2 side: the live `yaw_node` and `fuzzy-yaw replay`; the only modules that import rclpy."""

@@ -15,8 +15,7 @@
 """
 What yaw_node.py uses besides the wiring itself.
 
-Parameter descriptors, the model loader, what the node says while it waits for
-the camera, the callback guard and the spin loop of both executables.
+Parameter descriptors, the model loader, the camera wait, the callback guard, the spin loop.
 """
 
 import collections

@@ -15,21 +15,9 @@
 """
 The ROS side of `prediction` (live.prediction): made only when the parameter is true.
 
-Endpoints (relative names, remappable):
-  sub imu                           sensor_msgs/msg/Imu          angular_velocity.z (FLU, rad/s)
-  sub odom                          nav_msgs/msg/Odometry        twist.twist.angular.z (FLU)
-  pub yaw_rate_command              geometry_msgs/msg/TwistStamped  twist.angular.z rad/s,
-                                    positive = turn left (REP-103); header.stamp = publish time
-  pub yaw_correction_capture_stamp  sensor_msgs/msg/TimeReference  per published correction:
-                                    header.stamp = its publish time (the stamp of
-                                    yaw_correction_stamped), time_ref = the detection's capture
-                                    stamp it was predicted from, source 'detections'
-With prediction the stamped outputs carry the publish time; a consumer that needs the
-frame a value came from joins yaw_correction_capture_stamp on header.stamp.
-
-PredictionWiring is the node's side of it: a mixin placed before yaw_node's YawWiring, it
-adds these endpoints around the node's own life cycle (configure, activate, deactivate,
-cleanup) and its two output paths (a frame's correction, the target loss).
+PredictionWiring, a mixin before yaw_node's YawWiring, adds the imu/odom subscriptions and the
+yaw_rate_command and yaw_correction_capture_stamp publishers (docs/prediction.md) around the
+node's life cycle and its two output paths (a frame's correction, the target loss).
 """
 
 from geometry_msgs.msg import TwistStamped

@@ -15,20 +15,9 @@
 """
 `yaw_lifecycle_node`: yaw_node as a managed (lifecycle) node.
 
-The same node, parameters, endpoints and pipeline as `yaw_node` (the default of
-`ros2 run`), driven by lifecycle transitions as perception nodes such as yolo_ros are:
-  configure   check the parameters, load and validate the model, create the
-              publishers (lifecycle ones for the yaw), ~/reload_model and diagnostics
-  activate    subscribe to the detections and CameraInfo; output flows
-  deactivate  unsubscribe: no yaw is published (diagnostics go on, 'inactive')
-  cleanup     back to unconfigured: publishers, service and model released
-A failed configure (bad model file, missing message package) logs the one-line reason
-and stays unconfigured; fix the parameter and configure again. The parameter `autostart`
-(read-only, default false; launch/yaw_lifecycle_node.launch.py sets it true) configures and
-activates the node as it starts, as a lifecycle manager would.
-
-    ros2 run fuzzy_yaw_ros yaw_lifecycle_node
-    ros2 lifecycle set /yaw_node configure && ros2 lifecycle set /yaw_node activate
+configure loads the model and makes the publishers, activate subscribes, deactivate stops the
+yaw, cleanup releases (docs/node.md). A failed configure logs its one-line reason and stays
+unconfigured; `autostart` configures and activates at start.
 """
 
 import sys
