@@ -12,11 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""
-The project's own error types, all under FuzzyYawError (docs/architecture.md, errors).
-
-Messages name the file, field, row or column at fault; the CLI prints one line and exits 2.
-"""
+"""Every error the package raises, under FuzzyYawError (docs/architecture.md, errors)."""
 
 
 class FuzzyYawError(ValueError):

@@ -12,11 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""
-Names of the ROS message types the package reads, writes and subscribes to.
-
-ROS 2 Jazzy, vision_msgs 4.x, yolo_msgs. Imports nothing: the node needs no bag reader for it.
-"""
+"""Names of the ROS message types the package uses; imports nothing, so the node can use it."""
 
 import math
 from typing import Any

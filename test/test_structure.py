@@ -36,12 +36,11 @@ ANNOTATED_AT_LEAST = 0.90
 # ceiling on the total comes down with them to MODULE_DOCSTRINGS_TARGET.
 MODULE_DOCSTRING_AT_MOST = 12
 MODULE_DOCSTRINGS_TARGET = 500
-MODULE_DOCSTRINGS_AT_MOST = 975
+MODULE_DOCSTRINGS_AT_MOST = 840
 KNOWN_LONG_DOCSTRINGS = {
     'core/airframe.py', 'core/camera.py', 'core/camera_sugeno.py', 'core/tracker.py',
-    'core/uncertainty.py', 'data/bag/__init__.py', 'data/bag/reader.py', 'data/cameras.py',
-    'data/mount.py', 'data/recording/__init__.py', 'data/simulator.py', 'data/sync.py',
-    'eval/baselines.py', 'eval/benchmark.py', 'eval/flight.py', 'eval/flight_node.py',
+    'core/uncertainty.py', 'data/bag/__init__.py', 'data/bag/reader.py',
+    'data/recording/__init__.py', 'eval/flight.py', 'eval/flight_node.py',
     'eval/flight_realism.py', 'live/mount.py', 'live/pipeline.py', 'live/prediction.py',
     'ros/flight_live.py', 'ros/mount_io.py', 'ros/replay.py', 'ros/yaw_node.py',
 }

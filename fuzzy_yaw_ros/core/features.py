@@ -12,11 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""
-Box -> features, exactly as the paper's section 3.3, vectorized over boxes.
-
-The formulas: docs/conventions.md, the samples CSV. The models use (c_x, area, aspect_ratio).
-"""
+"""Box -> the paper's features (section 3.3; docs/conventions.md), vectorized over boxes."""
 
 import math
 

@@ -12,11 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""
-The model kinds: the one registry that `fit`, model files and the benchmark use.
-
-A new kind is its YawModel subclass plus one entry here (docs/architecture.md, model kinds).
-"""
+"""The model kinds' registry for fit, model files and benchmark (docs/architecture.md)."""
 
 from .camera_sugeno import CameraSugenoYaw
 from .estimator import YawModel

@@ -12,11 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""
-Membership functions of the paper (sections 3.4 and 3.6), with its epsilon.
-
-Piecewise as the paper's cases, so values at the breakpoints are the paper's to the last bit.
-"""
+"""The paper's membership functions (sections 3.4, 3.6), piecewise to the last bit."""
 
 import numpy as np
 from numpy.typing import ArrayLike

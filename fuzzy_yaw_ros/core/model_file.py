@@ -12,11 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""
-Versioned JSON model files (docs/conventions.md, model files): complete, validated, atomic.
-
-Floats are written with repr, so a save/load round trip predicts bit-identically. No pickle.
-"""
+"""Versioned JSON model files, validated and atomic; a round trip predicts bit-identically."""
 
 import json
 import math

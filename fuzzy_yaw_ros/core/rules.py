@@ -12,11 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""
-The shared 27-rule grid (paper appendix A) and its linguistic names.
-
-Rule i (0-based) has term indices (i // 9, (i // 3) % 3, i % 3) for (c_x, area, aspect ratio).
-"""
+"""The shared 27-rule grid (paper appendix A), rule i = terms (i // 9, i // 3 % 3, i % 3)."""
 
 TERMS = {
     'c_x': ('Left', 'Center', 'Right'),

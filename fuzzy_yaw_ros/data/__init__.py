@@ -12,9 +12,4 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""
-Data layer.
-
-CSV samples, rosbag2/MCAP recordings, motion-capture sync and labels, and the arena simulator.
-Needs no ROS install (rosbags is pure Python).
-"""
+"""Data layer: samples CSV, rosbag2 recordings, motion-capture labels, the simulator; no ROS."""

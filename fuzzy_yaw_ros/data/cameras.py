@@ -15,16 +15,8 @@
 """
 Which camera saw each sample: CSV camera columns, grouping, counts, warnings.
 
-CSV columns (optional, additive): fx, fy, cx, cy (pixels; all four or none),
-k1, k2, p1, p2, k3 (plumb_bob; zero when absent), camera_pitch_deg (mounting
-down-tilt, degrees, positive = looking down; zero when absent). A row whose
-four intrinsics are empty has no known camera. Samples hold the distinct
-cameras once (`cameras`) and one index per row (`camera_index`, -1 = unknown).
-
-Other lenses add distortion_model (plumb_bob when empty or absent), k4, k5, k6:
-rational_polynomial uses k1 k2 p1 p2 k3 k4 k5 k6, equidistant k1 k2 k3 k4 (p1, p2
-zero). These columns are written only when some camera is not plumb_bob, so a
-plumb_bob CSV is what it always was.
+Samples hold the distinct cameras once (`cameras`) and one index per row (`camera_index`,
+-1 = unknown). The columns: docs/conventions.md, the samples CSV.
 """
 
 from collections.abc import Callable, Iterable, Sequence

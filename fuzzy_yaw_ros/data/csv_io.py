@@ -13,15 +13,10 @@
 # limitations under the License.
 
 """
-The CSV sample contract (docs/conventions.md): one detection per row.
+The CSV sample contract (docs/conventions.md, the samples CSV): one detection per row.
 
-Columns: stamp,x1,y1,x2,y2,image_width,image_height,c_x,c_y,area,aspect_ratio,yaw_deg,
-then optionally the camera columns fx,fy,cx,cy,k1,k2,p1,p2,k3,camera_pitch_deg
-(data/cameras.py) and the platform columns uav_roll_deg,uav_pitch_deg,camera_x_m,
-camera_y_m,camera_z_m,uav_z_m (core/airframe.py; empty = unknown).
-Readers accept the raw box columns (with image size) or the feature columns;
-when both are present the features must agree with the box. Every problem is
-reported with file, line and column; writes are atomic.
+Reads raw box or feature columns (both must agree when present), the optional camera and
+platform columns; every problem names file, line and column; writes are atomic.
 """
 
 from collections.abc import Iterable, Mapping, Sequence

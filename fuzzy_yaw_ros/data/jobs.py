@@ -15,10 +15,8 @@
 """
 Many recordings or sample files as one: `extract -j N` and `--csv A.csv B.csv`.
 
-Each recording is its own extraction (its poses never label another's
-detections), so recordings can be extracted in worker processes (parallel.py)
-and joined afterwards: join_samples gives exactly the samples, summary and
-provenance one extract_samples call over all of them gives.
+Each recording is its own extraction; join_samples gives exactly what one extract_samples
+call over all of them gives (docs/performance.md, many recordings).
 """
 
 from collections import Counter

@@ -15,23 +15,9 @@
 """
 The camera mount a recording's /tf_static describes: its chain of frames and its pitch.
 
-tf2's meaning of a transform: it gives the child frame's pose in its parent
-(p_parent = R p_child + t), and a static transform sent again for the same
-child replaces the earlier one. The camera's optical frame is CameraInfo's
-header.frame_id (x right, y down, z forward); its chain climbs to the root
-frame of the tree, the UAV body (REP-103: x forward, y left, z up), e.g.
-base_link <- camera_link <- camera_optical_frame.
-
-With the optical axis (+z of the optical frame) expressed in the root as
-(x, y, z) (docs/camera.md):
-
-    pitch = atan2(-z, hypot(x, y))      down-tilt, degrees, positive = looking down
-    yaw   = atan2(y, x)                 mounting yaw, CCW-positive (--camera-yaw-offset)
-    roll  = rotation of the image about that axis, positive = the image's right side
-            lower; the camera features assume 0
-
-The pitch needs only the rotations; mount_offset composes the translations too (the
-camera's offset on the body, which the live node reports).
+The chain climbs from CameraInfo's optical frame to the root (the UAV body); the optical axis
+in the root gives pitch, yaw and roll, mount_offset the translations (docs/camera.md, the
+pitch of a recording).
 """
 
 from collections.abc import Iterable, Mapping

@@ -13,13 +13,7 @@
 # limitations under the License.
 
 
-"""
-The arena simulator's bag writer: a Simulation as a rosbag2 recording (MCAP or sqlite3).
-
-Messages are built with rosbags' typestore types while writing, in receive-time order,
-into a hidden sibling directory that is renamed into place (atomic); data/simulator.py
-describes the session, docs/simulator.md the topics and timing.
-"""
+"""The simulator's bag writer: a Simulation as an MCAP or sqlite3 rosbag2, written atomically."""
 
 from collections.abc import Callable
 from dataclasses import asdict

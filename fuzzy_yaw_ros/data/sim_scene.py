@@ -13,13 +13,7 @@
 # limitations under the License.
 
 
-"""
-The arena simulator's scene: rotations, hover and walker dynamics, projection, detector.
-
-Pure numpy (OpenCV for the projection), no I/O; data/simulator.py runs a session from
-these pieces and data/sim_bag.py writes it. Every function takes the scene settings as
-`cfg` (a simulator.SimConfig) and its own numpy Generator, so the streams stay separate.
-"""
+"""The simulator's scene (no I/O): rotations, dynamics, projection, detector, one rng each."""
 
 import math
 from typing import Any

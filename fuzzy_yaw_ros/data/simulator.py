@@ -15,28 +15,9 @@
 """
 The arena simulator: a seeded indoor-arena recording written as a real rosbag2 bag.
 
-Library code: it takes a SimConfig; `fuzzy-yaw simulate` (cli/data.py) builds
-one from its flags. This module holds the settings and runs a session; the scene
-pieces (rotations, dynamics, projection, detector) are in data/sim_scene.py, the
-rosbag2 writer in data/sim_bag.py, and everything is importable from here.
-
-A UAV hovers in a motion-capture arena (world frame z-up, REP-103: x forward,
-y left, z up, yaw CCW-positive) with a forward camera pitched down; a UGV
-cuboid drives smooth random paths in front of it. The bag holds what a real
-session records (docs/conventions.md): VICON poses at 100 Hz, detector output
-at 30 Hz (vision_msgs Detection2DArray, optionally RegionOfInterest) and
-CameraInfo, each with a capture stamp and a later bag receive time; on request
-(write_bag's tf_static) also the camera mount as a latched /tf_static.
-
-Detections are the box around the 8 cuboid corners projected with OpenCV's
-pinhole model (the true, noise-free state at capture time), with pixel noise,
-misses and optional distractors; the pose topics carry the same truth plus
-millimetre noise. Labels computed from the poses (docs/conventions.md) are
-therefore exact up to that noise. docs/simulator.md describes the physics.
-
-Determinism: one numpy SeedSequence per component (UAV, UGV, camera,
-detector, distractors), a fixed start epoch and receive-time ordering make
-the same settings give byte-identical bags.
+Takes a SimConfig (`fuzzy-yaw simulate`, cli/data.py, builds one) and runs a session; the
+scene is in data/sim_scene.py, the bag writer in data/sim_bag.py, and every name is importable
+from here. Frames, physics, topics and determinism: docs/simulator.md.
 """
 
 from dataclasses import dataclass, field

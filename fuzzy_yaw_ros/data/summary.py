@@ -15,10 +15,8 @@
 """
 What extract_samples read, used and dropped: typed records and their text.
 
-ExtractionSummary holds a RecordingSummary per bag; as_dict() gives the
-layout `extract --summary-json` writes, format_summary() the lines extract
-prints on stderr. Counts by reason (dropped, choices) stay dicts: their keys
-are data, not fields.
+as_dict() is the layout of `extract --summary-json`, format_summary() the lines on stderr;
+counts by reason stay dicts (their keys are data, not fields).
 """
 
 from dataclasses import dataclass, field

@@ -15,18 +15,8 @@
 """
 Motion-capture sync and yaw labels (docs/conventions.md, angles and signs).
 
-A `PoseTrack` holds a sliding window of one pose stream (header stamps, in
-ns). `interpolate(t)` gives position (linear) and orientation (slerp) at t
-from the two samples that bracket it, or the reason it cannot: before or
-after the stream, a bracketing sample more than `max_gap` away, or one that is
-not a pose (its orientation is no unit quaternion: motion-capture drivers send
-zeros for an occluded subject, and a damaged recording zeros or garbage). Poses are
-kept only for a window behind the newest one, so memory does not grow with
-the recording's length.
-
-Labels, model space (degrees, positive = target to the RIGHT):
-    relative: theta = -wrap_to_180(degrees(atan2(dy, dx) - psi) - camera_yaw_offset_deg)
-    paper:    theta = degrees(atan2(dy, dx))   (the paper's literal world bearing: positive LEFT)
+PoseTrack keeps a sliding window of one pose stream; interpolate(t) gives position (linear)
+and orientation (slerp) at t, or why it cannot (docs/trainer.md, reading recordings).
 """
 
 from bisect import bisect_left

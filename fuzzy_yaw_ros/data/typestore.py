@@ -15,10 +15,8 @@
 """
 Message definitions the data layer brings when a bag stores none.
 
-The ROS 2 Jazzy standard types come from rosbags' own store; the vision_msgs
-4.x types (Detection2DArray and what it nests) from the .msg files shipped in
-fuzzy_yaw_ros/data/msg/ (the same text as the upstream package, so the type
-hashes agree with a real vision_msgs build).
+Jazzy's standard types from rosbags' store; vision_msgs 4.x from fuzzy_yaw_ros/data/msg/
+(the upstream text, so the type hashes agree with a real vision_msgs build).
 """
 
 from functools import lru_cache

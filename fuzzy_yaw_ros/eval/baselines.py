@@ -15,16 +15,8 @@
 """
 The paper's regression baselines (section 6.1) on the same three inputs.
 
-The paper names the regressors but gives no hyper-parameters, so these are
-ours, fixed and documented (docs/benchmark.md). Every stochastic one has
-random_state=0, so a split's numbers are reproducible. Inputs are the raw
-(c_x, area, aspect_ratio), exactly what the fuzzy models see; models whose
-fit depends on the input scale (ridge penalty, RBF kernel, MLP) standardize
-them first with a StandardScaler fitted inside the pipeline, i.e. on the
-train split only.
-
-scikit-learn is the optional `eval` extra: it is imported inside
-make_baseline, never at module import.
+Fixed, seeded hyper-parameters (docs/benchmark.md); scale-dependent models standardize inside
+their pipeline. scikit-learn (the `eval` extra) is imported in make_baseline only.
 """
 
 from typing import Any
@@ -74,9 +66,7 @@ def make_baseline(name: str) -> Any:
         return RandomForestRegressor(n_estimators=100, min_samples_leaf=1, max_features=1.0,
                                      n_jobs=1, random_state=RANDOM_STATE)
     if name == 'mlp':
-        # lbfgs converges on a few thousand 3-D rows in well under a second and,
-        # unlike adam, needs no learning-rate schedule; the target is
-        # standardized because degrees are far from the network's unit scale.
+        # Why lbfgs and a standardized target: docs/benchmark.md, hyper-parameters.
         mlp = MLPRegressor(hidden_layer_sizes=(32,), activation='tanh', solver='lbfgs',
                            alpha=1e-4, max_iter=1000, random_state=RANDOM_STATE)
         return TransformedTargetRegressor(regressor=make_pipeline(StandardScaler(), mlp),

@@ -13,24 +13,10 @@
 # limitations under the License.
 
 """
-The paper's evaluation protocol (paper sections 5-6; docs/conventions.md).
+The paper's evaluation protocol (paper sections 5-6): seeded splits, fits, metrics, timing.
 
-- Split k (k = 0 .. splits-1) is `split_indices(N, seed + k)`: shuffle with
-  numpy's seeded generator, the first floor(0.7 N) rows train, the rest test.
-  The seeds are recorded in the results.
-- Every model is a fresh estimator fitted on the train rows only; all
-  normalization, quantiles, output ranges and scalers live inside fit, so
-  nothing of the test rows can reach a fitted parameter.
-- Metrics: core.metrics.compute_metrics(y_test, pred, c_x_test, m_cx) with
-  m_cx the train split's median of c_x, the same number for every model.
-- Mean and std over splits with ddof=1 (sample std; see SUMMARY_DDOF).
-- Timing, identical for every model: fit = one time.perf_counter() interval
-  around fit(X_train, y_train); inference = the batch predict(X_test) over
-  the whole test split, repeated until at least `min_timing_s` seconds have
-  passed (at least 3 runs), the median run divided by the test size.
-  BLAS runs single-threaded during the whole protocol (threadpoolctl, which
-  scikit-learn brings): every model is timed on one core, and thread pools
-  fighting over a busy machine's cores do not distort the numbers.
+Every model is a fresh estimator fitted on the train rows only, scored with the train split's
+median c_x and timed the same way, BLAS on one thread (docs/benchmark.md, protocol, timing).
 """
 
 import contextlib
@@ -54,10 +40,7 @@ OPTIONAL_MODELS = (PINHOLE,)
 PINHOLE_INFO = ('Pinhole bearing', 'Calibrated geometry, no training',
                 'atan2(x, cos(pitch) - y sin(pitch)) of the undistorted box centre '
                 '(core/camera.py)')
-# The paper's "mean +- standard deviation" does not state ddof. Its Table 4
-# ridge fit time, 0.474 +- 1.028 s over five runs, has std/mean = 2.17, which
-# ddof=0 cannot reach with five non-negative values (its maximum is 2.0, one
-# outlier); ddof=1 allows up to 2.24. So: ddof=1.
+# The paper's Table 4 rules out ddof=0 (docs/benchmark.md, protocol).
 SUMMARY_DDOF = 1
 TRAIN_FRAC = 0.7
 MIN_SAMPLES = 10

@@ -15,9 +15,8 @@
 """
 `fuzzy-yaw calibration-check`: whether the given calibration values explain the labels.
 
-From a recording with motion capture (or a samples CSV with camera columns) it fits the
-pitch, the yaw offset and the focal scale that best explain the labels with the pinhole
-bearing (core/calibration.py), per camera, and names the values that look wrong.
+Per camera, fits pitch, yaw offset and focal scale (core/calibration.py) from a recording or
+a samples CSV and names the values that look wrong (docs/camera.md, calibration check).
 """
 
 import json

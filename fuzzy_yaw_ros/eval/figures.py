@@ -12,13 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""
-The paper's figures (2-6) for a benchmark run, as PNG files.
-
-matplotlib with the Agg backend (no display needed) and OpenCV for the
-qualitative panel. Both are imported inside the functions: this module is
-imported by the CLI only when `benchmark` runs.
-"""
+"""The paper's figures (2-6) for a benchmark run as PNGs (matplotlib imported when run)."""
 
 import os
 from typing import Any, Sequence

@@ -12,14 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""
-The paper's split rule (docs/conventions.md, numerical choices).
-
-Shuffle indices with numpy's seeded default generator
-(`numpy.random.default_rng(seed).permutation(n)`); the first floor(0.7 N)
-are train, the rest test. The floor is taken exactly on the decimal value of
-the fraction (0.7 * 10 is 7, not 6.999...).
-"""
+"""The paper's seeded 70/30 split rule (docs/conventions.md, numerical choices)."""
 
 from fractions import Fraction
 import math

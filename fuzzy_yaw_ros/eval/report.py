@@ -15,10 +15,8 @@
 """
 Benchmark output: the terminal table, DIR/results.json and DIR/report.md.
 
-The report puts this run's numbers next to the paper's published ones
-(constants below, copied from the paper's tables). The paper's numbers come
-from its own VICON-labelled dataset (N = 6169), not from the data of this
-run: the comparison shows the shape of the result, not a reproduction.
+The report sets this run's numbers beside the paper's (PAPER_ACCURACY, from its own data set:
+a comparison of shape, not a reproduction).
 """
 
 import json

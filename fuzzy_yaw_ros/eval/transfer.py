@@ -15,14 +15,8 @@
 """
 `fuzzy-yaw transfer`: fit on one camera's session, evaluate on every other one.
 
-For every model and every ordered pair (train, test) of the inputs: the MAE
-(degrees) of the model fitted on all of `train` and evaluated on all of
-`test`; on the diagonal, the in-camera MAE of the paper's protocol (70/30
-split, seed 0, fitted on the train rows only). Models: the paper's Sugeno on
-the paper features, the camera Sugeno (camera features) and the calibrated
-pinhole bearing (no training: the same number in every row of a column).
-Writes DIR/results.json, DIR/report.md and DIR/transfer.png (one heat map per
-model), all or none.
+Per model, the MAE of every ordered (train, test) pair, the in-camera 70/30 MAE on the
+diagonal; writes DIR/results.json, report.md and transfer.png, all or none (docs/trainer.md).
 """
 
 import dataclasses

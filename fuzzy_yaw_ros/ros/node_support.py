@@ -12,11 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""
-What yaw_node.py uses besides the wiring itself.
-
-Parameter descriptors, the model loader, the camera wait, the callback guard, the spin loop.
-"""
+"""What yaw_node.py uses besides its wiring: descriptors, model loader, guard, spin loop."""
 
 import collections
 import functools
