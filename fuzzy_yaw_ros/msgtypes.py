@@ -14,6 +14,7 @@
 
 """Names of the ROS message types the package uses; imports nothing, so the node can use it."""
 
+import importlib
 import math
 from typing import Any
 
@@ -49,7 +50,6 @@ def package_and_name(msgtype: str) -> tuple[str, str]:
 
 def message_class(msgtype: str) -> Any:
     """Import the rclpy class of `msgtype` ('pkg/msg/Name'); None if its package is absent."""
-    import importlib
     package, name = package_and_name(msgtype)
     try:
         return getattr(importlib.import_module(f'{package}.msg'), name)

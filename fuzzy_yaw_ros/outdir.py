@@ -23,6 +23,7 @@ import json
 import os
 
 from . import __version__
+from .atomic import atomic_write_text
 from .errors import OutputDirError
 
 MARKER = '.fuzzy-yaw-output.json'
@@ -35,7 +36,6 @@ def marker_text(command: str) -> str:
 
 def write_marker(directory: str | os.PathLike[str], command: str) -> None:
     """Write the marker of `command` into `directory` (a staging directory, say)."""
-    from .atomic import atomic_write_text
     atomic_write_text(os.path.join(directory, MARKER), marker_text(command))
 
 

@@ -226,9 +226,9 @@ def test_an_output_inside_an_input_recording_is_refused(capsys, bag):
 
 def test_a_missing_output_directory_is_reported_before_reading(capsys, tmp_path, bag,
                                                                monkeypatch):
-    from fuzzy_yaw_ros.data import sources
+    from fuzzy_yaw_ros.cli import data
     read = []
-    monkeypatch.setattr(sources, 'load_recordings', lambda *a, **k: read.append(a))
+    monkeypatch.setattr(data, 'load_recordings', lambda *a, **k: read.append(a))
     out = tmp_path / 'no_such_dir' / 's.csv'
     rc, _, err = run(capsys, 'extract', bag, '--out', out)
     assert rc == 2 and err.count('\n') == 1 and not read

@@ -21,6 +21,8 @@ it is the real dependency graph, not only what runs at import time.
 
 import ast
 from pathlib import Path
+import subprocess
+import sys
 
 PACKAGE = Path(__file__).resolve().parents[1] / 'fuzzy_yaw_ros'
 
@@ -149,3 +151,27 @@ def test_the_check_finds_argparse(tmp_path):
     (pkg / 'cli' / '__init__.py').write_text('import argparse\n')
     (pkg / 'lib.py').write_text('def f():\n    from argparse import Namespace\n')
     assert argparse_users(pkg) == {'pkg.cli', 'pkg.lib'}
+
+
+# What `fuzzy-yaw --help` must not load: ROS, the optional libraries, the bag reader's.
+HEAVY = ('rclpy', 'sensor_msgs', 'vision_msgs', 'geometry_msgs', 'diagnostic_msgs', 'std_msgs',
+         'ament_index_python', 'sklearn', 'matplotlib', 'cv2', 'scipy', 'threadpoolctl',
+         'rosbags', 'mcap', 'yaml', 'tqdm')
+
+
+def heavy_modules_after(statement):
+    """Return the HEAVY modules a fresh interpreter has loaded after `statement`."""
+    code = (f'import sys\n{statement}\n'
+            'print(sorted({m.split(".")[0] for m in sys.modules} & set(sys.argv[1:])))')
+    out = subprocess.run([sys.executable, '-c', code, *HEAVY], capture_output=True, text=True,
+                         check=True, cwd=PACKAGE.parent, timeout=120)
+    return out.stdout.strip()
+
+
+def test_the_command_line_loads_no_ros_no_optional_library_and_no_bag_reader():
+    """The parser of every subcommand is built from light modules (their work imports the rest)."""
+    assert heavy_modules_after('import fuzzy_yaw_ros.cli as c; c.build_parser()') == '[]'
+
+
+def test_the_heavy_module_check_sees_one():
+    assert heavy_modules_after('import fuzzy_yaw_ros.data.bag') == "['rosbags', 'yaml']"

@@ -71,11 +71,12 @@ def test_commands_refuse_each_others_outputs_before_any_work(tmp_path, capsys, m
     before = sorted(os.listdir(bench))
     capsys.readouterr()
 
-    from fuzzy_yaw_ros.eval import flight, transfer
+    from fuzzy_yaw_ros.cli import fly
+    from fuzzy_yaw_ros.eval import transfer
 
     def no_work(*args, **kwargs):
         raise AssertionError('work started before the --out check')
-    monkeypatch.setattr(flight, 'fly', no_work)
+    monkeypatch.setattr(fly, 'fly', no_work)
     monkeypatch.setattr(transfer, '_load', no_work)
     assert main(['fly', '--out', str(bench), '--seconds', '2', '--controllers', 'none']) == 2
     assert capsys.readouterr().err.strip() == (

@@ -51,7 +51,7 @@ from ..data.cameras import (distinct_cameras_text, dropped_rays_text,
                             usable_camera_samples, warn_if_foreign_camera)
 from ..data.csv_io import read_samples_csv, write_rows_csv
 from ..data.digest import sha256_of
-from ..data.sources import load_samples, SAMPLE_INPUTS
+from ..data.sources import config_from_args, load_samples, SAMPLE_INPUTS
 from ..data.uncertainty import fit_interval, interval_metrics, interval_text
 from ..errors import FuzzyYawError
 from ..eval.protocol import split_indices
@@ -147,7 +147,6 @@ def cmd_fit(args: Any) -> None:
 
 def _warn_level_camera(args, samples):
     """Warn, as evaluate does, when a camera model is fitted at pitch 0 that nobody gave."""
-    from ..data.sources import config_from_args
     cameras = [c for c, _ in sample_cameras(samples)] if samples.cameras else []
     if not cameras or any(c.pitch_deg != 0.0 for c in cameras) or (
             config_from_args(args).camera_pitch_deg is not None):   # given, if only 0
@@ -164,7 +163,6 @@ def _check_label_mode(args, model):
         return
     labels = conventions.RELATIVE  # a CSV's, unless --label-mode says otherwise
     if args.bags:
-        from ..data.sources import config_from_args
         labels = config_from_args(args).label_mode  # a --config file may set it
     if labels != model.label_mode:
         source = ', '.join(args.csv or args.bags)

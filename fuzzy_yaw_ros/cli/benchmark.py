@@ -31,8 +31,14 @@ from typing import Any
 from . import argtypes
 from .argtypes import add_force_argument
 from .options import add_source_arguments
-from ..atomic import staged_directory
+from ..atomic import atomic_write_text, staged_directory
+from ..data.cameras import dropped_rays_text, usable_camera_samples
+from ..data.csv_io import write_rows_csv
 from ..data.digest import sha256_of
+from ..data.sources import load_samples, SAMPLE_INPUTS
+from ..eval import figures as figs, report
+from ..eval.benchmark import (DEFAULT_MIN_TIMING_S, model_label, MODEL_NAMES, parse_models,
+                              PINHOLE, run_benchmark)
 from ..eval.extras import require_eval_extra
 from ..outdir import check_out_dir, write_marker
 from ..progress import StepBar
@@ -41,9 +47,6 @@ DEFAULT_OUT = 'benchmark'
 
 
 def register(subparsers: Any) -> None:
-    from ..eval.benchmark import DEFAULT_MIN_TIMING_S, MODEL_NAMES
-    from ..data.sources import SAMPLE_INPUTS
-
     p = subparsers.add_parser(
         'benchmark', help="the paper's evaluation: 5 seeded 70/30 splits, fuzzy models and "
         'baselines, tables, figures and a report',
@@ -75,8 +78,7 @@ def _benchmark_progress(bar, splits, models):
     """Return run_benchmark's progress callback: the bar on a TTY, else a stderr line per split."""
     t0 = time.perf_counter()
 
-    def report(event, **info):
-        from ..eval.benchmark import model_label
+    def on_event(event, **info):
         if event == 'model' and bar.shown:
             bar.step(f"split {info['split'] + 1}/{splits} {model_label(info['model'])}")
         elif event == 'split' and not bar.shown:
@@ -85,7 +87,7 @@ def _benchmark_progress(bar, splits, models):
             print(f"split {s['index']} [{s['index'] + 1}/{splits}] (seed {s['seed']}, "
                   f"{s['n_train']} train / {s['n_test']} test): MAE {parts} deg "
                   f'[{time.perf_counter() - t0:.1f} s]', file=sys.stderr, flush=True)
-    return report
+    return on_event
 
 
 def _pinhole_bearing(samples, models):
@@ -95,8 +97,6 @@ def _pinhole_bearing(samples, models):
     Boxes whose ray has no level-frame bearing (beyond nadir, behind the camera)
     are left out of the whole benchmark, every model alike, and counted on stderr.
     """
-    from ..eval.benchmark import PINHOLE
-    from ..data.cameras import dropped_rays_text, usable_camera_samples
     if PINHOLE not in models:
         return samples, None, None
     n = len(samples)
@@ -107,16 +107,10 @@ def _pinhole_bearing(samples, models):
 
 
 def cmd_benchmark(args: Any) -> None:
-    from ..eval.benchmark import parse_models, run_benchmark
-    from ..atomic import atomic_write_text
-    from ..data.sources import load_samples
-
     models = parse_models(args.models)
     require_eval_extra('the benchmark', models)
     check_out_dir(args.out, 'benchmark', args.force)
     samples, bearing, dropped = _pinhole_bearing(load_samples(args), models)
-
-    from ..eval import figures as figs, report
 
     meta = {'source': samples.source, 'n_samples': len(samples)}
     if args.csv:
@@ -162,7 +156,6 @@ def cmd_benchmark(args: Any) -> None:
 
 def _write_predictions(path, samples, extras):
     """Return the representative split's test rows with every model's prediction."""
-    from ..data.csv_io import write_rows_csv
     test = samples.subset(extras['test_idx'])
     rows = test.to_rows()
     names = list(extras['pred'])

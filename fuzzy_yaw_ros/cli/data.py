@@ -31,8 +31,10 @@ import numpy as np
 from . import argtypes
 from .argtypes import add_force_argument, paths
 from .options import add_read_limit_argument, add_source_arguments
+from ..atomic import all_or_none, atomic_write_text
+from ..data.csv_io import write_samples_csv
 from ..data.simulator import LENS_MODELS, SimConfig, simulate, write_bag, write_truth_csv
-from ..data.sources import max_message_bytes, SAMPLE_INPUTS
+from ..data.sources import config_from_args, load_recordings, max_message_bytes, SAMPLE_INPUTS
 from ..errors import SettingsError
 from ..outdir import check_out_dir, write_marker
 from ..progress import terminal_progress
@@ -107,9 +109,6 @@ def cmd_info(args: Any) -> None:
 
 
 def cmd_extract(args: Any) -> None:
-    from ..data.csv_io import write_samples_csv
-    from ..data.sources import load_recordings
-    from ..atomic import all_or_none, atomic_write_text
     if args.out_dir:
         return _extract_each(args)
     samples, summary = load_recordings(args, progress=terminal_progress())
@@ -122,11 +121,8 @@ def cmd_extract(args: Any) -> None:
 
 def _extract_each(args):
     """Write one CSV per recording (extract --out-dir), the recordings in -j workers."""
-    from ..data.csv_io import write_samples_csv
     from ..data.jobs import csv_names, extract_each, join_summaries
-    from ..data.sources import config_from_args
     from ..data.summary import format_summary
-    from ..atomic import all_or_none, atomic_write_text
     check_out_dir(args.out_dir, 'extract', args.force, '--out-dir', 'write into')
     names = csv_names(args.bags)
     parts = extract_each(args.bags, config_from_args(args), max_message_bytes(args), args.jobs,

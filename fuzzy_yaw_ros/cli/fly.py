@@ -22,6 +22,7 @@ The simulation is eval.flight; this module parses the options, flies every
 figures, built in a temporary sibling directory and renamed into place.
 """
 
+from dataclasses import fields, replace
 import functools
 import json
 import math
@@ -30,9 +31,18 @@ import time
 from typing import Any, Callable
 
 from .argtypes import add_force_argument
+from .data import add_scene_arguments, scene_from_args
+from ..atomic import atomic_write_text, staged_directory
+from ..core import load_model
+from ..data.simulator import SimConfig
 from ..errors import LiveFlightError, SettingsError
+from ..eval import flight_report
+from ..eval.extras import require_eval_extra
+from ..eval.flight import (config_record, controllers_from, flight_metrics, fly, in_process_node,
+                           make_scenario, write_flight_bag)
 from ..eval.flight_realism import OPTIONS as REALISM_OPTIONS, realism_from_args
-from ..eval.flight_scene import scene_defaults
+from ..eval.flight_scene import FlightConfig, SCENARIOS, scene_defaults
+from ..eval.flight_stats import sweep_results
 from ..live import (check_setting, default_model_path, default_settings, FLIGHT_NODE_SETTINGS,
                     SETTINGS)
 from ..outdir import check_out_dir, write_marker
@@ -49,7 +59,6 @@ def register(subparsers: Any, live_flyer: Callable[..., Any] | None = None) -> N
     `live_flyer(scn, controller, settings, progress)` flies --live (ros.flight_live's fly_live,
     handed in by cli/fly_live.py); without it --live is refused.
     """
-    from .data import add_scene_arguments
     p = subparsers.add_parser(
         'fly', help='closed-loop flights: does the yaw correction keep the UGV in view?',
         description="Fly the simulated arena in closed loop: the node's yaw correction "
@@ -89,7 +98,6 @@ def register(subparsers: Any, live_flyer: Callable[..., Any] | None = None) -> N
 
 def _add_loop_arguments(g):
     """Add the closed loop's options (FlightConfig's fields)."""
-    from ..eval.flight_scene import FlightConfig, SCENARIOS
     d = FlightConfig()
     g.add_argument('--scenario', choices=SCENARIOS, default=d.scenario,
                    help="UGV motion: arena (the simulator's random waypoints), crossing (fast "
@@ -206,7 +214,6 @@ def _setting_value(default, text):
 
 def flight_from_args(args: Any) -> Any:
     """Return FlightConfig from the parsed options."""
-    from ..eval.flight import FlightConfig
     return FlightConfig(
         scenario=args.scenario, gain=args.gain, max_yaw_rate_deg_s=args.max_yaw_rate_deg_s,
         yaw_tau_s=args.yaw_tau_s, node_delay_ms=args.node_delay_ms,
@@ -222,7 +229,6 @@ def flight_from_args(args: Any) -> Any:
 
 def cmd_fly(args: Any, live_flyer: Callable[..., Any] | None = None) -> Any:
     """Run `fuzzy-yaw fly`; `live_flyer` flies --live (see register)."""
-    from ..eval.extras import require_eval_extra
     if args.seeds < 1:
         raise SettingsError(f'--seeds must be at least 1, got {args.seeds}')
     require_eval_extra('fly (its figures)')
@@ -251,10 +257,6 @@ def _check_live_outputs(result):
 
 def _plan(args):
     """Everything to fly, checked before any flight: scene, loop, node, controllers, gains."""
-    from ..eval.flight import controllers_from
-    from ..core import load_model
-    from .data import scene_from_args
-    from ..data.simulator import SimConfig
     sim = SimConfig(**scene_from_args(args)).validate()
     fc = flight_from_args(args)
     settings = node_settings(args)
@@ -273,9 +275,6 @@ def _plan(args):
 
 def _fly_all(args, plan, live_flyer):
     """Fly every (seed, controller, gain); --live and --record at the fixed --gain."""
-    from dataclasses import replace
-    from ..eval.flight import fly, in_process_node, make_scenario
-    from ..data.simulator import SimConfig
     sim, fc, settings, seeds = plan['sim'], plan['fc'], plan['settings'], plan['seeds']
     controllers, record = plan['controllers'], plan['record']
     live_runs = len(plan['models']) if args.live else 0
@@ -310,7 +309,6 @@ def _fly_all(args, plan, live_flyer):
 
 def _result(plan, flights, live, t_fly):
     """Return results.json's content."""
-    from ..eval.flight_stats import sweep_results
     names = [c.name for c in plan['controllers']]
     sweep, at_best = sweep_results(flights, names, plan['sweep'], plan['fc'].gain,
                                    plan['seeds'])
@@ -365,7 +363,6 @@ def _mix(text):
 
 
 def _fields(cfg):
-    from dataclasses import fields
     return {f.name: getattr(cfg, f.name) for f in fields(cfg)}
 
 
@@ -387,7 +384,6 @@ def _record_plan(args, controllers):
 
 
 def _config(sim, fc, settings, controllers):
-    from ..eval.flight import config_record
     record = config_record(sim, fc, settings)
     record['controllers'] = [{'name': c.name, 'kind': c.kind, 'model': c.model_path or None}
                              for c in controllers]
@@ -396,7 +392,6 @@ def _config(sim, fc, settings, controllers):
 
 def _targets(flights, controllers):
     """Each controller (at its best gain) against the oracle: in-view and bearing-RMS ratios."""
-    from ..eval.flight import flight_metrics
     if 'oracle' not in flights:
         return {}
     oracle = flight_metrics(flights['oracle'])
@@ -415,7 +410,6 @@ def _targets(flights, controllers):
 
 def _agreement(in_process, live):
     """How a live flight compares with the in-process one of the same scenario."""
-    from ..eval.flight import flight_metrics
     a, b = in_process.in_view, live.in_view
     return {'metrics': flight_metrics(live),
             'in_view_frames': int(b.sum()), 'in_process_in_view_frames': int(a.sum()),
@@ -426,16 +420,12 @@ def _agreement(in_process, live):
 
 
 def _write_outputs(args, result, flights, live, recorded):
-    from ..eval import flight_report
-    from ..atomic import atomic_write_text, staged_directory
-
     out = args.out
     with staged_directory(out) as tmp_dir:
         write_marker(tmp_dir, 'fly')
         figures = flight_report.make_figures(tmp_dir, result, flights)
         result['figures'] = figures
         if recorded is not None:
-            from ..eval.flight import write_flight_bag
             scn, f = recorded
             counts = write_flight_bag(scn, f, args.record)
             result['record'] = {'bag': args.record, 'controller': f.controller,

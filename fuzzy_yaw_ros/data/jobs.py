@@ -28,6 +28,7 @@ from typing import Any, Literal, TYPE_CHECKING
 import numpy as np
 
 from .csv_io import read_samples_csv, Samples
+from .recording import extract_samples
 from .summary import ExtractionSummary
 from ..errors import DataFileError
 from ..parallel import run_tasks
@@ -42,7 +43,6 @@ Progress = Callable[..., Any] | Literal[False] | None
 def extract_one(path: str | os.PathLike, config: 'RecordingConfig | None',
                 max_message_bytes: int) -> tuple[Samples, ExtractionSummary]:
     """Return extract_samples of one recording, without a progress bar (a worker's task)."""
-    from .recording import extract_samples
     return extract_samples([path], config, progress=False, max_message_bytes=max_message_bytes)
 
 
@@ -54,7 +54,6 @@ def extract_recordings(paths: Sequence, config: 'RecordingConfig | None',
 
     jobs 1 (or one recording): extract_samples itself, with its progress bars.
     """
-    from .recording import extract_samples
     if jobs == 1 or len(paths) < 2:
         return extract_samples(paths, config, progress=progress,
                                max_message_bytes=max_message_bytes)
@@ -67,7 +66,6 @@ def extract_each(paths: Sequence, config: 'RecordingConfig | None', max_message_
                  progress: Progress = None) -> list[tuple[Samples, ExtractionSummary]]:
     """Return [extract_samples([path]) for each path], in up to `jobs` processes."""
     if jobs == 1 or len(paths) < 2:
-        from .recording import extract_samples
         return [extract_samples([p], config, progress=progress,
                                 max_message_bytes=max_message_bytes) for p in paths]
     return run_tasks(extract_one, [(p, config, max_message_bytes) for p in paths], jobs)

@@ -27,9 +27,12 @@ from typing import Any, TYPE_CHECKING
 
 import numpy as np
 
+from .csv_io import write_rows_csv
 from .sim_scene import quat_zyx
 from ..atomic import replace_directory
 from ..errors import SettingsError
+from ..msgtypes import (CAMERA_INFO, DETECTION_ARRAY, POSE_STAMPED, ROI, TF_MESSAGE,
+                        TRANSFORM_STAMPED)
 
 if TYPE_CHECKING:
     from rosbags.interfaces import Qos
@@ -123,7 +126,6 @@ class _Messages:
 
     def tf_static(self, ns):
         """Return the camera mount: base_link <- camera_link <- camera_optical_frame."""
-        from ..msgtypes import TF_MESSAGE
         cfg = self.cfg
         mount = quat_zyx(math.radians(cfg.camera_yaw_offset_deg),
                          math.radians(cfg.camera_pitch_deg), 0.0)
@@ -230,8 +232,6 @@ def write_bag(sim: Any, out: str | os.PathLike, storage: str = 'mcap',
     from rosbags.rosbag2 import CompressionFormat, StoragePlugin, Writer
 
     from .typestore import default_typestore
-    from ..msgtypes import (CAMERA_INFO, DETECTION_ARRAY, POSE_STAMPED, ROI, TF_MESSAGE,
-                            TRANSFORM_STAMPED)
 
     out = Path(out)
     if out.exists() and not out.is_dir():
@@ -318,8 +318,6 @@ def config_record(cfg: Any) -> dict:
 
 def write_truth_csv(sim: Any, path: str | os.PathLike) -> int:
     """Per published UGV detection: the box and the bearing from the noise-free state."""
-    from .csv_io import write_rows_csv
-
     w, h = sim.config.image_size
     rows = []
     for k in np.flatnonzero(np.isfinite(sim.ugv_box[:, 0])):

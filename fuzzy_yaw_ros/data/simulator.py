@@ -22,7 +22,6 @@ from here. Frames, physics, topics and determinism: docs/simulator.md.
 
 from dataclasses import dataclass, field
 import math
-from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -33,10 +32,8 @@ from .sim_scene import (_add_person, add_false_positives, body_to_optical, detec
                         DISTRACTOR_CLASS, FRAME_RATE_HZ, interp_columns, person_at, PERSON_SIZE,
                         person_walk, POSE_RATE_HZ, project_boxes, quat_zyx, rot_zyx,
                         true_bearing_deg, uav_hover, UGV_CLASS, ugv_scores, visible_box, Walker)
+from ..core.camera import CameraModel
 from ..errors import SettingsError
-
-if TYPE_CHECKING:
-    from ..core.camera import CameraModel
 
 # What the simulator's users import from here (the scene and the writer live beside it).
 __all__ = ['BODY_FRAME', 'body_to_optical', 'CAMERA_FRAME', 'CAMERA_LINK_FRAME',
@@ -138,7 +135,6 @@ class SimConfig:
     @property
     def camera(self) -> 'CameraModel':
         """Return the calibrated core.camera.CameraModel that the CameraInfo describes."""
-        from ..core.camera import CameraModel
         w, h = self.image_size
         return CameraModel(w, h, self.focal_px, self.focal_px, w / 2.0, h / 2.0,
                            tuple(self.distortion), self.distortion_model, self.camera_pitch_deg)

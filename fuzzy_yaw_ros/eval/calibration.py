@@ -25,6 +25,9 @@ from typing import Any, Sequence
 import numpy as np
 
 from ..atomic import atomic_write_text
+from ..core.calibration import check_calibration, fit_calibration
+from ..data.cameras import require_cameras
+from ..data.sources import load_samples
 from ..errors import DataFileError
 
 GIVEN_YAW_OFFSET = 0.0   # labels are relative to the camera axis: the offset is in them
@@ -32,8 +35,6 @@ GIVEN_YAW_OFFSET = 0.0   # labels are relative to the camera axis: the offset is
 
 def check_samples(samples: Any) -> list[dict[str, Any]]:
     """Return one report per camera: {'camera', 'n', 'fit', 'rows'}."""
-    from ..core.calibration import check_calibration, fit_calibration
-    from ..data.cameras import require_cameras
     require_cameras(samples, 'calibration-check')
     if samples.yaw_deg is None:
         raise DataFileError(f'{samples.source}: calibration-check needs the labels (yaw_deg)')
@@ -73,7 +74,6 @@ def report_lines(reports: Sequence[dict[str, Any]]) -> list[str]:
 
 
 def cmd_calibration_check(args: Any) -> None:
-    from ..data.sources import load_samples
     samples = load_samples(args)
     reports = check_samples(samples)
     if not reports:

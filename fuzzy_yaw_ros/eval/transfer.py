@@ -27,12 +27,15 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from .extras import require_eval_extra
 from .protocol import split_indices
 from ..atomic import atomic_open, atomic_write_text, staged_directory
 from ..core.camera_sugeno import CameraSugenoYaw
 from ..core.sugeno import SugenoYaw
 from ..data.cameras import (predict_samples, sample_cameras, sample_inputs,
                             samples_camera_features, usable_camera_samples)
+from ..data.csv_io import read_samples_csv
+from ..data.sources import config_from_args, max_message_bytes
 from ..data.uncertainty import fit_interval, interval_metrics
 from ..errors import InputError
 from ..outdir import check_out_dir, write_marker
@@ -220,9 +223,7 @@ def heatmap_figure(results: dict[str, Any], path: str) -> None:
 
 def _load(args, inputs, pitches):
     """Return the Samples of each input: CSVs read, recordings extracted in -j workers."""
-    from ..data.csv_io import read_samples_csv
     from ..data.jobs import extract_one
-    from ..data.sources import config_from_args, max_message_bytes
     from ..data.summary import format_summary
     config = config_from_args(args)
     tasks = [(path, config if pitch is None else
@@ -259,7 +260,6 @@ def session_names(paths: Sequence[str]) -> list[str]:
 
 
 def cmd_transfer(args: Any) -> None:
-    from .extras import require_eval_extra
     check_out_dir(args.out, 'transfer', args.force)   # before any work
     require_eval_extra('transfer (its heat map)')
     pitches = args.camera_pitches or []

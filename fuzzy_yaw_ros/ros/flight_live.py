@@ -37,11 +37,13 @@ import sys
 import time
 from typing import Any, Sequence
 
+import numpy as np
+
 from .replay_io import node_exited, spin_until, start_node, stop_node
 from ..errors import LiveFlightError  # noqa: F401 (raised here; importable from here)
 from ..eval.flight import fly, node_settings_for, scene_camera
 from ..live import FLIGHT_NODE_SETTINGS, from_output, to_output
-from ..msgtypes import HOW_TO_GET, message_class, quaternion_yaw
+from ..msgtypes import DETECTION_ARRAY, HOW_TO_GET, message_class, quaternion_yaw
 
 MATCH_TIMEOUT_S = 30.0
 # An event published later than this behind its flight time: the flight fell behind real time
@@ -142,7 +144,6 @@ class LiveNode:
 
     def _info(self, camera, stamp_ns):
         """Return the CameraInfo of a core.camera CameraModel (K, D, P = [K | 0], R = I)."""
-        import numpy as np
         k = camera.K
         msg = self._info_cls(width=int(camera.width), height=int(camera.height),
                              distortion_model=camera.distortion_model, d=list(camera.d),
@@ -249,7 +250,6 @@ class LiveNode:
 
     def estimates(self, n_frames: int) -> Any:
         """(n_frames,) the node's answer per frame (model degrees), matched by stamp."""
-        import numpy as np
         out = np.full(n_frames, np.nan)
         for k, value in self.frame_values.items():
             out[k] = -math.degrees(self.yaw_left_rad(value))
@@ -339,7 +339,6 @@ def fly_live(scn: Any, controller: Any, settings: dict[str, Any] | None,
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')  # a local tool
     import rclpy
 
-    from ..data.bag import DETECTION_ARRAY
     det_cls = message_class(DETECTION_ARRAY)
     if det_cls is None:
         raise LiveFlightError('--live publishes vision_msgs/msg/Detection2DArray: the '

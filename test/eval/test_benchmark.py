@@ -171,15 +171,6 @@ def test_commands_with_figures_say_one_line_without_matplotlib(command, tmp_path
     assert 'pip install .[eval]' in lines[0] and not out.exists()
 
 
-def test_cli_import_does_not_load_sklearn_or_matplotlib():
-    code = ('import sys, fuzzy_yaw_ros.cli as c; c.build_parser(); '
-            "print(sorted(m for m in ('sklearn', 'matplotlib', 'cv2', 'rclpy') "
-            'if m in sys.modules))')
-    out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
-                         check=True, cwd=REPO)
-    assert out.stdout.strip() == '[]'
-
-
 def _png_is_real(path, min_w=400, min_h=250):
     import cv2
     img = cv2.imread(str(path))
