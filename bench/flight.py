@@ -57,7 +57,7 @@ def main():
     out = {'seconds': args.seconds, 'seed': args.seed, 'python': platform.python_version(),
            'machine': platform.machine(), 'wall_s': {}, 'in_view_fraction': {}}
     for c in controllers:
-        model = load_model(c.model_path) if c.kind == 'model' else None
+        model = load_model(c.model_path) if c.law == 'model' else None
         times = []
         for _ in range(args.repeats):
             t0 = time.perf_counter()

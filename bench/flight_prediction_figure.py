@@ -77,8 +77,8 @@ def closed_loop():
     camera = str(live.default_model_path('sugeno_camera.json'))
     out = {}
     for c in controllers_from([camera], ['oracle']):
-        model = load_model(c.model_path) if c.kind == 'model' else None
-        settings = live.default_settings(prediction=c.kind == 'model')
+        model = load_model(c.model_path) if c.law == 'model' else None
+        settings = live.default_settings(prediction=c.law == 'model')
         out[c.name] = fly(scn, in_process_node(c, model, scn, settings))
     return out
 

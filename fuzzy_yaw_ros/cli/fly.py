@@ -263,7 +263,7 @@ def _plan(args):
     builtin = [c.strip() for c in args.controllers.split(',') if c.strip()]
     model_paths = list(args.model) or [str(default_model_path())]
     controllers = controllers_from(model_paths, builtin)
-    models = {c.name: load_model(c.model_path) for c in controllers if c.kind == 'model'}
+    models = {c.name: load_model(c.model_path) for c in controllers if c.law == 'model'}
     if args.live and not models:
         raise SettingsError('--live flies the model files in the real node: give --model')
     gains = _gains(args.gains)
@@ -299,7 +299,7 @@ def _fly_all(args, plan, live_flyer):
                         recorded = (scn, f)
             if args.live and seed == seeds[0]:
                 for c in controllers:
-                    if c.kind == 'model':
+                    if c.law == 'model':
                         live[c.name] = live_flyer(base, c, settings, progress.segment(
                             f'live {c.name}', sim.seconds))
     finally:
@@ -385,7 +385,8 @@ def _record_plan(args, controllers):
 
 def _config(sim, fc, settings, controllers):
     record = config_record(sim, fc, settings)
-    record['controllers'] = [{'name': c.name, 'kind': c.kind, 'model': c.model_path or None}
+    # results.json keeps its key 'kind' (earlier results read alike)
+    record['controllers'] = [{'name': c.name, 'kind': c.law, 'model': c.model_path or None}
                              for c in controllers]
     return record
 

@@ -296,7 +296,7 @@ class Controller:
     """A named way to turn: a model file, or one of BUILTIN_CONTROLLERS."""
 
     name: str
-    kind: str                 # 'model', a BUILTIN_CONTROLLERS name or NOISY
+    law: str                  # how it turns: 'model', a BUILTIN_CONTROLLERS name or NOISY
     model_path: str = ''
     sigma_deg: float = 0.0    # noisy:SIGMA
 
@@ -322,8 +322,8 @@ def controllers_from(model_paths: Sequence[str], builtin: Sequence[str]) -> list
 
 
 def _builtin(name):
-    kind, sep, sigma = name.partition(':')
-    if kind == NOISY and sep:
+    law, sep, sigma = name.partition(':')
+    if law == NOISY and sep:
         try:
             value = float(sigma)
         except ValueError:
@@ -346,23 +346,23 @@ def in_process_node(controller: Controller, model: Any, scn: Any,
     flight's mounting pitch as camera_pitch_deg (it is told where its camera is, as
     /tf_static would).
     """
-    kind = controller.kind
-    if kind == 'none':
+    law = controller.law
+    if law == 'none':
         return None
     camera = scene_camera(scn.sim)
-    if kind in ('oracle', 'oracle_ff'):
+    if law in ('oracle', 'oracle_ff'):
         model = OracleModel(camera)
-    elif kind == NOISY:
+    elif law == NOISY:
         model = NoisyOracle(camera, controller.sigma_deg, scn.sim.seed)
-    elif kind == 'ibvs':
+    elif law == 'ibvs':
         model = IbvsModel(math.degrees(2.0 * math.atan(camera.width / (2.0 * camera.K[0, 0]))))
-    elif kind == 'pinhole':
+    elif law == 'pinhole':
         model = PinholeModel()
     settings = node_settings_for(scn.sim, settings, scn.flight)
-    if kind != 'model':
+    if law != 'model':
         settings['prediction'] = False     # the references answer at capture time
     return InProcessNode(controller.name, model, settings, scn.flight.node_delay_ms / 1e3,
-                         scn.sim.start_epoch, feedforward=kind == 'oracle_ff')
+                         scn.sim.start_epoch, feedforward=law == 'oracle_ff')
 
 
 def node_settings_for(sim: Any, settings: Any, flight: Any = None) -> dict[str, Any]:

@@ -59,7 +59,7 @@ def flights(scn, names, settings=None):
     models = [n for n in names if n.endswith('.json')]
     out = {}
     for c in controllers_from(models, [n for n in names if not n.endswith('.json')]):
-        model = load_model(c.model_path) if c.kind == 'model' else None
+        model = load_model(c.model_path) if c.law == 'model' else None
         out[c.name] = fly(scn, in_process_node(c, model, scn, settings or default_settings()))
     return out
 
