@@ -23,7 +23,6 @@ prints both in-view fractions and bearing_rms_all_deg per scenario, whether the 
 is at least the oracle's, and the load average. The last line of stdout is one JSON object.
 """
 
-import argparse
 import json
 import os
 from pathlib import Path
@@ -33,6 +32,7 @@ import time
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from flight_targets import sweep_parser  # noqa: E402
 from fuzzy_yaw_ros import cli  # noqa: E402
 from fuzzy_yaw_ros.eval.flight_scene import SCENARIOS  # noqa: E402
 
@@ -40,12 +40,7 @@ CAMERA = Path(__file__).resolve().parents[1] / 'params' / 'sugeno_camera.json'
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
-    parser.add_argument('--seeds', type=int, default=10)
-    parser.add_argument('--seed', type=int, default=0)
-    parser.add_argument('--seconds', type=float, default=20.0)
-    parser.add_argument('--gains', default='8,16,24')
-    args = parser.parse_args(argv)
+    args = sweep_parser(__doc__).parse_args(argv)
     cases = [(s, []) for s in SCENARIOS] + [('mixed', ['--max-yaw-rate-deg-s', '45'])]
     out, t0 = {}, time.perf_counter()
     print(f'load average {os.getloadavg()[0]:.2f} at the start')

@@ -58,12 +58,18 @@ def ratio(a, b, metric=METRIC):
     return mean_ci95(x / y)
 
 
-def main(argv=None):
-    parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+def sweep_parser(doc):
+    """Return the parser of the flight sweeps' options (10 seeds x 20 s, gains 8,16,24)."""
+    parser = argparse.ArgumentParser(description=doc.split('\n\n')[0])
     parser.add_argument('--seeds', type=int, default=10)
     parser.add_argument('--seed', type=int, default=0)
     parser.add_argument('--seconds', type=float, default=20.0)
     parser.add_argument('--gains', default='8,16,24')
+    return parser
+
+
+def main(argv=None):
+    parser = sweep_parser(__doc__)
     parser.add_argument('--scenario', default='mixed')
     parser.add_argument('--fly-args', default='', help='more fly options (one string)')
     args = parser.parse_args(argv)

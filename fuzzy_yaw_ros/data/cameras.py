@@ -137,6 +137,27 @@ def read_camera_columns(path: object, names: Sequence[str], lines: Sequence[int]
     return cameras, index
 
 
+def join_cameras(parts: Iterable[tuple[Sequence[CameraModel], Any]]
+                 ) -> tuple[list[CameraModel] | None, np.ndarray | None]:
+    """
+    Return (cameras, camera_index) of joined parts: equal cameras share one index.
+
+    Each part is (its cameras, its rows' index into them, -1 for none).
+    """
+    cameras: list[CameraModel] = []
+    index = []
+    for part_cameras, local in parts:
+        remap = np.full(len(part_cameras) + 1, -1, dtype=int)
+        for k, cam in enumerate(part_cameras):
+            if cam not in cameras:
+                cameras.append(cam)
+            remap[k] = cameras.index(cam)
+        index.append(remap[np.asarray(local, dtype=int)])  # local -1 picks the trailing -1
+    if not cameras:
+        return None, None
+    return cameras, np.concatenate(index)
+
+
 def camera_row_fields(camera: CameraModel | None) -> dict[str, str]:
     """
     Return the CSV camera columns of one camera (strings); empty for None.

@@ -27,6 +27,7 @@ from typing import Any, Literal, TYPE_CHECKING
 
 import numpy as np
 
+from .cameras import join_cameras
 from .csv_io import read_samples_csv, Samples
 from .recording import extract_samples
 from .summary import ExtractionSummary
@@ -121,7 +122,9 @@ def join_samples(parts: Sequence[Samples]) -> Samples:
         arrays = [getattr(p, name) for p in parts]
         return None if any(a is None for a in arrays) else np.concatenate(arrays)
 
-    cameras, camera_index = _joined_cameras(parts)
+    cameras, camera_index = join_cameras(
+        (p.cameras or (), p.camera_index if p.cameras is not None else np.full(len(p), -1))
+        for p in parts)
     samples = Samples(features=joined('features'), yaw_deg=joined('yaw_deg'),
                       boxes=joined('boxes'), image_size=joined('image_size'),
                       stamp=joined('stamp'), source=', '.join(p.source for p in parts),
@@ -135,22 +138,6 @@ def join_samples(parts: Sequence[Samples]) -> Samples:
         samples.fieldnames = parts[0].fieldnames
     samples.provenance = _joined_provenance([p.provenance for p in parts])
     return samples
-
-
-def _joined_cameras(parts):
-    """(cameras, camera_index) over parts: equal cameras share one index."""
-    cameras, index = [], []
-    for part in parts:
-        local = part.camera_index if part.cameras is not None else np.full(len(part), -1)
-        remap = np.full(len(part.cameras or ()) + 1, -1, dtype=int)
-        for k, cam in enumerate(part.cameras or ()):
-            if cam not in cameras:
-                cameras.append(cam)
-            remap[k] = cameras.index(cam)
-        index.append(remap[np.asarray(local, dtype=int)])  # local -1 picks the trailing -1
-    if not cameras:
-        return None, None
-    return cameras, np.concatenate(index)
 
 
 def _joined_provenance(provenances):

@@ -28,6 +28,7 @@ from .rows import BOX, CAMERA, SIZE, YAW
 from .streams import NS
 from .topics import resolve_topics
 from ..bag import decoder_for, open_bag, same_layout
+from ..cameras import join_cameras
 from ..csv_io import Samples
 from ..limits import DEFAULT_MAX_MESSAGE_BYTES
 from ..summary import ExtractionSummary
@@ -100,7 +101,7 @@ def extract_samples(bag_paths: Iterable[str | os.PathLike], config: RecordingCon
         return arrays[0] if len(arrays) == 1 else np.concatenate(arrays)
 
     rows, feats, stamp_ns = joined('rows'), joined('features'), joined('stamp_ns')
-    cameras, camera_index = _joined_cameras(parts)
+    cameras, camera_index = join_cameras((p.cams.cameras, p.rows[:, CAMERA]) for p in parts)
     samples = Samples(features=feats, yaw_deg=rows[:, YAW], boxes=rows[:, BOX],
                       image_size=rows[:, SIZE], stamp=stamp_ns / NS,
                       source=', '.join(map(str, bag_paths)), cameras=cameras,
@@ -123,19 +124,3 @@ def extract_samples(bag_paths: Iterable[str | os.PathLike], config: RecordingCon
                              for s in summaries},
     }
     return samples, summary
-
-
-def _joined_cameras(parts):
-    """(cameras, camera_index) over recordings: equal cameras share one index."""
-    cameras, index = [], []
-    for part in parts:
-        local = part.rows[:, CAMERA].astype(int)
-        remap = np.full(len(part.cams.cameras) + 1, -1, dtype=int)
-        for k, cam in enumerate(part.cams.cameras):
-            if cam not in cameras:
-                cameras.append(cam)
-            remap[k] = cameras.index(cam)
-        index.append(remap[local])        # local -1 picks the trailing -1
-    if not cameras:
-        return None, None
-    return cameras, np.concatenate(index)
