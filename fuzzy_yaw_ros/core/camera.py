@@ -15,26 +15,10 @@
 """
 Camera geometry: calibrated box -> scale-free, level-frame quantities.
 
-Conventions (docs/camera.md): the camera frame is the optical frame (x right,
-y down, z forward). K is [fx 0 cx; 0 fy cy; 0 0 1] in pixels, D follows the
-CameraInfo distortion model. The mounting pitch is a down-tilt in degrees
-(positive = looking down). A normalised ray (x, y, 1) of a camera pitched
-down by p has level-frame forward component cos p - y sin p, right component
-x and down component y cos p + sin p, so its horizontal bearing in model space
-(degrees, positive = right) is atan2(x, cos p - y sin p).
-
-The camera feature set maps the box through that rotation onto a virtual
-level camera with unit focal length (x' = x / f, y' = (y cos p + sin p) / f,
-f = cos p - y sin p): bearing = atan(x'_centre), area = w' h' (for an
-undistorted, level camera exactly w h / (fx fy)), aspect = h' / w'. None of
-them depends on the image size, the focal length, the lens distortion or the
-pitch, which is what lets a model fitted on one camera serve another.
-
-A lens with distortion is undistorted by OpenCV when it is installed (imported
-lazily: one C call per batch of boxes, the cheap path per message; the calls work on
-OpenCV 4.6, Ubuntu 24.04's, and on 5.x) and otherwise by core.undistort, the same
-iterations in numpy (bit-identical to OpenCV on the lens model's valid region). So
-the core needs nothing but numpy, and a camera with distortion works without OpenCV.
+A box's five points are undistorted (OpenCV when installed, else core.undistort) and levelled
+by the mounting pitch onto a virtual level camera of unit focal length: bearing, area and
+aspect ratio that depend on no image size, focal length, distortion or pitch. Conventions
+and formulas: docs/camera.md.
 """
 
 from dataclasses import dataclass

@@ -15,23 +15,9 @@
 """
 The camera Takagi-Sugeno model: the pinhole bearing plus a 27-rule residual.
 
-yaw = bearing + r(bearing, area, aspect_ratio), on the camera feature set
-(core/camera.py: level-frame, undistorted, focal-free). r is the paper's
-27-rule first-order TS structure (same grid, same quantile breakpoints, same
-product t-norm) fitted on the residual yaw - bearing, so the model knows the
-geometry and learns only what the pinhole ray misses (the camera's offset from
-the body's centre, the box centre versus the target's centre). Three choices
-make it transfer to cameras it was not fitted on:
-
-- ridge least squares on standardized consequents (penalty RIDGE * N): a rule
-  the training data hardly fires stays near "no correction" instead of taking
-  the noise's slope;
-- inputs clamped to the training range: outside it the correction is the one
-  at the edge of the range, never an extrapolated line;
-- boxes cut by the image border get a second residual TS (stacked on the
-  first) that is used only on the training camera(s); on any other camera a
-  border box gets the pinhole bearing alone, because where a camera's borders
-  cut the target is a property of that camera.
+yaw = bearing + r(bearing, area, aspect_ratio), r the paper's TS structure fitted on yaw -
+bearing with ridge least squares, inputs clamped to the training range, and a border-box
+residual for the training camera only (docs/camera.md, the camera Sugeno model: why).
 """
 
 from typing import Any

@@ -15,22 +15,9 @@
 """
 An interval for every prediction: conformal, scaled by the rules that fire and the range.
 
-Method (docs/camera.md#how-sure-a-prediction-is): the residuals of the training samples are
-taken out of fold (K folds, each predicted by a model fitted without it), so they are the
-errors of a model on data it has not seen. Each sample's difficulty is
-
-    sigma(x) = (sum_k wbar_k(x) s_k) * (1 + INFLATION * d(x))
-
-where wbar_k are the normalized firing strengths of the 27-rule grid on the model's three
-inputs (breakpoints q05/q50/q95 of the training inputs, product t-norm, as in the models),
-s_k the firing-weighted mean absolute out-of-fold residual of rule k, and d(x) how far x lies
-outside the training range (per input, in units of that input's training span, summed, at
-most MAX_SPANS: a camera model clamps its inputs, so its error does not grow without end). The
-conformal quantile q of |residual| / sigma over the calibration samples (rank
-ceil((n + 1) * 0.9)) makes [pred - q sigma, pred + q sigma] a 90 % interval; the standard
-deviation reported beside it is q sigma / 1.645 (the normal one with the same 90 % width).
-
-numpy only; the plain-Python one-box path (half_width_one) is the node's.
+Out-of-fold residuals, a difficulty sigma(x) from the rules' firing strengths and the
+distance outside the training range, and the conformal 90 % quantile of |residual| / sigma
+(docs/camera.md, how sure a prediction is). numpy only; half_width_one is the node's path.
 """
 
 import math

@@ -12,12 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""
-Intervals of any model on samples: calibrated at fit time, reported by evaluate and predict.
-
-core/uncertainty.py holds the method; this module says which rows a model takes (the paper
-features or the camera features) and fits the fold models.
-"""
+"""Intervals of any model on samples (the method: core/uncertainty.py): its rows, fold models."""
 
 from collections.abc import Callable, Sequence
 from typing import Any

@@ -15,14 +15,9 @@
 """
 The live pipeline the node, replay and fly share (no rclpy), one module per seam.
 
-  settings     the node's parameters (SETTINGS: the one table) and the shipped params/
-  candidates   detection messages -> candidates -> the frame's target (box guards, selection)
-  stamps       the detection-stamp rule (order, clock jumps)
-  output       the output convention (REP-103 radians by default)
-  diagnostics  the counters and the node's diagnostics
-  pipeline     LivePipeline: one frame in, one yaw (or a counted reason) out
-
-The public names of every part are importable from here.
+settings (the parameters), candidates (target choice), stamps, output (the convention),
+diagnostics (the counters), pipeline (LivePipeline: one frame in, one yaw or a counted reason
+out). Every part's public names are importable from here.
 """
 
 from .candidates import ALL_BOXES_INVALID, decide_target, TargetDecision

@@ -12,12 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""
-One frame's candidates to its target (the message conversions: detection_types.py).
-
-A candidate is core.selection's Candidate (class_id, score, box in pixels); every box is
-guarded (core.features' reason codes) before the target is chosen (core.selection).
-"""
+"""One frame's candidates to its target: every box guarded, then core.selection."""
 
 import functools
 from typing import Any, NamedTuple, Optional, Tuple

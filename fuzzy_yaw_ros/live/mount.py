@@ -15,28 +15,9 @@
 """
 The camera mount and the airframe's attitude the live node is told.
 
-The mount is /tf_static's chain of the camera frame; the attitude, the imu or odom
-orientation.
-
-The node hands every /tf_static message's transforms (tf2_msgs/TFMessage, as
-data.mount.StaticTransform) and CameraInfo's header.frame_id to a
-MountState; it keeps the latest transform of each child frame (tf2's rule for
-static transforms) and resolves the camera frame's chain to its root frame, the
-body (data.mount: pitch, roll, yaw of the optical axis, and the optical frame's
-origin in the body). A transform with a non-finite translation or a rotation that
-is not a unit quaternion is rejected and counted; it never replaces a good one, and a
-chain that would end at a rejected link gives no mount.
-
-Which pitch the camera features use is the setting camera_mount (live.settings):
-auto = this mount when there is one, else the model file's training pitch;
-parameter = camera_pitch_deg; model = the model file's training pitch.
-
-AttitudeState keeps the latest orientation of the setting attitude_source (imu or odom)
-as roll and pitch (Z-Y-X Euler angles, body FLU, as core.airframe's uav_roll_deg and
-uav_pitch_deg); a frame uses it when its stamp is within attitude_max_age of the
-detection's (else the frame is levelled with the mount pitch only, counted stale). An
-orientation that is not a unit quaternion, or an Imu whose orientation_covariance[0] is
--1 (no orientation), is rejected and counted.
+MountState keeps /tf_static's latest transform per child frame and resolves the camera
+frame's chain (data.mount); AttitudeState the latest imu or odom roll and pitch. Bad
+transforms and orientations are rejected and counted (docs/node.md, the camera mount).
 """
 
 import math

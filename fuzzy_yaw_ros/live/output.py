@@ -12,13 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""
-The output convention of yaw_correction.
-
-By default (docs/conventions.md) REP-103, radians, positive = turn LEFT,
-i.e. -radians(theta) where theta is the model's degrees positive-right; `output_units`
-(rad|deg) and `output_sign` (positive_left|positive_right) select the model space instead.
-"""
+"""The output convention of yaw_correction (docs/conventions.md): REP-103 radians by default."""
 
 import math
 

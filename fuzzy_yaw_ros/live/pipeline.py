@@ -15,15 +15,9 @@
 """
 The live pipeline: one detection frame in, one yaw (or a counted reason) out.
 
-Everything `yaw_node` decides lives here, without rclpy, so that the node,
-`fuzzy-yaw replay` (which predicts what the node will answer) and the tests
-run the very same code:
-
-  candidates -> stamp order / age -> image size -> box guards and target choice
-  (live.candidates: core.features, core.selection) -> model.predict_one -> clamp, EMA,
-  rate limit -> output convention (live.output),  and the target-loss rule, with every
-  counter the node reports in its diagnostics (live.diagnostics). Stamp rules: live.stamps.
-  The target timeout runs on a steady clock.
+Everything `yaw_node` decides, without rclpy, so node, replay and tests run the same code:
+candidates -> stamps -> image size -> box guards, target -> predict_one -> clamp, EMA, rate
+limit -> output convention, and the target-loss rule (on a steady clock), every step counted.
 """
 
 import functools

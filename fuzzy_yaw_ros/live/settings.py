@@ -12,11 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""
-The node's parameters, and where the shipped params/ are found.
-
-SETTINGS is their one table (default, description, choices, range, read-only).
-"""
+"""The node's parameters (SETTINGS: the one table) and where the shipped params/ are found."""
 
 from pathlib import Path
 import sys

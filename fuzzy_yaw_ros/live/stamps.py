@@ -13,13 +13,10 @@
 # limitations under the License.
 
 """
-The detection-stamp rule of the live pipeline.
+The detection-stamp rule of the live pipeline (docs/node.md, under faults).
 
-Stamp rules: 0 = unset (no ordering). A stamp older than the newest one seen by at most
-`clock_jump_threshold` is an out-of-order frame (dropped, no_output.out_of_order); a larger
-step back is the source's clock jumping (counted in stamp_jumps, accepted, smoothing / rate
-limit / nearest_previous restart). `max_detection_age` > 0 drops frames older than that
-against the node clock (no_output.too_old).
+0 = unset; a small step back is out of order (dropped), a large one the source's clock
+jumping (counted, accepted); `max_detection_age` drops old frames.
 """
 
 OUT_OF_ORDER = 'out_of_order'

@@ -15,25 +15,9 @@
 """
 Recordings -> labelled samples: topics, target choice, sync, labels, summary.
 
-`extract_samples(bag_paths, config)` reads each bag in one streaming pass
-over the topics it needs (docs/conventions.md, topics), in receive-time order:
-CameraInfo updates the current image size and camera, /tf_static gives the
-camera mount (data/mount.py: the pitch when --camera-pitch is not given), each
-pose goes into a sliding window (sync.PoseTrack), and each detection frame
-yields at most one target (core.selection.select_target: class id, minimum
-score, highest score) that waits until both pose streams have passed its
-header stamp, then gets interpolated poses and a label (sync.yaw_label).
-Every frame that does not become a sample is counted with its reason;
-nothing is dropped silently.
-
-Each bag is its own recording: poses of one bag never label detections of
-another. Samples are returned sorted by detection stamp within each bag, bags
-in the order given.
-
-Modules: config (RecordingConfig), topics (roles of the bag's topics),
-extraction (the streaming pass), camera_state (CameraInfo, /tf_static),
-streams (per-topic bookkeeping), rows (the sample row layout, box checks),
-extract (extract_samples over several recordings).
+extract_samples(bag_paths, config) reads each bag in one streaming pass and counts every
+frame that does not become a sample (docs/trainer.md, reading recordings). Modules: config,
+topics, extraction (the pass), camera_state, streams, rows, extract.
 """
 
 from .config import CONFIG_FIELDS, load_config_file, recording_config, RecordingConfig

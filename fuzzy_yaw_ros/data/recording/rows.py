@@ -12,12 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""
-The sample rows of one recording: their layout, their order, the box checks, the features.
-
-While reading, each labelled detection frame appends ROW doubles to one flat
-array (Extraction._resolve); these are the columns of that row.
-"""
+"""One recording's sample rows: their layout (ROW doubles per frame), order, box checks."""
 
 from array import array
 from collections import Counter
