@@ -36,11 +36,10 @@ ANNOTATED_AT_LEAST = 0.90
 # ceiling on the total comes down with them to MODULE_DOCSTRINGS_TARGET.
 MODULE_DOCSTRING_AT_MOST = 12
 MODULE_DOCSTRINGS_TARGET = 500
-MODULE_DOCSTRINGS_AT_MOST = 720
+MODULE_DOCSTRINGS_AT_MOST = 640
 KNOWN_LONG_DOCSTRINGS = {
-    'core/airframe.py', 'core/tracker.py', 'data/bag/__init__.py', 'data/bag/reader.py',
-    'eval/flight.py', 'eval/flight_node.py', 'eval/flight_realism.py', 'live/prediction.py',
-    'ros/flight_live.py', 'ros/mount_io.py', 'ros/replay.py', 'ros/yaw_node.py',
+    'core/airframe.py', 'data/bag/__init__.py', 'data/bag/reader.py', 'ros/mount_io.py',
+    'ros/replay.py', 'ros/yaw_node.py',
 }
 
 

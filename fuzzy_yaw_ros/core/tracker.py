@@ -15,19 +15,9 @@
 """
 Predictive bearing tracking: where the target is at the publish time, not at capture.
 
-The UAV's own rotation and the target's motion are told apart in a yaw-stabilised
-frame. YawHistory integrates the gyro's yaw rate (rad/s, positive = turn left,
-REP-103) into the UAV's yaw psi(t) (an arbitrary origin), so a bearing theta measured
-at capture time t_c (degrees, positive = target right, the model space) becomes the
-target's azimuth  a = theta - degrees(psi(t_c))  in that frame (positive = clockwise):
-constant for a static target whatever the UAV does (a turn left by d makes the target
-appear d further right). BearingTracker runs a constant-velocity Kalman filter on
-a (state [a, a_dot], white-acceleration process noise) and answers, for any time t,
-the bearing  theta(t) = a(t) + degrees(psi(t))  with its variance, and a_dot, the
-target's bearing rate in the stabilised frame (what a yaw-rate command feeds forward).
-
-Without a gyro psi is 0: the filter tracks the bearing in the camera frame, from the
-detections alone. Plain float arithmetic: this runs per detection frame.
+YawHistory integrates the gyro into the UAV's yaw; BearingTracker runs a constant-velocity
+Kalman filter on the target's azimuth in that yaw-stabilised frame and answers the bearing
+and its rate at any time (docs/prediction.md, the tracker). Plain floats: runs per frame.
 """
 
 from bisect import bisect_right

@@ -15,23 +15,10 @@
 """
 Closed-loop flight: whether the yaw correction keeps a moving UGV in view.
 
-The arena, camera, detector and hover of `fuzzy-yaw simulate` (data.simulator),
-but the UAV turns: every yaw correction the node publishes becomes a yaw-rate
-command  psi_dot_cmd = clamp(gain * yaw_correction, +-max_yaw_rate)  (radians,
-positive = turn left, REP-103), and the yaw rate follows it with a first-order
-lag (time constant yaw_tau_s), integrated exactly between events. The camera
-captures at 30 Hz; each frame's detections reach the node after the detector's
-latency, the node's answer reaches the autopilot `node_delay_ms` later; the
-node's target timeout runs every 50 ms. When the node says nothing (target
-lost with lost_target_behavior=silent) the last command holds; with `zero` the
-node's 0.0 stops the turn. Optionally the UAV also translates, on motion
-capture, to keep a stand-off distance from the UGV.
-
-The scenario (eval.flight_scene) is drawn from the seed before the flight, the
-same for every controller; the controllers are eval.flight_node's.
-
-No rclpy here: the live variant (ros/flight_live.py) drives the same loop with
-the real yaw_node process at the other end of a loopback DDS link.
+The simulator's arena with a turning UAV: each published correction becomes a yaw-rate
+command the UAV follows with a first-order lag, integrated exactly between events
+(docs/flight.md, the loop). Scenarios: eval.flight_scene; controllers: eval.flight_node.
+No rclpy: ros/flight_live.py flies the same loop with the real yaw_node.
 """
 
 from dataclasses import asdict, dataclass

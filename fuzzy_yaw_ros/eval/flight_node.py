@@ -15,15 +15,8 @@
 """
 The controllers of a flight: the node's own pipeline in this process, and its stand-ins.
 
-Controllers: a model file (through the node's own pipeline, fuzzy_yaw_ros.live,
-exactly as the node runs it, prediction included when the node settings turn it on),
-and the references: `oracle` (the same pipeline with the model replaced by the
-motion-capture bearing of the frame at capture), `oracle_ff` (the oracle's bearing and the
-target's true bearing rate, through the node's yaw-rate command law: the reference for
-predictive controllers), `noisy:SIGMA` (the oracle plus N(0, SIGMA deg) per frame: a
-discrimination probe), `ibvs` ((c_x - 0.5) * hfov: no model, no calibration, the floor a
-model must beat), `pinhole` (the calibrated pinhole bearing of the box centre, no
-training) and `none` (no yaw control).
+A model file runs through fuzzy_yaw_ros.live as the node runs it; the references are oracle,
+oracle_ff, noisy:SIGMA, ibvs, pinhole and none (docs/flight.md, controllers).
 """
 
 from dataclasses import dataclass

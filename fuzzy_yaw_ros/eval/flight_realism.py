@@ -15,27 +15,9 @@
 """
 The flight's realism options: what a real airframe and detector add to the arena's.
 
-Each is a FlightConfig field and a `fly` option, on by default (0 turns one off):
-
-* tilt (`tilt`): a multirotor accelerates by tilting its thrust; while it translates (the
-  stand-off, `--standoff-m`) it pitches and rolls by atan(a / g) of its horizontal
-  acceleration in the body frame (nose down to speed up forward, left side down to speed
-  up to the left). The camera, fixed to the airframe, tilts with it: the pitch the node
-  was given is then off, and the box moves in the image.
-* time-correlated box errors (`box_bias_px`, `box_bias_tau_s`): each box edge carries a bias
-  that drifts (an Ornstein-Uhlenbeck process, standard deviation box_bias_px, correlation
-  time box_bias_tau_s) besides the simulator's independent pixel noise: a detector's error
-  on a given object persists from frame to frame, so averaging frames does not remove it.
-* competing false positives (`competing_fp_rate`): per frame, with this probability, a box
-  of the UGV's class at a random place and of a plausible size, scored like the UGV itself
-  (the simulator's own false positives score 0.05-0.35, below any threshold): the node's
-  highest-score selection takes it about half the time.
-* occlusion bursts (`occlusion_rate_hz`, `occlusion_s`): bursts start at this rate (a
-  Poisson process) and last an exponential time of mean occlusion_s; the UGV's detection is
-  missed throughout (it is still in view: the centring metrics count those frames).
-
-The draws come from seed streams of their own (after the scenario's eight), so a flight
-with every option at 0 is the flight without them, bit for bit.
+Tilt, time-correlated box errors, competing false positives and occlusion bursts, each a
+FlightConfig field and a `fly` option, on by default, 0 = off (docs/flight.md, the loop).
+Their draws have seed streams of their own: all at 0 is the flight without them, bit for bit.
 """
 
 import math

@@ -12,11 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""
-`fuzzy-yaw fly` output: the terminal table, DIR/report.md and the figures.
-
-matplotlib (Agg) is imported inside the figure functions, as for the benchmark.
-"""
+"""`fuzzy-yaw fly` output: table, DIR/report.md, figures (matplotlib imported when drawn)."""
 
 import math
 import os

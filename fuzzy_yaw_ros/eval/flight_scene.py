@@ -15,12 +15,8 @@
 """
 The flight's world: the closed loop's constants and one seed's scenario.
 
-Everything that is not the controller is drawn before the flight from the seed
-(the UGV's path, hover wander, frame times, detector noise, misses, scores,
-latencies, distractor, false positives), so every controller of one seed flies
-the same scenario, and a run is deterministic. The UGV moves on the simulator's
-random waypoints (`arena`) or on scripted legs (crossings, stop-and-reverse,
-close passes, or a mix of them).
+All that is not the controller is drawn from the seed before the flight, so every controller
+of a seed flies the same scenario (docs/flight.md, scenarios).
 """
 
 from dataclasses import dataclass, replace

@@ -15,10 +15,8 @@
 """
 The flight benchmark's operating point and statistics (results.json's sweep keys).
 
-Every controller is flown at every gain of the sweep on the same seeds; its operating point
-is the gain with the lowest pooled `bearing_rms_all_deg` (ties: the lower gain).
-Comparisons are paired per seed (the same scenario): the mean per-seed difference (or ratio)
-with a two-sided 95 % Student-t confidence interval.
+The operating point is the gain of lowest pooled bearing_rms_all_deg (ties: the lower);
+comparisons are paired per seed with a two-sided 95 % Student-t interval (docs/flight.md).
 """
 
 import math

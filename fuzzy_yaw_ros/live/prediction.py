@@ -15,19 +15,8 @@
 """
 Prediction (setting `prediction`): the bearing for the publish time, and a yaw-rate command.
 
-Each frame's bearing (model degrees, positive = target right, at the detection's capture
-stamp) goes into core.tracker's BearingTracker in the yaw-stabilised frame, the UAV's yaw
-between capture and now integrated from the gyro (`imu` angular_velocity.z or `odom`
-twist.angular.z, rad/s, FLU: positive = turning left). The pipeline then publishes the
-bearing predicted for  now + prediction_lead_s  instead of the capture-time bearing, and
-
-    yaw_rate_command = clamp(-radians(yaw_rate_gain * theta + yaw_rate_feedforward * a_dot),
-                             +-max_yaw_rate_command_deg_s)        rad/s, positive = turn left
-
-where theta is the published bearing (after clamp/smoothing) and a_dot the target's bearing
-rate in the yaw-stabilised frame: P on the predicted bearing plus feed-forward of the target's
-own motion. Without a gyro the tracker works on the detections alone (the UAV's yaw taken as
-constant), so its rate then includes the UAV's own turn.
+Each frame's bearing goes into core.tracker; the pipeline publishes the bearing predicted for
+now + prediction_lead_s and the yaw_rate_command law's output (docs/prediction.md).
 """
 
 import functools

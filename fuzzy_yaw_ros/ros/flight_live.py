@@ -15,20 +15,9 @@
 """
 `fuzzy-yaw fly --live`: the closed loop with the real yaw_node process.
 
-The same flight as eval.flight, in real time, but the node at the other end
-is yaw_node started as a child process (as `fuzzy-yaw replay` starts it, on
-a namespace of its own, reliable input QoS) and reached over loopback DDS:
-the flight publishes each frame's Detection2DArray and CameraInfo when it
-arrives at the node (and, with prediction, the UAV's gyro on `imu` at every pose
-sample), and every yaw correction the node publishes (`yaw_correction_stamped`; with
-prediction its `yaw_rate_command`) becomes the yaw-rate command at the moment it comes
-back. The target timeout runs on the node's own steady clock.
-
-Outputs are matched to frames by stamp, never by order: the stamped correction's
-header.stamp is the frame's capture stamp, or with prediction the publish time that
-`yaw_correction_capture_stamp` maps to the capture stamp. At the end the node's own count of
-published corrections (its diagnostics) is compared with what arrived: a lost output is
-named (its frame) and counted, and fly exits non-zero.
+eval.flight's loop in real time against yaw_node as a child process over loopback DDS;
+outputs are matched to frames by stamp, and a lost output is named and fails the run
+(docs/flight.md).
 """
 
 import math

@@ -15,10 +15,8 @@
 """
 What replay and `fly --live` share: the node under test and its answers.
 
-A yaw_node as a child process (or a thread), spinning until a condition holds,
-and the matching of the node's stamped outputs to the frames that caused them:
-by the output's header stamp (the detection's capture stamp), never by order,
-so an output lost on the way is named, not silently shifted onto the next frame.
+A yaw_node as a child process (or thread), spinning until a condition holds, and the matching
+of stamped outputs to frames by stamp, so a lost output is named, not shifted onto the next.
 """
 
 import bisect
