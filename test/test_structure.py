@@ -36,10 +36,9 @@ ANNOTATED_AT_LEAST = 0.90
 # ceiling on the total comes down with them to MODULE_DOCSTRINGS_TARGET.
 MODULE_DOCSTRING_AT_MOST = 12
 MODULE_DOCSTRINGS_TARGET = 500
-MODULE_DOCSTRINGS_AT_MOST = 640
+MODULE_DOCSTRINGS_AT_MOST = 580
 KNOWN_LONG_DOCSTRINGS = {
-    'core/airframe.py', 'data/bag/__init__.py', 'data/bag/reader.py', 'ros/mount_io.py',
-    'ros/replay.py', 'ros/yaw_node.py',
+    'core/airframe.py', 'ros/mount_io.py', 'ros/replay.py', 'ros/yaw_node.py',
 }
 
 

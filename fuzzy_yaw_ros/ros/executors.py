@@ -15,14 +15,9 @@
 """
 A lighter executor for the node: one wait set, every ready message taken per wake-up.
 
-rclpy's SingleThreadedExecutor rebuilds its wait set and wraps each message
-in a task and a coroutine; at 1 kHz that is most of a node's CPU.
-DrainExecutor waits on the nodes' subscriptions only and, per wake-up, takes
-every message each ready subscription holds and calls its callback directly.
-Timers, services, guard conditions and QoS events stay with a stock
-SingleThreadedExecutor, run without blocking whenever a timer is due (the
-wait never outlasts the next timer). The node's `executor` parameter picks
-it or rclpy's stock executor (EXECUTORS; docs/performance.md).
+DrainExecutor takes every message of each ready subscription and calls its callback directly;
+timers, services and events stay with a stock executor run whenever a timer is due. The node's
+`executor` parameter picks it (docs/performance.md, the node's executor).
 """
 
 import contextlib

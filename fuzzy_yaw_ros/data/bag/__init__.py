@@ -15,22 +15,9 @@
 """
 Reading rosbag2 recordings: raw messages, their topics, and fast decoders.
 
-The message type names (CAMERA_INFO, ...) are re-exported from fuzzy_yaw_ros.msgtypes.
-
-The package along its seams:
-
-``reader``           the facade: ``open_bag(path)`` -> ``Bag`` (``.topics()``,
-                     ``.messages(topics)``, ``.record_batches(topics)``,
-                     ``.typestore_for(topics)``), ``iter_raw_messages``,
-                     ``deserializer_for``, ``scan_topics`` (what ``info`` prints)
-``mcap_scan``        the sequential MCAP scanner (record opcodes: ``Opcode``)
-``sqlite_scan``      one ordered query over a sqlite3 storage file
-``salvage``          what can still be read from a file rosbags refuses to open
-``decoders``         the little-endian CDR fast decoders and ``decoder_for``
-``extractors``       the same results from rosbags-deserialized messages
-``records``          the typed records returned (``RawMessage``, ``TopicInfo``,
-                     ``CameraInfoFields``, ``StaticTransform``, ``BagScan``, ``TopicScan``)
-``rosbags_adapter``  every reach into rosbags beyond its documented reader API
+reader.open_bag(path) -> Bag is the facade; storage.py is the seam with one backend per
+format; decoders and extractors turn bytes or deserialized messages into the same records
+(docs/architecture.md, storage formats). Type names are re-exported from msgtypes.
 """
 
 from .decoders import (decode_camera_info, decode_pose_stamped, decode_region_of_interest,

@@ -15,13 +15,9 @@
 """
 Fast decoders of the fixed-layout messages the trainer reads (little-endian CDR).
 
-Each unpacks the bytes with ``struct`` and gives what the generic path
-(extractors.py, on rosbags-deserialized messages) gives. ``decoder_for``
-chooses: the fast decoder when the bag defines the type exactly as the default
-typestore does and the data is little-endian, the generic one otherwise.
-
-Offsets are absolute in the buffer; CDR alignment is relative to the end of
-the 4-byte encapsulation header.
+Each gives what extractors.py gives from a deserialized message; decoder_for picks the fast one
+only when the bag defines the type as the default typestore does and the data is little-endian.
+Offsets are absolute in the buffer; CDR alignment counts from the end of the 4-byte header.
 """
 
 from collections.abc import Callable

@@ -15,11 +15,8 @@
 """
 Say what is wrong with a path that does not open as a recording, before and after trying.
 
-Three kinds of answer, each one line: *not a recording* (a FIFO, a device, a
-symlink loop, a file of another format), *unsupported* (a valid recording of a
-kind this reader does not read: say what, and what is supported) and
-*damaged* (say where). Only regular files and directories are ever opened, so
-nothing blocks on a FIFO.
+One line: not a recording, unsupported (what is) or damaged (where). Only regular files and
+directories are opened, so nothing blocks on a FIFO.
 """
 
 import errno

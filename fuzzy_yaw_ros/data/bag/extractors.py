@@ -12,12 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""
-Generic-path extractors: what the fast decoders give, from deserialized messages.
-
-Used for big-endian data and for bags whose definitions of a type differ from
-the default typestore's (so the fast decoders' fixed layouts do not apply).
-"""
+"""What the fast decoders give, from deserialized messages (big-endian data, other definitions)."""
 
 from collections.abc import Callable
 from typing import Any

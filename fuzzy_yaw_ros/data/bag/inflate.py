@@ -15,10 +15,8 @@
 """
 Decompression with a ceiling: never more bytes than the file declares or a stated limit.
 
-A few hundred bytes of zstd or lz4 can inflate to gigabytes. Every
-decompression in this package goes through these functions, which stop as
-soon as the output would pass its limit (the chunk's declared
-uncompressed_size, or the per-message limit) instead of allocating it.
+Every decompression in the package goes through here and stops once the output would pass its
+limit (a chunk's uncompressed_size, or the per-message limit) instead of allocating it.
 """
 
 from zlib import crc32
@@ -50,9 +48,8 @@ def _frames(make, data, limit):
         d = make()
         size = _declared(data) if make is zstd.ZstdDecompressor else None
         if size is not None and size <= limit - total:
-            # The frame says how big it is, within the limit (libzstd refuses a frame that
-            # inflates beyond what it declares): no max_length, whose output buffer
-            # handling costs up to 10x on incompressible data (camera images).
+            # Declared and within the limit (libzstd refuses more than a frame declares): no
+            # max_length, which costs up to 10x on images (docs/performance.md).
             out = d.decompress(data)
         else:
             out = d.decompress(data, max_length=limit - total + 1)

@@ -12,14 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""
-Fill in the CRC32 fields an MCAP writer left 0, so that a flipped byte is found, not read.
-
-rosbags' MCAP writer writes every chunk's uncompressed_crc and the data
-section's data_section_crc as 0 ("not computed"); readers then cannot tell a
-damaged chunk from a good one. add_crcs() computes them in place (the file
-keeps its size and layout) in one streaming pass.
-"""
+"""Fill in the CRC32 fields rosbags' MCAP writer leaves 0, so that a flipped byte is found."""
 
 import os
 import struct

@@ -15,16 +15,9 @@
 """
 The reader facade: open a recording, list its topics, stream its raw messages.
 
-Reads rosbag2 directories (sqlite3 or MCAP storage, split across files, zstd
-FILE or MESSAGE compression) and single ``.mcap`` / ``.db3`` files through
-rosbags' lower-level reader (rosbags_adapter.py). That reader never parses
-message definitions, so a topic whose stored definition rosbags cannot parse
-(e.g. the service-event schemas of rosbag2's own test bags) does not stop the
-topics we need: only the definitions of the requested topics are parsed, and
-when a bag stores none, or one that does not parse, the package's default
-typestore (ROS 2 Jazzy + vision_msgs 4.x, see typestore.py) is used.
-
-Every failure becomes a one-line ``DataFileError`` naming the recording.
+rosbag2 directories and single .mcap / .db3 files through rosbags' lower-level reader; only
+the requested topics' definitions are parsed, the default typestore filling in (docs/
+trainer.md, reading recordings). Every failure is one DataFileError naming the recording.
 """
 
 from collections.abc import Callable, Collection, Iterable, Iterator

@@ -15,11 +15,8 @@
 """
 The one place that reaches into rosbags beyond its documented reader API.
 
-rosbags' ``Reader`` hides which storage plugin it opened, the MCAP chunk
-index and the sqlite3 connection; the fast paths of this package need all
-three. Everything that depends on those internals (``storages``, ``chunks``,
-``dbconn``, the plugin classes, the chunk decompressors, message definition
-parsing) lives here, so a rosbags upgrade is checked in one module.
+Storage plugins, the MCAP chunk index, the sqlite3 connection, chunk decompressors and
+definition parsing: a rosbags upgrade is checked in this one module.
 """
 
 from collections.abc import Callable, Iterable, Iterator
@@ -41,11 +38,7 @@ from ..limits import chunk_limit, DEFAULT_MAX_MESSAGE_BYTES
 if TYPE_CHECKING:
     from rosbags.interfaces.typing import Typesdict
 
-# rosbags decompresses MCAP chunks itself when it opens a file without a
-# summary and when it merges overlapping chunks; its decompressors inflate
-# without a limit. inflate.py (which this module does not import) makes them
-# stop at the chunk's declared size and at the default chunk limit, as this
-# package's own scanner does.
+# The ceiling inflate.py installs on rosbags' own chunk decompressors (docs/architecture.md).
 ROSBAGS_CHUNK_LIMIT = chunk_limit(DEFAULT_MAX_MESSAGE_BYTES)
 
 

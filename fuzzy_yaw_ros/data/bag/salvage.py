@@ -15,11 +15,8 @@
 """
 Salvage: what can still be read from a storage file rosbags refuses to open.
 
-A truncated MCAP file has no summary, so it is scanned record by record
-(mcap_scan); a truncated or damaged sqlite3 file is read from a private copy
-padded back to its page count. metadata.yaml, when present and readable,
-gives the message counts the bag was meant to have, so the loss can be
-reported.
+Truncated MCAP is scanned record by record; damaged sqlite3 is read from a padded private copy;
+metadata.yaml's counts, when readable, say what was lost.
 """
 
 from collections.abc import Collection, Iterator

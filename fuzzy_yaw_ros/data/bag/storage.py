@@ -12,14 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""
-The storage seam: what the reader needs of one storage format (``Storage``).
-
-One backend per format (mcap_storage.py, sqlite_storage.py; salvage.py for a
-damaged file of either), picked by reader.STORAGES. Backends opened through
-rosbags share ``RosbagsStorage``: topics, definitions and counts come from
-rosbags' reader, the messages from the backend's own fast path.
-"""
+"""The storage seam (``Storage``): one backend per format, picked by reader.STORAGES."""
 
 from collections.abc import Callable, Collection, Iterable, Iterator
 import os
