@@ -16,11 +16,8 @@
 """
 The `fuzzy-yaw` command line: every subcommand's options live in this package.
 
-app.py builds the parser and runs the model commands (fit, evaluate, split, predict,
-explain); data.py (simulate, info, extract), benchmark.py, fly.py with fly_live.py,
-transfer.py, calibration.py and replay.py add theirs; options.py and argtypes.py are the
-options and argument types they share. The library (core, data, eval, live, ros) parses
-no arguments.
+app.py builds the parser; data, benchmark, fly (with fly_live), transfer, calibration and
+replay add their commands; options and argtypes are shared. The library parses no arguments.
 """
 
 from .app import build_parser, main

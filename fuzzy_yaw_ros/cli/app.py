@@ -13,13 +13,10 @@
 # limitations under the License.
 
 """
-`fuzzy-yaw`: the offline trainer's command line.
+`fuzzy-yaw`: the parser and the model commands (fit, evaluate, split, predict, explain).
 
-Model space everywhere here: degrees, positive = target to the RIGHT of the
-camera axis (docs/conventions.md). Bad input ends in one line on stderr and
-exit status 2, with no output file written; so does an interruption (SIGINT:
-status 130, SIGTERM: 143). Output files are written atomically: the old file
-or a complete new one, never half of one.
+Model space throughout (docs/conventions.md). Bad input or an interruption ends in one line
+on stderr (status 2; SIGINT 130, SIGTERM 143) with no output file; writes are atomic.
 """
 
 import argparse

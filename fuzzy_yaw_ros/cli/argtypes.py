@@ -15,10 +15,8 @@
 """
 Command-line argument helpers: a bad number or path is refused before any input is read.
 
-The number types are argparse `type=`s: each returns the parsed value or
-raises ArgumentTypeError, which the parser turns into one line and exit
-status 2. paths() names a command's input and output arguments, which
-cli.app.main checks with atomic.check_outputs.
+The number types are argparse `type=`s (ArgumentTypeError: one line, status 2); paths() names
+a command's inputs and outputs for cli.app.main's atomic.check_outputs.
 """
 
 import argparse

@@ -15,12 +15,8 @@
 """
 `fuzzy-yaw benchmark`: the paper's whole evaluation on any recording or CSV.
 
-Registered through cli.app.EXTRA_COMMAND_MODULES. scikit-learn and matplotlib
-(the `eval` extra) are imported only when the command runs.
-
-Outputs are built in a temporary directory next to DIR and renamed into
-place at the end, so DIR is either the previous complete report, the new
-complete report, or absent: never half a report.
+scikit-learn and matplotlib (the `eval` extra) are imported only when it runs; DIR is written
+whole or not at all (docs/benchmark.md).
 """
 
 import os

@@ -12,12 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""
-`fuzzy-yaw simulate`, `fuzzy-yaw info BAG` and `fuzzy-yaw extract BAG ... --out SAMPLES.csv`.
-
-The command line of the data layer: flags in, typed settings (SimConfig,
-RecordingConfig) out, then the library (simulator, recording) does the work.
-"""
+"""`fuzzy-yaw simulate`, `info` and `extract`: options in, SimConfig or RecordingConfig out."""
 
 import argparse
 import json

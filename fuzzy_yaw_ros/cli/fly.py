@@ -15,11 +15,8 @@
 """
 `fuzzy-yaw fly`: closed-loop flights of every controller, seeds, report and figures.
 
-Registered by cli/fly_live.py, which hands it the --live flight (ros.flight_live);
-matplotlib and tqdm are imported only when the command runs.
-The simulation is eval.flight; this module parses the options, flies every
-(seed, controller) pair and writes DIR/results.json, DIR/report.md and the
-figures, built in a temporary sibling directory and renamed into place.
+Options in, every (seed, controller) pair of eval.flight flown, DIR written whole; the --live
+flight comes from cli/fly_live.py. matplotlib and tqdm are imported only when it runs.
 """
 
 from dataclasses import fields, replace

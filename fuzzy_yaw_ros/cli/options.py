@@ -13,12 +13,7 @@
 # limitations under the License.
 
 
-"""
-The options that say where samples come from: BAG arguments or --csv, and how recordings are read.
-
-Every subcommand that takes samples (fit, evaluate, extract, benchmark, ...) adds them here, so
-the options and their meaning are the same everywhere; data/sources.py reads the parsed values.
-"""
+"""Where samples come from (BAG or --csv) and how recordings are read: one set of options."""
 
 from typing import Any
 

@@ -15,9 +15,8 @@
 """
 Where the trainer's samples come from: `--csv FILE` or recordings (bags), as parsed.
 
-The options themselves are cli/options.py's; these functions read the parsed values.
-Recording options default to None so that `--config FILE` values apply unless one is
-given explicitly (defaults < config file < options).
+Options (cli/options.py) default to None so that --config values apply unless one is given
+(defaults < config file < options).
 """
 
 import sys
