@@ -12,12 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""
-`fuzzy-yaw benchmark`: the paper's whole evaluation on any recording or CSV.
-
-scikit-learn and matplotlib (the `eval` extra) are imported only when it runs; DIR is written
-whole or not at all (docs/benchmark.md).
-"""
+"""`fuzzy-yaw benchmark`: the paper's evaluation (scikit-learn, matplotlib imported when run)."""
 
 import os
 import sys

@@ -12,12 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""
-Which calibration explains the labels: pitch, yaw offset and focal scale from motion capture.
-
-fit_calibration fits the three to the labels with the pinhole bearing (robust Gauss-Newton,
-standard errors); check_calibration names the given values that look wrong (docs/camera.md).
-"""
+"""Pitch, yaw offset and focal scale that best explain the labels; which given ones look off."""
 
 from dataclasses import replace
 import math

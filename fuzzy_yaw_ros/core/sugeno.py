@@ -12,12 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""
-First-order Takagi-Sugeno model (paper section 3.6).
-
-Breakpoints at the train q05/q50/q95 of each input, product t-norm, normalized weights; the 108
-consequent coefficients by minimum-norm least squares (docs/conventions.md).
-"""
+"""First-order Takagi-Sugeno model (paper section 3.6; docs/conventions.md, numerical choices)."""
 
 from typing import Any, Self
 

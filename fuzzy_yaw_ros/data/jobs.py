@@ -12,12 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""
-Many recordings or sample files as one: `extract -j N` and `--csv A.csv B.csv`.
-
-Each recording is its own extraction; join_samples gives exactly what one extract_samples
-call over all of them gives (docs/performance.md, many recordings).
-"""
+"""Many recordings or CSVs as one (extract -j N, --csv A B): exactly what one call would give."""
 
 from collections import Counter
 from collections.abc import Callable, Sequence

@@ -12,12 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""
-What extract_samples read, used and dropped: typed records and their text.
-
-as_dict() is the layout of `extract --summary-json`, format_summary() the lines on stderr;
-counts by reason stay dicts (their keys are data, not fields).
-"""
+"""What extract_samples read, used and dropped: typed records, --summary-json, stderr lines."""
 
 from dataclasses import dataclass, field
 from typing import Any

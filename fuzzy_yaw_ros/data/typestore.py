@@ -12,12 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""
-Message definitions the data layer brings when a bag stores none.
-
-Jazzy's standard types from rosbags' store; vision_msgs 4.x from fuzzy_yaw_ros/data/msg/
-(the upstream text, so the type hashes agree with a real vision_msgs build).
-"""
+"""Definitions for bags that store none: Jazzy's from rosbags, vision_msgs 4.x from data/msg/."""
 
 from functools import lru_cache
 from pathlib import Path

@@ -12,12 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""
-`fuzzy-yaw calibration-check`: whether the given calibration values explain the labels.
-
-Per camera, fits pitch, yaw offset and focal scale (core/calibration.py) from a recording or
-a samples CSV and names the values that look wrong (docs/camera.md, calibration check).
-"""
+"""`fuzzy-yaw calibration-check`: which calibration values the labels contradict (camera.md)."""
 
 import json
 from typing import Any, Sequence

@@ -12,12 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""
-Benchmark output: the terminal table, DIR/results.json and DIR/report.md.
-
-The report sets this run's numbers beside the paper's (PAPER_ACCURACY, from its own data set:
-a comparison of shape, not a reproduction).
-"""
+"""Benchmark output: terminal table, results.json and report.md, the paper's numbers beside."""
 
 import json
 import math

@@ -12,12 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""
-`fuzzy-yaw transfer`: fit on one camera's session, evaluate on every other one.
-
-Per model, the MAE of every ordered (train, test) pair, the in-camera 70/30 MAE on the
-diagonal; writes DIR/results.json, report.md and transfer.png, all or none (docs/trainer.md).
-"""
+"""`fuzzy-yaw transfer`: each model fitted on each session, its MAE on every other (trainer.md)."""
 
 import dataclasses
 import json
