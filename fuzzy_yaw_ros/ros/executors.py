@@ -21,6 +21,7 @@ timers, services and events stay with a stock executor run whenever a timer is d
 """
 
 import contextlib
+import time
 from typing import Any, cast, ContextManager
 
 from rclpy.context import Context
@@ -80,15 +81,14 @@ class DrainExecutor:
 
     def _timeout_ns(self):
         """Return how long the next wait may last: until the next timer is due."""
-        due = [t.time_until_next_call() for n in self._nodes for t in n.timers
-               if not t.is_canceled()]
-        due = [d for d in due if d is not None]
-        return max(0, min(due + [MAX_WAIT_NS]))
+        due = [t.time_until_next_call() for n in self._nodes for t in n.timers]
+        return max(0, min([d for d in due if d is not None] + [MAX_WAIT_NS]))  # None: canceled
 
     def spin_once(self, timeout_sec: float | None = None) -> None:
         """Wait once; take and handle every ready message; run timers that are due."""
         subs = [s for n in self._nodes for s in n.subscriptions]
-        timeout = self._timeout_ns() if timeout_sec is None else int(timeout_sec * 1e9)
+        start, due = time.monotonic_ns(), self._timeout_ns()
+        timeout = due if timeout_sec is None else int(timeout_sec * 1e9)
         with contextlib.ExitStack() as stack:
             for s in subs:
                 stack.enter_context(s.handle)
@@ -106,7 +106,10 @@ class DrainExecutor:
         for s in subs:
             if s.handle.pointer in ready:
                 _drain(s)
-        if self._timeout_ns() == 0 or not ready:
+        # A timer is due once the wait and the draining outlasted the time it had left: one
+        # clock read here instead of asking every timer again (a timer on a simulated clock
+        # that ran ahead is served at the next wake-up, at most a wait later).
+        if not ready or time.monotonic_ns() - start >= due:
             self._stock.spin_once(timeout_sec=0)
 
 

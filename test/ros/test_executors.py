@@ -87,6 +87,21 @@ def test_drain_runs_the_timers_on_time(context):
     node.destroy_node()
 
 
+def test_drain_asks_the_timers_once_per_wake_up(context, monkeypatch):
+    """At 1 kHz every wake-up counts: the timers' deadlines are read once, then one clock read."""
+    from rclpy.timer import Timer
+    executor, node, got = _queued(context, 5, DrainExecutor)
+    node.create_timer(10.0, lambda: None)
+    node.create_timer(20.0, lambda: None)
+    asked = []
+    until = Timer.time_until_next_call
+    monkeypatch.setattr(Timer, 'time_until_next_call', lambda t: asked.append(t) or until(t))
+    monkeypatch.setattr(Timer, 'is_canceled', lambda t: pytest.fail('asked is_canceled'))
+    executor.spin_once(timeout_sec=1.0)
+    assert got == [float(k) for k in range(5)] and len(asked) == 2
+    node.destroy_node()
+
+
 def test_the_executor_is_a_node_parameter_and_the_stock_one_is_selectable(context):
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
