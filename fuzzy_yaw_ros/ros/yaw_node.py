@@ -287,7 +287,9 @@ class YawWiring:
         msg = self._yaw_msg
         msg.data = value
         self._pub.publish(msg)
-        if self._stamped_pub is not None:
+        # The stamped twin only while someone takes it (volatile: a sample nobody has
+        # matched is dropped anyway); it is about a quarter of the node's own time per frame.
+        if self._stamped_pub is not None and self._stamped_pub.get_subscription_count():
             stamped, s = self._stamped_msg, self.pipeline.settings
             stamped.header.stamp = (header.stamp if header is not None
                                     else self.get_clock().now().to_msg())

@@ -497,6 +497,21 @@ def _subscribe_stamped(ros, probe):
     return stamped, sub
 
 
+def test_stamped_twin_is_built_only_while_someone_subscribes(ros, model_files):
+    node, probe = started(ros, model_files['sugeno'])
+    sent = []
+    publish = node._stamped_pub.publish
+    node._stamped_pub.publish = lambda msg: sent.append(msg) or publish(msg)
+    probe.roi(*BOXES[0])
+    assert ros.spin_until(lambda: len(probe.yaws) == 1)
+    assert sent == []  # nobody takes yaw_correction_stamped: not built, not published
+    stamped, _ = _subscribe_stamped(ros, probe)
+    assert ros.spin_until(lambda: node._stamped_pub.get_subscription_count() == 1)
+    probe.roi(*BOXES[0])
+    assert ros.spin_until(lambda: stamped and len(probe.yaws) == 2)
+    assert len(sent) == 1
+
+
 def test_stamped_twin_is_a_yaw_about_z_of_the_body_frame_with_the_capture_stamp(
         ros, model_files, det_cls):
     """
