@@ -34,6 +34,7 @@ from .msgtypes import CAMERA_INFO, TF_MESSAGE, YAW_STAMPED
 CAMERA_INFO_TOPIC = 'camera/camera_info'
 YAW_TOPIC = 'yaw_correction'
 YAW_STAMPED_TOPIC = 'yaw_correction_stamped'
+YAW_STD_TOPIC = 'yaw_correction_std'
 # With prediction: true (ros/prediction_io.py uses these names).
 IMU_TOPIC = 'imu'
 ODOM_TOPIC = 'odom'
@@ -72,6 +73,10 @@ def endpoints() -> list[Endpoint]:
                  'read when tf2_msgs is installed)'),
         Endpoint('pub', YAW_TOPIC, 'std_msgs/msg/Float64', OUTPUT_QOS,
                  'the yaw correction (output_units, output_sign)'),
+        Endpoint('pub', YAW_STD_TOPIC, 'std_msgs/msg/Float64', OUTPUT_QOS,
+                 "the standard deviation of each tracked frame's yaw_correction, output_units "
+                 "(the model's 90 % interval half-width / 1.645, before smoothing and "
+                 'clamping); only with a model file that has an interval'),
         Endpoint('pub', YAW_STAMPED_TOPIC, YAW_STAMPED, OUTPUT_QOS,
                  'the yaw as a rotation about z of stamped_frame_id (REP-103, radians), '
                  "stamped with the detection's capture stamp (publish_stamped)"),

@@ -15,6 +15,7 @@
 #   sub camera/camera_info: sensor_msgs/msg/CameraInfo; sensor data: best effort, keep last 5, volatile
 #   sub /tf_static: tf2_msgs/msg/TFMessage; reliable, transient local, keep last 100
 #   pub yaw_correction: std_msgs/msg/Float64; reliable, keep last 10, volatile
+#   pub yaw_correction_std: std_msgs/msg/Float64; reliable, keep last 10, volatile
 #   pub yaw_correction_stamped: geometry_msgs/msg/QuaternionStamped; reliable, keep last 10, volatile
 #   sub imu: sensor_msgs/msg/Imu; sensor data: best effort, keep last 5, volatile
 #   sub odom: nav_msgs/msg/Odometry; sensor data: best effort, keep last 5, volatile

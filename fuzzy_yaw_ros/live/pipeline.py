@@ -121,6 +121,7 @@ class LivePipeline:
         self.model = model
         self.last_reload_error = ''
         self._smoothed = None
+        self.last_std = None        # the new model's own, from its first frame
         self._refresh_camera()
 
     def reload_failed(self, reason: str) -> None:

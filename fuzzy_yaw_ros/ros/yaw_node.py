@@ -13,29 +13,16 @@
 # limitations under the License.
 
 """
-`yaw_node`: bounding boxes in, yaw correction out, with the offline core.
+`yaw_node`: bounding boxes in, yaw correction (and its std) out, with the offline core.
 
-The node is wiring: it turns messages into calls of the live pipeline
-(fuzzy_yaw_ros.live, where target choice, stamp order, output shaping, the
-target-loss rule, the output convention and every counter live) and its
-results into messages, parameters and diagnostics.
-
-Endpoints, QoS and parameters: docs/node.md, generated from node_interface.py (the
-endpoints), detection_types.py (the inputs) and live/settings.py (the parameters).
-
-Defined behaviour under faults (tested in test/test_node_faults.py, docs/node.md):
-the stamp rules, target loss and output shaping are the pipeline's (see fuzzy_yaw_ros.live).
-- the node clock (ROS time, sim time included) jumping is counted (clock_jumps); the target
-  timeout and the timers run on the steady clock, so no clock jump fakes or hides a loss.
-- CameraInfo: a new size applies from the next frame (image_size_changes); a zero size is
-  ignored and counted (camera_info_rejected), the last good size stays.
-- detection publishers leaving and coming back are logged (detection_publishers); with no
-  input the target is lost after `target_timeout`, and tracking resumes on the next frame.
-- a model reload that fails keeps the model in service and says so (log, service reply,
-  diagnostics last_reload_error); a valid file of the other kind switches cleanly.
-- every callback (inputs, timers, service, parameters) is guarded: an exception is counted
-  (diagnostics callback_errors, per cause in callback_error_causes), logged once per cause,
-  and the node goes on with the next message (node_support.CallbackGuard).
+The node is wiring: messages become calls of the live pipeline (fuzzy_yaw_ros.live: target
+choice, stamp order, output shaping, target loss, every counter) and its results messages,
+parameters and diagnostics. Endpoints, QoS and parameters: docs/node.md (generated from
+node_interface.py). Faults (test/ros/test_node_faults.py): clock jumps are counted and the
+target timeout runs on the steady clock; a new CameraInfo size applies from the next frame, a
+zero size is counted and ignored; a failed model reload keeps the model in service; every
+callback is guarded (node_support.CallbackGuard): an exception is counted per cause, logged
+once, and the node goes on with the next message.
 """
 
 import importlib
@@ -67,7 +54,7 @@ from ..live import (check_setting, convention_text, DETECTION_MSGTYPES, LivePipe
                     NO_INTRINSICS, RELIABLE_INPUT_DEPTH, SETTINGS)
 from ..msgtypes import HOW_TO_GET, message_class, package_and_name, yaw_quaternion
 from ..msgtypes import OUTPUT_DEPTH, YAW_STAMPED
-from ..node_interface import CAMERA_INFO_TOPIC, YAW_STAMPED_TOPIC, YAW_TOPIC
+from ..node_interface import CAMERA_INFO_TOPIC, YAW_STAMPED_TOPIC, YAW_STD_TOPIC, YAW_TOPIC
 
 CLOCK_JUMP_S = 1.0  # node clock jumps at least this big (either way) are counted
 LOG_THROTTLE_S = 5.0  # repeated per-frame warnings: at most one per this many seconds
@@ -128,11 +115,12 @@ class YawWiring:
         self._warned = set()   # of WAITING_FOR_CAMERA's reasons, and of other classes seen
         self._other_types = set()  # other message types seen on the input topic (warned once)
         self._pub = self._publisher(Float64, YAW_TOPIC)
+        self._std_pub = self._publisher(Float64, YAW_STD_TOPIC)
         self._stamped_pub = (self._publisher(YawStamped, YAW_STAMPED_TOPIC)
                              if settings['publish_stamped'] else None)
         # One message object per output, refilled per frame: publish() serializes at once,
         # and building messages costs as much as the rest of the callback.
-        self._yaw_msg, self._stamped_msg = Float64(), YawStamped()
+        self._yaw_msg, self._stamped_msg, self._std_msg = Float64(), YawStamped(), Float64()
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         guard = self._guard
         self._srv = self.create_service(Trigger, '~/reload_model',
@@ -173,7 +161,7 @@ class YawWiring:
     def _cleanup(self):
         self._deactivate()
         if self.pipeline is not None:
-            for pub in (self._pub, self._stamped_pub, self._diag_pub):
+            for pub in (self._pub, self._std_pub, self._stamped_pub, self._diag_pub):
                 if pub is not None:
                     self.destroy_publisher(pub)
             self.destroy_service(self._srv)
@@ -303,6 +291,10 @@ class YawWiring:
         value, reason, stamp_jump, _ = self.pipeline.frame(candidates, stamp_ns)
         if value is not None:
             self._publish(value, header)
+            std = self.pipeline.last_std
+            if reason is None and std is not None:   # a model file with an interval
+                self._std_msg.data = std
+                self._std_pub.publish(self._std_msg)
             if reason is None:
                 self.pipeline.counters.latency.append(time.perf_counter() - t0)
         if stamp_jump:

@@ -579,6 +579,36 @@ def test_stamped_twin_of_a_region_of_interest_and_switching_it_off(ros, model_fi
     assert msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec >= before
 
 
+def test_the_std_of_each_yaw_is_published_beside_it_when_the_model_has_an_interval(
+        ros, model_files):
+    """yaw_correction_std: one per tracked frame, the model's interval / 1.645, output units."""
+    from fuzzy_yaw_ros.core.uncertainty import std_from_half_width
+    from std_msgs.msg import Float64
+    shipped = REPO / 'params' / 'sugeno.json'
+    node, probe = started(ros, shipped)
+    stds = []
+    sub = probe.peer.create_subscription(Float64, 'yaw_correction_std',
+                                         lambda m: stds.append(m.data), 10)
+    assert ros.spin_until(lambda: sub.get_publisher_count() > 0)
+    interval = load_model(shipped).interval_
+    for box in BOXES[:3]:
+        probe.roi(*box)
+    probe.expect(3)
+    assert ros.spin_until(lambda: len(stds) == 3)
+    for (x1, y1, x2, y2), std in zip(BOXES, stds):
+        w, h = x2 - x1, y2 - y1
+        half = interval.half_width_one((x1 + x2) / 2 / W, w * h / (W * H), h / w)
+        assert std == pytest.approx(math.radians(std_from_half_width(half)), rel=1e-12)
+    assert len(set(stds)) == 3 and min(stds) > 0
+    assert diag_values(node)['yaw_std'] == f'{stds[-1]:.6g}'
+    result = node.set_parameters([Parameter('model_path', value=str(model_files['sugeno']))])
+    assert result[0].successful                  # no interval in this file: no std
+    probe.roi(*BOXES[0])
+    probe.expect(4)
+    ros.spin_for_idle()
+    assert len(stds) == 3 and node.pipeline.last_std is None
+
+
 def test_diagnostics_carry_provenance_as_compact_json(ros, model_files):
     import json
     node, probe = started(ros, model_files['sugeno'])
