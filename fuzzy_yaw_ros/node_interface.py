@@ -85,7 +85,8 @@ def endpoints() -> list[Endpoint]:
                  '(orientation, attitude_source imu)'),
         Endpoint('sub', ODOM_TOPIC, 'nav_msgs/msg/Odometry', SENSOR_QOS,
                  'or the gyro from odometry (twist.twist.angular.z) (prediction); the attitude '
-                 '(pose.pose.orientation, attitude_source odom)'),
+                 '(pose.pose.orientation) and height (pose.pose.position.z), attitude_source '
+                 'odom'),
         Endpoint('pub', COMMAND_TOPIC, 'geometry_msgs/msg/TwistStamped', 'reliable, keep last 10',
                  'the yaw-rate command, twist.angular.z rad/s, REP-103 (prediction)'),
         Endpoint('pub', CAPTURE_STAMP_TOPIC, 'sensor_msgs/msg/TimeReference',

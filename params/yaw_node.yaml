@@ -55,7 +55,9 @@
     # camera_mount parameter.
     camera_pitch_deg: 0.0
     # The airframe's roll and pitch for camera-feature models: none (level), imu
-    # (sensor_msgs/Imu orientation) or odom (nav_msgs/Odometry pose orientation).
+    # (sensor_msgs/Imu orientation) or odom (nav_msgs/Odometry pose orientation, and its
+    # position.z as the height above the floor: with the /tf_static mount's offset the
+    # bearing is then the body origin's).
     attitude_source: none
     # Seconds: an attitude further than this from the detection's stamp is not used (the
     # frame is levelled with the mount pitch only, counted attitude_stale).

@@ -15,20 +15,15 @@
 """
 The platform in the camera features: airframe attitude, camera lever arm and height.
 
-Per detection, six optional numbers (the CSV's platform columns, NaN = unknown):
-uav_roll_deg, uav_pitch_deg (the airframe's attitude, Z-Y-X Euler angles of its
-orientation: R = Rz(yaw) Ry(pitch) Rx(roll), body FLU), camera_x_m, camera_y_m,
-camera_z_m (the camera's centre in the body frame, the mount's translation) and
-uav_z_m (the body origin's height above the floor).
-
-level_rays turns normalised camera rays into the heading-level frame (x forward
-along the UAV heading, y left, z up): the mount pitch, then the airframe's roll and
-pitch. An unknown attitude is level (0), which is exactly the pitch-only levelling
-of core.camera. lever_arm_bearing_deg then gives the bearing of the box centre from
-the body origin (the labels' reference) instead of from the camera: the centre ray
-meets the plane at TARGET_CENTRE_HEIGHT_M above the floor, and the camera's offset
-is added. Without the height or the offset (or for a ray at or above the horizon)
-the bearing stays the camera's.
+Per detection six optional numbers (the CSV's platform columns, NaN = unknown): uav_roll_deg,
+uav_pitch_deg (Z-Y-X Euler angles of the airframe's orientation, R = Rz(yaw) Ry(pitch)
+Rx(roll), body FLU), camera_x_m, camera_y_m, camera_z_m (the camera's centre in the body: the
+mount's translation) and uav_z_m (the body origin's height above the floor). level_rays turns
+camera rays into the heading-level frame (mount pitch, then roll and pitch; unknown = level,
+exactly core.camera's pitch-only levelling); lever_arm_bearing_deg gives the box centre's
+bearing from the body origin (the labels' reference): the centre ray meets the plane
+TARGET_CENTRE_HEIGHT_M above the floor and the offset is added. Without height or offset (or
+for a ray at or above the horizon) the bearing stays the camera's.
 """
 
 import math
@@ -42,6 +37,13 @@ ROLL, PITCH, CAM_X, CAM_Y, CAM_Z, UAV_Z = range(6)
 # up (the sample's UGV: 0.125 m). Used only for the range of the lever-arm correction.
 TARGET_CENTRE_HEIGHT_M = 0.125
 MIN_DOWN = 1e-3          # a centre ray flatter than this meets the plane too far away
+
+
+def roll_pitch_deg(x: float, y: float, z: float, w: float) -> tuple[float, float]:
+    """(roll, pitch) degrees: Z-Y-X Euler angles of an orientation (positive pitch = nose down)."""
+    roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+    pitch = math.asin(max(-1.0, min(1.0, 2.0 * (w * y - z * x))))
+    return math.degrees(roll), math.degrees(pitch)
 
 
 def unknown_platform(n: int) -> np.ndarray:
@@ -112,3 +114,25 @@ def lever_arm_bearing_deg(forward: np.ndarray, right: np.ndarray, down: np.ndarr
     to_right = -arm[:, 1] + t * right
     ok = known & (t > 0)
     return np.where(ok, np.degrees(np.arctan2(to_right, ahead)), own)
+
+
+def lever_arm_bearing_one(forward: float, right: float, down: float, roll_deg: float,
+                          pitch_deg: float, offset: tuple | None, uav_z: float) -> float:
+    """
+    lever_arm_bearing_deg of one centre ray (plain floats): the live node's path.
+
+    offset: the camera's (x, y, z) in the body, or None; uav_z: the height (NaN = unknown).
+    """
+    if (offset is None or not math.isfinite(uav_z) or not down > MIN_DOWN
+            or not all(math.isfinite(v) for v in offset)):
+        return math.degrees(math.atan2(right, forward))
+    r, p = math.radians(roll_deg), math.radians(pitch_deg)
+    cr, sr, cp, sp = math.cos(r), math.sin(r), math.cos(p), math.sin(p)
+    ox, oy, oz = offset
+    ax = cp * ox + sp * sr * oy + sp * cr * oz        # airframe_rotation @ offset
+    ay = cr * oy - sr * oz
+    az = -sp * ox + cp * sr * oy + cp * cr * oz
+    t = (uav_z + az - TARGET_CENTRE_HEIGHT_M) / down
+    if not t > 0:
+        return math.degrees(math.atan2(right, forward))
+    return math.degrees(math.atan2(-ay + t * right, ax + t * forward))

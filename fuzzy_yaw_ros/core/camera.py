@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 
 from . import undistort
-from .airframe import level_rays, lever_arm_bearing_deg
+from .airframe import level_rays, lever_arm_bearing_deg, lever_arm_bearing_one
 from .features import box_features
 from ..errors import InputError
 
@@ -451,14 +451,16 @@ def _at_border(x1, y1, x2, y2, camera):
 
 
 def attitude_features_one(x1: float, y1: float, x2: float, y2: float, camera: Any,
-                          roll_deg: float, pitch_deg: float) -> tuple:
+                          roll_deg: float, pitch_deg: float, offset: tuple | None = None,
+                          uav_z: float = math.nan) -> tuple:
     """
     camera_features_one with the airframe's roll and pitch (degrees): one box.
 
     The five rays are levelled as core.airframe.level_rays does (the mount
     pitch, then R = Ry(pitch) Rx(roll)), so this equals camera_features_checked
-    with a platform row of that attitude and no offset or height (the bearing
-    is the camera's own).
+    with the platform row (roll, pitch, *offset, uav_z); without the offset
+    (the camera's (x, y, z) in the body) or the height the bearing is the
+    camera's own.
     """
     x0, y0, xl, yl, xr, yr, xt, yt, xb, yb = rays_one(x1, y1, x2, y2, camera)
     c, s = camera._cos_sin
@@ -477,6 +479,8 @@ def attitude_features_one(x1: float, y1: float, x2: float, y2: float, camera: An
     h = (d0_ + dx_ * xb + dy_ * yb) / fb - (d0_ + dx_ * xt + dy_ * yt) / ft
     if not (w > 0 and h > 0):
         raise ray_error((x1, y1, x2, y2), camera, LENS_FOLD)
-    return (math.degrees(math.atan2(r0_ + rx_ * x0 + ry_ * y0, f0)),
-            math.degrees(math.atan((d0_ + dx_ * x0 + dy_ * y0) / f0)), w * h, h / w,
+    right, down = r0_ + rx_ * x0 + ry_ * y0, d0_ + dx_ * x0 + dy_ * y0
+    bearing = (math.degrees(math.atan2(right, f0)) if offset is None else
+               lever_arm_bearing_one(f0, right, down, roll_deg, pitch_deg, offset, uav_z))
+    return (bearing, math.degrees(math.atan(down / f0)), w * h, h / w,
             _at_border(x1, y1, x2, y2, camera))

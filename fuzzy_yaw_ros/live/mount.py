@@ -20,17 +20,21 @@ frame's chain (data.mount); AttitudeState the latest imu or odom roll and pitch.
 transforms and orientations are rejected and counted (docs/node.md, the camera mount).
 """
 
+from bisect import bisect_left
 import math
 from typing import Iterable, Optional
 
 from .settings import ATTITUDE_SOURCES, MOUNT_CHOICES  # noqa: F401 (the settings' choices)
+from ..core.airframe import roll_pitch_deg
 from ..data.mount import camera_mount, CameraMount, frame_name, mount_offset, StaticTransform
-from ..data.sync import UNIT_QUATERNION_TOLERANCE
+from ..data.sync import slerp, UNIT_QUATERNION_TOLERANCE
 from ..errors import DataFileError
 
 TF_STATIC_TOPIC = '/tf_static'
 # A /tf_static mount that differs from the pitch in force by more than this is warned about.
 MOUNT_DISAGREES_DEG = 1.0
+# Orientations an AttitudeState keeps at least (an imu at 200 Hz: 0.3 s).
+ATTITUDE_HISTORY = 64
 _HINT = ''  # camera_mount's text: the node says what it uses instead
 
 
@@ -55,7 +59,7 @@ class MountState:
         self._bad: dict = {}    # child frame -> parent of its last rejected transform
 
     def add(self, transforms: Iterable[StaticTransform]) -> bool:
-        """Take one /tf_static message; return whether the camera's mount changed."""
+        """Take one /tf_static message; return whether the camera's mount or offset changed."""
         self.messages += 1
         for t in transforms:
             child = frame_name(t.child)
@@ -75,7 +79,7 @@ class MountState:
         return self._resolve()
 
     def _resolve(self) -> bool:
-        before = self.mount
+        before = (self.mount, self.offset)
         if not self.transforms:
             return False
         try:
@@ -90,7 +94,7 @@ class MountState:
                                 f'camera frame {self.frame!r} is broken')
         except DataFileError as exc:
             self.mount, self.offset, self.problem = None, None, str(exc)
-        return self.mount != before
+        return (self.mount, self.offset) != before
 
     def describe(self) -> str:
         """One line for the diagnostics: the chain and its angles, or why there is none."""
@@ -103,33 +107,42 @@ class MountState:
                 f'{z:.3f}) m')
 
 
-def roll_pitch_deg(x: float, y: float, z: float, w: float) -> tuple:
-    """(roll, pitch) degrees: Z-Y-X Euler angles of an orientation (positive pitch = nose down)."""
-    roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
-    pitch = math.asin(max(-1.0, min(1.0, 2.0 * (w * y - z * x))))
-    return math.degrees(roll), math.degrees(pitch)
-
-
 class AttitudeState:
-    """The airframe's latest roll and pitch from one source (imu or odom)."""
+    """The airframe's recent orientations (and heights) from one source (imu or odom)."""
 
     def __init__(self, source: str) -> None:
         self.source = source
         self.stamp_ns = 0
-        self.roll_pitch: Optional[tuple] = None
+        self.roll_pitch: Optional[tuple] = None   # of the latest orientation
+        self.height = math.nan      # the latest odom pose.position.z (the imu has none)
+        self._stamps: list = []     # increasing header stamps (ns) of the kept samples
+        self._samples: list = []    # (quaternion, height) of each
         self.received = 0
         self.rejected = 0
         self.used = 0
         self.stale = 0
 
-    def take(self, stamp_ns: int, x: float, y: float, z: float, w: float) -> bool:
-        """Take one orientation (header stamp ns, quaternion); False if it was rejected."""
+    def take(self, stamp_ns: int, x: float, y: float, z: float, w: float,
+             height: float = math.nan) -> bool:
+        """
+        Take one orientation (stamp ns, quaternion) and height; False if it was rejected.
+
+        Rejected (counted): not a unit quaternion, or a stamp not after the last one.
+        """
         self.received += 1
         n2 = x * x + y * y + z * z + w * w
-        if not (math.isfinite(n2) and abs(n2 - 1.0) <= UNIT_QUATERNION_TOLERANCE):
+        stamps = self._stamps
+        if (not (math.isfinite(n2) and abs(n2 - 1.0) <= UNIT_QUATERNION_TOLERANCE)
+                or (stamps and stamp_ns <= stamps[-1])):
             self.rejected += 1
             return False
+        height = height if math.isfinite(height) else math.nan
+        if len(stamps) >= 2 * ATTITUDE_HISTORY:
+            del stamps[:ATTITUDE_HISTORY], self._samples[:ATTITUDE_HISTORY]
+        stamps.append(stamp_ns)
+        self._samples.append(((x, y, z, w), height))
         self.stamp_ns, self.roll_pitch = stamp_ns, roll_pitch_deg(x, y, z, w)
+        self.height = height
         return True
 
     def reject(self) -> None:
@@ -138,12 +151,31 @@ class AttitudeState:
         self.rejected += 1
 
     def at(self, stamp_ns: int, max_age_s: float) -> Optional[tuple]:
-        """Return (roll, pitch) for a frame stamped `stamp_ns`, or None (counted) when stale."""
-        if self.roll_pitch is None or abs(stamp_ns - self.stamp_ns) * 1e-9 > max_age_s:
-            self.stale += 1
-            return None
+        """
+        Return (roll, pitch, height) at `stamp_ns`, or None (counted stale).
+
+        As extract labels motion capture: the sample of that stamp, else the slerp
+        of the two around it when both are within max_age_s, else the nearer one
+        within max_age_s (the latest, while the next has not arrived).
+        """
+        stamps, samples = self._stamps, self._samples
+        i = bisect_left(stamps, stamp_ns)
+        n, limit = len(stamps), max_age_s * 1e9
+        if i < n and stamps[i] == stamp_ns:
+            q, height = samples[i]
+        elif 0 < i < n and stamp_ns - stamps[i - 1] <= limit and stamps[i] - stamp_ns <= limit:
+            t0, t1 = stamps[i - 1], stamps[i]
+            (q0, h0), (q1, h1) = samples[i - 1], samples[i]
+            f = (stamp_ns - t0) / (t1 - t0)
+            q, height = slerp(q0, q1, f), h0 + f * (h1 - h0)
+        else:
+            near = [k for k in (i - 1, i) if 0 <= k < n and abs(stamps[k] - stamp_ns) <= limit]
+            if not near:
+                self.stale += 1
+                return None
+            q, height = samples[min(near, key=lambda k: abs(stamps[k] - stamp_ns))]
         self.used += 1
-        return self.roll_pitch
+        return roll_pitch_deg(*q) + (height,)
 
     def describe(self) -> str:
         """One line for the diagnostics."""
@@ -152,4 +184,5 @@ class AttitudeState:
         if self.roll_pitch is None:
             return f'{self.source}: none received'
         roll, pitch = self.roll_pitch
-        return f'{self.source}: roll {roll:.2f} pitch {pitch:.2f} deg'
+        text = f'{self.source}: roll {roll:.2f} pitch {pitch:.2f} deg'
+        return text + (f', height {self.height:.3f} m' if math.isfinite(self.height) else '')

@@ -95,6 +95,7 @@ class LivePipeline:
         self.mounts = MountState()  # /tf_static's camera mount (live.mount)
         self._mount_warned = set()
         self.attitude = AttitudeState(self.settings['attitude_source'])
+        self.frame_platform = None  # (roll, pitch, offset or None, height) of the last frame
         self._refresh_camera()
         # Prediction (live.prediction) is set at startup; last_output is what the frame's
         # published value was predicted from (None with prediction off).
@@ -232,6 +233,9 @@ class LivePipeline:
         self.camera_mode = is_camera_model(self.model)
         cam = self.info_camera
         self.camera = cam.with_pitch(self.pitch_in_force()[0]) if cam is not None else None
+        # The camera's offset on the body (the lever arm), with the /tf_static mount in force.
+        use_mount = self.settings['camera_mount'] == 'auto' and self.mounts.mount is not None
+        self.lever_arm = self.mounts.offset if use_mount else None
         self.camera_problem = ''
         self._own = self.camera_mode and cam is not None and own_camera(self.model, cam)
         mismatch = None
@@ -359,13 +363,21 @@ class LivePipeline:
         return theta * TO_RIGHT[self.model.label_mode], c_x, area, ar
 
     def _camera_features(self, box, stamp_ns):
-        """Return the chosen box's camera features, levelled with the attitude when known."""
+        """
+        Return the chosen box's camera features, levelled with the attitude when known.
+
+        With odom's height and the /tf_static mount's offset too, the bearing is the body
+        origin's (core.airframe.lever_arm_bearing_one), as extract's platform columns give it.
+        """
+        self.frame_platform = None
         if self.attitude.source == 'none':
             return camera_features_one(*box, self.camera)
         att = self.attitude.at(stamp_ns or self.now_ns(), self.settings['attitude_max_age'])
         if att is None:
             return camera_features_one(*box, self.camera)
-        return attitude_features_one(*box, self.camera, *att)
+        roll, pitch, height = att
+        self.frame_platform = (roll, pitch, self.lever_arm, height)   # (replay's reference)
+        return attitude_features_one(*box, self.camera, roll, pitch, self.lever_arm, height)
 
     def _model_box(self):
         if self._box_for is not self.model:

@@ -85,7 +85,9 @@ SETTINGS = {
                                 float_range=(-MAX_PITCH_DEG, MAX_PITCH_DEG)),
     'attitude_source': Setting('none', "the airframe's roll and pitch for camera-feature models: "
                                'none (level), imu (sensor_msgs/Imu orientation) or odom '
-                               '(nav_msgs/Odometry pose orientation)', startup_only=True,
+                               '(nav_msgs/Odometry pose orientation, and its position.z as the '
+                               "height above the floor: with the /tf_static mount's offset the "
+                               "bearing is then the body origin's)", startup_only=True,
                                choices=ATTITUDE_SOURCES),
     'attitude_max_age': Setting(0.1, 'seconds: an attitude further than this from the '
                                 "detection's stamp is not used (the frame is levelled with the "

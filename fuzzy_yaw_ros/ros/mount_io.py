@@ -20,7 +20,8 @@ Endpoints:
                   of tf2's static listener: a mount latched before the node started arrives);
                   read when tf2_msgs imports
   sub imu         sensor_msgs/msg/Imu  orientation (attitude_source imu)
-  sub odom        nav_msgs/msg/Odometry  pose.pose.orientation (attitude_source odom)
+  sub odom        nav_msgs/msg/Odometry  pose.pose.orientation and position.z, the height
+                  (attitude_source odom)
 The camera frame is CameraInfo's header.frame_id; its chain to the root frame gives the
 pitch (camera_mount auto). Without tf2_msgs the node says so once at startup and the
 pitch comes from the parameters (camera_mount) and the model file.
@@ -33,6 +34,7 @@ is not warned about).
 """
 
 import importlib
+import math
 from typing import Any, Optional
 
 from nav_msgs.msg import Odometry
@@ -92,9 +94,11 @@ class MountWiring:
         super()._cleanup()
 
     def _activate(self):
-        super()._activate()
+        # Subscribed before the detections: an orientation and a frame ready together are
+        # taken in that order (the executor serves entities in creation order).
         source = self.pipeline.settings['attitude_source']
         if source == 'none':
+            super()._activate()
             return
         qos = qos_profile_sensor_data
         if self.pipeline.settings['input_qos'] == 'reliable':
@@ -103,6 +107,7 @@ class MountWiring:
                                      else (Odometry, ODOM_TOPIC, self._on_odom))
         self._attitude_sub = self.create_subscription(msg_type, topic, self._guard(callback),
                                                       qos)
+        super()._activate()
 
     def _deactivate(self):
         if self._attitude_sub is not None:
@@ -117,11 +122,12 @@ class MountWiring:
         self._attitude(msg.header.stamp, msg.orientation)
 
     def _on_odom(self, msg):
-        self._attitude(msg.header.stamp, msg.pose.pose.orientation)
+        pose = msg.pose.pose
+        self._attitude(msg.header.stamp, pose.orientation, pose.position.z)
 
-    def _attitude(self, stamp, q):
+    def _attitude(self, stamp, q, height=math.nan):
         self.pipeline.attitude.take(stamp.sec * 1_000_000_000 + stamp.nanosec, q.x, q.y, q.z,
-                                    q.w)
+                                    q.w, height)
 
     def _on_tf_static(self, msg):
         if self.pipeline is not None:

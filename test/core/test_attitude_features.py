@@ -48,6 +48,31 @@ def test_one_box_with_attitude_equals_the_batch_features_with_a_platform_row(cam
     assert compared > 300
 
 
+@pytest.mark.parametrize('camera', [PINHOLE, BARREL], ids=['pinhole', 'barrel'])
+def test_one_box_with_the_lever_arm_and_height_equals_the_batch_features(camera):
+    """The full platform row (attitude, camera offset, height): the node's path is training's."""
+    rng = np.random.default_rng(7)
+    n = 400
+    x, y = rng.uniform(0, 600, n), rng.uniform(60, 420, n)
+    w = rng.uniform(6, 40, n)
+    boxes = np.column_stack([x, y, x + w, y + 0.7 * w])
+    platform = np.column_stack([rng.uniform(-8, 8, (n, 2)), rng.uniform(-0.3, 0.3, (n, 3)),
+                                rng.uniform(1.0, 2.6, n)])
+    batch, reasons = camera_features_checked(boxes, camera, platform)
+    attitude_only = np.column_stack([platform[:, :2], np.full((n, 4), np.nan)])
+    level, _ = camera_features_checked(boxes, camera, attitude_only)
+    compared = moved = 0
+    for box, row, want, own, why in zip(boxes, platform, batch, level, reasons):
+        if why:
+            continue
+        roll, pitch, cx, cy, cz, z = row
+        got = attitude_features_one(*box, camera, roll, pitch, (cx, cy, cz), z)
+        assert got == pytest.approx(tuple(want), rel=1e-12, abs=1e-12)
+        moved += abs(want[0] - own[0]) > 0.05     # the lever arm moves the bearing
+        compared += 1
+    assert compared > 300 and moved > 100
+
+
 def test_a_level_airframe_gives_the_pitch_only_features():
     for box in ((100, 200, 160, 260), (300, 180, 380, 300), (500, 220, 560, 250)):
         for camera in (PINHOLE, BARREL):

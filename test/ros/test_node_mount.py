@@ -27,8 +27,8 @@ import math
 from fuzzy_yaw_ros.core import load_model
 from fuzzy_yaw_ros.core.camera import camera_features
 from fuzzy_yaw_ros.data.mount import StaticTransform
-from fuzzy_yaw_ros.live import (check_setting, default_settings, LivePipeline, MountState,
-                                roll_pitch_deg, SETTINGS)
+from fuzzy_yaw_ros.live import (AttitudeState, check_setting, default_settings, LivePipeline,
+                                MountState, roll_pitch_deg, SETTINGS)
 from fuzzy_yaw_ros.ros import mount_io
 import numpy as np
 import pytest
@@ -299,6 +299,54 @@ def test_the_pipeline_levels_with_a_fresh_attitude_and_counts_a_stale_one(camera
     assert (values['attitude_used'], values['attitude_stale']) == ('1', '1')
 
 
+def test_the_attitude_at_a_stamp_is_interpolated_as_extract_labels_motion_capture():
+    """The slerp of the two orientations around the stamp, the height linearly; then latest."""
+    from fuzzy_yaw_ros.core.airframe import roll_pitch_deg as euler
+    from fuzzy_yaw_ros.data.sync import slerp
+    att = AttitudeState('odom')
+    t0, t1 = 1_000_000_000, 1_010_000_000
+    q0, q1 = _quat(10.0, 4.0, -2.0), _quat(12.0, -3.0, 5.0)
+    assert att.take(t0, *q0, 1.25) and att.take(t1, *q1, 1.35)
+    mid = t0 + 2_500_000
+    assert att.at(mid, 0.1) == euler(*slerp(q0, q1, 0.25)) + (1.25 + 0.25 * (1.35 - 1.25),)
+    assert att.at(t0, 0.1) == euler(*q0) + (1.25,)              # its own sample: no slerp
+    assert att.at(t1 + 50_000_000, 0.1) == euler(*q1) + (1.35,)  # the next not there yet
+    assert att.at(t1 + 200_000_000, 0.1) is None and att.stale == 1
+    assert att.at(mid, 0.005) == euler(*q0) + (1.25,)           # t1 too far: the nearer one
+    assert not att.take(t1, *q0) and att.rejected == 1          # not after the last stamp
+    assert att.used == 4
+
+
+def test_with_odom_and_the_mount_the_pipeline_gives_extracts_features(camera_model_file):
+    """
+    Mount offset (/tf_static) + odom's attitude and height = the full platform row.
+
+    The node's yaw for a frame is the core batch prediction on the camera features with the
+    platform columns extract writes (attitude, camera offset, height): bearing from the body.
+    """
+    model = load_model(camera_model_file)
+    pipe = LivePipeline(model, default_settings(attitude_source='odom'), now_ns=lambda: 0)
+    cam = REPO_CAMERA
+    offset = (0.25, 0.04, -0.06)
+    pipe.tf_static(mount_transforms(cam.pitch_deg, offset=offset))
+    pipe.camera_info(cam.width, cam.height, [cam.fx, 0, cam.cx, 0, cam.fy, cam.cy, 0, 0, 1],
+                     cam.d, 'plumb_bob', 'camera_optical')
+    assert pipe.lever_arm == pytest.approx(offset, abs=1e-12)
+    t = 5_000_000_000
+    rng = np.random.default_rng(3)
+    for k, box in enumerate(BOXES):
+        roll, pitch, z = rng.uniform(-5, 5), rng.uniform(-5, 5), rng.uniform(1.0, 2.5)
+        assert pipe.attitude.take(t + k * 10**8, *_quat(30.0, pitch, roll), z)
+        value = pipe.frame([('ugv', 1.0, box)], t + k * 10**8).value
+        row = np.array([[roll, pitch, *pipe.lever_arm, z]])
+        f = camera_features(np.array([box], float), cam.with_pitch(pipe.camera.pitch_deg), row)
+        offline = -math.radians(float(model.predict(f, own_camera=True)[0]))
+        assert value == pytest.approx(offline, abs=1e-13)
+        no_arm = _expected_with_attitude(camera_model_file, box, pipe.camera, roll, pitch)
+        assert abs(value - no_arm) > 1e-4          # the lever arm is used, not ignored
+    assert pipe.attitude.used == len(BOXES)
+
+
 @pytest.mark.parametrize('source', ['imu', 'odom'])
 def test_the_node_takes_the_attitude_from_imu_or_odom(ros, camera_model_file, source):
     from nav_msgs.msg import Odometry
@@ -325,4 +373,5 @@ def test_the_node_takes_the_attitude_from_imu_or_odom(ros, camera_model_file, so
     (yaw,) = probe.expect(1)
     assert yaw == pytest.approx(_expected_with_attitude(camera_model_file, BOXES[0],
                                                         REPO_CAMERA, 2.0, 6.0), abs=1e-9)
-    assert diag_values(node)['attitude'] == f'{source}: roll 2.00 pitch 6.00 deg'
+    assert diag_values(node)['attitude'] == f'{source}: roll 2.00 pitch 6.00 deg' + (
+        ', height 0.000 m' if source == 'odom' else '')

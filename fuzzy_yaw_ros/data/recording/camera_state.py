@@ -16,9 +16,10 @@
 
 from collections.abc import Iterable
 from dataclasses import replace
+import math
 
 from ..bag.records import CameraInfoFields, StaticTransform
-from ..mount import camera_mount, frame_name, MOUNT_NOTE_DEG
+from ..mount import camera_mount, frame_name, mount_offset, MOUNT_NOTE_DEG
 from ..summary import CameraPitch
 from ...core.camera import camera_from_info
 from ...core.features import valid_image_size
@@ -46,6 +47,7 @@ class CameraState:
         self.tf_topic = tf_topic
         self.static_transforms = {}   # child frame -> its latest /tf_static transform
         self.mounts = []              # CameraMount of each camera frame, when resolved
+        self.offsets = []             # each camera's (x, y, z) on the body (NaN: no mount)
         self.mount_notes = []
         self.camera_idx = -1
 
@@ -97,9 +99,10 @@ class CameraState:
         """
         Set each camera's pitch from its /tf_static mount, unless --camera-pitch gave it.
 
-        Runs once the whole recording is read (/tf_static may come after the
+        Each camera's offset on the body (offsets) is its mount's translation. Runs once the whole recording is read (/tf_static may come after the
         first CameraInfo). A given pitch that the mount contradicts gets a note.
         """
+        self.offsets = [(math.nan,) * 3] * len(self.cameras)
         if self.tf_topic is None or not self.cameras:
             return
         given = self.config.camera_pitch_deg
@@ -113,6 +116,7 @@ class CameraState:
                         continue     # the given pitch stands; the mount is not needed
                     raise DataFileError(f'{self.path}: {exc}') from None
             mount = mounts[frame]
+            self.offsets[i] = mount_offset(self.static_transforms, mount, self.tf_topic)
             if given is not None:
                 continue
             try:

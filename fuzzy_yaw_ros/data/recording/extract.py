@@ -62,6 +62,7 @@ def _extract_one(path, config, progress, max_message_bytes):
         result.read_error = bag.salvage_loss() or result.read_error
         result.finish()
         result.cams.mount_pitch()
+        result.finish_platform()
         summary = result.summary(expected, notes + bag.notes + result.cams.mount_notes, bag)
         fingerprint = bag.fingerprint.hexdigest()
     return result, summary, fingerprint
@@ -105,7 +106,7 @@ def extract_samples(bag_paths: Iterable[str | os.PathLike], config: RecordingCon
     samples = Samples(features=feats, yaw_deg=rows[:, YAW], boxes=rows[:, BOX],
                       image_size=rows[:, SIZE], stamp=stamp_ns / NS,
                       source=', '.join(map(str, bag_paths)), cameras=cameras,
-                      camera_index=camera_index)
+                      camera_index=camera_index, platform=joined('platform'))
     summary = ExtractionSummary(
         bags=summaries, used=int(len(samples)),
         detection_frames=sum(s.detection_frames for s in summaries),

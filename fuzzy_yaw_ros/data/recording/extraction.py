@@ -21,7 +21,7 @@ import heapq
 import struct
 
 from .camera_state import CameraState
-from .rows import checked_rows
+from .rows import checked_rows, platform_rows, ray_keep
 from .streams import format_stamp_ns, NS, PoseTopic, Stream
 from ..bag import Bag, pose_layout
 from ..bag.reader import ProgressBar
@@ -29,6 +29,7 @@ from ..bag.records import Record
 from ..bag.text import one_line
 from ..summary import RecordingSummary
 from ..sync import PoseTrack, yaw_label
+from ...core.airframe import roll_pitch_deg
 from ...core.selection import select_target
 from ...detection_types import BY_MSGTYPE
 from ...errors import DataFileError
@@ -74,7 +75,7 @@ class Extraction:
         self.cams = CameraState(self.path, config, roles.get('tf_static', (None, None))[0])
         self.tf_topic = self.cams.tf_topic
         self.out_ns = array('q')
-        self.out = array('d')  # x1 y1 x2 y2 W H yaw camera-index per sample (rows.ROW)
+        self.out = array('d')  # x1 y1 x2 y2 W H yaw camera-index roll pitch z (rows.ROW)
 
     def run(self, batches: Iterable[list[Record]], bar: ProgressBar | None) -> None:
         """Consume lists of (topic, log_time_ns, rawdata) records in receive order."""
@@ -265,8 +266,10 @@ class Extraction:
             self.dropped[reason] += 1
             return
         theta = yaw_label(a[0], a[1], g[0], self.label_mode, self.camera_yaw_offset_deg)
+        roll, pitch = roll_pitch_deg(*a[1])
         self.out_ns.append(stamp)
-        self.out.extend((box[0], box[1], box[2], box[3], size[0], size[1], theta, size[2]))
+        self.out.extend((box[0], box[1], box[2], box[3], size[0], size[1], theta, size[2],
+                         roll, pitch, a[0][2]))
 
     def finish(self) -> None:
         """Resolve what still waits (the streams have ended), then check and sort the rows."""
@@ -276,6 +279,18 @@ class Extraction:
         out, out_ns = self.out, self.out_ns
         self.out = self.out_ns = None
         self.rows, self.stamp_ns, self.features = checked_rows(out, out_ns, self.dropped)
+
+    def finish_platform(self) -> None:
+        """
+        Set the platform columns and drop the rows without a level-frame bearing.
+
+        After cams.mount_pitch(): the cameras' pitch and offset are final only then.
+        """
+        self.platform = platform_rows(self.rows, self.cams.offsets)
+        keep = ray_keep(self.rows, self.platform, self.cams.cameras, self.dropped)
+        if not keep.all():
+            self.rows, self.stamp_ns = self.rows[keep], self.stamp_ns[keep]
+            self.features, self.platform = self.features[keep], self.platform[keep]
 
     def summary(self, expected: int, notes: Iterable[str], bag: Bag) -> RecordingSummary:
         """Return the RecordingSummary of what was read (after finish())."""

@@ -19,11 +19,13 @@ from collections import Counter
 
 import numpy as np
 
+from ...core.camera import camera_features_checked
 from ...core.features import box_features, outside_image
 from ...errors import InputError
 
 BOX, WIDTH, HEIGHT, SIZE, YAW, CAMERA = slice(0, 4), 4, 5, slice(4, 6), 6, 7
-ROW = 8  # x1 y1 x2 y2 W H yaw camera-index
+ATTITUDE, UAV_Z = slice(8, 10), 10   # the UAV's roll, pitch (deg) and height (m): motion capture
+ROW = 11  # x1 y1 x2 y2 W H yaw camera-index roll pitch uav-z
 BLOCK = 16384  # samples per block when checking boxes and computing features
 
 # Drop reasons of the box checks.
@@ -94,3 +96,41 @@ def check_boxes(rows: np.ndarray, counts: dict) -> np.ndarray:
     counts[DEGENERATE_BOX] += int(degenerate.sum())
     counts[OUTSIDE_IMAGE] += int(outside.sum())
     return finite & ~degenerate & ~outside
+
+
+def platform_rows(rows: np.ndarray, offsets: list) -> np.ndarray:
+    """
+    Return the (N, 6) platform columns (core.airframe) of the rows.
+
+    Attitude and height come from each row (motion capture at its stamp); the camera's
+    offset on the body from offsets[camera index] (NaN for an uncalibrated row).
+    """
+    table = np.vstack([np.asarray(offsets, dtype=float).reshape(-1, 3), np.full((1, 3), np.nan)])
+    return np.column_stack([rows[:, ATTITUDE], table[rows[:, CAMERA].astype(int)],
+                            rows[:, UAV_Z]])
+
+
+def ray_keep(rows: np.ndarray, platform: np.ndarray, cameras: list, dropped: Counter,
+             ) -> np.ndarray:
+    """
+    Mask of the rows whose box has a level-frame bearing with their camera and platform.
+
+    The others (core.camera.RAY_REASONS: beyond nadir, behind the camera, a folded box)
+    are counted in `dropped` by reason. Rows of no calibrated camera are kept; so are
+    those of a camera whose image size their box does not fit (fit says so later).
+    """
+    keep = np.ones(len(rows), dtype=bool)
+    index = rows[:, CAMERA]
+    for k, cam in enumerate(cameras):
+        at = np.flatnonzero(index == k)
+        for i in range(0, len(at), BLOCK):
+            part = at[i:i + BLOCK]
+            try:
+                _, reasons = camera_features_checked(rows[part, BOX], cam, platform[part])
+            except InputError:
+                continue
+            bad = reasons != ''
+            keep[part[bad]] = False
+            for reason, count in Counter(reasons[bad].tolist()).items():
+                dropped[reason] += count
+    return keep
