@@ -24,7 +24,7 @@ from fuzzy_yaw_ros.data.recording.topics import DETECTION_TYPES
 from fuzzy_yaw_ros.data.typestore import default_typestore
 from fuzzy_yaw_ros.detection_types import BY_MSGTYPE, REGISTRY
 from fuzzy_yaw_ros.msgtypes import YOLO_ARRAY
-from fuzzy_yaw_ros.ros.replay import NODE_DETECTION_TYPE
+from fuzzy_yaw_ros.ros.replay_plan import NODE_DETECTION_TYPE
 import numpy as np
 from rosbags.rosbag2 import Writer
 from rosbags.rosbag2.enums import StoragePlugin

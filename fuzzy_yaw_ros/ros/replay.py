@@ -15,63 +15,32 @@
 """
 `fuzzy-yaw replay BAG`: a recording through a live yaw_node over DDS.
 
-Starts yaw_node (a child process by default: the same executable users run),
-publishes the recording's detections and camera info in recording (log-time)
-order, records every yaw the node publishes, and compares them with
-  * the offline model (core batch predict on the same boxes): live-vs-offline
-    agreement, which must be ~1e-12 deg;
-  * the motion-capture labels (data.recording.extract_samples, matched by the
-    detection header stamp): the paper's metrics for the live outputs.
-
-Detection2DArray messages (and yolo_ros's yolo_msgs DetectionArray, decoded
-with the bag's stored definition; the node then runs detection_type yolo) are
-published as recorded (their raw CDR bytes) when their message package is
-importable; otherwise each frame's target box goes out
-as a RegionOfInterest (integer pixels: the offline reference then uses the
-same rounded box), and the output says so.
-
-Every answer is matched to its frame by the header stamp of the node's
-stamped output (the detection's capture stamp; a RegionOfInterest, which has
-none, by its time of arrival, one frame in flight), never by order. Flow
-control: reliable QoS, at most OUTPUT_WINDOW answers in flight (fewer than
-the node's output history, so none can be overwritten before it arrives) and
-INPUT_WINDOW messages; `--rate X` also paces by the recorded log times. With
---prediction the outputs carry the publish time, joined to frames through the
-node's yaw_correction_capture_stamp (replay_io.CaptureStampJoin). An
-answer still missing is named and counted, the comparison and the metrics use
-the matched frames only, and the run then fails with one line saying how many.
+Starts yaw_node (a child process by default), publishes what replay_plan
+planned in recording order with reliable QoS and a bounded number in flight,
+matches every answer to its frame by stamp (never by order), and compares the
+answers with the offline model and the motion-capture labels. A missing answer
+is named and counted, and the run then fails with one line. Details: docs/replay.md.
 """
 
 import collections
 import csv
-import math
 import os
-import sys
 import time
-from typing import Any, NamedTuple, Optional
 
 import numpy as np
 
 from .replay_io import (ArrivalMatcher, CaptureStampJoin, node_exited, NS, OutputMatcher,
                         spin_until, stamp_ns, stamped_output, start_node, stop_node)
+from .replay_plan import (CAMERA_INFO_IN, DETECTIONS_IN, node_settings, offline_predictions,
+                          plan_messages, recorded_labels, recorded_topics, ROI_IN, roi_notice)
 from ..atomic import atomic_open
-from ..core import box_features, compute_metrics, load_model
-from ..core.camera import camera_features, CameraModel
-from ..core.conventions import TO_RIGHT
-from ..core.features import model_inputs
+from ..core import compute_metrics, load_model
 from ..core.metrics import format_metrics
-from ..data.bag import (CAMERA_INFO, decode_camera_info, decode_region_of_interest,
-                        deserializer_for, fast_decoder, iter_raw_messages, open_bag,
-                        package_and_name, ROI)
-from ..data.bag.decoders import FAST_TYPES
-from ..data.bag.text import one_line
-from ..data.cameras import is_camera_model
-from ..data.limits import DEFAULT_MAX_MESSAGE_BYTES
+from ..data.bag import package_and_name, ROI
 from ..data.sources import config_from_args, max_message_bytes
-from ..detection_types import BY_MSGTYPE, candidates_from_roi, detection_stamp_ns, msgtypes_text
-from ..errors import BagReadError, DataFileError, ReplayError
-from ..live import default_model_path, default_settings, from_output, LivePipeline
-from ..msgtypes import DETECTION_ARRAY, HOW_TO_GET, message_class, OUTPUT_DEPTH
+from ..errors import ReplayError
+from ..live import default_model_path, from_output
+from ..msgtypes import message_class, OUTPUT_DEPTH
 from ..node_interface import CAPTURE_STAMP_TOPIC, YAW_STAMPED_TOPIC
 
 OUTPUT_WINDOW = 8     # answers in flight: below the node's output depth (OUTPUT_DEPTH)
@@ -80,176 +49,6 @@ STALL_S = 0.05        # a run of frames without targets: assume consumed after t
 LOST_S = 2.0          # no answer for this long: stop waiting for the oldest frame in flight
 MATCH_TIMEOUT_S = 30.0
 DRAIN_TIMEOUT_S = 10.0
-
-
-class PlannedMessage(NamedTuple):
-    """One message to publish, at its recording (log) time."""
-
-    log_ns: int
-    kind: str       # 'info' (raw CameraInfo), 'det' (raw detections as recorded), 'roi'
-    payload: object  # the raw CDR bytes, or the (x1, y1, x2, y2) box of a RegionOfInterest
-
-
-class PlannedFrame(NamedTuple):
-    """A detection frame the node must answer, and what the offline reference needs."""
-
-    stamp_ns: int
-    box: tuple                  # the target box the node chose, (x1, y1, x2, y2) pixels
-    image_size: tuple           # (W, H) in force
-    message_index: int          # its message in the plan
-    camera: Optional[CameraModel]   # the calibrated camera in force (pitch applied), if any
-    own_camera: bool            # whether the model was fitted on that camera
-
-
-def _recorded_topics(bags, config, max_bytes=DEFAULT_MAX_MESSAGE_BYTES):
-    """Find (detection topic, its type, camera info topic or None) present in all bags."""
-    found = {}
-    for path in bags:
-        with open_bag(path, salvage=config.salvage, max_message_bytes=max_bytes) as bag:
-            for t in bag.topics():
-                found.setdefault(t.name, t.msgtype)
-    det = None
-    for name in (config.detections_topic, config.roi_topic):
-        if found.get(name) in NODE_DETECTION_TYPE:
-            det = (name, found[name])
-            break
-    if det is None:
-        raise DataFileError(f'{", ".join(map(str, bags))}: no {config.detections_topic} '
-                            f'({msgtypes_text(True)}) or {config.roi_topic} '
-                            f'({msgtypes_text(False)}) topic')
-    cam = (config.camera_info_topic if found.get(config.camera_info_topic) == CAMERA_INFO
-           else None)
-    if cam is None and not config.image_size:
-        raise DataFileError(f'{", ".join(map(str, bags))}: no {config.camera_info_topic} '
-                            f'({CAMERA_INFO}); give --image-size W H')
-    return det[0], det[1], cam
-
-
-# Recorded detection type -> the node's detection_type.
-NODE_DETECTION_TYPE = {msgtype: t.name for msgtype, t in BY_MSGTYPE.items()}
-
-
-def roi_notice(det_type: str, roi_given: bool) -> str:
-    """Return the line that says why replay sends RegionOfInterest boxes, and what instead."""
-    if roi_given:
-        return ("note: sending each frame's target box as sensor_msgs/msg/RegionOfInterest "
-                '(integer pixels) because --roi was given')
-    if det_type == ROI:
-        return ('note: the recording has sensor_msgs/msg/RegionOfInterest boxes: sending '
-                "each frame's target box as recorded (integer pixels)")
-    package, name = package_and_name(det_type)
-    return (f"note: {package} is not importable here, so replay sends each frame's target "
-            f'box as sensor_msgs/msg/RegionOfInterest (integer pixels) instead of the recorded '
-            f'{package}/msg/{name}; to send {name}: {HOW_TO_GET[package]}')
-
-
-def plan_messages(bags, det_topic, det_type, cam_topic, image_size, send_roi, settings,
-                  model, salvage=False, max_bytes=DEFAULT_MAX_MESSAGE_BYTES, losses=None):
-    """
-    Plan the messages to send and, per detection frame, what the node should answer.
-
-    Returns (messages, frames): messages are PlannedMessages in recording order;
-    frames are a PlannedFrame for every frame that has a target, in order: the
-    node answers exactly these, in this order. The answer is predicted by the
-    node's own live pipeline run with the node's settings.
-
-    salvage: as extract --salvage, damaged recordings are read up to the damage
-    and messages that cannot be decoded are not sent; each loss is appended to
-    `losses` as one line. Without it, either is a one-line error.
-    """
-    pipeline = LivePipeline(model, default_settings(**node_settings(settings, image_size,
-                                                                    send_roi, det_type)))
-    topics = [det_topic] + ([cam_topic] if cam_topic else [])
-    messages, frames = [], []
-    if det_type in FAST_TYPES:  # a fixed layout: the fast CDR decoder
-        decode_detections = fast_decoder(det_type)
-    else:  # the bag's own definition decodes it, the registry's conversion reads it
-        deserialize = deserializer_for(bags, [det_topic], salvage, max_bytes)
-        to_candidates = BY_MSGTYPE[det_type].candidates
-
-        def decode_detections(raw):
-            msg = deserialize(raw, det_type)
-            return detection_stamp_ns(msg), to_candidates(msg)
-
-    def decode(msgtype, log_ns, raw):
-        """Decode one message: CameraInfo fields, or (stamp_ns, candidates) of detections."""
-        if msgtype == CAMERA_INFO:
-            return decode_camera_info(raw)
-        if msgtype == ROI:   # no header: the log time stands in for the stamp
-            return log_ns, candidates_from_roi(*decode_region_of_interest(raw),
-                                               settings['class_id'])
-        return decode_detections(raw)
-
-    undecodable = collections.Counter()
-    for topic, msgtype, log_ns, raw in _read(bags, topics, salvage, max_bytes, losses):
-        try:
-            decoded = decode(msgtype, log_ns, raw)
-        except Exception as exc:  # the decoders raise struct.error, DecodeError and more
-            if not salvage:
-                raise DataFileError(f'{topic}: the message at log time {log_ns} ns cannot be '
-                                    f'decoded as {msgtype}: {one_line(exc)} (use --salvage '
-                                    'to skip it)') from None
-            undecodable[topic] += 1
-            continue
-        if msgtype == CAMERA_INFO:
-            info = decoded
-            pipeline.camera_info(info.width, info.height, info.k, info.d,
-                                 info.distortion_model)
-            notice = pipeline.take_notice()   # a paper model on another camera: one line
-            if notice:
-                print(notice, file=sys.stderr)
-            messages.append(PlannedMessage(log_ns, 'info', bytes(raw)))
-            continue
-        stamp, cands = decoded
-        if send_roi:
-            box = _roi_box(cands, settings)
-            if box is None:
-                continue  # nothing to send as a RegionOfInterest for this frame
-            messages.append(PlannedMessage(log_ns, 'roi', box))
-            x1, y1, x2, y2 = box
-            result = pipeline.frame(candidates_from_roi(x1, y1, x2 - x1, y2 - y1,
-                                                        settings['class_id']), 0)
-        else:
-            messages.append(PlannedMessage(log_ns, 'det', bytes(raw)))
-            result = pipeline.frame(cands, stamp)
-        if result.reason is None:
-            frames.append(PlannedFrame(stamp, result.decision.box, pipeline.image_size(),
-                                       len(messages) - 1, *pipeline.feature_camera()))
-    if losses is not None:
-        losses += [f'{n} message(s) on {topic} could not be decoded and were not sent'
-                   for topic, n in sorted(undecodable.items())]
-    return messages, frames
-
-
-def _read(bags, topics, salvage, max_bytes, losses):
-    """Yield the recorded messages; a read error without salvage names --salvage."""
-    try:
-        yield from iter_raw_messages(bags, topics, salvage, max_bytes, losses)
-    except BagReadError as exc:
-        raise DataFileError(f'{exc} (use --salvage to replay the readable part)') from None
-
-
-def node_settings(settings, image_size, send_roi, det_type=DETECTION_ARRAY):
-    """Return the yaw_node parameters of a replay: no clamp, no smoothing, reliable inputs."""
-    params = {'detection_type': 'roi' if send_roi else NODE_DETECTION_TYPE[det_type],
-              'input_qos': 'reliable', 'publish_stamped': True, 'max_abs_yaw_deg': 0.0,
-              'smoothing': 'none', 'lost_target_behavior': 'silent',
-              'target_class_id': settings['class_id'], 'min_score': settings['min_score']}
-    if image_size:
-        params.update(image_width=int(image_size[0]), image_height=int(image_size[1]))
-    return params
-
-
-def _roi_box(cands, settings):
-    from ..core.selection import select_target
-    idx, _ = select_target(cands, settings['class_id'], settings['min_score'])
-    if idx is None:
-        return None
-    x1, y1, x2, y2 = cands[idx][2]
-    if not all(map(math.isfinite, (x1, y1, x2, y2))):
-        return None
-    x, y = max(0, round(x1)), max(0, round(y1))
-    return (x, y, max(x, round(x2)), max(y, round(y2)))
 
 
 class _Peer:
@@ -303,7 +102,7 @@ class _Peer:
             if status.hardware_id == self.node_fqn:
                 self.diag = {kv.key: kv.value for kv in status.values}
 
-    def wait_for_room(self, executor, i, k, kind):
+    def wait_for_room(self, executor, i, k, node_input):
         """
         Spin until message i (answering frame k, or None) may go out.
 
@@ -312,7 +111,7 @@ class _Peer:
         and at most INPUT_WINDOW messages beyond the newest answered one.
         """
         window = 1 if self.send_roi else OUTPUT_WINDOW
-        gated = k is not None or (self.send_roi and kind == 'roi')
+        gated = k is not None or (self.send_roi and node_input == ROI_IN)
         stamp = self.frames[k].stamp_ns if k is not None else None
         last_progress = time.monotonic()
         while True:
@@ -336,16 +135,16 @@ def _send_all(executor, peer, messages, frames, rate, roi_cls):
     start_log = messages[0].log_ns
     size_waited = False
     t_first = None
-    for i, (log_ns, kind, payload) in enumerate(messages):
+    for i, (log_ns, node_input, payload) in enumerate(messages):
         if rate > 0:
             due = start_wall + (log_ns - start_log) / NS / rate
             spin_until(executor, lambda: time.monotonic() >= due,
                        max(0.0, due - time.monotonic()))
         k = frame_of_message.get(i)
-        peer.wait_for_room(executor, i, k, kind)
-        if kind == 'info':
+        peer.wait_for_room(executor, i, k, node_input)
+        if node_input == CAMERA_INFO_IN:
             peer.info_pub.publish(payload)
-        elif kind == 'det':
+        elif node_input == DETECTIONS_IN:
             t_first = t_first or time.monotonic()
             peer.det_pub.publish(payload)
         else:
@@ -358,7 +157,7 @@ def _send_all(executor, peer, messages, frames, rate, roi_cls):
             if not peer.in_flight:
                 peer.last_answer = time.monotonic()  # LOST_S counts from the first in flight
             peer.in_flight[k] = frames[k].stamp_ns
-        if kind == 'info' and not size_waited:
+        if node_input == CAMERA_INFO_IN and not size_waited:
             # Let the node learn the image size before the first detection goes out
             # (two topics: DDS does not order them for us). Diagnostics come at 1 Hz.
             size_waited = True
@@ -385,7 +184,7 @@ def run_replay(args):
     if not getattr(args, 'label_mode', None):  # label the recording as the model's labels were
         config.label_mode = model.label_mode
     max_bytes = max_message_bytes(args)
-    det_topic, det_type, cam_topic = _recorded_topics(args.bags, config, max_bytes)
+    det_topic, det_type, cam_topic = recorded_topics(args.bags, config, max_bytes)
     det_cls = message_class(det_type)
     send_roi = args.roi or det_type == ROI or det_cls is None
     if send_roi:  # the first line of the output: what the node gets is not what was recorded
@@ -397,7 +196,7 @@ def run_replay(args):
                                      config.salvage, max_bytes, losses)
     for loss in losses:   # what --salvage left out: the replay is of the rest
         print(f'note: --salvage: {loss}')
-    n_det = sum(1 for m in messages if m.kind != 'info')
+    n_det = sum(1 for m in messages if m.node_input != CAMERA_INFO_IN)
     if not n_det:
         raise ReplayError('the recording has no detection frames to send')
     node_params = node_settings(settings, config.image_size, send_roi, det_type)
@@ -438,12 +237,12 @@ def run_replay(args):
 def _report(args, config, model, model_path, messages, frames, peer, sent, elapsed,
             det_type, send_roi, n_det, ns):
     n_info = len(messages) - n_det
-    kind = ('RegionOfInterest (target box)' if send_roi else
-            f'{package_and_name(det_type)[1]} (raw, as recorded)')
+    sent_as = ('RegionOfInterest (target box)' if send_roi else
+               f'{package_and_name(det_type)[1]} (raw, as recorded)')
     print(f'replay of {", ".join(map(str, args.bags))} through yaw_node '
           f'({"in-process" if args.in_process else "child process"}, namespace {ns}), '
           f'{model.kind} model {model_path}')
-    print(f'messages in: {sent} published ({n_det} {kind}, {n_info} CameraInfo) in '
+    print(f'messages in: {sent} published ({n_det} {sent_as}, {n_info} CameraInfo) in '
           f'{elapsed:.2f} s ({n_det / max(elapsed, 1e-9):.0f} detections/s'
           + (f', {args.rate:g}x real time)' if args.rate else ', as fast as possible)'))
     diag = peer.diag
@@ -479,7 +278,7 @@ def _report(args, config, model, model_path, messages, frames, peer, sent, elaps
     if peer.join is not None:
         print('note: --prediction: live values are for their publish time (no gyro in a replay: '
               'from the detections alone), offline ones for the capture time')
-    labelled = _labels(args.bags, config, frames, max_message_bytes(args))
+    labelled = recorded_labels(args.bags, config, frames, max_message_bytes(args))
     if labelled is not None:
         _print_metrics(model, labelled, live, offline, side)
     if args.yaws:
@@ -536,53 +335,12 @@ def _print_metrics(model, labelled, live, offline, side):
     print('metrics vs motion capture, offline (same samples): ' + format_metrics(m_off))
 
 
-def offline_predictions(model: Any, frames: Any) -> tuple[np.ndarray, np.ndarray]:
-    """
-    (yaw in model degrees, side input) of the core batch path on the planned frames.
-
-    Paper models take the image-normalised features; camera models one
-    camera_features batch per camera in force, as the node saw them.
-    """
-    boxes = np.array([f.box for f in frames], dtype=float)
-    if not is_camera_model(model):
-        sizes = np.array([f.image_size for f in frames], dtype=float)
-        feats = box_features(boxes, sizes[:, 0], sizes[:, 1])
-        side, pred = feats[:, 0], model.predict(model_inputs(feats))
-    else:
-        side, pred = np.empty(len(frames)), np.empty(len(frames))
-        for cam in {f.camera for f in frames}:   # one batch per distinct camera
-            rows = np.array([f.camera == cam for f in frames])
-            own = frames[int(np.flatnonzero(rows)[0])].own_camera
-            F = camera_features(boxes[rows], cam)
-            side[rows], pred[rows] = F[:, 0], model.predict(F, own_camera=own)
-    return pred * TO_RIGHT[model.label_mode], side
-
-
 def _percent(fraction_text):
     """Return a diagnostics fraction ('0.2590') as a percentage; other text as it is."""
     try:
         return f'{float(fraction_text):.1%}'
     except (TypeError, ValueError):
         return fraction_text or 'unknown'
-
-
-def _labels(bags, config, frames, max_bytes=DEFAULT_MAX_MESSAGE_BYTES):
-    """(output indices, labels) matched by detection stamp, or None without mocap."""
-    from ..data.recording import extract_samples
-    try:
-        samples, _ = extract_samples(bags, config, progress=False,
-                                     max_message_bytes=max_bytes)
-    except DataFileError as exc:
-        print(f'note: no motion-capture metrics: {exc}')
-        return None
-    by_stamp = {int(s): i for i, s in enumerate(samples.stamp_ns)}
-    idx, y = [], []
-    for k, frame in enumerate(frames):
-        j = by_stamp.get(int(frame.stamp_ns))
-        if j is not None:
-            idx.append(k)
-            y.append(samples.yaw_deg[j])
-    return np.array(idx, dtype=int), np.array(y, dtype=float) * TO_RIGHT[samples.label_mode]
 
 
 def _write_yaws(path, frames, live, offline, labelled):

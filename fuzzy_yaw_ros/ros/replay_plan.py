@@ -1,0 +1,270 @@
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+What a replay sends, and what the node should answer.
+
+Reads the recording once: the messages to publish in log-time order
+(PlannedMessage), the frames the node must answer with the box it will choose
+(PlannedFrame, predicted by the node's own live pipeline), and the references
+the answers are compared with (the core batch model; the motion-capture labels).
+How replay runs and why: docs/replay.md.
+"""
+
+import collections
+import math
+import sys
+from typing import Any, NamedTuple, Optional
+
+import numpy as np
+
+from ..core import box_features
+from ..core.camera import camera_features, CameraModel
+from ..core.conventions import TO_RIGHT
+from ..core.features import model_inputs
+from ..data.bag import (CAMERA_INFO, decode_camera_info, decode_region_of_interest,
+                        deserializer_for, fast_decoder, iter_raw_messages, open_bag,
+                        package_and_name, ROI)
+from ..data.bag.decoders import FAST_TYPES
+from ..data.bag.text import one_line
+from ..data.cameras import is_camera_model
+from ..data.limits import DEFAULT_MAX_MESSAGE_BYTES
+from ..detection_types import BY_MSGTYPE, candidates_from_roi, detection_stamp_ns, msgtypes_text
+from ..errors import BagReadError, DataFileError
+from ..live import default_settings, LivePipeline
+from ..msgtypes import DETECTION_ARRAY, HOW_TO_GET
+
+# The node input a planned message feeds (PlannedMessage.node_input).
+CAMERA_INFO_IN = 'camera_info'   # raw CameraInfo, as recorded
+DETECTIONS_IN = 'detections'     # raw detections, as recorded
+ROI_IN = 'detections/roi'        # the frame's target box as a RegionOfInterest
+
+
+class PlannedMessage(NamedTuple):
+    """One message to publish, at its recording (log) time."""
+
+    log_ns: int
+    node_input: str  # the node's input it feeds: CAMERA_INFO_IN, DETECTIONS_IN or ROI_IN
+    payload: object  # the raw CDR bytes, or the (x1, y1, x2, y2) box of a RegionOfInterest
+
+
+class PlannedFrame(NamedTuple):
+    """A detection frame the node must answer, and what the offline reference needs."""
+
+    stamp_ns: int
+    box: tuple                  # the target box the node chose, (x1, y1, x2, y2) pixels
+    image_size: tuple           # (W, H) in force
+    message_index: int          # its message in the plan
+    camera: Optional[CameraModel]   # the calibrated camera in force (pitch applied), if any
+    own_camera: bool            # whether the model was fitted on that camera
+
+
+def recorded_topics(bags: Any, config: Any, max_bytes: int = DEFAULT_MAX_MESSAGE_BYTES
+                    ) -> tuple[str, str, Optional[str]]:
+    """Find (detection topic, its type, camera info topic or None) present in all bags."""
+    found: dict[str, str] = {}
+    for path in bags:
+        with open_bag(path, salvage=config.salvage, max_message_bytes=max_bytes) as bag:
+            for t in bag.topics():
+                found.setdefault(t.name, t.msgtype)
+    det: Optional[tuple[str, str]] = None
+    for name in (config.detections_topic, config.roi_topic):
+        if found.get(name, '') in NODE_DETECTION_TYPE:
+            det = (name, found[name])
+            break
+    if det is None:
+        raise DataFileError(f'{", ".join(map(str, bags))}: no {config.detections_topic} '
+                            f'({msgtypes_text(True)}) or {config.roi_topic} '
+                            f'({msgtypes_text(False)}) topic')
+    cam = (config.camera_info_topic if found.get(config.camera_info_topic) == CAMERA_INFO
+           else None)
+    if cam is None and not config.image_size:
+        raise DataFileError(f'{", ".join(map(str, bags))}: no {config.camera_info_topic} '
+                            f'({CAMERA_INFO}); give --image-size W H')
+    return det[0], det[1], cam
+
+
+# Recorded detection type -> the node's detection_type.
+NODE_DETECTION_TYPE = {msgtype: t.name for msgtype, t in BY_MSGTYPE.items()}
+
+
+def roi_notice(det_type: str, roi_given: bool) -> str:
+    """Return the line that says why replay sends RegionOfInterest boxes, and what instead."""
+    if roi_given:
+        return ("note: sending each frame's target box as sensor_msgs/msg/RegionOfInterest "
+                '(integer pixels) because --roi was given')
+    if det_type == ROI:
+        return ('note: the recording has sensor_msgs/msg/RegionOfInterest boxes: sending '
+                "each frame's target box as recorded (integer pixels)")
+    package, name = package_and_name(det_type)
+    return (f"note: {package} is not importable here, so replay sends each frame's target "
+            f'box as sensor_msgs/msg/RegionOfInterest (integer pixels) instead of the recorded '
+            f'{package}/msg/{name}; to send {name}: {HOW_TO_GET[package]}')
+
+
+def plan_messages(bags: Any, det_topic: str, det_type: str, cam_topic: Optional[str],
+                  image_size: Any, send_roi: bool, settings: dict[str, Any], model: Any,
+                  salvage: bool = False, max_bytes: int = DEFAULT_MAX_MESSAGE_BYTES,
+                  losses: Optional[list[str]] = None
+                  ) -> tuple[list[PlannedMessage], list[PlannedFrame]]:
+    """
+    Plan the messages to send and, per detection frame, what the node should answer.
+
+    Returns (messages, frames): messages are PlannedMessages in recording order;
+    frames are a PlannedFrame for every frame that has a target, in order: the
+    node answers exactly these, in this order. The answer is predicted by the
+    node's own live pipeline run with the node's settings.
+
+    salvage: as extract --salvage, damaged recordings are read up to the damage
+    and messages that cannot be decoded are not sent; each loss is appended to
+    `losses` as one line. Without it, either is a one-line error.
+    """
+    pipeline = LivePipeline(model, default_settings(**node_settings(settings, image_size,
+                                                                    send_roi, det_type)))
+    topics = [det_topic] + ([cam_topic] if cam_topic else [])
+    messages, frames = [], []
+    if det_type in FAST_TYPES:  # a fixed layout: the fast CDR decoder
+        decode_detections = fast_decoder(det_type)
+    else:  # the bag's own definition decodes it, the registry's conversion reads it
+        deserialize = deserializer_for(bags, [det_topic], salvage, max_bytes)
+        to_candidates = BY_MSGTYPE[det_type].candidates
+
+        def decode_detections(raw):
+            msg = deserialize(raw, det_type)
+            return detection_stamp_ns(msg), to_candidates(msg)
+
+    def decode(msgtype, log_ns, raw):
+        """Decode one message: CameraInfo fields, or (stamp_ns, candidates) of detections."""
+        if msgtype == CAMERA_INFO:
+            return decode_camera_info(raw)
+        if msgtype == ROI:   # no header: the log time stands in for the stamp
+            return log_ns, candidates_from_roi(*decode_region_of_interest(raw),
+                                               settings['class_id'])
+        return decode_detections(raw)
+
+    undecodable: collections.Counter[str] = collections.Counter()
+    for topic, msgtype, log_ns, raw in _read(bags, topics, salvage, max_bytes, losses):
+        try:
+            decoded = decode(msgtype, log_ns, raw)
+        except Exception as exc:  # the decoders raise struct.error, DecodeError and more
+            if not salvage:
+                raise DataFileError(f'{topic}: the message at log time {log_ns} ns cannot be '
+                                    f'decoded as {msgtype}: {one_line(exc)} (use --salvage '
+                                    'to skip it)') from None
+            undecodable[topic] += 1
+            continue
+        if msgtype == CAMERA_INFO:
+            info = decoded
+            pipeline.camera_info(info.width, info.height, info.k, info.d,
+                                 info.distortion_model)
+            notice = pipeline.take_notice()   # a paper model on another camera: one line
+            if notice:
+                print(notice, file=sys.stderr)
+            messages.append(PlannedMessage(log_ns, CAMERA_INFO_IN, bytes(raw)))
+            continue
+        stamp, cands = decoded
+        if send_roi:
+            box = _roi_box(cands, settings)
+            if box is None:
+                continue  # nothing to send as a RegionOfInterest for this frame
+            messages.append(PlannedMessage(log_ns, ROI_IN, box))
+            x1, y1, x2, y2 = box
+            result = pipeline.frame(candidates_from_roi(x1, y1, x2 - x1, y2 - y1,
+                                                        settings['class_id']), 0)
+        else:
+            messages.append(PlannedMessage(log_ns, DETECTIONS_IN, bytes(raw)))
+            result = pipeline.frame(cands, stamp)
+        if result.reason is None:
+            frames.append(PlannedFrame(stamp, result.decision.box, pipeline.image_size(),
+                                       len(messages) - 1, *pipeline.feature_camera()))
+    if losses is not None:
+        losses += [f'{n} message(s) on {topic} could not be decoded and were not sent'
+                   for topic, n in sorted(undecodable.items())]
+    return messages, frames
+
+
+def _read(bags, topics, salvage, max_bytes, losses):
+    """Yield the recorded messages; a read error without salvage names --salvage."""
+    try:
+        yield from iter_raw_messages(bags, topics, salvage, max_bytes, losses)
+    except BagReadError as exc:
+        raise DataFileError(f'{exc} (use --salvage to replay the readable part)') from None
+
+
+def node_settings(settings: dict[str, Any], image_size: Any, send_roi: bool,
+                  det_type: str = DETECTION_ARRAY) -> dict[str, Any]:
+    """Return the yaw_node parameters of a replay: no clamp, no smoothing, reliable inputs."""
+    params = {'detection_type': 'roi' if send_roi else NODE_DETECTION_TYPE[det_type],
+              'input_qos': 'reliable', 'publish_stamped': True, 'max_abs_yaw_deg': 0.0,
+              'smoothing': 'none', 'lost_target_behavior': 'silent',
+              'target_class_id': settings['class_id'], 'min_score': settings['min_score']}
+    if image_size:
+        params.update(image_width=int(image_size[0]), image_height=int(image_size[1]))
+    return params
+
+
+def _roi_box(cands, settings):
+    from ..core.selection import select_target
+    idx, _ = select_target(cands, settings['class_id'], settings['min_score'])
+    if idx is None:
+        return None
+    x1, y1, x2, y2 = cands[idx][2]
+    if not all(map(math.isfinite, (x1, y1, x2, y2))):
+        return None
+    x, y = max(0, round(x1)), max(0, round(y1))
+    return (x, y, max(x, round(x2)), max(y, round(y2)))
+
+
+def offline_predictions(model: Any, frames: Any) -> tuple[np.ndarray, np.ndarray]:
+    """
+    (yaw in model degrees, side input) of the core batch path on the planned frames.
+
+    Paper models take the image-normalised features; camera models one
+    camera_features batch per camera in force, as the node saw them.
+    """
+    boxes = np.array([f.box for f in frames], dtype=float)
+    if not is_camera_model(model):
+        sizes = np.array([f.image_size for f in frames], dtype=float)
+        feats = box_features(boxes, sizes[:, 0], sizes[:, 1])
+        side, pred = feats[:, 0], model.predict(model_inputs(feats))
+    else:
+        side, pred = np.empty(len(frames)), np.empty(len(frames))
+        for cam in {f.camera for f in frames}:   # one batch per distinct camera
+            rows = np.array([f.camera == cam for f in frames])
+            own = frames[int(np.flatnonzero(rows)[0])].own_camera
+            F = camera_features(boxes[rows], cam)
+            side[rows], pred[rows] = F[:, 0], model.predict(F, own_camera=own)
+    return pred * TO_RIGHT[model.label_mode], side
+
+
+def recorded_labels(bags: Any, config: Any, frames: list[PlannedFrame],
+                    max_bytes: int = DEFAULT_MAX_MESSAGE_BYTES
+                    ) -> Optional[tuple[np.ndarray, np.ndarray]]:
+    """(output indices, labels) matched by detection stamp, or None without mocap."""
+    from ..data.recording import extract_samples
+    samples: Any
+    try:
+        samples, _ = extract_samples(bags, config, progress=False,
+                                     max_message_bytes=max_bytes)
+    except DataFileError as exc:
+        print(f'note: no motion-capture metrics: {exc}')
+        return None
+    by_stamp = {int(s): i for i, s in enumerate(samples.stamp_ns)}
+    idx, y = [], []
+    for k, frame in enumerate(frames):
+        j = by_stamp.get(int(frame.stamp_ns))
+        if j is not None:
+            idx.append(k)
+            y.append(samples.yaw_deg[j])
+    return np.array(idx, dtype=int), np.array(y, dtype=float) * TO_RIGHT[samples.label_mode]
