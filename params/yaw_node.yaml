@@ -60,7 +60,9 @@
     # bearing is then the body origin's).
     attitude_source: none
     # Seconds: an attitude further than this from the detection's stamp is not used (the
-    # frame is levelled with the mount pitch only, counted attitude_stale).
+    # frame is levelled with the mount pitch only, counted attitude_stale); a frame
+    # newer than the newest orientation (within this) waits for the next one, at most
+    # this long, to interpolate at its stamp.
     attitude_max_age: 0.1
     # Image width in px; 0 = from CameraInfo.
     image_width: 0

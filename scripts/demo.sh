@@ -6,11 +6,15 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
-# vision_msgs is not on PyPI: build the compatible interface (cached), so that
-# replay publishes the recorded Detection2DArray messages as they are.
+# vision_msgs and tf2_msgs are not on PyPI: build the compatible interfaces (cached), so
+# that replay publishes the recorded Detection2DArray messages as they are, and the
+# recording's camera mount on /tf_static.
 if [ ! -d /opt/ros/jazzy ]; then
   .venv/bin/python test/vision_msgs_compat/build.py --env-file .cache/vision_msgs/env.sh >/dev/null
   source .cache/vision_msgs/env.sh
+  .venv/bin/python test/vision_msgs_compat/build.py --source test/tf2_msgs_compat \
+    --env-file .cache/tf2_msgs/env.sh >/dev/null
+  source .cache/tf2_msgs/env.sh
 fi
 source scripts/ros_env.sh
 isolated .venv/bin/python -m fuzzy_yaw_ros replay bags/sample_arena "$@"

@@ -33,8 +33,11 @@ from ..errors import DataFileError
 TF_STATIC_TOPIC = '/tf_static'
 # A /tf_static mount that differs from the pitch in force by more than this is warned about.
 MOUNT_DISAGREES_DEG = 1.0
-# Orientations an AttitudeState keeps at least (an imu at 200 Hz: 0.3 s).
-ATTITUDE_HISTORY = 64
+# Orientations an AttitudeState keeps at least (an imu at 200 Hz: 2.5 s; a replay sends the
+# poses up to ~2 s ahead of the frame the node is at).
+ATTITUDE_HISTORY = 512
+# Frames the node holds at most while they wait for the orientation after their stamp.
+MAX_HELD_FRAMES = 8
 _HINT = ''  # camera_mount's text: the node says what it uses instead
 
 
@@ -144,6 +147,11 @@ class AttitudeState:
         self.stamp_ns, self.roll_pitch = stamp_ns, roll_pitch_deg(x, y, z, w)
         self.height = height
         return True
+
+    def waits_for(self, stamp_ns: int, max_age_s: float) -> bool:
+        """Whether a frame stamped `stamp_ns` is newer than the newest orientation, within age."""
+        stamps = self._stamps
+        return bool(stamps) and stamps[-1] < stamp_ns <= stamps[-1] + max_age_s * 1e9
 
     def reject(self) -> None:
         """Count a message that carries no orientation."""

@@ -91,7 +91,9 @@ SETTINGS = {
                                choices=ATTITUDE_SOURCES),
     'attitude_max_age': Setting(0.1, 'seconds: an attitude further than this from the '
                                 "detection's stamp is not used (the frame is levelled with the "
-                                'mount pitch only, counted attitude_stale)',
+                                'mount pitch only, counted attitude_stale); a frame newer than '
+                                'the newest orientation (within this) waits for the next one, '
+                                'at most this long, to interpolate at its stamp',
                                 float_range=(0.001, 10.0)),
     'image_width': Setting(0, 'image width in px; 0 = from CameraInfo', int_range=(0, 100000)),
     'image_height': Setting(0, 'image height in px; 0 = from CameraInfo',

@@ -33,8 +33,10 @@ and warns once per cause when a camera model runs on a default or contradicted p
 is not warned about).
 """
 
+import collections
 import importlib
 import math
+import time
 from typing import Any, Optional
 
 from nav_msgs.msg import Odometry
@@ -44,6 +46,7 @@ from sensor_msgs.msg import Imu
 
 from ..data.mount import StaticTransform
 from ..live import RELIABLE_INPUT_DEPTH, TF_STATIC_TOPIC
+from ..live.mount import MAX_HELD_FRAMES
 from ..node_interface import IMU_TOPIC, ODOM_TOPIC
 
 TF_STATIC_QOS = QoSProfile(depth=100, history=HistoryPolicy.KEEP_LAST,
@@ -75,6 +78,7 @@ class MountWiring:
 
     _tf_sub = None
     _attitude_sub = None
+    _held: Any = ()   # frames waiting for their attitude: (frame args, held since)
 
     def _configure(self):
         super()._configure()
@@ -97,6 +101,7 @@ class MountWiring:
         # Subscribed before the detections: an orientation and a frame ready together are
         # taken in that order (the executor serves entities in creation order).
         source = self.pipeline.settings['attitude_source']
+        self._held = collections.deque()
         if source == 'none':
             super()._activate()
             return
@@ -110,10 +115,44 @@ class MountWiring:
         super()._activate()
 
     def _deactivate(self):
+        self._held = collections.deque()
         if self._attitude_sub is not None:
             self.destroy_subscription(self._attitude_sub)
             self._attitude_sub = None
         super()._deactivate()
+
+    def _process(self, candidates, stamp_ns, header, t0):
+        # The orientations that came before this frame first: an executor serving the
+        # detections' backlog would otherwise level it with an older one.
+        sub = self._attitude_sub
+        while sub is not None:
+            with sub.handle:
+                taken = sub.handle.take_message(sub.msg_type, sub.raw)
+            if taken is None:
+                break
+            sub.callback(taken[0])
+        pipeline = self.pipeline
+        if (sub is not None and stamp_ns and pipeline.camera_mode and pipeline.attitude.waits_for(
+                stamp_ns, pipeline.settings['attitude_max_age'])):
+            # Newer than the newest orientation: wait for the one after it (as tf2's message
+            # filter waits for a transform), so the attitude is interpolated at the stamp.
+            self._held.append((candidates, stamp_ns, header, t0, time.monotonic()))
+            if len(self._held) > MAX_HELD_FRAMES:
+                super()._process(*self._held.popleft()[:4])
+            return
+        self._release(math.inf)
+        super()._process(candidates, stamp_ns, header, t0)
+
+    def _release(self, upto_ns, older_than=-math.inf):
+        """Process the held frames stamped up to `upto_ns` or held since before `older_than`."""
+        held = self._held
+        while held and (held[0][1] <= upto_ns or held[0][4] < older_than):
+            super()._process(*held.popleft()[:4])
+
+    def _check_lost(self):
+        if self._held:    # held longer than attitude_max_age: go on without the next one
+            self._release(-math.inf, time.monotonic() - self.pipeline.settings['attitude_max_age'])
+        super()._check_lost()
 
     def _on_imu(self, msg):
         if msg.orientation_covariance[0] == -1.0:     # REP-145: no orientation estimate
@@ -126,8 +165,9 @@ class MountWiring:
         self._attitude(msg.header.stamp, pose.orientation, pose.position.z)
 
     def _attitude(self, stamp, q, height=math.nan):
-        self.pipeline.attitude.take(stamp.sec * 1_000_000_000 + stamp.nanosec, q.x, q.y, q.z,
-                                    q.w, height)
+        stamp_ns = stamp.sec * 1_000_000_000 + stamp.nanosec
+        if self.pipeline.attitude.take(stamp_ns, q.x, q.y, q.z, q.w, height) and self._held:
+            self._release(stamp_ns)
 
     def _on_tf_static(self, msg):
         if self.pipeline is not None:

@@ -31,17 +31,18 @@ import numpy as np
 
 from .replay_io import (ArrivalMatcher, CaptureStampJoin, node_exited, NS, OutputMatcher,
                         spin_until, stamp_ns, stamped_output, start_node, stop_node)
-from .replay_plan import (CAMERA_INFO_IN, DETECTIONS_IN, node_settings, offline_predictions,
-                          plan_messages, recorded_labels, recorded_topics, ROI_IN, roi_notice)
+from .replay_plan import (CAMERA_INFO_IN, DETECTIONS_IN, node_settings, ODOM_IN,
+                          offline_predictions, plan_messages, platform_topics, recorded_labels,
+                          recorded_topics, ROI_IN, roi_notice, TF_STATIC_IN)
 from ..atomic import atomic_open
 from ..core import compute_metrics, load_model
 from ..core.metrics import format_metrics
 from ..data.bag import package_and_name, ROI
 from ..data.sources import config_from_args, max_message_bytes
 from ..errors import ReplayError
-from ..live import default_model_path, from_output
-from ..msgtypes import message_class, OUTPUT_DEPTH
-from ..node_interface import CAPTURE_STAMP_TOPIC, YAW_STAMPED_TOPIC
+from ..live import default_model_path, from_output, TF_STATIC_TOPIC
+from ..msgtypes import message_class, OUTPUT_DEPTH, TF_MESSAGE
+from ..node_interface import CAPTURE_STAMP_TOPIC, ODOM_TOPIC, YAW_STAMPED_TOPIC
 
 OUTPUT_WINDOW = 8     # answers in flight: below the node's output depth (OUTPUT_DEPTH)
 INPUT_WINDOW = 200    # messages in flight beyond the newest answered one (< RELIABLE_INPUT_DEPTH)
@@ -54,7 +55,7 @@ DRAIN_TIMEOUT_S = 10.0
 class _Peer:
     """Publishers into the node, its stamped answers matched to frames, and flow control."""
 
-    def __init__(self, ctx, ns, det_cls, send_roi, frames, prediction=False):
+    def __init__(self, ctx, ns, det_cls, send_roi, frames, prediction=False, platform=False):
         from diagnostic_msgs.msg import DiagnosticArray
         import rclpy
         from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -75,6 +76,14 @@ class _Peer:
         else:
             self.det_pub = self.node.create_publisher(det_cls, f'{ns}/detections', qos)
         self.info_pub = self.node.create_publisher(CameraInfo, f'{ns}/camera/camera_info', qos)
+        self.tf_pub = self.odom_pub = None
+        if platform:    # the mount (transient local, as tf2's static broadcaster) and odom
+            from nav_msgs.msg import Odometry
+            from .mount_io import TF_STATIC_QOS
+            self.tf_pub = self.node.create_publisher(message_class(TF_MESSAGE), TF_STATIC_TOPIC,
+                                                     TF_STATIC_QOS)
+            self.odom_pub = self.node.create_publisher(Odometry, f'{ns}/{ODOM_TOPIC}', qos)
+            self.odom = Odometry()
         out_cls, self._value = stamped_output()
         self.yaw_sub = self.node.create_subscription(out_cls, f'{ns}/{YAW_STAMPED_TOPIC}',
                                                      self._on_yaw, qos)
@@ -84,6 +93,15 @@ class _Peer:
         self.join = CaptureStampJoin(self.matcher) if prediction else None
         if self.join is not None:
             self.join.subscribe(self.node, ns, qos, self._answered)
+
+    def send_odom(self, pose):
+        """Publish a motion-capture pose (stamp_ns, x, y, z, qx, qy, qz, qw) as Odometry."""
+        msg = self.odom
+        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(pose[0], NS)
+        p, q = msg.pose.pose.position, msg.pose.pose.orientation
+        p.x, p.y, p.z = pose[1:4]
+        q.x, q.y, q.z, q.w = pose[4:8]
+        self.odom_pub.publish(msg)
 
     def _on_yaw(self, msg):
         self.n_out += 1
@@ -110,6 +128,8 @@ class _Peer:
         answers are matched by time of arrival), never two frames of one stamp,
         and at most INPUT_WINDOW messages beyond the newest answered one.
         """
+        if node_input == ODOM_IN and i - self.answered_upto <= INPUT_WINDOW:
+            return     # ungated, and room: no spin per pose (a few per frame)
         window = 1 if self.send_roi else OUTPUT_WINDOW
         gated = k is not None or (self.send_roi and node_input == ROI_IN)
         stamp = self.frames[k].stamp_ns if k is not None else None
@@ -144,6 +164,10 @@ def _send_all(executor, peer, messages, frames, rate, roi_cls):
         peer.wait_for_room(executor, i, k, node_input)
         if node_input == CAMERA_INFO_IN:
             peer.info_pub.publish(payload)
+        elif node_input == ODOM_IN:
+            peer.send_odom(payload)
+        elif node_input == TF_STATIC_IN:
+            peer.tf_pub.publish(payload)
         elif node_input == DETECTIONS_IN:
             t_first = t_first or time.monotonic()
             peer.det_pub.publish(payload)
@@ -161,8 +185,11 @@ def _send_all(executor, peer, messages, frames, rate, roi_cls):
             # Let the node learn the image size before the first detection goes out
             # (two topics: DDS does not order them for us). Diagnostics come at 1 Hz.
             size_waited = True
+            # With /tf_static sent, the mount too (it comes on its own topic).
             spin_until(executor, lambda: peer.diag is not None
-                       and peer.diag.get('image_size') != 'unknown', 3.0)
+                       and peer.diag.get('image_size') != 'unknown' and (
+                           peer.tf_pub is None
+                           or TF_STATIC_TOPIC in peer.diag.get('camera_pitch_deg', '')), 3.0)
     last_n, last_t = -1, time.monotonic()
     while (len(peer.matcher.values) < len(frames)
            and time.monotonic() - last_t < DRAIN_TIMEOUT_S):
@@ -191,15 +218,19 @@ def run_replay(args):
         print(roi_notice(det_type, args.roi), flush=True)
     settings = {'class_id': config.class_id, 'min_score': config.min_score}
     losses = []
+    tf_topic, pose = platform_topics(args.bags, config, model, send_roi, max_bytes)
+    if tf_topic and message_class(TF_MESSAGE) is None:
+        print(f'note: tf2_msgs is not importable here: {tf_topic} is not sent to the node')
+        tf_topic = None
     messages, frames = plan_messages(args.bags, det_topic, det_type, cam_topic,
                                      config.image_size, send_roi, settings, model,
-                                     config.salvage, max_bytes, losses)
+                                     config.salvage, max_bytes, losses, (tf_topic, pose))
     for loss in losses:   # what --salvage left out: the replay is of the rest
         print(f'note: --salvage: {loss}')
-    n_det = sum(1 for m in messages if m.node_input != CAMERA_INFO_IN)
+    n_det = sum(1 for m in messages if m.node_input in (DETECTIONS_IN, ROI_IN))
     if not n_det:
         raise ReplayError('the recording has no detection frames to send')
-    node_params = node_settings(settings, config.image_size, send_roi, det_type)
+    node_params = node_settings(settings, config.image_size, send_roi, det_type, bool(pose))
     prediction = node_params['prediction'] = bool(getattr(args, 'prediction', False))
 
     ns = f'/fuzzy_yaw_replay_{os.getpid()}'
@@ -208,7 +239,7 @@ def run_replay(args):
     handle = None
     try:
         from rclpy.executors import SingleThreadedExecutor
-        peer = _Peer(ctx, ns, det_cls, send_roi, frames, prediction)
+        peer = _Peer(ctx, ns, det_cls, send_roi, frames, prediction, bool(tf_topic or pose))
         executor = SingleThreadedExecutor(context=ctx)
         executor.add_node(peer.node)
         handle = start_node(ns, model_path, node_params, ctx, args.in_process)
@@ -236,13 +267,17 @@ def run_replay(args):
 
 def _report(args, config, model, model_path, messages, frames, peer, sent, elapsed,
             det_type, send_roi, n_det, ns):
-    n_info = len(messages) - n_det
+    count = collections.Counter(m.node_input for m in messages)
     sent_as = ('RegionOfInterest (target box)' if send_roi else
                f'{package_and_name(det_type)[1]} (raw, as recorded)')
+    extra = ''.join(f', {count[kind]} {what}' for kind, what in (
+        (ODOM_IN, "Odometry (the UAV's motion capture)"), (TF_STATIC_IN, 'TFMessage'))
+        if count[kind])
     print(f'replay of {", ".join(map(str, args.bags))} through yaw_node '
           f'({"in-process" if args.in_process else "child process"}, namespace {ns}), '
           f'{model.kind} model {model_path}')
-    print(f'messages in: {sent} published ({n_det} {sent_as}, {n_info} CameraInfo) in '
+    print(f'messages in: {sent} published ({n_det} {sent_as}, {count[CAMERA_INFO_IN]} '
+          f'CameraInfo{extra}) in '
           f'{elapsed:.2f} s ({n_det / max(elapsed, 1e-9):.0f} detections/s'
           + (f', {args.rate:g}x real time)' if args.rate else ', as fast as possible)'))
     diag = peer.diag

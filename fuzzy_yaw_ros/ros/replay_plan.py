@@ -35,20 +35,25 @@ from ..core.conventions import TO_RIGHT
 from ..core.features import model_inputs
 from ..data.bag import (CAMERA_INFO, decode_camera_info, decode_region_of_interest,
                         deserializer_for, fast_decoder, iter_raw_messages, open_bag,
-                        package_and_name, ROI)
+                        package_and_name, ROI, TF_MESSAGE)
 from ..data.bag.decoders import FAST_TYPES
+from ..data.bag.extractors import generic_tf_message
 from ..data.bag.text import one_line
 from ..data.cameras import is_camera_model
 from ..data.limits import DEFAULT_MAX_MESSAGE_BYTES
+from ..data.recording.topics import POSE_TYPES
 from ..detection_types import BY_MSGTYPE, candidates_from_roi, detection_stamp_ns, msgtypes_text
 from ..errors import BagReadError, DataFileError
 from ..live import default_settings, LivePipeline
+from ..live.mount import MAX_HELD_FRAMES
 from ..msgtypes import DETECTION_ARRAY, HOW_TO_GET
 
 # The node input a planned message feeds (PlannedMessage.node_input).
 CAMERA_INFO_IN = 'camera_info'   # raw CameraInfo, as recorded
 DETECTIONS_IN = 'detections'     # raw detections, as recorded
 ROI_IN = 'detections/roi'        # the frame's target box as a RegionOfInterest
+TF_STATIC_IN = 'tf_static'       # the recording's /tf_static (raw TFMessage), sent first
+ODOM_IN = 'odom'                 # the UAV's motion-capture pose, sent as nav_msgs/Odometry
 
 
 class PlannedMessage(NamedTuple):
@@ -68,6 +73,8 @@ class PlannedFrame(NamedTuple):
     message_index: int          # its message in the plan
     camera: Optional[CameraModel]   # the calibrated camera in force (pitch applied), if any
     own_camera: bool            # whether the model was fitted on that camera
+    # (roll, pitch, camera offset or None, height) the node levels the frame with, or None
+    platform: Optional[tuple] = None
 
 
 def recorded_topics(bags: Any, config: Any, max_bytes: int = DEFAULT_MAX_MESSAGE_BYTES
@@ -113,10 +120,32 @@ def roi_notice(det_type: str, roi_given: bool) -> str:
             f'{package}/msg/{name}; to send {name}: {HOW_TO_GET[package]}')
 
 
+def platform_topics(bags: Any, config: Any, model: Any, send_roi: bool,
+                    max_bytes: int = DEFAULT_MAX_MESSAGE_BYTES
+                    ) -> tuple[Optional[str], Optional[tuple[str, str]]]:
+    """
+    (/tf_static topic or None, (UAV pose topic, type) or None) that replay sends the node.
+
+    A camera model's: the mount and the motion-capture attitude and height are what its
+    features were extracted with (a RegionOfInterest has no stamp to find them at).
+    """
+    if not is_camera_model(model):
+        return None, None
+    found: dict[str, str] = {}
+    for path in bags:
+        with open_bag(path, salvage=config.salvage, max_message_bytes=max_bytes) as bag:
+            for t in bag.topics():
+                found.setdefault(t.name, t.msgtype)
+    tf = config.tf_static_topic if found.get(config.tf_static_topic) == TF_MESSAGE else None
+    pose = config.uav_pose_topic
+    return tf, (pose, found[pose]) if found.get(pose) in POSE_TYPES and not send_roi else None
+
+
 def plan_messages(bags: Any, det_topic: str, det_type: str, cam_topic: Optional[str],
                   image_size: Any, send_roi: bool, settings: dict[str, Any], model: Any,
                   salvage: bool = False, max_bytes: int = DEFAULT_MAX_MESSAGE_BYTES,
-                  losses: Optional[list[str]] = None
+                  losses: Optional[list[str]] = None,
+                  platform: tuple[Optional[str], Optional[tuple[str, str]]] = (None, None)
                   ) -> tuple[list[PlannedMessage], list[PlannedFrame]]:
     """
     Plan the messages to send and, per detection frame, what the node should answer.
@@ -128,30 +157,19 @@ def plan_messages(bags: Any, det_topic: str, det_type: str, cam_topic: Optional[
 
     salvage: as extract --salvage, damaged recordings are read up to the damage
     and messages that cannot be decoded are not sent; each loss is appended to
-    `losses` as one line. Without it, either is a one-line error.
+    `losses` as one line. Without it, either is a one-line error. platform:
+    platform_topics' (/tf_static first, the UAV poses in their place).
     """
-    pipeline = LivePipeline(model, default_settings(**node_settings(settings, image_size,
-                                                                    send_roi, det_type)))
-    topics = [det_topic] + ([cam_topic] if cam_topic else [])
-    messages, frames = [], []
-    if det_type in FAST_TYPES:  # a fixed layout: the fast CDR decoder
-        decode_detections = fast_decoder(det_type)
-    else:  # the bag's own definition decodes it, the registry's conversion reads it
-        deserialize = deserializer_for(bags, [det_topic], salvage, max_bytes)
-        to_candidates = BY_MSGTYPE[det_type].candidates
-
-        def decode_detections(raw):
-            msg = deserialize(raw, det_type)
-            return detection_stamp_ns(msg), to_candidates(msg)
-
-    def decode(msgtype, log_ns, raw):
-        """Decode one message: CameraInfo fields, or (stamp_ns, candidates) of detections."""
-        if msgtype == CAMERA_INFO:
-            return decode_camera_info(raw)
-        if msgtype == ROI:   # no header: the log time stands in for the stamp
-            return log_ns, candidates_from_roi(*decode_region_of_interest(raw),
-                                               settings['class_id'])
-        return decode_detections(raw)
+    tf_topic, pose = platform
+    pipeline = LivePipeline(model, default_settings(**node_settings(
+        settings, image_size, send_roi, det_type, pose is not None)))
+    messages: list[PlannedMessage] = []
+    answers = _Answers(pipeline, pose is not None)
+    frames = answers.frames
+    if tf_topic:    # static: the node has it before anything else
+        messages += _tf_static(bags, tf_topic, pipeline, salvage, max_bytes, losses)
+    topics = [det_topic] + ([cam_topic] if cam_topic else []) + ([pose[0]] if pose else [])
+    decode = _decoder(bags, det_type, det_topic, pose, settings, salvage, max_bytes)
 
     undecodable: collections.Counter[str] = collections.Counter()
     for topic, msgtype, log_ns, raw in _read(bags, topics, salvage, max_bytes, losses):
@@ -164,10 +182,14 @@ def plan_messages(bags: Any, det_topic: str, det_type: str, cam_topic: Optional[
                                     'to skip it)') from None
             undecodable[topic] += 1
             continue
+        if pose and topic == pose[0]:      # (stamp_ns, x, y, z, qx, qy, qz, qw)
+            answers.pose(decoded)
+            messages.append(PlannedMessage(log_ns, ODOM_IN, decoded))
+            continue
         if msgtype == CAMERA_INFO:
             info = decoded
             pipeline.camera_info(info.width, info.height, info.k, info.d,
-                                 info.distortion_model)
+                                 info.distortion_model, info.frame_id)
             notice = pipeline.take_notice()   # a paper model on another camera: one line
             if notice:
                 print(notice, file=sys.stderr)
@@ -180,18 +202,99 @@ def plan_messages(bags: Any, det_topic: str, det_type: str, cam_topic: Optional[
                 continue  # nothing to send as a RegionOfInterest for this frame
             messages.append(PlannedMessage(log_ns, ROI_IN, box))
             x1, y1, x2, y2 = box
-            result = pipeline.frame(candidates_from_roi(x1, y1, x2 - x1, y2 - y1,
-                                                        settings['class_id']), 0)
+            answers.detection(candidates_from_roi(x1, y1, x2 - x1, y2 - y1,
+                                                  settings['class_id']), stamp, 0,
+                              len(messages) - 1)
         else:
             messages.append(PlannedMessage(log_ns, DETECTIONS_IN, bytes(raw)))
-            result = pipeline.frame(cands, stamp)
-        if result.reason is None:
-            frames.append(PlannedFrame(stamp, result.decision.box, pipeline.image_size(),
-                                       len(messages) - 1, *pipeline.feature_camera()))
+            answers.detection(cands, stamp, stamp, len(messages) - 1)
+    answers.release(math.inf)
     if losses is not None:
         losses += [f'{n} message(s) on {topic} could not be decoded and were not sent'
                    for topic, n in sorted(undecodable.items())]
     return messages, frames
+
+
+def _decoder(bags, det_type, det_topic, pose, settings, salvage, max_bytes):
+    """Return decode(msgtype, log_ns, raw): CameraInfo fields, a pose, or detections."""
+    decode_pose = fast_decoder(pose[1]) if pose else None
+    if det_type in FAST_TYPES:  # a fixed layout: the fast CDR decoder
+        decode_detections = fast_decoder(det_type)
+    else:  # the bag's own definition decodes it, the registry's conversion reads it
+        deserialize = deserializer_for(bags, [det_topic], salvage, max_bytes)
+        to_candidates = BY_MSGTYPE[det_type].candidates
+
+        def decode_detections(raw):
+            msg = deserialize(raw, det_type)
+            return detection_stamp_ns(msg), to_candidates(msg)
+
+    def decode(msgtype, log_ns, raw):
+        """Decode one message: CameraInfo fields, a pose, or (stamp_ns, candidates)."""
+        if msgtype == CAMERA_INFO:
+            return decode_camera_info(raw)
+        if msgtype in POSE_TYPES:
+            return decode_pose(raw)
+        if msgtype == ROI:   # no header: the log time stands in for the stamp
+            return log_ns, candidates_from_roi(*decode_region_of_interest(raw),
+                                               settings['class_id'])
+        return decode_detections(raw)
+    return decode
+
+
+class _Answers:
+    """The frames the node answers, from its pipeline, held for the attitude as it holds them."""
+
+    def __init__(self, pipeline: LivePipeline, hold: bool) -> None:
+        self.pipeline, self.hold = pipeline, hold
+        self.frames: list[PlannedFrame] = []
+        self.held: collections.deque = collections.deque()
+
+    def pose(self, v: tuple) -> None:
+        """Take one motion-capture pose, v = (stamp_ns, x, y, z, qx, qy, qz, qw), as odom."""
+        if self.pipeline.attitude.take(v[0], *v[4:8], v[3]):
+            self.release(v[0])
+
+    def detection(self, cands: Any, stamp: int, pipeline_stamp: int, index: int) -> None:
+        """Take a detection frame (message `index`); as ros/mount_io, wait for its attitude."""
+        p = self.pipeline
+        if (self.hold and pipeline_stamp and p.camera_mode
+                and p.attitude.waits_for(pipeline_stamp, p.settings['attitude_max_age'])):
+            self.held.append((cands, stamp, pipeline_stamp, index))
+            if len(self.held) > MAX_HELD_FRAMES:
+                self._answer(*self.held.popleft())
+            return
+        self.release(math.inf)
+        self._answer(cands, stamp, pipeline_stamp, index)
+
+    def release(self, upto_ns: float) -> None:
+        """Answer the held frames stamped up to `upto_ns`."""
+        while self.held and self.held[0][2] <= upto_ns:
+            self._answer(*self.held.popleft())
+
+    def _answer(self, cands, stamp, pipeline_stamp, index):
+        p = self.pipeline
+        result = p.frame(cands, pipeline_stamp)
+        if result.reason is None:
+            self.frames.append(PlannedFrame(stamp, result.decision.box, p.image_size(), index,
+                                            *p.feature_camera(), p.frame_platform))
+
+
+def _tf_static(bags, topic, pipeline, salvage, max_bytes, losses):
+    """Return the PlannedMessages of the recording's /tf_static, given to `pipeline` too."""
+    deserialize = deserializer_for(bags, [topic], salvage, max_bytes)
+    out = []
+    for _, _, log_ns, raw in _read(bags, [topic], salvage, max_bytes, losses):
+        try:
+            transforms = generic_tf_message(deserialize(raw, TF_MESSAGE))
+        except Exception as exc:  # as the other decoders: dropped with --salvage
+            if not salvage:
+                raise DataFileError(f'{topic}: the message at log time {log_ns} ns cannot be '
+                                    f'decoded as {TF_MESSAGE}: {one_line(exc)} (use --salvage '
+                                    'to skip it)') from None
+            continue
+        pipeline.tf_static(list(transforms))
+        out.append(PlannedMessage(log_ns, TF_STATIC_IN, bytes(raw)))
+    return out
 
 
 def _read(bags, topics, salvage, max_bytes, losses):
@@ -203,14 +306,20 @@ def _read(bags, topics, salvage, max_bytes, losses):
 
 
 def node_settings(settings: dict[str, Any], image_size: Any, send_roi: bool,
-                  det_type: str = DETECTION_ARRAY) -> dict[str, Any]:
-    """Return the yaw_node parameters of a replay: no clamp, no smoothing, reliable inputs."""
+                  det_type: str = DETECTION_ARRAY, odom: bool = False) -> dict[str, Any]:
+    """
+    Return the yaw_node parameters of a replay: no clamp, no smoothing, reliable inputs.
+
+    odom: the attitude and height come from `odom` (the UAV's motion capture).
+    """
     params = {'detection_type': 'roi' if send_roi else NODE_DETECTION_TYPE[det_type],
               'input_qos': 'reliable', 'publish_stamped': True, 'max_abs_yaw_deg': 0.0,
               'smoothing': 'none', 'lost_target_behavior': 'silent',
               'target_class_id': settings['class_id'], 'min_score': settings['min_score']}
     if image_size:
         params.update(image_width=int(image_size[0]), image_height=int(image_size[1]))
+    if odom:   # a frame may wait up to 1 s of wall time for its pose (none is lost here)
+        params.update(attitude_source='odom', attitude_max_age=1.0)
     return params
 
 
@@ -240,12 +349,23 @@ def offline_predictions(model: Any, frames: Any) -> tuple[np.ndarray, np.ndarray
         side, pred = feats[:, 0], model.predict(model_inputs(feats))
     else:
         side, pred = np.empty(len(frames)), np.empty(len(frames))
+        platform = _platform_rows(frames)
         for cam in {f.camera for f in frames}:   # one batch per distinct camera
             rows = np.array([f.camera == cam for f in frames])
             own = frames[int(np.flatnonzero(rows)[0])].own_camera
-            F = camera_features(boxes[rows], cam)
+            F = camera_features(boxes[rows], cam, None if platform is None else platform[rows])
             side[rows], pred[rows] = F[:, 0], model.predict(F, own_camera=own)
     return pred * TO_RIGHT[model.label_mode], side
+
+
+def _platform_rows(frames):
+    """(N, 6) platform columns (core.airframe) the node levelled each frame with, or None."""
+    if all(f.platform is None for f in frames):
+        return None
+    nan3 = (math.nan,) * 3
+    return np.array([(math.nan,) * 6 if f.platform is None else
+                     (f.platform[0], f.platform[1], *(f.platform[2] or nan3), f.platform[3])
+                     for f in frames], dtype=float)
 
 
 def recorded_labels(bags: Any, config: Any, frames: list[PlannedFrame],

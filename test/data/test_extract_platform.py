@@ -13,8 +13,9 @@
 # limitations under the License.
 
 """
-extract writes the platform columns: attitude and height from motion capture, the offset from
-/tf_static; it drops and counts the boxes whose rays have no level-frame bearing.
+extract writes the platform columns and drops the boxes without a level-frame bearing.
+
+Attitude and height come from motion capture, the camera's offset from /tf_static.
 """
 
 import math

@@ -375,3 +375,47 @@ def test_the_node_takes_the_attitude_from_imu_or_odom(ros, camera_model_file, so
                                                         REPO_CAMERA, 2.0, 6.0), abs=1e-9)
     assert diag_values(node)['attitude'] == f'{source}: roll 2.00 pitch 6.00 deg' + (
         ', height 0.000 m' if source == 'odom' else '')
+
+
+def test_a_frame_newer_than_the_newest_orientation_waits_for_the_next_one(
+        ros, camera_model_file, vision_msgs_install):
+    """As tf2's message filter: the frame is answered once odom passes its stamp, interpolated."""
+    from nav_msgs.msg import Odometry
+    from ros_fixtures import detection_array, reliable_qos, YawProbe
+    from vision_msgs.msg import Detection2DArray
+    from fuzzy_yaw_ros.core.airframe import roll_pitch_deg as euler
+    from fuzzy_yaw_ros.data.sync import slerp
+    from fuzzy_yaw_ros.ros import yaw_node as yn
+    node = ros.add(yn.YawNode(context=ros.context, parameter_overrides=[
+        Parameter('model_path', value=str(camera_model_file)),
+        Parameter('detection_type', value='detection2d_array'),
+        Parameter('input_qos', value='reliable'), Parameter('attitude_source', value='odom'),
+        Parameter('attitude_max_age', value=5.0)]))
+    probe = YawProbe(ros, Detection2DArray)
+    probe.wait_matched(probe.det_pub)
+    odom = probe.peer.create_publisher(Odometry, 'odom', reliable_qos())
+    assert ros.spin_until(lambda: odom.get_subscription_count() > 0)
+    _info(probe, REPO_CAMERA)
+    assert ros.spin_until(lambda: node.pipeline.camera is not None)
+
+    def send(sec, nanosec, q):
+        msg = Odometry()
+        msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nanosec
+        o = msg.pose.pose.orientation
+        o.x, o.y, o.z, o.w = q
+        odom.publish(msg)
+    q0, q1 = _quat(0.0, 2.0, -1.0), _quat(0.0, 8.0, 3.0)
+    send(100, 0, q0)
+    assert ros.spin_until(lambda: node.pipeline.attitude.received == 1)
+    probe.det_pub.publish(detection_array([BOXES[0]], stamp=(100, 25_000_000)))
+    assert ros.spin_until(lambda: node.pipeline.counters.messages_in == 0 and len(node._held))
+    ros.spin_for_idle()
+    assert probe.yaws == []                          # held: no orientation after it yet
+    send(100, 100_000_000, q1)
+    (yaw,) = probe.expect(1)
+    roll, pitch = euler(*slerp(q0, q1, 0.25))
+    assert yaw == pytest.approx(_expected_with_attitude(camera_model_file, BOXES[0],
+                                                        node.pipeline.camera, roll, pitch),
+                                abs=1e-12)
+    probe.det_pub.publish(detection_array([BOXES[1]], stamp=(100, 50_000_000)))
+    assert len(probe.expect(2)) == 2                 # older than the newest: at once

@@ -414,3 +414,49 @@ def test_replay_of_region_of_interest_names_a_lost_output(small_bag, capsys, mon
     assert 'matched to them by time of arrival' in out
     assert f'1 of {expected} expected yaw outputs never arrived' in out
     assert err.count('\n') == 1 and f'1 of {expected} yaw outputs lost' in err
+
+
+def test_replay_of_a_camera_model_sends_the_mount_and_the_motion_capture_attitude(
+        tmp_path, vision_msgs_install, tf2_msgs_install):
+    """
+    The recording's /tf_static and the UAV's poses (as odom) reach the node.
+
+    Its yaws equal the core batch prediction on the platform features extract gives
+    (attitude, lever arm), not the pitch-only one.
+    """
+    from ros_fixtures import vision_msgs_build
+    bag, model = tmp_path / 'sim', tmp_path / 'camera.json'
+    assert cli.main(['simulate', '--out', str(bag), '--seconds', '6', '--seed', '3',
+                     '--attitude-wander-deg', '4', '--camera-offset', '0.25', '0', '-0.05']) == 0
+    assert cli.main(['fit', str(bag), '--model', 'sugeno', '--features', 'camera',
+                     '--out', str(model)]) == 0
+    env = child_env(vision_msgs=vision_msgs_install)
+    if tf2_msgs_install is not None:
+        env.update(vision_msgs_build.runtime_env(tf2_msgs_install, base=env))
+    yaws = tmp_path / 'yaws.csv'
+    proc = subprocess.run([sys.executable, '-m', 'fuzzy_yaw_ros.cli', 'replay', str(bag),
+                           '--model', str(model), '--yaws', str(yaws)], env=env,
+                          capture_output=True, text=True, timeout=180)
+    assert proc.returncode == 0, proc.stderr
+    text = proc.stdout
+    assert re.search(r"\d+ Odometry \(the UAV's motion capture\), 1 TFMessage\)", text), text
+    got, expected, diff, n = _numbers(text)
+    assert got == expected == n > 50 and diff <= 1e-9
+    # What the node matched is the platform prediction, not the pitch-only one.
+    import csv
+    import numpy as np
+    rows = list(csv.DictReader(yaws.open()))
+    live = np.array([float(r['yaw_live_deg']) for r in rows])
+    from fuzzy_yaw_ros.data.recording import extract_samples
+    samples, _ = extract_samples([bag], progress=False)
+    m = load_model(model)
+    idx = [int(np.argmin(np.abs(samples.stamp - float(r['stamp'])))) for r in rows]
+    cam = samples.cameras[0]
+    from fuzzy_yaw_ros.core.camera import camera_features
+    from fuzzy_yaw_ros.core.conventions import TO_RIGHT
+    sign = TO_RIGHT[m.label_mode]
+    with_platform = sign * m.predict(camera_features(samples.boxes[idx], cam,
+                                                     samples.platform[idx]), own_camera=True)
+    pitch_only = sign * m.predict(camera_features(samples.boxes[idx], cam), own_camera=True)
+    assert np.abs(live - with_platform).max() < 1e-9
+    assert np.abs(live - pitch_only).max() > 0.05

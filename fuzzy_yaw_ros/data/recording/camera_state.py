@@ -19,7 +19,7 @@ from dataclasses import replace
 import math
 
 from ..bag.records import CameraInfoFields, StaticTransform
-from ..mount import camera_mount, frame_name, mount_offset, MOUNT_NOTE_DEG
+from ..mount import camera_mount, frame_name, MOUNT_NOTE_DEG, mount_offset
 from ..summary import CameraPitch
 from ...core.camera import camera_from_info
 from ...core.features import valid_image_size
@@ -99,8 +99,9 @@ class CameraState:
         """
         Set each camera's pitch from its /tf_static mount, unless --camera-pitch gave it.
 
-        Each camera's offset on the body (offsets) is its mount's translation. Runs once the whole recording is read (/tf_static may come after the
-        first CameraInfo). A given pitch that the mount contradicts gets a note.
+        Each camera's offset on the body (offsets) is its mount's translation. Runs
+        once the whole recording is read (/tf_static may come after the first
+        CameraInfo). A given pitch that the mount contradicts gets a note.
         """
         self.offsets = [(math.nan,) * 3] * len(self.cameras)
         if self.tf_topic is None or not self.cameras:
