@@ -19,8 +19,9 @@ Usage: .venv/bin/python bench/camera_transfer.py [--seconds 40] [--work DIR] [--
 
 Each session differs in lens (pinhole, barrel, fisheye, rational polynomial), resolution,
 pitch, lever arm (0.05-0.30 m), target size (x0.6-x1.8), height (1.0-2.6 m) and attitude
-wander (up to 5 deg). Every session is simulated, extracted (the pitch from /tf_static) and
-fed to `fuzzy-yaw transfer`'s run_transfer; prints the MAE matrices' summaries, the interval
+wander (up to 5 deg). Every session is simulated, extracted (pitch and offset from
+/tf_static, attitude and height from motion capture: the platform columns) and fed to
+`fuzzy-yaw transfer`'s run_transfer; prints the MAE matrices' summaries, the interval
 coverage off the diagonal and the in-camera numbers against the issue's targets.
 """
 
@@ -37,7 +38,6 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from fuzzy_yaw_ros.data.recording import extract_samples  # noqa: E402
 from fuzzy_yaw_ros.data.simulator import SimConfig, simulate, write_bag  # noqa: E402
 from fuzzy_yaw_ros.eval.transfer import run_transfer  # noqa: E402
-import numpy as np  # noqa: E402
 
 UGV = (0.45, 0.35, 0.25)
 
@@ -78,23 +78,6 @@ def sessions(seconds, seed=1):
     }
 
 
-def platform_of(sim, samples):
-    """
-    Return the samples' platform columns as extract records them: motion capture at the stamp.
-
-    Roll and pitch of the measured UAV orientation (interpolated at the detection stamp),
-    its measured height, and the mount's translation.
-    """
-    t = (samples.stamp - sim.config.start_epoch) if samples.stamp is not None else None
-    pos, ypr = sim.uav_meas
-    pitch = np.degrees(np.interp(t, sim.pose_t, ypr[:, 1]))
-    roll = np.degrees(np.interp(t, sim.pose_t, ypr[:, 2]))
-    z = np.interp(t, sim.pose_t, pos[:, 2])
-    n = len(samples)
-    off = np.tile(np.asarray(sim.config.camera_offset_m, dtype=float), (n, 1))
-    return np.column_stack([roll, pitch, off, z])
-
-
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split('\n')[1])
     ap.add_argument('--seconds', type=float, default=40.0)
@@ -112,9 +95,9 @@ def main():
         bag = work / name
         if not bag.exists():
             write_bag(simulate(cfg), bag, tf_static='/tf_static')
-        samples, _ = extract_samples([bag], progress=False)
-        if not args.no_platform:
-            samples.platform = platform_of(simulate(cfg), samples)
+        samples, _ = extract_samples([bag], progress=False)   # with the platform columns
+        if args.no_platform:
+            samples.platform = None
         data.append((name, samples))
         print(f'{name}: {len(samples)} samples', file=sys.stderr)
     res = run_transfer(data, models=('sugeno', 'camera', 'pinhole'))
