@@ -66,6 +66,18 @@ def test_extract_with_workers_writes_what_one_process_writes(three_bags, tmp_pat
         outputs[jobs] = (csv.read_bytes(), summary.read_bytes(), err)
     assert outputs[1] == outputs[2]
     assert json.loads(outputs[1][1])['used'] == 3 * 59
+    assert outputs[2][0].split(b'\n')[0].endswith(b'camera_z_m,uav_z_m')   # platform kept
+
+
+def test_joined_samples_keep_the_platform_columns_unknown_where_a_part_has_none():
+    from fuzzy_yaw_ros.data.csv_io import Samples
+    from fuzzy_yaw_ros.data.jobs import join_samples
+    import numpy as np
+    a = Samples(features=np.zeros((2, 4)), platform=np.arange(12.0).reshape(2, 6))
+    b = Samples(features=np.zeros((1, 4)))
+    joined = join_samples([a, b]).platform
+    assert joined[:2].tolist() == a.platform.tolist() and np.isnan(joined[2]).all()
+    assert join_samples([b, b]).platform is None
 
 
 def test_out_dir_writes_one_csv_per_recording_and_fit_reads_them(three_bags, tmp_path, capsys):

@@ -26,6 +26,7 @@ from .cameras import join_cameras
 from .csv_io import read_samples_csv, Samples
 from .recording import extract_samples
 from .summary import ExtractionSummary
+from ..core.airframe import unknown_platform
 from ..errors import DataFileError
 from ..parallel import run_tasks
 
@@ -124,7 +125,7 @@ def join_samples(parts: Sequence[Samples]) -> Samples:
                       boxes=joined('boxes'), image_size=joined('image_size'),
                       stamp=joined('stamp'), source=', '.join(p.source for p in parts),
                       cameras=cameras, camera_index=camera_index,
-                      label_mode=parts[0].label_mode)
+                      label_mode=parts[0].label_mode, platform=_joined_platform(parts))
     samples.stamp_ns = joined('stamp_ns')
     rows = [p.rows for p in parts]
     if all(r is not None for r in rows) and \
@@ -133,6 +134,14 @@ def join_samples(parts: Sequence[Samples]) -> Samples:
         samples.fieldnames = parts[0].fieldnames
     samples.provenance = _joined_provenance([p.provenance for p in parts])
     return samples
+
+
+def _joined_platform(parts):
+    """Return the parts' platform columns in order (unknown where a part has none)."""
+    if all(p.platform is None for p in parts):
+        return None
+    return np.concatenate([unknown_platform(len(p)) if p.platform is None else p.platform
+                           for p in parts])
 
 
 def _joined_provenance(provenances):
