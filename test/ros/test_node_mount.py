@@ -419,3 +419,39 @@ def test_a_frame_newer_than_the_newest_orientation_waits_for_the_next_one(
                                 abs=1e-12)
     probe.det_pub.publish(detection_array([BOXES[1]], stamp=(100, 50_000_000)))
     assert len(probe.expect(2)) == 2                 # older than the newest: at once
+
+
+def test_a_held_frame_goes_on_with_the_nearest_orientation_after_attitude_max_age(
+        ros, camera_model_file, vision_msgs_install):
+    """No newer orientation within attitude_max_age (steady time): answered with the last."""
+    import time
+    from nav_msgs.msg import Odometry
+    from ros_fixtures import detection_array, reliable_qos, YawProbe
+    from vision_msgs.msg import Detection2DArray
+    from fuzzy_yaw_ros.ros import yaw_node as yn
+    node = ros.add(yn.YawNode(context=ros.context, parameter_overrides=[
+        Parameter('model_path', value=str(camera_model_file)),
+        Parameter('detection_type', value='detection2d_array'),
+        Parameter('input_qos', value='reliable'), Parameter('attitude_source', value='odom'),
+        Parameter('attitude_max_age', value=0.3)]))
+    probe = YawProbe(ros, Detection2DArray)
+    probe.wait_matched(probe.det_pub)
+    odom = probe.peer.create_publisher(Odometry, 'odom', reliable_qos())
+    assert ros.spin_until(lambda: odom.get_subscription_count() > 0)
+    _info(probe, REPO_CAMERA)
+    assert ros.spin_until(lambda: node.pipeline.camera is not None)
+    msg = Odometry()
+    msg.header.stamp.sec = 100
+    o = msg.pose.pose.orientation
+    o.x, o.y, o.z, o.w = _quat(0.0, 4.0, -2.0)
+    odom.publish(msg)
+    assert ros.spin_until(lambda: node.pipeline.attitude.received == 1)
+    probe.det_pub.publish(detection_array([BOXES[0]], stamp=(100, 100_000_000)))
+    assert ros.spin_until(lambda: len(node._held) == 1)
+    held_at = time.monotonic()
+    (yaw,) = probe.expect(1, timeout=5.0)
+    assert time.monotonic() - held_at >= 0.25               # it waited about attitude_max_age
+    assert yaw == pytest.approx(_expected_with_attitude(camera_model_file, BOXES[0],
+                                                        node.pipeline.camera, -2.0, 4.0),
+                                abs=1e-9)
+    assert not node._held and node.pipeline.attitude.used == 1
