@@ -310,11 +310,12 @@ def test_the_attitude_at_a_stamp_is_interpolated_as_extract_labels_motion_captur
     mid = t0 + 2_500_000
     assert att.at(mid, 0.1) == euler(*slerp(q0, q1, 0.25)) + (1.25 + 0.25 * (1.35 - 1.25),)
     assert att.at(t0, 0.1) == euler(*q0) + (1.25,)              # its own sample: no slerp
+    assert att.at(t1, 0.1) == euler(*q1) + (1.35,)              # the newest's own too
     assert att.at(t1 + 50_000_000, 0.1) == euler(*q1) + (1.35,)  # the next not there yet
     assert att.at(t1 + 200_000_000, 0.1) is None and att.stale == 1
     assert att.at(mid, 0.005) == euler(*q0) + (1.25,)           # t1 too far: the nearer one
     assert not att.take(t1, *q0) and att.rejected == 1          # not after the last stamp
-    assert att.used == 4
+    assert att.used == 5
 
 
 def test_with_odom_and_the_mount_the_pipeline_gives_extracts_features(camera_model_file):
