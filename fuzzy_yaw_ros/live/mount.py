@@ -170,9 +170,10 @@ class AttitudeState:
         i = bisect_left(stamps, stamp_ns)
         n, limit = len(stamps), max_age_s * 1e9
         if i < n and stamps[i] == stamp_ns:
-            if i == n - 1:          # the newest: its angles are already known
+            newest = self.roll_pitch
+            if i == n - 1 and newest is not None:   # the newest: its angles are known
                 self.used += 1
-                return self.roll_pitch + (self.height,)
+                return newest + (self.height,)
             q, height = samples[i]
         elif 0 < i < n and stamp_ns - stamps[i - 1] <= limit and stamps[i] - stamp_ns <= limit:
             t0, t1 = stamps[i - 1], stamps[i]
