@@ -12,12 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""
-Sequential MCAP reading, record by record.
-
-Fast for well-ordered files (rosbag2 writes chunks in receive order), and the
-only way into a truncated file (it has no summary section to index from).
-"""
+"""Sequential MCAP reading, record by record: for well-ordered and truncated files alike."""
 
 from collections import deque
 from collections.abc import Callable, Collection, Iterable, Iterator
