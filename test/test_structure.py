@@ -36,10 +36,8 @@ ANNOTATED_AT_LEAST = 0.90
 # ceiling on the total comes down with them to MODULE_DOCSTRINGS_TARGET.
 MODULE_DOCSTRING_AT_MOST = 12
 MODULE_DOCSTRINGS_TARGET = 500
-MODULE_DOCSTRINGS_AT_MOST = 510
-KNOWN_LONG_DOCSTRINGS = {
-    'core/airframe.py', 'ros/mount_io.py', 'ros/replay.py', 'ros/yaw_node.py',
-}
+MODULE_DOCSTRINGS_AT_MOST = 500
+KNOWN_LONG_DOCSTRINGS: set[str] = set()
 
 
 def _modules():

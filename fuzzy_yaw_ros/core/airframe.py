@@ -15,15 +15,10 @@
 """
 The platform in the camera features: airframe attitude, camera lever arm and height.
 
-Per detection six optional numbers (the CSV's platform columns, NaN = unknown): uav_roll_deg,
-uav_pitch_deg (Z-Y-X Euler angles of the airframe's orientation, R = Rz(yaw) Ry(pitch)
-Rx(roll), body FLU), camera_x_m, camera_y_m, camera_z_m (the camera's centre in the body: the
-mount's translation) and uav_z_m (the body origin's height above the floor). level_rays turns
-camera rays into the heading-level frame (mount pitch, then roll and pitch; unknown = level,
-exactly core.camera's pitch-only levelling); lever_arm_bearing_deg gives the box centre's
-bearing from the body origin (the labels' reference): the centre ray meets the plane
-TARGET_CENTRE_HEIGHT_M above the floor and the offset is added. Without height or offset (or
-for a ray at or above the horizon) the bearing stays the camera's.
+Six optional numbers per detection (the CSV's platform columns, NaN = unknown; docs/camera.md,
+the platform). level_rays levels camera rays by the mount pitch, then roll and pitch;
+lever_arm_bearing_deg takes the bearing from the body origin (the labels' reference). Without
+height or offset, or for a ray at or above the horizon, the bearing stays the camera's.
 """
 
 import math

@@ -15,22 +15,10 @@
 """
 The ROS side of the camera mount and the attitude (live.mount).
 
-Endpoints:
-  sub /tf_static  tf2_msgs/msg/TFMessage  reliable, transient local, keep last 100 (the QoS
-                  of tf2's static listener: a mount latched before the node started arrives);
-                  read when tf2_msgs imports
-  sub imu         sensor_msgs/msg/Imu  orientation (attitude_source imu)
-  sub odom        nav_msgs/msg/Odometry  pose.pose.orientation and position.z, the height
-                  (attitude_source odom)
-The camera frame is CameraInfo's header.frame_id; its chain to the root frame gives the
-pitch (camera_mount auto). Without tf2_msgs the node says so once at startup and the
-pitch comes from the parameters (camera_mount) and the model file.
-
-MountWiring is the node's side of it: a mixin placed before yaw_node's YawWiring; it
-subscribes at configure (the mount is static, so also while a managed node is inactive)
-and warns once per cause when a camera model runs on a default or contradicted pitch
-(checked at the 1 Hz diagnostics tick, so a mount arriving just after the first frames
-is not warned about).
+MountWiring, a mixin before yaw_node's YawWiring, subscribes at configure (the mount is static,
+so also while a managed node is inactive) to /tf_static with tf2's static QoS when tf2_msgs
+imports, and to imu or odom; it warns once per cause, at the 1 Hz diagnostics tick, when a
+camera model runs on a default or contradicted pitch (docs/node.md, the camera mount).
 """
 
 import collections

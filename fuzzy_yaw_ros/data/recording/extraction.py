@@ -79,8 +79,7 @@ class Extraction:
 
     def run(self, batches: Iterable[list[Record]], bar: ProgressBar | None) -> None:
         """Consume lists of (topic, log_time_ns, rawdata) records in receive order."""
-        # Plain tuples in PoseTopic's field order: unpacking a tuple subclass takes
-        # CPython's slow path (about 30 ns more per pose message).
+        # Plain tuples in PoseTopic's field order (they unpack faster than a NamedTuple).
         self._poses = {t: tuple(PoseTopic(track, self.streams[t], None, 0, None, track.stamps,
                                           track.stamps.append, track.values.append))
                        for t, track in self.tracks.items()}
