@@ -89,30 +89,6 @@ def test_mcap_chunks_without_a_wanted_topic_are_never_read(tmp_path):
                 pass
 
 
-def test_mcap_chunks_are_inflated_ahead_in_a_thread_that_stops_with_the_reader(
-        tmp_path, monkeypatch):
-    """A thread reads and inflates the next chunks (file order) while the last is decoded."""
-    import threading
-    from fuzzy_yaw_ros.data.bag import mcap_scan
-    bag = _image_bag(tmp_path / 'img')
-    seen = []
-    real = mcap_scan.inflate_chunk
-    monkeypatch.setattr(mcap_scan, 'inflate_chunk', lambda body, start, *rest: seen.append(
-        (threading.current_thread().name, start)) or real(body, start, *rest))
-    with open_bag(bag) as b:
-        got = [m for batch in b.record_batches(['/camera/image/compressed']) for m in batch]
-    assert len(got) == 24 and len(seen) >= 3
-    assert all(name.startswith('mcap-inflate') for name, _ in seen), seen
-    assert [s for _, s in seen] == sorted(s for _, s in seen)
-    seen.clear()
-    with open_bag(bag) as b:  # stopped after the first chunk: nothing more read, thread gone
-        batches = b.record_batches(['/camera/image/compressed'])
-        next(batches)
-        batches.close()
-    assert len(seen) <= 1 + mcap_scan.READ_AHEAD
-    assert not [t for t in threading.enumerate() if t.name.startswith('mcap-inflate')]
-
-
 @pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
 def test_unwanted_messages_are_not_read(tmp_path, storage, monkeypatch):
     """The backends hand out only the wanted topics' messages, in storage order."""

@@ -14,14 +14,12 @@
 
 """Sequential MCAP reading, record by record: for well-ordered and truncated files alike."""
 
-from collections import deque
 from collections.abc import Callable, Collection, Iterable, Iterator
-from concurrent.futures import Future, ThreadPoolExecutor
 import enum
 import os
 from pathlib import Path
 import struct
-from typing import BinaryIO, NamedTuple
+from typing import BinaryIO
 
 from .inflate import check_chunk, inflate, inflate_partial, InflateError, Prefix
 from .records import ChunkIndex, Record
@@ -60,8 +58,6 @@ _REC = struct.Struct('<BQ')  # opcode, record length
 _MSG = struct.Struct('<BQHIQ')  # opcode, length, channel id, sequence, log time
 _U16 = struct.Struct('<H')
 _U32 = struct.Struct('<I')
-
-READ_AHEAD = 2  # chunks read and inflated ahead of the one handed out (scan_mcap_indexed)
 
 
 def _mcap_str(buf, off):
@@ -123,21 +119,8 @@ def chunk_records(buf: bytes, channels: dict[int, str],
     return out, None
 
 
-class Inflated(NamedTuple):
-    """A chunk's records as far as inflate_chunk inflated them, for chunk_messages to read."""
-
-    inner: bytes            # the records (all of them, or up to the last wanted message)
-    whole: bool             # the chunk's body was all there (its CRC may be checked)
-    prefix: bool            # inflated only up to the end of its last wanted message
-    size: int               # the uncompressed size the chunk declares
-    crc: int
-    data: bytes | memoryview  # the compressed records: inflated whole if the prefix misreads
-    comp: str
-
-
-def read_chunk(body: bytes | memoryview, start: int, channels: dict[int, str],
-               control: Control, max_chunk: int,
-               last: int | None = None) -> tuple[list[Record], str | None]:
+def read_chunk(body: bytes, start: int, channels: dict[int, str], control: Control,
+               max_chunk: int, last: int | None = None) -> tuple[list[Record], str | None]:
     """
     Return (messages of one chunk record's body in log-time order, damage or None).
 
@@ -149,17 +132,6 @@ def read_chunk(body: bytes | memoryview, start: int, channels: dict[int, str],
     image that closes the chunk is never inflated) and its CRC, which covers
     the whole chunk, cannot be checked.
     """
-    return chunk_messages(inflate_chunk(body, start, max_chunk, last), start, channels, control)
-
-
-def inflate_chunk(body: bytes | memoryview, start: int, max_chunk: int,
-                  last: int | None = None) -> Inflated:
-    """
-    Inflate a chunk record's body (read_chunk's first half; _Cut when it cannot be).
-
-    No Python work per record: the decompressor and the file reads let go of
-    the GIL, so a read-ahead thread runs this beside chunk_messages.
-    """
     _, _, size, crc = struct.unpack_from('<QQQI', body, 0)
     comp, off = _mcap_str(body, 28)
     (clen,) = struct.unpack_from('<Q', body, off)
@@ -168,31 +140,24 @@ def inflate_chunk(body: bytes | memoryview, start: int, max_chunk: int,
     if size > max_chunk:
         raise _Cut(f'chunk at byte {start} declares {size:,} bytes uncompressed, more than '
                    f'the {max_chunk:,} accepted (twice --max-message-mib)')
-    whole = len(data) == clen
-    if last is not None and whole and 4 * (last + 9) < 3 * size:
-        inner = _prefix(data, comp, last, size, start)
-        if inner is not None:
-            return Inflated(inner, True, True, size, crc, data, comp)
-    return Inflated(_records(data, comp, size, whole, start), whole, False, size, crc, data,
-                    comp)
-
-
-def chunk_messages(chunk: Inflated, start: int, channels: dict[int, str],
-                   control: Control) -> tuple[list[Record], str | None]:
-    """Return (the wanted messages of an inflated chunk in log-time order, damage or None)."""
-    if chunk.prefix:
-        out, damage = chunk_records(chunk.inner, channels, _no_control)
-        if not damage:
-            if len(out) > 1:
-                out.sort(key=_log_time)
+    if last is not None and len(data) == clen and 4 * (last + 9) < 3 * size:
+        out = _prefix_records(data, comp, last, size, start, channels)
+        if out is not None:
             return out, None
-        # The index does not match the chunk: read it whole.
-        chunk = chunk._replace(inner=_records(chunk.data, chunk.comp, chunk.size, True, start),
-                               prefix=False)
-    out, damage = chunk_records(chunk.inner, channels, control)
-    if chunk.whole and verify_crc(chunk.crc, chunk.size, sum(len(m[2]) for m in out)):
+    try:
+        if len(data) == clen:
+            inner = inflate(data, comp, size)
+            check_chunk(inner, size, 0)
+        elif comp == '':
+            inner = bytes(data)  # stored: data is a slice of body, bytes() returns it
+        else:
+            inner = inflate_partial(data, comp, size)
+    except InflateError as exc:
+        raise _Cut(f'chunk at byte {start}: {exc}') from None
+    out, damage = chunk_records(inner, channels, control)
+    if len(data) == clen and verify_crc(crc, size, sum(len(m[2]) for m in out)):
         try:
-            check_chunk(chunk.inner, chunk.size, chunk.crc)
+            check_chunk(inner, size, crc)
         except InflateError as exc:
             raise _Cut(f'chunk at byte {start}: {exc}') from None
     if len(out) > 1:
@@ -200,23 +165,8 @@ def chunk_messages(chunk: Inflated, start: int, channels: dict[int, str],
     return out, damage and f'chunk at byte {start}: {damage}'
 
 
-def _records(data, comp, size, whole, start):
-    """Return a chunk's records inflated: all of them, or what there is of a cut-off body."""
-    try:
-        if whole:
-            inner = inflate(data, comp, size)
-            check_chunk(inner, size, 0)
-        elif comp == '':
-            inner = bytes(data)  # stored: a slice of the body
-        else:
-            inner = inflate_partial(data, comp, size)
-    except InflateError as exc:
-        raise _Cut(f'chunk at byte {start}: {exc}') from None
-    return inner
-
-
-def _prefix(data, comp, last, size, start):
-    """Return a chunk's records inflated up to the end of its last wanted message, or None."""
+def _prefix_records(data, comp, last, size, start, channels):
+    """Return the wanted messages of a chunk inflated up to its last wanted one, or None."""
     try:
         prefix = Prefix(data, comp)
         head = prefix.take(last + 9)
@@ -229,7 +179,12 @@ def _prefix(data, comp, last, size, start):
         inner = prefix.take(end)
     except InflateError as exc:
         raise _Cut(f'chunk at byte {start}: {exc}') from None
-    return inner if len(inner) == end else None
+    out, damage = chunk_records(inner, channels, _no_control)
+    if damage or len(inner) < end:
+        return None
+    if len(out) > 1:
+        out.sort(key=_log_time)
+    return out
 
 
 def last_wanted(handle: BinaryIO, indexes: Iterable[int]) -> int | None:
@@ -384,60 +339,38 @@ def scan_mcap_indexed(path: str | os.PathLike[str], channels: dict[int, str],
     its message index}, or None when the file has no message index)] in file
     order. A chunk with no wanted channel is never read; in the others only
     the wanted messages are sliced out, and a chunk is inflated only as far as
-    its last wanted message (read_chunk). A thread reads and inflates up to
-    READ_AHEAD chunks ahead while this one slices and hands out the messages:
-    both let go of the GIL, so an image-heavy file uses a second core. Damage
-    is a BagReadError naming the chunk, after the messages before it.
+    its last wanted message (read_chunk). Damage is a BagReadError naming the chunk.
     """
     max_chunk = chunk_limit(max_message_bytes)
-    pending: deque[tuple[int, Future[Inflated]]] = deque()
-    with open(path, 'rb') as handle, \
-            ThreadPoolExecutor(1, thread_name_prefix='mcap-inflate') as ahead:
-        fd, file_size = handle.fileno(), os.fstat(handle.fileno()).st_size
-        try:
-            for start, length, indexes in chunks:
-                last = None
-                if indexes is not None:
-                    mine = [off for cid, off in indexes.items() if cid in channels]
-                    if not mine:
-                        continue
-                    last = last_wanted(handle, mine)
-                pending.append((start, ahead.submit(_read_chunk_at, fd, file_size, start,
-                                                    length, last, max_chunk)))
-                if len(pending) > READ_AHEAD:
-                    yield from _chunk_batch(path, channels, *pending.popleft())
-            while pending:
-                yield from _chunk_batch(path, channels, *pending.popleft())
-        finally:
-            for _, future in pending:  # stopped early: nothing more is read
-                future.cancel()
-
-
-def _read_chunk_at(fd, file_size, start, length, last, max_chunk):
-    """Read the chunk record the index points at (one pread) and inflate it: the thread's part."""
-    record = os.pread(fd, max(0, min(length, file_size - start)), start)
-    if len(record) < 9 or record[0] != _CHUNK or _REC.unpack_from(record)[1] != length - 9:
-        raise _Cut(f'the chunk index points at byte {start}, where no chunk of '
-                   f'{length - 9:,} bytes starts')
-    if len(record) < length:
-        raise _Cut(f'chunk at byte {start} runs past the end of the file')
-    return inflate_chunk(memoryview(record)[9:], start, max_chunk, last)
-
-
-def _chunk_batch(path, channels, start, future):
-    """Yield the wanted messages of a chunk the thread inflated; BagReadError when damaged."""
-    try:
-        out, damage = chunk_messages(future.result(), start, channels, _no_control)
-        if damage:  # what was read before the damage first, as the scanner does
-            yield out
-            raise _Cut(damage)
-    except _Cut as exc:
-        raise BagReadError(f'{path}: damaged recording (corrupt or truncated): {exc}') from None
-    except (struct.error, UnicodeDecodeError) as exc:  # a damaged chunk header
-        raise BagReadError(f'{path}: damaged recording (corrupt or truncated): chunk '
-                           f'at byte {start}: {one_line(exc)}') from None
-    if out:
-        yield out
+    with open(path, 'rb') as handle:
+        for start, length, indexes in chunks:
+            last = None
+            if indexes is not None:
+                mine = [off for cid, off in indexes.items() if cid in channels]
+                if not mine:
+                    continue
+                last = last_wanted(handle, mine)
+            try:
+                handle.seek(start)
+                hdr = handle.read(9)
+                if len(hdr) < 9 or hdr[0] != _CHUNK or _REC.unpack(hdr)[1] != length - 9:
+                    raise _Cut(f'the chunk index points at byte {start}, where no chunk of '
+                               f'{length - 9:,} bytes starts')
+                body = handle.read(length - 9)
+                if len(body) < length - 9:
+                    raise _Cut(f'chunk at byte {start} runs past the end of the file')
+                out, damage = read_chunk(body, start, channels, _no_control, max_chunk, last)
+                if damage:  # what was read before the damage first, as the scanner does
+                    yield out
+                    raise _Cut(damage)
+            except _Cut as exc:
+                raise BagReadError(f'{path}: damaged recording (corrupt or truncated): '
+                                   f'{exc}') from None
+            except (struct.error, UnicodeDecodeError) as exc:  # a damaged chunk header
+                raise BagReadError(f'{path}: damaged recording (corrupt or truncated): chunk '
+                                   f'at byte {start}: {one_line(exc)}') from None
+            if out:
+                yield out
 
 
 def _no_control(op, buf, body):
