@@ -80,8 +80,9 @@ class _Peer:
         if platform:    # the mount (transient local, as tf2's static broadcaster) and odom
             from nav_msgs.msg import Odometry
             from .mount_io import TF_STATIC_QOS
-            self.tf_pub = self.node.create_publisher(message_class(TF_MESSAGE), TF_STATIC_TOPIC,
-                                                     TF_STATIC_QOS)
+            if message_class(TF_MESSAGE) is not None:   # else run_replay plans no /tf_static
+                self.tf_pub = self.node.create_publisher(message_class(TF_MESSAGE),
+                                                         TF_STATIC_TOPIC, TF_STATIC_QOS)
             self.odom_pub = self.node.create_publisher(Odometry, f'{ns}/{ODOM_TOPIC}', qos)
             self.odom = Odometry()
         out_cls, self._value = stamped_output()

@@ -14,6 +14,7 @@
 
 """`fuzzy-yaw replay` on a small simulated recording: live node vs offline model."""
 
+import os
 import re
 import shutil
 import subprocess
@@ -460,3 +461,27 @@ def test_replay_of_a_camera_model_sends_the_mount_and_the_motion_capture_attitud
     pitch_only = sign * m.predict(camera_features(samples.boxes[idx], cam), own_camera=True)
     assert np.abs(live - with_platform).max() < 1e-9
     assert np.abs(live - pitch_only).max() > 0.05
+
+
+def test_replay_of_a_camera_model_without_tf2_msgs_still_sends_the_attitude(
+        tmp_path, vision_msgs_install):
+    """Without tf2_msgs the mount is not sent (a note says so); the odom attitude still is."""
+    bag, model = tmp_path / 'sim', tmp_path / 'camera.json'
+    assert cli.main(['simulate', '--out', str(bag), '--seconds', '4', '--seed', '3',
+                     '--attitude-wander-deg', '4']) == 0
+    assert cli.main(['fit', str(bag), '--model', 'sugeno', '--features', 'camera',
+                     '--out', str(model)]) == 0
+    env = child_env(vision_msgs=vision_msgs_install)
+    for var in ('PYTHONPATH', 'AMENT_PREFIX_PATH', 'LD_LIBRARY_PATH'):  # the stand-in, if on
+        env[var] = os.pathsep.join(p for p in env.get(var, '').split(os.pathsep)
+                                   if 'tf2_msgs' not in p)
+    probe = subprocess.run([sys.executable, '-c', 'import tf2_msgs'], env=env,
+                           capture_output=True)
+    if probe.returncode == 0:
+        pytest.skip('tf2_msgs is importable in this environment (a real ROS install)')
+    proc = subprocess.run([sys.executable, '-m', 'fuzzy_yaw_ros.cli', 'replay', str(bag),
+                           '--model', str(model)], env=env,
+                          capture_output=True, text=True, timeout=180)
+    assert proc.returncode == 0, proc.stderr
+    assert 'tf2_msgs is not importable here' in proc.stdout, proc.stdout
+    assert re.search(r"\d+ Odometry \(the UAV's motion capture\)", proc.stdout), proc.stdout
