@@ -25,13 +25,18 @@ BARREL = CameraModel(640, 480, 300.0, 300.0, 330.0, 236.0, (-0.25, 0.06, 0.001, 
                      'plumb_bob', 30.0)
 
 
+def _random_boxes(rng, n):
+    """N random boxes 6-40 px wide, 0.7 as tall as wide, inside the 640x480 image."""
+    x, y = rng.uniform(0, 600, n), rng.uniform(60, 420, n)
+    w = rng.uniform(6, 40, n)
+    return np.column_stack([x, y, x + w, y + 0.7 * w])
+
+
 @pytest.mark.parametrize('camera', [PINHOLE, BARREL], ids=['pinhole', 'barrel'])
 def test_one_box_with_attitude_equals_the_batch_features_with_a_platform_row(camera):
     rng = np.random.default_rng(4)
     n = 400
-    x, y = rng.uniform(0, 600, n), rng.uniform(60, 420, n)
-    w = rng.uniform(6, 40, n)
-    boxes = np.column_stack([x, y, x + w, y + 0.7 * w])
+    boxes = _random_boxes(rng, n)
     att = np.column_stack([rng.uniform(-8, 8, n), rng.uniform(-8, 8, n)])
     platform = np.column_stack([att, np.full((n, 4), np.nan)])
     batch, reasons = camera_features_checked(boxes, camera, platform)
@@ -53,9 +58,7 @@ def test_one_box_with_the_lever_arm_and_height_equals_the_batch_features(camera)
     """The full platform row (attitude, camera offset, height): the node's path is training's."""
     rng = np.random.default_rng(7)
     n = 400
-    x, y = rng.uniform(0, 600, n), rng.uniform(60, 420, n)
-    w = rng.uniform(6, 40, n)
-    boxes = np.column_stack([x, y, x + w, y + 0.7 * w])
+    boxes = _random_boxes(rng, n)
     platform = np.column_stack([rng.uniform(-8, 8, (n, 2)), rng.uniform(-0.3, 0.3, (n, 3)),
                                 rng.uniform(1.0, 2.6, n)])
     batch, reasons = camera_features_checked(boxes, camera, platform)

@@ -378,20 +378,17 @@ def test_the_node_takes_the_attitude_from_imu_or_odom(ros, camera_model_file, so
         ', height 0.000 m' if source == 'odom' else '')
 
 
-def test_a_frame_newer_than_the_newest_orientation_waits_for_the_next_one(
-        ros, camera_model_file, vision_msgs_install):
-    """As tf2's message filter: the frame is answered once odom passes its stamp, interpolated."""
+def _odom_attitude_node(ros, model_file, max_age):
+    """Start a camera-model node on odom attitude; return it, its probe and send(sec, ns, q)."""
     from nav_msgs.msg import Odometry
-    from ros_fixtures import detection_array, reliable_qos, YawProbe
+    from ros_fixtures import reliable_qos, YawProbe
     from vision_msgs.msg import Detection2DArray
-    from fuzzy_yaw_ros.core.airframe import roll_pitch_deg as euler
-    from fuzzy_yaw_ros.data.sync import slerp
     from fuzzy_yaw_ros.ros import yaw_node as yn
     node = ros.add(yn.YawNode(context=ros.context, parameter_overrides=[
-        Parameter('model_path', value=str(camera_model_file)),
+        Parameter('model_path', value=str(model_file)),
         Parameter('detection_type', value='detection2d_array'),
         Parameter('input_qos', value='reliable'), Parameter('attitude_source', value='odom'),
-        Parameter('attitude_max_age', value=5.0)]))
+        Parameter('attitude_max_age', value=max_age)]))
     probe = YawProbe(ros, Detection2DArray)
     probe.wait_matched(probe.det_pub)
     odom = probe.peer.create_publisher(Odometry, 'odom', reliable_qos())
@@ -405,6 +402,16 @@ def test_a_frame_newer_than_the_newest_orientation_waits_for_the_next_one(
         o = msg.pose.pose.orientation
         o.x, o.y, o.z, o.w = q
         odom.publish(msg)
+    return node, probe, send
+
+
+def test_a_frame_newer_than_the_newest_orientation_waits_for_the_next_one(
+        ros, camera_model_file, vision_msgs_install):
+    """As tf2's message filter: the frame is answered once odom passes its stamp, interpolated."""
+    from ros_fixtures import detection_array
+    from fuzzy_yaw_ros.core.airframe import roll_pitch_deg as euler
+    from fuzzy_yaw_ros.data.sync import slerp
+    node, probe, send = _odom_attitude_node(ros, camera_model_file, max_age=5.0)
     q0, q1 = _quat(0.0, 2.0, -1.0), _quat(0.0, 8.0, 3.0)
     send(100, 0, q0)
     assert ros.spin_until(lambda: node.pipeline.attitude.received == 1)
@@ -426,26 +433,9 @@ def test_a_held_frame_goes_on_with_the_nearest_orientation_after_attitude_max_ag
         ros, camera_model_file, vision_msgs_install):
     """No newer orientation within attitude_max_age (steady time): answered with the last."""
     import time
-    from nav_msgs.msg import Odometry
-    from ros_fixtures import detection_array, reliable_qos, YawProbe
-    from vision_msgs.msg import Detection2DArray
-    from fuzzy_yaw_ros.ros import yaw_node as yn
-    node = ros.add(yn.YawNode(context=ros.context, parameter_overrides=[
-        Parameter('model_path', value=str(camera_model_file)),
-        Parameter('detection_type', value='detection2d_array'),
-        Parameter('input_qos', value='reliable'), Parameter('attitude_source', value='odom'),
-        Parameter('attitude_max_age', value=0.3)]))
-    probe = YawProbe(ros, Detection2DArray)
-    probe.wait_matched(probe.det_pub)
-    odom = probe.peer.create_publisher(Odometry, 'odom', reliable_qos())
-    assert ros.spin_until(lambda: odom.get_subscription_count() > 0)
-    _info(probe, REPO_CAMERA)
-    assert ros.spin_until(lambda: node.pipeline.camera is not None)
-    msg = Odometry()
-    msg.header.stamp.sec = 100
-    o = msg.pose.pose.orientation
-    o.x, o.y, o.z, o.w = _quat(0.0, 4.0, -2.0)
-    odom.publish(msg)
+    from ros_fixtures import detection_array
+    node, probe, send = _odom_attitude_node(ros, camera_model_file, max_age=0.3)
+    send(100, 0, _quat(0.0, 4.0, -2.0))
     assert ros.spin_until(lambda: node.pipeline.attitude.received == 1)
     probe.det_pub.publish(detection_array([BOXES[0]], stamp=(100, 100_000_000)))
     assert ros.spin_until(lambda: len(node._held) == 1)
