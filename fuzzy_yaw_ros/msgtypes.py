@@ -25,6 +25,7 @@ ROI = 'sensor_msgs/msg/RegionOfInterest'
 DETECTION_ARRAY = 'vision_msgs/msg/Detection2DArray'
 YOLO_ARRAY = 'yolo_msgs/msg/DetectionArray'  # yolo_ros; decoded from the bag's definition
 TF_MESSAGE = 'tf2_msgs/msg/TFMessage'  # /tf_static: the camera mount (data/mount.py)
+IMU = 'sensor_msgs/msg/Imu'  # the UAV's gyro (prediction) and attitude; fly --record writes one
 # yaw_node's yaw_correction_stamped: the yaw as a rotation about z of the header's frame
 # (stamped_frame_id, z up), with the detection's capture stamp (docs/conventions.md).
 YAW_STAMPED = 'geometry_msgs/msg/QuaternionStamped'

@@ -35,7 +35,7 @@ DEPEND_KINDS = ('depend', 'build_depend', 'buildtool_depend', 'build_export_depe
                 'exec_depend', 'test_depend', 'doc_depend')
 ROS_PACKAGES = {'rclpy', 'rcl_interfaces', 'lifecycle_msgs', 'std_msgs', 'sensor_msgs',
                 'geometry_msgs', 'nav_msgs', 'diagnostic_msgs', 'std_srvs', 'vision_msgs',
-                'builtin_interfaces', 'ament_index_python'}
+                'builtin_interfaces', 'ament_index_python', 'rosgraph_msgs'}
 
 
 def depends(kind):

@@ -168,7 +168,8 @@ def _add_node_and_output_arguments(p, n):
                    'DDS, in real time, and compare with the in-process flight')
     o.add_argument('--record', metavar='BAG',
                    help='write one flight as a rosbag2 recording (poses, detections, '
-                   'CameraInfo) that extract/evaluate/benchmark read')
+                   'CameraInfo, the gyro on /imu) that extract/evaluate/benchmark and '
+                   'replay --prediction read')
     o.add_argument('--record-controller', metavar='NAME',
                    help="which controller's flight --record writes (default: the first; seed "
                    'SEED)')

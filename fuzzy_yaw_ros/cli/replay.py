@@ -39,8 +39,10 @@ def register(subparsers: Any) -> None:
                    help='run the node in this process on its own executor thread instead '
                    'of as a child process')
     p.add_argument('--prediction', action='store_true',
-                   help='run the node with prediction on; its outputs then carry the publish '
-                   'time and are matched to frames through yaw_correction_capture_stamp')
+                   help="run the node with prediction on: the recording's sensor_msgs/Imu "
+                   'goes to its imu input and its clock follows the log times (/clock, '
+                   'use_sim_time); its outputs carry the publish time and are matched to '
+                   'frames through yaw_correction_capture_stamp')
     p.add_argument('--yaws', metavar='OUT.csv',
                    help='write every received yaw with its detection stamp and the offline value')
     p.set_defaults(func=_run, **argtypes.paths(inputs=('bags', 'model', 'config'),

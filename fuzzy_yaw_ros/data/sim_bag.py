@@ -31,7 +31,7 @@ from .csv_io import write_rows_csv
 from .sim_scene import quat_zyx
 from ..atomic import replace_directory
 from ..errors import SettingsError
-from ..msgtypes import (CAMERA_INFO, DETECTION_ARRAY, POSE_STAMPED, ROI, TF_MESSAGE,
+from ..msgtypes import (CAMERA_INFO, DETECTION_ARRAY, IMU, POSE_STAMPED, ROI, TF_MESSAGE,
                         TRANSFORM_STAMPED)
 
 if TYPE_CHECKING:
@@ -134,6 +134,21 @@ class _Messages:
             self.transform(ns, CAMERA_LINK_FRAME, CAMERA_FRAME, (0.0, 0.0, 0.0),
                            OPTICAL_QUATERNION)])
 
+    def imu(self, ns, ypr, rate_z):
+        """Return a sensor_msgs/Imu: the body's attitude and its yaw rate (x, y rates 0)."""
+        t = self.t
+        q = quat_zyx(*ypr)
+        vec = t['geometry_msgs/msg/Vector3']
+        no_estimate = np.zeros(9)
+        no_estimate[0] = -1.0     # REP-145: no linear acceleration
+        return t['sensor_msgs/msg/Imu'](
+            header=self.header(ns, BODY_FRAME),
+            orientation=t['geometry_msgs/msg/Quaternion'](x=q[0], y=q[1], z=q[2], w=q[3]),
+            orientation_covariance=np.zeros(9), angular_velocity=vec(x=0.0, y=0.0, z=rate_z),
+            angular_velocity_covariance=np.zeros(9),
+            linear_acceleration=vec(x=0.0, y=0.0, z=0.0),
+            linear_acceleration_covariance=no_estimate)
+
     def camera_info(self, ns):
         cfg = self.cfg
         k = cfg.camera_matrix
@@ -147,7 +162,8 @@ class _Messages:
                                                            width=0, do_rectify=False))
 
 
-TOPIC_KEYS = ('uav_pose', 'ugv_pose', 'camera_info', 'detections', 'roi')
+TOPIC_KEYS = ('uav_pose', 'ugv_pose', 'camera_info', 'detections', 'roi', 'imu')
+IMU_TOPIC = '/imu'    # the Imu topic of a Simulation with gyro_z (unless topics names one)
 
 
 def _epoch_ns_array(seconds, epoch):
@@ -183,6 +199,8 @@ def _events(sim):
     if cfg.camera_info_every:
         keep = frames[frames % cfg.camera_info_every == 0]
         add(_epoch_ns_array(sim.info_recv, e0)[keep], 'camera_info', keep)
+    if sim.gyro_z is not None:   # the gyro, received as sampled
+        add(_epoch_ns_array(sim.pose_t, e0), 'imu', np.arange(n_pose))
     recv, kind, index = (np.concatenate(a) for a in (recv, kind, index))
     order = np.lexsort((index, kind, recv))
     return recv[order], kind[order], index[order]
@@ -195,12 +213,18 @@ def _message(sim, build, key, i):
         pos, ypr = sim.uav_meas if key == 'uav_pose' else sim.ugv_meas
         child = 'vicon/uav/uav' if key == 'uav_pose' else 'vicon/ugv/ugv'
         return build.pose(_ns(sim.pose_t[i], e0), pos[i], ypr[i], child)
+    if key == 'imu':
+        return build.imu(_ns(sim.pose_t[i], e0), sim.uav_truth[1][i], float(sim.gyro_z[i]))
     stamp = _ns(sim.frame_stamp[i], e0)
     if key == 'detections':
         return build.detections(stamp, sim.detections[i])
     if key == 'roi':
         return build.roi(sim.ugv_box[i])
     return build.camera_info(stamp)
+
+
+def _topic(cfg, key):
+    return cfg.topics.get(key, IMU_TOPIC) if key == 'imu' else cfg.topics[key]
 
 
 def _compression(storage, compression):
@@ -244,7 +268,7 @@ def write_bag(sim: Any, out: str | os.PathLike, storage: str = 'mcap',
     build = _Messages(store, cfg)
     pose_type = TRANSFORM_STAMPED if cfg.pose_type == 'transform' else POSE_STAMPED
     types = {'detections': DETECTION_ARRAY, 'roi': ROI, 'camera_info': CAMERA_INFO,
-             'uav_pose': pose_type, 'ugv_pose': pose_type}
+             'uav_pose': pose_type, 'ugv_pose': pose_type, 'imu': IMU}
     recv, kind, index = _events(sim)
 
     parent = out.absolute().parent
@@ -263,7 +287,7 @@ def write_bag(sim: Any, out: str | os.PathLike, storage: str = 'mcap',
             present = set(kind.tolist())
             for code, key in enumerate(TOPIC_KEYS):
                 if code in present:
-                    connections[key] = writer.add_connection(cfg.topics[key], types[key],
+                    connections[key] = writer.add_connection(_topic(cfg, key), types[key],
                                                              typestore=store)
             if tf_static:
                 con = writer.add_connection(tf_static, TF_MESSAGE,
@@ -277,7 +301,8 @@ def write_bag(sim: Any, out: str | os.PathLike, storage: str = 'mcap',
                 key = TOPIC_KEYS[code]
                 writer.write(connections[key], recv_ns,
                              store.serialize_cdr(_message(sim, build, key, i), types[key]))
-                counts[cfg.topics[key]] = counts.get(cfg.topics[key], 0) + 1
+                topic = _topic(cfg, key)
+                counts[topic] = counts.get(topic, 0) + 1
                 if bar is not None:
                     bar.update(1)
             if bar is not None:

@@ -22,6 +22,7 @@ from here. Frames, physics, topics and determinism: docs/simulator.md.
 
 from dataclasses import dataclass, field
 import math
+from typing import Optional
 
 import numpy as np
 
@@ -175,6 +176,8 @@ class Simulation:
     ugv_box: np.ndarray           # (F, 4) published UGV box, NaN when not detected
     truth_bearing_deg: np.ndarray  # (F,) from the true poses at capture time
     visible_fraction: np.ndarray  # (F,)
+    # (P,) the UAV's yaw rate (rad/s, FLU: + = left) at pose_t: an Imu topic (fly --record)
+    gyro_z: Optional[np.ndarray] = None
 
 
 def simulate(cfg: SimConfig) -> 'Simulation':

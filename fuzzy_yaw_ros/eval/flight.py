@@ -24,7 +24,7 @@ No rclpy: ros/flight_live.py flies the same loop with the real yaw_node.
 from dataclasses import asdict, dataclass
 import heapq
 import math
-from typing import Optional
+from typing import Any, Optional
 
 import numpy as np
 
@@ -173,13 +173,8 @@ class _Loop:
         if not len(published):
             return out
         out[:, :3] = np.asarray(published, dtype=float)
-        t, pose_t = out[:, 0], self.scn.pose_t
-        x, y = (np.interp(t, pose_t, self.uav_pos[:, j]) for j in (0, 1))
-        yaw = np.interp(t, pose_t, self.uav_ypr[:, 0])
-        gx, gy = (np.interp(t, pose_t, self.scn.ugv[:, j]) for j in (0, 1))
-        offset = self.scn.sim.camera_yaw_offset_deg
-        out[:, 3] = [relative_bearing_deg(a, b, c, offset) for a, b, c in zip(gx - x, gy - y, yaw)]
-        out[:, 4] = np.degrees(np.interp(t, pose_t, self.rates))
+        out[:, 3], out[:, 4] = truth_at(self.scn, self.uav_pos, self.uav_ypr, self.rates,
+                                        out[:, 0])
         return out
 
     def apply_commands(self, t):
@@ -288,6 +283,18 @@ class _Loop:
         """Hand the node frame i's detections."""
         stamp_ns = self.stamp0 + int(round((self.scn.frame_t[i] + self.clock_offset) * 1e9))
         self.node.detections(t, i, self.detections[i], stamp_ns)
+
+
+def truth_at(scn: Any, uav_pos: np.ndarray, uav_ypr: np.ndarray, rates: np.ndarray,
+             t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Return (true bearing deg, UAV yaw rate deg/s) at times t from a flight's 100 Hz truth."""
+    pose_t = scn.pose_t
+    x, y = (np.interp(t, pose_t, uav_pos[:, j]) for j in (0, 1))
+    yaw = np.interp(t, pose_t, uav_ypr[:, 0])
+    gx, gy = (np.interp(t, pose_t, scn.ugv[:, j]) for j in (0, 1))
+    offset = scn.sim.camera_yaw_offset_deg
+    bearing = [relative_bearing_deg(a, b, c, offset) for a, b, c in zip(gx - x, gy - y, yaw)]
+    return np.asarray(bearing, dtype=float), np.degrees(np.interp(t, pose_t, rates))
 
 
 def _standoff_velocity(fc, pos, ugv, velocity, dt):
@@ -407,14 +414,16 @@ def config_record(sim, flight, settings):
     return {'scene': scene_record(sim), 'flight': asdict(flight), 'node': dict(settings)}
 
 
-def write_flight_bag(scn, flight, out):
+def write_flight_bag(scn, flight, out, gyro=True):
     """
     Write one flight as a rosbag2 recording (the simulator's writer); {topic: count}.
 
     The poses are the flight's true ones plus the scenario's motion-capture
     noise, the detections and CameraInfo those the node got, so `extract`
     labels each frame with (up to that noise) the bearing the flight knows, and
-    the camera mount goes on /tf_static, so `extract` finds the pitch.
+    the camera mount goes on /tf_static, so `extract` finds the pitch. With
+    `gyro`, /imu carries the UAV's yaw rate at every pose sample (what the node's
+    `imu` input got in flight) and its true attitude.
     """
     sim = scn.sim
     n = len(scn.pose_t)
@@ -426,5 +435,6 @@ def write_flight_bag(scn, flight, out):
         (flight.uav_pos + uav_dp, flight.uav_ypr + uav_da), (ugv_pos + ugv_dp, ugv_ypr + ugv_da),
         scn.pose_recv[0], scn.pose_recv[1], scn.frame_t,
         scn.frame_t + sim.camera_clock_offset_ms / 1e3, scn.frame_recv, scn.info_recv,
-        flight.detections, flight.ugv_box, flight.bearing_deg, flight.visible_fraction)
+        flight.detections, flight.ugv_box, flight.bearing_deg, flight.visible_fraction,
+        gyro_z=np.asarray(flight.yaw_rate, dtype=float) if gyro else None)
     return write_bag(record, out, tf_static='/tf_static')  # the mount, as simulate --tf-static

@@ -113,13 +113,15 @@ class PredictionWiring:
             self._prediction = PredictionIO(self, self.pipeline, self._guard)
 
     def _activate(self):
-        super()._activate()
+        # The gyro subscriptions come before the detections': an executor takes the ready
+        # ones in that order, so a gyro sample that arrived with a frame is used for it.
         if self._prediction is not None:
             qos = qos_profile_sensor_data
             if self.pipeline.settings['input_qos'] == 'reliable':
                 qos = QoSProfile(depth=RELIABLE_INPUT_DEPTH,
                                  reliability=ReliabilityPolicy.RELIABLE)
             self._prediction.activate(qos)
+        super()._activate()
 
     def _deactivate(self):
         if self._prediction is not None:

@@ -31,9 +31,10 @@ import numpy as np
 
 from .replay_io import (ArrivalMatcher, CaptureStampJoin, node_exited, NS, OutputMatcher,
                         spin_until, stamp_ns, stamped_output, start_node, stop_node)
-from .replay_plan import (CAMERA_INFO_IN, DETECTIONS_IN, node_settings, ODOM_IN,
-                          offline_predictions, plan_messages, platform_topics, recorded_labels,
-                          recorded_topics, ROI_IN, roi_notice, TF_STATIC_IN)
+from .replay_plan import (CAMERA_INFO_IN, DETECTIONS_IN, IMU_IN, node_settings, ODOM_IN,
+                          offline_predictions, plan_messages, platform_topics,
+                          recorded_imu_topic, recorded_labels, recorded_topics, ROI_IN,
+                          roi_notice, TF_STATIC_IN)
 from ..atomic import atomic_open
 from ..core import compute_metrics, load_model
 from ..core.metrics import format_metrics
@@ -50,6 +51,8 @@ STALL_S = 0.05        # a run of frames without targets: assume consumed after t
 LOST_S = 2.0          # no answer for this long: stop waiting for the oldest frame in flight
 MATCH_TIMEOUT_S = 30.0
 DRAIN_TIMEOUT_S = 10.0
+CLOCK_START_TICKS = 25   # /clock samples (20 ms apart) before the first message
+CLOCK_LEAD_S = 0.002     # on the recording's clock: a detection waits this long after the rest
 
 
 class _Peer:
@@ -92,8 +95,29 @@ class _Peer:
         self.node_fqn = f'{ns}/yaw_node'
         # With prediction the outputs carry the publish time: joined to frames by capture stamp.
         self.join = CaptureStampJoin(self.matcher) if prediction else None
+        self.imu_pub = self.clock_pub = None
         if self.join is not None:
             self.join.subscribe(self.node, ns, qos, self._answered)
+            # The recording's gyro, and the node's clock (use_sim_time) on its log times.
+            from rosgraph_msgs.msg import Clock
+            from sensor_msgs.msg import Imu
+            self.imu_pub = self.node.create_publisher(Imu, f'{ns}/imu', qos)
+            self.clock_pub = self.node.create_publisher(Clock, f'{ns}/clock', qos)
+            self._clock = Clock()
+
+    def matched(self) -> bool:
+        """Return whether the node has matched every endpoint replay uses."""
+        return (self.det_pub.get_subscription_count() > 0
+                and self.info_pub.get_subscription_count() > 0
+                and self.yaw_sub.get_publisher_count() > 0
+                and (self.join is None or (self.join.matched()
+                                           and self.imu_pub.get_subscription_count() > 0
+                                           and self.clock_pub.get_subscription_count() > 0)))
+
+    def tick(self, log_ns):
+        """Set the node's clock (use_sim_time) to a log time."""
+        self._clock.clock.sec, self._clock.clock.nanosec = divmod(log_ns, NS)
+        self.clock_pub.publish(self._clock)
 
     def send_odom(self, pose):
         """Publish a motion-capture pose (stamp_ns, x, y, z, qx, qy, qz, qw) as Odometry."""
@@ -131,8 +155,11 @@ class _Peer:
         """
         if node_input == ODOM_IN and i - self.answered_upto <= INPUT_WINDOW:
             return     # ungated, and room: no spin per pose (a few per frame)
-        window = 1 if self.send_roi else OUTPUT_WINDOW
-        gated = k is not None or (self.send_roi and node_input == ROI_IN)
+        window = 1 if self.send_roi or self.clock_pub is not None else OUTPUT_WINDOW
+        # On the recording's clock nothing goes out while a frame is in flight, so the node
+        # answers each frame at its own log time.
+        gated = (k is not None or (self.send_roi and node_input == ROI_IN)
+                 or self.clock_pub is not None)
         stamp = self.frames[k].stamp_ns if k is not None else None
         last_progress = time.monotonic()
         while True:
@@ -156,6 +183,11 @@ def _send_all(executor, peer, messages, frames, rate, roi_cls):
     start_log = messages[0].log_ns
     size_waited = False
     t_first = None
+    clock_at = _clock_times(messages) if peer.clock_pub is not None else None
+    if clock_at is not None:   # the node's /clock reader may match after its writer: start it
+        for _ in range(CLOCK_START_TICKS):
+            peer.tick(clock_at[0])
+            spin_until(executor, lambda: False, 0.02)
     for i, (log_ns, node_input, payload) in enumerate(messages):
         if rate > 0:
             due = start_wall + (log_ns - start_log) / NS / rate
@@ -163,12 +195,20 @@ def _send_all(executor, peer, messages, frames, rate, roi_cls):
                        max(0.0, due - time.monotonic()))
         k = frame_of_message.get(i)
         peer.wait_for_room(executor, i, k, node_input)
+        # The clock stands still while a frame is in flight (only poses go out then: the
+        # node may hold the frame for the pose after its stamp), so it answers at its log time.
+        if peer.clock_pub is not None and not peer.in_flight:
+            peer.tick(clock_at[i])
+            if node_input == DETECTIONS_IN:   # the clock and gyro samples before it go first
+                spin_until(executor, lambda: False, CLOCK_LEAD_S)
         if node_input == CAMERA_INFO_IN:
             peer.info_pub.publish(payload)
         elif node_input == ODOM_IN:
             peer.send_odom(payload)
         elif node_input == TF_STATIC_IN:
             peer.tf_pub.publish(payload)
+        elif node_input == IMU_IN:
+            peer.imu_pub.publish(payload)
         elif node_input == DETECTIONS_IN:
             t_first = t_first or time.monotonic()
             peer.det_pub.publish(payload)
@@ -200,6 +240,22 @@ def _send_all(executor, peer, messages, frames, rate, roi_cls):
     return len(messages), t_first or time.monotonic()
 
 
+def _clock_times(messages):
+    """
+    Return the node's clock while each message goes out: the next detection's log time.
+
+    Only a detection reads the clock, so it is set as soon as the frame before is
+    answered, well before the detection follows (the gyro and CameraInfo messages in
+    between carry their own stamps): /clock has arrived when the detection does.
+    """
+    out, upcoming = [0] * len(messages), messages[-1].log_ns
+    for i in range(len(messages) - 1, -1, -1):
+        if messages[i].node_input in (DETECTIONS_IN, ROI_IN):
+            upcoming = messages[i].log_ns
+        out[i] = upcoming
+    return out
+
+
 def run_replay(args):
     """Run the `fuzzy-yaw replay` command (see the module docstring)."""
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')  # a local tool
@@ -219,20 +275,24 @@ def run_replay(args):
         print(roi_notice(det_type, args.roi), flush=True)
     settings = {'class_id': config.class_id, 'min_score': config.min_score}
     losses = []
+    prediction = bool(getattr(args, 'prediction', False))
+    imu_topic = recorded_imu_topic(args.bags, config, max_bytes) if prediction else None
     tf_topic, pose = platform_topics(args.bags, config, model, send_roi, max_bytes)
     if tf_topic and message_class(TF_MESSAGE) is None:
         print(f'note: tf2_msgs is not importable here: {tf_topic} is not sent to the node')
         tf_topic = None
     messages, frames = plan_messages(args.bags, det_topic, det_type, cam_topic,
                                      config.image_size, send_roi, settings, model,
-                                     config.salvage, max_bytes, losses, (tf_topic, pose))
+                                     config.salvage, max_bytes, losses, (tf_topic, pose),
+                                     imu_topic)
     for loss in losses:   # what --salvage left out: the replay is of the rest
         print(f'note: --salvage: {loss}')
     n_det = sum(1 for m in messages if m.node_input in (DETECTIONS_IN, ROI_IN))
     if not n_det:
         raise ReplayError('the recording has no detection frames to send')
     node_params = node_settings(settings, config.image_size, send_roi, det_type, bool(pose))
-    prediction = node_params['prediction'] = bool(getattr(args, 'prediction', False))
+    # With prediction the node's clock follows the recording: /clock, use_sim_time.
+    node_params.update(prediction=prediction, **({'use_sim_time': True} if prediction else {}))
 
     ns = f'/fuzzy_yaw_replay_{os.getpid()}'
     ctx = rclpy.Context()
@@ -244,11 +304,8 @@ def run_replay(args):
         executor = SingleThreadedExecutor(context=ctx)
         executor.add_node(peer.node)
         handle = start_node(ns, model_path, node_params, ctx, args.in_process)
-        matched = spin_until(executor, lambda: node_exited(handle) or (
-                           peer.det_pub.get_subscription_count() > 0 and
-                           peer.info_pub.get_subscription_count() > 0 and
-                           peer.yaw_sub.get_publisher_count() > 0 and
-                           (peer.join is None or peer.join.matched())), MATCH_TIMEOUT_S)
+        matched = spin_until(executor, lambda: node_exited(handle) or peer.matched(),
+                             MATCH_TIMEOUT_S)
         if not matched or node_exited(handle):
             err = stop_node(handle).strip().splitlines()
             handle = None
@@ -264,6 +321,20 @@ def run_replay(args):
         ctx.try_shutdown()
     _report(args, config, model, model_path, messages, frames, peer, sent, elapsed, det_type,
             send_roi, n_det, ns)
+    if prediction:
+        _prediction_notes(imu_topic, messages, frames, peer.join.publish_ns, peer.diag)
+
+
+def _prediction_notes(imu_topic, messages, frames, publish_ns, diag):
+    """Say where the gyro came from and on which clock the node answered."""
+    on_time = sum(1 for k, t in publish_ns.items()
+                  if t == messages[frames[k].message_index].log_ns)
+    source = (diag or {}).get('gyro_source', 'unknown (no diagnostics received)')
+    print((f"prediction: gyro from the recording's {imu_topic} on the node's imu"
+           if imu_topic else 'prediction: the recording has no sensor_msgs/Imu')
+          + f'; the node reports gyro_source {source}')
+    print("prediction: node clock = the recording's log times (/clock, use_sim_time); "
+          f"{on_time} of {len(publish_ns)} answers stamped at their detection's log time")
 
 
 def _report(args, config, model, model_path, messages, frames, peer, sent, elapsed,
@@ -272,7 +343,8 @@ def _report(args, config, model, model_path, messages, frames, peer, sent, elaps
     sent_as = ('RegionOfInterest (target box)' if send_roi else
                f'{package_and_name(det_type)[1]} (raw, as recorded)')
     extra = ''.join(f', {count[kind]} {what}' for kind, what in (
-        (ODOM_IN, "Odometry (the UAV's motion capture)"), (TF_STATIC_IN, 'TFMessage'))
+        (ODOM_IN, "Odometry (the UAV's motion capture)"), (TF_STATIC_IN, 'TFMessage'),
+        (IMU_IN, 'Imu'))
         if count[kind])
     print(f'replay of {", ".join(map(str, args.bags))} through yaw_node '
           f'({"in-process" if args.in_process else "child process"}, namespace {ns}), '
@@ -312,13 +384,14 @@ def _report(args, config, model, model_path, messages, frames, peer, sent, elaps
           f'outputs ({YAW_STAMPED_TOPIC} is radians, positive left; compared in model '
           'degrees, positive right)')
     if peer.join is not None:
-        print('note: --prediction: live values are for their publish time (no gyro in a replay: '
-              'from the detections alone), offline ones for the capture time')
+        print('note: --prediction: live values are for their publish time, offline ones for '
+              'the capture time')
     labelled = recorded_labels(args.bags, config, frames, max_message_bytes(args))
     if labelled is not None:
         _print_metrics(model, labelled, live, offline, side)
     if args.yaws:
-        _write_yaws(args.yaws, frames, live, offline, labelled)
+        _write_yaws(args.yaws, frames, live, offline, labelled,
+                    peer.join.publish_ns if peer.join is not None else None)
     if lost:
         raise ReplayError(f'{len(missing)} of {len(frames)} yaw outputs lost'
                           + (f' and {len(matcher.unexpected)} unexpected'
@@ -379,16 +452,20 @@ def _percent(fraction_text):
         return fraction_text or 'unknown'
 
 
-def _write_yaws(path, frames, live, offline, labelled):
+def _write_yaws(path, frames, live, offline, labelled, publish_ns=None):
+    """Write the per-frame CSV; with prediction (publish_ns) also each answer's publish stamp."""
     labels = {}
     if labelled is not None:
         labels = dict(zip(labelled[0].tolist(), labelled[1].tolist()))
     with atomic_open(path, 'w') as handle:
         w = csv.writer(handle)
         w.writerow(['stamp', 'x1', 'y1', 'x2', 'y2', 'yaw_live_deg', 'yaw_offline_deg',
-                    'yaw_deg'])
+                    'yaw_deg'] + (['publish_stamp'] if publish_ns is not None else []))
         for k, frame in enumerate(frames):
             w.writerow([repr(frame.stamp_ns / NS)] + [repr(float(v)) for v in frame.box]
                        + [repr(float(live[k])) if np.isfinite(live[k]) else '',
                           repr(float(offline[k])),
-                          repr(labels[k]) if k in labels else ''])
+                          repr(labels[k]) if k in labels else '']
+                       + ([] if publish_ns is None else
+                          [f'{publish_ns[k] // NS}.{publish_ns[k] % NS:09d}'
+                           if k in publish_ns else '']))

@@ -133,6 +133,7 @@ class CaptureStampJoin:
         self.matcher = matcher
         self._captures: dict = {}   # publish stamp -> capture stamp (reference first)
         self._values: dict = {}     # publish stamp -> value (output first)
+        self.publish_ns: dict[int, int] = {}   # frame index -> its answer's publish stamp
 
     def output(self, stamp: int, value: float) -> Optional[int]:
         """File an output stamped `stamp` (publish time); its frame index once joined."""
@@ -140,14 +141,20 @@ class CaptureStampJoin:
         if capture is None:
             self._values[stamp] = value
             return None
-        return self.matcher.add(capture, value)
+        return self._joined(stamp, capture, value)
 
     def reference(self, stamp: int, capture: int) -> Optional[int]:
         """File a TimeReference (publish stamp, capture stamp); a frame index once joined."""
         if stamp not in self._values:
             self._captures[stamp] = capture
             return None
-        return self.matcher.add(capture, self._values.pop(stamp))
+        return self._joined(stamp, capture, self._values.pop(stamp))
+
+    def _joined(self, stamp, capture, value):
+        k = self.matcher.add(capture, value)
+        if k is not None:
+            self.publish_ns[k] = stamp
+        return k
 
     def subscribe(self, node: Any, ns: str, qos: Any,
                   answered: Callable[[Optional[int]], Any]) -> None:
@@ -185,14 +192,21 @@ def spin_until(executor: Any, condition: Callable[[], bool], timeout: float) -> 
 
 def start_node(ns: str, model_path: Any, node_params: dict[str, Any], ctx: Any,
                in_process: bool = False) -> tuple[Any, ...]:
-    """Start yaw_node in namespace `ns`: a child process, or a thread in `ctx`; a handle."""
+    """
+    Start yaw_node in namespace `ns`: a child process, or a thread in `ctx`; a handle.
+
+    With use_sim_time the node's clock topic is `ns`/clock (remapped from /clock), so
+    that one sender's clock drives one node.
+    """
     params = {'model_path': str(model_path), **node_params}
+    remap = ['-r', f'/clock:={ns}/clock'] if params.get('use_sim_time') else []
     if in_process:
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.parameter import Parameter
 
         from .yaw_node import YawNode
-        node = YawNode(context=ctx, namespace=ns,
+        node = YawNode(context=ctx, namespace=ns, cli_args=['--ros-args', *remap] if remap
+                       else None,
                        parameter_overrides=[Parameter(k, value=v) for k, v in params.items()])
         executor = SingleThreadedExecutor(context=ctx)
         executor.add_node(node)
@@ -200,7 +214,7 @@ def start_node(ns: str, model_path: Any, node_params: dict[str, Any], ctx: Any,
         thread.start()
         return ('thread', node, executor, thread)
     cmd = [sys.executable, '-m', 'fuzzy_yaw_ros.ros.yaw_node', '--ros-args', '-r',
-           f'__ns:={ns}', '--log-level', 'warn']
+           f'__ns:={ns}', *remap, '--log-level', 'warn']
     for k, v in params.items():
         cmd += ['-p', f'{k}:={_param_text(v)}']
     proc = subprocess.Popen(cmd, env=dict(os.environ), start_new_session=True,

@@ -46,7 +46,7 @@ from ..detection_types import BY_MSGTYPE, candidates_from_roi, detection_stamp_n
 from ..errors import BagReadError, DataFileError
 from ..live import default_settings, LivePipeline
 from ..live.mount import MAX_HELD_FRAMES
-from ..msgtypes import DETECTION_ARRAY, HOW_TO_GET
+from ..msgtypes import DETECTION_ARRAY, HOW_TO_GET, IMU
 
 # The node input a planned message feeds (PlannedMessage.node_input).
 CAMERA_INFO_IN = 'camera_info'   # raw CameraInfo, as recorded
@@ -54,6 +54,7 @@ DETECTIONS_IN = 'detections'     # raw detections, as recorded
 ROI_IN = 'detections/roi'        # the frame's target box as a RegionOfInterest
 TF_STATIC_IN = 'tf_static'       # the recording's /tf_static (raw TFMessage), sent first
 ODOM_IN = 'odom'                 # the UAV's motion-capture pose, sent as nav_msgs/Odometry
+IMU_IN = 'imu'                   # raw Imu, as recorded (replay --prediction: the gyro)
 
 
 class PlannedMessage(NamedTuple):
@@ -102,6 +103,16 @@ def recorded_topics(bags: Any, config: Any, max_bytes: int = DEFAULT_MAX_MESSAGE
     return det[0], det[1], cam
 
 
+def recorded_imu_topic(bags: Any, config: Any, max_bytes: int = DEFAULT_MAX_MESSAGE_BYTES
+                       ) -> Optional[str]:
+    """Return the recording's sensor_msgs/Imu topic (/imu first, else the first by name)."""
+    found: set[str] = set()
+    for path in bags:
+        with open_bag(path, salvage=config.salvage, max_message_bytes=max_bytes) as bag:
+            found.update(t.name for t in bag.topics() if t.msgtype == IMU)
+    return '/imu' if '/imu' in found else min(found, default=None)
+
+
 # Recorded detection type -> the node's detection_type.
 NODE_DETECTION_TYPE = {msgtype: t.name for msgtype, t in BY_MSGTYPE.items()}
 
@@ -145,7 +156,8 @@ def plan_messages(bags: Any, det_topic: str, det_type: str, cam_topic: Optional[
                   image_size: Any, send_roi: bool, settings: dict[str, Any], model: Any,
                   salvage: bool = False, max_bytes: int = DEFAULT_MAX_MESSAGE_BYTES,
                   losses: Optional[list[str]] = None,
-                  platform: tuple[Optional[str], Optional[tuple[str, str]]] = (None, None)
+                  platform: tuple[Optional[str], Optional[tuple[str, str]]] = (None, None),
+                  imu_topic: Optional[str] = None
                   ) -> tuple[list[PlannedMessage], list[PlannedFrame]]:
     """
     Plan the messages to send and, per detection frame, what the node should answer.
@@ -158,7 +170,8 @@ def plan_messages(bags: Any, det_topic: str, det_type: str, cam_topic: Optional[
     salvage: as extract --salvage, damaged recordings are read up to the damage
     and messages that cannot be decoded are not sent; each loss is appended to
     `losses` as one line. Without it, either is a one-line error. platform:
-    platform_topics' (/tf_static first, the UAV poses in their place).
+    platform_topics' (/tf_static first, the UAV poses in their place). imu_topic: a
+    sensor_msgs/Imu topic whose messages go out too (IMU_IN, raw as recorded).
     """
     tf_topic, pose = platform
     pipeline = LivePipeline(model, default_settings(**node_settings(
@@ -169,10 +182,14 @@ def plan_messages(bags: Any, det_topic: str, det_type: str, cam_topic: Optional[
     if tf_topic:    # static: the node has it before anything else
         messages += _tf_static(bags, tf_topic, pipeline, salvage, max_bytes, losses)
     topics = [det_topic] + ([cam_topic] if cam_topic else []) + ([pose[0]] if pose else [])
+    topics += [imu_topic] if imu_topic else []
     decode = _decoder(bags, det_type, det_topic, pose, settings, salvage, max_bytes)
 
     undecodable: collections.Counter[str] = collections.Counter()
     for topic, msgtype, log_ns, raw in _read(bags, topics, salvage, max_bytes, losses):
+        if msgtype == IMU:   # the node reads it; the plan needs nothing of it
+            messages.append(PlannedMessage(log_ns, IMU_IN, bytes(raw)))
+            continue
         try:
             decoded = decode(msgtype, log_ns, raw)
         except Exception as exc:  # the decoders raise struct.error, DecodeError and more
