@@ -16,10 +16,11 @@
 The flight benchmark's targets (docs/flight.md "Targets"), measured with `fuzzy-yaw fly`.
 
     .venv/bin/python bench/flight_targets.py [--seeds 10] [--seconds 20] [--gains 8,16,24]
-        [--scenario mixed] [--fly-args '--occlusion-rate-hz 0 ...']
+        [--scenario mixed] [--fly-args '--occlusion-rate-hz 0 ...'] [--association gated]
 
 Runs `fly` three times on the same seeds: the references and the shipped models (prediction
-off), the shipped camera model with prediction, and both again at --max-yaw-rate-deg-s 45;
+off), the shipped camera model with prediction (prediction_association --association, gated
+unless told: docs/prediction.md), and both again at --max-yaw-rate-deg-s 45;
 then prints every target's paired per-seed ratio of bearing_rms_all_deg (each controller at
 its own best gain of the sweep) with its 95 % CI, the in-view fractions and the effort, and
 the open-loop error at the publish time (publish_error_fast_deg: mean |answer - true bearing
@@ -72,6 +73,8 @@ def main(argv=None):
     parser = sweep_parser(__doc__)
     parser.add_argument('--scenario', default='mixed')
     parser.add_argument('--fly-args', default='', help='more fly options (one string)')
+    parser.add_argument('--association', default='gated', choices=('gated', 'restart'),
+                        help="the predicting node's prediction_association")
     args = parser.parse_args(argv)
     first = args.gains.split(',')[0]
     common = ['--seeds', str(args.seeds), '--seed', str(args.seed), '--seconds',
@@ -83,14 +86,15 @@ def main(argv=None):
         ref = run(tmp / 'ref', common, '--controllers', 'oracle,oracle_ff,ibvs,noisy:2',
                   '--model', str(PARAMS / 'sugeno.json'), '--model',
                   str(PARAMS / 'mamdani.json'), '--model', camera)
-        pred = run(tmp / 'pred', common, '--controllers', '', '--model', camera,
-                   '--node-param', 'prediction=true')
+        predicting = ['--node-param', 'prediction=true', '--node-param',
+                      f'prediction_association={args.association}']
+        pred = run(tmp / 'pred', common, '--controllers', '', '--model', camera, *predicting)
         slow = run(tmp / 'slow', common, '--controllers', 'oracle', '--model', camera,
-                   '--node-param', 'prediction=true', '--max-yaw-rate-deg-s', '45')
+                   *predicting, '--max-yaw-rate-deg-s', '45')
     ps, pp, sl = ref['per_seed'], pred['per_seed']['sugeno_camera'], slow['per_seed']
     out = {
         'seeds': ref['seeds'], 'seconds': args.seconds, 'gains': ref['gains'],
-        'scenario': args.scenario, 'fly_args': args.fly_args,
+        'scenario': args.scenario, 'fly_args': args.fly_args, 'association': args.association,
         'best_gain': {**{n: m['best_gain'] for n, m in ref['controllers'].items()},
                       'sugeno_camera+prediction': pred['controllers']['sugeno_camera'][
                           'best_gain']},

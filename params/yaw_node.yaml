@@ -114,6 +114,18 @@
     prediction_accel_deg_s2: 60.0
     # Tracker: one frame's bearing error (deg, 1 sigma).
     prediction_meas_deg: 0.5
+    # Tracker: restart (the target choice's box, a frame beyond 6 sigmas restarts the
+    # tracker) or gated (the box nearest the track within prediction_gate_sigma; a new
+    # track needs prediction_confirm_frames frames; frames without a gated box coast on
+    # the prediction).
+    prediction_association: restart
+    # Gated: innovation sigmas a box may be off the track's prediction.
+    prediction_gate_sigma: 4.0
+    # Gated: consistent frames a new track needs before it is published.
+    prediction_confirm_frames: 2
+    # Gated: publish the prediction for at most this many seconds after the last gated
+    # box (and never beyond target_timeout); 0 = no coasting.
+    prediction_coast_s: 0.5
     # Yaw_rate_command: 1/s per radian of predicted bearing.
     yaw_rate_gain: 4.0
     # Yaw_rate_command: weight of the target's bearing rate (1 = follow it fully).

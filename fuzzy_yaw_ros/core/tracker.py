@@ -154,6 +154,14 @@ class BearingTracker:
         p11 = self.p11 + q * dt
         return self.a + self.a_dot * dt, self.a_dot, p00, p01, p11
 
+    def innovation2(self, t: float, azimuth_deg: float) -> float:
+        """Return the squared innovation of an azimuth at t over its variance (no update)."""
+        if self.t is None:
+            raise ValueError('the tracker holds no target: update it first')
+        a, _, p00, _, _ = self._propagated(max(0.0, t - self.t))
+        nu = azimuth_deg - a
+        return nu * nu / (p00 + self.r)
+
     def update(self, t: float, azimuth_deg: float) -> float:
         """Take one frame's azimuth (deg) captured at t (s); return the innovation (deg)."""
         if self.t is not None and (t - self.t > self.max_gap_s or t < self.t):

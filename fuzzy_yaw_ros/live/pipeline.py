@@ -47,6 +47,10 @@ from ..errors import InputError
 NO_IMAGE_SIZE = 'no_image_size'
 NO_INTRINSICS = 'no_intrinsics'   # a camera-feature model without a calibrated CameraInfo
 NON_FINITE_OUTPUT = 'non_finite_output'
+# prediction_association gated: no box on a confirmed track (all off its gate, or a new track
+# not yet confirmed); a frame published from the track's prediction alone has this reason.
+OFF_TRACK = 'off_track'
+COASTING = 'coasting'
 # Frames that say nothing about the target now: no 0.0 for them in lost_target_behavior=zero.
 NOT_A_FRAME_NOW = (NO_IMAGE_SIZE, NO_INTRINSICS, OUT_OF_ORDER, TOO_OLD)
 
@@ -289,14 +293,21 @@ class LivePipeline:
             c.rejected[r] += 1
         c.clipped += decision.clipped
         if decision.features is None:
-            return self._no_output(decision.reason, jumped, decision)
+            return self._coast(decision.reason, jumped, decision, stamp_ns)
         try:
             theta, c_x, area, ar = self._model_bearing(decision, camera_mode, stamp_ns)
         except InputError as err:
             c.rejected[err.reason] += 1
-            return self._no_output(ALL_BOXES_INVALID, jumped, decision)
+            return self._coast(ALL_BOXES_INVALID, jumped, decision, stamp_ns)
         if not math.isfinite(theta):
-            return self._no_output(NON_FINITE_OUTPUT, jumped, decision)
+            return self._coast(NON_FINITE_OUTPUT, jumped, decision, stamp_ns)
+        gated = self.predictor is not None and self.predictor.gated
+        if gated:
+            picked = self._associate(candidates, size, decision, (theta, c_x, area, ar),
+                                     camera_mode, stamp_ns)
+            if picked is None:
+                return self._coast(OFF_TRACK, jumped, decision, stamp_ns)
+            decision, (theta, c_x, area, ar) = picked
         if outside_one(c_x, area, ar, self._model_box()):
             c.out_of_range += 1
         interval = self._interval
@@ -308,7 +319,9 @@ class LivePipeline:
             theta = self._shape(theta, stamp_ns * 1e-9)
         else:
             now_ns = self.now_ns()
-            theta = self._shape(self.predictor.bearing(theta, stamp_ns, now_ns), now_ns * 1e-9)
+            theta = (self.predictor.published(stamp_ns, now_ns) if gated
+                     else self.predictor.bearing(theta, stamp_ns, now_ns))
+            theta = self._shape(theta, now_ns * 1e-9)
             self.last_output = self.predictor.output(theta, stamp_ns, now_ns)
         box = decision.box
         self._previous_center = ((box[0] + box[2]) / 2.0, (box[1] + box[3]) / 2.0)
@@ -337,6 +350,45 @@ class LivePipeline:
         return age, None
 
     # -- internals
+    def _associate(self, candidates, size, decision, first, camera_mode, stamp_ns):
+        """
+        prediction_association gated: (decision, model bearing) of the box the track takes.
+
+        Every candidate the target choice could take is a hypothesis: its model bearing goes
+        to the predictor, which picks the one on the track (live.prediction). None: none.
+        """
+        s = self.settings
+        picks = [(decision, first)]
+        for cand in candidates if len(candidates) > 1 else ():
+            d = decide_target([cand], size[0], size[1], s['target_class_id'], s['min_score'],
+                              'highest_score')
+            if d.features is None or d.box == decision.box:
+                continue
+            try:
+                b = self._model_bearing(d, camera_mode, stamp_ns)
+            except InputError:
+                continue
+            if math.isfinite(b[0]):
+                picks.append((d, b))
+        k = self.predictor.associate([b[0] for _, b in picks], stamp_ns, self.now_ns())
+        return None if k is None else picks[k]
+
+    def _coast(self, reason, jumped, decision, stamp_ns):
+        """Answer a frame without a box for the track: its prediction while it coasts, or none."""
+        if self.predictor is None or not self.predictor.gated:
+            return self._no_output(reason, jumped, decision)
+        now_ns = self.now_ns()
+        theta = self.predictor.coast(stamp_ns, now_ns)
+        if theta is None:
+            return self._no_output(reason, jumped, decision)
+        self.counters.no_output[reason] += 1
+        theta = self._shape(theta, now_ns * 1e-9)
+        self.last_output = self.predictor.output(theta, stamp_ns, now_ns)
+        self.counters.published += 1
+        s = self.settings
+        return _result((to_output(theta, s['output_units'], s['output_sign']), COASTING, jumped,
+                        decision))
+
     def _no_output(self, reason, jumped, decision=None):
         self.counters.no_output[reason] += 1
         value = None

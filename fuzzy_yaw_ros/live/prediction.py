@@ -19,6 +19,7 @@ Each frame's bearing goes into core.tracker; the pipeline publishes the bearing 
 now + prediction_lead_s and the yaw_rate_command law's output (docs/prediction.md).
 """
 
+import copy
 import functools
 import math
 from typing import Any, NamedTuple, Optional
@@ -28,6 +29,8 @@ from ..core.tracker import BearingTracker, YawHistory
 GYRO_SOURCES = ('imu', 'odom')
 # A gyro older than this is not used: the tracker falls back to the detections alone.
 GYRO_STALE_S = 0.5
+# prediction_association gated: a new track's frames are at most this far apart (s).
+TENTATIVE_MAX_GAP_S = 0.2
 
 
 def command_law(theta_deg: float, rate_deg_s: float, settings: dict[str, Any]) -> float:
@@ -62,6 +65,12 @@ class Predictor:
     def __init__(self, settings):
         self.yaw = YawHistory()
         self.tracker = BearingTracker()
+        self.tentative = BearingTracker()   # gated: a new track, until it is confirmed
+        self.tentative_hits = 0
+        self._gap = False           # gated: the last frame gave the track no box
+        self._held = None           # gated: the track with the box after a gap, unconfirmed
+        self.gate_rejected = 0      # gated: frames whose boxes were all off the track
+        self.coasted = 0            # gated: values published from the prediction alone
         self.apply(settings)
         self.gyro_in = dict.fromkeys(GYRO_SOURCES, 0)
         self.gyro_rejected = 0
@@ -75,14 +84,19 @@ class Predictor:
         self.settings = settings
         tr = self.tracker
         accel, meas = settings['prediction_accel_deg_s2'], settings['prediction_meas_deg']
-        if (tr.q, tr.r) != (accel ** 2, meas ** 2):
-            tr.q, tr.r = accel ** 2, meas ** 2
-            tr.restart()
-        tr.max_gap_s = settings['target_timeout']
+        for tr in (self.tracker, self.tentative):
+            if (tr.q, tr.r) != (accel ** 2, meas ** 2):
+                tr.q, tr.r = accel ** 2, meas ** 2
+                tr.restart()
+            tr.max_gap_s = settings['target_timeout']
+        self.gated = settings['prediction_association'] == 'gated'
 
     def restart(self) -> None:
         """Forget the target (filters restart: a stamp jump, a lost target)."""
         self.tracker.restart()
+        self.tentative.restart()
+        self.tentative_hits = 0
+        self._gap, self._held = False, None
 
     def gyro(self, source: str, stamp_ns: int, rate: float) -> bool:
         """Take one gyro sample (source 'imu' or 'odom'); False when not used."""
@@ -96,11 +110,11 @@ class Predictor:
                 return False
             self.source = source
             self.yaw.clear()          # another origin of the yaw: the tracker starts again
-            self.tracker.restart()
+            self.restart()
         if not self.yaw.add(stamp_ns * 1e-9, rate):
             if self.yaw.last_time is not None and stamp_ns * 1e-9 < self.yaw.last_time - 1.0:
                 self.yaw.clear()          # the source's clock jumped back: start again
-                self.tracker.restart()
+                self.restart()
                 return self.yaw.add(stamp_ns * 1e-9, rate)
             return False
         return True
@@ -109,16 +123,109 @@ class Predictor:
         last = self.yaw.last_time
         return last is None or t - last > GYRO_STALE_S
 
-    def bearing(self, theta: float, stamp_ns: int, now_ns: int) -> float:
-        """Track theta (deg) captured at stamp_ns; return (bearing at publish time, t_pub s)."""
-        s = self.settings
+    def _capture(self, stamp_ns, now_ns):
+        """(capture time s, the UAV's yaw then in degrees, whether the gyro is fresh)."""
         t_now = now_ns * 1e-9
         t_cap = stamp_ns * 1e-9 if stamp_ns else t_now
-        yaw = self.yaw
-        last = yaw.last_time
+        last = self.yaw.last_time
         gyro_ok = last is not None and t_now - last <= GYRO_STALE_S
-        psi_cap = math.degrees(yaw.psi(t_cap)) if gyro_ok else 0.0
+        return t_cap, math.degrees(self.yaw.psi(t_cap)) if gyro_ok else 0.0, gyro_ok
+
+    def bearing(self, theta: float, stamp_ns: int, now_ns: int) -> float:
+        """Track theta (deg) captured at stamp_ns; return the bearing at the publish time."""
+        t_cap, psi_cap, gyro_ok = self._capture(stamp_ns, now_ns)
         self.tracker.update(t_cap, theta - psi_cap)
+        return self._predicted(t_cap, now_ns, gyro_ok)
+
+    def associate(self, thetas: list, stamp_ns: int, now_ns: int) -> Optional[int]:
+        """
+        Gated association: the index of the frame's bearing (deg) the track takes, or None.
+
+        thetas[0] is the target choice's box. The box nearest the track's prediction within
+        prediction_gate_sigma updates it; without one the frame feeds a tentative track
+        (the box nearest it, else the first), which replaces the track once it has
+        prediction_confirm_frames consistent frames. None: nothing to publish from this frame
+        (coast() may still). Call published() next when an index is returned.
+        """
+        t_cap, psi_cap, _ = self._capture(stamp_ns, now_ns)
+        az = [theta - psi_cap for theta in thetas]
+        gate2 = self.settings['prediction_gate_sigma'] ** 2
+        max_age = self.settings['target_timeout']
+        held, self._held = self._held, None
+        if held is not None:
+            held = held[1]
+            k = self._nearest(held, t_cap, az, gate2, max_age)
+            if k is not None:               # the box after the gap is confirmed: take both
+                self.tracker, self._gap = held, False
+                self.tracker.update(t_cap, az[k])
+                return k
+        k = self._nearest(self.tracker, t_cap, az, gate2, max_age)
+        if k is not None:
+            if not self._gap:
+                self.tracker.update(t_cap, az[k])
+                return k
+            # After a gap one box could be a false positive near the track, and a wrong rate
+            # would then steer the coast: it waits for the next frame to agree.
+            trial = copy.copy(self.tracker)
+            trial.update(t_cap, az[k])
+            self._held = (t_cap, trial)
+            return None
+        self._gap = True
+        if self.tracker.started:
+            self.gate_rejected += 1
+        tent = self.tentative
+        k = self._nearest(tent, t_cap, az, gate2, min(max_age, TENTATIVE_MAX_GAP_S))
+        if k is None:
+            tent.restart()
+            k, self.tentative_hits = 0, 0
+        tent.update(t_cap, az[k])
+        self.tentative_hits += 1
+        if self.tentative_hits < self.settings['prediction_confirm_frames']:
+            return None
+        self.tracker, self.tentative = tent, self.tracker     # confirmed: the new track
+        self.tentative.restart()
+        self.tentative_hits, self._gap = 0, False
+        return k
+
+    @staticmethod
+    def _nearest(tr, t_cap, az, gate2, max_age):
+        """Index of the azimuth nearest tr's prediction within the gate, or None."""
+        if not tr.started or not 0.0 <= t_cap - tr.t <= max_age:
+            return None
+        d2 = [tr.innovation2(t_cap, a) for a in az]
+        k = min(range(len(d2)), key=d2.__getitem__)
+        return k if d2[k] <= gate2 else None
+
+    def published(self, stamp_ns: int, now_ns: int) -> float:
+        """Return the bearing at the publish time of the track just updated (associate)."""
+        t_cap, _, gyro_ok = self._capture(stamp_ns, now_ns)
+        return self._predicted(t_cap, now_ns, gyro_ok)
+
+    def coast(self, stamp_ns: int, now_ns: int) -> Optional[float]:
+        """
+        Return the track's bearing at the publish time of a frame without a gated box, or None.
+
+        Gated only, for at most prediction_coast_s (and target_timeout) past the last gated
+        box: the prediction and the gyro carry the target through a short occlusion, its
+        variance growing; beyond, None (the target is lost at target_timeout).
+        """
+        tr = self.tracker
+        if not (self.gated and tr.started):
+            return None
+        t_cap, _, gyro_ok = self._capture(stamp_ns, now_ns)
+        self._gap = True
+        if self._held is not None and self._held[0] != t_cap:
+            self._held = None    # a box held after a gap is confirmed by the next frame or never
+        limit = min(self.settings['prediction_coast_s'], self.settings['target_timeout'])
+        if not 0.0 <= t_cap - tr.t <= limit:
+            return None
+        self.coasted += 1
+        return self._predicted(t_cap, now_ns, gyro_ok)
+
+    def _predicted(self, t_cap, now_ns, gyro_ok):
+        """Return the tracker's bearing for the publish time of a frame captured at t_cap."""
+        s, yaw = self.settings, self.yaw
+        t_now = now_ns * 1e-9
         horizon = t_now + s['prediction_lead_s'] - t_cap
         limit = s['prediction_max_horizon_s']
         if not 0.0 <= horizon <= limit:
@@ -160,4 +267,7 @@ class Predictor:
             'tracker_restarts': str(self.tracker.restarts),
             'prediction_horizon_s': f'{self.last_horizon_s:.4f}',
             'prediction_horizon_clamped': str(self.horizon_clamped),
+            'prediction_association': self.settings['prediction_association'],
+            'tracker_gate_rejected': str(self.gate_rejected),
+            'tracker_coasted': str(self.coasted),
         }

@@ -47,6 +47,8 @@ class Setting(NamedTuple):
 DETECTION_TYPES = tuple(DETECTION_MSGTYPES)  # the detection_type choices (detection_types.py)
 _TYPE_TEXTS = [t.description for t in REGISTRY.values()]
 LOST_BEHAVIORS = ('silent', 'zero')
+# How the predicting tracker takes a frame's boxes (live.prediction).
+ASSOCIATIONS = ('restart', 'gated')
 SMOOTHING = ('none', 'ema')
 UNITS = ('rad', 'deg')
 SIGNS = ('positive_left', 'positive_right')
@@ -141,6 +143,18 @@ SETTINGS = {
                                        '(deg/s^2, process noise)', float_range=(0.1, 10000.0)),
     'prediction_meas_deg': Setting(0.5, "tracker: one frame's bearing error (deg, 1 sigma)",
                                    float_range=(0.01, 45.0)),
+    'prediction_association': Setting(
+        'restart', "tracker: restart (the target choice's box, a frame beyond 6 sigmas "
+        'restarts the tracker) or gated (the box nearest the track within '
+        'prediction_gate_sigma; a new track needs prediction_confirm_frames frames; frames '
+        'without a gated box coast on the prediction)', choices=ASSOCIATIONS),
+    'prediction_gate_sigma': Setting(4.0, 'gated: innovation sigmas a box may be off the '
+                                     "track's prediction", float_range=(1.0, 100.0)),
+    'prediction_confirm_frames': Setting(2, 'gated: consistent frames a new track needs '
+                                         'before it is published', int_range=(1, 30)),
+    'prediction_coast_s': Setting(0.5, 'gated: publish the prediction for at most this many '
+                                  'seconds after the last gated box (and never beyond '
+                                  'target_timeout); 0 = no coasting', float_range=(0.0, 10.0)),
     'yaw_rate_gain': Setting(4.0, 'yaw_rate_command: 1/s per radian of predicted bearing',
                              float_range=(0.0, 100.0)),
     'yaw_rate_feedforward': Setting(1.0, "yaw_rate_command: weight of the target's bearing "
@@ -217,4 +231,6 @@ FLIGHT_NODE_SETTINGS = ('target_class_id', 'min_score', 'selection', 'target_tim
                         'camera_pitch_deg', 'attitude_max_age', 'prediction', 'prediction_lead_s',
                         'prediction_max_horizon_s',
                         'prediction_accel_deg_s2', 'prediction_meas_deg', 'yaw_rate_feedforward',
-                        'max_yaw_rate_command_deg_s', 'yaw_rate_lost_behavior')
+                        'max_yaw_rate_command_deg_s', 'yaw_rate_lost_behavior',
+                        'prediction_association', 'prediction_gate_sigma',
+                        'prediction_confirm_frames', 'prediction_coast_s')

@@ -106,3 +106,15 @@ def test_a_jump_beyond_the_gate_or_a_long_gap_restarts_the_filter():
     assert tr.restarts == 2
     with pytest.raises(ValueError):
         BearingTracker().predict(0.0)
+
+
+def test_innovation2_is_the_gate_distance_without_an_update():
+    tr = BearingTracker()
+    for k in range(10):
+        tr.update(k / 30.0, 2.0 + 10.0 * k / 30.0)
+    state = (tr.t, tr.a, tr.a_dot, tr.p00)
+    d2 = tr.innovation2(10 / 30.0, 6.0)
+    assert (tr.t, tr.a, tr.a_dot, tr.p00) == state            # nothing changed
+    a, _, p00, _, _ = tr._propagated(1 / 30.0)
+    assert d2 == pytest.approx((6.0 - a) ** 2 / (p00 + tr.r))
+    assert tr.innovation2(10 / 30.0, a) == pytest.approx(0.0)

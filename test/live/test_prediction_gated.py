@@ -1,0 +1,172 @@
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Gated association (prediction_association gated): false positives, occlusions, new tracks.
+
+A target moving right at 15 deg/s seen by a static UAV (its gyro at 0), frames at 30 Hz
+reaching the pipeline 60 ms after capture; what each frame shows is scripted.
+"""
+
+import math
+
+from fuzzy_yaw_ros import live
+import numpy as np
+import pytest
+
+from test_prediction import box_at, Clock, EPOCH_NS, LATENCY_S, pipeline
+
+RATE_DEG_S = 15.0
+
+
+def theta_true(t):
+    return -20.0 + RATE_DEG_S * t
+
+
+def run(p, clock, shown, seconds=2.0):
+    """
+    Frames whose candidates are shown(k, t_cap, ugv) (ugv: the target's candidate).
+
+    Return one row per frame: (t_cap, t_pub, value deg positive right or NaN, reason,
+    command or None, variance or NaN).
+    """
+    rows, t_gyro = [], 0.0
+    for k in range(int(seconds * 30)):
+        t_cap = k / 30.0
+        clock.t = t_cap + LATENCY_S
+        while t_gyro <= clock.t:
+            p.predictor.gyro('imu', EPOCH_NS + int(round(t_gyro * 1e9)), 0.0)
+            t_gyro += 0.005
+        ugv = live.Candidate('ugv', 0.9, box_at(theta_true(t_cap)))
+        r = p.frame(shown(k, t_cap, ugv), EPOCH_NS + int(round(t_cap * 1e9)))
+        out = p.last_output
+        rows.append((t_cap, clock.t, -math.degrees(r.value) if r.value is not None else math.nan,
+                     r.reason, out.command if out is not None else None,
+                     out.variance_deg2 if out is not None else math.nan))
+        p.check_lost()
+    return rows
+
+
+def error_at_publish(rows):
+    return np.array([r[2] - theta_true(r[1]) for r in rows if math.isfinite(r[2])])
+
+
+def false_positive(theta_deg, score=0.99):
+    return live.Candidate('ugv', score, box_at(theta_deg))
+
+
+def test_a_competing_false_positive_scored_above_the_target_is_not_taken():
+    """Every 4th frame a box of the target's class, scored higher, 12-20 deg off the target."""
+    def shown(k, t, ugv):
+        if k >= 10 and k % 4 == 0:
+            fp = false_positive(theta_true(t) + (12.0, -20.0, 16.0)[(k // 4) % 3])
+            return [fp] if k % 12 == 0 else [fp, ugv]      # every 3rd: the target missed
+        return [ugv]
+
+    clock = Clock()
+    p = pipeline(clock, prediction=True, prediction_association='gated')
+    gated = run(p, clock, shown)
+    err = error_at_publish(gated[10:])
+    assert len(err) == len(gated) - 10                     # every frame answered (or coasted)
+    assert np.abs(err).max() < 1.0
+    coasted = [r for r in gated[10:] if r[3] == live.pipeline.COASTING]
+    assert len(coasted) == 8      # the frames with the FP alone, and the next (held: below)
+    assert p.predictor.gate_rejected == 4
+    # Today's association takes the highest score: it follows the false positive.
+    clock = Clock()
+    restart = run(pipeline(clock, prediction=True), clock, shown)
+    assert np.abs(error_at_publish(restart[10:])).max() > 15.0
+
+
+def test_an_occlusion_is_coasted_on_the_prediction_up_to_the_coast_limit():
+    """The target unseen from 1.0 s for 0.3 s, then from 1.6 s for 1 s."""
+    def shown(k, t, ugv):
+        return [] if 1.0 <= t < 1.3 or 1.6 <= t < 2.6 else [ugv]
+
+    clock = Clock()
+    p = pipeline(clock, prediction=True, prediction_association='gated',
+                 prediction_coast_s=0.4, target_timeout=0.5)
+    rows = run(p, clock, shown, seconds=3.0)
+    short = [r for r in rows if 1.0 <= r[0] < 1.3]
+    assert all(r[3] == live.pipeline.COASTING for r in short)
+    assert np.abs(error_at_publish(short)).max() < 0.5     # the target's motion predicted
+    variances = [r[5] for r in short]
+    assert all(b > a for a, b in zip(variances, variances[1:]))   # growing
+    for r in short:      # the command law on the prediction: P on it, feed-forward of its rate
+        assert r[4] == pytest.approx(live.command_law(r[2], RATE_DEG_S, p.settings), abs=2e-3)
+    long = [r for r in rows if 1.6 <= r[0] < 2.6]
+    coasting = [r for r in long if r[3] == live.pipeline.COASTING]
+    assert coasting and max(r[0] for r in coasting) - 1.6 <= 0.4 + 1e-9   # the coast limit
+    assert all(math.isnan(r[2]) for r in long if r[0] - 1.6 > 0.4 + 1e-9)
+    assert p.counters.lost_events == 1                     # lost at target_timeout
+    # Back in view: a new track, published once confirmed (2 frames).
+    back = [r for r in rows if r[0] >= 2.6 - 1e-9]
+    assert [math.isfinite(r[2]) for r in back[:3]] == [False, True, True]
+    # Today's association publishes nothing while the target is unseen.
+    clock = Clock()
+    restart = run(pipeline(clock, prediction=True), clock, shown, seconds=3.0)
+    assert all(math.isnan(r[2]) for r in restart if 1.0 <= r[0] < 1.3)
+
+
+def test_a_box_after_a_gap_waits_for_the_next_frame_to_agree():
+    """
+    One frame missed, then a false positive 2.5 deg off the track (inside its gate).
+
+    Taken at once it would bend the track's rate and steer the coast that follows: it is
+    held, and dropped when the next frame (nothing) does not confirm it.
+    """
+    def shown(k, t, ugv):
+        if k == 30:
+            return []
+        if k == 31:
+            return [false_positive(theta_true(t) + 2.5)]
+        return [] if 31 < k < 40 else [ugv]
+
+    clock = Clock()
+    p = pipeline(clock, prediction=True, prediction_association='gated')
+    rows = run(p, clock, shown)
+    coast = [r for r in rows if 30 / 30.0 <= r[0] < 40 / 30.0]
+    assert all(r[3] == live.pipeline.COASTING for r in coast)
+    assert np.abs(error_at_publish(coast)).max() < 0.3
+    assert np.abs(error_at_publish(rows[41:])).max() < 0.5
+
+
+def test_a_new_track_needs_confirming_frames_a_lone_box_never_publishes():
+    def shown(k, t, ugv):
+        if k < 20:        # a false positive somewhere else each frame
+            return [false_positive(-25.0 + 2.5 * (k % 2) * 10.0 + k)]
+        return [ugv]
+
+    for confirm in (1, 3):
+        clock = Clock()
+        p = pipeline(clock, prediction=True, prediction_association='gated',
+                     prediction_confirm_frames=confirm)
+        rows = run(p, clock, shown, seconds=1.0)
+        published = [math.isfinite(r[2]) for r in rows]
+        if confirm == 3:
+            assert not any(published[:22]) and all(published[22:])
+            assert rows[0][3] == live.pipeline.OFF_TRACK
+        else:
+            assert all(published)              # every box starts a track at once
+
+
+@pytest.mark.parametrize('mode', ['restart', 'gated'])
+def test_with_the_target_alone_both_associations_answer_alike(mode):
+    clock = Clock()
+    p = pipeline(clock, prediction=True, prediction_association=mode)
+    rows = run(p, clock, lambda k, t, ugv: [ugv])
+    err = error_at_publish(rows[10:])
+    assert len(err) == len(rows) - 10 and np.abs(err).max() < 0.3
+    status = p.status(clock.ns())[2]
+    assert status['prediction_association'] == mode and status['tracker_coasted'] == '0'
