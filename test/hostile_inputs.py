@@ -181,11 +181,30 @@ def _alarm(*_):
     raise TimeoutError(f'a run took more than {MAX_SECONDS:.0f} s')
 
 
+def rss_mb():
+    """Return this process's resident memory now (MB)."""
+    with open('/proc/self/statm') as handle:
+        return int(handle.read().split()[1]) * resource.getpagesize() / 2**20
+
+
+def peak_rss_mb():
+    """
+    Return this process's own peak resident memory (VmHWM, MB).
+
+    Not getrusage's ru_maxrss: in a child of a big process it starts at the
+    parent's RSS (the kernel carries it across the vfork + exec that subprocess
+    does), so growth below the parent's size would not show.
+    """
+    with open('/proc/self/status') as handle:
+        line = next(x for x in handle if x.startswith('VmHWM:'))
+    return int(line.split()[1]) / 1024
+
+
 def run_all(root, seed, n):
     """Run info, extract and extract --salvage on every input; return the problems found."""
     import fuzzy_yaw_ros.cli  # noqa: F401 (imports done before the RSS baseline)
     import fuzzy_yaw_ros.data.bag  # noqa: F401
-    base_rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    base_rss = rss_mb()
     root = Path(root)
     problems, runs = [], 0
     signal.signal(signal.SIGALRM, _alarm)
@@ -217,7 +236,7 @@ def run_all(root, seed, n):
                 if rc != 0 and f.exists():
                     problems.append(f'{what}: exit {rc} left {f.name}')
                 f.unlink(missing_ok=True)
-    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    peak = peak_rss_mb()
     if peak - base_rss > MAX_RSS_MB:
         problems.append(f'peak RSS {peak:.0f} MB, {peak - base_rss:.0f} MB above the start')
     return {'runs': runs, 'problems': problems, 'peak_rss_mb': peak, 'base_rss_mb': base_rss}

@@ -39,3 +39,19 @@ def test_hostile_recordings_meet_the_targets(tmp_path, seed):
     result = json.loads(child.stdout.strip().splitlines()[-1])
     assert result['runs'] == 3 * (4 + 30)
     assert result['problems'] == [], '\n'.join(result['problems'])
+
+
+def test_the_suites_memory_peak_is_its_own_not_its_parents():
+    """Growth shows even in a child of a process bigger than the child ever gets."""
+    held = bytearray(300 << 20)  # zero pages are not resident until written
+    held[::4096] = b'\x01' * len(held[::4096])
+    code = ('import hostile_inputs as h\n'
+            'base = h.rss_mb()\n'
+            'grown = bytearray(100 << 20)\n'
+            'grown[::4096] = b"\\x01" * len(grown[::4096])\n'
+            'print(h.peak_rss_mb() - base)')
+    child = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
+                           timeout=60, cwd=HERE)
+    del held
+    assert child.returncode == 0, child.stderr[-2000:]
+    assert 90 < float(child.stdout) < 150
