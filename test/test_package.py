@@ -22,10 +22,11 @@ REPO = Path(__file__).resolve().parents[1]
 PACKAGE = REPO / 'fuzzy_yaw_ros'
 # Imported Python distributions -> their rosdistro rosdep keys. mcap has no key of its
 # own: mcap-ros2-support is the key that brings it; lz4 has none at all: rosbags (and mcap)
-# depend on it, so the rosbags key brings it.
+# depend on it, so the rosbags key brings it; zstandard neither: mcap depends on it.
 PIP_KEYS = {'numpy': 'python3-numpy', 'rosbags': 'python3-rosbags-pip',
             'mcap': 'mcap-ros2-support', 'tqdm': 'python3-tqdm', 'yaml': 'python3-yaml',
-            'lz4': 'python3-rosbags-pip', 'cv2': 'python3-opencv'}
+            'lz4': 'python3-rosbags-pip', 'zstandard': 'mcap-ros2-support',
+            'cv2': 'python3-opencv'}
 # Optional, imported only when used and said so: the eval extra (declared as test depends),
 # yolo_msgs (detection_type yolo; not in rosdistro).
 OPTIONAL = {'sklearn', 'matplotlib', 'threadpoolctl', 'yolo_msgs'}

@@ -199,6 +199,80 @@ def test_a_chunk_is_inflated_only_up_to_its_last_wanted_message(monkeypatch):
     assert [bytes(m[2]) for m in whole] == [b'box', b'pose']
 
 
+def test_a_zstd_frame_that_declares_its_size_is_inflated_in_one_pass(monkeypatch):
+    """Into one buffer of its declared size; several frames or damage: the general path."""
+    from fuzzy_yaw_ros.data.bag import inflate
+    from rosbags.rosbag2.storage_mcap import zstd
+    data = bytes(range(256)) * 300 + np.random.default_rng(1).bytes(200_000)
+    frame = zstd.compress(data)
+    general = []
+    frames = inflate._frames
+    monkeypatch.setattr(inflate, '_frames', lambda *a: general.append(1) or frames(*a))
+    assert inflate.inflate(memoryview(frame), 'zstd', len(data)) == data and general == []
+    assert inflate.inflate(frame + frame, 'zstd', 2 * len(data)) == data + data
+    assert len(general) == 1  # two frames: frame by frame, as before
+    with pytest.raises(inflate.InflateError, match='more than 1,000 bytes'):
+        inflate.inflate(frame, 'zstd', 1000)  # declares more than the limit
+    with pytest.raises(inflate.InflateError, match='cut off'):
+        inflate.inflate(frame[:-50], 'zstd', len(data))
+
+
+def _indexed_mcap(path, n_chunks):
+    """Write chunks of a box, a 5 KB image and a pose, each followed by its message indexes."""
+    import mcapkit
+    from rosbags.rosbag2.storage_mcap import zstd
+    data, index, wanted = bytearray(mcapkit.MAGIC + mcapkit.header()), [], []
+    for k in range(n_chunks):
+        records, entries = b'', {1: [], 2: []}
+        for i, (cid, payload) in enumerate([(1, b'box%d' % k), (2, bytes(5000)),
+                                            (1, b'pose%d' % k)]):
+            entries[cid].append(struct.pack('<QQ', 10 * k + i, len(records)))
+            records += mcapkit.message(cid, 10 * k + i, payload)
+            if cid == 1:
+                wanted.append(('/a', 10 * k + i, payload))
+        start = len(data)
+        data += mcapkit.chunk(records, 'zstd', zstd.compress(records))
+        length, offsets = len(data) - start, {}
+        for cid, rows in entries.items():
+            offsets[cid] = len(data)
+            data += mcapkit.record(0x07, struct.pack('<HI', cid, 16 * len(rows)) + b''.join(rows))
+        index.append((start, length, offsets, len(data) - start - length))
+    path.write_bytes(bytes(data) + mcapkit.finish(b'')[len(mcapkit.MAGIC):])
+    return index, wanted
+
+
+def test_an_indexed_chunk_is_read_with_its_message_indexes_in_one_read(tmp_path, monkeypatch):
+    """One read per chunk (the indexes follow it), not a seek and two reads per index."""
+    import io
+    from fuzzy_yaw_ros.data.bag import mcap_scan
+    index, wanted = _indexed_mcap(tmp_path / 'a.mcap', 5)
+    reads = []
+
+    class Counted(io.FileIO):
+        def read(self, *a):
+            reads.append('read')
+            return super().read(*a)
+
+        def readinto(self, buf):
+            reads.append('readinto')
+            return super().readinto(buf)
+
+    def counted_open(path, mode='r', buffering=-1):
+        raw = Counted(path, mode)
+        return raw if buffering == 0 else io.BufferedReader(raw)
+
+    monkeypatch.setattr(mcap_scan, 'open', counted_open, raising=False)
+    out = [(t, log, bytes(raw)) for batch in mcap_scan.scan_mcap_indexed(
+        tmp_path / 'a.mcap', {1: '/a'}, index) for t, log, raw in batch]
+    assert out == wanted
+    assert len(reads) < 2 * len(index)  # one per chunk, and one more when the buffer grows
+    # Indexes that do not follow their chunk are read where they are.
+    moved = [(start, length, offsets, 0) for start, length, offsets, _ in index]
+    out = [m[2] for b in mcap_scan.scan_mcap_indexed(tmp_path / 'a.mcap', {1: '/a'}, moved)
+           for m in b]
+    assert out == [m[2] for m in wanted]
+
+
 def test_zstd_chunks_extract_as_uncompressed_ones(tmp_path):
     from rosbags.rosbag2 import Writer
     from rosbags.rosbag2.enums import CompressionFormat, CompressionMode, StoragePlugin

@@ -28,6 +28,11 @@ from .text import one_line
 from ..limits import MIB
 from ...errors import InflateError
 
+try:  # mcap's zstd binding: a frame that declares its size is inflated straight into its output
+    import zstandard
+except ImportError:  # pragma: no cover (mcap, which the MCAP storage needs, brings it)
+    zstandard = None  # type: ignore[assignment]
+
 ZSTD_MAGIC = b'\x28\xb5\x2f\xfd'
 
 _DECOMPRESSORS = {'zstd': zstd.ZstdDecompressor, 'lz4': LZ4FrameDecompressor}
@@ -39,6 +44,27 @@ def _declared(data):
         return zstd.get_frame_info(data[:18]).decompressed_size
     except zstd.ZstdError:
         return None  # not a frame start: the decompressor says what is wrong
+
+
+def _one_frame(data, limit):
+    """
+    Return `data` inflated if it is one zstd frame declaring at most `limit` bytes, else None.
+
+    One allocation of the declared size, written once: the decompressor of _frames
+    collects its output in growing blocks and joins them, a second copy of every byte
+    (of a camera image: 0.08 s against 0.05 s per 430 MB of chunks, docs/performance.md).
+    None (the caller's general path then says what is wrong) for several frames, damage,
+    or a frame that does not declare its size.
+    """
+    if zstandard is None:
+        return None
+    size = _declared(data)
+    if size is None or size > limit:
+        return None
+    try:
+        return zstandard.ZstdDecompressor().decompress(data, allow_extra_data=False)
+    except zstandard.ZstdError:
+        return None
 
 
 def _frames(make, data, limit):
@@ -79,6 +105,10 @@ def inflate(data: bytes | memoryview, compression: str, limit: int) -> bytes:
     make = _DECOMPRESSORS.get(compression)
     if make is None:
         raise InflateError(f'unsupported compression {compression!r} (supported: zstd, lz4)')
+    if compression == 'zstd':
+        whole = _one_frame(data, limit)
+        if whole is not None:
+            return whole
     try:
         return _frames(make, data, limit)
     except InflateError:

@@ -19,7 +19,7 @@ import enum
 import os
 from pathlib import Path
 import struct
-from typing import BinaryIO
+from typing import BinaryIO, NamedTuple
 
 from .inflate import check_chunk, inflate, inflate_partial, InflateError, Prefix
 from .records import ChunkIndex, Record
@@ -187,22 +187,33 @@ def _prefix_records(data, comp, last, size, start, channels):
     return out
 
 
-def last_wanted(handle: BinaryIO, indexes: Iterable[int]) -> int | None:
+def last_wanted(span: bytes | memoryview, base: int, indexes: Iterable[int],
+                handle: BinaryIO | None = None) -> int | None:
     """
     Return where the last wanted message starts in its chunk, from the message indexes.
 
-    indexes: file offsets of the wanted channels' message index records.
-    None when an index does not read as one (the chunk is then read whole).
+    indexes: file offsets of the wanted channels' message index records; span:
+    the file's bytes from offset `base` on, as far as they were read (the chunk
+    and the index records after it); an index beyond the span is read from
+    `handle` (when given). None when an index does not read as one (the chunk is
+    then read whole).
     """
     last = -1
     for offset in indexes:
-        handle.seek(offset)
-        hdr = handle.read(15)
-        if len(hdr) < 15 or hdr[0] != _MESSAGE_INDEX:
+        at = offset - base
+        if 0 <= at and at + 15 <= len(span):
+            (n,) = _U32.unpack_from(span, at + 11)
+            hdr, entries = span[at:at + 1], span[at + 15:at + 15 + n]
+        elif handle is not None:
+            handle.seek(offset)
+            head = handle.read(15)
+            if len(head) < 15:
+                return None
+            (n,) = _U32.unpack_from(head, 11)
+            hdr, entries = head[:1], handle.read(n)
+        else:
             return None
-        (n,) = _U32.unpack_from(hdr, 11)
-        entries = handle.read(n)
-        if len(entries) < n or n % 16:
+        if hdr[0] != _MESSAGE_INDEX or len(entries) < n or n % 16:
             return None
         if n:
             last = max(last, max(o for _, o in struct.iter_unpack('<QQ', entries)))
@@ -336,41 +347,82 @@ def scan_mcap_indexed(path: str | os.PathLike[str], channels: dict[int, str],
 
     channels: {channel id: topic} of the wanted channels (from the summary);
     chunks: [(chunk record offset, record length, {channel id: file offset of
-    its message index}, or None when the file has no message index)] in file
-    order. A chunk with no wanted channel is never read; in the others only
-    the wanted messages are sliced out, and a chunk is inflated only as far as
-    its last wanted message (read_chunk). Damage is a BagReadError naming the chunk.
+    its message index}, or None when the file has no message index, length of
+    the message index records)] in file order. A chunk with no wanted channel is
+    never read; the others are read with the message index records that follow
+    them in one read into one reused buffer, only the wanted messages are
+    sliced out, and a chunk is inflated only as far as its last wanted message
+    (read_chunk). Damage is a BagReadError naming the chunk.
     """
     max_chunk = chunk_limit(max_message_bytes)
-    with open(path, 'rb') as handle:
-        for start, length, indexes in chunks:
-            last = None
+    buf = bytearray()
+    with open(path, 'rb', buffering=0) as handle:
+        size = os.fstat(handle.fileno()).st_size
+        for start, length, indexes, index_length in chunks:
+            mine = None
             if indexes is not None:
                 mine = [off for cid, off in indexes.items() if cid in channels]
                 if not mine:
                     continue
-                last = last_wanted(handle, mine)
+            end = start + length
+            if mine and all(end <= off < end + index_length for off in mine):
+                end += index_length  # the indexes follow the chunk: one read for both
+            want = max(0, min(end, size) - start)  # never more than the file holds
             try:
-                handle.seek(start)
-                hdr = handle.read(9)
-                if len(hdr) < 9 or hdr[0] != _CHUNK or _REC.unpack(hdr)[1] != length - 9:
-                    raise _Cut(f'the chunk index points at byte {start}, where no chunk of '
-                               f'{length - 9:,} bytes starts')
-                body = handle.read(length - 9)
-                if len(body) < length - 9:
-                    raise _Cut(f'chunk at byte {start} runs past the end of the file')
-                out, damage = read_chunk(body, start, channels, _no_control, max_chunk, last)
-                if damage:  # what was read before the damage first, as the scanner does
-                    yield out
-                    raise _Cut(damage)
+                if len(buf) < want:  # a bigger buffer only for a chunk that is there
+                    _chunk_header(_read_into(handle, bytearray(9), start, 9), start, length)
+                    buf = bytearray(want)
+                span = _read_into(handle, buf, start, want)
+                out = _indexed_chunk(span, start, length, mine, channels, max_chunk, handle)
             except _Cut as exc:
                 raise BagReadError(f'{path}: damaged recording (corrupt or truncated): '
                                    f'{exc}') from None
             except (struct.error, UnicodeDecodeError) as exc:  # a damaged chunk header
                 raise BagReadError(f'{path}: damaged recording (corrupt or truncated): chunk '
                                    f'at byte {start}: {one_line(exc)}') from None
+            if isinstance(out, _Damaged):  # what was read before the damage first
+                if out.records:
+                    yield out.records
+                raise BagReadError(f'{path}: damaged recording (corrupt or truncated): '
+                                   f'{out.damage}')
             if out:
                 yield out
+
+
+def _read_into(handle, buf, start, n):
+    """Return a view of `buf` holding the file's n bytes from `start` (fewer at its end)."""
+    view, got = memoryview(buf), 0
+    handle.seek(start)
+    while got < n:
+        k = handle.readinto(view[got:n])
+        if not k:
+            break
+        got += k
+    return view[:got]
+
+
+def _chunk_header(span, start, length):
+    """Raise _Cut unless `span` starts with the header of a chunk record of `length` bytes."""
+    if len(span) < 9 or span[0] != _CHUNK or _REC.unpack_from(span, 0)[1] != length - 9:
+        raise _Cut(f'the chunk index points at byte {start}, where no chunk of '
+                   f'{length - 9:,} bytes starts')
+
+
+class _Damaged(NamedTuple):
+    """The messages of a chunk read up to its damage, and the damage."""
+
+    records: list[Record]
+    damage: str
+
+
+def _indexed_chunk(span, start, length, mine, channels, max_chunk, handle):
+    """Return the wanted messages of the chunk at the start of `span` (or _Damaged); _Cut."""
+    last = None if not mine else last_wanted(span, start, mine, handle)
+    _chunk_header(span, start, length)
+    if len(span) < length:
+        raise _Cut(f'chunk at byte {start} runs past the end of the file')
+    out, damage = read_chunk(span[9:length], start, channels, _no_control, max_chunk, last)
+    return _Damaged(out, damage) if damage else out
 
 
 def _no_control(op, buf, body):

@@ -26,8 +26,8 @@ Hypothesis = tuple[str, float, Box]
 # (stamp_ns, x, y, z, qx, qy, qz, qw) of a PoseStamped or TransformStamped
 StampedPose = tuple[int, float, float, float, float, float, float, float]
 # The chunk index of one MCAP file: [(chunk record offset, record length, {channel id: file
-# offset of its message index} or None)]
-ChunkIndex = list[tuple[int, int, dict[int, int] | None]]
+# offset of its message index} or None, length of the chunk's message index records)]
+ChunkIndex = list[tuple[int, int, dict[int, int] | None, int]]
 
 
 class RawMessage(NamedTuple):

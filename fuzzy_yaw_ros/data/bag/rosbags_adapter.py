@@ -86,9 +86,10 @@ def mcap_chunk_indexes(reader: Reader
     Return, per MCAP file, (path, {channel id: topic}, chunks) for reading by index, else None.
 
     chunks: [(chunk record offset, record length, {channel id: file offset
-    of its message index} or None)] in file order. None unless every file is MCAP
-    with a chunk index whose chunks, in file order, do not overlap in time
-    (rosbag2 writes them so); otherwise rosbags must merge the chunks itself.
+    of its message index} or None, length of its message index records)] in
+    file order. None unless every file is MCAP with a chunk index whose chunks,
+    in file order, do not overlap in time (rosbag2 writes them so); otherwise
+    rosbags must merge the chunks itself.
     """
     files = []
     for st in storage_files(reader):
@@ -103,7 +104,8 @@ def mcap_chunk_indexes(reader: Reader
         # rosbags types st.path as its RPath protocol (no __fspath__); it is a pathlib.Path.
         files.append((Path(st.path), topics,  # type: ignore[arg-type]
                       [(c.chunk_start_offset, c.chunk_length,
-                        dict(c.message_index_offsets) or None) for c in ordered]))
+                        dict(c.message_index_offsets) or None, c.message_index_length)
+                       for c in ordered]))
     return files
 
 
