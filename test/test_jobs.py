@@ -41,6 +41,22 @@ def test_run_tasks_keeps_the_order_and_raises_the_first_failure():
         run_tasks(_fails_on_two, [(k,) for k in range(4)], jobs=2)
 
 
+def _with_pid(x):
+    import os
+    return x, os.getpid()
+
+
+def test_with_a_cost_this_process_takes_tasks_too_the_costliest_first():
+    import os
+    out = run_tasks(_with_pid, [(k,) for k in range(6)], jobs=2, cost=[1, 6, 2, 5, 3, 4])
+    assert [x for x, _ in out] == list(range(6))  # results in task order
+    here = {x for x, pid in out if pid == os.getpid()}
+    # The worker is handed the two costliest (1 and 3); this process starts on the next (5).
+    assert 5 in here and not here & {1, 3}
+    with pytest.raises(DataFileError, match='task 2 failed'):
+        run_tasks(_fails_on_two, [(k,) for k in range(4)], jobs=2, cost=[1, 1, 1, 1])
+
+
 @pytest.fixture(scope='module')
 def three_bags(tmp_path_factory):
     root = tmp_path_factory.mktemp('jobs')

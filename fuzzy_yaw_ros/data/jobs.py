@@ -61,11 +61,28 @@ def extract_recordings(paths: Sequence, config: 'RecordingConfig | None',
 def extract_each(paths: Sequence, config: 'RecordingConfig | None', max_message_bytes: int,
                  jobs: int | None,
                  progress: Progress = None) -> list[tuple[Samples, ExtractionSummary]]:
-    """Return [extract_samples([path]) for each path], in up to `jobs` processes."""
+    """
+    Return [extract_samples([path]) for each path], in up to `jobs` processes.
+
+    This process extracts recordings too, beside jobs - 1 workers, the biggest first
+    (parallel.iter_tasks with a cost: docs/performance.md, many recordings).
+    """
     if jobs == 1 or len(paths) < 2:
         return [extract_samples([p], config, progress=progress,
                                 max_message_bytes=max_message_bytes) for p in paths]
-    return run_tasks(extract_one, [(p, config, max_message_bytes) for p in paths], jobs)
+    return run_tasks(extract_one, [(p, config, max_message_bytes) for p in paths], jobs,
+                     cost=[recording_bytes(p) for p in paths])
+
+
+def recording_bytes(path: str | os.PathLike) -> int:
+    """Return the bytes of a recording's files (0 where there is nothing to measure)."""
+    path = Path(path)
+    try:
+        if path.is_dir():
+            return sum(f.stat().st_size for f in path.iterdir() if f.is_file())
+        return path.stat().st_size
+    except OSError:  # missing or unreadable: extracting it says what is wrong
+        return 0
 
 
 def csv_names(paths: Sequence) -> list[str]:
