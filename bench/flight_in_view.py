@@ -18,7 +18,8 @@ In view on every scenario: the camera model with prediction against the oracle.
     .venv/bin/python bench/flight_in_view.py [--seeds 10] [--seconds 20] [--gains 8,16,24]
 
 For each `fly --scenario` (and `mixed` again at --max-yaw-rate-deg-s 45) one `fly` run of the
-oracle and the shipped camera model with `prediction`, each at its own best gain of the sweep;
+oracle and the shipped camera model with `prediction`, each at its own best gain of the sweep
+(the node settings of bench/flight_targets.py: --association, --lost-command);
 prints both in-view fractions and bearing_rms_all_deg per scenario, whether the model's in view
 is at least the oracle's, and the load average. The last line of stdout is one JSON object.
 """
@@ -32,7 +33,7 @@ import time
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from flight_targets import sweep_parser  # noqa: E402
+from flight_targets import node_args, sweep_parser  # noqa: E402
 from fuzzy_yaw_ros import cli  # noqa: E402
 from fuzzy_yaw_ros.eval.flight_scene import SCENARIOS  # noqa: E402
 
@@ -52,7 +53,7 @@ def main(argv=None):
                     str(args.seed), '--seconds', str(args.seconds), '--gains', args.gains,
                     '--gain', args.gains.split(',')[0], '--scenario', scenario,
                     '--controllers', 'oracle', '--model', str(CAMERA),
-                    '--node-param', 'prediction=true'] + extra
+                    *node_args(args, predicting=True)] + extra
             if cli.main(argv) != 0:
                 sys.exit(f'fly failed: {name}')
             res = json.loads((folder / 'results.json').read_text())['controllers']

@@ -17,10 +17,13 @@ The flight benchmark's targets (docs/flight.md "Targets"), measured with `fuzzy-
 
     .venv/bin/python bench/flight_targets.py [--seeds 10] [--seconds 20] [--gains 8,16,24]
         [--scenario mixed] [--fly-args '--occlusion-rate-hz 0 ...'] [--association gated]
+        [--lost-command silent]
 
 Runs `fly` three times on the same seeds: the references and the shipped models (prediction
-off), the shipped camera model with prediction (prediction_association --association, gated
-unless told: docs/prediction.md), and both again at --max-yaw-rate-deg-s 45;
+off), the shipped camera model with prediction, and both again at --max-yaw-rate-deg-s 45;
+every controller with the node's prediction_association --association (gated unless told:
+docs/prediction.md), the predicting node with yaw_rate_lost_behavior --lost-command (silent
+unless told: the autopilot holds the last command, as it does for every other controller);
 then prints every target's paired per-seed ratio of bearing_rms_all_deg (each controller at
 its own best gain of the sweep) with its 95 % CI, the in-view fractions and the effort, and
 the open-loop error at the publish time (publish_error_fast_deg: mean |answer - true bearing
@@ -66,15 +69,26 @@ def sweep_parser(doc):
     parser.add_argument('--seed', type=int, default=0)
     parser.add_argument('--seconds', type=float, default=20.0)
     parser.add_argument('--gains', default='8,16,24')
+    parser.add_argument('--association', default='gated', choices=('gated', 'restart'),
+                        help="every node's prediction_association")
+    parser.add_argument('--lost-command', default='silent', choices=('silent', 'zero'),
+                        help="the predicting node's yaw_rate_lost_behavior")
     return parser
+
+
+def node_args(args, predicting=False):
+    """Return the fly --node-param options of every node (and of the predicting one)."""
+    out = ['--node-param', f'prediction_association={args.association}']
+    if predicting:
+        out += ['--node-param', 'prediction=true', '--node-param',
+                f'yaw_rate_lost_behavior={args.lost_command}']
+    return out
 
 
 def main(argv=None):
     parser = sweep_parser(__doc__)
     parser.add_argument('--scenario', default='mixed')
     parser.add_argument('--fly-args', default='', help='more fly options (one string)')
-    parser.add_argument('--association', default='gated', choices=('gated', 'restart'),
-                        help="the predicting node's prediction_association")
     args = parser.parse_args(argv)
     first = args.gains.split(',')[0]
     common = ['--seeds', str(args.seeds), '--seed', str(args.seed), '--seconds',
@@ -85,16 +99,17 @@ def main(argv=None):
         tmp = Path(tmp)
         ref = run(tmp / 'ref', common, '--controllers', 'oracle,oracle_ff,ibvs,noisy:2',
                   '--model', str(PARAMS / 'sugeno.json'), '--model',
-                  str(PARAMS / 'mamdani.json'), '--model', camera)
-        predicting = ['--node-param', 'prediction=true', '--node-param',
-                      f'prediction_association={args.association}']
-        pred = run(tmp / 'pred', common, '--controllers', '', '--model', camera, *predicting)
+                  str(PARAMS / 'mamdani.json'), '--model', camera, *node_args(args))
+        pred = run(tmp / 'pred', common, '--controllers', '', '--model', camera,
+                   *node_args(args, predicting=True))
+        # (fly gives the references prediction off whatever --node-param says)
         slow = run(tmp / 'slow', common, '--controllers', 'oracle', '--model', camera,
-                   *predicting, '--max-yaw-rate-deg-s', '45')
+                   *node_args(args, predicting=True), '--max-yaw-rate-deg-s', '45')
     ps, pp, sl = ref['per_seed'], pred['per_seed']['sugeno_camera'], slow['per_seed']
     out = {
         'seeds': ref['seeds'], 'seconds': args.seconds, 'gains': ref['gains'],
         'scenario': args.scenario, 'fly_args': args.fly_args, 'association': args.association,
+        'lost_command': args.lost_command,
         'best_gain': {**{n: m['best_gain'] for n, m in ref['controllers'].items()},
                       'sugeno_camera+prediction': pred['controllers']['sugeno_camera'][
                           'best_gain']},

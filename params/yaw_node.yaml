@@ -25,7 +25,7 @@
 #   srv ~/reload_model: std_srvs/srv/Trigger
 # With input_qos: reliable the inputs are reliable, keep last 1000.
 # Set at startup only (read-only after: give them here, or as launch arguments):
-# detection_type, input_qos, publish_stamped, attitude_source, prediction, executor.
+# detection_type, input_qos, publish_stamped, attitude_source, prediction, prediction_association, executor.
 /**:
   ros__parameters:
     # Model JSON file; empty = the shipped params/sugeno_camera.json (needs a calibrated
@@ -117,7 +117,8 @@
     # Tracker: restart (the target choice's box, a frame beyond 6 sigmas restarts the
     # tracker) or gated (the box nearest the track within prediction_gate_sigma; a new
     # track needs prediction_confirm_frames frames; frames without a gated box coast on
-    # the prediction).
+    # the prediction); gated also works with prediction off (capture-time outputs, the
+    # tracker choosing the box).
     prediction_association: restart
     # Gated: innovation sigmas a box may be off the track's prediction.
     prediction_gate_sigma: 4.0

@@ -213,7 +213,7 @@ class InProcessNode:
 
     def gyro(self, t: float, stamp_ns: int, rate: float) -> None:
         """Hand the node the UAV's yaw rate (rad/s, positive = left) at t: its imu input."""
-        if self.pipeline.predictor is not None:
+        if self.pipeline.predicting:     # (the node subscribes to imu with prediction only)
             self._until(t)
             self.pipeline.predictor.gyro('imu', stamp_ns, rate)
 

@@ -102,8 +102,11 @@ class LivePipeline:
         self.frame_platform = None  # (roll, pitch, offset or None, height) of the last frame
         self._refresh_camera()
         # Prediction (live.prediction) is set at startup; last_output is what the frame's
-        # published value was predicted from (None with prediction off).
-        self.predictor = Predictor(self.settings) if self.settings['prediction'] else None
+        # published value was predicted from (None with prediction off). The gated
+        # association runs the tracker with prediction off too (capture-time outputs).
+        self.predicting = self.settings['prediction']
+        tracking = self.predicting or self.settings['prediction_association'] == 'gated'
+        self.predictor = Predictor(self.settings) if tracking else None
         self.last_output = None
         self._stamp_ns = 0
         self.restart_filters()
@@ -315,7 +318,7 @@ class LivePipeline:
             half = interval.half_width_one(c_x, area, ar)
             c.wide_interval += 2.0 * half > WIDE_INTERVAL_DEG
             self.last_std = abs(to_output(std_from_half_width(half), s['output_units']))
-        if self.predictor is None:
+        if not self.predicting:
             theta = self._shape(theta, stamp_ns * 1e-9)
         else:
             now_ns = self.now_ns()
@@ -342,7 +345,7 @@ class LivePipeline:
         self.lost = True
         self.counters.lost_events += 1
         self.restart_filters()
-        if self.predictor is not None:
+        if self.predicting:
             self.last_output = self.predictor.lost_output(self.now_ns())
         if self.settings['lost_target_behavior'] == 'zero':
             self.counters.published += 1
@@ -378,12 +381,15 @@ class LivePipeline:
         if self.predictor is None or not self.predictor.gated:
             return self._no_output(reason, jumped, decision)
         now_ns = self.now_ns()
-        theta = self.predictor.coast(stamp_ns, now_ns)
+        theta = self.predictor.coast(stamp_ns, now_ns, self.predicting)
         if theta is None:
             return self._no_output(reason, jumped, decision)
         self.counters.no_output[reason] += 1
-        theta = self._shape(theta, now_ns * 1e-9)
-        self.last_output = self.predictor.output(theta, stamp_ns, now_ns)
+        if self.predicting:
+            theta = self._shape(theta, now_ns * 1e-9)
+            self.last_output = self.predictor.output(theta, stamp_ns, now_ns)
+        else:
+            theta = self._shape(theta, stamp_ns * 1e-9)
         self.counters.published += 1
         s = self.settings
         return _result((to_output(theta, s['output_units'], s['output_sign']), COASTING, jumped,
@@ -396,7 +402,7 @@ class LivePipeline:
                 and reason not in NOT_A_FRAME_NOW):
             value = 0.0
             self.counters.published += 1
-            if self.predictor is not None:
+            if self.predicting:
                 self.last_output = PredictedOutput(self.now_ns(), self._stamp_ns, None,
                                                    math.nan, math.nan)
         return _result((value, reason, jumped, decision))

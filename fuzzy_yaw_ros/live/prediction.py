@@ -201,13 +201,14 @@ class Predictor:
         t_cap, _, gyro_ok = self._capture(stamp_ns, now_ns)
         return self._predicted(t_cap, now_ns, gyro_ok)
 
-    def coast(self, stamp_ns: int, now_ns: int) -> Optional[float]:
+    def coast(self, stamp_ns: int, now_ns: int, publish_time: bool = True) -> Optional[float]:
         """
-        Return the track's bearing at the publish time of a frame without a gated box, or None.
+        Return the track's bearing for a frame without a gated box, or None.
 
-        Gated only, for at most prediction_coast_s (and target_timeout) past the last gated
-        box: the prediction and the gyro carry the target through a short occlusion, its
-        variance growing; beyond, None (the target is lost at target_timeout).
+        For the publish time (publish_time; else for the frame's capture time: prediction
+        off). Gated only, for at most prediction_coast_s (and target_timeout) past the last
+        gated box: the prediction and the gyro carry the target through a short occlusion,
+        its variance growing; beyond, None (the target is lost at target_timeout).
         """
         tr = self.tracker
         if not (self.gated and tr.started):
@@ -220,6 +221,8 @@ class Predictor:
         if not 0.0 <= t_cap - tr.t <= limit:
             return None
         self.coasted += 1
+        if not publish_time:
+            return self.tracker.predict(t_cap, self._capture(stamp_ns, now_ns)[1])[0]
         return self._predicted(t_cap, now_ns, gyro_ok)
 
     def _predicted(self, t_cap, now_ns, gyro_ok):
@@ -257,7 +260,7 @@ class Predictor:
         last = self.yaw.last_time
         rms = self.tracker.innovation_rms_deg()
         return {
-            'prediction': 'on',
+            'prediction': 'on' if self.settings['prediction'] else 'off (a gated tracker)',
             'gyro_source': self.source or 'none (detections alone)',
             'gyro_age_s': f'{t - last:.3f}' if last is not None else 'never',
             'gyro_in.imu': str(self.gyro_in['imu']),

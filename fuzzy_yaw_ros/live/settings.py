@@ -147,7 +147,9 @@ SETTINGS = {
         'restart', "tracker: restart (the target choice's box, a frame beyond 6 sigmas "
         'restarts the tracker) or gated (the box nearest the track within '
         'prediction_gate_sigma; a new track needs prediction_confirm_frames frames; frames '
-        'without a gated box coast on the prediction)', choices=ASSOCIATIONS),
+        'without a gated box coast on the prediction); gated also works with prediction off '
+        '(capture-time outputs, the tracker choosing the box)', choices=ASSOCIATIONS,
+        startup_only=True),
     'prediction_gate_sigma': Setting(4.0, 'gated: innovation sigmas a box may be off the '
                                      "track's prediction", float_range=(1.0, 100.0)),
     'prediction_confirm_frames': Setting(2, 'gated: consistent frames a new track needs '

@@ -125,3 +125,25 @@ def test_fly_refuses_bad_realism_options(tmp_path, capsys, extra, needle):
     assert cli.main(['fly', '--out', str(tmp_path / 'f'), '--seconds', '2'] + extra) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and needle in err[0], err
+
+
+def test_the_gated_node_does_not_take_a_competing_false_positive():
+    """
+    The oracle node, with competing false positives on a fifth of the frames.
+
+    With today's association (the highest score) it answers a false positive's bearing on
+    some frames the UGV is detected in; gated, every answer is the UGV's own (the oracle's
+    exact bearing), and an occlusion is coasted instead of publishing nothing.
+    """
+    scn = scenario(10.0, **dict(OFF, competing_fp_rate=0.2, occlusion_rate_hz=0.3))
+    c, = controllers_from([], ['oracle'])
+    flights = {mode: fly(scn, in_process_node(c, None, scn, default_settings(
+        prediction_association=mode))) for mode in ('restart', 'gated')}
+    err = {mode: np.abs(f.estimate_deg - f.bearing_deg)[np.isfinite(f.estimate_deg)
+                                                        & np.isfinite(f.ugv_box[:, 0])]
+           for mode, f in flights.items()}
+    assert (err['restart'] > 5.0).sum() >= 5
+    assert len(err['gated']) > 200 and err['gated'].max() < 1e-9
+    gated, restart = flights['gated'].node_counters, flights['restart'].node_counters
+    assert restart['published'] == restart['accepted']             # silent while unseen
+    assert gated['published'] > gated['accepted']                   # coasted frames too

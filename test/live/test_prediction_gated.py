@@ -45,7 +45,7 @@ def run(p, clock, shown, seconds=2.0):
     for k in range(int(seconds * 30)):
         t_cap = k / 30.0
         clock.t = t_cap + LATENCY_S
-        while t_gyro <= clock.t:
+        while p.predicting and t_gyro <= clock.t:
             p.predictor.gyro('imu', EPOCH_NS + int(round(t_gyro * 1e9)), 0.0)
             t_gyro += 0.005
         ugv = live.Candidate('ugv', 0.9, box_at(theta_true(t_cap)))
@@ -170,3 +170,41 @@ def test_with_the_target_alone_both_associations_answer_alike(mode):
     assert len(err) == len(rows) - 10 and np.abs(err).max() < 0.3
     status = p.status(clock.ns())[2]
     assert status['prediction_association'] == mode and status['tracker_coasted'] == '0'
+
+
+def test_with_prediction_off_the_gated_tracker_chooses_the_box_at_capture_time():
+    """With prediction false and gated association: capture-time values, the track's box."""
+    def shown(k, t, ugv):
+        if k >= 10 and k % 4 == 0:
+            fp = false_positive(theta_true(t) + (12.0, -20.0, 16.0)[(k // 4) % 3])
+            return [fp] if k % 12 == 0 else [fp, ugv]
+        return [ugv]
+
+    clock = Clock()
+    p = pipeline(clock, prediction_association='gated')
+    assert p.predictor is not None and not p.predicting
+    rows = run(p, clock, shown)
+    assert all(r[4] is None for r in rows)                 # no command, no prediction record
+    answered = [r for r in rows[10:] if r[3] is None]
+    assert answered and all(abs(r[2] - theta_true(r[0])) < 1e-6 for r in answered)  # capture
+    coasted = [r for r in rows[10:] if r[3] == live.pipeline.COASTING]
+    assert len(coasted) == 8 and all(abs(r[2] - theta_true(r[0])) < 0.3 for r in coasted)
+    assert p.status(clock.ns())[2]['prediction'].startswith('off')
+    # The default (restart) has no tracker: the false positives are taken.
+    clock = Clock()
+    p = pipeline(clock)
+    assert p.predictor is None
+    rows = run_without_gyro(p, clock, shown)
+    assert max(abs(r[1] - theta_true(r[0])) for r in rows if math.isfinite(r[1])) > 10.0
+
+
+def run_without_gyro(p, clock, shown, seconds=2.0):
+    """Frames as run() shows them, to a pipeline with no predictor: (t_cap, value)."""
+    rows = []
+    for k in range(int(seconds * 30)):
+        t_cap = k / 30.0
+        clock.t = t_cap + LATENCY_S
+        ugv = live.Candidate('ugv', 0.9, box_at(theta_true(t_cap)))
+        r = p.frame(shown(k, t_cap, ugv), EPOCH_NS + int(round(t_cap * 1e9)))
+        rows.append((t_cap, -math.degrees(r.value) if r.value is not None else math.nan))
+    return rows
