@@ -254,8 +254,9 @@ def _one_input(args, model):
         if camera is None:
             raise FuzzyYawError('a camera-feature model needs the intrinsics: --camera FX FY '
                                 'CX CY (and --distortion, --camera-pitch if any)')
-        f = camera_features(np.array([args.box]), camera)[0]
-        return ((float(f[0]), float(f[2]), float(f[3]), float(f[4]),
+        f = camera_features(np.array([args.box]), camera)
+        base = model.residual_inputs(f)[0, 0] if hasattr(model, 'residual_inputs') else f[0, 0]
+        return ((float(base), float(f[0, 2]), float(f[0, 3]), float(f[0, 4]),
                  own_camera(model, camera)), CAMERA_INPUTS)
     cams = model_cameras(model)   # another camera: judged on the intrinsics, else the size
     text = (mismatch_text(cams, [camera]) if camera is not None else

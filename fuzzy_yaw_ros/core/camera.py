@@ -29,6 +29,7 @@ import numpy as np
 
 from . import undistort
 from .airframe import level_rays, lever_arm_bearing_deg, lever_arm_bearing_one
+from .box_centre import target_ray_one, target_rays
 from .features import box_features
 from ..errors import InputError
 
@@ -37,10 +38,14 @@ from ..errors import InputError
 DISTORTION_MODELS = {'plumb_bob': 5, 'rational_polynomial': 8, 'equidistant': 4}
 PLUMB_BOB_NAMES = ('k1', 'k2', 'p1', 'p2', 'k3')
 CAMERA_INPUTS = ('bearing', 'area', 'aspect_ratio')
-CAMERA_FEATURE_NAMES = ('bearing', 'elevation', 'area', 'aspect_ratio', 'at_border')
+CAMERA_FEATURE_NAMES = ('bearing', 'elevation', 'area', 'aspect_ratio', 'at_border',
+                        'target_bearing')
 # Where the model inputs and the border flag sit in camera_features' rows.
 CAMERA_INPUT_COLUMNS = [CAMERA_FEATURE_NAMES.index(name) for name in CAMERA_INPUTS]
 AT_BORDER = CAMERA_FEATURE_NAMES.index('at_border')
+# The bearing of the target centre's pixel: the box centre less its bias (core.box_centre).
+TARGET_BEARING = CAMERA_FEATURE_NAMES.index('target_bearing')
+N_CAMERA_FEATURES = len(CAMERA_FEATURE_NAMES)
 # A box this close to an image edge (fraction of the size) is probably cut by the border:
 # its centre is not the target's, in a way that depends on where that camera's edges are.
 BORDER_FRACTION = 0.005
@@ -301,14 +306,16 @@ def pinhole_bearing_one(u, v, camera):
 
 def camera_features(boxes, camera, platform=None):
     """
-    (N, 5) camera features (bearing, elevation, area, aspect_ratio, at_border).
+    (N, 6) camera features (bearing, elevation, area, aspect_ratio, at_border, target_bearing).
 
     Boxes are (x1, y1, x2, y2) pixels in the (distorted) image of `camera`.
     Five points per box (the centre and the four edge midpoints) are undistorted
     in one call and rotated onto the virtual level camera: bearing = atan of the
     centre's x' (degrees, positive right), elevation = atan of its y' (degrees,
     positive down), area = w' h' and aspect_ratio = h' / w' from the midpoints;
-    at_border is 1.0 for a box within BORDER_FRACTION of an image edge. Raises
+    at_border is 1.0 for a box within BORDER_FRACTION of an image edge;
+    target_bearing is the bearing of the target centre's pixel (the box centre
+    less core.box_centre's bias), levelled as the bearing is. Raises
     InputError naming the first bad row, like box_features; a box without a
     level-frame bearing raises with its RAY_REASONS reason
     (camera_features_checked drops and counts those instead).
@@ -361,7 +368,7 @@ def camera_features_checked(boxes, camera, platform=None):
                                 level_rays(rays, camera.pitch_deg, platform, 5))
         with np.errstate(invalid='ignore', divide='ignore'):
             xl, yl = right / forward, down / forward
-    out = np.empty((len(b), 5))
+    out = np.empty((len(b), N_CAMERA_FEATURES))
     with np.errstate(invalid='ignore', over='ignore', divide='ignore'):
         out[:, 0] = (np.degrees(np.arctan(xl[:, 0])) if platform is None else
                      lever_arm_bearing_deg(forward[:, 0], right[:, 0], down[:, 0], platform))
@@ -373,6 +380,7 @@ def camera_features_checked(boxes, camera, platform=None):
     mx, my = BORDER_FRACTION * camera.width, BORDER_FRACTION * camera.height
     out[:, 4] = ((x1 <= mx) | (y1 <= my) | (x2 >= camera.width - mx)
                  | (y2 >= camera.height - my))
+    out[:, TARGET_BEARING] = _target_bearing(xc, yc, rays, camera, platform, out[:, 0])
     reasons = np.full(len(b), '', dtype=object)
     fold = ~(np.isfinite(out).all(axis=1) & (w > 0) & (h > 0))
     reasons[fold] = LENS_FOLD
@@ -380,6 +388,19 @@ def camera_features_checked(boxes, camera, platform=None):
     reasons[_behind(pts, rays, camera).reshape(-1, 5).any(axis=1)] = BEHIND_CAMERA
     out[reasons != ''] = np.nan
     return out, reasons
+
+
+def _target_bearing(xc, yc, rays, camera, platform, bearing):
+    """(N,) bearing of each target centre's pixel, levelled as `bearing` (its fallback)."""
+    xy = target_rays(rays.reshape(-1, 5, 2), np.column_stack([xc, yc]), camera)
+    with np.errstate(invalid='ignore', over='ignore', divide='ignore'):
+        if platform is None:
+            x, _, forward = level_coordinates(xy, camera.pitch_deg)
+            out = np.degrees(np.arctan(x))
+        else:
+            forward, right, down = level_rays(xy, camera.pitch_deg, platform)
+            out = lever_arm_bearing_deg(forward, right, down, platform)
+    return np.where(np.isfinite(out) & (forward > 0), out, bearing)
 
 
 def _behind(pixels, rays, camera):
@@ -430,7 +451,7 @@ def camera_features_one(x1, y1, x2, y2, camera):
     (this runs for every message); the box must already have passed the box
     guards (box_features_one).
     """
-    x0, y0, xl, yl, xr, yr, _, yt, _, yb = rays_one(x1, y1, x2, y2, camera)
+    x0, y0, xl, yl, xr, yr, xt, yt, xb, yb = rays_one(x1, y1, x2, y2, camera)
     c, s = camera._cos_sin
     f0, fl, fr, ft, fb = c - y0 * s, c - yl * s, c - yr * s, c - yt * s, c - yb * s
     if not (f0 > 0 and fl > 0 and fr > 0 and ft > 0 and fb > 0):
@@ -441,8 +462,13 @@ def camera_features_one(x1, y1, x2, y2, camera):
         raise ray_error((x1, y1, x2, y2), camera, LENS_FOLD)
     left, top, right, bottom = camera._border
     border = x1 <= left or y1 <= top or x2 >= right or y2 >= bottom
-    return (math.degrees(math.atan(x0 / f0)), math.degrees(math.atan((y0 * c + s) / f0)),
-            w * h, h / w, 1.0 if border else 0.0)
+    bearing = math.degrees(math.atan(x0 / f0))
+    xg, yg = target_ray_one(x0, y0, xl, yl, xr, yr, xt, yt, xb, yb, (x1 + x2) / 2.0,
+                            (y1 + y2) / 2.0, camera)
+    fg = c - yg * s
+    target = math.degrees(math.atan(xg / fg)) if fg > 0 else math.nan
+    return (bearing, math.degrees(math.atan((y0 * c + s) / f0)), w * h, h / w,
+            1.0 if border else 0.0, target if math.isfinite(target) else bearing)
 
 
 def _at_border(x1, y1, x2, y2, camera):
@@ -482,5 +508,12 @@ def attitude_features_one(x1: float, y1: float, x2: float, y2: float, camera: An
     right, down = r0_ + rx_ * x0 + ry_ * y0, d0_ + dx_ * x0 + dy_ * y0
     bearing = (math.degrees(math.atan2(right, f0)) if offset is None else
                lever_arm_bearing_one(f0, right, down, roll_deg, pitch_deg, offset, uav_z))
+    xg, yg = target_ray_one(x0, y0, xl, yl, xr, yr, xt, yt, xb, yb, (x1 + x2) / 2.0,
+                            (y1 + y2) / 2.0, camera)
+    fg, rg, dg = f0_ + fx_ * xg + fy_ * yg, r0_ + rx_ * xg + ry_ * yg, d0_ + dx_ * xg + dy_ * yg
+    target = math.nan
+    if fg > 0:
+        target = (math.degrees(math.atan2(rg, fg)) if offset is None else
+                  lever_arm_bearing_one(fg, rg, dg, roll_deg, pitch_deg, offset, uav_z))
     return (bearing, math.degrees(math.atan(down / f0)), w * h, h / w,
-            _at_border(x1, y1, x2, y2, camera))
+            _at_border(x1, y1, x2, y2, camera), target if math.isfinite(target) else bearing)

@@ -13,28 +13,39 @@
 # limitations under the License.
 
 """
-The camera Takagi-Sugeno model: the pinhole bearing plus a 27-rule residual.
+The camera Takagi-Sugeno model: the target's bearing plus a 27-rule residual.
 
-yaw = bearing + r(bearing, area, aspect_ratio), r the paper's TS structure fitted on yaw -
-bearing with ridge least squares, inputs clamped to the training range, and a border-box
-residual for the training camera only (docs/camera.md, the camera Sugeno model: why).
+yaw = b + r(b, area, aspect_ratio), b the bearing of the target centre's pixel (the box centre
+less its perspective and lens bias; the box centre's own for a box at the border or a model
+file without `base`), r the paper's TS structure fitted on yaw - b with ridge least squares,
+inputs clamped to the training range, its ridge chosen on held-out stretches of the flight;
+a border-box residual for the training camera only (docs/camera.md, the camera Sugeno model).
 """
 
 from typing import Any
 
 import numpy as np
 
-from .camera import AT_BORDER, BORDER_FRACTION, CAMERA_INPUT_COLUMNS, CAMERA_INPUTS
+from .camera import (AT_BORDER, BORDER_FRACTION, CAMERA_INPUT_COLUMNS, CAMERA_INPUTS,
+                     N_CAMERA_FEATURES, TARGET_BEARING)
 from .estimator import YawModel
 from .features import validate_training_set
 from .rules import antecedent_names, N_RULES
 from .sugeno import breakpoints_dict, read_sugeno_block, rules_dict, SugenoYaw
 from .training_range import outside_fraction
 
-RIDGE = 3e-4
+RIDGE = 3e-4            # a box-centre model's (and too few rows to choose one)
+# A target-centre model chooses its interior ridge from these by blocked cross-validation:
+# RIDGE_FOLDS contiguous stretches of the rows (time order), each predicted by a fit on the
+# others, so the residual keeps only what holds on a later stretch of the flight.
+RIDGE_GRID = (3e-4, 3e-3, 3e-2, 0.3, 3.0, 30.0)
+RIDGE_FOLDS = 5
 RIDGE_BORDER = 1e-3
 MIN_BORDER_SAMPLES = 30
 FEATURE_SET = 'camera'
+# What the residual is added to: the target centre's bearing (today's fits), or the box
+# centre's (model files written before the target bearing; they predict as they did).
+TARGET_BASE, BOX_BASE = 'target_centre', 'box_centre'
 
 
 def fit_residual_sugeno(X, residual, ridge):
@@ -48,12 +59,7 @@ def fit_residual_sugeno(X, residual, ridge):
     X, residual = validate_training_set(X, residual)
     model = SugenoYaw()
     model.breakpoints_ = np.quantile(X, [0.05, 0.50, 0.95], axis=0).T.copy()
-    centre = model.breakpoints_[:, 1]
-    scale = np.maximum((model.breakpoints_[:, 2] - model.breakpoints_[:, 0]) / 2.0, 1e-12)
-    phi = model.regression_matrix(X).reshape(len(X), N_RULES, 4)
-    z = phi.copy()
-    z[:, :, :3] = (phi[:, :, :3] - centre * phi[:, :, 3:]) / scale
-    z = z.reshape(len(X), 4 * N_RULES)
+    z, centre, scale = _standardized_design(model, X)
     n_coef = z.shape[1]
     design = np.vstack([z, np.sqrt(ridge * len(X)) * np.eye(n_coef)])
     target = np.concatenate([residual, np.zeros(n_coef)])
@@ -72,6 +78,48 @@ def fit_residual_sugeno(X, residual, ridge):
     return model
 
 
+def _standardized_design(model, X):
+    """(z (N, 108), centre, scale): the regression matrix with its inputs standardized."""
+    centre = model.breakpoints_[:, 1]
+    scale = np.maximum((model.breakpoints_[:, 2] - model.breakpoints_[:, 0]) / 2.0, 1e-12)
+    phi = model.regression_matrix(X).reshape(len(X), N_RULES, 4)
+    z = phi.copy()
+    z[:, :, :3] = (phi[:, :, :3] - centre * phi[:, :, 3:]) / scale
+    return z.reshape(len(X), 4 * N_RULES), centre, scale
+
+
+def choose_ridge(X: np.ndarray, residual: np.ndarray, grid: tuple = RIDGE_GRID,
+                 folds: int = RIDGE_FOLDS) -> float:
+    """
+    Return the ridge of `grid` whose fits best predict held-out contiguous stretches.
+
+    The rows' order is their time order; each of `folds` contiguous stretches is
+    predicted by the ridge fit of the others (their breakpoints, its inputs
+    clamped to their range, as fit_residual_sugeno and predict do; absolute
+    errors summed), by the normal equations: a 108 x 108 solve per ridge.
+    Too few rows: RIDGE.
+    """
+    X, residual = np.asarray(X, dtype=float), np.asarray(residual, dtype=float)
+    n = len(X)
+    if n < 20 * folds:
+        return RIDGE
+    edges = np.linspace(0, n, folds + 1).astype(int)
+    scores = np.zeros(len(grid))
+    for k in range(folds):
+        test = np.zeros(n, bool)
+        test[edges[k]:edges[k + 1]] = True
+        fold = SugenoYaw()   # the fit's own breakpoints and clamp, on the other stretches
+        fold.breakpoints_ = np.quantile(X[~test], [0.05, 0.50, 0.95], axis=0).T.copy()
+        zt = _standardized_design(fold, X[~test])[0]
+        xt = np.clip(X[test], X[~test].min(axis=0), X[~test].max(axis=0))
+        zx = _standardized_design(fold, xt)[0]
+        gram, rhs = zt.T @ zt, zt.T @ residual[~test]
+        for j, ridge in enumerate(grid):
+            beta = np.linalg.solve(gram + ridge * len(zt) * np.eye(len(gram)), rhs)
+            scores[j] += np.abs(residual[test] - zx @ beta).sum()
+    return float(grid[int(np.argmin(scores))])
+
+
 def set_clamp_range(model: Any, range_: Any) -> SugenoYaw:
     """Give a residual SugenoYaw its (3, 2) clamp box (min, max per input)."""
     model.range_ = np.asarray(range_, dtype=float).reshape(3, 2)
@@ -81,13 +129,15 @@ def set_clamp_range(model: Any, range_: Any) -> SugenoYaw:
 
 class CameraSugenoYaw(YawModel):
     """
-    Pinhole bearing + 27-rule TS residual, on camera features.
+    Target bearing + 27-rule TS residual, on camera features.
 
     fit(F, y) and predict(F) take camera_features() rows (bearing, elevation,
-    area, aspect_ratio, at_border). Learned state: interior_ (the residual
-    SugenoYaw of the boxes clear of the border; its range_ is the clamp box), border_ (the stacked
-    residual of boxes at the image border, or None with too few of them),
-    train_cx_median_ (the median bearing, for side consistency), n_train_.
+    area, aspect_ratio, at_border, target_bearing). Learned state: interior_ (the
+    residual SugenoYaw of the boxes clear of the border; its range_ is the clamp
+    box), border_ (the stacked residual of boxes at the image border, or None
+    with too few of them), base_ (TARGET_BASE or BOX_BASE), train_cx_median_
+    (the median bearing, for side consistency), n_train_, ridge_ (chosen by
+    choose_ridge; not in the model file).
     """
 
     kind = 'sugeno'
@@ -98,14 +148,24 @@ class CameraSugenoYaw(YawModel):
     interior_: SugenoYaw
     border_: SugenoYaw | None
     n_border_: int
+    base_: str = TARGET_BASE
+
+    def residual_inputs(self, F: np.ndarray) -> np.ndarray:
+        """(N, 3) residual inputs: the base bearing (the box's at the border), area, aspect."""
+        X = F[:, CAMERA_INPUT_COLUMNS].copy()
+        if self.base_ == TARGET_BASE:
+            X[:, 0] = np.where(F[:, AT_BORDER] > 0, F[:, 0], F[:, TARGET_BEARING])
+        return X
 
     def fit(self, F: np.ndarray, y: np.ndarray) -> 'CameraSugenoYaw':
         F = np.asarray(F, dtype=float)
-        X = F[:, CAMERA_INPUT_COLUMNS]
+        self.base_ = TARGET_BASE
+        X = self.residual_inputs(F)
         X, y = validate_training_set(X, y)
         border = F[:, AT_BORDER] > 0
         inner = ~border if (~border).sum() >= 2 else np.ones(len(X), bool)
-        self.interior_ = fit_residual_sugeno(X[inner], y[inner] - X[inner, 0], RIDGE)
+        self.ridge_ = choose_ridge(X[inner], y[inner] - X[inner, 0])
+        self.interior_ = fit_residual_sugeno(X[inner], y[inner] - X[inner, 0], self.ridge_)
         self.border_ = None
         if border.sum() >= MIN_BORDER_SAMPLES:
             Xb = X[border]
@@ -122,9 +182,9 @@ class CameraSugenoYaw(YawModel):
         return np.clip(X, part.range_[:, 0], part.range_[:, 1])
 
     def residual(self, F: np.ndarray, own_camera: bool = True) -> np.ndarray:
-        """Return the learned correction (degrees) added to each row's pinhole bearing."""
-        F = np.asarray(F, dtype=float).reshape(-1, 5)
-        X = F[:, CAMERA_INPUT_COLUMNS]
+        """Return the learned correction (degrees) added to each row's base bearing."""
+        F = np.asarray(F, dtype=float).reshape(-1, N_CAMERA_FEATURES)
+        X = self.residual_inputs(F)
         r = self.interior_.predict(self._clamp(X, self.interior_))
         border = F[:, AT_BORDER] > 0
         if border.any():
@@ -141,12 +201,20 @@ class CameraSugenoYaw(YawModel):
         own_camera: whether the rows come from a camera the model was fitted on
         (only then is the border correction used).
         """
-        F = np.asarray(F, dtype=float).reshape(-1, 5)
-        return F[:, 0] + self.residual(F, own_camera)
+        F = np.asarray(F, dtype=float).reshape(-1, N_CAMERA_FEATURES)
+        return self.residual_inputs(F)[:, 0] + self.residual(F, own_camera)
 
     def predict_one(self, bearing: float, area: float, aspect_ratio: float, at_border: float = 0.0,
-                    own_camera: bool = True) -> float:
-        """One box in plain Python: the live node's path (clamps unrolled: every message)."""
+                    own_camera: bool = True, target_bearing: float | None = None) -> float:
+        """
+        One box in plain Python: the live node's path (clamps unrolled: every message).
+
+        target_bearing: camera_features' last column; the base of a box clear of
+        the border (without it, `bearing` is the base, as residual_inputs makes it).
+        """
+        target = self.base_ == TARGET_BASE
+        if target and target_bearing is not None and not at_border:
+            bearing = target_bearing
         (b_lo, b_hi), (a_lo, a_hi), (r_lo, r_hi) = self.interior_._range_py
         r = self.interior_.predict_one(min(max(bearing, b_lo), b_hi), min(max(area, a_lo), a_hi),
                                        min(max(aspect_ratio, r_lo), r_hi))
@@ -176,15 +244,20 @@ class CameraSugenoYaw(YawModel):
         return self.interior_.rank_
 
     def block_to_dict(self) -> dict:
-        """Return the model file's 'camera_sugeno' block: each residual part."""
-        return {name: _residual_dict(part) for name, part in self.parts()}
+        """Return the model file's 'camera_sugeno' block: the base and each residual part."""
+        out: dict[str, Any] = {name: _residual_dict(part) for name, part in self.parts()}
+        out['base'] = self.base_
+        return out
 
     def read_block(self, r: Any, data: dict[str, Any]) -> None:
         """Set the learned state from the model file's 'camera_sugeno' block (r: FieldReader)."""
         parts = r.get(data, 'camera_sugeno', 'dict')
         for name in parts:
-            if name not in ('interior', 'border'):
-                r.fail(f'camera_sugeno.{name}', "expected only 'interior' and 'border'")
+            if name not in ('interior', 'border', 'base'):
+                r.fail(f'camera_sugeno.{name}', "expected only 'interior', 'border' and 'base'")
+        self.base_ = r.get(data, 'camera_sugeno.base', 'str') if 'base' in parts else BOX_BASE
+        if self.base_ not in (TARGET_BASE, BOX_BASE):
+            r.fail('camera_sugeno.base', f"expected '{TARGET_BASE}' or '{BOX_BASE}'")
         self.interior_ = _read_residual(r, data, 'camera_sugeno.interior')
         self.border_ = (_read_residual(r, data, 'camera_sugeno.border') if 'border' in parts
                         else None)
@@ -192,8 +265,10 @@ class CameraSugenoYaw(YawModel):
 
     def rules_text(self) -> list[str]:
         """Return the 27 rules of each residual part in words and numbers."""
-        lines = ['yaw = bearing + residual; residual rules (inputs clamped to the training '
-                 'range):']
+        base = ("the target centre's bearing (the box's at the border)"
+                if self.base_ == TARGET_BASE else 'bearing')
+        lines = [f'yaw = {base} + residual; residual rules (inputs clamped to the training '
+                 f'range):']
         for name, part in self.parts():
             if name == 'border':
                 lines.append(f'boxes within {BORDER_FRACTION:.1%} of the image border, on the '

@@ -25,7 +25,8 @@ from typing import Any, Protocol, TextIO
 import numpy as np
 
 from ..core.camera import (camera_features, camera_features_checked, CameraModel,
-                           MISMATCH_TOLERANCE, PLUMB_BOB_NAMES, RAY_REASONS)
+                           MISMATCH_TOLERANCE, N_CAMERA_FEATURES, PLUMB_BOB_NAMES,
+                           RAY_REASONS)
 from ..errors import DataFileError, InputError
 
 INTRINSIC_COLUMNS = ('fx', 'fy', 'cx', 'cy')
@@ -236,7 +237,7 @@ def samples_camera_features(samples: CameraSamples,
     require_cameras(samples, what)
     assert samples.cameras is not None and samples.camera_index is not None \
         and samples.boxes is not None  # require_cameras raised otherwise
-    out = np.empty((len(samples), 5))
+    out = np.empty((len(samples), N_CAMERA_FEATURES))
     for k, cam in enumerate(samples.cameras):
         rows = np.flatnonzero(samples.camera_index == k)
         if len(rows):
@@ -267,7 +268,7 @@ def usable_camera_samples(samples: CameraSamples, what: str = 'this camera-featu
     require_cameras(samples, what)
     assert samples.cameras is not None and samples.camera_index is not None \
         and samples.boxes is not None  # require_cameras raised otherwise
-    F = np.empty((len(samples), 5))
+    F = np.empty((len(samples), N_CAMERA_FEATURES))
     reasons = np.full(len(samples), '', dtype=object)
     for k, cam in enumerate(samples.cameras):
         rows = np.flatnonzero(samples.camera_index == k)

@@ -153,7 +153,7 @@ class PinholeModel(_ModelStandIn):
     feature_set = 'camera'
 
     def predict_one(self, bearing: float, area: float, aspect_ratio: float, at_border: float = 0.0,
-                    own_camera: bool = True) -> float:
+                    own_camera: bool = True, target_bearing: float | None = None) -> float:
         """Return the pinhole bearing itself."""
         return bearing
 

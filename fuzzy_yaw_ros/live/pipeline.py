@@ -413,7 +413,7 @@ class LivePipeline:
         if camera_mode:
             f = self._camera_features(decision.box, stamp_ns)   # InputError: a bad box
             c_x, area, ar = f[0], f[2], f[3]
-            theta = self.model.predict_one(c_x, area, ar, f[4], self._own)
+            theta = self.model.predict_one(c_x, area, ar, f[4], self._own, f[5])
         else:
             c_x, area, ar = float(f[0]), float(f[2]), float(f[3])
             theta = self.model.predict_one(c_x, area, ar)

@@ -20,7 +20,8 @@ import os
 from fuzzy_yaw_ros import cli
 from fuzzy_yaw_ros.core import load_model, SugenoYaw
 from fuzzy_yaw_ros.core.camera import camera_features
-from fuzzy_yaw_ros.core.camera_sugeno import CameraSugenoYaw
+from fuzzy_yaw_ros.core.camera_sugeno import (BOX_BASE, CameraSugenoYaw, choose_ridge,
+                                              RIDGE_GRID)
 from fuzzy_yaw_ros.core.features import box_features
 from fuzzy_yaw_ros.data.cameras import CAMERA_COLUMNS, camera_row_fields
 from fuzzy_yaw_ros.data.csv_io import COLUMNS, read_samples_csv, write_rows_csv
@@ -95,16 +96,34 @@ def test_one_box_path_and_the_residual_clamp(sessions):
     assert model.border_ is not None and model.n_border_ >= 30
     for own in (True, False):
         batch = model.predict(f[:300], own_camera=own)
-        one = [model.predict_one(r[0], r[2], r[3], r[4], own) for r in f[:300]]
+        one = [model.predict_one(r[0], r[2], r[3], r[4], own, r[5]) for r in f[:300]]
         np.testing.assert_allclose(one, batch, rtol=0, atol=1e-12)
     # On a foreign camera a border box gets the pinhole bearing alone.
     border = f[:, 4] > 0
     np.testing.assert_array_equal(model.predict(f[border], own_camera=False), f[border, 0])
     # Far outside the training range the correction is the one at its edge.
     lo, hi = model.interior_.range_[0]
-    far = np.array([[hi + 40.0, 0.0, 0.02, 1.0, 0.0], [hi + 80.0, 0.0, 0.02, 1.0, 0.0]])
+    far = np.array([[hi + 40.0, 0.0, 0.02, 1.0, 0.0, hi + 40.0],
+                    [hi + 80.0, 0.0, 0.02, 1.0, 0.0, hi + 80.0]])
     r = model.residual(far)
     assert r[0] == r[1] and abs(r[0]) < 5.0
+    # The base is the target centre's bearing (column 5), a model file's older base column 0.
+    shifted = far.copy()
+    shifted[:, 0] += 1.0
+    assert np.all(model.predict(shifted) == model.predict(far))
+    model.base_ = BOX_BASE
+    assert np.all(model.predict(shifted) == model.predict(far) + 1.0)
+
+
+def test_the_ridge_is_chosen_on_later_stretches_of_the_flight():
+    rng = np.random.default_rng(5)
+    X = np.column_stack([rng.uniform(-30, 30, 800), rng.uniform(0.01, 0.1, 800),
+                         rng.uniform(0.5, 1.5, 800)])
+    noise = rng.normal(0.0, 0.2, 800)
+    # What holds on every stretch is kept (a small ridge) ...
+    assert choose_ridge(X, 0.5 * np.sin(X[:, 0] / 10.0) + noise) < 0.3
+    # ... what holds only where it was seen is not: a drift over the flight's time.
+    assert choose_ridge(X, np.linspace(-1, 1, 800) + noise) == RIDGE_GRID[-1]
 
 
 def _camera_csv(path, sessions, names, with_cameras=True):

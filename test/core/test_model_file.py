@@ -172,9 +172,9 @@ def test_a_typo_is_an_attribute_error_not_not_fitted(cls, data):
             getattr(model, typo)
         assert not isinstance(info.value, NotFittedError)
     X, y = data
-    if cls is CameraSugenoYaw:  # (bearing, elevation, area, aspect_ratio, at_border) rows
-        zero = np.zeros(len(X))
-        X = np.column_stack([X[:, 0], zero, X[:, 1], X[:, 2], zero])
+    if cls is CameraSugenoYaw:  # (bearing, elevation, area, aspect_ratio, at_border,
+        zero = np.zeros(len(X))  # target_bearing) rows
+        X = np.column_stack([X[:, 0], zero, X[:, 1], X[:, 2], zero, X[:, 0]])
     model.fit(X, y)
     assert model.is_fitted
     model.check_fitted()
