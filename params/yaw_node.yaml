@@ -25,7 +25,7 @@
 #   srv ~/reload_model: std_srvs/srv/Trigger
 # With input_qos: reliable the inputs are reliable, keep last 1000.
 # Set at startup only (read-only after: give them here, or as launch arguments):
-# detection_type, input_qos, publish_stamped, attitude_source, prediction, prediction_association, executor.
+# detection_type, input_qos, publish_stamped, attitude_source, target_timeout_clock, prediction, prediction_association, executor.
 /**:
   ros__parameters:
     # Model JSON file; empty = the shipped params/sugeno_camera.json (needs a calibrated
@@ -78,6 +78,10 @@
     selection: highest_score
     # Seconds without an accepted detection before the target counts as lost.
     target_timeout: 0.5
+    # The clock of target_timeout: steady (a jump of the node's clock neither fakes nor
+    # hides a loss) or node (the node's clock: with use_sim_time, a simulated or
+    # replayed flight's losses in its own time).
+    target_timeout_clock: steady
     # On target loss: silent (publish nothing) or zero (publish 0.0 once at the loss and
     # for each frame without a target while lost).
     lost_target_behavior: silent

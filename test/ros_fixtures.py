@@ -23,7 +23,6 @@ Network safety: test/conftest.py has set ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 and a test-specific ROS_DOMAIN_ID; child_env() passes them on.
 """
 
-import contextlib
 import json
 import os
 from pathlib import Path
@@ -32,7 +31,6 @@ import time
 
 from fuzzy_yaw_ros import cli
 import numpy as np
-import pytest
 
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parent
@@ -206,44 +204,18 @@ def diag_values(node):
     return {kv.key: kv.value for kv in node.diagnostics_status().values}
 
 
-@contextlib.contextmanager
-def _ahead_of_other_load(nice=-10):
+def live_flight(tmp_path, argv):
     """
-    Run this thread (and what it starts: DDS threads, the node's process) at a raised priority.
+    Fly `argv` with --live; its results (and 'out': its folder).
 
-    A live flight is a real-time process; on a machine loaded by other suites it is starved and
-    falls behind its own clock. Raising the priority needs the privilege; without it the flight
-    runs as it is and the pacing check below says when the run was starved.
+    On fly's default simulated clock the node answers every frame at its flight time, and the
+    flight waits for it, so the run does not depend on the machine's load: it is flown once.
     """
-    old = os.getpriority(os.PRIO_PROCESS, 0)
-    try:
-        os.setpriority(os.PRIO_PROCESS, 0, min(old, nice))
-    except OSError:
-        pass
-    try:
-        yield
-    finally:
-        try:
-            os.setpriority(os.PRIO_PROCESS, 0, old)
-        except OSError:
-            pass
-
-
-def live_flight_in_real_time(tmp_path, argv, attempts=3):
-    """
-    Fly `argv` --live until a flight keeps real time; its results (and 'out': its folder).
-
-    A flight whose own events went out late (its pacing record) did not fly the scenario's
-    timing, so it says nothing about the node: it is flown again, at most `attempts` times.
-    """
-    pacing = None
-    for attempt in range(attempts):
-        out = tmp_path / f'live{attempt}'
-        with _ahead_of_other_load():
-            assert cli.main(['fly', '--out', str(out), '--live'] + argv) == 0
-        res = json.loads((out / 'results.json').read_text())
-        pacing = [v['node_counters']['pacing'] for v in res['live'].values()]
-        if all(p['real_time'] for p in pacing):
-            res['out'] = str(out)      # where its report is
-            return res
-    pytest.fail(f'the live flight fell behind real time in {attempts} attempts: {pacing}')
+    out = tmp_path / 'live'
+    assert cli.main(['fly', '--out', str(out), '--live'] + argv) == 0
+    res = json.loads((out / 'results.json').read_text())
+    for v in res['live'].values():
+        if '--live-clock' not in argv:
+            assert v['node_counters']['pacing']['clock'] == 'sim'
+    res['out'] = str(out)
+    return res

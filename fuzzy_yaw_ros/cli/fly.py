@@ -53,8 +53,8 @@ def register(subparsers: Any, live_flyer: Callable[..., Any] | None = None) -> N
     """
     Add `fuzzy-yaw fly`.
 
-    `live_flyer(scn, controller, settings, progress)` flies --live (ros.flight_live's fly_live,
-    handed in by cli/fly_live.py); without it --live is refused.
+    `live_flyer(scn, controller, settings, progress, clock=)` flies --live (ros.flight_live's
+    fly_live, handed in by cli/fly_live.py; clock: --live-clock); without it --live is refused.
     """
     p = subparsers.add_parser(
         'fly', help='closed-loop flights: does the yaw correction keep the UGV in view?',
@@ -165,7 +165,11 @@ def _add_node_and_output_arguments(p, n):
     o = p.add_argument_group('live node and recording')
     o.add_argument('--live', action='store_true',
                    help='also fly each model with the real yaw_node process over loopback '
-                   'DDS, in real time, and compare with the in-process flight')
+                   'DDS and compare with the in-process flight')
+    o.add_argument('--live-clock', choices=('sim', 'wall'), default='sim',
+                   help="--live's clock: sim (the node runs on the flight's /clock and the "
+                   'flight waits for its answers: the same whatever the load) or wall (in '
+                   'real time: a pacing check) (default sim)')
     o.add_argument('--record', metavar='BAG',
                    help='write one flight as a rosbag2 recording (poses, detections, '
                    'CameraInfo, the gyro on /imu) that extract/evaluate/benchmark and '
@@ -299,7 +303,7 @@ def _fly_all(args, plan, live_flyer):
                 for c in controllers:
                     if c.law == 'model':
                         live[c.name] = live_flyer(base, c, settings, progress.segment(
-                            f'live {c.name}', sim.seconds))
+                            f'live {c.name}', sim.seconds), clock=args.live_clock)
     finally:
         progress.close()
     return flights, live, recorded, time.perf_counter() - t_start

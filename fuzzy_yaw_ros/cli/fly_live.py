@@ -24,7 +24,7 @@ def register(subparsers: Any) -> None:
     fly.register(subparsers, live_flyer=_fly_live)
 
 
-def _fly_live(scn, controller, settings, progress):
+def _fly_live(scn, controller, settings, progress, clock='sim'):
     """Fly one controller with the yaw_node process (rclpy is imported only here)."""
     from ..ros.flight_live import fly_live
-    return fly_live(scn, controller, settings, progress)
+    return fly_live(scn, controller, settings, progress, clock)

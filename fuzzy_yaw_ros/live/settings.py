@@ -54,6 +54,7 @@ UNITS = ('rad', 'deg')
 SIGNS = ('positive_left', 'positive_right')
 INPUT_QOS = ('sensor_data', 'reliable')
 EXECUTOR_CHOICES = ('drain', 'single')  # ros/executors.py, the default first
+TIMEOUT_CLOCKS = ('steady', 'node')      # target_timeout_clock, the default first
 
 # Topic names are not settings: remap them (`-r detections:=/camera/boxes`). The type, QoS
 # and stamped-output settings shape the endpoints, which are made once: they are set at
@@ -108,6 +109,10 @@ SETTINGS = {
     'selection': Setting('highest_score', 'which detection is the target', choices=POLICIES),
     'target_timeout': Setting(0.5, 'seconds without an accepted detection before the target '
                               'counts as lost', float_range=(0.01, 60.0)),
+    'target_timeout_clock': Setting(
+        'steady', "the clock of target_timeout: steady (a jump of the node's clock neither fakes "
+        "nor hides a loss) or node (the node's clock: with use_sim_time, a simulated or replayed "
+        "flight's losses in its own time)", startup_only=True, choices=TIMEOUT_CLOCKS),
     'lost_target_behavior': Setting('silent', 'on target loss: silent (publish nothing) or zero '
                                     '(publish 0.0 once at the loss and for each frame without '
                                     'a target while lost)', choices=LOST_BEHAVIORS),

@@ -15,11 +15,13 @@
 """
 `fuzzy-yaw fly --live`: the closed loop with the real yaw_node process.
 
-eval.flight's loop in real time against yaw_node as a child process over loopback DDS;
-outputs are matched to frames by stamp, and a lost output is named and fails the run
-(docs/flight.md).
+eval.flight's loop against yaw_node as a child process over loopback DDS, on a simulated
+clock (the default: /clock at each event's flight time, the flight waits for the node) or in
+real time; outputs are matched to frames by stamp, and a lost output is named and fails the
+run (docs/flight.md).
 """
 
+import collections
 import math
 import os
 import sys
@@ -29,12 +31,18 @@ from typing import Any, Sequence
 import numpy as np
 
 from .replay_io import node_exited, spin_until, start_node, stop_node
+from ..core import load_model
 from ..errors import LiveFlightError  # noqa: F401 (raised here; importable from here)
-from ..eval.flight import fly, node_settings_for, scene_camera
+from ..eval.flight import fly, in_process_node, node_settings_for, scene_camera
 from ..live import FLIGHT_NODE_SETTINGS, from_output, to_output
 from ..msgtypes import DETECTION_ARRAY, HOW_TO_GET, message_class, quaternion_yaw
 
 MATCH_TIMEOUT_S = 30.0
+CLOCKS = ('sim', 'wall')   # --live-clock: the node on the flight's /clock, or in real time
+# On the simulated clock: a detection goes out this long (wall) after its /clock sample, and
+# the flight waits at most ANSWER_TIMEOUT_S (wall) for an answer the node owes it.
+CLOCK_LEAD_S = 0.002
+ANSWER_TIMEOUT_S = 5.0
 # An event published later than this behind its flight time: the flight fell behind real time
 # (a starved machine), so what the live node saw was not the scenario's timing.
 LATE_EVENT_S = 0.1
@@ -45,28 +53,38 @@ DIAGNOSTICS_KEPT = ('messages_in', 'accepted', 'published', 'prediction', 'gyro_
 
 
 class LiveNode:
-    """The node link of eval.flight.fly for a yaw_node child process, paced in real time."""
+    """
+    The node link of eval.flight.fly for a yaw_node child process.
 
-    def __init__(self, name, model_path, settings, start_epoch, ctx, det_cls):
+    clock 'wall': paced in real time. clock 'sim': the node runs with use_sim_time, the flight
+    publishes its /clock at every event's flight time, and `shadow` (the flight's own
+    InProcessNode) says what the node owes by then: the flight waits for it, so every answer
+    belongs to its flight time whatever the load (answer time = flight time + `delay_s`).
+    """
+
+    def __init__(self, name, model_path, settings, start_epoch, ctx, det_cls, clock='wall',
+                 shadow=None, delay_s=0.0):
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.qos import QoSProfile, ReliabilityPolicy
         from diagnostic_msgs.msg import DiagnosticArray
-        from geometry_msgs.msg import QuaternionStamped, TwistStamped
-        from sensor_msgs.msg import CameraInfo, Imu, TimeReference
+        from geometry_msgs.msg import QuaternionStamped
 
         self.name, self.settings = name, dict(settings)
-        self._det_cls, self._info_cls = det_cls, CameraInfo
+        self.sim, self.shadow, self.delay_s = clock == 'sim', shadow, delay_s
+        self._det_cls = det_cls
         self._epoch_ns = int(round(start_epoch * 1e9))
         self.ns = f'/fuzzy_yaw_fly_{os.getpid()}_{name}'
         qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
         self.node = rclpy.create_node('fuzzy_yaw_fly', context=ctx)
-        self.det_pub = self.node.create_publisher(det_cls, f'{self.ns}/detections', qos)
-        self.info_pub = self.node.create_publisher(CameraInfo, f'{self.ns}/camera/camera_info',
-                                                   qos)
         self.prediction = bool(self.settings.get('prediction'))
         self._received, self._refs, self._commands = [], {}, {}
+        self._answer_stamps, self._sent_t = set(), {}
+        self.heard = collections.Counter()     # corrections, refs, commands received
+        self.owed = collections.Counter()      # the same, owed by the node (sim clock)
         self.stamp_to_frame, self.frame_values, self.unmatched = {}, {}, 0
+        # On the simulated clock, as InProcessNode's: (publish time, frame, model degrees).
+        self.published = [] if self.sim else None
         self.node_published = None
         self.node_diagnostics = {}
         self.n_received = 0
@@ -74,34 +92,53 @@ class LiveNode:
             QuaternionStamped, f'{self.ns}/yaw_correction_stamped', self._on_stamped, qos)
         self._other_subs = [self.node.create_subscription(
             DiagnosticArray, '/diagnostics', self._on_diagnostics, qos)]
-        if self.prediction:
-            self._imu_cls = Imu
-            self.imu_pub = self.node.create_publisher(Imu, f'{self.ns}/imu', qos)
-            self._other_subs += [
-                self.node.create_subscription(
-                    TimeReference, f'{self.ns}/yaw_correction_capture_stamp',
-                    lambda m: self._refs.__setitem__(_ns(m.header.stamp), _ns(m.time_ref)), qos),
-                self.node.create_subscription(
-                    TwistStamped, f'{self.ns}/yaw_rate_command',
-                    lambda m: self._commands.__setitem__(_ns(m.header.stamp),
-                                                         m.twist.angular.z), qos)]
+        self._endpoints(qos)
         self.executor = SingleThreadedExecutor(context=ctx)
         self.executor.add_node(self.node)
         params = {k: self.settings[k] for k in FLIGHT_NODE_SETTINGS}
         params.update(detection_type='detection2d_array', input_qos='reliable',
                       publish_stamped=True)
+        if 'yaw_rate_gain' in self.settings:   # the flight's gain (node_settings_for)
+            params['yaw_rate_gain'] = self.settings['yaw_rate_gain']
+        if self.sim:     # the node's clock and its target timeout: the flight's time
+            params.update(use_sim_time=True, target_timeout_clock='node')
         self.handle = start_node(self.ns, model_path, params, ctx)
         self.t0 = None
         self._shift_ns = 0
+        self._clock_t = None
         self.n_sent = 0
-        self.pacing = Pacing()
+        self.pacing = Waits() if self.sim else Pacing()
+
+    def _endpoints(self, qos):
+        """Create the inputs (detections, CameraInfo, imu, /clock) and prediction's outputs."""
+        from geometry_msgs.msg import TwistStamped
+        from sensor_msgs.msg import CameraInfo, Imu, TimeReference
+
+        node, ns = self.node, self.ns
+        self._info_cls = CameraInfo
+        if self.sim:    # the first writer: what the middleware has to send goes out in order
+            from rosgraph_msgs.msg import Clock
+            self._clock_msg = Clock()
+            self.clock_pub = node.create_publisher(Clock, f'{ns}/clock', qos)
+        self.det_pub = node.create_publisher(self._det_cls, f'{ns}/detections', qos)
+        self.info_pub = node.create_publisher(CameraInfo, f'{ns}/camera/camera_info', qos)
+        if self.prediction:
+            self._imu_cls = Imu
+            self.imu_pub = node.create_publisher(Imu, f'{ns}/imu', qos)
+            self._other_subs += [
+                node.create_subscription(TimeReference, f'{ns}/yaw_correction_capture_stamp',
+                                         self._on_ref, qos),
+                node.create_subscription(TwistStamped, f'{ns}/yaw_rate_command',
+                                         self._on_command, qos)]
 
     def start(self, camera: Any, stamp_ns: int) -> None:
         """Wait for the node; give it the camera; start the flight clock."""
         ok = spin_until(self.executor, lambda: node_exited(self.handle) or (
             self.det_pub.get_subscription_count() > 0
             and self.info_pub.get_subscription_count() > 0
-            and self.yaw_sub.get_publisher_count() > 0), MATCH_TIMEOUT_S)
+            and self.yaw_sub.get_publisher_count() > 0
+            and (not self.sim or self.clock_pub.get_subscription_count() > 0)),
+            MATCH_TIMEOUT_S)
         if not ok or node_exited(self.handle):
             err = self.stop().strip().splitlines()
             raise LiveFlightError(f'yaw_node did not start or match within '
@@ -109,18 +146,35 @@ class LiveNode:
         # Two topics are not ordered for us: the first frame must find the size known.
         self.info_pub.publish(self._info(camera, stamp_ns))
         self._spin_for(1.0)
+        if self.shadow is not None:
+            self.shadow.camera_info(0.0, camera)
         self.t0 = time.monotonic()
-        # The node's clock is the wall clock: the flight's stamps (from its start epoch) move
-        # to the wall time of their flight time, so that capture, gyro and now agree.
-        self._shift_ns = time.time_ns() - self._epoch_ns
+        # On the wall clock the flight's stamps (from its start epoch) move to the wall time
+        # of their flight time, so that capture, gyro and now agree; on /clock they stay.
+        self._shift_ns = 0 if self.sim else time.time_ns() - self._epoch_ns
 
     def _spin_for(self, seconds):
         end = time.monotonic() + seconds
         while time.monotonic() < end:
+            if self.sim:     # the node's /clock reader is best effort: tell it more than once
+                self._tick(0.0, again=True)
             self.executor.spin_once(timeout_sec=min(0.01, end - time.monotonic()))
 
+    def _tick(self, t, again=False):
+        """Set the node's clock (use_sim_time) to flight time t; it never goes back."""
+        if self._clock_t is not None and (t < self._clock_t or t == self._clock_t and not again):
+            return
+        self._clock_t = t
+        c = self._clock_msg.clock
+        c.sec, c.nanosec = divmod(self._epoch_ns + int(round(t * 1e9)), 1_000_000_000)
+        self.clock_pub.publish(self._clock_msg)
+
     def _wait(self, t, paced=True):
-        """Spin until the wall clock reaches flight time t (paced: count how late it is)."""
+        """Wall clock: spin until it reaches flight time t (paced: count how late it is)."""
+        if self.sim:
+            self._tick(t)
+            self.executor.spin_once(timeout_sec=0)
+            return
         due = self.t0 + t
         if paced:
             self.pacing.add(time.monotonic() - due)
@@ -130,6 +184,39 @@ class LiveNode:
                 self.executor.spin_once(timeout_sec=0)
                 return
             self.executor.spin_once(timeout_sec=min(left, 0.005))
+
+    def _settle(self, frame_ns=None):
+        """
+        Wait (simulated clock) until the node has published what the shadow says it owes.
+
+        frame_ns: the detection stamp of a frame just sent that the shadow answered: its own
+        answer must be among them.
+        """
+        owed = self.owed
+        for _, value, command in self.shadow.answers(self._clock_t):
+            owed['corrections'] += value is not None
+            owed['refs'] += value is not None and self.prediction
+            owed['commands'] += command is not None and self.prediction
+
+        def done():
+            return (all(self.heard[k] >= owed[k] for k in owed)
+                    and (frame_ns is None or self._answered(frame_ns)))
+
+        if done():
+            return
+        t0 = time.monotonic()
+        ok = spin_until(self.executor, done, ANSWER_TIMEOUT_S)
+        self.pacing.add(time.monotonic() - t0, ok)
+        if not ok:      # named at the end (outputs_lost); wait for nothing more of them
+            for k in owed:
+                owed[k] = min(owed[k], self.heard[k])
+
+    def _answered(self, frame_ns):
+        """Whether the node's answer to the frame stamped frame_ns is here (whole)."""
+        if not self.prediction:
+            return frame_ns in self._answer_stamps
+        return any(capture == frame_ns and stamp in self._answer_stamps
+                   and stamp in self._commands for stamp, capture in self._refs.items())
 
     def _info(self, camera, stamp_ns):
         """Return the CameraInfo of a core.camera CameraModel (K, D, P = [K | 0], R = I)."""
@@ -150,28 +237,41 @@ class LiveNode:
         """Publish the CameraInfo when it is due."""
         self._wait(t)
         self.info_pub.publish(self._info(camera, self._epoch_ns + int(round(t * 1e9))))
+        if self.shadow is not None:
+            self.shadow.camera_info(t, camera)
+            self._settle()
 
     def gyro(self, t: float, stamp_ns: int, rate: float) -> None:
         """Publish the UAV's yaw rate as sensor_msgs/Imu angular_velocity.z (prediction on)."""
-        if not self.prediction:
-            return
-        self._wait(t)
-        msg = self._imu_cls()
-        stamp_ns += self._shift_ns
-        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
-        msg.header.frame_id = 'base_link'
-        msg.angular_velocity.z = float(rate)
-        self.imu_pub.publish(msg)
+        if self.prediction or self.sim:   # on /clock every pose sample ticks the node's clock
+            self._wait(t)
+        if self.prediction:
+            msg = self._imu_cls()
+            msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp_ns + self._shift_ns,
+                                                                    1_000_000_000)
+            msg.header.frame_id = 'base_link'
+            msg.angular_velocity.z = float(rate)
+            self.imu_pub.publish(msg)
+        if self.shadow is not None:
+            self.shadow.gyro(t, stamp_ns, rate)
+            self._settle()
 
     def detections(self, t: float, k: int,
                    dets: Sequence[Any],
                    stamp_ns: int) -> None:
         """Publish frame k's Detection2DArray when it is due."""
         self._wait(t)
-        stamp_ns += self._shift_ns
-        self.det_pub.publish(detection_array(self._det_cls, dets, stamp_ns))
-        self.stamp_to_frame[stamp_ns] = k
+        if self.sim:     # its /clock sample and the gyro's before it reach the node first
+            spin_until(self.executor, lambda: False, CLOCK_LEAD_S)
+        sent_ns = stamp_ns + self._shift_ns
+        self.det_pub.publish(detection_array(self._det_cls, dets, sent_ns))
+        self.stamp_to_frame[sent_ns] = k
+        self._sent_t[sent_ns] = t
         self.n_sent += 1
+        if self.shadow is not None:
+            n = len(self.shadow.published)
+            self.shadow.detections(t, k, dets, stamp_ns)
+            self._settle(sent_ns if len(self.shadow.published) > n else None)
 
     def _on_stamped(self, msg):
         # msgtypes.YAW_STAMPED (QuaternionStamped): REP-103 radians whatever the output
@@ -179,7 +279,18 @@ class LiveNode:
         s = self.settings
         yaw_left = quaternion_yaw(msg.quaternion.z, msg.quaternion.w)
         value = to_output(-math.degrees(yaw_left), s['output_units'], s['output_sign'])
-        self._received.append((time.monotonic(), _ns(msg.header.stamp), value))
+        stamp = _ns(msg.header.stamp)
+        self._received.append((time.monotonic(), stamp, value))
+        self._answer_stamps.add(stamp)
+        self.heard['corrections'] += 1
+
+    def _on_ref(self, msg):
+        self._refs[_ns(msg.header.stamp)] = _ns(msg.time_ref)
+        self.heard['refs'] += 1
+
+    def _on_command(self, msg):
+        self._commands[_ns(msg.header.stamp)] = msg.twist.angular.z
+        self.heard['commands'] += 1
 
     def _on_diagnostics(self, msg):
         for status in msg.status:
@@ -204,13 +315,31 @@ class LiveNode:
                 self.n_received -= 1
                 continue
             k = self.stamp_to_frame.get(capture)
+            t_out = self._answer_time(w, stamp, capture, k)
             if k is None:
                 self.unmatched += 1                 # a lost-target 0 or a stamp we never sent
             else:
                 self.frame_values[k] = value
-            out.append((w - self.t0, value, self._commands.pop(stamp, None)))
+                if self.published is not None:    # as InProcessNode's: (publish time, k, deg)
+                    self.published.append((t_out - self.delay_s, k,
+                                           -math.degrees(self.yaw_left_rad(value))))
+            out.append((t_out, value, self._commands.pop(stamp, None)))
         self._received = keep
+        if self.sim:    # a command without a correction: the yaw-rate command at a loss
+            for stamp in [s for s in self._commands if s not in self._answer_stamps]:
+                out.append(((stamp - self._epoch_ns) * 1e-9 + self.delay_s, None,
+                            self._commands.pop(stamp)))
         return out
+
+    def _answer_time(self, wall, stamp, capture, k):
+        """Return the flight time an output reaches the autopilot."""
+        if not self.sim:
+            return wall - self.t0
+        if self.prediction or k is None:     # stamped with the node's (simulated) time
+            if k is not None and stamp != self._epoch_ns + int(round(self._sent_t[capture] * 1e9)):
+                self.pacing.off_clock += 1       # the node's clock was not the frame's time
+            return (stamp - self._epoch_ns) * 1e-9 + self.delay_s
+        return self._sent_t[capture] + self.delay_s   # the capture stamp: answered when sent
 
     def drain(self, quiet_s: float = 0.5, limit_s: float = 5.0) -> list[Any]:
         """Answers still on their way when the flight ended (too late to steer it)."""
@@ -257,6 +386,26 @@ class LiveNode:
         self.executor.remove_node(self.node)
         self.node.destroy_node()
         return err
+
+
+class Waits:
+    """On the simulated clock: how long the flight waited for the outputs the node owed it."""
+
+    def __init__(self) -> None:
+        self.n, self.n_timed_out, self.max_wait_s = 0, 0, 0.0
+        self.off_clock = 0     # answers (prediction) stamped at another time than their frame's
+
+    def add(self, waited_s: float, answered: bool) -> None:
+        """Count one wait of `waited_s` (wall), which ended with the outputs or timed out."""
+        self.n += 1
+        self.n_timed_out += not answered
+        self.max_wait_s = max(self.max_wait_s, waited_s)
+
+    def record(self) -> dict:
+        """Return {'clock': 'sim', 'waits', 'waits_timed_out', 'max_wait_s', ...}."""
+        return {'clock': 'sim', 'waits': self.n, 'waits_timed_out': self.n_timed_out,
+                'max_wait_s': round(self.max_wait_s, 4), 'timeout_s': ANSWER_TIMEOUT_S,
+                'answers_off_clock': self.off_clock}
 
 
 class Pacing:
@@ -323,8 +472,13 @@ def detection_array(cls: type[Any],
 
 
 def fly_live(scn: Any, controller: Any, settings: dict[str, Any] | None,
-             progress: Any = None) -> Any:
-    """Fly `scn` with `controller`'s model in a yaw_node child process; return the Flight."""
+             progress: Any = None, clock: str = 'sim') -> Any:
+    """
+    Fly `scn` with `controller`'s model in a yaw_node child process; return the Flight.
+
+    clock: 'sim' (the node on the flight's /clock, the flight waiting for its answers) or
+    'wall' (in real time).
+    """
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')  # a local tool
     import rclpy
 
@@ -337,8 +491,13 @@ def fly_live(scn: Any, controller: Any, settings: dict[str, Any] | None,
     rclpy.init(context=ctx, args=[])
     link = None
     try:
+        shadow = None
+        if clock == 'sim':   # the flight's own node says what the real one owes, and when
+            shadow = in_process_node(controller, load_model(controller.model_path), scn,
+                                     settings or {})
         link = LiveNode(controller.name, controller.model_path,
-                        node_settings_for(scn.sim, settings), scn.sim.start_epoch, ctx, det_cls)
+                        node_settings_for(scn.sim, settings, scn.flight), scn.sim.start_epoch,
+                        ctx, det_cls, clock, shadow, scn.flight.node_delay_ms / 1e3)
         link.start(scene_camera(scn.sim), int(round(scn.sim.start_epoch * 1e9)))
         flight = fly(scn, link, progress)
         flight.outputs.extend(link.drain())
@@ -346,7 +505,7 @@ def fly_live(scn: Any, controller: Any, settings: dict[str, Any] | None,
         flight.node_counters = link.counters()
         flight.node_counters['outputs_lost'] = lost_outputs(link)
         pacing = flight.node_counters['pacing']
-        if not pacing['real_time']:
+        if clock == 'wall' and not pacing['real_time']:
             late_ms = pacing['late_threshold_s'] * 1e3
             sys.stderr.write(
                 f'fly --live: {controller.name}: the flight fell behind real time '

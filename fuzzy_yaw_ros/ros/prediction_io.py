@@ -30,6 +30,7 @@ from ..live import RELIABLE_INPUT_DEPTH
 from ..node_interface import CAPTURE_STAMP_TOPIC, COMMAND_TOPIC, IMU_TOPIC, ODOM_TOPIC
 
 COMMAND_FRAME = 'base_link'
+MAX_CATCH_UP = 1000   # gyro samples taken at most before one frame (a bound, not a budget)
 
 
 def _ns(stamp):
@@ -61,6 +62,21 @@ class PredictionIO:
             node.create_subscription(Odometry, ODOM_TOPIC, guard(
                 lambda m: p.gyro('odom', _ns(m.header.stamp), m.twist.twist.angular.z)), qos),
         ]
+
+    def catch_up(self) -> None:
+        """
+        Take the gyro samples already waiting, before a frame.
+
+        An executor takes one message per subscription per turn: a node behind its inputs
+        would otherwise predict a frame without the samples that came before it.
+        """
+        for sub in self._subs:
+            for _ in range(MAX_CATCH_UP):
+                with sub.handle:
+                    taken = sub.handle.take_message(sub.msg_type, sub.raw)
+                if taken is None:
+                    break
+                sub.callback(taken[0])
 
     def deactivate(self) -> None:
         """Unsubscribe from the gyro sources."""
@@ -133,6 +149,11 @@ class PredictionWiring:
         if self._prediction is not None:
             self._prediction.destroy()
             self._prediction = None
+
+    def _process(self, candidates, stamp_ns, header, t0):
+        if self._prediction is not None:   # the gyro samples that came before the frame first
+            self._prediction.catch_up()
+        super()._process(candidates, stamp_ns, header, t0)
 
     def _publish(self, value, header):
         if self._prediction is not None:   # stamped with the publish time, capture stamp aside

@@ -291,8 +291,10 @@ def run_replay(args):
     if not n_det:
         raise ReplayError('the recording has no detection frames to send')
     node_params = node_settings(settings, config.image_size, send_roi, det_type, bool(pose))
-    # With prediction the node's clock follows the recording: /clock, use_sim_time.
-    node_params.update(prediction=prediction, **({'use_sim_time': True} if prediction else {}))
+    # With prediction the node's clock (and target timeout) follow the recording's: /clock.
+    if prediction:
+        node_params.update(use_sim_time=True, target_timeout_clock='node')
+    node_params['prediction'] = prediction
 
     ns = f'/fuzzy_yaw_replay_{os.getpid()}'
     ctx = rclpy.Context()

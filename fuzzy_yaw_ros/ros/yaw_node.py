@@ -19,10 +19,10 @@ The node is wiring: messages become calls of the live pipeline (fuzzy_yaw_ros.li
 choice, stamp order, output shaping, target loss, every counter) and its results messages,
 parameters and diagnostics. Endpoints, QoS and parameters: docs/node.md (generated from
 node_interface.py). Faults (test/ros/test_node_faults.py): clock jumps are counted and the
-target timeout runs on the steady clock; a new CameraInfo size applies from the next frame, a
-zero size is counted and ignored; a failed model reload keeps the model in service; every
-callback is guarded (node_support.CallbackGuard): an exception is counted per cause, logged
-once, and the node goes on with the next message.
+target timeout runs on the steady clock (or the node's: target_timeout_clock); a new CameraInfo
+size applies from the next frame, a zero size is counted and ignored; a failed model reload
+keeps the model in service; every callback is guarded (node_support.CallbackGuard): an
+exception is counted per cause, logged once, and the node goes on with the next message.
 """
 
 import importlib
@@ -111,7 +111,12 @@ class YawWiring:
                                f'{package} package ({exc}): {HOW_TO_GET[package]}; '
                                'or set detection_type:=roi') from None
         clock = self.get_clock()
-        self.pipeline = LivePipeline(model, settings, now_ns=lambda: clock.now().nanoseconds)
+        # The target timeout runs on the steady clock, or on the node's (target_timeout_clock).
+        self._node_timeout = settings['target_timeout_clock'] == 'node'
+        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.pipeline = LivePipeline(model, settings, now_ns=lambda: clock.now().nanoseconds,
+                                     monotonic=(lambda: clock.now().nanoseconds * 1e-9)
+                                     if self._node_timeout else time.monotonic)
         self._warned = set()   # of WAITING_FOR_CAMERA's reasons, and of other classes seen
         self._other_types = set()  # other message types seen on the input topic (warned once)
         self._pub = self._publisher(Float64, YAW_TOPIC)
@@ -125,7 +130,6 @@ class YawWiring:
         guard = self._guard
         self._srv = self.create_service(Trigger, '~/reload_model',
                                         guard(self._on_reload, self._reload_crashed))
-        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._diag_timer = self.create_timer(1.0, guard(self._publish_diagnostics),
                                              clock=self._steady)
         self._jump_handle = clock.create_jump_callback(
@@ -149,7 +153,9 @@ class YawWiring:
                                              guard(callback), qos, event_callbacks=events)
         self._info_sub = self.create_subscription(CameraInfo, CAMERA_INFO_TOPIC,
                                                   guard(self._on_camera_info), qos)
-        self._lost_timer = self.create_timer(0.05, guard(self._check_lost), clock=self._steady)
+        self._lost_timer = self.create_timer(0.05, guard(self._check_lost),
+                                             clock=self.get_clock() if self._node_timeout
+                                             else self._steady)
 
     def _deactivate(self):
         if self._sub is not None:
@@ -258,7 +264,9 @@ class YawWiring:
     def _on_clock_jump(self, jump):
         self.pipeline.counters.clock_jumps += 1
         self.get_logger().warning(f'node clock jumped by {jump.delta.nanoseconds * 1e-9:+.3f} s'
-                                  ' (target timeout unaffected: it uses the steady clock)')
+                                  + (' (target_timeout_clock node: the timeout follows it)'
+                                     if self._node_timeout else
+                                     ' (target timeout unaffected: it uses the steady clock)'))
 
     def _on_detections(self, msg):
         t0 = time.perf_counter()

@@ -31,7 +31,7 @@ from fuzzy_yaw_ros.live import default_model_path, default_settings, PAPER_MODEL
 import numpy as np
 from optional import need
 import pytest
-from ros_fixtures import live_flight_in_real_time
+from ros_fixtures import live_flight
 
 SUGENO = str(default_model_path(PAPER_MODEL))
 
@@ -245,13 +245,13 @@ def test_fly_refuses_to_replace_a_directory_that_is_not_its_output(tmp_path, cap
 
 def test_live_node_flies_like_the_in_process_pipeline(tmp_path, vision_msgs_install):
     """
-    The model in a real yaw_node child process over loopback DDS, in real time.
+    The model in a real yaw_node child process over loopback DDS, on the flight's clock.
 
-    The same frames in view within 1 %, every frame answered.
+    The same frames in view, every frame answered, the same flight.
     """
     need('matplotlib')
     camera = str(default_model_path('sugeno_camera.json'))
-    res = live_flight_in_real_time(tmp_path, [
+    res = live_flight(tmp_path, [
         '--seconds', '8', '--seed', '1', '--scenario', 'crossing', '--controllers', '',
         '--model', SUGENO, '--model', camera, '--gains', '2.5'] + PLAIN_ARGS)
     for name in ('sugeno', 'sugeno_camera'):      # a paper and a camera-feature model
@@ -261,9 +261,11 @@ def test_live_node_flies_like_the_in_process_pipeline(tmp_path, vision_msgs_inst
         counters = live['node_counters']     # matched by stamp, nothing lost
         assert counters['outputs_lost'] == {'count': 0, 'frames': []}, name
         assert counters['outputs_unmatched'] == 0 and counters['node_published'] > 200, name
+        assert counters['pacing']['waits_timed_out'] == 0, name
         assert live['metrics']['correction_error_deg'] < 0.5, name
-        assert live['metrics']['yaw_rate_rms_deg_s'] == pytest.approx(
-            res['controllers'][name]['yaw_rate_rms_deg_s'], rel=0.05), name
+        for key in ('yaw_rate_rms_deg_s', 'bearing_rms_all_deg'):   # the same flight
+            assert live['metrics'][key] == pytest.approx(res['controllers'][name][key],
+                                                         rel=0.01), (name, key)
     assert 'Live node against in-process' in (Path(res['out']) / 'report.md').read_text()
 
 

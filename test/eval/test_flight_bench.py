@@ -33,7 +33,7 @@ from fuzzy_yaw_ros.live import default_model_path, default_settings, PAPER_MODEL
 import numpy as np
 from optional import need
 import pytest
-from ros_fixtures import live_flight_in_real_time
+from ros_fixtures import live_flight
 
 SUGENO = str(default_model_path(PAPER_MODEL))
 # The benchmark's mechanics on the plain scene: hover, no realism options
@@ -241,7 +241,7 @@ def test_pacing_counts_the_events_the_flight_sent_late():
 def test_live_node_with_prediction_flies_like_in_process(tmp_path, vision_msgs_install):
     """--live with prediction: the node gets the UAV's gyro, outputs are matched by stamp."""
     need('matplotlib')
-    res = live_flight_in_real_time(tmp_path, [
+    res = live_flight(tmp_path, [
         '--seconds', '8', '--seed', '1', '--scenario', 'crossing', '--controllers', '',
         '--model', CAMERA, '--gains', '8', '--gain', '8', '--node-param', 'prediction=true']
         + PLAIN_ARGS)
@@ -250,9 +250,10 @@ def test_live_node_with_prediction_flies_like_in_process(tmp_path, vision_msgs_i
     counters = live['node_counters']
     assert counters['outputs_lost'] == {'count': 0, 'frames': []}
     assert counters['outputs_unmatched'] == 0 and counters['node_published'] > 200
-    # Every frame, CameraInfo and gyro sample (100 Hz) went out paced.
-    assert counters['pacing']['events'] >= 2 * 234 + 790
-    # Real time adds the transport's latency the in-process flight does not have.
-    assert live['metrics']['bearing_rms_all_deg'] < 2.0 * res['controllers'][
-        'sugeno_camera']['bearing_rms_all_deg']
+    # On the flight's clock the node answered every frame the flight needed at its time,
+    # with the flight's gain in its command law: the same flight.
+    assert counters['pacing']['waits'] >= 200 and counters['pacing']['waits_timed_out'] == 0
+    for key in ('bearing_rms_all_deg', 'yaw_rate_rms_deg_s', 'publish_error_deg'):
+        assert live['metrics'][key] == pytest.approx(
+            res['controllers']['sugeno_camera'][key], rel=0.02), key
     assert counters['node_diagnostics']['gyro_source'] == 'imu'

@@ -1,0 +1,92 @@
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""The node and fly --live on a simulated clock (use_sim_time, /clock)."""
+
+from fuzzy_yaw_ros.live import default_model_path
+from optional import need
+import pytest
+from ros_fixtures import live_flight, reliable_qos
+from test_yaw_node import started
+
+CAMERA = str(default_model_path('sugeno_camera.json'))
+
+
+def test_target_timeout_clock_node_loses_the_target_after_the_timeout_of_the_nodes_clock(
+        ros, model_files):
+    # fly --live and replay --prediction drive the node's clock (use_sim_time) and ask for
+    # target_timeout_clock node: a target is lost when that clock, not the wall clock, has
+    # gone target_timeout without an accepted detection.
+    from rosgraph_msgs.msg import Clock
+    node, probe = started(ros, model_files['sugeno'], use_sim_time=True, target_timeout=0.2,
+                          lost_target_behavior='zero', target_timeout_clock='node')
+    clock_pub = probe.peer.create_publisher(Clock, '/clock', reliable_qos(10))
+
+    def tick(seconds):
+        msg = Clock()
+        msg.clock.sec, msg.clock.nanosec = int(seconds), round(seconds % 1 * 1e9)
+        want = round(seconds * 1e9)
+        assert ros.spin_until(lambda: clock_pub.publish(msg) or
+                              node.get_clock().now().nanoseconds == want)
+
+    tick(100.0)
+    probe.roi(300, 180, 380, 300)
+    assert probe.expect(1)[0] != 0.0
+    ros.spin_for_idle(0.6)            # 0.6 s of wall time, the node's clock standing still
+    tick(100.15)
+    ros.spin_for_idle(0.2)
+    assert len(probe.yaws) == 1 and not node.pipeline.lost
+    tick(100.3)                       # 0.3 s of the node's clock: lost, 0.0 published
+    assert probe.expect(2)[1] == 0.0 and node.pipeline.lost
+
+
+def test_target_timeout_clock_node_without_sim_time_times_out_on_the_wall_clock(
+        ros, model_files):
+    node, probe = started(ros, model_files['sugeno'], target_timeout=0.2,
+                          lost_target_behavior='zero', target_timeout_clock='node')
+    probe.roi(300, 180, 380, 300)
+    probe.expect(1)
+    assert probe.expect(2, timeout=3.0)[1] == 0.0     # lost after 0.2 s of the node's clock
+
+
+def test_a_live_flight_on_the_flights_clock_loses_and_finds_the_target_as_in_process(
+        tmp_path, vision_msgs_install):
+    # fly --live (default --live-clock sim) with the realism options on: the UGV leaves the
+    # view and the node, its target timeout on the flight's clock, says each loss (0.0) when
+    # the in-process node does; the flight waits for every output the node owes it.
+    need('matplotlib')
+    res = live_flight(tmp_path, [
+        '--seconds', '10', '--seed', '6', '--scenario', 'mixed', '--controllers', '',
+        '--model', CAMERA, '--gains', '8', '--gain', '8', '--lost-target-behavior', 'zero'])
+    live, inproc = res['live']['sugeno_camera'], res['fixed_gain']['sugeno_camera']
+    assert inproc['in_view_fraction'] < 0.5            # a flight of losses
+    assert live['in_view_difference_fraction'] <= 0.01
+    assert abs(live['outputs'] - live['in_process_outputs']) <= 2
+    counters = live['node_counters']
+    assert counters['outputs_unmatched'] >= 5          # the 0.0 of each loss, received
+    assert counters['outputs_lost'] == {'count': 0, 'frames': []}
+    assert counters['pacing']['waits_timed_out'] == 0
+    assert live['metrics']['bearing_rms_all_deg'] == pytest.approx(
+        inproc['bearing_rms_all_deg'], rel=0.02)
+
+
+def test_live_clock_wall_flies_in_real_time_and_records_its_pacing(
+        tmp_path, vision_msgs_install):
+    # The real-time mode stays: a pacing check (how late the flight's own events went out).
+    need('matplotlib')
+    res = live_flight(tmp_path, [
+        '--seconds', '3', '--seed', '1', '--scenario', 'crossing', '--controllers', '',
+        '--model', CAMERA, '--gains', '8', '--live-clock', 'wall'])
+    pacing = res['live']['sugeno_camera']['node_counters']['pacing']
+    assert 'clock' not in pacing and pacing['events'] >= 80
+    assert set(pacing) >= {'late_events', 'max_late_s', 'real_time'}
