@@ -15,6 +15,7 @@
 """-j N: recordings in worker processes give what -j 1 gives; --out-dir; several CSVs."""
 
 import json
+from pathlib import Path
 
 import bagkit
 from fuzzy_yaw_ros.cli import main
@@ -113,6 +114,19 @@ def test_out_dir_writes_one_csv_per_recording_and_fit_reads_them(three_bags, tmp
         models[name] = json.loads((tmp_path / f'{name}.json').read_text())
         models[name].pop('provenance')
     assert models['one'] == models['several']
+
+
+def test_out_dir_files_are_byte_for_byte_each_recordings_own_extract(three_bags, tmp_path,
+                                                                     capsys):
+    # -j 1 and -j 2 write text formatted where each recording was extracted (a worker or this
+    # process): the bytes are those of extracting that recording alone with --out.
+    for jobs in (1, 2):
+        _run(['extract', *three_bags, '--out-dir', tmp_path / f'j{jobs}', '-j', jobs], capsys)
+    for bag in three_bags:
+        alone = tmp_path / f'{Path(bag).name}.csv'
+        _run(['extract', bag, '--out', alone], capsys)
+        for jobs in (1, 2):
+            assert (tmp_path / f'j{jobs}' / alone.name).read_bytes() == alone.read_bytes()
 
 
 def test_out_dir_refuses_two_recordings_of_one_name(three_bags, tmp_path, capsys):

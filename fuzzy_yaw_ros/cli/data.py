@@ -26,7 +26,7 @@ import numpy as np
 from . import argtypes
 from .argtypes import add_force_argument, paths
 from .options import add_read_limit_argument, add_source_arguments
-from ..atomic import all_or_none, atomic_write_text
+from ..atomic import all_or_none, atomic_open, atomic_write_text
 from ..data.csv_io import write_samples_csv
 from ..data.simulator import LENS_MODELS, SimConfig, simulate, write_bag, write_truth_csv
 from ..data.sources import config_from_args, load_recordings, max_message_bytes, SAMPLE_INPUTS
@@ -121,15 +121,16 @@ def _extract_each(args):
     check_out_dir(args.out_dir, 'extract', args.force, '--out-dir', 'write into')
     names = csv_names(args.bags)
     parts = extract_each(args.bags, config_from_args(args), max_message_bytes(args), args.jobs,
-                         terminal_progress())
+                         terminal_progress(), as_csv=True)
     summary = join_summaries([s for _, s in parts])
     print(format_summary(summary), file=sys.stderr)
     out = Path(args.out_dir)
     out.mkdir(parents=True, exist_ok=True)
     with all_or_none():
         write_marker(out, 'extract')   # first: a job array's other tasks see whose it is
-        for name, (samples, _) in zip(names, parts):
-            write_samples_csv(out / name, samples)
+        for name, (text, _) in zip(names, parts):
+            with atomic_open(out / name, 'w', newline='') as handle:
+                handle.write(text)
         if args.summary_json:
             atomic_write_text(args.summary_json, json.dumps(summary.as_dict(), indent=2) + '\n')
     print(f'{summary.used} samples from {len(args.bags)} recording(s) -> {out}/ '

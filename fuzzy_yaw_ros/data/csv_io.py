@@ -22,6 +22,7 @@ platform columns; every problem names file, line and column; writes are atomic.
 from collections.abc import Iterable, Mapping, Sequence
 import csv
 from dataclasses import dataclass, field
+import io
 import math
 import os
 
@@ -282,14 +283,24 @@ def _given_features(path, names, lines, column, n):
 
 def write_samples_csv(path: str | os.PathLike, samples: Samples) -> None:
     """Write the full CSV contract atomically (with the camera columns when known)."""
+    with atomic_open(path, 'w', newline='') as handle:
+        _write_samples(handle, samples)
+
+
+def samples_csv_text(samples: Samples) -> str:
+    """Return what write_samples_csv writes, as text (formatted where it was extracted)."""
+    handle = io.StringIO(newline='')
+    _write_samples(handle, samples)
+    return handle.getvalue()
+
+
+def _write_samples(handle, samples):
     names = list(COLUMNS) + (list(camera_columns(samples.cameras))
                              if samples.cameras is not None else [])
     names += list(PLATFORM_COLUMNS) if samples.platform is not None else []
-    with atomic_open(path, 'w', newline='') as handle:
-        writer = csv.DictWriter(handle, fieldnames=names, lineterminator='\n',
-                                extrasaction='ignore')
-        writer.writeheader()
-        writer.writerows(samples.to_rows())
+    writer = csv.DictWriter(handle, fieldnames=names, lineterminator='\n', extrasaction='ignore')
+    writer.writeheader()
+    writer.writerows(samples.to_rows())
 
 
 def write_rows_csv(path: str | os.PathLike, fieldnames: Iterable[str],

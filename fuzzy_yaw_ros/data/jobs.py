@@ -23,7 +23,7 @@ from typing import Any, Literal, TYPE_CHECKING
 import numpy as np
 
 from .cameras import join_cameras
-from .csv_io import read_samples_csv, Samples
+from .csv_io import read_samples_csv, Samples, samples_csv_text
 from .recording import extract_samples
 from .summary import ExtractionSummary
 from ..core.airframe import unknown_platform
@@ -58,19 +58,30 @@ def extract_recordings(paths: Sequence, config: 'RecordingConfig | None',
     return join_samples([s for s, _ in parts]), join_summaries([m for _, m in parts])
 
 
+def extract_one_csv(path: str | os.PathLike, config: 'RecordingConfig | None',
+                    max_message_bytes: int) -> tuple[str, ExtractionSummary]:
+    """Return extract_one's samples as their CSV text, and its summary (a worker's task)."""
+    samples, summary = extract_one(path, config, max_message_bytes)
+    return samples_csv_text(samples), summary
+
+
 def extract_each(paths: Sequence, config: 'RecordingConfig | None', max_message_bytes: int,
-                 jobs: int | None,
-                 progress: Progress = None) -> list[tuple[Samples, ExtractionSummary]]:
+                 jobs: int | None, progress: Progress = None,
+                 as_csv: bool = False) -> list[tuple[Any, ExtractionSummary]]:
     """
     Return [extract_samples([path]) for each path], in up to `jobs` processes.
 
     This process extracts recordings too, beside jobs - 1 workers, the biggest first
-    (parallel.iter_tasks with a cost: docs/performance.md, many recordings).
+    (parallel.iter_tasks with a cost: docs/performance.md, many recordings). as_csv:
+    each recording's samples come as their CSV text, formatted by the process that
+    extracted them, so that the writer of the files only writes bytes.
     """
     if jobs == 1 or len(paths) < 2:
-        return [extract_samples([p], config, progress=progress,
-                                max_message_bytes=max_message_bytes) for p in paths]
-    return run_tasks(extract_one, [(p, config, max_message_bytes) for p in paths], jobs,
+        parts = [extract_samples([p], config, progress=progress,
+                                 max_message_bytes=max_message_bytes) for p in paths]
+        return [(samples_csv_text(s), m) for s, m in parts] if as_csv else parts
+    return run_tasks(extract_one_csv if as_csv else extract_one,
+                     [(p, config, max_message_bytes) for p in paths], jobs,
                      cost=[recording_bytes(p) for p in paths])
 
 
