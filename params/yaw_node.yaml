@@ -54,6 +54,13 @@
     # Camera mounting down-tilt in degrees, positive = looking down, used with
     # camera_mount parameter.
     camera_pitch_deg: 0.0
+    # Camera mounting roll about its optical axis in degrees (the Z-Y-X roll of its
+    # x-forward frame on the body), used with camera_mount parameter.
+    camera_roll_deg: 0.0
+    # Camera mounting yaw on the body in degrees, CCW positive (the outputs stay
+    # relative to the camera's heading; with an attitude source the tilt is levelled in
+    # that frame), used with camera_mount parameter.
+    camera_yaw_deg: 0.0
     # The airframe's roll and pitch for camera-feature models: none (level), imu
     # (sensor_msgs/Imu orientation) or odom (nav_msgs/Odometry pose orientation, and its
     # position.z as the height above the floor: with the /tf_static mount's offset the

@@ -46,8 +46,14 @@ def unknown_platform(n: int) -> np.ndarray:
     return np.full((n, len(PLATFORM_COLUMNS)), np.nan)
 
 
-def airframe_rotation(roll_deg: np.ndarray, pitch_deg: np.ndarray) -> np.ndarray:
-    """(N, 3, 3) R = Ry(pitch) Rx(roll): body -> heading-level frame (NaN angles are 0)."""
+def airframe_rotation(roll_deg: np.ndarray | float, pitch_deg: np.ndarray | float,
+                      mount_yaw_deg: float = 0.0) -> np.ndarray:
+    """
+    (N, 3, 3) R = Ry(pitch) Rx(roll): body -> heading-level frame (NaN angles are 0).
+
+    mount_yaw_deg: a camera yawed (CCW) on the body gets Rz(-yaw) R Rz(yaw), the same
+    tilt in the frame of the camera's heading (its x the camera's levelled direction).
+    """
     r = np.radians(np.nan_to_num(np.asarray(roll_deg, dtype=float), nan=0.0))
     p = np.radians(np.nan_to_num(np.asarray(pitch_deg, dtype=float), nan=0.0))
     cr, sr, cp, sp = np.cos(r), np.sin(r), np.cos(p), np.sin(p)
@@ -60,16 +66,28 @@ def airframe_rotation(roll_deg: np.ndarray, pitch_deg: np.ndarray) -> np.ndarray
     out[..., 2, 0] = -sp
     out[..., 2, 1] = cp * sr
     out[..., 2, 2] = cp * cr
+    if mount_yaw_deg:
+        z = _rz(mount_yaw_deg)
+        out = z.T @ out @ z
     return out
 
 
+def _rz(yaw_deg: float) -> np.ndarray:
+    """Return the 3x3 Rz(yaw): a CCW turn about the vertical."""
+    c, s = math.cos(math.radians(yaw_deg)), math.sin(math.radians(yaw_deg))
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
 def level_rays(xy: np.ndarray, mount_pitch_deg: float, platform: np.ndarray | None = None,
-               points_per_row: int = 1) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+               points_per_row: int = 1, mount_yaw_deg: float = 0.0
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """
     Return (forward, right, down) components (N,) of normalised optical rays `xy` (N, 2).
 
     The heading-level frame: mount pitch (down positive), then the airframe's
-    roll and pitch of each row of `platform` ((M, 6), M = N / points_per_row).
+    roll and pitch of each row of `platform` ((M, 6), M = N / points_per_row),
+    in the frame of the camera's heading (mount_yaw_deg; airframe_rotation). A
+    mount roll is turned out of `xy` before (core.camera.roll_rays).
     """
     xy = np.asarray(xy, dtype=float).reshape(-1, 2)
     c, s = math.cos(math.radians(mount_pitch_deg)), math.sin(math.radians(mount_pitch_deg))
@@ -80,17 +98,34 @@ def level_rays(xy: np.ndarray, mount_pitch_deg: float, platform: np.ndarray | No
     if platform is None:
         return fwd, -left, -up
     p = np.asarray(platform, dtype=float).reshape(-1, len(PLATFORM_COLUMNS))
-    rot = np.repeat(airframe_rotation(p[:, ROLL], p[:, PITCH]), points_per_row, axis=0)
+    rot = np.repeat(airframe_rotation(p[:, ROLL], p[:, PITCH], mount_yaw_deg), points_per_row,
+                    axis=0)
     v = np.einsum('nij,nj->ni', rot, np.column_stack([fwd, left, up]))
     return v[:, 0], -v[:, 1], -v[:, 2]
 
 
+def levelling_coefficients(mount_pitch_deg: float, roll_deg: float, pitch_deg: float,
+                           mount_yaw_deg: float) -> tuple:
+    """
+    ((f0, fx, fy), (r0, rx, ry), (d0, dx, dy)): level_rays of one ray, affine in (x, y).
+
+    forward = f0 + fx x + fy y (right, down alike) for the optical ray (x, y): the
+    3x3 product of level_rays (Rz(-yaw) Ry(pitch) Rx(roll) Rz(yaw) Ry(mount pitch))
+    on the FLU ray (1, -x, -y), for the one-box path of a camera yawed on the body.
+    """
+    m = (airframe_rotation(roll_deg, pitch_deg, mount_yaw_deg)
+         @ airframe_rotation(0.0, mount_pitch_deg)).tolist()
+    return ((m[0][0], -m[0][1], -m[0][2]), (-m[1][0], m[1][1], m[1][2]),
+            (-m[2][0], m[2][1], m[2][2]))
+
+
 def lever_arm_bearing_deg(forward: np.ndarray, right: np.ndarray, down: np.ndarray,
-                          platform: np.ndarray) -> np.ndarray:
+                          platform: np.ndarray, mount_yaw_deg: float = 0.0) -> np.ndarray:
     """
     Return the bearing (degrees, positive right) of each centre ray from the body origin.
 
-    forward/right/down: the heading-level centre rays (N,); platform (N, 6). Rows
+    forward/right/down: the heading-level centre rays (N,), in the frame of the
+    camera's heading (mount_yaw_deg CCW on the body); platform (N, 6). Rows
     without the height or the offset, or whose ray does not point down, keep the
     camera's own bearing atan2(right, forward).
     """
@@ -102,6 +137,8 @@ def lever_arm_bearing_deg(forward: np.ndarray, right: np.ndarray, down: np.ndarr
         return own
     rot = airframe_rotation(p[:, ROLL], p[:, PITCH])
     arm = np.einsum('nij,nj->ni', rot, np.nan_to_num(offset))       # FLU, heading-level
+    if mount_yaw_deg:
+        arm = arm @ _rz(mount_yaw_deg)          # Rz(-yaw) arm: in the camera heading's frame
     height = p[:, UAV_Z] + arm[:, 2] - TARGET_CENTRE_HEIGHT_M
     with np.errstate(invalid='ignore', divide='ignore'):
         t = np.where(known, height / down, 0.0)
@@ -112,7 +149,8 @@ def lever_arm_bearing_deg(forward: np.ndarray, right: np.ndarray, down: np.ndarr
 
 
 def lever_arm_bearing_one(forward: float, right: float, down: float, roll_deg: float,
-                          pitch_deg: float, offset: tuple | None, uav_z: float) -> float:
+                          pitch_deg: float, offset: tuple | None, uav_z: float,
+                          mount_yaw_deg: float = 0.0) -> float:
     """
     lever_arm_bearing_deg of one centre ray (plain floats): the live node's path.
 
@@ -127,6 +165,9 @@ def lever_arm_bearing_one(forward: float, right: float, down: float, roll_deg: f
     ax = cp * ox + sp * sr * oy + sp * cr * oz        # airframe_rotation @ offset
     ay = cr * oy - sr * oz
     az = -sp * ox + cp * sr * oy + cp * cr * oz
+    if mount_yaw_deg:     # Rz(-yaw): the arm in the frame of the camera's heading
+        c, s = math.cos(math.radians(mount_yaw_deg)), math.sin(math.radians(mount_yaw_deg))
+        ax, ay = c * ax + s * ay, c * ay - s * ax
     t = (uav_z + az - TARGET_CENTRE_HEIGHT_M) / down
     if not t > 0:
         return math.degrees(math.atan2(right, forward))

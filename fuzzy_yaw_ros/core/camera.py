@@ -28,7 +28,8 @@ from typing import Any
 import numpy as np
 
 from . import undistort
-from .airframe import level_rays, lever_arm_bearing_deg, lever_arm_bearing_one
+from .airframe import (level_rays, levelling_coefficients, lever_arm_bearing_deg,
+                       lever_arm_bearing_one)
 from .box_centre import target_ray_one, target_rays
 from .features import box_features
 from ..errors import InputError
@@ -72,7 +73,12 @@ _cv2_iter = False   # OpenCV 4.x: the criterion goes to undistortPointsIter
 
 @dataclass(frozen=True)
 class CameraModel:
-    """A calibrated camera: image size, intrinsics, distortion and mounting pitch."""
+    """
+    A calibrated camera: image size, intrinsics, distortion and its mount's rotation.
+
+    pitch_deg (down positive), roll_deg (about the optical axis) and yaw_deg (CCW on the
+    body) are the Z-Y-X angles of the camera's FLU frame in the body (data.mount).
+    """
 
     width: float
     height: float
@@ -83,10 +89,13 @@ class CameraModel:
     d: tuple = ()
     distortion_model: str = 'plumb_bob'
     pitch_deg: float = 0.0
+    roll_deg: float = 0.0
+    yaw_deg: float = 0.0
 
     def __post_init__(self):
         object.__setattr__(self, 'd', tuple(float(v) for v in self.d))
-        for name in ('width', 'height', 'fx', 'fy', 'cx', 'cy', 'pitch_deg'):
+        for name in ('width', 'height', 'fx', 'fy', 'cx', 'cy', 'pitch_deg', 'roll_deg',
+                     'yaw_deg'):
             object.__setattr__(self, name, float(getattr(self, name)))
         self.validate()
         # What OpenCV takes, made once: the node undistorts every box with them.
@@ -96,6 +105,8 @@ class CameraModel:
         # The level-frame rotation and the border margins, for the one-box path.
         p = math.radians(self.pitch_deg)
         object.__setattr__(self, '_cos_sin', (math.cos(p), math.sin(p)))
+        r = math.radians(self.roll_deg)
+        object.__setattr__(self, '_roll', (math.cos(r), math.sin(r)) if r else None)
         object.__setattr__(self, '_border', (BORDER_FRACTION * self.width,
                                              BORDER_FRACTION * self.height,
                                              self.width - BORDER_FRACTION * self.width,
@@ -122,6 +133,10 @@ class CameraModel:
         if not abs(self.pitch_deg) <= MAX_PITCH_DEG:
             raise InputError(f'camera pitch must be within +-{MAX_PITCH_DEG:g} deg, '
                              f'got {self.pitch_deg!r}')
+        for name in ('roll_deg', 'yaw_deg'):
+            if not abs(getattr(self, name)) <= 180.0:
+                raise InputError(f'camera {name[:-4]} must be within +-180 deg, '
+                                 f'got {getattr(self, name)!r}')
         return self
 
     @property
@@ -141,15 +156,22 @@ class CameraModel:
         return np.array([[self.fx, 0.0, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]])
 
     def with_pitch(self, pitch_deg):
-        """Return the same camera mounted at another pitch."""
+        """Return the same camera mounted at another pitch (its roll and yaw kept)."""
+        return self.with_mount(pitch_deg, self.roll_deg, self.yaw_deg)
+
+    def with_mount(self, pitch_deg: float, roll_deg: float = 0.0,
+                   yaw_deg: float = 0.0) -> 'CameraModel':
+        """Return the same camera on another mount (pitch, roll, yaw in degrees)."""
         return CameraModel(self.width, self.height, self.fx, self.fy, self.cx, self.cy, self.d,
-                           self.distortion_model, pitch_deg)
+                           self.distortion_model, pitch_deg, roll_deg, yaw_deg)
 
     def to_dict(self):
-        """JSON-ready record (model files, results)."""
-        return {'width': self.width, 'height': self.height, 'fx': self.fx, 'fy': self.fy,
-                'cx': self.cx, 'cy': self.cy, 'distortion_model': self.distortion_model,
-                'd': list(self.d), 'pitch_deg': self.pitch_deg}
+        """JSON-ready record (model files, results); roll and yaw only when not 0."""
+        out = {'width': self.width, 'height': self.height, 'fx': self.fx, 'fy': self.fy,
+               'cx': self.cx, 'cy': self.cy, 'distortion_model': self.distortion_model,
+               'd': list(self.d), 'pitch_deg': self.pitch_deg}
+        out.update((k, getattr(self, k)) for k in ('roll_deg', 'yaw_deg') if getattr(self, k))
+        return out
 
     @classmethod
     def from_dict(cls, d):
@@ -157,7 +179,7 @@ class CameraModel:
         try:
             return cls(d['width'], d['height'], d['fx'], d['fy'], d['cx'], d['cy'],
                        tuple(d.get('d', ())), d.get('distortion_model', 'plumb_bob'),
-                       d.get('pitch_deg', 0.0))
+                       d.get('pitch_deg', 0.0), d.get('roll_deg', 0.0), d.get('yaw_deg', 0.0))
         except (KeyError, TypeError, ValueError) as exc:
             if isinstance(exc, InputError):
                 raise
@@ -168,8 +190,10 @@ class CameraModel:
         """'640x480 fx=554.3 fy=554.3 plumb_bob D=[...] pitch 25 deg' (logs, warnings)."""
         lens = f' {self.distortion_model} D={[float(f"{v:.4g}") for v in self.d]}' \
             if self.distorted else ''
+        mount = ''.join(f' {k[:-4]} {getattr(self, k):g}' for k in ('roll_deg', 'yaw_deg')
+                        if getattr(self, k))
         return (f'{self.width:g}x{self.height:g} fx={self.fx:.1f} fy={self.fy:.1f} '
-                f'cx={self.cx:.1f} cy={self.cy:.1f}{lens} pitch {self.pitch_deg:g} deg')
+                f'cx={self.cx:.1f} cy={self.cy:.1f}{lens} pitch {self.pitch_deg:g}{mount} deg')
 
     def differs_for_image_features(self, other, tolerance=MISMATCH_TOLERANCE):
         """
@@ -300,6 +324,8 @@ def pinhole_bearing_one(u, v, camera):
         x, y = undistort_points((u, v), camera)[0]
     else:
         x, y = (u - camera.cx) / camera.fx, (v - camera.cy) / camera.fy
+    if camera._roll is not None:
+        x, y = _roll_one((x, y), camera)
     p = math.radians(camera.pitch_deg)
     return math.degrees(math.atan2(x, math.cos(p) - y * math.sin(p)))
 
@@ -361,17 +387,18 @@ def camera_features_checked(boxes, camera, platform=None):
                     ((xc, yc), (x1, yc), (x2, yc), (xc, y1), (xc, y2))], axis=1).reshape(-1, 2)
     rays = undistort_points(pts, camera)
     if platform is None:
-        xl, yl, forward = level_coordinates(rays, camera.pitch_deg)
+        xl, yl, forward = level_coordinates(roll_rays(rays, camera), camera.pitch_deg)
         xl, yl, forward = (a.reshape(-1, 5) for a in (xl, yl, forward))
     else:
-        forward, right, down = (a.reshape(-1, 5) for a in
-                                level_rays(rays, camera.pitch_deg, platform, 5))
+        forward, right, down = (a.reshape(-1, 5) for a in level_rays(
+            roll_rays(rays, camera), camera.pitch_deg, platform, 5, camera.yaw_deg))
         with np.errstate(invalid='ignore', divide='ignore'):
             xl, yl = right / forward, down / forward
     out = np.empty((len(b), N_CAMERA_FEATURES))
     with np.errstate(invalid='ignore', over='ignore', divide='ignore'):
         out[:, 0] = (np.degrees(np.arctan(xl[:, 0])) if platform is None else
-                     lever_arm_bearing_deg(forward[:, 0], right[:, 0], down[:, 0], platform))
+                     lever_arm_bearing_deg(forward[:, 0], right[:, 0], down[:, 0], platform,
+                                           camera.yaw_deg))
         out[:, 1] = np.degrees(np.arctan(yl[:, 0]))
         w = xl[:, 2] - xl[:, 1]
         h = yl[:, 4] - yl[:, 3]
@@ -392,15 +419,30 @@ def camera_features_checked(boxes, camera, platform=None):
 
 def _target_bearing(xc, yc, rays, camera, platform, bearing):
     """(N,) bearing of each target centre's pixel, levelled as `bearing` (its fallback)."""
-    xy = target_rays(rays.reshape(-1, 5, 2), np.column_stack([xc, yc]), camera)
+    xy = roll_rays(target_rays(rays.reshape(-1, 5, 2), np.column_stack([xc, yc]), camera),
+                   camera)
     with np.errstate(invalid='ignore', over='ignore', divide='ignore'):
         if platform is None:
             x, _, forward = level_coordinates(xy, camera.pitch_deg)
             out = np.degrees(np.arctan(x))
         else:
-            forward, right, down = level_rays(xy, camera.pitch_deg, platform)
-            out = lever_arm_bearing_deg(forward, right, down, platform)
+            forward, right, down = level_rays(xy, camera.pitch_deg, platform, 1, camera.yaw_deg)
+            out = lever_arm_bearing_deg(forward, right, down, platform, camera.yaw_deg)
     return np.where(np.isfinite(out) & (forward > 0), out, bearing)
+
+
+def roll_rays(xy: np.ndarray, camera: Any) -> np.ndarray:
+    """
+    Normalised optical rays (N, 2) -> the same rays on the mount unrolled (no roll: `xy`).
+
+    Rx(roll) on a ray (1, -x, -y) of the camera's FLU frame keeps its forward 1 and
+    turns (x, y) by the roll: x' = x cos r - y sin r, y' = x sin r + y cos r.
+    """
+    if camera._roll is None:
+        return xy
+    c, s = camera._roll
+    xy = np.asarray(xy, dtype=float).reshape(-1, 2)
+    return np.column_stack([xy[:, 0] * c - xy[:, 1] * s, xy[:, 0] * s + xy[:, 1] * c])
 
 
 def _behind(pixels, rays, camera):
@@ -452,6 +494,11 @@ def camera_features_one(x1, y1, x2, y2, camera):
     guards (box_features_one).
     """
     x0, y0, xl, yl, xr, yr, xt, yt, xb, yb = rays_one(x1, y1, x2, y2, camera)
+    xg, yg = target_ray_one(x0, y0, xl, yl, xr, yr, xt, yt, xb, yb, (x1 + x2) / 2.0,
+                            (y1 + y2) / 2.0, camera)
+    if camera._roll is not None:
+        x0, y0, xl, yl, xr, yr, xt, yt, xb, yb, xg, yg = _roll_one(
+            (x0, y0, xl, yl, xr, yr, xt, yt, xb, yb, xg, yg), camera)
     c, s = camera._cos_sin
     f0, fl, fr, ft, fb = c - y0 * s, c - yl * s, c - yr * s, c - yt * s, c - yb * s
     if not (f0 > 0 and fl > 0 and fr > 0 and ft > 0 and fb > 0):
@@ -463,12 +510,19 @@ def camera_features_one(x1, y1, x2, y2, camera):
     left, top, right, bottom = camera._border
     border = x1 <= left or y1 <= top or x2 >= right or y2 >= bottom
     bearing = math.degrees(math.atan(x0 / f0))
-    xg, yg = target_ray_one(x0, y0, xl, yl, xr, yr, xt, yt, xb, yb, (x1 + x2) / 2.0,
-                            (y1 + y2) / 2.0, camera)
     fg = c - yg * s
     target = math.degrees(math.atan(xg / fg)) if fg > 0 else math.nan
     return (bearing, math.degrees(math.atan((y0 * c + s) / f0)), w * h, h / w,
             1.0 if border else 0.0, target if math.isfinite(target) else bearing)
+
+
+def _roll_one(xy: tuple, camera: Any) -> tuple:
+    """roll_rays of (x, y) pairs flattened into one tuple of floats (the one-box paths)."""
+    c, s = camera._roll
+    out: list = []
+    for x, y in zip(xy[::2], xy[1::2]):
+        out += (x * c - y * s, x * s + y * c)
+    return tuple(out)
 
 
 def _at_border(x1, y1, x2, y2, camera):
@@ -489,14 +543,24 @@ def attitude_features_one(x1: float, y1: float, x2: float, y2: float, camera: An
     camera's own.
     """
     x0, y0, xl, yl, xr, yr, xt, yt, xb, yb = rays_one(x1, y1, x2, y2, camera)
-    c, s = camera._cos_sin
-    r, p = math.radians(roll_deg), math.radians(pitch_deg)
-    cr, sr, cp, sp = math.cos(r), math.sin(r), math.cos(p), math.sin(p)
-    # A ray (x, y, 1) in FLU is (1, -x, -y); Ry(mount) then Ry(pitch) Rx(roll) make each of
-    # forward, right and down an affine function of (x, y):
-    f0_, fx_, fy_ = cp * c - sp * cr * s, -sp * sr, -(cp * s + sp * cr * c)
-    r0_, rx_, ry_ = -sr * s, cr, -sr * c
-    d0_, dx_, dy_ = sp * c + cp * cr * s, cp * sr, cp * cr * c - sp * s
+    xg, yg = target_ray_one(x0, y0, xl, yl, xr, yr, xt, yt, xb, yb, (x1 + x2) / 2.0,
+                            (y1 + y2) / 2.0, camera)
+    if camera._roll is not None:
+        x0, y0, xl, yl, xr, yr, xt, yt, xb, yb, xg, yg = _roll_one(
+            (x0, y0, xl, yl, xr, yr, xt, yt, xb, yb, xg, yg), camera)
+    yaw = camera.yaw_deg
+    if yaw:
+        (f0_, fx_, fy_), (r0_, rx_, ry_), (d0_, dx_, dy_) = levelling_coefficients(
+            camera.pitch_deg, roll_deg, pitch_deg, yaw)
+    else:
+        c, s = camera._cos_sin
+        r, p = math.radians(roll_deg), math.radians(pitch_deg)
+        cr, sr, cp, sp = math.cos(r), math.sin(r), math.cos(p), math.sin(p)
+        # A ray (x, y, 1) in FLU is (1, -x, -y); Ry(mount) then Ry(pitch) Rx(roll) make each
+        # of forward, right and down an affine function of (x, y):
+        f0_, fx_, fy_ = cp * c - sp * cr * s, -sp * sr, -(cp * s + sp * cr * c)
+        r0_, rx_, ry_ = -sr * s, cr, -sr * c
+        d0_, dx_, dy_ = sp * c + cp * cr * s, cp * sr, cp * cr * c - sp * s
     f0, fl, fr = f0_ + fx_ * x0 + fy_ * y0, f0_ + fx_ * xl + fy_ * yl, f0_ + fx_ * xr + fy_ * yr
     ft, fb = f0_ + fx_ * xt + fy_ * yt, f0_ + fx_ * xb + fy_ * yb
     if not (f0 > 0 and fl > 0 and fr > 0 and ft > 0 and fb > 0):
@@ -507,13 +571,11 @@ def attitude_features_one(x1: float, y1: float, x2: float, y2: float, camera: An
         raise ray_error((x1, y1, x2, y2), camera, LENS_FOLD)
     right, down = r0_ + rx_ * x0 + ry_ * y0, d0_ + dx_ * x0 + dy_ * y0
     bearing = (math.degrees(math.atan2(right, f0)) if offset is None else
-               lever_arm_bearing_one(f0, right, down, roll_deg, pitch_deg, offset, uav_z))
-    xg, yg = target_ray_one(x0, y0, xl, yl, xr, yr, xt, yt, xb, yb, (x1 + x2) / 2.0,
-                            (y1 + y2) / 2.0, camera)
+               lever_arm_bearing_one(f0, right, down, roll_deg, pitch_deg, offset, uav_z, yaw))
     fg, rg, dg = f0_ + fx_ * xg + fy_ * yg, r0_ + rx_ * xg + ry_ * yg, d0_ + dx_ * xg + dy_ * yg
     target = math.nan
     if fg > 0:
         target = (math.degrees(math.atan2(rg, fg)) if offset is None else
-                  lever_arm_bearing_one(fg, rg, dg, roll_deg, pitch_deg, offset, uav_z))
+                  lever_arm_bearing_one(fg, rg, dg, roll_deg, pitch_deg, offset, uav_z, yaw))
     return (bearing, math.degrees(math.atan(down / f0)), w * h, h / w,
             _at_border(x1, y1, x2, y2, camera), target if math.isfinite(target) else bearing)

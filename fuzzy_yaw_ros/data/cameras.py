@@ -32,6 +32,8 @@ from ..errors import DataFileError, InputError
 INTRINSIC_COLUMNS = ('fx', 'fy', 'cx', 'cy')
 PITCH_COLUMN = 'camera_pitch_deg'
 CAMERA_COLUMNS = INTRINSIC_COLUMNS + PLUMB_BOB_NAMES + (PITCH_COLUMN,)
+# The mount's roll and yaw (degrees): written only when a camera has one (not 0).
+MOUNT_COLUMNS = ('camera_roll_deg', 'camera_yaw_deg')
 LENS_COLUMN = 'distortion_model'
 LENS_COLUMNS = (LENS_COLUMN, 'k4', 'k5', 'k6')
 # Which CSV columns hold each lens model's D, in CameraInfo order.
@@ -69,9 +71,10 @@ class CameraSamples(Protocol):
 
 
 def camera_columns(cameras: Iterable[CameraModel] | None) -> tuple[str, ...]:
-    """Return the CSV camera columns for `cameras` (the lens columns only when needed)."""
+    """Return the CSV camera columns for `cameras` (lens and mount columns only when needed)."""
     other = any(c.distortion_model != 'plumb_bob' for c in cameras or ())
-    return CAMERA_COLUMNS + (LENS_COLUMNS if other else ())
+    mounted = any(c.roll_deg or c.yaw_deg for c in cameras or ())
+    return CAMERA_COLUMNS + (LENS_COLUMNS if other else ()) + (MOUNT_COLUMNS if mounted else ())
 
 
 def _lens_models(path, names, lines, rows):
@@ -107,7 +110,7 @@ def read_camera_columns(path: object, names: Sequence[str], lines: Sequence[int]
     if image_size is None:
         raise DataFileError(f'{path}: line 1: camera columns need the image_width and '
                             f'image_height columns')
-    every = CAMERA_COLUMNS + LENS_COLUMNS[1:]
+    every = CAMERA_COLUMNS + LENS_COLUMNS[1:] + MOUNT_COLUMNS
     values = np.column_stack([column(c, optional=True) if c in names
                               else np.zeros(len(lines)) for c in every])
     lenses = _lens_models(path, names, lines, rows)
@@ -130,7 +133,8 @@ def read_camera_columns(path: object, names: Sequence[str], lines: Sequence[int]
             d = tuple(float(values[i, where[c]]) for c in LENS_D_COLUMNS[lens])
             try:
                 cameras.append(CameraModel(w, h, fx, fy, cx, cy, d, lens,
-                                           values[i, where[PITCH_COLUMN]]))
+                                           values[i, where[PITCH_COLUMN]],
+                                           *(values[i, where[c]] for c in MOUNT_COLUMNS)))
             except InputError as exc:
                 raise DataFileError(f'{path}: line {lines[i]}: {exc}') from None
             seen[key] = len(cameras) - 1
@@ -167,12 +171,13 @@ def camera_row_fields(camera: CameraModel | None) -> dict[str, str]:
     them (every camera plumb_bob: camera_columns) leaves them out.
     """
     if camera is None:
-        return dict.fromkeys(CAMERA_COLUMNS + LENS_COLUMNS, '')
+        return dict.fromkeys(CAMERA_COLUMNS + LENS_COLUMNS + MOUNT_COLUMNS, '')
     row = dict.fromkeys(PLUMB_BOB_NAMES + LENS_COLUMNS[1:], 0.0)
     row.update(zip(LENS_D_COLUMNS[camera.distortion_model], camera.coefficients))
     row.update(fx=camera.fx, fy=camera.fy, cx=camera.cx, cy=camera.cy)
     row[PITCH_COLUMN] = camera.pitch_deg
-    out = {c: repr(float(row[c])) for c in CAMERA_COLUMNS + LENS_COLUMNS[1:]}
+    row.update(zip(MOUNT_COLUMNS, (camera.roll_deg, camera.yaw_deg)))
+    out = {c: repr(float(row[c])) for c in CAMERA_COLUMNS + LENS_COLUMNS[1:] + MOUNT_COLUMNS}
     out[LENS_COLUMN] = camera.distortion_model
     return out
 
@@ -332,6 +337,14 @@ def model_cameras(model: object) -> list[CameraModel]:
 def is_camera_model(model: object) -> bool:
     """Whether the model takes the camera feature set."""
     return getattr(model, 'feature_set', 'paper') == 'camera'   # (any model-like object)
+
+
+def training_mount(model: object) -> tuple[float, float, float, str]:
+    """(pitch, roll, yaw degrees, where they come from) of a model file: training_pitch's."""
+    cams = model_cameras(model)
+    pitch, source = training_pitch(model)
+    return (pitch, cams[0].roll_deg, cams[0].yaw_deg, source) if cams else (
+        pitch, 0.0, 0.0, source)
 
 
 def training_pitch(model: object) -> tuple[float, str]:

@@ -32,6 +32,9 @@ from ..errors import DataFileError
 
 # A mount rolled or yawed by more than this (degrees) is worth a note in the summary.
 MOUNT_NOTE_DEG = 1.0
+# A roll or yaw this small (degrees) is a quaternion's rounding: 0 (a level, straight-ahead
+# mount then gives a camera without roll or yaw, and CSVs without those columns).
+ANGLE_ROUNDING_DEG = 1e-9
 
 
 class StaticTransform(NamedTuple):
@@ -118,8 +121,12 @@ def camera_mount(transforms: Mapping[str, StaticTransform], frame: str,
     (xx, yx, zx), (xy, yy, zy), (xz, yz, zz) = rot   # columns: the optical axes in the root
     return CameraMount(frame, tuple(reversed(chain)),
                        pitch_deg=math.degrees(math.atan2(-zz, math.hypot(zx, zy))),
-                       roll_deg=math.degrees(math.atan2(-xz, -yz)),
-                       yaw_deg=math.degrees(math.atan2(zy, zx)))
+                       roll_deg=_snap(math.degrees(math.atan2(-xz, -yz))),
+                       yaw_deg=_snap(math.degrees(math.atan2(zy, zx))))
+
+
+def _snap(angle_deg: float) -> float:
+    return 0.0 if abs(angle_deg) < ANGLE_ROUNDING_DEG else angle_deg
 
 
 def mount_offset(transforms: Mapping[str, StaticTransform], mount: CameraMount,

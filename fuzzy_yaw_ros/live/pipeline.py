@@ -38,7 +38,7 @@ from ..core.features import valid_image_size
 from ..core.training_range import outside_one
 from ..core.uncertainty import std_from_half_width
 from ..data.cameras import (is_camera_model, mismatch_text, model_cameras, own_camera,
-                            size_mismatch_text, training_pitch)
+                            size_mismatch_text, training_mount)
 from ..errors import InputError
 
 # Why a frame gave no output besides core.selection's and live.candidates' reasons
@@ -117,7 +117,8 @@ class LivePipeline:
         if settings['smoothing'] != self.settings['smoothing']:
             self._smoothed = None
         pitch_changed = any(settings[k] != self.settings[k]
-                            for k in ('camera_mount', 'camera_pitch_deg'))
+                            for k in ('camera_mount', 'camera_pitch_deg', 'camera_roll_deg',
+                                      'camera_yaw_deg'))
         self.settings = dict(settings)
         if pitch_changed:
             self._refresh_camera()
@@ -199,13 +200,20 @@ class LivePipeline:
 
     def pitch_in_force(self) -> tuple:
         """(pitch_deg, where it comes from), as the setting camera_mount says (live.mount)."""
-        mode = self.settings['camera_mount']
+        pitch, _, _, source = self.mount_in_force()
+        return pitch, source
+
+    def mount_in_force(self) -> tuple:
+        """(pitch, roll, yaw degrees, where they come from): pitch_in_force's mount."""
+        mode, s = self.settings['camera_mount'], self.settings
         if mode == 'parameter':
-            return float(self.settings['camera_pitch_deg']), 'parameter camera_pitch_deg'
+            return (float(s['camera_pitch_deg']), float(s['camera_roll_deg']),
+                    float(s['camera_yaw_deg']), 'parameter camera_pitch_deg')
         mount = self.mounts.mount
         if mode == 'auto' and mount is not None:
-            return mount.pitch_deg, f'{TF_STATIC_TOPIC} {mount.describe()}'
-        return training_pitch(self.model)
+            return (mount.pitch_deg, mount.roll_deg, mount.yaw_deg,
+                    f'{TF_STATIC_TOPIC} {mount.describe()}')
+        return training_mount(self.model)
 
     def mount_warning(self) -> Optional[str]:
         """
@@ -230,6 +238,11 @@ class LivePipeline:
               and abs(mount.pitch_deg - pitch) > MOUNT_DISAGREES_DEG):
             text = (f'camera pitch {pitch:g} deg ({source}), but {TF_STATIC_TOPIC} says '
                     f'{mount.pitch_deg:.2f} deg ({mount.describe()}); camera_mount:=auto uses it')
+        elif mode != 'auto' and mount is not None and _turned(self.mount_in_force(), mount):
+            _, roll, yaw, _ = self.mount_in_force()
+            text = (f'camera roll {roll:g} yaw {yaw:g} deg ({source}), but {TF_STATIC_TOPIC} '
+                    f'says roll {mount.roll_deg:.2f} yaw {mount.yaw_deg:.2f} deg '
+                    f'({mount.describe()}); camera_mount:=auto uses them')
         else:
             return None
         self._mount_warned.add(key)
@@ -239,7 +252,7 @@ class LivePipeline:
         """Recompute the camera in force and the paper-model mismatch."""
         self.camera_mode = is_camera_model(self.model)
         cam = self.info_camera
-        self.camera = cam.with_pitch(self.pitch_in_force()[0]) if cam is not None else None
+        self.camera = cam.with_mount(*self.mount_in_force()[:3]) if cam is not None else None
         # The camera's offset on the body (the lever arm), with the /tf_static mount in force.
         use_mount = self.settings['camera_mount'] == 'auto' and self.mounts.mount is not None
         self.lever_arm = self.mounts.offset if use_mount else None
@@ -472,3 +485,9 @@ class LivePipeline:
     def status(self, detection_publishers):
         """Return (level 'ok' | 'warn', summary, {key: text}): the node's diagnostics."""
         return pipeline_status(self, detection_publishers)
+
+
+def _turned(in_force: tuple, mount: Any) -> bool:
+    """Whether the roll or yaw in force differs from the mount's by more than the tolerance."""
+    return any(abs((a - b + 180.0) % 360.0 - 180.0) > MOUNT_DISAGREES_DEG
+               for a, b in zip(in_force[1:3], (mount.roll_deg, mount.yaw_deg)))

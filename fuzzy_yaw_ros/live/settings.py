@@ -86,6 +86,13 @@ SETTINGS = {
     'camera_pitch_deg': Setting(0.0, 'camera mounting down-tilt in degrees, positive = '
                                 'looking down, used with camera_mount parameter',
                                 float_range=(-MAX_PITCH_DEG, MAX_PITCH_DEG)),
+    'camera_roll_deg': Setting(0.0, 'camera mounting roll about its optical axis in degrees '
+                               '(the Z-Y-X roll of its x-forward frame on the body), used with '
+                               'camera_mount parameter', float_range=(-180.0, 180.0)),
+    'camera_yaw_deg': Setting(0.0, 'camera mounting yaw on the body in degrees, CCW positive '
+                              "(the outputs stay relative to the camera's heading; with an "
+                              'attitude source the tilt is levelled in that frame), used with '
+                              'camera_mount parameter', float_range=(-180.0, 180.0)),
     'attitude_source': Setting('none', "the airframe's roll and pitch for camera-feature models: "
                                'none (level), imu (sensor_msgs/Imu orientation) or odom '
                                '(nav_msgs/Odometry pose orientation, and its position.z as the '
@@ -235,7 +242,8 @@ FLIGHT_NODE_SETTINGS = ('target_class_id', 'min_score', 'selection', 'target_tim
                         'lost_target_behavior', 'max_abs_yaw_deg', 'smoothing', 'ema_alpha',
                         'max_yaw_rate_deg_s', 'output_units', 'output_sign',
                         'clock_jump_threshold', 'max_detection_age', 'camera_mount',
-                        'camera_pitch_deg', 'attitude_max_age', 'prediction', 'prediction_lead_s',
+                        'camera_pitch_deg', 'camera_roll_deg', 'camera_yaw_deg',
+                        'attitude_max_age', 'prediction', 'prediction_lead_s',
                         'prediction_max_horizon_s',
                         'prediction_accel_deg_s2', 'prediction_meas_deg', 'yaw_rate_feedforward',
                         'max_yaw_rate_command_deg_s', 'yaw_rate_lost_behavior',

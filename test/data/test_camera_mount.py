@@ -80,6 +80,8 @@ def test_pitch_comes_from_a_two_link_chain_with_the_optical_rotation(tmp_path, c
     s = read_samples_csv(out)
     cam, = s.cameras
     assert cam.pitch_deg == pytest.approx(17.3, abs=1e-9)
+    assert cam.roll_deg == pytest.approx(2.5, abs=1e-9)       # the features turn it out
+    assert cam.yaw_deg == pytest.approx(-4.0, abs=1e-9)
     assert (cam.fx, cam.fy, cam.cx, cam.cy) == K
     rows = out.read_text().splitlines()
     col = rows[0].split(',').index('camera_pitch_deg')
@@ -94,6 +96,7 @@ def test_pitch_comes_from_a_two_link_chain_with_the_optical_rotation(tmp_path, c
     assert ('camera pitch: 17.3 deg from /tf_static (base_link <- camera_link <- cam_optical)'
             in err)
     assert "camera frame 'cam_optical' is rolled +2.50 deg" in err   # a roll beyond 1 deg
+    assert 'the camera features turn it out' in err
     assert 'yawed' not in err                                        # matches the offset
 
 

@@ -82,3 +82,30 @@ def test_rays_beyond_nadir_are_dropped_and_counted(tmp_path):
     assert (reasons == '').all()                              # every row kept has a bearing
     counts = summary.bags[0].dropped
     assert counts[BEYOND_NADIR] == dropped
+
+
+def test_a_yawed_mount_on_a_wandering_airframe_is_levelled_in_the_cameras_heading(tmp_path):
+    """
+    A camera looking 70 deg left of the nose: the airframe's roll tilts it like a pitch.
+
+    extract gives the camera the mount's yaw (/tf_static), the features level the attitude
+    in the camera heading's frame, so the bearing lands on the labels (relative to that
+    heading, --camera-yaw-offset 70); with the yaw left out it does not.
+    """
+    from fuzzy_yaw_ros.data.recording import RecordingConfig
+    _, bag = _recording(tmp_path, seconds=12, seed=3, camera_yaw_offset_deg=70.0,
+                        attitude_jitter_deg=5.0, pixel_noise_px=0.0, camera_offset_m=OFFSET)
+    samples, _ = extract_samples([bag], RecordingConfig(camera_yaw_offset_deg=70.0),
+                                 progress=False)
+    cam, = samples.cameras
+    assert abs(cam.yaw_deg - 70.0) < 1e-9 and cam.roll_deg == 0.0
+    err = np.abs(camera_features(samples.boxes, cam, samples.platform)[:, 0] - samples.yaw_deg)
+    ahead = cam.with_mount(cam.pitch_deg)
+    unyawed = np.abs(camera_features(samples.boxes, ahead, samples.platform)[:, 0]
+                     - samples.yaw_deg)
+    assert len(samples) > 200 and err.mean() < 0.2 and unyawed.mean() > 4 * err.mean()
+    out = tmp_path / 's.csv'
+    assert main(['extract', str(bag), '--out', str(out), '--camera-yaw-offset', '70']) == 0
+    header = out.read_text().splitlines()[0].split(',')
+    assert 'camera_yaw_deg' in header and 'camera_roll_deg' in header
+    assert read_samples_csv(out).cameras == [cam]           # the CSV keeps the mount's yaw

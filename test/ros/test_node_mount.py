@@ -446,3 +446,46 @@ def test_a_held_frame_goes_on_with_the_nearest_orientation_after_attitude_max_ag
                                                         node.pipeline.camera, -2.0, 4.0),
                                 abs=1e-9)
     assert not node._held and node.pipeline.attitude.used == 1
+
+
+def test_the_pipeline_levels_in_a_rolled_and_yawed_mounts_frame(camera_model_file):
+    """
+    /tf_static's roll and yaw, or the parameters', are the camera's in the features.
+
+    A mount Rz(yaw) Ry(pitch) Rx(roll): the node's yaw is the batch prediction with that
+    camera and odom's attitude, not the pitch-only camera's; camera_mount parameter takes
+    camera_roll_deg and camera_yaw_deg, and a /tf_static that disagrees is warned about.
+    """
+    model = load_model(camera_model_file)
+    pipe = LivePipeline(model, default_settings(attitude_source='odom'), now_ns=lambda: 0)
+    cam = REPO_CAMERA
+    pipe.tf_static([StaticTransform('base_link', 'camera_link', (0.1, 0.0, -0.05),
+                                    _quat(-40.0, cam.pitch_deg, 6.0)),
+                    StaticTransform('camera_link', 'camera_optical', (0, 0, 0), OPTICAL)])
+    pipe.camera_info(cam.width, cam.height, [cam.fx, 0, cam.cx, 0, cam.fy, cam.cy, 0, 0, 1],
+                     cam.d, 'plumb_bob', 'camera_optical')
+    assert pipe.camera.roll_deg == pytest.approx(6.0, abs=1e-9)
+    assert pipe.camera.yaw_deg == pytest.approx(-40.0, abs=1e-9)
+    mounted = cam.with_mount(cam.pitch_deg, pipe.camera.roll_deg, pipe.camera.yaw_deg)
+    t = 5_000_000_000
+
+    def offline(box, camera, roll, pitch, z):
+        row = np.array([[roll, pitch, *pipe.lever_arm, z]])
+        f = camera_features(np.array([box], float), camera, row)
+        return -math.radians(float(model.predict(f, own_camera=True)[0]))
+
+    for k, box in enumerate(BOXES):
+        assert pipe.attitude.take(t + k * 10**8, *_quat(15.0, 4.0, -5.0), 1.8)
+        value = pipe.frame([('ugv', 1.0, box)], t + k * 10**8).value
+        assert value == pytest.approx(offline(box, mounted, -5.0, 4.0, 1.8), abs=1e-12)
+        assert abs(value - offline(box, cam, -5.0, 4.0, 1.8)) > 1e-3   # not the pitch-only
+    settings = dict(pipe.settings, camera_mount='parameter', camera_pitch_deg=cam.pitch_deg,
+                    camera_roll_deg=6.0, camera_yaw_deg=-40.0)
+    pipe.apply(settings)
+    assert pipe.camera == mounted.with_mount(cam.pitch_deg, 6.0, -40.0)
+    assert pipe.mount_warning() is None                     # the parameters agree with it
+    pipe.apply(dict(settings, camera_yaw_deg=0.0))
+    assert pipe.camera.yaw_deg == 0.0 and pipe.camera.roll_deg == 6.0
+    text = pipe.mount_warning()
+    assert text.startswith('camera roll 6 yaw 0 deg (parameter camera_pitch_deg), but '
+                           '/tf_static says roll 6.00 yaw -40.00 deg')

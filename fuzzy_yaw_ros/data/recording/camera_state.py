@@ -99,7 +99,8 @@ class CameraState:
         """
         Set each camera's pitch from its /tf_static mount, unless --camera-pitch gave it.
 
-        Each camera's offset on the body (offsets) is its mount's translation. Runs
+        The mount's roll and yaw are the camera's too (the features level with them);
+        each camera's offset on the body (offsets) is its mount's translation. Runs
         once the whole recording is read (/tf_static may come after the first
         CameraInfo). A given pitch that the mount contradicts gets a note.
         """
@@ -118,10 +119,10 @@ class CameraState:
                     raise DataFileError(f'{self.path}: {exc}') from None
             mount = mounts[frame]
             self.offsets[i] = mount_offset(self.static_transforms, mount, self.tf_topic)
-            if given is not None:
-                continue
             try:
-                self.cameras[i] = replace(cam, pitch_deg=mount.pitch_deg)
+                self.cameras[i] = replace(cam, pitch_deg=mount.pitch_deg if given is None
+                                          else cam.pitch_deg, roll_deg=mount.roll_deg,
+                                          yaw_deg=mount.yaw_deg)
             except InputError as exc:
                 raise DataFileError(f'{self.path}: {self.tf_topic}: camera frame {frame!r} '
                                     f'({mount.describe()}): {exc}') from None
@@ -133,7 +134,7 @@ class CameraState:
                                         f'--camera-pitch {given:g} wins')
             if abs(m.roll_deg) > MOUNT_NOTE_DEG:
                 self.mount_notes.append(f'{where} is rolled {m.roll_deg:+.2f} deg about its '
-                                        f'optical axis; the camera features assume 0')
+                                        f'optical axis; the camera features turn it out')
             yaw_off = m.yaw_deg - self.camera_yaw_offset_deg
             if abs((yaw_off + 180.0) % 360.0 - 180.0) > MOUNT_NOTE_DEG:
                 self.mount_notes.append(f'{where} is yawed {m.yaw_deg:+.2f} deg (CCW) on '
