@@ -125,6 +125,10 @@
     prediction_accel_deg_s2: 60.0
     # Tracker: one frame's bearing error (deg, 1 sigma).
     prediction_meas_deg: 0.5
+    # Tracker: the ceiling of the measurement error estimated from the innovations (deg,
+    # 1 sigma; prediction_meas_deg is its floor; equal to it or below: no estimate,
+    # prediction_meas_deg throughout).
+    prediction_meas_max_deg: 3.0
     # Tracker: restart (the target choice's box, a frame beyond 6 sigmas restarts the
     # tracker) or gated (the box nearest the track within prediction_gate_sigma; a new
     # track needs prediction_confirm_frames frames; frames without a gated box coast on

@@ -35,6 +35,9 @@ class Prediction(NamedTuple):
     horizon_s: float          # how far the answer is extrapolated beyond the last frame
 
 
+# adaptive R: the frames over which the measurement variance estimate averages (~1 s at 30 Hz).
+R_ADAPT_FRAMES = 30.0
+
 # Built from one tuple: NamedTuple's own __new__ is a Python-level call (this runs per frame).
 _prediction = functools.partial(tuple.__new__, Prediction)
 
@@ -114,13 +117,19 @@ class BearingTracker:
     `init_rate_deg_s`: the prior spread of the rate at (re)start; a frame more than
     `gate_sigma` innovation sigmas off, or more than `max_gap_s` after the last, restarts
     the filter (another target, or the target back after a loss).
+
+    `meas_max_deg` > `meas_deg` estimates the measurement variance from the innovations
+    (`r_est`, between meas_deg² and meas_max_deg²; adapt_r()): a noisier estimator than
+    meas_deg says is then filtered and gated for the noise it has.
     """
 
     def __init__(self, accel_deg_s2: float = 60.0, meas_deg: float = 0.5,
                  init_rate_deg_s: float = 30.0, gate_sigma: float = 6.0,
-                 max_gap_s: float = 0.5) -> None:
+                 max_gap_s: float = 0.5, meas_max_deg: float = 0.0) -> None:
         self.q = accel_deg_s2 ** 2
         self.r = meas_deg ** 2
+        self.r_max = max(self.r, meas_max_deg ** 2)
+        self.r_est = self._r_avg = self.r   # the measurement variance in use, its average
         self.init_rate_var = init_rate_deg_s ** 2
         self.gate_sigma = gate_sigma
         self.max_gap_s = max_gap_s
@@ -160,7 +169,7 @@ class BearingTracker:
             raise ValueError('the tracker holds no target: update it first')
         a, _, p00, _, _ = self._propagated(max(0.0, t - self.t))
         nu = azimuth_deg - a
-        return nu * nu / (p00 + self.r)
+        return nu * nu / (p00 + self.r_est)
 
     def update(self, t: float, azimuth_deg: float) -> float:
         """Take one frame's azimuth (deg) captured at t (s); return the innovation (deg)."""
@@ -169,15 +178,18 @@ class BearingTracker:
             self.restarts += 1
         if self.t is None:
             self.t, self.a, self.a_dot = t, azimuth_deg, 0.0
-            self.p00, self.p01, self.p11 = self.r, 0.0, self.init_rate_var
+            self.p00, self.p01, self.p11 = self.r_est, 0.0, self.init_rate_var
             return 0.0
         a, a_dot, p00, p01, p11 = self._propagated(t - self.t)
         nu = azimuth_deg - a
-        s = p00 + self.r
+        s = p00 + self.r_est
         if nu * nu > self.gate_sigma ** 2 * s:
             self.restart()
             self.restarts += 1
             return self.update(t, azimuth_deg)
+        if self.r_max > self.r:
+            self.adapt_r(nu * nu - p00)
+            s = p00 + self.r_est
         k0, k1 = p00 / s, p01 / s
         self.a, self.a_dot = a + k0 * nu, a_dot + k1 * nu
         self.p00, self.p01, self.p11 = (1.0 - k0) * p00, (1.0 - k0) * p01, p11 - k1 * p01
@@ -185,6 +197,28 @@ class BearingTracker:
         self._innov2_sum += nu * nu
         self._innov_n += 1
         return nu
+
+    def adapt_r(self, sample_deg2: float) -> None:
+        """
+        Move r_est toward one sample of the measurement variance, ν² − P₀₀ (deg²).
+
+        An innovation's expected square is P₀₀ + R (P₀₀ propagated, as the filter models it),
+        so ν² − P₀₀ is a sample of R: its exponential average over R_ADAPT_FRAMES frames,
+        kept within [r, r_max], is the estimate (innovation-based adaptive estimation;
+        docs/prediction.md).
+        """
+        self._r_avg += (sample_deg2 - self._r_avg) / R_ADAPT_FRAMES
+        self.r_est = min(self.r_max, max(self.r, self._r_avg))
+
+    def set_noise(self, q: float, r: float, r_max: float) -> None:
+        """Take new noise levels (variances, deg²/s³ and deg²): the filter restarts."""
+        self.q, self.r, self.r_max = q, r, max(r, r_max)
+        self.r_est = self._r_avg = r
+        self.restart()
+
+    def share_noise(self, other: 'BearingTracker') -> None:
+        """Take `other`'s measurement variance estimate (the same detector, another track)."""
+        self.r_est, self._r_avg = other.r_est, other._r_avg
 
     def predict(self, t: float, psi_deg: float = 0.0) -> Prediction:
         """Return the bearing at time t, the camera's yaw then being psi_deg (the gyro's)."""

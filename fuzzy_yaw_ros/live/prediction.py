@@ -82,12 +82,11 @@ class Predictor:
     def apply(self, settings: dict[str, Any]) -> None:
         """Take the prediction settings (the tracker's noise levels restart it)."""
         self.settings = settings
-        tr = self.tracker
-        accel, meas = settings['prediction_accel_deg_s2'], settings['prediction_meas_deg']
+        noise = (settings['prediction_accel_deg_s2'] ** 2, settings['prediction_meas_deg'] ** 2,
+                 settings['prediction_meas_max_deg'] ** 2)
         for tr in (self.tracker, self.tentative):
-            if (tr.q, tr.r) != (accel ** 2, meas ** 2):
-                tr.q, tr.r = accel ** 2, meas ** 2
-                tr.restart()
+            if (tr.q, tr.r, tr.r_max) != (noise[0], noise[1], max(noise[1:])):
+                tr.set_noise(*noise)
             tr.max_gap_s = settings['target_timeout']
         self.gated = settings['prediction_association'] == 'gated'
 
@@ -174,6 +173,7 @@ class Predictor:
         if self.tracker.started:
             self.gate_rejected += 1
         tent = self.tentative
+        tent.share_noise(self.tracker)     # the detector's noise, whichever track it feeds
         k = self._nearest(tent, t_cap, az, gate2, min(max_age, TENTATIVE_MAX_GAP_S))
         if k is None:
             tent.restart()
@@ -267,6 +267,7 @@ class Predictor:
             'gyro_in.odom': str(self.gyro_in['odom']),
             'gyro_rejected': str(self.gyro_rejected),
             'tracker_innovation_rms_deg': f'{rms:.3f}' if math.isfinite(rms) else 'n/a',
+            'tracker_meas_deg': f'{math.sqrt(self.tracker.r_est):.3f}',
             'tracker_restarts': str(self.tracker.restarts),
             'prediction_horizon_s': f'{self.last_horizon_s:.4f}',
             'prediction_horizon_clamped': str(self.horizon_clamped),

@@ -155,6 +155,10 @@ SETTINGS = {
                                        '(deg/s^2, process noise)', float_range=(0.1, 10000.0)),
     'prediction_meas_deg': Setting(0.5, "tracker: one frame's bearing error (deg, 1 sigma)",
                                    float_range=(0.01, 45.0)),
+    'prediction_meas_max_deg': Setting(
+        3.0, 'tracker: the ceiling of the measurement error estimated from the innovations '
+        '(deg, 1 sigma; prediction_meas_deg is its floor; equal to it or below: no estimate, '
+        'prediction_meas_deg throughout)', float_range=(0.0, 45.0)),
     'prediction_association': Setting(
         'restart', "tracker: restart (the target choice's box, a frame beyond 6 sigmas "
         'restarts the tracker) or gated (the box nearest the track within '
@@ -244,8 +248,8 @@ FLIGHT_NODE_SETTINGS = ('target_class_id', 'min_score', 'selection', 'target_tim
                         'clock_jump_threshold', 'max_detection_age', 'camera_mount',
                         'camera_pitch_deg', 'camera_roll_deg', 'camera_yaw_deg',
                         'attitude_max_age', 'prediction', 'prediction_lead_s',
-                        'prediction_max_horizon_s',
-                        'prediction_accel_deg_s2', 'prediction_meas_deg', 'yaw_rate_feedforward',
+                        'prediction_max_horizon_s', 'prediction_accel_deg_s2',
+                        'prediction_meas_deg', 'prediction_meas_max_deg', 'yaw_rate_feedforward',
                         'max_yaw_rate_command_deg_s', 'yaw_rate_lost_behavior',
                         'prediction_association', 'prediction_gate_sigma',
                         'prediction_confirm_frames', 'prediction_coast_s')

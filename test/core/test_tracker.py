@@ -118,3 +118,40 @@ def test_innovation2_is_the_gate_distance_without_an_update():
     a, _, p00, _, _ = tr._propagated(1 / 30.0)
     assert d2 == pytest.approx((6.0 - a) ** 2 / (p00 + tr.r))
     assert tr.innovation2(10 / 30.0, a) == pytest.approx(0.0)
+
+
+@pytest.mark.parametrize('sigma', [1.0, 2.0])
+def test_the_measurement_variance_is_estimated_from_the_innovations(sigma):
+    """A noisier estimator than meas_deg says: estimated R tracks its noise, the gate holds."""
+    def track(meas_max_deg):
+        rng, tr = np.random.default_rng(3), BearingTracker(meas_max_deg=meas_max_deg,
+                                                           gate_sigma=4.0)
+        r_est = []
+        for k in range(900):
+            tr.update(k / FPS, 20.0 * k / FPS + rng.normal(0.0, sigma))
+            r_est.append(tr.r_est)
+        return tr, np.mean(r_est[300:])
+
+    (fixed, _), (adaptive, r_mean) = track(0.0), track(3.0)
+    assert fixed.r_est == fixed.r == 0.25 and fixed.restarts > 15      # tuned for 0.5 deg
+    # (a little low: the filter's process noise covers manoeuvres this target does not make)
+    assert 0.8 * sigma < math.sqrt(r_mean) < 1.05 * sigma
+    assert adaptive.restarts <= 4               # while the estimate rises from the floor
+    a, _, p00, _, _ = adaptive._propagated(1 / FPS)
+    assert adaptive.innovation2(adaptive.t + 1 / FPS, a + 1.0) == pytest.approx(
+        1.0 / (p00 + adaptive.r_est))                 # the gate uses the estimate
+
+
+def test_the_estimated_variance_stays_within_its_floor_and_ceiling():
+    rng = np.random.default_rng(4)
+    quiet, loud = (BearingTracker(meas_deg=0.5, meas_max_deg=3.0, gate_sigma=50.0)
+                   for _ in range(2))
+    for k in range(900):
+        quiet.update(k / FPS, 5.0 + rng.normal(0.0, 0.1))      # better than the floor says
+        loud.update(k / FPS, 5.0 + rng.normal(0.0, 8.0))       # worse than the ceiling
+    assert quiet.r_est == 0.25 and loud.r_est == 9.0
+    other = BearingTracker(meas_deg=0.5, meas_max_deg=3.0)
+    other.share_noise(loud)
+    assert other.r_est == 9.0
+    other.set_noise(3600.0, 0.25, 9.0)                         # new settings: estimate reset
+    assert other.r_est == 0.25 and not other.started

@@ -208,3 +208,25 @@ def run_without_gyro(p, clock, shown, seconds=2.0):
         r = p.frame(shown(k, t_cap, ugv), EPOCH_NS + int(round(t_cap * 1e9)))
         rows.append((t_cap, -math.degrees(r.value) if r.value is not None else math.nan))
     return rows
+
+
+@pytest.mark.parametrize('predicting', [True, False])
+def test_a_noisy_estimator_is_not_gated_out_the_measurement_variance_adapts(predicting):
+    """2 deg of noise per frame (4x prediction_meas_deg): the estimated R keeps the track."""
+    def shown(k, t, ugv):
+        return [live.Candidate('ugv', 0.9, box_at(theta_true(t) + noise[k]))]
+
+    noise = np.random.default_rng(5).normal(0.0, 2.0, 90)
+    out = {}
+    for meas_max in (0.0, 3.0):          # 0: no estimate, prediction_meas_deg throughout
+        clock = Clock()
+        p = pipeline(clock, prediction=predicting, prediction_association='gated',
+                     prediction_meas_max_deg=meas_max)
+        rows = run(p, clock, shown, seconds=3.0)
+        out[meas_max] = (p.predictor.gate_rejected,
+                         sum(r[3] is None for r in rows), p.predictor.tracker.r_est)
+        status = p.predictor.status(clock.ns())
+        assert status['tracker_meas_deg'] == f'{math.sqrt(out[meas_max][2]):.3f}'
+    assert out[0.0][0] > 10 and out[0.0][1] < 75 and out[0.0][2] == 0.25
+    assert out[3.0][0] <= 2 and out[3.0][1] >= 87        # all but the confirming frame
+    assert 1.0 < out[3.0][2] < 9.0
