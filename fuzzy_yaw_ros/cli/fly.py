@@ -29,6 +29,7 @@ from typing import Any, Callable
 
 from .argtypes import add_force_argument
 from .data import add_scene_arguments, scene_from_args
+from .node_params import node_overrides
 from ..atomic import atomic_write_text, staged_directory
 from ..core import load_model
 from ..data.simulator import SimConfig
@@ -40,8 +41,7 @@ from ..eval.flight import (config_record, controllers_from, flight_metrics, fly,
 from ..eval.flight_realism import OPTIONS as REALISM_OPTIONS, realism_from_args
 from ..eval.flight_scene import FlightConfig, SCENARIOS, scene_defaults
 from ..eval.flight_stats import sweep_results
-from ..live import (check_setting, default_model_path, default_settings, FLIGHT_NODE_SETTINGS,
-                    SETTINGS)
+from ..live import default_model_path, default_settings, FLIGHT_NODE_SETTINGS
 from ..outdir import check_out_dir, write_marker
 from ..progress import StepBar
 
@@ -182,36 +182,9 @@ def _add_node_and_output_arguments(p, n):
 def node_settings(args: Any) -> dict[str, Any]:
     """Return the node's settings for the flight (live.SETTINGS names), checked."""
     overrides = {'lost_target_behavior': args.lost_target_behavior}
-    for item in args.node_param:
-        name, sep, text = item.partition('=')
-        if not sep:
-            raise SettingsError(f'--node-param {item!r}: expected NAME=VALUE')
-        if name not in FLIGHT_NODE_SETTINGS:
-            raise SettingsError(f'--node-param {name}: not a node setting a flight uses (one of '
-                                f'{", ".join(FLIGHT_NODE_SETTINGS)})')
-        setting = SETTINGS[name]
-        try:
-            value = _setting_value(setting.default, text)
-        except ValueError:
-            raise SettingsError(f'--node-param {name}: {text!r} is not a '
-                                f'{type(setting.default).__name__}') from None
-        problem = check_setting(name, value)
-        bounds = setting.float_range or setting.int_range
-        if problem is None and bounds and not bounds[0] <= value <= bounds[1]:
-            problem = f'{value!r} is outside [{bounds[0]}, {bounds[1]}]'
-        if problem:
-            raise SettingsError(f'--node-param {name}: {problem}')
-        overrides[name] = value
+    overrides.update(node_overrides(args.node_param, FLIGHT_NODE_SETTINGS,
+                                    'a node setting a flight uses'))
     return default_settings(**overrides)
-
-
-def _setting_value(default, text):
-    """Parse `text` as the type of `default` (a bool: true/false, as ROS parameters)."""
-    if isinstance(default, bool):
-        if text.strip().lower() not in ('true', 'false'):
-            raise ValueError(text)
-        return text.strip().lower() == 'true'
-    return type(default)(text)
 
 
 def flight_from_args(args: Any) -> Any:

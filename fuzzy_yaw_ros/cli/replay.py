@@ -18,6 +18,14 @@ from typing import Any
 
 from . import argtypes
 from .options import add_recording_arguments
+from ..live import FLIGHT_NODE_SETTINGS
+
+# The node settings replay may change (--node-param): not those it fixes to compare the
+# node's answers raw (no clamp, smoothing, rate limit; silent at a loss; model degrees), nor
+# the recording options' (--class-id, --min-score).
+REPLAY_NODE_SETTINGS = tuple(n for n in FLIGHT_NODE_SETTINGS if n not in (
+    'target_class_id', 'min_score', 'lost_target_behavior', 'max_abs_yaw_deg', 'smoothing',
+    'ema_alpha', 'max_yaw_rate_deg_s', 'output_units', 'output_sign', 'attitude_max_age'))
 
 
 def register(subparsers: Any) -> None:
@@ -43,6 +51,9 @@ def register(subparsers: Any) -> None:
                    'goes to its imu input and its clock follows the log times (/clock, '
                    'use_sim_time); its outputs carry the publish time and are matched to '
                    'frames through yaw_correction_capture_stamp')
+    p.add_argument('--node-param', action='append', default=[], metavar='NAME=VALUE',
+                   help='run the node with this setting (the plan of its answers too), e.g. '
+                   'prediction_association=gated: ' + ', '.join(REPLAY_NODE_SETTINGS))
     p.add_argument('--yaws', metavar='OUT.csv',
                    help='write every received yaw with its detection stamp and the offline value')
     p.set_defaults(func=_run, **argtypes.paths(inputs=('bags', 'model', 'config'),
@@ -50,5 +61,8 @@ def register(subparsers: Any) -> None:
 
 
 def _run(args):
+    from .node_params import node_overrides
     from ..ros.replay import run_replay
+    args.node_overrides = node_overrides(args.node_param, REPLAY_NODE_SETTINGS,
+                                         'a node setting replay takes')
     run_replay(args)

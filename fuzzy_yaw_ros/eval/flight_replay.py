@@ -50,13 +50,17 @@ def scenario(seed: int, seconds: float, name: str = 'crossing', gain: float = 24
                                            **({} if realism else PLAIN), **flight))
 
 
-def predicting_flight(scn: Any, model_path: str) -> Any:
-    """Fly `model_path` through the node's pipeline with prediction on (the gyro on imu)."""
+def predicting_flight(scn: Any, model_path: str, **settings: Any) -> Any:
+    """
+    Fly `model_path` through the node's pipeline with prediction on (the gyro on imu).
+
+    settings: other node settings (e.g. prediction_association='gated').
+    """
     from ..core import load_model
     from ..live import default_settings
     (c,) = controllers_from([model_path], [])
     return fly(scn, in_process_node(c, load_model(model_path), scn,
-                                    default_settings(prediction=True)))
+                                    default_settings(**{'prediction': True, **settings})))
 
 
 def replay_answers(scn: Any, yaws_csv: str) -> np.ndarray:

@@ -26,15 +26,16 @@ import collections
 import csv
 import os
 import time
+from typing import Any
 
 import numpy as np
 
 from .replay_io import (ArrivalMatcher, CaptureStampJoin, node_exited, NS, OutputMatcher,
                         spin_until, stamp_ns, stamped_output, start_node, stop_node)
 from .replay_plan import (CAMERA_INFO_IN, DETECTIONS_IN, IMU_IN, node_settings, ODOM_IN,
-                          offline_predictions, plan_messages, platform_topics,
-                          recorded_imu_topic, recorded_labels, recorded_topics, ROI_IN,
-                          roi_notice, TF_STATIC_IN)
+                          offline_predictions, pipeline_settings, plan_messages,
+                          platform_topics, recorded_imu_topic, recorded_labels,
+                          recorded_topics, ROI_IN, roi_notice, TF_STATIC_IN)
 from ..atomic import atomic_open
 from ..core import compute_metrics, load_model
 from ..core.metrics import format_metrics
@@ -53,12 +54,14 @@ MATCH_TIMEOUT_S = 30.0
 DRAIN_TIMEOUT_S = 10.0
 CLOCK_START_TICKS = 25   # /clock samples (20 ms apart) before the first message
 CLOCK_LEAD_S = 0.002     # on the recording's clock: a detection waits this long after the rest
+PLAN_TOLERANCE_DEG = 1e-6   # a live answer equal to the plan's (the stamped quaternion's rounding)
 
 
 class _Peer:
     """Publishers into the node, its stamped answers matched to frames, and flow control."""
 
-    def __init__(self, ctx, ns, det_cls, send_roi, frames, prediction=False, platform=False):
+    def __init__(self, ctx, ns, det_cls, send_roi, frames, prediction=False, platform=False,
+                 sim_clock=False):
         from diagnostic_msgs.msg import DiagnosticArray
         import rclpy
         from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -96,12 +99,12 @@ class _Peer:
         # With prediction the outputs carry the publish time: joined to frames by capture stamp.
         self.join = CaptureStampJoin(self.matcher) if prediction else None
         self.imu_pub = self.clock_pub = None
-        if self.join is not None:
-            self.join.subscribe(self.node, ns, qos, self._answered)
-            # The recording's gyro, and the node's clock (use_sim_time) on its log times.
-            from rosgraph_msgs.msg import Clock
+        if self.join is not None:     # the recording's gyro
             from sensor_msgs.msg import Imu
+            self.join.subscribe(self.node, ns, qos, self._answered)
             self.imu_pub = self.node.create_publisher(Imu, f'{ns}/imu', qos)
+        if sim_clock:     # the node's clock (use_sim_time) on the recording's log times
+            from rosgraph_msgs.msg import Clock
             self.clock_pub = self.node.create_publisher(Clock, f'{ns}/clock', qos)
             self._clock = Clock()
 
@@ -111,8 +114,8 @@ class _Peer:
                 and self.info_pub.get_subscription_count() > 0
                 and self.yaw_sub.get_publisher_count() > 0
                 and (self.join is None or (self.join.matched()
-                                           and self.imu_pub.get_subscription_count() > 0
-                                           and self.clock_pub.get_subscription_count() > 0)))
+                                           and self.imu_pub.get_subscription_count() > 0))
+                and (self.clock_pub is None or self.clock_pub.get_subscription_count() > 0))
 
     def tick(self, log_ns):
         """Set the node's clock (use_sim_time) to a log time."""
@@ -275,26 +278,24 @@ def run_replay(args):
         print(roi_notice(det_type, args.roi), flush=True)
     settings = {'class_id': config.class_id, 'min_score': config.min_score}
     losses = []
-    prediction = bool(getattr(args, 'prediction', False))
-    imu_topic = recorded_imu_topic(args.bags, config, max_bytes) if prediction else None
     tf_topic, pose = platform_topics(args.bags, config, model, send_roi, max_bytes)
     if tf_topic and message_class(TF_MESSAGE) is None:
         print(f'note: tf2_msgs is not importable here: {tf_topic} is not sent to the node')
         tf_topic = None
+    # The node's parameters; the plan runs its pipeline with the same (replay_plan).
+    node_params = node_settings(settings, config.image_size, send_roi, det_type, bool(pose),
+                                replay_node_overrides(args))
+    prediction = pipeline_settings(node_params)['prediction']
+    imu_topic = recorded_imu_topic(args.bags, config, max_bytes) if prediction else None
     messages, frames = plan_messages(args.bags, det_topic, det_type, cam_topic,
                                      config.image_size, send_roi, settings, model,
                                      config.salvage, max_bytes, losses, (tf_topic, pose),
-                                     imu_topic)
+                                     imu_topic, node_params)
     for loss in losses:   # what --salvage left out: the replay is of the rest
         print(f'note: --salvage: {loss}')
     n_det = sum(1 for m in messages if m.node_input in (DETECTIONS_IN, ROI_IN))
     if not n_det:
         raise ReplayError('the recording has no detection frames to send')
-    node_params = node_settings(settings, config.image_size, send_roi, det_type, bool(pose))
-    # With prediction the node's clock (and target timeout) follow the recording's: /clock.
-    if prediction:
-        node_params.update(use_sim_time=True, target_timeout_clock='node')
-    node_params['prediction'] = prediction
 
     ns = f'/fuzzy_yaw_replay_{os.getpid()}'
     ctx = rclpy.Context()
@@ -302,7 +303,8 @@ def run_replay(args):
     handle = None
     try:
         from rclpy.executors import SingleThreadedExecutor
-        peer = _Peer(ctx, ns, det_cls, send_roi, frames, prediction, bool(tf_topic or pose))
+        peer = _Peer(ctx, ns, det_cls, send_roi, frames, prediction, bool(tf_topic or pose),
+                     bool(node_params.get('use_sim_time')))
         executor = SingleThreadedExecutor(context=ctx)
         executor.add_node(peer.node)
         handle = start_node(ns, model_path, node_params, ctx, args.in_process)
@@ -325,6 +327,14 @@ def run_replay(args):
             send_roi, n_det, ns)
     if prediction:
         _prediction_notes(imu_topic, messages, frames, peer.join.publish_ns, peer.diag)
+
+
+def replay_node_overrides(args: Any) -> dict[str, Any]:
+    """Return the node settings replay's options set: --node-param (checked), --prediction."""
+    overrides = dict(getattr(args, 'node_overrides', None) or {})
+    if getattr(args, 'prediction', False):
+        overrides['prediction'] = True
+    return overrides
 
 
 def _prediction_notes(imu_topic, messages, frames, publish_ns, diag):
@@ -377,17 +387,7 @@ def _report(args, config, model, model_path, messages, frames, peer, sent, elaps
     matched = np.array(sorted(matcher.values), dtype=int)
     if not len(matched):
         raise ReplayError('the node published no yaw for the planned frames')
-    offline, side = offline_predictions(model, frames)
-    live = np.full(len(frames), np.nan)
-    live[matched] = _unwrapped([from_output(matcher.values[k]) for k in matched],
-                               offline[matched])
-    diff = np.abs(live[matched] - offline[matched])
-    print(f'live vs offline: max |difference| {diff.max():.3g} deg over {len(matched)} '
-          f'outputs ({YAW_STAMPED_TOPIC} is radians, positive left; compared in model '
-          'degrees, positive right)')
-    if peer.join is not None:
-        print('note: --prediction: live values are for their publish time, offline ones for '
-              'the capture time')
+    live, offline, side = _compared(model, frames, matcher, matched, peer)
     labelled = recorded_labels(args.bags, config, frames, max_message_bytes(args))
     if labelled is not None:
         _print_metrics(model, labelled, live, offline, side)
@@ -399,6 +399,38 @@ def _report(args, config, model, model_path, messages, frames, peer, sent, elaps
                           + (f' and {len(matcher.unexpected)} unexpected'
                              if matcher.unexpected else '')
                           + f'; the numbers above are of the {len(matched)} matched frames')
+
+
+def _compared(model, frames, matcher, matched, peer):
+    """
+    Print the live answers against the offline model and the plan; (live, offline, side).
+
+    Offline: the core batch model on the box each frame's answer came from (a coasted
+    frame has none). The plan: the node's pipeline run on the same inputs and clock, printed
+    when the node runs on the recording's clock (its tracker on: gated, prediction).
+    """
+    offline, side = offline_predictions(model, frames)
+    planned = np.array([f.value for f in frames], dtype=float)
+    live = np.full(len(frames), np.nan)
+    live[matched] = _unwrapped([from_output(matcher.values[k]) for k in matched],
+                               planned[matched])
+    boxed = matched[np.isfinite(offline[matched])]
+    diff = np.abs(live[boxed] - offline[boxed])
+    print(f'live vs offline: max |difference| {diff.max() if len(diff) else 0.0:.3g} deg over '
+          f'{len(boxed)} outputs ({YAW_STAMPED_TOPIC} is radians, positive left; compared in '
+          'model degrees, positive right)' + (f'; {len(matched) - len(boxed)} coasted outputs '
+                                              'have no box' if len(boxed) < len(matched) else ''))
+    if peer.join is not None:
+        print('note: --prediction: live values are for their publish time, offline ones for '
+              'the capture time')
+    if peer.clock_pub is not None:
+        d = np.abs(live[matched] - planned[matched])
+        coasted = sum(frames[k].coasted for k in matched)
+        print(f'live vs plan: {int(np.sum(d < PLAN_TOLERANCE_DEG))} of {len(matched)} outputs '
+              f'equal (|difference| < {PLAN_TOLERANCE_DEG:g} deg; {coasted} coasted), max '
+              f"|difference| {d.max():.3g} deg; the plan: the node's pipeline with its "
+              "parameters on the recording's clock")
+    return live, offline, side
 
 
 def _unwrapped(live, offline):
@@ -435,7 +467,8 @@ def _loss_lines(frames, missing, unexpected, show=5):
 def _print_metrics(model, labelled, live, offline, side):
     """Print the paper's metrics of the live and offline yaws on the matched labelled frames."""
     idx, y_true = labelled
-    keep = np.isfinite(live[idx])   # labelled frames whose output arrived
+    # Labelled frames whose output arrived, with a box (a coasted one has none: left out).
+    keep = np.isfinite(live[idx]) & np.isfinite(offline[idx])
     idx, y_true = idx[keep], y_true[keep]
     if not len(idx):
         return
@@ -463,10 +496,11 @@ def _write_yaws(path, frames, live, offline, labelled, publish_ns=None):
         w = csv.writer(handle)
         w.writerow(['stamp', 'x1', 'y1', 'x2', 'y2', 'yaw_live_deg', 'yaw_offline_deg',
                     'yaw_deg'] + (['publish_stamp'] if publish_ns is not None else []))
-        for k, frame in enumerate(frames):
-            w.writerow([repr(frame.stamp_ns / NS)] + [repr(float(v)) for v in frame.box]
+        for k, frame in enumerate(frames):   # a coasted frame: no box, no offline value
+            box = [''] * 4 if frame.box is None else [repr(float(v)) for v in frame.box]
+            w.writerow([repr(frame.stamp_ns / NS)] + box
                        + [repr(float(live[k])) if np.isfinite(live[k]) else '',
-                          repr(float(offline[k])),
+                          repr(float(offline[k])) if np.isfinite(offline[k]) else '',
                           repr(labels[k]) if k in labels else '']
                        + ([] if publish_ns is None else
                           [f'{publish_ns[k] // NS}.{publish_ns[k] % NS:09d}'

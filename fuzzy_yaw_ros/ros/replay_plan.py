@@ -17,9 +17,10 @@ What a replay sends, and what the node should answer.
 
 Reads the recording once: the messages to publish in log-time order
 (PlannedMessage), the frames the node must answer with the box it will choose
-(PlannedFrame, predicted by the node's own live pipeline), and the references
-the answers are compared with (the core batch model; the motion-capture labels).
-How replay runs and why: docs/replay.md.
+(PlannedFrame, predicted by the node's own live pipeline run with the node's own
+parameters: prediction and the gated association included, on the clock the node
+will have), and the references the answers are compared with (the core batch
+model; the motion-capture labels). How replay runs and why: docs/replay.md.
 """
 
 import collections
@@ -44,8 +45,9 @@ from ..data.limits import DEFAULT_MAX_MESSAGE_BYTES
 from ..data.recording.topics import POSE_TYPES
 from ..detection_types import BY_MSGTYPE, candidates_from_roi, detection_stamp_ns, msgtypes_text
 from ..errors import BagReadError, DataFileError
-from ..live import default_settings, LivePipeline
+from ..live import default_settings, from_output, LivePipeline, SETTINGS
 from ..live.mount import MAX_HELD_FRAMES
+from ..live.pipeline import COASTING
 from ..msgtypes import DETECTION_ARRAY, HOW_TO_GET, IMU
 
 # The node input a planned message feeds (PlannedMessage.node_input).
@@ -55,6 +57,8 @@ ROI_IN = 'detections/roi'        # the frame's target box as a RegionOfInterest
 TF_STATIC_IN = 'tf_static'       # the recording's /tf_static (raw TFMessage), sent first
 ODOM_IN = 'odom'                 # the UAV's motion-capture pose, sent as nav_msgs/Odometry
 IMU_IN = 'imu'                   # raw Imu, as recorded (replay --prediction: the gyro)
+# yaw_node's target-timeout timer period on its clock (ros/yaw_node.py: every 0.05 s).
+LOST_CHECK_NS = 50_000_000
 
 
 class PlannedMessage(NamedTuple):
@@ -69,13 +73,15 @@ class PlannedFrame(NamedTuple):
     """A detection frame the node must answer, and what the offline reference needs."""
 
     stamp_ns: int
-    box: tuple                  # the target box the node chose, (x1, y1, x2, y2) pixels
+    box: Optional[tuple]        # the target box the node chose, (x1, y1, x2, y2) px; None: coasted
     image_size: tuple           # (W, H) in force
     message_index: int          # its message in the plan
     camera: Optional[CameraModel]   # the calibrated camera in force (pitch applied), if any
     own_camera: bool            # whether the model was fitted on that camera
     # (roll, pitch, camera offset or None, height) the node levels the frame with, or None
     platform: Optional[tuple] = None
+    value: float = math.nan     # the answer the node's pipeline gave (model degrees, + = right)
+    coasted: bool = False       # gated: answered from the track's prediction, without a box
 
 
 def recorded_topics(bags: Any, config: Any, max_bytes: int = DEFAULT_MAX_MESSAGE_BYTES
@@ -157,15 +163,19 @@ def plan_messages(bags: Any, det_topic: str, det_type: str, cam_topic: Optional[
                   salvage: bool = False, max_bytes: int = DEFAULT_MAX_MESSAGE_BYTES,
                   losses: Optional[list[str]] = None,
                   platform: tuple[Optional[str], Optional[tuple[str, str]]] = (None, None),
-                  imu_topic: Optional[str] = None
+                  imu_topic: Optional[str] = None,
+                  node_params: Optional[dict[str, Any]] = None
                   ) -> tuple[list[PlannedMessage], list[PlannedFrame]]:
     """
     Plan the messages to send and, per detection frame, what the node should answer.
 
     Returns (messages, frames): messages are PlannedMessages in recording order;
-    frames are a PlannedFrame for every frame that has a target, in order: the
-    node answers exactly these, in this order. The answer is predicted by the
-    node's own live pipeline run with the node's settings.
+    frames are a PlannedFrame for every frame the node answers (a target, or a
+    gated track coasting), in order: the node answers exactly these, in this order.
+    The answer is predicted by the node's own live pipeline run with the node's
+    parameters (`node_params`, default node_settings'), on the recording's clock
+    when the node runs on it (use_sim_time: its tracker and target timeout then
+    follow the log times), the gyro of `imu_topic` included.
 
     salvage: as extract --salvage, damaged recordings are read up to the damage
     and messages that cannot be decoded are not sent; each loss is appended to
@@ -174,20 +184,21 @@ def plan_messages(bags: Any, det_topic: str, det_type: str, cam_topic: Optional[
     sensor_msgs/Imu topic whose messages go out too (IMU_IN, raw as recorded).
     """
     tf_topic, pose = platform
-    pipeline = LivePipeline(model, default_settings(**node_settings(
-        settings, image_size, send_roi, det_type, pose is not None)))
+    if node_params is None:
+        node_params = node_settings(settings, image_size, send_roi, det_type, pose is not None)
+    answers = _Answers(model, node_params, pose is not None)
+    pipeline = answers.pipeline
     messages: list[PlannedMessage] = []
-    answers = _Answers(pipeline, pose is not None)
-    frames = answers.frames
     if tf_topic:    # static: the node has it before anything else
         messages += _tf_static(bags, tf_topic, pipeline, salvage, max_bytes, losses)
     topics = [det_topic] + ([cam_topic] if cam_topic else []) + ([pose[0]] if pose else [])
     topics += [imu_topic] if imu_topic else []
-    decode = _decoder(bags, det_type, det_topic, pose, settings, salvage, max_bytes)
+    decode = _decoder(bags, det_type, det_topic, pose, settings, salvage, max_bytes,
+                      imu_topic if pipeline.predicting else None)
 
     undecodable: collections.Counter[str] = collections.Counter()
     for topic, msgtype, log_ns, raw in _read(bags, topics, salvage, max_bytes, losses):
-        if msgtype == IMU:   # the node reads it; the plan needs nothing of it
+        if msgtype == IMU and not pipeline.predicting:   # the node does not read it
             messages.append(PlannedMessage(log_ns, IMU_IN, bytes(raw)))
             continue
         try:
@@ -199,42 +210,46 @@ def plan_messages(bags: Any, det_topic: str, det_type: str, cam_topic: Optional[
                                     'to skip it)') from None
             undecodable[topic] += 1
             continue
-        if pose and topic == pose[0]:      # (stamp_ns, x, y, z, qx, qy, qz, qw)
+        if msgtype == IMU:     # (stamp_ns, angular velocity z): the node's gyro
+            answers.gyro('imu', *decoded)
+            messages.append(PlannedMessage(log_ns, IMU_IN, bytes(raw)))
+        elif pose and topic == pose[0]:      # (stamp_ns, x, y, z, qx, qy, qz, qw)
             answers.pose(decoded)
             messages.append(PlannedMessage(log_ns, ODOM_IN, decoded))
-            continue
-        if msgtype == CAMERA_INFO:
-            info = decoded
-            pipeline.camera_info(info.width, info.height, info.k, info.d,
-                                 info.distortion_model, info.frame_id)
-            notice = pipeline.take_notice()   # a paper model on another camera: one line
-            if notice:
-                print(notice, file=sys.stderr)
+        elif msgtype == CAMERA_INFO:
+            _camera_info(pipeline, decoded)
             messages.append(PlannedMessage(log_ns, CAMERA_INFO_IN, bytes(raw)))
-            continue
-        stamp, cands = decoded
-        if send_roi:
-            box = _roi_box(cands, settings)
-            if box is None:
-                continue  # nothing to send as a RegionOfInterest for this frame
-            messages.append(PlannedMessage(log_ns, ROI_IN, box))
-            x1, y1, x2, y2 = box
-            answers.detection(candidates_from_roi(x1, y1, x2 - x1, y2 - y1,
-                                                  settings['class_id']), stamp, 0,
-                              len(messages) - 1)
+        elif send_roi:
+            box = _roi_box(decoded[1], settings)
+            if box is not None:    # else nothing to send as a RegionOfInterest for this frame
+                messages.append(PlannedMessage(log_ns, ROI_IN, box))
+                x1, y1, x2, y2 = box
+                answers.detection(candidates_from_roi(x1, y1, x2 - x1, y2 - y1,
+                                                      settings['class_id']), decoded[0], 0,
+                                  len(messages) - 1, log_ns)
         else:
             messages.append(PlannedMessage(log_ns, DETECTIONS_IN, bytes(raw)))
-            answers.detection(cands, stamp, stamp, len(messages) - 1)
+            answers.detection(decoded[1], decoded[0], decoded[0], len(messages) - 1, log_ns)
     answers.release(math.inf)
     if losses is not None:
         losses += [f'{n} message(s) on {topic} could not be decoded and were not sent'
                    for topic, n in sorted(undecodable.items())]
-    return messages, frames
+    return messages, answers.frames
 
 
-def _decoder(bags, det_type, det_topic, pose, settings, salvage, max_bytes):
-    """Return decode(msgtype, log_ns, raw): CameraInfo fields, a pose, or detections."""
+def _camera_info(pipeline, info):
+    """Give the pipeline a decoded CameraInfo, as the node's callback does."""
+    pipeline.camera_info(info.width, info.height, info.k, info.d, info.distortion_model,
+                         info.frame_id)
+    notice = pipeline.take_notice()   # a paper model on another camera: one line
+    if notice:
+        print(notice, file=sys.stderr)
+
+
+def _decoder(bags, det_type, det_topic, pose, settings, salvage, max_bytes, imu_topic=None):
+    """Return decode(msgtype, log_ns, raw): CameraInfo fields, a pose, a gyro, or detections."""
     decode_pose = fast_decoder(pose[1]) if pose else None
+    imu = deserializer_for(bags, [imu_topic], salvage, max_bytes) if imu_topic else None
     if det_type in FAST_TYPES:  # a fixed layout: the fast CDR decoder
         decode_detections = fast_decoder(det_type)
     else:  # the bag's own definition decodes it, the registry's conversion reads it
@@ -251,6 +266,10 @@ def _decoder(bags, det_type, det_topic, pose, settings, salvage, max_bytes):
             return decode_camera_info(raw)
         if msgtype in POSE_TYPES:
             return decode_pose(raw)
+        if msgtype == IMU:
+            msg = imu(raw, IMU)
+            stamp = msg.header.stamp
+            return stamp.sec * 1_000_000_000 + stamp.nanosec, msg.angular_velocity.z
         if msgtype == ROI:   # no header: the log time stands in for the stamp
             return log_ns, candidates_from_roi(*decode_region_of_interest(raw),
                                                settings['class_id'])
@@ -259,21 +278,43 @@ def _decoder(bags, det_type, det_topic, pose, settings, salvage, max_bytes):
 
 
 class _Answers:
-    """The frames the node answers, from its pipeline, held for the attitude as it holds them."""
+    """
+    The frames the node answers, from its pipeline, held for the attitude as it holds them.
 
-    def __init__(self, pipeline: LivePipeline, hold: bool) -> None:
-        self.pipeline, self.hold = pipeline, hold
+    On the recording's clock (use_sim_time), the pipeline's clock is the one replay gives the
+    node: each detection's log time, from before it is sent until it is answered; the target
+    timeout is checked as the node's timer does, when that clock passes LOST_CHECK_NS steps.
+    """
+
+    def __init__(self, model: Any, node_params: dict[str, Any], hold: bool) -> None:
+        settings = pipeline_settings(node_params)
+        self.sim = bool(node_params.get('use_sim_time'))
+        self.now_ns, self.next_check = 0, LOST_CHECK_NS   # the timer starts at sim time 0
+        clocks = ({'now_ns': lambda: self.now_ns, 'monotonic': lambda: self.now_ns * 1e-9}
+                  if self.sim else {})
+        self.pipeline = LivePipeline(model, settings, **clocks)
+        self.hold = hold
         self.frames: list[PlannedFrame] = []
         self.held: collections.deque = collections.deque()
 
     def pose(self, v: tuple) -> None:
         """Take one motion-capture pose, v = (stamp_ns, x, y, z, qx, qy, qz, qw), as odom."""
+        if self.pipeline.predicting:    # replay's Odometry has no twist: a zero yaw rate
+            self.gyro('odom', v[0], 0.0)
         if self.pipeline.attitude.take(v[0], *v[4:8], v[3]):
             self.release(v[0])
 
-    def detection(self, cands: Any, stamp: int, pipeline_stamp: int, index: int) -> None:
+    def gyro(self, source: str, stamp_ns: int, rate: float) -> None:
+        """Take one gyro sample (rad/s, + = left), as the node's imu or odom input."""
+        self.pipeline.predictor.gyro(source, stamp_ns, rate)
+
+    def detection(self, cands: Any, stamp: int, pipeline_stamp: int, index: int,
+                  log_ns: int = 0) -> None:
         """Take a detection frame (message `index`); as ros/mount_io, wait for its attitude."""
         p = self.pipeline
+        if self.sim:    # the node answers a held frame before replay moves its clock on
+            self.release(math.inf)
+            self._tick(log_ns)
         if (self.hold and pipeline_stamp and p.camera_mode
                 and p.attitude.waits_for(pipeline_stamp, p.settings['attitude_max_age'])):
             self.held.append((cands, stamp, pipeline_stamp, index))
@@ -283,6 +324,13 @@ class _Answers:
         self.release(math.inf)
         self._answer(cands, stamp, pipeline_stamp, index)
 
+    def _tick(self, log_ns):
+        """Set the clock to a log time; the node's target-timeout timer fires as it is due."""
+        self.now_ns = log_ns
+        if log_ns >= self.next_check:
+            self.pipeline.check_lost()
+            self.next_check = (log_ns // LOST_CHECK_NS + 1) * LOST_CHECK_NS
+
     def release(self, upto_ns: float) -> None:
         """Answer the held frames stamped up to `upto_ns`."""
         while self.held and self.held[0][2] <= upto_ns:
@@ -291,9 +339,13 @@ class _Answers:
     def _answer(self, cands, stamp, pipeline_stamp, index):
         p = self.pipeline
         result = p.frame(cands, pipeline_stamp)
-        if result.reason is None:
-            self.frames.append(PlannedFrame(stamp, result.decision.box, p.image_size(), index,
-                                            *p.feature_camera(), p.frame_platform))
+        if result.value is None or result.reason not in (None, COASTING):
+            return
+        s, coasted = p.settings, result.reason == COASTING
+        self.frames.append(PlannedFrame(
+            stamp, None if coasted else result.decision.box, p.image_size(), index,
+            *p.feature_camera(), None if coasted else p.frame_platform,
+            from_output(result.value, s['output_units'], s['output_sign']), coasted))
 
 
 def _tf_static(bags, topic, pipeline, salvage, max_bytes, losses):
@@ -323,11 +375,15 @@ def _read(bags, topics, salvage, max_bytes, losses):
 
 
 def node_settings(settings: dict[str, Any], image_size: Any, send_roi: bool,
-                  det_type: str = DETECTION_ARRAY, odom: bool = False) -> dict[str, Any]:
+                  det_type: str = DETECTION_ARRAY, odom: bool = False,
+                  overrides: Optional[dict[str, Any]] = None) -> dict[str, Any]:
     """
     Return the yaw_node parameters of a replay: no clamp, no smoothing, reliable inputs.
 
-    odom: the attitude and height come from `odom` (the UAV's motion capture).
+    odom: the attitude and height come from `odom` (the UAV's motion capture). overrides:
+    other node settings (replay --node-param, --prediction). Whenever the node's tracker
+    runs (prediction, or prediction_association gated), the node runs on the recording's
+    clock (use_sim_time, its target timeout on it too), so that the plan knows its answers.
     """
     params = {'detection_type': 'roi' if send_roi else NODE_DETECTION_TYPE[det_type],
               'input_qos': 'reliable', 'publish_stamped': True, 'max_abs_yaw_deg': 0.0,
@@ -337,7 +393,16 @@ def node_settings(settings: dict[str, Any], image_size: Any, send_roi: bool,
         params.update(image_width=int(image_size[0]), image_height=int(image_size[1]))
     if odom:   # a frame may wait up to 1 s of wall time for its pose (none is lost here)
         params.update(attitude_source='odom', attitude_max_age=1.0)
+    params.update(overrides or {})
+    s = pipeline_settings(params)
+    if s['prediction'] or s['prediction_association'] == 'gated':
+        params.update(use_sim_time=True, target_timeout_clock='node')
     return params
+
+
+def pipeline_settings(node_params: dict[str, Any]) -> dict[str, Any]:
+    """Return the live settings of yaw_node parameters (ROS's own, use_sim_time, left out)."""
+    return default_settings(**{k: v for k, v in node_params.items() if k in SETTINGS})
 
 
 def _roi_box(cands, settings):
@@ -359,6 +424,12 @@ def offline_predictions(model: Any, frames: Any) -> tuple[np.ndarray, np.ndarray
     Paper models take the image-normalised features; camera models one
     camera_features batch per camera in force, as the node saw them.
     """
+    keep = [k for k, f in enumerate(frames) if f.box is not None]   # not coasted
+    if len(keep) < len(frames):     # a coasted frame has no box: NaN
+        pred, side = np.full(len(frames), np.nan), np.full(len(frames), np.nan)
+        if keep:
+            pred[keep], side[keep] = offline_predictions(model, [frames[k] for k in keep])
+        return pred, side
     boxes = np.array([f.box for f in frames], dtype=float)
     if not is_camera_model(model):
         sizes = np.array([f.image_size for f in frames], dtype=float)

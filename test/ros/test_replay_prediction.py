@@ -14,6 +14,8 @@
 
 """A recorded flight through `replay --prediction`: its gyro and its clock reach the node."""
 
+import re
+
 from fuzzy_yaw_ros import cli
 from fuzzy_yaw_ros.eval.flight import flight_metrics, write_flight_bag
 from fuzzy_yaw_ros.eval.flight_replay import (predicting_flight, replay_answers,
@@ -79,3 +81,62 @@ def test_a_camera_model_replayed_on_the_recorded_clock_answers_at_the_flights_ti
     assert 'the node reports gyro_source imu' in text      # the Imu, not the poses' twist
     assert np.mean(np.abs(diff[:, 0]) < 1e-6) >= 0.98, np.abs(diff[:, 0]).max()
     assert np.mean(np.abs(diff[:, 1])) < 0.5         # the levelling: a fraction of a degree
+
+
+def _plan_line(text):
+    """(equal, outputs, coasted) of replay's 'live vs plan' line."""
+    m = re.search(r'live vs plan: (\d+) of (\d+) outputs equal \(.*?; (\d+) coasted\)', text)
+    assert m, text
+    return tuple(map(int, m.groups()))
+
+
+def test_a_gated_predicting_node_replays_one_for_one_with_its_plan(
+        tmp_path, vision_msgs_install, capsys):
+    # The realism options on: competing false positives and occlusions, so the gated
+    # tracker coasts through frames without a box on the track and leaves a new track's
+    # first frame unanswered. Replay plans with the node's own settings (gated, prediction,
+    # the gyro, on the recording's clock): every answer is expected, coasted ones included,
+    # and each answered at its planned time equals the plan's value (under load a /clock
+    # sample can reach the node after its detection: that answer is then for an earlier time).
+    scn = scenario(2, 10.0, realism=True)
+    flight = predicting_flight(scn, PLAIN, prediction_association='gated')
+    bag, yaws = tmp_path / 'gated', tmp_path / 'gated.csv'
+    write_flight_bag(scn, flight, bag, gyro=True)
+    assert cli.main(['replay', str(bag), '--model', PLAIN, '--prediction', '--node-param',
+                     'prediction_association=gated', '--yaws', str(yaws)]) == 0
+    text = capsys.readouterr().out
+    equal, outputs, coasted = _plan_line(text)
+    on_time = int(re.search(r'(\d+) of \d+ answers stamped at their detection', text).group(1))
+    assert coasted >= 5 and outputs > 250, text
+    assert equal >= on_time >= 0.9 * outputs, text
+    assert 'warning' not in text      # none lost, none unexpected (else replay fails too)
+    # The in-process flight's node (the same settings) answered the same frames with a box;
+    # the rest the node answered are the coasted ones (fly does not score those).
+    answered = {int(k) for k in replay_answers(scn, str(yaws))[:, 1]}
+    boxed = {int(k) for k in flight.publish[:, 1]}
+    assert boxed <= answered and len(answered - boxed) == coasted
+
+
+def test_the_gated_association_alone_also_runs_on_the_recorded_clock(
+        tmp_path, vision_msgs_install, capsys):
+    # Gated with prediction off: capture-time answers, the tracker choosing the box and
+    # coasting; the node's target timeout then follows the recording's clock, as the plan's.
+    scn = scenario(2, 10.0, realism=True)
+    flight = predicting_flight(scn, PLAIN, prediction_association='gated')
+    bag = tmp_path / 'gated'
+    write_flight_bag(scn, flight, bag, gyro=False)
+    assert cli.main(['replay', str(bag), '--model', PLAIN, '--node-param',
+                     'prediction_association=gated']) == 0
+    equal, outputs, coasted = _plan_line(capsys.readouterr().out)
+    assert coasted >= 5 and equal == outputs
+
+
+def test_replay_refuses_a_node_setting_it_does_not_take(capsys):
+    # Replay fixes what keeps its comparison raw (e.g. no smoothing): one line, exit 2.
+    from pathlib import Path
+    bag = str(Path(__file__).resolve().parents[2] / 'bags' / 'sample_arena')
+    assert cli.main(['replay', bag, '--node-param', 'smoothing=ema']) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and 'smoothing: not a node setting replay takes' in err[0]
+    assert cli.main(['replay', bag, '--node-param', 'prediction_association=x']) == 2
+    assert "'x' is not one of restart, gated" in capsys.readouterr().err
