@@ -16,8 +16,11 @@
 Open loop on recorded flights replayed through yaw_node over DDS (issue target: <= 0.5 deg).
 
     .venv/bin/python bench/flight_replay.py [--seeds 6] [--seconds 20] [--realism]
+                                            [--association gated|restart]
 
-Per seed: the shipped camera model flies `--scenario` with prediction in process (gain 24),
+Per seed: the shipped camera model flies `--scenario` with prediction in process (gain 24,
+the node's `prediction_association` as --association: gated by default, as the flight
+benchmark flies every node),
 the flight is recorded twice (with its gyro on /imu, and without), and each recording goes
 through `fuzzy-yaw replay --prediction` (a child-process node, its clock on the recording's
 log times). Prints the mean |correction - true bearing at the publish time| over the answers
@@ -43,18 +46,20 @@ from fuzzy_yaw_ros.live import default_model_path  # noqa: E402
 KEYS = ('publish_error_deg', 'publish_error_fast_deg', 'fast_turn_answers')
 
 
-def replay(bag, model, csv_path):
-    """Run `fuzzy-yaw replay --prediction` on `bag`; its CPU seconds (children)."""
+def replay(bag, model, csv_path, association):
+    """Run `fuzzy-yaw replay --prediction` on `bag`; its CPU seconds (children), clock line."""
     before = os.times()
     proc = subprocess.run([sys.executable, '-m', 'fuzzy_yaw_ros', 'replay', str(bag), '--model',
-                           model, '--prediction', '--yaws', str(csv_path)],
+                           model, '--prediction', '--node-param',
+                           f'prediction_association={association}', '--yaws', str(csv_path)],
                           capture_output=True, text=True)
     if proc.returncode != 0:
         sys.exit(f'replay of {bag} failed: {proc.stdout[-400:]}{proc.stderr[-400:]}')
     after = os.times()
-    line = [s for s in proc.stdout.splitlines() if 'answers stamped at' in s]
+    line = [s for s in proc.stdout.splitlines() if 'answers stamped at' in s
+            or s.startswith('live vs plan')]
     return (after.children_user + after.children_system - before.children_user
-            - before.children_system), (line[0] if line else '')
+            - before.children_system), '; '.join(line)
 
 
 def pooled(rows):
@@ -73,6 +78,8 @@ def main(argv=None):
     parser.add_argument('--gain', type=float, default=24.0)
     parser.add_argument('--realism', action='store_true',
                         help="fly's realism options at their defaults (default: the plain scene)")
+    parser.add_argument('--association', choices=('gated', 'restart'), default='gated',
+                        help="the node's prediction_association, in flight and replayed")
     args = parser.parse_args(argv)
     model = str(default_model_path('sugeno_camera.json'))
     results = {'in process': [], 'replay, gyro': [], 'replay, no gyro': []}
@@ -80,13 +87,13 @@ def main(argv=None):
     with tempfile.TemporaryDirectory() as tmp:
         for seed in range(args.seed, args.seed + args.seeds):
             scn = scenario(seed, args.seconds, args.scenario, args.gain, args.realism)
-            flight = predicting_flight(scn, model)
+            flight = predicting_flight(scn, model, prediction_association=args.association)
             m = flight_metrics(flight)
             results['in process'].append({k: m[k] for k in KEYS})
             for gyro, name in ((True, 'replay, gyro'), (False, 'replay, no gyro')):
                 bag = Path(tmp) / f'seed{seed}_{"gyro" if gyro else "none"}'
                 write_flight_bag(scn, flight, bag, gyro=gyro)
-                used, clock = replay(bag, model, bag.with_suffix('.csv'))
+                used, clock = replay(bag, model, bag.with_suffix('.csv'), args.association)
                 cpu += used
                 r = replay_publish_errors(scn, flight, str(bag.with_suffix('.csv')))
                 results[name].append(r)
@@ -94,7 +101,8 @@ def main(argv=None):
                       f'({r["fast_turn_answers"]} answers), all {r["publish_error_deg"]:.3f} '
                       f'deg; {clock}', flush=True)
     print(f'\n{args.seeds} seed(s) x {args.seconds:g} s, {args.scenario}, gain {args.gain:g}, '
-          f'{"realism on" if args.realism else "plain scene"}; {time.monotonic() - t0:.0f} s '
+          f'{"realism on" if args.realism else "plain scene"}, {args.association}; '
+          f'{time.monotonic() - t0:.0f} s '
           f'wall, replays {cpu:.0f} s CPU, load {os.getloadavg()[0]:.1f}')
     print('mean |correction - true bearing at the publish time|, |yaw rate| > 60 deg/s:')
     for name, rows in results.items():
