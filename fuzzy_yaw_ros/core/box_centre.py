@@ -110,46 +110,114 @@ def target_rays(rays: np.ndarray, centre_px: np.ndarray, camera: Any) -> np.ndar
     return np.where(ok[:, None], r[:, 0] - np.where(ok[:, None], shift, 0.0), r[:, 0])
 
 
+def lens_one(camera: Any) -> tuple | None:
+    """
+    Return what target_ray_one needs of a lens, made once per camera (CameraModel keeps it).
+
+    None for a camera without distortion (a linear map to pixels); else (equidistant,
+    rational, fx, fy, cx, cy, D), D as four floats (equidistant) or as eight with p1 and
+    p2 doubled (2 p1, 2 p2: the products distort_normalised forms first), rational False
+    when D's denominator coefficients are all zero (it is then exactly 1).
+    """
+    if not camera._distorted:
+        return None
+    if camera.distortion_model == 'equidistant':
+        return (True, False, camera.fx, camera.fy, camera.cx, camera.cy,
+                tuple(camera.coefficients))
+    k1, k2, p1, p2, k3, k4, k5, k6 = _coefficients8(camera)
+    return (False, any(v != 0.0 for v in (k4, k5, k6)), camera.fx, camera.fy, camera.cx,
+            camera.cy, (k1, k2, 2 * p1, 2 * p2, k3, k4, k5, k6))
+
+
+def _pixels(lens, x0, y0, x1, y1, x2, y2, x3, y3):
+    """distort_one of four normalised points with lens_one's constants: eight floats."""
+    equidistant, rational, fx, fy, cx, cy, d = lens
+    if equidistant:
+        out = []
+        for x, y in ((x0, y0), (x1, y1), (x2, y2), (x3, y3)):
+            r = math.sqrt(x * x + y * y)
+            theta = math.atan(r)
+            t2 = theta * theta
+            theta_d = theta * (1 + t2 * (d[0] + t2 * (d[1] + t2 * (d[2] + t2 * d[3]))))
+            scale = theta_d / r if r > 1e-8 else 1.0
+            out += (x * scale * fx + cx, y * scale * fy + cy)
+        return out
+    k1, k2, p1x2, p2x2, k3, k4, k5, k6 = d
+    s0, s1, s2, s3 = x0 * x0 + y0 * y0, x1 * x1 + y1 * y1, x2 * x2 + y2 * y2, x3 * x3 + y3 * y3
+    r0 = 1 + s0 * (k1 + s0 * (k2 + s0 * k3))
+    r1 = 1 + s1 * (k1 + s1 * (k2 + s1 * k3))
+    r2 = 1 + s2 * (k1 + s2 * (k2 + s2 * k3))
+    r3 = 1 + s3 * (k1 + s3 * (k2 + s3 * k3))
+    if rational:     # else the denominator is exactly 1.0: the same bits without it
+        r0 /= 1 + s0 * (k4 + s0 * (k5 + s0 * k6))
+        r1 /= 1 + s1 * (k4 + s1 * (k5 + s1 * k6))
+        r2 /= 1 + s2 * (k4 + s2 * (k5 + s2 * k6))
+        r3 /= 1 + s3 * (k4 + s3 * (k5 + s3 * k6))
+    p1, p2 = p1x2 / 2, p2x2 / 2
+    return ((x0 * r0 + p1x2 * x0 * y0 + p2 * (s0 + 2 * x0 * x0)) * fx + cx,
+            (y0 * r0 + p1 * (s0 + 2 * y0 * y0) + p2x2 * x0 * y0) * fy + cy,
+            (x1 * r1 + p1x2 * x1 * y1 + p2 * (s1 + 2 * x1 * x1)) * fx + cx,
+            (y1 * r1 + p1 * (s1 + 2 * y1 * y1) + p2x2 * x1 * y1) * fy + cy,
+            (x2 * r2 + p1x2 * x2 * y2 + p2 * (s2 + 2 * x2 * x2)) * fx + cx,
+            (y2 * r2 + p1 * (s2 + 2 * y2 * y2) + p2x2 * x2 * y2) * fy + cy,
+            (x3 * r3 + p1x2 * x3 * y3 + p2 * (s3 + 2 * x3 * x3)) * fx + cx,
+            (y3 * r3 + p1 * (s3 + 2 * y3 * y3) + p2x2 * x3 * y3) * fy + cy)
+
+
 def target_ray_one(x0: float, y0: float, xl: float, yl: float, xr: float, yr: float,
                    xt: float, yt: float, xb: float, yb: float, u0: float, v0: float,
                    camera: Any) -> tuple[float, float]:
-    """Return target_rays of one box in plain Python (rays_one's ten floats, its centre)."""
-    k = 1.0 / math.sqrt(x0 * x0 + y0 * y0 + 1.0)
+    """
+    Return target_rays of one box in plain Python (rays_one's ten floats, its centre).
+
+    The same arithmetic as target_rays, arranged for one box (the node's path, every
+    message): the half-angle tangents from one square root of |a|^2 |b|^2 each, the
+    cross rays' length sqrt(1 + t^2) (v and its two normals are orthonormal), the lens's
+    constants made once per camera (lens_one) and, for a camera without distortion,
+    the pixels' linear map applied to the bias directly; equal to target_rays within 1e-12.
+    """
+    sqrt = math.sqrt
+    # tan(angle / 2) between rays a and b: sqrt((|a||b| - a.b) / (|a||b| + a.b))
+    m = sqrt((xl * xl + yl * yl + 1.0) * (xr * xr + yr * yr + 1.0))
+    dot = xl * xr + yl * yr + 1.0
+    ta = sqrt(max(m - dot, 0.0) / max(m + dot, 1e-300))
+    m = sqrt((xt * xt + yt * yt + 1.0) * (xb * xb + yb * yb + 1.0))
+    dot = xt * xb + yt * yb + 1.0
+    tb = sqrt(max(m - dot, 0.0) / max(m + dot, 1e-300))
+    k = 1.0 / sqrt(x0 * x0 + y0 * y0 + 1.0)
     vx, vy, vz = x0 * k, y0 * k, k
-    kl, kr = 1.0 / math.sqrt(xl * xl + yl * yl + 1.0), 1.0 / math.sqrt(xr * xr + yr * yr + 1.0)
-    kt, kb = 1.0 / math.sqrt(xt * xt + yt * yt + 1.0), 1.0 / math.sqrt(xb * xb + yb * yb + 1.0)
-    ca = (xl * xr + yl * yr + 1.0) * kl * kr
-    cb = (xt * xb + yt * yb + 1.0) * kt * kb
-    ta = math.sqrt(max(1.0 - ca, 0.0) / max(1.0 + ca, 1e-300))
-    tb = math.sqrt(max(1.0 - cb, 0.0) / max(1.0 + cb, 1e-300))
-    k = math.sqrt(vz * vz + vx * vx)
-    ex, ez = vz / k, -vx / k
-    eyx, eyy, eyz = vy * ez, vz * ex - vx * ez, -vy * ex
-    fx, fy = camera.fx, camera.fy
-    q = ((vx + ta * ex, vy, vz + ta * ez), (vx - ta * ex, vy, vz - ta * ez),
-         (vx + tb * eyx, vy + tb * eyy, vz + tb * eyz),
-         (vx - tb * eyx, vy - tb * eyy, vz - tb * eyz))
-    for px, py, pz in q:
-        if not pz > MIN_FORWARD * math.sqrt(px * px + py * py + pz * pz):
-            return x0, y0
-    norm = [(px / pz, py / pz) for px, py, pz in q]
-    if camera._distorted:
-        d = (camera.coefficients if camera.distortion_model == 'equidistant'
-             else _coefficients8(camera))
-        pix = [distort_one(nx, ny, camera, d) for nx, ny in norm]
-    else:
-        cx, cy = camera.cx, camera.cy
-        pix = [(nx * fx + cx, ny * fy + cy) for nx, ny in norm]
-    (p0u, p0v), (p1u, p1v), (p2u, p2v), (p3u, p3v) = pix
-    bu = (min(p0u, p1u, p2u, p3u) + max(p0u, p1u, p2u, p3u)) / 2.0 - u0
-    bv = (min(p0v, p1v, p2v, p3v) + max(p0v, p1v, p2v, p3v)) / 2.0 - v0
-    a00, a10, a01, a11 = p0u - p1u, p0v - p1v, p2u - p3u, p2v - p3v
-    det = a00 * a11 - a01 * a10
-    if not abs(det) > 1e-12:
+    ex = 1.0 / sqrt(1.0 + x0 * x0)        # ex = (0, 1, 0) x v, normalised: (1, 0, -x0) ex
+    ez = -x0 * ex
+    eyx, eyy, eyz = vy * ez, vz * ex - vx * ez, -vy * ex       # ey = v x ex
+    ax, az, bx, by, bz = ta * ex, ta * ez, tb * eyx, tb * eyy, tb * eyz
+    z0, z1, z2, z3 = vz + az, vz - az, vz + bz, vz - bz
+    lim_a, lim_b = MIN_FORWARD * sqrt(1.0 + ta * ta), MIN_FORWARD * sqrt(1.0 + tb * tb)
+    if not (z0 > lim_a and z1 > lim_a and z2 > lim_b and z3 > lim_b):
         return x0, y0
-    k0, k1 = (a11 * bu - a01 * bv) / det, (a00 * bv - a10 * bu) / det
-    sx = (norm[0][0] - norm[1][0]) * k0 + (norm[2][0] - norm[3][0]) * k1
-    sy = (norm[0][1] - norm[1][1]) * k0 + (norm[2][1] - norm[3][1]) * k1
+    n0x, n0y, n1x, n1y = (vx + ax) / z0, vy / z0, (vx - ax) / z1, vy / z1
+    n2x, n2y, n3x, n3y = (vx + bx) / z2, (vy + by) / z2, (vx - bx) / z3, (vy - by) / z3
+    lens = camera._lens
+    if lens is None:     # pixels = (fx x + cx, fy y + cy): the bias's ray shift is bias / f
+        fx, fy = camera.fx, camera.fy
+        det = ((n0x - n1x) * (n2y - n3y) - (n2x - n3x) * (n0y - n1y)) * (fx * fy)
+        if not abs(det) > 1e-12:
+            return x0, y0
+        sx = ((min(n0x, n1x, n2x, n3x) + max(n0x, n1x, n2x, n3x)) / 2.0 * fx + camera.cx
+              - u0) / fx
+        sy = ((min(n0y, n1y, n2y, n3y) + max(n0y, n1y, n2y, n3y)) / 2.0 * fy + camera.cy
+              - v0) / fy
+    else:
+        p0u, p0v, p1u, p1v, p2u, p2v, p3u, p3v = _pixels(lens, n0x, n0y, n1x, n1y, n2x, n2y,
+                                                         n3x, n3y)
+        bu = (min(p0u, p1u, p2u, p3u) + max(p0u, p1u, p2u, p3u)) / 2.0 - u0
+        bv = (min(p0v, p1v, p2v, p3v) + max(p0v, p1v, p2v, p3v)) / 2.0 - v0
+        a00, a10, a01, a11 = p0u - p1u, p0v - p1v, p2u - p3u, p2v - p3v
+        det = a00 * a11 - a01 * a10
+        if not abs(det) > 1e-12:
+            return x0, y0
+        k0, k1 = (a11 * bu - a01 * bv) / det, (a00 * bv - a10 * bu) / det
+        sx = (n0x - n1x) * k0 + (n2x - n3x) * k1
+        sy = (n0y - n1y) * k0 + (n2y - n3y) * k1
     if not (math.isfinite(sx) and math.isfinite(sy)):
         return x0, y0
     return x0 - sx, y0 - sy

@@ -30,7 +30,7 @@ import numpy as np
 from . import undistort
 from .airframe import (level_rays, levelling_coefficients, lever_arm_bearing_deg,
                        lever_arm_bearing_one)
-from .box_centre import target_ray_one, target_rays
+from .box_centre import lens_one, target_ray_one, target_rays
 from .features import box_features
 from ..errors import InputError
 
@@ -102,6 +102,7 @@ class CameraModel:
         object.__setattr__(self, '_cv_k', self.K)
         object.__setattr__(self, '_cv_d', np.asarray(self.coefficients, dtype=float))
         object.__setattr__(self, '_distorted', any(v != 0.0 for v in self.d))
+        object.__setattr__(self, '_lens', lens_one(self))   # the one-box target ray's lens
         # The level-frame rotation and the border margins, for the one-box path.
         p = math.radians(self.pitch_deg)
         object.__setattr__(self, '_cos_sin', (math.cos(p), math.sin(p)))
