@@ -21,6 +21,7 @@ own handling is in place (docs/architecture.md, conventions). Imports nothing he
 
 import importlib
 import signal
+import sys
 from typing import Any
 
 from .allocator import keep_chunk_buffers
@@ -28,17 +29,29 @@ from .allocator import keep_chunk_buffers
 HELD = frozenset({signal.SIGINT, signal.SIGTERM})
 
 
-def run_held(module: str, function: str = 'main') -> Any:
+def run_held(module: str, function: str = 'main', first: Any = None) -> Any:
     """Import `module` with SIGINT/SIGTERM held, then call its `function(release_signals=mask)`."""
     held = signal.pthread_sigmask(signal.SIG_BLOCK, HELD)
+    if first is not None:    # before the imports, signals held too
+        first()
     target = getattr(importlib.import_module(module), function)
     return target(release_signals=held)
 
 
 def fuzzy_yaw() -> Any:
-    """Run the `fuzzy-yaw` command line (recordings are read with chunk buffers kept)."""
+    """
+    Run the `fuzzy-yaw` command line (recordings are read with chunk buffers kept).
+
+    `extract` of several recordings with -j starts its workers first (parallel.prestart).
+    """
     keep_chunk_buffers()
-    return run_held('fuzzy_yaw_ros.cli')
+    if sys.argv[1:2] != ['extract']:
+        return run_held('fuzzy_yaw_ros.cli')
+    from . import parallel
+    try:
+        return run_held('fuzzy_yaw_ros.cli', first=lambda: parallel.prestart(sys.argv[1:]))
+    finally:
+        parallel.drop_early()
 
 
 def yaw_node() -> Any:

@@ -22,8 +22,10 @@ ignore Ctrl-C (docs/performance.md, many recordings).
 import collections
 from collections.abc import Callable, Iterable, Iterator, Sequence
 import concurrent.futures
+import importlib
 import multiprocessing
 import os
+from pathlib import Path
 import signal
 from typing import Any
 
@@ -81,7 +83,84 @@ def iter_tasks(fn: Callable[..., Any], tasks: Iterable[Sequence[Any]],
     pool.shutdown()
 
 
+# Workers started before this process's own imports (prestart), by their number.
+_early: dict[int, concurrent.futures.ProcessPoolExecutor] = {}
+# What an early worker imports while this process imports its own: an extract task's modules.
+EARLY_IMPORTS = ('fuzzy_yaw_ros.data.jobs',)
+RECORDING_SUFFIXES = ('.mcap', '.db3')
+
+
+def prestart(argv: Sequence[str]) -> int:
+    """
+    Start `fuzzy-yaw extract`'s -j workers now, before this process imports the command.
+
+    argv: the command line after `fuzzy-yaw`. A worker's start and imports then run
+    beside this process's own instead of after them (docs/performance.md, many
+    recordings); the first pool of that size run_tasks makes is this one. Returns the
+    workers started (0: not an extract of several recordings with -j above 1).
+    """
+    workers = extract_workers(argv)
+    if workers:
+        pool = _new_pool(workers)
+        for _ in range(workers):
+            pool.submit(_import_early)
+        _early[workers] = pool
+    return workers
+
+
+def drop_early() -> None:
+    """Stop early workers no run_tasks took (the command failed first, or counted otherwise)."""
+    while _early:
+        _stop(_early.popitem()[1], [])
+
+
+def extract_workers(argv: Sequence[str]) -> int:
+    """
+    Return the workers `fuzzy-yaw extract` will start for argv, from argv alone (0: none).
+
+    The recordings are the arguments that name a recording (an .mcap or .db3 file, or a
+    directory holding metadata.yaml or one); -j N / --jobs N as the parser reads them,
+    default the cores. A miscount costs only the early start: run_tasks makes its own.
+    """
+    if not argv or argv[0] != 'extract' or '-h' in argv or '--help' in argv:
+        return 0
+    jobs, recordings, words = None, 0, iter(argv[1:])
+    for word in words:
+        if word in ('-j', '--jobs'):
+            word = '--jobs=' + next(words, '')
+        if word.startswith('--jobs=') or (word.startswith('-j') and word[2:].isdigit()):
+            value = word[7:] if word.startswith('--jobs=') else word[2:]
+            jobs = int(value) if value.isdigit() else 1
+        elif not word.startswith('-') and _is_recording(Path(word)):
+            recordings += 1
+    jobs = default_jobs() if jobs is None else jobs
+    return max(min(jobs, recordings) - 1, 0) if recordings >= 2 else 0
+
+
+def _is_recording(path):
+    try:
+        if path.is_dir():
+            return (path / 'metadata.yaml').is_file() or any(
+                f.suffix in RECORDING_SUFFIXES for f in path.iterdir())
+        return path.suffix in RECORDING_SUFFIXES and path.is_file()
+    except OSError:
+        return False
+
+
+def _import_early():
+    for name in EARLY_IMPORTS:
+        importlib.import_module(name)
+    return os.getpid()
+
+
 def _pool(workers):
+    """Return the early pool of `workers` (prestart) or a new one; other early pools stop."""
+    pool = _early.pop(workers, None)
+    drop_early()
+    return pool or _new_pool(workers)
+
+
+def _new_pool(workers):
     return concurrent.futures.ProcessPoolExecutor(
         workers, mp_context=multiprocessing.get_context('spawn'), initializer=_worker_start)
 

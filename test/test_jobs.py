@@ -173,3 +173,62 @@ def test_transfer_takes_jobs_and_writes_the_same_results(tmp_path, capsys):
         _run(['transfer', *inputs, '--out', out, '-j', jobs], capsys)
         results[jobs] = (out / 'results.json').read_bytes()
     assert results[1] == results[2]
+
+
+def test_extract_workers_are_counted_from_the_command_line_alone(three_bags, tmp_path):
+    from fuzzy_yaw_ros.parallel import default_jobs, extract_workers
+    bags = [str(b) for b in three_bags]
+    (tmp_path / 'out').mkdir()
+    (tmp_path / 'out' / 'a.csv').write_text('x\n')     # an --out-dir is no recording
+    assert extract_workers(['extract', *bags, '--out-dir', str(tmp_path / 'out'), '-j', '2']) == 1
+    assert extract_workers(['extract', *bags, '--out', 'x.csv', '--jobs=3']) == 2
+    assert extract_workers(['extract', *bags[:2], '-j3', '--out', 'x.csv']) == 1   # 2 recordings
+    assert extract_workers(['extract', *bags, '--out', 'x.csv']) == min(default_jobs(), 3) - 1
+    for argv in (['extract', *bags, '-j', '1'], ['extract', *bags, '-j0'], ['extract', *bags, '-j'],
+                 ['extract', bags[0], str(tmp_path / 'out')],
+                 ['fit', *bags, '-j', '2'], ['extract', *bags, '-j', '2', '--help']):
+        assert extract_workers(argv) == 0, argv
+
+
+def test_prestarted_workers_are_the_ones_run_tasks_uses(three_bags):
+    import os
+    from fuzzy_yaw_ros import parallel
+    assert parallel.prestart(['extract', *map(str, three_bags), '-j', '2']) == 1
+    pool = parallel._early[1]
+    early = {p.pid for p in pool._processes.values()}
+    out = run_tasks(_with_pid, [(k,) for k in range(4)], jobs=2, cost=[4, 3, 2, 1])
+    assert not parallel._early                            # taken: not started twice
+    workers = {pid for _, pid in out} - {os.getpid()}
+    assert workers and workers <= early
+
+
+def test_early_workers_nobody_took_are_stopped(three_bags):
+    from fuzzy_yaw_ros import parallel
+    parallel.prestart(['extract', *map(str, three_bags), '-j', '2'])
+    processes = list(parallel._early[1]._processes.values())
+    parallel.drop_early()
+    assert not parallel._early and processes and not any(p.is_alive() for p in processes)
+    parallel.prestart(['extract', *map(str, three_bags), '-j', '3'])   # 2 workers ...
+    processes = list(parallel._early[2]._processes.values())
+    assert run_tasks(_square, [(k,) for k in range(3)], jobs=2, cost=[1, 1, 1]) == [0, 1, 4]
+    assert not parallel._early and not any(p.is_alive() for p in processes)  # ... not used
+
+
+def test_the_command_starts_its_workers_early_and_writes_what_one_process_writes(three_bags,
+                                                                                 tmp_path):
+    import subprocess
+    import sys
+    bags = [str(b) for b in three_bags]
+
+    def command(*args):
+        return subprocess.run([sys.executable, '-m', 'fuzzy_yaw_ros', 'extract', *bags, *args],
+                              capture_output=True, text=True, timeout=120)
+    for jobs in ('1', '2'):
+        done = command('--out-dir', str(tmp_path / f'j{jobs}'), '-j', jobs)
+        assert done.returncode == 0, done.stderr
+    for name in ('a.csv', 'b.csv', 'c.csv'):
+        assert (tmp_path / 'j1' / name).read_bytes() == (tmp_path / 'j2' / name).read_bytes()
+    # A command that fails before extracting stops the workers it started: it exits at once.
+    done = command('--out-dir', str(tmp_path / 'j3'), '-j', '2', '--no-such-option')
+    assert done.returncode == 2 and 'unrecognized arguments' in done.stderr
+    assert not (tmp_path / 'j3').exists()
