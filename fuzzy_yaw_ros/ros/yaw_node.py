@@ -45,6 +45,7 @@ from std_srvs.srv import Trigger
 from .mount_io import MountWiring
 from .node_support import (CallbackGuard, descriptor, load_node_model, other_type_text, spin,
                            WAITING_FOR_CAMERA, wrong_class_text)
+from .outputs import NodeOutputs
 from .prediction_io import PredictionWiring
 from ..core.selection import WRONG_CLASS
 from ..detection_types import (candidates_from_roi, DETECTIONS_TOPIC,  # noqa: F401 (endpoints)
@@ -52,7 +53,7 @@ from ..detection_types import (candidates_from_roi, DETECTIONS_TOPIC,  # noqa: F
 from ..errors import StartupError
 from ..live import (check_setting, convention_text, DETECTION_MSGTYPES, LivePipeline,
                     NO_INTRINSICS, RELIABLE_INPUT_DEPTH, SETTINGS)
-from ..msgtypes import HOW_TO_GET, message_class, package_and_name, yaw_quaternion
+from ..msgtypes import HOW_TO_GET, message_class, package_and_name
 from ..msgtypes import OUTPUT_DEPTH, YAW_STAMPED
 from ..node_interface import CAMERA_INFO_TOPIC, YAW_STAMPED_TOPIC, YAW_STD_TOPIC, YAW_TOPIC
 
@@ -123,9 +124,9 @@ class YawWiring:
         self._std_pub = self._publisher(Float64, YAW_STD_TOPIC)
         self._stamped_pub = (self._publisher(YawStamped, YAW_STAMPED_TOPIC)
                              if settings['publish_stamped'] else None)
-        # One message object per output, refilled per frame: publish() serializes at once,
-        # and building messages costs as much as the rest of the callback.
-        self._yaw_msg, self._stamped_msg, self._std_msg = Float64(), YawStamped(), Float64()
+        # The outputs go out as their serialized bytes (building messages per frame cost
+        # as much as the rest of the callback): outputs.NodeOutputs.
+        self._out = NodeOutputs(self._pub, self._std_pub, self._stamped_pub)
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         guard = self._guard
         self._srv = self.create_service(Trigger, '~/reload_model',
@@ -280,20 +281,18 @@ class YawWiring:
                                           target), 0, None, t0)
 
     def _publish(self, value, header):
-        msg = self._yaw_msg
-        msg.data = value
-        self._pub.publish(msg)
+        self._out.yaw(value)
         # The stamped twin only while someone takes it (volatile: a sample nobody has
-        # matched is dropped anyway); it is about a quarter of the node's own time per frame.
+        # matched is dropped anyway).
         if self._stamped_pub is not None and self._stamped_pub.get_subscription_count():
-            stamped, s = self._stamped_msg, self.pipeline.settings
-            stamped.header.stamp = (header.stamp if header is not None
-                                    else self.get_clock().now().to_msg())
-            stamped.header.frame_id = s['stamped_frame_id']
+            s = self.pipeline.settings
+            if header is not None:
+                sec, nanosec = header.stamp.sec, header.stamp.nanosec
+            else:
+                sec, nanosec = divmod(self.get_clock().now().nanoseconds, 1_000_000_000)
             yaw = math.radians(value) if s['output_units'] == 'deg' else value
-            q = stamped.quaternion
-            q.z, q.w = yaw_quaternion(-yaw if s['output_sign'] == 'positive_right' else yaw)
-            self._stamped_pub.publish(stamped)
+            self._out.stamped(-yaw if s['output_sign'] == 'positive_right' else yaw, sec,
+                              nanosec, s['stamped_frame_id'])
 
     def _process(self, candidates, stamp_ns, header, t0):
         value, reason, stamp_jump, _ = self.pipeline.frame(candidates, stamp_ns)
@@ -301,8 +300,7 @@ class YawWiring:
             self._publish(value, header)
             std = self.pipeline.last_std
             if reason is None and std is not None:   # a model file with an interval
-                self._std_msg.data = std
-                self._std_pub.publish(self._std_msg)
+                self._out.std(std)
             if reason is None:
                 self.pipeline.counters.latency.append(time.perf_counter() - t0)
         if stamp_jump:
