@@ -43,7 +43,9 @@ import argparse
 import json
 import os
 from pathlib import Path
+import signal
 import statistics
+import subprocess
 import sys
 import time
 
@@ -302,6 +304,21 @@ def soak_echo(args):
     return summarize(sent, rows, drained, latencies, rss_start, None, None)
 
 
+def stamped_subscriber():
+    """Start bench/stamped_subscriber.py and give it time to be discovered."""
+    child = subprocess.Popen([sys.executable, str(REPO / 'bench' / 'stamped_subscriber.py')],
+                             stdout=subprocess.PIPE, text=True)
+    assert child.stdout.readline().strip() == 'ready', 'the stamped subscriber did not start'
+    return child
+
+
+def stamped_result(child):
+    """Stop the stamped subscriber; return its JSON line (received, seconds, cpu_pct)."""
+    child.send_signal(signal.SIGTERM)
+    out, _ = child.communicate(timeout=30)
+    return json.loads(out.strip().splitlines()[-1])
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     parser.add_argument('--rate', type=float, default=1000.0, help='detections per second')
@@ -316,8 +333,12 @@ def main(argv=None):
     parser.add_argument('--echo', action='store_true',
                         help='first soak the trivial echo node (bench/echo_node.py) on the '
                         'same executor, the floor, reported beside the node')
+    parser.add_argument('--stamped-subscriber', action='store_true',
+                        help='a plain subscriber on yaw_correction_stamped in its own process '
+                        '(bench/stamped_subscriber.py) through the node soak: its count and CPU')
     args = parser.parse_args(argv)
     echo = soak_echo(args) if args.echo else None
+    stamped = stamped_subscriber() if args.stamped_subscriber else None
 
     import rclpy
     ctx = rclpy.Context()
@@ -333,16 +354,25 @@ def main(argv=None):
                   f'{args.model}: {args.rate:g}/s for {args.minutes:g} min, '
                   f'{args.window:g} s windows')
             print(HEADER, flush=True)
+            if stamped is not None:
+                time.sleep(1.0)      # discovered by the node (it publishes while matched)
+                stamped.send_signal(signal.SIGUSR1)
             sent, rows, drained, latencies = soak(
                 bench, child.pid, args.rate, args.minutes * 60.0, args.window,
                 lambda r: print(format_row(r), flush=True))
             node_after = diagnostics.fresh(bench)
     finally:
         ctx.try_shutdown()
+        stamped = stamped and stamped_result(stamped)
     summary = summarize(sent, rows, drained, latencies, rss_start,
                         node_before and node_counters(node_before),
                         node_after and node_counters(node_after))
     print_summary(summary, args.rate, args.minutes)
+    if stamped is not None:
+        summary['stamped_subscriber'] = stamped
+        print(f'yaw_correction_stamped subscriber: received {stamped["received"]} of '
+              f'{summary["sent"]} ({summary["sent"] - stamped["received"]} lost), CPU '
+              f'{stamped["cpu_pct"]:.1f} % of a core')
     if echo is not None:
         print(f'echo node (the floor, same run, executor {args.executor or "default"}): '
               f'lost {echo["lost"]}, CPU {echo["node_cpu_pct_mean"]:.1f} % of a core, '

@@ -184,8 +184,8 @@ def test_extract_workers_are_counted_from_the_command_line_alone(three_bags, tmp
     assert extract_workers(['extract', *bags, '--out', 'x.csv', '--jobs=3']) == 2
     assert extract_workers(['extract', *bags[:2], '-j3', '--out', 'x.csv']) == 1   # 2 recordings
     assert extract_workers(['extract', *bags, '--out', 'x.csv']) == min(default_jobs(), 3) - 1
-    for argv in (['extract', *bags, '-j', '1'], ['extract', *bags, '-j0'], ['extract', *bags, '-j'],
-                 ['extract', bags[0], str(tmp_path / 'out')],
+    for argv in (['extract', *bags, '-j', '1'], ['extract', *bags, '-j0'],
+                 ['extract', *bags, '-j'], ['extract', bags[0], str(tmp_path / 'out')],
                  ['fit', *bags, '-j', '2'], ['extract', *bags, '-j', '2', '--help']):
         assert extract_workers(argv) == 0, argv
 
