@@ -116,6 +116,12 @@ def main():
     print(f'camera: interval coverage off the diagonal {cam["coverage_off_diagonal_min"]:.3f}'
           f' .. {cam["coverage_off_diagonal_max"]:.3f}, width / MAE '
           f'{cam["width_over_mae_off_diagonal_mean"]:.2f}')
+    print(f'camera: narrowest 90 % interval reading the test errors (an oracle: no '
+          f'calibration is narrower), width / MAE off the diagonal: one width '
+          f'{cam["narrowest_one_width_over_mae_off_diagonal_min"]:.2f} .. (mean '
+          f'{cam["narrowest_one_width_over_mae_off_diagonal_mean"]:.2f}), one per decile of '
+          f'the half-width x border {cam["narrowest_grouped_over_mae_off_diagonal_min"]:.2f} '
+          f'.. (mean {cam["narrowest_grouped_over_mae_off_diagonal_mean"]:.2f}); target 2.5')
     for name, row in zip(names, res['interval_coverage_90']['camera']):
         print(f'  coverage {name:12s} ' + ' '.join(f'{v:6.3f}' for v in row))
     del pin

@@ -165,3 +165,52 @@ def coverage(y_true: ArrayLike, y_pred: ArrayLike,
     err = np.abs(np.asarray(y_pred, dtype=float) - np.asarray(y_true, dtype=float))
     hw = np.asarray(half_width, dtype=float)
     return float(np.mean(err <= hw)), float(np.mean(2.0 * hw))
+
+
+def narrowest_width(abs_error: ArrayLike, groups: ArrayLike | None = None,
+                    nominal: float = NOMINAL) -> float:
+    """
+    Return a lower bound on the mean full width of any interval covering `nominal` of errors.
+
+    An oracle (it reads the errors it covers): one half-width per group (None: one
+    for all), each as narrow as it can be. With one group this is exact: twice the
+    `nominal` quantile of |error|. With several the groups' coverages trade against
+    each other (a Lagrange multiplier on the width); the width at `nominal` is
+    interpolated on the lower convex hull of what is reachable (the dual bound), so
+    no choice of per-group half-widths is narrower. What an interval from these groups can reach
+    at best, with the labels it will never have in flight (docs/camera.md).
+    """
+    e = np.abs(np.asarray(abs_error, dtype=float).reshape(-1))
+    g = np.zeros(len(e), int) if groups is None else np.asarray(groups).reshape(-1)
+    parts = [np.sort(e[g == k]) for k in np.unique(g)]
+    n = len(e)
+    if len(parts) == 1:
+        return float(2.0 * parts[0][max(math.ceil(n * nominal), 1) - 1])
+
+    def reach(lam):
+        covered = width = 0.0
+        for s in parts:
+            gain = np.arange(1, len(s) + 1) - lam * len(s) * 2.0 * s
+            j = int(np.argmax(np.concatenate([[0.0], gain])))
+            covered += j
+            width += len(s) * 2.0 * (s[j - 1] if j else 0.0)
+        return covered / n, width / n
+
+    lo, hi = 1e-9, 1e9          # lam lo: every error covered; hi: none
+    for _ in range(200):
+        mid = math.sqrt(lo * hi)
+        if reach(mid)[0] >= nominal:
+            lo = mid
+        else:
+            hi = mid
+    (c_lo, w_lo), (c_hi, w_hi) = reach(lo), reach(hi)
+    if c_lo - c_hi <= 0:
+        return float(w_lo)
+    return float(w_hi + (nominal - c_hi) * (w_lo - w_hi) / (c_lo - c_hi))
+
+
+def difficulty_deciles(half_width: ArrayLike) -> np.ndarray:
+    """Return (N,) 0..9: each row's decile of the interval's half-width (narrowest_width)."""
+    hw = np.asarray(half_width, dtype=float).reshape(-1)
+    rank = np.argsort(np.argsort(hw, kind='stable'), kind='stable')
+    return np.minimum(rank * 10 // max(len(hw), 1), 9)

@@ -25,13 +25,15 @@ import numpy as np
 from .extras import require_eval_extra
 from .protocol import split_indices
 from ..atomic import atomic_open, atomic_write_text, staged_directory
+from ..core.camera import AT_BORDER
 from ..core.camera_sugeno import CameraSugenoYaw
 from ..core.sugeno import SugenoYaw
+from ..core.uncertainty import difficulty_deciles, narrowest_width
 from ..data.cameras import (predict_samples, sample_cameras, sample_inputs,
                             samples_camera_features, usable_camera_samples)
 from ..data.csv_io import read_samples_csv
 from ..data.sources import config_from_args, max_message_bytes
-from ..data.uncertainty import fit_interval, interval_metrics
+from ..data.uncertainty import fit_interval, half_widths, interval_metrics
 from ..errors import InputError
 from ..outdir import check_out_dir, write_marker
 from ..parallel import run_tasks
@@ -56,15 +58,26 @@ def _fit(name, samples):
 
 
 def _scores(name, model, samples):
-    """Return (MAE, 90 % interval coverage, mean interval width) of a model on samples."""
+    """
+    Return (MAE, 90 % coverage, mean width, narrowest widths) of a model on samples.
+
+    The narrowest widths (core.uncertainty.narrowest_width, oracles reading the test
+    errors): one half-width for all rows, and one per decile of the model's own
+    half-width and border flag: what any interval of that kind reaches at best.
+    """
     if name == 'pinhole':
         pred = samples_camera_features(samples)[:, 0]
-        return float(np.mean(np.abs(pred - samples.yaw_deg))), None, None
+        return float(np.mean(np.abs(pred - samples.yaw_deg))), None, None, None
     inputs = sample_inputs(model, samples)
     pred = predict_samples(model, samples, inputs)[0]
     m = interval_metrics(model, inputs, samples.yaw_deg, pred)
-    return (float(np.mean(np.abs(pred - samples.yaw_deg))), m['interval_coverage_90'],
-            m['interval_width_90_deg'])
+    err = pred - samples.yaw_deg
+    groups = difficulty_deciles(half_widths(model, inputs)) * 2
+    if inputs.shape[1] > AT_BORDER:
+        groups = groups + (inputs[:, AT_BORDER] > 0)
+    narrowest = (narrowest_width(err), narrowest_width(err, groups))
+    return (float(np.mean(np.abs(err))), m['interval_coverage_90'],
+            m['interval_width_90_deg'], narrowest)
 
 
 def run_transfer(sessions: Sequence[tuple[str, Any]],
@@ -81,33 +94,35 @@ def run_transfer(sessions: Sequence[tuple[str, Any]],
     dropped = [counts for _, (_, _, counts) in usable]
     sessions = [(name, s) for name, (s, _, _) in usable]
     n = len(sessions)
-    matrix, cover, width = ({m: [[None] * n for _ in range(n)] for m in models}
-                            for _ in range(3))
+    matrix, cover, width, narrow = ({m: [[None] * n for _ in range(n)] for m in models}
+                                    for _ in range(4))
     for i, (_, train) in enumerate(sessions):
         fitted = {m: _fit(m, train) for m in models}
         tr, te = split_indices(len(train), seed, 0.7)
         own = {m: _fit(m, train.subset(tr)) for m in models}
         for j, (_, test) in enumerate(sessions):
             for m in models:
-                matrix[m][i][j], cover[m][i][j], width[m][i][j] = (
+                matrix[m][i][j], cover[m][i][j], width[m][i][j], narrow[m][i][j] = (
                     _scores(m, own[m], train.subset(te)) if i == j
                     else _scores(m, fitted[m], test))
     trained = [m for m in models if m != 'pinhole']
-    cover, width = ({m: v[m] for m in trained} for v in (cover, width))
+    cover, width, narrow = ({m: v[m] for m in trained} for v in (cover, width, narrow))
     info = [{'name': name, 'n_samples': len(s), 'dropped_no_bearing': lost,
              'cameras': [dict(c.to_dict(), n_samples=k) for c, k in sample_cameras(s)]}
             for (name, s), lost in zip(sessions, dropped)]
     return {'models': list(models), 'labels': {m: LABELS[m] for m in models},
             'sessions': info, 'mae_deg': matrix, 'split_seed': seed,
             'interval_coverage_90': cover, 'interval_width_90_deg': width,
-            'summary': summarize(matrix, cover, width)}
+            'narrowest_width_90_deg': narrow,
+            'summary': summarize(matrix, cover, width, narrow)}
 
 
-def summarize(matrix, cover=None, width=None):
+def summarize(matrix, cover=None, width=None, narrow=None):
     """
     Off-diagonal mean/worst per model, in-camera mean, and pairs not below the pinhole.
 
-    With the interval matrices: the off-diagonal coverage range and mean width / MAE.
+    With the interval matrices: the off-diagonal coverage range and mean width / MAE;
+    with the narrowest widths, their least ratio to the MAE (one width, grouped).
     """
     out = {}
     pin = matrix.get('pinhole')
@@ -127,6 +142,12 @@ def summarize(matrix, cover=None, width=None):
             entry.update(coverage_off_diagonal_min=float(np.min(c)),
                          coverage_off_diagonal_max=float(np.max(c)),
                          width_over_mae_off_diagonal_mean=float(np.mean(w)))
+        if narrow is not None and m in narrow and off:
+            for k, key in enumerate(('one_width', 'grouped')):
+                r = [narrow[m][i][j][k] / rows[i][j] for i in range(n) for j in range(n)
+                     if i != j]
+                entry[f'narrowest_{key}_over_mae_off_diagonal_min'] = float(np.min(r))
+                entry[f'narrowest_{key}_over_mae_off_diagonal_mean'] = float(np.mean(r))
         out[m] = entry
     return out
 
@@ -165,6 +186,12 @@ def report_text(results: dict[str, Any]) -> str:
                       f'{s["coverage_off_diagonal_min"]:.3f} .. '
                       f'{s["coverage_off_diagonal_max"]:.3f}; mean width / MAE '
                       f'{s["width_over_mae_off_diagonal_mean"]:.2f}.']
+        if 'narrowest_grouped_over_mae_off_diagonal_min' in s:
+            lines += ['', 'Narrowest 90 % interval any calibration could give (it reads the '
+                      'test errors): one width / MAE at least '
+                      f'{s["narrowest_one_width_over_mae_off_diagonal_min"]:.2f}, one per '
+                      'decile of the half-width and border flag at least '
+                      f'{s["narrowest_grouped_over_mae_off_diagonal_min"]:.2f}.']
     return '\n'.join(lines) + '\n'
 
 

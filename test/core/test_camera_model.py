@@ -295,6 +295,13 @@ def test_transfer_command_writes_matrices_report_and_figure(tmp_path, sessions, 
     for i, j in ((0, 1), (1, 0)):
         assert mae['camera'][i][j] < mae['pinhole'][i][j] < mae['sugeno'][i][j]
     assert results['summary']['camera']['pairs_not_below_pinhole'] == []
+    # The narrowest intervals (oracles on the test errors): one width, then one per decile.
+    narrow = results['narrowest_width_90_deg']['camera']
+    assert all(0 < narrow[i][j][1] <= narrow[i][j][0] for i, j in ((0, 1), (1, 0)))
+    least = min(narrow[i][j][0] / mae['camera'][i][j] for i, j in ((0, 1), (1, 0)))
+    assert results['summary']['camera']['narrowest_one_width_over_mae_off_diagonal_min'] == \
+        pytest.approx(least, rel=1e-12)
+    assert 'Narrowest 90 % interval any calibration' in (out / 'report.md').read_text()
     assert '| vga60.csv |' in (out / 'report.md').read_text()
     assert (out / 'transfer.png').read_bytes()[:4] == b'\x89PNG'
     old = _camera_csv(tmp_path / 'old.csv', sessions, ['hd75'], with_cameras=False)

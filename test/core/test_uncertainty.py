@@ -150,3 +150,31 @@ def test_the_live_pipeline_reports_the_std_and_the_share_of_wide_intervals(monke
     q.frame([live.Candidate('ugv', 0.9, box)], 1)
     assert q.last_std is None
     assert 'unknown' in q.status(0)[2]['yaw_std']
+
+
+def test_the_narrowest_interval_of_normal_errors_is_4_1_times_their_mae():
+    """
+    The floor of any calibrated 90 % interval (narrowest_width reads the errors themselves).
+
+    Normal errors: 2 x 1.645 sigma over sqrt(2 / pi) sigma = 4.12 x the MAE whatever one
+    width is chosen; two groups of known, different scales bring it down only where the
+    groups' spreads differ; errors of one size need only 2 x.
+    """
+    from fuzzy_yaw_ros.core.uncertainty import difficulty_deciles, narrowest_width
+    rng = np.random.default_rng(1)
+    e = rng.standard_normal(100_000)
+    assert narrowest_width(e) / np.abs(e).mean() == pytest.approx(4.12, abs=0.03)
+    assert narrowest_width(np.ones(1000)) == 2.0
+    scale = np.where(np.arange(100_000) % 2, 1.0, 0.1)
+    mixed = scale * e
+    one = narrowest_width(mixed)
+    grouped = narrowest_width(mixed, scale > 0.5)
+    assert grouped < one - 0.1                      # the groups tell the narrow rows apart
+    # No per-group choice of half-widths is narrower (a brute force over both groups' widths).
+    a, b = np.sort(np.abs(mixed[scale < 0.5])), np.sort(np.abs(mixed[scale > 0.5]))
+    best = min((len(a) * 2 * a[i] + len(b) * 2 * b[j]) / len(mixed)
+               for i in range(0, len(a), 250) for j in range(0, len(b), 250)
+               if (i + 1 + j + 1) / len(mixed) >= 0.9)
+    assert grouped <= best + 1e-12
+    deciles = [8, 0, 4, 2, 6, 9, 1, 5, 3, 7]
+    assert list(difficulty_deciles([5.0, 1.0, 3.0, 2.0, 4.0] * 2)) == deciles
