@@ -43,9 +43,9 @@ from ..core.training_range import (outside_inputs_text, outside_one, outside_row
                                    train_fraction_text)
 from ..data.cameras import (distinct_cameras_text, dropped_rays_text,
                             is_camera_model, mismatch_text, model_cameras, own_camera,
-                            platforms_record, predict_samples, sample_cameras, sample_inputs,
-                            samples_camera_features, size_mismatch_text, training_pitch,
-                            usable_camera_samples, warn_if_foreign_camera)
+                            platform_known, platforms_record, predict_samples, sample_cameras,
+                            sample_inputs, samples_camera_features, size_mismatch_text,
+                            training_pitch, usable_camera_samples, warn_if_foreign_camera)
 from ..data.csv_io import read_samples_csv, write_rows_csv
 from ..data.digest import sha256_of
 from ..data.sources import config_from_args, load_samples, SAMPLE_INPUTS
@@ -84,6 +84,8 @@ def _fit_model(kind, features, samples, camera_inputs=None):
                   f'same; consider --features camera', file=sys.stderr)
         inputs = samples.X
     model = cls().fit(inputs, samples.yaw_deg)
+    if features == 'camera' and kind == 'sugeno':
+        model.platform_geometry_ = platform_known(samples)
     if len(samples) >= MIN_CALIBRATION:
         model.interval_ = fit_interval(cls, model, inputs, samples.yaw_deg)
     model.cameras_ = cams

@@ -19,7 +19,8 @@ yaw = b + r(b, area, aspect_ratio), b the bearing of the target centre's pixel (
 less its perspective and lens bias; the box centre's own for a box at the border or a model
 file without `base`), r the paper's TS structure fitted on yaw - b with ridge least squares,
 inputs clamped to the training range, its ridge chosen on held-out stretches of the flight;
-a border-box residual for the training camera only (docs/camera.md, the camera Sugeno model).
+a border-box residual for the training camera only, and the whole residual too for a model
+fitted with its platform's geometry known (docs/camera.md, the camera Sugeno model).
 """
 
 from typing import Any
@@ -137,7 +138,11 @@ class CameraSugenoYaw(YawModel):
     box), border_ (the stacked residual of boxes at the image border, or None
     with too few of them), base_ (TARGET_BASE or BOX_BASE), train_cx_median_
     (the median bearing, for side consistency), n_train_, ridge_ (chosen by
-    choose_ridge; not in the model file).
+    choose_ridge; not in the model file), platform_geometry_ (set by the caller
+    that knows the samples: whether the training rows had their attitude, lever
+    arm and height; then the residual is what that camera's geometry missed,
+    used on the training camera(s) only; without it the residual also carries
+    the lever arm, shared by the platform's other cameras, and is used on all).
     """
 
     kind = 'sugeno'
@@ -149,6 +154,7 @@ class CameraSugenoYaw(YawModel):
     border_: SugenoYaw | None
     n_border_: int
     base_: str = TARGET_BASE
+    platform_geometry_: bool = False
 
     def residual_inputs(self, F: np.ndarray) -> np.ndarray:
         """(N, 3) residual inputs: the base bearing (the box's at the border), area, aspect."""
@@ -184,6 +190,8 @@ class CameraSugenoYaw(YawModel):
     def residual(self, F: np.ndarray, own_camera: bool = True) -> np.ndarray:
         """Return the learned correction (degrees) added to each row's base bearing."""
         F = np.asarray(F, dtype=float).reshape(-1, N_CAMERA_FEATURES)
+        if not own_camera and self.platform_geometry_:
+            return np.zeros(len(F))
         X = self.residual_inputs(F)
         r = self.interior_.predict(self._clamp(X, self.interior_))
         border = F[:, AT_BORDER] > 0
@@ -199,7 +207,8 @@ class CameraSugenoYaw(YawModel):
         Yaw (degrees, positive right) for camera-feature rows.
 
         own_camera: whether the rows come from a camera the model was fitted on
-        (only then is the border correction used).
+        (only then is the border correction used; nor any residual when the
+        model was fitted with its platform's geometry: platform_geometry_).
         """
         F = np.asarray(F, dtype=float).reshape(-1, N_CAMERA_FEATURES)
         return self.residual_inputs(F)[:, 0] + self.residual(F, own_camera)
@@ -215,6 +224,8 @@ class CameraSugenoYaw(YawModel):
         target = self.base_ == TARGET_BASE
         if target and target_bearing is not None and not at_border:
             bearing = target_bearing
+        if not own_camera and self.platform_geometry_:
+            return bearing
         (b_lo, b_hi), (a_lo, a_hi), (r_lo, r_hi) = self.interior_._range_py
         r = self.interior_.predict_one(min(max(bearing, b_lo), b_hi), min(max(area, a_lo), a_hi),
                                        min(max(aspect_ratio, r_lo), r_hi))
@@ -247,14 +258,21 @@ class CameraSugenoYaw(YawModel):
         """Return the model file's 'camera_sugeno' block: the base and each residual part."""
         out: dict[str, Any] = {name: _residual_dict(part) for name, part in self.parts()}
         out['base'] = self.base_
+        if self.platform_geometry_:     # (files without it: the residual on every camera)
+            out['platform_geometry'] = True
         return out
 
     def read_block(self, r: Any, data: dict[str, Any]) -> None:
         """Set the learned state from the model file's 'camera_sugeno' block (r: FieldReader)."""
         parts = r.get(data, 'camera_sugeno', 'dict')
         for name in parts:
-            if name not in ('interior', 'border', 'base'):
-                r.fail(f'camera_sugeno.{name}', "expected only 'interior', 'border' and 'base'")
+            if name not in ('interior', 'border', 'base', 'platform_geometry'):
+                r.fail(f'camera_sugeno.{name}', "expected only 'interior', 'border', 'base' "
+                       "and 'platform_geometry'")
+        self.platform_geometry_ = parts.get('platform_geometry', False)
+        if not isinstance(self.platform_geometry_, bool):
+            r.fail('camera_sugeno.platform_geometry',
+                   f'expected true or false, got {self.platform_geometry_!r:.60}')
         self.base_ = r.get(data, 'camera_sugeno.base', 'str') if 'base' in parts else BOX_BASE
         if self.base_ not in (TARGET_BASE, BOX_BASE):
             r.fail('camera_sugeno.base', f"expected '{TARGET_BASE}' or '{BOX_BASE}'")
@@ -292,8 +310,8 @@ class CameraSugenoYaw(YawModel):
 
     def parts_used(self, at_border: bool, own_camera: bool = True) -> list:
         """(name, SugenoYaw) of the residual parts predict_one adds for such a box."""
-        if at_border and not own_camera:
-            return []   # a border box of another camera: the pinhole bearing alone
+        if not own_camera and (at_border or self.platform_geometry_):
+            return []   # another camera's border box (or any, platform known): the base alone
         return [(name, part) for name, part in self.parts() if name == 'interior' or at_border]
 
     @staticmethod

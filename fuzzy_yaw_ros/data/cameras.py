@@ -219,6 +219,18 @@ def platforms_record(samples: CameraSamples) -> list[dict[str, Any]] | None:
     return out
 
 
+def platform_known(samples: CameraSamples) -> bool:
+    """
+    Whether most rows know their platform: attitude, camera offset and height (core.airframe).
+
+    Then the camera features level with it and take the bearing from the body origin, so a
+    camera model's residual is what that camera's geometry missed (camera_sugeno's
+    platform_geometry_); without it the residual also learns the lever arm.
+    """
+    platform = getattr(samples, 'platform', None)
+    return platform is not None and bool(np.isfinite(platform).all(axis=1).mean() >= 0.5)
+
+
 def require_cameras(samples: CameraSamples, what: str = '--features camera') -> None:
     """Raise DataFileError unless every row has a camera and a box."""
     source = samples.source or 'the samples'

@@ -29,7 +29,7 @@ from ..core.camera import AT_BORDER
 from ..core.camera_sugeno import CameraSugenoYaw
 from ..core.sugeno import SugenoYaw
 from ..core.uncertainty import difficulty_deciles, narrowest_width
-from ..data.cameras import (predict_samples, sample_cameras, sample_inputs,
+from ..data.cameras import (platform_known, predict_samples, sample_cameras, sample_inputs,
                             samples_camera_features, usable_camera_samples)
 from ..data.csv_io import read_samples_csv
 from ..data.sources import config_from_args, max_message_bytes
@@ -52,6 +52,8 @@ def _fit(name, samples):
     else:
         make, inputs = SugenoYaw, samples.X
     model = make().fit(inputs, samples.yaw_deg)
+    if name == 'camera':
+        model.platform_geometry_ = platform_known(samples)
     model.interval_ = fit_interval(make, model, inputs, samples.yaw_deg)
     model.cameras_ = sample_cameras(samples)
     return model

@@ -119,3 +119,44 @@ def test_fit_records_the_training_platform_in_the_model_file(tmp_path):
     assert rec['n_samples'] == rec['with_attitude'] == len(rows)
     assert rec['camera_offset_m'] == [0.08, 0.0, -0.04]
     assert 1.0 < rec['roll_std_deg'] < 5.0 and 1.2 < rec['uav_z_m'][1] < 1.5
+    assert json.loads(out.read_text())['camera_sugeno']['platform_geometry'] is True
+
+
+def test_with_the_platform_known_another_camera_gets_the_geometry_alone(tmp_path):
+    """
+    Fitted with attitude, lever arm and height, the residual is that camera's.
+
+    It is not used on another (it predicts the target bearing there), and on its own as
+    before. Without the platform the residual carries the lever arm, which the platform's
+    other cameras share: used on every camera (as model files without the record were).
+    """
+    from fuzzy_yaw_ros.core import load_model, save_model
+    from fuzzy_yaw_ros.core.camera import AT_BORDER, TARGET_BEARING
+    from fuzzy_yaw_ros.core.camera_sugeno import CameraSugenoYaw
+    from fuzzy_yaw_ros.errors import ModelFileError
+    cfg = SimConfig(seconds=20, seed=5, attitude_jitter_deg=3.0)
+    boxes, label, platform = _truth_platform(simulate(cfg))
+    F = camera_features(boxes, cfg.camera, platform)
+    model = CameraSugenoYaw().fit(F, label)
+    assert not model.platform_geometry_                     # the caller says (cli, transfer)
+    own = model.predict(F)
+    assert np.abs(model.predict(F, own_camera=False) - own).max() > 1e-3
+    model.platform_geometry_ = True
+    assert np.array_equal(model.predict(F), own)
+    base = np.where(F[:, AT_BORDER] > 0, F[:, 0], F[:, TARGET_BEARING])
+    assert np.array_equal(model.predict(F, own_camera=False), base)
+    row = F[0]
+    assert model.predict_one(*row[[0, 2, 3, 4]], False, row[TARGET_BEARING]) == base[0]
+    assert model.predict_one(*row[[0, 2, 3, 4]], True, row[TARGET_BEARING]) == \
+        pytest.approx(own[0], abs=1e-12)
+    assert model.parts_used(False, own_camera=False) == []
+    save_model(model, tmp_path / 'm.json', {})
+    assert load_model(tmp_path / 'm.json').platform_geometry_ is True
+    model.platform_geometry_ = False
+    save_model(model, tmp_path / 'old.json', {})
+    text = (tmp_path / 'old.json').read_text()
+    assert 'platform_geometry' not in text
+    assert not load_model(tmp_path / 'old.json').platform_geometry_
+    (tmp_path / 'bad.json').write_text(text.replace('"base":', '"platform_geometry": 1, "base":'))
+    with pytest.raises(ModelFileError, match='camera_sugeno.platform_geometry'):
+        load_model(tmp_path / 'bad.json')
