@@ -163,33 +163,42 @@ class BearingTracker:
         p11 = self.p11 + q * dt
         return self.a + self.a_dot * dt, self.a_dot, p00, p01, p11
 
-    def innovation2(self, t: float, azimuth_deg: float) -> float:
-        """Return the squared innovation of an azimuth at t over its variance (no update)."""
+    def innovation2(self, t: float, azimuth_deg: float, r_scale: float = 1.0) -> float:
+        """
+        Return the squared innovation of an azimuth at t over its variance (no update).
+
+        r_scale: this frame's measurement variance in units of r_est (see update).
+        """
         if self.t is None:
             raise ValueError('the tracker holds no target: update it first')
         a, _, p00, _, _ = self._propagated(max(0.0, t - self.t))
         nu = azimuth_deg - a
-        return nu * nu / (p00 + self.r_est)
+        return nu * nu / (p00 + r_scale * self.r_est)
 
-    def update(self, t: float, azimuth_deg: float) -> float:
-        """Take one frame's azimuth (deg) captured at t (s); return the innovation (deg)."""
+    def update(self, t: float, azimuth_deg: float, r_scale: float = 1.0) -> float:
+        """
+        Take one frame's azimuth (deg) captured at t (s); return the innovation (deg).
+
+        r_scale: this frame's measurement variance is r_scale * r_est (a frame known to be
+        worse than the others, e.g. a box cut by the image border).
+        """
         if self.t is not None and (t - self.t > self.max_gap_s or t < self.t):
             self.restart()
             self.restarts += 1
         if self.t is None:
             self.t, self.a, self.a_dot = t, azimuth_deg, 0.0
-            self.p00, self.p01, self.p11 = self.r_est, 0.0, self.init_rate_var
+            self.p00, self.p01, self.p11 = r_scale * self.r_est, 0.0, self.init_rate_var
             return 0.0
         a, a_dot, p00, p01, p11 = self._propagated(t - self.t)
         nu = azimuth_deg - a
-        s = p00 + self.r_est
+        s = p00 + r_scale * self.r_est
         if nu * nu > self.gate_sigma ** 2 * s:
             self.restart()
             self.restarts += 1
-            return self.update(t, azimuth_deg)
+            return self.update(t, azimuth_deg, r_scale)
         if self.r_max > self.r:
-            self.adapt_r(nu * nu - p00)
-            s = p00 + self.r_est
+            self.adapt_r((nu * nu - p00) / r_scale)
+            s = p00 + r_scale * self.r_est
         k0, k1 = p00 / s, p01 / s
         self.a, self.a_dot = a + k0 * nu, a_dot + k1 * nu
         self.p00, self.p01, self.p11 = (1.0 - k0) * p00, (1.0 - k0) * p01, p11 - k1 * p01

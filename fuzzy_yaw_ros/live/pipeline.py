@@ -29,7 +29,7 @@ from .candidates import ALL_BOXES_INVALID, decide_target, TargetDecision
 from .diagnostics import Counters, pipeline_status, WIDE_INTERVAL_DEG
 from .mount import AttitudeState, MOUNT_DISAGREES_DEG, MountState, TF_STATIC_TOPIC
 from .output import to_output
-from .prediction import PredictedOutput, Predictor
+from .prediction import at_border, PredictedOutput, Predictor
 from .settings import default_settings
 from .stamps import OUT_OF_ORDER, STAMP_JUMP, StampOrder, TOO_OLD
 from ..core.camera import attitude_features_one, camera_features_one, camera_from_info
@@ -336,7 +336,8 @@ class LivePipeline:
         else:
             now_ns = self.now_ns()
             theta = (self.predictor.published(stamp_ns, now_ns) if gated
-                     else self.predictor.bearing(theta, stamp_ns, now_ns))
+                     else self.predictor.bearing(theta, stamp_ns, now_ns,
+                                                 at_border(decision.box, *size)))
             theta = self._shape(theta, now_ns * 1e-9)
             self.last_output = self.predictor.output(theta, stamp_ns, now_ns)
         box = decision.box
@@ -386,7 +387,8 @@ class LivePipeline:
                 continue
             if math.isfinite(b[0]):
                 picks.append((d, b))
-        k = self.predictor.associate([b[0] for _, b in picks], stamp_ns, self.now_ns())
+        k = self.predictor.associate([b[0] for _, b in picks], stamp_ns, self.now_ns(),
+                                     [at_border(d.box, *size) for d, _ in picks])
         return None if k is None else picks[k]
 
     def _coast(self, reason, jumped, decision, stamp_ns):

@@ -22,7 +22,7 @@ now + prediction_lead_s and the yaw_rate_command law's output (docs/prediction.m
 import copy
 import functools
 import math
-from typing import Any, NamedTuple, Optional
+from typing import Any, NamedTuple, Optional, Sequence
 
 from ..core.tracker import BearingTracker, YawHistory
 
@@ -31,6 +31,18 @@ GYRO_SOURCES = ('imu', 'odom')
 GYRO_STALE_S = 0.5
 # prediction_association gated: a new track's frames are at most this far apart (s).
 TENTATIVE_MAX_GAP_S = 0.2
+# A box within this many pixels of the image's edge is cut by it: the visible part's bearing
+# is not the target's. The tracker takes it with BORDER_R_SCALE times the measurement
+# variance (4x the error), and with prediction a track whose last box was such a box is not
+# coasted: the target left the image (it is not occluded in it).
+BORDER_PX = 1.0
+BORDER_R_SCALE = 16.0
+
+
+def at_border(box: tuple[float, ...], width: float, height: float) -> bool:
+    """Whether a box (x1, y1, x2, y2, pixels) touches the image's edge (BORDER_PX)."""
+    return (box[0] <= BORDER_PX or box[1] <= BORDER_PX or box[2] >= width - BORDER_PX
+            or box[3] >= height - BORDER_PX)
 
 
 def command_law(theta_deg: float, rate_deg_s: float, settings: dict[str, Any]) -> float:
@@ -71,6 +83,9 @@ class Predictor:
         self._held = None           # gated: the track with the box after a gap, unconfirmed
         self.gate_rejected = 0      # gated: frames whose boxes were all off the track
         self.coasted = 0            # gated: values published from the prediction alone
+        self.at_border = False      # the track's last box touched the image's edge
+        self._exit_noted = False    # (border_exits counts each exit once)
+        self.border_exits = 0       # prediction, gated: coasts refused (the target left)
         self.apply(settings)
         self.gyro_in = dict.fromkeys(GYRO_SOURCES, 0)
         self.gyro_rejected = 0
@@ -96,6 +111,7 @@ class Predictor:
         self.tentative.restart()
         self.tentative_hits = 0
         self._gap, self._held = False, None
+        self.at_border = False
 
     def gyro(self, source: str, stamp_ns: int, rate: float) -> bool:
         """Take one gyro sample (source 'imu' or 'odom'); False when not used."""
@@ -130,13 +146,15 @@ class Predictor:
         gyro_ok = last is not None and t_now - last <= GYRO_STALE_S
         return t_cap, math.degrees(self.yaw.psi(t_cap)) if gyro_ok else 0.0, gyro_ok
 
-    def bearing(self, theta: float, stamp_ns: int, now_ns: int) -> float:
+    def bearing(self, theta: float, stamp_ns: int, now_ns: int, border: bool = False) -> float:
         """Track theta (deg) captured at stamp_ns; return the bearing at the publish time."""
         t_cap, psi_cap, gyro_ok = self._capture(stamp_ns, now_ns)
-        self.tracker.update(t_cap, theta - psi_cap)
+        self.tracker.update(t_cap, theta - psi_cap, BORDER_R_SCALE if border else 1.0)
+        self.at_border, self._exit_noted = border, False
         return self._predicted(t_cap, now_ns, gyro_ok)
 
-    def associate(self, thetas: list, stamp_ns: int, now_ns: int) -> Optional[int]:
+    def associate(self, thetas: list, stamp_ns: int, now_ns: int,
+                  border: Sequence[bool] = ()) -> Optional[int]:
         """
         Gated association: the index of the frame's bearing (deg) the track takes, or None.
 
@@ -144,29 +162,37 @@ class Predictor:
         prediction_gate_sigma updates it; without one the frame feeds a tentative track
         (the box nearest it, else the first), which replaces the track once it has
         prediction_confirm_frames consistent frames. None: nothing to publish from this frame
-        (coast() may still). Call published() next when an index is returned.
+        (coast() may still). Call published() next when an index is returned. border[i]:
+        box i touches the image's edge (at_border; BORDER_R_SCALE).
         """
         t_cap, psi_cap, _ = self._capture(stamp_ns, now_ns)
         az = [theta - psi_cap for theta in thetas]
+        scale = [BORDER_R_SCALE if b else 1.0 for b in border] or [1.0] * len(az)
+        k = self._associate(t_cap, az, scale)
+        if k is not None:
+            self.at_border, self._exit_noted = bool(border) and border[k], False
+        return k
+
+    def _associate(self, t_cap, az, scale):
         gate2 = self.settings['prediction_gate_sigma'] ** 2
         max_age = self.settings['target_timeout']
         held, self._held = self._held, None
         if held is not None:
             held = held[1]
-            k = self._nearest(held, t_cap, az, gate2, max_age)
+            k = self._nearest(held, t_cap, az, scale, gate2, max_age)
             if k is not None:               # the box after the gap is confirmed: take both
                 self.tracker, self._gap = held, False
-                self.tracker.update(t_cap, az[k])
+                self.tracker.update(t_cap, az[k], scale[k])
                 return k
-        k = self._nearest(self.tracker, t_cap, az, gate2, max_age)
+        k = self._nearest(self.tracker, t_cap, az, scale, gate2, max_age)
         if k is not None:
             if not self._gap:
-                self.tracker.update(t_cap, az[k])
+                self.tracker.update(t_cap, az[k], scale[k])
                 return k
             # After a gap one box could be a false positive near the track, and a wrong rate
             # would then steer the coast: it waits for the next frame to agree.
             trial = copy.copy(self.tracker)
-            trial.update(t_cap, az[k])
+            trial.update(t_cap, az[k], scale[k])
             self._held = (t_cap, trial)
             return None
         self._gap = True
@@ -174,11 +200,11 @@ class Predictor:
             self.gate_rejected += 1
         tent = self.tentative
         tent.share_noise(self.tracker)     # the detector's noise, whichever track it feeds
-        k = self._nearest(tent, t_cap, az, gate2, min(max_age, TENTATIVE_MAX_GAP_S))
+        k = self._nearest(tent, t_cap, az, scale, gate2, min(max_age, TENTATIVE_MAX_GAP_S))
         if k is None:
             tent.restart()
             k, self.tentative_hits = 0, 0
-        tent.update(t_cap, az[k])
+        tent.update(t_cap, az[k], scale[k])
         self.tentative_hits += 1
         if self.tentative_hits < self.settings['prediction_confirm_frames']:
             return None
@@ -188,11 +214,11 @@ class Predictor:
         return k
 
     @staticmethod
-    def _nearest(tr, t_cap, az, gate2, max_age):
+    def _nearest(tr, t_cap, az, scale, gate2, max_age):
         """Index of the azimuth nearest tr's prediction within the gate, or None."""
         if not tr.started or not 0.0 <= t_cap - tr.t <= max_age:
             return None
-        d2 = [tr.innovation2(t_cap, a) for a in az]
+        d2 = [tr.innovation2(t_cap, a, r) for a, r in zip(az, scale)]
         k = min(range(len(d2)), key=d2.__getitem__)
         return k if d2[k] <= gate2 else None
 
@@ -208,7 +234,8 @@ class Predictor:
         For the publish time (publish_time; else for the frame's capture time: prediction
         off). Gated only, for at most prediction_coast_s (and target_timeout) past the last
         gated box: the prediction and the gyro carry the target through a short occlusion,
-        its variance growing; beyond, None (the target is lost at target_timeout).
+        its variance growing; beyond, None (the target is lost at target_timeout). For the
+        publish time, never after a box at the image's edge (the target left the image).
         """
         tr = self.tracker
         if not (self.gated and tr.started):
@@ -219,6 +246,10 @@ class Predictor:
             self._held = None    # a box held after a gap is confirmed by the next frame or never
         limit = min(self.settings['prediction_coast_s'], self.settings['target_timeout'])
         if not 0.0 <= t_cap - tr.t <= limit:
+            return None
+        if publish_time and self.at_border:
+            self.border_exits += not self._exit_noted
+            self._exit_noted = True
             return None
         self.coasted += 1
         if not publish_time:
@@ -274,4 +305,5 @@ class Predictor:
             'prediction_association': self.settings['prediction_association'],
             'tracker_gate_rejected': str(self.gate_rejected),
             'tracker_coasted': str(self.coasted),
+            'tracker_border_exits': str(self.border_exits),
         }

@@ -155,3 +155,20 @@ def test_the_estimated_variance_stays_within_its_floor_and_ceiling():
     assert other.r_est == 9.0
     other.set_noise(3600.0, 0.25, 9.0)                         # new settings: estimate reset
     assert other.r_est == 0.25 and not other.started
+
+
+def test_a_frame_with_a_larger_variance_moves_the_filter_less():
+    """update(r_scale=16): the gain of a frame known to be worse (a box cut by the border)."""
+    def after(r_scale):
+        tr = BearingTracker()
+        for k in range(30):
+            tr.update(k / FPS, 10.0 * k / FPS)
+        a, _, p00, _, _ = tr._propagated(1 / FPS)
+        d2 = tr.innovation2(1.0, a + 2.0, r_scale)
+        nu = tr.update(1.0, a + 2.0, r_scale)
+        return tr.a - a, nu * p00 / (p00 + r_scale * tr.r), d2, 4.0 / (p00 + r_scale * tr.r)
+
+    (moved1, gain1, d1, want1), (moved16, gain16, d16, want16) = after(1.0), after(16.0)
+    assert moved1 == pytest.approx(gain1) and moved16 == pytest.approx(gain16)
+    assert moved16 < 0.25 * moved1
+    assert d1 == pytest.approx(want1) and d16 == pytest.approx(want16)

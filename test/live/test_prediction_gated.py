@@ -25,7 +25,7 @@ from fuzzy_yaw_ros import live
 import numpy as np
 import pytest
 
-from test_prediction import box_at, Clock, EPOCH_NS, LATENCY_S, pipeline
+from test_prediction import box_at, Clock, EPOCH_NS, H, LATENCY_S, pipeline
 
 RATE_DEG_S = 15.0
 
@@ -230,3 +230,59 @@ def test_a_noisy_estimator_is_not_gated_out_the_measurement_variance_adapts(pred
     assert out[0.0][0] > 10 and out[0.0][1] < 75 and out[0.0][2] == 0.25
     assert out[3.0][0] <= 2 and out[3.0][1] >= 87        # all but the confirming frame
     assert 1.0 < out[3.0][2] < 9.0
+
+
+def _at_bottom(theta_deg):
+    """Return the target's box cut by the bottom of the image (the UGV passing under the UAV)."""
+    x1, _, x2, _ = box_at(theta_deg)
+    return (x1, H - 50.0, x2, float(H))
+
+
+def _leaving(edge, bias_deg=0.0):
+    """
+    From 1.0 s the box is at the image's bottom edge (edge) or inside it, from 1.2 s gone.
+
+    The box's bearing falls behind the target's, by up to bias_deg at 1.2 s (the visible part
+    of a box cut by the edge): the target has left the image (or is hidden in it).
+    """
+    def shown(k, t, ugv):
+        if t >= 1.2:
+            return []
+        if t >= 1.0:
+            theta = theta_true(t) - bias_deg * (t - 1.0) / 0.2
+            box = _at_bottom(theta) if edge else box_at(theta)
+            return [live.Candidate('ugv', 0.9, box)]
+        return [ugv]
+    return shown
+
+
+@pytest.mark.parametrize('predicting', [True, False])
+def test_a_target_leaving_through_the_image_edge_is_not_coasted_with_prediction(predicting):
+    """Its box cut by the bottom edge, then gone: it left the image, it is not occluded."""
+    out = {}
+    for edge in (True, False):
+        clock = Clock()
+        p = pipeline(clock, prediction=predicting, prediction_association='gated')
+        rows = run(p, clock, _leaving(edge), seconds=2.0)
+        gone = [r for r in rows if r[0] >= 1.2 - 1e-9]
+        out[edge] = (sum(r[3] == live.pipeline.COASTING for r in gone),
+                     p.predictor.border_exits, p.predictor.status(clock.ns()))
+        assert all(math.isfinite(r[2]) for r in rows if 0.1 < r[0] < 1.2)   # all answered
+    assert out[False][0] >= 10 and out[False][1] == 0       # inside the image: coasted
+    if predicting:     # the last box at the edge: silent at once, one exit counted
+        assert out[True][0] == 0 and out[True][1] == 1
+        assert out[True][2]['tracker_border_exits'] == '1'
+    else:              # capture-time outputs coast as before (docs/prediction.md)
+        assert out[True][0] == out[False][0] and out[True][1] == 0
+
+
+def test_boxes_cut_by_the_image_edge_bend_the_tracks_rate_less():
+    """Six frames up to 2 deg behind the target (the visible part of a cut box)."""
+    rates = {}
+    for edge in (True, False):
+        clock = Clock()
+        p = pipeline(clock, prediction=True, prediction_association='gated')
+        run(p, clock, _leaving(edge, bias_deg=2.0), seconds=1.19)
+        rates[edge] = p.predictor.tracker.a_dot
+    # (the track's 60 deg/s^2 of process noise lets the rate follow some of it anyway)
+    assert abs(rates[True] - RATE_DEG_S) < 0.8 * abs(rates[False] - RATE_DEG_S)
