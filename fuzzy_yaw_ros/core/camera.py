@@ -494,12 +494,7 @@ def camera_features_one(x1, y1, x2, y2, camera):
     (this runs for every message); the box must already have passed the box
     guards (box_features_one).
     """
-    x0, y0, xl, yl, xr, yr, xt, yt, xb, yb = rays_one(x1, y1, x2, y2, camera)
-    xg, yg = target_ray_one(x0, y0, xl, yl, xr, yr, xt, yt, xb, yb, (x1 + x2) / 2.0,
-                            (y1 + y2) / 2.0, camera)
-    if camera._roll is not None:
-        x0, y0, xl, yl, xr, yr, xt, yt, xb, yb, xg, yg = _roll_one(
-            (x0, y0, xl, yl, xr, yr, xt, yt, xb, yb, xg, yg), camera)
+    x0, y0, xl, yl, xr, yr, xt, yt, xb, yb, xg, yg = _mount_rays_one(x1, y1, x2, y2, camera)
     c, s = camera._cos_sin
     f0, fl, fr, ft, fb = c - y0 * s, c - yl * s, c - yr * s, c - yt * s, c - yb * s
     if not (f0 > 0 and fl > 0 and fr > 0 and ft > 0 and fb > 0):
@@ -515,6 +510,15 @@ def camera_features_one(x1, y1, x2, y2, camera):
     target = math.degrees(math.atan(xg / fg)) if fg > 0 else math.nan
     return (bearing, math.degrees(math.atan((y0 * c + s) / f0)), w * h, h / w,
             1.0 if border else 0.0, target if math.isfinite(target) else bearing)
+
+
+def _mount_rays_one(x1: float, y1: float, x2: float, y2: float, camera: Any) -> tuple:
+    """rays_one's ten floats and the target centre's ray (two), the mount's roll turned out."""
+    x0, y0, xl, yl, xr, yr, xt, yt, xb, yb = rays_one(x1, y1, x2, y2, camera)
+    xg, yg = target_ray_one(x0, y0, xl, yl, xr, yr, xt, yt, xb, yb, (x1 + x2) / 2.0,
+                            (y1 + y2) / 2.0, camera)
+    rays = (x0, y0, xl, yl, xr, yr, xt, yt, xb, yb, xg, yg)
+    return rays if camera._roll is None else _roll_one(rays, camera)
 
 
 def _roll_one(xy: tuple, camera: Any) -> tuple:
@@ -543,12 +547,7 @@ def attitude_features_one(x1: float, y1: float, x2: float, y2: float, camera: An
     (the camera's (x, y, z) in the body) or the height the bearing is the
     camera's own.
     """
-    x0, y0, xl, yl, xr, yr, xt, yt, xb, yb = rays_one(x1, y1, x2, y2, camera)
-    xg, yg = target_ray_one(x0, y0, xl, yl, xr, yr, xt, yt, xb, yb, (x1 + x2) / 2.0,
-                            (y1 + y2) / 2.0, camera)
-    if camera._roll is not None:
-        x0, y0, xl, yl, xr, yr, xt, yt, xb, yb, xg, yg = _roll_one(
-            (x0, y0, xl, yl, xr, yr, xt, yt, xb, yb, xg, yg), camera)
+    x0, y0, xl, yl, xr, yr, xt, yt, xb, yb, xg, yg = _mount_rays_one(x1, y1, x2, y2, camera)
     yaw = camera.yaw_deg
     if yaw:
         (f0_, fx_, fy_), (r0_, rx_, ry_), (d0_, dx_, dy_) = levelling_coefficients(
