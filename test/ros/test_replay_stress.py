@@ -26,7 +26,7 @@ import re
 import subprocess
 import sys
 
-from ros_fixtures import child_env, REPO
+from ros_fixtures import child_env, REPO, vision_msgs_build
 
 BURN_S = 180  # an upper bound: the burners are stopped as soon as the replay ends
 BURNER = ('import time\nend = time.monotonic() + float(__import__("sys").argv[1])\n'
@@ -62,14 +62,20 @@ def _timeless(lines):
 
 
 def test_the_demo_replay_under_load_loses_nothing_and_matches_the_docs(vision_msgs_install,
+                                                                       tf2_msgs_install,
                                                                        tmp_path):
+    # The demo sends the recording's /tf_static to the node (scripts/demo.sh builds tf2_msgs):
+    # the child gets it here too, whichever tests ran before this one.
+    env = child_env(vision_msgs=vision_msgs_install)
+    if tf2_msgs_install is not None:
+        env.update(vision_msgs_build.runtime_env(tf2_msgs_install, base=env))
     yaws = tmp_path / 'yaws.csv'
     burners = [subprocess.Popen([sys.executable, '-c', BURNER, str(BURN_S)])
                for _ in range(2)]
     try:
         proc = subprocess.run([sys.executable, '-m', 'fuzzy_yaw_ros', 'replay',
                                'bags/sample_arena', '--yaws', str(yaws)], cwd=REPO,
-                              env=child_env(vision_msgs=vision_msgs_install),
+                              env=env,
                               capture_output=True, text=True, timeout=BURN_S)
         loaded = all(b.poll() is None for b in burners)
     finally:
