@@ -541,11 +541,13 @@ def attitude_features_one(x1: float, y1: float, x2: float, y2: float, camera: An
     """
     camera_features_one with the airframe's roll and pitch (degrees): one box.
 
-    The five rays are levelled as core.airframe.level_rays does (the mount
-    pitch, then R = Ry(pitch) Rx(roll)), so this equals camera_features_checked
-    with the platform row (roll, pitch, *offset, uav_z); without the offset
-    (the camera's (x, y, z) in the body) or the height the bearing is the
-    camera's own.
+    The mount's roll is turned out of the five rays (and the target centre's)
+    first, then they are levelled as core.airframe.level_rays does: the mount
+    pitch, then the airframe's roll and pitch in the frame of the camera's
+    heading, Rz(-yaw) Ry(pitch) Rx(roll) Rz(yaw) with yaw the mount's
+    (levelling_coefficients). So this equals camera_features_checked with the
+    platform row (roll, pitch, *offset, uav_z); without the offset (the
+    camera's (x, y, z) in the body) or the height the bearing is the camera's own.
     """
     x0, y0, xl, yl, xr, yr, xt, yt, xb, yb, xg, yg = _mount_rays_one(x1, y1, x2, y2, camera)
     yaw = camera.yaw_deg

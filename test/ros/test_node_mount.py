@@ -155,6 +155,35 @@ def test_the_node_takes_the_pitch_from_a_latched_tf_static(ros, camera_model_fil
     assert diag['tf_static_in'] == '1' and diag['tf_static_rejected'] == '0'
 
 
+def test_the_node_takes_the_roll_and_yaw_from_a_latched_tf_static(ros, camera_model_file,
+                                                                  tf2_msgs_install):
+    """
+    Over DDS: a mount Rz(-40) Ry(35) Rx(20) on /tf_static is the camera the node levels with.
+
+    (Without an attitude the yaw only sets the bearing's reference; with one it is the
+    frame the airframe's roll and pitch are levelled in: the pipeline test below.)
+    """
+    mount = [StaticTransform('base_link', 'camera_link', (0.1, 0.0, -0.05),
+                             _quat(-40.0, 35.0, 20.0)),
+             StaticTransform('camera_link', 'camera_optical', (0.0, 0.0, 0.0), OPTICAL)]
+    _latch(ros, mount)
+    node, probe = _node(ros, camera_model_file)
+    _info_in(probe, 'camera_optical')
+    assert ros.spin_until(lambda: node.pipeline.camera is not None
+                          and node.pipeline.mounts.mount is not None)
+    cam = node.pipeline.camera
+    assert (cam.pitch_deg, cam.roll_deg, cam.yaw_deg) == pytest.approx((35.0, 20.0, -40.0),
+                                                                       abs=1e-9)
+    mounted = REPO_CAMERA.with_mount(35.0, 20.0, -40.0)
+    for box in BOXES[:2]:
+        probe.roi(*box)
+    yaws = probe.expect(2)
+    for box, yaw in zip(BOXES[:2], yaws):
+        assert yaw == pytest.approx(_expected(camera_model_file, box, mounted), abs=1e-9)
+        assert abs(yaw - _expected(camera_model_file, box, REPO_CAMERA.with_pitch(35.0))) > 1e-3
+    assert diag_values(node)['tf_static_rejected'] == '0'
+
+
 def test_without_a_mount_the_default_pitch_is_warned_once(ros, camera_model_file,
                                                           tf2_msgs_install):
     node, probe = _node(ros, camera_model_file)
