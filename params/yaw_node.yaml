@@ -61,6 +61,18 @@
     # relative to the camera's heading; with an attitude source the tilt is levelled in
     # that frame), used with camera_mount parameter.
     camera_yaw_deg: 0.0
+    # The camera's optical origin on the body, forward (metres, FLU), used with
+    # camera_mount parameter: with attitude_source odom's height the bearing is then the
+    # body origin's, as with the /tf_static mount's offset (all three 0: none).
+    camera_offset_x_m: 0.0
+    # The camera's optical origin on the body, left (metres, FLU), used with
+    # camera_mount parameter: with attitude_source odom's height the bearing is then the
+    # body origin's, as with the /tf_static mount's offset (all three 0: none).
+    camera_offset_y_m: 0.0
+    # The camera's optical origin on the body, up (metres, FLU), used with camera_mount
+    # parameter: with attitude_source odom's height the bearing is then the body
+    # origin's, as with the /tf_static mount's offset (all three 0: none).
+    camera_offset_z_m: 0.0
     # The airframe's roll and pitch for camera-feature models: none (level), imu
     # (sensor_msgs/Imu orientation) or odom (nav_msgs/Odometry pose orientation, and its
     # position.z as the height above the floor: with the /tf_static mount's offset the

@@ -22,9 +22,10 @@ transforms and orientations are rejected and counted (docs/node.md, the camera m
 
 from bisect import bisect_left
 import math
-from typing import Iterable, Optional
+from typing import Any, Iterable, Optional
 
 from .settings import ATTITUDE_SOURCES, MOUNT_CHOICES  # noqa: F401 (the settings' choices)
+from .settings import MOUNT_OFFSET_SETTINGS
 from ..core.airframe import roll_pitch_deg
 from ..data.mount import camera_mount, CameraMount, frame_name, mount_offset, StaticTransform
 from ..data.sync import slerp, UNIT_QUATERNION_TOLERANCE
@@ -46,6 +47,14 @@ def valid_transform(t: StaticTransform) -> bool:
     n2 = sum(v * v for v in t.rotation)
     return (all(math.isfinite(v) for v in t.translation) and math.isfinite(n2)
             and abs(n2 - 1.0) <= UNIT_QUATERNION_TOLERANCE)
+
+
+def parameter_offset(settings: dict[str, Any]) -> Optional[tuple]:
+    """Return camera_mount parameter's offset of the camera on the body (m), or None (all 0)."""
+    if settings['camera_mount'] != 'parameter':
+        return None
+    xyz = tuple(float(settings[k]) for k in MOUNT_OFFSET_SETTINGS)
+    return xyz if any(xyz) else None
 
 
 class MountState:

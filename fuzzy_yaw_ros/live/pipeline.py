@@ -27,10 +27,11 @@ from typing import Any, NamedTuple, Optional
 
 from .candidates import ALL_BOXES_INVALID, decide_target, TargetDecision
 from .diagnostics import Counters, pipeline_status, WIDE_INTERVAL_DEG
-from .mount import AttitudeState, MOUNT_DISAGREES_DEG, MountState, TF_STATIC_TOPIC
+from .mount import (AttitudeState, MOUNT_DISAGREES_DEG, MountState, parameter_offset,
+                    TF_STATIC_TOPIC)
 from .output import to_output
 from .prediction import at_border, PredictedOutput, Predictor
-from .settings import default_settings
+from .settings import default_settings, MOUNT_OFFSET_SETTINGS
 from .stamps import OUT_OF_ORDER, STAMP_JUMP, StampOrder, TOO_OLD
 from ..core.camera import attitude_features_one, camera_features_one, camera_from_info
 from ..core.conventions import TO_RIGHT
@@ -118,7 +119,7 @@ class LivePipeline:
             self._smoothed = None
         pitch_changed = any(settings[k] != self.settings[k]
                             for k in ('camera_mount', 'camera_pitch_deg', 'camera_roll_deg',
-                                      'camera_yaw_deg'))
+                                      'camera_yaw_deg', *MOUNT_OFFSET_SETTINGS))
         self.settings = dict(settings)
         if pitch_changed:
             self._refresh_camera()
@@ -255,7 +256,7 @@ class LivePipeline:
         self.camera = cam.with_mount(*self.mount_in_force()[:3]) if cam is not None else None
         # The camera's offset on the body (the lever arm), with the /tf_static mount in force.
         use_mount = self.settings['camera_mount'] == 'auto' and self.mounts.mount is not None
-        self.lever_arm = self.mounts.offset if use_mount else None
+        self.lever_arm = self.mounts.offset if use_mount else parameter_offset(self.settings)
         self.camera_problem = ''
         self._own = self.camera_mode and cam is not None and own_camera(self.model, cam)
         mismatch = None

@@ -31,6 +31,8 @@ RELIABLE_INPUT_DEPTH = 1000  # absorbs a stall of ~1 s at 1 kHz without dropping
 # camera_mount: where the camera features' mounting pitch comes from (live/mount.py)
 MOUNT_CHOICES = ('auto', 'parameter', 'model')
 ATTITUDE_SOURCES = ('none', 'imu', 'odom')  # attitude_source (live/mount.py)
+# camera_mount parameter's lever arm (live.mount.parameter_offset): x, y, z.
+MOUNT_OFFSET_SETTINGS = ('camera_offset_x_m', 'camera_offset_y_m', 'camera_offset_z_m')
 
 
 class Setting(NamedTuple):
@@ -93,6 +95,12 @@ SETTINGS = {
                               "(the outputs stay relative to the camera's heading; with an "
                               'attitude source the tilt is levelled in that frame), used with '
                               'camera_mount parameter', float_range=(-180.0, 180.0)),
+    **{f'camera_offset_{axis}_m': Setting(
+        0.0, f"the camera's optical origin on the body, {text} (metres, FLU), used with "
+        "camera_mount parameter: with attitude_source odom's height the bearing is then the "
+        "body origin's, as with the /tf_static mount's offset (all three 0: none)",
+        float_range=(-100.0, 100.0))
+       for axis, text in (('x', 'forward'), ('y', 'left'), ('z', 'up'))},
     'attitude_source': Setting('none', "the airframe's roll and pitch for camera-feature models: "
                                'none (level), imu (sensor_msgs/Imu orientation) or odom '
                                '(nav_msgs/Odometry pose orientation, and its position.z as the '
@@ -247,7 +255,8 @@ FLIGHT_NODE_SETTINGS = ('target_class_id', 'min_score', 'selection', 'target_tim
                         'max_yaw_rate_deg_s', 'output_units', 'output_sign',
                         'clock_jump_threshold', 'max_detection_age', 'camera_mount',
                         'camera_pitch_deg', 'camera_roll_deg', 'camera_yaw_deg',
-                        'attitude_max_age', 'prediction', 'prediction_lead_s',
+                        *MOUNT_OFFSET_SETTINGS, 'attitude_max_age', 'prediction',
+                        'prediction_lead_s',
                         'prediction_max_horizon_s', 'prediction_accel_deg_s2',
                         'prediction_meas_deg', 'prediction_meas_max_deg', 'yaw_rate_feedforward',
                         'max_yaw_rate_command_deg_s', 'yaw_rate_lost_behavior',

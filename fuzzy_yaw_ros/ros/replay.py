@@ -32,9 +32,9 @@ import numpy as np
 
 from .replay_io import (ArrivalMatcher, CaptureStampJoin, node_exited, NS, OutputMatcher,
                         spin_until, stamp_ns, stamped_output, start_node, stop_node)
-from .replay_plan import (CAMERA_INFO_IN, DETECTIONS_IN, IMU_IN, node_settings, ODOM_IN,
-                          offline_predictions, pipeline_settings, plan_messages,
-                          platform_topics, recorded_imu_topic, recorded_labels,
+from .replay_plan import (CAMERA_INFO_IN, DETECTIONS_IN, IMU_IN, mount_parameters,
+                          node_settings, ODOM_IN, offline_predictions, pipeline_settings,
+                          plan_messages, platform_topics, recorded_imu_topic, recorded_labels,
                           recorded_topics, ROI_IN, roi_notice, TF_STATIC_IN)
 from ..atomic import atomic_open
 from ..core import compute_metrics, load_model
@@ -279,12 +279,14 @@ def run_replay(args):
     settings = {'class_id': config.class_id, 'min_score': config.min_score}
     losses = []
     tf_topic, pose = platform_topics(args.bags, config, model, send_roi, max_bytes)
-    if tf_topic and message_class(TF_MESSAGE) is None:
-        print(f'note: tf2_msgs is not importable here: {tf_topic} is not sent to the node')
+    overrides = replay_node_overrides(args)
+    if tf_topic and message_class(TF_MESSAGE) is None:   # the mount goes as parameters
+        overrides = _mount_as_parameters(args.bags, tf_topic, cam_topic, config, max_bytes,
+                                         overrides)
         tf_topic = None
     # The node's parameters; the plan runs its pipeline with the same (replay_plan).
     node_params = node_settings(settings, config.image_size, send_roi, det_type, bool(pose),
-                                replay_node_overrides(args))
+                                overrides)
     prediction = pipeline_settings(node_params)['prediction']
     imu_topic = recorded_imu_topic(args.bags, config, max_bytes) if prediction else None
     messages, frames = plan_messages(args.bags, det_topic, det_type, cam_topic,
@@ -327,6 +329,20 @@ def run_replay(args):
             send_roi, n_det, ns)
     if prediction:
         _prediction_notes(imu_topic, messages, frames, peer.join.publish_ns, peer.diag)
+
+
+def _mount_as_parameters(bags, tf_topic, cam_topic, config, max_bytes, overrides):
+    """Return the overrides with the recording's mount as node parameters (unless given)."""
+    if 'camera_mount' in overrides:
+        print(f'note: tf2_msgs is not importable here: {tf_topic} is not sent to the node '
+              f"(camera_mount {overrides['camera_mount']} given)")
+        return overrides
+    params = mount_parameters(bags, tf_topic, cam_topic, config.salvage, max_bytes)
+    print(f'note: tf2_msgs is not importable here: {tf_topic} is not sent to the node; '
+          + (('its camera mount goes as parameters: ' + ', '.join(
+              f'{k} {v:g}' if isinstance(v, float) else f'{k} {v}' for k, v in params.items()))
+             if params else f'no camera mount resolves from {tf_topic} either'))
+    return {**overrides, **params}
 
 
 def replay_node_overrides(args: Any) -> dict[str, Any]:

@@ -190,7 +190,7 @@ def plan_messages(bags: Any, det_topic: str, det_type: str, cam_topic: Optional[
     pipeline = answers.pipeline
     messages: list[PlannedMessage] = []
     if tf_topic:    # static: the node has it before anything else
-        messages += _tf_static(bags, tf_topic, pipeline, salvage, max_bytes, losses)
+        messages += _tf_static(bags, tf_topic, pipeline.tf_static, salvage, max_bytes, losses)
     topics = [det_topic] + ([cam_topic] if cam_topic else []) + ([pose[0]] if pose else [])
     topics += [imu_topic] if imu_topic else []
     decode = _decoder(bags, det_type, det_topic, pose, settings, salvage, max_bytes,
@@ -348,8 +348,34 @@ class _Answers:
             from_output(result.value, s['output_units'], s['output_sign']), coasted))
 
 
-def _tf_static(bags, topic, pipeline, salvage, max_bytes, losses):
-    """Return the PlannedMessages of the recording's /tf_static, given to `pipeline` too."""
+def mount_parameters(bags: Any, tf_topic: str, cam_topic: Optional[str], salvage: bool = False,
+                     max_bytes: int = DEFAULT_MAX_MESSAGE_BYTES) -> dict[str, Any]:
+    """
+    Return the node parameters that give it the recording's /tf_static camera mount, or {}.
+
+    For a node that cannot take /tf_static (no tf2_msgs): camera_mount parameter with the
+    angles and offset of the mount of the first CameraInfo's frame_id, as the node would
+    resolve them from /tf_static; {} when no mount resolves (the node then says why).
+    """
+    from ..live.mount import MountState
+    from ..live.settings import MOUNT_OFFSET_SETTINGS
+    state = MountState()
+    _tf_static(bags, tf_topic, state.add, salvage, max_bytes, None)
+    for _, _, _, raw in (_read(bags, [cam_topic], salvage, max_bytes, None) if cam_topic
+                         else ()):
+        state.set_frame(decode_camera_info(raw).frame_id)
+        break
+    m = state.mount
+    if m is None:
+        return {}
+    params = {'camera_mount': 'parameter', 'camera_pitch_deg': float(m.pitch_deg),
+              'camera_roll_deg': float(m.roll_deg), 'camera_yaw_deg': float(m.yaw_deg)}
+    params.update(zip(MOUNT_OFFSET_SETTINGS, map(float, state.offset or ())))
+    return params
+
+
+def _tf_static(bags, topic, take, salvage, max_bytes, losses):
+    """Return the PlannedMessages of the recording's /tf_static, each given to `take` too."""
     deserialize = deserializer_for(bags, [topic], salvage, max_bytes)
     out = []
     for _, _, log_ns, raw in _read(bags, [topic], salvage, max_bytes, losses):
@@ -361,7 +387,7 @@ def _tf_static(bags, topic, pipeline, salvage, max_bytes, losses):
                                     f'decoded as {TF_MESSAGE}: {one_line(exc)} (use --salvage '
                                     'to skip it)') from None
             continue
-        pipeline.tf_static(list(transforms))
+        take(list(transforms))
         out.append(PlannedMessage(log_ns, TF_STATIC_IN, bytes(raw)))
     return out
 

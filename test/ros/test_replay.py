@@ -443,7 +443,11 @@ def test_replay_of_a_camera_model_sends_the_mount_and_the_motion_capture_attitud
     assert re.search(r"\d+ Odometry \(the UAV's motion capture\), 1 TFMessage\)", text), text
     got, expected, diff, n = _numbers(text)
     assert got == expected == n > 50 and diff <= 1e-9
-    # What the node matched is the platform prediction, not the pitch-only one.
+    _assert_platform_yaws(yaws, bag, model)
+
+
+def _assert_platform_yaws(yaws, bag, model):
+    """Assert that the node's yaws are the platform prediction (attitude, lever arm)."""
     import csv
     import numpy as np
     rows = list(csv.DictReader(yaws.open()))
@@ -456,19 +460,28 @@ def test_replay_of_a_camera_model_sends_the_mount_and_the_motion_capture_attitud
     from fuzzy_yaw_ros.core.camera import camera_features
     from fuzzy_yaw_ros.core.conventions import TO_RIGHT
     sign = TO_RIGHT[m.label_mode]
-    with_platform = sign * m.predict(camera_features(samples.boxes[idx], cam,
-                                                     samples.platform[idx]), own_camera=True)
-    pitch_only = sign * m.predict(camera_features(samples.boxes[idx], cam), own_camera=True)
-    assert np.abs(live - with_platform).max() < 1e-9
-    assert np.abs(live - pitch_only).max() > 0.05
+
+    def predicted(platform):
+        return sign * m.predict(camera_features(samples.boxes[idx], cam, platform),
+                                own_camera=True)
+    no_lever_arm = samples.platform[idx].copy()
+    no_lever_arm[:, 2:5] = np.nan     # the attitude without the mount's offset
+    assert np.abs(live - predicted(samples.platform[idx])).max() < 1e-9
+    assert np.abs(live - predicted(None)).max() > 0.05
+    assert np.abs(live - predicted(no_lever_arm)).max() > 0.05
 
 
-def test_replay_of_a_camera_model_without_tf2_msgs_still_sends_the_attitude(
+def test_replay_of_a_camera_model_without_tf2_msgs_gives_the_mount_as_parameters(
         tmp_path, vision_msgs_install):
-    """Without tf2_msgs the mount is not sent (a note says so); the odom attitude still is."""
+    """
+    Without tf2_msgs /tf_static is not sent: the node gets the mount as its parameters.
+
+    A note says so; the odom attitude still goes, and the node's yaws are the platform
+    prediction with the mount's offset (the lever arm), as with /tf_static.
+    """
     bag, model = tmp_path / 'sim', tmp_path / 'camera.json'
     assert cli.main(['simulate', '--out', str(bag), '--seconds', '4', '--seed', '3',
-                     '--attitude-wander-deg', '4']) == 0
+                     '--attitude-wander-deg', '4', '--camera-offset', '0.25', '0', '-0.05']) == 0
     assert cli.main(['fit', str(bag), '--model', 'sugeno', '--features', 'camera',
                      '--out', str(model)]) == 0
     env = child_env(vision_msgs=vision_msgs_install)
@@ -479,9 +492,46 @@ def test_replay_of_a_camera_model_without_tf2_msgs_still_sends_the_attitude(
                            capture_output=True)
     if probe.returncode == 0:
         pytest.skip('tf2_msgs is importable in this environment (a real ROS install)')
+    yaws = tmp_path / 'yaws.csv'
     proc = subprocess.run([sys.executable, '-m', 'fuzzy_yaw_ros.cli', 'replay', str(bag),
-                           '--model', str(model)], env=env,
+                           '--model', str(model), '--yaws', str(yaws)], env=env,
                           capture_output=True, text=True, timeout=180)
     assert proc.returncode == 0, proc.stderr
-    assert 'tf2_msgs is not importable here' in proc.stdout, proc.stdout
+    assert ('tf2_msgs is not importable here: /tf_static is not sent to the node; its camera '
+            'mount goes as parameters: camera_mount parameter, camera_pitch_deg 25, '
+            'camera_roll_deg 0, camera_yaw_deg 0, camera_offset_x_m 0.25, camera_offset_y_m 0, '
+            'camera_offset_z_m -0.05') in proc.stdout, proc.stdout
     assert re.search(r"\d+ Odometry \(the UAV's motion capture\)", proc.stdout), proc.stdout
+    got, expected, diff, n = _numbers(proc.stdout)
+    assert got == expected == n > 50 and diff <= 1e-9
+    _assert_platform_yaws(yaws, bag, model)
+
+
+def test_the_mount_as_parameters_plans_the_answers_of_the_mount_on_tf_static(tmp_path):
+    """replay_plan.mount_parameters: the node's pipeline answers as with the /tf_static mount."""
+    from fuzzy_yaw_ros.data.recording import recording_config
+    from fuzzy_yaw_ros.ros import replay_plan as rp
+    bag, model_path = tmp_path / 'sim', tmp_path / 'camera.json'
+    assert cli.main(['simulate', '--out', str(bag), '--seconds', '3', '--seed', '4',
+                     '--camera-pitch-deg', '31', '--camera-yaw-offset-deg', '12',
+                     '--attitude-wander-deg', '4', '--camera-offset', '0.2', '0.1', '-0.05']) == 0
+    assert cli.main(['fit', str(bag), '--model', 'sugeno', '--features', 'camera',
+                     '--out', str(model_path)]) == 0
+    model, config, bags = load_model(model_path), recording_config({}), [bag]
+    det_topic, det_type, cam = rp.recorded_topics(bags, config)
+    tf, pose = rp.platform_topics(bags, config, model, False)
+    settings = {'class_id': config.class_id, 'min_score': config.min_score}
+    mount = rp.mount_parameters(bags, tf, cam)
+    assert mount['camera_mount'] == 'parameter'
+    assert abs(mount['camera_pitch_deg'] - 31) < 1e-9 and abs(mount['camera_yaw_deg'] - 12) < 1e-9
+    assert [mount[f'camera_offset_{a}_m'] for a in 'xyz'] == pytest.approx([0.2, 0.1, -0.05])
+
+    def plan(tf_topic, overrides):
+        params = rp.node_settings(settings, None, False, det_type, True, overrides)
+        return rp.plan_messages(bags, det_topic, det_type, cam, None, False, settings, model,
+                                platform=(tf_topic, pose), node_params=params)[1]
+    by_tf, by_params, without = plan(tf, {}), plan(None, mount), plan(None, {})
+    assert len(by_tf) == len(by_params) > 50
+    assert [f.value for f in by_params] == [f.value for f in by_tf]
+    assert [f.platform for f in by_params] == [f.platform for f in by_tf]
+    assert max(abs(a.value - b.value) for a, b in zip(by_tf, without)) > 0.05
