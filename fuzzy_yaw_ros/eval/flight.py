@@ -91,6 +91,8 @@ class Flight:
     # (N, 5) per frame answer: publish time, frame, value, true bearing and the UAV's yaw
     # rate (deg/s) at the publish time; None when the node does not tell (live)
     publish: Optional[np.ndarray] = None
+    # (P,) rad/s, CCW: what the gyro measured (the body's yaw rate, hover wander included)
+    gyro_z: Optional[np.ndarray] = None
 
 
 def fly(scn, node=None, progress=None):
@@ -123,7 +125,7 @@ class _Loop:
         self.half = np.asarray(sim.arena_size, dtype=float) / 2.0 - UAV_WALL_MARGIN_M
         n_pose, n_frames = len(scn.pose_t), len(scn.frame_t)
         self.uav_pos, self.uav_ypr = np.empty((n_pose, 3)), np.empty((n_pose, 3))
-        self.rates = np.empty(n_pose)
+        self.rates, self.gyro_z = np.empty(n_pose), np.empty(n_pose)
         self.bearing, self.in_view = np.empty(n_frames), np.zeros(n_frames, dtype=bool)
         self.vis_all, self.ugv_box = np.zeros(n_frames), np.full((n_frames, 4), np.nan)
         self.detections = [None] * n_frames
@@ -163,7 +165,8 @@ class _Loop:
                       node.counters() if node is not None else {}, scn.ugv[:, :2],
                       node.estimates(n_frames) if node is not None
                       else np.full(n_frames, np.nan),
-                      publish=self.publish_truth(getattr(node, 'published', None)))
+                      publish=self.publish_truth(getattr(node, 'published', None)),
+                      gyro_z=self.gyro_z)
 
     def publish_truth(self, published: Optional[list]) -> Optional[np.ndarray]:
         """(N, 5) the answers with the true bearing and yaw rate at their publish time."""
@@ -242,10 +245,21 @@ class _Loop:
         ypr = np.array([self.yaw.psi + hover_ypr[i, 0], hover_ypr[i, 1] + self.tilt[0],
                         hover_ypr[i, 2] + self.tilt[1]])
         self.uav_pos[i], self.uav_ypr[i], self.rates[i] = pos, ypr, self.yaw.rate
+        self.gyro_z[i] = self.gyro_rate(i)
         if self.node is not None:
-            self.node.gyro(t, self.stamp0 + int(round(t * 1e9)), self.yaw.rate)
+            self.node.gyro(t, self.stamp0 + int(round(t * 1e9)), float(self.gyro_z[i]))
         if self.progress is not None and i % 100 == 0:
             self.progress(t)
+
+    def gyro_rate(self, i: int) -> float:
+        """
+        Return what the UAV's gyro measures at pose sample i (rad/s, positive = left).
+
+        The body's true yaw rate: the commanded turn's plus the hover's yaw wander's (over the
+        last sample period, as an IMU averaging over its period reports it).
+        """
+        wander = self.scn.hover[1][:, 0]
+        return self.yaw.rate + (float(wander[i] - wander[i - 1]) * POSE_RATE_HZ if i else 0.0)
 
     def capture(self, t, i):
         """Capture frame i: the truth, and what the detector will publish."""
@@ -422,8 +436,8 @@ def write_flight_bag(scn, flight, out, gyro=True):
     noise, the detections and CameraInfo those the node got, so `extract`
     labels each frame with (up to that noise) the bearing the flight knows, and
     the camera mount goes on /tf_static, so `extract` finds the pitch. With
-    `gyro`, /imu carries the UAV's yaw rate at every pose sample (what the node's
-    `imu` input got in flight) and its true attitude.
+    `gyro`, /imu carries the gyro's yaw rate at every pose sample (Flight.gyro_z: what
+    the node's `imu` input got in flight) and the true attitude.
     """
     sim = scn.sim
     n = len(scn.pose_t)
@@ -436,5 +450,6 @@ def write_flight_bag(scn, flight, out, gyro=True):
         scn.pose_recv[0], scn.pose_recv[1], scn.frame_t,
         scn.frame_t + sim.camera_clock_offset_ms / 1e3, scn.frame_recv, scn.info_recv,
         flight.detections, flight.ugv_box, flight.bearing_deg, flight.visible_fraction,
-        gyro_z=np.asarray(flight.yaw_rate, dtype=float) if gyro else None)
+        gyro_z=np.asarray(flight.yaw_rate if flight.gyro_z is None else flight.gyro_z,
+                          dtype=float) if gyro else None)
     return write_bag(record, out, tf_static='/tf_static')  # the mount, as simulate --tf-static

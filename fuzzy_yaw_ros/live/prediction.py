@@ -93,6 +93,7 @@ class Predictor:
         self.predicted = 0
         self.horizon_clamped = 0
         self.last_horizon_s = float('nan')
+        self._cap = (None, None)    # (stamp_ns, now_ns), _capture's answer for them
 
     def apply(self, settings: dict[str, Any]) -> None:
         """Take the prediction settings (the tracker's noise levels restart it)."""
@@ -140,11 +141,16 @@ class Predictor:
 
     def _capture(self, stamp_ns, now_ns):
         """(capture time s, the UAV's yaw then in degrees, whether the gyro is fresh)."""
+        key, cap = self._cap
+        if key == (stamp_ns, now_ns, self.yaw.samples):   # associate's, for published
+            return cap
         t_now = now_ns * 1e-9
         t_cap = stamp_ns * 1e-9 if stamp_ns else t_now
         last = self.yaw.last_time
         gyro_ok = last is not None and t_now - last <= GYRO_STALE_S
-        return t_cap, math.degrees(self.yaw.psi(t_cap)) if gyro_ok else 0.0, gyro_ok
+        cap = t_cap, math.degrees(self.yaw.psi(t_cap)) if gyro_ok else 0.0, gyro_ok
+        self._cap = ((stamp_ns, now_ns, self.yaw.samples), cap)
+        return cap
 
     def bearing(self, theta: float, stamp_ns: int, now_ns: int, border: bool = False) -> float:
         """Track theta (deg) captured at stamp_ns; return the bearing at the publish time."""
@@ -240,7 +246,7 @@ class Predictor:
         tr = self.tracker
         if not (self.gated and tr.started):
             return None
-        t_cap, _, gyro_ok = self._capture(stamp_ns, now_ns)
+        t_cap, psi_cap, gyro_ok = self._capture(stamp_ns, now_ns)
         self._gap = True
         if self._held is not None and self._held[0] != t_cap:
             self._held = None    # a box held after a gap is confirmed by the next frame or never
@@ -253,7 +259,7 @@ class Predictor:
             return None
         self.coasted += 1
         if not publish_time:
-            return self.tracker.predict(t_cap, self._capture(stamp_ns, now_ns)[1])[0]
+            return self.tracker.predict(t_cap, psi_cap)[0]
         return self._predicted(t_cap, now_ns, gyro_ok)
 
     def _predicted(self, t_cap, now_ns, gyro_ok):

@@ -147,3 +147,49 @@ def test_the_gated_node_does_not_take_a_competing_false_positive():
     gated, restart = flights['gated'].node_counters, flights['restart'].node_counters
     assert restart['published'] == restart['accepted']             # silent while unseen
     assert gated['published'] > gated['accepted']                   # coasted frames too
+
+
+class _GyroProbe:
+    """A node that only listens to the gyro (it never answers: the UAV does not turn)."""
+
+    name = 'probe'
+
+    def __init__(self):
+        self.samples = []
+
+    def gyro(self, t, stamp_ns, rate):
+        self.samples.append((t, rate))
+
+    def camera_info(self, t, camera):
+        pass
+
+    def captured(self, *args):
+        pass
+
+    def detections(self, *args):
+        pass
+
+    def answers(self, t):
+        return []
+
+    def counters(self):
+        return {}
+
+    def estimates(self, n_frames):
+        return np.full(n_frames, np.nan)
+
+
+def test_the_gyro_measures_the_bodys_yaw_rate_hover_wander_included():
+    # The UAV is not commanded: its yaw is the hover's wander alone, which the node's gyro
+    # must see (before, it got the commanded turn's rate only: zero here).
+    scn = scenario(seconds=4.0)
+    probe = _GyroProbe()
+    flight = fly(scn, probe)
+    t, rate = np.array(probe.samples).T
+    assert np.array_equal(t, scn.pose_t) and np.array_equal(rate, flight.gyro_z)
+    yaw = flight.uav_ypr[:, 0]
+    assert np.ptp(yaw) > math.radians(0.1)
+    # Each sample is the rate over the period before it: its integral is the body's yaw.
+    integrated = yaw[0] + np.concatenate([[0.0], np.cumsum(rate[1:] * np.diff(t))])
+    assert np.max(np.abs(integrated - yaw)) < 1e-9
+    assert np.all(flight.yaw_rate == 0.0)     # the commanded turn's rate (the effort metric)

@@ -286,3 +286,20 @@ def test_boxes_cut_by_the_image_edge_bend_the_tracks_rate_less():
         rates[edge] = p.predictor.tracker.a_dot
     # (the track's 60 deg/s^2 of process noise lets the rate follow some of it anyway)
     assert abs(rates[True] - RATE_DEG_S) < 0.8 * abs(rates[False] - RATE_DEG_S)
+
+
+def test_a_gated_frame_integrates_the_gyro_once_for_its_capture_time():
+    # associate() and published() answer the same frame: the UAV's yaw at its capture time
+    # is looked up once (published reuses it), the publish time's once.
+    clock = Clock()
+    p = pipeline(clock, prediction=True, prediction_association='gated')
+    yaw = p.predictor.yaw
+    asked = []
+    psi = yaw.psi
+    yaw.psi = lambda t: asked.append(t) or psi(t)
+    rows = run(p, clock, lambda k, t, ugv: [ugv], seconds=1.0)
+    answered = sum(math.isfinite(r[2]) for r in rows)
+    assert answered >= 25
+    # per answered frame: the capture time (associate) and the publish time (the prediction)
+    assert len(asked) == 2 * answered + (len(rows) - answered)
+    assert np.abs(error_at_publish(rows[10:])).max() < 0.3
