@@ -27,6 +27,7 @@ import multiprocessing
 import os
 from pathlib import Path
 import signal
+import threading
 from typing import Any
 
 from .allocator import keep_chunk_buffers
@@ -166,35 +167,76 @@ def _new_pool(workers):
 
 
 def _shared(fn, tasks, jobs, cost):
-    """Yield [fn(*task)] in order; this process and jobs - 1 workers take them, costliest first."""
+    """
+    Yield [fn(*task)] in order; this process and jobs - 1 workers take them, costliest first.
+
+    Each worker holds one task at a time: a thread here hands it the next as soon as its
+    last is done, and this process takes the next whenever it is free itself. A task is
+    never queued behind a busy worker while this process idles (docs/performance.md).
+    """
     queue = collections.deque(sorted(range(len(tasks)), key=lambda i: -cost[i]))
     pool = _pool(jobs - 1)
-    running, done = {}, {}  # task index -> its Future: in a worker, or finished
+    state = threading.Condition()
+    done = {}  # task index -> its finished Future
+    running = []  # the Futures in the workers
+    stopped = []  # set once the tasks are ended early
+
+    def take():
+        with state:
+            return queue.popleft() if queue and not stopped else None
+
+    def submit(i):
+        future = pool.submit(fn, *tasks[i])
+        with state:
+            running.append(future)
+        return future
+
+    def feed(i, future):  # a thread per worker: its results in, its next task out
+        while True:
+            concurrent.futures.wait([future])
+            with state:
+                done[i] = future
+                running.remove(future)
+                state.notify_all()
+            i = take()
+            if i is None:
+                return
+            try:
+                future = submit(i)
+            except Exception as exc:  # the pool was ended (a failure, Ctrl-C)
+                future = concurrent.futures.Future()
+                future.set_exception(exc)
+
+    first = [(i, submit(i)) for i in (take() for _ in range(jobs - 1)) if i is not None]
+    feeders = [threading.Thread(target=feed, args=item, daemon=True) for item in first]
+    for feeder in feeders:
+        feeder.start()
     nxt = 0
     try:
         while nxt < len(tasks):
-            # Every worker holds a task and one queued behind it, so none idles while this
-            # process is busy with its own; this process takes the next one after those.
-            while queue and len(running) < 2 * (jobs - 1):
-                i = queue.popleft()
-                running[i] = pool.submit(fn, *tasks[i])
-            if queue:
-                i = queue.popleft()
-                done[i] = concurrent.futures.Future()
+            i = take()
+            if i is not None:
+                future = concurrent.futures.Future()
                 try:
-                    done[i].set_result(fn(*tasks[i]))
+                    future.set_result(fn(*tasks[i]))
                 except Exception as exc:  # raised in task order, as -j 1 would
-                    done[i].set_exception(exc)
-            elif nxt not in done:
-                concurrent.futures.wait(running.values(),
-                                        return_when=concurrent.futures.FIRST_COMPLETED)
-            for i in [i for i, f in running.items() if f.done()]:
-                done[i] = running.pop(i)
-            while nxt in done:
-                yield done.pop(nxt).result()
-                nxt += 1
+                    future.set_exception(exc)
+                with state:
+                    done[i] = future
+            with state:
+                if i is None:
+                    state.wait_for(lambda: nxt in done)
+                ready = []
+                while nxt in done:
+                    ready.append(done.pop(nxt))
+                    nxt += 1
+            for future in ready:
+                yield future.result()
     except BaseException:  # a failed task, Ctrl-C or a consumer that stopped: end the others
-        _stop(pool, list(running.values()))
+        with state:
+            stopped.append(True)
+            futures = list(running)
+        _stop(pool, futures)
         raise
     pool.shutdown()
 

@@ -52,10 +52,39 @@ def test_with_a_cost_this_process_takes_tasks_too_the_costliest_first():
     out = run_tasks(_with_pid, [(k,) for k in range(6)], jobs=2, cost=[1, 6, 2, 5, 3, 4])
     assert [x for x, _ in out] == list(range(6))  # results in task order
     here = {x for x, pid in out if pid == os.getpid()}
-    # The worker is handed the two costliest (1 and 3); this process starts on the next (5).
-    assert 5 in here and not here & {1, 3}
+    # The worker is handed the costliest (1); this process starts on the next (3).
+    assert 3 in here and 1 not in here
     with pytest.raises(DataFileError, match='task 2 failed'):
         run_tasks(_fails_on_two, [(k,) for k in range(4)], jobs=2, cost=[1, 1, 1, 1])
+
+
+def _held_in_a_worker(x, parent, flag, others):
+    """In a worker: wait until `flag` exists. Here: after `others` tasks, create it."""
+    import os
+    import time
+    flag = Path(flag)
+    if os.getpid() != parent:
+        deadline = time.monotonic() + 60
+        while not flag.exists() and time.monotonic() < deadline:
+            time.sleep(0.01)
+        return x, 'worker'
+    ran = flag.with_suffix('.ran')
+    count = (int(ran.read_text()) if ran.exists() else 0) + 1
+    ran.write_text(str(count))
+    if count == others:
+        flag.touch()
+    return x, 'here'
+
+
+def test_no_task_waits_behind_a_busy_worker_while_this_process_is_free(tmp_path):
+    import os
+    # The worker is held on its first task until this process has run all the others:
+    # none may be queued behind it (before, a worker was handed two, and this process
+    # then idled while the worker ran them one after the other).
+    tasks = [(k, os.getpid(), str(tmp_path / 'release'), 5) for k in range(6)]
+    out = run_tasks(_held_in_a_worker, tasks, jobs=2, cost=[6, 5, 4, 3, 2, 1])
+    assert [x for x, _ in out] == list(range(6))
+    assert [x for x, where in out if where == 'worker'] == [0]   # the costliest, alone
 
 
 @pytest.fixture(scope='module')
