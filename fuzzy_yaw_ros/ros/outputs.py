@@ -77,8 +77,16 @@ class NodeOutputs:
 
     def std(self, value: float) -> None:
         """Publish the standard deviation while someone subscribes (volatile: else dropped)."""
-        if self._std_pub.get_subscription_count():
+        if _subscribed(self._std_pub):
             self._float64(self._std_pub, value)
+
+    def stamped_wanted(self) -> bool:
+        """
+        Whether the stamped yaw has a subscriber: build and publish it only then.
+
+        Volatile: a sample nobody has matched is dropped anyway.
+        """
+        return _subscribed(self._stamped_pub)
 
     def stamped(self, yaw_rad: float, sec: int, nanosec: int, frame_id: str) -> None:
         """Publish the stamped yaw (radians, positive left) of a frame (sec, nanosec)."""
@@ -98,7 +106,7 @@ class NodeOutputs:
 
     def _float64(self, pub, value):
         if self.raw:
-            pub.publish(_FLOAT64.pack(_CDR_LE, 0, value))
+            pub.publish(float64_bytes(value))
         else:
             self._msg.data = value
             pub.publish(self._msg)
@@ -115,3 +123,8 @@ class NodeOutputs:
         return (msg.header.stamp.sec, msg.header.stamp.nanosec, msg.header.frame_id,
                 msg.quaternion.x, msg.quaternion.y, msg.quaternion.z,
                 msg.quaternion.w) == (-7, 999_999_999, 'uav1/base_link', 0.0, 0.0, z, w)
+
+
+def _subscribed(pub):
+    """Whether `pub` exists and some subscriber is matched to it."""
+    return pub is not None and pub.get_subscription_count() > 0

@@ -282,9 +282,7 @@ class YawWiring:
 
     def _publish(self, value, header):
         self._out.yaw(value)
-        # The stamped twin only while someone takes it (volatile: a sample nobody has
-        # matched is dropped anyway).
-        if self._stamped_pub is not None and self._stamped_pub.get_subscription_count():
+        if self._out.stamped_wanted():
             s = self.pipeline.settings
             if header is not None:
                 sec, nanosec = header.stamp.sec, header.stamp.nanosec

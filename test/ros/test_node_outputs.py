@@ -87,8 +87,12 @@ def test_node_outputs_publish_bytes_or_messages_alike(raw):
     out.std(0.4)                                    # nobody subscribes: not published
     std.subscribers = 1
     out.std(0.3)
+    assert out.stamped_wanted()
     out.stamped(-0.2, 12, 34, 'base_link')
     out.stamped(0.1, 13, 0, 'uav2/base_link')       # a new frame id: a new layout
+    stamped.subscribers = 0
+    assert not out.stamped_wanted()                 # nobody subscribes: not built
+    assert not outputs.NodeOutputs(yaw, std).stamped_wanted()   # no stamped output
     assert all(isinstance(m, bytes) == raw for p in (yaw, std, stamped) for m in p.sent)
     assert [m.data for m in _read(yaw.sent, Float64)] == [2.5]
     assert [m.data for m in _read(std.sent, Float64)] == [0.3]
