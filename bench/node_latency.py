@@ -161,10 +161,15 @@ def main(argv=None):
                         help=f'with --camera: the CameraInfo has lens distortion D={LENS_D}')
     parser.add_argument('--pipeline', action='store_true',
                         help='only the in-process per-message cost, paper vs camera mode')
+    parser.add_argument('--pairs', type=int, default=21, metavar='N',
+                        help='with --pipeline: interleaved paper / camera-with-attitude pass '
+                        'pairs (2,000 frames each) for the 2x target; 0 skips them')
+    parser.add_argument('--frames', type=int, default=20000,
+                        help='with --pipeline: frames per pass of the table')
     args = parser.parse_args(argv)
     seconds = 600.0 if args.long else args.seconds
     if args.pipeline:
-        return pipeline_costs()
+        return pipeline_costs(args.frames, pairs=args.pairs)
     if args.camera and args.model == str(SHIPPED_MODEL):
         args.model = str(CAMERA_MODEL)
 
@@ -201,7 +206,7 @@ def send_camera_info(bench, d):
                                       distortion_model='plumb_bob'))
 
 
-def pipeline_costs(frames=20000, repeats=5):
+def pipeline_costs(frames=20000, repeats=5, pairs=21):
     """
     Per-message cost of LivePipeline.frame: paper vs camera model, prediction, attitude (us).
 
@@ -240,34 +245,93 @@ def pipeline_costs(frames=20000, repeats=5):
           f'{results[key] / base:.2f}x the paper mode wall, {cpu[key] / cpu["paper"]:.2f}x CPU '
           '(target <= 2x)')
     print(f'load average {os.getloadavg()[0]:.2f} at the end')
+    if pairs:
+        attitude_pairs(cands[:2000], pairs)
     return results
 
 
 def _frame_cost(model, d, cands, repeats, prediction, attitude=False):
     """(median wall us, least thread-CPU us) per frame of LivePipeline.frame over the passes."""
+    run = _case(model, d, prediction, attitude)
+    runs, cpu = zip(*(run(cands, r) for r in range(repeats)))
+    return float(np.median(runs)), min(cpu)
+
+
+def _case(model, d, prediction=False, attitude=False, own=None):
+    """
+    Return run(cands, r) -> (wall us, thread-CPU us) per frame of one pass of LivePipeline.frame.
+
+    attitude: an Imu orientation (roll 2 deg, pitch 4 deg) taken before every frame.
+    own=True: the camera counted as the model's own, so that the camera Sugeno adds its
+    residual (on a lens it was not fitted on it gives the geometric bearing alone).
+    """
     from fuzzy_yaw_ros.live import default_settings, LivePipeline
     clock = [0]
     pipe = LivePipeline(model, default_settings(prediction=prediction,
                                                 attitude_source='imu' if attitude else 'none'),
                         now_ns=lambda: clock[0] + 40_000_000)
     pipe.camera_info(W, H, SAMPLE_K if d is not None else None, d or (), 'plumb_bob')
+    if own is not None:
+        pipe._own = own
     gyro = pipe.predictor.gyro if prediction else None
-    runs, cpu = [], []
-    for r in range(repeats):
+    passes = [0]
+
+    def run(cands, r):
+        start = pipe.counters.published
+        passes[0] += 1
         t0, c0 = time.perf_counter(), time.thread_time()
         for i, c in enumerate(cands):
-            stamp = (1 + r * 1000) * 1_000_000_000 + i * 33_000_000
+            stamp = (1 + passes[0] * 1000) * 1_000_000_000 + i * 33_000_000
             clock[0] = stamp
             if gyro is not None:
                 gyro('imu', stamp + 30_000_000, 0.3)
             if attitude:    # roll 2 deg, pitch 4 deg, an Imu orientation per frame
                 pipe.attitude.take(stamp, 0.017442, 0.034894, -0.000609, 0.999239)
             pipe.frame(c, stamp)
-        cpu.append((time.thread_time() - c0) / len(cands) * 1e6)
-        runs.append((time.perf_counter() - t0) / len(cands) * 1e6)
-    assert pipe.counters.published == len(cands) * repeats, pipe.counters.no_output
-    assert pipe.attitude.used == (len(cands) * repeats if attitude else 0)
-    return float(np.median(runs)), min(cpu)
+        cpu = (time.thread_time() - c0) / len(cands) * 1e6
+        wall = (time.perf_counter() - t0) / len(cands) * 1e6
+        assert pipe.counters.published - start == len(cands), pipe.counters.no_output
+        return wall, cpu
+    return run
+
+
+def attitude_pairs(cands, pairs=21):
+    """
+    Compare the camera mode with attitude to the paper mode pass by pass (the <= 2x target).
+
+    Each pair is one pass of each, in alternating order (ABBA), so that a slower or faster
+    stretch of a shared machine weighs on both; the ratio of each pair's thread CPU times
+    (and wall times) is printed: median, least and most over the pairs. Three camera cases:
+    the distorted lens as the model's own camera (undistortion and the residual: the
+    costliest), as a foreign one (the geometric bearing alone), and the shipped camera
+    model on its own pinhole camera.
+    """
+    from fuzzy_yaw_ros.core import load_model
+    paper = _case(load_model(SHIPPED_MODEL), None)
+    cases = {'lens as its own camera (residual on)': _case(load_model(CAMERA_MODEL), LENS_D,
+                                                           False, True, own=True),
+             'lens as a foreign camera': _case(load_model(CAMERA_MODEL), LENS_D, False, True),
+             "pinhole, the model's own": _case(load_model(CAMERA_MODEL), (0.0,) * 5, False,
+                                               True)}
+    print(f'camera, distorted lens, attitude against paper: {pairs} interleaved pairs of '
+          f'{len(cands)} frames each, load average {os.getloadavg()[0]:.2f} at the start')
+    out = {}
+    for name, camera in cases.items():
+        paper(cands, 0), camera(cands, 0)        # warm
+        cpu, wall = [], []
+        for k in range(pairs):
+            order = (paper, camera) if k % 2 == 0 else (camera, paper)
+            (w0, c0), (w1, c1) = (run(cands, k) for run in order)
+            if k % 2:
+                (w0, c0), (w1, c1) = (w1, c1), (w0, c0)
+            cpu.append(c1 / c0)
+            wall.append(w1 / w0)
+        out[name] = float(np.median(cpu))
+        print(f'  {name}: CPU {np.median(cpu):.2f}x (pairs {min(cpu):.2f}-{max(cpu):.2f}), '
+              f'wall {np.median(wall):.2f}x ({min(wall):.2f}-{max(wall):.2f}); '
+              f'{sum(r <= 2.0 for r in cpu)} of {pairs} pairs <= 2x CPU (target <= 2x)')
+    print(f'  load average {os.getloadavg()[0]:.2f} at the end')
+    return out
 
 
 def node_command(model, executor=None):

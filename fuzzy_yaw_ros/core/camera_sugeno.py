@@ -226,17 +226,12 @@ class CameraSugenoYaw(YawModel):
             bearing = target_bearing
         if not own_camera and self.platform_geometry_:
             return bearing
-        (b_lo, b_hi), (a_lo, a_hi), (r_lo, r_hi) = self.interior_._range_py
-        r = self.interior_.predict_one(min(max(bearing, b_lo), b_hi), min(max(area, a_lo), a_hi),
-                                       min(max(aspect_ratio, r_lo), r_hi))
+        r = _clamped_one(self.interior_, bearing, area, aspect_ratio)
         if at_border:
             if not own_camera:
                 return bearing
             if self.border_ is not None:
-                (b_lo, b_hi), (a_lo, a_hi), (r_lo, r_hi) = self.border_._range_py
-                r += self.border_.predict_one(min(max(bearing, b_lo), b_hi),
-                                              min(max(area, a_lo), a_hi),
-                                              min(max(aspect_ratio, r_lo), r_hi))
+                r += _clamped_one(self.border_, bearing, area, aspect_ratio)
         return bearing + r
 
     def training_box(self) -> np.ndarray:
@@ -324,6 +319,21 @@ class CameraSugenoYaw(YawModel):
     def firing_strengths(self, x: Any) -> Any:
         """(w, w_bar) of the interior part's 27 rules for one (bearing, area, aspect)."""
         return self.part_strengths(self.interior_, x)
+
+
+def _clamped_one(part: Any, bearing: float, area: float, aspect_ratio: float) -> float:
+    """
+    part.predict_one of one box with each input clamped to the part's range (the node's path).
+
+    Each clamp is min(max(v, lo), hi) written as two conditional expressions: the same
+    value for every input (NaN passes, ties keep v), without the two builtin calls.
+    """
+    (b_lo, b_hi), (a_lo, a_hi), (r_lo, r_hi) = part._range_py
+    b = b_lo if b_lo > bearing else bearing
+    a = a_lo if a_lo > area else area
+    r = r_lo if r_lo > aspect_ratio else aspect_ratio
+    return part.predict_one(b_hi if b_hi < b else b, a_hi if a_hi < a else a,
+                            r_hi if r_hi < r else r)
 
 
 def _residual_dict(part):

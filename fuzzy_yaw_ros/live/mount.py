@@ -125,7 +125,7 @@ class AttitudeState:
     def __init__(self, source: str) -> None:
         self.source = source
         self.stamp_ns = 0
-        self.roll_pitch: Optional[tuple] = None   # of the latest orientation
+        self._roll_pitch: Optional[tuple] = None  # of the latest orientation, once asked
         self.height = math.nan      # the latest odom pose.position.z (the imu has none)
         self._stamps: list = []     # increasing header stamps (ns) of the kept samples
         self._samples: list = []    # (quaternion, height) of each
@@ -153,9 +153,21 @@ class AttitudeState:
             del stamps[:ATTITUDE_HISTORY], self._samples[:ATTITUDE_HISTORY]
         stamps.append(stamp_ns)
         self._samples.append(((x, y, z, w), height))
-        self.stamp_ns, self.roll_pitch = stamp_ns, roll_pitch_deg(x, y, z, w)
+        self.stamp_ns, self._roll_pitch = stamp_ns, None   # worked out when asked
         self.height = height
         return True
+
+    @property
+    def roll_pitch(self) -> Optional[tuple]:
+        """
+        (roll, pitch) degrees of the latest orientation, or None before the first.
+
+        Worked out when a frame or the diagnostics first ask, not for every sample: an imu
+        at 200 Hz beside 30 Hz detections has most of its samples never asked for.
+        """
+        if self._roll_pitch is None and self._samples:
+            self._roll_pitch = roll_pitch_deg(*self._samples[-1][0])
+        return self._roll_pitch
 
     def waits_for(self, stamp_ns: int, max_age_s: float) -> bool:
         """Whether a frame stamped `stamp_ns` is newer than the newest orientation, within age."""

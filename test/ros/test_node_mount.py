@@ -347,6 +347,24 @@ def test_the_attitude_at_a_stamp_is_interpolated_as_extract_labels_motion_captur
     assert att.used == 5
 
 
+def test_an_orientation_is_turned_into_angles_only_when_asked(monkeypatch):
+    """An imu faster than the detections: most samples are never asked for, none converted."""
+    from fuzzy_yaw_ros.core.airframe import roll_pitch_deg as euler
+    from fuzzy_yaw_ros.live import mount
+    calls = []
+    monkeypatch.setattr(mount, 'roll_pitch_deg', lambda *q: calls.append(q) or euler(*q))
+    att = AttitudeState('imu')
+    assert att.roll_pitch is None
+    qs = [_quat(0.0, 0.5 * k, -0.25 * k) for k in range(7)]
+    for k, q in enumerate(qs):
+        assert att.take(1_000_000_000 + k * 5_000_000, *q)
+    assert calls == []                                           # seven taken, none converted
+    roll, pitch, height = att.at(1_030_000_000, 0.1)            # the newest: its own
+    assert (roll, pitch) == euler(*qs[-1]) and math.isnan(height)
+    assert att.roll_pitch == euler(*qs[-1]) and calls == [tuple(qs[-1])]   # once, then kept
+    assert att.describe() == 'imu: roll %.2f pitch %.2f deg' % euler(*qs[-1]) and len(calls) == 1
+
+
 def test_with_odom_and_the_mount_the_pipeline_gives_extracts_features(camera_model_file):
     """
     Mount offset (/tf_static) + odom's attitude and height = the full platform row.
