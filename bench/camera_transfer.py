@@ -15,7 +15,8 @@
 """
 The camera targets: five simulated cameras x platforms, the transfer matrix and the intervals.
 
-Usage: .venv/bin/python bench/camera_transfer.py [--seconds 40] [--work DIR] [--json OUT]
+Usage: .venv/bin/python bench/camera_transfer.py [--seconds 40] [--seed 1] [--work DIR]
+       [--json OUT]
 
 Each session differs in lens (pinhole, barrel, fisheye, rational polynomial), resolution,
 pitch, lever arm (0.05-0.30 m), target size (x0.6-x1.8), height (1.0-2.6 m) and attitude
@@ -81,6 +82,8 @@ def sessions(seconds, seed=1):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split('\n')[1])
     ap.add_argument('--seconds', type=float, default=40.0)
+    ap.add_argument('--seed', type=int, default=1,
+                    help="the first session's simulation seed (the others: +1 .. +4)")
     ap.add_argument('--work', default=None, help='keep the bags here (default: a temp dir)')
     ap.add_argument('--json', default=None, help='write run_transfer results here')
     ap.add_argument('--only', nargs='+', help='a subset of the session names')
@@ -89,7 +92,7 @@ def main():
     args = ap.parse_args()
     work = Path(args.work or tempfile.mkdtemp(prefix='camera_transfer.'))
     data = []
-    for name, cfg in sessions(args.seconds).items():
+    for name, cfg in sessions(args.seconds, args.seed).items():
         if args.only and name not in args.only:
             continue
         bag = work / name
@@ -124,6 +127,15 @@ def main():
           f'.. (mean {cam["narrowest_grouped_over_mae_off_diagonal_mean"]:.2f}); target 2.5')
     for name, row in zip(names, res['interval_coverage_90']['camera']):
         print(f'  coverage {name:12s} ' + ' '.join(f'{v:6.3f}' for v in row))
+    frames = res['recalibrated_interval_90']['frames']
+    print(f'camera: recalibrated on {frames} labelled frames of each test camera (needs labels '
+          f'there; not the numbers above): coverage off the diagonal '
+          f'{cam["recalibrated_coverage_off_diagonal_min"]:.3f} .. '
+          f'{cam["recalibrated_coverage_off_diagonal_max"]:.3f}, width / MAE '
+          f'{cam["recalibrated_width_over_mae_off_diagonal_mean"]:.2f}')
+    for name, row in zip(names, res['recalibrated_interval_90']['camera']):
+        print(f'  recalibrated {name:12s} ' + ' '.join(
+            '   -  ' if v is None else f'{v[0]:6.3f}' for v in row))
     del pin
 
 

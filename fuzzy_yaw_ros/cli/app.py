@@ -49,7 +49,8 @@ from ..data.cameras import (distinct_cameras_text, dropped_rays_text,
 from ..data.csv_io import read_samples_csv, write_rows_csv
 from ..data.digest import sha256_of
 from ..data.sources import config_from_args, load_samples, SAMPLE_INPUTS
-from ..data.uncertainty import fit_interval, interval_metrics, interval_text
+from ..data.uncertainty import (fit_camera_interval, fit_interval, interval_metrics,
+                                interval_text)
 from ..errors import FuzzyYawError
 from ..eval.protocol import split_indices
 
@@ -88,6 +89,8 @@ def _fit_model(kind, features, samples, camera_inputs=None):
         model.platform_geometry_ = platform_known(samples)
     if len(samples) >= MIN_CALIBRATION:
         model.interval_ = fit_interval(cls, model, inputs, samples.yaw_deg)
+        if features == 'camera' and kind == 'sugeno':   # its interval on other cameras
+            model.camera_interval_ = fit_camera_interval(model, samples, inputs)
     model.cameras_ = cams
     return model
 
@@ -185,7 +188,8 @@ def cmd_evaluate(args: Any) -> None:
     pred, side = predict_samples(model, samples, inputs)
     metrics = compute_metrics(samples.yaw_deg, pred, side, model.train_cx_median_,
                               to_right=conventions.TO_RIGHT[model.label_mode])
-    metrics.update(interval_metrics(model, inputs, samples.yaw_deg, pred))
+    metrics.update(interval_metrics(model, inputs, samples.yaw_deg, pred,
+                                    samples if is_camera_model(model) else None))
     if dropped is not None:
         metrics['dropped_no_bearing'] = dropped
     with all_or_none():

@@ -29,6 +29,7 @@ import numpy as np
 
 from .camera import (AT_BORDER, BORDER_FRACTION, CAMERA_INPUT_COLUMNS, CAMERA_INPUTS,
                      N_CAMERA_FEATURES, TARGET_BEARING)
+from .camera_interval import CameraInterval, POWER, RHO_PX
 from .estimator import YawModel
 from .features import validate_training_set
 from .rules import antecedent_names, N_RULES
@@ -47,6 +48,8 @@ FEATURE_SET = 'camera'
 # What the residual is added to: the target centre's bearing (today's fits), or the box
 # centre's (model files written before the target bearing; they predict as they did).
 TARGET_BASE, BOX_BASE = 'target_centre', 'box_centre'
+# The block's record of the 90 % interval on cameras the model was not fitted on.
+OTHER_CAMERAS = 'other_cameras_interval'
 
 
 def fit_residual_sugeno(X, residual, ridge):
@@ -155,6 +158,7 @@ class CameraSugenoYaw(YawModel):
     n_border_: int
     base_: str = TARGET_BASE
     platform_geometry_: bool = False
+    camera_interval_: CameraInterval | None = None   # on other cameras (core.camera_interval)
 
     def residual_inputs(self, F: np.ndarray) -> np.ndarray:
         """(N, 3) residual inputs: the base bearing (the box's at the border), area, aspect."""
@@ -255,15 +259,17 @@ class CameraSugenoYaw(YawModel):
         out['base'] = self.base_
         if self.platform_geometry_:     # (files without it: the residual on every camera)
             out['platform_geometry'] = True
+        if self.camera_interval_ is not None:   # (without: its own interval everywhere)
+            out[OTHER_CAMERAS] = self.camera_interval_.to_dict()
         return out
 
     def read_block(self, r: Any, data: dict[str, Any]) -> None:
         """Set the learned state from the model file's 'camera_sugeno' block (r: FieldReader)."""
         parts = r.get(data, 'camera_sugeno', 'dict')
         for name in parts:
-            if name not in ('interior', 'border', 'base', 'platform_geometry'):
-                r.fail(f'camera_sugeno.{name}', "expected only 'interior', 'border', 'base' "
-                       "and 'platform_geometry'")
+            if name not in ('interior', 'border', 'base', 'platform_geometry', OTHER_CAMERAS):
+                r.fail(f'camera_sugeno.{name}', "expected only 'interior', 'border', 'base', "
+                       f"'platform_geometry' and '{OTHER_CAMERAS}'")
         self.platform_geometry_ = parts.get('platform_geometry', False)
         if not isinstance(self.platform_geometry_, bool):
             r.fail('camera_sugeno.platform_geometry',
@@ -275,6 +281,9 @@ class CameraSugenoYaw(YawModel):
         self.border_ = (_read_residual(r, data, 'camera_sugeno.border') if 'border' in parts
                         else None)
         self.n_border_ = self.border_.n_train_ if self.border_ is not None else 0
+        self.camera_interval_ = (_read_camera_interval(r, parts[OTHER_CAMERAS],
+                                                       f'camera_sugeno.{OTHER_CAMERAS}')
+                                 if OTHER_CAMERAS in parts else None)
 
     def rules_text(self) -> list[str]:
         """Return the 27 rules of each residual part in words and numbers."""
@@ -346,6 +355,19 @@ def _residual_dict(part):
         'n_train': int(part.n_train_),
         'rules': rules_dict(part.coef_, CAMERA_INPUTS),
     }
+
+
+def _read_camera_interval(r, d, base):
+    """Return the CameraInterval of the model file's record, every number checked."""
+    r.check(d, base, 'dict')
+    q, qb = (r.get(d, key, 'number', base) for key in ('quantile', 'border_quantile'))
+    n, nb = (r.get(d, key, 'int', base) for key in ('n_calibration', 'n_border'))
+    if not (q > 0 and qb > 0 and n >= 1 and nb >= 0):
+        r.fail(base, 'expected positive quantiles, n_calibration >= 1, n_border >= 0')
+    for key, value in (('rho_px', RHO_PX), ('power', POWER)):
+        if key in d and r.get(d, key, 'number', base) != value:
+            r.fail(f'{base}.{key}', f"expected {value:g} (this version's scale)")
+    return CameraInterval(q, qb, n, nb)
 
 
 def _read_residual(r, data, base):

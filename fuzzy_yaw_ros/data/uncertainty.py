@@ -20,6 +20,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .cameras import own_camera
+from ..core.camera import AT_BORDER
+from ..core.camera_interval import (box_scales, calibrate_camera_interval, CameraInterval,
+                                    MIN_INTERIOR)
 from ..core.uncertainty import (calibrate, ConformalInterval, coverage,
                                 out_of_fold_predictions, std_from_half_width)
 
@@ -64,10 +68,87 @@ def half_widths(model: Any, inputs: ArrayLike) -> np.ndarray | None:
     return interval.half_width(interval_inputs(model, inputs))
 
 
-def interval_metrics(model: Any, inputs: ArrayLike, y_true: ArrayLike,
-                     y_pred: ArrayLike) -> dict[str, float]:
-    """Return evaluate's interval_coverage_90 / interval_width_90_deg entries ({} without)."""
+def _camera_rows(samples):
+    """Yield (camera, row indices) of each camera that has rows in `samples`."""
+    for k, cam in enumerate(samples.cameras):
+        rows = np.flatnonzero(samples.camera_index == k)
+        if len(rows):
+            yield cam, rows
+
+
+def _box_terms(samples, inputs):
+    """Return (theta, dpp, border) of every row: each box through its own camera."""
+    theta, dpp = np.empty(len(samples)), np.empty(len(samples))
+    for cam, rows in _camera_rows(samples):
+        theta[rows], dpp[rows] = box_scales(samples.boxes[rows], cam)
+    return theta, dpp, np.asarray(inputs, dtype=float)[:, AT_BORDER] > 0
+
+
+def fit_camera_interval(model: Any, samples: Any, inputs: ArrayLike) -> CameraInterval | None:
+    """
+    Return the interval `model` (a camera model) gives on cameras it was not fitted on.
+
+    Calibrated on its training rows `samples` (camera features `inputs`) with the
+    prediction it makes on another camera (own_camera=False: the base alone when
+    the platform was known), each box scaled by its own camera (core.camera_interval).
+    None with fewer than MIN_INTERIOR boxes clear of the image border.
+    """
+    inputs = np.asarray(inputs, dtype=float)
+    pred = model.predict(inputs, own_camera=False)
+    theta, dpp, border = _box_terms(samples, inputs)
+    if (~border).sum() < MIN_INTERIOR:
+        return None
+    return calibrate_camera_interval(pred - samples.yaw_deg, theta, dpp, border)
+
+
+def sample_half_widths(model: Any, samples: Any, inputs: ArrayLike,
+                       other: CameraInterval | None = None) -> np.ndarray | None:
+    """
+    Return each row's 90 % half-width: the model's own interval on its training cameras.
+
+    On another camera a camera model with a camera_interval_ (fit_camera_interval)
+    takes that camera's scale; without one it keeps its own interval, as before.
+    `other`: that interval in place of the model's (a recalibrated one).
+    """
     hw = half_widths(model, inputs)
+    other = other or getattr(model, 'camera_interval_', None)
+    if hw is None or other is None:
+        return hw
+    foreign = [rows for cam, rows in _camera_rows(samples) if not own_camera(model, cam)]
+    if foreign:
+        theta, dpp, border = _box_terms(samples, inputs)
+        for rows in foreign:
+            hw[rows] = other.half_width(theta[rows], dpp[rows], border[rows])
+    return hw
+
+
+def recalibrated_interval(model: Any, samples: Any, inputs: ArrayLike,
+                          labelled: ArrayLike) -> CameraInterval:
+    """
+    Return model's camera_interval_ recalibrated on the `labelled` rows of a new camera.
+
+    Split conformal on that camera: its own errors at those rows set the quantiles
+    (the border's only with core.camera_interval.MIN_BORDER border rows, else the
+    training camera's). It needs labels (the true bearing) on the new camera.
+    """
+    inputs = np.asarray(inputs, dtype=float)
+    idx = np.asarray(labelled, dtype=int)
+    pred = model.predict(inputs[idx], own_camera=False)
+    theta, dpp, border = _box_terms(samples, inputs)
+    return calibrate_camera_interval(pred - samples.yaw_deg[idx], theta[idx], dpp[idx],
+                                     border[idx], fallback=model.camera_interval_)
+
+
+def interval_metrics(model: Any, inputs: ArrayLike, y_true: ArrayLike,
+                     y_pred: ArrayLike, samples: Any = None) -> dict[str, float]:
+    """
+    Return evaluate's interval_coverage_90 / interval_width_90_deg entries ({} without).
+
+    With `samples` (the rows' boxes and cameras) a camera model on another camera
+    uses that camera's interval (sample_half_widths).
+    """
+    hw = (half_widths(model, inputs) if samples is None
+          else sample_half_widths(model, samples, inputs))
     if hw is None:
         return {}
     cov, width = coverage(y_true, y_pred, hw)

@@ -28,17 +28,21 @@ from ..atomic import atomic_open, atomic_write_text, staged_directory
 from ..core.camera import AT_BORDER
 from ..core.camera_sugeno import CameraSugenoYaw
 from ..core.sugeno import SugenoYaw
-from ..core.uncertainty import difficulty_deciles, narrowest_width
+from ..core.uncertainty import coverage, difficulty_deciles, narrowest_width
 from ..data.cameras import (platform_known, predict_samples, sample_cameras, sample_inputs,
                             samples_camera_features, usable_camera_samples)
 from ..data.csv_io import read_samples_csv
 from ..data.sources import config_from_args, max_message_bytes
-from ..data.uncertainty import fit_interval, half_widths, interval_metrics
+from ..data.uncertainty import (fit_camera_interval, fit_interval, interval_metrics,
+                                recalibrated_interval, sample_half_widths)
 from ..errors import InputError
 from ..outdir import check_out_dir, write_marker
 from ..parallel import run_tasks
 
 MODELS = ('sugeno', 'camera', 'pinhole')
+# Labelled frames of the test camera a recalibration gets (drawn at random, seeded); its
+# coverage is reported on the other rows, apart from the no-label numbers.
+RECALIBRATION_FRAMES = 100
 LABELS = {'sugeno': 'Sugeno, paper features', 'camera': 'Sugeno, camera features',
           'pinhole': 'pinhole bearing (no training)'}
 
@@ -55,6 +59,8 @@ def _fit(name, samples):
     if name == 'camera':
         model.platform_geometry_ = platform_known(samples)
     model.interval_ = fit_interval(make, model, inputs, samples.yaw_deg)
+    if name == 'camera':
+        model.camera_interval_ = fit_camera_interval(model, samples, inputs)
     model.cameras_ = sample_cameras(samples)
     return model
 
@@ -63,23 +69,50 @@ def _scores(name, model, samples):
     """
     Return (MAE, 90 % coverage, mean width, narrowest widths) of a model on samples.
 
-    The narrowest widths (core.uncertainty.narrowest_width, oracles reading the test
-    errors): one half-width for all rows, and one per decile of the model's own
-    half-width and border flag: what any interval of that kind reaches at best.
+    The interval is the model's own on its training camera, the other cameras'
+    interval elsewhere (data.uncertainty.sample_half_widths). The narrowest widths
+    (core.uncertainty.narrowest_width, oracles reading the test errors): one
+    half-width for all rows, and one per decile of the model's half-width and
+    border flag: what any interval of that kind reaches at best.
     """
     if name == 'pinhole':
         pred = samples_camera_features(samples)[:, 0]
         return float(np.mean(np.abs(pred - samples.yaw_deg))), None, None, None
     inputs = sample_inputs(model, samples)
     pred = predict_samples(model, samples, inputs)[0]
-    m = interval_metrics(model, inputs, samples.yaw_deg, pred)
+    m = interval_metrics(model, inputs, samples.yaw_deg, pred, samples)
     err = pred - samples.yaw_deg
-    groups = difficulty_deciles(half_widths(model, inputs)) * 2
+    groups = difficulty_deciles(sample_half_widths(model, samples, inputs)) * 2
     if inputs.shape[1] > AT_BORDER:
         groups = groups + (inputs[:, AT_BORDER] > 0)
     narrowest = (narrowest_width(err), narrowest_width(err, groups))
     return (float(np.mean(np.abs(err))), m['interval_coverage_90'],
             m['interval_width_90_deg'], narrowest)
+
+
+def recalibrated_scores(model: Any, samples: Any, seed: int = 0,
+                        frames: int = RECALIBRATION_FRAMES) -> tuple[float, float] | None:
+    """
+    Return (coverage, mean width) after a recalibration on `frames` labelled test rows.
+
+    Split conformal on the new camera (data.uncertainty.recalibrated_interval): the
+    frames drawn at random (seeded) calibrate the quantiles, the rest are scored.
+    None for a model without a camera_interval_ or a session with too few rows.
+    """
+    if getattr(model, 'camera_interval_', None) is None or len(samples) < 2 * frames:
+        return None
+    inputs = sample_inputs(model, samples)
+    order = np.random.default_rng(seed).permutation(len(samples))
+    labelled, rest = np.sort(order[:frames]), np.sort(order[frames:])
+    try:
+        interval = recalibrated_interval(model, samples, inputs, labelled)
+    except ValueError:          # fewer than 10 of the labelled boxes inside the image
+        return None
+    test = samples.subset(rest)
+    pred = predict_samples(model, test, inputs[rest])[0]
+    hw = sample_half_widths(model, test, inputs[rest], interval)
+    assert hw is not None      # a camera_interval_ comes with the model's own interval
+    return coverage(test.yaw_deg, pred, hw)
 
 
 def run_transfer(sessions: Sequence[tuple[str, Any]],
@@ -98,6 +131,7 @@ def run_transfer(sessions: Sequence[tuple[str, Any]],
     n = len(sessions)
     matrix, cover, width, narrow = ({m: [[None] * n for _ in range(n)] for m in models}
                                     for _ in range(4))
+    recal: list[list[Any]] = [[None] * n for _ in range(n)]
     for i, (_, train) in enumerate(sessions):
         fitted = {m: _fit(m, train) for m in models}
         tr, te = split_indices(len(train), seed, 0.7)
@@ -107,6 +141,8 @@ def run_transfer(sessions: Sequence[tuple[str, Any]],
                 matrix[m][i][j], cover[m][i][j], width[m][i][j], narrow[m][i][j] = (
                     _scores(m, own[m], train.subset(te)) if i == j
                     else _scores(m, fitted[m], test))
+            if i != j and 'camera' in fitted:
+                recal[i][j] = recalibrated_scores(fitted['camera'], test, seed)
     trained = [m for m in models if m != 'pinhole']
     cover, width, narrow = ({m: v[m] for m in trained} for v in (cover, width, narrow))
     info = [{'name': name, 'n_samples': len(s), 'dropped_no_bearing': lost,
@@ -116,15 +152,18 @@ def run_transfer(sessions: Sequence[tuple[str, Any]],
             'sessions': info, 'mae_deg': matrix, 'split_seed': seed,
             'interval_coverage_90': cover, 'interval_width_90_deg': width,
             'narrowest_width_90_deg': narrow,
-            'summary': summarize(matrix, cover, width, narrow)}
+            'recalibrated_interval_90': {'frames': RECALIBRATION_FRAMES, 'camera': recal},
+            'summary': summarize(matrix, cover, width, narrow, recal)}
 
 
-def summarize(matrix, cover=None, width=None, narrow=None):
+def summarize(matrix, cover=None, width=None, narrow=None, recal=None):
     """
     Off-diagonal mean/worst per model, in-camera mean, and pairs not below the pinhole.
 
     With the interval matrices: the off-diagonal coverage range and mean width / MAE;
-    with the narrowest widths, their least ratio to the MAE (one width, grouped).
+    with the narrowest widths, their least ratio to the MAE (one width, grouped);
+    with `recal` (the camera model's [[(coverage, width) or None]] after a
+    recalibration on labelled test frames), its range, apart from the no-label one.
     """
     out = {}
     pin = matrix.get('pinhole')
@@ -150,6 +189,13 @@ def summarize(matrix, cover=None, width=None, narrow=None):
                      if i != j]
                 entry[f'narrowest_{key}_over_mae_off_diagonal_min'] = float(np.min(r))
                 entry[f'narrowest_{key}_over_mae_off_diagonal_mean'] = float(np.mean(r))
+        pairs = [(recal[i][j], rows[i][j]) for i in range(n) for j in range(n)
+                 if m == 'camera' and recal is not None and recal[i][j] is not None]
+        if pairs:
+            entry.update(recalibrated_coverage_off_diagonal_min=min(c for (c, _), _ in pairs),
+                         recalibrated_coverage_off_diagonal_max=max(c for (c, _), _ in pairs),
+                         recalibrated_width_over_mae_off_diagonal_mean=float(
+                             np.mean([w / mae for (_, w), mae in pairs])))
         out[m] = entry
     return out
 
@@ -194,6 +240,12 @@ def report_text(results: dict[str, Any]) -> str:
                       f'{s["narrowest_one_width_over_mae_off_diagonal_min"]:.2f}, one per '
                       'decile of the half-width and border flag at least '
                       f'{s["narrowest_grouped_over_mae_off_diagonal_min"]:.2f}.']
+        if 'recalibrated_coverage_off_diagonal_min' in s:
+            lines += ['', f'With {results["recalibrated_interval_90"]["frames"]} labelled '
+                      'frames of the test camera (a recalibration, not the numbers above): '
+                      f'coverage {s["recalibrated_coverage_off_diagonal_min"]:.3f} .. '
+                      f'{s["recalibrated_coverage_off_diagonal_max"]:.3f}; mean width / MAE '
+                      f'{s["recalibrated_width_over_mae_off_diagonal_mean"]:.2f}.']
     return '\n'.join(lines) + '\n'
 
 

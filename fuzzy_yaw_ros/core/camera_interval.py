@@ -1,0 +1,132 @@
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The 90 % interval on another camera: its scale from that camera's own description.
+
+The error there is the detector's pixel noise (in degrees: that camera's degrees per pixel
+at the box, dpp) and what the geometry misses of the target's shape (growing with the box's
+angular width theta), so each box gets sigma = sqrt((RHO_PX dpp)^2 + deg(rad(theta)^POWER)^2),
+both through the deployment camera's calibration; the half-width is a quantile of
+|error| / sigma split-conformal on the training camera (a box cut by the image's edge: a
+quantile of |error| / theta). docs/camera.md, the interval on another camera. numpy only.
+"""
+
+import math
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from .camera import level_coordinates, roll_rays, undistort_points
+
+NOMINAL = 0.90
+# The pixel noise's weight against the shape term, in pixels, and the shape term's power:
+# the design constants of the scale (chosen on a 5 lens x 5 platform simulated grid, where
+# the noise-free error grows as the box's angular width to the power 1.37; docs/camera.md).
+RHO_PX = 23.0
+POWER = 1.4
+MIN_INTERIOR = 10        # boxes inside the image a calibration needs
+MIN_BORDER = 30          # border boxes the training camera needs for its own border quantile
+BORDER_FALLBACK = 0.5    # else: half the box's angular width (the cut hides at most as much)
+METHOD = (f'split conformal on the training camera of |error| / sqrt(({RHO_PX:g} px x deg '
+          f'per px)^2 + deg(rad(width)^{POWER:g})^2); at the border |error| / width')
+
+
+def box_scales(boxes: ArrayLike, camera: Any) -> tuple[np.ndarray, np.ndarray]:
+    """
+    Return (theta, dpp) of (N, 4) boxes on `camera` (a core.camera.CameraModel), degrees.
+
+    theta: the bearing difference of the box's right and left edges at its centre row;
+    dpp: the bearing difference of the pixels half a pixel either side of the centre.
+    Both through the camera's intrinsics, distortion and mount (pinhole_bearing_one's
+    arithmetic, batched).
+    """
+    b = np.asarray(boxes, dtype=float).reshape(-1, 4)
+    u, v = (b[:, 0] + b[:, 2]) / 2.0, (b[:, 1] + b[:, 3]) / 2.0
+    xs = np.stack([u + 0.5, u - 0.5, b[:, 2], b[:, 0]], axis=1)          # (N, 4)
+    pixels = np.stack([xs, np.repeat(v[:, None], 4, axis=1)], axis=2).reshape(-1, 2)
+    xy = roll_rays(undistort_points(pixels, camera), camera)
+    x, forward = xy[:, 0], level_coordinates(xy, camera.pitch_deg)[2]
+    bearing = np.degrees(np.arctan2(x, forward)).reshape(-1, 4)
+    return np.abs(bearing[:, 2] - bearing[:, 3]), np.abs(bearing[:, 0] - bearing[:, 1])
+
+
+def scale(theta: ArrayLike, dpp: ArrayLike) -> np.ndarray:
+    """Return sigma (degrees) of each box: the pixel-noise and shape terms in quadrature."""
+    theta = np.asarray(theta, dtype=float)
+    shape = np.degrees(np.radians(theta) ** POWER)
+    return np.sqrt((RHO_PX * np.asarray(dpp, dtype=float)) ** 2 + shape ** 2)
+
+
+def conformal_quantile(scores: ArrayLike, nominal: float = NOMINAL) -> float:
+    """Return the split-conformal quantile: the ceil((n + 1) nominal)-th smallest score."""
+    s = np.sort(np.asarray(scores, dtype=float).reshape(-1))
+    if len(s) == 0 or not np.isfinite(s).all():
+        raise ValueError('a conformal quantile needs finite scores')
+    return float(s[min(len(s), math.ceil((len(s) + 1) * nominal)) - 1])
+
+
+class CameraInterval:
+    """
+    The interval of a camera model on a camera it was not fitted on.
+
+    quantile_ (of |error| / scale inside the image), border_quantile_ (of
+    |error| / theta at the border), n_calibration_, n_border_ (0: the fallback).
+    """
+
+    def __init__(self, quantile: float, border_quantile: float, n_calibration: int,
+                 n_border: int = 0):
+        self.quantile_ = float(quantile)
+        self.border_quantile_ = float(border_quantile)
+        self.n_calibration_ = int(n_calibration)
+        self.n_border_ = int(n_border)
+
+    def half_width(self, theta: ArrayLike, dpp: ArrayLike, border: ArrayLike) -> np.ndarray:
+        """Return the 90 % half-width (degrees) of each box."""
+        theta = np.asarray(theta, dtype=float)
+        inner = self.quantile_ * scale(theta, dpp)
+        return np.where(np.asarray(border, dtype=bool), self.border_quantile_ * theta, inner)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Return the model file's record."""
+        return {'method': METHOD, 'nominal': NOMINAL, 'quantile': self.quantile_,
+                'border_quantile': self.border_quantile_,
+                'n_calibration': self.n_calibration_, 'n_border': self.n_border_,
+                'rho_px': RHO_PX, 'power': POWER}
+
+
+def calibrate_camera_interval(abs_error: ArrayLike, theta: ArrayLike, dpp: ArrayLike,
+                              border: ArrayLike,
+                              fallback: CameraInterval | None = None) -> CameraInterval:
+    """
+    Return the CameraInterval whose quantiles these errors give (split conformal).
+
+    Border boxes set their own quantile when there are MIN_BORDER of them; else
+    `fallback`'s (a recalibration keeps the training camera's), else BORDER_FALLBACK.
+    """
+    e = np.abs(np.asarray(abs_error, dtype=float).reshape(-1))
+    theta = np.asarray(theta, dtype=float).reshape(-1)
+    border = np.asarray(border, dtype=bool).reshape(-1)
+    inner = ~border
+    if inner.sum() < MIN_INTERIOR:
+        raise ValueError(f'the interval needs at least {MIN_INTERIOR} boxes inside the image, '
+                         f'got {int(inner.sum())}')
+    q = conformal_quantile(e[inner] / scale(theta[inner], np.asarray(dpp)[inner]))
+    if border.sum() >= MIN_BORDER:
+        return CameraInterval(q, conformal_quantile(e[border] / theta[border]), len(e),
+                              int(border.sum()))
+    if fallback is not None:
+        return CameraInterval(q, fallback.border_quantile_, len(e), fallback.n_border_)
+    return CameraInterval(q, BORDER_FALLBACK, len(e), 0)

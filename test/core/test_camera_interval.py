@@ -1,0 +1,149 @@
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The 90 % interval on another camera (core.camera_interval, data.uncertainty, transfer).
+
+Its scale comes from the deployment camera's own description: degrees per pixel at the
+box and the box's angular width through that camera's lens.
+"""
+
+import json
+import math
+
+from fuzzy_yaw_ros.core import load_model, save_model
+from fuzzy_yaw_ros.core.camera import CameraModel, pinhole_bearing_one
+from fuzzy_yaw_ros.core.camera_interval import (BORDER_FALLBACK, box_scales,
+                                                calibrate_camera_interval, CameraInterval,
+                                                conformal_quantile, MIN_BORDER, scale)
+from fuzzy_yaw_ros.data.cameras import predict_samples, sample_inputs, usable_camera_samples
+from fuzzy_yaw_ros.data.recording import extract_samples
+from fuzzy_yaw_ros.data.simulator import SimConfig, simulate, write_bag
+from fuzzy_yaw_ros.data.uncertainty import sample_half_widths
+from fuzzy_yaw_ros.errors import ModelFileError
+from fuzzy_yaw_ros.eval.transfer import _fit, report_text, run_transfer
+import numpy as np
+import pytest
+
+BARREL = CameraModel(800, 600, 400.0, 400.0, 400.0, 300.0, (-0.3, 0.08, 0.0005, -0.0005, 0.0),
+                     pitch_deg=30.0, roll_deg=4.0)
+
+
+def test_box_scales_are_the_cameras_own_bearing_differences():
+    """theta: right minus left edge at the centre row; dpp: a pixel about the centre."""
+    boxes = np.array([[100.0, 80.0, 180.0, 160.0], [600.0, 400.0, 790.0, 590.0],
+                      [390.0, 290.0, 410.0, 320.0]])
+    theta, dpp = box_scales(boxes, BARREL)
+    for (x1, y1, x2, y2), t, d in zip(boxes, theta, dpp):
+        u, v = (x1 + x2) / 2, (y1 + y2) / 2
+        assert t == pytest.approx(pinhole_bearing_one(x2, v, BARREL)
+                                  - pinhole_bearing_one(x1, v, BARREL), abs=1e-9)
+        assert d == pytest.approx(pinhole_bearing_one(u + 0.5, v, BARREL)
+                                  - pinhole_bearing_one(u - 0.5, v, BARREL), abs=1e-9)
+    assert np.ptp(dpp) > 0.02                  # the lens and the levelling vary it per box
+
+
+def test_the_quantile_is_split_conformal_and_the_border_has_its_own():
+    assert conformal_quantile(np.arange(1.0, 100.0)) == 90.0     # ceil(100 x 0.9) = 90th
+    rng = np.random.default_rng(0)
+    n = 400
+    theta, dpp = rng.uniform(3, 20, n), rng.uniform(0.05, 0.3, n)
+    border = np.arange(n) < MIN_BORDER
+    err = rng.normal(size=n) * np.where(border, 0.2 * theta, scale(theta, dpp))
+    ci = calibrate_camera_interval(err, theta, dpp, border)
+    inner = np.abs(err[~border]) / scale(theta[~border], dpp[~border])
+    assert ci.quantile_ == conformal_quantile(inner)
+    assert ci.border_quantile_ == conformal_quantile(np.abs(err[border]) / theta[border])
+    assert (ci.n_calibration_, ci.n_border_) == (n, MIN_BORDER)
+    hw = ci.half_width(theta, dpp, border)
+    assert np.mean(np.abs(err) <= hw) >= 0.9
+    few = np.arange(n) < MIN_BORDER - 1       # too few border boxes: the fallback
+    assert calibrate_camera_interval(err, theta, dpp, few).border_quantile_ == BORDER_FALLBACK
+    kept = calibrate_camera_interval(err, theta, dpp, few, fallback=CameraInterval(1, 0.3, 9, 40))
+    assert (kept.border_quantile_, kept.n_border_) == (0.3, 40)
+    with pytest.raises(ValueError, match='at least 10 boxes inside'):
+        calibrate_camera_interval(err[:5], theta[:5], dpp[:5], border[:5])
+
+
+def _session(tmp_path, name, cfg):
+    bag = tmp_path / name
+    write_bag(simulate(cfg), bag, tf_static='/tf_static')
+    return name, extract_samples([bag], progress=False)[0]
+
+
+@pytest.fixture(scope='module')
+def two_cameras(tmp_path_factory):
+    """Simulate a 60 deg VGA pinhole and a 150 deg fisheye on another platform (25 s)."""
+    tmp = tmp_path_factory.mktemp('camera_interval')
+    fisheye = SimConfig(seconds=25, seed=7, image_size=(640, 480),
+                        focal_px=320.0 / math.radians(75.0), distortion_model='equidistant',
+                        distortion=(0.02, -0.01, 0.003, 0.0), camera_pitch_deg=35.0,
+                        camera_offset_m=(0.2, 0.0, -0.05), ugv_size=(0.63, 0.49, 0.35),
+                        uav_position=(0.0, 0.0, 1.8), attitude_jitter_deg=2.0,
+                        range_m=(1.2, 5.0))
+    return [_session(tmp, 'vga', SimConfig(seconds=25, seed=6)),
+            _session(tmp, 'fisheye', fisheye)]
+
+
+def test_on_another_camera_the_interval_takes_that_cameras_scale(two_cameras):
+    """
+    VGA -> fisheye (0.10 vs 0.25 deg per pixel): about 90 % covered, not 47 %.
+
+    The training camera's own interval covers far fewer than 90 %; the one scaled by
+    the fisheye's description about 90 %. Recalibrated on 100 labelled fisheye frames:
+    reported apart, also about 90 %.
+    """
+    res = run_transfer(two_cameras, models=('camera', 'pinhole'))
+    cover = res['interval_coverage_90']['camera']
+    assert 0.85 <= cover[0][1] <= 0.95, cover
+    recal = res['recalibrated_interval_90']
+    assert recal['frames'] == 100 and recal['camera'][0][0] is None
+    assert 0.85 <= recal['camera'][0][1][0] <= 0.95
+    s = res['summary']['camera']
+    assert s['recalibrated_coverage_off_diagonal_min'] == min(
+        recal['camera'][0][1][0], recal['camera'][1][0][0])
+    assert 'labelled frames of the test camera' in report_text(res)
+
+    model = _fit('camera', two_cameras[0][1])
+    test, inputs, _ = usable_camera_samples(two_cameras[1][1])
+    err = np.abs(predict_samples(model, test, inputs)[0] - test.yaw_deg)
+    new = sample_half_widths(model, test, inputs)
+    assert np.mean(err <= new) == pytest.approx(cover[0][1])
+    model.camera_interval_ = None                 # as before: its own interval everywhere
+    old = sample_half_widths(model, test, inputs)
+    assert np.mean(err <= old) < 0.80
+    own = sample_inputs(model, two_cameras[0][1])  # on its own camera: its own interval
+    assert np.array_equal(sample_half_widths(model, two_cameras[0][1], own),
+                          model.interval_.half_width(own[:, [0, 2, 3]]))
+
+
+def test_the_model_file_keeps_the_other_cameras_interval(two_cameras, tmp_path):
+    model = _fit('camera', two_cameras[0][1])
+    path = tmp_path / 'm.json'
+    save_model(model, path)
+    back = load_model(path)
+    assert vars(back.camera_interval_) == vars(model.camera_interval_)
+    data = json.loads(path.read_text())
+    rec = data['camera_sugeno']['other_cameras_interval']
+    rec['quantile'] = -1.0
+    path.write_text(json.dumps(data))
+    with pytest.raises(ModelFileError, match="other_cameras_interval'.*positive quantiles"):
+        load_model(path)
+    rec['quantile'], rec['rho_px'] = 1.0, 5.0
+    path.write_text(json.dumps(data))
+    with pytest.raises(ModelFileError, match='rho_px.*expected 23'):
+        load_model(path)
+    del data['camera_sugeno']['other_cameras_interval']
+    path.write_text(json.dumps(data))
+    assert load_model(path).camera_interval_ is None   # older files: no such interval
