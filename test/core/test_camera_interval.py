@@ -22,6 +22,7 @@ box and the box's angular width through that camera's lens.
 import json
 import math
 
+from fuzzy_yaw_ros.cli import main
 from fuzzy_yaw_ros.core import load_model, save_model
 from fuzzy_yaw_ros.core.camera import CameraModel, pinhole_bearing_one
 from fuzzy_yaw_ros.core.camera_interval import (BORDER_FALLBACK, box_scales,
@@ -79,7 +80,9 @@ def test_the_quantile_is_split_conformal_and_the_border_has_its_own():
 def _session(tmp_path, name, cfg):
     bag = tmp_path / name
     write_bag(simulate(cfg), bag, tf_static='/tf_static')
-    return name, extract_samples([bag], progress=False)[0]
+    samples = extract_samples([bag], progress=False)[0]
+    samples.bag = bag
+    return name, samples
 
 
 @pytest.fixture(scope='module')
@@ -147,3 +150,16 @@ def test_the_model_file_keeps_the_other_cameras_interval(two_cameras, tmp_path):
     del data['camera_sugeno']['other_cameras_interval']
     path.write_text(json.dumps(data))
     assert load_model(path).camera_interval_ is None   # older files: no such interval
+
+
+def test_fit_writes_it_and_evaluate_uses_it_on_another_camera(two_cameras, tmp_path):
+    """Fit on the VGA recording, evaluate --json on the fisheye one: about 90 %, not 47 %."""
+    (_, vga), (_, fisheye) = two_cameras
+    model = tmp_path / 'vga.json'
+    assert main(['fit', str(vga.bag), '--model', 'sugeno', '--features', 'camera',
+                 '--out', str(model)]) == 0
+    assert load_model(model).camera_interval_ is not None
+    assert main(['evaluate', str(fisheye.bag), '--model', str(model),
+                 '--json', str(tmp_path / 'e.json')]) == 0
+    metrics = json.loads((tmp_path / 'e.json').read_text())
+    assert 0.85 <= metrics['interval_coverage_90'] <= 0.95, metrics['interval_coverage_90']
