@@ -38,7 +38,8 @@ arrays; working = peak - base - output (what must not grow with the recording).
    into /dev/null) after dropping them from the page cache (posix_fadvise
    DONTNEED) and warm.
 3. -j: `extract --out-dir` of six image-heavy recordings with -j 1 and -j 2
-   (CLI wall time, CSVs compared byte for byte).
+   (CLI wall time and CPU time, --repeat paired rounds in alternating order, every round
+   printed with the load; CSVs compared byte for byte).
 
 Usage: .venv/bin/python bench/extract.py [--seconds 4000] [--repeat 3] [--storage mcap]
        [--part messages|images|jobs] [--work-dir DIR] [--json OUT.json]
@@ -482,7 +483,13 @@ def images_part(args, work):
 
 
 def jobs_part(args, work):
-    """Part 3: `extract --out-dir` of six image-heavy recordings, -j 1 against -j 2."""
+    """
+    Part 3: `extract --out-dir` of six image-heavy recordings, -j 1 against -j 2.
+
+    Paired rounds: each round runs both, in alternating order (ABBA), after one -j 1 run
+    that warms the page cache; every round is printed with its CPU time (the command and
+    its workers) and the load average, then the medians and how many rounds reach 1.6x.
+    """
     import filecmp
     import shutil
     one = bag_path(work, args.jobs_seconds, 'mcap', 'compressed', 1, True)
@@ -492,26 +499,47 @@ def jobs_part(args, work):
         if not copy.exists():
             shutil.copytree(one, copy)
         bags.append(copy)
-    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
-    walls = {1: [], 2: []}
-    for _ in range(args.repeat):
-        for jobs in (1, 2):
-            out = work / f'jobs{jobs}'
-            shutil.rmtree(out, ignore_errors=True)
-            t = time.perf_counter()
-            subprocess.run([sys.executable, '-m', 'fuzzy_yaw_ros', 'extract', *map(str, bags),
-                            '--out-dir', str(out), '-j', str(jobs)], check=True, env=env,
-                           cwd=ROOT, capture_output=True)
-            walls[jobs].append(time.perf_counter() - t)
+    walls, cpus = {1: [], 2: []}, {1: [], 2: []}
+    print(f'extract --out-dir, 6 recordings of {du_mb(one):.0f} MB (MCAP, compressed images), '
+          f'-j 1 and -j 2, {args.repeat} paired rounds; load average '
+          f'{os.getloadavg()[0]:.2f} at the start', flush=True)
+    _extract_out_dir(bags, work / 'jobs1', 1)       # warm: the recordings in the page cache
+    for r in range(args.repeat):
+        for jobs in ((1, 2) if r % 2 == 0 else (2, 1)):
+            wall, cpu = _extract_out_dir(bags, work / f'jobs{jobs}', jobs)
+            walls[jobs].append(wall)
+            cpus[jobs].append(cpu)
+        print(f'  round {r + 1}: -j 1 {walls[1][-1]:.2f} s (CPU {cpus[1][-1]:.2f} s), -j 2 '
+              f'{walls[2][-1]:.2f} s (CPU {cpus[2][-1]:.2f} s): '
+              f'{walls[1][-1] / walls[2][-1]:.2f}x; load {os.getloadavg()[0]:.2f}', flush=True)
     names = sorted(p.name for p in (work / 'jobs1').iterdir())
     same = names == sorted(p.name for p in (work / 'jobs2').iterdir()) and all(
         filecmp.cmp(work / 'jobs1' / n, work / 'jobs2' / n, shallow=False) for n in names)
     w1, w2 = median(walls[1]), median(walls[2])
-    print(f'extract --out-dir, 6 recordings of {du_mb(one):.0f} MB (MCAP, compressed images): '
-          f'-j 1 {w1:.2f} s, -j 2 {w2:.2f} s (medians of {args.repeat}): {w1 / w2:.2f}x; '
-          f'CSVs byte-identical: {same}', flush=True)
+    ratios = [a / b for a, b in zip(walls[1], walls[2])]
+    print(f'  -j 1 {w1:.2f} s, -j 2 {w2:.2f} s (medians of {args.repeat}): {w1 / w2:.2f}x; '
+          f'rounds {min(ratios):.2f}-{max(ratios):.2f}x, {sum(x >= 1.6 for x in ratios)} of '
+          f'{len(ratios)} >= 1.6x; CSVs byte-identical: {same}; load average '
+          f'{os.getloadavg()[0]:.2f} at the end', flush=True)
     return [{'part': 'jobs', 'recordings': 6, 'mb_each': du_mb(one), 'j1_s': walls[1],
-             'j2_s': walls[2], 'speedup': w1 / w2, 'identical': same}]
+             'j2_s': walls[2], 'j1_cpu_s': cpus[1], 'j2_cpu_s': cpus[2], 'speedup': w1 / w2,
+             'round_speedups': ratios, 'identical': same}]
+
+
+def _extract_out_dir(bags, out, jobs):
+    """(wall s, CPU s of the command and its workers) of one `extract --out-dir` run."""
+    import resource
+    import shutil
+    shutil.rmtree(out, ignore_errors=True)
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t = time.perf_counter()
+    subprocess.run([sys.executable, '-m', 'fuzzy_yaw_ros', 'extract', *map(str, bags),
+                    '--out-dir', str(out), '-j', str(jobs)], check=True, env=env, cwd=ROOT,
+                   capture_output=True)
+    wall = time.perf_counter() - t
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
 
 
 def main():
