@@ -283,7 +283,8 @@ def _undistort(src, camera):
         return cv2.fisheye.undistortPoints(src, camera._cv_k, camera._cv_d, criteria=_CRITERIA)
     if _cv2_iter:
         return cv2.undistortPointsIter(src, camera._cv_k, camera._cv_d, None, None, _CRITERIA)
-    return cv2.undistortPoints(src, camera._cv_k, camera._cv_d, criteria=_CRITERIA)
+    # 5.x: criteria after dst, R and P, positional (a keyword costs ~0.35 us of every call)
+    return cv2.undistortPoints(src, camera._cv_k, camera._cv_d, None, None, None, _CRITERIA)
 
 
 def distort_points(normalised, camera):

@@ -52,6 +52,15 @@ def _opencv_undistort(pts, camera):
     return cv2.undistortPoints(src, k, d, criteria=crit).reshape(-1, 2)
 
 
+@pytest.mark.parametrize('camera', ALL_LENSES, ids=lambda c: c.distortion_model)
+def test_the_packages_opencv_call_is_the_documented_one(camera):
+    """core.camera's one call (positional criteria on 5.x) gives the keyword form's bits."""
+    pts = _grid(camera)
+    ref = _opencv_undistort(pts, camera)
+    got = cam_mod._undistort(np.ascontiguousarray(pts.reshape(-1, 1, 2)), camera)
+    assert np.array_equal(got.reshape(-1, 2), ref, equal_nan=True)
+
+
 @pytest.fixture
 def no_opencv(monkeypatch):
     """core.camera as on a machine without OpenCV."""
