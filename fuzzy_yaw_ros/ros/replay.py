@@ -49,6 +49,10 @@ from ..node_interface import CAPTURE_STAMP_TOPIC, ODOM_TOPIC, YAW_STAMPED_TOPIC
 OUTPUT_WINDOW = 8     # answers in flight: below the node's output depth (OUTPUT_DEPTH)
 INPUT_WINDOW = 200    # messages in flight beyond the newest answered one (< RELIABLE_INPUT_DEPTH)
 STALL_S = 0.05        # a run of frames without targets: assume consumed after this long
+# Messages sent beyond the newest the node is known to have taken (an answer, or its
+# diagnostics' messages_in): below its reliable input depth (RELIABLE_INPUT_DEPTH) per topic,
+# so a starved node's queues cannot overflow.
+AHEAD_MESSAGES = 900
 LOST_S = 2.0          # no answer for this long: stop waiting for the oldest frame in flight
 MATCH_TIMEOUT_S = 30.0
 DRAIN_TIMEOUT_S = 10.0
@@ -74,6 +78,8 @@ class _Peer:
         self.n_out = 0
         self.in_flight = collections.OrderedDict()   # frame index -> its stamp
         self.answered_upto = -1   # message index of the newest answered frame
+        self.known_upto = -1      # message index of the newest detection the node has taken
+        self.detection_at: list[int] = []   # message index of each detection, in order
         self.last_answer = time.monotonic()
         self.diag = None
         if send_roi:
@@ -141,12 +147,16 @@ class _Peer:
         if k is not None:
             self.in_flight.pop(k, None)
             self.answered_upto = max(self.answered_upto, self.frames[k].message_index)
+            self.known_upto = max(self.known_upto, self.frames[k].message_index)
             self.last_answer = time.monotonic()
 
     def _on_diag(self, msg):
         for status in msg.status:
             if status.hardware_id == self.node_fqn:
                 self.diag = {kv.key: kv.value for kv in status.values}
+                n = min(int(self.diag.get('messages_in', 0)), len(self.detection_at))
+                if n > 0:    # the node has taken its first n detections
+                    self.known_upto = max(self.known_upto, self.detection_at[n - 1])
 
     def wait_for_room(self, executor, i, k, node_input):
         """
@@ -154,9 +164,13 @@ class _Peer:
 
         At most OUTPUT_WINDOW answers in flight (one for RegionOfInterest: their
         answers are matched by time of arrival), never two frames of one stamp,
-        and at most INPUT_WINDOW messages beyond the newest answered one.
+        at most INPUT_WINDOW messages beyond the newest answered one, and never more
+        than AHEAD_MESSAGES beyond the newest the node is known to have taken (a run of
+        frames without a target is answered by nothing: its diagnostics count them), unless
+        it takes nothing for MATCH_TIMEOUT_S (then what it loses is counted at the end).
         """
-        if node_input == ODOM_IN and i - self.answered_upto <= INPUT_WINDOW:
+        if (node_input == ODOM_IN and i - self.answered_upto <= INPUT_WINDOW
+                and i - self.known_upto <= AHEAD_MESSAGES):
             return     # ungated, and room: no spin per pose (a few per frame)
         window = 1 if self.send_roi or self.clock_pub is not None else OUTPUT_WINDOW
         # On the recording's clock nothing goes out while a frame is in flight, so the node
@@ -164,13 +178,15 @@ class _Peer:
         gated = (k is not None or (self.send_roi and node_input == ROI_IN)
                  or self.clock_pub is not None)
         stamp = self.frames[k].stamp_ns if k is not None else None
-        last_progress = time.monotonic()
+        last_progress = start = time.monotonic()
         while True:
             executor.spin_once(timeout_sec=0)
             full = gated and (len(self.in_flight) >= window or stamp in self.in_flight.values())
-            if not full and i - self.answered_upto <= INPUT_WINDOW:
-                return
             now = time.monotonic()
+            ahead = (i - self.known_upto > AHEAD_MESSAGES
+                     and now - max(start, self.last_answer) < MATCH_TIMEOUT_S)
+            if not full and not ahead and i - self.answered_upto <= INPUT_WINDOW:
+                return
             if not self.in_flight and now - last_progress > STALL_S:
                 self.answered_upto = i - 1  # a run of frames without target: consumed by now
             elif self.in_flight and now - max(self.last_answer, last_progress) > LOST_S:
@@ -182,6 +198,8 @@ class _Peer:
 def _send_all(executor, peer, messages, frames, rate, roi_cls):
     """Publish everything, then wait for the answers; return (published, first-send time)."""
     frame_of_message = {f.message_index: k for k, f in enumerate(frames)}
+    peer.detection_at = [i for i, m in enumerate(messages)
+                         if m.node_input in (DETECTIONS_IN, ROI_IN)]
     start_wall = time.monotonic()
     start_log = messages[0].log_ns
     size_waited = False
