@@ -89,6 +89,7 @@ class _Peer:
             self.det_pub = self.node.create_publisher(det_cls, f'{ns}/detections', qos)
         self.info_pub = self.node.create_publisher(CameraInfo, f'{ns}/camera/camera_info', qos)
         self.tf_pub = self.odom_pub = None
+        self.mount_planned = False   # whether the plan's pipeline had a /tf_static mount
         if platform:    # the mount (transient local, as tf2's static broadcaster) and odom
             from nav_msgs.msg import Odometry
             from .mount_io import TF_STATIC_QOS
@@ -247,11 +248,13 @@ def _send_all(executor, peer, messages, frames, rate, roi_cls):
             # Let the node learn the image size before the first detection goes out
             # (two topics: DDS does not order them for us). Diagnostics come at 1 Hz.
             size_waited = True
-            # With /tf_static sent, the mount too (it comes on its own topic).
+            # With /tf_static sent, the mount too (it comes on its own topic): as long as
+            # the node takes to start when the plan levelled the frames with it.
             spin_until(executor, lambda: peer.diag is not None
                        and peer.diag.get('image_size') != 'unknown' and (
-                           peer.tf_pub is None
-                           or TF_STATIC_TOPIC in peer.diag.get('camera_pitch_deg', '')), 3.0)
+                           not peer.mount_planned
+                           or TF_STATIC_TOPIC in peer.diag.get('camera_pitch_deg', '')),
+                       MATCH_TIMEOUT_S if peer.mount_planned else 3.0)
     last_n, last_t = -1, time.monotonic()
     while (len(peer.matcher.values) < len(frames)
            and time.monotonic() - last_t < DRAIN_TIMEOUT_S):
@@ -325,6 +328,8 @@ def run_replay(args):
         from rclpy.executors import SingleThreadedExecutor
         peer = _Peer(ctx, ns, det_cls, send_roi, frames, prediction, bool(tf_topic or pose),
                      bool(node_params.get('use_sim_time')))
+        peer.mount_planned = bool(peer.tf_pub and tf_topic and mount_parameters(
+            args.bags, tf_topic, cam_topic, config.salvage, max_bytes))
         executor = SingleThreadedExecutor(context=ctx)
         executor.add_node(peer.node)
         handle = start_node(ns, model_path, node_params, ctx, args.in_process)

@@ -13,10 +13,11 @@
 # limitations under the License.
 
 """
-Replay's flow control against a node starved on purpose: nothing it sends can overflow.
+Replay against a node slowed on purpose: nothing it sends can overflow or come too early.
 
 A long run of frames without a target expects no answer, so only the node's own count of
-what it received (its diagnostics' messages_in) tells replay how far it may run ahead.
+what it received (its diagnostics' messages_in) tells replay how far it may run ahead; and
+a node that takes the /tf_static mount late gets no frame before it.
 """
 
 import re
@@ -26,6 +27,7 @@ from fuzzy_yaw_ros import cli
 
 RUN = 1500     # frames without a target: more than the node's reliable input depth (1000)
 STARVE_S = 2.5
+MOUNT_LATE_S = 4.0
 
 
 def _recording(path):
@@ -64,3 +66,27 @@ def test_replay_against_a_starved_node_sends_no_more_than_it_can_hold(
     assert f'({n} Detection2DArray (raw, as recorded)' in out, out
     assert re.search(rf'node: received {n}, accepted 60\b', out), out
     assert 'messages out: 60 yaw_correction_stamped (expected 60' in out, out
+
+
+def test_replay_waits_for_a_mount_the_node_takes_late(
+        tmp_path, vision_msgs_install, tf2_msgs_install, monkeypatch, capsys):
+    """The node applies /tf_static MOUNT_LATE_S late: replay sends no frame before."""
+    from fuzzy_yaw_ros.ros import mount_io
+    bag, model = tmp_path / 'sim', tmp_path / 'camera.json'
+    assert cli.main(['simulate', '--out', str(bag), '--seconds', '3', '--seed', '3',
+                     '--attitude-wander-deg', '4', '--camera-offset', '0.25', '0', '-0.05']) == 0
+    assert cli.main(['fit', str(bag), '--model', 'sugeno', '--features', 'camera',
+                     '--out', str(model)]) == 0
+    capsys.readouterr()
+    on_tf_static = mount_io.MountWiring._on_tf_static
+
+    def late(self, msg):     # as a loaded machine may deliver it: after MOUNT_LATE_S
+        def apply():
+            timer.cancel()
+            on_tf_static(self, msg)
+        timer = self.create_timer(MOUNT_LATE_S, apply)
+    monkeypatch.setattr(mount_io.MountWiring, '_on_tf_static', late)
+    assert cli.main(['replay', str(bag), '--model', str(model), '--in-process']) == 0
+    out = capsys.readouterr().out
+    diff = re.search(r'live vs offline: max \|difference\| (\S+) deg over (\d+) outputs', out)
+    assert diff and int(diff.group(2)) > 50 and float(diff.group(1)) <= 1e-9, out
