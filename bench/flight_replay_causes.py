@@ -18,6 +18,7 @@ The open loop of a replayed flight, broken down by cause (fast turns, |yaw rate|
     .venv/bin/python bench/flight_replay_causes.py [--seeds 6] [--seed 1] [--seconds 20]
                                                    [--variants NAMES] [--true-gyro]
                                                    [--node-param NAME=VALUE ...]
+                                                   [--replay-param NAME=VALUE ...]
 
 Per seed and scene variant (the realism defaults; each of tilt, box bias, competing false
 positives and occlusions off; tilt and bias off; all off), the shipped camera model flies
@@ -33,7 +34,9 @@ attitude, vs the true bearing at the capture stamp) and of the box's own geometr
 predicting from the capture value with the UAV's true yaw change alone (no target motion), and
 the mean error signed along the turn. --true-gyro records the UAV's true body yaw rate on /imu
 (the derivative of its yaw, hover wander included) instead of the flight's gyro;
---node-param sets a node setting (e.g. prediction_accel_deg_s2=200) in flight and in the plan.
+--node-param sets a node setting (e.g. prediction_accel_deg_s2=200) in flight and in the plan;
+--replay-param in the plan only (the replayed node), so that the same recorded flights (flown
+with the defaults and --node-param) are compared answer for answer.
 """
 
 import argparse
@@ -158,8 +161,10 @@ def main(argv=None):
     parser.add_argument('--true-gyro', action='store_true',
                         help="record the UAV's true body yaw rate on /imu")
     parser.add_argument('--node-param', action='append', default=[], metavar='NAME=VALUE')
+    parser.add_argument('--replay-param', action='append', default=[], metavar='NAME=VALUE')
     args = parser.parse_args(argv)
     node = NODE | node_overrides(args.node_param, FLIGHT_NODE_SETTINGS)
+    replayed = node | node_overrides(args.replay_param, FLIGHT_NODE_SETTINGS)
     model_path = str(default_model_path('sugeno_camera.json'))
     model = load_model(model_path)
     t0 = time.process_time()
@@ -175,10 +180,11 @@ def main(argv=None):
                     recorded = replace(flight, yaw_rate=np.gradient(
                         np.radians(flight.uav_ypr[:, 0]), scn.pose_t))
                 write_flight_bag(scn, recorded, bag, gyro=True)
-                rows += fast_answers(scn, flight, model, bag, node)
+                rows += fast_answers(scn, flight, model, bag, replayed)
             report(name, rows)
     print(f'\nseeds {args.seed}-{args.seed + args.seeds - 1} x {args.seconds:g} s, crossing, '
-          f'gain 24, node {node}{", true gyro" if args.true_gyro else ""}; '
+          f'gain 24, node {node}{", true gyro" if args.true_gyro else ""}'
+          + (f', replayed with {replayed}' if replayed != node else '') + '; '
           f'{time.process_time() - t0:.0f} s CPU')
 
 
