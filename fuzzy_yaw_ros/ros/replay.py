@@ -79,7 +79,7 @@ class _Peer:
         self.in_flight = collections.OrderedDict()   # frame index -> its stamp
         self.answered_upto = -1   # message index of the newest answered frame
         self.known_upto = -1      # message index of the newest detection the node has taken
-        self.detection_at: list[int] = []   # message index of each detection, in order
+        self.detection_at = []    # message index of each detection, in order
         self.last_answer = time.monotonic()
         self.diag = None
         if send_roi:
@@ -170,21 +170,23 @@ class _Peer:
         frames without a target is answered by nothing: its diagnostics count them), unless
         it takes nothing for MATCH_TIMEOUT_S (then what it loses is counted at the end).
         """
-        if (node_input == ODOM_IN and i - self.answered_upto <= INPUT_WINDOW
-                and i - self.known_upto <= AHEAD_MESSAGES):
+        # A frame in flight may be held for the pose after its stamp: the poses go on past
+        # it (and past the bound then); on the recording's clock nothing else goes out while
+        # a frame is in flight, so the node answers each frame at its own log time.
+        pose = node_input == ODOM_IN
+        if (pose and i - self.answered_upto <= INPUT_WINDOW
+                and (self.in_flight or i - self.known_upto <= AHEAD_MESSAGES)):
             return     # ungated, and room: no spin per pose (a few per frame)
         window = 1 if self.send_roi or self.clock_pub is not None else OUTPUT_WINDOW
-        # On the recording's clock nothing goes out while a frame is in flight, so the node
-        # answers each frame at its own log time.
-        gated = (k is not None or (self.send_roi and node_input == ROI_IN)
-                 or self.clock_pub is not None)
+        gated = not pose and (k is not None or (self.send_roi and node_input == ROI_IN)
+                              or self.clock_pub is not None)
         stamp = self.frames[k].stamp_ns if k is not None else None
         last_progress = start = time.monotonic()
         while True:
             executor.spin_once(timeout_sec=0)
             full = gated and (len(self.in_flight) >= window or stamp in self.in_flight.values())
             now = time.monotonic()
-            ahead = (i - self.known_upto > AHEAD_MESSAGES
+            ahead = (not (pose and self.in_flight) and i - self.known_upto > AHEAD_MESSAGES
                      and now - max(start, self.last_answer) < MATCH_TIMEOUT_S)
             if not full and not ahead and i - self.answered_upto <= INPUT_WINDOW:
                 return

@@ -90,3 +90,29 @@ def test_replay_waits_for_a_mount_the_node_takes_late(
     out = capsys.readouterr().out
     diff = re.search(r'live vs offline: max \|difference\| (\S+) deg over (\d+) outputs', out)
     assert diff and int(diff.group(2)) > 50 and float(diff.group(1)) <= 1e-9, out
+
+
+def test_the_bound_never_holds_back_the_pose_a_held_frame_waits_for(monkeypatch):
+    """
+    A pose goes out past the frame in flight, also while the bound holds the rest back.
+
+    On the recording's clock one frame is in flight at a time, and a camera model's node holds
+    it for the pose after its stamp; holding that pose back until the frame is answered (or
+    given up as lost, LOST_S) would have the node answer it without the pose, a second later.
+    """
+    import collections
+    import types
+    from fuzzy_yaw_ros.ros import replay
+    monkeypatch.setattr(replay, 'LOST_S', 0.05)
+    monkeypatch.setattr(replay, 'MATCH_TIMEOUT_S', 0.3)
+    frames = [types.SimpleNamespace(stamp_ns=7, message_index=1000)]
+    peer = types.SimpleNamespace(
+        send_roi=False, clock_pub=object(), frames=frames, answered_upto=999, known_upto=10,
+        in_flight=collections.OrderedDict({0: 7}), last_answer=float('inf'))
+    executor = types.SimpleNamespace(spin_once=lambda timeout_sec=None: None)
+    # 991 messages beyond the newest the node is known to have: the bound holds the others
+    replay._Peer.wait_for_room(peer, executor, 1001, None, replay.ODOM_IN)
+    assert dict(peer.in_flight) == {0: 7}      # the pose went out, the frame still in flight
+    peer.last_answer = 0.0
+    replay._Peer.wait_for_room(peer, executor, 1001, None, replay.CAMERA_INFO_IN)
+    assert not peer.in_flight                 # the rest waited: the frame was given up on
