@@ -32,8 +32,9 @@ false positive's box); the capture error of the model on the box (levelled with 
 attitude, vs the true bearing at the capture stamp) and of the box's own geometric bearing
 (core.camera's levelled ray through its centre), the part the prediction adds, the error of
 predicting from the capture value with the UAV's true yaw change alone (no target motion), and
-the mean error signed along the turn. --true-gyro records the UAV's true body yaw rate on /imu
-(the derivative of its yaw, hover wander included) instead of the flight's gyro;
+the mean error signed along the turn (and the capture error's). --true-gyro records the UAV's
+true body yaw rate on /imu (the derivative of its yaw, hover wander included) instead of the
+flight's gyro;
 --node-param sets a node setting (e.g. prediction_accel_deg_s2=200) in flight and in the plan;
 --replay-param in the plan only (the replayed node), so that the same recorded flights (flown
 with the defaults and --node-param) are compared answer for answer.
@@ -148,7 +149,8 @@ def report(name, rows):
           f'{np.abs(cap[boxed]).mean():.3f}, geometric {np.nanmean(np.abs(geo)):.3f}; the '
           f'prediction adds |publish - capture| {np.abs(pub - cap)[boxed].mean():.3f} (the '
           f'capture value + the true yaw change alone: {np.abs(turn[boxed]).mean():.3f}); '
-          f'signed along the turn {np.mean(pub * sign):+.3f}', flush=True)
+          f'signed along the turn {np.mean(pub * sign):+.3f} (capture '
+          f'{np.mean((cap * sign)[boxed]):+.3f})', flush=True)
 
 
 def main(argv=None):
