@@ -84,13 +84,17 @@ def _box_terms(samples, inputs):
     return theta, dpp, np.asarray(inputs, dtype=float)[:, AT_BORDER] > 0
 
 
-def fit_camera_interval(model: Any, samples: Any, inputs: ArrayLike) -> CameraInterval | None:
+def fit_camera_interval(model: Any, samples: Any, inputs: ArrayLike,
+                        fallback: CameraInterval | None = None) -> CameraInterval | None:
     """
     Return the interval `model` (a camera model) gives on cameras it was not fitted on.
 
     Calibrated on its training rows `samples` (camera features `inputs`) with the
     prediction it makes on another camera (own_camera=False: the base alone when
     the platform was known), each box scaled by its own camera (core.camera_interval).
+    A recalibration on labelled rows of a new camera is this on those rows with
+    `fallback` the model's camera_interval_ (its border quantile when they have
+    too few border boxes): split conformal there, it needs their true bearings.
     None with fewer than MIN_INTERIOR boxes clear of the image border.
     """
     inputs = np.asarray(inputs, dtype=float)
@@ -98,7 +102,7 @@ def fit_camera_interval(model: Any, samples: Any, inputs: ArrayLike) -> CameraIn
     theta, dpp, border = _box_terms(samples, inputs)
     if (~border).sum() < MIN_INTERIOR:
         return None
-    return calibrate_camera_interval(pred - samples.yaw_deg, theta, dpp, border)
+    return calibrate_camera_interval(pred - samples.yaw_deg, theta, dpp, border, fallback)
 
 
 def sample_half_widths(model: Any, samples: Any, inputs: ArrayLike,
@@ -120,23 +124,6 @@ def sample_half_widths(model: Any, samples: Any, inputs: ArrayLike,
         for rows in foreign:
             hw[rows] = other.half_width(theta[rows], dpp[rows], border[rows])
     return hw
-
-
-def recalibrated_interval(model: Any, samples: Any, inputs: ArrayLike,
-                          labelled: ArrayLike) -> CameraInterval:
-    """
-    Return model's camera_interval_ recalibrated on the `labelled` rows of a new camera.
-
-    Split conformal on that camera: its own errors at those rows set the quantiles
-    (the border's only with core.camera_interval.MIN_BORDER border rows, else the
-    training camera's). It needs labels (the true bearing) on the new camera.
-    """
-    inputs = np.asarray(inputs, dtype=float)
-    idx = np.asarray(labelled, dtype=int)
-    pred = model.predict(inputs[idx], own_camera=False)
-    theta, dpp, border = _box_terms(samples, inputs)
-    return calibrate_camera_interval(pred - samples.yaw_deg[idx], theta[idx], dpp[idx],
-                                     border[idx], fallback=model.camera_interval_)
 
 
 def interval_metrics(model: Any, inputs: ArrayLike, y_true: ArrayLike,

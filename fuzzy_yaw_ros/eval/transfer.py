@@ -34,7 +34,7 @@ from ..data.cameras import (platform_known, predict_samples, sample_cameras, sam
 from ..data.csv_io import read_samples_csv
 from ..data.sources import config_from_args, max_message_bytes
 from ..data.uncertainty import (fit_camera_interval, fit_interval, interval_metrics,
-                                recalibrated_interval, sample_half_widths)
+                                sample_half_widths)
 from ..errors import InputError
 from ..outdir import check_out_dir, write_marker
 from ..parallel import run_tasks
@@ -95,8 +95,9 @@ def recalibrated_scores(model: Any, samples: Any, seed: int = 0,
     """
     Return (coverage, mean width) after a recalibration on `frames` labelled test rows.
 
-    Split conformal on the new camera (data.uncertainty.recalibrated_interval): the
-    frames drawn at random (seeded) calibrate the quantiles, the rest are scored.
+    Split conformal on the new camera (data.uncertainty.fit_camera_interval on the
+    labelled rows): the frames drawn at random (seeded) calibrate the quantiles, the
+    rest are scored.
     None for a model without a camera_interval_ or a session with too few rows.
     """
     if getattr(model, 'camera_interval_', None) is None or len(samples) < 2 * frames:
@@ -104,9 +105,9 @@ def recalibrated_scores(model: Any, samples: Any, seed: int = 0,
     inputs = sample_inputs(model, samples)
     order = np.random.default_rng(seed).permutation(len(samples))
     labelled, rest = np.sort(order[:frames]), np.sort(order[frames:])
-    try:
-        interval = recalibrated_interval(model, samples, inputs, labelled)
-    except ValueError:          # fewer than 10 of the labelled boxes inside the image
+    interval = fit_camera_interval(model, samples.subset(labelled), inputs[labelled],
+                                   fallback=model.camera_interval_)
+    if interval is None:        # fewer than 10 of the labelled boxes inside the image
         return None
     test = samples.subset(rest)
     pred = predict_samples(model, test, inputs[rest])[0]
