@@ -93,7 +93,7 @@ class Predictor:
         self.predicted = 0
         self.horizon_clamped = 0
         self.last_horizon_s = float('nan')
-        self._cap = (None, None)    # (stamp_ns, now_ns), _capture's answer for them
+        self._cap = (None, None)    # ((stamp_ns, now_ns, gyro samples), _capture's answer)
 
     def apply(self, settings: dict[str, Any]) -> None:
         """Take the prediction settings (the tracker's noise levels restart it)."""
