@@ -76,7 +76,9 @@ def endpoints() -> list[Endpoint]:
         Endpoint('pub', YAW_STD_TOPIC, 'std_msgs/msg/Float64', OUTPUT_QOS,
                  "the standard deviation of each tracked frame's yaw_correction, output_units "
                  "(the model's 90 % interval half-width / 1.645, before smoothing and "
-                 'clamping); only with a model file that has an interval'),
+                 'clamping; a camera model on a camera it was not fitted on: its '
+                 'other-camera interval, docs/camera.md); only with a model file that has '
+                 'an interval'),
         Endpoint('pub', YAW_STAMPED_TOPIC, YAW_STAMPED, OUTPUT_QOS,
                  'the yaw as a rotation about z of stamped_frame_id (REP-103, radians), '
                  "stamped with the detection's capture stamp (publish_stamped)"),

@@ -29,7 +29,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .camera import level_coordinates, roll_rays, undistort_points
+from .camera import _roll_one, _undistort, level_coordinates, roll_rays, undistort_points
 
 NOMINAL = 0.90
 # The pixel noise's weight against the shape term, in pixels, and the shape term's power:
@@ -61,6 +61,29 @@ def box_scales(boxes: ArrayLike, camera: Any) -> tuple[np.ndarray, np.ndarray]:
     x, forward = xy[:, 0], level_coordinates(xy, camera.pitch_deg)[2]
     bearing = np.degrees(np.arctan2(x, forward)).reshape(-1, 4)
     return np.abs(bearing[:, 2] - bearing[:, 3]), np.abs(bearing[:, 0] - bearing[:, 1])
+
+
+def box_scales_one(x1: float, y1: float, x2: float, y2: float, camera: Any) -> tuple:
+    """
+    Return box_scales of one box as two floats (theta, dpp): the live node's path.
+
+    The same four pixels in the same order (one OpenCV call for a lens with
+    distortion, plain Python for a pinhole), so the node's interval is the
+    offline one (data.uncertainty.sample_half_widths).
+    """
+    u, v = (x1 + x2) / 2.0, (y1 + y2) / 2.0
+    if camera._distorted:
+        xy = _undistort(np.array((u + 0.5, v, u - 0.5, v, x2, v, x1, v)).reshape(4, 1, 2),
+                        camera).ravel().tolist()
+    else:
+        fx, cx, y = camera.fx, camera.cx, (v - camera.cy) / camera.fy
+        xy = ((u + 0.5 - cx) / fx, y, (u - 0.5 - cx) / fx, y, (x2 - cx) / fx, y,
+              (x1 - cx) / fx, y)
+    if camera._roll is not None:
+        xy = _roll_one(xy, camera)
+    c, s = camera._cos_sin
+    b0, b1, b2, b3 = (math.degrees(math.atan2(x, c - y * s)) for x, y in zip(xy[::2], xy[1::2]))
+    return abs(b2 - b3), abs(b0 - b1)
 
 
 def scale(theta: ArrayLike, dpp: ArrayLike) -> np.ndarray:
@@ -98,6 +121,15 @@ class CameraInterval:
         theta = np.asarray(theta, dtype=float)
         inner = self.quantile_ * scale(theta, dpp)
         return np.where(np.asarray(border, dtype=bool), self.border_quantile_ * theta, inner)
+
+    def half_width_one(self, x1: float, y1: float, x2: float, y2: float, camera: Any) -> float:
+        """Return the 90 % half-width (degrees) of one box on `camera` (box_scales_one)."""
+        theta, dpp = box_scales_one(x1, y1, x2, y2, camera)
+        left, top, right, bottom = camera._border      # camera_features' at_border
+        if x1 <= left or y1 <= top or x2 >= right or y2 >= bottom:
+            return self.border_quantile_ * theta
+        shape = math.degrees(math.radians(theta) ** POWER)
+        return self.quantile_ * math.sqrt((RHO_PX * dpp) ** 2 + shape ** 2)
 
     def to_dict(self) -> dict[str, Any]:
         """Return the model file's record."""

@@ -328,8 +328,10 @@ class LivePipeline:
         if outside_one(c_x, area, ar, self._model_box()):
             c.out_of_range += 1
         interval = self._interval
-        if interval is not None:     # the model's 90 % interval (core.uncertainty)
-            half = interval.half_width_one(c_x, area, ar)
+        if interval is not None:     # the model's 90 % interval (core.uncertainty), or on a
+            other = self._other_cache    # camera it was not fitted on, that camera's
+            half = (other.half_width_one(*decision.box, self.camera) if other and not self._own
+                    else interval.half_width_one(c_x, area, ar))      # (core.camera_interval)
             c.wide_interval += 2.0 * half > WIDE_INTERVAL_DEG
             self.last_std = abs(to_output(std_from_half_width(half), s['output_units']))
         if not self.predicting:
@@ -458,6 +460,7 @@ class LivePipeline:
             self._box_for = self.model
             self._box_cache = [tuple(map(float, row)) for row in self.model.training_box()]
             self._interval_cache = getattr(self.model, 'interval_', None)
+            self._other_cache = getattr(self.model, 'camera_interval_', None)
         return self._box_cache
 
     @property

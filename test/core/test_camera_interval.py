@@ -24,8 +24,8 @@ import math
 
 from fuzzy_yaw_ros.cli import main
 from fuzzy_yaw_ros.core import load_model, save_model
-from fuzzy_yaw_ros.core.camera import CameraModel, pinhole_bearing_one
-from fuzzy_yaw_ros.core.camera_interval import (BORDER_FALLBACK, box_scales,
+from fuzzy_yaw_ros.core.camera import camera_features, CameraModel, pinhole_bearing_one
+from fuzzy_yaw_ros.core.camera_interval import (BORDER_FALLBACK, box_scales, box_scales_one,
                                                 calibrate_camera_interval, CameraInterval,
                                                 conformal_quantile, MIN_BORDER, scale)
 from fuzzy_yaw_ros.data.cameras import predict_samples, sample_inputs, usable_camera_samples
@@ -53,6 +53,32 @@ def test_box_scales_are_the_cameras_own_bearing_differences():
         assert d == pytest.approx(pinhole_bearing_one(u + 0.5, v, BARREL)
                                   - pinhole_bearing_one(u - 0.5, v, BARREL), abs=1e-9)
     assert np.ptp(dpp) > 0.02                  # the lens and the levelling vary it per box
+
+
+@pytest.mark.parametrize('camera', [
+    BARREL, BARREL.with_mount(30.0),
+    CameraModel(640, 480, 300.0, 300.0, 320.0, 240.0, (0.05, -0.01, 0.002, 0.0),
+                'equidistant', pitch_deg=20.0, roll_deg=-3.0),
+    CameraModel(1280, 800, 560.0, 560.0, 640.0, 400.0,
+                (-0.3, 0.1, 0.0, 0.0, 0.0, 0.1, 0.0, 0.0), 'rational_polynomial', 25.0),
+    CameraModel(320, 240, 440.0, 440.0, 160.0, 120.0, pitch_deg=10.0, roll_deg=2.0)])
+def test_one_box_scales_and_half_width_are_the_batched_ones(camera):
+    """The node's one-box path (box_scales_one, half_width_one) = the offline arrays."""
+    rng = np.random.default_rng(3)
+    w, h = camera.width, camera.height
+    x1, y1 = rng.uniform(0, 0.8 * w, 40), rng.uniform(0.3 * h, 0.8 * h, 40)
+    boxes = np.column_stack([x1, y1, x1 + rng.uniform(8, 0.2 * w, 40),
+                             y1 + rng.uniform(8, 0.2 * h, 40)])
+    boxes[:4, 0] = 0.0                          # at the image's edge: the border quantile
+    theta, dpp = box_scales(boxes, camera)
+    ci = CameraInterval(2.1, 0.4, 500, 40)
+    border = camera_features(boxes, camera)[:, 4] > 0
+    hw = ci.half_width(theta, dpp, border)
+    assert border.sum() >= 4 and (~border).sum() > 20
+    for k, box in enumerate(boxes.tolist()):
+        one = box_scales_one(*box, camera)
+        assert one == pytest.approx((theta[k], dpp[k]), rel=1e-12, abs=1e-15)
+        assert ci.half_width_one(*box, camera) == pytest.approx(hw[k], rel=1e-12)
 
 
 def test_the_quantile_is_split_conformal_and_the_border_has_its_own():

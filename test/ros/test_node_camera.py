@@ -20,6 +20,7 @@ test_node_mount.py), and a paper model's camera mismatch WARN.
 """
 
 import math
+from pathlib import Path
 import sys
 
 from fuzzy_yaw_ros.core import load_model, save_model
@@ -157,3 +158,48 @@ def test_a_distorted_camera_without_opencv_gives_the_same_output(ros, camera_mod
     assert cam_mod.opencv() is None
     assert yaws == pytest.approx(expected, abs=1e-9)
     assert diag_values(node)['callback_errors'] == '0'
+
+
+def test_on_a_camera_the_model_was_not_fitted_on_the_std_is_that_cameras_interval(ros):
+    """
+    yaw_correction_std on another camera: the other-camera interval of the box on it.
+
+    The shipped camera model's other_cameras_interval (core.camera_interval) at each box's
+    angular width and degrees per pixel through the node's camera, as evaluate --json has
+    it offline; on the model's own camera its own interval, as before.
+    """
+    from fuzzy_yaw_ros.core.camera_interval import box_scales
+    from fuzzy_yaw_ros.core.uncertainty import std_from_half_width, Z90
+    from fuzzy_yaw_ros.data.cameras import training_mount
+    from std_msgs.msg import Float64
+    shipped = Path(__file__).resolve().parents[2] / 'params' / 'sugeno_camera.json'
+    model = load_model(shipped)
+    node, probe = _node(ros, shipped)
+    stds = []
+    sub = probe.peer.create_subscription(Float64, 'yaw_correction_std',
+                                         lambda m: stds.append(m.data), 10)
+    assert ros.spin_until(lambda: sub.get_publisher_count() > 0)
+    boxes = [*BOXES, (1.0, 200.0, 60.0, 250.0)]              # the last at the image's edge
+    _info(probe, REPO_CAMERA)                                   # not the model's camera
+    assert ros.spin_until(lambda: node.pipeline.camera is not None)
+    for box in boxes:
+        probe.roi(*box)
+    probe.expect(4)
+    assert ros.spin_until(lambda: len(stds) == 4)
+    camera = REPO_CAMERA.with_mount(*training_mount(model)[:3])  # the model file's mount
+    assert node.pipeline.camera == camera and not node.pipeline._own
+    b = np.array(boxes, float)
+    theta, dpp = box_scales(b, camera)
+    half = model.camera_interval_.half_width(theta, dpp, camera_features(b, camera)[:, 4] > 0)
+    assert stds == pytest.approx(np.radians([std_from_half_width(h) for h in half]), rel=1e-9)
+    own = model.interval_.half_width(camera_features(b, camera)[:, [0, 2, 3]])
+    assert np.abs(np.array(stds) / np.radians(own / Z90) - 1).min() > 0.03   # not its own
+    _info(probe, model.cameras_[0][0])                           # its own camera
+    assert ros.spin_until(lambda: node.pipeline._own)
+    probe.roi(*boxes[1])
+    probe.expect(1)
+    assert ros.spin_until(lambda: len(stds) == 5)
+    f = camera_features(b[1:2], model.cameras_[0][0])
+    assert stds[4] == pytest.approx(
+        math.radians(std_from_half_width(model.interval_.half_width(f[:, [0, 2, 3]])[0])),
+        rel=1e-9)
