@@ -38,7 +38,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from fuzzy_yaw_ros.data.recording import extract_samples  # noqa: E402
 from fuzzy_yaw_ros.data.simulator import SimConfig, simulate, write_bag  # noqa: E402
-from fuzzy_yaw_ros.eval.transfer import run_transfer  # noqa: E402
+from fuzzy_yaw_ros.eval.transfer import floor_text, run_transfer  # noqa: E402
 
 UGV = (0.45, 0.35, 0.25)
 
@@ -127,6 +127,12 @@ def main():
           f'.. (mean {cam["narrowest_grouped_over_mae_off_diagonal_mean"]:.2f}); target 2.5')
     for name, row in zip(names, res['interval_coverage_90']['camera']):
         print(f'  coverage {name:12s} ' + ' '.join(f'{v:6.3f}' for v in row))
+    floor = res['interval_sampling_floor']
+    if floor:
+        print('camera: sampling floor of the coverage: ' + floor_text(floor))
+        print('  own 90 % scale / median ' + ' '.join(
+            f'{name} {v:.3f} (sd {sd:.3f})' for name, v, sd in
+            zip(names, floor['own_scale_over_median'], floor['own_scale_sd'])))
     frames = res['recalibrated_interval_90']['frames']
     print(f'camera: recalibrated on {frames} labelled frames of each test camera (needs labels '
           f'there; not the numbers above): coverage off the diagonal '

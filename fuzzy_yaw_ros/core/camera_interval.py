@@ -23,6 +23,7 @@ both through the deployment camera's calibration; the half-width is a quantile o
 quantile of |error| / theta). docs/camera.md, the interval on another camera. numpy only.
 """
 
+from collections.abc import Sequence
 import math
 from typing import Any
 
@@ -40,6 +41,11 @@ POWER = 1.4
 MIN_INTERIOR = 10        # boxes inside the image a calibration needs
 MIN_BORDER = 30          # border boxes the training camera needs for its own border quantile
 BORDER_FALLBACK = 0.5    # else: half the box's angular width (the cut hides at most as much)
+# The sampling floor (coverage_floor): a moving-block bootstrap with blocks of 150 rows
+# (5 s of a 30 Hz recording: the errors' shape part follows the target's slow path).
+FLOOR_BLOCK_ROWS = 150
+FLOOR_DRAWS = 200
+BAND = (0.87, 0.93)      # the coverage the issue asks of every pair off the diagonal
 METHOD = (f'split conformal on the training camera of |error| / sqrt(({RHO_PX:g} px x deg '
           f'per px)^2 + deg(rad(width)^{POWER:g})^2); at the border |error| / width')
 
@@ -162,3 +168,47 @@ def calibrate_camera_interval(abs_error: ArrayLike, theta: ArrayLike, dpp: Array
     if fallback is not None:
         return CameraInterval(q, fallback.border_quantile_, len(e), fallback.n_border_)
     return CameraInterval(q, BORDER_FALLBACK, len(e), 0)
+
+
+def _block_draw(rng: np.random.Generator, s: np.ndarray, block: int) -> np.ndarray:
+    """Return one moving-block bootstrap draw of `s` (same length, blocks of `block` rows)."""
+    n = len(s)
+    block = min(block, n)
+    starts = rng.integers(0, n - block + 1, math.ceil(n / block))
+    return s[(starts[:, None] + np.arange(block)).ravel()[:n]]
+
+
+def coverage_floor(scores: Sequence[ArrayLike], block: int = FLOOR_BLOCK_ROWS,
+                   draws: int = FLOOR_DRAWS, seed: int = 0) -> dict[str, Any]:
+    """
+    Return what the sessions' own sampling leaves of the coverage band off the diagonal.
+
+    scores: per session, its rows' |error| / scale (in recording order). Each session's
+    own 90 % scale (the conformal quantile of its scores) and its spread under a
+    moving-block bootstrap (a relative sd); then the null of an exact common scale
+    (each session's scores divided by its own quantile) is drawn `draws` times: the
+    quantile calibrated on a draw of session i, the coverage on an independent draw
+    of session j, and the pairs i != j inside BAND counted. An interval whose scale
+    were exactly right on every camera is expected to get that many pairs in band.
+    """
+    rng = np.random.default_rng(seed)
+    s = [np.asarray(v, dtype=float).reshape(-1) for v in scores]
+    own = np.array([conformal_quantile(v) for v in s])
+    sd = [float(np.std([conformal_quantile(_block_draw(rng, v, block)) for _ in range(draws)])
+                / q) for v, q in zip(s, own)]
+    null = [v / q for v, q in zip(s, own)]
+    counts = []
+    for _ in range(draws):
+        q = [conformal_quantile(_block_draw(rng, v, block)) for v in null]
+        test = [_block_draw(rng, v, block) for v in null]
+        counts.append(sum(BAND[0] <= float(np.mean(test[j] <= q[i])) <= BAND[1]
+                          for i in range(len(s)) for j in range(len(s)) if i != j))
+    c = np.array(counts)
+    return {'block_rows': block, 'draws': draws, 'band': list(BAND),
+            'own_scale_over_median': (own / np.median(own)).tolist(),
+            'own_scale_spread': float(own.max() / own.min()),
+            'own_scale_sd': sd, 'pairs': len(s) * (len(s) - 1),
+            'exact_scale_pairs_in_band_median': float(np.median(c)),
+            'exact_scale_pairs_in_band_p10': float(np.quantile(c, 0.1)),
+            'exact_scale_pairs_in_band_p90': float(np.quantile(c, 0.9)),
+            'exact_scale_all_in_band_share': float(np.mean(c == len(s) * (len(s) - 1)))}

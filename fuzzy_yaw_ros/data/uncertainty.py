@@ -23,7 +23,7 @@ from numpy.typing import ArrayLike
 from .cameras import own_camera
 from ..core.camera import AT_BORDER
 from ..core.camera_interval import (box_scales, calibrate_camera_interval, CameraInterval,
-                                    MIN_INTERIOR)
+                                    MIN_INTERIOR, scale)
 from ..core.uncertainty import (calibrate, ConformalInterval, coverage,
                                 out_of_fold_predictions, std_from_half_width)
 
@@ -97,12 +97,29 @@ def fit_camera_interval(model: Any, samples: Any, inputs: ArrayLike,
     too few border boxes): split conformal there, it needs their true bearings.
     None with fewer than MIN_INTERIOR boxes clear of the image border.
     """
-    inputs = np.asarray(inputs, dtype=float)
-    pred = model.predict(inputs, own_camera=False)
-    theta, dpp, border = _box_terms(samples, inputs)
+    err, theta, dpp, border = _camera_errors(model, samples, inputs)
     if (~border).sum() < MIN_INTERIOR:
         return None
-    return calibrate_camera_interval(pred - samples.yaw_deg, theta, dpp, border, fallback)
+    return calibrate_camera_interval(err, theta, dpp, border, fallback)
+
+
+def _camera_errors(model, samples, inputs):
+    """Return (error, theta, dpp, border) of each row: the prediction made on another camera."""
+    inputs = np.asarray(inputs, dtype=float)
+    err = model.predict(inputs, own_camera=False) - samples.yaw_deg
+    return (err, *_box_terms(samples, inputs))
+
+
+def interior_scores(model: Any, samples: Any, inputs: ArrayLike) -> np.ndarray:
+    """
+    Return |error| / scale of the rows clear of the image border, in row order.
+
+    The scores whose conformal quantile fit_camera_interval takes: on the training
+    rows, the session's own 90 % scale (core.camera_interval.coverage_floor reads them).
+    """
+    err, theta, dpp, border = _camera_errors(model, samples, inputs)
+    inner = ~border
+    return np.abs(err[inner]) / scale(theta[inner], dpp[inner])
 
 
 def sample_half_widths(model: Any, samples: Any, inputs: ArrayLike,

@@ -26,6 +26,7 @@ from .extras import require_eval_extra
 from .protocol import split_indices
 from ..atomic import atomic_open, atomic_write_text, staged_directory
 from ..core.camera import AT_BORDER
+from ..core.camera_interval import coverage_floor, MIN_INTERIOR
 from ..core.camera_sugeno import CameraSugenoYaw
 from ..core.sugeno import SugenoYaw
 from ..core.uncertainty import coverage, difficulty_deciles, narrowest_width
@@ -33,8 +34,8 @@ from ..data.cameras import (platform_known, predict_samples, sample_cameras, sam
                             samples_camera_features, usable_camera_samples)
 from ..data.csv_io import read_samples_csv
 from ..data.sources import config_from_args, max_message_bytes
-from ..data.uncertainty import (fit_camera_interval, fit_interval, interval_metrics,
-                                sample_half_widths)
+from ..data.uncertainty import (fit_camera_interval, fit_interval, interior_scores,
+                                interval_metrics, sample_half_widths)
 from ..errors import InputError
 from ..outdir import check_out_dir, write_marker
 from ..parallel import run_tasks
@@ -133,8 +134,12 @@ def run_transfer(sessions: Sequence[tuple[str, Any]],
     matrix, cover, width, narrow = ({m: [[None] * n for _ in range(n)] for m in models}
                                     for _ in range(4))
     recal: list[list[Any]] = [[None] * n for _ in range(n)]
+    scores = []                 # the camera model's interior scores on its training rows
     for i, (_, train) in enumerate(sessions):
         fitted = {m: _fit(m, train) for m in models}
+        if fitted.get('camera') is not None:
+            scores.append(interior_scores(fitted['camera'], train,
+                                          sample_inputs(fitted['camera'], train)))
         tr, te = split_indices(len(train), seed, 0.7)
         own = {m: _fit(m, train.subset(tr)) for m in models}
         for j, (_, test) in enumerate(sessions):
@@ -154,7 +159,14 @@ def run_transfer(sessions: Sequence[tuple[str, Any]],
             'interval_coverage_90': cover, 'interval_width_90_deg': width,
             'narrowest_width_90_deg': narrow,
             'recalibrated_interval_90': {'frames': RECALIBRATION_FRAMES, 'camera': recal},
+            'interval_sampling_floor': _floor(scores),
             'summary': summarize(matrix, cover, width, narrow, recal)}
+
+
+def _floor(scores):
+    """Return coverage_floor of the camera model's sessions, or None (fewer than two)."""
+    usable = [s for s in scores if len(s) >= MIN_INTERIOR]
+    return coverage_floor(usable) if len(usable) >= 2 and len(usable) == len(scores) else None
 
 
 def summarize(matrix, cover=None, width=None, narrow=None, recal=None):
@@ -235,6 +247,9 @@ def report_text(results: dict[str, Any]) -> str:
                       f'{s["coverage_off_diagonal_min"]:.3f} .. '
                       f'{s["coverage_off_diagonal_max"]:.3f}; mean width / MAE '
                       f'{s["width_over_mae_off_diagonal_mean"]:.2f}.']
+        floor = results.get('interval_sampling_floor')
+        if m == 'camera' and floor:
+            lines += ['', floor_text(floor)]
         if 'narrowest_grouped_over_mae_off_diagonal_min' in s:
             lines += ['', 'Narrowest 90 % interval any calibration could give (it reads the '
                       'test errors): one width / MAE at least '
@@ -248,6 +263,20 @@ def report_text(results: dict[str, Any]) -> str:
                       f'{s["recalibrated_coverage_off_diagonal_max"]:.3f}; mean width / MAE '
                       f'{s["recalibrated_width_over_mae_off_diagonal_mean"]:.2f}.']
     return '\n'.join(lines) + '\n'
+
+
+def floor_text(floor: dict[str, Any]) -> str:
+    """Return the report's line on the coverage's sampling floor (coverage_floor)."""
+    lo, hi = floor['band']
+    sd, share = floor['own_scale_sd'], floor['exact_scale_all_in_band_share']
+    return ("The sessions' own 90 % scales differ "
+            f"{floor['own_scale_spread']:.2f}x (each one's block-bootstrap sd "
+            f"{min(sd):.3f}-{max(sd):.3f}, blocks of {floor['block_rows']} rows); with an "
+            f'exact common scale, pairs in {lo:g}-{hi:g}: median '
+            f"{floor['exact_scale_pairs_in_band_median']:.0f} of {floor['pairs']} (10-90 % "
+            f"{floor['exact_scale_pairs_in_band_p10']:.0f}-"
+            f"{floor['exact_scale_pairs_in_band_p90']:.0f}), all in band in {share:.0%} of "
+            f"{floor['draws']} draws: what the recordings' length leaves.")
 
 
 def _camera_text(c):

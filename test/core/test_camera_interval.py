@@ -27,11 +27,12 @@ from fuzzy_yaw_ros.core import load_model, save_model
 from fuzzy_yaw_ros.core.camera import camera_features, CameraModel, pinhole_bearing_one
 from fuzzy_yaw_ros.core.camera_interval import (BORDER_FALLBACK, box_scales, box_scales_one,
                                                 calibrate_camera_interval, CameraInterval,
-                                                conformal_quantile, MIN_BORDER, scale)
+                                                conformal_quantile, coverage_floor,
+                                                MIN_BORDER, scale)
 from fuzzy_yaw_ros.data.cameras import predict_samples, sample_inputs, usable_camera_samples
 from fuzzy_yaw_ros.data.recording import extract_samples
 from fuzzy_yaw_ros.data.simulator import SimConfig, simulate, write_bag
-from fuzzy_yaw_ros.data.uncertainty import sample_half_widths
+from fuzzy_yaw_ros.data.uncertainty import interior_scores, sample_half_widths
 from fuzzy_yaw_ros.errors import ModelFileError
 from fuzzy_yaw_ros.eval.transfer import _fit, report_text, run_transfer
 import numpy as np
@@ -103,6 +104,34 @@ def test_the_quantile_is_split_conformal_and_the_border_has_its_own():
         calibrate_camera_interval(err[:5], theta[:5], dpp[:5], border[:5])
 
 
+def test_the_coverage_floor_is_what_the_sessions_own_sampling_leaves():
+    """
+    An exact common scale still misses the band when each session's scale wanders.
+
+    Independent rows: each session's 90 % scale has the textbook spread
+    (sqrt(p (1 - p) / n) / f(q), half-normal scores), and an exact scale puts all
+    20 pairs in 0.87-0.93; the same sessions whose scale wanders block by block
+    (150-row blocks, as a target's path makes it): a larger spread, fewer pairs.
+    """
+    rng = np.random.default_rng(5)
+    n = 6000
+    iid = [np.abs(rng.normal(size=n)) for _ in range(5)]
+    iid[2] = iid[2] * 1.2                            # one camera's own scale 1.2x the rest
+    f = coverage_floor(iid)
+    assert f['pairs'] == 20 and f['exact_scale_pairs_in_band_median'] == 20
+    q, density = 1.6449, 2 * math.exp(-1.6449 ** 2 / 2) / math.sqrt(2 * math.pi)
+    textbook = math.sqrt(0.9 * 0.1 / n) / density / q
+    assert np.median(f['own_scale_sd']) == pytest.approx(textbook, rel=0.25)
+    assert f['own_scale_over_median'][2] == pytest.approx(1.2, rel=0.05)
+    assert f['own_scale_spread'] == pytest.approx(1.2, rel=0.06)
+    wander = [v * np.repeat(rng.lognormal(0.0, 0.5, n // 150), 150) for v in iid]
+    g = coverage_floor(wander)
+    assert min(g['own_scale_sd']) > 3 * max(f['own_scale_sd'])
+    assert g['exact_scale_pairs_in_band_median'] < 18
+    assert g['exact_scale_all_in_band_share'] < f['exact_scale_all_in_band_share']
+    assert coverage_floor(wander) == g                 # seeded
+
+
 def _session(tmp_path, name, cfg):
     bag = tmp_path / name
     write_bag(simulate(cfg), bag, tf_static='/tf_static')
@@ -143,6 +172,12 @@ def test_on_another_camera_the_interval_takes_that_cameras_scale(two_cameras):
     assert s['recalibrated_coverage_off_diagonal_min'] == min(
         recal['camera'][0][1][0], recal['camera'][1][0][0])
     assert 'labelled frames of the test camera' in report_text(res)
+    floor = res['interval_sampling_floor']           # each session's own scale, sampled
+    own = [conformal_quantile(interior_scores(m, s, sample_inputs(m, s)))
+           for m, s in ((_fit('camera', s), s) for _, s in two_cameras)]
+    assert floor['pairs'] == 2 and floor['own_scale_spread'] == pytest.approx(
+        max(own) / min(own))
+    assert 'exact common scale' in report_text(res)
 
     model = _fit('camera', two_cameras[0][1])
     test, inputs, _ = usable_camera_samples(two_cameras[1][1])
