@@ -71,3 +71,31 @@ def finish(data_records):
     data_end = record(0x0F, struct.pack('<I', 0))
     footer = record(0x02, struct.pack('<QQI', 0, 0, 0))
     return MAGIC + data_records + data_end + footer + MAGIC
+
+
+def indexed_file(path, n_chunks, image=lambda k: bytes(5000)):
+    """
+    Write chunks of a box, an image and a pose, each followed by its message indexes.
+
+    Returns the chunk index as mcap_scan.scan_mcap_indexed takes it and the wanted
+    (channel 1, '/a') records in order. image(k): the image bytes of chunk k.
+    """
+    from rosbags.rosbag2.storage_mcap import zstd
+    data, index, wanted = bytearray(MAGIC + header()), [], []
+    for k in range(n_chunks):
+        records, entries = b'', {1: [], 2: []}
+        for i, (cid, payload) in enumerate([(1, b'box%d' % k), (2, image(k)),
+                                            (1, b'pose%d' % k)]):
+            entries[cid].append(struct.pack('<QQ', 10 * k + i, len(records)))
+            records += message(cid, 10 * k + i, payload)
+            if cid == 1:
+                wanted.append(('/a', 10 * k + i, payload))
+        start = len(data)
+        data += chunk(records, 'zstd', zstd.compress(records))
+        length, offsets = len(data) - start, {}
+        for cid, rows in entries.items():
+            offsets[cid] = len(data)
+            data += record(0x07, struct.pack('<HI', cid, 16 * len(rows)) + b''.join(rows))
+        index.append((start, length, offsets, len(data) - start - length))
+    path.write_bytes(bytes(data) + finish(b'')[len(MAGIC):])
+    return index, wanted

@@ -15,6 +15,7 @@
 """The storage backends: only what is needed is read (MCAP chunk index, sqlite3 query)."""
 
 import json
+import os
 import struct
 import subprocess
 import sys
@@ -217,35 +218,12 @@ def test_a_zstd_frame_that_declares_its_size_is_inflated_in_one_pass(monkeypatch
         inflate.inflate(frame[:-50], 'zstd', len(data))
 
 
-def _indexed_mcap(path, n_chunks):
-    """Write chunks of a box, a 5 KB image and a pose, each followed by its message indexes."""
-    import mcapkit
-    from rosbags.rosbag2.storage_mcap import zstd
-    data, index, wanted = bytearray(mcapkit.MAGIC + mcapkit.header()), [], []
-    for k in range(n_chunks):
-        records, entries = b'', {1: [], 2: []}
-        for i, (cid, payload) in enumerate([(1, b'box%d' % k), (2, bytes(5000)),
-                                            (1, b'pose%d' % k)]):
-            entries[cid].append(struct.pack('<QQ', 10 * k + i, len(records)))
-            records += mcapkit.message(cid, 10 * k + i, payload)
-            if cid == 1:
-                wanted.append(('/a', 10 * k + i, payload))
-        start = len(data)
-        data += mcapkit.chunk(records, 'zstd', zstd.compress(records))
-        length, offsets = len(data) - start, {}
-        for cid, rows in entries.items():
-            offsets[cid] = len(data)
-            data += mcapkit.record(0x07, struct.pack('<HI', cid, 16 * len(rows)) + b''.join(rows))
-        index.append((start, length, offsets, len(data) - start - length))
-    path.write_bytes(bytes(data) + mcapkit.finish(b'')[len(mcapkit.MAGIC):])
-    return index, wanted
-
-
 def test_an_indexed_chunk_is_read_with_its_message_indexes_in_one_read(tmp_path, monkeypatch):
     """One read per chunk (the indexes follow it), not a seek and two reads per index."""
     import io
     from fuzzy_yaw_ros.data.bag import mcap_scan
-    index, wanted = _indexed_mcap(tmp_path / 'a.mcap', 5)
+    import mcapkit
+    index, wanted = mcapkit.indexed_file(tmp_path / 'a.mcap', 5)
     reads = []
 
     class Counted(io.FileIO):
@@ -262,10 +240,19 @@ def test_an_indexed_chunk_is_read_with_its_message_indexes_in_one_read(tmp_path,
         return raw if buffering == 0 else io.BufferedReader(raw)
 
     monkeypatch.setattr(mcap_scan, 'open', counted_open, raising=False)
+    from fuzzy_yaw_ros.data.bag import spans   # the chunks' own reads, whichever way
+
+    class CountedOs:
+        def __getattr__(self, name):
+            fn = getattr(os, name)
+            if name not in ('pread', 'preadv'):
+                return fn
+            return lambda *a: reads.append(name) or fn(*a)
+    monkeypatch.setattr(spans, 'os', CountedOs())
     out = [(t, log, bytes(raw)) for batch in mcap_scan.scan_mcap_indexed(
         tmp_path / 'a.mcap', {1: '/a'}, index) for t, log, raw in batch]
     assert out == wanted
-    assert len(reads) < 2 * len(index)  # one per chunk, and one more when the buffer grows
+    assert len(index) <= len(reads) < 2 * len(index)  # one per chunk, one more when a buffer grows
     # Indexes that do not follow their chunk are read where they are.
     moved = [(start, length, offsets, 0) for start, length, offsets, _ in index]
     out = [m[2] for b in mcap_scan.scan_mcap_indexed(tmp_path / 'a.mcap', {1: '/a'}, moved)

@@ -15,6 +15,7 @@
 """Sequential MCAP reading, record by record: for well-ordered and truncated files alike."""
 
 from collections.abc import Callable, Collection, Iterable, Iterator
+from contextlib import closing
 import enum
 import os
 from pathlib import Path
@@ -23,6 +24,7 @@ from typing import BinaryIO, NamedTuple
 
 from .inflate import check_chunk, inflate, inflate_partial, InflateError, Prefix
 from .records import ChunkIndex, Record
+from .spans import read_spans
 from .text import one_line
 from ..limits import chunk_limit, DEFAULT_MAX_MESSAGE_BYTES
 from ...errors import BagReadError, DataFileError
@@ -350,29 +352,36 @@ def scan_mcap_indexed(path: str | os.PathLike[str], channels: dict[int, str],
     its message index}, or None when the file has no message index, length of
     the message index records)] in file order. A chunk with no wanted channel is
     never read; the others are read with the message index records that follow
-    them in one read into one reused buffer, only the wanted messages are
-    sliced out, and a chunk is inflated only as far as its last wanted message
-    (read_chunk). Damage is a BagReadError naming the chunk.
+    them in one read (spans.read_spans: from the page cache where the chunk is in
+    it, else past it), only the wanted messages are sliced out, and a chunk is
+    inflated only as far as its last wanted message (read_chunk). Damage is a
+    BagReadError naming the chunk.
     """
     max_chunk = chunk_limit(max_message_bytes)
-    buf = bytearray()
-    with open(path, 'rb', buffering=0) as handle:
-        size = os.fstat(handle.fileno()).st_size
-        for start, length, indexes, index_length in chunks:
-            mine = None
-            if indexes is not None:
-                mine = [off for cid, off in indexes.items() if cid in channels]
-                if not mine:
-                    continue
-            end = start + length
-            if mine and all(end <= off < end + index_length for off in mine):
-                end += index_length  # the indexes follow the chunk: one read for both
-            want = max(0, min(end, size) - start)  # never more than the file holds
+    size = os.stat(path).st_size
+    todo = []  # (start, length, the wanted channels' index offsets) of the chunks to read
+    plan = []  # (start, bytes to read) of each
+    for start, length, indexes, index_length in chunks:
+        mine = None
+        if indexes is not None:
+            mine = [off for cid, off in indexes.items() if cid in channels]
+            if not mine:
+                continue
+        end = start + length
+        if mine and all(end <= off < end + index_length for off in mine):
+            end += index_length  # the indexes follow the chunk: one read for both
+        todo.append((start, length, mine))
+        plan.append((start, max(0, min(end, size) - start)))  # never more than the file holds
+    lengths = {start: length for start, length, _ in todo}
+
+    def check(start, head):  # before a buffer grows for it: a chunk record is there
+        _chunk_header(head, start, lengths[start])
+
+    spans = read_spans(path, plan, check)
+    with closing(spans), open(path, 'rb', buffering=0) as handle:
+        for start, length, mine in todo:
             try:
-                if len(buf) < want:  # a bigger buffer only for a chunk that is there
-                    _chunk_header(_read_into(handle, bytearray(9), start, 9), start, length)
-                    buf = bytearray(want)
-                span = _read_into(handle, buf, start, want)
+                span = next(spans)
                 out = _indexed_chunk(span, start, length, mine, channels, max_chunk, handle)
             except _Cut as exc:
                 raise BagReadError(f'{path}: damaged recording (corrupt or truncated): '
@@ -387,18 +396,6 @@ def scan_mcap_indexed(path: str | os.PathLike[str], channels: dict[int, str],
                                    f'{out.damage}')
             if out:
                 yield out
-
-
-def _read_into(handle, buf, start, n):
-    """Return a view of `buf` holding the file's n bytes from `start` (fewer at its end)."""
-    view, got = memoryview(buf), 0
-    handle.seek(start)
-    while got < n:
-        k = handle.readinto(view[got:n])
-        if not k:
-            break
-        got += k
-    return view[:got]
 
 
 def _chunk_header(span, start, length):
