@@ -82,3 +82,7 @@ class DecodeError(FuzzyYawError):
 
 class InflateError(FuzzyYawError):
     """Compressed data that is damaged or inflates beyond its limit."""
+
+
+class WorkerLostError(FuzzyYawError):
+    """A -j task whose worker process (or the thread feeding it) ended without its result."""

@@ -31,6 +31,10 @@ import threading
 from typing import Any
 
 from .allocator import keep_chunk_buffers
+from .errors import WorkerLostError
+
+# How often a wait for a task's result asks whether whoever holds the task is still there.
+LOST_CHECK_S = 0.5
 
 
 def default_jobs() -> int:
@@ -76,8 +80,8 @@ def iter_tasks(fn: Callable[..., Any], tasks: Iterable[Sequence[Any]],
     pool = _pool(jobs)
     futures = [pool.submit(fn, *task) for task in tasks]
     try:
-        for f in futures:
-            yield f.result()
+        for i, f in enumerate(futures):
+            yield _result(f, tasks, i)
     except BaseException:  # a failed task, Ctrl-C or a consumer that stopped: end the others
         _stop(pool, futures)
         raise
@@ -172,18 +176,22 @@ def _shared(fn, tasks, jobs, cost):
 
     Each worker holds one task at a time: a thread here hands it the next as soon as its
     last is done, and this process takes the next whenever it is free itself. A task is
-    never queued behind a busy worker while this process idles (docs/performance.md).
+    never queued behind a busy worker while this process idles (docs/performance.md); one
+    whose worker process or feeding thread is gone is a WorkerLostError, not a wait.
     """
     queue = collections.deque(sorted(range(len(tasks)), key=lambda i: -cost[i]))
     pool = _pool(jobs - 1)
     state = threading.Condition()
-    done = {}  # task index -> its finished Future
-    running = []  # the Futures in the workers
-    stopped = []  # set once the tasks are ended early
+    done, holder = {}, {}  # task index -> its finished Future; -> the thread that took it
+    running, stopped = [], []  # the Futures in the workers; set once the tasks end early
 
-    def take():
+    def take(thread=None):
         with state:
-            return queue.popleft() if queue and not stopped else None
+            if not queue or stopped:
+                return None
+            i = queue.popleft()
+            holder[i] = thread or threading.current_thread()
+            return i
 
     def submit(i):
         future = pool.submit(fn, *tasks[i])
@@ -207,10 +215,10 @@ def _shared(fn, tasks, jobs, cost):
                 future = concurrent.futures.Future()
                 future.set_exception(exc)
 
-    first = [(i, submit(i)) for i in (take() for _ in range(jobs - 1)) if i is not None]
-    feeders = [threading.Thread(target=feed, args=item, daemon=True) for item in first]
-    for feeder in feeders:
-        feeder.start()
+    def lost(i):  # under state: task i taken by a thread that has ended without it
+        return i not in done and not holder[i].is_alive()
+
+    _start_feeders(jobs - 1, take, submit, feed)
     nxt = 0
     try:
         while nxt < len(tasks):
@@ -224,14 +232,17 @@ def _shared(fn, tasks, jobs, cost):
                 with state:
                     done[i] = future
             with state:
-                if i is None:
-                    state.wait_for(lambda: nxt in done)
+                while i is None and nxt not in done:
+                    state.wait_for(lambda: nxt in done or lost(nxt), LOST_CHECK_S)
+                    if lost(nxt):
+                        raise WorkerLostError(f'-j: {_task_name(tasks, nxt)}: the thread '
+                                              'feeding its worker ended without its result')
                 ready = []
                 while nxt in done:
                     ready.append(done.pop(nxt))
                     nxt += 1
-            for future in ready:
-                yield future.result()
+            for k, future in enumerate(ready, nxt - len(ready)):
+                yield _result(future, tasks, k)
     except BaseException:  # a failed task, Ctrl-C or a consumer that stopped: end the others
         with state:
             stopped.append(True)
@@ -239,6 +250,35 @@ def _shared(fn, tasks, jobs, cost):
         _stop(pool, futures)
         raise
     pool.shutdown()
+
+
+def _start_feeders(n, take, submit, feed):
+    """Start a feeding thread per worker, each with the costliest task left, taken for it."""
+    for _ in range(n):
+        first: list = []
+        feeder = threading.Thread(target=lambda args=first: feed(*args), daemon=True)
+        i = take(feeder)
+        if i is None:
+            return
+        first += [i, submit(i)]
+        feeder.start()
+
+
+def _result(future, tasks, i):
+    """Return a finished task's result; a worker process that died is a WorkerLostError."""
+    try:
+        return future.result()
+    except concurrent.futures.BrokenExecutor:
+        raise WorkerLostError(f'-j: {_task_name(tasks, i)}: its worker process ended without '
+                              'its result (killed? out of memory?)') from None
+
+
+def _task_name(tasks, i):
+    """Name task i: its recording or file where its first argument is a path."""
+    first = tasks[i][0] if tasks[i] else None
+    if isinstance(first, (str, os.PathLike)):
+        return str(first)
+    return f'task {i + 1} of {len(tasks)}'
 
 
 def _worker_start():

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import bagkit
 from fuzzy_yaw_ros.cli import main
-from fuzzy_yaw_ros.errors import DataFileError
+from fuzzy_yaw_ros.errors import DataFileError, WorkerLostError
 from fuzzy_yaw_ros.parallel import run_tasks
 import numpy as np
 import pytest
@@ -85,6 +85,76 @@ def test_no_task_waits_behind_a_busy_worker_while_this_process_is_free(tmp_path)
     out = run_tasks(_held_in_a_worker, tasks, jobs=2, cost=[6, 5, 4, 3, 2, 1])
     assert [x for x, _ in out] == list(range(6))
     assert [x for x, where in out if where == 'worker'] == [0]   # the costliest, alone
+
+
+def _kills_its_worker(name, parent):
+    """In a worker: end the worker process at once (as the OOM killer would)."""
+    import os
+    import signal
+    if os.getpid() != parent:
+        os.kill(os.getpid(), signal.SIGKILL)
+    return name
+
+
+def test_a_worker_process_that_dies_is_an_error_naming_its_task():
+    import os
+    tasks = [(f'rec{k}.mcap', os.getpid()) for k in range(4)]
+    for cost in ([4, 3, 2, 1], None):   # this process beside the worker, and workers only
+        with pytest.raises(WorkerLostError, match=r'-j: rec0\.mcap: its worker process ended '
+                           r'without its result'):
+            run_tasks(_kills_its_worker, tasks, jobs=2, cost=cost)
+
+
+def _here_after_the_worker(x, parent, flag):
+    """In a worker: create `flag`. Here: wait for it, then take 0.3 s."""
+    import os
+    import time
+    flag = Path(flag)
+    if os.getpid() != parent:
+        flag.touch()
+        return x
+    deadline = time.monotonic() + 60
+    while not flag.exists() and time.monotonic() < deadline:
+        time.sleep(0.01)
+    time.sleep(0.3)
+    return x
+
+
+@pytest.mark.filterwarnings('ignore::pytest.PytestUnhandledThreadExceptionWarning')
+def test_a_task_whose_feeding_thread_ends_without_it_is_an_error_not_a_wait(tmp_path,
+                                                                            monkeypatch):
+    import os
+    import threading
+    from fuzzy_yaw_ros import parallel
+    new_pool = parallel._pool
+
+    class LosesTheSecond:  # the worker's second task is taken, never handed over
+        def __init__(self, pool):
+            self.pool, self.calls = pool, 0
+
+        def submit(self, *args):
+            self.calls += 1
+            if self.calls == 2:
+                raise SystemExit  # ends the feeding thread quietly, its task held
+            return self.pool.submit(*args)
+
+        def __getattr__(self, name):
+            return getattr(self.pool, name)
+    monkeypatch.setattr(parallel, '_pool', lambda n: LosesTheSecond(new_pool(n)))
+    tasks = [(k, os.getpid(), str(tmp_path / 'flag')) for k in range(5)]
+    outcome = []
+
+    def run():
+        try:
+            outcome.append(run_tasks(_here_after_the_worker, tasks, jobs=2, cost=[1] * 5))
+        except Exception as exc:
+            outcome.append(exc)
+    runner = threading.Thread(target=run, daemon=True)
+    runner.start()
+    runner.join(60)
+    assert outcome, 'run_tasks still waits for a task nobody holds'
+    assert isinstance(outcome[0], WorkerLostError), outcome
+    assert 'the thread feeding its worker ended without its result' in str(outcome[0])
 
 
 @pytest.fixture(scope='module')
