@@ -47,6 +47,7 @@ import signal
 import statistics
 import subprocess
 import sys
+import threading
 import time
 
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
@@ -304,19 +305,56 @@ def soak_echo(args):
     return summarize(sent, rows, drained, latencies, rss_start, None, None)
 
 
-def stamped_subscriber():
-    """Start bench/stamped_subscriber.py and give it time to be discovered."""
-    child = subprocess.Popen([sys.executable, str(REPO / 'bench' / 'stamped_subscriber.py')],
-                             stdout=subprocess.PIPE, text=True)
-    assert child.stdout.readline().strip() == 'ready', 'the stamped subscriber did not start'
-    return child
+class StampedSubscriber:
+    """bench/stamped_subscriber.py in its own process, its stdout lines read by a thread."""
 
+    def __init__(self):
+        self.child = subprocess.Popen(
+            [sys.executable, str(REPO / 'bench' / 'stamped_subscriber.py')],
+            stdout=subprocess.PIPE, text=True)
+        self.lines = []
+        self._reader = threading.Thread(target=self._read, daemon=True)
+        self._reader.start()
+        if not self.wait_for('ready', 60):
+            self.child.kill()
+            sys.exit('the stamped subscriber did not start within 60 s')
 
-def stamped_result(child):
-    """Stop the stamped subscriber; return its JSON line (received, seconds, cpu_pct)."""
-    child.send_signal(signal.SIGTERM)
-    out, _ = child.communicate(timeout=30)
-    return json.loads(out.strip().splitlines()[-1])
+    def _read(self):
+        for line in self.child.stdout:
+            self.lines.append(line.strip())
+
+    def wait_for(self, line, timeout, spin=None):
+        """Wait until the subscriber has printed `line` (spin(): between looks); True if so."""
+        deadline = time.monotonic() + timeout
+        while line not in self.lines and time.monotonic() < deadline:
+            spin() if spin is not None else time.sleep(0.01)
+        return line in self.lines
+
+    def matched(self, bench):
+        """
+        Publish boxes until the subscriber has a stamped yaw: the node has matched it.
+
+        The node builds and publishes the stamped yaw only while it has a subscriber, so
+        a soak started before that match would miss its first second (894 and 929 of
+        30,000 in two runs). Then the answers in flight are drained and the count starts
+        anew (SIGUSR1; the subscriber says 'counting' once it has).
+        """
+        def step():
+            bench.publish()
+            bench.executor.spin_once(timeout_sec=0.002)
+        if not self.wait_for('received', 30, step):
+            sys.exit('the node published no stamped yaw to the subscriber within 30 s')
+        bench.drain(0.5)
+        self.child.send_signal(signal.SIGUSR1)
+        if not self.wait_for('counting', 10):
+            sys.exit('the stamped subscriber did not restart its count within 10 s')
+
+    def result(self):
+        """Stop the subscriber; return its JSON line (received, seconds, cpu_pct)."""
+        self.child.send_signal(signal.SIGTERM)
+        self.child.wait(timeout=30)
+        self._reader.join(5)
+        return json.loads(self.lines[-1])
 
 
 def main(argv=None):
@@ -338,7 +376,7 @@ def main(argv=None):
                         '(bench/stamped_subscriber.py) through the node soak: its count and CPU')
     args = parser.parse_args(argv)
     echo = soak_echo(args) if args.echo else None
-    stamped = stamped_subscriber() if args.stamped_subscriber else None
+    stamped = StampedSubscriber() if args.stamped_subscriber else None
 
     import rclpy
     ctx = rclpy.Context()
@@ -348,22 +386,21 @@ def main(argv=None):
         diagnostics = Diagnostics(bench)
         with started(node_command(args.model, args.executor)) as child:
             connect(bench)
+            if stamped is not None:
+                stamped.matched(bench)
             node_before = diagnostics.fresh(bench)
             rss_start = rss_kib(child.pid)
             print(f'domain {os.environ["ROS_DOMAIN_ID"]}, node pid {child.pid}, model '
                   f'{args.model}: {args.rate:g}/s for {args.minutes:g} min, '
                   f'{args.window:g} s windows')
             print(HEADER, flush=True)
-            if stamped is not None:
-                time.sleep(1.0)      # discovered by the node (it publishes while matched)
-                stamped.send_signal(signal.SIGUSR1)
             sent, rows, drained, latencies = soak(
                 bench, child.pid, args.rate, args.minutes * 60.0, args.window,
                 lambda r: print(format_row(r), flush=True))
             node_after = diagnostics.fresh(bench)
     finally:
         ctx.try_shutdown()
-        stamped = stamped and stamped_result(stamped)
+        stamped = stamped and stamped.result()
     summary = summarize(sent, rows, drained, latencies, rss_start,
                         node_before and node_counters(node_before),
                         node_after and node_counters(node_after))

@@ -16,7 +16,9 @@
 A plain subscriber on yaw_correction_stamped for bench/soak.py --stamped-subscriber.
 
 Reliable, depth 1000, the stock executor, in its own process (as a controller or a
-recorder would take the stamped output). SIGUSR1 starts the count (the soak begins); on
+recorder would take the stamped output). stdout: 'ready' once started, 'received' at its
+first message (the node matched it: it publishes the stamped yaw only while matched), and
+on SIGUSR1 the count starts anew, then 'counting' (the soak begins only after it). On
 SIGTERM or SIGINT it prints one JSON line: the messages received since, the seconds and
 its CPU share of a core over them.
 """
@@ -42,22 +44,30 @@ def main():
 
     def count(_msg):
         received[0] += 1
+    print('ready', flush=True)
+    # A subscriber discovered late (as on a loaded machine), for the soak's test.
+    time.sleep(float(os.environ.get('STAMPED_SUBSCRIBER_LATE_S', '0')))
     node.create_subscription(message_class(YAW_STAMPED), 'yaw_correction_stamped', count,
                              QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
     stop = []
     for signum in (signal.SIGTERM, signal.SIGINT):
         signal.signal(signum, lambda *_: stop.append(1))
     t0, r0 = time.monotonic(), resource.getrusage(resource.RUSAGE_SELF)
-
-    def start(*_):
-        nonlocal t0, r0
-        received[0], t0, r0 = 0, time.monotonic(), resource.getrusage(resource.RUSAGE_SELF)
-    signal.signal(signal.SIGUSR1, start)
+    restart = []   # set by SIGUSR1; the count restarts between two callbacks, not inside one
+    signal.signal(signal.SIGUSR1, lambda *_: restart.append(1))
     executor = SingleThreadedExecutor()
     executor.add_node(node)
-    print('ready', flush=True)
+    announced = False
     while not stop:
         executor.spin_once(timeout_sec=0.1)
+        if received[0] and not announced:
+            print('received', flush=True)
+            announced = True
+        if restart:
+            restart.clear()
+            received[0], t0 = 0, time.monotonic()
+            r0 = resource.getrusage(resource.RUSAGE_SELF)
+            print('counting', flush=True)
     r1, seconds = resource.getrusage(resource.RUSAGE_SELF), time.monotonic() - t0
     cpu = r1.ru_utime - r0.ru_utime + r1.ru_stime - r0.ru_stime
     print(json.dumps({'received': received[0], 'seconds': round(seconds, 1),
