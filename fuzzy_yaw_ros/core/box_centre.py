@@ -170,20 +170,21 @@ def target_ray_one(x0: float, y0: float, xl: float, yl: float, xr: float, yr: fl
     """
     Return target_rays of one box in plain Python (rays_one's ten floats, its centre).
 
-    The same arithmetic as target_rays, arranged for one box (the node's path, every
-    message): the half-angle tangents from one square root of |a|^2 |b|^2 each, the
-    cross rays' length sqrt(1 + t^2) (v and its two normals are orthonormal), the lens's
-    constants made once per camera (lens_one) and, for a camera without distortion,
-    the pixels' linear map applied to the bias directly; equal to target_rays within 1e-12.
+    target_rays' arithmetic for one box (the node's path): the half-angle tangents from one
+    root of |a|^2 |b|^2 each, the cross rays' length sqrt(1 + t^2), the lens's constants
+    made once (lens_one), without distortion the bias divided by f, min() and max() as
+    comparisons (every message); equal to target_rays within 1e-12.
     """
     sqrt = math.sqrt
     # tan(angle / 2) between rays a and b: sqrt((|a||b| - a.b) / (|a||b| + a.b))
     m = sqrt((xl * xl + yl * yl + 1.0) * (xr * xr + yr * yr + 1.0))
     dot = xl * xr + yl * yr + 1.0
-    ta = sqrt(max(m - dot, 0.0) / max(m + dot, 1e-300))
+    num, den = m - dot, m + dot     # max(num, 0.0), max(den, 1e-300) as max() compares
+    ta = sqrt((0.0 if 0.0 > num else num) / (1e-300 if 1e-300 > den else den))
     m = sqrt((xt * xt + yt * yt + 1.0) * (xb * xb + yb * yb + 1.0))
     dot = xt * xb + yt * yb + 1.0
-    tb = sqrt(max(m - dot, 0.0) / max(m + dot, 1e-300))
+    num, den = m - dot, m + dot
+    tb = sqrt((0.0 if 0.0 > num else num) / (1e-300 if 1e-300 > den else den))
     k = 1.0 / sqrt(x0 * x0 + y0 * y0 + 1.0)
     vx, vy, vz = x0 * k, y0 * k, k
     ex = 1.0 / sqrt(1.0 + x0 * x0)        # ex = (0, 1, 0) x v, normalised: (1, 0, -x0) ex
@@ -202,15 +203,13 @@ def target_ray_one(x0: float, y0: float, xl: float, yl: float, xr: float, yr: fl
         det = ((n0x - n1x) * (n2y - n3y) - (n2x - n3x) * (n0y - n1y)) * (fx * fy)
         if not abs(det) > 1e-12:
             return x0, y0
-        sx = ((min(n0x, n1x, n2x, n3x) + max(n0x, n1x, n2x, n3x)) / 2.0 * fx + camera.cx
-              - u0) / fx
-        sy = ((min(n0y, n1y, n2y, n3y) + max(n0y, n1y, n2y, n3y)) / 2.0 * fy + camera.cy
-              - v0) / fy
+        sx = (_mid(n0x, n1x, n2x, n3x) * fx + camera.cx - u0) / fx
+        sy = (_mid(n0y, n1y, n2y, n3y) * fy + camera.cy - v0) / fy
     else:
         p0u, p0v, p1u, p1v, p2u, p2v, p3u, p3v = _pixels(lens, n0x, n0y, n1x, n1y, n2x, n2y,
                                                          n3x, n3y)
-        bu = (min(p0u, p1u, p2u, p3u) + max(p0u, p1u, p2u, p3u)) / 2.0 - u0
-        bv = (min(p0v, p1v, p2v, p3v) + max(p0v, p1v, p2v, p3v)) / 2.0 - v0
+        bu = _mid(p0u, p1u, p2u, p3u) - u0
+        bv = _mid(p0v, p1v, p2v, p3v) - v0
         a00, a10, a01, a11 = p0u - p1u, p0v - p1v, p2u - p3u, p2v - p3v
         det = a00 * a11 - a01 * a10
         if not abs(det) > 1e-12:
@@ -221,3 +220,14 @@ def target_ray_one(x0: float, y0: float, xl: float, yl: float, xr: float, yr: fl
     if not (math.isfinite(sx) and math.isfinite(sy)):
         return x0, y0
     return x0 - sx, y0 - sy
+
+
+def _mid(a: float, b: float, c: float, d: float) -> float:
+    """(min(a, b, c, d) + max(a, b, c, d)) / 2 by comparisons as min() and max() make them."""
+    lo = b if b < a else a
+    lo = c if c < lo else lo
+    lo = d if d < lo else lo
+    hi = b if b > a else a
+    hi = c if c > hi else hi
+    hi = d if d > hi else hi
+    return (lo + hi) / 2.0

@@ -531,11 +531,6 @@ def _roll_one(xy: tuple, camera: Any) -> tuple:
     return tuple(out)
 
 
-def _at_border(x1, y1, x2, y2, camera):
-    left, top, right, bottom = camera._border
-    return 1.0 if x1 <= left or y1 <= top or x2 >= right or y2 >= bottom else 0.0
-
-
 def attitude_features_one(x1: float, y1: float, x2: float, y2: float, camera: Any,
                           roll_deg: float, pitch_deg: float, offset: tuple | None = None,
                           uav_z: float = math.nan) -> tuple:
@@ -550,7 +545,12 @@ def attitude_features_one(x1: float, y1: float, x2: float, y2: float, camera: An
     platform row (roll, pitch, *offset, uav_z); without the offset (the
     camera's (x, y, z) in the body) or the height the bearing is the camera's own.
     """
-    x0, y0, xl, yl, xr, yr, xt, yt, xb, yb, xg, yg = _mount_rays_one(x1, y1, x2, y2, camera)
+    x0, y0, xl, yl, xr, yr, xt, yt, xb, yb = rays_one(x1, y1, x2, y2, camera)   # as
+    xg, yg = target_ray_one(x0, y0, xl, yl, xr, yr, xt, yt, xb, yb, (x1 + x2) / 2.0,
+                            (y1 + y2) / 2.0, camera)                  # _mount_rays_one, inline
+    if camera._roll is not None:
+        x0, y0, xl, yl, xr, yr, xt, yt, xb, yb, xg, yg = _roll_one(
+            (x0, y0, xl, yl, xr, yr, xt, yt, xb, yb, xg, yg), camera)
     yaw = camera.yaw_deg
     if yaw:
         (f0_, fx_, fy_), (r0_, rx_, ry_), (d0_, dx_, dy_) = levelling_coefficients(
@@ -580,5 +580,7 @@ def attitude_features_one(x1: float, y1: float, x2: float, y2: float, camera: An
     if fg > 0:
         target = (math.degrees(math.atan2(rg, fg)) if offset is None else
                   lever_arm_bearing_one(fg, rg, dg, roll_deg, pitch_deg, offset, uav_z, yaw))
+    left, top, edge_r, edge_b = camera._border
     return (bearing, math.degrees(math.atan(down / f0)), w * h, h / w,
-            _at_border(x1, y1, x2, y2, camera), target if math.isfinite(target) else bearing)
+            1.0 if x1 <= left or y1 <= top or x2 >= edge_r or y2 >= edge_b else 0.0,
+            target if math.isfinite(target) else bearing)

@@ -23,9 +23,11 @@ the same corrections.
 """
 
 import math
+import struct
 
 from fuzzy_yaw_ros.core import camera as camera_module
-from fuzzy_yaw_ros.core.box_centre import distort_one, lens_one, MIN_FORWARD, target_ray_one
+from fuzzy_yaw_ros.core.box_centre import (_pixels, distort_one, lens_one, MIN_FORWARD,
+                                           target_ray_one)
 from fuzzy_yaw_ros.core.camera import (attitude_features_one, camera_features_one, CameraModel,
                                        rays_one)
 from fuzzy_yaw_ros.errors import InputError
@@ -81,6 +83,55 @@ def _reference(x0, y0, xl, yl, xr, yr, xt, yt, xb, yb, u0, v0, camera):
     k0, k1 = (a11 * bu - a01 * bv) / det, (a00 * bv - a10 * bu) / det
     sx = (norm[0][0] - norm[1][0]) * k0 + (norm[2][0] - norm[3][0]) * k1
     sy = (norm[0][1] - norm[1][1]) * k0 + (norm[2][1] - norm[3][1]) * k1
+    if not (math.isfinite(sx) and math.isfinite(sy)):
+        return x0, y0
+    return x0 - sx, y0 - sy
+
+
+def _before_comparisons(x0, y0, xl, yl, xr, yr, xt, yt, xb, yb, u0, v0, camera):
+    """target_ray_one as it was before min() and max() were written as comparisons."""
+    sqrt = math.sqrt
+    # tan(angle / 2) between rays a and b: sqrt((|a||b| - a.b) / (|a||b| + a.b))
+    m = sqrt((xl * xl + yl * yl + 1.0) * (xr * xr + yr * yr + 1.0))
+    dot = xl * xr + yl * yr + 1.0
+    ta = sqrt(max(m - dot, 0.0) / max(m + dot, 1e-300))
+    m = sqrt((xt * xt + yt * yt + 1.0) * (xb * xb + yb * yb + 1.0))
+    dot = xt * xb + yt * yb + 1.0
+    tb = sqrt(max(m - dot, 0.0) / max(m + dot, 1e-300))
+    k = 1.0 / sqrt(x0 * x0 + y0 * y0 + 1.0)
+    vx, vy, vz = x0 * k, y0 * k, k
+    ex = 1.0 / sqrt(1.0 + x0 * x0)        # ex = (0, 1, 0) x v, normalised: (1, 0, -x0) ex
+    ez = -x0 * ex
+    eyx, eyy, eyz = vy * ez, vz * ex - vx * ez, -vy * ex       # ey = v x ex
+    ax, az, bx, by, bz = ta * ex, ta * ez, tb * eyx, tb * eyy, tb * eyz
+    z0, z1, z2, z3 = vz + az, vz - az, vz + bz, vz - bz
+    lim_a, lim_b = MIN_FORWARD * sqrt(1.0 + ta * ta), MIN_FORWARD * sqrt(1.0 + tb * tb)
+    if not (z0 > lim_a and z1 > lim_a and z2 > lim_b and z3 > lim_b):
+        return x0, y0
+    n0x, n0y, n1x, n1y = (vx + ax) / z0, vy / z0, (vx - ax) / z1, vy / z1
+    n2x, n2y, n3x, n3y = (vx + bx) / z2, (vy + by) / z2, (vx - bx) / z3, (vy - by) / z3
+    lens = camera._lens
+    if lens is None:     # pixels = (fx x + cx, fy y + cy): the bias's ray shift is bias / f
+        fx, fy = camera.fx, camera.fy
+        det = ((n0x - n1x) * (n2y - n3y) - (n2x - n3x) * (n0y - n1y)) * (fx * fy)
+        if not abs(det) > 1e-12:
+            return x0, y0
+        sx = ((min(n0x, n1x, n2x, n3x) + max(n0x, n1x, n2x, n3x)) / 2.0 * fx + camera.cx
+              - u0) / fx
+        sy = ((min(n0y, n1y, n2y, n3y) + max(n0y, n1y, n2y, n3y)) / 2.0 * fy + camera.cy
+              - v0) / fy
+    else:
+        p0u, p0v, p1u, p1v, p2u, p2v, p3u, p3v = _pixels(lens, n0x, n0y, n1x, n1y, n2x, n2y,
+                                                         n3x, n3y)
+        bu = (min(p0u, p1u, p2u, p3u) + max(p0u, p1u, p2u, p3u)) / 2.0 - u0
+        bv = (min(p0v, p1v, p2v, p3v) + max(p0v, p1v, p2v, p3v)) / 2.0 - v0
+        a00, a10, a01, a11 = p0u - p1u, p0v - p1v, p2u - p3u, p2v - p3v
+        det = a00 * a11 - a01 * a10
+        if not abs(det) > 1e-12:
+            return x0, y0
+        k0, k1 = (a11 * bu - a01 * bv) / det, (a00 * bv - a10 * bu) / det
+        sx = (n0x - n1x) * k0 + (n2x - n3x) * k1
+        sy = (n0y - n1y) * k0 + (n2y - n3y) * k1
     if not (math.isfinite(sx) and math.isfinite(sy)):
         return x0, y0
     return x0 - sx, y0 - sy
@@ -169,3 +220,33 @@ def test_refused_corrections_stay_refused(name):
     assert target_ray_one(*flat, camera) == _reference(*flat, camera) == (x0, y0)
     wide = (0.0, 0.0, -1e9, 0.0, 1e9, 0.0, 0.0, -0.1, 0.0, 0.1, 320.0, 240.0)  # 180 deg wide
     assert target_ray_one(*wide, camera) == _reference(*wide, camera) == (0.0, 0.0)
+
+
+EDGES = (0.0, -0.0, 1e-300, -1e-300, 1e300, math.inf, -math.inf, math.nan, 0.5, -0.5)
+
+
+@pytest.mark.parametrize('name', list(CAMERAS))
+def test_the_comparisons_give_the_bits_min_and_max_gave(name):
+    """Bit for bit the form before, on boxes, ties, zeros of both signs, inf and NaN."""
+    camera = CAMERAS[name]
+    rng = np.random.default_rng(13)
+    cases = []
+    for box in _boxes(camera, 400, 17):
+        try:
+            rays = tuple(rays_one(*box, camera))
+        except InputError:
+            continue
+        cases.append(rays + ((box[0] + box[2]) / 2.0, (box[1] + box[3]) / 2.0))
+    for _ in range(3000):       # odd rays: one to three coordinates an edge value
+        case = rng.uniform(-0.6, 0.6, 10).tolist() + [320.0, 240.0]
+        for i in rng.choice(12, rng.integers(1, 4), replace=False):
+            case[i] = EDGES[rng.integers(len(EDGES))]
+        cases.append(tuple(case))
+    ties = (0.1, 0.0, 0.1, 0.0, 0.1, 0.0, 0.0, -0.0, 0.0, 0.0, 0.0, 0.0)   # equal rays
+    cases.append(ties)
+
+    def bits(pair):
+        return tuple(struct.pack('<d', v) for v in pair)
+    for case in cases:
+        assert bits(target_ray_one(*case, camera)) == \
+            bits(_before_comparisons(*case, camera)), case
