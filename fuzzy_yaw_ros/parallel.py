@@ -255,7 +255,7 @@ def _shared(fn, tasks, jobs, cost):
 def _start_feeders(n, take, submit, feed):
     """Start a feeding thread per worker, each with the costliest task left, taken for it."""
     for _ in range(n):
-        first: list = []
+        first = []  # the feeder's arguments: its first task and that task's Future
         feeder = threading.Thread(target=lambda args=first: feed(*args), daemon=True)
         i = take(feeder)
         if i is None:
