@@ -39,10 +39,12 @@ arrays; working = peak - base - output (what must not grow with the recording).
    DONTNEED) and warm.
 3. -j: `extract --out-dir` of six image-heavy recordings with -j 1 and -j 2
    (CLI wall time and CPU time, --repeat paired rounds in alternating order, every round
-   printed with the load; CSVs compared byte for byte).
+   printed with the load; CSVs compared byte for byte), the page cache warm and cold
+   (--page-cache; cold: dropped --cold-wait s before every run).
 
 Usage: .venv/bin/python bench/extract.py [--seconds 4000] [--repeat 3] [--storage mcap]
-       [--part messages|images|jobs] [--work-dir DIR] [--json OUT.json]
+       [--part messages|images|jobs] [--page-cache warm|cold] [--cold-wait S] [--work-dir DIR]
+       [--json OUT.json]
 """
 
 import argparse
@@ -486,9 +488,12 @@ def jobs_part(args, work):
     """
     Part 3: `extract --out-dir` of six image-heavy recordings, -j 1 against -j 2.
 
-    Paired rounds: each round runs both, in alternating order (ABBA), after one -j 1 run
-    that warms the page cache; every round is printed with its CPU time (the command and
-    its workers) and the load average, then the medians and how many rounds reach 1.6x.
+    Paired rounds: each round runs both, in alternating order (ABBA); every round is printed
+    with its CPU time (the command and its workers) and the load average, then the medians
+    and how many rounds reach 1.6x. --page-cache warm: the six files are read into the page
+    cache first (and read through it by every run); cold: before every run they are dropped
+    from it (posix_fadvise DONTNEED) and --cold-wait seconds pass, so that a virtual
+    machine's host has taken the freed memory back, as for a recording not read for a while.
     """
     import filecmp
     import shutil
@@ -499,31 +504,62 @@ def jobs_part(args, work):
         if not copy.exists():
             shutil.copytree(one, copy)
         bags.append(copy)
+    out = []
+    for cache in args.page_cache or ('warm', 'cold'):
+        out.append(_jobs_rounds(args, work, bags, cache))
+    names = sorted(p.name for p in (work / 'jobs1').iterdir())
+    same = names == sorted(p.name for p in (work / 'jobs2').iterdir()) and all(
+        filecmp.cmp(work / 'jobs1' / n, work / 'jobs2' / n, shallow=False) for n in names)
+    print(f'  CSVs byte-identical: {same}', flush=True)
+    for r in out:
+        r.update(identical=same, mb_each=du_mb(one))
+    return out
+
+
+def _jobs_rounds(args, work, bags, cache):
+    """--repeat paired rounds of -j 1 and -j 2 with the page cache `cache` (warm or cold)."""
     walls, cpus = {1: [], 2: []}, {1: [], 2: []}
-    print(f'extract --out-dir, 6 recordings of {du_mb(one):.0f} MB (MCAP, compressed images), '
-          f'-j 1 and -j 2, {args.repeat} paired rounds; load average '
-          f'{os.getloadavg()[0]:.2f} at the start', flush=True)
-    _extract_out_dir(bags, work / 'jobs1', 1)       # warm: the recordings in the page cache
+    print(f'extract --out-dir, 6 recordings of {du_mb(bags[0]):.0f} MB (MCAP, compressed '
+          f'images), -j 1 and -j 2, {args.repeat} paired rounds, page cache {cache}'
+          + (f' ({args.cold_wait:g} s after dropping them)' if cache == 'cold' else '')
+          + f'; load average {os.getloadavg()[0]:.2f} at the start', flush=True)
+    if cache == 'warm':
+        for bag in bags:
+            read_once(bag, cold=False)
     for r in range(args.repeat):
         for jobs in ((1, 2) if r % 2 == 0 else (2, 1)):
+            if cache == 'cold':
+                drop_from_page_cache(bags)
+                time.sleep(args.cold_wait)
             wall, cpu = _extract_out_dir(bags, work / f'jobs{jobs}', jobs)
             walls[jobs].append(wall)
             cpus[jobs].append(cpu)
         print(f'  round {r + 1}: -j 1 {walls[1][-1]:.2f} s (CPU {cpus[1][-1]:.2f} s), -j 2 '
               f'{walls[2][-1]:.2f} s (CPU {cpus[2][-1]:.2f} s): '
               f'{walls[1][-1] / walls[2][-1]:.2f}x; load {os.getloadavg()[0]:.2f}', flush=True)
-    names = sorted(p.name for p in (work / 'jobs1').iterdir())
-    same = names == sorted(p.name for p in (work / 'jobs2').iterdir()) and all(
-        filecmp.cmp(work / 'jobs1' / n, work / 'jobs2' / n, shallow=False) for n in names)
     w1, w2 = median(walls[1]), median(walls[2])
     ratios = [a / b for a, b in zip(walls[1], walls[2])]
-    print(f'  -j 1 {w1:.2f} s, -j 2 {w2:.2f} s (medians of {args.repeat}): {w1 / w2:.2f}x; '
-          f'rounds {min(ratios):.2f}-{max(ratios):.2f}x, {sum(x >= 1.6 for x in ratios)} of '
-          f'{len(ratios)} >= 1.6x; CSVs byte-identical: {same}; load average '
+    print(f'  page cache {cache}: -j 1 {w1:.2f} s, -j 2 {w2:.2f} s (medians of {args.repeat}): '
+          f'{w1 / w2:.2f}x; rounds {min(ratios):.2f}-{max(ratios):.2f}x, '
+          f'{sum(x >= 1.6 for x in ratios)} of {len(ratios)} >= 1.6x; CPU medians '
+          f'{median(cpus[1]):.2f} / {median(cpus[2]):.2f} s; load average '
           f'{os.getloadavg()[0]:.2f} at the end', flush=True)
-    return [{'part': 'jobs', 'recordings': 6, 'mb_each': du_mb(one), 'j1_s': walls[1],
-             'j2_s': walls[2], 'j1_cpu_s': cpus[1], 'j2_cpu_s': cpus[2], 'speedup': w1 / w2,
-             'round_speedups': ratios, 'identical': same}]
+    return {'part': 'jobs', 'page_cache': cache, 'recordings': 6, 'j1_s': walls[1],
+            'j2_s': walls[2], 'j1_cpu_s': cpus[1], 'j2_cpu_s': cpus[2], 'speedup': w1 / w2,
+            'round_speedups': ratios}
+
+
+def drop_from_page_cache(bags):
+    """Drop the recordings' files from the page cache (posix_fadvise DONTNEED; clean pages)."""
+    for bag in bags:
+        for f in storage_files(bag):
+            fd = os.open(f, os.O_RDONLY)
+            try:
+                os.posix_fadvise(fd, 0, 0, os.POSIX_FADV_DONTNEED)
+            except (AttributeError, OSError):
+                pass
+            finally:
+                os.close(fd)
 
 
 def _extract_out_dir(bags, out, jobs):
@@ -560,6 +596,11 @@ def main():
     ap.add_argument('--work-dir', type=Path, metavar='DIR',
                     help='keep the generated recordings in DIR (and reuse them); default: a '
                     'private temporary directory, removed at the end')
+    ap.add_argument('--page-cache', choices=('warm', 'cold'), action='append',
+                    help='part 3: the recordings in the page cache, or dropped before every '
+                    'run (repeatable; default both)')
+    ap.add_argument('--cold-wait', type=float, default=20.0, metavar='S',
+                    help='part 3, cold: seconds between dropping the files and the run')
     ap.add_argument('--json', metavar='OUT.json')
     args = ap.parse_args()
     import tempfile

@@ -55,3 +55,17 @@ def test_extract_bench_memory_is_the_childs_own_not_the_bench_processs(tmp_path)
     del held
     assert r['used'] > 0
     assert r['peak_rss_mb'] < 250 and r['working_mb'] < 100, r
+
+
+def test_extract_bench_jobs_part_runs_warm_and_cold_rounds(tmp_path):
+    """Both page-cache states, each round paired, CSVs compared (cold: dropped first)."""
+    out = tmp_path / 'j.json'
+    proc = subprocess.run(
+        [sys.executable, str(ROOT / 'bench' / 'extract.py'), '--part', 'jobs', '--jobs-seconds',
+         '2', '--repeat', '1', '--cold-wait', '0', '--work-dir', str(tmp_path / 'w'),
+         '--json', str(out)], capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    results = json.loads(out.read_text())
+    assert [r['page_cache'] for r in results] == ['warm', 'cold']
+    assert all(r['identical'] and len(r['round_speedups']) == 1 for r in results)
+    assert 'page cache cold: -j 1' in proc.stdout
