@@ -42,7 +42,7 @@ from ..core.metrics import format_metrics
 from ..data.bag import package_and_name, ROI
 from ..data.sources import config_from_args, max_message_bytes
 from ..errors import ReplayError
-from ..live import default_model_path, from_output, TF_STATIC_TOPIC
+from ..live import default_model_path, from_output, RELIABLE_INPUT_DEPTH, TF_STATIC_TOPIC
 from ..msgtypes import message_class, OUTPUT_DEPTH, TF_MESSAGE
 from ..node_interface import CAPTURE_STAMP_TOPIC, ODOM_TOPIC, YAW_STAMPED_TOPIC
 
@@ -64,13 +64,18 @@ PLAN_TOLERANCE_DEG = 1e-6   # a live answer equal to the plan's (the stamped qua
 class _Peer:
     """Publishers into the node, its stamped answers matched to frames, and flow control."""
 
-    def __init__(self, ctx, ns, det_cls, send_roi, frames, prediction=False, platform=False,
-                 sim_clock=False):
+    def __init__(self, ctx, ns, det_cls, send_roi, frames, prediction=False, mount=False,
+                 poses=False, sim_clock=False):
         from diagnostic_msgs.msg import DiagnosticArray
         import rclpy
         from rclpy.qos import QoSProfile, ReliabilityPolicy
         from sensor_msgs.msg import CameraInfo, RegionOfInterest
-        qos = QoSProfile(depth=max(100, OUTPUT_DEPTH), reliability=ReliabilityPolicy.RELIABLE)
+        # Deep enough for everything the flow control lets be in flight (AHEAD_MESSAGES): a
+        # reliable writer's KEEP_LAST history that overwrites a sample before the node acked
+        # it loses the sample if its first delivery failed (a pose lost: a frame levelled
+        # with the wrong attitude).
+        qos = QoSProfile(depth=max(RELIABLE_INPUT_DEPTH, OUTPUT_DEPTH),
+                         reliability=ReliabilityPolicy.RELIABLE)
         self.node = rclpy.create_node('fuzzy_yaw_replay', context=ctx)
         self.frames, self.send_roi = frames, send_roi
         self.matcher = (ArrivalMatcher(len(frames)) if send_roi
@@ -90,12 +95,12 @@ class _Peer:
         self.info_pub = self.node.create_publisher(CameraInfo, f'{ns}/camera/camera_info', qos)
         self.tf_pub = self.odom_pub = None
         self.mount_planned = False   # whether the plan's pipeline had a /tf_static mount
-        if platform:    # the mount (transient local, as tf2's static broadcaster) and odom
+        if mount and message_class(TF_MESSAGE) is not None:  # else run_replay plans none
+            from .mount_io import TF_STATIC_QOS   # transient local, as tf2's static broadcaster
+            self.tf_pub = self.node.create_publisher(message_class(TF_MESSAGE),
+                                                     TF_STATIC_TOPIC, TF_STATIC_QOS)
+        if poses:     # the UAV's motion capture, as the node's odom
             from nav_msgs.msg import Odometry
-            from .mount_io import TF_STATIC_QOS
-            if message_class(TF_MESSAGE) is not None:   # else run_replay plans no /tf_static
-                self.tf_pub = self.node.create_publisher(message_class(TF_MESSAGE),
-                                                         TF_STATIC_TOPIC, TF_STATIC_QOS)
             self.odom_pub = self.node.create_publisher(Odometry, f'{ns}/{ODOM_TOPIC}', qos)
             self.odom = Odometry()
         out_cls, self._value = stamped_output()
@@ -119,6 +124,7 @@ class _Peer:
         """Return whether the node has matched every endpoint replay uses."""
         return (self.det_pub.get_subscription_count() > 0
                 and self.info_pub.get_subscription_count() > 0
+                and (self.odom_pub is None or self.odom_pub.get_subscription_count() > 0)
                 and self.yaw_sub.get_publisher_count() > 0
                 and (self.join is None or (self.join.matched()
                                            and self.imu_pub.get_subscription_count() > 0))
@@ -328,8 +334,8 @@ def run_replay(args):
     handle = None
     try:
         from rclpy.executors import SingleThreadedExecutor
-        peer = _Peer(ctx, ns, det_cls, send_roi, frames, prediction, bool(tf_topic or pose),
-                     bool(node_params.get('use_sim_time')))
+        peer = _Peer(ctx, ns, det_cls, send_roi, frames, prediction, mount=bool(tf_topic),
+                     poses=bool(pose), sim_clock=bool(node_params.get('use_sim_time')))
         peer.mount_planned = bool(peer.tf_pub and tf_topic and mount_parameters(
             args.bags, tf_topic, cam_topic, config.salvage, max_bytes))
         executor = SingleThreadedExecutor(context=ctx)
@@ -344,8 +350,10 @@ def run_replay(args):
                               f'{MATCH_TIMEOUT_S:.0f} s' + (f': {err[-1]}' if err else ''))
         sent, t_first = _send_all(executor, peer, messages, frames, args.rate, RegionOfInterest)
         elapsed = time.monotonic() - t_first  # first detection to last answer
-        spin_until(executor, lambda: peer.diag is not None and
-                   int(peer.diag.get('messages_in', -1)) >= n_det, 3.0)
+        n_odom = sum(1 for m in messages if m.node_input == ODOM_IN)
+        spin_until(executor, lambda: peer.diag is not None
+                   and int(peer.diag.get('messages_in', -1)) >= n_det
+                   and int(peer.diag.get('attitude_in', -1)) >= n_odom, 3.0)
     finally:
         if handle is not None:
             stop_node(handle)
@@ -414,6 +422,8 @@ def _report(args, config, model, model_path, messages, frames, peer, sent, elaps
               f'training set itself: {_percent(diag.get("out_of_training_range_fraction_train"))}'
               f'), processing latency p50 {diag.get("latency_p50_us")} us p99 '
               f'{diag.get("latency_p99_us")} us')
+    if count[ODOM_IN]:
+        _pose_lines(diag or {}, count[ODOM_IN])
     matcher = peer.matcher
     if peer.join is not None:
         peer.join.finish()
@@ -440,6 +450,16 @@ def _report(args, config, model, model_path, messages, frames, peer, sent, elaps
                           + (f' and {len(matcher.unexpected)} unexpected'
                              if matcher.unexpected else '')
                           + f'; the numbers above are of the {len(matched)} matched frames')
+
+
+def _pose_lines(diag, sent):
+    """Say how many of the poses sent the node took (a lost one levels frames wrongly)."""
+    took = diag.get('attitude_in', 'unknown (no diagnostics received)')
+    print(f'node: took {took} of {sent} poses (Odometry), {diag.get("attitude_used")} used '
+          f'for frames, {diag.get("attitude_stale")} stale')
+    if took != str(sent):
+        print(f'warning: the node took {took} of the {sent} poses sent: frames near a lost '
+              "pose are levelled with a neighbour's attitude (live vs offline differ there)")
 
 
 def _compared(model, frames, matcher, matched, peer):

@@ -440,9 +440,11 @@ def test_replay_of_a_camera_model_sends_the_mount_and_the_motion_capture_attitud
                           capture_output=True, text=True, timeout=180)
     assert proc.returncode == 0, proc.stderr
     text = proc.stdout
-    assert re.search(r"\d+ Odometry \(the UAV's motion capture\), 1 TFMessage\)", text), text
+    poses = re.search(r"(\d+) Odometry \(the UAV's motion capture\), 1 TFMessage\)", text)
+    assert poses, text
+    assert f'node: took {poses[1]} of {poses[1]} poses (Odometry)' in text, text
     got, expected, diff, n = _numbers(text)
-    assert got == expected == n > 50 and diff <= 1e-9
+    assert got == expected == n > 50 and diff <= 1e-9, text
     _assert_platform_yaws(yaws, bag, model)
 
 

@@ -116,3 +116,36 @@ def test_the_bound_never_holds_back_the_pose_a_held_frame_waits_for(monkeypatch)
     peer.last_answer = 0.0
     replay._Peer.wait_for_room(peer, executor, 1001, None, replay.CAMERA_INFO_IN)
     assert not peer.in_flight                 # the rest waited: the frame was given up on
+
+
+def test_replay_sends_nothing_before_the_node_subscribes_to_the_poses():
+    """A camera model's node is matched only with its odom reader too (else poses are lost)."""
+    import rclpy
+    from nav_msgs.msg import Odometry
+    from rclpy.executors import SingleThreadedExecutor
+    from sensor_msgs.msg import CameraInfo, RegionOfInterest
+    from fuzzy_yaw_ros.node_interface import ODOM_TOPIC, YAW_STAMPED_TOPIC
+    from fuzzy_yaw_ros.ros import replay
+    from fuzzy_yaw_ros.ros.replay_io import spin_until, stamped_output
+    ns = '/replay_match_probe'
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, args=[])
+    try:
+        peer = replay._Peer(ctx, ns, None, True, [], poses=True)
+        node = rclpy.create_node('yaw_node_stand_in', context=ctx)
+        node.create_subscription(RegionOfInterest, f'{ns}/detections/roi', lambda m: None, 10)
+        node.create_subscription(CameraInfo, f'{ns}/camera/camera_info', lambda m: None, 10)
+        node.create_publisher(stamped_output()[0], f'{ns}/{YAW_STAMPED_TOPIC}', 10)
+        executor = SingleThreadedExecutor(context=ctx)
+        executor.add_node(peer.node)
+        executor.add_node(node)
+        rest = (lambda: peer.det_pub.get_subscription_count() > 0
+                and peer.info_pub.get_subscription_count() > 0
+                and peer.yaw_sub.get_publisher_count() > 0)
+        assert spin_until(executor, rest, 10.0)
+        spin_until(executor, lambda: False, 0.2)
+        assert not peer.matched()          # every other endpoint matched, the odom reader not
+        node.create_subscription(Odometry, f'{ns}/{ODOM_TOPIC}', lambda m: None, 10)
+        assert spin_until(executor, peer.matched, 10.0)
+    finally:
+        ctx.try_shutdown()
