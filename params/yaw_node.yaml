@@ -135,6 +135,11 @@
     prediction_max_horizon_s: 0.3
     # Tracker: the target bearing's acceleration (deg/s^2, process noise).
     prediction_accel_deg_s2: 60.0
+    # Tracker: the bearing's acceleration per squared bearing rate (deg/s^2 per deg/s x
+    # rad/s; a target passing at constant velocity: 2 tan of its angle from the closest
+    # approach), added to prediction_accel_deg_s2 in quadrature; 0 = a constant
+    # acceleration.
+    prediction_rate_accel: 3.0
     # Tracker: one frame's bearing error (deg, 1 sigma).
     prediction_meas_deg: 0.5
     # Tracker: the ceiling of the measurement error estimated from the innovations (deg,

@@ -35,6 +35,9 @@ class Prediction(NamedTuple):
     horizon_s: float          # how far the answer is extrapolated beyond the last frame
 
 
+# Radians per degree: rate_accel * DEG * rate_deg_s² is an acceleration in deg/s².
+DEG = math.pi / 180.0
+
 # adaptive R: the frames over which the measurement variance estimate averages (~1 s at 30 Hz).
 R_ADAPT_FRAMES = 30.0
 
@@ -121,12 +124,20 @@ class BearingTracker:
     `meas_max_deg` > `meas_deg` estimates the measurement variance from the innovations
     (`r_est`, between meas_deg² and meas_max_deg²; adapt_r()): a noisier estimator than
     meas_deg says is then filtered and gated for the noise it has.
+
+    `rate_accel` > 0 lets the acceleration grow with the rate: a target passing at constant
+    velocity has |ä| = 2 tan(β) ȧ² (β its angle from the closest approach, ȧ in rad/s), so a
+    fast-moving bearing is also a fast-changing one. The process noise's density is then
+    accel_deg_s2² + (rate_accel · ȧ² · π/180)², ȧ the filter's own rate in deg/s (q_at();
+    docs/prediction.md).
     """
 
     def __init__(self, accel_deg_s2: float = 60.0, meas_deg: float = 0.5,
                  init_rate_deg_s: float = 30.0, gate_sigma: float = 6.0,
-                 max_gap_s: float = 0.5, meas_max_deg: float = 0.0) -> None:
+                 max_gap_s: float = 0.5, meas_max_deg: float = 0.0,
+                 rate_accel: float = 0.0) -> None:
         self.q = accel_deg_s2 ** 2
+        self.q_rate = (rate_accel * DEG) ** 2
         self.r = meas_deg ** 2
         self.r_max = max(self.r, meas_max_deg ** 2)
         self.r_est = self._r_avg = self.r   # the measurement variance in use, its average
@@ -155,9 +166,14 @@ class BearingTracker:
         self._innov_n, self._innov2_sum = 0, 0.0
         return math.sqrt(s / n) if n else float('nan')
 
+    def q_at(self, rate_deg_s: float) -> float:
+        """Return the process noise density (deg²/s³) at a bearing rate (deg/s)."""
+        r2 = rate_deg_s * rate_deg_s
+        return self.q + self.q_rate * r2 * r2
+
     def _propagated(self, dt: float) -> tuple:
         """Return (a, a_dot, p00, p01, p11) propagated by dt seconds."""
-        q = self.q
+        q = self.q_at(self.a_dot)
         p00 = self.p00 + dt * (2.0 * self.p01 + dt * self.p11) + q * dt ** 3 / 3.0
         p01 = self.p01 + dt * self.p11 + q * dt * dt / 2.0
         p11 = self.p11 + q * dt
@@ -219,9 +235,13 @@ class BearingTracker:
         self._r_avg += (sample_deg2 - self._r_avg) / R_ADAPT_FRAMES
         self.r_est = min(self.r_max, max(self.r, self._r_avg))
 
-    def set_noise(self, q: float, r: float, r_max: float) -> None:
-        """Take new noise levels (variances, deg²/s³ and deg²): the filter restarts."""
-        self.q, self.r, self.r_max = q, r, max(r, r_max)
+    def set_noise(self, q: float, r: float, r_max: float, q_rate: float = 0.0) -> None:
+        """
+        Take new noise levels (variances, deg²/s³ and deg²): the filter restarts.
+
+        q_rate: (rate_accel in 1/deg)², the rate-dependent part of the process noise.
+        """
+        self.q, self.r, self.r_max, self.q_rate = q, r, max(r, r_max), q_rate
         self.r_est = self._r_avg = r
         self.restart()
 

@@ -24,7 +24,7 @@ import functools
 import math
 from typing import Any, NamedTuple, Optional, Sequence
 
-from ..core.tracker import BearingTracker, YawHistory
+from ..core.tracker import BearingTracker, DEG, YawHistory
 
 GYRO_SOURCES = ('imu', 'odom')
 # A gyro older than this is not used: the tracker falls back to the detections alone.
@@ -99,9 +99,11 @@ class Predictor:
         """Take the prediction settings (the tracker's noise levels restart it)."""
         self.settings = settings
         noise = (settings['prediction_accel_deg_s2'] ** 2, settings['prediction_meas_deg'] ** 2,
-                 settings['prediction_meas_max_deg'] ** 2)
+                 settings['prediction_meas_max_deg'] ** 2,
+                 (settings['prediction_rate_accel'] * DEG) ** 2)
         for tr in (self.tracker, self.tentative):
-            if (tr.q, tr.r, tr.r_max) != (noise[0], noise[1], max(noise[1:])):
+            if (tr.q, tr.r, tr.r_max, tr.q_rate) != (noise[0], noise[1], max(noise[1:3]),
+                                                     noise[3]):
                 tr.set_noise(*noise)
             tr.max_gap_s = settings['target_timeout']
         self.gated = settings['prediction_association'] == 'gated'

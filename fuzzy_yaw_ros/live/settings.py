@@ -161,6 +161,11 @@ SETTINGS = {
                                         float_range=(0.0, 2.0)),
     'prediction_accel_deg_s2': Setting(60.0, "tracker: the target bearing's acceleration "
                                        '(deg/s^2, process noise)', float_range=(0.1, 10000.0)),
+    'prediction_rate_accel': Setting(3.0, "tracker: the bearing's acceleration per squared "
+                                     'bearing rate (deg/s^2 per deg/s x rad/s; a target passing '
+                                     'at constant velocity: 2 tan of its angle from the closest '
+                                     'approach), added to prediction_accel_deg_s2 in quadrature; '
+                                     '0 = a constant acceleration', float_range=(0.0, 100.0)),
     'prediction_meas_deg': Setting(0.5, "tracker: one frame's bearing error (deg, 1 sigma)",
                                    float_range=(0.01, 45.0)),
     'prediction_meas_max_deg': Setting(
@@ -258,7 +263,8 @@ FLIGHT_NODE_SETTINGS = ('target_class_id', 'min_score', 'selection', 'target_tim
                         *MOUNT_OFFSET_SETTINGS, 'attitude_max_age', 'prediction',
                         'prediction_lead_s',
                         'prediction_max_horizon_s', 'prediction_accel_deg_s2',
-                        'prediction_meas_deg', 'prediction_meas_max_deg', 'yaw_rate_feedforward',
+                        'prediction_rate_accel', 'prediction_meas_deg', 'prediction_meas_max_deg',
+                        'yaw_rate_feedforward',
                         'max_yaw_rate_command_deg_s', 'yaw_rate_lost_behavior',
                         'prediction_association', 'prediction_gate_sigma',
                         'prediction_confirm_frames', 'prediction_coast_s')

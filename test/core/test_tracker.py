@@ -172,3 +172,55 @@ def test_a_frame_with_a_larger_variance_moves_the_filter_less():
     assert moved1 == pytest.approx(gain1) and moved16 == pytest.approx(gain16)
     assert moved16 < 0.25 * moved1
     assert d1 == pytest.approx(want1) and d16 == pytest.approx(want16)
+
+
+def _close_pass(rate_accel, noise_deg=0.0, seed=0, d_m=3.0, v_m_s=6.0, horizon_s=0.034):
+    """
+    Track a target passing at v_m_s, d_m from the UAV at its closest (noise-free or not).
+
+    Return (errors of the bearing predicted horizon_s ahead, the true bearing rate), per frame.
+    """
+    rng = np.random.default_rng(seed)
+    tr = BearingTracker(rate_accel=rate_accel)
+
+    def az(t):
+        return math.degrees(math.atan2(v_m_s * (t - 1.5), d_m))
+
+    err, rate = [], []
+    for k in range(int(3.0 * FPS)):
+        t = k / FPS
+        tr.update(t, az(t) + rng.normal(0.0, noise_deg))
+        err.append(abs(tr.predict(t + horizon_s).bearing_deg - az(t + horizon_s)))
+        rate.append(abs(az(t + 1e-4) - az(t - 1e-4)) / 2e-4)
+    return np.array(err), np.array(rate)
+
+
+def test_a_rate_dependent_acceleration_follows_a_fast_pass_without_the_lag():
+    """
+    rate_accel: a target passing at constant velocity accelerates with its rate squared.
+
+    A fast bearing (> 60 deg/s, up to 115) is followed with well under half the lag of the
+    constant-acceleration filter; a slow one is filtered as before.
+    """
+    err0, rate = _close_pass(0.0)
+    err3, _ = _close_pass(3.0)
+    fast = rate > 60.0
+    assert fast.sum() > 20 and rate.max() > 110.0
+    assert err0[fast].mean() > 0.3                       # the constant-q filter lags
+    assert err3[fast].mean() < 0.45 * err0[fast].mean()
+    assert err3[fast].max() < 0.5 * err0[fast].max()
+    slow0, slow_rate = _close_pass(0.0, noise_deg=0.5, d_m=40.0)
+    slow3, _ = _close_pass(3.0, noise_deg=0.5, d_m=40.0)
+    assert slow_rate.max() < 10.0
+    # (3 x pi/180 x 10^2)^2 ~ 27 << 60^2: the same filter, within a few hundredths of a degree
+    assert np.abs(slow3 - slow0).max() < 0.05
+    assert abs(slow3.mean() - slow0.mean()) < 0.005
+
+
+def test_q_at_adds_the_rate_dependent_acceleration_in_quadrature():
+    tr = BearingTracker(accel_deg_s2=60.0, rate_accel=2.0)
+    assert tr.q_at(0.0) == pytest.approx(3600.0)
+    assert tr.q_at(-90.0) == pytest.approx(3600.0 + (2.0 * math.radians(90.0) * 90.0) ** 2)
+    assert BearingTracker(accel_deg_s2=60.0).q_at(90.0) == pytest.approx(3600.0)
+    tr.set_noise(100.0, 0.25, 0.25)                 # new settings: no rate-dependent part
+    assert tr.q_at(90.0) == pytest.approx(100.0)

@@ -303,3 +303,20 @@ def test_a_gated_frame_integrates_the_gyro_once_for_its_capture_time():
     # per answered frame: the capture time (associate) and the publish time (the prediction)
     assert len(asked) == 2 * answered + (len(rows) - answered)
     assert np.abs(error_at_publish(rows[10:])).max() < 0.3
+
+
+def test_the_rate_dependent_acceleration_setting_reaches_both_tracks():
+    """prediction_rate_accel: the track's and the tentative track's process noise, restarted."""
+    clock = Clock()
+    p = pipeline(clock, prediction=True, prediction_association='gated',
+                 prediction_rate_accel=3.0)
+    rows = run(p, clock, lambda k, t, ugv: [ugv], seconds=0.5)
+    want = (3.0 * math.pi / 180.0) ** 2
+    pr = p.predictor
+    assert pr.tracker.q_rate == pytest.approx(want) and pr.tentative.q_rate == pytest.approx(want)
+    assert pr.tracker.started and np.isfinite(rows[-1][2])
+    assert pr.tracker.q_at(RATE_DEG_S) == pytest.approx(
+        60.0 ** 2 + (3.0 * math.radians(RATE_DEG_S) * RATE_DEG_S) ** 2)
+    p.apply(dict(p.settings, prediction_rate_accel=0.0))
+    assert pr.tracker.q_rate == 0.0 and pr.tentative.q_rate == 0.0
+    assert not pr.tracker.started                   # new noise levels: the filter restarts
