@@ -73,19 +73,27 @@ def _reference(x0, y0, xl, yl, xr, yr, xt, yt, xb, yb, u0, v0, camera):
         pix = [distort_one(nx, ny, camera) for nx, ny in norm]
     else:
         pix = [(nx * camera.fx + camera.cx, ny * camera.fy + camera.cy) for nx, ny in norm]
-    (p0u, p0v), (p1u, p1v), (p2u, p2v), (p3u, p3v) = pix
-    bu = (min(p0u, p1u, p2u, p3u) + max(p0u, p1u, p2u, p3u)) / 2.0 - u0
-    bv = (min(p0v, p1v, p2v, p3v) + max(p0v, p1v, p2v, p3v)) / 2.0 - v0
-    a00, a10, a01, a11 = p0u - p1u, p0v - p1v, p2u - p3u, p2v - p3v
-    det = a00 * a11 - a01 * a10
-    if not abs(det) > 1e-12:
+    k = _solve_bias([c for p in pix for c in p], u0, v0)
+    if k is None:
         return x0, y0
-    k0, k1 = (a11 * bu - a01 * bv) / det, (a00 * bv - a10 * bu) / det
+    k0, k1 = k
     sx = (norm[0][0] - norm[1][0]) * k0 + (norm[2][0] - norm[3][0]) * k1
     sy = (norm[0][1] - norm[1][1]) * k0 + (norm[2][1] - norm[3][1]) * k1
     if not (math.isfinite(sx) and math.isfinite(sy)):
         return x0, y0
     return x0 - sx, y0 - sy
+
+
+def _solve_bias(pix, u0, v0):
+    """Return (k0, k1): the four pixels' box centre less (u0, v0) through their map, or None."""
+    p0u, p0v, p1u, p1v, p2u, p2v, p3u, p3v = pix
+    bu = (min(p0u, p1u, p2u, p3u) + max(p0u, p1u, p2u, p3u)) / 2.0 - u0
+    bv = (min(p0v, p1v, p2v, p3v) + max(p0v, p1v, p2v, p3v)) / 2.0 - v0
+    a00, a10, a01, a11 = p0u - p1u, p0v - p1v, p2u - p3u, p2v - p3v
+    det = a00 * a11 - a01 * a10
+    if not abs(det) > 1e-12:
+        return None
+    return (a11 * bu - a01 * bv) / det, (a00 * bv - a10 * bu) / det
 
 
 def _before_comparisons(x0, y0, xl, yl, xr, yr, xt, yt, xb, yb, u0, v0, camera):
@@ -123,13 +131,10 @@ def _before_comparisons(x0, y0, xl, yl, xr, yr, xt, yt, xb, yb, u0, v0, camera):
     else:
         p0u, p0v, p1u, p1v, p2u, p2v, p3u, p3v = _pixels(lens, n0x, n0y, n1x, n1y, n2x, n2y,
                                                          n3x, n3y)
-        bu = (min(p0u, p1u, p2u, p3u) + max(p0u, p1u, p2u, p3u)) / 2.0 - u0
-        bv = (min(p0v, p1v, p2v, p3v) + max(p0v, p1v, p2v, p3v)) / 2.0 - v0
-        a00, a10, a01, a11 = p0u - p1u, p0v - p1v, p2u - p3u, p2v - p3v
-        det = a00 * a11 - a01 * a10
-        if not abs(det) > 1e-12:
+        k = _solve_bias((p0u, p0v, p1u, p1v, p2u, p2v, p3u, p3v), u0, v0)
+        if k is None:
             return x0, y0
-        k0, k1 = (a11 * bu - a01 * bv) / det, (a00 * bv - a10 * bu) / det
+        k0, k1 = k
         sx = (n0x - n1x) * k0 + (n2x - n3x) * k1
         sy = (n0y - n1y) * k0 + (n2y - n3y) * k1
     if not (math.isfinite(sx) and math.isfinite(sy)):
