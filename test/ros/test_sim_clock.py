@@ -50,6 +50,71 @@ def test_target_timeout_clock_node_loses_the_target_after_the_timeout_of_the_nod
     assert probe.expect(2)[1] == 0.0 and node.pipeline.lost
 
 
+def _lost_on_a_clock_sample_that_came_with_a_frame(ros, model_path, frame_first,
+                                                   clock_after=False):
+    # The node, its target timeout 0.2 s on a simulated clock, answers a frame at 100.0 s;
+    # then the clock goes to 100.3 s and the next frame comes, both delivered before the
+    # node's executor runs. Returns the node's outputs (lost_target_behavior zero: 0.0 at
+    # the loss). frame_first: the executor takes the frame before the /clock sample (sent
+    # before the frame, or after it: clock_after).
+    import time
+    from rosgraph_msgs.msg import Clock
+    from sensor_msgs.msg import RegionOfInterest
+    node, probe = started(ros, model_path, use_sim_time=True, target_timeout=0.2,
+                          lost_target_behavior='zero', target_timeout_clock='node')
+    clock_pub = probe.peer.create_publisher(Clock, '/clock', reliable_qos(10))
+    msg = Clock()
+    msg.clock.sec = 100
+    assert ros.spin_until(lambda: clock_pub.publish(msg) or
+                          node.get_clock().now().nanoseconds == 100_000_000_000)
+    probe.roi(300, 180, 380, 300)
+    probe.expect(1)
+    msg.clock.nanosec = 300_000_000
+    sent_ns = time.time_ns()          # the frame's source timestamp: before the clock's
+    clock_pub.publish(msg)
+    if frame_first:
+        time.sleep(0.5)      # delivered to the node's /clock reader; nothing spins meanwhile
+        info = {'source_timestamp': sent_ns if clock_after else time.time_ns()}
+        node._sub.callback(RegionOfInterest(x_offset=300, y_offset=180, width=80, height=120),
+                           info)     # as an executor that took the frame first calls it
+    else:
+        probe.roi(300, 180, 380, 300)
+        time.sleep(0.5)      # both delivered: the executor wakes with the two ready
+    ros.spin_for_idle(0.5)
+    return probe.yaws, node
+
+
+def test_a_frame_that_comes_with_a_clock_sample_is_answered_after_the_timeout_it_made_due(
+        ros, model_files):
+    # replay and fly --live set the node's clock just before each detection: the timeout
+    # check that clock made due runs before the frame (as the plan, and the flight in
+    # process, check it), not after it, where the frame had already found the target.
+    yaws, node = _lost_on_a_clock_sample_that_came_with_a_frame(
+        ros, model_files['sugeno'], frame_first=False)
+    assert len(yaws) == 3 and yaws[1] == 0.0 and yaws[2] == pytest.approx(yaws[0])
+    assert node.pipeline.counters.lost_events == 1 and not node.pipeline.lost
+
+
+def test_a_frame_taken_before_its_clock_sample_is_answered_on_that_clock(ros, model_files):
+    # An executor takes only what was ready when it woke: a detection could be handled
+    # before the /clock sample sent before it (the answer then on the clock before). The
+    # frame takes the waiting sample first: the loss at 100.3 s, then the frame.
+    yaws, node = _lost_on_a_clock_sample_that_came_with_a_frame(
+        ros, model_files['sugeno'], frame_first=True)
+    assert len(yaws) == 3 and yaws[1] == 0.0 and yaws[2] == pytest.approx(yaws[0])
+    assert node.pipeline.counters.lost_events == 1 and not node.pipeline.lost
+
+
+def test_a_clock_sample_sent_after_a_frame_is_taken_after_it(ros, model_files):
+    # fly --live ticks the clock at every pose: a node behind its inputs may find samples
+    # of later events waiting. One sent after the frame is taken after it: the frame is
+    # answered on its own clock (100.0 s), the loss at 100.3 s follows.
+    yaws, node = _lost_on_a_clock_sample_that_came_with_a_frame(
+        ros, model_files['sugeno'], frame_first=True, clock_after=True)
+    assert len(yaws) == 3 and yaws[1] == pytest.approx(yaws[0]) and yaws[2] == 0.0
+    assert node.pipeline.counters.lost_events == 1 and node.pipeline.lost
+
+
 def test_target_timeout_clock_node_without_sim_time_times_out_on_the_wall_clock(
         ros, model_files):
     node, probe = started(ros, model_files['sugeno'], target_timeout=0.2,
