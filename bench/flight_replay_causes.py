@@ -76,7 +76,7 @@ GEOMETRIC = CAMERA_FEATURE_NAMES.index('bearing')
 
 
 def planned(bag, model, node):
-    """(messages, frames) replay plans for `bag` with the node's settings `node`."""
+    """Return the Plan (messages, frames, tf_mount) replay makes for `bag` with settings `node`."""
     config = config_from_args(cli.build_parser().parse_args(['replay', str(bag)]))
     config.label_mode = model.label_mode
     bags = [str(bag)]
@@ -92,7 +92,7 @@ def planned(bag, model, node):
 
 def fast_answers(scn, flight, model, bag, node):
     """Per fast-turn answer: (kind, publish, capture, geometric, yaw-change-only error, sign)."""
-    messages, frames = planned(bag, model, node)
+    messages, frames, _ = planned(bag, model, node)
     start = scn.sim.start_epoch
     frame_stamp = scn.frame_t + scn.sim.camera_clock_offset_ms / 1e3
     t_cap = np.array([f.stamp_ns * 1e-9 - start for f in frames])

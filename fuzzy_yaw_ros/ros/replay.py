@@ -318,10 +318,9 @@ def run_replay(args):
                                 overrides)
     prediction = pipeline_settings(node_params)['prediction']
     imu_topic = recorded_imu_topic(args.bags, config, max_bytes) if prediction else None
-    messages, frames = plan_messages(args.bags, det_topic, det_type, cam_topic,
-                                     config.image_size, send_roi, settings, model,
-                                     config.salvage, max_bytes, losses, (tf_topic, pose),
-                                     imu_topic, node_params)
+    messages, frames, tf_mount = plan_messages(
+        args.bags, det_topic, det_type, cam_topic, config.image_size, send_roi, settings, model,
+        config.salvage, max_bytes, losses, (tf_topic, pose), imu_topic, node_params)
     for loss in losses:   # what --salvage left out: the replay is of the rest
         print(f'note: --salvage: {loss}')
     n_det = sum(1 for m in messages if m.node_input in (DETECTIONS_IN, ROI_IN))
@@ -336,8 +335,7 @@ def run_replay(args):
         from rclpy.executors import SingleThreadedExecutor
         peer = _Peer(ctx, ns, det_cls, send_roi, frames, prediction, mount=bool(tf_topic),
                      poses=bool(pose), sim_clock=bool(node_params.get('use_sim_time')))
-        peer.mount_planned = bool(peer.tf_pub and tf_topic and mount_parameters(
-            args.bags, tf_topic, cam_topic, config.salvage, max_bytes))
+        peer.mount_planned = bool(peer.tf_pub) and tf_mount
         executor = SingleThreadedExecutor(context=ctx)
         executor.add_node(peer.node)
         handle = start_node(ns, model_path, node_params, ctx, args.in_process)

@@ -84,6 +84,14 @@ class PlannedFrame(NamedTuple):
     coasted: bool = False       # gated: answered from the track's prediction, without a box
 
 
+class Plan(NamedTuple):
+    """What replay sends (PlannedMessages, in recording order) and what the node answers."""
+
+    messages: list[PlannedMessage]
+    frames: list[PlannedFrame]   # every frame the node answers, in order
+    tf_mount: bool = False       # whether the pipeline levelled the frames with /tf_static's mount
+
+
 def recorded_topics(bags: Any, config: Any, max_bytes: int = DEFAULT_MAX_MESSAGE_BYTES
                     ) -> tuple[str, str, Optional[str]]:
     """Find (detection topic, its type, camera info topic or None) present in all bags."""
@@ -164,14 +172,14 @@ def plan_messages(bags: Any, det_topic: str, det_type: str, cam_topic: Optional[
                   losses: Optional[list[str]] = None,
                   platform: tuple[Optional[str], Optional[tuple[str, str]]] = (None, None),
                   imu_topic: Optional[str] = None,
-                  node_params: Optional[dict[str, Any]] = None
-                  ) -> tuple[list[PlannedMessage], list[PlannedFrame]]:
+                  node_params: Optional[dict[str, Any]] = None) -> Plan:
     """
     Plan the messages to send and, per detection frame, what the node should answer.
 
-    Returns (messages, frames): messages are PlannedMessages in recording order;
-    frames are a PlannedFrame for every frame the node answers (a target, or a
-    gated track coasting), in order: the node answers exactly these, in this order.
+    Returns a Plan: messages are PlannedMessages in recording order; frames are a
+    PlannedFrame for every frame the node answers (a target, or a gated track
+    coasting), in order: the node answers exactly these, in this order; tf_mount,
+    whether a /tf_static camera mount was in force (the node must have it too).
     The answer is predicted by the node's own live pipeline run with the node's
     parameters (`node_params`, default node_settings'), on the recording's clock
     when the node runs on it (use_sim_time: its tracker and target timeout then
@@ -234,7 +242,9 @@ def plan_messages(bags: Any, det_topic: str, det_type: str, cam_topic: Optional[
     if losses is not None:
         losses += [f'{n} message(s) on {topic} could not be decoded and were not sent'
                    for topic, n in sorted(undecodable.items())]
-    return messages, answers.frames
+    return Plan(messages, answers.frames,
+                bool(tf_topic) and pipeline.settings['camera_mount'] == 'auto'
+                and pipeline.mounts.mount is not None)
 
 
 def _camera_info(pipeline, info):

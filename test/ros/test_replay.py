@@ -531,8 +531,14 @@ def test_the_mount_as_parameters_plans_the_answers_of_the_mount_on_tf_static(tmp
     def plan(tf_topic, overrides):
         params = rp.node_settings(settings, None, False, det_type, True, overrides)
         return rp.plan_messages(bags, det_topic, det_type, cam, None, False, settings, model,
-                                platform=(tf_topic, pose), node_params=params)[1]
-    by_tf, by_params, without = plan(tf, {}), plan(None, mount), plan(None, {})
+                                platform=(tf_topic, pose), node_params=params)
+    plans = plan(tf, {}), plan(None, mount), plan(None, {})
+    # Whether the frames were levelled with /tf_static's mount (replay then waits for the
+    # node to report it): not when the mount goes as parameters, nor with camera_mount
+    # parameter given (the node never reports /tf_static's mount then: no wait for it).
+    assert [p.tf_mount for p in plans] == [True, False, False]
+    assert not plan(tf, {'camera_mount': 'parameter'}).tf_mount
+    by_tf, by_params, without = (p.frames for p in plans)
     assert len(by_tf) == len(by_params) > 50
     assert [f.value for f in by_params] == [f.value for f in by_tf]
     assert [f.platform for f in by_params] == [f.platform for f in by_tf]
