@@ -1,0 +1,107 @@
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""bench/transfer_cuboid.py's cuboid target on the simulator's own cuboids (its projection)."""
+
+import importlib.util
+import math
+from pathlib import Path
+
+from fuzzy_yaw_ros.core.box_centre import target_rays
+from fuzzy_yaw_ros.core.camera import undistort_points
+from fuzzy_yaw_ros.data.sim_scene import body_to_optical, project_boxes
+from fuzzy_yaw_ros.data.simulator import SimConfig
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+UGV = (0.45, 0.35, 0.25)
+
+
+@pytest.fixture(scope='module')
+def cuboid():
+    spec = importlib.util.spec_from_file_location('transfer_cuboid',
+                                                  ROOT / 'bench' / 'transfer_cuboid.py')
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def _scene(cfg, size, offset, n=400, seed=0):
+    """Noise-free boxes of cuboids at random headings on the floor, their true geometry."""
+    rng = np.random.default_rng(seed)
+    height = cfg.uav_position[2]
+    rng_m, az = rng.uniform(*cfg.range_m, n), np.radians(rng.uniform(-30.0, 30.0, n))
+    centre = np.column_stack([rng_m * np.cos(az), rng_m * np.sin(az), np.full(n, size[2] / 2)])
+    cam_pos = np.tile([offset[0], offset[1], height + offset[2]], (n, 1))
+    r_wc = np.tile(body_to_optical(cfg.camera_pitch_deg, 0.0), (n, 1, 1))
+    raw, in_front = project_boxes(cfg, cam_pos, r_wc, centre, rng.uniform(0, 2 * math.pi, n),
+                                  size)
+    w, h = cfg.image_size
+    inner = (in_front & (raw[:, 0] > 0.005 * w) & (raw[:, 2] < 0.995 * w)
+             & (raw[:, 1] > 0.005 * h) & (raw[:, 3] < 0.995 * h))
+    optical = np.einsum('nji,nj->ni', r_wc, centre - cam_pos)[inner]
+    truth = np.degrees(np.arctan2(-centre[inner, 1], centre[inner, 0]))   # body origin, right +
+    return raw[inner], optical[:, :2] / optical[:, 2:], truth
+
+
+def _rational():
+    return SimConfig(image_size=(800, 600), focal_px=400.0 / math.tan(math.radians(45)),
+                     distortion_model='rational_polynomial',
+                     distortion=(-0.3, 0.08, 0.0005, -0.0005, 0.0, 0.05, 0.0, 0.01),
+                     camera_pitch_deg=30.0, uav_position=(0.0, 0.0, 2.6), range_m=(2.0, 6.5))
+
+
+def test_the_cuboid_finds_a_cuboids_centre_better_than_the_flat_cross_on_a_rational_lens(cuboid):
+    cfg = _rational()
+    cam = cfg.camera
+    boxes, true_ray, _ = _scene(cfg, UGV, (0.0, 0.0, 0.0))
+    assert len(boxes) > 300
+    xy, scale = cuboid.cuboid_target(boxes, cam, None)
+    x1, y1, x2, y2 = boxes.T
+    xc, yc = (x1 + x2) / 2, (y1 + y2) / 2
+    pts = np.stack([np.column_stack(p) for p in ((xc, yc), (x1, yc), (x2, yc), (xc, y1),
+                                                 (xc, y2))], axis=1).reshape(-1, 2)
+    rays = undistort_points(pts, cam).reshape(-1, 5, 2)
+    flat = target_rays(rays, np.column_stack([xc, yc]), cam)
+
+    def err(r):
+        return np.degrees(np.arctan(r[:, 0]) - np.arctan(true_ray[:, 0]))
+    cases = (('box', rays[:, 0]), ('flat', flat), ('cuboid', xy))
+    mae = {k: np.abs(err(r)).mean() for k, r in cases}
+    rms = {k: np.sqrt((err(r) ** 2).mean()) for k, r in (('flat', flat), ('cuboid', xy))}
+    # this lens: the flat cross is worse than the box centre; the cuboid better than both
+    assert mae['flat'] > mae['box']
+    assert mae['cuboid'] < 0.95 * mae['flat'] and mae['cuboid'] < 0.97 * mae['box']
+    assert rms['cuboid'] < 0.9 * rms['flat']
+    assert np.isfinite(scale).all()
+
+
+@pytest.mark.parametrize('size', [0.6, 1.8])
+def test_the_cuboids_scale_gives_the_targets_centre_height_for_the_lever_arm(cuboid, size):
+    cfg = _rational()
+    cam = cfg.camera
+    target = tuple(size * v for v in UGV)         # centre at 0.075 / 0.225 m, not 0.125 m
+    offset = (0.30, 0.0, 0.0)
+    boxes, true_ray, truth = _scene(cfg, target, offset, seed=1)
+    platform = np.tile([0.0, 0.0, *offset, cfg.uav_position[2]], (len(boxes), 1))
+    _, scale = cuboid.cuboid_target(boxes, cam, platform)
+    # on the true centre ray, so only the range (the centre's height) differs
+    own = cuboid.centre_height_bearing(true_ray, scale, cam, platform)
+    fixed = cuboid.centre_height_bearing(true_ray, np.full(len(boxes), np.nan), cam, platform)
+    forward, right, down = cuboid.level_rays(true_ray, cam.pitch_deg, platform)
+    plain = cuboid.lever_arm_bearing_deg(forward, right, down, platform)
+    np.testing.assert_allclose(fixed, plain, atol=1e-12)      # no scale: the fixed height
+    assert np.abs(plain - truth).mean() > 0.02
+    assert np.abs(own - truth).mean() < 0.2 * np.abs(plain - truth).mean()
