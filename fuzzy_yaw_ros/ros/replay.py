@@ -323,7 +323,8 @@ def run_replay(args):
         config.salvage, max_bytes, losses, (tf_topic, pose), imu_topic, node_params)
     for loss in losses:   # what --salvage left out: the replay is of the rest
         print(f'note: --salvage: {loss}')
-    n_det = sum(1 for m in messages if m.node_input in (DETECTIONS_IN, ROI_IN))
+    count = collections.Counter(m.node_input for m in messages)   # what the node is sent
+    n_det = count[DETECTIONS_IN] + count[ROI_IN]
     if not n_det:
         raise ReplayError('the recording has no detection frames to send')
 
@@ -348,16 +349,15 @@ def run_replay(args):
                               f'{MATCH_TIMEOUT_S:.0f} s' + (f': {err[-1]}' if err else ''))
         sent, t_first = _send_all(executor, peer, messages, frames, args.rate, RegionOfInterest)
         elapsed = time.monotonic() - t_first  # first detection to last answer
-        n_odom = sum(1 for m in messages if m.node_input == ODOM_IN)
         spin_until(executor, lambda: peer.diag is not None
                    and int(peer.diag.get('messages_in', -1)) >= n_det
-                   and int(peer.diag.get('attitude_in', -1)) >= n_odom, 3.0)
+                   and int(peer.diag.get('attitude_in', -1)) >= count[ODOM_IN], 3.0)
     finally:
         if handle is not None:
             stop_node(handle)
         ctx.try_shutdown()
-    _report(args, config, model, model_path, messages, frames, peer, sent, elapsed, det_type,
-            send_roi, n_det, ns)
+    _report(args, config, model, model_path, count, frames, peer, sent, elapsed, det_type,
+            send_roi, ns)
     if prediction:
         _prediction_notes(imu_topic, messages, frames, peer.join.publish_ns, peer.diag)
 
@@ -396,9 +396,10 @@ def _prediction_notes(imu_topic, messages, frames, publish_ns, diag):
           f"{on_time} of {len(publish_ns)} answers stamped at their detection's log time")
 
 
-def _report(args, config, model, model_path, messages, frames, peer, sent, elapsed,
-            det_type, send_roi, n_det, ns):
-    count = collections.Counter(m.node_input for m in messages)
+def _report(args, config, model, model_path, count, frames, peer, sent, elapsed,
+            det_type, send_roi, ns):
+    """Print what was sent (count: the messages per node input) and what came back."""
+    n_det = count[DETECTIONS_IN] + count[ROI_IN]
     sent_as = ('RegionOfInterest (target box)' if send_roi else
                f'{package_and_name(det_type)[1]} (raw, as recorded)')
     extra = ''.join(f', {count[kind]} {what}' for kind, what in (

@@ -417,6 +417,14 @@ def test_replay_of_region_of_interest_names_a_lost_output(small_bag, capsys, mon
     assert err.count('\n') == 1 and f'1 of {expected} yaw outputs lost' in err
 
 
+def _recorded_count(bag, topic):
+    """Return how many messages of `topic` the recording's metadata.yaml counts."""
+    import yaml
+    info = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    return next(t['message_count'] for t in info['topics_with_message_count']
+                if t['topic_metadata']['name'] == topic)
+
+
 def test_replay_of_a_camera_model_sends_the_mount_and_the_motion_capture_attitude(
         tmp_path, vision_msgs_install, tf2_msgs_install):
     """
@@ -442,6 +450,7 @@ def test_replay_of_a_camera_model_sends_the_mount_and_the_motion_capture_attitud
     text = proc.stdout
     poses = re.search(r"(\d+) Odometry \(the UAV's motion capture\), 1 TFMessage\)", text)
     assert poses, text
+    assert int(poses[1]) == _recorded_count(bag, '/vicon/uav/uav') > 100   # each sent once
     assert f'node: took {poses[1]} of {poses[1]} poses (Odometry)' in text, text
     got, expected, diff, n = _numbers(text)
     assert got == expected == n > 50 and diff <= 1e-9, text
