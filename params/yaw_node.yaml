@@ -140,6 +140,12 @@
     # approach), added to prediction_accel_deg_s2 in quadrature; 0 = a constant
     # acceleration.
     prediction_rate_accel: 3.0
+    # Tracker: the published bearing of a frame with a box (published within 0.05 s of
+    # its capture) comes from a constant-acceleration filter fed the same boxes, with
+    # this white jerk (deg/s^3): it follows a fast turn the constant-velocity filter
+    # lags; gating, coasts and the rate (the command's feed-forward) stay that filter's;
+    # 0 = its bearing too.
+    prediction_publish_jerk_deg_s3: 1500.0
     # Tracker: one frame's bearing error (deg, 1 sigma).
     prediction_meas_deg: 0.5
     # Tracker: the ceiling of the measurement error estimated from the innovations (deg,

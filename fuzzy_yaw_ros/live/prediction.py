@@ -24,7 +24,8 @@ import functools
 import math
 from typing import Any, NamedTuple, Optional, Sequence
 
-from ..core.tracker import BearingTracker, DEG, YawHistory
+from ..core.accel_tracker import AccelBearingTracker
+from ..core.tracker import DEG, YawHistory
 
 GYRO_SOURCES = ('imu', 'odom')
 # A gyro older than this is not used: the tracker falls back to the detections alone.
@@ -76,8 +77,8 @@ class Predictor:
 
     def __init__(self, settings):
         self.yaw = YawHistory()
-        self.tracker = BearingTracker()
-        self.tentative = BearingTracker()   # gated: a new track, until it is confirmed
+        self.tracker = AccelBearingTracker()
+        self.tentative = AccelBearingTracker()   # gated: a new track, until it is confirmed
         self.tentative_hits = 0
         self._gap = False           # gated: the last frame gave the track no box
         self._held = None           # gated: the track with the box after a gap, unconfirmed
@@ -105,6 +106,8 @@ class Predictor:
             if (tr.q, tr.r, tr.r_max, tr.q_rate) != (noise[0], noise[1], max(noise[1:3]),
                                                      noise[3]):
                 tr.set_noise(*noise)
+            if tr.accel.qj != settings['prediction_publish_jerk_deg_s3'] ** 2:
+                tr.set_jerk(settings['prediction_publish_jerk_deg_s3'])
             tr.max_gap_s = settings['target_timeout']
         self.gated = settings['prediction_association'] == 'gated'
 
@@ -262,10 +265,15 @@ class Predictor:
         self.coasted += 1
         if not publish_time:
             return self.tracker.predict(t_cap, psi_cap)[0]
-        return self._predicted(t_cap, now_ns, gyro_ok)
+        return self._predicted(t_cap, now_ns, gyro_ok, box=False)
 
-    def _predicted(self, t_cap, now_ns, gyro_ok):
-        """Return the tracker's bearing for the publish time of a frame captured at t_cap."""
+    def _predicted(self, t_cap, now_ns, gyro_ok, box=True):
+        """
+        Return the tracker's bearing for the publish time of a frame captured at t_cap.
+
+        box: the frame's box updated the track (its bearing from the acceleration filter,
+        core.accel_tracker); a coast's is the constant-velocity filter's.
+        """
         s, yaw = self.settings, self.yaw
         t_now = now_ns * 1e-9
         horizon = t_now + s['prediction_lead_s'] - t_cap
@@ -275,7 +283,8 @@ class Predictor:
             horizon = max(0.0, min(limit, horizon))
         t_pub = t_cap + horizon
         psi_pub = math.degrees(yaw.psi(t_pub)) if gyro_ok else 0.0
-        p = self.tracker.predict(t_pub, psi_pub)
+        tr = self.tracker
+        p = (tr.fresh_prediction if box else tr.predict)(t_pub, psi_pub)
         self.predicted += 1
         self.last_horizon_s = horizon
         self._last = p

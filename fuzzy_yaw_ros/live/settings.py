@@ -166,6 +166,12 @@ SETTINGS = {
                                      'at constant velocity: 2 tan of its angle from the closest '
                                      'approach), added to prediction_accel_deg_s2 in quadrature; '
                                      '0 = a constant acceleration', float_range=(0.0, 100.0)),
+    'prediction_publish_jerk_deg_s3': Setting(
+        1500.0, 'tracker: the published bearing of a frame with a box (published within '
+        '0.05 s of its capture) comes from a constant-acceleration filter fed the same boxes, '
+        'with this white jerk (deg/s^3): it follows a fast turn the constant-velocity filter '
+        "lags; gating, coasts and the rate (the command's feed-forward) stay that filter's; "
+        '0 = its bearing too', float_range=(0.0, 100000.0)),
     'prediction_meas_deg': Setting(0.5, "tracker: one frame's bearing error (deg, 1 sigma)",
                                    float_range=(0.01, 45.0)),
     'prediction_meas_max_deg': Setting(
@@ -263,7 +269,8 @@ FLIGHT_NODE_SETTINGS = ('target_class_id', 'min_score', 'selection', 'target_tim
                         *MOUNT_OFFSET_SETTINGS, 'attitude_max_age', 'prediction',
                         'prediction_lead_s',
                         'prediction_max_horizon_s', 'prediction_accel_deg_s2',
-                        'prediction_rate_accel', 'prediction_meas_deg', 'prediction_meas_max_deg',
+                        'prediction_rate_accel', 'prediction_publish_jerk_deg_s3',
+                        'prediction_meas_deg', 'prediction_meas_max_deg',
                         'yaw_rate_feedforward',
                         'max_yaw_rate_command_deg_s', 'yaw_rate_lost_behavior',
                         'prediction_association', 'prediction_gate_sigma',

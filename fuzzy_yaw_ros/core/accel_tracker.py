@@ -1,0 +1,157 @@
+# Copyright 2026 fuzzy_yaw_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The publish bearing in a fast turn: a constant-acceleration filter beside the CV one."""
+
+import copy
+from typing import Any
+
+from .tracker import _prediction, BearingTracker, Prediction
+
+# The prior spread (1 sigma, deg/s^2) of the azimuth's acceleration when the filter starts.
+INIT_ACCEL_DEG_S2 = 300.0
+# The acceleration filter answers a bearing at most this far (s) past its box: the node's
+# latency from capture to publish (~34 ms; 99 % of the frames of the realism-on flights within
+# 50 ms). A frame delivered later (a latency spike, often right after a gap) is extrapolated
+# by the CV filter: a quadratic fitted on a few frames is wild extrapolated further
+# (docs/prediction.md).
+MAX_HORIZON_S = 0.05
+
+
+class AccelTracker:
+    """
+    A constant-acceleration Kalman filter on the azimuth: state (a, a', a'').
+
+    `jerk_deg_s3`: the square root of the white jerk's spectral density. The measurement
+    variance is the CV filter's (passed per update: its adaptive estimate).
+    """
+
+    def __init__(self, jerk_deg_s3: float, init_rate_deg_s: float = 30.0) -> None:
+        self.qj = jerk_deg_s3 ** 2
+        self.init_rate_var = init_rate_deg_s ** 2
+        self.restart()
+
+    def restart(self) -> None:
+        """Forget the target."""
+        self.t: Any = None
+        self.a = self.a1 = self.a2 = 0.0
+        self.p00 = self.p01 = self.p02 = self.p11 = self.p12 = self.p22 = 0.0
+
+    def _propagated(self, dt: float) -> tuple:
+        """Return (a, a', a'', p00, p01, p02, p11, p12, p22) propagated by dt (F P F' + Q)."""
+        h2 = 0.5 * dt * dt
+        p00, p01, p02, p11, p12, p22 = (self.p00, self.p01, self.p02, self.p11, self.p12,
+                                        self.p22)
+        r00 = p00 + dt * p01 + h2 * p02     # (F P) row 0
+        r01 = p01 + dt * p11 + h2 * p12
+        r02 = p02 + dt * p12 + h2 * p22
+        r11, r12 = p11 + dt * p12, p12 + dt * p22   # (F P) row 1, columns 1-2
+        q, d2 = self.qj, dt * dt
+        return (self.a + self.a1 * dt + self.a2 * h2, self.a1 + self.a2 * dt, self.a2,
+                r00 + dt * r01 + h2 * r02 + q * d2 * d2 * dt / 20.0,
+                r01 + dt * r02 + q * d2 * d2 / 8.0,
+                r02 + q * d2 * dt / 6.0,
+                r11 + dt * r12 + q * d2 * dt / 3.0,
+                r12 + q * d2 / 2.0,
+                p22 + q * dt)
+
+    def update(self, t: float, azimuth_deg: float, r: float, gate_sigma: float = 6.0) -> None:
+        """
+        Take one frame's azimuth (deg) captured at t (s), measurement variance r (deg²).
+
+        A frame more than gate_sigma innovation sigmas off restarts the filter on it.
+        """
+        if self.t is not None and t >= self.t:
+            a, a1, a2, p00, p01, p02, p11, p12, p22 = self._propagated(t - self.t)
+            nu = azimuth_deg - a
+            s = p00 + r
+            if nu * nu <= gate_sigma * gate_sigma * s:
+                self._take(t, nu, s, a, a1, a2, p00, p01, p02, p11, p12, p22)
+                return
+        self.t, self.a, self.a1, self.a2 = t, azimuth_deg, 0.0, 0.0
+        self.p00, self.p11, self.p22 = r, self.init_rate_var, INIT_ACCEL_DEG_S2 ** 2
+        self.p01 = self.p02 = self.p12 = 0.0
+
+    def _take(self, t, nu, s, a, a1, a2, p00, p01, p02, p11, p12, p22):
+        """Update the propagated state with innovation nu of variance s (Kalman)."""
+        k0, k1, k2 = p00 / s, p01 / s, p02 / s
+        self.a, self.a1, self.a2 = a + k0 * nu, a1 + k1 * nu, a2 + k2 * nu
+        self.p00, self.p01, self.p02 = p00 - k0 * p00, p01 - k0 * p01, p02 - k0 * p02
+        self.p11, self.p12, self.p22 = p11 - k1 * p01, p12 - k1 * p02, p22 - k2 * p02
+        self.t = t
+
+    def azimuth(self, t: float) -> float:
+        """Return the azimuth at time t, in degrees (t not before the last frame)."""
+        dt = max(0.0, t - self.t)
+        return self.a + dt * (self.a1 + 0.5 * dt * self.a2)
+
+
+class AccelBearingTracker(BearingTracker):
+    """
+    The CV BearingTracker, with an AccelTracker fed the same frames for the publish bearing.
+
+    In a fast turn the target's azimuth (yaw-stabilised) accelerates and the CV filter's rate
+    lags it: the bearing it predicts ~34 ms ahead is off by the lag. The acceleration filter
+    follows it, but extrapolated far (a coast, a late frame) it is wild: it answers only the
+    publish bearing of a frame with a box, at most MAX_HORIZON_S past it (docs/prediction.md).
+
+    Everything the CV filter does is unchanged (its update, gate, restarts, rate); `jerk_deg_s3`
+    0 turns the second filter off. fresh_prediction() is predict() with the bearing of the
+    acceleration filter, for the frame just taken.
+    """
+
+    def __init__(self, jerk_deg_s3: float = 0.0, **kwargs: Any) -> None:
+        self.accel = AccelTracker(jerk_deg_s3, kwargs.get('init_rate_deg_s', 30.0))
+        super().__init__(**kwargs)
+
+    def __copy__(self) -> 'AccelBearingTracker':
+        new = self.__class__.__new__(self.__class__)
+        new.__dict__.update(self.__dict__)
+        new.accel = copy.copy(self.accel)
+        return new
+
+    def set_jerk(self, jerk_deg_s3: float) -> None:
+        """Take a new jerk level (the acceleration filter restarts)."""
+        self.accel.qj = jerk_deg_s3 ** 2
+        self.accel.restart()
+
+    def restart(self) -> None:
+        """Forget the target in both filters."""
+        super().restart()
+        if hasattr(self, 'accel'):     # (BearingTracker.__init__ restarts before it is made)
+            self.accel.restart()
+
+    def update(self, t: float, azimuth_deg: float, r_scale: float = 1.0) -> float:
+        """BearingTracker.update, the acceleration filter updated with the same frame."""
+        restarts = self.restarts
+        nu = super().update(t, azimuth_deg, r_scale)
+        if self.restarts != restarts:
+            # The CV filter started afresh on this frame (a gap, or a frame off its gate: then
+            # its update called this one again, which fed the frame already): so does this one.
+            self.accel.restart()
+        if self.accel.qj > 0.0:
+            self.accel.update(t, azimuth_deg, r_scale * self.r_est, self.gate_sigma)
+        return nu
+
+    def fresh_prediction(self, t: float, psi_deg: float = 0.0) -> Prediction:
+        """
+        Return predict(t, psi_deg) with the acceleration filter's bearing, when it has one.
+
+        It has one when it took the CV filter's last frame and t is at most MAX_HORIZON_S
+        past it.
+        """
+        p = self.predict(t, psi_deg)
+        if self.accel.qj <= 0.0 or self.accel.t != self.t or p[3] > MAX_HORIZON_S:
+            return p
+        return _prediction((self.accel.azimuth(t) + psi_deg, p[1], p[2], p[3]))
