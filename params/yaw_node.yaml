@@ -174,6 +174,11 @@
     # Yaw_rate_command on target loss: zero (one 0 command: stop turning) or silent
     # (nothing: the autopilot holds the last).
     yaw_rate_lost_behavior: zero
+    # Gated, prediction: a target whose last box touched the image edge has left the
+    # image: clamp (coast, yaw_rate_command at max_yaw_rate_command_deg_s towards the
+    # side it left: the last box's command's sign) or hold (nothing published: the
+    # autopilot holds the last box's command).
+    yaw_rate_exit_behavior: clamp
     # How the node waits for its inputs: drain (one wait set, every ready message taken
     # per wake-up: the lighter one) or single (rclpy SingleThreadedExecutor).
     executor: drain

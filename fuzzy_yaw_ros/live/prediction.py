@@ -86,7 +86,9 @@ class Predictor:
         self.coasted = 0            # gated: values published from the prediction alone
         self.at_border = False      # the track's last box touched the image's edge
         self._exit_noted = False    # (border_exits counts each exit once)
-        self.border_exits = 0       # prediction, gated: coasts refused (the target left)
+        self.border_exits = 0       # prediction, gated: exits through the edge (the target left)
+        self._exiting = False       # coasting after such an exit (yaw_rate_exit_behavior clamp)
+        self._box_command = 0.0     # the last command before it (rad/s): the exit's side
         self.apply(settings)
         self.gyro_in = dict.fromkeys(GYRO_SOURCES, 0)
         self.gyro_rejected = 0
@@ -117,7 +119,7 @@ class Predictor:
         self.tentative.restart()
         self.tentative_hits = 0
         self._gap, self._held = False, None
-        self.at_border = False
+        self.at_border = self._exiting = False
 
     def gyro(self, source: str, stamp_ns: int, rate: float) -> bool:
         """Take one gyro sample (source 'imu' or 'odom'); False when not used."""
@@ -161,7 +163,7 @@ class Predictor:
         """Track theta (deg) captured at stamp_ns; return the bearing at the publish time."""
         t_cap, psi_cap, gyro_ok = self._capture(stamp_ns, now_ns)
         self.tracker.update(t_cap, theta - psi_cap, BORDER_R_SCALE if border else 1.0)
-        self.at_border, self._exit_noted = border, False
+        self.at_border, self._exit_noted, self._exiting = border, False, False
         return self._predicted(t_cap, now_ns, gyro_ok)
 
     def associate(self, thetas: list, stamp_ns: int, now_ns: int,
@@ -236,6 +238,7 @@ class Predictor:
     def published(self, stamp_ns: int, now_ns: int) -> float:
         """Return the bearing at the publish time of the track just updated (associate)."""
         t_cap, _, gyro_ok = self._capture(stamp_ns, now_ns)
+        self._exiting = False
         return self._predicted(t_cap, now_ns, gyro_ok)
 
     def coast(self, stamp_ns: int, now_ns: int, publish_time: bool = True) -> Optional[float]:
@@ -246,7 +249,8 @@ class Predictor:
         off). Gated only, for at most prediction_coast_s (and target_timeout) past the last
         gated box: the prediction and the gyro carry the target through a short occlusion,
         its variance growing; beyond, None (the target is lost at target_timeout). For the
-        publish time, never after a box at the image's edge (the target left the image).
+        publish time after a box at the image's edge (the target left the image) per
+        yaw_rate_exit_behavior: hold, None; clamp, coasted, the command at the clamp (output).
         """
         tr = self.tracker
         if not (self.gated and tr.started):
@@ -261,7 +265,9 @@ class Predictor:
         if publish_time and self.at_border:
             self.border_exits += not self._exit_noted
             self._exit_noted = True
-            return None
+            if self.settings['yaw_rate_exit_behavior'] == 'hold':
+                return None
+        self._exiting = publish_time and self.at_border
         self.coasted += 1
         if not publish_time:
             return self.tracker.predict(t_cap, psi_cap)[0]
@@ -291,10 +297,23 @@ class Predictor:
         return p[0]
 
     def output(self, theta_out: float, stamp_ns: int, now_ns: int) -> PredictedOutput:
-        """Return the PredictedOutput of a published bearing theta_out (model degrees)."""
+        """
+        Return the PredictedOutput of a published bearing theta_out (model degrees).
+
+        Coasting after an exit through the image's edge (yaw_rate_exit_behavior clamp) the
+        command is the clamp, signed as the last command before the exit: the target left
+        the image faster than the UAV turned after it, and what it does beyond the edge
+        (a UGV passing under the UAV swings round ever faster) no extrapolation of the
+        track follows.
+        """
         p = self._last
-        return _output((now_ns, stamp_ns, command_law(theta_out, p[1], self.settings), p[1],
-                        p[2]))
+        command = command_law(theta_out, p[1], self.settings)
+        if not self._exiting:
+            self._box_command = command
+        elif self._box_command:
+            command = math.copysign(math.radians(self.settings['max_yaw_rate_command_deg_s']),
+                                    self._box_command)
+        return _output((now_ns, stamp_ns, command, p[1], p[2]))
 
     def lost_output(self, now_ns: int) -> PredictedOutput | None:
         """Return the PredictedOutput at a target loss (a zero command, or None)."""

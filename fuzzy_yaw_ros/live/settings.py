@@ -51,6 +51,7 @@ _TYPE_TEXTS = [t.description for t in REGISTRY.values()]
 LOST_BEHAVIORS = ('silent', 'zero')
 # How the predicting tracker takes a frame's boxes (live.prediction).
 ASSOCIATIONS = ('restart', 'gated')
+EXIT_BEHAVIORS = ('clamp', 'hold')
 SMOOTHING = ('none', 'ema')
 UNITS = ('rad', 'deg')
 SIGNS = ('positive_left', 'positive_right')
@@ -201,6 +202,11 @@ SETTINGS = {
     'yaw_rate_lost_behavior': Setting('zero', 'yaw_rate_command on target loss: zero (one 0 '
                                       'command: stop turning) or silent (nothing: the '
                                       'autopilot holds the last)', choices=LOST_BEHAVIORS),
+    'yaw_rate_exit_behavior': Setting(
+        'clamp', 'gated, prediction: a target whose last box touched the image edge has left '
+        'the image: clamp (coast, yaw_rate_command at max_yaw_rate_command_deg_s towards the '
+        "side it left: the last box's command's sign) or hold (nothing published: the "
+        "autopilot holds the last box's command)", choices=EXIT_BEHAVIORS),
     'executor': Setting(
         'drain', 'how the node waits for its inputs: drain (one wait set, every ready message '
         'taken per wake-up: the lighter one) or single (rclpy SingleThreadedExecutor)',
@@ -273,5 +279,6 @@ FLIGHT_NODE_SETTINGS = ('target_class_id', 'min_score', 'selection', 'target_tim
                         'prediction_meas_deg', 'prediction_meas_max_deg',
                         'yaw_rate_feedforward',
                         'max_yaw_rate_command_deg_s', 'yaw_rate_lost_behavior',
+                        'yaw_rate_exit_behavior',
                         'prediction_association', 'prediction_gate_sigma',
                         'prediction_confirm_frames', 'prediction_coast_s')

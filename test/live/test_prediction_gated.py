@@ -262,7 +262,8 @@ def test_a_target_leaving_through_the_image_edge_is_not_coasted_with_prediction(
     out = {}
     for edge in (True, False):
         clock = Clock()
-        p = pipeline(clock, prediction=predicting, prediction_association='gated')
+        p = pipeline(clock, prediction=predicting, prediction_association='gated',
+                     yaw_rate_exit_behavior='hold')
         rows = run(p, clock, _leaving(edge), seconds=2.0)
         gone = [r for r in rows if r[0] >= 1.2 - 1e-9]
         out[edge] = (sum(r[3] == live.pipeline.COASTING for r in gone),
@@ -274,6 +275,37 @@ def test_a_target_leaving_through_the_image_edge_is_not_coasted_with_prediction(
         assert out[True][2]['tracker_border_exits'] == '1'
     else:              # capture-time outputs coast as before (docs/prediction.md)
         assert out[True][0] == out[False][0] and out[True][1] == 0
+
+
+@pytest.mark.parametrize('back', [False, True])
+def test_after_an_exit_through_the_image_edge_the_command_turns_at_the_clamp(back):
+    """
+    yaw_rate_exit_behavior clamp (the default): the exit coasts, its command the clamp.
+
+    Signed as the last box's command; a box inside the image again (back) ends it: the
+    command law's command, no longer the clamp.
+    """
+    leaving = _leaving(True)
+
+    def shown(k, t, ugv):
+        return [ugv] if back and t >= 1.4 else leaving(k, t, ugv)
+
+    clock = Clock()
+    p = pipeline(clock, prediction=True, prediction_association='gated')
+    rows = run(p, clock, shown, seconds=2.0)
+    last_box = [r for r in rows if r[0] < 1.2 - 1e-9][-1]
+    assert last_box[3] is None and 0.0 < abs(last_box[4]) < math.radians(45.0)
+    clamp = math.copysign(math.radians(90.0), last_box[4])
+    exit_coast = [r for r in rows if r[3] == live.pipeline.COASTING]
+    assert all(r[4] == clamp for r in exit_coast) and p.predictor.border_exits == 1
+    assert all(1.2 - 1e-9 <= r[0] <= 1.2 + 0.5 for r in exit_coast)   # prediction_coast_s
+    if back:
+        assert 6 <= len(exit_coast) <= 7     # 1.2 s up to the box at 1.4 s, which waits a frame
+        after = [r for r in rows if r[0] >= 1.4 - 1e-9 and r[3] is None]
+        assert len(after) >= 15 and all(abs(r[4]) < math.radians(80.0) for r in after)
+        assert abs(error_at_publish(after[3:])).max() < 1.0
+    else:
+        assert len(exit_coast) >= 14
 
 
 def test_boxes_cut_by_the_image_edge_bend_the_tracks_rate_less():
