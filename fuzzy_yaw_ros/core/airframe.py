@@ -37,7 +37,9 @@ MIN_DOWN = 1e-3          # a centre ray flatter than this meets the plane too fa
 def roll_pitch_deg(x: float, y: float, z: float, w: float) -> tuple[float, float]:
     """(roll, pitch) degrees: Z-Y-X Euler angles of an orientation (positive pitch = nose down)."""
     roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
-    pitch = math.asin(max(-1.0, min(1.0, 2.0 * (w * y - z * x))))
+    s = 2.0 * (w * y - z * x)
+    s = s if s < 1.0 else 1.0           # max(-1, min(1, s)) without the two builtin calls
+    pitch = math.asin(s if s > -1.0 else -1.0)      # (the same value, NaN included)
     return math.degrees(roll), math.degrees(pitch)
 
 

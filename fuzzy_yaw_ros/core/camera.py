@@ -23,6 +23,8 @@ and formulas: docs/camera.md.
 
 from dataclasses import dataclass
 import math
+import struct
+import threading
 from typing import Any
 
 import numpy as np
@@ -69,6 +71,10 @@ MISMATCH_TOLERANCE = 0.02
 _CRITERIA = (3, undistort.MAX_COUNT, undistort.EPS)   # TERM_CRITERIA_COUNT | _EPS
 _cv2 = None   # the OpenCV module once looked for; False: not installed (numpy undistorts)
 _cv2_iter = False   # OpenCV 4.x: the criterion goes to undistortPointsIter
+# rays_one's ten doubles and a (5, 1, 2) array on them, per thread (OpenCV lets others run).
+_points, _TEN = threading.local(), struct.Struct('10d')
+_atan, _atan2, _cos, _degrees, _isfinite, _radians, _sin = (   # one look-up, not two
+    math.atan, math.atan2, math.cos, math.degrees, math.isfinite, math.radians, math.sin)
 
 
 @dataclass(frozen=True)
@@ -470,9 +476,13 @@ def rays_one(x1: float, y1: float, x2: float, y2: float, camera: Any) -> tuple:
     xc, yc = (x1 + x2) / 2.0, (y1 + y2) / 2.0
     fx, fy, cx, cy = camera.fx, camera.fy, camera.cx, camera.cy
     if camera._distorted:
-        # One flat array straight from the ten coordinates, read back as ten floats.
-        rays = _undistort(np.array((xc, yc, x1, yc, x2, yc, xc, y1, xc, y2)).reshape(5, 1, 2),
-                          camera).ravel().tolist()
+        try:    # the ten coordinates packed into this thread's buffer (not a new array)
+            buf, src = _points.buffer
+        except AttributeError:
+            buf = bytearray(_TEN.size)
+            buf, src = _points.buffer = buf, np.frombuffer(buf).reshape(5, 1, 2)
+        _TEN.pack_into(buf, 0, xc, yc, x1, yc, x2, yc, xc, y1, xc, y2)
+        rays = _undistort(src, camera).ravel().tolist()
         x0, y0, xl, yl, xr, yr, xt, yt, xb, yb = rays
         u0, ul, ur, v0, vt, vb = ((xc - cx) / fx, (x1 - cx) / fx, (x2 - cx) / fx,
                                   (yc - cy) / fy, (y1 - cy) / fy, (y2 - cy) / fy)
@@ -557,8 +567,8 @@ def attitude_features_one(x1: float, y1: float, x2: float, y2: float, camera: An
             camera.pitch_deg, roll_deg, pitch_deg, yaw)
     else:
         c, s = camera._cos_sin
-        r, p = math.radians(roll_deg), math.radians(pitch_deg)
-        cr, sr, cp, sp = math.cos(r), math.sin(r), math.cos(p), math.sin(p)
+        r, p = _radians(roll_deg), _radians(pitch_deg)
+        cr, sr, cp, sp = _cos(r), _sin(r), _cos(p), _sin(p)
         # A ray (x, y, 1) in FLU is (1, -x, -y); Ry(mount) then Ry(pitch) Rx(roll) make each
         # of forward, right and down an affine function of (x, y):
         f0_, fx_, fy_ = cp * c - sp * cr * s, -sp * sr, -(cp * s + sp * cr * c)
@@ -573,14 +583,17 @@ def attitude_features_one(x1: float, y1: float, x2: float, y2: float, camera: An
     if not (w > 0 and h > 0):
         raise ray_error((x1, y1, x2, y2), camera, LENS_FOLD)
     right, down = r0_ + rx_ * x0 + ry_ * y0, d0_ + dx_ * x0 + dy_ * y0
-    bearing = (math.degrees(math.atan2(right, f0)) if offset is None else
+    bearing = (_degrees(_atan2(right, f0)) if offset is None else
                lever_arm_bearing_one(f0, right, down, roll_deg, pitch_deg, offset, uav_z, yaw))
-    fg, rg, dg = f0_ + fx_ * xg + fy_ * yg, r0_ + rx_ * xg + ry_ * yg, d0_ + dx_ * xg + dy_ * yg
-    target = math.nan
+    target = bearing        # the target centre's ray when it has a finite level bearing
+    fg = f0_ + fx_ * xg + fy_ * yg
     if fg > 0:
-        target = (math.degrees(math.atan2(rg, fg)) if offset is None else
-                  lever_arm_bearing_one(fg, rg, dg, roll_deg, pitch_deg, offset, uav_z, yaw))
+        rg = r0_ + rx_ * xg + ry_ * yg
+        t = (_degrees(_atan2(rg, fg)) if offset is None else
+             lever_arm_bearing_one(fg, rg, d0_ + dx_ * xg + dy_ * yg, roll_deg, pitch_deg,
+                                   offset, uav_z, yaw))
+        if _isfinite(t):
+            target = t
     left, top, edge_r, edge_b = camera._border
-    return (bearing, math.degrees(math.atan(down / f0)), w * h, h / w,
-            1.0 if x1 <= left or y1 <= top or x2 >= edge_r or y2 >= edge_b else 0.0,
-            target if math.isfinite(target) else bearing)
+    return (bearing, _degrees(_atan(down / f0)), w * h, h / w,
+            1.0 if x1 <= left or y1 <= top or x2 >= edge_r or y2 >= edge_b else 0.0, target)

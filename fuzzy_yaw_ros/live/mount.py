@@ -142,9 +142,9 @@ class AttitudeState:
         Rejected (counted): not a unit quaternion, or a stamp not after the last one.
         """
         self.received += 1
-        n2 = x * x + y * y + z * z + w * w
+        d = x * x + y * y + z * z + w * w - 1.0    # NaN and inf fail both comparisons
         stamps = self._stamps
-        if (not (math.isfinite(n2) and abs(n2 - 1.0) <= UNIT_QUATERNION_TOLERANCE)
+        if (not -UNIT_QUATERNION_TOLERANCE <= d <= UNIT_QUATERNION_TOLERANCE
                 or (stamps and stamp_ns <= stamps[-1])):
             self.rejected += 1
             return False
@@ -188,13 +188,15 @@ class AttitudeState:
         within max_age_s (the latest, while the next has not arrived).
         """
         stamps, samples = self._stamps, self._samples
+        if stamps and stamps[-1] == stamp_ns:     # the newest: its angles worked out once
+            newest = self._roll_pitch
+            if newest is None:
+                newest = self._roll_pitch = roll_pitch_deg(*samples[-1][0])
+            self.used += 1
+            return newest + (self.height,)
         i = bisect_left(stamps, stamp_ns)
         n, limit = len(stamps), max_age_s * 1e9
         if i < n and stamps[i] == stamp_ns:
-            newest = self.roll_pitch
-            if i == n - 1 and newest is not None:   # the newest: its angles are known
-                self.used += 1
-                return newest + (self.height,)
             q, height = samples[i]
         elif 0 < i < n and stamp_ns - stamps[i - 1] <= limit and stamps[i] - stamp_ns <= limit:
             t0, t1 = stamps[i - 1], stamps[i]
