@@ -15,7 +15,8 @@
 """
 A lighter executor for the node: one wait set, every ready message taken per wake-up.
 
-DrainExecutor takes every message of each ready subscription and calls its callback directly;
+DrainExecutor takes every message of each ready subscription (up to MAX_TAKEN) and calls its
+callback directly;
 timers, services and events stay with a stock executor run whenever a timer is due. The node's
 `executor` parameter picks it (docs/performance.md, the node's executor).
 """
@@ -35,6 +36,10 @@ from rclpy.subscription import Subscription
 from ..live.settings import EXECUTOR_CHOICES
 
 MAX_WAIT_NS = 100_000_000  # ns: how long a wait may last with no timer due (Ctrl-C checks)
+# Messages one subscription hands its callback at most in one go (a drain per wake-up, the
+# catch-up before a frame): a flood on one topic (/tf_static, CameraInfo, the imu) that comes
+# in faster than it is taken cannot keep the others waiting. A bound, not a budget.
+MAX_TAKEN = 1000
 
 
 class DrainExecutor:
@@ -104,8 +109,8 @@ class DrainExecutor:
                 raise ExternalShutdownException()
             ready = wait_set.get_ready_entities('subscription')
         for s in subs:
-            if s.handle.pointer in ready:
-                _drain(s)
+            if s.handle.pointer in ready:   # (what is left of a flood: at the next wake-up)
+                take_waiting(s, MAX_TAKEN)
         # A timer is due once the wait and the draining outlasted the time it had left: one
         # clock read here instead of asking every timer again (a timer on a simulated clock
         # that ran ahead is served at the next wake-up, at most a wait later).
@@ -113,18 +118,19 @@ class DrainExecutor:
             self._stock.spin_once(timeout_sec=0)
 
 
-def _drain(sub):
-    """Take every message `sub` holds and hand each to its callback."""
-    with_info = sub._callback_type is Subscription.CallbackType.WithMessageInfo
-    while True:
+def take_waiting(sub: Any, most: int = MAX_TAKEN) -> int:
+    """Hand the messages `sub` holds (at most `most`) to its callback, oldest first: how many."""
+    with_info = getattr(sub, '_callback_type', None) is Subscription.CallbackType.WithMessageInfo
+    for n in range(most):
         with sub.handle:
             taken = sub.handle.take_message(sub.msg_type, sub.raw)
         if taken is None:
-            return
+            return n
         if with_info:
             sub.callback(*taken)
         else:
             sub.callback(taken[0])
+    return most
 
 
 # The choices of the node's `executor` parameter (live.SETTINGS), lightest first.

@@ -32,6 +32,7 @@ from rclpy.qos import (DurabilityPolicy, HistoryPolicy, qos_profile_sensor_data,
                        ReliabilityPolicy)
 from sensor_msgs.msg import Imu
 
+from .executors import take_waiting
 from ..data.mount import StaticTransform
 from ..live import RELIABLE_INPUT_DEPTH, TF_STATIC_TOPIC
 from ..live.mount import MAX_HELD_FRAMES
@@ -113,12 +114,8 @@ class MountWiring:
         # The orientations that came before this frame first: an executor serving the
         # detections' backlog would otherwise level it with an older one.
         sub = self._attitude_sub
-        while sub is not None:
-            with sub.handle:
-                taken = sub.handle.take_message(sub.msg_type, sub.raw)
-            if taken is None:
-                break
-            sub.callback(taken[0])
+        if sub is not None:     # (bounded: a flood of them does not hold the frame back)
+            take_waiting(sub)
         pipeline = self.pipeline
         if (sub is not None and stamp_ns and pipeline.camera_mode and pipeline.attitude.waits_for(
                 stamp_ns, pipeline.settings['attitude_max_age'])):

@@ -29,11 +29,11 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, TimeReference
 from std_msgs.msg import Header
 
+from .executors import take_waiting
 from ..live import RELIABLE_INPUT_DEPTH
 from ..node_interface import CAPTURE_STAMP_TOPIC, COMMAND_TOPIC, IMU_TOPIC, ODOM_TOPIC
 
 COMMAND_FRAME = 'base_link'
-MAX_CATCH_UP = 1000   # gyro samples taken at most before one frame (a bound, not a budget)
 
 
 def _ns(stamp):
@@ -42,16 +42,6 @@ def _ns(stamp):
 
 def _set(stamp, ns):
     stamp.sec, stamp.nanosec = divmod(ns, 1_000_000_000)
-
-
-def _take_waiting(sub, most=MAX_CATCH_UP):
-    """Hand the messages `sub` holds (at most `most`) to its callback, oldest first."""
-    for _ in range(most):
-        with sub.handle:
-            taken = sub.handle.take_message(sub.msg_type, sub.raw)
-        if taken is None:
-            return
-        sub.callback(taken[0])
 
 
 class SimClockFrames:
@@ -139,7 +129,7 @@ class PredictionIO:
         would otherwise predict a frame without the samples that came before it.
         """
         for sub in self._subs:
-            _take_waiting(sub)
+            take_waiting(sub)
 
     def deactivate(self) -> None:
         """Unsubscribe from the gyro sources."""

@@ -20,6 +20,7 @@ import sys
 import time
 
 from fuzzy_yaw_ros import live
+from fuzzy_yaw_ros.ros import executors
 from fuzzy_yaw_ros.ros.executors import DrainExecutor, EXECUTORS, make_executor
 import pytest
 from ros_fixtures import child_env, REPO
@@ -70,6 +71,35 @@ def test_drain_takes_every_ready_message_in_one_wake_up(context):
     executor, node, got = _queued(context, 20, DrainExecutor)
     executor.spin_once(timeout_sec=1.0)
     assert got == [float(k) for k in range(20)]  # the stock executor takes one per spin_once
+    node.destroy_node()
+
+
+def test_drain_takes_a_bounded_share_of_a_flood_and_serves_the_detections(context,
+                                                                          monkeypatch):
+    import rclpy
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from std_msgs.msg import Float64
+    monkeypatch.setattr(executors, 'MAX_TAKEN', 5)
+    node = rclpy.create_node('flood_probe', context=context)
+    qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+    flood, detections = [], []
+    node.create_subscription(Float64, 'flood', lambda m: flood.append(m.data), qos)  # first
+    node.create_subscription(Float64, 'detections', lambda m: detections.append(m.data), qos)
+    pubs = [node.create_publisher(Float64, topic, qos) for topic in ('flood', 'detections')]
+    executor = DrainExecutor(context=context)
+    executor.add_node(node)
+    deadline = time.monotonic() + 10
+    while min(p.get_subscription_count() for p in pubs) < 1 and time.monotonic() < deadline:
+        time.sleep(0.01)
+    for k in range(20):
+        pubs[0].publish(Float64(data=float(k)))
+    pubs[1].publish(Float64(data=1.0))
+    time.sleep(0.5)  # all delivered to the subscriptions' queues
+    executor.spin_once(timeout_sec=1.0)
+    assert detections == [1.0] and flood == [0.0, 1.0, 2.0, 3.0, 4.0]
+    for _ in range(10):
+        executor.spin_once(timeout_sec=0.1)
+    assert flood == [float(k) for k in range(20)]     # the rest at the next wake-ups
     node.destroy_node()
 
 
