@@ -15,8 +15,10 @@
 """
 -j N: independent tasks (one recording, one benchmark split) in worker processes.
 
-Results come back in task order, so every output is what -j 1 gives; workers are spawned and
-ignore Ctrl-C (docs/performance.md, many recordings).
+Results come back in task order, so every output is what -j 1 gives; workers ignore Ctrl-C.
+A caller with a warm-up (extract: its typestore) has its workers forked from this process after
+it where that is safe (Linux, no other thread): they start with its imports and caches; else
+they are spawned (docs/performance.md, many recordings).
 """
 
 import collections
@@ -27,6 +29,7 @@ import multiprocessing
 import os
 from pathlib import Path
 import signal
+import sys
 import threading
 from typing import Any
 
@@ -46,7 +49,8 @@ def default_jobs() -> int:
 
 
 def run_tasks(fn: Callable[..., Any], tasks: Iterable[Sequence[Any]],
-              jobs: int | None = None, cost: Sequence[float] | None = None) -> list:
+              jobs: int | None = None, cost: Sequence[float] | None = None,
+              warm: Callable[[], Any] | None = None) -> list:
     """
     Return [fn(*task) for task in tasks], in up to `jobs` worker processes (None: the cores).
 
@@ -54,19 +58,22 @@ def run_tasks(fn: Callable[..., Any], tasks: Iterable[Sequence[Any]],
     The exception of the first task (in the order given) that failed is raised,
     as -j 1 would raise it. cost (one number per task, e.g. a recording's bytes):
     this process runs tasks too, beside jobs - 1 workers, and the costliest start
-    first (see iter_tasks).
+    first (see iter_tasks). warm: run here before the workers start, which are
+    then forked from this process where that is safe (forking()).
     """
-    return list(iter_tasks(fn, tasks, jobs, cost))
+    return list(iter_tasks(fn, tasks, jobs, cost, warm))
 
 
 def iter_tasks(fn: Callable[..., Any], tasks: Iterable[Sequence[Any]],
-               jobs: int | None = None, cost: Sequence[float] | None = None) -> Iterator:
+               jobs: int | None = None, cost: Sequence[float] | None = None,
+               warm: Callable[[], Any] | None = None) -> Iterator:
     """
     Yield run_tasks' results one by one, in order, as soon as each is there.
 
     With cost, this process takes tasks too while its jobs - 1 workers start (a
     worker's start and imports are then off the critical path: one fewer to wait
     for) and tasks start costliest first, so that the last to finish is a small one.
+    With warm, forked workers start with what warm built and this process imported.
     """
     tasks = list(tasks)
     jobs = min(default_jobs() if jobs is None else jobs, len(tasks))
@@ -74,10 +81,13 @@ def iter_tasks(fn: Callable[..., Any], tasks: Iterable[Sequence[Any]],
         for task in tasks:
             yield fn(*task)
         return
+    fork = warm is not None and forking()
+    if warm is not None:
+        warm()
     if cost is not None:
-        yield from _shared(fn, tasks, jobs, cost)
+        yield from _shared(fn, tasks, jobs, cost, fork)
         return
-    pool = _pool(jobs)
+    pool = _pool(jobs, fork)
     futures = [pool.submit(fn, *task) for task in tasks]
     try:
         for i, f in enumerate(futures):
@@ -102,10 +112,11 @@ def prestart(argv: Sequence[str]) -> int:
     argv: the command line after `fuzzy-yaw`. A worker's start and imports then run
     beside this process's own instead of after them (docs/performance.md, many
     recordings); the first pool of that size run_tasks makes is this one. Returns the
-    workers started (0: not an extract of several recordings with -j above 1).
+    workers started (0: not an extract of several recordings with -j above 1, or workers
+    that will be forked from this process once it has imported the command: forking()).
     """
     workers = extract_workers(argv)
-    if workers:
+    if workers and not forking():   # (forked after the imports instead: nothing to start)
         pool = _new_pool(workers)
         for _ in range(workers):
             pool.submit(_import_early)
@@ -158,19 +169,35 @@ def _import_early():
     return os.getpid()
 
 
-def _pool(workers):
-    """Return the early pool of `workers` (prestart) or a new one; other early pools stop."""
-    pool = _early.pop(workers, None)
+def forking() -> bool:
+    """
+    Whether workers may be forked from this process: Linux, and no thread but this one.
+
+    A forked worker starts with this process's imports and caches (no interpreter start,
+    no imports: ~0.6 s of CPU for extract's); a thread holding a lock when the fork is
+    made would leave the lock held in the worker, so then (and elsewhere) they are spawned.
+    """
+    return (sys.platform.startswith('linux') and threading.active_count() == 1
+            and 'fork' in multiprocessing.get_all_start_methods())
+
+
+def _pool(workers, fork=False):
+    """Return the early pool of `workers` (prestart), a new one, or one forked from here."""
+    pool = None if fork else _early.pop(workers, None)
     drop_early()
-    return pool or _new_pool(workers)
+    return pool or _new_pool(workers, fork)
 
 
-def _new_pool(workers):
+def _new_pool(workers, fork=False):
+    if fork:    # what is buffered here would be written again by each worker's exit
+        sys.stdout.flush()
+        sys.stderr.flush()
     return concurrent.futures.ProcessPoolExecutor(
-        workers, mp_context=multiprocessing.get_context('spawn'), initializer=_worker_start)
+        workers, mp_context=multiprocessing.get_context('fork' if fork else 'spawn'),
+        initializer=_worker_start)
 
 
-def _shared(fn, tasks, jobs, cost):
+def _shared(fn, tasks, jobs, cost, fork=False):
     """
     Yield [fn(*task)] in order; this process and jobs - 1 workers take them, costliest first.
 
@@ -180,7 +207,7 @@ def _shared(fn, tasks, jobs, cost):
     whose worker process or feeding thread is gone is a WorkerLostError, not a wait.
     """
     queue = collections.deque(sorted(range(len(tasks)), key=lambda i: -cost[i]))
-    pool = _pool(jobs - 1)
+    pool = _pool(jobs - 1, fork)
     state = threading.Condition()
     done, holder = {}, {}  # task index -> its finished Future; -> the thread that took it
     running, stopped = [], []  # the Futures in the workers; set once the tasks end early
@@ -282,9 +309,10 @@ def _task_name(tasks, i):
 
 
 def _worker_start():
-    """In a worker: Ctrl-C is the parent's to handle; SIGTERM (the parent's stop) is not held."""
+    """In a worker: Ctrl-C is the parent's to handle; SIGTERM (the parent's stop) ends it."""
     keep_chunk_buffers()  # as the fuzzy-yaw process itself (entry.py)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)   # forked: not the command's own handler
     signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
 
 

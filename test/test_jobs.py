@@ -140,7 +140,8 @@ def test_a_task_whose_feeding_thread_ends_without_it_is_an_error_not_a_wait(tmp_
 
         def __getattr__(self, name):
             return getattr(self.pool, name)
-    monkeypatch.setattr(parallel, '_pool', lambda n: LosesTheSecond(new_pool(n)))
+    monkeypatch.setattr(parallel, '_pool',
+                        lambda n, fork=False: LosesTheSecond(new_pool(n, fork)))
     tasks = [(k, os.getpid(), str(tmp_path / 'flag')) for k in range(5)]
     outcome = []
 
@@ -289,9 +290,10 @@ def test_extract_workers_are_counted_from_the_command_line_alone(three_bags, tmp
         assert extract_workers(argv) == 0, argv
 
 
-def test_prestarted_workers_are_the_ones_run_tasks_uses(three_bags):
+def test_prestarted_workers_are_the_ones_run_tasks_uses(three_bags, monkeypatch):
     import os
     from fuzzy_yaw_ros import parallel
+    monkeypatch.setattr(parallel, 'forking', lambda: False)    # where workers are spawned
     assert parallel.prestart(['extract', *map(str, three_bags), '-j', '2']) == 1
     pool = parallel._early[1]
     early = {p.pid for p in pool._processes.values()}
@@ -301,8 +303,9 @@ def test_prestarted_workers_are_the_ones_run_tasks_uses(three_bags):
     assert workers and workers <= early
 
 
-def test_early_workers_nobody_took_are_stopped(three_bags):
+def test_early_workers_nobody_took_are_stopped(three_bags, monkeypatch):
     from fuzzy_yaw_ros import parallel
+    monkeypatch.setattr(parallel, 'forking', lambda: False)    # where workers are spawned
     parallel.prestart(['extract', *map(str, three_bags), '-j', '2'])
     processes = list(parallel._early[1]._processes.values())
     parallel.drop_early()
@@ -331,3 +334,37 @@ def test_the_command_starts_its_workers_early_and_writes_what_one_process_writes
     done = command('--out-dir', str(tmp_path / 'j3'), '-j', '2', '--no-such-option')
     assert done.returncode == 2 and 'unrecognized arguments' in done.stderr
     assert not (tmp_path / 'j3').exists()
+
+
+def _warmed(k):
+    """(pid, whether this process has the typestore built, SIGTERM's handler is the default)."""
+    import os
+    import signal
+    from fuzzy_yaw_ros.data.typestore import default_typestore
+    return (os.getpid(), default_typestore.cache_info().currsize,
+            signal.getsignal(signal.SIGTERM) is signal.SIG_DFL)
+
+
+def _warm_run(forking):
+    """Run _warmed's tasks with -j 2 and a warm-up in a fresh process; its workers' answers."""
+    import subprocess
+    import sys
+    code = (f'import os, signal, sys\nsys.path.insert(0, {str(Path(__file__).parent)!r})\n'
+            'from fuzzy_yaw_ros import parallel\n'
+            'from fuzzy_yaw_ros.data.typestore import default_typestore\n'
+            'import test_jobs\n'
+            'signal.signal(signal.SIGTERM, lambda *a: None)   # as the command installs one\n'
+            f'parallel.forking = (lambda: False) if {not forking} else parallel.forking\n'
+            'out = parallel.run_tasks(test_jobs._warmed, [(k,) for k in range(6)], jobs=2,\n'
+            '                         cost=[6, 5, 4, 3, 2, 1], warm=default_typestore)\n'
+            'print(sorted({(s, d) for pid, s, d in out if pid != os.getpid()}))\n')
+    done = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 0, done.stderr
+    return done.stdout.strip()
+
+
+def test_a_forked_worker_starts_with_what_this_process_built():
+    """Workers forked after the warm-up have its typestore (no imports, no build of their own)."""
+    assert _warm_run(forking=True) == '[(1, True)]'     # and SIGTERM ends them, as spawned
+    assert _warm_run(forking=False) == '[(0, True)]'    # spawned: nothing built in them

@@ -26,6 +26,7 @@ from .cameras import join_cameras
 from .csv_io import read_samples_csv, Samples, samples_csv_text
 from .recording import extract_samples
 from .summary import ExtractionSummary
+from .typestore import default_typestore
 from ..core.airframe import unknown_platform
 from ..errors import DataFileError
 from ..parallel import run_tasks
@@ -72,7 +73,8 @@ def extract_each(paths: Sequence, config: 'RecordingConfig | None', max_message_
     Return [extract_samples([path]) for each path], in up to `jobs` processes.
 
     This process extracts recordings too, beside jobs - 1 workers, the biggest first
-    (parallel.iter_tasks with a cost: docs/performance.md, many recordings). as_csv:
+    (parallel.iter_tasks with a cost: docs/performance.md, many recordings), forked
+    where safe once this process has built the typestore (parallel.forking). as_csv:
     each recording's samples come as their CSV text, formatted by the process that
     extracted them, so that the writer of the files only writes bytes.
     """
@@ -82,7 +84,7 @@ def extract_each(paths: Sequence, config: 'RecordingConfig | None', max_message_
         return [(samples_csv_text(s), m) for s, m in parts] if as_csv else parts
     return run_tasks(extract_one_csv if as_csv else extract_one,
                      [(p, config, max_message_bytes) for p in paths], jobs,
-                     cost=[recording_bytes(p) for p in paths])
+                     cost=[recording_bytes(p) for p in paths], warm=default_typestore)
 
 
 def recording_bytes(path: str | os.PathLike) -> int:
