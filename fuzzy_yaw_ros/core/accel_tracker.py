@@ -45,20 +45,20 @@ class AccelTracker:
     def restart(self) -> None:
         """Forget the target."""
         self.t: Any = None
-        self.a = self.a1 = self.a2 = 0.0
-        self.p00 = self.p01 = self.p02 = self.p11 = self.p12 = self.p22 = 0.0
+        # (a, a', a'', p00, p01, p02, p11, p12, p22): the state and its covariance's upper
+        # triangle, one tuple (one attribute to read and write per frame).
+        self.x = (0.0,) * 9
 
     def _propagated(self, dt: float) -> tuple:
-        """Return (a, a', a'', p00, p01, p02, p11, p12, p22) propagated by dt (F P F' + Q)."""
+        """Return x propagated by dt: (F x, F P F' + Q)."""
+        a, a1, a2, p00, p01, p02, p11, p12, p22 = self.x
         h2 = 0.5 * dt * dt
-        p00, p01, p02, p11, p12, p22 = (self.p00, self.p01, self.p02, self.p11, self.p12,
-                                        self.p22)
         r00 = p00 + dt * p01 + h2 * p02     # (F P) row 0
         r01 = p01 + dt * p11 + h2 * p12
         r02 = p02 + dt * p12 + h2 * p22
         r11, r12 = p11 + dt * p12, p12 + dt * p22   # (F P) row 1, columns 1-2
         q, d2 = self.qj, dt * dt
-        return (self.a + self.a1 * dt + self.a2 * h2, self.a1 + self.a2 * dt, self.a2,
+        return (a + a1 * dt + a2 * h2, a1 + a2 * dt, a2,
                 r00 + dt * r01 + h2 * r02 + q * d2 * d2 * dt / 20.0,
                 r01 + dt * r02 + q * d2 * d2 / 8.0,
                 r02 + q * d2 * dt / 6.0,
@@ -77,24 +77,21 @@ class AccelTracker:
             nu = azimuth_deg - a
             s = p00 + r
             if nu * nu <= gate_sigma * gate_sigma * s:
-                self._take(t, nu, s, a, a1, a2, p00, p01, p02, p11, p12, p22)
+                k0, k1, k2 = p00 / s, p01 / s, p02 / s      # the Kalman gain
+                self.x = (a + k0 * nu, a1 + k1 * nu, a2 + k2 * nu,
+                          p00 - k0 * p00, p01 - k0 * p01, p02 - k0 * p02,
+                          p11 - k1 * p01, p12 - k1 * p02, p22 - k2 * p02)
+                self.t = t
                 return
-        self.t, self.a, self.a1, self.a2 = t, azimuth_deg, 0.0, 0.0
-        self.p00, self.p11, self.p22 = r, self.init_rate_var, INIT_ACCEL_DEG_S2 ** 2
-        self.p01 = self.p02 = self.p12 = 0.0
-
-    def _take(self, t, nu, s, a, a1, a2, p00, p01, p02, p11, p12, p22):
-        """Update the propagated state with innovation nu of variance s (Kalman)."""
-        k0, k1, k2 = p00 / s, p01 / s, p02 / s
-        self.a, self.a1, self.a2 = a + k0 * nu, a1 + k1 * nu, a2 + k2 * nu
-        self.p00, self.p01, self.p02 = p00 - k0 * p00, p01 - k0 * p01, p02 - k0 * p02
-        self.p11, self.p12, self.p22 = p11 - k1 * p01, p12 - k1 * p02, p22 - k2 * p02
         self.t = t
+        self.x = (azimuth_deg, 0.0, 0.0, r, 0.0, 0.0, self.init_rate_var, 0.0,
+                  INIT_ACCEL_DEG_S2 ** 2)
 
     def azimuth(self, t: float) -> float:
         """Return the azimuth at time t, in degrees (t not before the last frame)."""
         dt = max(0.0, t - self.t)
-        return self.a + dt * (self.a1 + 0.5 * dt * self.a2)
+        a, a1, a2 = self.x[:3]
+        return a + dt * (a1 + 0.5 * dt * a2)
 
 
 class AccelBearingTracker(BearingTracker):
@@ -135,13 +132,14 @@ class AccelBearingTracker(BearingTracker):
     def update(self, t: float, azimuth_deg: float, r_scale: float = 1.0) -> float:
         """BearingTracker.update, the acceleration filter updated with the same frame."""
         restarts = self.restarts
-        nu = super().update(t, azimuth_deg, r_scale)
+        nu = BearingTracker.update(self, t, azimuth_deg, r_scale)
+        acc = self.accel
         if self.restarts != restarts:
             # The CV filter started afresh on this frame (a gap, or a frame off its gate: then
             # its update called this one again, which fed the frame already): so does this one.
-            self.accel.restart()
-        if self.accel.qj > 0.0:
-            self.accel.update(t, azimuth_deg, r_scale * self.r_est, self.gate_sigma)
+            acc.restart()
+        if acc.qj > 0.0:
+            acc.update(t, azimuth_deg, r_scale * self.r_est, self.gate_sigma)
         return nu
 
     def fresh_prediction(self, t: float, psi_deg: float = 0.0) -> Prediction:
@@ -152,6 +150,7 @@ class AccelBearingTracker(BearingTracker):
         past it.
         """
         p = self.predict(t, psi_deg)
-        if self.accel.qj <= 0.0 or self.accel.t != self.t or p[3] > MAX_HORIZON_S:
+        acc = self.accel
+        if acc.qj <= 0.0 or acc.t != self.t or p[3] > MAX_HORIZON_S:
             return p
-        return _prediction((self.accel.azimuth(t) + psi_deg, p[1], p[2], p[3]))
+        return _prediction((acc.azimuth(t) + psi_deg, p[1], p[2], p[3]))

@@ -32,9 +32,7 @@ def test_the_propagation_is_f_p_f_transposed_plus_the_white_jerk_noise():
     tr = AccelTracker(1500.0)
     a = np.random.default_rng(1).normal(size=(3, 3))
     p = a @ a.T
-    tr.p00, tr.p01, tr.p02, tr.p11, tr.p12, tr.p22 = p[0, 0], p[0, 1], p[0, 2], p[1, 1], \
-        p[1, 2], p[2, 2]
-    tr.a, tr.a1, tr.a2 = 1.0, 2.0, 3.0
+    tr.x = (1.0, 2.0, 3.0, p[0, 0], p[0, 1], p[0, 2], p[1, 1], p[1, 2], p[2, 2])
     dt = 0.033
     f = np.array([[1.0, dt, dt * dt / 2], [0.0, 1.0, dt], [0.0, 0.0, 1.0]])
     q = 1500.0 ** 2 * np.array([[dt ** 5 / 20, dt ** 4 / 8, dt ** 3 / 6],
@@ -93,8 +91,8 @@ def test_a_frame_off_the_gate_restarts_both_filters_on_it_once():
     tr.update(10 / FPS, 40.0)                       # far off the gate: another target
     assert tr.restarts == restarts + 1
     acc = tr.accel
-    assert (acc.t, acc.a, acc.a1, acc.a2) == (10 / FPS, 40.0, 0.0, 0.0)
-    assert acc.p00 == tr.p00 == tr.r_est             # the frame taken once, not twice
+    assert (acc.t, *acc.x[:3]) == (10 / FPS, 40.0, 0.0, 0.0)
+    assert acc.x[3] == tr.p00 == tr.r_est             # the frame taken once, not twice
 
 
 def test_the_acceleration_filter_answers_only_close_to_its_box():
