@@ -190,6 +190,10 @@ def spin_until(executor: Any, condition: Callable[[], bool], timeout: float) -> 
     return True
 
 
+# prctl(2): the signal a process gets when its parent dies.
+PR_SET_PDEATHSIG = 1
+
+
 def start_node(ns: str, model_path: Any, node_params: dict[str, Any], ctx: Any,
                in_process: bool = False) -> tuple[Any, ...]:
     """
@@ -218,8 +222,30 @@ def start_node(ns: str, model_path: Any, node_params: dict[str, Any], ctx: Any,
     for k, v in params.items():
         cmd += ['-p', f'{k}:={_param_text(v)}']
     proc = subprocess.Popen(cmd, env=dict(os.environ), start_new_session=True,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=_ends_with(os.getpid()))
     return ('process', proc)
+
+
+def _ends_with(parent_pid):
+    """
+    Return a preexec_fn: the child gets SIGTERM when its parent dies (Linux prctl).
+
+    A replay or fly --live killed (SIGTERM, SIGKILL) never reaches stop_node: without it the
+    node (its own session) would live on, orphaned. Where prctl is missing, nothing changes.
+    (Linux sends it when the thread that started the child ends: replay and fly start it
+    from their main thread.)
+    """
+    def set_death_signal():
+        import ctypes
+        import signal
+        try:
+            ctypes.CDLL(None).prctl(PR_SET_PDEATHSIG, int(signal.SIGTERM))
+        except (OSError, AttributeError):
+            return
+        if os.getppid() != parent_pid:     # the parent died before prctl took effect
+            os._exit(1)
+    return set_death_signal
 
 
 def _spin_quietly(executor):

@@ -149,3 +149,44 @@ def test_replay_sends_nothing_before_the_node_subscribes_to_the_poses():
         assert spin_until(executor, peer.matched, 10.0)
     finally:
         ctx.try_shutdown()
+
+
+def _alive(pid):
+    """Whether process pid runs (a zombie, not yet reaped, counts as ended)."""
+    try:
+        with open(f'/proc/{pid}/status') as f:
+            return not any(line.startswith('State:') and 'Z' in line.split()[1] for line in f)
+    except FileNotFoundError:
+        return False
+
+
+def test_a_node_started_for_replay_or_fly_ends_when_its_parent_is_killed():
+    # replay and fly --live start yaw_node in its own session; killed (SIGKILL, or a SIGTERM
+    # that never reaches stop_node), they would leave it running, orphaned.
+    import os
+    import signal
+    import subprocess
+    import sys
+    from ros_fixtures import child_env
+    parent = subprocess.Popen([sys.executable, '-c', (
+        'import os, time, rclpy\n'
+        'from fuzzy_yaw_ros.live import default_model_path\n'
+        'from fuzzy_yaw_ros.ros.replay_io import start_node\n'
+        'ctx = rclpy.Context(); rclpy.init(context=ctx, args=[])\n'
+        "h = start_node(f'/fuzzy_yaw_orphan_{os.getpid()}', default_model_path(),\n"
+        "               {'detection_type': 'roi'}, ctx)\n"
+        'print(h[1].pid, flush=True)\n'
+        'time.sleep(120)\n')], env=child_env(), stdout=subprocess.PIPE, text=True)
+    node = int(parent.stdout.readline())
+    try:
+        time.sleep(2.0)
+        assert _alive(node)                  # started, and running
+        parent.kill()
+        parent.wait(timeout=10)
+        end = time.monotonic() + 20.0
+        while _alive(node) and time.monotonic() < end:
+            time.sleep(0.1)
+        assert not _alive(node), 'the node outlived the process that started it'
+    finally:
+        if _alive(node):
+            os.killpg(node, signal.SIGKILL)
