@@ -134,11 +134,9 @@ class AccelBearingTracker(BearingTracker):
         restarts = self.restarts
         nu = BearingTracker.update(self, t, azimuth_deg, r_scale)
         acc = self.accel
-        if self.restarts != restarts:
-            # The CV filter started afresh on this frame (a gap, or a frame off its gate: then
-            # its update called this one again, which fed the frame already): so does this one.
-            acc.restart()
-        if acc.qj > 0.0:
+        # A restart of the CV filter (restart()) restarted this one too. On a frame off its
+        # gate its update then called this one again, which fed the frame already: not twice.
+        if acc.qj > 0.0 and (self.restarts == restarts or acc.t != t):
             acc.update(t, azimuth_deg, r_scale * self.r_est, self.gate_sigma)
         return nu
 
