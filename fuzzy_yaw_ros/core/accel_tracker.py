@@ -72,8 +72,24 @@ class AccelTracker:
 
         A frame more than gate_sigma innovation sigmas off restarts the filter on it.
         """
-        if self.t is not None and t >= self.t:
-            a, a1, a2, p00, p01, p02, p11, p12, p22 = self._propagated(t - self.t)
+        t_last = self.t
+        if t_last is not None and t >= t_last:
+            # _propagated(t - t_last), inline (this runs per frame)
+            dt = t - t_last
+            a, a1, a2, p00, p01, p02, p11, p12, p22 = self.x
+            h2 = 0.5 * dt * dt
+            r00 = p00 + dt * p01 + h2 * p02
+            r01 = p01 + dt * p11 + h2 * p12
+            r02 = p02 + dt * p12 + h2 * p22
+            r11, r12 = p11 + dt * p12, p12 + dt * p22
+            q, d2 = self.qj, dt * dt
+            a, a1 = a + a1 * dt + a2 * h2, a1 + a2 * dt
+            p00 = r00 + dt * r01 + h2 * r02 + q * d2 * d2 * dt / 20.0
+            p01 = r01 + dt * r02 + q * d2 * d2 / 8.0
+            p02 = r02 + q * d2 * dt / 6.0
+            p11 = r11 + dt * r12 + q * d2 * dt / 3.0
+            p12 = r12 + q * d2 / 2.0
+            p22 = p22 + q * dt
             nu = azimuth_deg - a
             s = p00 + r
             if nu * nu <= gate_sigma * gate_sigma * s:
@@ -151,4 +167,7 @@ class AccelBearingTracker(BearingTracker):
         acc = self.accel
         if acc.qj <= 0.0 or acc.t != self.t or p[3] > MAX_HORIZON_S:
             return p
-        return _prediction((acc.azimuth(t) + psi_deg, p[1], p[2], p[3]))
+        dt = p[3]       # t - acc.t (acc.t is self.t): acc.azimuth(t), inline
+        dt = dt if dt > 0.0 else 0.0
+        a, a1, a2 = acc.x[:3]
+        return _prediction((a + dt * (a1 + 0.5 * dt * a2) + psi_deg, p[1], p[2], p[3]))

@@ -54,6 +54,7 @@ class YawHistory:
         self._psi: list = []     # yaw at each sample, rad
         self._rate: list = []    # rate at each sample, rad/s
         self.samples = 0
+        self.last_time: Optional[float] = None   # the newest sample's time (s), or None
 
     def __len__(self) -> int:
         return len(self._t)
@@ -61,11 +62,7 @@ class YawHistory:
     def clear(self) -> None:
         """Forget every sample (a clock jump of the gyro's source)."""
         self._t, self._psi, self._rate = [], [], []
-
-    @property
-    def last_time(self) -> Optional[float]:
-        """Return the newest sample's time, or None."""
-        return self._t[-1] if self._t else None
+        self.last_time = None
 
     @property
     def last_rate(self) -> float:
@@ -86,6 +83,7 @@ class YawHistory:
         self._t.append(t)
         self._psi.append(psi)
         self._rate.append(rate)
+        self.last_time = t
         self.samples += 1
         if len(self._t) > 64 and self._t[32] < t - self.window_s:
             # Drop the samples older than the window, a batch at a time (lists, for bisect).
@@ -95,20 +93,21 @@ class YawHistory:
 
     def psi(self, t: float) -> float:
         """Return the yaw (rad) at time t; beyond the samples the end rates hold."""
-        n = len(self._t)
-        if n == 0:
-            return 0.0
         ts = self._t
-        if t >= ts[-1]:
-            return self._psi[-1] + self._rate[-1] * (t - ts[-1])
+        if not ts:
+            return 0.0
+        t_last = ts[-1]
+        if t >= t_last:
+            return self._psi[-1] + self._rate[-1] * (t - t_last)
         if t <= ts[0]:
             return self._psi[0] + self._rate[0] * (t - ts[0])
         j = bisect_right(ts, t) - 1
-        h = ts[j + 1] - ts[j]
-        f = (t - ts[j]) / h
-        r0, r1 = self._rate[j], self._rate[j + 1]
+        tj = ts[j]
+        f = (t - tj) / (ts[j + 1] - tj)
+        rates = self._rate
+        r0 = rates[j]
         # The rate is linear between samples: integrate it exactly up to t.
-        return self._psi[j] + (t - ts[j]) * (r0 + 0.5 * f * (r1 - r0))
+        return self._psi[j] + (t - tj) * (r0 + 0.5 * f * (rates[j + 1] - r0))
 
 
 class BearingTracker:
@@ -198,23 +197,37 @@ class BearingTracker:
         r_scale: this frame's measurement variance is r_scale * r_est (a frame known to be
         worse than the others, e.g. a box cut by the image border).
         """
-        if self.t is not None and (t - self.t > self.max_gap_s or t < self.t):
+        t_last = self.t
+        if t_last is not None and (t - t_last > self.max_gap_s or t < t_last):
             self.restart()
             self.restarts += 1
-        if self.t is None:
+            t_last = None
+        if t_last is None:
             self.t, self.a, self.a_dot = t, azimuth_deg, 0.0
             self.p00, self.p01, self.p11 = r_scale * self.r_est, 0.0, self.init_rate_var
             return 0.0
-        a, a_dot, p00, p01, p11 = self._propagated(t - self.t)
+        # _propagated(t - t_last), inline (this runs per frame)
+        dt, a_dot, p01, p11 = t - t_last, self.a_dot, self.p01, self.p11
+        r2 = a_dot * a_dot
+        q = self.q + self.q_rate * r2 * r2
+        p00 = self.p00 + dt * (2.0 * p01 + dt * p11) + q * dt ** 3 / 3.0
+        p01 = p01 + dt * p11 + q * dt * dt / 2.0
+        p11 = p11 + q * dt
+        a = self.a + a_dot * dt
         nu = azimuth_deg - a
         s = p00 + r_scale * self.r_est
         if nu * nu > self.gate_sigma ** 2 * s:
             self.restart()
             self.restarts += 1
             return self.update(t, azimuth_deg, r_scale)
-        if self.r_max > self.r:
-            self.adapt_r((nu * nu - p00) / r_scale)
-            s = p00 + r_scale * self.r_est
+        r_max, r = self.r_max, self.r
+        if r_max > r:       # adapt_r((nu * nu - p00) / r_scale), inline
+            avg = self._r_avg
+            avg += ((nu * nu - p00) / r_scale - avg) / R_ADAPT_FRAMES
+            self._r_avg = avg
+            avg = avg if avg > r else r         # min(r_max, max(r, avg)), NaN as they take it
+            self.r_est = r_est = avg if avg < r_max else r_max
+            s = p00 + r_scale * r_est
         k0, k1 = p00 / s, p01 / s
         self.a, self.a_dot = a + k0 * nu, a_dot + k1 * nu
         self.p00, self.p01, self.p11 = (1.0 - k0) * p00, (1.0 - k0) * p01, p11 - k1 * p01
@@ -254,5 +267,9 @@ class BearingTracker:
         if self.t is None:
             raise ValueError('the tracker holds no target: update it first')
         dt = t - self.t
-        a, a_dot, p00, _, _ = self._propagated(max(0.0, dt))
-        return _prediction((a + psi_deg, a_dot, p00, dt))
+        d = dt if dt > 0.0 else 0.0     # _propagated(max(0.0, dt)), inline: a and p00
+        a_dot = self.a_dot
+        r2 = a_dot * a_dot
+        q = self.q + self.q_rate * r2 * r2
+        p00 = self.p00 + d * (2.0 * self.p01 + d * self.p11) + q * d ** 3 / 3.0
+        return _prediction((self.a + a_dot * d + psi_deg, a_dot, p00, dt))

@@ -38,6 +38,8 @@ TENTATIVE_MAX_GAP_S = 0.2
 # coasted: the target left the image (it is not occluded in it).
 BORDER_PX = 1.0
 BORDER_R_SCALE = 16.0
+# Degrees per radian: x * TO_DEG is math.degrees(x), the same bits, without the call.
+TO_DEG = 180.0 / math.pi
 
 
 def at_border(box: tuple[float, ...], width: float, height: float) -> bool:
@@ -53,10 +55,12 @@ def command_law(theta_deg: float, rate_deg_s: float, settings: dict[str, Any]) -
     theta_deg: the bearing (positive = target right); rate_deg_s: the target's bearing rate
     in the yaw-stabilised frame (positive = moving right).
     """
-    command = -math.radians(settings['yaw_rate_gain'] * theta_deg
-                            + settings['yaw_rate_feedforward'] * rate_deg_s)
-    limit = math.radians(settings['max_yaw_rate_command_deg_s'])
-    return max(-limit, min(limit, command))
+    command = -((settings['yaw_rate_gain'] * theta_deg
+                 + settings['yaw_rate_feedforward'] * rate_deg_s) * DEG)     # math.radians
+    limit = settings['max_yaw_rate_command_deg_s'] * DEG
+    # max(-limit, min(limit, command)): a NaN command gives +limit, as they do
+    command = command if command < limit else limit
+    return command if command > -limit else -limit
 
 
 class PredictedOutput(NamedTuple):
@@ -96,7 +100,8 @@ class Predictor:
         self.predicted = 0
         self.horizon_clamped = 0
         self.last_horizon_s = float('nan')
-        self._cap = (None, None)    # ((stamp_ns, now_ns, gyro samples), _capture's answer)
+        self._cap_key = None        # (stamp_ns, now_ns, gyro samples) of _capture's answer
+        self._cap = None
 
     def apply(self, settings: dict[str, Any]) -> None:
         """Take the prediction settings (the tracker's noise levels restart it)."""
@@ -148,15 +153,16 @@ class Predictor:
 
     def _capture(self, stamp_ns, now_ns):
         """(capture time s, the UAV's yaw then in degrees, whether the gyro is fresh)."""
-        key, cap = self._cap
-        if key == (stamp_ns, now_ns, self.yaw.samples):   # associate's, for published
-            return cap
+        yaw = self.yaw
+        key = (stamp_ns, now_ns, yaw.samples)
+        if key == self._cap_key:      # associate's, for published
+            return self._cap
         t_now = now_ns * 1e-9
         t_cap = stamp_ns * 1e-9 if stamp_ns else t_now
-        last = self.yaw.last_time
+        last = yaw.last_time
         gyro_ok = last is not None and t_now - last <= GYRO_STALE_S
-        cap = t_cap, math.degrees(self.yaw.psi(t_cap)) if gyro_ok else 0.0, gyro_ok
-        self._cap = ((stamp_ns, now_ns, self.yaw.samples), cap)
+        self._cap_key = key
+        self._cap = cap = t_cap, yaw.psi(t_cap) * TO_DEG if gyro_ok else 0.0, gyro_ok
         return cap
 
     def bearing(self, theta: float, stamp_ns: int, now_ns: int, border: bool = False) -> float:
@@ -288,7 +294,7 @@ class Predictor:
             self.horizon_clamped += 1
             horizon = max(0.0, min(limit, horizon))
         t_pub = t_cap + horizon
-        psi_pub = math.degrees(yaw.psi(t_pub)) if gyro_ok else 0.0
+        psi_pub = yaw.psi(t_pub) * TO_DEG if gyro_ok else 0.0
         tr = self.tracker
         p = (tr.fresh_prediction if box else tr.predict)(t_pub, psi_pub)
         self.predicted += 1
