@@ -30,6 +30,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from .flight_pacing import ANSWER_TIMEOUT_S, detection_array, lost_outputs, Pacing, Waits
 from .replay_io import node_exited, spin_until, start_node, stop_node
 from ..core import load_model
 from ..errors import LiveFlightError  # noqa: F401 (raised here; importable from here)
@@ -42,10 +43,6 @@ CLOCKS = ('sim', 'wall')   # --live-clock: the node on the flight's /clock, or i
 # On the simulated clock: a detection goes out this long (wall) after its /clock sample, and
 # the flight waits at most ANSWER_TIMEOUT_S (wall) for an answer the node owes it.
 CLOCK_LEAD_S = 0.002
-ANSWER_TIMEOUT_S = 5.0
-# An event published later than this behind its flight time: the flight fell behind real time
-# (a starved machine), so what the live node saw was not the scenario's timing.
-LATE_EVENT_S = 0.1
 # The node's diagnostics a live flight keeps (its counters and, with prediction, the tracker's).
 DIAGNOSTICS_KEPT = ('messages_in', 'accepted', 'published', 'prediction', 'gyro_source',
                     'gyro_age_s', 'tracker_innovation_rms_deg', 'tracker_restarts',
@@ -82,6 +79,8 @@ class LiveNode:
         self._answer_stamps, self._sent_t = set(), {}
         self.heard = collections.Counter()     # corrections, refs, commands received
         self.owed = collections.Counter()      # the same, owed by the node (sim clock)
+        self._losses_taken = collections.Counter()   # loss outputs taken: corrections, commands
+        self._losses_held = set()       # the kinds of a loss output held (it came early)
         self.stamp_to_frame, self.frame_values, self.unmatched = {}, {}, 0
         # On the simulated clock, as InProcessNode's: (publish time, frame, model degrees).
         self.published = [] if self.sim else None
@@ -304,7 +303,7 @@ class LiveNode:
         self._wait(t, paced=False)
         return self._take()
 
-    def _take(self):
+    def _take(self, hold=True):
         out = []
         keep = []
         for w, stamp, value in self._received:
@@ -315,6 +314,12 @@ class LiveNode:
                 self.n_received -= 1
                 continue
             k = self.stamp_to_frame.get(capture)
+            if k is None and hold and self._early('corrections'):
+                keep.append((w, stamp, value))      # a loss before the flight's node says it
+                self.n_received -= 1
+                if self.prediction:
+                    self._refs[stamp] = capture
+                continue
             t_out = self._answer_time(w, stamp, capture, k)
             if k is None:
                 self.unmatched += 1                 # a lost-target 0 or a stamp we never sent
@@ -327,9 +332,31 @@ class LiveNode:
         self._received = keep
         if self.sim:    # a command without a correction: the yaw-rate command at a loss
             for stamp in [s for s in self._commands if s not in self._answer_stamps]:
+                if hold and self._early('commands'):
+                    break
                 out.append(((stamp - self._epoch_ns) * 1e-9 + self.delay_s, None,
                             self._commands.pop(stamp)))
         return out
+
+    def _early(self, kind):
+        """
+        Whether a loss's output (`kind`) came before the flight's own node owes it (sim clock).
+
+        Such an output waits until it does: the flight takes what the node owes by the time
+        of each event (it waits for what is missing, and holds what came early), so a node
+        that ran ahead of the flight (its timer on a /clock sample the flight had not yet
+        handled) steers it at the same event as in process. Counted once per loss held.
+        """
+        if self.shadow is None:
+            return False
+        if self._losses_taken[kind] < self.shadow.pipeline.counters.lost_events:
+            self._losses_taken[kind] += 1
+            self._losses_held.discard(kind)
+            return False
+        if kind not in self._losses_held:
+            self._losses_held.add(kind)
+            self.pacing.early_losses += 1
+        return True
 
     def _answer_time(self, wall, stamp, capture, k):
         """Return the flight time an output reaches the autopilot."""
@@ -349,7 +376,7 @@ class LiveNode:
         while time.monotonic() < end and time.monotonic() - last < quiet_s:
             self.executor.spin_once(timeout_sec=0.01)
             if self._received:
-                out += self._take()
+                out += self._take(hold=False)
                 last = time.monotonic()
         return [(t, v) for t, v, _ in out if v is not None]
 
@@ -388,87 +415,8 @@ class LiveNode:
         return err
 
 
-class Waits:
-    """On the simulated clock: how long the flight waited for the outputs the node owed it."""
-
-    def __init__(self) -> None:
-        self.n, self.n_timed_out, self.max_wait_s = 0, 0, 0.0
-        self.off_clock = 0     # answers (prediction) stamped at another time than their frame's
-
-    def add(self, waited_s: float, answered: bool) -> None:
-        """Count one wait of `waited_s` (wall), which ended with the outputs or timed out."""
-        self.n += 1
-        self.n_timed_out += not answered
-        self.max_wait_s = max(self.max_wait_s, waited_s)
-
-    def record(self) -> dict:
-        """Return {'clock': 'sim', 'waits', 'waits_timed_out', 'max_wait_s', ...}."""
-        return {'clock': 'sim', 'waits': self.n, 'waits_timed_out': self.n_timed_out,
-                'max_wait_s': round(self.max_wait_s, 4), 'timeout_s': ANSWER_TIMEOUT_S,
-                'answers_off_clock': self.off_clock}
-
-
-class Pacing:
-    """How late the flight's events went out behind their flight time (wall clock)."""
-
-    def __init__(self, late_s: float = LATE_EVENT_S) -> None:
-        self.late_s, self.n, self.n_late, self.max_late_s = late_s, 0, 0, 0.0
-
-    def add(self, lateness_s: float) -> None:
-        """Count one event `lateness_s` behind its due time (<= 0: on time)."""
-        self.n += 1
-        self.max_late_s = max(self.max_late_s, lateness_s)
-        self.n_late += lateness_s > self.late_s
-
-    def record(self) -> dict:
-        """Return {'events', 'late_events', 'late_threshold_s', 'max_late_s', 'real_time'}."""
-        return {'events': self.n, 'late_events': self.n_late, 'late_threshold_s': self.late_s,
-                'max_late_s': round(self.max_late_s, 4), 'real_time': self.n_late == 0}
-
-
-def lost_outputs(link: LiveNode) -> dict[str, Any]:
-    """
-    Return {'count', 'frames'}: corrections the node published that never arrived.
-
-    count: the node's own `published` (diagnostics) minus the corrections received (None when
-    no diagnostics came); frames: the frames (index) whose answer is missing, up to 20 named,
-    the frames with a UGV candidate sent and no answer.
-    """
-    if link.node_published is None:
-        return {'count': None, 'frames': []}
-    count = max(0, link.node_published - link.n_received)
-    frames = []
-    if count:
-        answered = set(link.frame_values)
-        frames = sorted(k for k in link.stamp_to_frame.values() if k not in answered)[:20]
-    return {'count': count, 'frames': frames}
-
-
 def _ns(stamp):
     return stamp.sec * 1_000_000_000 + stamp.nanosec
-
-
-def detection_array(cls: type[Any],
-                    dets: Sequence[Any],
-                    stamp_ns: int) -> Any:
-    """Return a vision_msgs Detection2DArray of (class_id, score, (x1, y1, x2, y2)) detections."""
-    from vision_msgs.msg import Detection2D, ObjectHypothesisWithPose
-    msg = cls()
-    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
-    msg.header.frame_id = 'camera_optical_frame'
-    for class_id, score, (x1, y1, x2, y2) in dets:
-        det = Detection2D()
-        det.header = msg.header
-        det.bbox.center.position.x = (x1 + x2) / 2.0
-        det.bbox.center.position.y = (y1 + y2) / 2.0
-        det.bbox.size_x = x2 - x1
-        det.bbox.size_y = y2 - y1
-        hyp = ObjectHypothesisWithPose()
-        hyp.hypothesis.class_id = class_id
-        hyp.hypothesis.score = float(score)
-        det.results.append(hyp)
-        msg.detections.append(det)
-    return msg
 
 
 def fly_live(scn: Any, controller: Any, settings: dict[str, Any] | None,

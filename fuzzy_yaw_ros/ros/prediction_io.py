@@ -17,19 +17,18 @@ The ROS side of `prediction` (live.prediction): made only when the parameter is 
 
 PredictionWiring, a mixin before yaw_node's YawWiring, adds the imu/odom subscriptions and the
 yaw_rate_command and yaw_correction_capture_stamp publishers (docs/prediction.md) around the
-node's life cycle and its two output paths (a frame's correction, the target loss). On a
-simulated clock with the target timeout on it (replay's and fly --live's nodes), it also
-brings the clock and the due timeout check up to date before each frame (SimClockFrames).
+node's life cycle and its two output paths (a frame's correction, the target loss); on a
+simulated clock with the timeout on it, the inputs in the order sent (ros.sim_clock).
 """
 
 from geometry_msgs.msg import TwistStamped
 from nav_msgs.msg import Odometry
 from rclpy.qos import qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
-from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, TimeReference
 from std_msgs.msg import Header
 
 from .executors import take_waiting
+from .sim_clock import SimClockInputs
 from ..live import RELIABLE_INPUT_DEPTH
 from ..node_interface import CAPTURE_STAMP_TOPIC, COMMAND_TOPIC, IMU_TOPIC, ODOM_TOPIC
 
@@ -42,61 +41,6 @@ def _ns(stamp):
 
 def _set(stamp, ns):
     stamp.sec, stamp.nanosec = divmod(ns, 1_000_000_000)
-
-
-class SimClockFrames:
-    """
-    A node on a simulated clock (use_sim_time) with its target timeout on it: before a frame.
-
-    The clock comes on /clock just before each detection (replay, fly --live), and a frame
-    is answered on it. An executor takes only what was ready when it woke, and runs a timer
-    made due by a /clock sample only after the messages it woke for: a frame could be
-    answered on the clock before, or before the timeout check its clock made due. So before
-    each frame the waiting /clock sample is taken if it was sent before the frame (source
-    timestamps, one publisher's clock; one sent after it is taken after it), and the
-    target-timeout timer run if due (as rcl runs a timer: its next call on its period's grid).
-    """
-
-    def __init__(self, node):
-        self.node, self._clock = node, node.get_clock()
-        self.sent_ns = None     # the source timestamp of the frame in hand
-        self._after = []        # /clock samples sent after it: (subscription, message)
-
-    def note_frames(self, sub) -> None:
-        """Have the detections' subscription `sub` note each frame's source timestamp."""
-        inner = sub.callback
-
-        def with_info(msg, info):
-            self.sent_ns = info['source_timestamp']
-            inner(msg)
-        sub.callback = with_info
-
-    def before_frame(self) -> None:
-        """Take the /clock sample sent before the frame; run the timeout timer if it is due."""
-        if not self._clock.ros_time_is_active:     # use_sim_time false (now)
-            return
-        for sub in self.node.subscriptions:   # rclpy's time source's (depth 1: the newest)
-            if sub.msg_type is not Clock:
-                continue
-            with sub.handle:
-                taken = sub.handle.take_message(sub.msg_type, sub.raw)
-            if taken is None:
-                continue
-            if self.sent_ns is not None and taken[1]['source_timestamp'] > self.sent_ns:
-                self._after.append((sub, taken[0]))
-            else:
-                sub.callback(taken[0])
-        timer = self.node._lost_timer
-        if timer.is_ready():
-            with timer.handle:
-                timer.handle.call_timer()    # its next call, as an executor's run sets it
-            timer.callback()
-
-    def after_frame(self) -> None:
-        """Take the /clock samples sent after the frame (the executor's timer follows)."""
-        after, self._after = self._after, []
-        for sub, msg in after:
-            sub.callback(msg)
 
 
 class PredictionIO:
@@ -120,6 +64,11 @@ class PredictionIO:
             node.create_subscription(Odometry, ODOM_TOPIC, guard(
                 lambda m: p.gyro('odom', _ns(m.header.stamp), m.twist.twist.angular.z)), qos),
         ]
+
+    @property
+    def inputs(self) -> list:
+        """Return the gyro subscriptions (imu, odom; none before activate)."""
+        return list(self._subs)
 
     def catch_up(self) -> None:
         """
@@ -175,14 +124,14 @@ class PredictionWiring:
     """Prediction's endpoints around yaw_node's wiring (a mixin before YawWiring)."""
 
     _prediction = None   # PredictionIO, with the parameter prediction true
-    _sim_clock = None    # SimClockFrames, with the timeout on the node's clock
+    _sim_clock = None    # SimClockInputs, with the timeout on the node's clock
 
     def _configure(self):
         super()._configure()
         if self.pipeline.settings['prediction']:
             self._prediction = PredictionIO(self, self.pipeline, self._guard)
         if self._node_timeout:
-            self._sim_clock = SimClockFrames(self)
+            self._sim_clock = SimClockInputs(self)
 
     def _activate(self):
         # The gyro subscriptions come before the detections': an executor takes the ready
@@ -194,10 +143,13 @@ class PredictionWiring:
                                  reliability=ReliabilityPolicy.RELIABLE)
             self._prediction.activate(qos)
         super()._activate()
-        if self._sim_clock is not None:
-            self._sim_clock.note_frames(self._sub)
+        if self._sim_clock is not None:    # (on use_sim_time: the clock, gyro, detections)
+            gyro = self._prediction.inputs if self._prediction is not None else []
+            self._sim_clock.attach([*gyro, self._sub])
 
     def _deactivate(self):
+        if self._sim_clock is not None:
+            self._sim_clock.detach()
         if self._prediction is not None:
             self._prediction.deactivate()
         super()._deactivate()
@@ -210,16 +162,11 @@ class PredictionWiring:
             self._prediction = None
 
     def _process(self, candidates, stamp_ns, header, t0):
-        if self._prediction is not None:   # the gyro samples that came before the frame first
+        # The gyro samples that came before the frame first (on a simulated clock the
+        # inputs come merged in the order sent: those sent before the frame are in).
+        if self._prediction is not None and not (self._sim_clock and self._sim_clock.active):
             self._prediction.catch_up()
-        if self._sim_clock is None:
-            super()._process(candidates, stamp_ns, header, t0)
-            return
-        self._sim_clock.before_frame()    # then the frame's clock and the timeout it made due
-        try:
-            super()._process(candidates, stamp_ns, header, t0)
-        finally:
-            self._sim_clock.after_frame()
+        super()._process(candidates, stamp_ns, header, t0)
 
     def _publish(self, value, header):
         if self._prediction is not None:   # stamped with the publish time, capture stamp aside

@@ -50,16 +50,9 @@ def test_target_timeout_clock_node_loses_the_target_after_the_timeout_of_the_nod
     assert probe.expect(2)[1] == 0.0 and node.pipeline.lost
 
 
-def _lost_on_a_clock_sample_that_came_with_a_frame(ros, model_path, frame_first,
-                                                   clock_after=False):
-    # The node, its target timeout 0.2 s on a simulated clock, answers a frame at 100.0 s;
-    # then the clock goes to 100.3 s and the next frame comes, both delivered before the
-    # node's executor runs. Returns the node's outputs (lost_target_behavior zero: 0.0 at
-    # the loss). frame_first: the executor takes the frame before the /clock sample (sent
-    # before the frame, or after it: clock_after).
-    import time
+def _answered_at_100_s(ros, model_path):
+    """Return (node, probe, /clock publisher, Clock message): a frame answered at 100.0 s."""
     from rosgraph_msgs.msg import Clock
-    from sensor_msgs.msg import RegionOfInterest
     node, probe = started(ros, model_path, use_sim_time=True, target_timeout=0.2,
                           lost_target_behavior='zero', target_timeout_clock='node')
     clock_pub = probe.peer.create_publisher(Clock, '/clock', reliable_qos(10))
@@ -69,6 +62,19 @@ def _lost_on_a_clock_sample_that_came_with_a_frame(ros, model_path, frame_first,
                           node.get_clock().now().nanoseconds == 100_000_000_000)
     probe.roi(300, 180, 380, 300)
     probe.expect(1)
+    return node, probe, clock_pub, msg
+
+
+def _lost_on_a_clock_sample_that_came_with_a_frame(ros, model_path, frame_first,
+                                                   clock_after=False):
+    # The node, its target timeout 0.2 s on a simulated clock, answers a frame at 100.0 s;
+    # then the clock goes to 100.3 s and the next frame comes, both delivered before the
+    # node's executor runs. Returns the node's outputs (lost_target_behavior zero: 0.0 at
+    # the loss). frame_first: the executor takes the frame before the /clock sample (sent
+    # before the frame, or after it: clock_after).
+    import time
+    from sensor_msgs.msg import RegionOfInterest
+    node, probe, clock_pub, msg = _answered_at_100_s(ros, model_path)
     msg.clock.nanosec = 300_000_000
     sent_ns = time.time_ns()          # the frame's source timestamp: before the clock's
     clock_pub.publish(msg)
@@ -115,6 +121,27 @@ def test_a_clock_sample_sent_after_a_frame_is_taken_after_it(ros, model_files):
     assert node.pipeline.counters.lost_events == 1 and node.pipeline.lost
 
 
+def test_a_node_behind_its_inputs_takes_them_in_the_order_they_were_sent(ros, model_files):
+    # A frame between two /clock samples, the three waiting when the node's executor wakes
+    # (a loaded node): the frame is answered on the sample sent just before it, and the loss
+    # the later sample makes due comes after it. (rclpy's time source keeps only the newest
+    # sample and an executor took it first: the loss came before the frame, which then
+    # started a new track.)
+    import time
+    node, probe, clock_pub, msg = _answered_at_100_s(ros, model_files['sugeno'])
+    msg.clock.nanosec = 100_000_000
+    clock_pub.publish(msg)                 # 100.1 s
+    probe.roi(300, 180, 380, 300)          # a frame at 100.1 s: 0.1 s after the last
+    msg.clock.nanosec = 350_000_000
+    clock_pub.publish(msg)                 # 100.35 s: 0.25 s after it, lost
+    time.sleep(0.5)                        # all delivered; nothing spins meanwhile
+    ros.spin_for_idle(0.5)
+    yaws = probe.yaws
+    assert len(yaws) == 3 and yaws[1] == pytest.approx(yaws[0]) and yaws[2] == 0.0
+    assert node.pipeline.counters.lost_events == 1 and node.pipeline.lost
+    assert node.get_clock().now().nanoseconds == 100_350_000_000
+
+
 def test_target_timeout_clock_node_without_sim_time_times_out_on_the_wall_clock(
         ros, model_files):
     node, probe = started(ros, model_files['sugeno'], target_timeout=0.2,
@@ -125,24 +152,37 @@ def test_target_timeout_clock_node_without_sim_time_times_out_on_the_wall_clock(
 
 
 def test_a_live_flight_on_the_flights_clock_loses_and_finds_the_target_as_in_process(
-        tmp_path, vision_msgs_install):
+        tmp_path, vision_msgs_install, monkeypatch):
     # fly --live (default --live-clock sim) with the realism options on: the UGV leaves the
     # view and the node, its target timeout on the flight's clock, says each loss (0.0) when
-    # the in-process node does; the flight waits for every output the node owes it.
+    # the in-process node does; the flight waits for every output the node owes it. The
+    # flight dwells 50 ms (wall) at each step of the timeout's 50 ms grid, so a loss the
+    # node declared there has arrived when the flight takes its answers (one of this flight's
+    # losses the node says a pose before the in-process check, its grid added up in floating
+    # point): the flight takes it only once its own node says it, and flies as in process.
     need('matplotlib')
+    from fuzzy_yaw_ros.ros import flight_live
+    answers = flight_live.LiveNode.answers
+
+    def dwelling(self, t):
+        if round(t * 1000) % 50 == 0:
+            flight_live.spin_until(self.executor, lambda: False, 0.05)
+        return answers(self, t)
+    monkeypatch.setattr(flight_live.LiveNode, 'answers', dwelling)
     res = live_flight(tmp_path, [
         '--seconds', '10', '--seed', '6', '--scenario', 'mixed', '--controllers', '',
         '--model', CAMERA, '--gains', '8', '--gain', '8', '--lost-target-behavior', 'zero'])
     live, inproc = res['live']['sugeno_camera'], res['fixed_gain']['sugeno_camera']
     assert inproc['in_view_fraction'] < 0.5            # a flight of losses
-    assert live['in_view_difference_fraction'] <= 0.01
-    assert abs(live['outputs'] - live['in_process_outputs']) <= 2
+    assert live['in_view_difference_fraction'] == 0.0
+    assert live['outputs'] == live['in_process_outputs']
     counters = live['node_counters']
     assert counters['outputs_unmatched'] >= 5          # the 0.0 of each loss, received
     assert counters['outputs_lost'] == {'count': 0, 'frames': []}
     assert counters['pacing']['waits_timed_out'] == 0
     assert live['metrics']['bearing_rms_all_deg'] == pytest.approx(
-        inproc['bearing_rms_all_deg'], rel=0.02)
+        inproc['bearing_rms_all_deg'], rel=1e-9)
+    assert counters['pacing']['losses_early'] >= 1
 
 
 def test_live_clock_wall_flies_in_real_time_and_records_its_pacing(
