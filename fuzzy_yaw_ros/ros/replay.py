@@ -356,8 +356,8 @@ def run_replay(args):
         if handle is not None:
             stop_node(handle)
         ctx.try_shutdown()
-    _report(args, config, model, model_path, count, frames, peer, sent, elapsed, det_type,
-            send_roi, ns)
+    _report(args, config, model, model_path, (count, n_det), frames, peer, sent, elapsed,
+            det_type, send_roi, ns)
     if prediction:
         _prediction_notes(imu_topic, messages, frames, peer.join.publish_ns, peer.diag)
 
@@ -396,10 +396,10 @@ def _prediction_notes(imu_topic, messages, frames, publish_ns, diag):
           f"{on_time} of {len(publish_ns)} answers stamped at their detection's log time")
 
 
-def _report(args, config, model, model_path, count, frames, peer, sent, elapsed,
+def _report(args, config, model, model_path, sent_counts, frames, peer, sent, elapsed,
             det_type, send_roi, ns):
-    """Print what was sent (count: the messages per node input) and what came back."""
-    n_det = count[DETECTIONS_IN] + count[ROI_IN]
+    """Print what was sent (sent_counts: the messages per node input, the detections)."""
+    count, n_det = sent_counts
     sent_as = ('RegionOfInterest (target box)' if send_roi else
                f'{package_and_name(det_type)[1]} (raw, as recorded)')
     extra = ''.join(f', {count[kind]} {what}' for kind, what in (
