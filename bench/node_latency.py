@@ -29,12 +29,16 @@ this process publishes boxes and receives the yaws.
     .venv/bin/python bench/node_latency.py --camera     # the camera model (CameraInfo K/D)
     .venv/bin/python bench/node_latency.py --pipeline   # per-message cost, paper vs camera,
                                                         # prediction off vs on
+    .venv/bin/python bench/node_latency.py --pipeline --pairs 31 --pairs-only
+                                                        # only the targets' pass pairs
 
 --camera serves params/sugeno_camera.json and publishes a calibrated CameraInfo (the
 sample's camera, --distortion for a lens). --pipeline times the node's per-message work
 (live.LivePipeline.frame, in this process, no DDS) for the paper model and the camera model
 on a pinhole and on a distorted lens, each with `prediction` off and on (on: one gyro sample
-per frame fed too, the frame answered 40 ms after its capture stamp).
+per frame fed too, the frame answered 40 ms after its capture stamp); then, for the targets
+(prediction on within 1.5x of off, camera with attitude within 2x of paper), --pairs
+interleaved pass pairs: the median of the pairs' CPU ratios and how many pairs meet it.
 
 Network safety: forces ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and uses
 ROS_DOMAIN_ID from the environment (or 1 + pid % 101: ROS 2's safe range is 0-101).
@@ -162,14 +166,17 @@ def main(argv=None):
     parser.add_argument('--pipeline', action='store_true',
                         help='only the in-process per-message cost, paper vs camera mode')
     parser.add_argument('--pairs', type=int, default=21, metavar='N',
-                        help='with --pipeline: interleaved paper / camera-with-attitude pass '
-                        'pairs (2,000 frames each) for the 2x target; 0 skips them')
+                        help='with --pipeline: interleaved pass pairs (2,000 frames each), '
+                        'prediction off / on for the 1.5x target and paper / '
+                        'camera-with-attitude for the 2x target; 0 skips them')
     parser.add_argument('--frames', type=int, default=20000,
                         help='with --pipeline: frames per pass of the table')
+    parser.add_argument('--pairs-only', action='store_true',
+                        help='with --pipeline: only the interleaved pairs, not the table')
     args = parser.parse_args(argv)
     seconds = 600.0 if args.long else args.seconds
     if args.pipeline:
-        return pipeline_costs(args.frames, pairs=args.pairs)
+        return pipeline_costs(args.frames, pairs=args.pairs, table=not args.pairs_only)
     if args.camera and args.model == str(SHIPPED_MODEL):
         args.model = str(CAMERA_MODEL)
 
@@ -206,22 +213,36 @@ def send_camera_info(bench, d):
                                       distortion_model='plumb_bob'))
 
 
-def pipeline_costs(frames=20000, repeats=5, pairs=21):
+CASES = (('paper', SHIPPED_MODEL, None), ('camera, pinhole', CAMERA_MODEL, (0.0,) * 5),
+         ('camera, distorted lens', CAMERA_MODEL, LENS_D))
+
+
+def pipeline_costs(frames=20000, repeats=5, pairs=21, table=True):
     """
     Per-message cost of LivePipeline.frame: paper vs camera model, prediction, attitude (us).
 
-    Two measures of each: the median wall time per message over `repeats` passes, and the
-    thread's CPU time per message, the least over the passes (what the work itself costs:
-    on a shared machine the wall time also counts the time other processes held the core).
+    The table: two measures of each, the median wall time per message over `repeats`
+    passes, and the thread's CPU time per message, the least over the passes (what the work
+    itself costs: on a shared machine the wall time also counts the time other processes held
+    the core). Then `pairs` interleaved pass pairs for each target (prediction_pairs,
+    attitude_pairs): the targets' measure, steadier than separate passes.
     """
-    from fuzzy_yaw_ros.core import load_model
     from fuzzy_yaw_ros.live import candidates_from_roi
     rng = np.random.default_rng(0)
     x = rng.uniform(20, 560, frames)
     y = rng.uniform(150, 380, frames)
     cands = [candidates_from_roi(int(a), int(b), 60, 45, 'ugv') for a, b in zip(x, y)]
-    cases = (('paper', SHIPPED_MODEL, None), ('camera, pinhole', CAMERA_MODEL, (0.0,) * 5),
-             ('camera, distorted lens', CAMERA_MODEL, LENS_D))
+    results = _table(cands, repeats) if table else {}
+    if pairs:
+        prediction_pairs(cands[:2000], pairs)
+        attitude_pairs(cands[:2000], pairs)
+    return results
+
+
+def _table(cands, repeats):
+    """Time the table of pipeline_costs: each case's passes one after another."""
+    from fuzzy_yaw_ros.core import load_model
+    frames, cases = len(cands), CASES
     results, cpu = {}, {}
     print(f'load average {os.getloadavg()[0]:.2f} at the start')
     for name, path, d in cases:
@@ -245,8 +266,6 @@ def pipeline_costs(frames=20000, repeats=5, pairs=21):
           f'{results[key] / base:.2f}x the paper mode wall, {cpu[key] / cpu["paper"]:.2f}x CPU '
           '(target <= 2x)')
     print(f'load average {os.getloadavg()[0]:.2f} at the end')
-    if pairs:
-        attitude_pairs(cands[:2000], pairs)
     return results
 
 
@@ -295,13 +314,60 @@ def _case(model, d, prediction=False, attitude=False, own=None):
     return run
 
 
+def interleaved(first, second, cands, pairs):
+    """
+    Return (CPU ratios, wall ratios) of second over first, one per pair of passes.
+
+    Each pair is one pass of each, in alternating order (ABBA), so that a slower or faster
+    stretch of a shared machine weighs on both. first, second: run(cands, r) -> (wall us,
+    thread-CPU us) per frame (_case); one pass of each first, not counted (warm).
+    """
+    first(cands, 0), second(cands, 0)
+    cpu, wall = [], []
+    for k in range(pairs):
+        order = (first, second) if k % 2 == 0 else (second, first)
+        (w0, c0), (w1, c1) = (run(cands, k) for run in order)
+        if k % 2:
+            (w0, c0), (w1, c1) = (w1, c1), (w0, c0)
+        cpu.append(c1 / c0)
+        wall.append(w1 / w0)
+    return cpu, wall
+
+
+def _pairs_line(name, cpu, wall, target):
+    """One case's line: the median pair ratio, least-most, how many pairs meet the target."""
+    return (f'  {name}: CPU {np.median(cpu):.2f}x (pairs {min(cpu):.2f}-{max(cpu):.2f}), '
+            f'wall {np.median(wall):.2f}x ({min(wall):.2f}-{max(wall):.2f}); '
+            f'{sum(r <= target for r in cpu)} of {len(cpu)} pairs <= {target:g}x CPU '
+            f'(target <= {target:g}x)')
+
+
+def prediction_pairs(cands, pairs=21):
+    """
+    Compare prediction on to off pass by pass, for each mode of the table (the <= 1.5x target).
+
+    interleaved() pairs: the median, least and most of the pairs' CPU (and wall) ratios and
+    how many pairs are within 1.5x. On: one gyro sample per frame too, as in the table.
+    """
+    from fuzzy_yaw_ros.core import load_model
+    print(f'prediction on against off: {pairs} interleaved pairs of {len(cands)} frames each, '
+          f'load average {os.getloadavg()[0]:.2f} at the start')
+    out = {}
+    for name, path, d in CASES:
+        cpu, wall = interleaved(_case(load_model(path), d), _case(load_model(path), d, True),
+                                cands, pairs)
+        out[name] = float(np.median(cpu))
+        print(_pairs_line(name, cpu, wall, 1.5))
+    print(f'  load average {os.getloadavg()[0]:.2f} at the end')
+    return out
+
+
 def attitude_pairs(cands, pairs=21):
     """
     Compare the camera mode with attitude to the paper mode pass by pass (the <= 2x target).
 
-    Each pair is one pass of each, in alternating order (ABBA), so that a slower or faster
-    stretch of a shared machine weighs on both; the ratio of each pair's thread CPU times
-    (and wall times) is printed: median, least and most over the pairs. Three camera cases:
+    interleaved() pairs: the median, least and most of the pairs' thread CPU (and wall)
+    ratios and how many are within 2x. Three camera cases:
     the distorted lens as the model's own camera (undistortion and the residual: the
     costliest), as a foreign one (the geometric bearing alone), and the shipped camera
     model on its own pinhole camera.
@@ -317,19 +383,9 @@ def attitude_pairs(cands, pairs=21):
           f'{len(cands)} frames each, load average {os.getloadavg()[0]:.2f} at the start')
     out = {}
     for name, camera in cases.items():
-        paper(cands, 0), camera(cands, 0)        # warm
-        cpu, wall = [], []
-        for k in range(pairs):
-            order = (paper, camera) if k % 2 == 0 else (camera, paper)
-            (w0, c0), (w1, c1) = (run(cands, k) for run in order)
-            if k % 2:
-                (w0, c0), (w1, c1) = (w1, c1), (w0, c0)
-            cpu.append(c1 / c0)
-            wall.append(w1 / w0)
+        cpu, wall = interleaved(paper, camera, cands, pairs)
         out[name] = float(np.median(cpu))
-        print(f'  {name}: CPU {np.median(cpu):.2f}x (pairs {min(cpu):.2f}-{max(cpu):.2f}), '
-              f'wall {np.median(wall):.2f}x ({min(wall):.2f}-{max(wall):.2f}); '
-              f'{sum(r <= 2.0 for r in cpu)} of {pairs} pairs <= 2x CPU (target <= 2x)')
+        print(_pairs_line(name, cpu, wall, 2.0))
     print(f'  load average {os.getloadavg()[0]:.2f} at the end')
     return out
 
