@@ -24,6 +24,7 @@ so the floor of each is measured (bench/soak.py --echo).
 import argparse
 
 import rclpy
+from rclpy.executors import ExternalShutdownException
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import RegionOfInterest
 from std_msgs.msg import Float64
@@ -44,11 +45,15 @@ def main():
     executor.add_node(node)
     try:
         executor.spin()
-    except KeyboardInterrupt:
-        pass
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass    # Ctrl-C, or SIGINT/SIGTERM through rclpy's handler (it shut the context down)
+    except RuntimeError:
+        if executor.context.ok():
+            raise
+        # the handler shut the context down under the callback's publish (the stock executor)
     finally:
-        if rclpy.ok():
-            rclpy.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown()
 
 
 if __name__ == '__main__':

@@ -108,9 +108,16 @@ class DrainExecutor:
             if not self._context.ok():
                 raise ExternalShutdownException()
             ready = wait_set.get_ready_entities('subscription')
-        for s in subs:
-            if s.handle.pointer in ready:   # (what is left of a flood: at the next wake-up)
-                take_waiting(s, MAX_TAKEN)
+        try:
+            for s in subs:
+                if s.handle.pointer in ready:   # (what is left of a flood: at the next wake-up)
+                    take_waiting(s, MAX_TAKEN)
+        except RuntimeError:
+            # A signal's handler (rclpy's, SIGINT/SIGTERM) shut the context down under a take
+            # or a callback's publish: the end of the spin, as at the wait above.
+            if self._context.ok():
+                raise
+            raise ExternalShutdownException() from None
         # A timer is due once the wait and the draining outlasted the time it had left: one
         # clock read here instead of asking every timer again (a timer on a simulated clock
         # that ran ahead is served at the next wake-up, at most a wait later).

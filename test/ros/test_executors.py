@@ -103,6 +103,37 @@ def test_drain_takes_a_bounded_share_of_a_flood_and_serves_the_detections(contex
     node.destroy_node()
 
 
+def test_drain_ends_as_shut_down_when_a_signal_stops_it_under_a_callback(context):
+    """A signal's handler (rclpy's) shuts the context down, then a publish fails: no crash."""
+    from rclpy.executors import ExternalShutdownException
+    from std_msgs.msg import Float64
+    executor, node, got = _queued(context, 3, DrainExecutor)
+    out = node.create_publisher(Float64, 'answer', 10)
+
+    def stopped_under(msg):
+        got.append(msg.data)
+        context.shutdown()                      # as the signal's handler does
+        out.publish(Float64(data=msg.data))     # RCLError: the context is invalid
+    next(iter(node.subscriptions)).callback = stopped_under
+    with pytest.raises(ExternalShutdownException):
+        executor.spin()
+    assert got == [0.0]
+    with pytest.raises(RuntimeError, match='context is invalid'):   # what the spin met
+        out.publish(Float64(data=0.0))
+
+
+def test_drain_passes_on_a_callbacks_runtime_error_while_running(context):
+    executor, node, got = _queued(context, 3, DrainExecutor)
+
+    def broken(msg):
+        raise RuntimeError('a fault of the callback')
+    next(iter(node.subscriptions)).callback = broken
+    with pytest.raises(RuntimeError, match='a fault of the callback'):
+        executor.spin_once(timeout_sec=1.0)
+    assert context.ok()
+    node.destroy_node()
+
+
 def test_drain_runs_the_timers_on_time(context):
     import rclpy
     node = rclpy.create_node('drain_timer', context=context)
