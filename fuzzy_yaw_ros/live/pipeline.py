@@ -340,7 +340,7 @@ class LivePipeline:
             now_ns = self.now_ns()
             theta = (self.predictor.published(stamp_ns, now_ns) if gated
                      else self.predictor.bearing(theta, stamp_ns, now_ns,
-                                                 at_border(decision.box, *size)))
+                                                 at_border(decision.box, size[0], size[1])))
             theta = self._shape(theta, now_ns * 1e-9)
             self.last_output = self.predictor.output(theta, stamp_ns, now_ns)
         box = decision.box

@@ -295,8 +295,8 @@ class Predictor:
             horizon = max(0.0, min(limit, horizon))
         t_pub = t_cap + horizon
         psi_pub = yaw.psi(t_pub) * TO_DEG if gyro_ok else 0.0
-        tr = self.tracker
-        p = (tr.fresh_prediction if box else tr.predict)(t_pub, psi_pub)
+        p = (self.tracker.fresh_prediction(t_pub, psi_pub) if box
+             else self.tracker.predict(t_pub, psi_pub))
         self.predicted += 1
         self.last_horizon_s = horizon
         self._last = p
