@@ -52,7 +52,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from fuzzy_yaw_ros import cli  # noqa: E402
 from fuzzy_yaw_ros.cli.node_params import node_overrides  # noqa: E402
 from fuzzy_yaw_ros.core import load_model  # noqa: E402
-from fuzzy_yaw_ros.core.camera import attitude_features_one, CAMERA_FEATURE_NAMES  # noqa: E402
+from fuzzy_yaw_ros.core.camera import CAMERA_FEATURE_NAMES  # noqa: E402
+from fuzzy_yaw_ros.core.camera_one import attitude_features_one  # noqa: E402
 from fuzzy_yaw_ros.data.sources import config_from_args  # noqa: E402
 from fuzzy_yaw_ros.eval.flight import FAST_TURN_DEG_S, truth_at, write_flight_bag  # noqa: E402
 from fuzzy_yaw_ros.eval.flight_replay import predicting_flight, scenario  # noqa: E402

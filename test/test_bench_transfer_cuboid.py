@@ -15,15 +15,13 @@
 """bench/transfer_cuboid.py's cuboid target on the simulator's own cuboids (its projection)."""
 
 import importlib.util
-import math
 from pathlib import Path
 
 from fuzzy_yaw_ros.core.box_centre import target_rays
 from fuzzy_yaw_ros.core.camera import undistort_points
-from fuzzy_yaw_ros.data.sim_scene import body_to_optical, project_boxes
-from fuzzy_yaw_ros.data.simulator import SimConfig
 import numpy as np
 import pytest
+from test_cuboid import _rational, _scene   # the simulator's cuboids (test/core)
 
 ROOT = Path(__file__).resolve().parents[1]
 UGV = (0.45, 0.35, 0.25)
@@ -38,35 +36,10 @@ def cuboid():
     return mod
 
 
-def _scene(cfg, size, offset, n=400, seed=0):
-    """Noise-free boxes of cuboids at random headings on the floor, their true geometry."""
-    rng = np.random.default_rng(seed)
-    height = cfg.uav_position[2]
-    rng_m, az = rng.uniform(*cfg.range_m, n), np.radians(rng.uniform(-30.0, 30.0, n))
-    centre = np.column_stack([rng_m * np.cos(az), rng_m * np.sin(az), np.full(n, size[2] / 2)])
-    cam_pos = np.tile([offset[0], offset[1], height + offset[2]], (n, 1))
-    r_wc = np.tile(body_to_optical(cfg.camera_pitch_deg, 0.0), (n, 1, 1))
-    raw, in_front = project_boxes(cfg, cam_pos, r_wc, centre, rng.uniform(0, 2 * math.pi, n),
-                                  size)
-    w, h = cfg.image_size
-    inner = (in_front & (raw[:, 0] > 0.005 * w) & (raw[:, 2] < 0.995 * w)
-             & (raw[:, 1] > 0.005 * h) & (raw[:, 3] < 0.995 * h))
-    optical = np.einsum('nji,nj->ni', r_wc, centre - cam_pos)[inner]
-    truth = np.degrees(np.arctan2(-centre[inner, 1], centre[inner, 0]))   # body origin, right +
-    return raw[inner], optical[:, :2] / optical[:, 2:], truth
-
-
-def _rational():
-    return SimConfig(image_size=(800, 600), focal_px=400.0 / math.tan(math.radians(45)),
-                     distortion_model='rational_polynomial',
-                     distortion=(-0.3, 0.08, 0.0005, -0.0005, 0.0, 0.05, 0.0, 0.01),
-                     camera_pitch_deg=30.0, uav_position=(0.0, 0.0, 2.6), range_m=(2.0, 6.5))
-
-
 def test_the_cuboid_finds_a_cuboids_centre_better_than_the_flat_cross_on_a_rational_lens(cuboid):
     cfg = _rational()
     cam = cfg.camera
-    boxes, true_ray, _ = _scene(cfg, UGV, (0.0, 0.0, 0.0))
+    boxes, _, true_ray = _scene(cfg, UGV, (0.0, 0.0, 0.0))
     assert len(boxes) > 300
     xy, scale = cuboid.cuboid_target(boxes, cam, None)
     x1, y1, x2, y2 = boxes.T
@@ -94,7 +67,7 @@ def test_the_cuboids_scale_gives_the_targets_centre_height_for_the_lever_arm(cub
     cam = cfg.camera
     target = tuple(size * v for v in UGV)         # centre at 0.075 / 0.225 m, not 0.125 m
     offset = (0.30, 0.0, 0.0)
-    boxes, true_ray, truth = _scene(cfg, target, offset, seed=1)
+    boxes, truth, true_ray = _scene(cfg, target, offset, seed=1)
     platform = np.tile([0.0, 0.0, *offset, cfg.uav_position[2]], (len(boxes), 1))
     _, scale = cuboid.cuboid_target(boxes, cam, platform)
     # on the true centre ray, so only the range (the centre's height) differs

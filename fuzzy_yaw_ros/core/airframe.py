@@ -32,6 +32,7 @@ ROLL, PITCH, CAM_X, CAM_Y, CAM_Z, UAV_Z = range(6)
 # up (the sample's UGV: 0.125 m). Used only for the range of the lever-arm correction.
 TARGET_CENTRE_HEIGHT_M = 0.125
 MIN_DOWN = 1e-3          # a centre ray flatter than this meets the plane too far away
+_isfinite = math.isfinite
 
 
 def roll_pitch_deg(x: float, y: float, z: float, w: float) -> tuple[float, float]:
@@ -122,14 +123,18 @@ def levelling_coefficients(mount_pitch_deg: float, roll_deg: float, pitch_deg: f
 
 
 def lever_arm_bearing_deg(forward: np.ndarray, right: np.ndarray, down: np.ndarray,
-                          platform: np.ndarray, mount_yaw_deg: float = 0.0) -> np.ndarray:
+                          platform: np.ndarray, mount_yaw_deg: float = 0.0,
+                          half_height: np.ndarray | None = None) -> np.ndarray:
     """
     Return the bearing (degrees, positive right) of each centre ray from the body origin.
 
     forward/right/down: the heading-level centre rays (N,), in the frame of the
     camera's heading (mount_yaw_deg CCW on the body); platform (N, 6). Rows
     without the height or the offset, or whose ray does not point down, keep the
-    camera's own bearing atan2(right, forward).
+    camera's own bearing atan2(right, forward). half_height: (N,) the target's
+    half-height per unit range along the ray (core.cuboid), standing on the floor:
+    its centre at range t = camera height / (d + half_height), d the unit ray's
+    down component; NaN or None: its centre TARGET_CENTRE_HEIGHT_M up.
     """
     own = np.degrees(np.arctan2(right, forward))
     p = np.asarray(platform, dtype=float).reshape(-1, len(PLATFORM_COLUMNS))
@@ -141,9 +146,13 @@ def lever_arm_bearing_deg(forward: np.ndarray, right: np.ndarray, down: np.ndarr
     arm = np.einsum('nij,nj->ni', rot, np.nan_to_num(offset))       # FLU, heading-level
     if mount_yaw_deg:
         arm = arm @ _rz(mount_yaw_deg)          # Rz(-yaw) arm: in the camera heading's frame
-    height = p[:, UAV_Z] + arm[:, 2] - TARGET_CENTRE_HEIGHT_M
+    height = p[:, UAV_Z] + arm[:, 2]
     with np.errstate(invalid='ignore', divide='ignore'):
-        t = np.where(known, height / down, 0.0)
+        t = (height - TARGET_CENTRE_HEIGHT_M) / down
+        if half_height is not None:
+            norm = np.sqrt(forward * forward + right * right + down * down)
+            t = np.where(np.isfinite(half_height), height / (down + half_height * norm), t)
+        t = np.where(known, t, 0.0)
     ahead = arm[:, 0] + t * forward
     to_right = -arm[:, 1] + t * right
     ok = known & (t > 0)
@@ -152,11 +161,12 @@ def lever_arm_bearing_deg(forward: np.ndarray, right: np.ndarray, down: np.ndarr
 
 def lever_arm_bearing_one(forward: float, right: float, down: float, roll_deg: float,
                           pitch_deg: float, offset: tuple | None, uav_z: float,
-                          mount_yaw_deg: float = 0.0) -> float:
+                          mount_yaw_deg: float = 0.0, half_height: float = math.nan) -> float:
     """
     lever_arm_bearing_deg of one centre ray (plain floats): the live node's path.
 
-    offset: the camera's (x, y, z) in the body, or None; uav_z: the height (NaN = unknown).
+    offset: the camera's (x, y, z) in the body, or None; uav_z: the height (NaN = unknown);
+    half_height: the target's per unit range (NaN: the fixed centre height).
     """
     if (offset is None or not math.isfinite(uav_z) or not down > MIN_DOWN
             or not all(math.isfinite(v) for v in offset)):
@@ -170,7 +180,11 @@ def lever_arm_bearing_one(forward: float, right: float, down: float, roll_deg: f
     if mount_yaw_deg:     # Rz(-yaw): the arm in the frame of the camera's heading
         c, s = math.cos(math.radians(mount_yaw_deg)), math.sin(math.radians(mount_yaw_deg))
         ax, ay = c * ax + s * ay, c * ay - s * ax
-    t = (uav_z + az - TARGET_CENTRE_HEIGHT_M) / down
+    if _isfinite(half_height):      # the target's own centre height (core.cuboid)
+        norm = math.sqrt(forward * forward + right * right + down * down)
+        t = (uav_z + az) / (down + half_height * norm)
+    else:
+        t = (uav_z + az - TARGET_CENTRE_HEIGHT_M) / down
     if not t > 0:
         return math.degrees(math.atan2(right, forward))
     return math.degrees(math.atan2(-ay + t * right, ax + t * forward))

@@ -33,8 +33,10 @@ from .output import to_output
 from .prediction import at_border, PredictedOutput, Predictor
 from .settings import default_settings, MOUNT_OFFSET_SETTINGS
 from .stamps import OUT_OF_ORDER, STAMP_JUMP, StampOrder, TOO_OLD
-from ..core.camera import attitude_features_one, camera_features_one, camera_from_info
+from ..core.camera import camera_from_info
+from ..core.camera_one import attitude_features_one, camera_features_one
 from ..core.conventions import TO_RIGHT
+from ..core.cuboid import cuboid_table
 from ..core.features import valid_image_size
 from ..core.training_range import outside_one
 from ..core.uncertainty import std_from_half_width
@@ -254,6 +256,8 @@ class LivePipeline:
         self.camera_mode = is_camera_model(self.model)
         cam = self.info_camera
         self.camera = cam.with_mount(*self.mount_in_force()[:3]) if cam is not None else None
+        if self.camera_mode and self.camera is not None:
+            cuboid_table(self.camera)     # the target ray's table, once the camera is known
         # The camera's offset on the body (the lever arm), with the /tf_static mount in force.
         use_mount = self.settings['camera_mount'] == 'auto' and self.mounts.mount is not None
         self.lever_arm = self.mounts.offset if use_mount else parameter_offset(self.settings)

@@ -16,9 +16,9 @@
 
 import math
 
-from fuzzy_yaw_ros.core.camera import (attitude_features_one, BEYOND_NADIR,
-                                       camera_features_checked, camera_features_one, CameraModel,
+from fuzzy_yaw_ros.core.camera import (BEYOND_NADIR, camera_features_checked, CameraModel,
                                        distort_points, pinhole_bearing_one)
+from fuzzy_yaw_ros.core.camera_one import attitude_features_one, camera_features_one
 from fuzzy_yaw_ros.errors import InputError
 import numpy as np
 import pytest

@@ -12,23 +12,18 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""core.box_centre: the target's centre from its box, without perspective and lens bias."""
+"""core.box_centre: the flat cross finds a sphere's centre from its box (a bench's comparison)."""
 
 import math
 
-from fuzzy_yaw_ros.core.box_centre import target_ray_one, target_rays
-from fuzzy_yaw_ros.core.camera import (attitude_features_one, camera_features,
-                                       camera_features_checked, camera_features_one,
-                                       CameraModel, distort_points, rays_one, TARGET_BEARING,
-                                       undistort_points)
+from fuzzy_yaw_ros.core.box_centre import target_rays
+from fuzzy_yaw_ros.core.camera import CameraModel, distort_points, undistort_points
 import numpy as np
 import pytest
 
 VGA = CameraModel(640, 480, 554.26, 554.26, 320, 240, pitch_deg=25.0)
 FISHEYE = CameraModel(640, 480, 244.5, 244.5, 320, 240, (0.02, -0.01, 0.003, 0.0),
                       'equidistant', 35.0)
-BARREL = CameraModel(1280, 800, 369.5, 369.5, 640, 400, (-0.25, 0.06, 0.0, 0.0, -0.006),
-                     pitch_deg=40.0)
 
 
 def _sphere(camera, bearing_deg, down_deg, distance, radius, n=4000):
@@ -76,44 +71,3 @@ def test_through_a_fisheye_the_bias_is_small_and_made_smaller():
         box_centre = (box[:2] + box[2:]) / 2
         found = _found(box, FISHEYE)
         assert np.linalg.norm(found - centre) < np.linalg.norm(box_centre - centre)
-
-
-def test_the_target_bearing_column_is_the_centres_bearing_the_box_bearing_is_not():
-    boxes, truth = [], []
-    for bearing in (-18.0, -8.0, 0.0, 10.0, 18.0):
-        box, centre = _sphere(VGA, bearing, 8.0, 1.5, 0.2)
-        boxes.append(box)
-        truth.append(camera_features(np.r_[centre - 0.5, centre + 0.5][None], VGA)[0, 0])
-    F = camera_features(np.array(boxes), VGA)
-    assert np.abs(F[:, 0] - truth).max() > 0.05
-    assert np.abs(F[:, TARGET_BEARING] - truth).max() < 0.15 * np.abs(F[:, 0] - truth).max()
-    # A box far smaller than its distance has no bias to take off.
-    tiny = camera_features(np.array([[300.0, 200.0, 302.0, 201.5]]), VGA)[0]
-    assert tiny[TARGET_BEARING] == pytest.approx(tiny[0], abs=1e-4)
-
-
-@pytest.mark.parametrize('camera', [VGA, FISHEYE, BARREL], ids=['pinhole', 'fisheye', 'barrel'])
-def test_the_live_one_box_paths_give_the_batch_target_bearing(camera):
-    rng = np.random.default_rng(3)
-    w, h = camera.width, camera.height
-    x1, y1 = rng.uniform(0.15 * w, 0.7 * w, 40), rng.uniform(0.15 * h, 0.6 * h, 40)
-    boxes = np.column_stack([x1, y1, x1 + rng.uniform(10, 0.15 * w, 40),
-                             y1 + rng.uniform(10, 0.2 * h, 40)])
-    boxes = boxes[camera_features_checked(boxes, camera)[1] == '']   # (a lens's fold: dropped)
-    batch = camera_features(boxes, camera)
-    platform = np.column_stack([rng.normal(0, 4, (len(boxes), 2)),
-                                np.tile([0.2, 0.05, -0.05], (len(boxes), 1)),
-                                rng.uniform(1.0, 2.5, len(boxes))])
-    levelled = camera_features(boxes, camera, platform)
-    for k, box in enumerate(boxes.tolist()):
-        rays = rays_one(*box, camera)
-        centre = ((box[0] + box[2]) / 2, (box[1] + box[3]) / 2)
-        assert target_ray_one(*rays, *centre, camera) == pytest.approx(
-            tuple(target_rays(np.array(rays).reshape(1, 5, 2), np.array([centre]), camera)[0]),
-            abs=1e-12)
-        assert camera_features_one(*box, camera)[TARGET_BEARING] == pytest.approx(
-            batch[k, TARGET_BEARING], abs=1e-10)
-        p = platform[k]
-        assert attitude_features_one(*box, camera, p[0], p[1], tuple(p[2:5]), p[5])[
-            TARGET_BEARING] == pytest.approx(levelled[k, TARGET_BEARING], abs=1e-10)
-    assert np.abs(levelled[:, TARGET_BEARING] - batch[:, TARGET_BEARING]).max() > 0.1

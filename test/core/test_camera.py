@@ -147,7 +147,7 @@ def test_core_stays_numpy_only_for_pinhole_cameras():
 @pytest.mark.parametrize('camera', (PINHOLE.with_pitch(25.0),) + LENSES,
                          ids=lambda c: c.distortion_model + str(c.distorted))
 def test_one_box_path_equals_the_batch(camera):
-    from fuzzy_yaw_ros.core.camera import camera_features_one
+    from fuzzy_yaw_ros.core.camera_one import camera_features_one
     camera = camera.with_pitch(min(camera.pitch_deg, 25.0))   # rays above the horizon
     rng = np.random.default_rng(1)
     # Inside the part of the image where the lens models invert: at the side edges of the

@@ -24,10 +24,12 @@ import math
 import threading
 
 from fuzzy_yaw_ros.core import camera as camera_module
-from fuzzy_yaw_ros.core.airframe import lever_arm_bearing_one, roll_pitch_deg
-from fuzzy_yaw_ros.core.box_centre import target_ray_one
-from fuzzy_yaw_ros.core.camera import (attitude_features_one, BEHIND_CAMERA, BEYOND_NADIR,
-                                       CameraModel, LENS_FOLD, ray_error, rays_one)
+from fuzzy_yaw_ros.core.airframe import (levelling_coefficients, lever_arm_bearing_one,
+                                         roll_pitch_deg)
+from fuzzy_yaw_ros.core.camera import (BEHIND_CAMERA, BEYOND_NADIR, CameraModel, LENS_FOLD,
+                                       ray_error)
+from fuzzy_yaw_ros.core.camera_one import attitude_features_one, rays_one
+from fuzzy_yaw_ros.core.cuboid import cuboid_table, half_height
 from fuzzy_yaw_ros.data.sync import slerp, UNIT_QUATERNION_TOLERANCE
 from fuzzy_yaw_ros.errors import InputError
 from fuzzy_yaw_ros.live.mount import AttitudeState
@@ -69,15 +71,15 @@ def _rays_before(x1, y1, x2, y2, camera):
 def _attitude_before(x1, y1, x2, y2, camera, roll_deg, pitch_deg, offset=None, uav_z=math.nan):
     """attitude_features_one's tail as it was (math.* looked up, the target ray's NaN)."""
     rays = _rays_before(x1, y1, x2, y2, camera)
-    g = target_ray_one(*rays, (x1 + x2) / 2.0, (y1 + y2) / 2.0, camera)
-    rays = tuple(rays) + tuple(g)
+    sx, sy, scale = cuboid_table(camera).one((x1 + x2) / 2.0, (y1 + y2) / 2.0, x2 - x1)
+    rays = tuple(rays) + (rays[0] - sx, rays[1] - sy)
     if camera._roll is not None:
         rays = camera_module._roll_one(rays, camera)
     x0, y0, xl, yl, xr, yr, xt, yt, xb, yb, xg, yg = rays
     yaw = camera.yaw_deg
     if yaw:
         (f0_, fx_, fy_), (r0_, rx_, ry_), (d0_, dx_, dy_) = \
-            camera_module.levelling_coefficients(camera.pitch_deg, roll_deg, pitch_deg, yaw)
+            levelling_coefficients(camera.pitch_deg, roll_deg, pitch_deg, yaw)
     else:
         c, s = camera._cos_sin
         r, p = math.radians(roll_deg), math.radians(pitch_deg)
@@ -100,7 +102,8 @@ def _attitude_before(x1, y1, x2, y2, camera, roll_deg, pitch_deg, offset=None, u
     target = math.nan
     if fg > 0:
         target = (math.degrees(math.atan2(rg, fg)) if offset is None else
-                  lever_arm_bearing_one(fg, rg, dg, roll_deg, pitch_deg, offset, uav_z, yaw))
+                  lever_arm_bearing_one(fg, rg, dg, roll_deg, pitch_deg, offset, uav_z, yaw,
+                                        half_height(scale)))
     left, top, edge_r, edge_b = camera._border
     return (bearing, math.degrees(math.atan(down / f0)), w * h, h / w,
             1.0 if x1 <= left or y1 <= top or x2 >= edge_r or y2 >= edge_b else 0.0,

@@ -27,8 +27,8 @@ from fuzzy_yaw_ros import live
 from fuzzy_yaw_ros.cli import main
 from fuzzy_yaw_ros.core import load_model
 from fuzzy_yaw_ros.core.camera import (BEHIND_CAMERA, BEYOND_NADIR, camera_features,
-                                       camera_features_checked, camera_features_one,
-                                       CameraModel)
+                                       camera_features_checked, CameraModel)
+from fuzzy_yaw_ros.core.camera_one import camera_features_one
 from fuzzy_yaw_ros.data.cameras import camera_row_fields, usable_camera_samples
 from fuzzy_yaw_ros.data.csv_io import read_samples_csv, write_rows_csv
 from fuzzy_yaw_ros.errors import InputError

@@ -21,8 +21,9 @@ termination criterion.
 """
 
 from fuzzy_yaw_ros.core import camera as cam_mod
-from fuzzy_yaw_ros.core.camera import (camera_features, camera_features_one, CameraModel,
-                                       distort_points, undistort_points)
+from fuzzy_yaw_ros.core.camera import (camera_features, CameraModel, distort_points,
+                                       undistort_points)
+from fuzzy_yaw_ros.core.camera_one import camera_features_one
 from fuzzy_yaw_ros.core.undistort import distort_normalised, undistort_pixels
 import numpy as np
 import pytest
