@@ -40,6 +40,11 @@ BORDER_PX = 1.0
 BORDER_R_SCALE = 16.0
 # Degrees per radian: x * TO_DEG is math.degrees(x), the same bits, without the call.
 TO_DEG = 180.0 / math.pi
+# prediction, gated: a box more than this many innovation sigmas off the track's prediction
+# (inside the gate) updates it, but if the next frame has no box for the track the coast
+# goes on from the track as it was before that box: one outlying box (a false positive next
+# to the target as it is hidden) does not set the rate the coast extrapolates.
+OUTLIER_SIGMA = 3.0
 
 
 def at_border(box: tuple[float, ...], width: float, height: float) -> bool:
@@ -93,6 +98,8 @@ class Predictor:
         self.border_exits = 0       # prediction, gated: exits through the edge (the target left)
         self._exiting = False       # coasting after such an exit (yaw_rate_exit_behavior clamp)
         self._box_command = 0.0     # the last command before it (rad/s): the exit's side
+        self._before = None         # the track before an outlying box (OUTLIER_SIGMA), or None
+        self.outliers_dropped = 0   # prediction, gated: such boxes a coast went on without
         self.apply(settings)
         self.gyro_in = dict.fromkeys(GYRO_SOURCES, 0)
         self.gyro_rejected = 0
@@ -123,7 +130,7 @@ class Predictor:
         self.tracker.restart()
         self.tentative.restart()
         self.tentative_hits = 0
-        self._gap, self._held = False, None
+        self._gap, self._held, self._before = False, None, None
         self.at_border = self._exiting = False
 
     def gyro(self, source: str, stamp_ns: int, rate: float) -> bool:
@@ -198,14 +205,17 @@ class Predictor:
         held, self._held = self._held, None
         if held is not None:
             held = held[1]
-            k = self._nearest(held, t_cap, az, scale, gate2, max_age)
+            k, _ = self._nearest(held, t_cap, az, scale, gate2, max_age)
             if k is not None:               # the box after the gap is confirmed: take both
-                self.tracker, self._gap = held, False
+                self.tracker, self._gap, self._before = held, False, None
                 self.tracker.update(t_cap, az[k], scale[k])
                 return k
-        k = self._nearest(self.tracker, t_cap, az, scale, gate2, max_age)
+        k, d2 = self._nearest(self.tracker, t_cap, az, scale, gate2, max_age)
         if k is not None:
             if not self._gap:
+                # An outlying box is kept aside until the next frame (coast); prediction only.
+                self._before = (copy.copy(self.tracker) if d2 > OUTLIER_SIGMA * OUTLIER_SIGMA
+                                and self.settings['prediction'] else None)
                 self.tracker.update(t_cap, az[k], scale[k])
                 return k
             # After a gap one box could be a false positive near the track, and a wrong rate
@@ -219,7 +229,7 @@ class Predictor:
             self.gate_rejected += 1
         tent = self.tentative
         tent.share_noise(self.tracker)     # the detector's noise, whichever track it feeds
-        k = self._nearest(tent, t_cap, az, scale, gate2, min(max_age, TENTATIVE_MAX_GAP_S))
+        k, _ = self._nearest(tent, t_cap, az, scale, gate2, min(max_age, TENTATIVE_MAX_GAP_S))
         if k is None:
             tent.restart()
             k, self.tentative_hits = 0, 0
@@ -229,17 +239,18 @@ class Predictor:
             return None
         self.tracker, self.tentative = tent, self.tracker     # confirmed: the new track
         self.tentative.restart()
+        self._before = None
         self.tentative_hits, self._gap = 0, False
         return k
 
     @staticmethod
     def _nearest(tr, t_cap, az, scale, gate2, max_age):
-        """Index of the azimuth nearest tr's prediction within the gate, or None."""
+        """(index of the azimuth nearest tr's prediction within the gate, or None; its d²)."""
         if not tr.started or not 0.0 <= t_cap - tr.t <= max_age:
-            return None
+            return None, math.inf
         d2 = [tr.innovation2(t_cap, a, r) for a, r in zip(az, scale)]
         k = min(range(len(d2)), key=d2.__getitem__)
-        return k if d2[k] <= gate2 else None
+        return (k, d2[k]) if d2[k] <= gate2 else (None, d2[k])
 
     def published(self, stamp_ns: int, now_ns: int) -> float:
         """Return the bearing at the publish time of the track just updated (associate)."""
@@ -257,7 +268,13 @@ class Predictor:
         its variance growing; beyond, None (the target is lost at target_timeout). For the
         publish time after a box at the image's edge (the target left the image) per
         yaw_rate_exit_behavior: hold, None; clamp, coasted, the command at the clamp (output).
+        The track before an outlying box (OUTLIER_SIGMA) the last frame took is the one coasted.
         """
+        if self._before is not None:
+            if publish_time:
+                self.tracker = self._before
+                self.outliers_dropped += 1
+            self._before = None
         tr = self.tracker
         if not (self.gated and tr.started):
             return None
@@ -348,4 +365,5 @@ class Predictor:
             'tracker_gate_rejected': str(self.gate_rejected),
             'tracker_coasted': str(self.coasted),
             'tracker_border_exits': str(self.border_exits),
+            'tracker_outliers_dropped': str(self.outliers_dropped),
         }

@@ -142,6 +142,52 @@ def test_a_box_after_a_gap_waits_for_the_next_frame_to_agree():
     assert np.abs(error_at_publish(rows[41:])).max() < 0.5
 
 
+@pytest.mark.parametrize('predicting', [True, False])
+def test_an_outlying_box_just_before_an_occlusion_does_not_steer_the_coast(predicting):
+    """
+    A false positive 3.3 deg off the target as it is hidden, then nothing for 11 frames.
+
+    The box is 3.6 sigma off (inside the 4-sigma gate, outside OUTLIER_SIGMA): it updates the
+    track. Taken as it is, the box would bend the track's rate (by ~45 deg/s) and the coast would
+    turn the UAV ~20 deg away from the hidden target. The next frame does not confirm it: the
+    coast goes on from the track before it. With prediction off (capture-time outputs, the
+    reference controllers) nothing changes.
+    """
+    def shown(k, t, ugv):
+        if k == 30:
+            return [false_positive(theta_true(t) + 3.3)]
+        return [] if 30 < k < 42 else [ugv]
+
+    clock = Clock()
+    p = pipeline(clock, prediction=predicting, prediction_association='gated')
+    rows = run(p, clock, shown)
+    assert rows[30][3] is None and math.isfinite(rows[30][2])     # the box is published
+    coast = [r for r in rows if 31 / 30.0 <= r[0] < 42 / 30.0]
+    assert len(coast) == 11 and all(r[3] == live.pipeline.COASTING for r in coast)
+    if predicting:
+        assert np.abs(error_at_publish(coast)).max() < 0.1
+        assert p.predictor.status(clock.ns())['tracker_outliers_dropped'] == '1'
+    else:
+        err = [r[2] - theta_true(r[0]) for r in coast]          # at capture time
+        assert max(abs(e) for e in err) > 10.0 and p.predictor.outliers_dropped == 0
+    after = rows[45:]     # the target back: a new track (or the old one) follows it again
+    at = 1 if predicting else 0
+    assert max(abs(r[2] - theta_true(r[at])) for r in after) < 0.5
+
+
+def test_an_outlying_box_the_next_frame_confirms_is_kept():
+    """The target itself jumps 3.3 deg (3.6 sigma) and goes on from there: not dropped."""
+    def theta(t):
+        return theta_true(t) + (3.3 if t >= 30 / 30.0 - 1e-9 else 0.0)
+
+    clock = Clock()
+    p = pipeline(clock, prediction=True, prediction_association='gated')
+    rows = run(p, clock, lambda k, t, ugv: [false_positive(theta(t), 0.9)])
+    assert all(r[3] is None for r in rows[30:])              # every frame's box taken
+    assert p.predictor.outliers_dropped == 0
+    assert abs(rows[-1][2] - theta(rows[-1][1])) < 0.3
+
+
 def test_a_new_track_needs_confirming_frames_a_lone_box_never_publishes():
     def shown(k, t, ugv):
         if k < 20:        # a false positive somewhere else each frame
