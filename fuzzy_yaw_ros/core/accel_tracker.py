@@ -125,8 +125,9 @@ class AccelBearingTracker(BearingTracker):
     """
 
     def __init__(self, jerk_deg_s3: float = 0.0, **kwargs: Any) -> None:
-        self.accel = AccelTracker(jerk_deg_s3, kwargs.get('init_rate_deg_s', 30.0))
+        self.accel = AccelTracker(jerk_deg_s3)    # (BearingTracker.__init__ restarts it)
         super().__init__(**kwargs)
+        self.accel.init_rate_var = self.init_rate_var      # the CV filter's rate prior
 
     def __copy__(self) -> 'AccelBearingTracker':
         new = self.__class__.__new__(self.__class__)
@@ -142,17 +143,17 @@ class AccelBearingTracker(BearingTracker):
     def restart(self) -> None:
         """Forget the target in both filters."""
         super().restart()
-        if hasattr(self, 'accel'):     # (BearingTracker.__init__ restarts before it is made)
-            self.accel.restart()
+        self.accel.restart()
 
     def update(self, t: float, azimuth_deg: float, r_scale: float = 1.0) -> float:
-        """BearingTracker.update, the acceleration filter updated with the same frame."""
-        restarts = self.restarts
+        """
+        BearingTracker.update, the acceleration filter updated with the same frame.
+
+        A restart of the CV filter (restart()) restarts this one too: it starts on the frame.
+        """
         nu = BearingTracker.update(self, t, azimuth_deg, r_scale)
         acc = self.accel
-        # A restart of the CV filter (restart()) restarted this one too. On a frame off its
-        # gate its update then called this one again, which fed the frame already: not twice.
-        if acc.qj > 0.0 and (self.restarts == restarts or acc.t != t):
+        if acc.qj > 0.0:
             acc.update(t, azimuth_deg, r_scale * self.r_est, self.gate_sigma)
         return nu
 

@@ -203,9 +203,7 @@ class BearingTracker:
             self.restarts += 1
             t_last = None
         if t_last is None:
-            self.t, self.a, self.a_dot = t, azimuth_deg, 0.0
-            self.p00, self.p01, self.p11 = r_scale * self.r_est, 0.0, self.init_rate_var
-            return 0.0
+            return self._start(t, azimuth_deg, r_scale)
         # _propagated(t - t_last), inline (this runs per frame)
         dt, a_dot, p01, p11 = t - t_last, self.a_dot, self.p01, self.p11
         r2 = a_dot * a_dot
@@ -219,7 +217,7 @@ class BearingTracker:
         if nu * nu > self.gate_sigma ** 2 * s:
             self.restart()
             self.restarts += 1
-            return self.update(t, azimuth_deg, r_scale)
+            return self._start(t, azimuth_deg, r_scale)
         r_max, r = self.r_max, self.r
         if r_max > r:       # adapt_r((nu * nu - p00) / r_scale), inline
             avg = self._r_avg
@@ -235,6 +233,12 @@ class BearingTracker:
         self._innov2_sum += nu * nu
         self._innov_n += 1
         return nu
+
+    def _start(self, t, azimuth_deg, r_scale):
+        """Start the filter (restarted) on one frame: its azimuth, a zero rate; return 0.0."""
+        self.t, self.a, self.a_dot = t, azimuth_deg, 0.0
+        self.p00, self.p01, self.p11 = r_scale * self.r_est, 0.0, self.init_rate_var
+        return 0.0
 
     def adapt_r(self, sample_deg2: float) -> None:
         """
