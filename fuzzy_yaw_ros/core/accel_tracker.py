@@ -17,7 +17,7 @@
 import copy
 from typing import Any
 
-from .tracker import _prediction, BearingTracker, Prediction
+from .tracker import BearingTracker, Prediction, R_ADAPT_FRAMES, tuple_new
 
 # The prior spread (1 sigma, deg/s^2) of the azimuth's acceleration when the filter starts.
 INIT_ACCEL_DEG_S2 = 300.0
@@ -27,6 +27,7 @@ INIT_ACCEL_DEG_S2 = 300.0
 # by the CV filter: a quadratic fitted on a few frames is wild extrapolated further
 # (docs/prediction.md).
 MAX_HORIZON_S = 0.05
+_INIT_ACCEL_VAR = INIT_ACCEL_DEG_S2 ** 2
 
 
 class AccelTracker:
@@ -66,11 +67,12 @@ class AccelTracker:
                 r12 + q * d2 / 2.0,
                 p22 + q * dt)
 
-    def update(self, t: float, azimuth_deg: float, r: float, gate_sigma: float = 6.0) -> None:
+    def update(self, t: float, azimuth_deg: float, r: float, gate_sigma: float = 6.0) -> tuple:
         """
         Take one frame's azimuth (deg) captured at t (s), measurement variance r (deg²).
 
-        A frame more than gate_sigma innovation sigmas off restarts the filter on it.
+        A frame more than gate_sigma innovation sigmas off restarts the filter on it. Return
+        the new x.
         """
         t_last = self.t
         if t_last is not None and t >= t_last:
@@ -98,10 +100,11 @@ class AccelTracker:
                           p00 - k0 * p00, p01 - k0 * p01, p02 - k0 * p02,
                           p11 - k1 * p01, p12 - k1 * p02, p22 - k2 * p02)
                 self.t = t
-                return
+                return self.x
         self.t = t
-        self.x = (azimuth_deg, 0.0, 0.0, r, 0.0, 0.0, self.init_rate_var, 0.0,
-                  INIT_ACCEL_DEG_S2 ** 2)
+        self.x = x = (azimuth_deg, 0.0, 0.0, r, 0.0, 0.0, self.init_rate_var, 0.0,
+                      _INIT_ACCEL_VAR)
+        return x
 
     def azimuth(self, t: float) -> float:
         """Return the azimuth at time t, in degrees (t not before the last frame)."""
@@ -154,8 +157,69 @@ class AccelBearingTracker(BearingTracker):
         nu = BearingTracker.update(self, t, azimuth_deg, r_scale)
         acc = self.accel
         if acc.qj > 0.0:
-            acc.update(t, azimuth_deg, r_scale * self.r_est, self.gate_sigma)
+            acc.update(t, azimuth_deg, r_scale * self.r_est, self._gate_sigma)
         return nu
+
+    def update_predict(self, t: float, azimuth_deg: float, r_scale: float, t_pub: float,
+                       psi_pub: float) -> Prediction:
+        """
+        update(t, azimuth_deg, r_scale), then return fresh_prediction(t_pub, psi_pub).
+
+        The same bits, in one call (this runs per frame): both filters' updates, a start or
+        restart (beyond max_gap_s, a step back, off the gate) and the prediction inline, the
+        new state in locals.
+        """
+        t_last = self.t
+        if t_last is None or t - t_last > self.max_gap_s or t < t_last:
+            fresh = True
+        else:               # BearingTracker.update's propagation and gate, inline
+            dt, a_dot, p01, p11 = t - t_last, self.a_dot, self.p01, self.p11
+            r2 = a_dot * a_dot
+            q = self.q + self.q_rate * r2 * r2
+            p00 = self.p00 + dt * (2.0 * p01 + dt * p11) + q * dt ** 3 / 3.0
+            p01 = p01 + dt * p11 + q * dt * dt / 2.0
+            p11 = p11 + q * dt
+            a = self.a + a_dot * dt
+            nu = azimuth_deg - a
+            nu2 = nu * nu
+            r_est = self.r_est
+            s = p00 + r_scale * r_est
+            fresh = nu2 > self._gate2 * s
+        if fresh:           # a start, or a restart of both filters
+            if t_last is not None:
+                self.restart()
+                self.restarts += 1
+            r_est, a, a_dot = self.r_est, azimuth_deg, 0.0
+            p00, p01, p11 = r_scale * r_est, 0.0, self.init_rate_var
+        else:
+            r_max, r = self.r_max, self.r
+            if r_max > r:
+                avg = self._r_avg
+                avg += ((nu2 - p00) / r_scale - avg) / R_ADAPT_FRAMES
+                self._r_avg = avg
+                avg = avg if avg > r else r
+                self.r_est = r_est = avg if avg < r_max else r_max
+                s = p00 + r_scale * r_est
+            k0, k1 = p00 / s, p01 / s
+            a, a_dot = a + k0 * nu, a_dot + k1 * nu
+            p00, p01, p11 = (1.0 - k0) * p00, (1.0 - k0) * p01, p11 - k1 * p01
+            self._innov2_sum += nu2
+            self._innov_n += 1
+        self.t, self.a, self.a_dot, self.p00, self.p01, self.p11 = t, a, a_dot, p00, p01, p11
+        # predict(t_pub)'s variance, and its bearing unless the acceleration filter gives it
+        dp = t_pub - t
+        d = dp if dp > 0.0 else 0.0
+        r2 = a_dot * a_dot
+        q = self.q + self.q_rate * r2 * r2
+        var = p00 + d * (2.0 * p01 + d * p11) + q * d ** 3 / 3.0
+        acc = self.accel
+        if acc.qj <= 0.0:
+            return tuple_new(Prediction, (a + a_dot * d + psi_pub, a_dot, var, dp))
+        x = acc.update(t, azimuth_deg, r_scale * r_est, self._gate_sigma)
+        if dp > MAX_HORIZON_S or acc.t != t:
+            return tuple_new(Prediction, (a + a_dot * d + psi_pub, a_dot, var, dp))
+        return tuple_new(Prediction, (x[0] + d * (x[1] + 0.5 * d * x[2]) + psi_pub, a_dot, var,
+                                      dp))
 
     def fresh_prediction(self, t: float, psi_deg: float = 0.0) -> Prediction:
         """
@@ -171,4 +235,4 @@ class AccelBearingTracker(BearingTracker):
         dt = p[3]       # t - acc.t (acc.t is self.t): acc.azimuth(t), inline
         dt = dt if dt > 0.0 else 0.0
         a, a1, a2 = acc.x[:3]
-        return _prediction((a + dt * (a1 + 0.5 * dt * a2) + psi_deg, p[1], p[2], p[3]))
+        return tuple_new(Prediction, (a + dt * (a1 + 0.5 * dt * a2) + psi_deg, p[1], p[2], p[3]))

@@ -42,7 +42,9 @@ DEG = math.pi / 180.0
 R_ADAPT_FRAMES = 30.0
 
 # Built from one tuple: NamedTuple's own __new__ is a Python-level call (this runs per frame).
-_prediction = functools.partial(tuple.__new__, Prediction)
+# tuple_new(Prediction, values) is the cheapest (_prediction(values), a partial, adds a call).
+tuple_new = tuple.__new__
+_prediction = functools.partial(tuple_new, Prediction)
 
 
 class YawHistory:
@@ -141,7 +143,7 @@ class BearingTracker:
         self.r_max = max(self.r, meas_max_deg ** 2)
         self.r_est = self._r_avg = self.r   # the measurement variance in use, its average
         self.init_rate_var = init_rate_deg_s ** 2
-        self.gate_sigma = gate_sigma
+        self.gate_sigma = gate_sigma    # (a property: its square kept for the gate)
         self.max_gap_s = max_gap_s
         self.restart()
         self.restarts = 0
@@ -153,6 +155,16 @@ class BearingTracker:
         self.t: Optional[float] = None
         self.a = self.a_dot = 0.0
         self.p00 = self.p01 = self.p11 = 0.0
+
+    @property
+    def gate_sigma(self) -> float:
+        """Innovation sigmas beyond which a frame restarts the filter."""
+        return self._gate_sigma
+
+    @gate_sigma.setter
+    def gate_sigma(self, value: float) -> None:
+        self._gate_sigma = value
+        self._gate2 = value ** 2
 
     @property
     def started(self) -> bool:
@@ -214,7 +226,7 @@ class BearingTracker:
         a = self.a + a_dot * dt
         nu = azimuth_deg - a
         s = p00 + r_scale * self.r_est
-        if nu * nu > self.gate_sigma ** 2 * s:
+        if nu * nu > self._gate2 * s:        # gate_sigma ** 2
             self.restart()
             self.restarts += 1
             return self._start(t, azimuth_deg, r_scale)
@@ -276,4 +288,4 @@ class BearingTracker:
         r2 = a_dot * a_dot
         q = self.q + self.q_rate * r2 * r2
         p00 = self.p00 + d * (2.0 * self.p01 + d * self.p11) + q * d ** 3 / 3.0
-        return _prediction((self.a + a_dot * d + psi_deg, a_dot, p00, dt))
+        return tuple_new(Prediction, (self.a + a_dot * d + psi_deg, a_dot, p00, dt))

@@ -20,12 +20,11 @@ now + prediction_lead_s and the yaw_rate_command law's output (docs/prediction.m
 """
 
 import copy
-import functools
 import math
 from typing import Any, NamedTuple, Optional, Sequence
 
 from ..core.accel_tracker import AccelBearingTracker
-from ..core.tracker import DEG, YawHistory
+from ..core.tracker import DEG, tuple_new, YawHistory
 
 GYRO_SOURCES = ('imu', 'odom')
 # A gyro older than this is not used: the tracker falls back to the detections alone.
@@ -78,9 +77,6 @@ class PredictedOutput(NamedTuple):
     variance_deg2: float     # of the predicted bearing
 
 
-_output = functools.partial(tuple.__new__, PredictedOutput)
-
-
 class Predictor:
     """The tracker, the gyro and the command law of one pipeline."""
 
@@ -124,6 +120,12 @@ class Predictor:
                 tr.set_jerk(settings['prediction_publish_jerk_deg_s3'])
             tr.max_gap_s = settings['target_timeout']
         self.gated = settings['prediction_association'] == 'gated'
+        # bearing() and output() read these (per frame) as attributes
+        self._lead_s, self._max_horizon_s = (settings['prediction_lead_s'],
+                                             settings['prediction_max_horizon_s'])
+        self._gain, self._feedforward = (settings['yaw_rate_gain'],
+                                         settings['yaw_rate_feedforward'])
+        self._command_limit = settings['max_yaw_rate_command_deg_s'] * DEG
 
     def restart(self) -> None:
         """Forget the target (filters restart: a stamp jump, a lost target)."""
@@ -173,11 +175,32 @@ class Predictor:
         return cap
 
     def bearing(self, theta: float, stamp_ns: int, now_ns: int, border: bool = False) -> float:
-        """Track theta (deg) captured at stamp_ns; return the bearing at the publish time."""
-        t_cap, psi_cap, gyro_ok = self._capture(stamp_ns, now_ns)
-        self.tracker.update(t_cap, theta - psi_cap, BORDER_R_SCALE if border else 1.0)
+        """
+        Track theta (deg) captured at stamp_ns; return the bearing at the publish time.
+
+        _capture, the tracker's update and _predicted in one (the same bits; this runs per
+        frame): the publish time first, then the tracker's update_predict.
+        """
+        t_now = now_ns * 1e-9
+        t_cap = stamp_ns * 1e-9 if stamp_ns else t_now
+        horizon = t_now + self._lead_s - t_cap
+        limit = self._max_horizon_s
+        if not 0.0 <= horizon <= limit:
+            self.horizon_clamped += 1
+            horizon = max(0.0, min(limit, horizon))
+        t_pub = t_cap + horizon
+        yaw = self.yaw
+        last = yaw.last_time
+        if last is not None and t_now - last <= GYRO_STALE_S:
+            psi_cap, psi_pub = yaw.psi(t_cap) * TO_DEG, yaw.psi(t_pub) * TO_DEG
+        else:
+            psi_cap = psi_pub = 0.0
+        self._last = p = self.tracker.update_predict(
+            t_cap, theta - psi_cap, BORDER_R_SCALE if border else 1.0, t_pub, psi_pub)
         self.at_border, self._exit_noted, self._exiting = border, False, False
-        return self._predicted(t_cap, now_ns, gyro_ok)
+        self.predicted += 1
+        self.last_horizon_s = horizon
+        return p[0]
 
     def associate(self, thetas: list, stamp_ns: int, now_ns: int,
                   border: Sequence[bool] = ()) -> Optional[int]:
@@ -330,19 +353,23 @@ class Predictor:
         track follows.
         """
         p = self._last
-        command = command_law(theta_out, p[1], self.settings)
+        # command_law(theta_out, p[1], self.settings), inline
+        command = -((self._gain * theta_out + self._feedforward * p[1]) * DEG)
+        limit = self._command_limit
+        command = command if command < limit else limit
+        command = command if command > -limit else -limit
         if not self._exiting:
             self._box_command = command
         elif self._box_command:
             command = math.copysign(math.radians(self.settings['max_yaw_rate_command_deg_s']),
                                     self._box_command)
-        return _output((now_ns, stamp_ns, command, p[1], p[2]))
+        return tuple_new(PredictedOutput, (now_ns, stamp_ns, command, p[1], p[2]))
 
     def lost_output(self, now_ns: int) -> PredictedOutput | None:
         """Return the PredictedOutput at a target loss (a zero command, or None)."""
         if self.settings['yaw_rate_lost_behavior'] != 'zero':
             return None
-        return _output((now_ns, 0, 0.0, 0.0, math.nan))
+        return tuple_new(PredictedOutput, (now_ns, 0, 0.0, 0.0, math.nan))
 
     def status(self, now_ns: int) -> Any:
         """Return the diagnostics' prediction entries."""

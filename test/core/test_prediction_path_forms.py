@@ -31,7 +31,7 @@ from fuzzy_yaw_ros.core.accel_tracker import AccelBearingTracker, MAX_HORIZON_S
 from fuzzy_yaw_ros.core.tracker import _prediction, BearingTracker, YawHistory
 from fuzzy_yaw_ros.live import candidates_from_roi, default_settings, LivePipeline
 from fuzzy_yaw_ros.live import prediction as prediction_module
-from fuzzy_yaw_ros.live.prediction import command_law, GYRO_STALE_S, Predictor
+from fuzzy_yaw_ros.live.prediction import command_law, GYRO_STALE_S, PredictedOutput, Predictor
 import numpy as np
 import pytest
 
@@ -173,6 +173,30 @@ def test_the_trackers_update_and_predict_as_their_earlier_forms_bit_for_bit(kind
     assert new.restarts > 100 and adapted == adaptive
 
 
+@pytest.mark.parametrize('jerk', [1500.0, 0.0])
+@pytest.mark.parametrize('adaptive', [True, False])
+def test_update_predict_is_update_then_fresh_prediction_bit_for_bit(jerk, adaptive):
+    kw = {'accel_deg_s2': 60.0, 'meas_deg': 0.5, 'rate_accel': 3.0,
+          'meas_max_deg': 3.0 if adaptive else 0.0}
+    new, old = AccelBearingTracker(jerk, **kw), _CABefore(jerk, **kw)
+    rng = np.random.default_rng(6)
+    aheads = (0.034, 0.0, -0.01, 0.049, 0.05, 0.06, 0.3, math.nan)
+    adapted, accel_bearings = False, 0
+    frames = _frames(rng, 3000)
+    frames += [(math.nan, 1.0, 1.0), (frames[-1][0] + 0.03, 1.0, 1.0)]   # a NaN time, last
+    for k, (t, z, scale) in enumerate(frames):
+        ahead, psi = aheads[k % len(aheads)], (0.0, -3.5, 12.25)[k % 3]
+        got = new.update_predict(t, z, scale, t + ahead, psi)
+        old.update(t, z, scale)
+        want = old.fresh_prediction(t + ahead, psi)
+        assert _bits(got) == _bits(want) and type(got) is type(want), k
+        assert _state(new) == _state(old), k
+        adapted |= new.r_est > new.r
+        accel_bearings += bool(jerk) and _bits(want) != _bits(old.predict(t + ahead, psi))
+    assert new.restarts > 200 and adapted == adaptive
+    assert (accel_bearings > 1000) == bool(jerk)
+
+
 def _psi_before(h, t):
     n = len(h._t)
     if n == 0:
@@ -252,6 +276,22 @@ class _PredictorBefore(Predictor):
         self._old_cap = ((stamp_ns, now_ns, self.yaw.samples), cap)
         return cap
 
+    def bearing(self, theta, stamp_ns, now_ns, border=False):
+        t_cap, psi_cap, gyro_ok = self._capture(stamp_ns, now_ns)
+        self.tracker.update(t_cap, theta - psi_cap, 16.0 if border else 1.0)
+        self.at_border, self._exit_noted, self._exiting = border, False, False
+        return self._predicted(t_cap, now_ns, gyro_ok)
+
+    def output(self, theta_out, stamp_ns, now_ns):
+        p = self._last
+        command = _command_law_before(theta_out, p[1], self.settings)
+        if not self._exiting:
+            self._box_command = command
+        elif self._box_command:
+            command = math.copysign(math.radians(self.settings['max_yaw_rate_command_deg_s']),
+                                    self._box_command)
+        return PredictedOutput(now_ns, stamp_ns, command, p[1], p[2])
+
     def _predicted(self, t_cap, now_ns, gyro_ok, box=True):
         s, yaw = self.settings, self.yaw
         horizon = now_ns * 1e-9 + s['prediction_lead_s'] - t_cap
@@ -300,6 +340,7 @@ def test_whole_pipelines_predict_and_command_as_with_the_earlier_forms(associati
         got, want = new.frame(cands, stamp), old.frame(cands, stamp)
         assert _bits(got.value) == _bits(want.value) and got.reason == want.reason, k
         assert _bits(new.last_output) == _bits(old.last_output), k
+        assert _bits(new.predictor.last_horizon_s) == _bits(old.predictor.last_horizon_s), k
         outputs.add(got.reason)
         if k % 97 == 0:
             clock[0] += 900_000_000                          # the target timeout
