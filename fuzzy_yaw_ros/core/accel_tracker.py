@@ -79,28 +79,31 @@ class AccelTracker:
             # _propagated(t - t_last), inline (this runs per frame)
             dt = t - t_last
             a, a1, a2, p00, p01, p02, p11, p12, p22 = self.x
-            h2 = 0.5 * dt * dt
+            # the products _propagated writes more than once computed once (the same bits)
+            h2, dp12 = 0.5 * dt * dt, dt * p12
             r00 = p00 + dt * p01 + h2 * p02
             r01 = p01 + dt * p11 + h2 * p12
-            r02 = p02 + dt * p12 + h2 * p22
-            r11, r12 = p11 + dt * p12, p12 + dt * p22
-            q, d2 = self.qj, dt * dt
+            r02 = p02 + dp12 + h2 * p22
+            r11, r12 = p11 + dp12, p12 + dt * p22
+            d2 = dt * dt
+            qd2 = self.qj * d2
+            qd4, qd3 = qd2 * d2, qd2 * dt
             a, a1 = a + a1 * dt + a2 * h2, a1 + a2 * dt
-            p00 = r00 + dt * r01 + h2 * r02 + q * d2 * d2 * dt / 20.0
-            p01 = r01 + dt * r02 + q * d2 * d2 / 8.0
-            p02 = r02 + q * d2 * dt / 6.0
-            p11 = r11 + dt * r12 + q * d2 * dt / 3.0
-            p12 = r12 + q * d2 / 2.0
-            p22 = p22 + q * dt
+            p00 = r00 + dt * r01 + h2 * r02 + qd4 * dt / 20.0
+            p01 = r01 + dt * r02 + qd4 / 8.0
+            p02 = r02 + qd3 / 6.0
+            p11 = r11 + dt * r12 + qd3 / 3.0
+            p12 = r12 + qd2 / 2.0
+            p22 = p22 + self.qj * dt
             nu = azimuth_deg - a
             s = p00 + r
             if nu * nu <= gate_sigma * gate_sigma * s:
                 k0, k1, k2 = p00 / s, p01 / s, p02 / s      # the Kalman gain
-                self.x = (a + k0 * nu, a1 + k1 * nu, a2 + k2 * nu,
-                          p00 - k0 * p00, p01 - k0 * p01, p02 - k0 * p02,
-                          p11 - k1 * p01, p12 - k1 * p02, p22 - k2 * p02)
+                self.x = x = (a + k0 * nu, a1 + k1 * nu, a2 + k2 * nu,
+                              p00 - k0 * p00, p01 - k0 * p01, p02 - k0 * p02,
+                              p11 - k1 * p01, p12 - k1 * p02, p22 - k2 * p02)
                 self.t = t
-                return self.x
+                return x
         self.t = t
         self.x = x = (azimuth_deg, 0.0, 0.0, r, 0.0, 0.0, self.init_rate_var, 0.0,
                       _INIT_ACCEL_VAR)
@@ -176,9 +179,10 @@ class AccelBearingTracker(BearingTracker):
             dt, a_dot, p01, p11 = t - t_last, self.a_dot, self.p01, self.p11
             r2 = a_dot * a_dot
             q = self.q + self.q_rate * r2 * r2
-            p00 = self.p00 + dt * (2.0 * p01 + dt * p11) + q * dt ** 3 / 3.0
-            p01 = p01 + dt * p11 + q * dt * dt / 2.0
-            p11 = p11 + q * dt
+            dp11, qdt = dt * p11, q * dt      # (each written twice in update)
+            p00 = self.p00 + dt * (2.0 * p01 + dp11) + q * dt ** 3 / 3.0
+            p01 = p01 + dp11 + qdt * dt / 2.0
+            p11 = p11 + qdt
             a = self.a + a_dot * dt
             nu = azimuth_deg - a
             nu2 = nu * nu

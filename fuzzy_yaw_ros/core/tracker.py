@@ -23,6 +23,7 @@ and its rate at any time (docs/prediction.md, the tracker). Plain floats: runs p
 from bisect import bisect_right
 import functools
 import math
+from math import isfinite
 from typing import NamedTuple, Optional
 
 
@@ -57,6 +58,7 @@ class YawHistory:
         self._rate: list = []    # rate at each sample, rad/s
         self.samples = 0
         self.last_time: Optional[float] = None   # the newest sample's time (s), or None
+        self._last_psi = self._last_rate = 0.0   # the newest sample's yaw and rate
 
     def __len__(self) -> int:
         return len(self._t)
@@ -65,6 +67,7 @@ class YawHistory:
         """Forget every sample (a clock jump of the gyro's source)."""
         self._t, self._psi, self._rate = [], [], []
         self.last_time = None
+        self._last_psi = self._last_rate = 0.0
 
     @property
     def last_rate(self) -> float:
@@ -73,37 +76,40 @@ class YawHistory:
 
     def add(self, t: float, rate: float) -> bool:
         """Add a sample (s, rad/s); False (ignored) when not newer than the last one."""
-        if not (math.isfinite(t) and math.isfinite(rate)):
+        if not (isfinite(t) and isfinite(rate)):
             return False
-        if self._t:
-            t_last = self._t[-1]
+        t_last = self.last_time         # (the newest sample's, as _t[-1], _psi[-1], _rate[-1])
+        if t_last is not None:
             if t <= t_last:
                 return False
-            psi = self._psi[-1] + 0.5 * (self._rate[-1] + rate) * (t - t_last)
+            psi = self._last_psi + 0.5 * (self._last_rate + rate) * (t - t_last)
         else:
             psi = 0.0
-        self._t.append(t)
+        ts = self._t
+        ts.append(t)
         self._psi.append(psi)
         self._rate.append(rate)
-        self.last_time = t
+        self.last_time, self._last_psi, self._last_rate = t, psi, rate
         self.samples += 1
-        if len(self._t) > 64 and self._t[32] < t - self.window_s:
+        if len(ts) > 64 and ts[32] < t - self.window_s:
             # Drop the samples older than the window, a batch at a time (lists, for bisect).
-            k = bisect_right(self._t, t - self.window_s) - 1
-            del self._t[:k], self._psi[:k], self._rate[:k]
+            k = bisect_right(ts, t - self.window_s) - 1
+            del ts[:k], self._psi[:k], self._rate[:k]
         return True
 
     def psi(self, t: float) -> float:
         """Return the yaw (rad) at time t; beyond the samples the end rates hold."""
-        ts = self._t
-        if not ts:
+        t_last = self.last_time
+        if t_last is None:
             return 0.0
-        t_last = ts[-1]
         if t >= t_last:
-            return self._psi[-1] + self._rate[-1] * (t - t_last)
+            return self._last_psi + self._last_rate * (t - t_last)
+        ts = self._t
         if t <= ts[0]:
             return self._psi[0] + self._rate[0] * (t - ts[0])
-        j = bisect_right(ts, t) - 1
+        j = len(ts) - 2     # the last interval (a frame's capture time, most often), else bisect
+        if t < ts[j]:
+            j = bisect_right(ts, t) - 1
         tj = ts[j]
         f = (t - tj) / (ts[j + 1] - tj)
         rates = self._rate
@@ -220,9 +226,10 @@ class BearingTracker:
         dt, a_dot, p01, p11 = t - t_last, self.a_dot, self.p01, self.p11
         r2 = a_dot * a_dot
         q = self.q + self.q_rate * r2 * r2
-        p00 = self.p00 + dt * (2.0 * p01 + dt * p11) + q * dt ** 3 / 3.0
-        p01 = p01 + dt * p11 + q * dt * dt / 2.0
-        p11 = p11 + q * dt
+        dp11, qdt = dt * p11, q * dt      # (each written twice in _propagated)
+        p00 = self.p00 + dt * (2.0 * p01 + dp11) + q * dt ** 3 / 3.0
+        p01 = p01 + dp11 + qdt * dt / 2.0
+        p11 = p11 + qdt
         a = self.a + a_dot * dt
         nu = azimuth_deg - a
         s = p00 + r_scale * self.r_est

@@ -213,26 +213,51 @@ def _psi_before(h, t):
     return h._psi[j] + (t - ts[j]) * (r0 + 0.5 * f * (r1 - r0))
 
 
+def _add_before(h, t, rate):
+    """YawHistory.add as it was: the newest sample read from the lists."""
+    if not (math.isfinite(t) and math.isfinite(rate)):
+        return False
+    if h._t:
+        t_last = h._t[-1]
+        if t <= t_last:
+            return False
+        psi = h._psi[-1] + 0.5 * (h._rate[-1] + rate) * (t - t_last)
+    else:
+        psi = 0.0
+    h._t.append(t)
+    h._psi.append(psi)
+    h._rate.append(rate)
+    h.samples += 1
+    if len(h._t) > 64 and h._t[32] < t - h.window_s:
+        k = bisect_right(h._t, t - h.window_s) - 1
+        del h._t[:k], h._psi[:k], h._rate[:k]
+    return True
+
+
 def test_the_yaw_history_as_before_and_its_last_time_the_newest_sample():
     rng = np.random.default_rng(8)
-    h = YawHistory(window_s=1.0)
+    h, old = YawHistory(window_s=1.0), YawHistory(window_s=1.0)
     assert h.last_time is None and _bits(h.psi(3.0)) == _bits(_psi_before(h, 3.0))
-    t = 0.0
+    t, asked_within = 0.0, 0
     for k in range(3000):
         t += rng.uniform(-0.002, 0.012)
         rate = (rng.normal(0, 1.0), math.nan, math.inf)[k % 97 % 3] if k % 97 < 3 else \
             rng.normal(0, 1.0)
-        h.add(t, rate)
+        assert h.add(t, rate) == _add_before(old, t, rate)
         if k % 1000 == 999:
             h.clear()
+            old._t, old._psi, old._rate = [], [], []
+        assert _bits((h._t, h._psi, h._rate)) == _bits((old._t, old._psi, old._rate)), k
         assert h.last_time == (h._t[-1] if h._t else None)
-        for asked in (t, t - 0.005, t + 0.04, t - 2.0, float(rng.uniform(t - 1.2, t + 0.1))):
+        for asked in (t, t - 0.005, t + 0.04, t - 2.0, float(rng.uniform(t - 1.2, t + 0.1)),
+                      float(rng.uniform(t - 0.03, t))):
             if h._t and asked == h._t[0]:
                 continue
-            assert _bits(h.psi(asked)) == _bits(_psi_before(h, asked)), (k, asked)
+            asked_within += len(h) > 1 and h._t[0] < asked < h._t[-1]
+            assert _bits(h.psi(asked)) == _bits(_psi_before(old, asked)), (k, asked)
         for s in h._t[-3:]:
-            assert _bits(h.psi(s)) == _bits(_psi_before(h, s))
-    assert h.samples > 2500 and len(h) < 150
+            assert _bits(h.psi(s)) == _bits(_psi_before(old, s))
+    assert h.samples > 2500 and len(h) < 150 and asked_within > 5000
 
 
 def _command_law_before(theta_deg, rate_deg_s, settings):
