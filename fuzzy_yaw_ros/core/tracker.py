@@ -58,7 +58,8 @@ class YawHistory:
         self._rate: list = []    # rate at each sample, rad/s
         self.samples = 0
         self.last_time: Optional[float] = None   # the newest sample's time (s), or None
-        self._last_psi = self._last_rate = 0.0   # the newest sample's yaw and rate
+        # the newest sample's yaw (rad) and rate (rad/s), 0 without samples
+        self.last_psi = self.last_rate = 0.0
 
     def __len__(self) -> int:
         return len(self._t)
@@ -67,12 +68,7 @@ class YawHistory:
         """Forget every sample (a clock jump of the gyro's source)."""
         self._t, self._psi, self._rate = [], [], []
         self.last_time = None
-        self._last_psi = self._last_rate = 0.0
-
-    @property
-    def last_rate(self) -> float:
-        """Return the newest yaw rate (rad/s), 0 without samples."""
-        return self._rate[-1] if self._rate else 0.0
+        self.last_psi = self.last_rate = 0.0
 
     def add(self, t: float, rate: float) -> bool:
         """Add a sample (s, rad/s); False (ignored) when not newer than the last one."""
@@ -82,14 +78,14 @@ class YawHistory:
         if t_last is not None:
             if t <= t_last:
                 return False
-            psi = self._last_psi + 0.5 * (self._last_rate + rate) * (t - t_last)
+            psi = self.last_psi + 0.5 * (self.last_rate + rate) * (t - t_last)
         else:
             psi = 0.0
         ts = self._t
         ts.append(t)
         self._psi.append(psi)
         self._rate.append(rate)
-        self.last_time, self._last_psi, self._last_rate = t, psi, rate
+        self.last_time, self.last_psi, self.last_rate = t, psi, rate
         self.samples += 1
         if len(ts) > 64 and ts[32] < t - self.window_s:
             # Drop the samples older than the window, a batch at a time (lists, for bisect).
@@ -103,7 +99,7 @@ class YawHistory:
         if t_last is None:
             return 0.0
         if t >= t_last:
-            return self._last_psi + self._last_rate * (t - t_last)
+            return self.last_psi + self.last_rate * (t - t_last)
         ts = self._t
         if t <= ts[0]:
             return self._psi[0] + self._rate[0] * (t - ts[0])

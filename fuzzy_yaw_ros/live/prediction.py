@@ -192,7 +192,9 @@ class Predictor:
         yaw = self.yaw
         last = yaw.last_time
         if last is not None and t_now - last <= GYRO_STALE_S:
-            psi_cap, psi_pub = yaw.psi(t_cap) * TO_DEG, yaw.psi(t_pub) * TO_DEG
+            psi_cap = yaw.psi(t_cap) * TO_DEG     # psi(t_pub) beyond the newest sample, inline:
+            psi_pub = ((yaw.last_psi + yaw.last_rate * (t_pub - last)) * TO_DEG if t_pub >= last
+                       else yaw.psi(t_pub) * TO_DEG)
         else:
             psi_cap = psi_pub = 0.0
         self._last = p = self.tracker.update_predict(

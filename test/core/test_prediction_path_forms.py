@@ -355,7 +355,7 @@ def test_whole_pipelines_predict_and_command_as_with_the_earlier_forms(associati
             x = rng.uniform(0, 600)                          # off the track
         for source, rate in (('imu', 0.3 * math.sin(k / 40)), ('odom', 0.1)):
             if k % 300 < 150 or source == 'imu' and k % 300 < 200:      # stale now and then
-                gyro_stamp = stamp + int(rng.integers(-20, 35)) * 1_000_000
+                gyro_stamp = stamp + int(rng.integers(-20, 60)) * 1_000_000   # (beyond now too)
                 assert (new.predictor.gyro(source, gyro_stamp, rate)
                         == old.predictor.gyro(source, gyro_stamp, rate))
         clock[0] = stamp + (40_000_000 if k % 50 else 400_000_000)      # a late frame
