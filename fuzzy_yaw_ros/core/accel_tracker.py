@@ -41,6 +41,7 @@ class AccelTracker:
     def __init__(self, jerk_deg_s3: float, init_rate_deg_s: float = 30.0) -> None:
         self.qj = jerk_deg_s3 ** 2
         self.init_rate_var = init_rate_deg_s ** 2
+        self.start_rate = None      # as BearingTracker.start_rate
         self.restart()
 
     def restart(self) -> None:
@@ -105,8 +106,8 @@ class AccelTracker:
                 self.t = t
                 return x
         self.t = t
-        self.x = x = (azimuth_deg, 0.0, 0.0, r, 0.0, 0.0, self.init_rate_var, 0.0,
-                      _INIT_ACCEL_VAR)
+        self.x = x = (azimuth_deg, self.start_rate() if self.start_rate is not None else 0.0,
+                      0.0, r, 0.0, 0.0, self.init_rate_var, 0.0, _INIT_ACCEL_VAR)
         return x
 
     def azimuth(self, t: float) -> float:
@@ -193,7 +194,8 @@ class AccelBearingTracker(BearingTracker):
             if t_last is not None:
                 self.restart()
                 self.restarts += 1
-            r_est, a, a_dot = self.r_est, azimuth_deg, 0.0
+            r_est, a = self.r_est, azimuth_deg
+            a_dot = self.start_rate() if self.start_rate is not None else 0.0
             p00, p01, p11 = r_scale * r_est, 0.0, self.init_rate_var
         else:
             r_max, r = self.r_max, self.r

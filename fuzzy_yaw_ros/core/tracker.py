@@ -93,6 +93,19 @@ class YawHistory:
             del ts[:k], self._psi[:k], self._rate[:k]
         return True
 
+    def rate(self, t: float) -> float:
+        """Return the UAV's yaw rate, rad/s, at time t: linear between samples, 0 without any."""
+        ts = self._t
+        if not ts:
+            return 0.0
+        if t >= ts[-1]:
+            return self._rate[-1]
+        if t <= ts[0]:
+            return self._rate[0]
+        j = bisect_right(ts, t) - 1
+        r0 = self._rate[j]
+        return r0 + (t - ts[j]) / (ts[j + 1] - ts[j]) * (self._rate[j + 1] - r0)
+
     def psi(self, t: float) -> float:
         """Return the yaw (rad) at time t; beyond the samples the end rates hold."""
         t_last = self.last_time
@@ -122,7 +135,8 @@ class BearingTracker:
     (how fast the bearing rate may change); `meas_deg`: one frame's bearing error (1 sigma);
     `init_rate_deg_s`: the prior spread of the rate at (re)start; a frame more than
     `gate_sigma` innovation sigmas off, or more than `max_gap_s` after the last, restarts
-    the filter (another target, or the target back after a loss).
+    the filter (another target, or the target back after a loss). It starts at the rate
+    `start_rate()` returns (deg/s; set the attribute, a callable), 0 while it is None.
 
     `meas_max_deg` > `meas_deg` estimates the measurement variance from the innovations
     (`r_est`, between meas_deg² and meas_max_deg²; adapt_r()): a noisier estimator than
@@ -147,6 +161,8 @@ class BearingTracker:
         self.init_rate_var = init_rate_deg_s ** 2
         self.gate_sigma = gate_sigma    # (a property: its square kept for the gate)
         self.max_gap_s = max_gap_s
+        # A callable returning the rate (deg/s) a (re)started filter starts with, or None: 0.
+        self.start_rate = None
         self.restart()
         self.restarts = 0
         self._innov2_sum = 0.0
@@ -250,8 +266,9 @@ class BearingTracker:
         return nu
 
     def _start(self, t, azimuth_deg, r_scale):
-        """Start the filter (restarted) on one frame: its azimuth, a zero rate; return 0.0."""
-        self.t, self.a, self.a_dot = t, azimuth_deg, 0.0
+        """Start the filter (restarted) on one frame: its azimuth, start_rate; return 0.0."""
+        self.t, self.a = t, azimuth_deg
+        self.a_dot = self.start_rate() if self.start_rate is not None else 0.0
         self.p00, self.p01, self.p11 = r_scale * self.r_est, 0.0, self.init_rate_var
         return 0.0
 

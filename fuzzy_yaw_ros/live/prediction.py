@@ -96,6 +96,8 @@ class Predictor:
         self._box_command = 0.0     # the last command before it (rad/s): the exit's side
         self._before = None         # the track before an outlying box (OUTLIER_SIGMA), or None
         self.outliers_dropped = 0   # prediction, gated: such boxes a coast went on without
+        for tr in (self.tracker, self.tentative):
+            tr.start_rate = tr.accel.start_rate = self._start_rate
         self.apply(settings)
         self.gyro_in = dict.fromkeys(GYRO_SOURCES, 0)
         self.gyro_rejected = 0
@@ -105,6 +107,7 @@ class Predictor:
         self.last_horizon_s = float('nan')
         self._cap_key = None        # (stamp_ns, now_ns, gyro samples) of _capture's answer
         self._cap = None
+        self._frame = (0.0, False)  # the frame's capture time and gyro freshness (_start_rate)
 
     def apply(self, settings: dict[str, Any]) -> None:
         """Take the prediction settings (the tracker's noise levels restart it)."""
@@ -172,7 +175,21 @@ class Predictor:
         gyro_ok = last is not None and t_now - last <= GYRO_STALE_S
         self._cap_key = key
         self._cap = cap = t_cap, yaw.psi(t_cap) * TO_DEG if gyro_ok else 0.0, gyro_ok
+        self._frame = t_cap, gyro_ok
         return cap
+
+    def _start_rate(self):
+        """
+        Return the rate (deg/s) a track starts with: the target's, still in the camera.
+
+        A new track's azimuth rate is not known; a following UAV turns with its target, so the
+        target's bearing in the camera moves far less than its azimuth (on the realism-on
+        flights RMS 8-9 against 17-21 deg/s, 16-21 against 66-70 in fast turns): the prior is the
+        azimuth rate that keeps the bearing still, minus the UAV's yaw rate at the capture
+        (zero without a fresh gyro; the filter's rate prior keeps its spread).
+        """
+        t_cap, gyro_ok = self._frame
+        return -self.yaw.rate(t_cap) * TO_DEG if gyro_ok else 0.0
 
     def bearing(self, theta: float, stamp_ns: int, now_ns: int, border: bool = False) -> float:
         """
@@ -192,10 +209,12 @@ class Predictor:
         yaw = self.yaw
         last = yaw.last_time
         if last is not None and t_now - last <= GYRO_STALE_S:
+            self._frame = t_cap, True
             psi_cap = yaw.psi(t_cap) * TO_DEG     # psi(t_pub) beyond the newest sample, inline:
             psi_pub = ((yaw.last_psi + yaw.last_rate * (t_pub - last)) * TO_DEG if t_pub >= last
                        else yaw.psi(t_pub) * TO_DEG)
         else:
+            self._frame = t_cap, False
             psi_cap = psi_pub = 0.0
         self._last = p = self.tracker.update_predict(
             t_cap, theta - psi_cap, BORDER_R_SCALE if border else 1.0, t_pub, psi_pub)

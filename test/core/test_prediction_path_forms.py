@@ -50,8 +50,8 @@ def _cv_update_before(tr, t, azimuth_deg, r_scale=1.0):
     if tr.t is not None and (t - tr.t > tr.max_gap_s or t < tr.t):
         tr.restart()
         tr.restarts += 1
-    if tr.t is None:
-        tr.t, tr.a, tr.a_dot = t, azimuth_deg, 0.0
+    if tr.t is None:      # (the start rate as now)
+        tr.t, tr.a, tr.a_dot = t, azimuth_deg, tr.start_rate() if tr.start_rate else 0.0
         tr.p00, tr.p01, tr.p11 = r_scale * tr.r_est, 0.0, tr.init_rate_var
         return 0.0
     a, a_dot, p00, p01, p11 = tr._propagated(t - tr.t)
@@ -95,7 +95,8 @@ def _accel_update_before(acc, t, azimuth_deg, r, gate_sigma=6.0):
             acc.t = t
             return
     acc.t = t
-    acc.x = (azimuth_deg, 0.0, 0.0, r, 0.0, 0.0, acc.init_rate_var, 0.0, 300.0 ** 2)
+    acc.x = (azimuth_deg, acc.start_rate() if acc.start_rate else 0.0, 0.0, r, 0.0, 0.0,
+             acc.init_rate_var, 0.0, 300.0 ** 2)
 
 
 class _CVBefore(BearingTracker):
@@ -179,6 +180,8 @@ def test_update_predict_is_update_then_fresh_prediction_bit_for_bit(jerk, adapti
     kw = {'accel_deg_s2': 60.0, 'meas_deg': 0.5, 'rate_accel': 3.0,
           'meas_max_deg': 3.0 if adaptive else 0.0}
     new, old = AccelBearingTracker(jerk, **kw), _CABefore(jerk, **kw)
+    for tr in (new, new.accel, old, old.accel):     # a start's rate, from start_rate
+        tr.start_rate = lambda: -17.25
     rng = np.random.default_rng(6)
     aheads = (0.034, 0.0, -0.01, 0.049, 0.05, 0.06, 0.3, math.nan)
     adapted, accel_bearings = False, 0
@@ -285,8 +288,14 @@ class _PredictorBefore(Predictor):
     def __init__(self, settings):
         super().__init__(settings)
         self.tracker, self.tentative = _CABefore(), _CABefore()
+        for tr in (self.tracker, self.tentative):      # (a new track's start rate: as now)
+            tr.start_rate = tr.accel.start_rate = self._start_rate_before
         self._old_cap = (None, None)
         self.apply(settings)
+
+    def _start_rate_before(self):
+        t_cap, _, gyro_ok = self._old_cap[1]
+        return -math.degrees(self.yaw.rate(t_cap)) if gyro_ok else 0.0
 
     def _capture(self, stamp_ns, now_ns):
         key, cap = self._old_cap

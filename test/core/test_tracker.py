@@ -93,6 +93,19 @@ def test_yaw_history_integrates_a_linear_rate_exactly():
         assert g.psi(t) == pytest.approx(t * t, abs=1e-12)
     assert g.psi(1.1) == pytest.approx(1.0 + 2.0 * 0.1)    # the last rate holds beyond
     assert not g.add(0.5, 1.0) and not g.add(2.0, float('nan'))
+    for t in (0.0, 0.123, 0.5, 0.999):
+        assert g.rate(t) == pytest.approx(2.0 * t, abs=1e-12)
+    assert g.rate(1.5) == 2.0 and g.rate(-1.0) == 0.0 and YawHistory().rate(1.0) == 0.0
+
+
+def test_a_started_filter_takes_its_start_rate():
+    tr = BearingTracker()
+    tr.update(0.0, 1.0)
+    assert tr.a_dot == 0.0                          # without one, a zero rate
+    tr.start_rate = lambda: -40.0
+    tr.update(1.0, 30.0)                            # a long gap: restarted
+    assert tr.restarts == 1 and tr.a_dot == -40.0
+    assert tr.predict(1.1).bearing_deg == pytest.approx(26.0)
 
 
 def test_a_jump_beyond_the_gate_or_a_long_gap_restarts_the_filter():

@@ -62,10 +62,14 @@ def pipeline(clock, **settings):
         image_width=W, image_height=H, **settings), now_ns=clock.ns, monotonic=lambda: clock.t)
 
 
-def fly(p, clock, theta_true, uav_rate_deg_s=0.0, seconds=2.0, gyro=True):
-    """Frames at 30 Hz, each reaching the pipeline LATENCY_S after capture, a 200 Hz gyro."""
-    rows, t_gyro = [], 0.0
-    for k in range(int(seconds * 30)):
+def fly(p, clock, theta_true, uav_rate_deg_s=0.0, seconds=2.0, gyro=True, first=0):
+    """
+    Frames at 30 Hz, each reaching the pipeline LATENCY_S after capture, a 200 Hz gyro.
+
+    first: the first frame's number (a flight flown on from frame `first`).
+    """
+    rows, t_gyro = [], first / 30.0
+    for k in range(first, int(seconds * 30)):
         t_cap = k / 30.0
         clock.t = t_cap + LATENCY_S
         while gyro and t_gyro <= clock.t:
@@ -75,7 +79,8 @@ def fly(p, clock, theta_true, uav_rate_deg_s=0.0, seconds=2.0, gyro=True):
         r = p.frame([live.Candidate('ugv', 0.9, box_at(theta_true(t_cap)))],
                     EPOCH_NS + int(round(t_cap * 1e9)))
         out = p.last_output
-        rows.append((t_cap, clock.t, -math.degrees(r.value), theta_true(t_cap),
+        value = -math.degrees(r.value) if r.value is not None else math.nan   # (gated)
+        rows.append((t_cap, clock.t, value, theta_true(t_cap),
                      theta_true(clock.t), out.command if out else None,
                      out.capture_stamp_ns if out else None, out.stamp_ns if out else None))
     return rows
@@ -95,8 +100,12 @@ def test_the_uavs_own_turn_is_compensated_the_correction_leads():
     """A static target, the UAV turning left at 45 deg/s: the target drifts right."""
     clock = Clock()
     p = pipeline(clock, prediction=True)
+    fly(p, clock, lambda t: -20.0 + 45.0 * t, uav_rate_deg_s=45.0, seconds=8 / 30)
+    # A new track starts as if the target stayed still in the camera (rate -45 deg/s): by the
+    # eighth frame it has found the static target's rate; the innovations from there on.
+    p.predictor.tracker.innovation_rms_deg()
     rows = np.array(fly(p, clock, lambda t: -20.0 + 45.0 * t, uav_rate_deg_s=45.0,
-                        seconds=1.0)[8:], dtype=float)
+                        seconds=1.0, first=8), dtype=float)
     lag = rows[:, 3] - rows[:, 4]                        # what the capture value misses
     err = rows[:, 2] - rows[:, 4]                        # the predicted value, at publish time
     assert lag.mean() < -2.5
@@ -108,6 +117,24 @@ def test_the_uavs_own_turn_is_compensated_the_correction_leads():
     assert values['prediction'] == 'on' and values['gyro_source'] == 'imu'
     assert float(values['gyro_age_s']) < 0.01
     assert float(values['tracker_innovation_rms_deg']) < 0.1
+
+
+@pytest.mark.parametrize('association', ['restart', 'gated'])
+def test_a_new_track_of_a_target_the_uav_turns_with_leads_from_its_first_answer(association):
+    """
+    The UAV turning left at 60 deg/s with its target, which stays 5 deg right in the camera.
+
+    Its azimuth moves at -60 deg/s; a new track starts with the rate that keeps the bearing
+    still, so its first answers are the bearing at the publish time (with a zero start rate
+    the first is off by the UAV's turn over the latency, 3.6 deg).
+    """
+    clock = Clock()
+    p = pipeline(clock, prediction=True, prediction_association=association)
+    rows = [r for r in fly(p, clock, lambda t: 5.0, uav_rate_deg_s=60.0, seconds=0.4)
+            if r[5] is not None]
+    err = np.array([r[2] - r[4] for r in rows[:3]])
+    assert len(rows) >= 10 and np.abs(err).max() < 0.05
+    assert p.predictor.tracker.a_dot == pytest.approx(-60.0, abs=0.5)
 
 
 def test_without_a_gyro_the_detections_alone_predict_a_moving_target():
