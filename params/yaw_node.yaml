@@ -162,6 +162,11 @@
     prediction_gate_sigma: 4.0
     # Gated: consistent frames a new track needs before it is published.
     prediction_confirm_frames: 2
+    # Gated, prediction: consistent frames a new track needs to replace one that is
+    # still coasting (within prediction_coast_s of its last box; at least
+    # prediction_confirm_frames): two false positives in a row during an occlusion do
+    # not take over from the hidden target.
+    prediction_replace_frames: 3
     # Gated: publish the prediction for at most this many seconds after the last gated
     # box (and never beyond target_timeout); 0 = no coasting.
     prediction_coast_s: 0.5

@@ -231,7 +231,8 @@ class Predictor:
         thetas[0] is the target choice's box. The box nearest the track's prediction within
         prediction_gate_sigma updates it; without one the frame feeds a tentative track
         (the box nearest it, else the first), which replaces the track once it has
-        prediction_confirm_frames consistent frames. None: nothing to publish from this frame
+        prediction_confirm_frames consistent frames (prediction_replace_frames while the track
+        still coasts: _frames_to_confirm). None: nothing to publish from this frame
         (coast() may still). Call published() next when an index is returned. border[i]:
         box i touches the image's edge (at_border; BORDER_R_SCALE).
         """
@@ -279,13 +280,30 @@ class Predictor:
             k, self.tentative_hits = 0, 0
         tent.update(t_cap, az[k], scale[k])
         self.tentative_hits += 1
-        if self.tentative_hits < self.settings['prediction_confirm_frames']:
+        if self.tentative_hits < self._frames_to_confirm(t_cap):
             return None
         self.tracker, self.tentative = tent, self.tracker     # confirmed: the new track
         self.tentative.restart()
         self._before = None
         self.tentative_hits, self._gap = 0, False
         return k
+
+    def _frames_to_confirm(self, t_cap):
+        """
+        Return the frames a tentative track needs to become the track at t_cap.
+
+        prediction_confirm_frames; with prediction, while the track still coasts (t_cap
+        within the coast's limit of its last box), prediction_replace_frames if more: during
+        an occlusion two false positives a few frames apart make a consistent pair (a new
+        track's rate is unknown, its gate wide), and the pair taking over from the hidden
+        target turned the UAV away from it.
+        """
+        s, tr = self.settings, self.tracker
+        need = s['prediction_confirm_frames']
+        if s['prediction'] and tr.started and s['prediction_replace_frames'] > need:
+            if 0.0 <= t_cap - tr.t <= min(s['prediction_coast_s'], s['target_timeout']):
+                return s['prediction_replace_frames']
+        return need
 
     @staticmethod
     def _nearest(tr, t_cap, az, scale, gate2, max_age):

@@ -190,6 +190,11 @@ SETTINGS = {
                                      "track's prediction", float_range=(1.0, 100.0)),
     'prediction_confirm_frames': Setting(2, 'gated: consistent frames a new track needs '
                                          'before it is published', int_range=(1, 30)),
+    'prediction_replace_frames': Setting(
+        3, 'gated, prediction: consistent frames a new track needs to replace one that is '
+        'still coasting (within prediction_coast_s of its last box; at least '
+        'prediction_confirm_frames): two false positives in a row during an occlusion do '
+        'not take over from the hidden target', int_range=(1, 30)),
     'prediction_coast_s': Setting(0.5, 'gated: publish the prediction for at most this many '
                                   'seconds after the last gated box (and never beyond '
                                   'target_timeout); 0 = no coasting', float_range=(0.0, 10.0)),
@@ -281,4 +286,5 @@ FLIGHT_NODE_SETTINGS = ('target_class_id', 'min_score', 'selection', 'target_tim
                         'max_yaw_rate_command_deg_s', 'yaw_rate_lost_behavior',
                         'yaw_rate_exit_behavior',
                         'prediction_association', 'prediction_gate_sigma',
-                        'prediction_confirm_frames', 'prediction_coast_s')
+                        'prediction_confirm_frames', 'prediction_replace_frames',
+                        'prediction_coast_s')

@@ -207,6 +207,61 @@ def test_a_new_track_needs_confirming_frames_a_lone_box_never_publishes():
             assert all(published)              # every box starts a track at once
 
 
+@pytest.mark.parametrize('replace', [3, 2])
+def test_two_false_positives_during_an_occlusion_do_not_replace_the_coasting_track(replace):
+    """
+    The target (15 deg/s) hidden from 1.0 to 1.4 s; two false positives 24 deg off it.
+
+    At 1.03 and 1.13 s: a new track's rate is unknown and its gate wide, the two make a
+    consistent pair. prediction_replace_frames 3 (the default): while the track coasts a
+    new one needs 3 frames, the coast goes on and the target is taken back; 2 (and with
+    prediction off, whatever it says): the pair becomes the track.
+    """
+    def shown(k, t, ugv):
+        if k in (31, 34):
+            return [false_positive(theta_true(31 / 30.0) + 24.0)]
+        return [] if 1.0 <= t < 1.4 else [ugv]
+
+    clock = Clock()
+    p = pipeline(clock, prediction=True, prediction_association='gated',
+                 prediction_replace_frames=replace)
+    rows = run(p, clock, shown, seconds=2.0)
+    hidden = [r for r in rows if 1.0 <= r[0] < 1.4]
+    err = np.abs(error_at_publish(hidden))
+    if replace == 2:
+        assert hidden[4][3] is None and err.max() > 20.0       # the pair took over
+        return
+    clock = Clock()
+    off = run(pipeline(clock, prediction=False, prediction_association='gated'), clock, shown)
+    assert [r[3] for r in off if 1.0 <= r[0] < 1.4][4] is None      # (capture-time outputs)
+    assert all(r[3] == live.pipeline.COASTING for r in hidden) and err.max() < 0.5
+    after = [r for r in rows if r[0] >= 1.4 - 1e-9]
+    assert [r[3] for r in after[:2]] == [live.pipeline.COASTING, None]    # after the gap
+    assert np.abs(error_at_publish(after)).max() < 0.5
+    assert p.counters.lost_events == 0
+
+
+@pytest.mark.parametrize('replace', [3, 2])
+def test_a_new_track_replaces_a_coasting_one_after_prediction_replace_frames(replace):
+    """The target hidden at 1.0 s; from 1.03 s it is back 22 deg off the coast (it swerved)."""
+    def shown(k, t, ugv):
+        return [] if k == 30 else [false_positive(theta_true(t) + 22.0)] if k > 30 else [ugv]
+
+    clock = Clock()
+    p = pipeline(clock, prediction=True, prediction_association='gated',
+                 prediction_replace_frames=replace)
+    rows = run(p, clock, shown, seconds=1.6)
+    back = rows[31:]
+    assert [r[3] for r in back[:replace]] == [live.pipeline.COASTING] * (replace - 1) + [None]
+    assert all(abs(r[2] - (theta_true(r[1]) + 22.0)) < 1.0 for r in back[replace + 3:])
+    # Without a track to replace, prediction_confirm_frames (2) as before.
+    clock = Clock()
+    p = pipeline(clock, prediction=True, prediction_association='gated',
+                 prediction_replace_frames=replace)
+    rows = run(p, clock, lambda k, t, ugv: [] if t < 1.0 else [ugv], seconds=1.2)
+    assert [r[3] for r in rows[30:32]] == [live.pipeline.OFF_TRACK, None]
+
+
 @pytest.mark.parametrize('mode', ['restart', 'gated'])
 def test_with_the_target_alone_both_associations_answer_alike(mode):
     clock = Clock()
