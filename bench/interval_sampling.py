@@ -39,9 +39,8 @@ place of the shipped ones.
 platforms (25 sessions of 60 s, seeds 501-525); each session's own 90 % scale, the spread of
 their logarithms split into lens, platform and interaction (5 sessions a mean: sampling alone
 leaves interaction / sqrt(5) in each), and that spread for other weights and powers. Boxes
-whose error exceeds 10 deg are left out there and counted: the simulator images a UGV beyond
-the 120 deg barrel lens's fold radius inside it (the distortion polynomial folds back), which
-no camera model can undo.
+whose error exceeds 10 deg are left out there and counted (a simulator that imaged a UGV past
+a lens's field, where its distortion polynomial folds back, made such boxes).
 """
 
 import argparse

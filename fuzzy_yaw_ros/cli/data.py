@@ -213,6 +213,9 @@ def cmd_simulate(args: Any) -> None:
         print(f'  {topic}: {count} messages')
     print(f'  {len(sim.frame_t)} camera frames, {n_det} with a UGV detection '
           f'({len(sim.frame_t) - n_det} out of view, clipped or missed)')
+    if sim.beyond_lens_frames:
+        print(f'  {sim.beyond_lens_frames} frames with the UGV partly past the lens field '
+              f'(where its distortion folds back): not imaged')
     if n_det:
         b = sim.truth_bearing_deg[np.isfinite(sim.ugv_box[:, 0])]
         print(f'  true bearing of detections: {b.min():+.1f} .. {b.max():+.1f} deg '

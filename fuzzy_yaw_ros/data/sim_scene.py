@@ -15,6 +15,7 @@
 
 """The simulator's scene (no I/O): rotations, dynamics, projection, detector, one rng each."""
 
+import functools
 import math
 from typing import Any
 
@@ -188,23 +189,75 @@ def _cuboid_corners(size):
     return np.column_stack([sx.ravel() * length, sy.ravel() * width, sz.ravel() * height])
 
 
+# How finely lens_field_radius walks the angle off the axis (degrees), and how close to 90 deg.
+FIELD_STEP_DEG = 0.001
+FIELD_MAX_DEG = 89.9
+
+
+@functools.lru_cache(maxsize=32)
+def lens_field_radius(model: str, distortion: tuple[float, ...]) -> float:
+    """
+    Return how far off the axis the lens images: its radial distortion's monotonic radius.
+
+    Past the first angle at which the distorted radius stops growing, the polynomial folds
+    back and would put a point far outside the field of view inside the image; a camera
+    does not see there. The limit is tan(angle) for plumb_bob and rational_polynomial (the
+    undistorted normalised radius; the tangential terms are left out) and the angle itself
+    (radians) for equidistant; inf when the radius grows up to FIELD_MAX_DEG.
+    """
+    theta = np.radians(np.arange(0.0, FIELD_MAX_DEG, FIELD_STEP_DEG))
+    d = tuple(float(v) for v in distortion) + (0.0,) * 8
+    if model == 'equidistant':
+        t2 = theta * theta
+        x = theta
+        grown = theta * (1 + t2 * (d[0] + t2 * (d[1] + t2 * (d[2] + t2 * d[3]))))
+    else:   # k1 k2 p1 p2 k3 [k4 k5 k6]
+        x = np.tan(theta)
+        r2 = x * x
+        den = 1 + r2 * (d[5] + r2 * (d[6] + r2 * d[7]))
+        grown = np.where(den > 0, x * (1 + r2 * (d[0] + r2 * (d[1] + r2 * d[4]))) / den,
+                         -np.inf)
+    stop = np.flatnonzero(np.diff(grown) <= 0)
+    return float(x[stop[0]]) if stop.size else math.inf
+
+
+def beyond_lens(cfg: SceneConfig, cam: np.ndarray) -> np.ndarray:
+    """(N,) True where a point of (N, K, 3) optical-frame points is past lens_field_radius."""
+    limit = lens_field_radius(cfg.distortion_model, tuple(cfg.distortion))
+    if math.isinf(limit):
+        return np.zeros(cam.shape[0], dtype=bool)
+    z = np.maximum(cam[..., 2], 1e-12)
+    off_axis = np.hypot(cam[..., 0], cam[..., 1]) / z
+    if cfg.distortion_model == 'equidistant':
+        off_axis = np.arctan(off_axis)
+    return (off_axis >= limit).any(axis=1)
+
+
+def camera_corners(cam_pos: np.ndarray, r_world_cam: np.ndarray, obj_pos: np.ndarray,
+                   obj_yaw: np.ndarray, size: tuple[float, float, float]) -> np.ndarray:
+    """(N, 8, 3) the cuboids' corners in the camera's optical frame (numpy extrinsics)."""
+    corners = _cuboid_corners(size)                                   # (8, 3) object frame
+    r_obj = rot_zyx(obj_yaw, 0.0 * obj_yaw, 0.0 * obj_yaw)            # (N, 3, 3)
+    world = obj_pos[:, None, :] + np.einsum('nij,kj->nki', r_obj, corners)
+    return np.einsum('nji,nkj->nki', r_world_cam, world - cam_pos[:, None, :])
+
+
 def project_boxes(cfg: SceneConfig, cam_pos: np.ndarray, r_world_cam: np.ndarray,
                   obj_pos: np.ndarray, obj_yaw: np.ndarray,
                   size: tuple[float, float, float]) -> tuple[np.ndarray, np.ndarray]:
     """
-    Project cuboids with OpenCV; returns (raw (N,4) x1 y1 x2 y2, in_front (N,)).
+    Project cuboids with OpenCV; returns (raw (N,4) x1 y1 x2 y2, imaged (N,)).
 
     The corners are moved into the camera's optical frame with numpy (the
     per-frame extrinsics) and projected in one cv2.projectPoints call with the
     intrinsics and distortion (cv2.fisheye.projectPoints for an equidistant lens).
+    A cuboid is imaged when every corner is in front of the camera and inside the
+    lens's field (beyond_lens: not where its distortion folds back).
     """
     import cv2
 
-    corners = _cuboid_corners(size)                                   # (8, 3) object frame
-    r_obj = rot_zyx(obj_yaw, 0.0 * obj_yaw, 0.0 * obj_yaw)            # (N, 3, 3)
-    world = obj_pos[:, None, :] + np.einsum('nij,kj->nki', r_obj, corners)
-    cam = np.einsum('nji,nkj->nki', r_world_cam, world - cam_pos[:, None, :])
-    in_front = cam[..., 2].min(axis=1) > 0.1
+    cam = camera_corners(cam_pos, r_world_cam, obj_pos, obj_yaw, size)
+    in_front = (cam[..., 2].min(axis=1) > 0.1) & ~beyond_lens(cfg, cam)
     safe = np.where(in_front[:, None, None], cam, np.array([0.0, 0.0, 1.0]))
     dist = np.asarray(cfg.distortion, dtype=float)
     if cfg.distortion_model == 'equidistant':

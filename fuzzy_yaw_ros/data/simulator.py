@@ -29,21 +29,23 @@ import numpy as np
 from .sim_bag import (BODY_FRAME, CAMERA_FRAME, CAMERA_LINK_FRAME, config_record,
                       CUSTOM_DATA_KEY, latched_qos, OPTICAL_QUATERNION, WORLD_FRAME, write_bag,
                       write_truth_csv)
-from .sim_scene import (_add_person, add_false_positives, body_to_optical, detect,
-                        DISTRACTOR_CLASS, FRAME_RATE_HZ, interp_columns, person_at, PERSON_SIZE,
-                        person_walk, POSE_RATE_HZ, project_boxes, quat_zyx, rot_zyx,
-                        true_bearing_deg, uav_hover, UGV_CLASS, ugv_scores, visible_box, Walker)
+from .sim_scene import (_add_person, add_false_positives, beyond_lens, body_to_optical,
+                        camera_corners, detect, DISTRACTOR_CLASS, FRAME_RATE_HZ, interp_columns,
+                        lens_field_radius, person_at, PERSON_SIZE, person_walk, POSE_RATE_HZ,
+                        project_boxes, quat_zyx, rot_zyx, true_bearing_deg, uav_hover,
+                        UGV_CLASS, ugv_scores, visible_box, Walker)
 from ..core.camera import CameraModel
 from ..errors import SettingsError
 
 # What the simulator's users import from here (the scene and the writer live beside it).
-__all__ = ['BODY_FRAME', 'body_to_optical', 'CAMERA_FRAME', 'CAMERA_LINK_FRAME',
-           'config_record', 'CUSTOM_DATA_KEY', 'DEFAULT_START_EPOCH', 'detect',
-           'DISTRACTOR_CLASS', 'FRAME_RATE_HZ', 'interp_columns', 'latched_qos', 'LENS_MODELS',
-           'OPTICAL_QUATERNION', 'person_at', 'PERSON_SIZE', 'person_walk', 'POSE_RATE_HZ',
-           'project_boxes', 'quat_zyx', 'rot_zyx', 'SimConfig', 'simulate', 'Simulation',
-           'true_bearing_deg', 'uav_hover', 'UGV_CLASS', 'ugv_scores', 'visible_box', 'Walker',
-           'WORLD_FRAME', 'write_bag', 'write_truth_csv', 'add_false_positives']
+__all__ = ['beyond_lens', 'BODY_FRAME', 'body_to_optical', 'CAMERA_FRAME', 'camera_corners',
+           'CAMERA_LINK_FRAME', 'config_record', 'CUSTOM_DATA_KEY', 'DEFAULT_START_EPOCH',
+           'detect', 'DISTRACTOR_CLASS', 'FRAME_RATE_HZ', 'interp_columns', 'latched_qos',
+           'lens_field_radius', 'LENS_MODELS', 'OPTICAL_QUATERNION', 'person_at', 'PERSON_SIZE',
+           'person_walk', 'POSE_RATE_HZ', 'project_boxes', 'quat_zyx', 'rot_zyx', 'SimConfig',
+           'simulate', 'Simulation', 'true_bearing_deg', 'uav_hover', 'UGV_CLASS', 'ugv_scores',
+           'visible_box', 'Walker', 'WORLD_FRAME', 'write_bag', 'write_truth_csv',
+           'add_false_positives']
 
 # The lenses the simulator projects through, and how many coefficients each takes (ROS
 # CameraInfo order: plumb_bob k1 k2 p1 p2 k3; rational_polynomial k1 k2 p1 p2 k3 k4 k5 k6;
@@ -178,6 +180,8 @@ class Simulation:
     visible_fraction: np.ndarray  # (F,)
     # (P,) the UAV's yaw rate (rad/s, FLU: + = left) at pose_t: an Imu topic (fly --record)
     gyro_z: Optional[np.ndarray] = None
+    # frames whose UGV is in front but partly past the lens's field (not imaged: beyond_lens)
+    beyond_lens_frames: int = 0
 
 
 def simulate(cfg: SimConfig) -> 'Simulation':
@@ -207,6 +211,8 @@ def simulate(cfg: SimConfig) -> 'Simulation':
     r_wc = r_wb @ r_bc
     cam_pos = u_pos + r_wb @ np.asarray(cfg.camera_offset_m)
     raw, in_front = project_boxes(cfg, cam_pos, r_wc, g_pos, g_ypr[:, 0], cfg.ugv_size)
+    corners = camera_corners(cam_pos, r_wc, g_pos, g_ypr[:, 0], cfg.ugv_size)
+    beyond = int((beyond_lens(cfg, corners) & (corners[..., 2].min(axis=1) > 0.1)).sum())
 
     boxes, vis, detected = detect(cfg, raw, in_front,
                                   rng_det.normal(0.0, cfg.pixel_noise_px, raw.shape),
@@ -244,4 +250,4 @@ def simulate(cfg: SimConfig) -> 'Simulation':
     truth = true_bearing_deg(u_pos[:, :2], u_ypr[:, 0], g_pos[:, :2], cfg.camera_yaw_offset_deg)
     return Simulation(cfg, pose_t, (uav_pos, uav_ypr), (ugv_pos, ugv_ypr), uav_meas, ugv_meas,
                       uav_recv, ugv_recv, frame_t, stamp, frame_recv, info_recv, detections,
-                      ugv_box, truth, vis)
+                      ugv_box, truth, vis, beyond_lens_frames=beyond)

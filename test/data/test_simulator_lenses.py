@@ -27,6 +27,7 @@ from fuzzy_yaw_ros.cli import main
 from fuzzy_yaw_ros.core.camera import CameraModel, pinhole_bearing_deg
 from fuzzy_yaw_ros.data.cameras import camera_columns, camera_row_fields
 from fuzzy_yaw_ros.data.csv_io import read_samples_csv, write_samples_csv
+from fuzzy_yaw_ros.data.simulator import lens_field_radius, project_boxes, SimConfig
 import numpy as np
 import pytest
 from test_simulator import read_bag, run
@@ -89,6 +90,51 @@ def test_csv_keeps_plumb_bob_columns_and_adds_lens_columns_only_when_needed(tmp_
     path.write_text(path.read_text().replace('equidistant', 'kannala'))
     with pytest.raises(Exception, match=r"line 2, column distortion_model: 'kannala'"):
         read_samples_csv(path)
+
+
+# A strong barrel lens: its radial polynomial stops growing 64.2 deg off the axis.
+BARREL = (-0.25, 0.06, 0.0, 0.0, -0.006)
+
+
+def _barrel(**kw):
+    return SimConfig(image_size=(1280, 800), focal_px=640 / math.tan(math.radians(60)),
+                     distortion=BARREL, **kw)
+
+
+def test_the_lens_field_ends_where_the_distorted_radius_stops_growing():
+    r = lens_field_radius('plumb_bob', BARREL)
+    assert math.degrees(math.atan(r)) == pytest.approx(64.16, abs=0.01)
+
+    def grown(x):
+        return x * (1 + BARREL[0] * x ** 2 + BARREL[1] * x ** 4 + BARREL[4] * x ** 6)
+    assert grown(r) > grown(0.99 * r) and grown(r) > grown(1.01 * r)
+    assert math.isinf(lens_field_radius('plumb_bob', (0.0,) * 5))
+    assert math.isinf(lens_field_radius('equidistant', (0.02, -0.01, 0.003, 0.0)))
+
+
+def test_a_target_past_the_lens_field_is_not_imaged_where_the_lens_folds_it_back():
+    cfg = _barrel()
+    sizes = (0.45, 0.35, 0.25)
+
+    def at(deg):      # a UGV 3 m away, `deg` right of the optical axis (optical = world frame)
+        p = 3.0 * np.array([[math.sin(math.radians(deg)), 0.0, math.cos(math.radians(deg))]])
+        return project_boxes(cfg, np.zeros((1, 3)), np.eye(3)[None], p, np.zeros(1), sizes)
+    raw, imaged = at(60.0)
+    assert imaged[0] and 1000 < raw[0, 0] < raw[0, 2] < 1080     # inside the field
+    # 2 deg past it the polynomial folded the box back over x 659-1057 px, all in the image.
+    assert not at(66.0)[1][0]
+
+
+def test_a_session_through_the_barrel_lens_has_no_folded_boxes(tmp_path, capsys):
+    bag = tmp_path / 'bag'
+    assert run(bag, '--seed', 5, '--image-size', 1280, 800, '--hfov', 120, '--distortion',
+               *BARREL, seconds=20) == 0
+    frames = int(capsys.readouterr().out.split(' frames with the UGV partly past')[0].split()[-1])
+    assert frames > 0                            # counted, and not imaged
+    s = _extract(bag, tmp_path / 's.csv')
+    assert len(s) > 400
+    err = np.abs(pinhole_bearing_deg(s.boxes, s.cameras[0]) - s.yaw_deg)
+    assert err.max() < 5.0                       # folded back, boxes were off by 86-91 deg
 
 
 def test_camera_offset_and_attitude_wander_reach_the_mount_and_the_poses(tmp_path):
