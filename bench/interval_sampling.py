@@ -16,7 +16,7 @@
 The interval on another camera: how much of the coverage band's misses is sampling.
 
 Usage: .venv/bin/python bench/interval_sampling.py [--recordings 40:1 40:11 120:1 120:11]
-       [--work DIR] [--rho PX] [--border-quantile Q]
+       [--work DIR] [--rho PX] [--norm P] [--border-quantile Q]
        .venv/bin/python bench/interval_sampling.py --grid [--work DIR]
 
 For each recording (seconds:seed) of bench/camera_transfer.py's five cameras x platforms
@@ -30,15 +30,16 @@ shifted: a real miscalibration) and what is not (sampling), and each session's o
 scale per recording against the median of all. The models are not fitted: with the
 platform known a camera Sugeno gives another camera its target bearing alone (the bearing
 at the border), so the error on a test session does not depend on the training one; only
-the calibrated quantiles do (docs/camera.md, sampling or miscalibration). --rho and
---border-quantile put another pixel-noise weight (core.camera_interval.RHO_PX) or one
-border quantile for every camera (BORDER_FALLBACK, never the training camera's own) in
-place of the shipped ones.
+the calibrated quantiles do (docs/camera.md, sampling or miscalibration). --rho, --norm and
+--border-quantile put another pixel-noise weight (core.camera_interval.RHO_PX), another
+norm of the two terms (NORM; 2: in quadrature, as before it) or one border quantile for
+every camera (BORDER_FALLBACK, never the training camera's own) in place of the shipped ones.
 
 --grid: a calibration grid apart from those recordings: the five lenses on each of the five
 platforms (25 sessions of 60 s, seeds 501-525); each session's own 90 % scale, the spread of
 their logarithms split into lens, platform and interaction (5 sessions a mean: sampling alone
-leaves interaction / sqrt(5) in each), and that spread for other weights and powers. Boxes
+leaves interaction / sqrt(5) in each), the share of its 600 pairs whose coverage is in
+0.87-0.93, and both for other weights, powers and norms. Boxes
 whose error exceeds 10 deg are left out there and counted (a simulator that imaged a UGV past
 a lens's field, where its distortion polynomial folds back, made such boxes).
 """
@@ -191,15 +192,21 @@ def grid(work):
             print(f'{lens}@{platform}: {int((~keep).sum())} of {len(keep)} boxes off by more '
                   f'than {GRID_ERROR_DEG:g} deg left out')
         data[lens, platform] = {key: v[keep] for key, v in d.items()}
-    for rho, power in ((camera_interval.RHO_PX, camera_interval.POWER), (27.0, 1.4),
-                       (35.0, 1.4), (23.0, 1.6), (23.0, 1.0)):
-        camera_interval.RHO_PX, camera_interval.POWER = rho, power
+    shipped = camera_interval.RHO_PX, camera_interval.POWER, camera_interval.NORM
+    for rho, power, norm in (shipped, (23.0, 1.4, 2.0), (27.0, 1.4, 2.0), (35.0, 1.4, 2.0),
+                             (23.0, 1.6, 2.0), (23.0, 1.0, 2.0), (23.0, 1.4, 4.0)):
+        camera_interval.RHO_PX, camera_interval.POWER, camera_interval.NORM = rho, power, norm
         q = np.log([[own_scale(data[lens, p]) for p in names] for lens in names])
         q -= np.median(q)
         inter = q - q.mean(axis=1, keepdims=True) - q.mean(axis=0, keepdims=True) + q.mean()
-        print(f'weight {rho:g} px, power {power:g}: sd of log own scale {q.std():.3f} (max / '
-              f'min {math.exp(q.max() - q.min()):.2f}); lens {q.mean(axis=1).std():.3f}, '
-              f'platform {q.mean(axis=0).std():.3f}, interaction {inter.std():.3f}')
+        cov = coverages(list(data.values()))[0]
+        cov = cov[~np.isnan(cov)]
+        inside = np.mean((cov >= BAND[0]) & (cov <= BAND[1]))
+        print(f'weight {rho:g} px, power {power:g}, norm {norm:g}: sd of log own scale '
+              f'{q.std():.3f} (max / min {math.exp(q.max() - q.min()):.2f}); lens '
+              f'{q.mean(axis=1).std():.3f}, platform {q.mean(axis=0).std():.3f}, interaction '
+              f'{inter.std():.3f}; pairs in band {inside:.3f}, rms of coverage - 0.90 '
+              f'{math.sqrt(np.mean((cov - 0.9) ** 2)):.4f}')
         for lens, row in zip(names, q):
             print(f'  lens {lens:12s} on ' + ' '.join(f'{p} {v:+.3f}' for p, v in zip(names, row)))
 
@@ -211,6 +218,8 @@ def main():
                     help='seconds:seed of each recording (camera_transfer --seconds, --seed)')
     ap.add_argument('--work', default=None, help='the bags: DIR/s<seed>_<seconds>/<session>')
     ap.add_argument('--rho', type=float, default=None, help='the pixel-noise weight (px)')
+    ap.add_argument('--norm', type=float, default=None,
+                    help="the two terms' norm (2: in quadrature)")
     ap.add_argument('--border-quantile', type=float, default=None,
                     help='one border quantile for every camera')
     ap.add_argument('--grid', action='store_true', help='the 25-session calibration grid')
@@ -218,6 +227,8 @@ def main():
     work = Path(args.work or tempfile.mkdtemp(prefix='interval_sampling.'))
     if args.rho is not None:
         camera_interval.RHO_PX = args.rho
+    if args.norm is not None:
+        camera_interval.NORM = args.norm
     if args.border_quantile is not None:
         camera_interval.MIN_BORDER, camera_interval.BORDER_FALLBACK = (
             sys.maxsize, args.border_quantile)

@@ -17,8 +17,9 @@ The 90 % interval on another camera: its scale from that camera's own descriptio
 
 The error there is the detector's pixel noise (in degrees: that camera's degrees per pixel
 at the box, dpp) and what the geometry misses of the target's shape (growing with the box's
-angular width theta), so each box gets sigma = sqrt((RHO_PX dpp)^2 + deg(rad(theta)^POWER)^2),
-both through the deployment camera's calibration; the half-width is a quantile of
+angular width theta), so each box gets sigma = ((RHO_PX dpp)^NORM + deg(rad(theta)^POWER)^NORM)
+^(1 / NORM), both through the deployment camera's calibration (NORM 6: nearly the larger of
+the two terms; an older model file's interval keeps its 2); the half-width is a quantile of
 |error| / sigma split-conformal on the training camera (a box cut by the image's edge: a
 quantile of |error| / theta). docs/camera.md, the interval on another camera. numpy only.
 """
@@ -38,6 +39,11 @@ NOMINAL = 0.90
 # the noise-free error grows as the box's angular width to the power 1.37; docs/camera.md).
 RHO_PX = 23.0
 POWER = 1.4
+# How the two terms add: the NORM-norm of the pair. 6, not 2 (in quadrature): the boxes whose
+# error is mostly the pixel noise (a large, fine camera's) need the width of that term, not
+# less (measured on the camera bench's four recordings and the grid: docs/camera.md).
+NORM = 6.0
+OLD_NORM = 2.0           # the norm of a model file's interval that records none
 MIN_INTERIOR = 10        # boxes inside the image a calibration needs
 MIN_BORDER = 30          # border boxes the training camera needs for its own border quantile
 BORDER_FALLBACK = 0.5    # else: half the box's angular width (the cut hides at most as much)
@@ -46,8 +52,13 @@ BORDER_FALLBACK = 0.5    # else: half the box's angular width (the cut hides at 
 FLOOR_BLOCK_ROWS = 150
 FLOOR_DRAWS = 200
 BAND = (0.87, 0.93)      # the coverage the issue asks of every pair off the diagonal
-METHOD = (f'split conformal on the training camera of |error| / sqrt(({RHO_PX:g} px x deg '
-          f'per px)^2 + deg(rad(width)^{POWER:g})^2); at the border |error| / width')
+
+
+def method_text(norm: float) -> str:
+    """Return the model file's words for the interval whose terms add with `norm`."""
+    return (f'split conformal on the training camera of |error| / (({RHO_PX:g} px x deg per '
+            f'px)^{norm:g} + deg(rad(width)^{POWER:g})^{norm:g})^(1/{norm:g}); at the border '
+            '|error| / width')
 
 
 def box_scales(boxes: ArrayLike, camera: Any) -> tuple[np.ndarray, np.ndarray]:
@@ -92,11 +103,15 @@ def box_scales_one(x1: float, y1: float, x2: float, y2: float, camera: Any) -> t
     return abs(b2 - b3), abs(b0 - b1)
 
 
-def scale(theta: ArrayLike, dpp: ArrayLike) -> np.ndarray:
-    """Return sigma (degrees) of each box: the pixel-noise and shape terms in quadrature."""
+def scale(theta: ArrayLike, dpp: ArrayLike, norm: float | None = None) -> np.ndarray:
+    """Return sigma (degrees) of each box: the norm-norm (default NORM) of the two terms."""
+    norm = NORM if norm is None else norm
     theta = np.asarray(theta, dtype=float)
     shape = np.degrees(np.radians(theta) ** POWER)
-    return np.sqrt((RHO_PX * np.asarray(dpp, dtype=float)) ** 2 + shape ** 2)
+    noise = RHO_PX * np.asarray(dpp, dtype=float)
+    if norm == OLD_NORM:
+        return np.sqrt(noise ** 2 + shape ** 2)
+    return (noise ** norm + shape ** norm) ** (1.0 / norm)
 
 
 def conformal_quantile(scores: ArrayLike, nominal: float = NOMINAL) -> float:
@@ -112,20 +127,22 @@ class CameraInterval:
     The interval of a camera model on a camera it was not fitted on.
 
     quantile_ (of |error| / scale inside the image), border_quantile_ (of
-    |error| / theta at the border), n_calibration_, n_border_ (0: the fallback).
+    |error| / theta at the border), n_calibration_, n_border_ (0: the fallback),
+    norm_ (the scale's: NORM, or OLD_NORM for an older model file's interval).
     """
 
     def __init__(self, quantile: float, border_quantile: float, n_calibration: int,
-                 n_border: int = 0):
+                 n_border: int = 0, norm: float | None = None):
         self.quantile_ = float(quantile)
         self.border_quantile_ = float(border_quantile)
         self.n_calibration_ = int(n_calibration)
         self.n_border_ = int(n_border)
+        self.norm_ = float(NORM if norm is None else norm)
 
     def half_width(self, theta: ArrayLike, dpp: ArrayLike, border: ArrayLike) -> np.ndarray:
         """Return the 90 % half-width (degrees) of each box."""
         theta = np.asarray(theta, dtype=float)
-        inner = self.quantile_ * scale(theta, dpp)
+        inner = self.quantile_ * scale(theta, dpp, self.norm_)
         return np.where(np.asarray(border, dtype=bool), self.border_quantile_ * theta, inner)
 
     def half_width_one(self, x1: float, y1: float, x2: float, y2: float, camera: Any) -> float:
@@ -135,14 +152,17 @@ class CameraInterval:
         if x1 <= left or y1 <= top or x2 >= right or y2 >= bottom:
             return self.border_quantile_ * theta
         shape = math.degrees(math.radians(theta) ** POWER)
-        return self.quantile_ * math.sqrt((RHO_PX * dpp) ** 2 + shape ** 2)
+        norm = self.norm_
+        if norm == OLD_NORM:
+            return self.quantile_ * math.sqrt((RHO_PX * dpp) ** 2 + shape ** 2)
+        return self.quantile_ * ((RHO_PX * dpp) ** norm + shape ** norm) ** (1.0 / norm)
 
     def to_dict(self) -> dict[str, Any]:
         """Return the model file's record."""
-        return {'method': METHOD, 'nominal': NOMINAL, 'quantile': self.quantile_,
+        return {'method': method_text(self.norm_), 'nominal': NOMINAL, 'quantile': self.quantile_,
                 'border_quantile': self.border_quantile_,
                 'n_calibration': self.n_calibration_, 'n_border': self.n_border_,
-                'rho_px': RHO_PX, 'power': POWER}
+                'rho_px': RHO_PX, 'power': POWER, 'norm': self.norm_}
 
 
 def calibrate_camera_interval(abs_error: ArrayLike, theta: ArrayLike, dpp: ArrayLike,

@@ -29,7 +29,7 @@ import numpy as np
 
 from .camera import (AT_BORDER, BORDER_FRACTION, CAMERA_INPUT_COLUMNS, CAMERA_INPUTS,
                      N_CAMERA_FEATURES, TARGET_BEARING)
-from .camera_interval import CameraInterval, POWER, RHO_PX
+from .camera_interval import CameraInterval, NORM, OLD_NORM, POWER, RHO_PX
 from .estimator import YawModel
 from .features import validate_training_set
 from .rules import antecedent_names, N_RULES
@@ -367,7 +367,10 @@ def _read_camera_interval(r, d, base):
     for key, value in (('rho_px', RHO_PX), ('power', POWER)):
         if key in d and r.get(d, key, 'number', base) != value:
             r.fail(f'{base}.{key}', f"expected {value:g} (this version's scale)")
-    return CameraInterval(q, qb, n, nb)
+    norm = r.get(d, 'norm', 'number', base) if 'norm' in d else OLD_NORM   # older: quadrature
+    if norm not in (NORM, OLD_NORM):
+        r.fail(f'{base}.norm', f'expected {NORM:g} (or {OLD_NORM:g}, an older file)')
+    return CameraInterval(q, qb, n, nb, norm)
 
 
 def _read_residual(r, data, base):

@@ -28,7 +28,8 @@ from fuzzy_yaw_ros.core.camera import camera_features, CameraModel, pinhole_bear
 from fuzzy_yaw_ros.core.camera_interval import (BORDER_FALLBACK, box_scales, box_scales_one,
                                                 calibrate_camera_interval, CameraInterval,
                                                 conformal_quantile, coverage_floor,
-                                                MIN_BORDER, scale)
+                                                MIN_BORDER, NORM, OLD_NORM, POWER, RHO_PX,
+                                                scale)
 from fuzzy_yaw_ros.data.cameras import predict_samples, sample_inputs, usable_camera_samples
 from fuzzy_yaw_ros.data.recording import extract_samples
 from fuzzy_yaw_ros.data.simulator import SimConfig, simulate, write_bag
@@ -72,14 +73,25 @@ def test_one_box_scales_and_half_width_are_the_batched_ones(camera):
                              y1 + rng.uniform(8, 0.2 * h, 40)])
     boxes[:4, 0] = 0.0                          # at the image's edge: the border quantile
     theta, dpp = box_scales(boxes, camera)
-    ci = CameraInterval(2.1, 0.4, 500, 40)
     border = camera_features(boxes, camera)[:, 4] > 0
-    hw = ci.half_width(theta, dpp, border)
     assert border.sum() >= 4 and (~border).sum() > 20
-    for k, box in enumerate(boxes.tolist()):
-        one = box_scales_one(*box, camera)
-        assert one == pytest.approx((theta[k], dpp[k]), rel=1e-12, abs=1e-15)
-        assert ci.half_width_one(*box, camera) == pytest.approx(hw[k], rel=1e-12)
+    for ci in (CameraInterval(2.1, 0.4, 500, 40), CameraInterval(2.1, 0.4, 500, 40, OLD_NORM)):
+        hw = ci.half_width(theta, dpp, border)
+        for k, box in enumerate(boxes.tolist()):
+            one = box_scales_one(*box, camera)
+            assert one == pytest.approx((theta[k], dpp[k]), rel=1e-12, abs=1e-15)
+            assert ci.half_width_one(*box, camera) == pytest.approx(hw[k], rel=1e-12)
+
+
+def test_the_scale_is_nearly_the_larger_of_its_two_terms():
+    # theta 9 deg: the shape term deg(rad(9)^1.4) = 4.28 deg; the noise term 23 px x dpp.
+    theta = 9.0
+    shape = math.degrees(math.radians(theta) ** POWER)
+    for dpp, expect in ((shape / RHO_PX, 2 ** (1 / 6) * shape),          # equal: 1.12x, not 1.41x
+                        (3 * shape / RHO_PX, 3 * shape * (1 + 3 ** -6) ** (1 / 6))):
+        assert scale(theta, dpp) == pytest.approx(expect, rel=1e-12)
+        assert scale(theta, dpp, OLD_NORM) == pytest.approx(math.hypot(shape, RHO_PX * dpp))
+    assert NORM == 6.0 and CameraInterval(1.0, 0.5, 10).to_dict()['norm'] == NORM
 
 
 def test_the_quantile_is_split_conformal_and_the_border_has_its_own():
@@ -210,7 +222,17 @@ def test_the_model_file_keeps_the_other_cameras_interval(two_cameras, tmp_path):
     path.write_text(json.dumps(data))
     with pytest.raises(ModelFileError, match="other_cameras_interval'.*positive quantiles"):
         load_model(path)
-    rec['quantile'], rec['rho_px'] = 1.0, 5.0
+    rec['quantile'], rec['norm'] = 1.0, 3.0
+    path.write_text(json.dumps(data))
+    with pytest.raises(ModelFileError, match=r'norm.*expected 6 \(or 2, an older file\)'):
+        load_model(path)
+    del rec['norm']            # an older file's interval: its terms in quadrature, as fitted
+    path.write_text(json.dumps(data))
+    old = load_model(path).camera_interval_
+    assert old.norm_ == OLD_NORM and old.to_dict()['norm'] == OLD_NORM
+    assert old.half_width(np.array([9.0]), np.array([0.2]), np.array([False]))[0] == \
+        pytest.approx(math.hypot(23 * 0.2, math.degrees(math.radians(9.0) ** 1.4)))
+    rec['rho_px'] = 5.0
     path.write_text(json.dumps(data))
     with pytest.raises(ModelFileError, match='rho_px.*expected 23'):
         load_model(path)
