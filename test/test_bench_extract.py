@@ -20,6 +20,8 @@ from pathlib import Path
 import subprocess
 import sys
 
+from bench_scripts import load_bench
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -44,10 +46,7 @@ def test_extract_bench_generates_into_a_private_temporary_dir_and_removes_it(tmp
 def test_extract_bench_memory_is_the_childs_own_not_the_bench_processs(tmp_path):
     # The bench process may hold hundreds of MB (it generates the recordings); a child's
     # working memory must not include them (getrusage's ru_maxrss survives vfork + exec).
-    import importlib.util
-    spec = importlib.util.spec_from_file_location('bench_extract', ROOT / 'bench' / 'extract.py')
-    bench = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(bench)
+    bench = load_bench('extract')
     bag = bench.bag_path(tmp_path, 2, 'mcap')
     held = bytearray(300 << 20)  # zero pages are not resident until written
     held[::4096] = b'\x01' * len(held[::4096])

@@ -14,24 +14,13 @@
 
 """bench/interval_sampling.py: effective rows, exactly calibrated pairs, systematic or sampling."""
 
-import importlib.util
-from pathlib import Path
-
+from bench_scripts import load_bench
 import numpy as np
 import pytest
 
-BENCH = Path(__file__).resolve().parents[1] / 'bench' / 'interval_sampling.py'
-
-
-def _bench():
-    spec = importlib.util.spec_from_file_location('interval_sampling_bench', BENCH)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
 
 def test_effective_rows_of_independent_and_of_blocky_series():
-    bench = _bench()
+    bench = load_bench('interval_sampling')
     rng = np.random.default_rng(3)
     iid = rng.random(6000) < 0.9
     assert bench.effective_rows(iid, block=150) == pytest.approx(6000, rel=0.25)
@@ -41,7 +30,7 @@ def test_effective_rows_of_independent_and_of_blocky_series():
 
 
 def test_expected_in_band_grows_with_the_effective_rows():
-    bench = _bench()
+    bench = load_bench('interval_sampling')
     few, all_few = bench.expected_in_band([100] * 5)
     many, all_many = bench.expected_in_band([100_000] * 5)
     assert many == pytest.approx(20.0, abs=1e-6) and all_many == pytest.approx(1.0, abs=1e-6)
@@ -50,7 +39,7 @@ def test_expected_in_band_grows_with_the_effective_rows():
 
 
 def test_split_systematic_finds_a_shifted_pair_and_not_noise():
-    bench = _bench()
+    bench = load_bench('interval_sampling')
     rng = np.random.default_rng(0)
     noise = 0.9 + rng.normal(0, 0.02, (400, 3, 3))
     rms, systematic, sampling, _ = bench.split_systematic(noise)

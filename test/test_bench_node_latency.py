@@ -14,21 +14,11 @@
 
 """bench/node_latency.py's interleaved pass pairs: the targets' measure."""
 
-import importlib.util
-from pathlib import Path
-
-BENCH = Path(__file__).resolve().parents[1] / 'bench' / 'node_latency.py'
-
-
-def _bench():
-    spec = importlib.util.spec_from_file_location('node_latency_bench', BENCH)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+from bench_scripts import load_bench
 
 
 def test_pairs_alternate_their_order_and_give_second_over_first():
-    bench = _bench()
+    bench = load_bench('node_latency')
     calls = []
 
     def runner(name, cpu):
@@ -40,14 +30,14 @@ def test_pairs_alternate_their_order_and_give_second_over_first():
             return 2.0 * c, c       # (wall, CPU) per frame
         return run
     first = runner('a', [10.0, 10.0, 20.0, 10.0, 5.0])
-    second = runner('b', [99.0, 15.0, 20.0, 40.0, 5.0])
+    second = runner('b', [99.0, 15.0, 30.0, 40.0, 10.0])
     cpu, wall = bench.interleaved(first, second, [], 4)
     assert calls == ['a', 'b', 'a', 'b', 'b', 'a', 'a', 'b', 'b', 'a']    # warm, then ABBA
-    assert cpu == [1.5, 1.0, 4.0, 1.0] and wall == cpu          # each pair's own passes
+    assert cpu == [1.5, 1.5, 4.0, 2.0] and wall == cpu          # each pair's own passes
 
 
 def test_prediction_pairs_measure_every_mode_with_prediction_on_and_off(capsys):
-    bench = _bench()
+    bench = load_bench('node_latency')
     from fuzzy_yaw_ros.live import candidates_from_roi
     cands = [candidates_from_roi(100 + 7 * k, 200, 60, 45, 'ugv') for k in range(40)]
     out = bench.prediction_pairs(cands, 2)

@@ -14,26 +14,19 @@
 
 """bench/transfer_cuboid.py's cuboid target on the simulator's own cuboids (its projection)."""
 
-import importlib.util
-from pathlib import Path
-
+from bench_scripts import load_bench
 from fuzzy_yaw_ros.core.box_centre import target_rays
 from fuzzy_yaw_ros.core.camera import undistort_points
 import numpy as np
 import pytest
 from test_cuboid import _rational, _scene   # the simulator's cuboids (test/core)
 
-ROOT = Path(__file__).resolve().parents[1]
 UGV = (0.45, 0.35, 0.25)
 
 
 @pytest.fixture(scope='module')
 def cuboid():
-    spec = importlib.util.spec_from_file_location('transfer_cuboid',
-                                                  ROOT / 'bench' / 'transfer_cuboid.py')
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_bench('transfer_cuboid')
 
 
 def test_the_cuboid_finds_a_cuboids_centre_better_than_the_flat_cross_on_a_rational_lens(cuboid):

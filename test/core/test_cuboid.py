@@ -89,6 +89,12 @@ def test_the_target_bearing_finds_a_cuboids_centre_better_than_the_flat_cross(si
     assert mae['cuboid'] < 0.95 * min(mae['flat'], mae['box']), mae
 
 
+def _lens(name, seed):
+    """Return the named lens of LENSES, a random generator of that seed, its image size."""
+    camera = LENSES[name]
+    return camera, np.random.default_rng(seed), camera.width, camera.height
+
+
 # The table's median error against the exact cuboid, relative to the shift (docs/camera.md)
 TABLE_ERROR = {'pinhole': 0.01, 'fisheye': 0.08, 'barrel': 0.35, 'rational': 0.1,
                'rolled_yawed': 0.08}
@@ -96,9 +102,7 @@ TABLE_ERROR = {'pinhole': 0.01, 'fisheye': 0.08, 'barrel': 0.35, 'rational': 0.1
 
 @pytest.mark.parametrize('name', list(LENSES))
 def test_the_table_is_the_exact_cuboid_within_a_part_of_its_shift(name):
-    camera = LENSES[name]
-    rng = np.random.default_rng(5)
-    w, h = camera.width, camera.height
+    camera, rng, w, h = _lens(name, 5)
     u, v = rng.uniform(0.1 * w, 0.9 * w, 300), rng.uniform(0.1 * h, 0.9 * h, 300)
     width = np.exp(rng.uniform(math.log(0.02 * w), math.log(0.2 * w), 300))
     shift, scale = cuboid.cuboid_shift(u, v, width, camera)
@@ -114,10 +118,8 @@ def test_the_table_is_the_exact_cuboid_within_a_part_of_its_shift(name):
 
 @pytest.mark.parametrize('name', list(LENSES))
 def test_one_box_and_batch_share_the_table_to_the_bit(name):
-    camera = LENSES[name]
+    camera, rng, w, h = _lens(name, 9)
     table = cuboid.cuboid_table(camera)
-    rng = np.random.default_rng(9)
-    w, h = camera.width, camera.height
     u = np.r_[rng.uniform(-0.1 * w, 1.1 * w, 500), 0.0, w, np.nan]
     v = np.r_[rng.uniform(-0.1 * h, 1.1 * h, 500), 0.0, h, 1.0]
     width = np.r_[rng.uniform(0.5, 1.2 * w, 500), 1.0, w, 10.0]
@@ -129,9 +131,7 @@ def test_one_box_and_batch_share_the_table_to_the_bit(name):
 
 @pytest.mark.parametrize('name', list(LENSES))
 def test_the_live_one_box_paths_give_the_batch_target_bearing(name):
-    camera = LENSES[name]
-    rng = np.random.default_rng(3)
-    w, h = camera.width, camera.height
+    camera, rng, w, h = _lens(name, 3)
     x1, y1 = rng.uniform(0.15 * w, 0.7 * w, 40), rng.uniform(0.15 * h, 0.6 * h, 40)
     boxes = np.column_stack([x1, y1, x1 + rng.uniform(10, 0.15 * w, 40),
                              y1 + rng.uniform(10, 0.2 * h, 40)])

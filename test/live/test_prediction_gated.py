@@ -58,6 +58,13 @@ def run(p, clock, shown, seconds=2.0):
     return rows
 
 
+def run_gated(shown, seconds=2.0, **settings):
+    """run() on a new pipeline, prediction on and gated unless settings say: (p, clock, rows)."""
+    clock = Clock()
+    p = pipeline(clock, **{'prediction': True, 'prediction_association': 'gated', **settings})
+    return p, clock, run(p, clock, shown, seconds)
+
+
 def error_at_publish(rows):
     return np.array([r[2] - theta_true(r[1]) for r in rows if math.isfinite(r[2])])
 
@@ -74,9 +81,7 @@ def test_a_competing_false_positive_scored_above_the_target_is_not_taken():
             return [fp] if k % 12 == 0 else [fp, ugv]      # every 3rd: the target missed
         return [ugv]
 
-    clock = Clock()
-    p = pipeline(clock, prediction=True, prediction_association='gated')
-    gated = run(p, clock, shown)
+    p, _, gated = run_gated(shown)
     err = error_at_publish(gated[10:])
     assert len(err) == len(gated) - 10                     # every frame answered (or coasted)
     assert np.abs(err).max() < 1.0
@@ -94,10 +99,7 @@ def test_an_occlusion_is_coasted_on_the_prediction_up_to_the_coast_limit():
     def shown(k, t, ugv):
         return [] if 1.0 <= t < 1.3 or 1.6 <= t < 2.6 else [ugv]
 
-    clock = Clock()
-    p = pipeline(clock, prediction=True, prediction_association='gated',
-                 prediction_coast_s=0.4, target_timeout=0.5)
-    rows = run(p, clock, shown, seconds=3.0)
+    p, _, rows = run_gated(shown, 3.0, prediction_coast_s=0.4, target_timeout=0.5)
     short = [r for r in rows if 1.0 <= r[0] < 1.3]
     assert all(r[3] == live.pipeline.COASTING for r in short)
     assert np.abs(error_at_publish(short)).max() < 0.5     # the target's motion predicted
@@ -133,9 +135,7 @@ def test_a_box_after_a_gap_waits_for_the_next_frame_to_agree():
             return [false_positive(theta_true(t) + 2.5)]
         return [] if 31 < k < 40 else [ugv]
 
-    clock = Clock()
-    p = pipeline(clock, prediction=True, prediction_association='gated')
-    rows = run(p, clock, shown)
+    _, _, rows = run_gated(shown)
     coast = [r for r in rows if 30 / 30.0 <= r[0] < 40 / 30.0]
     assert all(r[3] == live.pipeline.COASTING for r in coast)
     assert np.abs(error_at_publish(coast)).max() < 0.3
@@ -158,9 +158,7 @@ def test_an_outlying_box_just_before_an_occlusion_does_not_steer_the_coast(predi
             return [false_positive(theta_true(t) + 3.3)]
         return [] if 30 < k < 42 else [ugv]
 
-    clock = Clock()
-    p = pipeline(clock, prediction=predicting, prediction_association='gated')
-    rows = run(p, clock, shown)
+    p, clock, rows = run_gated(shown, prediction=predicting)
     assert rows[30][3] is None and math.isfinite(rows[30][2])     # the box is published
     coast = [r for r in rows if 31 / 30.0 <= r[0] < 42 / 30.0]
     assert len(coast) == 11 and all(r[3] == live.pipeline.COASTING for r in coast)
@@ -180,9 +178,7 @@ def test_an_outlying_box_the_next_frame_confirms_is_kept():
     def theta(t):
         return theta_true(t) + (3.3 if t >= 30 / 30.0 - 1e-9 else 0.0)
 
-    clock = Clock()
-    p = pipeline(clock, prediction=True, prediction_association='gated')
-    rows = run(p, clock, lambda k, t, ugv: [false_positive(theta(t), 0.9)])
+    p, _, rows = run_gated(lambda k, t, ugv: [false_positive(theta(t), 0.9)])
     assert all(r[3] is None for r in rows[30:])              # every frame's box taken
     assert p.predictor.outliers_dropped == 0
     assert abs(rows[-1][2] - theta(rows[-1][1])) < 0.3
@@ -195,10 +191,7 @@ def test_a_new_track_needs_confirming_frames_a_lone_box_never_publishes():
         return [ugv]
 
     for confirm in (1, 3):
-        clock = Clock()
-        p = pipeline(clock, prediction=True, prediction_association='gated',
-                     prediction_confirm_frames=confirm)
-        rows = run(p, clock, shown, seconds=1.0)
+        _, _, rows = run_gated(shown, 1.0, prediction_confirm_frames=confirm)
         published = [math.isfinite(r[2]) for r in rows]
         if confirm == 3:
             assert not any(published[:22]) and all(published[22:])
@@ -222,17 +215,13 @@ def test_two_false_positives_during_an_occlusion_do_not_replace_the_coasting_tra
             return [false_positive(theta_true(31 / 30.0) + 24.0)]
         return [] if 1.0 <= t < 1.4 else [ugv]
 
-    clock = Clock()
-    p = pipeline(clock, prediction=True, prediction_association='gated',
-                 prediction_replace_frames=replace)
-    rows = run(p, clock, shown, seconds=2.0)
+    p, _, rows = run_gated(shown, prediction_replace_frames=replace)
     hidden = [r for r in rows if 1.0 <= r[0] < 1.4]
     err = np.abs(error_at_publish(hidden))
     if replace == 2:
         assert hidden[4][3] is None and err.max() > 20.0       # the pair took over
         return
-    clock = Clock()
-    off = run(pipeline(clock, prediction=False, prediction_association='gated'), clock, shown)
+    off = run_gated(shown, prediction=False)[2]
     assert [r[3] for r in off if 1.0 <= r[0] < 1.4][4] is None      # (capture-time outputs)
     assert all(r[3] == live.pipeline.COASTING for r in hidden) and err.max() < 0.5
     after = [r for r in rows if r[0] >= 1.4 - 1e-9]
@@ -247,26 +236,19 @@ def test_a_new_track_replaces_a_coasting_one_after_prediction_replace_frames(rep
     def shown(k, t, ugv):
         return [] if k == 30 else [false_positive(theta_true(t) + 22.0)] if k > 30 else [ugv]
 
-    clock = Clock()
-    p = pipeline(clock, prediction=True, prediction_association='gated',
-                 prediction_replace_frames=replace)
-    rows = run(p, clock, shown, seconds=1.6)
+    _, _, rows = run_gated(shown, 1.6, prediction_replace_frames=replace)
     back = rows[31:]
     assert [r[3] for r in back[:replace]] == [live.pipeline.COASTING] * (replace - 1) + [None]
     assert all(abs(r[2] - (theta_true(r[1]) + 22.0)) < 1.0 for r in back[replace + 3:])
     # Without a track to replace, prediction_confirm_frames (2) as before.
-    clock = Clock()
-    p = pipeline(clock, prediction=True, prediction_association='gated',
-                 prediction_replace_frames=replace)
-    rows = run(p, clock, lambda k, t, ugv: [] if t < 1.0 else [ugv], seconds=1.2)
+    _, _, rows = run_gated(lambda k, t, ugv: [] if t < 1.0 else [ugv], 1.2,
+                           prediction_replace_frames=replace)
     assert [r[3] for r in rows[30:32]] == [live.pipeline.OFF_TRACK, None]
 
 
 @pytest.mark.parametrize('mode', ['restart', 'gated'])
 def test_with_the_target_alone_both_associations_answer_alike(mode):
-    clock = Clock()
-    p = pipeline(clock, prediction=True, prediction_association=mode)
-    rows = run(p, clock, lambda k, t, ugv: [ugv])
+    p, clock, rows = run_gated(lambda k, t, ugv: [ugv], prediction_association=mode)
     err = error_at_publish(rows[10:])
     assert len(err) == len(rows) - 10 and np.abs(err).max() < 0.3
     status = p.status(clock.ns())[2]
@@ -320,10 +302,8 @@ def test_a_noisy_estimator_is_not_gated_out_the_measurement_variance_adapts(pred
     noise = np.random.default_rng(5).normal(0.0, 2.0, 90)
     out = {}
     for meas_max in (0.0, 3.0):          # 0: no estimate, prediction_meas_deg throughout
-        clock = Clock()
-        p = pipeline(clock, prediction=predicting, prediction_association='gated',
-                     prediction_meas_max_deg=meas_max)
-        rows = run(p, clock, shown, seconds=3.0)
+        p, clock, rows = run_gated(shown, 3.0, prediction=predicting,
+                                   prediction_meas_max_deg=meas_max)
         out[meas_max] = (p.predictor.gate_rejected,
                          sum(r[3] is None for r in rows), p.predictor.tracker.r_est)
         status = p.predictor.status(clock.ns())
@@ -362,10 +342,8 @@ def test_a_target_leaving_through_the_image_edge_is_not_coasted_with_prediction(
     """Its box cut by the bottom edge, then gone: it left the image, it is not occluded."""
     out = {}
     for edge in (True, False):
-        clock = Clock()
-        p = pipeline(clock, prediction=predicting, prediction_association='gated',
-                     yaw_rate_exit_behavior='hold')
-        rows = run(p, clock, _leaving(edge), seconds=2.0)
+        p, clock, rows = run_gated(_leaving(edge), prediction=predicting,
+                                   yaw_rate_exit_behavior='hold')
         gone = [r for r in rows if r[0] >= 1.2 - 1e-9]
         out[edge] = (sum(r[3] == live.pipeline.COASTING for r in gone),
                      p.predictor.border_exits, p.predictor.status(clock.ns()))
@@ -391,9 +369,7 @@ def test_after_an_exit_through_the_image_edge_the_command_turns_at_the_clamp(bac
     def shown(k, t, ugv):
         return [ugv] if back and t >= 1.4 else leaving(k, t, ugv)
 
-    clock = Clock()
-    p = pipeline(clock, prediction=True, prediction_association='gated')
-    rows = run(p, clock, shown, seconds=2.0)
+    p, _, rows = run_gated(shown)
     last_box = [r for r in rows if r[0] < 1.2 - 1e-9][-1]
     assert last_box[3] is None and 0.0 < abs(last_box[4]) < math.radians(45.0)
     clamp = math.copysign(math.radians(90.0), last_box[4])
@@ -413,9 +389,7 @@ def test_boxes_cut_by_the_image_edge_bend_the_tracks_rate_less():
     """Six frames up to 2 deg behind the target (the visible part of a cut box)."""
     rates = {}
     for edge in (True, False):
-        clock = Clock()
-        p = pipeline(clock, prediction=True, prediction_association='gated')
-        run(p, clock, _leaving(edge, bias_deg=2.0), seconds=1.19)
+        p = run_gated(_leaving(edge, bias_deg=2.0), 1.19)[0]
         rates[edge] = p.predictor.tracker.a_dot
     # (the track's 60 deg/s^2 of process noise lets the rate follow some of it anyway)
     assert abs(rates[True] - RATE_DEG_S) < 0.8 * abs(rates[False] - RATE_DEG_S)
@@ -440,10 +414,7 @@ def test_a_gated_frame_integrates_the_gyro_once_for_its_capture_time():
 
 def test_the_rate_dependent_acceleration_setting_reaches_both_tracks():
     """prediction_rate_accel: the track's and the tentative track's process noise, restarted."""
-    clock = Clock()
-    p = pipeline(clock, prediction=True, prediction_association='gated',
-                 prediction_rate_accel=3.0)
-    rows = run(p, clock, lambda k, t, ugv: [ugv], seconds=0.5)
+    p, _, rows = run_gated(lambda k, t, ugv: [ugv], 0.5, prediction_rate_accel=3.0)
     want = (3.0 * math.pi / 180.0) ** 2
     pr = p.predictor
     assert pr.tracker.q_rate == pytest.approx(want) and pr.tentative.q_rate == pytest.approx(want)
