@@ -95,16 +95,19 @@ class YawHistory:
 
     def rate(self, t: float) -> float:
         """Return the UAV's yaw rate, rad/s, at time t: linear between samples, 0 without any."""
-        ts = self._t
-        if not ts:
+        t_last = self.last_time     # (the newest sample's, as _t[-1]; _rate[-1] is last_rate)
+        if t_last is None:
             return 0.0
-        if t >= ts[-1]:
-            return self._rate[-1]
+        if t >= t_last:
+            return self.last_rate
+        ts, rates = self._t, self._rate
         if t <= ts[0]:
-            return self._rate[0]
-        j = bisect_right(ts, t) - 1
-        r0 = self._rate[j]
-        return r0 + (t - ts[j]) / (ts[j + 1] - ts[j]) * (self._rate[j + 1] - r0)
+            return rates[0]
+        j = len(ts) - 2     # the last interval (a frame's capture time, most often), else bisect
+        if t < ts[j]:
+            j = bisect_right(ts, t) - 1
+        r0 = rates[j]
+        return r0 + (t - ts[j]) / (ts[j + 1] - ts[j]) * (rates[j + 1] - r0)
 
     def psi(self, t: float) -> float:
         """Return the yaw (rad) at time t; beyond the samples the end rates hold."""

@@ -17,7 +17,7 @@ The node's prediction path, written for speed, gives the bits of its earlier for
 
 The trackers' update and predict inline _propagated, q_at and adapt_r (the earlier forms here
 call the tracker's own methods, so a change to one of them alone fails these tests), the yaw
-history's psi and last_time, the command law without min/max, and the Predictor's capture
+history's psi, rate and last_time, the command law without min/max, and the Predictor's capture
 and publish-time bearing: the same values, to the bit, over whole pipelines with the gyro.
 """
 
@@ -216,6 +216,20 @@ def _psi_before(h, t):
     return h._psi[j] + (t - ts[j]) * (r0 + 0.5 * f * (r1 - r0))
 
 
+def _rate_before(h, t):
+    """YawHistory.rate as it was: the newest sample from the lists, every interval bisected."""
+    ts = h._t
+    if not ts:
+        return 0.0
+    if t >= ts[-1]:
+        return h._rate[-1]
+    if t <= ts[0]:
+        return h._rate[0]
+    j = bisect_right(ts, t) - 1
+    r0 = h._rate[j]
+    return r0 + (t - ts[j]) / (ts[j + 1] - ts[j]) * (h._rate[j + 1] - r0)
+
+
 def _add_before(h, t, rate):
     """YawHistory.add as it was: the newest sample read from the lists."""
     if not (math.isfinite(t) and math.isfinite(rate)):
@@ -241,6 +255,7 @@ def test_the_yaw_history_as_before_and_its_last_time_the_newest_sample():
     rng = np.random.default_rng(8)
     h, old = YawHistory(window_s=1.0), YawHistory(window_s=1.0)
     assert h.last_time is None and _bits(h.psi(3.0)) == _bits(_psi_before(h, 3.0))
+    assert h.rate(3.0) == _rate_before(h, 3.0) == 0.0
     t, asked_within = 0.0, 0
     for k in range(3000):
         t += rng.uniform(-0.002, 0.012)
@@ -258,8 +273,10 @@ def test_the_yaw_history_as_before_and_its_last_time_the_newest_sample():
                 continue
             asked_within += len(h) > 1 and h._t[0] < asked < h._t[-1]
             assert _bits(h.psi(asked)) == _bits(_psi_before(old, asked)), (k, asked)
+            assert _bits(h.rate(asked)) == _bits(_rate_before(old, asked)), (k, asked)
         for s in h._t[-3:]:
             assert _bits(h.psi(s)) == _bits(_psi_before(old, s))
+            assert _bits(h.rate(s)) == _bits(_rate_before(old, s))
     assert h.samples > 2500 and len(h) < 150 and asked_within > 5000
 
 
@@ -295,7 +312,7 @@ class _PredictorBefore(Predictor):
 
     def _start_rate_before(self):
         t_cap, _, gyro_ok = self._old_cap[1]
-        return -math.degrees(self.yaw.rate(t_cap)) if gyro_ok else 0.0
+        return -math.degrees(_rate_before(self.yaw, t_cap)) if gyro_ok else 0.0
 
     def _capture(self, stamp_ns, now_ns):
         key, cap = self._old_cap
