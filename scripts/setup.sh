@@ -64,9 +64,12 @@ if [ "${FUZZY_YAW_SETUP_DRY_RUN:-0}" = 1 ]; then
     "-c $cons ${args[*]}: $(cat "${reqs[@]}" | grep -vE '^\s*(#|$)' | sed 's/ *#.*//' | tr '\n' ' ')"
   exit 0
 fi
+# Progress on stderr: scripts/demo.sh's stdout is the demo's output alone.
+echo "setup: installing the pinned packages into $VENV (first use, or the requirements" \
+  "changed: 1.5 to 4.5 minutes, quiet until done)" >&2
 [ -x "$VENV/bin/python" ] || "$PY" -m venv "${venv_flags[@]}" "$VENV"
 "$VENV/bin/python" -m pip install -q --disable-pip-version-check -c "$cons" "${args[@]}"
 "$VENV/bin/python" -m pip install -q --disable-pip-version-check --no-deps -e .
 link_executables
 echo "$want" > "$stamp"
-echo "setup: $VENV ready"
+echo "setup: $VENV ready" >&2

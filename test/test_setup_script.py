@@ -65,3 +65,30 @@ def test_apt_jazzy_without_its_python_says_which_one_it_needs(tmp_path):
     assert out.returncode == 1
     assert out.stderr.strip() == (f'setup: need Python 3.99 (ROS 2 Jazzy in {prefix} is '
                                   'built for it)')
+
+
+def test_a_first_setup_says_so_before_it_installs_and_prints_nothing_on_stdout(tmp_path):
+    """The install is quiet for minutes: a line first, on stderr (demo.sh's stdout is its own)."""
+    bin_dir = tmp_path / 'bin'
+    bin_dir.mkdir()
+    # python3.11 answers the version check; `-m venv DIR` makes DIR/bin/python, which
+    # answers every pip install: the script's own steps run, nothing is installed.
+    (bin_dir / 'python3.11').write_text(
+        '#!/bin/sh\nif [ "$2" = venv ]; then for d; do :; done; mkdir -p "$d/bin"\n'
+        '  printf \'#!/bin/sh\\nexit 0\\n\' > "$d/bin/python"; chmod +x "$d/bin/python"; fi\n')
+    (bin_dir / 'python3.11').chmod(0o755)
+    venv = tmp_path / 'venv'
+    env = dict(os.environ, FUZZY_YAW_ROS_PREFIX=str(tmp_path / 'no-ros-here'), VENV=str(venv),
+               PATH=f'{bin_dir}:{os.environ["PATH"]}')
+    env.pop('PYTHON', None)
+    env.pop('FUZZY_YAW_SETUP_DRY_RUN', None)
+    out = subprocess.run(['bash', 'scripts/setup.sh'], cwd=REPO, env=env,
+                         capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout == ''
+    lines = out.stderr.splitlines()
+    assert lines[0].startswith(f'setup: installing the pinned packages into {venv} (first use')
+    assert lines[-1] == f'setup: {venv} ready' and (venv / '.fuzzy_yaw_setup').is_file()
+    again = subprocess.run(['bash', 'scripts/setup.sh'], cwd=REPO, env=env,
+                           capture_output=True, text=True, timeout=60)
+    assert again.returncode == 0 and again.stdout == again.stderr == ''   # done: silent
