@@ -381,3 +381,12 @@ def test_fly_help_names_the_mix_kinds_apart_from_the_scenarios(capsys):
     assert all(kind in mix for kind in LEG_KINDS)
     assert 'waypoint' not in SCENARIOS and 'not the arena scenario' in mix
     assert 'mixed (all of them' not in text
+
+
+def test_fly_help_says_a_commanding_node_flies_its_own_yaw_rate_command(capsys):
+    with pytest.raises(SystemExit):
+        main(['fly', '--help'])
+    text = ' '.join(capsys.readouterr().out.split())
+    description = text[:text.index('options:')]
+    assert 'oracle_ff' in description and 'yaw_rate_command' in description
+    assert 'realism' in description and '--gains' in description

@@ -60,8 +60,11 @@ def register(subparsers: Any, live_flyer: Callable[..., Any] | None = None) -> N
         'fly', help='closed-loop flights: does the yaw correction keep the UGV in view?',
         description="Fly the simulated arena in closed loop: the node's yaw correction "
         'turns the UAV (psi_dot = clamp(gain * correction, +-max rate), first-order yaw '
-        "response), with the detector's latency, misses, distractor and false positives. "
-        'Every controller flies the same seeded scenario. Writes DIR/results.json, '
+        'response; a node with prediction, and oracle_ff, command the rate themselves, '
+        'yaw_rate_command: P at the same gain plus the bearing rate), with the '
+        "detector's latency, misses, distractor and false positives and the realism "
+        'options below. Every controller flies the same seeded scenario at every gain of '
+        '--gains. Writes DIR/results.json, '
         'DIR/report.md and figures. Bearings in degrees, positive = UGV right of the camera '
         'axis.')
     p.add_argument('--out', required=True, metavar='DIR',
