@@ -43,3 +43,15 @@ def test_the_scripts_domain_id_precedence_is_the_readmes():
     assert _domain(FUZZY_YAW_DOMAIN_ID='12', ROS_DOMAIN_ID='5') == '12'
     assert _domain(ROS_DOMAIN_ID='5') == '5'
     assert _domain() == '77'
+
+
+def test_the_commands_the_first_steps_use_are_on_the_path_the_readme_says():
+    """
+    After the two commands, `fuzzy-yaw ...` and `yaw_node ...`: the README says how.
+
+    (test_executables_on_path: setup puts both in .venv/bin, and fuzzy-yaw runs from there.)
+    """
+    text = ' '.join(README.split())
+    said = re.search(r'`source \.venv/bin/activate` then puts `fuzzy-yaw` and `yaw_node` on PATH',
+                     text)
+    assert said and 'fuzzy-yaw info ' in text and 'yaw_node --ros-args' in text
