@@ -35,7 +35,8 @@ from .replay_io import (ArrivalMatcher, CaptureStampJoin, node_exited, NS, Outpu
 from .replay_plan import (CAMERA_INFO_IN, DETECTIONS_IN, IMU_IN, mount_parameters,
                           node_settings, ODOM_IN, offline_predictions, pipeline_settings,
                           plan_messages, platform_topics, recorded_imu_topic, recorded_labels,
-                          recorded_topics, ROI_IN, roi_notice, TF_STATIC_IN)
+                          recorded_topics, ROI_IN, roi_notice, ROI_WITHOUT_POSES,
+                          TF_STATIC_IN)
 from ..atomic import atomic_open
 from ..core import compute_metrics, load_model
 from ..core.metrics import format_metrics
@@ -307,7 +308,10 @@ def run_replay(args):
         print(roi_notice(det_type, args.roi), flush=True)
     settings = {'class_id': config.class_id, 'min_score': config.min_score}
     losses = []
-    tf_topic, pose = platform_topics(args.bags, config, model, send_roi, max_bytes)
+    tf_topic, pose = platform_topics(args.bags, config, model, False, max_bytes)
+    if send_roi and pose:     # (a camera model's recording with the UAV's motion capture)
+        print(ROI_WITHOUT_POSES, flush=True)
+        pose = None
     overrides = replay_node_overrides(args)
     if tf_topic and message_class(TF_MESSAGE) is None:   # the mount goes as parameters
         overrides = _mount_as_parameters(args.bags, tf_topic, cam_topic, config, max_bytes,

@@ -131,6 +131,13 @@ def recorded_imu_topic(bags: Any, config: Any, max_bytes: int = DEFAULT_MAX_MESS
 NODE_DETECTION_TYPE = {msgtype: t.name for msgtype, t in BY_MSGTYPE.items()}
 
 
+# A RegionOfInterest has no stamp: the UAV's poses cannot be matched to its frames.
+ROI_WITHOUT_POSES = ("note: a RegionOfInterest has no stamp to find the UAV's motion capture at: "
+                     'its poses are not sent, and the camera model answers without the '
+                     "airframe's attitude and height (live and offline alike; evaluate, on the "
+                     'recording, has them)')
+
+
 def roi_notice(det_type: str, roi_given: bool) -> str:
     """Return the line that says why replay sends RegionOfInterest boxes, and what instead."""
     if roi_given:

@@ -482,6 +482,26 @@ def _assert_platform_yaws(yaws, bag, model):
     assert np.abs(live - predicted(no_lever_arm)).max() > 0.05
 
 
+def test_replay_of_a_camera_model_as_region_of_interest_says_the_poses_are_not_sent(
+        tmp_path, capsys):
+    """A box without a stamp cannot be matched to the UAV's poses: a note says what it costs."""
+    bag, model = tmp_path / 'sim', tmp_path / 'camera.json'
+    assert cli.main(['simulate', '--out', str(bag), '--seconds', '3', '--seed', '3',
+                     '--attitude-wander-deg', '4']) == 0
+    assert cli.main(['fit', str(bag), '--model', 'sugeno', '--features', 'camera',
+                     '--out', str(model)]) == 0
+    capsys.readouterr()
+    assert cli.main(['replay', str(bag), '--model', str(model), '--roi', '--in-process']) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[1] == ("note: a RegionOfInterest has no stamp to find the UAV's motion capture "
+                        'at: its poses are not sent, and the camera model answers without the '
+                        "airframe's attitude and height (live and offline alike; evaluate, on "
+                        'the recording, has them)'), lines[:3]
+    assert not any('Odometry' in line for line in lines)
+    got, expected, diff, n = _numbers('\n'.join(lines))
+    assert got == expected == n > 50 and diff <= 1e-9
+
+
 def test_replay_of_a_camera_model_without_tf2_msgs_gives_the_mount_as_parameters(
         tmp_path, vision_msgs_install):
     """
