@@ -17,7 +17,7 @@ The flight benchmark's targets (docs/flight.md "Targets"), measured with `fuzzy-
 
     .venv/bin/python bench/flight_targets.py [--seeds 10] [--seconds 20] [--gains 8,16,24]
         [--scenario mixed] [--fly-args '--occlusion-rate-hz 0 ...'] [--association gated]
-        [--lost-command silent]
+        [--lost-command silent] [--keep DIR]
 
 Runs `fly` three times on the same seeds: the references and the shipped models (prediction
 off), the shipped camera model with prediction, and both again at --max-yaw-rate-deg-s 45;
@@ -25,10 +25,13 @@ every controller with the node's prediction_association --association (gated unl
 docs/prediction.md), the predicting node with yaw_rate_lost_behavior --lost-command (silent
 unless told: the autopilot holds the last command, as it does for every other controller);
 then prints every target's paired per-seed ratio of bearing_rms_all_deg (each controller at
-its own best gain of the sweep) with its 95 % CI, the in-view fractions and the effort, and
+its own best gain of the sweep) two ways: the mean with its 95 % Student-t CI, and the
+Hodges-Lehmann ratio (exp of the HL estimate of the log ratio) with its exact signed-rank 95 %
+CI (eval/flight_stats.py); the in-view fractions and the effort, and
 the open-loop error at the publish time (publish_error_fast_deg: mean |answer - true bearing
 at the publish time| over the answers published while the UAV turned faster than 60 deg/s),
-the camera model with prediction against without.
+the camera model with prediction against without. --keep DIR keeps the three fly outputs
+(DIR/ref, DIR/pred, DIR/slow: results.json with every per-seed metric).
 The last line of stdout is one JSON object.
 """
 
@@ -41,8 +44,7 @@ import tempfile
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from fuzzy_yaw_ros import cli  # noqa: E402
-from fuzzy_yaw_ros.eval.flight_stats import mean_ci95  # noqa: E402
-import numpy as np  # noqa: E402
+from fuzzy_yaw_ros.eval.flight_stats import ratio_stats  # noqa: E402
 
 PARAMS = Path(__file__).resolve().parents[1] / 'params'
 METRIC = 'bearing_rms_all_deg'
@@ -56,10 +58,10 @@ def run(out, common, *extra):
 
 
 def ratio(a, b, metric=METRIC):
-    """Paired per-seed ratio a / b of two per_seed lists: mean and 95 % CI."""
-    x = np.array([r[metric] for r in a], dtype=float)
-    y = np.array([r[metric] for r in b], dtype=float)
-    return mean_ci95(x / y)
+    """Paired per-seed ratio a / b of two per_seed lists: mean, HL ratio, their 95 % CIs."""
+    r = ratio_stats([s[metric] for s in a], [s[metric] for s in b])
+    return {'mean': r['ratio'], 'ci95': r['ratio_ci95'], 'n': r['n'], 'hl': r['ratio_hl'],
+            'hl_ci95': r['ratio_hl_ci95']}
 
 
 def sweep_parser(doc):
@@ -89,6 +91,7 @@ def main(argv=None):
     parser = sweep_parser(__doc__)
     parser.add_argument('--scenario', default='mixed')
     parser.add_argument('--fly-args', default='', help='more fly options (one string)')
+    parser.add_argument('--keep', default=None, help='keep the fly outputs in this directory')
     args = parser.parse_args(argv)
     first = args.gains.split(',')[0]
     common = ['--seeds', str(args.seeds), '--seed', str(args.seed), '--seconds',
@@ -96,7 +99,8 @@ def main(argv=None):
               '--scenario', args.scenario] + args.fly_args.split()
     camera = str(PARAMS / 'sugeno_camera.json')
     with tempfile.TemporaryDirectory() as tmp:
-        tmp = Path(tmp)
+        tmp = Path(args.keep) if args.keep else Path(tmp)
+        tmp.mkdir(parents=True, exist_ok=True)
         ref = run(tmp / 'ref', common, '--controllers', 'oracle,oracle_ff,ibvs,noisy:2',
                   '--model', str(PARAMS / 'sugeno.json'), '--model',
                   str(PARAMS / 'mamdani.json'), '--model', camera, *node_args(args))
@@ -153,7 +157,9 @@ def main(argv=None):
         for name, v in out[section].items():
             if 'ci95' in v:
                 ci = v['ci95'] or [float('nan')] * 2
-                print(f'{name:48s} {v["mean"]:.3f}  95 % CI [{ci[0]:.3f}, {ci[1]:.3f}]')
+                hci = v['hl_ci95'] or [float('nan')] * 2
+                print(f'{name:48s} {v["mean"]:.3f}  95 % CI [{ci[0]:.3f}, {ci[1]:.3f}]  '
+                      f'HL {v["hl"]:.3f}  signed-rank CI [{hci[0]:.3f}, {hci[1]:.3f}]')
             else:
                 print(f'{name:48s} ' + ', '.join(f'{k} {x:.2%}' for k, x in v.items()))
     print(json.dumps(out))

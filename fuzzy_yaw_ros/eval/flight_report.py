@@ -148,14 +148,18 @@ def _sweep_sections(result):
         for n, p in result['paired_vs_oracle'].items():
             ci = p['ci95'] or [None, None]
             rci = p['ratio_ci95'] or [None, None]
+            hci = p.get('ratio_hl_ci95') or [None, None]
             rows.append([n, _cell('{:+.2f}', p['mean']), _cell('{:+.2f}', ci[0]),
                          _cell('{:+.2f}', ci[1]), _cell('{:.2f}', p['ratio']),
-                         _cell('{:.2f}', rci[0]), _cell('{:.2f}', rci[1])])
+                         _cell('{:.2f}', rci[0]), _cell('{:.2f}', rci[1]),
+                         _cell('{:.2f}', p.get('ratio_hl')), _cell('{:.2f}', hci[0]),
+                         _cell('{:.2f}', hci[1])])
         lines += ['## Paired per seed against the oracle (each at its best gain)', '',
                   "RMS all minus the oracle's, and their ratio, per seed: mean and 95 % "
-                  'confidence interval (Student t over the seeds).', '',
+                  'confidence interval (Student t over the seeds); the Hodges-Lehmann ratio '
+                  'and its exact signed-rank 95 % interval (none below 6 seeds).', '',
                   _md_table(['controller', 'difference', 'CI low', 'CI high', 'ratio',
-                             'CI low', 'CI high'], rows), '']
+                             'CI low', 'CI high', 'HL ratio', 'CI low', 'CI high'], rows), '']
     return lines
 
 

@@ -15,8 +15,8 @@
 """
 The flight benchmark's operating point and statistics (results.json's sweep keys).
 
-The operating point is the gain of lowest pooled bearing_rms_all_deg (ties: the lower);
-comparisons are paired per seed with a two-sided 95 % Student-t interval (docs/flight.md).
+Operating point: the gain of lowest pooled bearing_rms_all_deg (ties: the lower); paired per-seed
+comparisons: Student-t 95 % intervals, and Hodges-Lehmann with signed rank (docs/flight.md).
 """
 
 import math
@@ -56,6 +56,76 @@ def mean_ci95(values: np.ndarray) -> dict[str, Any]:
     return {'mean': mean, 'ci95': [mean - half, mean + half], 'n': n}
 
 
+def signed_rank_cdf(n: int) -> np.ndarray:
+    """
+    Return P(T <= t), t = 0 .. n(n+1)/2, of the Wilcoxon signed-rank statistic of n values.
+
+    Under the null each rank 1..n carries its sign with probability 1/2 independently: the
+    distribution of the sum of the positive ranks, built one rank at a time (no ties; every
+    probability a multiple of 2^-n, so exact in floating point up to n = 50, rounded beyond).
+    """
+    top = n * (n + 1) // 2
+    p = np.zeros(top + 1)
+    p[0] = 1.0
+    for rank in range(1, n + 1):
+        q = p.copy()
+        q[rank:] += p[:top + 1 - rank]
+        p = q * 0.5
+    return np.cumsum(p)
+
+
+def signed_rank_critical(n: int, alpha: float = 0.05) -> int | None:
+    """Return the largest c with P(T <= c) <= alpha / 2 (None: no such c, n too small)."""
+    cdf = signed_rank_cdf(n)
+    c = int(np.searchsorted(cdf, alpha / 2, side='right')) - 1
+    return c if c >= 0 else None
+
+
+def hodges_lehmann_ci95(values: np.ndarray) -> dict[str, Any]:
+    """
+    Return {'estimate', 'ci95', 'n'}: the Hodges-Lehmann estimate of the values' centre.
+
+    The estimate is the median of the n(n+1)/2 Walsh averages (x_i + x_j) / 2, i <= j; the
+    interval is their (c+1)-th smallest and (c+1)-th largest, c the signed-rank critical
+    value: the values the exact two-sided 5 % Wilcoxon test would not reject (coverage >= 95 %
+    for values symmetric about their centre; CI None below 6 values).
+    """
+    v = np.asarray(values, dtype=float)
+    v = np.sort(v[np.isfinite(v)])
+    n = len(v)
+    if n == 0:
+        return {'estimate': None, 'ci95': None, 'n': 0}
+    i, j = np.triu_indices(n)
+    walsh = np.sort((v[i] + v[j]) / 2)
+    c = signed_rank_critical(n)
+    ci = None if c is None else [float(walsh[c]), float(walsh[len(walsh) - 1 - c])]
+    return {'estimate': float(np.median(walsh)), 'ci95': ci, 'n': n}
+
+
+def ratio_stats(a: Sequence[float] | np.ndarray,
+                b: Sequence[float] | np.ndarray) -> dict[str, Any]:
+    """
+    Return the per-seed ratio a / b of two paired lists, summarised two ways.
+
+    'ratio', 'ratio_ci95': the mean of the per-seed ratios and its Student-t interval (one
+    lost flight in ten moves both by its own size); 'ratio_hl', 'ratio_hl_ci95': exp of the
+    Hodges-Lehmann estimate of the log ratio and of its exact signed-rank interval (a ratio,
+    never below 0; the estimate's breakdown point is 29 %: one lost flight in ten does not
+    carry it away). A seed whose ratio is not finite
+    is left out of both, one whose ratio is not positive out of the log's.
+    """
+    x, y = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    with np.errstate(divide='ignore', invalid='ignore'):
+        r = x / y
+    t = mean_ci95(r)
+    hl = hodges_lehmann_ci95(np.log(r[np.isfinite(r) & (r > 0)]))
+    ci = hl['ci95']
+    return {'ratio': t['mean'], 'ratio_ci95': t['ci95'],
+            'ratio_hl': None if hl['estimate'] is None else math.exp(hl['estimate']),
+            'ratio_hl_ci95': None if ci is None else [math.exp(ci[0]), math.exp(ci[1])],
+            'n': t['n']}
+
+
 def best_gains(flights: dict[tuple[str, float], list[Any]], names: Sequence[str],
                gains: tuple[float]) -> dict[str, float]:
     """Return {name: the sweep gain with the lowest pooled SWEEP_METRIC}."""
@@ -76,9 +146,9 @@ def paired(a: Sequence[Any], b: Sequence[Any]) -> dict[str, Any]:
     """Return the paired comparison of flights a and b (same seeds): differences and ratios."""
     ma, mb = np.array(per_seed(a), dtype=float), np.array(per_seed(b), dtype=float)
     out = mean_ci95(ma - mb)
-    with np.errstate(divide='ignore', invalid='ignore'):
-        ratio = mean_ci95(ma / mb)
-    out['ratio'], out['ratio_ci95'] = ratio['mean'], ratio['ci95']
+    ratio = ratio_stats(ma, mb)
+    for key in ('ratio', 'ratio_ci95', 'ratio_hl', 'ratio_hl_ci95'):
+        out[key] = ratio[key]
     pooled_a, pooled_b = flight_metrics(a)[SWEEP_METRIC], flight_metrics(b)[SWEEP_METRIC]
     out['pooled_ratio'] = pooled_a / pooled_b if pooled_a is not None and pooled_b else None
     return out

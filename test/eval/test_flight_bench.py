@@ -162,6 +162,12 @@ def test_fly_results_carry_the_sweep_best_gains_and_paired_intervals(tmp_path, c
         assert p['mean'] == pytest.approx(np.mean(d)) and p['n'] == 3
         lo, hi = p['ci95']
         assert lo < p['mean'] < hi
+        x = np.log([a['bearing_rms_all_deg'] / b['bearing_rms_all_deg']
+                    for a, b in zip(res['per_seed'][n], res['per_seed']['oracle'])])
+        walsh = [(x[i] + x[j]) / 2 for i in range(3) for j in range(i, 3)]
+        assert p['ratio'] == pytest.approx(np.mean(np.exp(x)))
+        assert p['ratio_hl'] == pytest.approx(math.exp(np.median(walsh)))
+        assert p['ratio_hl_ci95'] is None                        # 3 seeds: too few for 95 %
     assert res['paired_vs_oracle']['none']['ci95'][0] > 0        # no control is worse
     report = (out / 'report.md').read_text()
     assert 'Gain sweep' in report and 'Paired per seed' in report
