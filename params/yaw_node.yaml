@@ -184,6 +184,10 @@
     # side it left: the last box's command's sign) or hold (nothing published: the
     # autopilot holds the last box's command).
     yaw_rate_exit_behavior: clamp
+    # Yaw_rate_exit_behavior clamp: only when the last box's command was at least this
+    # fast (deg/s); a slower one says nothing of the side the target left by (a UGV
+    # passing under the UAV), and the exit coasts with the command law.
+    yaw_rate_exit_min_deg_s: 10.0
     # How the node waits for its inputs: drain (one wait set, every ready message taken
     # per wake-up: the lighter one) or single (rclpy SingleThreadedExecutor).
     executor: drain

@@ -129,6 +129,7 @@ class Predictor:
         self._gain, self._feedforward = (settings['yaw_rate_gain'],
                                          settings['yaw_rate_feedforward'])
         self._command_limit = settings['max_yaw_rate_command_deg_s'] * DEG
+        self._exit_min = settings['yaw_rate_exit_min_deg_s'] * DEG
 
     def restart(self) -> None:
         """Forget the target (filters restart: a stamp jump, a lost target)."""
@@ -389,7 +390,8 @@ class Predictor:
         command is the clamp, signed as the last command before the exit: the target left
         the image faster than the UAV turned after it, and what it does beyond the edge
         (a UGV passing under the UAV swings round ever faster) no extrapolation of the
-        track follows.
+        track follows. Only if that command was at least yaw_rate_exit_min_deg_s: a slower
+        one's sign is noise (a centred UGV leaving through the bottom), the law's command.
         """
         p = self._last
         # command_law(theta_out, p[1], self.settings), inline
@@ -399,7 +401,7 @@ class Predictor:
         command = command if command > -limit else -limit
         if not self._exiting:
             self._box_command = command
-        elif self._box_command:
+        elif self._box_command and abs(self._box_command) >= self._exit_min:
             command = math.copysign(math.radians(self.settings['max_yaw_rate_command_deg_s']),
                                     self._box_command)
         return tuple_new(PredictedOutput, (now_ns, stamp_ns, command, p[1], p[2]))

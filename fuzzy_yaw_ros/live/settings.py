@@ -212,6 +212,11 @@ SETTINGS = {
         'the image: clamp (coast, yaw_rate_command at max_yaw_rate_command_deg_s towards the '
         "side it left: the last box's command's sign) or hold (nothing published: the "
         "autopilot holds the last box's command)", choices=EXIT_BEHAVIORS),
+    'yaw_rate_exit_min_deg_s': Setting(
+        10.0, "yaw_rate_exit_behavior clamp: only when the last box's command was at least "
+        'this fast (deg/s); a slower one says nothing of the side the target left by (a UGV '
+        'passing under the UAV), and the exit coasts with the command law',
+        float_range=(0.0, 10000.0)),
     'executor': Setting(
         'drain', 'how the node waits for its inputs: drain (one wait set, every ready message '
         'taken per wake-up: the lighter one) or single (rclpy SingleThreadedExecutor)',
@@ -284,7 +289,7 @@ FLIGHT_NODE_SETTINGS = ('target_class_id', 'min_score', 'selection', 'target_tim
                         'prediction_meas_deg', 'prediction_meas_max_deg',
                         'yaw_rate_feedforward',
                         'max_yaw_rate_command_deg_s', 'yaw_rate_lost_behavior',
-                        'yaw_rate_exit_behavior',
+                        'yaw_rate_exit_behavior', 'yaw_rate_exit_min_deg_s',
                         'prediction_association', 'prediction_gate_sigma',
                         'prediction_confirm_frames', 'prediction_replace_frames',
                         'prediction_coast_s')

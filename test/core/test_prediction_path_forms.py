@@ -338,7 +338,7 @@ class _PredictorBefore(Predictor):
         command = _command_law_before(theta_out, p[1], self.settings)
         if not self._exiting:
             self._box_command = command
-        elif self._box_command:
+        elif self._box_command and abs(self._box_command) >= self._exit_min:
             command = math.copysign(math.radians(self.settings['max_yaw_rate_command_deg_s']),
                                     self._box_command)
         return PredictedOutput(now_ns, stamp_ns, command, p[1], p[2])

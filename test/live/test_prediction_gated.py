@@ -369,9 +369,9 @@ def test_after_an_exit_through_the_image_edge_the_command_turns_at_the_clamp(bac
     def shown(k, t, ugv):
         return [ugv] if back and t >= 1.4 else leaving(k, t, ugv)
 
-    p, _, rows = run_gated(shown)
+    p, _, rows = run_gated(shown, yaw_rate_exit_min_deg_s=1.0)
     last_box = [r for r in rows if r[0] < 1.2 - 1e-9][-1]
-    assert last_box[3] is None and 0.0 < abs(last_box[4]) < math.radians(45.0)
+    assert last_box[3] is None and math.radians(1.0) < abs(last_box[4]) < math.radians(45.0)
     clamp = math.copysign(math.radians(90.0), last_box[4])
     exit_coast = [r for r in rows if r[3] == live.pipeline.COASTING]
     assert all(r[4] == clamp for r in exit_coast) and p.predictor.border_exits == 1
@@ -383,6 +383,22 @@ def test_after_an_exit_through_the_image_edge_the_command_turns_at_the_clamp(bac
         assert abs(error_at_publish(after[3:])).max() < 1.0
     else:
         assert len(exit_coast) >= 14
+
+
+def test_an_exit_after_a_slow_command_coasts_with_the_command_law():
+    """
+    Below yaw_rate_exit_min_deg_s an exit coasts with the command law, not the clamp.
+
+    The last box's command says nothing of the side the target left by there (its sign is
+    noise for a centred UGV leaving through the bottom).
+    """
+    coasts = {}
+    for exit_min in (1.0, 45.0):
+        p, _, rows = run_gated(_leaving(True), yaw_rate_exit_min_deg_s=exit_min)
+        coasts[exit_min] = [r[4] for r in rows if r[3] == live.pipeline.COASTING]
+        assert p.predictor.border_exits == 1 and len(coasts[exit_min]) >= 14
+    assert all(abs(c) == math.radians(90.0) for c in coasts[1.0])
+    assert all(0.0 < abs(c) < math.radians(45.0) for c in coasts[45.0])
 
 
 def test_boxes_cut_by_the_image_edge_bend_the_tracks_rate_less():
