@@ -254,9 +254,13 @@ def project_boxes(cfg: SceneConfig, cam_pos: np.ndarray, r_world_cam: np.ndarray
     A cuboid is imaged when every corner is in front of the camera and inside the
     lens's field (beyond_lens: not where its distortion folds back).
     """
+    return project_corners(cfg, camera_corners(cam_pos, r_world_cam, obj_pos, obj_yaw, size))
+
+
+def project_corners(cfg: SceneConfig, cam: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """project_boxes of the cuboids' (N, 8, 3) corners already in the optical frame."""
     import cv2
 
-    cam = camera_corners(cam_pos, r_world_cam, obj_pos, obj_yaw, size)
     in_front = (cam[..., 2].min(axis=1) > 0.1) & ~beyond_lens(cfg, cam)
     safe = np.where(in_front[:, None, None], cam, np.array([0.0, 0.0, 1.0]))
     dist = np.asarray(cfg.distortion, dtype=float)
@@ -266,7 +270,7 @@ def project_boxes(cfg: SceneConfig, cam_pos: np.ndarray, r_world_cam: np.ndarray
     else:   # plumb_bob (5) or rational_polynomial (8): OpenCV's own coefficient order
         pix, _ = cv2.projectPoints(safe.reshape(-1, 1, 3), np.zeros(3), np.zeros(3),
                                    cfg.camera_matrix, dist)
-    pix = pix.reshape(len(obj_pos), 8, 2)
+    pix = pix.reshape(len(cam), 8, 2)
     raw = np.column_stack([pix[..., 0].min(1), pix[..., 1].min(1),
                            pix[..., 0].max(1), pix[..., 1].max(1)])
     return raw, in_front
