@@ -98,8 +98,8 @@ class _Peer:
         self.mount_planned = False   # whether the plan's pipeline had a /tf_static mount
         if mount and message_class(TF_MESSAGE) is not None:  # else run_replay plans none
             from .mount_io import TF_STATIC_QOS   # transient local, as tf2's static broadcaster
-            self.tf_pub = self.node.create_publisher(message_class(TF_MESSAGE),
-                                                     TF_STATIC_TOPIC, TF_STATIC_QOS)
+            self.tf_pub = self.node.create_publisher(  # (the node's, remapped: start_node)
+                message_class(TF_MESSAGE), f'{ns}{TF_STATIC_TOPIC}', TF_STATIC_QOS)
         if poses:     # the UAV's motion capture, as the node's odom
             from nav_msgs.msg import Odometry
             self.odom_pub = self.node.create_publisher(Odometry, f'{ns}/{ODOM_TOPIC}', qos)
@@ -335,7 +335,7 @@ def run_replay(args):
     ns = f'/fuzzy_yaw_replay_{os.getpid()}'
     ctx = rclpy.Context()
     rclpy.init(context=ctx, args=[])
-    handle = None
+    handle = peer = None
     try:
         from rclpy.executors import SingleThreadedExecutor
         peer = _Peer(ctx, ns, det_cls, send_roi, frames, prediction, mount=bool(tf_topic),
@@ -359,6 +359,8 @@ def run_replay(args):
     finally:
         if handle is not None:
             stop_node(handle)
+        if peer is not None:   # now: left to the garbage collector, its latched /tf_static
+            peer.node.destroy_node()   # would outlive the replay (callbacks make a cycle)
         ctx.try_shutdown()
     _report(args, config, model, model_path, (count, n_det), frames, peer, sent, elapsed,
             det_type, send_roi, ns)

@@ -28,6 +28,7 @@ import threading
 import time
 from typing import Any, Callable, Optional, Sequence
 
+from ..live.mount import TF_STATIC_TOPIC
 from ..msgtypes import message_class, quaternion_yaw, YAW_STAMPED
 from ..node_interface import CAPTURE_STAMP_TOPIC
 
@@ -199,18 +200,20 @@ def start_node(ns: str, model_path: Any, node_params: dict[str, Any], ctx: Any,
     """
     Start yaw_node in namespace `ns`: a child process, or a thread in `ctx`; a handle.
 
-    With use_sim_time the node's clock topic is `ns`/clock (remapped from /clock), so
-    that one sender's clock drives one node.
+    Its global inputs are remapped into `ns` (/tf_static to `ns`/tf_static, and with
+    use_sim_time /clock to `ns`/clock), so that only this sender feeds them: a robot's or
+    another replay's latched mount on the same domain never reaches the node.
     """
     params = {'model_path': str(model_path), **node_params}
-    remap = ['-r', f'/clock:={ns}/clock'] if params.get('use_sim_time') else []
+    remap = ['-r', f'{TF_STATIC_TOPIC}:={ns}{TF_STATIC_TOPIC}']
+    if params.get('use_sim_time'):
+        remap += ['-r', f'/clock:={ns}/clock']
     if in_process:
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.parameter import Parameter
 
         from .yaw_node import YawNode
-        node = YawNode(context=ctx, namespace=ns, cli_args=['--ros-args', *remap] if remap
-                       else None,
+        node = YawNode(context=ctx, namespace=ns, cli_args=['--ros-args', *remap],
                        parameter_overrides=[Parameter(k, value=v) for k, v in params.items()])
         executor = SingleThreadedExecutor(context=ctx)
         executor.add_node(node)

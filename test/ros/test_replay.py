@@ -457,6 +457,79 @@ def test_replay_of_a_camera_model_sends_the_mount_and_the_motion_capture_attitud
     _assert_platform_yaws(yaws, bag, model)
 
 
+def test_a_foreign_tf_static_on_the_domain_does_not_reach_the_replays_node(
+        tmp_path, ros, vision_msgs_install, tf2_msgs_install):
+    """
+    Replay's node reads the mount its sender sends, whatever else is on the domain.
+
+    A robot's static broadcaster, or a replay not yet collected in this process, latches
+    another mount on /tf_static: the node would level frames with whichever came last.
+    Here one is re-sent every 20 ms through the whole replay, at the recording's rate so
+    that it arrives while the frames go out (pitch 45 deg, not the recording's 25): the
+    answers still equal the plan's (without the remap, 6.5 deg off).
+    """
+    import threading
+    from ros_fixtures import vision_msgs_build
+    from test_node_mount import _tf_message, mount_transforms
+    from fuzzy_yaw_ros.data.sim_bag import CAMERA_FRAME
+    from fuzzy_yaw_ros.ros.mount_io import TF_STATIC_QOS
+    from tf2_msgs.msg import TFMessage
+    bag, model = tmp_path / 'sim', tmp_path / 'camera.json'
+    assert cli.main(['simulate', '--out', str(bag), '--seconds', '6', '--seed', '3',
+                     '--attitude-wander-deg', '4']) == 0
+    assert cli.main(['fit', str(bag), '--model', 'sugeno', '--features', 'camera',
+                     '--out', str(model)]) == 0
+    pub = ros.node('robot_static_broadcaster').create_publisher(TFMessage, '/tf_static',
+                                                                TF_STATIC_QOS)
+    foreign = _tf_message(mount_transforms(45.0, optical=CAMERA_FRAME))
+    done = threading.Event()
+
+    def broadcast():
+        while not done.wait(0.02):
+            pub.publish(foreign)
+    sender = threading.Thread(target=broadcast, daemon=True)
+    env = child_env(vision_msgs=vision_msgs_install)
+    if tf2_msgs_install is not None:
+        env.update(vision_msgs_build.runtime_env(tf2_msgs_install, base=env))
+    sender.start()
+    try:
+        proc = subprocess.run([sys.executable, '-m', 'fuzzy_yaw_ros.cli', 'replay', str(bag),
+                               '--model', str(model), '--rate', '1'], env=env,
+                              capture_output=True, text=True, timeout=180)
+    finally:
+        done.set()
+        sender.join()
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    got, expected, diff, n = _numbers(proc.stdout)
+    assert '1 TFMessage' in proc.stdout and got == expected == n > 50, proc.stdout
+    assert diff <= 1e-9, proc.stdout
+
+
+def test_an_in_process_replay_leaves_no_node_on_the_domain(small_bag, ros, capsys):
+    """
+    When replay returns, its sender is gone from the graph: not left to the garbage collector.
+
+    (Collection is off while the graph is read: the sender's callbacks hold it in a cycle,
+    which lived on, latched /tf_static and all, until a collection happened to run.)
+    """
+    import gc
+    import time
+    bag, model = small_bag
+    probe = ros.node('graph_probe')
+    gc.disable()
+    try:
+        assert cli.main(['replay', str(bag), '--model', str(model), '--roi',
+                         '--in-process']) == 0
+        deadline = time.monotonic() + 3.0
+        while time.monotonic() < deadline:
+            ros.executor.spin_once(timeout_sec=0.1)
+        names = [name for name, _ in probe.get_node_names_and_namespaces()]
+    finally:
+        gc.enable()
+    assert 'fuzzy_yaw_replay' not in names, names
+    capsys.readouterr()
+
+
 def _assert_platform_yaws(yaws, bag, model):
     """Assert that the node's yaws are the platform prediction (attitude, lever arm)."""
     import csv
