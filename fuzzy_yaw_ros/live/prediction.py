@@ -130,6 +130,8 @@ class Predictor:
                                          settings['yaw_rate_feedforward'])
         self._command_limit = settings['max_yaw_rate_command_deg_s'] * DEG
         self._exit_min = settings['yaw_rate_exit_min_deg_s'] * DEG
+        # how long after its last box a track coasts (coast, _frames_to_confirm)
+        self._coast_limit = min(settings['prediction_coast_s'], settings['target_timeout'])
 
     def restart(self) -> None:
         """Forget the target (filters restart: a stamp jump, a lost target)."""
@@ -302,7 +304,7 @@ class Predictor:
         s, tr = self.settings, self.tracker
         need = s['prediction_confirm_frames']
         if s['prediction'] and tr.started and s['prediction_replace_frames'] > need:
-            if 0.0 <= t_cap - tr.t <= min(s['prediction_coast_s'], s['target_timeout']):
+            if 0.0 <= t_cap - tr.t <= self._coast_limit:
                 return s['prediction_replace_frames']
         return need
 
@@ -345,8 +347,7 @@ class Predictor:
         self._gap = True
         if self._held is not None and self._held[0] != t_cap:
             self._held = None    # a box held after a gap is confirmed by the next frame or never
-        limit = min(self.settings['prediction_coast_s'], self.settings['target_timeout'])
-        if not 0.0 <= t_cap - tr.t <= limit:
+        if not 0.0 <= t_cap - tr.t <= self._coast_limit:
             return None
         if publish_time and self.at_border:
             self.border_exits += not self._exit_noted
@@ -402,8 +403,7 @@ class Predictor:
         if not self._exiting:
             self._box_command = command
         elif self._box_command and abs(self._box_command) >= self._exit_min:
-            command = math.copysign(math.radians(self.settings['max_yaw_rate_command_deg_s']),
-                                    self._box_command)
+            command = math.copysign(limit, self._box_command)
         return tuple_new(PredictedOutput, (now_ns, stamp_ns, command, p[1], p[2]))
 
     def lost_output(self, now_ns: int) -> PredictedOutput | None:

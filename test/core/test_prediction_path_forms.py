@@ -371,7 +371,7 @@ def test_whole_pipelines_predict_and_command_as_with_the_earlier_forms(associati
                              monotonic=lambda: clock[0] * 1e-9) for _ in range(2))
     old.predictor = _PredictorBefore(old.settings)
     rng = np.random.default_rng(5)
-    stamp, x, outputs = 10**12, 300.0, set()
+    stamp, x, outputs, exit_clamps = 10**12, 300.0, set(), 0
     for k in range(2500):
         stamp += 33_000_000 + int(rng.integers(-2, 3)) * 1_000_000
         if k % 211 == 0:
@@ -392,6 +392,8 @@ def test_whole_pipelines_predict_and_command_as_with_the_earlier_forms(associati
         assert _bits(got.value) == _bits(want.value) and got.reason == want.reason, k
         assert _bits(new.last_output) == _bits(old.last_output), k
         assert _bits(new.predictor.last_horizon_s) == _bits(old.predictor.last_horizon_s), k
+        exit_clamps += (new.predictor._exiting and got.value is not None
+                        and abs(new.last_output.command) == math.radians(90.0))
         outputs.add(got.reason)
         if k % 97 == 0:
             clock[0] += 900_000_000                          # the target timeout
@@ -404,4 +406,18 @@ def test_whole_pipelines_predict_and_command_as_with_the_earlier_forms(associati
     assert (np_.coasted > 20 and np_.gate_rejected > 20 if association == 'gated'
             else np_.tracker.restarts > 20)
     assert None in outputs and len(outputs) >= 2
+    assert exit_clamps > 10 if association == 'gated' else exit_clamps == 0
     assert prediction_module.TO_DEG * math.pi == 180.0
+
+
+def test_the_exit_clamp_is_the_command_limit_to_the_bit():
+    # output() signs its _command_limit (the setting * DEG) where it took math.radians of the
+    # setting: the same bits over the setting's whole range
+    rng = np.random.default_rng(3)
+    values = [float(v) for v in range(1, 10001)] + rng.uniform(1.0, 10000.0, 20000).tolist()
+    values += [0.1 * k for k in range(10, 100000, 7)]
+    for v in values:
+        assert _bits(v * prediction_module.DEG) == _bits(math.radians(v)), v
+    for v in values[::97]:
+        predictor = Predictor(default_settings(prediction=True, max_yaw_rate_command_deg_s=v))
+        assert _bits(predictor._command_limit) == _bits(math.radians(v)), v
