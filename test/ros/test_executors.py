@@ -14,6 +14,7 @@
 
 """The node's executors: drain takes every ready message per wake-up; stock stays selectable."""
 
+import os
 import signal
 import subprocess
 import sys
@@ -23,7 +24,7 @@ from fuzzy_yaw_ros import live
 from fuzzy_yaw_ros.ros import executors
 from fuzzy_yaw_ros.ros.executors import DrainExecutor, EXECUTORS, make_executor
 import pytest
-from ros_fixtures import child_env, REPO
+from ros_fixtures import child_env, REPO, YawProbe
 
 
 @pytest.fixture
@@ -179,15 +180,22 @@ def test_the_executor_is_a_node_parameter_and_the_stock_one_is_selectable(contex
 
 
 @pytest.mark.parametrize('name', sorted(EXECUTORS))
-def test_yaw_node_on_each_executor_stops_on_sigint(name, tmp_path):
-    cmd = [sys.executable, '-m', 'fuzzy_yaw_ros.ros.yaw_node', '--ros-args',
+def test_yaw_node_on_each_executor_stops_on_sigint(name, ros):
+    ns = f'/sigint_{name}_{os.getpid()}'
+    cmd = [sys.executable, '-m', 'fuzzy_yaw_ros.ros.yaw_node', '--ros-args', '-r', f'__ns:={ns}',
            '-p', f'model_path:={REPO / "params" / "sugeno.json"}', '-p', 'detection_type:=roi',
            '-p', 'image_width:=640', '-p', 'image_height:=480', '-p', f'executor:={name}']
     child = subprocess.Popen(cmd, env=child_env(), stdout=subprocess.PIPE,
                              stderr=subprocess.STDOUT, text=True)
     try:
-        time.sleep(4.0)  # started and spinning
+        # Spinning: it answers (a fixed wait could end while a loaded machine still imports,
+        # where a SIGINT is a KeyboardInterrupt, not the executor's stop).
+        probe = YawProbe(ros, roi_topic=f'{ns}/detections/roi', yaw_topic=f'{ns}/yaw_correction')
+        assert ros.spin_until(lambda: child.poll() is not None or (
+            probe.roi_pub.get_subscription_count() > 0
+            and probe.sub.get_publisher_count() > 0), 60.0), 'the node never matched'
         assert child.poll() is None, child.communicate()[0]
+        probe.publish_until_answered(lambda: probe.roi(300, 180, 380, 300), timeout=60.0)
         child.send_signal(signal.SIGINT)
         out, _ = child.communicate(timeout=20)
     finally:
