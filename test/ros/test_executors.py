@@ -136,16 +136,17 @@ def test_drain_passes_on_a_callbacks_runtime_error_while_running(context):
 
 
 def test_drain_runs_the_timers_on_time(context):
+    """No wait outlasts the next timer's due time, and the timer runs at every other wake-up."""
     import rclpy
     node = rclpy.create_node('drain_timer', context=context)
     ticks = []
     node.create_timer(0.02, lambda: ticks.append(time.monotonic()))
     executor = DrainExecutor(context=context)
     executor.add_node(node)
-    end = time.monotonic() + 0.5
-    while time.monotonic() < end:
+    for _ in range(20):   # (rclpy's executor runs a due timer at every other spin_once)
+        assert executor._timeout_ns() <= 20_000_000 < executors.MAX_WAIT_NS
         executor.spin_once()
-    assert len(ticks) >= 10  # 25 due; a loaded machine may delay some
+    assert len(ticks) >= 10   # counted in wake-ups, not in seconds: the same at any load
     node.destroy_node()
 
 
