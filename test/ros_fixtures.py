@@ -38,6 +38,9 @@ sys.path.insert(0, str(HERE / 'vision_msgs_compat'))
 import build as vision_msgs_build  # noqa: E402, I100  (test/vision_msgs_compat/build.py)
 
 W, H = 640, 480
+# How long a test waits for a child process's node to start and match (a loaded machine can
+# take seconds to import rclpy): a bound on a wait for a condition, never a fixed sleep.
+CHILD_START_S = 60.0
 
 
 def child_env(extra=None, vision_msgs=None):
@@ -119,9 +122,11 @@ class YawProbe:
         self.sub = self.peer.create_subscription(Float64, yaw_topic,
                                                  lambda m: self.yaws.append(m.data), qos)
 
-    def wait_matched(self, pub):
+    def wait_matched(self, pub, timeout=5.0):
+        """Spin until the node matched `pub` and the yaw subscription (a child: CHILD_START_S)."""
         assert self.ros.spin_until(lambda: pub.get_subscription_count() > 0
-                                   and self.sub.get_publisher_count() > 0)
+                                   and self.sub.get_publisher_count() > 0, timeout), \
+            f'the node matched no endpoints within {timeout:.0f} s'
 
     def camera_info(self, width=W, height=H):
         from sensor_msgs.msg import CameraInfo

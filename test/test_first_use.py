@@ -190,7 +190,7 @@ def _readme_venv_node_line():
 
 
 def test_the_readmes_pip_venv_node_line_answers_a_region_of_interest(ros):
-    from ros_fixtures import child_env, YawProbe
+    from ros_fixtures import child_env, CHILD_START_S, YawProbe
     args = _readme_venv_node_line()
     assert args[:2] == ['yaw_node', '--ros-args'] and 'detection_type:=roi' in args
     ns = f'/readme_{os.getpid()}'
@@ -201,7 +201,7 @@ def test_the_readmes_pip_venv_node_line_answers_a_region_of_interest(ros):
     try:
         probe = YawProbe(ros, roi_topic=f'{ns}/detections/roi', yaw_topic=f'{ns}/yaw_correction',
                          info_topic=f'{ns}/camera/camera_info')
-        probe.wait_matched(probe.roi_pub)
+        probe.wait_matched(probe.roi_pub, CHILD_START_S)
         assert probe.publish_until_answered(lambda: probe.roi(300, 200, 340, 260)) != 0.0
     finally:
         os.killpg(proc.pid, signal.SIGINT)

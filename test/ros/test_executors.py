@@ -24,7 +24,7 @@ from fuzzy_yaw_ros import live
 from fuzzy_yaw_ros.ros import executors
 from fuzzy_yaw_ros.ros.executors import DrainExecutor, EXECUTORS, make_executor
 import pytest
-from ros_fixtures import child_env, REPO, YawProbe
+from ros_fixtures import child_env, CHILD_START_S, REPO, YawProbe
 
 
 @pytest.fixture
@@ -194,9 +194,9 @@ def test_yaw_node_on_each_executor_stops_on_sigint(name, ros):
         probe = YawProbe(ros, roi_topic=f'{ns}/detections/roi', yaw_topic=f'{ns}/yaw_correction')
         assert ros.spin_until(lambda: child.poll() is not None or (
             probe.roi_pub.get_subscription_count() > 0
-            and probe.sub.get_publisher_count() > 0), 60.0), 'the node never matched'
+            and probe.sub.get_publisher_count() > 0), CHILD_START_S), 'the node never matched'
         assert child.poll() is None, child.communicate()[0]
-        probe.publish_until_answered(lambda: probe.roi(300, 180, 380, 300), timeout=60.0)
+        probe.publish_until_answered(lambda: probe.roi(300, 180, 380, 300), CHILD_START_S)
         child.send_signal(signal.SIGINT)
         out, _ = child.communicate(timeout=20)
     finally:
