@@ -55,6 +55,10 @@ STALL_S = 0.05        # a run of frames without targets: assume consumed after t
 # so a starved node's queues cannot overflow.
 AHEAD_MESSAGES = 900
 LOST_S = 2.0          # no answer for this long: stop waiting for the oldest frame in flight
+# The same with one frame in flight (RegionOfInterest, matched by arrival; or the recording's
+# clock, which moves on once the frame is given up): a late answer would pass for the next
+# frame's, so a stalled node is waited for longer (2.5 s stalls lost answers at 2 s).
+LOST_ONE_S = 10.0
 MATCH_TIMEOUT_S = 30.0
 DRAIN_TIMEOUT_S = 10.0
 CLOCK_START_TICKS = 25   # /clock samples (20 ms apart) before the first message
@@ -188,6 +192,7 @@ class _Peer:
         gated = not pose and (k is not None or (self.send_roi and node_input == ROI_IN)
                               or self.clock_pub is not None)
         stamp = self.frames[k].stamp_ns if k is not None else None
+        lost_s = LOST_ONE_S if window == 1 else LOST_S
         last_progress = start = time.monotonic()
         while True:
             executor.spin_once(timeout_sec=0)
@@ -199,7 +204,7 @@ class _Peer:
                 return
             if not self.in_flight and now - last_progress > STALL_S:
                 self.answered_upto = i - 1  # a run of frames without target: consumed by now
-            elif self.in_flight and now - max(self.last_answer, last_progress) > LOST_S:
+            elif self.in_flight and now - max(self.last_answer, last_progress) > lost_s:
                 self.in_flight.popitem(last=False)   # lost: named as missing at the end
                 last_progress = now
             executor.spin_once(timeout_sec=0.001)

@@ -103,7 +103,7 @@ def test_the_bound_never_holds_back_the_pose_a_held_frame_waits_for(monkeypatch)
     import collections
     import types
     from fuzzy_yaw_ros.ros import replay
-    monkeypatch.setattr(replay, 'LOST_S', 0.05)
+    monkeypatch.setattr(replay, 'LOST_ONE_S', 0.05)   # (one frame in flight: the clock's)
     monkeypatch.setattr(replay, 'MATCH_TIMEOUT_S', 0.3)
     frames = [types.SimpleNamespace(stamp_ns=7, message_index=1000)]
     peer = types.SimpleNamespace(
@@ -116,6 +116,44 @@ def test_the_bound_never_holds_back_the_pose_a_held_frame_waits_for(monkeypatch)
     peer.last_answer = 0.0
     replay._Peer.wait_for_room(peer, executor, 1001, None, replay.CAMERA_INFO_IN)
     assert not peer.in_flight                 # the rest waited: the frame was given up on
+
+
+def test_a_node_stalled_past_lost_s_is_waited_for_with_one_frame_in_flight(monkeypatch):
+    """
+    On the recording's clock (and for RegionOfInterest) a stalled node's frame is not given up.
+
+    One frame is in flight there: giving it up at LOST_S moved the clock on (or the arrival
+    order), so the late answer passed for the next frame's. Measured: a replay --prediction
+    whose node was stopped 2.5 s lost 1-2 of 280 answers in 4 of 5 runs (0 of 4 now).
+    Here the node answers after 3 s on a fake clock; with eight in flight it is given up.
+    """
+    import collections
+    import types
+    from fuzzy_yaw_ros.ros import replay
+    for clock_pub, send_roi, kept in ((object(), False, True), (None, True, True),
+                                      (None, False, False)):
+        now = [0.0]
+        monkeypatch.setattr(replay.time, 'monotonic', lambda: now[0])
+        frames = [types.SimpleNamespace(stamp_ns=7, message_index=10),
+                  types.SimpleNamespace(stamp_ns=8, message_index=15)]
+        peer = types.SimpleNamespace(
+            send_roi=send_roi, clock_pub=clock_pub, frames=frames, answered_upto=9,
+            known_upto=15, in_flight=collections.OrderedDict({0: 7}), last_answer=0.0)
+        peer.in_flight.update({k: k for k in range(100, 100 + 7 * (not kept))})   # 8 in all
+        answered = []
+
+        def spin_once(timeout_sec=None, peer=peer, now=now, answered=answered):
+            now[0] += 0.1
+            if now[0] >= 3.0 and not answered:      # the stalled node answers frame 0
+                answered.append(0 in peer.in_flight)
+                replay._Peer._answered(peer, 0)
+        replay._Peer.wait_for_room(peer, types.SimpleNamespace(spin_once=spin_once), 15, 1,
+                                   replay.ROI_IN if send_roi else replay.DETECTIONS_IN)
+        if kept:
+            assert answered == [True] and now[0] >= 3.0    # still in flight when answered
+        else:
+            assert now[0] < 3.0 and 0 not in peer.in_flight   # given up at LOST_S
+        monkeypatch.undo()
 
 
 def test_replay_sends_nothing_before_the_node_subscribes_to_the_poses():
