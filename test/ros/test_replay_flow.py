@@ -168,6 +168,7 @@ def test_replay_sends_nothing_before_the_node_subscribes_to_the_poses():
     ns = '/replay_match_probe'
     ctx = rclpy.Context()
     rclpy.init(context=ctx, args=[])
+    peer = node = None
     try:
         peer = replay._Peer(ctx, ns, None, True, [], poses=True)
         node = rclpy.create_node('yaw_node_stand_in', context=ctx)
@@ -185,7 +186,10 @@ def test_replay_sends_nothing_before_the_node_subscribes_to_the_poses():
         assert not peer.matched()          # every other endpoint matched, the odom reader not
         node.create_subscription(Odometry, f'{ns}/{ODOM_TOPIC}', lambda m: None, 10)
         assert spin_until(executor, peer.matched, 10.0)
-    finally:
+    finally:   # both off the domain now, not when collected (a later test reads the graph)
+        for n in (node, peer and peer.node):
+            if n is not None:
+                n.destroy_node()
         ctx.try_shutdown()
 
 
