@@ -31,7 +31,8 @@ from typing import Any, Sequence
 import numpy as np
 
 from .flight_pacing import ANSWER_TIMEOUT_S, detection_array, lost_outputs, Pacing, Waits
-from .replay_io import node_exited, spin_until, start_node, stop_node
+from .replay_io import (CLOCK_TOPIC, node_exited, private_topic, spin_until, start_node,
+                        stop_node)
 from ..core import load_model
 from ..errors import LiveFlightError  # noqa: F401 (raised here; importable from here)
 from ..eval.flight import fly, in_process_node, node_settings_for, scene_camera
@@ -118,7 +119,7 @@ class LiveNode:
         if self.sim:    # the first writer: what the middleware has to send goes out in order
             from rosgraph_msgs.msg import Clock
             self._clock_msg = Clock()
-            self.clock_pub = node.create_publisher(Clock, f'{ns}/clock', qos)
+            self.clock_pub = node.create_publisher(Clock, private_topic(ns, CLOCK_TOPIC), qos)
         self.det_pub = node.create_publisher(self._det_cls, f'{ns}/detections', qos)
         self.info_pub = node.create_publisher(CameraInfo, f'{ns}/camera/camera_info', qos)
         if self.prediction:

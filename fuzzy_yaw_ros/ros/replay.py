@@ -30,8 +30,9 @@ from typing import Any
 
 import numpy as np
 
-from .replay_io import (ArrivalMatcher, CaptureStampJoin, node_exited, NS, OutputMatcher,
-                        spin_until, stamp_ns, stamped_output, start_node, stop_node)
+from .replay_io import (ArrivalMatcher, CaptureStampJoin, CLOCK_TOPIC, node_exited, NS,
+                        OutputMatcher, private_topic, spin_until, stamp_ns, stamped_output,
+                        start_node, stop_node)
 from .replay_plan import (CAMERA_INFO_IN, DETECTIONS_IN, IMU_IN, mount_parameters,
                           node_settings, ODOM_IN, offline_predictions, pipeline_settings,
                           plan_messages, platform_topics, recorded_imu_topic, recorded_labels,
@@ -102,8 +103,8 @@ class _Peer:
         self.mount_planned = False   # whether the plan's pipeline had a /tf_static mount
         if mount and message_class(TF_MESSAGE) is not None:  # else run_replay plans none
             from .mount_io import TF_STATIC_QOS   # transient local, as tf2's static broadcaster
-            self.tf_pub = self.node.create_publisher(  # (the node's, remapped: start_node)
-                message_class(TF_MESSAGE), f'{ns}{TF_STATIC_TOPIC}', TF_STATIC_QOS)
+            self.tf_pub = self.node.create_publisher(
+                message_class(TF_MESSAGE), private_topic(ns, TF_STATIC_TOPIC), TF_STATIC_QOS)
         if poses:     # the UAV's motion capture, as the node's odom
             from nav_msgs.msg import Odometry
             self.odom_pub = self.node.create_publisher(Odometry, f'{ns}/{ODOM_TOPIC}', qos)
@@ -122,7 +123,8 @@ class _Peer:
             self.imu_pub = self.node.create_publisher(Imu, f'{ns}/imu', qos)
         if sim_clock:     # the node's clock (use_sim_time) on the recording's log times
             from rosgraph_msgs.msg import Clock
-            self.clock_pub = self.node.create_publisher(Clock, f'{ns}/clock', qos)
+            self.clock_pub = self.node.create_publisher(
+                Clock, private_topic(ns, CLOCK_TOPIC), qos)
             self._clock = Clock()
 
     def matched(self) -> bool:

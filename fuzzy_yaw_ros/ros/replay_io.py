@@ -195,6 +195,14 @@ def spin_until(executor: Any, condition: Callable[[], bool], timeout: float) -> 
 PR_SET_PDEATHSIG = 1
 
 
+CLOCK_TOPIC = '/clock'     # what a use_sim_time node reads its time from
+
+
+def private_topic(ns: str, topic: str) -> str:
+    """Return the name start_node gives the global `topic` of its node in `ns`."""
+    return f'{ns}{topic}'
+
+
 def start_node(ns: str, model_path: Any, node_params: dict[str, Any], ctx: Any,
                in_process: bool = False) -> tuple[Any, ...]:
     """
@@ -205,9 +213,8 @@ def start_node(ns: str, model_path: Any, node_params: dict[str, Any], ctx: Any,
     another replay's latched mount on the same domain never reaches the node.
     """
     params = {'model_path': str(model_path), **node_params}
-    remap = ['-r', f'{TF_STATIC_TOPIC}:={ns}{TF_STATIC_TOPIC}']
-    if params.get('use_sim_time'):
-        remap += ['-r', f'/clock:={ns}/clock']
+    topics = (TF_STATIC_TOPIC, CLOCK_TOPIC) if params.get('use_sim_time') else (TF_STATIC_TOPIC,)
+    remap = [arg for t in topics for arg in ('-r', f'{t}:={private_topic(ns, t)}')]
     if in_process:
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.parameter import Parameter
