@@ -44,6 +44,9 @@ CLOCKS = ('sim', 'wall')   # --live-clock: the node on the flight's /clock, or i
 # On the simulated clock: a detection goes out this long (wall) after its /clock sample, and
 # the flight waits at most ANSWER_TIMEOUT_S (wall) for an answer the node owes it.
 CLOCK_LEAD_S = 0.002
+# While it waits, the flight sends its clock again this often (wall): the node's /clock reader
+# is best effort, and a sample sent while the node was stalled can be lost for good.
+CLOCK_RESEND_S = 0.1
 # The node's diagnostics a live flight keeps (its counters and, with prediction, the tracker's).
 DIAGNOSTICS_KEPT = ('messages_in', 'accepted', 'published', 'prediction', 'gyro_source',
                     'gyro_age_s', 'tracker_innovation_rms_deg', 'tracker_restarts',
@@ -205,11 +208,32 @@ class LiveNode:
         if done():
             return
         t0 = time.monotonic()
-        ok = spin_until(self.executor, done, ANSWER_TIMEOUT_S)
+        ok = self._spin_sending_clock(done, t0)
         self.pacing.add(time.monotonic() - t0, ok)
         if not ok:      # named at the end (outputs_lost); wait for nothing more of them
             for k in owed:
                 owed[k] = min(owed[k], self.heard[k])
+
+    def _spin_sending_clock(self, done, t0):
+        """
+        Spin until done() (True) or ANSWER_TIMEOUT_S (False), re-sending the clock.
+
+        A node stopped for a while (a loaded machine) can lose the /clock samples sent
+        meanwhile (its reader is best effort), and a loss the node owes at that time would
+        never come: the flight sends nothing else while it waits. Every CLOCK_RESEND_S the
+        sample goes out again (the same time: the node's clock does not move).
+        """
+        deadline, resend = t0 + ANSWER_TIMEOUT_S, t0 + CLOCK_RESEND_S
+        while not done():
+            now = time.monotonic()
+            if now >= deadline:
+                return False
+            if now >= resend:
+                self._tick(self._clock_t, again=True)
+                self.pacing.clock_resent += 1
+                resend = now + CLOCK_RESEND_S
+            self.executor.spin_once(timeout_sec=min(0.01, deadline - now))
+        return True
 
     def _answered(self, frame_ns):
         """Whether the node's answer to the frame stamped frame_ns is here (whole)."""

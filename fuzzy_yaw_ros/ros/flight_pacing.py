@@ -29,6 +29,7 @@ class Waits:
         self.n, self.n_timed_out, self.max_wait_s = 0, 0, 0.0
         self.off_clock = 0     # answers (prediction) stamped at another time than their frame's
         self.early_losses = 0  # loss outputs that came before the flight's own node said them
+        self.clock_resent = 0  # /clock samples sent again during the waits (flight_live)
 
     def add(self, waited_s: float, answered: bool) -> None:
         """Count one wait of `waited_s` (wall), which ended with the outputs or timed out."""
@@ -40,7 +41,8 @@ class Waits:
         """Return {'clock': 'sim', 'waits', 'waits_timed_out', 'max_wait_s', ...}."""
         return {'clock': 'sim', 'waits': self.n, 'waits_timed_out': self.n_timed_out,
                 'max_wait_s': round(self.max_wait_s, 4), 'timeout_s': ANSWER_TIMEOUT_S,
-                'answers_off_clock': self.off_clock, 'losses_early': self.early_losses}
+                'answers_off_clock': self.off_clock, 'losses_early': self.early_losses,
+                'clock_resent': self.clock_resent}
 
 
 class Pacing:

@@ -160,15 +160,26 @@ def test_a_live_flight_on_the_flights_clock_loses_and_finds_the_target_as_in_pro
     # node declared there has arrived when the flight takes its answers (one of this flight's
     # losses the node says a pose before the in-process check, its grid added up in floating
     # point): the flight takes it only once its own node says it, and flies as in process.
+    # The clock sample of the loss at 4.1 s is lost on its way (as a best-effort sample sent
+    # to a stalled node can be): the flight, waiting for that loss, sends its clock again.
     need('matplotlib')
     from fuzzy_yaw_ros.ros import flight_live
-    answers = flight_live.LiveNode.answers
+    answers, tick = flight_live.LiveNode.answers, flight_live.LiveNode._tick
+    dropped = []
 
     def dwelling(self, t):
         if round(t * 1000) % 50 == 0:
             flight_live.spin_until(self.executor, lambda: False, 0.05)
         return answers(self, t)
+
+    def losing(self, t, again=False):
+        if t == 4.1 and not again and not dropped:
+            dropped.append(t)
+            self._clock_t = t      # sent, as far as the flight knows; never heard
+            return
+        tick(self, t, again)
     monkeypatch.setattr(flight_live.LiveNode, 'answers', dwelling)
+    monkeypatch.setattr(flight_live.LiveNode, '_tick', losing)
     res = live_flight(tmp_path, [
         '--seconds', '10', '--seed', '6', '--scenario', 'mixed', '--controllers', '',
         '--model', CAMERA, '--gains', '8', '--gain', '8', '--lost-target-behavior', 'zero'])
@@ -183,6 +194,7 @@ def test_a_live_flight_on_the_flights_clock_loses_and_finds_the_target_as_in_pro
     assert live['metrics']['bearing_rms_all_deg'] == pytest.approx(
         inproc['bearing_rms_all_deg'], rel=1e-9)
     assert counters['pacing']['losses_early'] >= 1
+    assert dropped == [4.1] and counters['pacing']['clock_resent'] >= 1
 
 
 def test_live_clock_wall_flies_in_real_time_and_records_its_pacing(
