@@ -174,6 +174,7 @@ class LiveNode:
 
     def _wait(self, t, paced=True):
         """Wall clock: spin until it reaches flight time t (paced: count how late it is)."""
+        self._check_alive(t)
         if self.sim:
             self._tick(t)
             self.executor.spin_once(timeout_sec=0)
@@ -225,6 +226,7 @@ class LiveNode:
         """
         deadline, resend = t0 + ANSWER_TIMEOUT_S, t0 + CLOCK_RESEND_S
         while not done():
+            self._check_alive(self._clock_t)
             now = time.monotonic()
             if now >= deadline:
                 return False
@@ -234,6 +236,18 @@ class LiveNode:
                 resend = now + CLOCK_RESEND_S
             self.executor.spin_once(timeout_sec=min(0.01, deadline - now))
         return True
+
+    def _check_alive(self, t):
+        """Raise LiveFlightError (the node stopped, its last stderr line) if the node exited."""
+        if self.handle is None or not node_exited(self.handle):
+            return
+        import signal
+        code = self.handle[1].returncode
+        err = self.stop().strip().splitlines()
+        when = 'after the flight' if t is None else f'at flight time {t:.2f} s'
+        how = f'was killed ({signal.Signals(-code).name})' if code < 0 else f'exited ({code})'
+        raise LiveFlightError(f'{self.name}: yaw_node {how} {when}; the flight stopped'
+                              + (f': {err[-1]}' if err and code > 0 else ''))
 
     def _answered(self, frame_ns):
         """Whether the node's answer to the frame stamped frame_ns is here (whole)."""
@@ -410,6 +424,7 @@ class LiveNode:
         self.node_published = None
         end = time.monotonic() + timeout_s
         while self.node_published is None and time.monotonic() < end:
+            self._check_alive(None)
             self.executor.spin_once(timeout_sec=0.05)
         return self.node_published
 
@@ -433,10 +448,13 @@ class LiveNode:
 
     def stop(self) -> str:
         """Stop the node and this peer; return the node's stderr."""
+        if self.node is None:       # stopped already
+            return ''
         err = stop_node(self.handle) if self.handle is not None else ''
         self.handle = None
         self.executor.remove_node(self.node)
         self.node.destroy_node()
+        self.node = None
         return err
 
 

@@ -207,3 +207,35 @@ def test_live_clock_wall_flies_in_real_time_and_records_its_pacing(
     pacing = res['live']['sugeno_camera']['node_counters']['pacing']
     assert 'clock' not in pacing and pacing['events'] >= 80
     assert set(pacing) >= {'late_events', 'max_late_s', 'real_time'}
+
+
+def test_a_live_flight_whose_node_exits_stops_with_a_one_line_error_and_writes_nothing(
+        tmp_path, vision_msgs_install, monkeypatch, capsys):
+    # The node process dies at frame 20 of the flight: fly --live stops at once (not one
+    # ANSWER_TIMEOUT_S wait per answer it owes, 0.5 s here so that a flight that goes on ends
+    # within the test), names it in one line, exits 2 and writes nothing.
+    need('matplotlib')
+    import os
+    import signal
+    from fuzzy_yaw_ros import cli
+    from fuzzy_yaw_ros.ros import flight_live
+    detections = flight_live.LiveNode.detections
+    died = []
+
+    def dying(self, t, k, dets, stamp_ns):
+        if k == 20:
+            died.append(t)
+            os.killpg(self.handle[1].pid, signal.SIGKILL)
+            self.handle[1].wait()
+        return detections(self, t, k, dets, stamp_ns)
+    monkeypatch.setattr(flight_live.LiveNode, 'detections', dying)
+    monkeypatch.setattr(flight_live, 'ANSWER_TIMEOUT_S', 0.5)
+    out = tmp_path / 'live'
+    assert cli.main(['fly', '--out', str(out), '--live', '--seconds', '3', '--seed', '1',
+                     '--scenario', 'crossing', '--controllers', '', '--model', CAMERA,
+                     '--gains', '8']) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1, err
+    assert err[0] == (f'fuzzy-yaw fly: error: sugeno_camera: yaw_node was killed (SIGKILL) '
+                      f'at flight time {died[0]:.2f} s; the flight stopped')
+    assert list(tmp_path.iterdir()) == []
