@@ -47,6 +47,9 @@ CLOCK_LEAD_S = 0.002
 # While it waits, the flight sends its clock again this often (wall): the node's /clock reader
 # is best effort, and a sample sent while the node was stalled can be lost for good.
 CLOCK_RESEND_S = 0.1
+# After the flight: the longest wait (wall) for the node's 1 Hz diagnostics to count every
+# detection sent (a node stalled at the end answers late, and its first message can be stale).
+COUNTS_TIMEOUT_S = 10.0
 # The node's diagnostics a live flight keeps (its counters and, with prediction, the tracker's).
 DIAGNOSTICS_KEPT = ('messages_in', 'accepted', 'published', 'prediction', 'gyro_source',
                     'gyro_age_s', 'tracker_innovation_rms_deg', 'tracker_restarts',
@@ -334,6 +337,8 @@ class LiveNode:
         for status in msg.status:
             if status.name.startswith(self.ns + '/'):
                 values = {kv.key: kv.value for kv in status.values}
+                if int(values.get('messages_in', -1)) < self.n_sent:
+                    continue    # before the node took the last frames: its counts are not final
                 self.node_diagnostics = {k: values[k] for k in DIAGNOSTICS_KEPT if k in values}
                 self.node_published = int(values['published'])
 
@@ -419,8 +424,12 @@ class LiveNode:
                 last = time.monotonic()
         return [(t, v) for t, v, _ in out if v is not None]
 
-    def node_count(self, timeout_s: float = 3.0) -> Any:
-        """Wait for a diagnostics message after the flight; return the node's `published`."""
+    def node_count(self, timeout_s: float = COUNTS_TIMEOUT_S) -> Any:
+        """
+        Return the node's `published` from a diagnostics message after the flight (or None).
+
+        Only a message that counts every detection sent is taken (_on_diagnostics).
+        """
         self.node_published = None
         end = time.monotonic() + timeout_s
         while self.node_published is None and time.monotonic() < end:

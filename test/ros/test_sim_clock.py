@@ -239,3 +239,31 @@ def test_a_live_flight_whose_node_exits_stops_with_a_one_line_error_and_writes_n
     assert err[0] == (f'fuzzy-yaw fly: error: sugeno_camera: yaw_node was killed (SIGKILL) '
                       f'at flight time {died[0]:.2f} s; the flight stopped')
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_live_flight_whose_node_stalls_at_the_end_still_gets_its_final_counts(
+        tmp_path, vision_msgs_install, monkeypatch):
+    # The node process is stopped for 5 s as the flight ends (a loaded machine): the flight
+    # waits for a diagnostics message that counts every detection it sent, so the node's own
+    # count of what it published is there and no output is lost (before: a 3 s wait, and
+    # outputs_lost's count None).
+    need('matplotlib')
+    import os
+    import signal
+    import threading
+    from fuzzy_yaw_ros.ros import flight_live
+    drain = flight_live.LiveNode.drain
+
+    def stalled(self, *args, **kwargs):
+        pid = self.handle[1].pid
+        os.kill(pid, signal.SIGSTOP)
+        threading.Timer(5.0, os.kill, (pid, signal.SIGCONT)).start()
+        return drain(self, *args, **kwargs)
+    monkeypatch.setattr(flight_live.LiveNode, 'drain', stalled)
+    res = live_flight(tmp_path, [
+        '--seconds', '3', '--seed', '1', '--scenario', 'crossing', '--controllers', '',
+        '--model', CAMERA, '--gains', '8'])
+    counters = res['live']['sugeno_camera']['node_counters']
+    assert counters['outputs_lost'] == {'count': 0, 'frames': []}
+    assert int(counters['node_diagnostics']['messages_in']) == counters['detections_sent']
+    assert counters['node_published'] == counters['outputs_received'] > 50
