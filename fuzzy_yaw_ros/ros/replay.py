@@ -62,6 +62,7 @@ LOST_S = 2.0          # no answer for this long: stop waiting for the oldest fra
 LOST_ONE_S = 10.0
 MATCH_TIMEOUT_S = 30.0
 DRAIN_TIMEOUT_S = 10.0
+COUNTS_TIMEOUT_S = 10.0  # the wait for the diagnostics that count every message (a stalled node)
 CLOCK_START_TICKS = 25   # /clock samples (20 ms apart) before the first message
 CLOCK_LEAD_S = 0.002     # on the recording's clock: a detection waits this long after the rest
 PLAN_TOLERANCE_DEG = 1e-6   # a live answer equal to the plan's (the stamped quaternion's rounding)
@@ -360,9 +361,10 @@ def run_replay(args):
                               f'{MATCH_TIMEOUT_S:.0f} s' + (f': {err[-1]}' if err else ''))
         sent, t_first = _send_all(executor, peer, messages, frames, args.rate, RegionOfInterest)
         elapsed = time.monotonic() - t_first  # first detection to last answer
-        spin_until(executor, lambda: peer.diag is not None
+        spin_until(executor, lambda: node_exited(handle) or peer.diag is not None
                    and int(peer.diag.get('messages_in', -1)) >= n_det
-                   and int(peer.diag.get('attitude_in', -1)) >= count[ODOM_IN], 3.0)
+                   and int(peer.diag.get('attitude_in', -1)) >= count[ODOM_IN],
+                   COUNTS_TIMEOUT_S)
     finally:
         if handle is not None:
             stop_node(handle)

@@ -82,6 +82,36 @@ def test_replay_in_process_as_region_of_interest(small_bag, capsys):
     assert diff <= 1e-9
 
 
+def test_replay_of_a_node_stalled_at_the_end_reports_its_final_counts(small_bag, capsys,
+                                                                      monkeypatch):
+    # The node process is stopped for 5 s once every answer has come (a loaded machine): the
+    # replay waits for the diagnostics that count every frame it sent (before: 3 s, and the
+    # report then gave an older message's counts or none).
+    import signal
+    import threading
+    from fuzzy_yaw_ros.ros import replay
+    handles, send_all, start_node = [], replay._send_all, replay.start_node
+
+    def started(*args, **kwargs):
+        handles.append(start_node(*args, **kwargs))
+        return handles[-1]
+
+    def stalled(*args, **kwargs):
+        sent = send_all(*args, **kwargs)
+        pid = handles[0][1].pid
+        os.kill(pid, signal.SIGSTOP)
+        threading.Timer(5.0, os.kill, (pid, signal.SIGCONT)).start()
+        return sent
+    monkeypatch.setattr(replay, 'start_node', started)
+    monkeypatch.setattr(replay, '_send_all', stalled)
+    bag, model = small_bag
+    assert cli.main(['replay', str(bag), '--model', str(model), '--roi']) == 0
+    text = capsys.readouterr().out
+    got, expected, diff, n = _numbers(text)
+    assert got == expected == n > 50
+    assert f'node: received {n},' in text
+
+
 def test_replay_without_vision_msgs_says_so_first_and_how_to_get_it(small_bag):
     """The pip venv has no vision_msgs: the first line says what goes out instead, and why."""
     bag, model = small_bag
