@@ -209,6 +209,29 @@ def diag_values(node):
     return {kv.key: kv.value for kv in node.diagnostics_status().values}
 
 
+def stall(pid, seconds, stalls):
+    """
+    SIGSTOP process `pid` now and SIGCONT it `seconds` later (a thread added to `stalls`).
+
+    Join the threads (resume) before the process is stopped or waited for: resume_first.
+    """
+    import signal
+    import threading
+    os.kill(pid, signal.SIGSTOP)
+    timer = threading.Timer(seconds, os.kill, (pid, signal.SIGCONT))
+    timer.start()
+    stalls.append(timer)
+
+
+def resume_first(stop, stalls):
+    """Return `stop` that first waits for every stall in `stalls` to have resumed its process."""
+    def stopping(*args, **kwargs):
+        for timer in stalls:
+            timer.join()
+        return stop(*args, **kwargs)
+    return stopping
+
+
 def live_flight(tmp_path, argv):
     """
     Fly `argv` with --live; its results (and 'out': its folder).

@@ -23,7 +23,7 @@ import sys
 from fuzzy_yaw_ros import cli
 from fuzzy_yaw_ros.core import load_model
 import pytest
-from ros_fixtures import child_env, REPO
+from ros_fixtures import child_env, REPO, resume_first, stall
 
 
 @pytest.fixture(scope='module')
@@ -87,10 +87,8 @@ def test_replay_of_a_node_stalled_at_the_end_reports_its_final_counts(small_bag,
     # The node process is stopped for 5 s once every answer has come (a loaded machine): the
     # replay waits for the diagnostics that count every frame it sent (before: 3 s, and the
     # report then gave an older message's counts or none).
-    import signal
-    import threading
     from fuzzy_yaw_ros.ros import replay
-    handles, send_all, start_node = [], replay._send_all, replay.start_node
+    handles, stalls, send_all, start_node = [], [], replay._send_all, replay.start_node
 
     def started(*args, **kwargs):
         handles.append(start_node(*args, **kwargs))
@@ -98,12 +96,11 @@ def test_replay_of_a_node_stalled_at_the_end_reports_its_final_counts(small_bag,
 
     def stalled(*args, **kwargs):
         sent = send_all(*args, **kwargs)
-        pid = handles[0][1].pid
-        os.kill(pid, signal.SIGSTOP)
-        threading.Timer(5.0, os.kill, (pid, signal.SIGCONT)).start()
+        stall(handles[0][1].pid, 5.0, stalls)
         return sent
     monkeypatch.setattr(replay, 'start_node', started)
     monkeypatch.setattr(replay, '_send_all', stalled)
+    monkeypatch.setattr(replay, 'stop_node', resume_first(replay.stop_node, stalls))
     bag, model = small_bag
     assert cli.main(['replay', str(bag), '--model', str(model), '--roi']) == 0
     text = capsys.readouterr().out

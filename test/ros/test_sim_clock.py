@@ -16,7 +16,7 @@
 from fuzzy_yaw_ros.live import default_model_path
 from optional import need
 import pytest
-from ros_fixtures import live_flight, reliable_qos
+from ros_fixtures import live_flight, reliable_qos, resume_first, stall
 from test_yaw_node import started
 
 CAMERA = str(default_model_path('sugeno_camera.json'))
@@ -248,18 +248,15 @@ def test_a_live_flight_whose_node_stalls_at_the_end_still_gets_its_final_counts(
     # count of what it published is there and no output is lost (before: a 3 s wait, and
     # outputs_lost's count None).
     need('matplotlib')
-    import os
-    import signal
-    import threading
     from fuzzy_yaw_ros.ros import flight_live
-    drain = flight_live.LiveNode.drain
+    drain, stalls = flight_live.LiveNode.drain, []
 
     def stalled(self, *args, **kwargs):
-        pid = self.handle[1].pid
-        os.kill(pid, signal.SIGSTOP)
-        threading.Timer(5.0, os.kill, (pid, signal.SIGCONT)).start()
+        stall(self.handle[1].pid, 5.0, stalls)
         return drain(self, *args, **kwargs)
     monkeypatch.setattr(flight_live.LiveNode, 'drain', stalled)
+    monkeypatch.setattr(flight_live.LiveNode, 'stop',
+                        resume_first(flight_live.LiveNode.stop, stalls))
     res = live_flight(tmp_path, [
         '--seconds', '3', '--seed', '1', '--scenario', 'crossing', '--controllers', '',
         '--model', CAMERA, '--gains', '8'])
