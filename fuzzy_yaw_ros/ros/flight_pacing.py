@@ -16,7 +16,11 @@
 
 from typing import Any, Sequence
 
-ANSWER_TIMEOUT_S = 5.0     # (wall) the longest wait for an answer the node owes the flight
+# (wall) The longest wait for an answer the node owes the flight. A node stopped for a while (a
+# loaded machine) answers late, the more so as a frame sent meanwhile may wait for the
+# middleware's repair (measured: answered 1.9-2.5 s after the stop ended): 5 s was too short for
+# stops from about 2.5 s on; 15 s covers stops of 12 s.
+ANSWER_TIMEOUT_S = 15.0
 # An event published later than this behind its flight time: the flight fell behind real time
 # (a starved machine), so what the live node saw was not the scenario's timing.
 LATE_EVENT_S = 0.1

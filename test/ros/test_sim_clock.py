@@ -241,6 +241,29 @@ def test_a_live_flight_whose_node_exits_stops_with_a_one_line_error_and_writes_n
     assert list(tmp_path.iterdir()) == []
 
 
+def _fly_stalling_the_node(tmp_path, monkeypatch, method, seconds, flight_s, when=None):
+    """
+    Fly seed 1's crossing live; the node SIGSTOPped `seconds` as LiveNode.`method` is called.
+
+    when(*args): at which call (default the first). Return the live flight's results.
+    """
+    from fuzzy_yaw_ros.ros import flight_live
+    wrapped, stalls = getattr(flight_live.LiveNode, method), []
+
+    def stalled(self, *args, **kwargs):
+        if not stalls and (when is None or when(*args)):
+            stall(self.handle[1].pid, seconds, stalls)
+        return wrapped(self, *args, **kwargs)
+    monkeypatch.setattr(flight_live.LiveNode, method, stalled)
+    monkeypatch.setattr(flight_live.LiveNode, 'stop',
+                        resume_first(flight_live.LiveNode.stop, stalls))
+    res = live_flight(tmp_path, [
+        '--seconds', str(flight_s), '--seed', '1', '--scenario', 'crossing', '--controllers',
+        '', '--model', CAMERA, '--gains', '8'])
+    assert len(stalls) == 1
+    return res['live']['sugeno_camera']
+
+
 def test_a_live_flight_whose_node_stalls_at_the_end_still_gets_its_final_counts(
         tmp_path, vision_msgs_install, monkeypatch):
     # The node process is stopped for 5 s as the flight ends (a loaded machine): the flight
@@ -248,19 +271,20 @@ def test_a_live_flight_whose_node_stalls_at_the_end_still_gets_its_final_counts(
     # count of what it published is there and no output is lost (before: a 3 s wait, and
     # outputs_lost's count None).
     need('matplotlib')
-    from fuzzy_yaw_ros.ros import flight_live
-    drain, stalls = flight_live.LiveNode.drain, []
-
-    def stalled(self, *args, **kwargs):
-        stall(self.handle[1].pid, 5.0, stalls)
-        return drain(self, *args, **kwargs)
-    monkeypatch.setattr(flight_live.LiveNode, 'drain', stalled)
-    monkeypatch.setattr(flight_live.LiveNode, 'stop',
-                        resume_first(flight_live.LiveNode.stop, stalls))
-    res = live_flight(tmp_path, [
-        '--seconds', '3', '--seed', '1', '--scenario', 'crossing', '--controllers', '',
-        '--model', CAMERA, '--gains', '8'])
-    counters = res['live']['sugeno_camera']['node_counters']
+    counters = _fly_stalling_the_node(tmp_path, monkeypatch, 'drain', 5.0, 3)['node_counters']
     assert counters['outputs_lost'] == {'count': 0, 'frames': []}
     assert int(counters['node_diagnostics']['messages_in']) == counters['detections_sent']
     assert counters['node_published'] == counters['outputs_received'] > 50
+
+
+def test_a_live_flight_waits_for_a_node_stopped_longer_than_5_s(
+        tmp_path, vision_msgs_install, monkeypatch):
+    # The node process is stopped for 5.5 s as frame 20 goes out (a loaded machine): the
+    # flight waits for its answer (up to ANSWER_TIMEOUT_S, 15 s) and flies as in process
+    # (before: a 5 s bound, the wait timed out and that answer was lost to the flight).
+    need('matplotlib')
+    live = _fly_stalling_the_node(tmp_path, monkeypatch, 'detections', 5.5, 2,
+                                  when=lambda t, k, *rest: k == 20)
+    assert live['node_counters']['pacing']['waits_timed_out'] == 0
+    assert live['outputs'] == live['in_process_outputs'] > 40
+    assert live['in_view_difference_fraction'] == 0.0
