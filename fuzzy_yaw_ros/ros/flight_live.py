@@ -93,6 +93,7 @@ class LiveNode:
         self.published = [] if self.sim else None
         self.node_published = None
         self.node_diagnostics = {}
+        self._diagnostics = None      # the newest diagnostics values of the node
         self.n_received = 0
         self.yaw_sub = self.node.create_subscription(
             QuaternionStamped, f'{self.ns}/yaw_correction_stamped', self._on_stamped, qos)
@@ -336,11 +337,14 @@ class LiveNode:
     def _on_diagnostics(self, msg):
         for status in msg.status:
             if status.name.startswith(self.ns + '/'):
-                values = {kv.key: kv.value for kv in status.values}
-                if int(values.get('messages_in', -1)) < self.n_sent:
-                    continue    # before the node took the last frames: its counts are not final
-                self.node_diagnostics = {k: values[k] for k in DIAGNOSTICS_KEPT if k in values}
-                self.node_published = int(values['published'])
+                self._diagnostics = {kv.key: kv.value for kv in status.values}
+                if int(self._diagnostics.get('messages_in', -1)) >= self.n_sent:
+                    self._take_diagnostics()   # else: before the node took the last frames
+
+    def _take_diagnostics(self):
+        values = self._diagnostics
+        self.node_diagnostics = {k: values[k] for k in DIAGNOSTICS_KEPT if k in values}
+        self.node_published = int(values['published'])
 
     def answers(self, t: float) -> list[Any]:
         """Return the outputs received by flight time t: (arrival time, value, command)."""
@@ -424,17 +428,21 @@ class LiveNode:
                 last = time.monotonic()
         return [(t, v) for t, v, _ in out if v is not None]
 
-    def node_count(self, timeout_s: float = COUNTS_TIMEOUT_S) -> Any:
+    def node_count(self) -> Any:
         """
         Return the node's `published` from a diagnostics message after the flight (or None).
 
-        Only a message that counts every detection sent is taken (_on_diagnostics).
+        The first message that counts every detection sent (_on_diagnostics), waited for up
+        to COUNTS_TIMEOUT_S; after that, the newest one (a node that lost detections on the
+        way never counts them all).
         """
-        self.node_published = None
-        end = time.monotonic() + timeout_s
+        self.node_published, self._diagnostics = None, None
+        end = time.monotonic() + COUNTS_TIMEOUT_S
         while self.node_published is None and time.monotonic() < end:
             self._check_alive(None)
             self.executor.spin_once(timeout_sec=0.05)
+        if self.node_published is None and self._diagnostics is not None:
+            self._take_diagnostics()
         return self.node_published
 
     def yaw_left_rad(self, value: float) -> float:

@@ -277,6 +277,28 @@ def test_a_live_flight_whose_node_stalls_at_the_end_still_gets_its_final_counts(
     assert counters['node_published'] == counters['outputs_received'] > 50
 
 
+def test_a_live_flight_whose_node_never_counts_every_frame_takes_its_newest_counts(
+        tmp_path, vision_msgs_install, monkeypatch):
+    # One more detection counted as sent than the node took (as if lost on its way): no
+    # diagnostics message counts them all, so after COUNTS_TIMEOUT_S (1.5 s here) the flight
+    # takes the node's newest counts (without that: outputs_lost's count None).
+    need('matplotlib')
+    from fuzzy_yaw_ros.ros import flight_live
+    node_count = flight_live.LiveNode.node_count
+
+    def one_lost(self):
+        self.n_sent += 1
+        return node_count(self)
+    monkeypatch.setattr(flight_live.LiveNode, 'node_count', one_lost)
+    monkeypatch.setattr(flight_live, 'COUNTS_TIMEOUT_S', 1.5)
+    res = live_flight(tmp_path, [
+        '--seconds', '2', '--seed', '1', '--scenario', 'crossing', '--controllers', '',
+        '--model', CAMERA, '--gains', '8'])
+    counters = res['live']['sugeno_camera']['node_counters']
+    assert counters['outputs_lost'] == {'count': 0, 'frames': []}
+    assert int(counters['node_diagnostics']['messages_in']) == counters['detections_sent'] - 1
+
+
 def test_a_live_flight_waits_for_a_node_stopped_longer_than_5_s(
         tmp_path, vision_msgs_install, monkeypatch):
     # The node process is stopped for 5.5 s as frame 20 goes out (a loaded machine): the
