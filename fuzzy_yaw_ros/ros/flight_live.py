@@ -508,8 +508,8 @@ def fly_live(scn: Any, controller: Any, settings: dict[str, Any] | None,
                         ctx, det_cls, clock, shadow, scn.flight.node_delay_ms / 1e3)
         link.start(scene_camera(scn.sim), int(round(scn.sim.start_epoch * 1e9)))
         flight = fly(scn, link, progress)
-        flight.outputs.extend(link.drain())
-        link.node_count()
+        link.node_count()      # first: the node has then taken every frame, and drain()
+        flight.outputs.extend(link.drain())    # gets the answers of a node stalled at the end
         flight.node_counters = link.counters()
         flight.node_counters['outputs_lost'] = lost_outputs(link)
         pacing = flight.node_counters['pacing']

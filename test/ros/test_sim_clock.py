@@ -241,11 +241,13 @@ def test_a_live_flight_whose_node_exits_stops_with_a_one_line_error_and_writes_n
     assert list(tmp_path.iterdir()) == []
 
 
-def _fly_stalling_the_node(tmp_path, monkeypatch, method, seconds, flight_s, when=None):
+def _fly_stalling_the_node(tmp_path, monkeypatch, method, seconds, flight_s, when=None,
+                           extra=()):
     """
     Fly seed 1's crossing live; the node SIGSTOPped `seconds` as LiveNode.`method` is called.
 
-    when(*args): at which call (default the first). Return the live flight's results.
+    when(*args): at which call (default the first). extra: more fly arguments. Return the
+    live flight's results.
     """
     from fuzzy_yaw_ros.ros import flight_live
     wrapped, stalls = getattr(flight_live.LiveNode, method), []
@@ -259,7 +261,7 @@ def _fly_stalling_the_node(tmp_path, monkeypatch, method, seconds, flight_s, whe
                         resume_first(flight_live.LiveNode.stop, stalls))
     res = live_flight(tmp_path, [
         '--seconds', str(flight_s), '--seed', '1', '--scenario', 'crossing', '--controllers',
-        '', '--model', CAMERA, '--gains', '8'])
+        '', '--model', CAMERA, '--gains', '8', *extra])
     assert len(stalls) == 1
     return res['live']['sugeno_camera']
 
@@ -275,6 +277,20 @@ def test_a_live_flight_whose_node_stalls_at_the_end_still_gets_its_final_counts(
     assert counters['outputs_lost'] == {'count': 0, 'frames': []}
     assert int(counters['node_diagnostics']['messages_in']) == counters['detections_sent']
     assert counters['node_published'] == counters['outputs_received'] > 50
+
+
+def test_a_wall_clock_flight_whose_node_stalls_at_the_end_loses_no_output(
+        tmp_path, vision_msgs_install, monkeypatch):
+    # On the wall clock the flight does not wait for the node: stopped 2 s for the last frames
+    # of the flight, it answers them after the drain gave up (0.5 s without an output). The
+    # final counts come first (the node then took every frame), the drain after them, so
+    # those answers arrive and none is lost (before: exit 2, 'fly --live lost outputs').
+    need('matplotlib')
+    counters = _fly_stalling_the_node(
+        tmp_path, monkeypatch, 'detections', 2.0, 2, when=lambda t, *rest: t >= 1.85,
+        extra=('--live-clock', 'wall'))['node_counters']
+    assert counters['outputs_lost'] == {'count': 0, 'frames': []}
+    assert counters['node_published'] == counters['outputs_received'] > 40
 
 
 def test_a_live_flight_whose_node_never_counts_every_frame_takes_its_newest_counts(
