@@ -249,7 +249,11 @@ class LiveNode:
         code = self.handle[1].returncode
         err = self.stop().strip().splitlines()
         when = 'after the flight' if t is None else f'at flight time {t:.2f} s'
-        how = f'was killed ({signal.Signals(-code).name})' if code < 0 else f'exited ({code})'
+        if code >= 0:
+            how = f'exited ({code})'
+        else:       # a real-time signal has no name in signal.Signals
+            names = {int(s): s.name for s in signal.Signals}
+            how = f'was killed ({names.get(-code, f"signal {-code}")})'
         raise LiveFlightError(f'{self.name}: yaw_node {how} {when}; the flight stopped'
                               + (f': {err[-1]}' if err and code > 0 else ''))
 

@@ -326,3 +326,21 @@ def test_a_live_flight_waits_for_a_node_stopped_longer_than_5_s(
     assert live['node_counters']['pacing']['waits_timed_out'] == 0
     assert live['outputs'] == live['in_process_outputs'] > 40
     assert live['in_view_difference_fraction'] == 0.0
+
+
+def test_a_node_killed_by_a_signal_without_a_name_is_named_by_its_number():
+    # A real-time signal (34 and up) has no name in signal.Signals: still one line.
+    from fuzzy_yaw_ros.errors import LiveFlightError
+    from fuzzy_yaw_ros.ros.flight_live import LiveNode
+
+    class Ended:
+        returncode = -40
+
+        def poll(self):
+            return self.returncode
+    link = LiveNode.__new__(LiveNode)
+    link.name, link.handle, link.node = 'sugeno', ('process', Ended()), None
+    with pytest.raises(LiveFlightError) as exc:
+        link._check_alive(1.5)
+    assert str(exc.value) == ('sugeno: yaw_node was killed (signal 40) at flight time 1.50 s; '
+                              'the flight stopped')
