@@ -257,11 +257,19 @@ def project_boxes(cfg: SceneConfig, cam_pos: np.ndarray, r_world_cam: np.ndarray
     return project_corners(cfg, camera_corners(cam_pos, r_world_cam, obj_pos, obj_yaw, size))
 
 
+NEAR_PLANE_M = 0.1    # a cuboid imaged only when every corner is this far in front of the lens
+
+
+def ahead_of_lens(cam: np.ndarray) -> np.ndarray:
+    """Whether each cuboid's (N, 8, 3) optical-frame corners are all past the near plane."""
+    return cam[..., 2].min(axis=1) > NEAR_PLANE_M
+
+
 def project_corners(cfg: SceneConfig, cam: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """project_boxes of the cuboids' (N, 8, 3) corners already in the optical frame."""
     import cv2
 
-    in_front = (cam[..., 2].min(axis=1) > 0.1) & ~beyond_lens(cfg, cam)
+    in_front = ahead_of_lens(cam) & ~beyond_lens(cfg, cam)
     safe = np.where(in_front[:, None, None], cam, np.array([0.0, 0.0, 1.0]))
     dist = np.asarray(cfg.distortion, dtype=float)
     if cfg.distortion_model == 'equidistant':

@@ -29,11 +29,11 @@ import numpy as np
 from .sim_bag import (BODY_FRAME, CAMERA_FRAME, CAMERA_LINK_FRAME, config_record,
                       CUSTOM_DATA_KEY, latched_qos, OPTICAL_QUATERNION, WORLD_FRAME, write_bag,
                       write_truth_csv)
-from .sim_scene import (_add_person, add_false_positives, beyond_lens, body_to_optical,
-                        camera_corners, detect, DISTRACTOR_CLASS, FRAME_RATE_HZ, interp_columns,
-                        lens_field_radius, person_at, PERSON_SIZE, person_walk, POSE_RATE_HZ,
-                        project_boxes, project_corners, quat_zyx, rot_zyx, true_bearing_deg,
-                        uav_hover, UGV_CLASS, ugv_scores, visible_box, Walker)
+from .sim_scene import (_add_person, add_false_positives, ahead_of_lens, beyond_lens,
+                        body_to_optical, camera_corners, detect, DISTRACTOR_CLASS, FRAME_RATE_HZ,
+                        interp_columns, lens_field_radius, person_at, PERSON_SIZE, person_walk,
+                        POSE_RATE_HZ, project_boxes, project_corners, quat_zyx, rot_zyx,
+                        true_bearing_deg, uav_hover, UGV_CLASS, ugv_scores, visible_box, Walker)
 from ..core.camera import CameraModel
 from ..errors import SettingsError
 
@@ -213,7 +213,7 @@ def simulate(cfg: SimConfig) -> 'Simulation':
     corners = camera_corners(cam_pos, r_wc, g_pos, g_ypr[:, 0], cfg.ugv_size)
     raw, in_front = project_corners(cfg, corners)
     # in front but not imaged: past the lens's field (project_corners' beyond_lens)
-    beyond = int(((corners[..., 2].min(axis=1) > 0.1) & ~in_front).sum())
+    beyond = int((ahead_of_lens(corners) & ~in_front).sum())
 
     boxes, vis, detected = detect(cfg, raw, in_front,
                                   rng_det.normal(0.0, cfg.pixel_noise_px, raw.shape),
