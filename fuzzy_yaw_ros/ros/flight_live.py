@@ -31,25 +31,19 @@ from typing import Any, Sequence
 import numpy as np
 
 from .flight_pacing import ANSWER_TIMEOUT_S, detection_array, lost_outputs, Pacing, Waits
-from .replay_io import (CLOCK_TOPIC, node_exited, private_topic, spin_until, start_node,
-                        stop_node)
+from .replay_io import (CLOCK_LEAD_S, CLOCK_TOPIC, COUNTS_TIMEOUT_S, MATCH_TIMEOUT_S,
+                        node_exited, private_topic, spin_until, start_node, stop_node)
 from ..core import load_model
 from ..errors import LiveFlightError  # noqa: F401 (raised here; importable from here)
 from ..eval.flight import fly, in_process_node, node_settings_for, scene_camera
 from ..live import FLIGHT_NODE_SETTINGS, from_output, to_output
 from ..msgtypes import DETECTION_ARRAY, HOW_TO_GET, message_class, quaternion_yaw
 
-MATCH_TIMEOUT_S = 30.0
 CLOCKS = ('sim', 'wall')   # --live-clock: the node on the flight's /clock, or in real time
-# On the simulated clock: a detection goes out this long (wall) after its /clock sample, and
-# the flight waits at most ANSWER_TIMEOUT_S (wall) for an answer the node owes it.
-CLOCK_LEAD_S = 0.002
-# While it waits, the flight sends its clock again this often (wall): the node's /clock reader
+# On the simulated clock the flight waits at most ANSWER_TIMEOUT_S (wall) for an answer the
+# node owes it, and meanwhile sends its clock again this often (wall): the node's /clock reader
 # is best effort, and a sample sent while the node was stalled can be lost for good.
 CLOCK_RESEND_S = 0.1
-# After the flight: the longest wait (wall) for the node's 1 Hz diagnostics to count every
-# detection sent (a node stalled at the end answers late, and its first message can be stale).
-COUNTS_TIMEOUT_S = 10.0
 # The node's diagnostics a live flight keeps (its counters and, with prediction, the tracker's).
 DIAGNOSTICS_KEPT = ('messages_in', 'accepted', 'published', 'prediction', 'gyro_source',
                     'gyro_age_s', 'tracker_innovation_rms_deg', 'tracker_restarts',

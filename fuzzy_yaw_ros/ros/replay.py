@@ -30,9 +30,10 @@ from typing import Any
 
 import numpy as np
 
-from .replay_io import (ArrivalMatcher, CaptureStampJoin, CLOCK_TOPIC, node_exited, NS,
-                        OutputMatcher, private_topic, spin_until, stamp_ns, stamped_output,
-                        start_node, stop_node)
+from .replay_io import (ArrivalMatcher, CaptureStampJoin, CLOCK_LEAD_S, CLOCK_TOPIC,
+                        COUNTS_TIMEOUT_S, MATCH_TIMEOUT_S, node_exited, NS, OutputMatcher,
+                        private_topic, spin_until, stamp_ns, stamped_output, start_node,
+                        stop_node)
 from .replay_plan import (CAMERA_INFO_IN, DETECTIONS_IN, IMU_IN, mount_parameters,
                           node_settings, ODOM_IN, offline_predictions, pipeline_settings,
                           plan_messages, platform_topics, recorded_imu_topic, recorded_labels,
@@ -60,11 +61,8 @@ LOST_S = 2.0          # no answer for this long: stop waiting for the oldest fra
 # clock, which moves on once the frame is given up): a late answer would pass for the next
 # frame's, so a stalled node is waited for longer (2.5 s stalls lost answers at 2 s).
 LOST_ONE_S = 10.0
-MATCH_TIMEOUT_S = 30.0
 DRAIN_TIMEOUT_S = 10.0
-COUNTS_TIMEOUT_S = 10.0  # the wait for the diagnostics that count every message (a stalled node)
 CLOCK_START_TICKS = 25   # /clock samples (20 ms apart) before the first message
-CLOCK_LEAD_S = 0.002     # on the recording's clock: a detection waits this long after the rest
 PLAN_TOLERANCE_DEG = 1e-6   # a live answer equal to the plan's (the stamped quaternion's rounding)
 
 

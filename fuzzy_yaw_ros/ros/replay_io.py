@@ -196,6 +196,14 @@ PR_SET_PDEATHSIG = 1
 
 
 CLOCK_TOPIC = '/clock'     # what a use_sim_time node reads its time from
+# The waits a peer of a child node shares (replay and fly --live; wall clock):
+MATCH_TIMEOUT_S = 30.0     # for the child node to match the peer's topics
+# after the last message, for the node's 1 Hz diagnostics to count every message sent (a node
+# stalled at the end answers late, and its first message then can be stale)
+COUNTS_TIMEOUT_S = 10.0
+# on a simulated clock (the recording's or the flight's): a detection goes out this long after
+# its /clock sample, so the node's clock has reached the frame when the frame arrives
+CLOCK_LEAD_S = 0.002
 
 
 def private_topic(ns: str, topic: str) -> str:
