@@ -207,13 +207,13 @@ class LiveNode:
         if done():
             return
         t0 = time.monotonic()
-        ok = self._spin_sending_clock(done, t0)
+        ok = self._spin_sending_clock(done)
         self.pacing.add(time.monotonic() - t0, ok)
         if not ok:      # named at the end (outputs_lost); wait for nothing more of them
             for k in owed:
                 owed[k] = min(owed[k], self.heard[k])
 
-    def _spin_sending_clock(self, done, t0):
+    def _spin_sending_clock(self, done):
         """
         Spin until done() (True) or ANSWER_TIMEOUT_S (False), re-sending the clock.
 
@@ -222,18 +222,16 @@ class LiveNode:
         never come: the flight sends nothing else while it waits. Every CLOCK_RESEND_S the
         sample goes out again (the same time: the node's clock does not move).
         """
-        deadline, resend = t0 + ANSWER_TIMEOUT_S, t0 + CLOCK_RESEND_S
-        while not done():
+        resend = time.monotonic() + CLOCK_RESEND_S
+
+        def between():
+            nonlocal resend
             self._check_alive(self._clock_t)
-            now = time.monotonic()
-            if now >= deadline:
-                return False
-            if now >= resend:
+            if time.monotonic() >= resend:
                 self._tick(self._clock_t, again=True)
                 self.pacing.clock_resent += 1
-                resend = now + CLOCK_RESEND_S
-            self.executor.spin_once(timeout_sec=min(0.01, deadline - now))
-        return True
+                resend = time.monotonic() + CLOCK_RESEND_S
+        return spin_until(self.executor, done, ANSWER_TIMEOUT_S, between)
 
     def _check_alive(self, t):
         """Raise LiveFlightError (the node stopped, its last stderr line) if the node exited."""
@@ -435,10 +433,8 @@ class LiveNode:
         way never counts them all).
         """
         self.node_published, self._diagnostics = None, None
-        end = time.monotonic() + COUNTS_TIMEOUT_S
-        while self.node_published is None and time.monotonic() < end:
-            self._check_alive(None)
-            self.executor.spin_once(timeout_sec=0.05)
+        spin_until(self.executor, lambda: self.node_published is not None, COUNTS_TIMEOUT_S,
+                   lambda: self._check_alive(None))
         if self.node_published is None and self._diagnostics is not None:
             self._take_diagnostics()
         return self.node_published

@@ -180,13 +180,21 @@ def time_ns(t: Any) -> int:
     return t.sec * NS + t.nanosec
 
 
-def spin_until(executor: Any, condition: Callable[[], bool], timeout: float) -> bool:
-    """Spin `executor` until condition() holds (True) or `timeout` seconds pass (False)."""
+def spin_until(executor: Any, condition: Callable[[], bool], timeout: float,
+               between: Callable[[], None] | None = None) -> bool:
+    """
+    Spin `executor` until condition() holds (True) or `timeout` seconds pass (False).
+
+    between(), when given, runs before each spin while the condition does not hold (a check
+    of the node process, a message sent again).
+    """
     deadline = time.monotonic() + timeout
     while not condition():
         left = deadline - time.monotonic()
         if left <= 0:
             return False
+        if between is not None:
+            between()
         executor.spin_once(timeout_sec=min(0.01, left))
     return True
 
